@@ -1,0 +1,24 @@
+# Libraries, one per layer; the gpusim binary links them all.
+
+add_library(gpusim_common STATIC
+  common/bytes.cpp
+)
+target_include_directories(gpusim_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gpusim_common PUBLIC fmt::fmt)
+target_compile_options(gpusim_common PUBLIC -Wall -Wextra -Wno-unused-parameter)
+
+add_library(gpusim_trace STATIC
+  trace/value.cpp
+  trace/snappy_file.cpp
+  trace/parser.cpp
+  trace/writer.cpp
+)
+target_link_libraries(gpusim_trace PUBLIC gpusim_common Snappy::snappy)
+
+add_library(gpusim_shader STATIC
+  shader/glsl_tokens.cpp
+  shader/upgrade.cpp
+  shader/frontend.cpp
+)
+target_link_libraries(gpusim_shader PUBLIC gpusim_common
+  glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits SPIRV-Tools-opt)

@@ -1,0 +1,537 @@
+#include "shader/frontend.hpp"
+
+#include <GLES3/gl32.h>
+#include <glslang/Include/Types.h>
+#include <glslang/Public/ResourceLimits.h>
+#include <glslang/Public/ShaderLang.h>
+#include <glslang/SPIRV/GlslangToSpv.h>
+#include <spirv-tools/optimizer.hpp>
+
+#include <algorithm>
+#include <memory>
+#include <mutex>
+#include <sstream>
+
+#include "common/error.hpp"
+#include "shader/upgrade.hpp"
+
+namespace gpusim::shader {
+
+const char* stage_name(Stage s) {
+    switch (s) {
+        case Stage::Vertex: return "vertex";
+        case Stage::TessControl: return "tessellation control";
+        case Stage::TessEval: return "tessellation evaluation";
+        case Stage::Geometry: return "geometry";
+        case Stage::Fragment: return "fragment";
+        case Stage::Compute: return "compute";
+    }
+    return "?";
+}
+
+namespace {
+
+EShLanguage language(Stage s) {
+    switch (s) {
+        case Stage::Vertex: return EShLangVertex;
+        case Stage::TessControl: return EShLangTessControl;
+        case Stage::TessEval: return EShLangTessEvaluation;
+        case Stage::Geometry: return EShLangGeometry;
+        case Stage::Fragment: return EShLangFragment;
+        case Stage::Compute: return EShLangCompute;
+    }
+    return EShLangVertex;
+}
+
+void init_glslang() {
+    static std::once_flag once;
+    std::call_once(once, [] { glslang::InitializeProcess(); });
+}
+
+constexpr const char* kDefaultBlock = "gpusim_Default";
+
+// The source's line `n` (1-based), for quoting in messages.
+std::string source_line(const std::string& src, int n) {
+    std::istringstream in(src);
+    std::string line;
+    for (int i = 1; std::getline(in, line); ++i) {
+        if (i == n) return line;
+    }
+    return "";
+}
+
+// Rewrites glslang's "ERROR: 0:12: 'x' : undeclared identifier" lines as
+// "LABEL (vertex shader) line 12: 'x' : undeclared identifier", quoting the line.
+std::string format_log(const std::string& label, Stage stage, const std::string& log,
+                       const std::string& original) {
+    std::istringstream in(log);
+    std::string line, out;
+    while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        std::string kind;
+        for (const char* k : {"ERROR: ", "WARNING: "}) {
+            if (line.rfind(k, 0) == 0) {
+                kind = k;
+                break;
+            }
+        }
+        if (kind.empty()) continue;
+        std::string rest = line.substr(kind.size());
+        // "0:12: message"
+        int line_no = -1;
+        size_t c1 = rest.find(':');
+        if (c1 != std::string::npos) {
+            size_t c2 = rest.find(':', c1 + 1);
+            if (c2 != std::string::npos) {
+                try {
+                    line_no = std::stoi(rest.substr(c1 + 1, c2 - c1 - 1));
+                    rest = rest.substr(c2 + 1);
+                } catch (...) {
+                    line_no = -1;
+                }
+            }
+        }
+        while (!rest.empty() && rest.front() == ' ') rest.erase(0, 1);
+        if (rest.rfind("compilation terminated", 0) == 0 || rest.find("compilation errors") != std::string::npos)
+            continue;
+        std::string where = line_no > 0 ? fmt::format(" line {}", line_no) : "";
+        out += fmt::format("{} ({} shader){}: {}{}\n", label, stage_name(stage), where,
+                           kind == "WARNING: " ? "warning: " : "", rest);
+        if (line_no > 0) {
+            std::string src = source_line(original, line_no);
+            if (!src.empty()) out += fmt::format("    {} | {}\n", line_no, src);
+        }
+    }
+    if (out.empty()) out = log;
+    return out;
+}
+
+std::string preprocess(const ShaderSource& sh, GlslVersion v) {
+    glslang::TShader s(language(sh.stage));
+    const char* text = sh.source.c_str();
+    s.setStrings(&text, 1);
+    std::string out;
+    glslang::TShader::ForbidIncluder includer;
+    const EProfile profile = v.es ? EEsProfile : (v.number >= 150 ? ECoreProfile : ENoProfile);
+    if (!s.preprocess(GetDefaultResources(), v.number, profile, false, false, EShMsgDefault, &out,
+                      includer)) {
+        fail("{}", format_log(sh.label, sh.stage, s.getInfoLog(), sh.source));
+    }
+    return out;
+}
+
+std::unique_ptr<glslang::TShader> parse_upgraded(const std::string& text, const ShaderSource& sh) {
+    auto s = std::make_unique<glslang::TShader>(language(sh.stage));
+    const char* str = text.c_str();
+    s->setStrings(&str, 1);
+    s->setEnvInput(glslang::EShSourceGlsl, language(sh.stage), glslang::EShClientVulkan, 100);
+    s->setEnvInputVulkanRulesRelaxed();
+    s->setEnvClient(glslang::EShClientVulkan, glslang::EShTargetVulkan_1_0);
+    s->setEnvTarget(glslang::EShTargetSpv, glslang::EShTargetSpv_1_0);
+    s->setGlobalUniformBlockName(kDefaultBlock);
+    s->setGlobalUniformSet(0);
+    s->setGlobalUniformBinding(0);
+    s->setAutoMapBindings(true);
+    s->setAutoMapLocations(true);
+    const auto msgs = static_cast<EShMessages>(EShMsgSpvRules | EShMsgVulkanRules);
+    if (!s->parse(GetDefaultResources(), 100, false, msgs)) {
+        fail("{}", format_log(sh.label, sh.stage, s->getInfoLog(), sh.source));
+    }
+    return s;
+}
+
+constexpr auto kLinkMessages = static_cast<EShMessages>(EShMsgSpvRules | EShMsgVulkanRules);
+
+// Undo the upgrade's renames in a reflected name ("s._gs_sample" -> "s.sample").
+std::string app_name(std::string name, const std::map<std::string, std::string>& renamed) {
+    if (name.find("_gs_") == std::string::npos) return name;
+    for (const auto& [neu, old] : renamed) {
+        size_t pos = 0;
+        while ((pos = name.find(neu, pos)) != std::string::npos) {
+            bool left = pos == 0 || !(std::isalnum(static_cast<unsigned char>(name[pos - 1])) ||
+                                      name[pos - 1] == '_');
+            size_t end = pos + neu.size();
+            bool right = end == name.size() ||
+                         !(std::isalnum(static_cast<unsigned char>(name[end])) || name[end] == '_');
+            if (left && right) {
+                name.replace(pos, neu.size(), old);
+                pos += old.size();
+            } else {
+                pos = end;
+            }
+        }
+    }
+    return name;
+}
+
+struct StageWork {
+    const ShaderSource* src;
+    GlslVersion version;
+    std::string preprocessed;
+    Upgraded upgraded;
+    std::unique_ptr<glslang::TShader> shader;
+};
+
+// Locations of a single stage's active outputs, as glslang's IO mapper
+// assigned them: the next stage's inputs get the same ones by name.
+std::map<std::string, uint32_t> output_locations(StageWork& w) {
+    glslang::TProgram p;
+    p.addShader(w.shader.get());
+    if (!p.link(kLinkMessages) || !p.mapIO()) {
+        fail("{}", format_log(w.src->label, w.src->stage, p.getInfoLog(), w.src->source));
+    }
+    p.buildReflection(EShReflectionDefault);
+    std::map<std::string, uint32_t> out;
+    for (int i = 0; i < p.getNumPipeOutputs(); ++i) {
+        const auto& o = p.getPipeOutput(i);
+        const glslang::TType* t = o.getType();
+        if (!t || t->getQualifier().builtIn != glslang::EbvNone) continue;
+        if (!t->getQualifier().hasLocation()) continue;
+        std::string name = o.name;
+        // Block members are reflected as "Block.member"; the block has one location.
+        if (size_t dot = name.find('.'); dot != std::string::npos) name = name.substr(0, dot);
+        out[app_name(name, w.upgraded.renamed)] = t->getQualifier().layoutLocation;
+    }
+    return out;
+}
+
+std::vector<uint32_t> optimize(const std::vector<uint32_t>& spirv, const ShaderSource& sh) {
+    spvtools::Optimizer opt(SPV_ENV_VULKAN_1_0);
+    std::string messages;
+    opt.SetMessageConsumer([&](spv_message_level_t level, const char*, const spv_position_t&,
+                               const char* m) {
+        if (level <= SPV_MSG_ERROR) messages += std::string(m) + "\n";
+    });
+    opt.RegisterPerformancePasses();
+    std::vector<uint32_t> out;
+    if (!opt.Run(spirv.data(), spirv.size(), &out)) {
+        fail("{} ({} shader): SPIR-V optimizer failed: {}", sh.label, stage_name(sh.stage), messages);
+    }
+    return out;
+}
+
+StageWork prepare(const ShaderSource& sh, Dialect dialect, const LocationPlan& plan) {
+    StageWork w;
+    w.src = &sh;
+    w.version = detect_version(sh.source, dialect);
+    w.preprocessed = preprocess(sh, w.version);
+    w.upgraded = upgrade_glsl(w.preprocessed, sh.stage, w.version, plan, sh.label);
+    w.shader = parse_upgraded(w.upgraded.source, sh);
+    return w;
+}
+
+}  // namespace
+
+GlslVersion detect_version(std::string_view src, Dialect dialect) {
+    GlslVersion v{dialect == Dialect::ES ? 100 : 110, dialect == Dialect::ES};
+    // #version must come before anything but comments and whitespace.
+    size_t i = 0;
+    while (i < src.size()) {
+        char c = src[i];
+        if (c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+            ++i;
+        } else if (src.substr(i, 2) == "//") {
+            while (i < src.size() && src[i] != '\n') ++i;
+        } else if (src.substr(i, 2) == "/*") {
+            size_t e = src.find("*/", i + 2);
+            i = e == std::string_view::npos ? src.size() : e + 2;
+        } else {
+            break;
+        }
+    }
+    if (i >= src.size() || src[i] != '#') return v;
+    size_t eol = src.find('\n', i);
+    std::string line(src.substr(i, eol == std::string_view::npos ? std::string_view::npos : eol - i));
+    std::istringstream in(line.substr(1));
+    std::string word, profile;
+    int number = 0;
+    in >> word;
+    if (word != "version") return v;
+    if (!(in >> number)) return v;
+    in >> profile;
+    v.number = number;
+    v.es = profile == "es" || number == 100;
+    return v;
+}
+
+LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
+                           const std::map<std::string, uint32_t>& attrib_bindings,
+                           Dialect dialect) {
+    init_glslang();
+    if (shaders.empty()) fail("program has no shaders attached");
+    std::vector<const ShaderSource*> order;
+    for (const auto& s : shaders) order.push_back(&s);
+    std::stable_sort(order.begin(), order.end(), [](auto* a, auto* b) { return a->stage < b->stage; });
+    for (size_t i = 1; i < order.size(); ++i) {
+        if (order[i]->stage == order[i - 1]->stage) {
+            fail("{} and {}: more than one {} shader attached to a program", order[i - 1]->label,
+                 order[i]->label, stage_name(order[i]->stage));
+        }
+    }
+
+    // Pass 1, stage by stage: inputs take the previous stage's output
+    // locations; glslang assigns this stage's outputs.
+    std::vector<LocationPlan> plans(order.size());
+    std::map<std::string, uint32_t> previous_outputs;
+    for (size_t i = 0; i < order.size(); ++i) {
+        plans[i].inputs = order[i]->stage == Stage::Vertex ? attrib_bindings : previous_outputs;
+        StageWork w = prepare(*order[i], dialect, plans[i]);
+        plans[i].outputs = output_locations(w);
+        previous_outputs = plans[i].outputs;
+    }
+
+    // Pass 2: every location explicit, then link the whole program.
+    std::vector<StageWork> work;
+    for (size_t i = 0; i < order.size(); ++i) work.push_back(prepare(*order[i], dialect, plans[i]));
+    glslang::TProgram program;
+    for (auto& w : work) program.addShader(w.shader.get());
+    if (!program.link(kLinkMessages) || !program.mapIO()) {
+        std::string labels;
+        for (auto& w : work) labels += (labels.empty() ? "" : " + ") + w.src->label;
+        fail("link error in program ({}): {}", labels, program.getInfoLog());
+    }
+    program.buildReflection(EShReflectionDefault | EShReflectionSeparateBuffers);
+
+    std::map<std::string, std::string> renamed;
+    for (auto& w : work) renamed.insert(w.upgraded.renamed.begin(), w.upgraded.renamed.end());
+
+    LinkedProgram linked;
+    ProgramInterface& iface = linked.iface;
+    for (int i = 0; i < program.getNumUniformBlocks(); ++i) {
+        const auto& b = program.getUniformBlock(i);
+        if (b.name == kDefaultBlock) iface.default_block_size = static_cast<uint32_t>(b.size);
+    }
+    uint32_t location = 0;
+    for (int i = 0; i < program.getNumUniformVariables(); ++i) {
+        const auto& r = program.getUniform(i);
+        Uniform u;
+        u.name = app_name(r.name, renamed);
+        if (u.name.size() > 3 && u.name.compare(u.name.size() - 3, 3, "[0]") == 0)
+            u.name.resize(u.name.size() - 3);
+        u.gl_type = static_cast<uint32_t>(r.glDefineType);
+        u.array_size = static_cast<uint32_t>(std::max(1, r.size));
+        u.location = location;
+        location += u.array_size;
+        if (gl_type_is_sampler(u.gl_type)) {
+            u.sampler_slot = static_cast<int32_t>(iface.num_sampler_slots);
+            iface.sampler_binding_slot[static_cast<uint32_t>(r.getBinding())] = iface.num_sampler_slots;
+            iface.num_sampler_slots += u.array_size;
+        } else {
+            // Only the default block's members are loose uniforms.
+            if (r.index >= 0 && r.index < program.getNumUniformBlocks() &&
+                program.getUniformBlock(r.index).name != kDefaultBlock) {
+                location -= u.array_size;
+                continue;
+            }
+            u.offset = r.offset;
+            u.array_stride = static_cast<uint32_t>(std::max(0, r.arrayStride));
+            if (u.array_size > 1 && u.array_stride == 0) {
+                fail("uniform {}: glslang reported no array stride", u.name);
+            }
+            u.matrix_stride = gl_type_columns(u.gl_type) > 1 ? 16 : 0;  // std140 columns are vec4-aligned
+        }
+        iface.uniforms.push_back(std::move(u));
+    }
+    for (int i = 0; i < program.getNumPipeInputs(); ++i) {
+        const auto& r = program.getPipeInput(i);
+        const glslang::TType* t = r.getType();
+        if (!t || t->getQualifier().builtIn != glslang::EbvNone) continue;
+        if (work.front().src->stage != Stage::Vertex) break;
+        Attribute a;
+        a.name = app_name(r.name, renamed);
+        a.gl_type = static_cast<uint32_t>(r.glDefineType);
+        a.location = t->getQualifier().hasLocation() ? t->getQualifier().layoutLocation : 0;
+        a.slots = gl_type_columns(a.gl_type) * static_cast<uint32_t>(std::max(1, r.size));
+        iface.attributes.push_back(std::move(a));
+    }
+
+    for (auto& w : work) {
+        CompiledStage cs;
+        cs.stage = w.src->stage;
+        cs.original_version = w.version;
+        cs.upgraded_source = w.upgraded.source;
+        glslang::SpvOptions opts;
+        opts.disableOptimizer = true;
+        opts.validate = false;
+        std::vector<uint32_t> spirv;
+        spv::SpvBuildLogger logger;
+        glslang::GlslangToSpv(*program.getIntermediate(language(cs.stage)), spirv, &logger, &opts);
+        if (!logger.getAllMessages().empty() && spirv.empty()) {
+            fail("{} ({} shader): SPIR-V generation failed: {}", w.src->label,
+                 stage_name(cs.stage), logger.getAllMessages());
+        }
+        cs.spirv = optimize(spirv, *w.src);
+        linked.stages.push_back(std::move(cs));
+    }
+    return linked;
+}
+
+void check_compiles(const ShaderSource& shader, Dialect dialect) {
+    init_glslang();
+    prepare(shader, dialect, LocationPlan{});
+}
+
+const CompiledStage* LinkedProgram::stage(Stage s) const {
+    for (const auto& st : stages)
+        if (st.stage == s) return &st;
+    return nullptr;
+}
+
+namespace {
+
+// "a[3]" -> ("a", 3); "a" -> ("a", 0); "s[1].f" -> ("s[1].f", 0).
+std::pair<std::string, uint32_t> split_index(std::string_view name) {
+    if (name.empty() || name.back() != ']') return {std::string(name), 0};
+    size_t open = name.rfind('[');
+    if (open == std::string_view::npos) return {std::string(name), 0};
+    uint32_t idx = 0;
+    for (size_t i = open + 1; i + 1 < name.size(); ++i) {
+        char c = name[i];
+        if (c < '0' || c > '9') return {std::string(name), 0};
+        idx = idx * 10 + static_cast<uint32_t>(c - '0');
+    }
+    return {std::string(name.substr(0, open)), idx};
+}
+
+}  // namespace
+
+std::optional<uint32_t> ProgramInterface::uniform_location(std::string_view name) const {
+    for (const auto& u : uniforms)
+        if (u.name == name) return u.location;
+    auto [base, idx] = split_index(name);
+    for (const auto& u : uniforms) {
+        if (u.name == base && idx < u.array_size) return u.location + idx;
+    }
+    return std::nullopt;
+}
+
+const Uniform* ProgramInterface::uniform_at(uint32_t location, uint32_t* element) const {
+    for (const auto& u : uniforms) {
+        if (location >= u.location && location < u.location + u.array_size) {
+            if (element) *element = location - u.location;
+            return &u;
+        }
+    }
+    return nullptr;
+}
+
+std::optional<uint32_t> ProgramInterface::attribute_location(std::string_view name) const {
+    for (const auto& a : attributes)
+        if (a.name == name) return a.location;
+    return std::nullopt;
+}
+
+uint32_t ProgramInterface::num_uniform_locations() const {
+    uint32_t n = 0;
+    for (const auto& u : uniforms) n = std::max(n, u.location + u.array_size);
+    return n;
+}
+
+uint32_t gl_type_columns(uint32_t t) {
+    switch (t) {
+        case GL_FLOAT_MAT2:
+        case GL_FLOAT_MAT2x3:
+        case GL_FLOAT_MAT2x4: return 2;
+        case GL_FLOAT_MAT3:
+        case GL_FLOAT_MAT3x2:
+        case GL_FLOAT_MAT3x4: return 3;
+        case GL_FLOAT_MAT4:
+        case GL_FLOAT_MAT4x2:
+        case GL_FLOAT_MAT4x3: return 4;
+        default: return 1;
+    }
+}
+
+uint32_t gl_type_components(uint32_t t) {
+    switch (t) {
+        case GL_FLOAT:
+        case GL_INT:
+        case GL_UNSIGNED_INT:
+        case GL_BOOL: return 1;
+        case GL_FLOAT_VEC2:
+        case GL_INT_VEC2:
+        case GL_UNSIGNED_INT_VEC2:
+        case GL_BOOL_VEC2:
+        case GL_FLOAT_MAT2:
+        case GL_FLOAT_MAT3x2:
+        case GL_FLOAT_MAT4x2: return 2;
+        case GL_FLOAT_VEC3:
+        case GL_INT_VEC3:
+        case GL_UNSIGNED_INT_VEC3:
+        case GL_BOOL_VEC3:
+        case GL_FLOAT_MAT3:
+        case GL_FLOAT_MAT2x3:
+        case GL_FLOAT_MAT4x3: return 3;
+        case GL_FLOAT_VEC4:
+        case GL_INT_VEC4:
+        case GL_UNSIGNED_INT_VEC4:
+        case GL_BOOL_VEC4:
+        case GL_FLOAT_MAT4:
+        case GL_FLOAT_MAT2x4:
+        case GL_FLOAT_MAT3x4: return 4;
+        default: return 1;
+    }
+}
+
+bool gl_type_is_sampler(uint32_t t) {
+    switch (t) {
+        case GL_SAMPLER_2D:
+        case GL_SAMPLER_3D:
+        case GL_SAMPLER_CUBE:
+        case GL_SAMPLER_2D_SHADOW:
+        case GL_SAMPLER_2D_ARRAY:
+        case GL_SAMPLER_2D_ARRAY_SHADOW:
+        case GL_SAMPLER_CUBE_SHADOW:
+        case GL_INT_SAMPLER_2D:
+        case GL_INT_SAMPLER_3D:
+        case GL_INT_SAMPLER_CUBE:
+        case GL_INT_SAMPLER_2D_ARRAY:
+        case GL_UNSIGNED_INT_SAMPLER_2D:
+        case GL_UNSIGNED_INT_SAMPLER_3D:
+        case GL_UNSIGNED_INT_SAMPLER_CUBE:
+        case GL_UNSIGNED_INT_SAMPLER_2D_ARRAY:
+        case GL_SAMPLER_2D_MULTISAMPLE:
+        case GL_SAMPLER_CUBE_MAP_ARRAY:
+        case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW: return true;
+        default: return false;
+    }
+}
+
+const char* gl_type_name(uint32_t t) {
+    switch (t) {
+        case GL_FLOAT: return "float";
+        case GL_FLOAT_VEC2: return "vec2";
+        case GL_FLOAT_VEC3: return "vec3";
+        case GL_FLOAT_VEC4: return "vec4";
+        case GL_INT: return "int";
+        case GL_INT_VEC2: return "ivec2";
+        case GL_INT_VEC3: return "ivec3";
+        case GL_INT_VEC4: return "ivec4";
+        case GL_UNSIGNED_INT: return "uint";
+        case GL_UNSIGNED_INT_VEC2: return "uvec2";
+        case GL_UNSIGNED_INT_VEC3: return "uvec3";
+        case GL_UNSIGNED_INT_VEC4: return "uvec4";
+        case GL_BOOL: return "bool";
+        case GL_BOOL_VEC2: return "bvec2";
+        case GL_BOOL_VEC3: return "bvec3";
+        case GL_BOOL_VEC4: return "bvec4";
+        case GL_FLOAT_MAT2: return "mat2";
+        case GL_FLOAT_MAT3: return "mat3";
+        case GL_FLOAT_MAT4: return "mat4";
+        case GL_FLOAT_MAT2x3: return "mat2x3";
+        case GL_FLOAT_MAT2x4: return "mat2x4";
+        case GL_FLOAT_MAT3x2: return "mat3x2";
+        case GL_FLOAT_MAT3x4: return "mat3x4";
+        case GL_FLOAT_MAT4x2: return "mat4x2";
+        case GL_FLOAT_MAT4x3: return "mat4x3";
+        case GL_SAMPLER_2D: return "sampler2D";
+        case GL_SAMPLER_3D: return "sampler3D";
+        case GL_SAMPLER_CUBE: return "samplerCube";
+        case GL_SAMPLER_2D_SHADOW: return "sampler2DShadow";
+        case GL_SAMPLER_2D_ARRAY: return "sampler2DArray";
+        case GL_SAMPLER_CUBE_SHADOW: return "samplerCubeShadow";
+        default: return "?";
+    }
+}
+
+}  // namespace gpusim::shader

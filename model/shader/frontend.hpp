@@ -1,0 +1,113 @@
+#pragma once
+
+// The shader front end: what a GL driver does at glLinkProgram.
+//
+//   GLSL (any dialect) --glslang preprocess--> upgrade to ES 3.10 / GLSL 4.50
+//   --glslang, Vulkan relaxed rules--> AST --link, IO mapping, reflection-->
+//   interface --GlslangToSpv--> SPIR-V --SPIRV-Tools optimizer--> SPIR-V
+//
+// Loose uniforms of every stage end up in one default uniform block with a
+// std140 layout that is identical in all stages; samplers are opaque and get
+// binding slots. The interface says where each uniform lives, so the driver
+// can fill the block from glUniform* calls.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace gpusim::shader {
+
+enum class Stage : uint8_t { Vertex, TessControl, TessEval, Geometry, Fragment, Compute };
+const char* stage_name(Stage s);
+inline constexpr int kNumStages = 6;
+
+// What a source with no #version line means: GLSL ES 1.00 in an ES context,
+// GLSL 1.10 in a desktop one.
+enum class Dialect : uint8_t { ES, Desktop };
+
+struct ShaderSource {
+    Stage stage = Stage::Vertex;
+    std::string source;
+    std::string label;  // how messages name it, e.g. "shader 3"
+};
+
+struct GlslVersion {
+    int number = 100;
+    bool es = true;
+};
+
+// One active uniform as the application sees it. Arrays of basic types are a
+// single entry whose elements take consecutive locations; arrays of structs
+// are listed member by member ("lights[1].pos").
+struct Uniform {
+    std::string name;           // as glGetUniformLocation spells it, without a trailing [0]
+    uint32_t gl_type = 0;       // GL_FLOAT_VEC4, GL_SAMPLER_2D, ...
+    uint32_t array_size = 1;    // 1 for a non-array
+    uint32_t location = 0;      // first element's location
+    int32_t offset = -1;        // byte offset in the default block; -1 for samplers
+    uint32_t array_stride = 0;  // bytes between elements
+    uint32_t matrix_stride = 0; // bytes between matrix columns
+    int32_t sampler_slot = -1;  // first element's sampler slot; -1 for non-samplers
+    bool is_sampler() const { return sampler_slot >= 0; }
+};
+
+struct Attribute {
+    std::string name;
+    uint32_t gl_type = 0;
+    uint32_t location = 0;
+    uint32_t slots = 1;  // locations it takes (a mat4 takes 4)
+};
+
+struct ProgramInterface {
+    std::vector<Uniform> uniforms;
+    std::vector<Attribute> attributes;
+    uint32_t default_block_size = 0;
+    uint32_t num_sampler_slots = 0;
+    // SPIR-V Binding decoration of each sampler variable -> its first slot.
+    std::map<uint32_t, uint32_t> sampler_binding_slot;
+
+    // Our location for a name the application asked about: "m", "a[3]",
+    // "a[0]", "a", "s[1].f". nullopt for inactive or unknown names.
+    std::optional<uint32_t> uniform_location(std::string_view name) const;
+    // The uniform whose elements cover `location`, and which element it is.
+    const Uniform* uniform_at(uint32_t location, uint32_t* element) const;
+    std::optional<uint32_t> attribute_location(std::string_view name) const;
+    uint32_t num_uniform_locations() const;
+};
+
+struct CompiledStage {
+    Stage stage = Stage::Vertex;
+    GlslVersion original_version;
+    std::string upgraded_source;  // what glslang compiled (== source when no upgrade was needed)
+    std::vector<uint32_t> spirv;  // optimized
+};
+
+struct LinkedProgram {
+    ProgramInterface iface;
+    std::vector<CompiledStage> stages;
+    const CompiledStage* stage(Stage s) const;
+};
+
+// Compiles and links. A compile or link error is an Error whose message gives
+// the shader's label, its own line numbers and glslang's message.
+// `attrib_bindings` are glBindAttribLocation's name -> location.
+LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
+                           const std::map<std::string, uint32_t>& attrib_bindings,
+                           Dialect dialect);
+
+// Compiles one shader alone (glCompileShader's check); errors as above.
+void check_compiles(const ShaderSource& shader, Dialect dialect);
+
+// The version a source declares, or the dialect's default.
+GlslVersion detect_version(std::string_view source, Dialect dialect);
+
+// Number of uniform locations / attribute slots a GL type takes per element.
+uint32_t gl_type_columns(uint32_t gl_type);
+uint32_t gl_type_components(uint32_t gl_type);  // per column
+bool gl_type_is_sampler(uint32_t gl_type);
+const char* gl_type_name(uint32_t gl_type);
+
+}  // namespace gpusim::shader

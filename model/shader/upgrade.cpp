@@ -1,0 +1,462 @@
+#include "shader/upgrade.hpp"
+
+#include <fmt/format.h>
+
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "common/error.hpp"
+#include "shader/glsl_tokens.hpp"
+
+namespace gpusim::shader {
+
+namespace {
+
+// Words that are plain identifiers in GLSL ES 1.00 / GLSL 1.10-1.20 but are
+// keywords, reserved words or built-in functions in GLSL ES 3.10 / GLSL 3.30.
+const std::unordered_set<std::string>& newly_reserved() {
+    static const std::unordered_set<std::string> words = {
+        // keywords and reserved words
+        "layout", "centroid", "smooth", "case", "uint", "uvec2", "uvec3", "uvec4", "coherent",
+        "restrict", "readonly", "writeonly", "resource", "atomic_uint", "noperspective", "patch",
+        "sample", "subroutine", "common", "partition", "active", "filter", "buffer", "shared",
+        "precise", "isampler2D", "isampler3D", "isamplerCube", "isampler2DArray", "usampler2D",
+        "usampler3D", "usamplerCube", "usampler2DArray", "sampler2DArray", "sampler2DArrayShadow",
+        "samplerCubeShadow", "sampler2DMS", "isampler2DMS", "usampler2DMS", "sampler2DMSArray",
+        "samplerBuffer", "isamplerBuffer", "usamplerBuffer", "samplerCubeArray", "image2D",
+        "iimage2D", "uimage2D", "image3D", "imageCube", "image2DArray", "imageBuffer",
+        "mat2x2", "mat2x3", "mat2x4", "mat3x2", "mat3x3", "mat3x4", "mat4x2", "mat4x3", "mat4x4",
+        // built-in functions that ES 1.00 does not have
+        "texture", "textureProj", "textureLod", "textureOffset", "texelFetch", "texelFetchOffset",
+        "textureProjOffset", "textureLodOffset", "textureProjLod", "textureProjLodOffset",
+        "textureGrad", "textureGradOffset", "textureProjGrad", "textureProjGradOffset",
+        "textureSize", "textureGather", "textureGatherOffset", "textureGatherOffsets", "sinh",
+        "cosh", "tanh", "asinh", "acosh", "atanh", "trunc", "round", "roundEven", "modf", "isnan",
+        "isinf", "floatBitsToInt", "floatBitsToUint", "intBitsToFloat", "uintBitsToFloat",
+        "packSnorm2x16", "unpackSnorm2x16", "packUnorm2x16", "unpackUnorm2x16", "packHalf2x16",
+        "unpackHalf2x16", "packUnorm4x8", "packSnorm4x8", "unpackUnorm4x8", "unpackSnorm4x8",
+        "outerProduct", "transpose", "determinant", "inverse", "fma", "frexp", "ldexp",
+        "bitfieldExtract", "bitfieldInsert", "bitfieldReverse", "bitCount", "findLSB", "findMSB",
+        "uaddCarry", "usubBorrow", "umulExtended", "imulExtended", "imageLoad", "imageStore",
+        "imageSize", "atomicAdd", "atomicMin", "atomicMax", "atomicAnd", "atomicOr", "atomicXor",
+        "atomicExchange", "atomicCompSwap", "atomicCounter", "atomicCounterIncrement",
+        "atomicCounterDecrement", "barrier", "memoryBarrier", "groupMemoryBarrier",
+        "memoryBarrierAtomicCounter", "memoryBarrierBuffer", "memoryBarrierImage",
+        "memoryBarrierShared", "interpolateAtCentroid", "interpolateAtSample",
+        "interpolateAtOffset",
+    };
+    return words;
+}
+
+// Legacy texture lookups and the modern function with the same meaning.
+const std::unordered_map<std::string, std::string>& legacy_functions() {
+    static const std::unordered_map<std::string, std::string> m = {
+        {"texture2D", "texture"},
+        {"texture2DProj", "textureProj"},
+        {"texture2DLod", "textureLod"},
+        {"texture2DProjLod", "textureProjLod"},
+        {"textureCube", "texture"},
+        {"textureCubeLod", "textureLod"},
+        {"texture2DLodEXT", "textureLod"},
+        {"texture2DProjLodEXT", "textureProjLod"},
+        {"textureCubeLodEXT", "textureLod"},
+        {"texture2DGradEXT", "textureGrad"},
+        {"texture2DProjGradEXT", "textureProjGrad"},
+        {"textureCubeGradEXT", "textureGrad"},
+        {"texture3D", "texture"},
+        {"texture3DProj", "textureProj"},
+        {"texture3DLod", "textureLod"},
+        {"texture3DProjLod", "textureProjLod"},
+        {"texture1D", "texture"},
+        {"texture1DProj", "textureProj"},
+        {"texture1DLod", "textureLod"},
+        {"texture1DProjLod", "textureProjLod"},
+    };
+    return m;
+}
+
+// Extensions whose features are core in the target version.
+const std::unordered_set<std::string>& promoted_extensions() {
+    static const std::unordered_set<std::string> s = {
+        "GL_OES_standard_derivatives", "GL_EXT_shader_texture_lod", "GL_OES_texture_3D",
+        "GL_EXT_frag_depth",           "GL_OES_fragment_precision_high",
+        "GL_EXT_draw_buffers",         "GL_ARB_shader_texture_lod",
+        "GL_ARB_texture_rectangle",    "GL_ARB_draw_buffers",
+        "GL_EXT_gpu_shader4",          "GL_ARB_explicit_attrib_location",
+        "GL_ARB_fragment_coord_conventions",
+    };
+    return s;
+}
+
+const std::unordered_set<std::string>& unsupported_extensions() {
+    static const std::unordered_set<std::string> s = {
+        "GL_OES_EGL_image_external",
+        "GL_OES_EGL_image_external_essl3",
+        "GL_NV_shader_framebuffer_fetch",
+        "GL_EXT_shader_framebuffer_fetch",
+        "GL_ARM_shader_framebuffer_fetch",
+    };
+    return s;
+}
+
+const std::unordered_set<std::string>& qualifiers() {
+    static const std::unordered_set<std::string> s = {
+        "invariant", "attribute", "varying", "in",   "out",     "centroid", "flat",   "smooth",
+        "noperspective", "highp",  "mediump", "lowp", "patch", "sample",   "precise", "const",
+        "uniform", "buffer",  "shared",  "coherent", "volatile", "restrict", "readonly",
+        "writeonly",
+    };
+    return s;
+}
+
+struct Directive {
+    std::string name;
+    std::vector<std::string> words;
+};
+
+Directive parse_directive(const std::string& text) {
+    Directive d;
+    std::string word;
+    bool first = true;
+    for (size_t i = 1; i <= text.size(); ++i) {
+        char c = i < text.size() ? text[i] : ' ';
+        if (c == ' ' || c == '\t' || c == ':' || c == '\\' || c == '\n' || c == '\r') {
+            if (!word.empty()) {
+                if (first) {
+                    d.name = word;
+                    first = false;
+                } else {
+                    d.words.push_back(word);
+                }
+                word.clear();
+            }
+            if (c == ':') d.words.push_back(":");
+            continue;
+        }
+        word += c;
+    }
+    return d;
+}
+
+}  // namespace
+
+Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion original,
+                      const LocationPlan& plan, const std::string& label) {
+    Upgraded out;
+    out.target = original.es ? GlslVersion{std::max(310, original.number), true}
+                             : GlslVersion{std::max(330, original.number), false};
+    const bool legacy = original.es ? original.number < 300 : original.number < 130;
+    const bool old_words = original.es ? original.number < 300 : original.number < 330;
+
+    std::vector<Token> toks = tokenize(preprocessed);
+    std::vector<std::string> kept_extensions;
+    bool draw_buffers_ext = false;
+
+    // Directives: drop #version and the #extension lines for core features.
+    for (auto& t : toks) {
+        if (t.kind != Token::Kind::Directive) continue;
+        Directive d = parse_directive(t.text);
+        if (d.name == "version") {
+            t.text.clear();
+        } else if (d.name == "extension") {
+            std::string ext = d.words.empty() ? "" : d.words[0];
+            std::string behavior = d.words.size() >= 3 ? d.words[2] : "";
+            if (ext == "GL_EXT_draw_buffers" && behavior != "disable") draw_buffers_ext = true;
+            if (unsupported_extensions().count(ext) && behavior != "disable") {
+                fail("{} line {}: extension {} is not supported by the simulator", label, t.line,
+                     ext);
+            }
+            if (ext == "all" || promoted_extensions().count(ext)) {
+                t.text.clear();
+            } else {
+                kept_extensions.push_back(t.text);
+                t.text.clear();
+            }
+        }
+    }
+
+    // Renames: user identifiers the target reserves, then the legacy names.
+    bool uses_frag_color = false, uses_frag_data = false;
+    for (auto& t : toks) {
+        if (!t.is_ident()) continue;
+        if (old_words && newly_reserved().count(t.text)) {
+            std::string renamed = "_gs_" + t.text;
+            out.renamed[renamed] = t.text;
+            t.text = renamed;
+            continue;
+        }
+        if (t.text.rfind("_gs_", 0) == 0) {
+            fail("{} line {}: identifier {} uses the prefix _gs_, which the simulator reserves",
+                 label, t.line, t.text);
+        }
+        if (!legacy) continue;
+        if (auto it = legacy_functions().find(t.text); it != legacy_functions().end()) {
+            t.text = it->second;
+        } else if (t.text == "gl_FragColor" && stage == Stage::Fragment) {
+            t.text = "_gs_FragColor";
+            uses_frag_color = true;
+        } else if (t.text == "gl_FragData" && stage == Stage::Fragment) {
+            t.text = "_gs_FragData";
+            uses_frag_data = true;
+        } else if (t.text == "gl_FragDepthEXT") {
+            t.text = "gl_FragDepth";
+        } else if (t.text == "samplerExternalOES") {
+            fail("{} line {}: samplerExternalOES is not supported by the simulator", label, t.line);
+        }
+    }
+    auto app_name = [&](const std::string& n) {
+        auto it = out.renamed.find(n);
+        return it == out.renamed.end() ? n : it->second;
+    };
+
+    // Global in/out declarations: one variable each, with planned locations.
+    auto next_solid = [&](size_t i) {
+        while (i < toks.size() && (toks[i].blank() || toks[i].kind == Token::Kind::Directive)) ++i;
+        return i;
+    };
+    enum class Role { None, Input, Output };
+    struct Declarator {
+        std::string name, suffix;
+    };
+    struct Found {
+        size_t start, end;
+        Role role;
+        std::vector<std::string> quals;
+        std::string layout;
+        bool has_location;
+        std::string type;
+        std::vector<Declarator> decls;
+    };
+    std::vector<Found> found;
+    size_t i = 0;
+    while (i < toks.size()) {
+        size_t start = next_solid(i);
+        if (start >= toks.size()) break;
+        // A global statement: gather its solid tokens up to ';' at depth 0,
+        // or to the '}' that closes a function body.
+        std::vector<size_t> solid;
+        size_t j = start;
+        int b = 0, p = 0;
+        bool body = false, ended = false;
+        for (; j < toks.size(); ++j) {
+            const auto& t = toks[j];
+            if (t.blank() || t.kind == Token::Kind::Directive) continue;
+            solid.push_back(j);
+            if (t.is("(")) ++p;
+            if (t.is(")")) --p;
+            if (t.is("{")) {
+                if (b == 0 && p == 0 && solid.size() > 1 && toks[solid[solid.size() - 2]].is(")"))
+                    body = true;
+                ++b;
+            }
+            if (t.is("}")) {
+                --b;
+                if (b == 0 && body) {
+                    ended = true;
+                    break;
+                }
+            }
+            if (t.is(";") && b == 0 && p == 0) {
+                ended = true;
+                break;
+            }
+        }
+        i = j + 1;
+        if (!ended || body) continue;
+
+        // Is it an interface declaration? qualifiers [layout(...)] type declarators ;
+        size_t k = 0;
+        std::vector<std::string> quals;
+        std::string layout;
+        bool has_location = false;
+        while (k < solid.size()) {
+            const auto& t = toks[solid[k]];
+            if (t.is("layout")) {
+                size_t m = k + 1;
+                if (m >= solid.size() || !toks[solid[m]].is("(")) break;
+                int depth = 0;
+                std::string inner;
+                for (; m < solid.size(); ++m) {
+                    const auto& u = toks[solid[m]];
+                    if (u.is("(")) {
+                        if (depth++ == 0) continue;
+                    }
+                    if (u.is(")")) {
+                        if (--depth == 0) break;
+                    }
+                    if (!inner.empty() && u.is_ident() && toks[solid[m - 1]].is_ident())
+                        inner += ' ';
+                    inner += u.text;
+                }
+                if (!layout.empty()) layout += ", ";
+                layout += inner;
+                if (inner.find("location") != std::string::npos) has_location = true;
+                k = m + 1;
+                continue;
+            }
+            if (t.is_ident() && qualifiers().count(t.text)) {
+                quals.push_back(t.text);
+                ++k;
+                continue;
+            }
+            break;
+        }
+        Role role = Role::None;
+        for (const auto& q : quals) {
+            if (q == "attribute") role = Role::Input;
+            if (q == "varying") role = stage == Stage::Vertex ? Role::Output : Role::Input;
+            if (q == "in") role = Role::Input;
+            if (q == "out") role = Role::Output;
+            if (q == "uniform" || q == "const" || q == "buffer" || q == "shared") {
+                role = Role::None;
+                break;
+            }
+        }
+        if (role == Role::None || k >= solid.size()) continue;
+        // Type, with an optional array suffix on the type itself.
+        if (!toks[solid[k]].is_ident()) continue;
+        std::string type = toks[solid[k]].text;
+        ++k;
+        auto bracket_suffix = [&](size_t& at) {
+            std::string s;
+            while (at < solid.size() && toks[solid[at]].is("[")) {
+                int depth = 0;
+                for (; at < solid.size(); ++at) {
+                    const auto& u = toks[solid[at]];
+                    s += u.text;
+                    if (u.is("[")) ++depth;
+                    if (u.is("]") && --depth == 0) {
+                        ++at;
+                        break;
+                    }
+                }
+            }
+            return s;
+        };
+        type += bracket_suffix(k);
+        if (k < solid.size() && toks[solid[k]].is("{")) continue;  // an interface block
+        std::vector<Declarator> decls;
+        bool ok = true;
+        while (k < solid.size()) {
+            if (!toks[solid[k]].is_ident()) {
+                ok = false;
+                break;
+            }
+            Declarator d{toks[solid[k]].text, ""};
+            ++k;
+            d.suffix = bracket_suffix(k);
+            decls.push_back(d);
+            if (k < solid.size() && toks[solid[k]].is(",")) {
+                ++k;
+                continue;
+            }
+            if (k < solid.size() && toks[solid[k]].is(";")) break;
+            ok = false;
+            break;
+        }
+        if (!ok || decls.empty()) continue;
+        found.push_back(Found{start, solid.back(), role, std::move(quals), std::move(layout),
+                              has_location, std::move(type), std::move(decls)});
+    }
+
+    // Vertex inputs without a binding get the lowest free locations, after
+    // the bound ones, the way a GL linker assigns them.
+    std::map<std::string, uint32_t> inputs = plan.inputs;
+    if (stage == Stage::Vertex) {
+        std::vector<bool> used(64, false);
+        auto slots_of = [](const std::string& type) -> uint32_t {
+            if (type.rfind("mat2", 0) == 0 || type.rfind("dmat2", 0) == 0) return 2;
+            if (type.rfind("mat3", 0) == 0 || type.rfind("dmat3", 0) == 0) return 3;
+            if (type.rfind("mat4", 0) == 0 || type.rfind("dmat4", 0) == 0) return 4;
+            return 1;
+        };
+        for (const auto& f : found) {
+            if (f.role != Role::Input) continue;
+            for (const auto& d : f.decls) {
+                auto it = inputs.find(app_name(d.name));
+                if (it == inputs.end()) continue;
+                for (uint32_t k = 0; k < slots_of(f.type) && it->second + k < used.size(); ++k)
+                    used[it->second + k] = true;
+            }
+        }
+        for (const auto& f : found) {
+            if (f.role != Role::Input || f.has_location) continue;
+            for (const auto& d : f.decls) {
+                if (inputs.count(app_name(d.name))) continue;
+                uint32_t n = slots_of(f.type);
+                for (uint32_t loc = 0; loc + n <= used.size(); ++loc) {
+                    bool free = true;
+                    for (uint32_t k = 0; k < n; ++k) free = free && !used[loc + k];
+                    if (!free) continue;
+                    for (uint32_t k = 0; k < n; ++k) used[loc + k] = true;
+                    inputs[app_name(d.name)] = loc;
+                    break;
+                }
+            }
+        }
+    }
+
+    for (auto& f : found) {
+        const Role role = f.role;
+        const auto& quals = f.quals;
+        const auto& layout = f.layout;
+        const bool has_location = f.has_location;
+        const auto& type = f.type;
+        const auto& decls = f.decls;
+        const size_t start = f.start;
+        std::vector<std::string> new_quals;
+        for (const auto& q : quals) {
+            if (q == "attribute") {
+                new_quals.push_back("in");
+            } else if (q == "varying") {
+                new_quals.push_back(stage == Stage::Vertex ? "out" : "in");
+            } else if (q == "invariant" && role == Role::Input && stage == Stage::Fragment) {
+                // ES 3 allows invariant only on outputs; on an input it never
+                // changed the values the fragment shader sees.
+                continue;
+            } else {
+                new_quals.push_back(q);
+            }
+        }
+        std::string text;
+        for (const auto& d : decls) {
+            const auto& table = role == Role::Input ? inputs : plan.outputs;
+            auto it = table.find(app_name(d.name));
+            std::string lay = layout;
+            if (!has_location && it != table.end()) {
+                lay = fmt::format("location = {}", it->second) + (lay.empty() ? "" : ", " + lay);
+            }
+            if (!text.empty()) text += ' ';
+            if (!lay.empty()) text += "layout(" + lay + ") ";
+            for (const auto& q : new_quals) text += q + ' ';
+            text += type + ' ' + d.name + d.suffix + ';';
+        }
+        // The rewritten declaration takes the first token's place; the rest of
+        // the statement is emptied, newlines kept.
+        for (size_t m = start; m <= f.end; ++m) {
+            if (toks[m].kind == Token::Kind::Newline || toks[m].kind == Token::Kind::Directive)
+                continue;
+            toks[m].text.clear();
+        }
+        toks[start].text = text;
+    }
+
+    std::string header = out.target.es ? fmt::format("#version {} es\n", out.target.number)
+                                       : fmt::format("#version {}\n", out.target.number);
+    for (const auto& e : kept_extensions) header += e + "\n";
+    if (uses_frag_color) {
+        header += "layout(location = 0) out highp vec4 _gs_FragColor;\n";
+        out.declared_frag_color = true;
+    }
+    if (uses_frag_data) {
+        int n = original.es ? (draw_buffers_ext ? 4 : 1) : 8;
+        header += fmt::format("layout(location = 0) out highp vec4 _gs_FragData[{}];\n", n);
+        out.declared_frag_data = true;
+    }
+    header += "#line 1\n";
+    out.source = header + join(toks);
+    return out;
+}
+
+}  // namespace gpusim::shader

@@ -1,0 +1,50 @@
+#pragma once
+
+// Source-level upgrade of old GLSL dialects to ones glslang emits SPIR-V for,
+// in the way ANGLE translates between dialects:
+//
+//   GLSL ES 1.00, 3.00  ->  GLSL ES 3.10
+//   GLSL 1.10 - 3.20    ->  GLSL 3.30
+//
+// It works on glslang's *preprocessed* text, so macros and #if have already
+// been resolved with the original version's rules (__VERSION__ is still the
+// original number) and line numbers are unchanged. The rewrite:
+//   - attribute -> in, varying -> out (vertex) / in (fragment);
+//   - splits global in/out declarations so each variable can carry
+//     layout(location = N), for the locations the caller plans;
+//   - texture2D/textureCube/texture2DProj/...Lod/...EXT -> texture/textureProj/...;
+//   - gl_FragColor / gl_FragData -> declared outputs at location 0;
+//     gl_FragDepthEXT -> gl_FragDepth;
+//   - drops #version (re-emitted) and #extension lines for what became core;
+//   - renames user identifiers that the new version reserves (e.g. a sampler
+//     called "sample") to _gs_<name>.
+// Nothing moves between lines; a #line directive after the inserted
+// declarations keeps every original line number.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "shader/frontend.hpp"
+
+namespace gpusim::shader {
+
+struct LocationPlan {
+    std::map<std::string, uint32_t> inputs;   // stage input name -> location
+    std::map<std::string, uint32_t> outputs;  // stage output name -> location
+};
+
+struct Upgraded {
+    std::string source;
+    GlslVersion target;
+    // New name -> the name the application used.
+    std::map<std::string, std::string> renamed;
+    bool declared_frag_color = false;
+    bool declared_frag_data = false;
+};
+
+// `label` names the shader in error messages.
+Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion original,
+                      const LocationPlan& plan, const std::string& label);
+
+}  // namespace gpusim::shader
