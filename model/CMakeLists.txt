@@ -22,3 +22,27 @@ add_library(gpusim_shader STATIC
 )
 target_link_libraries(gpusim_shader PUBLIC gpusim_common
   glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits SPIRV-Tools-opt)
+
+add_library(gpusim_gcs STATIC
+  gcs/formats.cpp
+  gcs/layout.cpp
+  gcs/registers.cpp
+  gcs/packets.cpp
+  gcs/stream.cpp
+)
+target_link_libraries(gpusim_gcs PUBLIC gpusim_common)
+
+add_library(gpusim_driver STATIC
+  driver/gpu_heap.cpp
+  driver/texel_convert.cpp
+  driver/gl_driver.cpp
+)
+target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)
+
+add_executable(gpusim
+  app/main.cpp
+  app/cmd_info.cpp
+  app/cmd_convert.cpp
+)
+target_link_libraries(gpusim PRIVATE gpusim_driver CLI11::CLI11)
+set_target_properties(gpusim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,4 +1,33 @@
-add_executable(tracecat /tmp/t/main.cpp)
-target_link_libraries(tracecat gpusim_trace)
-add_executable(shaders /tmp/t/shaders.cpp)
-target_link_libraries(shaders gpusim_trace gpusim_shader)
+include(GoogleTest)
+
+function(gpusim_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE GPUSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+gpusim_test(trace_tests trace/test_reader.cpp)
+target_link_libraries(trace_tests PRIVATE gpusim_trace)
+
+gpusim_test(robustness_tests trace/test_robustness.cpp)
+target_link_libraries(robustness_tests PRIVATE gpusim_driver)
+
+gpusim_test(gcs_tests gcs/test_packets.cpp)
+target_link_libraries(gcs_tests PRIVATE gpusim_driver)
+
+gpusim_test(driver_tests driver/test_driver.cpp driver/test_traces.cpp)
+target_link_libraries(driver_tests PRIVATE gpusim_driver)
+
+gpusim_test(shader_frontend_tests shader/test_frontend.cpp)
+target_link_libraries(shader_frontend_tests PRIVATE gpusim_shader)
+
+# The command line: good input works, bad input fails with a message.
+add_test(NAME cli.info_on_committed_trace
+  COMMAND gpusim info ${PROJECT_SOURCE_DIR}/traces/programs/es2gears.trace)
+set_tests_properties(cli.info_on_committed_trace PROPERTIES PASS_REGULAR_EXPRESSION "frames: 3 ")
+add_test(NAME cli.info_on_bad_trace COMMAND gpusim info ${PROJECT_SOURCE_DIR}/README.md)
+set_tests_properties(cli.info_on_bad_trace PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.info_bad_trace_message COMMAND gpusim info ${PROJECT_SOURCE_DIR}/README.md)
+set_tests_properties(cli.info_bad_trace_message PROPERTIES PASS_REGULAR_EXPRESSION "README.md: not a snappy-compressed apitrace trace")

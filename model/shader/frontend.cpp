@@ -2,6 +2,7 @@
 
 #include <GLES3/gl32.h>
 #include <glslang/Include/Types.h>
+#include <glslang/MachineIndependent/localintermediate.h>
 #include <glslang/Public/ResourceLimits.h>
 #include <glslang/Public/ShaderLang.h>
 #include <glslang/SPIRV/GlslangToSpv.h>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include "common/error.hpp"
@@ -172,25 +174,34 @@ struct StageWork {
     std::unique_ptr<glslang::TShader> shader;
 };
 
-// Locations of a single stage's active outputs, as glslang's IO mapper
-// assigned them: the next stage's inputs get the same ones by name.
+// Locations of a single stage's outputs, as glslang's IO mapper assigned
+// them: the next stage's inputs get the same ones by name. Reflection does
+// not list the outputs of a stage other than the last, so this reads the
+// linker objects of the mapped tree.
 std::map<std::string, uint32_t> output_locations(StageWork& w) {
     glslang::TProgram p;
     p.addShader(w.shader.get());
     if (!p.link(kLinkMessages) || !p.mapIO()) {
         fail("{}", format_log(w.src->label, w.src->stage, p.getInfoLog(), w.src->source));
     }
-    p.buildReflection(EShReflectionDefault);
     std::map<std::string, uint32_t> out;
-    for (int i = 0; i < p.getNumPipeOutputs(); ++i) {
-        const auto& o = p.getPipeOutput(i);
-        const glslang::TType* t = o.getType();
-        if (!t || t->getQualifier().builtIn != glslang::EbvNone) continue;
-        if (!t->getQualifier().hasLocation()) continue;
-        std::string name = o.name;
-        // Block members are reflected as "Block.member"; the block has one location.
-        if (size_t dot = name.find('.'); dot != std::string::npos) name = name.substr(0, dot);
-        out[app_name(name, w.upgraded.renamed)] = t->getQualifier().layoutLocation;
+    glslang::TIntermediate* in = p.getIntermediate(language(w.src->stage));
+    glslang::TIntermAggregate* root = in && in->getTreeRoot() ? in->getTreeRoot()->getAsAggregate() : nullptr;
+    if (!root) return out;
+    for (TIntermNode* n : root->getSequence()) {
+        glslang::TIntermAggregate* objs = n->getAsAggregate();
+        if (!objs || objs->getOp() != glslang::EOpLinkerObjects) continue;
+        for (TIntermNode* o : objs->getSequence()) {
+            glslang::TIntermSymbol* sym = o->getAsSymbolNode();
+            if (!sym) continue;
+            const glslang::TQualifier& q = sym->getQualifier();
+            if (q.storage != glslang::EvqVaryingOut || q.builtIn != glslang::EbvNone || !q.hasLocation())
+                continue;
+            std::string name = sym->getType().getBasicType() == glslang::EbtBlock
+                                   ? std::string(sym->getType().getTypeName().c_str())
+                                   : std::string(sym->getName().c_str());
+            out[app_name(name, w.upgraded.renamed)] = q.layoutLocation;
+        }
     }
     return out;
 }
@@ -290,20 +301,36 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
         for (auto& w : work) labels += (labels.empty() ? "" : " + ") + w.src->label;
         fail("link error in program ({}): {}", labels, program.getInfoLog());
     }
-    program.buildReflection(EShReflectionDefault | EShReflectionSeparateBuffers);
+    program.buildReflection(EShReflectionDefault | EShReflectionSeparateBuffers |
+                            EShReflectionAllBlockVariables);
 
     std::map<std::string, std::string> renamed;
     for (auto& w : work) renamed.insert(w.upgraded.renamed.begin(), w.upgraded.renamed.end());
 
     LinkedProgram linked;
     ProgramInterface& iface = linked.iface;
+    glslang::TLayoutPacking packing = glslang::ElpStd140;
     for (int i = 0; i < program.getNumUniformBlocks(); ++i) {
         const auto& b = program.getUniformBlock(i);
-        if (b.name == kDefaultBlock) iface.default_block_size = static_cast<uint32_t>(b.size);
+        if (b.name != kDefaultBlock) continue;
+        iface.default_block_size = static_cast<uint32_t>(b.size);
+        if (b.getType()) packing = b.getType()->getQualifier().layoutPacking;
     }
+    // With every block variable listed, an array of structs appears both
+    // element by element ("l[0].p") and once more as "l.p"; keep the former.
+    std::set<std::string> reflected;
+    for (int i = 0; i < program.getNumUniformVariables(); ++i) reflected.insert(program.getUniform(i).name);
+    auto duplicate = [&](const std::string& name) {
+        for (size_t dot = name.find('.'); dot != std::string::npos; dot = name.find('.', dot + 1)) {
+            std::string as_array = name.substr(0, dot) + "[0]" + name.substr(dot);
+            if (reflected.count(as_array)) return true;
+        }
+        return false;
+    };
     uint32_t location = 0;
     for (int i = 0; i < program.getNumUniformVariables(); ++i) {
         const auto& r = program.getUniform(i);
+        if (duplicate(r.name)) continue;
         Uniform u;
         u.name = app_name(r.name, renamed);
         if (u.name.size() > 3 && u.name.compare(u.name.size() - 3, 3, "[0]") == 0)
@@ -328,7 +355,16 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
             if (u.array_size > 1 && u.array_stride == 0) {
                 fail("uniform {}: glslang reported no array stride", u.name);
             }
-            u.matrix_stride = gl_type_columns(u.gl_type) > 1 ? 16 : 0;  // std140 columns are vec4-aligned
+            if (gl_type_columns(u.gl_type) > 1 && r.getType()) {
+                // The column stride under the block's packing rules.
+                glslang::TType elem(*r.getType(), 0);
+                const glslang::TType& m = r.getType()->isArray() ? elem : *r.getType();
+                int size = 0, stride = 0;
+                const bool row_major = m.getQualifier().layoutMatrix == glslang::ElmRowMajor;
+                if (row_major) fail("uniform {}: row-major matrices are not supported", u.name);
+                glslang::TIntermediate::getBaseAlignment(m, size, stride, packing, row_major);
+                u.matrix_stride = static_cast<uint32_t>(stride);
+            }
         }
         iface.uniforms.push_back(std::move(u));
     }

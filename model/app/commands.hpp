@@ -1,0 +1,17 @@
+#pragma once
+
+// The gpusim sub-commands. Each registers itself on the CLI11 app and
+// returns the exit status when run.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace gpusim::app {
+
+using Runner = std::function<int()>;
+
+Runner add_info(CLI::App& app);
+Runner add_convert(CLI::App& app);
+
+}  // namespace gpusim::app

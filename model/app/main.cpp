@@ -1,0 +1,42 @@
+// gpusim: a cycle-approximate GPU simulator that replays apitrace captures.
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <cstdio>
+#include <map>
+
+#include "app/commands.hpp"
+#include "common/error.hpp"
+
+int main(int argc, char** argv) {
+    CLI::App app{"gpusim: replays apitrace captures of OpenGL ES programs on a model of a GPU"};
+    app.require_subcommand(1);
+    std::map<CLI::App*, gpusim::app::Runner> runners;
+    auto add = [&](auto fn) {
+        auto before = app.get_subcommands({});
+        auto runner = fn(app);
+        auto after = app.get_subcommands({});
+        runners[after.back()] = std::move(runner);
+    };
+    add(gpusim::app::add_info);
+    add(gpusim::app::add_convert);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+    try {
+        for (auto* sub : app.get_subcommands()) {
+            auto it = runners.find(sub);
+            if (it != runners.end()) return it->second();
+        }
+    } catch (const gpusim::Error& e) {
+        fmt::print(stderr, "gpusim: error: {}\n", e.what());
+        return 1;
+    } catch (const std::bad_alloc&) {
+        fmt::print(stderr, "gpusim: error: out of memory\n");
+        return 1;
+    }
+    return 0;
+}

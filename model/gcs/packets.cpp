@@ -1,0 +1,404 @@
+#include "gcs/packets.hpp"
+
+#include "common/bytes.hpp"
+#include "common/error.hpp"
+
+namespace gpusim::gcs {
+
+const char* client_name(Client c) {
+    switch (c) {
+        case Client::Command: return "command";
+        case Client::Vertex: return "vertex";
+        case Client::Index: return "index";
+        case Client::Texture: return "texture";
+        case Client::Uniform: return "uniform";
+        case Client::Color: return "color";
+        case Client::Depth: return "depth";
+        case Client::Other: return "other";
+        case Client::Count: break;
+    }
+    return "?";
+}
+
+const char* op_name(Op op) {
+    switch (op) {
+        case Op::Marker: return "MARKER";
+        case Op::WriteMem: return "WRITE_MEM";
+        case Op::WriteSurface: return "WRITE_SURFACE";
+        case Op::SetRegs: return "SET_REGS";
+        case Op::Program: return "PROGRAM";
+        case Op::Texture: return "TEXTURE";
+        case Op::RenderTargets: return "RENDER_TARGETS";
+        case Op::Draw: return "DRAW";
+        case Op::Clear: return "CLEAR";
+        case Op::GenerateMipmap: return "GENERATE_MIPMAP";
+        case Op::CopySurface: return "COPY_SURFACE";
+        case Op::Present: return "PRESENT";
+    }
+    return "?";
+}
+
+SurfaceDesc TextureDesc::level_surface(uint32_t level, uint32_t face) const {
+    SurfaceDesc s;
+    if (level >= kMaxLevels || face >= kMaxFaces) return s;
+    s.address = address[level][face];
+    s.width = std::max(1u, width >> level);
+    s.height = std::max(1u, height >> level);
+    s.format = format;
+    s.tile = tile;
+    return s;
+}
+
+namespace {
+
+void put(ByteWriter& w, const SurfaceDesc& s) {
+    w.u64(s.address);
+    w.u32(s.width);
+    w.u32(s.height);
+    w.u8(static_cast<uint8_t>(s.format));
+    w.u8(0);
+    w.u16(s.tile.w);
+    w.u16(s.tile.h);
+    w.u16(0);
+}
+
+SurfaceDesc get_surface(ByteReader& r) {
+    SurfaceDesc s;
+    s.address = r.u64();
+    s.width = r.u32();
+    s.height = r.u32();
+    uint8_t f = r.u8();
+    if (f >= static_cast<uint8_t>(Format::Count)) fail("{}: unknown surface format {}", r.what(), f);
+    s.format = static_cast<Format>(f);
+    r.u8();
+    s.tile.w = r.u16();
+    s.tile.h = r.u16();
+    r.u16();
+    return s;
+}
+
+void put(ByteWriter& w, const TextureDesc& t) {
+    w.u8(static_cast<uint8_t>(t.type));
+    w.u8(static_cast<uint8_t>(t.format));
+    w.u8(t.complete ? 1 : 0);
+    w.u8(t.levels);
+    w.u8(t.faces);
+    w.u8(0);
+    w.u16(0);
+    w.u32(t.width);
+    w.u32(t.height);
+    w.u16(t.tile.w);
+    w.u16(t.tile.h);
+    for (uint32_t l = 0; l < t.levels; ++l)
+        for (uint32_t f = 0; f < t.faces; ++f) w.u64(t.address[l][f]);
+    w.u32(t.min_filter);
+    w.u32(t.mag_filter);
+    w.u32(t.wrap_s);
+    w.u32(t.wrap_t);
+    w.u32(t.wrap_r);
+    w.f32(t.max_anisotropy);
+    w.f32(t.min_lod);
+    w.f32(t.max_lod);
+    w.f32(t.lod_bias);
+    w.u32(t.base_level);
+    w.u32(t.max_level);
+    w.u32(t.compare_mode);
+    w.u32(t.compare_func);
+    for (float b : t.border) w.f32(b);
+}
+
+TextureDesc get_texture(ByteReader& r) {
+    TextureDesc t;
+    uint8_t type = r.u8();
+    if (type > 3) fail("{}: unknown texture type {}", r.what(), type);
+    t.type = static_cast<TextureType>(type);
+    uint8_t f = r.u8();
+    if (f >= static_cast<uint8_t>(Format::Count)) fail("{}: unknown texture format {}", r.what(), f);
+    t.format = static_cast<Format>(f);
+    t.complete = r.u8() != 0;
+    t.levels = r.u8();
+    t.faces = r.u8();
+    if (t.levels > kMaxLevels || t.faces > kMaxFaces || t.faces == 0)
+        fail("{}: texture with {} levels and {} faces", r.what(), t.levels, t.faces);
+    r.u8();
+    r.u16();
+    t.width = r.u32();
+    t.height = r.u32();
+    t.tile.w = r.u16();
+    t.tile.h = r.u16();
+    for (uint32_t l = 0; l < t.levels; ++l)
+        for (uint32_t fc = 0; fc < t.faces; ++fc) t.address[l][fc] = r.u64();
+    t.min_filter = r.u32();
+    t.mag_filter = r.u32();
+    t.wrap_s = r.u32();
+    t.wrap_t = r.u32();
+    t.wrap_r = r.u32();
+    t.max_anisotropy = r.f32();
+    t.min_lod = r.f32();
+    t.max_lod = r.f32();
+    t.lod_bias = r.f32();
+    t.base_level = r.u32();
+    t.max_level = r.u32();
+    t.compare_mode = r.u32();
+    t.compare_func = r.u32();
+    for (float& b : t.border) b = r.f32();
+    return t;
+}
+
+void put_bytes(ByteWriter& w, const std::vector<uint8_t>& v) { w.bytes(v); }
+std::vector<uint8_t> get_bytes(ByteReader& r) {
+    auto s = r.bytes();
+    return std::vector<uint8_t>(s.begin(), s.end());
+}
+
+struct Encoder {
+    ByteWriter& w;
+    void operator()(const MarkerPkt& p) {
+        w.u64(p.call_no);
+        w.str(p.call_name);
+    }
+    void operator()(const WriteMemPkt& p) {
+        w.u64(p.address);
+        w.u8(static_cast<uint8_t>(p.client));
+        put_bytes(w, p.data);
+    }
+    void operator()(const WriteSurfacePkt& p) {
+        put(w, p.dst);
+        w.u32(p.x);
+        w.u32(p.y);
+        w.u32(p.w);
+        w.u32(p.h);
+        w.u8(static_cast<uint8_t>(p.client));
+        put_bytes(w, p.data);
+    }
+    void operator()(const SetRegsPkt& p) {
+        w.u32(p.first);
+        w.u32(static_cast<uint32_t>(p.values.size()));
+        for (uint32_t v : p.values) w.u32(v);
+    }
+    void operator()(const ProgramPkt& p) {
+        w.u32(p.id);
+        w.u8(p.dialect);
+        w.u32(static_cast<uint32_t>(p.shaders.size()));
+        for (const auto& s : p.shaders) {
+            w.u8(s.stage);
+            w.str(s.label);
+            w.str(s.source);
+        }
+        w.u32(static_cast<uint32_t>(p.attrib_bindings.size()));
+        for (const auto& b : p.attrib_bindings) {
+            w.str(b.name);
+            w.u32(b.location);
+        }
+    }
+    void operator()(const TexturePkt& p) {
+        w.u32(p.slot);
+        put(w, p.desc);
+    }
+    void operator()(const RenderTargetsPkt& p) {
+        put(w, p.color);
+        put(w, p.depth);
+        put(w, p.stencil);
+    }
+    void operator()(const DrawPkt& p) {
+        w.u64(p.call_no);
+        w.u32(p.mode);
+        w.u32(p.first);
+        w.u32(p.count);
+        w.u32(p.instances);
+        w.u8(p.index_size);
+        w.u64(p.index_address);
+    }
+    void operator()(const ClearPkt& p) {
+        w.u64(p.call_no);
+        w.u32(p.mask);
+        for (float c : p.color) w.f32(c);
+        w.f32(p.depth);
+        w.u32(p.stencil);
+    }
+    void operator()(const GenerateMipmapPkt& p) { put(w, p.desc); }
+    void operator()(const CopySurfacePkt& p) {
+        put(w, p.src);
+        put(w, p.dst);
+        w.i32(p.src_x);
+        w.i32(p.src_y);
+        w.i32(p.dst_x);
+        w.i32(p.dst_y);
+        w.u32(p.w);
+        w.u32(p.h);
+    }
+    void operator()(const PresentPkt& p) {
+        w.u64(p.call_no);
+        w.u32(p.frame);
+        put(w, p.color);
+    }
+};
+
+Client get_client(ByteReader& r) {
+    uint8_t c = r.u8();
+    if (c >= static_cast<uint8_t>(Client::Count)) fail("{}: unknown memory client {}", r.what(), c);
+    return static_cast<Client>(c);
+}
+
+Packet decode_payload(Op op, ByteReader& r) {
+    switch (op) {
+        case Op::Marker: {
+            MarkerPkt p;
+            p.call_no = r.u64();
+            p.call_name = r.str();
+            return p;
+        }
+        case Op::WriteMem: {
+            WriteMemPkt p;
+            p.address = r.u64();
+            p.client = get_client(r);
+            p.data = get_bytes(r);
+            return p;
+        }
+        case Op::WriteSurface: {
+            WriteSurfacePkt p;
+            p.dst = get_surface(r);
+            p.x = r.u32();
+            p.y = r.u32();
+            p.w = r.u32();
+            p.h = r.u32();
+            p.client = get_client(r);
+            p.data = get_bytes(r);
+            if (uint64_t(p.w) * p.h * bytes_per_texel(p.dst.format) != p.data.size())
+                fail("{}: WRITE_SURFACE of {}x{} texels carries {} bytes", r.what(), p.w, p.h,
+                     p.data.size());
+            return p;
+        }
+        case Op::SetRegs: {
+            SetRegsPkt p;
+            p.first = r.u32();
+            uint32_t n = r.u32();
+            if (n > r.remaining() / 4) fail("{}: SET_REGS count {} exceeds the packet", r.what(), n);
+            p.values.resize(n);
+            for (auto& v : p.values) v = r.u32();
+            return p;
+        }
+        case Op::Program: {
+            ProgramPkt p;
+            p.id = r.u32();
+            p.dialect = r.u8();
+            uint32_t n = r.u32();
+            if (n > 8) fail("{}: program with {} shaders", r.what(), n);
+            for (uint32_t i = 0; i < n; ++i) {
+                ProgramPkt::Shader s;
+                s.stage = r.u8();
+                s.label = r.str();
+                s.source = r.str();
+                p.shaders.push_back(std::move(s));
+            }
+            uint32_t nb = r.u32();
+            if (nb > 4096) fail("{}: program with {} attribute bindings", r.what(), nb);
+            for (uint32_t i = 0; i < nb; ++i) {
+                ProgramPkt::Binding b;
+                b.name = r.str();
+                b.location = r.u32();
+                p.attrib_bindings.push_back(std::move(b));
+            }
+            return p;
+        }
+        case Op::Texture: {
+            TexturePkt p;
+            p.slot = r.u32();
+            p.desc = get_texture(r);
+            return p;
+        }
+        case Op::RenderTargets: {
+            RenderTargetsPkt p;
+            p.color = get_surface(r);
+            p.depth = get_surface(r);
+            p.stencil = get_surface(r);
+            return p;
+        }
+        case Op::Draw: {
+            DrawPkt p;
+            p.call_no = r.u64();
+            p.mode = r.u32();
+            p.first = r.u32();
+            p.count = r.u32();
+            p.instances = r.u32();
+            p.index_size = r.u8();
+            p.index_address = r.u64();
+            return p;
+        }
+        case Op::Clear: {
+            ClearPkt p;
+            p.call_no = r.u64();
+            p.mask = r.u32();
+            for (float& c : p.color) c = r.f32();
+            p.depth = r.f32();
+            p.stencil = r.u32();
+            return p;
+        }
+        case Op::GenerateMipmap: {
+            GenerateMipmapPkt p;
+            p.desc = get_texture(r);
+            return p;
+        }
+        case Op::CopySurface: {
+            CopySurfacePkt p;
+            p.src = get_surface(r);
+            p.dst = get_surface(r);
+            p.src_x = r.i32();
+            p.src_y = r.i32();
+            p.dst_x = r.i32();
+            p.dst_y = r.i32();
+            p.w = r.u32();
+            p.h = r.u32();
+            return p;
+        }
+        case Op::Present: {
+            PresentPkt p;
+            p.call_no = r.u64();
+            p.frame = r.u32();
+            p.color = get_surface(r);
+            return p;
+        }
+    }
+    fail("{}: unknown packet opcode {}", r.what(), static_cast<int>(op));
+}
+
+}  // namespace
+
+void encode_into(const Packet& p, std::vector<uint8_t>& out) {
+    ByteWriter w;
+    std::visit(Encoder{w}, p);
+    w.pad_to(4);
+    const auto op = static_cast<uint32_t>(op_of(p));
+    const auto len = static_cast<uint32_t>(w.size());
+    const size_t at = out.size();
+    out.resize(at + 8);
+    std::memcpy(out.data() + at, &op, 4);
+    std::memcpy(out.data() + at + 4, &len, 4);
+    out.insert(out.end(), w.data().begin(), w.data().end());
+}
+
+std::vector<uint8_t> encode(const Packet& p) {
+    std::vector<uint8_t> out;
+    encode_into(p, out);
+    return out;
+}
+
+Packet decode(const uint8_t* data, size_t size, size_t& consumed, const std::string& what) {
+    if (size < 8) fail("{}: truncated packet header ({} bytes left)", what, size);
+    uint32_t header, len;
+    std::memcpy(&header, data, 4);
+    std::memcpy(&len, data + 4, 4);
+    const uint32_t opcode = header & 0xff;
+    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::Present) || (header >> 8) != 0)
+        fail("{}: unknown packet header 0x{:08x}", what, header);
+    if (len > size - 8) fail("{}: truncated {} packet: {} payload bytes, {} left", what,
+                             op_name(static_cast<Op>(opcode)), len, size - 8);
+    ByteReader r(std::span<const uint8_t>(data + 8, len),
+                 fmt::format("{}: {} packet", what, op_name(static_cast<Op>(opcode))));
+    Packet p = decode_payload(static_cast<Op>(opcode), r);
+    if (r.remaining() >= 4) fail("{}: {} bytes left over", r.what(), r.remaining());
+    consumed = 8 + len;
+    return p;
+}
+
+}  // namespace gpusim::gcs

@@ -1,0 +1,201 @@
+#pragma once
+
+// The GPU command stream: the packets the driver emits and the command
+// processor consumes. docs/command-stream.md documents the binary encoding.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "gcs/formats.hpp"
+#include "gcs/layout.hpp"
+
+namespace gpusim::gcs {
+
+inline constexpr uint32_t kStreamVersion = 1;
+inline constexpr uint32_t kMaxLevels = 15;
+inline constexpr uint32_t kMaxFaces = 6;
+
+// Who a memory write is for; the bandwidth report counts bytes per client.
+enum class Client : uint8_t { Command, Vertex, Index, Texture, Uniform, Color, Depth, Other, Count };
+const char* client_name(Client c);
+
+// A render target or texture level in GPU memory.
+struct SurfaceDesc {
+    uint64_t address = 0;
+    uint32_t width = 0, height = 0;
+    Format format = Format::None;
+    TileShape tile;
+    bool valid() const { return address != 0 && format != Format::None; }
+    SurfaceLayout layout() const { return SurfaceLayout(width, height, bytes_per_texel(format), tile); }
+    bool operator==(const SurfaceDesc&) const = default;
+};
+
+enum class TextureType : uint8_t { Tex2D = 0, Cube = 1, Tex3D = 2, Tex2DArray = 3 };
+
+// A texture as the texture unit sees it: image levels plus sampler state.
+// Filter, wrap and compare values are GL enums.
+struct TextureDesc {
+    TextureType type = TextureType::Tex2D;
+    Format format = Format::None;
+    bool complete = false;  // an incomplete texture samples as (0, 0, 0, 1)
+    uint8_t levels = 0;     // levels present from level 0
+    uint8_t faces = 1;
+    uint32_t width = 0, height = 0;
+    TileShape tile;
+    std::array<std::array<uint64_t, kMaxFaces>, kMaxLevels> address{};  // [level][face]
+    uint32_t min_filter = 0x2702;  // GL_NEAREST_MIPMAP_LINEAR
+    uint32_t mag_filter = 0x2601;  // GL_LINEAR
+    uint32_t wrap_s = 0x2901, wrap_t = 0x2901, wrap_r = 0x2901;  // GL_REPEAT
+    float max_anisotropy = 1.0f;
+    float min_lod = -1000.0f, max_lod = 1000.0f, lod_bias = 0.0f;
+    uint32_t base_level = 0, max_level = 1000;
+    uint32_t compare_mode = 0;       // GL_NONE or GL_COMPARE_REF_TO_TEXTURE
+    uint32_t compare_func = 0x0203;  // GL_LEQUAL
+    std::array<float, 4> border{0, 0, 0, 0};
+
+    SurfaceDesc level_surface(uint32_t level, uint32_t face = 0) const;
+    bool operator==(const TextureDesc&) const = default;
+};
+
+// Marks where an API call's packets begin; reports and errors name the call.
+struct MarkerPkt {
+    uint64_t call_no = 0;
+    std::string call_name;
+    bool operator==(const MarkerPkt&) const = default;
+};
+
+// Raw bytes into GPU memory (buffer uploads, uniform blocks).
+struct WriteMemPkt {
+    uint64_t address = 0;
+    Client client = Client::Other;
+    std::vector<uint8_t> data;
+    bool operator==(const WriteMemPkt&) const = default;
+};
+
+// Texels into a rectangle of a tiled surface; the copy engine tiles them.
+// `data` holds `w * h` texels in the surface format, rows bottom to top.
+struct WriteSurfacePkt {
+    SurfaceDesc dst;
+    uint32_t x = 0, y = 0, w = 0, h = 0;
+    Client client = Client::Texture;
+    std::vector<uint8_t> data;
+    bool operator==(const WriteSurfacePkt&) const = default;
+};
+
+struct SetRegsPkt {
+    uint32_t first = 0;
+    std::vector<uint32_t> values;
+    bool operator==(const SetRegsPkt&) const = default;
+};
+
+// Defines (or redefines) a program: its shaders' GLSL and the link-time
+// attribute bindings. The GPU's shader compiler turns it into native code.
+struct ProgramPkt {
+    struct Shader {
+        uint8_t stage = 0;  // shader::Stage
+        std::string label;
+        std::string source;
+        bool operator==(const Shader&) const = default;
+    };
+    struct Binding {
+        std::string name;
+        uint32_t location = 0;
+        bool operator==(const Binding&) const = default;
+    };
+    uint32_t id = 0;
+    uint8_t dialect = 0;  // shader::Dialect
+    std::vector<Shader> shaders;
+    std::vector<Binding> attrib_bindings;
+    bool operator==(const ProgramPkt&) const = default;
+};
+
+// Binds a texture to a sampler slot of the current program.
+struct TexturePkt {
+    uint32_t slot = 0;
+    TextureDesc desc;
+    bool operator==(const TexturePkt&) const = default;
+};
+
+struct RenderTargetsPkt {
+    SurfaceDesc color;
+    SurfaceDesc depth;
+    SurfaceDesc stencil;  // may be the same surface as depth (D24S8)
+    bool operator==(const RenderTargetsPkt&) const = default;
+};
+
+struct DrawPkt {
+    uint64_t call_no = 0;
+    uint32_t mode = 0;  // GL_TRIANGLES ...
+    uint32_t first = 0;
+    uint32_t count = 0;
+    uint32_t instances = 1;
+    uint8_t index_size = 0;  // 0: not indexed; 1, 2 or 4 bytes
+    uint64_t index_address = 0;
+    bool operator==(const DrawPkt&) const = default;
+};
+
+struct ClearPkt {
+    uint64_t call_no = 0;
+    uint32_t mask = 0;  // GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT
+    std::array<float, 4> color{0, 0, 0, 0};
+    float depth = 1.0f;
+    uint32_t stencil = 0;
+    bool operator==(const ClearPkt&) const = default;
+};
+
+// Fills levels 1.. of a texture from level 0 (glGenerateMipmap).
+struct GenerateMipmapPkt {
+    TextureDesc desc;
+    bool operator==(const GenerateMipmapPkt&) const = default;
+};
+
+// Copies a rectangle between surfaces, converting formats (glCopyTexImage2D).
+struct CopySurfacePkt {
+    SurfaceDesc src, dst;
+    int32_t src_x = 0, src_y = 0;
+    int32_t dst_x = 0, dst_y = 0;
+    uint32_t w = 0, h = 0;
+    bool operator==(const CopySurfacePkt&) const = default;
+};
+
+// Ends a frame: the colour surface is what the display shows.
+struct PresentPkt {
+    uint64_t call_no = 0;
+    uint32_t frame = 0;
+    SurfaceDesc color;
+    bool operator==(const PresentPkt&) const = default;
+};
+
+using Packet = std::variant<MarkerPkt, WriteMemPkt, WriteSurfacePkt, SetRegsPkt, ProgramPkt,
+                            TexturePkt, RenderTargetsPkt, DrawPkt, ClearPkt, GenerateMipmapPkt,
+                            CopySurfacePkt, PresentPkt>;
+
+// Opcodes on the wire, in the variant's order.
+enum class Op : uint8_t {
+    Marker = 1,
+    WriteMem,
+    WriteSurface,
+    SetRegs,
+    Program,
+    Texture,
+    RenderTargets,
+    Draw,
+    Clear,
+    GenerateMipmap,
+    CopySurface,
+    Present,
+};
+const char* op_name(Op op);
+inline Op op_of(const Packet& p) { return static_cast<Op>(p.index() + 1); }
+
+// One packet: a 4-byte header (opcode in the low byte, 3 reserved bytes),
+// a 4-byte payload length, then the payload, padded to 4 bytes.
+std::vector<uint8_t> encode(const Packet& p);
+void encode_into(const Packet& p, std::vector<uint8_t>& out);
+// Decodes the packet at `data`; `consumed` gets its size. Errors name `what`.
+Packet decode(const uint8_t* data, size_t size, size_t& consumed, const std::string& what);
+
+}  // namespace gpusim::gcs

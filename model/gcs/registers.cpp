@@ -1,0 +1,53 @@
+#include "gcs/registers.hpp"
+
+#include <string>
+#include <vector>
+
+namespace gpusim::gcs {
+
+namespace {
+
+struct RegInfo {
+    std::string name;
+    uint32_t def;
+    std::string_view desc;
+};
+
+const std::vector<RegInfo>& table() {
+    static const std::vector<RegInfo> t = [] {
+        std::vector<RegInfo> v;
+#define GPUSIM_REG_INFO(name, def, desc) v.push_back({#name, def, desc});
+        GPUSIM_GLOBAL_REGISTERS(GPUSIM_REG_INFO)
+#undef GPUSIM_REG_INFO
+        for (uint32_t a = 0; a < kMaxAttribs; ++a) {
+#define GPUSIM_REG_INFO(name, def, desc) \
+    v.push_back({"ATTRIB" + std::to_string(a) + "_" #name, def, desc});
+            GPUSIM_ATTRIB_REGISTERS(GPUSIM_REG_INFO)
+#undef GPUSIM_REG_INFO
+        }
+        return v;
+    }();
+    return t;
+}
+
+}  // namespace
+
+const RegisterFile& default_registers() {
+    static const RegisterFile regs = [] {
+        RegisterFile r{};
+        const auto& t = table();
+        for (uint32_t i = 0; i < kNumRegs; ++i) r[i] = t[i].def;
+        return r;
+    }();
+    return regs;
+}
+
+std::string_view reg_name(uint32_t reg) {
+    return reg < kNumRegs ? std::string_view(table()[reg].name) : std::string_view("?");
+}
+
+std::string_view reg_description(uint32_t reg) {
+    return reg < kNumRegs ? table()[reg].desc : std::string_view("?");
+}
+
+}  // namespace gpusim::gcs

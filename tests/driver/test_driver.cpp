@@ -1,0 +1,378 @@
+// The GL ES driver on hand-made call sequences: state tracking, the mapping
+// of the application's uniform locations to ours, mapped-buffer writes,
+// texture uploads and completeness, frames, and unsupported calls.
+
+#include <EGL/egl.h>
+#include <GLES2/gl2.h>
+#include <GLES2/gl2ext.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "common/error.hpp"
+#include "driver/gl_driver.hpp"
+#include "gcs/registers.hpp"
+#include "support/calls.hpp"
+
+using namespace gpusim;
+using test::Calls;
+
+namespace {
+
+struct Recorder final : gcs::PacketSink {
+    std::vector<gcs::Packet> packets;
+    void packet(gcs::Packet&& p) override { packets.push_back(std::move(p)); }
+
+    // The register file after every SET_REGS so far.
+    gcs::RegisterFile registers() const {
+        gcs::RegisterFile r = gcs::default_registers();
+        for (const auto& p : packets)
+            if (auto* s = std::get_if<gcs::SetRegsPkt>(&p))
+                for (size_t k = 0; k < s->values.size(); ++k) r[s->first + k] = s->values[k];
+        return r;
+    }
+    template <typename T>
+    std::vector<const T*> all() const {
+        std::vector<const T*> out;
+        for (const auto& p : packets)
+            if (auto* x = std::get_if<T>(&p)) out.push_back(x);
+        return out;
+    }
+};
+
+const char* kVS = R"(attribute vec4 position;
+uniform mat4 m;
+uniform vec4 a;
+uniform float arr[3];
+varying vec4 color;
+void main() {
+    color = a * (arr[0] + arr[1] + arr[2]);
+    gl_Position = m * position;
+}
+)";
+const char* kFS = R"(precision mediump float;
+varying vec4 color;
+uniform sampler2D tex;
+void main() { gl_FragColor = color * texture2D(tex, color.xy); }
+)";
+
+// An EGL context on a 64x32 window, a linked program (app name 3) in use.
+struct Fixture {
+    Recorder rec;
+    driver::DriverOptions opts;
+    std::unique_ptr<driver::GlDriver> drv;
+    Calls c;
+
+    explicit Fixture(bool allow = false) {
+        opts.allow_unsupported = allow;
+        drv = std::make_unique<driver::GlDriver>(rec, opts);
+        run(c.make("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1)));
+        run(c.make("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50)));
+        run(c.make("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60)));
+        run(c.make("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1)));
+        run(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(64), Calls::i(32)}, std::nullopt, trace::Call::Fake));
+    }
+    void run(const trace::Call& call) { drv->call(call); }
+    void program() {
+        run(c.make("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(1)));
+        run(c.make("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s(kVS)), Calls::null()}));
+        run(c.make("glCompileShader", {Calls::u(1)}));
+        run(c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(2)));
+        run(c.make("glShaderSource", {Calls::u(2), Calls::i(1), Calls::arr(Calls::s(kFS)), Calls::null()}));
+        run(c.make("glCompileShader", {Calls::u(2)}));
+        run(c.make("glCreateProgram", {}, Calls::u(3)));
+        run(c.make("glAttachShader", {Calls::u(3), Calls::u(1)}));
+        run(c.make("glAttachShader", {Calls::u(3), Calls::u(2)}));
+        run(c.make("glBindAttribLocation", {Calls::u(3), Calls::u(0), Calls::s("position")}, std::nullopt, trace::Call::Fake));
+        run(c.make("glLinkProgram", {Calls::u(3)}));
+        run(c.make("glUseProgram", {Calls::u(3)}));
+    }
+    void vertex_buffer() {
+        run(c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(7))}));
+        run(c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
+        std::vector<uint8_t> data(3 * 16, 0);
+        run(c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(data), Calls::u(GL_STATIC_DRAW)}));
+        run(c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+        run(c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    }
+    void draw() { run(c.make("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3)})); }
+    void swap() { run(c.make("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x50)}, Calls::u(1))); }
+};
+
+float read_f32(const std::vector<uint8_t>& b, size_t off) {
+    float f;
+    std::memcpy(&f, b.data() + off, 4);
+    return f;
+}
+
+}  // namespace
+
+TEST(Driver, FixedFunctionStateReachesTheRegisters) {
+    Fixture fx;
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glEnable", {Calls::u(GL_DEPTH_TEST)}));
+    fx.run(fx.c.make("glDepthFunc", {Calls::u(GL_LEQUAL)}));
+    fx.run(fx.c.make("glEnable", {Calls::u(GL_BLEND)}));
+    fx.run(fx.c.make("glBlendFuncSeparate", {Calls::u(GL_SRC_ALPHA), Calls::u(GL_ONE_MINUS_SRC_ALPHA), Calls::u(GL_ONE), Calls::u(GL_ZERO)}));
+    fx.run(fx.c.make("glEnable", {Calls::u(GL_CULL_FACE)}));
+    fx.run(fx.c.make("glCullFace", {Calls::u(GL_FRONT)}));
+    fx.run(fx.c.make("glColorMask", {Calls::u(1), Calls::u(0), Calls::u(1), Calls::u(0)}));
+    fx.run(fx.c.make("glScissor", {Calls::i(1), Calls::i(2), Calls::i(3), Calls::i(4)}));
+    fx.run(fx.c.make("glStencilFuncSeparate", {Calls::u(GL_BACK), Calls::u(GL_EQUAL), Calls::i(5), Calls::u(0xf0)}));
+    fx.draw();
+    auto r = fx.rec.registers();
+    using namespace gcs;
+    EXPECT_EQ(r[REG_DEPTH_TEST_ENABLE], 1u);
+    EXPECT_EQ(r[REG_DEPTH_FUNC], uint32_t(GL_LEQUAL));
+    EXPECT_EQ(r[REG_BLEND_ENABLE], 1u);
+    EXPECT_EQ(r[REG_BLEND_SRC_RGB], uint32_t(GL_SRC_ALPHA));
+    EXPECT_EQ(r[REG_BLEND_DST_RGB], uint32_t(GL_ONE_MINUS_SRC_ALPHA));
+    EXPECT_EQ(r[REG_BLEND_SRC_ALPHA], uint32_t(GL_ONE));
+    EXPECT_EQ(r[REG_BLEND_DST_ALPHA], uint32_t(GL_ZERO));
+    EXPECT_EQ(r[REG_CULL_ENABLE], 1u);
+    EXPECT_EQ(r[REG_CULL_FACE], uint32_t(GL_FRONT));
+    EXPECT_EQ(r[REG_COLOR_MASK], 0x5u);
+    EXPECT_EQ(r[REG_SCISSOR_X], 1u);
+    EXPECT_EQ(r[REG_SCISSOR_H], 4u);
+    EXPECT_EQ(r[REG_STENCIL_BACK_FUNC], uint32_t(GL_EQUAL));
+    EXPECT_EQ(r[REG_STENCIL_BACK_REF], 5u);
+    EXPECT_EQ(r[REG_STENCIL_BACK_VALUE_MASK], 0xf0u);
+    EXPECT_EQ(r[REG_STENCIL_FRONT_FUNC], uint32_t(GL_ALWAYS));
+    // The window surface's size came from apitrace's fake glViewport.
+    EXPECT_EQ(r[REG_VIEWPORT_W], 64u);
+    EXPECT_EQ(r[REG_VIEWPORT_H], 32u);
+    auto rts = fx.rec.all<RenderTargetsPkt>();
+    ASSERT_EQ(rts.size(), 1u);
+    EXPECT_EQ(rts[0]->color.width, 64u);
+    EXPECT_EQ(rts[0]->color.height, 32u);
+    EXPECT_EQ(rts[0]->color.format, Format::RGBA8);
+    EXPECT_EQ(rts[0]->depth.format, Format::D24S8);
+    // Attribute 0 reads the vertex buffer with 16-byte stride.
+    EXPECT_EQ(r[REG_ATTRIB_ENABLE_MASK], 1u);
+    EXPECT_EQ(r[attrib_reg(0, ATTRIB_STRIDE)], 16u);
+    EXPECT_EQ(r[attrib_reg(0, ATTRIB_FORMAT)], uint32_t(GL_FLOAT) | (4u << 16));
+    // A second identical draw changes no register.
+    size_t before = fx.rec.all<SetRegsPkt>().size();
+    fx.draw();
+    EXPECT_EQ(fx.rec.all<SetRegsPkt>().size(), before);
+    EXPECT_EQ(fx.rec.all<DrawPkt>().size(), 2u);
+}
+
+TEST(Driver, UniformLocationsAreMappedByName) {
+    Fixture fx;
+    fx.program();
+    // The capture's (Mesa's) locations differ from ours.
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("a")}, Calls::i(5)));
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("m")}, Calls::i(11)));
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("arr")}, Calls::i(20)));
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("tex")}, Calls::i(2)));
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("not_there")}, Calls::i(-1)));
+    fx.run(fx.c.make("glUniform4f", {Calls::i(5), Calls::f(1), Calls::f(2), Calls::f(3), Calls::f(4)}));
+    std::vector<float> mat(16);
+    for (int k = 0; k < 16; ++k) mat[size_t(k)] = float(k) + 0.5f;
+    fx.run(fx.c.make("glUniformMatrix4fv", {Calls::i(11), Calls::i(1), Calls::u(0), Calls::floats(mat)}));
+    fx.run(fx.c.make("glUniform1fv", {Calls::i(20), Calls::i(2), Calls::floats({7, 8})}));
+    // Element 2 reached as location(arr) + 2, as applications do.
+    fx.run(fx.c.make("glUniform1f", {Calls::i(22), Calls::f(9)}));
+    fx.run(fx.c.make("glUniform1i", {Calls::i(2), Calls::i(3)}));
+    fx.run(fx.c.make("glUniform1f", {Calls::i(-1), Calls::f(100)}));  // ignored, as GL does
+
+    const auto* iface = fx.drv->program_interface(3);
+    ASSERT_NE(iface, nullptr);
+    const auto& store = *fx.drv->uniform_storage(3);
+    auto uni = [&](const std::string& n) -> const shader::Uniform& {
+        for (const auto& u : iface->uniforms)
+            if (u.name == n) return u;
+        throw std::runtime_error("no uniform " + n);
+    };
+    const auto& a = uni("a");
+    EXPECT_EQ(read_f32(store, size_t(a.offset) + 0), 1.0f);
+    EXPECT_EQ(read_f32(store, size_t(a.offset) + 12), 4.0f);
+    const auto& m = uni("m");
+    ASSERT_EQ(m.matrix_stride, 16u);  // a mat4's columns are vec4s under any packing
+    for (int col = 0; col < 4; ++col)
+        for (int row = 0; row < 4; ++row)
+            EXPECT_EQ(read_f32(store, size_t(m.offset) + size_t(col) * 16 + size_t(row) * 4), float(col * 4 + row) + 0.5f);
+    const auto& arr = uni("arr");
+    ASSERT_EQ(arr.array_size, 3u);
+    ASSERT_GE(arr.array_stride, 4u);
+    EXPECT_EQ(read_f32(store, size_t(arr.offset)), 7.0f);
+    EXPECT_EQ(read_f32(store, size_t(arr.offset) + arr.array_stride), 8.0f);
+    EXPECT_EQ(read_f32(store, size_t(arr.offset) + 2 * arr.array_stride), 9.0f);
+    const auto& units = *fx.drv->sampler_units(3);
+    ASSERT_EQ(units.size(), 1u);
+    EXPECT_EQ(units[0], 3);
+    EXPECT_TRUE(fx.drv->stats().gl_errors.empty());
+}
+
+TEST(Driver, UniformTypeMismatchIsIgnoredLikeGL) {
+    Fixture fx;
+    fx.program();
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("a")}, Calls::i(0)));
+    fx.run(fx.c.make("glUniform1i", {Calls::i(0), Calls::i(7)}));  // a is a vec4
+    EXPECT_EQ(fx.drv->stats().gl_errors.size(), 1u);
+    const auto* iface = fx.drv->program_interface(3);
+    const auto& store = *fx.drv->uniform_storage(3);
+    for (const auto& u : iface->uniforms)
+        if (u.name == "a") {
+            EXPECT_EQ(read_f32(store, size_t(u.offset)), 0.0f);
+        }
+}
+
+TEST(Driver, MappedBufferWritesLandAtTheirOffset) {
+    Fixture fx;
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(4))}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(4)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(64), Calls::null(), Calls::u(GL_DYNAMIC_DRAW)}));
+    fx.run(fx.c.make("glMapBufferOES", {Calls::u(GL_ARRAY_BUFFER), Calls::u(GL_WRITE_ONLY_OES)}, Calls::ptr(0x7f0000001000)));
+    std::vector<uint8_t> bytes = {1, 2, 3, 4, 5, 6, 7, 8};
+    fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000001010), Calls::blob(bytes), Calls::u(8)}, std::nullopt, trace::Call::Fake));
+    fx.run(fx.c.make("glUnmapBufferOES", {Calls::u(GL_ARRAY_BUFFER)}, Calls::u(1)));
+    auto contents = fx.drv->buffer_contents(4);
+    ASSERT_EQ(contents.size(), 64u);
+    for (size_t k = 0; k < 64; ++k) EXPECT_EQ(contents[k], k >= 16 && k < 24 ? bytes[k - 16] : 0) << k;
+    auto writes = fx.rec.all<gcs::WriteMemPkt>();
+    ASSERT_EQ(writes.size(), 1u);
+    EXPECT_EQ(writes[0]->data, bytes);
+    EXPECT_EQ(writes[0]->client, gcs::Client::Vertex);
+    // After the unmap the pointer is no longer a mapping.
+    EXPECT_THROW(fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000001010), Calls::blob(bytes), Calls::u(8)})), Error);
+}
+
+TEST(Driver, BufferSubDataAndTextureUploads) {
+    Fixture fx;
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::u(9)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::i(8), Calls::blob({0, 0, 0, 0, 0, 0, 0, 0}), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glBufferSubData", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::i(2), Calls::i(2), Calls::blob({9, 9})}));
+    EXPECT_EQ(fx.drv->buffer_contents(9), (std::vector<uint8_t>{0, 0, 9, 9, 0, 0, 0, 0}));
+    EXPECT_EQ(fx.drv->stats().upload_bytes[size_t(gcs::Client::Index)], 10u);
+
+    // A 3x2 RGB texture with UNPACK_ALIGNMENT 4: rows of 9 bytes padded to 12.
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    std::vector<uint8_t> px = {1, 2, 3, 4, 5, 6, 7, 8, 9, 0xee, 0xee, 0xee, 10, 11, 12, 13, 14, 15, 16, 17, 18};
+    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGB), Calls::i(3), Calls::i(2),
+                                      Calls::i(0), Calls::u(GL_RGB), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    auto ws = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(ws.size(), 1u);
+    EXPECT_EQ(ws[0]->dst.format, gcs::Format::RGBX8);
+    EXPECT_EQ(ws[0]->w, 3u);
+    EXPECT_EQ(ws[0]->h, 2u);
+    std::vector<uint8_t> want = {1, 2, 3, 255, 4, 5, 6, 255, 7, 8, 9, 255, 10, 11, 12, 255, 13, 14, 15, 255, 16, 17, 18, 255};
+    EXPECT_EQ(ws[0]->data, want);
+}
+
+TEST(Driver, TextureCompletenessFollowsTheFilter) {
+    Fixture fx;
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    std::vector<uint8_t> px(4 * 4 * 4, 200);
+    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(4), Calls::i(4),
+                                      Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    // The default minification filter uses mipmaps, which are missing.
+    fx.draw();
+    auto tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 1u);
+    EXPECT_FALSE(tex[0]->desc.complete);
+    fx.run(fx.c.make("glGenerateMipmap", {Calls::u(GL_TEXTURE_2D)}));
+    auto gm = fx.rec.all<gcs::GenerateMipmapPkt>();
+    ASSERT_EQ(gm.size(), 1u);
+    EXPECT_EQ(gm[0]->desc.levels, 3u);  // 4x4, 2x2, 1x1
+    fx.draw();
+    tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 2u);
+    EXPECT_TRUE(tex[1]->desc.complete);
+    EXPECT_EQ(tex[1]->desc.levels, 3u);
+    EXPECT_NE(tex[1]->desc.address[2][0], 0u);
+    // A non-mipmap filter needs the base level only.
+    fx.run(fx.c.make("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::u(GL_LINEAR)}));
+    fx.draw();
+    tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 3u);
+    EXPECT_TRUE(tex[2]->desc.complete);
+    EXPECT_EQ(tex[2]->desc.min_filter, uint32_t(GL_LINEAR));
+}
+
+TEST(Driver, FramesEndAtSwapBuffers) {
+    Fixture fx;
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    fx.draw();
+    fx.draw();
+    fx.swap();
+    fx.draw();
+    fx.swap();
+    const auto& st = fx.drv->stats();
+    ASSERT_EQ(st.frames.size(), 2u);
+    EXPECT_EQ(st.frames[0].draws, 2u);
+    EXPECT_EQ(st.frames[0].clears, 1u);
+    EXPECT_EQ(st.frames[0].primitives, 2u);
+    EXPECT_EQ(st.frames[1].draws, 1u);
+    auto pres = fx.rec.all<gcs::PresentPkt>();
+    ASSERT_EQ(pres.size(), 2u);
+    EXPECT_EQ(pres[0]->frame, 0u);
+    EXPECT_EQ(pres[1]->frame, 1u);
+    EXPECT_EQ(pres[1]->color.width, 64u);
+}
+
+TEST(Driver, ClientArraysAndIndicesAreUploaded) {
+    Fixture fx;
+    fx.program();
+    std::vector<uint8_t> verts(3 * 16, 1);
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::blob(verts)},
+                     std::nullopt, trace::Call::Fake));
+    fx.run(fx.c.make("glDrawElements", {Calls::u(GL_TRIANGLES), Calls::i(3), Calls::u(GL_UNSIGNED_SHORT), Calls::blob({0, 0, 1, 0, 2, 0})}));
+    auto draws = fx.rec.all<gcs::DrawPkt>();
+    ASSERT_EQ(draws.size(), 1u);
+    EXPECT_EQ(draws[0]->index_size, 2u);
+    EXPECT_NE(draws[0]->index_address, 0u);
+    const auto& st = fx.drv->stats();
+    EXPECT_EQ(st.upload_bytes[size_t(gcs::Client::Index)], 6u);
+    EXPECT_EQ(st.upload_bytes[size_t(gcs::Client::Vertex)], 48u);
+    // Index 3 would read past the 48 bytes apitrace captured.
+    EXPECT_THROW(fx.run(fx.c.make("glDrawElements", {Calls::u(GL_TRIANGLES), Calls::i(3), Calls::u(GL_UNSIGNED_SHORT), Calls::blob({0, 0, 1, 0, 3, 0})})),
+                 Error);
+}
+
+TEST(Driver, UnsupportedCallStopsWithItsNumberAndArguments) {
+    Fixture fx;
+    fx.run(fx.c.make("glGetIntegerv", {Calls::u(GL_VIEWPORT), Calls::arr(Calls::i(0))}));  // harmless query
+    auto call = fx.c.make("glDrawBuffersFOO", {Calls::i(2), Calls::arr(Calls::u(1), Calls::u(2))});
+    try {
+        fx.run(call);
+        FAIL() << "an unsupported call was accepted";
+    } catch (const Error& e) {
+        std::string m = e.what();
+        EXPECT_NE(m.find("call " + std::to_string(call.no)), std::string::npos) << m;
+        EXPECT_NE(m.find("glDrawBuffersFOO(a0 = 2, a1 = {1, 2})"), std::string::npos) << m;
+        EXPECT_NE(m.find("--allow-unsupported"), std::string::npos) << m;
+    }
+    Fixture lenient(true);
+    auto call2 = lenient.c.make("glDrawBuffersFOO", {Calls::i(1)});
+    lenient.run(call2);
+    lenient.run(call2);
+    const auto& u = lenient.drv->stats().unsupported;
+    ASSERT_EQ(u.count("glDrawBuffersFOO"), 1u);
+    EXPECT_EQ(u.at("glDrawBuffersFOO").count, 2u);
+    EXPECT_EQ(u.at("glDrawBuffersFOO").first_call, call2.no);
+}
+
+TEST(Driver, ShaderCompileErrorNamesTheShaderAndLine) {
+    Fixture fx;
+    fx.run(fx.c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(8)));
+    fx.run(fx.c.make("glShaderSource", {Calls::u(8), Calls::i(1), Calls::arr(Calls::s("precision mediump float;\nvoid main() {\n  gl_FragColor = undefined_thing;\n}\n")), Calls::null()}));
+    try {
+        fx.run(fx.c.make("glCompileShader", {Calls::u(8)}));
+        FAIL() << "a broken shader compiled";
+    } catch (const Error& e) {
+        std::string m = e.what();
+        EXPECT_NE(m.find("shader 8 (fragment shader) line 3"), std::string::npos) << m;
+        EXPECT_NE(m.find("undefined_thing"), std::string::npos) << m;
+    }
+}

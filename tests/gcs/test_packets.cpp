@@ -1,0 +1,130 @@
+// The GPU command stream: every packet type encodes and decodes to itself;
+// a committed trace's stream written to a file and read back gives identical
+// packets; damaged streams give errors.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/error.hpp"
+#include "driver/gl_driver.hpp"
+#include "gcs/stream.hpp"
+#include "support/paths.hpp"
+
+using namespace gpusim;
+using namespace gpusim::gcs;
+
+namespace {
+
+struct Collect final : PacketSink {
+    std::vector<Packet> packets;
+    void packet(Packet&& p) override { packets.push_back(std::move(p)); }
+};
+
+std::vector<Packet> samples() {
+    SurfaceDesc s{0x100004000, 64, 32, Format::RGBA8, {8, 4}};
+    TextureDesc t;
+    t.type = TextureType::Cube;
+    t.format = Format::RGB565;
+    t.complete = true;
+    t.levels = 2;
+    t.faces = 6;
+    t.width = t.height = 16;
+    for (int l = 0; l < 2; ++l)
+        for (int f = 0; f < 6; ++f) t.address[l][f] = 0x200000000 + l * 0x1000 + f * 0x100;
+    t.max_anisotropy = 8;
+    t.compare_mode = 0x884E;
+    t.border = {0.25f, 0.5f, 0.75f, 1};
+    ProgramPkt prog;
+    prog.id = 7;
+    prog.shaders = {{0, "shader 1", "void main(){}"}, {4, "shader 2", "precision mediump float;\n"}};
+    prog.attrib_bindings = {{"position", 0}, {"normal", 3}};
+    return {
+        MarkerPkt{12, "glDrawArrays"},
+        WriteMemPkt{0x100000100, Client::Uniform, {1, 2, 3, 4, 5}},
+        WriteSurfacePkt{s, 1, 2, 2, 1, Client::Texture, {1, 2, 3, 4, 5, 6, 7, 8}},
+        SetRegsPkt{3, {1, 2, 0xffffffffu}},
+        prog,
+        TexturePkt{2, t},
+        RenderTargetsPkt{s, SurfaceDesc{0x100008000, 64, 32, Format::D24S8, {8, 8}}, {}},
+        DrawPkt{99, 4, 3, 300, 2, 2, 0x1000f0000},
+        ClearPkt{100, 0x4100, {0.1f, 0.2f, 0.3f, 0.4f}, 0.5f, 7},
+        GenerateMipmapPkt{t},
+        CopySurfacePkt{s, s, -3, 4, 5, 6, 7, 8},
+        PresentPkt{101, 3, s},
+    };
+}
+
+}  // namespace
+
+TEST(Packets, EveryTypeRoundTrips) {
+    auto ps = samples();
+    ASSERT_EQ(ps.size(), std::variant_size_v<Packet>);
+    for (const auto& p : ps) {
+        auto bytes = encode(p);
+        EXPECT_EQ(bytes.size() % 4, 0u);
+        size_t used = 0;
+        Packet q = decode(bytes.data(), bytes.size(), used, "test");
+        EXPECT_EQ(used, bytes.size());
+        EXPECT_TRUE(p == q) << op_name(op_of(p));
+        EXPECT_EQ(bytes[0], static_cast<uint8_t>(op_of(p)));
+    }
+}
+
+TEST(Packets, DamagedPacketsAreErrors) {
+    for (const auto& p : samples()) {
+        auto bytes = encode(p);
+        for (size_t cut = 0; cut < bytes.size(); cut += 3) {
+            size_t used = 0;
+            EXPECT_THROW(decode(bytes.data(), cut, used, "test"), Error) << op_name(op_of(p)) << " cut at " << cut;
+        }
+    }
+    std::vector<uint8_t> bad = {0x77, 0, 0, 0, 0, 0, 0, 0};
+    size_t used;
+    EXPECT_THROW(decode(bad.data(), bad.size(), used, "test"), Error);
+}
+
+TEST(CommandStream, WriteReadCompareOnACommittedTrace) {
+    auto trace = test::source_dir() / "traces" / "glmark2" / "texture-texture-filter_mipmap.trace";
+    Collect direct;
+    driver::DriverOptions o;
+    driver::replay_trace(trace.string(), direct, o);
+    ASSERT_GT(direct.packets.size(), 20u);
+
+    auto path = std::filesystem::temp_directory_path() / "gpusim_stream_test.gcs";
+    {
+        StreamWriter w(path.string());
+        driver::replay_trace(trace.string(), w, o);
+        w.close();
+        EXPECT_EQ(w.packets_written(), direct.packets.size());
+    }
+    EXPECT_TRUE(is_command_stream(path.string()));
+    StreamReader r(path.string());
+    Packet p;
+    size_t n = 0;
+    std::map<Op, int> seen;
+    while (r.next(p)) {
+        ASSERT_LT(n, direct.packets.size());
+        ASSERT_TRUE(p == direct.packets[n]) << "packet " << n << " (" << op_name(op_of(p)) << ") differs";
+        ++seen[op_of(p)];
+        ++n;
+    }
+    EXPECT_EQ(n, direct.packets.size());
+    for (Op op : {Op::WriteMem, Op::WriteSurface, Op::SetRegs, Op::Program, Op::Texture, Op::RenderTargets,
+                  Op::Draw, Op::Clear, Op::GenerateMipmap, Op::Present})
+        EXPECT_GT(seen[op], 0) << op_name(op);
+
+    // Cut the file short: the reader names the file and the offset.
+    auto cut = std::filesystem::temp_directory_path() / "gpusim_stream_cut.gcs";
+    std::filesystem::copy_file(path, cut, std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::resize_file(cut, std::filesystem::file_size(path) - 5);
+    StreamReader rc(cut.string());
+    try {
+        while (rc.next(p)) {
+        }
+        FAIL() << "truncated stream accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+    }
+}

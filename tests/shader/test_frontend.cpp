@@ -1,0 +1,126 @@
+// The GLSL front end: the ES 1.00 upgrade keeps line numbers and meaning,
+// interface locations match across stages, the default uniform block has one
+// layout in every stage, and errors carry the shader's own line numbers.
+
+#include <gtest/gtest.h>
+
+#include "common/error.hpp"
+#include "shader/frontend.hpp"
+#include "shader/glsl_tokens.hpp"
+#include "shader/upgrade.hpp"
+
+using namespace gpusim;
+using namespace gpusim::shader;
+
+TEST(Tokens, JoinGivesTheSourceBack) {
+    std::string src = "#version 100\n/* a\n b */ attribute vec4 p; // x\nvoid main(){gl_Position=p*1.5e-3;}\n#define X \\\n 1\n";
+    auto toks = tokenize(src);
+    EXPECT_EQ(join(toks), src);
+    int newlines = 0;
+    for (const auto& t : toks)
+        if (t.kind == Token::Kind::Newline) ++newlines;
+    EXPECT_EQ(newlines, 5);  // the continued #define's newline stays inside its token
+}
+
+TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
+    std::string pre =
+        "\nprecision mediump float;\nattribute vec4 a, b;\nvarying highp vec2 uv[2];\n"
+        "uniform sampler2D sample;\nvoid main() {\n  gl_Position = a + b + texture2D(sample, uv[0]);\n}\n";
+    LocationPlan plan;
+    plan.inputs = {{"a", 3}};
+    plan.outputs = {{"uv", 5}};
+    Upgraded up = upgrade_glsl(pre, Stage::Vertex, {100, true}, plan, "test");
+    EXPECT_EQ(up.target.number, 310);
+    EXPECT_TRUE(up.target.es);
+    const std::string& s = up.source;
+    EXPECT_EQ(s.rfind("#version 310 es\n", 0), 0u) << s;
+    EXPECT_NE(s.find("layout(location = 3) in vec4 a;"), std::string::npos) << s;
+    // b has no binding: the lowest free location.
+    EXPECT_NE(s.find("layout(location = 0) in vec4 b;"), std::string::npos) << s;
+    EXPECT_NE(s.find("layout(location = 5) out highp vec2 uv[2];"), std::string::npos) << s;
+    EXPECT_NE(s.find("texture(_gs_sample, uv[0])"), std::string::npos) << s;
+    EXPECT_EQ(up.renamed.at("_gs_sample"), "sample");
+    // Everything after "#line 1" is on its original line.
+    auto body = s.substr(s.find("#line 1\n") + 8);
+    EXPECT_EQ(std::count(body.begin(), body.end(), '\n'), std::count(pre.begin(), pre.end(), '\n'));
+    auto line_of = [](const std::string& text, const std::string& what) {
+        return std::count(text.begin(), text.begin() + long(text.find(what)), '\n');
+    };
+    EXPECT_EQ(line_of(body, "gl_Position"), line_of(pre, "gl_Position"));
+}
+
+TEST(Upgrade, FragColorBecomesAnOutput) {
+    std::string pre = "precision mediump float;\nvarying vec4 c;\nvoid main() { gl_FragColor = c; }\n";
+    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {100, true}, LocationPlan{{{"c", 2}}, {}}, "fs");
+    EXPECT_TRUE(up.declared_frag_color);
+    EXPECT_NE(up.source.find("layout(location = 0) out highp vec4 _gs_FragColor;"), std::string::npos);
+    EXPECT_NE(up.source.find("layout(location = 2) in vec4 c;"), std::string::npos);
+    EXPECT_NE(up.source.find("_gs_FragColor = c;"), std::string::npos);
+}
+
+TEST(Frontend, VaryingsMatchByNameAndUniformBlockIsShared) {
+    std::vector<ShaderSource> s = {
+        {Stage::Vertex,
+         "attribute vec3 pos;\nuniform mat4 mvp;\nuniform vec4 tint;\nvarying vec4 v_a;\nvarying vec2 v_b;\n"
+         "void main(){ v_a = tint; v_b = pos.xy; gl_Position = mvp * vec4(pos, 1.0); }\n",
+         "vs"},
+        {Stage::Fragment,
+         "precision mediump float;\nuniform vec4 tint;\nuniform float k;\nvarying vec2 v_b;\nvarying vec4 v_a;\n"
+         "void main(){ gl_FragColor = v_a * tint * k + vec4(v_b, 0.0, 0.0); }\n",
+         "fs"},
+    };
+    LinkedProgram p = link_program(s, {{"pos", 2}}, Dialect::ES);
+    ASSERT_EQ(p.stages.size(), 2u);
+    // One uniform block for both stages: mvp, tint, k each once.
+    ASSERT_EQ(p.iface.uniforms.size(), 3u);
+    EXPECT_EQ(p.iface.default_block_size, 84u);  // mat4 (64) + vec4 (16) + float (4)
+    ASSERT_EQ(p.iface.attributes.size(), 1u);
+    EXPECT_EQ(p.iface.attributes[0].location, 2u);
+    auto loc = [&](const std::string& src, const std::string& name) {
+        auto at = src.find(" " + name + ";");
+        auto lay = src.rfind("location = ", at);
+        return std::stoi(src.substr(lay + 11));
+    };
+    const auto& vs = p.stages[0].upgraded_source;
+    const auto& fs = p.stages[1].upgraded_source;
+    EXPECT_EQ(loc(vs, "v_a"), loc(fs, "v_a"));
+    EXPECT_EQ(loc(vs, "v_b"), loc(fs, "v_b"));
+    EXPECT_NE(loc(vs, "v_a"), loc(vs, "v_b"));
+    EXPECT_GT(p.stages[0].spirv.size(), 5u);
+    EXPECT_EQ(p.stages[0].spirv[0], 0x07230203u);  // the SPIR-V magic number
+}
+
+TEST(Frontend, CompileErrorUsesTheOriginalLineNumbers) {
+    ShaderSource s{Stage::Fragment,
+                   "precision mediump float;\n\n\nvoid main() {\n    gl_FragColor = vec4(nope);\n}\n", "shader 9"};
+    try {
+        check_compiles(s, Dialect::ES);
+        FAIL();
+    } catch (const Error& e) {
+        std::string m = e.what();
+        EXPECT_NE(m.find("shader 9 (fragment shader) line 5: 'nope'"), std::string::npos) << m;
+        EXPECT_NE(m.find("5 |     gl_FragColor = vec4(nope);"), std::string::npos) << m;
+    }
+}
+
+TEST(Frontend, UniformLocationLookups) {
+    std::vector<ShaderSource> s = {
+        {Stage::Vertex, "uniform vec4 v[4];\nstruct L { vec3 p; float k; };\nuniform L lights[2];\n"
+                        "void main(){ gl_Position = v[3] + vec4(lights[1].p, lights[0].k); }\n", "vs"},
+        {Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(1.0); }\n", "fs"},
+    };
+    LinkedProgram p = link_program(s, {}, Dialect::ES);
+    auto v0 = p.iface.uniform_location("v");
+    ASSERT_TRUE(v0);
+    EXPECT_EQ(p.iface.uniform_location("v[0]"), v0);
+    EXPECT_EQ(p.iface.uniform_location("v[3]"), *v0 + 3);
+    EXPECT_FALSE(p.iface.uniform_location("v[4]"));
+    EXPECT_TRUE(p.iface.uniform_location("lights[1].p"));
+    EXPECT_TRUE(p.iface.uniform_location("lights[0].k"));
+    EXPECT_FALSE(p.iface.uniform_location("missing"));
+    uint32_t elem = 0;
+    const Uniform* u = p.iface.uniform_at(*v0 + 2, &elem);
+    ASSERT_NE(u, nullptr);
+    EXPECT_EQ(u->name, "v");
+    EXPECT_EQ(elem, 2u);
+}
