@@ -14,9 +14,15 @@ option(GPUSIM_ASAN "Build with AddressSanitizer and UndefinedBehaviorSanitizer" 
 option(GPUSIM_TESTS "Build the tests" ON)
 option(GPUSIM_BENCHMARKS "Build the Google Benchmark programs" ON)
 if(GPUSIM_ASAN)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # glslang is built without RTTI, so UBSan's vptr check cannot link against it.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
+
+# Bit-identical results on every x86-64 machine: never fuse a*b+c behind the
+# model's back (the shader ISA has explicit FMAD and FFMA).
+add_compile_options(-ffp-contract=off)
 
 # Debian's SystemC 2.3.4 is built for C++17; its API version symbol must match.
 add_compile_definitions(SC_CPLUSPLUS=201703L)

@@ -1,0 +1,82 @@
+#pragma once
+
+// Functional execution of one warp: plain C++, no SystemC. Registers are
+// stored structure-of-arrays (register r of lane l at regs[r * width + l]),
+// so each instruction is a loop over lanes the compiler can vectorise.
+
+#include <cstdint>
+#include <vector>
+
+#include "isa/isa.hpp"
+
+namespace gpusim::isa {
+
+inline constexpr uint32_t kMaxWarpWidth = 64;
+
+// Answers TEX and TXS for a warp (the texture unit, or a reference sampler
+// in tests).
+class TextureSampler {
+public:
+    virtual ~TextureSampler() = default;
+    struct Request {
+        const TexOperands* op = nullptr;
+        uint32_t width = 0;          // lanes in the warp
+        uint64_t mask = 0;           // lanes that want a result
+        bool quads = false;          // lanes 4q..4q+3 form 2x2 quads (fragment shading)
+        const float* coord[4] = {};  // coord[c][lane]
+        const float* extra[8] = {};  // extra[k][lane], see TexOperands
+        uint32_t num_coords = 0, num_extra = 0;
+    };
+    // Writes out[c][lane] for the lanes in r.mask.
+    virtual void sample(const Request& r, float* const out[4]) = 0;
+    // Width and height of level `lod` of the texture at `slot`.
+    virtual void size(uint32_t slot, int32_t lod, uint32_t out[2]) = 0;
+};
+
+// Supplies interpolated fragment inputs (IPA).
+class Interpolator {
+public:
+    virtual ~Interpolator() = default;
+    // Writes out[lane] for the lanes in mask: input slot (location * 4 +
+    // component) interpolated with mode (kInterpFlat / kInterpLinear / 0).
+    virtual void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) = 0;
+};
+
+struct ExecStats {
+    InstrMix warp_instructions;   // instructions issued, by class
+    uint64_t lane_instructions = 0;  // instructions times active lanes
+    void add(const ExecStats& o) {
+        for (size_t c = 0; c < kNumClasses; ++c) warp_instructions.by_class[c] += o.warp_instructions.by_class[c];
+        lane_instructions += o.lane_instructions;
+    }
+};
+
+// The state of one warp's execution.
+struct Warp {
+    uint32_t width = 32;
+    uint64_t lanes = 0;    // lanes holding work
+    uint64_t helpers = 0;  // of those, helper lanes (run for derivatives; results unused)
+    bool quads = false;
+    std::vector<uint32_t> regs;
+    const uint8_t* uniforms = nullptr;
+    uint32_t uniform_bytes = 0;
+    TextureSampler* sampler = nullptr;
+    Interpolator* interp = nullptr;
+    // After run(): lanes that executed KILL.
+    uint64_t killed = 0;
+    ExecStats stats;
+
+    // Sizes the register file for `p` and loads its constants.
+    void prepare(const Program& p, uint32_t warp_width);
+    uint32_t* reg(uint32_t r) { return regs.data() + size_t(r) * width; }
+    float* freg(uint32_t r) { return reinterpret_cast<float*>(reg(r)); }
+    const uint32_t* reg(uint32_t r) const { return regs.data() + size_t(r) * width; }
+};
+
+// Runs `p` on the warp. Throws Error if a loop does not terminate within
+// the iteration limit.
+void run(const Program& p, Warp& w);
+
+inline constexpr uint64_t kMaxLoopIterations = 1u << 20;
+
+}  // namespace gpusim::isa

@@ -1,0 +1,144 @@
+#include "isa/isa.hpp"
+
+#include <fmt/format.h>
+
+#include <bit>
+
+namespace gpusim::isa {
+
+const char* class_name(OpClass c) {
+    switch (c) {
+        case OpClass::Alu: return "alu";
+        case OpClass::Sfu: return "sfu";
+        case OpClass::Texture: return "texture";
+        case OpClass::Interp: return "interp";
+        case OpClass::Branch: return "branch";
+        case OpClass::Memory: return "memory";
+        case OpClass::Count: break;
+    }
+    return "?";
+}
+
+const OpInfo& op_info(Op op) {
+    static const OpInfo table[] = {
+#define GPUSIM_ISA_INFO(name, cls, nsrc, desc) {#name, OpClass::cls, nsrc, desc},
+        GPUSIM_ISA_OPS(GPUSIM_ISA_INFO)
+#undef GPUSIM_ISA_INFO
+    };
+    static const OpInfo bad{"?", OpClass::Alu, 0, "?"};
+    auto i = static_cast<size_t>(op);
+    return i < static_cast<size_t>(Op::Count) ? table[i] : bad;
+}
+
+InstrMix Program::static_mix() const {
+    InstrMix m;
+    for (const auto& in : code)
+        if (in.op != Op::END) ++m.by_class[static_cast<size_t>(op_class(in.op))];
+    return m;
+}
+
+const IoVar* Program::output(Builtin b) const {
+    for (const auto& o : outputs)
+        if (o.builtin == b) return &o;
+    return nullptr;
+}
+
+const IoVar* Program::input(Builtin b) const {
+    for (const auto& o : inputs)
+        if (o.builtin == b) return &o;
+    return nullptr;
+}
+
+namespace {
+
+std::string reg(const Program& p, uint16_t r) {
+    if (r < p.consts.size()) {
+        uint32_t bits = p.consts[r];
+        float f = std::bit_cast<float>(bits);
+        // Show the constant the way it is most likely meant.
+        if (bits == 0xffffffffu) return "~0";
+        if (std::isfinite(f) && (f == 0 || (std::fabs(f) > 1e-6f && std::fabs(f) < 1e9f)))
+            return fmt::format("{}", f);
+        return fmt::format("0x{:x}", bits);
+    }
+    return fmt::format("r{}", r - p.consts.size());
+}
+
+const char* dim_name(TexOperands::Dim d) {
+    switch (d) {
+        case TexOperands::D2: return "2d";
+        case TexOperands::Cube: return "cube";
+        case TexOperands::D3: return "3d";
+        case TexOperands::D2Array: return "2darray";
+    }
+    return "?";
+}
+
+const char* lod_name(TexOperands::Lod l) {
+    switch (l) {
+        case TexOperands::Implicit: return "";
+        case TexOperands::Bias: return ".bias";
+        case TexOperands::Explicit: return ".lod";
+        case TexOperands::Grad: return ".grad";
+        case TexOperands::Fetch: return ".fetch";
+    }
+    return "?";
+}
+
+}  // namespace
+
+std::string disassemble(const Program& p, const Instr& in) {
+    const OpInfo& info = op_info(in.op);
+    std::string s = info.name;
+    switch (in.op) {
+        case Op::IF:
+        case Op::BREAK:
+        case Op::CONT:
+        case Op::KILL: return fmt::format("{} {}", s, reg(p, in.src[0]));
+        case Op::ELSE:
+        case Op::ENDIF:
+        case Op::LOOP:
+        case Op::ENDLOOP:
+        case Op::END: return s;
+        case Op::IPA:
+            return fmt::format("IPA{} {}, in[{}].{}", in.flags & kInterpFlat ? ".flat" : in.flags & kInterpLinear ? ".linear" : "",
+                               reg(p, in.dst), in.imm / 4, "xyzw"[in.imm % 4]);
+        case Op::LDU:
+            if (in.flags & kLduIndexed) return fmt::format("LDU {}, u[{} + {}]", reg(p, in.dst), in.imm, reg(p, in.src[0]));
+            return fmt::format("LDU {}, u[{}]", reg(p, in.dst), in.imm);
+        case Op::LDR: return fmt::format("LDR {}, r{}[{}]", reg(p, in.dst), in.imm - p.consts.size(), reg(p, in.src[0]));
+        case Op::STR: return fmt::format("STR r{}[{}], {}", in.imm - p.consts.size(), reg(p, in.src[0]), reg(p, in.src[1]));
+        case Op::TEX: {
+            const TexOperands& t = p.tex.at(in.imm);
+            return fmt::format("TEX.{}{}{}{} r{}..r{}, s{}, coords {}, extra {}", dim_name(t.dim), lod_name(t.lod),
+                               t.proj ? ".proj" : "", t.shadow ? ".shadow" : "", in.dst - p.consts.size(),
+                               in.dst - p.consts.size() + 3, t.slot, reg(p, in.src[0]), reg(p, in.src[1]));
+        }
+        case Op::TXS: {
+            const TexOperands& t = p.tex.at(in.imm);
+            return fmt::format("TXS r{}..r{}, s{}, lod {}", in.dst - p.consts.size(), in.dst - p.consts.size() + 1, t.slot,
+                               reg(p, in.src[0]));
+        }
+        case Op::DDX:
+        case Op::DDY:
+            return fmt::format("{}{} {}, {}", s, in.flags & kDerivFine ? ".fine" : "", reg(p, in.dst), reg(p, in.src[0]));
+        default: break;
+    }
+    s += " " + reg(p, in.dst);
+    for (int k = 0; k < info.num_sources; ++k) s += ", " + reg(p, in.src[size_t(k)]);
+    return s;
+}
+
+std::string disassemble(const Program& p) {
+    std::string out;
+    int depth = 0;
+    for (size_t i = 0; i < p.code.size(); ++i) {
+        const Instr& in = p.code[i];
+        if (in.op == Op::ENDIF || in.op == Op::ENDLOOP || in.op == Op::ELSE) --depth;
+        out += fmt::format("{:5}: {:{}}{}\n", i, "", 2 * std::max(depth, 0), disassemble(p, in));
+        if (in.op == Op::IF || in.op == Op::LOOP || in.op == Op::ELSE) ++depth;
+    }
+    return out;
+}
+
+}  // namespace gpusim::isa

@@ -1,0 +1,231 @@
+#pragma once
+
+// The native shader ISA. Scalar per lane, executed SIMT over a warp whose
+// width is a parameter: every instruction operates on one 32-bit register of
+// every active lane. Vector and matrix GLSL operations are lowered to these,
+// so instruction counts mean what they would on hardware.
+//
+// Control flow is structured, with an execution mask per warp in the style
+// of predicated SIMD GPUs: IF/ELSE/ENDIF and LOOP/BREAK/CONT/ENDLOOP nest,
+// lanes that take the other path or leave a loop are masked off, and they
+// reconverge at the ENDIF or ENDLOOP (the SPIR-V merge block).
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gpusim::isa {
+
+// What the timing model charges an instruction by.
+enum class OpClass : uint8_t { Alu, Sfu, Texture, Interp, Branch, Memory, Count };
+inline constexpr size_t kNumClasses = static_cast<size_t>(OpClass::Count);
+const char* class_name(OpClass c);
+
+// X(name, class, number of register sources, description)
+#define GPUSIM_ISA_OPS(X)                                                          \
+    X(MOV, Alu, 1, "d = a")                                                        \
+    X(FADD, Alu, 2, "d = a + b (f32)")                                             \
+    X(FSUB, Alu, 2, "d = a - b")                                                   \
+    X(FMUL, Alu, 2, "d = a * b")                                                   \
+    X(FMAD, Alu, 3, "d = a * b + c, two roundings")                                \
+    X(FFMA, Alu, 3, "d = a * b + c, one rounding (fma())")                         \
+    X(FMIN, Alu, 2, "d = min(a, b); a NaN operand gives the other")                \
+    X(FMAX, Alu, 2, "d = max(a, b); a NaN operand gives the other")                \
+    X(FABS, Alu, 1, "d = |a|")                                                     \
+    X(FNEG, Alu, 1, "d = -a")                                                      \
+    X(FSAT, Alu, 1, "d = clamp(a, 0, 1); NaN gives 0")                             \
+    X(FFLOOR, Alu, 1, "d = floor(a)")                                              \
+    X(FCEIL, Alu, 1, "d = ceil(a)")                                                \
+    X(FTRUNC, Alu, 1, "d = trunc(a)")                                              \
+    X(FRNDE, Alu, 1, "d = round half to even(a)")                                  \
+    X(FFRACT, Alu, 1, "d = a - floor(a)")                                          \
+    X(FSIGN, Alu, 1, "d = sign(a)")                                                \
+    X(FEQ, Alu, 2, "d = a == b (ordered) ? ~0 : 0")                                \
+    X(FNE, Alu, 2, "d = a != b (unordered: true when either is NaN)")              \
+    X(FLT, Alu, 2, "d = a < b (ordered)")                                          \
+    X(FLE, Alu, 2, "d = a <= b (ordered)")                                         \
+    X(FGT, Alu, 2, "d = a > b (ordered)")                                          \
+    X(FGE, Alu, 2, "d = a >= b (ordered)")                                         \
+    X(FUNORD, Alu, 2, "d = isnan(a) || isnan(b)")                                  \
+    X(FISNAN, Alu, 1, "d = isnan(a)")                                              \
+    X(FISINF, Alu, 1, "d = isinf(a)")                                              \
+    X(SEL, Alu, 3, "d = a ? b : c (a is a 0 / ~0 mask)")                           \
+    X(IADD, Alu, 2, "d = a + b (i32, wrapping)")                                   \
+    X(ISUB, Alu, 2, "d = a - b")                                                   \
+    X(IMUL, Alu, 2, "d = a * b (low 32 bits)")                                     \
+    X(IDIV, Alu, 2, "d = a / b signed, toward zero; b == 0 gives -1")              \
+    X(UDIV, Alu, 2, "d = a / b unsigned; b == 0 gives ~0")                         \
+    X(IREM, Alu, 2, "d = a - b * (a / b) signed (sign of a); b == 0 gives a")      \
+    X(IMOD, Alu, 2, "d = a mod b signed (sign of b); b == 0 gives a")              \
+    X(UMOD, Alu, 2, "d = a % b unsigned; b == 0 gives a")                          \
+    X(INEG, Alu, 1, "d = -a")                                                      \
+    X(IABS, Alu, 1, "d = |a|")                                                     \
+    X(ISIGN, Alu, 1, "d = sign(a)")                                                \
+    X(IMIN, Alu, 2, "d = min(a, b) signed")                                        \
+    X(IMAX, Alu, 2, "d = max(a, b) signed")                                        \
+    X(UMIN, Alu, 2, "d = min(a, b) unsigned")                                      \
+    X(UMAX, Alu, 2, "d = max(a, b) unsigned")                                      \
+    X(AND, Alu, 2, "d = a & b")                                                    \
+    X(OR, Alu, 2, "d = a | b")                                                     \
+    X(XOR, Alu, 2, "d = a ^ b")                                                    \
+    X(NOT, Alu, 1, "d = ~a")                                                       \
+    X(SHL, Alu, 2, "d = a << (b & 31)")                                            \
+    X(SHR, Alu, 2, "d = a >> (b & 31) logical")                                    \
+    X(ASR, Alu, 2, "d = a >> (b & 31) arithmetic")                                 \
+    X(IEQ, Alu, 2, "d = a == b ? ~0 : 0")                                          \
+    X(INE, Alu, 2, "d = a != b")                                                   \
+    X(ILT, Alu, 2, "d = a < b signed")                                             \
+    X(ILE, Alu, 2, "d = a <= b signed")                                            \
+    X(ULT, Alu, 2, "d = a < b unsigned")                                           \
+    X(ULE, Alu, 2, "d = a <= b unsigned")                                          \
+    X(F2I, Alu, 1, "d = (i32)a, toward zero, saturating; NaN gives 0")             \
+    X(F2U, Alu, 1, "d = (u32)a, toward zero, saturating; NaN gives 0")             \
+    X(I2F, Alu, 1, "d = (f32)(i32)a")                                              \
+    X(U2F, Alu, 1, "d = (f32)(u32)a")                                              \
+    X(RCP, Sfu, 1, "d = 1 / a")                                                    \
+    X(RSQ, Sfu, 1, "d = 1 / sqrt(a)")                                              \
+    X(SQRT, Sfu, 1, "d = sqrt(a)")                                                 \
+    X(EXP2, Sfu, 1, "d = 2^a")                                                     \
+    X(LOG2, Sfu, 1, "d = log2(a)")                                                 \
+    X(SIN, Sfu, 1, "d = sin(a), a in radians")                                     \
+    X(COS, Sfu, 1, "d = cos(a), a in radians")                                     \
+    X(DDX, Alu, 1, "d = horizontal difference of a across the 2x2 quad")           \
+    X(DDY, Alu, 1, "d = vertical difference of a across the 2x2 quad")             \
+    X(IPA, Interp, 0, "d = input varying imm, interpolated at the lane's pixel")   \
+    X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")         \
+    X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")           \
+    X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")           \
+    X(TEX, Texture, 0, "d..d+3 = sample(slot, coordinate and operand blocks)")     \
+    X(TXS, Texture, 0, "d..d+1 = size of the texture at slot imm, level a")       \
+    X(KILL, Branch, 1, "discard the lanes where a is true")                        \
+    X(IF, Branch, 1, "lanes where a is false wait for ELSE/ENDIF")                 \
+    X(ELSE, Branch, 0, "swap to the lanes that skipped the IF")                    \
+    X(ENDIF, Branch, 0, "reconverge")                                              \
+    X(LOOP, Branch, 0, "start of a loop")                                          \
+    X(BREAK, Branch, 1, "lanes where a is true leave the loop")                    \
+    X(CONT, Branch, 1, "lanes where a is true skip to the next iteration")         \
+    X(ENDLOOP, Branch, 0, "repeat while any lane is still in the loop")            \
+    X(END, Branch, 0, "end of the program")
+
+enum class Op : uint8_t {
+#define GPUSIM_ISA_ENUM(name, cls, nsrc, desc) name,
+    GPUSIM_ISA_OPS(GPUSIM_ISA_ENUM)
+#undef GPUSIM_ISA_ENUM
+    Count
+};
+
+struct OpInfo {
+    const char* name;
+    OpClass cls;
+    uint8_t num_sources;
+    const char* description;
+};
+const OpInfo& op_info(Op op);
+inline OpClass op_class(Op op) { return op_info(op).cls; }
+
+// Flags.
+enum : uint8_t {
+    kLduIndexed = 1,   // LDU adds register a (bytes) to the offset
+    kDerivFine = 1,    // DDX/DDY per pixel row/column instead of per quad
+    kInterpFlat = 1,   // IPA: the provoking vertex's value
+    kInterpLinear = 2, // IPA: no perspective correction
+};
+
+// TEX operands. The coordinate block holds s, t[, r][, q] (q last when
+// projective); for cube maps the direction x, y, z. The extra block holds,
+// in this order: bias or lod (when given), dref (when shadow), then ddx and
+// ddy (one per coordinate dimension) for explicit gradients.
+struct TexOperands {
+    enum Dim : uint8_t { D2 = 0, Cube = 1, D3 = 2, D2Array = 3 };
+    enum Lod : uint8_t { Implicit = 0, Bias = 1, Explicit = 2, Grad = 3, Fetch = 4 };
+    Dim dim = D2;
+    Lod lod = Implicit;
+    bool proj = false;
+    bool shadow = false;
+    int8_t offset[3] = {0, 0, 0};
+    uint8_t slot = 0;  // sampler slot
+};
+
+struct Instr {
+    Op op = Op::END;
+    uint8_t flags = 0;
+    uint16_t dst = 0;
+    std::array<uint16_t, 3> src{0, 0, 0};
+    // IF/ELSE: index of the matching ELSE/ENDIF; LOOP/BREAK/CONT: index of the
+    // ENDLOOP; ENDLOOP: index of its LOOP; IPA: input slot; LDU: byte offset;
+    // LDR/STR: first register of the array; TEX/TXS: an index into
+    // Program::tex.
+    uint32_t imm = 0;
+};
+
+enum class Builtin : uint8_t {
+    None,
+    VertexIndex,
+    InstanceIndex,
+    Position,
+    PointSize,
+    FragCoord,
+    FrontFacing,
+    PointCoord,
+    FragDepth,
+    HelperInvocation,
+};
+
+// An input or output of a stage. Varyings use (location, component); each
+// scalar component has its own register. Fragment inputs are read with IPA
+// from `slot` = location * 4 + component.
+struct IoVar {
+    std::string name;
+    uint32_t location = 0;
+    uint32_t components = 4;  // per location
+    uint32_t locations = 1;   // arrays and matrices take several
+    Builtin builtin = Builtin::None;
+    uint8_t interp = 0;       // kInterpFlat / kInterpLinear for fragment inputs
+    bool is_integer = false;
+    std::vector<uint16_t> regs;  // inputs: where the values arrive; outputs: where they are left
+};
+
+struct SamplerUse {
+    uint32_t slot = 0;
+    TexOperands::Dim dim = TexOperands::D2;
+    bool shadow = false;
+};
+
+struct InstrMix {
+    std::array<uint64_t, kNumClasses> by_class{};
+    uint64_t total() const {
+        uint64_t t = 0;
+        for (auto c : by_class) t += c;
+        return t;
+    }
+};
+
+struct Program {
+    std::string name;  // e.g. "program 3 fragment"
+    uint8_t stage = 0; // shader::Stage
+    std::vector<Instr> code;
+    std::vector<TexOperands> tex;
+    // Registers 0 .. num_consts-1 hold constants (a constant bank, loaded
+    // once); then come the allocated registers.
+    std::vector<uint32_t> consts;
+    uint32_t num_regs = 0;  // including the constants
+    std::vector<IoVar> inputs, outputs;
+    std::vector<SamplerUse> samplers;
+    uint32_t uniform_bytes = 0;
+    bool discards = false;
+    bool writes_depth = false;
+    bool uses_derivatives = false;
+    bool early_fragment_tests = false;  // layout(early_fragment_tests)
+
+    uint32_t allocated_regs() const { return num_regs - static_cast<uint32_t>(consts.size()); }
+    InstrMix static_mix() const;
+    const IoVar* output(Builtin b) const;
+    const IoVar* input(Builtin b) const;
+};
+
+// One line per instruction: "  12: FMAD r5, r3, c2, r4".
+std::string disassemble(const Program& p);
+std::string disassemble(const Program& p, const Instr& in);
+
+}  // namespace gpusim::isa
