@@ -43,6 +43,18 @@ add_executable(gpusim
   app/main.cpp
   app/cmd_info.cpp
   app/cmd_convert.cpp
+  app/cmd_shader.cpp
 )
 target_link_libraries(gpusim PRIVATE gpusim_driver CLI11::CLI11)
 set_target_properties(gpusim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+add_library(gpusim_isa STATIC
+  isa/isa.cpp
+  isa/interpreter.cpp
+)
+target_link_libraries(gpusim_isa PUBLIC gpusim_common)
+# The interpreter views float registers through their 32-bit storage.
+target_compile_options(gpusim_isa PRIVATE -fno-strict-aliasing -O3)
+
+target_sources(gpusim_shader PRIVATE shader/spirv_module.cpp shader/lower.cpp)
+target_link_libraries(gpusim_shader PUBLIC gpusim_isa)

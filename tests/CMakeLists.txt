@@ -31,3 +31,5 @@ add_test(NAME cli.info_on_bad_trace COMMAND gpusim info ${PROJECT_SOURCE_DIR}/RE
 set_tests_properties(cli.info_on_bad_trace PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.info_bad_trace_message COMMAND gpusim info ${PROJECT_SOURCE_DIR}/README.md)
 set_tests_properties(cli.info_bad_trace_message PROPERTIES PASS_REGULAR_EXPRESSION "README.md: not a snappy-compressed apitrace trace")
+add_executable(dbg /tmp/t/dbg.cpp)
+target_link_libraries(dbg gpusim_trace gpusim_shader)

@@ -13,5 +13,6 @@ using Runner = std::function<int()>;
 
 Runner add_info(CLI::App& app);
 Runner add_convert(CLI::App& app);
+Runner add_shader(CLI::App& app);
 
 }  // namespace gpusim::app

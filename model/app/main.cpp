@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
     };
     add(gpusim::app::add_info);
     add(gpusim::app::add_convert);
+    add(gpusim::app::add_shader);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -175,21 +175,15 @@ struct Exec {
         req.width = W;
         req.mask = exec;
         req.quads = w.quads;
-        uint32_t nc = t.dim == TexOperands::D2 ? 2 : 3;
-        if (t.proj) ++nc;
-        req.num_coords = nc;
-        for (uint32_t c = 0; c < nc; ++c) req.coord[c] = fr(in.src[0] + c);
-        uint32_t ne = 0;
-        if (t.lod == TexOperands::Bias || t.lod == TexOperands::Explicit || t.lod == TexOperands::Fetch) ++ne;
-        if (t.shadow) ++ne;
-        if (t.lod == TexOperands::Grad) ne += 2 * (t.dim == TexOperands::D2 || t.dim == TexOperands::D2Array ? 2 : 3);
-        req.num_extra = ne;
-        for (uint32_t e = 0; e < ne; ++e) req.extra[e] = fr(in.src[1] + e);
+        req.num_coords = t.num_coords;
+        for (uint32_t c = 0; c < t.num_coords; ++c) req.coord[c] = fr(t.coord[c]);
+        req.num_extra = t.num_extra;
+        for (uint32_t e = 0; e < t.num_extra; ++e) req.extra[e] = fr(t.extra[e]);
         alignas(64) float out[4][W];
         float* outs[4] = {out[0], out[1], out[2], out[3]};
         w.sampler->sample(req, outs);
         for (uint32_t c = 0; c < 4; ++c) {
-            uint32_t* d = r(in.dst + c);
+            uint32_t* d = r(t.dst[c]);
             for (uint32_t l = 0; l < W; ++l) d[l] = (U(out[c][l]) & mv[l]) | (d[l] & ~mv[l]);
         }
     }
@@ -197,9 +191,9 @@ struct Exec {
     void txs(const Instr& in) {
         const TexOperands& t = p.tex[in.imm];
         if (!w.sampler) fail("{}: TXS without a texture unit", p.name);
-        const uint32_t* lod = r(in.src[0]);
-        uint32_t* dw = r(in.dst);
-        uint32_t* dh = r(in.dst + 1);
+        const uint32_t* lod = r(t.extra[0]);
+        uint32_t* dw = r(t.dst[0]);
+        uint32_t* dh = r(t.dst[1]);
         for (uint32_t l = 0; l < W; ++l) {
             if (!((exec >> l) & 1)) continue;
             uint32_t s[2];
@@ -375,7 +369,7 @@ struct Exec {
                     cond = cond_stack.back();
                     cond_stack.pop_back();
                     update();
-                    if (!exec && !loop_stack.empty()) next = in.imm;
+                    if (!exec) next = in.imm;
                     break;
                 case Op::LOOP:
                     loop_stack.push_back({brk, cont, 0});

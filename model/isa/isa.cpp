@@ -110,14 +110,25 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::STR: return fmt::format("STR r{}[{}], {}", in.imm - p.consts.size(), reg(p, in.src[0]), reg(p, in.src[1]));
         case Op::TEX: {
             const TexOperands& t = p.tex.at(in.imm);
-            return fmt::format("TEX.{}{}{}{} r{}..r{}, s{}, coords {}, extra {}", dim_name(t.dim), lod_name(t.lod),
-                               t.proj ? ".proj" : "", t.shadow ? ".shadow" : "", in.dst - p.consts.size(),
-                               in.dst - p.consts.size() + 3, t.slot, reg(p, in.src[0]), reg(p, in.src[1]));
+            std::string s2 = fmt::format("TEX.{}{}{}{} {{", dim_name(t.dim), lod_name(t.lod), t.proj ? ".proj" : "",
+                                         t.shadow ? ".shadow" : "");
+            for (int c = 0; c < 4; ++c) s2 += (c ? ", " : "") + reg(p, t.dst[size_t(c)]);
+            s2 += fmt::format("}}, s{}, {{", t.slot);
+            for (int c = 0; c < t.num_coords; ++c) s2 += (c ? ", " : "") + reg(p, t.coord[size_t(c)]);
+            s2 += "}";
+            if (t.num_extra) {
+                s2 += ", {";
+                for (int c = 0; c < t.num_extra; ++c) s2 += (c ? ", " : "") + reg(p, t.extra[size_t(c)]);
+                s2 += "}";
+            }
+            if (t.offset[0] || t.offset[1] || t.offset[2])
+                s2 += fmt::format(", offset ({}, {}, {})", t.offset[0], t.offset[1], t.offset[2]);
+            return s2;
         }
         case Op::TXS: {
             const TexOperands& t = p.tex.at(in.imm);
-            return fmt::format("TXS r{}..r{}, s{}, lod {}", in.dst - p.consts.size(), in.dst - p.consts.size() + 1, t.slot,
-                               reg(p, in.src[0]));
+            return fmt::format("TXS {{{}, {}}}, s{}, lod {}", reg(p, t.dst[0]), reg(p, t.dst[1]), t.slot,
+                               reg(p, t.extra[0]));
         }
         case Op::DDX:
         case Op::DDY:

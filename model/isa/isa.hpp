@@ -96,8 +96,8 @@ const char* class_name(OpClass c);
     X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")         \
     X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")           \
     X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")           \
-    X(TEX, Texture, 0, "d..d+3 = sample(slot, coordinate and operand blocks)")     \
-    X(TXS, Texture, 0, "d..d+1 = size of the texture at slot imm, level a")       \
+    X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]")  \
+    X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")      \
     X(KILL, Branch, 1, "discard the lanes where a is true")                        \
     X(IF, Branch, 1, "lanes where a is false wait for ELSE/ENDIF")                 \
     X(ELSE, Branch, 0, "swap to the lanes that skipped the IF")                    \
@@ -132,10 +132,12 @@ enum : uint8_t {
     kInterpLinear = 2, // IPA: no perspective correction
 };
 
-// TEX operands. The coordinate block holds s, t[, r][, q] (q last when
-// projective); for cube maps the direction x, y, z. The extra block holds,
-// in this order: bias or lod (when given), dref (when shadow), then ddx and
-// ddy (one per coordinate dimension) for explicit gradients.
+// TEX operands. The coordinates are s, t[, r][, q] (q last when
+// projective); for cube maps the direction x, y, z; for 2D arrays s, t,
+// layer. The extras are, in this order: bias or lod (when given), dref (when
+// shadow), then ddx and ddy (one per coordinate dimension) for explicit
+// gradients. The registers are listed here rather than required to be
+// consecutive.
 struct TexOperands {
     enum Dim : uint8_t { D2 = 0, Cube = 1, D3 = 2, D2Array = 3 };
     enum Lod : uint8_t { Implicit = 0, Bias = 1, Explicit = 2, Grad = 3, Fetch = 4 };
@@ -145,6 +147,10 @@ struct TexOperands {
     bool shadow = false;
     int8_t offset[3] = {0, 0, 0};
     uint8_t slot = 0;  // sampler slot
+    uint8_t num_coords = 0, num_extra = 0;
+    std::array<uint16_t, 4> dst{};
+    std::array<uint16_t, 4> coord{};
+    std::array<uint16_t, 8> extra{};
 };
 
 struct Instr {
@@ -152,10 +158,12 @@ struct Instr {
     uint8_t flags = 0;
     uint16_t dst = 0;
     std::array<uint16_t, 3> src{0, 0, 0};
-    // IF/ELSE: index of the matching ELSE/ENDIF; LOOP/BREAK/CONT: index of the
-    // ENDLOOP; ENDLOOP: index of its LOOP; IPA: input slot; LDU: byte offset;
-    // LDR/STR: first register of the array; TEX/TXS: an index into
-    // Program::tex.
+    // IF: the matching ELSE or ENDIF; ELSE: the matching ENDIF; LOOP: its
+    // ENDLOOP; ENDLOOP: its LOOP. KILL, BREAK, CONT and ENDIF: where to go when
+    // no lane is left running (the ELSE, ENDIF or ENDLOOP that closes the
+    // enclosing construct, or END). IPA: input slot; LDU: byte offset;
+    // LDR/STR: first register of the array (src[2] its length); TEX/TXS: an
+    // index into Program::tex.
     uint32_t imm = 0;
 };
 

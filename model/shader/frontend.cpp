@@ -280,9 +280,18 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
         }
     }
 
+    // Sampler bindings, one per sampler uniform name across the program (0 is
+    // the default uniform block).
+    std::map<std::string, uint32_t> sampler_bindings;
+    for (const auto* sh : order) {
+        const GlslVersion v = detect_version(sh->source, dialect);
+        for (const auto& n : sampler_uniforms(preprocess(*sh, v), v))
+            if (!sampler_bindings.count(n)) sampler_bindings[n] = static_cast<uint32_t>(sampler_bindings.size() + 1);
+    }
     // Pass 1, stage by stage: inputs take the previous stage's output
     // locations; glslang assigns this stage's outputs.
     std::vector<LocationPlan> plans(order.size());
+    for (auto& pl : plans) pl.samplers = sampler_bindings;
     std::map<std::string, uint32_t> previous_outputs;
     for (size_t i = 0; i < order.size(); ++i) {
         plans[i].inputs = order[i]->stage == Stage::Vertex ? attrib_bindings : previous_outputs;

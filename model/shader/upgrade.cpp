@@ -110,6 +110,10 @@ const std::unordered_set<std::string>& qualifiers() {
     return s;
 }
 
+bool is_sampler_type(const std::string& t) {
+    return t.rfind("sampler", 0) == 0 || t.rfind("isampler", 0) == 0 || t.rfind("usampler", 0) == 0;
+}
+
 struct Directive {
     std::string name;
     std::vector<std::string> words;
@@ -140,6 +144,32 @@ Directive parse_directive(const std::string& text) {
 }
 
 }  // namespace
+
+std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslVersion) {
+    std::vector<std::string> names;
+    std::vector<Token> toks = tokenize(preprocessed);
+    std::vector<const Token*> solid;
+    for (const auto& t : toks)
+        if (!t.blank() && t.kind != Token::Kind::Directive) solid.push_back(&t);
+    int depth = 0;
+    bool at_start = true;
+    for (size_t i = 0; i < solid.size(); ++i) {
+        const Token& t = *solid[i];
+        if (t.is("{")) ++depth;
+        if (t.is("}")) --depth;
+        const bool start = at_start && depth == 0;
+        at_start = t.is(";") || t.is("}") || t.is("{");
+        if (!start || !t.is("uniform")) continue;
+        size_t k = i + 1;
+        while (k < solid.size() && (solid[k]->is("highp") || solid[k]->is("mediump") || solid[k]->is("lowp"))) ++k;
+        if (k >= solid.size() || !is_sampler_type(solid[k]->text)) continue;
+        for (++k; k < solid.size() && !solid[k]->is(";"); ++k) {
+            if (solid[k]->is_ident() && (solid[k - 1]->is(",") || is_sampler_type(solid[k - 1]->text)))
+                names.push_back(solid[k]->text);
+        }
+    }
+    return names;
+}
 
 Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion original,
                       const LocationPlan& plan, const std::string& label) {
@@ -215,7 +245,7 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         while (i < toks.size() && (toks[i].blank() || toks[i].kind == Token::Kind::Directive)) ++i;
         return i;
     };
-    enum class Role { None, Input, Output };
+    enum class Role { None, Input, Output, Sampler };
     struct Declarator {
         std::string name, suffix;
     };
@@ -303,16 +333,19 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             break;
         }
         Role role = Role::None;
+        bool uniform = false;
         for (const auto& q : quals) {
             if (q == "attribute") role = Role::Input;
             if (q == "varying") role = stage == Stage::Vertex ? Role::Output : Role::Input;
             if (q == "in") role = Role::Input;
             if (q == "out") role = Role::Output;
             if (q == "uniform" || q == "const" || q == "buffer" || q == "shared") {
+                uniform = q == "uniform";
                 role = Role::None;
                 break;
             }
         }
+        if (uniform && k < solid.size() && is_sampler_type(toks[solid[k]].text)) role = Role::Sampler;
         if (role == Role::None || k >= solid.size()) continue;
         // Type, with an optional array suffix on the type itself.
         if (!toks[solid[k]].is_ident()) continue;
@@ -421,10 +454,13 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
         std::string text;
         for (const auto& d : decls) {
-            const auto& table = role == Role::Input ? inputs : plan.outputs;
+            const auto& table = role == Role::Input ? inputs : role == Role::Output ? plan.outputs : plan.samplers;
             auto it = table.find(app_name(d.name));
             std::string lay = layout;
-            if (!has_location && it != table.end()) {
+            const bool has_binding = layout.find("binding") != std::string::npos;
+            if (role == Role::Sampler && !has_binding && it != table.end()) {
+                lay = fmt::format("binding = {}", it->second) + (lay.empty() ? "" : ", " + lay);
+            } else if (role != Role::Sampler && !has_location && it != table.end()) {
                 lay = fmt::format("location = {}", it->second) + (lay.empty() ? "" : ", " + lay);
             }
             if (!text.empty()) text += ' ';

@@ -30,9 +30,13 @@
 namespace gpusim::shader {
 
 struct LocationPlan {
-    std::map<std::string, uint32_t> inputs;   // stage input name -> location
-    std::map<std::string, uint32_t> outputs;  // stage output name -> location
+    std::map<std::string, uint32_t> inputs;    // stage input name -> location
+    std::map<std::string, uint32_t> outputs;   // stage output name -> location
+    std::map<std::string, uint32_t> samplers;  // sampler uniform name -> binding
 };
+
+// The sampler uniforms a preprocessed source declares, in order (application names).
+std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslVersion version);
 
 struct Upgraded {
     std::string source;
