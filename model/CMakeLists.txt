@@ -39,13 +39,34 @@ add_library(gpusim_driver STATIC
 )
 target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)
 
+add_library(gpusim_func STATIC
+  func/memory.cpp
+  func/texel.cpp
+  func/png.cpp
+  func/texture_unit.cpp
+  func/geometry.cpp
+  func/raster.cpp
+  func/rop.cpp
+  func/surface_ops.cpp
+  func/pipeline.cpp
+)
+target_link_libraries(gpusim_func PUBLIC gpusim_gcs gpusim_shader gpusim_isa PkgConfig::LIBPNG)
+target_compile_options(gpusim_func PRIVATE -fno-strict-aliasing)
+
+add_library(gpusim_app STATIC
+  app/frames.cpp
+  app/report.cpp
+)
+target_link_libraries(gpusim_app PUBLIC gpusim_func gpusim_driver nlohmann_json::nlohmann_json)
+
 add_executable(gpusim
   app/main.cpp
   app/cmd_info.cpp
   app/cmd_convert.cpp
   app/cmd_shader.cpp
+  app/cmd_run.cpp
 )
-target_link_libraries(gpusim PRIVATE gpusim_driver CLI11::CLI11)
+target_link_libraries(gpusim PRIVATE gpusim_app CLI11::CLI11)
 set_target_properties(gpusim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_library(gpusim_isa STATIC

@@ -33,3 +33,9 @@ add_test(NAME cli.info_bad_trace_message COMMAND gpusim info ${PROJECT_SOURCE_DI
 set_tests_properties(cli.info_bad_trace_message PROPERTIES PASS_REGULAR_EXPRESSION "README.md: not a snappy-compressed apitrace trace")
 add_executable(dbg /tmp/t/dbg.cpp)
 target_link_libraries(dbg gpusim_trace gpusim_shader)
+
+gpusim_test(isa_tests isa/test_exec.cpp)
+target_link_libraries(isa_tests PRIVATE gpusim_shader)
+add_executable(dis /tmp/t/dis.cpp)
+target_include_directories(dis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dis gpusim_shader)

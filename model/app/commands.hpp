@@ -14,5 +14,7 @@ using Runner = std::function<int()>;
 Runner add_info(CLI::App& app);
 Runner add_convert(CLI::App& app);
 Runner add_shader(CLI::App& app);
+Runner add_run(CLI::App& app);
+Runner add_compare(CLI::App& app);
 
 }  // namespace gpusim::app

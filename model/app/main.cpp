@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
     };
     add(gpusim::app::add_info);
     add(gpusim::app::add_convert);
+    add(gpusim::app::add_run);
+    add(gpusim::app::add_compare);
     add(gpusim::app::add_shader);
     try {
         app.parse(argc, argv);

@@ -13,7 +13,7 @@ namespace gpusim::driver {
 class GpuHeap {
 public:
     // [base, base + size) is the address space; 0 is never a valid address.
-    GpuHeap(uint64_t base = 0x100000000ull, uint64_t size = 1ull << 36);
+    GpuHeap(uint64_t base = 0x100000000ull, uint64_t size = 1ull << 34);
 
     // First fit; `alignment` must be a power of two. Errors when full.
     uint64_t allocate(uint64_t bytes, uint64_t alignment = 256);

@@ -388,6 +388,11 @@ struct Exec {
                     update();
                     if (!exec) next = in.imm;
                     break;
+                case Op::CONTJOIN:
+                    cont = ~0ull;
+                    update();
+                    if (!exec) next = in.imm;
+                    break;
                 case Op::ENDLOOP: {
                     cont = ~0ull;
                     update();

@@ -97,6 +97,7 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::KILL: return fmt::format("{} {}", s, reg(p, in.src[0]));
         case Op::ELSE:
         case Op::ENDIF:
+        case Op::CONTJOIN:
         case Op::LOOP:
         case Op::ENDLOOP:
         case Op::END: return s;
@@ -145,9 +146,10 @@ std::string disassemble(const Program& p) {
     int depth = 0;
     for (size_t i = 0; i < p.code.size(); ++i) {
         const Instr& in = p.code[i];
-        if (in.op == Op::ENDIF || in.op == Op::ENDLOOP || in.op == Op::ELSE) --depth;
+        const bool opener = in.op == Op::IF || in.op == Op::LOOP || in.op == Op::ELSE || in.op == Op::CONTJOIN;
+        if (in.op == Op::ENDIF || in.op == Op::ENDLOOP || in.op == Op::ELSE || in.op == Op::CONTJOIN) --depth;
         out += fmt::format("{:5}: {:{}}{}\n", i, "", 2 * std::max(depth, 0), disassemble(p, in));
-        if (in.op == Op::IF || in.op == Op::LOOP || in.op == Op::ELSE) ++depth;
+        if (opener) ++depth;
     }
     return out;
 }

@@ -104,7 +104,8 @@ const char* class_name(OpClass c);
     X(ENDIF, Branch, 0, "reconverge")                                              \
     X(LOOP, Branch, 0, "start of a loop")                                          \
     X(BREAK, Branch, 1, "lanes where a is true leave the loop")                    \
-    X(CONT, Branch, 1, "lanes where a is true skip to the next iteration")         \
+    X(CONT, Branch, 1, "lanes where a is true skip to the loop's continue block")  \
+    X(CONTJOIN, Branch, 0, "the continue block: lanes that took CONT rejoin")        \
     X(ENDLOOP, Branch, 0, "repeat while any lane is still in the loop")            \
     X(END, Branch, 0, "end of the program")
 
@@ -159,9 +160,9 @@ struct Instr {
     uint16_t dst = 0;
     std::array<uint16_t, 3> src{0, 0, 0};
     // IF: the matching ELSE or ENDIF; ELSE: the matching ENDIF; LOOP: its
-    // ENDLOOP; ENDLOOP: its LOOP. KILL, BREAK, CONT and ENDIF: where to go when
-    // no lane is left running (the ELSE, ENDIF or ENDLOOP that closes the
-    // enclosing construct, or END). IPA: input slot; LDU: byte offset;
+    // ENDLOOP; ENDLOOP: its LOOP. KILL, BREAK, CONT, ENDIF and CONTJOIN: where
+    // to go when no lane is left running (the ELSE, ENDIF, CONTJOIN or
+    // ENDLOOP that closes the enclosing construct, or END). IPA: input slot; LDU: byte offset;
     // LDR/STR: first register of the array (src[2] its length); TEX/TXS: an
     // index into Program::tex.
     uint32_t imm = 0;

@@ -75,6 +75,7 @@ struct Var {
 
 struct LoopCtx {
     uint32_t header, merge, cont;
+    bool has_cont = false;  // a CONT was emitted: the continue block starts with CONTJOIN
 };
 
 class Lowering {
@@ -661,6 +662,7 @@ private:
             return true;
         }
         const Op op = e == Edge::Break ? Op::BREAK : Op::CONT;
+        if (e == Edge::Continue) loops.back().has_cont = true;
         const size_t before = code.size();
         const bool conditional = cond != ktrue();
         if (conditional) control(Op::IF, cond);
@@ -765,7 +767,7 @@ private:
                     else it->second.push_back(litv);
                 }
                 control(Op::LOOP);
-                loops.push_back({kNone, S, kNone});
+                loops.push_back({kNone, S, kNone, false});
                 for (const auto& [target, lits] : cases) {
                     uint32_t c = kNone;
                     for (uint32_t lv : lits) {
@@ -807,10 +809,11 @@ private:
         if (!emitted.insert(h.label).second) fail("{}: loop header %{} is reached twice", name, h.label);
         const uint32_t M = *h.merge, C = *h.cont;
         control(Op::LOOP);
-        loops.push_back({h.label, M, C});
+        loops.push_back({h.label, M, C, false});
         body(h);
         uint32_t next = terminate(h, C);
         if (next != kStop && next != C) walk(next, C);
+        if (loops.back().has_cont) control(Op::CONTJOIN);
         if (C != h.label) {
             if (!emitted.count(C)) walk(C, h.label);
         }
@@ -1747,22 +1750,33 @@ void Lowering::assemble() {
     // Where a warp with no lane left running goes from each point: the
     // instruction that closes the innermost enclosing construct (ELSE when in
     // a THEN part that has one, else ENDIF; ENDLOOP), or END.
+    // A loop's CONTJOIN, if it has one.
+    std::vector<uint32_t> contjoin(ncode, UINT32_MAX);
+    {
+        std::vector<uint32_t> open_loops;
+        for (uint32_t pos = 0; pos < ncode; ++pos) {
+            const Op op = prog.code[pos].op;
+            if (op == Op::LOOP) open_loops.push_back(pos);
+            if (op == Op::CONTJOIN) contjoin[open_loops.back()] = pos;
+            if (op == Op::ENDLOOP) open_loops.pop_back();
+        }
+    }
     struct Open {
         uint32_t at;
         bool loop;
-        bool in_else;
+        bool in_second;  // after the ELSE, or after the loop's CONTJOIN
     };
     std::vector<Open> open;
     for (uint32_t pos = 0; pos < ncode; ++pos) {
         isa::Instr& in = prog.code[pos];
         if (in.op == Op::ENDIF || in.op == Op::ENDLOOP) open.pop_back();
-        if (in.op == Op::ELSE) open.back().in_else = true;
+        if (in.op == Op::ELSE || in.op == Op::CONTJOIN) open.back().in_second = true;
         uint32_t closer = ncode - 1;
         if (!open.empty()) {
             const Open& o = open.back();
-            const uint32_t first = match[o.at];  // ELSE or ENDIF (IF), ENDLOOP (LOOP)
-            if (o.loop || !o.in_else) closer = first;
-            else closer = match[first];  // the ELSE's ENDIF
+            if (o.loop) closer = !o.in_second && contjoin[o.at] != UINT32_MAX ? contjoin[o.at] : match[o.at];
+            else if (!o.in_second) closer = match[o.at];  // the ELSE, or the ENDIF
+            else closer = match[match[o.at]];             // the ELSE's ENDIF
         }
         switch (in.op) {
             case Op::IF:
@@ -1772,6 +1786,7 @@ void Lowering::assemble() {
             case Op::KILL:
             case Op::BREAK:
             case Op::CONT:
+            case Op::CONTJOIN:
             case Op::ENDIF: in.imm = closer; break;
             default: break;
         }

@@ -1,0 +1,190 @@
+// gpusim run TRACE --out DIR: replays a capture (or a .gcs command stream)
+// on the GPU model, writing its frames and its report.
+
+#include <fmt/core.h>
+
+#include <chrono>
+#include <filesystem>
+#include <set>
+
+#include "app/commands.hpp"
+#include "app/frames.hpp"
+#include "app/report.hpp"
+#include "common/error.hpp"
+#include "driver/gl_driver.hpp"
+#include "func/pipeline.hpp"
+#include "gcs/stream.hpp"
+
+namespace gpusim::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<uint32_t> parse_frames(const std::string& list) {
+    std::vector<uint32_t> out;
+    if (list.empty()) return out;
+    size_t at = 0;
+    while (at <= list.size()) {
+        size_t comma = list.find(',', at);
+        std::string part = list.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        try {
+            size_t dash = part.find('-');
+            if (dash == std::string::npos) {
+                out.push_back(static_cast<uint32_t>(std::stoul(part)));
+            } else {
+                uint32_t a = static_cast<uint32_t>(std::stoul(part.substr(0, dash)));
+                uint32_t b = static_cast<uint32_t>(std::stoul(part.substr(dash + 1)));
+                if (b < a || b - a > 1000000) throw std::invalid_argument("range");
+                for (uint32_t f = a; f <= b; ++f) out.push_back(f);
+            }
+        } catch (const std::exception&) {
+            fail("--frames '{}': expected frame numbers and ranges like 0,2,5-7", list);
+        }
+        if (comma == std::string::npos) break;
+        at = comma + 1;
+    }
+    return out;
+}
+
+// Writes the frames the user asked for and stops the run after the last one.
+struct FrameWriter final : func::FrameSink {
+    fs::path dir;
+    std::set<uint32_t> wanted;
+    uint32_t written = 0;
+    bool quiet = false;
+    void frame(uint32_t index, const func::Image& img) override {
+        if (!wanted.empty() && !wanted.count(index)) return;
+        func::write_png((dir / frame_name(index)).string(), img);
+        ++written;
+        if (!quiet) fmt::print(stderr, "\rframe {} written", index);
+    }
+};
+
+struct StopAfter {};
+
+struct FrameLimiter final : gcs::PacketSink {
+    gcs::PacketSink& next;
+    uint32_t last;
+    uint32_t presented = 0;
+    FrameLimiter(gcs::PacketSink& n, uint32_t l) : next(n), last(l) {}
+    void packet(gcs::Packet&& p) override {
+        const bool present = std::holds_alternative<gcs::PresentPkt>(p);
+        next.packet(std::move(p));
+        if (present && presented++ == last) throw StopAfter{};
+    }
+};
+
+}  // namespace
+
+Runner add_run(CLI::App& app) {
+    auto* cmd = app.add_subcommand("run", "Replay a trace on the GPU model: frames as PNG and report.json");
+    struct Opts {
+        std::string trace, out, frames;
+        bool allow_unsupported = false, quiet = false;
+        uint32_t warp = 32;
+    };
+    auto o = std::make_shared<Opts>();
+    cmd->add_option("trace", o->trace, "apitrace .trace file or .gcs command stream")->required();
+    cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")->required();
+    cmd->add_option("--frames", o->frames, "frames to write, e.g. 0,2,5-7 (default: all)");
+    cmd->add_option("--warp-width", o->warp, "lanes per warp (4 to 64, a multiple of 4)");
+    cmd->add_flag("--allow-unsupported", o->allow_unsupported, "skip calls the driver does not implement, counting them");
+    cmd->add_flag("-q,--quiet", o->quiet, "no progress output");
+    return [o] {
+        const auto t0 = std::chrono::steady_clock::now();
+        fs::create_directories(fs::path(o->out) / "frames");
+        const std::vector<uint32_t> wanted = parse_frames(o->frames);
+        func::PipelineConfig cfg;
+        cfg.warp_width = o->warp;
+        FrameWriter writer;
+        writer.dir = fs::path(o->out) / "frames";
+        writer.wanted.insert(wanted.begin(), wanted.end());
+        writer.quiet = o->quiet;
+        func::FunctionalGpu gpu(cfg, &writer);
+        const uint32_t last = wanted.empty() ? UINT32_MAX : *std::max_element(wanted.begin(), wanted.end());
+        FrameLimiter limit(gpu, last);
+        driver::DriverStats dstats;
+        try {
+            if (gcs::is_command_stream(o->trace)) {
+                gcs::StreamReader r(o->trace);
+                gcs::Packet p;
+                while (r.next(p)) limit.packet(std::move(p));
+            } else {
+                driver::DriverOptions dopts;
+                dopts.allow_unsupported = o->allow_unsupported;
+                dstats = driver::replay_trace(o->trace, limit, dopts);
+            }
+        } catch (const StopAfter&) {
+        }
+        if (!o->quiet) fmt::print(stderr, "\n");
+        RunInfo info;
+        info.trace = o->trace;
+        info.config = {{"warp_width", cfg.warp_width},
+                       {"subpixel_bits", cfg.subpixel_bits},
+                       {"guard_band", cfg.guard_band},
+                       {"vertex_cache", cfg.vertex_cache}};
+        write_json((fs::path(o->out) / "report.json").string(), make_report(info, gpu, wanted));
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const auto& tot = gpu.totals();
+        nlohmann::json host = {{"wall_seconds", secs},
+                               {"frames", gpu.frames().size()},
+                               {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
+                               {"fragments_shaded", tot.ps_invocations},
+                               {"fragments_per_second", double(tot.ps_invocations) / secs}};
+        write_json((fs::path(o->out) / "host.json").string(), host);
+        if (!o->quiet)
+            fmt::print("{}: {} frames, {} draws in {:.2f} s; frames in {}\n", o->trace, gpu.frames().size(), gpu.draws().size(),
+                       secs, writer.dir.string());
+        for (const auto& [name, u] : dstats.unsupported)
+            fmt::print(stderr, "warning: skipped {} unsupported {} calls (first at call {})\n", u.count, name, u.first_call);
+        return 0;
+    };
+}
+
+Runner add_compare(CLI::App& app) {
+    auto* cmd = app.add_subcommand("compare", "PSNR and largest per-channel error of each frame against references");
+    struct Opts {
+        std::string ref, out, softpipe, diff;
+    };
+    auto o = std::make_shared<Opts>();
+    cmd->add_option("ref", o->ref, "reference frames (a folder of frame_NNNN.png)")->required();
+    cmd->add_option("out", o->out, "frames to check (a gpusim run folder, or frames)")->required();
+    cmd->add_option("--softpipe", o->softpipe, "softpipe's frames too: apply the Mesa envelope rule (ref is llvmpipe)");
+    cmd->add_option("--diff", o->diff, "folder for the difference images (default: OUT/diff)");
+    return [o] {
+        const auto refs = list_frames(o->ref);
+        const auto outs = list_frames(o->out);
+        std::map<uint32_t, std::string> soft;
+        if (!o->softpipe.empty())
+            for (auto& [i, p] : list_frames(o->softpipe)) soft[i] = p;
+        fs::path diff_dir = o->diff.empty() ? fs::path(o->out) / "diff" : fs::path(o->diff);
+        fs::create_directories(diff_dir);
+        std::map<uint32_t, std::string> ours(outs.begin(), outs.end());
+        int matched = 0, at40 = 0, compared = 0;
+        fmt::print("{:>5} {:>10} {:>9}{}\n", "frame", "PSNR dB", "max err", soft.empty() ? "" : "  softpipe dB  mesa apart dB  verdict");
+        for (const auto& [i, rp] : refs) {
+            auto it = ours.find(i);
+            if (it == ours.end()) {
+                fmt::print("{:>5} missing from {}\n", i, o->out);
+                continue;
+            }
+            func::Image a = func::read_png(it->second), b = func::read_png(rp), dimg;
+            FrameDiff d = diff(a, b, &dimg);
+            func::write_png((diff_dir / frame_name(i)).string(), dimg);
+            ++compared;
+            fmt::print("{:>5} {:>10.2f} {:>9}", i, d.psnr, d.max_error);
+            if (auto s = soft.find(i); s != soft.end()) {
+                Verdict v = judge(a, b, func::read_png(s->second));
+                matched += v.matches;
+                at40 += v.at_40db;
+                fmt::print("  {:>11.2f}  {:>13.2f}  {}", v.vs_softpipe, v.mesa_apart, v.matches ? "match" : "MISMATCH");
+            }
+            fmt::print("\n");
+        }
+        if (!soft.empty()) fmt::print("{} of {} frames match; {} at 40 dB or better\n", matched, compared, at40);
+        return 0;
+    };
+}
+
+}  // namespace gpusim::app

@@ -1,0 +1,71 @@
+#include "app/frames.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "common/error.hpp"
+
+namespace gpusim::app {
+
+namespace fs = std::filesystem;
+
+std::string frame_name(uint32_t index) { return fmt::format("frame_{:04d}.png", index); }
+
+std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir) {
+    fs::path d = dir;
+    if (fs::is_directory(d / "frames")) d /= "frames";
+    if (!fs::is_directory(d)) fail("{}: not a folder of frames", dir);
+    std::vector<std::pair<uint32_t, std::string>> out;
+    for (const auto& e : fs::directory_iterator(d)) {
+        const std::string n = e.path().filename().string();
+        if (n.size() == 14 && n.rfind("frame_", 0) == 0 && n.substr(10) == ".png") {
+            try {
+                out.emplace_back(static_cast<uint32_t>(std::stoul(n.substr(6, 4))), e.path().string());
+            } catch (...) {
+            }
+        }
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* dimg) {
+    if (a.width != b.width || a.height != b.height)
+        fail("frames of different sizes: {}x{} and {}x{}", a.width, a.height, b.width, b.height);
+    FrameDiff d;
+    double sum = 0;
+    if (dimg) {
+        dimg->width = a.width;
+        dimg->height = a.height;
+        dimg->rgb.assign(a.rgb.size(), 0);
+    }
+    for (size_t i = 0; i < a.rgb.size(); ++i) {
+        const int e = std::abs(int(a.rgb[i]) - int(b.rgb[i]));
+        d.max_error = std::max(d.max_error, e);
+        sum += double(e) * e;
+        // The difference image shows each channel's error, amplified x4.
+        if (dimg) dimg->rgb[i] = static_cast<uint8_t>(std::min(255, e * 4));
+    }
+    d.mse = a.rgb.empty() ? 0 : sum / double(a.rgb.size());
+    d.psnr = d.mse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(255.0 * 255.0 / d.mse);
+    return d;
+}
+
+Verdict judge(const func::Image& ours, const func::Image& llvmpipe, const std::optional<func::Image>& softpipe) {
+    Verdict v;
+    v.vs_llvmpipe = diff(ours, llvmpipe).psnr;
+    v.at_40db = v.vs_llvmpipe >= 40.0;
+    v.matches = v.at_40db;
+    if (softpipe) {
+        v.vs_softpipe = diff(ours, *softpipe).psnr;
+        v.mesa_apart = diff(*softpipe, llvmpipe).psnr;
+        if (!v.matches && v.mesa_apart < 40.0) v.matches = v.vs_llvmpipe >= v.mesa_apart - 1.0;
+    }
+    return v;
+}
+
+}  // namespace gpusim::app

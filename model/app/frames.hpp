@@ -1,0 +1,34 @@
+#pragma once
+
+// Frame files: DIR/frame_NNNN.png, and the comparison against references.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "func/png.hpp"
+
+namespace gpusim::app {
+
+std::string frame_name(uint32_t index);  // "frame_0003.png"
+
+// The frame PNGs in `dir`, or in `dir`/frames when that exists, by index.
+std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir);
+
+struct FrameDiff {
+    double psnr = 0;       // dB over the RGB channels; infinity when identical
+    int max_error = 0;     // largest per-channel difference
+    double mse = 0;
+};
+FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* diff_image = nullptr);
+
+// The matching rule against Mesa's two renderers: at least 40 dB against
+// llvmpipe, or, where llvmpipe and softpipe are themselves further apart than
+// that, no more than 1 dB further from llvmpipe than softpipe is.
+struct Verdict {
+    double vs_llvmpipe = 0, vs_softpipe = 0, mesa_apart = 0;
+    bool at_40db = false, matches = false;
+};
+Verdict judge(const func::Image& ours, const func::Image& llvmpipe, const std::optional<func::Image>& softpipe);
+
+}  // namespace gpusim::app

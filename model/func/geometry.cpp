@@ -1,0 +1,205 @@
+#include "func/geometry.hpp"
+
+#include <GLES3/gl32.h>
+
+#include <cmath>
+
+namespace gpusim::func {
+
+void assemble(uint32_t mode, const uint32_t* r, uint32_t n, std::vector<Primitive>& out) {
+    switch (mode) {
+        case GL_POINTS:
+            for (uint32_t i = 0; i < n; ++i) out.push_back({{r[i], 0, 0}, 1, r[i]});
+            break;
+        case GL_LINES:
+            for (uint32_t i = 0; i + 1 < n; i += 2) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
+            break;
+        case GL_LINE_STRIP:
+            for (uint32_t i = 0; i + 1 < n; ++i) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
+            break;
+        case GL_LINE_LOOP:
+            if (n < 2) break;
+            for (uint32_t i = 0; i + 1 < n; ++i) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
+            out.push_back({{r[n - 1], r[0], 0}, 2, r[0]});
+            break;
+        case GL_TRIANGLES:
+            for (uint32_t i = 0; i + 2 < n; i += 3) out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
+            break;
+        case GL_TRIANGLE_STRIP:
+            // ES 3.2 §10.1.6: odd triangles swap their first two vertices to keep the winding.
+            for (uint32_t i = 0; i + 2 < n; ++i) {
+                if (i % 2 == 0) out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
+                else out.push_back({{r[i + 1], r[i], r[i + 2]}, 3, r[i + 2]});
+            }
+            break;
+        case GL_TRIANGLE_FAN:
+            for (uint32_t i = 1; i + 1 < n; ++i) out.push_back({{r[0], r[i], r[i + 1]}, 3, r[i + 1]});
+            break;
+        default: break;
+    }
+}
+
+WindowVertex Clipper::to_window(const VertexStore& vs, uint32_t id, const Viewport& vp) {
+    const float* c = vs.clip(id);
+    const float inv_w = 1.0f / c[3];
+    WindowVertex w;
+    w.x = (c[0] * inv_w) * (vp.w * 0.5f) + (vp.x + vp.w * 0.5f);
+    w.y = (c[1] * inv_w) * (vp.h * 0.5f) + (vp.y + vp.h * 0.5f);
+    w.z = (c[2] * inv_w) * ((vp.far - vp.near) * 0.5f) + (vp.near + vp.far) * 0.5f;
+    w.inv_w = inv_w;
+    w.id = id;
+    return w;
+}
+
+namespace {
+
+// Signed distances to the clip planes; a vertex is inside when all are >= 0.
+constexpr int kPlanes = 7;
+inline void distances(const float* c, float gb, float d[kPlanes]) {
+    d[0] = c[3] + c[2];       // near:  z >= -w
+    d[1] = c[3] - c[2];       // far:   z <=  w
+    d[2] = gb * c[3] + c[0];  // guard band left
+    d[3] = gb * c[3] - c[0];  // right
+    d[4] = gb * c[3] + c[1];  // bottom
+    d[5] = gb * c[3] - c[1];  // top
+    d[6] = c[3] - 1e-6f;      // w > 0
+}
+inline uint32_t outcode(const float* c, float gb) {
+    float d[kPlanes];
+    distances(c, gb, d);
+    uint32_t code = 0;
+    for (int p = 0; p < kPlanes; ++p)
+        if (d[p] < 0.0f) code |= 1u << p;
+    return code;
+}
+
+float signed_area(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c) {
+    return (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+}
+
+}  // namespace
+
+void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front, uint32_t cull,
+                       std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
+    const uint32_t c0 = outcode(vs.clip(p.v[0]), guard_band_), c1 = outcode(vs.clip(p.v[1]), guard_band_),
+                   c2 = outcode(vs.clip(p.v[2]), guard_band_);
+    if (c0 & c1 & c2) {
+        ++stats_.rejected;
+        return;
+    }
+    poly_.assign({p.v[0], p.v[1], p.v[2]});
+    if (c0 | c1 | c2) {
+        ++stats_.clipped;
+        // Sutherland-Hodgman against each plane a vertex is outside of.
+        const uint32_t all = c0 | c1 | c2;
+        for (int plane = 0; plane < kPlanes && poly_.size() >= 3; ++plane) {
+            if (!(all & (1u << plane))) continue;
+            next_.clear();
+            for (size_t i = 0; i < poly_.size(); ++i) {
+                const uint32_t a = poly_[i], b = poly_[(i + 1) % poly_.size()];
+                float da[kPlanes], db[kPlanes];
+                distances(vs.clip(a), guard_band_, da);
+                distances(vs.clip(b), guard_band_, db);
+                if (da[plane] >= 0) next_.push_back(a);
+                if ((da[plane] >= 0) != (db[plane] >= 0)) {
+                    // The new vertex at the crossing; every attribute is
+                    // interpolated linearly in clip space.
+                    const float t = da[plane] / (da[plane] - db[plane]);
+                    const uint32_t v = vs.add();
+                    ++stats_.new_vertices;
+                    const float* ca = vs.clip(a);
+                    const float* cb = vs.clip(b);
+                    float* cv = vs.clip(v);
+                    for (int k = 0; k < 4; ++k) cv[k] = ca[k] + t * (cb[k] - ca[k]);
+                    vs.point_size(v) = vs.point_size(a);
+                    const float* aa = vs.attr(a);
+                    const float* ab = vs.attr(b);
+                    float* av = vs.attr(v);
+                    for (uint32_t s = 0; s < vs.slots(); ++s) av[s] = aa[s] + t * (ab[s] - aa[s]);
+                    next_.push_back(v);
+                }
+            }
+            poly_.swap(next_);
+        }
+        if (poly_.size() < 3) {
+            ++stats_.rejected;
+            return;
+        }
+    }
+    // Window coordinates, facing from the polygon's signed area (§14.6.1).
+    std::vector<WindowVertex> w;
+    w.reserve(poly_.size());
+    for (uint32_t id : poly_) w.push_back(to_window(vs, id, vp));
+    float area = 0.0f;
+    for (size_t i = 1; i + 1 < w.size(); ++i) area += signed_area(w[0], w[i], w[i + 1]);
+    if (area == 0.0f || !std::isfinite(area)) {
+        ++stats_.culled;
+        return;
+    }
+    front = (area > 0.0f) == ccw_front;
+    if ((cull == GL_FRONT_AND_BACK) || (cull == GL_FRONT && front) || (cull == GL_BACK && !front)) {
+        ++stats_.culled;
+        return;
+    }
+    for (size_t i = 1; i + 1 < w.size(); ++i) out.push_back({w[0], w[i], w[i + 1]});
+}
+
+bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]) {
+    const uint32_t c0 = outcode(vs.clip(p.v[0]), 1.0f), c1 = outcode(vs.clip(p.v[1]), 1.0f);
+    if (c0 & c1) {
+        ++stats_.rejected;
+        return false;
+    }
+    uint32_t a = p.v[0], b = p.v[1];
+    if (c0 | c1) {
+        ++stats_.clipped;
+        float t0 = 0.0f, t1 = 1.0f;
+        float da[kPlanes], db[kPlanes];
+        distances(vs.clip(a), 1.0f, da);
+        distances(vs.clip(b), 1.0f, db);
+        for (int pl = 0; pl < kPlanes; ++pl) {
+            if (da[pl] < 0 && db[pl] < 0) {
+                ++stats_.rejected;
+                return false;
+            }
+            if (da[pl] < 0) t0 = std::max(t0, da[pl] / (da[pl] - db[pl]));
+            if (db[pl] < 0) t1 = std::min(t1, da[pl] / (da[pl] - db[pl]));
+        }
+        if (t0 >= t1) {
+            ++stats_.rejected;
+            return false;
+        }
+        auto make = [&](float t) {
+            const uint32_t v = vs.add();
+            ++stats_.new_vertices;
+            const float* ca = vs.clip(a);
+            const float* cb = vs.clip(b);
+            float* cv = vs.clip(v);
+            for (int k = 0; k < 4; ++k) cv[k] = ca[k] + t * (cb[k] - ca[k]);
+            vs.point_size(v) = vs.point_size(a);
+            for (uint32_t s = 0; s < vs.slots(); ++s) vs.attr(v)[s] = vs.attr(a)[s] + t * (vs.attr(b)[s] - vs.attr(a)[s]);
+            return v;
+        };
+        const uint32_t na = t0 > 0.0f ? make(t0) : a;
+        const uint32_t nb = t1 < 1.0f ? make(t1) : b;
+        a = na;
+        b = nb;
+    }
+    out[0] = to_window(vs, a, vp);
+    out[1] = to_window(vs, b, vp);
+    return true;
+}
+
+bool Clipper::point(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex& out) {
+    // A point is kept when its vertex is inside the clip volume and
+    // discarded otherwise (ES 3.2 §12.4), so a wide point vanishes whole.
+    const uint32_t c = outcode(vs.clip(p.v[0]), 1.0f);
+    if (c) {
+        ++stats_.rejected;
+        return false;
+    }
+    out = to_window(vs, p.v[0], vp);
+    return true;
+}
+
+}  // namespace gpusim::func

@@ -1,0 +1,98 @@
+#pragma once
+
+// Post-vertex-shading geometry: the shaded-vertex store, primitive assembly
+// for every GL mode, clipping against the view volume in homogeneous
+// coordinates (OpenGL ES 3.2 §12.4), face culling, and the perspective divide
+// and viewport transform (§12.5).
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace gpusim::func {
+
+// Shaded vertices: clip position, point size, then `slots` varying scalars
+// (slot = location * 4 + component). The clipper appends the vertices it makes.
+class VertexStore {
+public:
+    void reset(uint32_t slots) {
+        slots_ = slots;
+        stride_ = 5 + slots;
+        data_.clear();
+    }
+    uint32_t add() {
+        data_.resize(data_.size() + stride_, 0.0f);
+        return static_cast<uint32_t>(data_.size() / stride_ - 1);
+    }
+    float* clip(uint32_t v) { return data_.data() + size_t(v) * stride_; }
+    const float* clip(uint32_t v) const { return data_.data() + size_t(v) * stride_; }
+    float& point_size(uint32_t v) { return data_[size_t(v) * stride_ + 4]; }
+    float* attr(uint32_t v) { return data_.data() + size_t(v) * stride_ + 5; }
+    const float* attr(uint32_t v) const { return data_.data() + size_t(v) * stride_ + 5; }
+    uint32_t slots() const { return slots_; }
+    uint32_t size() const { return stride_ ? static_cast<uint32_t>(data_.size() / stride_) : 0; }
+
+private:
+    uint32_t slots_ = 0, stride_ = 5;
+    std::vector<float> data_;
+};
+
+// Splits a sequence of vertex references into primitives of `mode`
+// (GL_POINTS .. GL_TRIANGLE_FAN). Each primitive lists its vertices in the
+// order that gives its winding, and the provoking (last, per GL) vertex.
+struct Primitive {
+    uint32_t v[3];
+    uint8_t count;      // 1 point, 2 line, 3 triangle
+    uint32_t provoking;
+};
+void assemble(uint32_t mode, const uint32_t* refs, uint32_t n, std::vector<Primitive>& out);
+
+struct Viewport {
+    float x = 0, y = 0, w = 0, h = 0;
+    float near = 0, far = 1;
+};
+
+// A vertex in window coordinates.
+struct WindowVertex {
+    float x, y, z, inv_w;
+    uint32_t id;  // in the VertexStore
+};
+
+struct ClipStats {
+    uint64_t clipped = 0;        // primitives that needed clipping
+    uint64_t rejected = 0;       // trivially outside
+    uint64_t culled = 0;         // removed by face culling or zero area
+    uint64_t new_vertices = 0;   // made by the clipper
+};
+
+class Clipper {
+public:
+    // `guard_band` is the x/y extent, in multiples of w, beyond which
+    // primitives are clipped; inside it the rasterizer's scissor to the
+    // viewport does the job.
+    explicit Clipper(float guard_band = 8.0f) : guard_band_(guard_band) {}
+
+    // Clips a triangle and appends window-space triangles (a fan when
+    // clipping made a polygon) to `out`. `front` gets the facing of the
+    // triangle; the ones culled by `cull` (0 none, or GL_FRONT, GL_BACK,
+    // GL_FRONT_AND_BACK) are dropped.
+    void triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front, uint32_t cull,
+                  std::vector<std::array<WindowVertex, 3>>& out, bool& front);
+    // Lines and points: clipped against the view volume (near and far for
+    // points, all planes for lines).
+    bool line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]);
+    bool point(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex& out);
+
+    const ClipStats& stats() const { return stats_; }
+    void reset_stats() { stats_ = {}; }
+
+    static WindowVertex to_window(const VertexStore& vs, uint32_t id, const Viewport& vp);
+
+private:
+    float guard_band_;
+    ClipStats stats_;
+    std::vector<uint32_t> poly_, next_;
+};
+
+}  // namespace gpusim::func

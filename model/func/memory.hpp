@@ -1,0 +1,36 @@
+#pragma once
+
+// The contents of simulated GPU memory: one flat range of the address space
+// the driver allocates from, reserved with mmap so that untouched pages cost
+// nothing. Reads of never-written memory return zeros.
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace gpusim::func {
+
+class GpuMemory {
+public:
+    static constexpr uint64_t kBase = 0x100000000ull;
+    static constexpr uint64_t kSize = 1ull << 34;  // matches the driver's heap
+
+    GpuMemory();
+    ~GpuMemory();
+    GpuMemory(const GpuMemory&) = delete;
+    GpuMemory& operator=(const GpuMemory&) = delete;
+
+    // A pointer to `bytes` bytes at `address`; Error if outside the memory.
+    uint8_t* at(uint64_t address, uint64_t bytes);
+    const uint8_t* at(uint64_t address, uint64_t bytes) const { return const_cast<GpuMemory*>(this)->at(address, bytes); }
+    void write(uint64_t address, const void* src, uint64_t bytes) { std::memcpy(at(address, bytes), src, bytes); }
+    void read(uint64_t address, void* dst, uint64_t bytes) const { std::memcpy(dst, at(address, bytes), bytes); }
+    bool contains(uint64_t address, uint64_t bytes) const {
+        return address >= kBase && bytes <= kSize && address - kBase <= kSize - bytes;
+    }
+
+private:
+    uint8_t* base_ = nullptr;
+};
+
+}  // namespace gpusim::func

@@ -1,0 +1,168 @@
+#include "func/raster.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gpusim::func {
+
+namespace {
+constexpr int32_t kTile = 8;
+}
+
+void Rasterizer::triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking,
+                          std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
+    RasterPrim base;
+    base.front = front;
+    base.provoking = provoking;
+    raster(v, base, prims, quads);
+}
+
+void Rasterizer::line(const WindowVertex& a, const WindowVertex& b, float width, uint32_t provoking,
+                      std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
+    const float dx = b.x - a.x, dy = b.y - a.y;
+    if (dx == 0 && dy == 0) return;
+    const float h = std::max(width, 1.0f) * 0.5f;
+    // x-major lines widen vertically, y-major ones horizontally (§14.5.2).
+    const float ox = std::fabs(dx) >= std::fabs(dy) ? 0.0f : h, oy = std::fabs(dx) >= std::fabs(dy) ? h : 0.0f;
+    auto moved = [](WindowVertex v, float x, float y) {
+        v.x += x;
+        v.y += y;
+        return v;
+    };
+    const WindowVertex a0 = moved(a, -ox, -oy), a1 = moved(a, ox, oy), b0 = moved(b, -ox, -oy), b1 = moved(b, ox, oy);
+    RasterPrim base;
+    base.front = true;
+    base.provoking = provoking;
+    raster({a0, b0, b1}, base, prims, quads);
+    raster({a0, b1, a1}, base, prims, quads);
+}
+
+void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
+    const float h = std::max(size, 1.0f) * 0.5f;
+    auto at = [&](float x, float y) {
+        WindowVertex w = v;
+        w.x += x;
+        w.y += y;
+        return w;
+    };
+    RasterPrim base;
+    base.front = true;
+    base.provoking = v.id;
+    base.is_point = true;
+    base.px = v.x;
+    base.py = v.y;
+    base.psize = std::max(size, 1.0f);
+    raster({at(-h, -h), at(h, -h), at(h, h)}, base, prims, quads);
+    raster({at(-h, -h), at(h, h), at(-h, h)}, base, prims, quads);
+}
+
+void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, std::vector<RasterPrim>& prims,
+                        std::vector<Quad>& quads) {
+    const int64_t one = int64_t(1) << bits_;
+    const double scale = static_cast<double>(one);
+    int64_t X[3], Y[3];
+    for (int i = 0; i < 3; ++i) {
+        if (!std::isfinite(v[size_t(i)].x) || !std::isfinite(v[size_t(i)].y)) return;
+        // Window coordinates beyond +-2^30 subpixels cannot be in bounds
+        // (the clipper's guard band keeps real geometry far inside that).
+        const double x = std::clamp(double(v[size_t(i)].x) * scale, -1e12, 1e12);
+        const double y = std::clamp(double(v[size_t(i)].y) * scale, -1e12, 1e12);
+        X[i] = std::llround(x);
+        Y[i] = std::llround(y);
+    }
+    int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
+    if (area == 0) return;
+    if (area < 0) {
+        std::swap(v[1], v[2]);
+        std::swap(X[1], X[2]);
+        std::swap(Y[1], Y[2]);
+        area = -area;
+    }
+    ++stats_.triangles;
+
+    // Edge i is opposite vertex i: E_i(P) = dx (Py - Ya) - dy (Px - Xa),
+    // positive inside a counter-clockwise triangle.
+    int64_t ex[3], ey[3], e0[3], bias[3];
+    const int64_t half = one / 2;
+    for (int i = 0; i < 3; ++i) {
+        const int a = (i + 1) % 3, b = (i + 2) % 3;
+        const int64_t dx = X[b] - X[a], dy = Y[b] - Y[a];
+        ex[i] = -dy * one;  // per pixel step in x
+        ey[i] = dx * one;   // per pixel step in y
+        // Value at the centre of pixel (0, 0).
+        e0[i] = dx * (half - Y[a]) - dy * (half - X[a]);
+        // Top-left rule in y-up window coordinates: a left edge runs
+        // downward, a top edge is horizontal and runs to the left.
+        const bool top_left = dy < 0 || (dy == 0 && dx < 0);
+        bias[i] = top_left ? 0 : -1;
+    }
+    auto edge = [&](int i, int32_t px, int32_t py) { return e0[i] + ex[i] * px + ey[i] * py; };
+
+    const int64_t minx = std::min({X[0], X[1], X[2]}), maxx = std::max({X[0], X[1], X[2]});
+    const int64_t miny = std::min({Y[0], Y[1], Y[2]}), maxy = std::max({Y[0], Y[1], Y[2]});
+    int64_t bx0 = std::max<int64_t>(bounds_.x0, (minx >> bits_) - 1);
+    int64_t bx1 = std::min<int64_t>(bounds_.x1, (maxx >> bits_) + 2);
+    int64_t by0 = std::max<int64_t>(bounds_.y0, (miny >> bits_) - 1);
+    int64_t by1 = std::min<int64_t>(bounds_.y1, (maxy >> bits_) + 2);
+    if (bx0 >= bx1 || by0 >= by1) return;
+
+    RasterPrim prim = base;
+    for (int i = 0; i < 3; ++i) {
+        prim.id[size_t(i)] = v[size_t(i)].id;
+        prim.inv_w[size_t(i)] = v[size_t(i)].inv_w;
+    }
+    const double inv_area = 1.0 / static_cast<double>(area);
+    // z plane slopes: dz/dx = sum z_i * dlambda_i/dx.
+    double dzdx = 0, dzdy = 0;
+    for (int i = 0; i < 3; ++i) {
+        dzdx += double(v[size_t(i)].z) * double(ex[i]) * inv_area;
+        dzdy += double(v[size_t(i)].z) * double(ey[i]) * inv_area;
+    }
+    prim.dzdx = static_cast<float>(dzdx);
+    prim.dzdy = static_cast<float>(dzdy);
+    const auto prim_index = static_cast<uint32_t>(prims.size());
+    prims.push_back(prim);
+    const float z0 = v[0].z, z1 = v[1].z, z2 = v[2].z;
+
+    const int32_t tx0 = static_cast<int32_t>(bx0) & ~(kTile - 1), ty0 = static_cast<int32_t>(by0) & ~(kTile - 1);
+    for (int32_t ty = ty0; ty < by1; ty += kTile) {
+        for (int32_t tx = tx0; tx < bx1; tx += kTile) {
+            // Reject the tile when any edge excludes all four corner pixels.
+            bool outside = false;
+            for (int i = 0; i < 3 && !outside; ++i) {
+                const int64_t c00 = edge(i, tx, ty), c10 = edge(i, tx + kTile - 1, ty);
+                const int64_t c01 = edge(i, tx, ty + kTile - 1), c11 = edge(i, tx + kTile - 1, ty + kTile - 1);
+                outside = std::max({c00, c10, c01, c11}) + bias[i] < 0;
+            }
+            if (outside) continue;
+            ++stats_.tiles;
+            for (int32_t qy = std::max<int32_t>(ty, static_cast<int32_t>(by0) & ~1); qy < ty + kTile && qy < by1; qy += 2) {
+                for (int32_t qx = std::max<int32_t>(tx, static_cast<int32_t>(bx0) & ~1); qx < tx + kTile && qx < bx1; qx += 2) {
+                    Quad q;
+                    q.x = qx;
+                    q.y = qy;
+                    q.cover = 0;
+                    q.prim = prim_index;
+                    for (int p = 0; p < 4; ++p) {
+                        const int32_t px = qx + (p & 1), py = qy + (p >> 1);
+                        const int64_t w0 = edge(0, px, py), w1 = edge(1, px, py), w2 = edge(2, px, py);
+                        const bool in_bounds = px >= bounds_.x0 && px < bounds_.x1 && py >= bounds_.y0 && py < bounds_.y1;
+                        if (in_bounds && w0 + bias[0] >= 0 && w1 + bias[1] >= 0 && w2 + bias[2] >= 0)
+                            q.cover |= uint8_t(1u << p);
+                        const float l1 = static_cast<float>(double(w1) * inv_area);
+                        const float l2 = static_cast<float>(double(w2) * inv_area);
+                        q.l1[p] = l1;
+                        q.l2[p] = l2;
+                        q.z[p] = (1.0f - l1 - l2) * z0 + l1 * z1 + l2 * z2;
+                    }
+                    if (!q.cover) continue;
+                    ++stats_.quads;
+                    stats_.pixels += static_cast<uint64_t>(__builtin_popcount(q.cover));
+                    quads.push_back(q);
+                }
+            }
+        }
+    }
+}
+
+}  // namespace gpusim::func

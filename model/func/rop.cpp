@@ -1,0 +1,340 @@
+#include "func/rop.hpp"
+
+#include <GLES3/gl32.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace gpusim::func {
+
+void RopCounters::add(const RopCounters& o) {
+    depth_pass += o.depth_pass;
+    depth_fail += o.depth_fail;
+    stencil_pass += o.stencil_pass;
+    stencil_fail += o.stencil_fail;
+    pixels_written += o.pixels_written;
+    blended += o.blended;
+    hiz_tests += o.hiz_tests;
+    hiz_rejects += o.hiz_rejects;
+    clears += o.clears;
+    cleared_pixels += o.cleared_pixels;
+}
+
+RopState RopState::from(const gcs::RegisterFile& r, const gcs::RenderTargetsPkt& rt) {
+    using namespace gcs;
+    RopState s;
+    s.depth_test = r[REG_DEPTH_TEST_ENABLE] != 0;
+    s.depth_func = r[REG_DEPTH_FUNC];
+    s.depth_write = r[REG_DEPTH_WRITE] != 0;
+    s.stencil_test = r[REG_STENCIL_TEST_ENABLE] != 0;
+    auto face = [&](uint32_t first) {
+        return StencilFace{r[first], r[first + 1], r[first + 2], r[first + 3], r[first + 4], r[first + 5], r[first + 6]};
+    };
+    s.front = face(REG_STENCIL_FRONT_FUNC);
+    s.back = face(REG_STENCIL_BACK_FUNC);
+    s.blend = r[REG_BLEND_ENABLE] != 0;
+    s.src_rgb = r[REG_BLEND_SRC_RGB];
+    s.dst_rgb = r[REG_BLEND_DST_RGB];
+    s.src_a = r[REG_BLEND_SRC_ALPHA];
+    s.dst_a = r[REG_BLEND_DST_ALPHA];
+    s.eq_rgb = r[REG_BLEND_EQ_RGB];
+    s.eq_a = r[REG_BLEND_EQ_ALPHA];
+    s.blend_color = {bits_f32(r[REG_BLEND_COLOR_R]), bits_f32(r[REG_BLEND_COLOR_G]), bits_f32(r[REG_BLEND_COLOR_B]),
+                     bits_f32(r[REG_BLEND_COLOR_A])};
+    s.color_mask = r[REG_COLOR_MASK];
+    s.scissor = r[REG_SCISSOR_ENABLE] != 0;
+    s.sc_x = static_cast<int32_t>(r[REG_SCISSOR_X]);
+    s.sc_y = static_cast<int32_t>(r[REG_SCISSOR_Y]);
+    s.sc_w = static_cast<int32_t>(r[REG_SCISSOR_W]);
+    s.sc_h = static_cast<int32_t>(r[REG_SCISSOR_H]);
+    s.color = rt.color;
+    s.depth = rt.depth;
+    s.stencil = rt.stencil;
+    return s;
+}
+
+void Rop::set_state(const RopState& s) {
+    st_ = s;
+    auto bind = [&](const gcs::SurfaceDesc& d, uint8_t*& ptr, gcs::SurfaceLayout& layout) {
+        ptr = nullptr;
+        if (!d.valid()) return;
+        layout = d.layout();
+        ptr = mem_.at(d.address, layout.size_bytes());
+    };
+    bind(st_.color, color_, color_layout_);
+    bind(st_.depth, depth_, depth_layout_);
+    bind(st_.stencil, stencil_, stencil_layout_);
+    if (depth_ && !gcs::format_info(st_.depth.format).depth) depth_ = nullptr;
+    if (stencil_ && !gcs::format_info(st_.stencil.format).stencil) stencil_ = nullptr;
+    cur_hiz_ = depth_ ? hiz() : nullptr;
+}
+
+namespace {
+
+bool test(uint32_t func, uint32_t a, uint32_t b) {
+    switch (func) {
+        case GL_NEVER: return false;
+        case GL_LESS: return a < b;
+        case GL_EQUAL: return a == b;
+        case GL_LEQUAL: return a <= b;
+        case GL_GREATER: return a > b;
+        case GL_NOTEQUAL: return a != b;
+        case GL_GEQUAL: return a >= b;
+        default: return true;
+    }
+}
+bool testf(uint32_t func, float a, float b) {
+    switch (func) {
+        case GL_NEVER: return false;
+        case GL_LESS: return a < b;
+        case GL_EQUAL: return a == b;
+        case GL_LEQUAL: return a <= b;
+        case GL_GREATER: return a > b;
+        case GL_NOTEQUAL: return a != b;
+        case GL_GEQUAL: return a >= b;
+        default: return true;
+    }
+}
+
+uint8_t stencil_op(uint32_t op, uint8_t s, uint8_t ref) {
+    switch (op) {
+        case GL_ZERO: return 0;
+        case GL_REPLACE: return ref;
+        case GL_INCR: return s == 255 ? 255 : uint8_t(s + 1);
+        case GL_DECR: return s == 0 ? 0 : uint8_t(s - 1);
+        case GL_INVERT: return uint8_t(~s);
+        case GL_INCR_WRAP: return uint8_t(s + 1);
+        case GL_DECR_WRAP: return uint8_t(s - 1);
+        default: return s;  // GL_KEEP
+    }
+}
+
+// Depth as the integer the buffer stores, for exact comparisons.
+uint32_t depth_bits(gcs::Format f, float z) {
+    z = std::clamp(z, 0.0f, 1.0f);
+    if (f == gcs::Format::D16) return static_cast<uint32_t>(std::lrint(z * 65535.0f));
+    return static_cast<uint32_t>(std::lrint(double(z) * 16777215.0));
+}
+
+float factor(uint32_t f, size_t c, const RGBA& s, const RGBA& d, const RGBA& k) {
+    switch (f) {
+        case GL_ZERO: return 0.0f;
+        case GL_ONE: return 1.0f;
+        case GL_SRC_COLOR: return s[c];
+        case GL_ONE_MINUS_SRC_COLOR: return 1.0f - s[c];
+        case GL_DST_COLOR: return d[c];
+        case GL_ONE_MINUS_DST_COLOR: return 1.0f - d[c];
+        case GL_SRC_ALPHA: return s[3];
+        case GL_ONE_MINUS_SRC_ALPHA: return 1.0f - s[3];
+        case GL_DST_ALPHA: return d[3];
+        case GL_ONE_MINUS_DST_ALPHA: return 1.0f - d[3];
+        case GL_CONSTANT_COLOR: return k[c];
+        case GL_ONE_MINUS_CONSTANT_COLOR: return 1.0f - k[c];
+        case GL_CONSTANT_ALPHA: return k[3];
+        case GL_ONE_MINUS_CONSTANT_ALPHA: return 1.0f - k[3];
+        case GL_SRC_ALPHA_SATURATE: return c == 3 ? 1.0f : std::min(s[3], 1.0f - d[3]);
+        default: return 0.0f;
+    }
+}
+
+float equation(uint32_t eq, float s, float fs, float d, float fd) {
+    switch (eq) {
+        case GL_FUNC_SUBTRACT: return s * fs - d * fd;
+        case GL_FUNC_REVERSE_SUBTRACT: return d * fd - s * fs;
+        case GL_MIN: return std::min(s, d);
+        case GL_MAX: return std::max(s, d);
+        default: return s * fs + d * fd;  // GL_FUNC_ADD
+    }
+}
+
+}  // namespace
+
+bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
+    const bool do_stencil = st_.stencil_test && stencil_;
+    const bool do_depth = st_.depth_test && depth_;
+    if (!do_stencil && !do_depth) return true;
+    const StencilFace& sf = front ? st_.front : st_.back;
+    uint8_t* sp = do_stencil ? stencil_ + stencil_layout_.offset(uint32_t(x), uint32_t(y)) : nullptr;
+    uint8_t* dp = depth_ ? depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)) : nullptr;
+    uint8_t s = sp ? read_stencil(st_.stencil.format, sp) : 0;
+    const auto ref = static_cast<uint8_t>(std::min<uint32_t>(sf.ref, 255));
+    auto update_stencil = [&](uint32_t op) {
+        const uint8_t n = stencil_op(op, s, ref);
+        const auto wm = static_cast<uint8_t>(sf.write_mask);
+        write_stencil(st_.stencil.format, uint8_t((n & wm) | (s & ~wm)), sp);
+    };
+    if (do_stencil) {
+        const uint32_t m = sf.value_mask & 0xff;
+        if (!test(sf.func, ref & m, s & m)) {
+            ++counters_.stencil_fail;
+            update_stencil(sf.fail);
+            return false;
+        }
+        ++counters_.stencil_pass;
+    }
+    bool pass = true;
+    if (do_depth) {
+        const gcs::Format f = st_.depth.format;
+        if (f == gcs::Format::D32F) pass = testf(st_.depth_func, std::clamp(z, 0.0f, 1.0f), read_depth(f, dp));
+        else {
+            const uint32_t stored = f == gcs::Format::D16 ? (uint32_t(dp[0]) | uint32_t(dp[1]) << 8)
+                                                          : (uint32_t(dp[0]) | uint32_t(dp[1]) << 8 | uint32_t(dp[2]) << 16);
+            pass = test(st_.depth_func, depth_bits(f, z), stored);
+        }
+        if (pass) ++counters_.depth_pass;
+        else ++counters_.depth_fail;
+        if (pass && st_.depth_write) {
+            write_depth(f, z, dp);
+            if (cur_hiz_) cur_hiz_->dirty[size_t(y / 8) * cur_hiz_->tiles_x + size_t(x / 8)] = 1;
+        }
+    }
+    if (do_stencil) update_stencil(pass ? sf.zpass : sf.zfail);
+    return pass;
+}
+
+RGBA Rop::blend(const RGBA& src_in, const RGBA& dst) const {
+    const bool fixed = !gcs::format_info(st_.color.format).is_float;
+    RGBA s = src_in, k = st_.blend_color;
+    if (fixed) {
+        for (auto& c : s) c = std::clamp(c, 0.0f, 1.0f);
+        for (auto& c : k) c = std::clamp(c, 0.0f, 1.0f);
+    }
+    RGBA out;
+    for (size_t c = 0; c < 3; ++c)
+        out[c] = equation(st_.eq_rgb, s[c], factor(st_.src_rgb, c, s, dst, k), dst[c], factor(st_.dst_rgb, c, s, dst, k));
+    out[3] = equation(st_.eq_a, s[3], factor(st_.src_a, 3, s, dst, k), dst[3], factor(st_.dst_a, 3, s, dst, k));
+    return out;
+}
+
+void Rop::write_color(int32_t x, int32_t y, const RGBA& c) {
+    if (!color_ || (st_.color_mask & 0xf) == 0) return;
+    uint8_t* p = color_ + color_layout_.offset(uint32_t(x), uint32_t(y));
+    const gcs::Format f = st_.color.format;
+    RGBA out = c;
+    if (st_.blend || st_.color_mask != 0xf) {
+        const RGBA dst = decode(f, p);
+        if (st_.blend) {
+            out = blend(c, dst);
+            ++counters_.blended;
+        }
+        for (size_t ch = 0; ch < 4; ++ch)
+            if (!(st_.color_mask & (1u << ch))) out[ch] = dst[ch];
+    }
+    encode(f, out, p);
+    ++counters_.pixels_written;
+}
+
+Rop::HiZ* Rop::hiz() {
+    if (!depth_) return nullptr;
+    auto [it, made] = hiz_.try_emplace(st_.depth.address);
+    HiZ& h = it->second;
+    if (made || h.tiles_x != (depth_layout_.width + 7) / 8 || h.tiles_y != (depth_layout_.height + 7) / 8) {
+        h.tiles_x = (depth_layout_.width + 7) / 8;
+        h.tiles_y = (depth_layout_.height + 7) / 8;
+        h.zmin.assign(size_t(h.tiles_x) * h.tiles_y, 0.0f);
+        h.zmax.assign(size_t(h.tiles_x) * h.tiles_y, 1.0f);
+        h.dirty.assign(size_t(h.tiles_x) * h.tiles_y, 1);
+    }
+    return &h;
+}
+
+void Rop::refresh_tile(HiZ& h, uint32_t tx, uint32_t ty) {
+    float lo = 1.0f, hi = 0.0f;
+    for (uint32_t y = ty * 8; y < std::min(ty * 8 + 8, depth_layout_.height); ++y)
+        for (uint32_t x = tx * 8; x < std::min(tx * 8 + 8, depth_layout_.width); ++x) {
+            const float d = read_depth(st_.depth.format, depth_ + depth_layout_.offset(x, y));
+            lo = std::min(lo, d);
+            hi = std::max(hi, d);
+        }
+    const size_t i = size_t(ty) * h.tiles_x + tx;
+    h.zmin[i] = lo;
+    h.zmax[i] = hi;
+    h.dirty[i] = 0;
+}
+
+bool Rop::hiz_may_pass(int32_t x, int32_t y, float zmin, float zmax) {
+    // Only the depth test can reject, and only without stencil side effects.
+    if (!st_.depth_test || !depth_ || (st_.stencil_test && stencil_)) return true;
+    HiZ* h = cur_hiz_;
+    const auto tx = uint32_t(x) / 8, ty = uint32_t(y) / 8;
+    if (tx >= h->tiles_x || ty >= h->tiles_y) return true;
+    ++counters_.hiz_tests;
+    const size_t i = size_t(ty) * h->tiles_x + tx;
+    if (h->dirty[i]) refresh_tile(*h, tx, ty);
+    const gcs::Format f = st_.depth.format;
+    const float qmin = quantize_depth(f, zmin), qmax = quantize_depth(f, zmax);
+    bool may = true;
+    switch (st_.depth_func) {
+        case GL_NEVER: may = false; break;
+        case GL_LESS: may = qmin < h->zmax[i]; break;
+        case GL_LEQUAL: may = qmin <= h->zmax[i]; break;
+        case GL_GREATER: may = qmax > h->zmin[i]; break;
+        case GL_GEQUAL: may = qmax >= h->zmin[i]; break;
+        case GL_EQUAL: may = qmin <= h->zmax[i] && qmax >= h->zmin[i]; break;
+        default: break;
+    }
+    if (!may) ++counters_.hiz_rejects;
+    return may;
+}
+
+void Rop::invalidate(uint64_t address) {
+    auto it = hiz_.find(address);
+    if (it != hiz_.end()) std::fill(it->second.dirty.begin(), it->second.dirty.end(), 1);
+}
+
+void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil) {
+    ++counters_.clears;
+    auto region = [&](const gcs::SurfaceLayout& l, int32_t& x0, int32_t& y0, int32_t& x1, int32_t& y1) {
+        x0 = 0;
+        y0 = 0;
+        x1 = int32_t(l.width);
+        y1 = int32_t(l.height);
+        if (st_.scissor) {
+            x0 = std::max(x0, st_.sc_x);
+            y0 = std::max(y0, st_.sc_y);
+            x1 = std::min(x1, st_.sc_x + st_.sc_w);
+            y1 = std::min(y1, st_.sc_y + st_.sc_h);
+        }
+    };
+    int32_t x0, y0, x1, y1;
+    if ((mask & GL_COLOR_BUFFER_BIT) && color_ && (st_.color_mask & 0xf)) {
+        region(color_layout_, x0, y0, x1, y1);
+        const gcs::Format f = st_.color.format;
+        const uint32_t bpp = color_layout_.bpp;
+        uint8_t packed[16];
+        encode(f, color, packed);
+        for (int32_t y = y0; y < y1; ++y)
+            for (int32_t x = x0; x < x1; ++x) {
+                uint8_t* p = color_ + color_layout_.offset(uint32_t(x), uint32_t(y));
+                if (st_.color_mask == 0xf) {
+                    std::memcpy(p, packed, bpp);
+                } else {
+                    RGBA old = decode(f, p), c = color;
+                    for (size_t ch = 0; ch < 4; ++ch)
+                        if (!(st_.color_mask & (1u << ch))) c[ch] = old[ch];
+                    encode(f, c, p);
+                }
+                ++counters_.cleared_pixels;
+            }
+    }
+    if ((mask & GL_DEPTH_BUFFER_BIT) && depth_ && st_.depth_write) {
+        region(depth_layout_, x0, y0, x1, y1);
+        for (int32_t y = y0; y < y1; ++y)
+            for (int32_t x = x0; x < x1; ++x)
+                write_depth(st_.depth.format, depth, depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)));
+        invalidate(st_.depth.address);
+    }
+    if ((mask & GL_STENCIL_BUFFER_BIT) && stencil_) {
+        region(stencil_layout_, x0, y0, x1, y1);
+        const auto wm = static_cast<uint8_t>(st_.front.write_mask);
+        for (int32_t y = y0; y < y1; ++y)
+            for (int32_t x = x0; x < x1; ++x) {
+                uint8_t* p = stencil_ + stencil_layout_.offset(uint32_t(x), uint32_t(y));
+                const uint8_t old = read_stencil(st_.stencil.format, p);
+                write_stencil(st_.stencil.format, uint8_t((stencil & wm) | (old & ~wm)), p);
+            }
+    }
+}
+
+}  // namespace gpusim::func

@@ -1,0 +1,102 @@
+#pragma once
+
+// The output merger's functional core: scissor, stencil and depth tests
+// with their updates, blending, colour masks, and clears (OpenGL ES 3.2
+// chapter 15 "Per-Fragment Operations"). It also keeps a hierarchical-Z
+// buffer (the farthest depth of each 8x8 tile) that lets whole quads be
+// rejected before shading; it is conservative, so it never changes a result.
+
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "func/memory.hpp"
+#include "func/texel.hpp"
+#include "gcs/packets.hpp"
+#include "gcs/registers.hpp"
+
+namespace gpusim::func {
+
+struct StencilFace {
+    uint32_t func, ref, value_mask, write_mask, fail, zfail, zpass;
+};
+
+struct RopState {
+    bool depth_test = false;
+    uint32_t depth_func = 0x0201;
+    bool depth_write = true;
+    bool stencil_test = false;
+    StencilFace front{}, back{};
+    bool blend = false;
+    uint32_t src_rgb = 1, dst_rgb = 0, src_a = 1, dst_a = 0, eq_rgb = 0x8006, eq_a = 0x8006;
+    RGBA blend_color{0, 0, 0, 0};
+    uint32_t color_mask = 0xf;
+    bool scissor = false;
+    int32_t sc_x = 0, sc_y = 0, sc_w = 0, sc_h = 0;
+    gcs::SurfaceDesc color, depth, stencil;
+
+    static RopState from(const gcs::RegisterFile& regs, const gcs::RenderTargetsPkt& rt);
+};
+
+struct RopCounters {
+    uint64_t depth_pass = 0, depth_fail = 0;
+    uint64_t stencil_pass = 0, stencil_fail = 0;
+    uint64_t pixels_written = 0;  // colour writes
+    uint64_t blended = 0;
+    uint64_t hiz_tests = 0, hiz_rejects = 0;  // quads
+    uint64_t clears = 0, cleared_pixels = 0;
+    void add(const RopCounters& o);
+};
+
+class Rop {
+public:
+    explicit Rop(GpuMemory& mem) : mem_(mem) {}
+
+    void set_state(const RopState& s);
+    const RopState& state() const { return st_; }
+
+    // Whether stencil and depth could make a fragment fail at all (if not,
+    // the tests are skipped).
+    bool tests_enabled() const { return (st_.depth_test && depth_) || (st_.stencil_test && stencil_); }
+    // The stencil and depth tests for one pixel, with their buffer updates.
+    // `z` is the fragment's window depth (polygon offset already added).
+    bool depth_stencil(int32_t x, int32_t y, float z, bool front);
+    // Blends (if enabled) and writes one pixel's colour through the mask.
+    void write_color(int32_t x, int32_t y, const RGBA& c);
+    // Hierarchical Z: false when every pixel of the quad at (x, y) with the
+    // given nearest depth is sure to fail the depth test.
+    bool hiz_may_pass(int32_t x, int32_t y, float zmin, float zmax);
+
+    void clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil);
+    // Tells the hierarchical Z that a surface was written some other way.
+    void invalidate(uint64_t address);
+    bool in_scissor(int32_t x, int32_t y) const {
+        return !st_.scissor || (x >= st_.sc_x && x < st_.sc_x + st_.sc_w && y >= st_.sc_y && y < st_.sc_y + st_.sc_h);
+    }
+
+    const RopCounters& counters() const { return counters_; }
+    void reset_counters() { counters_ = {}; }
+
+private:
+    struct HiZ {
+        uint32_t tiles_x = 0, tiles_y = 0;
+        std::vector<float> zmin, zmax;
+        std::vector<uint8_t> dirty;
+    };
+    HiZ* hiz();
+    void refresh_tile(HiZ& h, uint32_t tx, uint32_t ty);
+    RGBA blend(const RGBA& src, const RGBA& dst) const;
+
+    GpuMemory& mem_;
+    RopState st_;
+    uint8_t* color_ = nullptr;
+    uint8_t* depth_ = nullptr;
+    uint8_t* stencil_ = nullptr;
+    gcs::SurfaceLayout color_layout_, depth_layout_, stencil_layout_;
+    std::unordered_map<uint64_t, HiZ> hiz_;
+    HiZ* cur_hiz_ = nullptr;
+    RopCounters counters_;
+};
+
+}  // namespace gpusim::func

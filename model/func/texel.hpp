@@ -1,0 +1,37 @@
+#pragma once
+
+// Decoding and encoding texels of every surface format, to and from RGBA
+// float. Unsigned-normalized channels convert as GL ES 3.2 §2.3.5 says:
+// c / (2^b - 1) when read, round(clamp(f, 0, 1) * (2^b - 1)) when written.
+
+#include <array>
+#include <cstdint>
+
+#include "gcs/formats.hpp"
+
+namespace gpusim::func {
+
+using RGBA = std::array<float, 4>;
+
+// Colour formats: how a texture lookup sees the texel (L8 is (L, L, L, 1),
+// A8 is (0, 0, 0, A), depth formats are (d, d, d, 1)).
+RGBA decode(gcs::Format f, const uint8_t* p);
+// Colour formats only; channels the format lacks are dropped.
+void encode(gcs::Format f, const RGBA& c, uint8_t* p);
+
+// Depth and stencil as stored. Depth is returned as a float in [0, 1].
+float read_depth(gcs::Format f, const uint8_t* p);
+// The depth value quantized to the format, as a float in [0, 1] (what a
+// later read returns), and its bits written.
+void write_depth(gcs::Format f, float z, uint8_t* p);
+float quantize_depth(gcs::Format f, float z);
+uint8_t read_stencil(gcs::Format f, const uint8_t* p);
+void write_stencil(gcs::Format f, uint8_t s, uint8_t* p);
+// The smallest depth difference the format resolves (polygon offset's r).
+float depth_resolution(gcs::Format f);
+uint32_t stencil_bits(gcs::Format f);
+
+float half_to_float(uint16_t h);
+uint16_t float_to_half(float f);
+
+}  // namespace gpusim::func

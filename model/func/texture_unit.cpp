@@ -1,0 +1,394 @@
+#include "func/texture_unit.hpp"
+
+#include <GLES3/gl32.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "common/error.hpp"
+
+namespace gpusim::func {
+
+const char* filter_mode_name(FilterMode m) {
+    switch (m) {
+        case FilterMode::Nearest: return "nearest";
+        case FilterMode::Bilinear: return "bilinear";
+        case FilterMode::Trilinear: return "trilinear";
+        case FilterMode::Anisotropic: return "anisotropic";
+        case FilterMode::Count: break;
+    }
+    return "?";
+}
+
+void TextureCounters::add(const TextureCounters& o) {
+    requests += o.requests;
+    for (size_t i = 0; i < kFilterModes; ++i) {
+        lookups[i] += o.lookups[i];
+        texels[i] += o.texels[i];
+        probes[i] += o.probes[i];
+    }
+}
+
+void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
+    if (slot >= 256) fail("texture slot {} out of range", slot);
+    if (slots_.size() <= slot) slots_.resize(slot + 1);
+    Bound& b = slots_[slot];
+    b.desc = desc;
+    b.levels.clear();
+    b.valid = desc.complete && desc.levels > 0 && desc.format != gcs::Format::None;
+    if (!b.valid) return;
+    b.bpp = gcs::bytes_per_texel(desc.format);
+    for (uint32_t l = 0; l < desc.levels; ++l) {
+        Level lv;
+        const uint32_t w = std::max(1u, desc.width >> l), h = std::max(1u, desc.height >> l);
+        lv.layout = gcs::SurfaceLayout(w, h, b.bpp, desc.tile);
+        for (uint32_t f = 0; f < desc.faces; ++f) {
+            lv.address[f] = desc.address[l][f];
+            lv.face[f] = lv.address[f] ? mem_.at(lv.address[f], lv.layout.size_bytes()) : nullptr;
+        }
+        b.levels.push_back(lv);
+    }
+}
+
+namespace {
+
+inline int32_t ifloor(float x) { return static_cast<int32_t>(std::floor(x)); }
+
+int32_t wrap(uint32_t mode, int32_t i, int32_t size) {
+    switch (mode) {
+        case GL_REPEAT: {
+            int32_t m = i % size;
+            return m < 0 ? m + size : m;
+        }
+        case GL_MIRRORED_REPEAT: {
+            // ES 3.2 Table 8.20: (size - 1) - mirror((i mod 2size) - size).
+            int32_t m = i % (2 * size);
+            if (m < 0) m += 2 * size;
+            int32_t a = m - size;
+            int32_t mirror = a >= 0 ? a : -(1 + a);
+            return (size - 1) - mirror;
+        }
+        case GL_CLAMP_TO_BORDER:
+            return i < 0 || i >= size ? -1 : i;  // -1: the border colour
+        default:  // GL_CLAMP_TO_EDGE
+            return std::clamp(i, 0, size - 1);
+    }
+}
+
+bool mip_filter(uint32_t f) {
+    return f == GL_NEAREST_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_NEAREST || f == GL_NEAREST_MIPMAP_LINEAR ||
+           f == GL_LINEAR_MIPMAP_LINEAR;
+}
+bool linear_within_level(uint32_t f) {
+    return f == GL_LINEAR || f == GL_LINEAR_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_LINEAR;
+}
+bool linear_between_levels(uint32_t f) { return f == GL_NEAREST_MIPMAP_LINEAR || f == GL_LINEAR_MIPMAP_LINEAR; }
+
+// Cube face selection, ES 3.2 Table 8.19. Returns the face and (sc, tc, |ma|).
+uint32_t cube_face(float rx, float ry, float rz, float& sc, float& tc, float& ma) {
+    const float ax = std::fabs(rx), ay = std::fabs(ry), az = std::fabs(rz);
+    if (ax >= ay && ax >= az) {
+        ma = ax;
+        if (rx >= 0) {
+            sc = -rz;
+            tc = -ry;
+            return 0;
+        }
+        sc = rz;
+        tc = -ry;
+        return 1;
+    }
+    if (ay >= az) {
+        ma = ay;
+        if (ry >= 0) {
+            sc = rx;
+            tc = rz;
+            return 2;
+        }
+        sc = rx;
+        tc = -rz;
+        return 3;
+    }
+    ma = az;
+    if (rz >= 0) {
+        sc = rx;
+        tc = -ry;
+        return 4;
+    }
+    sc = -rx;
+    tc = -ry;
+    return 5;
+}
+
+// Projects a direction onto a given face (for derivatives across a quad
+// whose lanes fall on several faces).
+void on_face(uint32_t face, float rx, float ry, float rz, float& s, float& t) {
+    float sc, tc, ma;
+    switch (face) {
+        case 0: sc = -rz, tc = -ry, ma = rx; break;
+        case 1: sc = rz, tc = -ry, ma = -rx; break;
+        case 2: sc = rx, tc = rz, ma = ry; break;
+        case 3: sc = rx, tc = -rz, ma = -ry; break;
+        case 4: sc = rx, tc = -ry, ma = rz; break;
+        default: sc = -rx, tc = -ry, ma = -rz; break;
+    }
+    const float inv = ma != 0.0f ? 1.0f / std::fabs(ma) : 0.0f;
+    s = 0.5f * (sc * inv + 1.0f);
+    t = 0.5f * (tc * inv + 1.0f);
+}
+
+}  // namespace
+
+float TextureUnit::compare(const Bound& b, float dref, float texel) const {
+    // Fixed-point depth formats compare against the reference clamped to [0, 1].
+    if (b.desc.format != gcs::Format::D32F) dref = std::clamp(dref, 0.0f, 1.0f);
+    switch (b.desc.compare_func) {
+        case GL_NEVER: return 0.0f;
+        case GL_LESS: return dref < texel ? 1.0f : 0.0f;
+        case GL_EQUAL: return dref == texel ? 1.0f : 0.0f;
+        case GL_LEQUAL: return dref <= texel ? 1.0f : 0.0f;
+        case GL_GREATER: return dref > texel ? 1.0f : 0.0f;
+        case GL_NOTEQUAL: return dref != texel ? 1.0f : 0.0f;
+        case GL_GEQUAL: return dref >= texel ? 1.0f : 0.0f;
+        default: return 1.0f;  // GL_ALWAYS
+    }
+}
+
+RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, FilterMode m) {
+    const Level& lv = b.levels[level];
+    ++counters_.texels[static_cast<size_t>(m)];
+    if (x < 0 || y < 0) return b.desc.border;
+    const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
+    if (!lv.face[face]) return {0, 0, 0, 1};
+    if (sink_) sink_->texel(slot, lv.address[face] + off, b.bpp);
+    return decode(b.desc.format, lv.face[face] + off);
+}
+
+RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t,
+                               bool linear, const Lookup& l, FilterMode m) {
+    const Level& lv = b.levels[level];
+    const auto w = static_cast<int32_t>(lv.layout.width), h = static_cast<int32_t>(lv.layout.height);
+    const bool shadow = b.desc.compare_mode == GL_COMPARE_REF_TO_TEXTURE;
+    const uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
+    const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
+    const float u = s * static_cast<float>(w), v = t * static_cast<float>(h);
+    auto texel = [&](int32_t x, int32_t y) {
+        RGBA c = fetch(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), m);
+        if (shadow) {
+            const float r = compare(b, l.dref, c[0]);
+            c = {r, r, r, 1.0f};
+        }
+        return c;
+    };
+    if (!linear) return texel(ifloor(u), ifloor(v));
+    const float uu = u - 0.5f, vv = v - 0.5f;
+    const int32_t i0 = ifloor(uu), j0 = ifloor(vv);
+    const float a = uu - static_cast<float>(i0), bb = vv - static_cast<float>(j0);
+    const RGBA t00 = texel(i0, j0), t10 = texel(i0 + 1, j0), t01 = texel(i0, j0 + 1), t11 = texel(i0 + 1, j0 + 1);
+    RGBA out;
+    for (size_t c = 0; c < 4; ++c)
+        out[c] = (1 - a) * (1 - bb) * t00[c] + a * (1 - bb) * t10[c] + (1 - a) * bb * t01[c] + a * bb * t11[c];
+    return out;
+}
+
+RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
+    if (slot >= slots_.size() || !slots_[slot].valid) return {0, 0, 0, 1};
+    const Bound& b = slots_[slot];
+    const gcs::TextureDesc& d = b.desc;
+    float s = l.s, t = l.t;
+    uint32_t face = 0;
+    if (d.type == gcs::TextureType::Cube) {
+        float sc, tc, ma;
+        face = cube_face(l.s, l.t, l.r, sc, tc, ma);
+        const float inv = ma != 0.0f ? 1.0f / ma : 0.0f;
+        s = 0.5f * (sc * inv + 1.0f);
+        t = 0.5f * (tc * inv + 1.0f);
+    }
+    const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
+    const float bw = static_cast<float>(b.levels[base].layout.width), bh = static_cast<float>(b.levels[base].layout.height);
+    // Scale factor and LOD (§8.14.1).
+    float lambda;
+    float px = 0, py = 0;
+    if (l.explicit_lod) {
+        lambda = l.lod;
+    } else if (l.have_derivatives) {
+        const float dudx = l.dsdx * bw, dvdx = l.dtdx * bh, dudy = l.dsdy * bw, dvdy = l.dtdy * bh;
+        px = std::sqrt(dudx * dudx + dvdx * dvdx);
+        py = std::sqrt(dudy * dudy + dvdy * dvdy);
+        const float rho = std::max(px, py);
+        lambda = std::log2(rho) + l.lod;
+    } else {
+        lambda = l.lod;  // vertex shading: no derivatives, so level 0 plus the given bias/lod
+    }
+    // Anisotropy (EXT_texture_filter_anisotropic): N probes along the major axis.
+    uint32_t probes = 1;
+    if (d.max_anisotropy > 1.0f && l.have_derivatives && !l.explicit_lod && mip_filter(d.min_filter)) {
+        const float pmax = std::max(px, py), pmin = std::min(px, py);
+        if (pmin > 0.0f) {
+            probes = static_cast<uint32_t>(std::min(std::ceil(pmax / pmin), std::floor(d.max_anisotropy)));
+            probes = std::max(1u, probes);
+            lambda = std::log2(pmax / static_cast<float>(probes)) + l.lod;
+        }
+    }
+    lambda += d.lod_bias;
+    lambda = std::clamp(lambda, d.min_lod, d.max_lod);
+    if (std::isnan(lambda)) lambda = d.max_lod < 0 ? d.max_lod : std::max(0.0f, d.min_lod);
+    const bool min_mip_nearest = d.min_filter == GL_NEAREST_MIPMAP_NEAREST || d.min_filter == GL_NEAREST_MIPMAP_LINEAR;
+    const float c = d.mag_filter == GL_LINEAR && min_mip_nearest ? 0.5f : 0.0f;
+    const bool minifying = lambda > c;
+    const uint32_t filter = minifying ? d.min_filter : d.mag_filter;
+    const bool linear = linear_within_level(filter);
+    const uint32_t q = std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1), std::max(base, d.max_level));
+
+    FilterMode mode = linear ? FilterMode::Bilinear : FilterMode::Nearest;
+    uint32_t d1 = base, d2 = base;
+    float frac = 0.0f;
+    bool two_levels = false;
+    if (minifying && mip_filter(filter)) {
+        if (linear_between_levels(filter)) {
+            const float lv = static_cast<float>(base) + lambda;
+            if (lv >= static_cast<float>(q)) {
+                d1 = d2 = q;
+            } else {
+                d1 = static_cast<uint32_t>(std::floor(lv));
+                d2 = d1 + 1;
+                frac = lv - std::floor(lv);
+                two_levels = true;
+            }
+            mode = FilterMode::Trilinear;
+        } else {
+            uint32_t lvl = base;
+            if (lambda > 0.5f) lvl = base + static_cast<uint32_t>(std::ceil(lambda + 0.5f)) - 1;
+            d1 = d2 = std::min(lvl, q);
+        }
+    }
+    if (probes > 1) mode = FilterMode::Anisotropic;
+    if (mode_out) *mode_out = mode;
+    ++counters_.lookups[static_cast<size_t>(mode)];
+
+    auto probe = [&](float ps, float pt) {
+        ++counters_.probes[static_cast<size_t>(mode)];
+        RGBA a = filter_level(b, slot, d1, face, ps, pt, linear, l, mode);
+        if (!two_levels || frac == 0.0f) return a;
+        RGBA bb = filter_level(b, slot, d2, face, ps, pt, linear, l, mode);
+        for (size_t k = 0; k < 4; ++k) a[k] = (1 - frac) * a[k] + frac * bb[k];
+        return a;
+    };
+    if (probes == 1) return probe(s, t);
+    // Probes spread evenly along the footprint's major axis.
+    const bool x_major = px >= py;
+    const float as = x_major ? l.dsdx : l.dsdy, at = x_major ? l.dtdx : l.dtdy;
+    RGBA acc{0, 0, 0, 0};
+    for (uint32_t i = 0; i < probes; ++i) {
+        const float off = (static_cast<float>(i) + 0.5f) / static_cast<float>(probes) - 0.5f;
+        RGBA p = probe(s + off * as, t + off * at);
+        for (size_t k = 0; k < 4; ++k) acc[k] += p[k];
+    }
+    for (auto& x : acc) x /= static_cast<float>(probes);
+    return acc;
+}
+
+void TextureUnit::sample(const Request& r, float* const out[4]) {
+    ++counters_.requests;
+    const isa::TexOperands& op = *r.op;
+    const uint32_t slot = op.slot;
+    const bool cube = op.dim == isa::TexOperands::Cube;
+    uint32_t e = 0;
+    const float* lodbias = nullptr;
+    const float* dref = nullptr;
+    if (op.lod == isa::TexOperands::Bias || op.lod == isa::TexOperands::Explicit || op.lod == isa::TexOperands::Fetch)
+        lodbias = r.extra[e++];
+    if (op.shadow) dref = r.extra[e++];
+    const float* grad[6] = {};
+    if (op.lod == isa::TexOperands::Grad) {
+        const uint32_t dims = cube || op.dim == isa::TexOperands::D3 ? 3 : 2;
+        for (uint32_t k = 0; k < 2 * dims; ++k) grad[k] = r.extra[e++];
+    }
+
+    if (op.lod == isa::TexOperands::Fetch) {
+        // texelFetch: integer coordinates and level, no filtering.
+        for (uint32_t l = 0; l < r.width; ++l) {
+            if (!((r.mask >> l) & 1)) continue;
+            RGBA c{0, 0, 0, 0};
+            if (slot < slots_.size() && slots_[slot].valid) {
+                const Bound& b = slots_[slot];
+                const auto x = std::bit_cast<int32_t>(r.coord[0][l]), y = std::bit_cast<int32_t>(r.coord[1][l]);
+                const auto lvl = std::bit_cast<int32_t>(lodbias[l]);
+                if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&
+                    uint32_t(x) < b.levels[size_t(lvl)].layout.width && uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
+                    ++counters_.lookups[size_t(FilterMode::Nearest)];
+                    ++counters_.probes[size_t(FilterMode::Nearest)];
+                    c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
+                }
+            }
+            for (int k = 0; k < 4; ++k) out[k][l] = c[size_t(k)];
+        }
+        return;
+    }
+
+    // Per-lane coordinates after the projective divide.
+    alignas(64) float S[isa::kMaxWarpWidth], T[isa::kMaxWarpWidth], R[isa::kMaxWarpWidth], D[isa::kMaxWarpWidth];
+    for (uint32_t l = 0; l < r.width; ++l) {
+        float q = op.proj ? r.coord[r.num_coords - 1][l] : 1.0f;
+        float inv = op.proj ? 1.0f / q : 1.0f;
+        S[l] = r.coord[0][l] * inv;
+        T[l] = r.coord[1][l] * inv;
+        R[l] = (cube || op.dim != isa::TexOperands::D2) && r.num_coords > 2 ? r.coord[2][l] * (cube ? 1.0f : inv) : 0.0f;
+        D[l] = dref ? dref[l] * inv : 0.0f;
+    }
+    for (uint32_t l = 0; l < r.width; ++l) {
+        if (!((r.mask >> l) & 1)) continue;
+        Lookup lk;
+        lk.s = S[l];
+        lk.t = T[l];
+        lk.r = R[l];
+        lk.dref = D[l];
+        if (op.lod == isa::TexOperands::Explicit) {
+            lk.lod = lodbias[l];
+            lk.explicit_lod = true;
+        } else if (op.lod == isa::TexOperands::Grad) {
+            // Gradients are given for the coordinates; cube maps use the first two.
+            lk.dsdx = grad[0][l];
+            lk.dtdx = grad[1][l];
+            const uint32_t dims = cube || op.dim == isa::TexOperands::D3 ? 3 : 2;
+            lk.dsdy = grad[dims][l];
+            lk.dtdy = grad[dims + 1][l];
+            lk.have_derivatives = true;
+        } else if (r.quads) {
+            // One LOD per quad, from the differences across its top row and
+            // left column (coarse derivatives), as llvmpipe computes them.
+            const uint32_t q0 = l & ~3u;
+            float s0 = S[q0], t0 = T[q0], s1 = S[q0 + 1], t1 = T[q0 + 1], s2 = S[q0 + 2], t2 = T[q0 + 2];
+            if (cube) {
+                float sc, tc, ma;
+                const uint32_t f0 = cube_face(S[q0], T[q0], R[q0], sc, tc, ma);
+                on_face(f0, S[q0], T[q0], R[q0], s0, t0);
+                on_face(f0, S[q0 + 1], T[q0 + 1], R[q0 + 1], s1, t1);
+                on_face(f0, S[q0 + 2], T[q0 + 2], R[q0 + 2], s2, t2);
+            }
+            lk.dsdx = s1 - s0;
+            lk.dtdx = t1 - t0;
+            lk.dsdy = s2 - s0;
+            lk.dtdy = t2 - t0;
+            lk.have_derivatives = true;
+            if (op.lod == isa::TexOperands::Bias) lk.lod = lodbias[l];
+        } else if (op.lod == isa::TexOperands::Bias) {
+            lk.lod = 0.0f;  // no derivatives outside fragment shading; bias is ignored
+        }
+        RGBA c = lookup(slot, lk);
+        for (int k = 0; k < 4; ++k) out[k][l] = c[size_t(k)];
+    }
+}
+
+void TextureUnit::size(uint32_t slot, int32_t lod, uint32_t out[2]) {
+    out[0] = out[1] = 0;
+    if (slot >= slots_.size() || !slots_[slot].valid || lod < 0) return;
+    const Bound& b = slots_[slot];
+    const uint32_t lvl = b.desc.base_level + static_cast<uint32_t>(lod);
+    if (lvl >= b.levels.size()) return;
+    out[0] = b.levels[lvl].layout.width;
+    out[1] = b.levels[lvl].layout.height;
+}
+
+}  // namespace gpusim::func

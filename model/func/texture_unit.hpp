@@ -1,0 +1,90 @@
+#pragma once
+
+// The texture unit's functional core: addressing and wrap modes, LOD from
+// quad derivatives, mipmap selection, nearest / bilinear / trilinear and
+// anisotropic filtering, cube maps, shadow compare, every surface format.
+// Follows the OpenGL ES 3.2 specification, §8.14 "Texture Minification" and
+// §8.15 "Texture Magnification", and EXT_texture_filter_anisotropic.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "func/memory.hpp"
+#include "func/texel.hpp"
+#include "gcs/packets.hpp"
+#include "isa/interpreter.hpp"
+
+namespace gpusim::func {
+
+// How a lane's lookup was filtered, for the per-mode counters.
+enum class FilterMode : uint8_t { Nearest, Bilinear, Trilinear, Anisotropic, Count };
+inline constexpr size_t kFilterModes = static_cast<size_t>(FilterMode::Count);
+const char* filter_mode_name(FilterMode m);
+
+struct TextureCounters {
+    uint64_t requests = 0;  // TEX instructions answered (per warp)
+    std::array<uint64_t, kFilterModes> lookups{};  // lanes sampled
+    std::array<uint64_t, kFilterModes> texels{};   // texel reads
+    std::array<uint64_t, kFilterModes> probes{};   // bilinear/point probes (anisotropic takes several)
+    void add(const TextureCounters& o);
+};
+
+// Receives the address of every texel the unit reads (for the timing model's
+// texture caches); optional.
+class TexelAddressSink {
+public:
+    virtual ~TexelAddressSink() = default;
+    virtual void texel(uint32_t slot, uint64_t address, uint32_t bytes) = 0;
+};
+
+class TextureUnit final : public isa::TextureSampler {
+public:
+    explicit TextureUnit(const GpuMemory& mem) : mem_(mem) {}
+
+    void bind(uint32_t slot, const gcs::TextureDesc& desc);
+    void set_address_sink(TexelAddressSink* s) { sink_ = s; }
+
+    void sample(const Request& r, float* const out[4]) override;
+    void size(uint32_t slot, int32_t lod, uint32_t out[2]) override;
+
+    const TextureCounters& counters() const { return counters_; }
+    void reset_counters() { counters_ = {}; }
+
+    // One lookup of a bound texture at (s, t[, r]) with a given LOD and
+    // derivatives; exposed for tests.
+    struct Lookup {
+        float s = 0, t = 0, r = 0;
+        float dref = 0;
+        float lod = 0;         // lambda before clamping, already including bias
+        bool explicit_lod = false;
+        float dsdx = 0, dtdx = 0, dsdy = 0, dtdy = 0;  // in normalized coordinates
+        bool have_derivatives = false;
+    };
+    RGBA lookup(uint32_t slot, const Lookup& l, FilterMode* mode = nullptr);
+
+private:
+    struct Level {
+        const uint8_t* face[gcs::kMaxFaces] = {};
+        uint64_t address[gcs::kMaxFaces] = {};
+        gcs::SurfaceLayout layout;
+    };
+    struct Bound {
+        gcs::TextureDesc desc;
+        std::vector<Level> levels;
+        uint32_t bpp = 0;
+        bool valid = false;
+    };
+
+    RGBA fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, FilterMode m);
+    RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, bool linear,
+                      const Lookup& l, FilterMode m);
+    float compare(const Bound& b, float dref, float texel) const;
+
+    const GpuMemory& mem_;
+    std::vector<Bound> slots_;
+    TextureCounters counters_;
+    TexelAddressSink* sink_ = nullptr;
+};
+
+}  // namespace gpusim::func
