@@ -31,11 +31,12 @@ add_test(NAME cli.info_on_bad_trace COMMAND gpusim info ${PROJECT_SOURCE_DIR}/RE
 set_tests_properties(cli.info_on_bad_trace PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.info_bad_trace_message COMMAND gpusim info ${PROJECT_SOURCE_DIR}/README.md)
 set_tests_properties(cli.info_bad_trace_message PROPERTIES PASS_REGULAR_EXPRESSION "README.md: not a snappy-compressed apitrace trace")
-add_executable(dbg /tmp/t/dbg.cpp)
-target_link_libraries(dbg gpusim_trace gpusim_shader)
 
 gpusim_test(isa_tests isa/test_exec.cpp)
 target_link_libraries(isa_tests PRIVATE gpusim_shader)
-add_executable(dis /tmp/t/dis.cpp)
-target_include_directories(dis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(dis gpusim_shader)
+
+gpusim_test(trace_shader_tests shader/test_trace_shaders.cpp)
+target_link_libraries(trace_shader_tests PRIVATE gpusim_driver gpusim_func)
+
+gpusim_test(frame_tests func/test_frames.cpp)
+target_link_libraries(frame_tests PRIVATE gpusim_app)

@@ -206,8 +206,9 @@ std::map<std::string, uint32_t> output_locations(StageWork& w) {
     return out;
 }
 
-std::vector<uint32_t> optimize(const std::vector<uint32_t>& spirv, const ShaderSource& sh) {
-    spvtools::Optimizer opt(SPV_ENV_VULKAN_1_0);
+std::vector<uint32_t> optimize(const std::vector<uint32_t>& spirv, const ShaderSource& sh,
+                               spv_target_env env = SPV_ENV_VULKAN_1_0) {
+    spvtools::Optimizer opt(env);
     std::string messages;
     opt.SetMessageConsumer([&](spv_message_level_t level, const char*, const spv_position_t&,
                                const char* m) {
@@ -409,6 +410,29 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
         linked.stages.push_back(std::move(cs));
     }
     return linked;
+}
+
+std::vector<uint32_t> compile_without_upgrade(const ShaderSource& sh, Dialect dialect) {
+    init_glslang();
+    const GlslVersion v = detect_version(sh.source, dialect);
+    glslang::TShader s(language(sh.stage));
+    const char* text = sh.source.c_str();
+    s.setStrings(&text, 1);
+    const EProfile profile = v.es ? EEsProfile : (v.number >= 150 ? ECoreProfile : ENoProfile);
+    if (!s.parse(GetDefaultResources(), v.number, profile, false, false, EShMsgDefault))
+        fail("{}", format_log(sh.label, sh.stage, s.getInfoLog(), sh.source));
+    glslang::TProgram p;
+    p.addShader(&s);
+    if (!p.link(EShMsgDefault)) fail("{}", format_log(sh.label, sh.stage, p.getInfoLog(), sh.source));
+    std::vector<uint32_t> spirv;
+    spv::SpvBuildLogger logger;
+    glslang::SpvOptions opts;
+    opts.disableOptimizer = true;
+    opts.validate = false;
+    glslang::GlslangToSpv(*p.getIntermediate(language(sh.stage)), spirv, &logger, &opts);
+    // Without a SPIR-V target the header's version word is 0; it is SPIR-V 1.0.
+    if (spirv.size() > 1 && spirv[1] == 0) spirv[1] = 0x00010000u;
+    return optimize(spirv, sh, SPV_ENV_OPENGL_4_5);
 }
 
 void check_compiles(const ShaderSource& shader, Dialect dialect) {

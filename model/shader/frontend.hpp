@@ -98,6 +98,12 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
                            const std::map<std::string, uint32_t>& attrib_bindings,
                            Dialect dialect);
 
+// SPIR-V straight from the shader's own dialect, with no source upgrade:
+// glslang builds an AST for GLSL ES 1.00 too and can translate it, though
+// the result does not follow Vulkan's rules (loose uniforms, unlocated
+// varyings). Only the upgrade's differential test uses it.
+std::vector<uint32_t> compile_without_upgrade(const ShaderSource& shader, Dialect dialect);
+
 // Compiles one shader alone (glCompileShader's check); errors as above.
 void check_compiles(const ShaderSource& shader, Dialect dialect);
 

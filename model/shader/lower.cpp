@@ -71,6 +71,11 @@ struct Var {
     uint8_t interp = 0;
     // Sampler
     uint32_t slot = 0;
+    // Uniform: where the variable starts, and for a loose uniform (no block
+    // layout in the SPIR-V) the strides the interface gives.
+    uint32_t base = 0;
+    bool loose = false;
+    uint32_t array_stride = 0, matrix_stride = 16;
 };
 
 struct LoopCtx {
@@ -80,8 +85,8 @@ struct LoopCtx {
 
 class Lowering {
 public:
-    Lowering(const Module& mod, Stage st, const ProgramInterface& ifc, std::string nm)
-        : m(mod), stage(st), iface(ifc), name(std::move(nm)) {}
+    Lowering(const Module& mod, Stage st, const ProgramInterface& ifc, std::string nm, const LowerOptions& o)
+        : m(mod), stage(st), iface(ifc), name(std::move(nm)), opt(o) {}
 
     isa::Program run();
 
@@ -90,6 +95,7 @@ private:
     Stage stage;
     const ProgramInterface& iface;
     std::string name;
+    LowerOptions opt;
 
     std::vector<VInstr> code;
     std::vector<VTex> texs;
@@ -272,6 +278,10 @@ private:
                 case spv::StorageClassUniformConstant: {
                     const spirv::Type& t = m.type(var.pointee);
                     const spirv::Type& base = t.op == spv::OpTypeArray ? m.type(t.elem) : t;
+                    if (opt.loose_uniforms) {
+                        declare_loose_uniform(v, var, base.op == spv::OpTypeSampledImage);
+                        break;
+                    }
                     if (base.op != spv::OpTypeSampledImage)
                         unsupported(fmt::format("uniform {} of this type (images and separate samplers)", m.name(v.id)));
                     var.kind = Var::Sampler;
@@ -292,7 +302,38 @@ private:
         for (const auto& v : m.locals()) declare(v);
     }
 
-    void declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d, uint32_t n) {
+    void declare_loose_uniform(const spirv::Variable& v, Var& var, bool sampler) {
+        const std::string n = m.name(v.id);
+        for (const auto& u : iface.uniforms) {
+            if (u.name != n) continue;
+            if (sampler) {
+                var.kind = Var::Sampler;
+                var.slot = static_cast<uint32_t>(u.sampler_slot);
+            } else {
+                var.kind = Var::Uniform;
+                var.loose = true;
+                var.base = static_cast<uint32_t>(u.offset);
+                var.array_stride = u.array_stride;
+                var.matrix_stride = u.matrix_stride ? u.matrix_stride : 16;
+            }
+            return;
+        }
+        // Not in the interface: inactive. Reads give zeros (the block's end).
+        var.kind = Var::Uniform;
+        var.loose = true;
+        var.base = 0x7fff0000u;
+    }
+
+    std::optional<uint32_t> named_location(const std::map<std::string, uint32_t>* table, const std::string& n) {
+        if (!table) return std::nullopt;
+        auto it = table->find(n);
+        if (it == table->end()) return std::nullopt;
+        return it->second;
+    }
+
+    void declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in, uint32_t n) {
+        spirv::Decorations d = d_in;
+        if (!d.location && !d.builtin) d.location = named_location(opt.input_locations, m.name(v.id));
         const spirv::Type& t = m.type(var.pointee);
         if (t.op == spv::OpTypeStruct) {
             unsupported(fmt::format("input block {}", m.name(v.id)));
@@ -333,7 +374,13 @@ private:
         prog_inputs_v.push_back(io);
     }
 
-    void declare_output(const spirv::Variable& v, Var& var, const spirv::Decorations& d, uint32_t n) {
+    void declare_output(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in, uint32_t n) {
+        spirv::Decorations d = d_in;
+        if (!d.location && !d.builtin) {
+            const std::string nm = m.name(v.id);
+            if (nm == "gl_FragColor" || nm == "gl_FragData") d.location = 0;
+            else d.location = named_location(opt.output_locations, nm);
+        }
         var.kind = Var::Output;
         var.regs = fresh(n, true);
         output_vregs.insert(output_vregs.end(), var.regs.begin(), var.regs.end());
@@ -388,6 +435,8 @@ private:
         Ptr p;
         p.var = id;
         p.type = v->second.pointee;
+        p.offset = v->second.base;
+        p.matrix_stride = v->second.matrix_stride;
         return p;
     }
 
@@ -431,7 +480,9 @@ private:
                 if (bytes) {
                     if (t.op == spv::OpTypeVector) stride = 4;
                     else if (t.op == spv::OpTypeMatrix) stride = p.matrix_stride;
-                    else {
+                    else if (var.loose) {
+                        stride = var.array_stride;
+                    } else {
                         auto as = m.decorations(p.type).array_stride;
                         if (!as) unsupported("a uniform array without an ArrayStride");
                         stride = *as;
@@ -477,6 +528,7 @@ private:
             }
             case spv::OpTypeArray: {
                 auto as = m.decorations(type).array_stride;
+                if (!as && loose_stride) as = loose_stride;
                 if (!as) unsupported("a uniform array without an ArrayStride");
                 for (uint32_t e = 0; e < t.count; ++e) uniform_offsets(t.elem, base + e * *as, mstride, out);
                 return;
@@ -491,8 +543,11 @@ private:
         }
     }
 
+    uint32_t loose_stride = 0;  // the array stride of the loose uniform being loaded
+
     Val load(const Ptr& p, uint32_t result_type) {
         const Var& var = vars.at(p.var);
+        loose_stride = var.loose ? var.array_stride : 0;
         const uint32_t n = ncomp(p.type);
         Val out;
         switch (var.kind) {
@@ -537,7 +592,7 @@ private:
                         in.src[0] = idx;
                     }
                     code.push_back(in);
-                    prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
+                    if (off < 0x7fff0000u) prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
                     out.r.push_back(is_bool ? emit(Op::INE, in.dst, k(0)) : in.dst);
                 }
                 return out;
@@ -1808,9 +1863,9 @@ void Lowering::assemble() {
 }  // namespace
 
 isa::Program lower_to_isa(const std::vector<uint32_t>& spirv, Stage stage, const ProgramInterface& iface,
-                          const std::string& name) {
+                          const std::string& name, const LowerOptions& options) {
     spirv::Module m(spirv, name);
-    return Lowering(m, stage, iface, name).run();
+    return Lowering(m, stage, iface, name, options).run();
 }
 
 const isa::Program* NativeProgram::stage(Stage s) const {

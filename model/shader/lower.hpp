@@ -7,6 +7,7 @@
 // the incoming edges; a linear-scan allocator assigns registers.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,18 @@
 
 namespace gpusim::shader {
 
+// SPIR-V compiled straight from an old dialect's AST, without the source
+// upgrade (the differential check of the upgrade), names its inputs, outputs
+// and loose uniforms instead of giving locations and block offsets; these
+// supply them, from the upgraded program.
+struct LowerOptions {
+    const std::map<std::string, uint32_t>* input_locations = nullptr;
+    const std::map<std::string, uint32_t>* output_locations = nullptr;
+    bool loose_uniforms = false;
+};
+
 isa::Program lower_to_isa(const std::vector<uint32_t>& spirv, Stage stage, const ProgramInterface& iface,
-                          const std::string& name);
+                          const std::string& name, const LowerOptions& options = {});
 
 // All stages of a linked program, compiled.
 struct NativeProgram {

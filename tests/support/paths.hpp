@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -44,4 +45,22 @@ inline std::string test_name(std::string s) {
 namespace gpusim::test {
 // GoogleTest prints parameters with this instead of their bytes.
 inline void PrintTo(const ManifestEntry& e, std::ostream* os) { *os << e.name; }
+}  // namespace gpusim::test
+
+namespace gpusim::test {
+// Reference frames that are replay artifacts (traces/reference-notes.tsv),
+// as (trace name, frame) -> the reason.
+inline std::map<std::pair<std::string, int>, std::string> reference_notes() {
+    std::map<std::pair<std::string, int>, std::string> out;
+    std::ifstream in(source_dir() / "traces" / "reference-notes.tsv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+        std::istringstream row(line);
+        std::string name, frame, note;
+        if (std::getline(row, name, '\t') && std::getline(row, frame, '\t') && std::getline(row, note))
+            out[{name, std::stoi(frame)}] = note;
+    }
+    return out;
+}
 }  // namespace gpusim::test

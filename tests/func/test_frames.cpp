@@ -1,0 +1,60 @@
+// Regression: every frame of every committed capture against Mesa's own
+// renderings. A frame matches when its PSNR against llvmpipe is at least
+// 40 dB, or, where llvmpipe and softpipe are further apart than that, when it
+// is no more than 1 dB further from llvmpipe than softpipe is.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "app/frames.hpp"
+#include "driver/gl_driver.hpp"
+#include "func/pipeline.hpp"
+#include "support/paths.hpp"
+
+using namespace gpusim;
+
+namespace {
+
+struct Collect final : func::FrameSink {
+    std::vector<func::Image> frames;
+    void frame(uint32_t, const func::Image& img) override { frames.push_back(img); }
+};
+
+}  // namespace
+
+class MesaFrames : public ::testing::TestWithParam<test::ManifestEntry> {};
+
+TEST_P(MesaFrames, EveryFrameMatches) {
+    const auto& e = GetParam();
+    Collect frames;
+    func::PipelineConfig cfg;
+    func::FunctionalGpu gpu(cfg, &frames);
+    driver::DriverOptions o;
+    driver::replay_trace(e.trace.string(), gpu, o);
+    ASSERT_EQ(frames.frames.size(), size_t(e.frames));
+    const auto notes = test::reference_notes();
+    const auto dir = e.trace.parent_path() / e.trace.stem();
+    for (size_t i = 0; i < frames.frames.size(); ++i) {
+        const auto name = app::frame_name(uint32_t(i));
+        auto note = notes.find({e.name, int(i)});
+        if (note != notes.end()) {
+            // Not a reference: the frame is still drawn, and is not blank.
+            size_t lit = 0;
+            for (uint8_t c : frames.frames[i].rgb) lit += c != 0;
+            EXPECT_GT(lit, frames.frames[i].rgb.size() / 100) << "frame " << i;
+            std::cout << "[ NOTE     ] " << e.name << " frame " << i << " has no reference: " << note->second << "\n";
+            continue;
+        }
+        const func::Image lp = func::read_png((dir / "llvmpipe" / name).string());
+        const func::Image sp = func::read_png((dir / "softpipe" / name).string());
+        const app::Verdict v = app::judge(frames.frames[i], lp, sp);
+        EXPECT_TRUE(v.matches) << e.name << " frame " << i << ": " << v.vs_llvmpipe << " dB from llvmpipe, "
+                               << v.vs_softpipe << " dB from softpipe, which is " << v.mesa_apart << " dB from llvmpipe";
+        std::cout << "[ FRAME    ] " << e.name << " " << i << ": llvmpipe " << v.vs_llvmpipe << " dB, softpipe "
+                  << v.vs_softpipe << " dB, Mesa apart " << v.mesa_apart << " dB\n";
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Committed, MesaFrames, ::testing::ValuesIn(test::committed_traces()),
+                         [](const auto& info) { return test::test_name(info.param.name); });
