@@ -1,0 +1,67 @@
+// Attribute interpolation through the whole pipeline: a textured ground
+// plane receding from the camera, rendered with the driver and the
+// functional GPU into a float target, against the perspective-correct
+// values found by intersecting each pixel's view ray with the plane (GLM),
+// and far from the affine (screen-linear) values.
+
+#include <gtest/gtest.h>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "support/gl_scene.hpp"
+
+using namespace gpusim;
+
+TEST(Interpolation, PerspectiveCorrectOnARecedingPlane) {
+    test::GlScene s(64, 64);
+    s.float_target();
+    const uint32_t p = s.program(
+        "attribute vec3 pos;\nattribute vec2 uv;\nuniform mat4 mvp;\nvarying highp vec2 t;\n"
+        "void main() { t = uv; gl_Position = mvp * vec4(pos, 1.0); }\n",
+        "precision highp float;\nvarying highp vec2 t;\nvoid main() { gl_FragColor = vec4(t, 0.0, 1.0); }\n",
+        {{"pos", 0}, {"uv", 1}});
+    const glm::mat4 proj = glm::perspective(glm::radians(60.0f), 1.0f, 0.5f, 50.0f);
+    s.uniform_matrix(p, "mvp", glm::value_ptr(proj));
+    // The plane y = -1 from z = -1 to z = -20, x in [-2, 2]; uv = ((x + 2) / 4, (-1 - z) / 19).
+    const std::vector<float> pos = {-2, -1, -1, 2, -1, -1, 2, -1, -20, -2, -1, -1, 2, -1, -20, -2, -1, -20};
+    std::vector<float> uv;
+    for (size_t i = 0; i < pos.size(); i += 3) {
+        uv.push_back((pos[i] + 2) / 4);
+        uv.push_back((-1 - pos[i + 2]) / 19);
+    }
+    s.attrib(0, 3, pos);
+    s.attrib(1, 2, uv);
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+
+    const glm::mat4 inv = glm::inverse(proj);
+    int checked = 0;
+    float worst_affine = 0;
+    for (uint32_t y = 0; y < 64; ++y)
+        for (uint32_t x = 0; x < 64; ++x) {
+            // The view ray through the pixel centre.
+            const float nx = (float(x) + 0.5f) / 32 - 1, ny = (float(y) + 0.5f) / 32 - 1;
+            glm::vec4 a = inv * glm::vec4(nx, ny, -1, 1), b = inv * glm::vec4(nx, ny, 1, 1);
+            const glm::vec3 o = glm::vec3(a) / a.w, d = glm::normalize(glm::vec3(b) / b.w - o);
+            if (d.y >= -1e-4f) continue;
+            const float tr = (-1 - o.y) / d.y;
+            const glm::vec3 hit = o + tr * d;
+            if (hit.x < -1.95f || hit.x > 1.95f || hit.z > -1.05f || hit.z < -19.9f) continue;  // away from the edges
+            const float u = (hit.x + 2) / 4, v = (-1 - hit.z) / 19;
+            const auto got = s.pixel(x, y);
+            // Vertices snap to 1/256 pixel, which shifts v by up to its
+            // screen slope (about 0.05 per pixel near the horizon) / 512.
+            EXPECT_NEAR(got[0], u, 5e-4f) << x << "," << y;
+            EXPECT_NEAR(got[1], v, 5e-4f) << x << "," << y;
+            ++checked;
+            // Screen-linear interpolation of v between the near edge and the
+            // far edge, for contrast: far from the correct value.
+            const float y_near = ((proj * glm::vec4(0, -1, -1, 1)).y / (proj * glm::vec4(0, -1, -1, 1)).w + 1) * 32;
+            const float y_far = ((proj * glm::vec4(0, -1, -20, 1)).y / (proj * glm::vec4(0, -1, -20, 1)).w + 1) * 32;
+            const float affine = (float(y) + 0.5f - y_near) / (y_far - y_near);
+            worst_affine = std::max(worst_affine, std::fabs(affine - v));
+        }
+    EXPECT_GT(checked, 500);
+    EXPECT_GT(worst_affine, 0.2f);
+}

@@ -1,0 +1,197 @@
+// The rasterizer against OpenGL ES 3.2 §14.6.1: a pixel is covered when its
+// centre lies inside the triangle, and a centre exactly on an edge shared by
+// two triangles belongs to exactly one of them.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "func/raster.hpp"
+
+using namespace gpusim::func;
+
+namespace {
+
+constexpr int W = 64, H = 64;
+
+WindowVertex wv(float x, float y, uint32_t id = 0) { return WindowVertex{x, y, 0.5f, 1.0f, id}; }
+
+// How many times each pixel was covered.
+struct Coverage {
+    std::vector<int> count = std::vector<int>(W * H, 0);
+    std::vector<RasterPrim> prims;
+    std::vector<Quad> quads;
+    Rasterizer r{8};
+    Coverage() { r.set_bounds({0, 0, W, H}); }
+    void tri(WindowVertex a, WindowVertex b, WindowVertex c) {
+        quads.clear();
+        r.triangle({a, b, c}, true, 0, prims, quads);
+        for (const Quad& q : quads)
+            for (int p = 0; p < 4; ++p)
+                if (q.cover & (1 << p)) ++count[size_t((q.y + (p >> 1)) * W + q.x + (p & 1))];
+    }
+    int at(int x, int y) const { return count[size_t(y * W + x)]; }
+};
+
+// Whether the centre of pixel (x, y) is strictly inside the (snapped) triangle, in double precision.
+bool strictly_inside(double ax, double ay, double bx, double by, double cx, double cy, int x, int y) {
+    auto snap = [](double v) { return std::round(v * 256.0) / 256.0; };
+    ax = snap(ax), ay = snap(ay), bx = snap(bx), by = snap(by), cx = snap(cx), cy = snap(cy);
+    const double px = x + 0.5, py = y + 0.5;
+    auto e = [&](double x0, double y0, double x1, double y1) { return (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0); };
+    const double area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
+    const double s = area > 0 ? 1 : -1;
+    return s * e(bx, by, cx, cy) > 0 && s * e(cx, cy, ax, ay) > 0 && s * e(ax, ay, bx, by) > 0;
+}
+
+}  // namespace
+
+TEST(Raster, SharedEdgeMeshCoversEveryPixelOnce) {
+    // A jittered grid over [3.3, 60.7]^2, two triangles per cell, both
+    // windings. Every pixel centre inside the hull is covered exactly once.
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<float> jit(-1.2f, 1.2f);
+    const int n = 9;
+    std::vector<std::vector<std::pair<float, float>>> p(n, std::vector<std::pair<float, float>>(n));
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            float x = 3.3f + (60.7f - 3.3f) * float(i) / float(n - 1);
+            float y = 3.3f + (60.7f - 3.3f) * float(j) / float(n - 1);
+            if (i > 0 && i < n - 1) x += jit(rng);
+            if (j > 0 && j < n - 1) y += jit(rng);
+            p[size_t(j)][size_t(i)] = {x, y};
+        }
+    Coverage c;
+    for (int j = 0; j + 1 < n; ++j)
+        for (int i = 0; i + 1 < n; ++i) {
+            auto v = [&](int a, int b) { return wv(p[size_t(b)][size_t(a)].first, p[size_t(b)][size_t(a)].second); };
+            if ((i + j) % 2) {
+                c.tri(v(i, j), v(i + 1, j), v(i + 1, j + 1));
+                c.tri(v(i, j), v(i + 1, j + 1), v(i, j + 1));
+            } else {
+                c.tri(v(i, j), v(i + 1, j + 1), v(i + 1, j));  // clockwise
+                c.tri(v(i, j), v(i, j + 1), v(i + 1, j + 1));
+            }
+        }
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const bool inside = x + 0.5 > 3.3 && x + 0.5 < 60.7 && y + 0.5 > 3.3 && y + 0.5 < 60.7;
+            EXPECT_EQ(c.at(x, y), inside ? 1 : 0) << "pixel " << x << "," << y;
+        }
+}
+
+TEST(Raster, FanAroundAVertexOnAPixelCentre) {
+    // Twelve triangles around a vertex that sits exactly on the centre of
+    // pixel (32, 32): every edge meets there, and the tie rule gives that
+    // pixel to exactly one triangle.
+    Coverage c;
+    const float cx = 32.5f, cy = 32.5f;
+    for (int k = 0; k < 12; ++k) {
+        const double a0 = 2 * M_PI * k / 12, a1 = 2 * M_PI * (k + 1) / 12;
+        c.tri(wv(cx, cy), wv(cx + 20 * float(std::cos(a0)), cy + 20 * float(std::sin(a0))),
+              wv(cx + 20 * float(std::cos(a1)), cy + 20 * float(std::sin(a1))));
+    }
+    EXPECT_EQ(c.at(32, 32), 1);
+    for (int y = 20; y < 45; ++y)
+        for (int x = 20; x < 45; ++x) {
+            const double dx = x + 0.5 - cx, dy = y + 0.5 - cy;
+            if (dx * dx + dy * dy < 15 * 15) EXPECT_EQ(c.at(x, y), 1) << x << "," << y;
+        }
+}
+
+TEST(Raster, TopLeftRuleOnEdgesThroughPixelCentres) {
+    // An axis-aligned rectangle whose edges pass through pixel centres
+    // (x = 10.5 and 20.5, y = 10.5 and 20.5), drawn as two triangles. In
+    // y-up window coordinates the left and top edges own their centres.
+    Coverage c;
+    c.tri(wv(10.5f, 10.5f), wv(20.5f, 10.5f), wv(20.5f, 20.5f));
+    c.tri(wv(10.5f, 10.5f), wv(20.5f, 20.5f), wv(10.5f, 20.5f));
+    for (int y = 8; y < 23; ++y)
+        for (int x = 8; x < 23; ++x) {
+            const bool covered = x >= 10 && x < 20 && y > 10 && y <= 20;
+            EXPECT_EQ(c.at(x, y), covered ? 1 : 0) << x << "," << y;
+        }
+}
+
+TEST(Raster, SliversAndDegenerateTriangles) {
+    Coverage c;
+    c.tri(wv(5, 5), wv(40, 40), wv(22.5f, 22.5f));  // collinear: zero area
+    c.tri(wv(7, 7), wv(7, 7), wv(30, 9));          // two equal vertices
+    for (int v : c.count) EXPECT_EQ(v, 0);
+    EXPECT_EQ(c.r.stats().triangles, 0u);
+    // A long thin sliver: exactly the centres strictly inside it.
+    const double ax = 1.1, ay = 2.0, bx = 62.7, by = 50.3, cx = 62.9, cy = 51.4;
+    c.tri(wv(float(ax), float(ay)), wv(float(bx), float(by)), wv(float(cx), float(cy)));
+    int expected = 0, got = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const bool in = strictly_inside(ax, ay, bx, by, cx, cy, x, y);
+            expected += in;
+            got += c.at(x, y);
+            if (in) EXPECT_EQ(c.at(x, y), 1) << x << "," << y;
+        }
+    EXPECT_EQ(got, expected);
+    EXPECT_GT(expected, 0);
+}
+
+TEST(Raster, QuadsCarryBarycentricsAndDepth) {
+    std::vector<RasterPrim> prims;
+    std::vector<Quad> quads;
+    Rasterizer r(8);
+    r.set_bounds({0, 0, W, H});
+    WindowVertex a{0, 0, 0.0f, 1, 0}, b{64, 0, 1.0f, 1, 1}, d{0, 64, 0.5f, 1, 2};
+    r.triangle({a, b, d}, true, 2, prims, quads);
+    ASSERT_FALSE(quads.empty());
+    for (const Quad& q : quads) {
+        for (int p = 0; p < 4; ++p) {
+            const float x = float(q.x + (p & 1)) + 0.5f, y = float(q.y + (p >> 1)) + 0.5f;
+            // Vertex 1 is at (64, 0) and vertex 2 at (0, 64): lambda1 = x / 64, lambda2 = y / 64.
+            EXPECT_NEAR(q.l1[p], x / 64, 1e-6) << x << "," << y;
+            EXPECT_NEAR(q.l2[p], y / 64, 1e-6);
+            EXPECT_NEAR(q.z[p], x / 64 + 0.5f * y / 64, 1e-6);
+        }
+        EXPECT_EQ(q.x % 2, 0);
+        EXPECT_EQ(q.y % 2, 0);
+    }
+    EXPECT_NEAR(prims[0].dzdx, 1.0f / 64, 1e-7);
+    EXPECT_NEAR(prims[0].dzdy, 0.5f / 64, 1e-7);
+}
+
+TEST(Raster, BoundsClipTheTriangle) {
+    Coverage c;
+    c.r.set_bounds({10, 12, 20, 30});
+    c.tri(wv(-100, -100), wv(200, -100), wv(0, 300));
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) EXPECT_EQ(c.at(x, y), x >= 10 && x < 20 && y >= 12 && y < 30 ? 1 : 0) << x << "," << y;
+}
+
+TEST(Raster, LinesAndPoints) {
+    Coverage c;
+    // A point of size 4 centred at (30, 30) covers the 4x4 centres around it.
+    c.quads.clear();
+    c.r.point(wv(30.0f, 30.0f), 4.0f, c.prims, c.quads);
+    int n = 0;
+    for (const Quad& q : c.quads)
+        for (int p = 0; p < 4; ++p)
+            if (q.cover & (1 << p)) {
+                const int x = q.x + (p & 1), y = q.y + (p >> 1);
+                EXPECT_TRUE(x >= 28 && x < 32 && y >= 28 && y < 32) << x << "," << y;
+                ++n;
+            }
+    EXPECT_EQ(n, 16);
+    // A horizontal width-1 line from x = 5 to x = 25 at y = 40.3 lights one
+    // row, one fragment per column.
+    c.quads.clear();
+    c.r.line(wv(5.0f, 40.3f), wv(25.0f, 40.3f), 1.0f, 0, c.prims, c.quads);
+    std::map<int, int> per_column;
+    for (const Quad& q : c.quads)
+        for (int p = 0; p < 4; ++p)
+            if (q.cover & (1 << p)) {
+                EXPECT_EQ(q.y + (p >> 1), 40);
+                ++per_column[q.x + (p & 1)];
+            }
+    EXPECT_EQ(per_column.size(), 20u);
+    for (auto [x, k] : per_column) EXPECT_EQ(k, 1) << x;
+}

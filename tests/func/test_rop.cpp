@@ -1,0 +1,223 @@
+// Per-fragment operations against the OpenGL ES 2.0 specification's
+// formulas (§4.1): the stencil test and its operations, every depth
+// function, every blend factor and equation, colour masks, and clears.
+
+#include <GLES3/gl32.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "func/rop.hpp"
+
+using namespace gpusim;
+using namespace gpusim::func;
+
+namespace {
+
+struct Target {
+    GpuMemory mem;
+    Rop rop{mem};
+    RopState st;
+    Target(gcs::Format color = gcs::Format::RGBA8, gcs::Format depth = gcs::Format::D24S8) {
+        auto surf = [&](uint64_t at, gcs::Format f) {
+            gcs::SurfaceDesc s;
+            s.address = GpuMemory::kBase + at;
+            s.width = 16;
+            s.height = 16;
+            s.format = f;
+            s.tile = {8, 8};
+            return s;
+        };
+        st.color = surf(0x10000, color);
+        st.depth = surf(0x20000, depth);
+        st.stencil = st.depth;
+        st.front = st.back = StencilFace{GL_ALWAYS, 0, 0xff, 0xff, GL_KEEP, GL_KEEP, GL_KEEP};
+        rop.set_state(st);
+    }
+    void apply() { rop.set_state(st); }
+    RGBA pixel(int x, int y) { return decode(st.color.format, mem.at(st.color.address + st.color.layout().offset(x, y), 16)); }
+    float depth(int x, int y) { return read_depth(st.depth.format, mem.at(st.depth.address + st.depth.layout().offset(x, y), 4)); }
+    uint8_t stencil(int x, int y) { return read_stencil(st.depth.format, mem.at(st.depth.address + st.depth.layout().offset(x, y), 4)); }
+};
+
+}  // namespace
+
+TEST(Rop, EveryDepthFunction) {
+    struct Case {
+        uint32_t func;
+        bool less, equal, greater;
+    };
+    const Case cases[] = {{GL_NEVER, 0, 0, 0}, {GL_LESS, 1, 0, 0},    {GL_EQUAL, 0, 1, 0},  {GL_LEQUAL, 1, 1, 0},
+                          {GL_GREATER, 0, 0, 1}, {GL_NOTEQUAL, 1, 0, 1}, {GL_GEQUAL, 0, 1, 1}, {GL_ALWAYS, 1, 1, 1}};
+    for (const Case& c : cases) {
+        Target t;
+        t.rop.clear(GL_DEPTH_BUFFER_BIT, {}, 0.5f, 0);
+        t.st.depth_test = true;
+        t.st.depth_func = c.func;
+        t.st.depth_write = false;
+        t.apply();
+        EXPECT_EQ(t.rop.depth_stencil(1, 1, 0.25f, true), c.less) << c.func;
+        EXPECT_EQ(t.rop.depth_stencil(1, 1, 0.5f, true), c.equal) << c.func;
+        EXPECT_EQ(t.rop.depth_stencil(1, 1, 0.75f, true), c.greater) << c.func;
+    }
+}
+
+TEST(Rop, DepthWritesAtTheBufferPrecision) {
+    Target t;
+    t.rop.clear(GL_DEPTH_BUFFER_BIT, {}, 1.0f, 0);
+    t.st.depth_test = true;
+    t.st.depth_func = GL_LESS;
+    t.apply();
+    EXPECT_TRUE(t.rop.depth_stencil(2, 3, 0.3f, true));
+    EXPECT_FLOAT_EQ(t.depth(2, 3), std::round(0.3f * 16777215.0f) / 16777215.0f);
+    // A value that quantizes to the stored one is not less than it.
+    EXPECT_FALSE(t.rop.depth_stencil(2, 3, 0.3f + 1e-9f, true));
+    t.st.depth_write = false;
+    t.apply();
+    EXPECT_TRUE(t.rop.depth_stencil(2, 3, 0.1f, true));
+    EXPECT_FLOAT_EQ(t.depth(2, 3), std::round(0.3f * 16777215.0f) / 16777215.0f);
+}
+
+TEST(Rop, StencilTestAndOperations) {
+    // (ref & mask) func (stencil & mask); sfail / dpfail / dppass operations,
+    // written through the write mask.
+    Target t;
+    t.rop.clear(GL_STENCIL_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, {}, 0.5f, 5);
+    t.st.stencil_test = true;
+    t.st.depth_test = true;
+    t.st.depth_func = GL_LESS;
+    t.st.depth_write = false;
+    t.st.front = {GL_EQUAL, 5, 0xff, 0xff, GL_ZERO, GL_INCR, GL_REPLACE};
+    t.st.back = {GL_NOTEQUAL, 5, 0xff, 0x0f, GL_INVERT, GL_DECR, GL_KEEP};
+    t.apply();
+    EXPECT_TRUE(t.rop.depth_stencil(0, 0, 0.2f, true));  // passes both: REPLACE with 5
+    EXPECT_EQ(t.stencil(0, 0), 5);
+    EXPECT_FALSE(t.rop.depth_stencil(1, 0, 0.9f, true));  // depth fails: INCR
+    EXPECT_EQ(t.stencil(1, 0), 6);
+    EXPECT_FALSE(t.rop.depth_stencil(2, 0, 0.2f, false));  // back face: 5 != 5 fails: INVERT through mask 0x0f
+    EXPECT_EQ(t.stencil(2, 0), (5 & 0xf0) | (~5 & 0x0f));
+    t.st.front = {GL_ALWAYS, 0, 0xff, 0xff, GL_KEEP, GL_KEEP, GL_DECR};
+    t.apply();
+    for (int k = 0; k < 7; ++k) t.rop.depth_stencil(3, 0, 0.2f, true);
+    EXPECT_EQ(t.stencil(3, 0), 0);  // DECR clamps at 0
+    t.st.front.zpass = GL_DECR_WRAP;
+    t.apply();
+    t.rop.depth_stencil(3, 0, 0.2f, true);
+    EXPECT_EQ(t.stencil(3, 0), 255);  // DECR_WRAP wraps
+    t.st.front.zpass = GL_INCR_WRAP;
+    t.apply();
+    t.rop.depth_stencil(3, 0, 0.2f, true);
+    EXPECT_EQ(t.stencil(3, 0), 0);
+}
+
+TEST(Rop, EveryBlendFactorAndEquation) {
+    const RGBA src{0.8f, 0.4f, 0.2f, 0.6f}, dst{0.1f, 0.5f, 0.9f, 0.3f}, k{0.25f, 0.5f, 0.75f, 0.2f};
+    auto f = [&](uint32_t fac, int c) -> float {
+        switch (fac) {
+            case GL_ZERO: return 0;
+            case GL_ONE: return 1;
+            case GL_SRC_COLOR: return src[size_t(c)];
+            case GL_ONE_MINUS_SRC_COLOR: return 1 - src[size_t(c)];
+            case GL_DST_COLOR: return dst[size_t(c)];
+            case GL_ONE_MINUS_DST_COLOR: return 1 - dst[size_t(c)];
+            case GL_SRC_ALPHA: return src[3];
+            case GL_ONE_MINUS_SRC_ALPHA: return 1 - src[3];
+            case GL_DST_ALPHA: return dst[3];
+            case GL_ONE_MINUS_DST_ALPHA: return 1 - dst[3];
+            case GL_CONSTANT_COLOR: return k[size_t(c)];
+            case GL_ONE_MINUS_CONSTANT_COLOR: return 1 - k[size_t(c)];
+            case GL_CONSTANT_ALPHA: return k[3];
+            case GL_ONE_MINUS_CONSTANT_ALPHA: return 1 - k[3];
+            case GL_SRC_ALPHA_SATURATE: return c == 3 ? 1 : std::min(src[3], 1 - dst[3]);
+        }
+        return -1;
+    };
+    const uint32_t factors[] = {GL_ZERO, GL_ONE, GL_SRC_COLOR, GL_ONE_MINUS_SRC_COLOR, GL_DST_COLOR,
+                                GL_ONE_MINUS_DST_COLOR, GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_DST_ALPHA,
+                                GL_ONE_MINUS_DST_ALPHA, GL_CONSTANT_COLOR, GL_ONE_MINUS_CONSTANT_COLOR,
+                                GL_CONSTANT_ALPHA, GL_ONE_MINUS_CONSTANT_ALPHA, GL_SRC_ALPHA_SATURATE};
+    const uint32_t eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN, GL_MAX};
+    for (uint32_t sf : factors)
+        for (uint32_t eq : eqs) {
+            const uint32_t df = factors[(sf * 7 + eq) % 15];
+            Target t(gcs::Format::RGBA32F);  // a float target: no quantization, no clamping of the result
+            t.rop.clear(GL_COLOR_BUFFER_BIT, dst, 1, 0);
+            t.st.blend = true;
+            t.st.src_rgb = t.st.src_a = sf;
+            t.st.dst_rgb = t.st.dst_a = df;
+            t.st.eq_rgb = t.st.eq_a = eq;
+            t.st.blend_color = k;
+            t.apply();
+            t.rop.write_color(4, 4, src);
+            const RGBA got = t.pixel(4, 4);
+            for (int c = 0; c < 4; ++c) {
+                const float s = src[size_t(c)] * f(sf, c), d = dst[size_t(c)] * f(df, c);
+                float want = 0;
+                switch (eq) {
+                    case GL_FUNC_ADD: want = s + d; break;
+                    case GL_FUNC_SUBTRACT: want = s - d; break;
+                    case GL_FUNC_REVERSE_SUBTRACT: want = d - s; break;
+                    case GL_MIN: want = std::min(src[size_t(c)], dst[size_t(c)]); break;  // factors ignored
+                    case GL_MAX: want = std::max(src[size_t(c)], dst[size_t(c)]); break;
+                }
+                EXPECT_NEAR(got[size_t(c)], want, 1e-6) << "sfactor 0x" << std::hex << sf << " dfactor 0x" << df << " eq 0x" << eq
+                                                        << std::dec << " channel " << c;
+            }
+        }
+}
+
+TEST(Rop, FixedPointTargetsClampAndRound) {
+    Target t;
+    t.rop.clear(GL_COLOR_BUFFER_BIT, {0.5f, 0.5f, 0.5f, 0.5f}, 1, 0);
+    t.st.blend = true;
+    t.st.src_rgb = t.st.src_a = GL_ONE;
+    t.st.dst_rgb = t.st.dst_a = GL_ONE;
+    t.apply();
+    t.rop.write_color(0, 0, {2.0f, -1.0f, 0.25f, 0.0f});  // source clamped to [0, 1] first
+    const RGBA got = t.pixel(0, 0);
+    EXPECT_FLOAT_EQ(got[0], 1.0f);
+    EXPECT_FLOAT_EQ(got[1], 128.0f / 255.0f);  // clear 0.5 stored as 128
+    EXPECT_FLOAT_EQ(got[2], std::round((128.0f / 255.0f + 0.25f) * 255.0f) / 255.0f);
+}
+
+TEST(Rop, ColorMaskAndScissoredClear) {
+    Target t;
+    t.rop.clear(GL_COLOR_BUFFER_BIT, {0.2f, 0.4f, 0.6f, 0.8f}, 1, 0);
+    t.st.color_mask = 0x5;  // red and blue only
+    t.apply();
+    t.rop.write_color(1, 1, {1, 1, 1, 1});
+    RGBA p = t.pixel(1, 1);
+    EXPECT_FLOAT_EQ(p[0], 1.0f);
+    EXPECT_NEAR(p[1], 0.4f, 0.003);
+    EXPECT_FLOAT_EQ(p[2], 1.0f);
+    EXPECT_NEAR(p[3], 0.8f, 0.003);
+    t.st.color_mask = 0xf;
+    t.st.scissor = true;
+    t.st.sc_x = 4;
+    t.st.sc_y = 5;
+    t.st.sc_w = 3;
+    t.st.sc_h = 2;
+    t.apply();
+    t.rop.clear(GL_COLOR_BUFFER_BIT, {0, 0, 0, 0}, 1, 0);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x) {
+            const bool in = x >= 4 && x < 7 && y >= 5 && y < 7;
+            EXPECT_EQ(t.pixel(x, y)[3] == 0.0f, in) << x << "," << y;
+        }
+    EXPECT_EQ(t.rop.counters().cleared_pixels, 16u * 16 + 6);
+}
+
+TEST(Rop, HierarchicalZRejectsOnlyQuadsThatWouldFail) {
+    Target t;
+    t.rop.clear(GL_DEPTH_BUFFER_BIT, {}, 0.5f, 0);
+    t.st.depth_test = true;
+    t.st.depth_func = GL_LESS;
+    t.apply();
+    EXPECT_FALSE(t.rop.hiz_may_pass(0, 0, 0.6f, 0.7f));
+    EXPECT_TRUE(t.rop.hiz_may_pass(0, 0, 0.4f, 0.7f));
+    // After a nearer depth is written the tile's farthest value is still 0.5.
+    EXPECT_TRUE(t.rop.depth_stencil(0, 0, 0.1f, true));
+    EXPECT_FALSE(t.rop.hiz_may_pass(2, 2, 0.55f, 0.6f));
+    EXPECT_TRUE(t.rop.hiz_may_pass(2, 2, 0.45f, 0.6f));
+    EXPECT_EQ(t.rop.counters().hiz_rejects, 2u);
+}

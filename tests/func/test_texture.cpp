@@ -1,0 +1,263 @@
+// The texture unit against OpenGL ES 3.2 §8.14-8.15 and
+// EXT_texture_filter_anisotropic: filters against hand-computed texel blends,
+// LOD selection on known derivatives, wrap modes, cube faces, shadow
+// compare, and anisotropic probe counts on a known footprint.
+
+#include <GLES3/gl32.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "func/texel.hpp"
+#include "func/texture_unit.hpp"
+
+using namespace gpusim;
+using namespace gpusim::func;
+
+namespace {
+
+struct Tex {
+    GpuMemory mem;
+    TextureUnit tu{mem};
+    gcs::TextureDesc d;
+    uint64_t next = GpuMemory::kBase + 0x10000;
+
+    // A 2D RGBA8 texture of w x h with `levels` levels; level l texel (x, y)
+    // gets colour fn(l, x, y).
+    template <typename Fn>
+    void make(uint32_t w, uint32_t h, uint32_t levels, Fn fn, gcs::Format f = gcs::Format::RGBA8, uint32_t faces = 1) {
+        d = gcs::TextureDesc{};
+        d.type = faces == 6 ? gcs::TextureType::Cube : gcs::TextureType::Tex2D;
+        d.format = f;
+        d.complete = true;
+        d.levels = uint8_t(levels);
+        d.faces = uint8_t(faces);
+        d.width = w;
+        d.height = h;
+        d.tile = {4, 4};
+        for (uint32_t l = 0; l < levels; ++l) {
+            const uint32_t lw = std::max(1u, w >> l), lh = std::max(1u, h >> l);
+            gcs::SurfaceLayout lay(lw, lh, gcs::bytes_per_texel(f), d.tile);
+            for (uint32_t fc = 0; fc < faces; ++fc) {
+                d.address[l][fc] = next;
+                next += (lay.size_bytes() + 4095) & ~uint64_t(4095);
+                for (uint32_t y = 0; y < lh; ++y)
+                    for (uint32_t x = 0; x < lw; ++x) {
+                        uint8_t* p = mem.at(d.address[l][fc] + lay.offset(x, y), 16);
+                        if (gcs::format_info(f).depth) write_depth(f, fn(l + fc * 100, x, y)[0], p);
+                        else encode(f, fn(l + fc * 100, x, y), p);
+                    }
+            }
+        }
+        d.min_filter = GL_NEAREST;
+        d.mag_filter = GL_NEAREST;
+        d.wrap_s = d.wrap_t = GL_CLAMP_TO_EDGE;
+    }
+    void bind() { tu.bind(0, d); }
+    RGBA at(float s, float t, float lod = 0, bool explicit_lod = true) {
+        bind();
+        TextureUnit::Lookup l;
+        l.s = s;
+        l.t = t;
+        l.lod = lod;
+        l.explicit_lod = explicit_lod;
+        return tu.lookup(0, l);
+    }
+};
+
+// A checker of grey values: texel (x, y) = (x * 16 + y) / 255.
+RGBA grey(uint32_t, uint32_t x, uint32_t y) {
+    const float v = float(x * 16 + y) / 255.0f;
+    return {v, v, v, 1.0f};
+}
+
+}  // namespace
+
+TEST(Texture, NearestPicksTheTexelContainingTheCoordinate) {
+    Tex t;
+    t.make(8, 8, 1, grey);
+    // u = s * 8: s = 0.3 -> u = 2.4 -> texel 2; t = 0.7 -> 5.6 -> texel 5.
+    EXPECT_FLOAT_EQ(t.at(0.3f, 0.7f)[0], (2 * 16 + 5) / 255.0f);
+    EXPECT_FLOAT_EQ(t.at(0.0f, 0.0f)[0], 0.0f);
+    EXPECT_FLOAT_EQ(t.at(0.999f, 0.999f)[0], (7 * 16 + 7) / 255.0f);
+}
+
+TEST(Texture, BilinearIsTheHandComputedBlend) {
+    Tex t;
+    t.make(8, 8, 1, grey);
+    t.d.mag_filter = GL_LINEAR;
+    // u = 0.3 * 8 - 0.5 = 1.9: i0 = 1, alpha = 0.9; v = 0.7 * 8 - 0.5 = 5.1: j0 = 5, beta = 0.1.
+    auto g = [](int x, int y) { return float(x * 16 + y) / 255.0f; };
+    const float a = 0.9f, b = 0.1f;
+    const float want = (1 - a) * (1 - b) * g(1, 5) + a * (1 - b) * g(2, 5) + (1 - a) * b * g(1, 6) + a * b * g(2, 6);
+    EXPECT_NEAR(t.at(0.3f, 0.7f, -1)[0], want, 1e-6);
+    // At a texel centre bilinear gives that texel exactly.
+    EXPECT_NEAR(t.at(2.5f / 8, 3.5f / 8, -1)[0], g(2, 3), 1e-6);
+}
+
+TEST(Texture, LodSelectsLevelsAndTrilinearBlendsThem) {
+    Tex t;
+    // Level l is a flat colour l * 0.1, so the result shows the level.
+    t.make(16, 16, 5, [](uint32_t l, uint32_t, uint32_t) { return RGBA{0.1f * float(l), 0, 0, 1}; });
+    t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
+    t.d.mag_filter = GL_NEAREST;
+    // §8.14.3: level = ceil(lambda + 1/2) - 1 for lambda > 1/2.
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 0.4f)[0], 0.0f, 1e-6);
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 0.6f)[0], 0.1f, 1e-2);
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 1.49f)[0], 0.1f, 1e-2);
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 1.51f)[0], 0.2f, 1e-2);
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 9.0f)[0], 0.4f, 1e-2);  // clamped to the last level
+    t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
+    t.d.mag_filter = GL_LINEAR;
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 1.25f)[0], 0.75f * 0.1f + 0.25f * 0.2f, 2e-3);
+    EXPECT_NEAR(t.at(0.5f, 0.5f, 2.5f)[0], 0.25f, 2e-3);
+}
+
+TEST(Texture, LodFromDerivatives) {
+    Tex t;
+    t.make(64, 64, 7, [](uint32_t l, uint32_t, uint32_t) { return RGBA{0.1f * float(l), 0, 0, 1}; });
+    t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
+    t.bind();
+    TextureUnit::Lookup l;
+    l.s = l.t = 0.5f;
+    l.have_derivatives = true;
+    // rho = max(|(du/dx, dv/dx)|, |(du/dy, dv/dy)|) in texels: 4 -> lambda = 2 -> level 2.
+    l.dsdx = 4.0f / 64;
+    l.dtdy = 1.0f / 64;
+    EXPECT_NEAR(t.tu.lookup(0, l)[0], 0.2f, 1e-2);
+    // sqrt(3^2 + 4^2) = 5 texels: lambda = log2(5) = 2.32 -> ceil(2.82) - 1 = 2.
+    l.dsdx = 3.0f / 64;
+    l.dtdx = 4.0f / 64;
+    EXPECT_NEAR(t.tu.lookup(0, l)[0], 0.2f, 1e-2);
+    // 0.5 texel per pixel magnifies: level 0.
+    l.dsdx = 0.5f / 64;
+    l.dtdx = 0;
+    l.dtdy = 0.5f / 64;
+    FilterMode mode;
+    EXPECT_NEAR(t.tu.lookup(0, l, &mode)[0], 0.0f, 1e-6);
+    EXPECT_EQ(mode, FilterMode::Nearest);
+}
+
+TEST(Texture, WrapModes) {
+    Tex t;
+    t.make(4, 4, 1, grey);
+    auto g = [](int x, int y) { return float(x * 16 + y) / 255.0f; };
+    t.d.wrap_s = GL_REPEAT;
+    t.d.wrap_t = GL_REPEAT;
+    EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(1, 2));  // 5.2 -> 1; -1.2 -> -2 mod 4 = 2
+    t.d.wrap_s = GL_MIRRORED_REPEAT;
+    t.d.wrap_t = GL_MIRRORED_REPEAT;
+    EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(2, 1));  // 5 -> 3 - mirror(5 - 4) = 2; -2 -> 3 - mirror(2 - 4) = 1
+    t.d.wrap_s = GL_CLAMP_TO_EDGE;
+    t.d.wrap_t = GL_CLAMP_TO_EDGE;
+    EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(3, 0));
+}
+
+TEST(Texture, CubeFacesFollowTheMajorAxis) {
+    Tex t;
+    t.make(4, 4, 1, [](uint32_t l, uint32_t, uint32_t) { return RGBA{float(l / 100) / 8.0f, 0, 0, 1}; },
+           gcs::Format::RGBA8, 6);
+    auto face = [&](float x, float y, float z) {
+        t.bind();
+        TextureUnit::Lookup l;
+        l.s = x, l.t = y, l.r = z;
+        l.explicit_lod = true;
+        return int(std::lround(t.tu.lookup(0, l)[0] * 8.0f));
+    };
+    EXPECT_EQ(face(1, 0.2f, 0.3f), 0);   // +X
+    EXPECT_EQ(face(-1, 0.2f, 0.3f), 1);  // -X
+    EXPECT_EQ(face(0.1f, 2, 0.3f), 2);   // +Y
+    EXPECT_EQ(face(0.1f, -2, 0.3f), 3);  // -Y
+    EXPECT_EQ(face(0.1f, 0.2f, 3), 4);   // +Z
+    EXPECT_EQ(face(0.1f, 0.2f, -3), 5);  // -Z
+}
+
+TEST(Texture, ShadowCompareBeforeFiltering) {
+    Tex t;
+    t.make(2, 1, 1, [](uint32_t, uint32_t x, uint32_t) { return RGBA{x ? 0.75f : 0.25f, 0, 0, 1}; }, gcs::Format::D24X8);
+    t.d.compare_mode = GL_COMPARE_REF_TO_TEXTURE;
+    t.d.compare_func = GL_LEQUAL;
+    t.d.mag_filter = GL_LINEAR;
+    t.bind();
+    TextureUnit::Lookup l;
+    l.s = 0.5f;  // halfway between the two texels
+    l.t = 0.5f;
+    l.explicit_lod = true;
+    l.lod = -1;
+    l.dref = 0.5f;  // 0.5 <= 0.25 fails, 0.5 <= 0.75 passes: the filtered result is 0.5
+    EXPECT_NEAR(t.tu.lookup(0, l)[0], 0.5f, 1e-5);
+    l.dref = 0.1f;
+    EXPECT_NEAR(t.tu.lookup(0, l)[0], 1.0f, 1e-5);
+}
+
+TEST(Texture, AnisotropicProbesAlongTheMajorAxis) {
+    Tex t;
+    t.make(64, 64, 7, grey);
+    t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
+    t.d.mag_filter = GL_LINEAR;
+    t.d.max_anisotropy = 16;
+    t.bind();
+    TextureUnit::Lookup l;
+    l.s = l.t = 0.5f;
+    l.have_derivatives = true;
+    // A footprint 8 texels long in x and 1 in y: N = min(ceil(8 / 1), 16) = 8 probes.
+    l.dsdx = 8.0f / 64;
+    l.dtdy = 1.0f / 64;
+    t.tu.reset_counters();
+    FilterMode m;
+    t.tu.lookup(0, l, &m);
+    EXPECT_EQ(m, FilterMode::Anisotropic);
+    EXPECT_EQ(t.tu.counters().probes[size_t(FilterMode::Anisotropic)], 8u);
+    // lambda = log2(8 / 8) = 0 magnifies: each probe is bilinear, 4 texels.
+    EXPECT_EQ(t.tu.counters().texels[size_t(FilterMode::Anisotropic)], 8u * 4);
+    // With a maximum of 4 the count is capped.
+    t.d.max_anisotropy = 4;
+    t.bind();
+    t.tu.reset_counters();
+    t.tu.lookup(0, l, &m);
+    EXPECT_EQ(t.tu.counters().probes[size_t(FilterMode::Anisotropic)], 4u);
+    // An isotropic footprint takes one probe and is plain trilinear.
+    l.dtdy = 8.0f / 64;
+    t.tu.reset_counters();
+    t.tu.lookup(0, l, &m);
+    EXPECT_EQ(m, FilterMode::Trilinear);
+    EXPECT_EQ(t.tu.counters().probes[size_t(FilterMode::Trilinear)], 1u);
+}
+
+TEST(Texture, FormatsDecodeToRgba) {
+    uint8_t p[16] = {};
+    encode(gcs::Format::RGB565, {1.0f, 0.5f, 0.0f, 1.0f}, p);
+    RGBA c = decode(gcs::Format::RGB565, p);
+    EXPECT_FLOAT_EQ(c[0], 1.0f);
+    EXPECT_NEAR(c[1], 32.0f / 63.0f, 1e-6);  // round(0.5 * 63) = 32
+    EXPECT_FLOAT_EQ(c[3], 1.0f);
+    p[0] = 200;
+    c = decode(gcs::Format::L8, p);
+    EXPECT_FLOAT_EQ(c[0], 200.0f / 255.0f);
+    EXPECT_FLOAT_EQ(c[2], 200.0f / 255.0f);
+    EXPECT_FLOAT_EQ(c[3], 1.0f);
+    c = decode(gcs::Format::A8, p);
+    EXPECT_FLOAT_EQ(c[0], 0.0f);
+    EXPECT_FLOAT_EQ(c[3], 200.0f / 255.0f);
+    encode(gcs::Format::RGBA4, {0.0f, 1.0f, 0.5f, 0.2f}, p);
+    c = decode(gcs::Format::RGBA4, p);
+    EXPECT_NEAR(c[2], 8.0f / 15.0f, 1e-6);  // round(7.5) = 8
+    EXPECT_NEAR(c[3], 3.0f / 15.0f, 1e-6);
+    encode(gcs::Format::RGB5A1, {0.0f, 1.0f, 0.0f, 0.6f}, p);
+    c = decode(gcs::Format::RGB5A1, p);
+    EXPECT_FLOAT_EQ(c[1], 1.0f);
+    EXPECT_FLOAT_EQ(c[3], 1.0f);
+    encode(gcs::Format::RGBA16F, {1.5f, -2.0f, 65504.0f, 0.1f}, p);
+    c = decode(gcs::Format::RGBA16F, p);
+    EXPECT_FLOAT_EQ(c[0], 1.5f);
+    EXPECT_FLOAT_EQ(c[2], 65504.0f);
+    EXPECT_NEAR(c[3], 0.1f, 1e-4);
+}
+
+TEST(Texture, IncompleteTexturesSampleBlackOpaque) {
+    Tex t;
+    t.make(4, 4, 1, grey);
+    t.d.complete = false;
+    RGBA c = t.at(0.5f, 0.5f);
+    EXPECT_EQ(c, (RGBA{0, 0, 0, 1}));
+}

@@ -1,0 +1,111 @@
+#pragma once
+
+// Draws with the real driver and the functional GPU from hand-made GL calls:
+// an EGL window, programs, buffers, uniforms and a float render target that
+// tests read back exactly.
+
+#include <EGL/egl.h>
+#include <GLES2/gl2.h>
+#include <GLES3/gl32.h>
+
+#include <cstring>
+
+#include "driver/gl_driver.hpp"
+#include "func/pipeline.hpp"
+#include "func/texel.hpp"
+#include "support/calls.hpp"
+
+namespace gpusim::test {
+
+class GlScene {
+public:
+    explicit GlScene(uint32_t w = 64, uint32_t h = 64) : w_(w), h_(h), gpu_(func::PipelineConfig{}), tee_{gpu_, targets_}, drv_(tee_) {
+        call("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1));
+        call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50));
+        call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60));
+        call("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
+        drv_.call(c_.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))}, std::nullopt, trace::Call::Fake));
+    }
+
+    void call(const std::string& name, std::vector<trace::Value> args, std::optional<trace::Value> ret = std::nullopt) {
+        drv_.call(c_.make(name, std::move(args), std::move(ret)));
+    }
+
+    // Renders into an RGBA32F texture from now on.
+    void float_target() {
+        call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(90))});
+        call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(90)});
+        call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(w_), Calls::i(h_), Calls::i(0),
+                              Calls::u(GL_RGBA), Calls::u(GL_FLOAT), Calls::null()});
+        call("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(91))});
+        call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(91)});
+        call("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(GL_TEXTURE_2D), Calls::u(90), Calls::i(0)});
+    }
+
+    uint32_t program(const std::string& vs, const std::string& fs, const std::map<std::string, uint32_t>& attribs) {
+        const uint32_t p = next_ + 2;
+        call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(next_));
+        call("glShaderSource", {Calls::u(next_), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
+        call("glCompileShader", {Calls::u(next_)});
+        call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(next_ + 1));
+        call("glShaderSource", {Calls::u(next_ + 1), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
+        call("glCompileShader", {Calls::u(next_ + 1)});
+        call("glCreateProgram", {}, Calls::u(p));
+        call("glAttachShader", {Calls::u(p), Calls::u(next_)});
+        call("glAttachShader", {Calls::u(p), Calls::u(next_ + 1)});
+        for (const auto& [n, l] : attribs) call("glBindAttribLocation", {Calls::u(p), Calls::u(l), Calls::s(n)});
+        call("glLinkProgram", {Calls::u(p)});
+        call("glUseProgram", {Calls::u(p)});
+        next_ += 3;
+        return p;
+    }
+
+    // Client-side float attribute array for the next draw.
+    void attrib(uint32_t index, uint32_t comps, const std::vector<float>& data) {
+        std::vector<uint8_t> bytes(data.size() * 4);
+        std::memcpy(bytes.data(), data.data(), bytes.size());
+        call("glEnableVertexAttribArray", {Calls::u(index)});
+        call("glVertexAttribPointer", {Calls::u(index), Calls::i(comps), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::blob(bytes)});
+    }
+
+    void uniform_matrix(uint32_t program, const std::string& name, const float* m) {
+        call("glGetUniformLocation", {Calls::u(program), Calls::s(name)}, Calls::i(40 + next_loc_));
+        call("glUniformMatrix4fv", {Calls::i(40 + next_loc_), Calls::i(1), Calls::u(0), Calls::floats(std::vector<float>(m, m + 16))});
+        ++next_loc_;
+    }
+
+    void draw_arrays(uint32_t mode, int first, int count) {
+        call("glDrawArrays", {Calls::u(mode), Calls::i(first), Calls::i(count)});
+    }
+
+    // The colour render target's texel (x, y), GL window coordinates.
+    func::RGBA pixel(uint32_t x, uint32_t y) {
+        const gcs::SurfaceDesc& s = targets_.color;
+        return func::decode(s.format, gpu_.memory().at(s.address + s.layout().offset(x, y), 16));
+    }
+    func::FunctionalGpu& gpu() { return gpu_; }
+    uint32_t width() const { return w_; }
+    uint32_t height() const { return h_; }
+
+private:
+    // Passes packets to the GPU, remembering the current render targets.
+    struct Tee final : gcs::PacketSink {
+        gcs::PacketSink& next;
+        gcs::RenderTargetsPkt& targets;
+        Tee(gcs::PacketSink& n, gcs::RenderTargetsPkt& t) : next(n), targets(t) {}
+        void packet(gcs::Packet&& p) override {
+            if (auto* rt = std::get_if<gcs::RenderTargetsPkt>(&p)) targets = *rt;
+            next.packet(std::move(p));
+        }
+    };
+
+    uint32_t w_, h_;
+    Calls c_;
+    gcs::RenderTargetsPkt targets_;
+    func::FunctionalGpu gpu_;
+    Tee tee_;
+    driver::GlDriver drv_;
+    uint32_t next_ = 1, next_loc_ = 0;
+};
+
+}  // namespace gpusim::test
