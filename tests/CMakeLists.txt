@@ -44,3 +44,12 @@ target_link_libraries(frame_tests PRIVATE gpusim_app)
 gpusim_test(func_tests func/test_raster.cpp func/test_clip.cpp func/test_texture.cpp func/test_rop.cpp
   func/test_interpolation.cpp)
 target_link_libraries(func_tests PRIVATE gpusim_func gpusim_driver)
+
+# Benchmarks: built with the tests, run by hand (analysis/bench.sh), never by CTest.
+if(GPUSIM_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(bench_interpreter bench/bench_interpreter.cpp)
+  target_link_libraries(bench_interpreter PRIVATE gpusim_func gpusim_driver benchmark::benchmark)
+  target_compile_definitions(bench_interpreter PRIVATE GPUSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(bench_interpreter PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endif()
