@@ -79,3 +79,6 @@ target_compile_options(gpusim_isa PRIVATE -fno-strict-aliasing -O3)
 
 target_sources(gpusim_shader PRIVATE shader/spirv_module.cpp shader/lower.cpp)
 target_link_libraries(gpusim_shader PUBLIC gpusim_isa)
+
+add_library(gpusim_config STATIC config/config.cpp)
+target_link_libraries(gpusim_config PUBLIC gpusim_common yaml-cpp)

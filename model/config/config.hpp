@@ -1,0 +1,108 @@
+#pragma once
+
+// The GPU configuration: every parameter declared once, below, with its
+// type, default, unit, range and description. Configs are YAML files
+// (nested maps or dotted keys, e.g. `gpu: {cores: 8}` or `gpu.cores: 8`);
+// `--set key=value` overrides any parameter. An unknown key, a value of the
+// wrong type or out of range is an Error naming the file (or --set) and the
+// key. `gpusim config --list` prints this table.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace gpusim::config {
+
+// X(field, key, type, default, unit, min, max, description)
+//   type: int, real, flag or text (text parameters list their choices in
+//   the description and are checked by the code that uses them).
+#define GPUSIM_CONFIG_PARAMS(X)                                                                                       \
+    X(name, "gpu.name", text, "default", "", 0, 0, "a name for reports")                                             \
+    X(core_clock_mhz, "gpu.core_clock_mhz", real, 1000.0, "MHz", 1, 10000, "shader core and fixed-function clock")   \
+    X(cores, "gpu.cores", int, 4, "cores", 1, 256, "unified shader cores")                                           \
+    X(warp_width, "gpu.warp_width", int, 32, "lanes", 4, 64, "lanes per warp (a multiple of 4)")                     \
+    X(warps_per_core, "gpu.warps_per_core", int, 32, "warps", 1, 256, "warp slots per core")                         \
+    X(registers_per_core, "gpu.registers_per_core", int, 65536, "registers", 256, 16777216,                           \
+      "32-bit registers per core (one per lane of each warp register); limits resident warps")                       \
+    X(issue_width, "gpu.issue_width", int, 1, "instructions/cycle", 1, 8, "warp instructions issued per core clock") \
+    X(scheduler, "gpu.scheduler", text, "gto", "", 0, 0,                                                             \
+      "warp scheduler: lrr (loose round robin) or gto (greedy then oldest)")                                        \
+    X(alu_latency, "shader.alu_latency", int, 4, "cycles", 1, 1000, "ALU result latency")                           \
+    X(alu_lanes, "shader.alu_lanes", int, 32, "lanes/cycle", 1, 1024, "ALU throughput per core")                    \
+    X(sfu_latency, "shader.sfu_latency", int, 16, "cycles", 1, 1000, "transcendental (SFU) result latency")        \
+    X(sfu_lanes, "shader.sfu_lanes", int, 8, "lanes/cycle", 1, 1024, "SFU throughput per core")                     \
+    X(interp_latency, "shader.interp_latency", int, 8, "cycles", 1, 1000, "varying interpolation latency")          \
+    X(interp_lanes, "shader.interp_lanes", int, 16, "lanes/cycle", 1, 1024, "interpolation throughput per core")     \
+    X(branch_latency, "shader.branch_latency", int, 2, "cycles", 1, 1000, "branch and mask update latency")          \
+    X(uniform_latency, "shader.uniform_latency", int, 8, "cycles", 1, 1000, "uniform (constant cache) load latency") \
+    X(local_latency, "shader.local_latency", int, 20, "cycles", 1, 1000, "register-array access latency")            \
+    X(warp_launch_cycles, "shader.warp_launch_cycles", int, 4, "cycles", 0, 1000, "cycles to set up a warp")        \
+    X(cp_packet_cycles, "cp.packet_cycles", int, 4, "cycles", 0, 10000, "command processor cycles per packet")       \
+    X(cp_draw_cycles, "cp.draw_cycles", int, 50, "cycles", 0, 100000, "command processor cycles to launch a draw")   \
+    X(vf_attributes_per_clock, "vertex.attributes_per_clock", int, 4, "attributes/cycle", 1, 256,                   \
+      "vertex fetch throughput")                                                                                     \
+    X(vf_cache_entries, "vertex.cache_entries", int, 32, "vertices", 0, 4096, "post-transform vertex cache (FIFO)")  \
+    X(pa_primitives_per_clock, "clip.primitives_per_clock", real, 1.0, "primitives/cycle", 0.01, 64,                 \
+      "primitive assembly, clipping and culling throughput")                                                        \
+    X(guard_band, "clip.guard_band", real, 8.0, "w", 1, 1e6, "x/y extent beyond which primitives are clipped")     \
+    X(rs_triangles_per_clock, "raster.triangles_per_clock", real, 1.0, "triangles/cycle", 0.01, 64,                 \
+      "triangle setup throughput")                                                                                   \
+    X(rs_quads_per_clock, "raster.quads_per_clock", int, 4, "quads/cycle", 1, 256, "traversal throughput")           \
+    X(rs_hiz_quads_per_clock, "raster.hiz_quads_per_clock", int, 16, "quads/cycle", 1, 1024,                        \
+      "hierarchical-Z test throughput")                                                                              \
+    X(rs_early_z_quads_per_clock, "raster.early_z_quads_per_clock", int, 4, "quads/cycle", 1, 1024,                 \
+      "early depth/stencil test throughput")                                                                         \
+    X(subpixel_bits, "raster.subpixel_bits", int, 8, "bits", 1, 12, "fixed-point subpixel precision")               \
+    X(tex_texels_per_clock, "tex.texels_per_clock", int, 16, "texels/cycle", 1, 1024,                               \
+      "texel filtering throughput per core (trilinear takes twice the texels of bilinear)")                         \
+    X(tex_latency, "tex.latency", int, 40, "cycles", 1, 10000, "texture pipeline latency on an L1 hit")             \
+    X(tex_l1_kb, "tex.l1.size_kb", int, 16, "KiB", 1, 65536, "texture L1 cache per core")                            \
+    X(tex_l1_ways, "tex.l1.ways", int, 4, "ways", 1, 64, "texture L1 associativity")                                \
+    X(tex_l1_line, "tex.l1.line_bytes", int, 64, "bytes", 16, 1024, "texture L1 line size")                          \
+    X(tex_l1_mshrs, "tex.l1.mshrs", int, 16, "misses", 1, 4096, "texture L1 outstanding misses")                     \
+    X(vtx_l1_kb, "vertex.l1.size_kb", int, 8, "KiB", 1, 65536, "vertex and index L1 cache")                           \
+    X(vtx_l1_ways, "vertex.l1.ways", int, 4, "ways", 1, 64, "vertex L1 associativity")                              \
+    X(rop_pixels_per_clock, "rop.pixels_per_clock", int, 8, "pixels/cycle", 1, 1024, "colour and depth throughput")   \
+    X(rop_blend_pixels_per_clock, "rop.blend_pixels_per_clock", int, 4, "pixels/cycle", 1, 1024,                   \
+      "throughput for blended pixels")                                                                               \
+    X(rop_color_cache_kb, "rop.color_cache_kb", int, 16, "KiB", 1, 65536, "ROP colour cache")                       \
+    X(rop_depth_cache_kb, "rop.depth_cache_kb", int, 16, "KiB", 1, 65536, "ROP depth/stencil cache")                \
+    X(rop_cache_ways, "rop.cache_ways", int, 4, "ways", 1, 64, "ROP caches' associativity")                         \
+    X(l2_kb, "l2.size_kb", int, 512, "KiB", 1, 1048576, "shared L2 cache")                                            \
+    X(l2_ways, "l2.ways", int, 16, "ways", 1, 64, "L2 associativity")                                               \
+    X(l2_line, "l2.line_bytes", int, 64, "bytes", 16, 1024, "L2 line size (and the line size of every cache)")      \
+    X(l2_latency, "l2.latency", int, 30, "cycles", 1, 10000, "L2 hit latency (core clock)")                          \
+    X(l2_mshrs, "l2.mshrs", int, 64, "misses", 1, 65536, "L2 outstanding misses")                                    \
+    X(l2_replacement, "l2.replacement", text, "lru", "", 0, 0, "replacement policy of every cache: lru or fifo")    \
+    X(tile_width, "mem.tile_width", int, 8, "texels", 1, 256, "texture and surface tile width (a power of two)")     \
+    X(tile_height, "mem.tile_height", int, 8, "texels", 1, 256, "texture and surface tile height (a power of two)")  \
+    X(dram_preset, "dram.preset", text, "gddr6", "", 0, 0, "DRAM timings: ddr4-3200, lpddr4, gddr5 or gddr6")         \
+    X(dram_channels, "dram.channels", int, 0, "channels", 0, 64, "DRAM channels (0: the preset's)")                  \
+    X(queue_depth, "pipe.queue_depth", int, 16, "batches", 1, 4096, "entries in the queues between blocks")
+
+struct GpuConfig {
+#define GPUSIM_CONFIG_FIELD_int(f, def) int64_t f = def;
+#define GPUSIM_CONFIG_FIELD_real(f, def) double f = def;
+#define GPUSIM_CONFIG_FIELD_flag(f, def) bool f = def;
+#define GPUSIM_CONFIG_FIELD_text(f, def) std::string f = def;
+#define GPUSIM_CONFIG_FIELD(f, key, type, def, unit, lo, hi, desc) GPUSIM_CONFIG_FIELD_##type(f, def)
+    GPUSIM_CONFIG_PARAMS(GPUSIM_CONFIG_FIELD)
+#undef GPUSIM_CONFIG_FIELD
+};
+
+struct ParamInfo {
+    std::string key, type, unit, description, default_text;
+    double min = 0, max = 0;
+};
+const std::vector<ParamInfo>& parameters();
+
+// The embedded defaults, a YAML file, and overrides applied in order.
+GpuConfig defaults();
+void load_file(GpuConfig& c, const std::string& path);
+void load_text(GpuConfig& c, const std::string& yaml, const std::string& what);
+void set(GpuConfig& c, const std::string& assignment);  // "key=value"
+// Every parameter and its value, for reports and for sweep keys.
+std::map<std::string, std::string> values(const GpuConfig& c);
+
+}  // namespace gpusim::config
