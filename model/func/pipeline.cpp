@@ -49,8 +49,30 @@ bool FunctionalGpu::use_early_z(const isa::Program& fs, const RegisterFile& regs
 }
 
 void FunctionalGpu::packet(Packet&& pkt) {
+    if (auto* d = std::get_if<DrawPkt>(&pkt)) {
+        DrawRun run(*this, *d);
+        for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
+        FragmentWarp w;
+        auto drain = [&](bool flush) {
+            while (run.next_fragment_warp(w, flush)) {
+                run.shade_fragments(w, nullptr);
+                run.rop(w);
+            }
+        };
+        for (size_t k = 0; k < run.num_primitives(); ++k) {
+            run.primitive(k);
+            drain(false);
+        }
+        drain(true);
+        run.finish();
+        return;
+    }
+    execute(pkt);
+}
+
+void FunctionalGpu::execute(const Packet& pkt) {
     std::visit(
-        [&](auto& p) {
+        [&](const auto& p) {
             using T = std::decay_t<decltype(p)>;
             if constexpr (std::is_same_v<T, MarkerPkt>) {
             } else if constexpr (std::is_same_v<T, WriteMemPkt>) {
@@ -69,7 +91,7 @@ void FunctionalGpu::packet(Packet&& pkt) {
             } else if constexpr (std::is_same_v<T, RenderTargetsPkt>) {
                 targets_ = p;
             } else if constexpr (std::is_same_v<T, DrawPkt>) {
-                draw(p);
+                fail("internal error: a draw outside DrawRun");
             } else if constexpr (std::is_same_v<T, ClearPkt>) {
                 clear(p);
             } else if constexpr (std::is_same_v<T, GenerateMipmapPkt>) {
@@ -95,6 +117,12 @@ void FunctionalGpu::clear(const ClearPkt& p) {
     totals_.add(c);
 }
 
+void FunctionalGpu::record(DrawRecord&& r) {
+    frame_counters_.add(r.counters);
+    totals_.add(r.counters);
+    draws_.push_back(std::move(r));
+}
+
 void FunctionalGpu::present(const PresentPkt& p) {
     FrameRecord f;
     f.index = frame_index_++;
@@ -118,38 +146,42 @@ float normalize_signed(int64_t v, int bits) {
     return std::max(static_cast<float>(v) / static_cast<float>((int64_t(1) << (bits - 1)) - 1), -1.0f);
 }
 
+uint32_t attrib_type_size(uint32_t type) {
+    switch (type) {
+        case GL_BYTE:
+        case GL_UNSIGNED_BYTE: return 1;
+        case GL_SHORT:
+        case GL_UNSIGNED_SHORT:
+        case GL_HALF_FLOAT:
+        case GL_HALF_FLOAT_OES: return 2;
+        default: return 4;
+    }
+}
+
 }  // namespace
 
-void FunctionalGpu::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4], bool integer,
-                                    Counters& c) {
+void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4], bool integer) {
+    const RegisterFile& regs = g_.regs_;
+    Counters& c = rec_.counters;
     const uint32_t one = integer ? 1u : f32_bits(1.0f);
     out[0] = out[1] = out[2] = 0;
     out[3] = one;
-    if (!(regs_[REG_ATTRIB_ENABLE_MASK] & (1u << a))) {
-        for (int k = 0; k < 4; ++k) out[k] = regs_[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))];
+    if (!(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) {
+        for (int k = 0; k < 4; ++k) out[k] = regs[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))];
         return;
     }
-    const uint64_t addr = uint64_t(regs_[attrib_reg(a, ATTRIB_ADDR_LO)]) | uint64_t(regs_[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
-    const uint32_t fmt = regs_[attrib_reg(a, ATTRIB_FORMAT)];
-    const uint32_t stride = regs_[attrib_reg(a, ATTRIB_STRIDE)];
-    const uint32_t divisor = regs_[attrib_reg(a, ATTRIB_DIVISOR)];
+    const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) | uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+    const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
+    const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
+    const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
     const uint32_t type = fmt & 0xffff, comps = (fmt >> 16) & 7;
     const bool norm = (fmt >> 19) & 1, int_attr = (fmt >> 20) & 1;
     const uint32_t element = divisor ? instance / divisor : index;
     const uint64_t base = addr + uint64_t(element) * stride;
     ++c.attribute_fetches;
-    uint32_t size = 4;
-    switch (type) {
-        case GL_BYTE:
-        case GL_UNSIGNED_BYTE: size = 1; break;
-        case GL_SHORT:
-        case GL_UNSIGNED_SHORT:
-        case GL_HALF_FLOAT:
-        case GL_HALF_FLOAT_OES: size = 2; break;
-        default: size = 4; break;
-    }
-    if (!mem_.contains(base, uint64_t(size) * comps)) return;  // reads outside memory see zeros
-    const uint8_t* p = mem_.at(base, uint64_t(size) * comps);
+    const uint32_t size = attrib_type_size(type);
+    if (!g_.mem_.contains(base, uint64_t(size) * comps)) return;  // reads outside memory see zeros
+    const uint8_t* p = g_.mem_.at(base, uint64_t(size) * comps);
     for (uint32_t k = 0; k < comps && k < 4; ++k) {
         const uint8_t* q = p + k * size;
         int64_t iv = 0;
@@ -218,6 +250,26 @@ void FunctionalGpu::fetch_attribute(uint32_t a, uint32_t index, uint32_t instanc
     }
 }
 
+void DrawRun::attribute_addresses(size_t batch, std::vector<std::pair<uint64_t, uint32_t>>& out) const {
+    out.clear();
+    const RegisterFile& regs = g_.regs_;
+    const VertexBatch& b = batches_.at(batch);
+    for (const auto& in : vs_->inputs) {
+        if (in.builtin != isa::Builtin::None) continue;
+        for (uint32_t k = 0; k < in.locations; ++k) {
+            const uint32_t a = in.location + k;
+            if (a >= kMaxAttribs || !(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) continue;
+            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) | uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+            const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
+            const uint32_t bytes = attrib_type_size(fmt & 0xffff) * ((fmt >> 16) & 7);
+            const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
+            const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
+            for (const auto& [index, id] : b.lanes)
+                out.emplace_back(addr + uint64_t(divisor ? b.instance / divisor : index) * stride, bytes);
+        }
+    }
+}
+
 void FunctionalGpu::account_shader(const isa::ExecStats& s, bool vertex, Counters& c) {
     auto cls = [&](isa::OpClass k) { return s.warp_instructions.by_class[static_cast<size_t>(k)]; };
     if (vertex) {
@@ -238,27 +290,181 @@ void FunctionalGpu::account_shader(const isa::ExecStats& s, bool vertex, Counter
     }
 }
 
-void FunctionalGpu::shade_vertices(const isa::Program& vs, const std::vector<std::pair<uint32_t, uint32_t>>& batch,
-                                   uint32_t instance, Counters& c) {
-    const uint32_t W = cfg_.warp_width;
-    isa::Warp& w = warp_;
-    w.lanes = batch.size() >= 64 ? ~0ull : (1ull << batch.size()) - 1;
+// ---- the draw ---------------------------------------------------------------
+
+DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
+    const RegisterFile& regs = g_.regs_;
+    rec_.call_no = d.call_no;
+    rec_.frame = g_.frame_index_;
+    rec_.program = regs[REG_PROGRAM];
+    rec_.mode = d.mode;
+    rec_.count = d.count;
+    rec_.instances = d.instances;
+    Counters& c = rec_.counters;
+
+    auto pit = g_.programs_.find(regs[REG_PROGRAM]);
+    if (pit == g_.programs_.end()) fail("draw at call {}: program {} was never defined", d.call_no, regs[REG_PROGRAM]);
+    const shader::NativeProgram& np = *pit->second;
+    vs_ = np.stage(shader::Stage::Vertex);
+    fs_ = np.stage(shader::Stage::Fragment);
+    if (!vs_ || !fs_) fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no, regs[REG_PROGRAM]);
+
+    const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI]) << 32;
+    const uint32_t ubytes = regs[REG_UNIFORM_SIZE];
+    const uint8_t* uniforms = ubytes ? g_.mem_.at(uaddr, ubytes) : nullptr;
+    for (isa::Warp* w : {&vwarp_, &fwarp_}) {
+        w->uniforms = uniforms;
+        w->uniform_bytes = ubytes;
+        w->sampler = &g_.tex_;
+    }
+    vwarp_.prepare(*vs_, g_.cfg_.warp_width);
+    fwarp_.prepare(*fs_, g_.cfg_.warp_width);
+
+    RopState rs = RopState::from(regs, g_.targets_);
+    g_.rop_.set_state(rs);
+    g_.rop_.reset_counters();
+    g_.tex_.reset_counters();
+    g_.clipper_.reset_stats();
+    g_.raster_.reset_stats();
+    g_.prims_.clear();
+    tests_ = g_.rop_.tests_enabled();
+
+    // The rasterizer's bounds: the viewport (which clipping would have cut
+    // to), the scissor box and the render target.
+    vp_ = Viewport{float(int32_t(regs[REG_VIEWPORT_X])), float(int32_t(regs[REG_VIEWPORT_Y])),
+                   float(int32_t(regs[REG_VIEWPORT_W])), float(int32_t(regs[REG_VIEWPORT_H])),
+                   bits_f32(regs[REG_DEPTH_NEAR]), bits_f32(regs[REG_DEPTH_FAR])};
+    Rect bounds{int32_t(regs[REG_VIEWPORT_X]), int32_t(regs[REG_VIEWPORT_Y]),
+                int32_t(regs[REG_VIEWPORT_X]) + int32_t(regs[REG_VIEWPORT_W]),
+                int32_t(regs[REG_VIEWPORT_Y]) + int32_t(regs[REG_VIEWPORT_H])};
+    const RenderTargetsPkt& t = g_.targets_;
+    const SurfaceDesc& any = t.color.valid() ? t.color : t.depth.valid() ? t.depth : t.stencil;
+    bounds.x0 = std::max(bounds.x0, 0);
+    bounds.y0 = std::max(bounds.y0, 0);
+    bounds.x1 = std::min(bounds.x1, int32_t(any.width));
+    bounds.y1 = std::min(bounds.y1, int32_t(any.height));
+    if (rs.scissor) {
+        bounds.x0 = std::max(bounds.x0, rs.sc_x);
+        bounds.y0 = std::max(bounds.y0, rs.sc_y);
+        bounds.x1 = std::min(bounds.x1, rs.sc_x + rs.sc_w);
+        bounds.y1 = std::min(bounds.y1, rs.sc_y + rs.sc_h);
+    }
+    g_.raster_.set_bounds(bounds);
+    early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
+    rec_.early_z = early_z_;
+    cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;
+    ccw_front_ = regs[REG_FRONT_FACE] == GL_CCW;
+    poly_offset_ = regs[REG_POLY_OFFSET_ENABLE] != 0;
+    discard_all_ = regs[REG_RASTERIZER_DISCARD] != 0;
+    line_width_ = bits_f32(regs[REG_LINE_WIDTH]);
+    po_factor_ = bits_f32(regs[REG_POLY_OFFSET_FACTOR]);
+    po_units_ = bits_f32(regs[REG_POLY_OFFSET_UNITS]);
+    depth_r_ = t.depth.valid() ? depth_resolution(t.depth.format) : 0.0f;
+
+    // Indices.
+    std::vector<uint32_t> indices(d.count);
+    if (d.index_size) {
+        const uint8_t* ib = g_.mem_.at(d.index_address, uint64_t(d.count) * d.index_size);
+        for (uint32_t i = 0; i < d.count; ++i) {
+            if (d.index_size == 1) indices[i] = ib[i];
+            else if (d.index_size == 2) indices[i] = uint32_t(ib[2 * i]) | uint32_t(ib[2 * i + 1]) << 8;
+            else std::memcpy(&indices[i], ib + 4 * i, 4);
+        }
+    } else {
+        for (uint32_t i = 0; i < d.count; ++i) indices[i] = d.first + i;
+    }
+    const uint32_t restart = d.index_size == 1 ? 0xffu : d.index_size == 2 ? 0xffffu : 0xffffffffu;
+    const bool use_restart = d.index_size && regs[REG_PRIMITIVE_RESTART];
+
+    uint32_t slots = 0;
+    for (const auto& o : vs_->outputs)
+        if (o.builtin == isa::Builtin::None) slots = std::max(slots, (o.location + o.locations) * 4);
+    g_.vstore_.reset(slots);
+
+    // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
+    // to shade, batched by warp; each primitive refers to vertex ids.
+    const uint32_t W = g_.cfg_.warp_width;
+    for (uint32_t inst = 0; inst < d.instances; ++inst) {
+        std::vector<uint32_t> refs(d.count, UINT32_MAX);
+        std::deque<std::pair<uint32_t, uint32_t>> fifo;
+        std::unordered_map<uint32_t, uint32_t> in_fifo;
+        VertexBatch batch;
+        batch.instance = inst;
+        for (uint32_t i = 0; i < d.count; ++i) {
+            const uint32_t idx = indices[i];
+            if (use_restart && idx == restart) continue;
+            auto hit = in_fifo.find(idx);
+            if (hit != in_fifo.end()) {
+                refs[i] = hit->second;
+                ++c.vs_cache_hits;
+                continue;
+            }
+            const uint32_t id = g_.vstore_.add();
+            refs[i] = id;
+            batch.lanes.emplace_back(idx, id);
+            batch.max_id = id;
+            if (g_.cfg_.vertex_cache) {
+                fifo.emplace_back(idx, id);
+                in_fifo[idx] = id;
+                if (fifo.size() > g_.cfg_.vertex_cache) {
+                    in_fifo.erase(fifo.front().first);
+                    fifo.pop_front();
+                }
+            }
+            if (batch.lanes.size() == W) {
+                batches_.push_back(std::move(batch));
+                batch = VertexBatch{};
+                batch.instance = inst;
+            }
+        }
+        if (!batch.lanes.empty()) batches_.push_back(std::move(batch));
+        // Primitive assembly, split at restart indices.
+        const size_t before = prims_in_.size();
+        uint32_t start = 0;
+        for (uint32_t i = 0; i <= d.count; ++i) {
+            if (i == d.count || refs[i] == UINT32_MAX) {
+                if (i > start) assemble(d.mode, refs.data() + start, i - start, prims_in_);
+                start = i + 1;
+            }
+        }
+        c.ia_primitives += prims_in_.size() - before;
+    }
+    c.ia_vertices = uint64_t(d.count) * d.instances;
+    if (discard_all_) prims_in_.clear();
+}
+
+DrawRun::~DrawRun() {
+    g_.tex_.set_trace(nullptr);
+}
+
+uint32_t DrawRun::warp_width() const { return g_.cfg_.warp_width; }
+const RenderTargetsPkt& DrawRun::targets() const { return g_.targets_; }
+
+void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
+    const VertexBatch& batch = batches_.at(bi);
+    const isa::Program& vs = *vs_;
+    const uint32_t W = g_.cfg_.warp_width;
+    Counters& c = rec_.counters;
+    isa::Warp& w = vwarp_;
+    w.lanes = batch.lanes.size() >= 64 ? ~0ull : (1ull << batch.lanes.size()) - 1;
     w.helpers = 0;
     w.quads = false;
     w.killed = 0;
     w.stats = {};
+    w.trace = trace;
+    g_.tex_.set_trace(trace);
     for (const auto& in : vs.inputs) {
         if (in.builtin == isa::Builtin::VertexIndex || in.builtin == isa::Builtin::InstanceIndex) {
             uint32_t* r = w.reg(in.regs.at(0));
-            for (size_t l = 0; l < batch.size(); ++l)
-                r[l] = in.builtin == isa::Builtin::VertexIndex ? batch[l].first : instance;
+            for (size_t l = 0; l < batch.lanes.size(); ++l)
+                r[l] = in.builtin == isa::Builtin::VertexIndex ? batch.lanes[l].first : batch.instance;
             continue;
         }
         if (in.builtin != isa::Builtin::None) continue;
         for (uint32_t k = 0; k < in.locations; ++k) {
-            for (size_t l = 0; l < batch.size(); ++l) {
+            for (size_t l = 0; l < batch.lanes.size(); ++l) {
                 uint32_t v[4];
-                fetch_attribute(in.location + k, batch[l].first, instance, v, in.is_integer, c);
+                fetch_attribute(in.location + k, batch.lanes[l].first, batch.instance, v, in.is_integer);
                 for (uint32_t comp = 0; comp < in.components; ++comp) w.reg(in.regs[k * in.components + comp])[l] = v[comp];
             }
         }
@@ -266,29 +472,115 @@ void FunctionalGpu::shade_vertices(const isa::Program& vs, const std::vector<std
     for (const auto& out : vs.outputs)
         for (uint16_t r : out.regs) std::fill_n(w.reg(r), W, 0u);
     isa::run(vs, w);
+    w.trace = nullptr;
+    g_.tex_.set_trace(nullptr);
     ++c.vs_warps;
-    c.vs_invocations += batch.size();
-    account_shader(w.stats, true, c);
+    c.vs_invocations += batch.lanes.size();
+    g_.account_shader(w.stats, true, c);
+    VertexStore& store = g_.vstore_;
     for (const auto& out : vs.outputs) {
-        for (size_t l = 0; l < batch.size(); ++l) {
-            const uint32_t id = batch[l].second;
+        for (size_t l = 0; l < batch.lanes.size(); ++l) {
+            const uint32_t id = batch.lanes[l].second;
             if (out.builtin == isa::Builtin::Position) {
-                float* clip = vstore_.clip(id);
+                float* clip = store.clip(id);
                 for (int k = 0; k < 4; ++k) clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
             } else if (out.builtin == isa::Builtin::PointSize) {
-                vstore_.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
+                store.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
             } else if (out.builtin == isa::Builtin::None) {
-                float* attr = vstore_.attr(id);
+                float* attr = store.attr(id);
                 for (uint32_t k = 0; k < out.locations; ++k)
                     for (uint32_t comp = 0; comp < out.components; ++comp)
-                        attr[(out.location + k) * 4 + comp] =
-                            std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
+                        attr[(out.location + k) * 4 + comp] = std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
             }
         }
     }
 }
 
-// ---- fragments ----------------------------------------------------------
+uint32_t DrawRun::primitive_needs(size_t k) const {
+    const Primitive& p = prims_in_.at(k);
+    uint32_t m = p.v[0];
+    for (uint32_t i = 1; i < p.count; ++i) m = std::max(m, p.v[i]);
+    return m;
+}
+
+size_t DrawRun::primitive(size_t k) {
+    const Primitive& p = prims_in_.at(k);
+    Counters& c = rec_.counters;
+    ++c.c_invocations;
+    std::vector<Quad> fresh;
+    const size_t prims_before = g_.prims_.size();
+    if (p.count == 3) {
+        tris_.clear();
+        bool front = true;
+        g_.clipper_.triangle(g_.vstore_, p, vp_, ccw_front_, cull_, tris_, front);
+        c.c_primitives += tris_.size();
+        for (const auto& t : tris_) g_.raster_.triangle(t, front, p.provoking, g_.prims_, fresh);
+    } else if (p.count == 2) {
+        WindowVertex w[2];
+        if (g_.clipper_.line(g_.vstore_, p, vp_, w)) {
+            ++c.c_primitives;
+            g_.raster_.line(w[0], w[1], line_width_, p.provoking, g_.prims_, fresh);
+        }
+    } else {
+        WindowVertex w;
+        if (g_.clipper_.point(g_.vstore_, p, vp_, w)) {
+            ++c.c_primitives;
+            const float size = vs_->output(isa::Builtin::PointSize) ? g_.vstore_.point_size(p.v[0]) : 1.0f;
+            g_.raster_.point(w, size, g_.prims_, fresh);
+        }
+    }
+    (void)prims_before;
+    // Polygon offset, hierarchical Z and the early tests, in order.
+    early_pixels_.clear();
+    size_t added = 0;
+    for (Quad q : fresh) {
+        const RasterPrim& rp = g_.prims_[q.prim];
+        if (poly_offset_ && !rp.is_point) {
+            const float off = po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) + po_units_ * depth_r_;
+            for (float& z : q.z) z = std::clamp(z + off, 0.0f, 1.0f);
+        }
+        if (tests_ && !fs_->writes_depth) {
+            float zmin = 1.0f, zmax = 0.0f;
+            for (int k = 0; k < 4; ++k)
+                if (q.cover & (1u << k)) {
+                    zmin = std::min(zmin, q.z[k]);
+                    zmax = std::max(zmax, q.z[k]);
+                }
+            if (!g_.rop_.hiz_may_pass(q.x, q.y, zmin, zmax)) continue;
+        }
+        if (early_z_ && tests_) {
+            for (int k = 0; k < 4; ++k) {
+                if (!(q.cover & (1u << k))) continue;
+                ++c.early_z_tests;
+                early_pixels_.emplace_back(q.x + (k & 1), q.y + (k >> 1));
+                if (!g_.rop_.depth_stencil(q.x + (k & 1), q.y + (k >> 1), q.z[k], rp.front)) {
+                    q.cover &= uint8_t(~(1u << k));
+                    ++c.early_z_kills;
+                }
+            }
+            if (!q.cover) continue;
+        }
+        ready_.push_back(q);
+        ++added;
+    }
+    return added;
+}
+
+bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush) {
+    const size_t per_warp = g_.cfg_.warp_width / 4;
+    const size_t avail = ready_.size() - ready_at_;
+    if (avail == 0 || (!flush && avail < per_warp)) return false;
+    const size_t n = std::min(avail, per_warp);
+    w.sequence = next_sequence_++;
+    w.quads.assign(ready_.begin() + long(ready_at_), ready_.begin() + long(ready_at_ + n));
+    w.shaded = false;
+    ready_at_ += n;
+    if (ready_at_ == ready_.size()) {
+        ready_.clear();
+        ready_at_ = 0;
+    }
+    return true;
+}
 
 namespace {
 
@@ -313,49 +605,10 @@ public:
 
 }  // namespace
 
-void FunctionalGpu::shade_fragments(const isa::Program& fs, bool early_z, bool poly_offset, Counters& c) {
-    if (quads_.empty()) return;
-    const uint32_t W = cfg_.warp_width, per_warp = W / 4;
-    const bool tests = rop_.tests_enabled();
-    const float po_factor = bits_f32(regs_[REG_POLY_OFFSET_FACTOR]), po_units = bits_f32(regs_[REG_POLY_OFFSET_UNITS]);
-    const float r = targets_.depth.valid() ? depth_resolution(targets_.depth.format) : 0.0f;
-    auto offset_of = [&](const RasterPrim& p) {
-        if (!poly_offset || p.is_point) return 0.0f;
-        return po_factor * std::max(std::fabs(p.dzdx), std::fabs(p.dzdy)) + po_units * r;
-    };
-
-    // Hierarchical Z, then early Z, in primitive order.
-    size_t kept = 0;
-    for (size_t i = 0; i < quads_.size(); ++i) {
-        Quad q = quads_[i];
-        const RasterPrim& p = prims_[q.prim];
-        const float off = offset_of(p);
-        if (off != 0.0f)
-            for (float& z : q.z) z = std::clamp(z + off, 0.0f, 1.0f);
-        if (tests && !fs.writes_depth) {
-            float zmin = 1.0f, zmax = 0.0f;
-            for (int k = 0; k < 4; ++k)
-                if (q.cover & (1u << k)) {
-                    zmin = std::min(zmin, q.z[k]);
-                    zmax = std::max(zmax, q.z[k]);
-                }
-            if (!rop_.hiz_may_pass(q.x, q.y, zmin, zmax)) continue;
-        }
-        if (early_z && tests) {
-            for (int k = 0; k < 4; ++k) {
-                if (!(q.cover & (1u << k))) continue;
-                ++c.early_z_tests;
-                if (!rop_.depth_stencil(q.x + (k & 1), q.y + (k >> 1), q.z[k], p.front)) {
-                    q.cover &= uint8_t(~(1u << k));
-                    ++c.early_z_kills;
-                }
-            }
-            if (!q.cover) continue;
-        }
-        quads_[kept++] = q;
-    }
-    quads_.resize(kept);
-
+void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
+    const isa::Program& fs = *fs_;
+    const uint32_t W = g_.cfg_.warp_width;
+    Counters& c = rec_.counters;
     const isa::IoVar* frag_coord = fs.input(isa::Builtin::FragCoord);
     const isa::IoVar* front_facing = fs.input(isa::Builtin::FrontFacing);
     const isa::IoVar* point_coord = fs.input(isa::Builtin::PointCoord);
@@ -366,259 +619,125 @@ void FunctionalGpu::shade_fragments(const isa::Program& fs, bool early_z, bool p
         if (o.builtin == isa::Builtin::None && o.location == 0) color_out = &o;
 
     FragmentInterpolator interp;
-    isa::Warp& w = warp_;
+    isa::Warp& w = fwarp_;
     w.interp = &interp;
     w.quads = true;
-    for (size_t base = 0; base < quads_.size(); base += per_warp) {
-        const size_t n = std::min<size_t>(per_warp, quads_.size() - base);
-        w.lanes = n * 4 >= 64 ? ~0ull : (1ull << (n * 4)) - 1;
-        w.helpers = 0;
-        w.killed = 0;
-        w.stats = {};
-        for (size_t k = 0; k < n; ++k) {
-            const Quad& q = quads_[base + k];
-            const RasterPrim& p = prims_[q.prim];
-            for (uint32_t px = 0; px < 4; ++px) {
-                const uint32_t l = uint32_t(k) * 4 + px;
-                if (!(q.cover & (1u << px))) w.helpers |= 1ull << l;
-                const float b1 = q.l1[px], b2 = q.l2[px], b0 = 1.0f - b1 - b2;
-                interp.a0[l] = vstore_.attr(p.id[0]);
-                interp.a1[l] = vstore_.attr(p.id[1]);
-                interp.a2[l] = vstore_.attr(p.id[2]);
-                interp.prov[l] = vstore_.attr(p.provoking);
-                interp.l0[l] = b0;
-                interp.l1[l] = b1;
-                interp.l2[l] = b2;
-                const float w0 = b0 * p.inv_w[0], w1 = b1 * p.inv_w[1], w2 = b2 * p.inv_w[2];
-                const float inv_sum = w0 + w1 + w2;
-                const float s = 1.0f / inv_sum;
-                interp.p0[l] = w0 * s;
-                interp.p1[l] = w1 * s;
-                interp.p2[l] = w2 * s;
-                const float fx = float(q.x + int32_t(px & 1)) + 0.5f, fy = float(q.y + int32_t(px >> 1)) + 0.5f;
-                if (frag_coord) {
-                    w.freg(frag_coord->regs[0])[l] = fx;
-                    w.freg(frag_coord->regs[1])[l] = fy;
-                    w.freg(frag_coord->regs[2])[l] = q.z[px];
-                    w.freg(frag_coord->regs[3])[l] = inv_sum;
-                }
-                if (front_facing) w.reg(front_facing->regs[0])[l] = p.front ? ~0u : 0u;
-                if (helper) w.reg(helper->regs[0])[l] = (q.cover & (1u << px)) ? 0u : ~0u;
-                if (point_coord && point_coord->regs.size() >= 2) {
-                    // ES 3.2 §14.4: s = 1/2 + (x_f + 1/2 - x_w) / size, t = 1/2 - (y_f + 1/2 - y_w) / size.
-                    w.freg(point_coord->regs[0])[l] = p.is_point ? 0.5f + (fx - p.px) / p.psize : 0.0f;
-                    w.freg(point_coord->regs[1])[l] = p.is_point ? 0.5f - (fy - p.py) / p.psize : 0.0f;
-                }
+    const size_t n = fw.quads.size();
+    w.lanes = n * 4 >= 64 ? ~0ull : (1ull << (n * 4)) - 1;
+    w.helpers = 0;
+    w.killed = 0;
+    w.stats = {};
+    w.trace = trace;
+    g_.tex_.set_trace(trace);
+    const VertexStore& store = g_.vstore_;
+    for (size_t k = 0; k < n; ++k) {
+        const Quad& q = fw.quads[k];
+        const RasterPrim& p = g_.prims_[q.prim];
+        for (uint32_t px = 0; px < 4; ++px) {
+            const uint32_t l = uint32_t(k) * 4 + px;
+            if (!(q.cover & (1u << px))) w.helpers |= 1ull << l;
+            const float b1 = q.l1[px], b2 = q.l2[px], b0 = 1.0f - b1 - b2;
+            interp.a0[l] = store.attr(p.id[0]);
+            interp.a1[l] = store.attr(p.id[1]);
+            interp.a2[l] = store.attr(p.id[2]);
+            interp.prov[l] = store.attr(p.provoking);
+            interp.l0[l] = b0;
+            interp.l1[l] = b1;
+            interp.l2[l] = b2;
+            const float w0 = b0 * p.inv_w[0], w1 = b1 * p.inv_w[1], w2 = b2 * p.inv_w[2];
+            const float inv_sum = w0 + w1 + w2;
+            const float s = 1.0f / inv_sum;
+            interp.p0[l] = w0 * s;
+            interp.p1[l] = w1 * s;
+            interp.p2[l] = w2 * s;
+            const float fx = float(q.x + int32_t(px & 1)) + 0.5f, fy = float(q.y + int32_t(px >> 1)) + 0.5f;
+            if (frag_coord) {
+                w.freg(frag_coord->regs[0])[l] = fx;
+                w.freg(frag_coord->regs[1])[l] = fy;
+                w.freg(frag_coord->regs[2])[l] = q.z[px];
+                w.freg(frag_coord->regs[3])[l] = inv_sum;
+            }
+            if (front_facing) w.reg(front_facing->regs[0])[l] = p.front ? ~0u : 0u;
+            if (helper) w.reg(helper->regs[0])[l] = (q.cover & (1u << px)) ? 0u : ~0u;
+            if (point_coord && point_coord->regs.size() >= 2) {
+                // ES 3.2 §14.4: s = 1/2 + (x_f + 1/2 - x_w) / size, t = 1/2 - (y_f + 1/2 - y_w) / size.
+                w.freg(point_coord->regs[0])[l] = p.is_point ? 0.5f + (fx - p.px) / p.psize : 0.0f;
+                w.freg(point_coord->regs[1])[l] = p.is_point ? 0.5f - (fy - p.py) / p.psize : 0.0f;
             }
         }
-        for (const auto& o : fs.outputs)
-            for (uint16_t reg : o.regs) std::fill_n(w.reg(reg), W, 0u);
-        isa::run(fs, w);
-        ++c.ps_warps;
-        account_shader(w.stats, false, c);
-        for (size_t k = 0; k < n; ++k) {
-            const Quad& q = quads_[base + k];
-            const RasterPrim& p = prims_[q.prim];
-            for (uint32_t px = 0; px < 4; ++px) {
-                const uint32_t l = uint32_t(k) * 4 + px;
-                if (!(q.cover & (1u << px))) {
-                    ++c.ps_helpers;
-                    continue;
-                }
-                ++c.ps_invocations;
-                if ((w.killed >> l) & 1) {
-                    ++c.ps_discards;
-                    continue;
-                }
-                const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
-                if (!early_z && tests) {
-                    float z = q.z[px];
-                    if (depth_out) z = std::clamp(std::bit_cast<float>(w.reg(depth_out->regs[0])[l]), 0.0f, 1.0f);
-                    ++c.late_z_tests;
-                    if (!rop_.depth_stencil(x, y, z, p.front)) continue;
-                }
-                if (!color_out) continue;
-                RGBA col{0, 0, 0, 1};
+    }
+    for (const auto& o : fs.outputs)
+        for (uint16_t reg : o.regs) std::fill_n(w.reg(reg), W, 0u);
+    isa::run(fs, w);
+    w.trace = nullptr;
+    g_.tex_.set_trace(nullptr);
+    ++c.ps_warps;
+    g_.account_shader(w.stats, false, c);
+    fw.color.assign(n, {});
+    fw.depth.assign(n, {});
+    fw.killed = w.killed;
+    for (size_t k = 0; k < n; ++k) {
+        for (uint32_t px = 0; px < 4; ++px) {
+            const uint32_t l = uint32_t(k) * 4 + px;
+            RGBA col{0, 0, 0, 1};
+            if (color_out)
                 for (size_t ch = 0; ch < color_out->regs.size() && ch < 4; ++ch)
                     col[ch] = std::bit_cast<float>(w.reg(color_out->regs[ch])[l]);
-                rop_.write_color(x, y, col);
-            }
+            fw.color[k][px] = col;
+            fw.depth[k][px] = depth_out ? std::clamp(std::bit_cast<float>(w.reg(depth_out->regs[0])[l]), 0.0f, 1.0f)
+                                        : fw.quads[k].z[px];
         }
     }
-    quads_.clear();
+    fw.shaded = true;
 }
 
-// ---- draws ----------------------------------------------------------------
-
-void FunctionalGpu::draw(const DrawPkt& d) {
-    DrawRecord rec;
-    rec.call_no = d.call_no;
-    rec.frame = frame_index_;
-    rec.program = regs_[REG_PROGRAM];
-    rec.mode = d.mode;
-    rec.count = d.count;
-    rec.instances = d.instances;
-    Counters& c = rec.counters;
-
-    auto pit = programs_.find(regs_[REG_PROGRAM]);
-    if (pit == programs_.end()) fail("draw at call {}: program {} was never defined", d.call_no, regs_[REG_PROGRAM]);
-    const shader::NativeProgram& np = *pit->second;
-    const isa::Program* vs = np.stage(shader::Stage::Vertex);
-    const isa::Program* fs = np.stage(shader::Stage::Fragment);
-    if (!vs || !fs) fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no, regs_[REG_PROGRAM]);
-
-    const uint64_t uaddr = uint64_t(regs_[REG_UNIFORM_ADDR_LO]) | uint64_t(regs_[REG_UNIFORM_ADDR_HI]) << 32;
-    uniform_bytes_ = regs_[REG_UNIFORM_SIZE];
-    uniforms_ = uniform_bytes_ ? mem_.at(uaddr, uniform_bytes_) : nullptr;
-    warp_.uniforms = uniforms_;
-    warp_.uniform_bytes = uniform_bytes_;
-    warp_.sampler = &tex_;
-
-    RopState rs = RopState::from(regs_, targets_);
-    rop_.set_state(rs);
-    rop_.reset_counters();
-    tex_.reset_counters();
-    clipper_.reset_stats();
-    raster_.reset_stats();
-
-    // The rasterizer's bounds: the viewport (which clipping would have cut
-    // to), the scissor box and the render target.
-    const Viewport vp{float(int32_t(regs_[REG_VIEWPORT_X])), float(int32_t(regs_[REG_VIEWPORT_Y])),
-                      float(int32_t(regs_[REG_VIEWPORT_W])), float(int32_t(regs_[REG_VIEWPORT_H])),
-                      bits_f32(regs_[REG_DEPTH_NEAR]), bits_f32(regs_[REG_DEPTH_FAR])};
-    Rect bounds{int32_t(regs_[REG_VIEWPORT_X]), int32_t(regs_[REG_VIEWPORT_Y]),
-                int32_t(regs_[REG_VIEWPORT_X]) + int32_t(regs_[REG_VIEWPORT_W]),
-                int32_t(regs_[REG_VIEWPORT_Y]) + int32_t(regs_[REG_VIEWPORT_H])};
-    const SurfaceDesc& any = targets_.color.valid() ? targets_.color : targets_.depth.valid() ? targets_.depth : targets_.stencil;
-    bounds.x0 = std::max(bounds.x0, 0);
-    bounds.y0 = std::max(bounds.y0, 0);
-    bounds.x1 = std::min(bounds.x1, int32_t(any.width));
-    bounds.y1 = std::min(bounds.y1, int32_t(any.height));
-    if (rs.scissor) {
-        bounds.x0 = std::max(bounds.x0, rs.sc_x);
-        bounds.y0 = std::max(bounds.y0, rs.sc_y);
-        bounds.x1 = std::min(bounds.x1, rs.sc_x + rs.sc_w);
-        bounds.y1 = std::min(bounds.y1, rs.sc_y + rs.sc_h);
-    }
-    raster_.set_bounds(bounds);
-    const bool early_z = use_early_z(*fs, regs_);
-    rec.early_z = early_z;
-    const bool cull_on = regs_[REG_CULL_ENABLE] != 0;
-    const uint32_t cull = cull_on ? regs_[REG_CULL_FACE] : 0;
-    const bool ccw_front = regs_[REG_FRONT_FACE] == GL_CCW;
-    const bool poly_offset = regs_[REG_POLY_OFFSET_ENABLE] != 0;
-    const bool discard_all = regs_[REG_RASTERIZER_DISCARD] != 0;
-    const float line_width = bits_f32(regs_[REG_LINE_WIDTH]);
-
-    // Indices.
-    std::vector<uint32_t> indices(d.count);
-    if (d.index_size) {
-        const uint8_t* ib = mem_.at(d.index_address, uint64_t(d.count) * d.index_size);
-        for (uint32_t i = 0; i < d.count; ++i) {
-            if (d.index_size == 1) indices[i] = ib[i];
-            else if (d.index_size == 2) indices[i] = uint32_t(ib[2 * i]) | uint32_t(ib[2 * i + 1]) << 8;
-            else std::memcpy(&indices[i], ib + 4 * i, 4);
-        }
-    } else {
-        for (uint32_t i = 0; i < d.count; ++i) indices[i] = d.first + i;
-    }
-    const uint32_t restart = d.index_size == 1 ? 0xffu : d.index_size == 2 ? 0xffffu : 0xffffffffu;
-    const bool use_restart = d.index_size && regs_[REG_PRIMITIVE_RESTART];
-
-    uint32_t slots = 0;
-    for (const auto& o : vs->outputs)
-        if (o.builtin == isa::Builtin::None) slots = std::max(slots, (o.location + o.locations) * 4);
-
-    std::vector<Primitive> prims;
-    std::vector<std::array<WindowVertex, 3>> tris;
-    for (uint32_t inst = 0; inst < d.instances; ++inst) {
-        vstore_.reset(slots);
-        warp_.prepare(*vs, cfg_.warp_width);
-        // Vertex shading, with a FIFO post-transform cache.
-        std::vector<uint32_t> refs(d.count, UINT32_MAX);
-        std::deque<std::pair<uint32_t, uint32_t>> fifo;  // index, vertex id
-        std::unordered_map<uint32_t, uint32_t> in_fifo;
-        std::vector<std::pair<uint32_t, uint32_t>> batch;
-        for (uint32_t i = 0; i < d.count; ++i) {
-            const uint32_t idx = indices[i];
-            if (use_restart && idx == restart) continue;
-            auto hit = in_fifo.find(idx);
-            if (hit != in_fifo.end()) {
-                refs[i] = hit->second;
-                ++c.vs_cache_hits;
+void DrawRun::rop(const FragmentWarp& fw) {
+    Counters& c = rec_.counters;
+    rop_pixels_.clear();
+    const bool has_color = [&] {
+        for (const auto& o : fs_->outputs)
+            if (o.builtin == isa::Builtin::None && o.location == 0) return true;
+        return false;
+    }();
+    const bool blend = g_.rop_.state().blend;
+    for (size_t k = 0; k < fw.quads.size(); ++k) {
+        const Quad& q = fw.quads[k];
+        const RasterPrim& p = g_.prims_[q.prim];
+        for (uint32_t px = 0; px < 4; ++px) {
+            const uint32_t l = uint32_t(k) * 4 + px;
+            if (!(q.cover & (1u << px))) {
+                ++c.ps_helpers;
                 continue;
             }
-            const uint32_t id = vstore_.add();
-            refs[i] = id;
-            batch.emplace_back(idx, id);
-            if (cfg_.vertex_cache) {
-                fifo.emplace_back(idx, id);
-                in_fifo[idx] = id;
-                if (fifo.size() > cfg_.vertex_cache) {
-                    in_fifo.erase(fifo.front().first);
-                    fifo.pop_front();
-                }
+            ++c.ps_invocations;
+            if ((fw.killed >> l) & 1) {
+                ++c.ps_discards;
+                continue;
             }
-            if (batch.size() == cfg_.warp_width) {
-                shade_vertices(*vs, batch, inst, c);
-                batch.clear();
+            const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
+            if (!early_z_ && tests_) {
+                ++c.late_z_tests;
+                if (!g_.rop_.depth_stencil(x, y, fw.depth[k][px], p.front)) continue;
             }
+            if (!has_color) continue;
+            g_.rop_.write_color(x, y, fw.color[k][px]);
+            rop_pixels_.push_back({x, y, blend ? 1 : 0});
         }
-        if (!batch.empty()) shade_vertices(*vs, batch, inst, c);
-
-        // Primitive assembly, split at restart indices.
-        prims.clear();
-        uint32_t start = 0;
-        for (uint32_t i = 0; i <= d.count; ++i) {
-            if (i == d.count || refs[i] == UINT32_MAX) {
-                if (i > start) assemble(d.mode, refs.data() + start, i - start, prims);
-                start = i + 1;
-            }
-        }
-        c.ia_primitives += prims.size();
-        if (discard_all) continue;
-
-        // Clipping, culling, rasterization; fragments in batches.
-        warp_.prepare(*fs, cfg_.warp_width);
-        prims_.clear();
-        for (const Primitive& p : prims) {
-            ++c.c_invocations;
-            if (p.count == 3) {
-                tris.clear();
-                bool front = true;
-                clipper_.triangle(vstore_, p, vp, ccw_front, cull, tris, front);
-                c.c_primitives += tris.size();
-                for (const auto& t : tris) raster_.triangle(t, front, p.provoking, prims_, quads_);
-            } else if (p.count == 2) {
-                WindowVertex w[2];
-                if (clipper_.line(vstore_, p, vp, w)) {
-                    ++c.c_primitives;
-                    raster_.line(w[0], w[1], line_width, p.provoking, prims_, quads_);
-                }
-            } else {
-                WindowVertex w;
-                if (clipper_.point(vstore_, p, vp, w)) {
-                    ++c.c_primitives;
-                    float size = vs->output(isa::Builtin::PointSize) ? vstore_.point_size(p.v[0]) : 1.0f;
-                    raster_.point(w, size, prims_, quads_);
-                }
-            }
-            if (quads_.size() >= cfg_.fragment_batch) shade_fragments(*fs, early_z, poly_offset, c);
-        }
-        shade_fragments(*fs, early_z, poly_offset, c);
     }
+}
 
-    c.ia_vertices = uint64_t(d.count) * d.instances;
-    const ClipStats& cs = clipper_.stats();
+void DrawRun::finish() {
+    Counters& c = rec_.counters;
+    const ClipStats& cs = g_.clipper_.stats();
     c.c_clipped = cs.clipped;
     c.c_rejected = cs.rejected;
     c.c_culled = cs.culled;
-    const RasterStats& rst = raster_.stats();
+    const RasterStats& rst = g_.raster_.stats();
     c.rs_triangles = rst.triangles;
     c.rs_tiles = rst.tiles;
     c.rs_quads = rst.quads;
     c.rs_pixels = rst.pixels;
-    const RopCounters& rc = rop_.counters();
+    const RopCounters& rc = g_.rop_.counters();
     c.hiz_tests = rc.hiz_tests;
     c.hiz_rejects = rc.hiz_rejects;
     c.depth_pass = rc.depth_pass;
@@ -627,7 +746,7 @@ void FunctionalGpu::draw(const DrawPkt& d) {
     c.stencil_fail = rc.stencil_fail;
     c.pixels_written = rc.pixels_written;
     c.pixels_blended = rc.blended;
-    const TextureCounters& tc = tex_.counters();
+    const TextureCounters& tc = g_.tex_.counters();
     c.tex_requests = tc.requests;
     c.tex_nearest_lookups = tc.lookups[size_t(FilterMode::Nearest)];
     c.tex_bilinear_lookups = tc.lookups[size_t(FilterMode::Bilinear)];
@@ -638,9 +757,7 @@ void FunctionalGpu::draw(const DrawPkt& d) {
     c.tex_trilinear_texels = tc.texels[size_t(FilterMode::Trilinear)];
     c.tex_anisotropic_texels = tc.texels[size_t(FilterMode::Anisotropic)];
     c.tex_anisotropic_probes = tc.probes[size_t(FilterMode::Anisotropic)];
-    frame_counters_.add(c);
-    totals_.add(c);
-    draws_.push_back(std::move(rec));
+    g_.record(std::move(rec_));
 }
 
 }  // namespace gpusim::func

@@ -66,18 +66,109 @@ public:
     static const shader::NativeProgram& get(const gcs::ProgramPkt& p);
 };
 
+class FunctionalGpu;
+
+// A batch of vertices to shade together: (index, vertex id) per lane.
+struct VertexBatch {
+    uint32_t instance = 0;
+    std::vector<std::pair<uint32_t, uint32_t>> lanes;
+    uint32_t max_id = 0;
+};
+
+// Up to warp_width / 4 quads shaded together, and their results.
+struct FragmentWarp {
+    uint64_t sequence = 0;  // order of the quads, for the ROP
+    std::vector<Quad> quads;
+    std::vector<std::array<RGBA, 4>> color;
+    std::vector<std::array<float, 4>> depth;
+    uint64_t killed = 0;
+    bool shaded = false;
+};
+
+// One draw, executed stage by stage. The functional GPU runs the stages one
+// after the other; the SystemC GPU runs each in the module of its block.
+// Vertex batches may be shaded in any order, and so may fragment warps;
+// primitives, the early tests and the ROP work in order.
+class DrawRun {
+public:
+    DrawRun(FunctionalGpu& gpu, const gcs::DrawPkt& d);
+    ~DrawRun();
+
+    // Vertex fetch and the post-transform cache have made these batches.
+    const std::vector<VertexBatch>& vertex_batches() const { return batches_; }
+    void shade_vertices(size_t batch, isa::WarpTrace* trace);
+    // Attributes fetched from memory for a batch (for the vertex fetch's
+    // traffic), and the index bytes the draw reads.
+    void attribute_addresses(size_t batch, std::vector<std::pair<uint64_t, uint32_t>>& out) const;
+    uint64_t index_bytes() const { return uint64_t(pkt_.count) * pkt_.index_size; }
+    uint64_t index_address() const { return pkt_.index_address; }
+
+    // Primitives in order; each needs vertex ids up to primitive_needs().
+    size_t num_primitives() const { return prims_in_.size(); }
+    uint32_t primitive_needs(size_t k) const;
+    // Clips, culls and rasterizes primitive k, then runs hierarchical Z and
+    // the early tests on its quads. Returns the quads it added.
+    size_t primitive(size_t k);
+    // The next warp of ready quads: full warps only unless `flush`.
+    bool next_fragment_warp(FragmentWarp& w, bool flush);
+    void shade_fragments(FragmentWarp& w, isa::WarpTrace* trace);
+    // Depth/stencil (when late), blending and colour writes: in sequence order.
+    void rop(const FragmentWarp& w);
+    // Per-pixel work the ROP did for a warp: depth tests and colour writes,
+    // for its caches: (pixel x, y, blended) of every written pixel.
+    const std::vector<std::array<int32_t, 3>>& last_rop_pixels() const { return rop_pixels_; }
+    // Early-test pixel positions of the last primitive (for the depth cache).
+    const std::vector<std::pair<int32_t, int32_t>>& last_early_tests() const { return early_pixels_; }
+
+    // Ends the draw: fills the record and hands it to the GPU.
+    void finish();
+
+    const isa::Program& vertex_program() const { return *vs_; }
+    const isa::Program& fragment_program() const { return *fs_; }
+    bool early_z() const { return early_z_; }
+    uint32_t warp_width() const;
+    Counters& counters() { return rec_.counters; }
+    const gcs::RenderTargetsPkt& targets() const;
+
+private:
+    void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4], bool integer);
+
+    FunctionalGpu& g_;
+    gcs::DrawPkt pkt_;
+    DrawRecord rec_;
+    const isa::Program* vs_ = nullptr;
+    const isa::Program* fs_ = nullptr;
+    Viewport vp_;
+    bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false, tests_ = false;
+    uint32_t cull_ = 0;
+    float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;
+    std::vector<VertexBatch> batches_;
+    std::vector<Primitive> prims_in_;
+    std::vector<std::array<WindowVertex, 3>> tris_;
+    std::vector<Quad> ready_;  // quads past the early tests, not yet in a warp
+    size_t ready_at_ = 0;
+    uint64_t next_sequence_ = 0;
+    isa::Warp vwarp_, fwarp_;
+    std::vector<std::array<int32_t, 3>> rop_pixels_;
+    std::vector<std::pair<int32_t, int32_t>> early_pixels_;
+};
+
 class FunctionalGpu : public gcs::PacketSink {
 public:
     explicit FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames = nullptr);
     ~FunctionalGpu() override;
 
     void packet(gcs::Packet&& p) override;
+    // Packets other than draws (the SystemC GPU runs draws through DrawRun).
+    void execute(const gcs::Packet& p);
 
     const std::vector<DrawRecord>& draws() const { return draws_; }
     const std::vector<FrameRecord>& frames() const { return frames_; }
     const Counters& totals() const { return totals_; }
     GpuMemory& memory() { return mem_; }
     const gcs::RegisterFile& registers() const { return regs_; }
+    const PipelineConfig& config() const { return cfg_; }
+    TextureUnit& texture_unit() { return tex_; }
 
     // The early-Z decision, in one place: depth and stencil are tested
     // before shading when the fragment shader cannot change their outcome
@@ -85,14 +176,11 @@ public:
     static bool use_early_z(const isa::Program& fs, const gcs::RegisterFile& regs);
 
 private:
-    void draw(const gcs::DrawPkt& d);
+    friend class DrawRun;
     void clear(const gcs::ClearPkt& c);
     void present(const gcs::PresentPkt& p);
-    void shade_vertices(const isa::Program& vs, const std::vector<std::pair<uint32_t, uint32_t>>& batch,
-                        uint32_t instance, Counters& c);
-    void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4], bool integer, Counters& c);
-    void shade_fragments(const isa::Program& fs, bool early_z, bool poly_offset, Counters& c);
     void account_shader(const isa::ExecStats& s, bool vertex, Counters& c);
+    void record(DrawRecord&& r);
 
     PipelineConfig cfg_;
     FrameSink* frame_sink_;
@@ -105,12 +193,7 @@ private:
     Clipper clipper_;
     Rasterizer raster_;
     VertexStore vstore_;
-    isa::Warp warp_;
-    const uint8_t* uniforms_ = nullptr;
-    uint32_t uniform_bytes_ = 0;
-
     std::vector<RasterPrim> prims_;
-    std::vector<Quad> quads_;
 
     std::vector<DrawRecord> draws_;
     std::vector<FrameRecord> frames_;

@@ -161,7 +161,7 @@ RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t 
     if (x < 0 || y < 0) return b.desc.border;
     const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
     if (!lv.face[face]) return {0, 0, 0, 1};
-    if (sink_) sink_->texel(slot, lv.address[face] + off, b.bpp);
+    if (trace_) trace_->texel(lv.address[face] + off);
     return decode(b.desc.format, lv.face[face] + off);
 }
 

@@ -30,20 +30,14 @@ struct TextureCounters {
     void add(const TextureCounters& o);
 };
 
-// Receives the address of every texel the unit reads (for the timing model's
-// texture caches); optional.
-class TexelAddressSink {
-public:
-    virtual ~TexelAddressSink() = default;
-    virtual void texel(uint32_t slot, uint64_t address, uint32_t bytes) = 0;
-};
-
 class TextureUnit final : public isa::TextureSampler {
 public:
     explicit TextureUnit(const GpuMemory& mem) : mem_(mem) {}
 
     void bind(uint32_t slot, const gcs::TextureDesc& desc);
-    void set_address_sink(TexelAddressSink* s) { sink_ = s; }
+    // Every texel address read goes to this warp trace (for the timing
+    // model's caches) while it is set.
+    void set_trace(isa::WarpTrace* t) { trace_ = t; }
 
     void sample(const Request& r, float* const out[4]) override;
     void size(uint32_t slot, int32_t lod, uint32_t out[2]) override;
@@ -84,7 +78,7 @@ private:
     const GpuMemory& mem_;
     std::vector<Bound> slots_;
     TextureCounters counters_;
-    TexelAddressSink* sink_ = nullptr;
+    isa::WarpTrace* trace_ = nullptr;
 };
 
 }  // namespace gpusim::func

@@ -1,5 +1,6 @@
 #include "isa/interpreter.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -8,6 +9,13 @@
 #include "common/error.hpp"
 
 namespace gpusim::isa {
+
+uint32_t WarpTrace::end_tex() {
+    std::sort(lines.begin() + open_begin, lines.end());
+    lines.erase(std::unique(lines.begin() + open_begin, lines.end()), lines.end());
+    tex.push_back({open_begin, static_cast<uint32_t>(lines.size()), static_cast<uint32_t>(texels - open_texels)});
+    return static_cast<uint32_t>(tex.size() - 1);
+}
 
 void Warp::prepare(const Program& p, uint32_t warp_width) {
     if (warp_width == 0 || warp_width > kMaxWarpWidth || warp_width % 4)
@@ -256,10 +264,25 @@ struct Exec {
         const size_t n = p.code.size();
         size_t pc = 0;
         ExecStats& st = w.stats;
+        WarpTrace* trace = w.trace;
         while (pc < n) {
             const Instr& in = code[pc];
             ++st.warp_instructions.by_class[static_cast<size_t>(op_class(in.op))];
             st.lane_instructions += std::popcount(exec);
+            if (trace) {
+                uint32_t tex_index = 0;
+                if (in.op == Op::TEX || in.op == Op::TXS) {
+                    trace->begin_tex();
+                    if (in.op == Op::TEX) tex(in);
+                    else txs(in);
+                    tex_index = trace->end_tex();
+                }
+                trace->ops.push_back({static_cast<uint32_t>(pc), tex_index, static_cast<uint8_t>(std::popcount(exec))});
+                if (in.op == Op::TEX || in.op == Op::TXS) {
+                    ++pc;
+                    continue;
+                }
+            }
             size_t next = pc + 1;
             switch (in.op) {
                 case Op::MOV: u1(in, [](uint32_t a) { return a; }); break;

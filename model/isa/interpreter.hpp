@@ -4,6 +4,7 @@
 // stored structure-of-arrays (register r of lane l at regs[r * width + l]),
 // so each instruction is a loop over lanes the compiler can vectorise.
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -51,6 +52,49 @@ struct ExecStats {
     }
 };
 
+// What a warp executed, in order, for the timing model: every instruction
+// issued (its index in the program, which gives its class and registers)
+// with its active-lane count, and for each texture instruction the cache
+// lines its texels came from.
+struct WarpTrace {
+    struct Op {
+        uint32_t pc;
+        uint32_t tex;  // TEX/TXS: index into `tex`
+        uint8_t lanes;
+    };
+    struct Tex {
+        uint32_t lines_begin, lines_end;  // into `lines`
+        uint32_t texels;
+    };
+    std::vector<Op> ops;
+    std::vector<Tex> tex;
+    std::vector<uint64_t> lines;  // line numbers (address >> line_shift)
+    uint32_t line_shift = 6;
+    uint64_t texels = 0;  // running count, bumped by the texture unit
+
+    void clear() {
+        ops.clear();
+        tex.clear();
+        lines.clear();
+        texels = 0;
+    }
+    // Called by the texture unit for every texel it reads.
+    void texel(uint64_t address) {
+        ++texels;
+        const uint64_t line = address >> line_shift;
+        if (lines.size() > open_begin && lines.back() == line) return;
+        lines.push_back(line);
+    }
+    void begin_tex() {
+        open_begin = static_cast<uint32_t>(lines.size());
+        open_texels = texels;
+    }
+    uint32_t end_tex();  // sorts out duplicate lines; returns the Tex index
+private:
+    uint32_t open_begin = 0;
+    uint64_t open_texels = 0;
+};
+
 // The state of one warp's execution.
 struct Warp {
     uint32_t width = 32;
@@ -65,6 +109,7 @@ struct Warp {
     // After run(): lanes that executed KILL.
     uint64_t killed = 0;
     ExecStats stats;
+    WarpTrace* trace = nullptr;  // recorded when set
 
     // Sizes the register file for `p` and loads its constants.
     void prepare(const Program& p, uint32_t warp_width);
