@@ -53,11 +53,26 @@ add_library(gpusim_func STATIC
 target_link_libraries(gpusim_func PUBLIC gpusim_gcs gpusim_shader gpusim_isa PkgConfig::LIBPNG)
 target_compile_options(gpusim_func PRIVATE -fno-strict-aliasing)
 
+add_library(gpusim_mem STATIC mem/cache.cpp)
+target_link_libraries(gpusim_mem PUBLIC gpusim_common)
+
+# The timing model: SystemC modules that call the functional model.
+add_library(gpusim_gpu STATIC
+  gpu/sim.cpp
+  gpu/cache_module.cpp
+  gpu/memory_controller.cpp
+  gpu/texture_unit.cpp
+  gpu/shader_core.cpp
+  gpu/fixed_function.cpp
+  gpu/gpu.cpp
+)
+target_link_libraries(gpusim_gpu PUBLIC gpusim_func gpusim_mem gpusim_dram gpusim_config PkgConfig::SYSTEMC)
+
 add_library(gpusim_app STATIC
   app/frames.cpp
   app/report.cpp
 )
-target_link_libraries(gpusim_app PUBLIC gpusim_func gpusim_driver nlohmann_json::nlohmann_json)
+target_link_libraries(gpusim_app PUBLIC gpusim_func gpusim_gpu gpusim_driver nlohmann_json::nlohmann_json)
 
 add_executable(gpusim
   app/main.cpp
@@ -65,6 +80,8 @@ add_executable(gpusim
   app/cmd_convert.cpp
   app/cmd_shader.cpp
   app/cmd_run.cpp
+  app/cmd_config.cpp
+  app/cmd_dram.cpp
 )
 target_link_libraries(gpusim PRIVATE gpusim_app CLI11::CLI11)
 set_target_properties(gpusim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
@@ -80,5 +97,17 @@ target_compile_options(gpusim_isa PRIVATE -fno-strict-aliasing -O3)
 target_sources(gpusim_shader PRIVATE shader/spirv_module.cpp shader/lower.cpp)
 target_link_libraries(gpusim_shader PUBLIC gpusim_isa)
 
-add_library(gpusim_config STATIC config/config.cpp)
-target_link_libraries(gpusim_config PUBLIC gpusim_common yaml-cpp)
+# The configs/ presets are compiled in, so `--config tiny` works anywhere.
+file(GLOB_RECURSE GPUSIM_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/*.yaml)
+set(GPUSIM_EMBEDDED ${CMAKE_BINARY_DIR}/generated/embedded_configs.cpp)
+add_custom_command(OUTPUT ${GPUSIM_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/configs -DOUT=${GPUSIM_EMBEDDED}
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_configs.cmake
+  DEPENDS ${GPUSIM_CONFIG_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_configs.cmake
+  COMMENT "Embedding configs/*.yaml")
+
+add_library(gpusim_dram STATIC dram/dram.cpp)
+target_link_libraries(gpusim_dram PUBLIC gpusim_common)
+
+add_library(gpusim_config STATIC config/config.cpp ${GPUSIM_EMBEDDED})
+target_link_libraries(gpusim_config PUBLIC gpusim_common gpusim_dram yaml-cpp)

@@ -14,6 +14,7 @@
 #include "driver/gl_driver.hpp"
 #include "func/pipeline.hpp"
 #include "gcs/stream.hpp"
+#include "gpu/gpu.hpp"
 
 namespace gpusim::app {
 
@@ -77,54 +78,90 @@ struct FrameLimiter final : gcs::PacketSink {
 
 }  // namespace
 
+void ConfigOptions::add(CLI::App* cmd) {
+    cmd->add_option("-c,--config", file, "GPU config: a YAML file or a built-in name (" + [] {
+        std::string n;
+        for (const auto& k : config::config_names())
+            if (k.rfind("dram/", 0) != 0) n += (n.empty() ? "" : ", ") + k;
+        return n;
+    }() + "); default: the embedded default");
+    cmd->add_option("--set", sets, "override a parameter, key=value (repeatable; gpusim config --list shows them)");
+}
+
+config::GpuConfig ConfigOptions::build() const {
+    config::GpuConfig c = config::defaults();
+    if (!file.empty()) config::load(c, file);
+    for (const auto& a : sets) config::set(c, a);
+    return c;
+}
+
 Runner add_run(CLI::App& app) {
-    auto* cmd = app.add_subcommand("run", "Replay a trace on the GPU model: frames as PNG and report.json");
+    auto* cmd = app.add_subcommand("run", "Replay a trace on the GPU model: frames as PNG, report.json and a summary");
     struct Opts {
-        std::string trace, out, frames;
-        bool allow_unsupported = false, quiet = false;
-        uint32_t warp = 32;
+        std::string trace, out, frames, fidelity;
+        bool allow_unsupported = false, quiet = false, topology = false;
+        uint32_t warp = 0;
+        ConfigOptions cfg;
     };
     auto o = std::make_shared<Opts>();
     cmd->add_option("trace", o->trace, "apitrace .trace file or .gcs command stream")->required();
     cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")->required();
     cmd->add_option("--frames", o->frames, "frames to write, e.g. 0,2,5-7 (default: all)");
-    cmd->add_option("--warp-width", o->warp, "lanes per warp (4 to 64, a multiple of 4)");
+    o->cfg.add(cmd);
+    cmd->add_option("--fidelity", o->fidelity, "functional, approximate or detailed (same as --set sim.fidelity=...)");
+    cmd->add_option("--warp-width", o->warp, "lanes per warp (same as --set gpu.warp_width=...)");
+    cmd->add_flag("--topology", o->topology, "print the blocks the GPU was built from and how they connect");
     cmd->add_flag("--allow-unsupported", o->allow_unsupported, "skip calls the driver does not implement, counting them");
-    cmd->add_flag("-q,--quiet", o->quiet, "no progress output");
+    cmd->add_flag("-q,--quiet", o->quiet, "no progress output and no summary table");
     return [o] {
         const auto t0 = std::chrono::steady_clock::now();
+        config::GpuConfig gc = o->cfg.build();
+        if (!o->fidelity.empty()) config::set(gc, "sim.fidelity=" + o->fidelity);
+        if (o->warp) config::set(gc, "gpu.warp_width=" + std::to_string(o->warp));
         fs::create_directories(fs::path(o->out) / "frames");
         const std::vector<uint32_t> wanted = parse_frames(o->frames);
         func::PipelineConfig cfg;
-        cfg.warp_width = o->warp;
+        cfg.warp_width = uint32_t(gc.warp_width);
+        cfg.subpixel_bits = uint32_t(gc.subpixel_bits);
+        cfg.guard_band = float(gc.guard_band);
+        cfg.vertex_cache = uint32_t(gc.vf_cache_entries);
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(wanted.begin(), wanted.end());
         writer.quiet = o->quiet;
         func::FunctionalGpu gpu(cfg, &writer);
         const uint32_t last = wanted.empty() ? UINT32_MAX : *std::max_element(wanted.begin(), wanted.end());
-        FrameLimiter limit(gpu, last);
         driver::DriverStats dstats;
-        try {
-            if (gcs::is_command_stream(o->trace)) {
-                gcs::StreamReader r(o->trace);
-                gcs::Packet p;
-                while (r.next(p)) limit.packet(std::move(p));
-            } else {
-                driver::DriverOptions dopts;
-                dopts.allow_unsupported = o->allow_unsupported;
-                dstats = driver::replay_trace(o->trace, limit, dopts);
+        auto produce = [&](gcs::PacketSink& sink) {
+            FrameLimiter limit(sink, last);
+            try {
+                if (gcs::is_command_stream(o->trace)) {
+                    gcs::StreamReader r(o->trace);
+                    gcs::Packet p;
+                    while (r.next(p)) limit.packet(std::move(p));
+                } else {
+                    driver::DriverOptions dopts;
+                    dopts.allow_unsupported = o->allow_unsupported;
+                    dstats = driver::replay_trace(o->trace, limit, dopts);
+                }
+            } catch (const StopAfter&) {
             }
-        } catch (const StopAfter&) {
+        };
+        std::unique_ptr<gpu::Gpu> timing;
+        if (gc.fidelity == "functional") {
+            produce(gpu);
+        } else {
+            timing = std::make_unique<gpu::Gpu>(gc, gpu);
+            if (o->topology) fmt::print("{}", timing->topology());
+            timing->run(produce);
         }
         if (!o->quiet) fmt::print(stderr, "\n");
         RunInfo info;
         info.trace = o->trace;
-        info.config = {{"warp_width", cfg.warp_width},
-                       {"subpixel_bits", cfg.subpixel_bits},
-                       {"guard_band", cfg.guard_band},
-                       {"vertex_cache", cfg.vertex_cache}};
-        write_json((fs::path(o->out) / "report.json").string(), make_report(info, gpu, wanted));
+        info.fidelity = gc.fidelity;
+        info.config = config::values(gc);
+        const nlohmann::json report = make_report(info, gpu, wanted, timing.get());
+        write_json((fs::path(o->out) / "report.json").string(), report);
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const auto& tot = gpu.totals();
         nlohmann::json host = {{"wall_seconds", secs},
@@ -132,10 +169,17 @@ Runner add_run(CLI::App& app) {
                                {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
                                {"fragments_shaded", tot.ps_invocations},
                                {"fragments_per_second", double(tot.ps_invocations) / secs}};
+        if (timing) {
+            const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
+            host["simulated_core_cycles"] = cycles;
+            host["simulated_cycles_per_second"] = double(cycles) / secs;
+        }
         write_json((fs::path(o->out) / "host.json").string(), host);
-        if (!o->quiet)
-            fmt::print("{}: {} frames, {} draws in {:.2f} s; frames in {}\n", o->trace, gpu.frames().size(), gpu.draws().size(),
-                       secs, writer.dir.string());
+        if (!o->quiet) {
+            fmt::print("{}: {} frames, {} draws in {:.2f} s; frames in {}\n", o->trace, gpu.frames().size(), gpu.draws().size(), secs,
+                       writer.dir.string());
+            fmt::print("{}", summary_table(report));
+        }
         for (const auto& [name, u] : dstats.unsupported)
             fmt::print(stderr, "warning: skipped {} unsupported {} calls (first at call {})\n", u.count, name, u.first_call);
         return 0;

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
     add(gpusim::app::add_run);
     add(gpusim::app::add_compare);
     add(gpusim::app::add_shader);
+    add(gpusim::app::add_config);
+    add(gpusim::app::add_dram);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

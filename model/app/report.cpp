@@ -9,6 +9,9 @@
 namespace gpusim::app {
 
 using nlohmann::json;
+using gpu::Tick;
+using gpu::Client;
+using gpu::kClients;
 
 json counters_json(const func::Counters& c) {
     json j = json::object();
@@ -30,7 +33,10 @@ static std::string mode_name(uint32_t m) {
     return m < 7 ? names[m] : fmt::format("0x{:x}", m);
 }
 
-json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std::vector<uint32_t>& wanted) {
+json statistic_definitions(const gpu::Gpu& g);
+json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
+
+json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
     json r;
     r["schema"] = "gpusim-report";
     r["version"] = kReportVersion;
@@ -42,6 +48,7 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
     func::Counters total;
     for (const auto& f : gpu.frames()) {
         if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), f.index) == wanted.end()) continue;
+        const bool timed = timing && f.index < timing->frames().size();
         json jf;
         jf["index"] = f.index;
         jf["present_call"] = f.present_call;
@@ -51,20 +58,27 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
         json draws = json::array();
         for (size_t i = f.first_draw; i < f.first_draw + f.num_draws; ++i) {
             const auto& d = gpu.draws()[i];
-            draws.push_back({{"call", d.call_no},
-                             {"program", d.program},
-                             {"mode", mode_name(d.mode)},
-                             {"count", d.count},
-                             {"instances", d.instances},
-                             {"early_z", d.early_z},
-                             {"counters", counters_json(d.counters)}});
+            json jd = {{"call", d.call_no},
+                       {"program", d.program},
+                       {"mode", mode_name(d.mode)},
+                       {"count", d.count},
+                       {"instances", d.instances},
+                       {"early_z", d.early_z},
+                       {"counters", counters_json(d.counters)}};
+            if (timing && i < timing->draws().size()) jd["timing"] = timing_json(*timing, timing->draws()[i], false);
+            draws.push_back(std::move(jd));
         }
+        if (timed) jf["timing"] = timing_json(*timing, timing->frames()[f.index], true);
         jf["draws"] = std::move(draws);
         frames.push_back(std::move(jf));
         total.add(f.totals);
     }
     r["frames"] = std::move(frames);
     r["totals"] = counters_json(total);
+    if (timing) {
+        r["statistic_definitions"] = statistic_definitions(*timing);
+        r["timing"] = timing_json(*timing, timing->total(), true);
+    }
     return r;
 }
 
@@ -73,6 +87,239 @@ void write_json(const std::string& path, const json& j) {
     if (!out) fail("{}: cannot create the file", path);
     out << j.dump(1) << "\n";
     if (!out) fail("{}: error while writing", path);
+}
+
+}  // namespace gpusim::app
+
+namespace gpusim::app {
+
+using nlohmann::json;
+using gpu::Tick;
+using gpu::Client;
+using gpu::kClients;
+
+namespace {
+
+// Differences of the statistics over an interval.
+struct View {
+    const gpu::Gpu& g;
+    const gpu::Interval& iv;
+    uint64_t operator()(const std::string& name) const {
+        const size_t i = g.context().stats.index(name);
+        if (i == std::string::npos || i >= iv.after.size()) return 0;
+        return iv.after[i] - iv.before[i];
+    }
+};
+
+bool starts(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
+bool ends(const std::string& s, const std::string& p) { return s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0; }
+
+// Which aggregate a block belongs to: per-core and per-channel blocks are averaged.
+std::string group_of(const std::string& b) {
+    if (starts(b, "core") && ends(b, "_tex_l1")) return "texture_l1";
+    if (starts(b, "core") && ends(b, "_tex")) return "texture";
+    if (starts(b, "core")) return "shader";
+    if (starts(b, "dram.ch")) return "dram";
+    return b;
+}
+
+const char* kModes[] = {"nearest", "bilinear", "trilinear", "anisotropic"};
+
+}  // namespace
+
+json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
+    const View v{g, iv};
+    const auto& ctx = g.context();
+    const Tick span = iv.end - iv.start;
+    json j;
+    j["core_cycles"] = ctx.core.cycle_of(span);
+    j["memory_cycles"] = ctx.mem.cycle_of(span);
+    j["time_ns"] = double(span) / 1e6;
+    // Blocks: busy, stalls by cause, idle; groups of like blocks averaged.
+    struct Agg {
+        double busy = 0, idle = 0, total = 0;
+        std::map<std::string, double> stall;
+        int n = 0;
+    };
+    std::map<std::string, Agg> groups;
+    std::vector<std::string> order;
+    json blocks = json::object();
+    for (const auto& b : ctx.blocks) {
+        const uint64_t total = b.clock->cycle_of(span);
+        const uint64_t busy = v(b.name + ".busy");
+        uint64_t stalled = 0;
+        json st = json::object();
+        for (const auto& [cause, ptr] : b.stalls) {
+            const uint64_t s = v(b.name + ".stall." + cause);
+            st[cause] = s;
+            stalled += s;
+        }
+        const uint64_t idle = total > busy + stalled ? total - busy - stalled : 0;
+        if (full) blocks[b.name] = {{"busy", busy}, {"stall", st}, {"idle", idle}, {"utilisation", total ? double(busy) / double(total) : 0.0}};
+        const std::string gname = group_of(b.name);
+        if (!groups.count(gname)) order.push_back(gname);
+        Agg& a = groups[gname];
+        a.busy += double(busy);
+        a.idle += double(idle);
+        a.total += double(total);
+        for (const auto& [cause, ptr] : b.stalls) a.stall[cause] += double(v(b.name + ".stall." + cause));
+        ++a.n;
+    }
+    json agg = json::object();
+    std::string bottleneck;
+    double best = -1;
+    for (const auto& name : order) {
+        const Agg& a = groups[name];
+        json st = json::object();
+        for (const auto& [c, x] : a.stall) st[c] = uint64_t(x / a.n + 0.5);
+        const double util = a.total > 0 ? a.busy / a.total : 0.0;
+        agg[name] = {{"busy", uint64_t(a.busy / a.n + 0.5)},
+                     {"stall", st},
+                     {"idle", uint64_t(a.idle / a.n + 0.5)},
+                     {"utilisation", util},
+                     {"units", a.n}};
+        const bool cache = name == "l2" || name == "texture_l1" || name == "vertex_l1" || name == "color_cache" || name == "depth_cache";
+        if (!cache && util > best) {
+            best = util;
+            bottleneck = name;
+        }
+    }
+    j["blocks"] = agg;
+    if (full) j["units"] = blocks;
+    j["bottleneck"] = bottleneck;
+
+    // Shader instructions by class and occupancy.
+    json instr = json::object();
+    uint64_t resident = 0, core_cycles = 0;
+    for (size_t c = 0; c < isa::kNumClasses; ++c) {
+        uint64_t n = 0;
+        for (int64_t k = 0; k < g.config().cores; ++k) n += v(fmt::format("core{}.instructions.{}", k, isa::class_name(isa::OpClass(c))));
+        instr[isa::class_name(isa::OpClass(c))] = n;
+    }
+    for (int64_t k = 0; k < g.config().cores; ++k) {
+        resident += v(fmt::format("core{}.resident_warp_cycles", k));
+        core_cycles += ctx.core.cycle_of(span);
+    }
+    j["shader"] = {{"instructions", instr},
+                   {"occupancy", core_cycles ? double(resident) / double(core_cycles) / double(g.config().warps_per_core) : 0.0}};
+
+    // Bandwidth per client at each level.
+    json l1 = json::object(), l2 = json::object(), dram = json::object(), hits = json::object();
+    uint64_t dram_bytes = 0;
+    std::map<std::string, std::pair<uint64_t, uint64_t>> hit_by_cache;  // lookups, hits
+    const auto& info = ctx.stats.info();
+    for (size_t i = 0; i < info.size(); ++i) {
+        const std::string& n = info[i].name;
+        const uint64_t d = iv.after.size() > i ? iv.after[i] - iv.before[i] : 0;
+        const size_t dot = n.find('.');
+        if (dot == std::string::npos) continue;
+        const std::string unit = n.substr(0, dot), rest = n.substr(dot + 1);
+        const size_t dot2 = rest.find('.');
+        if (dot2 == std::string::npos) continue;
+        const std::string client = rest.substr(0, dot2), what = rest.substr(dot2 + 1);
+        const bool is_client = [&] {
+            for (size_t c = 0; c < kClients; ++c)
+                if (client == gcs::client_name(Client(c))) return true;
+            return false;
+        }();
+        if (!is_client) continue;
+        const bool l1_cache = ends(unit, "_tex_l1") || unit == "vertex_l1" || unit == "color_cache" || unit == "depth_cache";
+        if (what == "bytes" && d) {
+            json& lvl = l1_cache ? l1 : unit == "l2" ? l2 : dram;
+            if (unit == "l2" || l1_cache) lvl[client] = lvl.value(client, uint64_t(0)) + d;
+        }
+        if (unit == "dram" && (what == "read_bytes" || what == "write_bytes") && d) {
+            dram[client][what == "read_bytes" ? "read" : "write"] = d;
+            dram_bytes += d;
+        }
+        if (what == "lookups" || what == "hits") {
+            const std::string key = ends(unit, "_tex_l1") ? "texture_l1" : unit;
+            auto& p = hit_by_cache[key];
+            (what == "lookups" ? p.first : p.second) += d;
+        }
+    }
+    for (const auto& [k, p] : hit_by_cache)
+        if (p.first) hits[k] = double(p.second) / double(p.first);
+    const double secs = double(span) * 1e-15;
+    const dram::Params& dp = g.dram();
+    j["bandwidth"] = {{"l1_bytes", l1},
+                      {"l2_bytes", l2},
+                      {"dram_bytes", dram},
+                      {"hit_rates", hits},
+                      {"dram_row_hits", v("dram.row_hits")},
+                      {"dram_row_misses", v("dram.row_misses")},
+                      {"dram_row_conflicts", v("dram.row_conflicts")},
+                      {"dram_refreshes", v("dram.refreshes")},
+                      {"dram_achieved_gbps", secs > 0 ? double(dram_bytes) / secs / 1e9 : 0.0},
+                      {"dram_peak_gbps", dp.org.peak_gbps()}};
+    // The texture units by filter mode.
+    json tex = json::object();
+    for (size_t m = 0; m < 4; ++m) {
+        uint64_t texels = 0, probes = 0, lines = 0, hits1 = 0, misses = 0, l2b = 0;
+        for (int64_t k = 0; k < g.config().cores; ++k) {
+            const std::string p = fmt::format("core{}_tex.{}.", k, kModes[m]);
+            texels += v(p + "texels");
+            probes += v(p + "probes");
+            lines += v(p + "lines");
+            hits1 += v(p + "l1_hits");
+            misses += v(p + "l1_misses");
+            l2b += v(fmt::format("core{}_tex_l1.texture.{}.fill_bytes", k, kModes[m]));
+        }
+        tex[kModes[m]] = {{"texels", texels},      {"probes", probes},   {"lines_requested", lines}, {"l1_hits", hits1},
+                          {"l1_misses", misses},   {"bytes_from_l2", l2b},
+                          {"bytes_from_dram", v(fmt::format("dram.texture.{}.read_bytes", kModes[m]))}};
+    }
+    j["texture"] = tex;
+    if (full) {
+        json all = json::object();
+        for (size_t i = 0; i < info.size(); ++i)
+            if (iv.after.size() > i && iv.after[i] != iv.before[i]) all[info[i].name] = iv.after[i] - iv.before[i];
+        j["statistics"] = all;
+    }
+    return j;
+}
+
+json statistic_definitions(const gpu::Gpu& g) {
+    json j = json::object();
+    for (const auto& s : g.context().stats.info()) j[s.name] = {{"unit", s.unit}, {"description", s.description}};
+    return j;
+}
+
+std::string summary_table(const json& r) {
+    std::string out;
+    if (!r.contains("timing")) return out;
+    const json& t = r["timing"];
+    out += fmt::format("{:>5} {:>12} {:>10} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8}\n", "frame", "core cycles", "time us",
+                       "bottleneck", "shader", "tex", "rop", "raster", "dram", "DRAM GB/s");
+    auto util = [](const json& b, const char* k) {
+        return b.contains(k) ? fmt::format("{:.0f}%", b[k]["utilisation"].get<double>() * 100) : std::string("-");
+    };
+    auto row = [&](const std::string& label, const json& x) {
+        const json& b = x["blocks"];
+        out += fmt::format("{:>5} {:>12} {:>10.1f} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8.2f}\n", label, x["core_cycles"].get<uint64_t>(),
+                           x["time_ns"].get<double>() / 1000.0, x["bottleneck"].get<std::string>(), util(b, "shader"),
+                           util(b, "texture"), util(b, "rop"), util(b, "raster"), util(b, "dram"),
+                           x["bandwidth"]["dram_achieved_gbps"].get<double>());
+    };
+    for (const json& f : r["frames"])
+        if (f.contains("timing")) row(std::to_string(f["index"].get<uint32_t>()), f["timing"]);
+    row("total", t);
+    const json& bw = t["bandwidth"];
+    out += "bytes by client:      L1           L2         DRAM read   DRAM write\n";
+    for (size_t c = 0; c < kClients; ++c) {
+        const std::string n = gcs::client_name(Client(c));
+        const uint64_t a = bw["l1_bytes"].value(n, uint64_t(0)), b = bw["l2_bytes"].value(n, uint64_t(0));
+        uint64_t dr = 0, dw = 0;
+        if (bw["dram_bytes"].contains(n)) {
+            dr = bw["dram_bytes"][n].value("read", uint64_t(0));
+            dw = bw["dram_bytes"][n].value("write", uint64_t(0));
+        }
+        if (a || b || dr || dw) out += fmt::format("  {:<10} {:>12} {:>12} {:>12} {:>12}\n", n, a, b, dr, dw);
+    }
+    out += fmt::format("DRAM: {:.2f} of {:.1f} GB/s peak; row hits {}, misses {}, conflicts {}\n", bw["dram_achieved_gbps"].get<double>(),
+                       bw["dram_peak_gbps"].get<double>(), bw["dram_row_hits"].get<uint64_t>(), bw["dram_row_misses"].get<uint64_t>(),
+                       bw["dram_row_conflicts"].get<uint64_t>());
+    return out;
 }
 
 }  // namespace gpusim::app

@@ -10,10 +10,11 @@
 #include <string>
 
 #include "func/pipeline.hpp"
+#include "gpu/gpu.hpp"
 
 namespace gpusim::app {
 
-inline constexpr int kReportVersion = 1;
+inline constexpr int kReportVersion = 2;
 
 struct RunInfo {
     std::string trace;
@@ -23,7 +24,14 @@ struct RunInfo {
 
 nlohmann::json counters_json(const func::Counters& c);
 nlohmann::json counter_definitions();
-nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std::vector<uint32_t>& frames);
+// `timing` is null at the functional fidelity.
+nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std::vector<uint32_t>& frames,
+                           const gpu::Gpu* timing = nullptr);
+// The timing figures of one stretch of simulated time; `full` adds every
+// statistic by name.
+nlohmann::json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
+// The readable summary `gpusim run` prints.
+std::string summary_table(const nlohmann::json& report);
 void write_json(const std::string& path, const nlohmann::json& j);
 
 }  // namespace gpusim::app

@@ -4,13 +4,21 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <sstream>
 
 #include "common/error.hpp"
+#include "dram/dram.hpp"
 
 namespace gpusim::config {
 
+const std::map<std::string, std::string>& embedded_configs();  // generated from configs/
+
 namespace {
+
+void apply_dram_preset(GpuConfig& c, const std::string& name, const std::string& where);
 
 struct Setter {
     ParamInfo info;
@@ -105,21 +113,72 @@ void check(const GpuConfig& c, const std::string& where) {
     if (c.l2_replacement != "lru" && c.l2_replacement != "fifo")
         fail("{}: 'l2.replacement' must be lru or fifo, not '{}'", where, c.l2_replacement);
     if (!pow2(c.l2_line) || !pow2(c.tex_l1_line)) fail("{}: cache line sizes must be powers of two", where);
+    if (c.fidelity != "functional" && c.fidelity != "approximate" && c.fidelity != "detailed")
+        fail("{}: 'sim.fidelity' must be functional, approximate or detailed, not '{}'", where, c.fidelity);
+    try {
+        (void)dram::from_config(c);
+    } catch (const Error& e) {
+        std::string m = e.what();
+        if (m.rfind("config: ", 0) == 0) m = m.substr(8);
+        fail("{}: {}", where, m);
+    }
     if (c.tex_l1_line != c.l2_line)
         fail("{}: 'tex.l1.line_bytes' ({}) must equal 'l2.line_bytes' ({})", where, c.tex_l1_line, c.l2_line);
 }
 
-void walk(GpuConfig& c, const YAML::Node& n, const std::string& prefix, const std::string& what) {
+struct Entry {
+    std::string key, value, where;
+};
+
+void collect(const YAML::Node& n, const std::string& prefix, const std::string& what, std::vector<Entry>& out) {
     if (n.IsMap()) {
         for (const auto& kv : n) {
             const std::string k = kv.first.as<std::string>();
-            walk(c, kv.second, prefix.empty() ? k : prefix + "." + k, what);
+            collect(kv.second, prefix.empty() ? k : prefix + "." + k, what, out);
         }
         return;
     }
     const std::string where = fmt::format("{} line {}", what, n.Mark().line + 1);
     if (!n.IsScalar()) fail("{}: '{}' must be a single value", where, prefix);
-    find(prefix, where).set(c, where, n.as<std::string>());
+    out.push_back({prefix, n.as<std::string>(), where});
+}
+
+void apply_entries(GpuConfig& c, const YAML::Node& root, const std::string& what) {
+    std::vector<Entry> entries;
+    collect(root, "", what, entries);
+    // The DRAM preset first, so that the file's own dram.* keys override it.
+    for (const Entry& e : entries)
+        if (e.key == "dram.preset") apply_dram_preset(c, e.value, e.where);
+    for (const Entry& e : entries)
+        if (e.key != "dram.preset") find(e.key, e.where).set(c, e.where, e.value);
+}
+
+YAML::Node parse_yaml(const std::string& text, const std::string& what) {
+    try {
+        return YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+        fail("{} line {}: not valid YAML: {}", what, e.mark.line + 1, e.msg);
+    }
+}
+
+void apply_dram_preset(GpuConfig& c, const std::string& name, const std::string& where) {
+    const auto& m = embedded_configs();
+    auto it = m.find("dram/" + name);
+    if (it == m.end()) {
+        std::string names;
+        for (const auto& [k, text] : m)
+            if (k.rfind("dram/", 0) == 0) names += (names.empty() ? "" : ", ") + k.substr(5);
+        fail("{}: 'dram.preset' must be one of {}, not '{}'", where, names, name);
+    }
+    const std::string what = "configs/dram/" + name + ".yaml";
+    const YAML::Node root = parse_yaml(it->second, what);
+    std::vector<Entry> entries;
+    collect(root, "", what, entries);
+    for (const Entry& e : entries) {
+        if (e.key.rfind("dram.", 0) != 0 || e.key == "dram.preset") fail("{}: a DRAM preset sets only dram.* keys, not '{}'", e.where, e.key);
+        find(e.key, e.where).set(c, e.where, e.value);
+    }
+    c.dram_preset = name;
 }
 
 }  // namespace
@@ -136,38 +195,53 @@ const std::vector<ParamInfo>& parameters() {
 GpuConfig defaults() { return GpuConfig{}; }
 
 void load_text(GpuConfig& c, const std::string& text, const std::string& what) {
-    YAML::Node root;
-    try {
-        root = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-        fail("{} line {}: not valid YAML: {}", what, e.mark.line + 1, e.msg);
-    }
+    const YAML::Node root = parse_yaml(text, what);
     if (root.IsNull()) return;
     if (!root.IsMap()) fail("{}: a config is a map of parameters", what);
-    walk(c, root, "", what);
+    apply_entries(c, root, what);
     check(c, what);
 }
 
 void load_file(GpuConfig& c, const std::string& path) {
-    YAML::Node root;
-    try {
-        root = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-        fail("{}: cannot open the config file", path);
-    } catch (const YAML::Exception& e) {
-        fail("{} line {}: not valid YAML: {}", path, e.mark.line + 1, e.msg);
+    std::ifstream in(path);
+    if (!in) fail("{}: cannot open the config file", path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    load_text(c, ss.str(), path);
+}
+
+std::vector<std::string> config_names() {
+    std::vector<std::string> v;
+    for (const auto& [k, text] : embedded_configs()) v.push_back(k);
+    return v;
+}
+
+void load(GpuConfig& c, const std::string& name_or_path) {
+    if (std::filesystem::is_regular_file(name_or_path)) return load_file(c, name_or_path);
+    const auto& m = embedded_configs();
+    if (auto it = m.find(name_or_path); it != m.end()) return load_text(c, it->second, "config '" + name_or_path + "'");
+    std::string names;
+    for (const auto& [k, text] : m) names += (names.empty() ? "" : ", ") + k;
+    fail("{}: no such config file, and not a built-in config ({})", name_or_path, names);
+}
+
+std::string dump(const GpuConfig& c) {
+    std::string out;
+    for (const auto& s : setters()) {
+        const std::string v = s.get(c);
+        const bool quote = s.info.type == "text";
+        out += fmt::format("{}: {}\n", s.info.key, quote ? "\"" + v + "\"" : v);
     }
-    if (root.IsNull()) return;
-    if (!root.IsMap()) fail("{}: a config is a map of parameters", path);
-    walk(c, root, "", path);
-    check(c, path);
+    return out;
 }
 
 void set(GpuConfig& c, const std::string& a) {
     const size_t eq = a.find('=');
     const std::string where = fmt::format("--set {}", a);
     if (eq == std::string::npos) fail("{}: expected key=value", where);
-    find(trim(a.substr(0, eq)), where).set(c, where, trim(a.substr(eq + 1)));
+    const std::string key = trim(a.substr(0, eq)), value = trim(a.substr(eq + 1));
+    if (key == "dram.preset") apply_dram_preset(c, value, where);
+    else find(key, where).set(c, where, value);
     check(c, where);
 }
 

@@ -77,8 +77,53 @@ namespace gpusim::config {
     X(l2_replacement, "l2.replacement", text, "lru", "", 0, 0, "replacement policy of every cache: lru or fifo")    \
     X(tile_width, "mem.tile_width", int, 8, "texels", 1, 256, "texture and surface tile width (a power of two)")     \
     X(tile_height, "mem.tile_height", int, 8, "texels", 1, 256, "texture and surface tile height (a power of two)")  \
-    X(dram_preset, "dram.preset", text, "gddr6", "", 0, 0, "DRAM timings: ddr4-3200, lpddr4, gddr5 or gddr6")         \
-    X(dram_channels, "dram.channels", int, 0, "channels", 0, 64, "DRAM channels (0: the preset's)")                  \
+    X(l2_ports, "l2.requests_per_clock", int, 2, "requests/cycle", 1, 64, "L2 tag lookups per core clock (banks)")  \
+    X(cp_prefetch_lines, "cp.prefetch_lines", int, 8, "lines", 1, 1024,                                              \
+      "command-stream lines the command processor keeps in flight")                                                  \
+    X(copy_bytes_per_clock, "copy.bytes_per_clock", int, 64, "bytes/cycle", 1, 4096,                                 \
+      "copy engine throughput (uploads, surface copies, mipmap generation)")                                          \
+    X(fidelity, "sim.fidelity", text, "detailed", "", 0, 0,                                                           \
+      "functional (frames only), approximate (fixed-latency memory) or detailed (caches, queues, DRAM commands)")    \
+    X(quantum_cycles, "sim.quantum_cycles", int, 64, "cycles", 1, 100000,                                            \
+      "how far a shader core may run ahead of simulated time before it synchronises")                                 \
+    X(dram_preset, "dram.preset", text, "gddr6-14000", "", 0, 0,                                                      \
+      "DRAM standard loaded before the file's other dram.* keys: ddr4-3200, lpddr4-3200, gddr5-7000, gddr6-14000")   \
+    X(dram_tck_ps, "dram.tck_ps", real, 571.0, "ps", 100, 100000, "DRAM command clock period (tCK)")                 \
+    X(dram_channels, "dram.channels", int, 4, "channels", 1, 64, "independent DRAM channels")                        \
+    X(dram_ranks, "dram.ranks", int, 1, "ranks", 1, 16, "ranks per channel")                                         \
+    X(dram_bank_groups, "dram.bank_groups", int, 4, "groups", 1, 16, "bank groups per rank (1: none)")                \
+    X(dram_banks_per_group, "dram.banks_per_group", int, 4, "banks", 1, 64, "banks in each bank group")              \
+    X(dram_rows, "dram.rows", int, 16384, "rows", 1, 1 << 24, "rows per bank")                                        \
+    X(dram_columns, "dram.columns", int, 2048, "columns", 1, 1 << 16, "columns per row (bus-width units)")            \
+    X(dram_bus_bits, "dram.bus_bits", int, 16, "bits", 8, 1024, "data bus width of a channel")                       \
+    X(dram_burst_length, "dram.burst_length", int, 16, "transfers", 1, 64, "burst length (BL)")                      \
+    X(dram_transfers_per_clock, "dram.transfers_per_clock", int, 8, "transfers/tCK", 1, 16,                          \
+      "data transfers per command clock (2 for DDR4 and LPDDR4, 4 for GDDR5, 8 for GDDR6)")                          \
+    X(dram_cl, "dram.cl", int, 24, "tCK", 1, 1000, "read latency (CL / RL)")                                          \
+    X(dram_cwl, "dram.cwl", int, 6, "tCK", 0, 1000, "write latency (CWL / WL)")                                       \
+    X(dram_trcd, "dram.trcd", int, 26, "tCK", 1, 1000, "ACT to RD/WR (tRCD)")                                         \
+    X(dram_trp, "dram.trp", int, 26, "tCK", 1, 1000, "PRE to ACT (tRP)")                                              \
+    X(dram_tras, "dram.tras", int, 53, "tCK", 1, 1000, "ACT to PRE (tRAS)")                                           \
+    X(dram_trc, "dram.trc", int, 79, "tCK", 1, 2000, "ACT to ACT, same bank (tRC)")                                   \
+    X(dram_trrd_s, "dram.trrd_s", int, 5, "tCK", 1, 1000, "ACT to ACT, other bank group (tRRD_S)")                    \
+    X(dram_trrd_l, "dram.trrd_l", int, 6, "tCK", 1, 1000, "ACT to ACT, same bank group (tRRD_L)")                     \
+    X(dram_tccd_s, "dram.tccd_s", int, 2, "tCK", 1, 1000, "column to column, other bank group (tCCD_S)")              \
+    X(dram_tccd_l, "dram.tccd_l", int, 3, "tCK", 1, 1000, "column to column, same bank group (tCCD_L)")               \
+    X(dram_tfaw, "dram.tfaw", int, 28, "tCK", 0, 10000, "four-activate window (tFAW)")                                \
+    X(dram_twr, "dram.twr", int, 26, "tCK", 1, 1000, "write recovery, end of write data to PRE (tWR)")               \
+    X(dram_twtr_s, "dram.twtr_s", int, 9, "tCK", 0, 1000, "end of write data to RD, other bank group (tWTR_S)")      \
+    X(dram_twtr_l, "dram.twtr_l", int, 11, "tCK", 0, 1000, "end of write data to RD, same bank group (tWTR_L)")      \
+    X(dram_trtp, "dram.trtp", int, 4, "tCK", 1, 1000, "RD to PRE (tRTP)")                                             \
+    X(dram_trefi, "dram.trefi", int, 3333, "tCK", 1, 1000000, "refresh interval (tREFI)")                             \
+    X(dram_trfc, "dram.trfc", int, 210, "tCK", 1, 100000, "refresh cycle time, REF to ACT (tRFC)")                    \
+    X(dram_trtrs, "dram.trtrs", int, 2, "tCK", 0, 100, "rank-to-rank switch on the data bus (tRTRS)")                 \
+    X(dram_refresh, "dram.refresh", flag, true, "", 0, 1, "model all-bank refresh")                                   \
+    X(dram_page_policy, "dram.page_policy", text, "open", "", 0, 0, "open (rows stay open) or closed (auto-precharge)") \
+    X(dram_address_mapping, "dram.address_mapping", text, "ro,ba,bg,ra,co,ch", "", 0, 0,                              \
+      "address fields, most significant first: ro, ra, bg, ba, co, ch (burst offset below them)")                   \
+    X(dram_queue_entries, "dram.queue_entries", int, 32, "requests", 1, 4096, "read queue and write queue, each")    \
+    X(dram_write_high, "dram.write_drain_high", int, 24, "requests", 1, 4096, "writes queued that start a drain")    \
+    X(dram_write_low, "dram.write_drain_low", int, 8, "requests", 0, 4096, "writes left when a drain stops")          \
     X(queue_depth, "pipe.queue_depth", int, 16, "batches", 1, 4096, "entries in the queues between blocks")
 
 struct GpuConfig {
@@ -100,8 +145,13 @@ const std::vector<ParamInfo>& parameters();
 // The embedded defaults, a YAML file, and overrides applied in order.
 GpuConfig defaults();
 void load_file(GpuConfig& c, const std::string& path);
+// A file path, or the name of a built-in config (configs/*.yaml, embedded).
+void load(GpuConfig& c, const std::string& name_or_path);
+std::vector<std::string> config_names();
+// Every parameter as "key: value" lines, loadable with load_text().
+std::string dump(const GpuConfig& c);
 void load_text(GpuConfig& c, const std::string& yaml, const std::string& what);
-void set(GpuConfig& c, const std::string& assignment);  // "key=value"
+void set(GpuConfig& c, const std::string& assignment);  // "key=value"; dram.preset=NAME loads that preset
 // Every parameter and its value, for reports and for sweep keys.
 std::map<std::string, std::string> values(const GpuConfig& c);
 

@@ -13,7 +13,9 @@ namespace gpusim::func {
 class GpuMemory {
 public:
     static constexpr uint64_t kBase = 0x100000000ull;
-    static constexpr uint64_t kSize = 1ull << 34;  // matches the driver's heap
+    static constexpr uint64_t kSize = 1ull << 35;
+    // The driver's heap is the first 16 GiB; command buffers follow it.
+    static constexpr uint64_t kCommandBase = kBase + (1ull << 34);
 
     GpuMemory();
     ~GpuMemory();

@@ -563,18 +563,25 @@ size_t DrawRun::primitive(size_t k) {
         ready_.push_back(q);
         ++added;
     }
+    quads_total_ += added;
     return added;
 }
 
-bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush) {
+const RasterStats& DrawRun::raster_stats() const { return g_.raster_.stats(); }
+const RopCounters& DrawRun::rop_counters() const { return g_.rop_.counters(); }
+const ClipStats& DrawRun::clip_stats() const { return g_.clipper_.stats(); }
+
+bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allowed) {
     const size_t per_warp = g_.cfg_.warp_width / 4;
-    const size_t avail = ready_.size() - ready_at_;
+    const size_t allowed = quads_allowed > quads_taken_ ? quads_allowed - quads_taken_ : 0;
+    const size_t avail = std::min(ready_.size() - ready_at_, allowed);
     if (avail == 0 || (!flush && avail < per_warp)) return false;
     const size_t n = std::min(avail, per_warp);
     w.sequence = next_sequence_++;
     w.quads.assign(ready_.begin() + long(ready_at_), ready_.begin() + long(ready_at_ + n));
     w.shaded = false;
     ready_at_ += n;
+    quads_taken_ += n;
     if (ready_at_ == ready_.size()) {
         ready_.clear();
         ready_at_ = 0;

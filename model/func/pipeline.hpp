@@ -109,8 +109,18 @@ public:
     // Clips, culls and rasterizes primitive k, then runs hierarchical Z and
     // the early tests on its quads. Returns the quads it added.
     size_t primitive(size_t k);
-    // The next warp of ready quads: full warps only unless `flush`.
-    bool next_fragment_warp(FragmentWarp& w, bool flush);
+    // The next warp of ready quads: full warps only unless `flush`. At most
+    // `quads_allowed` quads in total are handed out (the timing model lets
+    // primitive assembly run ahead of the rasterizer's clock).
+    bool next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allowed = SIZE_MAX);
+    // Quads that passed the early tests so far, and those handed out.
+    size_t quads_ready_total() const { return quads_total_; }
+    size_t quads_taken() const { return quads_taken_; }
+    // Cumulative functional statistics of the GPU's units (the timing model
+    // takes differences around each primitive).
+    const RasterStats& raster_stats() const;
+    const RopCounters& rop_counters() const;
+    const ClipStats& clip_stats() const;
     void shade_fragments(FragmentWarp& w, isa::WarpTrace* trace);
     // Depth/stencil (when late), blending and colour writes: in sequence order.
     void rop(const FragmentWarp& w);
@@ -147,6 +157,7 @@ private:
     std::vector<std::array<WindowVertex, 3>> tris_;
     std::vector<Quad> ready_;  // quads past the early tests, not yet in a warp
     size_t ready_at_ = 0;
+    size_t quads_total_ = 0, quads_taken_ = 0;
     uint64_t next_sequence_ = 0;
     isa::Warp vwarp_, fwarp_;
     std::vector<std::array<int32_t, 3>> rop_pixels_;
@@ -169,6 +180,7 @@ public:
     const gcs::RegisterFile& registers() const { return regs_; }
     const PipelineConfig& config() const { return cfg_; }
     TextureUnit& texture_unit() { return tex_; }
+    const gcs::RenderTargetsPkt& render_targets() const { return targets_; }
 
     // The early-Z decision, in one place: depth and stencil are tested
     // before shading when the fragment shader cannot change their outcome

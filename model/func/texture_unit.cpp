@@ -158,6 +158,7 @@ float TextureUnit::compare(const Bound& b, float dref, float texel) const {
 RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, FilterMode m) {
     const Level& lv = b.levels[level];
     ++counters_.texels[static_cast<size_t>(m)];
+    if (trace_) ++trace_->mode_texels[static_cast<size_t>(m)];
     if (x < 0 || y < 0) return b.desc.border;
     const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
     if (!lv.face[face]) return {0, 0, 0, 1};
@@ -269,6 +270,7 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
 
     auto probe = [&](float ps, float pt) {
         ++counters_.probes[static_cast<size_t>(mode)];
+        if (trace_) ++trace_->mode_probes[static_cast<size_t>(mode)];
         RGBA a = filter_level(b, slot, d1, face, ps, pt, linear, l, mode);
         if (!two_levels || frac == 0.0f) return a;
         RGBA bb = filter_level(b, slot, d2, face, ps, pt, linear, l, mode);
@@ -319,6 +321,7 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                     uint32_t(x) < b.levels[size_t(lvl)].layout.width && uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
                     ++counters_.lookups[size_t(FilterMode::Nearest)];
                     ++counters_.probes[size_t(FilterMode::Nearest)];
+                    if (trace_) ++trace_->mode_probes[size_t(FilterMode::Nearest)];
                     c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
                 }
             }

@@ -13,7 +13,12 @@ namespace gpusim::isa {
 uint32_t WarpTrace::end_tex() {
     std::sort(lines.begin() + open_begin, lines.end());
     lines.erase(std::unique(lines.begin() + open_begin, lines.end()), lines.end());
-    tex.push_back({open_begin, static_cast<uint32_t>(lines.size()), static_cast<uint32_t>(texels - open_texels)});
+    Tex t{open_begin, static_cast<uint32_t>(lines.size()), static_cast<uint32_t>(texels - open_texels), {}, {}};
+    for (size_t m = 0; m < 4; ++m) {
+        t.mode_texels[m] = static_cast<uint32_t>(mode_texels[m] - open_mode_texels[m]);
+        t.mode_probes[m] = static_cast<uint32_t>(mode_probes[m] - open_mode_probes[m]);
+    }
+    tex.push_back(t);
     return static_cast<uint32_t>(tex.size() - 1);
 }
 

@@ -65,18 +65,23 @@ struct WarpTrace {
     struct Tex {
         uint32_t lines_begin, lines_end;  // into `lines`
         uint32_t texels;
+        std::array<uint32_t, 4> mode_texels;  // by filter mode (func::FilterMode)
+        std::array<uint32_t, 4> mode_probes;
     };
     std::vector<Op> ops;
     std::vector<Tex> tex;
     std::vector<uint64_t> lines;  // line numbers (address >> line_shift)
     uint32_t line_shift = 6;
     uint64_t texels = 0;  // running count, bumped by the texture unit
+    std::array<uint64_t, 4> mode_texels{}, mode_probes{};  // running, by filter mode
 
     void clear() {
         ops.clear();
         tex.clear();
         lines.clear();
         texels = 0;
+        mode_texels = {};
+        mode_probes = {};
     }
     // Called by the texture unit for every texel it reads.
     void texel(uint64_t address) {
@@ -88,11 +93,14 @@ struct WarpTrace {
     void begin_tex() {
         open_begin = static_cast<uint32_t>(lines.size());
         open_texels = texels;
+        open_mode_texels = mode_texels;
+        open_mode_probes = mode_probes;
     }
     uint32_t end_tex();  // sorts out duplicate lines; returns the Tex index
 private:
     uint32_t open_begin = 0;
     uint64_t open_texels = 0;
+    std::array<uint64_t, 4> open_mode_texels{}, open_mode_probes{};
 };
 
 // The state of one warp's execution.

@@ -1,0 +1,596 @@
+#include "dram/dram.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cctype>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "common/error.hpp"
+#include "config/config.hpp"
+
+namespace gpusim::dram {
+
+namespace {
+
+constexpr uint64_t kNever = std::numeric_limits<uint64_t>::max();
+
+uint32_t log2u(uint64_t v) { return v ? uint32_t(std::bit_width(v) - 1) : 0; }
+
+uint32_t checked(int64_t v, const char* key) {
+    if (v < 0 || v > int64_t(std::numeric_limits<uint32_t>::max())) fail("config: '{}' is out of range ({})", key, v);
+    return uint32_t(v);
+}
+
+}  // namespace
+
+const char* cmd_name(Cmd c) {
+    static const char* names[] = {"ACT", "PRE", "PREA", "RD", "WR", "RDA", "WRA", "REF"};
+    return names[size_t(c)];
+}
+
+Params from_config(const config::GpuConfig& c) {
+    Params p;
+    Organization& o = p.org;
+    o.channels = checked(c.dram_channels, "dram.channels");
+    o.ranks = checked(c.dram_ranks, "dram.ranks");
+    o.bank_groups = checked(c.dram_bank_groups, "dram.bank_groups");
+    o.banks_per_group = checked(c.dram_banks_per_group, "dram.banks_per_group");
+    o.rows = checked(c.dram_rows, "dram.rows");
+    o.columns = checked(c.dram_columns, "dram.columns");
+    o.bus_bits = checked(c.dram_bus_bits, "dram.bus_bits");
+    o.burst_length = checked(c.dram_burst_length, "dram.burst_length");
+    o.transfers_per_clock = checked(c.dram_transfers_per_clock, "dram.transfers_per_clock");
+    o.tck_ps = c.dram_tck_ps;
+    o.refresh = c.dram_refresh;
+    o.queue_entries = checked(c.dram_queue_entries, "dram.queue_entries");
+    o.write_high = checked(c.dram_write_high, "dram.write_drain_high");
+    o.write_low = checked(c.dram_write_low, "dram.write_drain_low");
+    if (c.dram_page_policy == "open") o.open_page = true;
+    else if (c.dram_page_policy == "closed") o.open_page = false;
+    else fail("config: 'dram.page_policy' must be open or closed, not '{}'", c.dram_page_policy);
+
+    auto pow2 = [](uint64_t v) { return v && !(v & (v - 1)); };
+    for (auto [v, key] : {std::pair{o.channels, "dram.channels"}, {o.ranks, "dram.ranks"}, {o.bank_groups, "dram.bank_groups"},
+                          {o.banks_per_group, "dram.banks_per_group"}, {o.rows, "dram.rows"}, {o.columns, "dram.columns"},
+                          {o.bus_bits, "dram.bus_bits"}, {o.burst_length, "dram.burst_length"}})
+        if (!pow2(v)) fail("config: '{}' must be a power of two, not {}", key, v);
+    if (o.bus_bits < 8) fail("config: 'dram.bus_bits' must be at least 8, not {}", o.bus_bits);
+    if (o.burst_length % o.transfers_per_clock)
+        fail("config: 'dram.burst_length' ({}) must be a multiple of 'dram.transfers_per_clock' ({})", o.burst_length,
+             o.transfers_per_clock);
+    if (o.columns < o.burst_length)
+        fail("config: 'dram.columns' ({}) must be at least 'dram.burst_length' ({})", o.columns, o.burst_length);
+    if (o.write_low >= o.write_high || o.write_high > o.queue_entries)
+        fail("config: need dram.write_drain_low ({}) < dram.write_drain_high ({}) <= dram.queue_entries ({})", o.write_low,
+             o.write_high, o.queue_entries);
+
+    // "ro,ba,bg,ra,co,ch": most significant first.
+    std::stringstream ss(c.dram_address_mapping);
+    std::string f;
+    uint32_t seen = 0;
+    while (std::getline(ss, f, ',')) {
+        while (!f.empty() && std::isspace(uint8_t(f.back()))) f.pop_back();
+        while (!f.empty() && std::isspace(uint8_t(f.front()))) f.erase(f.begin());
+        Field fld;
+        if (f == "ro") fld = Field::Row;
+        else if (f == "ra") fld = Field::Rank;
+        else if (f == "bg") fld = Field::BankGroup;
+        else if (f == "ba") fld = Field::Bank;
+        else if (f == "ch") fld = Field::Channel;
+        else if (f == "co") fld = Field::Column;
+        else
+            fail("config: 'dram.address_mapping' field '{}' is not one of ro, ra, bg, ba, ch, co (in '{}')", f,
+                 c.dram_address_mapping);
+        if (seen & (1u << uint32_t(fld))) fail("config: 'dram.address_mapping' names '{}' twice", f);
+        seen |= 1u << uint32_t(fld);
+        o.mapping.push_back(fld);
+    }
+    if (seen != 0x3f)
+        fail("config: 'dram.address_mapping' must name each of ro, ra, bg, ba, ch, co once, not '{}'", c.dram_address_mapping);
+
+    Timing& t = p.t;
+    t.cl = checked(c.dram_cl, "dram.cl");
+    t.cwl = checked(c.dram_cwl, "dram.cwl");
+    t.rcd = checked(c.dram_trcd, "dram.trcd");
+    t.rp = checked(c.dram_trp, "dram.trp");
+    t.ras = checked(c.dram_tras, "dram.tras");
+    t.rc = checked(c.dram_trc, "dram.trc");
+    t.rrd_s = checked(c.dram_trrd_s, "dram.trrd_s");
+    t.rrd_l = checked(c.dram_trrd_l, "dram.trrd_l");
+    t.ccd_s = checked(c.dram_tccd_s, "dram.tccd_s");
+    t.ccd_l = checked(c.dram_tccd_l, "dram.tccd_l");
+    t.faw = checked(c.dram_tfaw, "dram.tfaw");
+    t.wr = checked(c.dram_twr, "dram.twr");
+    t.wtr_s = checked(c.dram_twtr_s, "dram.twtr_s");
+    t.wtr_l = checked(c.dram_twtr_l, "dram.twtr_l");
+    t.rtp = checked(c.dram_trtp, "dram.trtp");
+    t.refi = checked(c.dram_trefi, "dram.trefi");
+    t.rfc = checked(c.dram_trfc, "dram.trfc");
+    t.rtrs = checked(c.dram_trtrs, "dram.trtrs");
+    t.burst = o.burst_length / o.transfers_per_clock;
+    if (t.rc < t.ras + t.rp)
+        fail("config: 'dram.trc' ({}) must be at least dram.tras + dram.trp ({})", t.rc, t.ras + t.rp);
+    if (t.ccd_s < t.burst)
+        fail("config: 'dram.tccd_s' ({}) is shorter than a burst on the bus ({} tCK)", t.ccd_s, t.burst);
+    if (o.refresh && t.refi <= t.rfc) fail("config: 'dram.trefi' ({}) must exceed 'dram.trfc' ({})", t.refi, t.rfc);
+    return p;
+}
+
+Address decode(const Organization& o, uint64_t address) {
+    Address a;
+    uint64_t v = address >> log2u(o.burst_bytes());
+    for (auto it = o.mapping.rbegin(); it != o.mapping.rend(); ++it) {
+        uint32_t* dst = nullptr;
+        uint64_t count = 1;
+        switch (*it) {
+        case Field::Row: dst = &a.row, count = o.rows; break;
+        case Field::Rank: dst = &a.rank, count = o.ranks; break;
+        case Field::BankGroup: dst = &a.bank_group, count = o.bank_groups; break;
+        case Field::Bank: dst = &a.bank, count = o.banks_per_group; break;
+        case Field::Channel: dst = &a.channel, count = o.channels; break;
+        case Field::Column: dst = &a.column, count = o.columns / o.burst_length; break;
+        }
+        *dst = uint32_t(v & (count - 1));
+        v >>= log2u(count);
+    }
+    a.column *= o.burst_length;
+    return a;
+}
+
+// --- Channel ----------------------------------------------------------------
+
+Channel::Channel(const Params& p) : o_(p.org), t_(p.t), banks_(size_t(p.org.ranks) * p.org.banks()), ranks_(p.org.ranks) {}
+
+bool Channel::all_closed(uint32_t rank) const {
+    for (uint32_t g = 0; g < o_.bank_groups; ++g)
+        for (uint32_t b = 0; b < o_.banks_per_group; ++b)
+            if (banks_[index(rank, g, b)].open) return false;
+    return true;
+}
+
+void Channel::close_all(uint32_t rank) {
+    for (uint32_t g = 0; g < o_.bank_groups; ++g)
+        for (uint32_t b = 0; b < o_.banks_per_group; ++b) banks_[index(rank, g, b)].open = false;
+}
+
+bool Channel::state_ok(Cmd c, const Address& a) const {
+    switch (c) {
+    case Cmd::ACT: return !bank(a).open;
+    case Cmd::PRE: return bank(a).open;
+    case Cmd::PREA: return true;
+    case Cmd::RD:
+    case Cmd::WR:
+    case Cmd::RDA:
+    case Cmd::WRA: return bank(a).open && bank(a).row == a.row;
+    case Cmd::REF: return all_closed(a.rank);
+    default: return false;
+    }
+}
+
+uint64_t Channel::earliest(Cmd c, const Address& a) const {
+    const Bank& b = bank(a);
+    switch (c) {
+    case Cmd::ACT: {
+        uint64_t e = b.next[kAct];
+        const Rank& r = ranks_[a.rank];
+        if (r.acts.size() == 4) e = std::max(e, r.acts.front() + t_.faw);
+        return e;
+    }
+    case Cmd::PRE: return b.next[kPre];
+    case Cmd::PREA: {
+        uint64_t e = 0;
+        for (uint32_t g = 0; g < o_.bank_groups; ++g)
+            for (uint32_t k = 0; k < o_.banks_per_group; ++k) {
+                const Bank& x = banks_[index(a.rank, g, k)];
+                if (x.open) e = std::max(e, x.next[kPre]);
+            }
+        return e;
+    }
+    case Cmd::RD:
+    case Cmd::RDA: return b.next[kRd];
+    case Cmd::WR:
+    case Cmd::WRA: return b.next[kWr];
+    case Cmd::REF: {
+        uint64_t e = ranks_[a.rank].next_ref;
+        for (uint32_t g = 0; g < o_.bank_groups; ++g)
+            for (uint32_t k = 0; k < o_.banks_per_group; ++k) e = std::max(e, banks_[index(a.rank, g, k)].next[kAct]);
+        return e;
+    }
+    default: return kNever;
+    }
+}
+
+void Channel::precharge_at(Bank& b, uint64_t when) {
+    b.open = false;
+    bump(b.next[kAct], when + t_.rp);
+}
+
+void Channel::issue(Cmd c, const Address& a, uint64_t t) {
+    if (!allowed(c, a, t))
+        fail("DRAM model: {} to rank {} group {} bank {} at cycle {} breaks a timing rule or the bank state (earliest {})",
+             cmd_name(c), a.rank, a.bank_group, a.bank, t, earliest(c, a));
+    Bank& b = bank(a);
+    const uint64_t burst = t_.burst;
+    auto each_bank = [&](auto&& fn) {
+        for (uint32_t r = 0; r < o_.ranks; ++r)
+            for (uint32_t g = 0; g < o_.bank_groups; ++g)
+                for (uint32_t k = 0; k < o_.banks_per_group; ++k) fn(banks_[index(r, g, k)], r, g);
+    };
+    switch (c) {
+    case Cmd::ACT: {
+        each_bank([&](Bank& x, uint32_t r, uint32_t g) {
+            if (r != a.rank) return;
+            bump(x.next[kAct], t + (g == a.bank_group ? t_.rrd_l : t_.rrd_s));
+        });
+        b.open = true;
+        b.row = a.row;
+        b.act_at = t;
+        bump(b.next[kRd], t + t_.rcd);
+        bump(b.next[kWr], t + t_.rcd);
+        bump(b.next[kPre], t + t_.ras);
+        bump(b.next[kAct], t + t_.rc);
+        Rank& rk = ranks_[a.rank];
+        rk.acts.push_back(t);
+        if (rk.acts.size() > 4) rk.acts.pop_front();
+        break;
+    }
+    case Cmd::PRE: precharge_at(b, t); break;
+    case Cmd::PREA:
+        each_bank([&](Bank& x, uint32_t r, uint32_t) {
+            if (r == a.rank && x.open) precharge_at(x, t);
+        });
+        break;
+    case Cmd::RD:
+    case Cmd::RDA: {
+        const uint64_t rtw = uint64_t(t_.cl) + burst + 2 > t_.cwl ? t_.cl + burst + 2 - t_.cwl : 0;
+        const uint64_t rtw_rank = uint64_t(t_.cl) + burst + t_.rtrs > t_.cwl ? t_.cl + burst + t_.rtrs - t_.cwl : 0;
+        each_bank([&](Bank& x, uint32_t r, uint32_t g) {
+            if (r == a.rank) {
+                bump(x.next[kRd], t + (g == a.bank_group ? t_.ccd_l : t_.ccd_s));
+                bump(x.next[kWr], t + rtw);
+            } else {
+                bump(x.next[kRd], t + burst + t_.rtrs);
+                bump(x.next[kWr], t + rtw_rank);
+            }
+        });
+        bump(b.next[kPre], t + t_.rtp);
+        data_busy_ += burst;
+        if (c == Cmd::RDA) precharge_at(b, std::max(t + t_.rtp, b.act_at + t_.ras));
+        break;
+    }
+    case Cmd::WR:
+    case Cmd::WRA: {
+        const uint64_t wtr_rank = uint64_t(t_.cwl) + burst + t_.rtrs > t_.cl ? t_.cwl + burst + t_.rtrs - t_.cl : 0;
+        each_bank([&](Bank& x, uint32_t r, uint32_t g) {
+            if (r == a.rank) {
+                const bool same = g == a.bank_group;
+                bump(x.next[kWr], t + (same ? t_.ccd_l : t_.ccd_s));
+                bump(x.next[kRd], t + t_.cwl + burst + (same ? t_.wtr_l : t_.wtr_s));
+            } else {
+                bump(x.next[kWr], t + burst + t_.rtrs);
+                bump(x.next[kRd], t + wtr_rank);
+            }
+        });
+        bump(b.next[kPre], t + t_.cwl + burst + t_.wr);
+        data_busy_ += burst;
+        if (c == Cmd::WRA) precharge_at(b, t + t_.cwl + burst + t_.wr);
+        break;
+    }
+    case Cmd::REF:
+        each_bank([&](Bank& x, uint32_t r, uint32_t) {
+            if (r == a.rank) bump(x.next[kAct], t + t_.rfc);
+        });
+        ranks_[a.rank].next_ref = t + t_.rfc;
+        break;
+    default: break;
+    }
+}
+
+// --- Controller -------------------------------------------------------------
+
+void Stats::add(const Stats& o) {
+    reads += o.reads;
+    writes += o.writes;
+    read_bytes += o.read_bytes;
+    write_bytes += o.write_bytes;
+    row_hits += o.row_hits;
+    row_misses += o.row_misses;
+    row_conflicts += o.row_conflicts;
+    forwarded_reads += o.forwarded_reads;
+    acts += o.acts;
+    pres += o.pres;
+    refreshes += o.refreshes;
+    refresh_stall_cycles += o.refresh_stall_cycles;
+    data_busy_cycles += o.data_busy_cycles;
+    read_latency_sum += o.read_latency_sum;
+    read_latencies.insert(read_latencies.end(), o.read_latencies.begin(), o.read_latencies.end());
+}
+
+Controller::Controller(const Params& p, uint32_t channel)
+    : p_(p), index_(channel), ch_(p), refresh_due_(p.org.ranks), refresh_start_(p.org.ranks, kNever) {
+    // Ranks refresh staggered across the interval so they do not all stall at once.
+    for (uint32_t r = 0; r < p.org.ranks; ++r) refresh_due_[r] = p.t.refi / p.org.ranks * (r + 1);
+}
+
+void Controller::skip_idle(uint64_t now) {
+    if (!p_.org.refresh || !idle()) return;
+    for (uint32_t r = 0; r < p_.org.ranks; ++r) {
+        if (refresh_start_[r] != kNever || refresh_due_[r] > now) continue;
+        while (refresh_due_[r] <= now) {
+            refresh_due_[r] += p_.t.refi;
+            ++stats_.refreshes;
+        }
+        ch_.close_all(r);
+    }
+}
+
+bool Controller::can_accept(bool write) const {
+    return (write ? writes_.size() : reads_.size()) < p_.org.queue_entries;
+}
+
+void Controller::enqueue(const Request& r) {
+    Entry e{r, decode(p_.org, r.address)};
+    if (e.a.channel != index_) fail("DRAM model: request 0x{:x} maps to channel {}, not {}", r.address, e.a.channel, index_);
+    if (!r.write) {
+        const uint64_t burst_mask = ~uint64_t(p_.org.burst_bytes() - 1);
+        for (const Entry& w : writes_)
+            if ((w.r.address & burst_mask) == (r.address & burst_mask)) {
+                // The newest data is in the write queue: answered without DRAM.
+                ++stats_.forwarded_reads;
+                forwarded_.push_back({r.id, false, r.arrival + 1});
+                return;
+            }
+    }
+    (r.write ? writes_ : reads_).push_back(e);
+}
+
+bool Controller::draining(size_t reads, size_t writes) const {
+    if (writes == 0) return false;
+    if (reads == 0) return true;
+    return drain_;
+}
+
+Cmd Controller::column_cmd(const Entry& e) const {
+    if (p_.org.open_page) return e.r.write ? Cmd::WR : Cmd::RD;
+    return e.r.write ? Cmd::WRA : Cmd::RDA;
+}
+
+bool Controller::row_wanted(const Address& a) const {
+    const auto& q = draining(reads_.size(), writes_.size()) ? writes_ : reads_;
+    const uint32_t row = ch_.open_row(a);
+    for (const Entry& e : q)
+        if (e.a.rank == a.rank && e.a.bank_group == a.bank_group && e.a.bank == a.bank && e.a.row == row) return true;
+    return false;
+}
+
+bool Controller::try_refresh(uint64_t now) {
+    if (!p_.org.refresh) return false;
+    for (uint32_t r = 0; r < p_.org.ranks; ++r) {
+        if (now < refresh_due_[r]) continue;
+        if (refresh_start_[r] == kNever) refresh_start_[r] = now;
+        Address a;
+        a.channel = index_;
+        a.rank = r;
+        if (ch_.all_closed(r)) {
+            if (ch_.allowed(Cmd::REF, a, now)) {
+                ch_.issue(Cmd::REF, a, now);
+                ++stats_.refreshes;
+                bool waiting = false;
+                for (const auto* q : {&reads_, &writes_})
+                    for (const Entry& e : *q) waiting |= e.a.rank == r;
+                if (waiting) stats_.refresh_stall_cycles += now + p_.t.rfc - refresh_start_[r];
+                refresh_due_[r] += p_.t.refi;
+                refresh_start_[r] = kNever;
+                return true;
+            }
+            continue;
+        }
+        for (a.bank_group = 0; a.bank_group < p_.org.bank_groups; ++a.bank_group)
+            for (a.bank = 0; a.bank < p_.org.banks_per_group; ++a.bank)
+                if (ch_.open(a) && ch_.allowed(Cmd::PRE, a, now)) {
+                    ch_.issue(Cmd::PRE, a, now);
+                    ++stats_.pres;
+                    return true;
+                }
+    }
+    return false;
+}
+
+bool Controller::try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Completion>& done) {
+    auto blocked = [&](const Entry& e) { return p_.org.refresh && refresh_start_[e.a.rank] != kNever; };
+    // First ready: the oldest request whose column command can go now.
+    for (auto it = q.begin(); it != q.end(); ++it) {
+        Entry& e = *it;
+        if (blocked(e) || !ch_.open(e.a) || ch_.open_row(e.a) != e.a.row) continue;
+        const Cmd c = column_cmd(e);
+        if (!ch_.allowed(c, e.a, now)) continue;
+        ch_.issue(c, e.a, now);
+        if (e.precharged) ++stats_.row_conflicts;
+        else if (e.activated) ++stats_.row_misses;
+        else ++stats_.row_hits;
+        const uint64_t end = now + (e.r.write ? p_.t.cwl : p_.t.cl) + p_.t.burst;
+        if (e.r.write) {
+            ++stats_.writes;
+            stats_.write_bytes += p_.org.burst_bytes();
+        } else {
+            ++stats_.reads;
+            stats_.read_bytes += p_.org.burst_bytes();
+            const uint64_t lat = end - e.r.arrival;
+            stats_.read_latency_sum += lat;
+            stats_.read_latencies.push_back(uint32_t(std::min<uint64_t>(lat, UINT32_MAX)));
+        }
+        done.push_back({e.r.id, e.r.write, end});
+        q.erase(it);
+        return true;
+    }
+    // Then first come, first served: the oldest request's row command.
+    for (Entry& e : q) {
+        if (blocked(e)) continue;
+        if (!ch_.open(e.a)) {
+            if (ch_.allowed(Cmd::ACT, e.a, now)) {
+                ch_.issue(Cmd::ACT, e.a, now);
+                ++stats_.acts;
+                e.activated = true;
+                return true;
+            }
+        } else if (ch_.open_row(e.a) != e.a.row && !row_wanted(e.a)) {
+            if (ch_.allowed(Cmd::PRE, e.a, now)) {
+                ch_.issue(Cmd::PRE, e.a, now);
+                ++stats_.pres;
+                e.precharged = true;
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+bool Controller::step(uint64_t now, std::vector<Completion>& done) {
+    for (size_t i = 0; i < forwarded_.size();) {
+        if (forwarded_[i].done <= now) {
+            done.push_back(forwarded_[i]);
+            forwarded_.erase(forwarded_.begin() + long(i));
+        } else {
+            ++i;
+        }
+    }
+    if (try_refresh(now)) return true;
+    if (writes_.size() >= p_.org.write_high) drain_ = true;
+    else if (writes_.size() <= p_.org.write_low) drain_ = false;
+    auto& q = draining(reads_.size(), writes_.size()) ? writes_ : reads_;
+    if (q.empty()) return false;
+    return try_queue(q, now, done);
+}
+
+uint64_t Controller::candidate_time(const Entry& e) const {
+    if (p_.org.refresh && refresh_start_[e.a.rank] != kNever) return kNever;
+    if (!ch_.open(e.a)) return ch_.earliest(Cmd::ACT, e.a);
+    if (ch_.open_row(e.a) == e.a.row) return ch_.earliest(column_cmd(e), e.a);
+    if (row_wanted(e.a)) return kNever;
+    return ch_.earliest(Cmd::PRE, e.a);
+}
+
+uint64_t Controller::next_event(uint64_t now) const {
+    uint64_t t = kNever;
+    for (const Completion& f : forwarded_) t = std::min(t, f.done);
+    if (p_.org.refresh) {
+        for (uint32_t r = 0; r < p_.org.ranks; ++r) {
+            if (refresh_start_[r] == kNever && now < refresh_due_[r]) {
+                t = std::min(t, refresh_due_[r]);
+                continue;
+            }
+            Address a;
+            a.channel = index_;
+            a.rank = r;
+            if (ch_.all_closed(r)) {
+                t = std::min(t, ch_.earliest(Cmd::REF, a));
+                continue;
+            }
+            for (a.bank_group = 0; a.bank_group < p_.org.bank_groups; ++a.bank_group)
+                for (a.bank = 0; a.bank < p_.org.banks_per_group; ++a.bank)
+                    if (ch_.open(a)) t = std::min(t, ch_.earliest(Cmd::PRE, a));
+        }
+    }
+    // The drain decision next cycle is the one step() will make.
+    const size_t nw = writes_.size();
+    bool d = drain_;
+    if (nw >= p_.org.write_high) d = true;
+    else if (nw <= p_.org.write_low) d = false;
+    const auto& q = (nw && (reads_.empty() || d)) ? writes_ : reads_;
+    for (const Entry& e : q) t = std::min(t, candidate_time(e));
+    if (t == kNever) return kNever;
+    return std::max(t, now + 1);
+}
+
+// --- Trace runner -----------------------------------------------------------
+
+std::vector<TraceRequest> parse_trace(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) fail("{}: cannot open the request trace", path);
+    std::vector<TraceRequest> out;
+    std::string line;
+    size_t no = 0;
+    while (std::getline(in, line)) {
+        ++no;
+        const size_t hash = line.find('#');
+        if (hash != std::string::npos) line.resize(hash);
+        std::istringstream ls(line);
+        std::string addr, op, cyc;
+        if (!(ls >> addr)) continue;  // blank
+        if (!(ls >> op >> cyc))
+            fail("{} line {}: expected '0xADDRESS READ|WRITE CYCLE', got '{}'", path, no, line);
+        std::string extra;
+        if (ls >> extra) fail("{} line {}: unexpected '{}' after the cycle", path, no, extra);
+        TraceRequest r{};
+        try {
+            size_t used = 0;
+            r.address = std::stoull(addr, &used, 0);
+            if (used != addr.size()) throw std::invalid_argument(addr);
+        } catch (...) {
+            fail("{} line {}: '{}' is not an address (expected hexadecimal like 0x1f40)", path, no, addr);
+        }
+        for (auto& ch : op) ch = char(std::toupper(uint8_t(ch)));
+        if (op == "READ" || op == "RD" || op == "R") r.write = false;
+        else if (op == "WRITE" || op == "WR" || op == "W") r.write = true;
+        else fail("{} line {}: '{}' must be READ or WRITE", path, no, op);
+        try {
+            size_t used = 0;
+            r.cycle = std::stoull(cyc, &used, 10);
+            if (used != cyc.size()) throw std::invalid_argument(cyc);
+        } catch (...) {
+            fail("{} line {}: '{}' is not a cycle number", path, no, cyc);
+        }
+        out.push_back(r);
+    }
+    return out;
+}
+
+TraceResult run_requests(const Params& p, const std::vector<TraceRequest>& reqs) {
+    std::vector<Controller> ctl;
+    for (uint32_t c = 0; c < p.org.channels; ++c) ctl.emplace_back(p, c);
+    TraceResult res;
+    res.requests = reqs.size();
+    std::vector<Completion> done;
+    size_t next = 0;
+    uint64_t now = 0, last_end = 0, outstanding = 0;
+    while (next < reqs.size() || outstanding) {
+        bool full = false;
+        while (next < reqs.size() && reqs[next].cycle <= now) {
+            const TraceRequest& r = reqs[next];
+            Controller& c = ctl[decode(p.org, r.address).channel];
+            if (!c.can_accept(r.write)) {
+                full = true;
+                break;
+            }
+            c.enqueue({r.address, r.write, next, now});
+            ++outstanding;
+            ++next;
+        }
+        for (Controller& c : ctl) c.step(now, done);
+        for (const Completion& d : done) last_end = std::max(last_end, d.done);
+        outstanding -= done.size();
+        done.clear();
+        uint64_t t = kNever;
+        for (const Controller& c : ctl)
+            if (!c.idle() || next < reqs.size() || outstanding) t = std::min(t, c.next_event(now));
+        if (next < reqs.size() && !full) t = std::min(t, std::max(now + 1, reqs[next].cycle));
+        if (t == kNever) {
+            if (outstanding || next < reqs.size()) fail("DRAM model: no progress at cycle {} with requests pending", now);
+            break;
+        }
+        if (full) res.queue_full_cycles += t - now;
+        now = t;
+    }
+    for (const Controller& c : ctl) {
+        res.stats.add(c.stats());
+        res.stats.data_busy_cycles += c.channel().data_busy_cycles();
+    }
+    res.cycles = last_end;
+    return res;
+}
+
+TraceResult run_trace(const Params& p, const std::string& path) { return run_requests(p, parse_trace(path)); }
+
+}  // namespace gpusim::dram

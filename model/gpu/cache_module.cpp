@@ -1,0 +1,137 @@
+#include "gpu/cache_module.hpp"
+
+namespace gpusim::gpu {
+
+CacheModule::CacheModule(sc_core::sc_module_name name, Context& ctx, const Clock& clk, const CacheParams& p, MemTarget* below)
+    : sc_module(name), ctx_(ctx), clk_(clk), p_(p), below_(below), cache_(p.geometry), mshrs_(p.mshrs) {
+    const std::string n = basename();
+    for (size_t c = 0; c < kClients; ++c) {
+        const std::string k = n + "." + gcs::client_name(Client(c));
+        auto& s = ctx.stats;
+        pc_[c] = {&s.add(k + ".lookups", "requests", "lookups"), &s.add(k + ".hits", "requests", "lookups that hit"),
+                  &s.add(k + ".misses", "requests", "lookups that missed and allocated an MSHR or a line"),
+                  &s.add(k + ".mshr_merges", "requests", "misses merged into an outstanding miss to the same line"),
+                  &s.add(k + ".bytes", "bytes", "bytes served to this client (lookups times the line size)"),
+                  &s.add(k + ".fill_bytes", "bytes", "bytes filled from the level below"),
+                  &s.add(k + ".writeback_bytes", "bytes", "dirty bytes written back to the level below")};
+    }
+    if (p.owner == Client::Texture) {
+        static const char* modes[] = {"nearest", "bilinear", "trilinear", "anisotropic"};
+        for (size_t m = 0; m < 4; ++m)
+            mode_fill_[m] = &ctx.stats.add(n + ".texture." + modes[m] + ".fill_bytes", "bytes",
+                                           "bytes filled from the level below for lookups filtered this way");
+    }
+    block_ = &ctx.block(n, clk, "the lookup port was busy", {"mshr_full"});
+    mshr_full_ = &block_->stall("mshr_full");
+}
+
+Tick CacheModule::port(Tick at) {
+    // `ports` lookups per cycle: each takes the next free slot at or after `at`.
+    Tick t = std::max(at, port_free_);
+    t = clk_.edge_at_or_after(t);
+    if (t > port_free_) {
+        port_free_ = t;
+        port_slot_ = 0;
+    }
+    if (++port_slot_ >= p_.ports) {
+        port_free_ = t + clk_.period;
+        port_slot_ = 0;
+        ++*block_->busy;
+    }
+    return t;
+}
+
+Tick CacheModule::request(const MemRequest& r, Tick at) { return process(r, at, false); }
+
+Tick CacheModule::process(const MemRequest& r, Tick at, bool deferred) {
+    const size_t c = size_t(r.client);
+    const Tick t = port(at);
+    const Tick hit_at = t + Tick(p_.latency) * clk_.period;
+    ++*pc_[c].lookups;
+    *pc_[c].bytes += p_.geometry.line_bytes;
+    auto done = [&](Tick when) {
+        if (deferred && r.sink) ctx_.events->at(when, r.sink, r.tag);
+        return deferred ? kNeverTick : when;
+    };
+    if (cache_.access(r.line, r.write)) {
+        ++*pc_[c].hits;
+        return done(hit_at);
+    }
+    if (r.write && r.full_line && !mshrs_.pending(r.line)) {
+        // The whole line is written: allocate it without fetching it.
+        ++*pc_[c].misses;
+        const mem::Cache::Victim v = cache_.fill(r.line, true);
+        owners_[r.line] = r.client;
+        if (v.valid) {
+            auto it = owners_.find(v.line);
+            const Client oc = it != owners_.end() ? it->second : p_.owner;
+            if (it != owners_.end()) owners_.erase(it);
+            if (v.dirty) write_back(v.line, oc, hit_at);
+        }
+        return done(hit_at);
+    }
+    switch (mshrs_.add(r.line, {r, t})) {
+    case mem::Mshrs<Waiter>::Result::Merged: ++*pc_[c].merges; return kNeverTick;
+    case mem::Mshrs<Waiter>::Result::Full:
+        ++*pc_[c].misses;
+        if (blocked_.empty()) blocked_since_ = std::max(t, now_tick());
+        blocked_.push_back({r, t});
+        return kNeverTick;
+    case mem::Mshrs<Waiter>::Result::Allocated: break;
+    }
+    ++*pc_[c].misses;
+    MemRequest down{r.line, false, false, r.client, r.sub, this, r.line};
+    const Tick ready = below_->request(down, hit_at);
+    if (ready != kNeverTick) ctx_.events->at(ready, this, r.line);
+    return kNeverTick;
+}
+
+void CacheModule::write_back(uint64_t line, Client c, Tick at) {
+    *pc_[size_t(c)].writebacks += p_.geometry.line_bytes;
+    MemRequest w{line, true, true, c, 0, nullptr, 0};
+    below_->request(w, at);
+}
+
+void CacheModule::mem_response(uint64_t line, Tick at) {
+    std::vector<Waiter> waiters = mshrs_.complete(line);
+    bool dirty = false;
+    Client owner = p_.owner;
+    for (const Waiter& w : waiters) dirty |= w.r.write;
+    if (!waiters.empty()) owner = waiters.front().r.client;
+    *pc_[size_t(owner)].fills += p_.geometry.line_bytes;
+    if (!waiters.empty() && mode_fill_[0] && owner == Client::Texture && waiters.front().r.sub < 4)
+        *mode_fill_[waiters.front().r.sub] += p_.geometry.line_bytes;
+    const mem::Cache::Victim v = cache_.fill(line, dirty);
+    owners_[line] = owner;
+    if (v.valid) {
+        auto it = owners_.find(v.line);
+        const Client oc = it != owners_.end() ? it->second : p_.owner;
+        if (it != owners_.end()) owners_.erase(it);
+        if (v.dirty) write_back(v.line, oc, at);
+    }
+    const Tick ready = at + clk_.period;
+    for (const Waiter& w : waiters)
+        if (w.r.sink) ctx_.events->at(ready, w.r.sink, w.r.tag);
+    // Requests that found every MSHR busy try again now.
+    if (!blocked_.empty() && at > blocked_since_) {
+        *mshr_full_ += clk_.cycle_of(at - blocked_since_);
+        blocked_since_ = at;
+    }
+    while (!blocked_.empty() && !mshrs_.full()) {
+        Waiter w = blocked_.front();
+        blocked_.pop_front();
+        --*pc_[size_t(w.r.client)].misses;  // counted again by process()
+        --*pc_[size_t(w.r.client)].lookups;
+        *pc_[size_t(w.r.client)].bytes -= p_.geometry.line_bytes;
+        process(w.r, std::max(at, w.at), true);
+    }
+}
+
+void CacheModule::clean(Tick at) {
+    cache_.clean([&](uint64_t line) {
+        auto it = owners_.find(line);
+        write_back(line, it != owners_.end() ? it->second : p_.owner, at);
+    });
+}
+
+}  // namespace gpusim::gpu

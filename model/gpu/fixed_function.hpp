@@ -1,0 +1,125 @@
+#pragma once
+
+// The fixed-function blocks of the timing model, each an sc_module with
+// its own thread, joined by bounded queues:
+//   VertexFetch        index and attribute fetch through the vertex L1,
+//                      attributes per clock; sends vertex batches to the cores
+//   PrimitiveAssembly  waits for the vertices a primitive needs, then
+//                      assembles, clips and culls it (primitives per clock)
+//   Rasterizer         triangle setup, traversal in quads, Hi-Z and early-Z
+//                      rates, the depth cache for early Z; sends fragment
+//                      warps to the cores
+//   Rop                in-order late Z, blending and colour writes through
+//                      the colour and depth caches, pixels per clock
+// The functional work of each is the DrawRun stage it calls.
+
+#include <map>
+
+#include "config/config.hpp"
+#include "gpu/cache_module.hpp"
+#include "gpu/protocol.hpp"
+
+namespace gpusim::gpu {
+
+class ShaderCore;
+
+// Round-robin dispatch of warps to the cores' input queues; a producer
+// blocks while every queue is full.
+class Distributor {
+public:
+    explicit Distributor(std::vector<sc_core::sc_fifo<WarpJob>*> queues) : queues_(std::move(queues)) {}
+    // Returns the cycles waited for room (back-pressure from the cores).
+    uint64_t send(const WarpJob& j, const Clock& clk);
+
+private:
+    std::vector<sc_core::sc_fifo<WarpJob>*> queues_;
+    size_t next_ = 0;
+};
+
+// Counts outstanding memory requests of one block and wakes its thread
+// when they are all back.
+class MemWaiter : public MemSink {
+public:
+    void request(MemTarget& t, const MemRequest& r, Tick at);
+    // Blocks until every request is back; returns when (now).
+    void wait_all();
+    void mem_response(uint64_t, Tick) override;
+
+private:
+    uint32_t outstanding_ = 0;
+    Tick ready_ = 0;
+    sc_core::sc_event ev_;
+};
+
+class VertexFetch : public sc_core::sc_module {
+public:
+    VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2, Distributor& cores);
+    sc_core::sc_fifo<DrawJob> in;
+
+private:
+    void run();
+    Context& ctx_;
+    uint32_t rate_;
+    CacheModule l1_;
+    Distributor& cores_;
+    MemWaiter mem_;
+    Block* block_;
+};
+
+class PrimitiveAssembly : public sc_core::sc_module {
+public:
+    PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, sc_core::sc_fifo<PrimWork>& out);
+    sc_core::sc_fifo<DrawJob> in;
+    // A vertex batch of the current draw is shaded.
+    void vertex_done(DrawState* d, size_t batch);
+
+private:
+    void run();
+    Context& ctx_;
+    double per_prim_;
+    uint32_t line_shift_;
+    sc_core::sc_fifo<PrimWork>& out_;
+    sc_core::sc_event vertices_;
+    Block* block_;
+};
+
+class Rasterizer : public sc_core::sc_module {
+public:
+    Rasterizer(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& depth, Distributor& cores,
+               std::function<void(DrawState*)> progress);
+    sc_core::sc_fifo<PrimWork> in;
+
+private:
+    void run();
+    Context& ctx_;
+    double tri_rate_;
+    uint32_t quad_rate_, hiz_rate_, early_rate_;
+    CacheModule& depth_;
+    Distributor& cores_;
+    std::function<void(DrawState*)> progress_;
+    MemWaiter mem_;
+    Block* block_;
+};
+
+class Rop : public sc_core::sc_module {
+public:
+    Rop(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& color, CacheModule& depth,
+        std::function<void(DrawState*)> progress);
+    sc_core::sc_fifo<FragmentDone> in;
+    void begin_draw() { next_ = 0; }
+
+private:
+    void run();
+    void retire(const FragmentDone& f);
+    Context& ctx_;
+    uint32_t px_rate_, blend_rate_;
+    CacheModule &color_, &depth_;
+    std::function<void(DrawState*)> progress_;
+    std::map<uint64_t, FragmentDone> waiting_;  // shaded out of order, by sequence
+    uint64_t next_ = 0;
+    MemWaiter mem_;
+    Block* block_;
+    uint64_t *pixels_, *blended_, *ztests_;
+};
+
+}  // namespace gpusim::gpu

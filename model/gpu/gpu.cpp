@@ -1,0 +1,406 @@
+#include "gpu/gpu.hpp"
+
+#include <fmt/format.h>
+
+#include <bit>
+#include <cstdlib>
+
+#include "common/error.hpp"
+#include "func/surface_ops.hpp"
+
+namespace gpusim::gpu {
+
+using sc_core::wait;
+
+namespace {
+
+constexpr uint64_t kRingSlots = 4;
+constexpr uint64_t kSlotBytes = 64ull << 20;    // a command buffer's space in GPU memory
+constexpr uint64_t kSubmitBytes = 1ull << 20;   // the host submits when a buffer has this much
+constexpr uint64_t kThreadStack = 64ull << 20;  // the driver and the shader compiler recurse deeply
+
+CacheParams cache(uint64_t kb, uint64_t ways, uint64_t line, const std::string& repl, uint64_t latency, uint64_t ports,
+                  uint64_t mshrs, Client owner) {
+    CacheParams p;
+    p.geometry = {uint32_t(kb * 1024), uint32_t(ways), uint32_t(line), repl == "fifo" ? mem::Replacement::FIFO : mem::Replacement::LRU};
+    p.latency = uint32_t(latency);
+    p.ports = uint32_t(ports);
+    p.mshrs = uint32_t(mshrs);
+    p.owner = owner;
+    return p;
+}
+
+// The lines of the tiles that cover a rectangle of a surface.
+void rect_lines(const gcs::SurfaceDesc& s, int32_t x, int32_t y, uint32_t w, uint32_t h, uint32_t shift, std::vector<uint64_t>& out) {
+    if (!s.valid() || !w || !h) return;
+    const gcs::SurfaceLayout l = s.layout();
+    const uint32_t x0 = uint32_t(std::max(0, x)) >> l.shift_x, y0 = uint32_t(std::max(0, y)) >> l.shift_y;
+    const uint32_t x1 = std::min(l.tiles_x - 1, (uint32_t(std::max(0, x)) + w - 1) >> l.shift_x);
+    const uint32_t y1 = std::min(l.tiles_y - 1, (uint32_t(std::max(0, y)) + h - 1) >> l.shift_y);
+    for (uint32_t ty = y0; ty <= y1; ++ty)
+        for (uint32_t tx = x0; tx <= x1; ++tx) {
+            const uint64_t a = s.address + (uint64_t(ty) * l.tiles_x + tx) * l.tile_bytes;
+            for (uint64_t line = a >> shift; line <= (a + l.tile_bytes - 1) >> shift; ++line) out.push_back(line);
+        }
+}
+
+void surface_lines(const gcs::SurfaceDesc& s, uint32_t shift, std::vector<uint64_t>& out) {
+    if (s.valid()) rect_lines(s, 0, 0, s.width, s.height, shift, out);
+}
+
+}  // namespace
+
+// --- Host --------------------------------------------------------------------------
+
+// The host side: the driver replays the trace and its packets are written
+// into command buffers in GPU memory, which are handed to the command
+// processor (waiting when it is that far behind).
+class Host : public sc_core::sc_module, public gcs::PacketSink {
+public:
+    Host(sc_core::sc_module_name n, Context& ctx, func::GpuMemory& mem)
+        : sc_module(n), out("submissions", int(kRingSlots - 2)), ctx_(ctx), mem_(mem) {
+        SC_HAS_PROCESS(Host);
+        SC_THREAD(run);
+        set_stack_size(kThreadStack);
+    }
+    sc_core::sc_fifo<Submission> out;
+    std::function<void(gcs::PacketSink&)> produce;
+
+    void packet(gcs::Packet&& p) override {
+        const size_t before = buf_.size();
+        gcs::encode_into(p, buf_);
+        if (buf_.size() > kSlotBytes)
+            fail("a packet of {} bytes does not fit a {}-MiB command buffer", buf_.size() - before, kSlotBytes >> 20);
+        if (std::holds_alternative<gcs::PresentPkt>(p) || buf_.size() >= kSubmitBytes) submit();
+    }
+
+private:
+    void submit() {
+        if (buf_.empty()) return;
+        const uint64_t addr = func::GpuMemory::kCommandBase + (slot_++ % kRingSlots) * kSlotBytes;
+        mem_.write(addr, buf_.data(), buf_.size());
+        out.write({addr, buf_.size(), false});
+        buf_.clear();
+    }
+    void run() {
+        ctx_.guard([&] {
+            produce(*this);
+            submit();
+            out.write({0, 0, true});
+        });
+    }
+    Context& ctx_;
+    func::GpuMemory& mem_;
+    std::vector<uint8_t> buf_;
+    uint64_t slot_ = 0;
+};
+
+// --- Command processor ---------------------------------------------------------------
+
+class CommandProcessor : public sc_core::sc_module, public MemSink {
+public:
+    CommandProcessor(sc_core::sc_module_name n, Gpu& gpu, sc_core::sc_fifo<Submission>& in)
+        : sc_module(n), g_(gpu), ctx_(gpu.ctx_), in_(in) {
+        const auto& c = gpu.cfg_;
+        packet_cycles_ = uint64_t(c.cp_packet_cycles);
+        draw_cycles_ = uint64_t(c.cp_draw_cycles);
+        prefetch_ = uint64_t(c.cp_prefetch_lines);
+        copy_rate_ = uint64_t(c.copy_bytes_per_clock);
+        clear_rate_ = uint64_t(c.rop_pixels_per_clock) * 4;
+        shift_ = uint32_t(std::countr_zero(uint64_t(c.l2_line)));
+        block_ = &ctx_.block(basename(), ctx_.core, "decoding packets", {"fetch", "draw", "copy"});
+        copy_ = &ctx_.block("copy", ctx_.core, "copying, uploading and clearing", {"memory"});
+        packets_ = &ctx_.stats.add(std::string(basename()) + ".packets", "packets", "packets decoded");
+        SC_HAS_PROCESS(CommandProcessor);
+        SC_THREAD(run);
+        set_stack_size(kThreadStack);
+    }
+
+    void mem_response(uint64_t line, Tick) override {
+        arrived_[line] = 1;
+        fetch_ev_.notify(sc_core::SC_ZERO_TIME);
+    }
+    void draw_progress(DrawState* d) {
+        if (d->raster_done && d->warps_retired == d->fragment_warps && d->done_prefix == d->batch_done.size())
+            draw_done_.notify(sc_core::SC_ZERO_TIME);
+    }
+
+private:
+    // Waits until the command buffer's bytes [0, end) have arrived, keeping
+    // `prefetch_` lines in flight ahead.
+    void fetch_to(const Submission& s, uint64_t end) {
+        const uint64_t first = s.address >> shift_;
+        const uint64_t last_needed = ((s.address + end - 1) >> shift_) - first;
+        const uint64_t total = ((s.address + s.bytes - 1) >> shift_) - first + 1;
+        const uint64_t want = std::min(total, last_needed + 1 + prefetch_);
+        const Tick t = ctx_.core.edge_at_or_after(now_tick());
+        while (requested_ < want) {
+            const Tick ready = g_.l2_->request({first + requested_, false, false, Client::Command, 0, this, requested_}, t);
+            if (ready != kNeverTick) ctx_.events->at(ready, this, requested_);
+            ++requested_;
+        }
+        const Tick t0 = now_tick();
+        while (consumed_ <= last_needed) {
+            if (arrived_[consumed_]) {
+                ++consumed_;
+                continue;
+            }
+            wait(fetch_ev_);
+        }
+        block_->stall("fetch") += ctx_.core.cycle_of(now_tick() - t0);
+    }
+
+    void charge(Block& b, uint64_t cycles) {
+        *b.busy += cycles;
+        if (cycles) wait(to_time(cycles * ctx_.core.period));
+    }
+
+    // The copy engine: reads some lines (waiting for them), writes others
+    // (whole lines, posted), at copy_rate_ bytes per clock; the CP waits.
+    void copy(const std::vector<uint64_t>& reads, Client rc, const std::vector<uint64_t>& writes, Client wc) {
+        const Clock& clk = ctx_.core;
+        const uint64_t bytes = (reads.size() + writes.size()) << shift_;
+        const uint64_t cycles = std::max<uint64_t>(1, (bytes + copy_rate_ - 1) / copy_rate_);
+        const Tick t = clk.edge_at_or_after(now_tick());
+        for (size_t i = 0; i < reads.size(); ++i)
+            waiter_.request(*g_.l2_, {reads[i], false, false, rc}, t + (i << shift_) / copy_rate_ * clk.period);
+        for (size_t i = 0; i < writes.size(); ++i)
+            g_.l2_->request({writes[i], true, true, wc}, t + ((reads.size() + i) << shift_) / copy_rate_ * clk.period);
+        const Tick t0 = now_tick();
+        *copy_->busy += cycles;
+        wait_until(t + cycles * clk.period);
+        const Tick t1 = now_tick();
+        waiter_.wait_all();
+        copy_->stall("memory") += clk.cycle_of(now_tick() - t1);
+        block_->stall("copy") += clk.cycle_of(now_tick() - t0);
+    }
+
+    void clean_rop_caches() {
+        g_.color_->clean(now_tick());
+        g_.depth_->clean(now_tick());
+    }
+
+    void draw(const gcs::DrawPkt& pkt) {
+        func::FunctionalGpu& f = g_.f_;
+        charge(*block_, draw_cycles_);
+        Interval iv;
+        iv.start = now_tick();
+        iv.before = g_.snapshot();
+        func::DrawRun run(f, pkt);
+        DrawState d;
+        d.run = &run;
+        d.index = g_.draws_.size();
+        for (const auto& b : run.vertex_batches()) d.batch_max_id.push_back(b.max_id);
+        d.batch_done.assign(run.vertex_batches().size(), 0);
+        // Each core's constant cache loads the uniform block.
+        const auto& regs = f.registers();
+        const uint64_t ua = uint64_t(regs[gcs::REG_UNIFORM_ADDR_LO]) | uint64_t(regs[gcs::REG_UNIFORM_ADDR_HI]) << 32;
+        const uint64_t ub = regs[gcs::REG_UNIFORM_SIZE];
+        if (ub)
+            for (size_t c = 0; c < g_.cores_.size(); ++c)
+                for (uint64_t l = ua >> shift_; l <= (ua + ub - 1) >> shift_; ++l)
+                    g_.l2_->request({l, false, false, Client::Uniform}, now_tick());
+        g_.rop_->begin_draw();
+        g_.vf_->in.write({&d});
+        g_.pa_->in.write({&d});
+        const Tick t0 = now_tick();
+        while (!(d.raster_done && d.warps_retired == d.fragment_warps && d.done_prefix == d.batch_done.size())) wait(draw_done_);
+        block_->stall("draw") += ctx_.core.cycle_of(now_tick() - t0);
+        run.finish();
+        iv.end = now_tick();
+        iv.after = g_.snapshot();
+        g_.draws_.push_back(std::move(iv));
+    }
+
+    void execute(const gcs::Packet& p) {
+        func::FunctionalGpu& f = g_.f_;
+        std::vector<uint64_t> rd, wr;
+        std::visit(
+            [&](const auto& x) {
+                using T = std::decay_t<decltype(x)>;
+                if constexpr (std::is_same_v<T, gcs::DrawPkt>) {
+                    draw(x);
+                } else if constexpr (std::is_same_v<T, gcs::WriteMemPkt>) {
+                    f.execute(p);
+                    if (!x.data.empty())
+                        for (uint64_t l = x.address >> shift_; l <= (x.address + x.data.size() - 1) >> shift_; ++l) wr.push_back(l);
+                    copy(rd, Client::Command, wr, x.client);
+                } else if constexpr (std::is_same_v<T, gcs::WriteSurfacePkt>) {
+                    f.execute(p);
+                    rect_lines(x.dst, int32_t(x.x), int32_t(x.y), x.w, x.h, shift_, wr);
+                    copy(rd, Client::Command, wr, x.client);
+                } else if constexpr (std::is_same_v<T, gcs::ClearPkt>) {
+                    f.execute(p);
+                    const auto& t = f.render_targets();
+                    const Clock& clk = ctx_.core;
+                    std::vector<std::pair<uint64_t, Client>> lines;
+                    uint64_t pixels = 0;
+                    if (x.mask & 0x4000) {
+                        surface_lines(t.color, shift_, wr);
+                        for (uint64_t l : wr) lines.emplace_back(l, Client::Color);
+                        pixels = uint64_t(t.color.width) * t.color.height;
+                    }
+                    if (x.mask & (0x100 | 0x400)) {
+                        std::vector<uint64_t> dl;
+                        surface_lines(t.depth, shift_, dl);
+                        if (t.stencil.address != t.depth.address) surface_lines(t.stencil, shift_, dl);
+                        for (uint64_t l : dl) lines.emplace_back(l, Client::Depth);
+                        pixels = std::max(pixels, uint64_t(t.depth.width) * t.depth.height);
+                    }
+                    // A clear writes whole lines at four times the ROP's pixel rate.
+                    const uint64_t cycles = std::max<uint64_t>(1, (pixels + clear_rate_ - 1) / clear_rate_);
+                    const Tick t0 = clk.edge_at_or_after(now_tick());
+                    for (size_t i = 0; i < lines.size(); ++i)
+                        g_.l2_->request({lines[i].first, true, true, lines[i].second}, t0 + i * cycles / std::max<size_t>(1, lines.size()) * clk.period);
+                    *copy_->busy += cycles;
+                    wait_until(t0 + cycles * clk.period);
+                    block_->stall("copy") += cycles;
+                } else if constexpr (std::is_same_v<T, gcs::GenerateMipmapPkt>) {
+                    clean_rop_caches();
+                    f.execute(p);
+                    for (uint32_t face = 0; face < x.desc.faces; ++face)
+                        for (uint32_t l = 0; l + 1 < x.desc.levels; ++l) {
+                            surface_lines(x.desc.level_surface(l, face), shift_, rd);
+                            surface_lines(x.desc.level_surface(l + 1, face), shift_, wr);
+                        }
+                    copy(rd, Client::Texture, wr, Client::Texture);
+                } else if constexpr (std::is_same_v<T, gcs::CopySurfacePkt>) {
+                    clean_rop_caches();
+                    f.execute(p);
+                    rect_lines(x.src, x.src_x, x.src_y, x.w, x.h, shift_, rd);
+                    rect_lines(x.dst, x.dst_x, x.dst_y, x.w, x.h, shift_, wr);
+                    copy(rd, Client::Color, wr, Client::Texture);
+                } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
+                    clean_rop_caches();
+                    f.execute(p);
+                    frame_.end = now_tick();
+                    frame_.after = g_.snapshot();
+                    g_.frames_.push_back(frame_);
+                    frame_ = Interval{now_tick(), 0, g_.snapshot(), {}};
+                } else {
+                    f.execute(p);
+                }
+            },
+            p);
+    }
+
+    void run() {
+        ctx_.guard([&] {
+            frame_ = Interval{0, 0, g_.snapshot(), {}};
+            for (;;) {
+                const Submission s = in_.read();
+                if (s.end) break;
+                arrived_.assign(((s.address + s.bytes - 1) >> shift_) - (s.address >> shift_) + 1, 0);
+                requested_ = consumed_ = 0;
+                uint64_t off = 0;
+                while (off < s.bytes) {
+                    size_t used = 0;
+                    const gcs::Packet p = gcs::decode(g_.f_.memory().at(s.address + off, s.bytes - off), s.bytes - off, used,
+                                                      fmt::format("command buffer at 0x{:x}", s.address));
+                    fetch_to(s, off + used);
+                    off += used;
+                    ++*packets_;
+                    charge(*block_, packet_cycles_);
+                    execute(p);
+                }
+            }
+            // Everything the GPU still holds goes out, then the run ends.
+            clean_rop_caches();
+            g_.total_.end = now_tick();
+            g_.total_.after = g_.snapshot();
+            sc_core::sc_stop();
+        });
+    }
+
+    Gpu& g_;
+    Context& ctx_;
+    sc_core::sc_fifo<Submission>& in_;
+    uint64_t packet_cycles_, draw_cycles_, prefetch_, copy_rate_, clear_rate_;
+    uint32_t shift_;
+    std::vector<uint8_t> arrived_;
+    uint64_t requested_ = 0, consumed_ = 0;
+    sc_core::sc_event fetch_ev_, draw_done_;
+    MemWaiter waiter_;
+    Interval frame_;
+    Block *block_, *copy_;
+    uint64_t* packets_;
+};
+
+// --- The GPU ---------------------------------------------------------------------------
+
+Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(cfg), f_(functional) {
+    if (cfg.fidelity == "functional") fail("the SystemC GPU runs at the approximate or detailed fidelity, not functional");
+    ::setenv("SYSTEMC_DISABLE_COPYRIGHT_MESSAGE", "1", 1);
+    sc_core::sc_set_time_resolution(1, sc_core::SC_FS);
+    sc_core::sc_report_handler::set_actions(sc_core::SC_INFO, sc_core::SC_DO_NOTHING);
+    dram_ = dram::from_config(cfg);
+    ctx_.core = Clock::from_mhz("core", cfg.core_clock_mhz);
+    ctx_.mem = Clock::from_ps("memory", dram_.org.tck_ps);
+    events_ = std::make_unique<EventQueue>("events");
+    ctx_.events = events_.get();
+    const bool detailed = cfg.fidelity == "detailed";
+    mc_ = std::make_unique<MemoryController>("dram", ctx_, dram_, detailed, uint32_t(cfg.l2_line));
+    l2_ = std::make_unique<CacheModule>(
+        "l2", ctx_, ctx_.core,
+        cache(cfg.l2_kb, cfg.l2_ways, cfg.l2_line, cfg.l2_replacement, cfg.l2_latency, cfg.l2_ports, cfg.l2_mshrs, Client::Other),
+        mc_.get());
+    color_ = std::make_unique<CacheModule>("color_cache", ctx_, ctx_.core,
+                                           cache(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, 32, Client::Color),
+                                           l2_.get());
+    depth_ = std::make_unique<CacheModule>("depth_cache", ctx_, ctx_.core,
+                                           cache(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, 32, Client::Depth),
+                                           l2_.get());
+    host_ = std::make_unique<Host>("host", ctx_, f_.memory());
+    cp_ = std::make_unique<CommandProcessor>("cp", *this, host_->out);
+    auto progress = [this](DrawState* d) { cp_->draw_progress(d); };
+    rop_ = std::make_unique<Rop>("rop", ctx_, cfg, *color_, *depth_, progress);
+    sc_core::sc_fifo<PrimWork>* pa_out = nullptr;
+    std::vector<sc_core::sc_fifo<WarpJob>*> queues;
+    PrimitiveAssembly* pa = nullptr;
+    for (int64_t i = 0; i < cfg.cores; ++i) {
+        cores_.push_back(std::make_unique<ShaderCore>(fmt::format("core{}", i).c_str(), ctx_, cfg, l2_.get(), rop_->in,
+                                                      [this, progress](DrawState* d, size_t b) {
+                                                          pa_->vertex_done(d, b);
+                                                          progress(d);
+                                                      }));
+        queues.push_back(&cores_.back()->in);
+    }
+    (void)pa_out;
+    (void)pa;
+    vf_dist_ = std::make_unique<Distributor>(queues);
+    rs_dist_ = std::make_unique<Distributor>(queues);
+    rs_ = std::make_unique<Rasterizer>("raster", ctx_, cfg, *depth_, *rs_dist_, progress);
+    pa_ = std::make_unique<PrimitiveAssembly>("clip", ctx_, cfg, rs_->in);
+    vf_ = std::make_unique<VertexFetch>("vertex_fetch", ctx_, cfg, l2_.get(), *vf_dist_);
+}
+
+Gpu::~Gpu() = default;
+
+std::vector<uint64_t> Gpu::snapshot() {
+    mc_->sync_stats();
+    return ctx_.stats.snapshot();
+}
+
+void Gpu::run(std::function<void(gcs::PacketSink&)> produce) {
+    host_->produce = std::move(produce);
+    total_.before = ctx_.stats.snapshot();
+    sc_core::sc_start();
+    if (ctx_.error) std::rethrow_exception(ctx_.error);
+    if (total_.after.empty()) fail("the simulation stopped before the command stream ended (a deadlock in the model)");
+}
+
+std::string Gpu::topology() const {
+    std::string s;
+    s += fmt::format("host -> cp (command buffers in GPU memory, {} in flight)\n", kRingSlots - 2);
+    s += fmt::format("cp -> vertex_fetch -> core0..core{} (vertex) -> clip -> raster -> core0..core{} (fragment) -> rop\n",
+                     cores_.size() - 1, cores_.size() - 1);
+    for (size_t i = 0; i < cores_.size(); ++i) s += fmt::format("core{} <-> core{}_tex -> core{}_tex_l1 -> l2\n", i, i, i);
+    s += "vertex_fetch -> vertex_l1 -> l2\nraster, rop -> depth_cache -> l2\nrop -> color_cache -> l2\ncp, copy -> l2\n";
+    s += fmt::format("l2 -> dram ({} channels, {})\n", dram_.org.channels, cfg_.fidelity == "detailed" ? "bank timing" : "fixed latency");
+    return s;
+}
+
+}  // namespace gpusim::gpu
+
+// SystemC's library main() needs this symbol; gpusim has its own main().
+int sc_main(int, char**) { return 1; }

@@ -1,0 +1,80 @@
+#pragma once
+
+// The SystemC GPU: builds every block from a config, binds their queues,
+// and runs a command stream through them. The host (the driver replaying
+// the trace) writes command buffers into GPU memory; the command processor
+// fetches and decodes them and runs the pipeline:
+//
+//   host -> command processor -> vertex fetch -> shader cores (vertex)
+//        -> primitive assembly / clip / cull -> rasterizer (setup, Hi-Z,
+//        early Z) -> shader cores (fragment) <-> texture units (L1)
+//        -> ROP (colour and depth caches) -> L2 -> memory controller -> DRAM
+//
+// Draws run one at a time (the command processor waits for a draw to
+// leave the ROP before it decodes the next packet), so per-draw figures are
+// exact differences of the statistics.
+
+#include <memory>
+
+#include "config/config.hpp"
+#include "func/pipeline.hpp"
+#include "gpu/cache_module.hpp"
+#include "gpu/fixed_function.hpp"
+#include "gpu/memory_controller.hpp"
+#include "gpu/shader_core.hpp"
+
+namespace gpusim::gpu {
+
+// A stretch of simulated time and the statistics at both ends.
+struct Interval {
+    Tick start = 0, end = 0;
+    std::vector<uint64_t> before, after;
+};
+
+class CommandProcessor;
+class Host;
+
+class Gpu {
+public:
+    Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional);
+    ~Gpu();
+
+    // Runs the simulation; `produce` sends every packet of the command
+    // stream to the sink it is given (it runs in the host's thread).
+    void run(std::function<void(gcs::PacketSink&)> produce);
+
+    const Context& context() const { return ctx_; }
+    const config::GpuConfig& config() const { return cfg_; }
+    const std::vector<Interval>& draws() const { return draws_; }    // one per functional DrawRecord
+    const std::vector<Interval>& frames() const { return frames_; }  // one per presented frame
+    const Interval& total() const { return total_; }
+    const dram::Params& dram() const { return dram_; }
+    uint32_t channels() const { return dram_.org.channels; }
+    // The blocks it built and how they connect, for `gpusim run --topology`.
+    std::string topology() const;
+
+    std::vector<uint64_t> snapshot();
+
+private:
+    friend class CommandProcessor;
+    config::GpuConfig cfg_;
+    func::FunctionalGpu& f_;
+    Context ctx_;
+    dram::Params dram_;
+    std::unique_ptr<EventQueue> events_;
+    std::unique_ptr<MemoryController> mc_;
+    std::unique_ptr<CacheModule> l2_, color_, depth_;
+    std::vector<std::unique_ptr<ShaderCore>> cores_;
+    std::unique_ptr<Distributor> vf_dist_, rs_dist_;
+    std::unique_ptr<sc_core::sc_fifo<PrimWork>> pa_to_rs_;
+    std::unique_ptr<Rop> rop_;
+    std::unique_ptr<Rasterizer> rs_;
+    std::unique_ptr<PrimitiveAssembly> pa_;
+    std::unique_ptr<VertexFetch> vf_;
+    std::unique_ptr<CommandProcessor> cp_;
+    std::unique_ptr<Host> host_;
+    std::vector<Interval> draws_, frames_;
+    Interval total_;
+};
+
+}  // namespace gpusim::gpu

@@ -1,0 +1,153 @@
+#pragma once
+
+// The timing layer's common parts: simulated time in femtoseconds (the
+// SystemC time resolution the GPU sets), clock domains, the event queue
+// that delivers memory responses, the memory request protocol between
+// blocks, and the statistics registry every block counts into.
+
+#include <systemc>
+
+#include <cstdint>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <queue>
+#include <string>
+#include <vector>
+
+#include "gcs/packets.hpp"
+
+namespace gpusim::gpu {
+
+using Tick = uint64_t;  // femtoseconds
+inline constexpr Tick kNeverTick = ~Tick(0);
+
+inline Tick now_tick() { return sc_core::sc_time_stamp().value(); }
+inline sc_core::sc_time to_time(Tick t) { return sc_core::sc_time::from_value(t); }
+// Waits (in an SC_THREAD) until simulated time `t`, if it is in the future.
+inline void wait_until(Tick t) {
+    const Tick n = now_tick();
+    if (t > n) sc_core::wait(to_time(t - n));
+}
+
+// A clock: cycles of `period` femtoseconds from time zero.
+struct Clock {
+    std::string name;
+    Tick period = 1000000;  // 1 GHz
+    uint64_t cycle_of(Tick t) const { return t / period; }           // the cycle under way at t
+    uint64_t cycle_at_or_after(Tick t) const { return (t + period - 1) / period; }
+    Tick tick_of(uint64_t cycle) const { return cycle * period; }
+    Tick edge_at_or_after(Tick t) const { return tick_of(cycle_at_or_after(t)); }
+    static Clock from_mhz(const std::string& name, double mhz) { return {name, Tick(1e9 / mhz + 0.5)}; }
+    static Clock from_ps(const std::string& name, double ps) { return {name, Tick(ps * 1000.0 + 0.5)}; }
+};
+
+// Who a memory request is for: the bandwidth report's clients.
+using gcs::Client;
+inline constexpr size_t kClients = static_cast<size_t>(Client::Count);
+
+class MemSink {
+public:
+    virtual ~MemSink() = default;
+    // The request tagged `tag` completed at time `at` (now).
+    virtual void mem_response(uint64_t tag, Tick at) = 0;
+};
+
+struct MemRequest {
+    uint64_t line = 0;       // address / line size
+    bool write = false;
+    bool full_line = false;  // a write of the whole line: no fetch on a miss
+    Client client = Client::Other;
+    uint8_t sub = 0;         // the texture filter mode, for texture requests
+    MemSink* sink = nullptr; // null for posted writes
+    uint64_t tag = 0;
+};
+
+class MemTarget {
+public:
+    virtual ~MemTarget() = default;
+    // A request made at time `at` (>= now: a core running ahead may ask in
+    // its local future). Returns the completion time when it is known now
+    // (a hit, or a posted write); otherwise kNeverTick, and the sink's
+    // mem_response() follows.
+    virtual Tick request(const MemRequest& r, Tick at) = 0;
+};
+
+// Calls sinks back at given times, in time order, then in the order they
+// were scheduled (so runs are deterministic).
+class EventQueue : public sc_core::sc_module {
+public:
+    explicit EventQueue(sc_core::sc_module_name n);
+    void at(Tick t, MemSink* s, uint64_t tag);
+    size_t pending() const { return heap_.size(); }
+
+private:
+    struct Item {
+        Tick t;
+        uint64_t seq;
+        MemSink* sink;
+        uint64_t tag;
+        bool operator>(const Item& o) const { return t != o.t ? t > o.t : seq > o.seq; }
+    };
+    void fire();
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap_;
+    uint64_t seq_ = 0;
+    sc_core::sc_event ev_;
+};
+
+// Every timing statistic, by hierarchical name ("core0.stall.texture"),
+// with a unit and a description. Counters live here so that a snapshot is
+// one copy; per-draw and per-frame figures are differences of snapshots.
+class Stats {
+public:
+    struct Info {
+        std::string name, unit, description;
+    };
+    uint64_t& add(const std::string& name, const std::string& unit, const std::string& description);
+    std::vector<uint64_t> snapshot() const { return {values_.begin(), values_.end()}; }
+    const std::vector<Info>& info() const { return info_; }
+    size_t index(const std::string& name) const;  // npos if absent
+
+private:
+    std::deque<uint64_t> values_;
+    std::vector<Info> info_;
+};
+
+// A hardware block's time: busy, stalled by cause, idle (the rest), in its
+// clock's cycles.
+struct Block {
+    std::string name;
+    const Clock* clock = nullptr;
+    uint64_t* busy = nullptr;
+    std::vector<std::pair<std::string, uint64_t*>> stalls;
+    uint64_t& stall(const std::string& cause) {
+        for (auto& [c, v] : stalls)
+            if (c == cause) return *v;
+        throw std::logic_error("no stall cause " + cause + " in " + name);
+    }
+};
+
+// What every module shares: clocks, the event queue, statistics, the first
+// error a process raised.
+struct Context {
+    Clock core, mem;
+    EventQueue* events = nullptr;
+    Stats stats;
+    std::deque<Block> blocks;
+    std::exception_ptr error;
+
+    Block& block(const std::string& name, const Clock& clk, const std::string& what, std::vector<std::string> causes);
+    // Runs a process body, turning an exception into a stopped simulation
+    // with the error kept for the caller.
+    template <typename Fn>
+    void guard(Fn&& fn) {
+        try {
+            fn();
+        } catch (...) {
+            if (!error) error = std::current_exception();
+            sc_core::sc_stop();
+        }
+    }
+};
+
+}  // namespace gpusim::gpu

@@ -1,0 +1,45 @@
+#pragma once
+
+// A shader core's texture unit in the timing model: the filtering pipeline
+// (texels per clock, so trilinear's eight texels take twice bilinear's
+// four and an anisotropic lookup of N probes N times one probe), its
+// latency, and the texture L1 the texel lines go through. The texels and
+// their addresses come from the functional texture unit, recorded in the
+// warp's trace in the tiled layout.
+
+#include <array>
+
+#include "config/config.hpp"
+#include "gpu/cache_module.hpp"
+#include "isa/interpreter.hpp"
+
+namespace gpusim::gpu {
+
+class TextureUnit : public sc_core::sc_module, public MemSink {
+public:
+    TextureUnit(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2, MemSink* owner);
+
+    // Starts texture instruction `tex` of a warp's trace at time `at`; the
+    // owner's mem_response(tag) follows when its results are ready.
+    void issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint64_t tag);
+    void mem_response(uint64_t op, Tick at) override;
+    uint32_t line_shift() const { return line_shift_; }
+
+private:
+    struct Op {
+        uint64_t tag = 0;
+        uint32_t outstanding = 0;
+        Tick ready = 0;
+    };
+    Context& ctx_;
+    MemSink* owner_;
+    uint32_t rate_, latency_, line_shift_;
+    CacheModule l1_;
+    std::vector<Op> ops_;
+    std::vector<uint32_t> free_;
+    Tick pipe_free_ = 0;
+    Block* block_;
+    std::array<uint64_t*, 4> texels_{}, probes_{}, lines_{}, hits_{}, misses_{};
+};
+
+}  // namespace gpusim::gpu
