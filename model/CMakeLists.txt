@@ -67,6 +67,8 @@ add_library(gpusim_gpu STATIC
   gpu/gpu.cpp
 )
 target_link_libraries(gpusim_gpu PUBLIC gpusim_func gpusim_mem gpusim_dram gpusim_config PkgConfig::SYSTEMC)
+# Compiled into each program that links the timing model.
+target_sources(gpusim_gpu INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/gpu/sc_main.cpp)
 
 add_library(gpusim_app STATIC
   app/frames.cpp

@@ -53,3 +53,18 @@ if(GPUSIM_BENCHMARKS)
   target_compile_definitions(bench_interpreter PRIVATE GPUSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(bench_interpreter PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endif()
+
+gpusim_test(dram_tests dram/test_dram.cpp)
+target_link_libraries(dram_tests PRIVATE gpusim_dram gpusim_config)
+
+gpusim_test(cache_tests mem/test_cache.cpp)
+target_link_libraries(cache_tests PRIVATE gpusim_mem)
+
+gpusim_test(config_tests config/test_config.cpp)
+target_link_libraries(config_tests PRIVATE gpusim_config)
+
+# The SystemC GPU through the command line: one simulation per process.
+gpusim_test(timing_tests gpu/test_timing.cpp)
+target_link_libraries(timing_tests PRIVATE gpusim_trace nlohmann_json::nlohmann_json)
+target_compile_definitions(timing_tests PRIVATE GPUSIM_BINARY="$<TARGET_FILE:gpusim>")
+add_dependencies(timing_tests gpusim)

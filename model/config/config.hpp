@@ -63,12 +63,14 @@ namespace gpusim::config {
     X(tex_l1_mshrs, "tex.l1.mshrs", int, 16, "misses", 1, 4096, "texture L1 outstanding misses")                     \
     X(vtx_l1_kb, "vertex.l1.size_kb", int, 8, "KiB", 1, 65536, "vertex and index L1 cache")                           \
     X(vtx_l1_ways, "vertex.l1.ways", int, 4, "ways", 1, 64, "vertex L1 associativity")                              \
+    X(vtx_l1_mshrs, "vertex.l1.mshrs", int, 32, "misses", 1, 4096, "vertex L1 outstanding misses")                   \
     X(rop_pixels_per_clock, "rop.pixels_per_clock", int, 8, "pixels/cycle", 1, 1024, "colour and depth throughput")   \
     X(rop_blend_pixels_per_clock, "rop.blend_pixels_per_clock", int, 4, "pixels/cycle", 1, 1024,                   \
       "throughput for blended pixels")                                                                               \
     X(rop_color_cache_kb, "rop.color_cache_kb", int, 16, "KiB", 1, 65536, "ROP colour cache")                       \
     X(rop_depth_cache_kb, "rop.depth_cache_kb", int, 16, "KiB", 1, 65536, "ROP depth/stencil cache")                \
     X(rop_cache_ways, "rop.cache_ways", int, 4, "ways", 1, 64, "ROP caches' associativity")                         \
+    X(rop_cache_mshrs, "rop.cache_mshrs", int, 32, "misses", 1, 4096, "ROP colour and depth caches' outstanding misses") \
     X(l2_kb, "l2.size_kb", int, 512, "KiB", 1, 1048576, "shared L2 cache")                                            \
     X(l2_ways, "l2.ways", int, 16, "ways", 1, 64, "L2 associativity")                                               \
     X(l2_line, "l2.line_bytes", int, 64, "bytes", 16, 1024, "L2 line size (and the line size of every cache)")      \
@@ -119,7 +121,7 @@ namespace gpusim::config {
     X(dram_trtrs, "dram.trtrs", int, 2, "tCK", 0, 100, "rank-to-rank switch on the data bus (tRTRS)")                 \
     X(dram_refresh, "dram.refresh", flag, true, "", 0, 1, "model all-bank refresh")                                   \
     X(dram_page_policy, "dram.page_policy", text, "open", "", 0, 0, "open (rows stay open) or closed (auto-precharge)") \
-    X(dram_address_mapping, "dram.address_mapping", text, "ro,ba,bg,ra,co,ch", "", 0, 0,                              \
+    X(dram_address_mapping, "dram.address_mapping", text, "ro,ba,ra,co,bg,ch", "", 0, 0,                              \
       "address fields, most significant first: ro, ra, bg, ba, co, ch (burst offset below them)")                   \
     X(dram_queue_entries, "dram.queue_entries", int, 32, "requests", 1, 4096, "read queue and write queue, each")    \
     X(dram_write_high, "dram.write_drain_high", int, 24, "requests", 1, 4096, "writes queued that start a drain")    \

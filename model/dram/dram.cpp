@@ -310,6 +310,7 @@ void Stats::add(const Stats& o) {
 
 Controller::Controller(const Params& p, uint32_t channel)
     : p_(p), index_(channel), ch_(p), refresh_due_(p.org.ranks), refresh_start_(p.org.ranks, kNever) {
+    wanted_.assign(size_t(p.org.ranks) * p.org.banks(), 0);
     // Ranks refresh staggered across the interval so they do not all stall at once.
     for (uint32_t r = 0; r < p.org.ranks; ++r) refresh_due_[r] = p.t.refi / p.org.ranks * (r + 1);
 }
@@ -357,12 +358,10 @@ Cmd Controller::column_cmd(const Entry& e) const {
     return e.r.write ? Cmd::WRA : Cmd::RDA;
 }
 
-bool Controller::row_wanted(const Address& a) const {
-    const auto& q = draining(reads_.size(), writes_.size()) ? writes_ : reads_;
-    const uint32_t row = ch_.open_row(a);
+void Controller::mark_wanted(const std::deque<Entry>& q) const {
+    std::fill(wanted_.begin(), wanted_.end(), 0);
     for (const Entry& e : q)
-        if (e.a.rank == a.rank && e.a.bank_group == a.bank_group && e.a.bank == a.bank && e.a.row == row) return true;
-    return false;
+        if (ch_.open(e.a) && ch_.open_row(e.a) == e.a.row) wanted_[bank_index(e.a)] = 1;
 }
 
 bool Controller::try_refresh(uint64_t now) {
@@ -425,7 +424,9 @@ bool Controller::try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Compl
         q.erase(it);
         return true;
     }
-    // Then first come, first served: the oldest request's row command.
+    // Then first come, first served: the oldest request's row command (a
+    // row that queued requests still want is not closed).
+    mark_wanted(q);
     for (Entry& e : q) {
         if (blocked(e)) continue;
         if (!ch_.open(e.a)) {
@@ -499,6 +500,7 @@ uint64_t Controller::next_event(uint64_t now) const {
     if (nw >= p_.org.write_high) d = true;
     else if (nw <= p_.org.write_low) d = false;
     const auto& q = (nw && (reads_.empty() || d)) ? writes_ : reads_;
+    mark_wanted(q);
     for (const Entry& e : q) t = std::min(t, candidate_time(e));
     if (t == kNever) return kNever;
     return std::max(t, now + 1);

@@ -88,7 +88,7 @@ Tick CacheModule::process(const MemRequest& r, Tick at, bool deferred) {
 
 void CacheModule::write_back(uint64_t line, Client c, Tick at) {
     *pc_[size_t(c)].writebacks += p_.geometry.line_bytes;
-    MemRequest w{line, true, true, c, 0, nullptr, 0};
+    MemRequest w{line, true, true, c, 0xff, nullptr, 0};
     below_->request(w, at);
 }
 

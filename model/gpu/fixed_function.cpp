@@ -62,7 +62,7 @@ VertexFetch::VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::
       ctx_(ctx),
       rate_(uint32_t(cfg.vf_attributes_per_clock)),
       l1_("vertex_l1", ctx, ctx.core,
-          cache_params(uint32_t(cfg.vtx_l1_kb), uint32_t(cfg.vtx_l1_ways), uint32_t(cfg.l2_line), cfg.l2_replacement, 16,
+          cache_params(uint32_t(cfg.vtx_l1_kb), uint32_t(cfg.vtx_l1_ways), uint32_t(cfg.l2_line), cfg.l2_replacement, uint32_t(cfg.vtx_l1_mshrs),
                        Client::Vertex),
           l2),
       cores_(cores) {

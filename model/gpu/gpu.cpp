@@ -135,7 +135,7 @@ private:
         const uint64_t want = std::min(total, last_needed + 1 + prefetch_);
         const Tick t = ctx_.core.edge_at_or_after(now_tick());
         while (requested_ < want) {
-            const Tick ready = g_.l2_->request({first + requested_, false, false, Client::Command, 0, this, requested_}, t);
+            const Tick ready = g_.l2_->request({first + requested_, false, false, Client::Command, 0xff, this, requested_}, t);
             if (ready != kNeverTick) ctx_.events->at(ready, this, requested_);
             ++requested_;
         }
@@ -345,10 +345,10 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(c
         cache(cfg.l2_kb, cfg.l2_ways, cfg.l2_line, cfg.l2_replacement, cfg.l2_latency, cfg.l2_ports, cfg.l2_mshrs, Client::Other),
         mc_.get());
     color_ = std::make_unique<CacheModule>("color_cache", ctx_, ctx_.core,
-                                           cache(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, 32, Client::Color),
+                                           cache(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Color),
                                            l2_.get());
     depth_ = std::make_unique<CacheModule>("depth_cache", ctx_, ctx_.core,
-                                           cache(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, 32, Client::Depth),
+                                           cache(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Depth),
                                            l2_.get());
     host_ = std::make_unique<Host>("host", ctx_, f_.memory());
     cp_ = std::make_unique<CommandProcessor>("cp", *this, host_->out);
@@ -401,6 +401,3 @@ std::string Gpu::topology() const {
 }
 
 }  // namespace gpusim::gpu
-
-// SystemC's library main() needs this symbol; gpusim has its own main().
-int sc_main(int, char**) { return 1; }

@@ -121,7 +121,8 @@ void MemoryController::tick() {
                 if (now > p.arrival) *queue_full_ += now - p.arrival;
                 w.pop_front();
             }
-            ctl_[c].step(now, done_);
+            if (!ctl_[c].idle()) ctl_[c].step(now, done_);
+            else ctl_[c].skip_idle(now);
         }
         for (const auto& d : done_) {
             if (!d.write) {

@@ -127,18 +127,20 @@ uint64_t ShaderCore::issue_ready(Slot& w) const {
 }
 
 int ShaderCore::pick(uint64_t c) {
-    const int n = int(slots_.size());
     auto ready = [&](int i) {
         Slot& w = slots_[size_t(i)];
         return w.used && !w.done && issue_ready(w) <= c;
     };
     if (gto_) {
+        // Greedy: the warp that issued last, while it can; then the oldest.
+        // active_ is in age order.
         if (last_ >= 0 && ready(last_)) return last_;
-        int best = -1;
-        for (int i = 0; i < n; ++i)
-            if (ready(i) && (best < 0 || slots_[size_t(i)].age < slots_[size_t(best)].age)) best = i;
-        return best;
+        for (int i : active_)
+            if (ready(i)) return i;
+        return -1;
     }
+    // Loose round robin over the slots, from the one after the last issued.
+    const int n = int(slots_.size());
     for (int k = 1; k <= n; ++k) {
         const int i = (last_ + k + n) % n;
         if (ready(i)) return i;
@@ -237,6 +239,7 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
     regs_free_ -= w.regs;
     w.age = age_++;
     ++resident_;
+    active_.push_back(int(s));
     if (w.trace.ops.empty()) {
         w.done = true;
         w.earliest = kPending;
@@ -277,6 +280,7 @@ void ShaderCore::run() {
                 w.used = false;
                 regs_free_ += w.regs;
                 --resident_;
+                active_.erase(std::find(active_.begin(), active_.end(), best));
             }
             while (admit(c)) {
             }
@@ -303,8 +307,8 @@ void ShaderCore::run() {
                     // charging the gap to what held the warps up.
                     uint64_t next = kPending;
                     bool dep = false, pipe = false;
-                    for (Slot& w : slots_) {
-                        if (!w.used) continue;
+                    for (int i : active_) {
+                        Slot& w = slots_[size_t(i)];
                         if (w.done) {
                             next = std::min(next, std::max(w.last_write, c));
                             continue;
@@ -325,8 +329,8 @@ void ShaderCore::run() {
                     *warp_cycles_ += gap * resident_;
                     c = next;
                 }
-                for (const Slot& w : slots_)
-                    if (w.used && w.done && w.last_write <= c) sync = true;
+                for (int i : active_)
+                    if (slots_[size_t(i)].done && slots_[size_t(i)].last_write <= c) sync = true;
                 if (resident_ < slots_.size() && (in.num_available() > 0 || have_pending_)) sync = true;
             }
             if (blocked) {

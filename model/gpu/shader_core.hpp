@@ -69,6 +69,7 @@ private:
     std::function<void(DrawState*, size_t)> vertex_done_;
     TextureUnit tex_;
     std::vector<Slot> slots_;
+    std::vector<int> active_;  // used slots, oldest first
     uint32_t regs_free_;
     uint32_t width_;
     bool gto_;

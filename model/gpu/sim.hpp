@@ -58,7 +58,7 @@ struct MemRequest {
     bool write = false;
     bool full_line = false;  // a write of the whole line: no fetch on a miss
     Client client = Client::Other;
-    uint8_t sub = 0;         // the texture filter mode, for texture requests
+    uint8_t sub = 0xff;      // the texture filter mode of a texture unit's request (0xff: none)
     MemSink* sink = nullptr; // null for posted writes
     uint64_t tag = 0;
 };

@@ -1,0 +1,102 @@
+// The cache tag array and MSHRs on hand-made access sequences: hits,
+// misses, evictions in LRU and FIFO order, write-back of dirty victims, and
+// MSHR merges and exhaustion.
+
+#include <gtest/gtest.h>
+
+#include "common/error.hpp"
+#include "mem/cache.hpp"
+
+namespace gpusim::mem {
+namespace {
+
+// Two sets of two ways: lines with the same parity share a set.
+CacheGeometry tiny(Replacement r = Replacement::LRU) { return {4 * 64, 2, 64, r}; }
+
+TEST(Cache, MissThenHit) {
+    Cache c(tiny());
+    EXPECT_FALSE(c.access(10, false));
+    c.fill(10, false);
+    EXPECT_TRUE(c.access(10, false));
+    EXPECT_EQ(c.counters().hits, 1u);
+    EXPECT_EQ(c.counters().misses, 1u);
+}
+
+TEST(Cache, LruEvictsTheLeastRecentlyUsed) {
+    Cache c(tiny());
+    c.fill(0, false);
+    c.fill(2, false);   // set 0 full: {0, 2}
+    c.access(0, false); // 2 is now least recent
+    const Cache::Victim v = c.fill(4, false);
+    EXPECT_TRUE(v.valid);
+    EXPECT_EQ(v.line, 2u);
+    EXPECT_TRUE(c.contains(0));
+    EXPECT_FALSE(c.contains(2));
+    EXPECT_EQ(c.counters().evictions, 1u);
+}
+
+TEST(Cache, FifoEvictsTheOldestFill) {
+    Cache c(tiny(Replacement::FIFO));
+    c.fill(0, false);
+    c.fill(2, false);
+    c.access(0, false);  // use does not matter to FIFO
+    EXPECT_EQ(c.fill(4, false).line, 0u);
+}
+
+TEST(Cache, SetsAreIndependent) {
+    Cache c(tiny());
+    c.fill(0, false);
+    c.fill(2, false);
+    EXPECT_FALSE(c.fill(1, false).valid) << "line 1 goes to the other set";
+    EXPECT_FALSE(c.fill(3, false).valid);
+}
+
+TEST(Cache, DirtyVictimsAreWrittenBack) {
+    Cache c(tiny());
+    c.fill(0, false);
+    c.access(0, true);  // write hit: dirty
+    c.fill(2, false);
+    const Cache::Victim v = c.fill(4, false);  // evicts 0 (LRU)
+    EXPECT_TRUE(v.dirty);
+    EXPECT_EQ(v.line, 0u);
+    EXPECT_EQ(c.counters().writebacks, 1u);
+    const Cache::Victim clean = c.fill(6, false);  // evicts 2, clean
+    EXPECT_FALSE(clean.dirty);
+    EXPECT_EQ(c.counters().writebacks, 1u);
+}
+
+TEST(Cache, CleanWritesBackEveryDirtyLineOnce) {
+    Cache c(tiny());
+    c.fill(0, true);
+    c.fill(1, true);
+    c.fill(2, false);
+    std::vector<uint64_t> out;
+    c.clean([&](uint64_t l) { out.push_back(l); });
+    std::sort(out.begin(), out.end());
+    EXPECT_EQ(out, (std::vector<uint64_t>{0, 1}));
+    out.clear();
+    c.clean([&](uint64_t l) { out.push_back(l); });
+    EXPECT_TRUE(out.empty());
+    EXPECT_TRUE(c.contains(0));
+}
+
+TEST(Cache, ImpossibleGeometryIsAnError) {
+    EXPECT_THROW(Cache({100, 4, 64, Replacement::LRU}), Error);
+    EXPECT_THROW(Cache({3 * 64 * 2, 2, 64, Replacement::LRU}), Error) << "three sets";
+}
+
+TEST(Mshrs, MergesAndFills) {
+    Mshrs<int> m(2);
+    EXPECT_EQ(m.add(7, 1), Mshrs<int>::Result::Allocated);
+    EXPECT_EQ(m.add(7, 2), Mshrs<int>::Result::Merged);
+    EXPECT_EQ(m.add(8, 3), Mshrs<int>::Result::Allocated);
+    EXPECT_EQ(m.add(9, 4), Mshrs<int>::Result::Full);
+    EXPECT_EQ(m.merges(), 1u);
+    EXPECT_EQ(m.complete(7), (std::vector<int>{1, 2}));
+    EXPECT_FALSE(m.pending(7));
+    EXPECT_EQ(m.add(9, 4), Mshrs<int>::Result::Allocated);
+    EXPECT_EQ(m.in_use(), 2u);
+}
+
+}  // namespace
+}  // namespace gpusim::mem

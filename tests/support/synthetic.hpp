@@ -1,0 +1,134 @@
+#pragma once
+
+// Writes small synthetic apitrace captures, each built to be bound by one
+// block of the GPU: a full-window quad with a chosen fragment shader and
+// texture, drawn for a number of frames. They go through the same reader,
+// driver and GPU as captured traces.
+
+#include <EGL/egl.h>
+#include <GLES2/gl2.h>
+
+#include <cstring>
+#include <string>
+
+#include "support/calls.hpp"
+#include "trace/writer.hpp"
+
+namespace gpusim::test {
+
+class SyntheticTrace {
+public:
+    SyntheticTrace(const std::string& path, uint32_t w, uint32_t h) : w_(w), h_(h), out_(path, {{"process.name", "synthetic"}}) {
+        call("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1));
+        call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50));
+        call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60));
+        call("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
+        // apitrace's fake glViewport after eglMakeCurrent gives the window's size.
+        out_.write(c_.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))}, std::nullopt, trace::Call::Fake));
+    }
+
+    void call(const std::string& name, std::vector<trace::Value> args, std::optional<trace::Value> ret = std::nullopt) {
+        out_.write(c_.make(name, std::move(args), std::move(ret)));
+    }
+
+    void program(const std::string& fs) {
+        const std::string vs =
+            "attribute vec2 pos;\nvarying vec2 uv;\n"
+            "void main() { uv = pos * 0.5 + 0.5; gl_Position = vec4(pos, 0.0, 1.0); }\n";
+        call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(1));
+        call("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
+        call("glCompileShader", {Calls::u(1)});
+        call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(2));
+        call("glShaderSource", {Calls::u(2), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
+        call("glCompileShader", {Calls::u(2)});
+        call("glCreateProgram", {}, Calls::u(3));
+        call("glAttachShader", {Calls::u(3), Calls::u(1)});
+        call("glAttachShader", {Calls::u(3), Calls::u(2)});
+        call("glBindAttribLocation", {Calls::u(3), Calls::u(0), Calls::s("pos")});
+        call("glLinkProgram", {Calls::u(3)});
+        call("glUseProgram", {Calls::u(3)});
+    }
+
+    // An RGBA8 texture of pseudo-random texels (so nothing compresses or repeats).
+    void texture(uint32_t size, uint32_t min_filter, uint32_t mag_filter, bool mipmaps) {
+        std::vector<uint8_t> texels(size_t(size) * size * 4);
+        uint32_t s = 12345;
+        for (auto& b : texels) {
+            s = s * 1664525u + 1013904223u;
+            b = uint8_t(s >> 24);
+        }
+        call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(7))});
+        call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(7)});
+        call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(size), Calls::i(size), Calls::i(0),
+                              Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texels)});
+        if (mipmaps) call("glGenerateMipmap", {Calls::u(GL_TEXTURE_2D)});
+        call("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(min_filter)});
+        call("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MAG_FILTER), Calls::i(mag_filter)});
+    }
+
+    // Two triangles covering the window, in a vertex buffer at attribute 0.
+    void quad() {
+        const float v[] = {-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1};
+        std::vector<uint8_t> bytes(sizeof v);
+        std::memcpy(bytes.data(), v, sizeof v);
+        call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(5))});
+        call("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(5)});
+        call("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(int64_t(bytes.size())), Calls::blob(bytes), Calls::u(GL_STATIC_DRAW)});
+        call("glEnableVertexAttribArray", {Calls::u(0)});
+        call("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)});
+    }
+
+    void frame() {
+        call("glClearColor", {Calls::f(0), Calls::f(0), Calls::f(0), Calls::f(1)});
+        call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+        call("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(6)});
+        call("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x50)}, Calls::u(1));
+    }
+
+    void close() { out_.close(); }
+
+private:
+    uint32_t w_, h_;
+    Calls c_;
+    trace::Writer out_;
+};
+
+// Scenes for the sensitivity tests.
+// Texture-bandwidth bound: every pixel samples a texel on a new cache line
+// of a texture four times the window's size (nearest, no mipmaps).
+inline void write_bandwidth_scene(const std::string& path, uint32_t frames = 2) {
+    SyntheticTrace t(path, 256, 256);
+    t.program("precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+              "void main() { gl_FragColor = texture2D(tex, uv); }\n");
+    t.texture(1024, GL_NEAREST, GL_NEAREST, false);
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) t.frame();
+    t.close();
+}
+
+// Shader bound: a long arithmetic loop per pixel, no memory to speak of.
+inline void write_shader_scene(const std::string& path, uint32_t frames = 2) {
+    SyntheticTrace t(path, 128, 128);
+    t.program("precision highp float;\nvarying vec2 uv;\n"
+              "void main() {\n  vec4 c = vec4(uv, 0.5, 1.0);\n"
+              "  for (int i = 0; i < 48; i++) { c = fract(c * 1.37 + c.yzwx * 0.21 + 0.13); }\n"
+              "  gl_FragColor = c;\n}\n");
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) t.frame();
+    t.close();
+}
+
+// A minified texture (512 texels onto 128 pixels) with mipmaps, filtered
+// with `min_filter`.
+inline void write_minified_scene(const std::string& path, uint32_t min_filter) {
+    SyntheticTrace t(path, 128, 128);
+    t.program("precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+              "void main() { gl_FragColor = texture2D(tex, uv * 0.9 + 0.03); }\n");
+    t.texture(512, min_filter, GL_LINEAR, true);
+    t.quad();
+    t.frame();
+    t.frame();
+    t.close();
+}
+
+}  // namespace gpusim::test
