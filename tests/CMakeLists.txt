@@ -68,3 +68,14 @@ gpusim_test(timing_tests gpu/test_timing.cpp)
 target_link_libraries(timing_tests PRIVATE gpusim_trace nlohmann_json::nlohmann_json)
 target_compile_definitions(timing_tests PRIVATE GPUSIM_BINARY="$<TARGET_FILE:gpusim>")
 add_dependencies(timing_tests gpusim)
+
+add_test(NAME cli.dram_on_request_trace
+  COMMAND gpusim dram ${PROJECT_SOURCE_DIR}/tests/data/dram/mixed.trace --config tiny)
+set_tests_properties(cli.dram_on_request_trace PROPERTIES
+  PASS_REGULAR_EXPRESSION "2000 requests .*bandwidth +[0-9.]+ GB/s of 6.40 GB/s peak.*row buffer +hits [0-9]+")
+add_test(NAME cli.dram_bad_trace COMMAND gpusim dram ${PROJECT_SOURCE_DIR}/README.md)
+set_tests_properties(cli.dram_bad_trace PROPERTIES PASS_REGULAR_EXPRESSION "README.md line [0-9]+: ")
+add_test(NAME cli.config_list COMMAND gpusim config --list)
+set_tests_properties(cli.config_list PROPERTIES PASS_REGULAR_EXPRESSION "dram.trcd +int +26 +tCK")
+add_test(NAME cli.run_bad_config COMMAND gpusim run ${PROJECT_SOURCE_DIR}/traces/programs/es2gears.trace -o cli-bad --set gpu.cores=0)
+set_tests_properties(cli.run_bad_config PROPERTIES PASS_REGULAR_EXPRESSION "--set gpu.cores=0: 'gpu.cores' must be an integer from 1 to 256")

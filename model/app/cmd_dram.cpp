@@ -56,8 +56,8 @@ Runner add_dram(CLI::App& app) {
         fmt::print("cycles            {} tCK ({:.3f} us at tCK {:.3f} ns)\n", r.cycles, secs * 1e6, tck_ns);
         fmt::print("bandwidth         {:.2f} GB/s of {:.2f} GB/s peak ({:.1f}%)\n", gbps, p.org.peak_gbps(),
                    p.org.peak_gbps() > 0 ? 100.0 * gbps / p.org.peak_gbps() : 0.0);
-        fmt::print("read latency      avg {:.1f}, p50 {}, p90 {}, p99 {} cycles (avg {:.1f} ns)\n", avg, pct(0.5), pct(0.9), pct(0.99),
-                   avg * tck_ns);
+        fmt::print("read latency      avg {:.1f}, p50 {}, p90 {}, p99 {} cycles; avg {:.1f}, p50 {:.1f}, p90 {:.1f}, p99 {:.1f} ns\n", avg,
+                   pct(0.5), pct(0.9), pct(0.99), avg * tck_ns, pct(0.5) * tck_ns, pct(0.9) * tck_ns, pct(0.99) * tck_ns);
         fmt::print("row buffer        hits {} ({:.1f}%), misses {} ({:.1f}%), conflicts {} ({:.1f}%)\n", s.row_hits,
                    100 * rate(s.row_hits), s.row_misses, 100 * rate(s.row_misses), s.row_conflicts, 100 * rate(s.row_conflicts));
         fmt::print("refresh           {} refreshes, {} cycles of requests waiting on them\n", s.refreshes, s.refresh_stall_cycles);

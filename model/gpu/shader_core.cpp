@@ -20,7 +20,7 @@ ShaderCore::ShaderCore(sc_core::sc_module_name name, Context& ctx, const config:
       slots_(size_t(cfg.warps_per_core)),
       regs_free_(uint32_t(cfg.registers_per_core)),
       width_(uint32_t(cfg.warp_width)),
-      gto_(cfg.scheduler == "gto") {
+      scheduler_(WarpScheduler::make(cfg.scheduler)) {
     const std::string n = basename();
     block_ = &ctx.block(n, ctx.core, "issuing at least one instruction", {"dependency", "texture", "pipe", "output"});
     st_dep_ = &block_->stall("dependency");
@@ -126,26 +126,46 @@ uint64_t ShaderCore::issue_ready(Slot& w) const {
     return std::max(w.earliest, fu_free_[size_t(d.cls)]);
 }
 
-int ShaderCore::pick(uint64_t c) {
-    auto ready = [&](int i) {
-        Slot& w = slots_[size_t(i)];
-        return w.used && !w.done && issue_ready(w) <= c;
-    };
-    if (gto_) {
-        // Greedy: the warp that issued last, while it can; then the oldest.
-        // active_ is in age order.
-        if (last_ >= 0 && ready(last_)) return last_;
-        for (int i : active_)
+namespace {
+
+// Greedy then oldest: keep issuing from the warp that issued last while it
+// can, then take the oldest warp that can.
+class GreedyThenOldest final : public WarpScheduler {
+public:
+    int pick(const std::vector<int>& active, int last, size_t, const std::function<bool(int)>& ready) override {
+        if (last >= 0 && ready(last)) return last;
+        for (int i : active)
             if (ready(i)) return i;
         return -1;
     }
-    // Loose round robin over the slots, from the one after the last issued.
-    const int n = int(slots_.size());
-    for (int k = 1; k <= n; ++k) {
-        const int i = (last_ + k + n) % n;
-        if (ready(i)) return i;
+};
+
+// Loose round robin: the next slot after the last one that issued.
+class LooseRoundRobin final : public WarpScheduler {
+public:
+    int pick(const std::vector<int>&, int last, size_t slots, const std::function<bool(int)>& ready) override {
+        const int n = int(slots);
+        for (int k = 1; k <= n; ++k) {
+            const int i = (last + k + n) % n;
+            if (ready(i)) return i;
+        }
+        return -1;
     }
-    return -1;
+};
+
+}  // namespace
+
+std::unique_ptr<WarpScheduler> WarpScheduler::make(const std::string& policy) {
+    if (policy == "gto") return std::make_unique<GreedyThenOldest>();
+    if (policy == "lrr") return std::make_unique<LooseRoundRobin>();
+    fail("config: 'gpu.scheduler' must be gto or lrr, not '{}'", policy);
+}
+
+int ShaderCore::pick(uint64_t c) {
+    return scheduler_->pick(active_, last_, slots_.size(), [&](int i) {
+        Slot& w = slots_[size_t(i)];
+        return w.used && !w.done && issue_ready(w) <= c;
+    });
 }
 
 void ShaderCore::issue(int s, uint64_t c) {

@@ -23,6 +23,16 @@
 
 namespace gpusim::gpu {
 
+// The warp scheduler's policy: which of the warps that can issue this
+// cycle goes next. `ready(i)` says whether slot i can issue; `active` lists
+// the occupied slots oldest first; `last` is the slot that issued last.
+class WarpScheduler {
+public:
+    virtual ~WarpScheduler() = default;
+    virtual int pick(const std::vector<int>& active, int last, size_t slots, const std::function<bool(int)>& ready) = 0;
+    static std::unique_ptr<WarpScheduler> make(const std::string& policy);  // "lrr" or "gto"
+};
+
 class ShaderCore : public sc_core::sc_module, public MemSink {
 public:
     ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2,
@@ -72,7 +82,7 @@ private:
     std::vector<int> active_;  // used slots, oldest first
     uint32_t regs_free_;
     uint32_t width_;
-    bool gto_;
+    std::unique_ptr<WarpScheduler> scheduler_;
     int last_ = -1;
     uint64_t age_ = 0;
     uint32_t resident_ = 0;

@@ -88,11 +88,12 @@ TEST(Timing, ReportHasTheDocumentedTimingLayout) {
 // so that the texture scene is bound by DRAM and the loop scene by the cores.
 const std::string kBase = "--set dram.preset=lpddr4-3200 --set dram.channels=1";
 
+// Written once per test process, in a folder of the test's own (CTest runs
+// the tests in parallel processes).
 struct Scenes {
     std::string bandwidth, shader;
     Scenes() {
-        const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
-        fs::create_directories(d);
+        const fs::path d = scratch(std::string("scenes_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
         bandwidth = (d / "bandwidth.trace").string();
         shader = (d / "shader.trace").string();
         write_bandwidth_scene(bandwidth);
