@@ -43,6 +43,8 @@ namespace gpusim::config {
     X(vf_attributes_per_clock, "vertex.attributes_per_clock", int, 4, "attributes/cycle", 1, 256,                   \
       "vertex fetch throughput")                                                                                     \
     X(vf_cache_entries, "vertex.cache_entries", int, 32, "vertices", 0, 4096, "post-transform vertex cache (FIFO)")  \
+    X(vf_batches_in_flight, "vertex.batches_in_flight", int, 4, "batches", 1, 256,                                    \
+      "vertex batches whose attribute fetches may be outstanding at once")                                            \
     X(pa_primitives_per_clock, "clip.primitives_per_clock", real, 1.0, "primitives/cycle", 0.01, 64,                 \
       "primitive assembly, clipping and culling throughput")                                                        \
     X(guard_band, "clip.guard_band", real, 8.0, "w", 1, 1e6, "x/y extent beyond which primitives are clipped")     \

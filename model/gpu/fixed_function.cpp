@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 
 namespace gpusim::gpu {
 
@@ -66,6 +67,7 @@ VertexFetch::VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::
                        Client::Vertex),
           l2),
       cores_(cores) {
+    for (int64_t i = 0; i < cfg.vf_batches_in_flight; ++i) batch_mem_.push_back(std::make_unique<MemWaiter>());
     block_ = &ctx.block(basename(), ctx.core, "fetching attributes", {"memory", "output"});
     SC_HAS_PROCESS(VertexFetch);
     SC_THREAD(run);
@@ -90,23 +92,35 @@ void VertexFetch::run() {
                 mem_.wait_all();
                 block_->stall("memory") += clk.cycle_of(now_tick() - t0);
             }
-            for (size_t b = 0; b < run.vertex_batches().size(); ++b) {
+            // Attribute fetches of up to batches_in_flight batches overlap;
+            // batches go to the cores in order as their data arrives.
+            std::deque<std::pair<size_t, MemWaiter*>> flight;
+            auto dispatch_oldest = [&] {
+                const auto [b, w] = flight.front();
+                flight.pop_front();
+                const Tick t1 = now_tick();
+                w->wait_all();
+                block_->stall("memory") += clk.cycle_of(now_tick() - t1);
+                block_->stall("output") += cores_.send({WarpJob::Vertex, job.draw, b, nullptr}, clk);
+            };
+            const size_t n = run.vertex_batches().size();
+            for (size_t b = 0; b < n; ++b) {
+                if (flight.size() == batch_mem_.size()) dispatch_oldest();
                 run.attribute_addresses(b, attrs);
                 lines.clear();
                 for (const auto& [addr, bytes] : attrs)
                     for (uint64_t l = addr >> shift; l <= (addr + std::max(bytes, 1u) - 1) >> shift; ++l) lines.push_back(l);
                 std::sort(lines.begin(), lines.end());
                 lines.erase(std::unique(lines.begin(), lines.end()), lines.end());
+                MemWaiter* w = batch_mem_[b % batch_mem_.size()].get();
                 const Tick t = clk.edge_at_or_after(now_tick());
-                for (uint64_t l : lines) mem_.request(l1_, {l, false, false, Client::Vertex}, t);
+                for (uint64_t l : lines) w->request(l1_, {l, false, false, Client::Vertex}, t);
+                flight.emplace_back(b, w);
                 const uint64_t cycles = std::max<uint64_t>(1, (attrs.size() + rate_ - 1) / rate_);
                 *block_->busy += cycles;
                 wait_until(t + cycles * clk.period);
-                const Tick t1 = now_tick();
-                mem_.wait_all();
-                block_->stall("memory") += clk.cycle_of(now_tick() - t1);
-                block_->stall("output") += cores_.send({WarpJob::Vertex, job.draw, b, nullptr}, clk);
             }
+            while (!flight.empty()) dispatch_oldest();
         }
     });
 }

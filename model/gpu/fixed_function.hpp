@@ -14,6 +14,7 @@
 // The functional work of each is the DrawRun stage it calls.
 
 #include <map>
+#include <memory>
 
 #include "config/config.hpp"
 #include "gpu/cache_module.hpp"
@@ -63,6 +64,7 @@ private:
     CacheModule l1_;
     Distributor& cores_;
     MemWaiter mem_;
+    std::vector<std::unique_ptr<MemWaiter>> batch_mem_;  // one per batch in flight
     Block* block_;
 };
 
