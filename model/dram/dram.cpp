@@ -310,7 +310,8 @@ void Stats::add(const Stats& o) {
 
 Controller::Controller(const Params& p, uint32_t channel)
     : p_(p), index_(channel), ch_(p), refresh_due_(p.org.ranks), refresh_start_(p.org.ranks, kNever) {
-    wanted_.assign(size_t(p.org.ranks) * p.org.banks(), 0);
+    want_r_.assign(size_t(p.org.ranks) * p.org.banks(), 0);
+    want_w_.assign(size_t(p.org.ranks) * p.org.banks(), 0);
     // Ranks refresh staggered across the interval so they do not all stall at once.
     for (uint32_t r = 0; r < p.org.ranks; ++r) refresh_due_[r] = p.t.refi / p.org.ranks * (r + 1);
 }
@@ -324,6 +325,10 @@ void Controller::skip_idle(uint64_t now) {
             ++stats_.refreshes;
         }
         ch_.close_all(r);
+        Address x;
+        x.rank = r;
+        for (x.bank_group = 0; x.bank_group < p_.org.bank_groups; ++x.bank_group)
+            for (x.bank = 0; x.bank < p_.org.banks_per_group; ++x.bank) forget(x);
     }
 }
 
@@ -344,6 +349,7 @@ void Controller::enqueue(const Request& r) {
                 return;
             }
     }
+    if (ch_.open(e.a) && ch_.open_row(e.a) == e.a.row) ++(r.write ? want_w_ : want_r_)[bank_index(e.a)];
     (r.write ? writes_ : reads_).push_back(e);
 }
 
@@ -358,10 +364,37 @@ Cmd Controller::column_cmd(const Entry& e) const {
     return e.r.write ? Cmd::WRA : Cmd::RDA;
 }
 
-void Controller::mark_wanted(const std::deque<Entry>& q) const {
-    std::fill(wanted_.begin(), wanted_.end(), 0);
-    for (const Entry& e : q)
-        if (ch_.open(e.a) && ch_.open_row(e.a) == e.a.row) wanted_[bank_index(e.a)] = 1;
+void Controller::recount(const Address& a) {
+    const size_t b = bank_index(a);
+    const uint32_t row = ch_.open_row(a);
+    uint16_t r = 0, w = 0;
+    for (const Entry& e : reads_) r += bank_index(e.a) == b && e.a.row == row;
+    for (const Entry& e : writes_) w += bank_index(e.a) == b && e.a.row == row;
+    want_r_[b] = r;
+    want_w_[b] = w;
+}
+
+void Controller::forget(const Address& a) {
+    want_r_[bank_index(a)] = 0;
+    want_w_[bank_index(a)] = 0;
+}
+
+// Issues a command and keeps the open-row counts in step.
+void Controller::issue(Cmd c, const Address& a, uint64_t t) {
+    ch_.issue(c, a, t);
+    switch (c) {
+    case Cmd::ACT: recount(a); break;
+    case Cmd::PRE:
+    case Cmd::RDA:
+    case Cmd::WRA: forget(a); break;
+    case Cmd::PREA: {
+        Address x = a;
+        for (x.bank_group = 0; x.bank_group < p_.org.bank_groups; ++x.bank_group)
+            for (x.bank = 0; x.bank < p_.org.banks_per_group; ++x.bank) forget(x);
+        break;
+    }
+    default: break;
+    }
 }
 
 bool Controller::try_refresh(uint64_t now) {
@@ -374,7 +407,7 @@ bool Controller::try_refresh(uint64_t now) {
         a.rank = r;
         if (ch_.all_closed(r)) {
             if (ch_.allowed(Cmd::REF, a, now)) {
-                ch_.issue(Cmd::REF, a, now);
+                issue(Cmd::REF, a, now);
                 ++stats_.refreshes;
                 bool waiting = false;
                 for (const auto* q : {&reads_, &writes_})
@@ -389,7 +422,7 @@ bool Controller::try_refresh(uint64_t now) {
         for (a.bank_group = 0; a.bank_group < p_.org.bank_groups; ++a.bank_group)
             for (a.bank = 0; a.bank < p_.org.banks_per_group; ++a.bank)
                 if (ch_.open(a) && ch_.allowed(Cmd::PRE, a, now)) {
-                    ch_.issue(Cmd::PRE, a, now);
+                    issue(Cmd::PRE, a, now);
                     ++stats_.pres;
                     return true;
                 }
@@ -405,7 +438,8 @@ bool Controller::try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Compl
         if (blocked(e) || !ch_.open(e.a) || ch_.open_row(e.a) != e.a.row) continue;
         const Cmd c = column_cmd(e);
         if (!ch_.allowed(c, e.a, now)) continue;
-        ch_.issue(c, e.a, now);
+        issue(c, e.a, now);
+        if (c == Cmd::RD || c == Cmd::WR) --(e.r.write ? want_w_ : want_r_)[bank_index(e.a)];
         if (e.precharged) ++stats_.row_conflicts;
         else if (e.activated) ++stats_.row_misses;
         else ++stats_.row_hits;
@@ -426,19 +460,18 @@ bool Controller::try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Compl
     }
     // Then first come, first served: the oldest request's row command (a
     // row that queued requests still want is not closed).
-    mark_wanted(q);
     for (Entry& e : q) {
         if (blocked(e)) continue;
         if (!ch_.open(e.a)) {
             if (ch_.allowed(Cmd::ACT, e.a, now)) {
-                ch_.issue(Cmd::ACT, e.a, now);
+                issue(Cmd::ACT, e.a, now);
                 ++stats_.acts;
                 e.activated = true;
                 return true;
             }
-        } else if (ch_.open_row(e.a) != e.a.row && !row_wanted(e.a)) {
+        } else if (ch_.open_row(e.a) != e.a.row && !row_wanted(e.a, &q == &writes_)) {
             if (ch_.allowed(Cmd::PRE, e.a, now)) {
-                ch_.issue(Cmd::PRE, e.a, now);
+                issue(Cmd::PRE, e.a, now);
                 ++stats_.pres;
                 e.precharged = true;
                 return true;
@@ -465,11 +498,11 @@ bool Controller::step(uint64_t now, std::vector<Completion>& done) {
     return try_queue(q, now, done);
 }
 
-uint64_t Controller::candidate_time(const Entry& e) const {
+uint64_t Controller::candidate_time(const Entry& e, bool writes) const {
     if (p_.org.refresh && refresh_start_[e.a.rank] != kNever) return kNever;
     if (!ch_.open(e.a)) return ch_.earliest(Cmd::ACT, e.a);
     if (ch_.open_row(e.a) == e.a.row) return ch_.earliest(column_cmd(e), e.a);
-    if (row_wanted(e.a)) return kNever;
+    if (row_wanted(e.a, writes)) return kNever;
     return ch_.earliest(Cmd::PRE, e.a);
 }
 
@@ -500,8 +533,7 @@ uint64_t Controller::next_event(uint64_t now) const {
     if (nw >= p_.org.write_high) d = true;
     else if (nw <= p_.org.write_low) d = false;
     const auto& q = (nw && (reads_.empty() || d)) ? writes_ : reads_;
-    mark_wanted(q);
-    for (const Entry& e : q) t = std::min(t, candidate_time(e));
+    for (const Entry& e : q) t = std::min(t, candidate_time(e, &q == &writes_));
     if (t == kNever) return kNever;
     return std::max(t, now + 1);
 }

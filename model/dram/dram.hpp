@@ -185,14 +185,17 @@ private:
     };
     bool try_refresh(uint64_t now);
     bool try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Completion>& done);
-    // For each bank: whether a request in the active queue wants its open row.
-    void mark_wanted(const std::deque<Entry>& q) const;
-    bool row_wanted(const Address& a) const { return wanted_[bank_index(a)] != 0; }
+    // For each bank and queue: how many queued requests want its open row
+    // (kept up to date as requests come and go and rows open and close).
+    bool row_wanted(const Address& a, bool writes) const { return (writes ? want_w_ : want_r_)[bank_index(a)] != 0; }
+    void recount(const Address& a);  // after an ACT
+    void forget(const Address& a);   // after a precharge
+    void issue(Cmd c, const Address& a, uint64_t t);
     size_t bank_index(const Address& a) const {
         return (size_t(a.rank) * p_.org.bank_groups + a.bank_group) * p_.org.banks_per_group + a.bank;
     }
     Cmd column_cmd(const Entry& e) const;
-    uint64_t candidate_time(const Entry& e) const;
+    uint64_t candidate_time(const Entry& e, bool writes) const;
     bool draining(size_t reads, size_t writes) const;
 
     Params p_;
@@ -202,7 +205,7 @@ private:
     std::vector<uint64_t> refresh_due_;
     std::vector<uint64_t> refresh_start_;  // when a pending refresh began blocking, or UINT64_MAX
     std::vector<Completion> forwarded_;  // reads answered from the write queue
-    mutable std::vector<uint8_t> wanted_;
+    std::vector<uint16_t> want_r_, want_w_;
     bool drain_ = false;
     Stats stats_;
 };
