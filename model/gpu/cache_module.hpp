@@ -23,6 +23,19 @@ struct CacheParams {
     Client owner = Client::Other;  // whose lines these are (for write-backs from single-client caches)
 };
 
+// Cache parameters from config values (replacement "lru" or "fifo").
+inline CacheParams cache_params(uint64_t kb, uint64_t ways, uint64_t line, const std::string& replacement, uint64_t latency,
+                                uint64_t ports, uint64_t mshrs, Client owner) {
+    CacheParams p;
+    p.geometry = {uint32_t(kb * 1024), uint32_t(ways), uint32_t(line),
+                  replacement == "fifo" ? mem::Replacement::FIFO : mem::Replacement::LRU};
+    p.latency = uint32_t(latency);
+    p.ports = uint32_t(ports);
+    p.mshrs = uint32_t(mshrs);
+    p.owner = owner;
+    return p;
+}
+
 class CacheModule : public sc_core::sc_module, public MemTarget, public MemSink {
 public:
     CacheModule(sc_core::sc_module_name name, Context& ctx, const Clock& clk, const CacheParams& p, MemTarget* below);

@@ -43,17 +43,6 @@ void MemWaiter::mem_response(uint64_t, Tick at) {
     if (--outstanding_ == 0) ev_.notify(sc_core::SC_ZERO_TIME);
 }
 
-namespace {
-CacheParams cache_params(uint32_t kb, uint32_t ways, uint32_t line, const std::string& repl, uint32_t mshrs, Client owner) {
-    CacheParams p;
-    p.geometry = {kb * 1024, ways, line, repl == "fifo" ? mem::Replacement::FIFO : mem::Replacement::LRU};
-    p.latency = 1;
-    p.ports = 4;
-    p.mshrs = mshrs;
-    p.owner = owner;
-    return p;
-}
-}  // namespace
 
 // --- Vertex fetch ------------------------------------------------------------
 
@@ -63,8 +52,7 @@ VertexFetch::VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::
       ctx_(ctx),
       rate_(uint32_t(cfg.vf_attributes_per_clock)),
       l1_("vertex_l1", ctx, ctx.core,
-          cache_params(uint32_t(cfg.vtx_l1_kb), uint32_t(cfg.vtx_l1_ways), uint32_t(cfg.l2_line), cfg.l2_replacement, uint32_t(cfg.vtx_l1_mshrs),
-                       Client::Vertex),
+          cache_params(cfg.vtx_l1_kb, cfg.vtx_l1_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.vtx_l1_mshrs, Client::Vertex),
           l2),
       cores_(cores) {
     for (int64_t i = 0; i < cfg.vf_batches_in_flight; ++i) batch_mem_.push_back(std::make_unique<MemWaiter>());

@@ -19,17 +19,6 @@ constexpr uint64_t kSlotBytes = 64ull << 20;    // a command buffer's space in G
 constexpr uint64_t kSubmitBytes = 1ull << 20;   // the host submits when a buffer has this much
 constexpr uint64_t kThreadStack = 64ull << 20;  // the driver and the shader compiler recurse deeply
 
-CacheParams cache(uint64_t kb, uint64_t ways, uint64_t line, const std::string& repl, uint64_t latency, uint64_t ports,
-                  uint64_t mshrs, Client owner) {
-    CacheParams p;
-    p.geometry = {uint32_t(kb * 1024), uint32_t(ways), uint32_t(line), repl == "fifo" ? mem::Replacement::FIFO : mem::Replacement::LRU};
-    p.latency = uint32_t(latency);
-    p.ports = uint32_t(ports);
-    p.mshrs = uint32_t(mshrs);
-    p.owner = owner;
-    return p;
-}
-
 // The lines of the tiles that cover a rectangle of a surface.
 void rect_lines(const gcs::SurfaceDesc& s, int32_t x, int32_t y, uint32_t w, uint32_t h, uint32_t shift, std::vector<uint64_t>& out) {
     if (!s.valid() || !w || !h) return;
@@ -342,21 +331,19 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(c
     mc_ = std::make_unique<MemoryController>("dram", ctx_, dram_, detailed, uint32_t(cfg.l2_line));
     l2_ = std::make_unique<CacheModule>(
         "l2", ctx_, ctx_.core,
-        cache(cfg.l2_kb, cfg.l2_ways, cfg.l2_line, cfg.l2_replacement, cfg.l2_latency, cfg.l2_ports, cfg.l2_mshrs, Client::Other),
+        cache_params(cfg.l2_kb, cfg.l2_ways, cfg.l2_line, cfg.l2_replacement, cfg.l2_latency, cfg.l2_ports, cfg.l2_mshrs, Client::Other),
         mc_.get());
     color_ = std::make_unique<CacheModule>("color_cache", ctx_, ctx_.core,
-                                           cache(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Color),
+                                           cache_params(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Color),
                                            l2_.get());
     depth_ = std::make_unique<CacheModule>("depth_cache", ctx_, ctx_.core,
-                                           cache(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Depth),
+                                           cache_params(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Depth),
                                            l2_.get());
     host_ = std::make_unique<Host>("host", ctx_, f_.memory());
     cp_ = std::make_unique<CommandProcessor>("cp", *this, host_->out);
     auto progress = [this](DrawState* d) { cp_->draw_progress(d); };
     rop_ = std::make_unique<Rop>("rop", ctx_, cfg, *color_, *depth_, progress);
-    sc_core::sc_fifo<PrimWork>* pa_out = nullptr;
     std::vector<sc_core::sc_fifo<WarpJob>*> queues;
-    PrimitiveAssembly* pa = nullptr;
     for (int64_t i = 0; i < cfg.cores; ++i) {
         cores_.push_back(std::make_unique<ShaderCore>(fmt::format("core{}", i).c_str(), ctx_, cfg, l2_.get(), rop_->in,
                                                       [this, progress](DrawState* d, size_t b) {
@@ -365,8 +352,6 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(c
                                                       }));
         queues.push_back(&cores_.back()->in);
     }
-    (void)pa_out;
-    (void)pa;
     vf_dist_ = std::make_unique<Distributor>(queues);
     rs_dist_ = std::make_unique<Distributor>(queues);
     rs_ = std::make_unique<Rasterizer>("raster", ctx_, cfg, *depth_, *rs_dist_, progress);

@@ -66,7 +66,6 @@ private:
     std::unique_ptr<CacheModule> l2_, color_, depth_;
     std::vector<std::unique_ptr<ShaderCore>> cores_;
     std::unique_ptr<Distributor> vf_dist_, rs_dist_;
-    std::unique_ptr<sc_core::sc_fifo<PrimWork>> pa_to_rs_;
     std::unique_ptr<Rop> rop_;
     std::unique_ptr<Rasterizer> rs_;
     std::unique_ptr<PrimitiveAssembly> pa_;

@@ -5,16 +5,6 @@
 namespace gpusim::gpu {
 
 namespace {
-CacheParams l1_params(const config::GpuConfig& c) {
-    CacheParams p;
-    p.geometry = {uint32_t(c.tex_l1_kb * 1024), uint32_t(c.tex_l1_ways), uint32_t(c.tex_l1_line),
-                  c.l2_replacement == "fifo" ? mem::Replacement::FIFO : mem::Replacement::LRU};
-    p.latency = 1;
-    p.ports = 4;
-    p.mshrs = uint32_t(c.tex_l1_mshrs);
-    p.owner = Client::Texture;
-    return p;
-}
 const char* kModes[] = {"nearest", "bilinear", "trilinear", "anisotropic"};
 }  // namespace
 
@@ -25,7 +15,7 @@ TextureUnit::TextureUnit(sc_core::sc_module_name name, Context& ctx, const confi
       rate_(uint32_t(cfg.tex_texels_per_clock)),
       latency_(uint32_t(cfg.tex_latency)),
       line_shift_(uint32_t(std::countr_zero(uint64_t(cfg.tex_l1_line)))),
-      l1_((std::string(basename()) + "_l1").c_str(), ctx, ctx.core, l1_params(cfg), l2) {
+      l1_((std::string(basename()) + "_l1").c_str(), ctx, ctx.core, cache_params(cfg.tex_l1_kb, cfg.tex_l1_ways, cfg.tex_l1_line, cfg.l2_replacement, 1, 4, cfg.tex_l1_mshrs, Client::Texture), l2) {
     const std::string n = basename();
     block_ = &ctx.block(n, ctx.core, "the filtering pipeline was working", {});
     for (size_t m = 0; m < 4; ++m) {
