@@ -538,6 +538,44 @@ uint64_t Controller::next_event(uint64_t now) const {
     return std::max(t, now + 1);
 }
 
+// --- Approximate -------------------------------------------------------------
+
+Approximate::Approximate(const Params& p)
+    : p_(p), bus_free_(p.org.channels, 0), busy_(p.org.channels, 0), ref_stall_(p.org.channels, 0), next_refresh_(p.org.channels, p.t.refi) {}
+
+uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
+    const Timing& t = p_.t;
+    const Organization& o = p_.org;
+    const uint32_t ch = decode(o, address).channel;
+    // A read pays a row miss (tRCD + CL); a write its CWL. Both then take
+    // the next free burst slot on the channel's bus.
+    uint64_t data = std::max(arrival + (write ? t.cwl : t.rcd + t.cl), bus_free_[ch]);
+    if (o.refresh) {
+        // The channel's bus is lost for tRFC every tREFI.
+        uint64_t& next = next_refresh_[ch];
+        while (data + t.burst > next) {
+            if (data < next + t.rfc) {
+                ref_stall_[ch] += next + t.rfc - data;
+                data = next + t.rfc;
+            }
+            ++stats_.refreshes;
+            next += t.refi;
+        }
+    }
+    bus_free_[ch] = data + t.burst;
+    busy_[ch] += t.burst;
+    const uint64_t done = data + t.burst;
+    if (write) {
+        ++stats_.writes;
+        stats_.write_bytes += o.burst_bytes();
+    } else {
+        ++stats_.reads;
+        stats_.read_bytes += o.burst_bytes();
+        stats_.read_latency_sum += done - arrival;
+    }
+    return done;
+}
+
 // --- Trace runner -----------------------------------------------------------
 
 std::vector<TraceRequest> parse_trace(const std::string& path) {

@@ -210,6 +210,26 @@ private:
     Stats stats_;
 };
 
+// The approximate DRAM: bandwidth and latency per channel, with no banks,
+// no queues and no command scheduling. A read costs a row miss (tRCD + CL)
+// and a write its CWL, then its burst takes the next free slot on the
+// channel's data bus, which refresh takes away for tRFC every tREFI. Row
+// outcomes are not modelled (the row counters stay zero).
+class Approximate {
+public:
+    explicit Approximate(const Params& p);
+    // The cycle the burst's data transfer ends.
+    uint64_t access(uint64_t address, bool write, uint64_t arrival);
+    const Stats& stats() const { return stats_; }
+    uint64_t data_busy_cycles(uint32_t channel) const { return busy_[channel]; }
+    uint64_t refresh_stall_cycles(uint32_t channel) const { return ref_stall_[channel]; }
+
+private:
+    Params p_;
+    std::vector<uint64_t> bus_free_, busy_, ref_stall_, next_refresh_;  // per channel
+    Stats stats_;
+};
+
 // Runs a request trace ("0xADDRESS READ|WRITE CYCLE" lines, CYCLE in tCK)
 // through the controllers, issuing requests in order.
 struct TraceResult {

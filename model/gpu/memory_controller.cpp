@@ -6,14 +6,13 @@ namespace gpusim::gpu {
 
 MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx, const dram::Params& p, bool detailed,
                                    uint32_t line_bytes)
-    : sc_module(name), ctx_(ctx), p_(p), detailed_(detailed), line_bytes_(line_bytes) {
+    : sc_module(name), ctx_(ctx), p_(p), detailed_(detailed), line_bytes_(line_bytes), approx_(p) {
     const uint32_t burst = p.org.burst_bytes();
     if (line_bytes % burst && burst % line_bytes)
         fail("config: the cache line ({} bytes) and the DRAM burst ({} bytes) must divide one another", line_bytes, burst);
     bursts_per_line_ = std::max<uint32_t>(1, line_bytes / burst);
     for (uint32_t c = 0; c < p.org.channels; ++c) ctl_.emplace_back(p, c);
     waiting_.resize(p.org.channels);
-    channel_free_.assign(p.org.channels, 0);
     const std::string n = basename();
     auto& s = ctx.stats;
     for (uint32_t c = 0; c < p.org.channels; ++c)
@@ -54,21 +53,10 @@ Tick MemoryController::request(const MemRequest& r, Tick at) {
     (r.write ? write_bytes_ : read_bytes_)[size_t(r.client)][0] += line_bytes_;
     if (!r.write && r.client == Client::Texture && r.sub < 4) *tex_mode_bytes_[r.sub] += line_bytes_;
     if (!detailed_) {
-        // A fixed row-miss latency plus the bursts' time on the channel's bus.
+        // Reservations, no scheduling: see dram::Approximate.
         uint64_t done = arrival;
-        for (uint32_t b = 0; b < bursts_per_line_; ++b) {
-            const dram::Address a = dram::decode(p_.org, base + uint64_t(b) * burst);
-            uint64_t& f = channel_free_[a.channel];
-            const uint64_t start = std::max(arrival, f);
-            f = start + p_.t.burst;
-            *channel_blocks_[a.channel]->busy += p_.t.burst;
-            ++*(r.write ? writes_ : reads_);
-            done = std::max(done, start + p_.t.rcd + (r.write ? p_.t.cwl : p_.t.cl) + p_.t.burst);
-        }
-        if (!r.write) {
-            *latency_sum_ += done - arrival;
-            ++*latency_count_;
-        }
+        for (uint32_t b = 0; b < bursts_per_line_; ++b) done = std::max(done, approx_.access(base + uint64_t(b) * burst, r.write, arrival));
+        if (!r.write) *latency_count_ += bursts_per_line_;
         return r.write ? at : mc.tick_of(done);
     }
     uint32_t slot;
@@ -146,7 +134,22 @@ void MemoryController::tick() {
 }
 
 void MemoryController::sync_stats() {
-    if (!detailed_) return;
+    if (!detailed_) {
+        const dram::Stats& s = approx_.stats();
+        for (uint32_t c = 0; c < p_.org.channels; ++c) {
+            *channel_blocks_[c]->busy = approx_.data_busy_cycles(c);
+            channel_blocks_[c]->stall("refresh") = approx_.refresh_stall_cycles(c);
+        }
+        *row_hits_ = s.row_hits;
+        *row_misses_ = s.row_misses;
+        *row_conflicts_ = s.row_conflicts;
+        *acts_ = s.acts;
+        *refreshes_ = s.refreshes;
+        *reads_ = s.reads;
+        *writes_ = s.writes;
+        *latency_sum_ = s.read_latency_sum;
+        return;
+    }
     dram::Stats t;
     for (uint32_t c = 0; c < ctl_.size(); ++c) {
         const dram::Stats& s = ctl_[c].stats();

@@ -47,11 +47,11 @@ private:
     bool detailed_;
     uint32_t line_bytes_, bursts_per_line_;
     std::vector<dram::Controller> ctl_;
+    dram::Approximate approx_;
     std::vector<std::deque<Pending>> waiting_;  // arrived, queue full
     std::priority_queue<Pending, std::vector<Pending>, std::greater<Pending>> pending_;
     std::vector<Line> lines_;
     std::vector<uint32_t> free_lines_;
-    std::vector<uint64_t> channel_free_;  // approximate: data bus free from this cycle
     uint64_t seq_ = 0;
     uint64_t last_cycle_ = 0;
     std::vector<dram::Completion> done_;
