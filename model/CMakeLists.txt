@@ -65,6 +65,7 @@ add_library(gpusim_gpu STATIC
   gpu/shader_core.cpp
   gpu/fixed_function.cpp
   gpu/gpu.cpp
+  gpu/sampling.cpp
 )
 target_link_libraries(gpusim_gpu PUBLIC gpusim_func gpusim_mem gpusim_dram gpusim_config PkgConfig::SYSTEMC)
 # Compiled into each program that links the timing model.

@@ -79,3 +79,8 @@ add_test(NAME cli.config_list COMMAND gpusim config --list)
 set_tests_properties(cli.config_list PROPERTIES PASS_REGULAR_EXPRESSION "dram.trcd +int +26 +tCK")
 add_test(NAME cli.run_bad_config COMMAND gpusim run ${PROJECT_SOURCE_DIR}/traces/programs/es2gears.trace -o cli-bad --set gpu.cores=0)
 set_tests_properties(cli.run_bad_config PROPERTIES PASS_REGULAR_EXPRESSION "--set gpu.cores=0: 'gpu.cores' must be an integer from 1 to 256")
+
+# The synthetic and adversarial traces, for analysis/speed_accuracy.py.
+add_executable(make_synthetic tools/make_synthetic.cpp)
+target_include_directories(make_synthetic PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(make_synthetic PRIVATE gpusim_trace)

@@ -18,6 +18,9 @@
 #   --out DIR       output folder (default: traces/glmark2 for glmark2,
 #                   traces/programs for programs)
 #   --api API       apitrace --api value (default egl)
+#   --manifest FILE the manifest to append to (default traces/manifest.tsv,
+#                   which the tests read: give another for captures the
+#                   tests should not see, like analysis/speed_accuracy.py's)
 #
 # For each capture NAME it writes
 #   DIR/NAME.trace
@@ -34,6 +37,7 @@ frames=3
 seconds=2
 out=""
 api=egl
+manifest_arg=""
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -42,7 +46,8 @@ while [ $# -gt 0 ]; do
     --seconds) seconds=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --api) api=$2; shift 2 ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    --manifest) manifest_arg=$2; shift 2 ;;
+    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
     *) break ;;
   esac
 done
@@ -145,10 +150,10 @@ references() {
   echo "$i"
 }
 
-manifest=$here/manifest.tsv
+manifest=${manifest_arg:-$here/manifest.tsv}
 record() {
   local name=$1 trace=$2 program=$3 args=$4 nframes=$5
-  local rel=${trace#"$here"/}
+  local rel=${trace#"$(cd "$(dirname "$manifest")" && pwd)"/}
   local mesa
   mesa=$(dpkg-query -W -f='${Version}' libgl1-mesa-dri 2>/dev/null || echo unknown)
   [ -f "$manifest" ] || printf 'name\ttrace\tprogram\targs\tframes\tsize\tmesa\tcaptured\n' >"$manifest"

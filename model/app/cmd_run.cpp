@@ -15,6 +15,7 @@
 #include "func/pipeline.hpp"
 #include "gcs/stream.hpp"
 #include "gpu/gpu.hpp"
+#include "gpu/sampling.hpp"
 
 namespace gpusim::app {
 
@@ -98,7 +99,7 @@ config::GpuConfig ConfigOptions::build() const {
 Runner add_run(CLI::App& app) {
     auto* cmd = app.add_subcommand("run", "Replay a trace on the GPU model: frames as PNG, report.json and a summary");
     struct Opts {
-        std::string trace, out, frames, fidelity;
+        std::string trace, out, frames, fidelity, sampling, sample_frames;
         bool allow_unsupported = false, quiet = false, topology = false;
         uint32_t warp = 0;
         ConfigOptions cfg;
@@ -108,7 +109,10 @@ Runner add_run(CLI::App& app) {
     cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")->required();
     cmd->add_option("--frames", o->frames, "frames to write, e.g. 0,2,5-7 (default: all)");
     o->cfg.add(cmd);
-    cmd->add_option("--fidelity", o->fidelity, "functional, approximate or detailed (same as --set sim.fidelity=...)");
+    cmd->add_option("--fidelity", o->fidelity,
+                    "functional, approximate (default), detailed or adaptive (same as --set sim.fidelity=...)");
+    cmd->add_option("--sampling", o->sampling, "none, frames or draws (same as --set sim.sampling=...)");
+    cmd->add_option("--sample-frames", o->sample_frames, "frame sampling: frames to simulate (same as --set sim.sample_frames=...)");
     cmd->add_option("--warp-width", o->warp, "lanes per warp (same as --set gpu.warp_width=...)");
     cmd->add_flag("--topology", o->topology, "print the blocks the GPU was built from and how they connect");
     cmd->add_flag("--allow-unsupported", o->allow_unsupported, "skip calls the driver does not implement, counting them");
@@ -118,6 +122,10 @@ Runner add_run(CLI::App& app) {
         config::GpuConfig gc = o->cfg.build();
         if (!o->fidelity.empty()) config::set(gc, "sim.fidelity=" + o->fidelity);
         if (o->warp) config::set(gc, "gpu.warp_width=" + std::to_string(o->warp));
+        if (!o->sampling.empty()) config::set(gc, "sim.sampling=" + o->sampling);
+        if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
+        if (gc.fidelity == "functional" && gc.sampling != "none")
+            fail("--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not functional", gc.sampling);
         fs::create_directories(fs::path(o->out) / "frames");
         const std::vector<uint32_t> wanted = parse_frames(o->frames);
         func::PipelineConfig cfg;
@@ -148,18 +156,35 @@ Runner add_run(CLI::App& app) {
             }
         };
         std::unique_ptr<gpu::Gpu> timing;
+        gpu::SamplingPlan plan;
+        gpu::FrameClusters clusters;
+        plan.draws = gc.sampling == "draws";
+        plan.adaptive_dram_utilisation = gc.adaptive_dram;
+        plan.adaptive_mshr_stall = gc.adaptive_mshr;
+        plan.adaptive_row_conflicts = gc.adaptive_conflicts;
+        if (gc.sampling == "frames") {
+            // A pass through the driver alone measures every frame.
+            gpu::FrameFeatures features;
+            produce(features);
+            const size_t n = features.frames().size();
+            const size_t k = gc.sample_frames ? size_t(gc.sample_frames) : (n + 19) / 20;
+            clusters = gpu::cluster_frames(features.frames(), k);
+            plan.frame_representative = clusters.representative;
+        }
         if (gc.fidelity == "functional") {
             produce(gpu);
         } else {
             timing = std::make_unique<gpu::Gpu>(gc, gpu);
             if (o->topology) fmt::print("{}", timing->topology());
-            timing->run(produce);
+            timing->run(produce, plan);
         }
         if (!o->quiet) fmt::print(stderr, "\n");
         RunInfo info;
         info.trace = o->trace;
         info.fidelity = gc.fidelity;
         info.config = config::values(gc);
+        info.sampling = gc.sampling;
+        info.clusters = clusters;
         const nlohmann::json report = make_report(info, gpu, wanted, timing.get());
         write_json((fs::path(o->out) / "report.json").string(), report);
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

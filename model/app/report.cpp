@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "common/error.hpp"
@@ -65,19 +66,72 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
                        {"instances", d.instances},
                        {"early_z", d.early_z},
                        {"counters", counters_json(d.counters)}};
-            if (timing && i < timing->draws().size()) jd["timing"] = timing_json(*timing, timing->draws()[i], false);
+            jd["timing"] = nullptr;
+            jd["level"] = "functional";
+            if (timing && i < timing->draws().size()) {
+                const gpu::Interval& iv = timing->draws()[i];
+                if (!iv.after.empty()) {
+                    jd["timing"] = timing_json(*timing, iv, false);
+                    if (iv.from >= 0) jd["timing"]["estimated_from_draw"] = iv.from;
+                    if (iv.level == "estimated") jd["timing"]["scale"] = iv.scale;
+                }
+                jd["level"] = iv.level;
+            }
             draws.push_back(std::move(jd));
         }
-        if (timed) jf["timing"] = timing_json(*timing, timing->frames()[f.index], true);
+        jf["timing"] = nullptr;
+        jf["level"] = "functional";
+        if (timed) {
+            const gpu::Interval& iv = timing->frames()[f.index];
+            const gpu::Interval& src = iv.level == "estimated" && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
+            jf["timing"] = timing_json(*timing, src, true);
+            jf["level"] = iv.level;
+            if (iv.level == "estimated") jf["timing"]["estimated_from_frame"] = iv.from;
+        }
         jf["draws"] = std::move(draws);
         frames.push_back(std::move(jf));
         total.add(f.totals);
     }
     r["frames"] = std::move(frames);
     r["totals"] = counters_json(total);
+    r["timing"] = nullptr;
+    r["statistic_definitions"] = nullptr;
+    json sampling = {{"method", info.sampling}};
     if (timing) {
         r["statistic_definitions"] = statistic_definitions(*timing);
         r["timing"] = timing_json(*timing, timing->total(), true);
+        if (info.sampling == "frames") {
+            sampling["detailed_frames"] = info.clusters.representatives;
+            sampling["representative_of_frame"] = info.clusters.representative;
+            sampling["estimated_error"] = info.clusters.estimated_error;
+            sampling["error_basis"] =
+                "relative spread, within each cluster, of the driver-level frame measures around the representative's";
+        } else if (info.sampling == "draws") {
+            uint64_t simulated = 0, estimated = 0;
+            double spread = 0;
+            for (const auto& d : timing->draws()) {
+                if (d.level == "estimated" && d.from >= 0) {
+                    ++estimated;
+                    spread += std::fabs(d.scale - 1.0);
+                } else if (d.level != "estimated") {
+                    ++simulated;
+                }
+            }
+            sampling["simulated_draws"] = simulated;
+            sampling["estimated_draws"] = estimated;
+            sampling["estimated_error"] = estimated ? spread / double(estimated) : 0.0;
+            sampling["error_basis"] =
+                "mean |scale - 1| of the extrapolated draws: how far their functional work is from their representative's";
+        }
+    }
+    r["sampling"] = sampling;
+    if (timing && timing->plan().adaptive) {
+        json a = json::array();
+        for (const auto& c : timing->adaptive_choices())
+            a.push_back({{"draw", c.draw}, {"level", c.detailed ? "detailed" : "approximate"}, {"reason", c.reason}});
+        r["adaptive"] = a;
+    } else {
+        r["adaptive"] = nullptr;
     }
     return r;
 }
@@ -287,7 +341,7 @@ json statistic_definitions(const gpu::Gpu& g) {
 
 std::string summary_table(const json& r) {
     std::string out;
-    if (!r.contains("timing")) return out;
+    if (!r.contains("timing") || r["timing"].is_null()) return out;
     const json& t = r["timing"];
     out += fmt::format("{:>5} {:>12} {:>10} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8}\n", "frame", "core cycles", "time us",
                        "bottleneck", "shader", "tex", "rop", "raster", "dram", "DRAM GB/s");
@@ -302,8 +356,12 @@ std::string summary_table(const json& r) {
                            x["bandwidth"]["dram_achieved_gbps"].get<double>());
     };
     for (const json& f : r["frames"])
-        if (f.contains("timing")) row(std::to_string(f["index"].get<uint32_t>()), f["timing"]);
+        if (f.contains("timing") && !f["timing"].is_null())
+            row(std::to_string(f["index"].get<uint32_t>()) + (f.value("level", "") == "estimated" ? "*" : ""), f["timing"]);
     row("total", t);
+    if (r["sampling"].value("method", "none") != "none")
+        out += fmt::format("(* estimated from a representative; sampling: {}, estimated error {:.1f}%)\n", r["sampling"]["method"].get<std::string>(),
+                           100 * r["sampling"].value("estimated_error", 0.0));
     const json& bw = t["bandwidth"];
     out += "bytes by client:      L1           L2         DRAM read   DRAM write\n";
     for (size_t c = 0; c < kClients; ++c) {

@@ -11,15 +11,18 @@
 
 #include "func/pipeline.hpp"
 #include "gpu/gpu.hpp"
+#include "gpu/sampling.hpp"
 
 namespace gpusim::app {
 
-inline constexpr int kReportVersion = 2;
+inline constexpr int kReportVersion = 3;
 
 struct RunInfo {
     std::string trace;
     std::string fidelity = "functional";
     nlohmann::json config;
+    std::string sampling = "none";
+    gpu::FrameClusters clusters;  // frame sampling's choice
 };
 
 nlohmann::json counters_json(const func::Counters& c);

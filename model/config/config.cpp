@@ -113,8 +113,10 @@ void check(const GpuConfig& c, const std::string& where) {
     if (c.l2_replacement != "lru" && c.l2_replacement != "fifo")
         fail("{}: 'l2.replacement' must be lru or fifo, not '{}'", where, c.l2_replacement);
     if (!pow2(c.l2_line) || !pow2(c.tex_l1_line)) fail("{}: cache line sizes must be powers of two", where);
-    if (c.fidelity != "functional" && c.fidelity != "approximate" && c.fidelity != "detailed")
-        fail("{}: 'sim.fidelity' must be functional, approximate or detailed, not '{}'", where, c.fidelity);
+    if (c.fidelity != "functional" && c.fidelity != "approximate" && c.fidelity != "detailed" && c.fidelity != "adaptive")
+        fail("{}: 'sim.fidelity' must be functional, approximate, detailed or adaptive, not '{}'", where, c.fidelity);
+    if (c.sampling != "none" && c.sampling != "frames" && c.sampling != "draws")
+        fail("{}: 'sim.sampling' must be none, frames or draws, not '{}'", where, c.sampling);
     try {
         (void)dram::from_config(c);
     } catch (const Error& e) {

@@ -86,8 +86,19 @@ namespace gpusim::config {
       "command-stream lines the command processor keeps in flight")                                                  \
     X(copy_bytes_per_clock, "copy.bytes_per_clock", int, 64, "bytes/cycle", 1, 4096,                                 \
       "copy engine throughput (uploads, surface copies, mipmap generation)")                                          \
-    X(fidelity, "sim.fidelity", text, "detailed", "", 0, 0,                                                           \
-      "functional (frames only), approximate (fixed-latency memory) or detailed (caches, queues, DRAM commands)")    \
+    X(fidelity, "sim.fidelity", text, "approximate", "", 0, 0,                                                        \
+      "functional (frames only), approximate (DRAM as bandwidth and latency), detailed (DRAM command scheduling) "     \
+      "or adaptive (approximate, detailed for the draws whose indicators call for it)")                             \
+    X(sampling, "sim.sampling", text, "none", "", 0, 0,                                                               \
+      "none, frames (simulate cluster representatives, extrapolate the rest) or draws (one draw per cluster)")     \
+    X(sample_frames, "sim.sample_frames", int, 0, "frames", 0, 1000000,                                              \
+      "frame sampling: frames simulated (clusters); 0: one per 20 frames")                                          \
+    X(adaptive_dram, "sim.adaptive_dram_utilisation", real, 0.3, "fraction", 0, 1,                                   \
+      "adaptive: a draw whose DRAM buses were busier than this runs detailed next time")                            \
+    X(adaptive_mshr, "sim.adaptive_mshr_stall", real, 0.2, "fraction", 0, 1,                                         \
+      "adaptive: a draw whose L2 was out of MSHRs for more of its time than this runs detailed next time")          \
+    X(adaptive_conflicts, "sim.adaptive_row_conflicts", real, 0.3, "fraction", 0, 1,                                 \
+      "adaptive: a draw run detailed whose DRAM accesses conflicted more often than this stays detailed")          \
     X(quantum_cycles, "sim.quantum_cycles", int, 64, "cycles", 1, 100000,                                            \
       "how far a shader core may run ahead of simulated time before it synchronises")                                 \
     X(dram_preset, "dram.preset", text, "gddr6-14000", "", 0, 0,                                                      \

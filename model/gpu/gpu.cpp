@@ -4,9 +4,11 @@
 
 #include <bit>
 #include <cstdlib>
+#include <unordered_map>
 
 #include "common/error.hpp"
 #include "func/surface_ops.hpp"
+#include "gpu/sampling.hpp"
 
 namespace gpusim::gpu {
 
@@ -35,6 +37,48 @@ void rect_lines(const gcs::SurfaceDesc& s, int32_t x, int32_t y, uint32_t w, uin
 
 void surface_lines(const gcs::SurfaceDesc& s, uint32_t shift, std::vector<uint64_t>& out) {
     if (s.valid()) rect_lines(s, 0, 0, s.width, s.height, shift, out);
+}
+
+// A stretch made of `a` and then `b`'s statistics and length (for figures
+// that were extrapolated rather than simulated).
+Interval combine(const Interval& a, const std::vector<uint64_t>& extra, Tick extra_span) {
+    Interval out;
+    out.level = a.level;
+    out.start = 0;
+    out.end = (a.end - a.start) + extra_span;
+    out.before.assign(a.after.size(), 0);
+    out.after.resize(a.after.size());
+    for (size_t i = 0; i < a.after.size(); ++i) out.after[i] = a.after[i] - a.before[i] + (i < extra.size() ? extra[i] : 0);
+    return out;
+}
+
+Interval scaled(const Interval& rep, double k) {
+    Interval out;
+    out.start = 0;
+    out.end = Tick(double(rep.end - rep.start) * k + 0.5);
+    out.before.assign(rep.after.size(), 0);
+    out.after.resize(rep.after.size());
+    for (size_t i = 0; i < rep.after.size(); ++i) out.after[i] = uint64_t(double(rep.after[i] - rep.before[i]) * k + 0.5);
+    out.scale = k;
+    return out;
+}
+
+// Draws alike enough to share a timing: program, mode, count, instances,
+// index size and render targets.
+uint64_t draw_key(const gcs::DrawPkt& d, const gcs::RegisterFile& regs, const gcs::RenderTargetsPkt& t) {
+    uint64_t h = 1469598103934665603ull;
+    auto mix = [&](uint64_t v) {
+        h ^= v;
+        h *= 1099511628211ull;
+    };
+    mix(regs[gcs::REG_PROGRAM]);
+    mix(d.mode);
+    mix(d.count);
+    mix(d.instances);
+    mix(d.index_size);
+    mix(t.color.address);
+    mix(t.depth.address);
+    return h;
 }
 
 }  // namespace
@@ -171,10 +215,42 @@ private:
 
     void draw(const gcs::DrawPkt& pkt) {
         func::FunctionalGpu& f = g_.f_;
+        const SamplingPlan& plan = g_.plan_;
+        const uint64_t key = draw_key(pkt, f.registers(), f.render_targets());
+        if (plan.draws) {
+            auto it = reps_.find(key);
+            if (it != reps_.end()) {
+                // A member of a simulated draw's cluster: run it functionally
+                // and take the representative's figures scaled by the work.
+                f.packet(gcs::Packet(pkt));
+                const func::DrawRecord& rec = f.draws().back();
+                const double work = draw_work_of(rec);
+                Interval iv = scaled(g_.draws_[it->second.draw], work / it->second.work);
+                iv.level = "estimated";
+                iv.from = int64_t(it->second.draw);
+                add_extra(iv);
+                g_.draws_.push_back(std::move(iv));
+                return;
+            }
+        }
+        bool detailed = g_.mc_->detailed();
+        std::string why;
+        if (plan.adaptive) {
+            auto it = adaptive_.find(key);
+            if (it == adaptive_.end()) {
+                detailed = true;
+                why = "first of its kind: run detailed to learn its indicators";
+            } else {
+                detailed = it->second.first;
+                why = it->second.second;
+            }
+            g_.mc_->set_detailed(detailed);
+        }
         charge(*block_, draw_cycles_);
         Interval iv;
         iv.start = now_tick();
         iv.before = g_.snapshot();
+        iv.level = detailed ? "detailed" : "approximate";
         func::DrawRun run(f, pkt);
         DrawState d;
         d.run = &run;
@@ -198,7 +274,91 @@ private:
         run.finish();
         iv.end = now_tick();
         iv.after = g_.snapshot();
+        (detailed ? frame_detailed_ : frame_approximate_) = true;
+        if (plan.adaptive) {
+            // The indicators that approximate timing goes wrong: DRAM buses
+            // near their peak, many row conflicts (seen when it ran
+            // detailed), or the L2 out of MSHRs. A kind of draw found hot
+            // stays detailed.
+            const auto& st = ctx_.stats;
+            auto delta = [&](const std::string& n) {
+                const size_t k = st.index(n);
+                return k == std::string::npos ? uint64_t(0) : iv.after[k] - iv.before[k];
+            };
+            uint64_t bus = 0;
+            for (uint32_t c = 0; c < g_.channels(); ++c) bus += delta(fmt::format("dram.ch{}.busy", c));
+            const double mem_cycles = double(ctx_.mem.cycle_of(iv.end - iv.start)) * g_.channels();
+            const double core_cycles = double(ctx_.core.cycle_of(iv.end - iv.start));
+            const double util = mem_cycles > 0 ? double(bus) / mem_cycles : 0.0;
+            const double mshr = core_cycles > 0 ? double(delta("l2.stall.mshr_full")) / core_cycles : 0.0;
+            const uint64_t hits = delta("dram.row_hits"), misses = delta("dram.row_misses"), conflicts = delta("dram.row_conflicts");
+            const double conflict_rate = hits + misses + conflicts ? double(conflicts) / double(hits + misses + conflicts) : 0.0;
+            const bool hot = util > plan.adaptive_dram_utilisation || mshr > plan.adaptive_mshr_stall ||
+                             (detailed && conflict_rate > plan.adaptive_row_conflicts);
+            auto& slot = adaptive_[key];
+            if (!slot.first) {
+                slot.first = hot;
+                slot.second = fmt::format(
+                    "the last draw of its kind ran {}: DRAM buses {:.0f}% busy, {:.0f}% row conflicts, L2 out of MSHRs {:.0f}% of "
+                    "its time ({} the thresholds)",
+                    detailed ? "detailed" : "approximate", 100 * util, 100 * conflict_rate, 100 * mshr, hot ? "over" : "under");
+            }
+            g_.choices_.push_back({d.index, detailed, why});
+        }
+        if (plan.draws) reps_[key] = {d.index, draw_work_of(f.draws().back())};
         g_.draws_.push_back(std::move(iv));
+        // Outside draws (uploads, copies, clears, command fetch) the
+        // adaptive mode runs detailed: those streams are few and heavy, and
+        // the approximate DRAM prices streaming reads as row misses.
+        if (plan.adaptive) g_.mc_->set_detailed(true);
+    }
+
+    static double draw_work_of(const func::DrawRecord& r) {
+        const func::Counters& c = r.counters;
+        return draw_work(c.vs_lane_instructions, c.ps_lane_instructions,
+                         c.tex_nearest_texels + c.tex_bilinear_texels + c.tex_trilinear_texels + c.tex_anisotropic_texels,
+                         c.pixels_written, c.rs_quads);
+    }
+
+    void add_extra(const Interval& iv) {
+        if (extra_.empty()) extra_.assign(iv.after.size(), 0);
+        for (size_t i = 0; i < iv.after.size(); ++i) extra_[i] += iv.after[i] - iv.before[i];
+        extra_span_ += iv.end - iv.start;
+    }
+
+    // Ends the frame being measured at a present.
+    void end_frame() {
+        frame_.end = now_tick();
+        frame_.after = g_.snapshot();
+        frame_.level = frame_detailed_ && frame_approximate_ ? "mixed" : frame_approximate_ ? "approximate" : "detailed";
+        Interval f = extra_.empty() ? frame_ : combine(frame_, extra_, extra_span_);
+        f.level = frame_.level;
+        g_.frames_.push_back(std::move(f));
+        extra_.clear();
+        extra_span_ = 0;
+        frame_detailed_ = frame_approximate_ = false;
+        frame_ = Interval{now_tick(), 0, g_.snapshot(), {}};
+    }
+
+    // A frame that frame sampling leaves out: everything runs functionally.
+    void skip(gcs::Packet&& p, int64_t rep) {
+        func::FunctionalGpu& f = g_.f_;
+        const bool present = std::holds_alternative<gcs::PresentPkt>(p);
+        const bool is_draw = std::holds_alternative<gcs::DrawPkt>(p);
+        f.packet(std::move(p));
+        if (is_draw) {
+            Interval iv;
+            iv.level = "estimated";
+            g_.draws_.push_back(std::move(iv));
+        }
+        if (present) {
+            Interval iv;
+            iv.level = "estimated";
+            iv.from = rep;
+            g_.frames_.push_back(std::move(iv));
+            ++frame_no_;
+            frame_ = Interval{now_tick(), 0, g_.snapshot(), {}};
+        }
     }
 
     void execute(const gcs::Packet& p) {
@@ -262,10 +422,8 @@ private:
                 } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
                     clean_rop_caches();
                     f.execute(p);
-                    frame_.end = now_tick();
-                    frame_.after = g_.snapshot();
-                    g_.frames_.push_back(frame_);
-                    frame_ = Interval{now_tick(), 0, g_.snapshot(), {}};
+                    end_frame();
+                    ++frame_no_;
                 } else {
                     f.execute(p);
                 }
@@ -284,8 +442,14 @@ private:
                 uint64_t off = 0;
                 while (off < s.bytes) {
                     size_t used = 0;
-                    const gcs::Packet p = gcs::decode(g_.f_.memory().at(s.address + off, s.bytes - off), s.bytes - off, used,
-                                                      fmt::format("command buffer at 0x{:x}", s.address));
+                    gcs::Packet p = gcs::decode(g_.f_.memory().at(s.address + off, s.bytes - off), s.bytes - off, used,
+                                                fmt::format("command buffer at 0x{:x}", s.address));
+                    const auto& fr = g_.plan_.frame_representative;
+                    if (frame_no_ < fr.size() && fr[frame_no_] != int64_t(frame_no_)) {
+                        off += used;
+                        skip(std::move(p), fr[frame_no_]);
+                        continue;
+                    }
                     fetch_to(s, off + used);
                     off += used;
                     ++*packets_;
@@ -311,6 +475,16 @@ private:
     sc_core::sc_event fetch_ev_, draw_done_;
     MemWaiter waiter_;
     Interval frame_;
+    uint32_t frame_no_ = 0;
+    bool frame_detailed_ = false, frame_approximate_ = false;
+    std::vector<uint64_t> extra_;  // extrapolated draws' statistics in this frame
+    Tick extra_span_ = 0;
+    struct Rep {
+        size_t draw;
+        double work;
+    };
+    std::unordered_map<uint64_t, Rep> reps_;                                      // draw sampling
+    std::unordered_map<uint64_t, std::pair<bool, std::string>> adaptive_;         // adaptive: next time detailed?, why
     Block *block_, *copy_;
     uint64_t* packets_;
 };
@@ -327,7 +501,7 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(c
     ctx_.mem = Clock::from_ps("memory", dram_.org.tck_ps);
     events_ = std::make_unique<EventQueue>("events");
     ctx_.events = events_.get();
-    const bool detailed = cfg.fidelity == "detailed";
+    const bool detailed = cfg.fidelity == "detailed";  // adaptive switches it per draw
     mc_ = std::make_unique<MemoryController>("dram", ctx_, dram_, detailed, uint32_t(cfg.l2_line));
     l2_ = std::make_unique<CacheModule>(
         "l2", ctx_, ctx_.core,
@@ -366,12 +540,31 @@ std::vector<uint64_t> Gpu::snapshot() {
     return ctx_.stats.snapshot();
 }
 
-void Gpu::run(std::function<void(gcs::PacketSink&)> produce) {
+void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan& plan) {
+    plan_ = plan;
+    plan_.adaptive = cfg_.fidelity == "adaptive";
+    if (plan_.adaptive) mc_->set_detailed(true);
     host_->produce = std::move(produce);
     total_.before = ctx_.stats.snapshot();
     sc_core::sc_start();
     if (ctx_.error) std::rethrow_exception(ctx_.error);
     if (total_.after.empty()) fail("the simulation stopped before the command stream ended (a deadlock in the model)");
+    // With sampling, the whole run is the sum of its frames, extrapolated ones included.
+    bool estimated = false;
+    for (const auto& d : draws_) estimated |= d.level == "estimated";
+    if (estimated) {
+        Interval t;
+        t.level = "estimated";
+        t.before.assign(total_.after.size(), 0);
+        t.after.assign(total_.after.size(), 0);
+        for (size_t i = 0; i < frames_.size(); ++i) {
+            const Interval& f = frames_[i].from >= 0 && frames_[i].level == "estimated" ? frames_[size_t(frames_[i].from)] : frames_[i];
+            if (f.after.empty()) continue;
+            t.end += f.end - f.start;
+            for (size_t k = 0; k < f.after.size(); ++k) t.after[k] += f.after[k] - f.before[k];
+        }
+        total_ = std::move(t);
+    }
 }
 
 std::string Gpu::topology() const {

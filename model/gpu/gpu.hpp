@@ -25,10 +25,35 @@
 
 namespace gpusim::gpu {
 
-// A stretch of simulated time and the statistics at both ends.
+// A stretch of simulated time and the statistics at both ends. For a
+// frame or draw that was not simulated but extrapolated, `level` is
+// "estimated", the span and statistics are the representative's (scaled),
+// and `from` names the representative.
 struct Interval {
     Tick start = 0, end = 0;
     std::vector<uint64_t> before, after;
+    std::string level = "detailed";  // detailed, approximate, mixed (a frame of both) or estimated
+    int64_t from = -1;
+    double scale = 1.0;
+};
+
+// What to simulate in detail, and how.
+struct SamplingPlan {
+    // Frame sampling: per frame, the representative simulated for it (itself
+    // when simulated); empty for no frame sampling.
+    std::vector<int64_t> frame_representative;
+    bool draws = false;     // draw sampling
+    bool adaptive = false;  // per draw: approximate unless its indicators say detailed
+    double adaptive_dram_utilisation = 0.3;  // a draw whose DRAM buses were busier than this
+    double adaptive_mshr_stall = 0.2;        // or whose L2 waited on full MSHRs for more of its time
+    double adaptive_row_conflicts = 0.3;     // or whose DRAM accesses (run detailed) conflicted more often
+};
+
+// The adaptive mode's decision for one draw, and why.
+struct AdaptiveChoice {
+    size_t draw = 0;
+    bool detailed = false;
+    std::string reason;
 };
 
 class CommandProcessor;
@@ -41,7 +66,9 @@ public:
 
     // Runs the simulation; `produce` sends every packet of the command
     // stream to the sink it is given (it runs in the host's thread).
-    void run(std::function<void(gcs::PacketSink&)> produce);
+    void run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan& plan = {});
+    const SamplingPlan& plan() const { return plan_; }
+    const std::vector<AdaptiveChoice>& adaptive_choices() const { return choices_; }
 
     const Context& context() const { return ctx_; }
     const config::GpuConfig& config() const { return cfg_; }
@@ -74,6 +101,8 @@ private:
     std::unique_ptr<Host> host_;
     std::vector<Interval> draws_, frames_;
     Interval total_;
+    SamplingPlan plan_;
+    std::vector<AdaptiveChoice> choices_;
 };
 
 }  // namespace gpusim::gpu

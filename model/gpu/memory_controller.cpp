@@ -37,12 +37,10 @@ MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx, c
     latency_sum_ = &s.add(n + ".read_latency_sum", "memory cycles", "sum over read bursts of arrival to last data");
     latency_count_ = &s.add(n + ".read_latency_count", "bursts", "read bursts in read_latency_sum");
     queue_full_ = &s.add(n + ".queue_full_cycles", "memory cycles", "cycles a burst waited because its channel's queue was full");
-    if (detailed_) {
-        SC_HAS_PROCESS(MemoryController);
-        SC_METHOD(tick);
-        sensitive << wake_;
-        dont_initialize();
-    }
+    SC_HAS_PROCESS(MemoryController);
+    SC_METHOD(tick);
+    sensitive << wake_;
+    dont_initialize();
 }
 
 Tick MemoryController::request(const MemRequest& r, Tick at) {
@@ -134,27 +132,13 @@ void MemoryController::tick() {
 }
 
 void MemoryController::sync_stats() {
-    if (!detailed_) {
-        const dram::Stats& s = approx_.stats();
-        for (uint32_t c = 0; c < p_.org.channels; ++c) {
-            *channel_blocks_[c]->busy = approx_.data_busy_cycles(c);
-            channel_blocks_[c]->stall("refresh") = approx_.refresh_stall_cycles(c);
-        }
-        *row_hits_ = s.row_hits;
-        *row_misses_ = s.row_misses;
-        *row_conflicts_ = s.row_conflicts;
-        *acts_ = s.acts;
-        *refreshes_ = s.refreshes;
-        *reads_ = s.reads;
-        *writes_ = s.writes;
-        *latency_sum_ = s.read_latency_sum;
-        return;
-    }
+    // Both models' counts: a run may switch between them draw by draw.
+    const dram::Stats& a = approx_.stats();
     dram::Stats t;
     for (uint32_t c = 0; c < ctl_.size(); ++c) {
         const dram::Stats& s = ctl_[c].stats();
-        *channel_blocks_[c]->busy = ctl_[c].channel().data_busy_cycles();
-        channel_blocks_[c]->stall("refresh") = s.refresh_stall_cycles;
+        *channel_blocks_[c]->busy = ctl_[c].channel().data_busy_cycles() + approx_.data_busy_cycles(c);
+        channel_blocks_[c]->stall("refresh") = s.refresh_stall_cycles + approx_.refresh_stall_cycles(c);
         t.row_hits += s.row_hits;
         t.row_misses += s.row_misses;
         t.row_conflicts += s.row_conflicts;
@@ -165,15 +149,15 @@ void MemoryController::sync_stats() {
         t.forwarded_reads += s.forwarded_reads;
         t.read_latency_sum += s.read_latency_sum;
     }
-    *row_hits_ = t.row_hits;
-    *row_misses_ = t.row_misses;
-    *row_conflicts_ = t.row_conflicts;
-    *acts_ = t.acts;
-    *refreshes_ = t.refreshes;
-    *reads_ = t.reads;
-    *writes_ = t.writes;
+    *row_hits_ = t.row_hits + a.row_hits;
+    *row_misses_ = t.row_misses + a.row_misses;
+    *row_conflicts_ = t.row_conflicts + a.row_conflicts;
+    *acts_ = t.acts + a.acts;
+    *refreshes_ = t.refreshes + a.refreshes;
+    *reads_ = t.reads + a.reads;
+    *writes_ = t.writes + a.writes;
     *forwarded_ = t.forwarded_reads;
-    *latency_sum_ = t.read_latency_sum;
+    *latency_sum_ = t.read_latency_sum + a.read_latency_sum;
 }
 
 }  // namespace gpusim::gpu

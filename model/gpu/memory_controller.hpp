@@ -18,6 +18,10 @@ public:
     MemoryController(sc_core::sc_module_name name, Context& ctx, const dram::Params& p, bool detailed, uint32_t line_bytes);
 
     Tick request(const MemRequest& r, Tick at) override;
+    // Switches between the detailed and the approximate DRAM (at a draw
+    // boundary; requests already queued finish where they are).
+    void set_detailed(bool d) { detailed_ = d; }
+    bool detailed() const { return detailed_; }
     const dram::Params& params() const { return p_; }
     // Copies the controllers' counts into the statistics.
     void sync_stats();

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "support/paths.hpp"
@@ -25,6 +26,14 @@ std::string slurp(const fs::path& p) {
     std::stringstream ss;
     ss << f.rdbuf();
     return ss.str();
+}
+
+fs::path scratch_path(const std::string& name) { return fs::path(::testing::TempDir()) / "gpusim_timing" / name; }
+
+std::string app_frame(size_t i) {
+    char b[32];
+    std::snprintf(b, sizeof b, "frame_%04zu.png", i);
+    return b;
 }
 
 fs::path scratch(const std::string& name) {
@@ -63,7 +72,7 @@ TEST(Timing, ReportHasTheDocumentedTimingLayout) {
     const nlohmann::json r = run((source_dir() / "traces/glmark2/texture-texture-filter_mipmap.trace").string(), d, "");
     ASSERT_TRUE(r.contains("timing"));
     EXPECT_EQ(r["schema"], "gpusim-report");
-    EXPECT_EQ(r["version"], 2);
+    EXPECT_EQ(r["version"], 3);
     for (const nlohmann::json* t : {&r["timing"], &r["frames"][0]["timing"], &r["frames"][0]["draws"][0]["timing"]}) {
         EXPECT_GT((*t)["core_cycles"].get<uint64_t>(), 0u);
         for (const char* b : {"cp", "vertex_fetch", "shader", "texture", "clip", "raster", "rop", "l2", "dram"}) {
@@ -86,7 +95,7 @@ TEST(Timing, ReportHasTheDocumentedTimingLayout) {
 
 // The sensitivity tests use the default GPU with a narrow LPDDR4 interface,
 // so that the texture scene is bound by DRAM and the loop scene by the cores.
-const std::string kBase = "--set dram.preset=lpddr4-3200 --set dram.channels=1";
+const std::string kBase = "--fidelity detailed --set dram.preset=lpddr4-3200 --set dram.channels=1";
 
 // Written once per test process, in a folder of the test's own (CTest runs
 // the tests in parallel processes).
@@ -140,8 +149,8 @@ TEST(Sensitivity, TrilinearMovesMoreTextureBytesThanBilinearWhenMinified) {
     const std::string bi = (d / "bilinear.trace").string(), tri = (d / "trilinear.trace").string();
     write_minified_scene(bi, GL_LINEAR_MIPMAP_NEAREST);
     write_minified_scene(tri, GL_LINEAR_MIPMAP_LINEAR);
-    const auto a = run(bi, scratch("bi"), "")["frames"][1]["timing"];
-    const auto b = run(tri, scratch("tri"), "")["frames"][1]["timing"];
+    const auto a = run(bi, scratch("bi"), "--fidelity detailed")["frames"][1]["timing"];
+    const auto b = run(tri, scratch("tri"), "--fidelity detailed")["frames"][1]["timing"];
     const uint64_t bi_texels = a["texture"]["bilinear"]["texels"].get<uint64_t>();
     const uint64_t tri_texels = b["texture"]["trilinear"]["texels"].get<uint64_t>();
     EXPECT_GT(bi_texels, 0u);
@@ -163,7 +172,7 @@ TEST_P(PresetFrames, IdenticalToTheFunctionalModel) {
     const std::string trace = t.trace.string();
     const fs::path base = scratch(t.name + "_functional");
     run(trace, base, "--fidelity functional");
-    for (const std::string args : {"", "-c tiny", "-c mobile", "-c desktop", "--fidelity approximate"}) {
+    for (const std::string args : {"", "-c tiny", "-c mobile", "-c desktop", "--fidelity detailed"}) {
         const fs::path out = scratch(t.name + "_preset");
         const auto r = run(trace, out, args);
         ASSERT_TRUE(r.contains("timing")) << args;
@@ -174,6 +183,139 @@ TEST_P(PresetFrames, IdenticalToTheFunctionalModel) {
         }
         EXPECT_EQ(int(n), t.frames) << args;
     }
+}
+
+// --- Fidelity levels and sampling -------------------------------------------------
+
+const std::vector<std::pair<std::string, std::string>> kLevels = {
+    {"functional", "--fidelity functional"},
+    {"approximate", "--fidelity approximate"},
+    {"detailed", "--fidelity detailed"},
+    {"adaptive", "--fidelity adaptive"},
+    {"frames", "--fidelity detailed --sampling frames --sample-frames 2"},
+    {"draws", "--fidelity detailed --sampling draws"},
+};
+
+TEST(Fidelity, EveryLevelDrawsTheSameFramesWithTheSameCounters) {
+    for (const char* name : {"programs/es2gears.trace", "glmark2/texture-texture-filter_mipmap.trace", "glmark2/shadow.trace"}) {
+        const std::string trace = (source_dir() / "traces" / name).string();
+        std::map<std::string, nlohmann::json> reports;
+        for (const auto& [level, args] : kLevels) reports[level] = run(trace, scratch(std::string("lvl_") + level), args);
+        const nlohmann::json& f = reports["functional"];
+        for (const auto& [level, args] : kLevels) {
+            const nlohmann::json& r = reports[level];
+            ASSERT_EQ(r["frames"].size(), f["frames"].size()) << level;
+            EXPECT_EQ(r["totals"], f["totals"]) << name << " " << level;
+            for (size_t i = 0; i < f["frames"].size(); ++i) {
+                EXPECT_EQ(r["frames"][i]["counters"], f["frames"][i]["counters"]) << name << " " << level << " frame " << i;
+                ASSERT_EQ(r["frames"][i]["draws"].size(), f["frames"][i]["draws"].size());
+                for (size_t k = 0; k < f["frames"][i]["draws"].size(); ++k)
+                    EXPECT_EQ(r["frames"][i]["draws"][k]["counters"], f["frames"][i]["draws"][k]["counters"]) << level;
+                const std::string png = app_frame(i);
+                EXPECT_EQ(slurp(scratch_path(std::string("lvl_") + level) / "frames" / png),
+                          slurp(scratch_path("lvl_functional") / "frames" / png))
+                    << name << " " << level << " " << png;
+            }
+        }
+    }
+}
+
+// Key paths of a JSON value: objects by key, arrays by their first element.
+void keys(const nlohmann::json& j, const std::string& at, std::set<std::string>& out, const std::set<std::string>& optional) {
+    if (j.is_object()) {
+        for (const auto& [k, v] : j.items()) {
+            if (optional.count(k)) continue;
+            out.insert(at + "." + k);
+            // Counter and statistic tables are keyed by name: their names are the schema's, not their values.
+            if (k == "statistics" || k == "statistic_definitions" || k == "config" || k == "units" || k == "representative_of_frame" ||
+                k == "l1_bytes" || k == "l2_bytes" || k == "dram_bytes" || k == "hit_rates")
+                continue;
+            keys(v, at + "." + k, out, optional);
+        }
+    } else if (j.is_array() && !j.empty()) {
+        keys(j[0], at + "[]", out, optional);
+    }
+}
+
+TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
+    const std::string trace = (source_dir() / "traces/glmark2/texture-texture-filter_mipmap.trace").string();
+    // Present only where they apply: the sampling method's own details, an
+    // extrapolated figure's source, and the adaptive mode's choices.
+    const std::set<std::string> optional = {"estimated_from_draw", "estimated_from_frame", "scale", "detailed_frames",
+                                            "estimated_error", "error_basis", "simulated_draws", "estimated_draws"};
+    std::map<std::string, std::set<std::string>> schema;
+    std::set<std::string> top;
+    for (const auto& [level, args] : kLevels) {
+        const nlohmann::json r = run(trace, scratch("schema_" + level), args);
+        std::set<std::string> k;
+        for (const auto& [key, v] : r.items()) k.insert(key);
+        if (top.empty()) top = k;
+        EXPECT_EQ(k, top) << level << ": the same top-level keys at every level";
+        EXPECT_EQ(r["frames"][0].size(), 7u + 1u) << level << ": index, present_call, width, height, counters, draws, timing, level";
+        if (level == "functional") {
+            EXPECT_TRUE(r["timing"].is_null());
+            EXPECT_TRUE(r["frames"][0]["timing"].is_null());
+            continue;
+        }
+        keys(r["timing"], "timing", schema[level], optional);
+        keys(r["frames"][1]["timing"], "frame", schema[level], optional);
+    }
+    for (const auto& [level, k] : schema) EXPECT_EQ(k, schema["detailed"]) << level << " against detailed";
+}
+
+TEST(Sampling, EveryFrameSelectedReproducesTheDetailedResult) {
+    const std::string trace = (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const auto d = run(trace, scratch("all_detailed"), "--fidelity detailed");
+    const auto s = run(trace, scratch("all_sampled"), "--fidelity detailed --sampling frames --sample-frames 3");
+    EXPECT_EQ(s["sampling"]["detailed_frames"], nlohmann::json::array({0, 1, 2}));
+    EXPECT_EQ(s["timing"], d["timing"]);
+    for (size_t i = 0; i < d["frames"].size(); ++i) EXPECT_EQ(s["frames"][i], d["frames"][i]) << "frame " << i;
+}
+
+TEST(Sampling, FrameSamplingExtrapolatesFromItsRepresentatives) {
+    const std::string trace = (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const auto s = run(trace, scratch("two_sampled"), "--fidelity detailed --sampling frames --sample-frames 2");
+    const auto& rep = s["sampling"]["representative_of_frame"];
+    ASSERT_EQ(rep.size(), 3u);
+    EXPECT_EQ(rep[0], 0) << "the upload frame is unlike the others";
+    EXPECT_EQ(rep[2], rep[1]) << "frames 1 and 2 draw the same";
+    const size_t est = rep[1] == 1 ? 2 : 1;
+    EXPECT_EQ(s["frames"][est]["level"], "estimated");
+    EXPECT_EQ(s["frames"][est]["timing"]["core_cycles"], s["frames"][rep[1].get<size_t>()]["timing"]["core_cycles"]);
+    uint64_t sum = 0;
+    for (const auto& f : s["frames"]) sum += f["timing"]["core_cycles"].get<uint64_t>();
+    EXPECT_NEAR(double(s["timing"]["core_cycles"].get<uint64_t>()), double(sum), 3.0) << "the total is the frames' sum";
+}
+
+TEST(Sampling, DrawSamplingSimulatesOneDrawPerCluster) {
+    const std::string trace = (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const auto s = run(trace, scratch("draw_sampled"), "--fidelity detailed --sampling draws");
+    EXPECT_EQ(s["sampling"]["simulated_draws"], 1) << "the same draw in each of three frames";
+    EXPECT_EQ(s["sampling"]["estimated_draws"], 2);
+    EXPECT_EQ(s["frames"][1]["draws"][0]["level"], "estimated");
+    EXPECT_EQ(s["frames"][1]["draws"][0]["timing"]["estimated_from_draw"], 0);
+}
+
+TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {
+    const fs::path d = scratch("adaptive_scenes");
+    const std::string contention = (d / "contention.trace").string(), shader = (d / "shader.trace").string();
+    write_contention_scene(contention);
+    write_shader_scene(shader, 3);
+    auto levels = [](const nlohmann::json& r) {
+        std::vector<std::string> v;
+        for (const auto& c : r["adaptive"]) v.push_back(c["level"]);
+        return v;
+    };
+    // Random texels from every pixel: DRAM row conflicts and L2 MSHRs full,
+    // so after the first (detailed, to learn) every draw stays detailed.
+    const auto c = run(contention, scratch("adaptive_contention"), "--fidelity adaptive");
+    EXPECT_EQ(levels(c), (std::vector<std::string>{"detailed", "detailed", "detailed"}));
+    EXPECT_NE(c["adaptive"][1]["reason"].get<std::string>().find("over the thresholds"), std::string::npos);
+    // Arithmetic only: approximate after the first.
+    const auto s = run(shader, scratch("adaptive_shader"), "--fidelity adaptive");
+    EXPECT_EQ(levels(s), (std::vector<std::string>{"detailed", "approximate", "approximate"}));
+    EXPECT_NE(s["adaptive"][1]["reason"].get<std::string>().find("under the thresholds"), std::string::npos);
+    EXPECT_EQ(s["frames"][1]["level"], "approximate");
 }
 
 INSTANTIATE_TEST_SUITE_P(Committed, PresetFrames, ::testing::ValuesIn(committed_traces()),

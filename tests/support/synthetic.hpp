@@ -9,6 +9,7 @@
 #include <GLES2/gl2.h>
 
 #include <cstring>
+#include <map>
 #include <string>
 
 #include "support/calls.hpp"
@@ -78,6 +79,23 @@ public:
         call("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)});
     }
 
+    // A float uniform of the current program (program() makes program 3).
+    void uniform(const std::string& name, float v) {
+        auto it = locations_.find(name);
+        if (it == locations_.end()) {
+            it = locations_.emplace(name, int64_t(locations_.size())).first;
+            call("glGetUniformLocation", {Calls::u(3), Calls::s(name)}, Calls::i(it->second));
+        }
+        call("glUniform1f", {Calls::i(it->second), Calls::f(v)});
+    }
+
+    void draw() { call("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(6)}); }
+    void clear() {
+        call("glClearColor", {Calls::f(0), Calls::f(0), Calls::f(0), Calls::f(1)});
+        call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    }
+    void swap() { call("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x50)}, Calls::u(1)); }
+
     void frame() {
         call("glClearColor", {Calls::f(0), Calls::f(0), Calls::f(0), Calls::f(1)});
         call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
@@ -91,6 +109,7 @@ private:
     uint32_t w_, h_;
     Calls c_;
     trace::Writer out_;
+    std::map<std::string, int64_t> locations_;
 };
 
 // Scenes for the sensitivity tests.
@@ -128,6 +147,85 @@ inline void write_minified_scene(const std::string& path, uint32_t min_filter) {
     t.quad();
     t.frame();
     t.frame();
+    t.close();
+}
+
+// --- Adversarial scenes: each built to break one fast method -----------------
+
+// A fragment shader sampling `tex` at uv * scale + hash noise * jitter:
+// jitter 0 walks the texture in order, jitter 1 jumps to a random texel per
+// pixel (every access a new DRAM row).
+inline const char* kScatterShader =
+    "precision highp float;\nvarying vec2 uv;\nuniform sampler2D tex;\nuniform float scale;\nuniform float jitter;\n"
+    "void main() {\n  vec2 n = fract(sin(vec2(dot(uv, vec2(12.9898, 78.233)), dot(uv, vec2(39.346, 11.135)))) * 43758.5453);\n"
+    "  gl_FragColor = texture2D(tex, fract(uv * scale + n * jitter));\n}\n";
+
+// DRAM contention and bank conflicts: random texels of a large texture from
+// every pixel, several frames.
+inline void write_contention_scene(const std::string& path, uint32_t frames = 3) {
+    SyntheticTrace t(path, 128, 128);
+    t.program(kScatterShader);
+    t.texture(1024, GL_NEAREST, GL_NEAREST, false);
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.clear();
+        t.uniform("scale", 1.0f);
+        t.uniform("jitter", 1.0f);
+        t.draw();
+        t.swap();
+    }
+    t.close();
+}
+
+// A capture that changes phase: the same draw every frame (so the driver's
+// measures of every frame after the first are the same), but in the second
+// half its texture accesses scatter.
+inline void write_phase_scene(const std::string& path, uint32_t frames = 100) {
+    SyntheticTrace t(path, 64, 64);
+    t.program(kScatterShader);
+    t.texture(512, GL_NEAREST, GL_NEAREST, false);
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.clear();
+        t.uniform("scale", 1.0f);
+        t.uniform("jitter", f < frames / 2 ? 0.0f : 1.0f);
+        t.draw();
+        t.swap();
+    }
+    t.close();
+}
+
+// Draws that share a program and a vertex count but not their cache
+// behaviour: per frame, one draw reads the texture in order, the next
+// scatters over it.
+inline void write_overdraw_scene(const std::string& path, uint32_t frames = 3) {
+    SyntheticTrace t(path, 128, 128);
+    t.program(kScatterShader);
+    t.texture(1024, GL_NEAREST, GL_NEAREST, false);
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.clear();
+        t.uniform("scale", 1.0f);
+        t.uniform("jitter", 0.0f);
+        t.draw();
+        t.uniform("jitter", 1.0f);
+        t.draw();
+        t.swap();
+    }
+    t.close();
+}
+
+// Latency-bound work with few warps: an 8x8 window, each pixel a chain of
+// dependent texture reads.
+inline void write_latency_scene(const std::string& path, uint32_t frames = 3) {
+    SyntheticTrace t(path, 8, 8);
+    t.program("precision highp float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+              "void main() {\n  vec2 p = uv;\n"
+              "  for (int i = 0; i < 16; i++) { p = texture2D(tex, p).xy; }\n"
+              "  gl_FragColor = vec4(p, 0.0, 1.0);\n}\n");
+    t.texture(1024, GL_NEAREST, GL_NEAREST, false);
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) t.frame();
     t.close();
 }
 
