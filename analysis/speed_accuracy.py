@@ -196,9 +196,9 @@ def main():
             sel = [r for r in rows if r["method"] == m and (kind == "all" or r["set"] == kind)]
             if not sel:
                 continue
-            det = {r["trace"]: r["s_per_frame"] for r in rows if r["method"] == "detailed" and (kind == "all" or r["set"] == kind)}
+            det = {(r["set"], r["trace"]): r["s_per_frame"] for r in rows if r["method"] == "detailed" and (kind == "all" or r["set"] == kind)}
             g = lambda k: math.exp(mean([math.log(1 + r[k]) for r in sel])) - 1
-            sp = math.exp(mean([math.log(det[r["trace"]] / r["s_per_frame"]) for r in sel]))
+            sp = math.exp(mean([math.log(det[(r["set"], r["trace"])] / r["s_per_frame"]) for r in sel]))
             spf = math.exp(mean([math.log(r["s_per_frame"]) for r in sel]))
             if m == "functional":
                 print(f"{m:<15} {kind:<10} {len(sel):>6} {spf:>8.3f} {sp:>7.2f}x")

@@ -162,12 +162,15 @@ Runner add_run(CLI::App& app) {
         plan.adaptive_dram_utilisation = gc.adaptive_dram;
         plan.adaptive_mshr_stall = gc.adaptive_mshr;
         plan.adaptive_row_conflicts = gc.adaptive_conflicts;
+        plan.adaptive_latency = gc.adaptive_latency;
         if (gc.sampling == "frames") {
             // A pass through the driver alone measures every frame.
             gpu::FrameFeatures features;
             produce(features);
             const size_t n = features.frames().size();
-            const size_t k = gc.sample_frames ? size_t(gc.sample_frames) : (n + 19) / 20;
+            // One frame in twenty by default, and never fewer than two: a
+            // capture's first frame (its uploads) is rarely like the rest.
+            const size_t k = gc.sample_frames ? size_t(gc.sample_frames) : std::max<size_t>(std::min<size_t>(n, 2), (n + 19) / 20);
             clusters = gpu::cluster_frames(features.frames(), k);
             plan.frame_representative = clusters.representative;
         }

@@ -293,15 +293,22 @@ private:
             const double mshr = core_cycles > 0 ? double(delta("l2.stall.mshr_full")) / core_cycles : 0.0;
             const uint64_t hits = delta("dram.row_hits"), misses = delta("dram.row_misses"), conflicts = delta("dram.row_conflicts");
             const double conflict_rate = hits + misses + conflicts ? double(conflicts) / double(hits + misses + conflicts) : 0.0;
+            // Loaded read latency (queueing included) against the unloaded
+            // row miss the approximate DRAM charges.
+            const uint64_t reads = delta("dram.reads");
+            const dram::Timing& dt = g_.dram_.t;
+            const double unloaded = double(dt.rcd + dt.cl + dt.burst);
+            const double loaded = reads ? double(delta("dram.read_latency_sum") + delta("dram.queue_full_cycles")) / double(reads) : 0.0;
+            const double latency = loaded / unloaded;
             const bool hot = util > plan.adaptive_dram_utilisation || mshr > plan.adaptive_mshr_stall ||
-                             (detailed && conflict_rate > plan.adaptive_row_conflicts);
+                             (detailed && (conflict_rate > plan.adaptive_row_conflicts || latency > plan.adaptive_latency));
             auto& slot = adaptive_[key];
             if (!slot.first) {
                 slot.first = hot;
                 slot.second = fmt::format(
-                    "the last draw of its kind ran {}: DRAM buses {:.0f}% busy, {:.0f}% row conflicts, L2 out of MSHRs {:.0f}% of "
-                    "its time ({} the thresholds)",
-                    detailed ? "detailed" : "approximate", 100 * util, 100 * conflict_rate, 100 * mshr, hot ? "over" : "under");
+                    "the last draw of its kind ran {}: DRAM buses {:.0f}% busy, {:.0f}% row conflicts, reads {:.2f}x the unloaded "
+                    "latency, L2 out of MSHRs {:.0f}% of its time ({} the thresholds)",
+                    detailed ? "detailed" : "approximate", 100 * util, 100 * conflict_rate, latency, 100 * mshr, hot ? "over" : "under");
             }
             g_.choices_.push_back({d.index, detailed, why});
         }

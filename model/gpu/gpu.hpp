@@ -46,7 +46,8 @@ struct SamplingPlan {
     bool adaptive = false;  // per draw: approximate unless its indicators say detailed
     double adaptive_dram_utilisation = 0.3;  // a draw whose DRAM buses were busier than this
     double adaptive_mshr_stall = 0.2;        // or whose L2 waited on full MSHRs for more of its time
-    double adaptive_row_conflicts = 0.3;     // or whose DRAM accesses (run detailed) conflicted more often
+    double adaptive_row_conflicts = 0.2;     // or whose DRAM accesses (run detailed) conflicted more often
+    double adaptive_latency = 1.5;           // or whose reads (run detailed) took longer than this many unloaded row misses
 };
 
 // The adaptive mode's decision for one draw, and why.

@@ -124,13 +124,24 @@ FrameClusters cluster_frames(const std::vector<std::vector<double>>& features, s
         }
         if (!changed && iter) break;
     }
-    // Each cluster's representative: the member nearest its centre.
+    // Each cluster's representative: the member nearest its centre; among
+    // members equally near, the middle one in frame order (so that a run of
+    // identical frames is represented by a warmed-up frame, not its first).
     double err_num = 0, err_den = 0;
     for (size_t q = 0; q < k; ++q) {
-        int64_t rep = -1;
-        for (size_t i = 0; i < n; ++i)
-            if (assign[i] == q && (rep < 0 || dist(x[i], c[q]) < dist(x[size_t(rep)], c[q]))) rep = int64_t(i);
-        if (rep < 0) continue;
+        double best = std::numeric_limits<double>::max();
+        std::vector<size_t> nearest;
+        for (size_t i = 0; i < n; ++i) {
+            if (assign[i] != q) continue;
+            const double dd = dist(x[i], c[q]);
+            if (dd < best - 1e-12) {
+                best = dd;
+                nearest.clear();
+            }
+            if (dd <= best + 1e-12) nearest.push_back(i);
+        }
+        if (nearest.empty()) continue;
+        const int64_t rep = int64_t(nearest[nearest.size() / 2]);
         out.representatives.push_back(size_t(rep));
         for (size_t i = 0; i < n; ++i) {
             if (assign[i] != q) continue;

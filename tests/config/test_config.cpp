@@ -81,7 +81,7 @@ TEST(Config, ErrorsNameTheFileLineAndKey) {
     e = error_of([&] { load(c, "/no/such/config.yaml"); });
     EXPECT_NE(e.find("no such config"), std::string::npos) << e;
     e = error_of([&] { set(c, "sim.fidelity=fast"); });
-    EXPECT_NE(e.find("functional, approximate or detailed"), std::string::npos) << e;
+    EXPECT_NE(e.find("functional, approximate, detailed or adaptive"), std::string::npos) << e;
 }
 
 TEST(Config, EveryParameterHasAUnitOrIsTextAndADescription) {
