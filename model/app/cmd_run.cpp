@@ -29,7 +29,8 @@ std::vector<uint32_t> parse_frames(const std::string& list) {
     size_t at = 0;
     while (at <= list.size()) {
         size_t comma = list.find(',', at);
-        std::string part = list.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        std::string part =
+            list.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
         try {
             size_t dash = part.find('-');
             if (dash == std::string::npos) {
@@ -77,16 +78,50 @@ struct FrameLimiter final : gcs::PacketSink {
     }
 };
 
+// The pass before a timed run: measures the frames and what the trace uses,
+// and keeps the packets so the timed run does not translate the trace again,
+// up to a memory bound past which it drops them and the driver runs twice.
+struct Recorder final : gcs::PacketSink {
+    static constexpr uint64_t kMaxBytes = uint64_t(1) << 30;
+    gpu::FrameFeatures features;
+    std::vector<gcs::Packet> packets;
+    uint64_t bytes = 0;
+    bool overflowed = false;
+    void packet(gcs::Packet&& p) override {
+        features.observe(p);
+        if (overflowed) return;
+        std::visit(
+            [&](const auto& x) {
+                using T = std::decay_t<decltype(x)>;
+                bytes += sizeof(gcs::Packet);
+                if constexpr (std::is_same_v<T, gcs::WriteMemPkt> || std::is_same_v<T, gcs::WriteSurfacePkt>) bytes += x.data.size();
+                if constexpr (std::is_same_v<T, gcs::ProgramPkt>)
+                    for (const auto& s : x.shaders) bytes += s.source.size();
+            },
+            p);
+        if (bytes > kMaxBytes) {
+            overflowed = true;
+            packets.clear();
+            packets.shrink_to_fit();
+            return;
+        }
+        packets.push_back(std::move(p));
+    }
+};
+
 }  // namespace
 
 void ConfigOptions::add(CLI::App* cmd) {
-    cmd->add_option("-c,--config", file, "GPU config: a YAML file or a built-in name (" + [] {
-        std::string n;
-        for (const auto& k : config::config_names())
-            if (k.rfind("dram/", 0) != 0) n += (n.empty() ? "" : ", ") + k;
-        return n;
-    }() + "); default: the embedded default");
-    cmd->add_option("--set", sets, "override a parameter, key=value (repeatable; gpusim config --list shows them)");
+    cmd->add_option(
+        "-c,--config", file, "GPU config: a YAML file or a built-in name (" + [] {
+            std::string n;
+            for (const auto& k : config::config_names())
+                if (k.rfind("dram/", 0) != 0) n += (n.empty() ? "" : ", ") + k;
+            return n;
+        }() + "); default: the embedded default");
+    cmd->add_option(
+        "--set", sets,
+        "override a parameter, key=value (repeatable; gpusim config --list shows them)");
 }
 
 config::GpuConfig ConfigOptions::build() const {
@@ -97,7 +132,8 @@ config::GpuConfig ConfigOptions::build() const {
 }
 
 Runner add_run(CLI::App& app) {
-    auto* cmd = app.add_subcommand("run", "Replay a trace on the GPU model: frames as PNG, report.json and a summary");
+    auto* cmd = app.add_subcommand(
+        "run", "Replay a trace on the GPU model: frames as PNG, report.json and a summary");
     struct Opts {
         std::string trace, out, frames, fidelity, sampling, sample_frames;
         bool allow_unsupported = false, quiet = false, topology = false;
@@ -106,16 +142,22 @@ Runner add_run(CLI::App& app) {
     };
     auto o = std::make_shared<Opts>();
     cmd->add_option("trace", o->trace, "apitrace .trace file or .gcs command stream")->required();
-    cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")->required();
+    cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")
+        ->required();
     cmd->add_option("--frames", o->frames, "frames to write, e.g. 0,2,5-7 (default: all)");
     o->cfg.add(cmd);
-    cmd->add_option("--fidelity", o->fidelity,
-                    "functional, approximate (default), detailed or adaptive (same as --set sim.fidelity=...)");
-    cmd->add_option("--sampling", o->sampling, "none, frames or draws (same as --set sim.sampling=...)");
-    cmd->add_option("--sample-frames", o->sample_frames, "frame sampling: frames to simulate (same as --set sim.sample_frames=...)");
+    cmd->add_option(
+        "--fidelity", o->fidelity,
+        "functional, approximate (default), detailed or adaptive (same as --set sim.fidelity=...)");
+    cmd->add_option("--sampling", o->sampling,
+                    "none, frames or draws (same as --set sim.sampling=...)");
+    cmd->add_option("--sample-frames", o->sample_frames,
+                    "frame sampling: frames to simulate (same as --set sim.sample_frames=...)");
     cmd->add_option("--warp-width", o->warp, "lanes per warp (same as --set gpu.warp_width=...)");
-    cmd->add_flag("--topology", o->topology, "print the blocks the GPU was built from and how they connect");
-    cmd->add_flag("--allow-unsupported", o->allow_unsupported, "skip calls the driver does not implement, counting them");
+    cmd->add_flag("--topology", o->topology,
+                  "print the blocks the GPU was built from and how they connect");
+    cmd->add_flag("--allow-unsupported", o->allow_unsupported,
+                  "skip calls the driver does not implement, counting them");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress output and no summary table");
     return [o] {
         const auto t0 = std::chrono::steady_clock::now();
@@ -125,7 +167,10 @@ Runner add_run(CLI::App& app) {
         if (!o->sampling.empty()) config::set(gc, "sim.sampling=" + o->sampling);
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
         if (gc.fidelity == "functional" && gc.sampling != "none")
-            fail("--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not functional", gc.sampling);
+            fail(
+                "--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not "
+                "functional",
+                gc.sampling);
         fs::create_directories(fs::path(o->out) / "frames");
         const std::vector<uint32_t> wanted = parse_frames(o->frames);
         func::PipelineConfig cfg;
@@ -138,9 +183,10 @@ Runner add_run(CLI::App& app) {
         writer.wanted.insert(wanted.begin(), wanted.end());
         writer.quiet = o->quiet;
         func::FunctionalGpu gpu(cfg, &writer);
-        const uint32_t last = wanted.empty() ? UINT32_MAX : *std::max_element(wanted.begin(), wanted.end());
+        const uint32_t last =
+            wanted.empty() ? UINT32_MAX : *std::max_element(wanted.begin(), wanted.end());
         driver::DriverStats dstats;
-        auto produce = [&](gcs::PacketSink& sink) {
+        std::function<void(gcs::PacketSink&)> produce = [&](gcs::PacketSink& sink) {
             FrameLimiter limit(sink, last);
             try {
                 if (gcs::is_command_stream(o->trace)) {
@@ -163,21 +209,34 @@ Runner add_run(CLI::App& app) {
         plan.adaptive_mshr_stall = gc.adaptive_mshr;
         plan.adaptive_row_conflicts = gc.adaptive_conflicts;
         plan.adaptive_latency = gc.adaptive_latency;
-        if (gc.sampling == "frames") {
-            // A pass through the driver alone measures every frame.
-            gpu::FrameFeatures features;
-            produce(features);
-            const size_t n = features.frames().size();
-            // One frame in twenty by default, and never fewer than two: a
-            // capture's first frame (its uploads) is rarely like the rest.
-            const size_t k = gc.sample_frames ? size_t(gc.sample_frames) : std::max<size_t>(std::min<size_t>(n, 2), (n + 19) / 20);
-            clusters = gpu::cluster_frames(features.frames(), k);
-            plan.frame_representative = clusters.representative;
+        gpu::TraceUsage usage;
+        if (gc.fidelity != "functional") {
+            // A pass through the driver alone measures every frame (for frame
+            // sampling) and finds the blocks the trace needs.
+            auto rec = std::make_shared<Recorder>();
+            produce(*rec);
+            const gpu::FrameFeatures& features = rec->features;
+            usage.textures = features.samples_textures();
+            if (!rec->overflowed)
+                produce = [rec](gcs::PacketSink& sink) {
+                    for (auto& p : rec->packets) sink.packet(std::move(p));
+                    rec->packets.clear();
+                };
+            if (gc.sampling == "frames") {
+                const size_t n = features.frames().size();
+                // One frame in twenty by default, and never fewer than two: a
+                // capture's first frame (its uploads) is rarely like the rest.
+                const size_t k = gc.sample_frames
+                                     ? size_t(gc.sample_frames)
+                                     : std::max<size_t>(std::min<size_t>(n, 2), (n + 19) / 20);
+                clusters = gpu::cluster_frames(features.frames(), k);
+                plan.frame_representative = clusters.representative;
+            }
         }
         if (gc.fidelity == "functional") {
             produce(gpu);
         } else {
-            timing = std::make_unique<gpu::Gpu>(gc, gpu);
+            timing = std::make_unique<gpu::Gpu>(gc, gpu, usage);
             if (o->topology) fmt::print("{}", timing->topology());
             timing->run(produce, plan);
         }
@@ -190,13 +249,15 @@ Runner add_run(CLI::App& app) {
         info.clusters = clusters;
         const nlohmann::json report = make_report(info, gpu, wanted, timing.get());
         write_json((fs::path(o->out) / "report.json").string(), report);
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double secs =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const auto& tot = gpu.totals();
-        nlohmann::json host = {{"wall_seconds", secs},
-                               {"frames", gpu.frames().size()},
-                               {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
-                               {"fragments_shaded", tot.ps_invocations},
-                               {"fragments_per_second", double(tot.ps_invocations) / secs}};
+        nlohmann::json host = {
+            {"wall_seconds", secs},
+            {"frames", gpu.frames().size()},
+            {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
+            {"fragments_shaded", tot.ps_invocations},
+            {"fragments_per_second", double(tot.ps_invocations) / secs}};
         if (timing) {
             const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
             host["simulated_core_cycles"] = cycles;
@@ -204,25 +265,28 @@ Runner add_run(CLI::App& app) {
         }
         write_json((fs::path(o->out) / "host.json").string(), host);
         if (!o->quiet) {
-            fmt::print("{}: {} frames, {} draws in {:.2f} s; frames in {}\n", o->trace, gpu.frames().size(), gpu.draws().size(), secs,
-                       writer.dir.string());
+            fmt::print("{}: {} frames, {} draws in {:.2f} s; frames in {}\n", o->trace,
+                       gpu.frames().size(), gpu.draws().size(), secs, writer.dir.string());
             fmt::print("{}", summary_table(report));
         }
         for (const auto& [name, u] : dstats.unsupported)
-            fmt::print(stderr, "warning: skipped {} unsupported {} calls (first at call {})\n", u.count, name, u.first_call);
+            fmt::print(stderr, "warning: skipped {} unsupported {} calls (first at call {})\n",
+                       u.count, name, u.first_call);
         return 0;
     };
 }
 
 Runner add_compare(CLI::App& app) {
-    auto* cmd = app.add_subcommand("compare", "PSNR and largest per-channel error of each frame against references");
+    auto* cmd = app.add_subcommand(
+        "compare", "PSNR and largest per-channel error of each frame against references");
     struct Opts {
         std::string ref, out, softpipe, diff;
     };
     auto o = std::make_shared<Opts>();
     cmd->add_option("ref", o->ref, "reference frames (a folder of frame_NNNN.png)")->required();
     cmd->add_option("out", o->out, "frames to check (a gpusim run folder, or frames)")->required();
-    cmd->add_option("--softpipe", o->softpipe, "softpipe's frames too: apply the Mesa envelope rule (ref is llvmpipe)");
+    cmd->add_option("--softpipe", o->softpipe,
+                    "softpipe's frames too: apply the Mesa envelope rule (ref is llvmpipe)");
     cmd->add_option("--diff", o->diff, "folder for the difference images (default: OUT/diff)");
     return [o] {
         const auto refs = list_frames(o->ref);
@@ -234,7 +298,8 @@ Runner add_compare(CLI::App& app) {
         fs::create_directories(diff_dir);
         std::map<uint32_t, std::string> ours(outs.begin(), outs.end());
         int matched = 0, at40 = 0, compared = 0;
-        fmt::print("{:>5} {:>10} {:>9}{}\n", "frame", "PSNR dB", "max err", soft.empty() ? "" : "  softpipe dB  mesa apart dB  verdict");
+        fmt::print("{:>5} {:>10} {:>9}{}\n", "frame", "PSNR dB", "max err",
+                   soft.empty() ? "" : "  softpipe dB  mesa apart dB  verdict");
         for (const auto& [i, rp] : refs) {
             auto it = ours.find(i);
             if (it == ours.end()) {
@@ -250,11 +315,13 @@ Runner add_compare(CLI::App& app) {
                 Verdict v = judge(a, b, func::read_png(s->second));
                 matched += v.matches;
                 at40 += v.at_40db;
-                fmt::print("  {:>11.2f}  {:>13.2f}  {}", v.vs_softpipe, v.mesa_apart, v.matches ? "match" : "MISMATCH");
+                fmt::print("  {:>11.2f}  {:>13.2f}  {}", v.vs_softpipe, v.mesa_apart,
+                           v.matches ? "match" : "MISMATCH");
             }
             fmt::print("\n");
         }
-        if (!soft.empty()) fmt::print("{} of {} frames match; {} at 40 dB or better\n", matched, compared, at40);
+        if (!soft.empty())
+            fmt::print("{} of {} frames match; {} at 40 dB or better\n", matched, compared, at40);
         return 0;
     };
 }

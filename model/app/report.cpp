@@ -125,6 +125,7 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
         }
     }
     r["sampling"] = sampling;
+    r["blocks_built"] = timing ? json(timing->blocks_built()) : json::array();
     if (timing && timing->plan().adaptive) {
         json a = json::array();
         for (const auto& c : timing->adaptive_choices())

@@ -22,16 +22,19 @@ constexpr uint64_t kSubmitBytes = 1ull << 20;   // the host submits when a buffe
 constexpr uint64_t kThreadStack = 64ull << 20;  // the driver and the shader compiler recurse deeply
 
 // The lines of the tiles that cover a rectangle of a surface.
-void rect_lines(const gcs::SurfaceDesc& s, int32_t x, int32_t y, uint32_t w, uint32_t h, uint32_t shift, std::vector<uint64_t>& out) {
+void rect_lines(const gcs::SurfaceDesc& s, int32_t x, int32_t y, uint32_t w, uint32_t h,
+                uint32_t shift, std::vector<uint64_t>& out) {
     if (!s.valid() || !w || !h) return;
     const gcs::SurfaceLayout l = s.layout();
-    const uint32_t x0 = uint32_t(std::max(0, x)) >> l.shift_x, y0 = uint32_t(std::max(0, y)) >> l.shift_y;
+    const uint32_t x0 = uint32_t(std::max(0, x)) >> l.shift_x,
+                   y0 = uint32_t(std::max(0, y)) >> l.shift_y;
     const uint32_t x1 = std::min(l.tiles_x - 1, (uint32_t(std::max(0, x)) + w - 1) >> l.shift_x);
     const uint32_t y1 = std::min(l.tiles_y - 1, (uint32_t(std::max(0, y)) + h - 1) >> l.shift_y);
     for (uint32_t ty = y0; ty <= y1; ++ty)
         for (uint32_t tx = x0; tx <= x1; ++tx) {
             const uint64_t a = s.address + (uint64_t(ty) * l.tiles_x + tx) * l.tile_bytes;
-            for (uint64_t line = a >> shift; line <= (a + l.tile_bytes - 1) >> shift; ++line) out.push_back(line);
+            for (uint64_t line = a >> shift; line <= (a + l.tile_bytes - 1) >> shift; ++line)
+                out.push_back(line);
         }
 }
 
@@ -48,7 +51,8 @@ Interval combine(const Interval& a, const std::vector<uint64_t>& extra, Tick ext
     out.end = (a.end - a.start) + extra_span;
     out.before.assign(a.after.size(), 0);
     out.after.resize(a.after.size());
-    for (size_t i = 0; i < a.after.size(); ++i) out.after[i] = a.after[i] - a.before[i] + (i < extra.size() ? extra[i] : 0);
+    for (size_t i = 0; i < a.after.size(); ++i)
+        out.after[i] = a.after[i] - a.before[i] + (i < extra.size() ? extra[i] : 0);
     return out;
 }
 
@@ -58,14 +62,16 @@ Interval scaled(const Interval& rep, double k) {
     out.end = Tick(double(rep.end - rep.start) * k + 0.5);
     out.before.assign(rep.after.size(), 0);
     out.after.resize(rep.after.size());
-    for (size_t i = 0; i < rep.after.size(); ++i) out.after[i] = uint64_t(double(rep.after[i] - rep.before[i]) * k + 0.5);
+    for (size_t i = 0; i < rep.after.size(); ++i)
+        out.after[i] = uint64_t(double(rep.after[i] - rep.before[i]) * k + 0.5);
     out.scale = k;
     return out;
 }
 
 // Draws alike enough to share a timing: program, mode, count, instances,
 // index size and render targets.
-uint64_t draw_key(const gcs::DrawPkt& d, const gcs::RegisterFile& regs, const gcs::RenderTargetsPkt& t) {
+uint64_t draw_key(const gcs::DrawPkt& d, const gcs::RegisterFile& regs,
+                  const gcs::RenderTargetsPkt& t) {
     uint64_t h = 1469598103934665603ull;
     auto mix = [&](uint64_t v) {
         h ^= v;
@@ -89,7 +95,7 @@ uint64_t draw_key(const gcs::DrawPkt& d, const gcs::RegisterFile& regs, const gc
 // into command buffers in GPU memory, which are handed to the command
 // processor (waiting when it is that far behind).
 class Host : public sc_core::sc_module, public gcs::PacketSink {
-public:
+  public:
     Host(sc_core::sc_module_name n, Context& ctx, func::GpuMemory& mem)
         : sc_module(n), out("submissions", int(kRingSlots - 2)), ctx_(ctx), mem_(mem) {
         SC_HAS_PROCESS(Host);
@@ -103,11 +109,12 @@ public:
         const size_t before = buf_.size();
         gcs::encode_into(p, buf_);
         if (buf_.size() > kSlotBytes)
-            fail("a packet of {} bytes does not fit a {}-MiB command buffer", buf_.size() - before, kSlotBytes >> 20);
+            fail("a packet of {} bytes does not fit a {}-MiB command buffer", buf_.size() - before,
+                 kSlotBytes >> 20);
         if (std::holds_alternative<gcs::PresentPkt>(p) || buf_.size() >= kSubmitBytes) submit();
     }
 
-private:
+  private:
     void submit() {
         if (buf_.empty()) return;
         const uint64_t addr = func::GpuMemory::kCommandBase + (slot_++ % kRingSlots) * kSlotBytes;
@@ -131,7 +138,7 @@ private:
 // --- Command processor ---------------------------------------------------------------
 
 class CommandProcessor : public sc_core::sc_module, public MemSink {
-public:
+  public:
     CommandProcessor(sc_core::sc_module_name n, Gpu& gpu, sc_core::sc_fifo<Submission>& in)
         : sc_module(n), g_(gpu), ctx_(gpu.ctx_), in_(in) {
         const auto& c = gpu.cfg_;
@@ -143,7 +150,8 @@ public:
         shift_ = uint32_t(std::countr_zero(uint64_t(c.l2_line)));
         block_ = &ctx_.block(basename(), ctx_.core, "decoding packets", {"fetch", "draw", "copy"});
         copy_ = &ctx_.block("copy", ctx_.core, "copying, uploading and clearing", {"memory"});
-        packets_ = &ctx_.stats.add(std::string(basename()) + ".packets", "packets", "packets decoded");
+        packets_ =
+            &ctx_.stats.add(std::string(basename()) + ".packets", "packets", "packets decoded");
         SC_HAS_PROCESS(CommandProcessor);
         SC_THREAD(run);
         set_stack_size(kThreadStack);
@@ -154,11 +162,12 @@ public:
         fetch_ev_.notify(sc_core::SC_ZERO_TIME);
     }
     void draw_progress(DrawState* d) {
-        if (d->raster_done && d->warps_retired == d->fragment_warps && d->done_prefix == d->batch_done.size())
+        if (d->raster_done && d->warps_retired == d->fragment_warps &&
+            d->done_prefix == d->batch_done.size())
             draw_done_.notify(sc_core::SC_ZERO_TIME);
     }
 
-private:
+  private:
     // Waits until the command buffer's bytes [0, end) have arrived, keeping
     // `prefetch_` lines in flight ahead.
     void fetch_to(const Submission& s, uint64_t end) {
@@ -168,7 +177,8 @@ private:
         const uint64_t want = std::min(total, last_needed + 1 + prefetch_);
         const Tick t = ctx_.core.edge_at_or_after(now_tick());
         while (requested_ < want) {
-            const Tick ready = g_.l2_->request({first + requested_, false, false, Client::Command, 0xff, this, requested_}, t);
+            const Tick ready = g_.l2_->request(
+                {first + requested_, false, false, Client::Command, 0xff, this, requested_}, t);
             if (ready != kNeverTick) ctx_.events->at(ready, this, requested_);
             ++requested_;
         }
@@ -190,15 +200,18 @@ private:
 
     // The copy engine: reads some lines (waiting for them), writes others
     // (whole lines, posted), at copy_rate_ bytes per clock; the CP waits.
-    void copy(const std::vector<uint64_t>& reads, Client rc, const std::vector<uint64_t>& writes, Client wc) {
+    void copy(const std::vector<uint64_t>& reads, Client rc, const std::vector<uint64_t>& writes,
+              Client wc) {
         const Clock& clk = ctx_.core;
         const uint64_t bytes = (reads.size() + writes.size()) << shift_;
         const uint64_t cycles = std::max<uint64_t>(1, (bytes + copy_rate_ - 1) / copy_rate_);
         const Tick t = clk.edge_at_or_after(now_tick());
         for (size_t i = 0; i < reads.size(); ++i)
-            waiter_.request(*g_.l2_, {reads[i], false, false, rc}, t + (i << shift_) / copy_rate_ * clk.period);
+            waiter_.request(*g_.l2_, {reads[i], false, false, rc},
+                            t + (i << shift_) / copy_rate_ * clk.period);
         for (size_t i = 0; i < writes.size(); ++i)
-            g_.l2_->request({writes[i], true, true, wc}, t + ((reads.size() + i) << shift_) / copy_rate_ * clk.period);
+            g_.l2_->request({writes[i], true, true, wc},
+                            t + ((reads.size() + i) << shift_) / copy_rate_ * clk.period);
         const Tick t0 = now_tick();
         *copy_->busy += cycles;
         wait_until(t + cycles * clk.period);
@@ -259,7 +272,8 @@ private:
         d.batch_done.assign(run.vertex_batches().size(), 0);
         // Each core's constant cache loads the uniform block.
         const auto& regs = f.registers();
-        const uint64_t ua = uint64_t(regs[gcs::REG_UNIFORM_ADDR_LO]) | uint64_t(regs[gcs::REG_UNIFORM_ADDR_HI]) << 32;
+        const uint64_t ua = uint64_t(regs[gcs::REG_UNIFORM_ADDR_LO]) |
+                            uint64_t(regs[gcs::REG_UNIFORM_ADDR_HI]) << 32;
         const uint64_t ub = regs[gcs::REG_UNIFORM_SIZE];
         if (ub)
             for (size_t c = 0; c < g_.cores_.size(); ++c)
@@ -269,7 +283,9 @@ private:
         g_.vf_->in.write({&d});
         g_.pa_->in.write({&d});
         const Tick t0 = now_tick();
-        while (!(d.raster_done && d.warps_retired == d.fragment_warps && d.done_prefix == d.batch_done.size())) wait(draw_done_);
+        while (!(d.raster_done && d.warps_retired == d.fragment_warps &&
+                 d.done_prefix == d.batch_done.size()))
+            wait(draw_done_);
         block_->stall("draw") += ctx_.core.cycle_of(now_tick() - t0);
         run.finish();
         iv.end = now_tick();
@@ -286,29 +302,41 @@ private:
                 return k == std::string::npos ? uint64_t(0) : iv.after[k] - iv.before[k];
             };
             uint64_t bus = 0;
-            for (uint32_t c = 0; c < g_.channels(); ++c) bus += delta(fmt::format("dram.ch{}.busy", c));
+            for (uint32_t c = 0; c < g_.channels(); ++c)
+                bus += delta(fmt::format("dram.ch{}.busy", c));
             const double mem_cycles = double(ctx_.mem.cycle_of(iv.end - iv.start)) * g_.channels();
             const double core_cycles = double(ctx_.core.cycle_of(iv.end - iv.start));
             const double util = mem_cycles > 0 ? double(bus) / mem_cycles : 0.0;
-            const double mshr = core_cycles > 0 ? double(delta("l2.stall.mshr_full")) / core_cycles : 0.0;
-            const uint64_t hits = delta("dram.row_hits"), misses = delta("dram.row_misses"), conflicts = delta("dram.row_conflicts");
-            const double conflict_rate = hits + misses + conflicts ? double(conflicts) / double(hits + misses + conflicts) : 0.0;
+            const double mshr =
+                core_cycles > 0 ? double(delta("l2.stall.mshr_full")) / core_cycles : 0.0;
+            const uint64_t hits = delta("dram.row_hits"), misses = delta("dram.row_misses"),
+                           conflicts = delta("dram.row_conflicts");
+            const double conflict_rate = hits + misses + conflicts
+                                             ? double(conflicts) / double(hits + misses + conflicts)
+                                             : 0.0;
             // Loaded read latency (queueing included) against the unloaded
             // row miss the approximate DRAM charges.
             const uint64_t reads = delta("dram.reads");
             const dram::Timing& dt = g_.dram_.t;
             const double unloaded = double(dt.rcd + dt.cl + dt.burst);
-            const double loaded = reads ? double(delta("dram.read_latency_sum") + delta("dram.queue_full_cycles")) / double(reads) : 0.0;
+            const double loaded =
+                reads ? double(delta("dram.read_latency_sum") + delta("dram.queue_full_cycles")) /
+                            double(reads)
+                      : 0.0;
             const double latency = loaded / unloaded;
-            const bool hot = util > plan.adaptive_dram_utilisation || mshr > plan.adaptive_mshr_stall ||
-                             (detailed && (conflict_rate > plan.adaptive_row_conflicts || latency > plan.adaptive_latency));
+            const bool hot =
+                util > plan.adaptive_dram_utilisation || mshr > plan.adaptive_mshr_stall ||
+                (detailed &&
+                 (conflict_rate > plan.adaptive_row_conflicts || latency > plan.adaptive_latency));
             auto& slot = adaptive_[key];
             if (!slot.first) {
                 slot.first = hot;
                 slot.second = fmt::format(
-                    "the last draw of its kind ran {}: DRAM buses {:.0f}% busy, {:.0f}% row conflicts, reads {:.2f}x the unloaded "
+                    "the last draw of its kind ran {}: DRAM buses {:.0f}% busy, {:.0f}% row "
+                    "conflicts, reads {:.2f}x the unloaded "
                     "latency, L2 out of MSHRs {:.0f}% of its time ({} the thresholds)",
-                    detailed ? "detailed" : "approximate", 100 * util, 100 * conflict_rate, latency, 100 * mshr, hot ? "over" : "under");
+                    detailed ? "detailed" : "approximate", 100 * util, 100 * conflict_rate, latency,
+                    100 * mshr, hot ? "over" : "under");
             }
             g_.choices_.push_back({d.index, detailed, why});
         }
@@ -323,7 +351,8 @@ private:
     static double draw_work_of(const func::DrawRecord& r) {
         const func::Counters& c = r.counters;
         return draw_work(c.vs_lane_instructions, c.ps_lane_instructions,
-                         c.tex_nearest_texels + c.tex_bilinear_texels + c.tex_trilinear_texels + c.tex_anisotropic_texels,
+                         c.tex_nearest_texels + c.tex_bilinear_texels + c.tex_trilinear_texels +
+                             c.tex_anisotropic_texels,
                          c.pixels_written, c.rs_quads);
     }
 
@@ -337,7 +366,9 @@ private:
     void end_frame() {
         frame_.end = now_tick();
         frame_.after = g_.snapshot();
-        frame_.level = frame_detailed_ && frame_approximate_ ? "mixed" : frame_approximate_ ? "approximate" : "detailed";
+        frame_.level = frame_detailed_ && frame_approximate_ ? "mixed"
+                       : frame_approximate_                  ? "approximate"
+                                                             : "detailed";
         Interval f = extra_.empty() ? frame_ : combine(frame_, extra_, extra_span_);
         f.level = frame_.level;
         g_.frames_.push_back(std::move(f));
@@ -379,7 +410,9 @@ private:
                 } else if constexpr (std::is_same_v<T, gcs::WriteMemPkt>) {
                     f.execute(p);
                     if (!x.data.empty())
-                        for (uint64_t l = x.address >> shift_; l <= (x.address + x.data.size() - 1) >> shift_; ++l) wr.push_back(l);
+                        for (uint64_t l = x.address >> shift_;
+                             l <= (x.address + x.data.size() - 1) >> shift_; ++l)
+                            wr.push_back(l);
                     copy(rd, Client::Command, wr, x.client);
                 } else if constexpr (std::is_same_v<T, gcs::WriteSurfacePkt>) {
                     f.execute(p);
@@ -399,15 +432,19 @@ private:
                     if (x.mask & (0x100 | 0x400)) {
                         std::vector<uint64_t> dl;
                         surface_lines(t.depth, shift_, dl);
-                        if (t.stencil.address != t.depth.address) surface_lines(t.stencil, shift_, dl);
+                        if (t.stencil.address != t.depth.address)
+                            surface_lines(t.stencil, shift_, dl);
                         for (uint64_t l : dl) lines.emplace_back(l, Client::Depth);
                         pixels = std::max(pixels, uint64_t(t.depth.width) * t.depth.height);
                     }
                     // A clear writes whole lines at four times the ROP's pixel rate.
-                    const uint64_t cycles = std::max<uint64_t>(1, (pixels + clear_rate_ - 1) / clear_rate_);
+                    const uint64_t cycles =
+                        std::max<uint64_t>(1, (pixels + clear_rate_ - 1) / clear_rate_);
                     const Tick t0 = clk.edge_at_or_after(now_tick());
                     for (size_t i = 0; i < lines.size(); ++i)
-                        g_.l2_->request({lines[i].first, true, true, lines[i].second}, t0 + i * cycles / std::max<size_t>(1, lines.size()) * clk.period);
+                        g_.l2_->request(
+                            {lines[i].first, true, true, lines[i].second},
+                            t0 + i * cycles / std::max<size_t>(1, lines.size()) * clk.period);
                     *copy_->busy += cycles;
                     wait_until(t0 + cycles * clk.period);
                     block_->stall("copy") += cycles;
@@ -444,12 +481,14 @@ private:
             for (;;) {
                 const Submission s = in_.read();
                 if (s.end) break;
-                arrived_.assign(((s.address + s.bytes - 1) >> shift_) - (s.address >> shift_) + 1, 0);
+                arrived_.assign(((s.address + s.bytes - 1) >> shift_) - (s.address >> shift_) + 1,
+                                0);
                 requested_ = consumed_ = 0;
                 uint64_t off = 0;
                 while (off < s.bytes) {
                     size_t used = 0;
-                    gcs::Packet p = gcs::decode(g_.f_.memory().at(s.address + off, s.bytes - off), s.bytes - off, used,
+                    gcs::Packet p = gcs::decode(g_.f_.memory().at(s.address + off, s.bytes - off),
+                                                s.bytes - off, used,
                                                 fmt::format("command buffer at 0x{:x}", s.address));
                     const auto& fr = g_.plan_.frame_representative;
                     if (frame_no_ < fr.size() && fr[frame_no_] != int64_t(frame_no_)) {
@@ -490,16 +529,19 @@ private:
         size_t draw;
         double work;
     };
-    std::unordered_map<uint64_t, Rep> reps_;                                      // draw sampling
-    std::unordered_map<uint64_t, std::pair<bool, std::string>> adaptive_;         // adaptive: next time detailed?, why
+    std::unordered_map<uint64_t, Rep> reps_;  // draw sampling
+    std::unordered_map<uint64_t, std::pair<bool, std::string>>
+        adaptive_;  // adaptive: next time detailed?, why
     Block *block_, *copy_;
     uint64_t* packets_;
 };
 
 // --- The GPU ---------------------------------------------------------------------------
 
-Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(cfg), f_(functional) {
-    if (cfg.fidelity == "functional") fail("the SystemC GPU runs at the approximate or detailed fidelity, not functional");
+Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional, const TraceUsage& usage)
+    : cfg_(cfg), f_(functional), usage_(usage) {
+    if (cfg.fidelity == "functional")
+        fail("the SystemC GPU runs at the approximate or detailed fidelity, not functional");
     ::setenv("SYSTEMC_DISABLE_COPYRIGHT_MESSAGE", "1", 1);
     sc_core::sc_set_time_resolution(1, sc_core::SC_FS);
     sc_core::sc_report_handler::set_actions(sc_core::SC_INFO, sc_core::SC_DO_NOTHING);
@@ -512,25 +554,32 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional) : cfg_(c
     mc_ = std::make_unique<MemoryController>("dram", ctx_, dram_, detailed, uint32_t(cfg.l2_line));
     l2_ = std::make_unique<CacheModule>(
         "l2", ctx_, ctx_.core,
-        cache_params(cfg.l2_kb, cfg.l2_ways, cfg.l2_line, cfg.l2_replacement, cfg.l2_latency, cfg.l2_ports, cfg.l2_mshrs, Client::Other),
+        cache_params(cfg.l2_kb, cfg.l2_ways, cfg.l2_line, cfg.l2_replacement, cfg.l2_latency,
+                     cfg.l2_ports, cfg.l2_mshrs, Client::Other),
         mc_.get());
-    color_ = std::make_unique<CacheModule>("color_cache", ctx_, ctx_.core,
-                                           cache_params(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Color),
-                                           l2_.get());
-    depth_ = std::make_unique<CacheModule>("depth_cache", ctx_, ctx_.core,
-                                           cache_params(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.rop_cache_mshrs, Client::Depth),
-                                           l2_.get());
+    color_ = std::make_unique<CacheModule>(
+        "color_cache", ctx_, ctx_.core,
+        cache_params(cfg.rop_color_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1,
+                     4, cfg.rop_cache_mshrs, Client::Color),
+        l2_.get());
+    depth_ = std::make_unique<CacheModule>(
+        "depth_cache", ctx_, ctx_.core,
+        cache_params(cfg.rop_depth_cache_kb, cfg.rop_cache_ways, cfg.l2_line, cfg.l2_replacement, 1,
+                     4, cfg.rop_cache_mshrs, Client::Depth),
+        l2_.get());
     host_ = std::make_unique<Host>("host", ctx_, f_.memory());
     cp_ = std::make_unique<CommandProcessor>("cp", *this, host_->out);
     auto progress = [this](DrawState* d) { cp_->draw_progress(d); };
     rop_ = std::make_unique<Rop>("rop", ctx_, cfg, *color_, *depth_, progress);
     std::vector<sc_core::sc_fifo<WarpJob>*> queues;
     for (int64_t i = 0; i < cfg.cores; ++i) {
-        cores_.push_back(std::make_unique<ShaderCore>(fmt::format("core{}", i).c_str(), ctx_, cfg, l2_.get(), rop_->in,
-                                                      [this, progress](DrawState* d, size_t b) {
-                                                          pa_->vertex_done(d, b);
-                                                          progress(d);
-                                                      }));
+        cores_.push_back(std::make_unique<ShaderCore>(
+            fmt::format("core{}", i).c_str(), ctx_, cfg, l2_.get(), rop_->in,
+            [this, progress](DrawState* d, size_t b) {
+                pa_->vertex_done(d, b);
+                progress(d);
+            },
+            usage.textures));
         queues.push_back(&cores_.back()->in);
     }
     vf_dist_ = std::make_unique<Distributor>(queues);
@@ -555,7 +604,8 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan&
     total_.before = ctx_.stats.snapshot();
     sc_core::sc_start();
     if (ctx_.error) std::rethrow_exception(ctx_.error);
-    if (total_.after.empty()) fail("the simulation stopped before the command stream ended (a deadlock in the model)");
+    if (total_.after.empty())
+        fail("the simulation stopped before the command stream ended (a deadlock in the model)");
     // With sampling, the whole run is the sum of its frames, extrapolated ones included.
     bool estimated = false;
     for (const auto& d : draws_) estimated |= d.level == "estimated";
@@ -565,7 +615,9 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan&
         t.before.assign(total_.after.size(), 0);
         t.after.assign(total_.after.size(), 0);
         for (size_t i = 0; i < frames_.size(); ++i) {
-            const Interval& f = frames_[i].from >= 0 && frames_[i].level == "estimated" ? frames_[size_t(frames_[i].from)] : frames_[i];
+            const Interval& f = frames_[i].from >= 0 && frames_[i].level == "estimated"
+                                    ? frames_[size_t(frames_[i].from)]
+                                    : frames_[i];
             if (f.after.empty()) continue;
             t.end += f.end - f.start;
             for (size_t k = 0; k < f.after.size(); ++k) t.after[k] += f.after[k] - f.before[k];
@@ -577,12 +629,26 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan&
 std::string Gpu::topology() const {
     std::string s;
     s += fmt::format("host -> cp (command buffers in GPU memory, {} in flight)\n", kRingSlots - 2);
-    s += fmt::format("cp -> vertex_fetch -> core0..core{} (vertex) -> clip -> raster -> core0..core{} (fragment) -> rop\n",
-                     cores_.size() - 1, cores_.size() - 1);
-    for (size_t i = 0; i < cores_.size(); ++i) s += fmt::format("core{} <-> core{}_tex -> core{}_tex_l1 -> l2\n", i, i, i);
-    s += "vertex_fetch -> vertex_l1 -> l2\nraster, rop -> depth_cache -> l2\nrop -> color_cache -> l2\ncp, copy -> l2\n";
-    s += fmt::format("l2 -> dram ({} channels, {})\n", dram_.org.channels, cfg_.fidelity == "detailed" ? "bank timing" : "fixed latency");
+    s += fmt::format(
+        "cp -> vertex_fetch -> core0..core{} (vertex) -> clip -> raster -> core0..core{} "
+        "(fragment) -> rop\n",
+        cores_.size() - 1, cores_.size() - 1);
+    if (usage_.textures)
+        for (size_t i = 0; i < cores_.size(); ++i)
+            s += fmt::format("core{} <-> core{}_tex -> core{}_tex_l1 -> l2\n", i, i, i);
+    else
+        s += "no texture units: no program of the trace samples a texture\n";
+    s += "vertex_fetch -> vertex_l1 -> l2\nraster, rop -> depth_cache -> l2\nrop -> color_cache -> "
+         "l2\ncp, copy -> l2\n";
+    s += fmt::format("l2 -> dram ({} channels, {})\n", dram_.org.channels,
+                     cfg_.fidelity == "detailed" ? "bank timing" : "fixed latency");
     return s;
+}
+
+std::vector<std::string> Gpu::blocks_built() const {
+    std::vector<std::string> out;
+    for (const auto& b : ctx_.blocks) out.push_back(b.name);
+    return out;
 }
 
 }  // namespace gpusim::gpu

@@ -45,9 +45,11 @@ struct SamplingPlan {
     bool draws = false;     // draw sampling
     bool adaptive = false;  // per draw: approximate unless its indicators say detailed
     double adaptive_dram_utilisation = 0.3;  // a draw whose DRAM buses were busier than this
-    double adaptive_mshr_stall = 0.2;        // or whose L2 waited on full MSHRs for more of its time
-    double adaptive_row_conflicts = 0.2;     // or whose DRAM accesses (run detailed) conflicted more often
-    double adaptive_latency = 1.5;           // or whose reads (run detailed) took longer than this many unloaded row misses
+    double adaptive_mshr_stall = 0.2;  // or whose L2 waited on full MSHRs for more of its time
+    double adaptive_row_conflicts =
+        0.2;  // or whose DRAM accesses (run detailed) conflicted more often
+    double adaptive_latency =
+        1.5;  // or whose reads (run detailed) took longer than this many unloaded row misses
 };
 
 // The adaptive mode's decision for one draw, and why.
@@ -60,9 +62,16 @@ struct AdaptiveChoice {
 class CommandProcessor;
 class Host;
 
+// What a trace uses, from a pass through its command stream: the GPU builds
+// only those blocks.
+struct TraceUsage {
+    bool textures = true;  // some program declares a sampler
+};
+
 class Gpu {
-public:
-    Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional);
+  public:
+    Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional,
+        const TraceUsage& usage = {});
     ~Gpu();
 
     // Runs the simulation; `produce` sends every packet of the command
@@ -73,20 +82,23 @@ public:
 
     const Context& context() const { return ctx_; }
     const config::GpuConfig& config() const { return cfg_; }
-    const std::vector<Interval>& draws() const { return draws_; }    // one per functional DrawRecord
+    const std::vector<Interval>& draws() const { return draws_; }  // one per functional DrawRecord
     const std::vector<Interval>& frames() const { return frames_; }  // one per presented frame
     const Interval& total() const { return total_; }
     const dram::Params& dram() const { return dram_; }
     uint32_t channels() const { return dram_.org.channels; }
     // The blocks it built and how they connect, for `gpusim run --topology`.
     std::string topology() const;
+    // Every block instantiated, in the order it was built.
+    std::vector<std::string> blocks_built() const;
 
     std::vector<uint64_t> snapshot();
 
-private:
+  private:
     friend class CommandProcessor;
     config::GpuConfig cfg_;
     func::FunctionalGpu& f_;
+    TraceUsage usage_;
     Context ctx_;
     dram::Params dram_;
     std::unique_ptr<EventQueue> events_;

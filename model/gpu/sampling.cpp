@@ -1,5 +1,7 @@
 #include "gpu/sampling.hpp"
 
+#include <cctype>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,26 +13,71 @@ namespace gpusim::gpu {
 namespace {
 enum : size_t { Draws, Vertices, Primitives, Clears, Uploads, Programs, Targets, Instances };
 
+bool ident(char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+}
+
+// A GLSL sampler type (sampler2D, samplerCube, isampler3D, ...) as a whole
+// token outside comments.
+bool declares_sampler(const std::string& src) {
+    for (size_t i = 0; i < src.size();) {
+        if (src.compare(i, 2, "//") == 0) {
+            i = src.find('\n', i);
+            if (i == std::string::npos) return false;
+        } else if (src.compare(i, 2, "/*") == 0) {
+            i = src.find("*/", i + 2);
+            if (i == std::string::npos) return false;
+            i += 2;
+        } else if (ident(src[i])) {
+            size_t j = i;
+            while (j < src.size() && ident(src[j])) ++j;
+            size_t k = i + (src[i] == 'i' || src[i] == 'u' ? 1 : 0);
+            if (src.compare(k, 7, "sampler") == 0 && j > k + 7 &&
+                (std::isupper(static_cast<unsigned char>(src[k + 7])) ||
+                 std::isdigit(static_cast<unsigned char>(src[k + 7]))))
+                return true;
+            i = j;
+        } else {
+            ++i;
+        }
+    }
+    return false;
+}
+
 uint64_t primitives(uint32_t mode, uint64_t n) {
     switch (mode) {
-    case 0: return n;                          // points
-    case 1: return n / 2;                      // lines
-    case 2: return n;                          // line loop
-    case 3: return n ? n - 1 : 0;              // line strip
-    case 4: return n / 3;                      // triangles
-    case 5: case 6: return n >= 3 ? n - 2 : 0; // strip, fan
-    default: return n;
+        case 0:
+            return n;  // points
+        case 1:
+            return n / 2;  // lines
+        case 2:
+            return n;  // line loop
+        case 3:
+            return n ? n - 1 : 0;  // line strip
+        case 4:
+            return n / 3;  // triangles
+        case 5:
+        case 6:
+            return n >= 3 ? n - 2 : 0;  // strip, fan
+        default:
+            return n;
     }
 }
 }  // namespace
 
 const char* FrameFeatures::name(size_t i) {
-    static const char* n[kCount] = {"draws", "vertices", "primitives", "clears", "upload_bytes", "program_changes",
-                                    "render_target_changes", "instances"};
+    static const char* n[kCount] = {"draws",
+                                    "vertices",
+                                    "primitives",
+                                    "clears",
+                                    "upload_bytes",
+                                    "program_changes",
+                                    "render_target_changes",
+                                    "instances"};
     return n[i];
 }
 
-void FrameFeatures::packet(gcs::Packet&& p) {
+void FrameFeatures::observe(const gcs::Packet& p) {
     std::visit(
         [&](const auto& x) {
             using T = std::decay_t<decltype(x)>;
@@ -46,7 +93,10 @@ void FrameFeatures::packet(gcs::Packet&& p) {
                     if (x.first + i == gcs::REG_PROGRAM) program_ = x.values[i];
             } else if constexpr (std::is_same_v<T, gcs::ClearPkt>) {
                 cur_[Clears] += 1;
-            } else if constexpr (std::is_same_v<T, gcs::WriteMemPkt> || std::is_same_v<T, gcs::WriteSurfacePkt>) {
+            } else if constexpr (std::is_same_v<T, gcs::ProgramPkt>) {
+                for (const auto& sh : x.shaders) samples_textures_ |= declares_sampler(sh.source);
+            } else if constexpr (std::is_same_v<T, gcs::WriteMemPkt> ||
+                                 std::is_same_v<T, gcs::WriteSurfacePkt>) {
                 cur_[Uploads] += double(x.data.size());
             } else if constexpr (std::is_same_v<T, gcs::RenderTargetsPkt>) {
                 cur_[Targets] += 1;
@@ -158,10 +208,10 @@ FrameClusters cluster_frames(const std::vector<std::vector<double>>& features, s
     return out;
 }
 
-double draw_work(uint64_t vs_lane_instructions, uint64_t ps_lane_instructions, uint64_t texels, uint64_t pixels_written,
-                 uint64_t rs_quads) {
-    return double(vs_lane_instructions + ps_lane_instructions) + 4.0 * double(texels) + 4.0 * double(pixels_written) +
-           4.0 * double(rs_quads) + 1.0;
+double draw_work(uint64_t vs_lane_instructions, uint64_t ps_lane_instructions, uint64_t texels,
+                 uint64_t pixels_written, uint64_t rs_quads) {
+    return double(vs_lane_instructions + ps_lane_instructions) + 4.0 * double(texels) +
+           4.0 * double(pixels_written) + 4.0 * double(rs_quads) + 1.0;
 }
 
 }  // namespace gpusim::gpu

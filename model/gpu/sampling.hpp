@@ -24,15 +24,20 @@ namespace gpusim::gpu {
 class FrameFeatures final : public gcs::PacketSink {
 public:
     static constexpr size_t kCount = 8;
-    void packet(gcs::Packet&& p) override;
+    void packet(gcs::Packet&& p) override { observe(p); }
+    void observe(const gcs::Packet& p);
     // One row per presented frame.
     const std::vector<std::vector<double>>& frames() const { return frames_; }
     static const char* name(size_t i);
+    // Whether any program's shaders declare a sampler: the GPU builds texture
+    // units only for a trace that can use them.
+    bool samples_textures() const { return samples_textures_; }
 
 private:
     std::vector<double> cur_ = std::vector<double>(kCount, 0.0);
     std::vector<std::vector<double>> frames_;
     uint32_t program_ = 0, last_program_ = ~0u;
+    bool samples_textures_ = false;
 };
 
 struct FrameClusters {

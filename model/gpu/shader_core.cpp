@@ -8,35 +8,42 @@ namespace {
 constexpr uint64_t kPending = UINT64_MAX;  // a register whose texture result has not come back
 }
 
-ShaderCore::ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2,
-                       sc_core::sc_fifo<FragmentDone>& rop, std::function<void(DrawState*, size_t)> vertex_done)
+ShaderCore::ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg,
+                       MemTarget* l2, sc_core::sc_fifo<FragmentDone>& rop,
+                       std::function<void(DrawState*, size_t)> vertex_done, bool texture_unit)
     : sc_module(name),
       in("in", int(cfg.queue_depth)),
       ctx_(ctx),
       cfg_(cfg),
       rop_(rop),
       vertex_done_(std::move(vertex_done)),
-      tex_((std::string(basename()) + "_tex").c_str(), ctx, cfg, l2, this),
+      tex_(texture_unit ? std::make_unique<TextureUnit>((std::string(basename()) + "_tex").c_str(),
+                                                        ctx, cfg, l2, this)
+                        : nullptr),
       slots_(size_t(cfg.warps_per_core)),
       regs_free_(uint32_t(cfg.registers_per_core)),
       width_(uint32_t(cfg.warp_width)),
       scheduler_(WarpScheduler::make(cfg.scheduler)) {
     const std::string n = basename();
-    block_ = &ctx.block(n, ctx.core, "issuing at least one instruction", {"dependency", "texture", "pipe", "output"});
+    block_ = &ctx.block(n, ctx.core, "issuing at least one instruction",
+                        {"dependency", "texture", "pipe", "output"});
     st_dep_ = &block_->stall("dependency");
     st_tex_ = &block_->stall("texture");
     st_pipe_ = &block_->stall("pipe");
     st_out_ = &block_->stall("output");
     auto& s = ctx.stats;
-    warp_cycles_ = &s.add(n + ".resident_warp_cycles", "warp-cycles", "resident warps summed over cycles (occupancy)");
+    warp_cycles_ = &s.add(n + ".resident_warp_cycles", "warp-cycles",
+                          "resident warps summed over cycles (occupancy)");
     vs_warps_ = &s.add(n + ".vertex_warps", "warps", "vertex warps run");
     ps_warps_ = &s.add(n + ".fragment_warps", "warps", "fragment warps run");
-    reg_limited_ = &s.add(n + ".register_limited", "admissions",
-                          "times a waiting warp could not start for want of registers while a slot was free");
+    reg_limited_ =
+        &s.add(n + ".register_limited", "admissions",
+               "times a waiting warp could not start for want of registers while a slot was free");
     for (size_t c = 0; c < isa::kNumClasses; ++c)
-        instr_[c] = &s.add(fmt::format("{}.instructions.{}", n, isa::class_name(isa::OpClass(c))), "warp instructions",
-                           "warp instructions issued of this class");
-    lane_instr_ = &s.add(n + ".lane_instructions", "instructions", "instructions issued times active lanes");
+        instr_[c] = &s.add(fmt::format("{}.instructions.{}", n, isa::class_name(isa::OpClass(c))),
+                           "warp instructions", "warp instructions issued of this class");
+    lane_instr_ =
+        &s.add(n + ".lane_instructions", "instructions", "instructions issued times active lanes");
     SC_HAS_PROCESS(ShaderCore);
     SC_THREAD(run);
 }
@@ -45,7 +52,9 @@ const std::vector<ShaderCore::Decoded>& ShaderCore::decode(const isa::Program& p
     auto it = decoded_.find(&p);
     if (it != decoded_.end()) return it->second;
     std::vector<Decoded> out(p.code.size());
-    auto ceil_div = [](uint64_t a, uint64_t b) { return uint16_t(std::max<uint64_t>(1, (a + b - 1) / b)); };
+    auto ceil_div = [](uint64_t a, uint64_t b) {
+        return uint16_t(std::max<uint64_t>(1, (a + b - 1) / b));
+    };
     for (size_t i = 0; i < p.code.size(); ++i) {
         const isa::Instr& in = p.code[i];
         Decoded& d = out[i];
@@ -57,53 +66,57 @@ const std::vector<ShaderCore::Decoded>& ShaderCore::decode(const isa::Program& p
             if (d.ndst < d.dst.size()) d.dst[d.ndst++] = r;
         };
         switch (d.cls) {
-        case isa::OpClass::Alu:
-            d.latency = uint16_t(cfg_.alu_latency);
-            d.occupancy = ceil_div(width_, uint64_t(cfg_.alu_lanes));
-            break;
-        case isa::OpClass::Sfu:
-            d.latency = uint16_t(cfg_.sfu_latency);
-            d.occupancy = ceil_div(width_, uint64_t(cfg_.sfu_lanes));
-            break;
-        case isa::OpClass::Interp:
-            d.latency = uint16_t(cfg_.interp_latency);
-            d.occupancy = ceil_div(width_, uint64_t(cfg_.interp_lanes));
-            break;
-        case isa::OpClass::Branch:
-            d.latency = uint16_t(cfg_.branch_latency);
-            d.control = true;
-            break;
-        case isa::OpClass::Memory:
-            d.latency = uint16_t(in.op == isa::Op::LDU ? cfg_.uniform_latency : cfg_.local_latency);
-            break;
-        default: break;
+            case isa::OpClass::Alu:
+                d.latency = uint16_t(cfg_.alu_latency);
+                d.occupancy = ceil_div(width_, uint64_t(cfg_.alu_lanes));
+                break;
+            case isa::OpClass::Sfu:
+                d.latency = uint16_t(cfg_.sfu_latency);
+                d.occupancy = ceil_div(width_, uint64_t(cfg_.sfu_lanes));
+                break;
+            case isa::OpClass::Interp:
+                d.latency = uint16_t(cfg_.interp_latency);
+                d.occupancy = ceil_div(width_, uint64_t(cfg_.interp_lanes));
+                break;
+            case isa::OpClass::Branch:
+                d.latency = uint16_t(cfg_.branch_latency);
+                d.control = true;
+                break;
+            case isa::OpClass::Memory:
+                d.latency =
+                    uint16_t(in.op == isa::Op::LDU ? cfg_.uniform_latency : cfg_.local_latency);
+                break;
+            default:
+                break;
         }
         const isa::OpInfo& info = isa::op_info(in.op);
         switch (in.op) {
-        case isa::Op::TEX:
-        case isa::Op::TXS: {
-            const isa::TexOperands& t = p.tex.at(in.imm);
-            for (uint32_t k = 0; k < t.num_coords; ++k) src(t.coord[k]);
-            for (uint32_t k = 0; k < t.num_extra; ++k) src(t.extra[k]);
-            for (uint32_t k = 0; k < (in.op == isa::Op::TXS ? 2u : 4u); ++k) dst(t.dst[k]);
-            break;
-        }
-        case isa::Op::IPA: dst(in.dst); break;
-        case isa::Op::LDU:
-            if (in.flags & isa::kLduIndexed) src(in.src[0]);
-            dst(in.dst);
-            break;
-        case isa::Op::LDR:
-            src(in.src[0]);
-            dst(in.dst);
-            break;
-        case isa::Op::STR:
-            src(in.src[0]);
-            src(in.src[1]);
-            break;
-        default:
-            for (uint32_t k = 0; k < info.num_sources; ++k) src(in.src[k]);
-            if (d.cls != isa::OpClass::Branch) dst(in.dst);
+            case isa::Op::TEX:
+            case isa::Op::TXS: {
+                const isa::TexOperands& t = p.tex.at(in.imm);
+                for (uint32_t k = 0; k < t.num_coords; ++k) src(t.coord[k]);
+                for (uint32_t k = 0; k < t.num_extra; ++k) src(t.extra[k]);
+                for (uint32_t k = 0; k < (in.op == isa::Op::TXS ? 2u : 4u); ++k) dst(t.dst[k]);
+                break;
+            }
+            case isa::Op::IPA:
+                dst(in.dst);
+                break;
+            case isa::Op::LDU:
+                if (in.flags & isa::kLduIndexed) src(in.src[0]);
+                dst(in.dst);
+                break;
+            case isa::Op::LDR:
+                src(in.src[0]);
+                dst(in.dst);
+                break;
+            case isa::Op::STR:
+                src(in.src[0]);
+                src(in.src[1]);
+                break;
+            default:
+                for (uint32_t k = 0; k < info.num_sources; ++k) src(in.src[k]);
+                if (d.cls != isa::OpClass::Branch) dst(in.dst);
         }
     }
     return decoded_.emplace(&p, std::move(out)).first->second;
@@ -131,8 +144,9 @@ namespace {
 // Greedy then oldest: keep issuing from the warp that issued last while it
 // can, then take the oldest warp that can.
 class GreedyThenOldest final : public WarpScheduler {
-public:
-    int pick(const std::vector<int>& active, int last, size_t, const std::function<bool(int)>& ready) override {
+  public:
+    int pick(const std::vector<int>& active, int last, size_t,
+             const std::function<bool(int)>& ready) override {
         if (last >= 0 && ready(last)) return last;
         for (int i : active)
             if (ready(i)) return i;
@@ -142,8 +156,9 @@ public:
 
 // Loose round robin: the next slot after the last one that issued.
 class LooseRoundRobin final : public WarpScheduler {
-public:
-    int pick(const std::vector<int>&, int last, size_t slots, const std::function<bool(int)>& ready) override {
+  public:
+    int pick(const std::vector<int>&, int last, size_t slots,
+             const std::function<bool(int)>& ready) override {
         const int n = int(slots);
         for (int k = 1; k <= n; ++k) {
             const int i = (last + k + n) % n;
@@ -178,7 +193,10 @@ void ShaderCore::issue(int s, uint64_t c) {
     if (d.cls == isa::OpClass::Texture) {
         for (uint32_t k = 0; k < d.ndst; ++k) w.ready[d.dst[k]] = kPending;
         ++w.tex_pending;
-        tex_.issue(w.trace, op.tex, ctx_.core.tick_of(c), (uint64_t(s) << 32) | op.pc);
+        if (!tex_)
+            fail("{}: a program samples a texture but the GPU was built without texture units",
+                 basename());
+        tex_->issue(w.trace, op.tex, ctx_.core.tick_of(c), (uint64_t(s) << 32) | op.pc);
     } else {
         for (uint32_t k = 0; k < d.ndst; ++k) w.ready[d.dst[k]] = c + d.latency;
         w.last_write = std::max(w.last_write, c + d.latency);
@@ -201,8 +219,10 @@ void ShaderCore::mem_response(uint64_t tag, Tick at) {
     for (uint32_t k = 0; k < d.ndst; ++k) w.ready[d.dst[k]] = c;
     w.last_write = std::max(w.last_write, c);
     --w.tex_pending;
-    if (w.next == w.trace.ops.size()) w.done = w.tex_pending == 0;
-    else update_earliest(w);
+    if (w.next == w.trace.ops.size())
+        w.done = w.tex_pending == 0;
+    else
+        update_earliest(w);
     wake_.notify(sc_core::SC_ZERO_TIME);
 }
 
@@ -215,7 +235,8 @@ bool ShaderCore::admit(uint64_t c) {
         return false;
     }
     const func::DrawRun& run = *j.draw->run;
-    const isa::Program& prog = j.kind == WarpJob::Vertex ? run.vertex_program() : run.fragment_program();
+    const isa::Program& prog =
+        j.kind == WarpJob::Vertex ? run.vertex_program() : run.fragment_program();
     const uint32_t need = prog.allocated_regs() * width_;
     if (need > regs_free_ && resident_ > 0) {
         // The register file is the limit: the job waits (in order) for a warp to leave.
@@ -237,7 +258,7 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
     w.done = false;
     w.job = j;
     w.trace.clear();
-    w.trace.line_shift = tex_.line_shift();
+    w.trace.line_shift = tex_ ? tex_->line_shift() : 6;
     func::DrawRun& run = *j.draw->run;
     const isa::Program* prog;
     if (j.kind == WarpJob::Vertex) {
@@ -283,7 +304,9 @@ void ShaderCore::run() {
                 int best = -1;
                 for (size_t i = 0; i < slots_.size(); ++i) {
                     const Slot& w = slots_[i];
-                    if (w.used && w.done && w.last_write <= c && (best < 0 || w.age < slots_[size_t(best)].age)) best = int(i);
+                    if (w.used && w.done && w.last_write <= c &&
+                        (best < 0 || w.age < slots_[size_t(best)].age))
+                        best = int(i);
                 }
                 if (best < 0) break;
                 Slot& w = slots_[size_t(best)];
@@ -305,7 +328,8 @@ void ShaderCore::run() {
             while (admit(c)) {
             }
             if (resident_ == 0) {
-                if (in.num_available() == 0 && !have_pending_) sc_core::wait(in.data_written_event());
+                if (in.num_available() == 0 && !have_pending_)
+                    sc_core::wait(in.data_written_event());
                 c = clk.cycle_at_or_after(now_tick());
                 continue;
             }
@@ -336,8 +360,10 @@ void ShaderCore::run() {
                         const uint64_t r = issue_ready(w);
                         if (r == kPending) continue;
                         next = std::min(next, r);
-                        if (w.earliest <= c) pipe = true;
-                        else dep = true;
+                        if (w.earliest <= c)
+                            pipe = true;
+                        else
+                            dep = true;
                     }
                     if (next == kPending) {
                         blocked = true;
@@ -351,7 +377,8 @@ void ShaderCore::run() {
                 }
                 for (int i : active_)
                     if (slots_[size_t(i)].done && slots_[size_t(i)].last_write <= c) sync = true;
-                if (resident_ < slots_.size() && (in.num_available() > 0 || have_pending_)) sync = true;
+                if (resident_ < slots_.size() && (in.num_available() > 0 || have_pending_))
+                    sync = true;
             }
             if (blocked) {
                 // Every warp waits on a texture result: sleep until one comes
@@ -361,8 +388,10 @@ void ShaderCore::run() {
                 for (Slot& w : slots_)
                     if (w.used && (w.done || issue_ready(w) != kPending)) progress = true;
                 if (!progress) {
-                    if (resident_ < slots_.size() && !have_pending_) sc_core::wait(wake_ | in.data_written_event());
-                    else sc_core::wait(wake_);
+                    if (resident_ < slots_.size() && !have_pending_)
+                        sc_core::wait(wake_ | in.data_written_event());
+                    else
+                        sc_core::wait(wake_);
                 }
                 const uint64_t now = clk.cycle_at_or_after(now_tick());
                 if (now > c) {

@@ -27,16 +27,18 @@ namespace gpusim::gpu {
 // cycle goes next. `ready(i)` says whether slot i can issue; `active` lists
 // the occupied slots oldest first; `last` is the slot that issued last.
 class WarpScheduler {
-public:
+  public:
     virtual ~WarpScheduler() = default;
-    virtual int pick(const std::vector<int>& active, int last, size_t slots, const std::function<bool(int)>& ready) = 0;
+    virtual int pick(const std::vector<int>& active, int last, size_t slots,
+                     const std::function<bool(int)>& ready) = 0;
     static std::unique_ptr<WarpScheduler> make(const std::string& policy);  // "lrr" or "gto"
 };
 
 class ShaderCore : public sc_core::sc_module, public MemSink {
-public:
-    ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2,
-               sc_core::sc_fifo<FragmentDone>& rop, std::function<void(DrawState*, size_t)> vertex_done);
+  public:
+    ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg,
+               MemTarget* l2, sc_core::sc_fifo<FragmentDone>& rop,
+               std::function<void(DrawState*, size_t)> vertex_done, bool texture_unit);
 
     sc_core::sc_fifo<WarpJob> in;
     void mem_response(uint64_t tag, Tick at) override;
@@ -50,7 +52,7 @@ public:
         std::array<uint16_t, 4> dst{};
     };
 
-private:
+  private:
     struct Slot {
         bool used = false;
         WarpJob job;
@@ -77,7 +79,7 @@ private:
     const config::GpuConfig& cfg_;
     sc_core::sc_fifo<FragmentDone>& rop_;
     std::function<void(DrawState*, size_t)> vertex_done_;
-    TextureUnit tex_;
+    std::unique_ptr<TextureUnit> tex_;  // none when no program of the trace samples a texture
     std::vector<Slot> slots_;
     std::vector<int> active_;  // used slots, oldest first
     uint32_t regs_free_;

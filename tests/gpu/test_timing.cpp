@@ -121,6 +121,33 @@ TEST(Sensitivity, BottlenecksAreWhereTheScenesPutThem) {
     EXPECT_EQ(sh["frames"][1]["timing"]["bottleneck"], "shader");
 }
 
+// Issue 6: "The top level instantiates only the blocks a trace uses, and the
+// report lists what it built. A program without texture instructions sends
+// nothing to the texture unit." The shader scene's programs declare no sampler.
+TEST(Topology, BuildsTextureUnitsOnlyForATraceThatSamplesTextures) {
+    const auto has = [](const nlohmann::json& r, const std::string& name) {
+        for (const auto& b : r.at("blocks_built"))
+            if (b == name) return true;
+        return false;
+    };
+    const auto sh = run(scenes().shader, scratch("topo_sh"), "--set gpu.cores=2");
+    const auto bw = run(scenes().bandwidth, scratch("topo_bw"), "--set gpu.cores=2");
+    for (const std::string core : {"core0", "core1"}) {
+        EXPECT_TRUE(has(sh, core));
+        EXPECT_TRUE(has(bw, core));
+        EXPECT_FALSE(has(sh, core + "_tex")) << "no sampler in the shader scene";
+        EXPECT_FALSE(has(sh, core + "_tex_l1"));
+        EXPECT_TRUE(has(bw, core + "_tex")) << "the bandwidth scene samples textures";
+        EXPECT_TRUE(has(bw, core + "_tex_l1"));
+    }
+    EXPECT_FALSE(has(sh, "core2")) << "gpu.cores=2 builds two cores";
+    EXPECT_FALSE(sh["timing"]["blocks"].contains("texture"));
+    EXPECT_TRUE(bw["timing"]["blocks"].contains("texture"));
+    EXPECT_TRUE(has(sh, "dram.ch0") && has(sh, "l2") && has(sh, "rop") && has(sh, "raster"));
+    const auto fn = run(scenes().shader, scratch("topo_fn"), "--fidelity functional");
+    EXPECT_TRUE(fn["blocks_built"].empty()) << "the functional level builds no SystemC blocks";
+}
+
 TEST(Sensitivity, DoublingDramBandwidthShortensABandwidthBoundFrameOnly) {
     const double bw1 = double(frame_cycles(run(scenes().bandwidth, scratch("bw1"), kBase), 1));
     const double bw2 = double(frame_cycles(run(scenes().bandwidth, scratch("bw2"), kBase + " --set dram.channels=2"), 1));
