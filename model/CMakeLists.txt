@@ -74,8 +74,10 @@ target_sources(gpusim_gpu INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/gpu/sc_main.cpp)
 add_library(gpusim_app STATIC
   app/frames.cpp
   app/report.cpp
+  app/sweep.cpp
+  app/jobs.cpp
 )
-target_link_libraries(gpusim_app PUBLIC gpusim_func gpusim_gpu gpusim_driver nlohmann_json::nlohmann_json)
+target_link_libraries(gpusim_app PUBLIC gpusim_func gpusim_gpu gpusim_driver gpusim_config nlohmann_json::nlohmann_json yaml-cpp)
 
 add_executable(gpusim
   app/main.cpp
@@ -85,6 +87,8 @@ add_executable(gpusim
   app/cmd_run.cpp
   app/cmd_config.cpp
   app/cmd_dram.cpp
+  app/cmd_sweep.cpp
+  app/cmd_regress.cpp
 )
 target_link_libraries(gpusim PRIVATE gpusim_app CLI11::CLI11)
 set_target_properties(gpusim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

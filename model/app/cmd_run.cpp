@@ -9,6 +9,7 @@
 
 #include "app/commands.hpp"
 #include "app/frames.hpp"
+#include "app/progress.hpp"
 #include "app/report.hpp"
 #include "common/error.hpp"
 #include "driver/gl_driver.hpp"
@@ -55,12 +56,26 @@ struct FrameWriter final : func::FrameSink {
     fs::path dir;
     std::set<uint32_t> wanted;
     uint32_t written = 0;
-    bool quiet = false;
+    // Progress: frames done of the total (known after the driver's pass),
+    // draws so far, ETA.
+    Progress* progress = nullptr;
+    const func::FunctionalGpu* gpu = nullptr;
+    size_t total_frames = 0;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+    uint32_t seen = 0;
     void frame(uint32_t index, const func::Image& img) override {
+        ++seen;
+        if (progress && progress->enabled()) {
+            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            std::string line = total_frames ? fmt::format("frame {} of {}", seen, total_frames) : fmt::format("frame {}", seen);
+            if (gpu) line += fmt::format(", {} draws", gpu->draws().size());
+            if (total_frames && seen < total_frames)
+                line += fmt::format(", ETA {}", Progress::duration(el / seen * double(total_frames - seen)));
+            progress->show(line, seen == total_frames);
+        }
         if (!wanted.empty() && !wanted.count(index)) return;
         func::write_png((dir / frame_name(index)).string(), img);
         ++written;
-        if (!quiet) fmt::print(stderr, "\rframe {} written", index);
     }
 };
 
@@ -181,8 +196,10 @@ Runner add_run(CLI::App& app) {
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(wanted.begin(), wanted.end());
-        writer.quiet = o->quiet;
+        Progress progress(o->quiet);
+        writer.progress = &progress;
         func::FunctionalGpu gpu(cfg, &writer);
+        writer.gpu = &gpu;
         const uint32_t last =
             wanted.empty() ? UINT32_MAX : *std::max_element(wanted.begin(), wanted.end());
         driver::DriverStats dstats;
@@ -217,6 +234,8 @@ Runner add_run(CLI::App& app) {
             produce(*rec);
             const gpu::FrameFeatures& features = rec->features;
             usage.textures = features.samples_textures();
+            writer.total_frames = features.frames().size();
+            writer.t0 = std::chrono::steady_clock::now();
             if (!rec->overflowed)
                 produce = [rec](gcs::PacketSink& sink) {
                     for (auto& p : rec->packets) sink.packet(std::move(p));
@@ -240,7 +259,7 @@ Runner add_run(CLI::App& app) {
             if (o->topology) fmt::print("{}", timing->topology());
             timing->run(produce, plan);
         }
-        if (!o->quiet) fmt::print(stderr, "\n");
+        progress.done();
         RunInfo info;
         info.trace = o->trace;
         info.fidelity = gc.fidelity;

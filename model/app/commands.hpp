@@ -30,5 +30,7 @@ Runner add_run(CLI::App& app);
 Runner add_compare(CLI::App& app);
 Runner add_config(CLI::App& app);
 Runner add_dram(CLI::App& app);
+Runner add_sweep(CLI::App& app);
+Runner add_regress(CLI::App& app);
 
 }  // namespace gpusim::app

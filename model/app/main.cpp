@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
     add(gpusim::app::add_shader);
     add(gpusim::app::add_config);
     add(gpusim::app::add_dram);
+    add(gpusim::app::add_sweep);
+    add(gpusim::app::add_regress);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

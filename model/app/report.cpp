@@ -102,6 +102,12 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
         r["timing"] = timing_json(*timing, timing->total(), true);
         if (info.sampling == "frames") {
             sampling["detailed_frames"] = info.clusters.representatives;
+            // The frame before each representative runs too, to warm the caches.
+            json warm = json::array();
+            const auto& of = info.clusters.representative;
+            for (size_t r : info.clusters.representatives)
+                if (r > 0 && of[r - 1] != int64_t(r - 1)) warm.push_back(r - 1);
+            sampling["warmup_frames"] = warm;
             sampling["representative_of_frame"] = info.clusters.representative;
             sampling["estimated_error"] = info.clusters.estimated_error;
             sampling["error_basis"] =

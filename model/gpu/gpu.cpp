@@ -371,6 +371,13 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                                                              : "detailed";
         Interval f = extra_.empty() ? frame_ : combine(frame_, extra_, extra_span_);
         f.level = frame_.level;
+        if (warmup(frame_no_)) {
+            // It ran only to warm the caches and DRAM rows for the
+            // representative after it; its figures are its own
+            // representative's, like any other member's.
+            f.level = "estimated";
+            f.from = g_.plan_.frame_representative[frame_no_];
+        }
         g_.frames_.push_back(std::move(f));
         extra_.clear();
         extra_span_ = 0;
@@ -379,6 +386,15 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
     }
 
     // A frame that frame sampling leaves out: everything runs functionally.
+    // Frame sampling simulates the frame before each representative too, so
+    // that the representative starts with the caches and open rows it would
+    // have had: the frames run functionally leave no trace in the timing
+    // model's state.
+    bool warmup(uint32_t frame) const {
+        const auto& fr = g_.plan_.frame_representative;
+        return frame + 1 < fr.size() && fr[frame] != int64_t(frame) && fr[frame + 1] == int64_t(frame) + 1;
+    }
+
     void skip(gcs::Packet&& p, int64_t rep) {
         func::FunctionalGpu& f = g_.f_;
         const bool present = std::holds_alternative<gcs::PresentPkt>(p);
@@ -491,7 +507,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                                                 s.bytes - off, used,
                                                 fmt::format("command buffer at 0x{:x}", s.address));
                     const auto& fr = g_.plan_.frame_representative;
-                    if (frame_no_ < fr.size() && fr[frame_no_] != int64_t(frame_no_)) {
+                    if (frame_no_ < fr.size() && fr[frame_no_] != int64_t(frame_no_) && !warmup(frame_no_)) {
                         off += used;
                         skip(std::move(p), fr[frame_no_]);
                         continue;

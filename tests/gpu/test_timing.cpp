@@ -269,7 +269,7 @@ TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
     // Present only where they apply: the sampling method's own details, an
     // extrapolated figure's source, and the adaptive mode's choices.
     const std::set<std::string> optional = {"estimated_from_draw", "estimated_from_frame", "scale", "detailed_frames",
-                                            "estimated_error", "error_basis", "simulated_draws", "estimated_draws"};
+                                            "estimated_error", "error_basis", "simulated_draws", "estimated_draws", "warmup_frames"};
     std::map<std::string, std::set<std::string>> schema;
     std::set<std::string> top;
     for (const auto& [level, args] : kLevels) {
@@ -312,6 +312,35 @@ TEST(Sampling, FrameSamplingExtrapolatesFromItsRepresentatives) {
     uint64_t sum = 0;
     for (const auto& f : s["frames"]) sum += f["timing"]["core_cycles"].get<uint64_t>();
     EXPECT_NEAR(double(s["timing"]["core_cycles"].get<uint64_t>()), double(sum), 3.0) << "the total is the frames' sum";
+}
+
+// The frames run functionally leave the caches as they were, so a
+// representative that ran cold would fetch far more from DRAM than it does in
+// a detailed run; the frame before it runs in detail to warm them.
+TEST(Sampling, RepresentativesRunWarm) {
+    const fs::path dir = scratch("warm");
+    const std::string trace = (dir / "bandwidth.trace").string();
+    write_bandwidth_scene(trace, 12);
+    // An L2 that holds the whole texture: a cold representative would fetch it again.
+    const std::string l2 = " --set l2.size_kb=8192";
+    const auto d = run(trace, scratch("warm_detailed"), "--fidelity detailed" + l2);
+    const auto s = run(trace, scratch("warm_sampled"), "--fidelity detailed --sampling frames --sample-frames 2" + l2);
+    const auto& reps = s["sampling"]["detailed_frames"];
+    ASSERT_EQ(reps.size(), 2u);
+    const size_t r = reps[1].get<size_t>();
+    ASSERT_GT(r, 1u) << "the steady frames' representative is a middle one";
+    EXPECT_EQ(s["sampling"]["warmup_frames"], nlohmann::json::array({r - 1}));
+    EXPECT_EQ(s["frames"][r - 1]["level"], "estimated");
+    EXPECT_EQ(s["frames"][r - 1]["timing"]["estimated_from_frame"], r);
+    const auto dram = [](const nlohmann::json& t) {
+        uint64_t n = 0;
+        for (const auto& [c, v] : t["bandwidth"]["dram_bytes"].items()) n += v.value("read", uint64_t(0)) + v.value("write", uint64_t(0));
+        return double(n);
+    };
+    const double want = dram(d["frames"][r]["timing"]), got = dram(s["frames"][r]["timing"]);
+    // Warm, it reads a few lines at most; cold, it would read the 4 MiB texture again.
+    EXPECT_NEAR(got, want, 1024.0) << "the representative's DRAM bytes as in the detailed run";
+    EXPECT_NEAR(double(frame_cycles(s, r)) / double(frame_cycles(d, r)), 1.0, 0.02);
 }
 
 TEST(Sampling, DrawSamplingSimulatesOneDrawPerCluster) {
