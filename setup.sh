@@ -17,6 +17,8 @@ packages=(
   apitrace glmark2-es2-x11 mesa-utils libgl1-mesa-dri xvfb xauth
   # analysis/ (run with /usr/bin/python3)
   python3-matplotlib python3-numpy python3-yaml
+  # gpusim sweep --slurm, and the test that brings up a one-node Slurm
+  slurm-wlm munge
 )
 
 missing=()

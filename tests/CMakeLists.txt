@@ -84,3 +84,20 @@ set_tests_properties(cli.run_bad_config PROPERTIES PASS_REGULAR_EXPRESSION "--se
 add_executable(make_synthetic tools/make_synthetic.cpp)
 target_include_directories(make_synthetic PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(make_synthetic PRIVATE gpusim_trace)
+
+# Sweeps, regressions and the timeline through the command line.
+gpusim_test(workflow_tests app/test_workflows.cpp)
+target_link_libraries(workflow_tests PRIVATE gpusim_app nlohmann_json::nlohmann_json)
+target_compile_definitions(workflow_tests PRIVATE GPUSIM_BINARY="$<TARGET_FILE:gpusim>")
+add_dependencies(workflow_tests gpusim)
+
+# The committed suite against its goldens (tests/regress/suite.yaml).
+add_test(NAME regress.committed_suite
+  COMMAND gpusim regress ${PROJECT_SOURCE_DIR}/tests/regress/suite.yaml -o regress-out -q)
+set_tests_properties(regress.committed_suite PROPERTIES TIMEOUT 900)
+
+# A sweep through a one-node Slurm brought up on localhost, against local mode.
+add_test(NAME slurm.sweep_equals_local
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_sweep.sh $<TARGET_FILE:gpusim> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/slurm-sweep)
+set_tests_properties(slurm.sweep_equals_local PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)

@@ -47,6 +47,7 @@ namespace {
 
 struct Run {
     std::string name, trace, reference;
+    std::string shown;  // the trace relative to the manifest's root, for the goldens
     std::vector<std::string> args;
 };
 
@@ -157,13 +158,15 @@ Manifest load_manifest(const std::string& path, const std::vector<std::string>& 
                 std::getline(ls, t, '\t');
                 const fs::path tp = tsv.parent_path() / t;
                 m.runs.push_back({n + "@" + level, tp.lexically_normal().string(),
-                                  (tp.parent_path() / tp.stem()).lexically_normal().string(), args});
+                                  (tp.parent_path() / tp.stem()).lexically_normal().string(),
+                                  fs::relative(tp, base).generic_string(), args});
             }
         } else {
             if (trace.empty()) fail("{}: a run needs 'trace' or 'suite'", at(path, r));
             const fs::path tp = base / trace;
             m.runs.push_back({name.empty() ? tp.stem().string() + "@" + level : name, tp.lexically_normal().string(),
-                              reference.empty() ? "" : (base / reference).lexically_normal().string(), args});
+                              reference.empty() ? "" : (base / reference).lexically_normal().string(),
+                              fs::relative(tp, base).generic_string(), args});
         }
     }
     std::map<std::string, int> seen;
@@ -190,7 +193,7 @@ uint64_t dram_bytes(const nlohmann::json& t) {
 ordered_json result_of(const Run& run, const fs::path& dir) {
     const auto rep = nlohmann::json::parse(slurp(dir / "report.json"));
     ordered_json out;
-    out["trace"] = run.trace;
+    out["trace"] = run.shown;
     out["args"] = run.args;
     ordered_json frames = ordered_json::array();
     std::map<uint32_t, std::string> ours;
@@ -284,7 +287,8 @@ Runner add_regress(CLI::App& app) {
     auto o = std::make_shared<Opts>();
     cmd->add_option("manifest", o->manifest, "regression manifest (YAML); default tests/regress/suite.yaml");
     cmd->add_flag("--update", o->update, "rewrite the goldens with this run's results, and say what changed");
-    cmd->add_option("--set", o->sets, "override a parameter in every run, key=value (repeatable)");
+    cmd->add_option("--set", o->sets, "override a parameter in every run, key=value (repeatable)")
+        ->allow_extra_args(false);
     cmd->add_option("-o,--out", o->out, "folder for the runs");
     cmd->add_option("-j,--jobs", o->jobs, "runs at once (default: the number of CPUs)");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress line");

@@ -136,7 +136,8 @@ void ConfigOptions::add(CLI::App* cmd) {
         }() + "); default: the embedded default");
     cmd->add_option(
         "--set", sets,
-        "override a parameter, key=value (repeatable; gpusim config --list shows them)");
+        "override a parameter, key=value (repeatable; gpusim config --list shows them)")
+        ->allow_extra_args(false);
 }
 
 config::GpuConfig ConfigOptions::build() const {

@@ -92,7 +92,8 @@ Runner add_sweep(CLI::App& app) {
     cmd->add_option("-o,--out", o->out, "results folder (jobs/, results.csv, results.json)");
     cmd->add_option("-j,--jobs", o->jobs, "local mode: jobs at once (default: the number of CPUs)");
     cmd->add_flag("--slurm", o->slurm, "submit the pending jobs to Slurm as one job array (sbatch --array)");
-    cmd->add_option("--sbatch", o->sbatch, "an option passed to sbatch, e.g. --sbatch=--partition=gpu (repeatable)");
+    cmd->add_option("--sbatch", o->sbatch, "an option passed to sbatch, e.g. --sbatch=--partition=gpu (repeatable)")
+        ->allow_extra_args(false);
     cmd->add_flag("--wait", o->wait, "with --slurm: wait for the array to finish, then collect");
     cmd->add_flag("--collect", o->collect, "only gather the jobs' results into results.csv and results.json");
     cmd->add_flag("--dry-run", o->dry, "list the jobs and their state, run nothing");

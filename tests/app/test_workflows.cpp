@@ -1,0 +1,231 @@
+// The users' workflows on top of gpusim run: sweeps (spec expansion, local
+// mode, resuming, failures), regressions against goldens, and the timeline.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "app/sweep.hpp"
+#include "common/error.hpp"
+#include "support/paths.hpp"
+
+namespace gpusim::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+fs::path scratch(const std::string& name) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_workflows" / name;
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+std::string trace(const std::string& name) { return (source_dir() / "traces/glmark2" / (name + ".trace")).string(); }
+
+// Runs a gpusim command; returns its exit status and output.
+std::pair<int, std::string> gpusim(const std::string& args, const fs::path& log) {
+    const std::string cmd = std::string(GPUSIM_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(log)};
+}
+
+std::vector<std::map<std::string, std::string>> read_csv(const fs::path& p) {
+    std::ifstream in(p);
+    std::string line;
+    std::vector<std::string> head;
+    std::vector<std::map<std::string, std::string>> rows;
+    auto split = [](const std::string& s) {
+        std::vector<std::string> out;
+        std::string cur;
+        bool q = false;
+        for (size_t i = 0; i < s.size(); ++i) {
+            const char c = s[i];
+            if (q && c == '"' && i + 1 < s.size() && s[i + 1] == '"') {
+                cur += '"';
+                ++i;
+            } else if (c == '"') {
+                q = !q;
+            } else if (c == ',' && !q) {
+                out.push_back(cur);
+                cur.clear();
+            } else {
+                cur += c;
+            }
+        }
+        out.push_back(cur);
+        return out;
+    };
+    std::getline(in, line);
+    head = split(line);
+    while (std::getline(in, line)) {
+        const auto cells = split(line);
+        std::map<std::string, std::string> r;
+        for (size_t i = 0; i < head.size() && i < cells.size(); ++i) r[head[i]] = cells[i];
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+TEST(Sweep, ExpandsTheGridForEveryTraceWithDistinctKeys) {
+    const fs::path d = scratch("expand");
+    write(d / "spec.yaml", "traces: [" + trace("shading-shading_phong") + ", " + trace("terrain") +
+                               "]\ngrid:\n  gpu.cores: [2, 4, 8]\n  dram.preset: [lpddr4-3200, gddr6-14000]\n"
+                               "set: [l2.size_kb=256]\nfidelity: detailed\nframes: 0-1\n");
+    const auto spec = app::sweep::load_spec((d / "spec.yaml").string());
+    const auto jobs = app::sweep::expand(spec, (d / "out").string(), "v1");
+    ASSERT_EQ(jobs.size(), 2u * 3u * 2u);
+    std::set<std::string> keys;
+    for (const auto& j : jobs) keys.insert(j.key);
+    EXPECT_EQ(keys.size(), jobs.size());
+    // Odometer order, the last key fastest, trace-major.
+    EXPECT_EQ(jobs[0].point, (std::vector<std::pair<std::string, std::string>>{{"gpu.cores", "2"}, {"dram.preset", "lpddr4-3200"}}));
+    EXPECT_EQ(jobs[1].point[1].second, "gddr6-14000");
+    EXPECT_EQ(jobs[2].point[0].second, "4");
+    EXPECT_NE(jobs[6].trace, jobs[0].trace);
+    const std::vector<std::string> want = {"--set", "l2.size_kb=256", "--set", "gpu.cores=2", "--set", "dram.preset=lpddr4-3200",
+                                           "--fidelity", "detailed", "--frames", "0-1"};
+    EXPECT_EQ(jobs[0].args, want);
+    // The key covers the simulator's version and the resolved config.
+    const auto again = app::sweep::expand(spec, (d / "out").string(), "v1");
+    const auto other = app::sweep::expand(spec, (d / "out").string(), "v2");
+    EXPECT_EQ(again[3].key, jobs[3].key);
+    EXPECT_NE(other[3].key, jobs[3].key);
+}
+
+TEST(Sweep, BadSpecsNameTheFileLineAndKey) {
+    const fs::path d = scratch("bad");
+    write(d / "a.yaml", "traces: [" + trace("terrain") + "]\ngrid:\n  gpu.cores: [2]\nfidleity: detailed\n");
+    try {
+        app::sweep::load_spec((d / "a.yaml").string());
+        FAIL() << "an unknown key must be an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("a.yaml line 4: unknown key 'fidleity'"), std::string::npos) << e.what();
+    }
+    write(d / "b.yaml", "traces: [" + trace("terrain") + "]\ngrid:\n  gpu.cores: [2, 0]\n");
+    try {
+        app::sweep::expand(app::sweep::load_spec((d / "b.yaml").string()), (d / "out").string(), "v");
+        FAIL() << "a grid value out of range must fail before anything runs";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("gpu.cores"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("b.yaml"), std::string::npos) << e.what();
+    }
+    write(d / "c.yaml", "traces: [/no/such.trace]\n");
+    EXPECT_THROW(app::sweep::expand(app::sweep::load_spec((d / "c.yaml").string()), (d / "out").string(), "v"), Error);
+}
+
+TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
+    const fs::path d = scratch("local");
+    // A truncated copy of a trace: its jobs fail, the others go on.
+    const std::string good = trace("shading-shading_phong");
+    std::string bytes = slurp(good);
+    write(d / "truncated.trace", bytes.substr(0, bytes.size() / 3));
+    write(d / "spec.yaml", "traces: [" + good + ", " + (d / "truncated.trace").string() +
+                               "]\ngrid:\n  gpu.cores: [2, 4]\n  raster.quads_per_clock: [2, 4]\nfidelity: approximate\nframes: 0-1\n");
+    const std::string args = "sweep " + (d / "spec.yaml").string() + " -o " + (d / "out").string() + " -j 2 -q";
+    const auto [rc, out] = gpusim(args, d / "log1.txt");
+    EXPECT_EQ(rc, 2) << "failed jobs make the sweep's status non-zero\n" << out;
+    EXPECT_NE(out.find("8 jobs: 4 ok, 4 failed"), std::string::npos) << out;
+    const auto rows = read_csv(d / "out" / "results.csv");
+    ASSERT_EQ(rows.size(), 8u);
+    for (const auto& r : rows) {
+        if (r.at("trace") == "truncated") {
+            EXPECT_EQ(r.at("status"), "failed");
+            EXPECT_NE(r.at("error").find("truncated.trace"), std::string::npos) << "the error names the file: " << r.at("error");
+        } else {
+            EXPECT_EQ(r.at("status"), "ok");
+            EXPECT_GT(std::stod(r.at("cycles_per_frame")), 0.0);
+            EXPECT_GT(std::stod(r.at("frame_time_us")), 0.0);
+            EXPECT_FALSE(r.at("bottleneck").empty());
+            EXPECT_GT(std::stod(r.at("util.shader")), 0.0);
+            EXPECT_GT(std::stod(r.at("bytes.l2.vertex")), 0.0);
+            EXPECT_GT(std::stod(r.at("dram_peak_gbps")), 0.0);
+            EXPECT_TRUE(r.count("hit.l2"));
+        }
+    }
+    // Twice the cores: fewer cycles on the shader-bound phong scene.
+    std::map<std::string, double> cyc;
+    for (const auto& r : rows)
+        if (r.at("status") == "ok" && r.at("raster.quads_per_clock") == "4") cyc[r.at("gpu.cores")] = std::stod(r.at("cycles_per_frame"));
+    EXPECT_LT(cyc["4"], cyc["2"]);
+    // Again: the four good jobs are skipped, the failed ones retried.
+    const fs::path ok_job = [&] {
+        for (const auto& e : fs::directory_iterator(d / "out" / "jobs"))
+            if (e.path().filename().string().rfind("shading", 0) == 0) return e.path();
+        return fs::path();
+    }();
+    const auto before = fs::last_write_time(ok_job / "report.json");
+    const auto [rc2, out2] = gpusim("sweep " + (d / "spec.yaml").string() + " -o " + (d / "out").string() + " -j 2", d / "log2.txt");
+    EXPECT_EQ(rc2, 2);
+    EXPECT_NE(out2.find("8 jobs, 4 already done, 4 to run"), std::string::npos) << out2;
+    EXPECT_EQ(fs::last_write_time(ok_job / "report.json"), before) << "a finished job is not run again";
+    EXPECT_EQ(read_csv(d / "out" / "results.csv"), rows) << "the same table";
+}
+
+// The regression workflow end to end on a manifest of its own: goldens
+// written, an unchanged model passes, and a deliberately changed timing
+// parameter is caught and named.
+TEST(Regress, CatchesADeliberatelyChangedTimingParameter) {
+    const fs::path d = scratch("regress");
+    write(d / "m.yaml", "root: " + source_dir().string() +
+                            "\ngolden: m.golden.json\ntolerance: {cycles: 0.001, dram_bytes: 0.001, busy: 0.001}\nruns:\n"
+                            "  - trace: traces/glmark2/shading-shading_phong.trace\n    reference: traces/glmark2/shading-shading_phong\n"
+                            "    fidelity: approximate\n"
+                            "  - trace: traces/glmark2/texture-texture-filter_linear.trace\n    name: filter\n    fidelity: detailed\n"
+                            "    config: tiny\n");
+    const std::string m = (d / "m.yaml").string() + " -o " + (d / "runs").string() + " -q";
+    auto [rc0, out0] = gpusim("regress " + m, d / "log0.txt");
+    EXPECT_NE(rc0, 0) << "no goldens yet";
+    EXPECT_NE(out0.find("--update"), std::string::npos) << out0;
+    auto [rc1, out1] = gpusim("regress --update " + m, d / "log1.txt");
+    ASSERT_EQ(rc1, 0) << out1;
+    const auto golden = nlohmann::json::parse(slurp(d / "m.golden.json"));
+    ASSERT_TRUE(golden["runs"].contains("filter"));
+    const auto& phong = golden["runs"]["shading-shading_phong@approximate"];
+    EXPECT_EQ(phong["frames"].size(), 3u);
+    EXPECT_EQ(phong["frames"][1]["mesa"], "match") << "the Mesa envelope verdict is recorded";
+    EXPECT_EQ(phong["frames"][1]["image"].get<std::string>().size(), 16u);
+    EXPECT_GT(phong["busy"]["shader"].get<uint64_t>(), 0u);
+    auto [rc2, out2] = gpusim("regress " + m, d / "log2.txt");
+    EXPECT_EQ(rc2, 0) << out2;
+    EXPECT_NE(out2.find("2 runs, 0 regressions"), std::string::npos) << out2;
+    auto [rc3, out3] = gpusim("regress --set l2.latency=60 " + m, d / "log3.txt");
+    EXPECT_EQ(rc3, 1) << out3;
+    EXPECT_NE(out3.find("REGRESSION"), std::string::npos) << out3;
+    EXPECT_NE(out3.find("cycles"), std::string::npos) << out3;
+    EXPECT_NE(out3.find("filter"), std::string::npos) << out3;
+    EXPECT_EQ(out3.find("image"), std::string::npos) << "timing parameters never change the pixels\n" << out3;
+    // --update takes the change in, and says what changed.
+    auto [rc4, out4] = gpusim("regress --update --set l2.latency=60 " + m, d / "log4.txt");
+    EXPECT_EQ(rc4, 0);
+    EXPECT_NE(out4.find("cycles"), std::string::npos) << out4;
+    auto [rc5, out5] = gpusim("regress --set l2.latency=60 " + m, d / "log5.txt");
+    EXPECT_EQ(rc5, 0) << out5;
+}
+
+TEST(Regress, BadManifestsNameTheFileAndLine) {
+    const fs::path d = scratch("regress_bad");
+    write(d / "m.yaml", "runs:\n  - trace: x.trace\n    fidelty: detailed\n");
+    auto [rc, out] = gpusim("regress " + (d / "m.yaml").string() + " -o " + (d / "runs").string(), d / "log.txt");
+    EXPECT_EQ(rc, 1);
+    EXPECT_NE(out.find("m.yaml line 3: unknown run key 'fidelty'"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace gpusim::test

@@ -1,0 +1,23 @@
+# The committed suite's regression goldens: `gpusim regress` runs every
+# capture in traces/manifest.tsv at the default config and the approximate
+# level, plus two runs at the detailed level, and compares each frame's
+# pixels, its Mesa verdict, its cycles and DRAM bytes, and every block's busy
+# cycles with suite.golden.json. After a deliberate model change:
+#   ./build/gpusim regress --update     (and commit the new goldens)
+root: ../..
+golden: suite.golden.json
+tolerance:
+  cycles: 0.001
+  dram_bytes: 0.001
+  busy: 0.001
+runs:
+  - suite: traces/manifest.tsv
+    config: default
+    fidelity: approximate
+  - trace: traces/glmark2/terrain.trace
+    reference: traces/glmark2/terrain
+    fidelity: detailed
+  - trace: traces/glmark2/texture-texture-filter_mipmap.trace
+    reference: traces/glmark2/texture-texture-filter_mipmap
+    config: mobile
+    fidelity: detailed
