@@ -66,6 +66,7 @@ add_library(gpusim_gpu STATIC
   gpu/fixed_function.cpp
   gpu/gpu.cpp
   gpu/sampling.cpp
+  gpu/timeline.cpp
 )
 target_link_libraries(gpusim_gpu PUBLIC gpusim_func gpusim_mem gpusim_dram gpusim_config PkgConfig::SYSTEMC)
 # Compiled into each program that links the timing model.

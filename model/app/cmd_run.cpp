@@ -153,6 +153,8 @@ Runner add_run(CLI::App& app) {
     struct Opts {
         std::string trace, out, frames, fidelity, sampling, sample_frames;
         bool allow_unsupported = false, quiet = false, topology = false;
+        std::string timeline;
+        gpu::TimelineOptions tl;
         uint32_t warp = 0;
         ConfigOptions cfg;
     };
@@ -170,6 +172,15 @@ Runner add_run(CLI::App& app) {
     cmd->add_option("--sample-frames", o->sample_frames,
                     "frame sampling: frames to simulate (same as --set sim.sample_frames=...)");
     cmd->add_option("--warp-width", o->warp, "lanes per warp (same as --set gpu.warp_width=...)");
+    cmd->add_option("--timeline", o->timeline,
+                    "write a Chrome/Perfetto trace-event JSON timeline: busy spans per block per draw and per window, "
+                    "queue occupancy, DRAM bandwidth per channel, warps resident per core, frame and draw markers");
+    cmd->add_option("--timeline-interval", o->tl.interval_cycles, "timeline window in core cycles (default 1000; doubles as windows merge)")
+        ->check(CLI::Range(uint64_t(1), uint64_t(1) << 40));
+    cmd->add_option("--timeline-max-windows", o->tl.max_windows,
+                    "most windows kept: past it neighbours merge in pairs (default 4096)")
+        ->check(CLI::Range(size_t(2), size_t(1) << 24));
+    cmd->add_option("--timeline-max-draws", o->tl.max_draws, "past this many draws, the per-draw spans become per-frame (default 20000)");
     cmd->add_flag("--topology", o->topology,
                   "print the blocks the GPU was built from and how they connect");
     cmd->add_flag("--allow-unsupported", o->allow_unsupported,
@@ -182,6 +193,9 @@ Runner add_run(CLI::App& app) {
         if (o->warp) config::set(gc, "gpu.warp_width=" + std::to_string(o->warp));
         if (!o->sampling.empty()) config::set(gc, "sim.sampling=" + o->sampling);
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
+        if (!o->timeline.empty() && gc.fidelity == "functional")
+            fail("--timeline needs a timing fidelity (approximate, detailed or adaptive), not functional");
+        if (!o->timeline.empty() && gc.sampling != "none") fail("--timeline needs a run without --sampling");
         if (gc.fidelity == "functional" && gc.sampling != "none")
             fail(
                 "--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not "
@@ -258,7 +272,9 @@ Runner add_run(CLI::App& app) {
         } else {
             timing = std::make_unique<gpu::Gpu>(gc, gpu, usage);
             if (o->topology) fmt::print("{}", timing->topology());
+            if (!o->timeline.empty()) timing->enable_timeline(o->tl);
             timing->run(produce, plan);
+            if (!o->timeline.empty()) timing->write_timeline(o->timeline);
         }
         progress.done();
         RunInfo info;

@@ -4,11 +4,15 @@
 
 #include <bit>
 #include <cstdlib>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <unordered_map>
 
 #include "common/error.hpp"
 #include "func/surface_ops.hpp"
 #include "gpu/sampling.hpp"
+#include "gpu/timeline.hpp"
 
 namespace gpusim::gpu {
 
@@ -607,6 +611,44 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional, const Tr
 
 Gpu::~Gpu() = default;
 
+void Gpu::enable_timeline(const TimelineOptions& o) {
+    tl_opts_ = std::make_unique<TimelineOptions>(o);
+    for (const auto& b : ctx_.blocks) {
+        tl_counters_.push_back(ctx_.stats.index(b.name + ".busy"));
+        tl_counter_names_.push_back(b.name);
+    }
+    for (uint32_t c = 0; c < dram_.org.channels; ++c) {
+        tl_counters_.push_back(ctx_.stats.index(fmt::format("dram.ch{}.bytes", c)));
+        tl_counter_names_.push_back(fmt::format("dram.ch{}", c));
+    }
+    for (size_t i = 0; i < cores_.size(); ++i) {
+        ShaderCore* core = cores_[i].get();
+        tl_gauges_.push_back({"queue occupancy", fmt::format("core{}.in", i), [core] { return double(core->in.num_available()); }});
+    }
+    tl_gauges_.push_back({"queue occupancy", "vertex_fetch.in", [this] { return double(vf_->in.num_available()); }});
+    tl_gauges_.push_back({"queue occupancy", "clip.in", [this] { return double(pa_->in.num_available()); }});
+    tl_gauges_.push_back({"queue occupancy", "raster.in", [this] { return double(rs_->in.num_available()); }});
+    tl_gauges_.push_back({"queue occupancy", "rop.in", [this] { return double(rop_->in.num_available()); }});
+    for (uint32_t c = 0; c < dram_.org.channels; ++c)
+        tl_gauges_.push_back({"DRAM queue (bursts)", fmt::format("dram.ch{}", c), [this, c] { return double(mc_->queued(c)); }});
+    for (size_t i = 0; i < cores_.size(); ++i) {
+        ShaderCore* core = cores_[i].get();
+        tl_gauges_.push_back({"warps resident", fmt::format("core{}", i), [core] { return double(core->resident_warps()); }});
+    }
+}
+
+void Gpu::timeline_sample() {
+    const std::vector<uint64_t> s = snapshot();
+    std::vector<uint64_t> v(tl_counters_.size());
+    for (size_t i = 0; i < v.size(); ++i) v[i] = s[tl_counters_[i]];
+    std::vector<double> g(tl_gauges_.size());
+    for (size_t i = 0; i < g.size(); ++i) g[i] = tl_gauges_[i].read();
+    tl_->close(now_tick(), v, g);
+    // The next window ends at the first observation at or after the next
+    // multiple of the (possibly doubled) interval.
+    time_observer.next = (now_tick() / tl_->interval() + 1) * tl_->interval();
+}
+
 std::vector<uint64_t> Gpu::snapshot() {
     mc_->sync_stats();
     return ctx_.stats.snapshot();
@@ -618,10 +660,28 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan&
     if (plan_.adaptive) mc_->set_detailed(true);
     host_->produce = std::move(produce);
     total_.before = ctx_.stats.snapshot();
+    if (tl_opts_) {
+        if (!plan_.frame_representative.empty() || plan_.draws) fail("--timeline needs a run without sampling");
+        std::vector<uint64_t> start(tl_counters_.size());
+        for (size_t i = 0; i < start.size(); ++i) start[i] = total_.before[tl_counters_[i]];
+        tl_ = std::make_unique<TimelineWindows>(ctx_.core.tick_of(tl_opts_->interval_cycles), tl_opts_->max_windows, start, 0);
+        time_observer.fn = [](void* g) { static_cast<Gpu*>(g)->timeline_sample(); };
+        time_observer.arg = this;
+        time_observer.next = tl_->interval();
+    }
     sc_core::sc_start();
     if (ctx_.error) std::rethrow_exception(ctx_.error);
     if (total_.after.empty())
         fail("the simulation stopped before the command stream ended (a deadlock in the model)");
+    if (tl_) {
+        time_observer = {};
+        // The last window ends with the run, on the run's own final figures.
+        std::vector<uint64_t> v(tl_counters_.size());
+        for (size_t i = 0; i < v.size(); ++i) v[i] = total_.after[tl_counters_[i]];
+        std::vector<double> g(tl_gauges_.size());
+        for (size_t i = 0; i < g.size(); ++i) g[i] = tl_gauges_[i].read();
+        tl_->close(total_.end, v, g);
+    }
     // With sampling, the whole run is the sum of its frames, extrapolated ones included.
     bool estimated = false;
     for (const auto& d : draws_) estimated |= d.level == "estimated";
@@ -665,6 +725,102 @@ std::vector<std::string> Gpu::blocks_built() const {
     std::vector<std::string> out;
     for (const auto& b : ctx_.blocks) out.push_back(b.name);
     return out;
+}
+
+}  // namespace gpusim::gpu
+
+namespace gpusim::gpu {
+
+void Gpu::write_timeline(const std::string& path) const {
+    using nlohmann::json;
+    if (!tl_) fail("no timeline was recorded");
+    const double us_per_tick = 1e-9;  // ticks are femtoseconds
+    const auto us = [&](Tick t) { return double(t) * us_per_tick; };
+    std::ofstream out(path);
+    if (!out) fail("{}: cannot write the timeline", path);
+    // Streamed one event per line: a long run's file is written without
+    // holding all of it in memory.
+    out << "{\"displayTimeUnit\":\"ns\",\n\"otherData\":" << json({{"generator", "gpusim run --timeline"},
+                                                                    {"interval_core_cycles", ctx_.core.cycle_of(tl_->interval())},
+                                                                    {"windows", tl_->windows().size()},
+                                                                    {"draws", draws_.size()},
+                                                                    {"frames", frames_.size()}})
+                                                                 .dump()
+        << ",\n\"traceEvents\":[\n";
+    bool first = true;
+    auto ev = [&](const json& e) {
+        out << (first ? "" : ",\n") << e.dump();
+        first = false;
+    };
+    enum { kDraws = 1, kWindows = 2, kCounters = 3 };
+    ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kDraws}, {"args", {{"name", "busy per draw"}}}});
+    ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kWindows}, {"args", {{"name", "busy per window"}}}});
+    ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kCounters}, {"args", {{"name", "counters"}}}});
+    const size_t nb = ctx_.blocks.size();
+    ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", kDraws}, {"tid", 0}, {"args", {{"name", "draws and frames"}}}});
+    for (size_t b = 0; b < nb; ++b)
+        for (int pid : {int(kDraws), int(kWindows)})
+            ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid}, {"tid", b + 1}, {"args", {{"name", ctx_.blocks[b].name}}}});
+    // A block's busy cycles over a stretch, as a span from the stretch's
+    // start: the cycles are in args, the span as long as they take (at most
+    // the stretch).
+    auto busy_span = [&](int pid, size_t b, const std::string& name, Tick start, Tick end, uint64_t cycles) {
+        if (!cycles) return;
+        const Tick len = std::min<Tick>(end - start, cycles * ctx_.blocks[b].clock->period);
+        ev({{"name", name},
+            {"ph", "X"},
+            {"pid", pid},
+            {"tid", b + 1},
+            {"ts", us(start)},
+            {"dur", us(len)},
+            {"args", {{"busy_cycles", cycles}, {"clock", ctx_.blocks[b].clock->name}}}});
+    };
+    // Per draw (or per frame past max_draws), with the stretches between draws
+    // (uploads, clears, copies, command fetch) as their own spans, so that
+    // each track adds up to the run.
+    std::vector<size_t> busy_idx(nb);
+    for (size_t b = 0; b < nb; ++b) busy_idx[b] = ctx_.stats.index(ctx_.blocks[b].name + ".busy");
+    struct Stretch {
+        std::string name;
+        Tick start, end;
+        const std::vector<uint64_t>*before, *after;
+    };
+    std::vector<Stretch> stretches;
+    const bool per_frame = draws_.size() > tl_opts_->max_draws;
+    const std::vector<Interval>& units = per_frame ? frames_ : draws_;
+    const std::vector<uint64_t>* prev = &total_.before;
+    Tick prev_end = total_.start;
+    for (size_t i = 0; i < units.size(); ++i) {
+        const Interval& d = units[i];
+        if (d.after.empty()) continue;
+        stretches.push_back({"between draws", prev_end, d.start, prev, &d.before});
+        const std::string name = per_frame ? fmt::format("frame {}", i)
+                                           : fmt::format("draw {} (call {}, program {})", i, f_.draws()[i].call_no, f_.draws()[i].program);
+        stretches.push_back({name, d.start, d.end, &d.before, &d.after});
+        if (!per_frame) ev({{"name", name}, {"ph", "X"}, {"pid", kDraws}, {"tid", 0}, {"ts", us(d.start)}, {"dur", us(d.end - d.start)},
+                            {"args", {{"level", d.level}, {"core_cycles", ctx_.core.cycle_of(d.end - d.start)}}}});
+        prev = &d.after;
+        prev_end = d.end;
+    }
+    stretches.push_back({"between draws", prev_end, total_.end, prev, &total_.after});
+    for (const auto& s : stretches)
+        for (size_t b = 0; b < nb; ++b)
+            busy_span(kDraws, b, s.name, s.start, std::max(s.start, s.end), (*s.after)[busy_idx[b]] - (*s.before)[busy_idx[b]]);
+    for (size_t i = 0; i < frames_.size(); ++i)
+        if (!frames_[i].after.empty())
+            ev({{"name", fmt::format("frame {} presented", i)}, {"ph", "i"}, {"s", "g"}, {"pid", kDraws}, {"tid", 0}, {"ts", us(frames_[i].end)}});
+    // Per window: busy spans, DRAM bandwidth per channel, gauges.
+    for (const auto& w : tl_->windows()) {
+        for (size_t b = 0; b < nb; ++b) busy_span(kWindows, b, "busy", w.start, w.end, w.delta[b]);
+        const double ns = double(w.end - w.start) * 1e-6;
+        json bw = json::object();
+        for (size_t k = nb; k < w.delta.size(); ++k) bw[tl_counter_names_[k]] = ns > 0 ? double(w.delta[k]) / ns : 0.0;  // bytes/ns = GB/s
+        ev({{"name", "DRAM GB/s"}, {"ph", "C"}, {"pid", kCounters}, {"ts", us(w.start)}, {"args", bw}});
+        std::map<std::string, json> tracks;
+        for (size_t g = 0; g < tl_gauges_.size(); ++g) tracks[tl_gauges_[g].track][tl_gauges_[g].name] = w.gauge[g];
+        for (auto& [track, args] : tracks) ev({{"name", track}, {"ph", "C"}, {"pid", kCounters}, {"ts", us(w.start)}, {"args", args}});
+    }
+    out << "\n]}\n";
 }
 
 }  // namespace gpusim::gpu

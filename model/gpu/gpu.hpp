@@ -68,6 +68,17 @@ struct TraceUsage {
     bool textures = true;  // some program declares a sampler
 };
 
+// `gpusim run --timeline`: windows of `interval_cycles` core cycles, at most
+// `max_windows` of them (neighbours merge past that), and per-draw spans
+// unless there are more than `max_draws` draws, when they become per-frame.
+struct TimelineOptions {
+    uint64_t interval_cycles = 1000;
+    size_t max_windows = 4096;
+    size_t max_draws = 20000;
+};
+
+class TimelineWindows;
+
 class Gpu {
   public:
     Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional,
@@ -94,6 +105,12 @@ class Gpu {
 
     std::vector<uint64_t> snapshot();
 
+    // Records a timeline during run(); call before it. Not with sampling.
+    void enable_timeline(const TimelineOptions& o);
+    // Chrome / Perfetto trace-event JSON of the run.
+    void write_timeline(const std::string& path) const;
+    void timeline_sample();  // called by the time observer
+
   private:
     friend class CommandProcessor;
     config::GpuConfig cfg_;
@@ -116,6 +133,16 @@ class Gpu {
     Interval total_;
     SamplingPlan plan_;
     std::vector<AdaptiveChoice> choices_;
+    // The timeline: counters (stat indices) and gauges sampled per window.
+    std::unique_ptr<TimelineOptions> tl_opts_;
+    std::unique_ptr<TimelineWindows> tl_;
+    std::vector<size_t> tl_counters_;
+    std::vector<std::string> tl_counter_names_;
+    struct Gauge {
+        std::string track, name;
+        std::function<double()> read;
+    };
+    std::vector<Gauge> tl_gauges_;
 };
 
 }  // namespace gpusim::gpu

@@ -16,7 +16,10 @@ MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx, c
     const std::string n = basename();
     auto& s = ctx.stats;
     for (uint32_t c = 0; c < p.org.channels; ++c)
+    {
         channel_blocks_.push_back(&ctx.block(fmt::format("{}.ch{}", n, c), ctx.mem, "the channel's data bus was transferring", {"refresh"}));
+        channel_bytes_.push_back(&s.add(fmt::format("{}.ch{}.bytes", n, c), "bytes", "bytes read or written through this channel"));
+    }
     for (size_t c = 0; c < kClients; ++c) {
         const std::string k = n + "." + gcs::client_name(Client(c));
         read_bytes_[c] = &s.add(k + ".read_bytes", "bytes", "bytes read from DRAM");
@@ -50,6 +53,8 @@ Tick MemoryController::request(const MemRequest& r, Tick at) {
     const uint64_t base = r.line * line_bytes_;
     (r.write ? write_bytes_ : read_bytes_)[size_t(r.client)][0] += line_bytes_;
     if (!r.write && r.client == Client::Texture && r.sub < 4) *tex_mode_bytes_[r.sub] += line_bytes_;
+    for (uint32_t b = 0; b < bursts_per_line_; ++b)
+        *channel_bytes_[dram::decode(p_.org, base + uint64_t(b) * burst).channel] += std::min(burst, line_bytes_);
     if (!detailed_) {
         // Reservations, no scheduling: see dram::Approximate.
         uint64_t done = arrival;
@@ -130,6 +135,8 @@ void MemoryController::tick() {
         else if (busy) fail("memory controller: no progress at memory cycle {}", now);
     });
 }
+
+size_t MemoryController::queued(uint32_t c) const { return detailed_ ? ctl_[c].queued() + waiting_[c].size() : 0; }
 
 void MemoryController::sync_stats() {
     // Both models' counts: a run may switch between them draw by draw.

@@ -25,6 +25,8 @@ public:
     const dram::Params& params() const { return p_; }
     // Copies the controllers' counts into the statistics.
     void sync_stats();
+    // Bursts queued for channel c, in the controller and waiting for room.
+    size_t queued(uint32_t c) const;
 
 private:
     struct Line {
@@ -63,6 +65,7 @@ private:
     Tick wake_at_ = kNeverTick;
 
     std::vector<Block*> channel_blocks_;
+    std::vector<uint64_t*> channel_bytes_;
     std::array<uint64_t*, kClients> read_bytes_{}, write_bytes_{};
     uint64_t *row_hits_, *row_misses_, *row_conflicts_, *acts_, *refreshes_, *reads_, *writes_, *forwarded_;
     uint64_t *latency_sum_, *latency_count_, *queue_full_;

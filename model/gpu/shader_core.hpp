@@ -41,6 +41,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
                std::function<void(DrawState*, size_t)> vertex_done, bool texture_unit);
 
     sc_core::sc_fifo<WarpJob> in;
+    uint32_t resident_warps() const { return resident_; }
     void mem_response(uint64_t tag, Tick at) override;
 
     struct Decoded {

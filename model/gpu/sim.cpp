@@ -17,6 +17,7 @@ void EventQueue::at(Tick t, MemSink* s, uint64_t tag) {
 }
 
 void EventQueue::fire() {
+    observe_time();
     const Tick n = now_tick();
     while (!heap_.empty() && heap_.top().t <= n) {
         const Item it = heap_.top();

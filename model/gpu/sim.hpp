@@ -24,8 +24,24 @@ inline constexpr Tick kNeverTick = ~Tick(0);
 
 inline Tick now_tick() { return sc_core::sc_time_stamp().value(); }
 inline sc_core::sc_time to_time(Tick t) { return sc_core::sc_time::from_value(t); }
+// An observer of simulated time (the timeline): called from the model's own
+// processes when they wait or deliver events, once time has reached `next`.
+// It adds no process and no event of its own, so the model's scheduling,
+// and its results, are the same with it or without (one simulation per
+// process, so one observer).
+struct TimeObserver {
+    Tick next = kNeverTick;
+    void (*fn)(void*) = nullptr;
+    void* arg = nullptr;
+};
+inline TimeObserver time_observer;
+inline void observe_time() {
+    if (now_tick() >= time_observer.next) time_observer.fn(time_observer.arg);
+}
+
 // Waits (in an SC_THREAD) until simulated time `t`, if it is in the future.
 inline void wait_until(Tick t) {
+    observe_time();
     const Tick n = now_tick();
     if (t > n) sc_core::wait(to_time(t - n));
 }

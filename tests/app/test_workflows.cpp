@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "app/sweep.hpp"
+#include "gpu/timeline.hpp"
 #include "common/error.hpp"
 #include "support/paths.hpp"
 
@@ -225,6 +226,133 @@ TEST(Regress, BadManifestsNameTheFileAndLine) {
     auto [rc, out] = gpusim("regress " + (d / "m.yaml").string() + " -o " + (d / "runs").string(), d / "log.txt");
     EXPECT_EQ(rc, 1);
     EXPECT_NE(out.find("m.yaml line 3: unknown run key 'fidelty'"), std::string::npos) << out;
+}
+
+// Per track, the busy cycles of the spans; per name, the counter events.
+struct TimelineSums {
+    std::map<std::pair<int, std::string>, uint64_t> busy;
+    std::map<std::string, size_t> counters;
+    size_t draw_spans = 0, frame_markers = 0, frame_spans = 0;
+};
+TimelineSums sum_timeline(const nlohmann::json& t) {
+    TimelineSums out;
+    std::map<std::pair<int, int>, std::string> names;
+    for (const auto& e : t.at("traceEvents"))
+        if (e.at("ph") == "M" && e.at("name") == "thread_name") names[{e.at("pid"), e.at("tid")}] = e.at("args").at("name");
+    for (const auto& e : t.at("traceEvents")) {
+        const std::string ph = e.at("ph");
+        if (ph == "X" && e.at("tid") == 0) {
+            ++out.draw_spans;
+        } else if (ph == "X") {
+            EXPECT_GE(e.at("dur").get<double>(), 0.0);
+            const int pid = e.at("pid");
+            out.busy[{pid, names.at({pid, e.at("tid")})}] += e.at("args").at("busy_cycles").get<uint64_t>();
+            if (e.at("name").get<std::string>().rfind("frame ", 0) == 0) ++out.frame_spans;
+        } else if (ph == "C") {
+            ++out.counters[e.at("name")];
+        } else if (ph == "i") {
+            ++out.frame_markers;
+        }
+    }
+    return out;
+}
+
+// Issue 9: "A test checks that the JSON is valid and that the spans on each
+// track add up to that block's busy cycles in the report."
+TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
+    const fs::path d = scratch("timeline");
+    const std::string t = trace("texture-texture-filter_linear");
+    auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() + " -q --fidelity detailed --timeline " + (d / "t.json").string(), d / "log.txt");
+    ASSERT_EQ(rc, 0) << out;
+    const auto tl = nlohmann::json::parse(slurp(d / "t.json"));  // throws on invalid JSON
+    const auto rep = nlohmann::json::parse(slurp(d / "a" / "report.json"));
+    const auto& units = rep.at("timing").at("units");
+    const TimelineSums s = sum_timeline(tl);
+    size_t checked = 0;
+    for (const auto& [name, u] : units.items()) {
+        const uint64_t busy = u.at("busy");
+        for (int pid : {1, 2}) {
+            const auto it = s.busy.find({pid, name});
+            EXPECT_EQ(it == s.busy.end() ? 0 : it->second, busy) << name << (pid == 1 ? " per draw" : " per window");
+            ++checked;
+        }
+    }
+    EXPECT_GT(checked, 30u);
+    EXPECT_GT(units.at("core0").at("busy").get<uint64_t>(), 0u);
+    EXPECT_GT(units.at("dram.ch0").at("busy").get<uint64_t>(), 0u);
+    size_t draws = 0;
+    for (const auto& f : rep.at("frames")) draws += f.at("draws").size();
+    EXPECT_EQ(s.draw_spans, draws) << "a marker span per draw";
+    EXPECT_EQ(s.frame_markers, rep.at("frames").size()) << "a marker per presented frame";
+    for (const char* c : {"queue occupancy", "DRAM GB/s", "warps resident", "DRAM queue (bursts)"}) EXPECT_GT(s.counters.count(c), 0u) << c;
+    // The timeline observes; it changes nothing in the report.
+    auto [rc2, out2] = gpusim("run " + t + " -o " + (d / "b").string() + " -q --fidelity detailed", d / "log2.txt");
+    ASSERT_EQ(rc2, 0);
+    EXPECT_EQ(slurp(d / "a" / "report.json"), slurp(d / "b" / "report.json"));
+}
+
+TEST(Timeline, StaysBoundedAndStillAddsUp) {
+    const fs::path d = scratch("timeline_bounded");
+    const std::string t = trace("terrain");
+    auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() + " -q --frames 0-1 --timeline " + (d / "t.json").string() +
+                                " --timeline-interval 100 --timeline-max-windows 16 --timeline-max-draws 4",
+                            d / "log.txt");
+    ASSERT_EQ(rc, 0) << out;
+    const auto tl = nlohmann::json::parse(slurp(d / "t.json"));
+    const auto rep = nlohmann::json::parse(slurp(d / "a" / "report.json"));
+    EXPECT_LE(tl.at("otherData").at("windows").get<size_t>(), 16u);
+    EXPECT_GT(tl.at("otherData").at("interval_core_cycles").get<uint64_t>(), 100u) << "the windows widened as they merged";
+    const TimelineSums s = sum_timeline(tl);
+    EXPECT_EQ(s.draw_spans, 0u) << "more draws than --timeline-max-draws: spans per frame instead";
+    EXPECT_GT(s.frame_spans, 0u);
+    for (const auto& [name, u] : rep.at("timing").at("units").items())
+        for (int pid : {1, 2}) {
+            const auto it = s.busy.find({pid, name});
+            EXPECT_EQ(it == s.busy.end() ? 0 : it->second, u.at("busy").get<uint64_t>()) << name << " pid " << pid;
+        }
+    EXPECT_LT(fs::file_size(d / "t.json"), 200u * 1024u);
+}
+
+TEST(Timeline, RefusesSampledAndFunctionalRuns) {
+    const fs::path d = scratch("timeline_bad");
+    const std::string t = trace("shading-shading_phong") + " -o " + (d / "a").string() + " -q --timeline " + (d / "t.json").string();
+    auto [rc1, out1] = gpusim("run " + t + " --fidelity functional", d / "log1.txt");
+    EXPECT_EQ(rc1, 1);
+    EXPECT_NE(out1.find("--timeline needs a timing fidelity"), std::string::npos) << out1;
+    auto [rc2, out2] = gpusim("run " + t + " --sampling frames", d / "log2.txt");
+    EXPECT_EQ(rc2, 1);
+    EXPECT_NE(out2.find("--timeline needs a run without --sampling"), std::string::npos) << out2;
+}
+
+TEST(TimelineWindows, MergingKeepsEveryCounterSumAndDoublesTheWidth) {
+    gpu::TimelineWindows w(10, 4, {5, 0}, 0);
+    uint64_t a = 5, b = 0;
+    for (uint64_t i = 1; i <= 11; ++i) {
+        a += i;
+        b += 2 * i;
+        w.close(i * 10, {a, b}, {double(i)});
+    }
+    ASSERT_LE(w.windows().size(), 4u);
+    EXPECT_GT(w.interval(), 10u);
+    uint64_t sa = 0, sb = 0;
+    uint64_t end = 0;
+    for (const auto& x : w.windows()) {
+        EXPECT_EQ(x.start, end) << "windows tile the run";
+        end = x.end;
+        sa += x.delta[0];
+        sb += x.delta[1];
+    }
+    EXPECT_EQ(end, 110u);
+    EXPECT_EQ(sa, a - 5);
+    EXPECT_EQ(sb, b);
+    double mean = 0;
+    uint32_t n = 0;
+    for (const auto& x : w.windows()) {
+        mean += x.gauge[0] * x.samples;
+        n += x.samples;
+    }
+    EXPECT_EQ(n, 11u);
+    EXPECT_DOUBLE_EQ(mean / n, 6.0) << "gauges merge as sample-weighted means";
 }
 
 }  // namespace
