@@ -181,6 +181,9 @@ Runner add_run(CLI::App& app) {
                     "most windows kept: past it neighbours merge in pairs (default 4096)")
         ->check(CLI::Range(size_t(2), size_t(1) << 24));
     cmd->add_option("--timeline-max-draws", o->tl.max_draws, "past this many draws, the per-draw spans become per-frame (default 20000)");
+    cmd->add_option("--timeline-max-batches", o->tl.max_batches,
+                    "batch spans (vertex and primitive batches, fragment warps at the ROP, texture instructions, packets, "
+                    "copies) and warp lifetimes kept; 0 for none (default 100000)");
     cmd->add_flag("--topology", o->topology,
                   "print the blocks the GPU was built from and how they connect");
     cmd->add_flag("--allow-unsupported", o->allow_unsupported,

@@ -236,6 +236,14 @@ ordered_json result_row(const Job& job) {
         const double peak = bw.at("dram_peak_gbps").get<double>();
         r["dram_fraction_of_peak"] = peak > 0 ? bw.at("dram_achieved_gbps").get<double>() / peak : 0.0;
     }
+    // The config figures a cost proxy needs.
+    const auto& cfg = rep.at("config");
+    const auto num = [&](const char* k) { return cfg.contains(k) ? std::stod(cfg.at(k).get<std::string>()) : 0.0; };
+    const double cores = num("gpu.cores");
+    r["cfg.cores"] = cores;
+    r["cfg.core_clock_mhz"] = num("gpu.core_clock_mhz");
+    r["cfg.cache_kb"] = num("l2.size_kb") + cores * num("tex.l1.size_kb") + num("vertex.l1.size_kb") + num("rop.color_cache_kb") +
+                        num("rop.depth_cache_kb");
     r["host_seconds"] = host.at("wall_seconds");
     return r;
 }

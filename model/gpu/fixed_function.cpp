@@ -105,7 +105,7 @@ void VertexFetch::run() {
                 for (uint64_t l : lines) w->request(l1_, {l, false, false, Client::Vertex}, t);
                 flight.emplace_back(b, w);
                 const uint64_t cycles = std::max<uint64_t>(1, (attrs.size() + rate_ - 1) / rate_);
-                *block_->busy += cycles;
+                ctx_.busy(*block_, t, cycles);
                 wait_until(t + cycles * clk.period);
             }
             while (!flight.empty()) dispatch_oldest();
@@ -175,7 +175,7 @@ void PrimitiveAssembly::run() {
                 const uint64_t cycles = uint64_t(owed);
                 owed -= double(cycles);
                 if (cycles) {
-                    *block_->busy += cycles;
+                    ctx_.busy(*block_, now_tick(), cycles);
                     wait(to_time(cycles * clk.period));
                 }
                 if (out_.num_free() == 0) {
@@ -229,7 +229,7 @@ void Rasterizer::run() {
                      ceil_div(p.hiz_tests, hiz_rate_), ceil_div(ceil_div(p.early_tests, 4), early_rate_)});
                 const Tick t = clk.edge_at_or_after(now_tick());
                 for (uint64_t l : p.depth_lines) mem_.request(depth_, {l, true, false, Client::Depth}, t);
-                *block_->busy += cycles;
+                ctx_.busy(*block_, t, cycles);
                 wait_until(t + cycles * clk.period);
                 const Tick t1 = now_tick();
                 mem_.wait_all();
@@ -326,7 +326,7 @@ void Rop::retire(const FragmentDone& f) {
         if (any_blend) mem_.request(color_, {clines[i].first, true, false, Client::Color}, t);
         else color_.request({clines[i].first, true, false, Client::Color}, t);
     }
-    *block_->busy += cycles;
+    ctx_.busy(*block_, t, cycles);
     wait_until(t + cycles * clk.period);
     const Tick t1 = now_tick();
     mem_.wait_all();

@@ -198,7 +198,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
     }
 
     void charge(Block& b, uint64_t cycles) {
-        *b.busy += cycles;
+        ctx_.busy(b, now_tick(), cycles);
         if (cycles) wait(to_time(cycles * ctx_.core.period));
     }
 
@@ -217,7 +217,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
             g_.l2_->request({writes[i], true, true, wc},
                             t + ((reads.size() + i) << shift_) / copy_rate_ * clk.period);
         const Tick t0 = now_tick();
-        *copy_->busy += cycles;
+        ctx_.busy(*copy_, t, cycles);
         wait_until(t + cycles * clk.period);
         const Tick t1 = now_tick();
         waiter_.wait_all();
@@ -465,7 +465,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                         g_.l2_->request(
                             {lines[i].first, true, true, lines[i].second},
                             t0 + i * cycles / std::max<size_t>(1, lines.size()) * clk.period);
-                    *copy_->busy += cycles;
+                    ctx_.busy(*copy_, t0, cycles);
                     wait_until(t0 + cycles * clk.period);
                     block_->stall("copy") += cycles;
                 } else if constexpr (std::is_same_v<T, gcs::GenerateMipmapPkt>) {
@@ -613,6 +613,8 @@ Gpu::~Gpu() = default;
 
 void Gpu::enable_timeline(const TimelineOptions& o) {
     tl_opts_ = std::make_unique<TimelineOptions>(o);
+    ctx_.batches.on = o.max_batches > 0;
+    ctx_.batches.max = o.max_batches;
     for (const auto& b : ctx_.blocks) {
         tl_counters_.push_back(ctx_.stats.index(b.name + ".busy"));
         tl_counter_names_.push_back(b.name);
@@ -744,6 +746,8 @@ void Gpu::write_timeline(const std::string& path) const {
                                                                     {"interval_core_cycles", ctx_.core.cycle_of(tl_->interval())},
                                                                     {"windows", tl_->windows().size()},
                                                                     {"draws", draws_.size()},
+                                                                    {"batch_spans", ctx_.batches.spans.size()},
+                                                                    {"batch_spans_truncated", ctx_.batches.truncated},
                                                                     {"frames", frames_.size()}})
                                                                  .dump()
         << ",\n\"traceEvents\":[\n";
@@ -752,15 +756,17 @@ void Gpu::write_timeline(const std::string& path) const {
         out << (first ? "" : ",\n") << e.dump();
         first = false;
     };
-    enum { kDraws = 1, kWindows = 2, kCounters = 3 };
+    enum { kDraws = 1, kWindows = 2, kCounters = 3, kBatches = 4 };
     ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kDraws}, {"args", {{"name", "busy per draw"}}}});
     ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kWindows}, {"args", {{"name", "busy per window"}}}});
     ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kCounters}, {"args", {{"name", "counters"}}}});
+    if (ctx_.batches.on) ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kBatches}, {"args", {{"name", "busy per batch, warps"}}}});
     const size_t nb = ctx_.blocks.size();
     ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", kDraws}, {"tid", 0}, {"args", {{"name", "draws and frames"}}}});
     for (size_t b = 0; b < nb; ++b)
-        for (int pid : {int(kDraws), int(kWindows)})
-            ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid}, {"tid", b + 1}, {"args", {{"name", ctx_.blocks[b].name}}}});
+        for (int pid : {int(kDraws), int(kWindows), int(kBatches)})
+            if (pid != kBatches || ctx_.batches.on)
+                ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid}, {"tid", b + 1}, {"args", {{"name", ctx_.blocks[b].name}}}});
     // A block's busy cycles over a stretch, as a span from the stretch's
     // start: the cycles are in args, the span as long as they take (at most
     // the stretch).
@@ -819,6 +825,27 @@ void Gpu::write_timeline(const std::string& path) const {
         std::map<std::string, json> tracks;
         for (size_t g = 0; g < tl_gauges_.size(); ++g) tracks[tl_gauges_[g].track][tl_gauges_[g].name] = w.gauge[g];
         for (auto& [track, args] : tracks) ev({{"name", track}, {"ph", "C"}, {"pid", kCounters}, {"ts", us(w.start)}, {"args", args}});
+    }
+    // Per batch: the busy cycles each piece of work charged, and each warp's
+    // life on its core, from admission to retirement (async: they overlap).
+    std::unordered_map<const Block*, size_t> tid;
+    for (size_t b = 0; b < nb; ++b) tid[&ctx_.blocks[b]] = b + 1;
+    for (const auto& s : ctx_.batches.spans) {
+        const size_t t = tid.at(s.block);
+        if (s.cycles) {
+            ev({{"name", "busy"},
+                {"ph", "X"},
+                {"pid", kBatches},
+                {"tid", t},
+                {"ts", us(s.start)},
+                {"dur", us(s.end - s.start)},
+                {"args", {{"busy_cycles", s.cycles}}}});
+        } else {
+            const std::string id = fmt::format("0x{:x}", (uint64_t(t) << 48) | s.id);
+            const char* kind = s.id & 1 ? "fragment warp" : "vertex warp";
+            ev({{"name", kind}, {"cat", "warp"}, {"ph", "b"}, {"id", id}, {"pid", kBatches}, {"tid", t}, {"ts", us(s.start)}});
+            ev({{"name", kind}, {"cat", "warp"}, {"ph", "e"}, {"id", id}, {"pid", kBatches}, {"tid", t}, {"ts", us(s.end)}});
+        }
     }
     out << "\n]}\n";
 }

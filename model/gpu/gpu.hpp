@@ -69,12 +69,14 @@ struct TraceUsage {
 };
 
 // `gpusim run --timeline`: windows of `interval_cycles` core cycles, at most
-// `max_windows` of them (neighbours merge past that), and per-draw spans
-// unless there are more than `max_draws` draws, when they become per-frame.
+// `max_windows` of them (neighbours merge past that), per-draw spans unless
+// there are more than `max_draws` draws, when they become per-frame, and the
+// first `max_batches` batch spans and warp lifetimes.
 struct TimelineOptions {
     uint64_t interval_cycles = 1000;
     size_t max_windows = 4096;
     size_t max_draws = 20000;
+    size_t max_batches = 100000;  // batch spans and warp lifetimes kept (0: none)
 };
 
 class TimelineWindows;

@@ -257,6 +257,7 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
     w.used = true;
     w.done = false;
     w.job = j;
+    w.started = c;
     w.trace.clear();
     w.trace.line_shift = tex_ ? tex_->line_shift() : 6;
     func::DrawRun& run = *j.draw->run;
@@ -320,6 +321,9 @@ void ShaderCore::run() {
                     *warp_cycles_ += waited * resident_;
                     c = clk.cycle_at_or_after(now_tick());
                 }
+                if (ctx_.batches.on)
+                    ctx_.batches.add(block_, clk.tick_of(w.started), clk.tick_of(c), 0,
+                                     (++warps_retired_ << 1) | (w.job.kind == WarpJob::Fragment));
                 w.used = false;
                 regs_free_ += w.regs;
                 --resident_;

@@ -65,6 +65,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
         uint32_t tex_pending = 0;
         uint32_t regs = 0;
         uint64_t age = 0;
+        uint64_t started = 0;  // the cycle it was admitted
         bool done = false;  // every instruction issued and every result back
     };
     void run();
@@ -88,6 +89,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     std::unique_ptr<WarpScheduler> scheduler_;
     int last_ = -1;
     uint64_t age_ = 0;
+    uint64_t warps_retired_ = 0;
     uint32_t resident_ = 0;
     WarpJob pending_;  // read from the queue, waiting for registers
     bool have_pending_ = false;

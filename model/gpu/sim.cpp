@@ -40,6 +40,11 @@ size_t Stats::index(const std::string& name) const {
     return std::string::npos;
 }
 
+void Context::busy(Block& b, Tick start, uint64_t cycles) {
+    *b.busy += cycles;
+    if (batches.on && cycles) batches.add(&b, start, start + cycles * b.clock->period, cycles);
+}
+
 Block& Context::block(const std::string& name, const Clock& clk, const std::string& what, std::vector<std::string> causes) {
     Block b;
     b.name = name;

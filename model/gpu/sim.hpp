@@ -144,9 +144,36 @@ struct Block {
 };
 
 // What every module shares: clocks, the event queue, statistics, the first
-// error a process raised.
+// error a process raised, and the timeline's batch spans.
+// The timeline's finest detail: a span per batch of work a block charged
+// (vertex batches, primitive batches, fragment warps at the ROP, texture
+// instructions, command packets and copies), and warp lifetimes on the
+// cores. Recorded only when asked for, up to a bound.
+struct BatchSpans {
+    struct Span {
+        const Block* block;
+        Tick start, end;
+        uint64_t cycles;  // busy cycles charged (0 for a warp's lifetime)
+        uint64_t id;      // a warp's id on its core (lifetimes overlap)
+    };
+    bool on = false;
+    size_t max = 0;
+    bool truncated = false;
+    std::vector<Span> spans;
+    void add(const Block* b, Tick start, Tick end, uint64_t cycles, uint64_t id = 0) {
+        if (spans.size() >= max) {
+            truncated = true;
+            return;
+        }
+        spans.push_back({b, start, end, cycles, id});
+    }
+};
+
 struct Context {
     Clock core, mem;
+    BatchSpans batches;
+    // Charges `cycles` of busy time to a block for work starting at `start`.
+    void busy(Block& b, Tick start, uint64_t cycles);
     EventQueue* events = nullptr;
     Stats stats;
     std::deque<Block> blocks;

@@ -41,7 +41,7 @@ void TextureUnit::issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint
     const uint64_t cycles = std::max<uint64_t>(1, (t.texels + rate_ - 1) / rate_);
     const Tick start = std::max(clk.edge_at_or_after(at), pipe_free_);
     pipe_free_ = start + cycles * clk.period;
-    *block_->busy += cycles;
+    ctx_.busy(*block_, start, cycles);
     uint32_t slot;
     if (!free_.empty()) {
         slot = free_.back();

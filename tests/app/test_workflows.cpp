@@ -232,6 +232,7 @@ TEST(Regress, BadManifestsNameTheFileAndLine) {
 struct TimelineSums {
     std::map<std::pair<int, std::string>, uint64_t> busy;
     std::map<std::string, size_t> counters;
+    std::map<std::string, size_t> warps_begun, warps_ended;  // per core track
     size_t draw_spans = 0, frame_markers = 0, frame_spans = 0;
 };
 TimelineSums sum_timeline(const nlohmann::json& t) {
@@ -252,6 +253,10 @@ TimelineSums sum_timeline(const nlohmann::json& t) {
             ++out.counters[e.at("name")];
         } else if (ph == "i") {
             ++out.frame_markers;
+        } else if (ph == "b") {
+            ++out.warps_begun[names.at({e.at("pid"), e.at("tid")})];
+        } else if (ph == "e") {
+            ++out.warps_ended[names.at({e.at("pid"), e.at("tid")})];
         }
     }
     return out;
@@ -271,13 +276,28 @@ TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
     size_t checked = 0;
     for (const auto& [name, u] : units.items()) {
         const uint64_t busy = u.at("busy");
-        for (int pid : {1, 2}) {
+        for (int pid : {1, 2}) {  // per draw, per window
             const auto it = s.busy.find({pid, name});
             EXPECT_EQ(it == s.busy.end() ? 0 : it->second, busy) << name << (pid == 1 ? " per draw" : " per window");
             ++checked;
         }
     }
     EXPECT_GT(checked, 30u);
+    // Per batch: every block that charges work in pieces adds up too, and
+    // each core shows every warp it ran.
+    EXPECT_FALSE(tl.at("otherData").at("batch_spans_truncated").get<bool>());
+    for (const char* b : {"vertex_fetch", "clip", "raster", "rop", "core0_tex", "cp", "copy"}) {
+        const auto it = s.busy.find({4, b});
+        ASSERT_NE(it, s.busy.end()) << b << " has batch spans";
+        EXPECT_EQ(it->second, units.at(b).at("busy").get<uint64_t>()) << b << " per batch";
+    }
+    const auto& stats = rep.at("timing").at("statistics");
+    for (const std::string core : {"core0", "core1", "core2", "core3"}) {
+        const uint64_t warps = stats.value(core + ".vertex_warps", uint64_t(0)) + stats.value(core + ".fragment_warps", uint64_t(0));
+        EXPECT_GT(warps, 0u);
+        EXPECT_EQ(s.warps_begun.at(core), warps) << core;
+        EXPECT_EQ(s.warps_ended.at(core), warps) << core;
+    }
     EXPECT_GT(units.at("core0").at("busy").get<uint64_t>(), 0u);
     EXPECT_GT(units.at("dram.ch0").at("busy").get<uint64_t>(), 0u);
     size_t draws = 0;
@@ -295,7 +315,7 @@ TEST(Timeline, StaysBoundedAndStillAddsUp) {
     const fs::path d = scratch("timeline_bounded");
     const std::string t = trace("terrain");
     auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() + " -q --frames 0-1 --timeline " + (d / "t.json").string() +
-                                " --timeline-interval 100 --timeline-max-windows 16 --timeline-max-draws 4",
+                                " --timeline-interval 100 --timeline-max-windows 16 --timeline-max-draws 4 --timeline-max-batches 50",
                             d / "log.txt");
     ASSERT_EQ(rc, 0) << out;
     const auto tl = nlohmann::json::parse(slurp(d / "t.json"));
@@ -310,6 +330,8 @@ TEST(Timeline, StaysBoundedAndStillAddsUp) {
             const auto it = s.busy.find({pid, name});
             EXPECT_EQ(it == s.busy.end() ? 0 : it->second, u.at("busy").get<uint64_t>()) << name << " pid " << pid;
         }
+    EXPECT_EQ(tl.at("otherData").at("batch_spans").get<size_t>(), 50u);
+    EXPECT_TRUE(tl.at("otherData").at("batch_spans_truncated").get<bool>()) << "the batch spans stop at their bound, and say so";
     EXPECT_LT(fs::file_size(d / "t.json"), 200u * 1024u);
 }
 
