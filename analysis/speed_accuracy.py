@@ -141,6 +141,7 @@ def chart(rows, path):
         ax.plot([p[0] for p in front], [max(p[1], 0.01) for p in front], "k--", lw=1, label="Pareto front")
     ax.set_xscale("log")
     ax.set_yscale("symlog", linthresh=1)
+    ax.set_ylim(bottom=0)
     ax.set_xlabel("host seconds per frame (log)")
     ax.set_ylabel("error in cycles per frame against detailed (%)")
     ax.set_title("gpusim: speed against accuracy")
