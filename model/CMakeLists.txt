@@ -42,6 +42,7 @@ target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader
 add_library(gpusim_func STATIC
   func/memory.cpp
   func/texel.cpp
+  func/tessellator.cpp
   func/png.cpp
   func/texture_unit.cpp
   func/geometry.cpp
