@@ -72,17 +72,10 @@ std::vector<std::string> scalars(const std::string& file, const YAML::Node& n, c
     return out;
 }
 
-Manifest load_manifest(const std::string& path, const std::vector<std::string>& extra_sets) {
+Manifest read_manifest(const std::string& path, const std::vector<std::string>& extra_sets) {
     Manifest m;
     m.path = path;
-    YAML::Node root;
-    try {
-        root = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-        fail("{}: cannot read the regression manifest", path);
-    } catch (const YAML::ParserException& e) {
-        fail("{} line {}: not valid YAML: {}", path, e.mark.line + 1, e.msg);
-    }
+    const YAML::Node root = sweep::load_yaml(path, "regression manifest");
     if (!root.IsMap() || !root["runs"] || !root["runs"].IsSequence())
         fail("{}: a regression manifest is a mapping with a 'runs' list", path);
     const fs::path here = fs::path(path).parent_path();
@@ -175,12 +168,15 @@ Manifest load_manifest(const std::string& path, const std::vector<std::string>& 
     return m;
 }
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+Manifest load_manifest(const std::string& path, const std::vector<std::string>& extra_sets) {
+    try {
+        return read_manifest(path, extra_sets);
+    } catch (const YAML::Exception& e) {
+        fail("{} line {}: {}", path, e.mark.line + 1, e.msg);
+    }
 }
+
+std::string slurp(const fs::path& p) { return sweep::slurp(p.string()); }
 
 uint64_t dram_bytes(const nlohmann::json& t) {
     uint64_t n = 0;

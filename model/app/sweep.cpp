@@ -58,26 +58,29 @@ std::vector<std::string> strings(const Spec& s, const YAML::Node& n, const std::
     return out;
 }
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
+}  // namespace
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
     std::ostringstream ss;
     ss << in.rdbuf();
     return ss.str();
 }
 
-}  // namespace
-
-Spec load_spec(const std::string& path) {
-    Spec s;
-    s.path = path;
-    YAML::Node root;
+YAML::Node load_yaml(const std::string& path, const std::string& what) {
     try {
-        root = YAML::LoadFile(path);
+        return YAML::LoadFile(path);
     } catch (const YAML::BadFile&) {
-        fail("{}: cannot read the sweep spec", path);
+        fail("{}: cannot read the {}", path, what);
     } catch (const YAML::ParserException& e) {
         fail("{} line {}: not valid YAML: {}", path, e.mark.line + 1, e.msg);
     }
+}
+
+static Spec read_spec(const std::string& path) {
+    Spec s;
+    s.path = path;
+    const YAML::Node root = load_yaml(path, "sweep spec");
     if (!root.IsMap()) fail("{}: a sweep spec is a mapping with 'traces' and 'grid'", path);
     for (const auto& kv : root) {
         const std::string key = kv.first.as<std::string>();
@@ -101,6 +104,15 @@ Spec load_spec(const std::string& path) {
     }
     if (s.traces.empty()) fail("{}: no 'traces'", path);
     return s;
+}
+
+Spec load_spec(const std::string& path) {
+    try {
+        return read_spec(path);
+    } catch (const YAML::Exception& e) {
+        // A value of the wrong kind (a list where a name belongs, ...).
+        fail("{} line {}: {}", path, e.mark.line + 1, e.msg);
+    }
 }
 
 std::vector<Job> expand(const Spec& spec, const std::string& out, const std::string& version) {
@@ -156,7 +168,7 @@ std::string job_status(const Job& job) {
     const fs::path d(job.dir);
     if (!fs::exists(d / "job.json")) return "pending";
     try {
-        const auto j = nlohmann::json::parse(slurp(d / "job.json"));
+        const auto j = nlohmann::json::parse(slurp((d / "job.json").string()));
         if (j.value("key", "") != job.key) return "pending";
         if (j.value("status", "") == "ok" && fs::exists(d / "report.json")) return "ok";
         return "failed";
@@ -201,13 +213,13 @@ ordered_json result_row(const Job& job) {
     r["error"] = "";
     if (status != "ok") {
         if (status == "failed") {
-            const auto j = nlohmann::json::parse(slurp(fs::path(job.dir) / "job.json"));
+            const auto j = nlohmann::json::parse(slurp((fs::path(job.dir) / "job.json").string()));
             r["error"] = j.value("error", "");
         }
         return r;
     }
-    const auto rep = nlohmann::json::parse(slurp(fs::path(job.dir) / "report.json"));
-    const auto host = nlohmann::json::parse(slurp(fs::path(job.dir) / "host.json"));
+    const auto rep = nlohmann::json::parse(slurp((fs::path(job.dir) / "report.json").string()));
+    const auto host = nlohmann::json::parse(slurp((fs::path(job.dir) / "host.json").string()));
     const auto& frames = rep.at("frames");
     r["frames"] = frames.size();
     const auto& t = rep.at("timing");

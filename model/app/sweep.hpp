@@ -17,6 +17,7 @@
 //   frames: 0-1                                    # optional; default every frame
 
 #include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include <cstdint>
 #include <string>
@@ -45,6 +46,11 @@ struct Job {
     std::string dir;                                         // OUT/jobs/<trace stem>-<key>
     std::vector<std::string> args;                           // after `gpusim run TRACE -o DIR`
 };
+
+// A YAML file, or an error naming the file (and line) and what it was for.
+YAML::Node load_yaml(const std::string& path, const std::string& what);
+// A whole file's bytes ("" when it cannot be read).
+std::string slurp(const std::string& path);
 
 // 64-bit FNV-1a, for keys and image hashes.
 uint64_t fnv1a(const void* data, size_t n, uint64_t h = 0xcbf29ce484222325ull);

@@ -127,6 +127,13 @@ TEST(Sweep, BadSpecsNameTheFileLineAndKey) {
         EXPECT_NE(std::string(e.what()).find("gpu.cores"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("b.yaml"), std::string::npos) << e.what();
     }
+    write(d / "d.yaml", "traces: [" + trace("terrain") + "]\nfidelity: [detailed, approximate]\n");
+    try {
+        app::sweep::load_spec((d / "d.yaml").string());
+        FAIL() << "a list where a name belongs must be an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("d.yaml line 2"), std::string::npos) << e.what();
+    }
     write(d / "c.yaml", "traces: [/no/such.trace]\n");
     EXPECT_THROW(app::sweep::expand(app::sweep::load_spec((d / "c.yaml").string()), (d / "out").string(), "v"), Error);
 }
@@ -226,6 +233,13 @@ TEST(Regress, BadManifestsNameTheFileAndLine) {
     auto [rc, out] = gpusim("regress " + (d / "m.yaml").string() + " -o " + (d / "runs").string(), d / "log.txt");
     EXPECT_EQ(rc, 1);
     EXPECT_NE(out.find("m.yaml line 3: unknown run key 'fidelty'"), std::string::npos) << out;
+    write(d / "n.yaml", "runs:\n  - trace: [a, b]\n");
+    auto [rc2, out2] = gpusim("regress " + (d / "n.yaml").string() + " -o " + (d / "runs").string(), d / "log2.txt");
+    EXPECT_EQ(rc2, 1);
+    EXPECT_NE(out2.find("n.yaml line 2"), std::string::npos) << out2;
+    auto [rc3, out3] = gpusim("regress " + (d / "missing.yaml").string() + " -o " + (d / "runs").string(), d / "log3.txt");
+    EXPECT_EQ(rc3, 1);
+    EXPECT_NE(out3.find("missing.yaml: cannot read the regression manifest"), std::string::npos) << out3;
 }
 
 // Per track, the busy cycles of the spans; per name, the counter events.
