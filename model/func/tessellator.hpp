@@ -12,9 +12,10 @@
 //   edge (the specification asks only that they be symmetric and the same for
 //   equal levels);
 // - quads: the first inner level sets the number of segments along u (the
-//   v = 0 and v = 1 edges) and the second along v, as Mesa and other
-//   implementations do; the outer levels are the u = 0, v = 0, u = 1 and v = 1
-//   edges in that order;
+//   v = 0 and v = 1 edges) and the second along v, the D3D-style reading
+//   (to be checked against llvmpipe on the first quad capture: the
+//   specification's prose can be read the other way); the outer levels are
+//   the u = 0, v = 0, u = 1 and v = 1 edges in that order;
 // - the triangulation between rings joins the two edges' vertices in order of
 //   their position along the edge.
 // Domain coordinates use the lower-left origin of OpenGL: a triangle is
