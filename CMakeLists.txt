@@ -41,6 +41,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(model)
+add_subdirectory(traces/scenes)
 
 if(GPUSIM_TESTS)
   enable_testing()

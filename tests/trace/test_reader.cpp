@@ -392,7 +392,7 @@ TEST_P(CommittedTraceRoundTrip, ReadWriteRead) {
             ++written;
         }
     }
-    ASSERT_GT(written, 100u);
+    ASSERT_GT(written, 40u);  // the smallest committed capture (texture-filtering-*) has 61 calls
     Parser p1(e.trace.string()), p2(out.string());
     EXPECT_EQ(p2.properties(), p1.properties());
     Call a, b;
