@@ -541,7 +541,12 @@ uint64_t Controller::next_event(uint64_t now) const {
 // --- Approximate -------------------------------------------------------------
 
 Approximate::Approximate(const Params& p)
-    : p_(p), bus_free_(p.org.channels, 0), busy_(p.org.channels, 0), ref_stall_(p.org.channels, 0), next_refresh_(p.org.channels, p.t.refi) {}
+    : p_(p),
+      bus_free_(p.org.channels, 0),
+      busy_(p.org.channels, 0),
+      ref_stall_(p.org.channels, 0),
+      next_refresh_(p.org.channels, p.t.refi),
+      bytes_(p.org.channels, 0) {}
 
 uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
     const Timing& t = p_.t;
@@ -564,6 +569,7 @@ uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
     }
     bus_free_[ch] = data + t.burst;
     busy_[ch] += t.burst;
+    bytes_[ch] += o.burst_bytes();
     const uint64_t done = data + t.burst;
     if (write) {
         ++stats_.writes;

@@ -223,10 +223,11 @@ public:
     const Stats& stats() const { return stats_; }
     uint64_t data_busy_cycles(uint32_t channel) const { return busy_[channel]; }
     uint64_t refresh_stall_cycles(uint32_t channel) const { return ref_stall_[channel]; }
+    uint64_t bytes(uint32_t channel) const { return bytes_[channel]; }  // read and written
 
 private:
     Params p_;
-    std::vector<uint64_t> bus_free_, busy_, ref_stall_, next_refresh_;  // per channel
+    std::vector<uint64_t> bus_free_, busy_, ref_stall_, next_refresh_, bytes_;  // per channel
     Stats stats_;
 };
 

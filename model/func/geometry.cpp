@@ -79,6 +79,21 @@ float signed_area(const WindowVertex& a, const WindowVertex& b, const WindowVert
 
 }  // namespace
 
+uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
+    const uint32_t v = vs.add();  // may move the store: pointers after it
+    ++stats_.new_vertices;
+    const float* ca = vs.clip(a);
+    const float* cb = vs.clip(b);
+    float* cv = vs.clip(v);
+    for (int k = 0; k < 4; ++k) cv[k] = ca[k] + t * (cb[k] - ca[k]);
+    vs.point_size(v) = vs.point_size(a);
+    const float* aa = vs.attr(a);
+    const float* ab = vs.attr(b);
+    float* av = vs.attr(v);
+    for (uint32_t s = 0; s < vs.slots(); ++s) av[s] = aa[s] + t * (ab[s] - aa[s]);
+    return v;
+}
+
 void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front, uint32_t cull,
                        std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
     const uint32_t c0 = outcode(vs.clip(p.v[0]), guard_band_), c1 = outcode(vs.clip(p.v[1]), guard_band_),
@@ -105,18 +120,7 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
                     // The new vertex at the crossing; every attribute is
                     // interpolated linearly in clip space.
                     const float t = da[plane] / (da[plane] - db[plane]);
-                    const uint32_t v = vs.add();
-                    ++stats_.new_vertices;
-                    const float* ca = vs.clip(a);
-                    const float* cb = vs.clip(b);
-                    float* cv = vs.clip(v);
-                    for (int k = 0; k < 4; ++k) cv[k] = ca[k] + t * (cb[k] - ca[k]);
-                    vs.point_size(v) = vs.point_size(a);
-                    const float* aa = vs.attr(a);
-                    const float* ab = vs.attr(b);
-                    float* av = vs.attr(v);
-                    for (uint32_t s = 0; s < vs.slots(); ++s) av[s] = aa[s] + t * (ab[s] - aa[s]);
-                    next_.push_back(v);
+                    next_.push_back(between(vs, a, b, t));
                 }
             }
             poly_.swap(next_);
@@ -169,19 +173,8 @@ bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, Wind
             ++stats_.rejected;
             return false;
         }
-        auto make = [&](float t) {
-            const uint32_t v = vs.add();
-            ++stats_.new_vertices;
-            const float* ca = vs.clip(a);
-            const float* cb = vs.clip(b);
-            float* cv = vs.clip(v);
-            for (int k = 0; k < 4; ++k) cv[k] = ca[k] + t * (cb[k] - ca[k]);
-            vs.point_size(v) = vs.point_size(a);
-            for (uint32_t s = 0; s < vs.slots(); ++s) vs.attr(v)[s] = vs.attr(a)[s] + t * (vs.attr(b)[s] - vs.attr(a)[s]);
-            return v;
-        };
-        const uint32_t na = t0 > 0.0f ? make(t0) : a;
-        const uint32_t nb = t1 < 1.0f ? make(t1) : b;
+        const uint32_t na = t0 > 0.0f ? between(vs, a, b, t0) : a;
+        const uint32_t nb = t1 < 1.0f ? between(vs, a, b, t1) : b;
         a = na;
         b = nb;
     }

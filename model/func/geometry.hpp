@@ -90,6 +90,9 @@ public:
     static WindowVertex to_window(const VertexStore& vs, uint32_t id, const Viewport& vp);
 
 private:
+    // A new vertex at t along a -> b: position, point size of a, and every
+    // attribute interpolated linearly in clip space.
+    uint32_t between(VertexStore& vs, uint32_t a, uint32_t b, float t);
     float guard_band_;
     ClipStats stats_;
     std::vector<uint32_t> poly_, next_;

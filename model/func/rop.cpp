@@ -72,19 +72,10 @@ void Rop::set_state(const RopState& s) {
 
 namespace {
 
-bool test(uint32_t func, uint32_t a, uint32_t b) {
-    switch (func) {
-        case GL_NEVER: return false;
-        case GL_LESS: return a < b;
-        case GL_EQUAL: return a == b;
-        case GL_LEQUAL: return a <= b;
-        case GL_GREATER: return a > b;
-        case GL_NOTEQUAL: return a != b;
-        case GL_GEQUAL: return a >= b;
-        default: return true;
-    }
-}
-bool testf(uint32_t func, float a, float b) {
+// A depth or stencil comparison: integer depth and stencil values, or float
+// depth (DEPTH32F).
+template <typename T>
+bool test(uint32_t func, T a, T b) {
     switch (func) {
         case GL_NEVER: return false;
         case GL_LESS: return a < b;
@@ -176,7 +167,7 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
     bool pass = true;
     if (do_depth) {
         const gcs::Format f = st_.depth.format;
-        if (f == gcs::Format::D32F) pass = testf(st_.depth_func, std::clamp(z, 0.0f, 1.0f), read_depth(f, dp));
+        if (f == gcs::Format::D32F) pass = test(st_.depth_func, std::clamp(z, 0.0f, 1.0f), read_depth(f, dp));
         else {
             const uint32_t stored = f == gcs::Format::D16 ? (uint32_t(dp[0]) | uint32_t(dp[1]) << 8)
                                                           : (uint32_t(dp[0]) | uint32_t(dp[1]) << 8 | uint32_t(dp[2]) << 16);

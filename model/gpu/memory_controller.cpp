@@ -18,7 +18,7 @@ MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx, c
     for (uint32_t c = 0; c < p.org.channels; ++c)
     {
         channel_blocks_.push_back(&ctx.block(fmt::format("{}.ch{}", n, c), ctx.mem, "the channel's data bus was transferring", {"refresh"}));
-        channel_bytes_.push_back(&s.add(fmt::format("{}.ch{}.bytes", n, c), "bytes", "bytes read or written through this channel"));
+        channel_bytes_.push_back(&s.add(fmt::format("{}.ch{}.bytes", n, c), "bytes", "bytes its bursts moved (reads and writes)"));
     }
     for (size_t c = 0; c < kClients; ++c) {
         const std::string k = n + "." + gcs::client_name(Client(c));
@@ -53,8 +53,6 @@ Tick MemoryController::request(const MemRequest& r, Tick at) {
     const uint64_t base = r.line * line_bytes_;
     (r.write ? write_bytes_ : read_bytes_)[size_t(r.client)][0] += line_bytes_;
     if (!r.write && r.client == Client::Texture && r.sub < 4) *tex_mode_bytes_[r.sub] += line_bytes_;
-    for (uint32_t b = 0; b < bursts_per_line_; ++b)
-        *channel_bytes_[dram::decode(p_.org, base + uint64_t(b) * burst).channel] += std::min(burst, line_bytes_);
     if (!detailed_) {
         // Reservations, no scheduling: see dram::Approximate.
         uint64_t done = arrival;
@@ -146,6 +144,7 @@ void MemoryController::sync_stats() {
         const dram::Stats& s = ctl_[c].stats();
         *channel_blocks_[c]->busy = ctl_[c].channel().data_busy_cycles() + approx_.data_busy_cycles(c);
         channel_blocks_[c]->stall("refresh") = s.refresh_stall_cycles + approx_.refresh_stall_cycles(c);
+        *channel_bytes_[c] = s.read_bytes + s.write_bytes + approx_.bytes(c);
         t.row_hits += s.row_hits;
         t.row_misses += s.row_misses;
         t.row_conflicts += s.row_conflicts;

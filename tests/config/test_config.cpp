@@ -87,7 +87,9 @@ TEST(Config, ErrorsNameTheFileLineAndKey) {
 TEST(Config, EveryParameterHasAUnitOrIsTextAndADescription) {
     for (const auto& p : parameters()) {
         EXPECT_FALSE(p.description.empty()) << p.key;
-        if (p.type == "int" || p.type == "real") EXPECT_FALSE(p.unit.empty()) << p.key;
+        if (p.type == "int" || p.type == "real") {
+            EXPECT_FALSE(p.unit.empty()) << p.key;
+        }
         EXPECT_FALSE(p.default_text.empty()) << p.key;
     }
 }

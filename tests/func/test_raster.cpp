@@ -97,7 +97,9 @@ TEST(Raster, FanAroundAVertexOnAPixelCentre) {
     for (int y = 20; y < 45; ++y)
         for (int x = 20; x < 45; ++x) {
             const double dx = x + 0.5 - cx, dy = y + 0.5 - cy;
-            if (dx * dx + dy * dy < 15 * 15) EXPECT_EQ(c.at(x, y), 1) << x << "," << y;
+            if (dx * dx + dy * dy < 15 * 15) {
+                EXPECT_EQ(c.at(x, y), 1) << x << "," << y;
+            }
         }
 }
 
@@ -130,7 +132,9 @@ TEST(Raster, SliversAndDegenerateTriangles) {
             const bool in = strictly_inside(ax, ay, bx, by, cx, cy, x, y);
             expected += in;
             got += c.at(x, y);
-            if (in) EXPECT_EQ(c.at(x, y), 1) << x << "," << y;
+            if (in) {
+                EXPECT_EQ(c.at(x, y), 1) << x << "," << y;
+            }
         }
     EXPECT_EQ(got, expected);
     EXPECT_GT(expected, 0);

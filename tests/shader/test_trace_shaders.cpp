@@ -192,7 +192,9 @@ TEST_P(TraceShaders, CompileLowerDisassembleAndMatchWithoutTheUpgrade) {
             EXPECT_GT(isa->code.size(), 1u);
             const std::string dis = isa::disassemble(*isa);
             EXPECT_NE(dis.find("END"), std::string::npos);
-            if (stage == shader::Stage::Vertex) EXPECT_NE(isa->output(isa::Builtin::Position), nullptr) << s.label;
+            if (stage == shader::Stage::Vertex) {
+                EXPECT_NE(isa->output(isa::Builtin::Position), nullptr) << s.label;
+            }
             if (shader::detect_version(s.source, shader::Dialect::ES).number != 100) continue;
             for (uint32_t seed : {1u, 2u, 3u})
                 EXPECT_EQ(differential(c, stage, s.source, seed), 0u)
