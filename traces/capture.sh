@@ -25,7 +25,8 @@
 # For each capture NAME it writes
 #   DIR/NAME.trace
 #   DIR/NAME/llvmpipe/frame_NNNN.png   one per eglSwapBuffers, rows top to bottom
-#   DIR/NAME/softpipe/frame_NNNN.png
+#   DIR/NAME/softpipe/frame_NNNN.png   (or DIR/NAME/softpipe/UNAVAILABLE,
+#                                       saying why softpipe cannot replay it)
 # and appends (or replaces) NAME's line in traces/manifest.tsv.
 #
 # It starts its own Xvfb on a free display and stops it by process id.
@@ -47,7 +48,7 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --api) api=$2; shift 2 ;;
     --manifest) manifest_arg=$2; shift 2 ;;
-    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,35p' "$0"; exit 0 ;;
     *) break ;;
   esac
 done
@@ -169,8 +170,25 @@ record() {
 finish_capture() {
   local name=$1 trace=$2 program=$3 args=$4
   local n_lp n_sp
-  n_lp=$(references "$trace" "${trace%.trace}/llvmpipe" llvmpipe)
-  n_sp=$(references "$trace" "${trace%.trace}/softpipe" softpipe)
+  n_lp=$(references "$trace" "${trace%.trace}/llvmpipe" llvmpipe) || exit 1
+  # softpipe exposes no OpenGL 4.x core context (Mesa 22.3: GL 3.3), so a
+  # GL 4 capture cannot replay on it. Then softpipe/UNAVAILABLE says why,
+  # and the frames are judged by the 40 dB rule against llvmpipe alone.
+  if ! n_sp=$(references "$trace" "${trace%.trace}/softpipe" softpipe 2>"${trace%.trace}.softpipe.log"); then
+    if grep -q "waffle_context_create failed\|context" "${trace%.trace}.softpipe.log"; then
+      mkdir -p "${trace%.trace}/softpipe"
+      { echo "softpipe cannot replay this capture: it could not create the trace's context";
+        grep -v '^capture.sh' "${trace%.trace}.softpipe.log"; } >"${trace%.trace}/softpipe/UNAVAILABLE"
+      rm -f "${trace%.trace}.softpipe.log"
+      echo "capture.sh: $name: softpipe cannot create the context; llvmpipe is the only reference" >&2
+      n_sp=$n_lp
+    else
+      cat "${trace%.trace}.softpipe.log" >&2
+      rm -f "${trace%.trace}.softpipe.log"
+      exit 1
+    fi
+  fi
+  rm -f "${trace%.trace}.softpipe.log"
   if [ "$n_lp" != "$n_sp" ]; then
     echo "capture.sh: $name: llvmpipe gave $n_lp frames, softpipe $n_sp" >&2
     exit 1
@@ -200,8 +218,9 @@ capture_glmark2() {
 capture_program() {
   local name=$1 dir=$2
   shift 2
-  local trace=$dir/$name.trace full
   mkdir -p "$dir"
+  dir=$(cd "$dir" && pwd)
+  local trace=$dir/$name.trace full
   full=$(mktemp --suffix=.trace)
   rm -f "$full" "$trace"
   LIBGL_ALWAYS_SOFTWARE=1 GALLIUM_DRIVER=llvmpipe \
@@ -209,7 +228,11 @@ capture_program() {
   [ -s "$full" ] || { echo "capture.sh: capturing '$*' wrote no trace" >&2; exit 1; }
   apitrace trim --frames="0-$((frames - 1))" -o "$trace" "$full" >/dev/null
   rm -f "$full"
-  finish_capture "$name" "$trace" "$1" "${*:2}"
+  # The manifest names a program inside the repository relative to its root.
+  local prog=$1 root
+  root=$(cd "$here/.." && pwd)
+  prog=${prog#"$root"/}
+  finish_capture "$name" "$trace" "$prog" "${*:2}"
 }
 
 start_xvfb
