@@ -29,7 +29,9 @@ using trace::Value;
 namespace {
 
 constexpr uint32_t kMaxTextureUnits = 32;
+constexpr uint32_t kMaxUniformBufferBindings = 36;  // GL_MAX_UNIFORM_BUFFER_BINDINGS of GL 4.5 is at least 72; ES 3.2 36
 constexpr uint32_t kNoName = 0;
+constexpr uint32_t isa_max_patch_vertices = 32;  // isa::kPatchMaxVertices
 
 uint64_t primitives_for(uint32_t mode, uint64_t n) {
     switch (mode) {
@@ -148,6 +150,11 @@ struct Linked {
     uint64_t uniform_address = 0;
     // Trace (application) uniform location -> ours (-1: inactive here).
     std::unordered_map<int64_t, int64_t> locations;
+    // Per named uniform block (our index): its binding point.
+    std::vector<uint32_t> block_bindings;
+    // Trace block index (glGetUniformBlockIndex's answer) -> ours.
+    std::unordered_map<int64_t, uint32_t> block_indices;
+    bool tessellated = false;  // has tessellation control and evaluation shaders
 };
 
 struct Program {
@@ -166,7 +173,18 @@ struct Framebuffer {
     Attachment color, depth, stencil;
 };
 
+// A sampler object (GL 4.6 §8.2): when bound to a unit, its state replaces
+// the sampling state of the texture bound there.
+struct Sampler {
+    uint32_t min_filter = GL_NEAREST_MIPMAP_LINEAR, mag_filter = GL_LINEAR;
+    uint32_t wrap_s = GL_REPEAT, wrap_t = GL_REPEAT, wrap_r = GL_REPEAT;
+    float max_anisotropy = 1.0f;
+    float min_lod = -1000.0f, max_lod = 1000.0f;
+    uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
+};
+
 struct ShareGroup {
+    std::map<uint32_t, Sampler> samplers;
     std::map<uint32_t, Buffer> buffers;
     std::map<uint32_t, Texture> textures;
     std::map<uint32_t, Renderbuffer> renderbuffers;
@@ -227,6 +245,18 @@ struct FixedState {
     int32_t clear_stencil = 0;
 };
 
+// A vertex array object's state (GL 4.6 §10.3.1): the attribute arrays and
+// the element buffer binding.
+struct VertexArrayState {
+    std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
+    uint32_t element_buffer = 0;
+};
+
+struct UniformBinding {
+    uint32_t buffer = 0;
+    uint64_t offset = 0, size = 0;  // size 0: the whole buffer (glBindBufferBase)
+};
+
 struct Context {
     uint64_t handle = 0;
     std::shared_ptr<ShareGroup> share;
@@ -243,6 +273,15 @@ struct Context {
     uint64_t draw_surface = 0;
     bool destroyed = false;
     int client_version = 2;
+    bool desktop = false;  // an OpenGL (not ES) context
+    // Vertex array objects: `attribs` and `element_buffer` above are the
+    // bound one's state; the others rest here (0 is the default object).
+    std::map<uint32_t, VertexArrayState> vertex_arrays;
+    uint32_t vertex_array = 0;
+    uint32_t uniform_buffer = 0;  // the generic GL_UNIFORM_BUFFER binding
+    std::array<UniformBinding, kMaxUniformBufferBindings> uniform_bindings{};
+    std::array<uint32_t, kMaxTextureUnits> sampler_objects{};
+    uint32_t patch_vertices = 3;
 };
 
 }  // namespace
@@ -443,8 +482,11 @@ struct GlDriver::Impl {
         for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
             if (attribs[k] == EGL_CONTEXT_CLIENT_VERSION) ctx.client_version = static_cast<int>(attribs[k + 1]);
         }
-        if (egl_api != EGL_OPENGL_ES_API) {
-            unsupported("only OpenGL ES contexts are supported (eglBindAPI chose another API)");
+        if (egl_api == EGL_OPENGL_API) {
+            // Desktop OpenGL: shaders without #version are GLSL 1.10.
+            ctx.desktop = true;
+        } else if (egl_api != EGL_OPENGL_ES_API) {
+            unsupported("only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
         }
         contexts[ctx.handle] = std::move(ctx);
     }
@@ -587,6 +629,7 @@ struct GlDriver::Impl {
         uint32_t n = 0;
         if (target == GL_ARRAY_BUFFER) n = c.array_buffer;
         else if (target == GL_ELEMENT_ARRAY_BUFFER) n = c.element_buffer;
+        else if (target == GL_UNIFORM_BUFFER) n = c.uniform_buffer;
         else {
             unsupported(fmt::format("buffer target 0x{:x}", target));
             return nullptr;
@@ -599,7 +642,9 @@ struct GlDriver::Impl {
     }
 
     static Client client_for(uint32_t target) {
-        return target == GL_ELEMENT_ARRAY_BUFFER ? Client::Index : Client::Vertex;
+        return target == GL_ELEMENT_ARRAY_BUFFER ? Client::Index
+               : target == GL_UNIFORM_BUFFER     ? Client::Uniform
+                                                 : Client::Vertex;
     }
 
     void gl_bind_buffer(const Call&) {
@@ -609,7 +654,136 @@ struct GlDriver::Impl {
         if (n) c->share->buffers.try_emplace(n);
         if (target == GL_ARRAY_BUFFER) c->array_buffer = n;
         else if (target == GL_ELEMENT_ARRAY_BUFFER) c->element_buffer = n;
+        else if (target == GL_UNIFORM_BUFFER) c->uniform_buffer = n;
         else unsupported(fmt::format("buffer target 0x{:x}", target));
+    }
+
+    // glBindBufferBase(target, index, buffer) and glBindBufferRange(target,
+    // index, buffer, offset, size): an indexed uniform buffer binding, and
+    // the generic binding too.
+    void gl_bind_buffer_range(const Call& call) {
+        Context* c = need_ctx();
+        if (!c) return;
+        const uint32_t target = u(0), index = u(1), n = u(2);
+        if (target != GL_UNIFORM_BUFFER) return unsupported(fmt::format("indexed buffer target 0x{:x}", target));
+        if (index >= kMaxUniformBufferBindings) return gl_error("uniform buffer binding out of range");
+        if (n) c->share->buffers.try_emplace(n);
+        UniformBinding b;
+        b.buffer = n;
+        if (call.name() == "glBindBufferRange") {
+            if (i(3) < 0 || i(4) <= 0) return gl_error("bad range");
+            b.offset = uint64_t(i(3));
+            b.size = uint64_t(i(4));
+        }
+        c->uniform_bindings[index] = b;
+        c->uniform_buffer = n;
+    }
+
+    // ---- vertex array objects ------------------------------------------
+
+    void gl_gen_vertex_arrays(const Call&) {
+        if (auto* c = need_ctx())
+            for (int64_t n : ints(1))
+                if (n > 0) c->vertex_arrays.try_emplace(static_cast<uint32_t>(n));
+    }
+
+    void gl_bind_vertex_array(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        const uint32_t n = u(0);
+        if (n && !c->vertex_arrays.count(n)) return gl_error("unknown vertex array");
+        if (n == c->vertex_array) return;
+        VertexArrayState& old = c->vertex_arrays[c->vertex_array];
+        old.attribs = c->attribs;
+        old.element_buffer = c->element_buffer;
+        const VertexArrayState& now = c->vertex_arrays[n];
+        c->attribs = now.attribs;
+        c->element_buffer = now.element_buffer;
+        c->vertex_array = n;
+    }
+
+    void gl_delete_vertex_arrays(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        for (int64_t n64 : ints(1)) {
+            const auto n = static_cast<uint32_t>(n64);
+            if (n == 0 || !c->vertex_arrays.count(n)) continue;
+            if (c->vertex_array == n) {
+                // Deleting the bound object binds the default one (§10.3.1).
+                c->vertex_arrays[n].attribs = c->attribs;
+                const VertexArrayState& def = c->vertex_arrays[0];
+                c->attribs = def.attribs;
+                c->element_buffer = def.element_buffer;
+                c->vertex_array = 0;
+            }
+            c->vertex_arrays.erase(n);
+        }
+    }
+
+    void gl_vertex_attrib_divisor(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        if (VertexAttrib* a = attrib(*c, 0)) a->divisor = u(1);
+    }
+
+    void gl_patch_parameter(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        if (u(0) != GL_PATCH_VERTICES) return unsupported(fmt::format("patch parameter 0x{:x}", u(0)));
+        if (i(1) <= 0 || i(1) > int64_t(isa_max_patch_vertices)) return gl_error("GL_PATCH_VERTICES out of range");
+        c->patch_vertices = u(1);
+    }
+
+    // ---- sampler objects -----------------------------------------------
+
+    void gl_gen_samplers(const Call&) {
+        if (auto* c = need_ctx()) gen(c->share->samplers);
+    }
+
+    void gl_delete_samplers(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        for (int64_t n64 : ints(1)) {
+            const auto n = static_cast<uint32_t>(n64);
+            if (n == 0) continue;
+            c->share->samplers.erase(n);
+            for (auto& s : c->sampler_objects)
+                if (s == n) s = 0;
+        }
+    }
+
+    void gl_bind_sampler(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        const uint32_t unit = u(0), n = u(1);
+        if (unit >= kMaxTextureUnits) return gl_error("texture unit out of range");
+        if (n && !c->share->samplers.count(n)) return gl_error("unknown sampler");
+        c->sampler_objects[unit] = n;
+    }
+
+    void gl_sampler_parameter(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        auto it = c->share->samplers.find(u(0));
+        if (it == c->share->samplers.end()) return gl_error("unknown sampler");
+        Sampler& sm = it->second;
+        const uint32_t pname = u(1);
+        const Value& pv = v(2);
+        const Value& val = pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
+        auto as_u = [&] { return static_cast<uint32_t>(val.to_int(arg_name(2))); };
+        switch (pname) {
+            case GL_TEXTURE_MIN_FILTER: sm.min_filter = as_u(); break;
+            case GL_TEXTURE_MAG_FILTER: sm.mag_filter = as_u(); break;
+            case GL_TEXTURE_WRAP_S: sm.wrap_s = as_u(); break;
+            case GL_TEXTURE_WRAP_T: sm.wrap_t = as_u(); break;
+            case GL_TEXTURE_WRAP_R: sm.wrap_r = as_u(); break;
+            case GL_TEXTURE_MAX_ANISOTROPY_EXT: sm.max_anisotropy = val.to_float(); break;
+            case GL_TEXTURE_MIN_LOD: sm.min_lod = val.to_float(); break;
+            case GL_TEXTURE_MAX_LOD: sm.max_lod = val.to_float(); break;
+            case GL_TEXTURE_COMPARE_MODE: sm.compare_mode = as_u(); break;
+            case GL_TEXTURE_COMPARE_FUNC: sm.compare_func = as_u(); break;
+            default: unsupported(fmt::format("sampler parameter 0x{:x}", pname));
+        }
     }
 
     void write_buffer(Buffer& b, uint64_t offset, const uint8_t* data, uint64_t size, Client client) {
@@ -825,6 +999,28 @@ struct GlDriver::Impl {
         }
     }
 
+    // glTexStorage2D(target, levels, internalformat, width, height):
+    // immutable storage for every level at once (GL 4.6 §8.19).
+    void gl_tex_storage_2d(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        const uint32_t target = u(0);
+        Texture* t = bound_texture(*c, target);
+        if (!t) return;
+        const int64_t levels = i(1), w = i(3), h = i(4);
+        auto fmt = renderbuffer_format(u(2));
+        if (!fmt) return unsupported(fmt::format("texture storage format 0x{:x}", u(2)));
+        if (levels < 1 || w < 1 || h < 1) return gl_error("bad size or level count");
+        if (levels > int64_t(std::bit_width(uint64_t(std::max(w, h))))) return gl_error("too many levels");
+        if (levels > int64_t(gcs::kMaxLevels)) return unsupported(fmt::format("{} texture levels", levels));
+        const uint32_t faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+        for (uint32_t fc = 0; fc < faces; ++fc)
+            for (uint32_t l = 0; l < uint32_t(levels); ++l)
+                define_level(*t, l, fc, std::max(1u, uint32_t(w) >> l), std::max(1u, uint32_t(h) >> l), *fmt, "");
+        // Immutable textures sample only the levels they have.
+        t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
+    }
+
     void upload_texels(const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
                        uint32_t format, uint32_t type, uint32_t align, const Value& pixels) {
         uint64_t need = client_image_bytes(format, type, w, h, align);
@@ -856,7 +1052,9 @@ struct GlDriver::Impl {
         if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h) return gl_error("region out of bounds");
         auto fmt = texture_format(format, type);
         if (!fmt) return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
-        if (*fmt != lv.format) return unsupported("glTexSubImage2D with a format other than the level's");
+        if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8))
+            return unsupported(fmt::format("glTexSubImage2D of format 0x{:x}/0x{:x} into a level of format {}", format,
+                                           type, gcs::format_info(lv.format).name));
         if (w == 0 || h == 0) return;
         const Value& pixels = v(8);
         if (pixels.kind() != Value::Kind::Blob) return unsupported("texture data from a pixel unpack buffer");
@@ -1160,7 +1358,10 @@ struct GlDriver::Impl {
 
     // ---- shaders and programs ------------------------------------------
 
-    shader::Dialect dialect() const { return shader::Dialect::ES; }
+    shader::Dialect dialect() {
+        const Context* c = ctx();
+        return c && c->desktop ? shader::Dialect::Desktop : shader::Dialect::ES;
+    }
 
     void gl_create_shader(const Call& call) {
         Context* c = need_ctx();
@@ -1169,7 +1370,8 @@ struct GlDriver::Impl {
         if (!n) return;
         Shader s;
         s.type = u(0);
-        if (s.type != GL_VERTEX_SHADER && s.type != GL_FRAGMENT_SHADER)
+        if (s.type != GL_VERTEX_SHADER && s.type != GL_FRAGMENT_SHADER && s.type != GL_TESS_CONTROL_SHADER &&
+            s.type != GL_TESS_EVALUATION_SHADER)
             return unsupported(fmt::format("shader type 0x{:x}", s.type));
         c->share->shaders[n] = s;
     }
@@ -1202,7 +1404,12 @@ struct GlDriver::Impl {
     }
 
     static shader::Stage stage_of(uint32_t type) {
-        return type == GL_VERTEX_SHADER ? shader::Stage::Vertex : shader::Stage::Fragment;
+        switch (type) {
+            case GL_VERTEX_SHADER: return shader::Stage::Vertex;
+            case GL_TESS_CONTROL_SHADER: return shader::Stage::TessControl;
+            case GL_TESS_EVALUATION_SHADER: return shader::Stage::TessEval;
+            default: return shader::Stage::Fragment;
+        }
     }
 
     void gl_compile_shader(const Call&) {
@@ -1329,6 +1536,12 @@ struct GlDriver::Impl {
         linked->iface = lp.iface;
         linked->uniforms.assign(lp.iface.default_block_size, 0);
         linked->sampler_units.assign(lp.iface.num_sampler_slots, 0);
+        linked->block_bindings.assign(lp.iface.blocks.size(), 0);
+        const bool tcs = lp.stage(shader::Stage::TessControl) != nullptr;
+        const bool tes = lp.stage(shader::Stage::TessEval) != nullptr;
+        if (tcs != tes)
+            bad("a program with only one of the tessellation control and evaluation shaders is not supported");
+        linked->tessellated = tcs && tes;
         p->linked = linked;
         pkt.id = linked->gpu_id;
         pkt.dialect = static_cast<uint8_t>(dialect());
@@ -1371,6 +1584,30 @@ struct GlDriver::Impl {
         if (trace_loc < 0) return;
         auto ours = p->linked->iface.uniform_location(v(1).bytes());
         p->linked->locations[trace_loc] = ours ? int64_t(*ours) : -1;
+    }
+
+    void gl_get_uniform_block_index(const Call& call) {
+        Context* c = need_ctx();
+        if (!c || !call.has_ret) return;
+        Program* p = program(*c, u(0));
+        if (!p || !p->linked) return;
+        const int64_t trace_index = call.ret.to_int();
+        if (trace_index < 0 || uint64_t(trace_index) == GL_INVALID_INDEX) return;
+        auto ours = p->linked->iface.block_index(v(1).bytes());
+        if (!ours) bad(fmt::format("uniform block {} is active in the capture but not here", v(1).bytes()));
+        p->linked->block_indices[trace_index] = *ours;
+    }
+
+    void gl_uniform_block_binding(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        Program* p = program(*c, u(0));
+        if (!p || !p->linked) return gl_error("program not linked");
+        auto it = p->linked->block_indices.find(i(1));
+        if (it == p->linked->block_indices.end())
+            return unsupported(fmt::format("uniform block index {} was never returned by glGetUniformBlockIndex", i(1)));
+        if (u(2) >= kMaxUniformBufferBindings) return gl_error("binding out of range");
+        p->linked->block_bindings[it->second] = u(2);
     }
 
     void gl_get_attrib_location(const Call& call) {
@@ -1865,6 +2102,23 @@ struct GlDriver::Impl {
                 want[attrib_reg(a, ATTRIB_DIVISOR)] = at.divisor;
             }
             want[REG_ATTRIB_ENABLE_MASK] = mask;
+            want[REG_PATCH_VERTICES] = c.patch_vertices;
+            for (uint32_t b = 0; b < kMaxUniformBlocks; ++b) {
+                uint64_t addr = 0, size = 0;
+                if (b < linked->block_bindings.size()) {
+                    const UniformBinding& ub = c.uniform_bindings[linked->block_bindings[b]];
+                    auto it = c.share->buffers.find(ub.buffer);
+                    if (ub.buffer && it != c.share->buffers.end() && it->second.address && ub.offset < it->second.size) {
+                        addr = it->second.address + ub.offset;
+                        size = std::min(ub.size ? ub.size : it->second.size - ub.offset, it->second.size - ub.offset);
+                    } else {
+                        gl_error(fmt::format("uniform block {} has no buffer bound", linked->iface.blocks[b].name));
+                    }
+                }
+                want[ubo_reg(b, UBO_ADDR_LO)] = uint32_t(addr);
+                want[ubo_reg(b, UBO_ADDR_HI)] = uint32_t(addr >> 32);
+                want[ubo_reg(b, UBO_SIZE)] = uint32_t(size);
+            }
             bind_textures(c, *linked);
         }
         flush_registers(want);
@@ -1888,7 +2142,25 @@ struct GlDriver::Impl {
                 if (unit >= 0 && uint32_t(unit) < kMaxTextureUnits) {
                     uint32_t n = c.tex[size_t(unit)][cube ? 1 : 0];
                     const Texture* t = n ? &c.share->textures[n] : cube ? &c.default_cube : &c.default_2d;
-                    d = texture_desc(*t, cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D);
+                    const uint32_t so = c.sampler_objects[size_t(unit)];
+                    if (so && c.share->samplers.count(so)) {
+                        // The sampler object's state, with the texture's images.
+                        Texture with = *t;
+                        const Sampler& sm = c.share->samplers.at(so);
+                        with.min_filter = sm.min_filter;
+                        with.mag_filter = sm.mag_filter;
+                        with.wrap_s = sm.wrap_s;
+                        with.wrap_t = sm.wrap_t;
+                        with.wrap_r = sm.wrap_r;
+                        with.max_anisotropy = sm.max_anisotropy;
+                        with.min_lod = sm.min_lod;
+                        with.max_lod = sm.max_lod;
+                        with.compare_mode = sm.compare_mode;
+                        with.compare_func = sm.compare_func;
+                        d = texture_desc(with, cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D);
+                    } else {
+                        d = texture_desc(*t, cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D);
+                    }
                 }
                 if (!slot_valid[slot] || !(slot_desc[slot] == d)) {
                     slot_desc[slot] = d;
@@ -1935,7 +2207,9 @@ struct GlDriver::Impl {
     void count_draw(uint32_t mode, uint64_t n, uint32_t instances) {
         ++frame.draws;
         frame.vertices += n * instances;
-        frame.primitives += primitives_for(mode, n) * instances;
+        // Patches are the primitives a GL_PATCHES draw submits.
+        const Context* c = ctx();
+        frame.primitives += (mode == GL_PATCHES ? (c ? n / c->patch_vertices : 0) : primitives_for(mode, n)) * instances;
     }
 
     void gl_draw_arrays(const Call& call) {
@@ -1944,11 +2218,13 @@ struct GlDriver::Impl {
         uint32_t mode = u(0);
         int64_t first = i(1), count = i(2);
         uint32_t inst = call.name() == "glDrawArraysInstanced" ? u(3) : 1;
-        if (mode > GL_TRIANGLE_FAN) return unsupported(fmt::format("primitive mode 0x{:x}", mode));
+        if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES) return unsupported(fmt::format("primitive mode 0x{:x}", mode));
         if (first < 0 || count < 0) return gl_error("negative first or count");
         if (count == 0 || inst == 0) return;
         Linked* l = draw_program(*c);
         if (!l) return;
+        if ((mode == GL_PATCHES) != l->tessellated)
+            return gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
         if (!prepare_state(*c, true, l, uint32_t(first + count - 1))) return;
         count_draw(mode, uint64_t(count), inst);
         gcs::DrawPkt p;
@@ -1967,13 +2243,15 @@ struct GlDriver::Impl {
         int64_t count = i(1);
         uint32_t type = u(2);
         uint32_t inst = call.name() == "glDrawElementsInstanced" ? u(4) : 1;
-        if (mode > GL_TRIANGLE_FAN) return unsupported(fmt::format("primitive mode 0x{:x}", mode));
+        if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES) return unsupported(fmt::format("primitive mode 0x{:x}", mode));
         if (count < 0) return gl_error("negative count");
         uint8_t isize = type == GL_UNSIGNED_BYTE ? 1 : type == GL_UNSIGNED_SHORT ? 2 : type == GL_UNSIGNED_INT ? 4 : 0;
         if (!isize) return gl_error("bad index type");
         if (count == 0 || inst == 0) return;
         Linked* l = draw_program(*c);
         if (!l) return;
+        if ((mode == GL_PATCHES) != l->tessellated)
+            return gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
         const Value& idx = v(3);
         uint64_t addr = 0;
         uint32_t max_index = 0;
@@ -2116,6 +2394,25 @@ struct GlDriver::Impl {
         h["glClear"] = &Impl::gl_clear;
         h["glDrawArrays"] = &Impl::gl_draw_arrays;
         h["glDrawElements"] = &Impl::gl_draw_elements;
+        h["glDrawArraysInstanced"] = &Impl::gl_draw_arrays;
+        h["glDrawElementsInstanced"] = &Impl::gl_draw_elements;
+        h["glVertexAttribDivisor"] = &Impl::gl_vertex_attrib_divisor;
+        h["glPatchParameteri"] = &Impl::gl_patch_parameter;
+        h["glGenVertexArrays"] = &Impl::gl_gen_vertex_arrays;
+        h["glBindVertexArray"] = &Impl::gl_bind_vertex_array;
+        h["glDeleteVertexArrays"] = &Impl::gl_delete_vertex_arrays;
+        h["glBindBufferBase"] = &Impl::gl_bind_buffer_range;
+        h["glBindBufferRange"] = &Impl::gl_bind_buffer_range;
+        h["glGetUniformBlockIndex"] = &Impl::gl_get_uniform_block_index;
+        h["glUniformBlockBinding"] = &Impl::gl_uniform_block_binding;
+        h["glGenSamplers"] = &Impl::gl_gen_samplers;
+        h["glDeleteSamplers"] = &Impl::gl_delete_samplers;
+        h["glBindSampler"] = &Impl::gl_bind_sampler;
+        for (const char* n : {"glSamplerParameteri", "glSamplerParameterf", "glSamplerParameteriv", "glSamplerParameterfv"})
+            h[n] = &Impl::gl_sampler_parameter;
+        h["glTexStorage2D"] = &Impl::gl_tex_storage_2d;
+        h["glClearDepth"] = &Impl::gl_clear_depth;
+        h["glDepthRange"] = &Impl::gl_depth_range;
     }
 
     void call(const Call& c) {

@@ -25,6 +25,12 @@ const std::vector<RegInfo>& table() {
             GPUSIM_ATTRIB_REGISTERS(GPUSIM_REG_INFO)
 #undef GPUSIM_REG_INFO
         }
+        for (uint32_t b = 0; b < kMaxUniformBlocks; ++b) {
+#define GPUSIM_REG_INFO(name, def, desc) \
+    v.push_back({"UBO" + std::to_string(b) + "_" #name, def, desc});
+            GPUSIM_UBO_REGISTERS(GPUSIM_REG_INFO)
+#undef GPUSIM_REG_INFO
+        }
         return v;
     }();
     return t;

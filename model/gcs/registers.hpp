@@ -73,7 +73,13 @@ namespace gpusim::gcs {
     X(SAMPLE_COVERAGE_INVERT, 0, "sample coverage inverted")                              \
     X(RASTERIZER_DISCARD, 0, "primitives discarded before rasterization")                 \
     X(PRIMITIVE_RESTART, 0, "fixed-index primitive restart enabled")                       \
-    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")
+    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")                \
+    X(PATCH_VERTICES, 3, "vertices per patch of a GL_PATCHES draw")
+
+#define GPUSIM_UBO_REGISTERS(X)                                                        \
+    X(ADDR_LO, 0, "uniform block address, low 32 bits")                              \
+    X(ADDR_HI, 0, "uniform block address, high 32 bits")                             \
+    X(SIZE, 0, "uniform block size in bytes (0: nothing bound)")
 
 #define GPUSIM_ATTRIB_REGISTERS(X)                                                     \
     X(ADDR_LO, 0, "array address, low 32 bits")                                       \
@@ -102,11 +108,24 @@ enum AttribReg : uint32_t {
     kAttribRegs,
 };
 
-inline constexpr uint32_t kNumRegs = REG_ATTRIB_BASE + kMaxAttribs * kAttribRegs;
+// Named uniform blocks (std140) a program may use; block b of the
+// program reads the buffer range in UBO<b>_*.
+inline constexpr uint32_t kMaxUniformBlocks = 8;
+
+enum UboReg : uint32_t {
+#define GPUSIM_REG_ENUM(name, def, desc) UBO_##name,
+    GPUSIM_UBO_REGISTERS(GPUSIM_REG_ENUM)
+#undef GPUSIM_REG_ENUM
+    kUboRegs,
+};
+
+inline constexpr uint32_t REG_UBO_BASE = REG_ATTRIB_BASE + kMaxAttribs * kAttribRegs;
+inline constexpr uint32_t kNumRegs = REG_UBO_BASE + kMaxUniformBlocks * kUboRegs;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;
 }
+inline constexpr uint32_t ubo_reg(uint32_t block, UboReg r) { return REG_UBO_BASE + block * kUboRegs + r; }
 
 using RegisterFile = std::array<uint32_t, kNumRegs>;
 

@@ -111,6 +111,7 @@ const std::vector<ShaderCore::Decoded>& ShaderCore::decode(const isa::Program& p
                 dst(in.dst);
                 break;
             case isa::Op::STR:
+            case isa::Op::STPO:
                 src(in.src[0]);
                 src(in.src[1]);
                 break;

@@ -226,10 +226,17 @@ struct Exec {
 
     void ldu(const Instr& in) {
         uint32_t* d = r(in.dst);
+        const uint32_t block = uint32_t(in.flags >> 1) & 15u;
+        const uint8_t* base = w.uniforms;
+        uint32_t bytes = w.uniform_bytes;
+        if (block) {
+            base = block <= w.blocks.size() ? w.blocks[block - 1] : nullptr;
+            bytes = block <= w.blocks.size() ? w.block_bytes[block - 1] : 0;
+        }
         auto load = [&](uint64_t off) -> uint32_t {
-            if (off + 4 > w.uniform_bytes || !w.uniforms) return 0;
+            if (off + 4 > bytes || !base) return 0;
             uint32_t v;
-            std::memcpy(&v, w.uniforms + off, 4);
+            std::memcpy(&v, base + off, 4);
             return v;
         };
         if (!(in.flags & kLduIndexed)) {
@@ -261,6 +268,27 @@ struct Exec {
         for (uint32_t l = 0; l < W; ++l) {
             if (!((exec >> l) & 1) || idx[l] >= len) continue;
             R[size_t(in.imm + idx[l]) * W + l] = v[l];
+        }
+    }
+
+    // Patch memory (tessellation stages): dword imm + a of each lane's patch.
+    void ldp(const Instr& in, bool output) {
+        const uint32_t* idx = r(in.src[0]);
+        uint32_t* d = r(in.dst);
+        for (uint32_t l = 0; l < W; ++l) {
+            if (!((exec >> l) & 1)) continue;
+            const uint64_t at = uint64_t(in.imm) + idx[l];
+            const uint32_t* mem = output ? w.patch_out[l] : w.patch_in[l];
+            d[l] = mem && at < kPatchDwords ? mem[at] : 0;
+        }
+    }
+    void stpo(const Instr& in) {
+        const uint32_t* idx = r(in.src[0]);
+        const uint32_t* v = r(in.src[1]);
+        for (uint32_t l = 0; l < W; ++l) {
+            if (!((exec >> l) & 1)) continue;
+            const uint64_t at = uint64_t(in.imm) + idx[l];
+            if (w.patch_out[l] && at < kPatchDwords) w.patch_out[l][at] = v[l];
         }
     }
 
@@ -370,6 +398,9 @@ struct Exec {
                 case Op::LDU: ldu(in); break;
                 case Op::LDR: ldr(in); break;
                 case Op::STR: str(in); break;
+                case Op::LDPI: ldp(in, false); break;
+                case Op::LDPO: ldp(in, true); break;
+                case Op::STPO: stpo(in); break;
                 case Op::TEX: tex(in); break;
                 case Op::TXS: txs(in); break;
                 case Op::KILL: {

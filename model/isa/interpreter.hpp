@@ -110,8 +110,15 @@ struct Warp {
     uint64_t helpers = 0;  // of those, helper lanes (run for derivatives; results unused)
     bool quads = false;
     std::vector<uint32_t> regs;
-    const uint8_t* uniforms = nullptr;
+    const uint8_t* uniforms = nullptr;  // the default uniform block
     uint32_t uniform_bytes = 0;
+    // Named uniform blocks: LDU of block b reads blocks[b] (nullptr: zeros).
+    std::array<const uint8_t*, 8> blocks{};
+    std::array<uint32_t, 8> block_bytes{};
+    // Tessellation stages: each lane's patch memory (kPatchDwords dwords;
+    // lanes of one patch share it), or nullptr.
+    std::array<const uint32_t*, kMaxWarpWidth> patch_in{};
+    std::array<uint32_t*, kMaxWarpWidth> patch_out{};
     TextureSampler* sampler = nullptr;
     Interpolator* interp = nullptr;
     // After run(): lanes that executed KILL.

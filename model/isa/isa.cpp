@@ -104,9 +104,15 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::IPA:
             return fmt::format("IPA{} {}, in[{}].{}", in.flags & kInterpFlat ? ".flat" : in.flags & kInterpLinear ? ".linear" : "",
                                reg(p, in.dst), in.imm / 4, "xyzw"[in.imm % 4]);
-        case Op::LDU:
-            if (in.flags & kLduIndexed) return fmt::format("LDU {}, u[{} + {}]", reg(p, in.dst), in.imm, reg(p, in.src[0]));
-            return fmt::format("LDU {}, u[{}]", reg(p, in.dst), in.imm);
+        case Op::LDU: {
+            const uint32_t block = uint32_t(in.flags >> 1) & 15u;
+            const std::string u = block ? fmt::format("ub{}", block - 1) : "u";
+            if (in.flags & kLduIndexed) return fmt::format("LDU {}, {}[{} + {}]", reg(p, in.dst), u, in.imm, reg(p, in.src[0]));
+            return fmt::format("LDU {}, {}[{}]", reg(p, in.dst), u, in.imm);
+        }
+        case Op::LDPI: return fmt::format("LDPI {}, patch_in[{} + {}]", reg(p, in.dst), in.imm, reg(p, in.src[0]));
+        case Op::LDPO: return fmt::format("LDPO {}, patch_out[{} + {}]", reg(p, in.dst), in.imm, reg(p, in.src[0]));
+        case Op::STPO: return fmt::format("STPO patch_out[{} + {}], {}", in.imm, reg(p, in.src[0]), reg(p, in.src[1]));
         case Op::LDR: return fmt::format("LDR {}, r{}[{}]", reg(p, in.dst), in.imm - p.consts.size(), reg(p, in.src[0]));
         case Op::STR: return fmt::format("STR r{}[{}], {}", in.imm - p.consts.size(), reg(p, in.src[0]), reg(p, in.src[1]));
         case Op::TEX: {

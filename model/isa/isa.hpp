@@ -96,6 +96,9 @@ const char* class_name(OpClass c);
     X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")         \
     X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")           \
     X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")           \
+    X(LDPI, Memory, 1, "d = patch input dword imm + a (tessellation stages)")      \
+    X(LDPO, Memory, 1, "d = patch output dword imm + a (tessellation control)")    \
+    X(STPO, Memory, 2, "patch output dword imm + a = b (tessellation control)")    \
     X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]")  \
     X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")      \
     X(KILL, Branch, 1, "discard the lanes where a is true")                        \
@@ -127,7 +130,8 @@ inline OpClass op_class(Op op) { return op_info(op).cls; }
 
 // Flags.
 enum : uint8_t {
-    kLduIndexed = 1,   // LDU adds register a (bytes) to the offset
+    kLduIndexed = 1,   // LDU adds register a (bytes) to the offset; bits 1-4: the
+                       // uniform block (0 default, b + 1 named block b)
     kDerivFine = 1,    // DDX/DDY per pixel row/column instead of per quad
     kInterpFlat = 1,   // IPA: the provoking vertex's value
     kInterpLinear = 2, // IPA: no perspective correction
@@ -179,7 +183,33 @@ enum class Builtin : uint8_t {
     PointCoord,
     FragDepth,
     HelperInvocation,
+    InvocationId,   // tessellation control: the output vertex this lane computes
+    PrimitiveId,    // the patch's number in its draw instance
+    PatchVertices,  // vertices in the input patch
+    TessCoord,      // tessellation evaluation: (u, v, w) of the domain point
 };
+
+// Patch memory: what the tessellation stages read and write instead of
+// registers. The tessellation control shader reads its input patch (the
+// vertex shader's outputs of each patch vertex) and writes its output patch;
+// the evaluation shader reads that output patch. Every patch vertex has
+// kPatchVertexDwords dwords, one per (location * 4 + component); gl_Position
+// and gl_PointSize take locations 31 and 30. Per-patch values follow the
+// kPatchMaxVertices vertices, in the same layout, with gl_TessLevelOuter[0..3]
+// at location 30 and gl_TessLevelInner[0..1] at location 31.
+inline constexpr uint32_t kPatchVertexDwords = 128;
+inline constexpr uint32_t kPatchMaxVertices = 32;
+inline constexpr uint32_t kPatchUserLocations = 30;  // locations 0 .. 29 are the shaders'
+inline constexpr uint32_t kPatchPointSizeSlot = 120;
+inline constexpr uint32_t kPatchPositionSlot = 124;
+inline constexpr uint32_t kPatchConstBase = kPatchVertexDwords * kPatchMaxVertices;
+inline constexpr uint32_t kPatchTessOuterSlot = kPatchConstBase + 120;
+inline constexpr uint32_t kPatchTessInnerSlot = kPatchConstBase + 124;
+inline constexpr uint32_t kPatchDwords = kPatchConstBase + kPatchVertexDwords;
+
+// The tessellation evaluation shader's input layout (GL 4.6 §11.2.2).
+enum class TessDomain : uint8_t { None, Triangles, Quads, Isolines };
+enum class TessSpacing : uint8_t { Equal, FractionalEven, FractionalOdd };
 
 // An input or output of a stage. Varyings use (location, component); each
 // scalar component has its own register. Fragment inputs are read with IPA
@@ -226,6 +256,12 @@ struct Program {
     bool writes_depth = false;
     bool uses_derivatives = false;
     bool early_fragment_tests = false;  // layout(early_fragment_tests)
+    // Tessellation control: layout(vertices = N).
+    uint32_t tess_output_vertices = 0;
+    // Tessellation evaluation: the primitive generator's mode.
+    TessDomain tess_domain = TessDomain::None;
+    TessSpacing tess_spacing = TessSpacing::Equal;
+    bool tess_cw = false, tess_point_mode = false;
 
     uint32_t allocated_regs() const { return num_regs - static_cast<uint32_t>(consts.size()); }
     InstrMix static_mix() const;

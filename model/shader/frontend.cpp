@@ -51,6 +51,7 @@ void init_glslang() {
 }
 
 constexpr const char* kDefaultBlock = "gpusim_Default";
+constexpr size_t gcs_max_uniform_blocks = 8;  // gcs::kMaxUniformBlocks
 
 // The source's line `n` (1-based), for quoting in messages.
 std::string source_line(const std::string& src, int n) {
@@ -322,7 +323,19 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
     glslang::TLayoutPacking packing = glslang::ElpStd140;
     for (int i = 0; i < program.getNumUniformBlocks(); ++i) {
         const auto& b = program.getUniformBlock(i);
-        if (b.name != kDefaultBlock) continue;
+        if (b.name != kDefaultBlock) {
+            if (b.size <= 0) continue;
+            if (b.getType() && b.getType()->getQualifier().layoutPacking != glslang::ElpStd140 &&
+                b.getType()->getQualifier().layoutPacking != glslang::ElpShared)
+                fail("uniform block {}: only std140 (and shared, laid out as std140) blocks are supported", b.name);
+            if (b.name.find('[') != std::string::npos)
+                fail("uniform block {}: arrays of uniform blocks are not supported", b.name);
+            if (iface.blocks.size() == gcs_max_uniform_blocks)
+                fail("uniform block {}: more than {} uniform blocks in one program", b.name, gcs_max_uniform_blocks);
+            iface.blocks.push_back({app_name(b.name, renamed), static_cast<uint32_t>(b.getBinding()),
+                                    static_cast<uint32_t>(b.size)});
+            continue;
+        }
         iface.default_block_size = static_cast<uint32_t>(b.size);
         if (b.getType()) packing = b.getType()->getQualifier().layoutPacking;
     }
@@ -487,6 +500,12 @@ const Uniform* ProgramInterface::uniform_at(uint32_t location, uint32_t* element
 std::optional<uint32_t> ProgramInterface::attribute_location(std::string_view name) const {
     for (const auto& a : attributes)
         if (a.name == name) return a.location;
+    return std::nullopt;
+}
+
+std::optional<uint32_t> ProgramInterface::block_index(std::string_view name) const {
+    for (size_t i = 0; i < blocks.size(); ++i)
+        if (blocks[i].name == name) return static_cast<uint32_t>(i);
     return std::nullopt;
 }
 

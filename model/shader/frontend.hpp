@@ -61,8 +61,18 @@ struct Attribute {
     uint32_t slots = 1;  // locations it takes (a mat4 takes 4)
 };
 
+// A named uniform block (std140 or shared, both laid out as std140): the
+// application binds a buffer range to it. Its index here is what
+// glGetUniformBlockIndex answers for its name.
+struct UniformBlock {
+    std::string name;      // the block's name ("Scene"), as glGetUniformBlockIndex spells it
+    uint32_t binding = 0;  // its SPIR-V Binding decoration
+    uint32_t size = 0;     // bytes
+};
+
 struct ProgramInterface {
     std::vector<Uniform> uniforms;
+    std::vector<UniformBlock> blocks;
     std::vector<Attribute> attributes;
     uint32_t default_block_size = 0;
     uint32_t num_sampler_slots = 0;
@@ -75,6 +85,7 @@ struct ProgramInterface {
     // The uniform whose elements cover `location`, and which element it is.
     const Uniform* uniform_at(uint32_t location, uint32_t* element) const;
     std::optional<uint32_t> attribute_location(std::string_view name) const;
+    std::optional<uint32_t> block_index(std::string_view name) const;
     uint32_t num_uniform_locations() const;
 };
 

@@ -62,7 +62,7 @@ struct SamplerRef {
 };
 
 struct Var {
-    enum Kind { Regs, RegArray, Uniform, InputRegs, InputInterp, Output, Sampler } kind = Regs;
+    enum Kind { Regs, RegArray, Uniform, InputRegs, InputInterp, Output, Sampler, PatchIn, PatchOut } kind = Regs;
     uint32_t pointee = 0;
     std::vector<uint32_t> regs;
     int32_t array = -1;
@@ -76,6 +76,11 @@ struct Var {
     uint32_t base = 0;
     bool loose = false;
     uint32_t array_stride = 0, matrix_stride = 16;
+    uint32_t block = 0;  // Uniform: 0 the default block, b + 1 named block b
+    // PatchIn / PatchOut (tessellation stages): `base` is a dword of patch
+    // memory; a per-vertex variable's outer array index is the vertex; the
+    // tessellation levels are packed one dword per element.
+    bool per_vertex = false, packed = false;
 };
 
 struct LoopCtx {
@@ -238,6 +243,10 @@ private:
             case spv::BuiltInPointCoord: return isa::Builtin::PointCoord;
             case spv::BuiltInFragDepth: return isa::Builtin::FragDepth;
             case spv::BuiltInHelperInvocation: return isa::Builtin::HelperInvocation;
+            case spv::BuiltInInvocationId: return isa::Builtin::InvocationId;
+            case spv::BuiltInPrimitiveId: return isa::Builtin::PrimitiveId;
+            case spv::BuiltInPatchVertices: return isa::Builtin::PatchVertices;
+            case spv::BuiltInTessCoord: return isa::Builtin::TessCoord;
             default: return isa::Builtin::None;
         }
     }
@@ -269,10 +278,16 @@ private:
                 }
                 case spv::StorageClassUniform:
                 case spv::StorageClassPushConstant: {
-                    if (d.set.value_or(0) != 0 || d.binding.value_or(0) != 0)
-                        unsupported(fmt::format("uniform block {} (set {}, binding {})", m.name(v.id),
-                                                d.set.value_or(0), d.binding.value_or(0)));
                     var.kind = Var::Uniform;
+                    // The default block holds the loose uniforms; any other is a
+                    // named block, found by its name.
+                    const std::string block = m.name(var.pointee);
+                    if (block == "gpusim_Default") break;
+                    const auto index = iface.block_index(block);
+                    if (!index)
+                        unsupported(fmt::format("uniform block {} (set {}, binding {}), missing from the interface",
+                                                block, d.set.value_or(0), d.binding.value_or(0)));
+                    var.block = *index + 1;
                     break;
                 }
                 case spv::StorageClassUniformConstant: {
@@ -331,8 +346,47 @@ private:
         return it->second;
     }
 
+    bool tessellation() const { return stage == Stage::TessControl || stage == Stage::TessEval; }
+
+    // Where a located tessellation input or output starts in patch memory.
+    uint32_t patch_base(const spirv::Variable& v, const spirv::Decorations& d) {
+        if (!d.location) unsupported(fmt::format("{} without a location", m.name(v.id)));
+        if (d.component) unsupported(fmt::format("{} with a component qualifier", m.name(v.id)));
+        if (*d.location + m.location_count(d.patch ? m.type(v.type).elem : m.type(m.type(v.type).elem).elem) >
+            isa::kPatchUserLocations)
+            unsupported(fmt::format("{} at location {}: tessellation stages take locations below {}", m.name(v.id),
+                                    *d.location, isa::kPatchUserLocations));
+        return (d.patch ? isa::kPatchConstBase : 0) + *d.location * 4;
+    }
+
+    // Tessellation inputs and outputs live in patch memory, not registers.
+    void declare_patch_var(const spirv::Variable& v, Var& var, const spirv::Decorations& d, bool output) {
+        var.kind = output ? Var::PatchOut : Var::PatchIn;
+        if (d.builtin) {
+            if (*d.builtin == spv::BuiltInTessLevelOuter) var.base = isa::kPatchTessOuterSlot;
+            else if (*d.builtin == spv::BuiltInTessLevelInner) var.base = isa::kPatchTessInnerSlot;
+            else unsupported(fmt::format("built-in {} {}", output ? "output" : "input", int(*d.builtin)));
+            var.packed = true;
+            return;
+        }
+        var.per_vertex = !d.patch;
+        const spirv::Type& t = m.type(var.pointee);
+        if (var.per_vertex && t.op != spv::OpTypeArray)
+            unsupported(fmt::format("per-vertex {} {} that is not an array", output ? "output" : "input", m.name(v.id)));
+        if (var.per_vertex && m.type(t.elem).op == spv::OpTypeStruct) {
+            var.base = 0;  // gl_in / gl_out: the members say where they are
+            return;
+        }
+        if (t.op == spv::OpTypeStruct) unsupported(fmt::format("block {}", m.name(v.id)));
+        var.base = patch_base(v, d);
+    }
+
     void declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in, uint32_t n) {
         spirv::Decorations d = d_in;
+        if (tessellation() && !(d.builtin && builtin_of(*d.builtin) != isa::Builtin::None)) {
+            declare_patch_var(v, var, d, false);
+            return;
+        }
         if (!d.location && !d.builtin) d.location = named_location(opt.input_locations, m.name(v.id));
         const spirv::Type& t = m.type(var.pointee);
         if (t.op == spv::OpTypeStruct) {
@@ -376,6 +430,10 @@ private:
 
     void declare_output(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in, uint32_t n) {
         spirv::Decorations d = d_in;
+        if (stage == Stage::TessControl) {
+            declare_patch_var(v, var, d, true);
+            return;
+        }
         if (!d.location && !d.builtin) {
             const std::string nm = m.name(v.id);
             if (nm == "gl_FragColor" || nm == "gl_FragData") d.location = 0;
@@ -454,6 +512,11 @@ private:
         }
         Ptr p = pointer(base);
         const Var& var = vars.at(p.var);
+        if (var.kind == Var::PatchIn || var.kind == Var::PatchOut) {
+            patch_chain(in, p, var);
+            ptrs[result] = p;
+            return;
+        }
         const bool bytes = var.kind == Var::Uniform;
         for (uint32_t i = 3; i < in.num_operands(); ++i) {
             const uint32_t idx_id = in.operand(i);
@@ -500,6 +563,76 @@ private:
         ptrs[result] = p;
     }
     std::unordered_map<uint32_t, SamplerRef> samplers_by_ptr;
+
+    // Dwords between elements of an array in patch memory: one location per
+    // element's location, or one dword for the packed tessellation levels.
+    uint32_t patch_stride(uint32_t elem, const Var& var) {
+        return var.packed ? ncomp(elem) : m.location_count(elem) * 4;
+    }
+
+    static uint32_t builtin_slot(spv::BuiltIn b) {
+        if (b == spv::BuiltInPosition) return isa::kPatchPositionSlot;
+        if (b == spv::BuiltInPointSize) return isa::kPatchPointSizeSlot;
+        return UINT32_MAX;
+    }
+
+    void patch_chain(const Inst& in, Ptr& p, const Var& var) {
+        for (uint32_t i = 3; i < in.num_operands(); ++i) {
+            const uint32_t idx_id = in.operand(i);
+            const spirv::Type& t = m.type(p.type);
+            auto ci = const_int(idx_id);
+            uint32_t stride = 1;
+            if (t.op == spv::OpTypeStruct) {
+                if (!ci || *ci >= t.members.size()) unsupported("a gl_PerVertex member chosen at run time");
+                const auto& md = m.member_decorations(p.type, *ci);
+                const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
+                if (slot == UINT32_MAX)
+                    unsupported(fmt::format("gl_PerVertex member {} in a tessellation stage", m.member_name(p.type, *ci)));
+                p.offset += slot;
+                p.type = t.members[*ci];
+                continue;
+            }
+            if (t.op == spv::OpTypeArray && var.per_vertex && p.type == var.pointee) stride = isa::kPatchVertexDwords;
+            else if (t.op == spv::OpTypeArray) stride = patch_stride(t.elem, var);
+            else if (t.op == spv::OpTypeMatrix) stride = 4;
+            else if (t.op == spv::OpTypeVector) stride = 1;
+            else unsupported(fmt::format("access chain into type op {}", int(t.op)));
+            if (ci) p.offset += *ci * stride;
+            else p.dyn.emplace_back(scalar(idx_id), stride);
+            p.type = t.elem;
+        }
+    }
+
+    // The patch-memory dword of every scalar of a value of `type` at `base`
+    // (UINT32_MAX for gl_PerVertex members that have no place there).
+    void patch_offsets(uint32_t type, uint32_t base, const Var& var, bool vertex_level, std::vector<uint32_t>& out) {
+        const spirv::Type& t = m.type(type);
+        switch (t.op) {
+            case spv::OpTypeBool:
+            case spv::OpTypeInt:
+            case spv::OpTypeFloat: out.push_back(base); return;
+            case spv::OpTypeVector:
+                for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + i);
+                return;
+            case spv::OpTypeMatrix:
+                for (uint32_t c = 0; c < t.count; ++c) patch_offsets(t.elem, base + 4 * c, var, false, out);
+                return;
+            case spv::OpTypeArray: {
+                const uint32_t stride = vertex_level ? isa::kPatchVertexDwords : patch_stride(t.elem, var);
+                for (uint32_t e = 0; e < t.count; ++e) patch_offsets(t.elem, base + e * stride, var, false, out);
+                return;
+            }
+            case spv::OpTypeStruct:
+                for (uint32_t i = 0; i < t.members.size(); ++i) {
+                    const auto& md = m.member_decorations(type, i);
+                    const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
+                    if (slot == UINT32_MAX) out.insert(out.end(), ncomp(t.members[i]), UINT32_MAX);
+                    else patch_offsets(t.members[i], base + slot, var, false, out);
+                }
+                return;
+            default: unsupported("a tessellation input or output of this type");
+        }
+    }
 
     // The dynamic part of a pointer as one register (0 when there is none).
     uint32_t dynamic_index(const Ptr& p) {
@@ -587,12 +720,13 @@ private:
                     in.op = Op::LDU;
                     in.dst = vreg();
                     in.imm = off;
+                    in.flags = static_cast<uint8_t>(var.block << 1);
                     if (idx != kNone) {
-                        in.flags = isa::kLduIndexed;
+                        in.flags |= isa::kLduIndexed;
                         in.src[0] = idx;
                     }
                     code.push_back(in);
-                    if (off < 0x7fff0000u) prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
+                    if (off < 0x7fff0000u && var.block == 0) prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
                     out.r.push_back(is_bool ? emit(Op::INE, in.dst, k(0)) : in.dst);
                 }
                 return out;
@@ -608,6 +742,27 @@ private:
                     in.dst = vreg();
                     in.imm = slot;
                     in.flags = var.interp;
+                    code.push_back(in);
+                    out.r.push_back(in.dst);
+                }
+                return out;
+            }
+            case Var::PatchIn:
+            case Var::PatchOut: {
+                std::vector<uint32_t> offs;
+                patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs);
+                uint32_t idx = dynamic_index(p);
+                if (idx == kNone) idx = k(0);
+                for (uint32_t off : offs) {
+                    if (off == UINT32_MAX) {
+                        out.r.push_back(k(0));
+                        continue;
+                    }
+                    VInstr in;
+                    in.op = var.kind == Var::PatchIn ? Op::LDPI : Op::LDPO;
+                    in.dst = vreg();
+                    in.src = {idx, kNone, kNone};
+                    in.imm = off;
                     code.push_back(in);
                     out.r.push_back(in.dst);
                 }
@@ -636,6 +791,21 @@ private:
                     in.src = {idx, v.r[i], kNone};
                     in.array = var.array;
                     in.imm = p.offset + static_cast<uint32_t>(i);
+                    code.push_back(in);
+                }
+                return;
+            }
+            case Var::PatchOut: {
+                std::vector<uint32_t> offs;
+                patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs);
+                uint32_t idx = dynamic_index(p);
+                if (idx == kNone) idx = k(0);
+                for (size_t i = 0; i < offs.size() && i < v.r.size(); ++i) {
+                    if (offs[i] == UINT32_MAX) continue;
+                    VInstr in;
+                    in.op = Op::STPO;
+                    in.src = {idx, v.r[i], kNone};
+                    in.imm = offs[i];
                     code.push_back(in);
                 }
                 return;
@@ -941,6 +1111,14 @@ private:
         auto result = [&](Val v) { set(rid(), std::move(v)); };
         switch (in.op) {
             case OpPhi: return;  // handled on the incoming edges
+            case OpControlBarrier:
+            case OpMemoryBarrier:
+                // Every invocation of a patch runs in one warp, in lockstep, and
+                // patch memory is written in program order: barrier() has
+                // nothing left to order. GLSL allows it only in a control
+                // shader's main, outside control flow.
+                if (stage == Stage::TessControl) return;
+                unsupported("a barrier outside a tessellation control shader");
             case OpVariable: return;
             case OpUndef: {
                 Val v;
@@ -1643,6 +1821,25 @@ isa::Program Lowering::run() {
         }
     }
     prog.early_fragment_tests = m.has_mode(spv::ExecutionModeEarlyFragmentTests);
+    if (stage == Stage::TessControl) {
+        const auto n = m.mode_argument(spv::ExecutionModeOutputVertices);
+        if (!n || *n == 0 || *n > isa::kPatchMaxVertices)
+            unsupported(fmt::format("an output patch of {} vertices", n.value_or(0)));
+        prog.tess_output_vertices = *n;
+    }
+    if (stage == Stage::TessEval) {
+        using isa::TessDomain;
+        prog.tess_domain = m.has_mode(spv::ExecutionModeTriangles)  ? TessDomain::Triangles
+                           : m.has_mode(spv::ExecutionModeQuads)    ? TessDomain::Quads
+                           : m.has_mode(spv::ExecutionModeIsolines) ? TessDomain::Isolines
+                                                                    : TessDomain::None;
+        if (prog.tess_domain == TessDomain::None) unsupported("a tessellation evaluation shader without a domain");
+        prog.tess_spacing = m.has_mode(spv::ExecutionModeSpacingFractionalEven) ? isa::TessSpacing::FractionalEven
+                            : m.has_mode(spv::ExecutionModeSpacingFractionalOdd) ? isa::TessSpacing::FractionalOdd
+                                                                                 : isa::TessSpacing::Equal;
+        prog.tess_cw = m.has_mode(spv::ExecutionModeVertexOrderCw);
+        prog.tess_point_mode = m.has_mode(spv::ExecutionModePointMode);
+    }
     walk(m.blocks()[0].label, kNone);
     control(Op::END);
     assemble();

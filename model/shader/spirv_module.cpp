@@ -92,6 +92,7 @@ void Module::parse() {
             }
             case spv::OpExecutionMode:
                 modes_.push_back(static_cast<spv::ExecutionMode>(w[2]));
+                if (n > 3) mode_args_[static_cast<spv::ExecutionMode>(w[2])] = w[3];
                 continue;
             case spv::OpDecorate:
             case spv::OpMemberDecorate: {
@@ -115,6 +116,7 @@ void Module::parse() {
                     case spv::DecorationCentroid: d.centroid = true; break;
                     case spv::DecorationBlock: d.block = true; break;
                     case spv::DecorationRowMajor: d.row_major = true; break;
+                    case spv::DecorationPatch: d.patch = true; break;
                     default: break;
                 }
                 continue;
@@ -363,6 +365,12 @@ bool Module::has_mode(spv::ExecutionMode m) const {
     for (auto x : modes_)
         if (x == m) return true;
     return false;
+}
+
+std::optional<uint32_t> Module::mode_argument(spv::ExecutionMode m) const {
+    auto it = mode_args_.find(m);
+    if (it == mode_args_.end()) return std::nullopt;
+    return it->second;
 }
 
 const Block& Module::block(uint32_t label) const {

@@ -42,6 +42,7 @@ struct Decorations {
     std::optional<uint32_t> location, component, binding, set, offset, array_stride, matrix_stride;
     std::optional<spv::BuiltIn> builtin;
     bool flat = false, noperspective = false, centroid = false, block = false, row_major = false;
+    bool patch = false;  // a per-patch tessellation input or output
 };
 
 struct Constant {
@@ -95,6 +96,8 @@ public:
     uint32_t entry() const { return entry_; }
     const std::vector<uint32_t>& interface() const { return interface_; }
     bool has_mode(spv::ExecutionMode m) const;
+    // The first literal of an execution mode (OutputVertices' count).
+    std::optional<uint32_t> mode_argument(spv::ExecutionMode m) const;
     uint32_t glsl_std_450() const { return glsl_ext_; }
     const std::vector<Variable>& globals() const { return globals_; }
     const std::vector<Variable>& locals() const { return locals_; }
@@ -123,6 +126,7 @@ private:
     std::vector<Block> blocks_;
     std::unordered_map<uint32_t, size_t> block_index_;
     std::vector<spv::ExecutionMode> modes_;
+    std::map<spv::ExecutionMode, uint32_t> mode_args_;
     spv::ExecutionModel model_ = spv::ExecutionModelMax;
     uint32_t entry_ = 0;
     uint32_t glsl_ext_ = 0;
