@@ -252,6 +252,7 @@ Runner add_run(CLI::App& app) {
             produce(*rec);
             const gpu::FrameFeatures& features = rec->features;
             usage.textures = features.samples_textures();
+            usage.tessellation = features.draws_patches();
             writer.total_frames = features.frames().size();
             writer.t0 = std::chrono::steady_clock::now();
             if (!rec->overflowed)

@@ -45,6 +45,14 @@ namespace gpusim::config {
     X(vf_cache_entries, "vertex.cache_entries", int, 32, "vertices", 0, 4096, "post-transform vertex cache (FIFO)")  \
     X(vf_batches_in_flight, "vertex.batches_in_flight", int, 4, "batches", 1, 256,                                    \
       "vertex batches whose attribute fetches may be outstanding at once")                                            \
+    X(ts_points_per_clock, "tessellator.domain_points_per_clock", real, 1.0, "points/cycle", 0.01, 64,           \
+      "domain points the tessellator generates per cycle")                                                          \
+    X(ts_primitives_per_clock, "tessellator.primitives_per_clock", real, 1.0, "primitives/cycle", 0.01, 64,        \
+      "primitives the tessellator emits per cycle")                                                                  \
+    X(ts_patch_buffer, "tessellator.patch_buffer", int, 16, "patches", 1, 4096,                                       \
+      "output patches of control warps in flight or waiting for the tessellator")                                   \
+    X(ts_output_buffer, "tessellator.output_buffer", int, 256, "primitives", 1, 65536,                                \
+      "generated primitives waiting for primitive assembly")                                                         \
     X(pa_primitives_per_clock, "clip.primitives_per_clock", real, 1.0, "primitives/cycle", 0.01, 64,                 \
       "primitive assembly, clipping and culling throughput")                                                        \
     X(guard_band, "clip.guard_band", real, 8.0, "w", 1, 1e6, "x/y extent beyond which primitives are clipped")     \

@@ -66,7 +66,17 @@ namespace gpusim::func {
     X(ps_memory, "instructions", "fragment shader memory warp instructions")                         \
     X(ps_lane_instructions, "instructions", "fragment shader instructions times active lanes")       \
     X(clears, "clears", "clear operations")                                                          \
-    X(cleared_pixels, "pixels", "colour pixels cleared")
+    X(cleared_pixels, "pixels", "colour pixels cleared")                                             \
+    X(tcs_invocations, "invocations", "tessellation control shader invocations (patches x output vertices)") \
+    X(tcs_warps, "warps", "tessellation control shader warps run")                                   \
+    X(tcs_instructions, "instructions", "tessellation control shader warp instructions")             \
+    X(ts_patches, "patches", "patches the tessellator received")                                     \
+    X(ts_discarded, "patches", "patches discarded for an outer level <= 0 or NaN")                   \
+    X(ts_domain_points, "points", "domain points the tessellator generated")                         \
+    X(ts_primitives, "primitives", "primitives the tessellator generated")                           \
+    X(tes_invocations, "invocations", "tessellation evaluation shader invocations (domain points)")  \
+    X(tes_warps, "warps", "tessellation evaluation shader warps run")                                \
+    X(tes_instructions, "instructions", "tessellation evaluation shader warp instructions")
 
 struct Counters {
 #define GPUSIM_COUNTER_FIELD(name, unit, desc) uint64_t name = 0;

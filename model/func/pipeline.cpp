@@ -52,6 +52,12 @@ void FunctionalGpu::packet(Packet&& pkt) {
     if (auto* d = std::get_if<DrawPkt>(&pkt)) {
         DrawRun run(*this, *d);
         for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
+        if (run.tessellated()) {
+            for (size_t w = 0; w < run.num_control_warps(); ++w) run.shade_control(w, nullptr);
+            for (size_t p = 0; p < run.num_patches(); ++p) run.tessellate(p);
+            run.close_domain_batch();
+            for (size_t b = 0; b < run.domain_batches().size(); ++b) run.shade_evaluation(b, nullptr);
+        }
         FragmentWarp w;
         auto drain = [&](bool flush) {
             while (run.next_fragment_warp(w, flush)) {
@@ -307,18 +313,42 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     const shader::NativeProgram& np = *pit->second;
     vs_ = np.stage(shader::Stage::Vertex);
     fs_ = np.stage(shader::Stage::Fragment);
+    tcs_ = np.stage(shader::Stage::TessControl);
+    tes_ = np.stage(shader::Stage::TessEval);
     if (!vs_ || !fs_) fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no, regs[REG_PROGRAM]);
+    if (!tcs_ != !tes_)
+        fail("draw at call {}: program {} has only one of the two tessellation shaders", d.call_no, regs[REG_PROGRAM]);
+    if ((d.mode == GL_PATCHES) != (tcs_ != nullptr))
+        fail("draw at call {}: {} (GL 4.6 §10.1.15: patches are drawn by programs with tessellation shaders, and "
+             "only patches)", d.call_no, d.mode == GL_PATCHES ? "GL_PATCHES without tessellation shaders"
+                                                               : "a program with tessellation shaders drawing other primitives");
+    last_geometry_ = tes_ ? tes_ : vs_;
 
-    const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI]) << 32;
-    const uint32_t ubytes = regs[REG_UNIFORM_SIZE];
-    const uint8_t* uniforms = ubytes ? g_.mem_.at(uaddr, ubytes) : nullptr;
-    for (isa::Warp* w : {&vwarp_, &fwarp_}) {
-        w->uniforms = uniforms;
-        w->uniform_bytes = ubytes;
+    for (isa::Warp* w : {&vwarp_, &fwarp_, &cwarp_, &ewarp_}) {
+        load_uniforms(*w);
         w->sampler = &g_.tex_;
     }
     vwarp_.prepare(*vs_, g_.cfg_.warp_width);
     fwarp_.prepare(*fs_, g_.cfg_.warp_width);
+    if (tcs_) {
+        cwarp_.prepare(*tcs_, g_.cfg_.warp_width);
+        ewarp_.prepare(*tes_, g_.cfg_.warp_width);
+        patch_vertices_ = regs[REG_PATCH_VERTICES];
+        if (patch_vertices_ == 0 || patch_vertices_ > isa::kPatchMaxVertices)
+            fail("draw at call {}: {} vertices per patch (1 to {})", d.call_no, patch_vertices_, isa::kPatchMaxVertices);
+        if (tcs_->tess_output_vertices > g_.cfg_.warp_width)
+            fail("draw at call {}: an output patch of {} vertices does not fit a warp of {} lanes", d.call_no,
+                 tcs_->tess_output_vertices, g_.cfg_.warp_width);
+        patches_per_warp_ = g_.cfg_.warp_width / tcs_->tess_output_vertices;
+        tess_.domain = tes_->tess_domain == isa::TessDomain::Quads      ? TessDomain::Quads
+                       : tes_->tess_domain == isa::TessDomain::Isolines ? TessDomain::Isolines
+                                                                        : TessDomain::Triangles;
+        tess_.spacing = tes_->tess_spacing == isa::TessSpacing::FractionalOdd    ? TessSpacing::FractionalOdd
+                        : tes_->tess_spacing == isa::TessSpacing::FractionalEven ? TessSpacing::FractionalEven
+                                                                                 : TessSpacing::Equal;
+        tess_.cw = tes_->tess_cw;
+        tess_.point_mode = tes_->tess_point_mode;
+    }
 
     RopState rs = RopState::from(regs, g_.targets_);
     g_.rop_.set_state(rs);
@@ -377,7 +407,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     const bool use_restart = d.index_size && regs[REG_PRIMITIVE_RESTART];
 
     uint32_t slots = 0;
-    for (const auto& o : vs_->outputs)
+    for (const auto& o : last_geometry_->outputs)
         if (o.builtin == isa::Builtin::None) slots = std::max(slots, (o.location + o.locations) * 4);
     g_.vstore_.reset(slots);
 
@@ -399,7 +429,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
                 ++c.vs_cache_hits;
                 continue;
             }
-            const uint32_t id = g_.vstore_.add();
+            // Tessellated draws keep vertex shader outputs for the control
+            // shader; the vertex store gets the evaluation shader's.
+            const uint32_t id = tcs_ ? vs_count_++ : g_.vstore_.add();
             refs[i] = id;
             batch.lanes.emplace_back(idx, id);
             batch.max_id = id;
@@ -419,7 +451,30 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         }
         if (!batch.lanes.empty()) batches_.push_back(std::move(batch));
         // Primitive assembly, split at restart indices.
-        const size_t before = prims_in_.size();
+        const size_t before = tcs_ ? patches_.size() : prims_in_.size();
+        if (tcs_) {
+            // Patches of patch_vertices_ vertices; a partial one at the end is
+            // ignored (GL 4.6 §10.1.15).
+            for (uint32_t pnum = 0; (pnum + 1) * patch_vertices_ <= d.count; ++pnum) {
+                Patch pt;
+                pt.first = uint32_t(patch_refs_.size());
+                pt.primitive_id = pnum;
+                bool complete = true;
+                for (uint32_t k = 0; k < patch_vertices_; ++k) {
+                    const uint32_t r = refs[pnum * patch_vertices_ + k];
+                    complete = complete && r != UINT32_MAX;
+                    patch_refs_.push_back(r);
+                    pt.max_id = std::max(pt.max_id, r);
+                }
+                if (!complete) {
+                    patch_refs_.resize(pt.first);
+                    continue;
+                }
+                patches_.push_back(pt);
+            }
+            c.ia_primitives += patches_.size() - before;
+            continue;
+        }
         uint32_t start = 0;
         for (uint32_t i = 0; i <= d.count; ++i) {
             if (i == d.count || refs[i] == UINT32_MAX) {
@@ -430,7 +485,202 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         c.ia_primitives += prims_in_.size() - before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
+    if (tcs_) {
+        vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
+        control_warps_ = (patches_.size() + patches_per_warp_ - 1) / patches_per_warp_;
+        patch_out_.resize(patches_.size());
+    }
     if (discard_all_) prims_in_.clear();
+}
+
+void DrawRun::load_uniforms(isa::Warp& w) const {
+    const RegisterFile& regs = g_.regs_;
+    const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI]) << 32;
+    const uint32_t ubytes = regs[REG_UNIFORM_SIZE];
+    w.uniforms = ubytes ? g_.mem_.at(uaddr, ubytes) : nullptr;
+    w.uniform_bytes = ubytes;
+    for (uint32_t b = 0; b < kMaxUniformBlocks && b < w.blocks.size(); ++b) {
+        const uint64_t a = uint64_t(regs[ubo_reg(b, UBO_ADDR_LO)]) | uint64_t(regs[ubo_reg(b, UBO_ADDR_HI)]) << 32;
+        const uint32_t n = regs[ubo_reg(b, UBO_SIZE)];
+        const bool ok = n && g_.mem_.contains(a, n);
+        w.blocks[b] = ok ? g_.mem_.at(a, n) : nullptr;
+        w.block_bytes[b] = ok ? n : 0;
+    }
+}
+
+void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
+                            const std::vector<std::pair<uint32_t, uint32_t>>& lanes) {
+    VertexStore& store = g_.vstore_;
+    for (const auto& out : p.outputs) {
+        for (size_t l = 0; l < lanes.size(); ++l) {
+            const uint32_t id = lanes[l].second;
+            if (out.builtin == isa::Builtin::Position) {
+                float* clip = store.clip(id);
+                for (int k = 0; k < 4; ++k) clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
+            } else if (out.builtin == isa::Builtin::PointSize) {
+                store.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
+            } else if (out.builtin == isa::Builtin::None) {
+                float* attr = store.attr(id);
+                for (uint32_t k = 0; k < out.locations; ++k)
+                    for (uint32_t comp = 0; comp < out.components; ++comp)
+                        attr[(out.location + k) * 4 + comp] = std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
+            }
+        }
+    }
+}
+
+uint32_t DrawRun::control_warp_needs(size_t w) const {
+    uint32_t m = 0;
+    const size_t first = w * patches_per_warp_, last = std::min(patches_.size(), first + patches_per_warp_);
+    for (size_t p = first; p < last; ++p) m = std::max(m, patches_[p].max_id);
+    return m;
+}
+
+void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
+    const isa::Program& tcs = *tcs_;
+    const uint32_t ov = tcs.tess_output_vertices;
+    const size_t first = wi * patches_per_warp_, last = std::min(patches_.size(), first + patches_per_warp_);
+    const size_t n = last - first;
+    Counters& c = rec_.counters;
+    isa::Warp& w = cwarp_;
+    const size_t lanes = n * ov;
+    w.lanes = lanes >= 64 ? ~0ull : (1ull << lanes) - 1;
+    w.helpers = 0;
+    w.quads = false;
+    w.killed = 0;
+    w.stats = {};
+    w.trace = trace;
+    g_.tex_.set_trace(trace);
+    // Each patch's input: its vertices' vertex shader outputs.
+    control_in_.assign(n * isa::kPatchDwords, 0);
+    w.patch_in.fill(nullptr);
+    w.patch_out.fill(nullptr);
+    for (size_t j = 0; j < n; ++j) {
+        const Patch& pt = patches_[first + j];
+        uint32_t* in = control_in_.data() + j * isa::kPatchDwords;
+        for (uint32_t k = 0; k < patch_vertices_; ++k)
+            std::copy_n(vs_out_.data() + size_t(patch_refs_[pt.first + k]) * isa::kPatchVertexDwords,
+                        isa::kPatchVertexDwords, in + size_t(k) * isa::kPatchVertexDwords);
+        patch_out_[first + j].assign(isa::kPatchDwords, 0);
+        for (uint32_t k = 0; k < ov; ++k) {
+            w.patch_in[j * ov + k] = in;
+            w.patch_out[j * ov + k] = patch_out_[first + j].data();
+        }
+    }
+    for (const auto& in : tcs.inputs) {
+        uint32_t* r = w.reg(in.regs.at(0));
+        for (size_t l = 0; l < lanes; ++l) {
+            const Patch& pt = patches_[first + l / ov];
+            switch (in.builtin) {
+                case isa::Builtin::InvocationId: r[l] = uint32_t(l % ov); break;
+                case isa::Builtin::PrimitiveId: r[l] = pt.primitive_id; break;
+                case isa::Builtin::PatchVertices: r[l] = patch_vertices_; break;
+                default: fail("{}: input {} is not available to a tessellation control shader", tcs.name, in.name);
+            }
+        }
+    }
+    isa::run(tcs, w);
+    w.trace = nullptr;
+    g_.tex_.set_trace(nullptr);
+    ++c.tcs_warps;
+    c.tcs_invocations += lanes;
+    c.tcs_instructions += w.stats.warp_instructions.total();
+}
+
+DrawRun::TessWork DrawRun::tessellate(size_t pi) {
+    Counters& c = rec_.counters;
+    const std::vector<uint32_t>& out = patch_out_.at(pi);
+    if (out.empty()) fail("internal error: patch {} tessellated before its control shader ran", pi);
+    TessParams tp = tess_;
+    for (int k = 0; k < 4; ++k) tp.outer[k] = std::bit_cast<float>(out[isa::kPatchTessOuterSlot + uint32_t(k)]);
+    for (int k = 0; k < 2; ++k) tp.inner[k] = std::bit_cast<float>(out[isa::kPatchTessInnerSlot + uint32_t(k)]);
+    const TessOutput t = func::tessellate(tp);
+    TessWork r;
+    ++c.ts_patches;
+    if (t.discarded) {
+        ++c.ts_discarded;
+        r.discarded = true;
+        return r;
+    }
+    const uint32_t W = g_.cfg_.warp_width;
+    std::vector<uint32_t> ids(t.coords.size());
+    for (size_t k = 0; k < t.coords.size(); ++k) {
+        ids[k] = g_.vstore_.add();
+        // Clipping adds vertices to the store too (the timing model clips
+        // while patches are still being tessellated), so ids have gaps.
+        if (domain_coord_.size() <= ids[k]) domain_coord_.resize(size_t(ids[k]) + 1);
+        domain_coord_[ids[k]] = t.coords[k];
+        open_domain_.lanes.emplace_back(uint32_t(pi), ids[k]);
+        open_domain_.max_id = ids[k];
+        if (open_domain_.lanes.size() == W) {
+            domain_batches_.push_back(std::move(open_domain_));
+            open_domain_ = VertexBatch{};
+            ++r.batches_closed;
+        }
+    }
+    const uint32_t per = t.prim == TessOutput::Prim::Points ? 1 : t.prim == TessOutput::Prim::Lines ? 2 : 3;
+    for (size_t k = 0; k + per <= t.indices.size(); k += per) {
+        Primitive p{};
+        p.count = uint8_t(per);
+        for (uint32_t j = 0; j < per; ++j) p.v[j] = ids[t.indices[k + j]];
+        p.provoking = p.v[per - 1];
+        if (!discard_all_) prims_in_.push_back(p);
+    }
+    r.points = uint32_t(t.coords.size());
+    r.primitives = uint32_t(t.primitives());
+    c.ts_domain_points += r.points;
+    c.ts_primitives += r.primitives;
+    return r;
+}
+
+bool DrawRun::close_domain_batch() {
+    if (open_domain_.lanes.empty()) return false;
+    domain_batches_.push_back(std::move(open_domain_));
+    open_domain_ = VertexBatch{};
+    return true;
+}
+
+void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
+    const VertexBatch& batch = domain_batches_.at(bi);
+    const isa::Program& tes = *tes_;
+    const uint32_t W = g_.cfg_.warp_width;
+    Counters& c = rec_.counters;
+    isa::Warp& w = ewarp_;
+    w.lanes = batch.lanes.size() >= 64 ? ~0ull : (1ull << batch.lanes.size()) - 1;
+    w.helpers = 0;
+    w.quads = false;
+    w.killed = 0;
+    w.stats = {};
+    w.trace = trace;
+    g_.tex_.set_trace(trace);
+    w.patch_in.fill(nullptr);
+    w.patch_out.fill(nullptr);
+    for (size_t l = 0; l < batch.lanes.size(); ++l) w.patch_in[l] = patch_out_.at(batch.lanes[l].first).data();
+    for (const auto& in : tes.inputs) {
+        for (size_t l = 0; l < batch.lanes.size(); ++l) {
+            const auto [patch, id] = batch.lanes[l];
+            switch (in.builtin) {
+                case isa::Builtin::TessCoord: {
+                    const TessCoord& tc = domain_coord_.at(id);
+                    const float uvw[3] = {tc.u, tc.v, tc.w};
+                    for (size_t k = 0; k < in.regs.size() && k < 3; ++k) w.reg(in.regs[k])[l] = std::bit_cast<uint32_t>(uvw[k]);
+                    break;
+                }
+                case isa::Builtin::PrimitiveId: w.reg(in.regs.at(0))[l] = patches_[patch].primitive_id; break;
+                case isa::Builtin::PatchVertices: w.reg(in.regs.at(0))[l] = tcs_->tess_output_vertices; break;
+                default: fail("{}: input {} is not available to a tessellation evaluation shader", tes.name, in.name);
+            }
+        }
+    }
+    for (const auto& out : tes.outputs)
+        for (uint16_t r : out.regs) std::fill_n(w.reg(r), W, 0u);
+    isa::run(tes, w);
+    w.trace = nullptr;
+    g_.tex_.set_trace(nullptr);
+    ++c.tes_warps;
+    c.tes_invocations += batch.lanes.size();
+    c.tes_instructions += w.stats.warp_instructions.total();
+    store_outputs(tes, w, batch.lanes);
 }
 
 DrawRun::~DrawRun() {
@@ -477,20 +727,24 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
     ++c.vs_warps;
     c.vs_invocations += batch.lanes.size();
     g_.account_shader(w.stats, true, c);
-    VertexStore& store = g_.vstore_;
+    if (!tcs_) {
+        store_outputs(vs, w, batch.lanes);
+        return;
+    }
+    // For the control shader: patch-memory layout (isa.hpp).
     for (const auto& out : vs.outputs) {
         for (size_t l = 0; l < batch.lanes.size(); ++l) {
-            const uint32_t id = batch.lanes[l].second;
+            uint32_t* row = vs_out_.data() + size_t(batch.lanes[l].second) * isa::kPatchVertexDwords;
             if (out.builtin == isa::Builtin::Position) {
-                float* clip = store.clip(id);
-                for (int k = 0; k < 4; ++k) clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
+                for (int k = 0; k < 4; ++k) row[isa::kPatchPositionSlot + uint32_t(k)] = w.reg(out.regs[size_t(k)])[l];
             } else if (out.builtin == isa::Builtin::PointSize) {
-                store.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
+                row[isa::kPatchPointSizeSlot] = w.reg(out.regs[0])[l];
             } else if (out.builtin == isa::Builtin::None) {
-                float* attr = store.attr(id);
                 for (uint32_t k = 0; k < out.locations; ++k)
-                    for (uint32_t comp = 0; comp < out.components; ++comp)
-                        attr[(out.location + k) * 4 + comp] = std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
+                    for (uint32_t comp = 0; comp < out.components; ++comp) {
+                        const uint32_t slot = (out.location + k) * 4 + comp;
+                        if (slot < isa::kPatchUserLocations * 4) row[slot] = w.reg(out.regs[k * out.components + comp])[l];
+                    }
             }
         }
     }
@@ -525,7 +779,7 @@ size_t DrawRun::primitive(size_t k) {
         WindowVertex w;
         if (g_.clipper_.point(g_.vstore_, p, vp_, w)) {
             ++c.c_primitives;
-            const float size = vs_->output(isa::Builtin::PointSize) ? g_.vstore_.point_size(p.v[0]) : 1.0f;
+            const float size = last_geometry_->output(isa::Builtin::PointSize) ? g_.vstore_.point_size(p.v[0]) : 1.0f;
             g_.raster_.point(w, size, g_.prims_, fresh);
         }
     }

@@ -19,6 +19,7 @@
 #include "func/png.hpp"
 #include "func/raster.hpp"
 #include "func/rop.hpp"
+#include "func/tessellator.hpp"
 #include "func/texture_unit.hpp"
 #include "gcs/registers.hpp"
 #include "gcs/stream.hpp"
@@ -122,6 +123,35 @@ public:
     const RopCounters& rop_counters() const;
     const ClipStats& clip_stats() const;
     void shade_fragments(FragmentWarp& w, isa::WarpTrace* trace);
+
+    // Tessellation (a GL_PATCHES draw). The vertex shader's batches come
+    // first; then control warps, each of whole patches (one lane per output
+    // vertex); the tessellator, patch by patch in order; and evaluation
+    // batches of domain points. The primitives above are the tessellator's,
+    // growing as patches are tessellated.
+    bool tessellated() const { return tcs_ != nullptr; }
+    size_t num_patches() const { return patches_.size(); }
+    size_t num_control_warps() const { return control_warps_; }
+    size_t control_warp_of(size_t patch) const { return patch / patches_per_warp_; }
+    size_t patches_per_warp() const { return patches_per_warp_; }
+    // The largest vertex shader id the patches of control warp w read.
+    uint32_t control_warp_needs(size_t w) const;
+    void shade_control(size_t w, isa::WarpTrace* trace);
+    // Runs the primitive generator on patch p (its control warp must have
+    // run); returns what it made. Domain points fill evaluation batches.
+    struct TessWork {
+        uint32_t points = 0, primitives = 0;
+        bool discarded = false;
+        size_t batches_closed = 0;  // evaluation batches this patch completed
+    };
+    TessWork tessellate(size_t patch);
+    // After the last patch: closes the partly filled evaluation batch;
+    // returns whether there was one.
+    bool close_domain_batch();
+    const std::vector<VertexBatch>& domain_batches() const { return domain_batches_; }
+    void shade_evaluation(size_t batch, isa::WarpTrace* trace);
+    const isa::Program& control_program() const { return *tcs_; }
+    const isa::Program& evaluation_program() const { return *tes_; }
     // Depth/stencil (when late), blending and colour writes: in sequence order.
     void rop(const FragmentWarp& w);
     // Per-pixel work the ROP did for a warp: depth tests and colour writes,
@@ -142,12 +172,37 @@ public:
 
 private:
     void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4], bool integer);
+    // A geometry stage's outputs of `lanes` into the vertex store.
+    void store_outputs(const isa::Program& p, const isa::Warp& w, const std::vector<std::pair<uint32_t, uint32_t>>& lanes);
+    void load_uniforms(isa::Warp& w) const;
 
     FunctionalGpu& g_;
     gcs::DrawPkt pkt_;
     DrawRecord rec_;
     const isa::Program* vs_ = nullptr;
     const isa::Program* fs_ = nullptr;
+    const isa::Program* tcs_ = nullptr;
+    const isa::Program* tes_ = nullptr;
+    const isa::Program* last_geometry_ = nullptr;  // whose outputs are rasterized: tes_ or vs_
+    // Tessellation state.
+    struct Patch {
+        uint32_t first = 0;  // into patch_refs_
+        uint32_t primitive_id = 0;
+        uint32_t max_id = 0;  // largest vertex shader id it reads
+    };
+    uint32_t patch_vertices_ = 0, patches_per_warp_ = 1;
+    size_t control_warps_ = 0;
+    std::vector<Patch> patches_;
+    std::vector<uint32_t> patch_refs_;          // vertex shader ids, patch_vertices_ per patch
+    std::vector<uint32_t> vs_out_;               // per vertex shader id: isa::kPatchVertexDwords dwords
+    uint32_t vs_count_ = 0;
+    std::vector<std::vector<uint32_t>> patch_out_;  // per patch: its control shader's output patch
+    std::vector<uint32_t> control_in_;
+    std::vector<VertexBatch> domain_batches_;    // lanes: (patch, vertex store id)
+    VertexBatch open_domain_;
+    std::vector<TessCoord> domain_coord_;        // by vertex store id (domain points only)
+    TessParams tess_;
+    isa::Warp cwarp_, ewarp_;
     Viewport vp_;
     bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false, tests_ = false;
     uint32_t cull_ = 0;

@@ -1,6 +1,7 @@
 #include "func/tessellator.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace gpusim::func {
@@ -22,24 +23,62 @@ EdgeSubdivision subdivide(float level, TessSpacing spacing, int max_level) {
     e.clamped = f;
     e.segments = n;
     e.points.assign(size_t(n) + 1, 0.0f);
-    // The upper half directly, the lower half as 1 - its mirror, which is
-    // exact (Sterbenz) for positions >= 0.5: the set is exactly symmetric.
-    for (int i = n; 2 * i >= n; --i) {
-        float p;
-        if (i == n) {
-            p = 1.0f;
-        } else if (2 * i == n) {
-            p = 0.5f;
-        } else if (spacing == TessSpacing::Equal || n == 1) {
-            p = float(i) / float(n);
-        } else {
-            // n - 2 segments of length 1 and two shorter ones of (f - (n - 2)) / 2,
-            // one at each end; positions in units of f.
-            const float short_len = (f - float(n - 2)) * 0.5f;
-            p = (short_len + float(i - 1)) / f;
+    if (spacing == TessSpacing::Equal || n == 1) {
+        // The upper half directly, the lower half as 1 - its mirror, which is
+        // exact (Sterbenz) for positions >= 0.5: the set is exactly symmetric.
+        for (int i = n; 2 * i >= n; --i) {
+            const float p = i == n ? 1.0f : 2 * i == n ? 0.5f : float(i) / float(n);
+            e.points[size_t(i)] = p;
+            e.points[size_t(n - i)] = 1.0f - p;
         }
-        e.points[size_t(i)] = p;
-        e.points[size_t(n - i)] = 1.0f - p;
+        e.points[0] = 0.0f;
+        return e;
+    }
+    // Fractional spacing. The specification asks for n - 2 equal segments and
+    // two shorter ones placed symmetrically, shrinking as f falls to n - 2.
+    // Where they go is the implementation's choice; we place the points as
+    // Mesa's tessellator (the Direct3D 11 reference design) does, so frames
+    // agree with llvmpipe's. Each point of the half edge moves linearly, with
+    // the fraction of f / 2 above its floor, from its place in the uniform
+    // subdivision at the floor's segment count to its place at the ceiling's;
+    // the one point the ceiling adds (the split point) is chosen by clearing
+    // the floor's most significant bit, so that as f grows new points appear
+    // spread over the edge rather than all in one place. Positions are
+    // computed in 16.16 fixed point, as there: the two halves mirror exactly.
+    const bool odd = spacing == TessSpacing::FractionalOdd;
+    constexpr int64_t kOne = 1 << 16;
+    const int64_t ff = std::llround(double(f) * double(kOne));
+    int64_t half = (ff + 1) / 2;
+    if (odd) half += kOne / 2;
+    const int64_t floor_half = half & ~(kOne - 1), ceil_half = (half + kOne - 1) & ~(kOne - 1);
+    const int64_t fraction = half - floor_half;
+    const int half_points = int(ceil_half >> 16);
+    auto remove_msb = [](int64_t v) { return v == 0 ? 0 : v & ~(int64_t(1) << (63 - std::countl_zero(uint64_t(v)))); };
+    int64_t split;
+    if (ceil_half == floor_half) split = half_points + 1;
+    else if (odd) split = floor_half == kOne ? 0 : (remove_msb((floor_half >> 16) - 1) << 1) + 1;
+    else split = (remove_msb(floor_half >> 16) << 1) + 1;
+    const int64_t floor_segments = ((floor_half * 2) >> 16) - (odd ? 1 : 0);
+    const int64_t ceil_segments = ((ceil_half * 2) >> 16) - (odd ? 1 : 0);
+    auto reciprocal = [&](int64_t s) { return s > 0 ? (kOne + s / 2) / s : 0; };
+    const int64_t inv_floor = reciprocal(floor_segments), inv_ceil = reciprocal(ceil_segments);
+    for (int i = 0; i <= n; ++i) {
+        int point = i;
+        bool flip = false;
+        if (point >= half_points) {
+            point = 2 * half_points - point - (odd ? 1 : 0);
+            flip = true;
+        }
+        int64_t loc;
+        if (point == half_points) {
+            loc = kOne / 2;
+        } else {
+            const int64_t on_ceil = point, on_floor = point > split ? point - 1 : point;
+            const int64_t a = on_floor * inv_floor, b = on_ceil * inv_ceil;
+            loc = ((kOne - fraction) * a + fraction * b + kOne / 2) >> 16;
+        }
+        if (flip) loc = kOne - loc;
+        e.points[size_t(i)] = float(double(loc) / double(kOne));
     }
     e.points[0] = 0.0f;
     return e;

@@ -134,6 +134,12 @@ void PrimitiveAssembly::vertex_done(DrawState* d, size_t batch) {
     vertices_.notify(sc_core::SC_ZERO_TIME);
 }
 
+void PrimitiveAssembly::evaluation_done(DrawState* d, size_t batch) {
+    d->domain_done[batch] = 1;
+    while (d->domain_prefix < d->domain_done.size() && d->domain_done[d->domain_prefix]) ++d->domain_prefix;
+    vertices_.notify(sc_core::SC_ZERO_TIME);
+}
+
 void PrimitiveAssembly::run() {
     ctx_.guard([&] {
         const Clock& clk = ctx_.core;
@@ -143,11 +149,35 @@ void PrimitiveAssembly::run() {
             func::DrawRun& run = *d.run;
             const SurfaceLines depth(run.targets().depth, line_shift_);
             double owed = 0;
-            for (size_t k = 0; k < run.num_primitives(); ++k) {
+            for (size_t k = 0;; ++k) {
+                if (d.tessellated) {
+                    // The tessellator makes the primitives as it goes; their
+                    // vertices come from evaluation batches, in order.
+                    if (k >= run.num_primitives() && !d.tess_done) {
+                        const Tick t0 = now_tick();
+                        while (k >= run.num_primitives() && !d.tess_done) wait(vertices_);
+                        block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
+                    }
+                    if (k >= run.num_primitives()) break;
+                    const uint32_t need = run.primitive_needs(k);
+                    const auto& ids = d.domain_max_id;
+                    if (d.domain_prefix <= size_t(std::lower_bound(ids.begin(), ids.end(), need) - ids.begin())) {
+                        const Tick t0 = now_tick();
+                        while (d.domain_prefix <=
+                               size_t(std::lower_bound(d.domain_max_id.begin(), d.domain_max_id.end(), need) -
+                                      d.domain_max_id.begin()))
+                            wait(vertices_);
+                        block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
+                    }
+                    d.prims_taken = k + 1;
+                    if (on_take) on_take();
+                } else if (k >= run.num_primitives()) {
+                    break;
+                }
                 // Every vertex it uses must be shaded: batches are in order of first use.
                 const uint32_t need = run.primitive_needs(k);
-                const size_t b = size_t(std::lower_bound(d.batch_max_id.begin(), d.batch_max_id.end(), need) - d.batch_max_id.begin());
-                if (d.done_prefix <= b) {
+                const size_t b = d.tessellated ? 0 : size_t(std::lower_bound(d.batch_max_id.begin(), d.batch_max_id.end(), need) - d.batch_max_id.begin());
+                if (!d.tessellated && d.done_prefix <= b) {
                     const Tick t0 = now_tick();
                     while (d.done_prefix <= b) wait(vertices_);
                     block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
@@ -190,6 +220,118 @@ void PrimitiveAssembly::run() {
             end.end = true;
             end.draw = &d;
             out_.write(std::move(end));
+        }
+    });
+}
+
+// --- Tessellator -------------------------------------------------------------------
+
+Tessellator::Tessellator(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, Distributor& cores,
+                         PrimitiveAssembly& pa)
+    : sc_module(n),
+      in("in", 2),
+      ctx_(ctx),
+      per_point_(1.0 / cfg.ts_points_per_clock),
+      per_prim_(1.0 / cfg.ts_primitives_per_clock),
+      patch_buffer_(size_t(cfg.ts_patch_buffer)),
+      output_buffer_(size_t(cfg.ts_output_buffer)),
+      cores_(cores),
+      pa_(pa) {
+    block_ = &ctx.block(basename(), ctx.core, "generating domain points and primitives",
+                        {"vertex", "control", "output"});
+    auto& s = ctx.stats;
+    const std::string b = basename();
+    patches_ = &s.add(b + ".patches", "patches", "patches received");
+    discarded_ = &s.add(b + ".discarded", "patches", "patches discarded (an outer level <= 0 or NaN)");
+    points_ = &s.add(b + ".domain_points", "points", "domain points generated");
+    prims_ = &s.add(b + ".primitives", "primitives", "primitives generated");
+    control_warps_ = &s.add(b + ".control_warps", "warps", "control warps sent to the cores");
+    evaluation_batches_ = &s.add(b + ".evaluation_batches", "batches", "evaluation batches sent to the cores");
+    pa_.on_take = [this] { progress(); };
+    SC_HAS_PROCESS(Tessellator);
+    SC_THREAD(run);
+}
+
+void Tessellator::control_done(DrawState* d, size_t warp) {
+    d->control_done[warp] = 1;
+    progress();
+}
+
+void Tessellator::run() {
+    ctx_.guard([&] {
+        const Clock& clk = ctx_.core;
+        for (;;) {
+            DrawJob job = in.read();
+            DrawState& d = *job.draw;
+            func::DrawRun& run = *d.run;
+            const size_t patches = run.num_patches(), warps = run.num_control_warps();
+            d.control_done.assign(warps, 0);
+            auto vertices_ready = [&](uint32_t need) {
+                const size_t b = size_t(std::lower_bound(d.batch_max_id.begin(), d.batch_max_id.end(), need) -
+                                        d.batch_max_id.begin());
+                return d.done_prefix > b;
+            };
+            auto publish = [&](size_t closed) {
+                // Batches complete in order; each goes to the cores at once.
+                const size_t first = run.domain_batches().size() - closed;
+                for (size_t b = first; b < run.domain_batches().size(); ++b) {
+                    d.domain_max_id.push_back(run.domain_batches()[b].max_id);
+                    d.domain_done.push_back(0);
+                }
+                for (size_t b = first; b < run.domain_batches().size(); ++b) {
+                    ++*evaluation_batches_;
+                    block_->stall("output") += cores_.send({WarpJob::Evaluation, &d, b, nullptr}, clk);
+                }
+                pa_.tessellator_progress();
+            };
+            size_t next_warp = 0;  // control warps sent
+            double owed = 0;
+            for (size_t p = 0; p < patches; ++p) {
+                // Send control warps ahead while their vertices are shaded and
+                // the patch buffer has room for their output patches.
+                for (;;) {
+                    while (next_warp < warps) {
+                        // Patches whose output would then be buffered: those
+                        // of the warps sent, less the ones tessellated.
+                        const size_t buffered = std::min(patches, (next_warp + 1) * run.patches_per_warp()) - p;
+                        if (next_warp > run.control_warp_of(p) && buffered > patch_buffer_) break;
+                        if (!vertices_ready(run.control_warp_needs(next_warp))) break;
+                        ++*control_warps_;
+                        block_->stall("output") += cores_.send({WarpJob::Control, &d, next_warp, nullptr}, clk);
+                        ++next_warp;
+                    }
+                    if (d.control_done[run.control_warp_of(p)]) break;
+                    const Tick t0 = now_tick();
+                    const bool vertex_bound = next_warp <= run.control_warp_of(p);
+                    wait(progress_);
+                    block_->stall(vertex_bound ? "vertex" : "control") += clk.cycle_of(now_tick() - t0);
+                }
+                // Room behind it: primitive assembly has taken enough.
+                if (run.num_primitives() - d.prims_taken >= output_buffer_) {
+                    // Primitive assembly may be waiting on the vertices of the
+                    // partly filled batch: it goes to the cores as it is.
+                    publish(run.close_domain_batch() ? 1 : 0);
+                    const Tick t0 = now_tick();
+                    while (run.num_primitives() - d.prims_taken >= output_buffer_) wait(progress_);
+                    block_->stall("output") += clk.cycle_of(now_tick() - t0);
+                }
+                const func::DrawRun::TessWork w = run.tessellate(p);
+                ++*patches_;
+                if (w.discarded) ++*discarded_;
+                *points_ += w.points;
+                *prims_ += w.primitives;
+                owed += std::max(per_point_ * w.points, per_prim_ * w.primitives);
+                const uint64_t cycles = std::max<uint64_t>(1, uint64_t(owed));
+                owed = std::max(0.0, owed - double(cycles));
+                const Tick t = clk.edge_at_or_after(now_tick());
+                ctx_.busy(*block_, t, cycles);
+                wait_until(t + cycles * clk.period);
+                if (ctx_.batches.on) ctx_.batches.add(block_, t, t + cycles * clk.period, cycles);
+                publish(w.batches_closed);
+            }
+            publish(run.close_domain_batch() ? 1 : 0);
+            d.tess_done = true;
+            pa_.tessellator_progress();
         }
     });
 }

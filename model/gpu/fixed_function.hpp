@@ -4,6 +4,12 @@
 // its own thread, joined by bounded queues:
 //   VertexFetch        index and attribute fetch through the vertex L1,
 //                      attributes per clock; sends vertex batches to the cores
+//   Tessellator        (tessellated draws) sends control warps to the cores
+//                      as their patches' vertices are shaded, generates each
+//                      patch's domain points and primitives in order (points
+//                      and primitives per clock, a bounded patch buffer
+//                      ahead of it and a bounded primitive buffer behind it),
+//                      and sends evaluation batches to the cores
 //   PrimitiveAssembly  waits for the vertices a primitive needs, then
 //                      assembles, clips and culls it (primitives per clock)
 //   Rasterizer         triangle setup, traversal in quads, Hi-Z and early-Z
@@ -74,6 +80,11 @@ public:
     sc_core::sc_fifo<DrawJob> in;
     // A vertex batch of the current draw is shaded.
     void vertex_done(DrawState* d, size_t batch);
+    // An evaluation batch is shaded, or the tessellator made primitives.
+    void evaluation_done(DrawState* d, size_t batch);
+    void tessellator_progress() { vertices_.notify(sc_core::SC_ZERO_TIME); }
+    // Told whenever primitive assembly takes a tessellated primitive.
+    std::function<void()> on_take;
 
 private:
     void run();
@@ -83,6 +94,28 @@ private:
     sc_core::sc_fifo<PrimWork>& out_;
     sc_core::sc_event vertices_;
     Block* block_;
+};
+
+class Tessellator : public sc_core::sc_module {
+public:
+    Tessellator(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, Distributor& cores,
+                PrimitiveAssembly& pa);
+    sc_core::sc_fifo<DrawJob> in;
+    // Progress it waits on: vertex batches and control warps shaded,
+    // primitives taken by primitive assembly.
+    void control_done(DrawState* d, size_t warp);
+    void progress() { progress_.notify(sc_core::SC_ZERO_TIME); }
+
+private:
+    void run();
+    Context& ctx_;
+    double per_point_, per_prim_;
+    size_t patch_buffer_, output_buffer_;
+    Distributor& cores_;
+    PrimitiveAssembly& pa_;
+    sc_core::sc_event progress_;
+    Block* block_;
+    uint64_t *patches_, *discarded_, *points_, *prims_, *control_warps_, *evaluation_batches_;
 };
 
 class Rasterizer : public sc_core::sc_module {

@@ -284,6 +284,11 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                 for (uint64_t l = ua >> shift_; l <= (ua + ub - 1) >> shift_; ++l)
                     g_.l2_->request({l, false, false, Client::Uniform}, now_tick());
         g_.rop_->begin_draw();
+        d.tessellated = run.tessellated();
+        if (d.tessellated) {
+            if (!g_.ts_) fail("draw at call {}: patches, but the trace's first pass found none and built no tessellator", pkt.call_no);
+            g_.ts_->in.write({&d});
+        }
         g_.vf_->in.write({&d});
         g_.pa_->in.write({&d});
         const Tick t0 = now_tick();
@@ -595,9 +600,16 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional, const Tr
     for (int64_t i = 0; i < cfg.cores; ++i) {
         cores_.push_back(std::make_unique<ShaderCore>(
             fmt::format("core{}", i).c_str(), ctx_, cfg, l2_.get(), rop_->in,
-            [this, progress](DrawState* d, size_t b) {
-                pa_->vertex_done(d, b);
-                progress(d);
+            [this, progress](const WarpJob& j) {
+                if (j.kind == WarpJob::Vertex) {
+                    pa_->vertex_done(j.draw, j.batch);
+                    if (ts_) ts_->progress();
+                } else if (j.kind == WarpJob::Control) {
+                    ts_->control_done(j.draw, j.batch);
+                } else if (j.kind == WarpJob::Evaluation) {
+                    pa_->evaluation_done(j.draw, j.batch);
+                }
+                progress(j.draw);
             },
             usage.textures));
         queues.push_back(&cores_.back()->in);
@@ -606,6 +618,11 @@ Gpu::Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional, const Tr
     rs_dist_ = std::make_unique<Distributor>(queues);
     rs_ = std::make_unique<Rasterizer>("raster", ctx_, cfg, *depth_, *rs_dist_, progress);
     pa_ = std::make_unique<PrimitiveAssembly>("clip", ctx_, cfg, rs_->in);
+    if (usage.tessellation) {
+        // Only a trace that draws patches gets a tessellator.
+        ts_dist_ = std::make_unique<Distributor>(queues);
+        ts_ = std::make_unique<Tessellator>("tessellator", ctx_, cfg, *ts_dist_, *pa_);
+    }
     vf_ = std::make_unique<VertexFetch>("vertex_fetch", ctx_, cfg, l2_.get(), *vf_dist_);
 }
 
@@ -711,6 +728,12 @@ std::string Gpu::topology() const {
         "cp -> vertex_fetch -> core0..core{} (vertex) -> clip -> raster -> core0..core{} "
         "(fragment) -> rop\n",
         cores_.size() - 1, cores_.size() - 1);
+    if (ts_)
+        s += fmt::format("core0..core{0} (vertex) -> tessellator -> core0..core{0} (control) -> tessellator -> "
+                         "core0..core{0} (evaluation) -> clip\n",
+                         cores_.size() - 1);
+    else
+        s += "no tessellator: the trace draws no patches\n";
     if (usage_.textures)
         for (size_t i = 0; i < cores_.size(); ++i)
             s += fmt::format("core{} <-> core{}_tex -> core{}_tex_l1 -> l2\n", i, i, i);

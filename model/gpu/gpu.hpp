@@ -66,6 +66,7 @@ class Host;
 // only those blocks.
 struct TraceUsage {
     bool textures = true;  // some program declares a sampler
+    bool tessellation = false;  // some draw draws patches
 };
 
 // `gpusim run --timeline`: windows of `interval_cycles` core cycles, at most
@@ -128,6 +129,8 @@ class Gpu {
     std::unique_ptr<Rop> rop_;
     std::unique_ptr<Rasterizer> rs_;
     std::unique_ptr<PrimitiveAssembly> pa_;
+    std::unique_ptr<Distributor> ts_dist_;
+    std::unique_ptr<Tessellator> ts_;
     std::unique_ptr<VertexFetch> vf_;
     std::unique_ptr<CommandProcessor> cp_;
     std::unique_ptr<Host> host_;

@@ -22,12 +22,22 @@ struct DrawState {
     uint64_t fragment_warps = 0;          // sent to the cores
     uint64_t warps_retired = 0;           // left the ROP
     bool raster_done = false;
+    // Tessellated draws: the control warps shaded; the evaluation batches
+    // (as the tessellator makes them) and which are shaded; primitives the
+    // tessellator has made and primitive assembly has taken.
+    bool tessellated = false;
+    std::vector<uint8_t> control_done;
+    std::vector<uint32_t> domain_max_id;
+    std::vector<uint8_t> domain_done;
+    size_t domain_prefix = 0;
+    size_t prims_taken = 0;
+    bool tess_done = false;
 };
 
 struct WarpJob {
-    enum Kind : uint8_t { Vertex, Fragment, Stop } kind = Stop;
+    enum Kind : uint8_t { Vertex, Fragment, Control, Evaluation, Stop } kind = Stop;
     DrawState* draw = nullptr;
-    size_t batch = 0;                       // vertex
+    size_t batch = 0;                       // vertex and evaluation batch, control warp
     func::FragmentWarp* fragments = nullptr;  // fragment (the ROP deletes it)
 };
 inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) { return o << "warp job " << int(j.kind); }

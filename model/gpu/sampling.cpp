@@ -83,6 +83,7 @@ void FrameFeatures::observe(const gcs::Packet& p) {
             using T = std::decay_t<decltype(x)>;
             if constexpr (std::is_same_v<T, gcs::DrawPkt>) {
                 cur_[Draws] += 1;
+                draws_patches_ |= x.mode == 0x000E;  // GL_PATCHES
                 cur_[Vertices] += double(x.count) * x.instances;
                 cur_[Primitives] += double(primitives(x.mode, x.count)) * x.instances;
                 cur_[Instances] += x.instances;

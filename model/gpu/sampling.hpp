@@ -32,12 +32,15 @@ public:
     // Whether any program's shaders declare a sampler: the GPU builds texture
     // units only for a trace that can use them.
     bool samples_textures() const { return samples_textures_; }
+    // Whether any draw draws patches: only then is a tessellator built.
+    bool draws_patches() const { return draws_patches_; }
 
 private:
     std::vector<double> cur_ = std::vector<double>(kCount, 0.0);
     std::vector<std::vector<double>> frames_;
     uint32_t program_ = 0, last_program_ = ~0u;
     bool samples_textures_ = false;
+    bool draws_patches_ = false;
 };
 
 struct FrameClusters {

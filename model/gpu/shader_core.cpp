@@ -10,13 +10,13 @@ constexpr uint64_t kPending = UINT64_MAX;  // a register whose texture result ha
 
 ShaderCore::ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg,
                        MemTarget* l2, sc_core::sc_fifo<FragmentDone>& rop,
-                       std::function<void(DrawState*, size_t)> vertex_done, bool texture_unit)
+                       std::function<void(const WarpJob&)> geometry_done, bool texture_unit)
     : sc_module(name),
       in("in", int(cfg.queue_depth)),
       ctx_(ctx),
       cfg_(cfg),
       rop_(rop),
-      vertex_done_(std::move(vertex_done)),
+      geometry_done_(std::move(geometry_done)),
       tex_(texture_unit ? std::make_unique<TextureUnit>((std::string(basename()) + "_tex").c_str(),
                                                         ctx, cfg, l2, this)
                         : nullptr),
@@ -36,6 +36,8 @@ ShaderCore::ShaderCore(sc_core::sc_module_name name, Context& ctx, const config:
                           "resident warps summed over cycles (occupancy)");
     vs_warps_ = &s.add(n + ".vertex_warps", "warps", "vertex warps run");
     ps_warps_ = &s.add(n + ".fragment_warps", "warps", "fragment warps run");
+    tcs_warps_ = &s.add(n + ".control_warps", "warps", "tessellation control warps run");
+    tes_warps_ = &s.add(n + ".evaluation_warps", "warps", "tessellation evaluation warps run");
     reg_limited_ =
         &s.add(n + ".register_limited", "admissions",
                "times a waiting warp could not start for want of registers while a slot was free");
@@ -236,8 +238,10 @@ bool ShaderCore::admit(uint64_t c) {
         return false;
     }
     const func::DrawRun& run = *j.draw->run;
-    const isa::Program& prog =
-        j.kind == WarpJob::Vertex ? run.vertex_program() : run.fragment_program();
+    const isa::Program& prog = j.kind == WarpJob::Vertex      ? run.vertex_program()
+                               : j.kind == WarpJob::Control    ? run.control_program()
+                               : j.kind == WarpJob::Evaluation ? run.evaluation_program()
+                                                               : run.fragment_program();
     const uint32_t need = prog.allocated_regs() * width_;
     if (need > regs_free_ && resident_ > 0) {
         // The register file is the limit: the job waits (in order) for a warp to leave.
@@ -267,6 +271,14 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
         run.shade_vertices(j.batch, &w.trace);
         prog = &run.vertex_program();
         ++*vs_warps_;
+    } else if (j.kind == WarpJob::Control) {
+        run.shade_control(j.batch, &w.trace);
+        prog = &run.control_program();
+        ++*tcs_warps_;
+    } else if (j.kind == WarpJob::Evaluation) {
+        run.shade_evaluation(j.batch, &w.trace);
+        prog = &run.evaluation_program();
+        ++*tes_warps_;
     } else {
         run.shade_fragments(*j.fragments, &w.trace);
         prog = &run.fragment_program();
@@ -312,8 +324,8 @@ void ShaderCore::run() {
                 }
                 if (best < 0) break;
                 Slot& w = slots_[size_t(best)];
-                if (w.job.kind == WarpJob::Vertex) {
-                    vertex_done_(w.job.draw, w.job.batch);
+                if (w.job.kind != WarpJob::Fragment) {
+                    geometry_done_(w.job);
                 } else if (!rop_.nb_write({w.job.draw, w.job.fragments})) {
                     const Tick t0 = now_tick();
                     rop_.write({w.job.draw, w.job.fragments});

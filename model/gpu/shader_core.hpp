@@ -38,7 +38,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
   public:
     ShaderCore(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg,
                MemTarget* l2, sc_core::sc_fifo<FragmentDone>& rop,
-               std::function<void(DrawState*, size_t)> vertex_done, bool texture_unit);
+               std::function<void(const WarpJob&)> geometry_done, bool texture_unit);
 
     sc_core::sc_fifo<WarpJob> in;
     uint32_t resident_warps() const { return resident_; }
@@ -80,7 +80,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     Context& ctx_;
     const config::GpuConfig& cfg_;
     sc_core::sc_fifo<FragmentDone>& rop_;
-    std::function<void(DrawState*, size_t)> vertex_done_;
+    std::function<void(const WarpJob&)> geometry_done_;  // a vertex, control or evaluation warp left
     std::unique_ptr<TextureUnit> tex_;  // none when no program of the trace samples a texture
     std::vector<Slot> slots_;
     std::vector<int> active_;  // used slots, oldest first
@@ -99,7 +99,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
 
     Block* block_;
     uint64_t *st_dep_, *st_tex_, *st_pipe_, *st_out_;
-    uint64_t *warp_cycles_, *vs_warps_, *ps_warps_, *reg_limited_;
+    uint64_t *warp_cycles_, *vs_warps_, *ps_warps_, *tcs_warps_, *tes_warps_, *reg_limited_;
     std::array<uint64_t*, isa::kNumClasses> instr_{};
     uint64_t* lane_instr_;
 };

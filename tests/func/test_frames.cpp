@@ -1,7 +1,9 @@
 // Regression: every frame of every committed capture against Mesa's own
 // renderings. A frame matches when its PSNR against llvmpipe is at least
 // 40 dB, or, where llvmpipe and softpipe are further apart than that, when it
-// is no more than 1 dB further from llvmpipe than softpipe is.
+// is no more than 1 dB further from llvmpipe than softpipe is. Where softpipe
+// cannot replay a capture at all (it has no OpenGL 4 context; capture.sh
+// leaves softpipe/UNAVAILABLE saying so), the rule is 40 dB against llvmpipe.
 
 #include <gtest/gtest.h>
 
@@ -47,7 +49,8 @@ TEST_P(MesaFrames, EveryFrameMatches) {
             continue;
         }
         const func::Image lp = func::read_png((dir / "llvmpipe" / name).string());
-        const func::Image sp = func::read_png((dir / "softpipe" / name).string());
+        std::optional<func::Image> sp;
+        if (!std::filesystem::exists(dir / "softpipe" / "UNAVAILABLE")) sp = func::read_png((dir / "softpipe" / name).string());
         const app::Verdict v = app::judge(frames.frames[i], lp, sp);
         EXPECT_TRUE(v.matches) << e.name << " frame " << i << ": " << v.vs_llvmpipe << " dB from llvmpipe, "
                                << v.vs_softpipe << " dB from softpipe, which is " << v.mesa_apart << " dB from llvmpipe";

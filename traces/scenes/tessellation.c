@@ -18,7 +18,7 @@
  * Every mode uses a vertex array object, a std140 uniform block bound with
  * glUniformBlockBinding/glBindBufferBase, and glPatchParameteri. terrain
  * also uses immutable texture storage, an RGBA32F texture and a sampler
- * object; pn an instanced draw. Frame 0 is a plain clear (the first frame
+ * object; pn an instanced draw. Frame 0 is a plain grey clear (the first frame
  * shown in a new X11 EGL window replays blank; see
  * traces/reference-notes.tsv). Nothing depends on the clock. */
 #define GL_GLEXT_PROTOTYPES 1
@@ -456,7 +456,7 @@ int main(int argc, char** argv) {
     glEnable(GL_CULL_FACE);
     const float aspect = (float)width / (float)height;
     for (int f = 0; f < frames; ++f) {
-        glClearColor(f == 0 ? 0.0f : 0.35f, f == 0 ? 0.0f : 0.5f, f == 0 ? 0.0f : 0.7f, 1.0f);
+        glClearColor(f == 0 ? 0.2f : 0.35f, f == 0 ? 0.2f : 0.5f, f == 0 ? 0.2f : 0.7f, 1.0f);
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         if (f > 0) {
             struct SceneBlock b;
