@@ -47,7 +47,10 @@ EdgeSubdivision subdivide(float level, TessSpacing spacing, int max_level) {
     // computed in 16.16 fixed point, as there: the two halves mirror exactly.
     const bool odd = spacing == TessSpacing::FractionalOdd;
     constexpr int64_t kOne = 1 << 16;
-    const int64_t ff = std::llround(double(f) * double(kOne));
+    int64_t ff = std::llround(double(f) * double(kOne));
+    // A level just above a whole number (the inner level's 1 + epsilon)
+    // stays above it in fixed point, so that it has the n segments above.
+    if (ff <= (int64_t(n) - (odd ? 2 : 2)) * kOne) ff = (int64_t(n) - 2) * kOne + 1;
     int64_t half = (ff + 1) / 2;
     if (odd) half += kOne / 2;
     const int64_t floor_half = half & ~(kOne - 1), ceil_half = (half + kOne - 1) & ~(kOne - 1);

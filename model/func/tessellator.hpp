@@ -8,9 +8,11 @@
 // whose relevant outer levels are <= 0 or NaN.
 //
 // Where the specification leaves a choice to the implementation:
-// - fractional spacing puts the two shorter segments at the two ends of an
-//   edge (the specification asks only that they be symmetric and the same for
-//   equal levels);
+// - fractional spacing places points as Mesa's tessellator (the Direct3D 11
+//   reference design) does, so that frames agree with llvmpipe's: each point
+//   of a half edge moves linearly between its places at the two neighbouring
+//   whole segment counts, and the two shorter segments sit where the point
+//   the larger count adds goes (see subdivide());
 // - quads: the first inner level sets the number of segments along u (the
 //   v = 0 and v = 1 edges) and the second along v, the D3D-style reading
 //   (to be checked against llvmpipe on the first quad capture: the

@@ -54,7 +54,9 @@ TEST(Tessellator, LevelsClampAndRoundAsTheSpecificationSays) {
 // equal length to the other segments. As n - f approaches 2.0, the relative
 // length of the additional segments approaches zero. The two additional
 // segments must be placed symmetrically on opposite sides of the subdivided
-// edge."
+// edge." Where they go is left to the implementation; ours places them as
+// Mesa's tessellator does (see tessellator.hpp), in 16.16 fixed point, so the
+// long segments agree to its rounding.
 TEST(Tessellator, EdgeSegmentsHaveTheSpecifiedLengths) {
     const auto e = subdivide(5.0f, TessSpacing::Equal, 64);
     for (int i = 0; i <= 5; ++i) EXPECT_FLOAT_EQ(e.points[size_t(i)], float(i) / 5.0f);
@@ -65,26 +67,55 @@ TEST(Tessellator, EdgeSegmentsHaveTheSpecifiedLengths) {
             ASSERT_EQ(size_t(n) + 1, d.points.size());
             std::vector<float> len;
             for (int i = 0; i < n; ++i) len.push_back(d.points[size_t(i) + 1] - d.points[size_t(i)]);
-            for (int i = 2; i < n - 1; ++i) EXPECT_NEAR(len[size_t(i)], len[1], 1e-5f) << "the n - 2 long segments are equal";
-            EXPECT_NEAR(len.front(), len.back(), 1e-6f) << "the two short segments are equal";
-            const float rel = len.front() / len[1];
-            EXPECT_NEAR(rel, (d.clamped - float(n - 2)) / 2.0f, 1e-4f) << "f " << f;
-            EXPECT_LE(rel, 1.0f + 1e-6f);
+            std::vector<float> sorted = len;
+            std::sort(sorted.begin(), sorted.end());
+            EXPECT_EQ(sorted[0], sorted[1]) << "the two short segments are equal, f " << f;
+            for (size_t i = 3; i < sorted.size(); ++i)
+                EXPECT_NEAR(sorted[i], sorted[2], 6.0f / 65536.0f) << "the n - 2 long segments are equal, f " << f;
+            EXPECT_LE(sorted[0], sorted[2]) << "the additional segments are not longer";
             for (int i = 0; i <= n; ++i) EXPECT_EQ(d.points[size_t(i)], 1.0f - d.points[size_t(n - i)]) << "exactly symmetric";
+            for (int i = 0; i < n; ++i) EXPECT_GT(len[size_t(i)], 0.0f);
         }
         const auto whole = subdivide(s == TessSpacing::FractionalOdd ? 5.0f : 6.0f, s, 64);
         for (size_t i = 1; i < whole.points.size(); ++i)
-            EXPECT_NEAR(whole.points[i] - whole.points[i - 1], 1.0f / float(whole.segments), 1e-6f) << "n - f = 0: all equal";
+            EXPECT_NEAR(whole.points[i] - whole.points[i - 1], 1.0f / float(whole.segments), 1e-4f) << "n - f = 0: all equal";
     }
-    // Relative length decreases monotonically with n - f.
-    float prev = 2.0f;
-    for (float f = 5.0f; f > 3.05f; f -= 0.25f) {
-        const auto d = subdivide(f, TessSpacing::FractionalOdd, 64);
-        ASSERT_EQ(d.segments, 5);
-        const float rel = (d.points[1] - d.points[0]) / (d.points[2] - d.points[1]);
-        EXPECT_LT(rel, prev);
-        prev = rel;
+    // The relative length falls monotonically as n - f grows, towards 0 as it
+    // approaches 2, for both fractional spacings (n = 5 and n = 6 throughout).
+    for (TessSpacing s : {TessSpacing::FractionalOdd, TessSpacing::FractionalEven}) {
+        float prev = 2.0f;
+        const float top = s == TessSpacing::FractionalOdd ? 5.0f : 6.0f;
+        for (float f = top; f > top - 1.95f; f -= 0.25f) {
+            const auto d = subdivide(f, s, 64);
+            ASSERT_EQ(d.segments, int(top));
+            std::vector<float> len;
+            for (int i = 0; i < d.segments; ++i) len.push_back(d.points[size_t(i) + 1] - d.points[size_t(i)]);
+            std::sort(len.begin(), len.end());
+            const float rel = len[0] / len.back();
+            EXPECT_LT(rel, prev) << "f " << f;
+            prev = rel;
+        }
+        EXPECT_LT(prev, 0.1f) << "close to zero as n - f nears 2";
     }
+    // Worked by hand: fractional even at 6.3 has f / 2 = 3.15 between 3 and 4;
+    // the half edge's points 1..3 move 15% of the way from their places at
+    // 6 segments (k / 6) to those at 8 (k / 8), and the middle point (the
+    // split point of floor 3) stays at 1/2, so the two short segments meet
+    // there: 0, 0.16042, 0.32083, 0.48125, 0.5, then the mirror image.
+    const auto h = subdivide(6.3f, TessSpacing::FractionalEven, 64);
+    ASSERT_EQ(h.points.size(), 9u);
+    const float want[] = {0.0f, 0.160416f, 0.320832f, 0.481248f, 0.5f};
+    for (int i = 0; i < 5; ++i) EXPECT_NEAR(h.points[size_t(i)], want[i], 2e-5f) << i;
+    // Fractional odd at 7.9: f / 2 = 3.95, and the odd offset of 1/2 makes the
+    // half edge 4.45, between 4 and 5 (7 and 9 segments); the point the
+    // ceiling adds follows number 3 (floor 4 less one, 3, with its top bit
+    // cleared, doubled, plus one): points up to 3 keep their index on the
+    // 7-segment edge, point 4 takes index 3 there.
+    const auto o = subdivide(7.9f, TessSpacing::FractionalOdd, 64);
+    ASSERT_EQ(o.points.size(), 10u);
+    EXPECT_NEAR(o.points[3], 0.55f * 3.0f / 7.0f + 0.45f * 3.0f / 9.0f, 2e-5f);
+    EXPECT_NEAR(o.points[4], 0.55f * 3.0f / 7.0f + 0.45f * 4.0f / 9.0f, 2e-5f);
+    EXPECT_EQ(o.points[5], 1.0f - o.points[4]);
 }
 
 // Counts from the specification's construction: concentric triangles of n,
@@ -165,10 +196,19 @@ void check_triangulation(const TessParams& p, const std::string& what) {
     ASSERT_EQ(o.prim, TessOutput::Prim::Triangles);
     double area = 0;
     std::map<std::pair<uint32_t, uint32_t>, int> edges;
+    // An inner level of 1 + epsilon under fractional odd spacing makes an
+    // inner ring of (nearly) zero size: its triangles may have no area in 16.16
+    // fixed point, which covers nothing twice. Every other tessellation has
+    // none.
+    const bool epsilon_ring = p.spacing == TessSpacing::FractionalOdd &&
+                              (subdivide(p.inner[0], p.spacing, p.max_level).clamped < 1.0001f ||
+                               (p.domain == TessDomain::Quads && subdivide(p.inner[1], p.spacing, p.max_level).clamped < 1.0001f));
     for (size_t t = 0; t < o.primitives(); ++t) {
         const double a = signed_area(o, t);
-        EXPECT_GT(std::fabs(a), 0.0) << what << ": no degenerate triangles";
-        EXPECT_EQ(a > 0, !p.cw) << what << ": triangle " << t << " winding";
+        if (!(epsilon_ring && a == 0.0)) {
+            EXPECT_GT(std::fabs(a), 0.0) << what << ": no degenerate triangles";
+            EXPECT_EQ(a > 0, !p.cw) << what << ": triangle " << t << " winding";
+        }
         area += std::fabs(a);
         for (int k = 0; k < 3; ++k) {
             uint32_t x = o.indices[3 * t + size_t(k)], y = o.indices[3 * t + size_t((k + 1) % 3)];

@@ -192,8 +192,20 @@ TEST_P(TraceShaders, CompileLowerDisassembleAndMatchWithoutTheUpgrade) {
             EXPECT_GT(isa->code.size(), 1u);
             const std::string dis = isa::disassemble(*isa);
             EXPECT_NE(dis.find("END"), std::string::npos);
-            if (stage == shader::Stage::Vertex) {
+            // The last stage before the rasterizer writes the position: the
+            // evaluation shader where there is one (a vertex shader feeding a
+            // control shader need not).
+            const bool tessellated = c.native.stage(shader::Stage::TessEval) != nullptr;
+            if (stage == (tessellated ? shader::Stage::TessEval : shader::Stage::Vertex)) {
                 EXPECT_NE(isa->output(isa::Builtin::Position), nullptr) << s.label;
+            }
+            if (stage == shader::Stage::TessControl) {
+                EXPECT_GT(isa->tess_output_vertices, 0u) << s.label;
+                EXPECT_NE(dis.find("STPO"), std::string::npos) << s.label << ": control shaders write patch memory";
+            }
+            if (stage == shader::Stage::TessEval) {
+                EXPECT_NE(isa->tess_domain, isa::TessDomain::None) << s.label;
+                EXPECT_NE(isa->input(isa::Builtin::TessCoord), nullptr) << s.label;
             }
             if (shader::detect_version(s.source, shader::Dialect::ES).number != 100) continue;
             for (uint32_t seed : {1u, 2u, 3u})
