@@ -31,6 +31,7 @@ const std::vector<RegInfo>& table() {
             GPUSIM_UBO_REGISTERS(GPUSIM_REG_INFO)
 #undef GPUSIM_REG_INFO
         }
+        v.push_back({"PATCH_VERTICES", 3, "vertices per patch of a GL_PATCHES draw"});
         return v;
     }();
     return t;

@@ -73,8 +73,7 @@ namespace gpusim::gcs {
     X(SAMPLE_COVERAGE_INVERT, 0, "sample coverage inverted")                              \
     X(RASTERIZER_DISCARD, 0, "primitives discarded before rasterization")                 \
     X(PRIMITIVE_RESTART, 0, "fixed-index primitive restart enabled")                       \
-    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")                \
-    X(PATCH_VERTICES, 3, "vertices per patch of a GL_PATCHES draw")
+    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")
 
 #define GPUSIM_UBO_REGISTERS(X)                                                        \
     X(ADDR_LO, 0, "uniform block address, low 32 bits")                              \
@@ -120,7 +119,10 @@ enum UboReg : uint32_t {
 };
 
 inline constexpr uint32_t REG_UBO_BASE = REG_ATTRIB_BASE + kMaxAttribs * kAttribRegs;
-inline constexpr uint32_t kNumRegs = REG_UBO_BASE + kMaxUniformBlocks * kUboRegs;
+// After the uniform blocks (registers added later go last, so that the
+// older ones keep their numbers).
+inline constexpr uint32_t REG_PATCH_VERTICES = REG_UBO_BASE + kMaxUniformBlocks * kUboRegs;
+inline constexpr uint32_t kNumRegs = REG_PATCH_VERTICES + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

@@ -63,10 +63,10 @@ struct Fixture {
     std::unique_ptr<driver::GlDriver> drv;
     Calls c;
 
-    explicit Fixture(bool allow = false) {
+    explicit Fixture(bool allow = false, bool desktop = false) {
         opts.allow_unsupported = allow;
         drv = std::make_unique<driver::GlDriver>(rec, opts);
-        run(c.make("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1)));
+        run(c.make("eglBindAPI", {Calls::u(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)}, Calls::u(1)));
         run(c.make("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50)));
         run(c.make("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60)));
         run(c.make("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1)));
@@ -374,5 +374,189 @@ TEST(Driver, ShaderCompileErrorNamesTheShaderAndLine) {
         std::string m = e.what();
         EXPECT_NE(m.find("shader 8 (fragment shader) line 3"), std::string::npos) << m;
         EXPECT_NE(m.find("undefined_thing"), std::string::npos) << m;
+    }
+}
+
+// ---- The OpenGL 4.5 core path (issue 7) --------------------------------------
+
+namespace {
+
+constexpr uint32_t kUniformBuffer = 0x8A11, kTessControl = 0x8E88, kTessEval = 0x8E87, kPatches = 0x000E,
+                   kPatchVertices = 0x8E72, kRgba32f = 0x8814;
+
+// A desktop context with program 3: vertex, tessellation control and
+// evaluation, and fragment shaders; a std140 block "Scene" and a sampler.
+struct Gl4 : Fixture {
+    Gl4() : Fixture(false, true) {}
+    void shader(uint32_t n, uint32_t type, const std::string& src) {
+        run(c.make("glCreateShader", {Calls::u(type)}, Calls::u(n)));
+        run(c.make("glShaderSource", {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()}));
+        run(c.make("glCompileShader", {Calls::u(n)}));
+        run(c.make("glAttachShader", {Calls::u(3), Calls::u(n)}));
+    }
+    void tess_program() {
+        const std::string block = "layout(std140) uniform Scene { mat4 mvp; vec4 tint; };\n";
+        run(c.make("glCreateProgram", {}, Calls::u(3)));
+        shader(1, GL_VERTEX_SHADER, "#version 450 core\nlayout(location = 0) in vec2 p;\nout vec2 vp;\nvoid main() { vp = p; }\n");
+        shader(2, kTessControl,
+               "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vp[];\nout vec2 tp[];\n"
+               "void main() { tp[gl_InvocationID] = vp[gl_InvocationID]; gl_TessLevelOuter[0] = 2.0;\n"
+               "  gl_TessLevelOuter[1] = 2.0; gl_TessLevelOuter[2] = 2.0; gl_TessLevelInner[0] = 2.0; }\n");
+        shader(4, kTessEval,
+               "#version 450 core\nlayout(triangles) in;\n" + block +
+                   "in vec2 tp[];\nvoid main() { vec2 q = tp[0] * gl_TessCoord.x + tp[1] * gl_TessCoord.y + "
+                   "tp[2] * gl_TessCoord.z;\n  gl_Position = mvp * vec4(q, 0.0, 1.0); }\n");
+        shader(5, GL_FRAGMENT_SHADER,
+               "#version 450 core\n" + block + "uniform sampler2D t;\nout vec4 o;\n"
+               "void main() { o = tint * texture(t, vec2(0.5)); }\n");
+        run(c.make("glLinkProgram", {Calls::u(3)}));
+        run(c.make("glUseProgram", {Calls::u(3)}));
+    }
+};
+
+}  // namespace
+
+TEST(DriverGl4, VertexArrayObjectsKeepTheirOwnAttributesAndElementBuffer) {
+    Gl4 fx;
+    fx.tess_program();
+    fx.run(fx.c.make("glGenVertexArrays", {Calls::i(2), Calls::arr(Calls::u(1), Calls::u(2))}));
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(2), Calls::arr(Calls::u(7), Calls::u(8))}));
+    fx.run(fx.c.make("glBindVertexArray", {Calls::u(1)}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(8), Calls::ptr(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glBindVertexArray", {Calls::u(2)}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(8)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(std::vector<uint8_t>(48)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(16), Calls::ptr(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glPatchParameteri", {Calls::u(kPatchVertices), Calls::i(3)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    auto r = fx.rec.registers();
+    using namespace gcs;
+    EXPECT_EQ(r[attrib_reg(0, ATTRIB_STRIDE)], 16u) << "object 2's array";
+    EXPECT_EQ(r[attrib_reg(0, ATTRIB_FORMAT)] >> 16 & 7, 4u);
+    EXPECT_EQ(r[REG_PATCH_VERTICES], 3u);
+    fx.run(fx.c.make("glBindVertexArray", {Calls::u(1)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    r = fx.rec.registers();
+    EXPECT_EQ(r[attrib_reg(0, ATTRIB_STRIDE)], 8u) << "back to object 1's array";
+    EXPECT_EQ(r[attrib_reg(0, ATTRIB_FORMAT)] >> 16 & 7, 2u);
+    ASSERT_EQ(fx.rec.all<gcs::DrawPkt>().size(), 2u);
+    EXPECT_EQ(fx.rec.all<gcs::DrawPkt>()[1]->mode, kPatches);
+}
+
+TEST(DriverGl4, UniformBlocksReadTheBufferRangeBoundToTheirBinding) {
+    Gl4 fx;
+    fx.tess_program();
+    const auto* iface = fx.drv->program_interface(3);
+    ASSERT_NE(iface, nullptr);
+    ASSERT_EQ(iface->blocks.size(), 1u);
+    EXPECT_EQ(iface->blocks[0].name, "Scene");
+    EXPECT_EQ(iface->blocks[0].size, 80u) << "std140: a mat4 and a vec4";
+    // The capture's block index (Mesa's) is 0; bind the block to point 5.
+    fx.run(fx.c.make("glGetUniformBlockIndex", {Calls::u(3), Calls::s("Scene")}, Calls::u(0)));
+    fx.run(fx.c.make("glUniformBlockBinding", {Calls::u(3), Calls::u(0), Calls::u(5)}));
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(2), Calls::arr(Calls::u(7), Calls::u(9))}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(kUniformBuffer), Calls::u(9)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(512), Calls::null(), Calls::u(GL_DYNAMIC_DRAW)}));
+    fx.run(fx.c.make("glBindBufferRange", {Calls::u(kUniformBuffer), Calls::u(5), Calls::u(9), Calls::i(256), Calls::i(80)}));
+    fx.run(fx.c.make("glBufferSubData", {Calls::u(kUniformBuffer), Calls::i(256), Calls::i(4), Calls::blob({1, 2, 3, 4})}));
+    EXPECT_EQ(fx.drv->stats().upload_bytes[size_t(gcs::Client::Uniform)], 4u) << "uniform buffer bytes count as uniform traffic";
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    const auto r = fx.rec.registers();
+    using namespace gcs;
+    const uint64_t at = uint64_t(r[ubo_reg(0, UBO_ADDR_LO)]) | uint64_t(r[ubo_reg(0, UBO_ADDR_HI)]) << 32;
+    EXPECT_EQ(r[ubo_reg(0, UBO_SIZE)], 80u);
+    // The range starts 256 bytes into the buffer: the sub-data write went there.
+    bool found = false;
+    for (const auto* w : fx.rec.all<gcs::WriteMemPkt>())
+        if (w->data == std::vector<uint8_t>{1, 2, 3, 4}) {
+            found = true;
+            EXPECT_EQ(w->address, at);
+            EXPECT_EQ(w->client, gcs::Client::Uniform);
+        }
+    EXPECT_TRUE(found);
+    EXPECT_EQ(r[ubo_reg(1, UBO_SIZE)], 0u) << "the program has one block";
+    // A block index the capture never asked for is a clear error, not a guess.
+    try {
+        fx.run(fx.c.make("glUniformBlockBinding", {Calls::u(3), Calls::u(4), Calls::u(1)}));
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("glGetUniformBlockIndex"), std::string::npos) << e.what();
+    }
+}
+
+TEST(DriverGl4, SamplerObjectsOverrideTheTexturesSamplingState) {
+    Gl4 fx;
+    fx.tess_program();
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    fx.run(fx.c.make("glTexStorage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(3), Calls::u(kRgba32f), Calls::i(4), Calls::i(4)}));
+    std::vector<uint8_t> px(4 * 4 * 16, 0);
+    fx.run(fx.c.make("glTexSubImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::i(0), Calls::i(0), Calls::i(4), Calls::i(4),
+                                         Calls::u(GL_RGBA), Calls::u(GL_FLOAT), Calls::blob(px)}));
+    fx.run(fx.c.make("glGenSamplers", {Calls::i(1), Calls::arr(Calls::u(2))}));
+    fx.run(fx.c.make("glSamplerParameteri", {Calls::u(2), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(GL_NEAREST)}));
+    fx.run(fx.c.make("glSamplerParameteri", {Calls::u(2), Calls::u(GL_TEXTURE_WRAP_S), Calls::i(GL_CLAMP_TO_EDGE)}));
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(7))}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    auto tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 1u);
+    EXPECT_EQ(tex[0]->desc.format, gcs::Format::RGBA32F);
+    EXPECT_EQ(tex[0]->desc.levels, 3u) << "immutable storage: all three levels, so the mipmap filter is complete";
+    EXPECT_TRUE(tex[0]->desc.complete);
+    EXPECT_EQ(tex[0]->desc.min_filter, uint32_t(GL_NEAREST_MIPMAP_LINEAR));
+    fx.run(fx.c.make("glBindSampler", {Calls::u(0), Calls::u(2)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 2u);
+    EXPECT_EQ(tex[1]->desc.min_filter, uint32_t(GL_NEAREST)) << "the sampler object's filter";
+    EXPECT_EQ(tex[1]->desc.wrap_s, uint32_t(GL_CLAMP_TO_EDGE));
+    EXPECT_EQ(tex[1]->desc.address[0][0], tex[0]->desc.address[0][0]) << "with the texture's images";
+    fx.run(fx.c.make("glBindSampler", {Calls::u(0), Calls::u(0)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 3u);
+    EXPECT_EQ(tex[2]->desc.min_filter, uint32_t(GL_NEAREST_MIPMAP_LINEAR)) << "unbound: the texture's own state again";
+}
+
+// GL 4.6 §10.1.15 / §11.2: patches are drawn only with tessellation shaders,
+// and a tessellating program draws only patches; GL ignores the draw with an
+// INVALID_OPERATION, and so does the driver (counted, nothing drawn).
+TEST(DriverGl4, PatchesAndTessellationShadersGoTogether) {
+    Gl4 fx;
+    fx.tess_program();
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(7))}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3)}));
+    EXPECT_TRUE(fx.rec.all<gcs::DrawPkt>().empty());
+    size_t errors = 0;
+    for (const auto& [what, n] : fx.drv->stats().gl_errors) errors += what.find("GL_PATCHES") != std::string::npos ? n : 0;
+    EXPECT_EQ(errors, 1u);
+    // A program whose evaluation shader has no control shader is not linked
+    // half-way: the driver says so.
+    Gl4 half;
+    half.run(half.c.make("glCreateProgram", {}, Calls::u(3)));
+    half.shader(1, GL_VERTEX_SHADER, "#version 450 core\nvoid main() {}\n");
+    half.shader(4, kTessEval, "#version 450 core\nlayout(triangles) in;\nvoid main() { gl_Position = vec4(gl_TessCoord, 1.0); }\n");
+    half.shader(5, GL_FRAGMENT_SHADER, "#version 450 core\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
+    try {
+        half.run(half.c.make("glLinkProgram", {Calls::u(3)}));
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("tessellation"), std::string::npos) << e.what();
     }
 }

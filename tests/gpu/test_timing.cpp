@@ -148,6 +148,69 @@ TEST(Topology, BuildsTextureUnitsOnlyForATraceThatSamplesTextures) {
     EXPECT_TRUE(fn["blocks_built"].empty()) << "the functional level builds no SystemC blocks";
 }
 
+// Issue 7: the tessellator is a block of its own, built only for a trace
+// that draws patches, and "the tessellator's counters equal the numbers of
+// points and primitives the functional core generated".
+TEST(Tessellation, TheTessellatorCountsWhatTheFunctionalCoreGenerated) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    const std::string trace = (d / "tess5.trace").string();
+    write_tessellation_scene(trace, 5.0f);
+    for (const std::string fidelity : {"approximate", "detailed"}) {
+        const auto r = run(trace, scratch("tess_counts_" + fidelity), "--fidelity " + fidelity);
+        ASSERT_FALSE(r.is_null());
+        bool built = false;
+        for (const auto& b : r.at("blocks_built")) built |= b == "tessellator";
+        EXPECT_TRUE(built);
+        const auto& st = r.at("timing").at("statistics");
+        const auto& tot = r.at("totals");
+        // Two patches a frame, two frames. At level 5 the specification's
+        // construction makes rings of 15, 9 and 3 points, and 24 + 12
+        // triangles between them plus the innermost one: 27 and 37 a patch.
+        EXPECT_EQ(tot.at("ts_patches").get<uint64_t>(), 4u);
+        EXPECT_EQ(tot.at("ts_domain_points").get<uint64_t>(), 4u * 27u);
+        EXPECT_EQ(tot.at("ts_primitives").get<uint64_t>(), 4u * 37u);
+        EXPECT_EQ(st.at("tessellator.patches").get<uint64_t>(), tot.at("ts_patches").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.domain_points").get<uint64_t>(), tot.at("ts_domain_points").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.primitives").get<uint64_t>(), tot.at("ts_primitives").get<uint64_t>());
+        // The report leaves out statistics that stayed zero.
+        EXPECT_EQ(st.value("tessellator.discarded", uint64_t(0)), tot.at("ts_discarded").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.evaluation_batches").get<uint64_t>(), tot.at("tes_warps").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.control_warps").get<uint64_t>(), tot.at("tcs_warps").get<uint64_t>());
+        EXPECT_EQ(tot.at("tes_invocations").get<uint64_t>(), tot.at("ts_domain_points").get<uint64_t>());
+        EXPECT_EQ(tot.at("tcs_invocations").get<uint64_t>(), 3u * tot.at("ts_patches").get<uint64_t>());
+        EXPECT_EQ(tot.at("c_invocations").get<uint64_t>(), tot.at("ts_primitives").get<uint64_t>())
+            << "every generated triangle reaches clipping";
+        EXPECT_GT(r.at("timing").at("blocks").at("tessellator").at("busy").get<uint64_t>(), 0u);
+    }
+    const auto sh = run(scenes().shader, scratch("tess_none"), "--set gpu.cores=2");
+    for (const auto& b : sh.at("blocks_built")) EXPECT_NE(b, "tessellator") << "no patches, no tessellator";
+}
+
+// Issue 7: "raising the tessellation level raises tessellator-bound cycles".
+TEST(Sensitivity, RaisingTheTessellationLevelRaisesTessellatorCycles) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    std::vector<uint64_t> busy, points, frame;
+    for (float level : {4.0f, 16.0f, 48.0f}) {
+        const std::string trace = (d / ("tess_level" + std::to_string(int(level)) + ".trace")).string();
+        write_tessellation_scene(trace, level);
+        const auto r = run(trace, scratch("tess_level" + std::to_string(int(level))), "--set tessellator.domain_points_per_clock=0.25");
+        ASSERT_FALSE(r.is_null());
+        busy.push_back(r["frames"][1]["timing"]["blocks"]["tessellator"]["busy"].get<uint64_t>());
+        points.push_back(r["frames"][1]["counters"]["ts_domain_points"].get<uint64_t>());
+        frame.push_back(frame_cycles(r, 1));
+    }
+    for (size_t i = 1; i < busy.size(); ++i) {
+        EXPECT_GT(points[i], 4 * points[i - 1]) << "domain points grow with the square of the level";
+        EXPECT_GT(busy[i], 4 * busy[i - 1]) << "tessellator busy cycles: " << busy[i - 1] << " -> " << busy[i];
+        EXPECT_GT(frame[i], frame[i - 1]) << "frame cycles: " << frame[i - 1] << " -> " << frame[i];
+    }
+    // At a quarter of a point per clock the tessellator spends four cycles on
+    // each point it generates.
+    EXPECT_GE(busy.back(), 4 * points.back() - 8);
+}
+
 TEST(Sensitivity, DoublingDramBandwidthShortensABandwidthBoundFrameOnly) {
     const double bw1 = double(frame_cycles(run(scenes().bandwidth, scratch("bw1"), kBase), 1));
     const double bw2 = double(frame_cycles(run(scenes().bandwidth, scratch("bw2"), kBase + " --set dram.channels=2"), 1));

@@ -19,8 +19,10 @@ namespace gpusim::test {
 
 class SyntheticTrace {
 public:
-    SyntheticTrace(const std::string& path, uint32_t w, uint32_t h) : w_(w), h_(h), out_(path, {{"process.name", "synthetic"}}) {
-        call("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1));
+    // An OpenGL ES context, or with `desktop` an OpenGL 4.5 core one.
+    SyntheticTrace(const std::string& path, uint32_t w, uint32_t h, bool desktop = false)
+        : w_(w), h_(h), out_(path, {{"process.name", "synthetic"}}) {
+        call("eglBindAPI", {Calls::u(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)}, Calls::u(1));
         call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50));
         call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60));
         call("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
@@ -30,6 +32,21 @@ public:
 
     void call(const std::string& name, std::vector<trace::Value> args, std::optional<trace::Value> ret = std::nullopt) {
         out_.write(c_.make(name, std::move(args), std::move(ret)));
+    }
+
+    // Program 3 from shaders of the given GL types (GL_VERTEX_SHADER, ...).
+    void program(const std::vector<std::pair<uint32_t, std::string>>& shaders) {
+        call("glCreateProgram", {}, Calls::u(3));
+        uint32_t n = 10;
+        for (const auto& [type, src] : shaders) {
+            call("glCreateShader", {Calls::u(type)}, Calls::u(n));
+            call("glShaderSource", {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()});
+            call("glCompileShader", {Calls::u(n)});
+            call("glAttachShader", {Calls::u(3), Calls::u(n)});
+            ++n;
+        }
+        call("glLinkProgram", {Calls::u(3)});
+        call("glUseProgram", {Calls::u(3)});
     }
 
     void program(const std::string& fs) {
@@ -147,6 +164,38 @@ inline void write_minified_scene(const std::string& path, uint32_t min_filter) {
     t.quad();
     t.frame();
     t.frame();
+    t.close();
+}
+
+// Tessellation bound: a full-window quad as two triangle patches, every
+// level `level` (equal spacing), OpenGL 4.5 core. The evaluation shader
+// interpolates the corners; the fragment shader writes the barycentrics.
+inline void write_tessellation_scene(const std::string& path, float level, uint32_t frames = 2) {
+    SyntheticTrace t(path, 64, 64, true);
+    t.program({{0x8B31 /* GL_VERTEX_SHADER */, "#version 450 core\nlayout(location = 0) in vec2 pos;\nout vec2 vpos;\n"
+                                               "void main() { vpos = pos; }\n"},
+               {0x8E88 /* GL_TESS_CONTROL_SHADER */,
+                "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vpos[];\nout vec2 tpos[];\nuniform float level;\n"
+                "void main() {\n  tpos[gl_InvocationID] = vpos[gl_InvocationID];\n"
+                "  gl_TessLevelOuter[0] = level; gl_TessLevelOuter[1] = level; gl_TessLevelOuter[2] = level;\n"
+                "  gl_TessLevelInner[0] = level;\n}\n"},
+               {0x8E87 /* GL_TESS_EVALUATION_SHADER */,
+                "#version 450 core\nlayout(triangles, equal_spacing, ccw) in;\nin vec2 tpos[];\nout vec3 bary;\n"
+                "void main() {\n  bary = gl_TessCoord;\n"
+                "  vec2 p = tpos[0] * gl_TessCoord.x + tpos[1] * gl_TessCoord.y + tpos[2] * gl_TessCoord.z;\n"
+                "  gl_Position = vec4(p, 0.0, 1.0);\n}\n"},
+               {0x8B30 /* GL_FRAGMENT_SHADER */,
+                "#version 450 core\nin vec3 bary;\nout vec4 color;\nvoid main() { color = vec4(bary, 1.0); }\n"}});
+    t.call("glGenVertexArrays", {Calls::i(1), Calls::arr(Calls::u(4))});
+    t.call("glBindVertexArray", {Calls::u(4)});
+    t.quad();
+    t.call("glPatchParameteri", {Calls::u(0x8E72 /* GL_PATCH_VERTICES */), Calls::i(3)});
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.clear();
+        t.uniform("level", level);
+        t.call("glDrawArrays", {Calls::u(0x000E /* GL_PATCHES */), Calls::i(0), Calls::i(6)});
+        t.swap();
+    }
     t.close();
 }
 
