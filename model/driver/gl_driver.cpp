@@ -91,6 +91,12 @@ bool harmless(const std::string& n) {
         "eglDestroySyncKHR", "eglClientWaitSyncKHR", "eglCreateSync", "eglDestroySync",
         "eglClientWaitSync", "eglQueryDevicesEXT", "eglQueryDeviceStringEXT",
         "eglQueryDisplayAttribEXT",
+        "glXChooseFBConfig", "glXGetFBConfigs", "glXGetFBConfigAttrib", "glXGetVisualFromFBConfig",
+        "glXChooseVisual", "glXGetConfig", "glXGetProcAddress", "glXGetProcAddressARB",
+        "glXQueryExtensionsString", "glXQueryExtension", "glXQueryVersion", "glXQueryServerString",
+        "glXGetClientString", "glXIsDirect", "glXGetCurrentContext", "glXGetCurrentDisplay",
+        "glXGetCurrentDrawable", "glXGetCurrentReadDrawable", "glXWaitGL", "glXWaitX", "glXQueryDrawable",
+        "glXSwapIntervalEXT", "glXSwapIntervalMESA", "glXSwapIntervalSGI", "glXQueryContext",
     };
     if (names.count(n)) return true;
     // glGet*/glIs* queries (but not the location queries, which are handled).
@@ -491,6 +497,44 @@ struct GlDriver::Impl {
         contexts[ctx.handle] = std::move(ctx);
     }
 
+    // GLX: glXCreateContext(dpy, vis, share, direct),
+    // glXCreateNewContext(dpy, config, render_type, share, direct) and
+    // glXCreateContextAttribsARB(dpy, config, share, direct, attribs). All
+    // desktop OpenGL contexts.
+    void glx_create_context(const Call& c) {
+        if (!c.has_ret || c.ret.to_int() == 0) return;
+        Context ctx;
+        ctx.handle = c.ret.to_uint();
+        ctx.desktop = true;
+        const size_t share_arg = c.name() == "glXCreateNewContext" ? 3 : 2;
+        auto sh = contexts.find(v(share_arg).to_uint());
+        ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
+        contexts[ctx.handle] = std::move(ctx);
+    }
+
+    // glXMakeCurrent(dpy, drawable, ctx) and glXMakeContextCurrent(dpy, draw,
+    // read, ctx). A drawable is an X window: its surface is made on first use
+    // and sized by apitrace's fake glViewport, as for EGL.
+    void glx_make_current(const Call& c) {
+        if (c.has_ret && c.ret.to_int() == 0) return;
+        const bool ctx_current = c.name() == "glXMakeContextCurrent";
+        const uint64_t draw = v(1).to_uint(), h = v(ctx_current ? 3 : 2).to_uint();
+        if (draw && !surfaces.count(draw)) {
+            Surface s;
+            s.handle = draw;
+            s.serial = next_surface_serial++;
+            surfaces[draw] = s;
+        }
+        make_current(c, draw, h);
+    }
+
+    void glx_destroy_context(const Call&) {
+        uint64_t h = v(1).to_uint();
+        for (auto& [t, cur_ctx] : current)
+            if (cur_ctx == h) return;
+        contexts.erase(h);
+    }
+
     void egl_destroy_context(const Call&) {
         uint64_t h = v(1).to_uint();
         for (auto& [t, c] : current)
@@ -500,8 +544,10 @@ struct GlDriver::Impl {
 
     void egl_make_current(const Call& c) {
         if (c.has_ret && c.ret.to_int() == 0) return;  // failed in the capture
-        uint64_t draw = v(1).to_uint();
-        uint64_t h = v(3).to_uint();
+        make_current(c, v(1).to_uint(), v(3).to_uint());
+    }
+
+    void make_current(const Call& c, uint64_t draw, uint64_t h) {
         uint64_t old = current[c.thread];
         current[c.thread] = h;
         if (old && old != h) {
@@ -517,6 +563,7 @@ struct GlDriver::Impl {
         rts.reset();
     }
 
+    // eglSwapBuffers(dpy, surface) and glXSwapBuffers(dpy, drawable).
     void egl_swap_buffers(const Call& c) {
         auto it = surfaces.find(v(1).to_uint());
         if (it == surfaces.end()) bad("eglSwapBuffers of an unknown surface");
@@ -2302,6 +2349,13 @@ struct GlDriver::Impl {
         h["eglDestroyContext"] = &Impl::egl_destroy_context;
         h["eglMakeCurrent"] = &Impl::egl_make_current;
         h["eglSwapBuffers"] = &Impl::egl_swap_buffers;
+        h["glXSwapBuffers"] = &Impl::egl_swap_buffers;
+        h["glXCreateContext"] = &Impl::glx_create_context;
+        h["glXCreateNewContext"] = &Impl::glx_create_context;
+        h["glXCreateContextAttribsARB"] = &Impl::glx_create_context;
+        h["glXMakeCurrent"] = &Impl::glx_make_current;
+        h["glXMakeContextCurrent"] = &Impl::glx_make_current;
+        h["glXDestroyContext"] = &Impl::glx_destroy_context;
         h["glGenBuffers"] = &Impl::gl_gen_buffers;
         h["glGenTextures"] = &Impl::gl_gen_textures;
         h["glGenRenderbuffers"] = &Impl::gl_gen_renderbuffers;

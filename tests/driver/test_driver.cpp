@@ -560,3 +560,30 @@ TEST(DriverGl4, PatchesAndTessellationShadersGoTogether) {
         EXPECT_NE(std::string(e.what()).find("tessellation"), std::string::npos) << e.what();
     }
 }
+
+// Desktop GL captured with apitrace trace --api gl: GLX contexts and
+// drawables instead of EGL's. A window's size comes from apitrace's fake
+// glViewport after glXMakeCurrent, as after eglMakeCurrent.
+TEST(DriverGl4, GlxContextsDrawablesAndSwaps) {
+    Recorder rec;
+    driver::GlDriver drv(rec, {});
+    Calls c;
+    drv.call(c.make("glXCreateContextAttribsARB", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::u(1), Calls::arr()}, Calls::ptr(0x70)));
+    drv.call(c.make("glXMakeCurrent", {Calls::ptr(1), Calls::u(2097154), Calls::ptr(0x70)}, Calls::u(1)));
+    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(30)}, std::nullopt, trace::Call::Fake));
+    drv.call(c.make("glClearColor", {Calls::f(1), Calls::f(0), Calls::f(0), Calls::f(1)}));
+    drv.call(c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    drv.call(c.make("glXSwapBuffers", {Calls::ptr(1), Calls::u(2097154)}));
+    const auto present = rec.all<gcs::PresentPkt>();
+    ASSERT_EQ(present.size(), 1u);
+    EXPECT_EQ(present[0]->color.width, 40u);
+    EXPECT_EQ(present[0]->color.height, 30u);
+    ASSERT_EQ(rec.all<gcs::ClearPkt>().size(), 1u);
+    EXPECT_TRUE(drv.stats().unsupported.empty());
+    // A shader without #version in a GLX context is desktop GLSL 1.10: a
+    // fragment shader needs no default precision (GLSL ES 1.00 §4.5.3 would
+    // reject this one).
+    drv.call(c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(1)));
+    drv.call(c.make("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s("void main() { float x = 0.5; gl_FragColor = vec4(x); }\n")), Calls::null()}));
+    EXPECT_NO_THROW(drv.call(c.make("glCompileShader", {Calls::u(1)})));
+}

@@ -1,8 +1,9 @@
 /* Tessellated scenes for the tessellator's captures: OpenGL 4.5 core on an
  * X11 window through EGL (captured by traces/capture.sh under Xvfb).
  *
- *   tessellation MODE [FRAMES] [WIDTH HEIGHT]
+ *   tessellation [--glx] MODE [FRAMES] [WIDTH HEIGHT]
  *   MODE: terrain | pn | isolines
+ *   --glx: the context through GLX instead of EGL (apitrace trace --api gl)
  *
  * terrain   a grid of quad patches displaced by a float height map; the
  *           control shader sets each edge's level from the distance of the
@@ -25,6 +26,7 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/glcorearb.h>
+#include <GL/glx.h>
 #include <X11/Xlib.h>
 #include <math.h>
 #include <stdio.h>
@@ -310,8 +312,51 @@ static const char* kIsoFs =
     "out vec4 color;\n"
     "void main() { color = vec4(along, 0.6, 1.0 - along, 1.0); }\n";
 
+#ifndef GLX_CONTEXT_MAJOR_VERSION_ARB
+#define GLX_CONTEXT_MAJOR_VERSION_ARB 0x2091
+#define GLX_CONTEXT_MINOR_VERSION_ARB 0x2092
+#define GLX_CONTEXT_PROFILE_MASK_ARB 0x9126
+#define GLX_CONTEXT_CORE_PROFILE_BIT_ARB 0x00000001
+#endif
+typedef GLXContext (*CreateContextAttribs)(Display*, GLXFBConfig, GLXContext, Bool, const int*);
+
+/* A window with an OpenGL 4.5 core context through GLX. */
+static Window glx_window(Display* dpy, int width, int height) {
+    const int fb_attrs[] = {GLX_X_RENDERABLE, True, GLX_DRAWABLE_TYPE, GLX_WINDOW_BIT, GLX_RENDER_TYPE, GLX_RGBA_BIT,
+                            GLX_RED_SIZE, 8, GLX_GREEN_SIZE, 8, GLX_BLUE_SIZE, 8, GLX_DEPTH_SIZE, 24,
+                            GLX_DOUBLEBUFFER, True, None};
+    int n = 0;
+    GLXFBConfig* fbc = glXChooseFBConfig(dpy, DefaultScreen(dpy), fb_attrs, &n);
+    if (!fbc || n < 1) die("no GLX framebuffer config");
+    XVisualInfo* vi = glXGetVisualFromFBConfig(dpy, fbc[0]);
+    if (!vi) die("no visual for the GLX config");
+    XSetWindowAttributes swa;
+    memset(&swa, 0, sizeof swa);
+    swa.colormap = XCreateColormap(dpy, RootWindow(dpy, vi->screen), vi->visual, AllocNone);
+    Window win = XCreateWindow(dpy, RootWindow(dpy, vi->screen), 0, 0, (unsigned)width, (unsigned)height, 0, vi->depth,
+                               InputOutput, vi->visual, CWColormap, &swa);
+    XMapWindow(dpy, win);
+    XFlush(dpy);
+    CreateContextAttribs create =
+        (CreateContextAttribs)glXGetProcAddressARB((const GLubyte*)"glXCreateContextAttribsARB");
+    if (!create) die("no glXCreateContextAttribsARB");
+    const int ctx_attrs[] = {GLX_CONTEXT_MAJOR_VERSION_ARB, 4, GLX_CONTEXT_MINOR_VERSION_ARB, 5,
+                             GLX_CONTEXT_PROFILE_MASK_ARB, GLX_CONTEXT_CORE_PROFILE_BIT_ARB, None};
+    GLXContext ctx = create(dpy, fbc[0], NULL, True, ctx_attrs);
+    if (!ctx || !glXMakeCurrent(dpy, win, ctx)) die("no OpenGL 4.5 core context through GLX");
+    XFree(vi);
+    XFree(fbc);
+    return win;
+}
+
 int main(int argc, char** argv) {
-    if (argc < 2) die("usage: tessellation MODE [FRAMES] [WIDTH HEIGHT]");
+    int glx = 0;
+    if (argc > 1 && !strcmp(argv[1], "--glx")) {
+        glx = 1;
+        ++argv;
+        --argc;
+    }
+    if (argc < 2) die("usage: tessellation [--glx] MODE [FRAMES] [WIDTH HEIGHT]");
     const char* mode = argv[1];
     const int frames = argc > 2 ? atoi(argv[2]) : 4;
     const int width = argc > 4 ? atoi(argv[3]) : 160, height = argc > 4 ? atoi(argv[4]) : 120;
@@ -320,23 +365,31 @@ int main(int argc, char** argv) {
 
     Display* dpy = XOpenDisplay(NULL);
     if (!dpy) die("cannot open the X display");
-    Window win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width, (unsigned)height, 0, 0, 0);
-    XMapWindow(dpy, win);
-    XFlush(dpy);
-    EGLDisplay ed = eglGetDisplay((EGLNativeDisplayType)dpy);
-    if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, NULL, NULL)) die("eglInitialize failed");
-    const EGLint attrs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 24,
-                            EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE};
-    EGLConfig cfg;
-    EGLint n = 0;
-    if (!eglChooseConfig(ed, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
-    if (!eglBindAPI(EGL_OPENGL_API)) die("no desktop OpenGL through EGL");
-    const EGLint ctx_attrs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
-                                EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
-    EGLContext ctx = eglCreateContext(ed, cfg, EGL_NO_CONTEXT, ctx_attrs);
-    EGLSurface surf = eglCreateWindowSurface(ed, cfg, (EGLNativeWindowType)win, NULL);
-    if (ctx == EGL_NO_CONTEXT || surf == EGL_NO_SURFACE || !eglMakeCurrent(ed, surf, surf, ctx))
-        die("no OpenGL 4.5 core context");
+    EGLDisplay ed = EGL_NO_DISPLAY;
+    EGLSurface surf = EGL_NO_SURFACE;
+    EGLContext ctx = EGL_NO_CONTEXT;
+    Window win;
+    if (glx) {
+        win = glx_window(dpy, width, height);
+    } else {
+        win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width, (unsigned)height, 0, 0, 0);
+        XMapWindow(dpy, win);
+        XFlush(dpy);
+        ed = eglGetDisplay((EGLNativeDisplayType)dpy);
+        if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, NULL, NULL)) die("eglInitialize failed");
+        const EGLint attrs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 24,
+                                EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE};
+        EGLConfig cfg;
+        EGLint n = 0;
+        if (!eglChooseConfig(ed, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
+        if (!eglBindAPI(EGL_OPENGL_API)) die("no desktop OpenGL through EGL");
+        const EGLint ctx_attrs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+                                    EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+        ctx = eglCreateContext(ed, cfg, EGL_NO_CONTEXT, ctx_attrs);
+        surf = eglCreateWindowSurface(ed, cfg, (EGLNativeWindowType)win, NULL);
+        if (ctx == EGL_NO_CONTEXT || surf == EGL_NO_SURFACE || !eglMakeCurrent(ed, surf, surf, ctx))
+            die("no OpenGL 4.5 core context");
+    }
 
     const char* head = "#version 450 core\n";
     GLuint prog;
@@ -491,12 +544,21 @@ int main(int argc, char** argv) {
             else
                 glDrawArrays(GL_PATCHES, 0, count);
         }
-        eglSwapBuffers(ed, surf);
+        if (glx)
+            glXSwapBuffers(dpy, win);
+        else
+            eglSwapBuffers(ed, surf);
     }
-    eglMakeCurrent(ed, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroySurface(ed, surf);
-    eglDestroyContext(ed, ctx);
-    eglTerminate(ed);
+    if (glx) {
+        GLXContext gc = glXGetCurrentContext();
+        glXMakeCurrent(dpy, None, NULL);
+        glXDestroyContext(dpy, gc);
+    } else {
+        eglMakeCurrent(ed, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+        eglDestroySurface(ed, surf);
+        eglDestroyContext(ed, ctx);
+        eglTerminate(ed);
+    }
     XDestroyWindow(dpy, win);
     XCloseDisplay(dpy);
     return 0;
