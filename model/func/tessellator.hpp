@@ -14,9 +14,9 @@
 //   whole segment counts, and the two shorter segments sit where the point
 //   the larger count adds goes (see subdivide());
 // - quads: the first inner level sets the number of segments along u (the
-//   v = 0 and v = 1 edges) and the second along v, the D3D-style reading
-//   (to be checked against llvmpipe on the first quad capture: the
-//   specification's prose can be read the other way); the outer levels are
+//   v = 0 and v = 1 edges) and the second along v, as llvmpipe does: on a
+//   terrain capture with inner levels (9, 1), this reading matches its frames
+//   at 38 dB and the other at 26 dB; the outer levels are
 //   the u = 0, v = 0, u = 1 and v = 1 edges in that order;
 // - the triangulation between rings joins the two edges' vertices in order of
 //   their position along the edge.
