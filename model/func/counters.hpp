@@ -36,6 +36,7 @@ namespace gpusim::func {
     X(ps_helpers, "invocations", "helper invocations (uncovered pixels of shaded quads)")            \
     X(ps_warps, "warps", "fragment shader warps run")                                                \
     X(ps_discards, "pixels", "fragments the shader discarded")                                       \
+    X(ps_nan_colors, "pixels", "covered fragments whose colour output had a NaN component")          \
     X(depth_pass, "pixels", "depth tests passed")                                                    \
     X(depth_fail, "pixels", "depth tests failed")                                                    \
     X(stencil_pass, "pixels", "stencil tests passed")                                                \

@@ -944,6 +944,9 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             if (color_out)
                 for (size_t ch = 0; ch < color_out->regs.size() && ch < 4; ++ch)
                     col[ch] = std::bit_cast<float>(w.reg(color_out->regs[ch])[l]);
+            // Covered pixels only (helpers' results are unused).
+            if ((fw.quads[k].cover >> px & 1) && (std::isnan(col[0]) || std::isnan(col[1]) || std::isnan(col[2]) || std::isnan(col[3])))
+                ++c.ps_nan_colors;
             fw.color[k][px] = col;
             fw.depth[k][px] = depth_out ? std::clamp(std::bit_cast<float>(w.reg(depth_out->regs[0])[l]), 0.0f, 1.0f)
                                         : fw.quads[k].z[px];

@@ -1,0 +1,121 @@
+// The stability suite (issue 8): scenes built where clipping and
+// rasterization break down. Their frames match Mesa (test_frames.cpp); here,
+// the counters must show the failure each case provokes being handled, and
+// no case may crash, hang or colour a pixel with NaN, on any committed
+// capture.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "driver/gl_driver.hpp"
+#include "func/pipeline.hpp"
+#include "support/paths.hpp"
+
+using namespace gpusim;
+
+namespace {
+
+struct Collect final : func::FrameSink {
+    std::vector<func::Image> frames;
+    void frame(uint32_t, const func::Image& img) override { frames.push_back(img); }
+};
+
+struct Replay {
+    Collect frames;
+    func::PipelineConfig cfg;
+    std::unique_ptr<func::FunctionalGpu> gpu;
+    explicit Replay(const std::string& name) {
+        gpu = std::make_unique<func::FunctionalGpu>(cfg, &frames);
+        for (const auto& e : test::committed_traces())
+            if (e.name == name) {
+                driver::DriverOptions o;
+                driver::replay_trace(e.trace.string(), *gpu, o);
+                return;
+            }
+        ADD_FAILURE() << name << " is not in traces/manifest.tsv";
+    }
+    const func::Counters& frame(size_t i) const { return gpu->frames().at(i).totals; }
+};
+
+// Pixels of a frame by value of their red channel.
+std::map<int, size_t> histogram(const func::Image& img) {
+    std::map<int, size_t> h;
+    for (size_t i = 0; i < img.rgb.size(); i += 3) ++h[img.rgb[i]];
+    return h;
+}
+
+}  // namespace
+
+TEST(RasterStress, NearPlaneTrianglesAreClippedNotDropped) {
+    Replay r("raster-stress");
+    ASSERT_EQ(r.frames.frames.size(), 5u);
+    // Frame 1: twelve triangles, each with a vertex behind the eye (w < 0):
+    // every one must be clipped against the near plane, none rejected whole.
+    const auto& c = r.frame(1);
+    EXPECT_EQ(c.c_invocations, 12u);
+    EXPECT_EQ(c.c_clipped, 12u);
+    EXPECT_EQ(c.c_rejected, 0u);
+    EXPECT_GT(c.c_primitives, c.c_invocations) << "clipping turns each into a fan of more than one";
+    EXPECT_GT(c.rs_pixels, 0u);
+    EXPECT_EQ(c.ps_nan_colors, 0u);
+}
+
+TEST(RasterStress, TrianglesFarBeyondTheGuardBandAreClippedToIt) {
+    Replay r("raster-stress");
+    // Frame 2: eight wedges with vertices 1e3..1e6 viewports away, far
+    // outside the guard band: each is clipped, and together they light most
+    // of the window (their apexes differ, so neighbours overlap a little or
+    // leave a crack).
+    const auto& c = r.frame(2);
+    EXPECT_EQ(c.c_invocations, 8u);
+    EXPECT_EQ(c.c_clipped, 8u);
+    const auto& img = r.frames.frames.at(2);
+    EXPECT_GT(c.rs_pixels, uint64_t(img.width) * img.height * 9 / 10);
+    EXPECT_EQ(c.ps_nan_colors, 0u);
+}
+
+TEST(RasterStress, SliversAndADenseMeshCoverEveryPixelExactlyOnce) {
+    Replay r("raster-stress");
+    // Frame 3: 600 slivers meeting at a point, blended additively at 1/4
+    // grey. The top-left rule lights no pixel twice (none is 128) and leaves
+    // none inside the fan dark; the fan's radius (1.5) stops just short of
+    // the window's top-left corner (1.52 away), where two pixels stay dark,
+    // in llvmpipe's frame as in ours (the frames are identical). The counters
+    // agree with the image.
+    const auto& sl = r.frames.frames.at(3);
+    const auto hs = histogram(sl);
+    EXPECT_FALSE(hs.count(128)) << "a pixel lit twice";
+    for (const auto& [value, n] : hs) EXPECT_TRUE(value == 0 || value == 64) << n << " pixels of " << value;
+    ASSERT_TRUE(hs.count(0));
+    EXPECT_EQ(hs.at(0), 2u);
+    EXPECT_EQ(sl.rgb[0], 0) << "the top-left pixel (rows top to bottom), outside the fan";
+    EXPECT_EQ(sl.rgb[3], 0);
+    EXPECT_EQ(r.frame(3).rs_pixels, hs.at(64));
+    EXPECT_EQ(r.frame(3).c_invocations, 600u);
+    // Frame 4: the jittered 96 x 72 grid: covered pixels are all 64 and there
+    // are as many as the rasterizer says it covered.
+    const auto& mesh = r.frames.frames.at(4);
+    const auto hm = histogram(mesh);
+    for (const auto& [value, n] : hm) EXPECT_TRUE(value == 0 || value == 64) << n << " pixels of " << value;
+    ASSERT_TRUE(hm.count(64));
+    EXPECT_EQ(r.frame(4).rs_pixels, hm.at(64)) << "each covered pixel lit once: watertight, no overlap";
+    EXPECT_EQ(r.frame(4).c_invocations, 96u * 72u * 2u);
+}
+
+// "The simulator never crashes, hangs or produces NaN colours, whatever the
+// input": over every committed capture, the functional core colours no
+// covered pixel with NaN.
+class NoNanColours : public ::testing::TestWithParam<test::ManifestEntry> {};
+
+TEST_P(NoNanColours, InAnyFrame) {
+    func::PipelineConfig cfg;
+    func::FunctionalGpu gpu(cfg, nullptr);
+    driver::DriverOptions o;
+    driver::replay_trace(GetParam().trace.string(), gpu, o);
+    EXPECT_EQ(gpu.totals().ps_nan_colors, 0u);
+    EXPECT_EQ(gpu.frames().size(), size_t(GetParam().frames));
+}
+
+INSTANTIATE_TEST_SUITE_P(Committed, NoNanColours, ::testing::ValuesIn(test::committed_traces()),
+                         [](const auto& info) { return test::test_name(info.param.name); });
