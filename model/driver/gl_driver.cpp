@@ -246,6 +246,7 @@ struct FixedState {
     bool alpha_to_coverage = false, sample_coverage = false, sample_coverage_invert = false;
     float sample_coverage_value = 1.0f;
     bool rasterizer_discard = false, primitive_restart = false;
+    bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
     std::array<float, 4> clear_color{0, 0, 0, 0};
     float clear_depth = 1.0f;
     int32_t clear_stencil = 0;
@@ -1928,6 +1929,18 @@ struct GlDriver::Impl {
             c->st.line_width = f(0);
         }
     }
+    // glClipControl(origin, depth) (GL 4.5, EXT_clip_control).
+    void gl_clip_control(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        constexpr uint32_t kLowerLeft = 0x8CA1, kUpperLeft = 0x8CA2, kNegOneToOne = 0x935E, kZeroToOne = 0x935F;
+        const uint32_t origin = u(0), depth = u(1);
+        if ((origin != kLowerLeft && origin != kUpperLeft) || (depth != kNegOneToOne && depth != kZeroToOne))
+            return gl_error("bad clip control");
+        if (origin == kUpperLeft) return unsupported("glClipControl with GL_UPPER_LEFT origin");
+        c->st.clip_zero_to_one = depth == kZeroToOne;
+    }
+
     void gl_depth_func(const Call&) {
         if (Context* c = need_ctx()) c->st.depth_func = u(0);
     }
@@ -2073,6 +2086,7 @@ struct GlDriver::Impl {
         r[REG_SAMPLE_COVERAGE_INVERT] = s.sample_coverage_invert;
         r[REG_RASTERIZER_DISCARD] = s.rasterizer_discard;
         r[REG_PRIMITIVE_RESTART] = s.primitive_restart;
+        r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
     }
 
     void flush_registers(const gcs::RegisterFile& want) {
@@ -2428,6 +2442,8 @@ struct GlDriver::Impl {
         h["glPolygonOffset"] = &Impl::gl_polygon_offset;
         h["glLineWidth"] = &Impl::gl_line_width;
         h["glDepthFunc"] = &Impl::gl_depth_func;
+        h["glClipControl"] = &Impl::gl_clip_control;
+        h["glClipControlEXT"] = &Impl::gl_clip_control;
         h["glDepthMask"] = &Impl::gl_depth_mask;
         h["glColorMask"] = &Impl::gl_color_mask;
         h["glBlendFunc"] = &Impl::gl_blend_func;

@@ -39,6 +39,7 @@ namespace gpusim::func {
     X(ps_nan_colors, "pixels", "covered fragments whose colour output had a NaN component")          \
     X(depth_pass, "pixels", "depth tests passed")                                                    \
     X(depth_fail, "pixels", "depth tests failed")                                                    \
+    X(depth_ties, "pixels", "depth tests whose depth equalled the stored one (z-fighting)")          \
     X(stencil_pass, "pixels", "stencil tests passed")                                                \
     X(stencil_fail, "pixels", "stencil tests failed")                                                \
     X(pixels_written, "pixels", "colour writes")                                                     \

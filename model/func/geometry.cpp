@@ -45,7 +45,8 @@ WindowVertex Clipper::to_window(const VertexStore& vs, uint32_t id, const Viewpo
     WindowVertex w;
     w.x = (c[0] * inv_w) * (vp.w * 0.5f) + (vp.x + vp.w * 0.5f);
     w.y = (c[1] * inv_w) * (vp.h * 0.5f) + (vp.y + vp.h * 0.5f);
-    w.z = (c[2] * inv_w) * ((vp.far - vp.near) * 0.5f) + (vp.near + vp.far) * 0.5f;
+    w.z = vp.zero_to_one ? (c[2] * inv_w) * (vp.far - vp.near) + vp.near
+                         : (c[2] * inv_w) * ((vp.far - vp.near) * 0.5f) + (vp.near + vp.far) * 0.5f;
     w.inv_w = inv_w;
     w.id = id;
     return w;
@@ -55,8 +56,8 @@ namespace {
 
 // Signed distances to the clip planes; a vertex is inside when all are >= 0.
 constexpr int kPlanes = 7;
-inline void distances(const float* c, float gb, float d[kPlanes]) {
-    d[0] = c[3] + c[2];       // near:  z >= -w
+inline void distances(const float* c, float gb, bool zero_to_one, float d[kPlanes]) {
+    d[0] = zero_to_one ? c[2] : c[3] + c[2];  // near:  z >= -w (z >= 0 for GL_ZERO_TO_ONE)
     d[1] = c[3] - c[2];       // far:   z <=  w
     d[2] = gb * c[3] + c[0];  // guard band left
     d[3] = gb * c[3] - c[0];  // right
@@ -64,9 +65,9 @@ inline void distances(const float* c, float gb, float d[kPlanes]) {
     d[5] = gb * c[3] - c[1];  // top
     d[6] = c[3] - 1e-6f;      // w > 0
 }
-inline uint32_t outcode(const float* c, float gb) {
+inline uint32_t outcode(const float* c, float gb, bool zero_to_one) {
     float d[kPlanes];
-    distances(c, gb, d);
+    distances(c, gb, zero_to_one, d);
     uint32_t code = 0;
     for (int p = 0; p < kPlanes; ++p)
         if (d[p] < 0.0f) code |= 1u << p;
@@ -96,8 +97,9 @@ uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
 
 void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front, uint32_t cull,
                        std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
-    const uint32_t c0 = outcode(vs.clip(p.v[0]), guard_band_), c1 = outcode(vs.clip(p.v[1]), guard_band_),
-                   c2 = outcode(vs.clip(p.v[2]), guard_band_);
+    const uint32_t c0 = outcode(vs.clip(p.v[0]), guard_band_, vp.zero_to_one),
+                   c1 = outcode(vs.clip(p.v[1]), guard_band_, vp.zero_to_one),
+                   c2 = outcode(vs.clip(p.v[2]), guard_band_, vp.zero_to_one);
     if (c0 & c1 & c2) {
         ++stats_.rejected;
         return;
@@ -113,8 +115,8 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
             for (size_t i = 0; i < poly_.size(); ++i) {
                 const uint32_t a = poly_[i], b = poly_[(i + 1) % poly_.size()];
                 float da[kPlanes], db[kPlanes];
-                distances(vs.clip(a), guard_band_, da);
-                distances(vs.clip(b), guard_band_, db);
+                distances(vs.clip(a), guard_band_, vp.zero_to_one, da);
+                distances(vs.clip(b), guard_band_, vp.zero_to_one, db);
                 if (da[plane] >= 0) next_.push_back(a);
                 if ((da[plane] >= 0) != (db[plane] >= 0)) {
                     // The new vertex at the crossing; every attribute is
@@ -149,7 +151,7 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
 }
 
 bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]) {
-    const uint32_t c0 = outcode(vs.clip(p.v[0]), 1.0f), c1 = outcode(vs.clip(p.v[1]), 1.0f);
+    const uint32_t c0 = outcode(vs.clip(p.v[0]), 1.0f, vp.zero_to_one), c1 = outcode(vs.clip(p.v[1]), 1.0f, vp.zero_to_one);
     if (c0 & c1) {
         ++stats_.rejected;
         return false;
@@ -159,8 +161,8 @@ bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, Wind
         ++stats_.clipped;
         float t0 = 0.0f, t1 = 1.0f;
         float da[kPlanes], db[kPlanes];
-        distances(vs.clip(a), 1.0f, da);
-        distances(vs.clip(b), 1.0f, db);
+        distances(vs.clip(a), 1.0f, vp.zero_to_one, da);
+        distances(vs.clip(b), 1.0f, vp.zero_to_one, db);
         for (int pl = 0; pl < kPlanes; ++pl) {
             if (da[pl] < 0 && db[pl] < 0) {
                 ++stats_.rejected;
@@ -186,7 +188,7 @@ bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, Wind
 bool Clipper::point(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex& out) {
     // A point is kept when its vertex is inside the clip volume and
     // discarded otherwise (ES 3.2 §12.4), so a wide point vanishes whole.
-    const uint32_t c = outcode(vs.clip(p.v[0]), 1.0f);
+    const uint32_t c = outcode(vs.clip(p.v[0]), 1.0f, vp.zero_to_one);
     if (c) {
         ++stats_.rejected;
         return false;

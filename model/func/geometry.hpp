@@ -51,6 +51,10 @@ void assemble(uint32_t mode, const uint32_t* refs, uint32_t n, std::vector<Primi
 struct Viewport {
     float x = 0, y = 0, w = 0, h = 0;
     float near = 0, far = 1;
+    // glClipControl's depth mode (GL 4.6 §13.8): clip-space z from 0 to w
+    // (GL_ZERO_TO_ONE) instead of from -w to w, mapped to the depth range
+    // without the halving.
+    bool zero_to_one = false;
 };
 
 // A vertex in window coordinates.

@@ -363,7 +363,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     // to), the scissor box and the render target.
     vp_ = Viewport{float(int32_t(regs[REG_VIEWPORT_X])), float(int32_t(regs[REG_VIEWPORT_Y])),
                    float(int32_t(regs[REG_VIEWPORT_W])), float(int32_t(regs[REG_VIEWPORT_H])),
-                   bits_f32(regs[REG_DEPTH_NEAR]), bits_f32(regs[REG_DEPTH_FAR])};
+                   bits_f32(regs[REG_DEPTH_NEAR]), bits_f32(regs[REG_DEPTH_FAR]), regs[REG_CLIP_DEPTH_ZERO_TO_ONE] != 0};
     Rect bounds{int32_t(regs[REG_VIEWPORT_X]), int32_t(regs[REG_VIEWPORT_Y]),
                 int32_t(regs[REG_VIEWPORT_X]) + int32_t(regs[REG_VIEWPORT_W]),
                 int32_t(regs[REG_VIEWPORT_Y]) + int32_t(regs[REG_VIEWPORT_H])};
@@ -1006,6 +1006,7 @@ void DrawRun::finish() {
     c.hiz_rejects = rc.hiz_rejects;
     c.depth_pass = rc.depth_pass;
     c.depth_fail = rc.depth_fail;
+    c.depth_ties = rc.depth_ties;
     c.stencil_pass = rc.stencil_pass;
     c.stencil_fail = rc.stencil_fail;
     c.pixels_written = rc.pixels_written;

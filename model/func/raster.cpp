@@ -153,7 +153,12 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
                         const float l2 = static_cast<float>(double(w2) * inv_area);
                         q.l1[p] = l1;
                         q.l2[p] = l2;
-                        q.z[p] = (1.0f - l1 - l2) * z0 + l1 * z1 + l2 * z2;
+                        // §14.6.1's a z_a + b z_b + c z_c, written as a plane
+                        // through z0 (as hardware and llvmpipe evaluate it) so
+                        // that a triangle of one depth has exactly that depth
+                        // everywhere: rounding noise would otherwise turn
+                        // depth ties between coplanar surfaces into speckle.
+                        q.z[p] = z0 + l1 * (z1 - z0) + l2 * (z2 - z0);
                     }
                     if (!q.cover) continue;
                     ++stats_.quads;

@@ -11,6 +11,7 @@ namespace gpusim::func {
 void RopCounters::add(const RopCounters& o) {
     depth_pass += o.depth_pass;
     depth_fail += o.depth_fail;
+    depth_ties += o.depth_ties;
     stencil_pass += o.stencil_pass;
     stencil_fail += o.stencil_fail;
     pixels_written += o.pixels_written;
@@ -167,11 +168,18 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
     bool pass = true;
     if (do_depth) {
         const gcs::Format f = st_.depth.format;
-        if (f == gcs::Format::D32F) pass = test(st_.depth_func, std::clamp(z, 0.0f, 1.0f), read_depth(f, dp));
-        else {
+        // A tie at the buffer's precision is where z-fighting starts: which
+        // surface wins is then the function's (and the draw order's) choice.
+        if (f == gcs::Format::D32F) {
+            const float zc = std::clamp(z, 0.0f, 1.0f), stored = read_depth(f, dp);
+            pass = test(st_.depth_func, zc, stored);
+            counters_.depth_ties += zc == stored;
+        } else {
             const uint32_t stored = f == gcs::Format::D16 ? (uint32_t(dp[0]) | uint32_t(dp[1]) << 8)
                                                           : (uint32_t(dp[0]) | uint32_t(dp[1]) << 8 | uint32_t(dp[2]) << 16);
-            pass = test(st_.depth_func, depth_bits(f, z), stored);
+            const uint32_t zb = depth_bits(f, z);
+            pass = test(st_.depth_func, zb, stored);
+            counters_.depth_ties += zb == stored;
         }
         if (pass) ++counters_.depth_pass;
         else ++counters_.depth_fail;

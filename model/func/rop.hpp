@@ -41,6 +41,7 @@ struct RopState {
 
 struct RopCounters {
     uint64_t depth_pass = 0, depth_fail = 0;
+    uint64_t depth_ties = 0;  // depth tests whose fragment depth equalled the stored one
     uint64_t stencil_pass = 0, stencil_fail = 0;
     uint64_t pixels_written = 0;  // colour writes
     uint64_t blended = 0;

@@ -32,6 +32,7 @@ const std::vector<RegInfo>& table() {
 #undef GPUSIM_REG_INFO
         }
         v.push_back({"PATCH_VERTICES", 3, "vertices per patch of a GL_PATCHES draw"});
+        v.push_back({"CLIP_DEPTH_ZERO_TO_ONE", 0, "glClipControl depth mode: 1 for GL_ZERO_TO_ONE"});
         return v;
     }();
     return t;

@@ -119,3 +119,42 @@ TEST_P(NoNanColours, InAnyFrame) {
 
 INSTANTIATE_TEST_SUITE_P(Committed, NoNanColours, ::testing::ValuesIn(test::committed_traces()),
                          [](const auto& info) { return test::test_name(info.param.name); });
+
+namespace {
+
+// Red pixels (the farther wall showing through the nearer one) of a frame.
+size_t red_pixels(const func::Image& img) {
+    size_t n = 0;
+    for (size_t i = 0; i < img.rgb.size(); i += 3) n += img.rgb[i] > 180 && img.rgb[i + 1] < 80;
+    return n;
+}
+
+}  // namespace
+
+// The depth-precision scene (traces/scenes/depth_precision.c): walls in
+// pairs 0.1 units apart at 50 to 3200 units, the farther (red) one drawn
+// first. A standard 24-bit (or 32-bit float) depth buffer ties the far
+// pairs, and the ROP counts the ties; reverse Z ties nothing; 3e6 units from
+// the origin float positions collapse every pair, camera-relative ones none.
+TEST(DepthPrecision, StandardDepthFightsAndReverseZDoesNot) {
+    auto frame2 = [](const std::string& name) {
+        Replay r(name);
+        EXPECT_EQ(r.frames.frames.size(), 4u) << name;
+        return std::make_pair(r.frame(2), red_pixels(r.frames.frames.at(2)));
+    };
+    for (const std::string mode : {"depth-standard", "depth-standard32f"}) {
+        const auto [c, red] = frame2(mode);
+        EXPECT_EQ(red, 1024u) << mode << ": the 3200-unit pair fights over its whole 32 x 32 wall";
+        EXPECT_GT(c.depth_ties, 0u) << mode;
+        EXPECT_EQ(c.ps_nan_colors, 0u);
+    }
+    for (const std::string mode : {"depth-reverse", "depth-far-relative"}) {
+        const auto [c, red] = frame2(mode);
+        EXPECT_EQ(red, 0u) << mode;
+        EXPECT_EQ(c.depth_ties, 0u) << mode;
+        EXPECT_EQ(c.depth_fail, 0u) << mode << ": every nearer wall wins every pixel";
+    }
+    const auto [c, red] = frame2("depth-far-absolute");
+    EXPECT_GT(red, 4u * 1000u) << "all four pairs collapse";
+    EXPECT_GT(c.depth_ties, 0u);
+}
