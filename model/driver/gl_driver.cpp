@@ -97,6 +97,7 @@ bool harmless(const std::string& n) {
         "glXGetClientString", "glXIsDirect", "glXGetCurrentContext", "glXGetCurrentDisplay",
         "glXGetCurrentDrawable", "glXGetCurrentReadDrawable", "glXWaitGL", "glXWaitX", "glXQueryDrawable",
         "glXSwapIntervalEXT", "glXSwapIntervalMESA", "glXSwapIntervalSGI", "glXQueryContext",
+        "glReadBuffer",
     };
     if (names.count(n)) return true;
     // glGet*/glIs* queries (but not the location queries, which are handled).
@@ -177,6 +178,7 @@ struct Attachment {
 
 struct Framebuffer {
     Attachment color, depth, stencil;
+    bool draw_none = false;  // glDrawBuffer(GL_NONE): framebuffer state (GL 4.6 §17.4.1)
 };
 
 // A sampler object (GL 4.6 §8.2): when bound to a unit, its state replaces
@@ -289,6 +291,7 @@ struct Context {
     std::array<UniformBinding, kMaxUniformBufferBindings> uniform_bindings{};
     std::array<uint32_t, kMaxTextureUnits> sampler_objects{};
     uint32_t patch_vertices = 3;
+    bool default_draw_none = false;  // the default framebuffer's glDrawBuffer(GL_NONE)
 };
 
 }  // namespace
@@ -1929,6 +1932,32 @@ struct GlDriver::Impl {
             c->st.line_width = f(0);
         }
     }
+    // glDrawBuffer(buf) / glDrawBuffers(1, {buf}) (desktop GL; ES 3.0):
+    // GL_NONE turns colour writes off, as a depth-only framebuffer object
+    // asks; one colour buffer is all the ROP has.
+    void gl_draw_buffer(const Call& call) {
+        Context* c = need_ctx();
+        if (!c) return;
+        std::vector<int64_t> bufs;
+        if (call.name() == "glDrawBuffers") {
+            bufs = ints(1);
+            if (bufs.size() > 1) {
+                for (size_t k = 1; k < bufs.size(); ++k)
+                    if (bufs[k] != GL_NONE) return unsupported("multiple render targets (glDrawBuffers with more than one buffer)");
+                bufs.resize(1);
+            }
+        } else {
+            bufs.push_back(i(0));
+        }
+        const uint32_t b = bufs.empty() ? GL_NONE : uint32_t(bufs[0]);
+        bool& none = c->framebuffer ? c->framebuffers[c->framebuffer].draw_none : c->default_draw_none;
+        if (b == GL_NONE) none = true;
+        else if (b == GL_BACK || b == GL_FRONT || b == GL_COLOR_ATTACHMENT0 || b == 0x0402 /* GL_BACK_LEFT */ ||
+                 b == 0x0400 /* GL_FRONT_LEFT */)
+            none = false;
+        else unsupported(fmt::format("draw buffer 0x{:x}", b));
+    }
+
     // glClipControl(origin, depth) (GL 4.5, EXT_clip_control).
     void gl_clip_control(const Call&) {
         Context* c = need_ctx();
@@ -2078,7 +2107,10 @@ struct GlDriver::Impl {
         r[REG_BLEND_COLOR_G] = f32_bits(s.blend_color[1]);
         r[REG_BLEND_COLOR_B] = f32_bits(s.blend_color[2]);
         r[REG_BLEND_COLOR_A] = f32_bits(s.blend_color[3]);
-        r[REG_COLOR_MASK] = s.color_mask;
+        // No draw buffer: no colour writes (the ROP has one colour target).
+        auto fb = c.framebuffers.find(c.framebuffer);
+        const bool none = c.framebuffer ? fb != c.framebuffers.end() && fb->second.draw_none : c.default_draw_none;
+        r[REG_COLOR_MASK] = none ? 0u : s.color_mask;
         r[REG_DITHER_ENABLE] = s.dither;
         r[REG_ALPHA_TO_COVERAGE] = s.alpha_to_coverage;
         r[REG_SAMPLE_COVERAGE_ENABLE] = s.sample_coverage;
@@ -2443,6 +2475,8 @@ struct GlDriver::Impl {
         h["glLineWidth"] = &Impl::gl_line_width;
         h["glDepthFunc"] = &Impl::gl_depth_func;
         h["glClipControl"] = &Impl::gl_clip_control;
+        h["glDrawBuffer"] = &Impl::gl_draw_buffer;
+        h["glDrawBuffers"] = &Impl::gl_draw_buffer;
         h["glClipControlEXT"] = &Impl::gl_clip_control;
         h["glDepthMask"] = &Impl::gl_depth_mask;
         h["glColorMask"] = &Impl::gl_color_mask;

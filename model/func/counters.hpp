@@ -54,6 +54,8 @@ namespace gpusim::func {
     X(tex_trilinear_texels, "texels", "texels read for trilinear lookups")                           \
     X(tex_anisotropic_texels, "texels", "texels read for anisotropic lookups")                       \
     X(tex_anisotropic_probes, "probes", "probes taken by anisotropic lookups")                       \
+    X(tex_shadow_compares, "texels", "depth comparisons of shadow lookups (one per texel read)")     \
+    X(tex_shadow_passes, "texels", "depth comparisons that passed (the texel does not shadow)")     \
     X(vs_alu, "instructions", "vertex shader ALU warp instructions")                                 \
     X(vs_sfu, "instructions", "vertex shader transcendental warp instructions")                      \
     X(vs_texture, "instructions", "vertex shader texture warp instructions")                         \

@@ -1013,6 +1013,8 @@ void DrawRun::finish() {
     c.pixels_blended = rc.blended;
     const TextureCounters& tc = g_.tex_.counters();
     c.tex_requests = tc.requests;
+    c.tex_shadow_compares = tc.shadow_compares;
+    c.tex_shadow_passes = tc.shadow_passes;
     c.tex_nearest_lookups = tc.lookups[size_t(FilterMode::Nearest)];
     c.tex_bilinear_lookups = tc.lookups[size_t(FilterMode::Bilinear)];
     c.tex_trilinear_lookups = tc.lookups[size_t(FilterMode::Trilinear)];

@@ -28,6 +28,8 @@ void TextureCounters::add(const TextureCounters& o) {
         texels[i] += o.texels[i];
         probes[i] += o.probes[i];
     }
+    shadow_compares += o.shadow_compares;
+    shadow_passes += o.shadow_passes;
 }
 
 void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
@@ -178,6 +180,8 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
         RGBA c = fetch(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), m);
         if (shadow) {
             const float r = compare(b, l.dref, c[0]);
+            ++counters_.shadow_compares;
+            counters_.shadow_passes += r > 0.0f;
             c = {r, r, r, 1.0f};
         }
         return c;

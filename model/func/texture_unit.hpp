@@ -27,6 +27,7 @@ struct TextureCounters {
     std::array<uint64_t, kFilterModes> lookups{};  // lanes sampled
     std::array<uint64_t, kFilterModes> texels{};   // texel reads
     std::array<uint64_t, kFilterModes> probes{};   // bilinear/point probes (anisotropic takes several)
+    uint64_t shadow_compares = 0, shadow_passes = 0;  // depth comparisons (one per texel read) and those that passed
     void add(const TextureCounters& o);
 };
 

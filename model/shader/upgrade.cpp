@@ -174,8 +174,11 @@ std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslV
 Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion original,
                       const LocationPlan& plan, const std::string& label) {
     Upgraded out;
+    // The targets are the first versions with layout(binding) (ES 3.10,
+    // GLSL 4.20; 4.50 for desktop, whose core profile removes nothing 3.30
+    // core has): sampler and block bindings are written into the source.
     out.target = original.es ? GlslVersion{std::max(310, original.number), true}
-                             : GlslVersion{std::max(330, original.number), false};
+                             : GlslVersion{std::max(450, original.number), false};
     const bool legacy = original.es ? original.number < 300 : original.number < 130;
     const bool old_words = original.es ? original.number < 300 : original.number < 330;
 

@@ -189,7 +189,9 @@ TEST_P(TraceShaders, CompileLowerDisassembleAndMatchWithoutTheUpgrade) {
             const auto stage = static_cast<shader::Stage>(s.stage);
             const isa::Program* isa = c.native.stage(stage);
             ASSERT_NE(isa, nullptr);
-            EXPECT_GT(isa->code.size(), 1u);
+            // At least END (a depth-only pass's fragment shader does nothing else).
+            ASSERT_GE(isa->code.size(), 1u);
+            EXPECT_EQ(isa->code.back().op, isa::Op::END);
             const std::string dis = isa::disassemble(*isa);
             EXPECT_NE(dis.find("END"), std::string::npos);
             // The last stage before the rasterizer writes the position: the
