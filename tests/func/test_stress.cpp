@@ -158,3 +158,25 @@ TEST(DepthPrecision, StandardDepthFightsAndReverseZDoesNot) {
     EXPECT_GT(red, 4u * 1000u) << "all four pairs collapse";
     EXPECT_GT(c.depth_ties, 0u);
 }
+
+// The shadow-map scene (traces/scenes/shadow_maps.c): without bias the lit
+// ground shadows itself (acne), and the texture unit's comparisons show it:
+// about half fail against the map's copy of the same surface; slope-scaled
+// bias makes almost all of them pass; a 3x3 PCF compares nine times as much
+// over the same pixels.
+TEST(ShadowMaps, AcneWithoutBiasShowsInTheComparisons) {
+    auto frame2 = [](const std::string& name) {
+        Replay r(name);
+        EXPECT_EQ(r.frames.frames.size(), 4u) << name;
+        return r.frame(2);
+    };
+    const auto nobias = frame2("shadow-nobias"), bias = frame2("shadow-bias"), pcf = frame2("shadow-pcf3");
+    ASSERT_GT(nobias.tex_shadow_compares, 0u);
+    const double fail_nobias = 1.0 - double(nobias.tex_shadow_passes) / double(nobias.tex_shadow_compares);
+    const double fail_bias = 1.0 - double(bias.tex_shadow_passes) / double(bias.tex_shadow_compares);
+    EXPECT_GT(fail_nobias, 0.3) << "acne: the lit ground fails against itself";
+    EXPECT_LT(fail_bias, 0.15) << "bias: only real shadow fails";
+    EXPECT_EQ(bias.tex_shadow_compares, nobias.tex_shadow_compares) << "the same lookups, four texels each";
+    EXPECT_EQ(pcf.tex_shadow_compares, 9 * bias.tex_shadow_compares);
+    EXPECT_EQ(nobias.ps_nan_colors + bias.ps_nan_colors + pcf.ps_nan_colors, 0u);
+}
