@@ -178,7 +178,12 @@ struct Attachment {
 
 struct Framebuffer {
     Attachment color, depth, stencil;
-    bool draw_none = false;  // glDrawBuffer(GL_NONE): framebuffer state (GL 4.6 §17.4.1)
+    std::array<Attachment, gcs::kMaxColorTargets - 1> color_more{};  // GL_COLOR_ATTACHMENT1 .. 3
+    // Draw buffers (framebuffer state, GL 4.6 §17.4.1): output 0 to
+    // attachment 0 unless GL_NONE; outputs 1 .. 3 to their own attachments
+    // when glDrawBuffers names them.
+    bool draw_none = false;
+    std::array<bool, gcs::kMaxColorTargets - 1> draw_more{};
 };
 
 // A sampler object (GL 4.6 §8.2): when bound to a unit, its state replaces
@@ -316,6 +321,7 @@ struct GlDriver::Impl {
     std::vector<gcs::TextureDesc> slot_desc;
     std::vector<bool> slot_valid;
     std::optional<gcs::RenderTargetsPkt> rts;
+    gcs::MoreColorTargetsPkt more_rts{}, pending_more{};  // last sent; last computed by current_targets
     std::vector<uint64_t> transient;  // freed at the end of the frame
 
     const Call* cur = nullptr;  // the call being replayed
@@ -1297,6 +1303,9 @@ struct GlDriver::Impl {
         *second = nullptr;
         switch (att) {
             case GL_COLOR_ATTACHMENT0: return &fb.color;
+            case GL_COLOR_ATTACHMENT1:
+            case GL_COLOR_ATTACHMENT2:
+            case GL_COLOR_ATTACHMENT3: return &fb.color_more[att - GL_COLOR_ATTACHMENT1];
             case GL_DEPTH_ATTACHMENT: return &fb.depth;
             case GL_STENCIL_ATTACHMENT: return &fb.stencil;
             case GL_DEPTH_STENCIL_ATTACHMENT: *second = &fb.stencil; return &fb.depth;
@@ -1391,6 +1400,17 @@ struct GlDriver::Impl {
         p.color = *col;
         p.depth = *dep;
         p.stencil = *stn;
+        // Colour targets 1 .. 3 follow (same size as the rest).
+        gcs::MoreColorTargetsPkt more;
+        for (uint32_t k = 1; k < gcs::kMaxColorTargets; ++k) {
+            if (!fb.draw_more[k - 1]) continue;
+            auto s = attachment_surface(c, fb.color_more[k - 1], "colour");
+            if (!s) return std::nullopt;
+            if (!s->valid()) continue;
+            if (gcs::format_info(s->format).depth || (w && (s->width != w || s->height != h))) return std::nullopt;
+            more.color[k - 1] = *s;
+        }
+        pending_more = more;
         return p;
     }
 
@@ -1403,6 +1423,12 @@ struct GlDriver::Impl {
         if (!rts || !(*rts == *t)) {
             rts = *t;
             emit(gcs::RenderTargetsPkt(*t));
+        }
+        // MORE_COLOR_TARGETS only when they change (never for one target).
+        const gcs::MoreColorTargetsPkt more = c.framebuffer ? pending_more : gcs::MoreColorTargetsPkt{};
+        if (!(more == more_rts)) {
+            more_rts = more;
+            emit(gcs::MoreColorTargetsPkt(more));
         }
         return true;
     }
@@ -1941,11 +1967,21 @@ struct GlDriver::Impl {
         std::vector<int64_t> bufs;
         if (call.name() == "glDrawBuffers") {
             bufs = ints(1);
-            if (bufs.size() > 1) {
-                for (size_t k = 1; k < bufs.size(); ++k)
-                    if (bufs[k] != GL_NONE) return unsupported("multiple render targets (glDrawBuffers with more than one buffer)");
-                bufs.resize(1);
+            if (bufs.size() > gcs::kMaxColorTargets)
+                return unsupported(fmt::format("{} draw buffers (the ROP has {} colour targets)", bufs.size(), gcs::kMaxColorTargets));
+            // Output k goes to GL_COLOR_ATTACHMENTk or nowhere: the ROP's
+            // targets follow the outputs one to one.
+            for (size_t k = 1; k < bufs.size(); ++k)
+                if (bufs[k] != GL_NONE && bufs[k] != int64_t(GL_COLOR_ATTACHMENT0 + k))
+                    return unsupported(fmt::format("draw buffer {} = 0x{:x} (only GL_COLOR_ATTACHMENT{} or GL_NONE)", k,
+                                                   bufs[k], k));
+            if (c->framebuffer) {
+                auto& more = c->framebuffers[c->framebuffer].draw_more;
+                for (size_t k = 1; k < gcs::kMaxColorTargets; ++k) more[k - 1] = k < bufs.size() && bufs[k] != GL_NONE;
+            } else if (bufs.size() > 1) {
+                return unsupported("several draw buffers on the default framebuffer");
             }
+            rts.reset();
         } else {
             bufs.push_back(i(0));
         }

@@ -96,6 +96,8 @@ void FunctionalGpu::execute(const Packet& pkt) {
                 tex_.bind(p.slot, p.desc);
             } else if constexpr (std::is_same_v<T, RenderTargetsPkt>) {
                 targets_ = p;
+            } else if constexpr (std::is_same_v<T, MoreColorTargetsPkt>) {
+                more_targets_ = p;
             } else if constexpr (std::is_same_v<T, DrawPkt>) {
                 fail("internal error: a draw outside DrawRun");
             } else if constexpr (std::is_same_v<T, ClearPkt>) {
@@ -113,7 +115,9 @@ void FunctionalGpu::execute(const Packet& pkt) {
 }
 
 void FunctionalGpu::clear(const ClearPkt& p) {
-    rop_.set_state(RopState::from(regs_, targets_));
+    RopState rs = RopState::from(regs_, targets_);
+    rs.more_color = more_targets_.color;
+    rop_.set_state(rs);
     rop_.reset_counters();
     rop_.clear(p.mask, p.color, p.depth, p.stencil);
     Counters c;
@@ -351,6 +355,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     }
 
     RopState rs = RopState::from(regs, g_.targets_);
+    rs.more_color = g_.more_targets_.color;
     g_.rop_.set_state(rs);
     g_.rop_.reset_counters();
     g_.tex_.reset_counters();
@@ -688,6 +693,9 @@ DrawRun::~DrawRun() {
 }
 
 uint32_t DrawRun::warp_width() const { return g_.cfg_.warp_width; }
+const gcs::SurfaceDesc& DrawRun::color_target(uint32_t t) const {
+    return t == 0 ? g_.targets_.color : g_.more_targets_.color.at(t - 1);
+}
 const RenderTargetsPkt& DrawRun::targets() const { return g_.targets_; }
 
 void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
@@ -876,8 +884,12 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     const isa::IoVar* helper = fs.input(isa::Builtin::HelperInvocation);
     const isa::IoVar* depth_out = fs.output(isa::Builtin::FragDepth);
     const isa::IoVar* color_out = nullptr;
+    std::array<const isa::IoVar*, kMaxColorTargets> target_out{};
     for (const auto& o : fs.outputs)
-        if (o.builtin == isa::Builtin::None && o.location == 0) color_out = &o;
+        if (o.builtin == isa::Builtin::None)
+            for (uint32_t k = 0; k < o.locations; ++k)
+                if (o.location + k < kMaxColorTargets) target_out[o.location + k] = &o;
+    color_out = target_out[0];
 
     FragmentInterpolator interp;
     isa::Warp& w = fwarp_;
@@ -936,6 +948,22 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     g_.account_shader(w.stats, false, c);
     fw.color.assign(n, {});
     fw.depth.assign(n, {});
+    for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
+        auto& mc = fw.more_color[t - 1];
+        mc.clear();
+        const isa::IoVar* o = target_out[t];
+        if (!o || !g_.rop_.has_target(t)) continue;
+        // An output array (out vec4 c[3]) has its elements in consecutive registers.
+        const uint32_t first = (t - o->location) * o->components;
+        mc.assign(n, {});
+        for (size_t k = 0; k < n; ++k)
+            for (uint32_t px = 0; px < 4; ++px) {
+                RGBA col{0, 0, 0, 1};
+                for (uint32_t ch = 0; ch < o->components && ch < 4; ++ch)
+                    col[ch] = std::bit_cast<float>(w.reg(o->regs[first + ch])[uint32_t(k) * 4 + px]);
+                mc[k][px] = col;
+            }
+    }
     fw.killed = w.killed;
     for (size_t k = 0; k < n; ++k) {
         for (uint32_t px = 0; px < 4; ++px) {
@@ -983,9 +1011,15 @@ void DrawRun::rop(const FragmentWarp& fw) {
                 ++c.late_z_tests;
                 if (!g_.rop_.depth_stencil(x, y, fw.depth[k][px], p.front)) continue;
             }
-            if (!has_color) continue;
-            g_.rop_.write_color(x, y, fw.color[k][px]);
-            rop_pixels_.push_back({x, y, blend ? 1 : 0});
+            if (has_color) {
+                g_.rop_.write_color(x, y, fw.color[k][px]);
+                rop_pixels_.push_back({x, y, blend ? 1 : 0, 0});
+            }
+            for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
+                if (fw.more_color[t - 1].empty()) continue;
+                g_.rop_.write_color(x, y, fw.more_color[t - 1][k][px], t);
+                rop_pixels_.push_back({x, y, blend ? 1 : 0, int32_t(t)});
+            }
         }
     }
 }

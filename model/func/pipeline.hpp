@@ -80,7 +80,9 @@ struct VertexBatch {
 struct FragmentWarp {
     uint64_t sequence = 0;  // order of the quads, for the ROP
     std::vector<Quad> quads;
-    std::vector<std::array<RGBA, 4>> color;
+    std::vector<std::array<RGBA, 4>> color;  // fragment output 0
+    // Fragment outputs 1 .. 3, for the colour targets bound to them (MRT).
+    std::array<std::vector<std::array<RGBA, 4>>, gcs::kMaxColorTargets - 1> more_color;
     std::vector<std::array<float, 4>> depth;
     uint64_t killed = 0;
     bool shaded = false;
@@ -155,8 +157,10 @@ public:
     // Depth/stencil (when late), blending and colour writes: in sequence order.
     void rop(const FragmentWarp& w);
     // Per-pixel work the ROP did for a warp: depth tests and colour writes,
-    // for its caches: (pixel x, y, blended) of every written pixel.
-    const std::vector<std::array<int32_t, 3>>& last_rop_pixels() const { return rop_pixels_; }
+    // for its caches: (pixel x, y, blended, colour target) of every write.
+    const std::vector<std::array<int32_t, 4>>& last_rop_pixels() const { return rop_pixels_; }
+    // Colour target t's surface (0: RENDER_TARGETS' colour; 1 .. 3 MRT).
+    const gcs::SurfaceDesc& color_target(uint32_t t) const;
     // Early-test pixel positions of the last primitive (for the depth cache).
     const std::vector<std::pair<int32_t, int32_t>>& last_early_tests() const { return early_pixels_; }
 
@@ -215,7 +219,7 @@ private:
     size_t quads_total_ = 0, quads_taken_ = 0;
     uint64_t next_sequence_ = 0;
     isa::Warp vwarp_, fwarp_;
-    std::vector<std::array<int32_t, 3>> rop_pixels_;
+    std::vector<std::array<int32_t, 4>> rop_pixels_;
     std::vector<std::pair<int32_t, int32_t>> early_pixels_;
 };
 
@@ -255,6 +259,7 @@ private:
     gcs::RegisterFile regs_ = gcs::default_registers();
     std::map<uint32_t, const shader::NativeProgram*> programs_;
     gcs::RenderTargetsPkt targets_;
+    gcs::MoreColorTargetsPkt more_targets_;
     TextureUnit tex_;
     Rop rop_;
     Clipper clipper_;

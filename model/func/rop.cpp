@@ -63,7 +63,7 @@ void Rop::set_state(const RopState& s) {
         layout = d.layout();
         ptr = mem_.at(d.address, layout.size_bytes());
     };
-    bind(st_.color, color_, color_layout_);
+    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) bind(st_.target(t), color_[t], color_layout_[t]);
     bind(st_.depth, depth_, depth_layout_);
     bind(st_.stencil, stencil_, stencil_layout_);
     if (depth_ && !gcs::format_info(st_.depth.format).depth) depth_ = nullptr;
@@ -192,8 +192,8 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
     return pass;
 }
 
-RGBA Rop::blend(const RGBA& src_in, const RGBA& dst) const {
-    const bool fixed = !gcs::format_info(st_.color.format).is_float;
+RGBA Rop::blend(const RGBA& src_in, const RGBA& dst, gcs::Format f) const {
+    const bool fixed = !gcs::format_info(f).is_float;
     RGBA s = src_in, k = st_.blend_color;
     if (fixed) {
         for (auto& c : s) c = std::clamp(c, 0.0f, 1.0f);
@@ -206,15 +206,15 @@ RGBA Rop::blend(const RGBA& src_in, const RGBA& dst) const {
     return out;
 }
 
-void Rop::write_color(int32_t x, int32_t y, const RGBA& c) {
-    if (!color_ || (st_.color_mask & 0xf) == 0) return;
-    uint8_t* p = color_ + color_layout_.offset(uint32_t(x), uint32_t(y));
-    const gcs::Format f = st_.color.format;
+void Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
+    if (target >= gcs::kMaxColorTargets || !color_[target] || (st_.color_mask & 0xf) == 0) return;
+    uint8_t* p = color_[target] + color_layout_[target].offset(uint32_t(x), uint32_t(y));
+    const gcs::Format f = st_.target(target).format;
     RGBA out = c;
     if (st_.blend || st_.color_mask != 0xf) {
         const RGBA dst = decode(f, p);
         if (st_.blend) {
-            out = blend(c, dst);
+            out = blend(c, dst, f);
             ++counters_.blended;
         }
         for (size_t ch = 0; ch < 4; ++ch)
@@ -297,15 +297,18 @@ void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil)
         }
     };
     int32_t x0, y0, x1, y1;
-    if ((mask & GL_COLOR_BUFFER_BIT) && color_ && (st_.color_mask & 0xf)) {
-        region(color_layout_, x0, y0, x1, y1);
-        const gcs::Format f = st_.color.format;
-        const uint32_t bpp = color_layout_.bpp;
+    // Every bound colour target (GL clears every draw buffer).
+    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) {
+    if ((mask & GL_COLOR_BUFFER_BIT) && color_[t] && (st_.color_mask & 0xf)) {
+        const gcs::SurfaceLayout& cl = color_layout_[t];
+        region(cl, x0, y0, x1, y1);
+        const gcs::Format f = st_.target(t).format;
+        const uint32_t bpp = cl.bpp;
         uint8_t packed[16];
         encode(f, color, packed);
         for (int32_t y = y0; y < y1; ++y)
             for (int32_t x = x0; x < x1; ++x) {
-                uint8_t* p = color_ + color_layout_.offset(uint32_t(x), uint32_t(y));
+                uint8_t* p = color_[t] + cl.offset(uint32_t(x), uint32_t(y));
                 if (st_.color_mask == 0xf) {
                     std::memcpy(p, packed, bpp);
                 } else {
@@ -316,6 +319,7 @@ void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil)
                 }
                 ++counters_.cleared_pixels;
             }
+    }
     }
     if ((mask & GL_DEPTH_BUFFER_BIT) && depth_ && st_.depth_write) {
         region(depth_layout_, x0, y0, x1, y1);

@@ -35,6 +35,9 @@ struct RopState {
     bool scissor = false;
     int32_t sc_x = 0, sc_y = 0, sc_w = 0, sc_h = 0;
     gcs::SurfaceDesc color, depth, stencil;
+    // Colour targets 1 .. 3 (MORE_COLOR_TARGETS); `color` is target 0.
+    std::array<gcs::SurfaceDesc, gcs::kMaxColorTargets - 1> more_color{};
+    const gcs::SurfaceDesc& target(uint32_t t) const { return t == 0 ? color : more_color[t - 1]; }
 
     static RopState from(const gcs::RegisterFile& regs, const gcs::RenderTargetsPkt& rt);
 };
@@ -63,8 +66,10 @@ public:
     // The stencil and depth tests for one pixel, with their buffer updates.
     // `z` is the fragment's window depth (polygon offset already added).
     bool depth_stencil(int32_t x, int32_t y, float z, bool front);
-    // Blends (if enabled) and writes one pixel's colour through the mask.
-    void write_color(int32_t x, int32_t y, const RGBA& c);
+    // Blends (if enabled) and writes one pixel's colour through the mask,
+    // into colour target `target` (fragment output location `target`).
+    void write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target = 0);
+    bool has_target(uint32_t t) const { return t < gcs::kMaxColorTargets && color_[t] != nullptr; }
     // Hierarchical Z: false when every pixel of the quad at (x, y) with the
     // given nearest depth is sure to fail the depth test.
     bool hiz_may_pass(int32_t x, int32_t y, float zmin, float zmax);
@@ -87,14 +92,15 @@ private:
     };
     HiZ* hiz();
     void refresh_tile(HiZ& h, uint32_t tx, uint32_t ty);
-    RGBA blend(const RGBA& src, const RGBA& dst) const;
+    RGBA blend(const RGBA& src, const RGBA& dst, gcs::Format f) const;
 
     GpuMemory& mem_;
     RopState st_;
-    uint8_t* color_ = nullptr;
+    std::array<uint8_t*, gcs::kMaxColorTargets> color_{};
     uint8_t* depth_ = nullptr;
     uint8_t* stencil_ = nullptr;
-    gcs::SurfaceLayout color_layout_, depth_layout_, stencil_layout_;
+    std::array<gcs::SurfaceLayout, gcs::kMaxColorTargets> color_layout_;
+    gcs::SurfaceLayout depth_layout_, stencil_layout_;
     std::unordered_map<uint64_t, HiZ> hiz_;
     HiZ* cur_hiz_ = nullptr;
     RopCounters counters_;

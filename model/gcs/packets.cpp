@@ -34,6 +34,7 @@ const char* op_name(Op op) {
         case Op::GenerateMipmap: return "GENERATE_MIPMAP";
         case Op::CopySurface: return "COPY_SURFACE";
         case Op::Present: return "PRESENT";
+        case Op::MoreColorTargets: return "MORE_COLOR_TARGETS";
     }
     return "?";
 }
@@ -232,6 +233,9 @@ struct Encoder {
         w.u32(p.frame);
         put(w, p.color);
     }
+    void operator()(const MoreColorTargetsPkt& p) {
+        for (const auto& s : p.color) put(w, s);
+    }
 };
 
 Client get_client(ByteReader& r) {
@@ -358,6 +362,11 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.color = get_surface(r);
             return p;
         }
+        case Op::MoreColorTargets: {
+            MoreColorTargetsPkt p;
+            for (auto& s : p.color) s = get_surface(r);
+            return p;
+        }
     }
     fail("{}: unknown packet opcode {}", r.what(), static_cast<int>(op));
 }
@@ -389,7 +398,7 @@ Packet decode(const uint8_t* data, size_t size, size_t& consumed, const std::str
     std::memcpy(&header, data, 4);
     std::memcpy(&len, data + 4, 4);
     const uint32_t opcode = header & 0xff;
-    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::Present) || (header >> 8) != 0)
+    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::MoreColorTargets) || (header >> 8) != 0)
         fail("{}: unknown packet header 0x{:08x}", what, header);
     if (len > size - 8) fail("{}: truncated {} packet: {} payload bytes, {} left", what,
                              op_name(static_cast<Op>(opcode)), len, size - 8);

@@ -17,6 +17,7 @@ namespace gpusim::gcs {
 inline constexpr uint32_t kStreamVersion = 1;
 inline constexpr uint32_t kMaxLevels = 15;
 inline constexpr uint32_t kMaxFaces = 6;
+inline constexpr uint32_t kMaxColorTargets = 4;  // glDrawBuffers: fragment outputs 0 .. 3
 
 // Who a memory write is for; the bandwidth report counts bytes per client.
 enum class Client : uint8_t { Command, Vertex, Index, Texture, Uniform, Color, Depth, Other, Count };
@@ -126,6 +127,14 @@ struct RenderTargetsPkt {
     bool operator==(const RenderTargetsPkt&) const = default;
 };
 
+// Colour targets 1 .. 3 (multiple render targets, glDrawBuffers): fragment
+// output location k writes colour target k. Sent after RENDER_TARGETS when
+// they change; RENDER_TARGETS' colour is target 0.
+struct MoreColorTargetsPkt {
+    std::array<SurfaceDesc, kMaxColorTargets - 1> color{};
+    bool operator==(const MoreColorTargetsPkt&) const = default;
+};
+
 struct DrawPkt {
     uint64_t call_no = 0;
     uint32_t mode = 0;  // GL_TRIANGLES ...
@@ -171,7 +180,7 @@ struct PresentPkt {
 
 using Packet = std::variant<MarkerPkt, WriteMemPkt, WriteSurfacePkt, SetRegsPkt, ProgramPkt,
                             TexturePkt, RenderTargetsPkt, DrawPkt, ClearPkt, GenerateMipmapPkt,
-                            CopySurfacePkt, PresentPkt>;
+                            CopySurfacePkt, PresentPkt, MoreColorTargetsPkt>;
 
 // Opcodes on the wire, in the variant's order.
 enum class Op : uint8_t {
@@ -187,6 +196,7 @@ enum class Op : uint8_t {
     GenerateMipmap,
     CopySurface,
     Present,
+    MoreColorTargets,
 };
 const char* op_name(Op op);
 inline Op op_of(const Packet& p) { return static_cast<Op>(p.index() + 1); }

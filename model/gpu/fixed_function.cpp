@@ -437,13 +437,16 @@ void Rop::retire(const FragmentDone& f) {
     const uint64_t late0 = run.counters().late_z_tests;
     run.rop(*f.warp);
     const uint64_t late = run.counters().late_z_tests - late0;
-    const SurfaceLines color(run.targets().color, shift), depth(run.targets().depth, shift);
+    const SurfaceLines depth(run.targets().depth, shift);
+    std::array<SurfaceLines, gcs::kMaxColorTargets> color;
+    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) color[t] = SurfaceLines(run.color_target(t), shift);
     std::vector<std::pair<uint64_t, bool>> clines;  // line, blended
     uint64_t written = 0, blended = 0;
     for (const auto& px : run.last_rop_pixels()) {
         ++written;
         blended += px[2] != 0;
-        if (color.valid) clines.emplace_back(color.line(px[0], px[1]), px[2] != 0);
+        const SurfaceLines& c = color[size_t(px[3])];
+        if (c.valid) clines.emplace_back(c.line(px[0], px[1]), px[2] != 0);
     }
     std::sort(clines.begin(), clines.end());
     std::vector<uint64_t> dlines;
