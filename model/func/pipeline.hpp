@@ -240,6 +240,7 @@ public:
     const PipelineConfig& config() const { return cfg_; }
     TextureUnit& texture_unit() { return tex_; }
     const gcs::RenderTargetsPkt& render_targets() const { return targets_; }
+    const gcs::MoreColorTargetsPkt& more_color_targets() const { return more_targets_; }
 
     // The early-Z decision, in one place: depth and stencil are tested
     // before shading when the fragment shader cannot change their outcome

@@ -5,6 +5,7 @@
 #include <EGL/egl.h>
 #include <GLES2/gl2.h>
 #include <GLES2/gl2ext.h>
+#include <GLES3/gl32.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -586,4 +587,48 @@ TEST(DriverGl4, GlxContextsDrawablesAndSwaps) {
     drv.call(c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(1)));
     drv.call(c.make("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s("void main() { float x = 0.5; gl_FragColor = vec4(x); }\n")), Calls::null()}));
     EXPECT_NO_THROW(drv.call(c.make("glCompileShader", {Calls::u(1)})));
+}
+
+// Multiple render targets: colour attachments 1-3 and glDrawBuffers are
+// framebuffer state; MORE_COLOR_TARGETS carries targets 1-3, and only a
+// framebuffer that uses them sends it.
+TEST(DriverGl4, DrawBuffersSendTheExtraColourTargets) {
+    Gl4 fx;
+    fx.run(fx.c.make("glGenTextures", {Calls::i(3), Calls::arr(Calls::u(1), Calls::u(2), Calls::u(3))}));
+    for (uint32_t t = 1; t <= 3; ++t) {
+        fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(t)}));
+        fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA16F), Calls::i(64), Calls::i(32),
+                                          Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_HALF_FLOAT), Calls::null()}));
+    }
+    fx.run(fx.c.make("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));
+    fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(9)}));
+    for (uint32_t k = 0; k < 3; ++k)
+        fx.run(fx.c.make("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0 + k),
+                                                    Calls::u(GL_TEXTURE_2D), Calls::u(k + 1), Calls::i(0)}));
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    EXPECT_TRUE(fx.rec.all<gcs::MoreColorTargetsPkt>().empty()) << "draw buffer 0 only, by default";
+    fx.run(fx.c.make("glDrawBuffers", {Calls::i(3), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(GL_COLOR_ATTACHMENT1),
+                                                                Calls::u(GL_COLOR_ATTACHMENT2))}));
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    auto more = fx.rec.all<gcs::MoreColorTargetsPkt>();
+    ASSERT_EQ(more.size(), 1u);
+    EXPECT_EQ(more[0]->color[0].format, gcs::Format::RGBA16F);
+    EXPECT_EQ(more[0]->color[1].format, gcs::Format::RGBA16F);
+    EXPECT_FALSE(more[0]->color[2].valid());
+    EXPECT_NE(more[0]->color[0].address, more[0]->color[1].address);
+    // Back to the window: the extra targets go.
+    fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(0)}));
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    more = fx.rec.all<gcs::MoreColorTargetsPkt>();
+    ASSERT_EQ(more.size(), 2u);
+    EXPECT_FALSE(more[1]->color[0].valid());
+    // Outputs that do not go one to one to attachments are a clear error.
+    fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(9)}));
+    try {
+        fx.run(fx.c.make("glDrawBuffers", {Calls::i(2), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT1), Calls::u(GL_COLOR_ATTACHMENT0))}));
+        fx.run(fx.c.make("glDrawBuffers", {Calls::i(2), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(GL_COLOR_ATTACHMENT2))}));
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("GL_COLOR_ATTACHMENT"), std::string::npos) << e.what();
+    }
 }

@@ -53,6 +53,7 @@ std::vector<Packet> samples() {
         GenerateMipmapPkt{t},
         CopySurfacePkt{s, s, -3, 4, 5, 6, 7, 8},
         PresentPkt{101, 3, s},
+        MoreColorTargetsPkt{{s, SurfaceDesc{}, SurfaceDesc{0x100010000, 64, 32, Format::RGBA16F, {8, 8}}}},
     };
 }
 
