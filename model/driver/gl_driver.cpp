@@ -221,6 +221,7 @@ struct VertexAttrib {
 struct Surface {
     uint64_t handle = 0;
     uint32_t w = 0, h = 0;
+    bool srgb = false;  // EGL_GL_COLORSPACE_SRGB: the colour buffer stores sRGB
     gcs::SurfaceDesc color, depth;
     bool destroyed = false;
     uint32_t serial = 0;
@@ -254,6 +255,7 @@ struct FixedState {
     float sample_coverage_value = 1.0f;
     bool rasterizer_discard = false, primitive_restart = false;
     bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
+    bool framebuffer_srgb = false;  // glEnable(GL_FRAMEBUFFER_SRGB)
     std::array<float, 4> clear_color{0, 0, 0, 0};
     float clear_depth = 1.0f;
     int32_t clear_stencil = 0;
@@ -450,6 +452,10 @@ struct GlDriver::Impl {
         Surface s;
         s.handle = c.ret.to_uint();
         s.serial = next_surface_serial++;
+        // EGL_KHR_gl_colorspace: EGL_GL_COLORSPACE_KHR = EGL_GL_COLORSPACE_SRGB_KHR.
+        auto attribs = ints(3);
+        for (size_t k = 0; k + 1 < attribs.size(); k += 2)
+            if (attribs[k] == 0x309D) s.srgb = attribs[k + 1] == 0x3089;
         surfaces[s.handle] = s;
     }
 
@@ -480,9 +486,10 @@ struct GlDriver::Impl {
         }
         s.w = w;
         s.h = h;
-        s.color = new_surface(w, h, Format::RGBA8);
+        const Format cf = s.srgb ? Format::SRGBA8 : Format::RGBA8;
+        s.color = new_surface(w, h, cf);
         s.depth = new_surface(w, h, Format::D24S8);
-        stats.render_targets[fmt::format("window surface {} colour", s.serial)] = {w, h, Format::RGBA8};
+        stats.render_targets[fmt::format("window surface {} colour", s.serial)] = {w, h, cf};
         stats.render_targets[fmt::format("window surface {} depth/stencil", s.serial)] = {w, h, Format::D24S8};
         rts.reset();
     }
@@ -1046,6 +1053,10 @@ struct GlDriver::Impl {
         if (w < 0 || h < 0) return gl_error("negative size");
         auto fmt = texture_format(format, type);
         if (!fmt) return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+        // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
+        const uint32_t internal = u(2);
+        if ((internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ || internal == 0x8C42 /* GL_SRGB_ALPHA */) && *fmt == Format::RGBA8)
+            fmt = Format::SRGBA8;
         TexLevel* lv = define_level(*t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
         if (!lv) return;
         const Value& pixels = v(8);
@@ -1109,7 +1120,8 @@ struct GlDriver::Impl {
         if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h) return gl_error("region out of bounds");
         auto fmt = texture_format(format, type);
         if (!fmt) return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
-        if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8))
+        if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8) &&
+            !(lv.format == Format::SRGBA8 && *fmt == Format::RGBA8))
             return unsupported(fmt::format("glTexSubImage2D of format 0x{:x}/0x{:x} into a level of format {}", format,
                                            type, gcs::format_info(lv.format).name));
         if (w == 0 || h == 0) return;
@@ -1902,6 +1914,7 @@ struct GlDriver::Impl {
             case GL_STENCIL_TEST: s.stencil_test = on; break;
             case GL_RASTERIZER_DISCARD: s.rasterizer_discard = on; break;
             case GL_PRIMITIVE_RESTART_FIXED_INDEX: s.primitive_restart = on; break;
+            case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */: s.framebuffer_srgb = on; break;
             default: unsupported(fmt::format("capability 0x{:x}", u(0)));
         }
     }
@@ -2155,6 +2168,7 @@ struct GlDriver::Impl {
         r[REG_RASTERIZER_DISCARD] = s.rasterizer_discard;
         r[REG_PRIMITIVE_RESTART] = s.primitive_restart;
         r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
+        r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
     }
 
     void flush_registers(const gcs::RegisterFile& want) {

@@ -166,6 +166,7 @@ std::optional<Format> renderbuffer_format(uint32_t f) {
         case GL_RGBA16F: return Format::RGBA16F;
         case GL_RGBA32F: return Format::RGBA32F;
         case GL_R11F_G11F_B10F: return Format::R11G11B10F;
+        case GL_SRGB8_ALPHA8: return Format::SRGBA8;
     }
     return std::nullopt;
 }

@@ -44,6 +44,7 @@ RopState RopState::from(const gcs::RegisterFile& r, const gcs::RenderTargetsPkt&
     s.blend_color = {bits_f32(r[REG_BLEND_COLOR_R]), bits_f32(r[REG_BLEND_COLOR_G]), bits_f32(r[REG_BLEND_COLOR_B]),
                      bits_f32(r[REG_BLEND_COLOR_A])};
     s.color_mask = r[REG_COLOR_MASK];
+    s.framebuffer_srgb = r[REG_FRAMEBUFFER_SRGB] != 0;
     s.scissor = r[REG_SCISSOR_ENABLE] != 0;
     s.sc_x = static_cast<int32_t>(r[REG_SCISSOR_X]);
     s.sc_y = static_cast<int32_t>(r[REG_SCISSOR_Y]);
@@ -210,15 +211,28 @@ void Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
     if (target >= gcs::kMaxColorTargets || !color_[target] || (st_.color_mask & 0xf) == 0) return;
     uint8_t* p = color_[target] + color_layout_[target].offset(uint32_t(x), uint32_t(y));
     const gcs::Format f = st_.target(target).format;
+    // GL 4.6 §17.3.7: with GL_FRAMEBUFFER_SRGB an sRGB target blends in linear
+    // and stores the result sRGB-encoded.
+    const bool srgb = st_.framebuffer_srgb && f == gcs::Format::SRGBA8;
     RGBA out = c;
+    if (srgb) {
+        for (size_t ch = 0; ch < 3; ++ch) out[ch] = std::clamp(out[ch], 0.0f, 1.0f);
+    }
     if (st_.blend || st_.color_mask != 0xf) {
-        const RGBA dst = decode(f, p);
+        const RGBA raw = decode(f, p);
+        RGBA dst = raw;
+        if (srgb)
+            for (size_t ch = 0; ch < 3; ++ch) dst[ch] = srgb_to_linear(dst[ch]);
         if (st_.blend) {
-            out = blend(c, dst, f);
+            out = blend(out, dst, f);
             ++counters_.blended;
         }
+        if (srgb)
+            for (size_t ch = 0; ch < 3; ++ch) out[ch] = linear_to_srgb(out[ch]);
         for (size_t ch = 0; ch < 4; ++ch)
-            if (!(st_.color_mask & (1u << ch))) out[ch] = dst[ch];
+            if (!(st_.color_mask & (1u << ch))) out[ch] = raw[ch];
+    } else if (srgb) {
+        for (size_t ch = 0; ch < 3; ++ch) out[ch] = linear_to_srgb(out[ch]);
     }
     encode(f, out, p);
     ++counters_.pixels_written;
@@ -305,14 +319,18 @@ void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil)
         const gcs::Format f = st_.target(t).format;
         const uint32_t bpp = cl.bpp;
         uint8_t packed[16];
-        encode(f, color, packed);
+        RGBA cc = color;
+        // The clear colour is converted too (GL 4.6 §17.4.3).
+        if (st_.framebuffer_srgb && f == gcs::Format::SRGBA8)
+            for (size_t ch = 0; ch < 3; ++ch) cc[ch] = linear_to_srgb(std::clamp(cc[ch], 0.0f, 1.0f));
+        encode(f, cc, packed);
         for (int32_t y = y0; y < y1; ++y)
             for (int32_t x = x0; x < x1; ++x) {
                 uint8_t* p = color_[t] + cl.offset(uint32_t(x), uint32_t(y));
                 if (st_.color_mask == 0xf) {
                     std::memcpy(p, packed, bpp);
                 } else {
-                    RGBA old = decode(f, p), c = color;
+                    RGBA old = decode(f, p), c = cc;
                     for (size_t ch = 0; ch < 4; ++ch)
                         if (!(st_.color_mask & (1u << ch))) c[ch] = old[ch];
                     encode(f, c, p);

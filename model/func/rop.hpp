@@ -32,6 +32,7 @@ struct RopState {
     uint32_t src_rgb = 1, dst_rgb = 0, src_a = 1, dst_a = 0, eq_rgb = 0x8006, eq_a = 0x8006;
     RGBA blend_color{0, 0, 0, 0};
     uint32_t color_mask = 0xf;
+    bool framebuffer_srgb = false;  // GL_FRAMEBUFFER_SRGB
     bool scissor = false;
     int32_t sc_x = 0, sc_y = 0, sc_w = 0, sc_h = 0;
     gcs::SurfaceDesc color, depth, stencil;

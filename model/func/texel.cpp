@@ -80,7 +80,9 @@ uint16_t float_to_half(float f) {
 
 RGBA decode(Format f, const uint8_t* p) {
     switch (f) {
-        case Format::RGBA8: return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), unorm(p[3], 255)};
+        case Format::RGBA8:
+        case Format::SRGBA8:  // the stored values; see srgb_to_linear
+            return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), unorm(p[3], 255)};
         case Format::RGBX8: return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), 1.0f};
         case Format::BGRA8: return {unorm(p[2], 255), unorm(p[1], 255), unorm(p[0], 255), unorm(p[3], 255)};
         case Format::RGB565: {
@@ -127,8 +129,19 @@ RGBA decode(Format f, const uint8_t* p) {
     }
 }
 
+// GL 4.6 §8.24 (sRGB texture decode) and §17.3.7 (sRGB conversion).
+float srgb_to_linear(float c) {
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+float linear_to_srgb(float l) {
+    if (!(l > 0.0f)) return 0.0f;
+    if (l >= 1.0f) return 1.0f;
+    return l < 0.0031308f ? 12.92f * l : 1.055f * std::pow(l, 1.0f / 2.4f) - 0.055f;
+}
+
 void encode(Format f, const RGBA& c, uint8_t* p) {
     switch (f) {
+        case Format::SRGBA8:
         case Format::RGBA8:
             for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(to_unorm(c[size_t(i)], 255));
             return;

@@ -18,6 +18,11 @@ using RGBA = std::array<float, 4>;
 RGBA decode(gcs::Format f, const uint8_t* p);
 // Colour formats only; channels the format lacks are dropped.
 void encode(gcs::Format f, const RGBA& c, uint8_t* p);
+// SRGBA8 stores r, g, b sRGB-encoded: decode() and encode() give and take the
+// stored values; sampling converts them with srgb_to_linear, and the ROP with
+// both when GL_FRAMEBUFFER_SRGB is on.
+float srgb_to_linear(float c);
+float linear_to_srgb(float l);
 
 // Depth and stencil as stored. Depth is returned as a float in [0, 1].
 float read_depth(gcs::Format f, const uint8_t* p);

@@ -165,7 +165,11 @@ RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t 
     const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
     if (!lv.face[face]) return {0, 0, 0, 1};
     if (trace_) trace_->texel(lv.address[face] + off);
-    return decode(b.desc.format, lv.face[face] + off);
+    RGBA c = decode(b.desc.format, lv.face[face] + off);
+    // sRGB texels are converted to linear before filtering (GL 4.6 §8.24).
+    if (b.desc.format == gcs::Format::SRGBA8)
+        for (int k = 0; k < 3; ++k) c[size_t(k)] = srgb_to_linear(c[size_t(k)]);
+    return c;
 }
 
 RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t,

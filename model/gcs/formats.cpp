@@ -13,6 +13,7 @@ const FormatInfo& format_info(Format f) {
         {"R11G11B10F", 4, false, false, true}, {"D16", 2, true, false, false},
         {"D24X8", 4, true, false, false},     {"D24S8", 4, true, true, false},
         {"D32F", 4, true, false, true},       {"S8", 1, false, true, false},
+        {"SRGBA8", 4, false, false, false},
     };
     static_assert(sizeof(table) / sizeof(table[0]) == static_cast<size_t>(Format::Count));
     auto i = static_cast<size_t>(f);

@@ -27,6 +27,7 @@ enum class Format : uint8_t {
     D24S8,    // 24-bit unorm depth in the low bits, stencil in the top byte
     D32F,     // float depth
     S8,       // stencil byte
+    SRGBA8,   // r, g, b sRGB-encoded bytes, a linear (GL_SRGB8_ALPHA8)
     Count,
 };
 

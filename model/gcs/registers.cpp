@@ -33,6 +33,7 @@ const std::vector<RegInfo>& table() {
         }
         v.push_back({"PATCH_VERTICES", 3, "vertices per patch of a GL_PATCHES draw"});
         v.push_back({"CLIP_DEPTH_ZERO_TO_ONE", 0, "glClipControl depth mode: 1 for GL_ZERO_TO_ONE"});
+        v.push_back({"FRAMEBUFFER_SRGB", 0, "GL_FRAMEBUFFER_SRGB: sRGB colour targets encode on write, decode for blending"});
         return v;
     }();
     return t;

@@ -221,3 +221,36 @@ TEST(Rop, HierarchicalZRejectsOnlyQuadsThatWouldFail) {
     EXPECT_TRUE(t.rop.hiz_may_pass(2, 2, 0.45f, 0.6f));
     EXPECT_EQ(t.rop.counters().hiz_rejects, 2u);
 }
+
+// GL 4.6 §17.3.7: with GL_FRAMEBUFFER_SRGB an sRGB colour target stores
+// c_s = 12.92 c_l (c_l < 0.0031308) or 1.055 c_l^(1/2.4) - 0.055, and blends
+// with the destination converted to linear by §8.24's inverse; without it the
+// bytes are written as they are. Alpha is never converted.
+TEST(Rop, SrgbTargetsEncodeOnWriteAndBlendInLinear) {
+    EXPECT_NEAR(linear_to_srgb(0.5f), 0.735357f, 1e-5f);
+    EXPECT_NEAR(linear_to_srgb(0.002f), 0.02584f, 1e-5f);
+    EXPECT_NEAR(srgb_to_linear(0.5f), 0.214041f, 1e-5f);
+    EXPECT_NEAR(srgb_to_linear(linear_to_srgb(0.3f)), 0.3f, 1e-5f);
+    Target t(gcs::Format::SRGBA8);
+    t.st.framebuffer_srgb = true;
+    t.apply();
+    t.rop.write_color(2, 3, {0.5f, 0.0f, 1.0f, 0.5f});
+    RGBA p = t.pixel(2, 3);
+    EXPECT_NEAR(p[0], std::round(0.735357f * 255) / 255, 1e-6f);
+    EXPECT_EQ(p[1], 0.0f);
+    EXPECT_EQ(p[2], 1.0f);
+    EXPECT_NEAR(p[3], std::round(0.5f * 255) / 255, 1e-6f) << "alpha is linear";
+    // Additive blending of two linear halves makes linear 1.0 (the bytes
+    // hold sRGB 0.735 + 0.735 would be 1.47 without the conversion, clamped).
+    t.st.blend = true;
+    t.st.src_rgb = t.st.dst_rgb = t.st.src_a = t.st.dst_a = GL_ONE;
+    t.apply();
+    t.rop.write_color(5, 5, {0.25f, 0.25f, 0.25f, 1.0f});
+    t.rop.write_color(5, 5, {0.25f, 0.25f, 0.25f, 1.0f});
+    p = t.pixel(5, 5);
+    EXPECT_NEAR(p[0], std::round(0.735357f * 255) / 255, 1.5f / 255) << "0.25 + 0.25 in linear, stored as sRGB 0.735";
+    // With GL_FRAMEBUFFER_SRGB off the target is plain UNORM.
+    Target u(gcs::Format::SRGBA8);
+    u.rop.write_color(1, 1, {0.5f, 0.5f, 0.5f, 1.0f});
+    EXPECT_NEAR(u.pixel(1, 1)[0], 128.0f / 255, 1e-6f);
+}
