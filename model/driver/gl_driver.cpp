@@ -1626,6 +1626,12 @@ struct GlDriver::Impl {
         linked->uniforms.assign(lp.iface.default_block_size, 0);
         linked->sampler_units.assign(lp.iface.num_sampler_slots, 0);
         linked->block_bindings.assign(lp.iface.blocks.size(), 0);
+        for (size_t b = 0; b < lp.iface.blocks.size(); ++b) {
+            if (lp.iface.blocks[b].initial_binding >= kMaxUniformBufferBindings)
+                bad(fmt::format("uniform block {} at binding {}: there are {} uniform buffer binding points",
+                                lp.iface.blocks[b].name, lp.iface.blocks[b].initial_binding, kMaxUniformBufferBindings));
+            linked->block_bindings[b] = lp.iface.blocks[b].initial_binding;
+        }
         const bool tcs = lp.stage(shader::Stage::TessControl) != nullptr;
         const bool tes = lp.stage(shader::Stage::TessEval) != nullptr;
         if (tcs != tes)

@@ -305,6 +305,26 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
     // Pass 2: every location explicit, then link the whole program.
     std::vector<StageWork> work;
     for (size_t i = 0; i < order.size(); ++i) work.push_back(prepare(*order[i], dialect, plans[i]));
+    // Uniform blocks with layout(binding = N) in the source start at binding
+    // point N (GL 4.6 §7.6.2); read before the IO mapper gives the others
+    // bindings of its own.
+    std::map<std::string, uint32_t> block_bindings;
+    for (auto& w : work) {
+        glslang::TIntermediate* in = w.shader->getIntermediate();
+        glslang::TIntermAggregate* root = in && in->getTreeRoot() ? in->getTreeRoot()->getAsAggregate() : nullptr;
+        if (!root) continue;
+        for (TIntermNode* n : root->getSequence()) {
+            glslang::TIntermAggregate* objs = n->getAsAggregate();
+            if (!objs || objs->getOp() != glslang::EOpLinkerObjects) continue;
+            for (TIntermNode* o : objs->getSequence()) {
+                glslang::TIntermSymbol* sym = o->getAsSymbolNode();
+                if (!sym || sym->getType().getBasicType() != glslang::EbtBlock) continue;
+                const glslang::TQualifier& q = sym->getQualifier();
+                if (q.storage != glslang::EvqUniform || !q.hasBinding()) continue;
+                block_bindings[std::string(sym->getType().getTypeName().c_str())] = q.layoutBinding;
+            }
+        }
+    }
     glslang::TProgram program;
     for (auto& w : work) program.addShader(w.shader.get());
     if (!program.link(kLinkMessages) || !program.mapIO()) {
@@ -332,8 +352,10 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
                 fail("uniform block {}: arrays of uniform blocks are not supported", b.name);
             if (iface.blocks.size() == gcs_max_uniform_blocks)
                 fail("uniform block {}: more than {} uniform blocks in one program", b.name, gcs_max_uniform_blocks);
-            iface.blocks.push_back({app_name(b.name, renamed), static_cast<uint32_t>(b.getBinding()),
-                                    static_cast<uint32_t>(b.size)});
+            UniformBlock ub{app_name(b.name, renamed), static_cast<uint32_t>(b.getBinding()),
+                            static_cast<uint32_t>(b.size)};
+            if (auto it = block_bindings.find(b.name); it != block_bindings.end()) ub.initial_binding = it->second;
+            iface.blocks.push_back(std::move(ub));
             continue;
         }
         iface.default_block_size = static_cast<uint32_t>(b.size);

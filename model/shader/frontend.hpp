@@ -68,6 +68,8 @@ struct UniformBlock {
     std::string name;      // the block's name ("Scene"), as glGetUniformBlockIndex spells it
     uint32_t binding = 0;  // its SPIR-V Binding decoration
     uint32_t size = 0;     // bytes
+    // The binding point it starts at: the source's layout(binding = N), else 0.
+    uint32_t initial_binding = 0;
 };
 
 struct ProgramInterface {

@@ -632,3 +632,40 @@ TEST(DriverGl4, DrawBuffersSendTheExtraColourTargets) {
         EXPECT_NE(std::string(e.what()).find("GL_COLOR_ATTACHMENT"), std::string::npos) << e.what();
     }
 }
+
+// GL 4.6 §7.6.2: a block declared with layout(binding = N) starts at binding
+// point N; glUniformBlockBinding can still move it.
+TEST(DriverGl4, UniformBlocksStartAtTheirLayoutBinding) {
+    Gl4 fx;
+    fx.run(fx.c.make("glCreateProgram", {}, Calls::u(3)));
+    fx.shader(1, GL_VERTEX_SHADER,
+              "#version 450 core\nlayout(std140, binding = 3) uniform Camera { mat4 mvp; };\n"
+              "layout(location = 0) in vec4 p;\nvoid main() { gl_Position = mvp * p; }\n");
+    fx.shader(2, GL_FRAGMENT_SHADER, "#version 450 core\nlayout(std140) uniform Tint { vec4 tint; };\nout vec4 o;\nvoid main() { o = tint; }\n");
+    fx.run(fx.c.make("glLinkProgram", {Calls::u(3)}));
+    fx.run(fx.c.make("glUseProgram", {Calls::u(3)}));
+    const auto* iface = fx.drv->program_interface(3);
+    ASSERT_NE(iface, nullptr);
+    ASSERT_EQ(iface->blocks.size(), 2u);
+    auto cam = iface->block_index("Camera"), tint = iface->block_index("Tint");
+    ASSERT_TRUE(cam && tint);
+    EXPECT_EQ(iface->blocks[*cam].initial_binding, 3u);
+    EXPECT_EQ(iface->blocks[*tint].initial_binding, 0u);
+    fx.run(fx.c.make("glGenBuffers", {Calls::i(3), Calls::arr(Calls::u(7), Calls::u(8), Calls::u(9))}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(kUniformBuffer), Calls::u(8)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(64), Calls::null(), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glBindBufferBase", {Calls::u(kUniformBuffer), Calls::u(3), Calls::u(8)}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(kUniformBuffer), Calls::u(9)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(16), Calls::null(), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glBindBufferBase", {Calls::u(kUniformBuffer), Calls::u(0), Calls::u(9)}));
+    fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(std::vector<uint8_t>(48)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3)}));
+    const auto r = fx.rec.registers();
+    using namespace gcs;
+    EXPECT_EQ(r[ubo_reg(*cam, UBO_SIZE)], 64u) << "Camera reads binding point 3's buffer";
+    EXPECT_EQ(r[ubo_reg(*tint, UBO_SIZE)], 16u) << "Tint reads binding point 0's";
+    EXPECT_TRUE(fx.drv->stats().gl_errors.empty());
+}
