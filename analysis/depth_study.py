@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Depth precision study: when a depth buffer fails (z-fighting) and whether
 reverse Z fixes it (traces/scenes/depth-*, captured from
-traces/scenes/depth_precision.c).
+traces/scenes/depth_precision.cpp).
 
     /usr/bin/python3 analysis/depth_study.py [--out docs/studies] [--gpusim build/gpusim]
 
@@ -129,7 +129,7 @@ def main():
 
     md = ["# Depth precision: z-fighting with a standard depth buffer, and reverse Z", "",
           "Regenerate: `/usr/bin/python3 analysis/depth_study.py` (the captures are `traces/scenes/depth-MODE.trace`, "
-          "from `traces/scenes/depth_precision.c`, OpenGL 4.5 core at 160x120; approximate fidelity, default config).",
+          "from `traces/scenes/depth_precision.cpp`, OpenGL 4.5 core at 160x120; approximate fidelity, default config).",
           "", "Four pairs of walls face the eye at 50, 200, 800 and 3200 units; in each pair the red wall is drawn "
           "first and the green one, 0.1 units nearer, second. A red pixel is a z-fighting pixel.", "",
           "| mode | frame | z-fighting pixels | depth ties (ROP) | depth tests | Hi-Z quad rejects | depth cache bytes | frame cycles |",

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Texture filtering study: what nearest, bilinear and trilinear filtering
 cost on the same receding ground plane (traces/scenes/texture-filtering-*,
-captured from traces/scenes/texture_filtering.c).
+captured from traces/scenes/texture_filtering.cpp).
 
     /usr/bin/python3 analysis/filtering_study.py [--out docs/studies] [--gpusim build/gpusim]
 
@@ -105,7 +105,7 @@ def main():
     md = ["# Texture filtering: what each filter costs", "",
           "Regenerate: `/usr/bin/python3 analysis/filtering_study.py` (the captures are "
           "`traces/scenes/texture-filtering-{nearest,bilinear,trilinear}.trace`, from "
-          "`traces/scenes/texture_filtering.c`: a receding ground plane with a 256x256 mipmapped texture at 160x120; "
+          "`traces/scenes/texture_filtering.cpp`: a receding ground plane with a 256x256 mipmapped texture at 160x120; "
           "frames 1-3, detailed fidelity).", "",
           "| config | filter | lookups | texels | texels/lookup | L1 lines | L1 hit rate | bytes L1<-L2 | bytes from DRAM | filter busy cycles | frame cycles |",
           "|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Many lights: forward, deferred and forward+ shading against the number of
-point lights (traces/scenes/lights-*, from traces/scenes/many_lights.c).
+point lights (traces/scenes/lights-*, from traces/scenes/many_lights.cpp).
 
     /usr/bin/python3 analysis/lights_study.py [--out docs/studies] [--gpusim build/gpusim]
                                               [--lights 1,8,32,128,256] [--captures lights-out]
@@ -118,7 +118,7 @@ def main():
     fig.savefig(os.path.join(args.out, "many-lights.png"), dpi=100)
 
     md = ["# Forward, deferred and forward+ shading with many lights", "",
-          "Regenerate: `/usr/bin/python3 analysis/lights_study.py` (captures of `traces/scenes/many_lights.c` at "
+          "Regenerate: `/usr/bin/python3 analysis/lights_study.py` (captures of `traces/scenes/many_lights.cpp` at "
           "160x120, OpenGL 3.3 core: the 32-light ones are committed, the others are made with `traces/capture.sh` into "
           "`lights-out/`; frames 1-3, approximate fidelity, default config; figures are per frame).", "",
           "| technique | lights | frame cycles | DRAM bytes | L2 bytes | ROP colour bytes | texture L1 bytes | shader lane instructions | bottleneck |",

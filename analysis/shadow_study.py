@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Shadow map study: where a shadow map acnes, what bias fixes, and what the
 filters cost (traces/scenes/shadow-*, captured from
-traces/scenes/shadow_maps.c).
+traces/scenes/shadow_maps.cpp).
 
     /usr/bin/python3 analysis/shadow_study.py [--out docs/studies] [--gpusim build/gpusim]
 
@@ -121,7 +121,7 @@ def main():
 
     md = ["# Shadow maps: acne, bias and the cost of soft shadows", "",
           "Regenerate: `/usr/bin/python3 analysis/shadow_study.py` (the captures are `traces/scenes/shadow-MODE.trace`, "
-          "from `traces/scenes/shadow_maps.c`, OpenGL 3.3 core at 160x120 with a 256x256 24-bit shadow map; frames 1-3, "
+          "from `traces/scenes/shadow_maps.cpp`, OpenGL 3.3 core at 160x120 with a 256x256 24-bit shadow map; frames 1-3, "
           "approximate fidelity, default config).", "",
           "| mode | shadow comparisons | passed | per lookup | acne pixels | texture busy cycles | frame cycles |",
           "|---|---|---|---|---|---|---|"]

@@ -131,7 +131,7 @@ size_t red_pixels(const func::Image& img) {
 
 }  // namespace
 
-// The depth-precision scene (traces/scenes/depth_precision.c): walls in
+// The depth-precision scene (traces/scenes/depth_precision.cpp): walls in
 // pairs 0.1 units apart at 50 to 3200 units, the farther (red) one drawn
 // first. A standard 24-bit (or 32-bit float) depth buffer ties the far
 // pairs, and the ROP counts the ties; reverse Z ties nothing; 3e6 units from
@@ -159,7 +159,7 @@ TEST(DepthPrecision, StandardDepthFightsAndReverseZDoesNot) {
     EXPECT_GT(c.depth_ties, 0u);
 }
 
-// The shadow-map scene (traces/scenes/shadow_maps.c): without bias the lit
+// The shadow-map scene (traces/scenes/shadow_maps.cpp): without bias the lit
 // ground shadows itself (acne), and the texture unit's comparisons show it:
 // about half fail against the map's copy of the same surface; slope-scaled
 // bias makes almost all of them pass; a 3x3 PCF compares nine times as much

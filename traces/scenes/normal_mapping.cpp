@@ -114,7 +114,7 @@ static const char* kGgx =
     "    gl_FragColor = vec4(color / (color + 1.0), 1.0);\n"
     "}\n";
 
-enum { SEG = 48, RINGS = 24 };
+constexpr int SEG = 48, RINGS = 24;
 static GLfloat verts[(SEG + 1) * (RINGS + 1) * 12];
 static GLushort indices[SEG * RINGS * 6];
 
@@ -205,7 +205,7 @@ int main(int argc, char** argv) {
 
     /* Textures: round bumps (a height field's normals) and a warm albedo
      * with a cell pattern. */
-    enum { T = 128 };
+    constexpr int T = 128;
     static unsigned char nmap[T * T * 4], albedo[T * T * 4];
     for (int y = 0; y < T; ++y)
         for (int x = 0; x < T; ++x) {

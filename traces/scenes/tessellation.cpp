@@ -121,7 +121,7 @@ static const char* kBlock =
 
 static char* with_block(const char* head, const char* body) {
     size_t n = strlen(head) + strlen(kBlock) + strlen(body) + 1;
-    char* s = malloc(n);
+    char* s = static_cast<char*>(malloc(n));
     snprintf(s, n, "%s%s%s", head, kBlock, body);
     return s;
 }
@@ -443,7 +443,7 @@ int main(int argc, char** argv) {
         glPatchParameteri(GL_PATCH_VERTICES, 4);
 
         /* A 64 x 64 float height map: a few hills and ridges. */
-        enum { H = 64 };
+        constexpr int H = 64;
         static GLfloat heights[H * H * 4];
         for (int y = 0; y < H; ++y)
             for (int x = 0; x < H; ++x) {

@@ -58,7 +58,7 @@ static float hash(unsigned x) {
     return (float)(x & 0xffffff) / 16777216.0f;
 }
 
-enum { MAXV = 96 * 72 * 6 * 7 }; /* floats: 7 per vertex */
+constexpr int MAXV = 96 * 72 * 6 * 7; /* floats: 7 per vertex */
 static GLfloat verts[MAXV];
 
 int main(int argc, char** argv) {
@@ -167,7 +167,7 @@ int main(int argc, char** argv) {
             /* The jittered grid, covering most of the window. */
             glEnable(GL_BLEND);
             glBlendFunc(GL_ONE, GL_ONE);
-            enum { GX = 96, GY = 72 };
+            constexpr int GX = 96, GY = 72;
             static float px[GX + 1][GY + 1], py[GX + 1][GY + 1];
             for (int i = 0; i <= GX; ++i)
                 for (int j = 0; j <= GY; ++j) {

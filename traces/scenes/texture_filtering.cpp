@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
 
     /* A 256x256 texture with detail at every scale: a checkerboard of 8x8
      * texel cells with a hashed tint per cell and fine stripes. */
-    enum { T = 256 };
+    constexpr int T = 256;
     static unsigned char texels[T * T * 4];
     for (int y = 0; y < T; ++y)
         for (int x = 0; x < T; ++x) {

@@ -254,7 +254,7 @@ int main(int argc, char** argv) {
 
     /* The shadow map: a depth texture in a depth-only framebuffer object,
      * and two sampler objects on it (comparison, and raw depth for PCSS). */
-    enum { S = 256 };
+    constexpr int S = 256;
     GLuint map, fbo, samplers[2];
     glGenTextures(1, &map);
     glActiveTexture(GL_TEXTURE0);

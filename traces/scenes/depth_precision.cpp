@@ -77,7 +77,7 @@ static GLuint program(const char* vs, const char* fs) {
     return p;
 }
 
-enum { GRID = 4, WALLS = 4, WALL_VERTS = GRID * GRID * 6, PLANE_VERTS = WALLS * WALL_VERTS };
+constexpr int GRID = 4, WALLS = 4, WALL_VERTS = GRID * GRID * 6, PLANE_VERTS = WALLS * WALL_VERTS;
 static GLfloat verts[2 * PLANE_VERTS * 3];
 
 int main(int argc, char** argv) {

@@ -70,7 +70,7 @@ static GLuint program(const char* vs, const char* fs) {
     return p;
 }
 
-enum { MAXL = 256, TILE = 16, MAXT = 256 };
+constexpr int MAXL = 256, TILE = 16, MAXT = 256;
 
 /* Geometry pass vertex shader (all techniques). */
 static const char* kVs =
@@ -178,7 +178,7 @@ static const char* kForwardPlusFs =
     "}\n";
 
 /* Geometry: ground and 16 spheres, 6 floats a vertex. */
-enum { SEG = 16, RINGS = 8, SPHERE = SEG * RINGS * 6 };
+constexpr int SEG = 16, RINGS = 8, SPHERE = SEG * RINGS * 6;
 static GLfloat verts[(6 + 16 * SPHERE) * 6];
 static int nverts = 0;
 static void vtx(float x, float y, float z, float nx, float ny, float nz) {
@@ -292,7 +292,7 @@ int main(int argc, char** argv) {
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     const int tiles_x = (width + TILE - 1) / TILE, tiles_y = (height + TILE - 1) / TILE;
-    enum { ROWW = (MAXL + 1 + 3) / 4 };
+    constexpr int ROWW = (MAXL + 1 + 3) / 4;
     static GLfloat tile_data[MAXT * ROWW * 4];
     if (plus) {
         if (tiles_x * tiles_y > MAXT) die("too many tiles");

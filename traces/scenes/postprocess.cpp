@@ -133,7 +133,7 @@ static const char* kCompositeFs =
     "    o = vec4(c, 1.0);\n"
     "}\n";
 
-enum { SEG = 16, RINGS = 8 };
+constexpr int SEG = 16, RINGS = 8;
 static GLfloat verts[(6 + 7 * SEG * RINGS * 6) * 6];
 static int nverts = 0;
 static void vtx(float x, float y, float z, float nx, float ny, float nz) {
