@@ -498,6 +498,17 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     if (discard_all_) prims_in_.clear();
 }
 
+// A warp about to run `lanes` lanes of a geometry stage (or quads' pixels).
+void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace) {
+    w.lanes = lanes >= 64 ? ~0ull : (1ull << lanes) - 1;
+    w.helpers = 0;
+    w.quads = quads;
+    w.killed = 0;
+    w.stats = {};
+    w.trace = trace;
+    g_.tex_.set_trace(trace);
+}
+
 void DrawRun::load_uniforms(isa::Warp& w) const {
     const RegisterFile& regs = g_.regs_;
     const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI]) << 32;
@@ -549,13 +560,7 @@ void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
     Counters& c = rec_.counters;
     isa::Warp& w = cwarp_;
     const size_t lanes = n * ov;
-    w.lanes = lanes >= 64 ? ~0ull : (1ull << lanes) - 1;
-    w.helpers = 0;
-    w.quads = false;
-    w.killed = 0;
-    w.stats = {};
-    w.trace = trace;
-    g_.tex_.set_trace(trace);
+    begin_warp(w, lanes, false, trace);
     // Each patch's input: its vertices' vertex shader outputs.
     control_in_.assign(n * isa::kPatchDwords, 0);
     w.patch_in.fill(nullptr);
@@ -651,13 +656,7 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
     const uint32_t W = g_.cfg_.warp_width;
     Counters& c = rec_.counters;
     isa::Warp& w = ewarp_;
-    w.lanes = batch.lanes.size() >= 64 ? ~0ull : (1ull << batch.lanes.size()) - 1;
-    w.helpers = 0;
-    w.quads = false;
-    w.killed = 0;
-    w.stats = {};
-    w.trace = trace;
-    g_.tex_.set_trace(trace);
+    begin_warp(w, batch.lanes.size(), false, trace);
     w.patch_in.fill(nullptr);
     w.patch_out.fill(nullptr);
     for (size_t l = 0; l < batch.lanes.size(); ++l) w.patch_in[l] = patch_out_.at(batch.lanes[l].first).data();
@@ -704,13 +703,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
     const uint32_t W = g_.cfg_.warp_width;
     Counters& c = rec_.counters;
     isa::Warp& w = vwarp_;
-    w.lanes = batch.lanes.size() >= 64 ? ~0ull : (1ull << batch.lanes.size()) - 1;
-    w.helpers = 0;
-    w.quads = false;
-    w.killed = 0;
-    w.stats = {};
-    w.trace = trace;
-    g_.tex_.set_trace(trace);
+    begin_warp(w, batch.lanes.size(), false, trace);
     for (const auto& in : vs.inputs) {
         if (in.builtin == isa::Builtin::VertexIndex || in.builtin == isa::Builtin::InstanceIndex) {
             uint32_t* r = w.reg(in.regs.at(0));
@@ -894,14 +887,8 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     FragmentInterpolator interp;
     isa::Warp& w = fwarp_;
     w.interp = &interp;
-    w.quads = true;
     const size_t n = fw.quads.size();
-    w.lanes = n * 4 >= 64 ? ~0ull : (1ull << (n * 4)) - 1;
-    w.helpers = 0;
-    w.killed = 0;
-    w.stats = {};
-    w.trace = trace;
-    g_.tex_.set_trace(trace);
+    begin_warp(w, n * 4, true, trace);
     const VertexStore& store = g_.vstore_;
     for (size_t k = 0; k < n; ++k) {
         const Quad& q = fw.quads[k];

@@ -179,6 +179,7 @@ private:
     // A geometry stage's outputs of `lanes` into the vertex store.
     void store_outputs(const isa::Program& p, const isa::Warp& w, const std::vector<std::pair<uint32_t, uint32_t>>& lanes);
     void load_uniforms(isa::Warp& w) const;
+    void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
 
     FunctionalGpu& g_;
     gcs::DrawPkt pkt_;
