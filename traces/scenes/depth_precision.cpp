@@ -46,25 +46,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void die(const char* what) {
-    fprintf(stderr, "depth_precision: %s\n", what);
-    exit(1);
-}
+#include "scene_common.hpp"
 
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[1024];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
 
 static GLuint program(const char* vs, const char* fs) {
     GLuint p = glCreateProgram();
@@ -81,6 +68,7 @@ constexpr int GRID = 4, WALLS = 4, WALL_VERTS = GRID * GRID * 6, PLANE_VERTS = W
 static GLfloat verts[2 * PLANE_VERTS * 3];
 
 int main(int argc, char** argv) {
+    scene::program_name = "depth_precision";
     if (argc < 2) die("usage: depth_precision MODE [FRAMES] [WIDTH HEIGHT]");
     const char* mode = argv[1];
     const int frames = argc > 2 ? atoi(argv[2]) : 4;

@@ -37,25 +37,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void die(const char* what) {
-    fprintf(stderr, "many_lights: %s\n", what);
-    exit(1);
-}
+#include "scene_common.hpp"
 
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
 
 static GLuint program(const char* vs, const char* fs) {
     GLuint p = glCreateProgram();
@@ -202,27 +189,8 @@ static void sphere(float cx, float cy, float cz, float r) {
         }
 }
 
-static void mul(float* out, const float* a, const float* b) {
-    float r[16];
-    for (int c = 0; c < 4; ++c)
-        for (int row = 0; row < 4; ++row) {
-            float acc = 0;
-            for (int k = 0; k < 4; ++k) acc += a[k * 4 + row] * b[c * 4 + k];
-            r[c * 4 + row] = acc;
-        }
-    memcpy(out, r, sizeof r);
-}
-
-static float hash(unsigned x) {
-    x ^= x >> 16;
-    x *= 0x7feb352du;
-    x ^= x >> 15;
-    x *= 0x846ca68bu;
-    x ^= x >> 16;
-    return (float)(x & 0xffffff) / 16777216.0f;
-}
-
 int main(int argc, char** argv) {
+    scene::program_name = "many_lights";
     if (argc < 3) die("usage: many_lights TECHNIQUE LIGHTS [FRAMES] [WIDTH HEIGHT]");
     const int forward = !strcmp(argv[1], "forward"), deferred = !strcmp(argv[1], "deferred"),
               plus = !strcmp(argv[1], "forwardplus");

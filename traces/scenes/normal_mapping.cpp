@@ -22,25 +22,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void die(const char* what) {
-    fprintf(stderr, "normal_mapping: %s\n", what);
-    exit(1);
-}
+#include "scene_common.hpp"
 
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[1024];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
 
 static const char* kVs =
     "attribute vec3 position;\n"
@@ -131,6 +118,7 @@ static void texture(GLuint unit, const unsigned char* texels, int size) {
 }
 
 int main(int argc, char** argv) {
+    scene::program_name = "normal_mapping";
     if (argc < 2) die("usage: normal_mapping MODE [FRAMES] [WIDTH HEIGHT]");
     const int ggx = !strcmp(argv[1], "ggx");
     if (!ggx && strcmp(argv[1], "blinn")) die("MODE: blinn or ggx");

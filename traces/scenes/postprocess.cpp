@@ -25,30 +25,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "scene_common.hpp"
+
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
+
 #ifndef EGL_GL_COLORSPACE_KHR
 #define EGL_GL_COLORSPACE_KHR 0x309D
 #define EGL_GL_COLORSPACE_SRGB_KHR 0x3089
 #endif
-
-static void die(const char* what) {
-    fprintf(stderr, "postprocess: %s\n", what);
-    exit(1);
-}
-
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
 
 static GLuint program(const char* vs, const char* fs) {
     GLuint p = glCreateProgram();
@@ -157,17 +144,6 @@ static void sphere(float cx, float cy, float cz, float r) {
         }
 }
 
-static void mul(float* out, const float* a, const float* b) {
-    float r[16];
-    for (int c = 0; c < 4; ++c)
-        for (int row = 0; row < 4; ++row) {
-            float acc = 0;
-            for (int k = 0; k < 4; ++k) acc += a[k * 4 + row] * b[c * 4 + k];
-            r[c * 4 + row] = acc;
-        }
-    memcpy(out, r, sizeof r);
-}
-
 static GLuint texture(GLenum internal, GLenum format, GLenum type, int w, int h, GLenum filter) {
     GLuint t;
     glGenTextures(1, &t);
@@ -191,6 +167,7 @@ static GLuint framebuffer(GLuint color, GLuint depth) {
 }
 
 int main(int argc, char** argv) {
+    scene::program_name = "postprocess";
     const int frames = argc > 1 ? atoi(argv[1]) : 4;
     const int width = argc > 3 ? atoi(argv[2]) : 160, height = argc > 3 ? atoi(argv[3]) : 120;
     Display* dpy = XOpenDisplay(NULL);

@@ -28,40 +28,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void die(const char* what) {
-    fprintf(stderr, "raster_stress: %s\n", what);
-    exit(1);
-}
+#include "scene_common.hpp"
 
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[1024];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
-
-/* A deterministic hash in [0, 1). */
-static float hash(unsigned x) {
-    x ^= x >> 16;
-    x *= 0x7feb352du;
-    x ^= x >> 15;
-    x *= 0x846ca68bu;
-    x ^= x >> 16;
-    return (float)(x & 0xffffff) / 16777216.0f;
-}
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
 
 constexpr int MAXV = 96 * 72 * 6 * 7; /* floats: 7 per vertex */
 static GLfloat verts[MAXV];
 
 int main(int argc, char** argv) {
+    scene::program_name = "raster_stress";
     const int width = argc > 2 ? atoi(argv[1]) : 160, height = argc > 2 ? atoi(argv[2]) : 120;
     Display* dpy = XOpenDisplay(NULL);
     if (!dpy) die("cannot open the X display");

@@ -35,25 +35,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void die(const char* what) {
-    fprintf(stderr, "shadow_maps: %s\n", what);
-    exit(1);
-}
+#include "scene_common.hpp"
 
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
 
 static GLuint program(const char* vs, const char* fs) {
     GLuint p = glCreateProgram();
@@ -66,17 +53,6 @@ static GLuint program(const char* vs, const char* fs) {
     glGetProgramiv(p, GL_LINK_STATUS, &ok);
     if (!ok) die("program did not link");
     return p;
-}
-
-static void mul(float* out, const float* a, const float* b) {
-    float r[16];
-    for (int c = 0; c < 4; ++c)
-        for (int row = 0; row < 4; ++row) {
-            float acc = 0;
-            for (int k = 0; k < 4; ++k) acc += a[k * 4 + row] * b[c * 4 + k];
-            r[c * 4 + row] = acc;
-        }
-    memcpy(out, r, sizeof r);
 }
 
 /* A view from `eye` towards `at`, y up (column-major). */
@@ -196,6 +172,7 @@ static void box(float cx, float cz, float hx, float hy, float hz) {
 }
 
 int main(int argc, char** argv) {
+    scene::program_name = "shadow_maps";
     if (argc < 2) die("usage: shadow_maps MODE [FRAMES] [WIDTH HEIGHT]");
     const char* mode = argv[1];
     const char* filter = NULL;

@@ -33,25 +33,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void die(const char* what) {
-    fprintf(stderr, "tessellation: %s\n", what);
-    exit(1);
-}
+#include "scene_common.hpp"
 
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
 
 static GLuint program(const char* vs, const char* tcs, const char* tes, const char* fs) {
     GLuint p = glCreateProgram();
@@ -72,17 +59,6 @@ static GLuint program(const char* vs, const char* tcs, const char* tes, const ch
 }
 
 /* Column-major 4x4 helpers. */
-static void mul(float* out, const float* a, const float* b) {
-    float r[16];
-    for (int c = 0; c < 4; ++c)
-        for (int row = 0; row < 4; ++row) {
-            float acc = 0;
-            for (int k = 0; k < 4; ++k) acc += a[k * 4 + row] * b[c * 4 + k];
-            r[c * 4 + row] = acc;
-        }
-    memcpy(out, r, sizeof r);
-}
-
 static void perspective(float* m, float fovy, float aspect, float n, float f) {
     const float t = 1.0f / tanf(0.5f * fovy);
     const float p[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (f + n) / (n - f), -1, 0, 0, 2 * f * n / (n - f), 0};
@@ -350,6 +326,7 @@ static Window glx_window(Display* dpy, int width, int height) {
 }
 
 int main(int argc, char** argv) {
+    scene::program_name = "tessellation";
     int glx = 0;
     if (argc > 1 && !strcmp(argv[1], "--glx")) {
         glx = 1;

@@ -21,29 +21,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "scene_common.hpp"
+
+using scene::die;
+using scene::hash;
+using scene::mul;
+using scene::shader;
+
 #ifndef GL_TEXTURE_MAX_ANISOTROPY_EXT
 #define GL_TEXTURE_MAX_ANISOTROPY_EXT 0x84FE
 #endif
-
-static void die(const char* what) {
-    fprintf(stderr, "texture_filtering: %s\n", what);
-    exit(1);
-}
-
-static GLuint shader(GLenum type, const char* src) {
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[1024];
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        fprintf(stderr, "%s\n", log);
-        die("shader did not compile");
-    }
-    return s;
-}
 
 /* Column-major 4x4: a perspective projection times a view looking down -z
  * from height h, pitched down by `pitch` radians, at depth offset z0. */
@@ -62,6 +49,7 @@ static void mvp(float* m, float aspect, float h, float pitch, float z0) {
 }
 
 int main(int argc, char** argv) {
+    scene::program_name = "texture_filtering";
     if (argc < 2) die("usage: texture_filtering MODE [FRAMES] [WIDTH HEIGHT]");
     const char* mode = argv[1];
     const int frames = argc > 2 ? atoi(argv[2]) : 4;
