@@ -81,25 +81,9 @@ int main(int argc, char** argv) {
     const int reversed = reverse || far_abs || far_rel;
     const double origin = (far_abs || far_rel) ? 3.0e6 : 0.0;
 
-    Display* dpy = XOpenDisplay(NULL);
-    if (!dpy) die("cannot open the X display");
-    Window win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width, (unsigned)height, 0, 0, 0);
-    XMapWindow(dpy, win);
-    XFlush(dpy);
-    EGLDisplay ed = eglGetDisplay((EGLNativeDisplayType)dpy);
-    if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, NULL, NULL)) die("eglInitialize failed");
-    const EGLint attrs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                            EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE};
-    EGLConfig cfg;
-    EGLint n = 0;
-    if (!eglChooseConfig(ed, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
-    if (!eglBindAPI(EGL_OPENGL_API)) die("no desktop OpenGL through EGL");
-    const EGLint ctx_attrs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
-                                EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
-    EGLContext ctx = eglCreateContext(ed, cfg, EGL_NO_CONTEXT, ctx_attrs);
-    EGLSurface surf = eglCreateWindowSurface(ed, cfg, (EGLNativeWindowType)win, NULL);
-    if (ctx == EGL_NO_CONTEXT || surf == EGL_NO_SURFACE || !eglMakeCurrent(ed, surf, surf, ctx))
-        die("no OpenGL 4.5 core context");
+    const scene::Window window = scene::egl_window(width, height, true, 4, 5, 0);
+    EGLDisplay ed = window.display;
+    EGLSurface surf = window.surface;
 
     const GLuint scene = program(
         "#version 450 core\n"
@@ -228,11 +212,6 @@ int main(int argc, char** argv) {
         glDrawArrays(GL_TRIANGLES, 0, 3);
         eglSwapBuffers(ed, surf);
     }
-    eglMakeCurrent(ed, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroySurface(ed, surf);
-    eglDestroyContext(ed, ctx);
-    eglTerminate(ed);
-    XDestroyWindow(dpy, win);
-    XCloseDisplay(dpy);
+    scene::close_window(window);
     return 0;
 }

@@ -170,26 +170,10 @@ int main(int argc, char** argv) {
     scene::program_name = "postprocess";
     const int frames = argc > 1 ? atoi(argv[1]) : 4;
     const int width = argc > 3 ? atoi(argv[2]) : 160, height = argc > 3 ? atoi(argv[3]) : 120;
-    Display* dpy = XOpenDisplay(NULL);
-    if (!dpy) die("cannot open the X display");
-    Window win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width, (unsigned)height, 0, 0, 0);
-    XMapWindow(dpy, win);
-    XFlush(dpy);
-    EGLDisplay ed = eglGetDisplay((EGLNativeDisplayType)dpy);
-    if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, NULL, NULL)) die("eglInitialize failed");
-    const EGLint attrs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                            EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE};
-    EGLConfig cfg;
-    EGLint n = 0;
-    if (!eglChooseConfig(ed, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
-    if (!eglBindAPI(EGL_OPENGL_API)) die("no desktop OpenGL through EGL");
-    const EGLint ctx_attrs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
-    EGLContext ctx = eglCreateContext(ed, cfg, EGL_NO_CONTEXT, ctx_attrs);
     const EGLint surf_attrs[] = {EGL_GL_COLORSPACE_KHR, EGL_GL_COLORSPACE_SRGB_KHR, EGL_NONE};
-    EGLSurface surf = eglCreateWindowSurface(ed, cfg, (EGLNativeWindowType)win, surf_attrs);
-    if (ctx == EGL_NO_CONTEXT || surf == EGL_NO_SURFACE || !eglMakeCurrent(ed, surf, surf, ctx))
-        die("no OpenGL 3.3 core context on an sRGB window");
+    const scene::Window window = scene::egl_window(width, height, true, 3, 3, 0, surf_attrs);
+    EGLDisplay ed = window.display;
+    EGLSurface surf = window.surface;
 
     const GLuint scene = program(kSceneVs, kSceneFs), bright = program(kQuadVs, kBrightFs);
     const GLuint blur = program(kQuadVs, kBlurFs), composite = program(kQuadVs, kCompositeFs);
@@ -287,11 +271,6 @@ int main(int argc, char** argv) {
         glDisable(GL_FRAMEBUFFER_SRGB);
         eglSwapBuffers(ed, surf);
     }
-    eglMakeCurrent(ed, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroySurface(ed, surf);
-    eglDestroyContext(ed, ctx);
-    eglTerminate(ed);
-    XDestroyWindow(dpy, win);
-    XCloseDisplay(dpy);
+    scene::close_window(window);
     return 0;
 }

@@ -56,3 +56,65 @@ inline float hash(unsigned x) {
 }
 
 }  // namespace scene
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <X11/Xlib.h>
+
+#include <initializer_list>
+
+namespace scene {
+
+struct Window {
+    Display* dpy;
+    ::Window win;
+    EGLDisplay display;
+    EGLSurface surface;
+    EGLContext context;
+};
+
+// An X11 window with a current EGL context: OpenGL ES 2.0, or with
+// `desktop` an OpenGL major.minor core context; an RGB888 config with
+// `depth_bits` of depth (0: none asked); `surface_attribs` for
+// eglCreateWindowSurface (nullptr: none).
+inline Window egl_window(int width, int height, bool desktop, int major, int minor, int depth_bits,
+                         const EGLint* surface_attribs = nullptr) {
+    Window w{};
+    w.dpy = XOpenDisplay(nullptr);
+    if (!w.dpy) die("cannot open the X display");
+    w.win = XCreateSimpleWindow(w.dpy, DefaultRootWindow(w.dpy), 0, 0, unsigned(width), unsigned(height), 0, 0, 0);
+    XMapWindow(w.dpy, w.win);
+    XFlush(w.dpy);
+    w.display = eglGetDisplay(reinterpret_cast<EGLNativeDisplayType>(w.dpy));
+    if (w.display == EGL_NO_DISPLAY || !eglInitialize(w.display, nullptr, nullptr)) die("eglInitialize failed");
+    EGLint attrs[16];
+    int k = 0;
+    for (EGLint a : {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8}) attrs[k++] = a;
+    if (depth_bits) attrs[k++] = EGL_DEPTH_SIZE, attrs[k++] = depth_bits;
+    for (EGLint a : {EGL_RENDERABLE_TYPE, desktop ? EGL_OPENGL_BIT : EGL_OPENGL_ES2_BIT, EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE})
+        attrs[k++] = a;
+    EGLConfig cfg;
+    EGLint n = 0;
+    if (!eglChooseConfig(w.display, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
+    if (!eglBindAPI(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)) die("eglBindAPI failed");
+    const EGLint es[] = {EGL_CONTEXT_CLIENT_VERSION, 2, EGL_NONE};
+    const EGLint gl[] = {EGL_CONTEXT_MAJOR_VERSION, major, EGL_CONTEXT_MINOR_VERSION, minor,
+                         EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    w.context = eglCreateContext(w.display, cfg, EGL_NO_CONTEXT, desktop ? gl : es);
+    w.surface = eglCreateWindowSurface(w.display, cfg, static_cast<EGLNativeWindowType>(w.win), surface_attribs);
+    if (w.context == EGL_NO_CONTEXT || w.surface == EGL_NO_SURFACE ||
+        !eglMakeCurrent(w.display, w.surface, w.surface, w.context))
+        die("no EGL context of the kind asked for");
+    return w;
+}
+
+inline void close_window(const Window& w) {
+    eglMakeCurrent(w.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroySurface(w.display, w.surface);
+    eglDestroyContext(w.display, w.context);
+    eglTerminate(w.display);
+    XDestroyWindow(w.dpy, w.win);
+    XCloseDisplay(w.dpy);
+}
+
+}  // namespace scene

@@ -69,23 +69,9 @@ int main(int argc, char** argv) {
         die("MODE: nearest, bilinear, trilinear, aniso2, aniso4, aniso8 or aniso16");
     }
 
-    Display* dpy = XOpenDisplay(NULL);
-    if (!dpy) die("cannot open the X display");
-    Window win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width, (unsigned)height, 0, 0, 0);
-    XMapWindow(dpy, win);
-    XFlush(dpy);
-    EGLDisplay ed = eglGetDisplay((EGLNativeDisplayType)dpy);
-    if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, NULL, NULL)) die("eglInitialize failed");
-    const EGLint attrs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 16,
-                            EGL_RENDERABLE_TYPE, EGL_OPENGL_ES2_BIT, EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE};
-    EGLConfig cfg;
-    EGLint n = 0;
-    if (!eglChooseConfig(ed, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
-    eglBindAPI(EGL_OPENGL_ES_API);
-    const EGLint ctx_attrs[] = {EGL_CONTEXT_CLIENT_VERSION, 2, EGL_NONE};
-    EGLContext ctx = eglCreateContext(ed, cfg, EGL_NO_CONTEXT, ctx_attrs);
-    EGLSurface surf = eglCreateWindowSurface(ed, cfg, (EGLNativeWindowType)win, NULL);
-    if (ctx == EGL_NO_CONTEXT || surf == EGL_NO_SURFACE || !eglMakeCurrent(ed, surf, surf, ctx)) die("no EGL context");
+    const scene::Window window = scene::egl_window(width, height, false, 2, 0, 16);
+    EGLDisplay ed = window.display;
+    EGLSurface surf = window.surface;
     if (aniso > 1 && !strstr((const char*)glGetString(GL_EXTENSIONS), "GL_EXT_texture_filter_anisotropic"))
         die("GL_EXT_texture_filter_anisotropic is not available");
 
@@ -164,11 +150,6 @@ int main(int argc, char** argv) {
         }
         eglSwapBuffers(ed, surf);
     }
-    eglMakeCurrent(ed, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroySurface(ed, surf);
-    eglDestroyContext(ed, ctx);
-    eglTerminate(ed);
-    XDestroyWindow(dpy, win);
-    XCloseDisplay(dpy);
+    scene::close_window(window);
     return 0;
 }
