@@ -37,18 +37,7 @@ using scene::shader;
 #define EGL_GL_COLORSPACE_SRGB_KHR 0x3089
 #endif
 
-static GLuint program(const char* vs, const char* fs) {
-    GLuint p = glCreateProgram();
-    glAttachShader(p, shader(GL_VERTEX_SHADER, vs));
-    glAttachShader(p, shader(GL_FRAGMENT_SHADER, fs));
-    glBindAttribLocation(p, 0, "pos");
-    glBindAttribLocation(p, 1, "nrm");
-    glLinkProgram(p);
-    GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) die("program did not link");
-    return p;
-}
+static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
 
 static const char* kSceneVs =
     "#version 330 core\n"
@@ -127,22 +116,7 @@ static void vtx(float x, float y, float z, float nx, float ny, float nz) {
     GLfloat* v = &verts[nverts++ * 6];
     v[0] = x, v[1] = y, v[2] = z, v[3] = nx, v[4] = ny, v[5] = nz;
 }
-static void sphere(float cx, float cy, float cz, float r) {
-    for (int i = 0; i < RINGS; ++i)
-        for (int j = 0; j < SEG; ++j) {
-            float p[4][3];
-            const int ii[4] = {i, i + 1, i + 1, i}, jj[4] = {j, j, j + 1, j + 1};
-            for (int k = 0; k < 4; ++k) {
-                const float ph = 3.14159265f * (float)ii[k] / RINGS, th = 6.2831853f * (float)jj[k] / SEG;
-                p[k][0] = sinf(ph) * cosf(th), p[k][1] = cosf(ph), p[k][2] = sinf(ph) * sinf(th);
-            }
-            const int tri[6] = {0, 2, 1, 0, 3, 2};
-            for (int k = 0; k < 6; ++k) {
-                const float* q = p[tri[k]];
-                vtx(cx + r * q[0], cy + r * q[1], cz + r * q[2], q[0], q[1], q[2]);
-            }
-        }
-}
+static void sphere(float cx, float cy, float cz, float r) { scene::sphere(vtx, cx, cy, cz, r, SEG, RINGS); }
 
 static GLuint texture(GLenum internal, GLenum format, GLenum type, int w, int h, GLenum filter) {
     GLuint t;

@@ -4,7 +4,10 @@
 // declare the same shader functions).
 #pragma once
 
+#include <cmath>
 #include <cstdio>
+#include <initializer_list>
+#include <utility>
 #include <cstdlib>
 #include <cstring>
 
@@ -43,6 +46,41 @@ inline void mul(float* out, const float* a, const float* b) {
             r[c * 4 + row] = acc;
         }
     std::memcpy(out, r, sizeof r);
+}
+
+// A program from a vertex and a fragment shader, with attribute locations
+// bound before linking ({location, name} pairs).
+inline GLuint program(const char* vs, const char* fs, std::initializer_list<std::pair<GLuint, const char*>> attribs = {}) {
+    GLuint p = glCreateProgram();
+    glAttachShader(p, shader(GL_VERTEX_SHADER, vs));
+    glAttachShader(p, shader(GL_FRAGMENT_SHADER, fs));
+    for (const auto& [location, name] : attribs) glBindAttribLocation(p, location, name);
+    glLinkProgram(p);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) die("program did not link");
+    return p;
+}
+
+// A UV sphere of `rings` x `segments` quads as triangles, each vertex given
+// to vtx(x, y, z, nx, ny, nz).
+template <typename Vtx>
+void sphere(Vtx&& vtx, float cx, float cy, float cz, float r, int segments, int rings) {
+    for (int i = 0; i < rings; ++i)
+        for (int j = 0; j < segments; ++j) {
+            float p[4][3];
+            const int ii[4] = {i, i + 1, i + 1, i}, jj[4] = {j, j, j + 1, j + 1};
+            for (int k = 0; k < 4; ++k) {
+                const float ph = 3.14159265f * static_cast<float>(ii[k]) / static_cast<float>(rings);
+                const float th = 6.2831853f * static_cast<float>(jj[k]) / static_cast<float>(segments);
+                p[k][0] = std::sin(ph) * std::cos(th), p[k][1] = std::cos(ph), p[k][2] = std::sin(ph) * std::sin(th);
+            }
+            const int tri[6] = {0, 2, 1, 0, 3, 2};
+            for (int k = 0; k < 6; ++k) {
+                const float* q = p[tri[k]];
+                vtx(cx + r * q[0], cy + r * q[1], cz + r * q[2], q[0], q[1], q[2]);
+            }
+        }
 }
 
 // A deterministic hash of x in [0, 1).

@@ -42,18 +42,7 @@ using scene::hash;
 using scene::mul;
 using scene::shader;
 
-static GLuint program(const char* vs, const char* fs) {
-    GLuint p = glCreateProgram();
-    glAttachShader(p, shader(GL_VERTEX_SHADER, vs));
-    glAttachShader(p, shader(GL_FRAGMENT_SHADER, fs));
-    glBindAttribLocation(p, 0, "pos");
-    glBindAttribLocation(p, 1, "nrm");
-    glLinkProgram(p);
-    GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) die("program did not link");
-    return p;
-}
+static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
 
 /* A view from `eye` towards `at`, y up (column-major). */
 static void look_at(float* m, const float* eye, const float* at) {
