@@ -12,7 +12,7 @@ packages=(
   # the simulator's libraries
   libsystemc-dev libglm-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
   glslang-dev glslang-tools spirv-tools libsnappy-dev libpng-dev libyaml-cpp-dev
-  libcli11-dev nlohmann-json3-dev libgles-dev libegl-dev libgl-dev libx11-dev
+  libcli11-dev nlohmann-json3-dev libgles-dev libegl-dev libgl-dev libglx-dev libopengl-dev libx11-dev
   # capturing traces and Mesa's reference frames (traces/capture.sh)
   apitrace glmark2-es2-x11 mesa-utils libgl1-mesa-dri xvfb xauth
   # analysis/ (run with /usr/bin/python3)
