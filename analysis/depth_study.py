@@ -29,12 +29,10 @@ the walls' edges do not round).
 
 import argparse
 import csv
-import json
 import os
-import subprocess
-import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from study_common import ROOT, finish, run_gpusim
+
 MODES = ["standard", "standard32f", "reverse", "far-absolute", "far-relative"]
 NEAR, FAR, SEPARATION = 0.1, 5000.0, 0.1
 DISTANCES = [50.0, 200.0, 800.0, 3200.0]
@@ -42,16 +40,12 @@ WALL_PIXELS = 32 * 32
 
 
 def run(gpusim, mode, out):
-    trace = os.path.join(ROOT, "traces", "scenes", f"depth-{mode}.trace")
     d = os.path.join(out, "runs", f"depth-{mode}")
-    subprocess.run([gpusim, "run", trace, "-o", d, "-q"], check=True)
-    with open(os.path.join(d, "report.json")) as f:
-        return d, json.load(f)
+    return d, run_gpusim(gpusim, os.path.join(ROOT, "traces", "scenes", f"depth-{mode}.trace"), d)
 
 
 def red_pixels(png):
     import matplotlib.image as mpimg
-    import numpy as np
     img = (mpimg.imread(png)[:, :, :3] * 255).round().astype(int)
     return int(((img[:, :, 0] > 180) & (img[:, :, 1] < 80)).sum())
 
@@ -113,7 +107,6 @@ def main():
     axes[0].set_ylabel("z-fighting pixels (red)")
     axes[0].legend(fontsize=8)
     axes[0].set_title("pixels the depth buffer got wrong")
-    import math
     ds = [10 * 1.15 ** k for k in range(45)]
     axes[1].loglog(ds, [step_standard(x) for x in ds], label="standard, 24-bit or float: q (f-n) d^2 / (f n)")
     axes[1].loglog(ds, [2.0 ** -24 * x for x in ds], label="reverse Z, float: 2^-24 d")
@@ -155,13 +148,7 @@ def main():
             "depth-tie counter is nonzero exactly where pixels fight; it counts fewer than the pixels lost because "
             "hierarchical Z rejects whole quads of a tied wall before the per-pixel test (the Hi-Z column). The depth "
             "traffic is the same for D24S8 and DEPTH32F (4 bytes a pixel): reverse Z costs no bandwidth."), ""]
-    if failures:
-        md += ["**First-principles checks failed:**", ""] + [f"- {x}" for x in failures]
-    with open(os.path.join(args.out, "depth-precision.md"), "w") as f:
-        f.write("\n".join(md) + "\n")
-    print("\n".join(md))
-    if failures:
-        sys.exit("depth_study: " + "; ".join(failures))
+    finish(os.path.join(args.out, "depth-precision.md"), md, failures, "depth_study")
 
 
 if __name__ == "__main__":

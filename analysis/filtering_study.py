@@ -21,23 +21,18 @@ First-principles checks (the script exits non-zero if one fails):
 
 import argparse
 import csv
-import json
 import os
-import subprocess
-import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from study_common import ROOT, finish, run_gpusim
+
 MODES = ["nearest", "bilinear", "trilinear"]
 CONFIGS = ["default", "mobile"]
 
 
 def run(gpusim, mode, config, out):
     trace = os.path.join(ROOT, "traces", "scenes", f"texture-filtering-{mode}.trace")
-    d = os.path.join(out, "runs", f"{mode}-{config}")
-    subprocess.run([gpusim, "run", trace, "-o", d, "-q", "--frames", "1-3", "--config", config, "--fidelity", "detailed"],
-                   check=True)
-    with open(os.path.join(d, "report.json")) as f:
-        return json.load(f)
+    return run_gpusim(gpusim, trace, os.path.join(out, "runs", f"{mode}-{config}"), "--frames", "1-3", "--config",
+                      config, "--fidelity", "detailed")
 
 
 def main():
@@ -137,13 +132,7 @@ def main():
     else:
         text += f"DRAM: trilinear reads {d['bytes_from_dram_vs_bilinear'] or 'n/a'}x bilinear's texture bytes."
     md += [text, ""]
-    if failures:
-        md += ["**First-principles checks failed:**", ""] + [f"- {x}" for x in failures]
-    with open(os.path.join(args.out, "texture-filtering.md"), "w") as f:
-        f.write("\n".join(md) + "\n")
-    print("\n".join(md))
-    if failures:
-        sys.exit("filtering_study: " + "; ".join(failures))
+    finish(os.path.join(args.out, "texture-filtering.md"), md, failures, "filtering_study")
 
 
 if __name__ == "__main__":

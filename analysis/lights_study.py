@@ -25,12 +25,11 @@ than forward's from the fewest to the most lights.
 
 import argparse
 import csv
-import json
 import os
 import subprocess
-import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from study_common import ROOT, finish, run_gpusim
+
 TECHNIQUES = ["forward", "deferred", "forwardplus"]
 
 
@@ -48,10 +47,7 @@ def capture(tech, n, out):
 
 
 def run(gpusim, trace, out):
-    d = os.path.join(out, "runs", os.path.basename(trace)[:-6])
-    subprocess.run([gpusim, "run", trace, "-o", d, "-q", "--frames", "1-3"], check=True)
-    with open(os.path.join(d, "report.json")) as f:
-        return json.load(f)
+    return run_gpusim(gpusim, trace, os.path.join(out, "runs", os.path.basename(trace)[:-6]), "--frames", "1-3")
 
 
 def main():
@@ -157,13 +153,7 @@ def main():
                      "16 KiB texture L1s beside everything else each pixel reads, so each pixel's loop refetches "
                      "them from the L2.")
     md += [text, ""]
-    if failures:
-        md += ["**First-principles checks failed:**", ""] + [f"- {x}" for x in failures]
-    with open(os.path.join(args.out, "many-lights.md"), "w") as f:
-        f.write("\n".join(md) + "\n")
-    print("\n".join(md))
-    if failures:
-        sys.exit("lights_study: " + "; ".join(failures))
+    finish(os.path.join(args.out, "many-lights.md"), md, failures, "lights_study")
 
 
 if __name__ == "__main__":

@@ -24,21 +24,16 @@ rounding decides), with bias almost none.
 
 import argparse
 import csv
-import json
 import os
-import subprocess
-import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from study_common import ROOT, finish, run_gpusim
+
 MODES = ["nobias", "bias", "pcf3", "poisson", "pcss"]
 
 
 def run(gpusim, mode, out):
-    trace = os.path.join(ROOT, "traces", "scenes", f"shadow-{mode}.trace")
     d = os.path.join(out, "runs", f"shadow-{mode}")
-    subprocess.run([gpusim, "run", trace, "-o", d, "-q", "--frames", "1-3"], check=True)
-    with open(os.path.join(d, "report.json")) as f:
-        return d, json.load(f)
+    return d, run_gpusim(gpusim, os.path.join(ROOT, "traces", "scenes", f"shadow-{mode}.trace"), d, "--frames", "1-3")
 
 
 def luma(png):
@@ -146,13 +141,7 @@ def main():
             f"take {by['pcf3']['frame_cycles'] / by['bias']['frame_cycles']:.2f}x, "
             f"{by['poisson']['frame_cycles'] / by['bias']['frame_cycles']:.2f}x and "
             f"{by['pcss']['frame_cycles'] / by['bias']['frame_cycles']:.2f}x the cycles."), ""]
-    if failures:
-        md += ["**First-principles checks failed:**", ""] + [f"- {x}" for x in failures]
-    with open(os.path.join(args.out, "shadow-maps.md"), "w") as f:
-        f.write("\n".join(md) + "\n")
-    print("\n".join(md))
-    if failures:
-        sys.exit("shadow_study: " + "; ".join(failures))
+    finish(os.path.join(args.out, "shadow-maps.md"), md, failures, "shadow_study")
 
 
 if __name__ == "__main__":

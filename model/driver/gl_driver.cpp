@@ -17,6 +17,7 @@
 #include "driver/gpu_heap.hpp"
 #include "driver/texel_convert.hpp"
 #include "gcs/registers.hpp"
+#include "isa/isa.hpp"
 #include "trace/parser.hpp"
 
 namespace gpusim::driver {
@@ -31,7 +32,6 @@ namespace {
 constexpr uint32_t kMaxTextureUnits = 32;
 constexpr uint32_t kMaxUniformBufferBindings = 36;  // GL_MAX_UNIFORM_BUFFER_BINDINGS of GL 4.5 is at least 72; ES 3.2 36
 constexpr uint32_t kNoName = 0;
-constexpr uint32_t isa_max_patch_vertices = 32;  // isa::kPatchMaxVertices
 
 uint64_t primitives_for(uint32_t mode, uint64_t n) {
     switch (mode) {
@@ -323,7 +323,7 @@ struct GlDriver::Impl {
     std::vector<gcs::TextureDesc> slot_desc;
     std::vector<bool> slot_valid;
     std::optional<gcs::RenderTargetsPkt> rts;
-    gcs::MoreColorTargetsPkt more_rts{}, pending_more{};  // last sent; last computed by current_targets
+    gcs::MoreColorTargetsPkt more_rts{};  // last sent
     std::vector<uint64_t> transient;  // freed at the end of the frame
 
     const Call* cur = nullptr;  // the call being replayed
@@ -545,13 +545,7 @@ struct GlDriver::Impl {
         make_current(c, draw, h);
     }
 
-    void glx_destroy_context(const Call&) {
-        uint64_t h = v(1).to_uint();
-        for (auto& [t, cur_ctx] : current)
-            if (cur_ctx == h) return;
-        contexts.erase(h);
-    }
-
+    // eglDestroyContext(dpy, ctx) and glXDestroyContext(dpy, ctx).
     void egl_destroy_context(const Call&) {
         uint64_t h = v(1).to_uint();
         for (auto& [t, c] : current)
@@ -794,7 +788,7 @@ struct GlDriver::Impl {
         Context* c = need_ctx();
         if (!c) return;
         if (u(0) != GL_PATCH_VERTICES) return unsupported(fmt::format("patch parameter 0x{:x}", u(0)));
-        if (i(1) <= 0 || i(1) > int64_t(isa_max_patch_vertices)) return gl_error("GL_PATCH_VERTICES out of range");
+        if (i(1) <= 0 || i(1) > int64_t(isa::kPatchMaxVertices)) return gl_error("GL_PATCH_VERTICES out of range");
         c->patch_vertices = u(1);
     }
 
@@ -1381,9 +1375,11 @@ struct GlDriver::Impl {
         return level_desc(lv);
     }
 
-    // The current draw framebuffer's surfaces, or nullopt when incomplete.
-    std::optional<gcs::RenderTargetsPkt> current_targets(Context& c) {
+    // The current draw framebuffer's surfaces, or nullopt when incomplete;
+    // colour targets 1 .. 3 into `more` when asked for (none for the window).
+    std::optional<gcs::RenderTargetsPkt> current_targets(Context& c, gcs::MoreColorTargetsPkt* more = nullptr) {
         gcs::RenderTargetsPkt p;
+        if (more) *more = {};
         if (c.framebuffer == 0) {
             auto it = surfaces.find(c.draw_surface);
             if (it == surfaces.end() || !it->second.color.valid()) return std::nullopt;
@@ -1413,21 +1409,20 @@ struct GlDriver::Impl {
         p.depth = *dep;
         p.stencil = *stn;
         // Colour targets 1 .. 3 follow (same size as the rest).
-        gcs::MoreColorTargetsPkt more;
         for (uint32_t k = 1; k < gcs::kMaxColorTargets; ++k) {
             if (!fb.draw_more[k - 1]) continue;
             auto s = attachment_surface(c, fb.color_more[k - 1], "colour");
             if (!s) return std::nullopt;
             if (!s->valid()) continue;
             if (gcs::format_info(s->format).depth || (w && (s->width != w || s->height != h))) return std::nullopt;
-            more.color[k - 1] = *s;
+            if (more) more->color[k - 1] = *s;
         }
-        pending_more = more;
         return p;
     }
 
     bool emit_render_targets(Context& c) {
-        auto t = current_targets(c);
+        gcs::MoreColorTargetsPkt more;
+        auto t = current_targets(c, &more);
         if (!t) {
             gl_error("framebuffer incomplete");
             return false;
@@ -1437,7 +1432,6 @@ struct GlDriver::Impl {
             emit(gcs::RenderTargetsPkt(*t));
         }
         // MORE_COLOR_TARGETS only when they change (never for one target).
-        const gcs::MoreColorTargetsPkt more = c.framebuffer ? pending_more : gcs::MoreColorTargetsPkt{};
         if (!(more == more_rts)) {
             more_rts = more;
             emit(gcs::MoreColorTargetsPkt(more));
@@ -2457,7 +2451,7 @@ struct GlDriver::Impl {
         h["glXCreateContextAttribsARB"] = &Impl::glx_create_context;
         h["glXMakeCurrent"] = &Impl::glx_make_current;
         h["glXMakeContextCurrent"] = &Impl::glx_make_current;
-        h["glXDestroyContext"] = &Impl::glx_destroy_context;
+        h["glXDestroyContext"] = &Impl::egl_destroy_context;
         h["glGenBuffers"] = &Impl::gl_gen_buffers;
         h["glGenTextures"] = &Impl::gl_gen_textures;
         h["glGenRenderbuffers"] = &Impl::gl_gen_renderbuffers;

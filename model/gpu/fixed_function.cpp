@@ -150,37 +150,25 @@ void PrimitiveAssembly::run() {
             const SurfaceLines depth(run.targets().depth, line_shift_);
             double owed = 0;
             for (size_t k = 0;; ++k) {
-                if (d.tessellated) {
-                    // The tessellator makes the primitives as it goes; their
-                    // vertices come from evaluation batches, in order.
-                    if (k >= run.num_primitives() && !d.tess_done) {
-                        const Tick t0 = now_tick();
-                        while (k >= run.num_primitives() && !d.tess_done) wait(vertices_);
-                        block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
-                    }
-                    if (k >= run.num_primitives()) break;
-                    const uint32_t need = run.primitive_needs(k);
-                    const auto& ids = d.domain_max_id;
-                    if (d.domain_prefix <= size_t(std::lower_bound(ids.begin(), ids.end(), need) - ids.begin())) {
-                        const Tick t0 = now_tick();
-                        while (d.domain_prefix <=
-                               size_t(std::lower_bound(d.domain_max_id.begin(), d.domain_max_id.end(), need) -
-                                      d.domain_max_id.begin()))
-                            wait(vertices_);
-                        block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
-                    }
-                    d.prims_taken = k + 1;
-                    if (on_take) on_take();
-                } else if (k >= run.num_primitives()) {
-                    break;
+                // A tessellated draw's primitives appear as the tessellator
+                // makes them; their vertices come from evaluation batches.
+                if (d.tessellated && k >= run.num_primitives() && !d.tess_done) {
+                    const Tick t0 = now_tick();
+                    while (k >= run.num_primitives() && !d.tess_done) wait(vertices_);
+                    block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
                 }
+                if (k >= run.num_primitives()) break;
                 // Every vertex it uses must be shaded: batches are in order of first use.
                 const uint32_t need = run.primitive_needs(k);
-                const size_t b = d.tessellated ? 0 : size_t(std::lower_bound(d.batch_max_id.begin(), d.batch_max_id.end(), need) - d.batch_max_id.begin());
-                if (!d.tessellated && d.done_prefix <= b) {
+                auto ready = [&] { return d.tessellated ? d.domain_ready(need) : d.vertex_ready(need); };
+                if (!ready()) {
                     const Tick t0 = now_tick();
-                    while (d.done_prefix <= b) wait(vertices_);
+                    while (!ready()) wait(vertices_);
                     block_->stall("vertex") += clk.cycle_of(now_tick() - t0);
+                }
+                if (d.tessellated) {
+                    d.prims_taken = k + 1;
+                    if (on_take) on_take();
                 }
                 const func::RasterStats rs0 = run.raster_stats();
                 const uint64_t hiz0 = run.rop_counters().hiz_tests, early0 = run.counters().early_z_tests;
@@ -266,11 +254,6 @@ void Tessellator::run() {
             func::DrawRun& run = *d.run;
             const size_t patches = run.num_patches(), warps = run.num_control_warps();
             d.control_done.assign(warps, 0);
-            auto vertices_ready = [&](uint32_t need) {
-                const size_t b = size_t(std::lower_bound(d.batch_max_id.begin(), d.batch_max_id.end(), need) -
-                                        d.batch_max_id.begin());
-                return d.done_prefix > b;
-            };
             auto publish = [&](size_t closed) {
                 // Batches complete in order; each goes to the cores at once.
                 const size_t first = run.domain_batches().size() - closed;
@@ -295,7 +278,7 @@ void Tessellator::run() {
                         // of the warps sent, less the ones tessellated.
                         const size_t buffered = std::min(patches, (next_warp + 1) * run.patches_per_warp()) - p;
                         if (next_warp > run.control_warp_of(p) && buffered > patch_buffer_) break;
-                        if (!vertices_ready(run.control_warp_needs(next_warp))) break;
+                        if (!d.vertex_ready(run.control_warp_needs(next_warp))) break;
                         ++*control_warps_;
                         block_->stall("output") += cores_.send({WarpJob::Control, &d, next_warp, nullptr}, clk);
                         ++next_warp;

@@ -451,16 +451,13 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                     uint64_t pixels = 0;
                     if (x.mask & 0x4000) {
                         surface_lines(t.color, shift_, wr);
+                        pixels = uint64_t(t.color.width) * t.color.height;
                         // Every colour target is cleared (MRT: targets 1-3 too).
                         for (const auto& m : f.more_color_targets().color) {
-                            std::vector<uint64_t> ml;
-                            surface_lines(m, shift_, ml);
-                            wr.insert(wr.end(), ml.begin(), ml.end());
+                            surface_lines(m, shift_, wr);
+                            if (m.valid()) pixels += uint64_t(m.width) * m.height;
                         }
                         for (uint64_t l : wr) lines.emplace_back(l, Client::Color);
-                        pixels = uint64_t(t.color.width) * t.color.height;
-                        for (const auto& m : f.more_color_targets().color)
-                            if (m.valid()) pixels += uint64_t(m.width) * m.height;
                     }
                     if (x.mask & (0x100 | 0x400)) {
                         std::vector<uint64_t> dl;

@@ -3,6 +3,7 @@
 // The payloads that flow between the GPU's blocks, and the per-draw state
 // the blocks share. Blocks depend on these, not on each other.
 
+#include <algorithm>
 #include <ostream>
 #include <vector>
 
@@ -32,6 +33,15 @@ struct DrawState {
     size_t domain_prefix = 0;
     size_t prims_taken = 0;
     bool tess_done = false;
+
+    // Whether every vertex up to `id` is shaded: batches hold ids in order,
+    // and a prefix of them is done. Vertex shader batches, and evaluation
+    // batches of a tessellated draw.
+    static bool ready(const std::vector<uint32_t>& max_id, size_t done, uint32_t id) {
+        return done > size_t(std::lower_bound(max_id.begin(), max_id.end(), id) - max_id.begin());
+    }
+    bool vertex_ready(uint32_t id) const { return ready(batch_max_id, done_prefix, id); }
+    bool domain_ready(uint32_t id) const { return ready(domain_max_id, domain_prefix, id); }
 };
 
 struct WarpJob {

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "common/error.hpp"
+#include "gcs/registers.hpp"
 #include "shader/upgrade.hpp"
 
 namespace gpusim::shader {
@@ -50,8 +51,6 @@ void init_glslang() {
     std::call_once(once, [] { glslang::InitializeProcess(); });
 }
 
-constexpr const char* kDefaultBlock = "gpusim_Default";
-constexpr size_t gcs_max_uniform_blocks = 8;  // gcs::kMaxUniformBlocks
 
 // The source's line `n` (1-based), for quoting in messages.
 std::string source_line(const std::string& src, int n) {
@@ -131,7 +130,7 @@ std::unique_ptr<glslang::TShader> parse_upgraded(const std::string& text, const 
     s->setEnvInputVulkanRulesRelaxed();
     s->setEnvClient(glslang::EShClientVulkan, glslang::EShTargetVulkan_1_0);
     s->setEnvTarget(glslang::EShTargetSpv, glslang::EShTargetSpv_1_0);
-    s->setGlobalUniformBlockName(kDefaultBlock);
+    s->setGlobalUniformBlockName(kDefaultUniformBlock);
     s->setGlobalUniformSet(0);
     s->setGlobalUniformBinding(0);
     s->setAutoMapBindings(true);
@@ -343,15 +342,15 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
     glslang::TLayoutPacking packing = glslang::ElpStd140;
     for (int i = 0; i < program.getNumUniformBlocks(); ++i) {
         const auto& b = program.getUniformBlock(i);
-        if (b.name != kDefaultBlock) {
+        if (b.name != kDefaultUniformBlock) {
             if (b.size <= 0) continue;
             if (b.getType() && b.getType()->getQualifier().layoutPacking != glslang::ElpStd140 &&
                 b.getType()->getQualifier().layoutPacking != glslang::ElpShared)
                 fail("uniform block {}: only std140 (and shared, laid out as std140) blocks are supported", b.name);
             if (b.name.find('[') != std::string::npos)
                 fail("uniform block {}: arrays of uniform blocks are not supported", b.name);
-            if (iface.blocks.size() == gcs_max_uniform_blocks)
-                fail("uniform block {}: more than {} uniform blocks in one program", b.name, gcs_max_uniform_blocks);
+            if (iface.blocks.size() == gcs::kMaxUniformBlocks)
+                fail("uniform block {}: more than {} uniform blocks in one program", b.name, gcs::kMaxUniformBlocks);
             UniformBlock ub{app_name(b.name, renamed), static_cast<uint32_t>(b.getBinding()),
                             static_cast<uint32_t>(b.size)};
             if (auto it = block_bindings.find(b.name); it != block_bindings.end()) ub.initial_binding = it->second;
@@ -391,7 +390,7 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
         } else {
             // Only the default block's members are loose uniforms.
             if (r.index >= 0 && r.index < program.getNumUniformBlocks() &&
-                program.getUniformBlock(r.index).name != kDefaultBlock) {
+                program.getUniformBlock(r.index).name != kDefaultUniformBlock) {
                 location -= u.array_size;
                 continue;
             }

@@ -20,6 +20,9 @@
 
 namespace gpusim::shader {
 
+// The name of the uniform block that holds a program's loose uniforms.
+inline constexpr const char* kDefaultUniformBlock = "gpusim_Default";
+
 enum class Stage : uint8_t { Vertex, TessControl, TessEval, Geometry, Fragment, Compute };
 const char* stage_name(Stage s);
 inline constexpr int kNumStages = 6;

@@ -282,7 +282,7 @@ private:
                     // The default block holds the loose uniforms; any other is a
                     // named block, found by its name.
                     const std::string block = m.name(var.pointee);
-                    if (block == "gpusim_Default") break;
+                    if (block == kDefaultUniformBlock) break;
                     const auto index = iface.block_index(block);
                     if (!index)
                         unsupported(fmt::format("uniform block {} (set {}, binding {}), missing from the interface",
