@@ -211,6 +211,7 @@ Runner add_run(CLI::App& app) {
         cfg.subpixel_bits = uint32_t(gc.subpixel_bits);
         cfg.guard_band = float(gc.guard_band);
         cfg.vertex_cache = uint32_t(gc.vf_cache_entries);
+        cfg.aniso = gc.tex_aniso_filter == "probes" ? func::AnisoFilter::Probes : func::AnisoFilter::Ewa;
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(wanted.begin(), wanted.end());

@@ -110,6 +110,8 @@ void check(const GpuConfig& c, const std::string& where) {
         fail("{}: 'mem.tile_width' and 'mem.tile_height' must be powers of two, not {}x{}", where, c.tile_width, c.tile_height);
     if (c.scheduler != "gto" && c.scheduler != "lrr")
         fail("{}: 'gpu.scheduler' must be gto or lrr, not '{}'", where, c.scheduler);
+    if (c.tex_aniso_filter != "ewa" && c.tex_aniso_filter != "probes")
+        fail("{}: 'tex.aniso_filter' must be ewa or probes, not '{}'", where, c.tex_aniso_filter);
     if (c.l2_replacement != "lru" && c.l2_replacement != "fifo")
         fail("{}: 'l2.replacement' must be lru or fifo, not '{}'", where, c.l2_replacement);
     if (!pow2(c.l2_line) || !pow2(c.tex_l1_line)) fail("{}: cache line sizes must be powers of two", where);

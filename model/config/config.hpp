@@ -66,6 +66,9 @@ namespace gpusim::config {
     X(subpixel_bits, "raster.subpixel_bits", int, 8, "bits", 1, 12, "fixed-point subpixel precision")               \
     X(tex_texels_per_clock, "tex.texels_per_clock", int, 16, "texels/cycle", 1, 1024,                               \
       "texel filtering throughput per core (trilinear takes twice the texels of bilinear)")                         \
+    X(tex_aniso_filter, "tex.aniso_filter", text, "ewa", "", 0, 0,                                                   \
+      "anisotropic filter: ewa (Heckbert's elliptical weighted average over the footprint, as Mesa's softpipe and "    \
+      "llvmpipe) or probes (up to max-anisotropy trilinear probes along the major axis, as GPUs approximate it)")    \
     X(tex_latency, "tex.latency", int, 40, "cycles", 1, 10000, "texture pipeline latency on an L1 hit")             \
     X(tex_l1_kb, "tex.l1.size_kb", int, 16, "KiB", 1, 65536, "texture L1 cache per core")                            \
     X(tex_l1_ways, "tex.l1.ways", int, 4, "ways", 1, 64, "texture L1 associativity")                                \

@@ -120,6 +120,7 @@ struct TexLevel {
     uint32_t w = 0, h = 0;
     Format format = Format::None;
     uint64_t address = 0;
+    uint8_t samples = 1;  // a GL_TEXTURE_2D_MULTISAMPLE texture's one level
 };
 
 struct Texture {
@@ -137,6 +138,7 @@ struct Renderbuffer {
     uint32_t w = 0, h = 0;
     Format format = Format::None;
     uint64_t address = 0;
+    uint8_t samples = 1;
 };
 
 struct Shader {
@@ -279,7 +281,8 @@ struct Context {
     std::map<uint32_t, Framebuffer> framebuffers;
     FixedState st;
     uint32_t array_buffer = 0, element_buffer = 0;
-    uint32_t renderbuffer = 0, framebuffer = 0;
+    uint32_t renderbuffer = 0, framebuffer = 0;  // framebuffer: the draw framebuffer
+    uint32_t read_framebuffer = 0;
     uint32_t program = 0;
     uint32_t active_texture = 0;
     std::array<std::array<uint32_t, 2>, kMaxTextureUnits> tex{};  // [unit][0: 2D, 1: cube]
@@ -433,12 +436,13 @@ struct GlDriver::Impl {
         return a;
     }
 
-    gcs::SurfaceDesc new_surface(uint32_t w, uint32_t h, Format fmt) {
+    gcs::SurfaceDesc new_surface(uint32_t w, uint32_t h, Format fmt, uint8_t samples = 1) {
         gcs::SurfaceDesc s;
         s.width = w;
         s.height = h;
         s.format = fmt;
         s.tile = opt.tile;
+        s.samples = samples;
         s.address = alloc(s.layout().size_bytes(), 4096);
         return s;
     }
@@ -679,6 +683,7 @@ struct GlDriver::Impl {
             if (n == 0) continue;
             c->framebuffers.erase(n);
             if (c->framebuffer == n) c->framebuffer = 0;
+            if (c->read_framebuffer == n) c->read_framebuffer = 0;
         }
         rts.reset();
     }
@@ -1031,6 +1036,7 @@ struct GlDriver::Impl {
         s.height = lv.h;
         s.format = lv.format;
         s.tile = opt.tile;
+        s.samples = lv.samples;
         return s;
     }
 
@@ -1179,8 +1185,9 @@ struct GlDriver::Impl {
         Texture* t = bound_texture(*c, base_target);
         if (!t) return;
         uint32_t level = u(1);
-        auto src = current_targets(*c);
+        auto src = framebuffer_targets(*c, c->read_framebuffer);
         if (!src || !src->color.valid()) return gl_error("no readable colour buffer");
+        if (src->color.samples > 1) return gl_error("copy from a multisample read buffer");
         int32_t dx = 0, dy = 0, x, y, w, h;
         TexLevel* lv;
         if (sub) {
@@ -1279,7 +1286,8 @@ struct GlDriver::Impl {
         if (!c->renderbuffer) return gl_error("no renderbuffer bound");
         const bool ms = call.name() == "glRenderbufferStorageMultisample";
         size_t a = ms ? 2 : 1;
-        if (ms && i(1) > 0) return unsupported("multisampled renderbuffers");
+        const auto samples = ms ? supported_samples(i(1)) : std::optional<uint8_t>(1);
+        if (!samples) return gl_error(fmt::format("{} samples (at most {})", i(1), gcs::kMaxSamples));
         auto fmt = renderbuffer_format(u(a));
         if (!fmt) return unsupported(fmt::format("renderbuffer format 0x{:x}", u(a)));
         int64_t w = i(a + 1), h = i(a + 2);
@@ -1289,9 +1297,19 @@ struct GlDriver::Impl {
         rb.w = uint32_t(w);
         rb.h = uint32_t(h);
         rb.format = *fmt;
-        rb.address = new_surface(rb.w, rb.h, rb.format).address;
+        rb.samples = *samples;
+        rb.address = new_surface(rb.w, rb.h, rb.format, rb.samples).address;
         stats.render_targets[fmt::format("renderbuffer {}", c->renderbuffer)] = {rb.w, rb.h, rb.format};
         rts.reset();
+    }
+
+    // A multisample count asked for: none (0) is single-sampled; otherwise
+    // the smallest supported count of at least max(2, n), as Mesa picks it.
+    static std::optional<uint8_t> supported_samples(int64_t n) {
+        if (n <= 0) return 1;
+        for (uint32_t k : {2u, 4u, 8u})
+            if (n <= int64_t(k)) return uint8_t(k);
+        return std::nullopt;
     }
 
     void gl_bind_framebuffer(const Call&) {
@@ -1300,9 +1318,20 @@ struct GlDriver::Impl {
         uint32_t target = u(0);
         if (target != GL_FRAMEBUFFER && target != GL_DRAW_FRAMEBUFFER && target != GL_READ_FRAMEBUFFER)
             return gl_error("bad target");
-        if (target == GL_READ_FRAMEBUFFER) return unsupported("separate read framebuffers");
-        c->framebuffer = u(1);
-        if (c->framebuffer) c->framebuffers.try_emplace(c->framebuffer);
+        const uint32_t name = u(1);
+        if (name) c->framebuffers.try_emplace(name);
+        if (target != GL_READ_FRAMEBUFFER) c->framebuffer = name;
+        if (target != GL_DRAW_FRAMEBUFFER) c->read_framebuffer = name;
+    }
+
+    // The framebuffer object glFramebuffer* calls on `target` change.
+    Framebuffer* target_framebuffer(Context& c, uint32_t target) {
+        const uint32_t name = target == GL_READ_FRAMEBUFFER ? c.read_framebuffer : c.framebuffer;
+        if (!name) {
+            gl_error("default framebuffer bound");
+            return nullptr;
+        }
+        return &c.framebuffers[name];
     }
 
     Attachment* attachment_point(Framebuffer& fb, uint32_t att, Attachment** second) {
@@ -1323,9 +1352,10 @@ struct GlDriver::Impl {
     void gl_framebuffer_texture_2d(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
-        if (!c->framebuffer) return gl_error("default framebuffer bound");
+        Framebuffer* fb = target_framebuffer(*c, u(0));
+        if (!fb) return;
         Attachment* second;
-        Attachment* a = attachment_point(c->framebuffers[c->framebuffer], u(1), &second);
+        Attachment* a = attachment_point(*fb, u(1), &second);
         if (!a) return;
         uint32_t base_target;
         Attachment att;
@@ -1341,9 +1371,10 @@ struct GlDriver::Impl {
     void gl_framebuffer_renderbuffer(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
-        if (!c->framebuffer) return gl_error("default framebuffer bound");
+        Framebuffer* fb = target_framebuffer(*c, u(0));
+        if (!fb) return;
         Attachment* second;
-        Attachment* a = attachment_point(c->framebuffers[c->framebuffer], u(1), &second);
+        Attachment* a = attachment_point(*fb, u(1), &second);
         if (!a) return;
         Attachment att;
         att.name = u(3);
@@ -1365,6 +1396,7 @@ struct GlDriver::Impl {
             s.height = rb.h;
             s.format = rb.format;
             s.tile = opt.tile;
+            s.samples = rb.samples;
             return s;
         }
         auto it = c.share->textures.find(a.name);
@@ -1378,9 +1410,15 @@ struct GlDriver::Impl {
     // The current draw framebuffer's surfaces, or nullopt when incomplete;
     // colour targets 1 .. 3 into `more` when asked for (none for the window).
     std::optional<gcs::RenderTargetsPkt> current_targets(Context& c, gcs::MoreColorTargetsPkt* more = nullptr) {
+        return framebuffer_targets(c, c.framebuffer, more);
+    }
+
+    // Framebuffer `name`'s surfaces (0: the window's), or nullopt when incomplete.
+    std::optional<gcs::RenderTargetsPkt> framebuffer_targets(Context& c, uint32_t name,
+                                                             gcs::MoreColorTargetsPkt* more = nullptr) {
         gcs::RenderTargetsPkt p;
         if (more) *more = {};
-        if (c.framebuffer == 0) {
+        if (name == 0) {
             auto it = surfaces.find(c.draw_surface);
             if (it == surfaces.end() || !it->second.color.valid()) return std::nullopt;
             p.color = it->second.color;
@@ -1388,19 +1426,21 @@ struct GlDriver::Impl {
             p.stencil = it->second.depth;
             return p;
         }
-        Framebuffer& fb = c.framebuffers[c.framebuffer];
+        Framebuffer& fb = c.framebuffers[name];
         auto col = attachment_surface(c, fb.color, "colour");
         auto dep = attachment_surface(c, fb.depth, "depth");
         auto stn = attachment_surface(c, fb.stencil, "stencil");
         if (!col || !dep || !stn) return std::nullopt;
         if (!col->valid() && !dep->valid() && !stn->valid()) return std::nullopt;
-        // GL ES 2.0 requires attachments of one size (§4.4.5).
-        uint32_t w = 0, h = 0;
+        // GL ES 2.0 requires attachments of one size (§4.4.5), and ES 3.2 of
+        // one sample count (§9.4.2, FRAMEBUFFER_INCOMPLETE_MULTISAMPLE).
+        uint32_t w = 0, h = 0, samples = 0;
         for (const auto* s : {&*col, &*dep, &*stn}) {
             if (!s->valid()) continue;
-            if (w && (s->width != w || s->height != h)) return std::nullopt;
+            if (w && (s->width != w || s->height != h || s->samples != samples)) return std::nullopt;
             w = s->width;
             h = s->height;
+            samples = s->samples;
         }
         if (col->valid() && gcs::format_info(col->format).depth) return std::nullopt;
         if (dep->valid() && !gcs::format_info(dep->format).depth) return std::nullopt;
@@ -1414,10 +1454,61 @@ struct GlDriver::Impl {
             auto s = attachment_surface(c, fb.color_more[k - 1], "colour");
             if (!s) return std::nullopt;
             if (!s->valid()) continue;
-            if (gcs::format_info(s->format).depth || (w && (s->width != w || s->height != h))) return std::nullopt;
+            if (gcs::format_info(s->format).depth || (w && (s->width != w || s->height != h || s->samples != samples)))
+                return std::nullopt;
             if (more) more->color[k - 1] = *s;
         }
         return p;
+    }
+
+    // Whether draw buffer 0 is GL_NONE (glDrawBuffer(s)) on the draw framebuffer.
+    static bool draw_none(const Context& c) {
+        auto fb = c.framebuffers.find(c.framebuffer);
+        return c.framebuffer ? fb != c.framebuffers.end() && fb->second.draw_none : c.default_draw_none;
+    }
+
+    // glBlitFramebuffer (GL 4.6 §18.3.1, ES 3.2 §16.2.1): the read
+    // framebuffer's colour buffer into the draw framebuffer's, scaled with
+    // NEAREST or LINEAR filtering; a multisample read buffer is resolved.
+    void gl_blit_framebuffer(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        const int64_t sx0 = i(0), sy0 = i(1), sx1 = i(2), sy1 = i(3), dx0 = i(4), dy0 = i(5), dx1 = i(6), dy1 = i(7);
+        const uint32_t mask = u(8), filter = u(9);
+        if (filter != GL_NEAREST && filter != GL_LINEAR) return gl_error(fmt::format("filter 0x{:x}", filter));
+        if (mask & ~uint32_t(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT))
+            return gl_error(fmt::format("mask 0x{:x}", mask));
+        if (mask & (GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT)) {
+            if (filter != GL_NEAREST) return gl_error("depth or stencil blit with LINEAR filtering");
+            return unsupported("glBlitFramebuffer of depth or stencil");
+        }
+        if (!(mask & GL_COLOR_BUFFER_BIT)) return;
+        if (sx1 < sx0 || sy1 < sy0 || dx1 < dx0 || dy1 < dy0) return unsupported("mirrored glBlitFramebuffer");
+        if (c->st.scissor) return unsupported("glBlitFramebuffer with the scissor test enabled");
+        gcs::MoreColorTargetsPkt more;
+        auto src = framebuffer_targets(*c, c->read_framebuffer);
+        auto dst = current_targets(*c, &more);
+        if (!src || !dst) return gl_error("framebuffer incomplete");
+        if (!src->color.valid()) return;  // no read buffer: nothing is copied
+        const uint32_t sw = uint32_t(sx1 - sx0), sh = uint32_t(sy1 - sy0), w = uint32_t(dx1 - dx0), h = uint32_t(dy1 - dy0);
+        if (!sw || !sh || !w || !h) return;
+        std::vector<gcs::SurfaceDesc> targets;
+        if (!draw_none(*c) && dst->color.valid()) targets.push_back(dst->color);
+        for (const auto& m : more.color)
+            if (m.valid()) targets.push_back(m);
+        for (const gcs::SurfaceDesc& d : targets) {
+            if (d.samples > 1) return unsupported("glBlitFramebuffer into a multisample draw buffer");
+            if (src->color.samples > 1 && (sw != w || sh != h))
+                return gl_error("a multisample resolve between rectangles of different sizes");
+            if (src->color.format != d.format &&
+                (src->color.format == Format::SRGBA8 || d.format == Format::SRGBA8))
+                return unsupported("glBlitFramebuffer between sRGB and linear formats");
+            gcs::CopySurfacePkt p{src->color, d, int32_t(sx0), int32_t(sy0), int32_t(dx0), int32_t(dy0), w, h};
+            p.src_w = sw;
+            p.src_h = sh;
+            p.linear = filter == GL_LINEAR && (sw != w || sh != h);
+            emit(std::move(p));
+        }
     }
 
     bool emit_render_targets(Context& c) {
@@ -2157,9 +2248,7 @@ struct GlDriver::Impl {
         r[REG_BLEND_COLOR_B] = f32_bits(s.blend_color[2]);
         r[REG_BLEND_COLOR_A] = f32_bits(s.blend_color[3]);
         // No draw buffer: no colour writes (the ROP has one colour target).
-        auto fb = c.framebuffers.find(c.framebuffer);
-        const bool none = c.framebuffer ? fb != c.framebuffers.end() && fb->second.draw_none : c.default_draw_none;
-        r[REG_COLOR_MASK] = none ? 0u : s.color_mask;
+        r[REG_COLOR_MASK] = draw_none(c) ? 0u : s.color_mask;
         r[REG_DITHER_ENABLE] = s.dither;
         r[REG_ALPHA_TO_COVERAGE] = s.alpha_to_coverage;
         r[REG_SAMPLE_COVERAGE_ENABLE] = s.sample_coverage;
@@ -2483,6 +2572,7 @@ struct GlDriver::Impl {
         h["glRenderbufferStorage"] = &Impl::gl_renderbuffer_storage;
         h["glRenderbufferStorageMultisample"] = &Impl::gl_renderbuffer_storage;
         h["glBindFramebuffer"] = &Impl::gl_bind_framebuffer;
+        h["glBlitFramebuffer"] = &Impl::gl_blit_framebuffer;
         h["glFramebufferTexture2D"] = &Impl::gl_framebuffer_texture_2d;
         h["glFramebufferRenderbuffer"] = &Impl::gl_framebuffer_renderbuffer;
         h["glCreateShader"] = &Impl::gl_create_shader;

@@ -36,7 +36,7 @@ const shader::NativeProgram& ProgramCache::get(const ProgramPkt& p) {
 }
 
 FunctionalGpu::FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames)
-    : cfg_(cfg), frame_sink_(frames), tex_(mem_), rop_(mem_), clipper_(cfg.guard_band), raster_(cfg.subpixel_bits) {
+    : cfg_(cfg), frame_sink_(frames), tex_(mem_, cfg.aniso), rop_(mem_), clipper_(cfg.guard_band), raster_(cfg.subpixel_bits) {
     if (cfg_.warp_width % 4 || cfg_.warp_width == 0 || cfg_.warp_width > isa::kMaxWarpWidth)
         fail("warp width {} must be a multiple of 4 up to {}", cfg_.warp_width, isa::kMaxWarpWidth);
     if (cfg_.subpixel_bits < 1 || cfg_.subpixel_bits > 12) fail("subpixel bits {} must be from 1 to 12", cfg_.subpixel_bits);
@@ -385,6 +385,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         bounds.y1 = std::min(bounds.y1, rs.sc_y + rs.sc_h);
     }
     g_.raster_.set_bounds(bounds);
+    samples_ = any.samples;
+    grid_ = any.grid();
+    g_.raster_.set_samples(samples_);
     early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
     rec_.early_z = early_z_;
     cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;
@@ -796,22 +799,31 @@ size_t DrawRun::primitive(size_t k) {
         }
         if (tests_ && !fs_->writes_depth) {
             float zmin = 1.0f, zmax = 0.0f;
-            for (int k = 0; k < 4; ++k)
-                if (q.cover & (1u << k)) {
-                    zmin = std::min(zmin, q.z[k]);
-                    zmax = std::max(zmax, q.z[k]);
-                }
-            if (!g_.rop_.hiz_may_pass(q.x, q.y, zmin, zmax)) continue;
+            for (uint32_t k = 0; k < 4; ++k)
+                for (uint32_t s = 0; s < samples_; ++s)
+                    if (q.smask[k] >> s & 1) {
+                        const float z = samples_ == 1 ? q.z[k] : sample_z(q, k, s);
+                        zmin = std::min(zmin, z);
+                        zmax = std::max(zmax, z);
+                    }
+            // The hierarchical Z's tiles are 8x8 sample slots.
+            if (!g_.rop_.hiz_may_pass(q.x * int32_t(grid_.x), q.y * int32_t(grid_.y), zmin, zmax)) continue;
         }
         if (early_z_ && tests_) {
-            for (int k = 0; k < 4; ++k) {
+            for (uint32_t k = 0; k < 4; ++k) {
                 if (!(q.cover & (1u << k))) continue;
-                ++c.early_z_tests;
-                early_pixels_.emplace_back(q.x + (k & 1), q.y + (k >> 1));
-                if (!g_.rop_.depth_stencil(q.x + (k & 1), q.y + (k >> 1), q.z[k], rp.front)) {
-                    q.cover &= uint8_t(~(1u << k));
-                    ++c.early_z_kills;
+                const int32_t x = q.x + int32_t(k & 1), y = q.y + int32_t(k >> 1);
+                for (uint32_t s = 0; s < samples_; ++s) {
+                    if (!(q.smask[k] >> s & 1)) continue;
+                    const int32_t sx = x * int32_t(grid_.x) + int32_t(s % grid_.x), sy = y * int32_t(grid_.y) + int32_t(s / grid_.x);
+                    ++c.early_z_tests;
+                    early_pixels_.emplace_back(sx, sy);
+                    if (!g_.rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s), rp.front)) {
+                        q.smask[k] &= uint8_t(~(1u << s));
+                        ++c.early_z_kills;
+                    }
                 }
+                if (!q.smask[k]) q.cover &= uint8_t(~(1u << k));
             }
             if (!q.cover) continue;
         }
@@ -994,21 +1006,35 @@ void DrawRun::rop(const FragmentWarp& fw) {
                 continue;
             }
             const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
-            if (!early_z_ && tests_) {
-                ++c.late_z_tests;
-                if (!g_.rop_.depth_stencil(x, y, fw.depth[k][px], p.front)) continue;
-            }
-            if (has_color) {
-                g_.rop_.write_color(x, y, fw.color[k][px]);
-                rop_pixels_.push_back({x, y, blend ? 1 : 0, 0});
-            }
-            for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
-                if (fw.more_color[t - 1].empty()) continue;
-                g_.rop_.write_color(x, y, fw.more_color[t - 1][k][px], t);
-                rop_pixels_.push_back({x, y, blend ? 1 : 0, int32_t(t)});
+            // Each covered sample (the pixel itself when single-sampled):
+            // its own depth and stencil test, then the shaded colour.
+            for (uint32_t s = 0; s < samples_; ++s) {
+                if (!(q.smask[px] >> s & 1)) continue;
+                const int32_t sx = x * int32_t(grid_.x) + int32_t(s % grid_.x), sy = y * int32_t(grid_.y) + int32_t(s / grid_.x);
+                if (!early_z_ && tests_) {
+                    ++c.late_z_tests;
+                    const float z = samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
+                    if (!g_.rop_.depth_stencil(sx, sy, z, p.front)) continue;
+                }
+                if (has_color) {
+                    g_.rop_.write_color(sx, sy, fw.color[k][px]);
+                    rop_pixels_.push_back({sx, sy, blend ? 1 : 0, 0});
+                }
+                for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
+                    if (fw.more_color[t - 1].empty()) continue;
+                    g_.rop_.write_color(sx, sy, fw.more_color[t - 1][k][px], t);
+                    rop_pixels_.push_back({sx, sy, blend ? 1 : 0, int32_t(t)});
+                }
             }
         }
     }
+}
+
+float DrawRun::sample_z(const Quad& q, uint32_t p, uint32_t s) const {
+    const RasterPrim& rp = g_.prims_[q.prim];
+    const auto pos = gcs::sample_position(samples_, s);
+    const float ox = float(pos[0]) / 16.0f - 0.5f, oy = float(pos[1]) / 16.0f - 0.5f;
+    return std::clamp(q.z[p] + rp.dzdx * ox + rp.dzdy * oy, 0.0f, 1.0f);
 }
 
 void DrawRun::finish() {

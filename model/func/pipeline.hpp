@@ -34,6 +34,7 @@ struct PipelineConfig {
     float guard_band = 8.0f;         // x/y clipping beyond this many w
     uint32_t vertex_cache = 32;      // post-transform cache entries (FIFO)
     uint32_t fragment_batch = 16384; // quads rasterized before they are shaded
+    AnisoFilter aniso = AnisoFilter::Ewa;
 };
 
 struct DrawRecord {
@@ -157,11 +158,12 @@ public:
     // Depth/stencil (when late), blending and colour writes: in sequence order.
     void rop(const FragmentWarp& w);
     // Per-pixel work the ROP did for a warp: depth tests and colour writes,
-    // for its caches: (pixel x, y, blended, colour target) of every write.
+    // for its caches: (x, y, blended, colour target) of every write, x and y
+    // the sample's slot in the surface (the pixel when single-sampled).
     const std::vector<std::array<int32_t, 4>>& last_rop_pixels() const { return rop_pixels_; }
     // Colour target t's surface (0: RENDER_TARGETS' colour; 1 .. 3 MRT).
     const gcs::SurfaceDesc& color_target(uint32_t t) const;
-    // Early-test pixel positions of the last primitive (for the depth cache).
+    // Early-test positions (sample slots) of the last primitive (for the depth cache).
     const std::vector<std::pair<int32_t, int32_t>>& last_early_tests() const { return early_pixels_; }
 
     // Ends the draw: fills the record and hands it to the GPU.
@@ -209,6 +211,12 @@ private:
     TessParams tess_;
     isa::Warp cwarp_, ewarp_;
     Viewport vp_;
+    // Samples per pixel of the render targets, and their slots' grid.
+    uint32_t samples_ = 1;
+    gcs::SampleGrid grid_;
+    // Window depth at sample s of pixel p of a quad (the primitive's depth
+    // plane at the sample's position).
+    float sample_z(const Quad& q, uint32_t p, uint32_t s) const;
     bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false, tests_ = false;
     uint32_t cull_ = 0;
     float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;

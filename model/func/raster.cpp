@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gcs/packets.hpp"
+
 namespace gpusim::func {
 
 namespace {
@@ -82,11 +84,20 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
 
     // Edge i is opposite vertex i: E_i(P) = dx (Py - Ya) - dy (Px - Xa),
     // positive inside a counter-clockwise triangle.
-    int64_t ex[3], ey[3], e0[3], bias[3];
+    int64_t ex[3], ey[3], e0[3], bias[3], margin[3];
     const int64_t half = one / 2;
+    // Each sample's offset from the pixel centre, as a change of every edge.
+    const uint32_t samples = samples_;
+    int64_t sdelta[gcs::kMaxSamples][3] = {};
     for (int i = 0; i < 3; ++i) {
         const int a = (i + 1) % 3, b = (i + 2) % 3;
         const int64_t dx = X[b] - X[a], dy = Y[b] - Y[a];
+        margin[i] = samples > 1 ? (std::abs(dx) + std::abs(dy)) * half : 0;
+        for (uint32_t s = 0; s < samples && samples > 1; ++s) {
+            const auto pos = gcs::sample_position(samples, s);
+            const int64_t ox = (int64_t(pos[0]) << bits_) / 16 - half, oy = (int64_t(pos[1]) << bits_) / 16 - half;
+            sdelta[s][i] = dx * oy - dy * ox;
+        }
         ex[i] = -dy * one;  // per pixel step in x
         ey[i] = dx * one;   // per pixel step in y
         // Value at the centre of pixel (0, 0).
@@ -132,7 +143,7 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
             for (int i = 0; i < 3 && !outside; ++i) {
                 const int64_t c00 = edge(i, tx, ty), c10 = edge(i, tx + kTile - 1, ty);
                 const int64_t c01 = edge(i, tx, ty + kTile - 1), c11 = edge(i, tx + kTile - 1, ty + kTile - 1);
-                outside = std::max({c00, c10, c01, c11}) + bias[i] < 0;
+                outside = std::max({c00, c10, c01, c11}) + margin[i] + bias[i] < 0;
             }
             if (outside) continue;
             ++stats_.tiles;
@@ -147,8 +158,16 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
                         const int32_t px = qx + (p & 1), py = qy + (p >> 1);
                         const int64_t w0 = edge(0, px, py), w1 = edge(1, px, py), w2 = edge(2, px, py);
                         const bool in_bounds = px >= bounds_.x0 && px < bounds_.x1 && py >= bounds_.y0 && py < bounds_.y1;
-                        if (in_bounds && w0 + bias[0] >= 0 && w1 + bias[1] >= 0 && w2 + bias[2] >= 0)
-                            q.cover |= uint8_t(1u << p);
+                        q.smask[p] = 0;
+                        if (in_bounds && samples == 1) {
+                            if (w0 + bias[0] >= 0 && w1 + bias[1] >= 0 && w2 + bias[2] >= 0) q.smask[p] = 1;
+                        } else if (in_bounds) {
+                            for (uint32_t s = 0; s < samples; ++s)
+                                if (w0 + sdelta[s][0] + bias[0] >= 0 && w1 + sdelta[s][1] + bias[1] >= 0 &&
+                                    w2 + sdelta[s][2] + bias[2] >= 0)
+                                    q.smask[p] |= uint8_t(1u << s);
+                        }
+                        if (q.smask[p]) q.cover |= uint8_t(1u << p);
                         const float l1 = static_cast<float>(double(w1) * inv_area);
                         const float l2 = static_cast<float>(double(w2) * inv_area);
                         q.l1[p] = l1;
@@ -163,6 +182,7 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
                     if (!q.cover) continue;
                     ++stats_.quads;
                     stats_.pixels += static_cast<uint64_t>(__builtin_popcount(q.cover));
+                    for (int p = 0; p < 4; ++p) stats_.samples += static_cast<uint64_t>(__builtin_popcount(q.smask[p]));
                     quads.push_back(q);
                 }
             }

@@ -7,6 +7,7 @@
 // a top or left edge, so triangles that share an edge cover each pixel on it
 // once. Traversal walks 8x8-pixel tiles in 2x2 quads; a quad with any
 // covered pixel is emitted, its other pixels becoming helper lanes.
+// With multisampling the same edge functions are evaluated at each sample.
 // Lines and points are rasterized as the parallelogram and square the
 // specification describes (§14.4, §14.5), as pairs of triangles.
 
@@ -30,9 +31,13 @@ struct RasterPrim {
 };
 
 // Pixels covered in a 2x2 quad: bit 0 (x, y), 1 (x+1, y), 2 (x, y+1), 3 (x+1, y+1).
+// With multisampling, smask[p] has a bit per covered sample of pixel p and
+// cover a bit per pixel with any covered sample; single-sampled, smask[p]
+// is 1 where the pixel is covered.
 struct Quad {
     int32_t x, y;  // the lower-left pixel, both even
     uint8_t cover;
+    uint8_t smask[4];
     uint32_t prim;  // index into the primitive list
     float l1[4], l2[4];  // screen-space barycentrics of vertices 1 and 2 per pixel
     float z[4];          // window depth per pixel
@@ -43,6 +48,7 @@ struct RasterStats {
     uint64_t tiles = 0;      // 8x8 tiles visited
     uint64_t quads = 0;      // emitted
     uint64_t pixels = 0;     // covered
+    uint64_t samples = 0;    // covered samples (= pixels when single-sampled)
 };
 
 struct Rect {
@@ -54,6 +60,11 @@ public:
     explicit Rasterizer(uint32_t subpixel_bits = 8) : bits_(subpixel_bits) {}
 
     void set_bounds(Rect r) { bounds_ = r; }
+    // Samples per pixel of the render targets (1, 2, 4 or 8): coverage is
+    // then tested at each sample's position (gcs::sample_position) instead
+    // of the pixel's centre (ES 3.2 §14.3.1 "Multisampling").
+    void set_samples(uint32_t n) { samples_ = n; }
+    uint32_t samples() const { return samples_; }
     void triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking, std::vector<RasterPrim>& prims,
                   std::vector<Quad>& quads);
     void line(const WindowVertex& a, const WindowVertex& b, float width, uint32_t provoking,
@@ -68,6 +79,7 @@ private:
     void raster(std::array<WindowVertex, 3> v, const RasterPrim& base, std::vector<RasterPrim>& prims,
                 std::vector<Quad>& quads);
     uint32_t bits_;
+    uint32_t samples_ = 1;
     Rect bounds_;
     RasterStats stats_;
 };

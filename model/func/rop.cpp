@@ -298,16 +298,19 @@ void Rop::invalidate(uint64_t address) {
 
 void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil) {
     ++counters_.clears;
-    auto region = [&](const gcs::SurfaceLayout& l, int32_t& x0, int32_t& y0, int32_t& x1, int32_t& y1) {
+    // The sample slots to clear: the whole surface, or the scissor box's pixels' samples.
+    auto region = [&](const gcs::SurfaceLayout& l, const gcs::SurfaceDesc& d, int32_t& x0, int32_t& y0, int32_t& x1,
+                      int32_t& y1) {
         x0 = 0;
         y0 = 0;
         x1 = int32_t(l.width);
         y1 = int32_t(l.height);
         if (st_.scissor) {
-            x0 = std::max(x0, st_.sc_x);
-            y0 = std::max(y0, st_.sc_y);
-            x1 = std::min(x1, st_.sc_x + st_.sc_w);
-            y1 = std::min(y1, st_.sc_y + st_.sc_h);
+            const auto gx = int32_t(d.grid().x), gy = int32_t(d.grid().y);
+            x0 = std::max(x0, st_.sc_x * gx);
+            y0 = std::max(y0, st_.sc_y * gy);
+            x1 = std::min(x1, (st_.sc_x + st_.sc_w) * gx);
+            y1 = std::min(y1, (st_.sc_y + st_.sc_h) * gy);
         }
     };
     int32_t x0, y0, x1, y1;
@@ -315,7 +318,7 @@ void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil)
     for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) {
     if ((mask & GL_COLOR_BUFFER_BIT) && color_[t] && (st_.color_mask & 0xf)) {
         const gcs::SurfaceLayout& cl = color_layout_[t];
-        region(cl, x0, y0, x1, y1);
+        region(cl, st_.target(t), x0, y0, x1, y1);
         const gcs::Format f = st_.target(t).format;
         const uint32_t bpp = cl.bpp;
         uint8_t packed[16];
@@ -340,14 +343,14 @@ void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil)
     }
     }
     if ((mask & GL_DEPTH_BUFFER_BIT) && depth_ && st_.depth_write) {
-        region(depth_layout_, x0, y0, x1, y1);
+        region(depth_layout_, st_.depth, x0, y0, x1, y1);
         for (int32_t y = y0; y < y1; ++y)
             for (int32_t x = x0; x < x1; ++x)
                 write_depth(st_.depth.format, depth, depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)));
         invalidate(st_.depth.address);
     }
     if ((mask & GL_STENCIL_BUFFER_BIT) && stencil_) {
-        region(stencil_layout_, x0, y0, x1, y1);
+        region(stencil_layout_, st_.stencil, x0, y0, x1, y1);
         const auto wm = static_cast<uint8_t>(st_.front.write_mask);
         for (int32_t y = y0; y < y1; ++y)
             for (int32_t x = x0; x < x1; ++x) {

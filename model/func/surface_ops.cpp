@@ -24,14 +24,55 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     const gcs::SurfaceLayout sl = p.src.layout(), dl = p.dst.layout();
     const uint8_t* src = mem.at(p.src.address, sl.size_bytes());
     uint8_t* dst = mem.at(p.dst.address, dl.size_bytes());
+    const gcs::SampleGrid g = p.src.grid();
+    const uint32_t samples = p.src.samples, sw = p.source_w(), sh = p.source_h();
+    if (samples > 1 && (sw != p.w || sh != p.h))
+        fail("COPY_SURFACE: a multisample source is resolved between rectangles of one size, not {}x{} to {}x{}", sw,
+             sh, p.w, p.h);
+    const auto width = int64_t(p.src.width), height = int64_t(p.src.height);
+    auto texel = [&](int64_t x, int64_t y) { return decode(p.src.format, src + sl.offset(uint32_t(x), uint32_t(y))); };
+    // Pixel (x, y) of the source: the average of its samples (the resolve).
+    auto pixel = [&](int64_t x, int64_t y) {
+        if (samples == 1) return texel(x, y);
+        RGBA sum{0, 0, 0, 0};
+        for (uint32_t s = 0; s < samples; ++s) {
+            const RGBA c = texel(x * g.x + s % g.x, y * g.y + s / g.x);
+            for (size_t k = 0; k < 4; ++k) sum[k] += c[k];
+        }
+        for (auto& c : sum) c /= float(samples);
+        return sum;
+    };
+    const bool scaled = sw != p.w || sh != p.h;
     for (uint32_t j = 0; j < p.h; ++j) {
         for (uint32_t i = 0; i < p.w; ++i) {
-            const int64_t sx = int64_t(p.src_x) + i, sy = int64_t(p.src_y) + j;
             const int64_t dx = int64_t(p.dst_x) + i, dy = int64_t(p.dst_y) + j;
-            // Pixels outside the read buffer are undefined in GL; they are left alone.
-            if (sx < 0 || sy < 0 || sx >= sl.width || sy >= sl.height) continue;
             if (dx < 0 || dy < 0 || dx >= dl.width || dy >= dl.height) continue;
-            const RGBA c = decode(p.src.format, src + sl.offset(uint32_t(sx), uint32_t(sy)));
+            RGBA c;
+            if (!scaled) {
+                const int64_t sx = int64_t(p.src_x) + i, sy = int64_t(p.src_y) + j;
+                // Pixels outside the read buffer are undefined in GL; they are left alone.
+                if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
+                c = pixel(sx, sy);
+            } else {
+                // The destination pixel's centre in source pixels (GL 4.6 §18.3.1).
+                const double u = double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w);
+                const double v = double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h);
+                if (!p.linear) {
+                    const auto sx = int64_t(std::floor(u)), sy = int64_t(std::floor(v));
+                    if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
+                    c = pixel(sx, sy);
+                } else {
+                    const double uu = u - 0.5, vv = v - 0.5;
+                    const auto i0 = int64_t(std::floor(uu)), j0 = int64_t(std::floor(vv));
+                    const auto a = float(uu - double(i0)), b = float(vv - double(j0));
+                    auto at = [&](int64_t x, int64_t y) {
+                        return texel(std::clamp<int64_t>(x, 0, width - 1), std::clamp<int64_t>(y, 0, height - 1));
+                    };
+                    const RGBA t00 = at(i0, j0), t10 = at(i0 + 1, j0), t01 = at(i0, j0 + 1), t11 = at(i0 + 1, j0 + 1);
+                    for (size_t k = 0; k < 4; ++k)
+                        c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] + (1 - a) * b * t01[k] + a * b * t11[k];
+                }
+            }
             encode(p.dst.format, c, dst + dl.offset(uint32_t(dx), uint32_t(dy)));
         }
     }

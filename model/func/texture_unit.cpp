@@ -172,24 +172,108 @@ RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t 
     return c;
 }
 
+RGBA TextureUnit::texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
+                        const Lookup& l, FilterMode m) {
+    RGBA c = fetch(b, slot, level, face, x, y, m);
+    if (b.desc.compare_mode == GL_COMPARE_REF_TO_TEXTURE) {
+        const float r = compare(b, l.dref, c[0]);
+        ++counters_.shadow_compares;
+        counters_.shadow_passes += r > 0.0f;
+        c = {r, r, r, 1.0f};
+    }
+    return c;
+}
+
+namespace {
+
+// exp(-2 r^2) for r^2 = i / (kEwaLut - 1): the Gaussian weight of the EWA
+// filter, indexed by the ellipse function scaled so that its edge is the
+// table's last entry (Heckbert 1989, §3.5.8; alpha = 2 as in Mesa).
+constexpr int kEwaLut = 1024;
+constexpr int kEwaMaxTaps = 1 << 14;  // the most texels one EWA lookup scans
+const std::array<float, kEwaLut>& ewa_weights() {
+    static const std::array<float, kEwaLut> lut = [] {
+        std::array<float, kEwaLut> t{};
+        for (int i = 0; i < kEwaLut; ++i) t[size_t(i)] = std::exp(-2.0f * float(i) / float(kEwaLut - 1));
+        return t;
+    }();
+    return lut;
+}
+
+}  // namespace
+
+// Elliptical weighted average over one level (Heckbert, "Fundamentals of
+// Texture Mapping and Image Warping", 1989, §3.5.8): the pixel's footprint
+// is the ellipse A u^2 + B u v + C v^2 = F spanned by the derivatives (each
+// grown by one texel, the reconstruction filter), and every texel inside it
+// is weighted by a Gaussian of its ellipse radius. The ellipse function is
+// stepped incrementally across the ellipse's bounding box.
+RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, const Lookup& l) {
+    const Level& lv = b.levels[level];
+    const auto w = static_cast<int32_t>(lv.layout.width), h = static_cast<int32_t>(lv.layout.height);
+    const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+    const float ux = l.dsdx * fw, vx = l.dtdx * fh, uy = l.dsdy * fw, vy = l.dtdy * fh;
+    float A = vx * vx + vy * vy + 1.0f;
+    float B = -2.0f * (ux * vx + uy * vy);
+    float C = ux * ux + uy * uy + 1.0f;
+    const float F = A * C - B * B / 4.0f;
+    const float d = 4.0f * A * C - B * B;
+    const float box_u = 2.0f / d * std::sqrt(d * C * F), box_v = 2.0f / d * std::sqrt(A * d * F);
+    const float scale = static_cast<float>(kEwaLut - 1) / F;  // the ellipse's edge at the table's end
+    A *= scale;
+    B *= scale;
+    C *= scale;
+    const float tu = s * fw - 0.5f, tv = t * fh - 0.5f;
+    const int32_t u0 = ifloor(tu - box_u), u1 = static_cast<int32_t>(std::ceil(tu + box_u));
+    const int32_t v0 = ifloor(tv - box_v), v1 = static_cast<int32_t>(std::ceil(tv + box_v));
+    // A footprint larger than any sensible level (the level clamped by
+    // MAX_LOD or MAX_LEVEL, or non-finite derivatives) is not scanned texel
+    // by texel: one bilinear probe, as at the last level.
+    const double taps = (double(box_u) * 2.0 + 2.0) * (double(box_v) * 2.0 + 2.0);
+    if (!(taps <= double(kEwaMaxTaps))) {
+        ++counters_.probes[size_t(FilterMode::Anisotropic)];
+        if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+        return filter_level(b, slot, level, face, s, t, true, l, FilterMode::Anisotropic);
+    }
+    const auto& lut = ewa_weights();
+    const float U = static_cast<float>(u0) - tu;
+    RGBA num{0, 0, 0, 0};
+    float den = 0.0f;
+    for (int32_t y = v0; y <= v1; ++y) {
+        const float V = static_cast<float>(y) - tv;
+        float dq = A * (2.0f * U + 1.0f) + B * V;
+        float q = (C * V + B * U) * V + A * U * U;
+        for (int32_t x = u0; x <= u1; ++x) {
+            if (q < static_cast<float>(kEwaLut)) {
+                const float weight = lut[size_t(q >= 0.0f ? static_cast<int32_t>(q) : 0)];
+                ++counters_.probes[size_t(FilterMode::Anisotropic)];
+                if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+                const RGBA c = texel(b, slot, level, face, wrap(b.desc.wrap_s, x, w), wrap(b.desc.wrap_t, y, h), l,
+                                     FilterMode::Anisotropic);
+                for (size_t k = 0; k < 4; ++k) num[k] += weight * c[k];
+                den += weight;
+            }
+            q += dq;
+            dq += 2.0f * A;
+        }
+    }
+    if (den <= 0.0f) {  // no texel inside (a degenerate footprint): one bilinear probe
+        ++counters_.probes[size_t(FilterMode::Anisotropic)];
+        if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+        return filter_level(b, slot, level, face, s, t, true, l, FilterMode::Anisotropic);
+    }
+    for (auto& c : num) c /= den;
+    return num;
+}
+
 RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t,
                                bool linear, const Lookup& l, FilterMode m) {
     const Level& lv = b.levels[level];
     const auto w = static_cast<int32_t>(lv.layout.width), h = static_cast<int32_t>(lv.layout.height);
-    const bool shadow = b.desc.compare_mode == GL_COMPARE_REF_TO_TEXTURE;
     const uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
     const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
     const float u = s * static_cast<float>(w), v = t * static_cast<float>(h);
-    auto texel = [&](int32_t x, int32_t y) {
-        RGBA c = fetch(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), m);
-        if (shadow) {
-            const float r = compare(b, l.dref, c[0]);
-            ++counters_.shadow_compares;
-            counters_.shadow_passes += r > 0.0f;
-            c = {r, r, r, 1.0f};
-        }
-        return c;
-    };
+    auto texel = [&](int32_t x, int32_t y) { return this->texel(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), l, m); };
     if (!linear) return texel(ifloor(u), ifloor(v));
     const float uu = u - 0.5f, vv = v - 0.5f;
     const int32_t i0 = ifloor(uu), j0 = ifloor(vv);
@@ -230,9 +314,31 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     } else {
         lambda = l.lod;  // vertex shading: no derivatives, so level 0 plus the given bias/lod
     }
-    // Anisotropy (EXT_texture_filter_anisotropic): N probes along the major axis.
+    const bool anisotropic = d.max_anisotropy > 1.0f && l.have_derivatives && !l.explicit_lod && mip_filter(d.min_filter);
+    if (anisotropic && aniso_ == AnisoFilter::Ewa && d.type != gcs::TextureType::Cube) {
+        // EXT_texture_filter_anisotropic: the level follows the footprint's
+        // minor axis, lengthened where the ratio of the axes exceeds the
+        // maximum anisotropy; the ellipse is then filtered within that one
+        // level (Mesa's EWA, which does not blend two levels).
+        float pmin2 = std::min(px, py) * std::min(px, py);
+        const float pmax2 = std::max(px, py) * std::max(px, py), e2 = d.max_anisotropy * d.max_anisotropy;
+        if (pmin2 * e2 < pmax2) pmin2 = pmax2 / e2;
+        lambda = 0.5f * std::log2(pmin2) + l.lod + d.lod_bias;
+        lambda = std::clamp(lambda, d.min_lod, d.max_lod);
+        const uint32_t last = std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1), std::max(base, d.max_level));
+        uint32_t level = base;
+        if (lambda > 0.0f) level = std::min(last, base + static_cast<uint32_t>(std::min(lambda, 64.0f)));
+        if (mode_out) *mode_out = FilterMode::Anisotropic;
+        ++counters_.lookups[size_t(FilterMode::Anisotropic)];
+        if (level < last) return ewa(b, slot, level, face, s, t, l);
+        // The footprint covers the whole last level: one probe of it.
+        ++counters_.probes[size_t(FilterMode::Anisotropic)];
+        if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+        return filter_level(b, slot, last, face, s, t, linear_within_level(d.min_filter), l, FilterMode::Anisotropic);
+    }
+    // Anisotropy by probes: up to max-anisotropy probes along the major axis.
     uint32_t probes = 1;
-    if (d.max_anisotropy > 1.0f && l.have_derivatives && !l.explicit_lod && mip_filter(d.min_filter)) {
+    if (anisotropic) {
         const float pmax = std::max(px, py), pmin = std::min(px, py);
         if (pmin > 0.0f) {
             probes = static_cast<uint32_t>(std::min(std::ceil(pmax / pmin), std::floor(d.max_anisotropy)));

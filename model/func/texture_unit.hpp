@@ -31,9 +31,15 @@ struct TextureCounters {
     void add(const TextureCounters& o);
 };
 
+// How anisotropic lookups are filtered: Heckbert's elliptical weighted
+// average over the footprint (what Mesa's softpipe and llvmpipe do, so the
+// reference frames' method), or up to max-anisotropy trilinear probes along
+// the footprint's major axis (how GPUs approximate it).
+enum class AnisoFilter : uint8_t { Ewa, Probes };
+
 class TextureUnit final : public isa::TextureSampler {
 public:
-    explicit TextureUnit(const GpuMemory& mem) : mem_(mem) {}
+    explicit TextureUnit(const GpuMemory& mem, AnisoFilter aniso = AnisoFilter::Ewa) : mem_(mem), aniso_(aniso) {}
 
     void bind(uint32_t slot, const gcs::TextureDesc& desc);
     // Every texel address read goes to this warp trace (for the timing
@@ -75,8 +81,13 @@ private:
     RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, bool linear,
                       const Lookup& l, FilterMode m);
     float compare(const Bound& b, float dref, float texel) const;
+    // One texel, depth-compared when the sampler compares.
+    RGBA texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, const Lookup& l,
+               FilterMode m);
+    RGBA ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, const Lookup& l);
 
     const GpuMemory& mem_;
+    AnisoFilter aniso_;
     std::vector<Bound> slots_;
     TextureCounters counters_;
     isa::WarpTrace* trace_ = nullptr;

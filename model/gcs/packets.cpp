@@ -47,7 +47,20 @@ SurfaceDesc TextureDesc::level_surface(uint32_t level, uint32_t face) const {
     s.height = std::max(1u, height >> level);
     s.format = format;
     s.tile = tile;
+    s.samples = samples;
     return s;
+}
+
+std::array<uint8_t, 2> sample_position(uint32_t samples, uint32_t s) {
+    static constexpr uint8_t k2[2][2] = {{12, 12}, {4, 4}};
+    static constexpr uint8_t k4[4][2] = {{6, 2}, {14, 6}, {2, 10}, {10, 14}};
+    static constexpr uint8_t k8[8][2] = {{9, 5}, {7, 11}, {13, 9}, {5, 3}, {3, 13}, {1, 7}, {11, 15}, {15, 1}};
+    switch (samples) {
+        case 2: return {k2[s & 1][0], k2[s & 1][1]};
+        case 4: return {k4[s & 3][0], k4[s & 3][1]};
+        case 8: return {k8[s & 7][0], k8[s & 7][1]};
+        default: return {8, 8};
+    }
 }
 
 namespace {
@@ -57,7 +70,7 @@ void put(ByteWriter& w, const SurfaceDesc& s) {
     w.u32(s.width);
     w.u32(s.height);
     w.u8(static_cast<uint8_t>(s.format));
-    w.u8(0);
+    w.u8(s.samples > 1 ? s.samples : 0);
     w.u16(s.tile.w);
     w.u16(s.tile.h);
     w.u16(0);
@@ -71,7 +84,9 @@ SurfaceDesc get_surface(ByteReader& r) {
     uint8_t f = r.u8();
     if (f >= static_cast<uint8_t>(Format::Count)) fail("{}: unknown surface format {}", r.what(), f);
     s.format = static_cast<Format>(f);
-    r.u8();
+    const uint8_t samples = r.u8();
+    if (samples && !valid_samples(samples)) fail("{}: a surface of {} samples", r.what(), samples);
+    s.samples = samples ? samples : 1;
     s.tile.w = r.u16();
     s.tile.h = r.u16();
     r.u16();
@@ -84,7 +99,7 @@ void put(ByteWriter& w, const TextureDesc& t) {
     w.u8(t.complete ? 1 : 0);
     w.u8(t.levels);
     w.u8(t.faces);
-    w.u8(0);
+    w.u8(t.samples > 1 ? t.samples : 0);
     w.u16(0);
     w.u32(t.width);
     w.u32(t.height);
@@ -121,7 +136,9 @@ TextureDesc get_texture(ByteReader& r) {
     t.faces = r.u8();
     if (t.levels > kMaxLevels || t.faces > kMaxFaces || t.faces == 0)
         fail("{}: texture with {} levels and {} faces", r.what(), t.levels, t.faces);
-    r.u8();
+    const uint8_t samples = r.u8();
+    if (samples && !valid_samples(samples)) fail("{}: a texture of {} samples", r.what(), samples);
+    t.samples = samples ? samples : 1;
     r.u16();
     t.width = r.u32();
     t.height = r.u32();
@@ -227,6 +244,9 @@ struct Encoder {
         w.i32(p.dst_y);
         w.u32(p.w);
         w.u32(p.h);
+        w.u32(p.src_w);
+        w.u32(p.src_h);
+        w.u32(p.linear ? 1 : 0);
     }
     void operator()(const PresentPkt& p) {
         w.u64(p.call_no);
@@ -353,6 +373,9 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.dst_y = r.i32();
             p.w = r.u32();
             p.h = r.u32();
+            p.src_w = r.u32();
+            p.src_h = r.u32();
+            p.linear = r.u32() != 0;
             return p;
         }
         case Op::Present: {

@@ -23,14 +23,44 @@ inline constexpr uint32_t kMaxColorTargets = 4;  // glDrawBuffers: fragment outp
 enum class Client : uint8_t { Command, Vertex, Index, Texture, Uniform, Color, Depth, Other, Count };
 const char* client_name(Client c);
 
-// A render target or texture level in GPU memory.
+// Multisampling. A surface of S samples a pixel stores them as a grid of
+// gx x gy sample slots per pixel (sample s of pixel (x, y) at slot
+// (gx x + s % gx, gy y + s / gx)), so a 4x surface is laid out, tiled and
+// cached like a surface of twice the width and height.
+inline constexpr uint32_t kMaxSamples = 8;
+struct SampleGrid {
+    uint32_t x = 1, y = 1;
+};
+// 1, 2, 4 or 8 samples (anything else is not a supported count).
+inline bool valid_samples(uint32_t n) { return n == 1 || n == 2 || n == 4 || n == 8; }
+inline SampleGrid sample_grid(uint32_t samples) {
+    switch (samples) {
+        case 2: return {2, 1};
+        case 4: return {2, 2};
+        case 8: return {4, 2};
+        default: return {1, 1};
+    }
+}
+// Sample s's position in a pixel, in 1/16 pixel from its lower-left corner
+// (window coordinates, y up): the standard patterns of D3D and Vulkan,
+// which Mesa's llvmpipe uses for 4x.
+std::array<uint8_t, 2> sample_position(uint32_t samples, uint32_t s);
+
+// A render target or texture level in GPU memory. width and height are in
+// pixels; the memory holds `samples` per pixel (see SampleGrid).
 struct SurfaceDesc {
     uint64_t address = 0;
     uint32_t width = 0, height = 0;
     Format format = Format::None;
     TileShape tile;
+    uint8_t samples = 1;
     bool valid() const { return address != 0 && format != Format::None; }
-    SurfaceLayout layout() const { return SurfaceLayout(width, height, bytes_per_texel(format), tile); }
+    SampleGrid grid() const { return sample_grid(samples); }
+    // The layout of the sample slots: (width gx) x (height gy) texels.
+    SurfaceLayout layout() const {
+        const SampleGrid g = grid();
+        return SurfaceLayout(width * g.x, height * g.y, bytes_per_texel(format), tile);
+    }
     bool operator==(const SurfaceDesc&) const = default;
 };
 
@@ -46,6 +76,7 @@ struct TextureDesc {
     uint8_t faces = 1;
     uint32_t width = 0, height = 0;
     TileShape tile;
+    uint8_t samples = 1;  // a multisample texture (sampler2DMS): one level, read with texelFetch
     std::array<std::array<uint64_t, kMaxFaces>, kMaxLevels> address{};  // [level][face]
     uint32_t min_filter = 0x2702;  // GL_NEAREST_MIPMAP_LINEAR
     uint32_t mag_filter = 0x2601;  // GL_LINEAR
@@ -161,12 +192,20 @@ struct GenerateMipmapPkt {
     bool operator==(const GenerateMipmapPkt&) const = default;
 };
 
-// Copies a rectangle between surfaces, converting formats (glCopyTexImage2D).
+// Copies a rectangle between surfaces, converting formats
+// (glCopyTexImage2D, glBlitFramebuffer). The source rectangle is src_w x
+// src_h pixels (0: w x h), scaled to the destination's w x h with nearest
+// or linear filtering; a multisample source is resolved (each pixel the
+// average of its samples), and then the rectangles are the same size.
 struct CopySurfacePkt {
     SurfaceDesc src, dst;
     int32_t src_x = 0, src_y = 0;
     int32_t dst_x = 0, dst_y = 0;
     uint32_t w = 0, h = 0;
+    uint32_t src_w = 0, src_h = 0;
+    bool linear = false;
+    uint32_t source_w() const { return src_w ? src_w : w; }
+    uint32_t source_h() const { return src_h ? src_h : h; }
     bool operator==(const CopySurfacePkt&) const = default;
 };
 

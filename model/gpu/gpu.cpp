@@ -43,7 +43,13 @@ void rect_lines(const gcs::SurfaceDesc& s, int32_t x, int32_t y, uint32_t w, uin
 }
 
 void surface_lines(const gcs::SurfaceDesc& s, uint32_t shift, std::vector<uint64_t>& out) {
-    if (s.valid()) rect_lines(s, 0, 0, s.width, s.height, shift, out);
+    if (s.valid()) rect_lines(s, 0, 0, s.layout().width, s.layout().height, shift, out);
+}
+
+// Sample slots of a surface (its pixels when single-sampled).
+uint64_t slots(const gcs::SurfaceDesc& s) {
+    const gcs::SurfaceLayout l = s.layout();
+    return uint64_t(l.width) * l.height;
 }
 
 // A stretch made of `a` and then `b`'s statistics and length (for figures
@@ -451,11 +457,11 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                     uint64_t pixels = 0;
                     if (x.mask & 0x4000) {
                         surface_lines(t.color, shift_, wr);
-                        pixels = uint64_t(t.color.width) * t.color.height;
+                        pixels = slots(t.color);
                         // Every colour target is cleared (MRT: targets 1-3 too).
                         for (const auto& m : f.more_color_targets().color) {
                             surface_lines(m, shift_, wr);
-                            if (m.valid()) pixels += uint64_t(m.width) * m.height;
+                            if (m.valid()) pixels += slots(m);
                         }
                         for (uint64_t l : wr) lines.emplace_back(l, Client::Color);
                     }
@@ -465,7 +471,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                         if (t.stencil.address != t.depth.address)
                             surface_lines(t.stencil, shift_, dl);
                         for (uint64_t l : dl) lines.emplace_back(l, Client::Depth);
-                        pixels = std::max(pixels, uint64_t(t.depth.width) * t.depth.height);
+                        pixels = std::max(pixels, slots(t.depth));
                     }
                     // A clear writes whole lines at four times the ROP's pixel rate.
                     const uint64_t cycles =
@@ -490,7 +496,10 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                 } else if constexpr (std::is_same_v<T, gcs::CopySurfacePkt>) {
                     clean_rop_caches();
                     f.execute(p);
-                    rect_lines(x.src, x.src_x, x.src_y, x.w, x.h, shift_, rd);
+                    // The source rectangle's sample slots (a resolve reads every sample).
+                    const gcs::SampleGrid g = x.src.grid();
+                    rect_lines(x.src, x.src_x * int32_t(g.x), x.src_y * int32_t(g.y), x.source_w() * g.x,
+                               x.source_h() * g.y, shift_, rd);
                     rect_lines(x.dst, x.dst_x, x.dst_y, x.w, x.h, shift_, wr);
                     copy(rd, Client::Color, wr, Client::Texture);
                 } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {

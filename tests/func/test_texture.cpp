@@ -1,7 +1,8 @@
 // The texture unit against OpenGL ES 3.2 §8.14-8.15 and
 // EXT_texture_filter_anisotropic: filters against hand-computed texel blends,
 // LOD selection on known derivatives, wrap modes, cube faces, shadow
-// compare, and anisotropic probe counts on a known footprint.
+// compare, and anisotropic filtering (Mesa's EWA and the probe
+// approximation) on known footprints.
 
 #include <GLES3/gl32.h>
 #include <gtest/gtest.h>
@@ -17,8 +18,9 @@ using namespace gpusim::func;
 namespace {
 
 struct Tex {
+    explicit Tex(AnisoFilter aniso = AnisoFilter::Ewa) : tu(mem, aniso) {}
     GpuMemory mem;
-    TextureUnit tu{mem};
+    TextureUnit tu;
     gcs::TextureDesc d;
     uint64_t next = GpuMemory::kBase + 0x10000;
 
@@ -191,7 +193,7 @@ TEST(Texture, ShadowCompareBeforeFiltering) {
 }
 
 TEST(Texture, AnisotropicProbesAlongTheMajorAxis) {
-    Tex t;
+    Tex t(AnisoFilter::Probes);
     t.make(64, 64, 7, grey);
     t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
     t.d.mag_filter = GL_LINEAR;
@@ -222,6 +224,89 @@ TEST(Texture, AnisotropicProbesAlongTheMajorAxis) {
     t.tu.lookup(0, l, &m);
     EXPECT_EQ(m, FilterMode::Trilinear);
     EXPECT_EQ(t.tu.counters().probes[size_t(FilterMode::Trilinear)], 1u);
+}
+
+// Heckbert's EWA (1989, §3.5.8), as Mesa's softpipe and llvmpipe filter
+// anisotropic lookups: with derivatives (ux, vx) and (uy, vy) in texels of
+// the chosen level, A = vx^2 + vy^2 + 1, B = -2 (ux vx + uy vy),
+// C = ux^2 + uy^2 + 1 and F = A C - B^2 / 4, the texels with
+// A u^2 + B u v + C v^2 < F (u, v: offsets from the sample point) are
+// averaged with Gaussian weights.
+TEST(Texture, EwaAveragesTheTexelsInsideTheFootprintEllipse) {
+    Tex t;
+    // A ramp linear in x and y: texel (x, y) = (x + y) / 255.
+    t.make(64, 64, 7, [](uint32_t, uint32_t x, uint32_t y) {
+        const float v = float(x + y) / 255.0f;
+        return RGBA{v, v, v, 1.0f};
+    });
+    t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
+    t.d.mag_filter = GL_LINEAR;
+    t.d.max_anisotropy = 16;
+    t.bind();
+    TextureUnit::Lookup l;
+    l.s = l.t = 0.5f;  // texel-centre offsets +-0.5, +-1.5, ... from (31.5, 31.5)
+    l.have_derivatives = true;
+    FilterMode m;
+    // A one-texel isotropic footprint: level 0 (log2 1), A = C = 2, F = 4, so
+    // u^2 + v^2 < 2 holds for the four texels at (+-0.5, +-0.5) only.
+    l.dsdx = l.dtdy = 1.0f / 64;
+    t.tu.reset_counters();
+    RGBA c = t.tu.lookup(0, l, &m);
+    EXPECT_EQ(m, FilterMode::Anisotropic);
+    EXPECT_EQ(t.tu.counters().texels[size_t(FilterMode::Anisotropic)], 4u);
+    // Equal weights on a footprint symmetric about the sample point: the
+    // ramp is linear in x and y, so the average is its value there.
+    EXPECT_NEAR(c[0], 63.0f / 255.0f, 1e-5);
+    // 8 texels long in x: A = 2, C = 65, F = 130; rows v = +-0.5 keep
+    // u^2 < (130 - 65 / 4) / 2 = 56.9, |u| <= 7.5: 16 texels each; rows
+    // v = +-1.5 have 65 * 2.25 > 130. The minor axis (1 texel) picks level 0.
+    l.dsdx = 8.0f / 64;
+    t.tu.reset_counters();
+    c = t.tu.lookup(0, l, &m);
+    EXPECT_EQ(t.tu.counters().texels[size_t(FilterMode::Anisotropic)], 32u);
+    EXPECT_NEAR(c[0], 63.0f / 255.0f, 1e-5);
+    // A maximum anisotropy of 4 lengthens the minor axis to 8 / 4 = 2: level
+    // 1 (32 x 32), where the footprint is (4, 0.5) texels: A = 1.25, C = 17,
+    // F = 21.25; rows v = +-0.5 keep u^2 < 17 (1 - 0.2) = 13.6, |u| <= 3.5:
+    // 8 texels each, 16 in all.
+    t.d.max_anisotropy = 4;
+    t.bind();
+    t.tu.reset_counters();
+    t.tu.lookup(0, l, &m);
+    EXPECT_EQ(t.tu.counters().texels[size_t(FilterMode::Anisotropic)], 16u);
+}
+
+TEST(Texture, EwaKeepsAUniformTextureUniformAndBoundsItsWork) {
+    Tex t;
+    t.make(64, 64, 7, [](uint32_t, uint32_t, uint32_t) { return RGBA{64 / 255.0f, 128 / 255.0f, 192 / 255.0f, 1.0f}; });
+    t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
+    t.d.mag_filter = GL_LINEAR;
+    t.d.wrap_s = t.d.wrap_t = GL_REPEAT;
+    t.d.max_anisotropy = 16;
+    t.bind();
+    TextureUnit::Lookup l;
+    l.s = 0.3f;
+    l.t = 0.7f;
+    l.have_derivatives = true;
+    l.dsdx = 5.0f / 64;
+    l.dtdx = 2.0f / 64;
+    l.dsdy = -1.0f / 64;
+    l.dtdy = 3.0f / 64;
+    RGBA c = t.tu.lookup(0, l);
+    for (size_t k = 0; k < 4; ++k) EXPECT_NEAR(c[k], (RGBA{64 / 255.0f, 128 / 255.0f, 192 / 255.0f, 1.0f})[k], 1e-6);
+    // MAX_LOD 0 with a footprint a million texels long: the ellipse is not
+    // scanned, one bilinear probe answers.
+    t.d.max_lod = 0;
+    t.bind();
+    l.dsdx = 1e6f;
+    t.tu.reset_counters();
+    c = t.tu.lookup(0, l);
+    EXPECT_EQ(t.tu.counters().texels[size_t(FilterMode::Anisotropic)], 4u);
+    EXPECT_NEAR(c[1], 128 / 255.0f, 1e-6);
+    // Non-finite derivatives give a finite colour.
+    l.dsdx = std::nanf("");
+    c = t.tu.lookup(0, l);
+    EXPECT_TRUE(std::isfinite(c[0]) && std::isfinite(c[3]));
 }
 
 TEST(Texture, FormatsDecodeToRgba) {
