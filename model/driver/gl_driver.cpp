@@ -285,8 +285,8 @@ struct Context {
     uint32_t read_framebuffer = 0;
     uint32_t program = 0;
     uint32_t active_texture = 0;
-    std::array<std::array<uint32_t, 2>, kMaxTextureUnits> tex{};  // [unit][0: 2D, 1: cube]
-    Texture default_2d, default_cube;
+    std::array<std::array<uint32_t, 3>, kMaxTextureUnits> tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample]
+    Texture default_2d, default_cube, default_2d_ms;
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     uint32_t unpack_alignment = 4;
     uint64_t draw_surface = 0;
@@ -937,14 +937,28 @@ struct GlDriver::Impl {
 
     // ---- textures ------------------------------------------------------
 
+    // The binding point of a texture target: 0 GL_TEXTURE_2D, 1
+    // GL_TEXTURE_CUBE_MAP, 2 GL_TEXTURE_2D_MULTISAMPLE; -1 for another.
+    static int target_index(uint32_t target) {
+        switch (target) {
+            case GL_TEXTURE_2D: return 0;
+            case GL_TEXTURE_CUBE_MAP: return 1;
+            case GL_TEXTURE_2D_MULTISAMPLE: return 2;
+            default: return -1;
+        }
+    }
+    static Texture& default_texture(Context& c, int which) {
+        return which == 1 ? c.default_cube : which == 2 ? c.default_2d_ms : c.default_2d;
+    }
+
     Texture* bound_texture(Context& c, uint32_t target) {
-        uint32_t which = target == GL_TEXTURE_CUBE_MAP ? 1 : 0;
-        if (target != GL_TEXTURE_2D && target != GL_TEXTURE_CUBE_MAP) {
+        const int which = target_index(target);
+        if (which < 0) {
             unsupported(fmt::format("texture target 0x{:x}", target));
             return nullptr;
         }
-        uint32_t n = c.tex[c.active_texture][which];
-        if (n == 0) return which ? &c.default_cube : &c.default_2d;
+        uint32_t n = c.tex[c.active_texture][size_t(which)];
+        if (n == 0) return &default_texture(c, which);
         auto& t = c.share->textures[n];
         t.target = target;
         return &t;
@@ -971,14 +985,40 @@ struct GlDriver::Impl {
         Context* c = need_ctx();
         if (!c) return;
         uint32_t target = u(0), n = u(1);
-        if (target != GL_TEXTURE_2D && target != GL_TEXTURE_CUBE_MAP)
-            return unsupported(fmt::format("texture target 0x{:x}", target));
+        const int which = target_index(target);
+        if (which < 0) return unsupported(fmt::format("texture target 0x{:x}", target));
         if (n) {
             auto& t = c->share->textures[n];
             if (t.target && t.target != target) return gl_error("texture bound to another target");
             t.target = target;
         }
-        c->tex[c->active_texture][target == GL_TEXTURE_CUBE_MAP ? 1 : 0] = n;
+        c->tex[c->active_texture][size_t(which)] = n;
+    }
+
+    // glTexImage2DMultisample / glTexStorage2DMultisample (GL 4.6 §8.8):
+    // one level of `samples` per texel, read with texelFetch(sampler2DMS).
+    void gl_tex_image_2d_multisample(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        if (u(0) != GL_TEXTURE_2D_MULTISAMPLE) return unsupported(fmt::format("multisample texture target 0x{:x}", u(0)));
+        Texture* t = bound_texture(*c, u(0));
+        if (!t) return;
+        const auto samples = supported_samples(std::max<int64_t>(i(1), 1));
+        if (!samples) return gl_error(fmt::format("{} samples (at most {})", i(1), gcs::kMaxSamples));
+        auto fmt = renderbuffer_format(u(2));
+        if (!fmt) return unsupported(fmt::format("multisample texture format 0x{:x}", u(2)));
+        const int64_t w = i(3), h = i(4);
+        if (w < 1 || h < 1) return gl_error("bad size");
+        TexLevel& lv = t->levels[0][0];
+        if (lv.address) heap.free(lv.address);
+        lv = TexLevel{};
+        lv.defined = true;
+        lv.w = uint32_t(w);
+        lv.h = uint32_t(h);
+        lv.format = *fmt;
+        lv.samples = *samples;
+        lv.address = new_surface(lv.w, lv.h, lv.format, lv.samples).address;
+        rts.reset();
     }
 
     void gl_tex_parameter(const Call&) {
@@ -1240,6 +1280,14 @@ struct GlDriver::Impl {
         d.format = base.format;
         d.width = base.w;
         d.height = base.h;
+        if (target == GL_TEXTURE_2D_MULTISAMPLE) {
+            // One level, no sampler state (texelFetch only): always complete.
+            d.samples = base.samples;
+            d.levels = 1;
+            d.address[0][0] = base.address;
+            d.complete = true;
+            return d;
+        }
         for (uint32_t fc = 0; fc < d.faces; ++fc) {
             const TexLevel& lv = t.levels[b][fc];
             if (!lv.defined || lv.w != base.w || lv.h != base.h || lv.format != base.format) return d;
@@ -2364,16 +2412,18 @@ struct GlDriver::Impl {
         }
         for (const auto& un : l.iface.uniforms) {
             if (!un.is_sampler()) continue;
-            const bool cube = un.gl_type == GL_SAMPLER_CUBE;
-            if (!cube && un.gl_type != GL_SAMPLER_2D && un.gl_type != GL_SAMPLER_2D_SHADOW)
+            const bool cube = un.gl_type == GL_SAMPLER_CUBE, ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE;
+            if (!cube && !ms && un.gl_type != GL_SAMPLER_2D && un.gl_type != GL_SAMPLER_2D_SHADOW)
                 unsupported(fmt::format("sampler type {} of uniform {}", shader::gl_type_name(un.gl_type), un.name));
+            const int which = cube ? 1 : ms ? 2 : 0;
+            const uint32_t target = cube ? GL_TEXTURE_CUBE_MAP : ms ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D;
             for (uint32_t e = 0; e < un.array_size; ++e) {
                 uint32_t slot = uint32_t(un.sampler_slot) + e;
                 int32_t unit = l.sampler_units[slot];
                 gcs::TextureDesc d;
                 if (unit >= 0 && uint32_t(unit) < kMaxTextureUnits) {
-                    uint32_t n = c.tex[size_t(unit)][cube ? 1 : 0];
-                    const Texture* t = n ? &c.share->textures[n] : cube ? &c.default_cube : &c.default_2d;
+                    uint32_t n = c.tex[size_t(unit)][size_t(which)];
+                    const Texture* t = n ? &c.share->textures[n] : &default_texture(c, which);
                     const uint32_t so = c.sampler_objects[size_t(unit)];
                     if (so && c.share->samplers.count(so)) {
                         // The sampler object's state, with the texture's images.
@@ -2389,9 +2439,9 @@ struct GlDriver::Impl {
                         with.max_lod = sm.max_lod;
                         with.compare_mode = sm.compare_mode;
                         with.compare_func = sm.compare_func;
-                        d = texture_desc(with, cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D);
+                        d = texture_desc(with, target);
                     } else {
-                        d = texture_desc(*t, cube ? GL_TEXTURE_CUBE_MAP : GL_TEXTURE_2D);
+                        d = texture_desc(*t, target);
                     }
                 }
                 if (!slot_valid[slot] || !(slot_desc[slot] == d)) {
@@ -2573,6 +2623,8 @@ struct GlDriver::Impl {
         h["glRenderbufferStorageMultisample"] = &Impl::gl_renderbuffer_storage;
         h["glBindFramebuffer"] = &Impl::gl_bind_framebuffer;
         h["glBlitFramebuffer"] = &Impl::gl_blit_framebuffer;
+        h["glTexImage2DMultisample"] = &Impl::gl_tex_image_2d_multisample;
+        h["glTexStorage2DMultisample"] = &Impl::gl_tex_image_2d_multisample;
         h["glFramebufferTexture2D"] = &Impl::gl_framebuffer_texture_2d;
         h["glFramebufferRenderbuffer"] = &Impl::gl_framebuffer_renderbuffer;
         h["glCreateShader"] = &Impl::gl_create_shader;

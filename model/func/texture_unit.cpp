@@ -44,7 +44,8 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
     for (uint32_t l = 0; l < desc.levels; ++l) {
         Level lv;
         const uint32_t w = std::max(1u, desc.width >> l), h = std::max(1u, desc.height >> l);
-        lv.layout = gcs::SurfaceLayout(w, h, b.bpp, desc.tile);
+        const gcs::SampleGrid g = desc.grid();  // a multisample texture's level holds its sample slots
+        lv.layout = gcs::SurfaceLayout(w * g.x, h * g.y, b.bpp, desc.tile);
         for (uint32_t f = 0; f < desc.faces; ++f) {
             lv.address[f] = desc.address[l][f];
             lv.face[f] = lv.address[f] ? mem_.at(lv.address[f], lv.layout.size_bytes()) : nullptr;
@@ -429,8 +430,19 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             RGBA c{0, 0, 0, 0};
             if (slot < slots_.size() && slots_[slot].valid) {
                 const Bound& b = slots_[slot];
-                const auto x = std::bit_cast<int32_t>(r.coord[0][l]), y = std::bit_cast<int32_t>(r.coord[1][l]);
-                const auto lvl = std::bit_cast<int32_t>(lodbias[l]);
+                auto x = std::bit_cast<int32_t>(r.coord[0][l]), y = std::bit_cast<int32_t>(r.coord[1][l]);
+                auto lvl = std::bit_cast<int32_t>(lodbias[l]);
+                if (b.desc.samples > 1) {
+                    // texelFetch(sampler2DMS, p, s): sample s of pixel p, at its slot
+                    // (an out-of-range pixel or sample reads 0, GL 4.6 §11.1.3.2).
+                    const auto s = uint32_t(lvl);
+                    const gcs::SampleGrid g = b.desc.grid();
+                    const bool ok = lvl >= 0 && s < b.desc.samples && x >= 0 && y >= 0 && uint32_t(x) < b.desc.width &&
+                                    uint32_t(y) < b.desc.height;
+                    x = ok ? x * int32_t(g.x) + int32_t(s % g.x) : -1;
+                    y = ok ? y * int32_t(g.y) + int32_t(s / g.x) : -1;
+                    lvl = 0;
+                }
                 if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&
                     uint32_t(x) < b.levels[size_t(lvl)].layout.width && uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
                     ++counters_.lookups[size_t(FilterMode::Nearest)];

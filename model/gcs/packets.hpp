@@ -88,6 +88,7 @@ struct TextureDesc {
     uint32_t compare_func = 0x0203;  // GL_LEQUAL
     std::array<float, 4> border{0, 0, 0, 0};
 
+    SampleGrid grid() const { return sample_grid(samples); }
     SurfaceDesc level_surface(uint32_t level, uint32_t face = 0) const;
     bool operator==(const TextureDesc&) const = default;
 };

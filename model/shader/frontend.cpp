@@ -639,6 +639,7 @@ const char* gl_type_name(uint32_t t) {
         case GL_SAMPLER_2D_SHADOW: return "sampler2DShadow";
         case GL_SAMPLER_2D_ARRAY: return "sampler2DArray";
         case GL_SAMPLER_CUBE_SHADOW: return "samplerCubeShadow";
+        case GL_SAMPLER_2D_MULTISAMPLE: return "sampler2DMS";
         default: return "?";
     }
 }

@@ -1459,8 +1459,15 @@ private:
             if (!c) unsupported("a non-constant texel offset");
             for (size_t i = 0; i < c->scalars.size() && i < 3; ++i) t.op.offset[i] = static_cast<int8_t>(int32_t(c->scalars[i]));
         }
-        if (mask & ~(ImageOperandsBiasMask | ImageOperandsLodMask | ImageOperandsGradMask | ImageOperandsConstOffsetMask))
-            unsupported("texture operands other than bias, lod, grad and constant offsets");
+        if (mask & ImageOperandsSampleMask) {
+            // texelFetch(sampler2DMS, p, sample): the sample index takes the
+            // level's place (a multisample texture has one level).
+            if (!img.multisampled || !fetch) unsupported("a sample operand outside texelFetch of a multisample texture");
+            lodbias = scalar(in.operand(next++));
+        }
+        if (mask & ~(ImageOperandsBiasMask | ImageOperandsLodMask | ImageOperandsGradMask | ImageOperandsConstOffsetMask |
+                     ImageOperandsSampleMask))
+            unsupported("texture operands other than bias, lod, grad, constant offsets and sample");
         if (fetch && lodbias == kNone) lodbias = k(0);
         if (lodbias != kNone) t.extra.push_back(lodbias);
         if (dref_reg != kNone) t.extra.push_back(dref_reg);
