@@ -27,11 +27,12 @@ namespace gpusim::func {
     X(rs_tiles, "tiles", "8x8 tiles the rasterizer visited")                                         \
     X(rs_quads, "quads", "2x2 quads with at least one covered pixel")                                \
     X(rs_pixels, "pixels", "pixels covered")                                                         \
+    X(rs_samples, "samples", "samples covered (multisampling; the pixels when single-sampled)")      \
     X(hiz_tests, "quads", "quads tested against hierarchical Z")                                     \
     X(hiz_rejects, "quads", "quads rejected by hierarchical Z")                                      \
-    X(early_z_tests, "pixels", "pixels depth/stencil-tested before shading")                         \
-    X(early_z_kills, "pixels", "pixels that failed the early depth/stencil test")                    \
-    X(late_z_tests, "pixels", "pixels depth/stencil-tested after shading")                           \
+    X(early_z_tests, "pixels", "samples depth/stencil-tested before shading (one a pixel single-sampled)") \
+    X(early_z_kills, "pixels", "samples that failed the early depth/stencil test")                   \
+    X(late_z_tests, "pixels", "samples depth/stencil-tested after shading")                          \
     X(ps_invocations, "invocations", "fragment shader invocations for covered pixels")               \
     X(ps_helpers, "invocations", "helper invocations (uncovered pixels of shaded quads)")            \
     X(ps_warps, "warps", "fragment shader warps run")                                                \
@@ -42,7 +43,7 @@ namespace gpusim::func {
     X(depth_ties, "pixels", "depth tests whose depth equalled the stored one (z-fighting)")          \
     X(stencil_pass, "pixels", "stencil tests passed")                                                \
     X(stencil_fail, "pixels", "stencil tests failed")                                                \
-    X(pixels_written, "pixels", "colour writes")                                                     \
+    X(pixels_written, "pixels", "colour writes (one a covered sample)")                              \
     X(pixels_blended, "pixels", "colour writes that blended")                                        \
     X(tex_requests, "requests", "texture instructions answered (per warp)")                          \
     X(tex_nearest_lookups, "lookups", "texture lookups filtered nearest")                            \
@@ -55,7 +56,7 @@ namespace gpusim::func {
     X(tex_anisotropic_texels, "texels", "texels read for anisotropic lookups")                       \
     X(tex_anisotropic_probes, "probes", "probes taken by anisotropic lookups")                       \
     X(tex_shadow_compares, "texels", "depth comparisons of shadow lookups (one per texel read)")     \
-    X(tex_shadow_passes, "texels", "depth comparisons that passed (the texel does not shadow)")     \
+    X(tex_shadow_passes, "texels", "depth comparisons that passed (the texel does not shadow)")      \
     X(vs_alu, "instructions", "vertex shader ALU warp instructions")                                 \
     X(vs_sfu, "instructions", "vertex shader transcendental warp instructions")                      \
     X(vs_texture, "instructions", "vertex shader texture warp instructions")                         \
@@ -70,7 +71,7 @@ namespace gpusim::func {
     X(ps_memory, "instructions", "fragment shader memory warp instructions")                         \
     X(ps_lane_instructions, "instructions", "fragment shader instructions times active lanes")       \
     X(clears, "clears", "clear operations")                                                          \
-    X(cleared_pixels, "pixels", "colour pixels cleared")                                             \
+    X(cleared_pixels, "pixels", "colour pixels (samples) cleared")                                   \
     X(tcs_invocations, "invocations", "tessellation control shader invocations (patches x output vertices)") \
     X(tcs_warps, "warps", "tessellation control shader warps run")                                   \
     X(tcs_instructions, "instructions", "tessellation control shader warp instructions")             \

@@ -1048,6 +1048,7 @@ void DrawRun::finish() {
     c.rs_tiles = rst.tiles;
     c.rs_quads = rst.quads;
     c.rs_pixels = rst.pixels;
+    c.rs_samples = rst.samples;
     const RopCounters& rc = g_.rop_.counters();
     c.hiz_tests = rc.hiz_tests;
     c.hiz_rejects = rc.hiz_rejects;

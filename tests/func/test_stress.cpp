@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "app/frames.hpp"
 #include "driver/gl_driver.hpp"
 #include "func/pipeline.hpp"
 #include "support/paths.hpp"
@@ -179,4 +180,46 @@ TEST(ShadowMaps, AcneWithoutBiasShowsInTheComparisons) {
     EXPECT_EQ(bias.tex_shadow_compares, nobias.tex_shadow_compares) << "the same lookups, four texels each";
     EXPECT_EQ(pcf.tex_shadow_compares, 9 * bias.tex_shadow_compares);
     EXPECT_EQ(nobias.ps_nan_colors + bias.ps_nan_colors + pcf.ps_nan_colors, 0u);
+}
+
+// The antialiasing scene (traces/scenes/antialiasing.cpp): what each method
+// pays shows in the counters. 4x MSAA shades each covered pixel once (a few
+// more pixels than without it: those its edge samples reach) but tests depth
+// and writes colour per sample; SSAA at 2x2 the resolution shades every
+// sample; MSAA with a deferred G-buffer writes every sample's G-buffer
+// texels and lights every sample. softpipe draws these captures without
+// multisampling, so the envelope rule of test_frames.cpp would accept frames
+// without antialiasing: here the multisampled frames must be within 40 dB
+// of llvmpipe's, and far from the unantialiased ones.
+TEST(Antialiasing, MsaaShadesOncePerPixelAndStoresEverySample) {
+    const Replay none("antialiasing-none"), msaa("antialiasing-msaa4"), ssaa("antialiasing-ssaa4");
+    const Replay def("antialiasing-deferred"), mdef("antialiasing-msaa4-deferred");
+    auto ratio = [](uint64_t a, uint64_t b) { return double(a) / double(b); };
+    for (size_t f = 1; f < 4; ++f) {
+        const auto &n = none.frame(f), &m = msaa.frame(f), &s = ssaa.frame(f);
+        EXPECT_GE(ratio(m.ps_invocations, n.ps_invocations), 1.0) << f;
+        EXPECT_LT(ratio(m.ps_invocations, n.ps_invocations), 1.3) << f;
+        EXPECT_GT(ratio(s.ps_invocations, n.ps_invocations), 3.8) << f;
+        EXPECT_LT(ratio(s.ps_invocations, n.ps_invocations), 4.2) << f;
+        EXPECT_GT(ratio(m.pixels_written, n.pixels_written), 3.8) << f;
+        EXPECT_LT(ratio(m.pixels_written, n.pixels_written), 4.2) << f;
+        EXPECT_LE(m.rs_samples, 4 * m.rs_pixels) << f;
+        EXPECT_GT(m.rs_samples, 3 * m.rs_pixels) << f;
+        EXPECT_EQ(n.rs_samples, n.rs_pixels) << f;
+        const auto &d = def.frame(f), &md = mdef.frame(f);
+        EXPECT_GT(ratio(md.tex_nearest_lookups, d.tex_nearest_lookups), 3.9) << f << ": every sample's G-buffer read";
+        EXPECT_GT(ratio(md.pixels_written, d.pixels_written), 3.0) << f << ": every sample's G-buffer written";
+        EXPECT_GT(ratio(md.ps_lane_instructions, d.ps_lane_instructions), 3.0) << f << ": every sample lit";
+        for (const auto* r : {&none, &msaa, &ssaa, &def, &mdef}) EXPECT_EQ(r->frame(f).ps_nan_colors, 0u);
+    }
+    for (const auto& [name, r] : {std::pair{"antialiasing-msaa4", &msaa}, std::pair{"antialiasing-ssaa4", &ssaa},
+                                  std::pair{"antialiasing-msaa4-deferred", &mdef}}) {
+        const auto dir = test::source_dir() / "traces" / "scenes" / name / "llvmpipe";
+        for (size_t f = 1; f < 4; ++f) {
+            const func::Image lp = func::read_png((dir / app::frame_name(uint32_t(f))).string());
+            EXPECT_GE(app::diff(r->frames.frames.at(f), lp).psnr, 40.0) << name << " frame " << f;
+            EXPECT_LT(app::diff(r->frames.frames.at(f), none.frames.frames.at(f)).psnr, 36.0)
+                << name << " frame " << f << " looks like the unantialiased one";
+        }
+    }
 }

@@ -84,6 +84,7 @@ public:
         return func::decode(s.format, gpu_.memory().at(s.address + s.layout().offset(x, y), 16));
     }
     func::FunctionalGpu& gpu() { return gpu_; }
+    const driver::DriverStats& stats() const { return drv_.stats(); }
     uint32_t width() const { return w_; }
     uint32_t height() const { return h_; }
 
