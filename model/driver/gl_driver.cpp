@@ -254,6 +254,7 @@ struct FixedState {
     uint32_t color_mask = 0xf;
     bool dither = true;
     bool alpha_to_coverage = false, sample_coverage = false, sample_coverage_invert = false;
+    bool multisample = true;  // GL_MULTISAMPLE (desktop GL; on by default)
     float sample_coverage_value = 1.0f;
     bool rasterizer_discard = false, primitive_restart = false;
     bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
@@ -2054,6 +2055,7 @@ struct GlDriver::Impl {
             case GL_RASTERIZER_DISCARD: s.rasterizer_discard = on; break;
             case GL_PRIMITIVE_RESTART_FIXED_INDEX: s.primitive_restart = on; break;
             case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */: s.framebuffer_srgb = on; break;
+            case 0x809D /* GL_MULTISAMPLE */: s.multisample = on; break;
             default: unsupported(fmt::format("capability 0x{:x}", u(0)));
         }
     }
@@ -2332,6 +2334,18 @@ struct GlDriver::Impl {
     // Everything a draw or clear needs that is not in its own packet.
     bool prepare_state(Context& c, bool draw, Linked* linked, uint32_t max_vertex) {
         if (!emit_render_targets(c)) return false;
+        if (draw && rts && std::max(rts->color.samples, rts->depth.samples) > 1) {
+            // Multisample rasterization modes the model does not implement:
+            // drawing as if they were off would be silently wrong.
+            const char* why = !c.st.multisample ? "drawing into a multisample target with GL_MULTISAMPLE disabled"
+                              : c.st.alpha_to_coverage || c.st.sample_coverage
+                                  ? "alpha-to-coverage or sample coverage on a multisample target"
+                                  : nullptr;
+            if (why) {
+                unsupported(why);
+                return false;
+            }
+        }
         gcs::RegisterFile want = regs;
         fixed_registers(c, want);
         if (draw) {

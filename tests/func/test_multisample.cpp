@@ -12,6 +12,7 @@
 #include <map>
 #include <random>
 
+#include "common/error.hpp"
 #include "func/raster.hpp"
 #include "support/gl_scene.hpp"
 
@@ -273,4 +274,24 @@ TEST(Multisample, BadCountsAndResolvesAreGlErrors) {
     EXPECT_EQ(errors.count("glRenderbufferStorageMultisample: 16 samples (at most 8)"), 1u);
     EXPECT_EQ(errors.count("glBlitFramebuffer: a multisample resolve between rectangles of different sizes"), 1u);
     EXPECT_FLOAT_EQ(e.s.pixel(8, 3)[0], 0.5f) << "the earlier resolve is untouched";
+}
+
+TEST(Multisample, UnmodelledModesStopTheReplayNamingThem) {
+    // Alpha-to-coverage and GL_MULTISAMPLE disabled change which samples a
+    // fragment covers; the model does neither, so a draw that needs them
+    // stops with an error rather than drawing something else.
+    for (const uint32_t cap : {uint32_t(GL_SAMPLE_ALPHA_TO_COVERAGE), 0x809Du /* GL_MULTISAMPLE */}) {
+        EdgeScene e(4);
+        e.s.call(cap == GL_SAMPLE_ALPHA_TO_COVERAGE ? "glEnable" : "glDisable", {test::Calls::u(cap)});
+        try {
+            e.half(true, 0.0f, {1, 1, 1, 1});
+            ADD_FAILURE() << "drew with 0x" << std::hex << cap;
+        } catch (const Error& err) {
+            const std::string m = err.what();
+            EXPECT_NE(m.find(cap == GL_SAMPLE_ALPHA_TO_COVERAGE ? "alpha-to-coverage" : "GL_MULTISAMPLE disabled"),
+                      std::string::npos)
+                << m;
+            EXPECT_NE(m.find("glDrawArrays"), std::string::npos) << m;
+        }
+    }
 }

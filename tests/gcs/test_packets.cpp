@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include "common/error.hpp"
 #include "driver/gl_driver.hpp"
@@ -36,6 +37,19 @@ std::vector<Packet> samples() {
     t.max_anisotropy = 8;
     t.compare_mode = 0x884E;
     t.border = {0.25f, 0.5f, 0.75f, 1};
+    TextureDesc tms;  // a 4x multisample texture
+    tms.format = Format::RGBA16F;
+    tms.complete = true;
+    tms.levels = 1;
+    tms.width = 20;
+    tms.height = 10;
+    tms.samples = 4;
+    tms.address[0][0] = 0x200100000;
+    SurfaceDesc ms{0x100040000, 64, 32, Format::RGBA8, {8, 8}, 4};
+    CopySurfacePkt resolve{ms, s, 0, 0, 0, 0, 64, 32};
+    resolve.src_w = 64;
+    resolve.src_h = 32;
+    resolve.linear = true;
     ProgramPkt prog;
     prog.id = 7;
     prog.shaders = {{0, "shader 1", "void main(){}"}, {4, "shader 2", "precision mediump float;\n"}};
@@ -46,12 +60,12 @@ std::vector<Packet> samples() {
         WriteSurfacePkt{s, 1, 2, 2, 1, Client::Texture, {1, 2, 3, 4, 5, 6, 7, 8}},
         SetRegsPkt{3, {1, 2, 0xffffffffu}},
         prog,
-        TexturePkt{2, t},
-        RenderTargetsPkt{s, SurfaceDesc{0x100008000, 64, 32, Format::D24S8, {8, 8}}, {}},
+        TexturePkt{2, tms},
+        RenderTargetsPkt{ms, SurfaceDesc{0x100008000, 64, 32, Format::D24S8, {8, 8}, 4}, {}},
         DrawPkt{99, 4, 3, 300, 2, 2, 0x1000f0000},
         ClearPkt{100, 0x4100, {0.1f, 0.2f, 0.3f, 0.4f}, 0.5f, 7},
         GenerateMipmapPkt{t},
-        CopySurfacePkt{s, s, -3, 4, 5, 6, 7, 8},
+        resolve,
         PresentPkt{101, 3, s},
         MoreColorTargetsPkt{{s, SurfaceDesc{}, SurfaceDesc{0x100010000, 64, 32, Format::RGBA16F, {8, 8}}}},
     };
@@ -84,6 +98,39 @@ TEST(Packets, DamagedPacketsAreErrors) {
     std::vector<uint8_t> bad = {0x77, 0, 0, 0, 0, 0, 0, 0};
     size_t used;
     EXPECT_THROW(decode(bad.data(), bad.size(), used, "test"), Error);
+    // A surface of 3 samples is no supported count.
+    PresentPkt odd{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}, 3}};
+    auto bytes = encode(odd);
+    try {
+        decode(bytes.data(), bytes.size(), used, "test");
+        ADD_FAILURE() << "3 samples decoded";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("3 samples"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Packets, MultisampleSurfacesLayTheirSamplesOutAsAGrid) {
+    // 4 samples: 2x2 slots a pixel, so the layout is twice as wide and high;
+    // 2: 2x1; 8: 4x2. A single-sample surface is encoded as before (0).
+    for (const auto& [n, gx, gy] : {std::tuple{1u, 1u, 1u}, {2u, 2u, 1u}, {4u, 2u, 2u}, {8u, 4u, 2u}}) {
+        SurfaceDesc d{0x100004000, 10, 6, Format::RGBA8, {8, 8}, uint8_t(n)};
+        EXPECT_EQ(d.layout().width, 10 * gx);
+        EXPECT_EQ(d.layout().height, 6 * gy);
+        EXPECT_EQ(d.grid().x * d.grid().y, n);
+        for (uint32_t k = 0; k < n; ++k) {
+            const auto p = sample_position(n, k);
+            EXPECT_LT(p[0], 16);
+            EXPECT_LT(p[1], 16);
+        }
+    }
+    EXPECT_EQ(sample_position(1, 0), (std::array<uint8_t, 2>{8, 8})) << "the pixel centre";
+    // The samples byte: after the packet header (8), PRESENT's call and frame
+    // (12), and the surface's address, size and format (8 + 8 + 1).
+    const size_t at = 8 + 12 + 8 + 8 + 1;
+    const auto one = encode(PresentPkt{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}}});
+    const auto four = encode(PresentPkt{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}, 4}});
+    EXPECT_EQ(one[at], 0) << "a single-sample surface is encoded as before";
+    EXPECT_EQ(four[at], 4);
 }
 
 TEST(CommandStream, WriteReadCompareOnACommittedTrace) {
