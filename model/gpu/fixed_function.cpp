@@ -433,10 +433,16 @@ void Rop::retire(const FragmentDone& f) {
     }
     std::sort(clines.begin(), clines.end());
     std::vector<uint64_t> dlines;
-    if (late && depth.valid)
+    if (late && depth.valid) {
+        // Each covered sample's slot (the pixel when single-sampled).
+        const gcs::SampleGrid g = run.targets().depth.grid();
         for (const func::Quad& q : f.warp->quads)
-            for (int k = 0; k < 4; ++k)
-                if (q.cover & (1u << k)) dlines.push_back(depth.line(q.x + (k & 1), q.y + (k >> 1)));
+            for (uint32_t k = 0; k < 4; ++k)
+                for (uint32_t s = 0; s < g.x * g.y; ++s)
+                    if (q.smask[k] >> s & 1)
+                        dlines.push_back(depth.line(int32_t((uint32_t(q.x) + (k & 1)) * g.x + s % g.x),
+                                                    int32_t((uint32_t(q.y) + (k >> 1)) * g.y + s / g.x)));
+    }
     std::sort(dlines.begin(), dlines.end());
     dlines.erase(std::unique(dlines.begin(), dlines.end()), dlines.end());
     *pixels_ += written;
