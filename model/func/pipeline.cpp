@@ -815,7 +815,7 @@ size_t DrawRun::primitive(size_t k) {
                 const int32_t x = q.x + int32_t(k & 1), y = q.y + int32_t(k >> 1);
                 for (uint32_t s = 0; s < samples_; ++s) {
                     if (!(q.smask[k] >> s & 1)) continue;
-                    const int32_t sx = x * int32_t(grid_.x) + int32_t(s % grid_.x), sy = y * int32_t(grid_.y) + int32_t(s / grid_.x);
+                    const auto [sx, sy] = grid_.slot(x, y, s);
                     ++c.early_z_tests;
                     early_pixels_.emplace_back(sx, sy);
                     if (!g_.rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s), rp.front)) {
@@ -1010,7 +1010,7 @@ void DrawRun::rop(const FragmentWarp& fw) {
             // its own depth and stencil test, then the shaded colour.
             for (uint32_t s = 0; s < samples_; ++s) {
                 if (!(q.smask[px] >> s & 1)) continue;
-                const int32_t sx = x * int32_t(grid_.x) + int32_t(s % grid_.x), sy = y * int32_t(grid_.y) + int32_t(s / grid_.x);
+                const auto [sx, sy] = grid_.slot(x, y, s);
                 if (!early_z_ && tests_) {
                     ++c.late_z_tests;
                     const float z = samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);

@@ -36,7 +36,8 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
         if (samples == 1) return texel(x, y);
         RGBA sum{0, 0, 0, 0};
         for (uint32_t s = 0; s < samples; ++s) {
-            const RGBA c = texel(x * g.x + s % g.x, y * g.y + s / g.x);
+            const auto at = g.slot(int32_t(x), int32_t(y), s);
+            const RGBA c = texel(at[0], at[1]);
             for (size_t k = 0; k < 4; ++k) sum[k] += c[k];
         }
         for (auto& c : sum) c /= float(samples);

@@ -1,8 +1,8 @@
 #pragma once
 
 // The copy engine: texel uploads into tiled surfaces, surface-to-surface
-// copies with format conversion, mipmap generation, and reading a frame out
-// for display.
+// copies with format conversion, scaling (nearest or linear) and multisample
+// resolves, mipmap generation, and reading a frame out for display.
 
 #include "func/memory.hpp"
 #include "func/png.hpp"

@@ -439,8 +439,9 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                     const gcs::SampleGrid g = b.desc.grid();
                     const bool ok = lvl >= 0 && s < b.desc.samples && x >= 0 && y >= 0 && uint32_t(x) < b.desc.width &&
                                     uint32_t(y) < b.desc.height;
-                    x = ok ? x * int32_t(g.x) + int32_t(s % g.x) : -1;
-                    y = ok ? y * int32_t(g.y) + int32_t(s / g.x) : -1;
+                    const auto at = g.slot(x, y, s);
+                    x = ok ? at[0] : -1;
+                    y = ok ? at[1] : -1;
                     lvl = 0;
                 }
                 if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&

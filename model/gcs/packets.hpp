@@ -30,6 +30,10 @@ const char* client_name(Client c);
 inline constexpr uint32_t kMaxSamples = 8;
 struct SampleGrid {
     uint32_t x = 1, y = 1;
+    // The slot of sample s of pixel (px, py).
+    std::array<int32_t, 2> slot(int32_t px, int32_t py, uint32_t s) const {
+        return {px * int32_t(x) + int32_t(s % x), py * int32_t(y) + int32_t(s / x)};
+    }
 };
 // 1, 2, 4 or 8 samples (anything else is not a supported count).
 inline bool valid_samples(uint32_t n) { return n == 1 || n == 2 || n == 4 || n == 8; }

@@ -439,9 +439,10 @@ void Rop::retire(const FragmentDone& f) {
         for (const func::Quad& q : f.warp->quads)
             for (uint32_t k = 0; k < 4; ++k)
                 for (uint32_t s = 0; s < g.x * g.y; ++s)
-                    if (q.smask[k] >> s & 1)
-                        dlines.push_back(depth.line(int32_t((uint32_t(q.x) + (k & 1)) * g.x + s % g.x),
-                                                    int32_t((uint32_t(q.y) + (k >> 1)) * g.y + s / g.x)));
+                    if (q.smask[k] >> s & 1) {
+                        const auto [sx, sy] = g.slot(q.x + int32_t(k & 1), q.y + int32_t(k >> 1), s);
+                        dlines.push_back(depth.line(sx, sy));
+                    }
     }
     std::sort(dlines.begin(), dlines.end());
     dlines.erase(std::unique(dlines.begin(), dlines.end()), dlines.end());

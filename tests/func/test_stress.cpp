@@ -223,3 +223,36 @@ TEST(Antialiasing, MsaaShadesOncePerPixelAndStoresEverySample) {
         }
     }
 }
+
+// The texture-filtering scene (traces/scenes/texture_filtering.cpp): a
+// receding plane, where point sampling aliases and isotropic filters blur
+// the distance. The texture unit's counters show what each filter read:
+// nearest one texel a lookup, bilinear four, trilinear four to eight (two
+// levels where minified), and the EWA filter of the anisotropic captures
+// more the higher the maximum anisotropy (its footprint follows the minor
+// axis down to 1/N of the major one).
+TEST(TextureFiltering, EachFilterReadsItsFootprint) {
+    auto per_lookup = [](const Replay& r, auto lookups, auto texels) {
+        uint64_t l = 0, t = 0;
+        for (size_t f = 1; f < 4; ++f) {
+            l += r.frame(f).*lookups;
+            t += r.frame(f).*texels;
+        }
+        EXPECT_GT(l, 0u);
+        return double(t) / double(l);
+    };
+    using C = func::Counters;
+    EXPECT_EQ(per_lookup(Replay("texture-filtering-nearest"), &C::tex_nearest_lookups, &C::tex_nearest_texels), 1.0);
+    EXPECT_EQ(per_lookup(Replay("texture-filtering-bilinear"), &C::tex_bilinear_lookups, &C::tex_bilinear_texels), 4.0);
+    const double tri = per_lookup(Replay("texture-filtering-trilinear"), &C::tex_trilinear_lookups, &C::tex_trilinear_texels);
+    EXPECT_GT(tri, 4.0);
+    EXPECT_LE(tri, 8.0);
+    double last = tri / 2;
+    for (const char* n : {"2", "4", "8", "16"}) {
+        const Replay r(std::string("texture-filtering-aniso") + n);
+        const double ewa = per_lookup(r, &C::tex_anisotropic_lookups, &C::tex_anisotropic_texels);
+        EXPECT_GT(ewa, last) << n << "x";
+        last = ewa;
+        for (size_t f = 1; f < 4; ++f) EXPECT_EQ(r.frame(f).ps_nan_colors, 0u);
+    }
+}
