@@ -1556,6 +1556,7 @@ struct GlDriver::Impl {
             p.src_w = sw;
             p.src_h = sh;
             p.linear = filter == GL_LINEAR && (sw != w || sh != h);
+            p.client = Client::Color;
             emit(std::move(p));
         }
     }

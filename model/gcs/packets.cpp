@@ -246,7 +246,9 @@ struct Encoder {
         w.u32(p.h);
         w.u32(p.src_w);
         w.u32(p.src_h);
-        w.u32(p.linear ? 1 : 0);
+        w.u8(p.linear ? 1 : 0);
+        w.u8(static_cast<uint8_t>(p.client));
+        w.u16(0);
     }
     void operator()(const PresentPkt& p) {
         w.u64(p.call_no);
@@ -375,7 +377,9 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.h = r.u32();
             p.src_w = r.u32();
             p.src_h = r.u32();
-            p.linear = r.u32() != 0;
+            p.linear = r.u8() != 0;
+            p.client = get_client(r);
+            r.u16();
             return p;
         }
         case Op::Present: {

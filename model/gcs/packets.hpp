@@ -209,6 +209,7 @@ struct CopySurfacePkt {
     uint32_t w = 0, h = 0;
     uint32_t src_w = 0, src_h = 0;
     bool linear = false;
+    Client client = Client::Texture;  // whom the destination's bytes are for (a texture, or a colour target)
     uint32_t source_w() const { return src_w ? src_w : w; }
     uint32_t source_h() const { return src_h ? src_h : h; }
     bool operator==(const CopySurfacePkt&) const = default;

@@ -50,6 +50,7 @@ std::vector<Packet> samples() {
     resolve.src_w = 64;
     resolve.src_h = 32;
     resolve.linear = true;
+    resolve.client = Client::Color;
     ProgramPkt prog;
     prog.id = 7;
     prog.shaders = {{0, "shader 1", "void main(){}"}, {4, "shader 2", "precision mediump float;\n"}};
