@@ -83,7 +83,7 @@ bool harmless(const std::string& n) {
         "glDiscardFramebufferEXT", "glInvalidateFramebuffer", "glInvalidateSubFramebuffer",
         "glFenceSync", "glClientWaitSync", "glWaitSync", "glDeleteSync",
         "eglGetDisplay", "eglGetPlatformDisplay", "eglGetPlatformDisplayEXT", "eglInitialize",
-        "eglTerminate", "eglChooseConfig", "eglGetConfigs", "eglGetConfigAttrib",
+        "eglTerminate", "eglGetConfigs", "eglGetConfigAttrib",
         "eglQueryString", "eglGetProcAddress", "eglGetError", "eglSwapInterval",
         "eglReleaseThread", "eglQuerySurface", "eglQueryContext", "eglGetCurrentContext",
         "eglGetCurrentDisplay", "eglGetCurrentSurface", "eglWaitClient", "eglWaitGL",
@@ -91,8 +91,7 @@ bool harmless(const std::string& n) {
         "eglDestroySyncKHR", "eglClientWaitSyncKHR", "eglCreateSync", "eglDestroySync",
         "eglClientWaitSync", "eglQueryDevicesEXT", "eglQueryDeviceStringEXT",
         "eglQueryDisplayAttribEXT",
-        "glXChooseFBConfig", "glXGetFBConfigs", "glXGetFBConfigAttrib", "glXGetVisualFromFBConfig",
-        "glXChooseVisual", "glXGetConfig", "glXGetProcAddress", "glXGetProcAddressARB",
+        "glXGetFBConfigs", "glXGetFBConfigAttrib", "glXGetVisualFromFBConfig", "glXGetConfig", "glXGetProcAddress", "glXGetProcAddressARB",
         "glXQueryExtensionsString", "glXQueryExtension", "glXQueryVersion", "glXQueryServerString",
         "glXGetClientString", "glXIsDirect", "glXGetCurrentContext", "glXGetCurrentDisplay",
         "glXGetCurrentDrawable", "glXGetCurrentReadDrawable", "glXWaitGL", "glXWaitX", "glXQueryDrawable",
@@ -224,7 +223,9 @@ struct Surface {
     uint64_t handle = 0;
     uint32_t w = 0, h = 0;
     bool srgb = false;  // EGL_GL_COLORSPACE_SRGB: the colour buffer stores sRGB
+    uint8_t samples = 1;  // a multisample config's (EGL_SAMPLES, GLX_SAMPLES)
     gcs::SurfaceDesc color, depth;
+    gcs::SurfaceDesc resolved;  // multisampled: what is displayed, resolved at each swap
     bool destroyed = false;
     uint32_t serial = 0;
 };
@@ -278,6 +279,7 @@ struct UniformBinding {
 
 struct Context {
     uint64_t handle = 0;
+    uint8_t window_samples = 1;  // GLX: the samples of its config's windows
     std::shared_ptr<ShareGroup> share;
     std::map<uint32_t, Framebuffer> framebuffers;
     FixedState st;
@@ -452,11 +454,62 @@ struct GlDriver::Impl {
 
     void egl_bind_api(const Call&) { egl_api = u(0); }
 
+    // Multisample configs: EGL_SAMPLES (EGL 1.5 §3.4) or GLX_SAMPLES asked
+    // of eglChooseConfig / glXChooseFBConfig, by the configs they returned.
+    // Mesa orders configs by fewest samples first, so the first of them has
+    // the smallest supported count of at least what was asked.
+    std::map<uint64_t, uint8_t> config_samples;
+
+    std::optional<uint8_t> asked_samples(const std::vector<int64_t>& attribs, int64_t samples_attr, bool pairs_end_at_zero) {
+        for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
+            if (pairs_end_at_zero && attribs[k] == 0) break;
+            if (attribs[k] == samples_attr) {
+                const auto n = supported_samples(attribs[k + 1]);
+                if (!n) unsupported(fmt::format("a config of {} samples (at most {})", attribs[k + 1], gcs::kMaxSamples));
+                return n;
+            }
+        }
+        return uint8_t(1);
+    }
+
+    // eglChooseConfig(dpy, attribs, configs, size, num).
+    void egl_choose_config(const Call&) {
+        const auto n = asked_samples(ints(1), 0x3031 /* EGL_SAMPLES */, false);
+        for (int64_t h : ints(2)) config_samples[uint64_t(h)] = n.value_or(1);
+    }
+
+    // glXChooseFBConfig(dpy, screen, attribs, nitems) returns the configs;
+    // glXChooseVisual(dpy, screen, attribs) a visual (attribs are a list of
+    // names, booleans without a value, so only a multisample ask is read).
+    void glx_choose_config(const Call& c) {
+        const bool visual = c.name() == "glXChooseVisual";
+        const auto attribs = ints(2);
+        if (visual) {
+            for (size_t k = 0; k + 1 < attribs.size(); ++k)
+                if (attribs[k] == 100000 /* GLX_SAMPLE_BUFFERS */ && attribs[k + 1] > 0)
+                    return unsupported("multisample visuals of glXChooseVisual");
+            return;
+        }
+        const auto n = asked_samples(attribs, 100001 /* GLX_SAMPLES */, true);
+        if (!c.has_ret) return;
+        if (c.ret.kind() == Value::Kind::Array) {
+            for (const auto& e : c.ret.elems()) config_samples[e.to_uint()] = n.value_or(1);
+        } else if (!c.ret.is_null()) {
+            config_samples[c.ret.to_uint()] = n.value_or(1);
+        }
+    }
+
+    uint8_t samples_of_config(uint64_t config) const {
+        auto it = config_samples.find(config);
+        return it == config_samples.end() ? 1 : it->second;
+    }
+
     void egl_create_window_surface(const Call& c) {
         if (!c.has_ret || c.ret.to_int() == 0) return;
         Surface s;
         s.handle = c.ret.to_uint();
         s.serial = next_surface_serial++;
+        s.samples = samples_of_config(v(1).to_uint());
         // EGL_KHR_gl_colorspace: EGL_GL_COLORSPACE_KHR = EGL_GL_COLORSPACE_SRGB_KHR.
         auto attribs = ints(3);
         for (size_t k = 0; k + 1 < attribs.size(); k += 2)
@@ -469,6 +522,7 @@ struct GlDriver::Impl {
         Surface s;
         s.handle = c.ret.to_uint();
         s.serial = next_surface_serial++;
+        s.samples = samples_of_config(v(1).to_uint());
         auto attribs = ints(2);
         for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
             if (attribs[k] == EGL_WIDTH) s.w = static_cast<uint32_t>(attribs[k + 1]);
@@ -492,8 +546,10 @@ struct GlDriver::Impl {
         s.w = w;
         s.h = h;
         const Format cf = s.srgb ? Format::SRGBA8 : Format::RGBA8;
-        s.color = new_surface(w, h, cf);
-        s.depth = new_surface(w, h, Format::D24S8);
+        if (s.resolved.valid()) heap.free(s.resolved.address);
+        s.color = new_surface(w, h, cf, s.samples);
+        s.depth = new_surface(w, h, Format::D24S8, s.samples);
+        s.resolved = s.samples > 1 ? new_surface(w, h, cf) : gcs::SurfaceDesc{};
         stats.render_targets[fmt::format("window surface {} colour", s.serial)] = {w, h, cf};
         stats.render_targets[fmt::format("window surface {} depth/stencil", s.serial)] = {w, h, Format::D24S8};
         rts.reset();
@@ -528,6 +584,7 @@ struct GlDriver::Impl {
         Context ctx;
         ctx.handle = c.ret.to_uint();
         ctx.desktop = true;
+        if (c.name() != "glXCreateContext") ctx.window_samples = samples_of_config(v(1).to_uint());
         const size_t share_arg = c.name() == "glXCreateNewContext" ? 3 : 2;
         auto sh = contexts.find(v(share_arg).to_uint());
         ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
@@ -545,6 +602,8 @@ struct GlDriver::Impl {
             Surface s;
             s.handle = draw;
             s.serial = next_surface_serial++;
+            auto ctx = contexts.find(h);
+            if (ctx != contexts.end()) s.samples = ctx->second.window_samples;
             surfaces[draw] = s;
         }
         make_current(c, draw, h);
@@ -585,7 +644,14 @@ struct GlDriver::Impl {
         if (it == surfaces.end()) bad("eglSwapBuffers of an unknown surface");
         if (!it->second.color.valid()) bad("eglSwapBuffers of a surface whose size is unknown");
         frame.last_call = c.no;
-        emit(gcs::PresentPkt{c.no, frame_no, it->second.color});
+        const Surface& s = it->second;
+        if (s.samples > 1) {
+            // A multisample window is resolved into what is displayed.
+            gcs::CopySurfacePkt r{s.color, s.resolved, 0, 0, 0, 0, s.w, s.h};
+            r.client = Client::Color;
+            emit(std::move(r));
+        }
+        emit(gcs::PresentPkt{c.no, frame_no, s.samples > 1 ? s.resolved : s.color});
         end_frame();
     }
 
@@ -2591,6 +2657,9 @@ struct GlDriver::Impl {
         auto& h = handlers;
         h["eglBindAPI"] = &Impl::egl_bind_api;
         h["eglCreateWindowSurface"] = &Impl::egl_create_window_surface;
+        h["eglChooseConfig"] = &Impl::egl_choose_config;
+        h["glXChooseFBConfig"] = &Impl::glx_choose_config;
+        h["glXChooseVisual"] = &Impl::glx_choose_config;
         h["eglCreatePlatformWindowSurface"] = &Impl::egl_create_window_surface;
         h["eglCreatePlatformWindowSurfaceEXT"] = &Impl::egl_create_window_surface;
         h["eglCreatePbufferSurface"] = &Impl::egl_create_pbuffer_surface;

@@ -669,3 +669,42 @@ TEST(DriverGl4, UniformBlocksStartAtTheirLayoutBinding) {
     EXPECT_EQ(r[ubo_reg(*tint, UBO_SIZE)], 16u) << "Tint reads binding point 0's";
     EXPECT_TRUE(fx.drv->stats().gl_errors.empty());
 }
+
+// A multisample GLX config (glXChooseFBConfig with GLX_SAMPLES 4): the
+// context's window gets 4x colour and depth buffers, and each swap resolves
+// them into the single-sample surface it presents. A multisample
+// glXChooseVisual (the old path, whose visual we cannot follow to a
+// context) stops the replay instead of drawing single-sampled.
+TEST(DriverGl4, MultisampleGlxConfigsGiveMultisampleWindows) {
+    Recorder rec;
+    driver::GlDriver drv(rec, {});
+    Calls c;
+    drv.call(c.make("glXChooseFBConfig", {Calls::ptr(1), Calls::i(0),
+                                          Calls::arr(Calls::i(100000), Calls::i(1), Calls::i(100001), Calls::i(4), Calls::i(0)),
+                                          Calls::arr(Calls::i(1))},
+                    Calls::arr(Calls::ptr(0x33))));
+    drv.call(c.make("glXCreateContextAttribsARB", {Calls::ptr(1), Calls::ptr(0x33), Calls::null(), Calls::u(1), Calls::arr()}, Calls::ptr(0x70)));
+    drv.call(c.make("glXMakeCurrent", {Calls::ptr(1), Calls::u(2097154), Calls::ptr(0x70)}, Calls::u(1)));
+    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(30)}, std::nullopt, trace::Call::Fake));
+    drv.call(c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    drv.call(c.make("glXSwapBuffers", {Calls::ptr(1), Calls::u(2097154)}));
+    const auto targets = rec.all<gcs::RenderTargetsPkt>();
+    ASSERT_FALSE(targets.empty());
+    EXPECT_EQ(targets.back()->color.samples, 4u);
+    EXPECT_EQ(targets.back()->depth.samples, 4u);
+    const auto copies = rec.all<gcs::CopySurfacePkt>();
+    const auto present = rec.all<gcs::PresentPkt>();
+    ASSERT_EQ(copies.size(), 1u);
+    ASSERT_EQ(present.size(), 1u);
+    EXPECT_EQ(copies[0]->src, targets.back()->color);
+    EXPECT_EQ(copies[0]->dst, present[0]->color);
+    EXPECT_EQ(present[0]->color.samples, 1u);
+    EXPECT_EQ(present[0]->color.width, 40u);
+    try {
+        drv.call(c.make("glXChooseVisual", {Calls::ptr(1), Calls::i(0), Calls::arr(Calls::i(4), Calls::i(100000), Calls::i(1), Calls::i(0))},
+                        Calls::ptr(0x90)));
+        ADD_FAILURE() << "a multisample visual was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("multisample visuals"), std::string::npos) << e.what();
+    }
+}

@@ -295,3 +295,32 @@ TEST(Multisample, UnmodelledModesStopTheReplayNamingThem) {
         }
     }
 }
+
+TEST(Multisample, AMultisampleWindowIsResolvedWhenSwapped) {
+    // eglChooseConfig asked for EGL_SAMPLES 4: the window's buffers have 4
+    // samples, and eglSwapBuffers shows them resolved (EGL 1.5 §3.10.3).
+    test::GlScene s(16, 16, 4);
+    s.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
+              "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+    const float e = 8.5f / 8.0f - 1.0f;
+    s.attrib(0, 3, {e, -3, 0, e, 3, 0, -3, 0, 0});
+    s.draw_arrays(GL_TRIANGLES, 0, 3);
+    s.swap();
+    ASSERT_EQ(s.frames().size(), 1u);
+    const func::Image& img = s.frames()[0];
+    ASSERT_EQ(img.width, 16u);
+    for (uint32_t row = 0; row < 16; ++row) {
+        const uint8_t* p = &img.rgb[(size_t(row) * 16) * 3];
+        EXPECT_EQ(p[7 * 3], 255) << row;
+        EXPECT_NEAR(p[8 * 3], 128, 1) << row << ": 2 of 4 samples";
+        EXPECT_EQ(p[9 * 3], 0) << row;
+    }
+    // The same scene in a single-sample window: no pixel in between.
+    test::GlScene one(16, 16);
+    one.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
+                "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+    one.attrib(0, 3, {e, -3, 0, e, 3, 0, -3, 0, 0});
+    one.draw_arrays(GL_TRIANGLES, 0, 3);
+    one.swap();
+    for (size_t i = 0; i < one.frames()[0].rgb.size(); ++i) EXPECT_TRUE(one.frames()[0].rgb[i] == 0 || one.frames()[0].rgb[i] == 255);
+}

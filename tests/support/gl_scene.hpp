@@ -19,8 +19,14 @@ namespace gpusim::test {
 
 class GlScene {
 public:
-    explicit GlScene(uint32_t w = 64, uint32_t h = 64) : w_(w), h_(h), gpu_(func::PipelineConfig{}), tee_{gpu_, targets_}, drv_(tee_) {
+    // A w x h window; with window_samples, of a config chosen for EGL_SAMPLES.
+    explicit GlScene(uint32_t w = 64, uint32_t h = 64, int window_samples = 0)
+        : w_(w), h_(h), gpu_(func::PipelineConfig{}, &frames_), tee_{gpu_, targets_}, drv_(tee_) {
         call("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1));
+        if (window_samples)
+            call("eglChooseConfig", {Calls::ptr(1), Calls::arr(Calls::i(EGL_SAMPLES), Calls::i(window_samples), Calls::i(EGL_NONE)),
+                                     Calls::arr(Calls::ptr(2)), Calls::i(1), Calls::arr(Calls::i(1))},
+                 Calls::u(1));
         call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50));
         call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60));
         call("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
@@ -84,6 +90,9 @@ public:
         return func::decode(s.format, gpu_.memory().at(s.address + s.layout().offset(x, y), 16));
     }
     func::FunctionalGpu& gpu() { return gpu_; }
+    void swap() { call("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x50)}, Calls::u(1)); }
+    // The frames presented (eglSwapBuffers), rows top to bottom.
+    const std::vector<func::Image>& frames() const { return frames_.images; }
     const driver::DriverStats& stats() const { return drv_.stats(); }
     uint32_t width() const { return w_; }
     uint32_t height() const { return h_; }
@@ -100,7 +109,13 @@ private:
         }
     };
 
+    struct Frames final : func::FrameSink {
+        std::vector<func::Image> images;
+        void frame(uint32_t, const func::Image& img) override { images.push_back(img); }
+    };
+
     uint32_t w_, h_;
+    Frames frames_;
     Calls c_;
     gcs::RenderTargetsPkt targets_;
     func::FunctionalGpu gpu_;
