@@ -864,15 +864,19 @@ public:
     const float* a1[isa::kMaxWarpWidth];
     const float* a2[isa::kMaxWarpWidth];
     const float* prov[isa::kMaxWarpWidth];
-    float p0[isa::kMaxWarpWidth], p1[isa::kMaxWarpWidth], p2[isa::kMaxWarpWidth];  // perspective-correct
-    float l0[isa::kMaxWarpWidth], l1[isa::kMaxWarpWidth], l2[isa::kMaxWarpWidth];  // screen-space
+    // [0]: at the pixel centre; [1]: at the centroid location (the same
+    // unless the pixel is a partly covered multisample one).
+    float p0[2][isa::kMaxWarpWidth], p1[2][isa::kMaxWarpWidth], p2[2][isa::kMaxWarpWidth];  // perspective-correct
+    float l0[2][isa::kMaxWarpWidth], l1[2][isa::kMaxWarpWidth], l2[2][isa::kMaxWarpWidth];  // screen-space
 
     void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) override {
+        const size_t at = mode & isa::kInterpCentroid ? 1 : 0;
         for (uint32_t l = 0; mask; ++l, mask >>= 1) {
             if (!(mask & 1)) continue;
             if (mode & isa::kInterpFlat) out[l] = prov[l][slot];
-            else if (mode & isa::kInterpLinear) out[l] = l0[l] * a0[l][slot] + l1[l] * a1[l][slot] + l2[l] * a2[l][slot];
-            else out[l] = p0[l] * a0[l][slot] + p1[l] * a1[l][slot] + p2[l] * a2[l][slot];
+            else if (mode & isa::kInterpLinear)
+                out[l] = l0[at][l] * a0[l][slot] + l1[at][l] * a1[l][slot] + l2[at][l] * a2[l][slot];
+            else out[l] = p0[at][l] * a0[l][slot] + p1[at][l] * a1[l][slot] + p2[at][l] * a2[l][slot];
         }
     }
 };
@@ -896,6 +900,8 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
                 if (o.location + k < kMaxColorTargets) target_out[o.location + k] = &o;
     color_out = target_out[0];
 
+    bool centroid = false;  // an input interpolated at the centroid
+    for (const auto& in : fs.inputs) centroid |= (in.interp & isa::kInterpCentroid) != 0;
     FragmentInterpolator interp;
     isa::Warp& w = fwarp_;
     w.interp = &interp;
@@ -908,20 +914,40 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             if (!(q.cover & (1u << px))) w.helpers |= 1ull << l;
-            const float b1 = q.l1[px], b2 = q.l2[px], b0 = 1.0f - b1 - b2;
             interp.a0[l] = store.attr(p.id[0]);
             interp.a1[l] = store.attr(p.id[1]);
             interp.a2[l] = store.attr(p.id[2]);
             interp.prov[l] = store.attr(p.provoking);
-            interp.l0[l] = b0;
-            interp.l1[l] = b1;
-            interp.l2[l] = b2;
-            const float w0 = b0 * p.inv_w[0], w1 = b1 * p.inv_w[1], w2 = b2 * p.inv_w[2];
-            const float inv_sum = w0 + w1 + w2;
-            const float s = 1.0f / inv_sum;
-            interp.p0[l] = w0 * s;
-            interp.p1[l] = w1 * s;
-            interp.p2[l] = w2 * s;
+            // Centroid (ES 3.2 §14.3.1.1): a location inside the pixel and the
+            // primitive; the centre, unless a multisample pixel is partly
+            // covered: then its first covered sample. The barycentrics are
+            // linear in screen space, so the quad's own pixels give their slopes.
+            const uint32_t full = (1u << samples_) - 1;
+            float ox = 0, oy = 0;
+            if (samples_ > 1 && q.smask[px] && q.smask[px] != full) {
+                const auto pos = gcs::sample_position(samples_, uint32_t(std::countr_zero(q.smask[px])));
+                ox = float(pos[0]) / 16.0f - 0.5f;
+                oy = float(pos[1]) / 16.0f - 0.5f;
+            }
+            float inv_sum = 0;
+            for (size_t at = 0; at < (centroid ? 2u : 1u); ++at) {
+                float b1 = q.l1[px], b2 = q.l2[px];
+                if (at && (ox != 0 || oy != 0)) {
+                    b1 += ox * (q.l1[1] - q.l1[0]) + oy * (q.l1[2] - q.l1[0]);
+                    b2 += ox * (q.l2[1] - q.l2[0]) + oy * (q.l2[2] - q.l2[0]);
+                }
+                const float b0 = 1.0f - b1 - b2;
+                interp.l0[at][l] = b0;
+                interp.l1[at][l] = b1;
+                interp.l2[at][l] = b2;
+                const float w0 = b0 * p.inv_w[0], w1 = b1 * p.inv_w[1], w2 = b2 * p.inv_w[2];
+                const float sum = w0 + w1 + w2;
+                if (!at) inv_sum = sum;
+                const float s = 1.0f / sum;
+                interp.p0[at][l] = w0 * s;
+                interp.p1[at][l] = w1 * s;
+                interp.p2[at][l] = w2 * s;
+            }
             const float fx = float(q.x + int32_t(px & 1)) + 0.5f, fy = float(q.y + int32_t(px >> 1)) + 0.5f;
             if (frag_coord) {
                 w.freg(frag_coord->regs[0])[l] = fx;

@@ -39,7 +39,7 @@ class Interpolator {
 public:
     virtual ~Interpolator() = default;
     // Writes out[lane] for the lanes in mask: input slot (location * 4 +
-    // component) interpolated with mode (kInterpFlat / kInterpLinear / 0).
+    // component) interpolated with mode (kInterpFlat / kInterpLinear / 0, with kInterpCentroid).
     virtual void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) = 0;
 };
 

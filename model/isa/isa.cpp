@@ -102,7 +102,8 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::ENDLOOP:
         case Op::END: return s;
         case Op::IPA:
-            return fmt::format("IPA{} {}, in[{}].{}", in.flags & kInterpFlat ? ".flat" : in.flags & kInterpLinear ? ".linear" : "",
+            return fmt::format("IPA{}{} {}, in[{}].{}", in.flags & kInterpFlat ? ".flat" : in.flags & kInterpLinear ? ".linear" : "",
+                               in.flags & kInterpCentroid ? ".centroid" : "",
                                reg(p, in.dst), in.imm / 4, "xyzw"[in.imm % 4]);
         case Op::LDU: {
             const uint32_t block = uint32_t(in.flags >> 1) & 15u;

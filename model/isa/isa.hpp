@@ -135,6 +135,7 @@ enum : uint8_t {
     kDerivFine = 1,    // DDX/DDY per pixel row/column instead of per quad
     kInterpFlat = 1,   // IPA: the provoking vertex's value
     kInterpLinear = 2, // IPA: no perspective correction
+    kInterpCentroid = 4, // IPA: at a covered sample of a partly covered multisample pixel
 };
 
 // TEX operands. The coordinates are s, t[, r][, q] (q last when

@@ -414,6 +414,7 @@ private:
         io.locations = m.location_count(var.pointee);
         io.is_integer = !m.is_float_type(var.pointee);
         io.interp = d.flat || io.is_integer ? isa::kInterpFlat : d.noperspective ? isa::kInterpLinear : 0;
+        if (d.centroid && io.interp != isa::kInterpFlat) io.interp |= isa::kInterpCentroid;
         if (d.component) unsupported(fmt::format("input {} with a component qualifier", io.name));
         if (stage == Stage::Fragment) {
             var.kind = Var::InputInterp;

@@ -118,12 +118,12 @@ struct EdgeScene {
     test::GlScene s{16, 16};
     uint32_t prog = 0;
     int size;
-    explicit EdgeScene(int samples, int scale = 1) : size(16 * scale) {
+    explicit EdgeScene(int samples, int scale = 1, uint32_t color_format = GL_RGBA8) : size(16 * scale) {
         s.float_target();
         s.call("glGenRenderbuffers", {test::Calls::i(2), test::Calls::arr(test::Calls::u(101), test::Calls::u(102))});
         s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(101)});
         s.call("glRenderbufferStorageMultisample", {test::Calls::u(kRenderbuffer), test::Calls::i(samples),
-                                                    test::Calls::u(GL_RGBA8), test::Calls::i(size), test::Calls::i(size)});
+                                                    test::Calls::u(color_format), test::Calls::i(size), test::Calls::i(size)});
         s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(102)});
         s.call("glRenderbufferStorageMultisample", {test::Calls::u(kRenderbuffer), test::Calls::i(samples),
                                                     test::Calls::u(GL_DEPTH_COMPONENT24), test::Calls::i(size),
@@ -323,4 +323,28 @@ TEST(Multisample, AMultisampleWindowIsResolvedWhenSwapped) {
     one.draw_arrays(GL_TRIANGLES, 0, 3);
     one.swap();
     for (size_t i = 0; i < one.frames()[0].rgb.size(); ++i) EXPECT_TRUE(one.frames()[0].rgb[i] == 0 || one.frames()[0].rgb[i] == 255);
+}
+
+TEST(Multisample, CentroidInputsAreInterpolatedInsideTheCoverage) {
+    // ES 3.2 §14.3.1.1: a centroid input is evaluated inside the pixel and
+    // the primitive. In pixel 8, cut at x = 8.5, that is its first covered
+    // sample, sample 0 at x = 8.375, where the pixel centre (8.5) lies on
+    // the edge; fully covered pixels use their centres.
+    EdgeScene e(4, 1, GL_RGBA32F);
+    e.s.program("#version 300 es\nin vec3 pos;\ncentroid out float c;\nout float m;\n"
+                "void main() { gl_Position = vec4(pos, 1.0); c = (pos.x + 1.0) * 8.0; m = c; }\n",
+                "#version 300 es\nprecision highp float;\ncentroid in float c;\nin float m;\nout vec4 o;\n"
+                "void main() { o = vec4(c, m, 0.0, 1.0); }\n",
+                {{"pos", 0}});
+    const float edge = 8.5f / 8.0f - 1.0f;
+    e.s.attrib(0, 3, {edge, -3, 0, edge, 3, 0, -3, 0, 0});
+    e.s.draw_arrays(GL_TRIANGLES, 0, 3);
+    e.resolve();
+    for (uint32_t y = 0; y < 16; ++y) {
+        // Two of four samples covered (the others keep the clear, 0).
+        EXPECT_NEAR(e.s.pixel(8, y)[0], 8.375f / 2, 1e-4) << y << ": centroid";
+        EXPECT_NEAR(e.s.pixel(8, y)[1], 8.5f / 2, 1e-4) << y << ": centre";
+        EXPECT_NEAR(e.s.pixel(7, y)[0], 7.5f, 1e-4) << y;
+        EXPECT_NEAR(e.s.pixel(7, y)[1], 7.5f, 1e-4) << y;
+    }
 }
