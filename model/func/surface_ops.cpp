@@ -44,10 +44,13 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
         return sum;
     };
     const bool scaled = sw != p.w || sh != p.h;
-    for (uint32_t j = 0; j < p.h; ++j) {
-        for (uint32_t i = 0; i < p.w; ++i) {
+    // Only the part of the destination rectangle inside the surface (GL
+    // leaves pixels outside it alone).
+    const int64_t i0 = std::max<int64_t>(0, -int64_t(p.dst_x)), j0 = std::max<int64_t>(0, -int64_t(p.dst_y));
+    const int64_t i1 = std::min<int64_t>(p.w, int64_t(dl.width) - p.dst_x), j1 = std::min<int64_t>(p.h, int64_t(dl.height) - p.dst_y);
+    for (int64_t j = j0; j < j1; ++j) {
+        for (int64_t i = i0; i < i1; ++i) {
             const int64_t dx = int64_t(p.dst_x) + i, dy = int64_t(p.dst_y) + j;
-            if (dx < 0 || dy < 0 || dx >= dl.width || dy >= dl.height) continue;
             RGBA c;
             if (!scaled) {
                 const int64_t sx = int64_t(p.src_x) + i, sy = int64_t(p.src_y) + j;

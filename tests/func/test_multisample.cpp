@@ -348,3 +348,21 @@ TEST(Multisample, CentroidInputsAreInterpolatedInsideTheCoverage) {
         EXPECT_NEAR(e.s.pixel(7, y)[1], 7.5f, 1e-4) << y;
     }
 }
+
+TEST(Multisample, BlitRectanglesBeyondTheSurfacesAreClippedNotWalked) {
+    // A LINEAR blit of the 32x32 SSAA target to a destination rectangle two
+    // billion pixels wide: only the destination's 16x16 pixels are written
+    // (the rest lie outside it), and it returns at once.
+    EdgeScene e(0, 2);
+    e.half(true, 0.0f, {1, 1, 1, 1});
+    e.s.call("glBindFramebuffer", {test::Calls::u(kReadFb), test::Calls::u(100)});
+    e.s.call("glBindFramebuffer", {test::Calls::u(kDrawFb), test::Calls::u(91)});
+    e.s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(32), test::Calls::i(32),
+                                   test::Calls::i(-1000000000), test::Calls::i(-1000000000), test::Calls::i(1000000000),
+                                   test::Calls::i(1000000000), test::Calls::u(GL_COLOR_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
+    e.s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(91)});
+    e.s.call("glClear", {test::Calls::u(0)});
+    // The window's 16 pixels sample the middle of the source: its left half (x < 17 of 32) is white.
+    EXPECT_FLOAT_EQ(e.s.pixel(0, 8)[0], 1.0f);
+    EXPECT_FLOAT_EQ(e.s.pixel(15, 8)[0], 1.0f);
+}
