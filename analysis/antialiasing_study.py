@@ -24,12 +24,10 @@ First-principles checks (the script exits non-zero if one fails):
   RGBA8 albedo).
 """
 
-import argparse
 import csv
-import math
 import os
 
-from study_common import ROOT, finish, run_gpusim
+from study_common import ROOT, finish, psnr, run_gpusim, study_args
 
 METHODS = ["none", "msaa4", "ssaa4", "deferred", "msaa4-deferred"]
 BASE = {"none": "none", "msaa4": "none", "ssaa4": "none", "deferred": "deferred", "msaa4-deferred": "deferred"}
@@ -37,25 +35,8 @@ FRAMES = [1, 2, 3]
 W, H = 160, 120
 
 
-def psnr(run_dir, method):
-    import matplotlib.image as mpimg
-    import numpy as np
-    vals = []
-    for f in FRAMES:
-        a = mpimg.imread(os.path.join(run_dir, "frames", f"frame_{f:04d}.png"))[..., :3].astype(np.float64)
-        b = mpimg.imread(os.path.join(ROOT, "traces", "scenes", f"antialiasing-{method}", "llvmpipe",
-                                      f"frame_{f:04d}.png"))[..., :3].astype(np.float64)
-        mse = float(np.mean((np.round(a * 255) - np.round(b * 255)) ** 2))
-        vals.append(99.0 if mse == 0 else 10 * math.log10(255 ** 2 / mse))
-    return round(sum(vals) / len(vals), 2)
-
-
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--gpusim", default=os.path.join(ROOT, "build", "gpusim"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "studies"))
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = study_args(__doc__)
     rows, failures = [], []
     for m in METHODS:
         trace = os.path.join(ROOT, "traces", "scenes", f"antialiasing-{m}.trace")
@@ -80,7 +61,8 @@ def main():
             "samples_covered": mean(lambda x: x["counters"]["rs_samples"]),
             "color_writes": mean(lambda x: x["counters"]["pixels_written"]),
             "bottleneck": fr[-1]["timing"]["bottleneck"],
-            "psnr_llvmpipe_db": psnr(run_dir, m),
+            "psnr_llvmpipe_db": psnr(run_dir, os.path.join(ROOT, "traces", "scenes", f"antialiasing-{m}", "llvmpipe"),
+                                     FRAMES),
         })
     by = {r["method"]: r for r in rows}
     keys = ["frame_cycles", "dram_bytes", "l2_bytes", "rop_color_bytes", "rop_depth_bytes", "ps_invocations",

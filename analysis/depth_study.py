@@ -27,11 +27,10 @@ red pixel count is a multiple of a wall's 1024 pixels (near the origin, where
 the walls' edges do not round).
 """
 
-import argparse
 import csv
 import os
 
-from study_common import ROOT, finish, run_gpusim
+from study_common import ROOT, finish, run_gpusim, study_args
 
 MODES = ["standard", "standard32f", "reverse", "far-absolute", "far-relative"]
 NEAR, FAR, SEPARATION = 0.1, 5000.0, 0.1
@@ -55,11 +54,7 @@ def step_standard(d, q=2.0 ** -24):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--gpusim", default=os.path.join(ROOT, "build", "gpusim"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "studies"))
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = study_args(__doc__)
     rows, failures = [], []
     for mode in MODES:
         d, r = run(args.gpusim, mode, args.out)

@@ -28,12 +28,11 @@ First-principles checks (the script exits non-zero if one fails):
   the texture unit's busy cycles follow texels / (texels per clock x units).
 """
 
-import argparse
 import csv
 import math
 import os
 
-from study_common import ROOT, finish, run_gpusim
+from study_common import ROOT, finish, psnr, run_gpusim, study_args
 
 # (name, capture, extra options): the anisotropic captures run under both filters.
 MODES = [("nearest", "nearest", []), ("bilinear", "bilinear", []), ("trilinear", "trilinear", [])]
@@ -49,26 +48,12 @@ def run(gpusim, name, capture, extra, config, out):
                       config, "--fidelity", "detailed", *extra)
 
 
-def psnr(run_dir, capture, renderer):
-    """Mean PSNR (dB) of the run's frames against one of Mesa's renderers."""
-    import matplotlib.image as mpimg
-    import numpy as np
-    vals = []
-    for f in FRAMES:
-        a = mpimg.imread(os.path.join(run_dir, "frames", f"frame_{f:04d}.png"))[..., :3].astype(np.float64)
-        b = mpimg.imread(os.path.join(ROOT, "traces", "scenes", f"texture-filtering-{capture}", renderer,
-                                      f"frame_{f:04d}.png"))[..., :3].astype(np.float64)
-        mse = float(np.mean((np.round(a * 255) - np.round(b * 255)) ** 2))
-        vals.append(99.0 if mse == 0 else 10 * math.log10(255 ** 2 / mse))
-    return round(sum(vals) / len(vals), 2)
+def reference(capture, renderer):
+    return os.path.join(ROOT, "traces", "scenes", f"texture-filtering-{capture}", renderer)
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--gpusim", default=os.path.join(ROOT, "build", "gpusim"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "studies"))
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = study_args(__doc__)
     rows, failures = [], []
     for config in CONFIGS:
         for name, capture, extra in MODES:
@@ -101,8 +86,8 @@ def main():
                 "bytes_from_l2": tex["bytes_from_l2"], "bytes_from_dram": tex["bytes_from_dram"],
                 "texture_busy_cycles": busy_units, "frame_cycles": sum(f["timing"]["core_cycles"] for f in r["frames"]),
                 "texels_per_clock_all_units": rate,
-                "psnr_llvmpipe_db": psnr(run_dir, capture, "llvmpipe"),
-                "psnr_softpipe_db": psnr(run_dir, capture, "softpipe"),
+                "psnr_llvmpipe_db": psnr(run_dir, reference(capture, "llvmpipe"), FRAMES),
+                "psnr_softpipe_db": psnr(run_dir, reference(capture, "softpipe"), FRAMES),
             })
     for r in rows:
         b = next(x for x in rows if x["config"] == r["config"] and x["mode"] == "bilinear")

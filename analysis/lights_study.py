@@ -23,12 +23,11 @@ while forward+ walks only each tile's list, so its shader work grows less
 than forward's from the fewest to the most lights.
 """
 
-import argparse
 import csv
 import os
 import subprocess
 
-from study_common import ROOT, finish, run_gpusim
+from study_common import ROOT, finish, run_gpusim, study_args
 
 TECHNIQUES = ["forward", "deferred", "forwardplus"]
 
@@ -51,13 +50,7 @@ def run(gpusim, trace, out):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--gpusim", default=os.path.join(ROOT, "build", "gpusim"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "studies"))
-    ap.add_argument("--lights", default="1,8,32,128,256")
-    ap.add_argument("--captures", default=os.path.join(ROOT, "lights-out"))
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = study_args(__doc__, ("--lights", "1,8,32,128,256"), ("--captures", os.path.join(ROOT, "lights-out")))
     os.makedirs(args.captures, exist_ok=True)
     counts = [int(x) for x in args.lights.split(",")]
     rows, failures = [], []

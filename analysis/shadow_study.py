@@ -22,11 +22,10 @@ its comparisons against its own depth (the map stores the same surface, and
 rounding decides), with bias almost none.
 """
 
-import argparse
 import csv
 import os
 
-from study_common import ROOT, finish, run_gpusim
+from study_common import ROOT, finish, run_gpusim, study_args
 
 MODES = ["nobias", "bias", "pcf3", "poisson", "pcss"]
 
@@ -43,11 +42,7 @@ def luma(png):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--gpusim", default=os.path.join(ROOT, "build", "gpusim"))
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "studies"))
-    args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    args = study_args(__doc__)
     runs = {m: run(args.gpusim, m, args.out) for m in MODES}
     rows, failures = [], []
     for m in MODES:

@@ -42,7 +42,6 @@
 #include "scene_common.hpp"
 
 using scene::die;
-using scene::mul;
 
 static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
 
@@ -179,16 +178,7 @@ int main(int argc, char** argv) {
         vtx(2.2f * cosf(a), 2.2f * sinf(a), 0, 0, 0, 1);
         vtx(0.25f * cosf(a + w * 4), 0.25f * sinf(a + w * 4), 0, 0, 0, 1);
     }
-    GLuint vao, vbo;
-    glGenVertexArrays(1, &vao);
-    glBindVertexArray(vao);
-    glGenBuffers(1, &vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(nverts * 6 * (int)sizeof(GLfloat)), verts, GL_STATIC_DRAW);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
-    glEnableVertexAttribArray(0);
-    glEnableVertexAttribArray(1);
+    const GLuint vao = scene::pos_nrm_vao(verts, nverts);
 
     /* The offscreen framebuffer each mode but `none` draws into. */
     GLuint fbo = 0, rb[2], gtex[3];
@@ -228,13 +218,10 @@ int main(int argc, char** argv) {
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
     }
 
-    const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.45f), nn = 0.5f, fa = 40.0f;
-    const float proj[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1, 0, 0, 2 * fa * nn / (nn - fa), 0};
     /* The eye at (0, 3, 7) looking down atan(3 / 7) towards the origin. */
-    const float ey = 3.0f, ez = 7.0f, l = sqrtf(ey * ey + ez * ez), c = ez / l, s = ey / l;
-    const float view[16] = {1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, -c * ey + s * ez, -s * ey - c * ez, 1};
+    const float ey = 3.0f, ez = 7.0f;
     float vp[16];
-    mul(vp, proj, view);
+    scene::look_down(vp, 0.45f, (float)width / (float)height, 0.5f, 40.0f, ey, ez);
     const float identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     const GLfloat lights[16] = {-3, 1.5f, 0, 5, 3, 1.5f, 0, 5, 0, 2.5f, 2, 6, 0, 0.8f, -4, 5};
     const GLfloat colors[12] = {1.0f, 0.6f, 0.3f, 0.3f, 0.6f, 1.0f, 0.8f, 0.8f, 0.8f, 0.5f, 1.0f, 0.5f};

@@ -41,7 +41,6 @@
 
 using scene::die;
 using scene::hash;
-using scene::mul;
 using scene::shader;
 
 static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
@@ -198,16 +197,7 @@ int main(int argc, char** argv) {
     vtx(-8, 0, 8, 0, 1, 0), vtx(8, 0, -8, 0, 1, 0), vtx(-8, 0, -8, 0, 1, 0);
     for (int i = 0; i < 4; ++i)
         for (int j = 0; j < 4; ++j) sphere(-4.5f + 3.0f * (float)i, 0.8f, -4.5f + 3.0f * (float)j, 0.8f);
-    GLuint vao, vbo;
-    glGenVertexArrays(1, &vao);
-    glBindVertexArray(vao);
-    glGenBuffers(1, &vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(nverts * 6 * (int)sizeof(GLfloat)), verts, GL_STATIC_DRAW);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
-    glEnableVertexAttribArray(0);
-    glEnableVertexAttribArray(1);
+    const GLuint vao = scene::pos_nrm_vao(verts, nverts);
 
     /* Textures: lights (unit 0), tile lists (unit 4), G-buffer (1-3). */
     GLuint light_tex, tile_tex, gtex[3], gfbo = 0, gdepth;
@@ -252,14 +242,10 @@ int main(int argc, char** argv) {
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
     }
 
-    const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.5f), nn = 0.5f, fa = 50.0f;
-    const float proj[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1, 0, 0, 2 * fa * nn / (nn - fa), 0};
-    /* The eye at (0, 7, 11) looking at the origin: view = rotate_x(pitch)
-     * * translate(-eye), pitch = atan(7 / 11) down. */
-    const float ey = 7.0f, ez = 11.0f, l = sqrtf(ey * ey + ez * ez), c = ez / l, s = ey / l;
-    const float view[16] = {1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, -c * ey + s * ez, -s * ey - c * ez, 1};
+    /* The eye at (0, 7, 11) looking down atan(7 / 11) at the origin. */
+    const float ey = 7.0f, ez = 11.0f;
     float mvp[16];
-    mul(mvp, proj, view);
+    scene::look_down(mvp, 0.5f, (float)width / (float)height, 0.5f, 50.0f, ey, ez);
 
     glViewport(0, 0, width, height);
     glEnable(GL_DEPTH_TEST);

@@ -154,16 +154,7 @@ int main(int argc, char** argv) {
     vtx(-20, 0, 20, 0, 1, 0), vtx(20, 0, 20, 0, 1, 0), vtx(20, 0, -20, 0, 1, 0);
     vtx(-20, 0, 20, 0, 1, 0), vtx(20, 0, -20, 0, 1, 0), vtx(-20, 0, -20, 0, 1, 0);
     for (int k = 0; k < 7; ++k) sphere(-4.5f + 1.5f * (float)k, 0.7f, -2.0f - 3.0f * (float)k, 0.7f);
-    GLuint vao, vbo;
-    glGenVertexArrays(1, &vao);
-    glBindVertexArray(vao);
-    glGenBuffers(1, &vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(nverts * 6 * (int)sizeof(GLfloat)), verts, GL_STATIC_DRAW);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
-    glEnableVertexAttribArray(0);
-    glEnableVertexAttribArray(1);
+    const GLuint vao = scene::pos_nrm_vao(verts, nverts);
 
     const int hw = width / 2, hh = height / 2;
     const GLuint hdr = texture(GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, width, height, GL_LINEAR);

@@ -62,6 +62,18 @@ inline GLuint program(const char* vs, const char* fs, std::initializer_list<std:
     return p;
 }
 
+// The view-projection of an eye at (0, ey, ez) pitched down to look at the
+// origin (view = rotate_x(atan(ey / ez)) * translate(-eye)), through a
+// perspective of vertical half-angle half_fov (radians), aspect, near nn and
+// far fa (column-major).
+inline void look_down(float* vp, float half_fov, float aspect, float nn, float fa, float ey, float ez) {
+    const float t = 1.0f / std::tan(half_fov);
+    const float proj[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1, 0, 0, 2 * fa * nn / (nn - fa), 0};
+    const float l = std::sqrt(ey * ey + ez * ez), c = ez / l, s = ey / l;
+    const float view[16] = {1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, -c * ey + s * ez, -s * ey - c * ez, 1};
+    mul(vp, proj, view);
+}
+
 // A UV sphere of `rings` x `segments` quads as triangles, each vertex given
 // to vtx(x, y, z, nx, ny, nz).
 template <typename Vtx>
@@ -82,6 +94,24 @@ void sphere(Vtx&& vtx, float cx, float cy, float cz, float r, int segments, int 
             }
         }
 }
+
+#ifdef GL_VERSION_3_0
+// A vertex array object over n interleaved vertices of position (attribute
+// 0) and normal (attribute 1), three floats each, left bound.
+inline GLuint pos_nrm_vao(const GLfloat* verts, int n) {
+    GLuint vao, vbo;
+    glGenVertexArrays(1, &vao);
+    glBindVertexArray(vao);
+    glGenBuffers(1, &vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(n * 6 * (int)sizeof(GLfloat)), verts, GL_STATIC_DRAW);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
+    glEnableVertexAttribArray(0);
+    glEnableVertexAttribArray(1);
+    return vao;
+}
+#endif
 
 // A deterministic hash of x in [0, 1).
 inline float hash(unsigned x) {

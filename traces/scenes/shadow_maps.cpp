@@ -191,16 +191,7 @@ int main(int argc, char** argv) {
     box(-2.0f, 0.0f, 1.0f, 1.0f, 1.0f);
     box(2.5f, -1.5f, 0.7f, 1.8f, 0.7f);
     box(0.5f, 2.5f, 1.4f, 0.4f, 0.9f);
-    GLuint vao, vbo;
-    glGenVertexArrays(1, &vao);
-    glBindVertexArray(vao);
-    glGenBuffers(1, &vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(nverts * 6 * (int)sizeof(GLfloat)), verts, GL_STATIC_DRAW);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
-    glEnableVertexAttribArray(0);
-    glEnableVertexAttribArray(1);
+    const GLuint vao = scene::pos_nrm_vao(verts, nverts);
 
     /* The shadow map: a depth texture in a depth-only framebuffer object,
      * and two sampler objects on it (comparison, and raw depth for PCSS). */
