@@ -517,8 +517,9 @@ void TextureUnit::size(uint32_t slot, int32_t lod, uint32_t out[2]) {
     const Bound& b = slots_[slot];
     const uint32_t lvl = b.desc.base_level + static_cast<uint32_t>(lod);
     if (lvl >= b.levels.size()) return;
-    out[0] = b.levels[lvl].layout.width;
-    out[1] = b.levels[lvl].layout.height;
+    // In texels (pixels of a multisample texture, whose layout holds their sample slots).
+    out[0] = b.levels[lvl].layout.width / b.desc.grid().x;
+    out[1] = b.levels[lvl].layout.height / b.desc.grid().y;
 }
 
 }  // namespace gpusim::func

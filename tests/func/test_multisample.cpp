@@ -240,7 +240,8 @@ TEST(Multisample, TexelFetchReadsOneSampleOfAMultisampleTexture) {
     s.program("#version 310 es\nin vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
               "#version 310 es\nprecision highp float;\nuniform highp sampler2DMS t;\nout vec4 o;\n"
               "void main() { ivec2 p = ivec2(gl_FragCoord.xy);\n"
-              "  o = vec4(texelFetch(t, p, 0).r, texelFetch(t, p, 1).r, texelFetch(t, p, 2).r, texelFetch(t, p, 3).r); }\n",
+              "  o = vec4(texelFetch(t, p, 0).r, texelFetch(t, p, 1).r, texelFetch(t, p, 2).r, texelFetch(t, p, 3).r);\n"
+              "  if (textureSize(t) != ivec2(16)) o = vec4(-1.0); }\n",
               {{"pos", 0}});
     s.call("glActiveTexture", {test::Calls::u(GL_TEXTURE0)});
     s.call("glBindTexture", {test::Calls::u(kTex2DMs), test::Calls::u(110)});
