@@ -168,6 +168,7 @@ struct Linked {
 struct Program {
     std::vector<uint32_t> attached;
     std::map<std::string, uint32_t> attrib_bindings;
+    std::map<std::string, uint32_t> frag_data_bindings;  // glBindFragDataLocation
     std::shared_ptr<Linked> linked;
     bool delete_pending = false;
 };
@@ -1798,6 +1799,17 @@ struct GlDriver::Impl {
         p->attrib_bindings[v(2).bytes()] = u(1);
     }
 
+    // glBindFragDataLocation(program, color, name) (GL 4.6 §15.2.3): which
+    // colour target a fragment output writes, from the next link on.
+    void gl_bind_frag_data_location(const Call&) {
+        Context* c = need_ctx();
+        if (!c) return;
+        Program* p = program(*c, u(0));
+        if (!p) return;
+        if (u(1) >= gcs::kMaxColorTargets) return gl_error(fmt::format("colour number {}", u(1)));
+        p->frag_data_bindings[v(2).bytes()] = u(1);
+    }
+
     void gl_link_program(const Call& call) {
         Context* c = need_ctx();
         if (!c) return;
@@ -1821,6 +1833,16 @@ struct GlDriver::Impl {
         } catch (const Error& e) {
             bad(fmt::format("the program does not link:\n{}", e.what()));
         }
+        // The compiled outputs keep the locations the shaders (or glslang's
+        // mapping, in declaration order) gave them: a binding that agrees is
+        // followed, one that moves an output is not modelled. A binding of a
+        // name the program does not output is ignored, as in GL.
+        for (const auto& [name, loc] : p->frag_data_bindings)
+            for (const auto& o : lp.iface.outputs)
+                if (o.name == name && o.location != loc)
+                    return unsupported(fmt::format("glBindFragDataLocation of output {} to colour {} (the shader writes "
+                                                   "it at location {})",
+                                                   name, loc, o.location));
         auto linked = std::make_shared<Linked>();
         linked->gpu_id = ++next_gpu_program;
         linked->iface = lp.iface;
@@ -2707,6 +2729,8 @@ struct GlDriver::Impl {
         h["glRenderbufferStorageMultisample"] = &Impl::gl_renderbuffer_storage;
         h["glBindFramebuffer"] = &Impl::gl_bind_framebuffer;
         h["glBlitFramebuffer"] = &Impl::gl_blit_framebuffer;
+        h["glBindFragDataLocation"] = &Impl::gl_bind_frag_data_location;
+        h["glBindFragDataLocationEXT"] = &Impl::gl_bind_frag_data_location;
         h["glTexImage2DMultisample"] = &Impl::gl_tex_image_2d_multisample;
         h["glTexStorage2DMultisample"] = &Impl::gl_tex_image_2d_multisample;
         h["glFramebufferTexture2D"] = &Impl::gl_framebuffer_texture_2d;

@@ -424,6 +424,16 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
         a.slots = gl_type_columns(a.gl_type) * static_cast<uint32_t>(std::max(1, r.size));
         iface.attributes.push_back(std::move(a));
     }
+    if (work.back().src->stage == Stage::Fragment)
+        for (int i = 0; i < program.getNumPipeOutputs(); ++i) {
+            const auto& r = program.getPipeOutput(i);
+            const glslang::TType* t = r.getType();
+            if (!t || t->getQualifier().builtIn != glslang::EbvNone) continue;
+            FragmentOutput o;
+            o.name = app_name(r.name, renamed);
+            o.location = t->getQualifier().hasLocation() ? t->getQualifier().layoutLocation : 0;
+            iface.outputs.push_back(std::move(o));
+        }
 
     for (auto& w : work) {
         CompiledStage cs;

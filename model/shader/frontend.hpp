@@ -75,10 +75,17 @@ struct UniformBlock {
     uint32_t initial_binding = 0;
 };
 
+// A fragment shader output (a colour target's), with the location it writes.
+struct FragmentOutput {
+    std::string name;
+    uint32_t location = 0;
+};
+
 struct ProgramInterface {
     std::vector<Uniform> uniforms;
     std::vector<UniformBlock> blocks;
     std::vector<Attribute> attributes;
+    std::vector<FragmentOutput> outputs;  // the fragment stage's user outputs
     uint32_t default_block_size = 0;
     uint32_t num_sampler_slots = 0;
     // SPIR-V Binding decoration of each sampler variable -> its first slot.

@@ -708,3 +708,29 @@ TEST(DriverGl4, MultisampleGlxConfigsGiveMultisampleWindows) {
         EXPECT_NE(std::string(e.what()).find("multisample visuals"), std::string::npos) << e.what();
     }
 }
+
+// glBindFragDataLocation (GL 4.6 §15.2.3): a binding that agrees with where
+// the shader writes the output is followed; one that would move it stops the
+// replay naming the call; one for a name the program does not output is
+// ignored, as GL ignores it.
+TEST(DriverGl4, FragDataLocationsThatAgreeAreFollowed) {
+    for (const uint32_t color : {0u, 1u}) {
+        Gl4 fx;
+        fx.run(fx.c.make("glCreateProgram", {}, Calls::u(3)));
+        fx.shader(1, GL_VERTEX_SHADER, "#version 330 core\nin vec2 p;\nvoid main() { gl_Position = vec4(p, 0.0, 1.0); }\n");
+        fx.shader(5, GL_FRAGMENT_SHADER, "#version 330 core\nout vec4 frag;\nvoid main() { frag = vec4(1.0); }\n");
+        fx.run(fx.c.make("glBindFragDataLocation", {Calls::u(3), Calls::u(0), Calls::s("nothing_by_this_name")}));
+        fx.run(fx.c.make("glBindFragDataLocation", {Calls::u(3), Calls::u(color), Calls::s("frag")}));
+        if (color == 0) {
+            EXPECT_NO_THROW(fx.run(fx.c.make("glLinkProgram", {Calls::u(3)})));
+            continue;
+        }
+        try {
+            fx.run(fx.c.make("glLinkProgram", {Calls::u(3)}));
+            ADD_FAILURE() << "an output moved to colour 1 linked";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find("glBindFragDataLocation of output frag to colour 1"), std::string::npos)
+                << e.what();
+        }
+    }
+}

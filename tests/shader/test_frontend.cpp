@@ -51,7 +51,7 @@ TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
 
 TEST(Upgrade, FragColorBecomesAnOutput) {
     std::string pre = "precision mediump float;\nvarying vec4 c;\nvoid main() { gl_FragColor = c; }\n";
-    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {100, true}, LocationPlan{{{"c", 2}}, {}}, "fs");
+    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {100, true}, LocationPlan{{{"c", 2}}, {}, {}}, "fs");
     EXPECT_TRUE(up.declared_frag_color);
     EXPECT_NE(up.source.find("layout(location = 0) out highp vec4 _gs_FragColor;"), std::string::npos);
     EXPECT_NE(up.source.find("layout(location = 2) in vec4 c;"), std::string::npos);
