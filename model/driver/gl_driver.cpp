@@ -1585,7 +1585,8 @@ struct GlDriver::Impl {
 
     // glBlitFramebuffer (GL 4.6 §18.3.1, ES 3.2 §16.2.1): the read
     // framebuffer's colour buffer into the draw framebuffer's, scaled with
-    // NEAREST or LINEAR filtering; a multisample read buffer is resolved.
+    // NEAREST or LINEAR filtering (a multisample read buffer is resolved),
+    // and its depth and stencil, NEAREST.
     void gl_blit_framebuffer(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
@@ -1594,28 +1595,42 @@ struct GlDriver::Impl {
         if (filter != GL_NEAREST && filter != GL_LINEAR) return gl_error(fmt::format("filter 0x{:x}", filter));
         if (mask & ~uint32_t(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT))
             return gl_error(fmt::format("mask 0x{:x}", mask));
-        if (mask & (GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT)) {
-            if (filter != GL_NEAREST) return gl_error("depth or stencil blit with LINEAR filtering");
-            return unsupported("glBlitFramebuffer of depth or stencil");
-        }
-        if (!(mask & GL_COLOR_BUFFER_BIT)) return;
+        if ((mask & (GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT)) && filter != GL_NEAREST)
+            return gl_error("depth or stencil blit with LINEAR filtering");
         if (sx1 < sx0 || sy1 < sy0 || dx1 < dx0 || dy1 < dy0) return unsupported("mirrored glBlitFramebuffer");
         if (c->st.scissor) return unsupported("glBlitFramebuffer with the scissor test enabled");
         gcs::MoreColorTargetsPkt more;
         auto src = framebuffer_targets(*c, c->read_framebuffer);
         auto dst = current_targets(*c, &more);
         if (!src || !dst) return gl_error("framebuffer incomplete");
-        if (!src->color.valid()) return;  // no read buffer: nothing is copied
         const uint32_t sw = uint32_t(sx1 - sx0), sh = uint32_t(sy1 - sy0), w = uint32_t(dx1 - dx0), h = uint32_t(dy1 - dy0);
         if (!sw || !sh || !w || !h) return;
+        if (src->color.samples > 1 && (sw != w || sh != h))
+            return gl_error("a multisample resolve between rectangles of different sizes");
+        // Depth and stencil (ES 3.2 §16.2.1: both buffers of one format,
+        // else INVALID_OPERATION; a buffer either framebuffer lacks is skipped).
+        for (const auto& [bit, aspect] : {std::pair{uint32_t(GL_DEPTH_BUFFER_BIT), gcs::kCopyDepth},
+                                          std::pair{uint32_t(GL_STENCIL_BUFFER_BIT), gcs::kCopyStencil}}) {
+            if (!(mask & bit)) continue;
+            const gcs::SurfaceDesc& from = bit == GL_DEPTH_BUFFER_BIT ? src->depth : src->stencil;
+            const gcs::SurfaceDesc& to = bit == GL_DEPTH_BUFFER_BIT ? dst->depth : dst->stencil;
+            if (!from.valid() || !to.valid()) continue;
+            if (from.format != to.format) return gl_error("depth or stencil blit between different formats");
+            if (to.samples > 1) return unsupported("glBlitFramebuffer into a multisample draw buffer");
+            gcs::CopySurfacePkt p{from, to, int32_t(sx0), int32_t(sy0), int32_t(dx0), int32_t(dy0), w, h};
+            p.src_w = sw;
+            p.src_h = sh;
+            p.client = Client::Depth;
+            p.aspects = aspect;
+            emit(std::move(p));
+        }
+        if (!(mask & GL_COLOR_BUFFER_BIT) || !src->color.valid()) return;  // no read buffer: no colour is copied
         std::vector<gcs::SurfaceDesc> targets;
         if (!draw_none(*c) && dst->color.valid()) targets.push_back(dst->color);
         for (const auto& m : more.color)
             if (m.valid()) targets.push_back(m);
         for (const gcs::SurfaceDesc& d : targets) {
             if (d.samples > 1) return unsupported("glBlitFramebuffer into a multisample draw buffer");
-            if (src->color.samples > 1 && (sw != w || sh != h))
-                return gl_error("a multisample resolve between rectangles of different sizes");
             if (src->color.format != d.format &&
                 (src->color.format == Format::SRGBA8 || d.format == Format::SRGBA8))
                 return unsupported("glBlitFramebuffer between sRGB and linear formats");

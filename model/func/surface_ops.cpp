@@ -48,6 +48,23 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     // leaves pixels outside it alone).
     const int64_t i0 = std::max<int64_t>(0, -int64_t(p.dst_x)), j0 = std::max<int64_t>(0, -int64_t(p.dst_y));
     const int64_t i1 = std::min<int64_t>(p.w, int64_t(dl.width) - p.dst_x), j1 = std::min<int64_t>(p.h, int64_t(dl.height) - p.dst_y);
+    if (p.aspects) {
+        // Depth and/or stencil: nearest, unconverted beyond the formats'
+        // precision, sample 0 of a multisample source; the other aspect of
+        // each destination texel is kept.
+        for (int64_t j = j0; j < j1; ++j)
+            for (int64_t i = i0; i < i1; ++i) {
+                const auto sx = int64_t(std::floor(double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w)));
+                const auto sy = int64_t(std::floor(double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)));
+                if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
+                const auto at = g.slot(int32_t(sx), int32_t(sy), 0);
+                const uint8_t* from = src + sl.offset(uint32_t(at[0]), uint32_t(at[1]));
+                uint8_t* to = dst + dl.offset(uint32_t(int64_t(p.dst_x) + i), uint32_t(int64_t(p.dst_y) + j));
+                if (p.aspects & gcs::kCopyDepth) write_depth(p.dst.format, read_depth(p.src.format, from), to);
+                if (p.aspects & gcs::kCopyStencil) write_stencil(p.dst.format, read_stencil(p.src.format, from), to);
+            }
+        return;
+    }
     for (int64_t j = j0; j < j1; ++j) {
         for (int64_t i = i0; i < i1; ++i) {
             const int64_t dx = int64_t(p.dst_x) + i, dy = int64_t(p.dst_y) + j;

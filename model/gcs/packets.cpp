@@ -248,7 +248,8 @@ struct Encoder {
         w.u32(p.src_h);
         w.u8(p.linear ? 1 : 0);
         w.u8(static_cast<uint8_t>(p.client));
-        w.u16(0);
+        w.u8(p.aspects);
+        w.u8(0);
     }
     void operator()(const PresentPkt& p) {
         w.u64(p.call_no);
@@ -379,7 +380,9 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.src_h = r.u32();
             p.linear = r.u8() != 0;
             p.client = get_client(r);
-            r.u16();
+            p.aspects = r.u8();
+            if (p.aspects > (kCopyDepth | kCopyStencil)) fail("{}: COPY_SURFACE of aspects {}", r.what(), p.aspects);
+            r.u8();
             return p;
         }
         case Op::Present: {

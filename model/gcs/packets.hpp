@@ -197,6 +197,8 @@ struct GenerateMipmapPkt {
     bool operator==(const GenerateMipmapPkt&) const = default;
 };
 
+inline constexpr uint8_t kCopyDepth = 1, kCopyStencil = 2;
+
 // Copies a rectangle between surfaces, converting formats
 // (glCopyTexImage2D, glBlitFramebuffer). The source rectangle is src_w x
 // src_h pixels (0: w x h), scaled to the destination's w x h with nearest
@@ -210,6 +212,11 @@ struct CopySurfacePkt {
     uint32_t src_w = 0, src_h = 0;
     bool linear = false;
     Client client = Client::Texture;  // whom the destination's bytes are for (a texture, or a colour target)
+    // 0: colour, converted between formats; otherwise what of a depth/stencil
+    // surface is copied (kCopyDepth, kCopyStencil), unconverted, nearest,
+    // the rest of each destination texel kept; a multisample source gives
+    // its sample 0.
+    uint8_t aspects = 0;
     uint32_t source_w() const { return src_w ? src_w : w; }
     uint32_t source_h() const { return src_h ? src_h : h; }
     bool operator==(const CopySurfacePkt&) const = default;

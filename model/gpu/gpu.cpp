@@ -501,7 +501,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                     rect_lines(x.src, x.src_x * int32_t(g.x), x.src_y * int32_t(g.y), x.source_w() * g.x,
                                x.source_h() * g.y, shift_, rd);
                     rect_lines(x.dst, x.dst_x, x.dst_y, x.w, x.h, shift_, wr);
-                    copy(rd, Client::Color, wr, x.client);
+                    copy(rd, x.aspects ? Client::Depth : Client::Color, wr, x.client);
                 } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
                     clean_rop_caches();
                     f.execute(p);

@@ -367,3 +367,47 @@ TEST(Multisample, BlitRectanglesBeyondTheSurfacesAreClippedNotWalked) {
     EXPECT_FLOAT_EQ(e.s.pixel(0, 8)[0], 1.0f);
     EXPECT_FLOAT_EQ(e.s.pixel(15, 8)[0], 1.0f);
 }
+
+TEST(Multisample, DepthBlitsCopyTheDepthThatLaterDrawsTestAgainst) {
+    // ES 3.2 §16.2.1: glBlitFramebuffer with GL_DEPTH_BUFFER_BIT copies the
+    // read framebuffer's depth (NEAREST, same format) into the draw
+    // framebuffer's. A G-buffer pass's depth blitted into the window lets a
+    // later forward pass there be occluded by it.
+    test::GlScene s(16, 16);
+    s.call("glGenRenderbuffers", {test::Calls::i(1), test::Calls::arr(test::Calls::u(102))});
+    s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(102)});
+    s.call("glRenderbufferStorage", {test::Calls::u(kRenderbuffer), test::Calls::u(GL_DEPTH24_STENCIL8), test::Calls::i(16),
+                                     test::Calls::i(16)});
+    s.call("glGenFramebuffers", {test::Calls::i(1), test::Calls::arr(test::Calls::u(100))});
+    s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(100)});
+    s.call("glFramebufferRenderbuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_DEPTH_ATTACHMENT),
+                                         test::Calls::u(kRenderbuffer), test::Calls::u(102)});
+    s.call("glEnable", {test::Calls::u(GL_DEPTH_TEST)});
+    s.call("glClear", {test::Calls::u(GL_DEPTH_BUFFER_BIT)});
+    s.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
+              "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+    const float e = 8.5f / 8.0f - 1.0f;
+    s.attrib(0, 3, {e, -3, -0.5f, e, 3, -0.5f, -3, 0, -0.5f});  // the left half, near
+    s.draw_arrays(GL_TRIANGLES, 0, 3);
+    // Into the window: its depth cleared to 1, then the FBO's blitted over it.
+    s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(0)});
+    s.call("glClear", {test::Calls::u(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)});
+    s.call("glBindFramebuffer", {test::Calls::u(kReadFb), test::Calls::u(100)});
+    s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+                                 test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+                                 test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_NEAREST)});
+    // A full-window quad at NDC depth 0: behind the blitted left half.
+    s.attrib(0, 3, {-1, -1, 0, 3, -1, 0, -1, 3, 0});
+    s.draw_arrays(GL_TRIANGLES, 0, 3);
+    s.swap();
+    const func::Image& img = s.frames().at(0);
+    for (uint32_t row = 0; row < 16; ++row) {
+        EXPECT_EQ(img.rgb[(size_t(row) * 16 + 7) * 3], 0) << row << ": occluded by the blitted depth";
+        EXPECT_EQ(img.rgb[(size_t(row) * 16 + 9) * 3], 255) << row;
+    }
+    // LINEAR is not allowed for depth (GL_INVALID_OPERATION).
+    s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+                                 test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+                                 test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
+    EXPECT_EQ(s.stats().gl_errors.count("glBlitFramebuffer: depth or stencil blit with LINEAR filtering"), 1u);
+}

@@ -51,6 +51,7 @@ std::vector<Packet> samples() {
     resolve.src_h = 32;
     resolve.linear = true;
     resolve.client = Client::Color;
+    resolve.aspects = kCopyDepth | kCopyStencil;
     ProgramPkt prog;
     prog.id = 7;
     prog.shaders = {{0, "shader 1", "void main(){}"}, {4, "shader 2", "precision mediump float;\n"}};
