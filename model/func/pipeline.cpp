@@ -134,6 +134,9 @@ void FunctionalGpu::record(DrawRecord&& r) {
 }
 
 void FunctionalGpu::present(const PresentPkt& p) {
+    if (p.color.samples > 1)
+        fail("PRESENT of a {}-sample surface: a display shows single-sample ones (resolve it with COPY_SURFACE)",
+             p.color.samples);
     FrameRecord f;
     f.index = frame_index_++;
     f.present_call = p.call_no;

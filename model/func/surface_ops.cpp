@@ -21,6 +21,7 @@ void write_surface(GpuMemory& mem, const gcs::WriteSurfacePkt& p) {
 }
 
 void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
+    if (p.dst.samples > 1) fail("COPY_SURFACE into a {}-sample surface: copies write single-sample ones", p.dst.samples);
     const gcs::SurfaceLayout sl = p.src.layout(), dl = p.dst.layout();
     const uint8_t* src = mem.at(p.src.address, sl.size_bytes());
     uint8_t* dst = mem.at(p.dst.address, dl.size_bytes());

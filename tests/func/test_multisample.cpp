@@ -411,3 +411,24 @@ TEST(Multisample, DepthBlitsCopyTheDepthThatLaterDrawsTestAgainst) {
                                  test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
     EXPECT_EQ(s.stats().gl_errors.count("glBlitFramebuffer: depth or stencil blit with LINEAR filtering"), 1u);
 }
+
+TEST(Multisample, StreamsThatPresentOrCopyIntoMultisampleSurfacesAreErrors) {
+    // The driver resolves before it presents and never copies into a
+    // multisample surface; a command stream that does is refused by name
+    // instead of showing or writing sample slots as if they were pixels.
+    func::FunctionalGpu gpu{func::PipelineConfig{}};
+    const gcs::SurfaceDesc ms{func::GpuMemory::kBase + 0x10000, 8, 8, gcs::Format::RGBA8, {8, 8}, 4};
+    const gcs::SurfaceDesc one{func::GpuMemory::kBase + 0x20000, 8, 8, gcs::Format::RGBA8, {8, 8}};
+    try {
+        gpu.execute(gcs::PresentPkt{1, 0, ms});
+        ADD_FAILURE() << "a 4-sample surface was presented";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("PRESENT of a 4-sample surface"), std::string::npos) << e.what();
+    }
+    try {
+        gpu.execute(gcs::CopySurfacePkt{one, ms, 0, 0, 0, 0, 8, 8});
+        ADD_FAILURE() << "a copy into a 4-sample surface was run";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("COPY_SURFACE into a 4-sample surface"), std::string::npos) << e.what();
+    }
+}
