@@ -14,7 +14,7 @@
 
 namespace gpusim::gcs {
 
-inline constexpr uint32_t kStreamVersion = 1;
+inline constexpr uint32_t kStreamVersion = 2;  // 2: sample counts, COPY_SURFACE scaling and aspects
 inline constexpr uint32_t kMaxLevels = 15;
 inline constexpr uint32_t kMaxFaces = 6;
 inline constexpr uint32_t kMaxColorTargets = 4;  // glDrawBuffers: fragment outputs 0 .. 3
