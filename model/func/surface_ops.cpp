@@ -1,6 +1,7 @@
 #include "func/surface_ops.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -49,14 +50,19 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     // leaves pixels outside it alone).
     const int64_t i0 = std::max<int64_t>(0, -int64_t(p.dst_x)), j0 = std::max<int64_t>(0, -int64_t(p.dst_y));
     const int64_t i1 = std::min<int64_t>(p.w, int64_t(dl.width) - p.dst_x), j1 = std::min<int64_t>(p.h, int64_t(dl.height) - p.dst_y);
+    // The source pixel nearest the centre of destination pixel (i, j) (GL 4.6 §18.3.1).
+    auto nearest = [&](int64_t i, int64_t j) {
+        return std::array<int64_t, 2>{
+            int64_t(std::floor(double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w))),
+            int64_t(std::floor(double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)))};
+    };
     if (p.aspects) {
         // Depth and/or stencil: nearest, unconverted beyond the formats'
         // precision, sample 0 of a multisample source; the other aspect of
         // each destination texel is kept.
         for (int64_t j = j0; j < j1; ++j)
             for (int64_t i = i0; i < i1; ++i) {
-                const auto sx = int64_t(std::floor(double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w)));
-                const auto sy = int64_t(std::floor(double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)));
+                const auto [sx, sy] = nearest(i, j);
                 if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
                 const auto at = g.slot(int32_t(sx), int32_t(sy), 0);
                 const uint8_t* from = src + sl.offset(uint32_t(at[0]), uint32_t(at[1]));
@@ -76,15 +82,14 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
                 if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
                 c = pixel(sx, sy);
             } else {
-                // The destination pixel's centre in source pixels (GL 4.6 §18.3.1).
-                const double u = double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w);
-                const double v = double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h);
                 if (!p.linear) {
-                    const auto sx = int64_t(std::floor(u)), sy = int64_t(std::floor(v));
+                    const auto [sx, sy] = nearest(i, j);
                     if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
                     c = pixel(sx, sy);
                 } else {
-                    const double uu = u - 0.5, vv = v - 0.5;
+                    // The destination pixel's centre in source pixels, less half a texel (GL 4.6 §18.3.1).
+                    const double uu = double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w) - 0.5;
+                    const double vv = double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h) - 0.5;
                     const auto i0 = int64_t(std::floor(uu)), j0 = int64_t(std::floor(vv));
                     const auto a = float(uu - double(i0)), b = float(vv - double(j0));
                     auto at = [&](int64_t x, int64_t y) {

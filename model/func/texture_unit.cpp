@@ -173,6 +173,11 @@ RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t 
     return c;
 }
 
+void TextureUnit::count_probe(FilterMode m) {
+    ++counters_.probes[size_t(m)];
+    if (trace_) ++trace_->mode_probes[size_t(m)];
+}
+
 RGBA TextureUnit::texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
                         const Lookup& l, FilterMode m) {
     RGBA c = fetch(b, slot, level, face, x, y, m);
@@ -232,8 +237,7 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
     // by texel: one bilinear probe, as at the last level.
     const double taps = (double(box_u) * 2.0 + 2.0) * (double(box_v) * 2.0 + 2.0);
     if (!(taps <= double(kEwaMaxTaps))) {
-        ++counters_.probes[size_t(FilterMode::Anisotropic)];
-        if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+        count_probe(FilterMode::Anisotropic);
         return filter_level(b, slot, level, face, s, t, true, l, FilterMode::Anisotropic);
     }
     const auto& lut = ewa_weights();
@@ -247,8 +251,7 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
         for (int32_t x = u0; x <= u1; ++x) {
             if (q < static_cast<float>(kEwaLut)) {
                 const float weight = lut[size_t(q >= 0.0f ? static_cast<int32_t>(q) : 0)];
-                ++counters_.probes[size_t(FilterMode::Anisotropic)];
-                if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+                count_probe(FilterMode::Anisotropic);
                 const RGBA c = texel(b, slot, level, face, wrap(b.desc.wrap_s, x, w), wrap(b.desc.wrap_t, y, h), l,
                                      FilterMode::Anisotropic);
                 for (size_t k = 0; k < 4; ++k) num[k] += weight * c[k];
@@ -259,8 +262,7 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
         }
     }
     if (den <= 0.0f) {  // no texel inside (a degenerate footprint): one bilinear probe
-        ++counters_.probes[size_t(FilterMode::Anisotropic)];
-        if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+        count_probe(FilterMode::Anisotropic);
         return filter_level(b, slot, level, face, s, t, true, l, FilterMode::Anisotropic);
     }
     for (auto& c : num) c /= den;
@@ -333,8 +335,7 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
         ++counters_.lookups[size_t(FilterMode::Anisotropic)];
         if (level < last) return ewa(b, slot, level, face, s, t, l);
         // The footprint covers the whole last level: one probe of it.
-        ++counters_.probes[size_t(FilterMode::Anisotropic)];
-        if (trace_) ++trace_->mode_probes[size_t(FilterMode::Anisotropic)];
+        count_probe(FilterMode::Anisotropic);
         return filter_level(b, slot, last, face, s, t, linear_within_level(d.min_filter), l, FilterMode::Anisotropic);
     }
     // Anisotropy by probes: up to max-anisotropy probes along the major axis.
@@ -384,8 +385,7 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     ++counters_.lookups[static_cast<size_t>(mode)];
 
     auto probe = [&](float ps, float pt) {
-        ++counters_.probes[static_cast<size_t>(mode)];
-        if (trace_) ++trace_->mode_probes[static_cast<size_t>(mode)];
+        count_probe(mode);
         RGBA a = filter_level(b, slot, d1, face, ps, pt, linear, l, mode);
         if (!two_levels || frac == 0.0f) return a;
         RGBA bb = filter_level(b, slot, d2, face, ps, pt, linear, l, mode);
@@ -447,8 +447,7 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                 if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&
                     uint32_t(x) < b.levels[size_t(lvl)].layout.width && uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
                     ++counters_.lookups[size_t(FilterMode::Nearest)];
-                    ++counters_.probes[size_t(FilterMode::Nearest)];
-                    if (trace_) ++trace_->mode_probes[size_t(FilterMode::Nearest)];
+                    count_probe(FilterMode::Nearest);
                     c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
                 }
             }

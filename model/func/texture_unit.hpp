@@ -81,6 +81,8 @@ private:
     RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, bool linear,
                       const Lookup& l, FilterMode m);
     float compare(const Bound& b, float dref, float texel) const;
+    // One bilinear or point probe of a lookup filtered `m`, for the counters and the warp trace.
+    void count_probe(FilterMode m);
     // One texel, depth-compared when the sampler compares.
     RGBA texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, const Lookup& l,
                FilterMode m);
