@@ -540,45 +540,75 @@ uint64_t Controller::next_event(uint64_t now) const {
 
 // --- Approximate -------------------------------------------------------------
 
-Approximate::Approximate(const Params& p)
-    : p_(p),
-      bus_free_(p.org.channels, 0),
-      busy_(p.org.channels, 0),
-      ref_stall_(p.org.channels, 0),
-      next_refresh_(p.org.channels, p.t.refi),
-      bytes_(p.org.channels, 0) {}
+Approximate::Approximate(const Params& p) : p_(p), ch_(p.org.channels) {
+    for (Chan& c : ch_) {
+        c.next_refresh = p.t.refi;
+        c.banks.resize(size_t(p.org.ranks) * p.org.banks());
+    }
+}
+
+uint64_t Approximate::after_refresh(Chan& c, uint64_t data, uint64_t cycles) {
+    if (!p_.org.refresh) return data;
+    // The bus is lost for tRFC every tREFI, and refresh closes the rows.
+    while (data + cycles > c.next_refresh) {
+        if (data < c.next_refresh + p_.t.rfc) {
+            c.ref_stall += c.next_refresh + p_.t.rfc - data;
+            data = c.next_refresh + p_.t.rfc;
+        }
+        ++stats_.refreshes;
+        c.next_refresh += p_.t.refi;
+        for (Bank& x : c.banks) x.open = false;
+    }
+    return data;
+}
 
 uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
     const Timing& t = p_.t;
     const Organization& o = p_.org;
-    const uint32_t ch = decode(o, address).channel;
-    // A read pays a row miss (tRCD + CL); a write its CWL. Both then take
-    // the next free burst slot on the channel's bus.
-    uint64_t data = std::max(arrival + (write ? t.cwl : t.rcd + t.cl), bus_free_[ch]);
-    if (o.refresh) {
-        // The channel's bus is lost for tRFC every tREFI.
-        uint64_t& next = next_refresh_[ch];
-        while (data + t.burst > next) {
-            if (data < next + t.rfc) {
-                ref_stall_[ch] += next + t.rfc - data;
-                data = next + t.rfc;
-            }
-            ++stats_.refreshes;
-            next += t.refi;
+    const Address a = decode(o, address);
+    Chan& c = ch_[a.channel];
+    const size_t bi = (size_t(a.rank) * o.bank_groups + a.bank_group) * o.banks_per_group + a.bank;
+    // The row outcome sets a read's latency; the bank holds nothing.
+    Bank& b = c.banks[bi];
+    uint64_t ready = arrival;  // when the column command could go
+    if (b.open && b.row == a.row) {
+        ++stats_.row_hits;
+    } else {
+        if (b.open) {
+            ++stats_.row_conflicts;
+            ++stats_.pres;
+            ready += t.rp;
+        } else {
+            ++stats_.row_misses;
         }
+        ++stats_.acts;
+        ready += t.rcd;
+        b.open = o.open_page;
+        b.row = a.row;
     }
-    bus_free_[ch] = data + t.burst;
-    busy_[ch] += t.burst;
-    bytes_[ch] += o.burst_bytes();
-    const uint64_t done = data + t.burst;
+    c.bytes += o.burst_bytes();
+    c.busy += t.burst;
     if (write) {
         ++stats_.writes;
         stats_.write_bytes += o.burst_bytes();
-    } else {
-        ++stats_.reads;
-        stats_.read_bytes += o.burst_bytes();
-        stats_.read_latency_sum += done - arrival;
+        // Posted: a write waits in the write queue, and once the queue
+        // holds write_high - write_low of them they are drained together,
+        // holding the bus for their bursts and a turnaround each way
+        // (RD -> WR 2 cycles between the bursts, WR -> RD tWTR_S).
+        if (++c.queued_writes >= (o.write_high > o.write_low ? o.write_high - o.write_low : 1)) {
+            const uint64_t n = c.queued_writes;
+            c.queued_writes = 0;
+            const uint64_t start = after_refresh(c, std::max(arrival + t.cwl, c.bus_free + 2), n * t.burst);
+            c.bus_free = start + n * t.burst + t.wtr_s;
+        }
+        return arrival + t.cwl + t.burst;
     }
+    const uint64_t data = after_refresh(c, std::max(ready + t.cl, c.bus_free), t.burst);
+    c.bus_free = data + t.burst;
+    const uint64_t done = data + t.burst;
+    ++stats_.reads;
+    stats_.read_bytes += o.burst_bytes();
+    stats_.read_latency_sum += done - arrival;
     return done;
 }
 

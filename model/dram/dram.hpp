@@ -210,24 +210,47 @@ private:
     Stats stats_;
 };
 
-// The approximate DRAM: bandwidth and latency per channel, with no banks,
-// no queues and no command scheduling. A read costs a row miss (tRCD + CL)
-// and a write its CWL, then its burst takes the next free slot on the
-// channel's data bus, which refresh takes away for tRFC every tREFI. Row
-// outcomes are not modelled (the row counters stay zero).
+// The approximate DRAM: latency by row outcome and one reservation per
+// channel, with no queues and no command scheduling. Each bank keeps the
+// row it has open, as the requests see it in the order they are made: a
+// read to the open row pays CL, one to a closed bank tRCD + CL, one to
+// another row tRP + tRCD + CL, and its burst then takes the next free slot
+// on the channel's data bus. Writes are posted; every write_high -
+// write_low of them are drained together, taking the bus for their bursts
+// and a turnaround each way (2 cycles RD -> WR, tWTR_S WR -> RD). Refresh
+// takes the bus for tRFC every tREFI and closes the rows. What it leaves
+// out: bank occupancy (tRC, tRAS, tFAW, tRRD), FR-FCFS reordering, queue
+// limits and bank-group timing. Banks are not reserved because requests
+// come in call order, not time order (a core runs ahead of the others by
+// up to a quantum), and serialising banks in call order charges conflicts
+// that the detailed controller's reordering avoids: it made the error
+// worse, not better (measured, see README "Speed against accuracy").
 class Approximate {
 public:
     explicit Approximate(const Params& p);
     // The cycle the burst's data transfer ends.
     uint64_t access(uint64_t address, bool write, uint64_t arrival);
     const Stats& stats() const { return stats_; }
-    uint64_t data_busy_cycles(uint32_t channel) const { return busy_[channel]; }
-    uint64_t refresh_stall_cycles(uint32_t channel) const { return ref_stall_[channel]; }
-    uint64_t bytes(uint32_t channel) const { return bytes_[channel]; }  // read and written
+    uint64_t data_busy_cycles(uint32_t channel) const { return ch_[channel].busy; }
+    uint64_t refresh_stall_cycles(uint32_t channel) const { return ch_[channel].ref_stall; }
+    uint64_t bytes(uint32_t channel) const { return ch_[channel].bytes; }  // read and written
 
 private:
+    struct Bank {
+        bool open = false;
+        uint32_t row = 0;
+    };
+    struct Chan {
+        uint64_t bus_free = 0, next_refresh = 0;
+        uint32_t queued_writes = 0;  // posted, not yet drained
+        uint64_t busy = 0, ref_stall = 0, bytes = 0;
+        std::vector<Bank> banks;
+    };
+    // The first cycle from `data` at which `cycles` of bus time miss the
+    // refreshes (each takes the bus for tRFC every tREFI and closes the rows).
+    uint64_t after_refresh(Chan& c, uint64_t data, uint64_t cycles);
     Params p_;
-    std::vector<uint64_t> bus_free_, busy_, ref_stall_, next_refresh_, bytes_;  // per channel
+    std::vector<Chan> ch_;
     Stats stats_;
 };
 

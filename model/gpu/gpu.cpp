@@ -329,8 +329,8 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
             const double conflict_rate = hits + misses + conflicts
                                              ? double(conflicts) / double(hits + misses + conflicts)
                                              : 0.0;
-            // Loaded read latency (queueing included) against the unloaded
-            // row miss the approximate DRAM charges.
+            // Loaded read latency (queueing included) against an unloaded
+            // row miss (tRCD + CL + the burst).
             const uint64_t reads = delta("dram.reads");
             const dram::Timing& dt = g_.dram_.t;
             const double unloaded = double(dt.rcd + dt.cl + dt.burst);
@@ -359,7 +359,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
         g_.draws_.push_back(std::move(iv));
         // Outside draws (uploads, copies, clears, command fetch) the
         // adaptive mode runs detailed: those streams are few and heavy, and
-        // the approximate DRAM prices streaming reads as row misses.
+        // the approximate DRAM neither reorders them nor holds their banks.
         if (plan.adaptive) g_.mc_->set_detailed(true);
     }
 
@@ -756,7 +756,7 @@ std::string Gpu::topology() const {
     s += "vertex_fetch -> vertex_l1 -> l2\nraster, rop -> depth_cache -> l2\nrop -> color_cache -> "
          "l2\ncp, copy -> l2\n";
     s += fmt::format("l2 -> dram ({} channels, {})\n", dram_.org.channels,
-                     cfg_.fidelity == "detailed" ? "bank timing" : "fixed latency");
+                     cfg_.fidelity == "detailed" ? "bank timing" : "row-outcome latency");
     return s;
 }
 

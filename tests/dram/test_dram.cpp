@@ -338,6 +338,93 @@ TEST(DramController, MoreChannelsMoreBandwidth) {
     EXPECT_LT(double(b.cycles), 0.6 * double(a.cycles));
 }
 
+// --- The approximate DRAM (latency by row outcome, bus reservations) ---------
+
+TEST(DramApproximate, ReadLatencyFollowsTheRowOutcome) {
+    // Mapping ro,ba,bg,ra,co,ch as above. Reads far enough apart that the
+    // bus is free: a closed bank costs tRCD + CL + burst, the open row
+    // CL + burst, another row tRP + tRCD + CL + burst (JESD79-4's ACT -> RD
+    // tRCD, PRE -> ACT tRP; data CL after RD for BL/n).
+    const Params p = ddr4(1, {"dram.address_mapping=ro,ba,bg,ra,co,ch", "dram.refresh=false"});
+    Approximate a(p);
+    const uint64_t row = 1ull << 17, bank = 1ull << 15;
+    EXPECT_EQ(a.access(0, false, 0), p.t.rcd + p.t.cl + p.t.burst);
+    EXPECT_EQ(a.access(64, false, 200), 200 + p.t.cl + p.t.burst);
+    EXPECT_EQ(a.access(row, false, 400), 400 + p.t.rp + p.t.rcd + p.t.cl + p.t.burst);
+    EXPECT_EQ(a.access(bank, false, 600), 600 + p.t.rcd + p.t.cl + p.t.burst);
+    EXPECT_EQ(a.access(row + 128, false, 800), 800 + p.t.cl + p.t.burst);
+    const Stats& s = a.stats();
+    EXPECT_EQ(s.row_hits, 2u);
+    EXPECT_EQ(s.row_misses, 2u);
+    EXPECT_EQ(s.row_conflicts, 1u);
+    EXPECT_EQ(s.acts, 3u);
+    EXPECT_EQ(s.reads, 5u);
+    EXPECT_EQ(s.read_latency_sum, 5 * (p.t.cl + p.t.burst) + 3 * p.t.rcd + p.t.rp);
+}
+
+TEST(DramApproximate, BurstsOfOneChannelQueueOnItsBusAndOtherChannelsDoNot) {
+    // Two channels, the channel bit lowest (the default mapping
+    // ro,ba,ra,co,bg,ch): bursts 0
+    // and 64 are on channels 0 and 1, 128 on channel 0 again (another bank
+    // group). Three reads at once to closed banks: the two on channel 0
+    // share its bus.
+    const Params p = ddr4(1, {"dram.channels=2", "dram.refresh=false"});
+    Approximate a(p);
+    const uint64_t unloaded = p.t.rcd + p.t.cl + p.t.burst;
+    const uint64_t first = a.access(0, false, 0);
+    EXPECT_EQ(first, unloaded);
+    EXPECT_EQ(a.access(p.org.burst_bytes(), false, 0), unloaded) << "the other channel's bus is free";
+    const uint64_t third = a.access(2 * p.org.burst_bytes(), false, 0);
+    EXPECT_GE(third, first + p.t.burst) << "one channel moves one burst at a time";
+    EXPECT_EQ(a.data_busy_cycles(0), 2 * p.t.burst);
+    EXPECT_EQ(a.data_busy_cycles(1), p.t.burst);
+    EXPECT_EQ(a.bytes(0), 2 * p.org.burst_bytes());
+}
+
+TEST(DramApproximate, WritesArePostedAndDrainedInBatchesThatHoldTheBus) {
+    // write_high - write_low writes fill a batch; the batch then takes the
+    // bus for its bursts plus the turnarounds, and a read that arrives at
+    // once waits behind it (the detailed controller drains the same way).
+    const Params p = ddr4(1, {"dram.address_mapping=ro,ba,bg,ra,co,ch", "dram.refresh=false"});
+    Approximate a(p);
+    const uint32_t batch = p.org.write_high - p.org.write_low;
+    ASSERT_GT(batch, 1u);
+    for (uint32_t i = 0; i + 1 < batch; ++i)
+        EXPECT_EQ(a.access(uint64_t(i) * 64, true, 0), p.t.cwl + p.t.burst) << "posted";
+    // The batch is not full: a read to the open row goes straight through.
+    EXPECT_EQ(a.access(0, false, 0), p.t.cl + p.t.burst);
+    const uint64_t bus_after_read = p.t.cl + p.t.burst;
+    a.access(uint64_t(batch) * 64, true, 0);  // fills the batch: it drains now
+    const uint64_t drain_start = std::max<uint64_t>(p.t.cwl, bus_after_read + 2);
+    const uint64_t drain_end = drain_start + uint64_t(batch) * p.t.burst + p.t.wtr_s;
+    EXPECT_EQ(a.access(64, false, 0), drain_end + p.t.burst) << "a read waits for the drain and the turnaround";
+    EXPECT_EQ(a.stats().writes, batch);
+}
+
+TEST(DramApproximate, RefreshTakesTheBusForTRFCAndClosesTheRows) {
+    const Params p = ddr4(1, {"dram.address_mapping=ro,ba,bg,ra,co,ch"});
+    Approximate a(p);
+    a.access(0, false, 0);  // opens row 0 of bank 0
+    // A read whose burst would overlap the refresh at tREFI waits for tRFC,
+    // and finds its row closed (a miss, not a hit).
+    const uint64_t arrival = p.t.refi - p.t.cl;
+    const uint64_t done = a.access(64, false, arrival);
+    EXPECT_EQ(done, p.t.refi + p.t.rfc + p.t.burst);
+    EXPECT_EQ(a.stats().refreshes, 1u);
+    EXPECT_EQ(a.refresh_stall_cycles(0), p.t.refi + p.t.rfc - (arrival + p.t.cl));
+    EXPECT_EQ(a.stats().row_hits, 1u) << "priced before the refresh closed the row";
+    a.access(128, false, p.t.refi + p.t.rfc + 100);
+    EXPECT_EQ(a.stats().row_misses, 2u) << "refresh closed row 0";
+}
+
+TEST(DramApproximate, ClosedPageMakesEveryReadAMiss) {
+    const Params p = ddr4(1, {"dram.page_policy=closed", "dram.refresh=false"});
+    Approximate a(p);
+    for (uint64_t i = 0; i < 10; ++i) EXPECT_EQ(a.access(i * 64, false, i * 100), i * 100 + p.t.rcd + p.t.cl + p.t.burst);
+    EXPECT_EQ(a.stats().row_misses, 10u);
+    EXPECT_EQ(a.stats().row_hits, 0u);
+}
+
 TEST(DramTrace, ParsesTheCommonFormatAndNamesBadLines) {
     const std::string path = ::testing::TempDir() + "/dram_trace.txt";
     {
