@@ -60,14 +60,8 @@ Tick CacheModule::process(const MemRequest& r, Tick at, bool deferred) {
     if (r.write && r.full_line && !mshrs_.pending(r.line)) {
         // The whole line is written: allocate it without fetching it.
         ++*pc_[c].misses;
-        const mem::Cache::Victim v = cache_.fill(r.line, true);
-        owners_[r.line] = r.client;
-        if (v.valid) {
-            auto it = owners_.find(v.line);
-            const Client oc = it != owners_.end() ? it->second : p_.owner;
-            if (it != owners_.end()) owners_.erase(it);
-            if (v.dirty) write_back(v.line, oc, hit_at);
-        }
+        const mem::Cache::Victim v = cache_.fill(r.line, true, uint8_t(r.client));
+        if (v.valid && v.dirty) write_back(v.line, Client(v.owner), hit_at);
         return done(hit_at);
     }
     switch (mshrs_.add(r.line, {r, t})) {
@@ -101,14 +95,8 @@ void CacheModule::mem_response(uint64_t line, Tick at) {
     *pc_[size_t(owner)].fills += p_.geometry.line_bytes;
     if (!waiters.empty() && mode_fill_[0] && owner == Client::Texture && waiters.front().r.sub < 4)
         *mode_fill_[waiters.front().r.sub] += p_.geometry.line_bytes;
-    const mem::Cache::Victim v = cache_.fill(line, dirty);
-    owners_[line] = owner;
-    if (v.valid) {
-        auto it = owners_.find(v.line);
-        const Client oc = it != owners_.end() ? it->second : p_.owner;
-        if (it != owners_.end()) owners_.erase(it);
-        if (v.dirty) write_back(v.line, oc, at);
-    }
+    const mem::Cache::Victim v = cache_.fill(line, dirty, uint8_t(owner));
+    if (v.valid && v.dirty) write_back(v.line, Client(v.owner), at);
     const Tick ready = at + clk_.period;
     for (const Waiter& w : waiters)
         if (w.r.sink) ctx_.events->at(ready, w.r.sink, w.r.tag);
@@ -128,10 +116,7 @@ void CacheModule::mem_response(uint64_t line, Tick at) {
 }
 
 void CacheModule::clean(Tick at) {
-    cache_.clean([&](uint64_t line) {
-        auto it = owners_.find(line);
-        write_back(line, it != owners_.end() ? it->second : p_.owner, at);
-    });
+    cache_.clean([&](uint64_t line, uint8_t owner) { write_back(line, Client(owner), at); });
 }
 
 }  // namespace gpusim::gpu

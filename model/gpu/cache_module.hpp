@@ -67,7 +67,6 @@ private:
     mem::Cache cache_;
     mem::Mshrs<Waiter> mshrs_;
     std::deque<Waiter> blocked_;  // waiting for a free MSHR
-    std::unordered_map<uint64_t, Client> owners_;  // the client whose miss filled each resident line
     Tick blocked_since_ = 0;
     Tick port_free_ = 0;
     uint64_t port_slot_ = 0;  // lookups taken in the current cycle

@@ -23,7 +23,7 @@ ShaderCore::ShaderCore(sc_core::sc_module_name name, Context& ctx, const config:
       slots_(size_t(cfg.warps_per_core)),
       regs_free_(uint32_t(cfg.registers_per_core)),
       width_(uint32_t(cfg.warp_width)),
-      scheduler_(WarpScheduler::make(cfg.scheduler)) {
+      gto_(cfg.scheduler == "gto") {  // config::check admits gto and lrr
     const std::string n = basename();
     block_ = &ctx.block(n, ctx.core, "issuing at least one instruction",
                         {"dependency", "texture", "pipe", "output"});
@@ -131,6 +131,7 @@ void ShaderCore::update_earliest(Slot& w) {
         return;
     }
     const Decoded& d = (*w.code)[w.trace.ops[w.next].pc];
+    w.next_cls = d.cls;
     uint64_t e = w.not_before;
     for (uint32_t k = 0; k < d.nsrc; ++k) e = std::max(e, w.ready[d.src[k]]);
     w.earliest = e;
@@ -138,52 +139,26 @@ void ShaderCore::update_earliest(Slot& w) {
 
 uint64_t ShaderCore::issue_ready(Slot& w) const {
     if (w.earliest == kPending) return kPending;
-    const Decoded& d = (*w.code)[w.trace.ops[w.next].pc];
-    return std::max(w.earliest, fu_free_[size_t(d.cls)]);
-}
-
-namespace {
-
-// Greedy then oldest: keep issuing from the warp that issued last while it
-// can, then take the oldest warp that can.
-class GreedyThenOldest final : public WarpScheduler {
-  public:
-    int pick(const std::vector<int>& active, int last, size_t,
-             const std::function<bool(int)>& ready) override {
-        if (last >= 0 && ready(last)) return last;
-        for (int i : active)
-            if (ready(i)) return i;
-        return -1;
-    }
-};
-
-// Loose round robin: the next slot after the last one that issued.
-class LooseRoundRobin final : public WarpScheduler {
-  public:
-    int pick(const std::vector<int>&, int last, size_t slots,
-             const std::function<bool(int)>& ready) override {
-        const int n = int(slots);
-        for (int k = 1; k <= n; ++k) {
-            const int i = (last + k + n) % n;
-            if (ready(i)) return i;
-        }
-        return -1;
-    }
-};
-
-}  // namespace
-
-std::unique_ptr<WarpScheduler> WarpScheduler::make(const std::string& policy) {
-    if (policy == "gto") return std::make_unique<GreedyThenOldest>();
-    if (policy == "lrr") return std::make_unique<LooseRoundRobin>();
-    fail("config: 'gpu.scheduler' must be gto or lrr, not '{}'", policy);
+    return std::max(w.earliest, fu_free_[size_t(w.next_cls)]);
 }
 
 int ShaderCore::pick(uint64_t c) {
-    return scheduler_->pick(active_, last_, slots_.size(), [&](int i) {
+    auto ready = [&](int i) {
         Slot& w = slots_[size_t(i)];
         return w.used && !w.done && issue_ready(w) <= c;
-    });
+    };
+    if (gto_) {
+        if (last_ >= 0 && ready(last_)) return last_;
+        for (int i : active_)
+            if (ready(i)) return i;
+        return -1;
+    }
+    const int n = int(slots_.size());
+    for (int k = 1; k <= n; ++k) {
+        const int i = (last_ + k + n) % n;
+        if (ready(i)) return i;
+    }
+    return -1;
 }
 
 void ShaderCore::issue(int s, uint64_t c) {

@@ -4,8 +4,10 @@
 // warps arrive on its input queue; a warp is admitted when a warp slot and
 // registers for it are free (the register file limits occupancy), shaded
 // by the functional interpreter, which records what it executed, and then
-// replayed here cycle by cycle: each cycle the scheduler (loose round robin
-// or greedy-then-oldest) issues up to issue_width instructions from warps
+// replayed here cycle by cycle: each cycle the scheduler (gpu.scheduler:
+// loose round robin, the next slot after the one that issued last, or
+// greedy-then-oldest, the warp that issued last while it can and then the
+// oldest that can) issues up to issue_width instructions from warps
 // whose operands are ready and whose functional unit is free. Results
 // arrive after the class's latency; a unit of `lanes` lanes takes
 // warp_width / lanes cycles per instruction. Texture instructions go to the
@@ -22,17 +24,6 @@
 #include "gpu/texture_unit.hpp"
 
 namespace gpusim::gpu {
-
-// The warp scheduler's policy: which of the warps that can issue this
-// cycle goes next. `ready(i)` says whether slot i can issue; `active` lists
-// the occupied slots oldest first; `last` is the slot that issued last.
-class WarpScheduler {
-  public:
-    virtual ~WarpScheduler() = default;
-    virtual int pick(const std::vector<int>& active, int last, size_t slots,
-                     const std::function<bool(int)>& ready) = 0;
-    static std::unique_ptr<WarpScheduler> make(const std::string& policy);  // "lrr" or "gto"
-};
 
 class ShaderCore : public sc_core::sc_module, public MemSink {
   public:
@@ -62,6 +53,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
         size_t next = 0;
         std::vector<uint64_t> ready;  // per register: the cycle its value is ready
         uint64_t not_before = 0, earliest = 0, last_write = 0;
+        isa::OpClass next_cls{};  // the functional unit the next instruction needs
         uint32_t tex_pending = 0;
         uint32_t regs = 0;
         uint64_t age = 0;
@@ -86,7 +78,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     std::vector<int> active_;  // used slots, oldest first
     uint32_t regs_free_;
     uint32_t width_;
-    std::unique_ptr<WarpScheduler> scheduler_;
+    bool gto_;  // the scheduler: greedy then oldest, or loose round robin
     int last_ = -1;
     uint64_t age_ = 0;
     uint64_t warps_retired_ = 0;

@@ -38,9 +38,10 @@ bool Cache::access(uint64_t line, bool write) {
     return true;
 }
 
-Cache::Victim Cache::fill(uint64_t line, bool dirty) {
+Cache::Victim Cache::fill(uint64_t line, bool dirty, uint8_t owner) {
     if (Way* w = find(line)) {  // already there (filled by an earlier miss)
         w->dirty |= dirty;
+        w->owner = owner;
         return {};
     }
     Way* set = &ways_[size_t(line & set_mask_) * g_.ways];
@@ -52,11 +53,11 @@ Cache::Victim Cache::fill(uint64_t line, bool dirty) {
         v = &set[0];
         for (uint32_t w = 1; w < g_.ways; ++w)
             if (set[w].stamp < v->stamp) v = &set[w];
-        out = {true, v->dirty, v->tag};
+        out = {true, v->dirty, v->owner, v->tag};
         ++c_.evictions;
         if (v->dirty) ++c_.writebacks;
     }
-    *v = Way{line, ++clock_, true, dirty};
+    *v = Way{line, ++clock_, true, dirty, owner};
     return out;
 }
 

@@ -38,18 +38,21 @@ public:
     struct Victim {
         bool valid = false;
         bool dirty = false;
+        uint8_t owner = 0;
         uint64_t line = 0;
     };
-    // Installs `line` (after a miss) and returns what it replaced.
-    Victim fill(uint64_t line, bool dirty);
-    // Writes back every dirty line (fn(line)) and keeps them, clean.
+    // Installs `line` (after a miss) and returns what it replaced. `owner`
+    // is the caller's tag for the line (the timing caches keep the client
+    // whose miss filled it); a line already there takes the new owner.
+    Victim fill(uint64_t line, bool dirty, uint8_t owner = 0);
+    // Writes back every dirty line (fn(line, owner)) and keeps them, clean.
     template <typename Fn>
     void clean(Fn&& fn) {
         for (Way& w : ways_)
             if (w.valid && w.dirty) {
                 w.dirty = false;
                 ++c_.writebacks;
-                fn(w.tag);
+                fn(w.tag, w.owner);
             }
     }
     void invalidate_all();
@@ -60,6 +63,7 @@ private:
         uint64_t tag = 0;
         uint64_t stamp = 0;  // last use (LRU) or fill (FIFO)
         bool valid = false, dirty = false;
+        uint8_t owner = 0;
     };
     Way* find(uint64_t line);
     const Way* find(uint64_t line) const { return const_cast<Cache*>(this)->find(line); }

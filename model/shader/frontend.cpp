@@ -266,9 +266,36 @@ GlslVersion detect_version(std::string_view src, Dialect dialect) {
     return v;
 }
 
+namespace {
+LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
+                            const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect);
+}
+
 LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
                            const std::map<std::string, uint32_t>& attrib_bindings,
                            Dialect dialect) {
+    // The driver links each program when the trace calls glLinkProgram and
+    // the functional GPU links it again from the command stream: the same
+    // sources, bindings and dialect give the same program, so a process
+    // links each once. (Labels only name shaders in errors, and a failed
+    // link is not kept: it fails again with its own labels.)
+    static std::mutex mutex;
+    static std::map<std::string, LinkedProgram> linked;
+    std::string key = std::to_string(int(dialect));
+    for (const auto& s : shaders) key += "\x01" + std::to_string(int(s.stage)) + "\x02" + s.source;
+    for (const auto& [name, loc] : attrib_bindings) key += "\x03" + name + "=" + std::to_string(loc);
+    {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (auto it = linked.find(key); it != linked.end()) return it->second;
+    }
+    LinkedProgram p = link_uncached(shaders, attrib_bindings, dialect);
+    std::lock_guard<std::mutex> lock(mutex);
+    return linked.emplace(std::move(key), std::move(p)).first->second;
+}
+
+namespace {
+LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
+                            const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect) {
     init_glslang();
     if (shaders.empty()) fail("program has no shaders attached");
     std::vector<const ShaderSource*> order;
@@ -455,6 +482,7 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
     }
     return linked;
 }
+}  // namespace
 
 std::vector<uint32_t> compile_without_upgrade(const ShaderSource& sh, Dialect dialect) {
     init_glslang();

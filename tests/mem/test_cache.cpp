@@ -71,13 +71,37 @@ TEST(Cache, CleanWritesBackEveryDirtyLineOnce) {
     c.fill(1, true);
     c.fill(2, false);
     std::vector<uint64_t> out;
-    c.clean([&](uint64_t l) { out.push_back(l); });
+    c.clean([&](uint64_t l, uint8_t) { out.push_back(l); });
     std::sort(out.begin(), out.end());
     EXPECT_EQ(out, (std::vector<uint64_t>{0, 1}));
     out.clear();
-    c.clean([&](uint64_t l) { out.push_back(l); });
+    c.clean([&](uint64_t l, uint8_t) { out.push_back(l); });
     EXPECT_TRUE(out.empty());
     EXPECT_TRUE(c.contains(0));
+}
+
+TEST(Cache, EachLineKeepsItsOwnerUntilItLeaves) {
+    // The timing caches tag each line with the client whose miss filled it,
+    // so a write-back is charged to that client. The tag travels with the
+    // line: out with its victim, through clean(), and a refill of a line
+    // that is already there takes the new owner.
+    Cache c(tiny());
+    c.fill(0, true, 3);
+    c.fill(2, true, 5);
+    c.fill(2, false, 6);  // already there: still dirty, now owner 6
+    std::vector<std::pair<uint64_t, uint8_t>> cleaned;
+    c.clean([&](uint64_t l, uint8_t o) { cleaned.push_back({l, o}); });
+    std::sort(cleaned.begin(), cleaned.end());
+    EXPECT_EQ(cleaned, (std::vector<std::pair<uint64_t, uint8_t>>{{0, 3}, {2, 6}}));
+    c.access(0, true);
+    const Cache::Victim v = c.fill(4, false, 1);  // set 0 is full: evicts 2 (least recently used)
+    ASSERT_TRUE(v.valid);
+    EXPECT_EQ(v.line, 2u);
+    EXPECT_EQ(v.owner, 6);
+    const Cache::Victim w = c.fill(6, false, 1);  // evicts 0, dirty again
+    EXPECT_EQ(w.line, 0u);
+    EXPECT_TRUE(w.dirty);
+    EXPECT_EQ(w.owner, 3);
 }
 
 TEST(Cache, ImpossibleGeometryIsAnError) {
