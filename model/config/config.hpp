@@ -108,8 +108,9 @@ namespace gpusim::config {
       "adaptive: a draw whose DRAM buses were busier than this runs detailed next time")                            \
     X(adaptive_mshr, "sim.adaptive_mshr_stall", real, 0.2, "fraction", 0, 1,                                         \
       "adaptive: a draw whose L2 was out of MSHRs for more of its time than this runs detailed next time")          \
-    X(adaptive_conflicts, "sim.adaptive_row_conflicts", real, 0.2, "fraction", 0, 1,                                 \
-      "adaptive: a draw run detailed whose DRAM accesses conflicted more often than this stays detailed")          \
+    X(adaptive_conflicts, "sim.adaptive_row_conflicts", real, 1, "fraction", 0, 1,                                   \
+      "adaptive: a draw run detailed whose DRAM accesses conflicted more often than this stays detailed (1: never; " \
+      "the approximate DRAM prices row outcomes, and on the committed suite the rate predicted no error)")         \
     X(adaptive_latency, "sim.adaptive_latency", real, 1.5, "ratio", 1, 1000,                                         \
       "adaptive: a draw run detailed whose DRAM reads took longer than this many unloaded row misses stays detailed") \
     X(quantum_cycles, "sim.quantum_cycles", int, 64, "cycles", 1, 100000,                                            \

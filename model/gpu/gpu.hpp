@@ -47,7 +47,7 @@ struct SamplingPlan {
     double adaptive_dram_utilisation = 0.3;  // a draw whose DRAM buses were busier than this
     double adaptive_mshr_stall = 0.2;  // or whose L2 waited on full MSHRs for more of its time
     double adaptive_row_conflicts =
-        0.2;  // or whose DRAM accesses (run detailed) conflicted more often
+        1.0;  // or whose DRAM accesses (run detailed) conflicted more often (1: never)
     double adaptive_latency =
         1.5;  // or whose reads (run detailed) took longer than this many unloaded row misses
 };

@@ -3,8 +3,8 @@
 // The memory controller and DRAM in the timing model. Lines from the L2
 // are split into bursts and mapped to channels. At the detailed fidelity
 // each channel runs dram::Controller (FR-FCFS, bank timing, refresh) in the
-// memory clock; at the approximate fidelity a burst costs its data-bus time
-// plus a fixed row-miss latency, with no banks.
+// memory clock; at the approximate fidelity dram::Approximate prices each
+// burst (latency by row outcome, data-bus reservations, no scheduling).
 
 #include <queue>
 
