@@ -183,11 +183,17 @@ void ShaderCore::issue(int s, uint64_t c) {
     last_ = s;
     ++w.next;
     if (w.next == w.trace.ops.size()) {
-        w.done = w.tex_pending == 0;
+        if (w.tex_pending == 0) finish(w);
         w.earliest = kPending;
     } else {
         update_earliest(w);
     }
+}
+
+void ShaderCore::finish(Slot& w) {
+    // Every instruction issued and every result back: last_write is final.
+    w.done = true;
+    retire_at_ = std::min(retire_at_, w.last_write);
 }
 
 void ShaderCore::mem_response(uint64_t tag, Tick at) {
@@ -197,10 +203,10 @@ void ShaderCore::mem_response(uint64_t tag, Tick at) {
     for (uint32_t k = 0; k < d.ndst; ++k) w.ready[d.dst[k]] = c;
     w.last_write = std::max(w.last_write, c);
     --w.tex_pending;
-    if (w.next == w.trace.ops.size())
-        w.done = w.tex_pending == 0;
-    else
+    if (w.next != w.trace.ops.size())
         update_earliest(w);
+    else if (w.tex_pending == 0)
+        finish(w);
     wake_.notify(sc_core::SC_ZERO_TIME);
 }
 
@@ -271,7 +277,7 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
     ++resident_;
     active_.push_back(int(s));
     if (w.trace.ops.empty()) {
-        w.done = true;
+        finish(w);
         w.earliest = kPending;
     } else {
         update_earliest(w);
@@ -313,9 +319,13 @@ void ShaderCore::run() {
                     ctx_.batches.add(block_, clk.tick_of(w.started), clk.tick_of(c), 0,
                                      (++warps_retired_ << 1) | (w.job.kind == WarpJob::Fragment));
                 w.used = false;
+                w.done = false;
                 regs_free_ += w.regs;
                 --resident_;
                 active_.erase(std::find(active_.begin(), active_.end(), best));
+                retire_at_ = kPending;
+                for (int i : active_)
+                    if (slots_[size_t(i)].done) retire_at_ = std::min(retire_at_, slots_[size_t(i)].last_write);
             }
             while (admit(c)) {
             }
@@ -367,8 +377,7 @@ void ShaderCore::run() {
                     *warp_cycles_ += gap * resident_;
                     c = next;
                 }
-                for (int i : active_)
-                    if (slots_[size_t(i)].done && slots_[size_t(i)].last_write <= c) sync = true;
+                if (retire_at_ <= c) sync = true;
                 if (resident_ < slots_.size() && (in.num_available() > 0 || have_pending_))
                     sync = true;
             }

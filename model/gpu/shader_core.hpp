@@ -64,6 +64,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     bool admit(uint64_t cycle);
     void start(size_t slot, const WarpJob& j, uint32_t regs, uint64_t cycle);
     void update_earliest(Slot& w);
+    void finish(Slot& w);
     uint64_t issue_ready(Slot& w) const;
     int pick(uint64_t cycle);
     void issue(int slot, uint64_t cycle);
@@ -81,6 +82,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     bool gto_;  // the scheduler: greedy then oldest, or loose round robin
     int last_ = -1;
     uint64_t age_ = 0;
+    uint64_t retire_at_ = UINT64_MAX;  // the earliest cycle a done warp may leave
     uint64_t warps_retired_ = 0;
     uint32_t resident_ = 0;
     WarpJob pending_;  // read from the queue, waiting for registers
