@@ -14,7 +14,9 @@ no timing). Errors, per trace, against detailed:
   draw_cycles    mean over draws with timing in both runs
   dram_bytes     total DRAM bytes of the run
   block_busy     mean over the main blocks of their total busy cycles
-Host time is wall seconds per frame from host.json.
+Host time is wall seconds per frame from host.json (the whole process:
+start, trace decode, shader compile, simulation and output), the fastest of
+--repeat runs (3 by default).
 
 Traces: traces/manifest.tsv (the committed suite), the synthetic and
 adversarial scenes written by build/tests/make_synthetic, and 100-frame
@@ -48,13 +50,24 @@ BLOCKS = ["shader", "texture", "rop", "raster", "clip", "vertex_fetch", "l2", "d
 LONG = ["shading:shading=phong", "jellyfish", "ideas:speed=duration"]
 
 
-def run(gpusim, trace, out, args, reuse):
-    if not (reuse and os.path.exists(os.path.join(out, "report.json"))):
+def run(gpusim, trace, out, args, reuse, repeat):
+    """Runs `repeat` times (the results are the same each time) and keeps the
+    fastest: on a shared host the minimum is the least disturbed figure."""
+    best = None
+    if not (reuse and os.path.exists(os.path.join(out, "host.json"))):
         os.makedirs(out, exist_ok=True)
         cmd = [gpusim, "run", trace, "-o", out, "-q"] + args
-        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        if r.returncode != 0:
-            sys.exit(f"speed_accuracy: {' '.join(cmd)} failed:\n{r.stderr}")
+        for _ in range(repeat):
+            r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            if r.returncode != 0:
+                sys.exit(f"speed_accuracy: {' '.join(cmd)} failed:\n{r.stderr}")
+            with open(os.path.join(out, "host.json")) as f:
+                h = json.load(f)
+            if best is None or h["seconds_per_frame"] < best["seconds_per_frame"]:
+                best = h
+        best["repeats"] = repeat
+        with open(os.path.join(out, "host.json"), "w") as f:
+            json.dump(best, f, indent=1)
     with open(os.path.join(out, "report.json")) as f:
         report = json.load(f)
     with open(os.path.join(out, "host.json")) as f:
@@ -158,13 +171,14 @@ def main():
     ap.add_argument("--reuse", action="store_true", help="read the reports of an earlier run where they exist")
     ap.add_argument("--no-capture", action="store_true", help="do not capture the long traces if they are missing")
     ap.add_argument("--only", nargs="*", help="traces whose name or path contains one of these")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each trace and method; the fastest is kept (default 3)")
     args = ap.parse_args()
     rows = []
     for kind, name, trace in traces(args):
         base = os.path.join(args.out, "runs", kind, name)
         reports = {}
         for m, margs in METHODS:
-            reports[m] = run(args.gpusim, trace, os.path.join(base, m.replace(" ", "_")), margs, args.reuse)
+            reports[m] = run(args.gpusim, trace, os.path.join(base, m.replace(" ", "_")), margs, args.reuse, args.repeat)
         d = reports["detailed"][0]
         for m, _ in METHODS:
             r, h = reports[m]
