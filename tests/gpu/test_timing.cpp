@@ -221,6 +221,25 @@ TEST(Sensitivity, DoublingDramBandwidthShortensABandwidthBoundFrameOnly) {
     EXPECT_GT(sh2 / sh1, 0.97) << "shader-bound frame: " << sh1 << " -> " << sh2 << " cycles";
 }
 
+TEST(Fidelity, TheApproximateDramCountsARowOutcomeForEveryBurst) {
+    // The approximate DRAM prices each burst by its row outcome, so the row
+    // counters it reports are counts of what it charged: every burst is a
+    // hit, a miss or a conflict, every miss and conflict an ACT, and a
+    // streaming scene's reads mostly find their row open. Reads pay at least
+    // CL plus the burst (LPDDR4-3200: RL 28 + BL16 / 2 = 36 tCK).
+    const auto r = run(scenes().bandwidth, scratch("approx_rows"),
+                       "--fidelity approximate --set dram.preset=lpddr4-3200 --set dram.channels=1");
+    const auto& st = r.at("timing").at("statistics");
+    auto v = [&](const char* k) { return st.at(k).get<uint64_t>(); };
+    const uint64_t bursts = v("dram.reads") + v("dram.writes");
+    ASSERT_GT(bursts, 1000u);
+    EXPECT_EQ(v("dram.row_hits") + v("dram.row_misses") + v("dram.row_conflicts"), bursts);
+    EXPECT_EQ(v("dram.activates"), v("dram.row_misses") + v("dram.row_conflicts"));
+    EXPECT_GT(v("dram.row_hits"), bursts / 2) << "a stream reads its rows in order";
+    EXPECT_GE(double(v("dram.read_latency_sum")) / double(v("dram.read_latency_count")), 36.0);
+    EXPECT_EQ(v("dram.read_latency_count"), v("dram.reads"));
+}
+
 TEST(Sensitivity, DoublingTheCoresShortensAShaderBoundFrameOnly) {
     const double sh1 = double(frame_cycles(run(scenes().shader, scratch("c_sh1"), kBase + " --set gpu.cores=2"), 1));
     const double sh2 = double(frame_cycles(run(scenes().shader, scratch("c_sh2"), kBase + " --set gpu.cores=4"), 1));
