@@ -582,6 +582,16 @@ uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
             ++stats_.row_misses;
         }
         ++stats_.acts;
+        // An ACT comes tRC after the bank's last one and tRRD_S after the
+        // channel's, where that ACT lies before this request's arrival.
+        // One made later in call order but earlier in time is not waited
+        // for: the detailed controller would have reordered the two.
+        if (b.act_valid && b.last_act <= arrival) ready = std::max(ready, b.last_act + t.rc);
+        if (c.act_valid && c.last_act <= arrival) ready = std::max(ready, c.last_act + t.rrd_s);
+        b.last_act = ready;
+        c.last_act = ready;
+        c.act_valid = true;
+        b.act_valid = true;
         ready += t.rcd;
         b.open = o.open_page;
         b.row = a.row;

@@ -215,16 +215,18 @@ private:
 // row it has open, as the requests see it in the order they are made: a
 // read to the open row pays CL, one to a closed bank tRCD + CL, one to
 // another row tRP + tRCD + CL, and its burst then takes the next free slot
-// on the channel's data bus. Writes are posted; every write_high -
-// write_low of them are drained together, taking the bus for their bursts
-// and a turnaround each way (2 cycles RD -> WR, tWTR_S WR -> RD). Refresh
-// takes the bus for tRFC every tREFI and closes the rows. What it leaves
-// out: bank occupancy (tRC, tRAS, tFAW, tRRD), FR-FCFS reordering, queue
-// limits and bank-group timing. Banks are not reserved because requests
-// come in call order, not time order (a core runs ahead of the others by
-// up to a quantum), and serialising banks in call order charges conflicts
-// that the detailed controller's reordering avoids: it made the error
-// worse, not better (measured, see README "Speed against accuracy").
+// on the channel's data bus. An ACT waits tRC after its bank's last ACT and
+// tRRD_S after its channel's, but only for an ACT that lies before the
+// request's arrival: requests come in call order, not time order (a core
+// runs ahead of the others by up to a quantum), and waiting for an ACT
+// made later in call order but earlier in time charges conflicts that the
+// detailed controller's reordering avoids (holding banks in call order
+// regardless made the error worse, not better: README "Speed against
+// accuracy"). Writes are posted; every write_high - write_low of them are
+// drained together, taking the bus for their bursts and a turnaround each
+// way (2 cycles RD -> WR, tWTR_S WR -> RD). Refresh takes the bus for tRFC
+// every tREFI and closes the rows. What it leaves out: tRAS, tFAW and
+// bank-group timing, FR-FCFS reordering and queue limits.
 class Approximate {
 public:
     explicit Approximate(const Params& p);
@@ -238,11 +240,15 @@ public:
 private:
     struct Bank {
         bool open = false;
+        bool act_valid = false;
         uint32_t row = 0;
+        uint64_t last_act = 0;  // cycle of its last ACT
     };
     struct Chan {
         uint64_t bus_free = 0, next_refresh = 0;
         uint32_t queued_writes = 0;  // posted, not yet drained
+        bool act_valid = false;
+        uint64_t last_act = 0;  // the channel's last ACT
         uint64_t busy = 0, ref_stall = 0, bytes = 0;
         std::vector<Bank> banks;
     };

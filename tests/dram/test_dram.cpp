@@ -362,6 +362,41 @@ TEST(DramApproximate, ReadLatencyFollowsTheRowOutcome) {
     EXPECT_EQ(s.read_latency_sum, 5 * (p.t.cl + p.t.burst) + 3 * p.t.rcd + p.t.rp);
 }
 
+TEST(DramApproximate, AnActWaitsTRCAfterItsBanksLastAndTRRDAfterItsChannelsInTime) {
+    const Params p = ddr4(1, {"dram.address_mapping=ro,ba,bg,ra,co,ch", "dram.refresh=false"});
+    const uint64_t row = 1ull << 17;
+    {
+        // A conflict soon after the bank's ACT at 0: ACT -> ACT same bank is
+        // tRC (74) even though tRP alone would allow it at 10 + 22.
+        Approximate a(p);
+        a.access(0, false, 0);
+        EXPECT_EQ(a.access(row, false, 10), p.t.rc + p.t.rcd + p.t.cl + p.t.burst);
+    }
+    {
+        // The same two requests made the other way round in call order: the
+        // bank's ACT at 1000 lies in the later request's future, so it is not
+        // waited for (the detailed controller would have served the earlier
+        // request first); only the data bus, taken up to 1048, delays it.
+        Approximate a(p);
+        const uint64_t first = a.access(0, false, 1000);
+        EXPECT_EQ(first, 1000 + p.t.rcd + p.t.cl + p.t.burst);
+        EXPECT_EQ(a.access(row, false, 500), first + p.t.burst) << "not 1000 + tRC + tRCD + CL + burst";
+    }
+    {
+        // LPDDR4-3200 (tRRD 16, a burst 8 tCK): two reads at 0 to two banks
+        // of one channel; the second ACT waits tRRD for the first.
+        const Params l = ddr4(1, {"dram.preset=lpddr4-3200", "dram.channels=1", "dram.refresh=false"});
+        Approximate a(l);
+        a.access(0, false, 0);
+        uint64_t other = 0;  // the lowest address bit that selects another bank
+        for (uint32_t bit = 0; bit < 40 && !other; ++bit)
+            if (decode(l.org, 1ull << bit).bank != 0) other = 1ull << bit;
+        ASSERT_NE(other, 0u);
+        ASSERT_EQ(decode(l.org, other).row, 0u);
+        EXPECT_EQ(a.access(other, false, 0), l.t.rrd_s + l.t.rcd + l.t.cl + l.t.burst);
+    }
+}
+
 TEST(DramApproximate, BurstsOfOneChannelQueueOnItsBusAndOtherChannelsDoNot) {
     // Two channels, the channel bit lowest (the default mapping
     // ro,ba,ra,co,bg,ch): bursts 0
