@@ -103,6 +103,43 @@ TEST(Frontend, CompileErrorUsesTheOriginalLineNumbers) {
     }
 }
 
+TEST(Frontend, ALinkIsDoneOncePerProcessAndAFailedOneFailsEachTimeWithItsOwnLabels) {
+    // link_program keeps what it linked: the driver and the functional GPU
+    // link the same program, and must get the same one. Different bindings
+    // are a different program. A link error is not kept: each attempt fails
+    // again, naming the shaders it was given.
+    const std::vector<ShaderSource> s = {
+        {Stage::Vertex, "attribute vec4 p;\nattribute vec4 q;\nvoid main(){ gl_Position = p + q; }\n", "vs"},
+        {Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(1.0); }\n", "fs"},
+    };
+    const LinkedProgram a = link_program(s, {{"p", 1}}, Dialect::ES);
+    const LinkedProgram b = link_program(s, {{"p", 1}}, Dialect::ES);
+    const LinkedProgram c = link_program(s, {{"p", 3}}, Dialect::ES);
+    ASSERT_EQ(a.stages.size(), 2u);
+    ASSERT_EQ(b.stages.size(), 2u);
+    EXPECT_EQ(a.stages[0].spirv, b.stages[0].spirv);
+    EXPECT_EQ(a.stages[1].spirv, b.stages[1].spirv);
+    auto location = [](const LinkedProgram& l, const std::string& n) {
+        for (const auto& at : l.iface.attributes)
+            if (at.name == n) return at.location;
+        return ~0u;
+    };
+    EXPECT_EQ(location(a, "p"), 1u);
+    EXPECT_EQ(location(b, "p"), 1u);
+    EXPECT_EQ(location(c, "p"), 3u) << "other bindings, another program";
+    // A fragment shader that does not compile: the link fails.
+    const std::string bad_fs = "precision mediump float;\nvoid main(){ gl_FragColor = vec4(nope); }\n";
+    for (const char* label : {"shader 5", "shader 8"}) {
+        const std::vector<ShaderSource> bad = {s[0], {Stage::Fragment, bad_fs, label}};
+        try {
+            link_program(bad, {}, Dialect::ES);
+            ADD_FAILURE() << "linked a fragment shader that does not compile";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(label), std::string::npos) << e.what();
+        }
+    }
+}
+
 TEST(Frontend, UniformLocationLookups) {
     std::vector<ShaderSource> s = {
         {Stage::Vertex, "uniform vec4 v[4];\nstruct L { vec3 p; float k; };\nuniform L lights[2];\n"
