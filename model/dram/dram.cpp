@@ -586,18 +586,14 @@ uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
         // channel's, where that ACT lies before this request's arrival.
         // One made later in call order but earlier in time is not waited
         // for: the detailed controller would have reordered the two.
-        if (b.act_valid && b.last_act <= arrival) ready = std::max(ready, b.last_act + t.rc);
-        if (c.act_valid && c.last_act <= arrival) ready = std::max(ready, c.last_act + t.rrd_s);
-        b.last_act = ready;
-        c.last_act = ready;
-        c.act_valid = true;
-        b.act_valid = true;
+        if (b.last_act <= arrival) ready = std::max(ready, b.last_act + t.rc);
+        if (c.last_act <= arrival) ready = std::max(ready, c.last_act + t.rrd_s);
+        b.last_act = c.last_act = ready;
         ready += t.rcd;
         b.open = o.open_page;
         b.row = a.row;
     }
     c.bytes += o.burst_bytes();
-    c.busy += t.burst;
     if (write) {
         ++stats_.writes;
         stats_.write_bytes += o.burst_bytes();
@@ -610,11 +606,13 @@ uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
             c.queued_writes = 0;
             const uint64_t start = after_refresh(c, std::max(arrival + t.cwl, c.bus_free + 2), n * t.burst);
             c.bus_free = start + n * t.burst + t.wtr_s;
+            c.busy += n * t.burst;  // the bus moves writes only when they drain
         }
         return arrival + t.cwl + t.burst;
     }
     const uint64_t data = after_refresh(c, std::max(ready + t.cl, c.bus_free), t.burst);
     c.bus_free = data + t.burst;
+    c.busy += t.burst;
     const uint64_t done = data + t.burst;
     ++stats_.reads;
     stats_.read_bytes += o.burst_bytes();

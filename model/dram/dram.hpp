@@ -240,15 +240,13 @@ public:
 private:
     struct Bank {
         bool open = false;
-        bool act_valid = false;
         uint32_t row = 0;
-        uint64_t last_act = 0;  // cycle of its last ACT
+        uint64_t last_act = UINT64_MAX;  // cycle of its last ACT (none yet: never waited for)
     };
     struct Chan {
         uint64_t bus_free = 0, next_refresh = 0;
         uint32_t queued_writes = 0;  // posted, not yet drained
-        bool act_valid = false;
-        uint64_t last_act = 0;  // the channel's last ACT
+        uint64_t last_act = UINT64_MAX;  // the channel's last ACT
         uint64_t busy = 0, ref_stall = 0, bytes = 0;
         std::vector<Bank> banks;
     };

@@ -50,11 +50,15 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     // leaves pixels outside it alone).
     const int64_t i0 = std::max<int64_t>(0, -int64_t(p.dst_x)), j0 = std::max<int64_t>(0, -int64_t(p.dst_y));
     const int64_t i1 = std::min<int64_t>(p.w, int64_t(dl.width) - p.dst_x), j1 = std::min<int64_t>(p.h, int64_t(dl.height) - p.dst_y);
-    // The source pixel nearest the centre of destination pixel (i, j) (GL 4.6 §18.3.1).
+    // The centre of destination pixel (i, j) in source pixels, and the
+    // source pixel nearest it (GL 4.6 §18.3.1).
+    auto centre = [&](int64_t i, int64_t j) {
+        return std::array<double, 2>{double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w),
+                                     double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)};
+    };
     auto nearest = [&](int64_t i, int64_t j) {
-        return std::array<int64_t, 2>{
-            int64_t(std::floor(double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w))),
-            int64_t(std::floor(double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)))};
+        const auto [u, v] = centre(i, j);
+        return std::array<int64_t, 2>{int64_t(std::floor(u)), int64_t(std::floor(v))};
     };
     if (p.aspects) {
         // Depth and/or stencil: nearest, unconverted beyond the formats'
@@ -87,9 +91,9 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
                     if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
                     c = pixel(sx, sy);
                 } else {
-                    // The destination pixel's centre in source pixels, less half a texel (GL 4.6 §18.3.1).
-                    const double uu = double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w) - 0.5;
-                    const double vv = double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h) - 0.5;
+                    // Bilinear about the centre: its texel corner is half a texel below.
+                    const auto [u, v] = centre(i, j);
+                    const double uu = u - 0.5, vv = v - 0.5;
                     const auto i0 = int64_t(std::floor(uu)), j0 = int64_t(std::floor(vv));
                     const auto a = float(uu - double(i0)), b = float(vv - double(j0));
                     auto at = [&](int64_t x, int64_t y) {

@@ -319,7 +319,6 @@ void ShaderCore::run() {
                     ctx_.batches.add(block_, clk.tick_of(w.started), clk.tick_of(c), 0,
                                      (++warps_retired_ << 1) | (w.job.kind == WarpJob::Fragment));
                 w.used = false;
-                w.done = false;
                 regs_free_ += w.regs;
                 --resident_;
                 active_.erase(std::find(active_.begin(), active_.end(), best));
