@@ -19,6 +19,7 @@ add_library(gpusim_shader STATIC
   shader/glsl_tokens.cpp
   shader/upgrade.cpp
   shader/frontend.cpp
+  shader/program_cache.cpp
 )
 target_link_libraries(gpusim_shader PUBLIC gpusim_common
   glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits SPIRV-Tools-opt)

@@ -17,6 +17,7 @@
 #include "gcs/stream.hpp"
 #include "gpu/gpu.hpp"
 #include "gpu/sampling.hpp"
+#include "shader/program_cache.hpp"
 
 namespace gpusim::app {
 
@@ -299,6 +300,11 @@ Runner add_run(CLI::App& app) {
             {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
             {"fragments_shaded", tot.ps_invocations},
             {"fragments_per_second", double(tot.ps_invocations) / secs}};
+        if (const shader::DiskCache* sc = shader::disk_cache()) {
+            const auto st = sc->stats();
+            host["shader_cache"] = {{"dir", sc->dir().string()}, {"hits", st.hits}, {"misses", st.misses},
+                                    {"writes", st.writes}};
+        }
         if (timing) {
             const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
             host["simulated_core_cycles"] = cycles;

@@ -5,9 +5,11 @@
 
 #include <cstdio>
 #include <map>
+#include <memory>
 
 #include "app/commands.hpp"
 #include "common/error.hpp"
+#include "shader/program_cache.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"gpusim: replays apitrace captures of OpenGL ES programs on a model of a GPU"};
@@ -32,6 +34,15 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
+    }
+    // Shaders compiled by an earlier run are read back (program_cache.hpp).
+    std::unique_ptr<gpusim::shader::DiskCache> shader_cache;
+    if (auto dir = gpusim::shader::cache_dir_from_environment()) {
+        std::string fingerprint = gpusim::shader::build_fingerprint();
+        if (!fingerprint.empty()) {
+            shader_cache = std::make_unique<gpusim::shader::DiskCache>(std::move(*dir), std::move(fingerprint));
+            gpusim::shader::set_disk_cache(shader_cache.get());
+        }
     }
     try {
         for (auto* sub : app.get_subcommands()) {

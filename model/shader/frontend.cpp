@@ -16,6 +16,7 @@
 
 #include "common/error.hpp"
 #include "gcs/registers.hpp"
+#include "shader/program_cache.hpp"
 #include "shader/upgrade.hpp"
 
 namespace gpusim::shader {
@@ -271,6 +272,14 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                             const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect);
 }
 
+std::string program_key(const std::vector<ShaderSource>& shaders,
+                        const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect) {
+    std::string key = std::to_string(int(dialect));
+    for (const auto& s : shaders) key += "\x01" + std::to_string(int(s.stage)) + "\x02" + s.source;
+    for (const auto& [name, loc] : attrib_bindings) key += "\x03" + name + "=" + std::to_string(loc);
+    return key;
+}
+
 LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
                            const std::map<std::string, uint32_t>& attrib_bindings,
                            Dialect dialect) {
@@ -281,14 +290,18 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
     // link is not kept: it fails again with its own labels.)
     static std::mutex mutex;
     static std::map<std::string, LinkedProgram> linked;
-    std::string key = std::to_string(int(dialect));
-    for (const auto& s : shaders) key += "\x01" + std::to_string(int(s.stage)) + "\x02" + s.source;
-    for (const auto& [name, loc] : attrib_bindings) key += "\x03" + name + "=" + std::to_string(loc);
+    std::string key = program_key(shaders, attrib_bindings, dialect);
     {
         std::lock_guard<std::mutex> lock(mutex);
         if (auto it = linked.find(key); it != linked.end()) return it->second;
     }
-    LinkedProgram p = link_uncached(shaders, attrib_bindings, dialect);
+    // Then the disk cache (program_cache.hpp), which keeps only successes.
+    DiskCache* disk = disk_cache();
+    std::optional<LinkedProgram> cached;
+    if (disk)
+        if (auto bytes = disk->get("link" + key)) cached = decode_program(*bytes);
+    LinkedProgram p = cached ? std::move(*cached) : link_uncached(shaders, attrib_bindings, dialect);
+    if (disk && !cached) disk->put("link" + key, encode_program(p));
     std::lock_guard<std::mutex> lock(mutex);
     return linked.emplace(std::move(key), std::move(p)).first->second;
 }
@@ -508,8 +521,15 @@ std::vector<uint32_t> compile_without_upgrade(const ShaderSource& sh, Dialect di
 }
 
 void check_compiles(const ShaderSource& shader, Dialect dialect) {
+    // A shader that compiled once compiles again (the disk cache keeps the
+    // fact); one that failed is compiled each time for its message.
+    DiskCache* disk = disk_cache();
+    const std::string key =
+        fmt::format("compile{}\x01{}\x02", int(dialect), int(shader.stage)) + shader.source;
+    if (disk && disk->get(key) == "ok") return;
     init_glslang();
     prepare(shader, dialect, LocationPlan{});
+    if (disk) disk->put(key, "ok");
 }
 
 const CompiledStage* LinkedProgram::stage(Stage s) const {

@@ -40,6 +40,7 @@ struct ShaderSource {
 struct GlslVersion {
     int number = 100;
     bool es = true;
+    bool operator==(const GlslVersion&) const = default;
 };
 
 // One active uniform as the application sees it. Arrays of basic types are a
@@ -55,6 +56,7 @@ struct Uniform {
     uint32_t matrix_stride = 0; // bytes between matrix columns
     int32_t sampler_slot = -1;  // first element's sampler slot; -1 for non-samplers
     bool is_sampler() const { return sampler_slot >= 0; }
+    bool operator==(const Uniform&) const = default;
 };
 
 struct Attribute {
@@ -62,6 +64,7 @@ struct Attribute {
     uint32_t gl_type = 0;
     uint32_t location = 0;
     uint32_t slots = 1;  // locations it takes (a mat4 takes 4)
+    bool operator==(const Attribute&) const = default;
 };
 
 // A named uniform block (std140 or shared, both laid out as std140): the
@@ -73,12 +76,14 @@ struct UniformBlock {
     uint32_t size = 0;     // bytes
     // The binding point it starts at: the source's layout(binding = N), else 0.
     uint32_t initial_binding = 0;
+    bool operator==(const UniformBlock&) const = default;
 };
 
 // A fragment shader output (a colour target's), with the location it writes.
 struct FragmentOutput {
     std::string name;
     uint32_t location = 0;
+    bool operator==(const FragmentOutput&) const = default;
 };
 
 struct ProgramInterface {
@@ -99,6 +104,7 @@ struct ProgramInterface {
     std::optional<uint32_t> attribute_location(std::string_view name) const;
     std::optional<uint32_t> block_index(std::string_view name) const;
     uint32_t num_uniform_locations() const;
+    bool operator==(const ProgramInterface&) const = default;
 };
 
 struct CompiledStage {
@@ -106,12 +112,14 @@ struct CompiledStage {
     GlslVersion original_version;
     std::string upgraded_source;  // what glslang compiled (== source when no upgrade was needed)
     std::vector<uint32_t> spirv;  // optimized
+    bool operator==(const CompiledStage&) const = default;
 };
 
 struct LinkedProgram {
     ProgramInterface iface;
     std::vector<CompiledStage> stages;
     const CompiledStage* stage(Stage s) const;
+    bool operator==(const LinkedProgram&) const = default;
 };
 
 // Compiles and links. A compile or link error is an Error whose message gives
@@ -120,6 +128,12 @@ struct LinkedProgram {
 LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
                            const std::map<std::string, uint32_t>& attrib_bindings,
                            Dialect dialect);
+// What a link's result depends on, as one string: the dialect, each shader's
+// stage and source, and the bindings (not the labels, which only name
+// shaders in errors). link_program keeps its results under it, in the
+// process and in the disk cache (program_cache.hpp) as "link" + key.
+std::string program_key(const std::vector<ShaderSource>& shaders,
+                        const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect);
 
 // SPIR-V straight from the shader's own dialect, with no source upgrade:
 // glslang builds an AST for GLSL ES 1.00 too and can translate it, though

@@ -41,8 +41,9 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 std::string trace(const std::string& name) { return (source_dir() / "traces/glmark2" / (name + ".trace")).string(); }
 
 // Runs a gpusim command; returns its exit status and output.
-std::pair<int, std::string> gpusim(const std::string& args, const fs::path& log) {
-    const std::string cmd = std::string(GPUSIM_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+std::pair<int, std::string> gpusim(const std::string& args, const fs::path& log, const std::string& env = "") {
+    const std::string cmd =
+        (env.empty() ? "" : "env " + env + " ") + std::string(GPUSIM_BINARY) + " " + args + " > " + log.string() + " 2>&1";
     const int rc = std::system(cmd.c_str());
     return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(log)};
 }
@@ -323,6 +324,47 @@ TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
     auto [rc2, out2] = gpusim("run " + t + " -o " + (d / "b").string() + " -q --fidelity detailed", d / "log2.txt");
     ASSERT_EQ(rc2, 0);
     EXPECT_EQ(slurp(d / "a" / "report.json"), slurp(d / "b" / "report.json"));
+}
+
+TEST(ShaderCache, ASecondRunReadsEveryShaderBackAndChangesNothing) {
+    // The on-disk shader cache (model/shader/program_cache.hpp): the first
+    // run compiles and writes an entry per compiled shader and linked
+    // program, the second finds them all, and the frames and report are
+    // those of a run without the cache, byte for byte.
+    const fs::path d = scratch("shader_cache");
+    const std::string t = trace("texture-texture-filter_linear");
+    auto run = [&](const std::string& cache, const std::string& out) {
+        return gpusim("run " + t + " -o " + (d / out).string() + " -q --fidelity detailed",
+                      d / (out + ".log"), "GPUSIM_SHADER_CACHE=" + cache);
+    };
+    const std::string dir = (d / "cache").string();
+    const std::vector<std::pair<std::string, std::string>> runs = {{"off", "none"}, {dir, "first"}, {dir, "second"}};
+    for (const auto& [cache, out] : runs) {
+        auto [rc, log] = run(cache, out);
+        ASSERT_EQ(rc, 0) << log;
+    }
+    const auto host = [&](const std::string& out) { return nlohmann::json::parse(slurp(d / out / "host.json")); };
+    EXPECT_FALSE(host("none").contains("shader_cache"));
+    const auto first = host("first").at("shader_cache"), second = host("second").at("shader_cache");
+    EXPECT_EQ(first.at("dir"), dir);
+    EXPECT_EQ(first.at("hits"), 0);
+    EXPECT_GT(first.at("writes").get<int>(), 2) << "two shaders and their program at least";
+    EXPECT_EQ(first.at("misses"), first.at("writes"));
+    EXPECT_EQ(second.at("hits"), first.at("writes"));
+    EXPECT_EQ(second.at("misses"), 0);
+    EXPECT_EQ(second.at("writes"), 0);
+    size_t entries = 0;
+    for (const auto& e : fs::directory_iterator(dir)) entries += e.path().extension() == ".bin";
+    EXPECT_EQ(entries, first.at("writes").get<size_t>());
+    for (const char* out : {"first", "second"}) {
+        EXPECT_EQ(slurp(d / out / "report.json"), slurp(d / "none" / "report.json")) << out;
+        size_t frames = 0;
+        for (const auto& f : fs::directory_iterator(d / "none" / "frames")) {
+            EXPECT_EQ(slurp(d / out / "frames" / f.path().filename()), slurp(f.path())) << out << " " << f.path();
+            ++frames;
+        }
+        EXPECT_GT(frames, 0u);
+    }
 }
 
 TEST(Timeline, StaysBoundedAndStillAddsUp) {
