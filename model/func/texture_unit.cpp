@@ -41,6 +41,9 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
     b.valid = desc.complete && desc.levels > 0 && desc.format != gcs::Format::None;
     if (!b.valid) return;
     b.bpp = gcs::bytes_per_texel(desc.format);
+    b.unorm8 = (desc.format == gcs::Format::RGBA8 || desc.format == gcs::Format::RGBX8) &&
+               desc.compare_mode != GL_COMPARE_REF_TO_TEXTURE;
+    b.opaque = desc.format == gcs::Format::RGBX8;
     for (uint32_t l = 0; l < desc.levels; ++l) {
         Level lv;
         const uint32_t w = std::max(1u, desc.width >> l), h = std::max(1u, desc.height >> l);
@@ -281,11 +284,41 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
     const float uu = u - 0.5f, vv = v - 0.5f;
     const int32_t i0 = ifloor(uu), j0 = ifloor(vv);
     const float a = uu - static_cast<float>(i0), bb = vv - static_cast<float>(j0);
+    auto blend = [&](const RGBA& t00, const RGBA& t10, const RGBA& t01, const RGBA& t11) {
+        RGBA out;
+        for (size_t c = 0; c < 4; ++c)
+            out[c] = (1 - a) * (1 - bb) * t00[c] + a * (1 - bb) * t10[c] + (1 - a) * bb * t01[c] + a * bb * t11[c];
+        return out;
+    };
+    if (b.unorm8 && lv.face[face]) {
+        // The common case at speed: four 8-bit texels inside the level (no
+        // border), decoded here. The same texels in the same order reach the
+        // counters and the warp trace as through fetch, and the same values
+        // as decode's (v / 255).
+        const int32_t x0 = wrap(ws, i0, w), x1 = wrap(ws, i0 + 1, w), y0 = wrap(wt, j0, h), y1 = wrap(wt, j0 + 1, h);
+        if ((x0 | x1 | y0 | y1) >= 0) {
+            const uint64_t o[4] = {lv.layout.offset(uint32_t(x0), uint32_t(y0)), lv.layout.offset(uint32_t(x1), uint32_t(y0)),
+                                   lv.layout.offset(uint32_t(x0), uint32_t(y1)), lv.layout.offset(uint32_t(x1), uint32_t(y1))};
+            counters_.texels[size_t(m)] += 4;
+            if (trace_) {
+                trace_->mode_texels[size_t(m)] += 4;
+                for (uint64_t off : o) trace_->texel(lv.address[face] + off);
+            }
+            static const std::array<float, 256> lut = [] {
+                std::array<float, 256> t{};
+                for (uint32_t i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
+                return t;
+            }();
+            RGBA t[4];
+            for (size_t k = 0; k < 4; ++k) {
+                const uint8_t* p = lv.face[face] + o[k];
+                t[k] = {lut[p[0]], lut[p[1]], lut[p[2]], b.opaque ? 1.0f : lut[p[3]]};
+            }
+            return blend(t[0], t[1], t[2], t[3]);
+        }
+    }
     const RGBA t00 = texel(i0, j0), t10 = texel(i0 + 1, j0), t01 = texel(i0, j0 + 1), t11 = texel(i0 + 1, j0 + 1);
-    RGBA out;
-    for (size_t c = 0; c < 4; ++c)
-        out[c] = (1 - a) * (1 - bb) * t00[c] + a * (1 - bb) * t10[c] + (1 - a) * bb * t01[c] + a * bb * t11[c];
-    return out;
+    return blend(t00, t10, t01, t11);
 }
 
 RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {

@@ -75,6 +75,9 @@ private:
         std::vector<Level> levels;
         uint32_t bpp = 0;
         bool valid = false;
+        // RGBA8 or RGBX8 read without depth compare: filter_level's bilinear
+        // fast path decodes them itself.
+        bool unorm8 = false, opaque = false;
     };
 
     RGBA fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, FilterMode m);
