@@ -87,7 +87,9 @@ void CacheModule::write_back(uint64_t line, Client c, Tick at) {
 }
 
 void CacheModule::mem_response(uint64_t line, Tick at) {
-    std::vector<Waiter> waiters = mshrs_.complete(line);
+    std::vector<Waiter> waiters;
+    waiters.swap(spare_);  // a list with storage (a nested call would find none and allocate)
+    mshrs_.complete(line, waiters);
     bool dirty = false;
     Client owner = p_.owner;
     for (const Waiter& w : waiters) dirty |= w.r.write;
@@ -113,6 +115,8 @@ void CacheModule::mem_response(uint64_t line, Tick at) {
         *pc_[size_t(w.r.client)].bytes -= p_.geometry.line_bytes;
         process(w.r, std::max(at, w.at), true);
     }
+    waiters.clear();
+    spare_.swap(waiters);
 }
 
 void CacheModule::clean(Tick at) {

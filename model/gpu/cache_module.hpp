@@ -67,6 +67,7 @@ private:
     mem::Cache cache_;
     mem::Mshrs<Waiter> mshrs_;
     std::deque<Waiter> blocked_;  // waiting for a free MSHR
+    std::vector<Waiter> spare_;   // storage for the next completed miss's waiters
     Tick blocked_since_ = 0;
     Tick port_free_ = 0;
     uint64_t port_slot_ = 0;  // lookups taken in the current cycle

@@ -298,10 +298,18 @@ struct Exec {
         size_t pc = 0;
         ExecStats& st = w.stats;
         WarpTrace* trace = w.trace;
+        // The active lanes, counted again only when the mask changes (a
+        // popcount is a library call on the baseline x86-64 target).
+        uint64_t counted = exec;
+        uint32_t lanes = static_cast<uint32_t>(std::popcount(exec));
         while (pc < n) {
             const Instr& in = code[pc];
             ++st.warp_instructions.by_class[static_cast<size_t>(op_class(in.op))];
-            st.lane_instructions += std::popcount(exec);
+            if (exec != counted) {
+                counted = exec;
+                lanes = static_cast<uint32_t>(std::popcount(exec));
+            }
+            st.lane_instructions += lanes;
             if (trace) {
                 uint32_t tex_index = 0;
                 if (in.op == Op::TEX || in.op == Op::TXS) {
@@ -310,7 +318,7 @@ struct Exec {
                     else txs(in);
                     tex_index = trace->end_tex();
                 }
-                trace->ops.push_back({static_cast<uint32_t>(pc), tex_index, static_cast<uint8_t>(std::popcount(exec))});
+                trace->ops.push_back({static_cast<uint32_t>(pc), tex_index, static_cast<uint8_t>(lanes)});
                 if (in.op == Op::TEX || in.op == Op::TXS) {
                     ++pc;
                     continue;

@@ -7,7 +7,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace gpusim::mem {
@@ -76,37 +75,89 @@ private:
 };
 
 // Outstanding misses: one entry per line, with the requests waiting on it.
+// The entries are a fixed pool found through an open-addressed index
+// (linear probing, deletion by backward shift), and their waiter lists keep
+// their storage, so a miss allocates nothing once the pool has warmed up.
 template <typename Waiter>
 class Mshrs {
 public:
-    explicit Mshrs(uint32_t entries) : entries_(entries) {}
+    explicit Mshrs(uint32_t entries) : entries_(entries), pool_(entries) {
+        size_t cap = 4;
+        while (cap < size_t(entries) * 2) cap *= 2;
+        index_.assign(cap, kEmpty);
+        mask_ = cap - 1;
+        free_.reserve(entries);
+        for (uint32_t i = entries; i-- > 0;) free_.push_back(i);
+    }
     enum class Result { Allocated, Merged, Full };
     Result add(uint64_t line, const Waiter& w) {
-        if (auto it = table_.find(line); it != table_.end()) {
-            it->second.push_back(w);
-            ++merges_;
-            return Result::Merged;
+        size_t h = home(line);
+        for (; index_[h] != kEmpty; h = (h + 1) & mask_) {
+            Entry& e = pool_[index_[h]];
+            if (e.line == line) {
+                e.waiters.push_back(w);
+                ++merges_;
+                return Result::Merged;
+            }
         }
-        if (table_.size() >= entries_) return Result::Full;
-        table_[line].push_back(w);
+        if (free_.empty()) return Result::Full;
+        const uint32_t slot = free_.back();
+        free_.pop_back();
+        index_[h] = slot;
+        pool_[slot].line = line;
+        pool_[slot].waiters.push_back(w);
         return Result::Allocated;
     }
-    bool pending(uint64_t line) const { return table_.count(line) != 0; }
-    // The line arrived: its waiters, oldest first; the entry is freed.
-    std::vector<Waiter> complete(uint64_t line) {
-        auto it = table_.find(line);
-        if (it == table_.end()) return {};
-        std::vector<Waiter> w = std::move(it->second);
-        table_.erase(it);
-        return w;
+    bool pending(uint64_t line) const { return find(line) != npos; }
+    // The line arrived: its waiters, oldest first, swapped into `out`
+    // (cleared first; its storage goes back to the pool); the entry is freed.
+    void complete(uint64_t line, std::vector<Waiter>& out) {
+        out.clear();
+        const size_t at = find(line);
+        if (at == npos) return;
+        const uint32_t slot = index_[at];
+        out.swap(pool_[slot].waiters);
+        free_.push_back(slot);
+        // Backward-shift deletion: later entries of the probe run move up
+        // into the hole when their home is not between it and them.
+        size_t hole = at;
+        for (size_t j = (at + 1) & mask_; index_[j] != kEmpty; j = (j + 1) & mask_) {
+            const size_t k = home(pool_[index_[j]].line);
+            if (((j - k) & mask_) >= ((j - hole) & mask_)) {
+                index_[hole] = index_[j];
+                hole = j;
+            }
+        }
+        index_[hole] = kEmpty;
     }
-    size_t in_use() const { return table_.size(); }
-    bool full() const { return table_.size() >= entries_; }
+    std::vector<Waiter> complete(uint64_t line) {
+        std::vector<Waiter> out;
+        complete(line, out);
+        return out;
+    }
+    size_t in_use() const { return entries_ - free_.size(); }
+    bool full() const { return free_.empty(); }
     uint64_t merges() const { return merges_; }
 
 private:
+    static constexpr uint32_t kEmpty = UINT32_MAX;
+    static constexpr size_t npos = SIZE_MAX;
+    struct Entry {
+        uint64_t line = 0;
+        std::vector<Waiter> waiters;
+    };
+    size_t home(uint64_t line) const { return size_t((line * 0x9e3779b97f4a7c15ull) >> 20) & mask_; }
+    size_t find(uint64_t line) const {
+        for (size_t h = home(line); index_[h] != kEmpty; h = (h + 1) & mask_)
+            if (pool_[index_[h]].line == line) return h;
+        return npos;
+    }
+
     uint32_t entries_;
-    std::unordered_map<uint64_t, std::vector<Waiter>> table_;
+    std::vector<Entry> pool_;
+    std::vector<uint32_t> index_;  // pool slot, or kEmpty
+    std::vector<uint32_t> free_;   // free pool slots
+    size_t mask_ = 0;
     uint64_t merges_ = 0;
 };
 

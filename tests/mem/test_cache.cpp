@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <random>
+
 #include "common/error.hpp"
 #include "mem/cache.hpp"
 
@@ -120,6 +123,46 @@ TEST(Mshrs, MergesAndFills) {
     EXPECT_FALSE(m.pending(7));
     EXPECT_EQ(m.add(9, 4), Mshrs<int>::Result::Allocated);
     EXPECT_EQ(m.in_use(), 2u);
+}
+
+TEST(Mshrs, AgreeWithAPlainMapThroughAMillionRandomMissesAndFills) {
+    // The open-addressed index against a std::map of the same misses: lines
+    // drawn from a small range (so probe runs collide and deletions shift
+    // them), every result, every waiter list and the occupancy compared.
+    for (uint32_t entries : {1u, 3u, 16u, 64u}) {
+        Mshrs<uint32_t> m(entries);
+        std::map<uint64_t, std::vector<uint32_t>> ref;
+        std::mt19937_64 rng(entries);
+        std::vector<uint32_t> got;
+        uint64_t merges = 0;
+        for (uint32_t i = 0; i < 250000; ++i) {
+            // Lines that share low bits and lines far apart.
+            const uint64_t line = (rng() % (3 * entries + 2)) * ((i & 1) ? 1 : 4096) + (i % 7 == 0 ? 1ull << 40 : 0);
+            if (rng() % 3) {
+                const auto r = m.add(line, i);
+                if (ref.count(line)) {
+                    ASSERT_EQ(r, Mshrs<uint32_t>::Result::Merged);
+                    ref[line].push_back(i);
+                    ++merges;
+                } else if (ref.size() == entries) {
+                    ASSERT_EQ(r, Mshrs<uint32_t>::Result::Full);
+                } else {
+                    ASSERT_EQ(r, Mshrs<uint32_t>::Result::Allocated);
+                    ref[line].push_back(i);
+                }
+            } else {
+                m.complete(line, got);
+                const auto it = ref.find(line);
+                ASSERT_EQ(got, it == ref.end() ? std::vector<uint32_t>{} : it->second) << "line " << line;
+                if (it != ref.end()) ref.erase(it);
+            }
+            ASSERT_EQ(m.in_use(), ref.size());
+            ASSERT_EQ(m.full(), ref.size() == entries);
+            ASSERT_EQ(m.pending(line), ref.count(line) != 0);
+        }
+        for (const auto& [line, w] : ref) EXPECT_TRUE(m.pending(line));
+        EXPECT_EQ(m.merges(), merges);
+    }
 }
 
 }  // namespace
