@@ -338,6 +338,7 @@ bool Controller::can_accept(bool write) const {
 
 void Controller::enqueue(const Request& r) {
     Entry e{r, decode(p_.org, r.address)};
+    e.bank = uint32_t(bank_index(e.a));
     if (e.a.channel != index_) fail("DRAM model: request 0x{:x} maps to channel {}, not {}", r.address, e.a.channel, index_);
     if (!r.write) {
         const uint64_t burst_mask = ~uint64_t(p_.org.burst_bytes() - 1);
@@ -349,7 +350,7 @@ void Controller::enqueue(const Request& r) {
                 return;
             }
     }
-    if (ch_.open(e.a) && ch_.open_row(e.a) == e.a.row) ++(r.write ? want_w_ : want_r_)[bank_index(e.a)];
+    if (ch_.open_at(e.bank) && ch_.row_at(e.bank) == e.a.row) ++(r.write ? want_w_ : want_r_)[e.bank];
     (r.write ? writes_ : reads_).push_back(e);
 }
 
@@ -368,8 +369,8 @@ void Controller::recount(const Address& a) {
     const size_t b = bank_index(a);
     const uint32_t row = ch_.open_row(a);
     uint16_t r = 0, w = 0;
-    for (const Entry& e : reads_) r += bank_index(e.a) == b && e.a.row == row;
-    for (const Entry& e : writes_) w += bank_index(e.a) == b && e.a.row == row;
+    for (const Entry& e : reads_) r += e.bank == b && e.a.row == row;
+    for (const Entry& e : writes_) w += e.bank == b && e.a.row == row;
     want_r_[b] = r;
     want_w_[b] = w;
 }
@@ -435,11 +436,13 @@ bool Controller::try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Compl
     // First ready: the oldest request whose column command can go now.
     for (auto it = q.begin(); it != q.end(); ++it) {
         Entry& e = *it;
-        if (blocked(e) || !ch_.open(e.a) || ch_.open_row(e.a) != e.a.row) continue;
+        // Channel::allowed for the column command: the row open, and its time come.
+        if (blocked(e) || !ch_.open_at(e.bank) || ch_.row_at(e.bank) != e.a.row ||
+            now < ch_.column_ready(e.bank, e.r.write))
+            continue;
         const Cmd c = column_cmd(e);
-        if (!ch_.allowed(c, e.a, now)) continue;
         issue(c, e.a, now);
-        if (c == Cmd::RD || c == Cmd::WR) --(e.r.write ? want_w_ : want_r_)[bank_index(e.a)];
+        if (c == Cmd::RD || c == Cmd::WR) --(e.r.write ? want_w_ : want_r_)[e.bank];
         if (e.precharged) ++stats_.row_conflicts;
         else if (e.activated) ++stats_.row_misses;
         else ++stats_.row_hits;
@@ -462,15 +465,15 @@ bool Controller::try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Compl
     // row that queued requests still want is not closed).
     for (Entry& e : q) {
         if (blocked(e)) continue;
-        if (!ch_.open(e.a)) {
-            if (ch_.allowed(Cmd::ACT, e.a, now)) {
+        if (!ch_.open_at(e.bank)) {
+            if (now >= ch_.act_ready(e.bank, e.a.rank)) {
                 issue(Cmd::ACT, e.a, now);
                 ++stats_.acts;
                 e.activated = true;
                 return true;
             }
-        } else if (ch_.open_row(e.a) != e.a.row && !row_wanted(e.a, &q == &writes_)) {
-            if (ch_.allowed(Cmd::PRE, e.a, now)) {
+        } else if (ch_.row_at(e.bank) != e.a.row && !row_wanted(e.bank, &q == &writes_)) {
+            if (now >= ch_.pre_ready(e.bank)) {
                 issue(Cmd::PRE, e.a, now);
                 ++stats_.pres;
                 e.precharged = true;
@@ -500,10 +503,10 @@ bool Controller::step(uint64_t now, std::vector<Completion>& done) {
 
 uint64_t Controller::candidate_time(const Entry& e, bool writes) const {
     if (p_.org.refresh && refresh_start_[e.a.rank] != kNever) return kNever;
-    if (!ch_.open(e.a)) return ch_.earliest(Cmd::ACT, e.a);
-    if (ch_.open_row(e.a) == e.a.row) return ch_.earliest(column_cmd(e), e.a);
-    if (row_wanted(e.a, writes)) return kNever;
-    return ch_.earliest(Cmd::PRE, e.a);
+    if (!ch_.open_at(e.bank)) return ch_.act_ready(e.bank, e.a.rank);
+    if (ch_.row_at(e.bank) == e.a.row) return ch_.column_ready(e.bank, e.r.write);
+    if (row_wanted(e.bank, writes)) return kNever;
+    return ch_.pre_ready(e.bank);
 }
 
 uint64_t Controller::next_event(uint64_t now) const {

@@ -26,6 +26,7 @@
 // where BL/n is the burst's length on the bus in tCK (burst length over the
 // transfers per clock). Read data arrives CL after RD and lasts BL/n.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <deque>
@@ -95,6 +96,20 @@ public:
 
     bool open(const Address& a) const { return bank(a).open; }
     uint32_t open_row(const Address& a) const { return bank(a).row; }
+    // The same by bank index (the controller keeps each request's): the
+    // bank's state and the first cycle its column, ACT or PRE command is
+    // legal, as earliest() answers them.
+    size_t bank_index(const Address& a) const { return index(a.rank, a.bank_group, a.bank); }
+    bool open_at(size_t b) const { return banks_[b].open; }
+    uint32_t row_at(size_t b) const { return banks_[b].row; }
+    uint64_t column_ready(size_t b, bool write) const { return banks_[b].next[write ? kWr : kRd]; }
+    uint64_t pre_ready(size_t b) const { return banks_[b].next[kPre]; }
+    uint64_t act_ready(size_t b, uint32_t rank) const {
+        uint64_t e = banks_[b].next[kAct];
+        const Rank& r = ranks_[rank];
+        if (r.acts.size() == 4) e = std::max(e, r.acts.front() + t_.faw);
+        return e;
+    }
     bool all_closed(uint32_t rank) const;
     // An idle refresh closed every bank of the rank at some time before `now`.
     void close_all(uint32_t rank);
@@ -181,13 +196,14 @@ private:
     struct Entry {
         Request r;
         Address a;
+        uint32_t bank = 0;  // bank_index(a)
         bool precharged = false, activated = false;
     };
     bool try_refresh(uint64_t now);
     bool try_queue(std::deque<Entry>& q, uint64_t now, std::vector<Completion>& done);
     // For each bank and queue: how many queued requests want its open row
     // (kept up to date as requests come and go and rows open and close).
-    bool row_wanted(const Address& a, bool writes) const { return (writes ? want_w_ : want_r_)[bank_index(a)] != 0; }
+    bool row_wanted(size_t bank, bool writes) const { return (writes ? want_w_ : want_r_)[bank] != 0; }
     void recount(const Address& a);  // after an ACT
     void forget(const Address& a);   // after a precharge
     void issue(Cmd c, const Address& a, uint64_t t);
