@@ -570,9 +570,8 @@ uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
     const Organization& o = p_.org;
     const Address a = decode(o, address);
     Chan& c = ch_[a.channel];
-    const size_t bi = (size_t(a.rank) * o.bank_groups + a.bank_group) * o.banks_per_group + a.bank;
     // The row outcome sets a read's latency.
-    Bank& b = c.banks[bi];
+    Bank& b = c.banks[bank_index(o, a)];
     uint64_t ready = arrival;  // when the column command could go
     if (b.open && b.row == a.row) {
         ++stats_.row_hits;

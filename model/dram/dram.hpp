@@ -79,6 +79,10 @@ struct Address {
 // Address mapping: the burst offset is the lowest bits, then the fields in
 // `mapping` from least to most significant.
 Address decode(const Organization& o, uint64_t address);
+// A bank's index within its channel: rank, then bank group, then bank.
+inline size_t bank_index(const Organization& o, const Address& a) {
+    return (size_t(a.rank) * o.bank_groups + a.bank_group) * o.banks_per_group + a.bank;
+}
 
 enum class Cmd : uint8_t { ACT, PRE, PREA, RD, WR, RDA, WRA, REF, Count };
 const char* cmd_name(Cmd c);
@@ -96,10 +100,9 @@ public:
 
     bool open(const Address& a) const { return bank(a).open; }
     uint32_t open_row(const Address& a) const { return bank(a).row; }
-    // The same by bank index (the controller keeps each request's): the
+    // The same by bank_index() (the controller keeps each request's): the
     // bank's state and the first cycle its column, ACT or PRE command is
     // legal, as earliest() answers them.
-    size_t bank_index(const Address& a) const { return index(a.rank, a.bank_group, a.bank); }
     bool open_at(size_t b) const { return banks_[b].open; }
     uint32_t row_at(size_t b) const { return banks_[b].row; }
     uint64_t column_ready(size_t b, bool write) const { return banks_[b].next[write ? kWr : kRd]; }
@@ -128,9 +131,9 @@ private:
         uint64_t next_ref = 0;
     };
     bool state_ok(Cmd c, const Address& a) const;
-    Bank& bank(const Address& a) { return banks_[index(a.rank, a.bank_group, a.bank)]; }
-    const Bank& bank(const Address& a) const { return banks_[index(a.rank, a.bank_group, a.bank)]; }
-    size_t index(uint32_t r, uint32_t g, uint32_t b) const { return (size_t(r) * o_.bank_groups + g) * o_.banks_per_group + b; }
+    Bank& bank(const Address& a) { return banks_[bank_index(o_, a)]; }
+    const Bank& bank(const Address& a) const { return banks_[bank_index(o_, a)]; }
+    size_t index(uint32_t r, uint32_t g, uint32_t b) const { return bank_index(o_, Address{0, r, g, b, 0, 0}); }
     void bump(uint64_t& v, uint64_t t) {
         if (t > v) v = t;
     }
@@ -207,9 +210,7 @@ private:
     void recount(const Address& a);  // after an ACT
     void forget(const Address& a);   // after a precharge
     void issue(Cmd c, const Address& a, uint64_t t);
-    size_t bank_index(const Address& a) const {
-        return (size_t(a.rank) * p_.org.bank_groups + a.bank_group) * p_.org.banks_per_group + a.bank;
-    }
+    size_t bank_index(const Address& a) const { return dram::bank_index(p_.org, a); }
     Cmd column_cmd(const Entry& e) const;
     uint64_t candidate_time(const Entry& e, bool writes) const;
     bool draining(size_t reads, size_t writes) const;

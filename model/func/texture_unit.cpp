@@ -82,6 +82,13 @@ int32_t wrap(uint32_t mode, int32_t i, int32_t size) {
     }
 }
 
+// An 8-bit unorm channel's value, v / 255 as decode() computes it.
+const std::array<float, 256> kUnorm8 = [] {
+    std::array<float, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
+    return t;
+}();
+
 bool mip_filter(uint32_t f) {
     return f == GL_NEAREST_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_NEAREST || f == GL_NEAREST_MIPMAP_LINEAR ||
            f == GL_LINEAR_MIPMAP_LINEAR;
@@ -304,11 +311,7 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
                 trace_->mode_texels[size_t(m)] += 4;
                 for (uint64_t off : o) trace_->texel(lv.address[face] + off);
             }
-            static const std::array<float, 256> lut = [] {
-                std::array<float, 256> t{};
-                for (uint32_t i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
-                return t;
-            }();
+            const auto& lut = kUnorm8;
             RGBA t[4];
             for (size_t k = 0; k < 4; ++k) {
                 const uint8_t* p = lv.face[face] + o[k];

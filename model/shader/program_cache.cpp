@@ -14,6 +14,9 @@
 #include <sstream>
 #include <system_error>
 
+#include "common/bytes.hpp"
+#include "common/error.hpp"
+
 namespace gpusim::shader {
 
 namespace fs = std::filesystem;
@@ -25,59 +28,18 @@ constexpr uint32_t kProgramFormat = 1;
 constexpr char kEntryMagic[8] = {'G', 'P', 'U', 'S', 'I', 'M', 'S', 'C'};
 constexpr uint32_t kEntryFormat = 1;
 
-class Out {
-public:
-    void u32(uint32_t v) { s_.append(reinterpret_cast<const char*>(&v), 4); }
-    void i32(int32_t v) { u32(static_cast<uint32_t>(v)); }
-    void str(std::string_view v) {
-        u32(static_cast<uint32_t>(v.size()));
-        s_.append(v);
-    }
-    std::string take() { return std::move(s_); }
-
-private:
-    std::string s_;
-};
-
-// Reads what Out wrote; any read past the end makes ok() false and answers zeros.
-class In {
-public:
-    explicit In(std::string_view s) : s_(s) {}
-    uint32_t u32() {
-        uint32_t v = 0;
-        if (!take(4)) return 0;
-        std::memcpy(&v, s_.data() + pos_ - 4, 4);
-        return v;
-    }
-    int32_t i32() { return static_cast<int32_t>(u32()); }
-    std::string str() {
-        const uint32_t n = u32();
-        if (!take(n)) return {};
-        return std::string(s_.substr(pos_ - n, n));
-    }
-    // A count of items that each take at least `min_bytes`: one larger than
-    // what is left cannot be right (and must not size a vector).
-    uint32_t count(size_t min_bytes) {
-        const uint32_t n = u32();
-        if (uint64_t(n) * min_bytes > s_.size() - pos_) ok_ = false;
-        return ok_ ? n : 0;
-    }
-    bool ok() const { return ok_; }
-    bool at_end() const { return pos_ == s_.size(); }
-
-private:
-    bool take(size_t n) {
-        if (!ok_ || n > s_.size() - pos_) {
-            ok_ = false;
-            return false;
-        }
-        pos_ += n;
-        return true;
-    }
-    std::string_view s_;
-    size_t pos_ = 0;
-    bool ok_ = true;
-};
+// The byte buffers as the strings the cache stores, and back.
+std::string as_string(const ByteWriter& w) { return std::string(w.data().begin(), w.data().end()); }
+std::span<const uint8_t> as_bytes(std::string_view s) {
+    return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
+}
+// A count of items that each take at least `min_bytes`: one larger than
+// what is left cannot be right (and must not size a vector).
+uint32_t count(ByteReader& in, size_t min_bytes) {
+    const uint32_t n = in.u32();
+    if (uint64_t(n) * min_bytes > in.remaining()) fail("{}: a count of {} runs past the end", in.what(), n);
+    return n;
+}
 
 uint64_t fnv1a(std::string_view a, std::string_view b) {
     uint64_t h = 0xcbf29ce484222325ull;
@@ -101,7 +63,7 @@ std::optional<std::string> read_file(const fs::path& p) {
 }  // namespace
 
 std::string encode_program(const LinkedProgram& p) {
-    Out o;
+    ByteWriter o;
     o.u32(kProgramFormat);
     const ProgramInterface& f = p.iface;
     o.u32(static_cast<uint32_t>(f.uniforms.size()));
@@ -150,15 +112,15 @@ std::string encode_program(const LinkedProgram& p) {
         o.u32(static_cast<uint32_t>(s.spirv.size()));
         for (uint32_t w : s.spirv) o.u32(w);
     }
-    return o.take();
+    return as_string(o);
 }
 
-std::optional<LinkedProgram> decode_program(std::string_view bytes) {
-    In in(bytes);
+std::optional<LinkedProgram> decode_program(std::string_view bytes) try {
+    ByteReader in(as_bytes(bytes), "shader cache entry");
     if (in.u32() != kProgramFormat) return std::nullopt;
     LinkedProgram p;
     ProgramInterface& f = p.iface;
-    f.uniforms.resize(in.count(32));
+    f.uniforms.resize(count(in, 32));
     for (Uniform& u : f.uniforms) {
         u.name = in.str();
         u.gl_type = in.u32();
@@ -169,32 +131,32 @@ std::optional<LinkedProgram> decode_program(std::string_view bytes) {
         u.matrix_stride = in.u32();
         u.sampler_slot = in.i32();
     }
-    f.blocks.resize(in.count(16));
+    f.blocks.resize(count(in, 16));
     for (UniformBlock& b : f.blocks) {
         b.name = in.str();
         b.binding = in.u32();
         b.size = in.u32();
         b.initial_binding = in.u32();
     }
-    f.attributes.resize(in.count(16));
+    f.attributes.resize(count(in, 16));
     for (Attribute& a : f.attributes) {
         a.name = in.str();
         a.gl_type = in.u32();
         a.location = in.u32();
         a.slots = in.u32();
     }
-    f.outputs.resize(in.count(8));
+    f.outputs.resize(count(in, 8));
     for (FragmentOutput& out : f.outputs) {
         out.name = in.str();
         out.location = in.u32();
     }
     f.default_block_size = in.u32();
     f.num_sampler_slots = in.u32();
-    for (uint32_t i = 0, n = in.count(8); i < n; ++i) {
+    for (uint32_t i = 0, n = count(in, 8); i < n; ++i) {
         const uint32_t binding = in.u32();
         f.sampler_binding_slot[binding] = in.u32();
     }
-    p.stages.resize(in.count(20));
+    p.stages.resize(count(in, 20));
     for (CompiledStage& s : p.stages) {
         const uint32_t stage = in.u32();
         if (stage >= uint32_t(kNumStages)) return std::nullopt;
@@ -202,11 +164,13 @@ std::optional<LinkedProgram> decode_program(std::string_view bytes) {
         s.original_version.number = in.i32();
         s.original_version.es = in.u32() != 0;
         s.upgraded_source = in.str();
-        s.spirv.resize(in.count(4));
+        s.spirv.resize(count(in, 4));
         for (uint32_t& w : s.spirv) w = in.u32();
     }
-    if (!in.ok() || !in.at_end()) return std::nullopt;
+    if (!in.done()) return std::nullopt;
     return p;
+} catch (const Error&) {  // truncated, or a count past the end
+    return std::nullopt;
 }
 
 std::string build_fingerprint() {
@@ -266,23 +230,27 @@ std::optional<std::string> DiskCache::get(std::string_view key) {
     if (!file) return miss();
     if (file->size() < sizeof kEntryMagic || std::memcmp(file->data(), kEntryMagic, sizeof kEntryMagic) != 0)
         return miss();
-    In body(std::string_view(*file).substr(sizeof kEntryMagic));
-    if (body.u32() != kEntryFormat || body.str() != fingerprint_ || body.str() != key) return miss();
-    std::string value = body.str();
-    if (!body.ok() || !body.at_end()) return miss();
-    ++stats_.hits;
-    return value;
+    try {
+        ByteReader body(as_bytes(std::string_view(*file).substr(sizeof kEntryMagic)), "shader cache entry");
+        if (body.u32() != kEntryFormat || body.str() != fingerprint_ || body.str() != key) return miss();
+        std::string value = body.str();
+        if (!body.done()) return miss();
+        ++stats_.hits;
+        return value;
+    } catch (const Error&) {  // truncated
+        return miss();
+    }
 }
 
 void DiskCache::put(std::string_view key, std::string_view value) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (broken_) return;
-    Out o;
+    ByteWriter o;
     o.u32(kEntryFormat);
     o.str(fingerprint_);
     o.str(key);
     o.str(value);
-    const std::string body = o.take();
+    const std::string body = as_string(o);
     static std::atomic<uint64_t> serial{0};
     const fs::path target = entry_path(key);
     const fs::path tmp = dir_ / fmt::format(".tmp-{}-{}", ::getpid(), serial++);
