@@ -8,7 +8,7 @@ cd "$(dirname "$0")"
 
 packages=(
   # toolchain
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git clang-format
   # the simulator's libraries
   libsystemc-dev libglm-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
   glslang-dev glslang-tools spirv-tools libsnappy-dev libpng-dev libyaml-cpp-dev

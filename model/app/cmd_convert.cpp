@@ -9,7 +9,8 @@
 namespace gpusim::app {
 
 Runner add_convert(CLI::App& app) {
-    auto* cmd = app.add_subcommand("convert", "Translate a trace into a GPU command stream file (.gcs)");
+    auto* cmd =
+        app.add_subcommand("convert", "Translate a trace into a GPU command stream file (.gcs)");
     struct Opts {
         std::string trace, out;
         bool allow_unsupported = false;
@@ -20,8 +21,10 @@ Runner add_convert(CLI::App& app) {
     cmd->add_option("-o,--output", o->out, "command stream file to write")->required();
     cmd->add_flag("--allow-unsupported", o->allow_unsupported,
                   "skip calls the driver does not implement (counted) instead of stopping");
-    cmd->add_option("--tile-width", o->tile_w, "texture and surface tile width in texels (power of two)");
-    cmd->add_option("--tile-height", o->tile_h, "texture and surface tile height in texels (power of two)");
+    cmd->add_option("--tile-width", o->tile_w,
+                    "texture and surface tile width in texels (power of two)");
+    cmd->add_option("--tile-height", o->tile_h,
+                    "texture and surface tile height in texels (power of two)");
     return [o] {
         gcs::StreamWriter w(o->out);
         driver::DriverOptions opts;
@@ -31,7 +34,8 @@ Runner add_convert(CLI::App& app) {
         w.close();
         fmt::print("{}: {} frames, {} packets\n", o->out, st.frames.size(), w.packets_written());
         for (const auto& [name, u] : st.unsupported)
-            fmt::print("warning: skipped {} unsupported {} calls (first at call {})\n", u.count, name, u.first_call);
+            fmt::print("warning: skipped {} unsupported {} calls (first at call {})\n", u.count,
+                       name, u.first_call);
         return 0;
     };
 }

@@ -55,13 +55,16 @@ int info(const std::string& path) {
     driver::DriverOptions opts;
     opts.allow_unsupported = true;
     const driver::DriverStats st = driver::replay_trace(path, sink, opts);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     fmt::print("trace: {}\n", path);
     fmt::print("  {} on disk, apitrace format version {}", bytes_text(file_size), version);
     if (props.count("process.name")) fmt::print(", captured from {}", props.at("process.name"));
-    fmt::print("\n  {} calls, read and replayed through the driver in {:.3f} s ({:.1f} MB/s, {:.0f} calls/s)\n",
-               st.calls, secs, file_size / secs / 1e6, st.calls / secs);
+    fmt::print(
+        "\n  {} calls, read and replayed through the driver in {:.3f} s ({:.1f} MB/s, {:.0f} "
+        "calls/s)\n",
+        st.calls, secs, file_size / secs / 1e6, st.calls / secs);
 
     uint64_t draws = 0, prims = 0, changes = 0;
     for (const auto& f : st.frames) {
@@ -72,14 +75,16 @@ int info(const std::string& path) {
     fmt::print("\nframes: {}   draws: {}   primitives submitted: {}   state changes: {}\n",
                st.frames.size(), draws, prims, changes);
     fmt::print("  {:>5} {:>8} {:>6} {:>6} {:>11} {:>11} {:>7} {:>9} {:>10} {:>10} {:>10} {:>10}\n",
-               "frame", "calls", "draws", "clears", "vertices", "primitives", "changes", "tex binds",
-               "vertex", "index", "texture", "uniform");
+               "frame", "calls", "draws", "clears", "vertices", "primitives", "changes",
+               "tex binds", "vertex", "index", "texture", "uniform");
     auto row = [&](const std::string& name, const driver::FrameStats& f) {
         using gcs::Client;
         auto b = [&](Client c) { return bytes_text(f.upload_bytes[static_cast<size_t>(c)]); };
-        fmt::print("  {:>5} {:>8} {:>6} {:>6} {:>11} {:>11} {:>7} {:>9} {:>10} {:>10} {:>10} {:>10}\n", name,
-                   f.calls, f.draws, f.clears, f.vertices, f.primitives, f.state_changes, f.texture_binds,
-                   b(Client::Vertex), b(Client::Index), b(Client::Texture), b(Client::Uniform));
+        fmt::print(
+            "  {:>5} {:>8} {:>6} {:>6} {:>11} {:>11} {:>7} {:>9} {:>10} {:>10} {:>10} {:>10}\n",
+            name, f.calls, f.draws, f.clears, f.vertices, f.primitives, f.state_changes,
+            f.texture_binds, b(Client::Vertex), b(Client::Index), b(Client::Texture),
+            b(Client::Uniform));
     };
     for (size_t i = 0; i < st.frames.size(); ++i) row(std::to_string(i), st.frames[i]);
     if (st.tail.calls) row("after", st.tail);
@@ -87,7 +92,8 @@ int info(const std::string& path) {
     fmt::print("\nbytes uploaded to GPU memory:");
     for (size_t c = 0; c < driver::kClients; ++c) {
         if (st.upload_bytes[c])
-            fmt::print("  {} {}", gcs::client_name(static_cast<gcs::Client>(c)), bytes_text(st.upload_bytes[c]));
+            fmt::print("  {} {}", gcs::client_name(static_cast<gcs::Client>(c)),
+                       bytes_text(st.upload_bytes[c]));
     }
     fmt::print("\npeak GPU memory allocated: {}\n", bytes_text(st.gpu_memory_peak));
 
@@ -95,9 +101,11 @@ int info(const std::string& path) {
     for (const auto& p : st.programs) {
         std::string shaders;
         for (const auto& s : p.shaders) shaders += (shaders.empty() ? "" : ", ") + s;
-        fmt::print("  program {} (linked at call {}): {}; {} uniforms, {} samplers, {} attributes, "
-                   "{}-byte uniform block\n",
-                   p.app_id, p.link_call, shaders, p.uniforms, p.samplers, p.attributes, p.uniform_block_bytes);
+        fmt::print(
+            "  program {} (linked at call {}): {}; {} uniforms, {} samplers, {} attributes, "
+            "{}-byte uniform block\n",
+            p.app_id, p.link_call, shaders, p.uniforms, p.samplers, p.attributes,
+            p.uniform_block_bytes);
     }
 
     fmt::print("\nrender targets: {}\n", st.render_targets.size());
@@ -109,8 +117,8 @@ int info(const std::string& path) {
     } else {
         fmt::print("\nunsupported calls: {}\n", st.unsupported.size());
         for (const auto& [name, u] : st.unsupported)
-            fmt::print("  {}: {} times, first at call {}: {}\n    {}\n", name, u.count, u.first_call, u.why,
-                       u.first_text);
+            fmt::print("  {}: {} times, first at call {}: {}\n    {}\n", name, u.count,
+                       u.first_call, u.why, u.first_text);
     }
     if (!st.gl_errors.empty()) {
         fmt::print("\ncalls GL rejects (ignored, as GL ignores them):\n");
@@ -122,7 +130,9 @@ int info(const std::string& path) {
 }  // namespace
 
 Runner add_info(CLI::App& app) {
-    auto* cmd = app.add_subcommand("info", "Summarize a trace: frames, draws, programs, uploads, render targets, unsupported calls");
+    auto* cmd = app.add_subcommand(
+        "info",
+        "Summarize a trace: frames, draws, programs, uploads, render targets, unsupported calls");
     auto path = std::make_shared<std::string>();
     cmd->add_option("trace", *path, "apitrace .trace file (or a .gcs command stream)")->required();
     return [path] { return info(*path); };

@@ -54,11 +54,14 @@ struct Run {
 struct Manifest {
     std::string path;
     fs::path golden;
-    std::map<std::string, double> tolerance = {{"cycles", 0.001}, {"dram_bytes", 0.001}, {"busy", 0.001}};
+    std::map<std::string, double> tolerance = {
+        {"cycles", 0.001}, {"dram_bytes", 0.001}, {"busy", 0.001}};
     std::vector<Run> runs;
 };
 
-std::string at(const std::string& file, const YAML::Node& n) { return fmt::format("{} line {}", file, n.Mark().line + 1); }
+std::string at(const std::string& file, const YAML::Node& n) {
+    return fmt::format("{} line {}", file, n.Mark().line + 1);
+}
 
 std::vector<std::string> scalars(const std::string& file, const YAML::Node& n, const char* key) {
     std::vector<std::string> out;
@@ -90,7 +93,8 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
             for (const auto& t : kv.second) {
                 const std::string s = t.first.as<std::string>();
                 if (!m.tolerance.count(s))
-                    fail("{}: unknown tolerance '{}' (expected cycles, dram_bytes or busy)", at(path, t.first), s);
+                    fail("{}: unknown tolerance '{}' (expected cycles, dram_bytes or busy)",
+                         at(path, t.first), s);
                 try {
                     m.tolerance[s] = t.second.as<double>();
                 } catch (const YAML::Exception&) {
@@ -98,7 +102,8 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
                 }
             }
         } else if (k != "runs") {
-            fail("{}: unknown key '{}' (expected root, golden, tolerance or runs)", at(path, kv.first), k);
+            fail("{}: unknown key '{}' (expected root, golden, tolerance or runs)",
+                 at(path, kv.first), k);
         }
     }
     if (m.golden.empty()) m.golden = fs::path(path).replace_extension(".golden.json");
@@ -107,18 +112,28 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
         std::string trace, name, reference, suite;
         for (const auto& kv : r) {
             const std::string k = kv.first.as<std::string>();
-            if (k == "trace") trace = kv.second.as<std::string>();
-            else if (k == "name") name = kv.second.as<std::string>();
-            else if (k == "reference") reference = kv.second.as<std::string>();
-            else if (k == "suite") suite = kv.second.as<std::string>();
-            else if (k == "config") args.insert(args.end(), {"--config", kv.second.as<std::string>()});
-            else if (k == "fidelity") args.insert(args.end(), {"--fidelity", kv.second.as<std::string>()});
-            else if (k == "frames") args.insert(args.end(), {"--frames", kv.second.as<std::string>()});
+            if (k == "trace")
+                trace = kv.second.as<std::string>();
+            else if (k == "name")
+                name = kv.second.as<std::string>();
+            else if (k == "reference")
+                reference = kv.second.as<std::string>();
+            else if (k == "suite")
+                suite = kv.second.as<std::string>();
+            else if (k == "config")
+                args.insert(args.end(), {"--config", kv.second.as<std::string>()});
+            else if (k == "fidelity")
+                args.insert(args.end(), {"--fidelity", kv.second.as<std::string>()});
+            else if (k == "frames")
+                args.insert(args.end(), {"--frames", kv.second.as<std::string>()});
             else if (k == "set")
-                for (const auto& s : scalars(path, kv.second, "set")) args.insert(args.end(), {"--set", s});
+                for (const auto& s : scalars(path, kv.second, "set"))
+                    args.insert(args.end(), {"--set", s});
             else
-                fail("{}: unknown run key '{}' (expected trace, suite, name, reference, config, fidelity, frames or set)",
-                     at(path, kv.first), k);
+                fail(
+                    "{}: unknown run key '{}' (expected trace, suite, name, reference, config, "
+                    "fidelity, frames or set)",
+                    at(path, kv.first), k);
         }
         // Checked here, so a bad value fails before anything runs.
         try {
@@ -157,9 +172,11 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
         } else {
             if (trace.empty()) fail("{}: a run needs 'trace' or 'suite'", at(path, r));
             const fs::path tp = base / trace;
-            m.runs.push_back({name.empty() ? tp.stem().string() + "@" + level : name, tp.lexically_normal().string(),
-                              reference.empty() ? "" : (base / reference).lexically_normal().string(),
-                              fs::relative(tp, base).generic_string(), args});
+            m.runs.push_back(
+                {name.empty() ? tp.stem().string() + "@" + level : name,
+                 tp.lexically_normal().string(),
+                 reference.empty() ? "" : (base / reference).lexically_normal().string(),
+                 fs::relative(tp, base).generic_string(), args});
         }
     }
     std::map<std::string, int> seen;
@@ -176,7 +193,9 @@ Manifest load_manifest(const std::string& path, const std::vector<std::string>& 
     }
 }
 
-std::string slurp(const fs::path& p) { return sweep::slurp(p.string()); }
+std::string slurp(const fs::path& p) {
+    return sweep::slurp(p.string());
+}
 
 uint64_t dram_bytes(const nlohmann::json& t) {
     uint64_t n = 0;
@@ -201,7 +220,9 @@ ordered_json result_of(const Run& run, const fs::path& dir) {
         const auto it = ours.find(i);
         if (it == ours.end()) fail("{}: frame {} was not written", dir.string(), i);
         const func::Image img = func::read_png(it->second);
-        jf["image"] = sweep::hex64(sweep::fnv1a(img.rgb.data(), img.rgb.size(), sweep::fnv1a(&img.width, 4, sweep::fnv1a(&img.height, 4))));
+        jf["image"] =
+            sweep::hex64(sweep::fnv1a(img.rgb.data(), img.rgb.size(),
+                                      sweep::fnv1a(&img.width, 4, sweep::fnv1a(&img.height, 4))));
         jf["mesa"] = "none";
         if (!run.reference.empty()) {
             const fs::path llvm = fs::path(run.reference) / "llvmpipe" / frame_name(i);
@@ -209,7 +230,8 @@ ordered_json result_of(const Run& run, const fs::path& dir) {
             if (fs::exists(llvm)) {
                 std::optional<func::Image> s;
                 if (fs::exists(soft)) s = func::read_png(soft.string());
-                jf["mesa"] = judge(img, func::read_png(llvm.string()), s).matches ? "match" : "mismatch";
+                jf["mesa"] =
+                    judge(img, func::read_png(llvm.string()), s).matches ? "match" : "mismatch";
             }
         }
         if (!f.at("timing").is_null()) {
@@ -231,26 +253,36 @@ struct Change {
     bool regression;
 };
 
-double rel(double a, double b) { return b == 0 ? (a == 0 ? 0.0 : INFINITY) : std::fabs(a - b) / std::fabs(b); }
+double rel(double a, double b) {
+    return b == 0 ? (a == 0 ? 0.0 : INFINITY) : std::fabs(a - b) / std::fabs(b);
+}
 
-void compare(const std::string& name, const ordered_json& old, const ordered_json& now, const Manifest& m, std::vector<Change>& out) {
-    auto num = [&](const std::string& where, const std::string& stat, const ordered_json& a, const ordered_json& b, double tol) {
+void compare(const std::string& name, const ordered_json& old, const ordered_json& now,
+             const Manifest& m, std::vector<Change>& out) {
+    auto num = [&](const std::string& where, const std::string& stat, const ordered_json& a,
+                   const ordered_json& b, double tol) {
         if (a.is_null() && b.is_null()) return;
         if (a.is_null() || b.is_null()) {
-            out.push_back({name, where, stat, a.is_null() ? "-" : a.dump(), b.is_null() ? "-" : b.dump(), "", true});
+            out.push_back({name, where, stat, a.is_null() ? "-" : a.dump(),
+                           b.is_null() ? "-" : b.dump(), "", true});
             return;
         }
         const double x = a.get<double>(), y = b.get<double>();
         const double r = rel(y, x);
         if (r > tol || (x != y && tol == 0))
-            out.push_back({name, where, stat, a.dump(), b.dump(), fmt::format("{:+.3f}%", x ? 100.0 * (y - x) / x : 100.0), true});
+            out.push_back({name, where, stat, a.dump(), b.dump(),
+                           fmt::format("{:+.3f}%", x ? 100.0 * (y - x) / x : 100.0), true});
         else if (x != y)
-            out.push_back({name, where, stat, a.dump(), b.dump(), fmt::format("{:+.3f}% (within {:g}%)", x ? 100.0 * (y - x) / x : 0.0, 100 * tol), false});
+            out.push_back(
+                {name, where, stat, a.dump(), b.dump(),
+                 fmt::format("{:+.3f}% (within {:g}%)", x ? 100.0 * (y - x) / x : 0.0, 100 * tol),
+                 false});
     };
     const auto& fa = old.at("frames");
     const auto& fb = now.at("frames");
     if (fa.size() != fb.size())
-        out.push_back({name, "run", "frames", std::to_string(fa.size()), std::to_string(fb.size()), "", true});
+        out.push_back({name, "run", "frames", std::to_string(fa.size()), std::to_string(fb.size()),
+                       "", true});
     for (size_t i = 0; i < std::min(fa.size(), fb.size()); ++i) {
         const std::string w = fmt::format("frame {}", i);
         const auto& a = fa[i];
@@ -258,22 +290,27 @@ void compare(const std::string& name, const ordered_json& old, const ordered_jso
         if (a.at("image") != b.at("image"))
             out.push_back({name, w, "image", a.at("image"), b.at("image"), "pixels changed", true});
         if (a.at("mesa") != b.at("mesa"))
-            out.push_back({name, w, "mesa", a.at("mesa"), b.at("mesa"), "", b.at("mesa") != "match"});
-        num(w, "cycles", a.value("cycles", ordered_json()), b.value("cycles", ordered_json()), m.tolerance.at("cycles"));
-        num(w, "dram_bytes", a.value("dram_bytes", ordered_json()), b.value("dram_bytes", ordered_json()), m.tolerance.at("dram_bytes"));
+            out.push_back(
+                {name, w, "mesa", a.at("mesa"), b.at("mesa"), "", b.at("mesa") != "match"});
+        num(w, "cycles", a.value("cycles", ordered_json()), b.value("cycles", ordered_json()),
+            m.tolerance.at("cycles"));
+        num(w, "dram_bytes", a.value("dram_bytes", ordered_json()),
+            b.value("dram_bytes", ordered_json()), m.tolerance.at("dram_bytes"));
     }
     std::vector<std::string> blocks;
     for (const auto& [k, v] : old.at("busy").items()) blocks.push_back(k);
     for (const auto& [k, v] : now.at("busy").items())
         if (!old.at("busy").contains(k)) blocks.push_back(k);
     for (const auto& b : blocks)
-        num("run", "busy." + b, old.at("busy").value(b, ordered_json()), now.at("busy").value(b, ordered_json()), m.tolerance.at("busy"));
+        num("run", "busy." + b, old.at("busy").value(b, ordered_json()),
+            now.at("busy").value(b, ordered_json()), m.tolerance.at("busy"));
 }
 
 }  // namespace
 
 Runner add_regress(CLI::App& app) {
-    auto* cmd = app.add_subcommand("regress", "Run a regression manifest and compare frames and statistics with its goldens");
+    auto* cmd = app.add_subcommand(
+        "regress", "Run a regression manifest and compare frames and statistics with its goldens");
     struct Opts {
         std::string manifest = "tests/regress/suite.yaml", out = "regress-out";
         std::vector<std::string> sets;
@@ -281,8 +318,10 @@ Runner add_regress(CLI::App& app) {
         unsigned jobs = 0;
     };
     auto o = std::make_shared<Opts>();
-    cmd->add_option("manifest", o->manifest, "regression manifest (YAML); default tests/regress/suite.yaml");
-    cmd->add_flag("--update", o->update, "rewrite the goldens with this run's results, and say what changed");
+    cmd->add_option("manifest", o->manifest,
+                    "regression manifest (YAML); default tests/regress/suite.yaml");
+    cmd->add_flag("--update", o->update,
+                  "rewrite the goldens with this run's results, and say what changed");
     cmd->add_option("--set", o->sets, "override a parameter in every run, key=value (repeatable)")
         ->allow_extra_args(false);
     cmd->add_option("-o,--out", o->out, "folder for the runs");
@@ -297,7 +336,9 @@ Runner add_regress(CLI::App& app) {
             j.args = r.args;
             std::string safe = r.name;
             for (char& c : safe)
-                if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+                if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' &&
+                    c != '.')
+                    c = '_';
             j.dir = (fs::path(o->out) / safe).string();
             j.key = r.name;
             jobs.push_back(std::move(j));
@@ -323,7 +364,8 @@ Runner add_regress(CLI::App& app) {
         for (size_t i = 0; i < m.runs.size(); ++i) {
             const Run& r = m.runs[i];
             if (errors.count(r.name)) {
-                changes.push_back({r.name, "run", "status", "ok", "failed", errors[r.name].substr(0, 200), true});
+                changes.push_back(
+                    {r.name, "run", "status", "ok", "failed", errors[r.name].substr(0, 200), true});
                 if (golden.contains(r.name)) now[r.name] = golden[r.name];
                 continue;
             }
@@ -334,13 +376,16 @@ Runner add_regress(CLI::App& app) {
                 compare(r.name, golden[r.name], now[r.name], m, changes);
         }
         for (const auto& [k, v] : golden.items())
-            if (!now.contains(k)) changes.push_back({k, "run", "golden", "present", "removed", "", !o->update});
+            if (!now.contains(k))
+                changes.push_back({k, "run", "golden", "present", "removed", "", !o->update});
         size_t regressions = 0;
         for (const auto& c : changes) regressions += c.regression;
         if (!changes.empty()) {
-            fmt::print("{:<44} {:<9} {:<22} {:>18} {:>18}  {}\n", "run", "where", "statistic", "golden", "now", "change");
+            fmt::print("{:<44} {:<9} {:<22} {:>18} {:>18}  {}\n", "run", "where", "statistic",
+                       "golden", "now", "change");
             for (const auto& c : changes)
-                fmt::print("{:<44} {:<9} {:<22} {:>18} {:>18}  {}{}\n", c.run.substr(0, 44), c.where, c.stat, c.before, c.after, c.delta,
+                fmt::print("{:<44} {:<9} {:<22} {:>18} {:>18}  {}{}\n", c.run.substr(0, 44),
+                           c.where, c.stat, c.before, c.after, c.delta,
                            c.regression && !o->update ? "  REGRESSION" : "");
         }
         if (o->update) {
@@ -349,12 +394,17 @@ Runner add_regress(CLI::App& app) {
             out["tolerance"] = m.tolerance;
             out["runs"] = now;
             std::ofstream(m.golden) << out.dump(1) << "\n";
-            fmt::print("{}: {} runs; {} changes written to {}\n", o->manifest, m.runs.size(), changes.size(), m.golden.string());
+            fmt::print("{}: {} runs; {} changes written to {}\n", o->manifest, m.runs.size(),
+                       changes.size(), m.golden.string());
             return errors.empty() ? 0 : 1;
         }
-        if (!have_golden) fail("{}: no goldens at {}; run with --update to write them", o->manifest, m.golden.string());
+        if (!have_golden)
+            fail("{}: no goldens at {}; run with --update to write them", o->manifest,
+                 m.golden.string());
         fmt::print("{}: {} runs, {} regressions{}\n", o->manifest, m.runs.size(), regressions,
-                   changes.size() > regressions ? fmt::format(", {} changes within tolerance", changes.size() - regressions) : "");
+                   changes.size() > regressions
+                       ? fmt::format(", {} changes within tolerance", changes.size() - regressions)
+                       : "");
         return regressions ? 1 : 0;
     };
 }

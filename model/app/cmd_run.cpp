@@ -67,11 +67,14 @@ struct FrameWriter final : func::FrameSink {
     void frame(uint32_t index, const func::Image& img) override {
         ++seen;
         if (progress && progress->enabled()) {
-            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::string line = total_frames ? fmt::format("frame {} of {}", seen, total_frames) : fmt::format("frame {}", seen);
+            const double el =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            std::string line = total_frames ? fmt::format("frame {} of {}", seen, total_frames)
+                                            : fmt::format("frame {}", seen);
             if (gpu) line += fmt::format(", {} draws", gpu->draws().size());
             if (total_frames && seen < total_frames)
-                line += fmt::format(", ETA {}", Progress::duration(el / seen * double(total_frames - seen)));
+                line += fmt::format(", ETA {}",
+                                    Progress::duration(el / seen * double(total_frames - seen)));
             progress->show(line, seen == total_frames);
         }
         if (!wanted.empty() && !wanted.count(index)) return;
@@ -110,7 +113,9 @@ struct Recorder final : gcs::PacketSink {
             [&](const auto& x) {
                 using T = std::decay_t<decltype(x)>;
                 bytes += sizeof(gcs::Packet);
-                if constexpr (std::is_same_v<T, gcs::WriteMemPkt> || std::is_same_v<T, gcs::WriteSurfacePkt>) bytes += x.data.size();
+                if constexpr (std::is_same_v<T, gcs::WriteMemPkt> ||
+                              std::is_same_v<T, gcs::WriteSurfacePkt>)
+                    bytes += x.data.size();
                 if constexpr (std::is_same_v<T, gcs::ProgramPkt>)
                     for (const auto& s : x.shaders) bytes += s.source.size();
             },
@@ -135,9 +140,8 @@ void ConfigOptions::add(CLI::App* cmd) {
                 if (k.rfind("dram/", 0) != 0) n += (n.empty() ? "" : ", ") + k;
             return n;
         }() + "); default: the embedded default");
-    cmd->add_option(
-        "--set", sets,
-        "override a parameter, key=value (repeatable; gpusim config --list shows them)")
+    cmd->add_option("--set", sets,
+                    "override a parameter, key=value (repeatable; gpusim config --list shows them)")
         ->allow_extra_args(false);
 }
 
@@ -174,16 +178,21 @@ Runner add_run(CLI::App& app) {
                     "frame sampling: frames to simulate (same as --set sim.sample_frames=...)");
     cmd->add_option("--warp-width", o->warp, "lanes per warp (same as --set gpu.warp_width=...)");
     cmd->add_option("--timeline", o->timeline,
-                    "write a Chrome/Perfetto trace-event JSON timeline: busy spans per block per draw and per window, "
-                    "queue occupancy, DRAM bandwidth per channel, warps resident per core, frame and draw markers");
-    cmd->add_option("--timeline-interval", o->tl.interval_cycles, "timeline window in core cycles (default 1000; doubles as windows merge)")
+                    "write a Chrome/Perfetto trace-event JSON timeline: busy spans per block per "
+                    "draw and per window, "
+                    "queue occupancy, DRAM bandwidth per channel, warps resident per core, frame "
+                    "and draw markers");
+    cmd->add_option("--timeline-interval", o->tl.interval_cycles,
+                    "timeline window in core cycles (default 1000; doubles as windows merge)")
         ->check(CLI::Range(uint64_t(1), uint64_t(1) << 40));
     cmd->add_option("--timeline-max-windows", o->tl.max_windows,
                     "most windows kept: past it neighbours merge in pairs (default 4096)")
         ->check(CLI::Range(size_t(2), size_t(1) << 24));
-    cmd->add_option("--timeline-max-draws", o->tl.max_draws, "past this many draws, the per-draw spans become per-frame (default 20000)");
+    cmd->add_option("--timeline-max-draws", o->tl.max_draws,
+                    "past this many draws, the per-draw spans become per-frame (default 20000)");
     cmd->add_option("--timeline-max-batches", o->tl.max_batches,
-                    "batch spans (vertex and primitive batches, fragment warps at the ROP, texture instructions, packets, "
+                    "batch spans (vertex and primitive batches, fragment warps at the ROP, texture "
+                    "instructions, packets, "
                     "copies) and warp lifetimes kept; 0 for none (default 100000)");
     cmd->add_flag("--topology", o->topology,
                   "print the blocks the GPU was built from and how they connect");
@@ -198,8 +207,11 @@ Runner add_run(CLI::App& app) {
         if (!o->sampling.empty()) config::set(gc, "sim.sampling=" + o->sampling);
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
         if (!o->timeline.empty() && gc.fidelity == "functional")
-            fail("--timeline needs a timing fidelity (approximate, detailed or adaptive), not functional");
-        if (!o->timeline.empty() && gc.sampling != "none") fail("--timeline needs a run without --sampling");
+            fail(
+                "--timeline needs a timing fidelity (approximate, detailed or adaptive), not "
+                "functional");
+        if (!o->timeline.empty() && gc.sampling != "none")
+            fail("--timeline needs a run without --sampling");
         if (gc.fidelity == "functional" && gc.sampling != "none")
             fail(
                 "--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not "
@@ -212,7 +224,8 @@ Runner add_run(CLI::App& app) {
         cfg.subpixel_bits = uint32_t(gc.subpixel_bits);
         cfg.guard_band = float(gc.guard_band);
         cfg.vertex_cache = uint32_t(gc.vf_cache_entries);
-        cfg.aniso = gc.tex_aniso_filter == "probes" ? func::AnisoFilter::Probes : func::AnisoFilter::Ewa;
+        cfg.aniso =
+            gc.tex_aniso_filter == "probes" ? func::AnisoFilter::Probes : func::AnisoFilter::Ewa;
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(wanted.begin(), wanted.end());
@@ -302,7 +315,9 @@ Runner add_run(CLI::App& app) {
             {"fragments_per_second", double(tot.ps_invocations) / secs}};
         if (const shader::DiskCache* sc = shader::disk_cache()) {
             const auto st = sc->stats();
-            host["shader_cache"] = {{"dir", sc->dir().string()}, {"hits", st.hits}, {"misses", st.misses},
+            host["shader_cache"] = {{"dir", sc->dir().string()},
+                                    {"hits", st.hits},
+                                    {"misses", st.misses},
                                     {"writes", st.writes}};
         }
         if (timing) {

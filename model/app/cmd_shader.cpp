@@ -6,8 +6,8 @@
 #include "app/commands.hpp"
 #include "common/error.hpp"
 #include "driver/gl_driver.hpp"
-#include "gcs/stream.hpp"
 #include "func/pipeline.hpp"
+#include "gcs/stream.hpp"
 #include "shader/lower.hpp"
 
 namespace gpusim::app {
@@ -34,13 +34,16 @@ void print_dynamic(const func::FunctionalGpu& gpu, uint32_t id, bool vertex) {
         using isa::OpClass;
         auto add = [&](OpClass k, uint64_t v) { cls[size_t(k)] += v; };
         if (vertex) {
-            add(OpClass::Alu, c.vs_alu), add(OpClass::Sfu, c.vs_sfu), add(OpClass::Texture, c.vs_texture);
+            add(OpClass::Alu, c.vs_alu), add(OpClass::Sfu, c.vs_sfu),
+                add(OpClass::Texture, c.vs_texture);
             add(OpClass::Branch, c.vs_branch), add(OpClass::Memory, c.vs_memory);
             lanes += c.vs_lane_instructions;
             invocations += c.vs_invocations;
         } else {
-            add(OpClass::Alu, c.ps_alu), add(OpClass::Sfu, c.ps_sfu), add(OpClass::Texture, c.ps_texture);
-            add(OpClass::Interp, c.ps_interp), add(OpClass::Branch, c.ps_branch), add(OpClass::Memory, c.ps_memory);
+            add(OpClass::Alu, c.ps_alu), add(OpClass::Sfu, c.ps_sfu),
+                add(OpClass::Texture, c.ps_texture);
+            add(OpClass::Interp, c.ps_interp), add(OpClass::Branch, c.ps_branch),
+                add(OpClass::Memory, c.ps_memory);
             lanes += c.ps_lane_instructions;
             invocations += c.ps_invocations + c.ps_helpers;
         }
@@ -57,7 +60,8 @@ void print_dynamic(const func::FunctionalGpu& gpu, uint32_t id, bool vertex) {
 void print_mix(const isa::InstrMix& mix) {
     fmt::print("    {} instructions:", mix.total());
     for (size_t c = 0; c < isa::kNumClasses; ++c)
-        if (mix.by_class[c]) fmt::print(" {} {}", isa::class_name(static_cast<isa::OpClass>(c)), mix.by_class[c]);
+        if (mix.by_class[c])
+            fmt::print(" {} {}", isa::class_name(static_cast<isa::OpClass>(c)), mix.by_class[c]);
     fmt::print("\n");
 }
 
@@ -65,7 +69,8 @@ void print_mix(const isa::InstrMix& mix) {
 
 shader::NativeProgram compile_packet(const gcs::ProgramPkt& p) {
     std::vector<shader::ShaderSource> srcs;
-    for (const auto& s : p.shaders) srcs.push_back({static_cast<shader::Stage>(s.stage), s.source, s.label});
+    for (const auto& s : p.shaders)
+        srcs.push_back({static_cast<shader::Stage>(s.stage), s.source, s.label});
     std::map<std::string, uint32_t> bindings;
     for (const auto& b : p.attrib_bindings) bindings[b.name] = b.location;
     auto linked = shader::link_program(srcs, bindings, static_cast<shader::Dialect>(p.dialect));
@@ -73,7 +78,8 @@ shader::NativeProgram compile_packet(const gcs::ProgramPkt& p) {
 }
 
 Runner add_shader(CLI::App& app) {
-    auto* cmd = app.add_subcommand("shader", "Print each program's GLSL, native ISA and instruction mix");
+    auto* cmd =
+        app.add_subcommand("shader", "Print each program's GLSL, native ISA and instruction mix");
     struct Opts {
         std::string trace;
         int program = -1;
@@ -84,7 +90,8 @@ Runner add_shader(CLI::App& app) {
     cmd->add_option("trace", o->trace, "apitrace .trace or .gcs file")->required();
     cmd->add_option("--program", o->program, "only this program (the number gpusim shader prints)");
     cmd->add_flag("--no-source", o->no_source, "leave out the GLSL");
-    cmd->add_flag("--stats", o->stats, "also run the trace and print each program's dynamic instruction mix");
+    cmd->add_flag("--stats", o->stats,
+                  "also run the trace and print each program's dynamic instruction mix");
     return [o] {
         ProgramCollector c;
         std::unique_ptr<func::FunctionalGpu> gpu;
@@ -111,8 +118,9 @@ Runner add_shader(CLI::App& app) {
                 if (!o->no_source) fmt::print("{}\n", s.source);
                 const isa::Program* isa = np.stage(stage);
                 if (!isa) continue;
-                fmt::print("  native ISA: {} registers ({} constants), {} uniform bytes{}{}\n", isa->allocated_regs(),
-                           isa->consts.size(), isa->uniform_bytes, isa->discards ? ", discards" : "",
+                fmt::print("  native ISA: {} registers ({} constants), {} uniform bytes{}{}\n",
+                           isa->allocated_regs(), isa->consts.size(), isa->uniform_bytes,
+                           isa->discards ? ", discards" : "",
                            isa->writes_depth ? ", writes depth" : "");
                 print_mix(isa->static_mix());
                 if (gpu && (stage == shader::Stage::Vertex || stage == shader::Stage::Fragment))

@@ -24,17 +24,22 @@ namespace {
 
 // The simulator's version for result keys: a hash of its own binary, so a
 // rebuilt model never reuses an older model's results.
-std::string simulator_version() { return sweep::hex64(sweep::hash_file(self_exe())); }
+std::string simulator_version() {
+    return sweep::hex64(sweep::hash_file(self_exe()));
+}
 
-void record_job(const sweep::Job& j, int code, const std::string& err, double secs) { sweep::record(j, code, err, secs); }
+void record_job(const sweep::Job& j, int code, const std::string& err, double secs) {
+    sweep::record(j, code, err, secs);
+}
 
 // One job in a child process, recorded (a Slurm array task).
 int run_one(const sweep::Job& j) {
     int rc = 0;
-    run_jobs({&j}, 1, true, "sweep", [&](const sweep::Job& job, int code, const std::string& err, double secs) {
-        record_job(job, code, err, secs);
-        rc = code;
-    });
+    run_jobs({&j}, 1, true, "sweep",
+             [&](const sweep::Job& job, int code, const std::string& err, double secs) {
+                 record_job(job, code, err, secs);
+                 rc = code;
+             });
     return rc;
 }
 
@@ -45,8 +50,8 @@ std::string shell_quote(const std::string& s) {
 }
 
 // Writes the array script and submits it; returns sbatch's exit status.
-int submit_slurm(const std::vector<const sweep::Job*>& todo, const std::string& spec, const std::string& out,
-                 const std::vector<std::string>& sbatch_args, bool wait) {
+int submit_slurm(const std::vector<const sweep::Job*>& todo, const std::string& spec,
+                 const std::string& out, const std::vector<std::string>& sbatch_args, bool wait) {
     const fs::path dir = fs::absolute(out);
     fs::create_directories(dir / "slurm");
     // The array's task i runs the i-th pending job, by key.
@@ -64,8 +69,9 @@ int submit_slurm(const std::vector<const sweep::Job*>& todo, const std::string& 
         s << "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n";
         s << "# One array task per pending job: gpusim runs the job named by line\n";
         s << "# SLURM_ARRAY_TASK_ID of tasks.txt and records it in the results folder.\n";
-        s << "exec " << shell_quote(self_exe()) << " sweep " << shell_quote(fs::absolute(spec).string()) << " -o "
-          << shell_quote(dir.string()) << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
+        s << "exec " << shell_quote(self_exe()) << " sweep "
+          << shell_quote(fs::absolute(spec).string()) << " -o " << shell_quote(dir.string())
+          << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
     }
     std::string cmd = "sbatch --parsable";
     if (wait) cmd += " --wait";
@@ -79,7 +85,9 @@ int submit_slurm(const std::vector<const sweep::Job*>& todo, const std::string& 
 }  // namespace
 
 Runner add_sweep(CLI::App& app) {
-    auto* cmd = app.add_subcommand("sweep", "Run a grid of configs over traces (locally or on Slurm) and tabulate the results");
+    auto* cmd = app.add_subcommand(
+        "sweep",
+        "Run a grid of configs over traces (locally or on Slurm) and tabulate the results");
     struct Opts {
         std::string spec, out = "sweep-out";
         unsigned jobs = 0;
@@ -88,17 +96,24 @@ Runner add_sweep(CLI::App& app) {
         int task = -1;
     };
     auto o = std::make_shared<Opts>();
-    cmd->add_option("spec", o->spec, "sweep spec (YAML: traces, grid, config, set, fidelity, frames)")->required();
+    cmd->add_option("spec", o->spec,
+                    "sweep spec (YAML: traces, grid, config, set, fidelity, frames)")
+        ->required();
     cmd->add_option("-o,--out", o->out, "results folder (jobs/, results.csv, results.json)");
     cmd->add_option("-j,--jobs", o->jobs, "local mode: jobs at once (default: the number of CPUs)");
-    cmd->add_flag("--slurm", o->slurm, "submit the pending jobs to Slurm as one job array (sbatch --array)");
-    cmd->add_option("--sbatch", o->sbatch, "an option passed to sbatch, e.g. --sbatch=--partition=gpu (repeatable)")
+    cmd->add_flag("--slurm", o->slurm,
+                  "submit the pending jobs to Slurm as one job array (sbatch --array)");
+    cmd->add_option("--sbatch", o->sbatch,
+                    "an option passed to sbatch, e.g. --sbatch=--partition=gpu (repeatable)")
         ->allow_extra_args(false);
     cmd->add_flag("--wait", o->wait, "with --slurm: wait for the array to finish, then collect");
-    cmd->add_flag("--collect", o->collect, "only gather the jobs' results into results.csv and results.json");
+    cmd->add_flag("--collect", o->collect,
+                  "only gather the jobs' results into results.csv and results.json");
     cmd->add_flag("--dry-run", o->dry, "list the jobs and their state, run nothing");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress line");
-    cmd->add_option("--task", o->task, "(used by the Slurm array) run the pending job of this array index")->group("");
+    cmd->add_option("--task", o->task,
+                    "(used by the Slurm array) run the pending job of this array index")
+        ->group("");
     return [o] {
         const sweep::Spec spec = sweep::load_spec(o->spec);
         const std::vector<sweep::Job> jobs = sweep::expand(spec, o->out, simulator_version());
@@ -107,10 +122,13 @@ Runner add_sweep(CLI::App& app) {
             std::string key;
             for (int i = 0; i <= o->task && std::getline(keys, key); ++i) {
             }
-            if (key.empty()) fail("sweep: no task {} in {}", o->task, (fs::path(o->out) / "slurm" / "tasks.txt").string());
+            if (key.empty())
+                fail("sweep: no task {} in {}", o->task,
+                     (fs::path(o->out) / "slurm" / "tasks.txt").string());
             for (const auto& j : jobs)
                 if (j.key == key) return run_one(j);
-            fail("sweep: task {} names job {}, which {} does not give with this simulator", o->task, key, o->spec);
+            fail("sweep: task {} names job {}, which {} does not give with this simulator", o->task,
+                 key, o->spec);
         }
         std::vector<const sweep::Job*> todo;
         size_t have = 0;
@@ -124,19 +142,24 @@ Runner add_sweep(CLI::App& app) {
             for (const auto& j : jobs) {
                 std::string p;
                 for (const auto& [k, v] : j.point) p += fmt::format(" {}={}", k, v);
-                fmt::print("{:<8} {} {}{}\n", sweep::job_status(j), j.key, fs::path(j.trace).filename().string(), p);
+                fmt::print("{:<8} {} {}{}\n", sweep::job_status(j), j.key,
+                           fs::path(j.trace).filename().string(), p);
             }
             return 0;
         }
         if (!o->collect) {
-            if (!o->quiet) fmt::print(stderr, "sweep: {} jobs, {} already done, {} to run\n", jobs.size(), have, todo.size());
+            if (!o->quiet)
+                fmt::print(stderr, "sweep: {} jobs, {} already done, {} to run\n", jobs.size(),
+                           have, todo.size());
             if (o->slurm) {
                 if (!todo.empty()) {
                     const int rc = submit_slurm(todo, o->spec, o->out, o->sbatch, o->wait);
                     if (rc != 0) fail("sweep: sbatch failed with status {}", rc);
                 }
                 if (!o->wait) {
-                    fmt::print("submitted; when the array has finished: gpusim sweep {} -o {} --collect\n", o->spec, o->out);
+                    fmt::print(
+                        "submitted; when the array has finished: gpusim sweep {} -o {} --collect\n",
+                        o->spec, o->out);
                     return 0;
                 }
             } else if (!todo.empty()) {
@@ -149,11 +172,12 @@ Runner add_sweep(CLI::App& app) {
             const std::string s = r["status"];
             (s == "ok" ? ok : s == "failed" ? failed : missing)++;
         }
-        fmt::print("{}: {} jobs: {} ok, {} failed, {} not run; results in {}\n", o->spec, rows.size(), ok, failed, missing,
-                   (fs::path(o->out) / "results.csv").string());
+        fmt::print("{}: {} jobs: {} ok, {} failed, {} not run; results in {}\n", o->spec,
+                   rows.size(), ok, failed, missing, (fs::path(o->out) / "results.csv").string());
         for (const auto& r : rows)
             if (r["status"] == "failed")
-                fmt::print("  failed: {} {}: {}\n", r["trace"].get<std::string>(), r["key"].get<std::string>(),
+                fmt::print("  failed: {} {}: {}\n", r["trace"].get<std::string>(),
+                           r["key"].get<std::string>(),
                            r["error"].get<std::string>().substr(0, 300));
         return failed || missing ? 2 : 0;
     };

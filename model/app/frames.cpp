@@ -13,7 +13,9 @@ namespace gpusim::app {
 
 namespace fs = std::filesystem;
 
-std::string frame_name(uint32_t index) { return fmt::format("frame_{:04d}.png", index); }
+std::string frame_name(uint32_t index) {
+    return fmt::format("frame_{:04d}.png", index);
+}
 
 std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir) {
     fs::path d = dir;
@@ -24,7 +26,8 @@ std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir
         const std::string n = e.path().filename().string();
         if (n.size() == 14 && n.rfind("frame_", 0) == 0 && n.substr(10) == ".png") {
             try {
-                out.emplace_back(static_cast<uint32_t>(std::stoul(n.substr(6, 4))), e.path().string());
+                out.emplace_back(static_cast<uint32_t>(std::stoul(n.substr(6, 4))),
+                                 e.path().string());
             } catch (...) {
             }
         }
@@ -51,11 +54,13 @@ FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* dimg) {
         if (dimg) dimg->rgb[i] = static_cast<uint8_t>(std::min(255, e * 4));
     }
     d.mse = a.rgb.empty() ? 0 : sum / double(a.rgb.size());
-    d.psnr = d.mse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(255.0 * 255.0 / d.mse);
+    d.psnr = d.mse == 0 ? std::numeric_limits<double>::infinity()
+                        : 10.0 * std::log10(255.0 * 255.0 / d.mse);
     return d;
 }
 
-Verdict judge(const func::Image& ours, const func::Image& llvmpipe, const std::optional<func::Image>& softpipe) {
+Verdict judge(const func::Image& ours, const func::Image& llvmpipe,
+              const std::optional<func::Image>& softpipe) {
     Verdict v;
     v.vs_llvmpipe = diff(ours, llvmpipe).psnr;
     v.at_40db = v.vs_llvmpipe >= 40.0;

@@ -16,8 +16,8 @@ std::string frame_name(uint32_t index);  // "frame_0003.png"
 std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir);
 
 struct FrameDiff {
-    double psnr = 0;       // dB over the RGB channels; infinity when identical
-    int max_error = 0;     // largest per-channel difference
+    double psnr = 0;    // dB over the RGB channels; infinity when identical
+    int max_error = 0;  // largest per-channel difference
     double mse = 0;
 };
 FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* diff_image = nullptr);
@@ -29,6 +29,7 @@ struct Verdict {
     double vs_llvmpipe = 0, vs_softpipe = 0, mesa_apart = 0;
     bool at_40db = false, matches = false;
 };
-Verdict judge(const func::Image& ours, const func::Image& llvmpipe, const std::optional<func::Image>& softpipe);
+Verdict judge(const func::Image& ours, const func::Image& llvmpipe,
+              const std::optional<func::Image>& softpipe);
 
 }  // namespace gpusim::app

@@ -21,9 +21,13 @@ namespace fs = std::filesystem;
 
 namespace gpusim::app {
 
-std::string self_exe() { return fs::read_symlink("/proc/self/exe").string(); }
+std::string self_exe() {
+    return fs::read_symlink("/proc/self/exe").string();
+}
 
-unsigned default_jobs() { return std::max(1u, unsigned(sysconf(_SC_NPROCESSORS_ONLN))); }
+unsigned default_jobs() {
+    return std::max(1u, unsigned(sysconf(_SC_NPROCESSORS_ONLN)));
+}
 
 namespace {
 
@@ -58,13 +62,15 @@ pid_t spawn_job(const sweep::Job& j) {
 }
 
 int exit_code(int status) {
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status)
+                             : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
 
 }  // namespace
 
-void run_jobs(const std::vector<const sweep::Job*>& todo, unsigned jobs, bool quiet, const std::string& label,
-              const std::function<void(const sweep::Job&, int, const std::string&, double)>& finished) {
+void run_jobs(
+    const std::vector<const sweep::Job*>& todo, unsigned jobs, bool quiet, const std::string& label,
+    const std::function<void(const sweep::Job&, int, const std::string&, double)>& finished) {
     using clock = std::chrono::steady_clock;
     Progress progress(quiet);
     std::map<pid_t, std::pair<const sweep::Job*, clock::time_point>> running;
@@ -73,9 +79,12 @@ void run_jobs(const std::vector<const sweep::Job*>& todo, unsigned jobs, bool qu
     auto show = [&] {
         const double el = std::chrono::duration<double>(clock::now() - t0).count();
         const size_t fin = done + failed, left = todo.size() - fin;
-        progress.show(fmt::format("{}: {} done, {} failed, {} remaining{}", label, done, failed, left,
-                                  fin ? fmt::format(", ETA {}", Progress::duration(el / double(fin) * double(left))) : ""),
-                      left == 0);
+        progress.show(
+            fmt::format(
+                "{}: {} done, {} failed, {} remaining{}", label, done, failed, left,
+                fin ? fmt::format(", ETA {}", Progress::duration(el / double(fin) * double(left)))
+                    : ""),
+            left == 0);
     };
     show();
     while (next < todo.size() || !running.empty()) {
@@ -95,7 +104,8 @@ void run_jobs(const std::vector<const sweep::Job*>& todo, unsigned jobs, bool qu
             err = tail_of(fs::path(j.dir) / "log.txt", 2000);
             if (err.empty()) err = fmt::format("gpusim run exited with status {}", code);
         }
-        finished(j, code, err, std::chrono::duration<double>(clock::now() - it->second.second).count());
+        finished(j, code, err,
+                 std::chrono::duration<double>(clock::now() - it->second.second).count());
         (code == 0 ? done : failed)++;
         running.erase(it);
         show();

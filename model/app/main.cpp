@@ -1,7 +1,7 @@
 // gpusim: a cycle-approximate GPU simulator that replays apitrace captures.
 
-#include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <map>
@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
     if (auto dir = gpusim::shader::cache_dir_from_environment()) {
         std::string fingerprint = gpusim::shader::build_fingerprint();
         if (!fingerprint.empty()) {
-            shader_cache = std::make_unique<gpusim::shader::DiskCache>(std::move(*dir), std::move(fingerprint));
+            shader_cache = std::make_unique<gpusim::shader::DiskCache>(std::move(*dir),
+                                                                       std::move(fingerprint));
             gpusim::shader::set_disk_cache(shader_cache.get());
         }
     }

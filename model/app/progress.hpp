@@ -15,7 +15,7 @@
 namespace gpusim::app {
 
 class Progress {
-public:
+  public:
     explicit Progress(bool quiet) : on_(!quiet && ::isatty(2)) {}
     ~Progress() { done(); }
     bool enabled() const { return on_; }
@@ -38,7 +38,7 @@ public:
         return fmt::format("{}h{:02}m", int(s / 3600), int(s / 60) % 60);
     }
 
-private:
+  private:
     bool on_;
     bool shown_ = false;
     std::chrono::steady_clock::time_point last_{};

@@ -9,35 +9,40 @@
 
 namespace gpusim::app {
 
-using nlohmann::json;
-using gpu::Tick;
 using gpu::Client;
 using gpu::kClients;
+using gpu::Tick;
+using nlohmann::json;
 
 json counters_json(const func::Counters& c) {
     json j = json::object();
-    c.each([&](std::string_view name, std::string_view, std::string_view, uint64_t v) { j[std::string(name)] = v; });
+    c.each([&](std::string_view name, std::string_view, std::string_view, uint64_t v) {
+        j[std::string(name)] = v;
+    });
     return j;
 }
 
 json counter_definitions() {
     json j = json::object();
-    func::Counters{}.each([&](std::string_view name, std::string_view unit, std::string_view desc, uint64_t) {
-        j[std::string(name)] = {{"unit", unit}, {"description", desc}};
-    });
+    func::Counters{}.each(
+        [&](std::string_view name, std::string_view unit, std::string_view desc, uint64_t) {
+            j[std::string(name)] = {{"unit", unit}, {"description", desc}};
+        });
     return j;
 }
 
 static std::string mode_name(uint32_t m) {
-    static const char* names[] = {"GL_POINTS", "GL_LINES", "GL_LINE_LOOP", "GL_LINE_STRIP",
-                                  "GL_TRIANGLES", "GL_TRIANGLE_STRIP", "GL_TRIANGLE_FAN"};
+    static const char* names[] = {"GL_POINTS",      "GL_LINES",     "GL_LINE_LOOP",
+                                  "GL_LINE_STRIP",  "GL_TRIANGLES", "GL_TRIANGLE_STRIP",
+                                  "GL_TRIANGLE_FAN"};
     return m < 7 ? names[m] : fmt::format("0x{:x}", m);
 }
 
 json statistic_definitions(const gpu::Gpu& g);
 json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
 
-json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
+json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
+                 const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
     json r;
     r["schema"] = "gpusim-report";
     r["version"] = kReportVersion;
@@ -48,7 +53,8 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
     json frames = json::array();
     func::Counters total;
     for (const auto& f : gpu.frames()) {
-        if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), f.index) == wanted.end()) continue;
+        if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), f.index) == wanted.end())
+            continue;
         const bool timed = timing && f.index < timing->frames().size();
         json jf;
         jf["index"] = f.index;
@@ -83,7 +89,8 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
         jf["level"] = "functional";
         if (timed) {
             const gpu::Interval& iv = timing->frames()[f.index];
-            const gpu::Interval& src = iv.level == "estimated" && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
+            const gpu::Interval& src =
+                iv.level == "estimated" && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
             jf["timing"] = timing_json(*timing, src, true);
             jf["level"] = iv.level;
             if (iv.level == "estimated") jf["timing"]["estimated_from_frame"] = iv.from;
@@ -111,7 +118,8 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
             sampling["representative_of_frame"] = info.clusters.representative;
             sampling["estimated_error"] = info.clusters.estimated_error;
             sampling["error_basis"] =
-                "relative spread, within each cluster, of the driver-level frame measures around the representative's";
+                "relative spread, within each cluster, of the driver-level frame measures around "
+                "the representative's";
         } else if (info.sampling == "draws") {
             uint64_t simulated = 0, estimated = 0;
             double spread = 0;
@@ -127,7 +135,8 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
             sampling["estimated_draws"] = estimated;
             sampling["estimated_error"] = estimated ? spread / double(estimated) : 0.0;
             sampling["error_basis"] =
-                "mean |scale - 1| of the extrapolated draws: how far their functional work is from their representative's";
+                "mean |scale - 1| of the extrapolated draws: how far their functional work is from "
+                "their representative's";
         }
     }
     r["sampling"] = sampling;
@@ -135,7 +144,9 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std:
     if (timing && timing->plan().adaptive) {
         json a = json::array();
         for (const auto& c : timing->adaptive_choices())
-            a.push_back({{"draw", c.draw}, {"level", c.detailed ? "detailed" : "approximate"}, {"reason", c.reason}});
+            a.push_back({{"draw", c.draw},
+                         {"level", c.detailed ? "detailed" : "approximate"},
+                         {"reason", c.reason}});
         r["adaptive"] = a;
     } else {
         r["adaptive"] = nullptr;
@@ -154,10 +165,10 @@ void write_json(const std::string& path, const json& j) {
 
 namespace gpusim::app {
 
-using nlohmann::json;
-using gpu::Tick;
 using gpu::Client;
 using gpu::kClients;
+using gpu::Tick;
+using nlohmann::json;
 
 namespace {
 
@@ -172,8 +183,12 @@ struct View {
     }
 };
 
-bool starts(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
-bool ends(const std::string& s, const std::string& p) { return s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0; }
+bool starts(const std::string& s, const std::string& p) {
+    return s.rfind(p, 0) == 0;
+}
+bool ends(const std::string& s, const std::string& p) {
+    return s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0;
+}
 
 // Which aggregate a block belongs to: per-core and per-channel blocks are averaged.
 std::string group_of(const std::string& b) {
@@ -216,14 +231,19 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
             stalled += s;
         }
         const uint64_t idle = total > busy + stalled ? total - busy - stalled : 0;
-        if (full) blocks[b.name] = {{"busy", busy}, {"stall", st}, {"idle", idle}, {"utilisation", total ? double(busy) / double(total) : 0.0}};
+        if (full)
+            blocks[b.name] = {{"busy", busy},
+                              {"stall", st},
+                              {"idle", idle},
+                              {"utilisation", total ? double(busy) / double(total) : 0.0}};
         const std::string gname = group_of(b.name);
         if (!groups.count(gname)) order.push_back(gname);
         Agg& a = groups[gname];
         a.busy += double(busy);
         a.idle += double(idle);
         a.total += double(total);
-        for (const auto& [cause, ptr] : b.stalls) a.stall[cause] += double(v(b.name + ".stall." + cause));
+        for (const auto& [cause, ptr] : b.stalls)
+            a.stall[cause] += double(v(b.name + ".stall." + cause));
         ++a.n;
     }
     json agg = json::object();
@@ -239,7 +259,8 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
                      {"idle", uint64_t(a.idle / a.n + 0.5)},
                      {"utilisation", util},
                      {"units", a.n}};
-        const bool cache = name == "l2" || name == "texture_l1" || name == "vertex_l1" || name == "color_cache" || name == "depth_cache";
+        const bool cache = name == "l2" || name == "texture_l1" || name == "vertex_l1" ||
+                           name == "color_cache" || name == "depth_cache";
         if (!cache && util > best) {
             best = util;
             bottleneck = name;
@@ -254,7 +275,8 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
     uint64_t resident = 0, core_cycles = 0;
     for (size_t c = 0; c < isa::kNumClasses; ++c) {
         uint64_t n = 0;
-        for (int64_t k = 0; k < g.config().cores; ++k) n += v(fmt::format("core{}.instructions.{}", k, isa::class_name(isa::OpClass(c))));
+        for (int64_t k = 0; k < g.config().cores; ++k)
+            n += v(fmt::format("core{}.instructions.{}", k, isa::class_name(isa::OpClass(c))));
         instr[isa::class_name(isa::OpClass(c))] = n;
     }
     for (int64_t k = 0; k < g.config().cores; ++k) {
@@ -262,7 +284,9 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
         core_cycles += ctx.core.cycle_of(span);
     }
     j["shader"] = {{"instructions", instr},
-                   {"occupancy", core_cycles ? double(resident) / double(core_cycles) / double(g.config().warps_per_core) : 0.0}};
+                   {"occupancy", core_cycles ? double(resident) / double(core_cycles) /
+                                                   double(g.config().warps_per_core)
+                                             : 0.0}};
 
     // Bandwidth per client at each level.
     json l1 = json::object(), l2 = json::object(), dram = json::object(), hits = json::object();
@@ -284,7 +308,8 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
             return false;
         }();
         if (!is_client) continue;
-        const bool l1_cache = ends(unit, "_tex_l1") || unit == "vertex_l1" || unit == "color_cache" || unit == "depth_cache";
+        const bool l1_cache = ends(unit, "_tex_l1") || unit == "vertex_l1" ||
+                              unit == "color_cache" || unit == "depth_cache";
         if (what == "bytes" && d) {
             json& lvl = l1_cache ? l1 : unit == "l2" ? l2 : dram;
             if (unit == "l2" || l1_cache) lvl[client] = lvl.value(client, uint64_t(0)) + d;
@@ -326,15 +351,21 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
             misses += v(p + "l1_misses");
             l2b += v(fmt::format("core{}_tex_l1.texture.{}.fill_bytes", k, kModes[m]));
         }
-        tex[kModes[m]] = {{"texels", texels},      {"probes", probes},   {"lines_requested", lines}, {"l1_hits", hits1},
-                          {"l1_misses", misses},   {"bytes_from_l2", l2b},
-                          {"bytes_from_dram", v(fmt::format("dram.texture.{}.read_bytes", kModes[m]))}};
+        tex[kModes[m]] = {
+            {"texels", texels},
+            {"probes", probes},
+            {"lines_requested", lines},
+            {"l1_hits", hits1},
+            {"l1_misses", misses},
+            {"bytes_from_l2", l2b},
+            {"bytes_from_dram", v(fmt::format("dram.texture.{}.read_bytes", kModes[m]))}};
     }
     j["texture"] = tex;
     if (full) {
         json all = json::object();
         for (size_t i = 0; i < info.size(); ++i)
-            if (iv.after.size() > i && iv.after[i] != iv.before[i]) all[info[i].name] = iv.after[i] - iv.before[i];
+            if (iv.after.size() > i && iv.after[i] != iv.before[i])
+                all[info[i].name] = iv.after[i] - iv.before[i];
         j["statistics"] = all;
     }
     return j;
@@ -342,7 +373,8 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
 
 json statistic_definitions(const gpu::Gpu& g) {
     json j = json::object();
-    for (const auto& s : g.context().stats.info()) j[s.name] = {{"unit", s.unit}, {"description", s.description}};
+    for (const auto& s : g.context().stats.info())
+        j[s.name] = {{"unit", s.unit}, {"description", s.description}};
     return j;
 }
 
@@ -350,39 +382,49 @@ std::string summary_table(const json& r) {
     std::string out;
     if (!r.contains("timing") || r["timing"].is_null()) return out;
     const json& t = r["timing"];
-    out += fmt::format("{:>5} {:>12} {:>10} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8}\n", "frame", "core cycles", "time us",
-                       "bottleneck", "shader", "tex", "rop", "raster", "dram", "DRAM GB/s");
+    out += fmt::format("{:>5} {:>12} {:>10} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8}\n", "frame",
+                       "core cycles", "time us", "bottleneck", "shader", "tex", "rop", "raster",
+                       "dram", "DRAM GB/s");
     auto util = [](const json& b, const char* k) {
-        return b.contains(k) ? fmt::format("{:.0f}%", b[k]["utilisation"].get<double>() * 100) : std::string("-");
+        return b.contains(k) ? fmt::format("{:.0f}%", b[k]["utilisation"].get<double>() * 100)
+                             : std::string("-");
     };
     auto row = [&](const std::string& label, const json& x) {
         const json& b = x["blocks"];
-        out += fmt::format("{:>5} {:>12} {:>10.1f} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8.2f}\n", label, x["core_cycles"].get<uint64_t>(),
-                           x["time_ns"].get<double>() / 1000.0, x["bottleneck"].get<std::string>(), util(b, "shader"),
-                           util(b, "texture"), util(b, "rop"), util(b, "raster"), util(b, "dram"),
-                           x["bandwidth"]["dram_achieved_gbps"].get<double>());
+        out += fmt::format("{:>5} {:>12} {:>10.1f} {:>12} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8.2f}\n",
+                           label, x["core_cycles"].get<uint64_t>(),
+                           x["time_ns"].get<double>() / 1000.0, x["bottleneck"].get<std::string>(),
+                           util(b, "shader"), util(b, "texture"), util(b, "rop"), util(b, "raster"),
+                           util(b, "dram"), x["bandwidth"]["dram_achieved_gbps"].get<double>());
     };
     for (const json& f : r["frames"])
         if (f.contains("timing") && !f["timing"].is_null())
-            row(std::to_string(f["index"].get<uint32_t>()) + (f.value("level", "") == "estimated" ? "*" : ""), f["timing"]);
+            row(std::to_string(f["index"].get<uint32_t>()) +
+                    (f.value("level", "") == "estimated" ? "*" : ""),
+                f["timing"]);
     row("total", t);
     if (r["sampling"].value("method", "none") != "none")
-        out += fmt::format("(* estimated from a representative; sampling: {}, estimated error {:.1f}%)\n", r["sampling"]["method"].get<std::string>(),
-                           100 * r["sampling"].value("estimated_error", 0.0));
+        out += fmt::format(
+            "(* estimated from a representative; sampling: {}, estimated error {:.1f}%)\n",
+            r["sampling"]["method"].get<std::string>(),
+            100 * r["sampling"].value("estimated_error", 0.0));
     const json& bw = t["bandwidth"];
     out += "bytes by client:      L1           L2         DRAM read   DRAM write\n";
     for (size_t c = 0; c < kClients; ++c) {
         const std::string n = gcs::client_name(Client(c));
-        const uint64_t a = bw["l1_bytes"].value(n, uint64_t(0)), b = bw["l2_bytes"].value(n, uint64_t(0));
+        const uint64_t a = bw["l1_bytes"].value(n, uint64_t(0)),
+                       b = bw["l2_bytes"].value(n, uint64_t(0));
         uint64_t dr = 0, dw = 0;
         if (bw["dram_bytes"].contains(n)) {
             dr = bw["dram_bytes"][n].value("read", uint64_t(0));
             dw = bw["dram_bytes"][n].value("write", uint64_t(0));
         }
-        if (a || b || dr || dw) out += fmt::format("  {:<10} {:>12} {:>12} {:>12} {:>12}\n", n, a, b, dr, dw);
+        if (a || b || dr || dw)
+            out += fmt::format("  {:<10} {:>12} {:>12} {:>12} {:>12}\n", n, a, b, dr, dw);
     }
-    out += fmt::format("DRAM: {:.2f} of {:.1f} GB/s peak; row hits {}, misses {}, conflicts {}\n", bw["dram_achieved_gbps"].get<double>(),
-                       bw["dram_peak_gbps"].get<double>(), bw["dram_row_hits"].get<uint64_t>(), bw["dram_row_misses"].get<uint64_t>(),
+    out += fmt::format("DRAM: {:.2f} of {:.1f} GB/s peak; row hits {}, misses {}, conflicts {}\n",
+                       bw["dram_achieved_gbps"].get<double>(), bw["dram_peak_gbps"].get<double>(),
+                       bw["dram_row_hits"].get<uint64_t>(), bw["dram_row_misses"].get<uint64_t>(),
                        bw["dram_row_conflicts"].get<uint64_t>());
     return out;
 }

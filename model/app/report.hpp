@@ -28,8 +28,8 @@ struct RunInfo {
 nlohmann::json counters_json(const func::Counters& c);
 nlohmann::json counter_definitions();
 // `timing` is null at the functional fidelity.
-nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu, const std::vector<uint32_t>& frames,
-                           const gpu::Gpu* timing = nullptr);
+nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
+                           const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
 // The timing figures of one stretch of simulated time; `full` adds every
 // statistic by name.
 nlohmann::json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);

@@ -36,11 +36,15 @@ uint64_t hash_file(const std::string& path) {
     return h;
 }
 
-std::string hex64(uint64_t v) { return fmt::format("{:016x}", v); }
+std::string hex64(uint64_t v) {
+    return fmt::format("{:016x}", v);
+}
 
 namespace {
 
-std::string where(const Spec& s, const YAML::Node& n) { return fmt::format("{} line {}", s.path, n.Mark().line + 1); }
+std::string where(const Spec& s, const YAML::Node& n) {
+    return fmt::format("{} line {}", s.path, n.Mark().line + 1);
+}
 
 std::vector<std::string> strings(const Spec& s, const YAML::Node& n, const std::string& key) {
     std::vector<std::string> out;
@@ -89,7 +93,9 @@ static Spec read_spec(const std::string& path) {
             s.traces = strings(s, v, key);
         } else if (key == "grid") {
             if (!v.IsMap()) fail("{}: 'grid' must map parameters to lists of values", where(s, v));
-            for (const auto& g : v) s.grid.emplace_back(g.first.as<std::string>(), strings(s, g.second, g.first.as<std::string>()));
+            for (const auto& g : v)
+                s.grid.emplace_back(g.first.as<std::string>(),
+                                    strings(s, g.second, g.first.as<std::string>()));
         } else if (key == "config") {
             s.config = v.as<std::string>();
         } else if (key == "set") {
@@ -99,7 +105,8 @@ static Spec read_spec(const std::string& path) {
         } else if (key == "frames") {
             s.frames = v.as<std::string>();
         } else {
-            fail("{}: unknown key '{}' (expected traces, grid, config, set, fidelity or frames)", where(s, kv.first), key);
+            fail("{}: unknown key '{}' (expected traces, grid, config, set, fidelity or frames)",
+                 where(s, kv.first), key);
         }
     }
     if (s.traces.empty()) fail("{}: no 'traces'", path);
@@ -152,7 +159,8 @@ std::vector<Job> expand(const Spec& spec, const std::string& out, const std::str
             j.key = hex64(fnv1a(canon.data(), canon.size()));
             j.dir = (fs::path(out) / "jobs" / (fs::path(t).stem().string() + "-" + j.key)).string();
             if (!spec.config.empty()) {
-                const std::string cfg = fs::exists(spec.config) ? fs::absolute(spec.config).string() : spec.config;
+                const std::string cfg =
+                    fs::exists(spec.config) ? fs::absolute(spec.config).string() : spec.config;
                 j.args.insert(j.args.end(), {"--config", cfg});
             }
             for (const auto& a : sets) j.args.insert(j.args.end(), {"--set", a});
@@ -197,7 +205,8 @@ namespace {
 
 uint64_t dram_total(const nlohmann::json& bw) {
     uint64_t n = 0;
-    for (const auto& [c, v] : bw.at("dram_bytes").items()) n += v.value("read", uint64_t(0)) + v.value("write", uint64_t(0));
+    for (const auto& [c, v] : bw.at("dram_bytes").items())
+        n += v.value("read", uint64_t(0)) + v.value("write", uint64_t(0));
     return n;
 }
 
@@ -236,7 +245,8 @@ ordered_json result_row(const Job& job) {
         for (const auto& [b, v] : t.at("blocks").items()) r["util." + b] = v.at("utilisation");
         const auto& bw = t.at("bandwidth");
         for (const char* level : {"l1_bytes", "l2_bytes"})
-            for (const auto& [c, v] : bw.at(level).items()) r[fmt::format("bytes.{}.{}", std::string(level).substr(0, 2), c)] = v;
+            for (const auto& [c, v] : bw.at(level).items())
+                r[fmt::format("bytes.{}.{}", std::string(level).substr(0, 2), c)] = v;
         for (const auto& [c, v] : bw.at("dram_bytes").items()) {
             r["bytes.dram_read." + c] = v.value("read", uint64_t(0));
             r["bytes.dram_write." + c] = v.value("write", uint64_t(0));
@@ -246,15 +256,19 @@ ordered_json result_row(const Job& job) {
         r["dram_gbps"] = bw.at("dram_achieved_gbps");
         r["dram_peak_gbps"] = bw.at("dram_peak_gbps");
         const double peak = bw.at("dram_peak_gbps").get<double>();
-        r["dram_fraction_of_peak"] = peak > 0 ? bw.at("dram_achieved_gbps").get<double>() / peak : 0.0;
+        r["dram_fraction_of_peak"] =
+            peak > 0 ? bw.at("dram_achieved_gbps").get<double>() / peak : 0.0;
     }
     // The config figures a cost proxy needs.
     const auto& cfg = rep.at("config");
-    const auto num = [&](const char* k) { return cfg.contains(k) ? std::stod(cfg.at(k).get<std::string>()) : 0.0; };
+    const auto num = [&](const char* k) {
+        return cfg.contains(k) ? std::stod(cfg.at(k).get<std::string>()) : 0.0;
+    };
     const double cores = num("gpu.cores");
     r["cfg.cores"] = cores;
     r["cfg.core_clock_mhz"] = num("gpu.core_clock_mhz");
-    r["cfg.cache_kb"] = num("l2.size_kb") + cores * num("tex.l1.size_kb") + num("vertex.l1.size_kb") + num("rop.color_cache_kb") +
+    r["cfg.cache_kb"] = num("l2.size_kb") + cores * num("tex.l1.size_kb") +
+                        num("vertex.l1.size_kb") + num("rop.color_cache_kb") +
                         num("rop.depth_cache_kb");
     r["host_seconds"] = host.at("wall_seconds");
     return r;
@@ -275,7 +289,8 @@ std::vector<ordered_json> collect(const std::vector<Job>& jobs, const std::strin
         std::string s = v.is_string() ? v.get<std::string>() : v.is_null() ? "" : v.dump();
         if (s.find_first_of(",\"\n") != std::string::npos) {
             std::string q = "\"";
-            for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
+            for (char c : s)
+                q += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
             return q + "\"";
         }
         return s;
@@ -283,7 +298,8 @@ std::vector<ordered_json> collect(const std::vector<Job>& jobs, const std::strin
     for (size_t i = 0; i < columns.size(); ++i) csv << (i ? "," : "") << columns[i];
     csv << "\n";
     for (const auto& r : rows) {
-        for (size_t i = 0; i < columns.size(); ++i) csv << (i ? "," : "") << (r.contains(columns[i]) ? cell(r[columns[i]]) : "");
+        for (size_t i = 0; i < columns.size(); ++i)
+            csv << (i ? "," : "") << (r.contains(columns[i]) ? cell(r[columns[i]]) : "");
         csv << "\n";
     }
     return rows;

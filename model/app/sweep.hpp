@@ -16,8 +16,8 @@
 //   fidelity: approximate                          # optional; default approximate
 //   frames: 0-1                                    # optional; default every frame
 
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <string>

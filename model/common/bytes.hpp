@@ -12,7 +12,7 @@ namespace gpusim {
 // Little-endian byte buffer writer and bounds-checked reader, used by the
 // binary formats this project defines (the GPU command stream).
 class ByteWriter {
-public:
+  public:
     void u8(uint8_t v) { buf_.push_back(v); }
     void u16(uint16_t v) { raw(&v, 2); }
     void u32(uint32_t v) { raw(&v, 4); }
@@ -38,14 +38,15 @@ public:
     std::vector<uint8_t>& data() { return buf_; }
     const std::vector<uint8_t>& data() const { return buf_; }
 
-private:
+  private:
     std::vector<uint8_t> buf_;
 };
 
 class ByteReader {
-public:
+  public:
     // `what` names the thing being read, for error messages.
-    ByteReader(std::span<const uint8_t> data, std::string what) : data_(data), what_(std::move(what)) {}
+    ByteReader(std::span<const uint8_t> data, std::string what)
+        : data_(data), what_(std::move(what)) {}
 
     uint8_t u8() { return get<uint8_t>(); }
     uint16_t u16() { return get<uint16_t>(); }
@@ -69,7 +70,7 @@ public:
     bool done() const { return pos_ == data_.size(); }
     const std::string& what() const { return what_; }
 
-private:
+  private:
     template <typename T>
     T get() {
         auto s = take(sizeof(T));

@@ -11,7 +11,7 @@ namespace gpusim {
 // error) is reported with this type. The message names the file, call or line
 // and what was expected; main() prints it and exits non-zero.
 class Error : public std::runtime_error {
-public:
+  public:
     explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 

@@ -33,8 +33,10 @@ std::string trim(std::string s) {
     return s.substr(i);
 }
 
-[[noreturn]] void bad_value(const std::string& where, const ParamInfo& p, const std::string& v, const std::string& expected) {
-    fail("{}: '{}' must be {}{}, not '{}'", where, p.key, expected, p.unit.empty() ? "" : fmt::format(" ({})", p.unit), v);
+[[noreturn]] void bad_value(const std::string& where, const ParamInfo& p, const std::string& v,
+                            const std::string& expected) {
+    fail("{}: '{}' must be {}{}, not '{}'", where, p.key, expected,
+         p.unit.empty() ? "" : fmt::format(" ({})", p.unit), v);
 }
 
 int64_t parse_int(const std::string& where, const ParamInfo& p, const std::string& v) {
@@ -47,7 +49,8 @@ int64_t parse_int(const std::string& where, const ParamInfo& p, const std::strin
     }
     if (used == 0 || used != v.size()) bad_value(where, p, v, "an integer");
     if (double(x) < p.min || double(x) > p.max)
-        bad_value(where, p, v, fmt::format("an integer from {} to {}", int64_t(p.min), int64_t(p.max)));
+        bad_value(where, p, v,
+                  fmt::format("an integer from {} to {}", int64_t(p.min), int64_t(p.max)));
     return x;
 }
 
@@ -60,7 +63,8 @@ double parse_real(const std::string& where, const ParamInfo& p, const std::strin
         used = 0;
     }
     if (used == 0 || used != v.size() || !std::isfinite(x)) bad_value(where, p, v, "a number");
-    if (x < p.min || x > p.max) bad_value(where, p, v, fmt::format("a number from {} to {}", p.min, p.max));
+    if (x < p.min || x > p.max)
+        bad_value(where, p, v, fmt::format("a number from {} to {}", p.min, p.max));
     return x;
 }
 
@@ -83,13 +87,14 @@ const std::vector<Setter>& setters() {
     static const std::vector<Setter> table = [] {
         std::vector<Setter> t;
         const GpuConfig d;
-#define GPUSIM_SETTER(f, key, type, def, unit, lo, hi, desc)                                             \
-    t.push_back(Setter{ParamInfo{key, #type, unit, desc, GPUSIM_SHOW_##type(d.f), double(lo), double(hi)}, \
-                       [](GpuConfig& c, const std::string& where, const std::string& v) {               \
-                           ParamInfo p{key, #type, unit, desc, "", double(lo), double(hi)};             \
-                           c.f = GPUSIM_PARSE_##type(where, p, v);                                      \
-                       },                                                                               \
-                       [](const GpuConfig& c) { return GPUSIM_SHOW_##type(c.f); }});
+#define GPUSIM_SETTER(f, key, type, def, unit, lo, hi, desc)                                       \
+    t.push_back(                                                                                   \
+        Setter{ParamInfo{key, #type, unit, desc, GPUSIM_SHOW_##type(d.f), double(lo), double(hi)}, \
+               [](GpuConfig& c, const std::string& where, const std::string& v) {                  \
+                   ParamInfo p{key, #type, unit, desc, "", double(lo), double(hi)};                \
+                   c.f = GPUSIM_PARSE_##type(where, p, v);                                         \
+               },                                                                                  \
+               [](const GpuConfig& c) { return GPUSIM_SHOW_##type(c.f); }});
         GPUSIM_CONFIG_PARAMS(GPUSIM_SETTER)
 #undef GPUSIM_SETTER
         return t;
@@ -104,19 +109,24 @@ const Setter& find(const std::string& key, const std::string& where) {
 }
 
 void check(const GpuConfig& c, const std::string& where) {
-    if (c.warp_width % 4) fail("{}: 'gpu.warp_width' must be a multiple of 4, not {}", where, c.warp_width);
+    if (c.warp_width % 4)
+        fail("{}: 'gpu.warp_width' must be a multiple of 4, not {}", where, c.warp_width);
     auto pow2 = [](int64_t v) { return v > 0 && (v & (v - 1)) == 0; };
     if (!pow2(c.tile_width) || !pow2(c.tile_height))
-        fail("{}: 'mem.tile_width' and 'mem.tile_height' must be powers of two, not {}x{}", where, c.tile_width, c.tile_height);
+        fail("{}: 'mem.tile_width' and 'mem.tile_height' must be powers of two, not {}x{}", where,
+             c.tile_width, c.tile_height);
     if (c.scheduler != "gto" && c.scheduler != "lrr")
         fail("{}: 'gpu.scheduler' must be gto or lrr, not '{}'", where, c.scheduler);
     if (c.tex_aniso_filter != "ewa" && c.tex_aniso_filter != "probes")
         fail("{}: 'tex.aniso_filter' must be ewa or probes, not '{}'", where, c.tex_aniso_filter);
     if (c.l2_replacement != "lru" && c.l2_replacement != "fifo")
         fail("{}: 'l2.replacement' must be lru or fifo, not '{}'", where, c.l2_replacement);
-    if (!pow2(c.l2_line) || !pow2(c.tex_l1_line)) fail("{}: cache line sizes must be powers of two", where);
-    if (c.fidelity != "functional" && c.fidelity != "approximate" && c.fidelity != "detailed" && c.fidelity != "adaptive")
-        fail("{}: 'sim.fidelity' must be functional, approximate, detailed or adaptive, not '{}'", where, c.fidelity);
+    if (!pow2(c.l2_line) || !pow2(c.tex_l1_line))
+        fail("{}: cache line sizes must be powers of two", where);
+    if (c.fidelity != "functional" && c.fidelity != "approximate" && c.fidelity != "detailed" &&
+        c.fidelity != "adaptive")
+        fail("{}: 'sim.fidelity' must be functional, approximate, detailed or adaptive, not '{}'",
+             where, c.fidelity);
     if (c.sampling != "none" && c.sampling != "frames" && c.sampling != "draws")
         fail("{}: 'sim.sampling' must be none, frames or draws, not '{}'", where, c.sampling);
     try {
@@ -127,14 +137,16 @@ void check(const GpuConfig& c, const std::string& where) {
         fail("{}: {}", where, m);
     }
     if (c.tex_l1_line != c.l2_line)
-        fail("{}: 'tex.l1.line_bytes' ({}) must equal 'l2.line_bytes' ({})", where, c.tex_l1_line, c.l2_line);
+        fail("{}: 'tex.l1.line_bytes' ({}) must equal 'l2.line_bytes' ({})", where, c.tex_l1_line,
+             c.l2_line);
 }
 
 struct Entry {
     std::string key, value, where;
 };
 
-void collect(const YAML::Node& n, const std::string& prefix, const std::string& what, std::vector<Entry>& out) {
+void collect(const YAML::Node& n, const std::string& prefix, const std::string& what,
+             std::vector<Entry>& out) {
     if (n.IsMap()) {
         for (const auto& kv : n) {
             const std::string k = kv.first.as<std::string>();
@@ -179,7 +191,8 @@ void apply_dram_preset(GpuConfig& c, const std::string& name, const std::string&
     std::vector<Entry> entries;
     collect(root, "", what, entries);
     for (const Entry& e : entries) {
-        if (e.key.rfind("dram.", 0) != 0 || e.key == "dram.preset") fail("{}: a DRAM preset sets only dram.* keys, not '{}'", e.where, e.key);
+        if (e.key.rfind("dram.", 0) != 0 || e.key == "dram.preset")
+            fail("{}: a DRAM preset sets only dram.* keys, not '{}'", e.where, e.key);
         find(e.key, e.where).set(c, e.where, e.value);
     }
     c.dram_preset = name;
@@ -196,7 +209,9 @@ const std::vector<ParamInfo>& parameters() {
     return list;
 }
 
-GpuConfig defaults() { return GpuConfig{}; }
+GpuConfig defaults() {
+    return GpuConfig{};
+}
 
 void load_text(GpuConfig& c, const std::string& text, const std::string& what) {
     const YAML::Node root = parse_yaml(text, what);
@@ -223,7 +238,8 @@ std::vector<std::string> config_names() {
 void load(GpuConfig& c, const std::string& name_or_path) {
     if (std::filesystem::is_regular_file(name_or_path)) return load_file(c, name_or_path);
     const auto& m = embedded_configs();
-    if (auto it = m.find(name_or_path); it != m.end()) return load_text(c, it->second, "config '" + name_or_path + "'");
+    if (auto it = m.find(name_or_path); it != m.end())
+        return load_text(c, it->second, "config '" + name_or_path + "'");
     std::string names;
     for (const auto& [k, text] : m) names += (names.empty() ? "" : ", ") + k;
     fail("{}: no such config file, and not a built-in config ({})", name_or_path, names);
@@ -244,8 +260,10 @@ void set(GpuConfig& c, const std::string& a) {
     const std::string where = fmt::format("--set {}", a);
     if (eq == std::string::npos) fail("{}: expected key=value", where);
     const std::string key = trim(a.substr(0, eq)), value = trim(a.substr(eq + 1));
-    if (key == "dram.preset") apply_dram_preset(c, value, where);
-    else find(key, where).set(c, where, value);
+    if (key == "dram.preset")
+        apply_dram_preset(c, value, where);
+    else
+        find(key, where).set(c, where, value);
     check(c, where);
 }
 

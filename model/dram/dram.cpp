@@ -16,10 +16,13 @@ namespace {
 
 constexpr uint64_t kNever = std::numeric_limits<uint64_t>::max();
 
-uint32_t log2u(uint64_t v) { return v ? uint32_t(std::bit_width(v) - 1) : 0; }
+uint32_t log2u(uint64_t v) {
+    return v ? uint32_t(std::bit_width(v) - 1) : 0;
+}
 
 uint32_t checked(int64_t v, const char* key) {
-    if (v < 0 || v > int64_t(std::numeric_limits<uint32_t>::max())) fail("config: '{}' is out of range ({})", key, v);
+    if (v < 0 || v > int64_t(std::numeric_limits<uint32_t>::max()))
+        fail("config: '{}' is out of range ({})", key, v);
     return uint32_t(v);
 }
 
@@ -47,24 +50,37 @@ Params from_config(const config::GpuConfig& c) {
     o.queue_entries = checked(c.dram_queue_entries, "dram.queue_entries");
     o.write_high = checked(c.dram_write_high, "dram.write_drain_high");
     o.write_low = checked(c.dram_write_low, "dram.write_drain_low");
-    if (c.dram_page_policy == "open") o.open_page = true;
-    else if (c.dram_page_policy == "closed") o.open_page = false;
-    else fail("config: 'dram.page_policy' must be open or closed, not '{}'", c.dram_page_policy);
+    if (c.dram_page_policy == "open")
+        o.open_page = true;
+    else if (c.dram_page_policy == "closed")
+        o.open_page = false;
+    else
+        fail("config: 'dram.page_policy' must be open or closed, not '{}'", c.dram_page_policy);
 
     auto pow2 = [](uint64_t v) { return v && !(v & (v - 1)); };
-    for (auto [v, key] : {std::pair{o.channels, "dram.channels"}, {o.ranks, "dram.ranks"}, {o.bank_groups, "dram.bank_groups"},
-                          {o.banks_per_group, "dram.banks_per_group"}, {o.rows, "dram.rows"}, {o.columns, "dram.columns"},
-                          {o.bus_bits, "dram.bus_bits"}, {o.burst_length, "dram.burst_length"}})
+    for (auto [v, key] : {std::pair{o.channels, "dram.channels"},
+                          {o.ranks, "dram.ranks"},
+                          {o.bank_groups, "dram.bank_groups"},
+                          {o.banks_per_group, "dram.banks_per_group"},
+                          {o.rows, "dram.rows"},
+                          {o.columns, "dram.columns"},
+                          {o.bus_bits, "dram.bus_bits"},
+                          {o.burst_length, "dram.burst_length"}})
         if (!pow2(v)) fail("config: '{}' must be a power of two, not {}", key, v);
     if (o.bus_bits < 8) fail("config: 'dram.bus_bits' must be at least 8, not {}", o.bus_bits);
     if (o.burst_length % o.transfers_per_clock)
-        fail("config: 'dram.burst_length' ({}) must be a multiple of 'dram.transfers_per_clock' ({})", o.burst_length,
-             o.transfers_per_clock);
+        fail(
+            "config: 'dram.burst_length' ({}) must be a multiple of 'dram.transfers_per_clock' "
+            "({})",
+            o.burst_length, o.transfers_per_clock);
     if (o.columns < o.burst_length)
-        fail("config: 'dram.columns' ({}) must be at least 'dram.burst_length' ({})", o.columns, o.burst_length);
+        fail("config: 'dram.columns' ({}) must be at least 'dram.burst_length' ({})", o.columns,
+             o.burst_length);
     if (o.write_low >= o.write_high || o.write_high > o.queue_entries)
-        fail("config: need dram.write_drain_low ({}) < dram.write_drain_high ({}) <= dram.queue_entries ({})", o.write_low,
-             o.write_high, o.queue_entries);
+        fail(
+            "config: need dram.write_drain_low ({}) < dram.write_drain_high ({}) <= "
+            "dram.queue_entries ({})",
+            o.write_low, o.write_high, o.queue_entries);
 
     // "ro,ba,bg,ra,co,ch": most significant first.
     std::stringstream ss(c.dram_address_mapping);
@@ -74,21 +90,33 @@ Params from_config(const config::GpuConfig& c) {
         while (!f.empty() && std::isspace(uint8_t(f.back()))) f.pop_back();
         while (!f.empty() && std::isspace(uint8_t(f.front()))) f.erase(f.begin());
         Field fld;
-        if (f == "ro") fld = Field::Row;
-        else if (f == "ra") fld = Field::Rank;
-        else if (f == "bg") fld = Field::BankGroup;
-        else if (f == "ba") fld = Field::Bank;
-        else if (f == "ch") fld = Field::Channel;
-        else if (f == "co") fld = Field::Column;
+        if (f == "ro")
+            fld = Field::Row;
+        else if (f == "ra")
+            fld = Field::Rank;
+        else if (f == "bg")
+            fld = Field::BankGroup;
+        else if (f == "ba")
+            fld = Field::Bank;
+        else if (f == "ch")
+            fld = Field::Channel;
+        else if (f == "co")
+            fld = Field::Column;
         else
-            fail("config: 'dram.address_mapping' field '{}' is not one of ro, ra, bg, ba, ch, co (in '{}')", f,
-                 c.dram_address_mapping);
-        if (seen & (1u << uint32_t(fld))) fail("config: 'dram.address_mapping' names '{}' twice", f);
+            fail(
+                "config: 'dram.address_mapping' field '{}' is not one of ro, ra, bg, ba, ch, co "
+                "(in '{}')",
+                f, c.dram_address_mapping);
+        if (seen & (1u << uint32_t(fld)))
+            fail("config: 'dram.address_mapping' names '{}' twice", f);
         seen |= 1u << uint32_t(fld);
         o.mapping.push_back(fld);
     }
     if (seen != 0x3f)
-        fail("config: 'dram.address_mapping' must name each of ro, ra, bg, ba, ch, co once, not '{}'", c.dram_address_mapping);
+        fail(
+            "config: 'dram.address_mapping' must name each of ro, ra, bg, ba, ch, co once, not "
+            "'{}'",
+            c.dram_address_mapping);
 
     Timing& t = p.t;
     t.cl = checked(c.dram_cl, "dram.cl");
@@ -111,10 +139,13 @@ Params from_config(const config::GpuConfig& c) {
     t.rtrs = checked(c.dram_trtrs, "dram.trtrs");
     t.burst = o.burst_length / o.transfers_per_clock;
     if (t.rc < t.ras + t.rp)
-        fail("config: 'dram.trc' ({}) must be at least dram.tras + dram.trp ({})", t.rc, t.ras + t.rp);
+        fail("config: 'dram.trc' ({}) must be at least dram.tras + dram.trp ({})", t.rc,
+             t.ras + t.rp);
     if (t.ccd_s < t.burst)
-        fail("config: 'dram.tccd_s' ({}) is shorter than a burst on the bus ({} tCK)", t.ccd_s, t.burst);
-    if (o.refresh && t.refi <= t.rfc) fail("config: 'dram.trefi' ({}) must exceed 'dram.trfc' ({})", t.refi, t.rfc);
+        fail("config: 'dram.tccd_s' ({}) is shorter than a burst on the bus ({} tCK)", t.ccd_s,
+             t.burst);
+    if (o.refresh && t.refi <= t.rfc)
+        fail("config: 'dram.trefi' ({}) must exceed 'dram.trfc' ({})", t.refi, t.rfc);
     return p;
 }
 
@@ -125,12 +156,24 @@ Address decode(const Organization& o, uint64_t address) {
         uint32_t* dst = nullptr;
         uint64_t count = 1;
         switch (*it) {
-        case Field::Row: dst = &a.row, count = o.rows; break;
-        case Field::Rank: dst = &a.rank, count = o.ranks; break;
-        case Field::BankGroup: dst = &a.bank_group, count = o.bank_groups; break;
-        case Field::Bank: dst = &a.bank, count = o.banks_per_group; break;
-        case Field::Channel: dst = &a.channel, count = o.channels; break;
-        case Field::Column: dst = &a.column, count = o.columns / o.burst_length; break;
+            case Field::Row:
+                dst = &a.row, count = o.rows;
+                break;
+            case Field::Rank:
+                dst = &a.rank, count = o.ranks;
+                break;
+            case Field::BankGroup:
+                dst = &a.bank_group, count = o.bank_groups;
+                break;
+            case Field::Bank:
+                dst = &a.bank, count = o.banks_per_group;
+                break;
+            case Field::Channel:
+                dst = &a.channel, count = o.channels;
+                break;
+            case Field::Column:
+                dst = &a.column, count = o.columns / o.burst_length;
+                break;
         }
         *dst = uint32_t(v & (count - 1));
         v >>= log2u(count);
@@ -141,7 +184,8 @@ Address decode(const Organization& o, uint64_t address) {
 
 // --- Channel ----------------------------------------------------------------
 
-Channel::Channel(const Params& p) : o_(p.org), t_(p.t), banks_(size_t(p.org.ranks) * p.org.banks()), ranks_(p.org.ranks) {}
+Channel::Channel(const Params& p)
+    : o_(p.org), t_(p.t), banks_(size_t(p.org.ranks) * p.org.banks()), ranks_(p.org.ranks) {}
 
 bool Channel::all_closed(uint32_t rank) const {
     for (uint32_t g = 0; g < o_.bank_groups; ++g)
@@ -157,48 +201,59 @@ void Channel::close_all(uint32_t rank) {
 
 bool Channel::state_ok(Cmd c, const Address& a) const {
     switch (c) {
-    case Cmd::ACT: return !bank(a).open;
-    case Cmd::PRE: return bank(a).open;
-    case Cmd::PREA: return true;
-    case Cmd::RD:
-    case Cmd::WR:
-    case Cmd::RDA:
-    case Cmd::WRA: return bank(a).open && bank(a).row == a.row;
-    case Cmd::REF: return all_closed(a.rank);
-    default: return false;
+        case Cmd::ACT:
+            return !bank(a).open;
+        case Cmd::PRE:
+            return bank(a).open;
+        case Cmd::PREA:
+            return true;
+        case Cmd::RD:
+        case Cmd::WR:
+        case Cmd::RDA:
+        case Cmd::WRA:
+            return bank(a).open && bank(a).row == a.row;
+        case Cmd::REF:
+            return all_closed(a.rank);
+        default:
+            return false;
     }
 }
 
 uint64_t Channel::earliest(Cmd c, const Address& a) const {
     const Bank& b = bank(a);
     switch (c) {
-    case Cmd::ACT: {
-        uint64_t e = b.next[kAct];
-        const Rank& r = ranks_[a.rank];
-        if (r.acts.size() == 4) e = std::max(e, r.acts.front() + t_.faw);
-        return e;
-    }
-    case Cmd::PRE: return b.next[kPre];
-    case Cmd::PREA: {
-        uint64_t e = 0;
-        for (uint32_t g = 0; g < o_.bank_groups; ++g)
-            for (uint32_t k = 0; k < o_.banks_per_group; ++k) {
-                const Bank& x = banks_[index(a.rank, g, k)];
-                if (x.open) e = std::max(e, x.next[kPre]);
-            }
-        return e;
-    }
-    case Cmd::RD:
-    case Cmd::RDA: return b.next[kRd];
-    case Cmd::WR:
-    case Cmd::WRA: return b.next[kWr];
-    case Cmd::REF: {
-        uint64_t e = ranks_[a.rank].next_ref;
-        for (uint32_t g = 0; g < o_.bank_groups; ++g)
-            for (uint32_t k = 0; k < o_.banks_per_group; ++k) e = std::max(e, banks_[index(a.rank, g, k)].next[kAct]);
-        return e;
-    }
-    default: return kNever;
+        case Cmd::ACT: {
+            uint64_t e = b.next[kAct];
+            const Rank& r = ranks_[a.rank];
+            if (r.acts.size() == 4) e = std::max(e, r.acts.front() + t_.faw);
+            return e;
+        }
+        case Cmd::PRE:
+            return b.next[kPre];
+        case Cmd::PREA: {
+            uint64_t e = 0;
+            for (uint32_t g = 0; g < o_.bank_groups; ++g)
+                for (uint32_t k = 0; k < o_.banks_per_group; ++k) {
+                    const Bank& x = banks_[index(a.rank, g, k)];
+                    if (x.open) e = std::max(e, x.next[kPre]);
+                }
+            return e;
+        }
+        case Cmd::RD:
+        case Cmd::RDA:
+            return b.next[kRd];
+        case Cmd::WR:
+        case Cmd::WRA:
+            return b.next[kWr];
+        case Cmd::REF: {
+            uint64_t e = ranks_[a.rank].next_ref;
+            for (uint32_t g = 0; g < o_.bank_groups; ++g)
+                for (uint32_t k = 0; k < o_.banks_per_group; ++k)
+                    e = std::max(e, banks_[index(a.rank, g, k)].next[kAct]);
+            return e;
+        }
+        default:
+            return kNever;
     }
 }
 
@@ -209,8 +264,10 @@ void Channel::precharge_at(Bank& b, uint64_t when) {
 
 void Channel::issue(Cmd c, const Address& a, uint64_t t) {
     if (!allowed(c, a, t))
-        fail("DRAM model: {} to rank {} group {} bank {} at cycle {} breaks a timing rule or the bank state (earliest {})",
-             cmd_name(c), a.rank, a.bank_group, a.bank, t, earliest(c, a));
+        fail(
+            "DRAM model: {} to rank {} group {} bank {} at cycle {} breaks a timing rule or the "
+            "bank state (earliest {})",
+            cmd_name(c), a.rank, a.bank_group, a.bank, t, earliest(c, a));
     Bank& b = bank(a);
     const uint64_t burst = t_.burst;
     auto each_bank = [&](auto&& fn) {
@@ -219,72 +276,78 @@ void Channel::issue(Cmd c, const Address& a, uint64_t t) {
                 for (uint32_t k = 0; k < o_.banks_per_group; ++k) fn(banks_[index(r, g, k)], r, g);
     };
     switch (c) {
-    case Cmd::ACT: {
-        each_bank([&](Bank& x, uint32_t r, uint32_t g) {
-            if (r != a.rank) return;
-            bump(x.next[kAct], t + (g == a.bank_group ? t_.rrd_l : t_.rrd_s));
-        });
-        b.open = true;
-        b.row = a.row;
-        b.act_at = t;
-        bump(b.next[kRd], t + t_.rcd);
-        bump(b.next[kWr], t + t_.rcd);
-        bump(b.next[kPre], t + t_.ras);
-        bump(b.next[kAct], t + t_.rc);
-        Rank& rk = ranks_[a.rank];
-        rk.acts.push_back(t);
-        if (rk.acts.size() > 4) rk.acts.pop_front();
-        break;
-    }
-    case Cmd::PRE: precharge_at(b, t); break;
-    case Cmd::PREA:
-        each_bank([&](Bank& x, uint32_t r, uint32_t) {
-            if (r == a.rank && x.open) precharge_at(x, t);
-        });
-        break;
-    case Cmd::RD:
-    case Cmd::RDA: {
-        const uint64_t rtw = uint64_t(t_.cl) + burst + 2 > t_.cwl ? t_.cl + burst + 2 - t_.cwl : 0;
-        const uint64_t rtw_rank = uint64_t(t_.cl) + burst + t_.rtrs > t_.cwl ? t_.cl + burst + t_.rtrs - t_.cwl : 0;
-        each_bank([&](Bank& x, uint32_t r, uint32_t g) {
-            if (r == a.rank) {
-                bump(x.next[kRd], t + (g == a.bank_group ? t_.ccd_l : t_.ccd_s));
-                bump(x.next[kWr], t + rtw);
-            } else {
-                bump(x.next[kRd], t + burst + t_.rtrs);
-                bump(x.next[kWr], t + rtw_rank);
-            }
-        });
-        bump(b.next[kPre], t + t_.rtp);
-        data_busy_ += burst;
-        if (c == Cmd::RDA) precharge_at(b, std::max(t + t_.rtp, b.act_at + t_.ras));
-        break;
-    }
-    case Cmd::WR:
-    case Cmd::WRA: {
-        const uint64_t wtr_rank = uint64_t(t_.cwl) + burst + t_.rtrs > t_.cl ? t_.cwl + burst + t_.rtrs - t_.cl : 0;
-        each_bank([&](Bank& x, uint32_t r, uint32_t g) {
-            if (r == a.rank) {
-                const bool same = g == a.bank_group;
-                bump(x.next[kWr], t + (same ? t_.ccd_l : t_.ccd_s));
-                bump(x.next[kRd], t + t_.cwl + burst + (same ? t_.wtr_l : t_.wtr_s));
-            } else {
-                bump(x.next[kWr], t + burst + t_.rtrs);
-                bump(x.next[kRd], t + wtr_rank);
-            }
-        });
-        bump(b.next[kPre], t + t_.cwl + burst + t_.wr);
-        data_busy_ += burst;
-        if (c == Cmd::WRA) precharge_at(b, t + t_.cwl + burst + t_.wr);
-        break;
-    }
-    case Cmd::REF:
-        each_bank([&](Bank& x, uint32_t r, uint32_t) {
-            if (r == a.rank) bump(x.next[kAct], t + t_.rfc);
-        });
-        ranks_[a.rank].next_ref = t + t_.rfc;
-        break;
-    default: break;
+        case Cmd::ACT: {
+            each_bank([&](Bank& x, uint32_t r, uint32_t g) {
+                if (r != a.rank) return;
+                bump(x.next[kAct], t + (g == a.bank_group ? t_.rrd_l : t_.rrd_s));
+            });
+            b.open = true;
+            b.row = a.row;
+            b.act_at = t;
+            bump(b.next[kRd], t + t_.rcd);
+            bump(b.next[kWr], t + t_.rcd);
+            bump(b.next[kPre], t + t_.ras);
+            bump(b.next[kAct], t + t_.rc);
+            Rank& rk = ranks_[a.rank];
+            rk.acts.push_back(t);
+            if (rk.acts.size() > 4) rk.acts.pop_front();
+            break;
+        }
+        case Cmd::PRE:
+            precharge_at(b, t);
+            break;
+        case Cmd::PREA:
+            each_bank([&](Bank& x, uint32_t r, uint32_t) {
+                if (r == a.rank && x.open) precharge_at(x, t);
+            });
+            break;
+        case Cmd::RD:
+        case Cmd::RDA: {
+            const uint64_t rtw =
+                uint64_t(t_.cl) + burst + 2 > t_.cwl ? t_.cl + burst + 2 - t_.cwl : 0;
+            const uint64_t rtw_rank =
+                uint64_t(t_.cl) + burst + t_.rtrs > t_.cwl ? t_.cl + burst + t_.rtrs - t_.cwl : 0;
+            each_bank([&](Bank& x, uint32_t r, uint32_t g) {
+                if (r == a.rank) {
+                    bump(x.next[kRd], t + (g == a.bank_group ? t_.ccd_l : t_.ccd_s));
+                    bump(x.next[kWr], t + rtw);
+                } else {
+                    bump(x.next[kRd], t + burst + t_.rtrs);
+                    bump(x.next[kWr], t + rtw_rank);
+                }
+            });
+            bump(b.next[kPre], t + t_.rtp);
+            data_busy_ += burst;
+            if (c == Cmd::RDA) precharge_at(b, std::max(t + t_.rtp, b.act_at + t_.ras));
+            break;
+        }
+        case Cmd::WR:
+        case Cmd::WRA: {
+            const uint64_t wtr_rank =
+                uint64_t(t_.cwl) + burst + t_.rtrs > t_.cl ? t_.cwl + burst + t_.rtrs - t_.cl : 0;
+            each_bank([&](Bank& x, uint32_t r, uint32_t g) {
+                if (r == a.rank) {
+                    const bool same = g == a.bank_group;
+                    bump(x.next[kWr], t + (same ? t_.ccd_l : t_.ccd_s));
+                    bump(x.next[kRd], t + t_.cwl + burst + (same ? t_.wtr_l : t_.wtr_s));
+                } else {
+                    bump(x.next[kWr], t + burst + t_.rtrs);
+                    bump(x.next[kRd], t + wtr_rank);
+                }
+            });
+            bump(b.next[kPre], t + t_.cwl + burst + t_.wr);
+            data_busy_ += burst;
+            if (c == Cmd::WRA) precharge_at(b, t + t_.cwl + burst + t_.wr);
+            break;
+        }
+        case Cmd::REF:
+            each_bank([&](Bank& x, uint32_t r, uint32_t) {
+                if (r == a.rank) bump(x.next[kAct], t + t_.rfc);
+            });
+            ranks_[a.rank].next_ref = t + t_.rfc;
+            break;
+        default:
+            break;
     }
 }
 
@@ -332,7 +395,11 @@ void Controller::Queue::erase(uint32_t b, size_t i) {
 }
 
 Controller::Controller(const Params& p, uint32_t channel)
-    : p_(p), index_(channel), ch_(p), refresh_due_(p.org.ranks), refresh_start_(p.org.ranks, kNever) {
+    : p_(p),
+      index_(channel),
+      ch_(p),
+      refresh_due_(p.org.ranks),
+      refresh_start_(p.org.ranks, kNever) {
     const size_t banks = size_t(p.org.ranks) * p.org.banks();
     for (Queue* q : {&reads_, &writes_}) {
         q->writes = q == &writes_;
@@ -344,7 +411,9 @@ Controller::Controller(const Params& p, uint32_t channel)
     for (uint32_t r = 0; r < p.org.ranks; ++r) refresh_due_[r] = p.t.refi / p.org.ranks * (r + 1);
 }
 
-bool Controller::blocked(uint32_t rank) const { return p_.org.refresh && refresh_start_[rank] != kNever; }
+bool Controller::blocked(uint32_t rank) const {
+    return p_.org.refresh && refresh_start_[rank] != kNever;
+}
 
 void Controller::skip_idle(uint64_t now) {
     if (!p_.org.refresh || !idle()) return;
@@ -370,7 +439,9 @@ void Controller::enqueue(const Request& r) {
     Entry e{r, decode(p_.org, r.address)};
     e.bank = uint32_t(bank_index(e.a));
     e.seq = seq_++;
-    if (e.a.channel != index_) fail("DRAM model: request 0x{:x} maps to channel {}, not {}", r.address, e.a.channel, index_);
+    if (e.a.channel != index_)
+        fail("DRAM model: request 0x{:x} maps to channel {}, not {}", r.address, e.a.channel,
+             index_);
     if (!r.write) {
         // A write to the same burst is in the same bank's write queue.
         const uint64_t burst_mask = ~uint64_t(p_.org.burst_bytes() - 1);
@@ -390,8 +461,10 @@ void Controller::enqueue(const Request& r) {
 
 void Controller::update_drain() {
     // Hysteresis on the write queue's length, decided whenever it changes.
-    if (writes_.size >= p_.org.write_high) drain_ = true;
-    else if (writes_.size <= p_.org.write_low) drain_ = false;
+    if (writes_.size >= p_.org.write_high)
+        drain_ = true;
+    else if (writes_.size <= p_.org.write_low)
+        drain_ = false;
 }
 
 bool Controller::draining(size_t reads, size_t writes) const {
@@ -424,17 +497,22 @@ void Controller::forget(const Address& a) {
 void Controller::issue(Cmd c, const Address& a, uint64_t t) {
     ch_.issue(c, a, t);
     switch (c) {
-    case Cmd::ACT: recount(a); break;
-    case Cmd::PRE:
-    case Cmd::RDA:
-    case Cmd::WRA: forget(a); break;
-    case Cmd::PREA: {
-        Address x = a;
-        for (x.bank_group = 0; x.bank_group < p_.org.bank_groups; ++x.bank_group)
-            for (x.bank = 0; x.bank < p_.org.banks_per_group; ++x.bank) forget(x);
-        break;
-    }
-    default: break;
+        case Cmd::ACT:
+            recount(a);
+            break;
+        case Cmd::PRE:
+        case Cmd::RDA:
+        case Cmd::WRA:
+            forget(a);
+            break;
+        case Cmd::PREA: {
+            Address x = a;
+            for (x.bank_group = 0; x.bank_group < p_.org.bank_groups; ++x.bank_group)
+                for (x.bank = 0; x.bank < p_.org.banks_per_group; ++x.bank) forget(x);
+            break;
+        }
+        default:
+            break;
     }
 }
 
@@ -495,9 +573,12 @@ bool Controller::try_queue(Queue& q, uint64_t now, std::vector<Completion>& done
         const Cmd c = column_cmd(e);
         issue(c, e.a, now);
         if (c == Cmd::RD || c == Cmd::WR) --q.want[e.bank];
-        if (e.precharged) ++stats_.row_conflicts;
-        else if (e.activated) ++stats_.row_misses;
-        else ++stats_.row_hits;
+        if (e.precharged)
+            ++stats_.row_conflicts;
+        else if (e.activated)
+            ++stats_.row_misses;
+        else
+            ++stats_.row_hits;
         const uint64_t end = now + (e.r.write ? p_.t.cwl : p_.t.cl) + p_.t.burst;
         if (e.r.write) {
             ++stats_.writes;
@@ -587,9 +668,12 @@ uint64_t Controller::next_event(uint64_t now) const {
     for (uint32_t b : q.busy) {
         const uint32_t rank = q.bank[b].front().a.rank;
         if (blocked(rank)) continue;
-        if (!ch_.open_at(b)) t = std::min(t, ch_.act_ready(b, rank));
-        else if (q.want[b]) t = std::min(t, ch_.column_ready(b, q.writes));
-        else t = std::min(t, ch_.pre_ready(b));
+        if (!ch_.open_at(b))
+            t = std::min(t, ch_.act_ready(b, rank));
+        else if (q.want[b])
+            t = std::min(t, ch_.column_ready(b, q.writes));
+        else
+            t = std::min(t, ch_.pre_ready(b));
     }
     if (t == kNever) return kNever;
     return std::max(t, now + 1);
@@ -660,7 +744,8 @@ uint64_t Approximate::access(uint64_t address, bool write, uint64_t arrival) {
         if (++c.queued_writes >= (o.write_high > o.write_low ? o.write_high - o.write_low : 1)) {
             const uint64_t n = c.queued_writes;
             c.queued_writes = 0;
-            const uint64_t start = after_refresh(c, std::max(arrival + t.cwl, c.bus_free + 2), n * t.burst);
+            const uint64_t start =
+                after_refresh(c, std::max(arrival + t.cwl, c.bus_free + 2), n * t.burst);
             c.bus_free = start + n * t.burst + t.wtr_s;
             c.busy += n * t.burst;  // the bus moves writes only when they drain
         }
@@ -701,12 +786,16 @@ std::vector<TraceRequest> parse_trace(const std::string& path) {
             r.address = std::stoull(addr, &used, 0);
             if (used != addr.size()) throw std::invalid_argument(addr);
         } catch (...) {
-            fail("{} line {}: '{}' is not an address (expected hexadecimal like 0x1f40)", path, no, addr);
+            fail("{} line {}: '{}' is not an address (expected hexadecimal like 0x1f40)", path, no,
+                 addr);
         }
         for (auto& ch : op) ch = char(std::toupper(uint8_t(ch)));
-        if (op == "READ" || op == "RD" || op == "R") r.write = false;
-        else if (op == "WRITE" || op == "WR" || op == "W") r.write = true;
-        else fail("{} line {}: '{}' must be READ or WRITE", path, no, op);
+        if (op == "READ" || op == "RD" || op == "R")
+            r.write = false;
+        else if (op == "WRITE" || op == "WR" || op == "W")
+            r.write = true;
+        else
+            fail("{} line {}: '{}' must be READ or WRITE", path, no, op);
         try {
             size_t used = 0;
             r.cycle = std::stoull(cyc, &used, 10);
@@ -749,7 +838,8 @@ TraceResult run_requests(const Params& p, const std::vector<TraceRequest>& reqs)
             if (!c.idle() || next < reqs.size() || outstanding) t = std::min(t, c.next_event(now));
         if (next < reqs.size() && !full) t = std::min(t, std::max(now + 1, reqs[next].cycle));
         if (t == kNever) {
-            if (outstanding || next < reqs.size()) fail("DRAM model: no progress at cycle {} with requests pending", now);
+            if (outstanding || next < reqs.size())
+                fail("DRAM model: no progress at cycle {} with requests pending", now);
             break;
         }
         if (full) res.queue_full_cycles += t - now;
@@ -763,6 +853,8 @@ TraceResult run_requests(const Params& p, const std::vector<TraceRequest>& reqs)
     return res;
 }
 
-TraceResult run_trace(const Params& p, const std::string& path) { return run_requests(p, parse_trace(path)); }
+TraceResult run_trace(const Params& p, const std::string& path) {
+    return run_requests(p, parse_trace(path));
+}
 
 }  // namespace gpusim::dram

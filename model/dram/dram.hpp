@@ -62,7 +62,9 @@ struct Organization {
     uint32_t banks() const { return bank_groups * banks_per_group; }
     uint32_t burst_bytes() const { return bus_bits / 8 * burst_length; }
     // Peak data rate of all channels.
-    double peak_gbps() const { return double(channels) * bus_bits / 8 * transfers_per_clock / tck_ps * 1000.0; }
+    double peak_gbps() const {
+        return double(channels) * bus_bits / 8 * transfers_per_clock / tck_ps * 1000.0;
+    }
 };
 
 struct Params {
@@ -91,11 +93,13 @@ const char* cmd_name(Cmd c);
 // may be issued. earliest() is the first cycle a command is legal; issue()
 // throws if it is not.
 class Channel {
-public:
+  public:
     explicit Channel(const Params& p);
 
     uint64_t earliest(Cmd c, const Address& a) const;
-    bool allowed(Cmd c, const Address& a, uint64_t t) const { return t >= earliest(c, a) && state_ok(c, a); }
+    bool allowed(Cmd c, const Address& a, uint64_t t) const {
+        return t >= earliest(c, a) && state_ok(c, a);
+    }
     void issue(Cmd c, const Address& a, uint64_t t);
 
     bool open(const Address& a) const { return bank(a).open; }
@@ -118,7 +122,7 @@ public:
     void close_all(uint32_t rank);
     uint64_t data_busy_cycles() const { return data_busy_; }
 
-private:
+  private:
     struct Bank {
         bool open = false;
         uint32_t row = 0;
@@ -133,7 +137,9 @@ private:
     bool state_ok(Cmd c, const Address& a) const;
     Bank& bank(const Address& a) { return banks_[bank_index(o_, a)]; }
     const Bank& bank(const Address& a) const { return banks_[bank_index(o_, a)]; }
-    size_t index(uint32_t r, uint32_t g, uint32_t b) const { return bank_index(o_, Address{0, r, g, b, 0, 0}); }
+    size_t index(uint32_t r, uint32_t g, uint32_t b) const {
+        return bank_index(o_, Address{0, r, g, b, 0, 0});
+    }
     void bump(uint64_t& v, uint64_t t) {
         if (t > v) v = t;
     }
@@ -149,8 +155,8 @@ private:
 struct Request {
     uint64_t address = 0;
     bool write = false;
-    uint64_t id = 0;      // the caller's
-    uint64_t arrival = 0; // cycle it entered the controller
+    uint64_t id = 0;       // the caller's
+    uint64_t arrival = 0;  // cycle it entered the controller
 };
 
 struct Completion {
@@ -173,7 +179,7 @@ struct Stats {
 
 // The memory controller of one channel.
 class Controller {
-public:
+  public:
     Controller(const Params& p, uint32_t channel);
 
     bool can_accept(bool write) const;
@@ -197,7 +203,7 @@ public:
     Stats& stats() { return stats_; }
     const Channel& channel() const { return ch_; }
 
-private:
+  private:
     struct Entry {
         Request r;
         Address a;
@@ -224,8 +230,8 @@ private:
     bool try_refresh(uint64_t now);
     bool try_queue(Queue& q, uint64_t now, std::vector<Completion>& done);
     bool blocked(uint32_t rank) const;  // a refresh of the rank is pending
-    void recount(const Address& a);  // after an ACT
-    void forget(const Address& a);   // after a precharge
+    void recount(const Address& a);     // after an ACT
+    void forget(const Address& a);      // after a precharge
     void issue(Cmd c, const Address& a, uint64_t t);
     size_t bank_index(const Address& a) const { return dram::bank_index(p_.org, a); }
     Cmd column_cmd(const Entry& e) const;
@@ -240,7 +246,7 @@ private:
     uint64_t issued_at_ = UINT64_MAX;  // the cycle of the last command
     std::vector<uint64_t> refresh_due_;
     std::vector<uint64_t> refresh_start_;  // when a pending refresh began blocking, or UINT64_MAX
-    std::vector<Completion> forwarded_;  // reads answered from the write queue
+    std::vector<Completion> forwarded_;    // reads answered from the write queue
     bool drain_ = false;
     Stats stats_;
 };
@@ -263,7 +269,7 @@ private:
 // every tREFI and closes the rows. What it leaves out: tRAS, tFAW and
 // bank-group timing, FR-FCFS reordering and queue limits.
 class Approximate {
-public:
+  public:
     explicit Approximate(const Params& p);
     // The cycle the burst's data transfer ends.
     uint64_t access(uint64_t address, bool write, uint64_t arrival);
@@ -272,7 +278,7 @@ public:
     uint64_t refresh_stall_cycles(uint32_t channel) const { return ch_[channel].ref_stall; }
     uint64_t bytes(uint32_t channel) const { return ch_[channel].bytes; }  // read and written
 
-private:
+  private:
     struct Bank {
         bool open = false;
         uint32_t row = 0;
@@ -280,7 +286,7 @@ private:
     };
     struct Chan {
         uint64_t bus_free = 0, next_refresh = 0;
-        uint32_t queued_writes = 0;  // posted, not yet drained
+        uint32_t queued_writes = 0;      // posted, not yet drained
         uint64_t last_act = UINT64_MAX;  // the channel's last ACT
         uint64_t busy = 0, ref_stall = 0, bytes = 0;
         std::vector<Bank> banks;

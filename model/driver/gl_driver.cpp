@@ -30,37 +30,49 @@ using trace::Value;
 namespace {
 
 constexpr uint32_t kMaxTextureUnits = 32;
-constexpr uint32_t kMaxUniformBufferBindings = 36;  // GL_MAX_UNIFORM_BUFFER_BINDINGS of GL 4.5 is at least 72; ES 3.2 36
+constexpr uint32_t kMaxUniformBufferBindings =
+    36;  // GL_MAX_UNIFORM_BUFFER_BINDINGS of GL 4.5 is at least 72; ES 3.2 36
 constexpr uint32_t kNoName = 0;
 
 uint64_t primitives_for(uint32_t mode, uint64_t n) {
     switch (mode) {
-        case GL_POINTS: return n;
-        case GL_LINES: return n / 2;
-        case GL_LINE_STRIP: return n >= 2 ? n - 1 : 0;
-        case GL_LINE_LOOP: return n >= 2 ? n : 0;
-        case GL_TRIANGLES: return n / 3;
+        case GL_POINTS:
+            return n;
+        case GL_LINES:
+            return n / 2;
+        case GL_LINE_STRIP:
+            return n >= 2 ? n - 1 : 0;
+        case GL_LINE_LOOP:
+            return n >= 2 ? n : 0;
+        case GL_TRIANGLES:
+            return n / 3;
         case GL_TRIANGLE_STRIP:
-        case GL_TRIANGLE_FAN: return n >= 3 ? n - 2 : 0;
-        default: return 0;
+        case GL_TRIANGLE_FAN:
+            return n >= 3 ? n - 2 : 0;
+        default:
+            return 0;
     }
 }
 
 uint32_t gl_type_bytes(uint32_t type) {
     switch (type) {
         case GL_BYTE:
-        case GL_UNSIGNED_BYTE: return 1;
+        case GL_UNSIGNED_BYTE:
+            return 1;
         case GL_SHORT:
         case GL_UNSIGNED_SHORT:
         case GL_HALF_FLOAT:
-        case GL_HALF_FLOAT_OES: return 2;
+        case GL_HALF_FLOAT_OES:
+            return 2;
         case GL_INT:
         case GL_UNSIGNED_INT:
         case GL_FLOAT:
         case GL_FIXED:
         case GL_INT_2_10_10_10_REV:
-        case GL_UNSIGNED_INT_2_10_10_10_REV: return 4;
-        default: return 0;
+        case GL_UNSIGNED_INT_2_10_10_10_REV:
+            return 4;
+        default:
+            return 0;
     }
 }
 
@@ -73,29 +85,93 @@ bool is_mipmap_filter(uint32_t f) {
 // EGL bookkeeping. They are counted, not replayed.
 bool harmless(const std::string& n) {
     static const std::unordered_set<std::string> names = {
-        "glGetError", "glFinish", "glFlush", "glHint", "glReadPixels", "glValidateProgram",
-        "glReleaseShaderCompiler", "glCheckFramebufferStatus", "glInsertEventMarkerEXT",
-        "glPushGroupMarkerEXT", "glPopGroupMarkerEXT", "glPushDebugGroup", "glPopDebugGroup",
-        "glPushDebugGroupKHR", "glPopDebugGroupKHR", "glDebugMessageControl",
-        "glDebugMessageControlKHR", "glDebugMessageCallback", "glDebugMessageCallbackKHR",
-        "glDebugMessageInsert", "glDebugMessageInsertKHR", "glObjectLabel", "glObjectLabelKHR",
-        "glObjectPtrLabel", "glObjectPtrLabelKHR", "glLabelObjectEXT",
-        "glDiscardFramebufferEXT", "glInvalidateFramebuffer", "glInvalidateSubFramebuffer",
-        "glFenceSync", "glClientWaitSync", "glWaitSync", "glDeleteSync",
-        "eglGetDisplay", "eglGetPlatformDisplay", "eglGetPlatformDisplayEXT", "eglInitialize",
-        "eglTerminate", "eglGetConfigs", "eglGetConfigAttrib",
-        "eglQueryString", "eglGetProcAddress", "eglGetError", "eglSwapInterval",
-        "eglReleaseThread", "eglQuerySurface", "eglQueryContext", "eglGetCurrentContext",
-        "eglGetCurrentDisplay", "eglGetCurrentSurface", "eglWaitClient", "eglWaitGL",
-        "eglWaitNative", "eglSurfaceAttrib", "eglQueryAPI", "eglCreateSyncKHR",
-        "eglDestroySyncKHR", "eglClientWaitSyncKHR", "eglCreateSync", "eglDestroySync",
-        "eglClientWaitSync", "eglQueryDevicesEXT", "eglQueryDeviceStringEXT",
+        "glGetError",
+        "glFinish",
+        "glFlush",
+        "glHint",
+        "glReadPixels",
+        "glValidateProgram",
+        "glReleaseShaderCompiler",
+        "glCheckFramebufferStatus",
+        "glInsertEventMarkerEXT",
+        "glPushGroupMarkerEXT",
+        "glPopGroupMarkerEXT",
+        "glPushDebugGroup",
+        "glPopDebugGroup",
+        "glPushDebugGroupKHR",
+        "glPopDebugGroupKHR",
+        "glDebugMessageControl",
+        "glDebugMessageControlKHR",
+        "glDebugMessageCallback",
+        "glDebugMessageCallbackKHR",
+        "glDebugMessageInsert",
+        "glDebugMessageInsertKHR",
+        "glObjectLabel",
+        "glObjectLabelKHR",
+        "glObjectPtrLabel",
+        "glObjectPtrLabelKHR",
+        "glLabelObjectEXT",
+        "glDiscardFramebufferEXT",
+        "glInvalidateFramebuffer",
+        "glInvalidateSubFramebuffer",
+        "glFenceSync",
+        "glClientWaitSync",
+        "glWaitSync",
+        "glDeleteSync",
+        "eglGetDisplay",
+        "eglGetPlatformDisplay",
+        "eglGetPlatformDisplayEXT",
+        "eglInitialize",
+        "eglTerminate",
+        "eglGetConfigs",
+        "eglGetConfigAttrib",
+        "eglQueryString",
+        "eglGetProcAddress",
+        "eglGetError",
+        "eglSwapInterval",
+        "eglReleaseThread",
+        "eglQuerySurface",
+        "eglQueryContext",
+        "eglGetCurrentContext",
+        "eglGetCurrentDisplay",
+        "eglGetCurrentSurface",
+        "eglWaitClient",
+        "eglWaitGL",
+        "eglWaitNative",
+        "eglSurfaceAttrib",
+        "eglQueryAPI",
+        "eglCreateSyncKHR",
+        "eglDestroySyncKHR",
+        "eglClientWaitSyncKHR",
+        "eglCreateSync",
+        "eglDestroySync",
+        "eglClientWaitSync",
+        "eglQueryDevicesEXT",
+        "eglQueryDeviceStringEXT",
         "eglQueryDisplayAttribEXT",
-        "glXGetFBConfigs", "glXGetFBConfigAttrib", "glXGetVisualFromFBConfig", "glXGetConfig", "glXGetProcAddress", "glXGetProcAddressARB",
-        "glXQueryExtensionsString", "glXQueryExtension", "glXQueryVersion", "glXQueryServerString",
-        "glXGetClientString", "glXIsDirect", "glXGetCurrentContext", "glXGetCurrentDisplay",
-        "glXGetCurrentDrawable", "glXGetCurrentReadDrawable", "glXWaitGL", "glXWaitX", "glXQueryDrawable",
-        "glXSwapIntervalEXT", "glXSwapIntervalMESA", "glXSwapIntervalSGI", "glXQueryContext",
+        "glXGetFBConfigs",
+        "glXGetFBConfigAttrib",
+        "glXGetVisualFromFBConfig",
+        "glXGetConfig",
+        "glXGetProcAddress",
+        "glXGetProcAddressARB",
+        "glXQueryExtensionsString",
+        "glXQueryExtension",
+        "glXQueryVersion",
+        "glXQueryServerString",
+        "glXGetClientString",
+        "glXIsDirect",
+        "glXGetCurrentContext",
+        "glXGetCurrentDisplay",
+        "glXGetCurrentDrawable",
+        "glXGetCurrentReadDrawable",
+        "glXWaitGL",
+        "glXWaitX",
+        "glXQueryDrawable",
+        "glXSwapIntervalEXT",
+        "glXSwapIntervalMESA",
+        "glXSwapIntervalSGI",
+        "glXQueryContext",
         "glReadBuffer",
     };
     if (names.count(n)) return true;
@@ -214,7 +290,7 @@ struct VertexAttrib {
     uint32_t stride = 0;
     uint64_t offset = 0;
     uint32_t buffer = 0;
-    bool client = false;           // `data` holds the user-memory bytes apitrace captured
+    bool client = false;  // `data` holds the user-memory bytes apitrace captured
     std::shared_ptr<std::string> data;
     std::array<uint32_t, 4> current{0, 0, 0, gcs::f32_bits(1.0f)};
     uint32_t divisor = 0;
@@ -223,7 +299,7 @@ struct VertexAttrib {
 struct Surface {
     uint64_t handle = 0;
     uint32_t w = 0, h = 0;
-    bool srgb = false;  // EGL_GL_COLORSPACE_SRGB: the colour buffer stores sRGB
+    bool srgb = false;    // EGL_GL_COLORSPACE_SRGB: the colour buffer stores sRGB
     uint8_t samples = 1;  // a multisample config's (EGL_SAMPLES, GLX_SAMPLES)
     gcs::SurfaceDesc color, depth;
     gcs::SurfaceDesc resolved;  // multisampled: what is displayed, resolved at each swap
@@ -289,7 +365,8 @@ struct Context {
     uint32_t read_framebuffer = 0;
     uint32_t program = 0;
     uint32_t active_texture = 0;
-    std::array<std::array<uint32_t, 3>, kMaxTextureUnits> tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample]
+    std::array<std::array<uint32_t, 3>, kMaxTextureUnits>
+        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample]
     Texture default_2d, default_cube, default_2d_ms;
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     uint32_t unpack_alignment = 4;
@@ -331,7 +408,7 @@ struct GlDriver::Impl {
     std::vector<bool> slot_valid;
     std::optional<gcs::RenderTargetsPkt> rts;
     gcs::MoreColorTargetsPkt more_rts{};  // last sent
-    std::vector<uint64_t> transient;  // freed at the end of the frame
+    std::vector<uint64_t> transient;      // freed at the end of the frame
 
     const Call* cur = nullptr;  // the call being replayed
 
@@ -359,9 +436,10 @@ struct GlDriver::Impl {
             u.why = why;
         }
         if (!opt.allow_unsupported) {
-            fail("call {} is not supported by the driver and could change what is drawn: {}\n  "
-                 "{}\n  (run with --allow-unsupported to skip such calls and count them)",
-                 cur->no, why, cur->to_string(6));
+            fail(
+                "call {} is not supported by the driver and could change what is drawn: {}\n  "
+                "{}\n  (run with --allow-unsupported to skip such calls and count them)",
+                cur->no, why, cur->to_string(6));
         }
     }
 
@@ -399,8 +477,8 @@ struct GlDriver::Impl {
     float f(size_t n) { return cur->arg(n).to_float(arg_name(n)); }
     const Value& v(size_t n) { return cur->arg(n); }
     std::string arg_name(size_t n) {
-        std::string a = cur->sig && n < cur->sig->arg_names.size() ? cur->sig->arg_names[n]
-                                                                   : std::to_string(n);
+        std::string a =
+            cur->sig && n < cur->sig->arg_names.size() ? cur->sig->arg_names[n] : std::to_string(n);
         return fmt::format("call {} {} argument '{}'", cur->no, cur->name(), a);
     }
     // Output arrays (glGen*) and input arrays are arrays; a single element may
@@ -461,12 +539,15 @@ struct GlDriver::Impl {
     // the smallest supported count of at least what was asked.
     std::map<uint64_t, uint8_t> config_samples;
 
-    std::optional<uint8_t> asked_samples(const std::vector<int64_t>& attribs, int64_t samples_attr, bool pairs_end_at_zero) {
+    std::optional<uint8_t> asked_samples(const std::vector<int64_t>& attribs, int64_t samples_attr,
+                                         bool pairs_end_at_zero) {
         for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
             if (pairs_end_at_zero && attribs[k] == 0) break;
             if (attribs[k] == samples_attr) {
                 const auto n = supported_samples(attribs[k + 1]);
-                if (!n) unsupported(fmt::format("a config of {} samples (at most {})", attribs[k + 1], gcs::kMaxSamples));
+                if (!n)
+                    unsupported(fmt::format("a config of {} samples (at most {})", attribs[k + 1],
+                                            gcs::kMaxSamples));
                 return n;
             }
         }
@@ -552,7 +633,8 @@ struct GlDriver::Impl {
         s.depth = new_surface(w, h, Format::D24S8, s.samples);
         s.resolved = s.samples > 1 ? new_surface(w, h, cf) : gcs::SurfaceDesc{};
         stats.render_targets[fmt::format("window surface {} colour", s.serial)] = {w, h, cf};
-        stats.render_targets[fmt::format("window surface {} depth/stencil", s.serial)] = {w, h, Format::D24S8};
+        stats.render_targets[fmt::format("window surface {} depth/stencil", s.serial)] = {
+            w, h, Format::D24S8};
         rts.reset();
     }
 
@@ -565,13 +647,15 @@ struct GlDriver::Impl {
         ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
         auto attribs = ints(3);
         for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
-            if (attribs[k] == EGL_CONTEXT_CLIENT_VERSION) ctx.client_version = static_cast<int>(attribs[k + 1]);
+            if (attribs[k] == EGL_CONTEXT_CLIENT_VERSION)
+                ctx.client_version = static_cast<int>(attribs[k + 1]);
         }
         if (egl_api == EGL_OPENGL_API) {
             // Desktop OpenGL: shaders without #version are GLSL 1.10.
             ctx.desktop = true;
         } else if (egl_api != EGL_OPENGL_ES_API) {
-            unsupported("only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
+            unsupported(
+                "only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
         }
         contexts[ctx.handle] = std::move(ctx);
     }
@@ -758,9 +842,12 @@ struct GlDriver::Impl {
 
     Buffer* bound_buffer(Context& c, uint32_t target) {
         uint32_t n = 0;
-        if (target == GL_ARRAY_BUFFER) n = c.array_buffer;
-        else if (target == GL_ELEMENT_ARRAY_BUFFER) n = c.element_buffer;
-        else if (target == GL_UNIFORM_BUFFER) n = c.uniform_buffer;
+        if (target == GL_ARRAY_BUFFER)
+            n = c.array_buffer;
+        else if (target == GL_ELEMENT_ARRAY_BUFFER)
+            n = c.element_buffer;
+        else if (target == GL_UNIFORM_BUFFER)
+            n = c.uniform_buffer;
         else {
             unsupported(fmt::format("buffer target 0x{:x}", target));
             return nullptr;
@@ -783,10 +870,14 @@ struct GlDriver::Impl {
         if (!c) return;
         uint32_t target = u(0), n = u(1);
         if (n) c->share->buffers.try_emplace(n);
-        if (target == GL_ARRAY_BUFFER) c->array_buffer = n;
-        else if (target == GL_ELEMENT_ARRAY_BUFFER) c->element_buffer = n;
-        else if (target == GL_UNIFORM_BUFFER) c->uniform_buffer = n;
-        else unsupported(fmt::format("buffer target 0x{:x}", target));
+        if (target == GL_ARRAY_BUFFER)
+            c->array_buffer = n;
+        else if (target == GL_ELEMENT_ARRAY_BUFFER)
+            c->element_buffer = n;
+        else if (target == GL_UNIFORM_BUFFER)
+            c->uniform_buffer = n;
+        else
+            unsupported(fmt::format("buffer target 0x{:x}", target));
     }
 
     // glBindBufferBase(target, index, buffer) and glBindBufferRange(target,
@@ -796,8 +887,10 @@ struct GlDriver::Impl {
         Context* c = need_ctx();
         if (!c) return;
         const uint32_t target = u(0), index = u(1), n = u(2);
-        if (target != GL_UNIFORM_BUFFER) return unsupported(fmt::format("indexed buffer target 0x{:x}", target));
-        if (index >= kMaxUniformBufferBindings) return gl_error("uniform buffer binding out of range");
+        if (target != GL_UNIFORM_BUFFER)
+            return unsupported(fmt::format("indexed buffer target 0x{:x}", target));
+        if (index >= kMaxUniformBufferBindings)
+            return gl_error("uniform buffer binding out of range");
         if (n) c->share->buffers.try_emplace(n);
         UniformBinding b;
         b.buffer = n;
@@ -860,8 +953,10 @@ struct GlDriver::Impl {
     void gl_patch_parameter(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
-        if (u(0) != GL_PATCH_VERTICES) return unsupported(fmt::format("patch parameter 0x{:x}", u(0)));
-        if (i(1) <= 0 || i(1) > int64_t(isa::kPatchMaxVertices)) return gl_error("GL_PATCH_VERTICES out of range");
+        if (u(0) != GL_PATCH_VERTICES)
+            return unsupported(fmt::format("patch parameter 0x{:x}", u(0)));
+        if (i(1) <= 0 || i(1) > int64_t(isa::kPatchMaxVertices))
+            return gl_error("GL_PATCH_VERTICES out of range");
         c->patch_vertices = u(1);
     }
 
@@ -900,25 +995,50 @@ struct GlDriver::Impl {
         Sampler& sm = it->second;
         const uint32_t pname = u(1);
         const Value& pv = v(2);
-        const Value& val = pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
+        const Value& val =
+            pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
         auto as_u = [&] { return static_cast<uint32_t>(val.to_int(arg_name(2))); };
         switch (pname) {
-            case GL_TEXTURE_MIN_FILTER: sm.min_filter = as_u(); break;
-            case GL_TEXTURE_MAG_FILTER: sm.mag_filter = as_u(); break;
-            case GL_TEXTURE_WRAP_S: sm.wrap_s = as_u(); break;
-            case GL_TEXTURE_WRAP_T: sm.wrap_t = as_u(); break;
-            case GL_TEXTURE_WRAP_R: sm.wrap_r = as_u(); break;
-            case GL_TEXTURE_MAX_ANISOTROPY_EXT: sm.max_anisotropy = val.to_float(); break;
-            case GL_TEXTURE_MIN_LOD: sm.min_lod = val.to_float(); break;
-            case GL_TEXTURE_MAX_LOD: sm.max_lod = val.to_float(); break;
-            case GL_TEXTURE_COMPARE_MODE: sm.compare_mode = as_u(); break;
-            case GL_TEXTURE_COMPARE_FUNC: sm.compare_func = as_u(); break;
-            default: unsupported(fmt::format("sampler parameter 0x{:x}", pname));
+            case GL_TEXTURE_MIN_FILTER:
+                sm.min_filter = as_u();
+                break;
+            case GL_TEXTURE_MAG_FILTER:
+                sm.mag_filter = as_u();
+                break;
+            case GL_TEXTURE_WRAP_S:
+                sm.wrap_s = as_u();
+                break;
+            case GL_TEXTURE_WRAP_T:
+                sm.wrap_t = as_u();
+                break;
+            case GL_TEXTURE_WRAP_R:
+                sm.wrap_r = as_u();
+                break;
+            case GL_TEXTURE_MAX_ANISOTROPY_EXT:
+                sm.max_anisotropy = val.to_float();
+                break;
+            case GL_TEXTURE_MIN_LOD:
+                sm.min_lod = val.to_float();
+                break;
+            case GL_TEXTURE_MAX_LOD:
+                sm.max_lod = val.to_float();
+                break;
+            case GL_TEXTURE_COMPARE_MODE:
+                sm.compare_mode = as_u();
+                break;
+            case GL_TEXTURE_COMPARE_FUNC:
+                sm.compare_func = as_u();
+                break;
+            default:
+                unsupported(fmt::format("sampler parameter 0x{:x}", pname));
         }
     }
 
-    void write_buffer(Buffer& b, uint64_t offset, const uint8_t* data, uint64_t size, Client client) {
-        if (offset + size > b.size) bad(fmt::format("write of {} bytes at offset {} past the end of a {}-byte buffer", size, offset, b.size));
+    void write_buffer(Buffer& b, uint64_t offset, const uint8_t* data, uint64_t size,
+                      Client client) {
+        if (offset + size > b.size)
+            bad(fmt::format("write of {} bytes at offset {} past the end of a {}-byte buffer", size,
+                            offset, b.size));
         if (size == 0) return;
         std::memcpy(b.mirror.data() + offset, data, size);
         emit(gcs::WriteMemPkt{b.address + offset, client, std::vector<uint8_t>(data, data + size)});
@@ -951,7 +1071,8 @@ struct GlDriver::Impl {
         if (!b) return;
         int64_t off = i(1), size = i(2);
         const Value& data = v(3);
-        if (off < 0 || size < 0 || uint64_t(off + size) > b->size) return gl_error("range out of bounds");
+        if (off < 0 || size < 0 || uint64_t(off + size) > b->size)
+            return gl_error("range out of bounds");
         if (data.kind() != Value::Kind::Blob) return;
         if (data.bytes().size() < uint64_t(size)) bad("data blob is smaller than the size");
         write_buffer(*b, static_cast<uint64_t>(off), data.blob_span().data(),
@@ -989,10 +1110,12 @@ struct GlDriver::Impl {
         uint64_t dest = v(0).to_uint();
         const Value& src = v(1);
         uint64_t n = v(2).to_uint();
-        if (src.kind() != Value::Kind::Blob || src.bytes().size() < n) bad("memcpy without its data");
+        if (src.kind() != Value::Kind::Blob || src.bytes().size() < n)
+            bad("memcpy without its data");
         for (auto& [h, ctx] : contexts) {
             for (auto& [name, b] : ctx.share->buffers) {
-                if (!b.map_pointer || dest < b.map_pointer || dest + n > b.map_pointer + b.map_length)
+                if (!b.map_pointer || dest < b.map_pointer ||
+                    dest + n > b.map_pointer + b.map_length)
                     continue;
                 uint64_t off = b.map_offset + (dest - b.map_pointer);
                 Client cl = ctx.element_buffer == name ? Client::Index : Client::Vertex;
@@ -1009,10 +1132,14 @@ struct GlDriver::Impl {
     // GL_TEXTURE_CUBE_MAP, 2 GL_TEXTURE_2D_MULTISAMPLE; -1 for another.
     static int target_index(uint32_t target) {
         switch (target) {
-            case GL_TEXTURE_2D: return 0;
-            case GL_TEXTURE_CUBE_MAP: return 1;
-            case GL_TEXTURE_2D_MULTISAMPLE: return 2;
-            default: return -1;
+            case GL_TEXTURE_2D:
+                return 0;
+            case GL_TEXTURE_CUBE_MAP:
+                return 1;
+            case GL_TEXTURE_2D_MULTISAMPLE:
+                return 2;
+            default:
+                return -1;
         }
     }
     static Texture& default_texture(Context& c, int which) {
@@ -1068,11 +1195,13 @@ struct GlDriver::Impl {
     void gl_tex_image_2d_multisample(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
-        if (u(0) != GL_TEXTURE_2D_MULTISAMPLE) return unsupported(fmt::format("multisample texture target 0x{:x}", u(0)));
+        if (u(0) != GL_TEXTURE_2D_MULTISAMPLE)
+            return unsupported(fmt::format("multisample texture target 0x{:x}", u(0)));
         Texture* t = bound_texture(*c, u(0));
         if (!t) return;
         const auto samples = supported_samples(std::max<int64_t>(i(1), 1));
-        if (!samples) return gl_error(fmt::format("{} samples (at most {})", i(1), gcs::kMaxSamples));
+        if (!samples)
+            return gl_error(fmt::format("{} samples (at most {})", i(1), gcs::kMaxSamples));
         auto fmt = renderbuffer_format(u(2));
         if (!fmt) return unsupported(fmt::format("multisample texture format 0x{:x}", u(2)));
         const int64_t w = i(3), h = i(4);
@@ -1096,28 +1225,54 @@ struct GlDriver::Impl {
         if (!t) return;
         uint32_t pname = u(1);
         const Value& pv = v(2);
-        const Value& val = pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
+        const Value& val =
+            pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
         auto as_u = [&] { return static_cast<uint32_t>(val.to_int(arg_name(2))); };
         switch (pname) {
-            case GL_TEXTURE_MIN_FILTER: t->min_filter = as_u(); break;
-            case GL_TEXTURE_MAG_FILTER: t->mag_filter = as_u(); break;
-            case GL_TEXTURE_WRAP_S: t->wrap_s = as_u(); break;
-            case GL_TEXTURE_WRAP_T: t->wrap_t = as_u(); break;
-            case GL_TEXTURE_WRAP_R: t->wrap_r = as_u(); break;
-            case GL_TEXTURE_MAX_ANISOTROPY_EXT: t->max_anisotropy = val.to_float(); break;
-            case GL_TEXTURE_MIN_LOD: t->min_lod = val.to_float(); break;
-            case GL_TEXTURE_MAX_LOD: t->max_lod = val.to_float(); break;
-            case GL_TEXTURE_BASE_LEVEL: t->base_level = as_u(); break;
-            case GL_TEXTURE_MAX_LEVEL: t->max_level = as_u(); break;
-            case GL_TEXTURE_COMPARE_MODE: t->compare_mode = as_u(); break;
-            case GL_TEXTURE_COMPARE_FUNC: t->compare_func = as_u(); break;
-            default: unsupported(fmt::format("texture parameter 0x{:x}", pname));
+            case GL_TEXTURE_MIN_FILTER:
+                t->min_filter = as_u();
+                break;
+            case GL_TEXTURE_MAG_FILTER:
+                t->mag_filter = as_u();
+                break;
+            case GL_TEXTURE_WRAP_S:
+                t->wrap_s = as_u();
+                break;
+            case GL_TEXTURE_WRAP_T:
+                t->wrap_t = as_u();
+                break;
+            case GL_TEXTURE_WRAP_R:
+                t->wrap_r = as_u();
+                break;
+            case GL_TEXTURE_MAX_ANISOTROPY_EXT:
+                t->max_anisotropy = val.to_float();
+                break;
+            case GL_TEXTURE_MIN_LOD:
+                t->min_lod = val.to_float();
+                break;
+            case GL_TEXTURE_MAX_LOD:
+                t->max_lod = val.to_float();
+                break;
+            case GL_TEXTURE_BASE_LEVEL:
+                t->base_level = as_u();
+                break;
+            case GL_TEXTURE_MAX_LEVEL:
+                t->max_level = as_u();
+                break;
+            case GL_TEXTURE_COMPARE_MODE:
+                t->compare_mode = as_u();
+                break;
+            case GL_TEXTURE_COMPARE_FUNC:
+                t->compare_func = as_u();
+                break;
+            default:
+                unsupported(fmt::format("texture parameter 0x{:x}", pname));
         }
     }
 
     // Defines (or keeps) a level's storage; returns it, or nullptr.
-    TexLevel* define_level(Texture& t, uint32_t level, uint32_t face, uint32_t w, uint32_t h, Format fmt,
-                           const std::string& name) {
+    TexLevel* define_level(Texture& t, uint32_t level, uint32_t face, uint32_t w, uint32_t h,
+                           Format fmt, const std::string& name) {
         if (level >= gcs::kMaxLevels) {
             gl_error("level out of range");
             return nullptr;
@@ -1160,16 +1315,19 @@ struct GlDriver::Impl {
         uint32_t format = u(6), type = u(7);
         if (w < 0 || h < 0) return gl_error("negative size");
         auto fmt = texture_format(format, type);
-        if (!fmt) return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+        if (!fmt)
+            return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
         // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
         const uint32_t internal = u(2);
-        if ((internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ || internal == 0x8C42 /* GL_SRGB_ALPHA */) && *fmt == Format::RGBA8)
+        if ((internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ || internal == 0x8C42 /* GL_SRGB_ALPHA */) &&
+            *fmt == Format::RGBA8)
             fmt = Format::SRGBA8;
         TexLevel* lv = define_level(*t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
         if (!lv) return;
         const Value& pixels = v(8);
         if (pixels.kind() == Value::Kind::Blob) {
-            upload_texels(*lv, 0, 0, uint32_t(w), uint32_t(h), format, type, c->unpack_alignment, pixels);
+            upload_texels(*lv, 0, 0, uint32_t(w), uint32_t(h), format, type, c->unpack_alignment,
+                          pixels);
         } else if (!pixels.is_null()) {
             unsupported("texture data from a pixel unpack buffer");
         }
@@ -1187,12 +1345,15 @@ struct GlDriver::Impl {
         auto fmt = renderbuffer_format(u(2));
         if (!fmt) return unsupported(fmt::format("texture storage format 0x{:x}", u(2)));
         if (levels < 1 || w < 1 || h < 1) return gl_error("bad size or level count");
-        if (levels > int64_t(std::bit_width(uint64_t(std::max(w, h))))) return gl_error("too many levels");
-        if (levels > int64_t(gcs::kMaxLevels)) return unsupported(fmt::format("{} texture levels", levels));
+        if (levels > int64_t(std::bit_width(uint64_t(std::max(w, h)))))
+            return gl_error("too many levels");
+        if (levels > int64_t(gcs::kMaxLevels))
+            return unsupported(fmt::format("{} texture levels", levels));
         const uint32_t faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
         for (uint32_t fc = 0; fc < faces; ++fc)
             for (uint32_t l = 0; l < uint32_t(levels); ++l)
-                define_level(*t, l, fc, std::max(1u, uint32_t(w) >> l), std::max(1u, uint32_t(h) >> l), *fmt, "");
+                define_level(*t, l, fc, std::max(1u, uint32_t(w) >> l),
+                             std::max(1u, uint32_t(h) >> l), *fmt, "");
         // Immutable textures sample only the levels they have.
         t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
     }
@@ -1223,19 +1384,25 @@ struct GlDriver::Impl {
         uint32_t level = u(1);
         int64_t x = i(2), y = i(3), w = i(4), h = i(5);
         uint32_t format = u(6), type = u(7);
-        if (level >= gcs::kMaxLevels || !t->levels[level][face].defined) return gl_error("level not defined");
+        if (level >= gcs::kMaxLevels || !t->levels[level][face].defined)
+            return gl_error("level not defined");
         TexLevel& lv = t->levels[level][face];
-        if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h) return gl_error("region out of bounds");
+        if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h)
+            return gl_error("region out of bounds");
         auto fmt = texture_format(format, type);
-        if (!fmt) return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+        if (!fmt)
+            return unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
         if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8) &&
             !(lv.format == Format::SRGBA8 && *fmt == Format::RGBA8))
-            return unsupported(fmt::format("glTexSubImage2D of format 0x{:x}/0x{:x} into a level of format {}", format,
-                                           type, gcs::format_info(lv.format).name));
+            return unsupported(
+                fmt::format("glTexSubImage2D of format 0x{:x}/0x{:x} into a level of format {}",
+                            format, type, gcs::format_info(lv.format).name));
         if (w == 0 || h == 0) return;
         const Value& pixels = v(8);
-        if (pixels.kind() != Value::Kind::Blob) return unsupported("texture data from a pixel unpack buffer");
-        upload_texels(lv, uint32_t(x), uint32_t(y), uint32_t(w), uint32_t(h), format, type, c->unpack_alignment, pixels);
+        if (pixels.kind() != Value::Kind::Blob)
+            return unsupported("texture data from a pixel unpack buffer");
+        upload_texels(lv, uint32_t(x), uint32_t(y), uint32_t(w), uint32_t(h), format, type,
+                      c->unpack_alignment, pixels);
     }
 
     void gl_pixel_store(const Call&) {
@@ -1246,8 +1413,8 @@ struct GlDriver::Impl {
         if (pname == GL_UNPACK_ALIGNMENT) {
             if (val != 1 && val != 2 && val != 4 && val != 8) return gl_error("bad alignment");
             c->unpack_alignment = uint32_t(val);
-        } else if (pname == GL_PACK_ALIGNMENT || pname == GL_PACK_ROW_LENGTH || pname == GL_PACK_SKIP_ROWS ||
-                   pname == GL_PACK_SKIP_PIXELS) {
+        } else if (pname == GL_PACK_ALIGNMENT || pname == GL_PACK_ROW_LENGTH ||
+                   pname == GL_PACK_SKIP_ROWS || pname == GL_PACK_SKIP_PIXELS) {
             // Only affects glReadPixels.
         } else if (val != 0) {
             unsupported(fmt::format("pixel store parameter 0x{:x} = {}", pname, val));
@@ -1266,7 +1433,8 @@ struct GlDriver::Impl {
         for (uint32_t fc = 0; fc < faces; ++fc) {
             if (!t->levels[0][fc].defined) return gl_error("cube face not defined");
             for (uint32_t l = 1; l < n && l < gcs::kMaxLevels; ++l)
-                define_level(*t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l), base.format, "");
+                define_level(*t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l),
+                             base.format, "");
         }
         gcs::TextureDesc d = texture_desc(*t, u(0));
         d.levels = static_cast<uint8_t>(std::min<uint32_t>(n, gcs::kMaxLevels));
@@ -1275,12 +1443,18 @@ struct GlDriver::Impl {
 
     std::optional<Format> copy_format(uint32_t internalformat) {
         switch (internalformat) {
-            case GL_RGBA: return Format::RGBA8;
-            case GL_RGB: return Format::RGBX8;
-            case GL_LUMINANCE: return Format::L8;
-            case GL_LUMINANCE_ALPHA: return Format::LA8;
-            case GL_ALPHA: return Format::A8;
-            default: return renderbuffer_format(internalformat);
+            case GL_RGBA:
+                return Format::RGBA8;
+            case GL_RGB:
+                return Format::RGBX8;
+            case GL_LUMINANCE:
+                return Format::L8;
+            case GL_LUMINANCE_ALPHA:
+                return Format::LA8;
+            case GL_ALPHA:
+                return Format::A8;
+            default:
+                return renderbuffer_format(internalformat);
         }
     }
 
@@ -1305,7 +1479,8 @@ struct GlDriver::Impl {
             y = int32_t(i(5));
             w = int32_t(i(6));
             h = int32_t(i(7));
-            if (level >= gcs::kMaxLevels || !t->levels[level][face].defined) return gl_error("level not defined");
+            if (level >= gcs::kMaxLevels || !t->levels[level][face].defined)
+                return gl_error("level not defined");
             lv = &t->levels[level][face];
         } else {
             auto fmt = copy_format(u(2));
@@ -1319,7 +1494,8 @@ struct GlDriver::Impl {
             if (!lv) return;
         }
         emit_render_targets(*c);
-        emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w), uint32_t(h)});
+        emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w),
+                                 uint32_t(h)});
     }
 
     gcs::TextureDesc texture_desc(const Texture& t, uint32_t target) const {
@@ -1358,13 +1534,15 @@ struct GlDriver::Impl {
         }
         for (uint32_t fc = 0; fc < d.faces; ++fc) {
             const TexLevel& lv = t.levels[b][fc];
-            if (!lv.defined || lv.w != base.w || lv.h != base.h || lv.format != base.format) return d;
+            if (!lv.defined || lv.w != base.w || lv.h != base.h || lv.format != base.format)
+                return d;
             if (d.faces == 6 && lv.w != lv.h) return d;
         }
         uint32_t n = 1;
         if (is_mipmap_filter(t.min_filter)) {
             const uint32_t chain = std::bit_width(std::max(base.w, base.h));
-            const uint32_t last = std::min<uint32_t>({b + chain - 1, t.max_level, gcs::kMaxLevels - 1});
+            const uint32_t last =
+                std::min<uint32_t>({b + chain - 1, t.max_level, gcs::kMaxLevels - 1});
             if (last < b) return d;
             n = last - b + 1;
             for (uint32_t l = 1; l < n; ++l) {
@@ -1403,7 +1581,8 @@ struct GlDriver::Impl {
         const bool ms = call.name() == "glRenderbufferStorageMultisample";
         size_t a = ms ? 2 : 1;
         const auto samples = ms ? supported_samples(i(1)) : std::optional<uint8_t>(1);
-        if (!samples) return gl_error(fmt::format("{} samples (at most {})", i(1), gcs::kMaxSamples));
+        if (!samples)
+            return gl_error(fmt::format("{} samples (at most {})", i(1), gcs::kMaxSamples));
         auto fmt = renderbuffer_format(u(a));
         if (!fmt) return unsupported(fmt::format("renderbuffer format 0x{:x}", u(a)));
         int64_t w = i(a + 1), h = i(a + 2);
@@ -1415,7 +1594,8 @@ struct GlDriver::Impl {
         rb.format = *fmt;
         rb.samples = *samples;
         rb.address = new_surface(rb.w, rb.h, rb.format, rb.samples).address;
-        stats.render_targets[fmt::format("renderbuffer {}", c->renderbuffer)] = {rb.w, rb.h, rb.format};
+        stats.render_targets[fmt::format("renderbuffer {}", c->renderbuffer)] = {rb.w, rb.h,
+                                                                                 rb.format};
         rts.reset();
     }
 
@@ -1432,7 +1612,8 @@ struct GlDriver::Impl {
         Context* c = need_ctx();
         if (!c) return;
         uint32_t target = u(0);
-        if (target != GL_FRAMEBUFFER && target != GL_DRAW_FRAMEBUFFER && target != GL_READ_FRAMEBUFFER)
+        if (target != GL_FRAMEBUFFER && target != GL_DRAW_FRAMEBUFFER &&
+            target != GL_READ_FRAMEBUFFER)
             return gl_error("bad target");
         const uint32_t name = u(1);
         if (name) c->framebuffers.try_emplace(name);
@@ -1453,13 +1634,19 @@ struct GlDriver::Impl {
     Attachment* attachment_point(Framebuffer& fb, uint32_t att, Attachment** second) {
         *second = nullptr;
         switch (att) {
-            case GL_COLOR_ATTACHMENT0: return &fb.color;
+            case GL_COLOR_ATTACHMENT0:
+                return &fb.color;
             case GL_COLOR_ATTACHMENT1:
             case GL_COLOR_ATTACHMENT2:
-            case GL_COLOR_ATTACHMENT3: return &fb.color_more[att - GL_COLOR_ATTACHMENT1];
-            case GL_DEPTH_ATTACHMENT: return &fb.depth;
-            case GL_STENCIL_ATTACHMENT: return &fb.stencil;
-            case GL_DEPTH_STENCIL_ATTACHMENT: *second = &fb.stencil; return &fb.depth;
+            case GL_COLOR_ATTACHMENT3:
+                return &fb.color_more[att - GL_COLOR_ATTACHMENT1];
+            case GL_DEPTH_ATTACHMENT:
+                return &fb.depth;
+            case GL_STENCIL_ATTACHMENT:
+                return &fb.stencil;
+            case GL_DEPTH_STENCIL_ATTACHMENT:
+                *second = &fb.stencil;
+                return &fb.depth;
         }
         unsupported(fmt::format("framebuffer attachment 0x{:x}", att));
         return nullptr;
@@ -1500,7 +1687,8 @@ struct GlDriver::Impl {
         rts.reset();
     }
 
-    std::optional<gcs::SurfaceDesc> attachment_surface(Context& c, const Attachment& a, const char* what) {
+    std::optional<gcs::SurfaceDesc> attachment_surface(Context& c, const Attachment& a,
+                                                       const char* what) {
         if (a.kind == Attachment::None) return gcs::SurfaceDesc{};
         if (a.kind == Attachment::Rb) {
             auto it = c.share->renderbuffers.find(a.name);
@@ -1519,19 +1707,21 @@ struct GlDriver::Impl {
         if (it == c.share->textures.end() || a.level >= gcs::kMaxLevels) return std::nullopt;
         const TexLevel& lv = it->second.levels[a.level][a.face];
         if (!lv.defined) return std::nullopt;
-        stats.render_targets[fmt::format("texture {} level {} {}", a.name, a.level, what)] = {lv.w, lv.h, lv.format};
+        stats.render_targets[fmt::format("texture {} level {} {}", a.name, a.level, what)] = {
+            lv.w, lv.h, lv.format};
         return level_desc(lv);
     }
 
     // The current draw framebuffer's surfaces, or nullopt when incomplete;
     // colour targets 1 .. 3 into `more` when asked for (none for the window).
-    std::optional<gcs::RenderTargetsPkt> current_targets(Context& c, gcs::MoreColorTargetsPkt* more = nullptr) {
+    std::optional<gcs::RenderTargetsPkt> current_targets(Context& c,
+                                                         gcs::MoreColorTargetsPkt* more = nullptr) {
         return framebuffer_targets(c, c.framebuffer, more);
     }
 
     // Framebuffer `name`'s surfaces (0: the window's), or nullopt when incomplete.
-    std::optional<gcs::RenderTargetsPkt> framebuffer_targets(Context& c, uint32_t name,
-                                                             gcs::MoreColorTargetsPkt* more = nullptr) {
+    std::optional<gcs::RenderTargetsPkt> framebuffer_targets(
+        Context& c, uint32_t name, gcs::MoreColorTargetsPkt* more = nullptr) {
         gcs::RenderTargetsPkt p;
         if (more) *more = {};
         if (name == 0) {
@@ -1553,7 +1743,8 @@ struct GlDriver::Impl {
         uint32_t w = 0, h = 0, samples = 0;
         for (const auto* s : {&*col, &*dep, &*stn}) {
             if (!s->valid()) continue;
-            if (w && (s->width != w || s->height != h || s->samples != samples)) return std::nullopt;
+            if (w && (s->width != w || s->height != h || s->samples != samples))
+                return std::nullopt;
             w = s->width;
             h = s->height;
             samples = s->samples;
@@ -1570,7 +1761,8 @@ struct GlDriver::Impl {
             auto s = attachment_surface(c, fb.color_more[k - 1], "colour");
             if (!s) return std::nullopt;
             if (!s->valid()) continue;
-            if (gcs::format_info(s->format).depth || (w && (s->width != w || s->height != h || s->samples != samples)))
+            if (gcs::format_info(s->format).depth ||
+                (w && (s->width != w || s->height != h || s->samples != samples)))
                 return std::nullopt;
             if (more) more->color[k - 1] = *s;
         }
@@ -1580,7 +1772,8 @@ struct GlDriver::Impl {
     // Whether draw buffer 0 is GL_NONE (glDrawBuffer(s)) on the draw framebuffer.
     static bool draw_none(const Context& c) {
         auto fb = c.framebuffers.find(c.framebuffer);
-        return c.framebuffer ? fb != c.framebuffers.end() && fb->second.draw_none : c.default_draw_none;
+        return c.framebuffer ? fb != c.framebuffers.end() && fb->second.draw_none
+                             : c.default_draw_none;
     }
 
     // glBlitFramebuffer (GL 4.6 §18.3.1, ES 3.2 §16.2.1): the read
@@ -1590,51 +1783,62 @@ struct GlDriver::Impl {
     void gl_blit_framebuffer(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
-        const int64_t sx0 = i(0), sy0 = i(1), sx1 = i(2), sy1 = i(3), dx0 = i(4), dy0 = i(5), dx1 = i(6), dy1 = i(7);
+        const int64_t sx0 = i(0), sy0 = i(1), sx1 = i(2), sy1 = i(3), dx0 = i(4), dy0 = i(5),
+                      dx1 = i(6), dy1 = i(7);
         const uint32_t mask = u(8), filter = u(9);
-        if (filter != GL_NEAREST && filter != GL_LINEAR) return gl_error(fmt::format("filter 0x{:x}", filter));
+        if (filter != GL_NEAREST && filter != GL_LINEAR)
+            return gl_error(fmt::format("filter 0x{:x}", filter));
         if (mask & ~uint32_t(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT))
             return gl_error(fmt::format("mask 0x{:x}", mask));
         if ((mask & (GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT)) && filter != GL_NEAREST)
             return gl_error("depth or stencil blit with LINEAR filtering");
-        if (sx1 < sx0 || sy1 < sy0 || dx1 < dx0 || dy1 < dy0) return unsupported("mirrored glBlitFramebuffer");
+        if (sx1 < sx0 || sy1 < sy0 || dx1 < dx0 || dy1 < dy0)
+            return unsupported("mirrored glBlitFramebuffer");
         if (c->st.scissor) return unsupported("glBlitFramebuffer with the scissor test enabled");
         gcs::MoreColorTargetsPkt more;
         auto src = framebuffer_targets(*c, c->read_framebuffer);
         auto dst = current_targets(*c, &more);
         if (!src || !dst) return gl_error("framebuffer incomplete");
-        const uint32_t sw = uint32_t(sx1 - sx0), sh = uint32_t(sy1 - sy0), w = uint32_t(dx1 - dx0), h = uint32_t(dy1 - dy0);
+        const uint32_t sw = uint32_t(sx1 - sx0), sh = uint32_t(sy1 - sy0), w = uint32_t(dx1 - dx0),
+                       h = uint32_t(dy1 - dy0);
         if (!sw || !sh || !w || !h) return;
         if (src->color.samples > 1 && (sw != w || sh != h))
             return gl_error("a multisample resolve between rectangles of different sizes");
         // Depth and stencil (ES 3.2 §16.2.1: both buffers of one format,
         // else INVALID_OPERATION; a buffer either framebuffer lacks is skipped).
-        for (const auto& [bit, aspect] : {std::pair{uint32_t(GL_DEPTH_BUFFER_BIT), gcs::kCopyDepth},
-                                          std::pair{uint32_t(GL_STENCIL_BUFFER_BIT), gcs::kCopyStencil}}) {
+        for (const auto& [bit, aspect] :
+             {std::pair{uint32_t(GL_DEPTH_BUFFER_BIT), gcs::kCopyDepth},
+              std::pair{uint32_t(GL_STENCIL_BUFFER_BIT), gcs::kCopyStencil}}) {
             if (!(mask & bit)) continue;
             const gcs::SurfaceDesc& from = bit == GL_DEPTH_BUFFER_BIT ? src->depth : src->stencil;
             const gcs::SurfaceDesc& to = bit == GL_DEPTH_BUFFER_BIT ? dst->depth : dst->stencil;
             if (!from.valid() || !to.valid()) continue;
-            if (from.format != to.format) return gl_error("depth or stencil blit between different formats");
-            if (to.samples > 1) return unsupported("glBlitFramebuffer into a multisample draw buffer");
-            gcs::CopySurfacePkt p{from, to, int32_t(sx0), int32_t(sy0), int32_t(dx0), int32_t(dy0), w, h};
+            if (from.format != to.format)
+                return gl_error("depth or stencil blit between different formats");
+            if (to.samples > 1)
+                return unsupported("glBlitFramebuffer into a multisample draw buffer");
+            gcs::CopySurfacePkt p{from, to, int32_t(sx0), int32_t(sy0), int32_t(dx0), int32_t(dy0),
+                                  w,    h};
             p.src_w = sw;
             p.src_h = sh;
             p.client = Client::Depth;
             p.aspects = aspect;
             emit(std::move(p));
         }
-        if (!(mask & GL_COLOR_BUFFER_BIT) || !src->color.valid()) return;  // no read buffer: no colour is copied
+        if (!(mask & GL_COLOR_BUFFER_BIT) || !src->color.valid())
+            return;  // no read buffer: no colour is copied
         std::vector<gcs::SurfaceDesc> targets;
         if (!draw_none(*c) && dst->color.valid()) targets.push_back(dst->color);
         for (const auto& m : more.color)
             if (m.valid()) targets.push_back(m);
         for (const gcs::SurfaceDesc& d : targets) {
-            if (d.samples > 1) return unsupported("glBlitFramebuffer into a multisample draw buffer");
+            if (d.samples > 1)
+                return unsupported("glBlitFramebuffer into a multisample draw buffer");
             if (src->color.format != d.format &&
                 (src->color.format == Format::SRGBA8 || d.format == Format::SRGBA8))
                 return unsupported("glBlitFramebuffer between sRGB and linear formats");
-            gcs::CopySurfacePkt p{src->color, d, int32_t(sx0), int32_t(sy0), int32_t(dx0), int32_t(dy0), w, h};
+            gcs::CopySurfacePkt p{
+                src->color, d, int32_t(sx0), int32_t(sy0), int32_t(dx0), int32_t(dy0), w, h};
             p.src_w = sw;
             p.src_h = sh;
             p.linear = filter == GL_LINEAR && (sw != w || sh != h);
@@ -1676,8 +1880,8 @@ struct GlDriver::Impl {
         if (!n) return;
         Shader s;
         s.type = u(0);
-        if (s.type != GL_VERTEX_SHADER && s.type != GL_FRAGMENT_SHADER && s.type != GL_TESS_CONTROL_SHADER &&
-            s.type != GL_TESS_EVALUATION_SHADER)
+        if (s.type != GL_VERTEX_SHADER && s.type != GL_FRAGMENT_SHADER &&
+            s.type != GL_TESS_CONTROL_SHADER && s.type != GL_TESS_EVALUATION_SHADER)
             return unsupported(fmt::format("shader type 0x{:x}", s.type));
         c->share->shaders[n] = s;
     }
@@ -1702,7 +1906,8 @@ struct GlDriver::Impl {
             for (const auto& e : lengths.elems()) lens.push_back(e.to_int());
         for (int64_t k = 0; k < count && k < int64_t(parts.size()); ++k) {
             std::string s = parts[size_t(k)]->bytes();
-            if (k < int64_t(lens.size()) && lens[size_t(k)] >= 0 && size_t(lens[size_t(k)]) < s.size())
+            if (k < int64_t(lens.size()) && lens[size_t(k)] >= 0 &&
+                size_t(lens[size_t(k)]) < s.size())
                 s.resize(size_t(lens[size_t(k)]));
             src += s;
         }
@@ -1711,10 +1916,14 @@ struct GlDriver::Impl {
 
     static shader::Stage stage_of(uint32_t type) {
         switch (type) {
-            case GL_VERTEX_SHADER: return shader::Stage::Vertex;
-            case GL_TESS_CONTROL_SHADER: return shader::Stage::TessControl;
-            case GL_TESS_EVALUATION_SHADER: return shader::Stage::TessEval;
-            default: return shader::Stage::Fragment;
+            case GL_VERTEX_SHADER:
+                return shader::Stage::Vertex;
+            case GL_TESS_CONTROL_SHADER:
+                return shader::Stage::TessControl;
+            case GL_TESS_EVALUATION_SHADER:
+                return shader::Stage::TessEval;
+            default:
+                return shader::Stage::Fragment;
         }
     }
 
@@ -1787,8 +1996,10 @@ struct GlDriver::Impl {
         if (!c) return;
         auto it = c->share->shaders.find(u(0));
         if (it == c->share->shaders.end()) return;
-        if (it->second.attached) it->second.delete_pending = true;
-        else c->share->shaders.erase(it);
+        if (it->second.attached)
+            it->second.delete_pending = true;
+        else
+            c->share->shaders.erase(it);
     }
 
     void gl_delete_program(const Call&) {
@@ -1840,7 +2051,8 @@ struct GlDriver::Impl {
             std::string label = fmt::format("shader {}", s);
             srcs.push_back({stage_of(sh.type), sh.compiled, label});
             pkt.shaders.push_back({static_cast<uint8_t>(stage_of(sh.type)), label, sh.compiled});
-            info.shaders.push_back(fmt::format("{} ({})", label, shader::stage_name(stage_of(sh.type))));
+            info.shaders.push_back(
+                fmt::format("{} ({})", label, shader::stage_name(stage_of(sh.type))));
         }
         shader::LinkedProgram lp;
         try {
@@ -1855,9 +2067,10 @@ struct GlDriver::Impl {
         for (const auto& [name, loc] : p->frag_data_bindings)
             for (const auto& o : lp.iface.outputs)
                 if (o.name == name && o.location != loc)
-                    return unsupported(fmt::format("glBindFragDataLocation of output {} to colour {} (the shader writes "
-                                                   "it at location {})",
-                                                   name, loc, o.location));
+                    return unsupported(fmt::format(
+                        "glBindFragDataLocation of output {} to colour {} (the shader writes "
+                        "it at location {})",
+                        name, loc, o.location));
         auto linked = std::make_shared<Linked>();
         linked->gpu_id = ++next_gpu_program;
         linked->iface = lp.iface;
@@ -1866,19 +2079,23 @@ struct GlDriver::Impl {
         linked->block_bindings.assign(lp.iface.blocks.size(), 0);
         for (size_t b = 0; b < lp.iface.blocks.size(); ++b) {
             if (lp.iface.blocks[b].initial_binding >= kMaxUniformBufferBindings)
-                bad(fmt::format("uniform block {} at binding {}: there are {} uniform buffer binding points",
-                                lp.iface.blocks[b].name, lp.iface.blocks[b].initial_binding, kMaxUniformBufferBindings));
+                bad(fmt::format(
+                    "uniform block {} at binding {}: there are {} uniform buffer binding points",
+                    lp.iface.blocks[b].name, lp.iface.blocks[b].initial_binding,
+                    kMaxUniformBufferBindings));
             linked->block_bindings[b] = lp.iface.blocks[b].initial_binding;
         }
         const bool tcs = lp.stage(shader::Stage::TessControl) != nullptr;
         const bool tes = lp.stage(shader::Stage::TessEval) != nullptr;
         if (tcs != tes)
-            bad("a program with only one of the tessellation control and evaluation shaders is not supported");
+            bad("a program with only one of the tessellation control and evaluation shaders is not "
+                "supported");
         linked->tessellated = tcs && tes;
         p->linked = linked;
         pkt.id = linked->gpu_id;
         pkt.dialect = static_cast<uint8_t>(dialect());
-        for (const auto& [name, loc] : p->attrib_bindings) pkt.attrib_bindings.push_back({name, loc});
+        for (const auto& [name, loc] : p->attrib_bindings)
+            pkt.attrib_bindings.push_back({name, loc});
         emit(std::move(pkt));
         info.gpu_id = linked->gpu_id;
         info.app_id = n;
@@ -1927,7 +2144,9 @@ struct GlDriver::Impl {
         const int64_t trace_index = call.ret.to_int();
         if (trace_index < 0 || uint64_t(trace_index) == GL_INVALID_INDEX) return;
         auto ours = p->linked->iface.block_index(v(1).bytes());
-        if (!ours) bad(fmt::format("uniform block {} is active in the capture but not here", v(1).bytes()));
+        if (!ours)
+            bad(fmt::format("uniform block {} is active in the capture but not here",
+                            v(1).bytes()));
         p->linked->block_indices[trace_index] = *ours;
     }
 
@@ -1938,7 +2157,8 @@ struct GlDriver::Impl {
         if (!p || !p->linked) return gl_error("program not linked");
         auto it = p->linked->block_indices.find(i(1));
         if (it == p->linked->block_indices.end())
-            return unsupported(fmt::format("uniform block index {} was never returned by glGetUniformBlockIndex", i(1)));
+            return unsupported(fmt::format(
+                "uniform block index {} was never returned by glGetUniformBlockIndex", i(1)));
         if (u(2) >= kMaxUniformBufferBindings) return gl_error("binding out of range");
         p->linked->block_bindings[it->second] = u(2);
     }
@@ -1951,9 +2171,10 @@ struct GlDriver::Impl {
         int64_t trace_loc = call.ret.to_int();
         auto ours = p->linked->iface.attribute_location(v(1).bytes());
         if (trace_loc >= 0 && ours && int64_t(*ours) != trace_loc) {
-            unsupported(fmt::format("attribute {} is at location {} in the capture but {} here, and "
-                                    "the trace has no glBindAttribLocation for it",
-                                    v(1).bytes(), trace_loc, *ours));
+            unsupported(
+                fmt::format("attribute {} is at location {} in the capture but {} here, and "
+                            "the trace has no glBindAttribLocation for it",
+                            v(1).bytes(), trace_loc, *ours));
         }
     }
 
@@ -1973,7 +2194,8 @@ struct GlDriver::Impl {
             const shader::Uniform* un = l.iface.uniform_at(uint32_t(base), &elem);
             if (un && elem + (trace_loc - best) < un->array_size) return base + (trace_loc - best);
         }
-        unsupported(fmt::format("uniform location {} was never returned by glGetUniformLocation", trace_loc));
+        unsupported(fmt::format("uniform location {} was never returned by glGetUniformLocation",
+                                trace_loc));
         return -1;
     }
 
@@ -1994,13 +2216,15 @@ struct GlDriver::Impl {
         if (!un) return gl_error("no uniform at location");
         const uint32_t t = un->gl_type;
         const uint32_t ucols = shader::gl_type_columns(t), urows = shader::gl_type_components(t);
-        const bool is_bool = t == GL_BOOL || t == GL_BOOL_VEC2 || t == GL_BOOL_VEC3 || t == GL_BOOL_VEC4;
+        const bool is_bool =
+            t == GL_BOOL || t == GL_BOOL_VEC2 || t == GL_BOOL_VEC3 || t == GL_BOOL_VEC4;
         const bool is_int = t == GL_INT || t == GL_INT_VEC2 || t == GL_INT_VEC3 || t == GL_INT_VEC4;
         const bool is_uint = t == GL_UNSIGNED_INT || t == GL_UNSIGNED_INT_VEC2 ||
                              t == GL_UNSIGNED_INT_VEC3 || t == GL_UNSIGNED_INT_VEC4;
         if (ucols != cols || urows != rows) return gl_error("size mismatch");
         if (un->is_sampler()) {
-            if (kind != UKind::Int || cols != 1 || rows != 1) return gl_error("samplers take glUniform1i");
+            if (kind != UKind::Int || cols != 1 || rows != 1)
+                return gl_error("samplers take glUniform1i");
         } else if (kind == UKind::Matrix) {
             if (ucols < 2) return gl_error("not a matrix");
         } else if (kind == UKind::Float) {
@@ -2025,10 +2249,14 @@ struct GlDriver::Impl {
                 for (uint32_t r = 0; r < rows; ++r) {
                     double x = transpose ? src[r * cols + col] : src[col * rows + r];
                     uint32_t bits;
-                    if (is_bool) bits = x != 0.0 ? 1u : 0u;
-                    else if (is_int) bits = static_cast<uint32_t>(static_cast<int32_t>(x));
-                    else if (is_uint) bits = static_cast<uint32_t>(x);
-                    else bits = gcs::f32_bits(static_cast<float>(x));
+                    if (is_bool)
+                        bits = x != 0.0 ? 1u : 0u;
+                    else if (is_int)
+                        bits = static_cast<uint32_t>(static_cast<int32_t>(x));
+                    else if (is_uint)
+                        bits = static_cast<uint32_t>(x);
+                    else
+                        bits = gcs::f32_bits(static_cast<float>(x));
                     uint64_t off = base + col * un->matrix_stride + r * 4;
                     if (off + 4 > l.uniforms.size()) bad("uniform outside the default block");
                     std::memcpy(l.uniforms.data() + off, &bits, 4);
@@ -2050,7 +2278,8 @@ struct GlDriver::Impl {
             std::vector<double> vals;
             for (float x : floats(3)) vals.push_back(x);
             bool transpose = i(2) != 0;
-            set_uniform(UKind::Matrix, cols, rows, i(0), uint64_t(std::max<int64_t>(0, i(1))), vals, transpose);
+            set_uniform(UKind::Matrix, cols, rows, i(0), uint64_t(std::max<int64_t>(0, i(1))), vals,
+                        transpose);
             return;
         }
         uint32_t comps = uint32_t(n[p] - '0');
@@ -2088,7 +2317,8 @@ struct GlDriver::Impl {
     void gl_enable_attrib(const Call& call) {
         Context* c = need_ctx();
         if (!c) return;
-        if (VertexAttrib* a = attrib(*c, 0)) a->enabled = call.name() == "glEnableVertexAttribArray";
+        if (VertexAttrib* a = attrib(*c, 0))
+            a->enabled = call.name() == "glEnableVertexAttribArray";
     }
 
     void gl_vertex_attrib_pointer(const Call& call) {
@@ -2147,20 +2377,47 @@ struct GlDriver::Impl {
         bool on = call.name() == "glEnable";
         FixedState& s = c->st;
         switch (u(0)) {
-            case GL_BLEND: s.blend = on; break;
-            case GL_CULL_FACE: s.cull = on; break;
-            case GL_DEPTH_TEST: s.depth_test = on; break;
-            case GL_DITHER: s.dither = on; break;
-            case GL_POLYGON_OFFSET_FILL: s.poly_offset = on; break;
-            case GL_SAMPLE_ALPHA_TO_COVERAGE: s.alpha_to_coverage = on; break;
-            case GL_SAMPLE_COVERAGE: s.sample_coverage = on; break;
-            case GL_SCISSOR_TEST: s.scissor = on; break;
-            case GL_STENCIL_TEST: s.stencil_test = on; break;
-            case GL_RASTERIZER_DISCARD: s.rasterizer_discard = on; break;
-            case GL_PRIMITIVE_RESTART_FIXED_INDEX: s.primitive_restart = on; break;
-            case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */: s.framebuffer_srgb = on; break;
-            case 0x809D /* GL_MULTISAMPLE */: s.multisample = on; break;
-            default: unsupported(fmt::format("capability 0x{:x}", u(0)));
+            case GL_BLEND:
+                s.blend = on;
+                break;
+            case GL_CULL_FACE:
+                s.cull = on;
+                break;
+            case GL_DEPTH_TEST:
+                s.depth_test = on;
+                break;
+            case GL_DITHER:
+                s.dither = on;
+                break;
+            case GL_POLYGON_OFFSET_FILL:
+                s.poly_offset = on;
+                break;
+            case GL_SAMPLE_ALPHA_TO_COVERAGE:
+                s.alpha_to_coverage = on;
+                break;
+            case GL_SAMPLE_COVERAGE:
+                s.sample_coverage = on;
+                break;
+            case GL_SCISSOR_TEST:
+                s.scissor = on;
+                break;
+            case GL_STENCIL_TEST:
+                s.stencil_test = on;
+                break;
+            case GL_RASTERIZER_DISCARD:
+                s.rasterizer_discard = on;
+                break;
+            case GL_PRIMITIVE_RESTART_FIXED_INDEX:
+                s.primitive_restart = on;
+                break;
+            case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */:
+                s.framebuffer_srgb = on;
+                break;
+            case 0x809D /* GL_MULTISAMPLE */:
+                s.multisample = on;
+                break;
+            default:
+                unsupported(fmt::format("capability 0x{:x}", u(0)));
         }
     }
 
@@ -2170,10 +2427,11 @@ struct GlDriver::Impl {
         int64_t x = i(0), y = i(1), w = i(2), h = i(3);
         // apitrace records the drawable's size at eglMakeCurrent as a fake
         // glViewport: that is how the window surface's size reaches us.
-        if ((call.flags & Call::Fake) && make_current_call != UINT64_MAX && call.no > make_current_call &&
-            call.no <= make_current_call + 4) {
+        if ((call.flags & Call::Fake) && make_current_call != UINT64_MAX &&
+            call.no > make_current_call && call.no <= make_current_call + 4) {
             auto it = surfaces.find(c->draw_surface);
-            if (it != surfaces.end() && w > 0 && h > 0) size_surface(it->second, uint32_t(w), uint32_t(h));
+            if (it != surfaces.end() && w > 0 && h > 0)
+                size_surface(it->second, uint32_t(w), uint32_t(h));
         }
         if (w < 0 || h < 0) return gl_error("negative size");
         c->st.vp_x = int32_t(x);
@@ -2226,16 +2484,19 @@ struct GlDriver::Impl {
         if (call.name() == "glDrawBuffers") {
             bufs = ints(1);
             if (bufs.size() > gcs::kMaxColorTargets)
-                return unsupported(fmt::format("{} draw buffers (the ROP has {} colour targets)", bufs.size(), gcs::kMaxColorTargets));
+                return unsupported(fmt::format("{} draw buffers (the ROP has {} colour targets)",
+                                               bufs.size(), gcs::kMaxColorTargets));
             // Output k goes to GL_COLOR_ATTACHMENTk or nowhere: the ROP's
             // targets follow the outputs one to one.
             for (size_t k = 1; k < bufs.size(); ++k)
                 if (bufs[k] != GL_NONE && bufs[k] != int64_t(GL_COLOR_ATTACHMENT0 + k))
-                    return unsupported(fmt::format("draw buffer {} = 0x{:x} (only GL_COLOR_ATTACHMENT{} or GL_NONE)", k,
-                                                   bufs[k], k));
+                    return unsupported(fmt::format(
+                        "draw buffer {} = 0x{:x} (only GL_COLOR_ATTACHMENT{} or GL_NONE)", k,
+                        bufs[k], k));
             if (c->framebuffer) {
                 auto& more = c->framebuffers[c->framebuffer].draw_more;
-                for (size_t k = 1; k < gcs::kMaxColorTargets; ++k) more[k - 1] = k < bufs.size() && bufs[k] != GL_NONE;
+                for (size_t k = 1; k < gcs::kMaxColorTargets; ++k)
+                    more[k - 1] = k < bufs.size() && bufs[k] != GL_NONE;
             } else if (bufs.size() > 1) {
                 return unsupported("several draw buffers on the default framebuffer");
             }
@@ -2244,21 +2505,26 @@ struct GlDriver::Impl {
             bufs.push_back(i(0));
         }
         const uint32_t b = bufs.empty() ? GL_NONE : uint32_t(bufs[0]);
-        bool& none = c->framebuffer ? c->framebuffers[c->framebuffer].draw_none : c->default_draw_none;
-        if (b == GL_NONE) none = true;
-        else if (b == GL_BACK || b == GL_FRONT || b == GL_COLOR_ATTACHMENT0 || b == 0x0402 /* GL_BACK_LEFT */ ||
-                 b == 0x0400 /* GL_FRONT_LEFT */)
+        bool& none =
+            c->framebuffer ? c->framebuffers[c->framebuffer].draw_none : c->default_draw_none;
+        if (b == GL_NONE)
+            none = true;
+        else if (b == GL_BACK || b == GL_FRONT || b == GL_COLOR_ATTACHMENT0 ||
+                 b == 0x0402 /* GL_BACK_LEFT */ || b == 0x0400 /* GL_FRONT_LEFT */)
             none = false;
-        else unsupported(fmt::format("draw buffer 0x{:x}", b));
+        else
+            unsupported(fmt::format("draw buffer 0x{:x}", b));
     }
 
     // glClipControl(origin, depth) (GL 4.5, EXT_clip_control).
     void gl_clip_control(const Call&) {
         Context* c = need_ctx();
         if (!c) return;
-        constexpr uint32_t kLowerLeft = 0x8CA1, kUpperLeft = 0x8CA2, kNegOneToOne = 0x935E, kZeroToOne = 0x935F;
+        constexpr uint32_t kLowerLeft = 0x8CA1, kUpperLeft = 0x8CA2, kNegOneToOne = 0x935E,
+                           kZeroToOne = 0x935F;
         const uint32_t origin = u(0), depth = u(1);
-        if ((origin != kLowerLeft && origin != kUpperLeft) || (depth != kNegOneToOne && depth != kZeroToOne))
+        if ((origin != kLowerLeft && origin != kUpperLeft) ||
+            (depth != kNegOneToOne && depth != kZeroToOne))
             return gl_error("bad clip control");
         if (origin == kUpperLeft) return unsupported("glClipControl with GL_UPPER_LEFT origin");
         c->st.clip_zero_to_one = depth == kZeroToOne;
@@ -2272,7 +2538,8 @@ struct GlDriver::Impl {
     }
     void gl_color_mask(const Call&) {
         if (Context* c = need_ctx())
-            c->st.color_mask = (i(0) ? 1u : 0u) | (i(1) ? 2u : 0u) | (i(2) ? 4u : 0u) | (i(3) ? 8u : 0u);
+            c->st.color_mask =
+                (i(0) ? 1u : 0u) | (i(1) ? 2u : 0u) | (i(2) ? 4u : 0u) | (i(3) ? 8u : 0u);
     }
     void gl_blend_func(const Call& call) {
         Context* c = need_ctx();
@@ -2307,7 +2574,8 @@ struct GlDriver::Impl {
         }
     }
 
-    void stencil_apply(Context& c, uint32_t face, const std::function<void(FixedState::StencilFace&)>& fn) {
+    void stencil_apply(Context& c, uint32_t face,
+                       const std::function<void(FixedState::StencilFace&)>& fn) {
         if (face == GL_FRONT || face == GL_FRONT_AND_BACK) fn(c.st.front);
         if (face == GL_BACK || face == GL_FRONT_AND_BACK) fn(c.st.back);
     }
@@ -2425,7 +2693,8 @@ struct GlDriver::Impl {
             gcs::SetRegsPkt p;
             p.first = start;
             // Runs with short gaps go in one packet.
-            while (k < gcs::kNumRegs && (want[k] != regs[k] || (k + 1 < gcs::kNumRegs && want[k + 1] != regs[k + 1]))) {
+            while (k < gcs::kNumRegs &&
+                   (want[k] != regs[k] || (k + 1 < gcs::kNumRegs && want[k + 1] != regs[k + 1]))) {
                 if (want[k] != regs[k]) ++frame.state_changes;
                 p.values.push_back(want[k]);
                 regs[k] = want[k];
@@ -2441,7 +2710,8 @@ struct GlDriver::Impl {
         if (draw && rts && std::max(rts->color.samples, rts->depth.samples) > 1) {
             // Multisample rasterization modes the model does not implement:
             // drawing as if they were off would be silently wrong.
-            const char* why = !c.st.multisample ? "drawing into a multisample target with GL_MULTISAMPLE disabled"
+            const char* why = !c.st.multisample
+                                  ? "drawing into a multisample target with GL_MULTISAMPLE disabled"
                               : c.st.alpha_to_coverage || c.st.sample_coverage
                                   ? "alpha-to-coverage or sample coverage on a multisample target"
                                   : nullptr;
@@ -2469,7 +2739,8 @@ struct GlDriver::Impl {
             for (uint32_t a = 0; a < kMaxAttribs; ++a) {
                 VertexAttrib& at = c.attribs[a];
                 if (!at.enabled) {
-                    for (uint32_t k = 0; k < 4; ++k) want[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))] = at.current[k];
+                    for (uint32_t k = 0; k < 4; ++k)
+                        want[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))] = at.current[k];
                     continue;
                 }
                 uint64_t addr = 0;
@@ -2478,11 +2749,14 @@ struct GlDriver::Impl {
                 if (at.client) {
                     if (!at.data) bad("client array without data");
                     addr = alloc_transient(std::max<size_t>(at.data->size(), 1));
-                    emit(WriteMemPkt{addr, Client::Vertex, std::vector<uint8_t>(at.data->begin(), at.data->end())});
+                    emit(WriteMemPkt{addr, Client::Vertex,
+                                     std::vector<uint8_t>(at.data->begin(), at.data->end())});
                     // Drawing more vertices than apitrace captured would read past the data.
-                    if (max_vertex != UINT32_MAX && uint64_t(max_vertex) * stride + elem > at.data->size())
-                        bad(fmt::format("attribute {} needs {} bytes of user memory but the trace holds {}",
-                                        a, uint64_t(max_vertex) * stride + elem, at.data->size()));
+                    if (max_vertex != UINT32_MAX &&
+                        uint64_t(max_vertex) * stride + elem > at.data->size())
+                        bad(fmt::format(
+                            "attribute {} needs {} bytes of user memory but the trace holds {}", a,
+                            uint64_t(max_vertex) * stride + elem, at.data->size()));
                 } else {
                     auto it = c.share->buffers.find(at.buffer);
                     if (at.buffer == 0 || it == c.share->buffers.end() || !it->second.address) {
@@ -2495,7 +2769,8 @@ struct GlDriver::Impl {
                 want[attrib_reg(a, ATTRIB_ADDR_LO)] = uint32_t(addr);
                 want[attrib_reg(a, ATTRIB_ADDR_HI)] = uint32_t(addr >> 32);
                 want[attrib_reg(a, ATTRIB_FORMAT)] = (at.type & 0xffff) | (at.size << 16) |
-                                                     (at.normalized ? 1u << 19 : 0) | (at.integer ? 1u << 20 : 0);
+                                                     (at.normalized ? 1u << 19 : 0) |
+                                                     (at.integer ? 1u << 20 : 0);
                 want[attrib_reg(a, ATTRIB_STRIDE)] = stride;
                 want[attrib_reg(a, ATTRIB_DIVISOR)] = at.divisor;
             }
@@ -2506,11 +2781,14 @@ struct GlDriver::Impl {
                 if (b < linked->block_bindings.size()) {
                     const UniformBinding& ub = c.uniform_bindings[linked->block_bindings[b]];
                     auto it = c.share->buffers.find(ub.buffer);
-                    if (ub.buffer && it != c.share->buffers.end() && it->second.address && ub.offset < it->second.size) {
+                    if (ub.buffer && it != c.share->buffers.end() && it->second.address &&
+                        ub.offset < it->second.size) {
                         addr = it->second.address + ub.offset;
-                        size = std::min(ub.size ? ub.size : it->second.size - ub.offset, it->second.size - ub.offset);
+                        size = std::min(ub.size ? ub.size : it->second.size - ub.offset,
+                                        it->second.size - ub.offset);
                     } else {
-                        gl_error(fmt::format("uniform block {} has no buffer bound", linked->iface.blocks[b].name));
+                        gl_error(fmt::format("uniform block {} has no buffer bound",
+                                             linked->iface.blocks[b].name));
                     }
                 }
                 want[ubo_reg(b, UBO_ADDR_LO)] = uint32_t(addr);
@@ -2530,11 +2808,15 @@ struct GlDriver::Impl {
         }
         for (const auto& un : l.iface.uniforms) {
             if (!un.is_sampler()) continue;
-            const bool cube = un.gl_type == GL_SAMPLER_CUBE, ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE;
+            const bool cube = un.gl_type == GL_SAMPLER_CUBE,
+                       ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE;
             if (!cube && !ms && un.gl_type != GL_SAMPLER_2D && un.gl_type != GL_SAMPLER_2D_SHADOW)
-                unsupported(fmt::format("sampler type {} of uniform {}", shader::gl_type_name(un.gl_type), un.name));
+                unsupported(fmt::format("sampler type {} of uniform {}",
+                                        shader::gl_type_name(un.gl_type), un.name));
             const int which = cube ? 1 : ms ? 2 : 0;
-            const uint32_t target = cube ? GL_TEXTURE_CUBE_MAP : ms ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D;
+            const uint32_t target = cube ? GL_TEXTURE_CUBE_MAP
+                                    : ms ? GL_TEXTURE_2D_MULTISAMPLE
+                                         : GL_TEXTURE_2D;
             for (uint32_t e = 0; e < un.array_size; ++e) {
                 uint32_t slot = uint32_t(un.sampler_slot) + e;
                 int32_t unit = l.sampler_units[slot];
@@ -2609,7 +2891,9 @@ struct GlDriver::Impl {
         frame.vertices += n * instances;
         // Patches are the primitives a GL_PATCHES draw submits.
         const Context* c = ctx();
-        frame.primitives += (mode == GL_PATCHES ? (c ? n / c->patch_vertices : 0) : primitives_for(mode, n)) * instances;
+        frame.primitives +=
+            (mode == GL_PATCHES ? (c ? n / c->patch_vertices : 0) : primitives_for(mode, n)) *
+            instances;
     }
 
     void gl_draw_arrays(const Call& call) {
@@ -2618,7 +2902,8 @@ struct GlDriver::Impl {
         uint32_t mode = u(0);
         int64_t first = i(1), count = i(2);
         uint32_t inst = call.name() == "glDrawArraysInstanced" ? u(3) : 1;
-        if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES) return unsupported(fmt::format("primitive mode 0x{:x}", mode));
+        if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES)
+            return unsupported(fmt::format("primitive mode 0x{:x}", mode));
         if (first < 0 || count < 0) return gl_error("negative first or count");
         if (count == 0 || inst == 0) return;
         Linked* l = draw_program(*c);
@@ -2643,9 +2928,13 @@ struct GlDriver::Impl {
         int64_t count = i(1);
         uint32_t type = u(2);
         uint32_t inst = call.name() == "glDrawElementsInstanced" ? u(4) : 1;
-        if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES) return unsupported(fmt::format("primitive mode 0x{:x}", mode));
+        if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES)
+            return unsupported(fmt::format("primitive mode 0x{:x}", mode));
         if (count < 0) return gl_error("negative count");
-        uint8_t isize = type == GL_UNSIGNED_BYTE ? 1 : type == GL_UNSIGNED_SHORT ? 2 : type == GL_UNSIGNED_INT ? 4 : 0;
+        uint8_t isize = type == GL_UNSIGNED_BYTE    ? 1
+                        : type == GL_UNSIGNED_SHORT ? 2
+                        : type == GL_UNSIGNED_INT   ? 4
+                                                    : 0;
         if (!isize) return gl_error("bad index type");
         if (count == 0 || inst == 0) return;
         Linked* l = draw_program(*c);
@@ -2659,21 +2948,27 @@ struct GlDriver::Impl {
         const uint64_t nbytes = uint64_t(count) * isize;
         if (c->element_buffer) {
             auto it = c->share->buffers.find(c->element_buffer);
-            if (it == c->share->buffers.end() || !it->second.address) return gl_error("element buffer without storage");
+            if (it == c->share->buffers.end() || !it->second.address)
+                return gl_error("element buffer without storage");
             uint64_t off = idx.to_uint();
-            if (off + nbytes > it->second.size) return gl_error("indices past the end of the buffer");
+            if (off + nbytes > it->second.size)
+                return gl_error("indices past the end of the buffer");
             addr = it->second.address + off;
             index_bytes = it->second.mirror.data() + off;
         } else {
-            if (idx.kind() != Value::Kind::Blob) return unsupported("indices in user memory that the trace did not capture");
+            if (idx.kind() != Value::Kind::Blob)
+                return unsupported("indices in user memory that the trace did not capture");
             if (idx.bytes().size() < nbytes) bad("index blob smaller than count");
             addr = alloc_transient(nbytes);
-            emit(gcs::WriteMemPkt{addr, Client::Index, std::vector<uint8_t>(idx.blob_span().begin(), idx.blob_span().begin() + long(nbytes))});
+            emit(gcs::WriteMemPkt{addr, Client::Index,
+                                  std::vector<uint8_t>(idx.blob_span().begin(),
+                                                       idx.blob_span().begin() + long(nbytes))});
             index_bytes = idx.blob_span().data();
         }
         for (int64_t k = 0; k < count; ++k) {
-            uint32_t x = isize == 1 ? index_bytes[k] : isize == 2 ? uint32_t(reinterpret_cast<const uint16_t*>(index_bytes)[k])
-                                                                 : reinterpret_cast<const uint32_t*>(index_bytes)[k];
+            uint32_t x = isize == 1   ? index_bytes[k]
+                         : isize == 2 ? uint32_t(reinterpret_cast<const uint16_t*>(index_bytes)[k])
+                                      : reinterpret_cast<const uint32_t*>(index_bytes)[k];
             max_index = std::max(max_index, x);
         }
         if (!prepare_state(*c, true, l, max_index)) return;
@@ -2731,7 +3026,8 @@ struct GlDriver::Impl {
         h["memcpy"] = &Impl::memcpy_call;
         h["glActiveTexture"] = &Impl::gl_active_texture;
         h["glBindTexture"] = &Impl::gl_bind_texture;
-        for (const char* n : {"glTexParameteri", "glTexParameterf", "glTexParameteriv", "glTexParameterfv"})
+        for (const char* n :
+             {"glTexParameteri", "glTexParameterf", "glTexParameteriv", "glTexParameterfv"})
             h[n] = &Impl::gl_tex_parameter;
         h["glTexImage2D"] = &Impl::gl_tex_image_2d;
         h["glTexSubImage2D"] = &Impl::gl_tex_sub_image_2d;
@@ -2763,21 +3059,26 @@ struct GlDriver::Impl {
         h["glUseProgram"] = &Impl::gl_use_program;
         h["glGetUniformLocation"] = &Impl::gl_get_uniform_location;
         h["glGetAttribLocation"] = &Impl::gl_get_attrib_location;
-        for (const char* n : {"glUniform1f", "glUniform2f", "glUniform3f", "glUniform4f", "glUniform1i",
-                              "glUniform2i", "glUniform3i", "glUniform4i", "glUniform1fv", "glUniform2fv",
-                              "glUniform3fv", "glUniform4fv", "glUniform1iv", "glUniform2iv", "glUniform3iv",
-                              "glUniform4iv", "glUniform1ui", "glUniform2ui", "glUniform3ui", "glUniform4ui",
-                              "glUniform1uiv", "glUniform2uiv", "glUniform3uiv", "glUniform4uiv",
-                              "glUniformMatrix2fv", "glUniformMatrix3fv", "glUniformMatrix4fv",
-                              "glUniformMatrix2x3fv", "glUniformMatrix3x2fv", "glUniformMatrix2x4fv",
-                              "glUniformMatrix4x2fv", "glUniformMatrix3x4fv", "glUniformMatrix4x3fv"})
+        for (const char* n :
+             {"glUniform1f",          "glUniform2f",          "glUniform3f",
+              "glUniform4f",          "glUniform1i",          "glUniform2i",
+              "glUniform3i",          "glUniform4i",          "glUniform1fv",
+              "glUniform2fv",         "glUniform3fv",         "glUniform4fv",
+              "glUniform1iv",         "glUniform2iv",         "glUniform3iv",
+              "glUniform4iv",         "glUniform1ui",         "glUniform2ui",
+              "glUniform3ui",         "glUniform4ui",         "glUniform1uiv",
+              "glUniform2uiv",        "glUniform3uiv",        "glUniform4uiv",
+              "glUniformMatrix2fv",   "glUniformMatrix3fv",   "glUniformMatrix4fv",
+              "glUniformMatrix2x3fv", "glUniformMatrix3x2fv", "glUniformMatrix2x4fv",
+              "glUniformMatrix4x2fv", "glUniformMatrix3x4fv", "glUniformMatrix4x3fv"})
             h[n] = &Impl::gl_uniform;
         h["glEnableVertexAttribArray"] = &Impl::gl_enable_attrib;
         h["glDisableVertexAttribArray"] = &Impl::gl_enable_attrib;
         h["glVertexAttribPointer"] = &Impl::gl_vertex_attrib_pointer;
         h["glVertexAttribIPointer"] = &Impl::gl_vertex_attrib_pointer;
-        for (const char* n : {"glVertexAttrib1f", "glVertexAttrib2f", "glVertexAttrib3f", "glVertexAttrib4f",
-                              "glVertexAttrib1fv", "glVertexAttrib2fv", "glVertexAttrib3fv", "glVertexAttrib4fv"})
+        for (const char* n :
+             {"glVertexAttrib1f", "glVertexAttrib2f", "glVertexAttrib3f", "glVertexAttrib4f",
+              "glVertexAttrib1fv", "glVertexAttrib2fv", "glVertexAttrib3fv", "glVertexAttrib4fv"})
             h[n] = &Impl::gl_vertex_attrib;
         h["glEnable"] = &Impl::gl_enable;
         h["glDisable"] = &Impl::gl_enable;
@@ -2827,7 +3128,8 @@ struct GlDriver::Impl {
         h["glGenSamplers"] = &Impl::gl_gen_samplers;
         h["glDeleteSamplers"] = &Impl::gl_delete_samplers;
         h["glBindSampler"] = &Impl::gl_bind_sampler;
-        for (const char* n : {"glSamplerParameteri", "glSamplerParameterf", "glSamplerParameteriv", "glSamplerParameterfv"})
+        for (const char* n : {"glSamplerParameteri", "glSamplerParameterf", "glSamplerParameteriv",
+                              "glSamplerParameterfv"})
             h[n] = &Impl::gl_sampler_parameter;
         h["glTexStorage2D"] = &Impl::gl_tex_storage_2d;
         h["glClearDepth"] = &Impl::gl_clear_depth;
@@ -2861,14 +3163,18 @@ GlDriver::GlDriver(gcs::PacketSink& sink, DriverOptions options)
     : impl_(std::make_unique<Impl>(sink, options)) {}
 GlDriver::~GlDriver() = default;
 
-void GlDriver::call(const trace::Call& c) { impl_->call(c); }
+void GlDriver::call(const trace::Call& c) {
+    impl_->call(c);
+}
 
 void GlDriver::finish() {
     impl_->stats.tail = impl_->frame;
     impl_->stats.gpu_memory_peak = impl_->heap.peak_bytes();
 }
 
-const DriverStats& GlDriver::stats() const { return impl_->stats; }
+const DriverStats& GlDriver::stats() const {
+    return impl_->stats;
+}
 
 namespace {
 const Program* find_program(const std::map<uint64_t, Context>& contexts, uint32_t app) {
@@ -2903,7 +3209,8 @@ std::vector<uint8_t> GlDriver::buffer_contents(uint32_t app) const {
     return {};
 }
 
-DriverStats replay_trace(const std::string& path, gcs::PacketSink& sink, const DriverOptions& options,
+DriverStats replay_trace(const std::string& path, gcs::PacketSink& sink,
+                         const DriverOptions& options,
                          const std::function<void(uint32_t)>& on_frame) {
     trace::Parser parser(path);
     GlDriver driver(sink, options);

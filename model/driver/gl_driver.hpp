@@ -37,11 +37,11 @@ struct FrameStats {
     uint64_t first_call = 0, last_call = 0;
     uint64_t calls = 0;
     uint32_t draws = 0, clears = 0;
-    uint64_t vertices = 0;      // vertices submitted (indices for indexed draws)
-    uint64_t primitives = 0;    // primitives submitted, from the draw modes and counts
-    uint64_t state_changes = 0; // register writes that changed a value
-    uint64_t texture_binds = 0; // sampler slots whose texture descriptor changed
-    ClientBytes upload_bytes{}; // bytes written into GPU memory, per client
+    uint64_t vertices = 0;       // vertices submitted (indices for indexed draws)
+    uint64_t primitives = 0;     // primitives submitted, from the draw modes and counts
+    uint64_t state_changes = 0;  // register writes that changed a value
+    uint64_t texture_binds = 0;  // sampler slots whose texture descriptor changed
+    ClientBytes upload_bytes{};  // bytes written into GPU memory, per client
 };
 
 struct UnsupportedCall {
@@ -79,7 +79,7 @@ struct DriverStats {
 };
 
 class GlDriver {
-public:
+  public:
     GlDriver(gcs::PacketSink& sink, DriverOptions options = {});
     ~GlDriver();
     GlDriver(const GlDriver&) = delete;
@@ -98,7 +98,7 @@ public:
     // The bytes last written to a buffer object (mirrors GPU memory).
     std::vector<uint8_t> buffer_contents(uint32_t app_buffer) const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
@@ -111,7 +111,7 @@ DriverStats replay_trace(const std::string& path, gcs::PacketSink& sink,
 
 // A sink that drops packets (for `gpusim info`).
 class NullSink final : public gcs::PacketSink {
-public:
+  public:
     void packet(gcs::Packet&&) override {}
 };
 

@@ -11,7 +11,8 @@ GpuHeap::GpuHeap(uint64_t base, uint64_t size) {
 
 uint64_t GpuHeap::allocate(uint64_t bytes, uint64_t alignment) {
     if (bytes == 0) bytes = 1;
-    if (alignment == 0 || (alignment & (alignment - 1))) fail("GPU heap alignment {} is not a power of two", alignment);
+    if (alignment == 0 || (alignment & (alignment - 1)))
+        fail("GPU heap alignment {} is not a power of two", alignment);
     bytes = (bytes + 255) & ~uint64_t(255);
     for (auto it = free_.begin(); it != free_.end(); ++it) {
         const uint64_t start = it->first, size = it->second;
@@ -30,7 +31,8 @@ uint64_t GpuHeap::allocate(uint64_t bytes, uint64_t alignment) {
 
 void GpuHeap::free(uint64_t address) {
     auto it = used_.find(address);
-    if (it == used_.end()) fail("GPU heap: free of address 0x{:x}, which is not allocated", address);
+    if (it == used_.end())
+        fail("GPU heap: free of address 0x{:x}, which is not allocated", address);
     uint64_t start = it->first, size = it->second;
     in_use_ -= size;
     used_.erase(it);

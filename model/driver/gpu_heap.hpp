@@ -4,14 +4,14 @@
 // addresses only; the bytes live in the GPU's memory model, written through
 // the command stream.
 
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
 #include <map>
 
 namespace gpusim::driver {
 
 class GpuHeap {
-public:
+  public:
     // [base, base + size) is the address space; 0 is never a valid address.
     GpuHeap(uint64_t base = 0x100000000ull, uint64_t size = 1ull << 34);
 
@@ -23,7 +23,7 @@ public:
     uint64_t peak_bytes() const { return peak_; }
     size_t allocations() const { return used_.size(); }
 
-private:
+  private:
     std::map<uint64_t, uint64_t> free_;  // start -> size, coalesced
     std::map<uint64_t, uint64_t> used_;  // start -> size
     uint64_t in_use_ = 0, peak_ = 0;

@@ -16,12 +16,18 @@ std::optional<Format> texture_format(uint32_t format, uint32_t type) {
     switch (type) {
         case GL_UNSIGNED_BYTE:
             switch (format) {
-                case GL_RGBA: return Format::RGBA8;
-                case GL_RGB: return Format::RGBX8;
-                case GL_BGRA_EXT: return Format::RGBA8;
-                case GL_LUMINANCE_ALPHA: return Format::LA8;
-                case GL_LUMINANCE: return Format::L8;
-                case GL_ALPHA: return Format::A8;
+                case GL_RGBA:
+                    return Format::RGBA8;
+                case GL_RGB:
+                    return Format::RGBX8;
+                case GL_BGRA_EXT:
+                    return Format::RGBA8;
+                case GL_LUMINANCE_ALPHA:
+                    return Format::LA8;
+                case GL_LUMINANCE:
+                    return Format::L8;
+                case GL_ALPHA:
+                    return Format::A8;
             }
             break;
         case GL_UNSIGNED_SHORT_5_6_5:
@@ -58,26 +64,41 @@ uint32_t client_pixel_bytes(uint32_t format, uint32_t type) {
     uint32_t comps = 0;
     switch (format) {
         case GL_RGBA:
-        case GL_BGRA_EXT: comps = 4; break;
-        case GL_RGB: comps = 3; break;
-        case GL_LUMINANCE_ALPHA: comps = 2; break;
+        case GL_BGRA_EXT:
+            comps = 4;
+            break;
+        case GL_RGB:
+            comps = 3;
+            break;
+        case GL_LUMINANCE_ALPHA:
+            comps = 2;
+            break;
         case GL_LUMINANCE:
         case GL_ALPHA:
         case GL_DEPTH_COMPONENT:
-        case GL_DEPTH_STENCIL: comps = 1; break;
-        default: return 0;
+        case GL_DEPTH_STENCIL:
+            comps = 1;
+            break;
+        default:
+            return 0;
     }
     switch (type) {
-        case GL_UNSIGNED_BYTE: return comps;
+        case GL_UNSIGNED_BYTE:
+            return comps;
         case GL_UNSIGNED_SHORT_5_6_5:
         case GL_UNSIGNED_SHORT_4_4_4_4:
-        case GL_UNSIGNED_SHORT_5_5_5_1: return 2;
-        case GL_UNSIGNED_SHORT: return 2 * comps;
+        case GL_UNSIGNED_SHORT_5_5_5_1:
+            return 2;
+        case GL_UNSIGNED_SHORT:
+            return 2 * comps;
         case GL_UNSIGNED_INT:
-        case GL_UNSIGNED_INT_24_8: return 4 * comps;
-        case GL_FLOAT: return 4 * comps;
+        case GL_UNSIGNED_INT_24_8:
+            return 4 * comps;
+        case GL_FLOAT:
+            return 4 * comps;
         case GL_HALF_FLOAT:
-        case GL_HALF_FLOAT_OES: return 2 * comps;
+        case GL_HALF_FLOAT_OES:
+            return 2 * comps;
     }
     return 0;
 }
@@ -144,7 +165,8 @@ std::vector<uint8_t> convert_image(uint32_t format, uint32_t type, Format to, ui
                 }
             }
         } else {
-            if (in_bpp != out_bpp) fail("internal error: no conversion from GL format 0x{:x}/0x{:x}", format, type);
+            if (in_bpp != out_bpp)
+                fail("internal error: no conversion from GL format 0x{:x}/0x{:x}", format, type);
             std::memcpy(d, s, row);
         }
     }
@@ -153,20 +175,34 @@ std::vector<uint8_t> convert_image(uint32_t format, uint32_t type, Format to, ui
 
 std::optional<Format> renderbuffer_format(uint32_t f) {
     switch (f) {
-        case GL_RGBA4: return Format::RGBA4;
-        case GL_RGB5_A1: return Format::RGB5A1;
-        case GL_RGB565: return Format::RGB565;
-        case GL_RGBA8: return Format::RGBA8;
-        case GL_RGB8: return Format::RGBX8;
-        case GL_DEPTH_COMPONENT16: return Format::D16;
-        case GL_DEPTH_COMPONENT24: return Format::D24X8;
-        case GL_DEPTH_COMPONENT32F: return Format::D32F;
-        case GL_DEPTH24_STENCIL8: return Format::D24S8;
-        case GL_STENCIL_INDEX8: return Format::S8;
-        case GL_RGBA16F: return Format::RGBA16F;
-        case GL_RGBA32F: return Format::RGBA32F;
-        case GL_R11F_G11F_B10F: return Format::R11G11B10F;
-        case GL_SRGB8_ALPHA8: return Format::SRGBA8;
+        case GL_RGBA4:
+            return Format::RGBA4;
+        case GL_RGB5_A1:
+            return Format::RGB5A1;
+        case GL_RGB565:
+            return Format::RGB565;
+        case GL_RGBA8:
+            return Format::RGBA8;
+        case GL_RGB8:
+            return Format::RGBX8;
+        case GL_DEPTH_COMPONENT16:
+            return Format::D16;
+        case GL_DEPTH_COMPONENT24:
+            return Format::D24X8;
+        case GL_DEPTH_COMPONENT32F:
+            return Format::D32F;
+        case GL_DEPTH24_STENCIL8:
+            return Format::D24S8;
+        case GL_STENCIL_INDEX8:
+            return Format::S8;
+        case GL_RGBA16F:
+            return Format::RGBA16F;
+        case GL_RGBA32F:
+            return Format::RGBA32F;
+        case GL_R11F_G11F_B10F:
+            return Format::R11G11B10F;
+        case GL_SRGB8_ALPHA8:
+            return Format::SRGBA8;
     }
     return std::nullopt;
 }

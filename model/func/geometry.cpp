@@ -12,7 +12,8 @@ void assemble(uint32_t mode, const uint32_t* r, uint32_t n, std::vector<Primitiv
             for (uint32_t i = 0; i < n; ++i) out.push_back({{r[i], 0, 0}, 1, r[i]});
             break;
         case GL_LINES:
-            for (uint32_t i = 0; i + 1 < n; i += 2) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
+            for (uint32_t i = 0; i + 1 < n; i += 2)
+                out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
             break;
         case GL_LINE_STRIP:
             for (uint32_t i = 0; i + 1 < n; ++i) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
@@ -23,19 +24,24 @@ void assemble(uint32_t mode, const uint32_t* r, uint32_t n, std::vector<Primitiv
             out.push_back({{r[n - 1], r[0], 0}, 2, r[0]});
             break;
         case GL_TRIANGLES:
-            for (uint32_t i = 0; i + 2 < n; i += 3) out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
+            for (uint32_t i = 0; i + 2 < n; i += 3)
+                out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
             break;
         case GL_TRIANGLE_STRIP:
             // ES 3.2 §10.1.6: odd triangles swap their first two vertices to keep the winding.
             for (uint32_t i = 0; i + 2 < n; ++i) {
-                if (i % 2 == 0) out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
-                else out.push_back({{r[i + 1], r[i], r[i + 2]}, 3, r[i + 2]});
+                if (i % 2 == 0)
+                    out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
+                else
+                    out.push_back({{r[i + 1], r[i], r[i + 2]}, 3, r[i + 2]});
             }
             break;
         case GL_TRIANGLE_FAN:
-            for (uint32_t i = 1; i + 1 < n; ++i) out.push_back({{r[0], r[i], r[i + 1]}, 3, r[i + 1]});
+            for (uint32_t i = 1; i + 1 < n; ++i)
+                out.push_back({{r[0], r[i], r[i + 1]}, 3, r[i + 1]});
             break;
-        default: break;
+        default:
+            break;
     }
 }
 
@@ -58,12 +64,12 @@ namespace {
 constexpr int kPlanes = 7;
 inline void distances(const float* c, float gb, bool zero_to_one, float d[kPlanes]) {
     d[0] = zero_to_one ? c[2] : c[3] + c[2];  // near:  z >= -w (z >= 0 for GL_ZERO_TO_ONE)
-    d[1] = c[3] - c[2];       // far:   z <=  w
-    d[2] = gb * c[3] + c[0];  // guard band left
-    d[3] = gb * c[3] - c[0];  // right
-    d[4] = gb * c[3] + c[1];  // bottom
-    d[5] = gb * c[3] - c[1];  // top
-    d[6] = c[3] - 1e-6f;      // w > 0
+    d[1] = c[3] - c[2];                       // far:   z <=  w
+    d[2] = gb * c[3] + c[0];                  // guard band left
+    d[3] = gb * c[3] - c[0];                  // right
+    d[4] = gb * c[3] + c[1];                  // bottom
+    d[5] = gb * c[3] - c[1];                  // top
+    d[6] = c[3] - 1e-6f;                      // w > 0
 }
 inline uint32_t outcode(const float* c, float gb, bool zero_to_one) {
     float d[kPlanes];
@@ -95,8 +101,8 @@ uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
     return v;
 }
 
-void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front, uint32_t cull,
-                       std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
+void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front,
+                       uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
     const uint32_t c0 = outcode(vs.clip(p.v[0]), guard_band_, vp.zero_to_one),
                    c1 = outcode(vs.clip(p.v[1]), guard_band_, vp.zero_to_one),
                    c2 = outcode(vs.clip(p.v[2]), guard_band_, vp.zero_to_one);
@@ -151,7 +157,8 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
 }
 
 bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]) {
-    const uint32_t c0 = outcode(vs.clip(p.v[0]), 1.0f, vp.zero_to_one), c1 = outcode(vs.clip(p.v[1]), 1.0f, vp.zero_to_one);
+    const uint32_t c0 = outcode(vs.clip(p.v[0]), 1.0f, vp.zero_to_one),
+                   c1 = outcode(vs.clip(p.v[1]), 1.0f, vp.zero_to_one);
     if (c0 & c1) {
         ++stats_.rejected;
         return false;

@@ -15,7 +15,7 @@ namespace gpusim::func {
 // Shaded vertices: clip position, point size, then `slots` varying scalars
 // (slot = location * 4 + component). The clipper appends the vertices it makes.
 class VertexStore {
-public:
+  public:
     void reset(uint32_t slots) {
         slots_ = slots;
         stride_ = 5 + slots;
@@ -33,7 +33,7 @@ public:
     uint32_t slots() const { return slots_; }
     uint32_t size() const { return stride_ ? static_cast<uint32_t>(data_.size() / stride_) : 0; }
 
-private:
+  private:
     uint32_t slots_ = 0, stride_ = 5;
     std::vector<float> data_;
 };
@@ -43,7 +43,7 @@ private:
 // order that gives its winding, and the provoking (last, per GL) vertex.
 struct Primitive {
     uint32_t v[3];
-    uint8_t count;      // 1 point, 2 line, 3 triangle
+    uint8_t count;  // 1 point, 2 line, 3 triangle
     uint32_t provoking;
 };
 void assemble(uint32_t mode, const uint32_t* refs, uint32_t n, std::vector<Primitive>& out);
@@ -64,14 +64,14 @@ struct WindowVertex {
 };
 
 struct ClipStats {
-    uint64_t clipped = 0;        // primitives that needed clipping
-    uint64_t rejected = 0;       // trivially outside
-    uint64_t culled = 0;         // removed by face culling or zero area
-    uint64_t new_vertices = 0;   // made by the clipper
+    uint64_t clipped = 0;       // primitives that needed clipping
+    uint64_t rejected = 0;      // trivially outside
+    uint64_t culled = 0;        // removed by face culling or zero area
+    uint64_t new_vertices = 0;  // made by the clipper
 };
 
 class Clipper {
-public:
+  public:
     // `guard_band` is the x/y extent, in multiples of w, beyond which
     // primitives are clipped; inside it the rasterizer's scissor to the
     // viewport does the job.
@@ -81,8 +81,8 @@ public:
     // clipping made a polygon) to `out`. `front` gets the facing of the
     // triangle; the ones culled by `cull` (0 none, or GL_FRONT, GL_BACK,
     // GL_FRONT_AND_BACK) are dropped.
-    void triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front, uint32_t cull,
-                  std::vector<std::array<WindowVertex, 3>>& out, bool& front);
+    void triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front,
+                  uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front);
     // Lines and points: clipped against the view volume (near and far for
     // points, all planes for lines).
     bool line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]);
@@ -93,7 +93,7 @@ public:
 
     static WindowVertex to_window(const VertexStore& vs, uint32_t id, const Viewport& vp);
 
-private:
+  private:
     // A new vertex at t along a -> b: position, point size of a, and every
     // attribute interpolated linearly in clip space.
     uint32_t between(VertexStore& vs, uint32_t a, uint32_t b, float t);

@@ -11,7 +11,7 @@
 namespace gpusim::func {
 
 class GpuMemory {
-public:
+  public:
     static constexpr uint64_t kBase = 0x100000000ull;
     static constexpr uint64_t kSize = 1ull << 35;
     // The driver's heap is the first 16 GiB; command buffers follow it.
@@ -24,14 +24,20 @@ public:
 
     // A pointer to `bytes` bytes at `address`; Error if outside the memory.
     uint8_t* at(uint64_t address, uint64_t bytes);
-    const uint8_t* at(uint64_t address, uint64_t bytes) const { return const_cast<GpuMemory*>(this)->at(address, bytes); }
-    void write(uint64_t address, const void* src, uint64_t bytes) { std::memcpy(at(address, bytes), src, bytes); }
-    void read(uint64_t address, void* dst, uint64_t bytes) const { std::memcpy(dst, at(address, bytes), bytes); }
+    const uint8_t* at(uint64_t address, uint64_t bytes) const {
+        return const_cast<GpuMemory*>(this)->at(address, bytes);
+    }
+    void write(uint64_t address, const void* src, uint64_t bytes) {
+        std::memcpy(at(address, bytes), src, bytes);
+    }
+    void read(uint64_t address, void* dst, uint64_t bytes) const {
+        std::memcpy(dst, at(address, bytes), bytes);
+    }
     bool contains(uint64_t address, uint64_t bytes) const {
         return address >= kBase && bytes <= kSize && address - kBase <= kSize - bytes;
     }
 
-private:
+  private:
     uint8_t* base_ = nullptr;
 };
 

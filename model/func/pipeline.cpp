@@ -23,23 +23,32 @@ const shader::NativeProgram& ProgramCache::get(const ProgramPkt& p) {
     static std::map<std::string, std::unique_ptr<shader::NativeProgram>> cache;
     std::string key = std::to_string(p.dialect);
     for (const auto& s : p.shaders) key += "\x01" + std::to_string(s.stage) + "\x02" + s.source;
-    for (const auto& b : p.attrib_bindings) key += "\x03" + b.name + "=" + std::to_string(b.location);
+    for (const auto& b : p.attrib_bindings)
+        key += "\x03" + b.name + "=" + std::to_string(b.location);
     auto it = cache.find(key);
     if (it != cache.end()) return *it->second;
     std::vector<shader::ShaderSource> srcs;
-    for (const auto& s : p.shaders) srcs.push_back({static_cast<shader::Stage>(s.stage), s.source, s.label});
+    for (const auto& s : p.shaders)
+        srcs.push_back({static_cast<shader::Stage>(s.stage), s.source, s.label});
     std::map<std::string, uint32_t> bindings;
     for (const auto& b : p.attrib_bindings) bindings[b.name] = b.location;
     auto linked = shader::link_program(srcs, bindings, static_cast<shader::Dialect>(p.dialect));
-    auto np = std::make_unique<shader::NativeProgram>(shader::compile_native(linked, fmt::format("program {}", p.id)));
+    auto np = std::make_unique<shader::NativeProgram>(
+        shader::compile_native(linked, fmt::format("program {}", p.id)));
     return *(cache[key] = std::move(np));
 }
 
 FunctionalGpu::FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames)
-    : cfg_(cfg), frame_sink_(frames), tex_(mem_, cfg.aniso), rop_(mem_), clipper_(cfg.guard_band), raster_(cfg.subpixel_bits) {
+    : cfg_(cfg),
+      frame_sink_(frames),
+      tex_(mem_, cfg.aniso),
+      rop_(mem_),
+      clipper_(cfg.guard_band),
+      raster_(cfg.subpixel_bits) {
     if (cfg_.warp_width % 4 || cfg_.warp_width == 0 || cfg_.warp_width > isa::kMaxWarpWidth)
         fail("warp width {} must be a multiple of 4 up to {}", cfg_.warp_width, isa::kMaxWarpWidth);
-    if (cfg_.subpixel_bits < 1 || cfg_.subpixel_bits > 12) fail("subpixel bits {} must be from 1 to 12", cfg_.subpixel_bits);
+    if (cfg_.subpixel_bits < 1 || cfg_.subpixel_bits > 12)
+        fail("subpixel bits {} must be from 1 to 12", cfg_.subpixel_bits);
 }
 
 FunctionalGpu::~FunctionalGpu() = default;
@@ -56,7 +65,8 @@ void FunctionalGpu::packet(Packet&& pkt) {
             for (size_t w = 0; w < run.num_control_warps(); ++w) run.shade_control(w, nullptr);
             for (size_t p = 0; p < run.num_patches(); ++p) run.tessellate(p);
             run.close_domain_batch();
-            for (size_t b = 0; b < run.domain_batches().size(); ++b) run.shade_evaluation(b, nullptr);
+            for (size_t b = 0; b < run.domain_batches().size(); ++b)
+                run.shade_evaluation(b, nullptr);
         }
         FragmentWarp w;
         auto drain = [&](bool flush) {
@@ -88,7 +98,8 @@ void FunctionalGpu::execute(const Packet& pkt) {
                 rop_.invalidate(p.dst.address);
             } else if constexpr (std::is_same_v<T, SetRegsPkt>) {
                 if (uint64_t(p.first) + p.values.size() > kNumRegs)
-                    fail("SET_REGS writes registers {}..{}, past the last ({})", p.first, p.first + p.values.size(), kNumRegs);
+                    fail("SET_REGS writes registers {}..{}, past the last ({})", p.first,
+                         p.first + p.values.size(), kNumRegs);
                 std::copy(p.values.begin(), p.values.end(), regs_.begin() + p.first);
             } else if constexpr (std::is_same_v<T, ProgramPkt>) {
                 programs_[p.id] = &ProgramCache::get(p);
@@ -135,8 +146,10 @@ void FunctionalGpu::record(DrawRecord&& r) {
 
 void FunctionalGpu::present(const PresentPkt& p) {
     if (p.color.samples > 1)
-        fail("PRESENT of a {}-sample surface: a display shows single-sample ones (resolve it with COPY_SURFACE)",
-             p.color.samples);
+        fail(
+            "PRESENT of a {}-sample surface: a display shows single-sample ones (resolve it with "
+            "COPY_SURFACE)",
+            p.color.samples);
     FrameRecord f;
     f.index = frame_index_++;
     f.present_call = p.call_no;
@@ -156,24 +169,29 @@ void FunctionalGpu::present(const PresentPkt& p) {
 namespace {
 
 float normalize_signed(int64_t v, int bits) {
-    return std::max(static_cast<float>(v) / static_cast<float>((int64_t(1) << (bits - 1)) - 1), -1.0f);
+    return std::max(static_cast<float>(v) / static_cast<float>((int64_t(1) << (bits - 1)) - 1),
+                    -1.0f);
 }
 
 uint32_t attrib_type_size(uint32_t type) {
     switch (type) {
         case GL_BYTE:
-        case GL_UNSIGNED_BYTE: return 1;
+        case GL_UNSIGNED_BYTE:
+            return 1;
         case GL_SHORT:
         case GL_UNSIGNED_SHORT:
         case GL_HALF_FLOAT:
-        case GL_HALF_FLOAT_OES: return 2;
-        default: return 4;
+        case GL_HALF_FLOAT_OES:
+            return 2;
+        default:
+            return 4;
     }
 }
 
 }  // namespace
 
-void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4], bool integer) {
+void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4],
+                              bool integer) {
     const RegisterFile& regs = g_.regs_;
     Counters& c = rec_.counters;
     const uint32_t one = integer ? 1u : f32_bits(1.0f);
@@ -183,7 +201,8 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
         for (int k = 0; k < 4; ++k) out[k] = regs[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))];
         return;
     }
-    const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) | uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+    const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
+                          uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
     const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
     const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
     const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
@@ -201,8 +220,12 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
         float fv = 0;
         bool is_int_value = true;
         switch (type) {
-            case GL_BYTE: iv = static_cast<int8_t>(q[0]); break;
-            case GL_UNSIGNED_BYTE: iv = q[0]; break;
+            case GL_BYTE:
+                iv = static_cast<int8_t>(q[0]);
+                break;
+            case GL_UNSIGNED_BYTE:
+                iv = q[0];
+                break;
             case GL_SHORT: {
                 int16_t v;
                 std::memcpy(&v, q, 2);
@@ -256,14 +279,18 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
             // ES 3.2 §10.3.5: normalized values map to [0, 1] or [-1, 1].
             const bool sgn = type == GL_BYTE || type == GL_SHORT || type == GL_INT;
             const int bits = int(size) * 8;
-            if (norm) fv = sgn ? normalize_signed(iv, bits) : static_cast<float>(double(iv) / double((uint64_t(1) << bits) - 1));
-            else fv = static_cast<float>(iv);
+            if (norm)
+                fv = sgn ? normalize_signed(iv, bits)
+                         : static_cast<float>(double(iv) / double((uint64_t(1) << bits) - 1));
+            else
+                fv = static_cast<float>(iv);
         }
         out[k] = f32_bits(fv);
     }
 }
 
-void DrawRun::attribute_addresses(size_t batch, std::vector<std::pair<uint64_t, uint32_t>>& out) const {
+void DrawRun::attribute_addresses(size_t batch,
+                                  std::vector<std::pair<uint64_t, uint32_t>>& out) const {
     out.clear();
     const RegisterFile& regs = g_.regs_;
     const VertexBatch& b = batches_.at(batch);
@@ -272,13 +299,15 @@ void DrawRun::attribute_addresses(size_t batch, std::vector<std::pair<uint64_t, 
         for (uint32_t k = 0; k < in.locations; ++k) {
             const uint32_t a = in.location + k;
             if (a >= kMaxAttribs || !(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) continue;
-            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) | uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
+                                  uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
             const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
             const uint32_t bytes = attrib_type_size(fmt & 0xffff) * ((fmt >> 16) & 7);
             const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
             const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
             for (const auto& [index, id] : b.lanes)
-                out.emplace_back(addr + uint64_t(divisor ? b.instance / divisor : index) * stride, bytes);
+                out.emplace_back(addr + uint64_t(divisor ? b.instance / divisor : index) * stride,
+                                 bytes);
         }
     }
 }
@@ -316,19 +345,27 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     Counters& c = rec_.counters;
 
     auto pit = g_.programs_.find(regs[REG_PROGRAM]);
-    if (pit == g_.programs_.end()) fail("draw at call {}: program {} was never defined", d.call_no, regs[REG_PROGRAM]);
+    if (pit == g_.programs_.end())
+        fail("draw at call {}: program {} was never defined", d.call_no, regs[REG_PROGRAM]);
     const shader::NativeProgram& np = *pit->second;
     vs_ = np.stage(shader::Stage::Vertex);
     fs_ = np.stage(shader::Stage::Fragment);
     tcs_ = np.stage(shader::Stage::TessControl);
     tes_ = np.stage(shader::Stage::TessEval);
-    if (!vs_ || !fs_) fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no, regs[REG_PROGRAM]);
+    if (!vs_ || !fs_)
+        fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no,
+             regs[REG_PROGRAM]);
     if (!tcs_ != !tes_)
-        fail("draw at call {}: program {} has only one of the two tessellation shaders", d.call_no, regs[REG_PROGRAM]);
+        fail("draw at call {}: program {} has only one of the two tessellation shaders", d.call_no,
+             regs[REG_PROGRAM]);
     if ((d.mode == GL_PATCHES) != (tcs_ != nullptr))
-        fail("draw at call {}: {} (GL 4.6 §10.1.15: patches are drawn by programs with tessellation shaders, and "
-             "only patches)", d.call_no, d.mode == GL_PATCHES ? "GL_PATCHES without tessellation shaders"
-                                                               : "a program with tessellation shaders drawing other primitives");
+        fail(
+            "draw at call {}: {} (GL 4.6 §10.1.15: patches are drawn by programs with tessellation "
+            "shaders, and "
+            "only patches)",
+            d.call_no,
+            d.mode == GL_PATCHES ? "GL_PATCHES without tessellation shaders"
+                                 : "a program with tessellation shaders drawing other primitives");
     last_geometry_ = tes_ ? tes_ : vs_;
 
     for (isa::Warp* w : {&vwarp_, &fwarp_, &cwarp_, &ewarp_}) {
@@ -342,17 +379,19 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         ewarp_.prepare(*tes_, g_.cfg_.warp_width);
         patch_vertices_ = regs[REG_PATCH_VERTICES];
         if (patch_vertices_ == 0 || patch_vertices_ > isa::kPatchMaxVertices)
-            fail("draw at call {}: {} vertices per patch (1 to {})", d.call_no, patch_vertices_, isa::kPatchMaxVertices);
+            fail("draw at call {}: {} vertices per patch (1 to {})", d.call_no, patch_vertices_,
+                 isa::kPatchMaxVertices);
         if (tcs_->tess_output_vertices > g_.cfg_.warp_width)
-            fail("draw at call {}: an output patch of {} vertices does not fit a warp of {} lanes", d.call_no,
-                 tcs_->tess_output_vertices, g_.cfg_.warp_width);
+            fail("draw at call {}: an output patch of {} vertices does not fit a warp of {} lanes",
+                 d.call_no, tcs_->tess_output_vertices, g_.cfg_.warp_width);
         patches_per_warp_ = g_.cfg_.warp_width / tcs_->tess_output_vertices;
         tess_.domain = tes_->tess_domain == isa::TessDomain::Quads      ? TessDomain::Quads
                        : tes_->tess_domain == isa::TessDomain::Isolines ? TessDomain::Isolines
                                                                         : TessDomain::Triangles;
-        tess_.spacing = tes_->tess_spacing == isa::TessSpacing::FractionalOdd    ? TessSpacing::FractionalOdd
-                        : tes_->tess_spacing == isa::TessSpacing::FractionalEven ? TessSpacing::FractionalEven
-                                                                                 : TessSpacing::Equal;
+        tess_.spacing =
+            tes_->tess_spacing == isa::TessSpacing::FractionalOdd    ? TessSpacing::FractionalOdd
+            : tes_->tess_spacing == isa::TessSpacing::FractionalEven ? TessSpacing::FractionalEven
+                                                                     : TessSpacing::Equal;
         tess_.cw = tes_->tess_cw;
         tess_.point_mode = tes_->tess_point_mode;
     }
@@ -371,7 +410,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     // to), the scissor box and the render target.
     vp_ = Viewport{float(int32_t(regs[REG_VIEWPORT_X])), float(int32_t(regs[REG_VIEWPORT_Y])),
                    float(int32_t(regs[REG_VIEWPORT_W])), float(int32_t(regs[REG_VIEWPORT_H])),
-                   bits_f32(regs[REG_DEPTH_NEAR]), bits_f32(regs[REG_DEPTH_FAR]), regs[REG_CLIP_DEPTH_ZERO_TO_ONE] != 0};
+                   bits_f32(regs[REG_DEPTH_NEAR]),       bits_f32(regs[REG_DEPTH_FAR]),
+                   regs[REG_CLIP_DEPTH_ZERO_TO_ONE] != 0};
     Rect bounds{int32_t(regs[REG_VIEWPORT_X]), int32_t(regs[REG_VIEWPORT_Y]),
                 int32_t(regs[REG_VIEWPORT_X]) + int32_t(regs[REG_VIEWPORT_W]),
                 int32_t(regs[REG_VIEWPORT_Y]) + int32_t(regs[REG_VIEWPORT_H])};
@@ -407,9 +447,12 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     if (d.index_size) {
         const uint8_t* ib = g_.mem_.at(d.index_address, uint64_t(d.count) * d.index_size);
         for (uint32_t i = 0; i < d.count; ++i) {
-            if (d.index_size == 1) indices[i] = ib[i];
-            else if (d.index_size == 2) indices[i] = uint32_t(ib[2 * i]) | uint32_t(ib[2 * i + 1]) << 8;
-            else std::memcpy(&indices[i], ib + 4 * i, 4);
+            if (d.index_size == 1)
+                indices[i] = ib[i];
+            else if (d.index_size == 2)
+                indices[i] = uint32_t(ib[2 * i]) | uint32_t(ib[2 * i + 1]) << 8;
+            else
+                std::memcpy(&indices[i], ib + 4 * i, 4);
         }
     } else {
         for (uint32_t i = 0; i < d.count; ++i) indices[i] = d.first + i;
@@ -419,7 +462,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
 
     uint32_t slots = 0;
     for (const auto& o : last_geometry_->outputs)
-        if (o.builtin == isa::Builtin::None) slots = std::max(slots, (o.location + o.locations) * 4);
+        if (o.builtin == isa::Builtin::None)
+            slots = std::max(slots, (o.location + o.locations) * 4);
     g_.vstore_.reset(slots);
 
     // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
@@ -517,12 +561,14 @@ void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace*
 
 void DrawRun::load_uniforms(isa::Warp& w) const {
     const RegisterFile& regs = g_.regs_;
-    const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI]) << 32;
+    const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI])
+                                                                     << 32;
     const uint32_t ubytes = regs[REG_UNIFORM_SIZE];
     w.uniforms = ubytes ? g_.mem_.at(uaddr, ubytes) : nullptr;
     w.uniform_bytes = ubytes;
     for (uint32_t b = 0; b < kMaxUniformBlocks && b < w.blocks.size(); ++b) {
-        const uint64_t a = uint64_t(regs[ubo_reg(b, UBO_ADDR_LO)]) | uint64_t(regs[ubo_reg(b, UBO_ADDR_HI)]) << 32;
+        const uint64_t a =
+            uint64_t(regs[ubo_reg(b, UBO_ADDR_LO)]) | uint64_t(regs[ubo_reg(b, UBO_ADDR_HI)]) << 32;
         const uint32_t n = regs[ubo_reg(b, UBO_SIZE)];
         const bool ok = n && g_.mem_.contains(a, n);
         w.blocks[b] = ok ? g_.mem_.at(a, n) : nullptr;
@@ -538,14 +584,16 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
             const uint32_t id = lanes[l].second;
             if (out.builtin == isa::Builtin::Position) {
                 float* clip = store.clip(id);
-                for (int k = 0; k < 4; ++k) clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
+                for (int k = 0; k < 4; ++k)
+                    clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
             } else if (out.builtin == isa::Builtin::PointSize) {
                 store.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
             } else if (out.builtin == isa::Builtin::None) {
                 float* attr = store.attr(id);
                 for (uint32_t k = 0; k < out.locations; ++k)
                     for (uint32_t comp = 0; comp < out.components; ++comp)
-                        attr[(out.location + k) * 4 + comp] = std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
+                        attr[(out.location + k) * 4 + comp] =
+                            std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
             }
         }
     }
@@ -553,7 +601,8 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
 
 uint32_t DrawRun::control_warp_needs(size_t w) const {
     uint32_t m = 0;
-    const size_t first = w * patches_per_warp_, last = std::min(patches_.size(), first + patches_per_warp_);
+    const size_t first = w * patches_per_warp_,
+                 last = std::min(patches_.size(), first + patches_per_warp_);
     for (size_t p = first; p < last; ++p) m = std::max(m, patches_[p].max_id);
     return m;
 }
@@ -561,7 +610,8 @@ uint32_t DrawRun::control_warp_needs(size_t w) const {
 void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
     const isa::Program& tcs = *tcs_;
     const uint32_t ov = tcs.tess_output_vertices;
-    const size_t first = wi * patches_per_warp_, last = std::min(patches_.size(), first + patches_per_warp_);
+    const size_t first = wi * patches_per_warp_,
+                 last = std::min(patches_.size(), first + patches_per_warp_);
     const size_t n = last - first;
     Counters& c = rec_.counters;
     isa::Warp& w = cwarp_;
@@ -575,8 +625,9 @@ void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
         const Patch& pt = patches_[first + j];
         uint32_t* in = control_in_.data() + j * isa::kPatchDwords;
         for (uint32_t k = 0; k < patch_vertices_; ++k)
-            std::copy_n(vs_out_.data() + size_t(patch_refs_[pt.first + k]) * isa::kPatchVertexDwords,
-                        isa::kPatchVertexDwords, in + size_t(k) * isa::kPatchVertexDwords);
+            std::copy_n(
+                vs_out_.data() + size_t(patch_refs_[pt.first + k]) * isa::kPatchVertexDwords,
+                isa::kPatchVertexDwords, in + size_t(k) * isa::kPatchVertexDwords);
         patch_out_[first + j].assign(isa::kPatchDwords, 0);
         for (uint32_t k = 0; k < ov; ++k) {
             w.patch_in[j * ov + k] = in;
@@ -588,10 +639,18 @@ void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
         for (size_t l = 0; l < lanes; ++l) {
             const Patch& pt = patches_[first + l / ov];
             switch (in.builtin) {
-                case isa::Builtin::InvocationId: r[l] = uint32_t(l % ov); break;
-                case isa::Builtin::PrimitiveId: r[l] = pt.primitive_id; break;
-                case isa::Builtin::PatchVertices: r[l] = patch_vertices_; break;
-                default: fail("{}: input {} is not available to a tessellation control shader", tcs.name, in.name);
+                case isa::Builtin::InvocationId:
+                    r[l] = uint32_t(l % ov);
+                    break;
+                case isa::Builtin::PrimitiveId:
+                    r[l] = pt.primitive_id;
+                    break;
+                case isa::Builtin::PatchVertices:
+                    r[l] = patch_vertices_;
+                    break;
+                default:
+                    fail("{}: input {} is not available to a tessellation control shader", tcs.name,
+                         in.name);
             }
         }
     }
@@ -608,8 +667,10 @@ DrawRun::TessWork DrawRun::tessellate(size_t pi) {
     const std::vector<uint32_t>& out = patch_out_.at(pi);
     if (out.empty()) fail("internal error: patch {} tessellated before its control shader ran", pi);
     TessParams tp = tess_;
-    for (int k = 0; k < 4; ++k) tp.outer[k] = std::bit_cast<float>(out[isa::kPatchTessOuterSlot + uint32_t(k)]);
-    for (int k = 0; k < 2; ++k) tp.inner[k] = std::bit_cast<float>(out[isa::kPatchTessInnerSlot + uint32_t(k)]);
+    for (int k = 0; k < 4; ++k)
+        tp.outer[k] = std::bit_cast<float>(out[isa::kPatchTessOuterSlot + uint32_t(k)]);
+    for (int k = 0; k < 2; ++k)
+        tp.inner[k] = std::bit_cast<float>(out[isa::kPatchTessInnerSlot + uint32_t(k)]);
     const TessOutput t = func::tessellate(tp);
     TessWork r;
     ++c.ts_patches;
@@ -634,7 +695,9 @@ DrawRun::TessWork DrawRun::tessellate(size_t pi) {
             ++r.batches_closed;
         }
     }
-    const uint32_t per = t.prim == TessOutput::Prim::Points ? 1 : t.prim == TessOutput::Prim::Lines ? 2 : 3;
+    const uint32_t per = t.prim == TessOutput::Prim::Points  ? 1
+                         : t.prim == TessOutput::Prim::Lines ? 2
+                                                             : 3;
     for (size_t k = 0; k + per <= t.indices.size(); k += per) {
         Primitive p{};
         p.count = uint8_t(per);
@@ -665,7 +728,8 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
     begin_warp(w, batch.lanes.size(), false, trace);
     w.patch_in.fill(nullptr);
     w.patch_out.fill(nullptr);
-    for (size_t l = 0; l < batch.lanes.size(); ++l) w.patch_in[l] = patch_out_.at(batch.lanes[l].first).data();
+    for (size_t l = 0; l < batch.lanes.size(); ++l)
+        w.patch_in[l] = patch_out_.at(batch.lanes[l].first).data();
     for (const auto& in : tes.inputs) {
         for (size_t l = 0; l < batch.lanes.size(); ++l) {
             const auto [patch, id] = batch.lanes[l];
@@ -673,12 +737,19 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
                 case isa::Builtin::TessCoord: {
                     const TessCoord& tc = domain_coord_.at(id);
                     const float uvw[3] = {tc.u, tc.v, tc.w};
-                    for (size_t k = 0; k < in.regs.size() && k < 3; ++k) w.reg(in.regs[k])[l] = std::bit_cast<uint32_t>(uvw[k]);
+                    for (size_t k = 0; k < in.regs.size() && k < 3; ++k)
+                        w.reg(in.regs[k])[l] = std::bit_cast<uint32_t>(uvw[k]);
                     break;
                 }
-                case isa::Builtin::PrimitiveId: w.reg(in.regs.at(0))[l] = patches_[patch].primitive_id; break;
-                case isa::Builtin::PatchVertices: w.reg(in.regs.at(0))[l] = tcs_->tess_output_vertices; break;
-                default: fail("{}: input {} is not available to a tessellation evaluation shader", tes.name, in.name);
+                case isa::Builtin::PrimitiveId:
+                    w.reg(in.regs.at(0))[l] = patches_[patch].primitive_id;
+                    break;
+                case isa::Builtin::PatchVertices:
+                    w.reg(in.regs.at(0))[l] = tcs_->tess_output_vertices;
+                    break;
+                default:
+                    fail("{}: input {} is not available to a tessellation evaluation shader",
+                         tes.name, in.name);
             }
         }
     }
@@ -697,11 +768,15 @@ DrawRun::~DrawRun() {
     g_.tex_.set_trace(nullptr);
 }
 
-uint32_t DrawRun::warp_width() const { return g_.cfg_.warp_width; }
+uint32_t DrawRun::warp_width() const {
+    return g_.cfg_.warp_width;
+}
 const gcs::SurfaceDesc& DrawRun::color_target(uint32_t t) const {
     return t == 0 ? g_.targets_.color : g_.more_targets_.color.at(t - 1);
 }
-const RenderTargetsPkt& DrawRun::targets() const { return g_.targets_; }
+const RenderTargetsPkt& DrawRun::targets() const {
+    return g_.targets_;
+}
 
 void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
     const VertexBatch& batch = batches_.at(bi);
@@ -714,15 +789,18 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
         if (in.builtin == isa::Builtin::VertexIndex || in.builtin == isa::Builtin::InstanceIndex) {
             uint32_t* r = w.reg(in.regs.at(0));
             for (size_t l = 0; l < batch.lanes.size(); ++l)
-                r[l] = in.builtin == isa::Builtin::VertexIndex ? batch.lanes[l].first : batch.instance;
+                r[l] =
+                    in.builtin == isa::Builtin::VertexIndex ? batch.lanes[l].first : batch.instance;
             continue;
         }
         if (in.builtin != isa::Builtin::None) continue;
         for (uint32_t k = 0; k < in.locations; ++k) {
             for (size_t l = 0; l < batch.lanes.size(); ++l) {
                 uint32_t v[4];
-                fetch_attribute(in.location + k, batch.lanes[l].first, batch.instance, v, in.is_integer);
-                for (uint32_t comp = 0; comp < in.components; ++comp) w.reg(in.regs[k * in.components + comp])[l] = v[comp];
+                fetch_attribute(in.location + k, batch.lanes[l].first, batch.instance, v,
+                                in.is_integer);
+                for (uint32_t comp = 0; comp < in.components; ++comp)
+                    w.reg(in.regs[k * in.components + comp])[l] = v[comp];
             }
         }
     }
@@ -741,16 +819,19 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
     // For the control shader: patch-memory layout (isa.hpp).
     for (const auto& out : vs.outputs) {
         for (size_t l = 0; l < batch.lanes.size(); ++l) {
-            uint32_t* row = vs_out_.data() + size_t(batch.lanes[l].second) * isa::kPatchVertexDwords;
+            uint32_t* row =
+                vs_out_.data() + size_t(batch.lanes[l].second) * isa::kPatchVertexDwords;
             if (out.builtin == isa::Builtin::Position) {
-                for (int k = 0; k < 4; ++k) row[isa::kPatchPositionSlot + uint32_t(k)] = w.reg(out.regs[size_t(k)])[l];
+                for (int k = 0; k < 4; ++k)
+                    row[isa::kPatchPositionSlot + uint32_t(k)] = w.reg(out.regs[size_t(k)])[l];
             } else if (out.builtin == isa::Builtin::PointSize) {
                 row[isa::kPatchPointSizeSlot] = w.reg(out.regs[0])[l];
             } else if (out.builtin == isa::Builtin::None) {
                 for (uint32_t k = 0; k < out.locations; ++k)
                     for (uint32_t comp = 0; comp < out.components; ++comp) {
                         const uint32_t slot = (out.location + k) * 4 + comp;
-                        if (slot < isa::kPatchUserLocations * 4) row[slot] = w.reg(out.regs[k * out.components + comp])[l];
+                        if (slot < isa::kPatchUserLocations * 4)
+                            row[slot] = w.reg(out.regs[k * out.components + comp])[l];
                     }
             }
         }
@@ -786,7 +867,9 @@ size_t DrawRun::primitive(size_t k) {
         WindowVertex w;
         if (g_.clipper_.point(g_.vstore_, p, vp_, w)) {
             ++c.c_primitives;
-            const float size = last_geometry_->output(isa::Builtin::PointSize) ? g_.vstore_.point_size(p.v[0]) : 1.0f;
+            const float size = last_geometry_->output(isa::Builtin::PointSize)
+                                   ? g_.vstore_.point_size(p.v[0])
+                                   : 1.0f;
             g_.raster_.point(w, size, g_.prims_, fresh);
         }
     }
@@ -797,7 +880,8 @@ size_t DrawRun::primitive(size_t k) {
     for (Quad q : fresh) {
         const RasterPrim& rp = g_.prims_[q.prim];
         if (poly_offset_ && !rp.is_point) {
-            const float off = po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) + po_units_ * depth_r_;
+            const float off = po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) +
+                              po_units_ * depth_r_;
             for (float& z : q.z) z = std::clamp(z + off, 0.0f, 1.0f);
         }
         if (tests_ && !fs_->writes_depth) {
@@ -810,7 +894,8 @@ size_t DrawRun::primitive(size_t k) {
                         zmax = std::max(zmax, z);
                     }
             // The hierarchical Z's tiles are 8x8 sample slots.
-            if (!g_.rop_.hiz_may_pass(q.x * int32_t(grid_.x), q.y * int32_t(grid_.y), zmin, zmax)) continue;
+            if (!g_.rop_.hiz_may_pass(q.x * int32_t(grid_.x), q.y * int32_t(grid_.y), zmin, zmax))
+                continue;
         }
         if (early_z_ && tests_) {
             for (uint32_t k = 0; k < 4; ++k) {
@@ -821,7 +906,8 @@ size_t DrawRun::primitive(size_t k) {
                     const auto [sx, sy] = grid_.slot(x, y, s);
                     ++c.early_z_tests;
                     early_pixels_.emplace_back(sx, sy);
-                    if (!g_.rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s), rp.front)) {
+                    if (!g_.rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s),
+                                               rp.front)) {
                         q.smask[k] &= uint8_t(~(1u << s));
                         ++c.early_z_kills;
                     }
@@ -837,9 +923,15 @@ size_t DrawRun::primitive(size_t k) {
     return added;
 }
 
-const RasterStats& DrawRun::raster_stats() const { return g_.raster_.stats(); }
-const RopCounters& DrawRun::rop_counters() const { return g_.rop_.counters(); }
-const ClipStats& DrawRun::clip_stats() const { return g_.clipper_.stats(); }
+const RasterStats& DrawRun::raster_stats() const {
+    return g_.raster_.stats();
+}
+const RopCounters& DrawRun::rop_counters() const {
+    return g_.rop_.counters();
+}
+const ClipStats& DrawRun::clip_stats() const {
+    return g_.clipper_.stats();
+}
 
 bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allowed) {
     const size_t per_warp = g_.cfg_.warp_width / 4;
@@ -862,24 +954,30 @@ bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allow
 namespace {
 
 class FragmentInterpolator final : public isa::Interpolator {
-public:
+  public:
     const float* a0[isa::kMaxWarpWidth];
     const float* a1[isa::kMaxWarpWidth];
     const float* a2[isa::kMaxWarpWidth];
     const float* prov[isa::kMaxWarpWidth];
     // [0]: at the pixel centre; [1]: at the centroid location (the same
     // unless the pixel is a partly covered multisample one).
-    float p0[2][isa::kMaxWarpWidth], p1[2][isa::kMaxWarpWidth], p2[2][isa::kMaxWarpWidth];  // perspective-correct
-    float l0[2][isa::kMaxWarpWidth], l1[2][isa::kMaxWarpWidth], l2[2][isa::kMaxWarpWidth];  // screen-space
+    float p0[2][isa::kMaxWarpWidth], p1[2][isa::kMaxWarpWidth],
+        p2[2][isa::kMaxWarpWidth];  // perspective-correct
+    float l0[2][isa::kMaxWarpWidth], l1[2][isa::kMaxWarpWidth],
+        l2[2][isa::kMaxWarpWidth];  // screen-space
 
     void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) override {
         const size_t at = mode & isa::kInterpCentroid ? 1 : 0;
         for (uint32_t l = 0; mask; ++l, mask >>= 1) {
             if (!(mask & 1)) continue;
-            if (mode & isa::kInterpFlat) out[l] = prov[l][slot];
+            if (mode & isa::kInterpFlat)
+                out[l] = prov[l][slot];
             else if (mode & isa::kInterpLinear)
-                out[l] = l0[at][l] * a0[l][slot] + l1[at][l] * a1[l][slot] + l2[at][l] * a2[l][slot];
-            else out[l] = p0[at][l] * a0[l][slot] + p1[at][l] * a1[l][slot] + p2[at][l] * a2[l][slot];
+                out[l] =
+                    l0[at][l] * a0[l][slot] + l1[at][l] * a1[l][slot] + l2[at][l] * a2[l][slot];
+            else
+                out[l] =
+                    p0[at][l] * a0[l][slot] + p1[at][l] * a1[l][slot] + p2[at][l] * a2[l][slot];
         }
     }
 };
@@ -928,7 +1026,8 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             const uint32_t full = (1u << samples_) - 1;
             float ox = 0, oy = 0;
             if (samples_ > 1 && q.smask[px] && q.smask[px] != full) {
-                const auto pos = gcs::sample_position(samples_, uint32_t(std::countr_zero(q.smask[px])));
+                const auto pos =
+                    gcs::sample_position(samples_, uint32_t(std::countr_zero(q.smask[px])));
                 ox = float(pos[0]) / 16.0f - 0.5f;
                 oy = float(pos[1]) / 16.0f - 0.5f;
             }
@@ -951,7 +1050,8 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
                 interp.p1[at][l] = w1 * s;
                 interp.p2[at][l] = w2 * s;
             }
-            const float fx = float(q.x + int32_t(px & 1)) + 0.5f, fy = float(q.y + int32_t(px >> 1)) + 0.5f;
+            const float fx = float(q.x + int32_t(px & 1)) + 0.5f,
+                        fy = float(q.y + int32_t(px >> 1)) + 0.5f;
             if (frag_coord) {
                 w.freg(frag_coord->regs[0])[l] = fx;
                 w.freg(frag_coord->regs[1])[l] = fy;
@@ -961,7 +1061,8 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             if (front_facing) w.reg(front_facing->regs[0])[l] = p.front ? ~0u : 0u;
             if (helper) w.reg(helper->regs[0])[l] = (q.cover & (1u << px)) ? 0u : ~0u;
             if (point_coord && point_coord->regs.size() >= 2) {
-                // ES 3.2 §14.4: s = 1/2 + (x_f + 1/2 - x_w) / size, t = 1/2 - (y_f + 1/2 - y_w) / size.
+                // ES 3.2 §14.4: s = 1/2 + (x_f + 1/2 - x_w) / size, t = 1/2 - (y_f + 1/2 - y_w) /
+                // size.
                 w.freg(point_coord->regs[0])[l] = p.is_point ? 0.5f + (fx - p.px) / p.psize : 0.0f;
                 w.freg(point_coord->regs[1])[l] = p.is_point ? 0.5f - (fy - p.py) / p.psize : 0.0f;
             }
@@ -988,7 +1089,8 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             for (uint32_t px = 0; px < 4; ++px) {
                 RGBA col{0, 0, 0, 1};
                 for (uint32_t ch = 0; ch < o->components && ch < 4; ++ch)
-                    col[ch] = std::bit_cast<float>(w.reg(o->regs[first + ch])[uint32_t(k) * 4 + px]);
+                    col[ch] =
+                        std::bit_cast<float>(w.reg(o->regs[first + ch])[uint32_t(k) * 4 + px]);
                 mc[k][px] = col;
             }
     }
@@ -1001,11 +1103,14 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
                 for (size_t ch = 0; ch < color_out->regs.size() && ch < 4; ++ch)
                     col[ch] = std::bit_cast<float>(w.reg(color_out->regs[ch])[l]);
             // Covered pixels only (helpers' results are unused).
-            if ((fw.quads[k].cover >> px & 1) && (std::isnan(col[0]) || std::isnan(col[1]) || std::isnan(col[2]) || std::isnan(col[3])))
+            if ((fw.quads[k].cover >> px & 1) && (std::isnan(col[0]) || std::isnan(col[1]) ||
+                                                  std::isnan(col[2]) || std::isnan(col[3])))
                 ++c.ps_nan_colors;
             fw.color[k][px] = col;
-            fw.depth[k][px] = depth_out ? std::clamp(std::bit_cast<float>(w.reg(depth_out->regs[0])[l]), 0.0f, 1.0f)
-                                        : fw.quads[k].z[px];
+            fw.depth[k][px] =
+                depth_out
+                    ? std::clamp(std::bit_cast<float>(w.reg(depth_out->regs[0])[l]), 0.0f, 1.0f)
+                    : fw.quads[k].z[px];
         }
     }
     fw.shaded = true;
@@ -1042,7 +1147,8 @@ void DrawRun::rop(const FragmentWarp& fw) {
                 const auto [sx, sy] = grid_.slot(x, y, s);
                 if (!early_z_ && tests_) {
                     ++c.late_z_tests;
-                    const float z = samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
+                    const float z =
+                        samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
                     if (!g_.rop_.depth_stencil(sx, sy, z, p.front)) continue;
                 }
                 if (has_color) {

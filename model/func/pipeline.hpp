@@ -31,9 +31,9 @@ namespace gpusim::func {
 struct PipelineConfig {
     uint32_t warp_width = 32;
     uint32_t subpixel_bits = 8;
-    float guard_band = 8.0f;         // x/y clipping beyond this many w
-    uint32_t vertex_cache = 32;      // post-transform cache entries (FIFO)
-    uint32_t fragment_batch = 16384; // quads rasterized before they are shaded
+    float guard_band = 8.0f;          // x/y clipping beyond this many w
+    uint32_t vertex_cache = 32;       // post-transform cache entries (FIFO)
+    uint32_t fragment_batch = 16384;  // quads rasterized before they are shaded
     AnisoFilter aniso = AnisoFilter::Ewa;
 };
 
@@ -56,7 +56,7 @@ struct FrameRecord {
 
 // Receives each presented frame.
 class FrameSink {
-public:
+  public:
     virtual ~FrameSink() = default;
     virtual void frame(uint32_t index, const Image& img) = 0;
 };
@@ -64,7 +64,7 @@ public:
 // Compiled programs, shared by every GPU instance in the process: a program
 // is compiled once however many times it is defined.
 class ProgramCache {
-public:
+  public:
     static const shader::NativeProgram& get(const gcs::ProgramPkt& p);
 };
 
@@ -94,7 +94,7 @@ struct FragmentWarp {
 // Vertex batches may be shaded in any order, and so may fragment warps;
 // primitives, the early tests and the ROP work in order.
 class DrawRun {
-public:
+  public:
     DrawRun(FunctionalGpu& gpu, const gcs::DrawPkt& d);
     ~DrawRun();
 
@@ -164,7 +164,9 @@ public:
     // Colour target t's surface (0: RENDER_TARGETS' colour; 1 .. 3 MRT).
     const gcs::SurfaceDesc& color_target(uint32_t t) const;
     // Early-test positions (sample slots) of the last primitive (for the depth cache).
-    const std::vector<std::pair<int32_t, int32_t>>& last_early_tests() const { return early_pixels_; }
+    const std::vector<std::pair<int32_t, int32_t>>& last_early_tests() const {
+        return early_pixels_;
+    }
 
     // Ends the draw: fills the record and hands it to the GPU.
     void finish();
@@ -176,10 +178,12 @@ public:
     Counters& counters() { return rec_.counters; }
     const gcs::RenderTargetsPkt& targets() const;
 
-private:
-    void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4], bool integer);
+  private:
+    void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4],
+                         bool integer);
     // A geometry stage's outputs of `lanes` into the vertex store.
-    void store_outputs(const isa::Program& p, const isa::Warp& w, const std::vector<std::pair<uint32_t, uint32_t>>& lanes);
+    void store_outputs(const isa::Program& p, const isa::Warp& w,
+                       const std::vector<std::pair<uint32_t, uint32_t>>& lanes);
     void load_uniforms(isa::Warp& w) const;
     void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
 
@@ -200,14 +204,14 @@ private:
     uint32_t patch_vertices_ = 0, patches_per_warp_ = 1;
     size_t control_warps_ = 0;
     std::vector<Patch> patches_;
-    std::vector<uint32_t> patch_refs_;          // vertex shader ids, patch_vertices_ per patch
-    std::vector<uint32_t> vs_out_;               // per vertex shader id: isa::kPatchVertexDwords dwords
+    std::vector<uint32_t> patch_refs_;  // vertex shader ids, patch_vertices_ per patch
+    std::vector<uint32_t> vs_out_;      // per vertex shader id: isa::kPatchVertexDwords dwords
     uint32_t vs_count_ = 0;
     std::vector<std::vector<uint32_t>> patch_out_;  // per patch: its control shader's output patch
     std::vector<uint32_t> control_in_;
-    std::vector<VertexBatch> domain_batches_;    // lanes: (patch, vertex store id)
+    std::vector<VertexBatch> domain_batches_;  // lanes: (patch, vertex store id)
     VertexBatch open_domain_;
-    std::vector<TessCoord> domain_coord_;        // by vertex store id (domain points only)
+    std::vector<TessCoord> domain_coord_;  // by vertex store id (domain points only)
     TessParams tess_;
     isa::Warp cwarp_, ewarp_;
     Viewport vp_;
@@ -217,7 +221,8 @@ private:
     // Window depth at sample s of pixel p of a quad (the primitive's depth
     // plane at the sample's position).
     float sample_z(const Quad& q, uint32_t p, uint32_t s) const;
-    bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false, tests_ = false;
+    bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false,
+         tests_ = false;
     uint32_t cull_ = 0;
     float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;
     std::vector<VertexBatch> batches_;
@@ -233,7 +238,7 @@ private:
 };
 
 class FunctionalGpu : public gcs::PacketSink {
-public:
+  public:
     explicit FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames = nullptr);
     ~FunctionalGpu() override;
 
@@ -256,7 +261,7 @@ public:
     // (it neither discards nor writes depth) and alpha-to-coverage is off.
     static bool use_early_z(const isa::Program& fs, const gcs::RegisterFile& regs);
 
-private:
+  private:
     friend class DrawRun;
     void clear(const gcs::ClearPkt& c);
     void present(const gcs::PresentPkt& p);

@@ -32,7 +32,8 @@ Image read_png(const std::string& path) {
     std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
     if (!f) fail("{}: cannot open the PNG file", path);
     unsigned char sig[8];
-    if (std::fread(sig, 1, 8, f.get()) != 8 || png_sig_cmp(sig, 0, 8)) fail("{}: not a PNG file", path);
+    if (std::fread(sig, 1, 8, f.get()) != 8 || png_sig_cmp(sig, 0, 8))
+        fail("{}: not a PNG file", path);
     png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
     png_infop info = png_create_info_struct(png);
     if (setjmp(png_jmpbuf(png))) {
@@ -56,7 +57,8 @@ Image read_png(const std::string& path) {
         fail("{}: unsupported PNG layout", path);
     }
     img.rgb.resize(size_t(img.width) * img.height * 3);
-    for (uint32_t y = 0; y < img.height; ++y) png_read_row(png, img.rgb.data() + size_t(y) * img.width * 3, nullptr);
+    for (uint32_t y = 0; y < img.height; ++y)
+        png_read_row(png, img.rgb.data() + size_t(y) * img.width * 3, nullptr);
     png_read_end(png, nullptr);
     png_destroy_read_struct(&png, &info, nullptr);
     return img;

@@ -25,13 +25,15 @@ void Rasterizer::line(const WindowVertex& a, const WindowVertex& b, float width,
     if (dx == 0 && dy == 0) return;
     const float h = std::max(width, 1.0f) * 0.5f;
     // x-major lines widen vertically, y-major ones horizontally (§14.5.2).
-    const float ox = std::fabs(dx) >= std::fabs(dy) ? 0.0f : h, oy = std::fabs(dx) >= std::fabs(dy) ? h : 0.0f;
+    const float ox = std::fabs(dx) >= std::fabs(dy) ? 0.0f : h,
+                oy = std::fabs(dx) >= std::fabs(dy) ? h : 0.0f;
     auto moved = [](WindowVertex v, float x, float y) {
         v.x += x;
         v.y += y;
         return v;
     };
-    const WindowVertex a0 = moved(a, -ox, -oy), a1 = moved(a, ox, oy), b0 = moved(b, -ox, -oy), b1 = moved(b, ox, oy);
+    const WindowVertex a0 = moved(a, -ox, -oy), a1 = moved(a, ox, oy), b0 = moved(b, -ox, -oy),
+                       b1 = moved(b, ox, oy);
     RasterPrim base;
     base.front = true;
     base.provoking = provoking;
@@ -39,7 +41,8 @@ void Rasterizer::line(const WindowVertex& a, const WindowVertex& b, float width,
     raster({a0, b1, a1}, base, prims, quads);
 }
 
-void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
+void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims,
+                       std::vector<Quad>& quads) {
     const float h = std::max(size, 1.0f) * 0.5f;
     auto at = [&](float x, float y) {
         WindowVertex w = v;
@@ -58,8 +61,8 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
     raster({at(-h, -h), at(h, h), at(-h, h)}, base, prims, quads);
 }
 
-void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, std::vector<RasterPrim>& prims,
-                        std::vector<Quad>& quads) {
+void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
+                        std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
     const int64_t one = int64_t(1) << bits_;
     const double scale = static_cast<double>(one);
     int64_t X[3], Y[3];
@@ -95,7 +98,8 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
         margin[i] = samples > 1 ? (std::abs(dx) + std::abs(dy)) * half : 0;
         for (uint32_t s = 0; s < samples && samples > 1; ++s) {
             const auto pos = gcs::sample_position(samples, s);
-            const int64_t ox = (int64_t(pos[0]) << bits_) / 16 - half, oy = (int64_t(pos[1]) << bits_) / 16 - half;
+            const int64_t ox = (int64_t(pos[0]) << bits_) / 16 - half,
+                          oy = (int64_t(pos[1]) << bits_) / 16 - half;
             sdelta[s][i] = dx * oy - dy * ox;
         }
         ex[i] = -dy * one;  // per pixel step in x
@@ -135,20 +139,24 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
     prims.push_back(prim);
     const float z0 = v[0].z, z1 = v[1].z, z2 = v[2].z;
 
-    const int32_t tx0 = static_cast<int32_t>(bx0) & ~(kTile - 1), ty0 = static_cast<int32_t>(by0) & ~(kTile - 1);
+    const int32_t tx0 = static_cast<int32_t>(bx0) & ~(kTile - 1),
+                  ty0 = static_cast<int32_t>(by0) & ~(kTile - 1);
     for (int32_t ty = ty0; ty < by1; ty += kTile) {
         for (int32_t tx = tx0; tx < bx1; tx += kTile) {
             // Reject the tile when any edge excludes all four corner pixels.
             bool outside = false;
             for (int i = 0; i < 3 && !outside; ++i) {
                 const int64_t c00 = edge(i, tx, ty), c10 = edge(i, tx + kTile - 1, ty);
-                const int64_t c01 = edge(i, tx, ty + kTile - 1), c11 = edge(i, tx + kTile - 1, ty + kTile - 1);
+                const int64_t c01 = edge(i, tx, ty + kTile - 1),
+                              c11 = edge(i, tx + kTile - 1, ty + kTile - 1);
                 outside = std::max({c00, c10, c01, c11}) + margin[i] + bias[i] < 0;
             }
             if (outside) continue;
             ++stats_.tiles;
-            for (int32_t qy = std::max<int32_t>(ty, static_cast<int32_t>(by0) & ~1); qy < ty + kTile && qy < by1; qy += 2) {
-                for (int32_t qx = std::max<int32_t>(tx, static_cast<int32_t>(bx0) & ~1); qx < tx + kTile && qx < bx1; qx += 2) {
+            for (int32_t qy = std::max<int32_t>(ty, static_cast<int32_t>(by0) & ~1);
+                 qy < ty + kTile && qy < by1; qy += 2) {
+                for (int32_t qx = std::max<int32_t>(tx, static_cast<int32_t>(bx0) & ~1);
+                     qx < tx + kTile && qx < bx1; qx += 2) {
                     Quad q;
                     q.x = qx;
                     q.y = qy;
@@ -156,14 +164,18 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
                     q.prim = prim_index;
                     for (int p = 0; p < 4; ++p) {
                         const int32_t px = qx + (p & 1), py = qy + (p >> 1);
-                        const int64_t w0 = edge(0, px, py), w1 = edge(1, px, py), w2 = edge(2, px, py);
-                        const bool in_bounds = px >= bounds_.x0 && px < bounds_.x1 && py >= bounds_.y0 && py < bounds_.y1;
+                        const int64_t w0 = edge(0, px, py), w1 = edge(1, px, py),
+                                      w2 = edge(2, px, py);
+                        const bool in_bounds = px >= bounds_.x0 && px < bounds_.x1 &&
+                                               py >= bounds_.y0 && py < bounds_.y1;
                         q.smask[p] = 0;
                         if (in_bounds && samples == 1) {
-                            if (w0 + bias[0] >= 0 && w1 + bias[1] >= 0 && w2 + bias[2] >= 0) q.smask[p] = 1;
+                            if (w0 + bias[0] >= 0 && w1 + bias[1] >= 0 && w2 + bias[2] >= 0)
+                                q.smask[p] = 1;
                         } else if (in_bounds) {
                             for (uint32_t s = 0; s < samples; ++s)
-                                if (w0 + sdelta[s][0] + bias[0] >= 0 && w1 + sdelta[s][1] + bias[1] >= 0 &&
+                                if (w0 + sdelta[s][0] + bias[0] >= 0 &&
+                                    w1 + sdelta[s][1] + bias[1] >= 0 &&
                                     w2 + sdelta[s][2] + bias[2] >= 0)
                                     q.smask[p] |= uint8_t(1u << s);
                         }
@@ -182,7 +194,8 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base, s
                     if (!q.cover) continue;
                     ++stats_.quads;
                     stats_.pixels += static_cast<uint64_t>(__builtin_popcount(q.cover));
-                    for (int p = 0; p < 4; ++p) stats_.samples += static_cast<uint64_t>(__builtin_popcount(q.smask[p]));
+                    for (int p = 0; p < 4; ++p)
+                        stats_.samples += static_cast<uint64_t>(__builtin_popcount(q.smask[p]));
                     quads.push_back(q);
                 }
             }

@@ -38,7 +38,7 @@ struct Quad {
     int32_t x, y;  // the lower-left pixel, both even
     uint8_t cover;
     uint8_t smask[4];
-    uint32_t prim;  // index into the primitive list
+    uint32_t prim;       // index into the primitive list
     float l1[4], l2[4];  // screen-space barycentrics of vertices 1 and 2 per pixel
     float z[4];          // window depth per pixel
 };
@@ -56,7 +56,7 @@ struct Rect {
 };
 
 class Rasterizer {
-public:
+  public:
     explicit Rasterizer(uint32_t subpixel_bits = 8) : bits_(subpixel_bits) {}
 
     void set_bounds(Rect r) { bounds_ = r; }
@@ -65,19 +65,20 @@ public:
     // of the pixel's centre (ES 3.2 §14.3.1 "Multisampling").
     void set_samples(uint32_t n) { samples_ = n; }
     uint32_t samples() const { return samples_; }
-    void triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking, std::vector<RasterPrim>& prims,
-                  std::vector<Quad>& quads);
+    void triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking,
+                  std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
     void line(const WindowVertex& a, const WindowVertex& b, float width, uint32_t provoking,
               std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
-    void point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
+    void point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims,
+               std::vector<Quad>& quads);
 
     const RasterStats& stats() const { return stats_; }
     void reset_stats() { stats_ = {}; }
     uint32_t subpixel_bits() const { return bits_; }
 
-private:
-    void raster(std::array<WindowVertex, 3> v, const RasterPrim& base, std::vector<RasterPrim>& prims,
-                std::vector<Quad>& quads);
+  private:
+    void raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
+                std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
     uint32_t bits_;
     uint32_t samples_ = 1;
     Rect bounds_;

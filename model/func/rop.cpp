@@ -30,7 +30,8 @@ RopState RopState::from(const gcs::RegisterFile& r, const gcs::RenderTargetsPkt&
     s.depth_write = r[REG_DEPTH_WRITE] != 0;
     s.stencil_test = r[REG_STENCIL_TEST_ENABLE] != 0;
     auto face = [&](uint32_t first) {
-        return StencilFace{r[first], r[first + 1], r[first + 2], r[first + 3], r[first + 4], r[first + 5], r[first + 6]};
+        return StencilFace{r[first],     r[first + 1], r[first + 2], r[first + 3],
+                           r[first + 4], r[first + 5], r[first + 6]};
     };
     s.front = face(REG_STENCIL_FRONT_FUNC);
     s.back = face(REG_STENCIL_BACK_FUNC);
@@ -41,8 +42,8 @@ RopState RopState::from(const gcs::RegisterFile& r, const gcs::RenderTargetsPkt&
     s.dst_a = r[REG_BLEND_DST_ALPHA];
     s.eq_rgb = r[REG_BLEND_EQ_RGB];
     s.eq_a = r[REG_BLEND_EQ_ALPHA];
-    s.blend_color = {bits_f32(r[REG_BLEND_COLOR_R]), bits_f32(r[REG_BLEND_COLOR_G]), bits_f32(r[REG_BLEND_COLOR_B]),
-                     bits_f32(r[REG_BLEND_COLOR_A])};
+    s.blend_color = {bits_f32(r[REG_BLEND_COLOR_R]), bits_f32(r[REG_BLEND_COLOR_G]),
+                     bits_f32(r[REG_BLEND_COLOR_B]), bits_f32(r[REG_BLEND_COLOR_A])};
     s.color_mask = r[REG_COLOR_MASK];
     s.framebuffer_srgb = r[REG_FRAMEBUFFER_SRGB] != 0;
     s.scissor = r[REG_SCISSOR_ENABLE] != 0;
@@ -64,7 +65,8 @@ void Rop::set_state(const RopState& s) {
         layout = d.layout();
         ptr = mem_.at(d.address, layout.size_bytes());
     };
-    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) bind(st_.target(t), color_[t], color_layout_[t]);
+    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t)
+        bind(st_.target(t), color_[t], color_layout_[t]);
     bind(st_.depth, depth_, depth_layout_);
     bind(st_.stencil, stencil_, stencil_layout_);
     if (depth_ && !gcs::format_info(st_.depth.format).depth) depth_ = nullptr;
@@ -79,27 +81,43 @@ namespace {
 template <typename T>
 bool test(uint32_t func, T a, T b) {
     switch (func) {
-        case GL_NEVER: return false;
-        case GL_LESS: return a < b;
-        case GL_EQUAL: return a == b;
-        case GL_LEQUAL: return a <= b;
-        case GL_GREATER: return a > b;
-        case GL_NOTEQUAL: return a != b;
-        case GL_GEQUAL: return a >= b;
-        default: return true;
+        case GL_NEVER:
+            return false;
+        case GL_LESS:
+            return a < b;
+        case GL_EQUAL:
+            return a == b;
+        case GL_LEQUAL:
+            return a <= b;
+        case GL_GREATER:
+            return a > b;
+        case GL_NOTEQUAL:
+            return a != b;
+        case GL_GEQUAL:
+            return a >= b;
+        default:
+            return true;
     }
 }
 
 uint8_t stencil_op(uint32_t op, uint8_t s, uint8_t ref) {
     switch (op) {
-        case GL_ZERO: return 0;
-        case GL_REPLACE: return ref;
-        case GL_INCR: return s == 255 ? 255 : uint8_t(s + 1);
-        case GL_DECR: return s == 0 ? 0 : uint8_t(s - 1);
-        case GL_INVERT: return uint8_t(~s);
-        case GL_INCR_WRAP: return uint8_t(s + 1);
-        case GL_DECR_WRAP: return uint8_t(s - 1);
-        default: return s;  // GL_KEEP
+        case GL_ZERO:
+            return 0;
+        case GL_REPLACE:
+            return ref;
+        case GL_INCR:
+            return s == 255 ? 255 : uint8_t(s + 1);
+        case GL_DECR:
+            return s == 0 ? 0 : uint8_t(s - 1);
+        case GL_INVERT:
+            return uint8_t(~s);
+        case GL_INCR_WRAP:
+            return uint8_t(s + 1);
+        case GL_DECR_WRAP:
+            return uint8_t(s - 1);
+        default:
+            return s;  // GL_KEEP
     }
 }
 
@@ -112,32 +130,53 @@ uint32_t depth_bits(gcs::Format f, float z) {
 
 float factor(uint32_t f, size_t c, const RGBA& s, const RGBA& d, const RGBA& k) {
     switch (f) {
-        case GL_ZERO: return 0.0f;
-        case GL_ONE: return 1.0f;
-        case GL_SRC_COLOR: return s[c];
-        case GL_ONE_MINUS_SRC_COLOR: return 1.0f - s[c];
-        case GL_DST_COLOR: return d[c];
-        case GL_ONE_MINUS_DST_COLOR: return 1.0f - d[c];
-        case GL_SRC_ALPHA: return s[3];
-        case GL_ONE_MINUS_SRC_ALPHA: return 1.0f - s[3];
-        case GL_DST_ALPHA: return d[3];
-        case GL_ONE_MINUS_DST_ALPHA: return 1.0f - d[3];
-        case GL_CONSTANT_COLOR: return k[c];
-        case GL_ONE_MINUS_CONSTANT_COLOR: return 1.0f - k[c];
-        case GL_CONSTANT_ALPHA: return k[3];
-        case GL_ONE_MINUS_CONSTANT_ALPHA: return 1.0f - k[3];
-        case GL_SRC_ALPHA_SATURATE: return c == 3 ? 1.0f : std::min(s[3], 1.0f - d[3]);
-        default: return 0.0f;
+        case GL_ZERO:
+            return 0.0f;
+        case GL_ONE:
+            return 1.0f;
+        case GL_SRC_COLOR:
+            return s[c];
+        case GL_ONE_MINUS_SRC_COLOR:
+            return 1.0f - s[c];
+        case GL_DST_COLOR:
+            return d[c];
+        case GL_ONE_MINUS_DST_COLOR:
+            return 1.0f - d[c];
+        case GL_SRC_ALPHA:
+            return s[3];
+        case GL_ONE_MINUS_SRC_ALPHA:
+            return 1.0f - s[3];
+        case GL_DST_ALPHA:
+            return d[3];
+        case GL_ONE_MINUS_DST_ALPHA:
+            return 1.0f - d[3];
+        case GL_CONSTANT_COLOR:
+            return k[c];
+        case GL_ONE_MINUS_CONSTANT_COLOR:
+            return 1.0f - k[c];
+        case GL_CONSTANT_ALPHA:
+            return k[3];
+        case GL_ONE_MINUS_CONSTANT_ALPHA:
+            return 1.0f - k[3];
+        case GL_SRC_ALPHA_SATURATE:
+            return c == 3 ? 1.0f : std::min(s[3], 1.0f - d[3]);
+        default:
+            return 0.0f;
     }
 }
 
 float equation(uint32_t eq, float s, float fs, float d, float fd) {
     switch (eq) {
-        case GL_FUNC_SUBTRACT: return s * fs - d * fd;
-        case GL_FUNC_REVERSE_SUBTRACT: return d * fd - s * fs;
-        case GL_MIN: return std::min(s, d);
-        case GL_MAX: return std::max(s, d);
-        default: return s * fs + d * fd;  // GL_FUNC_ADD
+        case GL_FUNC_SUBTRACT:
+            return s * fs - d * fd;
+        case GL_FUNC_REVERSE_SUBTRACT:
+            return d * fd - s * fs;
+        case GL_MIN:
+            return std::min(s, d);
+        case GL_MAX:
+            return std::max(s, d);
+        default:
+            return s * fs + d * fd;  // GL_FUNC_ADD
     }
 }
 
@@ -148,7 +187,8 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
     const bool do_depth = st_.depth_test && depth_;
     if (!do_stencil && !do_depth) return true;
     const StencilFace& sf = front ? st_.front : st_.back;
-    uint8_t* sp = do_stencil ? stencil_ + stencil_layout_.offset(uint32_t(x), uint32_t(y)) : nullptr;
+    uint8_t* sp =
+        do_stencil ? stencil_ + stencil_layout_.offset(uint32_t(x), uint32_t(y)) : nullptr;
     uint8_t* dp = depth_ ? depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)) : nullptr;
     uint8_t s = sp ? read_stencil(st_.stencil.format, sp) : 0;
     const auto ref = static_cast<uint8_t>(std::min<uint32_t>(sf.ref, 255));
@@ -176,14 +216,18 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
             pass = test(st_.depth_func, zc, stored);
             counters_.depth_ties += zc == stored;
         } else {
-            const uint32_t stored = f == gcs::Format::D16 ? (uint32_t(dp[0]) | uint32_t(dp[1]) << 8)
-                                                          : (uint32_t(dp[0]) | uint32_t(dp[1]) << 8 | uint32_t(dp[2]) << 16);
+            const uint32_t stored =
+                f == gcs::Format::D16
+                    ? (uint32_t(dp[0]) | uint32_t(dp[1]) << 8)
+                    : (uint32_t(dp[0]) | uint32_t(dp[1]) << 8 | uint32_t(dp[2]) << 16);
             const uint32_t zb = depth_bits(f, z);
             pass = test(st_.depth_func, zb, stored);
             counters_.depth_ties += zb == stored;
         }
-        if (pass) ++counters_.depth_pass;
-        else ++counters_.depth_fail;
+        if (pass)
+            ++counters_.depth_pass;
+        else
+            ++counters_.depth_fail;
         if (pass && st_.depth_write) {
             write_depth(f, z, dp);
             if (cur_hiz_) cur_hiz_->dirty[size_t(y / 8) * cur_hiz_->tiles_x + size_t(x / 8)] = 1;
@@ -202,8 +246,10 @@ RGBA Rop::blend(const RGBA& src_in, const RGBA& dst, gcs::Format f) const {
     }
     RGBA out;
     for (size_t c = 0; c < 3; ++c)
-        out[c] = equation(st_.eq_rgb, s[c], factor(st_.src_rgb, c, s, dst, k), dst[c], factor(st_.dst_rgb, c, s, dst, k));
-    out[3] = equation(st_.eq_a, s[3], factor(st_.src_a, 3, s, dst, k), dst[3], factor(st_.dst_a, 3, s, dst, k));
+        out[c] = equation(st_.eq_rgb, s[c], factor(st_.src_rgb, c, s, dst, k), dst[c],
+                          factor(st_.dst_rgb, c, s, dst, k));
+    out[3] = equation(st_.eq_a, s[3], factor(st_.src_a, 3, s, dst, k), dst[3],
+                      factor(st_.dst_a, 3, s, dst, k));
     return out;
 }
 
@@ -242,7 +288,8 @@ Rop::HiZ* Rop::hiz() {
     if (!depth_) return nullptr;
     auto [it, made] = hiz_.try_emplace(st_.depth.address);
     HiZ& h = it->second;
-    if (made || h.tiles_x != (depth_layout_.width + 7) / 8 || h.tiles_y != (depth_layout_.height + 7) / 8) {
+    if (made || h.tiles_x != (depth_layout_.width + 7) / 8 ||
+        h.tiles_y != (depth_layout_.height + 7) / 8) {
         h.tiles_x = (depth_layout_.width + 7) / 8;
         h.tiles_y = (depth_layout_.height + 7) / 8;
         h.zmin.assign(size_t(h.tiles_x) * h.tiles_y, 0.0f);
@@ -279,13 +326,26 @@ bool Rop::hiz_may_pass(int32_t x, int32_t y, float zmin, float zmax) {
     const float qmin = quantize_depth(f, zmin), qmax = quantize_depth(f, zmax);
     bool may = true;
     switch (st_.depth_func) {
-        case GL_NEVER: may = false; break;
-        case GL_LESS: may = qmin < h->zmax[i]; break;
-        case GL_LEQUAL: may = qmin <= h->zmax[i]; break;
-        case GL_GREATER: may = qmax > h->zmin[i]; break;
-        case GL_GEQUAL: may = qmax >= h->zmin[i]; break;
-        case GL_EQUAL: may = qmin <= h->zmax[i] && qmax >= h->zmin[i]; break;
-        default: break;
+        case GL_NEVER:
+            may = false;
+            break;
+        case GL_LESS:
+            may = qmin < h->zmax[i];
+            break;
+        case GL_LEQUAL:
+            may = qmin <= h->zmax[i];
+            break;
+        case GL_GREATER:
+            may = qmax > h->zmin[i];
+            break;
+        case GL_GEQUAL:
+            may = qmax >= h->zmin[i];
+            break;
+        case GL_EQUAL:
+            may = qmin <= h->zmax[i] && qmax >= h->zmin[i];
+            break;
+        default:
+            break;
     }
     if (!may) ++counters_.hiz_rejects;
     return may;
@@ -299,8 +359,8 @@ void Rop::invalidate(uint64_t address) {
 void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil) {
     ++counters_.clears;
     // The sample slots to clear: the whole surface, or the scissor box's pixels' samples.
-    auto region = [&](const gcs::SurfaceLayout& l, const gcs::SurfaceDesc& d, int32_t& x0, int32_t& y0, int32_t& x1,
-                      int32_t& y1) {
+    auto region = [&](const gcs::SurfaceLayout& l, const gcs::SurfaceDesc& d, int32_t& x0,
+                      int32_t& y0, int32_t& x1, int32_t& y1) {
         x0 = 0;
         y0 = 0;
         x1 = int32_t(l.width);
@@ -316,37 +376,39 @@ void Rop::clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil)
     int32_t x0, y0, x1, y1;
     // Every bound colour target (GL clears every draw buffer).
     for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) {
-    if ((mask & GL_COLOR_BUFFER_BIT) && color_[t] && (st_.color_mask & 0xf)) {
-        const gcs::SurfaceLayout& cl = color_layout_[t];
-        region(cl, st_.target(t), x0, y0, x1, y1);
-        const gcs::Format f = st_.target(t).format;
-        const uint32_t bpp = cl.bpp;
-        uint8_t packed[16];
-        RGBA cc = color;
-        // The clear colour is converted too (GL 4.6 §17.4.3).
-        if (st_.framebuffer_srgb && f == gcs::Format::SRGBA8)
-            for (size_t ch = 0; ch < 3; ++ch) cc[ch] = linear_to_srgb(std::clamp(cc[ch], 0.0f, 1.0f));
-        encode(f, cc, packed);
-        for (int32_t y = y0; y < y1; ++y)
-            for (int32_t x = x0; x < x1; ++x) {
-                uint8_t* p = color_[t] + cl.offset(uint32_t(x), uint32_t(y));
-                if (st_.color_mask == 0xf) {
-                    std::memcpy(p, packed, bpp);
-                } else {
-                    RGBA old = decode(f, p), c = cc;
-                    for (size_t ch = 0; ch < 4; ++ch)
-                        if (!(st_.color_mask & (1u << ch))) c[ch] = old[ch];
-                    encode(f, c, p);
+        if ((mask & GL_COLOR_BUFFER_BIT) && color_[t] && (st_.color_mask & 0xf)) {
+            const gcs::SurfaceLayout& cl = color_layout_[t];
+            region(cl, st_.target(t), x0, y0, x1, y1);
+            const gcs::Format f = st_.target(t).format;
+            const uint32_t bpp = cl.bpp;
+            uint8_t packed[16];
+            RGBA cc = color;
+            // The clear colour is converted too (GL 4.6 §17.4.3).
+            if (st_.framebuffer_srgb && f == gcs::Format::SRGBA8)
+                for (size_t ch = 0; ch < 3; ++ch)
+                    cc[ch] = linear_to_srgb(std::clamp(cc[ch], 0.0f, 1.0f));
+            encode(f, cc, packed);
+            for (int32_t y = y0; y < y1; ++y)
+                for (int32_t x = x0; x < x1; ++x) {
+                    uint8_t* p = color_[t] + cl.offset(uint32_t(x), uint32_t(y));
+                    if (st_.color_mask == 0xf) {
+                        std::memcpy(p, packed, bpp);
+                    } else {
+                        RGBA old = decode(f, p), c = cc;
+                        for (size_t ch = 0; ch < 4; ++ch)
+                            if (!(st_.color_mask & (1u << ch))) c[ch] = old[ch];
+                        encode(f, c, p);
+                    }
+                    ++counters_.cleared_pixels;
                 }
-                ++counters_.cleared_pixels;
-            }
-    }
+        }
     }
     if ((mask & GL_DEPTH_BUFFER_BIT) && depth_ && st_.depth_write) {
         region(depth_layout_, st_.depth, x0, y0, x1, y1);
         for (int32_t y = y0; y < y1; ++y)
             for (int32_t x = x0; x < x1; ++x)
-                write_depth(st_.depth.format, depth, depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)));
+                write_depth(st_.depth.format, depth,
+                            depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)));
         invalidate(st_.depth.address);
     }
     if ((mask & GL_STENCIL_BUFFER_BIT) && stencil_) {

@@ -55,7 +55,7 @@ struct RopCounters {
 };
 
 class Rop {
-public:
+  public:
     explicit Rop(GpuMemory& mem) : mem_(mem) {}
 
     void set_state(const RopState& s);
@@ -63,7 +63,9 @@ public:
 
     // Whether stencil and depth could make a fragment fail at all (if not,
     // the tests are skipped).
-    bool tests_enabled() const { return (st_.depth_test && depth_) || (st_.stencil_test && stencil_); }
+    bool tests_enabled() const {
+        return (st_.depth_test && depth_) || (st_.stencil_test && stencil_);
+    }
     // The stencil and depth tests for one pixel, with their buffer updates.
     // `z` is the fragment's window depth (polygon offset already added).
     bool depth_stencil(int32_t x, int32_t y, float z, bool front);
@@ -79,13 +81,14 @@ public:
     // Tells the hierarchical Z that a surface was written some other way.
     void invalidate(uint64_t address);
     bool in_scissor(int32_t x, int32_t y) const {
-        return !st_.scissor || (x >= st_.sc_x && x < st_.sc_x + st_.sc_w && y >= st_.sc_y && y < st_.sc_y + st_.sc_h);
+        return !st_.scissor || (x >= st_.sc_x && x < st_.sc_x + st_.sc_w && y >= st_.sc_y &&
+                                y < st_.sc_y + st_.sc_h);
     }
 
     const RopCounters& counters() const { return counters_; }
     void reset_counters() { counters_ = {}; }
 
-private:
+  private:
     struct HiZ {
         uint32_t tiles_x = 0, tiles_y = 0;
         std::vector<float> zmin, zmax;

@@ -13,26 +13,34 @@ namespace gpusim::func {
 void write_surface(GpuMemory& mem, const gcs::WriteSurfacePkt& p) {
     const gcs::SurfaceLayout l = p.dst.layout();
     if (uint64_t(p.x) + p.w > l.width || uint64_t(p.y) + p.h > l.height)
-        fail("WRITE_SURFACE of {}x{} at ({}, {}) outside a {}x{} surface", p.w, p.h, p.x, p.y, l.width, l.height);
+        fail("WRITE_SURFACE of {}x{} at ({}, {}) outside a {}x{} surface", p.w, p.h, p.x, p.y,
+             l.width, l.height);
     uint8_t* base = mem.at(p.dst.address, l.size_bytes());
     const uint32_t bpp = l.bpp;
     for (uint32_t j = 0; j < p.h; ++j)
         for (uint32_t i = 0; i < p.w; ++i)
-            std::memcpy(base + l.offset(p.x + i, p.y + j), p.data.data() + (size_t(j) * p.w + i) * bpp, bpp);
+            std::memcpy(base + l.offset(p.x + i, p.y + j),
+                        p.data.data() + (size_t(j) * p.w + i) * bpp, bpp);
 }
 
 void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
-    if (p.dst.samples > 1) fail("COPY_SURFACE into a {}-sample surface: copies write single-sample ones", p.dst.samples);
+    if (p.dst.samples > 1)
+        fail("COPY_SURFACE into a {}-sample surface: copies write single-sample ones",
+             p.dst.samples);
     const gcs::SurfaceLayout sl = p.src.layout(), dl = p.dst.layout();
     const uint8_t* src = mem.at(p.src.address, sl.size_bytes());
     uint8_t* dst = mem.at(p.dst.address, dl.size_bytes());
     const gcs::SampleGrid g = p.src.grid();
     const uint32_t samples = p.src.samples, sw = p.source_w(), sh = p.source_h();
     if (samples > 1 && (sw != p.w || sh != p.h))
-        fail("COPY_SURFACE: a multisample source is resolved between rectangles of one size, not {}x{} to {}x{}", sw,
-             sh, p.w, p.h);
+        fail(
+            "COPY_SURFACE: a multisample source is resolved between rectangles of one size, not "
+            "{}x{} to {}x{}",
+            sw, sh, p.w, p.h);
     const auto width = int64_t(p.src.width), height = int64_t(p.src.height);
-    auto texel = [&](int64_t x, int64_t y) { return decode(p.src.format, src + sl.offset(uint32_t(x), uint32_t(y))); };
+    auto texel = [&](int64_t x, int64_t y) {
+        return decode(p.src.format, src + sl.offset(uint32_t(x), uint32_t(y)));
+    };
     // Pixel (x, y) of the source: the average of its samples (the resolve).
     auto pixel = [&](int64_t x, int64_t y) {
         if (samples == 1) return texel(x, y);
@@ -48,13 +56,16 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     const bool scaled = sw != p.w || sh != p.h;
     // Only the part of the destination rectangle inside the surface (GL
     // leaves pixels outside it alone).
-    const int64_t i0 = std::max<int64_t>(0, -int64_t(p.dst_x)), j0 = std::max<int64_t>(0, -int64_t(p.dst_y));
-    const int64_t i1 = std::min<int64_t>(p.w, int64_t(dl.width) - p.dst_x), j1 = std::min<int64_t>(p.h, int64_t(dl.height) - p.dst_y);
+    const int64_t i0 = std::max<int64_t>(0, -int64_t(p.dst_x)),
+                  j0 = std::max<int64_t>(0, -int64_t(p.dst_y));
+    const int64_t i1 = std::min<int64_t>(p.w, int64_t(dl.width) - p.dst_x),
+                  j1 = std::min<int64_t>(p.h, int64_t(dl.height) - p.dst_y);
     // The centre of destination pixel (i, j) in source pixels, and the
     // source pixel nearest it (GL 4.6 §18.3.1).
     auto centre = [&](int64_t i, int64_t j) {
-        return std::array<double, 2>{double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w),
-                                     double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)};
+        return std::array<double, 2>{
+            double(p.src_x) + (double(i) + 0.5) * double(sw) / double(p.w),
+            double(p.src_y) + (double(j) + 0.5) * double(sh) / double(p.h)};
     };
     auto nearest = [&](int64_t i, int64_t j) {
         const auto [u, v] = centre(i, j);
@@ -70,9 +81,12 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
                 if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
                 const auto at = g.slot(int32_t(sx), int32_t(sy), 0);
                 const uint8_t* from = src + sl.offset(uint32_t(at[0]), uint32_t(at[1]));
-                uint8_t* to = dst + dl.offset(uint32_t(int64_t(p.dst_x) + i), uint32_t(int64_t(p.dst_y) + j));
-                if (p.aspects & gcs::kCopyDepth) write_depth(p.dst.format, read_depth(p.src.format, from), to);
-                if (p.aspects & gcs::kCopyStencil) write_stencil(p.dst.format, read_stencil(p.src.format, from), to);
+                uint8_t* to =
+                    dst + dl.offset(uint32_t(int64_t(p.dst_x) + i), uint32_t(int64_t(p.dst_y) + j));
+                if (p.aspects & gcs::kCopyDepth)
+                    write_depth(p.dst.format, read_depth(p.src.format, from), to);
+                if (p.aspects & gcs::kCopyStencil)
+                    write_stencil(p.dst.format, read_stencil(p.src.format, from), to);
             }
         return;
     }
@@ -97,11 +111,14 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
                     const auto i0 = int64_t(std::floor(uu)), j0 = int64_t(std::floor(vv));
                     const auto a = float(uu - double(i0)), b = float(vv - double(j0));
                     auto at = [&](int64_t x, int64_t y) {
-                        return texel(std::clamp<int64_t>(x, 0, width - 1), std::clamp<int64_t>(y, 0, height - 1));
+                        return texel(std::clamp<int64_t>(x, 0, width - 1),
+                                     std::clamp<int64_t>(y, 0, height - 1));
                     };
-                    const RGBA t00 = at(i0, j0), t10 = at(i0 + 1, j0), t01 = at(i0, j0 + 1), t11 = at(i0 + 1, j0 + 1);
+                    const RGBA t00 = at(i0, j0), t10 = at(i0 + 1, j0), t01 = at(i0, j0 + 1),
+                               t11 = at(i0 + 1, j0 + 1);
                     for (size_t k = 0; k < 4; ++k)
-                        c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] + (1 - a) * b * t01[k] + a * b * t11[k];
+                        c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] +
+                               (1 - a) * b * t01[k] + a * b * t11[k];
                 }
             }
             encode(p.dst.format, c, dst + dl.offset(uint32_t(dx), uint32_t(dy)));
@@ -113,7 +130,8 @@ void generate_mipmaps(GpuMemory& mem, const gcs::TextureDesc& d) {
     for (uint32_t f = 0; f < d.faces; ++f) {
         for (uint32_t l = 1; l < d.levels; ++l) {
             const gcs::SurfaceDesc up = d.level_surface(l - 1, f), dn = d.level_surface(l, f);
-            if (!up.valid() || !dn.valid()) fail("GENERATE_MIPMAP: level {} of face {} has no storage", l, f);
+            if (!up.valid() || !dn.valid())
+                fail("GENERATE_MIPMAP: level {} of face {} has no storage", l, f);
             const gcs::SurfaceLayout ul = up.layout(), dl = dn.layout();
             const uint8_t* src = mem.at(up.address, ul.size_bytes());
             uint8_t* dst = mem.at(dn.address, dl.size_bytes());
@@ -130,10 +148,12 @@ void generate_mipmaps(GpuMemory& mem, const gcs::TextureDesc& d) {
                         j = std::clamp(j, 0, uh - 1);
                         return decode(d.format, src + ul.offset(uint32_t(i), uint32_t(j)));
                     };
-                    const RGBA t00 = tex(i0, j0), t10 = tex(i0 + 1, j0), t01 = tex(i0, j0 + 1), t11 = tex(i0 + 1, j0 + 1);
+                    const RGBA t00 = tex(i0, j0), t10 = tex(i0 + 1, j0), t01 = tex(i0, j0 + 1),
+                               t11 = tex(i0 + 1, j0 + 1);
                     RGBA c;
                     for (size_t k = 0; k < 4; ++k)
-                        c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] + (1 - a) * b * t01[k] + a * b * t11[k];
+                        c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] +
+                               (1 - a) * b * t01[k] + a * b * t11[k];
                     if (gcs::format_info(d.format).depth) {
                         write_depth(d.format, c[0], dst + dl.offset(x, y));
                     } else {
@@ -158,7 +178,8 @@ Image read_frame(const GpuMemory& mem, const gcs::SurfaceDesc& s) {
             const RGBA c = decode(s.format, p + l.offset(x, y));
             for (int k = 0; k < 3; ++k) {
                 const float v = std::clamp(c[size_t(k)], 0.0f, 1.0f);
-                img.rgb[(size_t(row) * l.width + x) * 3 + size_t(k)] = static_cast<uint8_t>(std::lrint(v * 255.0f));
+                img.rgb[(size_t(row) * l.width + x) * 3 + size_t(k)] =
+                    static_cast<uint8_t>(std::lrint(v * 255.0f));
             }
         }
     }

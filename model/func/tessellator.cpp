@@ -56,11 +56,16 @@ EdgeSubdivision subdivide(float level, TessSpacing spacing, int max_level) {
     const int64_t floor_half = half & ~(kOne - 1), ceil_half = (half + kOne - 1) & ~(kOne - 1);
     const int64_t fraction = half - floor_half;
     const int half_points = int(ceil_half >> 16);
-    auto remove_msb = [](int64_t v) { return v == 0 ? 0 : v & ~(int64_t(1) << (63 - std::countl_zero(uint64_t(v)))); };
+    auto remove_msb = [](int64_t v) {
+        return v == 0 ? 0 : v & ~(int64_t(1) << (63 - std::countl_zero(uint64_t(v))));
+    };
     int64_t split;
-    if (ceil_half == floor_half) split = half_points + 1;
-    else if (odd) split = floor_half == kOne ? 0 : (remove_msb((floor_half >> 16) - 1) << 1) + 1;
-    else split = (remove_msb(floor_half >> 16) << 1) + 1;
+    if (ceil_half == floor_half)
+        split = half_points + 1;
+    else if (odd)
+        split = floor_half == kOne ? 0 : (remove_msb((floor_half >> 16) - 1) << 1) + 1;
+    else
+        split = (remove_msb(floor_half >> 16) << 1) + 1;
     const int64_t floor_segments = ((floor_half * 2) >> 16) - (odd ? 1 : 0);
     const int64_t ceil_segments = ((ceil_half * 2) >> 16) - (odd ? 1 : 0);
     auto reciprocal = [&](int64_t s) { return s > 0 ? (kOne + s / 2) / s : 0; };
@@ -97,8 +102,8 @@ struct Builder {
     }
     void tri(uint32_t a, uint32_t b, uint32_t c, bool cw) {
         const TessCoord &p = out.coords[a], &q = out.coords[b], &r = out.coords[c];
-        const double area = double(p.u) * q.v - double(q.u) * p.v + double(q.u) * r.v - double(r.u) * q.v + double(r.u) * p.v -
-                            double(p.u) * r.v;
+        const double area = double(p.u) * q.v - double(q.u) * p.v + double(q.u) * r.v -
+                            double(r.u) * q.v + double(r.u) * p.v - double(p.u) * r.v;
         // Lower-left origin: counter-clockwise when the area is positive.
         if ((area > 0) == cw) std::swap(b, c);
         out.indices.insert(out.indices.end(), {a, b, c});
@@ -106,8 +111,8 @@ struct Builder {
     // Fills the strip between a subdivided outer edge and the inner edge
     // facing it, joining vertices in order of their position along the edge
     // (`op`, `ip`: positions projected on the outer edge, both increasing).
-    void zip(const std::vector<uint32_t>& o, const std::vector<float>& op, const std::vector<uint32_t>& in,
-             const std::vector<float>& ip, bool cw) {
+    void zip(const std::vector<uint32_t>& o, const std::vector<float>& op,
+             const std::vector<uint32_t>& in, const std::vector<float>& ip, bool cw) {
         size_t i = 0, j = 0;
         while (i + 1 < o.size() || j + 1 < in.size()) {
             const bool outer = j + 1 == in.size() || (i + 1 < o.size() && op[i + 1] <= ip[j + 1]);
@@ -122,7 +127,9 @@ struct Builder {
     }
 };
 
-bool bad_outer(float l) { return std::isnan(l) || l <= 0.0f; }
+bool bad_outer(float l) {
+    return std::isnan(l) || l <= 0.0f;
+}
 
 // An inner level that rounds to one while an outer level does not counts as
 // 1 + epsilon (section 11.2.2).
@@ -206,7 +213,8 @@ void triangles(const TessParams& p, Builder& b) {
                 const float x = (t[size_t(i)] - s) / (1.0f - 2.0f * s);
                 const float* A = cc[from[e]];
                 const float* Z = cc[to[e]];
-                cur.v[e].push_back(b.add(A[0] + (Z[0] - A[0]) * x, A[1] + (Z[1] - A[1]) * x, A[2] + (Z[2] - A[2]) * x));
+                cur.v[e].push_back(b.add(A[0] + (Z[0] - A[0]) * x, A[1] + (Z[1] - A[1]) * x,
+                                         A[2] + (Z[2] - A[2]) * x));
                 cur.pos[e].push_back(t[size_t(i)]);
             }
             cur.v[e].push_back(ci[to[e]]);
@@ -229,10 +237,12 @@ void quads(const TessParams& p, Builder& b) {
         outer[e] = subdivide(p.outer[e], p.spacing, p.max_level);
         above |= outer[e].segments > 1;
     }
-    EdgeSubdivision iu = subdivide(p.inner[0], p.spacing, p.max_level), iv = subdivide(p.inner[1], p.spacing, p.max_level);
+    EdgeSubdivision iu = subdivide(p.inner[0], p.spacing, p.max_level),
+                    iv = subdivide(p.inner[1], p.spacing, p.max_level);
     const bool cw = p.cw;
     if (iu.segments == 1 && iv.segments == 1 && !above) {
-        const uint32_t a = b.add(0, 0, 0), c = b.add(1, 0, 0), d = b.add(1, 1, 0), e = b.add(0, 1, 0);
+        const uint32_t a = b.add(0, 0, 0), c = b.add(1, 0, 0), d = b.add(1, 1, 0),
+                       e = b.add(0, 1, 0);
         b.tri(a, c, d, cw);
         b.tri(a, d, e, cw);
         return;
@@ -244,7 +254,9 @@ void quads(const TessParams& p, Builder& b) {
     const auto &tu = iu.points, &tv = iv.points;
     // The inner grid's vertices, columns 1 .. m-1 by rows 1 .. n-1.
     std::vector<uint32_t> grid(size_t(m + 1) * size_t(n + 1), 0);
-    auto at = [&](int i, int j) -> uint32_t& { return grid[size_t(j) * size_t(m + 1) + size_t(i)]; };
+    auto at = [&](int i, int j) -> uint32_t& {
+        return grid[size_t(j) * size_t(m + 1) + size_t(i)];
+    };
     for (int j = 1; j < n; ++j)
         for (int i = 1; i < m; ++i) at(i, j) = b.add(tu[size_t(i)], tv[size_t(j)], 0);
     for (int j = 1; j + 1 < n; ++j)
@@ -254,16 +266,20 @@ void quads(const TessParams& p, Builder& b) {
         }
     // The outer edges, each with its own level: u = 0 (along v), v = 0 (along
     // u), u = 1 (along v), v = 1 (along u).
-    const uint32_t c00 = b.add(0, 0, 0), c10 = b.add(1, 0, 0), c11 = b.add(1, 1, 0), c01 = b.add(0, 1, 0);
+    const uint32_t c00 = b.add(0, 0, 0), c10 = b.add(1, 0, 0), c11 = b.add(1, 1, 0),
+                   c01 = b.add(0, 1, 0);
     auto outer_edge = [&](int e, uint32_t first, uint32_t last, bool along_v, float fixed) {
         std::vector<uint32_t> v = {first};
         const auto& q = outer[e].points;
-        for (size_t i = 1; i + 1 < q.size(); ++i) v.push_back(along_v ? b.add(fixed, q[i], 0) : b.add(q[i], fixed, 0));
+        for (size_t i = 1; i + 1 < q.size(); ++i)
+            v.push_back(along_v ? b.add(fixed, q[i], 0) : b.add(q[i], fixed, 0));
         v.push_back(last);
         return v;
     };
-    const std::vector<uint32_t> left = outer_edge(0, c00, c01, true, 0), bottom = outer_edge(1, c00, c10, false, 0),
-                                right = outer_edge(2, c10, c11, true, 1), top = outer_edge(3, c01, c11, false, 1);
+    const std::vector<uint32_t> left = outer_edge(0, c00, c01, true, 0),
+                                bottom = outer_edge(1, c00, c10, false, 0),
+                                right = outer_edge(2, c10, c11, true, 1),
+                                top = outer_edge(3, c01, c11, false, 1);
     // The inner rectangle's edges (a single point or line where m or n is 2).
     std::vector<uint32_t> il, ir, ib, it;
     std::vector<float> pl, pb;
@@ -304,19 +320,27 @@ void isolines(const TessParams& p, Builder& b) {
 
 TessOutput tessellate(const TessParams& p) {
     Builder b;
-    const int relevant = p.domain == TessDomain::Quads ? 4 : p.domain == TessDomain::Triangles ? 3 : 2;
+    const int relevant = p.domain == TessDomain::Quads       ? 4
+                         : p.domain == TessDomain::Triangles ? 3
+                                                             : 2;
     for (int i = 0; i < relevant; ++i)
         if (bad_outer(p.outer[i])) {
             b.out.discarded = true;
-            b.out.prim = p.point_mode ? TessOutput::Prim::Points
+            b.out.prim = p.point_mode                       ? TessOutput::Prim::Points
                          : p.domain == TessDomain::Isolines ? TessOutput::Prim::Lines
-                                                             : TessOutput::Prim::Triangles;
+                                                            : TessOutput::Prim::Triangles;
             return b.out;
         }
     switch (p.domain) {
-        case TessDomain::Triangles: triangles(p, b); break;
-        case TessDomain::Quads: quads(p, b); break;
-        case TessDomain::Isolines: isolines(p, b); break;
+        case TessDomain::Triangles:
+            triangles(p, b);
+            break;
+        case TessDomain::Quads:
+            quads(p, b);
+            break;
+        case TessDomain::Isolines:
+            isolines(p, b);
+            break;
     }
     if (p.point_mode) {
         // One point per distinct vertex the tessellation produced.

@@ -51,9 +51,13 @@ struct TessOutput {
     enum class Prim : uint8_t { Points, Lines, Triangles };
     Prim prim = Prim::Triangles;
     bool discarded = false;
-    std::vector<TessCoord> coords;   // each distinct vertex once
-    std::vector<uint32_t> indices;   // 1, 2 or 3 per primitive, into coords
-    size_t primitives() const { return prim == Prim::Points ? indices.size() : prim == Prim::Lines ? indices.size() / 2 : indices.size() / 3; }
+    std::vector<TessCoord> coords;  // each distinct vertex once
+    std::vector<uint32_t> indices;  // 1, 2 or 3 per primitive, into coords
+    size_t primitives() const {
+        return prim == Prim::Points  ? indices.size()
+               : prim == Prim::Lines ? indices.size() / 2
+                                     : indices.size() / 3;
+    }
 };
 
 // An edge's subdivision under a spacing: the clamped level f and the segment

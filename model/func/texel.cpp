@@ -11,7 +11,9 @@ using gcs::Format;
 
 namespace {
 
-inline float unorm(uint32_t v, uint32_t max) { return static_cast<float>(v) / static_cast<float>(max); }
+inline float unorm(uint32_t v, uint32_t max) {
+    return static_cast<float>(v) / static_cast<float>(max);
+}
 inline uint32_t to_unorm(float f, uint32_t max) {
     if (!(f > 0.0f)) return 0;  // also NaN
     if (f >= 1.0f) return max;
@@ -27,15 +29,20 @@ inline uint32_t ld32(const uint8_t* p) {
     std::memcpy(&v, p, 4);
     return v;
 }
-inline void st16(uint8_t* p, uint16_t v) { std::memcpy(p, &v, 2); }
-inline void st32(uint8_t* p, uint32_t v) { std::memcpy(p, &v, 4); }
+inline void st16(uint8_t* p, uint16_t v) {
+    std::memcpy(p, &v, 2);
+}
+inline void st32(uint8_t* p, uint32_t v) {
+    std::memcpy(p, &v, 4);
+}
 
 float uf11(uint32_t v, int mbits) {
     // Unsigned small floats (R11G11B10F): 5-bit exponent, mbits mantissa.
     uint32_t e = v >> mbits, m = v & ((1u << mbits) - 1);
     if (e == 0) return std::ldexp(static_cast<float>(m), -14 - mbits);
     if (e == 31) return m ? NAN : INFINITY;
-    return std::ldexp(1.0f + static_cast<float>(m) / static_cast<float>(1u << mbits), static_cast<int>(e) - 15);
+    return std::ldexp(1.0f + static_cast<float>(m) / static_cast<float>(1u << mbits),
+                      static_cast<int>(e) - 15);
 }
 uint32_t to_uf(float f, int mbits) {
     if (std::isnan(f)) return (31u << mbits) | 1u;
@@ -50,9 +57,12 @@ uint32_t to_uf(float f, int mbits) {
 float half_to_float(uint16_t h) {
     const uint32_t s = (h >> 15) & 1, e = (h >> 10) & 31, m = h & 1023;
     float v;
-    if (e == 0) v = std::ldexp(static_cast<float>(m), -24);
-    else if (e == 31) v = m ? NAN : INFINITY;
-    else v = std::ldexp(static_cast<float>(m | 1024), static_cast<int>(e) - 25);
+    if (e == 0)
+        v = std::ldexp(static_cast<float>(m), -24);
+    else if (e == 31)
+        v = m ? NAN : INFINITY;
+    else
+        v = std::ldexp(static_cast<float>(m | 1024), static_cast<int>(e) - 25);
     return s ? -v : v;
 }
 
@@ -83,19 +93,23 @@ RGBA decode(Format f, const uint8_t* p) {
         case Format::RGBA8:
         case Format::SRGBA8:  // the stored values; see srgb_to_linear
             return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), unorm(p[3], 255)};
-        case Format::RGBX8: return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), 1.0f};
-        case Format::BGRA8: return {unorm(p[2], 255), unorm(p[1], 255), unorm(p[0], 255), unorm(p[3], 255)};
+        case Format::RGBX8:
+            return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), 1.0f};
+        case Format::BGRA8:
+            return {unorm(p[2], 255), unorm(p[1], 255), unorm(p[0], 255), unorm(p[3], 255)};
         case Format::RGB565: {
             uint16_t v = ld16(p);
             return {unorm(v >> 11, 31), unorm((v >> 5) & 63, 63), unorm(v & 31, 31), 1.0f};
         }
         case Format::RGBA4: {
             uint16_t v = ld16(p);
-            return {unorm(v >> 12, 15), unorm((v >> 8) & 15, 15), unorm((v >> 4) & 15, 15), unorm(v & 15, 15)};
+            return {unorm(v >> 12, 15), unorm((v >> 8) & 15, 15), unorm((v >> 4) & 15, 15),
+                    unorm(v & 15, 15)};
         }
         case Format::RGB5A1: {
             uint16_t v = ld16(p);
-            return {unorm(v >> 11, 31), unorm((v >> 6) & 31, 31), unorm((v >> 1) & 31, 31), static_cast<float>(v & 1)};
+            return {unorm(v >> 11, 31), unorm((v >> 6) & 31, 31), unorm((v >> 1) & 31, 31),
+                    static_cast<float>(v & 1)};
         }
         case Format::LA8: {
             float l = unorm(p[0], 255);
@@ -105,9 +119,11 @@ RGBA decode(Format f, const uint8_t* p) {
             float l = unorm(p[0], 255);
             return {l, l, l, 1.0f};
         }
-        case Format::A8: return {0.0f, 0.0f, 0.0f, unorm(p[0], 255)};
+        case Format::A8:
+            return {0.0f, 0.0f, 0.0f, unorm(p[0], 255)};
         case Format::RGBA16F:
-            return {half_to_float(ld16(p)), half_to_float(ld16(p + 2)), half_to_float(ld16(p + 4)), half_to_float(ld16(p + 6))};
+            return {half_to_float(ld16(p)), half_to_float(ld16(p + 2)), half_to_float(ld16(p + 4)),
+                    half_to_float(ld16(p + 6))};
         case Format::RGBA32F: {
             RGBA c;
             std::memcpy(c.data(), p, 16);
@@ -124,8 +140,10 @@ RGBA decode(Format f, const uint8_t* p) {
             float d = read_depth(f, p);
             return {d, d, d, 1.0f};
         }
-        case Format::S8: return {static_cast<float>(p[0]), 0, 0, 1};
-        default: return {0, 0, 0, 1};
+        case Format::S8:
+            return {static_cast<float>(p[0]), 0, 0, 1};
+        default:
+            return {0, 0, 0, 1};
     }
 }
 
@@ -156,66 +174,90 @@ void encode(Format f, const RGBA& c, uint8_t* p) {
             p[3] = static_cast<uint8_t>(to_unorm(c[3], 255));
             return;
         case Format::RGB565:
-            st16(p, static_cast<uint16_t>(to_unorm(c[0], 31) << 11 | to_unorm(c[1], 63) << 5 | to_unorm(c[2], 31)));
+            st16(p, static_cast<uint16_t>(to_unorm(c[0], 31) << 11 | to_unorm(c[1], 63) << 5 |
+                                          to_unorm(c[2], 31)));
             return;
         case Format::RGBA4:
-            st16(p, static_cast<uint16_t>(to_unorm(c[0], 15) << 12 | to_unorm(c[1], 15) << 8 | to_unorm(c[2], 15) << 4 |
-                                          to_unorm(c[3], 15)));
+            st16(p, static_cast<uint16_t>(to_unorm(c[0], 15) << 12 | to_unorm(c[1], 15) << 8 |
+                                          to_unorm(c[2], 15) << 4 | to_unorm(c[3], 15)));
             return;
         case Format::RGB5A1:
-            st16(p, static_cast<uint16_t>(to_unorm(c[0], 31) << 11 | to_unorm(c[1], 31) << 6 | to_unorm(c[2], 31) << 1 |
-                                          to_unorm(c[3], 1)));
+            st16(p, static_cast<uint16_t>(to_unorm(c[0], 31) << 11 | to_unorm(c[1], 31) << 6 |
+                                          to_unorm(c[2], 31) << 1 | to_unorm(c[3], 1)));
             return;
         case Format::LA8:
             p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
             p[1] = static_cast<uint8_t>(to_unorm(c[3], 255));
             return;
-        case Format::L8: p[0] = static_cast<uint8_t>(to_unorm(c[0], 255)); return;
-        case Format::A8: p[0] = static_cast<uint8_t>(to_unorm(c[3], 255)); return;
+        case Format::L8:
+            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
+            return;
+        case Format::A8:
+            p[0] = static_cast<uint8_t>(to_unorm(c[3], 255));
+            return;
         case Format::RGBA16F:
             for (int i = 0; i < 4; ++i) st16(p + 2 * i, float_to_half(c[size_t(i)]));
             return;
-        case Format::RGBA32F: std::memcpy(p, c.data(), 16); return;
-        case Format::R11G11B10F: st32(p, to_uf(c[0], 6) | to_uf(c[1], 6) << 11 | to_uf(c[2], 5) << 22); return;
-        default: return;
+        case Format::RGBA32F:
+            std::memcpy(p, c.data(), 16);
+            return;
+        case Format::R11G11B10F:
+            st32(p, to_uf(c[0], 6) | to_uf(c[1], 6) << 11 | to_uf(c[2], 5) << 22);
+            return;
+        default:
+            return;
     }
 }
 
 float read_depth(Format f, const uint8_t* p) {
     switch (f) {
-        case Format::D16: return unorm(ld16(p), 0xffff);
+        case Format::D16:
+            return unorm(ld16(p), 0xffff);
         case Format::D24X8:
-        case Format::D24S8: return unorm(ld32(p) & 0xffffff, 0xffffff);
+        case Format::D24S8:
+            return unorm(ld32(p) & 0xffffff, 0xffffff);
         case Format::D32F: {
             float d;
             std::memcpy(&d, p, 4);
             return d;
         }
-        default: return 0.0f;
+        default:
+            return 0.0f;
     }
 }
 
 float quantize_depth(Format f, float z) {
     switch (f) {
-        case Format::D16: return unorm(to_unorm(z, 0xffff), 0xffff);
+        case Format::D16:
+            return unorm(to_unorm(z, 0xffff), 0xffff);
         case Format::D24X8:
-        case Format::D24S8: return unorm(to_unorm(z, 0xffffff), 0xffffff);
-        case Format::D32F: return std::clamp(z, 0.0f, 1.0f);
-        default: return z;
+        case Format::D24S8:
+            return unorm(to_unorm(z, 0xffffff), 0xffffff);
+        case Format::D32F:
+            return std::clamp(z, 0.0f, 1.0f);
+        default:
+            return z;
     }
 }
 
 void write_depth(Format f, float z, uint8_t* p) {
     switch (f) {
-        case Format::D16: st16(p, static_cast<uint16_t>(to_unorm(z, 0xffff))); return;
-        case Format::D24X8: st32(p, to_unorm(z, 0xffffff)); return;
-        case Format::D24S8: st32(p, (ld32(p) & 0xff000000u) | to_unorm(z, 0xffffff)); return;
+        case Format::D16:
+            st16(p, static_cast<uint16_t>(to_unorm(z, 0xffff)));
+            return;
+        case Format::D24X8:
+            st32(p, to_unorm(z, 0xffffff));
+            return;
+        case Format::D24S8:
+            st32(p, (ld32(p) & 0xff000000u) | to_unorm(z, 0xffffff));
+            return;
         case Format::D32F: {
             float d = std::clamp(z, 0.0f, 1.0f);
             std::memcpy(p, &d, 4);
             return;
         }
-        default: return;
+        default:
+            return;
     }
 }
 
@@ -226,20 +268,28 @@ uint8_t read_stencil(Format f, const uint8_t* p) {
 }
 
 void write_stencil(Format f, uint8_t s, uint8_t* p) {
-    if (f == Format::D24S8) p[3] = s;
-    else if (f == Format::S8) p[0] = s;
+    if (f == Format::D24S8)
+        p[3] = s;
+    else if (f == Format::S8)
+        p[0] = s;
 }
 
 float depth_resolution(Format f) {
     switch (f) {
-        case Format::D16: return 1.0f / 65535.0f;
+        case Format::D16:
+            return 1.0f / 65535.0f;
         case Format::D24X8:
-        case Format::D24S8: return 1.0f / 16777215.0f;
-        case Format::D32F: return 1.0f / 8388608.0f;  // 2^-23, the resolution near 1.0
-        default: return 0.0f;
+        case Format::D24S8:
+            return 1.0f / 16777215.0f;
+        case Format::D32F:
+            return 1.0f / 8388608.0f;  // 2^-23, the resolution near 1.0
+        default:
+            return 0.0f;
     }
 }
 
-uint32_t stencil_bits(Format f) { return f == Format::D24S8 || f == Format::S8 ? 8 : 0; }
+uint32_t stencil_bits(Format f) {
+    return f == Format::D24S8 || f == Format::S8 ? 8 : 0;
+}
 
 }  // namespace gpusim::func

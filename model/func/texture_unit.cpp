@@ -12,11 +12,16 @@ namespace gpusim::func {
 
 const char* filter_mode_name(FilterMode m) {
     switch (m) {
-        case FilterMode::Nearest: return "nearest";
-        case FilterMode::Bilinear: return "bilinear";
-        case FilterMode::Trilinear: return "trilinear";
-        case FilterMode::Anisotropic: return "anisotropic";
-        case FilterMode::Count: break;
+        case FilterMode::Nearest:
+            return "nearest";
+        case FilterMode::Bilinear:
+            return "bilinear";
+        case FilterMode::Trilinear:
+            return "trilinear";
+        case FilterMode::Anisotropic:
+            return "anisotropic";
+        case FilterMode::Count:
+            break;
     }
     return "?";
 }
@@ -47,7 +52,8 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
     for (uint32_t l = 0; l < desc.levels; ++l) {
         Level lv;
         const uint32_t w = std::max(1u, desc.width >> l), h = std::max(1u, desc.height >> l);
-        const gcs::SampleGrid g = desc.grid();  // a multisample texture's level holds its sample slots
+        const gcs::SampleGrid g =
+            desc.grid();  // a multisample texture's level holds its sample slots
         lv.layout = gcs::SurfaceLayout(w * g.x, h * g.y, b.bpp, desc.tile);
         for (uint32_t f = 0; f < desc.faces; ++f) {
             lv.address[f] = desc.address[l][f];
@@ -59,7 +65,9 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
 
 namespace {
 
-inline int32_t ifloor(float x) { return static_cast<int32_t>(std::floor(x)); }
+inline int32_t ifloor(float x) {
+    return static_cast<int32_t>(std::floor(x));
+}
 
 int32_t wrap(uint32_t mode, int32_t i, int32_t size) {
     switch (mode) {
@@ -77,7 +85,7 @@ int32_t wrap(uint32_t mode, int32_t i, int32_t size) {
         }
         case GL_CLAMP_TO_BORDER:
             return i < 0 || i >= size ? -1 : i;  // -1: the border colour
-        default:  // GL_CLAMP_TO_EDGE
+        default:                                 // GL_CLAMP_TO_EDGE
             return std::clamp(i, 0, size - 1);
     }
 }
@@ -90,13 +98,15 @@ const std::array<float, 256> kUnorm8 = [] {
 }();
 
 bool mip_filter(uint32_t f) {
-    return f == GL_NEAREST_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_NEAREST || f == GL_NEAREST_MIPMAP_LINEAR ||
-           f == GL_LINEAR_MIPMAP_LINEAR;
+    return f == GL_NEAREST_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_NEAREST ||
+           f == GL_NEAREST_MIPMAP_LINEAR || f == GL_LINEAR_MIPMAP_LINEAR;
 }
 bool linear_within_level(uint32_t f) {
     return f == GL_LINEAR || f == GL_LINEAR_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_LINEAR;
 }
-bool linear_between_levels(uint32_t f) { return f == GL_NEAREST_MIPMAP_LINEAR || f == GL_LINEAR_MIPMAP_LINEAR; }
+bool linear_between_levels(uint32_t f) {
+    return f == GL_NEAREST_MIPMAP_LINEAR || f == GL_LINEAR_MIPMAP_LINEAR;
+}
 
 // Cube face selection, ES 3.2 Table 8.19. Returns the face and (sc, tc, |ma|).
 uint32_t cube_face(float rx, float ry, float rz, float& sc, float& tc, float& ma) {
@@ -139,12 +149,24 @@ uint32_t cube_face(float rx, float ry, float rz, float& sc, float& tc, float& ma
 void on_face(uint32_t face, float rx, float ry, float rz, float& s, float& t) {
     float sc, tc, ma;
     switch (face) {
-        case 0: sc = -rz, tc = -ry, ma = rx; break;
-        case 1: sc = rz, tc = -ry, ma = -rx; break;
-        case 2: sc = rx, tc = rz, ma = ry; break;
-        case 3: sc = rx, tc = -rz, ma = -ry; break;
-        case 4: sc = rx, tc = -ry, ma = rz; break;
-        default: sc = -rx, tc = -ry, ma = -rz; break;
+        case 0:
+            sc = -rz, tc = -ry, ma = rx;
+            break;
+        case 1:
+            sc = rz, tc = -ry, ma = -rx;
+            break;
+        case 2:
+            sc = rx, tc = rz, ma = ry;
+            break;
+        case 3:
+            sc = rx, tc = -rz, ma = -ry;
+            break;
+        case 4:
+            sc = rx, tc = -ry, ma = rz;
+            break;
+        default:
+            sc = -rx, tc = -ry, ma = -rz;
+            break;
     }
     const float inv = ma != 0.0f ? 1.0f / std::fabs(ma) : 0.0f;
     s = 0.5f * (sc * inv + 1.0f);
@@ -157,18 +179,27 @@ float TextureUnit::compare(const Bound& b, float dref, float texel) const {
     // Fixed-point depth formats compare against the reference clamped to [0, 1].
     if (b.desc.format != gcs::Format::D32F) dref = std::clamp(dref, 0.0f, 1.0f);
     switch (b.desc.compare_func) {
-        case GL_NEVER: return 0.0f;
-        case GL_LESS: return dref < texel ? 1.0f : 0.0f;
-        case GL_EQUAL: return dref == texel ? 1.0f : 0.0f;
-        case GL_LEQUAL: return dref <= texel ? 1.0f : 0.0f;
-        case GL_GREATER: return dref > texel ? 1.0f : 0.0f;
-        case GL_NOTEQUAL: return dref != texel ? 1.0f : 0.0f;
-        case GL_GEQUAL: return dref >= texel ? 1.0f : 0.0f;
-        default: return 1.0f;  // GL_ALWAYS
+        case GL_NEVER:
+            return 0.0f;
+        case GL_LESS:
+            return dref < texel ? 1.0f : 0.0f;
+        case GL_EQUAL:
+            return dref == texel ? 1.0f : 0.0f;
+        case GL_LEQUAL:
+            return dref <= texel ? 1.0f : 0.0f;
+        case GL_GREATER:
+            return dref > texel ? 1.0f : 0.0f;
+        case GL_NOTEQUAL:
+            return dref != texel ? 1.0f : 0.0f;
+        case GL_GEQUAL:
+            return dref >= texel ? 1.0f : 0.0f;
+        default:
+            return 1.0f;  // GL_ALWAYS
     }
 }
 
-RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, FilterMode m) {
+RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x,
+                        int32_t y, FilterMode m) {
     const Level& lv = b.levels[level];
     ++counters_.texels[static_cast<size_t>(m)];
     if (trace_) ++trace_->mode_texels[static_cast<size_t>(m)];
@@ -188,8 +219,8 @@ void TextureUnit::count_probe(FilterMode m) {
     if (trace_) ++trace_->mode_probes[size_t(m)];
 }
 
-RGBA TextureUnit::texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
-                        const Lookup& l, FilterMode m) {
+RGBA TextureUnit::texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x,
+                        int32_t y, const Lookup& l, FilterMode m) {
     RGBA c = fetch(b, slot, level, face, x, y, m);
     if (b.desc.compare_mode == GL_COMPARE_REF_TO_TEXTURE) {
         const float r = compare(b, l.dref, c[0]);
@@ -210,7 +241,8 @@ constexpr int kEwaMaxTaps = 1 << 14;  // the most texels one EWA lookup scans
 const std::array<float, kEwaLut>& ewa_weights() {
     static const std::array<float, kEwaLut> lut = [] {
         std::array<float, kEwaLut> t{};
-        for (int i = 0; i < kEwaLut; ++i) t[size_t(i)] = std::exp(-2.0f * float(i) / float(kEwaLut - 1));
+        for (int i = 0; i < kEwaLut; ++i)
+            t[size_t(i)] = std::exp(-2.0f * float(i) / float(kEwaLut - 1));
         return t;
     }();
     return lut;
@@ -224,9 +256,11 @@ const std::array<float, kEwaLut>& ewa_weights() {
 // grown by one texel, the reconstruction filter), and every texel inside it
 // is weighted by a Gaussian of its ellipse radius. The ellipse function is
 // stepped incrementally across the ellipse's bounding box.
-RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, const Lookup& l) {
+RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
+                      float t, const Lookup& l) {
     const Level& lv = b.levels[level];
-    const auto w = static_cast<int32_t>(lv.layout.width), h = static_cast<int32_t>(lv.layout.height);
+    const auto w = static_cast<int32_t>(lv.layout.width),
+               h = static_cast<int32_t>(lv.layout.height);
     const float fw = static_cast<float>(w), fh = static_cast<float>(h);
     const float ux = l.dsdx * fw, vx = l.dtdx * fh, uy = l.dsdy * fw, vy = l.dtdy * fh;
     float A = vx * vx + vy * vy + 1.0f;
@@ -235,7 +269,8 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
     const float F = A * C - B * B / 4.0f;
     const float d = 4.0f * A * C - B * B;
     const float box_u = 2.0f / d * std::sqrt(d * C * F), box_v = 2.0f / d * std::sqrt(A * d * F);
-    const float scale = static_cast<float>(kEwaLut - 1) / F;  // the ellipse's edge at the table's end
+    const float scale =
+        static_cast<float>(kEwaLut - 1) / F;  // the ellipse's edge at the table's end
     A *= scale;
     B *= scale;
     C *= scale;
@@ -262,8 +297,8 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
             if (q < static_cast<float>(kEwaLut)) {
                 const float weight = lut[size_t(q >= 0.0f ? static_cast<int32_t>(q) : 0)];
                 count_probe(FilterMode::Anisotropic);
-                const RGBA c = texel(b, slot, level, face, wrap(b.desc.wrap_s, x, w), wrap(b.desc.wrap_t, y, h), l,
-                                     FilterMode::Anisotropic);
+                const RGBA c = texel(b, slot, level, face, wrap(b.desc.wrap_s, x, w),
+                                     wrap(b.desc.wrap_t, y, h), l, FilterMode::Anisotropic);
                 for (size_t k = 0; k < 4; ++k) num[k] += weight * c[k];
                 den += weight;
             }
@@ -279,14 +314,17 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
     return num;
 }
 
-RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t,
-                               bool linear, const Lookup& l, FilterMode m) {
+RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face,
+                               float s, float t, bool linear, const Lookup& l, FilterMode m) {
     const Level& lv = b.levels[level];
-    const auto w = static_cast<int32_t>(lv.layout.width), h = static_cast<int32_t>(lv.layout.height);
+    const auto w = static_cast<int32_t>(lv.layout.width),
+               h = static_cast<int32_t>(lv.layout.height);
     const uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
     const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
     const float u = s * static_cast<float>(w), v = t * static_cast<float>(h);
-    auto texel = [&](int32_t x, int32_t y) { return this->texel(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), l, m); };
+    auto texel = [&](int32_t x, int32_t y) {
+        return this->texel(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), l, m);
+    };
     if (!linear) return texel(ifloor(u), ifloor(v));
     const float uu = u - 0.5f, vv = v - 0.5f;
     const int32_t i0 = ifloor(uu), j0 = ifloor(vv);
@@ -294,7 +332,8 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
     auto blend = [&](const RGBA& t00, const RGBA& t10, const RGBA& t01, const RGBA& t11) {
         RGBA out;
         for (size_t c = 0; c < 4; ++c)
-            out[c] = (1 - a) * (1 - bb) * t00[c] + a * (1 - bb) * t10[c] + (1 - a) * bb * t01[c] + a * bb * t11[c];
+            out[c] = (1 - a) * (1 - bb) * t00[c] + a * (1 - bb) * t10[c] + (1 - a) * bb * t01[c] +
+                     a * bb * t11[c];
         return out;
     };
     if (b.unorm8 && lv.face[face]) {
@@ -302,10 +341,13 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
         // border), decoded here. The same texels in the same order reach the
         // counters and the warp trace as through fetch, and the same values
         // as decode's (v / 255).
-        const int32_t x0 = wrap(ws, i0, w), x1 = wrap(ws, i0 + 1, w), y0 = wrap(wt, j0, h), y1 = wrap(wt, j0 + 1, h);
+        const int32_t x0 = wrap(ws, i0, w), x1 = wrap(ws, i0 + 1, w), y0 = wrap(wt, j0, h),
+                      y1 = wrap(wt, j0 + 1, h);
         if ((x0 | x1 | y0 | y1) >= 0) {
-            const uint64_t o[4] = {lv.layout.offset(uint32_t(x0), uint32_t(y0)), lv.layout.offset(uint32_t(x1), uint32_t(y0)),
-                                   lv.layout.offset(uint32_t(x0), uint32_t(y1)), lv.layout.offset(uint32_t(x1), uint32_t(y1))};
+            const uint64_t o[4] = {lv.layout.offset(uint32_t(x0), uint32_t(y0)),
+                                   lv.layout.offset(uint32_t(x1), uint32_t(y0)),
+                                   lv.layout.offset(uint32_t(x0), uint32_t(y1)),
+                                   lv.layout.offset(uint32_t(x1), uint32_t(y1))};
             counters_.texels[size_t(m)] += 4;
             if (trace_) {
                 trace_->mode_texels[size_t(m)] += 4;
@@ -320,7 +362,8 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
             return blend(t[0], t[1], t[2], t[3]);
         }
     }
-    const RGBA t00 = texel(i0, j0), t10 = texel(i0 + 1, j0), t01 = texel(i0, j0 + 1), t11 = texel(i0 + 1, j0 + 1);
+    const RGBA t00 = texel(i0, j0), t10 = texel(i0 + 1, j0), t01 = texel(i0, j0 + 1),
+               t11 = texel(i0 + 1, j0 + 1);
     return blend(t00, t10, t01, t11);
 }
 
@@ -338,7 +381,8 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
         t = 0.5f * (tc * inv + 1.0f);
     }
     const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
-    const float bw = static_cast<float>(b.levels[base].layout.width), bh = static_cast<float>(b.levels[base].layout.height);
+    const float bw = static_cast<float>(b.levels[base].layout.width),
+                bh = static_cast<float>(b.levels[base].layout.height);
     // Scale factor and LOD (§8.14.1).
     float lambda;
     float px = 0, py = 0;
@@ -353,33 +397,39 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     } else {
         lambda = l.lod;  // vertex shading: no derivatives, so level 0 plus the given bias/lod
     }
-    const bool anisotropic = d.max_anisotropy > 1.0f && l.have_derivatives && !l.explicit_lod && mip_filter(d.min_filter);
+    const bool anisotropic = d.max_anisotropy > 1.0f && l.have_derivatives && !l.explicit_lod &&
+                             mip_filter(d.min_filter);
     if (anisotropic && aniso_ == AnisoFilter::Ewa && d.type != gcs::TextureType::Cube) {
         // EXT_texture_filter_anisotropic: the level follows the footprint's
         // minor axis, lengthened where the ratio of the axes exceeds the
         // maximum anisotropy; the ellipse is then filtered within that one
         // level (Mesa's EWA, which does not blend two levels).
         float pmin2 = std::min(px, py) * std::min(px, py);
-        const float pmax2 = std::max(px, py) * std::max(px, py), e2 = d.max_anisotropy * d.max_anisotropy;
+        const float pmax2 = std::max(px, py) * std::max(px, py),
+                    e2 = d.max_anisotropy * d.max_anisotropy;
         if (pmin2 * e2 < pmax2) pmin2 = pmax2 / e2;
         lambda = 0.5f * std::log2(pmin2) + l.lod + d.lod_bias;
         lambda = std::clamp(lambda, d.min_lod, d.max_lod);
-        const uint32_t last = std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1), std::max(base, d.max_level));
+        const uint32_t last = std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1),
+                                                 std::max(base, d.max_level));
         uint32_t level = base;
-        if (lambda > 0.0f) level = std::min(last, base + static_cast<uint32_t>(std::min(lambda, 64.0f)));
+        if (lambda > 0.0f)
+            level = std::min(last, base + static_cast<uint32_t>(std::min(lambda, 64.0f)));
         if (mode_out) *mode_out = FilterMode::Anisotropic;
         ++counters_.lookups[size_t(FilterMode::Anisotropic)];
         if (level < last) return ewa(b, slot, level, face, s, t, l);
         // The footprint covers the whole last level: one probe of it.
         count_probe(FilterMode::Anisotropic);
-        return filter_level(b, slot, last, face, s, t, linear_within_level(d.min_filter), l, FilterMode::Anisotropic);
+        return filter_level(b, slot, last, face, s, t, linear_within_level(d.min_filter), l,
+                            FilterMode::Anisotropic);
     }
     // Anisotropy by probes: up to max-anisotropy probes along the major axis.
     uint32_t probes = 1;
     if (anisotropic) {
         const float pmax = std::max(px, py), pmin = std::min(px, py);
         if (pmin > 0.0f) {
-            probes = static_cast<uint32_t>(std::min(std::ceil(pmax / pmin), std::floor(d.max_anisotropy)));
+            probes = static_cast<uint32_t>(
+                std::min(std::ceil(pmax / pmin), std::floor(d.max_anisotropy)));
             probes = std::max(1u, probes);
             lambda = std::log2(pmax / static_cast<float>(probes)) + l.lod;
         }
@@ -387,12 +437,14 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     lambda += d.lod_bias;
     lambda = std::clamp(lambda, d.min_lod, d.max_lod);
     if (std::isnan(lambda)) lambda = d.max_lod < 0 ? d.max_lod : std::max(0.0f, d.min_lod);
-    const bool min_mip_nearest = d.min_filter == GL_NEAREST_MIPMAP_NEAREST || d.min_filter == GL_NEAREST_MIPMAP_LINEAR;
+    const bool min_mip_nearest =
+        d.min_filter == GL_NEAREST_MIPMAP_NEAREST || d.min_filter == GL_NEAREST_MIPMAP_LINEAR;
     const float c = d.mag_filter == GL_LINEAR && min_mip_nearest ? 0.5f : 0.0f;
     const bool minifying = lambda > c;
     const uint32_t filter = minifying ? d.min_filter : d.mag_filter;
     const bool linear = linear_within_level(filter);
-    const uint32_t q = std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1), std::max(base, d.max_level));
+    const uint32_t q =
+        std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1), std::max(base, d.max_level));
 
     FilterMode mode = linear ? FilterMode::Bilinear : FilterMode::Nearest;
     uint32_t d1 = base, d2 = base;
@@ -450,7 +502,8 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
     uint32_t e = 0;
     const float* lodbias = nullptr;
     const float* dref = nullptr;
-    if (op.lod == isa::TexOperands::Bias || op.lod == isa::TexOperands::Explicit || op.lod == isa::TexOperands::Fetch)
+    if (op.lod == isa::TexOperands::Bias || op.lod == isa::TexOperands::Explicit ||
+        op.lod == isa::TexOperands::Fetch)
         lodbias = r.extra[e++];
     if (op.shadow) dref = r.extra[e++];
     const float* grad[6] = {};
@@ -466,22 +519,24 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             RGBA c{0, 0, 0, 0};
             if (slot < slots_.size() && slots_[slot].valid) {
                 const Bound& b = slots_[slot];
-                auto x = std::bit_cast<int32_t>(r.coord[0][l]), y = std::bit_cast<int32_t>(r.coord[1][l]);
+                auto x = std::bit_cast<int32_t>(r.coord[0][l]),
+                     y = std::bit_cast<int32_t>(r.coord[1][l]);
                 auto lvl = std::bit_cast<int32_t>(lodbias[l]);
                 if (b.desc.samples > 1) {
                     // texelFetch(sampler2DMS, p, s): sample s of pixel p, at its slot
                     // (an out-of-range pixel or sample reads 0, GL 4.6 §11.1.3.2).
                     const auto s = uint32_t(lvl);
                     const gcs::SampleGrid g = b.desc.grid();
-                    const bool ok = lvl >= 0 && s < b.desc.samples && x >= 0 && y >= 0 && uint32_t(x) < b.desc.width &&
-                                    uint32_t(y) < b.desc.height;
+                    const bool ok = lvl >= 0 && s < b.desc.samples && x >= 0 && y >= 0 &&
+                                    uint32_t(x) < b.desc.width && uint32_t(y) < b.desc.height;
                     const auto at = g.slot(x, y, s);
                     x = ok ? at[0] : -1;
                     y = ok ? at[1] : -1;
                     lvl = 0;
                 }
                 if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&
-                    uint32_t(x) < b.levels[size_t(lvl)].layout.width && uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
+                    uint32_t(x) < b.levels[size_t(lvl)].layout.width &&
+                    uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
                     ++counters_.lookups[size_t(FilterMode::Nearest)];
                     count_probe(FilterMode::Nearest);
                     c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
@@ -493,13 +548,16 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
     }
 
     // Per-lane coordinates after the projective divide.
-    alignas(64) float S[isa::kMaxWarpWidth], T[isa::kMaxWarpWidth], R[isa::kMaxWarpWidth], D[isa::kMaxWarpWidth];
+    alignas(64) float S[isa::kMaxWarpWidth], T[isa::kMaxWarpWidth], R[isa::kMaxWarpWidth],
+        D[isa::kMaxWarpWidth];
     for (uint32_t l = 0; l < r.width; ++l) {
         float q = op.proj ? r.coord[r.num_coords - 1][l] : 1.0f;
         float inv = op.proj ? 1.0f / q : 1.0f;
         S[l] = r.coord[0][l] * inv;
         T[l] = r.coord[1][l] * inv;
-        R[l] = (cube || op.dim != isa::TexOperands::D2) && r.num_coords > 2 ? r.coord[2][l] * (cube ? 1.0f : inv) : 0.0f;
+        R[l] = (cube || op.dim != isa::TexOperands::D2) && r.num_coords > 2
+                   ? r.coord[2][l] * (cube ? 1.0f : inv)
+                   : 0.0f;
         D[l] = dref ? dref[l] * inv : 0.0f;
     }
     for (uint32_t l = 0; l < r.width; ++l) {
@@ -524,7 +582,8 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             // One LOD per quad, from the differences across its top row and
             // left column (coarse derivatives), as llvmpipe computes them.
             const uint32_t q0 = l & ~3u;
-            float s0 = S[q0], t0 = T[q0], s1 = S[q0 + 1], t1 = T[q0 + 1], s2 = S[q0 + 2], t2 = T[q0 + 2];
+            float s0 = S[q0], t0 = T[q0], s1 = S[q0 + 1], t1 = T[q0 + 1], s2 = S[q0 + 2],
+                  t2 = T[q0 + 2];
             if (cube) {
                 float sc, tc, ma;
                 const uint32_t f0 = cube_face(S[q0], T[q0], R[q0], sc, tc, ma);

@@ -23,11 +23,13 @@ inline constexpr size_t kFilterModes = static_cast<size_t>(FilterMode::Count);
 const char* filter_mode_name(FilterMode m);
 
 struct TextureCounters {
-    uint64_t requests = 0;  // TEX instructions answered (per warp)
+    uint64_t requests = 0;                         // TEX instructions answered (per warp)
     std::array<uint64_t, kFilterModes> lookups{};  // lanes sampled
     std::array<uint64_t, kFilterModes> texels{};   // texel reads
-    std::array<uint64_t, kFilterModes> probes{};   // bilinear/point probes (anisotropic takes several)
-    uint64_t shadow_compares = 0, shadow_passes = 0;  // depth comparisons (one per texel read) and those that passed
+    std::array<uint64_t, kFilterModes>
+        probes{};  // bilinear/point probes (anisotropic takes several)
+    uint64_t shadow_compares = 0,
+             shadow_passes = 0;  // depth comparisons (one per texel read) and those that passed
     void add(const TextureCounters& o);
 };
 
@@ -38,8 +40,9 @@ struct TextureCounters {
 enum class AnisoFilter : uint8_t { Ewa, Probes };
 
 class TextureUnit final : public isa::TextureSampler {
-public:
-    explicit TextureUnit(const GpuMemory& mem, AnisoFilter aniso = AnisoFilter::Ewa) : mem_(mem), aniso_(aniso) {}
+  public:
+    explicit TextureUnit(const GpuMemory& mem, AnisoFilter aniso = AnisoFilter::Ewa)
+        : mem_(mem), aniso_(aniso) {}
 
     void bind(uint32_t slot, const gcs::TextureDesc& desc);
     // Every texel address read goes to this warp trace (for the timing
@@ -57,14 +60,14 @@ public:
     struct Lookup {
         float s = 0, t = 0, r = 0;
         float dref = 0;
-        float lod = 0;         // lambda before clamping, already including bias
+        float lod = 0;  // lambda before clamping, already including bias
         bool explicit_lod = false;
         float dsdx = 0, dtdx = 0, dsdy = 0, dtdy = 0;  // in normalized coordinates
         bool have_derivatives = false;
     };
     RGBA lookup(uint32_t slot, const Lookup& l, FilterMode* mode = nullptr);
 
-private:
+  private:
     struct Level {
         const uint8_t* face[gcs::kMaxFaces] = {};
         uint64_t address[gcs::kMaxFaces] = {};
@@ -80,16 +83,18 @@ private:
         bool unorm8 = false, opaque = false;
     };
 
-    RGBA fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, FilterMode m);
-    RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, bool linear,
-                      const Lookup& l, FilterMode m);
+    RGBA fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
+               FilterMode m);
+    RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
+                      float t, bool linear, const Lookup& l, FilterMode m);
     float compare(const Bound& b, float dref, float texel) const;
     // One bilinear or point probe of a lookup filtered `m`, for the counters and the warp trace.
     void count_probe(FilterMode m);
     // One texel, depth-compared when the sampler compares.
-    RGBA texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y, const Lookup& l,
-               FilterMode m);
-    RGBA ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t, const Lookup& l);
+    RGBA texel(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
+               const Lookup& l, FilterMode m);
+    RGBA ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s, float t,
+             const Lookup& l);
 
     const GpuMemory& mem_;
     AnisoFilter aniso_;

@@ -4,15 +4,15 @@ namespace gpusim::gcs {
 
 const FormatInfo& format_info(Format f) {
     static const FormatInfo table[] = {
-        {"none", 0, false, false, false},     {"RGBA8", 4, false, false, false},
-        {"RGBX8", 4, false, false, false},    {"BGRA8", 4, false, false, false},
-        {"RGB565", 2, false, false, false},   {"RGBA4", 2, false, false, false},
-        {"RGB5A1", 2, false, false, false},   {"LA8", 2, false, false, false},
-        {"L8", 1, false, false, false},       {"A8", 1, false, false, false},
-        {"RGBA16F", 8, false, false, true},   {"RGBA32F", 16, false, false, true},
+        {"none", 0, false, false, false},      {"RGBA8", 4, false, false, false},
+        {"RGBX8", 4, false, false, false},     {"BGRA8", 4, false, false, false},
+        {"RGB565", 2, false, false, false},    {"RGBA4", 2, false, false, false},
+        {"RGB5A1", 2, false, false, false},    {"LA8", 2, false, false, false},
+        {"L8", 1, false, false, false},        {"A8", 1, false, false, false},
+        {"RGBA16F", 8, false, false, true},    {"RGBA32F", 16, false, false, true},
         {"R11G11B10F", 4, false, false, true}, {"D16", 2, true, false, false},
-        {"D24X8", 4, true, false, false},     {"D24S8", 4, true, true, false},
-        {"D32F", 4, true, false, true},       {"S8", 1, false, true, false},
+        {"D24X8", 4, true, false, false},      {"D24S8", 4, true, true, false},
+        {"D32F", 4, true, false, true},        {"S8", 1, false, true, false},
         {"SRGBA8", 4, false, false, false},
     };
     static_assert(sizeof(table) / sizeof(table[0]) == static_cast<size_t>(Format::Count));

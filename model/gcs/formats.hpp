@@ -22,12 +22,12 @@ enum class Format : uint8_t {
     RGBA16F,  // 4 x half
     RGBA32F,  // 4 x float
     R11G11B10F,
-    D16,      // 16-bit unorm depth
-    D24X8,    // 24-bit unorm depth in the low bits, 8 unused
-    D24S8,    // 24-bit unorm depth in the low bits, stencil in the top byte
-    D32F,     // float depth
-    S8,       // stencil byte
-    SRGBA8,   // r, g, b sRGB-encoded bytes, a linear (GL_SRGB8_ALPHA8)
+    D16,     // 16-bit unorm depth
+    D24X8,   // 24-bit unorm depth in the low bits, 8 unused
+    D24S8,   // 24-bit unorm depth in the low bits, stencil in the top byte
+    D32F,    // float depth
+    S8,      // stencil byte
+    SRGBA8,  // r, g, b sRGB-encoded bytes, a linear (GL_SRGB8_ALPHA8)
     Count,
 };
 
@@ -40,6 +40,8 @@ struct FormatInfo {
 };
 
 const FormatInfo& format_info(Format f);
-inline uint32_t bytes_per_texel(Format f) { return format_info(f).bytes; }
+inline uint32_t bytes_per_texel(Format f) {
+    return format_info(f).bytes;
+}
 
 }  // namespace gpusim::gcs

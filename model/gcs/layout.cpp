@@ -13,7 +13,8 @@ bool valid_tile_shape(TileShape t) {
 
 SurfaceLayout::SurfaceLayout(uint32_t w, uint32_t h, uint32_t b, TileShape t)
     : width(w), height(h), bpp(b), tile(t) {
-    if (!valid_tile_shape(t)) fail("tile shape {}x{} is not a power of two between 1 and 256", t.w, t.h);
+    if (!valid_tile_shape(t))
+        fail("tile shape {}x{} is not a power of two between 1 and 256", t.w, t.h);
     tiles_x = (w + t.w - 1) / t.w;
     tiles_y = (h + t.h - 1) / t.h;
     tile_bytes = uint32_t(t.w) * t.h * b;

@@ -7,34 +7,56 @@ namespace gpusim::gcs {
 
 const char* client_name(Client c) {
     switch (c) {
-        case Client::Command: return "command";
-        case Client::Vertex: return "vertex";
-        case Client::Index: return "index";
-        case Client::Texture: return "texture";
-        case Client::Uniform: return "uniform";
-        case Client::Color: return "color";
-        case Client::Depth: return "depth";
-        case Client::Other: return "other";
-        case Client::Count: break;
+        case Client::Command:
+            return "command";
+        case Client::Vertex:
+            return "vertex";
+        case Client::Index:
+            return "index";
+        case Client::Texture:
+            return "texture";
+        case Client::Uniform:
+            return "uniform";
+        case Client::Color:
+            return "color";
+        case Client::Depth:
+            return "depth";
+        case Client::Other:
+            return "other";
+        case Client::Count:
+            break;
     }
     return "?";
 }
 
 const char* op_name(Op op) {
     switch (op) {
-        case Op::Marker: return "MARKER";
-        case Op::WriteMem: return "WRITE_MEM";
-        case Op::WriteSurface: return "WRITE_SURFACE";
-        case Op::SetRegs: return "SET_REGS";
-        case Op::Program: return "PROGRAM";
-        case Op::Texture: return "TEXTURE";
-        case Op::RenderTargets: return "RENDER_TARGETS";
-        case Op::Draw: return "DRAW";
-        case Op::Clear: return "CLEAR";
-        case Op::GenerateMipmap: return "GENERATE_MIPMAP";
-        case Op::CopySurface: return "COPY_SURFACE";
-        case Op::Present: return "PRESENT";
-        case Op::MoreColorTargets: return "MORE_COLOR_TARGETS";
+        case Op::Marker:
+            return "MARKER";
+        case Op::WriteMem:
+            return "WRITE_MEM";
+        case Op::WriteSurface:
+            return "WRITE_SURFACE";
+        case Op::SetRegs:
+            return "SET_REGS";
+        case Op::Program:
+            return "PROGRAM";
+        case Op::Texture:
+            return "TEXTURE";
+        case Op::RenderTargets:
+            return "RENDER_TARGETS";
+        case Op::Draw:
+            return "DRAW";
+        case Op::Clear:
+            return "CLEAR";
+        case Op::GenerateMipmap:
+            return "GENERATE_MIPMAP";
+        case Op::CopySurface:
+            return "COPY_SURFACE";
+        case Op::Present:
+            return "PRESENT";
+        case Op::MoreColorTargets:
+            return "MORE_COLOR_TARGETS";
     }
     return "?";
 }
@@ -54,12 +76,17 @@ SurfaceDesc TextureDesc::level_surface(uint32_t level, uint32_t face) const {
 std::array<uint8_t, 2> sample_position(uint32_t samples, uint32_t s) {
     static constexpr uint8_t k2[2][2] = {{12, 12}, {4, 4}};
     static constexpr uint8_t k4[4][2] = {{6, 2}, {14, 6}, {2, 10}, {10, 14}};
-    static constexpr uint8_t k8[8][2] = {{9, 5}, {7, 11}, {13, 9}, {5, 3}, {3, 13}, {1, 7}, {11, 15}, {15, 1}};
+    static constexpr uint8_t k8[8][2] = {{9, 5},  {7, 11}, {13, 9},  {5, 3},
+                                         {3, 13}, {1, 7},  {11, 15}, {15, 1}};
     switch (samples) {
-        case 2: return {k2[s & 1][0], k2[s & 1][1]};
-        case 4: return {k4[s & 3][0], k4[s & 3][1]};
-        case 8: return {k8[s & 7][0], k8[s & 7][1]};
-        default: return {8, 8};
+        case 2:
+            return {k2[s & 1][0], k2[s & 1][1]};
+        case 4:
+            return {k4[s & 3][0], k4[s & 3][1]};
+        case 8:
+            return {k8[s & 7][0], k8[s & 7][1]};
+        default:
+            return {8, 8};
     }
 }
 
@@ -82,7 +109,8 @@ SurfaceDesc get_surface(ByteReader& r) {
     s.width = r.u32();
     s.height = r.u32();
     uint8_t f = r.u8();
-    if (f >= static_cast<uint8_t>(Format::Count)) fail("{}: unknown surface format {}", r.what(), f);
+    if (f >= static_cast<uint8_t>(Format::Count))
+        fail("{}: unknown surface format {}", r.what(), f);
     s.format = static_cast<Format>(f);
     const uint8_t samples = r.u8();
     if (samples && !valid_samples(samples)) fail("{}: a surface of {} samples", r.what(), samples);
@@ -129,7 +157,8 @@ TextureDesc get_texture(ByteReader& r) {
     if (type > 3) fail("{}: unknown texture type {}", r.what(), type);
     t.type = static_cast<TextureType>(type);
     uint8_t f = r.u8();
-    if (f >= static_cast<uint8_t>(Format::Count)) fail("{}: unknown texture format {}", r.what(), f);
+    if (f >= static_cast<uint8_t>(Format::Count))
+        fail("{}: unknown texture format {}", r.what(), f);
     t.format = static_cast<Format>(f);
     t.complete = r.u8() != 0;
     t.levels = r.u8();
@@ -163,7 +192,9 @@ TextureDesc get_texture(ByteReader& r) {
     return t;
 }
 
-void put_bytes(ByteWriter& w, const std::vector<uint8_t>& v) { w.bytes(v); }
+void put_bytes(ByteWriter& w, const std::vector<uint8_t>& v) {
+    w.bytes(v);
+}
 std::vector<uint8_t> get_bytes(ByteReader& r) {
     auto s = r.bytes();
     return std::vector<uint8_t>(s.begin(), s.end());
@@ -300,7 +331,8 @@ Packet decode_payload(Op op, ByteReader& r) {
             SetRegsPkt p;
             p.first = r.u32();
             uint32_t n = r.u32();
-            if (n > r.remaining() / 4) fail("{}: SET_REGS count {} exceeds the packet", r.what(), n);
+            if (n > r.remaining() / 4)
+                fail("{}: SET_REGS count {} exceeds the packet", r.what(), n);
             p.values.resize(n);
             for (auto& v : p.values) v = r.u32();
             return p;
@@ -381,7 +413,8 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.linear = r.u8() != 0;
             p.client = get_client(r);
             p.aspects = r.u8();
-            if (p.aspects > (kCopyDepth | kCopyStencil)) fail("{}: COPY_SURFACE of aspects {}", r.what(), p.aspects);
+            if (p.aspects > (kCopyDepth | kCopyStencil))
+                fail("{}: COPY_SURFACE of aspects {}", r.what(), p.aspects);
             r.u8();
             return p;
         }
@@ -430,8 +463,9 @@ Packet decode(const uint8_t* data, size_t size, size_t& consumed, const std::str
     const uint32_t opcode = header & 0xff;
     if (opcode < 1 || opcode > static_cast<uint32_t>(Op::MoreColorTargets) || (header >> 8) != 0)
         fail("{}: unknown packet header 0x{:08x}", what, header);
-    if (len > size - 8) fail("{}: truncated {} packet: {} payload bytes, {} left", what,
-                             op_name(static_cast<Op>(opcode)), len, size - 8);
+    if (len > size - 8)
+        fail("{}: truncated {} packet: {} payload bytes, {} left", what,
+             op_name(static_cast<Op>(opcode)), len, size - 8);
     ByteReader r(std::span<const uint8_t>(data + 8, len),
                  fmt::format("{}: {} packet", what, op_name(static_cast<Op>(opcode))));
     Packet p = decode_payload(static_cast<Op>(opcode), r);

@@ -20,7 +20,17 @@ inline constexpr uint32_t kMaxFaces = 6;
 inline constexpr uint32_t kMaxColorTargets = 4;  // glDrawBuffers: fragment outputs 0 .. 3
 
 // Who a memory write is for; the bandwidth report counts bytes per client.
-enum class Client : uint8_t { Command, Vertex, Index, Texture, Uniform, Color, Depth, Other, Count };
+enum class Client : uint8_t {
+    Command,
+    Vertex,
+    Index,
+    Texture,
+    Uniform,
+    Color,
+    Depth,
+    Other,
+    Count
+};
 const char* client_name(Client c);
 
 // Multisampling. A surface of S samples a pixel stores them as a grid of
@@ -36,13 +46,19 @@ struct SampleGrid {
     }
 };
 // 1, 2, 4 or 8 samples (anything else is not a supported count).
-inline bool valid_samples(uint32_t n) { return n == 1 || n == 2 || n == 4 || n == 8; }
+inline bool valid_samples(uint32_t n) {
+    return n == 1 || n == 2 || n == 4 || n == 8;
+}
 inline SampleGrid sample_grid(uint32_t samples) {
     switch (samples) {
-        case 2: return {2, 1};
-        case 4: return {2, 2};
-        case 8: return {4, 2};
-        default: return {1, 1};
+        case 2:
+            return {2, 1};
+        case 4:
+            return {2, 2};
+        case 8:
+            return {4, 2};
+        default:
+            return {1, 1};
     }
 }
 // Sample s's position in a pixel, in 1/16 pixel from its lower-left corner
@@ -82,9 +98,9 @@ struct TextureDesc {
     TileShape tile;
     uint8_t samples = 1;  // a multisample texture (sampler2DMS): one level, read with texelFetch
     std::array<std::array<uint64_t, kMaxFaces>, kMaxLevels> address{};  // [level][face]
-    uint32_t min_filter = 0x2702;  // GL_NEAREST_MIPMAP_LINEAR
-    uint32_t mag_filter = 0x2601;  // GL_LINEAR
-    uint32_t wrap_s = 0x2901, wrap_t = 0x2901, wrap_r = 0x2901;  // GL_REPEAT
+    uint32_t min_filter = 0x2702;                                       // GL_NEAREST_MIPMAP_LINEAR
+    uint32_t mag_filter = 0x2601;                                       // GL_LINEAR
+    uint32_t wrap_s = 0x2901, wrap_t = 0x2901, wrap_r = 0x2901;         // GL_REPEAT
     float max_anisotropy = 1.0f;
     float min_lod = -1000.0f, max_lod = 1000.0f, lod_bias = 0.0f;
     uint32_t base_level = 0, max_level = 1000;
@@ -211,7 +227,8 @@ struct CopySurfacePkt {
     uint32_t w = 0, h = 0;
     uint32_t src_w = 0, src_h = 0;
     bool linear = false;
-    Client client = Client::Texture;  // whom the destination's bytes are for (a texture, or a colour target)
+    Client client =
+        Client::Texture;  // whom the destination's bytes are for (a texture, or a colour target)
     // 0: colour, converted between formats; otherwise what of a depth/stencil
     // surface is copied (kCopyDepth, kCopyStencil), unconverted, nearest,
     // the rest of each destination texel kept; a multisample source gives
@@ -251,7 +268,9 @@ enum class Op : uint8_t {
     MoreColorTargets,
 };
 const char* op_name(Op op);
-inline Op op_of(const Packet& p) { return static_cast<Op>(p.index() + 1); }
+inline Op op_of(const Packet& p) {
+    return static_cast<Op>(p.index() + 1);
+}
 
 // One packet: a 4-byte header (opcode in the low byte, 3 reserved bytes),
 // a 4-byte payload length, then the payload, padded to 4 bytes.

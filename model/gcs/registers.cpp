@@ -32,8 +32,11 @@ const std::vector<RegInfo>& table() {
 #undef GPUSIM_REG_INFO
         }
         v.push_back({"PATCH_VERTICES", 3, "vertices per patch of a GL_PATCHES draw"});
-        v.push_back({"CLIP_DEPTH_ZERO_TO_ONE", 0, "glClipControl depth mode: 1 for GL_ZERO_TO_ONE"});
-        v.push_back({"FRAMEBUFFER_SRGB", 0, "GL_FRAMEBUFFER_SRGB: sRGB colour targets encode on write, decode for blending"});
+        v.push_back(
+            {"CLIP_DEPTH_ZERO_TO_ONE", 0, "glClipControl depth mode: 1 for GL_ZERO_TO_ONE"});
+        v.push_back(
+            {"FRAMEBUFFER_SRGB", 0,
+             "GL_FRAMEBUFFER_SRGB: sRGB colour targets encode on write, decode for blending"});
         return v;
     }();
     return t;

@@ -31,7 +31,8 @@ StreamWriter::~StreamWriter() {
 void StreamWriter::packet(Packet&& p) {
     buf_.clear();
     encode_into(p, buf_);
-    out_.write(reinterpret_cast<const char*>(buf_.data()), static_cast<std::streamsize>(buf_.size()));
+    out_.write(reinterpret_cast<const char*>(buf_.data()),
+               static_cast<std::streamsize>(buf_.size()));
     ++packets_;
 }
 
@@ -51,9 +52,10 @@ StreamReader::StreamReader(const std::string& path) : path_(path) {
     if (!in_ || std::memcmp(magic, kMagic, 8) != 0)
         fail("{}: not a gpusim command stream (no GPUSIMCS header)", path);
     if (hdr[0] != kStreamVersion)
-        fail("{}: command stream version {}, but this gpusim reads version {}; convert the trace "
-             "again with `gpusim convert`",
-             path, hdr[0], kStreamVersion);
+        fail(
+            "{}: command stream version {}, but this gpusim reads version {}; convert the trace "
+            "again with `gpusim convert`",
+            path, hdr[0], kStreamVersion);
     offset_ = 16;
 }
 

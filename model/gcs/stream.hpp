@@ -13,20 +13,20 @@ namespace gpusim::gcs {
 
 // Where the driver sends its packets: a file, the GPU, a statistics pass.
 class PacketSink {
-public:
+  public:
     virtual ~PacketSink() = default;
     virtual void packet(Packet&& p) = 0;
 };
 
 class StreamWriter final : public PacketSink {
-public:
+  public:
     explicit StreamWriter(const std::string& path);
     ~StreamWriter() override;
     void packet(Packet&& p) override;
     void close();
     uint64_t packets_written() const { return packets_; }
 
-private:
+  private:
     std::string path_;
     std::ofstream out_;
     std::vector<uint8_t> buf_;
@@ -34,13 +34,13 @@ private:
 };
 
 class StreamReader {
-public:
+  public:
     explicit StreamReader(const std::string& path);
     // False at the end of the file; a damaged packet is an Error.
     bool next(Packet& p);
     uint64_t packets_read() const { return packets_; }
 
-private:
+  private:
     std::string path_;
     std::ifstream in_;
     uint64_t offset_ = 0;

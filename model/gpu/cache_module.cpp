@@ -2,24 +2,37 @@
 
 namespace gpusim::gpu {
 
-CacheModule::CacheModule(sc_core::sc_module_name name, Context& ctx, const Clock& clk, const CacheParams& p, MemTarget* below)
-    : sc_module(name), ctx_(ctx), clk_(clk), p_(p), below_(below), cache_(p.geometry), mshrs_(p.mshrs) {
+CacheModule::CacheModule(sc_core::sc_module_name name, Context& ctx, const Clock& clk,
+                         const CacheParams& p, MemTarget* below)
+    : sc_module(name),
+      ctx_(ctx),
+      clk_(clk),
+      p_(p),
+      below_(below),
+      cache_(p.geometry),
+      mshrs_(p.mshrs) {
     const std::string n = basename();
     for (size_t c = 0; c < kClients; ++c) {
         const std::string k = n + "." + gcs::client_name(Client(c));
         auto& s = ctx.stats;
-        pc_[c] = {&s.add(k + ".lookups", "requests", "lookups"), &s.add(k + ".hits", "requests", "lookups that hit"),
-                  &s.add(k + ".misses", "requests", "lookups that missed and allocated an MSHR or a line"),
-                  &s.add(k + ".mshr_merges", "requests", "misses merged into an outstanding miss to the same line"),
-                  &s.add(k + ".bytes", "bytes", "bytes served to this client (lookups times the line size)"),
-                  &s.add(k + ".fill_bytes", "bytes", "bytes filled from the level below"),
-                  &s.add(k + ".writeback_bytes", "bytes", "dirty bytes written back to the level below")};
+        pc_[c] = {
+            &s.add(k + ".lookups", "requests", "lookups"),
+            &s.add(k + ".hits", "requests", "lookups that hit"),
+            &s.add(k + ".misses", "requests",
+                   "lookups that missed and allocated an MSHR or a line"),
+            &s.add(k + ".mshr_merges", "requests",
+                   "misses merged into an outstanding miss to the same line"),
+            &s.add(k + ".bytes", "bytes",
+                   "bytes served to this client (lookups times the line size)"),
+            &s.add(k + ".fill_bytes", "bytes", "bytes filled from the level below"),
+            &s.add(k + ".writeback_bytes", "bytes", "dirty bytes written back to the level below")};
     }
     if (p.owner == Client::Texture) {
         static const char* modes[] = {"nearest", "bilinear", "trilinear", "anisotropic"};
         for (size_t m = 0; m < 4; ++m)
-            mode_fill_[m] = &ctx.stats.add(n + ".texture." + modes[m] + ".fill_bytes", "bytes",
-                                           "bytes filled from the level below for lookups filtered this way");
+            mode_fill_[m] =
+                &ctx.stats.add(n + ".texture." + modes[m] + ".fill_bytes", "bytes",
+                               "bytes filled from the level below for lookups filtered this way");
     }
     block_ = &ctx.block(n, clk, "the lookup port was busy", {"mshr_full"});
     mshr_full_ = &block_->stall("mshr_full");
@@ -41,7 +54,9 @@ Tick CacheModule::port(Tick at) {
     return t;
 }
 
-Tick CacheModule::request(const MemRequest& r, Tick at) { return process(r, at, false); }
+Tick CacheModule::request(const MemRequest& r, Tick at) {
+    return process(r, at, false);
+}
 
 Tick CacheModule::process(const MemRequest& r, Tick at, bool deferred) {
     const size_t c = size_t(r.client);
@@ -65,13 +80,16 @@ Tick CacheModule::process(const MemRequest& r, Tick at, bool deferred) {
         return done(hit_at);
     }
     switch (mshrs_.add(r.line, {r, t})) {
-    case mem::Mshrs<Waiter>::Result::Merged: ++*pc_[c].merges; return kNeverTick;
-    case mem::Mshrs<Waiter>::Result::Full:
-        ++*pc_[c].misses;
-        if (blocked_.empty()) blocked_since_ = std::max(t, now_tick());
-        blocked_.push_back({r, t});
-        return kNeverTick;
-    case mem::Mshrs<Waiter>::Result::Allocated: break;
+        case mem::Mshrs<Waiter>::Result::Merged:
+            ++*pc_[c].merges;
+            return kNeverTick;
+        case mem::Mshrs<Waiter>::Result::Full:
+            ++*pc_[c].misses;
+            if (blocked_.empty()) blocked_since_ = std::max(t, now_tick());
+            blocked_.push_back({r, t});
+            return kNeverTick;
+        case mem::Mshrs<Waiter>::Result::Allocated:
+            break;
     }
     ++*pc_[c].misses;
     MemRequest down{r.line, false, false, r.client, r.sub, this, r.line};

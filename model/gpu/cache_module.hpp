@@ -20,12 +20,14 @@ struct CacheParams {
     uint32_t latency = 1;  // cycles, hit
     uint32_t ports = 1;    // lookups per cycle
     uint32_t mshrs = 16;
-    Client owner = Client::Other;  // whose lines these are (for write-backs from single-client caches)
+    Client owner =
+        Client::Other;  // whose lines these are (for write-backs from single-client caches)
 };
 
 // Cache parameters from config values (replacement "lru" or "fifo").
-inline CacheParams cache_params(uint64_t kb, uint64_t ways, uint64_t line, const std::string& replacement, uint64_t latency,
-                                uint64_t ports, uint64_t mshrs, Client owner) {
+inline CacheParams cache_params(uint64_t kb, uint64_t ways, uint64_t line,
+                                const std::string& replacement, uint64_t latency, uint64_t ports,
+                                uint64_t mshrs, Client owner) {
     CacheParams p;
     p.geometry = {uint32_t(kb * 1024), uint32_t(ways), uint32_t(line),
                   replacement == "fifo" ? mem::Replacement::FIFO : mem::Replacement::LRU};
@@ -37,8 +39,9 @@ inline CacheParams cache_params(uint64_t kb, uint64_t ways, uint64_t line, const
 }
 
 class CacheModule : public sc_core::sc_module, public MemTarget, public MemSink {
-public:
-    CacheModule(sc_core::sc_module_name name, Context& ctx, const Clock& clk, const CacheParams& p, MemTarget* below);
+  public:
+    CacheModule(sc_core::sc_module_name name, Context& ctx, const Clock& clk, const CacheParams& p,
+                MemTarget* below);
 
     Tick request(const MemRequest& r, Tick at) override;
     void mem_response(uint64_t line, Tick at) override;
@@ -48,7 +51,7 @@ public:
     const mem::Cache& tags() const { return cache_; }
     uint32_t line_bytes() const { return p_.geometry.line_bytes; }
 
-private:
+  private:
     struct Waiter {
         MemRequest r;
         Tick at;

@@ -28,8 +28,10 @@ void MemWaiter::request(MemTarget& t, const MemRequest& r, Tick at) {
     MemRequest q = r;
     q.sink = this;
     const Tick ready = t.request(q, at);
-    if (ready == kNeverTick) ++outstanding_;
-    else ready_ = std::max(ready_, ready);
+    if (ready == kNeverTick)
+        ++outstanding_;
+    else
+        ready_ = std::max(ready_, ready);
 }
 
 void MemWaiter::wait_all() {
@@ -43,19 +45,21 @@ void MemWaiter::mem_response(uint64_t, Tick at) {
     if (--outstanding_ == 0) ev_.notify(sc_core::SC_ZERO_TIME);
 }
 
-
 // --- Vertex fetch ------------------------------------------------------------
 
-VertexFetch::VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2, Distributor& cores)
+VertexFetch::VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+                         MemTarget* l2, Distributor& cores)
     : sc_module(n),
       in("in", 2),
       ctx_(ctx),
       rate_(uint32_t(cfg.vf_attributes_per_clock)),
       l1_("vertex_l1", ctx, ctx.core,
-          cache_params(cfg.vtx_l1_kb, cfg.vtx_l1_ways, cfg.l2_line, cfg.l2_replacement, 1, 4, cfg.vtx_l1_mshrs, Client::Vertex),
+          cache_params(cfg.vtx_l1_kb, cfg.vtx_l1_ways, cfg.l2_line, cfg.l2_replacement, 1, 4,
+                       cfg.vtx_l1_mshrs, Client::Vertex),
           l2),
       cores_(cores) {
-    for (int64_t i = 0; i < cfg.vf_batches_in_flight; ++i) batch_mem_.push_back(std::make_unique<MemWaiter>());
+    for (int64_t i = 0; i < cfg.vf_batches_in_flight; ++i)
+        batch_mem_.push_back(std::make_unique<MemWaiter>());
     block_ = &ctx.block(basename(), ctx.core, "fetching attributes", {"memory", "output"});
     SC_HAS_PROCESS(VertexFetch);
     SC_THREAD(run);
@@ -89,7 +93,8 @@ void VertexFetch::run() {
                 const Tick t1 = now_tick();
                 w->wait_all();
                 block_->stall("memory") += clk.cycle_of(now_tick() - t1);
-                block_->stall("output") += cores_.send({WarpJob::Vertex, job.draw, b, nullptr}, clk);
+                block_->stall("output") +=
+                    cores_.send({WarpJob::Vertex, job.draw, b, nullptr}, clk);
             };
             const size_t n = run.vertex_batches().size();
             for (size_t b = 0; b < n; ++b) {
@@ -97,7 +102,9 @@ void VertexFetch::run() {
                 run.attribute_addresses(b, attrs);
                 lines.clear();
                 for (const auto& [addr, bytes] : attrs)
-                    for (uint64_t l = addr >> shift; l <= (addr + std::max(bytes, 1u) - 1) >> shift; ++l) lines.push_back(l);
+                    for (uint64_t l = addr >> shift; l <= (addr + std::max(bytes, 1u) - 1) >> shift;
+                         ++l)
+                        lines.push_back(l);
                 std::sort(lines.begin(), lines.end());
                 lines.erase(std::unique(lines.begin(), lines.end()), lines.end());
                 MemWaiter* w = batch_mem_[b % batch_mem_.size()].get();
@@ -115,15 +122,16 @@ void VertexFetch::run() {
 
 // --- Primitive assembly, clipping, culling -------------------------------------
 
-PrimitiveAssembly::PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
-                                     sc_core::sc_fifo<PrimWork>& out)
+PrimitiveAssembly::PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx,
+                                     const config::GpuConfig& cfg, sc_core::sc_fifo<PrimWork>& out)
     : sc_module(n),
       in("in", 2),
       ctx_(ctx),
       per_prim_(1.0 / cfg.pa_primitives_per_clock),
       line_shift_(uint32_t(std::countr_zero(uint64_t(cfg.l2_line)))),
       out_(out) {
-    block_ = &ctx.block(basename(), ctx.core, "assembling, clipping and culling", {"vertex", "output"});
+    block_ =
+        &ctx.block(basename(), ctx.core, "assembling, clipping and culling", {"vertex", "output"});
     SC_HAS_PROCESS(PrimitiveAssembly);
     SC_THREAD(run);
 }
@@ -136,7 +144,8 @@ void PrimitiveAssembly::vertex_done(DrawState* d, size_t batch) {
 
 void PrimitiveAssembly::evaluation_done(DrawState* d, size_t batch) {
     d->domain_done[batch] = 1;
-    while (d->domain_prefix < d->domain_done.size() && d->domain_done[d->domain_prefix]) ++d->domain_prefix;
+    while (d->domain_prefix < d->domain_done.size() && d->domain_done[d->domain_prefix])
+        ++d->domain_prefix;
     vertices_.notify(sc_core::SC_ZERO_TIME);
 }
 
@@ -160,7 +169,9 @@ void PrimitiveAssembly::run() {
                 if (k >= run.num_primitives()) break;
                 // Every vertex it uses must be shaded: batches are in order of first use.
                 const uint32_t need = run.primitive_needs(k);
-                auto ready = [&] { return d.tessellated ? d.domain_ready(need) : d.vertex_ready(need); };
+                auto ready = [&] {
+                    return d.tessellated ? d.domain_ready(need) : d.vertex_ready(need);
+                };
                 if (!ready()) {
                     const Tick t0 = now_tick();
                     while (!ready()) wait(vertices_);
@@ -171,7 +182,8 @@ void PrimitiveAssembly::run() {
                     if (on_take) on_take();
                 }
                 const func::RasterStats rs0 = run.raster_stats();
-                const uint64_t hiz0 = run.rop_counters().hiz_tests, early0 = run.counters().early_z_tests;
+                const uint64_t hiz0 = run.rop_counters().hiz_tests,
+                               early0 = run.counters().early_z_tests;
                 const uint64_t made0 = run.counters().c_primitives;
                 run.primitive(k);
                 PrimWork w;
@@ -184,9 +196,11 @@ void PrimitiveAssembly::run() {
                 w.early_tests = uint32_t(run.counters().early_z_tests - early0);
                 w.quads_ready = run.quads_ready_total();
                 if (depth.valid)
-                    for (const auto& [x, y] : run.last_early_tests()) w.depth_lines.push_back(depth.line(x, y));
+                    for (const auto& [x, y] : run.last_early_tests())
+                        w.depth_lines.push_back(depth.line(x, y));
                 std::sort(w.depth_lines.begin(), w.depth_lines.end());
-                w.depth_lines.erase(std::unique(w.depth_lines.begin(), w.depth_lines.end()), w.depth_lines.end());
+                w.depth_lines.erase(std::unique(w.depth_lines.begin(), w.depth_lines.end()),
+                                    w.depth_lines.end());
                 // One primitive in, and one more for each extra triangle clipping made.
                 const uint64_t made = run.counters().c_primitives - made0;
                 owed += per_prim_ * double(std::max<uint64_t>(1, made));
@@ -214,8 +228,8 @@ void PrimitiveAssembly::run() {
 
 // --- Tessellator -------------------------------------------------------------------
 
-Tessellator::Tessellator(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, Distributor& cores,
-                         PrimitiveAssembly& pa)
+Tessellator::Tessellator(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+                         Distributor& cores, PrimitiveAssembly& pa)
     : sc_module(n),
       in("in", 2),
       ctx_(ctx),
@@ -230,11 +244,13 @@ Tessellator::Tessellator(sc_core::sc_module_name n, Context& ctx, const config::
     auto& s = ctx.stats;
     const std::string b = basename();
     patches_ = &s.add(b + ".patches", "patches", "patches received");
-    discarded_ = &s.add(b + ".discarded", "patches", "patches discarded (an outer level <= 0 or NaN)");
+    discarded_ =
+        &s.add(b + ".discarded", "patches", "patches discarded (an outer level <= 0 or NaN)");
     points_ = &s.add(b + ".domain_points", "points", "domain points generated");
     prims_ = &s.add(b + ".primitives", "primitives", "primitives generated");
     control_warps_ = &s.add(b + ".control_warps", "warps", "control warps sent to the cores");
-    evaluation_batches_ = &s.add(b + ".evaluation_batches", "batches", "evaluation batches sent to the cores");
+    evaluation_batches_ =
+        &s.add(b + ".evaluation_batches", "batches", "evaluation batches sent to the cores");
     pa_.on_take = [this] { progress(); };
     SC_HAS_PROCESS(Tessellator);
     SC_THREAD(run);
@@ -263,7 +279,8 @@ void Tessellator::run() {
                 }
                 for (size_t b = first; b < run.domain_batches().size(); ++b) {
                     ++*evaluation_batches_;
-                    block_->stall("output") += cores_.send({WarpJob::Evaluation, &d, b, nullptr}, clk);
+                    block_->stall("output") +=
+                        cores_.send({WarpJob::Evaluation, &d, b, nullptr}, clk);
                 }
                 pa_.tessellator_progress();
             };
@@ -276,18 +293,21 @@ void Tessellator::run() {
                     while (next_warp < warps) {
                         // Patches whose output would then be buffered: those
                         // of the warps sent, less the ones tessellated.
-                        const size_t buffered = std::min(patches, (next_warp + 1) * run.patches_per_warp()) - p;
+                        const size_t buffered =
+                            std::min(patches, (next_warp + 1) * run.patches_per_warp()) - p;
                         if (next_warp > run.control_warp_of(p) && buffered > patch_buffer_) break;
                         if (!d.vertex_ready(run.control_warp_needs(next_warp))) break;
                         ++*control_warps_;
-                        block_->stall("output") += cores_.send({WarpJob::Control, &d, next_warp, nullptr}, clk);
+                        block_->stall("output") +=
+                            cores_.send({WarpJob::Control, &d, next_warp, nullptr}, clk);
                         ++next_warp;
                     }
                     if (d.control_done[run.control_warp_of(p)]) break;
                     const Tick t0 = now_tick();
                     const bool vertex_bound = next_warp <= run.control_warp_of(p);
                     wait(progress_);
-                    block_->stall(vertex_bound ? "vertex" : "control") += clk.cycle_of(now_tick() - t0);
+                    block_->stall(vertex_bound ? "vertex" : "control") +=
+                        clk.cycle_of(now_tick() - t0);
                 }
                 // Room behind it: primitive assembly has taken enough.
                 if (run.num_primitives() - d.prims_taken >= output_buffer_) {
@@ -321,8 +341,9 @@ void Tessellator::run() {
 
 // --- Rasterizer -------------------------------------------------------------------
 
-Rasterizer::Rasterizer(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& depth,
-                       Distributor& cores, std::function<void(DrawState*)> progress)
+Rasterizer::Rasterizer(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+                       CacheModule& depth, Distributor& cores,
+                       std::function<void(DrawState*)> progress)
     : sc_module(n),
       in("in", int(cfg.queue_depth)),
       ctx_(ctx),
@@ -333,7 +354,8 @@ Rasterizer::Rasterizer(sc_core::sc_module_name n, Context& ctx, const config::Gp
       depth_(depth),
       cores_(cores),
       progress_(std::move(progress)) {
-    block_ = &ctx.block(basename(), ctx.core, "setting up, traversing and early-testing", {"memory", "output"});
+    block_ = &ctx.block(basename(), ctx.core, "setting up, traversing and early-testing",
+                        {"memory", "output"});
     SC_HAS_PROCESS(Rasterizer);
     SC_THREAD(run);
 }
@@ -350,10 +372,12 @@ void Rasterizer::run() {
             if (!p.end) {
                 // Setup, traversal, Hi-Z and early Z are pipelined: the slowest sets the pace.
                 const uint64_t cycles = std::max<uint64_t>(
-                    {1, uint64_t(std::ceil(double(p.triangles) / tri_rate_)), ceil_div(p.quads, quad_rate_),
-                     ceil_div(p.hiz_tests, hiz_rate_), ceil_div(ceil_div(p.early_tests, 4), early_rate_)});
+                    {1, uint64_t(std::ceil(double(p.triangles) / tri_rate_)),
+                     ceil_div(p.quads, quad_rate_), ceil_div(p.hiz_tests, hiz_rate_),
+                     ceil_div(ceil_div(p.early_tests, 4), early_rate_)});
                 const Tick t = clk.edge_at_or_after(now_tick());
-                for (uint64_t l : p.depth_lines) mem_.request(depth_, {l, true, false, Client::Depth}, t);
+                for (uint64_t l : p.depth_lines)
+                    mem_.request(depth_, {l, true, false, Client::Depth}, t);
                 ctx_.busy(*block_, t, cycles);
                 wait_until(t + cycles * clk.period);
                 const Tick t1 = now_tick();
@@ -379,8 +403,8 @@ void Rasterizer::run() {
 
 // --- ROP -------------------------------------------------------------------------
 
-Rop::Rop(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& color, CacheModule& depth,
-         std::function<void(DrawState*)> progress)
+Rop::Rop(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& color,
+         CacheModule& depth, std::function<void(DrawState*)> progress)
     : sc_module(n),
       in("in", int(cfg.queue_depth)),
       ctx_(ctx),
@@ -390,9 +414,12 @@ Rop::Rop(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, 
       depth_(depth),
       progress_(std::move(progress)) {
     block_ = &ctx.block(basename(), ctx.core, "testing, blending and writing pixels", {"memory"});
-    pixels_ = &ctx.stats.add(std::string(basename()) + ".pixels_written", "pixels", "colour writes");
-    blended_ = &ctx.stats.add(std::string(basename()) + ".pixels_blended", "pixels", "colour writes that read and blended");
-    ztests_ = &ctx.stats.add(std::string(basename()) + ".late_z_tests", "pixels", "depth/stencil tests after shading");
+    pixels_ =
+        &ctx.stats.add(std::string(basename()) + ".pixels_written", "pixels", "colour writes");
+    blended_ = &ctx.stats.add(std::string(basename()) + ".pixels_blended", "pixels",
+                              "colour writes that read and blended");
+    ztests_ = &ctx.stats.add(std::string(basename()) + ".late_z_tests", "pixels",
+                             "depth/stencil tests after shading");
     SC_HAS_PROCESS(Rop);
     SC_THREAD(run);
 }
@@ -422,7 +449,8 @@ void Rop::retire(const FragmentDone& f) {
     const uint64_t late = run.counters().late_z_tests - late0;
     const SurfaceLines depth(run.targets().depth, shift);
     std::array<SurfaceLines, gcs::kMaxColorTargets> color;
-    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t) color[t] = SurfaceLines(run.color_target(t), shift);
+    for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t)
+        color[t] = SurfaceLines(run.color_target(t), shift);
     std::vector<std::pair<uint64_t, bool>> clines;  // line, blended
     uint64_t written = 0, blended = 0;
     for (const auto& px : run.last_rop_pixels()) {
@@ -440,7 +468,8 @@ void Rop::retire(const FragmentDone& f) {
             for (uint32_t k = 0; k < 4; ++k)
                 for (uint32_t s = 0; s < g.x * g.y; ++s)
                     if (q.smask[k] >> s & 1) {
-                        const auto [sx, sy] = g.slot(q.x + int32_t(k & 1), q.y + int32_t(k >> 1), s);
+                        const auto [sx, sy] =
+                            g.slot(q.x + int32_t(k & 1), q.y + int32_t(k >> 1), s);
                         dlines.push_back(depth.line(sx, sy));
                     }
     }
@@ -449,7 +478,8 @@ void Rop::retire(const FragmentDone& f) {
     *pixels_ += written;
     *blended_ += blended;
     *ztests_ += late;
-    const uint64_t color_cycles = (written - blended + px_rate_ - 1) / px_rate_ + (blended + blend_rate_ - 1) / blend_rate_;
+    const uint64_t color_cycles =
+        (written - blended + px_rate_ - 1) / px_rate_ + (blended + blend_rate_ - 1) / blend_rate_;
     const uint64_t cycles = std::max<uint64_t>({1, color_cycles, (late + px_rate_ - 1) / px_rate_});
     const Tick t = clk.edge_at_or_after(now_tick());
     for (uint64_t l : dlines) mem_.request(depth_, {l, true, false, Client::Depth}, t);
@@ -457,9 +487,12 @@ void Rop::retire(const FragmentDone& f) {
         if (i && clines[i].first == clines[i - 1].first) continue;
         // A blended line is read; a plain write is posted (the cache fetches on a miss).
         bool any_blend = false;
-        for (size_t k = i; k < clines.size() && clines[k].first == clines[i].first; ++k) any_blend |= clines[k].second;
-        if (any_blend) mem_.request(color_, {clines[i].first, true, false, Client::Color}, t);
-        else color_.request({clines[i].first, true, false, Client::Color}, t);
+        for (size_t k = i; k < clines.size() && clines[k].first == clines[i].first; ++k)
+            any_blend |= clines[k].second;
+        if (any_blend)
+            mem_.request(color_, {clines[i].first, true, false, Client::Color}, t);
+        else
+            color_.request({clines[i].first, true, false, Client::Color}, t);
     }
     ctx_.busy(*block_, t, cycles);
     wait_until(t + cycles * clk.period);

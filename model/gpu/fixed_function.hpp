@@ -33,12 +33,13 @@ class ShaderCore;
 // Round-robin dispatch of warps to the cores' input queues; a producer
 // blocks while every queue is full.
 class Distributor {
-public:
-    explicit Distributor(std::vector<sc_core::sc_fifo<WarpJob>*> queues) : queues_(std::move(queues)) {}
+  public:
+    explicit Distributor(std::vector<sc_core::sc_fifo<WarpJob>*> queues)
+        : queues_(std::move(queues)) {}
     // Returns the cycles waited for room (back-pressure from the cores).
     uint64_t send(const WarpJob& j, const Clock& clk);
 
-private:
+  private:
     std::vector<sc_core::sc_fifo<WarpJob>*> queues_;
     size_t next_ = 0;
 };
@@ -46,24 +47,25 @@ private:
 // Counts outstanding memory requests of one block and wakes its thread
 // when they are all back.
 class MemWaiter : public MemSink {
-public:
+  public:
     void request(MemTarget& t, const MemRequest& r, Tick at);
     // Blocks until every request is back; returns when (now).
     void wait_all();
     void mem_response(uint64_t, Tick) override;
 
-private:
+  private:
     uint32_t outstanding_ = 0;
     Tick ready_ = 0;
     sc_core::sc_event ev_;
 };
 
 class VertexFetch : public sc_core::sc_module {
-public:
-    VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2, Distributor& cores);
+  public:
+    VertexFetch(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+                MemTarget* l2, Distributor& cores);
     sc_core::sc_fifo<DrawJob> in;
 
-private:
+  private:
     void run();
     Context& ctx_;
     uint32_t rate_;
@@ -75,8 +77,9 @@ private:
 };
 
 class PrimitiveAssembly : public sc_core::sc_module {
-public:
-    PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, sc_core::sc_fifo<PrimWork>& out);
+  public:
+    PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+                      sc_core::sc_fifo<PrimWork>& out);
     sc_core::sc_fifo<DrawJob> in;
     // A vertex batch of the current draw is shaded.
     void vertex_done(DrawState* d, size_t batch);
@@ -86,7 +89,7 @@ public:
     // Told whenever primitive assembly takes a tessellated primitive.
     std::function<void()> on_take;
 
-private:
+  private:
     void run();
     Context& ctx_;
     double per_prim_;
@@ -97,16 +100,16 @@ private:
 };
 
 class Tessellator : public sc_core::sc_module {
-public:
-    Tessellator(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, Distributor& cores,
-                PrimitiveAssembly& pa);
+  public:
+    Tessellator(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+                Distributor& cores, PrimitiveAssembly& pa);
     sc_core::sc_fifo<DrawJob> in;
     // Progress it waits on: vertex batches and control warps shaded,
     // primitives taken by primitive assembly.
     void control_done(DrawState* d, size_t warp);
     void progress() { progress_.notify(sc_core::SC_ZERO_TIME); }
 
-private:
+  private:
     void run();
     Context& ctx_;
     double per_point_, per_prim_;
@@ -119,12 +122,12 @@ private:
 };
 
 class Rasterizer : public sc_core::sc_module {
-public:
-    Rasterizer(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& depth, Distributor& cores,
-               std::function<void(DrawState*)> progress);
+  public:
+    Rasterizer(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg,
+               CacheModule& depth, Distributor& cores, std::function<void(DrawState*)> progress);
     sc_core::sc_fifo<PrimWork> in;
 
-private:
+  private:
     void run();
     Context& ctx_;
     double tri_rate_;
@@ -137,13 +140,13 @@ private:
 };
 
 class Rop : public sc_core::sc_module {
-public:
-    Rop(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& color, CacheModule& depth,
-        std::function<void(DrawState*)> progress);
+  public:
+    Rop(sc_core::sc_module_name n, Context& ctx, const config::GpuConfig& cfg, CacheModule& color,
+        CacheModule& depth, std::function<void(DrawState*)> progress);
     sc_core::sc_fifo<FragmentDone> in;
     void begin_draw() { next_ = 0; }
 
-private:
+  private:
     void run();
     void retire(const FragmentDone& f);
     Context& ctx_;

@@ -292,7 +292,11 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
         g_.rop_->begin_draw();
         d.tessellated = run.tessellated();
         if (d.tessellated) {
-            if (!g_.ts_) fail("draw at call {}: patches, but the trace's first pass found none and built no tessellator", pkt.call_no);
+            if (!g_.ts_)
+                fail(
+                    "draw at call {}: patches, but the trace's first pass found none and built no "
+                    "tessellator",
+                    pkt.call_no);
             g_.ts_->in.write({&d});
         }
         g_.vf_->in.write({&d});
@@ -407,7 +411,8 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
     // model's state.
     bool warmup(uint32_t frame) const {
         const auto& fr = g_.plan_.frame_representative;
-        return frame + 1 < fr.size() && fr[frame] != int64_t(frame) && fr[frame + 1] == int64_t(frame) + 1;
+        return frame + 1 < fr.size() && fr[frame] != int64_t(frame) &&
+               fr[frame + 1] == int64_t(frame) + 1;
     }
 
     void skip(gcs::Packet&& p, int64_t rep) {
@@ -498,8 +503,8 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                     f.execute(p);
                     // The source rectangle's sample slots (a resolve reads every sample).
                     const gcs::SampleGrid g = x.src.grid();
-                    rect_lines(x.src, x.src_x * int32_t(g.x), x.src_y * int32_t(g.y), x.source_w() * g.x,
-                               x.source_h() * g.y, shift_, rd);
+                    rect_lines(x.src, x.src_x * int32_t(g.x), x.src_y * int32_t(g.y),
+                               x.source_w() * g.x, x.source_h() * g.y, shift_, rd);
                     rect_lines(x.dst, x.dst_x, x.dst_y, x.w, x.h, shift_, wr);
                     copy(rd, x.aspects ? Client::Depth : Client::Color, wr, x.client);
                 } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
@@ -530,7 +535,8 @@ class CommandProcessor : public sc_core::sc_module, public MemSink {
                                                 s.bytes - off, used,
                                                 fmt::format("command buffer at 0x{:x}", s.address));
                     const auto& fr = g_.plan_.frame_representative;
-                    if (frame_no_ < fr.size() && fr[frame_no_] != int64_t(frame_no_) && !warmup(frame_no_)) {
+                    if (frame_no_ < fr.size() && fr[frame_no_] != int64_t(frame_no_) &&
+                        !warmup(frame_no_)) {
                         off += used;
                         skip(std::move(p), fr[frame_no_]);
                         continue;
@@ -656,17 +662,24 @@ void Gpu::enable_timeline(const TimelineOptions& o) {
     }
     for (size_t i = 0; i < cores_.size(); ++i) {
         ShaderCore* core = cores_[i].get();
-        tl_gauges_.push_back({"queue occupancy", fmt::format("core{}.in", i), [core] { return double(core->in.num_available()); }});
+        tl_gauges_.push_back({"queue occupancy", fmt::format("core{}.in", i),
+                              [core] { return double(core->in.num_available()); }});
     }
-    tl_gauges_.push_back({"queue occupancy", "vertex_fetch.in", [this] { return double(vf_->in.num_available()); }});
-    tl_gauges_.push_back({"queue occupancy", "clip.in", [this] { return double(pa_->in.num_available()); }});
-    tl_gauges_.push_back({"queue occupancy", "raster.in", [this] { return double(rs_->in.num_available()); }});
-    tl_gauges_.push_back({"queue occupancy", "rop.in", [this] { return double(rop_->in.num_available()); }});
+    tl_gauges_.push_back(
+        {"queue occupancy", "vertex_fetch.in", [this] { return double(vf_->in.num_available()); }});
+    tl_gauges_.push_back(
+        {"queue occupancy", "clip.in", [this] { return double(pa_->in.num_available()); }});
+    tl_gauges_.push_back(
+        {"queue occupancy", "raster.in", [this] { return double(rs_->in.num_available()); }});
+    tl_gauges_.push_back(
+        {"queue occupancy", "rop.in", [this] { return double(rop_->in.num_available()); }});
     for (uint32_t c = 0; c < dram_.org.channels; ++c)
-        tl_gauges_.push_back({"DRAM queue (bursts)", fmt::format("dram.ch{}", c), [this, c] { return double(mc_->queued(c)); }});
+        tl_gauges_.push_back({"DRAM queue (bursts)", fmt::format("dram.ch{}", c),
+                              [this, c] { return double(mc_->queued(c)); }});
     for (size_t i = 0; i < cores_.size(); ++i) {
         ShaderCore* core = cores_[i].get();
-        tl_gauges_.push_back({"warps resident", fmt::format("core{}", i), [core] { return double(core->resident_warps()); }});
+        tl_gauges_.push_back({"warps resident", fmt::format("core{}", i),
+                              [core] { return double(core->resident_warps()); }});
     }
 }
 
@@ -694,10 +707,12 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan&
     host_->produce = std::move(produce);
     total_.before = ctx_.stats.snapshot();
     if (tl_opts_) {
-        if (!plan_.frame_representative.empty() || plan_.draws) fail("--timeline needs a run without sampling");
+        if (!plan_.frame_representative.empty() || plan_.draws)
+            fail("--timeline needs a run without sampling");
         std::vector<uint64_t> start(tl_counters_.size());
         for (size_t i = 0; i < start.size(); ++i) start[i] = total_.before[tl_counters_[i]];
-        tl_ = std::make_unique<TimelineWindows>(ctx_.core.tick_of(tl_opts_->interval_cycles), tl_opts_->max_windows, start, 0);
+        tl_ = std::make_unique<TimelineWindows>(ctx_.core.tick_of(tl_opts_->interval_cycles),
+                                                tl_opts_->max_windows, start, 0);
         time_observer.fn = [](void* g) { static_cast<Gpu*>(g)->timeline_sample(); };
         time_observer.arg = this;
         time_observer.next = tl_->interval();
@@ -718,7 +733,8 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan&
     // With sampling, the whole run is the sum of its frames, extrapolated ones included.
     bool estimated = false;
     for (const auto& d : draws_) estimated |= d.level == "estimated";
-    for (const auto& f : frames_) estimated |= f.level == "estimated";  // a warm-up frame's draws ran detailed
+    for (const auto& f : frames_)
+        estimated |= f.level == "estimated";  // a warm-up frame's draws ran detailed
     if (estimated) {
         Interval t;
         t.level = "estimated";
@@ -744,9 +760,10 @@ std::string Gpu::topology() const {
         "(fragment) -> rop\n",
         cores_.size() - 1, cores_.size() - 1);
     if (ts_)
-        s += fmt::format("core0..core{0} (vertex) -> tessellator -> core0..core{0} (control) -> tessellator -> "
-                         "core0..core{0} (evaluation) -> clip\n",
-                         cores_.size() - 1);
+        s += fmt::format(
+            "core0..core{0} (vertex) -> tessellator -> core0..core{0} (control) -> tessellator -> "
+            "core0..core{0} (evaluation) -> clip\n",
+            cores_.size() - 1);
     else
         s += "no tessellator: the trace draws no patches\n";
     if (usage_.textures)
@@ -780,14 +797,15 @@ void Gpu::write_timeline(const std::string& path) const {
     if (!out) fail("{}: cannot write the timeline", path);
     // Streamed one event per line: a long run's file is written without
     // holding all of it in memory.
-    out << "{\"displayTimeUnit\":\"ns\",\n\"otherData\":" << json({{"generator", "gpusim run --timeline"},
-                                                                    {"interval_core_cycles", ctx_.core.cycle_of(tl_->interval())},
-                                                                    {"windows", tl_->windows().size()},
-                                                                    {"draws", draws_.size()},
-                                                                    {"batch_spans", ctx_.batches.spans.size()},
-                                                                    {"batch_spans_truncated", ctx_.batches.truncated},
-                                                                    {"frames", frames_.size()}})
-                                                                 .dump()
+    out << "{\"displayTimeUnit\":\"ns\",\n\"otherData\":"
+        << json({{"generator", "gpusim run --timeline"},
+                 {"interval_core_cycles", ctx_.core.cycle_of(tl_->interval())},
+                 {"windows", tl_->windows().size()},
+                 {"draws", draws_.size()},
+                 {"batch_spans", ctx_.batches.spans.size()},
+                 {"batch_spans_truncated", ctx_.batches.truncated},
+                 {"frames", frames_.size()}})
+               .dump()
         << ",\n\"traceEvents\":[\n";
     bool first = true;
     auto ev = [&](const json& e) {
@@ -795,20 +813,42 @@ void Gpu::write_timeline(const std::string& path) const {
         first = false;
     };
     enum { kDraws = 1, kWindows = 2, kCounters = 3, kBatches = 4 };
-    ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kDraws}, {"args", {{"name", "busy per draw"}}}});
-    ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kWindows}, {"args", {{"name", "busy per window"}}}});
-    ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kCounters}, {"args", {{"name", "counters"}}}});
-    if (ctx_.batches.on) ev({{"name", "process_name"}, {"ph", "M"}, {"pid", kBatches}, {"args", {{"name", "busy per batch, warps"}}}});
+    ev({{"name", "process_name"},
+        {"ph", "M"},
+        {"pid", kDraws},
+        {"args", {{"name", "busy per draw"}}}});
+    ev({{"name", "process_name"},
+        {"ph", "M"},
+        {"pid", kWindows},
+        {"args", {{"name", "busy per window"}}}});
+    ev({{"name", "process_name"},
+        {"ph", "M"},
+        {"pid", kCounters},
+        {"args", {{"name", "counters"}}}});
+    if (ctx_.batches.on)
+        ev({{"name", "process_name"},
+            {"ph", "M"},
+            {"pid", kBatches},
+            {"args", {{"name", "busy per batch, warps"}}}});
     const size_t nb = ctx_.blocks.size();
-    ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", kDraws}, {"tid", 0}, {"args", {{"name", "draws and frames"}}}});
+    ev({{"name", "thread_name"},
+        {"ph", "M"},
+        {"pid", kDraws},
+        {"tid", 0},
+        {"args", {{"name", "draws and frames"}}}});
     for (size_t b = 0; b < nb; ++b)
         for (int pid : {int(kDraws), int(kWindows), int(kBatches)})
             if (pid != kBatches || ctx_.batches.on)
-                ev({{"name", "thread_name"}, {"ph", "M"}, {"pid", pid}, {"tid", b + 1}, {"args", {{"name", ctx_.blocks[b].name}}}});
+                ev({{"name", "thread_name"},
+                    {"ph", "M"},
+                    {"pid", pid},
+                    {"tid", b + 1},
+                    {"args", {{"name", ctx_.blocks[b].name}}}});
     // A block's busy cycles over a stretch, as a span from the stretch's
     // start: the cycles are in args, the span as long as they take (at most
     // the stretch).
-    auto busy_span = [&](int pid, size_t b, const std::string& name, Tick start, Tick end, uint64_t cycles) {
+    auto busy_span = [&](int pid, size_t b, const std::string& name, Tick start, Tick end,
+                         uint64_t cycles) {
         if (!cycles) return;
         const Tick len = std::min<Tick>(end - start, cycles * ctx_.blocks[b].clock->period);
         ev({{"name", name},
@@ -838,31 +878,57 @@ void Gpu::write_timeline(const std::string& path) const {
         const Interval& d = units[i];
         if (d.after.empty()) continue;
         stretches.push_back({"between draws", prev_end, d.start, prev, &d.before});
-        const std::string name = per_frame ? fmt::format("frame {}", i)
-                                           : fmt::format("draw {} (call {}, program {})", i, f_.draws()[i].call_no, f_.draws()[i].program);
+        const std::string name = per_frame
+                                     ? fmt::format("frame {}", i)
+                                     : fmt::format("draw {} (call {}, program {})", i,
+                                                   f_.draws()[i].call_no, f_.draws()[i].program);
         stretches.push_back({name, d.start, d.end, &d.before, &d.after});
-        if (!per_frame) ev({{"name", name}, {"ph", "X"}, {"pid", kDraws}, {"tid", 0}, {"ts", us(d.start)}, {"dur", us(d.end - d.start)},
-                            {"args", {{"level", d.level}, {"core_cycles", ctx_.core.cycle_of(d.end - d.start)}}}});
+        if (!per_frame)
+            ev({{"name", name},
+                {"ph", "X"},
+                {"pid", kDraws},
+                {"tid", 0},
+                {"ts", us(d.start)},
+                {"dur", us(d.end - d.start)},
+                {"args",
+                 {{"level", d.level}, {"core_cycles", ctx_.core.cycle_of(d.end - d.start)}}}});
         prev = &d.after;
         prev_end = d.end;
     }
     stretches.push_back({"between draws", prev_end, total_.end, prev, &total_.after});
     for (const auto& s : stretches)
         for (size_t b = 0; b < nb; ++b)
-            busy_span(kDraws, b, s.name, s.start, std::max(s.start, s.end), (*s.after)[busy_idx[b]] - (*s.before)[busy_idx[b]]);
+            busy_span(kDraws, b, s.name, s.start, std::max(s.start, s.end),
+                      (*s.after)[busy_idx[b]] - (*s.before)[busy_idx[b]]);
     for (size_t i = 0; i < frames_.size(); ++i)
         if (!frames_[i].after.empty())
-            ev({{"name", fmt::format("frame {} presented", i)}, {"ph", "i"}, {"s", "g"}, {"pid", kDraws}, {"tid", 0}, {"ts", us(frames_[i].end)}});
+            ev({{"name", fmt::format("frame {} presented", i)},
+                {"ph", "i"},
+                {"s", "g"},
+                {"pid", kDraws},
+                {"tid", 0},
+                {"ts", us(frames_[i].end)}});
     // Per window: busy spans, DRAM bandwidth per channel, gauges.
     for (const auto& w : tl_->windows()) {
         for (size_t b = 0; b < nb; ++b) busy_span(kWindows, b, "busy", w.start, w.end, w.delta[b]);
         const double ns = double(w.end - w.start) * 1e-6;
         json bw = json::object();
-        for (size_t k = nb; k < w.delta.size(); ++k) bw[tl_counter_names_[k]] = ns > 0 ? double(w.delta[k]) / ns : 0.0;  // bytes/ns = GB/s
-        ev({{"name", "DRAM GB/s"}, {"ph", "C"}, {"pid", kCounters}, {"ts", us(w.start)}, {"args", bw}});
+        for (size_t k = nb; k < w.delta.size(); ++k)
+            bw[tl_counter_names_[k]] = ns > 0 ? double(w.delta[k]) / ns : 0.0;  // bytes/ns = GB/s
+        ev({{"name", "DRAM GB/s"},
+            {"ph", "C"},
+            {"pid", kCounters},
+            {"ts", us(w.start)},
+            {"args", bw}});
         std::map<std::string, json> tracks;
-        for (size_t g = 0; g < tl_gauges_.size(); ++g) tracks[tl_gauges_[g].track][tl_gauges_[g].name] = w.gauge[g];
-        for (auto& [track, args] : tracks) ev({{"name", track}, {"ph", "C"}, {"pid", kCounters}, {"ts", us(w.start)}, {"args", args}});
+        for (size_t g = 0; g < tl_gauges_.size(); ++g)
+            tracks[tl_gauges_[g].track][tl_gauges_[g].name] = w.gauge[g];
+        for (auto& [track, args] : tracks)
+            ev({{"name", track},
+                {"ph", "C"},
+                {"pid", kCounters},
+                {"ts", us(w.start)},
+                {"args", args}});
     }
     // Per batch: the busy cycles each piece of work charged, and each warp's
     // life on its core, from admission to retirement (async: they overlap).
@@ -881,8 +947,20 @@ void Gpu::write_timeline(const std::string& path) const {
         } else {
             const std::string id = fmt::format("0x{:x}", (uint64_t(t) << 48) | s.id);
             const char* kind = s.id & 1 ? "fragment warp" : "vertex warp";
-            ev({{"name", kind}, {"cat", "warp"}, {"ph", "b"}, {"id", id}, {"pid", kBatches}, {"tid", t}, {"ts", us(s.start)}});
-            ev({{"name", kind}, {"cat", "warp"}, {"ph", "e"}, {"id", id}, {"pid", kBatches}, {"tid", t}, {"ts", us(s.end)}});
+            ev({{"name", kind},
+                {"cat", "warp"},
+                {"ph", "b"},
+                {"id", id},
+                {"pid", kBatches},
+                {"tid", t},
+                {"ts", us(s.start)}});
+            ev({{"name", kind},
+                {"cat", "warp"},
+                {"ph", "e"},
+                {"id", id},
+                {"pid", kBatches},
+                {"tid", t},
+                {"ts", us(s.end)}});
         }
     }
     out << "\n]}\n";

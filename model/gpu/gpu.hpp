@@ -65,7 +65,7 @@ class Host;
 // What a trace uses, from a pass through its command stream: the GPU builds
 // only those blocks.
 struct TraceUsage {
-    bool textures = true;  // some program declares a sampler
+    bool textures = true;       // some program declares a sampler
     bool tessellation = false;  // some draw draws patches
 };
 

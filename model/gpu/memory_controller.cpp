@@ -4,22 +4,27 @@
 
 namespace gpusim::gpu {
 
-MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx, const dram::Params& p, bool detailed,
-                                   uint32_t line_bytes)
+MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx,
+                                   const dram::Params& p, bool detailed, uint32_t line_bytes)
     : sc_module(name), ctx_(ctx), p_(p), detailed_(detailed), line_bytes_(line_bytes), approx_(p) {
     const uint32_t burst = p.org.burst_bytes();
     if (line_bytes % burst && burst % line_bytes)
-        fail("config: the cache line ({} bytes) and the DRAM burst ({} bytes) must divide one another", line_bytes, burst);
+        fail(
+            "config: the cache line ({} bytes) and the DRAM burst ({} bytes) must divide one "
+            "another",
+            line_bytes, burst);
     bursts_per_line_ = std::max<uint32_t>(1, line_bytes / burst);
     for (uint32_t c = 0; c < p.org.channels; ++c) ctl_.emplace_back(p, c);
     waiting_.resize(p.org.channels);
     due_.assign(p.org.channels, 0);
     const std::string n = basename();
     auto& s = ctx.stats;
-    for (uint32_t c = 0; c < p.org.channels; ++c)
-    {
-        channel_blocks_.push_back(&ctx.block(fmt::format("{}.ch{}", n, c), ctx.mem, "the channel's data bus was transferring", {"refresh"}));
-        channel_bytes_.push_back(&s.add(fmt::format("{}.ch{}.bytes", n, c), "bytes", "bytes its bursts moved (reads and writes)"));
+    for (uint32_t c = 0; c < p.org.channels; ++c) {
+        channel_blocks_.push_back(&ctx.block(fmt::format("{}.ch{}", n, c), ctx.mem,
+                                             "the channel's data bus was transferring",
+                                             {"refresh"}));
+        channel_bytes_.push_back(&s.add(fmt::format("{}.ch{}.bytes", n, c), "bytes",
+                                        "bytes its bursts moved (reads and writes)"));
     }
     for (size_t c = 0; c < kClients; ++c) {
         const std::string k = n + "." + gcs::client_name(Client(c));
@@ -31,16 +36,21 @@ MemoryController::MemoryController(sc_core::sc_module_name name, Context& ctx, c
         tex_mode_bytes_[m] = &s.add(fmt::format("{}.texture.{}.read_bytes", n, modes[m]), "bytes",
                                     "bytes read from DRAM for texture lookups filtered this way");
     row_hits_ = &s.add(n + ".row_hits", "bursts", "column accesses to an open row");
-    row_misses_ = &s.add(n + ".row_misses", "bursts", "accesses that needed an ACT of a closed bank");
-    row_conflicts_ = &s.add(n + ".row_conflicts", "bursts", "accesses that needed a PRE of another row, then an ACT");
+    row_misses_ =
+        &s.add(n + ".row_misses", "bursts", "accesses that needed an ACT of a closed bank");
+    row_conflicts_ = &s.add(n + ".row_conflicts", "bursts",
+                            "accesses that needed a PRE of another row, then an ACT");
     acts_ = &s.add(n + ".activates", "commands", "ACT commands");
-    refreshes_ = &s.add(n + ".refreshes", "commands", "all-bank refreshes (those in idle time included)");
+    refreshes_ =
+        &s.add(n + ".refreshes", "commands", "all-bank refreshes (those in idle time included)");
     reads_ = &s.add(n + ".reads", "bursts", "read bursts");
     writes_ = &s.add(n + ".writes", "bursts", "write bursts");
     forwarded_ = &s.add(n + ".forwarded_reads", "bursts", "reads answered from the write queue");
-    latency_sum_ = &s.add(n + ".read_latency_sum", "memory cycles", "sum over read bursts of arrival to last data");
+    latency_sum_ = &s.add(n + ".read_latency_sum", "memory cycles",
+                          "sum over read bursts of arrival to last data");
     latency_count_ = &s.add(n + ".read_latency_count", "bursts", "read bursts in read_latency_sum");
-    queue_full_ = &s.add(n + ".queue_full_cycles", "memory cycles", "cycles a burst waited because its channel's queue was full");
+    queue_full_ = &s.add(n + ".queue_full_cycles", "memory cycles",
+                         "cycles a burst waited because its channel's queue was full");
     SC_HAS_PROCESS(MemoryController);
     SC_METHOD(tick);
     sensitive << wake_;
@@ -53,11 +63,13 @@ Tick MemoryController::request(const MemRequest& r, Tick at) {
     const uint32_t burst = p_.org.burst_bytes();
     const uint64_t base = r.line * line_bytes_;
     (r.write ? write_bytes_ : read_bytes_)[size_t(r.client)][0] += line_bytes_;
-    if (!r.write && r.client == Client::Texture && r.sub < 4) *tex_mode_bytes_[r.sub] += line_bytes_;
+    if (!r.write && r.client == Client::Texture && r.sub < 4)
+        *tex_mode_bytes_[r.sub] += line_bytes_;
     if (!detailed_) {
         // Reservations, no scheduling: see dram::Approximate.
         uint64_t done = arrival;
-        for (uint32_t b = 0; b < bursts_per_line_; ++b) done = std::max(done, approx_.access(base + uint64_t(b) * burst, r.write, arrival));
+        for (uint32_t b = 0; b < bursts_per_line_; ++b)
+            done = std::max(done, approx_.access(base + uint64_t(b) * burst, r.write, arrival));
         if (!r.write) *latency_count_ += bursts_per_line_;
         return r.write ? at : mc.tick_of(done);
     }
@@ -138,12 +150,16 @@ void MemoryController::tick() {
             if (!waiting_[c].empty()) next = std::min(next, now + 1);
         }
         if (!pending_.empty()) next = std::min(next, pending_.top().arrival);
-        if (next != UINT64_MAX) schedule(std::max(next, now + 1));
-        else if (busy) fail("memory controller: no progress at memory cycle {}", now);
+        if (next != UINT64_MAX)
+            schedule(std::max(next, now + 1));
+        else if (busy)
+            fail("memory controller: no progress at memory cycle {}", now);
     });
 }
 
-size_t MemoryController::queued(uint32_t c) const { return detailed_ ? ctl_[c].queued() + waiting_[c].size() : 0; }
+size_t MemoryController::queued(uint32_t c) const {
+    return detailed_ ? ctl_[c].queued() + waiting_[c].size() : 0;
+}
 
 void MemoryController::sync_stats() {
     // Both models' counts: a run may switch between them draw by draw.
@@ -151,8 +167,10 @@ void MemoryController::sync_stats() {
     dram::Stats t;
     for (uint32_t c = 0; c < ctl_.size(); ++c) {
         const dram::Stats& s = ctl_[c].stats();
-        *channel_blocks_[c]->busy = ctl_[c].channel().data_busy_cycles() + approx_.data_busy_cycles(c);
-        channel_blocks_[c]->stall("refresh") = s.refresh_stall_cycles + approx_.refresh_stall_cycles(c);
+        *channel_blocks_[c]->busy =
+            ctl_[c].channel().data_busy_cycles() + approx_.data_busy_cycles(c);
+        channel_blocks_[c]->stall("refresh") =
+            s.refresh_stall_cycles + approx_.refresh_stall_cycles(c);
         *channel_bytes_[c] = s.read_bytes + s.write_bytes + approx_.bytes(c);
         t.row_hits += s.row_hits;
         t.row_misses += s.row_misses;

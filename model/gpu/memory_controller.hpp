@@ -14,8 +14,9 @@
 namespace gpusim::gpu {
 
 class MemoryController : public sc_core::sc_module, public MemTarget {
-public:
-    MemoryController(sc_core::sc_module_name name, Context& ctx, const dram::Params& p, bool detailed, uint32_t line_bytes);
+  public:
+    MemoryController(sc_core::sc_module_name name, Context& ctx, const dram::Params& p,
+                     bool detailed, uint32_t line_bytes);
 
     Tick request(const MemRequest& r, Tick at) override;
     // Switches between the detailed and the approximate DRAM (at a draw
@@ -28,7 +29,7 @@ public:
     // Bursts queued for channel c, in the controller and waiting for room.
     size_t queued(uint32_t c) const;
 
-private:
+  private:
     struct Line {
         MemSink* sink = nullptr;
         uint64_t tag = 0;
@@ -40,9 +41,11 @@ private:
         uint64_t arrival;  // memory cycle
         uint64_t seq;
         uint64_t address;  // of its first burst (a line's bursts arrive together, in order)
-        uint32_t line;  // index into lines_
+        uint32_t line;     // index into lines_
         bool write;
-        bool operator>(const Pending& o) const { return arrival != o.arrival ? arrival > o.arrival : seq > o.seq; }
+        bool operator>(const Pending& o) const {
+            return arrival != o.arrival ? arrival > o.arrival : seq > o.seq;
+        }
     };
     void tick();
     void schedule(uint64_t cycle);
@@ -71,7 +74,8 @@ private:
     std::vector<Block*> channel_blocks_;
     std::vector<uint64_t*> channel_bytes_;
     std::array<uint64_t*, kClients> read_bytes_{}, write_bytes_{};
-    uint64_t *row_hits_, *row_misses_, *row_conflicts_, *acts_, *refreshes_, *reads_, *writes_, *forwarded_;
+    uint64_t *row_hits_, *row_misses_, *row_conflicts_, *acts_, *refreshes_, *reads_, *writes_,
+        *forwarded_;
     uint64_t *latency_sum_, *latency_count_, *queue_full_;
     std::array<uint64_t*, 4> tex_mode_bytes_{};  // texture reads by filter mode
 };

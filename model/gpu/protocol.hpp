@@ -19,9 +19,9 @@ struct DrawState {
     uint64_t index = 0;
     std::vector<uint32_t> batch_max_id;  // per vertex batch, the largest vertex id in it
     std::vector<uint8_t> batch_done;
-    size_t done_prefix = 0;               // batches 0 .. done_prefix-1 are shaded
-    uint64_t fragment_warps = 0;          // sent to the cores
-    uint64_t warps_retired = 0;           // left the ROP
+    size_t done_prefix = 0;       // batches 0 .. done_prefix-1 are shaded
+    uint64_t fragment_warps = 0;  // sent to the cores
+    uint64_t warps_retired = 0;   // left the ROP
     bool raster_done = false;
     // Tessellated draws: the control warps shaded; the evaluation batches
     // (as the tessellator makes them) and which are shaded; primitives the
@@ -47,10 +47,12 @@ struct DrawState {
 struct WarpJob {
     enum Kind : uint8_t { Vertex, Fragment, Control, Evaluation, Stop } kind = Stop;
     DrawState* draw = nullptr;
-    size_t batch = 0;                       // vertex and evaluation batch, control warp
+    size_t batch = 0;                         // vertex and evaluation batch, control warp
     func::FragmentWarp* fragments = nullptr;  // fragment (the ROP deletes it)
 };
-inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) { return o << "warp job " << int(j.kind); }
+inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) {
+    return o << "warp job " << int(j.kind);
+}
 
 // What primitive assembly found for one primitive, for the rasterizer to
 // charge: the functional work is already done (and its quads queued in
@@ -62,25 +64,33 @@ struct PrimWork {
     size_t quads_ready = 0;             // cumulative quads past the early tests after it
     std::vector<uint64_t> depth_lines;  // depth lines the early tests touched
 };
-inline std::ostream& operator<<(std::ostream& o, const PrimWork& p) { return o << "primitive work"; }
+inline std::ostream& operator<<(std::ostream& o, const PrimWork& p) {
+    return o << "primitive work";
+}
 
 struct DrawJob {
     DrawState* draw = nullptr;
 };
-inline std::ostream& operator<<(std::ostream& o, const DrawJob&) { return o << "draw job"; }
+inline std::ostream& operator<<(std::ostream& o, const DrawJob&) {
+    return o << "draw job";
+}
 
 struct FragmentDone {
     DrawState* draw = nullptr;
     func::FragmentWarp* warp = nullptr;
 };
-inline std::ostream& operator<<(std::ostream& o, const FragmentDone&) { return o << "shaded warp"; }
+inline std::ostream& operator<<(std::ostream& o, const FragmentDone&) {
+    return o << "shaded warp";
+}
 
 // A command buffer in GPU memory, handed from the host to the command processor.
 struct Submission {
     uint64_t address = 0, bytes = 0;
     bool end = false;  // the host has no more work
 };
-inline std::ostream& operator<<(std::ostream& o, const Submission& s) { return o << "submission of " << s.bytes << " bytes"; }
+inline std::ostream& operator<<(std::ostream& o, const Submission& s) {
+    return o << "submission of " << s.bytes << " bytes";
+}
 
 // The cache line (address / line size) of each pixel of a surface.
 struct SurfaceLines {
@@ -90,8 +100,13 @@ struct SurfaceLines {
     bool valid = false;
     SurfaceLines() = default;
     SurfaceLines(const gcs::SurfaceDesc& s, uint32_t line_shift)
-        : base(s.address), layout(s.valid() ? s.layout() : gcs::SurfaceLayout()), shift(line_shift), valid(s.valid()) {}
-    uint64_t line(int32_t x, int32_t y) const { return (base + layout.offset(uint32_t(x), uint32_t(y))) >> shift; }
+        : base(s.address),
+          layout(s.valid() ? s.layout() : gcs::SurfaceLayout()),
+          shift(line_shift),
+          valid(s.valid()) {}
+    uint64_t line(int32_t x, int32_t y) const {
+        return (base + layout.offset(uint32_t(x), uint32_t(y))) >> shift;
+    }
 };
 
 }  // namespace gpusim::gpu

@@ -22,7 +22,7 @@ namespace gpusim::gpu {
 
 // Per-frame measures from the command stream alone (no shading).
 class FrameFeatures final : public gcs::PacketSink {
-public:
+  public:
     static constexpr size_t kCount = 8;
     void packet(gcs::Packet&& p) override { observe(p); }
     void observe(const gcs::Packet& p);
@@ -35,7 +35,7 @@ public:
     // Whether any draw draws patches: only then is a tessellator built.
     bool draws_patches() const { return draws_patches_; }
 
-private:
+  private:
     std::vector<double> cur_ = std::vector<double>(kCount, 0.0);
     std::vector<std::vector<double>> frames_;
     uint32_t program_ = 0, last_program_ = ~0u;
@@ -44,9 +44,10 @@ private:
 };
 
 struct FrameClusters {
-    std::vector<int64_t> representative;  // per frame: the frame simulated for it (itself for representatives)
+    std::vector<int64_t>
+        representative;  // per frame: the frame simulated for it (itself for representatives)
     std::vector<size_t> representatives;  // sorted
-    double estimated_error = 0;           // relative, from the spread of the measures within clusters
+    double estimated_error = 0;  // relative, from the spread of the measures within clusters
 };
 
 // k-means (deterministic: farthest-point seeding from frame 0, then Lloyd
@@ -56,7 +57,7 @@ FrameClusters cluster_frames(const std::vector<std::vector<double>>& features, s
 
 // The work of a draw from its functional counters, for scaling a cluster
 // representative's timing to another member.
-double draw_work(uint64_t vs_lane_instructions, uint64_t ps_lane_instructions, uint64_t texels, uint64_t pixels_written,
-                 uint64_t rs_quads);
+double draw_work(uint64_t vs_lane_instructions, uint64_t ps_lane_instructions, uint64_t texels,
+                 uint64_t pixels_written, uint64_t rs_quads);
 
 }  // namespace gpusim::gpu

@@ -219,7 +219,7 @@ bool ShaderCore::admit(uint64_t c) {
         return false;
     }
     const func::DrawRun& run = *j.draw->run;
-    const isa::Program& prog = j.kind == WarpJob::Vertex      ? run.vertex_program()
+    const isa::Program& prog = j.kind == WarpJob::Vertex       ? run.vertex_program()
                                : j.kind == WarpJob::Control    ? run.control_program()
                                : j.kind == WarpJob::Evaluation ? run.evaluation_program()
                                                                : run.fragment_program();
@@ -324,7 +324,8 @@ void ShaderCore::run() {
                 active_.erase(std::find(active_.begin(), active_.end(), best));
                 retire_at_ = kPending;
                 for (int i : active_)
-                    if (slots_[size_t(i)].done) retire_at_ = std::min(retire_at_, slots_[size_t(i)].last_write);
+                    if (slots_[size_t(i)].done)
+                        retire_at_ = std::min(retire_at_, slots_[size_t(i)].last_write);
             }
             while (admit(c)) {
             }

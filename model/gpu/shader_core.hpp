@@ -58,7 +58,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
         uint32_t regs = 0;
         uint64_t age = 0;
         uint64_t started = 0;  // the cycle it was admitted
-        bool done = false;  // every instruction issued and every result back
+        bool done = false;     // every instruction issued and every result back
     };
     void run();
     bool admit(uint64_t cycle);
@@ -73,7 +73,8 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     Context& ctx_;
     const config::GpuConfig& cfg_;
     sc_core::sc_fifo<FragmentDone>& rop_;
-    std::function<void(const WarpJob&)> geometry_done_;  // a vertex, control or evaluation warp left
+    std::function<void(const WarpJob&)>
+        geometry_done_;                 // a vertex, control or evaluation warp left
     std::unique_ptr<TextureUnit> tex_;  // none when no program of the trace samples a texture
     std::vector<Slot> slots_;
     std::vector<int> active_;  // used slots, oldest first

@@ -27,8 +27,10 @@ void EventQueue::fire() {
     if (!heap_.empty()) ev_.notify(to_time(heap_.top().t - n));
 }
 
-uint64_t& Stats::add(const std::string& name, const std::string& unit, const std::string& description) {
-    if (index(name) != std::string::npos) throw std::logic_error("statistic " + name + " declared twice");
+uint64_t& Stats::add(const std::string& name, const std::string& unit,
+                     const std::string& description) {
+    if (index(name) != std::string::npos)
+        throw std::logic_error("statistic " + name + " declared twice");
     info_.push_back({name, unit, description});
     values_.push_back(0);
     return values_.back();
@@ -45,12 +47,15 @@ void Context::busy(Block& b, Tick start, uint64_t cycles) {
     if (batches.on && cycles) batches.add(&b, start, start + cycles * b.clock->period, cycles);
 }
 
-Block& Context::block(const std::string& name, const Clock& clk, const std::string& what, std::vector<std::string> causes) {
+Block& Context::block(const std::string& name, const Clock& clk, const std::string& what,
+                      std::vector<std::string> causes) {
     Block b;
     b.name = name;
     b.clock = &clk;
     b.busy = &stats.add(name + ".busy", "cycles", "cycles " + what);
-    for (const auto& c : causes) b.stalls.emplace_back(c, &stats.add(name + ".stall." + c, "cycles", "cycles stalled on " + c));
+    for (const auto& c : causes)
+        b.stalls.emplace_back(c,
+                              &stats.add(name + ".stall." + c, "cycles", "cycles stalled on " + c));
     blocks.push_back(std::move(b));
     return blocks.back();
 }

@@ -22,8 +22,12 @@ namespace gpusim::gpu {
 using Tick = uint64_t;  // femtoseconds
 inline constexpr Tick kNeverTick = ~Tick(0);
 
-inline Tick now_tick() { return sc_core::sc_time_stamp().value(); }
-inline sc_core::sc_time to_time(Tick t) { return sc_core::sc_time::from_value(t); }
+inline Tick now_tick() {
+    return sc_core::sc_time_stamp().value();
+}
+inline sc_core::sc_time to_time(Tick t) {
+    return sc_core::sc_time::from_value(t);
+}
 // An observer of simulated time (the timeline): called from the model's own
 // processes when they wait or deliver events, once time has reached `next`.
 // It adds no process and no event of its own, so the model's scheduling,
@@ -49,13 +53,17 @@ inline void wait_until(Tick t) {
 // A clock: cycles of `period` femtoseconds from time zero.
 struct Clock {
     std::string name;
-    Tick period = 1000000;  // 1 GHz
-    uint64_t cycle_of(Tick t) const { return t / period; }           // the cycle under way at t
+    Tick period = 1000000;                                  // 1 GHz
+    uint64_t cycle_of(Tick t) const { return t / period; }  // the cycle under way at t
     uint64_t cycle_at_or_after(Tick t) const { return (t + period - 1) / period; }
     Tick tick_of(uint64_t cycle) const { return cycle * period; }
     Tick edge_at_or_after(Tick t) const { return tick_of(cycle_at_or_after(t)); }
-    static Clock from_mhz(const std::string& name, double mhz) { return {name, Tick(1e9 / mhz + 0.5)}; }
-    static Clock from_ps(const std::string& name, double ps) { return {name, Tick(ps * 1000.0 + 0.5)}; }
+    static Clock from_mhz(const std::string& name, double mhz) {
+        return {name, Tick(1e9 / mhz + 0.5)};
+    }
+    static Clock from_ps(const std::string& name, double ps) {
+        return {name, Tick(ps * 1000.0 + 0.5)};
+    }
 };
 
 // Who a memory request is for: the bandwidth report's clients.
@@ -63,24 +71,24 @@ using gcs::Client;
 inline constexpr size_t kClients = static_cast<size_t>(Client::Count);
 
 class MemSink {
-public:
+  public:
     virtual ~MemSink() = default;
     // The request tagged `tag` completed at time `at` (now).
     virtual void mem_response(uint64_t tag, Tick at) = 0;
 };
 
 struct MemRequest {
-    uint64_t line = 0;       // address / line size
+    uint64_t line = 0;  // address / line size
     bool write = false;
     bool full_line = false;  // a write of the whole line: no fetch on a miss
     Client client = Client::Other;
-    uint8_t sub = 0xff;      // the texture filter mode of a texture unit's request (0xff: none)
-    MemSink* sink = nullptr; // null for posted writes
+    uint8_t sub = 0xff;       // the texture filter mode of a texture unit's request (0xff: none)
+    MemSink* sink = nullptr;  // null for posted writes
     uint64_t tag = 0;
 };
 
 class MemTarget {
-public:
+  public:
     virtual ~MemTarget() = default;
     // A request made at time `at` (>= now: a core running ahead may ask in
     // its local future). Returns the completion time when it is known now
@@ -92,12 +100,12 @@ public:
 // Calls sinks back at given times, in time order, then in the order they
 // were scheduled (so runs are deterministic).
 class EventQueue : public sc_core::sc_module {
-public:
+  public:
     explicit EventQueue(sc_core::sc_module_name n);
     void at(Tick t, MemSink* s, uint64_t tag);
     size_t pending() const { return heap_.size(); }
 
-private:
+  private:
     struct Item {
         Tick t;
         uint64_t seq;
@@ -115,7 +123,7 @@ private:
 // with a unit and a description. Counters live here so that a snapshot is
 // one copy; per-draw and per-frame figures are differences of snapshots.
 class Stats {
-public:
+  public:
     struct Info {
         std::string name, unit, description;
     };
@@ -124,7 +132,7 @@ public:
     const std::vector<Info>& info() const { return info_; }
     size_t index(const std::string& name) const;  // npos if absent
 
-private:
+  private:
     std::deque<uint64_t> values_;
     std::vector<Info> info_;
 };
@@ -179,7 +187,8 @@ struct Context {
     std::deque<Block> blocks;
     std::exception_ptr error;
 
-    Block& block(const std::string& name, const Clock& clk, const std::string& what, std::vector<std::string> causes);
+    Block& block(const std::string& name, const Clock& clk, const std::string& what,
+                 std::vector<std::string> causes);
     // Runs a process body, turning an exception into a stopped simulation
     // with the error kept for the caller.
     template <typename Fn>

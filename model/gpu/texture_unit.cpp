@@ -8,14 +8,18 @@ namespace {
 const char* kModes[] = {"nearest", "bilinear", "trilinear", "anisotropic"};
 }  // namespace
 
-TextureUnit::TextureUnit(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2, MemSink* owner)
+TextureUnit::TextureUnit(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg,
+                         MemTarget* l2, MemSink* owner)
     : sc_module(name),
       ctx_(ctx),
       owner_(owner),
       rate_(uint32_t(cfg.tex_texels_per_clock)),
       latency_(uint32_t(cfg.tex_latency)),
       line_shift_(uint32_t(std::countr_zero(uint64_t(cfg.tex_l1_line)))),
-      l1_((std::string(basename()) + "_l1").c_str(), ctx, ctx.core, cache_params(cfg.tex_l1_kb, cfg.tex_l1_ways, cfg.tex_l1_line, cfg.l2_replacement, 1, 4, cfg.tex_l1_mshrs, Client::Texture), l2) {
+      l1_((std::string(basename()) + "_l1").c_str(), ctx, ctx.core,
+          cache_params(cfg.tex_l1_kb, cfg.tex_l1_ways, cfg.tex_l1_line, cfg.l2_replacement, 1, 4,
+                       cfg.tex_l1_mshrs, Client::Texture),
+          l2) {
     const std::string n = basename();
     block_ = &ctx.block(n, ctx.core, "the filtering pipeline was working", {});
     for (size_t m = 0; m < 4; ++m) {
@@ -24,7 +28,8 @@ TextureUnit::TextureUnit(sc_core::sc_module_name name, Context& ctx, const confi
         probes_[m] = &ctx.stats.add(k + ".probes", "probes", "bilinear or point probes taken");
         lines_[m] = &ctx.stats.add(k + ".lines", "lines", "texture L1 lines requested");
         hits_[m] = &ctx.stats.add(k + ".l1_hits", "lines", "lines that hit in the texture L1");
-        misses_[m] = &ctx.stats.add(k + ".l1_misses", "lines", "lines that missed in the texture L1 (fetched from the L2)");
+        misses_[m] = &ctx.stats.add(k + ".l1_misses", "lines",
+                                    "lines that missed in the texture L1 (fetched from the L2)");
     }
 }
 

@@ -16,8 +16,9 @@
 namespace gpusim::gpu {
 
 class TextureUnit : public sc_core::sc_module, public MemSink {
-public:
-    TextureUnit(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg, MemTarget* l2, MemSink* owner);
+  public:
+    TextureUnit(sc_core::sc_module_name name, Context& ctx, const config::GpuConfig& cfg,
+                MemTarget* l2, MemSink* owner);
 
     // Starts texture instruction `tex` of a warp's trace at time `at`; the
     // owner's mem_response(tag) follows when its results are ready.
@@ -25,7 +26,7 @@ public:
     void mem_response(uint64_t op, Tick at) override;
     uint32_t line_shift() const { return line_shift_; }
 
-private:
+  private:
     struct Op {
         uint64_t tag = 0;
         uint32_t outstanding = 0;

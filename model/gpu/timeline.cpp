@@ -4,10 +4,15 @@
 
 namespace gpusim::gpu {
 
-TimelineWindows::TimelineWindows(uint64_t interval_ticks, size_t max_windows, std::vector<uint64_t> counters_at_start, uint64_t start)
-    : interval_(std::max<uint64_t>(1, interval_ticks)), max_(std::max<size_t>(2, max_windows)), last_(std::move(counters_at_start)), last_end_(start) {}
+TimelineWindows::TimelineWindows(uint64_t interval_ticks, size_t max_windows,
+                                 std::vector<uint64_t> counters_at_start, uint64_t start)
+    : interval_(std::max<uint64_t>(1, interval_ticks)),
+      max_(std::max<size_t>(2, max_windows)),
+      last_(std::move(counters_at_start)),
+      last_end_(start) {}
 
-void TimelineWindows::close(uint64_t end, const std::vector<uint64_t>& counters, const std::vector<double>& gauges) {
+void TimelineWindows::close(uint64_t end, const std::vector<uint64_t>& counters,
+                            const std::vector<double>& gauges) {
     Window w;
     w.start = last_end_;
     w.end = std::max(end, last_end_);
@@ -33,7 +38,8 @@ void TimelineWindows::merge() {
         const Window& b = windows_[i + 1];
         const double wa = double(a.samples), wb = double(b.samples);
         for (size_t k = 0; k < a.delta.size(); ++k) a.delta[k] += b.delta[k];
-        for (size_t k = 0; k < a.gauge.size(); ++k) a.gauge[k] = (a.gauge[k] * wa + b.gauge[k] * wb) / (wa + wb);
+        for (size_t k = 0; k < a.gauge.size(); ++k)
+            a.gauge[k] = (a.gauge[k] * wa + b.gauge[k] * wb) / (wa + wb);
         a.samples += b.samples;
         a.end = b.end;
         out.push_back(std::move(a));

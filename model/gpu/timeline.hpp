@@ -15,7 +15,7 @@
 namespace gpusim::gpu {
 
 class TimelineWindows {
-public:
+  public:
     struct Window {
         uint64_t start = 0, end = 0;  // ticks
         std::vector<uint64_t> delta;  // per counter: growth over the window
@@ -23,14 +23,16 @@ public:
         uint32_t samples = 0;
     };
 
-    TimelineWindows(uint64_t interval_ticks, size_t max_windows, std::vector<uint64_t> counters_at_start, uint64_t start);
+    TimelineWindows(uint64_t interval_ticks, size_t max_windows,
+                    std::vector<uint64_t> counters_at_start, uint64_t start);
 
     // Closes the window ending at `end`: counters are their absolute values.
-    void close(uint64_t end, const std::vector<uint64_t>& counters, const std::vector<double>& gauges);
+    void close(uint64_t end, const std::vector<uint64_t>& counters,
+               const std::vector<double>& gauges);
     uint64_t interval() const { return interval_; }
     const std::vector<Window>& windows() const { return windows_; }
 
-private:
+  private:
     void merge();
     uint64_t interval_;
     size_t max_;

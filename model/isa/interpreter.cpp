@@ -13,7 +13,11 @@ namespace gpusim::isa {
 uint32_t WarpTrace::end_tex() {
     std::sort(lines.begin() + open_begin, lines.end());
     lines.erase(std::unique(lines.begin() + open_begin, lines.end()), lines.end());
-    Tex t{open_begin, static_cast<uint32_t>(lines.size()), static_cast<uint32_t>(texels - open_texels), {}, {}};
+    Tex t{open_begin,
+          static_cast<uint32_t>(lines.size()),
+          static_cast<uint32_t>(texels - open_texels),
+          {},
+          {}};
     for (size_t m = 0; m < 4; ++m) {
         t.mode_texels[m] = static_cast<uint32_t>(mode_texels[m] - open_mode_texels[m]);
         t.mode_probes[m] = static_cast<uint32_t>(mode_probes[m] - open_mode_probes[m]);
@@ -34,9 +38,15 @@ void Warp::prepare(const Program& p, uint32_t warp_width) {
 
 namespace {
 
-inline float F(uint32_t u) { return std::bit_cast<float>(u); }
-inline uint32_t U(float f) { return std::bit_cast<uint32_t>(f); }
-inline uint32_t B(bool b) { return b ? 0xffffffffu : 0u; }
+inline float F(uint32_t u) {
+    return std::bit_cast<float>(u);
+}
+inline uint32_t U(float f) {
+    return std::bit_cast<uint32_t>(f);
+}
+inline uint32_t B(bool b) {
+    return b ? 0xffffffffu : 0u;
+}
 
 inline uint32_t f2i(float f) {
     if (std::isnan(f)) return 0;
@@ -69,9 +79,13 @@ inline uint32_t imod(uint32_t a, uint32_t b) {
     if (r != 0 && ((r < 0) != (y < 0))) r += y;
     return static_cast<uint32_t>(r);
 }
-inline float round_even(float x) { return std::nearbyint(x); }  // default rounding mode: to nearest even
+inline float round_even(float x) {
+    return std::nearbyint(x);
+}  // default rounding mode: to nearest even
 
-inline float sign(float x) { return x > 0 ? 1.0f : x < 0 ? -1.0f : x; }  // keeps -0, +0 and NaN
+inline float sign(float x) {
+    return x > 0 ? 1.0f : x < 0 ? -1.0f : x;
+}  // keeps -0, +0 and NaN
 
 template <uint32_t W>
 struct Exec {
@@ -314,11 +328,14 @@ struct Exec {
                 uint32_t tex_index = 0;
                 if (in.op == Op::TEX || in.op == Op::TXS) {
                     trace->begin_tex();
-                    if (in.op == Op::TEX) tex(in);
-                    else txs(in);
+                    if (in.op == Op::TEX)
+                        tex(in);
+                    else
+                        txs(in);
                     tex_index = trace->end_tex();
                 }
-                trace->ops.push_back({static_cast<uint32_t>(pc), tex_index, static_cast<uint8_t>(lanes)});
+                trace->ops.push_back(
+                    {static_cast<uint32_t>(pc), tex_index, static_cast<uint8_t>(lanes)});
                 if (in.op == Op::TEX || in.op == Op::TXS) {
                     ++pc;
                     continue;
@@ -326,91 +343,248 @@ struct Exec {
             }
             size_t next = pc + 1;
             switch (in.op) {
-                case Op::MOV: u1(in, [](uint32_t a) { return a; }); break;
-                case Op::FADD: u2(in, [](uint32_t a, uint32_t b) { return U(F(a) + F(b)); }); break;
-                case Op::FSUB: u2(in, [](uint32_t a, uint32_t b) { return U(F(a) - F(b)); }); break;
-                case Op::FMUL: u2(in, [](uint32_t a, uint32_t b) { return U(F(a) * F(b)); }); break;
+                case Op::MOV:
+                    u1(in, [](uint32_t a) { return a; });
+                    break;
+                case Op::FADD:
+                    u2(in, [](uint32_t a, uint32_t b) { return U(F(a) + F(b)); });
+                    break;
+                case Op::FSUB:
+                    u2(in, [](uint32_t a, uint32_t b) { return U(F(a) - F(b)); });
+                    break;
+                case Op::FMUL:
+                    u2(in, [](uint32_t a, uint32_t b) { return U(F(a) * F(b)); });
+                    break;
                 case Op::FMAD:
                     // Two roundings: the build uses -ffp-contract=off.
-                    u3(in, [](uint32_t a, uint32_t b, uint32_t c) { return U(F(a) * F(b) + F(c)); });
+                    u3(in,
+                       [](uint32_t a, uint32_t b, uint32_t c) { return U(F(a) * F(b) + F(c)); });
                     break;
-                case Op::FFMA: u3(in, [](uint32_t a, uint32_t b, uint32_t c) { return U(std::fma(F(a), F(b), F(c))); }); break;
-                case Op::FMIN: u2(in, [](uint32_t a, uint32_t b) { return U(std::fmin(F(a), F(b))); }); break;
-                case Op::FMAX: u2(in, [](uint32_t a, uint32_t b) { return U(std::fmax(F(a), F(b))); }); break;
-                case Op::FABS: u1(in, [](uint32_t a) { return a & 0x7fffffffu; }); break;
-                case Op::FNEG: u1(in, [](uint32_t a) { return a ^ 0x80000000u; }); break;
+                case Op::FFMA:
+                    u3(in, [](uint32_t a, uint32_t b, uint32_t c) {
+                        return U(std::fma(F(a), F(b), F(c)));
+                    });
+                    break;
+                case Op::FMIN:
+                    u2(in, [](uint32_t a, uint32_t b) { return U(std::fmin(F(a), F(b))); });
+                    break;
+                case Op::FMAX:
+                    u2(in, [](uint32_t a, uint32_t b) { return U(std::fmax(F(a), F(b))); });
+                    break;
+                case Op::FABS:
+                    u1(in, [](uint32_t a) { return a & 0x7fffffffu; });
+                    break;
+                case Op::FNEG:
+                    u1(in, [](uint32_t a) { return a ^ 0x80000000u; });
+                    break;
                 case Op::FSAT:
                     u1(in, [](uint32_t a) {
                         float f = F(a);
                         return U(f > 0.0f ? (f < 1.0f ? f : 1.0f) : 0.0f);
                     });
                     break;
-                case Op::FFLOOR: u1(in, [](uint32_t a) { return U(std::floor(F(a))); }); break;
-                case Op::FCEIL: u1(in, [](uint32_t a) { return U(std::ceil(F(a))); }); break;
-                case Op::FTRUNC: u1(in, [](uint32_t a) { return U(std::trunc(F(a))); }); break;
-                case Op::FRNDE: u1(in, [](uint32_t a) { return U(round_even(F(a))); }); break;
-                case Op::FFRACT: u1(in, [](uint32_t a) { return U(F(a) - std::floor(F(a))); }); break;
-                case Op::FSIGN: u1(in, [](uint32_t a) { return U(sign(F(a))); }); break;
-                case Op::FEQ: u2(in, [](uint32_t a, uint32_t b) { return B(F(a) == F(b)); }); break;
-                case Op::FNE: u2(in, [](uint32_t a, uint32_t b) { return B(!(F(a) == F(b))); }); break;
-                case Op::FLT: u2(in, [](uint32_t a, uint32_t b) { return B(F(a) < F(b)); }); break;
-                case Op::FLE: u2(in, [](uint32_t a, uint32_t b) { return B(F(a) <= F(b)); }); break;
-                case Op::FGT: u2(in, [](uint32_t a, uint32_t b) { return B(F(a) > F(b)); }); break;
-                case Op::FGE: u2(in, [](uint32_t a, uint32_t b) { return B(F(a) >= F(b)); }); break;
-                case Op::FUNORD: u2(in, [](uint32_t a, uint32_t b) { return B(std::isnan(F(a)) || std::isnan(F(b))); }); break;
-                case Op::FISNAN: u1(in, [](uint32_t a) { return B(std::isnan(F(a))); }); break;
-                case Op::FISINF: u1(in, [](uint32_t a) { return B(std::isinf(F(a))); }); break;
-                case Op::SEL: u3(in, [](uint32_t a, uint32_t b, uint32_t c) { return a ? b : c; }); break;
-                case Op::IADD: u2(in, [](uint32_t a, uint32_t b) { return a + b; }); break;
-                case Op::ISUB: u2(in, [](uint32_t a, uint32_t b) { return a - b; }); break;
-                case Op::IMUL: u2(in, [](uint32_t a, uint32_t b) { return a * b; }); break;
-                case Op::IDIV: u2(in, idiv); break;
-                case Op::UDIV: u2(in, [](uint32_t a, uint32_t b) { return b ? a / b : 0xffffffffu; }); break;
-                case Op::IREM: u2(in, irem); break;
-                case Op::IMOD: u2(in, imod); break;
-                case Op::UMOD: u2(in, [](uint32_t a, uint32_t b) { return b ? a % b : a; }); break;
-                case Op::INEG: u1(in, [](uint32_t a) { return 0u - a; }); break;
-                case Op::IABS: u1(in, [](uint32_t a) { return int32_t(a) < 0 ? 0u - a : a; }); break;
-                case Op::ISIGN: u1(in, [](uint32_t a) { return int32_t(a) > 0 ? 1u : int32_t(a) < 0 ? 0xffffffffu : 0u; }); break;
-                case Op::IMIN: u2(in, [](uint32_t a, uint32_t b) { return int32_t(a) < int32_t(b) ? a : b; }); break;
-                case Op::IMAX: u2(in, [](uint32_t a, uint32_t b) { return int32_t(a) > int32_t(b) ? a : b; }); break;
-                case Op::UMIN: u2(in, [](uint32_t a, uint32_t b) { return a < b ? a : b; }); break;
-                case Op::UMAX: u2(in, [](uint32_t a, uint32_t b) { return a > b ? a : b; }); break;
-                case Op::AND: u2(in, [](uint32_t a, uint32_t b) { return a & b; }); break;
-                case Op::OR: u2(in, [](uint32_t a, uint32_t b) { return a | b; }); break;
-                case Op::XOR: u2(in, [](uint32_t a, uint32_t b) { return a ^ b; }); break;
-                case Op::NOT: u1(in, [](uint32_t a) { return ~a; }); break;
-                case Op::SHL: u2(in, [](uint32_t a, uint32_t b) { return a << (b & 31); }); break;
-                case Op::SHR: u2(in, [](uint32_t a, uint32_t b) { return a >> (b & 31); }); break;
-                case Op::ASR: u2(in, [](uint32_t a, uint32_t b) { return uint32_t(int32_t(a) >> (b & 31)); }); break;
-                case Op::IEQ: u2(in, [](uint32_t a, uint32_t b) { return B(a == b); }); break;
-                case Op::INE: u2(in, [](uint32_t a, uint32_t b) { return B(a != b); }); break;
-                case Op::ILT: u2(in, [](uint32_t a, uint32_t b) { return B(int32_t(a) < int32_t(b)); }); break;
-                case Op::ILE: u2(in, [](uint32_t a, uint32_t b) { return B(int32_t(a) <= int32_t(b)); }); break;
-                case Op::ULT: u2(in, [](uint32_t a, uint32_t b) { return B(a < b); }); break;
-                case Op::ULE: u2(in, [](uint32_t a, uint32_t b) { return B(a <= b); }); break;
-                case Op::F2I: u1(in, [](uint32_t a) { return f2i(F(a)); }); break;
-                case Op::F2U: u1(in, [](uint32_t a) { return f2u(F(a)); }); break;
-                case Op::I2F: u1(in, [](uint32_t a) { return U(float(int32_t(a))); }); break;
-                case Op::U2F: u1(in, [](uint32_t a) { return U(float(a)); }); break;
-                case Op::RCP: u1(in, [](uint32_t a) { return U(1.0f / F(a)); }); break;
-                case Op::RSQ: u1(in, [](uint32_t a) { return U(1.0f / std::sqrt(F(a))); }); break;
-                case Op::SQRT: u1(in, [](uint32_t a) { return U(std::sqrt(F(a))); }); break;
-                case Op::EXP2: u1(in, [](uint32_t a) { return U(std::exp2(F(a))); }); break;
-                case Op::LOG2: u1(in, [](uint32_t a) { return U(std::log2(F(a))); }); break;
-                case Op::SIN: u1(in, [](uint32_t a) { return U(std::sin(F(a))); }); break;
-                case Op::COS: u1(in, [](uint32_t a) { return U(std::cos(F(a))); }); break;
-                case Op::DDX: deriv(in, true); break;
-                case Op::DDY: deriv(in, false); break;
-                case Op::IPA: ipa(in); break;
-                case Op::LDU: ldu(in); break;
-                case Op::LDR: ldr(in); break;
-                case Op::STR: str(in); break;
-                case Op::LDPI: ldp(in, false); break;
-                case Op::LDPO: ldp(in, true); break;
-                case Op::STPO: stpo(in); break;
-                case Op::TEX: tex(in); break;
-                case Op::TXS: txs(in); break;
+                case Op::FFLOOR:
+                    u1(in, [](uint32_t a) { return U(std::floor(F(a))); });
+                    break;
+                case Op::FCEIL:
+                    u1(in, [](uint32_t a) { return U(std::ceil(F(a))); });
+                    break;
+                case Op::FTRUNC:
+                    u1(in, [](uint32_t a) { return U(std::trunc(F(a))); });
+                    break;
+                case Op::FRNDE:
+                    u1(in, [](uint32_t a) { return U(round_even(F(a))); });
+                    break;
+                case Op::FFRACT:
+                    u1(in, [](uint32_t a) { return U(F(a) - std::floor(F(a))); });
+                    break;
+                case Op::FSIGN:
+                    u1(in, [](uint32_t a) { return U(sign(F(a))); });
+                    break;
+                case Op::FEQ:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(F(a) == F(b)); });
+                    break;
+                case Op::FNE:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(!(F(a) == F(b))); });
+                    break;
+                case Op::FLT:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(F(a) < F(b)); });
+                    break;
+                case Op::FLE:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(F(a) <= F(b)); });
+                    break;
+                case Op::FGT:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(F(a) > F(b)); });
+                    break;
+                case Op::FGE:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(F(a) >= F(b)); });
+                    break;
+                case Op::FUNORD:
+                    u2(in, [](uint32_t a, uint32_t b) {
+                        return B(std::isnan(F(a)) || std::isnan(F(b)));
+                    });
+                    break;
+                case Op::FISNAN:
+                    u1(in, [](uint32_t a) { return B(std::isnan(F(a))); });
+                    break;
+                case Op::FISINF:
+                    u1(in, [](uint32_t a) { return B(std::isinf(F(a))); });
+                    break;
+                case Op::SEL:
+                    u3(in, [](uint32_t a, uint32_t b, uint32_t c) { return a ? b : c; });
+                    break;
+                case Op::IADD:
+                    u2(in, [](uint32_t a, uint32_t b) { return a + b; });
+                    break;
+                case Op::ISUB:
+                    u2(in, [](uint32_t a, uint32_t b) { return a - b; });
+                    break;
+                case Op::IMUL:
+                    u2(in, [](uint32_t a, uint32_t b) { return a * b; });
+                    break;
+                case Op::IDIV:
+                    u2(in, idiv);
+                    break;
+                case Op::UDIV:
+                    u2(in, [](uint32_t a, uint32_t b) { return b ? a / b : 0xffffffffu; });
+                    break;
+                case Op::IREM:
+                    u2(in, irem);
+                    break;
+                case Op::IMOD:
+                    u2(in, imod);
+                    break;
+                case Op::UMOD:
+                    u2(in, [](uint32_t a, uint32_t b) { return b ? a % b : a; });
+                    break;
+                case Op::INEG:
+                    u1(in, [](uint32_t a) { return 0u - a; });
+                    break;
+                case Op::IABS:
+                    u1(in, [](uint32_t a) { return int32_t(a) < 0 ? 0u - a : a; });
+                    break;
+                case Op::ISIGN:
+                    u1(in, [](uint32_t a) {
+                        return int32_t(a) > 0 ? 1u : int32_t(a) < 0 ? 0xffffffffu : 0u;
+                    });
+                    break;
+                case Op::IMIN:
+                    u2(in, [](uint32_t a, uint32_t b) { return int32_t(a) < int32_t(b) ? a : b; });
+                    break;
+                case Op::IMAX:
+                    u2(in, [](uint32_t a, uint32_t b) { return int32_t(a) > int32_t(b) ? a : b; });
+                    break;
+                case Op::UMIN:
+                    u2(in, [](uint32_t a, uint32_t b) { return a < b ? a : b; });
+                    break;
+                case Op::UMAX:
+                    u2(in, [](uint32_t a, uint32_t b) { return a > b ? a : b; });
+                    break;
+                case Op::AND:
+                    u2(in, [](uint32_t a, uint32_t b) { return a & b; });
+                    break;
+                case Op::OR:
+                    u2(in, [](uint32_t a, uint32_t b) { return a | b; });
+                    break;
+                case Op::XOR:
+                    u2(in, [](uint32_t a, uint32_t b) { return a ^ b; });
+                    break;
+                case Op::NOT:
+                    u1(in, [](uint32_t a) { return ~a; });
+                    break;
+                case Op::SHL:
+                    u2(in, [](uint32_t a, uint32_t b) { return a << (b & 31); });
+                    break;
+                case Op::SHR:
+                    u2(in, [](uint32_t a, uint32_t b) { return a >> (b & 31); });
+                    break;
+                case Op::ASR:
+                    u2(in, [](uint32_t a, uint32_t b) { return uint32_t(int32_t(a) >> (b & 31)); });
+                    break;
+                case Op::IEQ:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(a == b); });
+                    break;
+                case Op::INE:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(a != b); });
+                    break;
+                case Op::ILT:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(int32_t(a) < int32_t(b)); });
+                    break;
+                case Op::ILE:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(int32_t(a) <= int32_t(b)); });
+                    break;
+                case Op::ULT:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(a < b); });
+                    break;
+                case Op::ULE:
+                    u2(in, [](uint32_t a, uint32_t b) { return B(a <= b); });
+                    break;
+                case Op::F2I:
+                    u1(in, [](uint32_t a) { return f2i(F(a)); });
+                    break;
+                case Op::F2U:
+                    u1(in, [](uint32_t a) { return f2u(F(a)); });
+                    break;
+                case Op::I2F:
+                    u1(in, [](uint32_t a) { return U(float(int32_t(a))); });
+                    break;
+                case Op::U2F:
+                    u1(in, [](uint32_t a) { return U(float(a)); });
+                    break;
+                case Op::RCP:
+                    u1(in, [](uint32_t a) { return U(1.0f / F(a)); });
+                    break;
+                case Op::RSQ:
+                    u1(in, [](uint32_t a) { return U(1.0f / std::sqrt(F(a))); });
+                    break;
+                case Op::SQRT:
+                    u1(in, [](uint32_t a) { return U(std::sqrt(F(a))); });
+                    break;
+                case Op::EXP2:
+                    u1(in, [](uint32_t a) { return U(std::exp2(F(a))); });
+                    break;
+                case Op::LOG2:
+                    u1(in, [](uint32_t a) { return U(std::log2(F(a))); });
+                    break;
+                case Op::SIN:
+                    u1(in, [](uint32_t a) { return U(std::sin(F(a))); });
+                    break;
+                case Op::COS:
+                    u1(in, [](uint32_t a) { return U(std::cos(F(a))); });
+                    break;
+                case Op::DDX:
+                    deriv(in, true);
+                    break;
+                case Op::DDY:
+                    deriv(in, false);
+                    break;
+                case Op::IPA:
+                    ipa(in);
+                    break;
+                case Op::LDU:
+                    ldu(in);
+                    break;
+                case Op::LDR:
+                    ldr(in);
+                    break;
+                case Op::STR:
+                    str(in);
+                    break;
+                case Op::LDPI:
+                    ldp(in, false);
+                    break;
+                case Op::LDPO:
+                    ldp(in, true);
+                    break;
+                case Op::STPO:
+                    stpo(in);
+                    break;
+                case Op::TEX:
+                    tex(in);
+                    break;
+                case Op::TXS:
+                    txs(in);
+                    break;
                 case Op::KILL: {
                     uint64_t k = truth(in.src[0]);
                     w.killed |= k;
@@ -421,7 +595,8 @@ struct Exec {
                 }
                 case Op::IF: {
                     cond_stack.push_back(cond);
-                    cond &= truth(in.src[0]) | ~exec;  // lanes not running keep their bit; they are masked elsewhere
+                    cond &= truth(in.src[0]) |
+                            ~exec;  // lanes not running keep their bit; they are masked elsewhere
                     update();
                     if (!exec) next = in.imm;  // to the ELSE or ENDIF
                     break;
@@ -466,7 +641,8 @@ struct Exec {
                     LoopFrame& f = loop_stack.back();
                     if (exec) {
                         if (++f.iterations > kMaxLoopIterations)
-                            fail("{}: a loop ran more than {} iterations", p.name, kMaxLoopIterations);
+                            fail("{}: a loop ran more than {} iterations", p.name,
+                                 kMaxLoopIterations);
                         next = in.imm + 1;
                     } else {
                         brk = f.brk;
@@ -476,8 +652,10 @@ struct Exec {
                     }
                     break;
                 }
-                case Op::END: return;
-                case Op::Count: fail("{}: invalid opcode at {}", p.name, pc);
+                case Op::END:
+                    return;
+                case Op::Count:
+                    fail("{}: invalid opcode at {}", p.name, pc);
             }
             pc = next;
         }
@@ -487,14 +665,26 @@ struct Exec {
 }  // namespace
 
 void run(const Program& p, Warp& w) {
-    if (w.regs.size() < size_t(p.num_regs) * w.width) fail("{}: warp not prepared for this program", p.name);
+    if (w.regs.size() < size_t(p.num_regs) * w.width)
+        fail("{}: warp not prepared for this program", p.name);
     switch (w.width) {
-        case 4: Exec<4>(p, w).run(); break;
-        case 8: Exec<8>(p, w).run(); break;
-        case 16: Exec<16>(p, w).run(); break;
-        case 32: Exec<32>(p, w).run(); break;
-        case 64: Exec<64>(p, w).run(); break;
-        default: fail("warp width {} is not supported (4, 8, 16, 32 or 64)", w.width);
+        case 4:
+            Exec<4>(p, w).run();
+            break;
+        case 8:
+            Exec<8>(p, w).run();
+            break;
+        case 16:
+            Exec<16>(p, w).run();
+            break;
+        case 32:
+            Exec<32>(p, w).run();
+            break;
+        case 64:
+            Exec<64>(p, w).run();
+            break;
+        default:
+            fail("warp width {} is not supported (4, 8, 16, 32 or 64)", w.width);
     }
 }
 

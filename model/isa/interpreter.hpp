@@ -17,7 +17,7 @@ inline constexpr uint32_t kMaxWarpWidth = 64;
 // Answers TEX and TXS for a warp (the texture unit, or a reference sampler
 // in tests).
 class TextureSampler {
-public:
+  public:
     virtual ~TextureSampler() = default;
     struct Request {
         const TexOperands* op = nullptr;
@@ -36,7 +36,7 @@ public:
 
 // Supplies interpolated fragment inputs (IPA).
 class Interpolator {
-public:
+  public:
     virtual ~Interpolator() = default;
     // Writes out[lane] for the lanes in mask: input slot (location * 4 +
     // component) interpolated with mode (kInterpFlat / kInterpLinear / 0, with kInterpCentroid).
@@ -44,10 +44,11 @@ public:
 };
 
 struct ExecStats {
-    InstrMix warp_instructions;   // instructions issued, by class
+    InstrMix warp_instructions;      // instructions issued, by class
     uint64_t lane_instructions = 0;  // instructions times active lanes
     void add(const ExecStats& o) {
-        for (size_t c = 0; c < kNumClasses; ++c) warp_instructions.by_class[c] += o.warp_instructions.by_class[c];
+        for (size_t c = 0; c < kNumClasses; ++c)
+            warp_instructions.by_class[c] += o.warp_instructions.by_class[c];
         lane_instructions += o.lane_instructions;
     }
 };
@@ -97,7 +98,7 @@ struct WarpTrace {
         open_mode_probes = mode_probes;
     }
     uint32_t end_tex();  // sorts out duplicate lines; returns the Tex index
-private:
+  private:
     uint32_t open_begin = 0;
     uint64_t open_texels = 0;
     std::array<uint64_t, 4> open_mode_texels{}, open_mode_probes{};

@@ -23,100 +23,100 @@ inline constexpr size_t kNumClasses = static_cast<size_t>(OpClass::Count);
 const char* class_name(OpClass c);
 
 // X(name, class, number of register sources, description)
-#define GPUSIM_ISA_OPS(X)                                                          \
-    X(MOV, Alu, 1, "d = a")                                                        \
-    X(FADD, Alu, 2, "d = a + b (f32)")                                             \
-    X(FSUB, Alu, 2, "d = a - b")                                                   \
-    X(FMUL, Alu, 2, "d = a * b")                                                   \
-    X(FMAD, Alu, 3, "d = a * b + c, two roundings")                                \
-    X(FFMA, Alu, 3, "d = a * b + c, one rounding (fma())")                         \
-    X(FMIN, Alu, 2, "d = min(a, b); a NaN operand gives the other")                \
-    X(FMAX, Alu, 2, "d = max(a, b); a NaN operand gives the other")                \
-    X(FABS, Alu, 1, "d = |a|")                                                     \
-    X(FNEG, Alu, 1, "d = -a")                                                      \
-    X(FSAT, Alu, 1, "d = clamp(a, 0, 1); NaN gives 0")                             \
-    X(FFLOOR, Alu, 1, "d = floor(a)")                                              \
-    X(FCEIL, Alu, 1, "d = ceil(a)")                                                \
-    X(FTRUNC, Alu, 1, "d = trunc(a)")                                              \
-    X(FRNDE, Alu, 1, "d = round half to even(a)")                                  \
-    X(FFRACT, Alu, 1, "d = a - floor(a)")                                          \
-    X(FSIGN, Alu, 1, "d = sign(a)")                                                \
-    X(FEQ, Alu, 2, "d = a == b (ordered) ? ~0 : 0")                                \
-    X(FNE, Alu, 2, "d = a != b (unordered: true when either is NaN)")              \
-    X(FLT, Alu, 2, "d = a < b (ordered)")                                          \
-    X(FLE, Alu, 2, "d = a <= b (ordered)")                                         \
-    X(FGT, Alu, 2, "d = a > b (ordered)")                                          \
-    X(FGE, Alu, 2, "d = a >= b (ordered)")                                         \
-    X(FUNORD, Alu, 2, "d = isnan(a) || isnan(b)")                                  \
-    X(FISNAN, Alu, 1, "d = isnan(a)")                                              \
-    X(FISINF, Alu, 1, "d = isinf(a)")                                              \
-    X(SEL, Alu, 3, "d = a ? b : c (a is a 0 / ~0 mask)")                           \
-    X(IADD, Alu, 2, "d = a + b (i32, wrapping)")                                   \
-    X(ISUB, Alu, 2, "d = a - b")                                                   \
-    X(IMUL, Alu, 2, "d = a * b (low 32 bits)")                                     \
-    X(IDIV, Alu, 2, "d = a / b signed, toward zero; b == 0 gives -1")              \
-    X(UDIV, Alu, 2, "d = a / b unsigned; b == 0 gives ~0")                         \
-    X(IREM, Alu, 2, "d = a - b * (a / b) signed (sign of a); b == 0 gives a")      \
-    X(IMOD, Alu, 2, "d = a mod b signed (sign of b); b == 0 gives a")              \
-    X(UMOD, Alu, 2, "d = a % b unsigned; b == 0 gives a")                          \
-    X(INEG, Alu, 1, "d = -a")                                                      \
-    X(IABS, Alu, 1, "d = |a|")                                                     \
-    X(ISIGN, Alu, 1, "d = sign(a)")                                                \
-    X(IMIN, Alu, 2, "d = min(a, b) signed")                                        \
-    X(IMAX, Alu, 2, "d = max(a, b) signed")                                        \
-    X(UMIN, Alu, 2, "d = min(a, b) unsigned")                                      \
-    X(UMAX, Alu, 2, "d = max(a, b) unsigned")                                      \
-    X(AND, Alu, 2, "d = a & b")                                                    \
-    X(OR, Alu, 2, "d = a | b")                                                     \
-    X(XOR, Alu, 2, "d = a ^ b")                                                    \
-    X(NOT, Alu, 1, "d = ~a")                                                       \
-    X(SHL, Alu, 2, "d = a << (b & 31)")                                            \
-    X(SHR, Alu, 2, "d = a >> (b & 31) logical")                                    \
-    X(ASR, Alu, 2, "d = a >> (b & 31) arithmetic")                                 \
-    X(IEQ, Alu, 2, "d = a == b ? ~0 : 0")                                          \
-    X(INE, Alu, 2, "d = a != b")                                                   \
-    X(ILT, Alu, 2, "d = a < b signed")                                             \
-    X(ILE, Alu, 2, "d = a <= b signed")                                            \
-    X(ULT, Alu, 2, "d = a < b unsigned")                                           \
-    X(ULE, Alu, 2, "d = a <= b unsigned")                                          \
-    X(F2I, Alu, 1, "d = (i32)a, toward zero, saturating; NaN gives 0")             \
-    X(F2U, Alu, 1, "d = (u32)a, toward zero, saturating; NaN gives 0")             \
-    X(I2F, Alu, 1, "d = (f32)(i32)a")                                              \
-    X(U2F, Alu, 1, "d = (f32)(u32)a")                                              \
-    X(RCP, Sfu, 1, "d = 1 / a")                                                    \
-    X(RSQ, Sfu, 1, "d = 1 / sqrt(a)")                                              \
-    X(SQRT, Sfu, 1, "d = sqrt(a)")                                                 \
-    X(EXP2, Sfu, 1, "d = 2^a")                                                     \
-    X(LOG2, Sfu, 1, "d = log2(a)")                                                 \
-    X(SIN, Sfu, 1, "d = sin(a), a in radians")                                     \
-    X(COS, Sfu, 1, "d = cos(a), a in radians")                                     \
-    X(DDX, Alu, 1, "d = horizontal difference of a across the 2x2 quad")           \
-    X(DDY, Alu, 1, "d = vertical difference of a across the 2x2 quad")             \
-    X(IPA, Interp, 0, "d = input varying imm, interpolated at the lane's pixel")   \
-    X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")         \
-    X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")           \
-    X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")           \
-    X(LDPI, Memory, 1, "d = patch input dword imm + a (tessellation stages)")      \
-    X(LDPO, Memory, 1, "d = patch output dword imm + a (tessellation control)")    \
-    X(STPO, Memory, 2, "patch output dword imm + a = b (tessellation control)")    \
-    X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]")  \
-    X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")      \
-    X(KILL, Branch, 1, "discard the lanes where a is true")                        \
-    X(IF, Branch, 1, "lanes where a is false wait for ELSE/ENDIF")                 \
-    X(ELSE, Branch, 0, "swap to the lanes that skipped the IF")                    \
-    X(ENDIF, Branch, 0, "reconverge")                                              \
-    X(LOOP, Branch, 0, "start of a loop")                                          \
-    X(BREAK, Branch, 1, "lanes where a is true leave the loop")                    \
-    X(CONT, Branch, 1, "lanes where a is true skip to the loop's continue block")  \
-    X(CONTJOIN, Branch, 0, "the continue block: lanes that took CONT rejoin")        \
-    X(ENDLOOP, Branch, 0, "repeat while any lane is still in the loop")            \
+#define GPUSIM_ISA_OPS(X)                                                             \
+    X(MOV, Alu, 1, "d = a")                                                           \
+    X(FADD, Alu, 2, "d = a + b (f32)")                                                \
+    X(FSUB, Alu, 2, "d = a - b")                                                      \
+    X(FMUL, Alu, 2, "d = a * b")                                                      \
+    X(FMAD, Alu, 3, "d = a * b + c, two roundings")                                   \
+    X(FFMA, Alu, 3, "d = a * b + c, one rounding (fma())")                            \
+    X(FMIN, Alu, 2, "d = min(a, b); a NaN operand gives the other")                   \
+    X(FMAX, Alu, 2, "d = max(a, b); a NaN operand gives the other")                   \
+    X(FABS, Alu, 1, "d = |a|")                                                        \
+    X(FNEG, Alu, 1, "d = -a")                                                         \
+    X(FSAT, Alu, 1, "d = clamp(a, 0, 1); NaN gives 0")                                \
+    X(FFLOOR, Alu, 1, "d = floor(a)")                                                 \
+    X(FCEIL, Alu, 1, "d = ceil(a)")                                                   \
+    X(FTRUNC, Alu, 1, "d = trunc(a)")                                                 \
+    X(FRNDE, Alu, 1, "d = round half to even(a)")                                     \
+    X(FFRACT, Alu, 1, "d = a - floor(a)")                                             \
+    X(FSIGN, Alu, 1, "d = sign(a)")                                                   \
+    X(FEQ, Alu, 2, "d = a == b (ordered) ? ~0 : 0")                                   \
+    X(FNE, Alu, 2, "d = a != b (unordered: true when either is NaN)")                 \
+    X(FLT, Alu, 2, "d = a < b (ordered)")                                             \
+    X(FLE, Alu, 2, "d = a <= b (ordered)")                                            \
+    X(FGT, Alu, 2, "d = a > b (ordered)")                                             \
+    X(FGE, Alu, 2, "d = a >= b (ordered)")                                            \
+    X(FUNORD, Alu, 2, "d = isnan(a) || isnan(b)")                                     \
+    X(FISNAN, Alu, 1, "d = isnan(a)")                                                 \
+    X(FISINF, Alu, 1, "d = isinf(a)")                                                 \
+    X(SEL, Alu, 3, "d = a ? b : c (a is a 0 / ~0 mask)")                              \
+    X(IADD, Alu, 2, "d = a + b (i32, wrapping)")                                      \
+    X(ISUB, Alu, 2, "d = a - b")                                                      \
+    X(IMUL, Alu, 2, "d = a * b (low 32 bits)")                                        \
+    X(IDIV, Alu, 2, "d = a / b signed, toward zero; b == 0 gives -1")                 \
+    X(UDIV, Alu, 2, "d = a / b unsigned; b == 0 gives ~0")                            \
+    X(IREM, Alu, 2, "d = a - b * (a / b) signed (sign of a); b == 0 gives a")         \
+    X(IMOD, Alu, 2, "d = a mod b signed (sign of b); b == 0 gives a")                 \
+    X(UMOD, Alu, 2, "d = a % b unsigned; b == 0 gives a")                             \
+    X(INEG, Alu, 1, "d = -a")                                                         \
+    X(IABS, Alu, 1, "d = |a|")                                                        \
+    X(ISIGN, Alu, 1, "d = sign(a)")                                                   \
+    X(IMIN, Alu, 2, "d = min(a, b) signed")                                           \
+    X(IMAX, Alu, 2, "d = max(a, b) signed")                                           \
+    X(UMIN, Alu, 2, "d = min(a, b) unsigned")                                         \
+    X(UMAX, Alu, 2, "d = max(a, b) unsigned")                                         \
+    X(AND, Alu, 2, "d = a & b")                                                       \
+    X(OR, Alu, 2, "d = a | b")                                                        \
+    X(XOR, Alu, 2, "d = a ^ b")                                                       \
+    X(NOT, Alu, 1, "d = ~a")                                                          \
+    X(SHL, Alu, 2, "d = a << (b & 31)")                                               \
+    X(SHR, Alu, 2, "d = a >> (b & 31) logical")                                       \
+    X(ASR, Alu, 2, "d = a >> (b & 31) arithmetic")                                    \
+    X(IEQ, Alu, 2, "d = a == b ? ~0 : 0")                                             \
+    X(INE, Alu, 2, "d = a != b")                                                      \
+    X(ILT, Alu, 2, "d = a < b signed")                                                \
+    X(ILE, Alu, 2, "d = a <= b signed")                                               \
+    X(ULT, Alu, 2, "d = a < b unsigned")                                              \
+    X(ULE, Alu, 2, "d = a <= b unsigned")                                             \
+    X(F2I, Alu, 1, "d = (i32)a, toward zero, saturating; NaN gives 0")                \
+    X(F2U, Alu, 1, "d = (u32)a, toward zero, saturating; NaN gives 0")                \
+    X(I2F, Alu, 1, "d = (f32)(i32)a")                                                 \
+    X(U2F, Alu, 1, "d = (f32)(u32)a")                                                 \
+    X(RCP, Sfu, 1, "d = 1 / a")                                                       \
+    X(RSQ, Sfu, 1, "d = 1 / sqrt(a)")                                                 \
+    X(SQRT, Sfu, 1, "d = sqrt(a)")                                                    \
+    X(EXP2, Sfu, 1, "d = 2^a")                                                        \
+    X(LOG2, Sfu, 1, "d = log2(a)")                                                    \
+    X(SIN, Sfu, 1, "d = sin(a), a in radians")                                        \
+    X(COS, Sfu, 1, "d = cos(a), a in radians")                                        \
+    X(DDX, Alu, 1, "d = horizontal difference of a across the 2x2 quad")              \
+    X(DDY, Alu, 1, "d = vertical difference of a across the 2x2 quad")                \
+    X(IPA, Interp, 0, "d = input varying imm, interpolated at the lane's pixel")      \
+    X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")            \
+    X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")              \
+    X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")              \
+    X(LDPI, Memory, 1, "d = patch input dword imm + a (tessellation stages)")         \
+    X(LDPO, Memory, 1, "d = patch output dword imm + a (tessellation control)")       \
+    X(STPO, Memory, 2, "patch output dword imm + a = b (tessellation control)")       \
+    X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]") \
+    X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")       \
+    X(KILL, Branch, 1, "discard the lanes where a is true")                           \
+    X(IF, Branch, 1, "lanes where a is false wait for ELSE/ENDIF")                    \
+    X(ELSE, Branch, 0, "swap to the lanes that skipped the IF")                       \
+    X(ENDIF, Branch, 0, "reconverge")                                                 \
+    X(LOOP, Branch, 0, "start of a loop")                                             \
+    X(BREAK, Branch, 1, "lanes where a is true leave the loop")                       \
+    X(CONT, Branch, 1, "lanes where a is true skip to the loop's continue block")     \
+    X(CONTJOIN, Branch, 0, "the continue block: lanes that took CONT rejoin")         \
+    X(ENDLOOP, Branch, 0, "repeat while any lane is still in the loop")               \
     X(END, Branch, 0, "end of the program")
 
 enum class Op : uint8_t {
 #define GPUSIM_ISA_ENUM(name, cls, nsrc, desc) name,
     GPUSIM_ISA_OPS(GPUSIM_ISA_ENUM)
 #undef GPUSIM_ISA_ENUM
-    Count
+        Count
 };
 
 struct OpInfo {
@@ -126,16 +126,18 @@ struct OpInfo {
     const char* description;
 };
 const OpInfo& op_info(Op op);
-inline OpClass op_class(Op op) { return op_info(op).cls; }
+inline OpClass op_class(Op op) {
+    return op_info(op).cls;
+}
 
 // Flags.
 enum : uint8_t {
-    kLduIndexed = 1,   // LDU adds register a (bytes) to the offset; bits 1-4: the
-                       // uniform block (0 default, b + 1 named block b)
-    kDerivFine = 1,    // DDX/DDY per pixel row/column instead of per quad
-    kInterpFlat = 1,   // IPA: the provoking vertex's value
-    kInterpLinear = 2, // IPA: no perspective correction
-    kInterpCentroid = 4, // IPA: at a covered sample of a partly covered multisample pixel
+    kLduIndexed = 1,      // LDU adds register a (bytes) to the offset; bits 1-4: the
+                          // uniform block (0 default, b + 1 named block b)
+    kDerivFine = 1,       // DDX/DDY per pixel row/column instead of per quad
+    kInterpFlat = 1,      // IPA: the provoking vertex's value
+    kInterpLinear = 2,    // IPA: no perspective correction
+    kInterpCentroid = 4,  // IPA: at a covered sample of a partly covered multisample pixel
 };
 
 // TEX operands. The coordinates are s, t[, r][, q] (q last when
@@ -221,7 +223,7 @@ struct IoVar {
     uint32_t components = 4;  // per location
     uint32_t locations = 1;   // arrays and matrices take several
     Builtin builtin = Builtin::None;
-    uint8_t interp = 0;       // kInterpFlat / kInterpLinear for fragment inputs
+    uint8_t interp = 0;  // kInterpFlat / kInterpLinear for fragment inputs
     bool is_integer = false;
     std::vector<uint16_t> regs;  // inputs: where the values arrive; outputs: where they are left
 };
@@ -242,8 +244,8 @@ struct InstrMix {
 };
 
 struct Program {
-    std::string name;  // e.g. "program 3 fragment"
-    uint8_t stage = 0; // shader::Stage
+    std::string name;   // e.g. "program 3 fragment"
+    uint8_t stage = 0;  // shader::Stage
     std::vector<Instr> code;
     std::vector<TexOperands> tex;
     // Registers 0 .. num_consts-1 hold constants (a constant bank, loaded

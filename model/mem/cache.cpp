@@ -8,11 +8,14 @@ namespace gpusim::mem {
 
 Cache::Cache(const CacheGeometry& g) : g_(g) {
     if (!g.ways || !g.line_bytes || g.size_bytes < g.ways * g.line_bytes)
-        fail("cache of {} bytes cannot hold {} ways of {}-byte lines", g.size_bytes, g.ways, g.line_bytes);
+        fail("cache of {} bytes cannot hold {} ways of {}-byte lines", g.size_bytes, g.ways,
+             g.line_bytes);
     sets_ = g.sets();
     if (!std::has_single_bit(sets_))
-        fail("cache of {} bytes with {} ways of {}-byte lines has {} sets; the set count must be a power of two", g.size_bytes,
-             g.ways, g.line_bytes, sets_);
+        fail(
+            "cache of {} bytes with {} ways of {}-byte lines has {} sets; the set count must be a "
+            "power of two",
+            g.size_bytes, g.ways, g.line_bytes, sets_);
     set_mask_ = sets_ - 1;
     ways_.resize(size_t(sets_) * g.ways);
 }
@@ -24,7 +27,9 @@ Cache::Way* Cache::find(uint64_t line) {
     return nullptr;
 }
 
-bool Cache::contains(uint64_t line) const { return find(line) != nullptr; }
+bool Cache::contains(uint64_t line) const {
+    return find(line) != nullptr;
+}
 
 bool Cache::access(uint64_t line, bool write) {
     Way* w = find(line);

@@ -26,7 +26,7 @@ struct CacheCounters {
 };
 
 class Cache {
-public:
+  public:
     explicit Cache(const CacheGeometry& g);
 
     const CacheGeometry& geometry() const { return g_; }
@@ -57,7 +57,7 @@ public:
     void invalidate_all();
     const CacheCounters& counters() const { return c_; }
 
-private:
+  private:
     struct Way {
         uint64_t tag = 0;
         uint64_t stamp = 0;  // last use (LRU) or fill (FIFO)
@@ -80,7 +80,7 @@ private:
 // their storage, so a miss allocates nothing once the pool has warmed up.
 template <typename Waiter>
 class Mshrs {
-public:
+  public:
     explicit Mshrs(uint32_t entries) : entries_(entries), pool_(entries) {
         size_t cap = 4;
         while (cap < size_t(entries) * 2) cap *= 2;
@@ -134,14 +134,16 @@ public:
     bool full() const { return free_.empty(); }
     uint64_t merges() const { return merges_; }
 
-private:
+  private:
     static constexpr uint32_t kEmpty = UINT32_MAX;
     static constexpr size_t npos = SIZE_MAX;
     struct Entry {
         uint64_t line = 0;
         std::vector<Waiter> waiters;
     };
-    size_t home(uint64_t line) const { return size_t((line * 0x9e3779b97f4a7c15ull) >> 20) & mask_; }
+    size_t home(uint64_t line) const {
+        return size_t((line * 0x9e3779b97f4a7c15ull) >> 20) & mask_;
+    }
     size_t find(uint64_t line) const {
         for (size_t h = home(line); index_[h] != kEmpty; h = (h + 1) & mask_)
             if (pool_[index_[h]].line == line) return h;

@@ -23,12 +23,18 @@ namespace gpusim::shader {
 
 const char* stage_name(Stage s) {
     switch (s) {
-        case Stage::Vertex: return "vertex";
-        case Stage::TessControl: return "tessellation control";
-        case Stage::TessEval: return "tessellation evaluation";
-        case Stage::Geometry: return "geometry";
-        case Stage::Fragment: return "fragment";
-        case Stage::Compute: return "compute";
+        case Stage::Vertex:
+            return "vertex";
+        case Stage::TessControl:
+            return "tessellation control";
+        case Stage::TessEval:
+            return "tessellation evaluation";
+        case Stage::Geometry:
+            return "geometry";
+        case Stage::Fragment:
+            return "fragment";
+        case Stage::Compute:
+            return "compute";
     }
     return "?";
 }
@@ -37,12 +43,18 @@ namespace {
 
 EShLanguage language(Stage s) {
     switch (s) {
-        case Stage::Vertex: return EShLangVertex;
-        case Stage::TessControl: return EShLangTessControl;
-        case Stage::TessEval: return EShLangTessEvaluation;
-        case Stage::Geometry: return EShLangGeometry;
-        case Stage::Fragment: return EShLangFragment;
-        case Stage::Compute: return EShLangCompute;
+        case Stage::Vertex:
+            return EShLangVertex;
+        case Stage::TessControl:
+            return EShLangTessControl;
+        case Stage::TessEval:
+            return EShLangTessEvaluation;
+        case Stage::Geometry:
+            return EShLangGeometry;
+        case Stage::Fragment:
+            return EShLangFragment;
+        case Stage::Compute:
+            return EShLangCompute;
     }
     return EShLangVertex;
 }
@@ -51,7 +63,6 @@ void init_glslang() {
     static std::once_flag once;
     std::call_once(once, [] { glslang::InitializeProcess(); });
 }
-
 
 // The source's line `n` (1-based), for quoting in messages.
 std::string source_line(const std::string& src, int n) {
@@ -95,7 +106,8 @@ std::string format_log(const std::string& label, Stage stage, const std::string&
             }
         }
         while (!rest.empty() && rest.front() == ' ') rest.erase(0, 1);
-        if (rest.rfind("compilation terminated", 0) == 0 || rest.find("compilation errors") != std::string::npos)
+        if (rest.rfind("compilation terminated", 0) == 0 ||
+            rest.find("compilation errors") != std::string::npos)
             continue;
         std::string where = line_no > 0 ? fmt::format(" line {}", line_no) : "";
         out += fmt::format("{} ({} shader){}: {}{}\n", label, stage_name(stage), where,
@@ -177,7 +189,8 @@ struct StageWork {
 
 // The application's name of a stage input or output: an interface block's
 // block name, else the variable's (as the application spelled it).
-std::string io_name(glslang::TIntermSymbol* sym, const std::map<std::string, std::string>& renamed) {
+std::string io_name(glslang::TIntermSymbol* sym,
+                    const std::map<std::string, std::string>& renamed) {
     const std::string name = sym->getType().getBasicType() == glslang::EbtBlock
                                  ? std::string(sym->getType().getTypeName().c_str())
                                  : std::string(sym->getName().c_str());
@@ -188,7 +201,8 @@ std::string io_name(glslang::TIntermSymbol* sym, const std::map<std::string, std
 // global the stage declares).
 template <typename Fn>
 void for_each_declared(glslang::TIntermediate* in, Fn&& fn) {
-    glslang::TIntermAggregate* root = in && in->getTreeRoot() ? in->getTreeRoot()->getAsAggregate() : nullptr;
+    glslang::TIntermAggregate* root =
+        in && in->getTreeRoot() ? in->getTreeRoot()->getAsAggregate() : nullptr;
     if (!root) return;
     for (TIntermNode* n : root->getSequence()) {
         glslang::TIntermAggregate* objs = n->getAsAggregate();
@@ -216,10 +230,13 @@ StageOutputs output_locations(StageWork& w) {
     const EShLanguage lang = language(w.src->stage);
     for_each_declared(p.getIntermediate(lang), [&](glslang::TIntermSymbol* sym) {
         const glslang::TQualifier& q = sym->getQualifier();
-        if (q.storage != glslang::EvqVaryingOut || q.builtIn != glslang::EbvNone || !q.hasLocation()) return;
+        if (q.storage != glslang::EvqVaryingOut || q.builtIn != glslang::EbvNone ||
+            !q.hasLocation())
+            return;
         res.locations[io_name(sym, w.upgraded.renamed)] = q.layoutLocation;
         res.end = std::max<uint32_t>(
-            res.end, q.layoutLocation + uint32_t(glslang::TIntermediate::computeTypeLocationSize(sym->getType(), lang)));
+            res.end, q.layoutLocation + uint32_t(glslang::TIntermediate::computeTypeLocationSize(
+                                            sym->getType(), lang)));
     });
     return res;
 }
@@ -229,7 +246,8 @@ bool user_input(glslang::TIntermSymbol* sym) {
     const glslang::TQualifier& q = sym->getQualifier();
     if (q.storage != glslang::EvqVaryingIn || q.builtIn != glslang::EbvNone) return false;
     const bool block = sym->getType().getBasicType() == glslang::EbtBlock;
-    return std::string_view(block ? sym->getType().getTypeName().c_str() : sym->getName().c_str()).substr(0, 3) != "gl_";
+    return std::string_view(block ? sym->getType().getTypeName().c_str() : sym->getName().c_str())
+               .substr(0, 3) != "gl_";
 }
 
 // A stage's user-declared inputs and the locations each takes.
@@ -238,7 +256,8 @@ std::vector<std::pair<std::string, uint32_t>> declared_inputs(StageWork& w) {
     for_each_declared(w.shader->getIntermediate(), [&](glslang::TIntermSymbol* sym) {
         if (!user_input(sym)) return;
         out.emplace_back(io_name(sym, w.upgraded.renamed),
-                         uint32_t(glslang::TIntermediate::computeTypeLocationSize(sym->getType(), language(w.src->stage))));
+                         uint32_t(glslang::TIntermediate::computeTypeLocationSize(
+                             sym->getType(), language(w.src->stage))));
     });
     return out;
 }
@@ -255,7 +274,8 @@ std::set<std::string> used_inputs(StageWork& w) {
     } finder;
     finder.renamed = &w.upgraded.renamed;
     glslang::TIntermediate* in = w.shader->getIntermediate();
-    glslang::TIntermAggregate* root = in && in->getTreeRoot() ? in->getTreeRoot()->getAsAggregate() : nullptr;
+    glslang::TIntermAggregate* root =
+        in && in->getTreeRoot() ? in->getTreeRoot()->getAsAggregate() : nullptr;
     if (!root) return {};
     for (TIntermNode* n : root->getSequence()) {
         glslang::TIntermAggregate* a = n->getAsAggregate();
@@ -269,14 +289,15 @@ std::vector<uint32_t> optimize(const std::vector<uint32_t>& spirv, const ShaderS
                                spv_target_env env = SPV_ENV_VULKAN_1_0) {
     spvtools::Optimizer opt(env);
     std::string messages;
-    opt.SetMessageConsumer([&](spv_message_level_t level, const char*, const spv_position_t&,
-                               const char* m) {
-        if (level <= SPV_MSG_ERROR) messages += std::string(m) + "\n";
-    });
+    opt.SetMessageConsumer(
+        [&](spv_message_level_t level, const char*, const spv_position_t&, const char* m) {
+            if (level <= SPV_MSG_ERROR) messages += std::string(m) + "\n";
+        });
     opt.RegisterPerformancePasses();
     std::vector<uint32_t> out;
     if (!opt.Run(spirv.data(), spirv.size(), &out)) {
-        fail("{} ({} shader): SPIR-V optimizer failed: {}", sh.label, stage_name(sh.stage), messages);
+        fail("{} ({} shader): SPIR-V optimizer failed: {}", sh.label, stage_name(sh.stage),
+             messages);
     }
     return out;
 }
@@ -312,7 +333,8 @@ GlslVersion detect_version(std::string_view src, Dialect dialect) {
     }
     if (i >= src.size() || src[i] != '#') return v;
     size_t eol = src.find('\n', i);
-    std::string line(src.substr(i, eol == std::string_view::npos ? std::string_view::npos : eol - i));
+    std::string line(
+        src.substr(i, eol == std::string_view::npos ? std::string_view::npos : eol - i));
     std::istringstream in(line.substr(1));
     std::string word, profile;
     int number = 0;
@@ -327,14 +349,16 @@ GlslVersion detect_version(std::string_view src, Dialect dialect) {
 
 namespace {
 LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
-                            const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect);
+                            const std::map<std::string, uint32_t>& attrib_bindings,
+                            Dialect dialect);
 }
 
 std::string program_key(const std::vector<ShaderSource>& shaders,
                         const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect) {
     std::string key = std::to_string(int(dialect));
     for (const auto& s : shaders) key += "\x01" + std::to_string(int(s.stage)) + "\x02" + s.source;
-    for (const auto& [name, loc] : attrib_bindings) key += "\x03" + name + "=" + std::to_string(loc);
+    for (const auto& [name, loc] : attrib_bindings)
+        key += "\x03" + name + "=" + std::to_string(loc);
     return key;
 }
 
@@ -358,7 +382,8 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
     std::optional<LinkedProgram> cached;
     if (disk)
         if (auto bytes = disk->get("link" + key)) cached = decode_program(*bytes);
-    LinkedProgram p = cached ? std::move(*cached) : link_uncached(shaders, attrib_bindings, dialect);
+    LinkedProgram p =
+        cached ? std::move(*cached) : link_uncached(shaders, attrib_bindings, dialect);
     if (disk && !cached) disk->put("link" + key, encode_program(p));
     std::lock_guard<std::mutex> lock(mutex);
     return linked.emplace(std::move(key), std::move(p)).first->second;
@@ -366,12 +391,14 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
 
 namespace {
 LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
-                            const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect) {
+                            const std::map<std::string, uint32_t>& attrib_bindings,
+                            Dialect dialect) {
     init_glslang();
     if (shaders.empty()) fail("program has no shaders attached");
     std::vector<const ShaderSource*> order;
     for (const auto& s : shaders) order.push_back(&s);
-    std::stable_sort(order.begin(), order.end(), [](auto* a, auto* b) { return a->stage < b->stage; });
+    std::stable_sort(order.begin(), order.end(),
+                     [](auto* a, auto* b) { return a->stage < b->stage; });
     for (size_t i = 1; i < order.size(); ++i) {
         if (order[i]->stage == order[i - 1]->stage) {
             fail("{} and {}: more than one {} shader attached to a program", order[i - 1]->label,
@@ -385,7 +412,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     for (const auto* sh : order) {
         const GlslVersion v = detect_version(sh->source, dialect);
         for (const auto& n : sampler_uniforms(preprocess(*sh, v), v))
-            if (!sampler_bindings.count(n)) sampler_bindings[n] = static_cast<uint32_t>(sampler_bindings.size() + 1);
+            if (!sampler_bindings.count(n))
+                sampler_bindings[n] = static_cast<uint32_t>(sampler_bindings.size() + 1);
     }
     // Pass 1, stage by stage: inputs take the previous stage's output
     // locations; glslang assigns this stage's outputs.
@@ -404,10 +432,12 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         if (i > 0) {
             for (const std::string& name : used_inputs(w))
                 if (!previous_outputs.count(name))
-                    fail("link error in program ({} + {}): the {} shader reads input '{}', which the {} shader does not "
-                         "declare as an output",
-                         order[i - 1]->label, order[i]->label, stage_name(order[i]->stage), name,
-                         stage_name(order[i - 1]->stage));
+                    fail(
+                        "link error in program ({} + {}): the {} shader reads input '{}', which "
+                        "the {} shader does not "
+                        "declare as an output",
+                        order[i - 1]->label, order[i]->label, stage_name(order[i]->stage), name,
+                        stage_name(order[i - 1]->stage));
             // Inputs declared and never read have no output to take a
             // location from: they get their own, past the previous stage's
             // outputs, so that none shares a location with another.
@@ -436,7 +466,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     for (auto& w : work)
         for_each_declared(w.shader->getIntermediate(), [&](glslang::TIntermSymbol* sym) {
             const glslang::TQualifier& q = sym->getQualifier();
-            if (sym->getType().getBasicType() != glslang::EbtBlock || q.storage != glslang::EvqUniform || !q.hasBinding())
+            if (sym->getType().getBasicType() != glslang::EbtBlock ||
+                q.storage != glslang::EvqUniform || !q.hasBinding())
                 return;
             block_bindings[std::string(sym->getType().getTypeName().c_str())] = q.layoutBinding;
         });
@@ -462,14 +493,19 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
             if (b.size <= 0) continue;
             if (b.getType() && b.getType()->getQualifier().layoutPacking != glslang::ElpStd140 &&
                 b.getType()->getQualifier().layoutPacking != glslang::ElpShared)
-                fail("uniform block {}: only std140 (and shared, laid out as std140) blocks are supported", b.name);
+                fail(
+                    "uniform block {}: only std140 (and shared, laid out as std140) blocks are "
+                    "supported",
+                    b.name);
             if (b.name.find('[') != std::string::npos)
                 fail("uniform block {}: arrays of uniform blocks are not supported", b.name);
             if (iface.blocks.size() == gcs::kMaxUniformBlocks)
-                fail("uniform block {}: more than {} uniform blocks in one program", b.name, gcs::kMaxUniformBlocks);
+                fail("uniform block {}: more than {} uniform blocks in one program", b.name,
+                     gcs::kMaxUniformBlocks);
             UniformBlock ub{app_name(b.name, renamed), static_cast<uint32_t>(b.getBinding()),
                             static_cast<uint32_t>(b.size)};
-            if (auto it = block_bindings.find(b.name); it != block_bindings.end()) ub.initial_binding = it->second;
+            if (auto it = block_bindings.find(b.name); it != block_bindings.end())
+                ub.initial_binding = it->second;
             iface.blocks.push_back(std::move(ub));
             continue;
         }
@@ -479,7 +515,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     // With every block variable listed, an array of structs appears both
     // element by element ("l[0].p") and once more as "l.p"; keep the former.
     std::set<std::string> reflected;
-    for (int i = 0; i < program.getNumUniformVariables(); ++i) reflected.insert(program.getUniform(i).name);
+    for (int i = 0; i < program.getNumUniformVariables(); ++i)
+        reflected.insert(program.getUniform(i).name);
     auto duplicate = [&](const std::string& name) {
         for (size_t dot = name.find('.'); dot != std::string::npos; dot = name.find('.', dot + 1)) {
             std::string as_array = name.substr(0, dot) + "[0]" + name.substr(dot);
@@ -501,7 +538,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         location += u.array_size;
         if (gl_type_is_sampler(u.gl_type)) {
             u.sampler_slot = static_cast<int32_t>(iface.num_sampler_slots);
-            iface.sampler_binding_slot[static_cast<uint32_t>(r.getBinding())] = iface.num_sampler_slots;
+            iface.sampler_binding_slot[static_cast<uint32_t>(r.getBinding())] =
+                iface.num_sampler_slots;
             iface.num_sampler_slots += u.array_size;
         } else {
             // Only the default block's members are loose uniforms.
@@ -563,8 +601,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         spv::SpvBuildLogger logger;
         glslang::GlslangToSpv(*program.getIntermediate(language(cs.stage)), spirv, &logger, &opts);
         if (!logger.getAllMessages().empty() && spirv.empty()) {
-            fail("{} ({} shader): SPIR-V generation failed: {}", w.src->label,
-                 stage_name(cs.stage), logger.getAllMessages());
+            fail("{} ({} shader): SPIR-V generation failed: {}", w.src->label, stage_name(cs.stage),
+                 logger.getAllMessages());
         }
         cs.spirv = optimize(spirv, *w.src);
         linked.stages.push_back(std::move(cs));
@@ -584,7 +622,8 @@ std::vector<uint32_t> compile_without_upgrade(const ShaderSource& sh, Dialect di
         fail("{}", format_log(sh.label, sh.stage, s.getInfoLog(), sh.source));
     glslang::TProgram p;
     p.addShader(&s);
-    if (!p.link(EShMsgDefault)) fail("{}", format_log(sh.label, sh.stage, p.getInfoLog(), sh.source));
+    if (!p.link(EShMsgDefault))
+        fail("{}", format_log(sh.label, sh.stage, p.getInfoLog(), sh.source));
     std::vector<uint32_t> spirv;
     spv::SpvBuildLogger logger;
     glslang::SpvOptions opts;
@@ -674,14 +713,18 @@ uint32_t gl_type_columns(uint32_t t) {
     switch (t) {
         case GL_FLOAT_MAT2:
         case GL_FLOAT_MAT2x3:
-        case GL_FLOAT_MAT2x4: return 2;
+        case GL_FLOAT_MAT2x4:
+            return 2;
         case GL_FLOAT_MAT3:
         case GL_FLOAT_MAT3x2:
-        case GL_FLOAT_MAT3x4: return 3;
+        case GL_FLOAT_MAT3x4:
+            return 3;
         case GL_FLOAT_MAT4:
         case GL_FLOAT_MAT4x2:
-        case GL_FLOAT_MAT4x3: return 4;
-        default: return 1;
+        case GL_FLOAT_MAT4x3:
+            return 4;
+        default:
+            return 1;
     }
 }
 
@@ -690,29 +733,34 @@ uint32_t gl_type_components(uint32_t t) {
         case GL_FLOAT:
         case GL_INT:
         case GL_UNSIGNED_INT:
-        case GL_BOOL: return 1;
+        case GL_BOOL:
+            return 1;
         case GL_FLOAT_VEC2:
         case GL_INT_VEC2:
         case GL_UNSIGNED_INT_VEC2:
         case GL_BOOL_VEC2:
         case GL_FLOAT_MAT2:
         case GL_FLOAT_MAT3x2:
-        case GL_FLOAT_MAT4x2: return 2;
+        case GL_FLOAT_MAT4x2:
+            return 2;
         case GL_FLOAT_VEC3:
         case GL_INT_VEC3:
         case GL_UNSIGNED_INT_VEC3:
         case GL_BOOL_VEC3:
         case GL_FLOAT_MAT3:
         case GL_FLOAT_MAT2x3:
-        case GL_FLOAT_MAT4x3: return 3;
+        case GL_FLOAT_MAT4x3:
+            return 3;
         case GL_FLOAT_VEC4:
         case GL_INT_VEC4:
         case GL_UNSIGNED_INT_VEC4:
         case GL_BOOL_VEC4:
         case GL_FLOAT_MAT4:
         case GL_FLOAT_MAT2x4:
-        case GL_FLOAT_MAT3x4: return 4;
-        default: return 1;
+        case GL_FLOAT_MAT3x4:
+            return 4;
+        default:
+            return 1;
     }
 }
 
@@ -735,46 +783,81 @@ bool gl_type_is_sampler(uint32_t t) {
         case GL_UNSIGNED_INT_SAMPLER_2D_ARRAY:
         case GL_SAMPLER_2D_MULTISAMPLE:
         case GL_SAMPLER_CUBE_MAP_ARRAY:
-        case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW: return true;
-        default: return false;
+        case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW:
+            return true;
+        default:
+            return false;
     }
 }
 
 const char* gl_type_name(uint32_t t) {
     switch (t) {
-        case GL_FLOAT: return "float";
-        case GL_FLOAT_VEC2: return "vec2";
-        case GL_FLOAT_VEC3: return "vec3";
-        case GL_FLOAT_VEC4: return "vec4";
-        case GL_INT: return "int";
-        case GL_INT_VEC2: return "ivec2";
-        case GL_INT_VEC3: return "ivec3";
-        case GL_INT_VEC4: return "ivec4";
-        case GL_UNSIGNED_INT: return "uint";
-        case GL_UNSIGNED_INT_VEC2: return "uvec2";
-        case GL_UNSIGNED_INT_VEC3: return "uvec3";
-        case GL_UNSIGNED_INT_VEC4: return "uvec4";
-        case GL_BOOL: return "bool";
-        case GL_BOOL_VEC2: return "bvec2";
-        case GL_BOOL_VEC3: return "bvec3";
-        case GL_BOOL_VEC4: return "bvec4";
-        case GL_FLOAT_MAT2: return "mat2";
-        case GL_FLOAT_MAT3: return "mat3";
-        case GL_FLOAT_MAT4: return "mat4";
-        case GL_FLOAT_MAT2x3: return "mat2x3";
-        case GL_FLOAT_MAT2x4: return "mat2x4";
-        case GL_FLOAT_MAT3x2: return "mat3x2";
-        case GL_FLOAT_MAT3x4: return "mat3x4";
-        case GL_FLOAT_MAT4x2: return "mat4x2";
-        case GL_FLOAT_MAT4x3: return "mat4x3";
-        case GL_SAMPLER_2D: return "sampler2D";
-        case GL_SAMPLER_3D: return "sampler3D";
-        case GL_SAMPLER_CUBE: return "samplerCube";
-        case GL_SAMPLER_2D_SHADOW: return "sampler2DShadow";
-        case GL_SAMPLER_2D_ARRAY: return "sampler2DArray";
-        case GL_SAMPLER_CUBE_SHADOW: return "samplerCubeShadow";
-        case GL_SAMPLER_2D_MULTISAMPLE: return "sampler2DMS";
-        default: return "?";
+        case GL_FLOAT:
+            return "float";
+        case GL_FLOAT_VEC2:
+            return "vec2";
+        case GL_FLOAT_VEC3:
+            return "vec3";
+        case GL_FLOAT_VEC4:
+            return "vec4";
+        case GL_INT:
+            return "int";
+        case GL_INT_VEC2:
+            return "ivec2";
+        case GL_INT_VEC3:
+            return "ivec3";
+        case GL_INT_VEC4:
+            return "ivec4";
+        case GL_UNSIGNED_INT:
+            return "uint";
+        case GL_UNSIGNED_INT_VEC2:
+            return "uvec2";
+        case GL_UNSIGNED_INT_VEC3:
+            return "uvec3";
+        case GL_UNSIGNED_INT_VEC4:
+            return "uvec4";
+        case GL_BOOL:
+            return "bool";
+        case GL_BOOL_VEC2:
+            return "bvec2";
+        case GL_BOOL_VEC3:
+            return "bvec3";
+        case GL_BOOL_VEC4:
+            return "bvec4";
+        case GL_FLOAT_MAT2:
+            return "mat2";
+        case GL_FLOAT_MAT3:
+            return "mat3";
+        case GL_FLOAT_MAT4:
+            return "mat4";
+        case GL_FLOAT_MAT2x3:
+            return "mat2x3";
+        case GL_FLOAT_MAT2x4:
+            return "mat2x4";
+        case GL_FLOAT_MAT3x2:
+            return "mat3x2";
+        case GL_FLOAT_MAT3x4:
+            return "mat3x4";
+        case GL_FLOAT_MAT4x2:
+            return "mat4x2";
+        case GL_FLOAT_MAT4x3:
+            return "mat4x3";
+        case GL_SAMPLER_2D:
+            return "sampler2D";
+        case GL_SAMPLER_3D:
+            return "sampler3D";
+        case GL_SAMPLER_CUBE:
+            return "samplerCube";
+        case GL_SAMPLER_2D_SHADOW:
+            return "sampler2DShadow";
+        case GL_SAMPLER_2D_ARRAY:
+            return "sampler2DArray";
+        case GL_SAMPLER_CUBE_SHADOW:
+            return "samplerCubeShadow";
+        case GL_SAMPLER_2D_MULTISAMPLE:
+            return "sampler2DMS";
+        default:
+            return "?";
     }
 }
 

@@ -47,14 +47,14 @@ struct GlslVersion {
 // single entry whose elements take consecutive locations; arrays of structs
 // are listed member by member ("lights[1].pos").
 struct Uniform {
-    std::string name;           // as glGetUniformLocation spells it, without a trailing [0]
-    uint32_t gl_type = 0;       // GL_FLOAT_VEC4, GL_SAMPLER_2D, ...
-    uint32_t array_size = 1;    // 1 for a non-array
-    uint32_t location = 0;      // first element's location
-    int32_t offset = -1;        // byte offset in the default block; -1 for samplers
-    uint32_t array_stride = 0;  // bytes between elements
-    uint32_t matrix_stride = 0; // bytes between matrix columns
-    int32_t sampler_slot = -1;  // first element's sampler slot; -1 for non-samplers
+    std::string name;            // as glGetUniformLocation spells it, without a trailing [0]
+    uint32_t gl_type = 0;        // GL_FLOAT_VEC4, GL_SAMPLER_2D, ...
+    uint32_t array_size = 1;     // 1 for a non-array
+    uint32_t location = 0;       // first element's location
+    int32_t offset = -1;         // byte offset in the default block; -1 for samplers
+    uint32_t array_stride = 0;   // bytes between elements
+    uint32_t matrix_stride = 0;  // bytes between matrix columns
+    int32_t sampler_slot = -1;   // first element's sampler slot; -1 for non-samplers
     bool is_sampler() const { return sampler_slot >= 0; }
     bool operator==(const Uniform&) const = default;
 };
@@ -126,8 +126,7 @@ struct LinkedProgram {
 // the shader's label, its own line numbers and glslang's message.
 // `attrib_bindings` are glBindAttribLocation's name -> location.
 LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
-                           const std::map<std::string, uint32_t>& attrib_bindings,
-                           Dialect dialect);
+                           const std::map<std::string, uint32_t>& attrib_bindings, Dialect dialect);
 // What a link's result depends on, as one string: the dialect, each shader's
 // stage and source, and the bindings (not the labels, which only name
 // shaders in errors). link_program keeps its results under it, in the

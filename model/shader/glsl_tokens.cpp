@@ -6,8 +6,12 @@ namespace gpusim::shader {
 
 namespace {
 
-bool ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
-bool ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+bool ident_start(char c) {
+    return std::isalpha(static_cast<unsigned char>(c)) || c == '_';
+}
+bool ident_char(char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+}
 
 }  // namespace
 
@@ -30,8 +34,8 @@ std::vector<Token> tokenize(std::string_view s) {
         }
         if (c == '\r' || c == ' ' || c == '\t' || c == '\f' || c == '\v') {
             size_t j = i;
-            while (j < s.size() && (s[j] == ' ' || s[j] == '\t' || s[j] == '\r' || s[j] == '\f' ||
-                                    s[j] == '\v'))
+            while (j < s.size() &&
+                   (s[j] == ' ' || s[j] == '\t' || s[j] == '\r' || s[j] == '\f' || s[j] == '\v'))
                 ++j;
             push(Token::Kind::Space, i, j);
             i = j;
@@ -108,9 +112,9 @@ std::vector<Token> tokenize(std::string_view s) {
             continue;
         }
         // Punctuation: longest match of the GLSL operators.
-        static const char* const ops[] = {"<<=", ">>=", "++", "--", "<<", ">>", "<=", ">=", "==",
-                                          "!=",  "&&",  "||", "^^", "+=", "-=", "*=", "/=", "%=",
-                                          "&=",  "|=",  "^="};
+        static const char* const ops[] = {
+            "<<=", ">>=", "++", "--", "<<", ">>", "<=", ">=", "==", "!=", "&&",
+            "||",  "^^",  "+=", "-=", "*=", "/=", "%=", "&=", "|=", "^="};
         size_t len = 1;
         for (const char* op : ops) {
             std::string_view o(op);

@@ -26,7 +26,9 @@ constexpr uint32_t kConst = 0x80000000u;  // operand refers to constant bank ent
 constexpr uint32_t kNone = 0xffffffffu;
 constexpr uint32_t kStop = 0xfffffffeu;
 
-bool is_const(uint32_t r) { return r != kNone && (r & kConst); }
+bool is_const(uint32_t r) {
+    return r != kNone && (r & kConst);
+}
 
 struct VTex {
     isa::TexOperands op;
@@ -62,7 +64,17 @@ struct SamplerRef {
 };
 
 struct Var {
-    enum Kind { Regs, RegArray, Uniform, InputRegs, InputInterp, Output, Sampler, PatchIn, PatchOut } kind = Regs;
+    enum Kind {
+        Regs,
+        RegArray,
+        Uniform,
+        InputRegs,
+        InputInterp,
+        Output,
+        Sampler,
+        PatchIn,
+        PatchOut
+    } kind = Regs;
     uint32_t pointee = 0;
     std::vector<uint32_t> regs;
     int32_t array = -1;
@@ -89,13 +101,14 @@ struct LoopCtx {
 };
 
 class Lowering {
-public:
-    Lowering(const Module& mod, Stage st, const ProgramInterface& ifc, std::string nm, const LowerOptions& o)
+  public:
+    Lowering(const Module& mod, Stage st, const ProgramInterface& ifc, std::string nm,
+             const LowerOptions& o)
         : m(mod), stage(st), iface(ifc), name(std::move(nm)), opt(o) {}
 
     isa::Program run();
 
-private:
+  private:
     const Module& m;
     Stage stage;
     const ProgramInterface& iface;
@@ -143,7 +156,8 @@ private:
     uint32_t kf(float f) { return k(std::bit_cast<uint32_t>(f)); }
     uint32_t ktrue() { return k(0xffffffffu); }
 
-    uint32_t emit(Op op, uint32_t a = kNone, uint32_t b = kNone, uint32_t c = kNone, uint8_t flags = 0) {
+    uint32_t emit(Op op, uint32_t a = kNone, uint32_t b = kNone, uint32_t c = kNone,
+                  uint8_t flags = 0) {
         VInstr in;
         in.op = op;
         in.flags = flags;
@@ -189,7 +203,8 @@ private:
     }
     uint32_t scalar(uint32_t id) {
         const Val& v = value(id);
-        if (v.r.size() != 1) unsupported(fmt::format("%{} used as a scalar but has {} components", id, v.r.size()));
+        if (v.r.size() != 1)
+            unsupported(fmt::format("%{} used as a scalar but has {} components", id, v.r.size()));
         return v.r[0];
     }
     void set(uint32_t id, Val v) { vals[id] = std::move(v); }
@@ -223,31 +238,49 @@ private:
     uint32_t per_location_components(uint32_t type) {
         const spirv::Type& t = m.type(type);
         switch (t.op) {
-            case spv::OpTypeVector: return t.count;
-            case spv::OpTypeMatrix: return m.type(t.elem).count;
-            case spv::OpTypeArray: return per_location_components(t.elem);
-            default: return 1;
+            case spv::OpTypeVector:
+                return t.count;
+            case spv::OpTypeMatrix:
+                return m.type(t.elem).count;
+            case spv::OpTypeArray:
+                return per_location_components(t.elem);
+            default:
+                return 1;
         }
     }
 
     static isa::Builtin builtin_of(spv::BuiltIn b) {
         switch (b) {
             case spv::BuiltInVertexIndex:
-            case spv::BuiltInVertexId: return isa::Builtin::VertexIndex;
+            case spv::BuiltInVertexId:
+                return isa::Builtin::VertexIndex;
             case spv::BuiltInInstanceIndex:
-            case spv::BuiltInInstanceId: return isa::Builtin::InstanceIndex;
-            case spv::BuiltInPosition: return isa::Builtin::Position;
-            case spv::BuiltInPointSize: return isa::Builtin::PointSize;
-            case spv::BuiltInFragCoord: return isa::Builtin::FragCoord;
-            case spv::BuiltInFrontFacing: return isa::Builtin::FrontFacing;
-            case spv::BuiltInPointCoord: return isa::Builtin::PointCoord;
-            case spv::BuiltInFragDepth: return isa::Builtin::FragDepth;
-            case spv::BuiltInHelperInvocation: return isa::Builtin::HelperInvocation;
-            case spv::BuiltInInvocationId: return isa::Builtin::InvocationId;
-            case spv::BuiltInPrimitiveId: return isa::Builtin::PrimitiveId;
-            case spv::BuiltInPatchVertices: return isa::Builtin::PatchVertices;
-            case spv::BuiltInTessCoord: return isa::Builtin::TessCoord;
-            default: return isa::Builtin::None;
+            case spv::BuiltInInstanceId:
+                return isa::Builtin::InstanceIndex;
+            case spv::BuiltInPosition:
+                return isa::Builtin::Position;
+            case spv::BuiltInPointSize:
+                return isa::Builtin::PointSize;
+            case spv::BuiltInFragCoord:
+                return isa::Builtin::FragCoord;
+            case spv::BuiltInFrontFacing:
+                return isa::Builtin::FrontFacing;
+            case spv::BuiltInPointCoord:
+                return isa::Builtin::PointCoord;
+            case spv::BuiltInFragDepth:
+                return isa::Builtin::FragDepth;
+            case spv::BuiltInHelperInvocation:
+                return isa::Builtin::HelperInvocation;
+            case spv::BuiltInInvocationId:
+                return isa::Builtin::InvocationId;
+            case spv::BuiltInPrimitiveId:
+                return isa::Builtin::PrimitiveId;
+            case spv::BuiltInPatchVertices:
+                return isa::Builtin::PatchVertices;
+            case spv::BuiltInTessCoord:
+                return isa::Builtin::TessCoord;
+            default:
+                return isa::Builtin::None;
         }
     }
 
@@ -285,8 +318,9 @@ private:
                     if (block == kDefaultUniformBlock) break;
                     const auto index = iface.block_index(block);
                     if (!index)
-                        unsupported(fmt::format("uniform block {} (set {}, binding {}), missing from the interface",
-                                                block, d.set.value_or(0), d.binding.value_or(0)));
+                        unsupported(fmt::format(
+                            "uniform block {} (set {}, binding {}), missing from the interface",
+                            block, d.set.value_or(0), d.binding.value_or(0)));
                     var.block = *index + 1;
                     break;
                 }
@@ -298,18 +332,27 @@ private:
                         break;
                     }
                     if (base.op != spv::OpTypeSampledImage)
-                        unsupported(fmt::format("uniform {} of this type (images and separate samplers)", m.name(v.id)));
+                        unsupported(
+                            fmt::format("uniform {} of this type (images and separate samplers)",
+                                        m.name(v.id)));
                     var.kind = Var::Sampler;
                     auto it = iface.sampler_binding_slot.find(d.binding.value_or(0));
                     if (it == iface.sampler_binding_slot.end())
-                        unsupported(fmt::format("sampler {} with binding {} missing from the interface", m.name(v.id),
-                                                d.binding.value_or(0)));
+                        unsupported(
+                            fmt::format("sampler {} with binding {} missing from the interface",
+                                        m.name(v.id), d.binding.value_or(0)));
                     var.slot = it->second;
                     break;
                 }
-                case spv::StorageClassInput: declare_input(v, var, d, n); break;
-                case spv::StorageClassOutput: declare_output(v, var, d, n); break;
-                default: unsupported(fmt::format("variable {} in storage class {}", m.name(v.id), int(v.storage)));
+                case spv::StorageClassInput:
+                    declare_input(v, var, d, n);
+                    break;
+                case spv::StorageClassOutput:
+                    declare_output(v, var, d, n);
+                    break;
+                default:
+                    unsupported(fmt::format("variable {} in storage class {}", m.name(v.id),
+                                            int(v.storage)));
             }
             vars[v.id] = std::move(var);
         };
@@ -339,7 +382,8 @@ private:
         var.base = 0x7fff0000u;
     }
 
-    std::optional<uint32_t> named_location(const std::map<std::string, uint32_t>* table, const std::string& n) {
+    std::optional<uint32_t> named_location(const std::map<std::string, uint32_t>* table,
+                                           const std::string& n) {
         if (!table) return std::nullopt;
         auto it = table->find(n);
         if (it == table->end()) return std::nullopt;
@@ -352,27 +396,35 @@ private:
     uint32_t patch_base(const spirv::Variable& v, const spirv::Decorations& d) {
         if (!d.location) unsupported(fmt::format("{} without a location", m.name(v.id)));
         if (d.component) unsupported(fmt::format("{} with a component qualifier", m.name(v.id)));
-        if (*d.location + m.location_count(d.patch ? m.type(v.type).elem : m.type(m.type(v.type).elem).elem) >
+        if (*d.location +
+                m.location_count(d.patch ? m.type(v.type).elem : m.type(m.type(v.type).elem).elem) >
             isa::kPatchUserLocations)
-            unsupported(fmt::format("{} at location {}: tessellation stages take locations below {}", m.name(v.id),
-                                    *d.location, isa::kPatchUserLocations));
+            unsupported(
+                fmt::format("{} at location {}: tessellation stages take locations below {}",
+                            m.name(v.id), *d.location, isa::kPatchUserLocations));
         return (d.patch ? isa::kPatchConstBase : 0) + *d.location * 4;
     }
 
     // Tessellation inputs and outputs live in patch memory, not registers.
-    void declare_patch_var(const spirv::Variable& v, Var& var, const spirv::Decorations& d, bool output) {
+    void declare_patch_var(const spirv::Variable& v, Var& var, const spirv::Decorations& d,
+                           bool output) {
         var.kind = output ? Var::PatchOut : Var::PatchIn;
         if (d.builtin) {
-            if (*d.builtin == spv::BuiltInTessLevelOuter) var.base = isa::kPatchTessOuterSlot;
-            else if (*d.builtin == spv::BuiltInTessLevelInner) var.base = isa::kPatchTessInnerSlot;
-            else unsupported(fmt::format("built-in {} {}", output ? "output" : "input", int(*d.builtin)));
+            if (*d.builtin == spv::BuiltInTessLevelOuter)
+                var.base = isa::kPatchTessOuterSlot;
+            else if (*d.builtin == spv::BuiltInTessLevelInner)
+                var.base = isa::kPatchTessInnerSlot;
+            else
+                unsupported(
+                    fmt::format("built-in {} {}", output ? "output" : "input", int(*d.builtin)));
             var.packed = true;
             return;
         }
         var.per_vertex = !d.patch;
         const spirv::Type& t = m.type(var.pointee);
         if (var.per_vertex && t.op != spv::OpTypeArray)
-            unsupported(fmt::format("per-vertex {} {} that is not an array", output ? "output" : "input", m.name(v.id)));
+            unsupported(fmt::format("per-vertex {} {} that is not an array",
+                                    output ? "output" : "input", m.name(v.id)));
         if (var.per_vertex && m.type(t.elem).op == spv::OpTypeStruct) {
             var.base = 0;  // gl_in / gl_out: the members say where they are
             return;
@@ -381,20 +433,23 @@ private:
         var.base = patch_base(v, d);
     }
 
-    void declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in, uint32_t n) {
+    void declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in,
+                       uint32_t n) {
         spirv::Decorations d = d_in;
         if (tessellation() && !(d.builtin && builtin_of(*d.builtin) != isa::Builtin::None)) {
             declare_patch_var(v, var, d, false);
             return;
         }
-        if (!d.location && !d.builtin) d.location = named_location(opt.input_locations, m.name(v.id));
+        if (!d.location && !d.builtin)
+            d.location = named_location(opt.input_locations, m.name(v.id));
         const spirv::Type& t = m.type(var.pointee);
         if (t.op == spv::OpTypeStruct) {
             unsupported(fmt::format("input block {}", m.name(v.id)));
         }
         if (d.builtin) {
             isa::Builtin b = builtin_of(*d.builtin);
-            if (b == isa::Builtin::None) unsupported(fmt::format("built-in input {}", int(*d.builtin)));
+            if (b == isa::Builtin::None)
+                unsupported(fmt::format("built-in input {}", int(*d.builtin)));
             var.kind = Var::InputRegs;
             var.regs = fresh(n, false);
             input_vregs.insert(input_vregs.end(), var.regs.begin(), var.regs.end());
@@ -413,7 +468,9 @@ private:
         io.components = per_location_components(var.pointee);
         io.locations = m.location_count(var.pointee);
         io.is_integer = !m.is_float_type(var.pointee);
-        io.interp = d.flat || io.is_integer ? isa::kInterpFlat : d.noperspective ? isa::kInterpLinear : 0;
+        io.interp = d.flat || io.is_integer ? isa::kInterpFlat
+                    : d.noperspective       ? isa::kInterpLinear
+                                            : 0;
         if (d.centroid && io.interp != isa::kInterpFlat) io.interp |= isa::kInterpCentroid;
         if (d.component) unsupported(fmt::format("input {} with a component qualifier", io.name));
         if (stage == Stage::Fragment) {
@@ -429,7 +486,8 @@ private:
         prog_inputs_v.push_back(io);
     }
 
-    void declare_output(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in, uint32_t n) {
+    void declare_output(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in,
+                        uint32_t n) {
         spirv::Decorations d = d_in;
         if (stage == Stage::TessControl) {
             declare_patch_var(v, var, d, true);
@@ -437,8 +495,10 @@ private:
         }
         if (!d.location && !d.builtin) {
             const std::string nm = m.name(v.id);
-            if (nm == "gl_FragColor" || nm == "gl_FragData") d.location = 0;
-            else d.location = named_location(opt.output_locations, nm);
+            if (nm == "gl_FragColor" || nm == "gl_FragData")
+                d.location = 0;
+            else
+                d.location = named_location(opt.output_locations, nm);
         }
         var.kind = Var::Output;
         var.regs = fresh(n, true);
@@ -466,7 +526,8 @@ private:
         io.name = m.name(v.id);
         if (d.builtin) {
             io.builtin = builtin_of(*d.builtin);
-            if (io.builtin == isa::Builtin::None) unsupported(fmt::format("built-in output {}", int(*d.builtin)));
+            if (io.builtin == isa::Builtin::None)
+                unsupported(fmt::format("built-in output {}", int(*d.builtin)));
         } else {
             if (!d.location) unsupported(fmt::format("output {} without a location", io.name));
             io.location = *d.location;
@@ -539,11 +600,13 @@ private:
                 continue;
             }
             uint32_t elem = t.elem, stride;
-            if (t.op == spv::OpTypeVector || t.op == spv::OpTypeMatrix || t.op == spv::OpTypeArray ||
-                t.op == spv::OpTypeRuntimeArray) {
+            if (t.op == spv::OpTypeVector || t.op == spv::OpTypeMatrix ||
+                t.op == spv::OpTypeArray || t.op == spv::OpTypeRuntimeArray) {
                 if (bytes) {
-                    if (t.op == spv::OpTypeVector) stride = 4;
-                    else if (t.op == spv::OpTypeMatrix) stride = p.matrix_stride;
+                    if (t.op == spv::OpTypeVector)
+                        stride = 4;
+                    else if (t.op == spv::OpTypeMatrix)
+                        stride = p.matrix_stride;
                     else if (var.loose) {
                         stride = var.array_stride;
                     } else {
@@ -557,8 +620,10 @@ private:
             } else {
                 unsupported(fmt::format("access chain into type op {}", int(t.op)));
             }
-            if (ci) p.offset += *ci * stride;
-            else p.dyn.emplace_back(scalar(idx_id), stride);
+            if (ci)
+                p.offset += *ci * stride;
+            else
+                p.dyn.emplace_back(scalar(idx_id), stride);
             p.type = elem;
         }
         ptrs[result] = p;
@@ -584,54 +649,72 @@ private:
             auto ci = const_int(idx_id);
             uint32_t stride = 1;
             if (t.op == spv::OpTypeStruct) {
-                if (!ci || *ci >= t.members.size()) unsupported("a gl_PerVertex member chosen at run time");
+                if (!ci || *ci >= t.members.size())
+                    unsupported("a gl_PerVertex member chosen at run time");
                 const auto& md = m.member_decorations(p.type, *ci);
                 const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
                 if (slot == UINT32_MAX)
-                    unsupported(fmt::format("gl_PerVertex member {} in a tessellation stage", m.member_name(p.type, *ci)));
+                    unsupported(fmt::format("gl_PerVertex member {} in a tessellation stage",
+                                            m.member_name(p.type, *ci)));
                 p.offset += slot;
                 p.type = t.members[*ci];
                 continue;
             }
-            if (t.op == spv::OpTypeArray && var.per_vertex && p.type == var.pointee) stride = isa::kPatchVertexDwords;
-            else if (t.op == spv::OpTypeArray) stride = patch_stride(t.elem, var);
-            else if (t.op == spv::OpTypeMatrix) stride = 4;
-            else if (t.op == spv::OpTypeVector) stride = 1;
-            else unsupported(fmt::format("access chain into type op {}", int(t.op)));
-            if (ci) p.offset += *ci * stride;
-            else p.dyn.emplace_back(scalar(idx_id), stride);
+            if (t.op == spv::OpTypeArray && var.per_vertex && p.type == var.pointee)
+                stride = isa::kPatchVertexDwords;
+            else if (t.op == spv::OpTypeArray)
+                stride = patch_stride(t.elem, var);
+            else if (t.op == spv::OpTypeMatrix)
+                stride = 4;
+            else if (t.op == spv::OpTypeVector)
+                stride = 1;
+            else
+                unsupported(fmt::format("access chain into type op {}", int(t.op)));
+            if (ci)
+                p.offset += *ci * stride;
+            else
+                p.dyn.emplace_back(scalar(idx_id), stride);
             p.type = t.elem;
         }
     }
 
     // The patch-memory dword of every scalar of a value of `type` at `base`
     // (UINT32_MAX for gl_PerVertex members that have no place there).
-    void patch_offsets(uint32_t type, uint32_t base, const Var& var, bool vertex_level, std::vector<uint32_t>& out) {
+    void patch_offsets(uint32_t type, uint32_t base, const Var& var, bool vertex_level,
+                       std::vector<uint32_t>& out) {
         const spirv::Type& t = m.type(type);
         switch (t.op) {
             case spv::OpTypeBool:
             case spv::OpTypeInt:
-            case spv::OpTypeFloat: out.push_back(base); return;
+            case spv::OpTypeFloat:
+                out.push_back(base);
+                return;
             case spv::OpTypeVector:
                 for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + i);
                 return;
             case spv::OpTypeMatrix:
-                for (uint32_t c = 0; c < t.count; ++c) patch_offsets(t.elem, base + 4 * c, var, false, out);
+                for (uint32_t c = 0; c < t.count; ++c)
+                    patch_offsets(t.elem, base + 4 * c, var, false, out);
                 return;
             case spv::OpTypeArray: {
-                const uint32_t stride = vertex_level ? isa::kPatchVertexDwords : patch_stride(t.elem, var);
-                for (uint32_t e = 0; e < t.count; ++e) patch_offsets(t.elem, base + e * stride, var, false, out);
+                const uint32_t stride =
+                    vertex_level ? isa::kPatchVertexDwords : patch_stride(t.elem, var);
+                for (uint32_t e = 0; e < t.count; ++e)
+                    patch_offsets(t.elem, base + e * stride, var, false, out);
                 return;
             }
             case spv::OpTypeStruct:
                 for (uint32_t i = 0; i < t.members.size(); ++i) {
                     const auto& md = m.member_decorations(type, i);
                     const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
-                    if (slot == UINT32_MAX) out.insert(out.end(), ncomp(t.members[i]), UINT32_MAX);
-                    else patch_offsets(t.members[i], base + slot, var, false, out);
+                    if (slot == UINT32_MAX)
+                        out.insert(out.end(), ncomp(t.members[i]), UINT32_MAX);
+                    else
+                        patch_offsets(t.members[i], base + slot, var, false, out);
                 }
                 return;
-            default: unsupported("a tessellation input or output of this type");
+            default:
+                unsupported("a tessellation input or output of this type");
         }
     }
 
@@ -645,12 +728,15 @@ private:
         return sum;
     }
 
-    void uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride, std::vector<uint32_t>& out) {
+    void uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
+                         std::vector<uint32_t>& out) {
         const spirv::Type& t = m.type(type);
         switch (t.op) {
             case spv::OpTypeBool:
             case spv::OpTypeInt:
-            case spv::OpTypeFloat: out.push_back(base); return;
+            case spv::OpTypeFloat:
+                out.push_back(base);
+                return;
             case spv::OpTypeVector:
                 for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + 4 * i);
                 return;
@@ -664,16 +750,19 @@ private:
                 auto as = m.decorations(type).array_stride;
                 if (!as && loose_stride) as = loose_stride;
                 if (!as) unsupported("a uniform array without an ArrayStride");
-                for (uint32_t e = 0; e < t.count; ++e) uniform_offsets(t.elem, base + e * *as, mstride, out);
+                for (uint32_t e = 0; e < t.count; ++e)
+                    uniform_offsets(t.elem, base + e * *as, mstride, out);
                 return;
             }
             case spv::OpTypeStruct:
                 for (uint32_t i = 0; i < t.members.size(); ++i) {
                     const auto& md = m.member_decorations(type, i);
-                    uniform_offsets(t.members[i], base + md.offset.value_or(0), md.matrix_stride.value_or(16), out);
+                    uniform_offsets(t.members[i], base + md.offset.value_or(0),
+                                    md.matrix_stride.value_or(16), out);
                 }
                 return;
-            default: unsupported("a uniform of this type");
+            default:
+                unsupported("a uniform of this type");
         }
     }
 
@@ -688,7 +777,8 @@ private:
             case Var::Regs:
             case Var::Output: {
                 if (!p.dyn.empty()) unsupported("dynamic indexing of this variable");
-                for (uint32_t i = 0; i < n; ++i) out.r.push_back(emit(Op::MOV, var.regs.at(p.offset + i)));
+                for (uint32_t i = 0; i < n; ++i)
+                    out.r.push_back(emit(Op::MOV, var.regs.at(p.offset + i)));
                 return out;
             }
             case Var::InputRegs: {
@@ -727,7 +817,8 @@ private:
                         in.src[0] = idx;
                     }
                     code.push_back(in);
-                    if (off < 0x7fff0000u && var.block == 0) prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
+                    if (off < 0x7fff0000u && var.block == 0)
+                        prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
                     out.r.push_back(is_bool ? emit(Op::INE, in.dst, k(0)) : in.dst);
                 }
                 return out;
@@ -769,7 +860,8 @@ private:
                 }
                 return out;
             }
-            case Var::Sampler: unsupported("loading a sampler as a value");
+            case Var::Sampler:
+                unsupported("loading a sampler as a value");
         }
         return out;
     }
@@ -781,7 +873,8 @@ private:
             case Var::Output:
                 if (!p.dyn.empty()) unsupported("dynamic indexing of this variable");
                 for (size_t i = 0; i < v.r.size(); ++i) mov(var.regs.at(p.offset + i), v.r[i]);
-                if (var.kind == Var::Output && stage == Stage::Fragment) note_fragment_output(p.var);
+                if (var.kind == Var::Output && stage == Stage::Fragment)
+                    note_fragment_output(p.var);
                 return;
             case Var::RegArray: {
                 uint32_t idx = dynamic_index(p);
@@ -811,7 +904,8 @@ private:
                 }
                 return;
             }
-            default: unsupported("storing to an input or uniform");
+            default:
+                unsupported("storing to an input or uniform");
         }
     }
 
@@ -912,8 +1006,10 @@ private:
                 continue;
             }
             if (!emitted.insert(label).second)
-                fail("{}: block %{} is reached twice: the control flow is not structured as SPIR-V requires", name,
-                     label);
+                fail(
+                    "{}: block %{} is reached twice: the control flow is not structured as SPIR-V "
+                    "requires",
+                    name, label);
             body(b);
             label = terminate(b, stop);
         }
@@ -942,7 +1038,8 @@ private:
                     control(Op::ELSE);
                     const size_t else_start = code.size();
                     arm(b.label, F, S);
-                    if (code.size() == else_start) code.erase(code.begin() + long(else_at));  // empty ELSE
+                    if (code.size() == else_start)
+                        code.erase(code.begin() + long(else_at));  // empty ELSE
                     control(Op::ENDIF);
                     return S;
                 }
@@ -988,9 +1085,12 @@ private:
                 for (uint32_t i = 2; i + 1 < t->num_operands(); i += 2) {
                     uint32_t litv = t->operand(i), target = t->operand(i + 1);
                     if (target == dflt) continue;
-                    auto it = std::find_if(cases.begin(), cases.end(), [&](auto& c) { return c.first == target; });
-                    if (it == cases.end()) cases.push_back({target, {litv}});
-                    else it->second.push_back(litv);
+                    auto it = std::find_if(cases.begin(), cases.end(),
+                                           [&](auto& c) { return c.first == target; });
+                    if (it == cases.end())
+                        cases.push_back({target, {litv}});
+                    else
+                        it->second.push_back(litv);
                 }
                 control(Op::LOOP);
                 loops.push_back({kNone, S, kNone, false});
@@ -1012,16 +1112,20 @@ private:
                 return S;
             }
             case spv::OpReturn:
-                if (!loops.empty() || stop != kNone) unsupported("a return from inside a branch or loop");
+                if (!loops.empty() || stop != kNone)
+                    unsupported("a return from inside a branch or loop");
                 return kStop;
             case spv::OpKill:
             case spv::OpTerminateInvocation:
                 control(Op::KILL, ktrue());
                 prog.discards = true;
                 return kStop;
-            case spv::OpUnreachable: return kStop;
-            case spv::OpReturnValue: unsupported("a function returning a value");
-            default: unsupported(fmt::format("terminator {}", int(t->op)));
+            case spv::OpUnreachable:
+                return kStop;
+            case spv::OpReturnValue:
+                unsupported("a function returning a value");
+            default:
+                unsupported(fmt::format("terminator {}", int(t->op)));
         }
     }
 
@@ -1032,7 +1136,8 @@ private:
     }
 
     uint32_t emit_loop(const spirv::Block& h) {
-        if (!emitted.insert(h.label).second) fail("{}: loop header %{} is reached twice", name, h.label);
+        if (!emitted.insert(h.label).second)
+            fail("{}: loop header %{} is reached twice", name, h.label);
         const uint32_t M = *h.merge, C = *h.cont;
         control(Op::LOOP);
         loops.push_back({h.label, M, C, false});
@@ -1057,14 +1162,16 @@ private:
     }
     Val cw2(Op op, const Val& a, const Val& b) {
         Val out;
-        for (size_t i = 0; i < a.r.size(); ++i) out.r.push_back(emit(op, a.r[i], b.r.size() == 1 ? b.r[0] : b.r.at(i)));
+        for (size_t i = 0; i < a.r.size(); ++i)
+            out.r.push_back(emit(op, a.r[i], b.r.size() == 1 ? b.r[0] : b.r.at(i)));
         return out;
     }
     Val cw2_swapped(Op op, const Val& a, const Val& b) { return cw2(op, b, a); }
     Val cw3(Op op, const Val& a, const Val& b, const Val& c) {
         Val out;
         for (size_t i = 0; i < a.r.size(); ++i)
-            out.r.push_back(emit(op, a.r[i], b.r.size() == 1 ? b.r[0] : b.r.at(i), c.r.size() == 1 ? c.r[0] : c.r.at(i)));
+            out.r.push_back(emit(op, a.r[i], b.r.size() == 1 ? b.r[0] : b.r.at(i),
+                                 c.r.size() == 1 ? c.r[0] : c.r.at(i)));
         return out;
     }
     Val nots(const Val& a) { return cw1(Op::NOT, a); }
@@ -1111,7 +1218,8 @@ private:
         auto arg = [&](uint32_t i) -> const Val& { return value(in.operand(2 + i)); };
         auto result = [&](Val v) { set(rid(), std::move(v)); };
         switch (in.op) {
-            case OpPhi: return;  // handled on the incoming edges
+            case OpPhi:
+                return;  // handled on the incoming edges
             case OpControlBarrier:
             case OpMemoryBarrier:
                 // Every invocation of a patch runs in one warp, in lockstep, and
@@ -1120,7 +1228,8 @@ private:
                 // shader's main, outside control flow.
                 if (stage == Stage::TessControl) return;
                 unsupported("a barrier outside a tessellation control shader");
-            case OpVariable: return;
+            case OpVariable:
+                return;
             case OpUndef: {
                 Val v;
                 for (uint32_t i = 0; i < ncomp(rt()); ++i) v.r.push_back(k(0));
@@ -1138,19 +1247,25 @@ private:
                 }
                 return result(load(pointer(p), rt()));
             }
-            case OpStore: store(pointer(in.operand(0)), value(in.operand(1))); return;
+            case OpStore:
+                store(pointer(in.operand(0)), value(in.operand(1)));
+                return;
             case OpCopyMemory: {
                 Ptr dst = pointer(in.operand(0)), src = pointer(in.operand(1));
                 store(dst, load(src, src.type));
                 return;
             }
             case OpAccessChain:
-            case OpInBoundsAccessChain: access_chain(in); return;
-            case OpCopyObject: return result(arg(0));
+            case OpInBoundsAccessChain:
+                access_chain(in);
+                return;
+            case OpCopyObject:
+                return result(arg(0));
             case OpBitcast:
             case OpFConvert:
             case OpSConvert:
-            case OpUConvert: return result(arg(0));
+            case OpUConvert:
+                return result(arg(0));
             case OpCompositeConstruct: {
                 Val v;
                 for (uint32_t i = 2; i < in.num_operands(); ++i) {
@@ -1181,8 +1296,10 @@ private:
                 Val v;
                 for (uint32_t i = 4; i < in.num_operands(); ++i) {
                     uint32_t c = in.operand(i);
-                    if (c == 0xffffffffu) v.r.push_back(k(0));
-                    else v.r.push_back(c < a.r.size() ? a.r[c] : bb.r.at(c - a.r.size()));
+                    if (c == 0xffffffffu)
+                        v.r.push_back(k(0));
+                    else
+                        v.r.push_back(c < a.r.size() ? a.r[c] : bb.r.at(c - a.r.size()));
                 }
                 return result(v);
             }
@@ -1190,7 +1307,8 @@ private:
                 const Val& vec = arg(0);
                 const uint32_t idx = scalar(in.operand(3));
                 uint32_t r = vec.r[0];
-                for (uint32_t i = 1; i < vec.r.size(); ++i) r = sel(emit(Op::IEQ, idx, k(i)), vec.r[i], r);
+                for (uint32_t i = 1; i < vec.r.size(); ++i)
+                    r = sel(emit(Op::IEQ, idx, k(i)), vec.r[i], r);
                 return result(Val{{r}});
             }
             case OpVectorInsertDynamic: {
@@ -1198,17 +1316,22 @@ private:
                 const uint32_t comp = scalar(in.operand(3));
                 const uint32_t idx = scalar(in.operand(4));
                 Val v;
-                for (uint32_t i = 0; i < vec.r.size(); ++i) v.r.push_back(sel(emit(Op::IEQ, idx, k(i)), comp, vec.r[i]));
+                for (uint32_t i = 0; i < vec.r.size(); ++i)
+                    v.r.push_back(sel(emit(Op::IEQ, idx, k(i)), comp, vec.r[i]));
                 return result(v);
             }
-            case OpFAdd: return result(cw2(Op::FADD, arg(0), arg(1)));
-            case OpFSub: return result(cw2(Op::FSUB, arg(0), arg(1)));
-            case OpFMul: return result(cw2(Op::FMUL, arg(0), arg(1)));
+            case OpFAdd:
+                return result(cw2(Op::FADD, arg(0), arg(1)));
+            case OpFSub:
+                return result(cw2(Op::FSUB, arg(0), arg(1)));
+            case OpFMul:
+                return result(cw2(Op::FMUL, arg(0), arg(1)));
             case OpFDiv: {
                 const Val& a = arg(0);
                 const Val& d = arg(1);
                 Val v;
-                for (size_t i = 0; i < a.r.size(); ++i) v.r.push_back(fmul(a.r[i], emit(Op::RCP, d.r.at(i))));
+                for (size_t i = 0; i < a.r.size(); ++i)
+                    v.r.push_back(fmul(a.r[i], emit(Op::RCP, d.r.at(i))));
                 return result(v);
             }
             case OpFMod:
@@ -1224,70 +1347,122 @@ private:
                 }
                 return result(v);
             }
-            case OpFNegate: return result(cw1(Op::FNEG, arg(0)));
-            case OpIAdd: return result(cw2(Op::IADD, arg(0), arg(1)));
-            case OpISub: return result(cw2(Op::ISUB, arg(0), arg(1)));
-            case OpIMul: return result(cw2(Op::IMUL, arg(0), arg(1)));
-            case OpSDiv: return result(cw2(Op::IDIV, arg(0), arg(1)));
-            case OpUDiv: return result(cw2(Op::UDIV, arg(0), arg(1)));
-            case OpSRem: return result(cw2(Op::IREM, arg(0), arg(1)));
-            case OpSMod: return result(cw2(Op::IMOD, arg(0), arg(1)));
-            case OpUMod: return result(cw2(Op::UMOD, arg(0), arg(1)));
-            case OpSNegate: return result(cw1(Op::INEG, arg(0)));
-            case OpNot: return result(cw1(Op::NOT, arg(0)));
-            case OpBitwiseAnd: return result(cw2(Op::AND, arg(0), arg(1)));
-            case OpBitwiseOr: return result(cw2(Op::OR, arg(0), arg(1)));
-            case OpBitwiseXor: return result(cw2(Op::XOR, arg(0), arg(1)));
-            case OpShiftLeftLogical: return result(cw2(Op::SHL, arg(0), arg(1)));
-            case OpShiftRightLogical: return result(cw2(Op::SHR, arg(0), arg(1)));
-            case OpShiftRightArithmetic: return result(cw2(Op::ASR, arg(0), arg(1)));
-            case OpLogicalAnd: return result(cw2(Op::AND, arg(0), arg(1)));
-            case OpLogicalOr: return result(cw2(Op::OR, arg(0), arg(1)));
-            case OpLogicalNot: return result(cw1(Op::NOT, arg(0)));
-            case OpLogicalEqual: return result(cw2(Op::IEQ, arg(0), arg(1)));
-            case OpLogicalNotEqual: return result(cw2(Op::INE, arg(0), arg(1)));
+            case OpFNegate:
+                return result(cw1(Op::FNEG, arg(0)));
+            case OpIAdd:
+                return result(cw2(Op::IADD, arg(0), arg(1)));
+            case OpISub:
+                return result(cw2(Op::ISUB, arg(0), arg(1)));
+            case OpIMul:
+                return result(cw2(Op::IMUL, arg(0), arg(1)));
+            case OpSDiv:
+                return result(cw2(Op::IDIV, arg(0), arg(1)));
+            case OpUDiv:
+                return result(cw2(Op::UDIV, arg(0), arg(1)));
+            case OpSRem:
+                return result(cw2(Op::IREM, arg(0), arg(1)));
+            case OpSMod:
+                return result(cw2(Op::IMOD, arg(0), arg(1)));
+            case OpUMod:
+                return result(cw2(Op::UMOD, arg(0), arg(1)));
+            case OpSNegate:
+                return result(cw1(Op::INEG, arg(0)));
+            case OpNot:
+                return result(cw1(Op::NOT, arg(0)));
+            case OpBitwiseAnd:
+                return result(cw2(Op::AND, arg(0), arg(1)));
+            case OpBitwiseOr:
+                return result(cw2(Op::OR, arg(0), arg(1)));
+            case OpBitwiseXor:
+                return result(cw2(Op::XOR, arg(0), arg(1)));
+            case OpShiftLeftLogical:
+                return result(cw2(Op::SHL, arg(0), arg(1)));
+            case OpShiftRightLogical:
+                return result(cw2(Op::SHR, arg(0), arg(1)));
+            case OpShiftRightArithmetic:
+                return result(cw2(Op::ASR, arg(0), arg(1)));
+            case OpLogicalAnd:
+                return result(cw2(Op::AND, arg(0), arg(1)));
+            case OpLogicalOr:
+                return result(cw2(Op::OR, arg(0), arg(1)));
+            case OpLogicalNot:
+                return result(cw1(Op::NOT, arg(0)));
+            case OpLogicalEqual:
+                return result(cw2(Op::IEQ, arg(0), arg(1)));
+            case OpLogicalNotEqual:
+                return result(cw2(Op::INE, arg(0), arg(1)));
             case OpSelect: {
                 const Val& c = arg(0);
                 const Val& a = arg(1);
                 const Val& bb = arg(2);
                 Val v;
-                for (size_t i = 0; i < a.r.size(); ++i) v.r.push_back(sel(c.r.size() == 1 ? c.r[0] : c.r.at(i), a.r[i], bb.r.at(i)));
+                for (size_t i = 0; i < a.r.size(); ++i)
+                    v.r.push_back(sel(c.r.size() == 1 ? c.r[0] : c.r.at(i), a.r[i], bb.r.at(i)));
                 return result(v);
             }
-            case OpIEqual: return result(cw2(Op::IEQ, arg(0), arg(1)));
-            case OpINotEqual: return result(cw2(Op::INE, arg(0), arg(1)));
-            case OpSLessThan: return result(cw2(Op::ILT, arg(0), arg(1)));
-            case OpSLessThanEqual: return result(cw2(Op::ILE, arg(0), arg(1)));
-            case OpSGreaterThan: return result(cw2_swapped(Op::ILT, arg(0), arg(1)));
-            case OpSGreaterThanEqual: return result(cw2_swapped(Op::ILE, arg(0), arg(1)));
-            case OpULessThan: return result(cw2(Op::ULT, arg(0), arg(1)));
-            case OpULessThanEqual: return result(cw2(Op::ULE, arg(0), arg(1)));
-            case OpUGreaterThan: return result(cw2_swapped(Op::ULT, arg(0), arg(1)));
-            case OpUGreaterThanEqual: return result(cw2_swapped(Op::ULE, arg(0), arg(1)));
-            case OpFOrdEqual: return result(cw2(Op::FEQ, arg(0), arg(1)));
-            case OpFOrdLessThan: return result(cw2(Op::FLT, arg(0), arg(1)));
-            case OpFOrdLessThanEqual: return result(cw2(Op::FLE, arg(0), arg(1)));
-            case OpFOrdGreaterThan: return result(cw2(Op::FGT, arg(0), arg(1)));
-            case OpFOrdGreaterThanEqual: return result(cw2(Op::FGE, arg(0), arg(1)));
-            case OpFOrdNotEqual: return result(cw2(Op::OR, cw2(Op::FLT, arg(0), arg(1)), cw2(Op::FGT, arg(0), arg(1))));
-            case OpFUnordNotEqual: return result(cw2(Op::FNE, arg(0), arg(1)));
-            case OpFUnordEqual: return result(cw2(Op::OR, cw2(Op::FEQ, arg(0), arg(1)), cw2(Op::FUNORD, arg(0), arg(1))));
-            case OpFUnordLessThan: return result(nots(cw2(Op::FGE, arg(0), arg(1))));
-            case OpFUnordLessThanEqual: return result(nots(cw2(Op::FGT, arg(0), arg(1))));
-            case OpFUnordGreaterThan: return result(nots(cw2(Op::FLE, arg(0), arg(1))));
-            case OpFUnordGreaterThanEqual: return result(nots(cw2(Op::FLT, arg(0), arg(1))));
-            case OpIsNan: return result(cw1(Op::FISNAN, arg(0)));
-            case OpIsInf: return result(cw1(Op::FISINF, arg(0)));
+            case OpIEqual:
+                return result(cw2(Op::IEQ, arg(0), arg(1)));
+            case OpINotEqual:
+                return result(cw2(Op::INE, arg(0), arg(1)));
+            case OpSLessThan:
+                return result(cw2(Op::ILT, arg(0), arg(1)));
+            case OpSLessThanEqual:
+                return result(cw2(Op::ILE, arg(0), arg(1)));
+            case OpSGreaterThan:
+                return result(cw2_swapped(Op::ILT, arg(0), arg(1)));
+            case OpSGreaterThanEqual:
+                return result(cw2_swapped(Op::ILE, arg(0), arg(1)));
+            case OpULessThan:
+                return result(cw2(Op::ULT, arg(0), arg(1)));
+            case OpULessThanEqual:
+                return result(cw2(Op::ULE, arg(0), arg(1)));
+            case OpUGreaterThan:
+                return result(cw2_swapped(Op::ULT, arg(0), arg(1)));
+            case OpUGreaterThanEqual:
+                return result(cw2_swapped(Op::ULE, arg(0), arg(1)));
+            case OpFOrdEqual:
+                return result(cw2(Op::FEQ, arg(0), arg(1)));
+            case OpFOrdLessThan:
+                return result(cw2(Op::FLT, arg(0), arg(1)));
+            case OpFOrdLessThanEqual:
+                return result(cw2(Op::FLE, arg(0), arg(1)));
+            case OpFOrdGreaterThan:
+                return result(cw2(Op::FGT, arg(0), arg(1)));
+            case OpFOrdGreaterThanEqual:
+                return result(cw2(Op::FGE, arg(0), arg(1)));
+            case OpFOrdNotEqual:
+                return result(
+                    cw2(Op::OR, cw2(Op::FLT, arg(0), arg(1)), cw2(Op::FGT, arg(0), arg(1))));
+            case OpFUnordNotEqual:
+                return result(cw2(Op::FNE, arg(0), arg(1)));
+            case OpFUnordEqual:
+                return result(
+                    cw2(Op::OR, cw2(Op::FEQ, arg(0), arg(1)), cw2(Op::FUNORD, arg(0), arg(1))));
+            case OpFUnordLessThan:
+                return result(nots(cw2(Op::FGE, arg(0), arg(1))));
+            case OpFUnordLessThanEqual:
+                return result(nots(cw2(Op::FGT, arg(0), arg(1))));
+            case OpFUnordGreaterThan:
+                return result(nots(cw2(Op::FLE, arg(0), arg(1))));
+            case OpFUnordGreaterThanEqual:
+                return result(nots(cw2(Op::FLT, arg(0), arg(1))));
+            case OpIsNan:
+                return result(cw1(Op::FISNAN, arg(0)));
+            case OpIsInf:
+                return result(cw1(Op::FISINF, arg(0)));
             case OpAny:
             case OpAll: {
                 const Val& a = arg(0);
                 uint32_t r = a.r[0];
-                for (size_t i = 1; i < a.r.size(); ++i) r = emit(in.op == OpAny ? Op::OR : Op::AND, r, a.r[i]);
+                for (size_t i = 1; i < a.r.size(); ++i)
+                    r = emit(in.op == OpAny ? Op::OR : Op::AND, r, a.r[i]);
                 return result(Val{{r}});
             }
-            case OpDot: return result(Val{{dot(arg(0).r, arg(1).r)}});
+            case OpDot:
+                return result(Val{{dot(arg(0).r, arg(1).r)}});
             case OpVectorTimesScalar:
-            case OpMatrixTimesScalar: return result(cw2(Op::FMUL, arg(0), arg(1)));
+            case OpMatrixTimesScalar:
+                return result(cw2(Op::FMUL, arg(0), arg(1)));
             case OpMatrixTimesVector: {
                 const Val& mat = arg(0);
                 const Val& vec = arg(1);
@@ -1296,7 +1471,8 @@ private:
                 Val v;
                 for (uint32_t r = 0; r < rows; ++r) {
                     uint32_t acc = fmul(mat.r[r], vec.r[0]);
-                    for (uint32_t c = 1; c < cols; ++c) acc = fmad(mat.r[c * rows + r], vec.r[c], acc);
+                    for (uint32_t c = 1; c < cols; ++c)
+                        acc = fmad(mat.r[c * rows + r], vec.r[c], acc);
                     v.r.push_back(acc);
                 }
                 return result(v);
@@ -1321,7 +1497,8 @@ private:
                 for (uint32_t c = 0; c < cols; ++c) {
                     for (uint32_t r = 0; r < rows; ++r) {
                         uint32_t acc = fmul(a.r[r], bm.r[c * inner]);
-                        for (uint32_t j = 1; j < inner; ++j) acc = fmad(a.r[j * rows + r], bm.r[c * inner + j], acc);
+                        for (uint32_t j = 1; j < inner; ++j)
+                            acc = fmad(a.r[j * rows + r], bm.r[c * inner + j], acc);
                         v.r.push_back(acc);
                     }
                 }
@@ -1344,24 +1521,34 @@ private:
                     for (uint32_t c = 0; c < cols; ++c) v.r.push_back(a.r[c * rows + r]);
                 return result(v);
             }
-            case OpConvertFToS: return result(cw1(Op::F2I, arg(0)));
-            case OpConvertFToU: return result(cw1(Op::F2U, arg(0)));
-            case OpConvertSToF: return result(cw1(Op::I2F, arg(0)));
-            case OpConvertUToF: return result(cw1(Op::U2F, arg(0)));
+            case OpConvertFToS:
+                return result(cw1(Op::F2I, arg(0)));
+            case OpConvertFToU:
+                return result(cw1(Op::F2U, arg(0)));
+            case OpConvertSToF:
+                return result(cw1(Op::I2F, arg(0)));
+            case OpConvertUToF:
+                return result(cw1(Op::U2F, arg(0)));
             case OpDPdx:
-            case OpDPdxCoarse: prog.uses_derivatives = true; return result(cw1(Op::DDX, arg(0)));
+            case OpDPdxCoarse:
+                prog.uses_derivatives = true;
+                return result(cw1(Op::DDX, arg(0)));
             case OpDPdy:
-            case OpDPdyCoarse: prog.uses_derivatives = true; return result(cw1(Op::DDY, arg(0)));
+            case OpDPdyCoarse:
+                prog.uses_derivatives = true;
+                return result(cw1(Op::DDY, arg(0)));
             case OpDPdxFine: {
                 prog.uses_derivatives = true;
                 Val v;
-                for (uint32_t r : arg(0).r) v.r.push_back(emit(Op::DDX, r, kNone, kNone, isa::kDerivFine));
+                for (uint32_t r : arg(0).r)
+                    v.r.push_back(emit(Op::DDX, r, kNone, kNone, isa::kDerivFine));
                 return result(v);
             }
             case OpDPdyFine: {
                 prog.uses_derivatives = true;
                 Val v;
-                for (uint32_t r : arg(0).r) v.r.push_back(emit(Op::DDY, r, kNone, kNone, isa::kDerivFine));
+                for (uint32_t r : arg(0).r)
+                    v.r.push_back(emit(Op::DDY, r, kNone, kNone, isa::kDerivFine));
                 return result(v);
             }
             case OpFwidth:
@@ -1379,8 +1566,12 @@ private:
                 control(Op::KILL, ktrue());
                 prog.discards = true;
                 return;
-            case OpSampledImage: samplers[rid()] = sampler_of(in.operand(2)); return;
-            case OpImage: samplers[rid()] = sampler_of(in.operand(2)); return;
+            case OpSampledImage:
+                samplers[rid()] = sampler_of(in.operand(2));
+                return;
+            case OpImage:
+                samplers[rid()] = sampler_of(in.operand(2));
+                return;
             case OpImageSampleImplicitLod:
             case OpImageSampleExplicitLod:
             case OpImageSampleDrefImplicitLod:
@@ -1389,15 +1580,20 @@ private:
             case OpImageSampleProjExplicitLod:
             case OpImageSampleProjDrefImplicitLod:
             case OpImageSampleProjDrefExplicitLod:
-            case OpImageFetch: return result(texture(in));
+            case OpImageFetch:
+                return result(texture(in));
             case OpImageQuerySizeLod:
-            case OpImageQuerySize: return result(texture_size(in));
+            case OpImageQuerySize:
+                return result(texture_size(in));
             case OpExtInst: {
-                if (in.operand(2) != m.glsl_std_450()) unsupported("an extended instruction set other than GLSL.std.450");
+                if (in.operand(2) != m.glsl_std_450())
+                    unsupported("an extended instruction set other than GLSL.std.450");
                 return result(glsl(in));
             }
-            case OpFunctionCall: unsupported("a function call the optimizer did not inline");
-            default: unsupported(fmt::format("SPIR-V instruction {}", int(in.op)));
+            case OpFunctionCall:
+                unsupported("a function call the optimizer did not inline");
+            default:
+                unsupported(fmt::format("SPIR-V instruction {}", int(in.op)));
         }
     }
 
@@ -1414,18 +1610,25 @@ private:
         VTex t;
         t.op.slot = static_cast<uint8_t>(s.slot);
         switch (img.dim) {
-            case Dim2D: t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2; break;
+            case Dim2D:
+                t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2;
+                break;
             case DimCube:
                 if (img.arrayed) unsupported("cube map arrays");
                 t.op.dim = isa::TexOperands::Cube;
                 break;
-            case Dim3D: t.op.dim = isa::TexOperands::D3; break;
-            default: unsupported(fmt::format("texture dimension {}", int(img.dim)));
+            case Dim3D:
+                t.op.dim = isa::TexOperands::D3;
+                break;
+            default:
+                unsupported(fmt::format("texture dimension {}", int(img.dim)));
         }
-        const bool dref = in.op == OpImageSampleDrefImplicitLod || in.op == OpImageSampleDrefExplicitLod ||
-                          in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
-        const bool proj = in.op == OpImageSampleProjImplicitLod || in.op == OpImageSampleProjExplicitLod ||
-                          in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
+        const bool dref =
+            in.op == OpImageSampleDrefImplicitLod || in.op == OpImageSampleDrefExplicitLod ||
+            in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
+        const bool proj =
+            in.op == OpImageSampleProjImplicitLod || in.op == OpImageSampleProjExplicitLod ||
+            in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
         const bool fetch = in.op == OpImageFetch;
         t.op.proj = proj;
         t.op.shadow = dref;
@@ -1434,7 +1637,8 @@ private:
         const Val& coord = value(in.operand(3));
         if (coord.r.size() < ncoords) unsupported("texture coordinates with too few components");
         t.coord.assign(coord.r.begin(), coord.r.begin() + ncoords);
-        if (proj && coord.r.size() > ncoords) t.coord.back() = coord.r.back();  // q is the last component
+        if (proj && coord.r.size() > ncoords)
+            t.coord.back() = coord.r.back();  // q is the last component
         uint32_t next = 4;
         uint32_t dref_reg = kNone;
         if (dref) dref_reg = scalar(in.operand(next++));
@@ -1458,23 +1662,26 @@ private:
         if (mask & ImageOperandsConstOffsetMask) {
             const spirv::Constant* c = m.constant(in.operand(next++));
             if (!c) unsupported("a non-constant texel offset");
-            for (size_t i = 0; i < c->scalars.size() && i < 3; ++i) t.op.offset[i] = static_cast<int8_t>(int32_t(c->scalars[i]));
+            for (size_t i = 0; i < c->scalars.size() && i < 3; ++i)
+                t.op.offset[i] = static_cast<int8_t>(int32_t(c->scalars[i]));
         }
         if (mask & ImageOperandsSampleMask) {
             // texelFetch(sampler2DMS, p, sample): the sample index takes the
             // level's place (a multisample texture has one level).
-            if (!img.multisampled || !fetch) unsupported("a sample operand outside texelFetch of a multisample texture");
+            if (!img.multisampled || !fetch)
+                unsupported("a sample operand outside texelFetch of a multisample texture");
             lodbias = scalar(in.operand(next++));
         }
-        if (mask & ~(ImageOperandsBiasMask | ImageOperandsLodMask | ImageOperandsGradMask | ImageOperandsConstOffsetMask |
-                     ImageOperandsSampleMask))
+        if (mask & ~(ImageOperandsBiasMask | ImageOperandsLodMask | ImageOperandsGradMask |
+                     ImageOperandsConstOffsetMask | ImageOperandsSampleMask))
             unsupported("texture operands other than bias, lod, grad, constant offsets and sample");
         if (fetch && lodbias == kNone) lodbias = k(0);
         if (lodbias != kNone) t.extra.push_back(lodbias);
         if (dref_reg != kNone) t.extra.push_back(dref_reg);
         t.extra.insert(t.extra.end(), ddx.begin(), ddx.end());
         t.extra.insert(t.extra.end(), ddy.begin(), ddy.end());
-        if (t.op.lod == isa::TexOperands::Implicit || t.op.lod == isa::TexOperands::Bias) prog.uses_derivatives = true;
+        if (t.op.lod == isa::TexOperands::Implicit || t.op.lod == isa::TexOperands::Bias)
+            prog.uses_derivatives = true;
         Val out;
         for (int c = 0; c < 4; ++c) {
             t.dst[size_t(c)] = vreg();
@@ -1522,8 +1729,8 @@ private:
 
     // atan of t in [0, 1]: an odd polynomial, maximum error about 1e-5 radians.
     uint32_t atan_poly(uint32_t t) {
-        const float c[6] = {0.9999793128310355f, -0.3326756418091246f, 0.1938924977115610f,
-                            -0.1173503194786851f, 0.0536813784310406f, -0.0121323213173444f};
+        const float c[6] = {0.9999793128310355f,  -0.3326756418091246f, 0.1938924977115610f,
+                            -0.1173503194786851f, 0.0536813784310406f,  -0.0121323213173444f};
         uint32_t t2 = fmul(t, t);
         uint32_t p = fmad(t2, kf(c[5]), kf(c[4]));
         for (int i = 3; i >= 0; --i) p = fmad(t2, p, kf(c[i]));
@@ -1554,7 +1761,9 @@ private:
     uint32_t exp_(uint32_t x) { return emit(Op::EXP2, fmul(x, kf(std::numbers::log2e_v<float>))); }
     uint32_t log_(uint32_t x) { return fmul(emit(Op::LOG2, x), kf(std::numbers::ln2_v<float>)); }
 
-    uint32_t det2(uint32_t a, uint32_t b, uint32_t c, uint32_t d) { return fsub(fmul(a, d), fmul(b, c)); }
+    uint32_t det2(uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+        return fsub(fmul(a, d), fmul(b, c));
+    }
 
     // Determinant of an n x n matrix given column-major scalars.
     uint32_t determinant(const std::vector<uint32_t>& mm, uint32_t n) {
@@ -1586,7 +1795,8 @@ private:
         std::vector<uint32_t> out(n * n);
         for (uint32_t col = 0; col < n; ++col) {
             for (uint32_t row = 0; row < n; ++row) {
-                // inverse[col][row] = cofactor(row, col) / det (the adjugate is the transposed cofactor matrix)
+                // inverse[col][row] = cofactor(row, col) / det (the adjugate is the transposed
+                // cofactor matrix)
                 std::vector<uint32_t> minor;
                 for (uint32_t cc = 0; cc < n; ++cc) {
                     if (cc == row) continue;
@@ -1613,7 +1823,8 @@ private:
             const Val& x = a(0);
             const Val& y = a(1);
             Val v;
-            for (size_t i = 0; i < x.r.size(); ++i) v.r.push_back(fn(x.r[i], y.r.size() == 1 ? y.r[0] : y.r.at(i)));
+            for (size_t i = 0; i < x.r.size(); ++i)
+                v.r.push_back(fn(x.r[i], y.r.size() == 1 ? y.r[0] : y.r.at(i)));
             return v;
         };
         auto each3 = [&](auto fn) {
@@ -1622,31 +1833,52 @@ private:
             const Val& z = a(2);
             Val v;
             for (size_t i = 0; i < x.r.size(); ++i)
-                v.r.push_back(fn(x.r[i], y.r.size() == 1 ? y.r[0] : y.r.at(i), z.r.size() == 1 ? z.r[0] : z.r.at(i)));
+                v.r.push_back(fn(x.r[i], y.r.size() == 1 ? y.r[0] : y.r.at(i),
+                                 z.r.size() == 1 ? z.r[0] : z.r.at(i)));
             return v;
         };
         switch (op) {
             case GLSLstd450Round:
-            case GLSLstd450RoundEven: return cw1(Op::FRNDE, a(0));
-            case GLSLstd450Trunc: return cw1(Op::FTRUNC, a(0));
-            case GLSLstd450FAbs: return cw1(Op::FABS, a(0));
-            case GLSLstd450SAbs: return cw1(Op::IABS, a(0));
-            case GLSLstd450FSign: return cw1(Op::FSIGN, a(0));
-            case GLSLstd450SSign: return cw1(Op::ISIGN, a(0));
-            case GLSLstd450Floor: return cw1(Op::FFLOOR, a(0));
-            case GLSLstd450Ceil: return cw1(Op::FCEIL, a(0));
-            case GLSLstd450Fract: return cw1(Op::FFRACT, a(0));
-            case GLSLstd450Radians: return each1([&](uint32_t x) { return fmul(x, kf(kPi / 180.0f)); });
-            case GLSLstd450Degrees: return each1([&](uint32_t x) { return fmul(x, kf(180.0f / kPi)); });
-            case GLSLstd450Sin: return cw1(Op::SIN, a(0));
-            case GLSLstd450Cos: return cw1(Op::COS, a(0));
-            case GLSLstd450Tan: return each1([&](uint32_t x) { return fmul(emit(Op::SIN, x), emit(Op::RCP, emit(Op::COS, x))); });
+            case GLSLstd450RoundEven:
+                return cw1(Op::FRNDE, a(0));
+            case GLSLstd450Trunc:
+                return cw1(Op::FTRUNC, a(0));
+            case GLSLstd450FAbs:
+                return cw1(Op::FABS, a(0));
+            case GLSLstd450SAbs:
+                return cw1(Op::IABS, a(0));
+            case GLSLstd450FSign:
+                return cw1(Op::FSIGN, a(0));
+            case GLSLstd450SSign:
+                return cw1(Op::ISIGN, a(0));
+            case GLSLstd450Floor:
+                return cw1(Op::FFLOOR, a(0));
+            case GLSLstd450Ceil:
+                return cw1(Op::FCEIL, a(0));
+            case GLSLstd450Fract:
+                return cw1(Op::FFRACT, a(0));
+            case GLSLstd450Radians:
+                return each1([&](uint32_t x) { return fmul(x, kf(kPi / 180.0f)); });
+            case GLSLstd450Degrees:
+                return each1([&](uint32_t x) { return fmul(x, kf(180.0f / kPi)); });
+            case GLSLstd450Sin:
+                return cw1(Op::SIN, a(0));
+            case GLSLstd450Cos:
+                return cw1(Op::COS, a(0));
+            case GLSLstd450Tan:
+                return each1([&](uint32_t x) {
+                    return fmul(emit(Op::SIN, x), emit(Op::RCP, emit(Op::COS, x)));
+                });
             case GLSLstd450Asin:
-                return each1([&](uint32_t x) { return atan2(x, emit(Op::SQRT, fsub(kf(1), fmul(x, x)))); });
+                return each1(
+                    [&](uint32_t x) { return atan2(x, emit(Op::SQRT, fsub(kf(1), fmul(x, x)))); });
             case GLSLstd450Acos:
-                return each1([&](uint32_t x) { return atan2(emit(Op::SQRT, fsub(kf(1), fmul(x, x))), x); });
-            case GLSLstd450Atan: return each1([&](uint32_t x) { return atan1(x); });
-            case GLSLstd450Atan2: return each2([&](uint32_t y, uint32_t x) { return atan2(y, x); });
+                return each1(
+                    [&](uint32_t x) { return atan2(emit(Op::SQRT, fsub(kf(1), fmul(x, x))), x); });
+            case GLSLstd450Atan:
+                return each1([&](uint32_t x) { return atan1(x); });
+            case GLSLstd450Atan2:
+                return each2([&](uint32_t y, uint32_t x) { return atan2(y, x); });
             case GLSLstd450Sinh:
             case GLSLstd450Cosh:
                 return each1([&](uint32_t x) {
@@ -1666,19 +1898,29 @@ private:
                     return copysign(r, x);
                 });
             case GLSLstd450Acosh:
-                return each1([&](uint32_t x) { return log_(fadd(x, emit(Op::SQRT, fmad(x, x, kf(-1))))); });
+                return each1(
+                    [&](uint32_t x) { return log_(fadd(x, emit(Op::SQRT, fmad(x, x, kf(-1))))); });
             case GLSLstd450Atanh:
                 return each1([&](uint32_t x) {
-                    return fmul(log_(fmul(fadd(kf(1), x), emit(Op::RCP, fsub(kf(1), x)))), kf(0.5f));
+                    return fmul(log_(fmul(fadd(kf(1), x), emit(Op::RCP, fsub(kf(1), x)))),
+                                kf(0.5f));
                 });
             case GLSLstd450Pow:
-                return each2([&](uint32_t x, uint32_t y) { return emit(Op::EXP2, fmul(y, emit(Op::LOG2, x))); });
-            case GLSLstd450Exp: return each1([&](uint32_t x) { return exp_(x); });
-            case GLSLstd450Log: return each1([&](uint32_t x) { return log_(x); });
-            case GLSLstd450Exp2: return cw1(Op::EXP2, a(0));
-            case GLSLstd450Log2: return cw1(Op::LOG2, a(0));
-            case GLSLstd450Sqrt: return cw1(Op::SQRT, a(0));
-            case GLSLstd450InverseSqrt: return cw1(Op::RSQ, a(0));
+                return each2([&](uint32_t x, uint32_t y) {
+                    return emit(Op::EXP2, fmul(y, emit(Op::LOG2, x)));
+                });
+            case GLSLstd450Exp:
+                return each1([&](uint32_t x) { return exp_(x); });
+            case GLSLstd450Log:
+                return each1([&](uint32_t x) { return log_(x); });
+            case GLSLstd450Exp2:
+                return cw1(Op::EXP2, a(0));
+            case GLSLstd450Log2:
+                return cw1(Op::LOG2, a(0));
+            case GLSLstd450Sqrt:
+                return cw1(Op::SQRT, a(0));
+            case GLSLstd450InverseSqrt:
+                return cw1(Op::RSQ, a(0));
             case GLSLstd450Determinant: {
                 const uint32_t n = m.type(m.result_type(in.operand(4))).count;
                 return Val{{determinant(a(0).r, n)}};
@@ -1703,30 +1945,46 @@ private:
                 return frac;
             }
             case GLSLstd450FMin:
-            case GLSLstd450NMin: return cw2(Op::FMIN, a(0), a(1));
-            case GLSLstd450UMin: return cw2(Op::UMIN, a(0), a(1));
-            case GLSLstd450SMin: return cw2(Op::IMIN, a(0), a(1));
+            case GLSLstd450NMin:
+                return cw2(Op::FMIN, a(0), a(1));
+            case GLSLstd450UMin:
+                return cw2(Op::UMIN, a(0), a(1));
+            case GLSLstd450SMin:
+                return cw2(Op::IMIN, a(0), a(1));
             case GLSLstd450FMax:
-            case GLSLstd450NMax: return cw2(Op::FMAX, a(0), a(1));
-            case GLSLstd450UMax: return cw2(Op::UMAX, a(0), a(1));
-            case GLSLstd450SMax: return cw2(Op::IMAX, a(0), a(1));
+            case GLSLstd450NMax:
+                return cw2(Op::FMAX, a(0), a(1));
+            case GLSLstd450UMax:
+                return cw2(Op::UMAX, a(0), a(1));
+            case GLSLstd450SMax:
+                return cw2(Op::IMAX, a(0), a(1));
             case GLSLstd450FClamp:
             case GLSLstd450NClamp:
-                return each3([&](uint32_t x, uint32_t lo, uint32_t hi) { return emit(Op::FMIN, emit(Op::FMAX, x, lo), hi); });
+                return each3([&](uint32_t x, uint32_t lo, uint32_t hi) {
+                    return emit(Op::FMIN, emit(Op::FMAX, x, lo), hi);
+                });
             case GLSLstd450UClamp:
-                return each3([&](uint32_t x, uint32_t lo, uint32_t hi) { return emit(Op::UMIN, emit(Op::UMAX, x, lo), hi); });
+                return each3([&](uint32_t x, uint32_t lo, uint32_t hi) {
+                    return emit(Op::UMIN, emit(Op::UMAX, x, lo), hi);
+                });
             case GLSLstd450SClamp:
-                return each3([&](uint32_t x, uint32_t lo, uint32_t hi) { return emit(Op::IMIN, emit(Op::IMAX, x, lo), hi); });
+                return each3([&](uint32_t x, uint32_t lo, uint32_t hi) {
+                    return emit(Op::IMIN, emit(Op::IMAX, x, lo), hi);
+                });
             case GLSLstd450FMix:
-                return each3([&](uint32_t x, uint32_t y, uint32_t t) { return fmad(t, fsub(y, x), x); });
-            case GLSLstd450IMix: return each3([&](uint32_t x, uint32_t y, uint32_t t) { return sel(t, y, x); });
+                return each3(
+                    [&](uint32_t x, uint32_t y, uint32_t t) { return fmad(t, fsub(y, x), x); });
+            case GLSLstd450IMix:
+                return each3([&](uint32_t x, uint32_t y, uint32_t t) { return sel(t, y, x); });
             case GLSLstd450Step: {
                 // step(edge, x): 0.0 where x < edge, else 1.0.
                 const Val& e = a(0);
                 const Val& x = a(1);
                 Val v;
                 for (size_t i = 0; i < x.r.size(); ++i)
-                    v.r.push_back(emit(Op::AND, emit(Op::FGE, x.r[i], e.r.size() == 1 ? e.r[0] : e.r.at(i)), kf(1.0f)));
+                    v.r.push_back(emit(Op::AND,
+                                       emit(Op::FGE, x.r[i], e.r.size() == 1 ? e.r[0] : e.r.at(i)),
+                                       kf(1.0f)));
                 return v;
             }
             case GLSLstd450SmoothStep: {
@@ -1737,14 +1995,18 @@ private:
                 for (size_t i = 0; i < x.r.size(); ++i) {
                     uint32_t lo = e0.r.size() == 1 ? e0.r[0] : e0.r.at(i);
                     uint32_t hi = e1.r.size() == 1 ? e1.r[0] : e1.r.at(i);
-                    uint32_t t = emit(Op::FSAT, fmul(fsub(x.r[i], lo), emit(Op::RCP, fsub(hi, lo))));
+                    uint32_t t =
+                        emit(Op::FSAT, fmul(fsub(x.r[i], lo), emit(Op::RCP, fsub(hi, lo))));
                     v.r.push_back(fmul(fmul(t, t), fmad(t, kf(-2.0f), kf(3.0f))));
                 }
                 return v;
             }
-            case GLSLstd450Fma: return cw3(Op::FFMA, a(0), a(1), a(2));
+            case GLSLstd450Fma:
+                return cw3(Op::FFMA, a(0), a(1), a(2));
             case GLSLstd450Ldexp:
-                return each2([&](uint32_t x, uint32_t e) { return fmul(x, emit(Op::EXP2, emit(Op::I2F, e))); });
+                return each2([&](uint32_t x, uint32_t e) {
+                    return fmul(x, emit(Op::EXP2, emit(Op::I2F, e)));
+                });
             case GLSLstd450Length: {
                 const Val& x = a(0);
                 if (x.r.size() == 1) return Val{{emit(Op::FABS, x.r[0])}};
@@ -1801,7 +2063,8 @@ private:
                     v.r.push_back(sel(neg, kf(0), fsub(fmul(eta, i.r[c]), fmul(f, n.r[c]))));
                 return v;
             }
-            default: break;
+            default:
+                break;
         }
         unsupported(fmt::format("GLSL.std.450 instruction {}", op));
     }
@@ -1841,10 +2104,12 @@ isa::Program Lowering::run() {
                            : m.has_mode(spv::ExecutionModeQuads)    ? TessDomain::Quads
                            : m.has_mode(spv::ExecutionModeIsolines) ? TessDomain::Isolines
                                                                     : TessDomain::None;
-        if (prog.tess_domain == TessDomain::None) unsupported("a tessellation evaluation shader without a domain");
-        prog.tess_spacing = m.has_mode(spv::ExecutionModeSpacingFractionalEven) ? isa::TessSpacing::FractionalEven
-                            : m.has_mode(spv::ExecutionModeSpacingFractionalOdd) ? isa::TessSpacing::FractionalOdd
-                                                                                 : isa::TessSpacing::Equal;
+        if (prog.tess_domain == TessDomain::None)
+            unsupported("a tessellation evaluation shader without a domain");
+        prog.tess_spacing =
+            m.has_mode(spv::ExecutionModeSpacingFractionalEven)  ? isa::TessSpacing::FractionalEven
+            : m.has_mode(spv::ExecutionModeSpacingFractionalOdd) ? isa::TessSpacing::FractionalOdd
+                                                                 : isa::TessSpacing::Equal;
         prog.tess_cw = m.has_mode(spv::ExecutionModeVertexOrderCw);
         prog.tess_point_mode = m.has_mode(spv::ExecutionModePointMode);
     }
@@ -1924,7 +2189,9 @@ void Lowering::assemble() {
     std::vector<uint32_t> order;
     for (uint32_t r = 0; r < nvregs; ++r)
         if (start[r] != UINT32_MAX) order.push_back(r);
-    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return start[a] < start[b] || (start[a] == start[b] && a < b); });
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+        return start[a] < start[b] || (start[a] == start[b] && a < b);
+    });
     std::vector<uint32_t> phys(nvregs, 0);
     std::priority_queue<uint32_t, std::vector<uint32_t>, std::greater<>> free_regs;
     using Active = std::pair<uint32_t, uint32_t>;  // end, phys
@@ -1945,7 +2212,8 @@ void Lowering::assemble() {
         phys[r] = p;
         active.push({end[r], p});
     }
-    if (K + used > 0xffff) fail("{}: the shader needs {} registers, more than the ISA encodes", name, K + used);
+    if (K + used > 0xffff)
+        fail("{}: the shader needs {} registers, more than the ISA encodes", name, K + used);
     auto map = [&](uint32_t r) -> uint16_t {
         if (r == kNone) return 0;
         if (is_const(r)) return static_cast<uint16_t>(r & ~kConst);
@@ -1964,7 +2232,8 @@ void Lowering::assemble() {
         in.imm = v.imm;
         if (v.array >= 0) {
             in.imm = K + array_base[size_t(v.array)] + v.imm;
-            in.src[2] = static_cast<uint16_t>(array_len[size_t(v.array)] - v.imm);  // elements from imm on
+            in.src[2] =
+                static_cast<uint16_t>(array_len[size_t(v.array)] - v.imm);  // elements from imm on
         }
         if (v.tex >= 0) {
             const VTex& t = texs[size_t(v.tex)];
@@ -1999,8 +2268,10 @@ void Lowering::assemble() {
                 if (open.empty()) fail("{}: unbalanced control flow", name);
                 const uint32_t o = open.back();
                 open.pop_back();
-                if (else_of[o] != UINT32_MAX) match[else_of[o]] = pos;
-                else match[o] = pos;
+                if (else_of[o] != UINT32_MAX)
+                    match[else_of[o]] = pos;
+                else
+                    match[o] = pos;
                 match[pos] = o;
                 if (op == Op::ENDLOOP) match[o] = pos;
             }
@@ -2034,21 +2305,30 @@ void Lowering::assemble() {
         uint32_t closer = ncode - 1;
         if (!open.empty()) {
             const Open& o = open.back();
-            if (o.loop) closer = !o.in_second && contjoin[o.at] != UINT32_MAX ? contjoin[o.at] : match[o.at];
-            else if (!o.in_second) closer = match[o.at];  // the ELSE, or the ENDIF
-            else closer = match[match[o.at]];             // the ELSE's ENDIF
+            if (o.loop)
+                closer =
+                    !o.in_second && contjoin[o.at] != UINT32_MAX ? contjoin[o.at] : match[o.at];
+            else if (!o.in_second)
+                closer = match[o.at];  // the ELSE, or the ENDIF
+            else
+                closer = match[match[o.at]];  // the ELSE's ENDIF
         }
         switch (in.op) {
             case Op::IF:
             case Op::ELSE:
             case Op::LOOP:
-            case Op::ENDLOOP: in.imm = match[pos]; break;
+            case Op::ENDLOOP:
+                in.imm = match[pos];
+                break;
             case Op::KILL:
             case Op::BREAK:
             case Op::CONT:
             case Op::CONTJOIN:
-            case Op::ENDIF: in.imm = closer; break;
-            default: break;
+            case Op::ENDIF:
+                in.imm = closer;
+                break;
+            default:
+                break;
         }
         if (in.op == Op::IF || in.op == Op::LOOP) open.push_back({pos, in.op == Op::LOOP, false});
     }
@@ -2067,8 +2347,9 @@ void Lowering::assemble() {
 
 }  // namespace
 
-isa::Program lower_to_isa(const std::vector<uint32_t>& spirv, Stage stage, const ProgramInterface& iface,
-                          const std::string& name, const LowerOptions& options) {
+isa::Program lower_to_isa(const std::vector<uint32_t>& spirv, Stage stage,
+                          const ProgramInterface& iface, const std::string& name,
+                          const LowerOptions& options) {
     spirv::Module m(spirv, name);
     return Lowering(m, stage, iface, name, options).run();
 }
@@ -2083,7 +2364,8 @@ NativeProgram compile_native(const LinkedProgram& linked, const std::string& nam
     NativeProgram np;
     np.iface = linked.iface;
     for (const auto& st : linked.stages)
-        np.stages.push_back(lower_to_isa(st.spirv, st.stage, linked.iface, fmt::format("{} {}", name, stage_name(st.stage))));
+        np.stages.push_back(lower_to_isa(st.spirv, st.stage, linked.iface,
+                                         fmt::format("{} {}", name, stage_name(st.stage))));
     return np;
 }
 

@@ -26,8 +26,9 @@ struct LowerOptions {
     bool loose_uniforms = false;
 };
 
-isa::Program lower_to_isa(const std::vector<uint32_t>& spirv, Stage stage, const ProgramInterface& iface,
-                          const std::string& name, const LowerOptions& options = {});
+isa::Program lower_to_isa(const std::vector<uint32_t>& spirv, Stage stage,
+                          const ProgramInterface& iface, const std::string& name,
+                          const LowerOptions& options = {});
 
 // All stages of a linked program, compiled.
 struct NativeProgram {

@@ -29,7 +29,9 @@ constexpr char kEntryMagic[8] = {'G', 'P', 'U', 'S', 'I', 'M', 'S', 'C'};
 constexpr uint32_t kEntryFormat = 1;
 
 // The byte buffers as the strings the cache stores, and back.
-std::string as_string(const ByteWriter& w) { return std::string(w.data().begin(), w.data().end()); }
+std::string as_string(const ByteWriter& w) {
+    return std::string(w.data().begin(), w.data().end());
+}
 std::span<const uint8_t> as_bytes(std::string_view s) {
     return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
 }
@@ -37,7 +39,8 @@ std::span<const uint8_t> as_bytes(std::string_view s) {
 // what is left cannot be right (and must not size a vector).
 uint32_t count(ByteReader& in, size_t min_bytes) {
     const uint32_t n = in.u32();
-    if (uint64_t(n) * min_bytes > in.remaining()) fail("{}: a count of {} runs past the end", in.what(), n);
+    if (uint64_t(n) * min_bytes > in.remaining())
+        fail("{}: a count of {} runs past the end", in.what(), n);
     return n;
 }
 
@@ -189,18 +192,23 @@ std::string build_fingerprint() {
             for (int i = 0; i < info->dlpi_phnum; ++i) {
                 const ElfW(Phdr)& ph = info->dlpi_phdr[i];
                 if (ph.p_type != PT_NOTE) continue;
-                const auto* p = reinterpret_cast<const unsigned char*>(info->dlpi_addr + ph.p_vaddr);
+                const auto* p =
+                    reinterpret_cast<const unsigned char*>(info->dlpi_addr + ph.p_vaddr);
                 size_t left = ph.p_memsz;
                 while (left >= sizeof(ElfW(Nhdr))) {
                     ElfW(Nhdr) nh;
                     std::memcpy(&nh, p, sizeof nh);
-                    const size_t name_sz = (nh.n_namesz + 3u) & ~size_t(3), desc_sz = (nh.n_descsz + 3u) & ~size_t(3);
+                    const size_t name_sz = (nh.n_namesz + 3u) & ~size_t(3),
+                                 desc_sz = (nh.n_descsz + 3u) & ~size_t(3);
                     if (sizeof nh + name_sz + desc_sz > left) break;
                     const unsigned char* nm = p + sizeof nh;
-                    if (nh.n_type == NT_GNU_BUILD_ID && nh.n_namesz == 4 && std::memcmp(nm, "GNU", 4) == 0) {
+                    if (nh.n_type == NT_GNU_BUILD_ID && nh.n_namesz == 4 &&
+                        std::memcmp(nm, "GNU", 4) == 0) {
                         std::string id;
-                        for (uint32_t k = 0; k < nh.n_descsz; ++k) id += fmt::format("{:02x}", nm[name_sz + k]);
-                        s.out += fmt::format("{}={};", executable ? std::string_view("exe") : name, id);
+                        for (uint32_t k = 0; k < nh.n_descsz; ++k)
+                            id += fmt::format("{:02x}", nm[name_sz + k]);
+                        s.out +=
+                            fmt::format("{}={};", executable ? std::string_view("exe") : name, id);
                         if (executable) s.executable_has_id = true;
                     }
                     p += sizeof nh + name_sz + desc_sz;
@@ -228,11 +236,14 @@ std::optional<std::string> DiskCache::get(std::string_view key) {
         return std::nullopt;
     };
     if (!file) return miss();
-    if (file->size() < sizeof kEntryMagic || std::memcmp(file->data(), kEntryMagic, sizeof kEntryMagic) != 0)
+    if (file->size() < sizeof kEntryMagic ||
+        std::memcmp(file->data(), kEntryMagic, sizeof kEntryMagic) != 0)
         return miss();
     try {
-        ByteReader body(as_bytes(std::string_view(*file).substr(sizeof kEntryMagic)), "shader cache entry");
-        if (body.u32() != kEntryFormat || body.str() != fingerprint_ || body.str() != key) return miss();
+        ByteReader body(as_bytes(std::string_view(*file).substr(sizeof kEntryMagic)),
+                        "shader cache entry");
+        if (body.u32() != kEntryFormat || body.str() != fingerprint_ || body.str() != key)
+            return miss();
         std::string value = body.str();
         if (!body.done()) return miss();
         ++stats_.hits;
@@ -268,8 +279,10 @@ void DiskCache::put(std::string_view key, std::string_view value) {
     }
     if (!written || ec) {
         broken_ = true;
-        fmt::print(stderr, "gpusim: warning: shader cache {}: cannot write an entry{}{}; not caching shaders\n",
-                   dir_.string(), ec ? ": " : "", ec ? ec.message() : "");
+        fmt::print(
+            stderr,
+            "gpusim: warning: shader cache {}: cannot write an entry{}{}; not caching shaders\n",
+            dir_.string(), ec ? ": " : "", ec ? ec.message() : "");
         return;
     }
     ++stats_.writes;
@@ -279,8 +292,12 @@ namespace {
 std::atomic<DiskCache*> g_cache{nullptr};
 }
 
-void set_disk_cache(DiskCache* cache) { g_cache = cache; }
-DiskCache* disk_cache() { return g_cache; }
+void set_disk_cache(DiskCache* cache) {
+    g_cache = cache;
+}
+DiskCache* disk_cache() {
+    return g_cache;
+}
 
 std::optional<fs::path> cache_dir_from_environment() {
     if (const char* d = std::getenv("GPUSIM_SHADER_CACHE")) {
@@ -288,8 +305,10 @@ std::optional<fs::path> cache_dir_from_environment() {
         if (v.empty() || v == "off" || v == "0") return std::nullopt;
         return fs::path(v);
     }
-    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "gpusim" / "shaders";
-    if (const char* h = std::getenv("HOME"); h && *h) return fs::path(h) / ".cache" / "gpusim" / "shaders";
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+        return fs::path(x) / "gpusim" / "shaders";
+    if (const char* h = std::getenv("HOME"); h && *h)
+        return fs::path(h) / ".cache" / "gpusim" / "shaders";
     return std::nullopt;
 }
 

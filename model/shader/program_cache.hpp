@@ -39,7 +39,7 @@ std::optional<LinkedProgram> decode_program(std::string_view bytes);
 std::string build_fingerprint();
 
 class DiskCache {
-public:
+  public:
     // `fingerprint` is part of every key (build_fingerprint() in gpusim).
     DiskCache(std::filesystem::path dir, std::string fingerprint);
 
@@ -61,7 +61,7 @@ public:
         return stats_;
     }
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::filesystem::path dir_;
     std::string fingerprint_;

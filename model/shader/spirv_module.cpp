@@ -34,18 +34,23 @@ bool is_terminator(spv::Op op) {
         case spv::OpReturnValue:
         case spv::OpKill:
         case spv::OpUnreachable:
-        case spv::OpTerminateInvocation: return true;
-        default: return false;
+        case spv::OpTerminateInvocation:
+            return true;
+        default:
+            return false;
     }
 }
 
 }  // namespace
 
-Module::Module(std::vector<uint32_t> words, std::string what) : words_(std::move(words)), what_(std::move(what)) {
+Module::Module(std::vector<uint32_t> words, std::string what)
+    : words_(std::move(words)), what_(std::move(what)) {
     parse();
 }
 
-void Module::bad(const std::string& why) const { fail("{}: invalid SPIR-V: {}", what_, why); }
+void Module::bad(const std::string& why) const {
+    fail("{}: invalid SPIR-V: {}", what_, why);
+}
 
 void Module::parse() {
     if (words_.size() < 5 || words_[0] != spv::MagicNumber) bad("no SPIR-V header");
@@ -58,7 +63,8 @@ void Module::parse() {
         const uint32_t* w = &words_[i];
         const uint32_t n = w[0] >> 16;
         const auto op = static_cast<spv::Op>(w[0] & 0xffff);
-        if (n == 0 || i + n > words_.size()) bad(fmt::format("instruction at word {} runs past the end", i));
+        if (n == 0 || i + n > words_.size())
+            bad(fmt::format("instruction at word {} runs past the end", i));
         Inst in{op, w, n};
         i += n;
         bool has_result = false, has_type = false;
@@ -103,29 +109,60 @@ void Module::parse() {
                 const auto dec = static_cast<spv::Decoration>(w[k]);
                 const uint32_t arg = n > k + 1 ? w[k + 1] : 0;
                 switch (dec) {
-                    case spv::DecorationLocation: d.location = arg; break;
-                    case spv::DecorationComponent: d.component = arg; break;
-                    case spv::DecorationBinding: d.binding = arg; break;
-                    case spv::DecorationDescriptorSet: d.set = arg; break;
-                    case spv::DecorationOffset: d.offset = arg; break;
-                    case spv::DecorationArrayStride: d.array_stride = arg; break;
-                    case spv::DecorationMatrixStride: d.matrix_stride = arg; break;
-                    case spv::DecorationBuiltIn: d.builtin = static_cast<spv::BuiltIn>(arg); break;
-                    case spv::DecorationFlat: d.flat = true; break;
-                    case spv::DecorationNoPerspective: d.noperspective = true; break;
-                    case spv::DecorationCentroid: d.centroid = true; break;
-                    case spv::DecorationBlock: d.block = true; break;
-                    case spv::DecorationRowMajor: d.row_major = true; break;
-                    case spv::DecorationPatch: d.patch = true; break;
-                    default: break;
+                    case spv::DecorationLocation:
+                        d.location = arg;
+                        break;
+                    case spv::DecorationComponent:
+                        d.component = arg;
+                        break;
+                    case spv::DecorationBinding:
+                        d.binding = arg;
+                        break;
+                    case spv::DecorationDescriptorSet:
+                        d.set = arg;
+                        break;
+                    case spv::DecorationOffset:
+                        d.offset = arg;
+                        break;
+                    case spv::DecorationArrayStride:
+                        d.array_stride = arg;
+                        break;
+                    case spv::DecorationMatrixStride:
+                        d.matrix_stride = arg;
+                        break;
+                    case spv::DecorationBuiltIn:
+                        d.builtin = static_cast<spv::BuiltIn>(arg);
+                        break;
+                    case spv::DecorationFlat:
+                        d.flat = true;
+                        break;
+                    case spv::DecorationNoPerspective:
+                        d.noperspective = true;
+                        break;
+                    case spv::DecorationCentroid:
+                        d.centroid = true;
+                        break;
+                    case spv::DecorationBlock:
+                        d.block = true;
+                        break;
+                    case spv::DecorationRowMajor:
+                        d.row_major = true;
+                        break;
+                    case spv::DecorationPatch:
+                        d.patch = true;
+                        break;
+                    default:
+                        break;
                 }
                 continue;
             }
-            default: break;
+            default:
+                break;
         }
 
         // Types.
-        if (op >= spv::OpTypeVoid && op <= spv::OpTypeForwardPointer && op != spv::OpTypeForwardPointer) {
+        if (op >= spv::OpTypeVoid && op <= spv::OpTypeForwardPointer &&
+            op != spv::OpTypeForwardPointer) {
             Type t;
             t.op = op;
             switch (op) {
@@ -133,7 +170,9 @@ void Module::parse() {
                     t.width = w[2];
                     t.is_signed = w[3] != 0;
                     break;
-                case spv::OpTypeFloat: t.width = w[2]; break;
+                case spv::OpTypeFloat:
+                    t.width = w[2];
+                    break;
                 case spv::OpTypeVector:
                 case spv::OpTypeMatrix:
                     t.elem = w[2];
@@ -142,11 +181,14 @@ void Module::parse() {
                 case spv::OpTypeArray: {
                     t.elem = w[2];
                     auto c = constants_.find(w[3]);
-                    if (c == constants_.end() || c->second.scalars.empty()) bad("array length is not a constant");
+                    if (c == constants_.end() || c->second.scalars.empty())
+                        bad("array length is not a constant");
                     t.count = c->second.scalars[0];
                     break;
                 }
-                case spv::OpTypeRuntimeArray: t.elem = w[2]; break;
+                case spv::OpTypeRuntimeArray:
+                    t.elem = w[2];
+                    break;
                 case spv::OpTypeStruct:
                     for (uint32_t k = 2; k < n; ++k) t.members.push_back(w[k]);
                     break;
@@ -161,8 +203,11 @@ void Module::parse() {
                     t.arrayed = w[5] != 0;
                     t.multisampled = w[6] != 0;
                     break;
-                case spv::OpTypeSampledImage: t.elem = w[2]; break;
-                default: break;
+                case spv::OpTypeSampledImage:
+                    t.elem = w[2];
+                    break;
+                default:
+                    break;
             }
             types_[w[1]] = t;
             continue;
@@ -190,7 +235,8 @@ void Module::parse() {
                 for (uint32_t k = 3; k < n; ++k) {
                     auto it = constants_.find(w[k]);
                     if (it == constants_.end()) bad("composite constant of a non-constant");
-                    c.scalars.insert(c.scalars.end(), it->second.scalars.begin(), it->second.scalars.end());
+                    c.scalars.insert(c.scalars.end(), it->second.scalars.begin(),
+                                     it->second.scalars.end());
                 }
                 constants_[w[2]] = std::move(c);
                 continue;
@@ -205,7 +251,8 @@ void Module::parse() {
                     continue;
                 }
                 break;
-            default: break;
+            default:
+                break;
         }
 
         if (op == spv::OpVariable) {
@@ -316,30 +363,36 @@ uint32_t Module::scalar_count(uint32_t id) const {
     switch (t.op) {
         case spv::OpTypeBool:
         case spv::OpTypeInt:
-        case spv::OpTypeFloat: return 1;
+        case spv::OpTypeFloat:
+            return 1;
         case spv::OpTypeVector:
         case spv::OpTypeMatrix:
-        case spv::OpTypeArray: return t.count * scalar_count(t.elem);
+        case spv::OpTypeArray:
+            return t.count * scalar_count(t.elem);
         case spv::OpTypeStruct: {
             uint32_t n = 0;
             for (uint32_t m : t.members) n += scalar_count(m);
             return n;
         }
-        default: return 0;
+        default:
+            return 0;
     }
 }
 
 uint32_t Module::location_count(uint32_t id) const {
     const Type& t = type(id);
     switch (t.op) {
-        case spv::OpTypeMatrix: return t.count;
-        case spv::OpTypeArray: return t.count * location_count(t.elem);
+        case spv::OpTypeMatrix:
+            return t.count;
+        case spv::OpTypeArray:
+            return t.count * location_count(t.elem);
         case spv::OpTypeStruct: {
             uint32_t n = 0;
             for (uint32_t m : t.members) n += location_count(m);
             return n;
         }
-        default: return 1;
+        default:
+            return 1;
     }
 }
 
@@ -349,13 +402,19 @@ uint32_t Module::scalar_type(uint32_t id) const {
         case spv::OpTypeVector:
         case spv::OpTypeMatrix:
         case spv::OpTypeArray:
-        case spv::OpTypeRuntimeArray: return scalar_type(t.elem);
-        default: return id;
+        case spv::OpTypeRuntimeArray:
+            return scalar_type(t.elem);
+        default:
+            return id;
     }
 }
 
-bool Module::is_float_type(uint32_t id) const { return type(scalar_type(id)).op == spv::OpTypeFloat; }
-bool Module::is_bool_type(uint32_t id) const { return type(scalar_type(id)).op == spv::OpTypeBool; }
+bool Module::is_float_type(uint32_t id) const {
+    return type(scalar_type(id)).op == spv::OpTypeFloat;
+}
+bool Module::is_bool_type(uint32_t id) const {
+    return type(scalar_type(id)).op == spv::OpTypeBool;
+}
 bool Module::is_signed_type(uint32_t id) const {
     const Type& t = type(scalar_type(id));
     return t.op == spv::OpTypeInt && t.is_signed;

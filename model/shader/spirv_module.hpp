@@ -28,8 +28,8 @@ struct Type {
     spv::Op op = spv::OpNop;  // OpTypeFloat, OpTypeVector, ...
     uint32_t width = 32;      // scalars
     bool is_signed = false;
-    uint32_t elem = 0;        // vector component, matrix column, array element, pointer pointee
-    uint32_t count = 0;       // vector size, matrix columns, array length (0: runtime array)
+    uint32_t elem = 0;   // vector component, matrix column, array element, pointer pointee
+    uint32_t count = 0;  // vector size, matrix columns, array length (0: runtime array)
     std::vector<uint32_t> members;
     spv::StorageClass storage = spv::StorageClassMax;  // pointers
     // images
@@ -52,9 +52,9 @@ struct Constant {
 
 struct Block {
     uint32_t label = 0;
-    std::vector<Inst> insts;  // without the OpLabel
-    std::optional<uint32_t> merge;     // OpSelectionMerge or OpLoopMerge target
-    std::optional<uint32_t> cont;      // OpLoopMerge continue target
+    std::vector<Inst> insts;        // without the OpLabel
+    std::optional<uint32_t> merge;  // OpSelectionMerge or OpLoopMerge target
+    std::optional<uint32_t> cont;   // OpLoopMerge continue target
     bool is_loop_header = false;
     const Inst* terminator() const { return insts.empty() ? nullptr : &insts.back(); }
 };
@@ -67,7 +67,7 @@ struct Variable {
 };
 
 class Module {
-public:
+  public:
     // Parses `words`; an invalid module is an Error naming `what`.
     Module(std::vector<uint32_t> words, std::string what);
 
@@ -107,7 +107,7 @@ public:
     const std::string& what() const { return what_; }
     size_t num_functions() const { return functions_; }
 
-private:
+  private:
     void parse();
     [[noreturn]] void bad(const std::string& why) const;
 
@@ -121,7 +121,8 @@ private:
     std::map<std::pair<uint32_t, uint32_t>, std::string> member_names_;
     std::unordered_map<uint32_t, uint32_t> result_types_;
     std::vector<Variable> globals_, locals_;
-    std::unordered_map<uint32_t, size_t> variable_index_;  // id -> index into globals_ (>=0) or locals_
+    std::unordered_map<uint32_t, size_t>
+        variable_index_;  // id -> index into globals_ (>=0) or locals_
     std::unordered_map<uint32_t, bool> variable_is_local_;
     std::vector<Block> blocks_;
     std::unordered_map<uint32_t, size_t> block_index_;

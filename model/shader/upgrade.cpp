@@ -18,32 +18,151 @@ namespace {
 const std::unordered_set<std::string>& newly_reserved() {
     static const std::unordered_set<std::string> words = {
         // keywords and reserved words
-        "layout", "centroid", "smooth", "case", "uint", "uvec2", "uvec3", "uvec4", "coherent",
-        "restrict", "readonly", "writeonly", "resource", "atomic_uint", "noperspective", "patch",
-        "sample", "subroutine", "common", "partition", "active", "filter", "buffer", "shared",
-        "precise", "isampler2D", "isampler3D", "isamplerCube", "isampler2DArray", "usampler2D",
-        "usampler3D", "usamplerCube", "usampler2DArray", "sampler2DArray", "sampler2DArrayShadow",
-        "samplerCubeShadow", "sampler2DMS", "isampler2DMS", "usampler2DMS", "sampler2DMSArray",
-        "samplerBuffer", "isamplerBuffer", "usamplerBuffer", "samplerCubeArray", "image2D",
-        "iimage2D", "uimage2D", "image3D", "imageCube", "image2DArray", "imageBuffer",
-        "mat2x2", "mat2x3", "mat2x4", "mat3x2", "mat3x3", "mat3x4", "mat4x2", "mat4x3", "mat4x4",
+        "layout",
+        "centroid",
+        "smooth",
+        "case",
+        "uint",
+        "uvec2",
+        "uvec3",
+        "uvec4",
+        "coherent",
+        "restrict",
+        "readonly",
+        "writeonly",
+        "resource",
+        "atomic_uint",
+        "noperspective",
+        "patch",
+        "sample",
+        "subroutine",
+        "common",
+        "partition",
+        "active",
+        "filter",
+        "buffer",
+        "shared",
+        "precise",
+        "isampler2D",
+        "isampler3D",
+        "isamplerCube",
+        "isampler2DArray",
+        "usampler2D",
+        "usampler3D",
+        "usamplerCube",
+        "usampler2DArray",
+        "sampler2DArray",
+        "sampler2DArrayShadow",
+        "samplerCubeShadow",
+        "sampler2DMS",
+        "isampler2DMS",
+        "usampler2DMS",
+        "sampler2DMSArray",
+        "samplerBuffer",
+        "isamplerBuffer",
+        "usamplerBuffer",
+        "samplerCubeArray",
+        "image2D",
+        "iimage2D",
+        "uimage2D",
+        "image3D",
+        "imageCube",
+        "image2DArray",
+        "imageBuffer",
+        "mat2x2",
+        "mat2x3",
+        "mat2x4",
+        "mat3x2",
+        "mat3x3",
+        "mat3x4",
+        "mat4x2",
+        "mat4x3",
+        "mat4x4",
         // built-in functions that ES 1.00 does not have
-        "texture", "textureProj", "textureLod", "textureOffset", "texelFetch", "texelFetchOffset",
-        "textureProjOffset", "textureLodOffset", "textureProjLod", "textureProjLodOffset",
-        "textureGrad", "textureGradOffset", "textureProjGrad", "textureProjGradOffset",
-        "textureSize", "textureGather", "textureGatherOffset", "textureGatherOffsets", "sinh",
-        "cosh", "tanh", "asinh", "acosh", "atanh", "trunc", "round", "roundEven", "modf", "isnan",
-        "isinf", "floatBitsToInt", "floatBitsToUint", "intBitsToFloat", "uintBitsToFloat",
-        "packSnorm2x16", "unpackSnorm2x16", "packUnorm2x16", "unpackUnorm2x16", "packHalf2x16",
-        "unpackHalf2x16", "packUnorm4x8", "packSnorm4x8", "unpackUnorm4x8", "unpackSnorm4x8",
-        "outerProduct", "transpose", "determinant", "inverse", "fma", "frexp", "ldexp",
-        "bitfieldExtract", "bitfieldInsert", "bitfieldReverse", "bitCount", "findLSB", "findMSB",
-        "uaddCarry", "usubBorrow", "umulExtended", "imulExtended", "imageLoad", "imageStore",
-        "imageSize", "atomicAdd", "atomicMin", "atomicMax", "atomicAnd", "atomicOr", "atomicXor",
-        "atomicExchange", "atomicCompSwap", "atomicCounter", "atomicCounterIncrement",
-        "atomicCounterDecrement", "barrier", "memoryBarrier", "groupMemoryBarrier",
-        "memoryBarrierAtomicCounter", "memoryBarrierBuffer", "memoryBarrierImage",
-        "memoryBarrierShared", "interpolateAtCentroid", "interpolateAtSample",
+        "texture",
+        "textureProj",
+        "textureLod",
+        "textureOffset",
+        "texelFetch",
+        "texelFetchOffset",
+        "textureProjOffset",
+        "textureLodOffset",
+        "textureProjLod",
+        "textureProjLodOffset",
+        "textureGrad",
+        "textureGradOffset",
+        "textureProjGrad",
+        "textureProjGradOffset",
+        "textureSize",
+        "textureGather",
+        "textureGatherOffset",
+        "textureGatherOffsets",
+        "sinh",
+        "cosh",
+        "tanh",
+        "asinh",
+        "acosh",
+        "atanh",
+        "trunc",
+        "round",
+        "roundEven",
+        "modf",
+        "isnan",
+        "isinf",
+        "floatBitsToInt",
+        "floatBitsToUint",
+        "intBitsToFloat",
+        "uintBitsToFloat",
+        "packSnorm2x16",
+        "unpackSnorm2x16",
+        "packUnorm2x16",
+        "unpackUnorm2x16",
+        "packHalf2x16",
+        "unpackHalf2x16",
+        "packUnorm4x8",
+        "packSnorm4x8",
+        "unpackUnorm4x8",
+        "unpackSnorm4x8",
+        "outerProduct",
+        "transpose",
+        "determinant",
+        "inverse",
+        "fma",
+        "frexp",
+        "ldexp",
+        "bitfieldExtract",
+        "bitfieldInsert",
+        "bitfieldReverse",
+        "bitCount",
+        "findLSB",
+        "findMSB",
+        "uaddCarry",
+        "usubBorrow",
+        "umulExtended",
+        "imulExtended",
+        "imageLoad",
+        "imageStore",
+        "imageSize",
+        "atomicAdd",
+        "atomicMin",
+        "atomicMax",
+        "atomicAnd",
+        "atomicOr",
+        "atomicXor",
+        "atomicExchange",
+        "atomicCompSwap",
+        "atomicCounter",
+        "atomicCounterIncrement",
+        "atomicCounterDecrement",
+        "barrier",
+        "memoryBarrier",
+        "groupMemoryBarrier",
+        "memoryBarrierAtomicCounter",
+        "memoryBarrierBuffer",
+        "memoryBarrierImage",
+        "memoryBarrierShared",
+        "interpolateAtCentroid",
+        "interpolateAtSample",
         "interpolateAtOffset",
     };
     return words;
@@ -79,11 +198,17 @@ const std::unordered_map<std::string, std::string>& legacy_functions() {
 // Extensions whose features are core in the target version.
 const std::unordered_set<std::string>& promoted_extensions() {
     static const std::unordered_set<std::string> s = {
-        "GL_OES_standard_derivatives", "GL_EXT_shader_texture_lod", "GL_OES_texture_3D",
-        "GL_EXT_frag_depth",           "GL_OES_fragment_precision_high",
-        "GL_EXT_draw_buffers",         "GL_ARB_shader_texture_lod",
-        "GL_ARB_texture_rectangle",    "GL_ARB_draw_buffers",
-        "GL_EXT_gpu_shader4",          "GL_ARB_explicit_attrib_location",
+        "GL_OES_standard_derivatives",
+        "GL_EXT_shader_texture_lod",
+        "GL_OES_texture_3D",
+        "GL_EXT_frag_depth",
+        "GL_OES_fragment_precision_high",
+        "GL_EXT_draw_buffers",
+        "GL_ARB_shader_texture_lod",
+        "GL_ARB_texture_rectangle",
+        "GL_ARB_draw_buffers",
+        "GL_EXT_gpu_shader4",
+        "GL_ARB_explicit_attrib_location",
         "GL_ARB_fragment_coord_conventions",
     };
     return s;
@@ -91,10 +216,8 @@ const std::unordered_set<std::string>& promoted_extensions() {
 
 const std::unordered_set<std::string>& unsupported_extensions() {
     static const std::unordered_set<std::string> s = {
-        "GL_OES_EGL_image_external",
-        "GL_OES_EGL_image_external_essl3",
-        "GL_NV_shader_framebuffer_fetch",
-        "GL_EXT_shader_framebuffer_fetch",
+        "GL_OES_EGL_image_external",       "GL_OES_EGL_image_external_essl3",
+        "GL_NV_shader_framebuffer_fetch",  "GL_EXT_shader_framebuffer_fetch",
         "GL_ARM_shader_framebuffer_fetch",
     };
     return s;
@@ -102,10 +225,10 @@ const std::unordered_set<std::string>& unsupported_extensions() {
 
 const std::unordered_set<std::string>& qualifiers() {
     static const std::unordered_set<std::string> s = {
-        "invariant", "attribute", "varying", "in",   "out",     "centroid", "flat",   "smooth",
-        "noperspective", "highp",  "mediump", "lowp", "patch", "sample",   "precise", "const",
-        "uniform", "buffer",  "shared",  "coherent", "volatile", "restrict", "readonly",
-        "writeonly",
+        "invariant", "attribute", "varying",       "in",       "out",      "centroid",
+        "flat",      "smooth",    "noperspective", "highp",    "mediump",  "lowp",
+        "patch",     "sample",    "precise",       "const",    "uniform",  "buffer",
+        "shared",    "coherent",  "volatile",      "restrict", "readonly", "writeonly",
     };
     return s;
 }
@@ -161,10 +284,13 @@ std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslV
         at_start = t.is(";") || t.is("}") || t.is("{");
         if (!start || !t.is("uniform")) continue;
         size_t k = i + 1;
-        while (k < solid.size() && (solid[k]->is("highp") || solid[k]->is("mediump") || solid[k]->is("lowp"))) ++k;
+        while (k < solid.size() &&
+               (solid[k]->is("highp") || solid[k]->is("mediump") || solid[k]->is("lowp")))
+            ++k;
         if (k >= solid.size() || !is_sampler_type(solid[k]->text)) continue;
         for (++k; k < solid.size() && !solid[k]->is(";"); ++k) {
-            if (solid[k]->is_ident() && (solid[k - 1]->is(",") || is_sampler_type(solid[k - 1]->text)))
+            if (solid[k]->is_ident() &&
+                (solid[k - 1]->is(",") || is_sampler_type(solid[k - 1]->text)))
                 names.push_back(solid[k]->text);
         }
     }
@@ -348,7 +474,8 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
                 break;
             }
         }
-        if (uniform && k < solid.size() && is_sampler_type(toks[solid[k]].text)) role = Role::Sampler;
+        if (uniform && k < solid.size() && is_sampler_type(toks[solid[k]].text))
+            role = Role::Sampler;
         if (role == Role::None || k >= solid.size()) continue;
         // Type, with an optional array suffix on the type itself.
         if (!toks[solid[k]].is_ident()) continue;
@@ -457,7 +584,9 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
         std::string text;
         for (const auto& d : decls) {
-            const auto& table = role == Role::Input ? inputs : role == Role::Output ? plan.outputs : plan.samplers;
+            const auto& table = role == Role::Input    ? inputs
+                                : role == Role::Output ? plan.outputs
+                                                       : plan.samplers;
             auto it = table.find(app_name(d.name));
             std::string lay = layout;
             const bool has_binding = layout.find("binding") != std::string::npos;

@@ -53,10 +53,11 @@ Parser::Parser(const std::string& path) : in_(path) {
     }
     version_ = v;
     if (version_ > kMaxTraceVersion) {
-        fail("{}: trace format version {} is newer than this reader knows (up to {}); capture "
-             "with an older apitrace, or convert it with `apitrace repack` from an apitrace that "
-             "writes version {}",
-             path, version_, kMaxTraceVersion, kMaxTraceVersion);
+        fail(
+            "{}: trace format version {} is newer than this reader knows (up to {}); capture "
+            "with an older apitrace, or convert it with `apitrace repack` from an apitrace that "
+            "writes version {}",
+            path, version_, kMaxTraceVersion, kMaxTraceVersion);
     }
     semantic_version_ = version_;
     if (version_ >= 6) {
@@ -224,9 +225,15 @@ const StackFrame* Parser::stack_frame() {
     frame->id = id;
     for (int c = byte(); c != kFrameEnd; c = byte()) {
         switch (c) {
-            case kModule: frame->module = read_string(); break;
-            case kFunction: frame->function = read_string(); break;
-            case kFilename: frame->filename = read_string(); break;
+            case kModule:
+                frame->module = read_string();
+                break;
+            case kFunction:
+                frame->function = read_string();
+                break;
+            case kFilename:
+                frame->filename = read_string();
+                break;
             case kLine:
                 frame->line = read_uint();
                 frame->has_line = true;
@@ -235,7 +242,8 @@ const StackFrame* Parser::stack_frame() {
                 frame->offset = read_uint();
                 frame->has_offset = true;
                 break;
-            default: corrupt(fmt::format("unknown backtrace detail 0x{:02x}", c));
+            default:
+                corrupt(fmt::format("unknown backtrace detail 0x{:02x}", c));
         }
     }
     frames_[id] = std::move(frame);
@@ -246,15 +254,24 @@ Value Parser::value(int depth) {
     if (depth > kMaxDepth) corrupt("values nested too deeply");
     int c = byte();
     switch (static_cast<Wire>(c)) {
-        case Wire::Null: return Value::null();
-        case Wire::False: return Value::boolean(false);
-        case Wire::True: return Value::boolean(true);
-        case Wire::SInt: return Value::sint(-static_cast<int64_t>(read_uint()));
-        case Wire::UInt: return Value::uint(read_uint());
-        case Wire::Float: return Value::f32(read_float());
-        case Wire::Double: return Value::f64(read_double());
-        case Wire::String: return Value::string(read_string());
-        case Wire::Blob: return Value::blob(read_string());
+        case Wire::Null:
+            return Value::null();
+        case Wire::False:
+            return Value::boolean(false);
+        case Wire::True:
+            return Value::boolean(true);
+        case Wire::SInt:
+            return Value::sint(-static_cast<int64_t>(read_uint()));
+        case Wire::UInt:
+            return Value::uint(read_uint());
+        case Wire::Float:
+            return Value::f32(read_float());
+        case Wire::Double:
+            return Value::f64(read_double());
+        case Wire::String:
+            return Value::string(read_string());
+        case Wire::Blob:
+            return Value::blob(read_string());
         case Wire::Enum: {
             if (version_ >= 3) {
                 const EnumSig* sig = enum_sig();
@@ -281,10 +298,12 @@ Value Parser::value(int depth) {
             const StructSig* sig = struct_sig();
             std::vector<Value> members;
             members.reserve(sig->member_names.size());
-            for (size_t i = 0; i < sig->member_names.size(); ++i) members.push_back(value(depth + 1));
+            for (size_t i = 0; i < sig->member_names.size(); ++i)
+                members.push_back(value(depth + 1));
             return Value::structure(sig, std::move(members));
         }
-        case Wire::Opaque: return Value::pointer(read_uint());
+        case Wire::Opaque:
+            return Value::pointer(read_uint());
         case Wire::Repr: {
             Value human = value(depth + 1);
             Value machine = value(depth + 1);
@@ -307,7 +326,9 @@ void Parser::details(Call& call) {
         int c = in_.getc();
         if (c < 0) truncated("call details");
         switch (c) {
-            case kEnd: current_ = nullptr; return;
+            case kEnd:
+                current_ = nullptr;
+                return;
             case kArg: {
                 uint64_t index = read_uint();
                 if (index > 4096) corrupt(fmt::format("argument index {} out of range", index));
@@ -320,7 +341,9 @@ void Parser::details(Call& call) {
                 call.ret = value();
                 call.has_ret = true;
                 break;
-            case kThread: call.thread = read_uint(); break;
+            case kThread:
+                call.thread = read_uint();
+                break;
             case kBacktrace: {
                 uint64_t n = read_uint();
                 if (n > 4096) corrupt(fmt::format("backtrace of {} frames", n));
@@ -332,7 +355,8 @@ void Parser::details(Call& call) {
                 if (flags & kWireFlagFake) call.flags |= Call::Fake;
                 break;
             }
-            default: corrupt(fmt::format("unknown call detail 0x{:02x}", c));
+            default:
+                corrupt(fmt::format("unknown call detail 0x{:02x}", c));
         }
     }
 }

@@ -19,7 +19,7 @@ namespace gpusim::trace {
 inline constexpr uint64_t kMaxTraceVersion = 6;
 
 class Parser {
-public:
+  public:
     // Opens the trace and reads its header. Errors name the file.
     explicit Parser(const std::string& path);
     Parser(const Parser&) = delete;
@@ -39,7 +39,7 @@ public:
     uint64_t compressed_offset() const { return in_.compressed_offset(); }
     size_t num_function_sigs() const { return functions_.size(); }
 
-private:
+  private:
     enum : int { kMaxDepth = 64 };
 
     [[noreturn]] void truncated(const char* inside);

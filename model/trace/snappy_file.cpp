@@ -22,20 +22,23 @@ SnappyReader::SnappyReader(const std::string& path) : path_(path) {
     in_.clear();
     if (got < 2) fail("{}: not an apitrace trace: the file is {} bytes long", path, file_size_);
     if (magic[0] == 0x1f && magic[1] == 0x8b) {
-        fail("{}: this trace is gzip-compressed (an old apitrace format); convert it with "
-             "`apitrace repack {} NEW.trace` and use the new file",
-             path, path);
+        fail(
+            "{}: this trace is gzip-compressed (an old apitrace format); convert it with "
+            "`apitrace repack {} NEW.trace` and use the new file",
+            path, path);
     }
     if (got == 4 && magic[0] == 0x28 && magic[1] == 0xb5 && magic[2] == 0x2f && magic[3] == 0xfd) {
-        fail("{}: this trace is zstd-compressed; convert it with `apitrace repack {} NEW.trace` "
-             "and use the new file",
-             path, path);
+        fail(
+            "{}: this trace is zstd-compressed; convert it with `apitrace repack {} NEW.trace` "
+            "and use the new file",
+            path, path);
     }
     if (magic[0] != 'a' || magic[1] != 't') {
         // Brotli has no magic number, so anything else may be a brotli trace.
-        fail("{}: not a snappy-compressed apitrace trace (it does not start with \"at\"); if it "
-             "is a brotli-compressed trace, convert it with `apitrace repack {} NEW.trace`",
-             path, path);
+        fail(
+            "{}: not a snappy-compressed apitrace trace (it does not start with \"at\"); if it "
+            "is a brotli-compressed trace, convert it with `apitrace repack {} NEW.trace`",
+            path, path);
     }
     in_.seekg(2, std::ios::beg);
     chunk_start_ = 2;

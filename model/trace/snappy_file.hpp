@@ -13,7 +13,7 @@
 namespace gpusim::trace {
 
 class SnappyReader {
-public:
+  public:
     // Opens `path`; a gzip, zstd or brotli trace, or a file that is not a
     // trace, is an Error that says what to do.
     explicit SnappyReader(const std::string& path);
@@ -36,7 +36,7 @@ public:
     // No apitrace chunk decompresses to more than this.
     static constexpr size_t kMaxChunk = 256u << 20;
 
-private:
+  private:
     bool next_chunk();
 
     std::string path_;

@@ -128,38 +128,58 @@ Value Value::wstring(std::u32string s) {
 
 static const char* kind_name(Value::Kind k) {
     switch (k) {
-        case Value::Kind::Null: return "null";
-        case Value::Kind::Bool: return "bool";
-        case Value::Kind::SInt: return "signed integer";
-        case Value::Kind::UInt: return "unsigned integer";
-        case Value::Kind::Float: return "float";
-        case Value::Kind::Double: return "double";
-        case Value::Kind::String: return "string";
-        case Value::Kind::Blob: return "blob";
-        case Value::Kind::Enum: return "enum";
-        case Value::Kind::Bitmask: return "bitmask";
-        case Value::Kind::Array: return "array";
-        case Value::Kind::Struct: return "struct";
-        case Value::Kind::Pointer: return "pointer";
-        case Value::Kind::Repr: return "repr";
-        case Value::Kind::WString: return "wide string";
+        case Value::Kind::Null:
+            return "null";
+        case Value::Kind::Bool:
+            return "bool";
+        case Value::Kind::SInt:
+            return "signed integer";
+        case Value::Kind::UInt:
+            return "unsigned integer";
+        case Value::Kind::Float:
+            return "float";
+        case Value::Kind::Double:
+            return "double";
+        case Value::Kind::String:
+            return "string";
+        case Value::Kind::Blob:
+            return "blob";
+        case Value::Kind::Enum:
+            return "enum";
+        case Value::Kind::Bitmask:
+            return "bitmask";
+        case Value::Kind::Array:
+            return "array";
+        case Value::Kind::Struct:
+            return "struct";
+        case Value::Kind::Pointer:
+            return "pointer";
+        case Value::Kind::Repr:
+            return "repr";
+        case Value::Kind::WString:
+            return "wide string";
     }
     return "?";
 }
 
 int64_t Value::to_int(std::string_view what) const {
     switch (kind_) {
-        case Kind::Null: return 0;
+        case Kind::Null:
+            return 0;
         case Kind::Bool:
         case Kind::SInt:
         case Kind::UInt:
         case Kind::Enum:
         case Kind::Bitmask:
-        case Kind::Pointer: return i_;
+        case Kind::Pointer:
+            return i_;
         case Kind::Float:
-        case Kind::Double: return static_cast<int64_t>(d_);
-        case Kind::Repr: return machine().to_int(what);
-        default: break;
+        case Kind::Double:
+            return static_cast<int64_t>(d_);
+        case Kind::Repr:
+            return machine().to_int(what);
+        default:
+            break;
     }
     fail("{}: expected an integer, got a {}", what, kind_name(kind_));
 }
@@ -171,16 +191,21 @@ uint64_t Value::to_uint(std::string_view what) const {
 double Value::to_double(std::string_view what) const {
     switch (kind_) {
         case Kind::Float:
-        case Kind::Double: return d_;
+        case Kind::Double:
+            return d_;
         case Kind::SInt:
-        case Kind::Enum: return static_cast<double>(i_);
+        case Kind::Enum:
+            return static_cast<double>(i_);
         case Kind::Null:
         case Kind::Bool:
         case Kind::UInt:
         case Kind::Bitmask:
-        case Kind::Pointer: return static_cast<double>(u_);
-        case Kind::Repr: return machine().to_double(what);
-        default: break;
+        case Kind::Pointer:
+            return static_cast<double>(u_);
+        case Kind::Repr:
+            return machine().to_double(what);
+        default:
+            break;
     }
     fail("{}: expected a number, got a {}", what, kind_name(kind_));
 }
@@ -188,25 +213,32 @@ double Value::to_double(std::string_view what) const {
 bool Value::operator==(const Value& o) const {
     if (kind_ != o.kind_) return false;
     switch (kind_) {
-        case Kind::Null: return true;
-        case Kind::Bool: return b_ == o.b_;
-        case Kind::SInt: return i_ == o.i_;
+        case Kind::Null:
+            return true;
+        case Kind::Bool:
+            return b_ == o.b_;
+        case Kind::SInt:
+            return i_ == o.i_;
         case Kind::UInt:
-        case Kind::Pointer: return u_ == o.u_;
+        case Kind::Pointer:
+            return u_ == o.u_;
         case Kind::Float:
             return std::memcmp(&f_, &o.f_, sizeof f_) == 0;
         case Kind::Double:
             return std::memcmp(&d_, &o.d_, sizeof d_) == 0;
         case Kind::String:
-        case Kind::Blob: return str_ == o.str_;
-        case Kind::WString: return wstr_ == o.wstr_;
+        case Kind::Blob:
+            return str_ == o.str_;
+        case Kind::WString:
+            return wstr_ == o.wstr_;
         case Kind::Enum:
-            return i_ == o.i_ && (enum_sig_ == o.enum_sig_ ||
-                                  (enum_sig_ && o.enum_sig_ && enum_sig_->values == o.enum_sig_->values));
+            return i_ == o.i_ &&
+                   (enum_sig_ == o.enum_sig_ ||
+                    (enum_sig_ && o.enum_sig_ && enum_sig_->values == o.enum_sig_->values));
         case Kind::Bitmask:
-            return u_ == o.u_ &&
-                   (bitmask_sig_ == o.bitmask_sig_ ||
-                    (bitmask_sig_ && o.bitmask_sig_ && bitmask_sig_->flags == o.bitmask_sig_->flags));
+            return u_ == o.u_ && (bitmask_sig_ == o.bitmask_sig_ ||
+                                  (bitmask_sig_ && o.bitmask_sig_ &&
+                                   bitmask_sig_->flags == o.bitmask_sig_->flags));
         case Kind::Struct:
             if (!(struct_sig_ == o.struct_sig_ ||
                   (struct_sig_ && o.struct_sig_ && struct_sig_->name == o.struct_sig_->name &&
@@ -214,27 +246,36 @@ bool Value::operator==(const Value& o) const {
                 return false;
             return elems_ == o.elems_;
         case Kind::Array:
-        case Kind::Repr: return elems_ == o.elems_;
+        case Kind::Repr:
+            return elems_ == o.elems_;
     }
     return false;
 }
 
 std::string Value::to_string(size_t max_elems) const {
     switch (kind_) {
-        case Kind::Null: return "NULL";
-        case Kind::Bool: return b_ ? "true" : "false";
-        case Kind::SInt: return fmt::format("{}", i_);
-        case Kind::UInt: return fmt::format("{}", u_);
-        case Kind::Float: return fmt::format("{}", f_);
-        case Kind::Double: return fmt::format("{}", d_);
+        case Kind::Null:
+            return "NULL";
+        case Kind::Bool:
+            return b_ ? "true" : "false";
+        case Kind::SInt:
+            return fmt::format("{}", i_);
+        case Kind::UInt:
+            return fmt::format("{}", u_);
+        case Kind::Float:
+            return fmt::format("{}", f_);
+        case Kind::Double:
+            return fmt::format("{}", d_);
         case Kind::String: {
             std::string s = str_.size() > 64 ? str_.substr(0, 61) + "..." : str_;
             for (auto& c : s)
                 if (c == '\n') c = ' ';
             return fmt::format("\"{}\"", s);
         }
-        case Kind::Blob: return fmt::format("blob({})", str_.size());
-        case Kind::WString: return fmt::format("L\"({} chars)\"", wstr_.size());
+        case Kind::Blob:
+            return fmt::format("blob({})", str_.size());
+        case Kind::WString:
+            return fmt::format("L\"({} chars)\"", wstr_.size());
         case Kind::Enum: {
             if (enum_sig_) {
                 if (const std::string* n = enum_sig_->name_of(i_)) return *n;
@@ -259,8 +300,10 @@ std::string Value::to_string(size_t max_elems) const {
             }
             return out.empty() ? "0" : out;
         }
-        case Kind::Pointer: return fmt::format("0x{:x}", u_);
-        case Kind::Repr: return human().to_string(max_elems);
+        case Kind::Pointer:
+            return fmt::format("0x{:x}", u_);
+        case Kind::Repr:
+            return human().to_string(max_elems);
         case Kind::Array:
         case Kind::Struct: {
             std::string out = "{";
@@ -287,8 +330,8 @@ const std::string& Call::name() const {
 
 const Value& Call::arg(size_t index) const {
     if (index >= args.size()) {
-        std::string arg_name =
-            sig && index < sig->arg_names.size() ? sig->arg_names[index] : fmt::format("#{}", index);
+        std::string arg_name = sig && index < sig->arg_names.size() ? sig->arg_names[index]
+                                                                    : fmt::format("#{}", index);
         fail("call {} {}: argument '{}' is missing from the trace", no, name(), arg_name);
     }
     return args[index];

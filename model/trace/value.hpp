@@ -66,7 +66,7 @@ struct StackFrame {
 };
 
 class Value {
-public:
+  public:
     enum class Kind : uint8_t {
         Null,
         Bool,
@@ -110,7 +110,9 @@ public:
     int64_t to_int(std::string_view what = "value") const;
     uint64_t to_uint(std::string_view what = "value") const;
     double to_double(std::string_view what = "value") const;
-    float to_float(std::string_view what = "value") const { return static_cast<float>(to_double(what)); }
+    float to_float(std::string_view what = "value") const {
+        return static_cast<float>(to_double(what));
+    }
 
     bool as_bool() const { return b_; }
     int64_t as_sint() const { return i_; }
@@ -139,7 +141,7 @@ public:
     // apitrace-dump-like text, for error messages and `gpusim info`.
     std::string to_string(size_t max_elems = 16) const;
 
-private:
+  private:
     Kind kind_ = Kind::Null;
     bool b_ = false;
     int64_t i_ = 0;

@@ -62,7 +62,9 @@ void Writer::raw(const void* p, size_t n) {
     }
 }
 
-void Writer::byte(uint8_t b) { raw(&b, 1); }
+void Writer::byte(uint8_t b) {
+    raw(&b, 1);
+}
 
 void Writer::uint(uint64_t v) {
     uint8_t bytes[10];
@@ -84,8 +86,12 @@ void Writer::string(const std::string& s) {
 void Writer::value(const Value& v) {
     using K = Value::Kind;
     switch (v.kind()) {
-        case K::Null: byte(static_cast<uint8_t>(Wire::Null)); return;
-        case K::Bool: byte(static_cast<uint8_t>(v.as_bool() ? Wire::True : Wire::False)); return;
+        case K::Null:
+            byte(static_cast<uint8_t>(Wire::Null));
+            return;
+        case K::Bool:
+            byte(static_cast<uint8_t>(v.as_bool() ? Wire::True : Wire::False));
+            return;
         case K::SInt:
             if (v.as_sint() <= 0) {  // apitrace writes non-negative signed values as unsigned
                 byte(static_cast<uint8_t>(Wire::SInt));

@@ -15,7 +15,7 @@
 namespace gpusim::trace {
 
 class Writer {
-public:
+  public:
     // `chunk_size` is the uncompressed size of each snappy chunk; apitrace
     // uses 1 MiB. Small sizes are for testing values that straddle chunks.
     explicit Writer(const std::string& path,
@@ -37,7 +37,7 @@ public:
 
     void close();
 
-private:
+  private:
     void byte(uint8_t b);
     void uint(uint64_t v);
     void string(const std::string& s);

@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "app/sweep.hpp"
-#include "gpu/timeline.hpp"
 #include "common/error.hpp"
+#include "gpu/timeline.hpp"
 #include "support/paths.hpp"
 
 namespace gpusim::test {
@@ -36,14 +36,19 @@ fs::path scratch(const std::string& name) {
     return d;
 }
 
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+void write(const fs::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+}
 
-std::string trace(const std::string& name) { return (source_dir() / "traces/glmark2" / (name + ".trace")).string(); }
+std::string trace(const std::string& name) {
+    return (source_dir() / "traces/glmark2" / (name + ".trace")).string();
+}
 
 // Runs a gpusim command; returns its exit status and output.
-std::pair<int, std::string> gpusim(const std::string& args, const fs::path& log, const std::string& env = "") {
-    const std::string cmd =
-        (env.empty() ? "" : "env " + env + " ") + std::string(GPUSIM_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+std::pair<int, std::string> gpusim(const std::string& args, const fs::path& log,
+                                   const std::string& env = "") {
+    const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(GPUSIM_BINARY) +
+                            " " + args + " > " + log.string() + " 2>&1";
     const int rc = std::system(cmd.c_str());
     return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(log)};
 }
@@ -87,9 +92,10 @@ std::vector<std::map<std::string, std::string>> read_csv(const fs::path& p) {
 
 TEST(Sweep, ExpandsTheGridForEveryTraceWithDistinctKeys) {
     const fs::path d = scratch("expand");
-    write(d / "spec.yaml", "traces: [" + trace("shading-shading_phong") + ", " + trace("terrain") +
-                               "]\ngrid:\n  gpu.cores: [2, 4, 8]\n  dram.preset: [lpddr4-3200, gddr6-14000]\n"
-                               "set: [l2.size_kb=256]\nfidelity: detailed\nframes: 0-1\n");
+    write(d / "spec.yaml",
+          "traces: [" + trace("shading-shading_phong") + ", " + trace("terrain") +
+              "]\ngrid:\n  gpu.cores: [2, 4, 8]\n  dram.preset: [lpddr4-3200, gddr6-14000]\n"
+              "set: [l2.size_kb=256]\nfidelity: detailed\nframes: 0-1\n");
     const auto spec = app::sweep::load_spec((d / "spec.yaml").string());
     const auto jobs = app::sweep::expand(spec, (d / "out").string(), "v1");
     ASSERT_EQ(jobs.size(), 2u * 3u * 2u);
@@ -97,12 +103,16 @@ TEST(Sweep, ExpandsTheGridForEveryTraceWithDistinctKeys) {
     for (const auto& j : jobs) keys.insert(j.key);
     EXPECT_EQ(keys.size(), jobs.size());
     // Odometer order, the last key fastest, trace-major.
-    EXPECT_EQ(jobs[0].point, (std::vector<std::pair<std::string, std::string>>{{"gpu.cores", "2"}, {"dram.preset", "lpddr4-3200"}}));
+    EXPECT_EQ(jobs[0].point, (std::vector<std::pair<std::string, std::string>>{
+                                 {"gpu.cores", "2"}, {"dram.preset", "lpddr4-3200"}}));
     EXPECT_EQ(jobs[1].point[1].second, "gddr6-14000");
     EXPECT_EQ(jobs[2].point[0].second, "4");
     EXPECT_NE(jobs[6].trace, jobs[0].trace);
-    const std::vector<std::string> want = {"--set", "l2.size_kb=256", "--set", "gpu.cores=2", "--set", "dram.preset=lpddr4-3200",
-                                           "--fidelity", "detailed", "--frames", "0-1"};
+    const std::vector<std::string> want = {"--set",      "l2.size_kb=256",
+                                           "--set",      "gpu.cores=2",
+                                           "--set",      "dram.preset=lpddr4-3200",
+                                           "--fidelity", "detailed",
+                                           "--frames",   "0-1"};
     EXPECT_EQ(jobs[0].args, want);
     // The key covers the simulator's version and the resolved config.
     const auto again = app::sweep::expand(spec, (d / "out").string(), "v1");
@@ -113,16 +123,20 @@ TEST(Sweep, ExpandsTheGridForEveryTraceWithDistinctKeys) {
 
 TEST(Sweep, BadSpecsNameTheFileLineAndKey) {
     const fs::path d = scratch("bad");
-    write(d / "a.yaml", "traces: [" + trace("terrain") + "]\ngrid:\n  gpu.cores: [2]\nfidleity: detailed\n");
+    write(d / "a.yaml",
+          "traces: [" + trace("terrain") + "]\ngrid:\n  gpu.cores: [2]\nfidleity: detailed\n");
     try {
         app::sweep::load_spec((d / "a.yaml").string());
         FAIL() << "an unknown key must be an error";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("a.yaml line 4: unknown key 'fidleity'"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("a.yaml line 4: unknown key 'fidleity'"),
+                  std::string::npos)
+            << e.what();
     }
     write(d / "b.yaml", "traces: [" + trace("terrain") + "]\ngrid:\n  gpu.cores: [2, 0]\n");
     try {
-        app::sweep::expand(app::sweep::load_spec((d / "b.yaml").string()), (d / "out").string(), "v");
+        app::sweep::expand(app::sweep::load_spec((d / "b.yaml").string()), (d / "out").string(),
+                           "v");
         FAIL() << "a grid value out of range must fail before anything runs";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("gpu.cores"), std::string::npos) << e.what();
@@ -136,7 +150,9 @@ TEST(Sweep, BadSpecsNameTheFileLineAndKey) {
         EXPECT_NE(std::string(e.what()).find("d.yaml line 2"), std::string::npos) << e.what();
     }
     write(d / "c.yaml", "traces: [/no/such.trace]\n");
-    EXPECT_THROW(app::sweep::expand(app::sweep::load_spec((d / "c.yaml").string()), (d / "out").string(), "v"), Error);
+    EXPECT_THROW(app::sweep::expand(app::sweep::load_spec((d / "c.yaml").string()),
+                                    (d / "out").string(), "v"),
+                 Error);
 }
 
 TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
@@ -146,8 +162,10 @@ TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
     std::string bytes = slurp(good);
     write(d / "truncated.trace", bytes.substr(0, bytes.size() / 3));
     write(d / "spec.yaml", "traces: [" + good + ", " + (d / "truncated.trace").string() +
-                               "]\ngrid:\n  gpu.cores: [2, 4]\n  raster.quads_per_clock: [2, 4]\nfidelity: approximate\nframes: 0-1\n");
-    const std::string args = "sweep " + (d / "spec.yaml").string() + " -o " + (d / "out").string() + " -j 2 -q";
+                               "]\ngrid:\n  gpu.cores: [2, 4]\n  raster.quads_per_clock: [2, "
+                               "4]\nfidelity: approximate\nframes: 0-1\n");
+    const std::string args =
+        "sweep " + (d / "spec.yaml").string() + " -o " + (d / "out").string() + " -j 2 -q";
     const auto [rc, out] = gpusim(args, d / "log1.txt");
     EXPECT_EQ(rc, 2) << "failed jobs make the sweep's status non-zero\n" << out;
     EXPECT_NE(out.find("8 jobs: 4 ok, 4 failed"), std::string::npos) << out;
@@ -156,7 +174,8 @@ TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
     for (const auto& r : rows) {
         if (r.at("trace") == "truncated") {
             EXPECT_EQ(r.at("status"), "failed");
-            EXPECT_NE(r.at("error").find("truncated.trace"), std::string::npos) << "the error names the file: " << r.at("error");
+            EXPECT_NE(r.at("error").find("truncated.trace"), std::string::npos)
+                << "the error names the file: " << r.at("error");
         } else {
             EXPECT_EQ(r.at("status"), "ok");
             EXPECT_GT(std::stod(r.at("cycles_per_frame")), 0.0);
@@ -171,7 +190,8 @@ TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
     // Twice the cores: fewer cycles on the shader-bound phong scene.
     std::map<std::string, double> cyc;
     for (const auto& r : rows)
-        if (r.at("status") == "ok" && r.at("raster.quads_per_clock") == "4") cyc[r.at("gpu.cores")] = std::stod(r.at("cycles_per_frame"));
+        if (r.at("status") == "ok" && r.at("raster.quads_per_clock") == "4")
+            cyc[r.at("gpu.cores")] = std::stod(r.at("cycles_per_frame"));
     EXPECT_LT(cyc["4"], cyc["2"]);
     // Again: the four good jobs are skipped, the failed ones retried.
     const fs::path ok_job = [&] {
@@ -180,10 +200,13 @@ TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
         return fs::path();
     }();
     const auto before = fs::last_write_time(ok_job / "report.json");
-    const auto [rc2, out2] = gpusim("sweep " + (d / "spec.yaml").string() + " -o " + (d / "out").string() + " -j 2", d / "log2.txt");
+    const auto [rc2, out2] =
+        gpusim("sweep " + (d / "spec.yaml").string() + " -o " + (d / "out").string() + " -j 2",
+               d / "log2.txt");
     EXPECT_EQ(rc2, 2);
     EXPECT_NE(out2.find("8 jobs, 4 already done, 4 to run"), std::string::npos) << out2;
-    EXPECT_EQ(fs::last_write_time(ok_job / "report.json"), before) << "a finished job is not run again";
+    EXPECT_EQ(fs::last_write_time(ok_job / "report.json"), before)
+        << "a finished job is not run again";
     EXPECT_EQ(read_csv(d / "out" / "results.csv"), rows) << "the same table";
 }
 
@@ -193,10 +216,13 @@ TEST(Sweep, LocalModeRecordsFailuresResumesAndTabulates) {
 TEST(Regress, CatchesADeliberatelyChangedTimingParameter) {
     const fs::path d = scratch("regress");
     write(d / "m.yaml", "root: " + source_dir().string() +
-                            "\ngolden: m.golden.json\ntolerance: {cycles: 0.001, dram_bytes: 0.001, busy: 0.001}\nruns:\n"
-                            "  - trace: traces/glmark2/shading-shading_phong.trace\n    reference: traces/glmark2/shading-shading_phong\n"
+                            "\ngolden: m.golden.json\ntolerance: {cycles: 0.001, dram_bytes: "
+                            "0.001, busy: 0.001}\nruns:\n"
+                            "  - trace: traces/glmark2/shading-shading_phong.trace\n    reference: "
+                            "traces/glmark2/shading-shading_phong\n"
                             "    fidelity: approximate\n"
-                            "  - trace: traces/glmark2/texture-texture-filter_linear.trace\n    name: filter\n    fidelity: detailed\n"
+                            "  - trace: traces/glmark2/texture-texture-filter_linear.trace\n    "
+                            "name: filter\n    fidelity: detailed\n"
                             "    config: tiny\n");
     const std::string m = (d / "m.yaml").string() + " -o " + (d / "runs").string() + " -q";
     auto [rc0, out0] = gpusim("regress " + m, d / "log0.txt");
@@ -219,7 +245,9 @@ TEST(Regress, CatchesADeliberatelyChangedTimingParameter) {
     EXPECT_NE(out3.find("REGRESSION"), std::string::npos) << out3;
     EXPECT_NE(out3.find("cycles"), std::string::npos) << out3;
     EXPECT_NE(out3.find("filter"), std::string::npos) << out3;
-    EXPECT_EQ(out3.find("image"), std::string::npos) << "timing parameters never change the pixels\n" << out3;
+    EXPECT_EQ(out3.find("image"), std::string::npos)
+        << "timing parameters never change the pixels\n"
+        << out3;
     // --update takes the change in, and says what changed.
     auto [rc4, out4] = gpusim("regress --update --set l2.latency=60 " + m, d / "log4.txt");
     EXPECT_EQ(rc4, 0);
@@ -231,16 +259,21 @@ TEST(Regress, CatchesADeliberatelyChangedTimingParameter) {
 TEST(Regress, BadManifestsNameTheFileAndLine) {
     const fs::path d = scratch("regress_bad");
     write(d / "m.yaml", "runs:\n  - trace: x.trace\n    fidelty: detailed\n");
-    auto [rc, out] = gpusim("regress " + (d / "m.yaml").string() + " -o " + (d / "runs").string(), d / "log.txt");
+    auto [rc, out] = gpusim("regress " + (d / "m.yaml").string() + " -o " + (d / "runs").string(),
+                            d / "log.txt");
     EXPECT_EQ(rc, 1);
     EXPECT_NE(out.find("m.yaml line 3: unknown run key 'fidelty'"), std::string::npos) << out;
     write(d / "n.yaml", "runs:\n  - trace: [a, b]\n");
-    auto [rc2, out2] = gpusim("regress " + (d / "n.yaml").string() + " -o " + (d / "runs").string(), d / "log2.txt");
+    auto [rc2, out2] = gpusim("regress " + (d / "n.yaml").string() + " -o " + (d / "runs").string(),
+                              d / "log2.txt");
     EXPECT_EQ(rc2, 1);
     EXPECT_NE(out2.find("n.yaml line 2"), std::string::npos) << out2;
-    auto [rc3, out3] = gpusim("regress " + (d / "missing.yaml").string() + " -o " + (d / "runs").string(), d / "log3.txt");
+    auto [rc3, out3] =
+        gpusim("regress " + (d / "missing.yaml").string() + " -o " + (d / "runs").string(),
+               d / "log3.txt");
     EXPECT_EQ(rc3, 1);
-    EXPECT_NE(out3.find("missing.yaml: cannot read the regression manifest"), std::string::npos) << out3;
+    EXPECT_NE(out3.find("missing.yaml: cannot read the regression manifest"), std::string::npos)
+        << out3;
 }
 
 // Per track, the busy cycles of the spans; per name, the counter events.
@@ -254,7 +287,8 @@ TimelineSums sum_timeline(const nlohmann::json& t) {
     TimelineSums out;
     std::map<std::pair<int, int>, std::string> names;
     for (const auto& e : t.at("traceEvents"))
-        if (e.at("ph") == "M" && e.at("name") == "thread_name") names[{e.at("pid"), e.at("tid")}] = e.at("args").at("name");
+        if (e.at("ph") == "M" && e.at("name") == "thread_name")
+            names[{e.at("pid"), e.at("tid")}] = e.at("args").at("name");
     for (const auto& e : t.at("traceEvents")) {
         const std::string ph = e.at("ph");
         if (ph == "X" && e.at("tid") == 0) {
@@ -262,7 +296,8 @@ TimelineSums sum_timeline(const nlohmann::json& t) {
         } else if (ph == "X") {
             EXPECT_GE(e.at("dur").get<double>(), 0.0);
             const int pid = e.at("pid");
-            out.busy[{pid, names.at({pid, e.at("tid")})}] += e.at("args").at("busy_cycles").get<uint64_t>();
+            out.busy[{pid, names.at({pid, e.at("tid")})}] +=
+                e.at("args").at("busy_cycles").get<uint64_t>();
             if (e.at("name").get<std::string>().rfind("frame ", 0) == 0) ++out.frame_spans;
         } else if (ph == "C") {
             ++out.counters[e.at("name")];
@@ -282,7 +317,9 @@ TimelineSums sum_timeline(const nlohmann::json& t) {
 TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
     const fs::path d = scratch("timeline");
     const std::string t = trace("texture-texture-filter_linear");
-    auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() + " -q --fidelity detailed --timeline " + (d / "t.json").string(), d / "log.txt");
+    auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() +
+                                " -q --fidelity detailed --timeline " + (d / "t.json").string(),
+                            d / "log.txt");
     ASSERT_EQ(rc, 0) << out;
     const auto tl = nlohmann::json::parse(slurp(d / "t.json"));  // throws on invalid JSON
     const auto rep = nlohmann::json::parse(slurp(d / "a" / "report.json"));
@@ -293,7 +330,8 @@ TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
         const uint64_t busy = u.at("busy");
         for (int pid : {1, 2}) {  // per draw, per window
             const auto it = s.busy.find({pid, name});
-            EXPECT_EQ(it == s.busy.end() ? 0 : it->second, busy) << name << (pid == 1 ? " per draw" : " per window");
+            EXPECT_EQ(it == s.busy.end() ? 0 : it->second, busy)
+                << name << (pid == 1 ? " per draw" : " per window");
             ++checked;
         }
     }
@@ -308,7 +346,8 @@ TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
     }
     const auto& stats = rep.at("timing").at("statistics");
     for (const std::string core : {"core0", "core1", "core2", "core3"}) {
-        const uint64_t warps = stats.value(core + ".vertex_warps", uint64_t(0)) + stats.value(core + ".fragment_warps", uint64_t(0));
+        const uint64_t warps = stats.value(core + ".vertex_warps", uint64_t(0)) +
+                               stats.value(core + ".fragment_warps", uint64_t(0));
         EXPECT_GT(warps, 0u);
         EXPECT_EQ(s.warps_begun.at(core), warps) << core;
         EXPECT_EQ(s.warps_ended.at(core), warps) << core;
@@ -319,9 +358,11 @@ TEST(Timeline, IsValidJsonWhoseSpansAddUpToEachBlocksBusyCycles) {
     for (const auto& f : rep.at("frames")) draws += f.at("draws").size();
     EXPECT_EQ(s.draw_spans, draws) << "a marker span per draw";
     EXPECT_EQ(s.frame_markers, rep.at("frames").size()) << "a marker per presented frame";
-    for (const char* c : {"queue occupancy", "DRAM GB/s", "warps resident", "DRAM queue (bursts)"}) EXPECT_GT(s.counters.count(c), 0u) << c;
+    for (const char* c : {"queue occupancy", "DRAM GB/s", "warps resident", "DRAM queue (bursts)"})
+        EXPECT_GT(s.counters.count(c), 0u) << c;
     // The timeline observes; it changes nothing in the report.
-    auto [rc2, out2] = gpusim("run " + t + " -o " + (d / "b").string() + " -q --fidelity detailed", d / "log2.txt");
+    auto [rc2, out2] = gpusim("run " + t + " -o " + (d / "b").string() + " -q --fidelity detailed",
+                              d / "log2.txt");
     ASSERT_EQ(rc2, 0);
     EXPECT_EQ(slurp(d / "a" / "report.json"), slurp(d / "b" / "report.json"));
 }
@@ -338,12 +379,15 @@ TEST(ShaderCache, ASecondRunReadsEveryShaderBackAndChangesNothing) {
                       d / (out + ".log"), "GPUSIM_SHADER_CACHE=" + cache);
     };
     const std::string dir = (d / "cache").string();
-    const std::vector<std::pair<std::string, std::string>> runs = {{"off", "none"}, {dir, "first"}, {dir, "second"}};
+    const std::vector<std::pair<std::string, std::string>> runs = {
+        {"off", "none"}, {dir, "first"}, {dir, "second"}};
     for (const auto& [cache, out] : runs) {
         auto [rc, log] = run(cache, out);
         ASSERT_EQ(rc, 0) << log;
     }
-    const auto host = [&](const std::string& out) { return nlohmann::json::parse(slurp(d / out / "host.json")); };
+    const auto host = [&](const std::string& out) {
+        return nlohmann::json::parse(slurp(d / out / "host.json"));
+    };
     EXPECT_FALSE(host("none").contains("shader_cache"));
     const auto first = host("first").at("shader_cache"), second = host("second").at("shader_cache");
     EXPECT_EQ(first.at("dir"), dir);
@@ -360,7 +404,8 @@ TEST(ShaderCache, ASecondRunReadsEveryShaderBackAndChangesNothing) {
         EXPECT_EQ(slurp(d / out / "report.json"), slurp(d / "none" / "report.json")) << out;
         size_t frames = 0;
         for (const auto& f : fs::directory_iterator(d / "none" / "frames")) {
-            EXPECT_EQ(slurp(d / out / "frames" / f.path().filename()), slurp(f.path())) << out << " " << f.path();
+            EXPECT_EQ(slurp(d / out / "frames" / f.path().filename()), slurp(f.path()))
+                << out << " " << f.path();
             ++frames;
         }
         EXPECT_GT(frames, 0u);
@@ -370,30 +415,36 @@ TEST(ShaderCache, ASecondRunReadsEveryShaderBackAndChangesNothing) {
 TEST(Timeline, StaysBoundedAndStillAddsUp) {
     const fs::path d = scratch("timeline_bounded");
     const std::string t = trace("terrain");
-    auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() + " -q --frames 0-1 --timeline " + (d / "t.json").string() +
-                                " --timeline-interval 100 --timeline-max-windows 16 --timeline-max-draws 4 --timeline-max-batches 50",
+    auto [rc, out] = gpusim("run " + t + " -o " + (d / "a").string() +
+                                " -q --frames 0-1 --timeline " + (d / "t.json").string() +
+                                " --timeline-interval 100 --timeline-max-windows 16 "
+                                "--timeline-max-draws 4 --timeline-max-batches 50",
                             d / "log.txt");
     ASSERT_EQ(rc, 0) << out;
     const auto tl = nlohmann::json::parse(slurp(d / "t.json"));
     const auto rep = nlohmann::json::parse(slurp(d / "a" / "report.json"));
     EXPECT_LE(tl.at("otherData").at("windows").get<size_t>(), 16u);
-    EXPECT_GT(tl.at("otherData").at("interval_core_cycles").get<uint64_t>(), 100u) << "the windows widened as they merged";
+    EXPECT_GT(tl.at("otherData").at("interval_core_cycles").get<uint64_t>(), 100u)
+        << "the windows widened as they merged";
     const TimelineSums s = sum_timeline(tl);
     EXPECT_EQ(s.draw_spans, 0u) << "more draws than --timeline-max-draws: spans per frame instead";
     EXPECT_GT(s.frame_spans, 0u);
     for (const auto& [name, u] : rep.at("timing").at("units").items())
         for (int pid : {1, 2}) {
             const auto it = s.busy.find({pid, name});
-            EXPECT_EQ(it == s.busy.end() ? 0 : it->second, u.at("busy").get<uint64_t>()) << name << " pid " << pid;
+            EXPECT_EQ(it == s.busy.end() ? 0 : it->second, u.at("busy").get<uint64_t>())
+                << name << " pid " << pid;
         }
     EXPECT_EQ(tl.at("otherData").at("batch_spans").get<size_t>(), 50u);
-    EXPECT_TRUE(tl.at("otherData").at("batch_spans_truncated").get<bool>()) << "the batch spans stop at their bound, and say so";
+    EXPECT_TRUE(tl.at("otherData").at("batch_spans_truncated").get<bool>())
+        << "the batch spans stop at their bound, and say so";
     EXPECT_LT(fs::file_size(d / "t.json"), 200u * 1024u);
 }
 
 TEST(Timeline, RefusesSampledAndFunctionalRuns) {
     const fs::path d = scratch("timeline_bad");
-    const std::string t = trace("shading-shading_phong") + " -o " + (d / "a").string() + " -q --timeline " + (d / "t.json").string();
+    const std::string t = trace("shading-shading_phong") + " -o " + (d / "a").string() +
+                          " -q --timeline " + (d / "t.json").string();
     auto [rc1, out1] = gpusim("run " + t + " --fidelity functional", d / "log1.txt");
     EXPECT_EQ(rc1, 1);
     EXPECT_NE(out1.find("--timeline needs a timing fidelity"), std::string::npos) << out1;

@@ -26,7 +26,8 @@ struct Capture final : gcs::PacketSink {
         if (std::holds_alternative<gcs::DrawPkt>(p)) {
             const auto& r = gpu.registers();
             const uint32_t id = r[gcs::REG_PROGRAM], size = r[gcs::REG_UNIFORM_SIZE];
-            const uint64_t addr = uint64_t(r[gcs::REG_UNIFORM_ADDR_LO]) | uint64_t(r[gcs::REG_UNIFORM_ADDR_HI]) << 32;
+            const uint64_t addr =
+                uint64_t(r[gcs::REG_UNIFORM_ADDR_LO]) | uint64_t(r[gcs::REG_UNIFORM_ADDR_HI]) << 32;
             if (!uniforms.count(id) && size) {
                 const uint8_t* u = gpu.memory().at(addr, size);
                 uniforms[id].assign(u, u + size);
@@ -52,13 +53,15 @@ struct Flat final : isa::TextureSampler {
     void size(uint32_t, int32_t, uint32_t out[2]) override { out[0] = out[1] = 256; }
 };
 
-const isa::Program* fragment_shader(const std::string& trace, size_t program_index, std::vector<uint8_t>& uniforms) {
+const isa::Program* fragment_shader(const std::string& trace, size_t program_index,
+                                    std::vector<uint8_t>& uniforms) {
     static std::map<std::string, std::unique_ptr<Capture>> cache;
     auto& c = cache[trace];
     if (!c) {
         c = std::make_unique<Capture>();
         driver::DriverOptions o;
-        driver::replay_trace((std::filesystem::path(GPUSIM_SOURCE_DIR) / "traces" / trace).string(), *c, o);
+        driver::replay_trace((std::filesystem::path(GPUSIM_SOURCE_DIR) / "traces" / trace).string(),
+                             *c, o);
     }
     const gcs::ProgramPkt& p = c->programs.at(program_index);
     uniforms = c->uniforms.count(p.id) ? c->uniforms[p.id] : std::vector<uint8_t>(16, 0);
@@ -93,17 +96,23 @@ void run_shader(benchmark::State& state, const std::string& trace, size_t progra
         lanes += w.stats.lane_instructions;
         benchmark::DoNotOptimize(w.regs.data());
     }
-    state.counters["lane_instr_per_s"] = benchmark::Counter(double(lanes), benchmark::Counter::kIsRate);
+    state.counters["lane_instr_per_s"] =
+        benchmark::Counter(double(lanes), benchmark::Counter::kIsRate);
     state.counters["static_instr"] = double(fs->code.size());
 }
 
 }  // namespace
 
 // ALU-heavy: glmark2's "function" and "loop" scenes are long arithmetic chains.
-BENCHMARK_CAPTURE(run_shader, function_medium_w32, "glmark2/function-fragment-complexity_medium-fragment-steps_5.trace", 0, 32);
-BENCHMARK_CAPTURE(run_shader, function_medium_w16, "glmark2/function-fragment-complexity_medium-fragment-steps_5.trace", 0, 16);
-BENCHMARK_CAPTURE(run_shader, loop_w32, "glmark2/loop-fragment-steps_5-fragment-uniform_true-vertex-steps_5.trace", 0, 32);
-BENCHMARK_CAPTURE(run_shader, conditionals_w32, "glmark2/conditionals-fragment-steps_5-vertex-steps_0.trace", 0, 32);
+BENCHMARK_CAPTURE(run_shader, function_medium_w32,
+                  "glmark2/function-fragment-complexity_medium-fragment-steps_5.trace", 0, 32);
+BENCHMARK_CAPTURE(run_shader, function_medium_w16,
+                  "glmark2/function-fragment-complexity_medium-fragment-steps_5.trace", 0, 16);
+BENCHMARK_CAPTURE(run_shader, loop_w32,
+                  "glmark2/loop-fragment-steps_5-fragment-uniform_true-vertex-steps_5.trace", 0,
+                  32);
+BENCHMARK_CAPTURE(run_shader, conditionals_w32,
+                  "glmark2/conditionals-fragment-steps_5-vertex-steps_0.trace", 0, 32);
 // Texture and lighting: terrain's ground shader and shading's phong.
 BENCHMARK_CAPTURE(run_shader, terrain_w32, "glmark2/terrain.trace", 3, 32);
 BENCHMARK_CAPTURE(run_shader, phong_w32, "glmark2/shading-shading_phong.trace", 0, 32);

@@ -38,7 +38,8 @@ Address at(uint32_t rank, uint32_t group, uint32_t bank, uint32_t row) {
 // Asserts that `c` is refused at t-1 and accepted at t, then issues it.
 void edge(Channel& ch, Cmd c, const Address& a, uint64_t t) {
     EXPECT_FALSE(ch.allowed(c, a, t - 1)) << cmd_name(c) << " must wait until " << t;
-    EXPECT_TRUE(ch.allowed(c, a, t)) << cmd_name(c) << " is legal at " << t << " (earliest " << ch.earliest(c, a) << ")";
+    EXPECT_TRUE(ch.allowed(c, a, t))
+        << cmd_name(c) << " is legal at " << t << " (earliest " << ch.earliest(c, a) << ")";
     ch.issue(c, a, t);
 }
 
@@ -116,8 +117,8 @@ TEST(DramTiming, ReadToReadIsTCCD) {
     ch.issue(Cmd::ACT, c, 1 + p.t.rrd_l + p.t.rrd_s);
     const uint64_t t = 100;
     ch.issue(Cmd::RD, a, t);
-    edge(ch, Cmd::RD, b, t + p.t.ccd_l);                // same bank group
-    edge(ch, Cmd::RD, c, t + p.t.ccd_l + p.t.ccd_s);    // other bank group
+    edge(ch, Cmd::RD, b, t + p.t.ccd_l);              // same bank group
+    edge(ch, Cmd::RD, c, t + p.t.ccd_l + p.t.ccd_s);  // other bank group
 }
 
 TEST(DramTiming, WriteToWriteIsTCCD) {
@@ -265,13 +266,13 @@ TEST(DramController, RowHitsMissesAndConflictsOnAHandMadeSequence) {
     const Params p = ddr4(1, {"dram.address_mapping=ro,ba,bg,ra,co,ch"});
     const uint64_t row = 1ull << 17, bank = 1ull << 15;
     const std::vector<TraceRequest> reqs = {
-        {0, false, 0},              // bank 0 row 0: closed bank, a miss
-        {64, false, 200},           // same row: hit
-        {row, false, 400},          // bank 0 row 1: conflict
-        {bank, false, 600},         // bank 1 row 0: miss
-        {row + 128, false, 800},    // bank 0 row 1 again: hit
-        {bank + 64, false, 1000},   // hit
-        {0, false, 1200},           // bank 0 row 0: conflict
+        {0, false, 0},             // bank 0 row 0: closed bank, a miss
+        {64, false, 200},          // same row: hit
+        {row, false, 400},         // bank 0 row 1: conflict
+        {bank, false, 600},        // bank 1 row 0: miss
+        {row + 128, false, 800},   // bank 0 row 1 again: hit
+        {bank + 64, false, 1000},  // hit
+        {0, false, 1200},          // bank 0 row 0: conflict
     };
     const TraceResult r = run_requests(p, reqs);
     EXPECT_EQ(r.stats.row_hits, 3u);
@@ -366,7 +367,8 @@ std::vector<Completion> random_run(const Params& p, bool every_cycle, Stats* sta
             ++next;
             changed = true;
         }
-        if (ctl.idle()) ctl.skip_idle(now);
+        if (ctl.idle())
+            ctl.skip_idle(now);
         else if (every_cycle || changed || now >= due) {
             ctl.step(now, done);
             due = ctl.next_event(now);
@@ -389,8 +391,9 @@ TEST(DramController, SteppingOnlyWhenNextEventSaysChangesNothing) {
     // stop draining often (the drain decision follows the queue's length
     // as it changes, not the cycles the controller happens to be stepped).
     for (const bool closed : {false, true}) {
-        std::vector<std::string> sets = {"dram.address_mapping=ro,ba,bg,ra,co,ch", "dram.write_drain_low=2",
-                                         "dram.write_drain_high=6", "dram.queue_entries=12"};
+        std::vector<std::string> sets = {"dram.address_mapping=ro,ba,bg,ra,co,ch",
+                                         "dram.write_drain_low=2", "dram.write_drain_high=6",
+                                         "dram.queue_entries=12"};
         if (closed) sets.push_back("dram.page_policy=closed");
         const Params p = ddr4(1, sets);
         Stats a, b;
@@ -423,9 +426,9 @@ TEST(DramController, OneCommandPerClock) {
     std::vector<Completion> done;
     ctl.enqueue({0, false, 0, 0});
     for (uint64_t t = 0; done.empty(); ++t) ctl.step(t, done);  // opens bank group 0's row 0
-    ctl.enqueue({64, false, 1, 1000});         // a hit
-    ctl.enqueue({1ull << 13, false, 2, 1000});  // bank group 1: closed
-    EXPECT_TRUE(ctl.step(1000, done));   // the RD (first ready)
+    ctl.enqueue({64, false, 1, 1000});                          // a hit
+    ctl.enqueue({1ull << 13, false, 2, 1000});                  // bank group 1: closed
+    EXPECT_TRUE(ctl.step(1000, done));                          // the RD (first ready)
     EXPECT_EQ(ctl.stats().reads, 2u);
     EXPECT_FALSE(ctl.step(1000, done)) << "a second command in the same clock";
     EXPECT_EQ(ctl.stats().acts, 1u);
@@ -483,12 +486,14 @@ TEST(DramApproximate, AnActWaitsTRCAfterItsBanksLastAndTRRDAfterItsChannelsInTim
         Approximate a(p);
         const uint64_t first = a.access(0, false, 1000);
         EXPECT_EQ(first, 1000 + p.t.rcd + p.t.cl + p.t.burst);
-        EXPECT_EQ(a.access(row, false, 500), first + p.t.burst) << "not 1000 + tRC + tRCD + CL + burst";
+        EXPECT_EQ(a.access(row, false, 500), first + p.t.burst)
+            << "not 1000 + tRC + tRCD + CL + burst";
     }
     {
         // LPDDR4-3200 (tRRD 16, a burst 8 tCK): two reads at 0 to two banks
         // of one channel; the second ACT waits tRRD for the first.
-        const Params l = ddr4(1, {"dram.preset=lpddr4-3200", "dram.channels=1", "dram.refresh=false"});
+        const Params l =
+            ddr4(1, {"dram.preset=lpddr4-3200", "dram.channels=1", "dram.refresh=false"});
         Approximate a(l);
         a.access(0, false, 0);
         uint64_t other = 0;  // the lowest address bit that selects another bank
@@ -511,7 +516,8 @@ TEST(DramApproximate, BurstsOfOneChannelQueueOnItsBusAndOtherChannelsDoNot) {
     const uint64_t unloaded = p.t.rcd + p.t.cl + p.t.burst;
     const uint64_t first = a.access(0, false, 0);
     EXPECT_EQ(first, unloaded);
-    EXPECT_EQ(a.access(p.org.burst_bytes(), false, 0), unloaded) << "the other channel's bus is free";
+    EXPECT_EQ(a.access(p.org.burst_bytes(), false, 0), unloaded)
+        << "the other channel's bus is free";
     const uint64_t third = a.access(2 * p.org.burst_bytes(), false, 0);
     EXPECT_GE(third, first + p.t.burst) << "one channel moves one burst at a time";
     EXPECT_EQ(a.data_busy_cycles(0), 2 * p.t.burst);
@@ -535,7 +541,8 @@ TEST(DramApproximate, WritesArePostedAndDrainedInBatchesThatHoldTheBus) {
     a.access(uint64_t(batch) * 64, true, 0);  // fills the batch: it drains now
     const uint64_t drain_start = std::max<uint64_t>(p.t.cwl, bus_after_read + 2);
     const uint64_t drain_end = drain_start + uint64_t(batch) * p.t.burst + p.t.wtr_s;
-    EXPECT_EQ(a.access(64, false, 0), drain_end + p.t.burst) << "a read waits for the drain and the turnaround";
+    EXPECT_EQ(a.access(64, false, 0), drain_end + p.t.burst)
+        << "a read waits for the drain and the turnaround";
     EXPECT_EQ(a.stats().writes, batch);
 }
 
@@ -558,7 +565,8 @@ TEST(DramApproximate, RefreshTakesTheBusForTRFCAndClosesTheRows) {
 TEST(DramApproximate, ClosedPageMakesEveryReadAMiss) {
     const Params p = ddr4(1, {"dram.page_policy=closed", "dram.refresh=false"});
     Approximate a(p);
-    for (uint64_t i = 0; i < 10; ++i) EXPECT_EQ(a.access(i * 64, false, i * 100), i * 100 + p.t.rcd + p.t.cl + p.t.burst);
+    for (uint64_t i = 0; i < 10; ++i)
+        EXPECT_EQ(a.access(i * 64, false, i * 100), i * 100 + p.t.rcd + p.t.cl + p.t.burst);
     EXPECT_EQ(a.stats().row_misses, 10u);
     EXPECT_EQ(a.stats().row_hits, 0u);
 }
@@ -596,14 +604,16 @@ TEST(DramPresets, EveryPresetLoadsAndHasItsPeak) {
     struct Case {
         const char* name;
         double gbps;
-    } cases[] = {{"ddr4-3200", 25.6}, {"lpddr4-3200", 25.6}, {"gddr5-7000", 112.0}, {"gddr6-14000", 224.0}};
+    } cases[] = {
+        {"ddr4-3200", 25.6}, {"lpddr4-3200", 25.6}, {"gddr5-7000", 112.0}, {"gddr6-14000", 224.0}};
     for (const auto& c : cases) {
         config::GpuConfig g = config::defaults();
         config::set(g, std::string("dram.preset=") + c.name);
         const Params p = from_config(g);
         EXPECT_NEAR(p.org.peak_gbps(), c.gbps, c.gbps * 0.01) << c.name;
         // A short stream runs on each.
-        EXPECT_EQ(run_requests(p, sequential_reads(1000, p.org.burst_bytes())).stats.reads, 1000u) << c.name;
+        EXPECT_EQ(run_requests(p, sequential_reads(1000, p.org.burst_bytes())).stats.reads, 1000u)
+            << c.name;
     }
 }
 

@@ -67,24 +67,33 @@ struct Fixture {
     explicit Fixture(bool allow = false, bool desktop = false) {
         opts.allow_unsupported = allow;
         drv = std::make_unique<driver::GlDriver>(rec, opts);
-        run(c.make("eglBindAPI", {Calls::u(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)}, Calls::u(1)));
-        run(c.make("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50)));
-        run(c.make("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60)));
-        run(c.make("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1)));
-        run(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(64), Calls::i(32)}, std::nullopt, trace::Call::Fake));
+        run(c.make("eglBindAPI", {Calls::u(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)},
+                   Calls::u(1)));
+        run(c.make("eglCreateWindowSurface",
+                   {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50)));
+        run(c.make("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()},
+                   Calls::ptr(0x60)));
+        run(c.make("eglMakeCurrent",
+                   {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)},
+                   Calls::u(1)));
+        run(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(64), Calls::i(32)},
+                   std::nullopt, trace::Call::Fake));
     }
     void run(const trace::Call& call) { drv->call(call); }
     void program() {
         run(c.make("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(1)));
-        run(c.make("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s(kVS)), Calls::null()}));
+        run(c.make("glShaderSource",
+                   {Calls::u(1), Calls::i(1), Calls::arr(Calls::s(kVS)), Calls::null()}));
         run(c.make("glCompileShader", {Calls::u(1)}));
         run(c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(2)));
-        run(c.make("glShaderSource", {Calls::u(2), Calls::i(1), Calls::arr(Calls::s(kFS)), Calls::null()}));
+        run(c.make("glShaderSource",
+                   {Calls::u(2), Calls::i(1), Calls::arr(Calls::s(kFS)), Calls::null()}));
         run(c.make("glCompileShader", {Calls::u(2)}));
         run(c.make("glCreateProgram", {}, Calls::u(3)));
         run(c.make("glAttachShader", {Calls::u(3), Calls::u(1)}));
         run(c.make("glAttachShader", {Calls::u(3), Calls::u(2)}));
-        run(c.make("glBindAttribLocation", {Calls::u(3), Calls::u(0), Calls::s("position")}, std::nullopt, trace::Call::Fake));
+        run(c.make("glBindAttribLocation", {Calls::u(3), Calls::u(0), Calls::s("position")},
+                   std::nullopt, trace::Call::Fake));
         run(c.make("glLinkProgram", {Calls::u(3)}));
         run(c.make("glUseProgram", {Calls::u(3)}));
     }
@@ -92,9 +101,11 @@ struct Fixture {
         run(c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(7))}));
         run(c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
         std::vector<uint8_t> data(3 * 16, 0);
-        run(c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(data), Calls::u(GL_STATIC_DRAW)}));
+        run(c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(data),
+                                    Calls::u(GL_STATIC_DRAW)}));
         run(c.make("glEnableVertexAttribArray", {Calls::u(0)}));
-        run(c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+        run(c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT),
+                                             Calls::u(0), Calls::i(0), Calls::ptr(0)}));
     }
     void draw() { run(c.make("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3)})); }
     void swap() { run(c.make("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x50)}, Calls::u(1))); }
@@ -115,12 +126,15 @@ TEST(Driver, FixedFunctionStateReachesTheRegisters) {
     fx.run(fx.c.make("glEnable", {Calls::u(GL_DEPTH_TEST)}));
     fx.run(fx.c.make("glDepthFunc", {Calls::u(GL_LEQUAL)}));
     fx.run(fx.c.make("glEnable", {Calls::u(GL_BLEND)}));
-    fx.run(fx.c.make("glBlendFuncSeparate", {Calls::u(GL_SRC_ALPHA), Calls::u(GL_ONE_MINUS_SRC_ALPHA), Calls::u(GL_ONE), Calls::u(GL_ZERO)}));
+    fx.run(
+        fx.c.make("glBlendFuncSeparate", {Calls::u(GL_SRC_ALPHA), Calls::u(GL_ONE_MINUS_SRC_ALPHA),
+                                          Calls::u(GL_ONE), Calls::u(GL_ZERO)}));
     fx.run(fx.c.make("glEnable", {Calls::u(GL_CULL_FACE)}));
     fx.run(fx.c.make("glCullFace", {Calls::u(GL_FRONT)}));
     fx.run(fx.c.make("glColorMask", {Calls::u(1), Calls::u(0), Calls::u(1), Calls::u(0)}));
     fx.run(fx.c.make("glScissor", {Calls::i(1), Calls::i(2), Calls::i(3), Calls::i(4)}));
-    fx.run(fx.c.make("glStencilFuncSeparate", {Calls::u(GL_BACK), Calls::u(GL_EQUAL), Calls::i(5), Calls::u(0xf0)}));
+    fx.run(fx.c.make("glStencilFuncSeparate",
+                     {Calls::u(GL_BACK), Calls::u(GL_EQUAL), Calls::i(5), Calls::u(0xf0)}));
     fx.draw();
     auto r = fx.rec.registers();
     using namespace gcs;
@@ -169,10 +183,12 @@ TEST(Driver, UniformLocationsAreMappedByName) {
     fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("arr")}, Calls::i(20)));
     fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("tex")}, Calls::i(2)));
     fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("not_there")}, Calls::i(-1)));
-    fx.run(fx.c.make("glUniform4f", {Calls::i(5), Calls::f(1), Calls::f(2), Calls::f(3), Calls::f(4)}));
+    fx.run(fx.c.make("glUniform4f",
+                     {Calls::i(5), Calls::f(1), Calls::f(2), Calls::f(3), Calls::f(4)}));
     std::vector<float> mat(16);
     for (int k = 0; k < 16; ++k) mat[size_t(k)] = float(k) + 0.5f;
-    fx.run(fx.c.make("glUniformMatrix4fv", {Calls::i(11), Calls::i(1), Calls::u(0), Calls::floats(mat)}));
+    fx.run(fx.c.make("glUniformMatrix4fv",
+                     {Calls::i(11), Calls::i(1), Calls::u(0), Calls::floats(mat)}));
     fx.run(fx.c.make("glUniform1fv", {Calls::i(20), Calls::i(2), Calls::floats({7, 8})}));
     // Element 2 reached as location(arr) + 2, as applications do.
     fx.run(fx.c.make("glUniform1f", {Calls::i(22), Calls::f(9)}));
@@ -194,7 +210,8 @@ TEST(Driver, UniformLocationsAreMappedByName) {
     ASSERT_EQ(m.matrix_stride, 16u);  // a mat4's columns are vec4s under any packing
     for (int col = 0; col < 4; ++col)
         for (int row = 0; row < 4; ++row)
-            EXPECT_EQ(read_f32(store, size_t(m.offset) + size_t(col) * 16 + size_t(row) * 4), float(col * 4 + row) + 0.5f);
+            EXPECT_EQ(read_f32(store, size_t(m.offset) + size_t(col) * 16 + size_t(row) * 4),
+                      float(col * 4 + row) + 0.5f);
     const auto& arr = uni("arr");
     ASSERT_EQ(arr.array_size, 3u);
     ASSERT_GE(arr.array_stride, 4u);
@@ -225,43 +242,55 @@ TEST(Driver, MappedBufferWritesLandAtTheirOffset) {
     Fixture fx;
     fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(4))}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(4)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(64), Calls::null(), Calls::u(GL_DYNAMIC_DRAW)}));
-    fx.run(fx.c.make("glMapBufferOES", {Calls::u(GL_ARRAY_BUFFER), Calls::u(GL_WRITE_ONLY_OES)}, Calls::ptr(0x7f0000001000)));
+    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(64), Calls::null(),
+                                      Calls::u(GL_DYNAMIC_DRAW)}));
+    fx.run(fx.c.make("glMapBufferOES", {Calls::u(GL_ARRAY_BUFFER), Calls::u(GL_WRITE_ONLY_OES)},
+                     Calls::ptr(0x7f0000001000)));
     std::vector<uint8_t> bytes = {1, 2, 3, 4, 5, 6, 7, 8};
-    fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000001010), Calls::blob(bytes), Calls::u(8)}, std::nullopt, trace::Call::Fake));
+    fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000001010), Calls::blob(bytes), Calls::u(8)},
+                     std::nullopt, trace::Call::Fake));
     fx.run(fx.c.make("glUnmapBufferOES", {Calls::u(GL_ARRAY_BUFFER)}, Calls::u(1)));
     auto contents = fx.drv->buffer_contents(4);
     ASSERT_EQ(contents.size(), 64u);
-    for (size_t k = 0; k < 64; ++k) EXPECT_EQ(contents[k], k >= 16 && k < 24 ? bytes[k - 16] : 0) << k;
+    for (size_t k = 0; k < 64; ++k)
+        EXPECT_EQ(contents[k], k >= 16 && k < 24 ? bytes[k - 16] : 0) << k;
     auto writes = fx.rec.all<gcs::WriteMemPkt>();
     ASSERT_EQ(writes.size(), 1u);
     EXPECT_EQ(writes[0]->data, bytes);
     EXPECT_EQ(writes[0]->client, gcs::Client::Vertex);
     // After the unmap the pointer is no longer a mapping.
-    EXPECT_THROW(fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000001010), Calls::blob(bytes), Calls::u(8)})), Error);
+    EXPECT_THROW(
+        fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000001010), Calls::blob(bytes), Calls::u(8)})),
+        Error);
 }
 
 TEST(Driver, BufferSubDataAndTextureUploads) {
     Fixture fx;
     fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::u(9)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::i(8), Calls::blob({0, 0, 0, 0, 0, 0, 0, 0}), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glBufferSubData", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::i(2), Calls::i(2), Calls::blob({9, 9})}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::i(8),
+                      Calls::blob({0, 0, 0, 0, 0, 0, 0, 0}), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glBufferSubData", {Calls::u(GL_ELEMENT_ARRAY_BUFFER), Calls::i(2),
+                                         Calls::i(2), Calls::blob({9, 9})}));
     EXPECT_EQ(fx.drv->buffer_contents(9), (std::vector<uint8_t>{0, 0, 9, 9, 0, 0, 0, 0}));
     EXPECT_EQ(fx.drv->stats().upload_bytes[size_t(gcs::Client::Index)], 10u);
 
     // A 3x2 RGB texture with UNPACK_ALIGNMENT 4: rows of 9 bytes padded to 12.
     fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
     fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
-    std::vector<uint8_t> px = {1, 2, 3, 4, 5, 6, 7, 8, 9, 0xee, 0xee, 0xee, 10, 11, 12, 13, 14, 15, 16, 17, 18};
-    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGB), Calls::i(3), Calls::i(2),
-                                      Calls::i(0), Calls::u(GL_RGB), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    std::vector<uint8_t> px = {1,    2,  3,  4,  5,  6,  7,  8,  9,  0xee, 0xee,
+                               0xee, 10, 11, 12, 13, 14, 15, 16, 17, 18};
+    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGB),
+                                      Calls::i(3), Calls::i(2), Calls::i(0), Calls::u(GL_RGB),
+                                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
     auto ws = fx.rec.all<gcs::WriteSurfacePkt>();
     ASSERT_EQ(ws.size(), 1u);
     EXPECT_EQ(ws[0]->dst.format, gcs::Format::RGBX8);
     EXPECT_EQ(ws[0]->w, 3u);
     EXPECT_EQ(ws[0]->h, 2u);
-    std::vector<uint8_t> want = {1, 2, 3, 255, 4, 5, 6, 255, 7, 8, 9, 255, 10, 11, 12, 255, 13, 14, 15, 255, 16, 17, 18, 255};
+    std::vector<uint8_t> want = {1,  2,  3,  255, 4,  5,  6,  255, 7,  8,  9,  255,
+                                 10, 11, 12, 255, 13, 14, 15, 255, 16, 17, 18, 255};
     EXPECT_EQ(ws[0]->data, want);
 }
 
@@ -272,8 +301,9 @@ TEST(Driver, TextureCompletenessFollowsTheFilter) {
     fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
     fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
     std::vector<uint8_t> px(4 * 4 * 4, 200);
-    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(4), Calls::i(4),
-                                      Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA),
+                                      Calls::i(4), Calls::i(4), Calls::i(0), Calls::u(GL_RGBA),
+                                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
     // The default minification filter uses mipmaps, which are missing.
     fx.draw();
     auto tex = fx.rec.all<gcs::TexturePkt>();
@@ -290,7 +320,8 @@ TEST(Driver, TextureCompletenessFollowsTheFilter) {
     EXPECT_EQ(tex[1]->desc.levels, 3u);
     EXPECT_NE(tex[1]->desc.address[2][0], 0u);
     // A non-mipmap filter needs the base level only.
-    fx.run(fx.c.make("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::u(GL_LINEAR)}));
+    fx.run(fx.c.make("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER),
+                                         Calls::u(GL_LINEAR)}));
     fx.draw();
     tex = fx.rec.all<gcs::TexturePkt>();
     ASSERT_EQ(tex.size(), 3u);
@@ -326,9 +357,13 @@ TEST(Driver, ClientArraysAndIndicesAreUploaded) {
     fx.program();
     std::vector<uint8_t> verts(3 * 16, 1);
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::blob(verts)},
+    fx.run(fx.c.make("glVertexAttribPointer",
+                     {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0),
+                      Calls::blob(verts)},
                      std::nullopt, trace::Call::Fake));
-    fx.run(fx.c.make("glDrawElements", {Calls::u(GL_TRIANGLES), Calls::i(3), Calls::u(GL_UNSIGNED_SHORT), Calls::blob({0, 0, 1, 0, 2, 0})}));
+    fx.run(fx.c.make("glDrawElements",
+                     {Calls::u(GL_TRIANGLES), Calls::i(3), Calls::u(GL_UNSIGNED_SHORT),
+                      Calls::blob({0, 0, 1, 0, 2, 0})}));
     auto draws = fx.rec.all<gcs::DrawPkt>();
     ASSERT_EQ(draws.size(), 1u);
     EXPECT_EQ(draws[0]->index_size, 2u);
@@ -337,13 +372,16 @@ TEST(Driver, ClientArraysAndIndicesAreUploaded) {
     EXPECT_EQ(st.upload_bytes[size_t(gcs::Client::Index)], 6u);
     EXPECT_EQ(st.upload_bytes[size_t(gcs::Client::Vertex)], 48u);
     // Index 3 would read past the 48 bytes apitrace captured.
-    EXPECT_THROW(fx.run(fx.c.make("glDrawElements", {Calls::u(GL_TRIANGLES), Calls::i(3), Calls::u(GL_UNSIGNED_SHORT), Calls::blob({0, 0, 1, 0, 3, 0})})),
+    EXPECT_THROW(fx.run(fx.c.make("glDrawElements",
+                                  {Calls::u(GL_TRIANGLES), Calls::i(3), Calls::u(GL_UNSIGNED_SHORT),
+                                   Calls::blob({0, 0, 1, 0, 3, 0})})),
                  Error);
 }
 
 TEST(Driver, UnsupportedCallStopsWithItsNumberAndArguments) {
     Fixture fx;
-    fx.run(fx.c.make("glGetIntegerv", {Calls::u(GL_VIEWPORT), Calls::arr(Calls::i(0))}));  // harmless query
+    fx.run(fx.c.make("glGetIntegerv",
+                     {Calls::u(GL_VIEWPORT), Calls::arr(Calls::i(0))}));  // harmless query
     auto call = fx.c.make("glDrawBuffersFOO", {Calls::i(2), Calls::arr(Calls::u(1), Calls::u(2))});
     try {
         fx.run(call);
@@ -367,7 +405,12 @@ TEST(Driver, UnsupportedCallStopsWithItsNumberAndArguments) {
 TEST(Driver, ShaderCompileErrorNamesTheShaderAndLine) {
     Fixture fx;
     fx.run(fx.c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(8)));
-    fx.run(fx.c.make("glShaderSource", {Calls::u(8), Calls::i(1), Calls::arr(Calls::s("precision mediump float;\nvoid main() {\n  gl_FragColor = undefined_thing;\n}\n")), Calls::null()}));
+    fx.run(fx.c.make(
+        "glShaderSource",
+        {Calls::u(8), Calls::i(1),
+         Calls::arr(Calls::s(
+             "precision mediump float;\nvoid main() {\n  gl_FragColor = undefined_thing;\n}\n")),
+         Calls::null()}));
     try {
         fx.run(fx.c.make("glCompileShader", {Calls::u(8)}));
         FAIL() << "a broken shader compiled";
@@ -382,8 +425,8 @@ TEST(Driver, ShaderCompileErrorNamesTheShaderAndLine) {
 
 namespace {
 
-constexpr uint32_t kUniformBuffer = 0x8A11, kTessControl = 0x8E88, kTessEval = 0x8E87, kPatches = 0x000E,
-                   kPatchVertices = 0x8E72, kRgba32f = 0x8814;
+constexpr uint32_t kUniformBuffer = 0x8A11, kTessControl = 0x8E88, kTessEval = 0x8E87,
+                   kPatches = 0x000E, kPatchVertices = 0x8E72, kRgba32f = 0x8814;
 
 // A desktop context with program 3: vertex, tessellation control and
 // evaluation, and fragment shaders; a std140 block "Scene" and a sampler.
@@ -391,25 +434,32 @@ struct Gl4 : Fixture {
     Gl4() : Fixture(false, true) {}
     void shader(uint32_t n, uint32_t type, const std::string& src) {
         run(c.make("glCreateShader", {Calls::u(type)}, Calls::u(n)));
-        run(c.make("glShaderSource", {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()}));
+        run(c.make("glShaderSource",
+                   {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()}));
         run(c.make("glCompileShader", {Calls::u(n)}));
         run(c.make("glAttachShader", {Calls::u(3), Calls::u(n)}));
     }
     void tess_program() {
         const std::string block = "layout(std140) uniform Scene { mat4 mvp; vec4 tint; };\n";
         run(c.make("glCreateProgram", {}, Calls::u(3)));
-        shader(1, GL_VERTEX_SHADER, "#version 450 core\nlayout(location = 0) in vec2 p;\nout vec2 vp;\nvoid main() { vp = p; }\n");
-        shader(2, kTessControl,
-               "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vp[];\nout vec2 tp[];\n"
-               "void main() { tp[gl_InvocationID] = vp[gl_InvocationID]; gl_TessLevelOuter[0] = 2.0;\n"
-               "  gl_TessLevelOuter[1] = 2.0; gl_TessLevelOuter[2] = 2.0; gl_TessLevelInner[0] = 2.0; }\n");
+        shader(1, GL_VERTEX_SHADER,
+               "#version 450 core\nlayout(location = 0) in vec2 p;\nout vec2 vp;\nvoid main() { vp "
+               "= p; }\n");
+        shader(
+            2, kTessControl,
+            "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vp[];\nout vec2 tp[];\n"
+            "void main() { tp[gl_InvocationID] = vp[gl_InvocationID]; gl_TessLevelOuter[0] = 2.0;\n"
+            "  gl_TessLevelOuter[1] = 2.0; gl_TessLevelOuter[2] = 2.0; gl_TessLevelInner[0] = 2.0; "
+            "}\n");
         shader(4, kTessEval,
                "#version 450 core\nlayout(triangles) in;\n" + block +
-                   "in vec2 tp[];\nvoid main() { vec2 q = tp[0] * gl_TessCoord.x + tp[1] * gl_TessCoord.y + "
+                   "in vec2 tp[];\nvoid main() { vec2 q = tp[0] * gl_TessCoord.x + tp[1] * "
+                   "gl_TessCoord.y + "
                    "tp[2] * gl_TessCoord.z;\n  gl_Position = mvp * vec4(q, 0.0, 1.0); }\n");
         shader(5, GL_FRAGMENT_SHADER,
-               "#version 450 core\n" + block + "uniform sampler2D t;\nout vec4 o;\n"
-               "void main() { o = tint * texture(t, vec2(0.5)); }\n");
+               "#version 450 core\n" + block +
+                   "uniform sampler2D t;\nout vec4 o;\n"
+                   "void main() { o = tint * texture(t, vec2(0.5)); }\n");
         run(c.make("glLinkProgram", {Calls::u(3)}));
         run(c.make("glUseProgram", {Calls::u(3)}));
     }
@@ -424,13 +474,19 @@ TEST(DriverGl4, VertexArrayObjectsKeepTheirOwnAttributesAndElementBuffer) {
     fx.run(fx.c.make("glGenBuffers", {Calls::i(2), Calls::arr(Calls::u(7), Calls::u(8))}));
     fx.run(fx.c.make("glBindVertexArray", {Calls::u(1)}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(8), Calls::ptr(0)}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ARRAY_BUFFER), Calls::i(24),
+                      Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT),
+                                               Calls::u(0), Calls::i(8), Calls::ptr(0)}));
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
     fx.run(fx.c.make("glBindVertexArray", {Calls::u(2)}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(8)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(std::vector<uint8_t>(48)), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(16), Calls::ptr(0)}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ARRAY_BUFFER), Calls::i(48),
+                      Calls::blob(std::vector<uint8_t>(48)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT),
+                                               Calls::u(0), Calls::i(16), Calls::ptr(0)}));
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
     fx.run(fx.c.make("glPatchParameteri", {Calls::u(kPatchVertices), Calls::i(3)}));
     fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
@@ -461,18 +517,26 @@ TEST(DriverGl4, UniformBlocksReadTheBufferRangeBoundToTheirBinding) {
     fx.run(fx.c.make("glUniformBlockBinding", {Calls::u(3), Calls::u(0), Calls::u(5)}));
     fx.run(fx.c.make("glGenBuffers", {Calls::i(2), Calls::arr(Calls::u(7), Calls::u(9))}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(kUniformBuffer), Calls::u(9)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(512), Calls::null(), Calls::u(GL_DYNAMIC_DRAW)}));
-    fx.run(fx.c.make("glBindBufferRange", {Calls::u(kUniformBuffer), Calls::u(5), Calls::u(9), Calls::i(256), Calls::i(80)}));
-    fx.run(fx.c.make("glBufferSubData", {Calls::u(kUniformBuffer), Calls::i(256), Calls::i(4), Calls::blob({1, 2, 3, 4})}));
-    EXPECT_EQ(fx.drv->stats().upload_bytes[size_t(gcs::Client::Uniform)], 4u) << "uniform buffer bytes count as uniform traffic";
+    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(512), Calls::null(),
+                                      Calls::u(GL_DYNAMIC_DRAW)}));
+    fx.run(fx.c.make("glBindBufferRange", {Calls::u(kUniformBuffer), Calls::u(5), Calls::u(9),
+                                           Calls::i(256), Calls::i(80)}));
+    fx.run(fx.c.make("glBufferSubData", {Calls::u(kUniformBuffer), Calls::i(256), Calls::i(4),
+                                         Calls::blob({1, 2, 3, 4})}));
+    EXPECT_EQ(fx.drv->stats().upload_bytes[size_t(gcs::Client::Uniform)], 4u)
+        << "uniform buffer bytes count as uniform traffic";
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ARRAY_BUFFER), Calls::i(24),
+                      Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT),
+                                               Calls::u(0), Calls::i(0), Calls::ptr(0)}));
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
     fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
     const auto r = fx.rec.registers();
     using namespace gcs;
-    const uint64_t at = uint64_t(r[ubo_reg(0, UBO_ADDR_LO)]) | uint64_t(r[ubo_reg(0, UBO_ADDR_HI)]) << 32;
+    const uint64_t at = uint64_t(r[ubo_reg(0, UBO_ADDR_LO)]) | uint64_t(r[ubo_reg(0, UBO_ADDR_HI)])
+                                                                   << 32;
     EXPECT_EQ(r[ubo_reg(0, UBO_SIZE)], 80u);
     // The range starts 256 bytes into the buffer: the sub-data write went there.
     bool found = false;
@@ -489,7 +553,8 @@ TEST(DriverGl4, UniformBlocksReadTheBufferRangeBoundToTheirBinding) {
         fx.run(fx.c.make("glUniformBlockBinding", {Calls::u(3), Calls::u(4), Calls::u(1)}));
         FAIL() << "expected an error";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("glGetUniformBlockIndex"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("glGetUniformBlockIndex"), std::string::npos)
+            << e.what();
     }
 }
 
@@ -498,23 +563,31 @@ TEST(DriverGl4, SamplerObjectsOverrideTheTexturesSamplingState) {
     fx.tess_program();
     fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
     fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
-    fx.run(fx.c.make("glTexStorage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(3), Calls::u(kRgba32f), Calls::i(4), Calls::i(4)}));
+    fx.run(fx.c.make("glTexStorage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(3), Calls::u(kRgba32f),
+                                        Calls::i(4), Calls::i(4)}));
     std::vector<uint8_t> px(4 * 4 * 16, 0);
-    fx.run(fx.c.make("glTexSubImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::i(0), Calls::i(0), Calls::i(4), Calls::i(4),
-                                         Calls::u(GL_RGBA), Calls::u(GL_FLOAT), Calls::blob(px)}));
+    fx.run(fx.c.make("glTexSubImage2D",
+                     {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::i(0), Calls::i(0), Calls::i(4),
+                      Calls::i(4), Calls::u(GL_RGBA), Calls::u(GL_FLOAT), Calls::blob(px)}));
     fx.run(fx.c.make("glGenSamplers", {Calls::i(1), Calls::arr(Calls::u(2))}));
-    fx.run(fx.c.make("glSamplerParameteri", {Calls::u(2), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(GL_NEAREST)}));
-    fx.run(fx.c.make("glSamplerParameteri", {Calls::u(2), Calls::u(GL_TEXTURE_WRAP_S), Calls::i(GL_CLAMP_TO_EDGE)}));
+    fx.run(fx.c.make("glSamplerParameteri",
+                     {Calls::u(2), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(GL_NEAREST)}));
+    fx.run(fx.c.make("glSamplerParameteri",
+                     {Calls::u(2), Calls::u(GL_TEXTURE_WRAP_S), Calls::i(GL_CLAMP_TO_EDGE)}));
     fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(7))}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ARRAY_BUFFER), Calls::i(24),
+                      Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT),
+                                               Calls::u(0), Calls::i(0), Calls::ptr(0)}));
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
     fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
     auto tex = fx.rec.all<gcs::TexturePkt>();
     ASSERT_EQ(tex.size(), 1u);
     EXPECT_EQ(tex[0]->desc.format, gcs::Format::RGBA32F);
-    EXPECT_EQ(tex[0]->desc.levels, 3u) << "immutable storage: all three levels, so the mipmap filter is complete";
+    EXPECT_EQ(tex[0]->desc.levels, 3u)
+        << "immutable storage: all three levels, so the mipmap filter is complete";
     EXPECT_TRUE(tex[0]->desc.complete);
     EXPECT_EQ(tex[0]->desc.min_filter, uint32_t(GL_NEAREST_MIPMAP_LINEAR));
     fx.run(fx.c.make("glBindSampler", {Calls::u(0), Calls::u(2)}));
@@ -523,12 +596,14 @@ TEST(DriverGl4, SamplerObjectsOverrideTheTexturesSamplingState) {
     ASSERT_EQ(tex.size(), 2u);
     EXPECT_EQ(tex[1]->desc.min_filter, uint32_t(GL_NEAREST)) << "the sampler object's filter";
     EXPECT_EQ(tex[1]->desc.wrap_s, uint32_t(GL_CLAMP_TO_EDGE));
-    EXPECT_EQ(tex[1]->desc.address[0][0], tex[0]->desc.address[0][0]) << "with the texture's images";
+    EXPECT_EQ(tex[1]->desc.address[0][0], tex[0]->desc.address[0][0])
+        << "with the texture's images";
     fx.run(fx.c.make("glBindSampler", {Calls::u(0), Calls::u(0)}));
     fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
     tex = fx.rec.all<gcs::TexturePkt>();
     ASSERT_EQ(tex.size(), 3u);
-    EXPECT_EQ(tex[2]->desc.min_filter, uint32_t(GL_NEAREST_MIPMAP_LINEAR)) << "unbound: the texture's own state again";
+    EXPECT_EQ(tex[2]->desc.min_filter, uint32_t(GL_NEAREST_MIPMAP_LINEAR))
+        << "unbound: the texture's own state again";
 }
 
 // GL 4.6 §10.1.15 / §11.2: patches are drawn only with tessellation shaders,
@@ -539,21 +614,28 @@ TEST(DriverGl4, PatchesAndTessellationShadersGoTogether) {
     fx.tess_program();
     fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(7))}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(24), Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ARRAY_BUFFER), Calls::i(24),
+                      Calls::blob(std::vector<uint8_t>(24)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT),
+                                               Calls::u(0), Calls::i(0), Calls::ptr(0)}));
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
     fx.run(fx.c.make("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3)}));
     EXPECT_TRUE(fx.rec.all<gcs::DrawPkt>().empty());
     size_t errors = 0;
-    for (const auto& [what, n] : fx.drv->stats().gl_errors) errors += what.find("GL_PATCHES") != std::string::npos ? n : 0;
+    for (const auto& [what, n] : fx.drv->stats().gl_errors)
+        errors += what.find("GL_PATCHES") != std::string::npos ? n : 0;
     EXPECT_EQ(errors, 1u);
     // A program whose evaluation shader has no control shader is not linked
     // half-way: the driver says so.
     Gl4 half;
     half.run(half.c.make("glCreateProgram", {}, Calls::u(3)));
     half.shader(1, GL_VERTEX_SHADER, "#version 450 core\nvoid main() {}\n");
-    half.shader(4, kTessEval, "#version 450 core\nlayout(triangles) in;\nvoid main() { gl_Position = vec4(gl_TessCoord, 1.0); }\n");
-    half.shader(5, GL_FRAGMENT_SHADER, "#version 450 core\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
+    half.shader(4, kTessEval,
+                "#version 450 core\nlayout(triangles) in;\nvoid main() { gl_Position = "
+                "vec4(gl_TessCoord, 1.0); }\n");
+    half.shader(5, GL_FRAGMENT_SHADER,
+                "#version 450 core\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
     try {
         half.run(half.c.make("glLinkProgram", {Calls::u(3)}));
         FAIL() << "expected an error";
@@ -569,9 +651,13 @@ TEST(DriverGl4, GlxContextsDrawablesAndSwaps) {
     Recorder rec;
     driver::GlDriver drv(rec, {});
     Calls c;
-    drv.call(c.make("glXCreateContextAttribsARB", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::u(1), Calls::arr()}, Calls::ptr(0x70)));
-    drv.call(c.make("glXMakeCurrent", {Calls::ptr(1), Calls::u(2097154), Calls::ptr(0x70)}, Calls::u(1)));
-    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(30)}, std::nullopt, trace::Call::Fake));
+    drv.call(c.make("glXCreateContextAttribsARB",
+                    {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::u(1), Calls::arr()},
+                    Calls::ptr(0x70)));
+    drv.call(c.make("glXMakeCurrent", {Calls::ptr(1), Calls::u(2097154), Calls::ptr(0x70)},
+                    Calls::u(1)));
+    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(30)},
+                    std::nullopt, trace::Call::Fake));
     drv.call(c.make("glClearColor", {Calls::f(1), Calls::f(0), Calls::f(0), Calls::f(1)}));
     drv.call(c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
     drv.call(c.make("glXSwapBuffers", {Calls::ptr(1), Calls::u(2097154)}));
@@ -585,7 +671,11 @@ TEST(DriverGl4, GlxContextsDrawablesAndSwaps) {
     // fragment shader needs no default precision (GLSL ES 1.00 §4.5.3 would
     // reject this one).
     drv.call(c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(1)));
-    drv.call(c.make("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s("void main() { float x = 0.5; gl_FragColor = vec4(x); }\n")), Calls::null()}));
+    drv.call(
+        c.make("glShaderSource",
+               {Calls::u(1), Calls::i(1),
+                Calls::arr(Calls::s("void main() { float x = 0.5; gl_FragColor = vec4(x); }\n")),
+                Calls::null()}));
     EXPECT_NO_THROW(drv.call(c.make("glCompileShader", {Calls::u(1)})));
 }
 
@@ -594,21 +684,26 @@ TEST(DriverGl4, GlxContextsDrawablesAndSwaps) {
 // framebuffer that uses them sends it.
 TEST(DriverGl4, DrawBuffersSendTheExtraColourTargets) {
     Gl4 fx;
-    fx.run(fx.c.make("glGenTextures", {Calls::i(3), Calls::arr(Calls::u(1), Calls::u(2), Calls::u(3))}));
+    fx.run(fx.c.make("glGenTextures",
+                     {Calls::i(3), Calls::arr(Calls::u(1), Calls::u(2), Calls::u(3))}));
     for (uint32_t t = 1; t <= 3; ++t) {
         fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(t)}));
-        fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA16F), Calls::i(64), Calls::i(32),
-                                          Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_HALF_FLOAT), Calls::null()}));
+        fx.run(fx.c.make(
+            "glTexImage2D",
+            {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA16F), Calls::i(64), Calls::i(32),
+             Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_HALF_FLOAT), Calls::null()}));
     }
     fx.run(fx.c.make("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));
     fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(9)}));
     for (uint32_t k = 0; k < 3; ++k)
-        fx.run(fx.c.make("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0 + k),
-                                                    Calls::u(GL_TEXTURE_2D), Calls::u(k + 1), Calls::i(0)}));
+        fx.run(fx.c.make("glFramebufferTexture2D",
+                         {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0 + k),
+                          Calls::u(GL_TEXTURE_2D), Calls::u(k + 1), Calls::i(0)}));
     fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
     EXPECT_TRUE(fx.rec.all<gcs::MoreColorTargetsPkt>().empty()) << "draw buffer 0 only, by default";
-    fx.run(fx.c.make("glDrawBuffers", {Calls::i(3), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(GL_COLOR_ATTACHMENT1),
-                                                                Calls::u(GL_COLOR_ATTACHMENT2))}));
+    fx.run(fx.c.make("glDrawBuffers", {Calls::i(3), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT0),
+                                                               Calls::u(GL_COLOR_ATTACHMENT1),
+                                                               Calls::u(GL_COLOR_ATTACHMENT2))}));
     fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
     auto more = fx.rec.all<gcs::MoreColorTargetsPkt>();
     ASSERT_EQ(more.size(), 1u);
@@ -625,8 +720,12 @@ TEST(DriverGl4, DrawBuffersSendTheExtraColourTargets) {
     // Outputs that do not go one to one to attachments are a clear error.
     fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(9)}));
     try {
-        fx.run(fx.c.make("glDrawBuffers", {Calls::i(2), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT1), Calls::u(GL_COLOR_ATTACHMENT0))}));
-        fx.run(fx.c.make("glDrawBuffers", {Calls::i(2), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(GL_COLOR_ATTACHMENT2))}));
+        fx.run(
+            fx.c.make("glDrawBuffers", {Calls::i(2), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT1),
+                                                                Calls::u(GL_COLOR_ATTACHMENT0))}));
+        fx.run(
+            fx.c.make("glDrawBuffers", {Calls::i(2), Calls::arr(Calls::u(GL_COLOR_ATTACHMENT0),
+                                                                Calls::u(GL_COLOR_ATTACHMENT2))}));
         FAIL() << "expected an error";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("GL_COLOR_ATTACHMENT"), std::string::npos) << e.what();
@@ -641,7 +740,9 @@ TEST(DriverGl4, UniformBlocksStartAtTheirLayoutBinding) {
     fx.shader(1, GL_VERTEX_SHADER,
               "#version 450 core\nlayout(std140, binding = 3) uniform Camera { mat4 mvp; };\n"
               "layout(location = 0) in vec4 p;\nvoid main() { gl_Position = mvp * p; }\n");
-    fx.shader(2, GL_FRAGMENT_SHADER, "#version 450 core\nlayout(std140) uniform Tint { vec4 tint; };\nout vec4 o;\nvoid main() { o = tint; }\n");
+    fx.shader(2, GL_FRAGMENT_SHADER,
+              "#version 450 core\nlayout(std140) uniform Tint { vec4 tint; };\nout vec4 o;\nvoid "
+              "main() { o = tint; }\n");
     fx.run(fx.c.make("glLinkProgram", {Calls::u(3)}));
     fx.run(fx.c.make("glUseProgram", {Calls::u(3)}));
     const auto* iface = fx.drv->program_interface(3);
@@ -651,16 +752,22 @@ TEST(DriverGl4, UniformBlocksStartAtTheirLayoutBinding) {
     ASSERT_TRUE(cam && tint);
     EXPECT_EQ(iface->blocks[*cam].initial_binding, 3u);
     EXPECT_EQ(iface->blocks[*tint].initial_binding, 0u);
-    fx.run(fx.c.make("glGenBuffers", {Calls::i(3), Calls::arr(Calls::u(7), Calls::u(8), Calls::u(9))}));
+    fx.run(fx.c.make("glGenBuffers",
+                     {Calls::i(3), Calls::arr(Calls::u(7), Calls::u(8), Calls::u(9))}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(kUniformBuffer), Calls::u(8)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(64), Calls::null(), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(64), Calls::null(),
+                                      Calls::u(GL_STATIC_DRAW)}));
     fx.run(fx.c.make("glBindBufferBase", {Calls::u(kUniformBuffer), Calls::u(3), Calls::u(8)}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(kUniformBuffer), Calls::u(9)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(16), Calls::null(), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glBufferData", {Calls::u(kUniformBuffer), Calls::i(16), Calls::null(),
+                                      Calls::u(GL_STATIC_DRAW)}));
     fx.run(fx.c.make("glBindBufferBase", {Calls::u(kUniformBuffer), Calls::u(0), Calls::u(9)}));
     fx.run(fx.c.make("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(7)}));
-    fx.run(fx.c.make("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(48), Calls::blob(std::vector<uint8_t>(48)), Calls::u(GL_STATIC_DRAW)}));
-    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)}));
+    fx.run(fx.c.make("glBufferData",
+                     {Calls::u(GL_ARRAY_BUFFER), Calls::i(48),
+                      Calls::blob(std::vector<uint8_t>(48)), Calls::u(GL_STATIC_DRAW)}));
+    fx.run(fx.c.make("glVertexAttribPointer", {Calls::u(0), Calls::i(4), Calls::u(GL_FLOAT),
+                                               Calls::u(0), Calls::i(0), Calls::ptr(0)}));
     fx.run(fx.c.make("glEnableVertexAttribArray", {Calls::u(0)}));
     fx.run(fx.c.make("glDrawArrays", {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3)}));
     const auto r = fx.rec.registers();
@@ -679,13 +786,19 @@ TEST(DriverGl4, MultisampleGlxConfigsGiveMultisampleWindows) {
     Recorder rec;
     driver::GlDriver drv(rec, {});
     Calls c;
-    drv.call(c.make("glXChooseFBConfig", {Calls::ptr(1), Calls::i(0),
-                                          Calls::arr(Calls::i(100000), Calls::i(1), Calls::i(100001), Calls::i(4), Calls::i(0)),
-                                          Calls::arr(Calls::i(1))},
-                    Calls::arr(Calls::ptr(0x33))));
-    drv.call(c.make("glXCreateContextAttribsARB", {Calls::ptr(1), Calls::ptr(0x33), Calls::null(), Calls::u(1), Calls::arr()}, Calls::ptr(0x70)));
-    drv.call(c.make("glXMakeCurrent", {Calls::ptr(1), Calls::u(2097154), Calls::ptr(0x70)}, Calls::u(1)));
-    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(30)}, std::nullopt, trace::Call::Fake));
+    drv.call(c.make(
+        "glXChooseFBConfig",
+        {Calls::ptr(1), Calls::i(0),
+         Calls::arr(Calls::i(100000), Calls::i(1), Calls::i(100001), Calls::i(4), Calls::i(0)),
+         Calls::arr(Calls::i(1))},
+        Calls::arr(Calls::ptr(0x33))));
+    drv.call(c.make("glXCreateContextAttribsARB",
+                    {Calls::ptr(1), Calls::ptr(0x33), Calls::null(), Calls::u(1), Calls::arr()},
+                    Calls::ptr(0x70)));
+    drv.call(c.make("glXMakeCurrent", {Calls::ptr(1), Calls::u(2097154), Calls::ptr(0x70)},
+                    Calls::u(1)));
+    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(30)},
+                    std::nullopt, trace::Call::Fake));
     drv.call(c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
     drv.call(c.make("glXSwapBuffers", {Calls::ptr(1), Calls::u(2097154)}));
     const auto targets = rec.all<gcs::RenderTargetsPkt>();
@@ -701,7 +814,9 @@ TEST(DriverGl4, MultisampleGlxConfigsGiveMultisampleWindows) {
     EXPECT_EQ(present[0]->color.samples, 1u);
     EXPECT_EQ(present[0]->color.width, 40u);
     try {
-        drv.call(c.make("glXChooseVisual", {Calls::ptr(1), Calls::i(0), Calls::arr(Calls::i(4), Calls::i(100000), Calls::i(1), Calls::i(0))},
+        drv.call(c.make("glXChooseVisual",
+                        {Calls::ptr(1), Calls::i(0),
+                         Calls::arr(Calls::i(4), Calls::i(100000), Calls::i(1), Calls::i(0))},
                         Calls::ptr(0x90)));
         ADD_FAILURE() << "a multisample visual was accepted";
     } catch (const Error& e) {
@@ -717,10 +832,15 @@ TEST(DriverGl4, FragDataLocationsThatAgreeAreFollowed) {
     for (const uint32_t color : {0u, 1u}) {
         Gl4 fx;
         fx.run(fx.c.make("glCreateProgram", {}, Calls::u(3)));
-        fx.shader(1, GL_VERTEX_SHADER, "#version 330 core\nin vec2 p;\nvoid main() { gl_Position = vec4(p, 0.0, 1.0); }\n");
-        fx.shader(5, GL_FRAGMENT_SHADER, "#version 330 core\nout vec4 frag;\nvoid main() { frag = vec4(1.0); }\n");
-        fx.run(fx.c.make("glBindFragDataLocation", {Calls::u(3), Calls::u(0), Calls::s("nothing_by_this_name")}));
-        fx.run(fx.c.make("glBindFragDataLocation", {Calls::u(3), Calls::u(color), Calls::s("frag")}));
+        fx.shader(
+            1, GL_VERTEX_SHADER,
+            "#version 330 core\nin vec2 p;\nvoid main() { gl_Position = vec4(p, 0.0, 1.0); }\n");
+        fx.shader(5, GL_FRAGMENT_SHADER,
+                  "#version 330 core\nout vec4 frag;\nvoid main() { frag = vec4(1.0); }\n");
+        fx.run(fx.c.make("glBindFragDataLocation",
+                         {Calls::u(3), Calls::u(0), Calls::s("nothing_by_this_name")}));
+        fx.run(
+            fx.c.make("glBindFragDataLocation", {Calls::u(3), Calls::u(color), Calls::s("frag")}));
         if (color == 0) {
             EXPECT_NO_THROW(fx.run(fx.c.make("glLinkProgram", {Calls::u(3)})));
             continue;
@@ -729,7 +849,9 @@ TEST(DriverGl4, FragDataLocationsThatAgreeAreFollowed) {
             fx.run(fx.c.make("glLinkProgram", {Calls::u(3)}));
             ADD_FAILURE() << "an output moved to colour 1 linked";
         } catch (const Error& e) {
-            EXPECT_NE(std::string(e.what()).find("glBindFragDataLocation of output frag to colour 1"), std::string::npos)
+            EXPECT_NE(
+                std::string(e.what()).find("glBindFragDataLocation of output frag to colour 1"),
+                std::string::npos)
                 << e.what();
         }
     }

@@ -26,7 +26,8 @@ using V4 = std::array<double, 4>;
 // Reference coverage; returns 1 inside, 0 outside, -1 too close to an edge to say.
 int reference(const V4& a, const V4& b, const V4& c, int px, int py) {
     const double nx = (px + 0.5) / W * 2 - 1, ny = (py + 0.5) / H * 2 - 1;
-    // Solve alpha a + beta b + gamma c = P with P.x = nx P.w, P.y = ny P.w and alpha + beta + gamma = 1.
+    // Solve alpha a + beta b + gamma c = P with P.x = nx P.w, P.y = ny P.w and alpha + beta + gamma
+    // = 1.
     double m[3][3], r[3] = {0, 0, 1};
     for (int k = 0; k < 3; ++k) {
         const V4& v = k == 0 ? a : k == 1 ? b : c;
@@ -35,7 +36,8 @@ int reference(const V4& a, const V4& b, const V4& c, int px, int py) {
         m[2][k] = 1;
     }
     auto det3 = [](double q[3][3]) {
-        return q[0][0] * (q[1][1] * q[2][2] - q[1][2] * q[2][1]) - q[0][1] * (q[1][0] * q[2][2] - q[1][2] * q[2][0]) +
+        return q[0][0] * (q[1][1] * q[2][2] - q[1][2] * q[2][1]) -
+               q[0][1] * (q[1][0] * q[2][2] - q[1][2] * q[2][0]) +
                q[0][2] * (q[1][0] * q[2][1] - q[1][1] * q[2][0]);
     };
     const double d = det3(m);
@@ -51,7 +53,8 @@ int reference(const V4& a, const V4& b, const V4& c, int px, int py) {
     const double z = s[0] * a[2] + s[1] * b[2] + s[2] * c[2];
     const double eps = 1e-3;
     const double worst = std::min({s[0], s[1], s[2], w, w - z, w + z});
-    if (std::fabs(std::min({s[0], s[1], s[2]})) < eps || std::fabs(w - std::fabs(z)) < eps) return -1;
+    if (std::fabs(std::min({s[0], s[1], s[2]})) < eps || std::fabs(w - std::fabs(z)) < eps)
+        return -1;
     return worst > 0 ? 1 : 0;
 }
 
@@ -98,7 +101,8 @@ struct Scene {
 
 TEST(Clip, TriangleCrossingTheNearPlane) {
     Scene s;
-    const V4 a{-0.8, -0.6, -1.5, 1.0}, b{0.9, -0.4, 0.5, 1.0}, c{0.1, 0.9, 0.4, 1.0};  // a is in front of near
+    const V4 a{-0.8, -0.6, -1.5, 1.0}, b{0.9, -0.4, 0.5, 1.0},
+        c{0.1, 0.9, 0.4, 1.0};  // a is in front of near
     s.tri(a, b, c);
     int inside = 0;
     s.expect_reference(a, b, c, &inside);
@@ -140,7 +144,8 @@ TEST(Clip, InsideTheGuardBandIsNotClipped) {
 
 TEST(Clip, OutsideTrianglesAreRejectedAndCullingFollowsTheWinding) {
     Scene s;
-    s.tri({2, 2, 0, 1}, {3, 2, 0, 1}, {2, 3, 0, 1});  // all beyond x = w... but inside the guard band
+    s.tri({2, 2, 0, 1}, {3, 2, 0, 1},
+          {2, 3, 0, 1});  // all beyond x = w... but inside the guard band
     s.tri({-0.5, -0.5, 2, 1}, {0.5, -0.5, 2, 1}, {0, 0.5, 2, 1});  // behind the far plane
     EXPECT_EQ(s.clip.stats().rejected, 1u);
     for (int v : s.cover) EXPECT_EQ(v, 0);
@@ -165,7 +170,8 @@ TEST(Clip, OutsideTrianglesAreRejectedAndCullingFollowsTheWinding) {
     clip.triangle(vs, ccw, kVp, true, GL_FRONT, out, front);
     EXPECT_TRUE(out.empty());
     out.clear();
-    clip.triangle(vs, ccw, kVp, false, GL_FRONT, out, front);  // glFrontFace(GL_CW): now a back face
+    clip.triangle(vs, ccw, kVp, false, GL_FRONT, out,
+                  front);  // glFrontFace(GL_CW): now a back face
     EXPECT_EQ(out.size(), 1u);
     EXPECT_FALSE(front);
     EXPECT_EQ(clip.stats().culled, 1u);

@@ -45,17 +45,22 @@ TEST_P(MesaFrames, EveryFrameMatches) {
             size_t lit = 0;
             for (uint8_t c : frames.frames[i].rgb) lit += c != 0;
             EXPECT_GT(lit, frames.frames[i].rgb.size() / 100) << "frame " << i;
-            std::cout << "[ NOTE     ] " << e.name << " frame " << i << " has no reference: " << note->second << "\n";
+            std::cout << "[ NOTE     ] " << e.name << " frame " << i
+                      << " has no reference: " << note->second << "\n";
             continue;
         }
         const func::Image lp = func::read_png((dir / "llvmpipe" / name).string());
         std::optional<func::Image> sp;
-        if (!std::filesystem::exists(dir / "softpipe" / "UNAVAILABLE")) sp = func::read_png((dir / "softpipe" / name).string());
+        if (!std::filesystem::exists(dir / "softpipe" / "UNAVAILABLE"))
+            sp = func::read_png((dir / "softpipe" / name).string());
         const app::Verdict v = app::judge(frames.frames[i], lp, sp);
-        EXPECT_TRUE(v.matches) << e.name << " frame " << i << ": " << v.vs_llvmpipe << " dB from llvmpipe, "
-                               << v.vs_softpipe << " dB from softpipe, which is " << v.mesa_apart << " dB from llvmpipe";
-        std::cout << "[ FRAME    ] " << e.name << " " << i << ": llvmpipe " << v.vs_llvmpipe << " dB, softpipe "
-                  << v.vs_softpipe << " dB, Mesa apart " << v.mesa_apart << " dB\n";
+        EXPECT_TRUE(v.matches) << e.name << " frame " << i << ": " << v.vs_llvmpipe
+                               << " dB from llvmpipe, " << v.vs_softpipe
+                               << " dB from softpipe, which is " << v.mesa_apart
+                               << " dB from llvmpipe";
+        std::cout << "[ FRAME    ] " << e.name << " " << i << ": llvmpipe " << v.vs_llvmpipe
+                  << " dB, softpipe " << v.vs_softpipe << " dB, Mesa apart " << v.mesa_apart
+                  << " dB\n";
     }
 }
 

@@ -20,12 +20,14 @@ TEST(Interpolation, PerspectiveCorrectOnARecedingPlane) {
     const uint32_t p = s.program(
         "attribute vec3 pos;\nattribute vec2 uv;\nuniform mat4 mvp;\nvarying highp vec2 t;\n"
         "void main() { t = uv; gl_Position = mvp * vec4(pos, 1.0); }\n",
-        "precision highp float;\nvarying highp vec2 t;\nvoid main() { gl_FragColor = vec4(t, 0.0, 1.0); }\n",
+        "precision highp float;\nvarying highp vec2 t;\nvoid main() { gl_FragColor = vec4(t, 0.0, "
+        "1.0); }\n",
         {{"pos", 0}, {"uv", 1}});
     const glm::mat4 proj = glm::perspective(glm::radians(60.0f), 1.0f, 0.5f, 50.0f);
     s.uniform_matrix(p, "mvp", glm::value_ptr(proj));
     // The plane y = -1 from z = -1 to z = -20, x in [-2, 2]; uv = ((x + 2) / 4, (-1 - z) / 19).
-    const std::vector<float> pos = {-2, -1, -1, 2, -1, -1, 2, -1, -20, -2, -1, -1, 2, -1, -20, -2, -1, -20};
+    const std::vector<float> pos = {-2, -1, -1, 2, -1, -1,  2,  -1, -20,
+                                    -2, -1, -1, 2, -1, -20, -2, -1, -20};
     std::vector<float> uv;
     for (size_t i = 0; i < pos.size(); i += 3) {
         uv.push_back((pos[i] + 2) / 4);
@@ -47,7 +49,8 @@ TEST(Interpolation, PerspectiveCorrectOnARecedingPlane) {
             if (d.y >= -1e-4f) continue;
             const float tr = (-1 - o.y) / d.y;
             const glm::vec3 hit = o + tr * d;
-            if (hit.x < -1.95f || hit.x > 1.95f || hit.z > -1.05f || hit.z < -19.9f) continue;  // away from the edges
+            if (hit.x < -1.95f || hit.x > 1.95f || hit.z > -1.05f || hit.z < -19.9f)
+                continue;  // away from the edges
             const float u = (hit.x + 2) / 4, v = (-1 - hit.z) / 19;
             const auto got = s.pixel(x, y);
             // Vertices snap to 1/256 pixel, which shifts v by up to its
@@ -57,8 +60,11 @@ TEST(Interpolation, PerspectiveCorrectOnARecedingPlane) {
             ++checked;
             // Screen-linear interpolation of v between the near edge and the
             // far edge, for contrast: far from the correct value.
-            const float y_near = ((proj * glm::vec4(0, -1, -1, 1)).y / (proj * glm::vec4(0, -1, -1, 1)).w + 1) * 32;
-            const float y_far = ((proj * glm::vec4(0, -1, -20, 1)).y / (proj * glm::vec4(0, -1, -20, 1)).w + 1) * 32;
+            const float y_near =
+                ((proj * glm::vec4(0, -1, -1, 1)).y / (proj * glm::vec4(0, -1, -1, 1)).w + 1) * 32;
+            const float y_far =
+                ((proj * glm::vec4(0, -1, -20, 1)).y / (proj * glm::vec4(0, -1, -20, 1)).w + 1) *
+                32;
             const float affine = (float(y) + 0.5f - y_near) / (y_far - y_near);
             worst_affine = std::max(worst_affine, std::fabs(affine - v));
         }

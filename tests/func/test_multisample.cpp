@@ -21,7 +21,9 @@ using namespace gpusim::func;
 
 namespace {
 
-WindowVertex wv(float x, float y) { return WindowVertex{x, y, 0.5f, 1.0f, 0}; }
+WindowVertex wv(float x, float y) {
+    return WindowVertex{x, y, 0.5f, 1.0f, 0};
+}
 
 // Which samples of which pixel a set of triangles covered, how often.
 struct SampleCoverage {
@@ -70,7 +72,8 @@ TEST(Multisample, CoverageIsTestedAtEachSamplePosition) {
     EXPECT_EQ(h.mask(3, 3), 0xf);
     EXPECT_EQ(h.mask(3, 4), 0x3);
     EXPECT_EQ(h.mask(3, 5), 0);
-    EXPECT_EQ(h.r.stats().samples, 4 * h.r.stats().pixels - 2 * 32) << "row 4's 32 pixels have 2 samples each";
+    EXPECT_EQ(h.r.stats().samples, 4 * h.r.stats().pixels - 2 * 32)
+        << "row 4's 32 pixels have 2 samples each";
 }
 
 TEST(Multisample, SharedEdgesCoverEverySampleOnce) {
@@ -90,7 +93,8 @@ TEST(Multisample, SharedEdgesCoverEverySampleOnce) {
         for (int j = 0; j < 6; ++j)
             for (int i = 0; i < 6; ++i) {
                 const WindowVertex a = wv(gx[j][i], gy[j][i]), b = wv(gx[j][i + 1], gy[j][i + 1]);
-                const WindowVertex d = wv(gx[j + 1][i], gy[j + 1][i]), e = wv(gx[j + 1][i + 1], gy[j + 1][i + 1]);
+                const WindowVertex d = wv(gx[j + 1][i], gy[j + 1][i]),
+                                   e = wv(gx[j + 1][i + 1], gy[j + 1][i + 1]);
                 c.tri(a, b, e);
                 c.tri(a, e, d);
             }
@@ -118,45 +122,55 @@ struct EdgeScene {
     test::GlScene s{16, 16};
     uint32_t prog = 0;
     int size;
-    explicit EdgeScene(int samples, int scale = 1, uint32_t color_format = GL_RGBA8) : size(16 * scale) {
+    explicit EdgeScene(int samples, int scale = 1, uint32_t color_format = GL_RGBA8)
+        : size(16 * scale) {
         s.float_target();
-        s.call("glGenRenderbuffers", {test::Calls::i(2), test::Calls::arr(test::Calls::u(101), test::Calls::u(102))});
+        s.call("glGenRenderbuffers",
+               {test::Calls::i(2), test::Calls::arr(test::Calls::u(101), test::Calls::u(102))});
         s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(101)});
-        s.call("glRenderbufferStorageMultisample", {test::Calls::u(kRenderbuffer), test::Calls::i(samples),
-                                                    test::Calls::u(color_format), test::Calls::i(size), test::Calls::i(size)});
+        s.call("glRenderbufferStorageMultisample",
+               {test::Calls::u(kRenderbuffer), test::Calls::i(samples),
+                test::Calls::u(color_format), test::Calls::i(size), test::Calls::i(size)});
         s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(102)});
-        s.call("glRenderbufferStorageMultisample", {test::Calls::u(kRenderbuffer), test::Calls::i(samples),
-                                                    test::Calls::u(GL_DEPTH_COMPONENT24), test::Calls::i(size),
-                                                    test::Calls::i(size)});
+        s.call("glRenderbufferStorageMultisample",
+               {test::Calls::u(kRenderbuffer), test::Calls::i(samples),
+                test::Calls::u(GL_DEPTH_COMPONENT24), test::Calls::i(size), test::Calls::i(size)});
         s.call("glGenFramebuffers", {test::Calls::i(1), test::Calls::arr(test::Calls::u(100))});
         s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(100)});
-        s.call("glFramebufferRenderbuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_COLOR_ATTACHMENT0),
-                                             test::Calls::u(kRenderbuffer), test::Calls::u(101)});
-        s.call("glFramebufferRenderbuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_DEPTH_ATTACHMENT),
-                                             test::Calls::u(kRenderbuffer), test::Calls::u(102)});
-        s.call("glViewport", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(size), test::Calls::i(size)});
-        s.call("glClearColor", {test::Calls::f(0), test::Calls::f(0), test::Calls::f(0), test::Calls::f(1)});
+        s.call("glFramebufferRenderbuffer",
+               {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_COLOR_ATTACHMENT0),
+                test::Calls::u(kRenderbuffer), test::Calls::u(101)});
+        s.call("glFramebufferRenderbuffer",
+               {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_DEPTH_ATTACHMENT),
+                test::Calls::u(kRenderbuffer), test::Calls::u(102)});
+        s.call("glViewport",
+               {test::Calls::i(0), test::Calls::i(0), test::Calls::i(size), test::Calls::i(size)});
+        s.call("glClearColor",
+               {test::Calls::f(0), test::Calls::f(0), test::Calls::f(0), test::Calls::f(1)});
         s.call("glClear", {test::Calls::u(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)});
         prog = s.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
-                         "precision mediump float;\nuniform vec4 color;\nvoid main() { gl_FragColor = color; }\n",
+                         "precision mediump float;\nuniform vec4 color;\nvoid main() { "
+                         "gl_FragColor = color; }\n",
                          {{"pos", 0}});
     }
     // A triangle left (or right) of window x = 8.5 at depth z (NDC), colour c.
     void half(bool left, float z, std::array<float, 4> c) {
         const float e = 8.5f / 8.0f - 1.0f, far = left ? -3.0f : 3.0f;
         s.attrib(0, 3, {e, -3, z, e, 3, z, far, 0, z});
-        s.call("glGetUniformLocation", {test::Calls::u(prog), test::Calls::s("color")}, test::Calls::i(7));
-        s.call("glUniform4f", {test::Calls::i(7), test::Calls::f(c[0]), test::Calls::f(c[1]), test::Calls::f(c[2]),
-                               test::Calls::f(c[3])});
+        s.call("glGetUniformLocation", {test::Calls::u(prog), test::Calls::s("color")},
+               test::Calls::i(7));
+        s.call("glUniform4f", {test::Calls::i(7), test::Calls::f(c[0]), test::Calls::f(c[1]),
+                               test::Calls::f(c[2]), test::Calls::f(c[3])});
         s.draw_arrays(GL_TRIANGLES, 0, 3);
     }
     // Blits framebuffer 100 into the float target and reads pixel (x, y).
     void resolve(uint32_t filter = GL_NEAREST) {
         s.call("glBindFramebuffer", {test::Calls::u(kReadFb), test::Calls::u(100)});
         s.call("glBindFramebuffer", {test::Calls::u(kDrawFb), test::Calls::u(91)});
-        s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(size), test::Calls::i(size),
-                                     test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
-                                     test::Calls::u(GL_COLOR_BUFFER_BIT), test::Calls::u(filter)});
+        s.call("glBlitFramebuffer",
+               {test::Calls::i(0), test::Calls::i(0), test::Calls::i(size), test::Calls::i(size),
+                test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+                test::Calls::u(GL_COLOR_BUFFER_BIT), test::Calls::u(filter)});
         // A clear of nothing makes the float target the current one for pixel().
         s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(91)});
         s.call("glClear", {test::Calls::u(0)});
@@ -222,15 +236,18 @@ TEST(Multisample, TexelFetchReadsOneSampleOfAMultisampleTexture) {
     // The edge into a 4x multisample texture (texture 110 on framebuffer 111).
     s.call("glGenTextures", {test::Calls::i(1), test::Calls::arr(test::Calls::u(110))});
     s.call("glBindTexture", {test::Calls::u(kTex2DMs), test::Calls::u(110)});
-    s.call("glTexStorage2DMultisample", {test::Calls::u(kTex2DMs), test::Calls::i(4), test::Calls::u(GL_RGBA8),
-                                         test::Calls::i(16), test::Calls::i(16), test::Calls::u(1)});
+    s.call("glTexStorage2DMultisample",
+           {test::Calls::u(kTex2DMs), test::Calls::i(4), test::Calls::u(GL_RGBA8),
+            test::Calls::i(16), test::Calls::i(16), test::Calls::u(1)});
     s.call("glGenFramebuffers", {test::Calls::i(1), test::Calls::arr(test::Calls::u(111))});
     s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(111)});
-    s.call("glFramebufferTexture2D", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_COLOR_ATTACHMENT0),
-                                      test::Calls::u(kTex2DMs), test::Calls::u(110), test::Calls::i(0)});
+    s.call("glFramebufferTexture2D",
+           {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_COLOR_ATTACHMENT0),
+            test::Calls::u(kTex2DMs), test::Calls::u(110), test::Calls::i(0)});
     s.call("glClear", {test::Calls::u(GL_COLOR_BUFFER_BIT)});
-    const uint32_t draw = s.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
-                                    "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+    const uint32_t draw = s.program(
+        "attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
+        "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
     (void)draw;
     const float e = 8.5f / 8.0f - 1.0f;
     s.attrib(0, 3, {e, -3, 0, e, 3, 0, -3, 0, 0});
@@ -240,7 +257,8 @@ TEST(Multisample, TexelFetchReadsOneSampleOfAMultisampleTexture) {
     s.program("#version 310 es\nin vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
               "#version 310 es\nprecision highp float;\nuniform highp sampler2DMS t;\nout vec4 o;\n"
               "void main() { ivec2 p = ivec2(gl_FragCoord.xy);\n"
-              "  o = vec4(texelFetch(t, p, 0).r, texelFetch(t, p, 1).r, texelFetch(t, p, 2).r, texelFetch(t, p, 3).r);\n"
+              "  o = vec4(texelFetch(t, p, 0).r, texelFetch(t, p, 1).r, texelFetch(t, p, 2).r, "
+              "texelFetch(t, p, 3).r);\n"
               "  if (textureSize(t) != ivec2(16)) o = vec4(-1.0); }\n",
               {{"pos", 0}});
     s.call("glActiveTexture", {test::Calls::u(GL_TEXTURE0)});
@@ -263,17 +281,21 @@ TEST(Multisample, BadCountsAndResolvesAreGlErrors) {
     e.resolve();
     // More samples than supported: GL_INVALID_VALUE; the renderbuffer keeps its storage.
     e.s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(101)});
-    e.s.call("glRenderbufferStorageMultisample", {test::Calls::u(kRenderbuffer), test::Calls::i(16),
-                                                  test::Calls::u(GL_RGBA8), test::Calls::i(16), test::Calls::i(16)});
+    e.s.call("glRenderbufferStorageMultisample",
+             {test::Calls::u(kRenderbuffer), test::Calls::i(16), test::Calls::u(GL_RGBA8),
+              test::Calls::i(16), test::Calls::i(16)});
     // A resolve between rectangles of different sizes: GL_INVALID_OPERATION, nothing copied.
     e.s.call("glBindFramebuffer", {test::Calls::u(kReadFb), test::Calls::u(100)});
     e.s.call("glBindFramebuffer", {test::Calls::u(kDrawFb), test::Calls::u(91)});
-    e.s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(8), test::Calls::i(8),
-                                   test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
-                                   test::Calls::u(GL_COLOR_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
+    e.s.call("glBlitFramebuffer",
+             {test::Calls::i(0), test::Calls::i(0), test::Calls::i(8), test::Calls::i(8),
+              test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+              test::Calls::u(GL_COLOR_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
     const auto& errors = e.s.stats().gl_errors;
     EXPECT_EQ(errors.count("glRenderbufferStorageMultisample: 16 samples (at most 8)"), 1u);
-    EXPECT_EQ(errors.count("glBlitFramebuffer: a multisample resolve between rectangles of different sizes"), 1u);
+    EXPECT_EQ(errors.count(
+                  "glBlitFramebuffer: a multisample resolve between rectangles of different sizes"),
+              1u);
     EXPECT_FLOAT_EQ(e.s.pixel(8, 3)[0], 0.5f) << "the earlier resolve is untouched";
 }
 
@@ -281,15 +303,18 @@ TEST(Multisample, UnmodelledModesStopTheReplayNamingThem) {
     // Alpha-to-coverage and GL_MULTISAMPLE disabled change which samples a
     // fragment covers; the model does neither, so a draw that needs them
     // stops with an error rather than drawing something else.
-    for (const uint32_t cap : {uint32_t(GL_SAMPLE_ALPHA_TO_COVERAGE), 0x809Du /* GL_MULTISAMPLE */}) {
+    for (const uint32_t cap :
+         {uint32_t(GL_SAMPLE_ALPHA_TO_COVERAGE), 0x809Du /* GL_MULTISAMPLE */}) {
         EdgeScene e(4);
-        e.s.call(cap == GL_SAMPLE_ALPHA_TO_COVERAGE ? "glEnable" : "glDisable", {test::Calls::u(cap)});
+        e.s.call(cap == GL_SAMPLE_ALPHA_TO_COVERAGE ? "glEnable" : "glDisable",
+                 {test::Calls::u(cap)});
         try {
             e.half(true, 0.0f, {1, 1, 1, 1});
             ADD_FAILURE() << "drew with 0x" << std::hex << cap;
         } catch (const Error& err) {
             const std::string m = err.what();
-            EXPECT_NE(m.find(cap == GL_SAMPLE_ALPHA_TO_COVERAGE ? "alpha-to-coverage" : "GL_MULTISAMPLE disabled"),
+            EXPECT_NE(m.find(cap == GL_SAMPLE_ALPHA_TO_COVERAGE ? "alpha-to-coverage"
+                                                                : "GL_MULTISAMPLE disabled"),
                       std::string::npos)
                 << m;
             EXPECT_NE(m.find("glDrawArrays"), std::string::npos) << m;
@@ -302,7 +327,8 @@ TEST(Multisample, AMultisampleWindowIsResolvedWhenSwapped) {
     // samples, and eglSwapBuffers shows them resolved (EGL 1.5 §3.10.3).
     test::GlScene s(16, 16, 4);
     s.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
-              "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+              "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n",
+              {{"pos", 0}});
     const float e = 8.5f / 8.0f - 1.0f;
     s.attrib(0, 3, {e, -3, 0, e, 3, 0, -3, 0, 0});
     s.draw_arrays(GL_TRIANGLES, 0, 3);
@@ -319,11 +345,13 @@ TEST(Multisample, AMultisampleWindowIsResolvedWhenSwapped) {
     // The same scene in a single-sample window: no pixel in between.
     test::GlScene one(16, 16);
     one.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
-                "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+                "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n",
+                {{"pos", 0}});
     one.attrib(0, 3, {e, -3, 0, e, 3, 0, -3, 0, 0});
     one.draw_arrays(GL_TRIANGLES, 0, 3);
     one.swap();
-    for (size_t i = 0; i < one.frames()[0].rgb.size(); ++i) EXPECT_TRUE(one.frames()[0].rgb[i] == 0 || one.frames()[0].rgb[i] == 255);
+    for (size_t i = 0; i < one.frames()[0].rgb.size(); ++i)
+        EXPECT_TRUE(one.frames()[0].rgb[i] == 0 || one.frames()[0].rgb[i] == 255);
 }
 
 TEST(Multisample, CentroidInputsAreInterpolatedInsideTheCoverage) {
@@ -332,11 +360,12 @@ TEST(Multisample, CentroidInputsAreInterpolatedInsideTheCoverage) {
     // sample, sample 0 at x = 8.375, where the pixel centre (8.5) lies on
     // the edge; fully covered pixels use their centres.
     EdgeScene e(4, 1, GL_RGBA32F);
-    e.s.program("#version 300 es\nin vec3 pos;\ncentroid out float c;\nout float m;\n"
-                "void main() { gl_Position = vec4(pos, 1.0); c = (pos.x + 1.0) * 8.0; m = c; }\n",
-                "#version 300 es\nprecision highp float;\ncentroid in float c;\nin float m;\nout vec4 o;\n"
-                "void main() { o = vec4(c, m, 0.0, 1.0); }\n",
-                {{"pos", 0}});
+    e.s.program(
+        "#version 300 es\nin vec3 pos;\ncentroid out float c;\nout float m;\n"
+        "void main() { gl_Position = vec4(pos, 1.0); c = (pos.x + 1.0) * 8.0; m = c; }\n",
+        "#version 300 es\nprecision highp float;\ncentroid in float c;\nin float m;\nout vec4 o;\n"
+        "void main() { o = vec4(c, m, 0.0, 1.0); }\n",
+        {{"pos", 0}});
     const float edge = 8.5f / 8.0f - 1.0f;
     e.s.attrib(0, 3, {edge, -3, 0, edge, 3, 0, -3, 0, 0});
     e.s.draw_arrays(GL_TRIANGLES, 0, 3);
@@ -358,12 +387,15 @@ TEST(Multisample, BlitRectanglesBeyondTheSurfacesAreClippedNotWalked) {
     e.half(true, 0.0f, {1, 1, 1, 1});
     e.s.call("glBindFramebuffer", {test::Calls::u(kReadFb), test::Calls::u(100)});
     e.s.call("glBindFramebuffer", {test::Calls::u(kDrawFb), test::Calls::u(91)});
-    e.s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(32), test::Calls::i(32),
-                                   test::Calls::i(-1000000000), test::Calls::i(-1000000000), test::Calls::i(1000000000),
-                                   test::Calls::i(1000000000), test::Calls::u(GL_COLOR_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
+    e.s.call("glBlitFramebuffer",
+             {test::Calls::i(0), test::Calls::i(0), test::Calls::i(32), test::Calls::i(32),
+              test::Calls::i(-1000000000), test::Calls::i(-1000000000), test::Calls::i(1000000000),
+              test::Calls::i(1000000000), test::Calls::u(GL_COLOR_BUFFER_BIT),
+              test::Calls::u(GL_LINEAR)});
     e.s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(91)});
     e.s.call("glClear", {test::Calls::u(0)});
-    // The window's 16 pixels sample the middle of the source: its left half (x < 17 of 32) is white.
+    // The window's 16 pixels sample the middle of the source: its left half (x < 17 of 32) is
+    // white.
     EXPECT_FLOAT_EQ(e.s.pixel(0, 8)[0], 1.0f);
     EXPECT_FLOAT_EQ(e.s.pixel(15, 8)[0], 1.0f);
 }
@@ -376,16 +408,19 @@ TEST(Multisample, DepthBlitsCopyTheDepthThatLaterDrawsTestAgainst) {
     test::GlScene s(16, 16);
     s.call("glGenRenderbuffers", {test::Calls::i(1), test::Calls::arr(test::Calls::u(102))});
     s.call("glBindRenderbuffer", {test::Calls::u(kRenderbuffer), test::Calls::u(102)});
-    s.call("glRenderbufferStorage", {test::Calls::u(kRenderbuffer), test::Calls::u(GL_DEPTH24_STENCIL8), test::Calls::i(16),
-                                     test::Calls::i(16)});
+    s.call("glRenderbufferStorage",
+           {test::Calls::u(kRenderbuffer), test::Calls::u(GL_DEPTH24_STENCIL8), test::Calls::i(16),
+            test::Calls::i(16)});
     s.call("glGenFramebuffers", {test::Calls::i(1), test::Calls::arr(test::Calls::u(100))});
     s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(100)});
-    s.call("glFramebufferRenderbuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_DEPTH_ATTACHMENT),
-                                         test::Calls::u(kRenderbuffer), test::Calls::u(102)});
+    s.call("glFramebufferRenderbuffer",
+           {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(GL_DEPTH_ATTACHMENT),
+            test::Calls::u(kRenderbuffer), test::Calls::u(102)});
     s.call("glEnable", {test::Calls::u(GL_DEPTH_TEST)});
     s.call("glClear", {test::Calls::u(GL_DEPTH_BUFFER_BIT)});
     s.program("attribute vec3 pos;\nvoid main() { gl_Position = vec4(pos, 1.0); }\n",
-              "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n", {{"pos", 0}});
+              "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }\n",
+              {{"pos", 0}});
     const float e = 8.5f / 8.0f - 1.0f;
     s.attrib(0, 3, {e, -3, -0.5f, e, 3, -0.5f, -3, 0, -0.5f});  // the left half, near
     s.draw_arrays(GL_TRIANGLES, 0, 3);
@@ -393,23 +428,28 @@ TEST(Multisample, DepthBlitsCopyTheDepthThatLaterDrawsTestAgainst) {
     s.call("glBindFramebuffer", {test::Calls::u(GL_FRAMEBUFFER), test::Calls::u(0)});
     s.call("glClear", {test::Calls::u(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)});
     s.call("glBindFramebuffer", {test::Calls::u(kReadFb), test::Calls::u(100)});
-    s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
-                                 test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
-                                 test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_NEAREST)});
+    s.call("glBlitFramebuffer",
+           {test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+            test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+            test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_NEAREST)});
     // A full-window quad at NDC depth 0: behind the blitted left half.
     s.attrib(0, 3, {-1, -1, 0, 3, -1, 0, -1, 3, 0});
     s.draw_arrays(GL_TRIANGLES, 0, 3);
     s.swap();
     const func::Image& img = s.frames().at(0);
     for (uint32_t row = 0; row < 16; ++row) {
-        EXPECT_EQ(img.rgb[(size_t(row) * 16 + 7) * 3], 0) << row << ": occluded by the blitted depth";
+        EXPECT_EQ(img.rgb[(size_t(row) * 16 + 7) * 3], 0)
+            << row << ": occluded by the blitted depth";
         EXPECT_EQ(img.rgb[(size_t(row) * 16 + 9) * 3], 255) << row;
     }
     // LINEAR is not allowed for depth (GL_INVALID_OPERATION).
-    s.call("glBlitFramebuffer", {test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
-                                 test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
-                                 test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
-    EXPECT_EQ(s.stats().gl_errors.count("glBlitFramebuffer: depth or stencil blit with LINEAR filtering"), 1u);
+    s.call("glBlitFramebuffer",
+           {test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+            test::Calls::i(0), test::Calls::i(0), test::Calls::i(16), test::Calls::i(16),
+            test::Calls::u(GL_DEPTH_BUFFER_BIT), test::Calls::u(GL_LINEAR)});
+    EXPECT_EQ(
+        s.stats().gl_errors.count("glBlitFramebuffer: depth or stencil blit with LINEAR filtering"),
+        1u);
 }
 
 TEST(Multisample, StreamsThatPresentOrCopyIntoMultisampleSurfacesAreErrors) {
@@ -417,18 +457,22 @@ TEST(Multisample, StreamsThatPresentOrCopyIntoMultisampleSurfacesAreErrors) {
     // multisample surface; a command stream that does is refused by name
     // instead of showing or writing sample slots as if they were pixels.
     func::FunctionalGpu gpu{func::PipelineConfig{}};
-    const gcs::SurfaceDesc ms{func::GpuMemory::kBase + 0x10000, 8, 8, gcs::Format::RGBA8, {8, 8}, 4};
+    const gcs::SurfaceDesc ms{
+        func::GpuMemory::kBase + 0x10000, 8, 8, gcs::Format::RGBA8, {8, 8}, 4};
     const gcs::SurfaceDesc one{func::GpuMemory::kBase + 0x20000, 8, 8, gcs::Format::RGBA8, {8, 8}};
     try {
         gpu.execute(gcs::PresentPkt{1, 0, ms});
         ADD_FAILURE() << "a 4-sample surface was presented";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("PRESENT of a 4-sample surface"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("PRESENT of a 4-sample surface"), std::string::npos)
+            << e.what();
     }
     try {
         gpu.execute(gcs::CopySurfacePkt{one, ms, 0, 0, 0, 0, 8, 8});
         ADD_FAILURE() << "a copy into a 4-sample surface was run";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("COPY_SURFACE into a 4-sample surface"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("COPY_SURFACE into a 4-sample surface"),
+                  std::string::npos)
+            << e.what();
     }
 }

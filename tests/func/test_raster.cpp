@@ -16,7 +16,9 @@ namespace {
 
 constexpr int W = 64, H = 64;
 
-WindowVertex wv(float x, float y, uint32_t id = 0) { return WindowVertex{x, y, 0.5f, 1.0f, id}; }
+WindowVertex wv(float x, float y, uint32_t id = 0) {
+    return WindowVertex{x, y, 0.5f, 1.0f, id};
+}
 
 // How many times each pixel was covered.
 struct Coverage {
@@ -35,12 +37,16 @@ struct Coverage {
     int at(int x, int y) const { return count[size_t(y * W + x)]; }
 };
 
-// Whether the centre of pixel (x, y) is strictly inside the (snapped) triangle, in double precision.
-bool strictly_inside(double ax, double ay, double bx, double by, double cx, double cy, int x, int y) {
+// Whether the centre of pixel (x, y) is strictly inside the (snapped) triangle, in double
+// precision.
+bool strictly_inside(double ax, double ay, double bx, double by, double cx, double cy, int x,
+                     int y) {
     auto snap = [](double v) { return std::round(v * 256.0) / 256.0; };
     ax = snap(ax), ay = snap(ay), bx = snap(bx), by = snap(by), cx = snap(cx), cy = snap(cy);
     const double px = x + 0.5, py = y + 0.5;
-    auto e = [&](double x0, double y0, double x1, double y1) { return (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0); };
+    auto e = [&](double x0, double y0, double x1, double y1) {
+        return (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0);
+    };
     const double area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
     const double s = area > 0 ? 1 : -1;
     return s * e(bx, by, cx, cy) > 0 && s * e(cx, cy, ax, ay) > 0 && s * e(ax, ay, bx, by) > 0;
@@ -66,7 +72,9 @@ TEST(Raster, SharedEdgeMeshCoversEveryPixelOnce) {
     Coverage c;
     for (int j = 0; j + 1 < n; ++j)
         for (int i = 0; i + 1 < n; ++i) {
-            auto v = [&](int a, int b) { return wv(p[size_t(b)][size_t(a)].first, p[size_t(b)][size_t(a)].second); };
+            auto v = [&](int a, int b) {
+                return wv(p[size_t(b)][size_t(a)].first, p[size_t(b)][size_t(a)].second);
+            };
             if ((i + j) % 2) {
                 c.tri(v(i, j), v(i + 1, j), v(i + 1, j + 1));
                 c.tri(v(i, j), v(i + 1, j + 1), v(i, j + 1));
@@ -120,7 +128,7 @@ TEST(Raster, TopLeftRuleOnEdgesThroughPixelCentres) {
 TEST(Raster, SliversAndDegenerateTriangles) {
     Coverage c;
     c.tri(wv(5, 5), wv(40, 40), wv(22.5f, 22.5f));  // collinear: zero area
-    c.tri(wv(7, 7), wv(7, 7), wv(30, 9));          // two equal vertices
+    c.tri(wv(7, 7), wv(7, 7), wv(30, 9));           // two equal vertices
     for (int v : c.count) EXPECT_EQ(v, 0);
     EXPECT_EQ(c.r.stats().triangles, 0u);
     // A long thin sliver: exactly the centres strictly inside it.
@@ -168,7 +176,8 @@ TEST(Raster, BoundsClipTheTriangle) {
     c.r.set_bounds({10, 12, 20, 30});
     c.tri(wv(-100, -100), wv(200, -100), wv(0, 300));
     for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) EXPECT_EQ(c.at(x, y), x >= 10 && x < 20 && y >= 12 && y < 30 ? 1 : 0) << x << "," << y;
+        for (int x = 0; x < W; ++x)
+            EXPECT_EQ(c.at(x, y), x >= 10 && x < 20 && y >= 12 && y < 30 ? 1 : 0) << x << "," << y;
 }
 
 TEST(Raster, LinesAndPoints) {

@@ -35,9 +35,18 @@ struct Target {
         rop.set_state(st);
     }
     void apply() { rop.set_state(st); }
-    RGBA pixel(int x, int y) { return decode(st.color.format, mem.at(st.color.address + st.color.layout().offset(x, y), 16)); }
-    float depth(int x, int y) { return read_depth(st.depth.format, mem.at(st.depth.address + st.depth.layout().offset(x, y), 4)); }
-    uint8_t stencil(int x, int y) { return read_stencil(st.depth.format, mem.at(st.depth.address + st.depth.layout().offset(x, y), 4)); }
+    RGBA pixel(int x, int y) {
+        return decode(st.color.format,
+                      mem.at(st.color.address + st.color.layout().offset(x, y), 16));
+    }
+    float depth(int x, int y) {
+        return read_depth(st.depth.format,
+                          mem.at(st.depth.address + st.depth.layout().offset(x, y), 4));
+    }
+    uint8_t stencil(int x, int y) {
+        return read_stencil(st.depth.format,
+                            mem.at(st.depth.address + st.depth.layout().offset(x, y), 4));
+    }
 };
 
 }  // namespace
@@ -47,8 +56,9 @@ TEST(Rop, EveryDepthFunction) {
         uint32_t func;
         bool less, equal, greater;
     };
-    const Case cases[] = {{GL_NEVER, 0, 0, 0}, {GL_LESS, 1, 0, 0},    {GL_EQUAL, 0, 1, 0},  {GL_LEQUAL, 1, 1, 0},
-                          {GL_GREATER, 0, 0, 1}, {GL_NOTEQUAL, 1, 0, 1}, {GL_GEQUAL, 0, 1, 1}, {GL_ALWAYS, 1, 1, 1}};
+    const Case cases[] = {{GL_NEVER, 0, 0, 0},  {GL_LESS, 1, 0, 0},    {GL_EQUAL, 0, 1, 0},
+                          {GL_LEQUAL, 1, 1, 0}, {GL_GREATER, 0, 0, 1}, {GL_NOTEQUAL, 1, 0, 1},
+                          {GL_GEQUAL, 0, 1, 1}, {GL_ALWAYS, 1, 1, 1}};
     for (const Case& c : cases) {
         Target t;
         t.rop.clear(GL_DEPTH_BUFFER_BIT, {}, 0.5f, 0);
@@ -94,7 +104,8 @@ TEST(Rop, StencilTestAndOperations) {
     EXPECT_EQ(t.stencil(0, 0), 5);
     EXPECT_FALSE(t.rop.depth_stencil(1, 0, 0.9f, true));  // depth fails: INCR
     EXPECT_EQ(t.stencil(1, 0), 6);
-    EXPECT_FALSE(t.rop.depth_stencil(2, 0, 0.2f, false));  // back face: 5 != 5 fails: INVERT through mask 0x0f
+    EXPECT_FALSE(t.rop.depth_stencil(2, 0, 0.2f,
+                                     false));  // back face: 5 != 5 fails: INVERT through mask 0x0f
     EXPECT_EQ(t.stencil(2, 0), (5 & 0xf0) | (~5 & 0x0f));
     t.st.front = {GL_ALWAYS, 0, 0xff, 0xff, GL_KEEP, GL_KEEP, GL_DECR};
     t.apply();
@@ -111,36 +122,65 @@ TEST(Rop, StencilTestAndOperations) {
 }
 
 TEST(Rop, EveryBlendFactorAndEquation) {
-    const RGBA src{0.8f, 0.4f, 0.2f, 0.6f}, dst{0.1f, 0.5f, 0.9f, 0.3f}, k{0.25f, 0.5f, 0.75f, 0.2f};
+    const RGBA src{0.8f, 0.4f, 0.2f, 0.6f}, dst{0.1f, 0.5f, 0.9f, 0.3f},
+        k{0.25f, 0.5f, 0.75f, 0.2f};
     auto f = [&](uint32_t fac, int c) -> float {
         switch (fac) {
-            case GL_ZERO: return 0;
-            case GL_ONE: return 1;
-            case GL_SRC_COLOR: return src[size_t(c)];
-            case GL_ONE_MINUS_SRC_COLOR: return 1 - src[size_t(c)];
-            case GL_DST_COLOR: return dst[size_t(c)];
-            case GL_ONE_MINUS_DST_COLOR: return 1 - dst[size_t(c)];
-            case GL_SRC_ALPHA: return src[3];
-            case GL_ONE_MINUS_SRC_ALPHA: return 1 - src[3];
-            case GL_DST_ALPHA: return dst[3];
-            case GL_ONE_MINUS_DST_ALPHA: return 1 - dst[3];
-            case GL_CONSTANT_COLOR: return k[size_t(c)];
-            case GL_ONE_MINUS_CONSTANT_COLOR: return 1 - k[size_t(c)];
-            case GL_CONSTANT_ALPHA: return k[3];
-            case GL_ONE_MINUS_CONSTANT_ALPHA: return 1 - k[3];
-            case GL_SRC_ALPHA_SATURATE: return c == 3 ? 1 : std::min(src[3], 1 - dst[3]);
+            case GL_ZERO:
+                return 0;
+            case GL_ONE:
+                return 1;
+            case GL_SRC_COLOR:
+                return src[size_t(c)];
+            case GL_ONE_MINUS_SRC_COLOR:
+                return 1 - src[size_t(c)];
+            case GL_DST_COLOR:
+                return dst[size_t(c)];
+            case GL_ONE_MINUS_DST_COLOR:
+                return 1 - dst[size_t(c)];
+            case GL_SRC_ALPHA:
+                return src[3];
+            case GL_ONE_MINUS_SRC_ALPHA:
+                return 1 - src[3];
+            case GL_DST_ALPHA:
+                return dst[3];
+            case GL_ONE_MINUS_DST_ALPHA:
+                return 1 - dst[3];
+            case GL_CONSTANT_COLOR:
+                return k[size_t(c)];
+            case GL_ONE_MINUS_CONSTANT_COLOR:
+                return 1 - k[size_t(c)];
+            case GL_CONSTANT_ALPHA:
+                return k[3];
+            case GL_ONE_MINUS_CONSTANT_ALPHA:
+                return 1 - k[3];
+            case GL_SRC_ALPHA_SATURATE:
+                return c == 3 ? 1 : std::min(src[3], 1 - dst[3]);
         }
         return -1;
     };
-    const uint32_t factors[] = {GL_ZERO, GL_ONE, GL_SRC_COLOR, GL_ONE_MINUS_SRC_COLOR, GL_DST_COLOR,
-                                GL_ONE_MINUS_DST_COLOR, GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_DST_ALPHA,
-                                GL_ONE_MINUS_DST_ALPHA, GL_CONSTANT_COLOR, GL_ONE_MINUS_CONSTANT_COLOR,
-                                GL_CONSTANT_ALPHA, GL_ONE_MINUS_CONSTANT_ALPHA, GL_SRC_ALPHA_SATURATE};
-    const uint32_t eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN, GL_MAX};
+    const uint32_t factors[] = {GL_ZERO,
+                                GL_ONE,
+                                GL_SRC_COLOR,
+                                GL_ONE_MINUS_SRC_COLOR,
+                                GL_DST_COLOR,
+                                GL_ONE_MINUS_DST_COLOR,
+                                GL_SRC_ALPHA,
+                                GL_ONE_MINUS_SRC_ALPHA,
+                                GL_DST_ALPHA,
+                                GL_ONE_MINUS_DST_ALPHA,
+                                GL_CONSTANT_COLOR,
+                                GL_ONE_MINUS_CONSTANT_COLOR,
+                                GL_CONSTANT_ALPHA,
+                                GL_ONE_MINUS_CONSTANT_ALPHA,
+                                GL_SRC_ALPHA_SATURATE};
+    const uint32_t eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN,
+                            GL_MAX};
     for (uint32_t sf : factors)
         for (uint32_t eq : eqs) {
             const uint32_t df = factors[(sf * 7 + eq) % 15];
-            Target t(gcs::Format::RGBA32F);  // a float target: no quantization, no clamping of the result
+            Target t(gcs::Format::RGBA32F);  // a float target: no quantization, no clamping of the
+                                             // result
             t.rop.clear(GL_COLOR_BUFFER_BIT, dst, 1, 0);
             t.st.blend = true;
             t.st.src_rgb = t.st.src_a = sf;
@@ -154,14 +194,25 @@ TEST(Rop, EveryBlendFactorAndEquation) {
                 const float s = src[size_t(c)] * f(sf, c), d = dst[size_t(c)] * f(df, c);
                 float want = 0;
                 switch (eq) {
-                    case GL_FUNC_ADD: want = s + d; break;
-                    case GL_FUNC_SUBTRACT: want = s - d; break;
-                    case GL_FUNC_REVERSE_SUBTRACT: want = d - s; break;
-                    case GL_MIN: want = std::min(src[size_t(c)], dst[size_t(c)]); break;  // factors ignored
-                    case GL_MAX: want = std::max(src[size_t(c)], dst[size_t(c)]); break;
+                    case GL_FUNC_ADD:
+                        want = s + d;
+                        break;
+                    case GL_FUNC_SUBTRACT:
+                        want = s - d;
+                        break;
+                    case GL_FUNC_REVERSE_SUBTRACT:
+                        want = d - s;
+                        break;
+                    case GL_MIN:
+                        want = std::min(src[size_t(c)], dst[size_t(c)]);
+                        break;  // factors ignored
+                    case GL_MAX:
+                        want = std::max(src[size_t(c)], dst[size_t(c)]);
+                        break;
                 }
-                EXPECT_NEAR(got[size_t(c)], want, 1e-6) << "sfactor 0x" << std::hex << sf << " dfactor 0x" << df << " eq 0x" << eq
-                                                        << std::dec << " channel " << c;
+                EXPECT_NEAR(got[size_t(c)], want, 1e-6)
+                    << "sfactor 0x" << std::hex << sf << " dfactor 0x" << df << " eq 0x" << eq
+                    << std::dec << " channel " << c;
             }
         }
 }
@@ -248,7 +299,8 @@ TEST(Rop, SrgbTargetsEncodeOnWriteAndBlendInLinear) {
     t.rop.write_color(5, 5, {0.25f, 0.25f, 0.25f, 1.0f});
     t.rop.write_color(5, 5, {0.25f, 0.25f, 0.25f, 1.0f});
     p = t.pixel(5, 5);
-    EXPECT_NEAR(p[0], std::round(0.735357f * 255) / 255, 1.5f / 255) << "0.25 + 0.25 in linear, stored as sRGB 0.735";
+    EXPECT_NEAR(p[0], std::round(0.735357f * 255) / 255, 1.5f / 255)
+        << "0.25 + 0.25 in linear, stored as sRGB 0.735";
     // With GL_FRAMEBUFFER_SRGB off the target is plain UNORM.
     Target u(gcs::Format::SRGBA8);
     u.rop.write_color(1, 1, {0.5f, 0.5f, 0.5f, 1.0f});

@@ -87,7 +87,8 @@ TEST(RasterStress, SliversAndADenseMeshCoverEveryPixelExactlyOnce) {
     const auto& sl = r.frames.frames.at(3);
     const auto hs = histogram(sl);
     EXPECT_FALSE(hs.count(128)) << "a pixel lit twice";
-    for (const auto& [value, n] : hs) EXPECT_TRUE(value == 0 || value == 64) << n << " pixels of " << value;
+    for (const auto& [value, n] : hs)
+        EXPECT_TRUE(value == 0 || value == 64) << n << " pixels of " << value;
     ASSERT_TRUE(hs.count(0));
     EXPECT_EQ(hs.at(0), 2u);
     EXPECT_EQ(sl.rgb[0], 0) << "the top-left pixel (rows top to bottom), outside the fan";
@@ -98,9 +99,11 @@ TEST(RasterStress, SliversAndADenseMeshCoverEveryPixelExactlyOnce) {
     // are as many as the rasterizer says it covered.
     const auto& mesh = r.frames.frames.at(4);
     const auto hm = histogram(mesh);
-    for (const auto& [value, n] : hm) EXPECT_TRUE(value == 0 || value == 64) << n << " pixels of " << value;
+    for (const auto& [value, n] : hm)
+        EXPECT_TRUE(value == 0 || value == 64) << n << " pixels of " << value;
     ASSERT_TRUE(hm.count(64));
-    EXPECT_EQ(r.frame(4).rs_pixels, hm.at(64)) << "each covered pixel lit once: watertight, no overlap";
+    EXPECT_EQ(r.frame(4).rs_pixels, hm.at(64))
+        << "each covered pixel lit once: watertight, no overlap";
     EXPECT_EQ(r.frame(4).c_invocations, 96u * 72u * 2u);
 }
 
@@ -171,13 +174,17 @@ TEST(ShadowMaps, AcneWithoutBiasShowsInTheComparisons) {
         EXPECT_EQ(r.frames.frames.size(), 4u) << name;
         return r.frame(2);
     };
-    const auto nobias = frame2("shadow-nobias"), bias = frame2("shadow-bias"), pcf = frame2("shadow-pcf3");
+    const auto nobias = frame2("shadow-nobias"), bias = frame2("shadow-bias"),
+               pcf = frame2("shadow-pcf3");
     ASSERT_GT(nobias.tex_shadow_compares, 0u);
-    const double fail_nobias = 1.0 - double(nobias.tex_shadow_passes) / double(nobias.tex_shadow_compares);
-    const double fail_bias = 1.0 - double(bias.tex_shadow_passes) / double(bias.tex_shadow_compares);
+    const double fail_nobias =
+        1.0 - double(nobias.tex_shadow_passes) / double(nobias.tex_shadow_compares);
+    const double fail_bias =
+        1.0 - double(bias.tex_shadow_passes) / double(bias.tex_shadow_compares);
     EXPECT_GT(fail_nobias, 0.3) << "acne: the lit ground fails against itself";
     EXPECT_LT(fail_bias, 0.15) << "bias: only real shadow fails";
-    EXPECT_EQ(bias.tex_shadow_compares, nobias.tex_shadow_compares) << "the same lookups, four texels each";
+    EXPECT_EQ(bias.tex_shadow_compares, nobias.tex_shadow_compares)
+        << "the same lookups, four texels each";
     EXPECT_EQ(pcf.tex_shadow_compares, 9 * bias.tex_shadow_compares);
     EXPECT_EQ(nobias.ps_nan_colors + bias.ps_nan_colors + pcf.ps_nan_colors, 0u);
 }
@@ -207,13 +214,18 @@ TEST(Antialiasing, MsaaShadesOncePerPixelAndStoresEverySample) {
         EXPECT_GT(m.rs_samples, 3 * m.rs_pixels) << f;
         EXPECT_EQ(n.rs_samples, n.rs_pixels) << f;
         const auto &d = def.frame(f), &md = mdef.frame(f);
-        EXPECT_GT(ratio(md.tex_nearest_lookups, d.tex_nearest_lookups), 3.9) << f << ": every sample's G-buffer read";
-        EXPECT_GT(ratio(md.pixels_written, d.pixels_written), 3.0) << f << ": every sample's G-buffer written";
-        EXPECT_GT(ratio(md.ps_lane_instructions, d.ps_lane_instructions), 3.0) << f << ": every sample lit";
-        for (const auto* r : {&none, &msaa, &ssaa, &def, &mdef}) EXPECT_EQ(r->frame(f).ps_nan_colors, 0u);
+        EXPECT_GT(ratio(md.tex_nearest_lookups, d.tex_nearest_lookups), 3.9)
+            << f << ": every sample's G-buffer read";
+        EXPECT_GT(ratio(md.pixels_written, d.pixels_written), 3.0)
+            << f << ": every sample's G-buffer written";
+        EXPECT_GT(ratio(md.ps_lane_instructions, d.ps_lane_instructions), 3.0)
+            << f << ": every sample lit";
+        for (const auto* r : {&none, &msaa, &ssaa, &def, &mdef})
+            EXPECT_EQ(r->frame(f).ps_nan_colors, 0u);
     }
-    for (const auto& [name, r] : {std::pair{"antialiasing-msaa4", &msaa}, std::pair{"antialiasing-ssaa4", &ssaa},
-                                  std::pair{"antialiasing-msaa4-deferred", &mdef}}) {
+    for (const auto& [name, r] :
+         {std::pair{"antialiasing-msaa4", &msaa}, std::pair{"antialiasing-ssaa4", &ssaa},
+          std::pair{"antialiasing-msaa4-deferred", &mdef}}) {
         const auto dir = test::source_dir() / "traces" / "scenes" / name / "llvmpipe";
         for (size_t f = 1; f < 4; ++f) {
             const func::Image lp = func::read_png((dir / app::frame_name(uint32_t(f))).string());
@@ -242,9 +254,14 @@ TEST(TextureFiltering, EachFilterReadsItsFootprint) {
         return double(t) / double(l);
     };
     using C = func::Counters;
-    EXPECT_EQ(per_lookup(Replay("texture-filtering-nearest"), &C::tex_nearest_lookups, &C::tex_nearest_texels), 1.0);
-    EXPECT_EQ(per_lookup(Replay("texture-filtering-bilinear"), &C::tex_bilinear_lookups, &C::tex_bilinear_texels), 4.0);
-    const double tri = per_lookup(Replay("texture-filtering-trilinear"), &C::tex_trilinear_lookups, &C::tex_trilinear_texels);
+    EXPECT_EQ(per_lookup(Replay("texture-filtering-nearest"), &C::tex_nearest_lookups,
+                         &C::tex_nearest_texels),
+              1.0);
+    EXPECT_EQ(per_lookup(Replay("texture-filtering-bilinear"), &C::tex_bilinear_lookups,
+                         &C::tex_bilinear_texels),
+              4.0);
+    const double tri = per_lookup(Replay("texture-filtering-trilinear"), &C::tex_trilinear_lookups,
+                                  &C::tex_trilinear_texels);
     EXPECT_GT(tri, 4.0);
     EXPECT_LE(tri, 8.0);
     double last = tri / 2;

@@ -16,7 +16,8 @@
 namespace gpusim::func {
 namespace {
 
-const TessSpacing kSpacings[] = {TessSpacing::Equal, TessSpacing::FractionalOdd, TessSpacing::FractionalEven};
+const TessSpacing kSpacings[] = {TessSpacing::Equal, TessSpacing::FractionalOdd,
+                                 TessSpacing::FractionalEven};
 const float kLevels[] = {1.0f, 2.0f, 3.0f, 4.5f, 7.9f, 64.0f};
 
 TessParams params(TessDomain d, TessSpacing s, float level) {
@@ -41,7 +42,8 @@ TEST(Tessellator, LevelsClampAndRoundAsTheSpecificationSays) {
         {TessSpacing::FractionalEven, {2, 2, 4, 6, 8, 64}},
     };
     for (const auto& [s, ns] : want)
-        for (size_t i = 0; i < std::size(kLevels); ++i) EXPECT_EQ(subdivide(kLevels[i], s, 64).segments, ns[i]) << kLevels[i];
+        for (size_t i = 0; i < std::size(kLevels); ++i)
+            EXPECT_EQ(subdivide(kLevels[i], s, 64).segments, ns[i]) << kLevels[i];
     EXPECT_EQ(subdivide(0.2f, TessSpacing::Equal, 64).segments, 1);
     EXPECT_EQ(subdivide(-3.0f, TessSpacing::FractionalEven, 64).segments, 2);
     EXPECT_EQ(subdivide(1000.0f, TessSpacing::Equal, 64).segments, 64);
@@ -66,19 +68,24 @@ TEST(Tessellator, EdgeSegmentsHaveTheSpecifiedLengths) {
             const int n = d.segments;
             ASSERT_EQ(size_t(n) + 1, d.points.size());
             std::vector<float> len;
-            for (int i = 0; i < n; ++i) len.push_back(d.points[size_t(i) + 1] - d.points[size_t(i)]);
+            for (int i = 0; i < n; ++i)
+                len.push_back(d.points[size_t(i) + 1] - d.points[size_t(i)]);
             std::vector<float> sorted = len;
             std::sort(sorted.begin(), sorted.end());
             EXPECT_EQ(sorted[0], sorted[1]) << "the two short segments are equal, f " << f;
             for (size_t i = 3; i < sorted.size(); ++i)
-                EXPECT_NEAR(sorted[i], sorted[2], 6.0f / 65536.0f) << "the n - 2 long segments are equal, f " << f;
+                EXPECT_NEAR(sorted[i], sorted[2], 6.0f / 65536.0f)
+                    << "the n - 2 long segments are equal, f " << f;
             EXPECT_LE(sorted[0], sorted[2]) << "the additional segments are not longer";
-            for (int i = 0; i <= n; ++i) EXPECT_EQ(d.points[size_t(i)], 1.0f - d.points[size_t(n - i)]) << "exactly symmetric";
+            for (int i = 0; i <= n; ++i)
+                EXPECT_EQ(d.points[size_t(i)], 1.0f - d.points[size_t(n - i)])
+                    << "exactly symmetric";
             for (int i = 0; i < n; ++i) EXPECT_GT(len[size_t(i)], 0.0f);
         }
         const auto whole = subdivide(s == TessSpacing::FractionalOdd ? 5.0f : 6.0f, s, 64);
         for (size_t i = 1; i < whole.points.size(); ++i)
-            EXPECT_NEAR(whole.points[i] - whole.points[i - 1], 1.0f / float(whole.segments), 1e-4f) << "n - f = 0: all equal";
+            EXPECT_NEAR(whole.points[i] - whole.points[i - 1], 1.0f / float(whole.segments), 1e-4f)
+                << "n - f = 0: all equal";
     }
     // The relative length falls monotonically as n - f grows, towards 0 as it
     // approaches 2, for both fractional spacings (n = 5 and n = 6 throughout).
@@ -89,7 +96,8 @@ TEST(Tessellator, EdgeSegmentsHaveTheSpecifiedLengths) {
             const auto d = subdivide(f, s, 64);
             ASSERT_EQ(d.segments, int(top));
             std::vector<float> len;
-            for (int i = 0; i < d.segments; ++i) len.push_back(d.points[size_t(i) + 1] - d.points[size_t(i)]);
+            for (int i = 0; i < d.segments; ++i)
+                len.push_back(d.points[size_t(i) + 1] - d.points[size_t(i)]);
             std::sort(len.begin(), len.end());
             const float rel = len[0] / len.back();
             EXPECT_LT(rel, prev) << "f " << f;
@@ -172,18 +180,23 @@ TEST(Tessellator, PointAndPrimitiveCountsForEveryDomainSpacingAndLevel) {
 }
 
 double signed_area(const TessOutput& o, size_t t) {
-    const TessCoord &p = o.coords[o.indices[3 * t]], &q = o.coords[o.indices[3 * t + 1]], &r = o.coords[o.indices[3 * t + 2]];
-    return 0.5 * (double(p.u) * q.v - double(q.u) * p.v + double(q.u) * r.v - double(r.u) * q.v + double(r.u) * p.v - double(p.u) * r.v);
+    const TessCoord &p = o.coords[o.indices[3 * t]], &q = o.coords[o.indices[3 * t + 1]],
+                    &r = o.coords[o.indices[3 * t + 2]];
+    return 0.5 * (double(p.u) * q.v - double(q.u) * p.v + double(q.u) * r.v - double(r.u) * q.v +
+                  double(r.u) * p.v - double(p.u) * r.v);
 }
 
 bool on_boundary(TessDomain d, const TessCoord& a, const TessCoord& b) {
     auto both = [&](auto f) { return f(a) && f(b); };
     const float e = 1e-6f;
     if (d == TessDomain::Triangles)
-        return both([&](const TessCoord& c) { return c.u < e; }) || both([&](const TessCoord& c) { return c.v < e; }) ||
+        return both([&](const TessCoord& c) { return c.u < e; }) ||
+               both([&](const TessCoord& c) { return c.v < e; }) ||
                both([&](const TessCoord& c) { return 1.0f - c.u - c.v < e; });
-    return both([&](const TessCoord& c) { return c.u < e; }) || both([&](const TessCoord& c) { return c.v < e; }) ||
-           both([&](const TessCoord& c) { return c.u > 1 - e; }) || both([&](const TessCoord& c) { return c.v > 1 - e; });
+    return both([&](const TessCoord& c) { return c.u < e; }) ||
+           both([&](const TessCoord& c) { return c.v < e; }) ||
+           both([&](const TessCoord& c) { return c.u > 1 - e; }) ||
+           both([&](const TessCoord& c) { return c.v > 1 - e; });
 }
 
 // "The set of triangles produced will completely cover the domain, and no
@@ -202,7 +215,8 @@ void check_triangulation(const TessParams& p, const std::string& what) {
     // none.
     const bool epsilon_ring = p.spacing == TessSpacing::FractionalOdd &&
                               (subdivide(p.inner[0], p.spacing, p.max_level).clamped < 1.0001f ||
-                               (p.domain == TessDomain::Quads && subdivide(p.inner[1], p.spacing, p.max_level).clamped < 1.0001f));
+                               (p.domain == TessDomain::Quads &&
+                                subdivide(p.inner[1], p.spacing, p.max_level).clamped < 1.0001f));
     for (size_t t = 0; t < o.primitives(); ++t) {
         const double a = signed_area(o, t);
         if (!(epsilon_ring && a == 0.0)) {
@@ -215,17 +229,20 @@ void check_triangulation(const TessParams& p, const std::string& what) {
             ++edges[{std::min(x, y), std::max(x, y)}];
         }
     }
-    EXPECT_NEAR(area, p.domain == TessDomain::Triangles ? 0.5 : 1.0, 1e-5) << what << ": the domain covered once";
+    EXPECT_NEAR(area, p.domain == TessDomain::Triangles ? 0.5 : 1.0, 1e-5)
+        << what << ": the domain covered once";
     size_t boundary = 0;
     for (const auto& [e, n] : edges) {
         EXPECT_LE(n, 2) << what << ": an edge shared by more than two triangles";
         if (n == 1) {
             ++boundary;
-            EXPECT_TRUE(on_boundary(p.domain, o.coords[e.first], o.coords[e.second])) << what << ": a hole inside the domain";
+            EXPECT_TRUE(on_boundary(p.domain, o.coords[e.first], o.coords[e.second]))
+                << what << ": a hole inside the domain";
         }
     }
     // Euler's formula for a triangulated disk: V - E + F = 1.
-    EXPECT_EQ(int64_t(o.coords.size()) - int64_t(edges.size()) + int64_t(o.primitives()), 1) << what;
+    EXPECT_EQ(int64_t(o.coords.size()) - int64_t(edges.size()) + int64_t(o.primitives()), 1)
+        << what;
     for (const auto& c : o.coords) {
         EXPECT_GE(c.u, 0.0f);
         EXPECT_GE(c.v, 0.0f);
@@ -242,13 +259,15 @@ TEST(Tessellator, EveryTessellationIsAWatertightTriangulationOfItsDomain) {
     std::uniform_real_distribution<float> level(0.5f, 20.0f);
     for (TessDomain d : {TessDomain::Triangles, TessDomain::Quads})
         for (TessSpacing s : kSpacings) {
-            for (float l : kLevels) check_triangulation(params(d, s, l), "uniform " + std::to_string(l));
+            for (float l : kLevels)
+                check_triangulation(params(d, s, l), "uniform " + std::to_string(l));
             for (int i = 0; i < 60; ++i) {
                 TessParams p = params(d, s, 1);
                 for (float& o : p.outer) o = level(rng);
                 for (float& in : p.inner) in = level(rng);
                 p.cw = i % 2;
-                check_triangulation(p, "case " + std::to_string(i) + " domain " + std::to_string(int(d)) + " spacing " +
+                check_triangulation(p, "case " + std::to_string(i) + " domain " +
+                                           std::to_string(int(d)) + " spacing " +
                                            std::to_string(int(s)));
             }
             // Inner levels at one with outer levels above: "treated as though
@@ -283,7 +302,8 @@ TEST(Tessellator, SymmetricLevelsGiveSymmetricPatterns) {
             TessOutput q = tessellate(p);
             auto qa = point_set(q, true);
             std::set<std::tuple<float, float, float>> qb;
-            for (const auto& [u, v, w] : qa) qb.insert({std::round((1.0f - u) * 1e5f) / 1e5f, v, w});
+            for (const auto& [u, v, w] : qa)
+                qb.insert({std::round((1.0f - u) * 1e5f) / 1e5f, v, w});
             EXPECT_EQ(qa, qb) << "quads, level " << l;
         }
 }
@@ -312,7 +332,8 @@ TEST(Tessellator, SharedEdgesMatchBitForBit) {
             std::sort(mirrored.begin(), mirrored.end());
             EXPECT_EQ(ra, mirrored) << "the same points walked the other way";
             // Triangles: the u = 0 edge at level l, with any other levels.
-            TessParams t1 = params(TessDomain::Triangles, s, 2), t2 = params(TessDomain::Triangles, s, 11);
+            TessParams t1 = params(TessDomain::Triangles, s, 2),
+                       t2 = params(TessDomain::Triangles, s, 11);
             t1.outer[0] = t2.outer[0] = l;
             t2.outer[1] = 3.5f;
             auto tv = [&](const TessOutput& o) {
@@ -373,7 +394,8 @@ TEST(Tessellator, DiscardsPatchesWithAnOuterLevelOfZeroOrNaN) {
                 TessParams p = params(d, TessSpacing::Equal, 4);
                 p.outer[e] = bad;
                 const TessOutput o = tessellate(p);
-                EXPECT_EQ(o.discarded, e < relevant) << "domain " << int(d) << " outer " << e << " = " << bad;
+                EXPECT_EQ(o.discarded, e < relevant)
+                    << "domain " << int(d) << " outer " << e << " = " << bad;
                 if (o.discarded) {
                     EXPECT_TRUE(o.coords.empty());
                     EXPECT_EQ(o.primitives(), 0u);

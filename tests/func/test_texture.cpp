@@ -27,7 +27,8 @@ struct Tex {
     // A 2D RGBA8 texture of w x h with `levels` levels; level l texel (x, y)
     // gets colour fn(l, x, y).
     template <typename Fn>
-    void make(uint32_t w, uint32_t h, uint32_t levels, Fn fn, gcs::Format f = gcs::Format::RGBA8, uint32_t faces = 1) {
+    void make(uint32_t w, uint32_t h, uint32_t levels, Fn fn, gcs::Format f = gcs::Format::RGBA8,
+              uint32_t faces = 1) {
         d = gcs::TextureDesc{};
         d.type = faces == 6 ? gcs::TextureType::Cube : gcs::TextureType::Tex2D;
         d.format = f;
@@ -46,8 +47,10 @@ struct Tex {
                 for (uint32_t y = 0; y < lh; ++y)
                     for (uint32_t x = 0; x < lw; ++x) {
                         uint8_t* p = mem.at(d.address[l][fc] + lay.offset(x, y), 16);
-                        if (gcs::format_info(f).depth) write_depth(f, fn(l + fc * 100, x, y)[0], p);
-                        else encode(f, fn(l + fc * 100, x, y), p);
+                        if (gcs::format_info(f).depth)
+                            write_depth(f, fn(l + fc * 100, x, y)[0], p);
+                        else
+                            encode(f, fn(l + fc * 100, x, y), p);
                     }
             }
         }
@@ -91,7 +94,8 @@ TEST(Texture, BilinearIsTheHandComputedBlend) {
     // u = 0.3 * 8 - 0.5 = 1.9: i0 = 1, alpha = 0.9; v = 0.7 * 8 - 0.5 = 5.1: j0 = 5, beta = 0.1.
     auto g = [](int x, int y) { return float(x * 16 + y) / 255.0f; };
     const float a = 0.9f, b = 0.1f;
-    const float want = (1 - a) * (1 - b) * g(1, 5) + a * (1 - b) * g(2, 5) + (1 - a) * b * g(1, 6) + a * b * g(2, 6);
+    const float want = (1 - a) * (1 - b) * g(1, 5) + a * (1 - b) * g(2, 5) + (1 - a) * b * g(1, 6) +
+                       a * b * g(2, 6);
     EXPECT_NEAR(t.at(0.3f, 0.7f, -1)[0], want, 1e-6);
     // At a texel centre bilinear gives that texel exactly.
     EXPECT_NEAR(t.at(2.5f / 8, 3.5f / 8, -1)[0], g(2, 3), 1e-6);
@@ -100,7 +104,9 @@ TEST(Texture, BilinearIsTheHandComputedBlend) {
 TEST(Texture, LodSelectsLevelsAndTrilinearBlendsThem) {
     Tex t;
     // Level l is a flat colour l * 0.1, so the result shows the level.
-    t.make(16, 16, 5, [](uint32_t l, uint32_t, uint32_t) { return RGBA{0.1f * float(l), 0, 0, 1}; });
+    t.make(16, 16, 5, [](uint32_t l, uint32_t, uint32_t) {
+        return RGBA{0.1f * float(l), 0, 0, 1};
+    });
     t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
     t.d.mag_filter = GL_NEAREST;
     // §8.14.3: level = ceil(lambda + 1/2) - 1 for lambda > 1/2.
@@ -117,7 +123,9 @@ TEST(Texture, LodSelectsLevelsAndTrilinearBlendsThem) {
 
 TEST(Texture, LodFromDerivatives) {
     Tex t;
-    t.make(64, 64, 7, [](uint32_t l, uint32_t, uint32_t) { return RGBA{0.1f * float(l), 0, 0, 1}; });
+    t.make(64, 64, 7, [](uint32_t l, uint32_t, uint32_t) {
+        return RGBA{0.1f * float(l), 0, 0, 1};
+    });
     t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
     t.bind();
     TextureUnit::Lookup l;
@@ -149,7 +157,8 @@ TEST(Texture, WrapModes) {
     EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(1, 2));  // 5.2 -> 1; -1.2 -> -2 mod 4 = 2
     t.d.wrap_s = GL_MIRRORED_REPEAT;
     t.d.wrap_t = GL_MIRRORED_REPEAT;
-    EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(2, 1));  // 5 -> 3 - mirror(5 - 4) = 2; -2 -> 3 - mirror(2 - 4) = 1
+    EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0],
+                    g(2, 1));  // 5 -> 3 - mirror(5 - 4) = 2; -2 -> 3 - mirror(2 - 4) = 1
     t.d.wrap_s = GL_CLAMP_TO_EDGE;
     t.d.wrap_t = GL_CLAMP_TO_EDGE;
     EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(3, 0));
@@ -157,8 +166,12 @@ TEST(Texture, WrapModes) {
 
 TEST(Texture, CubeFacesFollowTheMajorAxis) {
     Tex t;
-    t.make(4, 4, 1, [](uint32_t l, uint32_t, uint32_t) { return RGBA{float(l / 100) / 8.0f, 0, 0, 1}; },
-           gcs::Format::RGBA8, 6);
+    t.make(
+        4, 4, 1,
+        [](uint32_t l, uint32_t, uint32_t) {
+            return RGBA{float(l / 100) / 8.0f, 0, 0, 1};
+        },
+        gcs::Format::RGBA8, 6);
     auto face = [&](float x, float y, float z) {
         t.bind();
         TextureUnit::Lookup l;
@@ -176,7 +189,12 @@ TEST(Texture, CubeFacesFollowTheMajorAxis) {
 
 TEST(Texture, ShadowCompareBeforeFiltering) {
     Tex t;
-    t.make(2, 1, 1, [](uint32_t, uint32_t x, uint32_t) { return RGBA{x ? 0.75f : 0.25f, 0, 0, 1}; }, gcs::Format::D24X8);
+    t.make(
+        2, 1, 1,
+        [](uint32_t, uint32_t x, uint32_t) {
+            return RGBA{x ? 0.75f : 0.25f, 0, 0, 1};
+        },
+        gcs::Format::D24X8);
     t.d.compare_mode = GL_COMPARE_REF_TO_TEXTURE;
     t.d.compare_func = GL_LEQUAL;
     t.d.mag_filter = GL_LINEAR;
@@ -278,7 +296,9 @@ TEST(Texture, EwaAveragesTheTexelsInsideTheFootprintEllipse) {
 
 TEST(Texture, EwaKeepsAUniformTextureUniformAndBoundsItsWork) {
     Tex t;
-    t.make(64, 64, 7, [](uint32_t, uint32_t, uint32_t) { return RGBA{64 / 255.0f, 128 / 255.0f, 192 / 255.0f, 1.0f}; });
+    t.make(64, 64, 7, [](uint32_t, uint32_t, uint32_t) {
+        return RGBA{64 / 255.0f, 128 / 255.0f, 192 / 255.0f, 1.0f};
+    });
     t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
     t.d.mag_filter = GL_LINEAR;
     t.d.wrap_s = t.d.wrap_t = GL_REPEAT;
@@ -293,7 +313,8 @@ TEST(Texture, EwaKeepsAUniformTextureUniformAndBoundsItsWork) {
     l.dsdy = -1.0f / 64;
     l.dtdy = 3.0f / 64;
     RGBA c = t.tu.lookup(0, l);
-    for (size_t k = 0; k < 4; ++k) EXPECT_NEAR(c[k], (RGBA{64 / 255.0f, 128 / 255.0f, 192 / 255.0f, 1.0f})[k], 1e-6);
+    for (size_t k = 0; k < 4; ++k)
+        EXPECT_NEAR(c[k], (RGBA{64 / 255.0f, 128 / 255.0f, 192 / 255.0f, 1.0f})[k], 1e-6);
     // MAX_LOD 0 with a footprint a million texels long: the ellipse is not
     // scanned, one bilinear probe answers.
     t.d.max_lod = 0;

@@ -54,7 +54,8 @@ std::vector<Packet> samples() {
     resolve.aspects = kCopyDepth | kCopyStencil;
     ProgramPkt prog;
     prog.id = 7;
-    prog.shaders = {{0, "shader 1", "void main(){}"}, {4, "shader 2", "precision mediump float;\n"}};
+    prog.shaders = {{0, "shader 1", "void main(){}"},
+                    {4, "shader 2", "precision mediump float;\n"}};
     prog.attrib_bindings = {{"position", 0}, {"normal", 3}};
     return {
         MarkerPkt{12, "glDrawArrays"},
@@ -69,7 +70,8 @@ std::vector<Packet> samples() {
         GenerateMipmapPkt{t},
         resolve,
         PresentPkt{101, 3, s},
-        MoreColorTargetsPkt{{s, SurfaceDesc{}, SurfaceDesc{0x100010000, 64, 32, Format::RGBA16F, {8, 8}}}},
+        MoreColorTargetsPkt{
+            {s, SurfaceDesc{}, SurfaceDesc{0x100010000, 64, 32, Format::RGBA16F, {8, 8}}}},
     };
 }
 
@@ -94,7 +96,8 @@ TEST(Packets, DamagedPacketsAreErrors) {
         auto bytes = encode(p);
         for (size_t cut = 0; cut < bytes.size(); cut += 3) {
             size_t used = 0;
-            EXPECT_THROW(decode(bytes.data(), cut, used, "test"), Error) << op_name(op_of(p)) << " cut at " << cut;
+            EXPECT_THROW(decode(bytes.data(), cut, used, "test"), Error)
+                << op_name(op_of(p)) << " cut at " << cut;
         }
     }
     std::vector<uint8_t> bad = {0x77, 0, 0, 0, 0, 0, 0, 0};
@@ -114,7 +117,8 @@ TEST(Packets, DamagedPacketsAreErrors) {
 TEST(Packets, MultisampleSurfacesLayTheirSamplesOutAsAGrid) {
     // 4 samples: 2x2 slots a pixel, so the layout is twice as wide and high;
     // 2: 2x1; 8: 4x2. A single-sample surface is encoded as before (0).
-    for (const auto& [n, gx, gy] : {std::tuple{1u, 1u, 1u}, {2u, 2u, 1u}, {4u, 2u, 2u}, {8u, 4u, 2u}}) {
+    for (const auto& [n, gx, gy] :
+         {std::tuple{1u, 1u, 1u}, {2u, 2u, 1u}, {4u, 2u, 2u}, {8u, 4u, 2u}}) {
         SurfaceDesc d{0x100004000, 10, 6, Format::RGBA8, {8, 8}, uint8_t(n)};
         EXPECT_EQ(d.layout().width, 10 * gx);
         EXPECT_EQ(d.layout().height, 6 * gy);
@@ -129,8 +133,10 @@ TEST(Packets, MultisampleSurfacesLayTheirSamplesOutAsAGrid) {
     // The samples byte: after the packet header (8), PRESENT's call and frame
     // (12), and the surface's address, size and format (8 + 8 + 1).
     const size_t at = 8 + 12 + 8 + 8 + 1;
-    const auto one = encode(PresentPkt{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}}});
-    const auto four = encode(PresentPkt{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}, 4}});
+    const auto one =
+        encode(PresentPkt{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}}});
+    const auto four =
+        encode(PresentPkt{1, 0, SurfaceDesc{0x100004000, 64, 32, Format::RGBA8, {8, 4}, 4}});
     EXPECT_EQ(one[at], 0) << "a single-sample surface is encoded as before";
     EXPECT_EQ(four[at], 4);
 }
@@ -156,13 +162,14 @@ TEST(CommandStream, WriteReadCompareOnACommittedTrace) {
     std::map<Op, int> seen;
     while (r.next(p)) {
         ASSERT_LT(n, direct.packets.size());
-        ASSERT_TRUE(p == direct.packets[n]) << "packet " << n << " (" << op_name(op_of(p)) << ") differs";
+        ASSERT_TRUE(p == direct.packets[n])
+            << "packet " << n << " (" << op_name(op_of(p)) << ") differs";
         ++seen[op_of(p)];
         ++n;
     }
     EXPECT_EQ(n, direct.packets.size());
-    for (Op op : {Op::WriteMem, Op::WriteSurface, Op::SetRegs, Op::Program, Op::Texture, Op::RenderTargets,
-                  Op::Draw, Op::Clear, Op::GenerateMipmap, Op::Present})
+    for (Op op : {Op::WriteMem, Op::WriteSurface, Op::SetRegs, Op::Program, Op::Texture,
+                  Op::RenderTargets, Op::Draw, Op::Clear, Op::GenerateMipmap, Op::Present})
         EXPECT_GT(seen[op], 0) << op_name(op);
 
     // Cut the file short: the reader names the file and the offset.

@@ -28,7 +28,9 @@ std::string slurp(const fs::path& p) {
     return ss.str();
 }
 
-fs::path scratch_path(const std::string& name) { return fs::path(::testing::TempDir()) / "gpusim_timing" / name; }
+fs::path scratch_path(const std::string& name) {
+    return fs::path(::testing::TempDir()) / "gpusim_timing" / name;
+}
 
 std::string app_frame(size_t i) {
     char b[32];
@@ -45,8 +47,8 @@ fs::path scratch(const std::string& name) {
 
 // Runs gpusim run; returns its report.
 nlohmann::json run(const std::string& trace, const fs::path& out, const std::string& args) {
-    const std::string cmd = std::string(GPUSIM_BINARY) + " run " + trace + " -o " + out.string() + " -q " + args + " > " +
-                            (out / "log.txt").string() + " 2>&1";
+    const std::string cmd = std::string(GPUSIM_BINARY) + " run " + trace + " -o " + out.string() +
+                            " -q " + args + " > " + (out / "log.txt").string() + " 2>&1";
     const int rc = std::system(cmd.c_str());
     EXPECT_EQ(rc, 0) << cmd << "\n" << slurp(out / "log.txt");
     if (rc != 0) return {};
@@ -69,16 +71,21 @@ TEST(Timing, TwoRunsGiveIdenticalReportsAndFrames) {
 
 TEST(Timing, ReportHasTheDocumentedTimingLayout) {
     const fs::path d = scratch("layout");
-    const nlohmann::json r = run((source_dir() / "traces/glmark2/texture-texture-filter_mipmap.trace").string(), d, "");
+    const nlohmann::json r =
+        run((source_dir() / "traces/glmark2/texture-texture-filter_mipmap.trace").string(), d, "");
     ASSERT_TRUE(r.contains("timing"));
     EXPECT_EQ(r["schema"], "gpusim-report");
     EXPECT_EQ(r["version"], 3);
-    for (const nlohmann::json* t : {&r["timing"], &r["frames"][0]["timing"], &r["frames"][0]["draws"][0]["timing"]}) {
+    for (const nlohmann::json* t :
+         {&r["timing"], &r["frames"][0]["timing"], &r["frames"][0]["draws"][0]["timing"]}) {
         EXPECT_GT((*t)["core_cycles"].get<uint64_t>(), 0u);
-        for (const char* b : {"cp", "vertex_fetch", "shader", "texture", "clip", "raster", "rop", "l2", "dram"}) {
+        for (const char* b :
+             {"cp", "vertex_fetch", "shader", "texture", "clip", "raster", "rop", "l2", "dram"}) {
             ASSERT_TRUE((*t)["blocks"].contains(b)) << b;
             const auto& x = (*t)["blocks"][b];
-            EXPECT_TRUE(x.contains("busy") && x.contains("stall") && x.contains("idle") && x.contains("utilisation")) << b;
+            EXPECT_TRUE(x.contains("busy") && x.contains("stall") && x.contains("idle") &&
+                        x.contains("utilisation"))
+                << b;
         }
         EXPECT_FALSE((*t)["bottleneck"].get<std::string>().empty());
         EXPECT_GT((*t)["bandwidth"]["dram_peak_gbps"].get<double>(), 0.0);
@@ -89,7 +96,8 @@ TEST(Timing, ReportHasTheDocumentedTimingLayout) {
     uint64_t sum = rop["busy"].get<uint64_t>() + rop["idle"].get<uint64_t>();
     for (const auto& [k, v] : rop["stall"].items()) sum += v.get<uint64_t>();
     EXPECT_EQ(sum, f["core_cycles"].get<uint64_t>());
-    EXPECT_GT(f["texture"]["trilinear"]["texels"].get<uint64_t>(), 0u) << "the mipmap scene filters trilinear";
+    EXPECT_GT(f["texture"]["trilinear"]["texels"].get<uint64_t>(), 0u)
+        << "the mipmap scene filters trilinear";
     EXPECT_GT(f["bandwidth"]["l2_bytes"]["texture"].get<uint64_t>(), 0u);
 }
 
@@ -102,7 +110,8 @@ const std::string kBase = "--fidelity detailed --set dram.preset=lpddr4-3200 --s
 struct Scenes {
     std::string bandwidth, shader;
     Scenes() {
-        const fs::path d = scratch(std::string("scenes_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        const fs::path d = scratch(std::string("scenes_") +
+                                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
         bandwidth = (d / "bandwidth.trace").string();
         shader = (d / "shader.trace").string();
         write_bandwidth_scene(bandwidth);
@@ -170,21 +179,30 @@ TEST(Tessellation, TheTessellatorCountsWhatTheFunctionalCoreGenerated) {
         EXPECT_EQ(tot.at("ts_patches").get<uint64_t>(), 4u);
         EXPECT_EQ(tot.at("ts_domain_points").get<uint64_t>(), 4u * 27u);
         EXPECT_EQ(tot.at("ts_primitives").get<uint64_t>(), 4u * 37u);
-        EXPECT_EQ(st.at("tessellator.patches").get<uint64_t>(), tot.at("ts_patches").get<uint64_t>());
-        EXPECT_EQ(st.at("tessellator.domain_points").get<uint64_t>(), tot.at("ts_domain_points").get<uint64_t>());
-        EXPECT_EQ(st.at("tessellator.primitives").get<uint64_t>(), tot.at("ts_primitives").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.patches").get<uint64_t>(),
+                  tot.at("ts_patches").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.domain_points").get<uint64_t>(),
+                  tot.at("ts_domain_points").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.primitives").get<uint64_t>(),
+                  tot.at("ts_primitives").get<uint64_t>());
         // The report leaves out statistics that stayed zero.
-        EXPECT_EQ(st.value("tessellator.discarded", uint64_t(0)), tot.at("ts_discarded").get<uint64_t>());
-        EXPECT_EQ(st.at("tessellator.evaluation_batches").get<uint64_t>(), tot.at("tes_warps").get<uint64_t>());
-        EXPECT_EQ(st.at("tessellator.control_warps").get<uint64_t>(), tot.at("tcs_warps").get<uint64_t>());
-        EXPECT_EQ(tot.at("tes_invocations").get<uint64_t>(), tot.at("ts_domain_points").get<uint64_t>());
-        EXPECT_EQ(tot.at("tcs_invocations").get<uint64_t>(), 3u * tot.at("ts_patches").get<uint64_t>());
+        EXPECT_EQ(st.value("tessellator.discarded", uint64_t(0)),
+                  tot.at("ts_discarded").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.evaluation_batches").get<uint64_t>(),
+                  tot.at("tes_warps").get<uint64_t>());
+        EXPECT_EQ(st.at("tessellator.control_warps").get<uint64_t>(),
+                  tot.at("tcs_warps").get<uint64_t>());
+        EXPECT_EQ(tot.at("tes_invocations").get<uint64_t>(),
+                  tot.at("ts_domain_points").get<uint64_t>());
+        EXPECT_EQ(tot.at("tcs_invocations").get<uint64_t>(),
+                  3u * tot.at("ts_patches").get<uint64_t>());
         EXPECT_EQ(tot.at("c_invocations").get<uint64_t>(), tot.at("ts_primitives").get<uint64_t>())
             << "every generated triangle reaches clipping";
         EXPECT_GT(r.at("timing").at("blocks").at("tessellator").at("busy").get<uint64_t>(), 0u);
     }
     const auto sh = run(scenes().shader, scratch("tess_none"), "--set gpu.cores=2");
-    for (const auto& b : sh.at("blocks_built")) EXPECT_NE(b, "tessellator") << "no patches, no tessellator";
+    for (const auto& b : sh.at("blocks_built"))
+        EXPECT_NE(b, "tessellator") << "no patches, no tessellator";
 }
 
 // Issue 7: "raising the tessellation level raises tessellator-bound cycles".
@@ -193,17 +211,21 @@ TEST(Sensitivity, RaisingTheTessellationLevelRaisesTessellatorCycles) {
     fs::create_directories(d);
     std::vector<uint64_t> busy, points, frame;
     for (float level : {4.0f, 16.0f, 48.0f}) {
-        const std::string trace = (d / ("tess_level" + std::to_string(int(level)) + ".trace")).string();
+        const std::string trace =
+            (d / ("tess_level" + std::to_string(int(level)) + ".trace")).string();
         write_tessellation_scene(trace, level);
-        const auto r = run(trace, scratch("tess_level" + std::to_string(int(level))), "--set tessellator.domain_points_per_clock=0.25");
+        const auto r = run(trace, scratch("tess_level" + std::to_string(int(level))),
+                           "--set tessellator.domain_points_per_clock=0.25");
         ASSERT_FALSE(r.is_null());
         busy.push_back(r["frames"][1]["timing"]["blocks"]["tessellator"]["busy"].get<uint64_t>());
         points.push_back(r["frames"][1]["counters"]["ts_domain_points"].get<uint64_t>());
         frame.push_back(frame_cycles(r, 1));
     }
     for (size_t i = 1; i < busy.size(); ++i) {
-        EXPECT_GT(points[i], 4 * points[i - 1]) << "domain points grow with the square of the level";
-        EXPECT_GT(busy[i], 4 * busy[i - 1]) << "tessellator busy cycles: " << busy[i - 1] << " -> " << busy[i];
+        EXPECT_GT(points[i], 4 * points[i - 1])
+            << "domain points grow with the square of the level";
+        EXPECT_GT(busy[i], 4 * busy[i - 1])
+            << "tessellator busy cycles: " << busy[i - 1] << " -> " << busy[i];
         EXPECT_GT(frame[i], frame[i - 1]) << "frame cycles: " << frame[i - 1] << " -> " << frame[i];
     }
     // At a quarter of a point per clock the tessellator spends four cycles on
@@ -213,9 +235,11 @@ TEST(Sensitivity, RaisingTheTessellationLevelRaisesTessellatorCycles) {
 
 TEST(Sensitivity, DoublingDramBandwidthShortensABandwidthBoundFrameOnly) {
     const double bw1 = double(frame_cycles(run(scenes().bandwidth, scratch("bw1"), kBase), 1));
-    const double bw2 = double(frame_cycles(run(scenes().bandwidth, scratch("bw2"), kBase + " --set dram.channels=2"), 1));
+    const double bw2 = double(
+        frame_cycles(run(scenes().bandwidth, scratch("bw2"), kBase + " --set dram.channels=2"), 1));
     const double sh1 = double(frame_cycles(run(scenes().shader, scratch("sh1"), kBase), 1));
-    const double sh2 = double(frame_cycles(run(scenes().shader, scratch("sh2"), kBase + " --set dram.channels=2"), 1));
+    const double sh2 = double(
+        frame_cycles(run(scenes().shader, scratch("sh2"), kBase + " --set dram.channels=2"), 1));
     EXPECT_LT(bw2 / bw1, 0.75) << "bandwidth-bound frame: " << bw1 << " -> " << bw2 << " cycles";
     EXPECT_GT(bw2 / bw1, 0.45) << "no better than twice as fast";
     EXPECT_GT(sh2 / sh1, 0.97) << "shader-bound frame: " << sh1 << " -> " << sh2 << " cycles";
@@ -227,8 +251,9 @@ TEST(Fidelity, TheApproximateDramCountsARowOutcomeForEveryBurst) {
     // hit, a miss or a conflict, every miss and conflict an ACT, and a
     // streaming scene's reads mostly find their row open. Reads pay at least
     // CL plus the burst (LPDDR4-3200: RL 28 + BL16 / 2 = 36 tCK).
-    const auto r = run(scenes().bandwidth, scratch("approx_rows"),
-                       "--fidelity approximate --set dram.preset=lpddr4-3200 --set dram.channels=1");
+    const auto r =
+        run(scenes().bandwidth, scratch("approx_rows"),
+            "--fidelity approximate --set dram.preset=lpddr4-3200 --set dram.channels=1");
     const auto& st = r.at("timing").at("statistics");
     auto v = [&](const char* k) { return st.at(k).get<uint64_t>(); };
     const uint64_t bursts = v("dram.reads") + v("dram.writes");
@@ -241,10 +266,14 @@ TEST(Fidelity, TheApproximateDramCountsARowOutcomeForEveryBurst) {
 }
 
 TEST(Sensitivity, DoublingTheCoresShortensAShaderBoundFrameOnly) {
-    const double sh1 = double(frame_cycles(run(scenes().shader, scratch("c_sh1"), kBase + " --set gpu.cores=2"), 1));
-    const double sh2 = double(frame_cycles(run(scenes().shader, scratch("c_sh2"), kBase + " --set gpu.cores=4"), 1));
-    const double bw1 = double(frame_cycles(run(scenes().bandwidth, scratch("c_bw1"), kBase + " --set gpu.cores=2"), 1));
-    const double bw2 = double(frame_cycles(run(scenes().bandwidth, scratch("c_bw2"), kBase + " --set gpu.cores=4"), 1));
+    const double sh1 = double(
+        frame_cycles(run(scenes().shader, scratch("c_sh1"), kBase + " --set gpu.cores=2"), 1));
+    const double sh2 = double(
+        frame_cycles(run(scenes().shader, scratch("c_sh2"), kBase + " --set gpu.cores=4"), 1));
+    const double bw1 = double(
+        frame_cycles(run(scenes().bandwidth, scratch("c_bw1"), kBase + " --set gpu.cores=2"), 1));
+    const double bw2 = double(
+        frame_cycles(run(scenes().bandwidth, scratch("c_bw2"), kBase + " --set gpu.cores=4"), 1));
     EXPECT_LT(sh2 / sh1, 0.65) << "shader-bound frame: " << sh1 << " -> " << sh2 << " cycles";
     EXPECT_GT(sh2 / sh1, 0.45);
     EXPECT_GT(bw2 / bw1, 0.9) << "bandwidth-bound frame: " << bw1 << " -> " << bw2 << " cycles";
@@ -263,12 +292,16 @@ TEST(Sensitivity, TrilinearMovesMoreTextureBytesThanBilinearWhenMinified) {
     const uint64_t bi_texels = a["texture"]["bilinear"]["texels"].get<uint64_t>();
     const uint64_t tri_texels = b["texture"]["trilinear"]["texels"].get<uint64_t>();
     EXPECT_GT(bi_texels, 0u);
-    EXPECT_NEAR(double(tri_texels) / double(bi_texels), 2.0, 0.05) << "eight texels a lookup against four";
+    EXPECT_NEAR(double(tri_texels) / double(bi_texels), 2.0, 0.05)
+        << "eight texels a lookup against four";
     const uint64_t bi_l1 = a["bandwidth"]["l1_bytes"]["texture"].get<uint64_t>();
     const uint64_t tri_l1 = b["bandwidth"]["l1_bytes"]["texture"].get<uint64_t>();
-    EXPECT_GT(double(tri_l1), 1.3 * double(bi_l1)) << bi_l1 << " vs " << tri_l1 << " bytes through the texture L1s";
-    const uint64_t bi_busy = a["blocks"]["texture"]["busy"].get<uint64_t>(), tri_busy = b["blocks"]["texture"]["busy"].get<uint64_t>();
-    EXPECT_GT(double(tri_busy), 1.5 * double(bi_busy)) << "trilinear filters at half the bilinear rate";
+    EXPECT_GT(double(tri_l1), 1.3 * double(bi_l1))
+        << bi_l1 << " vs " << tri_l1 << " bytes through the texture L1s";
+    const uint64_t bi_busy = a["blocks"]["texture"]["busy"].get<uint64_t>(),
+                   tri_busy = b["blocks"]["texture"]["busy"].get<uint64_t>();
+    EXPECT_GT(double(tri_busy), 1.5 * double(bi_busy))
+        << "trilinear filters at half the bilinear rate";
 }
 
 // Frames do not depend on timing: every committed trace, under every
@@ -281,13 +314,15 @@ TEST_P(PresetFrames, IdenticalToTheFunctionalModel) {
     const std::string trace = t.trace.string();
     const fs::path base = scratch(t.name + "_functional");
     run(trace, base, "--fidelity functional");
-    for (const std::string args : {"", "-c tiny", "-c mobile", "-c desktop", "--fidelity detailed"}) {
+    for (const std::string args :
+         {"", "-c tiny", "-c mobile", "-c desktop", "--fidelity detailed"}) {
         const fs::path out = scratch(t.name + "_preset");
         const auto r = run(trace, out, args);
         ASSERT_TRUE(r.contains("timing")) << args;
         size_t n = 0;
         for (const auto& e : fs::directory_iterator(base / "frames")) {
-            EXPECT_EQ(slurp(e.path()), slurp(out / "frames" / e.path().filename())) << t.name << " " << e.path().filename() << " with '" << args << "'";
+            EXPECT_EQ(slurp(e.path()), slurp(out / "frames" / e.path().filename()))
+                << t.name << " " << e.path().filename() << " with '" << args << "'";
             ++n;
         }
         EXPECT_EQ(int(n), t.frames) << args;
@@ -306,20 +341,26 @@ const std::vector<std::pair<std::string, std::string>> kLevels = {
 };
 
 TEST(Fidelity, EveryLevelDrawsTheSameFramesWithTheSameCounters) {
-    for (const char* name : {"programs/es2gears.trace", "glmark2/texture-texture-filter_mipmap.trace", "glmark2/shadow.trace"}) {
+    for (const char* name :
+         {"programs/es2gears.trace", "glmark2/texture-texture-filter_mipmap.trace",
+          "glmark2/shadow.trace"}) {
         const std::string trace = (source_dir() / "traces" / name).string();
         std::map<std::string, nlohmann::json> reports;
-        for (const auto& [level, args] : kLevels) reports[level] = run(trace, scratch(std::string("lvl_") + level), args);
+        for (const auto& [level, args] : kLevels)
+            reports[level] = run(trace, scratch(std::string("lvl_") + level), args);
         const nlohmann::json& f = reports["functional"];
         for (const auto& [level, args] : kLevels) {
             const nlohmann::json& r = reports[level];
             ASSERT_EQ(r["frames"].size(), f["frames"].size()) << level;
             EXPECT_EQ(r["totals"], f["totals"]) << name << " " << level;
             for (size_t i = 0; i < f["frames"].size(); ++i) {
-                EXPECT_EQ(r["frames"][i]["counters"], f["frames"][i]["counters"]) << name << " " << level << " frame " << i;
+                EXPECT_EQ(r["frames"][i]["counters"], f["frames"][i]["counters"])
+                    << name << " " << level << " frame " << i;
                 ASSERT_EQ(r["frames"][i]["draws"].size(), f["frames"][i]["draws"].size());
                 for (size_t k = 0; k < f["frames"][i]["draws"].size(); ++k)
-                    EXPECT_EQ(r["frames"][i]["draws"][k]["counters"], f["frames"][i]["draws"][k]["counters"]) << level;
+                    EXPECT_EQ(r["frames"][i]["draws"][k]["counters"],
+                              f["frames"][i]["draws"][k]["counters"])
+                        << level;
                 const std::string png = app_frame(i);
                 EXPECT_EQ(slurp(scratch_path(std::string("lvl_") + level) / "frames" / png),
                           slurp(scratch_path("lvl_functional") / "frames" / png))
@@ -330,14 +371,17 @@ TEST(Fidelity, EveryLevelDrawsTheSameFramesWithTheSameCounters) {
 }
 
 // Key paths of a JSON value: objects by key, arrays by their first element.
-void keys(const nlohmann::json& j, const std::string& at, std::set<std::string>& out, const std::set<std::string>& optional) {
+void keys(const nlohmann::json& j, const std::string& at, std::set<std::string>& out,
+          const std::set<std::string>& optional) {
     if (j.is_object()) {
         for (const auto& [k, v] : j.items()) {
             if (optional.count(k)) continue;
             out.insert(at + "." + k);
-            // Counter and statistic tables are keyed by name: their names are the schema's, not their values.
-            if (k == "statistics" || k == "statistic_definitions" || k == "config" || k == "units" || k == "representative_of_frame" ||
-                k == "l1_bytes" || k == "l2_bytes" || k == "dram_bytes" || k == "hit_rates")
+            // Counter and statistic tables are keyed by name: their names are the schema's, not
+            // their values.
+            if (k == "statistics" || k == "statistic_definitions" || k == "config" ||
+                k == "units" || k == "representative_of_frame" || k == "l1_bytes" ||
+                k == "l2_bytes" || k == "dram_bytes" || k == "hit_rates")
                 continue;
             keys(v, at + "." + k, out, optional);
         }
@@ -347,11 +391,14 @@ void keys(const nlohmann::json& j, const std::string& at, std::set<std::string>&
 }
 
 TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
-    const std::string trace = (source_dir() / "traces/glmark2/texture-texture-filter_mipmap.trace").string();
+    const std::string trace =
+        (source_dir() / "traces/glmark2/texture-texture-filter_mipmap.trace").string();
     // Present only where they apply: the sampling method's own details, an
     // extrapolated figure's source, and the adaptive mode's choices.
-    const std::set<std::string> optional = {"estimated_from_draw", "estimated_from_frame", "scale", "detailed_frames",
-                                            "estimated_error", "error_basis", "simulated_draws", "estimated_draws", "warmup_frames"};
+    const std::set<std::string> optional = {
+        "estimated_from_draw", "estimated_from_frame", "scale",
+        "detailed_frames",     "estimated_error",      "error_basis",
+        "simulated_draws",     "estimated_draws",      "warmup_frames"};
     std::map<std::string, std::set<std::string>> schema;
     std::set<std::string> top;
     for (const auto& [level, args] : kLevels) {
@@ -360,7 +407,8 @@ TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
         for (const auto& [key, v] : r.items()) k.insert(key);
         if (top.empty()) top = k;
         EXPECT_EQ(k, top) << level << ": the same top-level keys at every level";
-        EXPECT_EQ(r["frames"][0].size(), 7u + 1u) << level << ": index, present_call, width, height, counters, draws, timing, level";
+        EXPECT_EQ(r["frames"][0].size(), 7u + 1u)
+            << level << ": index, present_call, width, height, counters, draws, timing, level";
         if (level == "functional") {
             EXPECT_TRUE(r["timing"].is_null());
             EXPECT_TRUE(r["frames"][0]["timing"].is_null());
@@ -369,31 +417,39 @@ TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
         keys(r["timing"], "timing", schema[level], optional);
         keys(r["frames"][1]["timing"], "frame", schema[level], optional);
     }
-    for (const auto& [level, k] : schema) EXPECT_EQ(k, schema["detailed"]) << level << " against detailed";
+    for (const auto& [level, k] : schema)
+        EXPECT_EQ(k, schema["detailed"]) << level << " against detailed";
 }
 
 TEST(Sampling, EveryFrameSelectedReproducesTheDetailedResult) {
-    const std::string trace = (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const std::string trace =
+        (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
     const auto d = run(trace, scratch("all_detailed"), "--fidelity detailed");
-    const auto s = run(trace, scratch("all_sampled"), "--fidelity detailed --sampling frames --sample-frames 3");
+    const auto s = run(trace, scratch("all_sampled"),
+                       "--fidelity detailed --sampling frames --sample-frames 3");
     EXPECT_EQ(s["sampling"]["detailed_frames"], nlohmann::json::array({0, 1, 2}));
     EXPECT_EQ(s["timing"], d["timing"]);
-    for (size_t i = 0; i < d["frames"].size(); ++i) EXPECT_EQ(s["frames"][i], d["frames"][i]) << "frame " << i;
+    for (size_t i = 0; i < d["frames"].size(); ++i)
+        EXPECT_EQ(s["frames"][i], d["frames"][i]) << "frame " << i;
 }
 
 TEST(Sampling, FrameSamplingExtrapolatesFromItsRepresentatives) {
-    const std::string trace = (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
-    const auto s = run(trace, scratch("two_sampled"), "--fidelity detailed --sampling frames --sample-frames 2");
+    const std::string trace =
+        (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const auto s = run(trace, scratch("two_sampled"),
+                       "--fidelity detailed --sampling frames --sample-frames 2");
     const auto& rep = s["sampling"]["representative_of_frame"];
     ASSERT_EQ(rep.size(), 3u);
     EXPECT_EQ(rep[0], 0) << "the upload frame is unlike the others";
     EXPECT_EQ(rep[2], rep[1]) << "frames 1 and 2 draw the same";
     const size_t est = rep[1] == 1 ? 2 : 1;
     EXPECT_EQ(s["frames"][est]["level"], "estimated");
-    EXPECT_EQ(s["frames"][est]["timing"]["core_cycles"], s["frames"][rep[1].get<size_t>()]["timing"]["core_cycles"]);
+    EXPECT_EQ(s["frames"][est]["timing"]["core_cycles"],
+              s["frames"][rep[1].get<size_t>()]["timing"]["core_cycles"]);
     uint64_t sum = 0;
     for (const auto& f : s["frames"]) sum += f["timing"]["core_cycles"].get<uint64_t>();
-    EXPECT_NEAR(double(s["timing"]["core_cycles"].get<uint64_t>()), double(sum), 3.0) << "the total is the frames' sum";
+    EXPECT_NEAR(double(s["timing"]["core_cycles"].get<uint64_t>()), double(sum), 3.0)
+        << "the total is the frames' sum";
 }
 
 // The frames run functionally leave the caches as they were, so a
@@ -406,7 +462,8 @@ TEST(Sampling, RepresentativesRunWarm) {
     // An L2 that holds the whole texture: a cold representative would fetch it again.
     const std::string l2 = " --set l2.size_kb=8192";
     const auto d = run(trace, scratch("warm_detailed"), "--fidelity detailed" + l2);
-    const auto s = run(trace, scratch("warm_sampled"), "--fidelity detailed --sampling frames --sample-frames 2" + l2);
+    const auto s = run(trace, scratch("warm_sampled"),
+                       "--fidelity detailed --sampling frames --sample-frames 2" + l2);
     const auto& reps = s["sampling"]["detailed_frames"];
     ASSERT_EQ(reps.size(), 2u);
     const size_t r = reps[1].get<size_t>();
@@ -416,7 +473,8 @@ TEST(Sampling, RepresentativesRunWarm) {
     EXPECT_EQ(s["frames"][r - 1]["timing"]["estimated_from_frame"], r);
     const auto dram = [](const nlohmann::json& t) {
         uint64_t n = 0;
-        for (const auto& [c, v] : t["bandwidth"]["dram_bytes"].items()) n += v.value("read", uint64_t(0)) + v.value("write", uint64_t(0));
+        for (const auto& [c, v] : t["bandwidth"]["dram_bytes"].items())
+            n += v.value("read", uint64_t(0)) + v.value("write", uint64_t(0));
         return double(n);
     };
     const double want = dram(d["frames"][r]["timing"]), got = dram(s["frames"][r]["timing"]);
@@ -426,7 +484,8 @@ TEST(Sampling, RepresentativesRunWarm) {
 }
 
 TEST(Sampling, DrawSamplingSimulatesOneDrawPerCluster) {
-    const std::string trace = (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const std::string trace =
+        (source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
     const auto s = run(trace, scratch("draw_sampled"), "--fidelity detailed --sampling draws");
     EXPECT_EQ(s["sampling"]["simulated_draws"], 1) << "the same draw in each of three frames";
     EXPECT_EQ(s["sampling"]["estimated_draws"], 2);
@@ -436,7 +495,8 @@ TEST(Sampling, DrawSamplingSimulatesOneDrawPerCluster) {
 
 TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {
     const fs::path d = scratch("adaptive_scenes");
-    const std::string contention = (d / "contention.trace").string(), shader = (d / "shader.trace").string();
+    const std::string contention = (d / "contention.trace").string(),
+                      shader = (d / "shader.trace").string();
     write_contention_scene(contention);
     write_shader_scene(shader, 3);
     auto levels = [](const nlohmann::json& r) {
@@ -448,11 +508,13 @@ TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {
     // so after the first (detailed, to learn) every draw stays detailed.
     const auto c = run(contention, scratch("adaptive_contention"), "--fidelity adaptive");
     EXPECT_EQ(levels(c), (std::vector<std::string>{"detailed", "detailed", "detailed"}));
-    EXPECT_NE(c["adaptive"][1]["reason"].get<std::string>().find("over the thresholds"), std::string::npos);
+    EXPECT_NE(c["adaptive"][1]["reason"].get<std::string>().find("over the thresholds"),
+              std::string::npos);
     // Arithmetic only: approximate after the first.
     const auto s = run(shader, scratch("adaptive_shader"), "--fidelity adaptive");
     EXPECT_EQ(levels(s), (std::vector<std::string>{"detailed", "approximate", "approximate"}));
-    EXPECT_NE(s["adaptive"][1]["reason"].get<std::string>().find("under the thresholds"), std::string::npos);
+    EXPECT_NE(s["adaptive"][1]["reason"].get<std::string>().find("under the thresholds"),
+              std::string::npos);
     EXPECT_EQ(s["frames"][1]["level"], "approximate");
 }
 

@@ -14,7 +14,9 @@ namespace gpusim::mem {
 namespace {
 
 // Two sets of two ways: lines with the same parity share a set.
-CacheGeometry tiny(Replacement r = Replacement::LRU) { return {4 * 64, 2, 64, r}; }
+CacheGeometry tiny(Replacement r = Replacement::LRU) {
+    return {4 * 64, 2, 64, r};
+}
 
 TEST(Cache, MissThenHit) {
     Cache c(tiny());
@@ -28,8 +30,8 @@ TEST(Cache, MissThenHit) {
 TEST(Cache, LruEvictsTheLeastRecentlyUsed) {
     Cache c(tiny());
     c.fill(0, false);
-    c.fill(2, false);   // set 0 full: {0, 2}
-    c.access(0, false); // 2 is now least recent
+    c.fill(2, false);    // set 0 full: {0, 2}
+    c.access(0, false);  // 2 is now least recent
     const Cache::Victim v = c.fill(4, false);
     EXPECT_TRUE(v.valid);
     EXPECT_EQ(v.line, 2u);
@@ -139,7 +141,8 @@ TEST(Mshrs, AgreeWithAPlainMapThroughAMillionRandomMissesAndFills) {
         uint64_t merges = 0;
         for (uint32_t i = 0; i < 250000; ++i) {
             // Lines that share low bits and lines far apart.
-            const uint64_t line = (rng() % (3 * entries + 2)) * ((i & 1) ? 1 : 4096) + (i % 7 == 0 ? 1ull << 40 : 0);
+            const uint64_t line =
+                (rng() % (3 * entries + 2)) * ((i & 1) ? 1 : 4096) + (i % 7 == 0 ? 1ull << 40 : 0);
             if (rng() % 3) {
                 const auto r = m.add(line, i);
                 if (ref.count(line)) {
@@ -155,7 +158,8 @@ TEST(Mshrs, AgreeWithAPlainMapThroughAMillionRandomMissesAndFills) {
             } else {
                 m.complete(line, got);
                 const auto it = ref.find(line);
-                ASSERT_EQ(got, it == ref.end() ? std::vector<uint32_t>{} : it->second) << "line " << line;
+                ASSERT_EQ(got, it == ref.end() ? std::vector<uint32_t>{} : it->second)
+                    << "line " << line;
                 if (it != ref.end()) ref.erase(it);
             }
             ASSERT_EQ(m.in_use(), ref.size());

@@ -13,7 +13,9 @@ using namespace gpusim;
 using namespace gpusim::shader;
 
 TEST(Tokens, JoinGivesTheSourceBack) {
-    std::string src = "#version 100\n/* a\n b */ attribute vec4 p; // x\nvoid main(){gl_Position=p*1.5e-3;}\n#define X \\\n 1\n";
+    std::string src =
+        "#version 100\n/* a\n b */ attribute vec4 p; // x\nvoid "
+        "main(){gl_Position=p*1.5e-3;}\n#define X \\\n 1\n";
     auto toks = tokenize(src);
     EXPECT_EQ(join(toks), src);
     int newlines = 0;
@@ -25,7 +27,8 @@ TEST(Tokens, JoinGivesTheSourceBack) {
 TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
     std::string pre =
         "\nprecision mediump float;\nattribute vec4 a, b;\nvarying highp vec2 uv[2];\n"
-        "uniform sampler2D sample;\nvoid main() {\n  gl_Position = a + b + texture2D(sample, uv[0]);\n}\n";
+        "uniform sampler2D sample;\nvoid main() {\n  gl_Position = a + b + texture2D(sample, "
+        "uv[0]);\n}\n";
     LocationPlan plan;
     plan.inputs = {{"a", 3}};
     plan.outputs = {{"uv", 5}};
@@ -50,10 +53,13 @@ TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
 }
 
 TEST(Upgrade, FragColorBecomesAnOutput) {
-    std::string pre = "precision mediump float;\nvarying vec4 c;\nvoid main() { gl_FragColor = c; }\n";
-    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {100, true}, LocationPlan{{{"c", 2}}, {}, {}}, "fs");
+    std::string pre =
+        "precision mediump float;\nvarying vec4 c;\nvoid main() { gl_FragColor = c; }\n";
+    Upgraded up =
+        upgrade_glsl(pre, Stage::Fragment, {100, true}, LocationPlan{{{"c", 2}}, {}, {}}, "fs");
     EXPECT_TRUE(up.declared_frag_color);
-    EXPECT_NE(up.source.find("layout(location = 0) out highp vec4 _gs_FragColor;"), std::string::npos);
+    EXPECT_NE(up.source.find("layout(location = 0) out highp vec4 _gs_FragColor;"),
+              std::string::npos);
     EXPECT_NE(up.source.find("layout(location = 2) in vec4 c;"), std::string::npos);
     EXPECT_NE(up.source.find("_gs_FragColor = c;"), std::string::npos);
 }
@@ -61,11 +67,13 @@ TEST(Upgrade, FragColorBecomesAnOutput) {
 TEST(Frontend, VaryingsMatchByNameAndUniformBlockIsShared) {
     std::vector<ShaderSource> s = {
         {Stage::Vertex,
-         "attribute vec3 pos;\nuniform mat4 mvp;\nuniform vec4 tint;\nvarying vec4 v_a;\nvarying vec2 v_b;\n"
+         "attribute vec3 pos;\nuniform mat4 mvp;\nuniform vec4 tint;\nvarying vec4 v_a;\nvarying "
+         "vec2 v_b;\n"
          "void main(){ v_a = tint; v_b = pos.xy; gl_Position = mvp * vec4(pos, 1.0); }\n",
          "vs"},
         {Stage::Fragment,
-         "precision mediump float;\nuniform vec4 tint;\nuniform float k;\nvarying vec2 v_b;\nvarying vec4 v_a;\n"
+         "precision mediump float;\nuniform vec4 tint;\nuniform float k;\nvarying vec2 "
+         "v_b;\nvarying vec4 v_a;\n"
          "void main(){ gl_FragColor = v_a * tint * k + vec4(v_b, 0.0, 0.0); }\n",
          "fs"},
     };
@@ -91,8 +99,10 @@ TEST(Frontend, VaryingsMatchByNameAndUniformBlockIsShared) {
 }
 
 TEST(Frontend, CompileErrorUsesTheOriginalLineNumbers) {
-    ShaderSource s{Stage::Fragment,
-                   "precision mediump float;\n\n\nvoid main() {\n    gl_FragColor = vec4(nope);\n}\n", "shader 9"};
+    ShaderSource s{
+        Stage::Fragment,
+        "precision mediump float;\n\n\nvoid main() {\n    gl_FragColor = vec4(nope);\n}\n",
+        "shader 9"};
     try {
         check_compiles(s, Dialect::ES);
         FAIL();
@@ -109,8 +119,10 @@ TEST(Frontend, ALinkIsDoneOncePerProcessAndAFailedOneFailsEachTimeWithItsOwnLabe
     // are a different program. A link error is not kept: each attempt fails
     // again, naming the shaders it was given.
     const std::vector<ShaderSource> s = {
-        {Stage::Vertex, "attribute vec4 p;\nattribute vec4 q;\nvoid main(){ gl_Position = p + q; }\n", "vs"},
-        {Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(1.0); }\n", "fs"},
+        {Stage::Vertex,
+         "attribute vec4 p;\nattribute vec4 q;\nvoid main(){ gl_Position = p + q; }\n", "vs"},
+        {Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(1.0); }\n",
+         "fs"},
     };
     const LinkedProgram a = link_program(s, {{"p", 1}}, Dialect::ES);
     const LinkedProgram b = link_program(s, {{"p", 1}}, Dialect::ES);
@@ -128,7 +140,8 @@ TEST(Frontend, ALinkIsDoneOncePerProcessAndAFailedOneFailsEachTimeWithItsOwnLabe
     EXPECT_EQ(location(b, "p"), 1u);
     EXPECT_EQ(location(c, "p"), 3u) << "other bindings, another program";
     // A fragment shader that does not compile: the link fails.
-    const std::string bad_fs = "precision mediump float;\nvoid main(){ gl_FragColor = vec4(nope); }\n";
+    const std::string bad_fs =
+        "precision mediump float;\nvoid main(){ gl_FragColor = vec4(nope); }\n";
     for (const char* label : {"shader 5", "shader 8"}) {
         const std::vector<ShaderSource> bad = {s[0], {Stage::Fragment, bad_fs, label}};
         try {
@@ -150,8 +163,9 @@ TEST(Frontend, AFragmentShaderThatReadsAVaryingTheVertexShaderLacksDoesNotLink) 
                           "void main(){ uv = p.xy; extra = 1.0; gl_Position = p; }\n",
                           "shader 3"};
     auto fs = [](const std::string& body) {
-        return ShaderSource{Stage::Fragment, "precision mediump float;\nvarying vec2 uv;\nvarying vec4 tint;\n" + body,
-                            "shader 4"};
+        return ShaderSource{
+            Stage::Fragment,
+            "precision mediump float;\nvarying vec2 uv;\nvarying vec4 tint;\n" + body, "shader 4"};
     };
     auto link_error = [&](const ShaderSource& f) -> std::string {
         try {
@@ -164,20 +178,26 @@ TEST(Frontend, AFragmentShaderThatReadsAVaryingTheVertexShaderLacksDoesNotLink) 
     // Read in main: the link fails, naming both shaders and the varying.
     std::string m = link_error(fs("void main(){ gl_FragColor = tint * uv.x; }\n"));
     EXPECT_NE(m.find("shader 3 + shader 4"), std::string::npos) << m;
-    EXPECT_NE(m.find("reads input 'tint', which the vertex shader does not declare"), std::string::npos) << m;
+    EXPECT_NE(m.find("reads input 'tint', which the vertex shader does not declare"),
+              std::string::npos)
+        << m;
     // Read only in a function main never calls: still a static use.
-    m = link_error(fs("vec4 unused(){ return tint; }\nvoid main(){ gl_FragColor = vec4(uv, 0.0, 1.0); }\n"));
+    m = link_error(
+        fs("vec4 unused(){ return tint; }\nvoid main(){ gl_FragColor = vec4(uv, 0.0, 1.0); }\n"));
     EXPECT_NE(m.find("'tint'"), std::string::npos) << m;
     // Declared and never read: a superfluous declaration links, and so does
     // a vertex output ('extra') the fragment shader does not declare.
     EXPECT_EQ(link_error(fs("void main(){ gl_FragColor = vec4(uv, 0.0, 1.0); }\n")), "");
     // The same rule in GLSL ES 3.00, with in/out.
-    const ShaderSource vs3{Stage::Vertex, "#version 300 es\nin vec4 p;\nout vec2 uv;\nvoid main(){ uv = p.xy; gl_Position = p; }\n",
-                           "vs3"};
-    const ShaderSource fs3{Stage::Fragment,
-                           "#version 300 es\nprecision mediump float;\nin vec2 uv;\nin vec3 n;\nout vec4 c;\n"
-                           "void main(){ c = vec4(uv, n.x, 1.0); }\n",
-                           "fs3"};
+    const ShaderSource vs3{
+        Stage::Vertex,
+        "#version 300 es\nin vec4 p;\nout vec2 uv;\nvoid main(){ uv = p.xy; gl_Position = p; }\n",
+        "vs3"};
+    const ShaderSource fs3{
+        Stage::Fragment,
+        "#version 300 es\nprecision mediump float;\nin vec2 uv;\nin vec3 n;\nout vec4 c;\n"
+        "void main(){ c = vec4(uv, n.x, 1.0); }\n",
+        "fs3"};
     try {
         link_program({vs3, fs3}, {}, Dialect::ES);
         ADD_FAILURE() << "linked a fragment input no vertex output feeds";
@@ -188,9 +208,12 @@ TEST(Frontend, AFragmentShaderThatReadsAVaryingTheVertexShaderLacksDoesNotLink) 
 
 TEST(Frontend, UniformLocationLookups) {
     std::vector<ShaderSource> s = {
-        {Stage::Vertex, "uniform vec4 v[4];\nstruct L { vec3 p; float k; };\nuniform L lights[2];\n"
-                        "void main(){ gl_Position = v[3] + vec4(lights[1].p, lights[0].k); }\n", "vs"},
-        {Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(1.0); }\n", "fs"},
+        {Stage::Vertex,
+         "uniform vec4 v[4];\nstruct L { vec3 p; float k; };\nuniform L lights[2];\n"
+         "void main(){ gl_Position = v[3] + vec4(lights[1].p, lights[0].k); }\n",
+         "vs"},
+        {Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(1.0); }\n",
+         "fs"},
     };
     LinkedProgram p = link_program(s, {}, Dialect::ES);
     auto v0 = p.iface.uniform_location("v");

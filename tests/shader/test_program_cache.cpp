@@ -30,10 +30,12 @@ std::vector<ShaderSource> full_program(const std::string& salt) {
         {Stage::Vertex,
          "#version 300 es\nin vec4 pos;\nin vec2 uv;\nuniform mat4 mvp;\nuniform vec4 k[3];\n"
          "layout(std140) uniform Scene { vec4 fog; mat4 view; };\nout vec2 v_uv;\n"
-         "void main(){ v_uv = uv; gl_Position = view * mvp * pos + k[2] + fog; } // " + salt + "\n",
+         "void main(){ v_uv = uv; gl_Position = view * mvp * pos + k[2] + fog; } // " +
+             salt + "\n",
          "vs"},
         {Stage::Fragment,
-         "#version 300 es\nprecision mediump float;\nin vec2 v_uv;\nuniform sampler2D a;\nuniform sampler2D b[2];\n"
+         "#version 300 es\nprecision mediump float;\nin vec2 v_uv;\nuniform sampler2D a;\nuniform "
+         "sampler2D b[2];\n"
          "layout(location = 0) out vec4 c0;\nlayout(location = 1) out vec4 c1;\n"
          "void main(){ c0 = texture(a, v_uv); c1 = texture(b[1], v_uv) + texture(b[0], v_uv); }\n",
          "fs"},
@@ -55,7 +57,8 @@ TEST(ProgramCache, ALinkedProgramSurvivesEncodingExactly) {
     EXPECT_EQ(encode_program(*q), bytes);
     // Every truncation, and one byte too many, is not a program.
     for (size_t n = 0; n < bytes.size(); n += 1 + n / 16)
-        EXPECT_FALSE(decode_program(std::string_view(bytes).substr(0, n)).has_value()) << n << " bytes";
+        EXPECT_FALSE(decode_program(std::string_view(bytes).substr(0, n)).has_value())
+            << n << " bytes";
     EXPECT_FALSE(decode_program(bytes + "x").has_value());
     // A count that claims more than is left does not allocate it.
     std::string huge = bytes;
@@ -119,7 +122,8 @@ TEST(ProgramCache, AFolderThatCannotBeWrittenWarnsAndDoesNotFail) {
     c.put("k2", "v");
     const std::string err = testing::internal::GetCapturedStderr();
     EXPECT_NE(err.find("shader cache"), std::string::npos) << err;
-    EXPECT_EQ(err.find("shader cache", err.find("shader cache") + 1), std::string::npos) << "warned once: " << err;
+    EXPECT_EQ(err.find("shader cache", err.find("shader cache") + 1), std::string::npos)
+        << "warned once: " << err;
     EXPECT_FALSE(c.get("k").has_value());
     EXPECT_EQ(c.stats().writes, 0u);
 }
@@ -129,7 +133,8 @@ TEST(ProgramCache, LinkAndCompileUseTheCacheAndNeverKeepAFailure) {
     DiskCache c(dir, "build");
     set_disk_cache(&c);
     // A compile: kept once it succeeds, then answered from the cache.
-    const ShaderSource vs{Stage::Vertex, "attribute vec4 p;\nvoid main(){ gl_Position = p * 2.0; }\n", "vs"};
+    const ShaderSource vs{Stage::Vertex,
+                          "attribute vec4 p;\nvoid main(){ gl_Position = p * 2.0; }\n", "vs"};
     check_compiles(vs, Dialect::ES);
     EXPECT_EQ(c.stats().writes, 1u);
     check_compiles(vs, Dialect::ES);
@@ -157,7 +162,8 @@ TEST(ProgramCache, LinkAndCompileUseTheCacheAndNeverKeepAFailure) {
     EXPECT_TRUE(decode_program(*c.get(key3)).has_value());
     // Failures: each attempt fails with its own message; nothing is written.
     const uint64_t writes = c.stats().writes;
-    const ShaderSource bad{Stage::Fragment, "precision mediump float;\nvoid main(){ gl_FragColor = vec4(nope); }\n",
+    const ShaderSource bad{Stage::Fragment,
+                           "precision mediump float;\nvoid main(){ gl_FragColor = vec4(nope); }\n",
                            "shader 4"};
     for (int i = 0; i < 2; ++i) {
         EXPECT_THROW(check_compiles(bad, Dialect::ES), Error);

@@ -70,16 +70,20 @@ std::vector<uint8_t> uniforms_for(const shader::ProgramInterface& iface, uint32_
     std::vector<uint8_t> u(iface.default_block_size + 16, 0);
     for (const auto& un : iface.uniforms) {
         if (un.is_sampler()) continue;
-        const uint32_t cols = shader::gl_type_columns(un.gl_type), rows = shader::gl_type_components(un.gl_type);
+        const uint32_t cols = shader::gl_type_columns(un.gl_type),
+                       rows = shader::gl_type_components(un.gl_type);
         for (uint32_t e = 0; e < un.array_size; ++e)
             for (uint32_t c = 0; c < cols; ++c)
                 for (uint32_t r = 0; r < rows; ++r) {
-                    const size_t off = size_t(un.offset) + e * un.array_stride + c * un.matrix_stride + r * 4;
+                    const size_t off =
+                        size_t(un.offset) + e * un.array_stride + c * un.matrix_stride + r * 4;
                     const float f = rnd(un.location + e, c * 4 + r, seed);
                     uint32_t bits;
-                    if (un.gl_type == GL_INT || un.gl_type == GL_INT_VEC2 || un.gl_type == GL_INT_VEC3 || un.gl_type == GL_INT_VEC4)
+                    if (un.gl_type == GL_INT || un.gl_type == GL_INT_VEC2 ||
+                        un.gl_type == GL_INT_VEC3 || un.gl_type == GL_INT_VEC4)
                         bits = static_cast<uint32_t>(int32_t(std::fabs(f) * 4));
-                    else if (un.gl_type == GL_BOOL || un.gl_type == GL_BOOL_VEC2 || un.gl_type == GL_BOOL_VEC3 || un.gl_type == GL_BOOL_VEC4)
+                    else if (un.gl_type == GL_BOOL || un.gl_type == GL_BOOL_VEC2 ||
+                             un.gl_type == GL_BOOL_VEC3 || un.gl_type == GL_BOOL_VEC4)
                         bits = f > 0;
                     else
                         bits = std::bit_cast<uint32_t>(f);
@@ -91,7 +95,8 @@ std::vector<uint8_t> uniforms_for(const shader::ProgramInterface& iface, uint32_
 
 // Runs one warp of `p` and returns each output's values per lane, keyed by
 // (built-in, location).
-std::map<std::pair<int, uint32_t>, std::vector<float>> run(const isa::Program& p, const std::vector<uint8_t>& uniforms,
+std::map<std::pair<int, uint32_t>, std::vector<float>> run(const isa::Program& p,
+                                                           const std::vector<uint8_t>& uniforms,
                                                            uint32_t seed) {
     constexpr uint32_t W = 16;
     isa::Warp w;
@@ -108,14 +113,17 @@ std::map<std::pair<int, uint32_t>, std::vector<float>> run(const isa::Program& p
     for (const auto& in : p.inputs) {
         for (size_t k = 0; k < in.regs.size(); ++k)
             for (uint32_t l = 0; l < W; ++l)
-                w.freg(in.regs[k])[l] = in.builtin == isa::Builtin::None ? rnd(in.location * 4 + uint32_t(k), l, seed) : float(l);
+                w.freg(in.regs[k])[l] = in.builtin == isa::Builtin::None
+                                            ? rnd(in.location * 4 + uint32_t(k), l, seed)
+                                            : float(l);
     }
     isa::run(p, w);
     std::map<std::pair<int, uint32_t>, std::vector<float>> out;
     for (const auto& o : p.outputs) {
         auto& v = out[{int(o.builtin), o.location}];
         for (uint16_t r : o.regs)
-            for (uint32_t l = 0; l < W; ++l) v.push_back((w.killed >> l) & 1 ? -12345.0f : w.freg(r)[l]);
+            for (uint32_t l = 0; l < W; ++l)
+                v.push_back((w.killed >> l) & 1 ? -12345.0f : w.freg(r)[l]);
     }
     return out;
 }
@@ -127,7 +135,8 @@ struct Compiled {
 
 Compiled compile(const gcs::ProgramPkt& p) {
     std::vector<shader::ShaderSource> srcs;
-    for (const auto& s : p.shaders) srcs.push_back({static_cast<shader::Stage>(s.stage), s.source, s.label});
+    for (const auto& s : p.shaders)
+        srcs.push_back({static_cast<shader::Stage>(s.stage), s.source, s.label});
     std::map<std::string, uint32_t> bindings;
     for (const auto& b : p.attrib_bindings) bindings[b.name] = b.location;
     Compiled c;
@@ -138,20 +147,23 @@ Compiled compile(const gcs::ProgramPkt& p) {
 
 // Compares the upgraded program's stage with the same source compiled
 // without the upgrade; returns the number of differing values.
-size_t differential(const Compiled& c, shader::Stage stage, const std::string& original_source, uint32_t seed) {
+size_t differential(const Compiled& c, shader::Stage stage, const std::string& original_source,
+                    uint32_t seed) {
     const isa::Program* up = c.native.stage(stage);
     std::map<std::string, uint32_t> in_locs, out_locs;
     if (stage == shader::Stage::Vertex) {
         for (const auto& a : c.linked.iface.attributes) in_locs[a.name] = a.location;
         for (const auto& o : up->outputs) out_locs[o.name] = o.location;
     } else {
-        for (const auto& o : c.native.stage(shader::Stage::Vertex)->outputs) in_locs[o.name] = o.location;
+        for (const auto& o : c.native.stage(shader::Stage::Vertex)->outputs)
+            in_locs[o.name] = o.location;
     }
     shader::LowerOptions opt;
     opt.input_locations = &in_locs;
     opt.output_locations = &out_locs;
     opt.loose_uniforms = true;
-    const auto spirv = shader::compile_without_upgrade({stage, original_source, "direct"}, shader::Dialect::ES);
+    const auto spirv =
+        shader::compile_without_upgrade({stage, original_source, "direct"}, shader::Dialect::ES);
     const isa::Program direct = shader::lower_to_isa(spirv, stage, c.linked.iface, "direct", opt);
     const auto uniforms = uniforms_for(c.linked.iface, seed);
     const auto a = run(*up, uniforms, seed), b = run(direct, uniforms, seed);
@@ -203,7 +215,8 @@ TEST_P(TraceShaders, CompileLowerDisassembleAndMatchWithoutTheUpgrade) {
             }
             if (stage == shader::Stage::TessControl) {
                 EXPECT_GT(isa->tess_output_vertices, 0u) << s.label;
-                EXPECT_NE(dis.find("STPO"), std::string::npos) << s.label << ": control shaders write patch memory";
+                EXPECT_NE(dis.find("STPO"), std::string::npos)
+                    << s.label << ": control shaders write patch memory";
             }
             if (stage == shader::Stage::TessEval) {
                 EXPECT_NE(isa->tess_domain, isa::TessDomain::None) << s.label;
@@ -212,7 +225,8 @@ TEST_P(TraceShaders, CompileLowerDisassembleAndMatchWithoutTheUpgrade) {
             if (shader::detect_version(s.source, shader::Dialect::ES).number != 100) continue;
             for (uint32_t seed : {1u, 2u, 3u})
                 EXPECT_EQ(differential(c, stage, s.source, seed), 0u)
-                    << "program " << p.id << " " << s.label << ": the upgraded shader computes something else";
+                    << "program " << p.id << " " << s.label
+                    << ": the upgraded shader computes something else";
         }
     }
 }
@@ -223,9 +237,11 @@ INSTANTIATE_TEST_SUITE_P(Committed, TraceShaders, ::testing::ValuesIn(test::comm
 TEST(UpgradeDifferential, DetectsAChangeOfMeaning) {
     // The check must be able to fail: a shader compared with a version of
     // itself that samples at swapped coordinates differs.
-    const std::string vs = "attribute vec4 p;\nvarying vec2 uv;\nvoid main() { uv = p.xy; gl_Position = p; }\n";
-    const std::string fs = "precision mediump float;\nvarying vec2 uv;\nuniform sampler2D t;\n"
-                           "void main() { gl_FragColor = texture2D(t, uv); }\n";
+    const std::string vs =
+        "attribute vec4 p;\nvarying vec2 uv;\nvoid main() { uv = p.xy; gl_Position = p; }\n";
+    const std::string fs =
+        "precision mediump float;\nvarying vec2 uv;\nuniform sampler2D t;\n"
+        "void main() { gl_FragColor = texture2D(t, uv); }\n";
     gcs::ProgramPkt p;
     p.shaders = {{0, "vs", vs}, {4, "fs", fs}};
     Compiled c = compile(p);

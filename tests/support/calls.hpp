@@ -15,7 +15,7 @@
 namespace gpusim::test {
 
 class Calls {
-public:
+  public:
     trace::Call make(const std::string& name, std::vector<trace::Value> args,
                      std::optional<trace::Value> ret = std::nullopt, uint32_t flags = 0) {
         auto& sig = sigs_[name];
@@ -23,7 +23,8 @@ public:
             sig = std::make_unique<trace::FunctionSig>();
             sig->id = sigs_.size();
             sig->name = name;
-            for (size_t i = 0; i < args.size(); ++i) sig->arg_names.push_back("a" + std::to_string(i));
+            for (size_t i = 0; i < args.size(); ++i)
+                sig->arg_names.push_back("a" + std::to_string(i));
         }
         trace::Call c;
         c.no = next_++;
@@ -38,7 +39,9 @@ public:
     }
 
     static trace::Value u(uint64_t v) { return trace::Value::uint(v); }
-    static trace::Value i(int64_t v) { return v < 0 ? trace::Value::sint(v) : trace::Value::uint(uint64_t(v)); }
+    static trace::Value i(int64_t v) {
+        return v < 0 ? trace::Value::sint(v) : trace::Value::uint(uint64_t(v));
+    }
     static trace::Value f(float v) { return trace::Value::f32(v); }
     static trace::Value s(const std::string& v) { return trace::Value::string(v); }
     static trace::Value blob(const std::vector<uint8_t>& b) {
@@ -56,7 +59,7 @@ public:
         return trace::Value::array(std::move(e));
     }
 
-private:
+  private:
     std::map<std::string, std::unique_ptr<trace::FunctionSig>> sigs_;
     uint64_t next_ = 0;
 };

@@ -18,22 +18,30 @@
 namespace gpusim::test {
 
 class GlScene {
-public:
+  public:
     // A w x h window; with window_samples, of a config chosen for EGL_SAMPLES.
     explicit GlScene(uint32_t w = 64, uint32_t h = 64, int window_samples = 0)
         : w_(w), h_(h), gpu_(func::PipelineConfig{}, &frames_), tee_{gpu_, targets_}, drv_(tee_) {
         call("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1));
         if (window_samples)
-            call("eglChooseConfig", {Calls::ptr(1), Calls::arr(Calls::i(EGL_SAMPLES), Calls::i(window_samples), Calls::i(EGL_NONE)),
-                                     Calls::arr(Calls::ptr(2)), Calls::i(1), Calls::arr(Calls::i(1))},
+            call("eglChooseConfig",
+                 {Calls::ptr(1),
+                  Calls::arr(Calls::i(EGL_SAMPLES), Calls::i(window_samples), Calls::i(EGL_NONE)),
+                  Calls::arr(Calls::ptr(2)), Calls::i(1), Calls::arr(Calls::i(1))},
                  Calls::u(1));
-        call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50));
-        call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60));
-        call("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
-        drv_.call(c_.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))}, std::nullopt, trace::Call::Fake));
+        call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()},
+             Calls::ptr(0x50));
+        call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()},
+             Calls::ptr(0x60));
+        call("eglMakeCurrent",
+             {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
+        drv_.call(c_.make("glViewport",
+                          {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))},
+                          std::nullopt, trace::Call::Fake));
     }
 
-    void call(const std::string& name, std::vector<trace::Value> args, std::optional<trace::Value> ret = std::nullopt) {
+    void call(const std::string& name, std::vector<trace::Value> args,
+              std::optional<trace::Value> ret = std::nullopt) {
         drv_.call(c_.make(name, std::move(args), std::move(ret)));
     }
 
@@ -41,25 +49,31 @@ public:
     void float_target() {
         call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(90))});
         call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(90)});
-        call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(w_), Calls::i(h_), Calls::i(0),
-                              Calls::u(GL_RGBA), Calls::u(GL_FLOAT), Calls::null()});
+        call("glTexImage2D",
+             {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(w_), Calls::i(h_),
+              Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_FLOAT), Calls::null()});
         call("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(91))});
         call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(91)});
-        call("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(GL_TEXTURE_2D), Calls::u(90), Calls::i(0)});
+        call("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0),
+                                        Calls::u(GL_TEXTURE_2D), Calls::u(90), Calls::i(0)});
     }
 
-    uint32_t program(const std::string& vs, const std::string& fs, const std::map<std::string, uint32_t>& attribs) {
+    uint32_t program(const std::string& vs, const std::string& fs,
+                     const std::map<std::string, uint32_t>& attribs) {
         const uint32_t p = next_ + 2;
         call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(next_));
-        call("glShaderSource", {Calls::u(next_), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
+        call("glShaderSource",
+             {Calls::u(next_), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
         call("glCompileShader", {Calls::u(next_)});
         call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(next_ + 1));
-        call("glShaderSource", {Calls::u(next_ + 1), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
+        call("glShaderSource",
+             {Calls::u(next_ + 1), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
         call("glCompileShader", {Calls::u(next_ + 1)});
         call("glCreateProgram", {}, Calls::u(p));
         call("glAttachShader", {Calls::u(p), Calls::u(next_)});
         call("glAttachShader", {Calls::u(p), Calls::u(next_ + 1)});
-        for (const auto& [n, l] : attribs) call("glBindAttribLocation", {Calls::u(p), Calls::u(l), Calls::s(n)});
+        for (const auto& [n, l] : attribs)
+            call("glBindAttribLocation", {Calls::u(p), Calls::u(l), Calls::s(n)});
         call("glLinkProgram", {Calls::u(p)});
         call("glUseProgram", {Calls::u(p)});
         next_ += 3;
@@ -71,12 +85,14 @@ public:
         std::vector<uint8_t> bytes(data.size() * 4);
         std::memcpy(bytes.data(), data.data(), bytes.size());
         call("glEnableVertexAttribArray", {Calls::u(index)});
-        call("glVertexAttribPointer", {Calls::u(index), Calls::i(comps), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::blob(bytes)});
+        call("glVertexAttribPointer", {Calls::u(index), Calls::i(comps), Calls::u(GL_FLOAT),
+                                       Calls::u(0), Calls::i(0), Calls::blob(bytes)});
     }
 
     void uniform_matrix(uint32_t program, const std::string& name, const float* m) {
         call("glGetUniformLocation", {Calls::u(program), Calls::s(name)}, Calls::i(40 + next_loc_));
-        call("glUniformMatrix4fv", {Calls::i(40 + next_loc_), Calls::i(1), Calls::u(0), Calls::floats(std::vector<float>(m, m + 16))});
+        call("glUniformMatrix4fv", {Calls::i(40 + next_loc_), Calls::i(1), Calls::u(0),
+                                    Calls::floats(std::vector<float>(m, m + 16))});
         ++next_loc_;
     }
 
@@ -97,7 +113,7 @@ public:
     uint32_t width() const { return w_; }
     uint32_t height() const { return h_; }
 
-private:
+  private:
     // Passes packets to the GPU, remembering the current render targets.
     struct Tee final : gcs::PacketSink {
         gcs::PacketSink& next;

@@ -9,7 +9,9 @@
 
 namespace gpusim::test {
 
-inline std::filesystem::path source_dir() { return GPUSIM_SOURCE_DIR; }
+inline std::filesystem::path source_dir() {
+    return GPUSIM_SOURCE_DIR;
+}
 
 struct ManifestEntry {
     std::string name;
@@ -44,7 +46,9 @@ inline std::string test_name(std::string s) {
 
 namespace gpusim::test {
 // GoogleTest prints parameters with this instead of their bytes.
-inline void PrintTo(const ManifestEntry& e, std::ostream* os) { *os << e.name; }
+inline void PrintTo(const ManifestEntry& e, std::ostream* os) {
+    *os << e.name;
+}
 }  // namespace gpusim::test
 
 namespace gpusim::test {
@@ -58,7 +62,8 @@ inline std::map<std::pair<std::string, int>, std::string> reference_notes() {
     while (std::getline(in, line)) {
         std::istringstream row(line);
         std::string name, frame, note;
-        if (std::getline(row, name, '\t') && std::getline(row, frame, '\t') && std::getline(row, note))
+        if (std::getline(row, name, '\t') && std::getline(row, frame, '\t') &&
+            std::getline(row, note))
             out[{name, std::stoi(frame)}] = note;
     }
     return out;

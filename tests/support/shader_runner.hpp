@@ -54,15 +54,20 @@ struct EchoSampler final : isa::TextureSampler {
 };
 
 class FragmentRun {
-public:
+  public:
     // `fs` is a GLSL ES 1.00 (or #version 300/310 es) fragment shader. A
     // pass-through vertex shader declares the same varyings.
     FragmentRun(const std::string& fs, const std::string& varyings_decl, uint32_t width = 16)
         : width_(width) {
-        std::string vs = varyings_decl + "\nattribute vec4 pos;\nvoid main() { gl_Position = pos; }\n";
+        std::string vs =
+            varyings_decl + "\nattribute vec4 pos;\nvoid main() { gl_Position = pos; }\n";
         bool es3 = fs.rfind("#version 3", 0) == 0;
-        if (es3) vs = "#version 300 es\n" + varyings_decl + "\nin vec4 pos;\nvoid main() { gl_Position = pos; }\n";
-        linked_ = shader::link_program({{shader::Stage::Vertex, vs, "vs"}, {shader::Stage::Fragment, fs, "fs"}}, {}, shader::Dialect::ES);
+        if (es3)
+            vs = "#version 300 es\n" + varyings_decl +
+                 "\nin vec4 pos;\nvoid main() { gl_Position = pos; }\n";
+        linked_ = shader::link_program(
+            {{shader::Stage::Vertex, vs, "vs"}, {shader::Stage::Fragment, fs, "fs"}}, {},
+            shader::Dialect::ES);
         native_ = shader::compile_native(linked_, "test");
         fsp_ = native_.stage(shader::Stage::Fragment);
         uniforms_.assign(std::max(16u, linked_.iface.default_block_size), 0);
@@ -77,7 +82,9 @@ public:
         const isa::Program* vsp = native_.stage(shader::Stage::Vertex);
         for (const auto& o : vsp->outputs) {
             if (o.name != name) continue;
-            for (size_t c = 0; c < v.size(); ++c) inputs_.lanes[lane][o.location * 4 + uint32_t(c % o.components) + 4 * uint32_t(c / o.components)] = v[c];
+            for (size_t c = 0; c < v.size(); ++c)
+                inputs_.lanes[lane][o.location * 4 + uint32_t(c % o.components) +
+                                    4 * uint32_t(c / o.components)] = v[c];
             return;
         }
         throw Error("no varying " + name);
@@ -85,11 +92,14 @@ public:
     void uniform(const std::string& name, const std::vector<float>& v) {
         for (const auto& u : linked_.iface.uniforms) {
             if (u.name != name) continue;
-            const uint32_t cols = shader::gl_type_columns(u.gl_type), rows = shader::gl_type_components(u.gl_type);
+            const uint32_t cols = shader::gl_type_columns(u.gl_type),
+                           rows = shader::gl_type_components(u.gl_type);
             for (size_t i = 0; i < v.size(); ++i) {
                 const uint32_t e = uint32_t(i / (cols * rows)), rem = uint32_t(i % (cols * rows));
                 const uint32_t c = rem / rows, r = rem % rows;
-                std::memcpy(uniforms_.data() + u.offset + e * u.array_stride + c * u.matrix_stride + r * 4, &v[i], 4);
+                std::memcpy(
+                    uniforms_.data() + u.offset + e * u.array_stride + c * u.matrix_stride + r * 4,
+                    &v[i], 4);
             }
             return;
         }
@@ -98,7 +108,8 @@ public:
     void uniform_int(const std::string& name, const std::vector<int32_t>& v) {
         for (const auto& u : linked_.iface.uniforms) {
             if (u.name != name) continue;
-            for (size_t i = 0; i < v.size(); ++i) std::memcpy(uniforms_.data() + u.offset + i * u.array_stride, &v[i], 4);
+            for (size_t i = 0; i < v.size(); ++i)
+                std::memcpy(uniforms_.data() + u.offset + i * u.array_stride, &v[i], 4);
             return;
         }
         throw Error("no uniform " + name);
@@ -135,7 +146,7 @@ public:
     EchoSampler& sampler() { return sampler_; }
     uint32_t width() const { return width_; }
 
-private:
+  private:
     uint32_t width_;
     shader::LinkedProgram linked_;
     shader::NativeProgram native_;

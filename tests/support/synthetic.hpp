@@ -18,19 +18,25 @@
 namespace gpusim::test {
 
 class SyntheticTrace {
-public:
+  public:
     // An OpenGL ES context, or with `desktop` an OpenGL 4.5 core one.
     SyntheticTrace(const std::string& path, uint32_t w, uint32_t h, bool desktop = false)
         : w_(w), h_(h), out_(path, {{"process.name", "synthetic"}}) {
         call("eglBindAPI", {Calls::u(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)}, Calls::u(1));
-        call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()}, Calls::ptr(0x50));
-        call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()}, Calls::ptr(0x60));
-        call("eglMakeCurrent", {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
+        call("eglCreateWindowSurface", {Calls::ptr(1), Calls::ptr(2), Calls::u(3), Calls::arr()},
+             Calls::ptr(0x50));
+        call("eglCreateContext", {Calls::ptr(1), Calls::ptr(2), Calls::null(), Calls::arr()},
+             Calls::ptr(0x60));
+        call("eglMakeCurrent",
+             {Calls::ptr(1), Calls::ptr(0x50), Calls::ptr(0x50), Calls::ptr(0x60)}, Calls::u(1));
         // apitrace's fake glViewport after eglMakeCurrent gives the window's size.
-        out_.write(c_.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))}, std::nullopt, trace::Call::Fake));
+        out_.write(c_.make("glViewport",
+                           {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))},
+                           std::nullopt, trace::Call::Fake));
     }
 
-    void call(const std::string& name, std::vector<trace::Value> args, std::optional<trace::Value> ret = std::nullopt) {
+    void call(const std::string& name, std::vector<trace::Value> args,
+              std::optional<trace::Value> ret = std::nullopt) {
         out_.write(c_.make(name, std::move(args), std::move(ret)));
     }
 
@@ -40,7 +46,8 @@ public:
         uint32_t n = 10;
         for (const auto& [type, src] : shaders) {
             call("glCreateShader", {Calls::u(type)}, Calls::u(n));
-            call("glShaderSource", {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()});
+            call("glShaderSource",
+                 {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()});
             call("glCompileShader", {Calls::u(n)});
             call("glAttachShader", {Calls::u(3), Calls::u(n)});
             ++n;
@@ -77,11 +84,14 @@ public:
         }
         call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(7))});
         call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(7)});
-        call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(size), Calls::i(size), Calls::i(0),
-                              Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texels)});
+        call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA),
+                              Calls::i(size), Calls::i(size), Calls::i(0), Calls::u(GL_RGBA),
+                              Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texels)});
         if (mipmaps) call("glGenerateMipmap", {Calls::u(GL_TEXTURE_2D)});
-        call("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(min_filter)});
-        call("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MAG_FILTER), Calls::i(mag_filter)});
+        call("glTexParameteri",
+             {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(min_filter)});
+        call("glTexParameteri",
+             {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MAG_FILTER), Calls::i(mag_filter)});
     }
 
     // Two triangles covering the window, in a vertex buffer at attribute 0.
@@ -91,9 +101,11 @@ public:
         std::memcpy(bytes.data(), v, sizeof v);
         call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(5))});
         call("glBindBuffer", {Calls::u(GL_ARRAY_BUFFER), Calls::u(5)});
-        call("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(int64_t(bytes.size())), Calls::blob(bytes), Calls::u(GL_STATIC_DRAW)});
+        call("glBufferData", {Calls::u(GL_ARRAY_BUFFER), Calls::i(int64_t(bytes.size())),
+                              Calls::blob(bytes), Calls::u(GL_STATIC_DRAW)});
         call("glEnableVertexAttribArray", {Calls::u(0)});
-        call("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0), Calls::i(0), Calls::ptr(0)});
+        call("glVertexAttribPointer", {Calls::u(0), Calls::i(2), Calls::u(GL_FLOAT), Calls::u(0),
+                                       Calls::i(0), Calls::ptr(0)});
     }
 
     // A float uniform of the current program (program() makes program 3).
@@ -122,7 +134,7 @@ public:
 
     void close() { out_.close(); }
 
-private:
+  private:
     uint32_t w_, h_;
     Calls c_;
     trace::Writer out_;
@@ -134,8 +146,9 @@ private:
 // of a texture four times the window's size (nearest, no mipmaps).
 inline void write_bandwidth_scene(const std::string& path, uint32_t frames = 2) {
     SyntheticTrace t(path, 256, 256);
-    t.program("precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
-              "void main() { gl_FragColor = texture2D(tex, uv); }\n");
+    t.program(
+        "precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+        "void main() { gl_FragColor = texture2D(tex, uv); }\n");
     t.texture(1024, GL_NEAREST, GL_NEAREST, false);
     t.quad();
     for (uint32_t f = 0; f < frames; ++f) t.frame();
@@ -145,10 +158,11 @@ inline void write_bandwidth_scene(const std::string& path, uint32_t frames = 2) 
 // Shader bound: a long arithmetic loop per pixel, no memory to speak of.
 inline void write_shader_scene(const std::string& path, uint32_t frames = 2) {
     SyntheticTrace t(path, 128, 128);
-    t.program("precision highp float;\nvarying vec2 uv;\n"
-              "void main() {\n  vec4 c = vec4(uv, 0.5, 1.0);\n"
-              "  for (int i = 0; i < 48; i++) { c = fract(c * 1.37 + c.yzwx * 0.21 + 0.13); }\n"
-              "  gl_FragColor = c;\n}\n");
+    t.program(
+        "precision highp float;\nvarying vec2 uv;\n"
+        "void main() {\n  vec4 c = vec4(uv, 0.5, 1.0);\n"
+        "  for (int i = 0; i < 48; i++) { c = fract(c * 1.37 + c.yzwx * 0.21 + 0.13); }\n"
+        "  gl_FragColor = c;\n}\n");
     t.quad();
     for (uint32_t f = 0; f < frames; ++f) t.frame();
     t.close();
@@ -158,8 +172,9 @@ inline void write_shader_scene(const std::string& path, uint32_t frames = 2) {
 // with `min_filter`.
 inline void write_minified_scene(const std::string& path, uint32_t min_filter) {
     SyntheticTrace t(path, 128, 128);
-    t.program("precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
-              "void main() { gl_FragColor = texture2D(tex, uv * 0.9 + 0.03); }\n");
+    t.program(
+        "precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+        "void main() { gl_FragColor = texture2D(tex, uv * 0.9 + 0.03); }\n");
     t.texture(512, min_filter, GL_LINEAR, true);
     t.quad();
     t.frame();
@@ -172,20 +187,26 @@ inline void write_minified_scene(const std::string& path, uint32_t min_filter) {
 // interpolates the corners; the fragment shader writes the barycentrics.
 inline void write_tessellation_scene(const std::string& path, float level, uint32_t frames = 2) {
     SyntheticTrace t(path, 64, 64, true);
-    t.program({{0x8B31 /* GL_VERTEX_SHADER */, "#version 450 core\nlayout(location = 0) in vec2 pos;\nout vec2 vpos;\n"
-                                               "void main() { vpos = pos; }\n"},
+    t.program({{0x8B31 /* GL_VERTEX_SHADER */,
+                "#version 450 core\nlayout(location = 0) in vec2 pos;\nout vec2 vpos;\n"
+                "void main() { vpos = pos; }\n"},
                {0x8E88 /* GL_TESS_CONTROL_SHADER */,
-                "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vpos[];\nout vec2 tpos[];\nuniform float level;\n"
+                "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vpos[];\nout vec2 "
+                "tpos[];\nuniform float level;\n"
                 "void main() {\n  tpos[gl_InvocationID] = vpos[gl_InvocationID];\n"
-                "  gl_TessLevelOuter[0] = level; gl_TessLevelOuter[1] = level; gl_TessLevelOuter[2] = level;\n"
+                "  gl_TessLevelOuter[0] = level; gl_TessLevelOuter[1] = level; "
+                "gl_TessLevelOuter[2] = level;\n"
                 "  gl_TessLevelInner[0] = level;\n}\n"},
                {0x8E87 /* GL_TESS_EVALUATION_SHADER */,
-                "#version 450 core\nlayout(triangles, equal_spacing, ccw) in;\nin vec2 tpos[];\nout vec3 bary;\n"
+                "#version 450 core\nlayout(triangles, equal_spacing, ccw) in;\nin vec2 "
+                "tpos[];\nout vec3 bary;\n"
                 "void main() {\n  bary = gl_TessCoord;\n"
-                "  vec2 p = tpos[0] * gl_TessCoord.x + tpos[1] * gl_TessCoord.y + tpos[2] * gl_TessCoord.z;\n"
+                "  vec2 p = tpos[0] * gl_TessCoord.x + tpos[1] * gl_TessCoord.y + tpos[2] * "
+                "gl_TessCoord.z;\n"
                 "  gl_Position = vec4(p, 0.0, 1.0);\n}\n"},
                {0x8B30 /* GL_FRAGMENT_SHADER */,
-                "#version 450 core\nin vec3 bary;\nout vec4 color;\nvoid main() { color = vec4(bary, 1.0); }\n"}});
+                "#version 450 core\nin vec3 bary;\nout vec4 color;\nvoid main() { color = "
+                "vec4(bary, 1.0); }\n"}});
     t.call("glGenVertexArrays", {Calls::i(1), Calls::arr(Calls::u(4))});
     t.call("glBindVertexArray", {Calls::u(4)});
     t.quad();
@@ -205,8 +226,10 @@ inline void write_tessellation_scene(const std::string& path, float level, uint3
 // jitter 0 walks the texture in order, jitter 1 jumps to a random texel per
 // pixel (every access a new DRAM row).
 inline const char* kScatterShader =
-    "precision highp float;\nvarying vec2 uv;\nuniform sampler2D tex;\nuniform float scale;\nuniform float jitter;\n"
-    "void main() {\n  vec2 n = fract(sin(vec2(dot(uv, vec2(12.9898, 78.233)), dot(uv, vec2(39.346, 11.135)))) * 43758.5453);\n"
+    "precision highp float;\nvarying vec2 uv;\nuniform sampler2D tex;\nuniform float "
+    "scale;\nuniform float jitter;\n"
+    "void main() {\n  vec2 n = fract(sin(vec2(dot(uv, vec2(12.9898, 78.233)), dot(uv, vec2(39.346, "
+    "11.135)))) * 43758.5453);\n"
     "  gl_FragColor = texture2D(tex, fract(uv * scale + n * jitter));\n}\n";
 
 // DRAM contention and bank conflicts: random texels of a large texture from
@@ -268,10 +291,11 @@ inline void write_overdraw_scene(const std::string& path, uint32_t frames = 3) {
 // dependent texture reads.
 inline void write_latency_scene(const std::string& path, uint32_t frames = 3) {
     SyntheticTrace t(path, 8, 8);
-    t.program("precision highp float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
-              "void main() {\n  vec2 p = uv;\n"
-              "  for (int i = 0; i < 16; i++) { p = texture2D(tex, p).xy; }\n"
-              "  gl_FragColor = vec4(p, 0.0, 1.0);\n}\n");
+    t.program(
+        "precision highp float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+        "void main() {\n  vec2 p = uv;\n"
+        "  for (int i = 0; i < 16; i++) { p = texture2D(tex, p).xy; }\n"
+        "  gl_FragColor = vec4(p, 0.0, 1.0);\n}\n");
     t.texture(1024, GL_NEAREST, GL_NEAREST, false);
     t.quad();
     for (uint32_t f = 0; f < frames; ++f) t.frame();

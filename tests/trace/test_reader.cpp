@@ -72,7 +72,8 @@ void write_snappy(const std::filesystem::path& p, const std::string& raw, size_t
         snappy::Compress(raw.data() + at, std::min(chunk, raw.size() - at), &c);
         uint32_t n = static_cast<uint32_t>(c.size());
         unsigned char len[4] = {static_cast<unsigned char>(n), static_cast<unsigned char>(n >> 8),
-                                static_cast<unsigned char>(n >> 16), static_cast<unsigned char>(n >> 24)};
+                                static_cast<unsigned char>(n >> 16),
+                                static_cast<unsigned char>(n >> 24)};
         out.write(reinterpret_cast<char*>(len), 4);
         out.write(c.data(), static_cast<std::streamsize>(c.size()));
     }
@@ -124,33 +125,55 @@ TEST(TraceReader, Version6HeaderAndProperties) {
 TEST(TraceReader, EveryValueType) {
     Raw r = header6();
     // glTest(a..o): one argument per value type of FORMAT.markdown.
-    const std::vector<std::string> names = {"null", "f",  "t",  "neg", "pos", "flt", "dbl", "str",
-                                            "blob", "en", "bm", "arr", "st",  "ptr", "repr", "wstr"};
+    const std::vector<std::string> names = {"null", "f",   "t",    "neg", "pos", "flt",
+                                            "dbl",  "str", "blob", "en",  "bm",  "arr",
+                                            "st",   "ptr", "repr", "wstr"};
     r.byte(0x00).uint(0).uint(0).str("glTest").uint(names.size());
     for (const auto& n : names) r.str(n);
     uint64_t a = 0;
-    r.byte(0x01).uint(a++).byte(0x00);                           // null
-    r.byte(0x01).uint(a++).byte(0x01);                           // false
-    r.byte(0x01).uint(a++).byte(0x02);                           // true
-    r.byte(0x01).uint(a++).byte(0x03).uint(300);                 // -300
-    r.byte(0x01).uint(a++).byte(0x04).uint(1ull << 40);          // 2^40
-    r.byte(0x01).uint(a++).byte(0x05).f32(1.5f);                 // float
-    r.byte(0x01).uint(a++).byte(0x06).f64(-2.25);                // double
-    r.byte(0x01).uint(a++).byte(0x07).str("hello");              // string
+    r.byte(0x01).uint(a++).byte(0x00);                                // null
+    r.byte(0x01).uint(a++).byte(0x01);                                // false
+    r.byte(0x01).uint(a++).byte(0x02);                                // true
+    r.byte(0x01).uint(a++).byte(0x03).uint(300);                      // -300
+    r.byte(0x01).uint(a++).byte(0x04).uint(1ull << 40);               // 2^40
+    r.byte(0x01).uint(a++).byte(0x05).f32(1.5f);                      // float
+    r.byte(0x01).uint(a++).byte(0x06).f64(-2.25);                     // double
+    r.byte(0x01).uint(a++).byte(0x07).str("hello");                   // string
     r.byte(0x01).uint(a++).byte(0x08).str(std::string("\0\1\2", 3));  // blob
     // enum: sig id 0 with two name/value pairs, then the value.
-    r.byte(0x01).uint(a++).byte(0x09).uint(0).uint(2).str("GL_LESS").byte(0x04).uint(0x201)
-        .str("GL_NEVER").byte(0x04).uint(0x200).byte(0x04).uint(0x201);
+    r.byte(0x01)
+        .uint(a++)
+        .byte(0x09)
+        .uint(0)
+        .uint(2)
+        .str("GL_LESS")
+        .byte(0x04)
+        .uint(0x201)
+        .str("GL_NEVER")
+        .byte(0x04)
+        .uint(0x200)
+        .byte(0x04)
+        .uint(0x201);
     // bitmask: sig id 0 with two flags, value 3.
     r.byte(0x01).uint(a++).byte(0x0a).uint(0).uint(2).str("A").uint(1).str("B").uint(2).uint(3);
     // array of two ints
     r.byte(0x01).uint(a++).byte(0x0b).uint(2).byte(0x04).uint(7).byte(0x03).uint(8);
     // struct: sig id 0 "Point" {x, y}
-    r.byte(0x01).uint(a++).byte(0x0c).uint(0).str("Point").uint(2).str("x").str("y").byte(0x04).uint(1)
-        .byte(0x04).uint(2);
-    r.byte(0x01).uint(a++).byte(0x0d).uint(0xdeadbeef);          // opaque pointer
+    r.byte(0x01)
+        .uint(a++)
+        .byte(0x0c)
+        .uint(0)
+        .str("Point")
+        .uint(2)
+        .str("x")
+        .str("y")
+        .byte(0x04)
+        .uint(1)
+        .byte(0x04)
+        .uint(2);
+    r.byte(0x01).uint(a++).byte(0x0d).uint(0xdeadbeef);                           // opaque pointer
     r.byte(0x01).uint(a++).byte(0x0e).byte(0x07).str("GL_X").byte(0x04).uint(5);  // repr
-    r.byte(0x01).uint(a++).byte(0x0f).uint(2).uint(0x263a).uint(0x41);         // wstring
+    r.byte(0x01).uint(a++).byte(0x0f).uint(2).uint(0x263a).uint(0x41);            // wstring
     r.byte(0x00);
     r.byte(0x01).uint(0).byte(0x02).byte(0x04).uint(42).byte(0x00);  // leave with return 42
     auto p = tmp_path("types.trace");
@@ -231,8 +254,19 @@ TEST(TraceReader, LeaveOrderAcrossThreadsAndFlags) {
     Raw r = header6();
     // Thread 1 enters call 0, thread 2 enters call 1 and leaves first.
     r.byte(0x00).uint(1).uint(0).str("eglWaitGL").uint(0).byte(0x00);
-    r.byte(0x00).uint(2).uint(1).str("glViewport").uint(1).str("x").byte(0x01).uint(0).byte(0x04).uint(3)
-        .byte(0x05).uint(1).byte(0x00);  // CALL_FLAGS with FLAG_FAKE
+    r.byte(0x00)
+        .uint(2)
+        .uint(1)
+        .str("glViewport")
+        .uint(1)
+        .str("x")
+        .byte(0x01)
+        .uint(0)
+        .byte(0x04)
+        .uint(3)
+        .byte(0x05)
+        .uint(1)
+        .byte(0x00);  // CALL_FLAGS with FLAG_FAKE
     r.byte(0x01).uint(1).byte(0x00);
     r.byte(0x01).uint(0).byte(0x00);
     // A call entered and never left.
@@ -279,7 +313,8 @@ TEST(TraceReader, BacktraceFramesAreParsedAndReused) {
         r.byte(0x00).uint(0).uint(0);
         if (k == 0) r.str("glFlush").uint(0);
         r.byte(0x04).uint(1).uint(9);  // one frame, id 9
-        if (k == 0) r.byte(0x01).str("libapp.so").byte(0x02).str("draw").byte(0x04).uint(12).byte(0x00);
+        if (k == 0)
+            r.byte(0x01).str("libapp.so").byte(0x02).str("draw").byte(0x04).uint(12).byte(0x00);
         r.byte(0x00);
         r.byte(0x01).uint(k).byte(0x00);
     }

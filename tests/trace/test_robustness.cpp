@@ -27,7 +27,8 @@ std::filesystem::path write_tmp(const std::string& name, const std::string& byte
     auto dir = std::filesystem::temp_directory_path() / "gpusim_robustness";
     std::filesystem::create_directories(dir);
     auto p = dir / name;
-    std::ofstream(p, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    std::ofstream(p, std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     return p;
 }
 
@@ -72,7 +73,8 @@ TEST_P(Truncated, ClearErrorAtEveryCut) {
     const auto starts = chunk_starts(full);
     std::vector<size_t> cuts = {0, 1, 2, 3, 5, 6, 9, full.size() - 1, full.size() - 3};
     std::mt19937_64 rng(12345);
-    for (int k = 0; k < 20; ++k) cuts.push_back(std::uniform_int_distribution<size_t>(0, full.size() - 1)(rng));
+    for (int k = 0; k < 20; ++k)
+        cuts.push_back(std::uniform_int_distribution<size_t>(0, full.size() - 1)(rng));
     for (size_t s : starts) {
         for (size_t d : {size_t(0), size_t(1), size_t(4), size_t(5)})
             if (s + d < full.size()) cuts.push_back(s + d);
@@ -84,12 +86,16 @@ TEST_P(Truncated, ClearErrorAtEveryCut) {
         bool at_chunk = std::find(starts.begin(), starts.end(), cut) != starts.end() && cut > 2;
         if (err.empty()) {
             // Only a cut between chunks can leave a valid (shorter) trace.
-            EXPECT_TRUE(at_chunk) << "cut at " << cut << " of " << full.size() << " parsed without error";
+            EXPECT_TRUE(at_chunk) << "cut at " << cut << " of " << full.size()
+                                  << " parsed without error";
             EXPECT_LE(calls, total_calls);
         } else {
-            EXPECT_NE(err.find(p.string()), std::string::npos) << "error does not name the file: " << err;
-            EXPECT_TRUE(err.find("truncated") != std::string::npos || err.find("corrupt") != std::string::npos ||
-                        err.find("not a") != std::string::npos || err.find("empty trace") != std::string::npos)
+            EXPECT_NE(err.find(p.string()), std::string::npos)
+                << "error does not name the file: " << err;
+            EXPECT_TRUE(err.find("truncated") != std::string::npos ||
+                        err.find("corrupt") != std::string::npos ||
+                        err.find("not a") != std::string::npos ||
+                        err.find("empty trace") != std::string::npos)
                 << err;
         }
     }

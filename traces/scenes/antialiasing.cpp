@@ -43,7 +43,9 @@
 
 using scene::die;
 
-static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
+static GLuint program(const char* vs, const char* fs) {
+    return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}});
+}
 
 static const char* kVs =
     "#version 330 core\n"
@@ -143,7 +145,8 @@ int main(int argc, char** argv) {
     const int msaa = !strcmp(mode, "msaa4") || !strcmp(mode, "msaa4-deferred");
     const int ssaa = !strcmp(mode, "ssaa4");
     const int deferred = !strcmp(mode, "deferred") || !strcmp(mode, "msaa4-deferred");
-    if (!msaa && !ssaa && !deferred && strcmp(mode, "none")) die("MODE: none, msaa4, ssaa4, deferred or msaa4-deferred");
+    if (!msaa && !ssaa && !deferred && strcmp(mode, "none"))
+        die("MODE: none, msaa4, ssaa4, deferred or msaa4-deferred");
     const int frames = argc > 2 ? atoi(argv[2]) : 4;
     const int width = argc > 4 ? atoi(argv[3]) : 160, height = argc > 4 ? atoi(argv[4]) : 120;
     const int samples = msaa ? 4 : 1;
@@ -170,7 +173,8 @@ int main(int argc, char** argv) {
      * thin triangles from near the hub to the rim, in the z = 0 plane. */
     vtx(-8, 0, 8, 0, 1, 0), vtx(8, 0, 8, 0, 1, 0), vtx(8, 0, -8, 0, 1, 0);
     vtx(-8, 0, 8, 0, 1, 0), vtx(8, 0, -8, 0, 1, 0), vtx(-8, 0, -8, 0, 1, 0);
-    for (int i = 0; i < 5; ++i) scene::sphere(vtx, -4.0f + 2.0f * (float)i, 0.7f, -2.5f, 0.7f, SEG, RINGS);
+    for (int i = 0; i < 5; ++i)
+        scene::sphere(vtx, -4.0f + 2.0f * (float)i, 0.7f, -2.5f, 0.7f, SEG, RINGS);
     const int first_spoke = nverts;
     for (int k = 0; k < SPOKES; ++k) {
         const float a = 6.2831853f * (float)k / SPOKES, w = 0.035f;
@@ -188,7 +192,8 @@ int main(int argc, char** argv) {
         glBindFramebuffer(GL_FRAMEBUFFER, fbo);
         glGenRenderbuffers(2, rb);
         glBindRenderbuffer(GL_RENDERBUFFER, rb[1]);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, msaa ? samples : 0, GL_DEPTH_COMPONENT24, fw, fh);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, msaa ? samples : 0, GL_DEPTH_COMPONENT24,
+                                         fw, fh);
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb[1]);
         if (!deferred) {
             glBindRenderbuffer(GL_RENDERBUFFER, rb[0]);
@@ -201,20 +206,26 @@ int main(int argc, char** argv) {
                 glActiveTexture(GL_TEXTURE0 + k);
                 if (msaa) {
                     glBindTexture(GL_TEXTURE_2D_MULTISAMPLE, gtex[k]);
-                    glTexImage2DMultisample(GL_TEXTURE_2D_MULTISAMPLE, samples, formats[k], fw, fh, GL_TRUE);
-                    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D_MULTISAMPLE, gtex[k], 0);
+                    glTexImage2DMultisample(GL_TEXTURE_2D_MULTISAMPLE, samples, formats[k], fw, fh,
+                                            GL_TRUE);
+                    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k,
+                                           GL_TEXTURE_2D_MULTISAMPLE, gtex[k], 0);
                 } else {
                     glBindTexture(GL_TEXTURE_2D, gtex[k]);
-                    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)formats[k], fw, fh, 0, GL_RGBA, GL_FLOAT, NULL);
+                    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)formats[k], fw, fh, 0, GL_RGBA, GL_FLOAT,
+                                 NULL);
                     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
                     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-                    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D, gtex[k], 0);
+                    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D,
+                                           gtex[k], 0);
                 }
             }
-            const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+            const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1,
+                                    GL_COLOR_ATTACHMENT2};
             glDrawBuffers(3, bufs);
         }
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) die("framebuffer incomplete");
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            die("framebuffer incomplete");
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
     }
 
@@ -224,7 +235,8 @@ int main(int argc, char** argv) {
     scene::look_down(vp, 0.45f, (float)width / (float)height, 0.5f, 40.0f, ey, ez);
     const float identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     const GLfloat lights[16] = {-3, 1.5f, 0, 5, 3, 1.5f, 0, 5, 0, 2.5f, 2, 6, 0, 0.8f, -4, 5};
-    const GLfloat colors[12] = {1.0f, 0.6f, 0.3f, 0.3f, 0.6f, 1.0f, 0.8f, 0.8f, 0.8f, 0.5f, 1.0f, 0.5f};
+    const GLfloat colors[12] = {1.0f, 0.6f, 0.3f, 0.3f, 0.6f, 1.0f,
+                                0.8f, 0.8f, 0.8f, 0.5f, 1.0f, 0.5f};
     const GLfloat background[3] = {0.05f, 0.06f, 0.09f};
 
     glEnable(GL_DEPTH_TEST);
@@ -237,8 +249,10 @@ int main(int argc, char** argv) {
         }
         glBindFramebuffer(GL_FRAMEBUFFER, fbo);
         glViewport(0, 0, fw, fh);
-        if (deferred) glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-        else glClearColor(background[0], background[1], background[2], 1.0f);
+        if (deferred)
+            glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+        else
+            glClearColor(background[0], background[1], background[2], 1.0f);
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         glUseProgram(geo);
         glUniformMatrix4fv(glGetUniformLocation(geo, "vp"), 1, GL_FALSE, vp);
@@ -280,7 +294,8 @@ int main(int argc, char** argv) {
             /* Resolve (msaa4) or downsample (ssaa4) into the window. */
             glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
             glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-            glBlitFramebuffer(0, 0, fw, fh, 0, 0, width, height, GL_COLOR_BUFFER_BIT, ssaa ? GL_LINEAR : GL_NEAREST);
+            glBlitFramebuffer(0, 0, fw, fh, 0, 0, width, height, GL_COLOR_BUFFER_BIT,
+                              ssaa ? GL_LINEAR : GL_NEAREST);
             glBindFramebuffer(GL_FRAMEBUFFER, 0);
         }
         eglSwapBuffers(ed, surf);

@@ -110,12 +110,14 @@ int main(int argc, char** argv) {
     glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, width, height);
     glGenRenderbuffers(1, &depth);
     glBindRenderbuffer(GL_RENDERBUFFER, depth);
-    glRenderbufferStorage(GL_RENDERBUFFER, standard ? GL_DEPTH_COMPONENT24 : GL_DEPTH_COMPONENT32F, width, height);
+    glRenderbufferStorage(GL_RENDERBUFFER, standard ? GL_DEPTH_COMPONENT24 : GL_DEPTH_COMPONENT32F,
+                          width, height);
     glGenFramebuffers(1, &fbo);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) die("framebuffer incomplete");
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        die("framebuffer incomplete");
 
     GLuint vao, vbo;
     glGenVertexArrays(1, &vao);
@@ -126,8 +128,10 @@ int main(int argc, char** argv) {
     glEnableVertexAttribArray(0);
     if (reversed) glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
 
-    const float nn = 0.1f, fa = 5000.0f, t = 1.0f / tanf(0.5f * 0.9f), aspect = (float)width / (float)height;
-    const GLint mvp_loc = glGetUniformLocation(scene, "mvp"), color_loc = glGetUniformLocation(scene, "color");
+    const float nn = 0.1f, fa = 5000.0f, t = 1.0f / tanf(0.5f * 0.9f),
+                aspect = (float)width / (float)height;
+    const GLint mvp_loc = glGetUniformLocation(scene, "mvp"),
+                color_loc = glGetUniformLocation(scene, "color");
     const GLint image_loc = glGetUniformLocation(copy, "image");
     for (int f = 0; f < frames; ++f) {
         if (f == 0) {
@@ -151,9 +155,12 @@ int main(int argc, char** argv) {
                 const double cx = ex + sx[w] * dist[w], cy = ey + sy[w] * dist[w], cz = ez - d;
                 for (int i = 0; i < GRID; ++i)
                     for (int k = 0; k < GRID; ++k) {
-                        const double x0 = cx - half + 2 * half * i / GRID, x1 = cx - half + 2 * half * (i + 1) / GRID;
-                        const double y0 = cy - half + 2 * half * k / GRID, y1 = cy - half + 2 * half * (k + 1) / GRID;
-                        const double q[6][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y0}, {x1, y1}, {x0, y1}};
+                        const double x0 = cx - half + 2 * half * i / GRID,
+                                     x1 = cx - half + 2 * half * (i + 1) / GRID;
+                        const double y0 = cy - half + 2 * half * k / GRID,
+                                     y1 = cy - half + 2 * half * (k + 1) / GRID;
+                        const double q[6][2] = {{x0, y0}, {x1, y0}, {x1, y1},
+                                                {x0, y0}, {x1, y1}, {x0, y1}};
                         for (int c = 0; c < 6; ++c) {
                             *v++ = far_rel ? (GLfloat)(q[c][0] - ex) : (GLfloat)q[c][0];
                             *v++ = far_rel ? (GLfloat)(q[c][1] - ey) : (GLfloat)q[c][1];
@@ -178,8 +185,10 @@ int main(int argc, char** argv) {
         const float pitch = 0.0f, cp = cosf(pitch), sp = sinf(pitch);
         /* view = rotate_x(pitch) * translate(-eye); the translation is in
          * float (absolute) or absent (camera-relative positions). */
-        const float tx = far_rel ? 0.0f : (float)-ex, ty = far_rel ? 0.0f : (float)-ey, tz = far_rel ? 0.0f : (float)-ez;
-        const float view[16] = {1, 0, 0, 0, 0, cp, -sp, 0, 0, sp, cp, 0, tx, cp * ty + sp * tz, -sp * ty + cp * tz, 1};
+        const float tx = far_rel ? 0.0f : (float)-ex, ty = far_rel ? 0.0f : (float)-ey,
+                    tz = far_rel ? 0.0f : (float)-ez;
+        const float view[16] = {
+            1, 0, 0, 0, 0, cp, -sp, 0, 0, sp, cp, 0, tx, cp * ty + sp * tz, -sp * ty + cp * tz, 1};
         float m[16];
         for (int col = 0; col < 4; ++col)
             for (int row = 0; row < 4; ++row) {

@@ -43,7 +43,9 @@ using scene::die;
 using scene::hash;
 using scene::shader;
 
-static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
+static GLuint program(const char* vs, const char* fs) {
+    return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}});
+}
 
 constexpr int MAXL = 256, TILE = 16, MAXT = 256;
 
@@ -74,7 +76,8 @@ static const char* kLight =
     "    float nl = max(dot(n, l), 0.0);\n"
     "    return lc * falloff * (albedo * nl + spec * pow(max(dot(n, h), 0.0), 24.0));\n"
     "}\n"
-    "vec3 albedo_at(vec3 p) { return p.y < 0.01 ? vec3(0.55, 0.55, 0.5) : vec3(0.35, 0.5, 0.8); }\n";
+    "vec3 albedo_at(vec3 p) { return p.y < 0.01 ? vec3(0.55, 0.55, 0.5) : vec3(0.35, 0.5, 0.8); "
+    "}\n";
 
 static const char* kForwardFs =
     "#version 330 core\n"
@@ -160,7 +163,9 @@ static void vtx(float x, float y, float z, float nx, float ny, float nz) {
     GLfloat* v = &verts[nverts++ * 6];
     v[0] = x, v[1] = y, v[2] = z, v[3] = nx, v[4] = ny, v[5] = nz;
 }
-static void sphere(float cx, float cy, float cz, float r) { scene::sphere(vtx, cx, cy, cz, r, SEG, RINGS); }
+static void sphere(float cx, float cy, float cz, float r) {
+    scene::sphere(vtx, cx, cy, cz, r, SEG, RINGS);
+}
 
 int main(int argc, char** argv) {
     scene::program_name = "many_lights";
@@ -196,7 +201,8 @@ int main(int argc, char** argv) {
     vtx(-8, 0, 8, 0, 1, 0), vtx(8, 0, 8, 0, 1, 0), vtx(8, 0, -8, 0, 1, 0);
     vtx(-8, 0, 8, 0, 1, 0), vtx(8, 0, -8, 0, 1, 0), vtx(-8, 0, -8, 0, 1, 0);
     for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) sphere(-4.5f + 3.0f * (float)i, 0.8f, -4.5f + 3.0f * (float)j, 0.8f);
+        for (int j = 0; j < 4; ++j)
+            sphere(-4.5f + 3.0f * (float)i, 0.8f, -4.5f + 3.0f * (float)j, 0.8f);
     const GLuint vao = scene::pos_nrm_vao(verts, nverts);
 
     /* Textures: lights (unit 0), tile lists (unit 4), G-buffer (1-3). */
@@ -215,7 +221,8 @@ int main(int argc, char** argv) {
         glGenTextures(1, &tile_tex);
         glActiveTexture(GL_TEXTURE4);
         glBindTexture(GL_TEXTURE_2D, tile_tex);
-        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, ROWW, tiles_x * tiles_y, 0, GL_RGBA, GL_FLOAT, NULL);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, ROWW, tiles_x * tiles_y, 0, GL_RGBA, GL_FLOAT,
+                     NULL);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     }
@@ -224,7 +231,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < 3; ++k) {
             glActiveTexture(GL_TEXTURE1 + k);
             glBindTexture(GL_TEXTURE_2D, gtex[k]);
-            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, width, height, 0, GL_RGBA, GL_HALF_FLOAT, NULL);
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, width, height, 0, GL_RGBA, GL_HALF_FLOAT,
+                         NULL);
             glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
             glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
         }
@@ -234,11 +242,13 @@ int main(int argc, char** argv) {
         glGenFramebuffers(1, &gfbo);
         glBindFramebuffer(GL_FRAMEBUFFER, gfbo);
         for (int k = 0; k < 3; ++k)
-            glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D, gtex[k], 0);
+            glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D, gtex[k],
+                                   0);
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, gdepth);
         const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
         glDrawBuffers(3, bufs);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) die("G-buffer incomplete");
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            die("G-buffer incomplete");
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
     }
 
@@ -262,11 +272,14 @@ int main(int argc, char** argv) {
          * their number grows, drifting round each frame. */
         const float radius = 2.0f + 10.0f / sqrtf((float)nl);
         for (int i = 0; i < nl; ++i) {
-            const float a = 6.2831853f * hash((unsigned)i * 7u + 1u) + 0.15f * (float)f, r = 7.0f * sqrtf(hash((unsigned)i * 13u + 5u));
+            const float a = 6.2831853f * hash((unsigned)i * 7u + 1u) + 0.15f * (float)f,
+                        r = 7.0f * sqrtf(hash((unsigned)i * 13u + 5u));
             GLfloat* p = &light_data[i * 4];
-            p[0] = r * cosf(a), p[1] = 0.6f + 1.2f * hash((unsigned)i * 3u + 2u), p[2] = r * sinf(a), p[3] = radius;
+            p[0] = r * cosf(a), p[1] = 0.6f + 1.2f * hash((unsigned)i * 3u + 2u),
+            p[2] = r * sinf(a), p[3] = radius;
             GLfloat* col = &light_data[(MAXL + i) * 4];
-            col[0] = 0.4f + 1.2f * hash((unsigned)i + 11u), col[1] = 0.4f + 1.2f * hash((unsigned)i + 23u);
+            col[0] = 0.4f + 1.2f * hash((unsigned)i + 11u),
+            col[1] = 0.4f + 1.2f * hash((unsigned)i + 23u);
             col[2] = 0.4f + 1.2f * hash((unsigned)i + 37u), col[3] = 1.0f;
         }
         glActiveTexture(GL_TEXTURE0);
@@ -311,23 +324,26 @@ int main(int argc, char** argv) {
                 float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
                 int behind = 0;
                 for (int k = 0; k < 8; ++k) {
-                    const float q[4] = {p[0] + ((k & 1) ? p[3] : -p[3]), p[1] + ((k & 2) ? p[3] : -p[3]),
+                    const float q[4] = {p[0] + ((k & 1) ? p[3] : -p[3]),
+                                        p[1] + ((k & 2) ? p[3] : -p[3]),
                                         p[2] + ((k & 4) ? p[3] : -p[3]), 1.0f};
                     float cl[4];
                     for (int row = 0; row < 4; ++row)
-                        cl[row] = mvp[row] * q[0] + mvp[4 + row] * q[1] + mvp[8 + row] * q[2] + mvp[12 + row] * q[3];
+                        cl[row] = mvp[row] * q[0] + mvp[4 + row] * q[1] + mvp[8 + row] * q[2] +
+                                  mvp[12 + row] * q[3];
                     if (cl[3] <= 0.01f) {
                         behind = 1;
                         break;
                     }
-                    const float sx = (cl[0] / cl[3] * 0.5f + 0.5f) * (float)width, sy = (cl[1] / cl[3] * 0.5f + 0.5f) * (float)height;
+                    const float sx = (cl[0] / cl[3] * 0.5f + 0.5f) * (float)width,
+                                sy = (cl[1] / cl[3] * 0.5f + 0.5f) * (float)height;
                     x0 = fminf(x0, sx), x1 = fmaxf(x1, sx), y0 = fminf(y0, sy), y1 = fmaxf(y1, sy);
                 }
                 if (behind) x0 = y0 = -1e9f, x1 = y1 = 1e9f;
                 for (int ty = 0; ty < tiles_y; ++ty)
                     for (int tx = 0; tx < tiles_x; ++tx) {
-                        if (x1 < (float)(tx * TILE) || x0 > (float)((tx + 1) * TILE) || y1 < (float)(ty * TILE) ||
-                            y0 > (float)((ty + 1) * TILE))
+                        if (x1 < (float)(tx * TILE) || x0 > (float)((tx + 1) * TILE) ||
+                            y1 < (float)(ty * TILE) || y0 > (float)((ty + 1) * TILE))
                             continue;
                         GLfloat* row = &tile_data[(ty * tiles_x + tx) * ROWW * 4];
                         const int cnt = (int)row[0];
@@ -337,7 +353,8 @@ int main(int argc, char** argv) {
             }
             glActiveTexture(GL_TEXTURE4);
             glBindTexture(GL_TEXTURE_2D, tile_tex);
-            glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, ROWW, tiles_x * tiles_y, GL_RGBA, GL_FLOAT, tile_data);
+            glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, ROWW, tiles_x * tiles_y, GL_RGBA, GL_FLOAT,
+                            tile_data);
             glClearColor(0.05f, 0.06f, 0.09f, 1.0f);
             glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
             glUseProgram(depth_only);

@@ -87,7 +87,8 @@ static const char* kGgx =
     "    vec3 v = normalize(eye - v_pos);\n"
     "    vec3 h = normalize(l + v);\n"
     "    vec3 albedo = texture2D(albedo_map, v_uv).rgb;\n"
-    "    float nl = max(dot(n, l), 0.0), nv = max(dot(n, v), 1e-3), nh = max(dot(n, h), 0.0), vh = max(dot(v, h), 0.0);\n"
+    "    float nl = max(dot(n, l), 0.0), nv = max(dot(n, v), 1e-3), nh = max(dot(n, h), 0.0), vh = "
+    "max(dot(v, h), 0.0);\n"
     "    float a = 0.35 * 0.35;\n"
     "    float d = nh * nh * (a * a - 1.0) + 1.0;\n"
     "    float D = a * a / (PI * d * d);\n"
@@ -160,7 +161,8 @@ int main(int argc, char** argv) {
     for (int r = 0; r < RINGS; ++r)
         for (int s = 0; s < SEG; ++s) {
             const GLushort a = (GLushort)(r * (SEG + 1) + s), b = (GLushort)(a + SEG + 1);
-            const GLushort q[6] = {a, b, (GLushort)(a + 1), (GLushort)(a + 1), b, (GLushort)(b + 1)};
+            const GLushort q[6] = {
+                a, b, (GLushort)(a + 1), (GLushort)(a + 1), b, (GLushort)(b + 1)};
             memcpy(ix, q, sizeof q);
             ix += 6;
         }
@@ -210,13 +212,29 @@ int main(int argc, char** argv) {
     glUniform1i(glGetUniformLocation(prog, "normal_map"), 0);
     glUniform1i(glGetUniformLocation(prog, "albedo_map"), 1);
 
-    const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.45f), nn = 0.5f, fa = 20.0f;
+    const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.45f), nn = 0.5f,
+                fa = 20.0f;
     /* mvp = perspective * translate(0, 0, -3.2) */
-    const float mvp[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1,
-                           0, 0, -3.2f * (fa + nn) / (nn - fa) + 2 * fa * nn / (nn - fa), 3.2f};
+    const float mvp[16] = {t / aspect,
+                           0,
+                           0,
+                           0,
+                           0,
+                           t,
+                           0,
+                           0,
+                           0,
+                           0,
+                           (fa + nn) / (nn - fa),
+                           -1,
+                           0,
+                           0,
+                           -3.2f * (fa + nn) / (nn - fa) + 2 * fa * nn / (nn - fa),
+                           3.2f};
     glUniformMatrix4fv(glGetUniformLocation(prog, "mvp"), 1, GL_FALSE, mvp);
     glUniform3f(glGetUniformLocation(prog, "eye"), 0.0f, 0.0f, 3.2f);
-    const GLint rot_loc = glGetUniformLocation(prog, "rotation"), light_loc = glGetUniformLocation(prog, "light_pos");
+    const GLint rot_loc = glGetUniformLocation(prog, "rotation"),
+                light_loc = glGetUniformLocation(prog, "light_pos");
     glViewport(0, 0, width, height);
     glEnable(GL_DEPTH_TEST);
     glEnable(GL_CULL_FACE);
@@ -225,7 +243,8 @@ int main(int argc, char** argv) {
         glClearColor(f == 0 ? 0.2f : 0.05f, f == 0 ? 0.2f : 0.06f, f == 0 ? 0.2f : 0.08f, 1.0f);
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         if (f > 0) {
-            const float a = 0.6f + 0.5f * (float)f, c = cosf(0.3f * (float)f), s = sinf(0.3f * (float)f);
+            const float a = 0.6f + 0.5f * (float)f, c = cosf(0.3f * (float)f),
+                        s = sinf(0.3f * (float)f);
             const float rot[9] = {c, 0, -s, 0, 1, 0, s, 0, c};
             glUniformMatrix3fv(rot_loc, 1, GL_FALSE, rot);
             glUniform3f(light_loc, 3.0f * cosf(a), 1.5f, 3.0f * sinf(a) + 1.0f);

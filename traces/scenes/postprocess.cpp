@@ -37,7 +37,9 @@ using scene::shader;
 #define EGL_GL_COLORSPACE_SRGB_KHR 0x3089
 #endif
 
-static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
+static GLuint program(const char* vs, const char* fs) {
+    return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}});
+}
 
 static const char* kSceneVs =
     "#version 330 core\n"
@@ -63,13 +65,15 @@ static const char* kQuadVs =
     "#version 330 core\n"
     "const vec2 corners[3] = vec2[3](vec2(-1.0, -1.0), vec2(3.0, -1.0), vec2(-1.0, 3.0));\n"
     "out vec2 uv;\n"
-    "void main() { uv = corners[gl_VertexID] * 0.5 + 0.5; gl_Position = vec4(corners[gl_VertexID], 0.0, 1.0); }\n";
+    "void main() { uv = corners[gl_VertexID] * 0.5 + 0.5; gl_Position = vec4(corners[gl_VertexID], "
+    "0.0, 1.0); }\n";
 static const char* kBrightFs =
     "#version 330 core\n"
     "in vec2 uv;\n"
     "uniform sampler2D image;\n"
     "layout(location = 0) out vec4 o;\n"
-    "void main() { vec3 c = texture(image, uv).rgb; o = vec4(max(c - vec3(1.0), vec3(0.0)), 1.0); }\n";
+    "void main() { vec3 c = texture(image, uv).rgb; o = vec4(max(c - vec3(1.0), vec3(0.0)), 1.0); "
+    "}\n";
 static const char* kBlurFs =
     "#version 330 core\n"
     "in vec2 uv;\n"
@@ -94,10 +98,13 @@ static const char* kCompositeFs =
     "uniform vec2 texel;\n"
     "uniform float focus;\n"
     "layout(location = 0) out vec4 o;\n"
-    "const vec2 disc[12] = vec2[12](vec2(1.0, 0.0), vec2(0.5, 0.866), vec2(-0.5, 0.866), vec2(-1.0, 0.0),\n"
-    "    vec2(-0.5, -0.866), vec2(0.5, -0.866), vec2(0.5, 0.0), vec2(0.25, 0.433), vec2(-0.25, 0.433),\n"
+    "const vec2 disc[12] = vec2[12](vec2(1.0, 0.0), vec2(0.5, 0.866), vec2(-0.5, 0.866), "
+    "vec2(-1.0, 0.0),\n"
+    "    vec2(-0.5, -0.866), vec2(0.5, -0.866), vec2(0.5, 0.0), vec2(0.25, 0.433), vec2(-0.25, "
+    "0.433),\n"
     "    vec2(-0.5, 0.0), vec2(-0.25, -0.433), vec2(0.25, -0.433));\n"
-    "float linear_depth(float d) { float z = d * 2.0 - 1.0; return 2.0 * 0.5 * 40.0 / (40.0 + 0.5 - z * (40.0 - 0.5)); }\n"
+    "float linear_depth(float d) { float z = d * 2.0 - 1.0; return 2.0 * 0.5 * 40.0 / (40.0 + 0.5 "
+    "- z * (40.0 - 0.5)); }\n"
     "void main() {\n"
     "    float coc = clamp(abs(linear_depth(texture(depth, uv).r) - focus) * 0.35, 0.0, 3.0);\n"
     "    vec3 c = texture(image, uv).rgb;\n"
@@ -116,7 +123,9 @@ static void vtx(float x, float y, float z, float nx, float ny, float nz) {
     GLfloat* v = &verts[nverts++ * 6];
     v[0] = x, v[1] = y, v[2] = z, v[3] = nx, v[4] = ny, v[5] = nz;
 }
-static void sphere(float cx, float cy, float cz, float r) { scene::sphere(vtx, cx, cy, cz, r, SEG, RINGS); }
+static void sphere(float cx, float cy, float cz, float r) {
+    scene::sphere(vtx, cx, cy, cz, r, SEG, RINGS);
+}
 
 static GLuint texture(GLenum internal, GLenum format, GLenum type, int w, int h, GLenum filter) {
     GLuint t;
@@ -136,7 +145,8 @@ static GLuint framebuffer(GLuint color, GLuint depth) {
     glBindFramebuffer(GL_FRAMEBUFFER, f);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
     if (depth) glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth, 0);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) die("framebuffer incomplete");
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        die("framebuffer incomplete");
     return f;
 }
 
@@ -153,19 +163,38 @@ int main(int argc, char** argv) {
     const GLuint blur = program(kQuadVs, kBlurFs), composite = program(kQuadVs, kCompositeFs);
     vtx(-20, 0, 20, 0, 1, 0), vtx(20, 0, 20, 0, 1, 0), vtx(20, 0, -20, 0, 1, 0);
     vtx(-20, 0, 20, 0, 1, 0), vtx(20, 0, -20, 0, 1, 0), vtx(-20, 0, -20, 0, 1, 0);
-    for (int k = 0; k < 7; ++k) sphere(-4.5f + 1.5f * (float)k, 0.7f, -2.0f - 3.0f * (float)k, 0.7f);
+    for (int k = 0; k < 7; ++k)
+        sphere(-4.5f + 1.5f * (float)k, 0.7f, -2.0f - 3.0f * (float)k, 0.7f);
     const GLuint vao = scene::pos_nrm_vao(verts, nverts);
 
     const int hw = width / 2, hh = height / 2;
     const GLuint hdr = texture(GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, width, height, GL_LINEAR);
-    const GLuint depth = texture(GL_DEPTH_COMPONENT24, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, width, height, GL_NEAREST);
+    const GLuint depth = texture(GL_DEPTH_COMPONENT24, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, width,
+                                 height, GL_NEAREST);
     const GLuint half0 = texture(GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, hw, hh, GL_LINEAR);
     const GLuint half1 = texture(GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, hw, hh, GL_LINEAR);
-    const GLuint f_hdr = framebuffer(hdr, depth), f_half0 = framebuffer(half0, 0), f_half1 = framebuffer(half1, 0);
+    const GLuint f_hdr = framebuffer(hdr, depth), f_half0 = framebuffer(half0, 0),
+                 f_half1 = framebuffer(half1, 0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 
-    const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.45f), nn = 0.5f, fa = 40.0f;
-    const float proj[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1, 0, 0, 2 * fa * nn / (nn - fa), 0};
+    const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.45f), nn = 0.5f,
+                fa = 40.0f;
+    const float proj[16] = {t / aspect,
+                            0,
+                            0,
+                            0,
+                            0,
+                            t,
+                            0,
+                            0,
+                            0,
+                            0,
+                            (fa + nn) / (nn - fa),
+                            -1,
+                            0,
+                            0,
+                            2 * fa * nn / (nn - fa),
+                            0};
     for (int f = 0; f < frames; ++f) {
         if (f == 0) {
             glClearColor(0.2f, 0.2f, 0.2f, 1.0f);
@@ -175,7 +204,8 @@ int main(int argc, char** argv) {
         }
         /* Eye at (0.6 f, 2.2, 4), pitched down a little. */
         const float c = cosf(0.25f), s = sinf(0.25f), ex = 0.6f * (float)f, ey = 2.2f, ez = 4.0f;
-        const float view[16] = {1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, -ex, -c * ey + s * ez, -s * ey - c * ez, 1};
+        const float view[16] = {
+            1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, -ex, -c * ey + s * ez, -s * ey - c * ez, 1};
         float mvp[16];
         mul(mvp, proj, view);
         /* Pass 1: the HDR scene. */
@@ -186,7 +216,8 @@ int main(int argc, char** argv) {
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         glUseProgram(scene);
         glUniformMatrix4fv(glGetUniformLocation(scene, "mvp"), 1, GL_FALSE, mvp);
-        const GLint em = glGetUniformLocation(scene, "emissive"), al = glGetUniformLocation(scene, "albedo");
+        const GLint em = glGetUniformLocation(scene, "emissive"),
+                    al = glGetUniformLocation(scene, "albedo");
         glUniform3f(em, 0, 0, 0);
         glUniform3f(al, 0.45f, 0.42f, 0.38f);
         glDrawArrays(GL_TRIANGLES, 0, 6);
@@ -230,7 +261,8 @@ int main(int argc, char** argv) {
         glUniform1i(glGetUniformLocation(composite, "image"), 0);
         glUniform1i(glGetUniformLocation(composite, "depth"), 1);
         glUniform1i(glGetUniformLocation(composite, "bloom"), 2);
-        glUniform2f(glGetUniformLocation(composite, "texel"), 1.0f / (float)width, 1.0f / (float)height);
+        glUniform2f(glGetUniformLocation(composite, "texel"), 1.0f / (float)width,
+                    1.0f / (float)height);
         glUniform1f(glGetUniformLocation(composite, "focus"), 11.0f);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDisable(GL_FRAMEBUFFER_SRGB);

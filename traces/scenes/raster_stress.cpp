@@ -93,23 +93,28 @@ int main(int argc, char** argv) {
             /* Eye space: x right, y up, looking down -z; near 0.1, far 50.
              * Each triangle has one vertex behind the eye (z = +2) and two
              * ahead; the clip-space w of the one behind is negative. */
-            const float nn = 0.1f, fa = 50.0f, t = 1.0f / tanf(0.5f), a = (float)width / (float)height;
+            const float nn = 0.1f, fa = 50.0f, t = 1.0f / tanf(0.5f),
+                        a = (float)width / (float)height;
             for (int k = 0; k < 12; ++k) {
-                const float ang0 = 6.2831853f * (float)k / 12.0f, ang1 = 6.2831853f * (float)(k + 1) / 12.0f;
+                const float ang0 = 6.2831853f * (float)k / 12.0f,
+                            ang1 = 6.2831853f * (float)(k + 1) / 12.0f;
                 const float ex[3] = {0.3f * cosf(ang0), 3.0f * cosf(ang0), 3.0f * cosf(ang1)};
                 const float ey[3] = {0.3f * sinf(ang0), 3.0f * sinf(ang0), 3.0f * sinf(ang1)};
                 const float ez[3] = {2.0f, -4.0f - (float)(k % 3), -4.0f - (float)((k + 1) % 3)};
                 for (int i = 0; i < 3; ++i) {
                     const float cx = t / a * ex[i], cy = t * ey[i];
-                    const float cz = (fa + nn) / (nn - fa) * ez[i] + 2 * fa * nn / (nn - fa), cw = -ez[i];
-                    VTX(cx, cy, cz, cw, hash((unsigned)k * 3u + 1u), 0.3f + 0.7f * hash((unsigned)k + 99u), (float)i / 2.0f);
+                    const float cz = (fa + nn) / (nn - fa) * ez[i] + 2 * fa * nn / (nn - fa),
+                                cw = -ez[i];
+                    VTX(cx, cy, cz, cw, hash((unsigned)k * 3u + 1u),
+                        0.3f + 0.7f * hash((unsigned)k + 99u), (float)i / 2.0f);
                 }
             }
         } else if (f == 2) {
             /* Wedges from the window's centre to two points far outside. */
             const float far_[4] = {1e3f, 1e4f, 1e5f, 1e6f};
             for (int k = 0; k < 8; ++k) {
-                const float r = far_[k % 4], a0 = 6.2831853f * (float)k / 8.0f + 0.1f, a1 = a0 + 6.2831853f / 8.0f;
+                const float r = far_[k % 4], a0 = 6.2831853f * (float)k / 8.0f + 0.1f,
+                            a1 = a0 + 6.2831853f / 8.0f;
                 VTX(0.05f * (float)(k % 3), 0.04f * (float)(k % 2), 0.0f, 1.0f, 1.0f, 0.2f, 0.2f);
                 VTX(r * cosf(a0), r * sinf(a0), 0.0f, 1.0f, 0.2f, 1.0f, 0.2f);
                 VTX(r * cosf(a1), r * sinf(a1), 0.0f, 1.0f, 0.2f, 0.2f, 1.0f);
@@ -121,7 +126,8 @@ int main(int argc, char** argv) {
             glBlendFunc(GL_ONE, GL_ONE);
             const int m = 600;
             for (int k = 0; k < m; ++k) {
-                const float a0 = 6.2831853f * (float)k / (float)m, a1 = 6.2831853f * (float)(k + 1) / (float)m;
+                const float a0 = 6.2831853f * (float)k / (float)m,
+                            a1 = 6.2831853f * (float)(k + 1) / (float)m;
                 const float r = 1.5f;
                 VTX(0.1f, -0.05f, 0.0f, 1.0f, 0.25f, 0.25f, 0.25f);
                 VTX(0.1f + r * cosf(a0), -0.05f + r * sinf(a0), 0.0f, 1.0f, 0.25f, 0.25f, 0.25f);
@@ -135,8 +141,11 @@ int main(int argc, char** argv) {
             static float px[GX + 1][GY + 1], py[GX + 1][GY + 1];
             for (int i = 0; i <= GX; ++i)
                 for (int j = 0; j <= GY; ++j) {
-                    const float jx = (i == 0 || i == GX) ? 0.0f : (hash((unsigned)(i * 131 + j)) - 0.5f) * 0.6f;
-                    const float jy = (j == 0 || j == GY) ? 0.0f : (hash((unsigned)(i * 7 + j * 977)) - 0.5f) * 0.6f;
+                    const float jx =
+                        (i == 0 || i == GX) ? 0.0f : (hash((unsigned)(i * 131 + j)) - 0.5f) * 0.6f;
+                    const float jy = (j == 0 || j == GY)
+                                         ? 0.0f
+                                         : (hash((unsigned)(i * 7 + j * 977)) - 0.5f) * 0.6f;
                     px[i][j] = -0.9f + 1.8f * ((float)i + jx) / (float)GX;
                     py[i][j] = -0.9f + 1.8f * ((float)j + jy) / (float)GY;
                 }
@@ -152,9 +161,11 @@ int main(int argc, char** argv) {
         }
 #undef VTX
         if (count) {
-            glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(count * 7 * (int)sizeof(GLfloat)), verts, GL_STREAM_DRAW);
+            glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(count * 7 * (int)sizeof(GLfloat)), verts,
+                         GL_STREAM_DRAW);
             glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, 7 * sizeof(GLfloat), 0);
-            glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(GLfloat), (const void*)(4 * sizeof(GLfloat)));
+            glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(GLfloat),
+                                  (const void*)(4 * sizeof(GLfloat)));
             glDrawArrays(GL_TRIANGLES, 0, count);
         }
         eglSwapBuffers(ed, surf);

@@ -6,10 +6,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <initializer_list>
-#include <utility>
 #include <cstdlib>
 #include <cstring>
+#include <initializer_list>
+#include <utility>
 
 namespace scene {
 
@@ -50,7 +50,8 @@ inline void mul(float* out, const float* a, const float* b) {
 
 // A program from a vertex and a fragment shader, with attribute locations
 // bound before linking ({location, name} pairs).
-inline GLuint program(const char* vs, const char* fs, std::initializer_list<std::pair<GLuint, const char*>> attribs = {}) {
+inline GLuint program(const char* vs, const char* fs,
+                      std::initializer_list<std::pair<GLuint, const char*>> attribs = {}) {
     GLuint p = glCreateProgram();
     glAttachShader(p, shader(GL_VERTEX_SHADER, vs));
     glAttachShader(p, shader(GL_FRAGMENT_SHADER, fs));
@@ -66,11 +67,28 @@ inline GLuint program(const char* vs, const char* fs, std::initializer_list<std:
 // origin (view = rotate_x(atan(ey / ez)) * translate(-eye)), through a
 // perspective of vertical half-angle half_fov (radians), aspect, near nn and
 // far fa (column-major).
-inline void look_down(float* vp, float half_fov, float aspect, float nn, float fa, float ey, float ez) {
+inline void look_down(float* vp, float half_fov, float aspect, float nn, float fa, float ey,
+                      float ez) {
     const float t = 1.0f / std::tan(half_fov);
-    const float proj[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1, 0, 0, 2 * fa * nn / (nn - fa), 0};
+    const float proj[16] = {t / aspect,
+                            0,
+                            0,
+                            0,
+                            0,
+                            t,
+                            0,
+                            0,
+                            0,
+                            0,
+                            (fa + nn) / (nn - fa),
+                            -1,
+                            0,
+                            0,
+                            2 * fa * nn / (nn - fa),
+                            0};
     const float l = std::sqrt(ey * ey + ez * ez), c = ez / l, s = ey / l;
-    const float view[16] = {1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, -c * ey + s * ez, -s * ey - c * ez, 1};
+    const float view[16] = {
+        1, 0, 0, 0, 0, c, s, 0, 0, -s, c, 0, 0, -c * ey + s * ez, -s * ey - c * ez, 1};
     mul(vp, proj, view);
 }
 
@@ -83,9 +101,12 @@ void sphere(Vtx&& vtx, float cx, float cy, float cz, float r, int segments, int 
             float p[4][3];
             const int ii[4] = {i, i + 1, i + 1, i}, jj[4] = {j, j, j + 1, j + 1};
             for (int k = 0; k < 4; ++k) {
-                const float ph = 3.14159265f * static_cast<float>(ii[k]) / static_cast<float>(rings);
-                const float th = 6.2831853f * static_cast<float>(jj[k]) / static_cast<float>(segments);
-                p[k][0] = std::sin(ph) * std::cos(th), p[k][1] = std::cos(ph), p[k][2] = std::sin(ph) * std::sin(th);
+                const float ph =
+                    3.14159265f * static_cast<float>(ii[k]) / static_cast<float>(rings);
+                const float th =
+                    6.2831853f * static_cast<float>(jj[k]) / static_cast<float>(segments);
+                p[k][0] = std::sin(ph) * std::cos(th), p[k][1] = std::cos(ph),
+                p[k][2] = std::sin(ph) * std::sin(th);
             }
             const int tri[6] = {0, 2, 1, 0, 3, 2};
             for (int k = 0; k < 6; ++k) {
@@ -104,9 +125,11 @@ inline GLuint pos_nrm_vao(const GLfloat* verts, int n) {
     glBindVertexArray(vao);
     glGenBuffers(1, &vbo);
     glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(n * 6 * (int)sizeof(GLfloat)), verts, GL_STATIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(n * 6 * (int)sizeof(GLfloat)), verts,
+                 GL_STATIC_DRAW);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat),
+                          (const void*)(3 * sizeof(GLfloat)));
     glEnableVertexAttribArray(0);
     glEnableVertexAttribArray(1);
     return vao;
@@ -150,26 +173,35 @@ inline Window egl_window(int width, int height, bool desktop, int major, int min
     Window w{};
     w.dpy = XOpenDisplay(nullptr);
     if (!w.dpy) die("cannot open the X display");
-    w.win = XCreateSimpleWindow(w.dpy, DefaultRootWindow(w.dpy), 0, 0, unsigned(width), unsigned(height), 0, 0, 0);
+    w.win = XCreateSimpleWindow(w.dpy, DefaultRootWindow(w.dpy), 0, 0, unsigned(width),
+                                unsigned(height), 0, 0, 0);
     XMapWindow(w.dpy, w.win);
     XFlush(w.dpy);
     w.display = eglGetDisplay(reinterpret_cast<EGLNativeDisplayType>(w.dpy));
-    if (w.display == EGL_NO_DISPLAY || !eglInitialize(w.display, nullptr, nullptr)) die("eglInitialize failed");
+    if (w.display == EGL_NO_DISPLAY || !eglInitialize(w.display, nullptr, nullptr))
+        die("eglInitialize failed");
     EGLint attrs[16];
     int k = 0;
     for (EGLint a : {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8}) attrs[k++] = a;
     if (depth_bits) attrs[k++] = EGL_DEPTH_SIZE, attrs[k++] = depth_bits;
-    for (EGLint a : {EGL_RENDERABLE_TYPE, desktop ? EGL_OPENGL_BIT : EGL_OPENGL_ES2_BIT, EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE})
+    for (EGLint a : {EGL_RENDERABLE_TYPE, desktop ? EGL_OPENGL_BIT : EGL_OPENGL_ES2_BIT,
+                     EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE})
         attrs[k++] = a;
     EGLConfig cfg;
     EGLint n = 0;
     if (!eglChooseConfig(w.display, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
     if (!eglBindAPI(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)) die("eglBindAPI failed");
     const EGLint es[] = {EGL_CONTEXT_CLIENT_VERSION, 2, EGL_NONE};
-    const EGLint gl[] = {EGL_CONTEXT_MAJOR_VERSION, major, EGL_CONTEXT_MINOR_VERSION, minor,
-                         EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    const EGLint gl[] = {EGL_CONTEXT_MAJOR_VERSION,
+                         major,
+                         EGL_CONTEXT_MINOR_VERSION,
+                         minor,
+                         EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                         EGL_NONE};
     w.context = eglCreateContext(w.display, cfg, EGL_NO_CONTEXT, desktop ? gl : es);
-    w.surface = eglCreateWindowSurface(w.display, cfg, static_cast<EGLNativeWindowType>(w.win), surface_attribs);
+    w.surface = eglCreateWindowSurface(w.display, cfg, static_cast<EGLNativeWindowType>(w.win),
+                                       surface_attribs);
     if (w.context == EGL_NO_CONTEXT || w.surface == EGL_NO_SURFACE ||
         !eglMakeCurrent(w.display, w.surface, w.surface, w.context))
         die("no EGL context of the kind asked for");

@@ -42,7 +42,9 @@ using scene::hash;
 using scene::mul;
 using scene::shader;
 
-static GLuint program(const char* vs, const char* fs) { return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}}); }
+static GLuint program(const char* vs, const char* fs) {
+    return scene::program(vs, fs, {{0, "pos"}, {1, "nrm"}});
+}
 
 /* A view from `eye` towards `at`, y up (column-major). */
 static void look_at(float* m, const float* eye, const float* at) {
@@ -53,11 +55,24 @@ static void look_at(float* m, const float* eye, const float* at) {
     l = sqrtf(s[0] * s[0] + s[2] * s[2]);
     s[0] /= l;
     s[2] /= l;
-    const float u[3] = {s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2], s[0] * f[1] - s[1] * f[0]};
-    const float v[16] = {s[0], u[0], -f[0], 0, s[1], u[1], -f[1], 0, s[2], u[2], -f[2], 0,
+    const float u[3] = {s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2],
+                        s[0] * f[1] - s[1] * f[0]};
+    const float v[16] = {s[0],
+                         u[0],
+                         -f[0],
+                         0,
+                         s[1],
+                         u[1],
+                         -f[1],
+                         0,
+                         s[2],
+                         u[2],
+                         -f[2],
+                         0,
                          -(s[0] * eye[0] + s[1] * eye[1] + s[2] * eye[2]),
                          -(u[0] * eye[0] + u[1] * eye[1] + u[2] * eye[2]),
-                         (f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2]), 1};
+                         (f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2]),
+                         1};
     memcpy(m, v, sizeof v);
 }
 
@@ -93,9 +108,12 @@ static const char* kFsHead =
     "in vec3 v_normal;\n"
     "in vec4 v_light;\n"
     "out vec4 color;\n"
-    "const vec2 poisson[16] = vec2[16](vec2(-0.942, -0.399), vec2(0.946, -0.769), vec2(-0.094, -0.929),\n"
-    "    vec2(0.345, 0.294), vec2(-0.916, 0.458), vec2(-0.815, -0.879), vec2(-0.383, 0.277), vec2(0.975, 0.756),\n"
-    "    vec2(0.443, -0.975), vec2(0.537, -0.474), vec2(-0.265, -0.419), vec2(0.792, 0.191), vec2(-0.242, 0.997),\n"
+    "const vec2 poisson[16] = vec2[16](vec2(-0.942, -0.399), vec2(0.946, -0.769), vec2(-0.094, "
+    "-0.929),\n"
+    "    vec2(0.345, 0.294), vec2(-0.916, 0.458), vec2(-0.815, -0.879), vec2(-0.383, 0.277), "
+    "vec2(0.975, 0.756),\n"
+    "    vec2(0.443, -0.975), vec2(0.537, -0.474), vec2(-0.265, -0.419), vec2(0.792, 0.191), "
+    "vec2(-0.242, 0.997),\n"
     "    vec2(-0.814, 0.914), vec2(0.200, 0.786), vec2(0.144, -0.141));\n"
     "const float texel = 1.0 / 256.0;\n"
     "float lit() {\n"
@@ -105,11 +123,13 @@ static const char* kHard = "    return texture(shadow_map, p);\n}\n";
 static const char* kPcf3 =
     "    float sum = 0.0;\n"
     "    for (int y = -1; y <= 1; ++y)\n"
-    "        for (int x = -1; x <= 1; ++x) sum += texture(shadow_map, vec3(p.xy + vec2(x, y) * texel, p.z));\n"
+    "        for (int x = -1; x <= 1; ++x) sum += texture(shadow_map, vec3(p.xy + vec2(x, y) * "
+    "texel, p.z));\n"
     "    return sum / 9.0;\n}\n";
 static const char* kPoisson =
     "    float sum = 0.0;\n"
-    "    for (int i = 0; i < 16; ++i) sum += texture(shadow_map, vec3(p.xy + poisson[i] * 2.5 * texel, p.z));\n"
+    "    for (int i = 0; i < 16; ++i) sum += texture(shadow_map, vec3(p.xy + poisson[i] * 2.5 * "
+    "texel, p.z));\n"
     "    return sum / 16.0;\n}\n";
 static const char* kPcss =
     "    float blockers = 0.0, depth = 0.0;\n"
@@ -121,7 +141,8 @@ static const char* kPcss =
     "    depth /= blockers;\n"
     "    float radius = clamp((p.z - depth) / depth * 40.0, 1.0, 8.0);\n"
     "    float sum = 0.0;\n"
-    "    for (int i = 0; i < 16; ++i) sum += texture(shadow_map, vec3(p.xy + poisson[i] * radius * texel, p.z));\n"
+    "    for (int i = 0; i < 16; ++i) sum += texture(shadow_map, vec3(p.xy + poisson[i] * radius * "
+    "texel, p.z));\n"
     "    return sum / 16.0;\n}\n";
 static const char* kFsTail =
     "void main() {\n"
@@ -150,8 +171,8 @@ static void box(float cx, float cz, float hx, float hy, float hz) {
     const float x0 = cx - hx, x1 = cx + hx, y0 = 0, y1 = 2 * hy, z0 = cz - hz, z1 = cz + hz;
     const float p[8][3] = {{x0, y0, z0}, {x1, y0, z0}, {x1, y1, z0}, {x0, y1, z0},
                            {x0, y0, z1}, {x1, y0, z1}, {x1, y1, z1}, {x0, y1, z1}};
-    const float nx[3] = {1, 0, 0}, mx[3] = {-1, 0, 0}, ny[3] = {0, 1, 0}, my[3] = {0, -1, 0}, nz[3] = {0, 0, 1},
-                mz[3] = {0, 0, -1};
+    const float nx[3] = {1, 0, 0}, mx[3] = {-1, 0, 0}, ny[3] = {0, 1, 0}, my[3] = {0, -1, 0},
+                nz[3] = {0, 0, 1}, mz[3] = {0, 0, -1};
     quad(p[4], p[5], p[6], p[7], nz);
     quad(p[1], p[0], p[3], p[2], mz);
     quad(p[5], p[1], p[2], p[6], nx);
@@ -166,12 +187,18 @@ int main(int argc, char** argv) {
     const char* mode = argv[1];
     const char* filter = NULL;
     int bias = 1;
-    if (!strcmp(mode, "nobias")) filter = kHard, bias = 0;
-    else if (!strcmp(mode, "bias")) filter = kHard;
-    else if (!strcmp(mode, "pcf3")) filter = kPcf3;
-    else if (!strcmp(mode, "poisson")) filter = kPoisson;
-    else if (!strcmp(mode, "pcss")) filter = kPcss;
-    else die("MODE: nobias, bias, pcf3, poisson or pcss");
+    if (!strcmp(mode, "nobias"))
+        filter = kHard, bias = 0;
+    else if (!strcmp(mode, "bias"))
+        filter = kHard;
+    else if (!strcmp(mode, "pcf3"))
+        filter = kPcf3;
+    else if (!strcmp(mode, "poisson"))
+        filter = kPoisson;
+    else if (!strcmp(mode, "pcss"))
+        filter = kPcss;
+    else
+        die("MODE: nobias, bias, pcf3, poisson or pcss");
     const int frames = argc > 2 ? atoi(argv[2]) : 4;
     const int width = argc > 4 ? atoi(argv[3]) : 160, height = argc > 4 ? atoi(argv[4]) : 120;
 
@@ -200,7 +227,8 @@ int main(int argc, char** argv) {
     glGenTextures(1, &map);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, map);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, S, S, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, NULL);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, S, S, 0, GL_DEPTH_COMPONENT,
+                 GL_UNSIGNED_INT, NULL);
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, map);
     glGenSamplers(2, samplers);
@@ -219,14 +247,30 @@ int main(int argc, char** argv) {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, map, 0);
     glDrawBuffer(GL_NONE);
     glReadBuffer(GL_NONE);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) die("framebuffer incomplete");
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        die("framebuffer incomplete");
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 
     glUseProgram(prog);
     glUniform1i(glGetUniformLocation(prog, "shadow_map"), 0);
     glUniform1i(glGetUniformLocation(prog, "depth_map"), 1);
     const float aspect = (float)width / (float)height, t = 1.0f / tanf(0.5f), nn = 0.5f, fa = 60.0f;
-    const float proj[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (fa + nn) / (nn - fa), -1, 0, 0, 2 * fa * nn / (nn - fa), 0};
+    const float proj[16] = {t / aspect,
+                            0,
+                            0,
+                            0,
+                            0,
+                            t,
+                            0,
+                            0,
+                            0,
+                            0,
+                            (fa + nn) / (nn - fa),
+                            -1,
+                            0,
+                            0,
+                            2 * fa * nn / (nn - fa),
+                            0};
     const float eye[3] = {7.0f, 6.0f, 9.0f}, at[3] = {0, 0, 0};
     float view[16], mvp[16];
     look_at(view, eye, at);
@@ -246,7 +290,9 @@ int main(int argc, char** argv) {
         float lview[16], lmvp[16];
         look_at(lview, leye, at);
         const float r = 13.0f, ln = 1.0f, lf = 45.0f;
-        const float ortho[16] = {1 / r, 0, 0, 0, 0, 1 / r, 0, 0, 0, 0, -2 / (lf - ln), 0, 0, 0, -(lf + ln) / (lf - ln), 1};
+        const float ortho[16] = {
+            1 / r, 0, 0, 0, 0, 1 / r, 0, 0, 0, 0, -2 / (lf - ln), 0, 0, 0, -(lf + ln) / (lf - ln),
+            1};
         mul(lmvp, ortho, lview);
 
         glBindFramebuffer(GL_FRAMEBUFFER, fbo);

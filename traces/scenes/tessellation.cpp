@@ -61,7 +61,8 @@ static GLuint program(const char* vs, const char* tcs, const char* tes, const ch
 /* Column-major 4x4 helpers. */
 static void perspective(float* m, float fovy, float aspect, float n, float f) {
     const float t = 1.0f / tanf(0.5f * fovy);
-    const float p[16] = {t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (f + n) / (n - f), -1, 0, 0, 2 * f * n / (n - f), 0};
+    const float p[16] = {
+        t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (f + n) / (n - f), -1, 0, 0, 2 * f * n / (n - f), 0};
     memcpy(m, p, sizeof p);
 }
 
@@ -73,19 +74,32 @@ static void look_at(float* m, const float* eye, const float* at) {
     float s[3] = {f[1] * 0 - f[2] * 1, f[2] * 0 - f[0] * 0, f[0] * 1 - f[1] * 0};
     l = sqrtf(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
     for (int i = 0; i < 3; ++i) s[i] /= l;
-    const float u[3] = {s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2], s[0] * f[1] - s[1] * f[0]};
-    const float v[16] = {s[0], u[0], -f[0], 0, s[1], u[1], -f[1], 0, s[2], u[2], -f[2], 0,
+    const float u[3] = {s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2],
+                        s[0] * f[1] - s[1] * f[0]};
+    const float v[16] = {s[0],
+                         u[0],
+                         -f[0],
+                         0,
+                         s[1],
+                         u[1],
+                         -f[1],
+                         0,
+                         s[2],
+                         u[2],
+                         -f[2],
+                         0,
                          -(s[0] * eye[0] + s[1] * eye[1] + s[2] * eye[2]),
                          -(u[0] * eye[0] + u[1] * eye[1] + u[2] * eye[2]),
-                         (f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2]), 1};
+                         (f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2]),
+                         1};
     memcpy(m, v, sizeof v);
 }
 
 /* The uniform block every mode's shaders declare (std140). */
 struct SceneBlock {
     float mvp[16];
-    float eye[4];     /* xyz: the eye; w: unused */
-    float params[4];  /* x: level scale, y: frame, z, w: mode-specific */
+    float eye[4];    /* xyz: the eye; w: unused */
+    float params[4]; /* x: level scale, y: frame, z, w: mode-specific */
 };
 
 static const char* kBlock =
@@ -157,8 +171,10 @@ static const char* kTerrainFs =
     "out vec4 color;\n"
     "void main() {\n"
     "    float e = 1.0 / 64.0;\n"
-    "    float hx = texture(heightmap, uv + vec2(e, 0.0)).r - texture(heightmap, uv - vec2(e, 0.0)).r;\n"
-    "    float hz = texture(heightmap, uv + vec2(0.0, e)).r - texture(heightmap, uv - vec2(0.0, e)).r;\n"
+    "    float hx = texture(heightmap, uv + vec2(e, 0.0)).r - texture(heightmap, uv - vec2(e, "
+    "0.0)).r;\n"
+    "    float hz = texture(heightmap, uv + vec2(0.0, e)).r - texture(heightmap, uv - vec2(0.0, "
+    "e)).r;\n"
     "    vec3 n = normalize(vec3(-2.5 * hx, 2.0 * 16.0 * e, -2.5 * hz));\n"
     "    float diffuse = max(dot(n, normalize(vec3(0.4, 0.8, 0.3))), 0.0);\n"
     "    vec3 low = vec3(0.15, 0.45, 0.12), high = vec3(0.85, 0.82, 0.78);\n"
@@ -298,9 +314,23 @@ typedef GLXContext (*CreateContextAttribs)(Display*, GLXFBConfig, GLXContext, Bo
 
 /* A window with an OpenGL 4.5 core context through GLX. */
 static Window glx_window(Display* dpy, int width, int height) {
-    const int fb_attrs[] = {GLX_X_RENDERABLE, True, GLX_DRAWABLE_TYPE, GLX_WINDOW_BIT, GLX_RENDER_TYPE, GLX_RGBA_BIT,
-                            GLX_RED_SIZE, 8, GLX_GREEN_SIZE, 8, GLX_BLUE_SIZE, 8, GLX_DEPTH_SIZE, 24,
-                            GLX_DOUBLEBUFFER, True, None};
+    const int fb_attrs[] = {GLX_X_RENDERABLE,
+                            True,
+                            GLX_DRAWABLE_TYPE,
+                            GLX_WINDOW_BIT,
+                            GLX_RENDER_TYPE,
+                            GLX_RGBA_BIT,
+                            GLX_RED_SIZE,
+                            8,
+                            GLX_GREEN_SIZE,
+                            8,
+                            GLX_BLUE_SIZE,
+                            8,
+                            GLX_DEPTH_SIZE,
+                            24,
+                            GLX_DOUBLEBUFFER,
+                            True,
+                            None};
     int n = 0;
     GLXFBConfig* fbc = glXChooseFBConfig(dpy, DefaultScreen(dpy), fb_attrs, &n);
     if (!fbc || n < 1) die("no GLX framebuffer config");
@@ -309,15 +339,21 @@ static Window glx_window(Display* dpy, int width, int height) {
     XSetWindowAttributes swa;
     memset(&swa, 0, sizeof swa);
     swa.colormap = XCreateColormap(dpy, RootWindow(dpy, vi->screen), vi->visual, AllocNone);
-    Window win = XCreateWindow(dpy, RootWindow(dpy, vi->screen), 0, 0, (unsigned)width, (unsigned)height, 0, vi->depth,
-                               InputOutput, vi->visual, CWColormap, &swa);
+    Window win =
+        XCreateWindow(dpy, RootWindow(dpy, vi->screen), 0, 0, (unsigned)width, (unsigned)height, 0,
+                      vi->depth, InputOutput, vi->visual, CWColormap, &swa);
     XMapWindow(dpy, win);
     XFlush(dpy);
     CreateContextAttribs create =
         (CreateContextAttribs)glXGetProcAddressARB((const GLubyte*)"glXCreateContextAttribsARB");
     if (!create) die("no glXCreateContextAttribsARB");
-    const int ctx_attrs[] = {GLX_CONTEXT_MAJOR_VERSION_ARB, 4, GLX_CONTEXT_MINOR_VERSION_ARB, 5,
-                             GLX_CONTEXT_PROFILE_MASK_ARB, GLX_CONTEXT_CORE_PROFILE_BIT_ARB, None};
+    const int ctx_attrs[] = {GLX_CONTEXT_MAJOR_VERSION_ARB,
+                             4,
+                             GLX_CONTEXT_MINOR_VERSION_ARB,
+                             5,
+                             GLX_CONTEXT_PROFILE_MASK_ARB,
+                             GLX_CONTEXT_CORE_PROFILE_BIT_ARB,
+                             None};
     GLXContext ctx = create(dpy, fbc[0], NULL, True, ctx_attrs);
     if (!ctx || !glXMakeCurrent(dpy, win, ctx)) die("no OpenGL 4.5 core context through GLX");
     XFree(vi);
@@ -337,7 +373,8 @@ int main(int argc, char** argv) {
     const char* mode = argv[1];
     const int frames = argc > 2 ? atoi(argv[2]) : 4;
     const int width = argc > 4 ? atoi(argv[3]) : 160, height = argc > 4 ? atoi(argv[4]) : 120;
-    const int terrain = !strcmp(mode, "terrain"), pn = !strcmp(mode, "pn"), iso = !strcmp(mode, "isolines");
+    const int terrain = !strcmp(mode, "terrain"), pn = !strcmp(mode, "pn"),
+              iso = !strcmp(mode, "isolines");
     if (!terrain && !pn && !iso) die("MODE: terrain, pn or isolines");
 
     Display* dpy = XOpenDisplay(NULL);
@@ -349,19 +386,36 @@ int main(int argc, char** argv) {
     if (glx) {
         win = glx_window(dpy, width, height);
     } else {
-        win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width, (unsigned)height, 0, 0, 0);
+        win = XCreateSimpleWindow(dpy, DefaultRootWindow(dpy), 0, 0, (unsigned)width,
+                                  (unsigned)height, 0, 0, 0);
         XMapWindow(dpy, win);
         XFlush(dpy);
         ed = eglGetDisplay((EGLNativeDisplayType)dpy);
         if (ed == EGL_NO_DISPLAY || !eglInitialize(ed, NULL, NULL)) die("eglInitialize failed");
-        const EGLint attrs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_DEPTH_SIZE, 24,
-                                EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_NONE};
+        const EGLint attrs[] = {EGL_RED_SIZE,
+                                8,
+                                EGL_GREEN_SIZE,
+                                8,
+                                EGL_BLUE_SIZE,
+                                8,
+                                EGL_DEPTH_SIZE,
+                                24,
+                                EGL_RENDERABLE_TYPE,
+                                EGL_OPENGL_BIT,
+                                EGL_SURFACE_TYPE,
+                                EGL_WINDOW_BIT,
+                                EGL_NONE};
         EGLConfig cfg;
         EGLint n = 0;
         if (!eglChooseConfig(ed, attrs, &cfg, 1, &n) || n < 1) die("no EGL config");
         if (!eglBindAPI(EGL_OPENGL_API)) die("no desktop OpenGL through EGL");
-        const EGLint ctx_attrs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
-                                    EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+        const EGLint ctx_attrs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                    4,
+                                    EGL_CONTEXT_MINOR_VERSION,
+                                    5,
+                                    EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                    EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                    EGL_NONE};
         ctx = eglCreateContext(ed, cfg, EGL_NO_CONTEXT, ctx_attrs);
         surf = eglCreateWindowSurface(ed, cfg, (EGLNativeWindowType)win, NULL);
         if (ctx == EGL_NO_CONTEXT || surf == EGL_NO_SURFACE || !eglMakeCurrent(ed, surf, surf, ctx))
@@ -371,14 +425,14 @@ int main(int argc, char** argv) {
     const char* head = "#version 450 core\n";
     GLuint prog;
     if (terrain)
-        prog = program(with_block(head, kTerrainVs), with_block(head, kTerrainTcs), with_block(head, kTerrainTes),
-                       with_block(head, kTerrainFs));
+        prog = program(with_block(head, kTerrainVs), with_block(head, kTerrainTcs),
+                       with_block(head, kTerrainTes), with_block(head, kTerrainFs));
     else if (pn)
         prog = program(with_block(head, kPnVs), with_block(head, kPnTcs), with_block(head, kPnTes),
                        with_block(head, kPnFs));
     else
-        prog = program(with_block(head, kIsoVs), with_block(head, kIsoTcs), with_block(head, kIsoTes),
-                       with_block(head, kIsoFs));
+        prog = program(with_block(head, kIsoVs), with_block(head, kIsoTcs),
+                       with_block(head, kIsoTes), with_block(head, kIsoFs));
     glUseProgram(prog);
     glUniformBlockBinding(prog, glGetUniformBlockIndex(prog, "Scene"), 2);
     GLuint ubo;
@@ -425,7 +479,8 @@ int main(int argc, char** argv) {
         for (int y = 0; y < H; ++y)
             for (int x = 0; x < H; ++x) {
                 const float u = (float)x / (H - 1), v = (float)y / (H - 1);
-                float h = 0.5f + 0.35f * sinf(6.5f * u) * cosf(5.0f * v) + 0.25f * sinf(17.0f * u + 9.0f * v);
+                float h = 0.5f + 0.35f * sinf(6.5f * u) * cosf(5.0f * v) +
+                          0.25f * sinf(17.0f * u + 9.0f * v);
                 const float dx = u - 0.3f, dy = v - 0.65f;
                 h += 0.6f * expf(-(dx * dx + dy * dy) * 30.0f);
                 GLfloat* t = &heights[(y * H + x) * 4];
@@ -450,7 +505,8 @@ int main(int argc, char** argv) {
     } else if (pn) {
         /* An octahedron, flat-indexed into 8 triangles, vertex normals
          * pointing out of the centre. */
-        static const float v[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+        static const float v[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                      {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
         static const int tri[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
                                       {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
         GLfloat data[8 * 3 * 6];
@@ -461,7 +517,8 @@ int main(int argc, char** argv) {
             }
         glBufferData(GL_ARRAY_BUFFER, sizeof data, data, GL_STATIC_DRAW);
         glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), 0);
-        glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat), (const void*)(3 * sizeof(GLfloat)));
+        glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(GLfloat),
+                              (const void*)(3 * sizeof(GLfloat)));
         glEnableVertexAttribArray(0);
         glEnableVertexAttribArray(1);
         count = 8 * 3;
@@ -494,7 +551,8 @@ int main(int argc, char** argv) {
             float proj[16], view[16];
             perspective(proj, 1.0f, aspect, 0.1f, 100.0f);
             if (terrain) {
-                const float eye[3] = {-2.0f + 1.2f * (float)f, 4.5f, 11.0f - 1.5f * (float)f}, at[3] = {0, 0.5f, 0};
+                const float eye[3] = {-2.0f + 1.2f * (float)f, 4.5f, 11.0f - 1.5f * (float)f},
+                            at[3] = {0, 0.5f, 0};
                 look_at(view, eye, at);
                 memcpy(b.eye, eye, sizeof eye);
                 b.params[0] = 40.0f;

@@ -36,7 +36,9 @@ using scene::shader;
  * from height h, pitched down by `pitch` radians, at depth offset z0. */
 static void mvp(float* m, float aspect, float h, float pitch, float z0) {
     const float f = 1.0f / tanf(0.5f * 1.0f), n = 0.1f, fa = 200.0f;
-    float p[16] = {f / aspect, 0, 0, 0, 0, f, 0, 0, 0, 0, (fa + n) / (n - fa), -1, 0, 0, 2 * fa * n / (n - fa), 0};
+    float p[16] = {
+        f / aspect, 0, 0, 0, 0, f, 0, 0, 0, 0, (fa + n) / (n - fa), -1, 0, 0, 2 * fa * n / (n - fa),
+        0};
     const float c = cosf(pitch), s = sinf(pitch);
     /* view = rotate_x(pitch) * translate(0, -h, -z0) */
     float v[16] = {1, 0, 0, 0, 0, c, -s, 0, 0, s, c, 0, 0, -h * c - z0 * s, h * s - z0 * c, 1};
@@ -72,7 +74,8 @@ int main(int argc, char** argv) {
     const scene::Window window = scene::egl_window(width, height, false, 2, 0, 16);
     EGLDisplay ed = window.display;
     EGLSurface surf = window.surface;
-    if (aniso > 1 && !strstr((const char*)glGetString(GL_EXTENSIONS), "GL_EXT_texture_filter_anisotropic"))
+    if (aniso > 1 &&
+        !strstr((const char*)glGetString(GL_EXTENSIONS), "GL_EXT_texture_filter_anisotropic"))
         die("GL_EXT_texture_filter_anisotropic is not available");
 
     const char* vs =
