@@ -60,14 +60,32 @@ target_link_libraries(gpusim_mem PUBLIC gpusim_common)
 
 # The timing model: SystemC modules that call the functional model.
 add_library(gpusim_gpu STATIC
-  gpu/sim.cpp
-  gpu/cache_module.cpp
-  gpu/memory_controller.cpp
-  gpu/texture_unit.cpp
-  gpu/shader_core.cpp
-  gpu/fixed_function.cpp
+  gpu/common/sim.cpp
+  gpu/common/stats.cpp
+  gpu/common/interval.cpp
+  gpu/common/ports.cpp
+  gpu/common/topology.cpp
+  gpu/common/timeline_windows.cpp
+  gpu/cache/cache_module.cpp
+  gpu/memory/approximate_dram.cpp
+  gpu/memory/detailed_dram.cpp
+  gpu/memory/memory_controller.cpp
+  gpu/texture/texture_unit.cpp
+  gpu/shader_core/shader_core.cpp
+  gpu/vertex_fetch/vertex_fetch.cpp
+  gpu/clip/primitive_assembly.cpp
+  gpu/tessellator/tessellator.cpp
+  gpu/raster/rasterizer.cpp
+  gpu/rop/rop.cpp
+  gpu/cp/host.cpp
+  gpu/cp/copy_engine.cpp
+  gpu/cp/command_processor.cpp
+  gpu/policy/clustering.cpp
+  gpu/policy/draw_policy.cpp
+  gpu/policy/adaptive.cpp
+  gpu/policy/draw_sampling.cpp
+  gpu/policy/frame_sampling.cpp
   gpu/gpu.cpp
-  gpu/sampling.cpp
   gpu/timeline.cpp
 )
 target_link_libraries(gpusim_gpu PUBLIC gpusim_func gpusim_mem gpusim_dram gpusim_config PkgConfig::SYSTEMC)
@@ -79,6 +97,7 @@ add_library(gpusim_app STATIC
   app/report.cpp
   app/sweep.cpp
   app/jobs.cpp
+  app/simulation.cpp
 )
 target_link_libraries(gpusim_app PUBLIC gpusim_func gpusim_gpu gpusim_driver gpusim_config nlohmann_json::nlohmann_json yaml-cpp)
 
@@ -119,5 +138,5 @@ add_custom_command(OUTPUT ${GPUSIM_EMBEDDED}
 add_library(gpusim_dram STATIC dram/dram.cpp)
 target_link_libraries(gpusim_dram PUBLIC gpusim_common)
 
-add_library(gpusim_config STATIC config/config.cpp ${GPUSIM_EMBEDDED})
-target_link_libraries(gpusim_config PUBLIC gpusim_common gpusim_dram yaml-cpp)
+add_library(gpusim_config STATIC config/config.cpp config/gpu_params.cpp ${GPUSIM_EMBEDDED})
+target_link_libraries(gpusim_config PUBLIC gpusim_common gpusim_dram gpusim_gcs yaml-cpp)

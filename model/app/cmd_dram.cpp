@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "app/commands.hpp"
+#include "config/gpu_params.hpp"
 #include "dram/dram.hpp"
 
 namespace gpusim::app {
@@ -26,7 +27,7 @@ Runner add_dram(CLI::App& app) {
     o->cfg.add(cmd);
     return [o] {
         const config::GpuConfig c = o->cfg.build();
-        const dram::Params p = dram::from_config(c);
+        const dram::Params p = config::dram_params(c);
         dram::TraceResult r = dram::run_trace(p, o->trace);
         const dram::Stats& s = r.stats;
         auto lat = s.read_latencies;

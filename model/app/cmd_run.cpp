@@ -11,12 +11,12 @@
 #include "app/frames.hpp"
 #include "app/progress.hpp"
 #include "app/report.hpp"
+#include "app/simulation.hpp"
 #include "common/error.hpp"
 #include "driver/gl_driver.hpp"
 #include "func/pipeline.hpp"
 #include "gcs/stream.hpp"
 #include "gpu/gpu.hpp"
-#include "gpu/sampling.hpp"
 #include "shader/program_cache.hpp"
 
 namespace gpusim::app {
@@ -80,53 +80,6 @@ struct FrameWriter final : func::FrameSink {
         if (!wanted.empty() && !wanted.count(index)) return;
         func::write_png((dir / frame_name(index)).string(), img);
         ++written;
-    }
-};
-
-struct StopAfter {};
-
-struct FrameLimiter final : gcs::PacketSink {
-    gcs::PacketSink& next;
-    uint32_t last;
-    uint32_t presented = 0;
-    FrameLimiter(gcs::PacketSink& n, uint32_t l) : next(n), last(l) {}
-    void packet(gcs::Packet&& p) override {
-        const bool present = std::holds_alternative<gcs::PresentPkt>(p);
-        next.packet(std::move(p));
-        if (present && presented++ == last) throw StopAfter{};
-    }
-};
-
-// The pass before a timed run: measures the frames and what the trace uses,
-// and keeps the packets so the timed run does not translate the trace again,
-// up to a memory bound past which it drops them and the driver runs twice.
-struct Recorder final : gcs::PacketSink {
-    static constexpr uint64_t kMaxBytes = uint64_t(1) << 30;
-    gpu::FrameFeatures features;
-    std::vector<gcs::Packet> packets;
-    uint64_t bytes = 0;
-    bool overflowed = false;
-    void packet(gcs::Packet&& p) override {
-        features.observe(p);
-        if (overflowed) return;
-        std::visit(
-            [&](const auto& x) {
-                using T = std::decay_t<decltype(x)>;
-                bytes += sizeof(gcs::Packet);
-                if constexpr (std::is_same_v<T, gcs::WriteMemPkt> ||
-                              std::is_same_v<T, gcs::WriteSurfacePkt>)
-                    bytes += x.data.size();
-                if constexpr (std::is_same_v<T, gcs::ProgramPkt>)
-                    for (const auto& s : x.shaders) bytes += s.source.size();
-            },
-            p);
-        if (bytes > kMaxBytes) {
-            overflowed = true;
-            packets.clear();
-            packets.shrink_to_fit();
-            return;
-        }
-        packets.push_back(std::move(p));
     }
 };
 
@@ -201,111 +154,40 @@ Runner add_run(CLI::App& app) {
     cmd->add_flag("-q,--quiet", o->quiet, "no progress output and no summary table");
     return [o] {
         const auto t0 = std::chrono::steady_clock::now();
-        config::GpuConfig gc = o->cfg.build();
+        SimulationOptions so;
+        so.trace = o->trace;
+        so.config = o->cfg.build();
+        config::GpuConfig& gc = so.config;
         if (!o->fidelity.empty()) config::set(gc, "sim.fidelity=" + o->fidelity);
         if (o->warp) config::set(gc, "gpu.warp_width=" + std::to_string(o->warp));
         if (!o->sampling.empty()) config::set(gc, "sim.sampling=" + o->sampling);
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
-        if (!o->timeline.empty() && gc.fidelity == "functional")
-            fail(
-                "--timeline needs a timing fidelity (approximate, detailed or adaptive), not "
-                "functional");
-        if (!o->timeline.empty() && gc.sampling != "none")
-            fail("--timeline needs a run without --sampling");
-        if (gc.fidelity == "functional" && gc.sampling != "none")
-            fail(
-                "--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not "
-                "functional",
-                gc.sampling);
-        fs::create_directories(fs::path(o->out) / "frames");
-        const std::vector<uint32_t> wanted = parse_frames(o->frames);
-        func::PipelineConfig cfg;
-        cfg.warp_width = uint32_t(gc.warp_width);
-        cfg.subpixel_bits = uint32_t(gc.subpixel_bits);
-        cfg.guard_band = float(gc.guard_band);
-        cfg.vertex_cache = uint32_t(gc.vf_cache_entries);
-        cfg.aniso =
-            gc.tex_aniso_filter == "probes" ? func::AnisoFilter::Probes : func::AnisoFilter::Ewa;
+        so.frames = parse_frames(o->frames);
+        so.allow_unsupported = o->allow_unsupported;
+        if (!o->timeline.empty()) so.timeline = o->tl;
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
-        writer.wanted.insert(wanted.begin(), wanted.end());
+        writer.wanted.insert(so.frames.begin(), so.frames.end());
         Progress progress(o->quiet);
         writer.progress = &progress;
-        func::FunctionalGpu gpu(cfg, &writer);
-        writer.gpu = &gpu;
-        const uint32_t last =
-            wanted.empty() ? UINT32_MAX : *std::max_element(wanted.begin(), wanted.end());
-        driver::DriverStats dstats;
-        std::function<void(gcs::PacketSink&)> produce = [&](gcs::PacketSink& sink) {
-            FrameLimiter limit(sink, last);
-            try {
-                if (gcs::is_command_stream(o->trace)) {
-                    gcs::StreamReader r(o->trace);
-                    gcs::Packet p;
-                    while (r.next(p)) limit.packet(std::move(p));
-                } else {
-                    driver::DriverOptions dopts;
-                    dopts.allow_unsupported = o->allow_unsupported;
-                    dstats = driver::replay_trace(o->trace, limit, dopts);
-                }
-            } catch (const StopAfter&) {
-            }
-        };
-        std::unique_ptr<gpu::Gpu> timing;
-        gpu::SamplingPlan plan;
-        gpu::FrameClusters clusters;
-        plan.draws = gc.sampling == "draws";
-        plan.adaptive_dram_utilisation = gc.adaptive_dram;
-        plan.adaptive_mshr_stall = gc.adaptive_mshr;
-        plan.adaptive_row_conflicts = gc.adaptive_conflicts;
-        plan.adaptive_latency = gc.adaptive_latency;
-        gpu::TraceUsage usage;
-        if (gc.fidelity != "functional") {
-            // A pass through the driver alone measures every frame (for frame
-            // sampling) and finds the blocks the trace needs.
-            auto rec = std::make_shared<Recorder>();
-            produce(*rec);
-            const gpu::FrameFeatures& features = rec->features;
-            usage.textures = features.samples_textures();
-            usage.tessellation = features.draws_patches();
-            writer.total_frames = features.frames().size();
+        so.frame_sink = &writer;
+        so.on_frame_count = [&writer](size_t n) {
+            writer.total_frames = n;
             writer.t0 = std::chrono::steady_clock::now();
-            if (!rec->overflowed)
-                produce = [rec](gcs::PacketSink& sink) {
-                    for (auto& p : rec->packets) sink.packet(std::move(p));
-                    rec->packets.clear();
-                };
-            if (gc.sampling == "frames") {
-                const size_t n = features.frames().size();
-                // One frame in twenty by default, and never fewer than two: a
-                // capture's first frame (its uploads) is rarely like the rest.
-                const size_t k = gc.sample_frames
-                                     ? size_t(gc.sample_frames)
-                                     : std::max<size_t>(std::min<size_t>(n, 2), (n + 19) / 20);
-                clusters = gpu::cluster_frames(features.frames(), k);
-                plan.frame_representative = clusters.representative;
-            }
-        }
-        if (gc.fidelity == "functional") {
-            produce(gpu);
-        } else {
-            timing = std::make_unique<gpu::Gpu>(gc, gpu, usage);
-            if (o->topology) fmt::print("{}", timing->topology());
-            if (!o->timeline.empty()) timing->enable_timeline(o->tl);
-            timing->run(produce, plan);
-            if (!o->timeline.empty()) timing->write_timeline(o->timeline);
-        }
+        };
+        if (o->topology)
+            so.on_built = [](const gpu::Gpu& g) { fmt::print("{}", g.topology().print()); };
+        Simulation sim(std::move(so));
+        fs::create_directories(writer.dir);
+        writer.gpu = &sim.functional();
+        sim.run();
+        if (!o->timeline.empty()) sim.write_timeline(o->timeline);
         progress.done();
-        RunInfo info;
-        info.trace = o->trace;
-        info.fidelity = gc.fidelity;
-        info.config = config::values(gc);
-        info.sampling = gc.sampling;
-        info.clusters = clusters;
-        const nlohmann::json report = make_report(info, gpu, wanted, timing.get());
+        const nlohmann::json report = sim.report();
         write_json((fs::path(o->out) / "report.json").string(), report);
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const func::FunctionalGpu& gpu = sim.functional();
         const auto& tot = gpu.totals();
         nlohmann::json host = {
             {"wall_seconds", secs},
@@ -320,7 +202,7 @@ Runner add_run(CLI::App& app) {
                                     {"misses", st.misses},
                                     {"writes", st.writes}};
         }
-        if (timing) {
+        if (sim.timing()) {
             const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
             host["simulated_core_cycles"] = cycles;
             host["simulated_cycles_per_second"] = double(cycles) / secs;
@@ -331,7 +213,7 @@ Runner add_run(CLI::App& app) {
                        gpu.frames().size(), gpu.draws().size(), secs, writer.dir.string());
             fmt::print("{}", summary_table(report));
         }
-        for (const auto& [name, u] : dstats.unsupported)
+        for (const auto& [name, u] : sim.driver_stats().unsupported)
             fmt::print(stderr, "warning: skipped {} unsupported {} calls (first at call {})\n",
                        u.count, name, u.first_call);
         return 0;

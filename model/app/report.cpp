@@ -6,6 +6,10 @@
 #include <fstream>
 
 #include "common/error.hpp"
+#include "gpu/cache/cache_module.hpp"
+#include "gpu/memory/memory_controller.hpp"
+#include "gpu/shader_core/shader_core.hpp"
+#include "gpu/texture/texture_unit.hpp"
 
 namespace gpusim::app {
 
@@ -47,7 +51,7 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
     r["schema"] = "gpusim-report";
     r["version"] = kReportVersion;
     r["trace"] = info.trace;
-    r["fidelity"] = info.fidelity;
+    r["fidelity"] = config::choice_name(info.fidelity);
     r["config"] = info.config;
     r["counter_definitions"] = counter_definitions();
     json frames = json::array();
@@ -76,12 +80,12 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
             jd["level"] = "functional";
             if (timing && i < timing->draws().size()) {
                 const gpu::Interval& iv = timing->draws()[i];
-                if (!iv.after.empty()) {
+                if (iv.simulated()) {
                     jd["timing"] = timing_json(*timing, iv, false);
                     if (iv.from >= 0) jd["timing"]["estimated_from_draw"] = iv.from;
-                    if (iv.level == "estimated") jd["timing"]["scale"] = iv.scale;
+                    if (iv.level == gpu::Level::Estimated) jd["timing"]["scale"] = iv.scale;
                 }
-                jd["level"] = iv.level;
+                jd["level"] = gpu::level_name(iv.level);
             }
             draws.push_back(std::move(jd));
         }
@@ -89,11 +93,12 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
         jf["level"] = "functional";
         if (timed) {
             const gpu::Interval& iv = timing->frames()[f.index];
+            const bool estimated = iv.level == gpu::Level::Estimated;
             const gpu::Interval& src =
-                iv.level == "estimated" && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
+                estimated && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
             jf["timing"] = timing_json(*timing, src, true);
-            jf["level"] = iv.level;
-            if (iv.level == "estimated") jf["timing"]["estimated_from_frame"] = iv.from;
+            jf["level"] = gpu::level_name(iv.level);
+            if (estimated) jf["timing"]["estimated_from_frame"] = iv.from;
         }
         jf["draws"] = std::move(draws);
         frames.push_back(std::move(jf));
@@ -103,11 +108,11 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
     r["totals"] = counters_json(total);
     r["timing"] = nullptr;
     r["statistic_definitions"] = nullptr;
-    json sampling = {{"method", info.sampling}};
+    json sampling = {{"method", config::choice_name(info.sampling)}};
     if (timing) {
         r["statistic_definitions"] = statistic_definitions(*timing);
         r["timing"] = timing_json(*timing, timing->total(), true);
-        if (info.sampling == "frames") {
+        if (info.sampling == config::Sampling::Frames) {
             sampling["detailed_frames"] = info.clusters.representatives;
             // The frame before each representative runs too, to warm the caches.
             json warm = json::array();
@@ -120,14 +125,14 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
             sampling["error_basis"] =
                 "relative spread, within each cluster, of the driver-level frame measures around "
                 "the representative's";
-        } else if (info.sampling == "draws") {
+        } else if (info.sampling == config::Sampling::Draws) {
             uint64_t simulated = 0, estimated = 0;
             double spread = 0;
             for (const auto& d : timing->draws()) {
-                if (d.level == "estimated" && d.from >= 0) {
+                if (d.level == gpu::Level::Estimated && d.from >= 0) {
                     ++estimated;
                     spread += std::fabs(d.scale - 1.0);
-                } else if (d.level != "estimated") {
+                } else if (d.level != gpu::Level::Estimated) {
                     ++simulated;
                 }
             }
@@ -141,9 +146,9 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
     }
     r["sampling"] = sampling;
     r["blocks_built"] = timing ? json(timing->blocks_built()) : json::array();
-    if (timing && timing->plan().adaptive) {
+    if (timing && timing->adaptive_choices()) {
         json a = json::array();
-        for (const auto& c : timing->adaptive_choices())
+        for (const auto& c : *timing->adaptive_choices())
             a.push_back({{"draw", c.draw},
                          {"level", c.detailed ? "detailed" : "approximate"},
                          {"reason", c.reason}});
@@ -170,42 +175,9 @@ using gpu::kClients;
 using gpu::Tick;
 using nlohmann::json;
 
-namespace {
-
-// Differences of the statistics over an interval.
-struct View {
-    const gpu::Gpu& g;
-    const gpu::Interval& iv;
-    uint64_t operator()(const std::string& name) const {
-        const size_t i = g.context().stats.index(name);
-        if (i == std::string::npos || i >= iv.after.size()) return 0;
-        return iv.after[i] - iv.before[i];
-    }
-};
-
-bool starts(const std::string& s, const std::string& p) {
-    return s.rfind(p, 0) == 0;
-}
-bool ends(const std::string& s, const std::string& p) {
-    return s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0;
-}
-
-// Which aggregate a block belongs to: per-core and per-channel blocks are averaged.
-std::string group_of(const std::string& b) {
-    if (starts(b, "core") && ends(b, "_tex_l1")) return "texture_l1";
-    if (starts(b, "core") && ends(b, "_tex")) return "texture";
-    if (starts(b, "core")) return "shader";
-    if (starts(b, "dram.ch")) return "dram";
-    return b;
-}
-
-const char* kModes[] = {"nearest", "bilinear", "trilinear", "anisotropic"};
-
-}  // namespace
-
 json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
-    const View v{g, iv};
     const auto& ctx = g.context();
+    const gpu::GpuStats& st = g.stats();
     const Tick span = iv.end - iv.start;
     json j;
     j["core_cycles"] = ctx.core.cycle_of(span);
@@ -216,52 +188,52 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
         double busy = 0, idle = 0, total = 0;
         std::map<std::string, double> stall;
         int n = 0;
+        bool cache = false;
     };
     std::map<std::string, Agg> groups;
     std::vector<std::string> order;
     json blocks = json::object();
     for (const auto& b : ctx.blocks) {
         const uint64_t total = b.clock->cycle_of(span);
-        const uint64_t busy = v(b.name + ".busy");
+        const uint64_t busy = iv[b.busy];
         uint64_t stalled = 0;
-        json st = json::object();
-        for (const auto& [cause, ptr] : b.stalls) {
-            const uint64_t s = v(b.name + ".stall." + cause);
-            st[cause] = s;
+        json stall = json::object();
+        for (size_t c = 0; c < b.causes.size(); ++c) {
+            const uint64_t s = iv[b.stalls[c]];
+            stall[b.causes[c]] = s;
             stalled += s;
         }
         const uint64_t idle = total > busy + stalled ? total - busy - stalled : 0;
         if (full)
             blocks[b.name] = {{"busy", busy},
-                              {"stall", st},
+                              {"stall", stall},
                               {"idle", idle},
                               {"utilisation", total ? double(busy) / double(total) : 0.0}};
-        const std::string gname = group_of(b.name);
-        if (!groups.count(gname)) order.push_back(gname);
-        Agg& a = groups[gname];
+        if (!groups.count(b.group)) order.push_back(b.group);
+        Agg& a = groups[b.group];
         a.busy += double(busy);
         a.idle += double(idle);
         a.total += double(total);
-        for (const auto& [cause, ptr] : b.stalls)
-            a.stall[cause] += double(v(b.name + ".stall." + cause));
+        for (size_t c = 0; c < b.causes.size(); ++c)
+            a.stall[b.causes[c]] += double(iv[b.stalls[c]]);
         ++a.n;
+        a.cache = b.cache;
     }
     json agg = json::object();
     std::string bottleneck;
     double best = -1;
     for (const auto& name : order) {
         const Agg& a = groups[name];
-        json st = json::object();
-        for (const auto& [c, x] : a.stall) st[c] = uint64_t(x / a.n + 0.5);
+        json stall = json::object();
+        for (const auto& [c, x] : a.stall) stall[c] = uint64_t(x / a.n + 0.5);
         const double util = a.total > 0 ? a.busy / a.total : 0.0;
         agg[name] = {{"busy", uint64_t(a.busy / a.n + 0.5)},
-                     {"stall", st},
+                     {"stall", stall},
                      {"idle", uint64_t(a.idle / a.n + 0.5)},
                      {"utilisation", util},
                      {"units", a.n}};
-        const bool cache = name == "l2" || name == "texture_l1" || name == "vertex_l1" ||
-                           name == "color_cache" || name == "depth_cache";
-        if (!cache && util > best) {
+        // A cache's busy port is not a pipeline stage that limits the frame.
+        if (!a.cache && util > best) {
             best = util;
             bottleneck = name;
         }
@@ -275,53 +247,42 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
     uint64_t resident = 0, core_cycles = 0;
     for (size_t c = 0; c < isa::kNumClasses; ++c) {
         uint64_t n = 0;
-        for (int64_t k = 0; k < g.config().cores; ++k)
-            n += v(fmt::format("core{}.instructions.{}", k, isa::class_name(isa::OpClass(c))));
+        for (const gpu::ShaderCoreStats* core : st.cores) n += iv[core->instructions[c]];
         instr[isa::class_name(isa::OpClass(c))] = n;
     }
-    for (int64_t k = 0; k < g.config().cores; ++k) {
-        resident += v(fmt::format("core{}.resident_warp_cycles", k));
+    for (const gpu::ShaderCoreStats* core : st.cores) {
+        resident += iv[core->resident_warp_cycles];
         core_cycles += ctx.core.cycle_of(span);
     }
     j["shader"] = {{"instructions", instr},
                    {"occupancy", core_cycles ? double(resident) / double(core_cycles) /
-                                                   double(g.config().warps_per_core)
+                                                   double(g.params().core.warps)
                                              : 0.0}};
 
     // Bandwidth per client at each level.
     json l1 = json::object(), l2 = json::object(), dram = json::object(), hits = json::object();
     uint64_t dram_bytes = 0;
     std::map<std::string, std::pair<uint64_t, uint64_t>> hit_by_cache;  // lookups, hits
-    const auto& info = ctx.stats.info();
-    for (size_t i = 0; i < info.size(); ++i) {
-        const std::string& n = info[i].name;
-        const uint64_t d = iv.after.size() > i ? iv.after[i] - iv.before[i] : 0;
-        const size_t dot = n.find('.');
-        if (dot == std::string::npos) continue;
-        const std::string unit = n.substr(0, dot), rest = n.substr(dot + 1);
-        const size_t dot2 = rest.find('.');
-        if (dot2 == std::string::npos) continue;
-        const std::string client = rest.substr(0, dot2), what = rest.substr(dot2 + 1);
-        const bool is_client = [&] {
-            for (size_t c = 0; c < kClients; ++c)
-                if (client == gcs::client_name(Client(c))) return true;
-            return false;
-        }();
-        if (!is_client) continue;
-        const bool l1_cache = ends(unit, "_tex_l1") || unit == "vertex_l1" ||
-                              unit == "color_cache" || unit == "depth_cache";
-        if (what == "bytes" && d) {
-            json& lvl = l1_cache ? l1 : unit == "l2" ? l2 : dram;
-            if (unit == "l2" || l1_cache) lvl[client] = lvl.value(client, uint64_t(0)) + d;
+    for (const gpu::GpuStats::Cache& cache : st.caches) {
+        auto& p = hit_by_cache[cache.group];
+        for (size_t c = 0; c < kClients; ++c) {
+            const gpu::CacheClientStats& cs = cache.stats->client[c];
+            const std::string client = gcs::client_name(Client(c));
+            const uint64_t d = iv[cs.bytes];
+            json& lvl = cache.l1 ? l1 : l2;
+            if (d) lvl[client] = lvl.value(client, uint64_t(0)) + d;
+            p.first += iv[cs.lookups];
+            p.second += iv[cs.hits];
         }
-        if (unit == "dram" && (what == "read_bytes" || what == "write_bytes") && d) {
-            dram[client][what == "read_bytes" ? "read" : "write"] = d;
+    }
+    for (size_t c = 0; c < kClients; ++c) {
+        const std::string client = gcs::client_name(Client(c));
+        for (const auto& [counter, what] : {std::pair{&st.dram->client[c].read_bytes, "read"},
+                                            std::pair{&st.dram->client[c].write_bytes, "write"}}) {
+            const uint64_t d = iv[*counter];
+            if (!d) continue;
+            dram[client][what] = d;
             dram_bytes += d;
-        }
-        if (what == "lookups" || what == "hits") {
-            const std::string key = ends(unit, "_tex_l1") ? "texture_l1" : unit;
-            auto& p = hit_by_cache[key];
-            (what == "lookups" ? p.first : p.second) += d;
         }
     }
     for (const auto& [k, p] : hit_by_cache)
@@ -332,37 +293,41 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
                       {"l2_bytes", l2},
                       {"dram_bytes", dram},
                       {"hit_rates", hits},
-                      {"dram_row_hits", v("dram.row_hits")},
-                      {"dram_row_misses", v("dram.row_misses")},
-                      {"dram_row_conflicts", v("dram.row_conflicts")},
-                      {"dram_refreshes", v("dram.refreshes")},
+                      {"dram_row_hits", iv[st.dram->row_hits]},
+                      {"dram_row_misses", iv[st.dram->row_misses]},
+                      {"dram_row_conflicts", iv[st.dram->row_conflicts]},
+                      {"dram_refreshes", iv[st.dram->refreshes]},
                       {"dram_achieved_gbps", secs > 0 ? double(dram_bytes) / secs / 1e9 : 0.0},
                       {"dram_peak_gbps", dp.org.peak_gbps()}};
     // The texture units by filter mode.
     json tex = json::object();
     for (size_t m = 0; m < 4; ++m) {
         uint64_t texels = 0, probes = 0, lines = 0, hits1 = 0, misses = 0, l2b = 0;
-        for (int64_t k = 0; k < g.config().cores; ++k) {
-            const std::string p = fmt::format("core{}_tex.{}.", k, kModes[m]);
-            texels += v(p + "texels");
-            probes += v(p + "probes");
-            lines += v(p + "lines");
-            hits1 += v(p + "l1_hits");
-            misses += v(p + "l1_misses");
-            l2b += v(fmt::format("core{}_tex_l1.texture.{}.fill_bytes", k, kModes[m]));
+        for (const gpu::TextureUnitStats* t : st.texture_units) {
+            const gpu::TextureModeStats& ms = t->mode[m];
+            texels += iv[ms.texels];
+            probes += iv[ms.probes];
+            lines += iv[ms.lines];
+            hits1 += iv[ms.l1_hits];
+            misses += iv[ms.l1_misses];
         }
-        tex[kModes[m]] = {
+        for (const gpu::GpuStats::Cache& cache : st.caches)
+            if (cache.stats->texture_mode_fill_bytes[m].declared())
+                l2b += iv[cache.stats->texture_mode_fill_bytes[m]];
+        tex[func::filter_mode_name(func::FilterMode(m))] = {
             {"texels", texels},
             {"probes", probes},
             {"lines_requested", lines},
             {"l1_hits", hits1},
             {"l1_misses", misses},
             {"bytes_from_l2", l2b},
-            {"bytes_from_dram", v(fmt::format("dram.texture.{}.read_bytes", kModes[m]))}};
+            {"bytes_from_dram", iv[st.dram->texture_mode_read_bytes[m]]}};
     }
     j["texture"] = tex;
     if (full) {
+        // Every statistic that moved, by its name.
         json all = json::object();
+        const auto& info = ctx.stats.info();
         for (size_t i = 0; i < info.size(); ++i)
             if (iv.after.size() > i && iv.after[i] != iv.before[i])
                 all[info[i].name] = iv.after[i] - iv.before[i];

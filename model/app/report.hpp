@@ -11,7 +11,7 @@
 
 #include "func/pipeline.hpp"
 #include "gpu/gpu.hpp"
-#include "gpu/sampling.hpp"
+#include "gpu/policy/clustering.hpp"
 
 namespace gpusim::app {
 
@@ -19,9 +19,9 @@ inline constexpr int kReportVersion = 3;
 
 struct RunInfo {
     std::string trace;
-    std::string fidelity = "functional";
+    config::Fidelity fidelity = config::Fidelity::Functional;
     nlohmann::json config;
-    std::string sampling = "none";
+    config::Sampling sampling = config::Sampling::None;
     gpu::FrameClusters clusters;  // frame sampling's choice
 };
 

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "common/error.hpp"
-#include "dram/dram.hpp"
+#include "config/gpu_params.hpp"
 
 namespace gpusim::config {
 
@@ -74,27 +74,54 @@ bool parse_flag(const std::string& where, const ParamInfo& p, const std::string&
     bad_value(where, p, v, "true or false");
 }
 
-#define GPUSIM_PARSE_int(where, p, v) parse_int(where, p, v)
-#define GPUSIM_PARSE_real(where, p, v) parse_real(where, p, v)
-#define GPUSIM_PARSE_flag(where, p, v) parse_flag(where, p, v)
-#define GPUSIM_PARSE_text(where, p, v) (v)
-#define GPUSIM_SHOW_int(x) std::to_string(x)
-#define GPUSIM_SHOW_real(x) fmt::format("{}", x)
-#define GPUSIM_SHOW_flag(x) std::string((x) ? "true" : "false")
-#define GPUSIM_SHOW_text(x) (x)
+template <typename E>
+E parse_choice(const std::string& where, const ParamInfo& p, const std::string& v) {
+    const auto& names = choice_names<E>();
+    for (size_t i = 0; i < names.size(); ++i)
+        if (names[i] == v) return E(i);
+    fail("{}: '{}' must be {}, not '{}'", where, p.key, choice_list(names), v);
+}
+
+// A value of the field's type from its text, and back.
+template <typename T>
+T parse(const std::string& where, const ParamInfo& p, const std::string& v) {
+    if constexpr (std::is_same_v<T, int64_t>)
+        return parse_int(where, p, v);
+    else if constexpr (std::is_same_v<T, double>)
+        return parse_real(where, p, v);
+    else if constexpr (std::is_same_v<T, bool>)
+        return parse_flag(where, p, v);
+    else if constexpr (std::is_same_v<T, std::string>)
+        return v;
+    else
+        return parse_choice<T>(where, p, v);
+}
+
+template <typename T>
+std::string show(const T& x) {
+    if constexpr (std::is_same_v<T, int64_t>)
+        return std::to_string(x);
+    else if constexpr (std::is_same_v<T, double>)
+        return fmt::format("{}", x);
+    else if constexpr (std::is_same_v<T, bool>)
+        return x ? "true" : "false";
+    else if constexpr (std::is_same_v<T, std::string>)
+        return x;
+    else
+        return choice_name(x);
+}
 
 const std::vector<Setter>& setters() {
     static const std::vector<Setter> table = [] {
         std::vector<Setter> t;
         const GpuConfig d;
-#define GPUSIM_SETTER(f, key, type, def, unit, lo, hi, desc)                                       \
-    t.push_back(                                                                                   \
-        Setter{ParamInfo{key, #type, unit, desc, GPUSIM_SHOW_##type(d.f), double(lo), double(hi)}, \
-               [](GpuConfig& c, const std::string& where, const std::string& v) {                  \
-                   ParamInfo p{key, #type, unit, desc, "", double(lo), double(hi)};                \
-                   c.f = GPUSIM_PARSE_##type(where, p, v);                                         \
-               },                                                                                  \
-               [](const GpuConfig& c) { return GPUSIM_SHOW_##type(c.f); }});
+#define GPUSIM_SETTER(f, key, type, def, unit, lo, hi, desc)                                 \
+    t.push_back(Setter{ParamInfo{key, #type, unit, desc, show(d.f), double(lo), double(hi)}, \
+                       [](GpuConfig& c, const std::string& where, const std::string& v) {    \
+                           ParamInfo p{key, #type, unit, desc, "", double(lo), double(hi)};  \
+                           c.f = parse<decltype(c.f)>(where, p, v);                          \
+                       },                                                                    \
+                       [](const GpuConfig& c) { return show(c.f); }});
         GPUSIM_CONFIG_PARAMS(GPUSIM_SETTER)
 #undef GPUSIM_SETTER
         return t;
@@ -115,22 +142,10 @@ void check(const GpuConfig& c, const std::string& where) {
     if (!pow2(c.tile_width) || !pow2(c.tile_height))
         fail("{}: 'mem.tile_width' and 'mem.tile_height' must be powers of two, not {}x{}", where,
              c.tile_width, c.tile_height);
-    if (c.scheduler != "gto" && c.scheduler != "lrr")
-        fail("{}: 'gpu.scheduler' must be gto or lrr, not '{}'", where, c.scheduler);
-    if (c.tex_aniso_filter != "ewa" && c.tex_aniso_filter != "probes")
-        fail("{}: 'tex.aniso_filter' must be ewa or probes, not '{}'", where, c.tex_aniso_filter);
-    if (c.l2_replacement != "lru" && c.l2_replacement != "fifo")
-        fail("{}: 'l2.replacement' must be lru or fifo, not '{}'", where, c.l2_replacement);
     if (!pow2(c.l2_line) || !pow2(c.tex_l1_line))
         fail("{}: cache line sizes must be powers of two", where);
-    if (c.fidelity != "functional" && c.fidelity != "approximate" && c.fidelity != "detailed" &&
-        c.fidelity != "adaptive")
-        fail("{}: 'sim.fidelity' must be functional, approximate, detailed or adaptive, not '{}'",
-             where, c.fidelity);
-    if (c.sampling != "none" && c.sampling != "frames" && c.sampling != "draws")
-        fail("{}: 'sim.sampling' must be none, frames or draws, not '{}'", where, c.sampling);
     try {
-        (void)dram::from_config(c);
+        (void)dram_params(c);
     } catch (const Error& e) {
         std::string m = e.what();
         if (m.rfind("config: ", 0) == 0) m = m.substr(8);
@@ -200,6 +215,25 @@ void apply_dram_preset(GpuConfig& c, const std::string& name, const std::string&
 
 }  // namespace
 
+std::vector<std::string> choice_names_of(std::string_view enumerators) {
+    std::vector<std::string> out(1);
+    for (char ch : enumerators) {
+        if (ch == ',') {
+            out.emplace_back();
+        } else if (!std::isspace(static_cast<unsigned char>(ch))) {
+            out.back() += char(std::tolower(static_cast<unsigned char>(ch)));
+        }
+    }
+    return out;
+}
+
+std::string choice_list(const std::vector<std::string>& names) {
+    std::string s;
+    for (size_t i = 0; i < names.size(); ++i)
+        s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+    return s;
+}
+
 const std::vector<ParamInfo>& parameters() {
     static const std::vector<ParamInfo> list = [] {
         std::vector<ParamInfo> v;
@@ -249,7 +283,7 @@ std::string dump(const GpuConfig& c) {
     std::string out;
     for (const auto& s : setters()) {
         const std::string v = s.get(c);
-        const bool quote = s.info.type == "text";
+        const bool quote = s.info.type == "text" || s.info.type == "choice";
         out += fmt::format("{}: {}\n", s.info.key, quote ? "\"" + v + "\"" : v);
     }
     return out;

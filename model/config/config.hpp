@@ -12,11 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "config/choice.hpp"
+
 namespace gpusim::config {
 
 // X(field, key, type, default, unit, min, max, description)
-//   type: int, real, flag or text (text parameters list their choices in
-//   the description and are checked by the code that uses them).
+//   type: int, real, flag, text or choice (an enum of config/choice.hpp,
+//   parsed and checked against its names here; the model compares the enum).
 #define GPUSIM_CONFIG_PARAMS(X)                                                                    \
     X(name, "gpu.name", text, "default", "", 0, 0, "a name for reports")                           \
     X(core_clock_mhz, "gpu.core_clock_mhz", real, 1000.0, "MHz", 1, 10000,                         \
@@ -28,7 +30,7 @@ namespace gpusim::config {
       "32-bit registers per core (one per lane of each warp register); limits resident warps")     \
     X(issue_width, "gpu.issue_width", int, 1, "instructions/cycle", 1, 8,                          \
       "warp instructions issued per core clock")                                                   \
-    X(scheduler, "gpu.scheduler", text, "gto", "", 0, 0,                                           \
+    X(scheduler, "gpu.scheduler", choice, Scheduler::Gto, "", 0, 0,                                \
       "warp scheduler: lrr (loose round robin) or gto (greedy then oldest)")                       \
     X(alu_latency, "shader.alu_latency", int, 4, "cycles", 1, 1000, "ALU result latency")          \
     X(alu_lanes, "shader.alu_lanes", int, 32, "lanes/cycle", 1, 1024, "ALU throughput per core")   \
@@ -81,7 +83,7 @@ namespace gpusim::config {
       "fixed-point subpixel precision")                                                            \
     X(tex_texels_per_clock, "tex.texels_per_clock", int, 16, "texels/cycle", 1, 1024,              \
       "texel filtering throughput per core (trilinear takes twice the texels of bilinear)")        \
-    X(tex_aniso_filter, "tex.aniso_filter", text, "ewa", "", 0, 0,                                 \
+    X(tex_aniso_filter, "tex.aniso_filter", choice, AnisoFilter::Ewa, "", 0, 0,                    \
       "anisotropic filter: ewa (Heckbert's elliptical weighted average over the footprint, as "    \
       "Mesa's softpipe and "                                                                       \
       "llvmpipe) or probes (up to max-anisotropy trilinear probes along the major axis, as GPUs "  \
@@ -92,9 +94,13 @@ namespace gpusim::config {
     X(tex_l1_ways, "tex.l1.ways", int, 4, "ways", 1, 64, "texture L1 associativity")               \
     X(tex_l1_line, "tex.l1.line_bytes", int, 64, "bytes", 16, 1024, "texture L1 line size")        \
     X(tex_l1_mshrs, "tex.l1.mshrs", int, 16, "misses", 1, 4096, "texture L1 outstanding misses")   \
+    X(tex_l1_replacement, "tex.l1.replacement", choice, Replacement::Lru, "", 0, 0,                \
+      "texture L1 replacement policy: lru or fifo")                                                \
     X(vtx_l1_kb, "vertex.l1.size_kb", int, 8, "KiB", 1, 65536, "vertex and index L1 cache")        \
     X(vtx_l1_ways, "vertex.l1.ways", int, 4, "ways", 1, 64, "vertex L1 associativity")             \
     X(vtx_l1_mshrs, "vertex.l1.mshrs", int, 32, "misses", 1, 4096, "vertex L1 outstanding misses") \
+    X(vtx_l1_replacement, "vertex.l1.replacement", choice, Replacement::Lru, "", 0, 0,             \
+      "vertex L1 replacement policy: lru or fifo")                                                 \
     X(rop_pixels_per_clock, "rop.pixels_per_clock", int, 8, "pixels/cycle", 1, 1024,               \
       "colour and depth throughput")                                                               \
     X(rop_blend_pixels_per_clock, "rop.blend_pixels_per_clock", int, 4, "pixels/cycle", 1, 1024,   \
@@ -105,14 +111,16 @@ namespace gpusim::config {
     X(rop_cache_ways, "rop.cache_ways", int, 4, "ways", 1, 64, "ROP caches' associativity")        \
     X(rop_cache_mshrs, "rop.cache_mshrs", int, 32, "misses", 1, 4096,                              \
       "ROP colour and depth caches' outstanding misses")                                           \
+    X(rop_cache_replacement, "rop.cache_replacement", choice, Replacement::Lru, "", 0, 0,          \
+      "ROP colour and depth caches' replacement policy: lru or fifo")                              \
     X(l2_kb, "l2.size_kb", int, 512, "KiB", 1, 1048576, "shared L2 cache")                         \
     X(l2_ways, "l2.ways", int, 16, "ways", 1, 64, "L2 associativity")                              \
     X(l2_line, "l2.line_bytes", int, 64, "bytes", 16, 1024,                                        \
       "L2 line size (and the line size of every cache)")                                           \
     X(l2_latency, "l2.latency", int, 30, "cycles", 1, 10000, "L2 hit latency (core clock)")        \
     X(l2_mshrs, "l2.mshrs", int, 64, "misses", 1, 65536, "L2 outstanding misses")                  \
-    X(l2_replacement, "l2.replacement", text, "lru", "", 0, 0,                                     \
-      "replacement policy of every cache: lru or fifo")                                            \
+    X(l2_replacement, "l2.replacement", choice, Replacement::Lru, "", 0, 0,                        \
+      "L2 replacement policy: lru or fifo")                                                        \
     X(tile_width, "mem.tile_width", int, 8, "texels", 1, 256,                                      \
       "texture and surface tile width (a power of two)")                                           \
     X(tile_height, "mem.tile_height", int, 8, "texels", 1, 256,                                    \
@@ -123,11 +131,11 @@ namespace gpusim::config {
       "command-stream lines the command processor keeps in flight")                                \
     X(copy_bytes_per_clock, "copy.bytes_per_clock", int, 64, "bytes/cycle", 1, 4096,               \
       "copy engine throughput (uploads, surface copies, mipmap generation)")                       \
-    X(fidelity, "sim.fidelity", text, "approximate", "", 0, 0,                                     \
+    X(fidelity, "sim.fidelity", choice, Fidelity::Approximate, "", 0, 0,                           \
       "functional (frames only), approximate (DRAM as bandwidth and latency), detailed (DRAM "     \
       "command scheduling) "                                                                       \
       "or adaptive (approximate, detailed for the draws whose indicators call for it)")            \
-    X(sampling, "sim.sampling", text, "none", "", 0, 0,                                            \
+    X(sampling, "sim.sampling", choice, Sampling::None, "", 0, 0,                                  \
       "none, frames (simulate cluster representatives, extrapolate the rest) or draws (one draw "  \
       "per cluster)")                                                                              \
     X(sample_frames, "sim.sample_frames", int, 0, "frames", 0, 1000000,                            \
@@ -190,7 +198,7 @@ namespace gpusim::config {
     X(dram_trtrs, "dram.trtrs", int, 2, "tCK", 0, 100,                                             \
       "rank-to-rank switch on the data bus (tRTRS)")                                               \
     X(dram_refresh, "dram.refresh", flag, true, "", 0, 1, "model all-bank refresh")                \
-    X(dram_page_policy, "dram.page_policy", text, "open", "", 0, 0,                                \
+    X(dram_page_policy, "dram.page_policy", choice, PagePolicy::Open, "", 0, 0,                    \
       "open (rows stay open) or closed (auto-precharge)")                                          \
     X(dram_address_mapping, "dram.address_mapping", text, "ro,ba,ra,co,bg,ch", "", 0, 0,           \
       "address fields, most significant first: ro, ra, bg, ba, co, ch (burst offset below them)")  \
@@ -208,6 +216,7 @@ struct GpuConfig {
 #define GPUSIM_CONFIG_FIELD_real(f, def) double f = def;
 #define GPUSIM_CONFIG_FIELD_flag(f, def) bool f = def;
 #define GPUSIM_CONFIG_FIELD_text(f, def) std::string f = def;
+#define GPUSIM_CONFIG_FIELD_choice(f, def) decltype(def) f = def;
 #define GPUSIM_CONFIG_FIELD(f, key, type, def, unit, lo, hi, desc) \
     GPUSIM_CONFIG_FIELD_##type(f, def)
     GPUSIM_CONFIG_PARAMS(GPUSIM_CONFIG_FIELD)

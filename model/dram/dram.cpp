@@ -8,7 +8,6 @@
 #include <sstream>
 
 #include "common/error.hpp"
-#include "config/config.hpp"
 
 namespace gpusim::dram {
 
@@ -20,133 +19,11 @@ uint32_t log2u(uint64_t v) {
     return v ? uint32_t(std::bit_width(v) - 1) : 0;
 }
 
-uint32_t checked(int64_t v, const char* key) {
-    if (v < 0 || v > int64_t(std::numeric_limits<uint32_t>::max()))
-        fail("config: '{}' is out of range ({})", key, v);
-    return uint32_t(v);
-}
-
 }  // namespace
 
 const char* cmd_name(Cmd c) {
     static const char* names[] = {"ACT", "PRE", "PREA", "RD", "WR", "RDA", "WRA", "REF"};
     return names[size_t(c)];
-}
-
-Params from_config(const config::GpuConfig& c) {
-    Params p;
-    Organization& o = p.org;
-    o.channels = checked(c.dram_channels, "dram.channels");
-    o.ranks = checked(c.dram_ranks, "dram.ranks");
-    o.bank_groups = checked(c.dram_bank_groups, "dram.bank_groups");
-    o.banks_per_group = checked(c.dram_banks_per_group, "dram.banks_per_group");
-    o.rows = checked(c.dram_rows, "dram.rows");
-    o.columns = checked(c.dram_columns, "dram.columns");
-    o.bus_bits = checked(c.dram_bus_bits, "dram.bus_bits");
-    o.burst_length = checked(c.dram_burst_length, "dram.burst_length");
-    o.transfers_per_clock = checked(c.dram_transfers_per_clock, "dram.transfers_per_clock");
-    o.tck_ps = c.dram_tck_ps;
-    o.refresh = c.dram_refresh;
-    o.queue_entries = checked(c.dram_queue_entries, "dram.queue_entries");
-    o.write_high = checked(c.dram_write_high, "dram.write_drain_high");
-    o.write_low = checked(c.dram_write_low, "dram.write_drain_low");
-    if (c.dram_page_policy == "open")
-        o.open_page = true;
-    else if (c.dram_page_policy == "closed")
-        o.open_page = false;
-    else
-        fail("config: 'dram.page_policy' must be open or closed, not '{}'", c.dram_page_policy);
-
-    auto pow2 = [](uint64_t v) { return v && !(v & (v - 1)); };
-    for (auto [v, key] : {std::pair{o.channels, "dram.channels"},
-                          {o.ranks, "dram.ranks"},
-                          {o.bank_groups, "dram.bank_groups"},
-                          {o.banks_per_group, "dram.banks_per_group"},
-                          {o.rows, "dram.rows"},
-                          {o.columns, "dram.columns"},
-                          {o.bus_bits, "dram.bus_bits"},
-                          {o.burst_length, "dram.burst_length"}})
-        if (!pow2(v)) fail("config: '{}' must be a power of two, not {}", key, v);
-    if (o.bus_bits < 8) fail("config: 'dram.bus_bits' must be at least 8, not {}", o.bus_bits);
-    if (o.burst_length % o.transfers_per_clock)
-        fail(
-            "config: 'dram.burst_length' ({}) must be a multiple of 'dram.transfers_per_clock' "
-            "({})",
-            o.burst_length, o.transfers_per_clock);
-    if (o.columns < o.burst_length)
-        fail("config: 'dram.columns' ({}) must be at least 'dram.burst_length' ({})", o.columns,
-             o.burst_length);
-    if (o.write_low >= o.write_high || o.write_high > o.queue_entries)
-        fail(
-            "config: need dram.write_drain_low ({}) < dram.write_drain_high ({}) <= "
-            "dram.queue_entries ({})",
-            o.write_low, o.write_high, o.queue_entries);
-
-    // "ro,ba,bg,ra,co,ch": most significant first.
-    std::stringstream ss(c.dram_address_mapping);
-    std::string f;
-    uint32_t seen = 0;
-    while (std::getline(ss, f, ',')) {
-        while (!f.empty() && std::isspace(uint8_t(f.back()))) f.pop_back();
-        while (!f.empty() && std::isspace(uint8_t(f.front()))) f.erase(f.begin());
-        Field fld;
-        if (f == "ro")
-            fld = Field::Row;
-        else if (f == "ra")
-            fld = Field::Rank;
-        else if (f == "bg")
-            fld = Field::BankGroup;
-        else if (f == "ba")
-            fld = Field::Bank;
-        else if (f == "ch")
-            fld = Field::Channel;
-        else if (f == "co")
-            fld = Field::Column;
-        else
-            fail(
-                "config: 'dram.address_mapping' field '{}' is not one of ro, ra, bg, ba, ch, co "
-                "(in '{}')",
-                f, c.dram_address_mapping);
-        if (seen & (1u << uint32_t(fld)))
-            fail("config: 'dram.address_mapping' names '{}' twice", f);
-        seen |= 1u << uint32_t(fld);
-        o.mapping.push_back(fld);
-    }
-    if (seen != 0x3f)
-        fail(
-            "config: 'dram.address_mapping' must name each of ro, ra, bg, ba, ch, co once, not "
-            "'{}'",
-            c.dram_address_mapping);
-
-    Timing& t = p.t;
-    t.cl = checked(c.dram_cl, "dram.cl");
-    t.cwl = checked(c.dram_cwl, "dram.cwl");
-    t.rcd = checked(c.dram_trcd, "dram.trcd");
-    t.rp = checked(c.dram_trp, "dram.trp");
-    t.ras = checked(c.dram_tras, "dram.tras");
-    t.rc = checked(c.dram_trc, "dram.trc");
-    t.rrd_s = checked(c.dram_trrd_s, "dram.trrd_s");
-    t.rrd_l = checked(c.dram_trrd_l, "dram.trrd_l");
-    t.ccd_s = checked(c.dram_tccd_s, "dram.tccd_s");
-    t.ccd_l = checked(c.dram_tccd_l, "dram.tccd_l");
-    t.faw = checked(c.dram_tfaw, "dram.tfaw");
-    t.wr = checked(c.dram_twr, "dram.twr");
-    t.wtr_s = checked(c.dram_twtr_s, "dram.twtr_s");
-    t.wtr_l = checked(c.dram_twtr_l, "dram.twtr_l");
-    t.rtp = checked(c.dram_trtp, "dram.trtp");
-    t.refi = checked(c.dram_trefi, "dram.trefi");
-    t.rfc = checked(c.dram_trfc, "dram.trfc");
-    t.rtrs = checked(c.dram_trtrs, "dram.trtrs");
-    t.burst = o.burst_length / o.transfers_per_clock;
-    if (t.rc < t.ras + t.rp)
-        fail("config: 'dram.trc' ({}) must be at least dram.tras + dram.trp ({})", t.rc,
-             t.ras + t.rp);
-    if (t.ccd_s < t.burst)
-        fail("config: 'dram.tccd_s' ({}) is shorter than a burst on the bus ({} tCK)", t.ccd_s,
-             t.burst);
-    if (o.refresh && t.refi <= t.rfc)
-        fail("config: 'dram.trefi' ({}) must exceed 'dram.trfc' ({})", t.refi, t.rfc);
-    return p;
 }
 
 Address decode(const Organization& o, uint64_t address) {

@@ -33,10 +33,6 @@
 #include <string>
 #include <vector>
 
-namespace gpusim::config {
-struct GpuConfig;
-}
-
 namespace gpusim::dram {
 
 struct Timing {
@@ -71,9 +67,6 @@ struct Params {
     Organization org;
     Timing t;
 };
-
-// From the config's dram.* parameters; Error on an impossible combination.
-Params from_config(const config::GpuConfig& c);
 
 struct Address {
     uint32_t channel = 0, rank = 0, bank_group = 0, bank = 0, row = 0, column = 0;

@@ -28,15 +28,6 @@
 
 namespace gpusim::func {
 
-struct PipelineConfig {
-    uint32_t warp_width = 32;
-    uint32_t subpixel_bits = 8;
-    float guard_band = 8.0f;          // x/y clipping beyond this many w
-    uint32_t vertex_cache = 32;       // post-transform cache entries (FIFO)
-    uint32_t fragment_batch = 16384;  // quads rasterized before they are shaded
-    AnisoFilter aniso = AnisoFilter::Ewa;
-};
-
 struct DrawRecord {
     uint64_t call_no = 0;
     uint32_t frame = 0;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "func/memory.hpp"
+#include "func/pipeline_config.hpp"
 #include "func/texel.hpp"
 #include "gcs/packets.hpp"
 #include "isa/interpreter.hpp"
@@ -32,12 +33,6 @@ struct TextureCounters {
              shadow_passes = 0;  // depth comparisons (one per texel read) and those that passed
     void add(const TextureCounters& o);
 };
-
-// How anisotropic lookups are filtered: Heckbert's elliptical weighted
-// average over the footprint (what Mesa's softpipe and llvmpipe do, so the
-// reference frames' method), or up to max-anisotropy trilinear probes along
-// the footprint's major axis (how GPUs approximate it).
-enum class AnisoFilter : uint8_t { Ewa, Probes };
 
 class TextureUnit final : public isa::TextureSampler {
   public:

@@ -1,72 +1,67 @@
 #pragma once
 
-// The SystemC GPU: builds every block from a config, binds their queues,
-// and runs a command stream through them. The host (the driver replaying
-// the trace) writes command buffers into GPU memory; the command processor
-// fetches and decodes them and runs the pipeline:
+// The SystemC GPU: one builder (Gpu's constructor) makes the blocks a
+// config and a trace need, binds their ports, and records each connection
+// in a Topology; run() runs a command stream through them. The host (the
+// driver replaying the trace) writes command buffers into GPU memory; the
+// command processor fetches and decodes them and runs the pipeline:
 //
 //   host -> command processor -> vertex fetch -> shader cores (vertex)
+//        [-> tessellator -> shader cores (control) -> tessellator
+//            -> shader cores (evaluation)]
 //        -> primitive assembly / clip / cull -> rasterizer (setup, Hi-Z,
 //        early Z) -> shader cores (fragment) <-> texture units (L1)
 //        -> ROP (colour and depth caches) -> L2 -> memory controller -> DRAM
 //
-// Draws run one at a time (the command processor waits for a draw to
-// leave the ROP before it decodes the next packet), so per-draw figures are
-// exact differences of the statistics.
+// Each block lives in its folder (gpu/<block>/: its parameters, its
+// statistics and its module), talks through the protocol of
+// gpu/protocol.hpp, and is timed by the draw policy the config chose
+// (gpu/policy).
 
+#include <functional>
 #include <memory>
 
-#include "config/config.hpp"
+#include "config/gpu_params.hpp"
 #include "func/pipeline.hpp"
-#include "gpu/cache_module.hpp"
-#include "gpu/fixed_function.hpp"
-#include "gpu/memory_controller.hpp"
-#include "gpu/shader_core.hpp"
+#include "gpu/common/interval.hpp"
+#include "gpu/common/topology.hpp"
+#include "gpu/policy/draw_policy.hpp"
+#include "gpu/protocol.hpp"
 
 namespace gpusim::gpu {
 
-// A stretch of simulated time and the statistics at both ends. For a
-// frame or draw that was not simulated but extrapolated, `level` is
-// "estimated", the span and statistics are the representative's (scaled),
-// and `from` names the representative.
-struct Interval {
-    Tick start = 0, end = 0;
-    std::vector<uint64_t> before, after;
-    std::string level = "detailed";  // detailed, approximate, mixed (a frame of both) or estimated
-    int64_t from = -1;
-    double scale = 1.0;
-};
-
-// What to simulate in detail, and how.
-struct SamplingPlan {
-    // Frame sampling: per frame, the representative simulated for it (itself
-    // when simulated); empty for no frame sampling.
-    std::vector<int64_t> frame_representative;
-    bool draws = false;     // draw sampling
-    bool adaptive = false;  // per draw: approximate unless its indicators say detailed
-    double adaptive_dram_utilisation = 0.3;  // a draw whose DRAM buses were busier than this
-    double adaptive_mshr_stall = 0.2;  // or whose L2 waited on full MSHRs for more of its time
-    double adaptive_row_conflicts =
-        1.0;  // or whose DRAM accesses (run detailed) conflicted more often (1: never)
-    double adaptive_latency =
-        1.5;  // or whose reads (run detailed) took longer than this many unloaded row misses
-};
-
-// The adaptive mode's decision for one draw, and why.
-struct AdaptiveChoice {
-    size_t draw = 0;
-    bool detailed = false;
-    std::string reason;
-};
-
+class CacheModule;
 class CommandProcessor;
 class Host;
+class MemoryController;
+class PrimitiveAssembly;
+class Rasterizer;
+class Rop;
+class ShaderCore;
+class Tessellator;
+class TimelineWindows;
+class VertexFetch;
+template <typename T>
+class SharedFifo;
+struct CacheStats;
+struct CommandProcessorStats;
+struct DramStats;
+struct RopStats;
+struct ShaderCoreStats;
+struct TessellatorStats;
+struct TextureUnitStats;
 
 // What a trace uses, from a pass through its command stream: the GPU builds
 // only those blocks.
 struct TraceUsage {
     bool textures = true;       // some program declares a sampler
     bool tessellation = false;  // some draw draws patches
+};
+
+// Frame sampling's choice, made before the run: per frame, the
+// representative simulated for it (itself when simulated); empty for none.
+struct SamplingPlan {
+    std::vector<int64_t> frame_representative;
 };
 
 // `gpusim run --timeline`: windows of `interval_cycles` core cycles, at most
@@ -80,33 +75,49 @@ struct TimelineOptions {
     size_t max_batches = 100000;  // batch spans and warp lifetimes kept (0: none)
 };
 
-class TimelineWindows;
+// Every block's statistics, typed, for the report: what it reads out of
+// each Interval.
+struct GpuStats {
+    struct Cache {
+        std::string group;  // the report's name: texture_l1 (every core's), vertex_l1, l2, ...
+        bool l1 = false;    // next to a block (else the L2)
+        const CacheStats* stats = nullptr;
+    };
+    const CommandProcessorStats* cp = nullptr;
+    std::vector<const ShaderCoreStats*> cores;
+    std::vector<const TextureUnitStats*> texture_units;  // none without texture units
+    std::vector<Cache> caches;
+    const CacheStats* l2 = nullptr;
+    const DramStats* dram = nullptr;
+    const RopStats* rop = nullptr;
+    const TessellatorStats* tessellator = nullptr;  // none without a tessellator
+};
 
 class Gpu {
   public:
-    Gpu(const config::GpuConfig& cfg, func::FunctionalGpu& functional,
-        const TraceUsage& usage = {});
+    Gpu(const config::GpuParams& p, func::FunctionalGpu& functional, const TraceUsage& usage = {},
+        const SamplingPlan& plan = {});
     ~Gpu();
 
     // Runs the simulation; `produce` sends every packet of the command
     // stream to the sink it is given (it runs in the host's thread).
-    void run(std::function<void(gcs::PacketSink&)> produce, const SamplingPlan& plan = {});
-    const SamplingPlan& plan() const { return plan_; }
-    const std::vector<AdaptiveChoice>& adaptive_choices() const { return choices_; }
+    void run(std::function<void(gcs::PacketSink&)> produce);
 
     const Context& context() const { return ctx_; }
-    const config::GpuConfig& config() const { return cfg_; }
-    const std::vector<Interval>& draws() const { return draws_; }  // one per functional DrawRecord
-    const std::vector<Interval>& frames() const { return frames_; }  // one per presented frame
+    const config::GpuParams& params() const { return p_; }
+    const GpuStats& stats() const { return stats_; }
+    const std::vector<Interval>& draws() const;   // one per functional DrawRecord
+    const std::vector<Interval>& frames() const;  // one per presented frame
     const Interval& total() const { return total_; }
-    const dram::Params& dram() const { return dram_; }
-    uint32_t channels() const { return dram_.org.channels; }
-    // The blocks it built and how they connect, for `gpusim run --topology`.
-    std::string topology() const;
+    const dram::Params& dram() const { return p_.dram; }
+    uint32_t channels() const { return p_.dram.org.channels; }
+    const Topology& topology() const { return topology_; }
     // Every block instantiated, in the order it was built.
     std::vector<std::string> blocks_built() const;
-
-    std::vector<uint64_t> snapshot();
+    // Adaptive's per-draw choices; null at another fidelity.
+    const std::vector<AdaptiveChoice>* adaptive_choices() const {
+        return policy_->adaptive_choices();
+    }
 
     // Records a timeline during run(); call before it. Not with sampling.
     void enable_timeline(const TimelineOptions& o);
@@ -115,33 +126,39 @@ class Gpu {
     void timeline_sample();  // called by the time observer
 
   private:
-    friend class CommandProcessor;
-    config::GpuConfig cfg_;
+    void build();
+    void connect_cores();
+
+    config::GpuParams p_;
     func::FunctionalGpu& f_;
     TraceUsage usage_;
+    SamplingPlan plan_;
     Context ctx_;
-    dram::Params dram_;
+    Topology topology_;
+    GpuStats stats_;
+    std::unique_ptr<DrawPolicy> policy_;
     std::unique_ptr<EventQueue> events_;
     std::unique_ptr<MemoryController> mc_;
     std::unique_ptr<CacheModule> l2_, color_, depth_;
-    std::vector<std::unique_ptr<ShaderCore>> cores_;
-    std::unique_ptr<Distributor> vf_dist_, rs_dist_;
+    std::unique_ptr<Host> host_;
+    std::unique_ptr<CommandProcessor> cp_;
     std::unique_ptr<Rop> rop_;
+    std::vector<std::unique_ptr<ShaderCore>> cores_;
     std::unique_ptr<Rasterizer> rs_;
     std::unique_ptr<PrimitiveAssembly> pa_;
-    std::unique_ptr<Distributor> ts_dist_;
     std::unique_ptr<Tessellator> ts_;
     std::unique_ptr<VertexFetch> vf_;
-    std::unique_ptr<CommandProcessor> cp_;
-    std::unique_ptr<Host> host_;
-    std::vector<Interval> draws_, frames_;
+    // The queues between blocks.
+    std::unique_ptr<sc_core::sc_fifo<Submission>> submissions_;
+    std::unique_ptr<sc_core::sc_fifo<DrawJob>> to_vf_, to_pa_, to_ts_;
+    std::unique_ptr<sc_core::sc_fifo<PrimWork>> to_rs_;
+    std::unique_ptr<SharedFifo<FragmentDone>> to_rop_;  // every core writes it
+    std::vector<std::unique_ptr<SharedFifo<WarpJob>>> core_queues_;
     Interval total_;
-    SamplingPlan plan_;
-    std::vector<AdaptiveChoice> choices_;
-    // The timeline: counters (stat indices) and gauges sampled per window.
+    // The timeline: counters and gauges sampled per window.
     std::unique_ptr<TimelineOptions> tl_opts_;
     std::unique_ptr<TimelineWindows> tl_;
-    std::vector<size_t> tl_counters_;
+    std::vector<Counter> tl_counters_;
     std::vector<std::string> tl_counter_names_;
     struct Gauge {
         std::string track, name;

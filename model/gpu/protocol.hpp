@@ -1,49 +1,136 @@
 #pragma once
 
-// The payloads that flow between the GPU's blocks, and the per-draw state
-// the blocks share. Blocks depend on these, not on each other.
+// The payloads and interfaces between the GPU's blocks. Blocks depend on
+// these, not on each other: each talks through its ports (sc_fifo_in/out of
+// these payloads, a memory-target port, a progress port), and gpu.cpp binds
+// them.
+//
+// Memory: a block asks a MemTarget (a cache, the memory controller) through
+// a MemPort; the answer is the completion time when it is known at once (a
+// hit, a posted write), else the request's sink is called back through the
+// event queue (the TLM backward path, in miniature).
+//
+// Progress: what a block reports when it finishes part of a draw, to every
+// block bound to its progress port (tlm_analysis_port: each listener's
+// write() in the order they were bound). The command processor learns that
+// a draw is done this way; primitive assembly and the tessellator learn which
+// vertices are shaded.
+
+#include <systemc>
+#include <tlm>
 
 #include <algorithm>
 #include <ostream>
 #include <vector>
 
 #include "func/pipeline.hpp"
-#include "gpu/sim.hpp"
+#include "gpu/common/sim.hpp"
 
 namespace gpusim::gpu {
 
-// A draw in flight. The command processor owns it; the blocks of the
-// pipeline report their progress here.
-struct DrawState {
-    func::DrawRun* run = nullptr;
-    uint64_t index = 0;
-    std::vector<uint32_t> batch_max_id;  // per vertex batch, the largest vertex id in it
-    std::vector<uint8_t> batch_done;
-    size_t done_prefix = 0;       // batches 0 .. done_prefix-1 are shaded
-    uint64_t fragment_warps = 0;  // sent to the cores
-    uint64_t warps_retired = 0;   // left the ROP
-    bool raster_done = false;
-    // Tessellated draws: the control warps shaded; the evaluation batches
-    // (as the tessellator makes them) and which are shaded; primitives the
-    // tessellator has made and primitive assembly has taken.
-    bool tessellated = false;
-    std::vector<uint8_t> control_done;
-    std::vector<uint32_t> domain_max_id;
-    std::vector<uint8_t> domain_done;
-    size_t domain_prefix = 0;
-    size_t prims_taken = 0;
-    bool tess_done = false;
+// ---- memory ---------------------------------------------------------------
 
-    // Whether every vertex up to `id` is shaded: batches hold ids in order,
-    // and a prefix of them is done. Vertex shader batches, and evaluation
-    // batches of a tessellated draw.
-    static bool ready(const std::vector<uint32_t>& max_id, size_t done, uint32_t id) {
-        return done > size_t(std::lower_bound(max_id.begin(), max_id.end(), id) - max_id.begin());
-    }
-    bool vertex_ready(uint32_t id) const { return ready(batch_max_id, done_prefix, id); }
-    bool domain_ready(uint32_t id) const { return ready(domain_max_id, domain_prefix, id); }
+// Who a memory request is for: the bandwidth report's clients.
+using gcs::Client;
+inline constexpr size_t kClients = static_cast<size_t>(Client::Count);
+
+struct MemRequest {
+    uint64_t line = 0;  // address / line size
+    bool write = false;
+    bool full_line = false;  // a write of the whole line: no fetch on a miss
+    Client client = Client::Other;
+    uint8_t sub = 0xff;       // the texture filter mode of a texture unit's request (0xff: none)
+    MemSink* sink = nullptr;  // null for posted writes
+    uint64_t tag = 0;
 };
 
+class MemTarget : public virtual sc_core::sc_interface {
+  public:
+    // A request made at time `at` (>= now: a core running ahead may ask in
+    // its local future). Returns the completion time when it is known now
+    // (a hit, or a posted write); otherwise kNeverTick, and the sink's
+    // mem_response() follows.
+    virtual Tick request(const MemRequest& r, Tick at) = 0;
+};
+using MemPort = sc_core::sc_port<MemTarget>;
+
+// A write-back cache the command processor cleans (its dirty lines written
+// below) before the memory behind it is read another way: copies, mipmap
+// generation, presents, the end of the run.
+class Cleanable : public virtual sc_core::sc_interface {
+  public:
+    virtual void clean(Tick at) = 0;
+};
+
+// Which DRAM model prices requests from now on (adaptive switches it at
+// draw boundaries; requests already queued finish where they are).
+enum class DramModel : uint8_t { Detailed, Approximate };
+class DramSelect : public virtual sc_core::sc_interface {
+  public:
+    virtual void select(DramModel m) = 0;
+    virtual DramModel selected() const = 0;
+};
+
+// ---- draws ------------------------------------------------------------------
+
+// A draw in flight: the functional work every block calls into.
+struct DrawState {
+    func::DrawRun* run = nullptr;
+    uint64_t index = 0;  // the draw's number in the run (unique)
+    bool tessellated = false;
+};
+
+// Which batches of a draw are shaded, kept by a block that waits on their
+// vertices. Batches hold vertex ids in order, so vertex `id` is ready once
+// every batch up to the one holding it is (vertex batches, and a
+// tessellated draw's evaluation batches).
+class ShadedBatches {
+  public:
+    void reset() {
+        max_id_.clear();
+        done_.clear();
+        prefix_ = 0;
+    }
+    void add(uint32_t max_id) {
+        max_id_.push_back(max_id);
+        done_.push_back(0);
+    }
+    void done(size_t batch) {
+        done_[batch] = 1;
+        while (prefix_ < done_.size() && done_[prefix_]) ++prefix_;
+    }
+    bool ready(uint32_t id) const {
+        return prefix_ >
+               size_t(std::lower_bound(max_id_.begin(), max_id_.end(), id) - max_id_.begin());
+    }
+    size_t size() const { return done_.size(); }
+    bool all_done() const { return prefix_ == done_.size(); }
+
+  private:
+    std::vector<uint32_t> max_id_;
+    std::vector<uint8_t> done_;
+    size_t prefix_ = 0;
+};
+
+struct DrawProgress {
+    enum Kind : uint8_t {
+        VertexBatchShaded,      // a core: vertex batch `index` left it
+        ControlWarpShaded,      // a core: tessellation control warp `index`
+        EvaluationBatchShaded,  // a core: evaluation batch `index`
+        DomainBatchesMade,      // the tessellator: evaluation batches 0 .. index-1 exist
+        TessellatorProgress,    // the tessellator: new primitives and batches are out
+        TessellationDone,       // the tessellator: every patch is tessellated
+        PrimitivesTaken,        // primitive assembly: primitives 0 .. index-1 taken
+        Rasterized,             // the rasterizer: all `index` fragment warps sent
+        FragmentWarpRetired,    // the ROP
+    } kind;
+    DrawState* draw = nullptr;
+    size_t index = 0;
+};
+using ProgressPort = tlm::tlm_analysis_port<DrawProgress>;
+using ProgressListener = tlm::tlm_analysis_if<DrawProgress>;
+
+// Work for a shader core.
 struct WarpJob {
     enum Kind : uint8_t { Vertex, Fragment, Control, Evaluation, Stop } kind = Stop;
     DrawState* draw = nullptr;
@@ -53,6 +140,9 @@ struct WarpJob {
 inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) {
     return o << "warp job " << int(j.kind);
 }
+// A producer's ports to every core's input queue (gpu/common/ports.hpp
+// deals warps out over them).
+using WarpPort = sc_core::sc_port<sc_core::sc_fifo_out_if<WarpJob>, 0>;
 
 // What primitive assembly found for one primitive, for the rasterizer to
 // charge: the functional work is already done (and its quads queued in
@@ -64,10 +154,11 @@ struct PrimWork {
     size_t quads_ready = 0;             // cumulative quads past the early tests after it
     std::vector<uint64_t> depth_lines;  // depth lines the early tests touched
 };
-inline std::ostream& operator<<(std::ostream& o, const PrimWork& p) {
+inline std::ostream& operator<<(std::ostream& o, const PrimWork&) {
     return o << "primitive work";
 }
 
+// A draw handed from the command processor to the geometry front end.
 struct DrawJob {
     DrawState* draw = nullptr;
 };
@@ -75,6 +166,7 @@ inline std::ostream& operator<<(std::ostream& o, const DrawJob&) {
     return o << "draw job";
 }
 
+// A shaded fragment warp, from a core to the ROP.
 struct FragmentDone {
     DrawState* draw = nullptr;
     func::FragmentWarp* warp = nullptr;

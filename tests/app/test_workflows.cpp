@@ -14,7 +14,7 @@
 
 #include "app/sweep.hpp"
 #include "common/error.hpp"
-#include "gpu/timeline.hpp"
+#include "gpu/common/timeline_windows.hpp"
 #include "support/paths.hpp"
 
 namespace gpusim::test {

@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "common/error.hpp"
-#include "config/config.hpp"
+#include "config/gpu_params.hpp"
 #include "dram/dram.hpp"
 
 namespace gpusim::dram {
@@ -23,7 +23,7 @@ Params ddr4(uint32_t ranks = 1, const std::vector<std::string>& sets = {}) {
     config::set(c, "dram.preset=ddr4-3200");
     config::set(c, "dram.ranks=" + std::to_string(ranks));
     for (const auto& s : sets) config::set(c, s);
-    return from_config(c);
+    return config::dram_params(c);
 }
 
 Address at(uint32_t rank, uint32_t group, uint32_t bank, uint32_t row) {
@@ -609,7 +609,7 @@ TEST(DramPresets, EveryPresetLoadsAndHasItsPeak) {
     for (const auto& c : cases) {
         config::GpuConfig g = config::defaults();
         config::set(g, std::string("dram.preset=") + c.name);
-        const Params p = from_config(g);
+        const Params p = config::dram_params(g);
         EXPECT_NEAR(p.org.peak_gbps(), c.gbps, c.gbps * 0.01) << c.name;
         // A short stream runs on each.
         EXPECT_EQ(run_requests(p, sequential_reads(1000, p.org.burst_bytes())).stats.reads, 1000u)

@@ -1,0 +1,151 @@
+#include "app/simulation.hpp"
+
+#include <algorithm>
+
+#include "app/report.hpp"
+#include "common/error.hpp"
+#include "gcs/stream.hpp"
+
+namespace gpusim::app {
+
+namespace {
+
+struct StopAfter {};
+
+// Stops the command stream after the present of frame `last`.
+struct FrameLimiter final : gcs::PacketSink {
+    gcs::PacketSink& next;
+    uint32_t last;
+    uint32_t presented = 0;
+    FrameLimiter(gcs::PacketSink& n, uint32_t l) : next(n), last(l) {}
+    void packet(gcs::Packet&& p) override {
+        const bool present = std::holds_alternative<gcs::PresentPkt>(p);
+        next.packet(std::move(p));
+        if (present && presented++ == last) throw StopAfter{};
+    }
+};
+
+// The pass before a timed run: measures the frames and what the trace uses,
+// and keeps the packets so the timed run does not translate the trace again,
+// up to a memory bound past which it drops them and the driver runs twice.
+struct Recorder final : gcs::PacketSink {
+    static constexpr uint64_t kMaxBytes = uint64_t(1) << 30;
+    gpu::FrameFeatures features;
+    std::vector<gcs::Packet> packets;
+    uint64_t bytes = 0;
+    bool overflowed = false;
+    void packet(gcs::Packet&& p) override {
+        features.observe(p);
+        if (overflowed) return;
+        std::visit(
+            [&](const auto& x) {
+                using T = std::decay_t<decltype(x)>;
+                bytes += sizeof(gcs::Packet);
+                if constexpr (std::is_same_v<T, gcs::WriteMemPkt> ||
+                              std::is_same_v<T, gcs::WriteSurfacePkt>)
+                    bytes += x.data.size();
+                if constexpr (std::is_same_v<T, gcs::ProgramPkt>)
+                    for (const auto& s : x.shaders) bytes += s.source.size();
+            },
+            p);
+        if (bytes > kMaxBytes) {
+            overflowed = true;
+            packets.clear();
+            packets.shrink_to_fit();
+            return;
+        }
+        packets.push_back(std::move(p));
+    }
+};
+
+}  // namespace
+
+Simulation::Simulation(SimulationOptions o) : o_(std::move(o)) {
+    const config::GpuConfig& gc = o_.config;
+    params_ = config::build(gc);
+    const bool timed = params_.fidelity != config::Fidelity::Functional;
+    if (o_.timeline && !timed)
+        fail(
+            "--timeline needs a timing fidelity (approximate, detailed or adaptive), not "
+            "functional");
+    if (o_.timeline && params_.sampling != config::Sampling::None)
+        fail("--timeline needs a run without --sampling");
+    if (!timed && params_.sampling != config::Sampling::None)
+        fail(
+            "--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not "
+            "functional",
+            config::choice_name(params_.sampling));
+    functional_ = std::make_unique<func::FunctionalGpu>(params_.functional, o_.frame_sink);
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::run() {
+    const uint32_t last =
+        o_.frames.empty() ? UINT32_MAX : *std::max_element(o_.frames.begin(), o_.frames.end());
+    std::function<void(gcs::PacketSink&)> produce = [&](gcs::PacketSink& sink) {
+        FrameLimiter limit(sink, last);
+        try {
+            if (gcs::is_command_stream(o_.trace)) {
+                gcs::StreamReader r(o_.trace);
+                gcs::Packet p;
+                while (r.next(p)) limit.packet(std::move(p));
+            } else {
+                driver::DriverOptions dopts;
+                dopts.allow_unsupported = o_.allow_unsupported;
+                driver_stats_ = driver::replay_trace(o_.trace, limit, dopts);
+            }
+        } catch (const StopAfter&) {
+        }
+    };
+    if (params_.fidelity == config::Fidelity::Functional) {
+        produce(*functional_);
+        return;
+    }
+    // A pass through the driver alone measures every frame (for frame
+    // sampling) and finds the blocks the trace needs.
+    auto rec = std::make_shared<Recorder>();
+    produce(*rec);
+    const gpu::FrameFeatures& features = rec->features;
+    gpu::TraceUsage usage;
+    usage.textures = features.samples_textures();
+    usage.tessellation = features.draws_patches();
+    if (o_.on_frame_count) o_.on_frame_count(features.frames().size());
+    if (!rec->overflowed)
+        produce = [rec](gcs::PacketSink& sink) {
+            for (auto& p : rec->packets) sink.packet(std::move(p));
+            rec->packets.clear();
+        };
+    gpu::SamplingPlan plan;
+    if (params_.sampling == config::Sampling::Frames) {
+        const size_t n = features.frames().size();
+        // One frame in twenty by default, and never fewer than two: a
+        // capture's first frame (its uploads) is rarely like the rest.
+        const size_t k = params_.sample_frames
+                             ? size_t(params_.sample_frames)
+                             : std::max<size_t>(std::min<size_t>(n, 2), (n + 19) / 20);
+        clusters_ = gpu::cluster_frames(features.frames(), k);
+        plan.frame_representative = clusters_.representative;
+    }
+    timing_ = std::make_unique<gpu::Gpu>(params_, *functional_, usage, plan);
+    if (o_.on_built) o_.on_built(*timing_);
+    if (o_.timeline) timing_->enable_timeline(*o_.timeline);
+    timing_->run(produce);
+}
+
+nlohmann::json Simulation::report() const {
+    RunInfo info;
+    info.trace = o_.trace;
+    info.fidelity = params_.fidelity;
+    info.config = config::values(o_.config);
+    info.sampling = params_.sampling;
+    info.clusters = clusters_;
+    return make_report(info, *functional_, o_.frames, timing_.get());
+}
+
+void Simulation::write_timeline(const std::string& path) const {
+    if (!timing_) fail("no timeline was recorded");
+    timing_->write_timeline(path);
+}
+
+}  // namespace gpusim::app

@@ -1,0 +1,63 @@
+#pragma once
+
+// One run of a trace through the model, the way `gpusim run` does it and
+// the way sweeps, regressions (which start `gpusim run`) and the tests get
+// it: the functional GPU always; at a timing fidelity, a first pass through
+// the driver (what the trace uses, each frame's measures for frame
+// sampling), then the SystemC GPU built for it; and the report. The one
+// place that turns the config's fidelity and sampling into what runs.
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/gpu_params.hpp"
+#include "driver/gl_driver.hpp"
+#include "func/pipeline.hpp"
+#include "gpu/gpu.hpp"
+#include "gpu/policy/clustering.hpp"
+
+namespace gpusim::app {
+
+struct SimulationOptions {
+    std::string trace;  // an apitrace .trace or a .gcs command stream
+    config::GpuConfig config = config::defaults();
+    std::vector<uint32_t> frames;  // the frames wanted (empty: all); the run stops after the last
+    bool allow_unsupported = false;
+    func::FrameSink* frame_sink = nullptr;  // every frame as it is presented
+    std::optional<gpu::TimelineOptions> timeline;
+    // Told the number of frames once the first pass has counted them (timed runs).
+    std::function<void(size_t)> on_frame_count;
+    // Shown the GPU once it is built, before it runs (for --topology).
+    std::function<void(const gpu::Gpu&)> on_built;
+};
+
+class Simulation {
+  public:
+    // Errors (naming the option) for combinations that cannot run.
+    explicit Simulation(SimulationOptions o);
+    ~Simulation();
+    void run();
+
+    const config::GpuParams& params() const { return params_; }
+    const func::FunctionalGpu& functional() const { return *functional_; }
+    const gpu::Gpu* timing() const { return timing_.get(); }  // null at the functional level
+    const driver::DriverStats& driver_stats() const { return driver_stats_; }
+    // report.json (docs/report-schema.md).
+    nlohmann::json report() const;
+    void write_timeline(const std::string& path) const;
+
+  private:
+    SimulationOptions o_;
+    config::GpuParams params_;
+    std::unique_ptr<func::FunctionalGpu> functional_;
+    std::unique_ptr<gpu::Gpu> timing_;
+    gpu::FrameClusters clusters_;
+    driver::DriverStats driver_stats_;
+};
+
+}  // namespace gpusim::app

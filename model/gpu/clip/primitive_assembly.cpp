@@ -1,0 +1,135 @@
+#include "gpu/clip/primitive_assembly.hpp"
+
+#include <algorithm>
+#include <bit>
+
+namespace gpusim::gpu {
+
+PrimitiveAssembly::PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx,
+                                     const PrimitiveAssemblyParams& p)
+    : sc_module(n),
+      in("in"),
+      out("out"),
+      progress("progress"),
+      ctx_(ctx),
+      per_prim_(1.0 / p.primitives_per_clock),
+      line_shift_(uint32_t(std::countr_zero(p.line_bytes))) {
+    time_ = ctx.block<ClipStall>(basename(), ctx.core, "assembling, clipping and culling");
+    SC_HAS_PROCESS(PrimitiveAssembly);
+    SC_THREAD(run);
+}
+
+void PrimitiveAssembly::follow(DrawState* d) {
+    // Draws are told apart by index: a new draw's state may sit where the last one's did.
+    if (following_ == int64_t(d->index)) return;
+    following_ = int64_t(d->index);
+    vertices_.reset();
+    for (const auto& b : d->run->vertex_batches()) vertices_.add(b.max_id);
+    domain_.reset();
+    tess_done_ = false;
+}
+
+void PrimitiveAssembly::write(const DrawProgress& p) {
+    switch (p.kind) {
+        case DrawProgress::VertexBatchShaded:
+            follow(p.draw);
+            vertices_.done(p.index);
+            break;
+        case DrawProgress::EvaluationBatchShaded:
+            follow(p.draw);
+            domain_.done(p.index);
+            break;
+        case DrawProgress::DomainBatchesMade:
+            // Known before they reach the cores; nothing to wake for yet.
+            follow(p.draw);
+            for (size_t b = domain_.size(); b < p.index; ++b)
+                domain_.add(p.draw->run->domain_batches()[b].max_id);
+            return;
+        case DrawProgress::TessellatorProgress:
+            break;
+        case DrawProgress::TessellationDone:
+            follow(p.draw);
+            tess_done_ = true;
+            break;
+        default:
+            return;
+    }
+    progress_.notify(sc_core::SC_ZERO_TIME);
+}
+
+void PrimitiveAssembly::run() {
+    ctx_.guard([&] {
+        const Clock& clk = ctx_.core;
+        for (;;) {
+            DrawJob job = in.read();
+            DrawState& d = *job.draw;
+            follow(&d);
+            func::DrawRun& run = *d.run;
+            const SurfaceLines depth(run.targets().depth, line_shift_);
+            double owed = 0;
+            for (size_t k = 0;; ++k) {
+                // A tessellated draw's primitives appear as the tessellator
+                // makes them; their vertices come from evaluation batches.
+                if (d.tessellated && k >= run.num_primitives() && !tess_done_) {
+                    const Tick t0 = now_tick();
+                    while (k >= run.num_primitives() && !tess_done_) wait(progress_);
+                    time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
+                }
+                if (k >= run.num_primitives()) break;
+                // Every vertex it uses must be shaded: batches are in order of first use.
+                const uint32_t need = run.primitive_needs(k);
+                auto ready = [&] {
+                    return d.tessellated ? domain_.ready(need) : vertices_.ready(need);
+                };
+                if (!ready()) {
+                    const Tick t0 = now_tick();
+                    while (!ready()) wait(progress_);
+                    time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
+                }
+                if (d.tessellated) progress.write({DrawProgress::PrimitivesTaken, &d, k + 1});
+                const func::RasterStats rs0 = run.raster_stats();
+                const uint64_t hiz0 = run.rop_counters().hiz_tests,
+                               early0 = run.counters().early_z_tests;
+                const uint64_t made0 = run.counters().c_primitives;
+                run.primitive(k);
+                PrimWork w;
+                w.draw = &d;
+                const func::RasterStats& rs1 = run.raster_stats();
+                w.triangles = uint32_t(rs1.triangles - rs0.triangles);
+                w.tiles = uint32_t(rs1.tiles - rs0.tiles);
+                w.quads = uint32_t(rs1.quads - rs0.quads);
+                w.hiz_tests = uint32_t(run.rop_counters().hiz_tests - hiz0);
+                w.early_tests = uint32_t(run.counters().early_z_tests - early0);
+                w.quads_ready = run.quads_ready_total();
+                if (depth.valid)
+                    for (const auto& [x, y] : run.last_early_tests())
+                        w.depth_lines.push_back(depth.line(x, y));
+                std::sort(w.depth_lines.begin(), w.depth_lines.end());
+                w.depth_lines.erase(std::unique(w.depth_lines.begin(), w.depth_lines.end()),
+                                    w.depth_lines.end());
+                // One primitive in, and one more for each extra triangle clipping made.
+                const uint64_t made = run.counters().c_primitives - made0;
+                owed += per_prim_ * double(std::max<uint64_t>(1, made));
+                const uint64_t cycles = uint64_t(owed);
+                owed -= double(cycles);
+                if (cycles) {
+                    ctx_.busy(time_, now_tick(), cycles);
+                    wait(to_time(cycles * clk.period));
+                }
+                if (out->num_free() == 0) {
+                    const Tick t0 = now_tick();
+                    out->write(std::move(w));
+                    time_.stall(ClipStall::Output) += clk.cycle_of(now_tick() - t0);
+                } else {
+                    out->write(std::move(w));
+                }
+            }
+            PrimWork end;
+            end.end = true;
+            end.draw = &d;
+            out->write(std::move(end));
+        }
+    });
+}
+
+}  // namespace gpusim::gpu

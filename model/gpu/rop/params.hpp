@@ -1,0 +1,13 @@
+#pragma once
+
+#include <cstdint>
+
+namespace gpusim::gpu {
+
+struct RopParams {
+    uint32_t pixels_per_clock = 8;  // colour writes and depth tests
+    uint32_t blend_pixels_per_clock = 4;
+    uint32_t queue_depth = 16;  // shaded warps waiting in its input queue
+};
+
+}  // namespace gpusim::gpu

@@ -1,0 +1,48 @@
+#pragma once
+
+// The ROP: shaded fragment warps retire in the order they were rasterized
+// (late Z, stencil, blending and colour writes through the functional
+// DrawRun), pixels per clock, through the colour and depth caches (its
+// `color` and `depth` ports).
+
+#include <map>
+
+#include "gpu/common/ports.hpp"
+#include "gpu/rop/params.hpp"
+
+namespace gpusim::gpu {
+
+#define GPUSIM_ROP_STATS(X)                                            \
+    X(pixels_written, "pixels", "colour writes")                       \
+    X(pixels_blended, "pixels", "colour writes that read and blended") \
+    X(late_z_tests, "pixels", "depth/stencil tests after shading")
+GPUSIM_STALLS(RopStall, Memory)
+
+struct RopStats {
+    GPUSIM_STATS(GPUSIM_ROP_STATS)
+    BlockTime<RopStall> time;  // busy: testing, blending and writing pixels
+};
+
+class Rop : public sc_core::sc_module {
+  public:
+    Rop(sc_core::sc_module_name n, Context& ctx, const RopParams& p, uint32_t line_bytes);
+
+    sc_core::sc_fifo_in<FragmentDone> in;
+    MemPort color, depth;
+    ProgressPort progress;  // FragmentWarpRetired
+
+    const RopStats& stats() const { return st_; }
+
+  private:
+    void run();
+    void retire(const FragmentDone& f);
+    Context& ctx_;
+    uint32_t px_rate_, blend_rate_, line_shift_;
+    std::map<uint64_t, FragmentDone> waiting_;  // shaded out of order, by sequence
+    int64_t draw_ = -1;                         // the draw whose warps retire (its index)
+    uint64_t next_ = 0;                         // its next warp, by sequence
+    MemWaiter mem_;
+    RopStats st_;
+};
+
+}  // namespace gpusim::gpu
