@@ -66,6 +66,12 @@ target_link_libraries(cache_tests PRIVATE gpusim_mem)
 gpusim_test(config_tests config/test_config.cpp)
 target_link_libraries(config_tests PRIVATE gpusim_config)
 
+# Each block of the SystemC GPU alone, against stub neighbours (a fresh
+# SystemC kernel per simulation).
+gpusim_test(block_tests gpu/test_blocks.cpp)
+target_link_libraries(block_tests PRIVATE gpusim_gpu gpusim_driver)
+target_include_directories(block_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
 # The SystemC GPU through the command line: one simulation per process.
 gpusim_test(timing_tests gpu/test_timing.cpp)
 target_link_libraries(timing_tests PRIVATE gpusim_trace nlohmann_json::nlohmann_json)

@@ -136,8 +136,8 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
                     at(path, kv.first), k);
         }
         // Checked here, so a bad value fails before anything runs.
+        config::GpuConfig c = config::defaults();
         try {
-            config::GpuConfig c = config::defaults();
             for (size_t i = 0; i + 1 < args.size(); i += 2) {
                 if (args[i] == "--config") config::load(c, args[i + 1]);
                 if (args[i] == "--set") config::set(c, args[i + 1]);
@@ -147,11 +147,7 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
             fail("{}: {}", at(path, r), e.what());
         }
         for (const auto& s : extra_sets) args.insert(args.end(), {"--set", s});
-        const std::string level = [&] {
-            for (size_t i = 0; i + 1 < args.size(); ++i)
-                if (args[i] == "--fidelity") return args[i + 1];
-            return std::string("approximate");
-        }();
+        const std::string level = config::choice_name(c.fidelity);  // the run's name
         if (!suite.empty()) {
             const fs::path tsv = base / suite;
             std::ifstream in(tsv);

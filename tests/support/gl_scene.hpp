@@ -60,23 +60,27 @@ class GlScene {
 
     uint32_t program(const std::string& vs, const std::string& fs,
                      const std::map<std::string, uint32_t>& attribs) {
-        const uint32_t p = next_ + 2;
-        call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(next_));
-        call("glShaderSource",
-             {Calls::u(next_), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
-        call("glCompileShader", {Calls::u(next_)});
-        call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(next_ + 1));
-        call("glShaderSource",
-             {Calls::u(next_ + 1), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
-        call("glCompileShader", {Calls::u(next_ + 1)});
+        return program({{GL_VERTEX_SHADER, vs}, {GL_FRAGMENT_SHADER, fs}}, attribs);
+    }
+    // Any stages: (shader type, source) pairs.
+    uint32_t program(const std::vector<std::pair<uint32_t, std::string>>& stages,
+                     const std::map<std::string, uint32_t>& attribs) {
+        const uint32_t p = next_ + uint32_t(stages.size());
+        for (size_t k = 0; k < stages.size(); ++k) {
+            const uint32_t sh = next_ + uint32_t(k);
+            call("glCreateShader", {Calls::u(stages[k].first)}, Calls::u(sh));
+            call("glShaderSource", {Calls::u(sh), Calls::i(1),
+                                    Calls::arr(Calls::s(stages[k].second)), Calls::null()});
+            call("glCompileShader", {Calls::u(sh)});
+        }
         call("glCreateProgram", {}, Calls::u(p));
-        call("glAttachShader", {Calls::u(p), Calls::u(next_)});
-        call("glAttachShader", {Calls::u(p), Calls::u(next_ + 1)});
+        for (size_t k = 0; k < stages.size(); ++k)
+            call("glAttachShader", {Calls::u(p), Calls::u(next_ + uint32_t(k))});
         for (const auto& [n, l] : attribs)
             call("glBindAttribLocation", {Calls::u(p), Calls::u(l), Calls::s(n)});
         call("glLinkProgram", {Calls::u(p)});
         call("glUseProgram", {Calls::u(p)});
-        next_ += 3;
+        next_ += uint32_t(stages.size()) + 1;
         return p;
     }
 
@@ -106,6 +110,10 @@ class GlScene {
         return func::decode(s.format, gpu_.memory().at(s.address + s.layout().offset(x, y), 16));
     }
     func::FunctionalGpu& gpu() { return gpu_; }
+    // From now on draws reach the GPU's state but are not run: held() has
+    // them, for a test that runs one through the timing model's blocks.
+    void hold_draws() { tee_.hold = true; }
+    const std::vector<gcs::DrawPkt>& held() const { return tee_.held; }
     void swap() { call("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x50)}, Calls::u(1)); }
     // The frames presented (eglSwapBuffers), rows top to bottom.
     const std::vector<func::Image>& frames() const { return frames_.images; }
@@ -114,13 +122,20 @@ class GlScene {
     uint32_t height() const { return h_; }
 
   private:
-    // Passes packets to the GPU, remembering the current render targets.
+    // Passes packets to the GPU, remembering the current render targets
+    // (and, when holding, keeping draws back).
     struct Tee final : gcs::PacketSink {
         gcs::PacketSink& next;
         gcs::RenderTargetsPkt& targets;
+        bool hold = false;
+        std::vector<gcs::DrawPkt> held;
         Tee(gcs::PacketSink& n, gcs::RenderTargetsPkt& t) : next(n), targets(t) {}
         void packet(gcs::Packet&& p) override {
             if (auto* rt = std::get_if<gcs::RenderTargetsPkt>(&p)) targets = *rt;
+            if (auto* d = std::get_if<gcs::DrawPkt>(&p); d && hold) {
+                held.push_back(*d);
+                return;
+            }
             next.packet(std::move(p));
         }
     };
