@@ -36,7 +36,14 @@ target_link_libraries(gpusim_gcs PUBLIC gpusim_common)
 add_library(gpusim_driver STATIC
   driver/gpu_heap.cpp
   driver/texel_convert.cpp
-  driver/gl_driver.cpp
+  driver/driver.cpp
+  driver/window_system.cpp
+  driver/buffers.cpp
+  driver/textures.cpp
+  driver/framebuffers.cpp
+  driver/programs.cpp
+  driver/fixed_state.cpp
+  driver/draws.cpp
 )
 target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)
 

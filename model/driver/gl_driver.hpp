@@ -99,8 +99,7 @@ class GlDriver {
     std::vector<uint8_t> buffer_contents(uint32_t app_buffer) const;
 
   private:
-    struct Impl;
-    std::unique_ptr<Impl> impl_;
+    std::unique_ptr<class Driver> impl_;
 };
 
 // Replays a whole trace file through a driver into `sink`. `on_frame` is

@@ -173,21 +173,6 @@ float normalize_signed(int64_t v, int bits) {
                     -1.0f);
 }
 
-uint32_t attrib_type_size(uint32_t type) {
-    switch (type) {
-        case GL_BYTE:
-        case GL_UNSIGNED_BYTE:
-            return 1;
-        case GL_SHORT:
-        case GL_UNSIGNED_SHORT:
-        case GL_HALF_FLOAT:
-        case GL_HALF_FLOAT_OES:
-            return 2;
-        default:
-            return 4;
-    }
-}
-
 }  // namespace
 
 void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4],
@@ -211,7 +196,8 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
     const uint32_t element = divisor ? instance / divisor : index;
     const uint64_t base = addr + uint64_t(element) * stride;
     ++c.attribute_fetches;
-    const uint32_t size = attrib_type_size(type);
+    const uint32_t size = gcs::gl_type_bytes(type);
+    if (!size) fail("vertex attribute {}: type 0x{:x} is not one an attribute can have", a, type);
     if (!g_.mem_.contains(base, uint64_t(size) * comps)) return;  // reads outside memory see zeros
     const uint8_t* p = g_.mem_.at(base, uint64_t(size) * comps);
     for (uint32_t k = 0; k < comps && k < 4; ++k) {
@@ -302,7 +288,7 @@ void DrawRun::attribute_addresses(size_t batch,
             const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
                                   uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
             const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
-            const uint32_t bytes = attrib_type_size(fmt & 0xffff) * ((fmt >> 16) & 7);
+            const uint32_t bytes = gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7);
             const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
             const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
             for (const auto& [index, id] : b.lanes)

@@ -1,5 +1,9 @@
 #include "gcs/formats.hpp"
 
+#include <GLES2/gl2.h>
+#include <GLES2/gl2ext.h>
+#include <GLES3/gl32.h>
+
 namespace gpusim::gcs {
 
 const FormatInfo& format_info(Format f) {
@@ -18,6 +22,28 @@ const FormatInfo& format_info(Format f) {
     static_assert(sizeof(table) / sizeof(table[0]) == static_cast<size_t>(Format::Count));
     auto i = static_cast<size_t>(f);
     return i < static_cast<size_t>(Format::Count) ? table[i] : table[0];
+}
+
+uint32_t gl_type_bytes(uint32_t type) {
+    switch (type) {
+        case GL_BYTE:
+        case GL_UNSIGNED_BYTE:
+            return 1;
+        case GL_SHORT:
+        case GL_UNSIGNED_SHORT:
+        case GL_HALF_FLOAT:
+        case GL_HALF_FLOAT_OES:
+            return 2;
+        case GL_INT:
+        case GL_UNSIGNED_INT:
+        case GL_FLOAT:
+        case GL_FIXED:
+        case GL_INT_2_10_10_10_REV:
+        case GL_UNSIGNED_INT_2_10_10_10_REV:
+            return 4;
+        default:
+            return 0;
+    }
 }
 
 }  // namespace gpusim::gcs

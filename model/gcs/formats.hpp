@@ -40,6 +40,12 @@ struct FormatInfo {
 };
 
 const FormatInfo& format_info(Format f);
+
+// The bytes of one component of a vertex attribute of GL data type `type`
+// (GL_FLOAT, GL_UNSIGNED_SHORT, ...), or 0 for a type a vertex attribute
+// cannot have. The one table: the driver checks attributes by it and the
+// functional GPU fetches them by it.
+uint32_t gl_type_bytes(uint32_t type);
 inline uint32_t bytes_per_texel(Format f) {
     return format_info(f).bytes;
 }

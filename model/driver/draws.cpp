@@ -1,0 +1,359 @@
+// Draws and clears: the state a draw needs as registers and packets, textures bound to sampler
+// slots, and the draw and clear packets.
+
+#include "driver/driver.hpp"
+
+#include <algorithm>
+
+#include "common/error.hpp"
+#include "gcs/registers.hpp"
+#include "isa/isa.hpp"
+
+namespace gpusim::driver {
+
+namespace {
+
+uint64_t primitives_for(uint32_t mode, uint64_t n) {
+    switch (mode) {
+        case GL_POINTS:
+            return n;
+        case GL_LINES:
+            return n / 2;
+        case GL_LINE_STRIP:
+            return n >= 2 ? n - 1 : 0;
+        case GL_LINE_LOOP:
+            return n >= 2 ? n : 0;
+        case GL_TRIANGLES:
+            return n / 3;
+        case GL_TRIANGLE_STRIP:
+        case GL_TRIANGLE_FAN:
+            return n >= 3 ? n - 2 : 0;
+        default:
+            return 0;
+    }
+}
+
+}  // namespace
+
+void Driver::gl_patch_parameter(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (g.u(0) != GL_PATCH_VERTICES)
+        return g.unsupported(fmt::format("patch parameter 0x{:x}", g.u(0)));
+    if (g.i(1) <= 0 || g.i(1) > int64_t(isa::kPatchMaxVertices))
+        return g.gl_error("GL_PATCH_VERTICES out of range");
+    c->patch_vertices = g.u(1);
+}
+
+void Driver::flush_registers(const gcs::RegisterFile& want) {
+    uint32_t k = 0;
+    while (k < gcs::kNumRegs) {
+        if (want[k] == regs[k]) {
+            ++k;
+            continue;
+        }
+        uint32_t start = k;
+        gcs::SetRegsPkt p;
+        p.first = start;
+        // Runs with short gaps go in one packet.
+        while (k < gcs::kNumRegs &&
+               (want[k] != regs[k] || (k + 1 < gcs::kNumRegs && want[k + 1] != regs[k + 1]))) {
+            if (want[k] != regs[k]) ++frame.state_changes;
+            p.values.push_back(want[k]);
+            regs[k] = want[k];
+            ++k;
+        }
+        emit(std::move(p));
+    }
+}
+
+// Everything a draw or clear needs that is not in its own packet.
+bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uint32_t max_vertex) {
+    if (!emit_render_targets(g, c)) return false;
+    if (draw && rts && std::max(rts->color.samples, rts->depth.samples) > 1) {
+        // Multisample rasterization modes the model does not implement:
+        // drawing as if they were off would be silently wrong.
+        const char* why = !c.st.multisample
+                              ? "drawing into a multisample target with GL_MULTISAMPLE disabled"
+                          : c.st.alpha_to_coverage || c.st.sample_coverage
+                              ? "alpha-to-coverage or sample coverage on a multisample target"
+                              : nullptr;
+        if (why) {
+            g.unsupported(why);
+            return false;
+        }
+    }
+    gcs::RegisterFile want = regs;
+    fixed_registers(c, want);
+    if (draw) {
+        using namespace gcs;
+        want[REG_PROGRAM] = linked->gpu_id;
+        if (linked->dirty || !linked->uniform_address) {
+            if (!linked->uniforms.empty()) {
+                linked->uniform_address = alloc_transient(linked->uniforms.size());
+                emit(WriteMemPkt{linked->uniform_address, Client::Uniform, linked->uniforms});
+            }
+            linked->dirty = false;
+        }
+        want[REG_UNIFORM_ADDR_LO] = uint32_t(linked->uniform_address);
+        want[REG_UNIFORM_ADDR_HI] = uint32_t(linked->uniform_address >> 32);
+        want[REG_UNIFORM_SIZE] = uint32_t(linked->uniforms.size());
+        uint32_t mask = 0;
+        for (uint32_t a = 0; a < kMaxAttribs; ++a) {
+            VertexAttrib& at = c.attribs[a];
+            if (!at.enabled) {
+                for (uint32_t k = 0; k < 4; ++k)
+                    want[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))] = at.current[k];
+                continue;
+            }
+            uint64_t addr = 0;
+            const uint32_t elem = gcs::gl_type_bytes(at.type) * at.size;
+            const uint32_t stride = at.stride ? at.stride : elem;
+            if (at.client) {
+                if (!at.data) g.bad("client array without data");
+                addr = alloc_transient(std::max<size_t>(at.data->size(), 1));
+                emit(WriteMemPkt{addr, Client::Vertex,
+                                 std::vector<uint8_t>(at.data->begin(), at.data->end())});
+                // Drawing more vertices than apitrace captured would read past the data.
+                if (max_vertex != UINT32_MAX &&
+                    uint64_t(max_vertex) * stride + elem > at.data->size())
+                    g.bad(fmt::format(
+                        "attribute {} needs {} bytes of user memory but the trace holds {}", a,
+                        uint64_t(max_vertex) * stride + elem, at.data->size()));
+            } else {
+                auto it = c.share->buffers.find(at.buffer);
+                if (at.buffer == 0 || it == c.share->buffers.end() || !it->second.address) {
+                    g.gl_error(fmt::format("attribute {} enabled without a buffer", a));
+                    return false;
+                }
+                addr = it->second.address + at.offset;
+            }
+            mask |= 1u << a;
+            want[attrib_reg(a, ATTRIB_ADDR_LO)] = uint32_t(addr);
+            want[attrib_reg(a, ATTRIB_ADDR_HI)] = uint32_t(addr >> 32);
+            want[attrib_reg(a, ATTRIB_FORMAT)] = (at.type & 0xffff) | (at.size << 16) |
+                                                 (at.normalized ? 1u << 19 : 0) |
+                                                 (at.integer ? 1u << 20 : 0);
+            want[attrib_reg(a, ATTRIB_STRIDE)] = stride;
+            want[attrib_reg(a, ATTRIB_DIVISOR)] = at.divisor;
+        }
+        want[REG_ATTRIB_ENABLE_MASK] = mask;
+        want[REG_PATCH_VERTICES] = c.patch_vertices;
+        for (uint32_t b = 0; b < kMaxUniformBlocks; ++b) {
+            uint64_t addr = 0, size = 0;
+            if (b < linked->block_bindings.size()) {
+                const UniformBinding& ub = c.uniform_bindings[linked->block_bindings[b]];
+                auto it = c.share->buffers.find(ub.buffer);
+                if (ub.buffer && it != c.share->buffers.end() && it->second.address &&
+                    ub.offset < it->second.size) {
+                    addr = it->second.address + ub.offset;
+                    size = std::min(ub.size ? ub.size : it->second.size - ub.offset,
+                                    it->second.size - ub.offset);
+                } else {
+                    g.gl_error(fmt::format("uniform block {} has no buffer bound",
+                                           linked->iface.blocks[b].name));
+                }
+            }
+            want[ubo_reg(b, UBO_ADDR_LO)] = uint32_t(addr);
+            want[ubo_reg(b, UBO_ADDR_HI)] = uint32_t(addr >> 32);
+            want[ubo_reg(b, UBO_SIZE)] = uint32_t(size);
+        }
+        bind_textures(g, c, *linked);
+    }
+    flush_registers(want);
+    return true;
+}
+
+void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
+    if (slot_desc.size() < l.iface.num_sampler_slots) {
+        slot_desc.resize(l.iface.num_sampler_slots);
+        slot_valid.resize(l.iface.num_sampler_slots, false);
+    }
+    for (const auto& un : l.iface.uniforms) {
+        if (!un.is_sampler()) continue;
+        const bool cube = un.gl_type == GL_SAMPLER_CUBE,
+                   ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE;
+        if (!cube && !ms && un.gl_type != GL_SAMPLER_2D && un.gl_type != GL_SAMPLER_2D_SHADOW)
+            g.unsupported(fmt::format("sampler type {} of uniform {}",
+                                      shader::gl_type_name(un.gl_type), un.name));
+        const int which = cube ? 1 : ms ? 2 : 0;
+        const uint32_t target = cube ? GL_TEXTURE_CUBE_MAP
+                                : ms ? GL_TEXTURE_2D_MULTISAMPLE
+                                     : GL_TEXTURE_2D;
+        for (uint32_t e = 0; e < un.array_size; ++e) {
+            uint32_t slot = uint32_t(un.sampler_slot) + e;
+            int32_t unit = l.sampler_units[slot];
+            gcs::TextureDesc d;
+            if (unit >= 0 && uint32_t(unit) < kMaxTextureUnits) {
+                uint32_t n = c.tex[size_t(unit)][size_t(which)];
+                const Texture* t = n ? &c.share->textures[n] : &default_texture(c, which);
+                const uint32_t so = c.sampler_objects[size_t(unit)];
+                if (so && c.share->samplers.count(so)) {
+                    // The sampler object's state, with the texture's images.
+                    Texture with = *t;
+                    const Sampler& sm = c.share->samplers.at(so);
+                    with.min_filter = sm.min_filter;
+                    with.mag_filter = sm.mag_filter;
+                    with.wrap_s = sm.wrap_s;
+                    with.wrap_t = sm.wrap_t;
+                    with.wrap_r = sm.wrap_r;
+                    with.max_anisotropy = sm.max_anisotropy;
+                    with.min_lod = sm.min_lod;
+                    with.max_lod = sm.max_lod;
+                    with.compare_mode = sm.compare_mode;
+                    with.compare_func = sm.compare_func;
+                    d = texture_desc(with, target);
+                } else {
+                    d = texture_desc(*t, target);
+                }
+            }
+            if (!slot_valid[slot] || !(slot_desc[slot] == d)) {
+                slot_desc[slot] = d;
+                slot_valid[slot] = true;
+                ++frame.texture_binds;
+                emit(gcs::TexturePkt{slot, d});
+            }
+        }
+    }
+}
+
+void Driver::gl_clear(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t mask = g.u(0);
+    if (mask & ~(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT))
+        return g.gl_error("bad clear mask");
+    if (!prepare_state(g, *c, false, nullptr, 0)) return;
+    ++frame.clears;
+    gcs::ClearPkt p;
+    p.call_no = call.no;
+    p.mask = mask;
+    p.color = c->st.clear_color;
+    p.depth = c->st.clear_depth;
+    p.stencil = uint32_t(c->st.clear_stencil);
+    emit(std::move(p));
+}
+
+Linked* Driver::draw_program(GlCall& g, Context& c) {
+    if (!c.program) {
+        g.gl_error("draw without a program");
+        return nullptr;
+    }
+    Program* p = program(g, c, c.program);
+    if (!p || !p->linked) {
+        g.gl_error("draw with an unlinked program");
+        return nullptr;
+    }
+    return p->linked.get();
+}
+
+void Driver::count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances) {
+    ++frame.draws;
+    frame.vertices += n * instances;
+    // Patches are the primitives a GL_PATCHES draw submits.
+    const Context* c = g.ctx();
+    frame.primitives +=
+        (mode == GL_PATCHES ? (c ? n / c->patch_vertices : 0) : primitives_for(mode, n)) *
+        instances;
+}
+
+void Driver::gl_draw_arrays(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t mode = g.u(0);
+    int64_t first = g.i(1), count = g.i(2);
+    uint32_t inst = call.name() == "glDrawArraysInstanced" ? g.u(3) : 1;
+    if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES)
+        return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
+    if (first < 0 || count < 0) return g.gl_error("negative first or count");
+    if (count == 0 || inst == 0) return;
+    Linked* l = draw_program(g, *c);
+    if (!l) return;
+    if ((mode == GL_PATCHES) != l->tessellated)
+        return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
+    if (!prepare_state(g, *c, true, l, uint32_t(first + count - 1))) return;
+    count_draw(g, mode, uint64_t(count), inst);
+    gcs::DrawPkt p;
+    p.call_no = call.no;
+    p.mode = mode;
+    p.first = uint32_t(first);
+    p.count = uint32_t(count);
+    p.instances = inst;
+    emit(std::move(p));
+}
+
+void Driver::gl_draw_elements(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t mode = g.u(0);
+    int64_t count = g.i(1);
+    uint32_t type = g.u(2);
+    uint32_t inst = call.name() == "glDrawElementsInstanced" ? g.u(4) : 1;
+    if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES)
+        return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
+    if (count < 0) return g.gl_error("negative count");
+    uint8_t isize = type == GL_UNSIGNED_BYTE    ? 1
+                    : type == GL_UNSIGNED_SHORT ? 2
+                    : type == GL_UNSIGNED_INT   ? 4
+                                                : 0;
+    if (!isize) return g.gl_error("bad index type");
+    if (count == 0 || inst == 0) return;
+    Linked* l = draw_program(g, *c);
+    if (!l) return;
+    if ((mode == GL_PATCHES) != l->tessellated)
+        return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
+    const Value& idx = g.v(3);
+    uint64_t addr = 0;
+    uint32_t max_index = 0;
+    const uint8_t* index_bytes = nullptr;
+    const uint64_t nbytes = uint64_t(count) * isize;
+    if (c->element_buffer) {
+        auto it = c->share->buffers.find(c->element_buffer);
+        if (it == c->share->buffers.end() || !it->second.address)
+            return g.gl_error("element buffer without storage");
+        uint64_t off = idx.to_uint();
+        if (off + nbytes > it->second.size) return g.gl_error("indices past the end of the buffer");
+        addr = it->second.address + off;
+        index_bytes = it->second.mirror.data() + off;
+    } else {
+        if (idx.kind() != Value::Kind::Blob)
+            return g.unsupported("indices in user memory that the trace did not capture");
+        if (idx.bytes().size() < nbytes) g.bad("index blob smaller than count");
+        addr = alloc_transient(nbytes);
+        emit(gcs::WriteMemPkt{
+            addr, Client::Index,
+            std::vector<uint8_t>(idx.blob_span().begin(), idx.blob_span().begin() + long(nbytes))});
+        index_bytes = idx.blob_span().data();
+    }
+    for (int64_t k = 0; k < count; ++k) {
+        uint32_t x = isize == 1   ? index_bytes[k]
+                     : isize == 2 ? uint32_t(reinterpret_cast<const uint16_t*>(index_bytes)[k])
+                                  : reinterpret_cast<const uint32_t*>(index_bytes)[k];
+        max_index = std::max(max_index, x);
+    }
+    if (!prepare_state(g, *c, true, l, max_index)) return;
+    count_draw(g, mode, uint64_t(count), inst);
+    gcs::DrawPkt p;
+    p.call_no = call.no;
+    p.mode = mode;
+    p.count = uint32_t(count);
+    p.instances = inst;
+    p.index_size = isize;
+    p.index_address = addr;
+    emit(std::move(p));
+}
+
+void Driver::register_draws() {
+    auto& h = handlers;
+    h["glClear"] = &Driver::gl_clear;
+    h["glDrawArrays"] = &Driver::gl_draw_arrays;
+    h["glDrawElements"] = &Driver::gl_draw_elements;
+    h["glDrawArraysInstanced"] = &Driver::gl_draw_arrays;
+    h["glDrawElementsInstanced"] = &Driver::gl_draw_elements;
+    h["glPatchParameteri"] = &Driver::gl_patch_parameter;
+}
+
+}  // namespace gpusim::driver

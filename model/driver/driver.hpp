@@ -1,0 +1,280 @@
+#pragma once
+
+// The driver's internals (gl_driver.hpp is its interface). One Driver holds
+// the GL state of every context and the GPU-side state it has emitted; its
+// handlers, one per GL entry point (or family of aliases), are defined by
+// GL object family in the files named below, and each family registers its
+// own handlers. A handler takes its call as a GlCall: the call's arguments
+// by position, and the errors that name the call.
+
+#include <EGL/egl.h>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "driver/gl_driver.hpp"
+#include "driver/gpu_heap.hpp"
+#include "driver/state.hpp"
+#include "gcs/registers.hpp"
+#include "trace/value.hpp"
+
+namespace gpusim::driver {
+
+using gcs::Client;
+using trace::Call;
+using trace::Value;
+
+class Driver;
+
+// One call being replayed.
+class GlCall {
+  public:
+    GlCall(Driver& d, const Call& c) : drv(d), call(c) {}
+    Driver& drv;
+    const Call& call;
+
+    // Argument `n`, converted; an Error names the call and the argument.
+    int64_t i(size_t n) const;
+    uint32_t u(size_t n) const;
+    float f(size_t n) const;
+    const Value& v(size_t n) const { return call.arg(n); }
+    // Output arrays (glGen*) and input arrays are arrays; a single element
+    // may be recorded as a scalar.
+    std::vector<int64_t> ints(size_t n) const;
+    std::vector<float> floats(size_t n) const;
+    std::string arg_name(size_t n) const;
+
+    // A call the trace should not contain: Error.
+    [[noreturn]] void bad(const std::string& why) const;
+    // A call that could change what is drawn and is not implemented: Error,
+    // or a counted warning with --allow-unsupported.
+    void unsupported(const std::string& why) const;
+    // An invalid call, ignored as GL ignores it (counted).
+    void gl_error(const std::string& what) const;
+    // The calling thread's current context, or nullptr (need_ctx counts a
+    // "no current context" error).
+    Context* ctx() const;
+    Context* need_ctx() const;
+};
+
+class Driver {
+  public:
+    Driver(gcs::PacketSink& s, DriverOptions o);
+    void call(const Call& c);
+
+    gcs::PacketSink& sink;
+    DriverOptions opt;
+    DriverStats stats;
+    GpuHeap heap;
+    FrameStats frame;
+    uint32_t frame_no = 0;
+
+    std::map<uint64_t, Context> contexts;
+    std::map<uint64_t, Surface> surfaces;
+    std::map<uint64_t, uint64_t> current;  // thread -> context handle
+    uint64_t make_current_call = UINT64_MAX;
+    uint32_t egl_api = EGL_OPENGL_ES_API;
+    // Multisample configs: EGL_SAMPLES (EGL 1.5 §3.4) or GLX_SAMPLES asked
+    // of eglChooseConfig / glXChooseFBConfig, by the configs they returned.
+    std::map<uint64_t, uint8_t> config_samples;
+    uint32_t next_gpu_program = 0;
+    uint32_t next_surface_serial = 0;
+
+    // What the GPU was last sent.
+    gcs::RegisterFile regs = gcs::default_registers();
+    std::vector<gcs::TextureDesc> slot_desc;
+    std::vector<bool> slot_valid;
+    std::optional<gcs::RenderTargetsPkt> rts;
+    gcs::MoreColorTargetsPkt more_rts{};
+    std::vector<uint64_t> transient;  // freed at the end of the frame
+
+    using Handler = void (Driver::*)(GlCall&);
+    std::unordered_map<std::string, Handler> handlers;
+    std::unordered_map<const trace::FunctionSig*, Handler> by_sig;
+
+    // ---- packets and GPU memory (driver.cpp) ----
+    void emit(gcs::Packet&& p);
+    uint64_t alloc_transient(uint64_t bytes);
+    uint64_t alloc(uint64_t bytes, uint64_t align = 256);
+    gcs::SurfaceDesc new_surface(uint32_t w, uint32_t h, Format fmt, uint8_t samples = 1);
+    template <typename T>
+    void gen(GlCall& g, std::map<uint32_t, T>& m) {
+        for (int64_t n : g.ints(1))
+            if (n > 0) m.try_emplace(static_cast<uint32_t>(n));
+    }
+
+    // ---- The window system (window_system.cpp) ----
+    void register_window_system();
+    void egl_bind_api(GlCall& g);
+    std::optional<uint8_t> asked_samples(GlCall& g, const std::vector<int64_t>& attribs,
+                                         int64_t samples_attr, bool pairs_end_at_zero);
+    void egl_choose_config(GlCall& g);
+    void glx_choose_config(GlCall& g);
+    uint8_t samples_of_config(uint64_t config) const;
+    void egl_create_window_surface(GlCall& g);
+    void egl_create_pbuffer_surface(GlCall& g);
+    void egl_destroy_surface(GlCall& g);
+    void size_surface(Surface& s, uint32_t w, uint32_t h);
+    void egl_create_context(GlCall& g);
+    void glx_create_context(GlCall& g);
+    void glx_make_current(GlCall& g);
+    void egl_destroy_context(GlCall& g);
+    void egl_make_current(GlCall& g);
+    void make_current(GlCall& g, uint64_t draw, uint64_t h);
+    void egl_swap_buffers(GlCall& g);
+    void end_frame(GlCall& g);
+
+    // ---- Buffers and vertex arrays (buffers.cpp) ----
+    void register_buffers();
+    void gl_gen_buffers(GlCall& g);
+    void gl_delete_buffers(GlCall& g);
+    Buffer* bound_buffer(GlCall& g, Context& c, uint32_t target);
+    static Client client_for(uint32_t target);
+    void gl_bind_buffer(GlCall& g);
+    void gl_bind_buffer_range(GlCall& g);
+    void gl_gen_vertex_arrays(GlCall& g);
+    void gl_bind_vertex_array(GlCall& g);
+    void gl_delete_vertex_arrays(GlCall& g);
+    void gl_vertex_attrib_divisor(GlCall& g);
+    void write_buffer(GlCall& g, Buffer& b, uint64_t offset, const uint8_t* data, uint64_t size,
+                      Client client);
+    void gl_buffer_data(GlCall& g);
+    void gl_buffer_sub_data(GlCall& g);
+    void gl_map_buffer(GlCall& g);
+    void gl_unmap_buffer(GlCall& g);
+    void memcpy_call(GlCall& g);
+    VertexAttrib* attrib(GlCall& g, Context& c, size_t arg);
+    void gl_enable_attrib(GlCall& g);
+    void gl_vertex_attrib_pointer(GlCall& g);
+    void gl_vertex_attrib(GlCall& g);
+
+    // ---- Textures and samplers (textures.cpp) ----
+    void register_textures();
+    void gl_gen_textures(GlCall& g);
+    void free_texture(Texture& t);
+    void gl_delete_textures(GlCall& g);
+    void gl_gen_samplers(GlCall& g);
+    void gl_delete_samplers(GlCall& g);
+    void gl_bind_sampler(GlCall& g);
+    void gl_sampler_parameter(GlCall& g);
+    static int target_index(uint32_t target);
+    static Texture& default_texture(Context& c, int which);
+    Texture* bound_texture(GlCall& g, Context& c, uint32_t target);
+    static uint32_t face_target_to_face(uint32_t target, uint32_t& base_target);
+    void gl_active_texture(GlCall& g);
+    void gl_bind_texture(GlCall& g);
+    void gl_tex_image_2d_multisample(GlCall& g);
+    void gl_tex_parameter(GlCall& g);
+    TexLevel* define_level(GlCall& g, Texture& t, uint32_t level, uint32_t face, uint32_t w,
+                           uint32_t h, Format fmt, const std::string& name);
+    gcs::SurfaceDesc level_desc(const TexLevel& lv) const;
+    void gl_tex_image_2d(GlCall& g);
+    void gl_tex_storage_2d(GlCall& g);
+    void upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
+                       uint32_t h, uint32_t format, uint32_t type, uint32_t align,
+                       const Value& pixels);
+    void gl_tex_sub_image_2d(GlCall& g);
+    void gl_pixel_store(GlCall& g);
+    void gl_generate_mipmap(GlCall& g);
+    std::optional<Format> copy_format(uint32_t internalformat);
+    void gl_copy_tex_image_2d(GlCall& g);
+    gcs::TextureDesc texture_desc(const Texture& t, uint32_t target) const;
+
+    // ---- Framebuffers (framebuffers.cpp) ----
+    void register_framebuffers();
+    void gl_gen_renderbuffers(GlCall& g);
+    void gl_gen_framebuffers(GlCall& g);
+    void gl_delete_renderbuffers(GlCall& g);
+    void gl_delete_framebuffers(GlCall& g);
+    void gl_bind_renderbuffer(GlCall& g);
+    void gl_renderbuffer_storage(GlCall& g);
+    static std::optional<uint8_t> supported_samples(int64_t n);
+    void gl_bind_framebuffer(GlCall& g);
+    Framebuffer* target_framebuffer(GlCall& g, Context& c, uint32_t target);
+    Attachment* attachment_point(GlCall& g, Framebuffer& fb, uint32_t att, Attachment** second);
+    void gl_framebuffer_texture_2d(GlCall& g);
+    void gl_framebuffer_renderbuffer(GlCall& g);
+    std::optional<gcs::SurfaceDesc> attachment_surface(Context& c, const Attachment& a,
+                                                       const char* what);
+    std::optional<gcs::RenderTargetsPkt> current_targets(Context& c,
+                                                         gcs::MoreColorTargetsPkt* more = nullptr);
+    std::optional<gcs::RenderTargetsPkt> framebuffer_targets(
+        Context& c, uint32_t name, gcs::MoreColorTargetsPkt* more = nullptr);
+    static bool draw_none(const Context& c);
+    void gl_blit_framebuffer(GlCall& g);
+    bool emit_render_targets(GlCall& g, Context& c);
+
+    // ---- Shaders and programs (programs.cpp) ----
+    void register_programs();
+    shader::Dialect dialect(GlCall& g);
+    void gl_create_shader(GlCall& g);
+    void gl_shader_source(GlCall& g);
+    static shader::Stage stage_of(uint32_t type);
+    void gl_compile_shader(GlCall& g);
+    void gl_create_program(GlCall& g);
+    Program* program(GlCall& g, Context& c, uint32_t n);
+    void gl_attach_shader(GlCall& g);
+    void release_shader(Context& c, uint32_t s);
+    void gl_detach_shader(GlCall& g);
+    void gl_delete_shader(GlCall& g);
+    void gl_delete_program(GlCall& g);
+    void gl_bind_attrib_location(GlCall& g);
+    void gl_bind_frag_data_location(GlCall& g);
+    void gl_link_program(GlCall& g);
+    void gl_use_program(GlCall& g);
+    void gl_get_uniform_location(GlCall& g);
+    void gl_get_uniform_block_index(GlCall& g);
+    void gl_uniform_block_binding(GlCall& g);
+    void gl_get_attrib_location(GlCall& g);
+    int64_t our_location(GlCall& g, Linked& l, int64_t trace_loc);
+    enum class UKind { Float, Int, UInt, Matrix };
+    void set_uniform(GlCall& g, UKind kind, uint32_t cols, uint32_t rows, int64_t loc,
+                     uint64_t count, const std::vector<double>& values, bool transpose);
+    void gl_uniform(GlCall& g);
+
+    // ---- Fixed state (fixed_state.cpp) ----
+    void register_fixed_state();
+    void gl_enable(GlCall& g);
+    void gl_viewport(GlCall& g);
+    void gl_scissor(GlCall& g);
+    void gl_depth_range(GlCall& g);
+    void gl_cull_face(GlCall& g);
+    void gl_front_face(GlCall& g);
+    void gl_polygon_offset(GlCall& g);
+    void gl_line_width(GlCall& g);
+    void gl_draw_buffer(GlCall& g);
+    void gl_clip_control(GlCall& g);
+    void gl_depth_func(GlCall& g);
+    void gl_depth_mask(GlCall& g);
+    void gl_color_mask(GlCall& g);
+    void gl_blend_func(GlCall& g);
+    void gl_blend_equation(GlCall& g);
+    void gl_blend_color(GlCall& g);
+    void gl_sample_coverage(GlCall& g);
+    void stencil_apply(Context& c, uint32_t face,
+                       const std::function<void(FixedState::StencilFace&)>& fn);
+    void gl_stencil_func(GlCall& g);
+    void gl_stencil_op(GlCall& g);
+    void gl_stencil_mask(GlCall& g);
+    void gl_clear_color(GlCall& g);
+    void gl_clear_depth(GlCall& g);
+    void gl_clear_stencil(GlCall& g);
+    void fixed_registers(const Context& c, gcs::RegisterFile& r) const;
+
+    // ---- Draws and clears (draws.cpp) ----
+    void register_draws();
+    void gl_patch_parameter(GlCall& g);
+    void flush_registers(const gcs::RegisterFile& want);
+    bool prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uint32_t max_vertex);
+    void bind_textures(GlCall& g, Context& c, const Linked& l);
+    void gl_clear(GlCall& g);
+    Linked* draw_program(GlCall& g, Context& c);
+    void count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances);
+    void gl_draw_arrays(GlCall& g);
+    void gl_draw_elements(GlCall& g);
+};
+
+}  // namespace gpusim::driver

@@ -1,0 +1,383 @@
+// Fixed state: capabilities, viewport, depth, stencil, blending and the rest of the fixed-function
+// state, and its registers.
+
+#include "driver/driver.hpp"
+
+#include <algorithm>
+
+#include "common/error.hpp"
+#include "gcs/registers.hpp"
+
+namespace gpusim::driver {
+
+void Driver::gl_enable(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    bool on = call.name() == "glEnable";
+    FixedState& s = c->st;
+    switch (g.u(0)) {
+        case GL_BLEND:
+            s.blend = on;
+            break;
+        case GL_CULL_FACE:
+            s.cull = on;
+            break;
+        case GL_DEPTH_TEST:
+            s.depth_test = on;
+            break;
+        case GL_DITHER:
+            s.dither = on;
+            break;
+        case GL_POLYGON_OFFSET_FILL:
+            s.poly_offset = on;
+            break;
+        case GL_SAMPLE_ALPHA_TO_COVERAGE:
+            s.alpha_to_coverage = on;
+            break;
+        case GL_SAMPLE_COVERAGE:
+            s.sample_coverage = on;
+            break;
+        case GL_SCISSOR_TEST:
+            s.scissor = on;
+            break;
+        case GL_STENCIL_TEST:
+            s.stencil_test = on;
+            break;
+        case GL_RASTERIZER_DISCARD:
+            s.rasterizer_discard = on;
+            break;
+        case GL_PRIMITIVE_RESTART_FIXED_INDEX:
+            s.primitive_restart = on;
+            break;
+        case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */:
+            s.framebuffer_srgb = on;
+            break;
+        case 0x809D /* GL_MULTISAMPLE */:
+            s.multisample = on;
+            break;
+        default:
+            g.unsupported(fmt::format("capability 0x{:x}", g.u(0)));
+    }
+}
+
+void Driver::gl_viewport(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    int64_t x = g.i(0), y = g.i(1), w = g.i(2), h = g.i(3);
+    // apitrace records the drawable's size at eglMakeCurrent as a fake
+    // glViewport: that is how the window surface's size reaches us.
+    if ((call.flags & Call::Fake) && make_current_call != UINT64_MAX &&
+        call.no > make_current_call && call.no <= make_current_call + 4) {
+        auto it = surfaces.find(c->draw_surface);
+        if (it != surfaces.end() && w > 0 && h > 0)
+            size_surface(it->second, uint32_t(w), uint32_t(h));
+    }
+    if (w < 0 || h < 0) return g.gl_error("negative size");
+    c->st.vp_x = int32_t(x);
+    c->st.vp_y = int32_t(y);
+    c->st.vp_w = int32_t(w);
+    c->st.vp_h = int32_t(h);
+}
+
+void Driver::gl_scissor(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (g.i(2) < 0 || g.i(3) < 0) return g.gl_error("negative size");
+    c->st.sc_x = int32_t(g.i(0));
+    c->st.sc_y = int32_t(g.i(1));
+    c->st.sc_w = int32_t(g.i(2));
+    c->st.sc_h = int32_t(g.i(3));
+}
+
+void Driver::gl_depth_range(GlCall& g) {
+    if (Context* c = g.need_ctx()) {
+        c->st.depth_near = std::clamp(g.f(0), 0.0f, 1.0f);
+        c->st.depth_far = std::clamp(g.f(1), 0.0f, 1.0f);
+    }
+}
+
+void Driver::gl_cull_face(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.cull_face = g.u(0);
+}
+
+void Driver::gl_front_face(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.front_face = g.u(0);
+}
+
+void Driver::gl_polygon_offset(GlCall& g) {
+    if (Context* c = g.need_ctx()) {
+        c->st.po_factor = g.f(0);
+        c->st.po_units = g.f(1);
+    }
+}
+
+void Driver::gl_line_width(GlCall& g) {
+    if (Context* c = g.need_ctx()) {
+        if (g.f(0) <= 0) return g.gl_error("line width <= 0");
+        c->st.line_width = g.f(0);
+    }
+}
+
+// glDrawBuffer(buf) / glDrawBuffers(1, {buf}) (desktop GL; ES 3.0):
+// GL_NONE turns colour writes off, as a depth-only framebuffer object
+// asks; one colour buffer is all the ROP has.
+void Driver::gl_draw_buffer(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    std::vector<int64_t> bufs;
+    if (call.name() == "glDrawBuffers") {
+        bufs = g.ints(1);
+        if (bufs.size() > gcs::kMaxColorTargets)
+            return g.unsupported(fmt::format("{} draw buffers (the ROP has {} colour targets)",
+                                             bufs.size(), gcs::kMaxColorTargets));
+        // Output k goes to GL_COLOR_ATTACHMENTk or nowhere: the ROP's
+        // targets follow the outputs one to one.
+        for (size_t k = 1; k < bufs.size(); ++k)
+            if (bufs[k] != GL_NONE && bufs[k] != int64_t(GL_COLOR_ATTACHMENT0 + k))
+                return g.unsupported(
+                    fmt::format("draw buffer {} = 0x{:x} (only GL_COLOR_ATTACHMENT{} or GL_NONE)",
+                                k, bufs[k], k));
+        if (c->framebuffer) {
+            auto& more = c->framebuffers[c->framebuffer].draw_more;
+            for (size_t k = 1; k < gcs::kMaxColorTargets; ++k)
+                more[k - 1] = k < bufs.size() && bufs[k] != GL_NONE;
+        } else if (bufs.size() > 1) {
+            return g.unsupported("several draw buffers on the default framebuffer");
+        }
+        rts.reset();
+    } else {
+        bufs.push_back(g.i(0));
+    }
+    const uint32_t b = bufs.empty() ? GL_NONE : uint32_t(bufs[0]);
+    bool& none = c->framebuffer ? c->framebuffers[c->framebuffer].draw_none : c->default_draw_none;
+    if (b == GL_NONE)
+        none = true;
+    else if (b == GL_BACK || b == GL_FRONT || b == GL_COLOR_ATTACHMENT0 ||
+             b == 0x0402 /* GL_BACK_LEFT */ || b == 0x0400 /* GL_FRONT_LEFT */)
+        none = false;
+    else
+        g.unsupported(fmt::format("draw buffer 0x{:x}", b));
+}
+
+// glClipControl(origin, depth) (GL 4.5, EXT_clip_control).
+void Driver::gl_clip_control(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    constexpr uint32_t kLowerLeft = 0x8CA1, kUpperLeft = 0x8CA2, kNegOneToOne = 0x935E,
+                       kZeroToOne = 0x935F;
+    const uint32_t origin = g.u(0), depth = g.u(1);
+    if ((origin != kLowerLeft && origin != kUpperLeft) ||
+        (depth != kNegOneToOne && depth != kZeroToOne))
+        return g.gl_error("bad clip control");
+    if (origin == kUpperLeft) return g.unsupported("glClipControl with GL_UPPER_LEFT origin");
+    c->st.clip_zero_to_one = depth == kZeroToOne;
+}
+
+void Driver::gl_depth_func(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.depth_func = g.u(0);
+}
+
+void Driver::gl_depth_mask(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.depth_mask = g.i(0) != 0;
+}
+
+void Driver::gl_color_mask(GlCall& g) {
+    if (Context* c = g.need_ctx())
+        c->st.color_mask =
+            (g.i(0) ? 1u : 0u) | (g.i(1) ? 2u : 0u) | (g.i(2) ? 4u : 0u) | (g.i(3) ? 8u : 0u);
+}
+
+void Driver::gl_blend_func(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (call.name() == "glBlendFunc") {
+        c->st.src_rgb = c->st.src_a = g.u(0);
+        c->st.dst_rgb = c->st.dst_a = g.u(1);
+    } else {
+        c->st.src_rgb = g.u(0);
+        c->st.dst_rgb = g.u(1);
+        c->st.src_a = g.u(2);
+        c->st.dst_a = g.u(3);
+    }
+}
+
+void Driver::gl_blend_equation(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (call.name() == "glBlendEquation") {
+        c->st.eq_rgb = c->st.eq_a = g.u(0);
+    } else {
+        c->st.eq_rgb = g.u(0);
+        c->st.eq_a = g.u(1);
+    }
+}
+
+void Driver::gl_blend_color(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.blend_color = {g.f(0), g.f(1), g.f(2), g.f(3)};
+}
+
+void Driver::gl_sample_coverage(GlCall& g) {
+    if (Context* c = g.need_ctx()) {
+        c->st.sample_coverage_value = std::clamp(g.f(0), 0.0f, 1.0f);
+        c->st.sample_coverage_invert = g.i(1) != 0;
+    }
+}
+
+void Driver::stencil_apply(Context& c, uint32_t face,
+                           const std::function<void(FixedState::StencilFace&)>& fn) {
+    if (face == GL_FRONT || face == GL_FRONT_AND_BACK) fn(c.st.front);
+    if (face == GL_BACK || face == GL_FRONT_AND_BACK) fn(c.st.back);
+}
+
+void Driver::gl_stencil_func(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const bool sep = call.name() == "glStencilFuncSeparate";
+    const size_t o = sep ? 1 : 0;
+    uint32_t func = g.u(o), ref = g.u(o + 1), mask = g.u(o + 2);
+    stencil_apply(*c, sep ? g.u(0) : GL_FRONT_AND_BACK, [&](auto& s) {
+        s.func = func;
+        s.ref = ref;
+        s.value_mask = mask;
+    });
+}
+
+void Driver::gl_stencil_op(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const bool sep = call.name() == "glStencilOpSeparate";
+    const size_t o = sep ? 1 : 0;
+    uint32_t a = g.u(o), b = g.u(o + 1), d = g.u(o + 2);
+    stencil_apply(*c, sep ? g.u(0) : GL_FRONT_AND_BACK, [&](auto& s) {
+        s.fail = a;
+        s.zfail = b;
+        s.zpass = d;
+    });
+}
+
+void Driver::gl_stencil_mask(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const bool sep = call.name() == "glStencilMaskSeparate";
+    uint32_t m = g.u(sep ? 1 : 0);
+    stencil_apply(*c, sep ? g.u(0) : GL_FRONT_AND_BACK, [&](auto& s) { s.write_mask = m; });
+}
+
+void Driver::gl_clear_color(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.clear_color = {g.f(0), g.f(1), g.f(2), g.f(3)};
+}
+
+void Driver::gl_clear_depth(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.clear_depth = std::clamp(g.f(0), 0.0f, 1.0f);
+}
+
+void Driver::gl_clear_stencil(GlCall& g) {
+    if (Context* c = g.need_ctx()) c->st.clear_stencil = int32_t(g.i(0));
+}
+
+void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
+    using namespace gcs;
+    const FixedState& s = c.st;
+    r[REG_VIEWPORT_X] = uint32_t(s.vp_x);
+    r[REG_VIEWPORT_Y] = uint32_t(s.vp_y);
+    r[REG_VIEWPORT_W] = uint32_t(s.vp_w);
+    r[REG_VIEWPORT_H] = uint32_t(s.vp_h);
+    r[REG_DEPTH_NEAR] = f32_bits(s.depth_near);
+    r[REG_DEPTH_FAR] = f32_bits(s.depth_far);
+    r[REG_SCISSOR_ENABLE] = s.scissor;
+    r[REG_SCISSOR_X] = uint32_t(s.sc_x);
+    r[REG_SCISSOR_Y] = uint32_t(s.sc_y);
+    r[REG_SCISSOR_W] = uint32_t(s.sc_w);
+    r[REG_SCISSOR_H] = uint32_t(s.sc_h);
+    r[REG_CULL_ENABLE] = s.cull;
+    r[REG_CULL_FACE] = s.cull_face;
+    r[REG_FRONT_FACE] = s.front_face;
+    r[REG_POLY_OFFSET_ENABLE] = s.poly_offset;
+    r[REG_POLY_OFFSET_FACTOR] = f32_bits(s.po_factor);
+    r[REG_POLY_OFFSET_UNITS] = f32_bits(s.po_units);
+    r[REG_LINE_WIDTH] = f32_bits(s.line_width);
+    r[REG_DEPTH_TEST_ENABLE] = s.depth_test;
+    r[REG_DEPTH_FUNC] = s.depth_func;
+    r[REG_DEPTH_WRITE] = s.depth_mask;
+    r[REG_STENCIL_TEST_ENABLE] = s.stencil_test;
+    auto face = [&](const FixedState::StencilFace& fc, uint32_t first) {
+        r[first + 0] = fc.func;
+        r[first + 1] = fc.ref;
+        r[first + 2] = fc.value_mask;
+        r[first + 3] = fc.write_mask;
+        r[first + 4] = fc.fail;
+        r[first + 5] = fc.zfail;
+        r[first + 6] = fc.zpass;
+    };
+    face(s.front, REG_STENCIL_FRONT_FUNC);
+    face(s.back, REG_STENCIL_BACK_FUNC);
+    r[REG_BLEND_ENABLE] = s.blend;
+    r[REG_BLEND_SRC_RGB] = s.src_rgb;
+    r[REG_BLEND_DST_RGB] = s.dst_rgb;
+    r[REG_BLEND_SRC_ALPHA] = s.src_a;
+    r[REG_BLEND_DST_ALPHA] = s.dst_a;
+    r[REG_BLEND_EQ_RGB] = s.eq_rgb;
+    r[REG_BLEND_EQ_ALPHA] = s.eq_a;
+    r[REG_BLEND_COLOR_R] = f32_bits(s.blend_color[0]);
+    r[REG_BLEND_COLOR_G] = f32_bits(s.blend_color[1]);
+    r[REG_BLEND_COLOR_B] = f32_bits(s.blend_color[2]);
+    r[REG_BLEND_COLOR_A] = f32_bits(s.blend_color[3]);
+    // No draw buffer: no colour writes (the ROP has one colour target).
+    r[REG_COLOR_MASK] = draw_none(c) ? 0u : s.color_mask;
+    r[REG_DITHER_ENABLE] = s.dither;
+    r[REG_ALPHA_TO_COVERAGE] = s.alpha_to_coverage;
+    r[REG_SAMPLE_COVERAGE_ENABLE] = s.sample_coverage;
+    r[REG_SAMPLE_COVERAGE_VALUE] = f32_bits(s.sample_coverage_value);
+    r[REG_SAMPLE_COVERAGE_INVERT] = s.sample_coverage_invert;
+    r[REG_RASTERIZER_DISCARD] = s.rasterizer_discard;
+    r[REG_PRIMITIVE_RESTART] = s.primitive_restart;
+    r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
+    r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
+}
+
+void Driver::register_fixed_state() {
+    auto& h = handlers;
+    h["glEnable"] = &Driver::gl_enable;
+    h["glDisable"] = &Driver::gl_enable;
+    h["glViewport"] = &Driver::gl_viewport;
+    h["glScissor"] = &Driver::gl_scissor;
+    h["glDepthRangef"] = &Driver::gl_depth_range;
+    h["glCullFace"] = &Driver::gl_cull_face;
+    h["glFrontFace"] = &Driver::gl_front_face;
+    h["glPolygonOffset"] = &Driver::gl_polygon_offset;
+    h["glLineWidth"] = &Driver::gl_line_width;
+    h["glDepthFunc"] = &Driver::gl_depth_func;
+    h["glClipControl"] = &Driver::gl_clip_control;
+    h["glDrawBuffer"] = &Driver::gl_draw_buffer;
+    h["glDrawBuffers"] = &Driver::gl_draw_buffer;
+    h["glClipControlEXT"] = &Driver::gl_clip_control;
+    h["glDepthMask"] = &Driver::gl_depth_mask;
+    h["glColorMask"] = &Driver::gl_color_mask;
+    h["glBlendFunc"] = &Driver::gl_blend_func;
+    h["glBlendFuncSeparate"] = &Driver::gl_blend_func;
+    h["glBlendEquation"] = &Driver::gl_blend_equation;
+    h["glBlendEquationSeparate"] = &Driver::gl_blend_equation;
+    h["glBlendColor"] = &Driver::gl_blend_color;
+    h["glSampleCoverage"] = &Driver::gl_sample_coverage;
+    h["glStencilFunc"] = &Driver::gl_stencil_func;
+    h["glStencilFuncSeparate"] = &Driver::gl_stencil_func;
+    h["glStencilOp"] = &Driver::gl_stencil_op;
+    h["glStencilOpSeparate"] = &Driver::gl_stencil_op;
+    h["glStencilMask"] = &Driver::gl_stencil_mask;
+    h["glStencilMaskSeparate"] = &Driver::gl_stencil_mask;
+    h["glClearColor"] = &Driver::gl_clear_color;
+    h["glClearDepthf"] = &Driver::gl_clear_depth;
+    h["glClearStencil"] = &Driver::gl_clear_stencil;
+    h["glClearDepth"] = &Driver::gl_clear_depth;
+    h["glDepthRange"] = &Driver::gl_depth_range;
+}
+
+}  // namespace gpusim::driver

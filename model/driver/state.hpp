@@ -1,0 +1,236 @@
+#pragma once
+
+// The GL state the driver tracks, by object: buffers, textures and
+// samplers, renderbuffers and framebuffers, shaders and programs, vertex
+// arrays, the fixed-function state, EGL/GLX surfaces, and a context with its
+// share group. Plain data; the families of driver/*.cpp act on it.
+
+#include <GLES2/gl2.h>
+#include <GLES2/gl2ext.h>
+#include <GLES3/gl32.h>
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "gcs/packets.hpp"
+#include "gcs/registers.hpp"
+#include "shader/frontend.hpp"
+
+namespace gpusim::driver {
+
+using gcs::Format;
+
+constexpr uint32_t kMaxTextureUnits = 32;
+constexpr uint32_t kMaxUniformBufferBindings =
+    36;  // GL_MAX_UNIFORM_BUFFER_BINDINGS of GL 4.5 is at least 72; ES 3.2 36
+constexpr uint32_t kNoName = 0;
+
+struct Buffer {
+    uint64_t address = 0;
+    uint64_t size = 0;
+    std::vector<uint8_t> mirror;  // what GPU memory holds, for tests and map-reads
+    // An active mapping: the application's pointer and the mapped range.
+    uint64_t map_pointer = 0, map_offset = 0, map_length = 0;
+};
+
+struct TexLevel {
+    bool defined = false;
+    uint32_t w = 0, h = 0;
+    Format format = Format::None;
+    uint64_t address = 0;
+    uint8_t samples = 1;  // a GL_TEXTURE_2D_MULTISAMPLE texture's one level
+};
+
+struct Texture {
+    uint32_t target = 0;  // GL_TEXTURE_2D or GL_TEXTURE_CUBE_MAP, 0 before first bind
+    std::array<std::array<TexLevel, gcs::kMaxFaces>, gcs::kMaxLevels> levels;
+    uint32_t min_filter = GL_NEAREST_MIPMAP_LINEAR, mag_filter = GL_LINEAR;
+    uint32_t wrap_s = GL_REPEAT, wrap_t = GL_REPEAT, wrap_r = GL_REPEAT;
+    float max_anisotropy = 1.0f;
+    float min_lod = -1000.0f, max_lod = 1000.0f;
+    uint32_t base_level = 0, max_level = 1000;
+    uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
+};
+
+struct Renderbuffer {
+    uint32_t w = 0, h = 0;
+    Format format = Format::None;
+    uint64_t address = 0;
+    uint8_t samples = 1;
+};
+
+struct Shader {
+    uint32_t type = 0;
+    std::string source;
+    std::string compiled;  // the source at the last glCompileShader
+    bool was_compiled = false;
+    bool delete_pending = false;
+    uint32_t attached = 0;
+};
+
+struct Linked {
+    uint32_t gpu_id = 0;
+    shader::ProgramInterface iface;
+    std::vector<uint8_t> uniforms;
+    std::vector<int32_t> sampler_units;
+    bool dirty = true;
+    uint64_t uniform_address = 0;
+    // Trace (application) uniform location -> ours (-1: inactive here).
+    std::unordered_map<int64_t, int64_t> locations;
+    // Per named uniform block (our index): its binding point.
+    std::vector<uint32_t> block_bindings;
+    // Trace block index (glGetUniformBlockIndex's answer) -> ours.
+    std::unordered_map<int64_t, uint32_t> block_indices;
+    bool tessellated = false;  // has tessellation control and evaluation shaders
+};
+
+struct Program {
+    std::vector<uint32_t> attached;
+    std::map<std::string, uint32_t> attrib_bindings;
+    std::map<std::string, uint32_t> frag_data_bindings;  // glBindFragDataLocation
+    std::shared_ptr<Linked> linked;
+    bool delete_pending = false;
+};
+
+struct Attachment {
+    enum Kind { None, Tex, Rb } kind = None;
+    uint32_t name = 0, level = 0, face = 0;
+};
+
+struct Framebuffer {
+    Attachment color, depth, stencil;
+    std::array<Attachment, gcs::kMaxColorTargets - 1> color_more{};  // GL_COLOR_ATTACHMENT1 .. 3
+    // Draw buffers (framebuffer state, GL 4.6 §17.4.1): output 0 to
+    // attachment 0 unless GL_NONE; outputs 1 .. 3 to their own attachments
+    // when glDrawBuffers names them.
+    bool draw_none = false;
+    std::array<bool, gcs::kMaxColorTargets - 1> draw_more{};
+};
+
+// A sampler object (GL 4.6 §8.2): when bound to a unit, its state replaces
+// the sampling state of the texture bound there.
+struct Sampler {
+    uint32_t min_filter = GL_NEAREST_MIPMAP_LINEAR, mag_filter = GL_LINEAR;
+    uint32_t wrap_s = GL_REPEAT, wrap_t = GL_REPEAT, wrap_r = GL_REPEAT;
+    float max_anisotropy = 1.0f;
+    float min_lod = -1000.0f, max_lod = 1000.0f;
+    uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
+};
+
+struct ShareGroup {
+    std::map<uint32_t, Sampler> samplers;
+    std::map<uint32_t, Buffer> buffers;
+    std::map<uint32_t, Texture> textures;
+    std::map<uint32_t, Renderbuffer> renderbuffers;
+    std::map<uint32_t, Shader> shaders;
+    std::map<uint32_t, Program> programs;
+};
+
+struct VertexAttrib {
+    bool enabled = false;
+    uint32_t size = 4, type = GL_FLOAT;
+    bool normalized = false, integer = false;
+    uint32_t stride = 0;
+    uint64_t offset = 0;
+    uint32_t buffer = 0;
+    bool client = false;  // `data` holds the user-memory bytes apitrace captured
+    std::shared_ptr<std::string> data;
+    std::array<uint32_t, 4> current{0, 0, 0, gcs::f32_bits(1.0f)};
+    uint32_t divisor = 0;
+};
+
+struct Surface {
+    uint64_t handle = 0;
+    uint32_t w = 0, h = 0;
+    bool srgb = false;    // EGL_GL_COLORSPACE_SRGB: the colour buffer stores sRGB
+    uint8_t samples = 1;  // a multisample config's (EGL_SAMPLES, GLX_SAMPLES)
+    gcs::SurfaceDesc color, depth;
+    gcs::SurfaceDesc resolved;  // multisampled: what is displayed, resolved at each swap
+    bool destroyed = false;
+    uint32_t serial = 0;
+};
+
+struct FixedState {
+    int32_t vp_x = 0, vp_y = 0, vp_w = 0, vp_h = 0;
+    float depth_near = 0.0f, depth_far = 1.0f;
+    bool scissor = false;
+    int32_t sc_x = 0, sc_y = 0, sc_w = 0, sc_h = 0;
+    bool cull = false;
+    uint32_t cull_face = GL_BACK, front_face = GL_CCW;
+    bool poly_offset = false;
+    float po_factor = 0, po_units = 0;
+    float line_width = 1.0f;
+    bool depth_test = false;
+    uint32_t depth_func = GL_LESS;
+    bool depth_mask = true;
+    bool stencil_test = false;
+    struct StencilFace {
+        uint32_t func = GL_ALWAYS, ref = 0, value_mask = ~0u, write_mask = ~0u;
+        uint32_t fail = GL_KEEP, zfail = GL_KEEP, zpass = GL_KEEP;
+    } front, back;
+    bool blend = false;
+    uint32_t src_rgb = GL_ONE, dst_rgb = GL_ZERO, src_a = GL_ONE, dst_a = GL_ZERO;
+    uint32_t eq_rgb = GL_FUNC_ADD, eq_a = GL_FUNC_ADD;
+    std::array<float, 4> blend_color{0, 0, 0, 0};
+    uint32_t color_mask = 0xf;
+    bool dither = true;
+    bool alpha_to_coverage = false, sample_coverage = false, sample_coverage_invert = false;
+    bool multisample = true;  // GL_MULTISAMPLE (desktop GL; on by default)
+    float sample_coverage_value = 1.0f;
+    bool rasterizer_discard = false, primitive_restart = false;
+    bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
+    bool framebuffer_srgb = false;  // glEnable(GL_FRAMEBUFFER_SRGB)
+    std::array<float, 4> clear_color{0, 0, 0, 0};
+    float clear_depth = 1.0f;
+    int32_t clear_stencil = 0;
+};
+
+// A vertex array object's state (GL 4.6 §10.3.1): the attribute arrays and
+// the element buffer binding.
+struct VertexArrayState {
+    std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
+    uint32_t element_buffer = 0;
+};
+
+struct UniformBinding {
+    uint32_t buffer = 0;
+    uint64_t offset = 0, size = 0;  // size 0: the whole buffer (glBindBufferBase)
+};
+
+struct Context {
+    uint64_t handle = 0;
+    uint8_t window_samples = 1;  // GLX: the samples of its config's windows
+    std::shared_ptr<ShareGroup> share;
+    std::map<uint32_t, Framebuffer> framebuffers;
+    FixedState st;
+    uint32_t array_buffer = 0, element_buffer = 0;
+    uint32_t renderbuffer = 0, framebuffer = 0;  // framebuffer: the draw framebuffer
+    uint32_t read_framebuffer = 0;
+    uint32_t program = 0;
+    uint32_t active_texture = 0;
+    std::array<std::array<uint32_t, 3>, kMaxTextureUnits>
+        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample]
+    Texture default_2d, default_cube, default_2d_ms;
+    std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
+    uint32_t unpack_alignment = 4;
+    uint64_t draw_surface = 0;
+    bool destroyed = false;
+    int client_version = 2;
+    bool desktop = false;  // an OpenGL (not ES) context
+    // Vertex array objects: `attribs` and `element_buffer` above are the
+    // bound one's state; the others rest here (0 is the default object).
+    std::map<uint32_t, VertexArrayState> vertex_arrays;
+    uint32_t vertex_array = 0;
+    uint32_t uniform_buffer = 0;  // the generic GL_UNIFORM_BUFFER binding
+    std::array<UniformBinding, kMaxUniformBufferBindings> uniform_bindings{};
+    std::array<uint32_t, kMaxTextureUnits> sampler_objects{};
+    uint32_t patch_vertices = 3;
+    bool default_draw_none = false;  // the default framebuffer's glDrawBuffer(GL_NONE)
+};
+
+}  // namespace gpusim::driver

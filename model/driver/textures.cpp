@@ -1,0 +1,584 @@
+// Textures and samplers: texture objects, their images and parameters, completeness, sampler
+// objects.
+
+#include "driver/driver.hpp"
+
+#include <algorithm>
+#include <bit>
+
+#include "common/error.hpp"
+#include "driver/texel_convert.hpp"
+
+namespace gpusim::driver {
+
+namespace {
+
+bool is_mipmap_filter(uint32_t f) {
+    return f == GL_NEAREST_MIPMAP_NEAREST || f == GL_NEAREST_MIPMAP_LINEAR ||
+           f == GL_LINEAR_MIPMAP_NEAREST || f == GL_LINEAR_MIPMAP_LINEAR;
+}
+
+}  // namespace
+
+void Driver::gl_gen_textures(GlCall& g) {
+    if (auto* c = g.need_ctx()) gen(g, c->share->textures);
+}
+
+void Driver::free_texture(Texture& t) {
+    for (auto& lv : t.levels)
+        for (auto& fc : lv)
+            if (fc.address) {
+                heap.free(fc.address);
+                fc = TexLevel{};
+            }
+}
+
+void Driver::gl_delete_textures(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    for (int64_t n64 : g.ints(1)) {
+        auto n = static_cast<uint32_t>(n64);
+        auto it = c->share->textures.find(n);
+        if (n == 0 || it == c->share->textures.end()) continue;
+        free_texture(it->second);
+        c->share->textures.erase(it);
+        for (auto& unit : c->tex)
+            for (auto& b : unit)
+                if (b == n) b = 0;
+    }
+}
+
+void Driver::gl_gen_samplers(GlCall& g) {
+    if (auto* c = g.need_ctx()) gen(g, c->share->samplers);
+}
+
+void Driver::gl_delete_samplers(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    for (int64_t n64 : g.ints(1)) {
+        const auto n = static_cast<uint32_t>(n64);
+        if (n == 0) continue;
+        c->share->samplers.erase(n);
+        for (auto& s : c->sampler_objects)
+            if (s == n) s = 0;
+    }
+}
+
+void Driver::gl_bind_sampler(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t unit = g.u(0), n = g.u(1);
+    if (unit >= kMaxTextureUnits) return g.gl_error("texture unit out of range");
+    if (n && !c->share->samplers.count(n)) return g.gl_error("unknown sampler");
+    c->sampler_objects[unit] = n;
+}
+
+void Driver::gl_sampler_parameter(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    auto it = c->share->samplers.find(g.u(0));
+    if (it == c->share->samplers.end()) return g.gl_error("unknown sampler");
+    Sampler& sm = it->second;
+    const uint32_t pname = g.u(1);
+    const Value& pv = g.v(2);
+    const Value& val = pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
+    auto as_u = [&] { return static_cast<uint32_t>(val.to_int(g.arg_name(2))); };
+    switch (pname) {
+        case GL_TEXTURE_MIN_FILTER:
+            sm.min_filter = as_u();
+            break;
+        case GL_TEXTURE_MAG_FILTER:
+            sm.mag_filter = as_u();
+            break;
+        case GL_TEXTURE_WRAP_S:
+            sm.wrap_s = as_u();
+            break;
+        case GL_TEXTURE_WRAP_T:
+            sm.wrap_t = as_u();
+            break;
+        case GL_TEXTURE_WRAP_R:
+            sm.wrap_r = as_u();
+            break;
+        case GL_TEXTURE_MAX_ANISOTROPY_EXT:
+            sm.max_anisotropy = val.to_float();
+            break;
+        case GL_TEXTURE_MIN_LOD:
+            sm.min_lod = val.to_float();
+            break;
+        case GL_TEXTURE_MAX_LOD:
+            sm.max_lod = val.to_float();
+            break;
+        case GL_TEXTURE_COMPARE_MODE:
+            sm.compare_mode = as_u();
+            break;
+        case GL_TEXTURE_COMPARE_FUNC:
+            sm.compare_func = as_u();
+            break;
+        default:
+            g.unsupported(fmt::format("sampler parameter 0x{:x}", pname));
+    }
+}
+
+// The binding point of a texture target: 0 GL_TEXTURE_2D, 1
+// GL_TEXTURE_CUBE_MAP, 2 GL_TEXTURE_2D_MULTISAMPLE; -1 for another.
+int Driver::target_index(uint32_t target) {
+    switch (target) {
+        case GL_TEXTURE_2D:
+            return 0;
+        case GL_TEXTURE_CUBE_MAP:
+            return 1;
+        case GL_TEXTURE_2D_MULTISAMPLE:
+            return 2;
+        default:
+            return -1;
+    }
+}
+
+Texture& Driver::default_texture(Context& c, int which) {
+    return which == 1 ? c.default_cube : which == 2 ? c.default_2d_ms : c.default_2d;
+}
+
+Texture* Driver::bound_texture(GlCall& g, Context& c, uint32_t target) {
+    const int which = target_index(target);
+    if (which < 0) {
+        g.unsupported(fmt::format("texture target 0x{:x}", target));
+        return nullptr;
+    }
+    uint32_t n = c.tex[c.active_texture][size_t(which)];
+    if (n == 0) return &default_texture(c, which);
+    auto& t = c.share->textures[n];
+    t.target = target;
+    return &t;
+}
+
+uint32_t Driver::face_target_to_face(uint32_t target, uint32_t& base_target) {
+    if (target >= GL_TEXTURE_CUBE_MAP_POSITIVE_X && target <= GL_TEXTURE_CUBE_MAP_NEGATIVE_Z) {
+        base_target = GL_TEXTURE_CUBE_MAP;
+        return target - GL_TEXTURE_CUBE_MAP_POSITIVE_X;
+    }
+    base_target = target;
+    return 0;
+}
+
+void Driver::gl_active_texture(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t unit = g.u(0) - GL_TEXTURE0;
+    if (unit >= kMaxTextureUnits) return g.gl_error("texture unit out of range");
+    c->active_texture = unit;
+}
+
+void Driver::gl_bind_texture(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t target = g.u(0), n = g.u(1);
+    const int which = target_index(target);
+    if (which < 0) return g.unsupported(fmt::format("texture target 0x{:x}", target));
+    if (n) {
+        auto& t = c->share->textures[n];
+        if (t.target && t.target != target) return g.gl_error("texture bound to another target");
+        t.target = target;
+    }
+    c->tex[c->active_texture][size_t(which)] = n;
+}
+
+// glTexImage2DMultisample / glTexStorage2DMultisample (GL 4.6 §8.8):
+// one level of `samples` per texel, read with texelFetch(sampler2DMS).
+void Driver::gl_tex_image_2d_multisample(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (g.u(0) != GL_TEXTURE_2D_MULTISAMPLE)
+        return g.unsupported(fmt::format("multisample texture target 0x{:x}", g.u(0)));
+    Texture* t = bound_texture(g, *c, g.u(0));
+    if (!t) return;
+    const auto samples = supported_samples(std::max<int64_t>(g.i(1), 1));
+    if (!samples)
+        return g.gl_error(fmt::format("{} samples (at most {})", g.i(1), gcs::kMaxSamples));
+    auto fmt = renderbuffer_format(g.u(2));
+    if (!fmt) return g.unsupported(fmt::format("multisample texture format 0x{:x}", g.u(2)));
+    const int64_t w = g.i(3), h = g.i(4);
+    if (w < 1 || h < 1) return g.gl_error("bad size");
+    TexLevel& lv = t->levels[0][0];
+    if (lv.address) heap.free(lv.address);
+    lv = TexLevel{};
+    lv.defined = true;
+    lv.w = uint32_t(w);
+    lv.h = uint32_t(h);
+    lv.format = *fmt;
+    lv.samples = *samples;
+    lv.address = new_surface(lv.w, lv.h, lv.format, lv.samples).address;
+    rts.reset();
+}
+
+void Driver::gl_tex_parameter(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    Texture* t = bound_texture(g, *c, g.u(0));
+    if (!t) return;
+    uint32_t pname = g.u(1);
+    const Value& pv = g.v(2);
+    const Value& val = pv.kind() == Value::Kind::Array && !pv.elems().empty() ? pv.elems()[0] : pv;
+    auto as_u = [&] { return static_cast<uint32_t>(val.to_int(g.arg_name(2))); };
+    switch (pname) {
+        case GL_TEXTURE_MIN_FILTER:
+            t->min_filter = as_u();
+            break;
+        case GL_TEXTURE_MAG_FILTER:
+            t->mag_filter = as_u();
+            break;
+        case GL_TEXTURE_WRAP_S:
+            t->wrap_s = as_u();
+            break;
+        case GL_TEXTURE_WRAP_T:
+            t->wrap_t = as_u();
+            break;
+        case GL_TEXTURE_WRAP_R:
+            t->wrap_r = as_u();
+            break;
+        case GL_TEXTURE_MAX_ANISOTROPY_EXT:
+            t->max_anisotropy = val.to_float();
+            break;
+        case GL_TEXTURE_MIN_LOD:
+            t->min_lod = val.to_float();
+            break;
+        case GL_TEXTURE_MAX_LOD:
+            t->max_lod = val.to_float();
+            break;
+        case GL_TEXTURE_BASE_LEVEL:
+            t->base_level = as_u();
+            break;
+        case GL_TEXTURE_MAX_LEVEL:
+            t->max_level = as_u();
+            break;
+        case GL_TEXTURE_COMPARE_MODE:
+            t->compare_mode = as_u();
+            break;
+        case GL_TEXTURE_COMPARE_FUNC:
+            t->compare_func = as_u();
+            break;
+        default:
+            g.unsupported(fmt::format("texture parameter 0x{:x}", pname));
+    }
+}
+
+// Defines (or keeps) a level's storage; returns it, or nullptr.
+TexLevel* Driver::define_level(GlCall& g, Texture& t, uint32_t level, uint32_t face, uint32_t w,
+                               uint32_t h, Format fmt, const std::string& name) {
+    if (level >= gcs::kMaxLevels) {
+        g.gl_error("level out of range");
+        return nullptr;
+    }
+    TexLevel& lv = t.levels[level][face];
+    if (lv.defined && lv.w == w && lv.h == h && lv.format == fmt) return &lv;
+    if (lv.address) heap.free(lv.address);
+    lv = TexLevel{};
+    if (w == 0 || h == 0) return nullptr;
+    lv.defined = true;
+    lv.w = w;
+    lv.h = h;
+    lv.format = fmt;
+    gcs::SurfaceLayout layout(w, h, gcs::bytes_per_texel(fmt), opt.tile);
+    lv.address = alloc(layout.size_bytes(), 4096);
+    (void)name;
+    return &lv;
+}
+
+gcs::SurfaceDesc Driver::level_desc(const TexLevel& lv) const {
+    gcs::SurfaceDesc s;
+    s.address = lv.address;
+    s.width = lv.w;
+    s.height = lv.h;
+    s.format = lv.format;
+    s.tile = opt.tile;
+    s.samples = lv.samples;
+    return s;
+}
+
+void Driver::gl_tex_image_2d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t base_target;
+    uint32_t face = face_target_to_face(g.u(0), base_target);
+    Texture* t = bound_texture(g, *c, base_target);
+    if (!t) return;
+    uint32_t level = g.u(1);
+    int64_t w = g.i(3), h = g.i(4);
+    uint32_t format = g.u(6), type = g.u(7);
+    if (w < 0 || h < 0) return g.gl_error("negative size");
+    auto fmt = texture_format(format, type);
+    if (!fmt)
+        return g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+    // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
+    const uint32_t internal = g.u(2);
+    if ((internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ || internal == 0x8C42 /* GL_SRGB_ALPHA */) &&
+        *fmt == Format::RGBA8)
+        fmt = Format::SRGBA8;
+    TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
+    if (!lv) return;
+    const Value& pixels = g.v(8);
+    if (pixels.kind() == Value::Kind::Blob) {
+        upload_texels(g, *lv, 0, 0, uint32_t(w), uint32_t(h), format, type, c->unpack_alignment,
+                      pixels);
+    } else if (!pixels.is_null()) {
+        g.unsupported("texture data from a pixel unpack buffer");
+    }
+}
+
+// glTexStorage2D(target, levels, internalformat, width, height):
+// immutable storage for every level at once (GL 4.6 §8.19).
+void Driver::gl_tex_storage_2d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t target = g.u(0);
+    Texture* t = bound_texture(g, *c, target);
+    if (!t) return;
+    const int64_t levels = g.i(1), w = g.i(3), h = g.i(4);
+    auto fmt = renderbuffer_format(g.u(2));
+    if (!fmt) return g.unsupported(fmt::format("texture storage format 0x{:x}", g.u(2)));
+    if (levels < 1 || w < 1 || h < 1) return g.gl_error("bad size or level count");
+    if (levels > int64_t(std::bit_width(uint64_t(std::max(w, h)))))
+        return g.gl_error("too many levels");
+    if (levels > int64_t(gcs::kMaxLevels))
+        return g.unsupported(fmt::format("{} texture levels", levels));
+    const uint32_t faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+    for (uint32_t fc = 0; fc < faces; ++fc)
+        for (uint32_t l = 0; l < uint32_t(levels); ++l)
+            define_level(g, *t, l, fc, std::max(1u, uint32_t(w) >> l),
+                         std::max(1u, uint32_t(h) >> l), *fmt, "");
+    // Immutable textures sample only the levels they have.
+    t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
+}
+
+void Driver::upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
+                           uint32_t h, uint32_t format, uint32_t type, uint32_t align,
+                           const Value& pixels) {
+    uint64_t need = client_image_bytes(format, type, w, h, align);
+    if (pixels.bytes().size() < need)
+        g.bad(fmt::format("pixel data of {} bytes, {} needed", pixels.bytes().size(), need));
+    gcs::WriteSurfacePkt p;
+    p.dst = level_desc(lv);
+    p.x = x;
+    p.y = y;
+    p.w = w;
+    p.h = h;
+    p.client = Client::Texture;
+    p.data = convert_image(format, type, lv.format, w, h, align, pixels.blob_span());
+    emit(std::move(p));
+}
+
+void Driver::gl_tex_sub_image_2d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t base_target;
+    uint32_t face = face_target_to_face(g.u(0), base_target);
+    Texture* t = bound_texture(g, *c, base_target);
+    if (!t) return;
+    uint32_t level = g.u(1);
+    int64_t x = g.i(2), y = g.i(3), w = g.i(4), h = g.i(5);
+    uint32_t format = g.u(6), type = g.u(7);
+    if (level >= gcs::kMaxLevels || !t->levels[level][face].defined)
+        return g.gl_error("level not defined");
+    TexLevel& lv = t->levels[level][face];
+    if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h)
+        return g.gl_error("region out of bounds");
+    auto fmt = texture_format(format, type);
+    if (!fmt)
+        return g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+    if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8) &&
+        !(lv.format == Format::SRGBA8 && *fmt == Format::RGBA8))
+        return g.unsupported(
+            fmt::format("glTexSubImage2D of format 0x{:x}/0x{:x} into a level of format {}", format,
+                        type, gcs::format_info(lv.format).name));
+    if (w == 0 || h == 0) return;
+    const Value& pixels = g.v(8);
+    if (pixels.kind() != Value::Kind::Blob)
+        return g.unsupported("texture data from a pixel unpack buffer");
+    upload_texels(g, lv, uint32_t(x), uint32_t(y), uint32_t(w), uint32_t(h), format, type,
+                  c->unpack_alignment, pixels);
+}
+
+void Driver::gl_pixel_store(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t pname = g.u(0);
+    int64_t val = g.i(1);
+    if (pname == GL_UNPACK_ALIGNMENT) {
+        if (val != 1 && val != 2 && val != 4 && val != 8) return g.gl_error("bad alignment");
+        c->unpack_alignment = uint32_t(val);
+    } else if (pname == GL_PACK_ALIGNMENT || pname == GL_PACK_ROW_LENGTH ||
+               pname == GL_PACK_SKIP_ROWS || pname == GL_PACK_SKIP_PIXELS) {
+        // Only affects glReadPixels.
+    } else if (val != 0) {
+        g.unsupported(fmt::format("pixel store parameter 0x{:x} = {}", pname, val));
+    }
+}
+
+void Driver::gl_generate_mipmap(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    Texture* t = bound_texture(g, *c, g.u(0));
+    if (!t) return;
+    uint32_t faces = g.u(0) == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+    const TexLevel& base = t->levels[0][0];
+    if (!base.defined) return g.gl_error("base level not defined");
+    uint32_t n = std::bit_width(std::max(base.w, base.h));
+    for (uint32_t fc = 0; fc < faces; ++fc) {
+        if (!t->levels[0][fc].defined) return g.gl_error("cube face not defined");
+        for (uint32_t l = 1; l < n && l < gcs::kMaxLevels; ++l)
+            define_level(g, *t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l),
+                         base.format, "");
+    }
+    gcs::TextureDesc d = texture_desc(*t, g.u(0));
+    d.levels = static_cast<uint8_t>(std::min<uint32_t>(n, gcs::kMaxLevels));
+    emit(gcs::GenerateMipmapPkt{d});
+}
+
+std::optional<Format> Driver::copy_format(uint32_t internalformat) {
+    switch (internalformat) {
+        case GL_RGBA:
+            return Format::RGBA8;
+        case GL_RGB:
+            return Format::RGBX8;
+        case GL_LUMINANCE:
+            return Format::L8;
+        case GL_LUMINANCE_ALPHA:
+            return Format::LA8;
+        case GL_ALPHA:
+            return Format::A8;
+        default:
+            return renderbuffer_format(internalformat);
+    }
+}
+
+void Driver::gl_copy_tex_image_2d(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const bool sub = call.name() == "glCopyTexSubImage2D";
+    uint32_t base_target;
+    uint32_t face = face_target_to_face(g.u(0), base_target);
+    Texture* t = bound_texture(g, *c, base_target);
+    if (!t) return;
+    uint32_t level = g.u(1);
+    auto src = framebuffer_targets(*c, c->read_framebuffer);
+    if (!src || !src->color.valid()) return g.gl_error("no readable colour buffer");
+    if (src->color.samples > 1) return g.gl_error("copy from a multisample read buffer");
+    int32_t dx = 0, dy = 0, x, y, w, h;
+    TexLevel* lv;
+    if (sub) {
+        dx = int32_t(g.i(2));
+        dy = int32_t(g.i(3));
+        x = int32_t(g.i(4));
+        y = int32_t(g.i(5));
+        w = int32_t(g.i(6));
+        h = int32_t(g.i(7));
+        if (level >= gcs::kMaxLevels || !t->levels[level][face].defined)
+            return g.gl_error("level not defined");
+        lv = &t->levels[level][face];
+    } else {
+        auto fmt = copy_format(g.u(2));
+        if (!fmt) return g.unsupported(fmt::format("copy to internal format 0x{:x}", g.u(2)));
+        x = int32_t(g.i(3));
+        y = int32_t(g.i(4));
+        w = int32_t(g.i(5));
+        h = int32_t(g.i(6));
+        if (w < 0 || h < 0) return g.gl_error("negative size");
+        lv = define_level(g, *t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
+        if (!lv) return;
+    }
+    emit_render_targets(g, *c);
+    emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w), uint32_t(h)});
+}
+
+gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
+    gcs::TextureDesc d;
+    d.type = target == GL_TEXTURE_CUBE_MAP ? gcs::TextureType::Cube : gcs::TextureType::Tex2D;
+    d.faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+    d.tile = opt.tile;
+    d.min_filter = t.min_filter;
+    d.mag_filter = t.mag_filter;
+    d.wrap_s = t.wrap_s;
+    d.wrap_t = t.wrap_t;
+    d.wrap_r = t.wrap_r;
+    d.max_anisotropy = t.max_anisotropy;
+    d.min_lod = t.min_lod;
+    d.max_lod = t.max_lod;
+    d.base_level = t.base_level;
+    d.max_level = t.max_level;
+    d.compare_mode = t.compare_mode;
+    d.compare_func = t.compare_func;
+    // Completeness (GL ES 3.2 §8.17): the base level and, for mipmap
+    // filters, the whole chain down to 1x1, consistent in size and format.
+    const uint32_t b = t.base_level;
+    if (b >= gcs::kMaxLevels) return d;
+    const TexLevel& base = t.levels[b][0];
+    if (!base.defined) return d;
+    d.format = base.format;
+    d.width = base.w;
+    d.height = base.h;
+    if (target == GL_TEXTURE_2D_MULTISAMPLE) {
+        // One level, no sampler state (texelFetch only): always complete.
+        d.samples = base.samples;
+        d.levels = 1;
+        d.address[0][0] = base.address;
+        d.complete = true;
+        return d;
+    }
+    for (uint32_t fc = 0; fc < d.faces; ++fc) {
+        const TexLevel& lv = t.levels[b][fc];
+        if (!lv.defined || lv.w != base.w || lv.h != base.h || lv.format != base.format) return d;
+        if (d.faces == 6 && lv.w != lv.h) return d;
+    }
+    uint32_t n = 1;
+    if (is_mipmap_filter(t.min_filter)) {
+        const uint32_t chain = std::bit_width(std::max(base.w, base.h));
+        const uint32_t last = std::min<uint32_t>({b + chain - 1, t.max_level, gcs::kMaxLevels - 1});
+        if (last < b) return d;
+        n = last - b + 1;
+        for (uint32_t l = 1; l < n; ++l) {
+            for (uint32_t fc = 0; fc < d.faces; ++fc) {
+                const TexLevel& lv = t.levels[b + l][fc];
+                if (!lv.defined || lv.w != std::max(1u, base.w >> l) ||
+                    lv.h != std::max(1u, base.h >> l) || lv.format != base.format)
+                    return d;
+            }
+        }
+    }
+    // Addresses are stored from level 0; levels below the base are unused.
+    d.levels = static_cast<uint8_t>(b + n);
+    for (uint32_t l = 0; l < b + n; ++l)
+        for (uint32_t fc = 0; fc < d.faces; ++fc) d.address[l][fc] = t.levels[l][fc].address;
+    // The descriptor's size is level 0's, from which every level's follows.
+    d.width = b == 0 ? base.w : base.w << b;
+    d.height = b == 0 ? base.h : base.h << b;
+    d.complete = true;
+    return d;
+}
+
+void Driver::register_textures() {
+    auto& h = handlers;
+    h["glGenTextures"] = &Driver::gl_gen_textures;
+    h["glDeleteTextures"] = &Driver::gl_delete_textures;
+    h["glActiveTexture"] = &Driver::gl_active_texture;
+    h["glBindTexture"] = &Driver::gl_bind_texture;
+    for (const char* n :
+         {"glTexParameteri", "glTexParameterf", "glTexParameteriv", "glTexParameterfv"})
+        h[n] = &Driver::gl_tex_parameter;
+    h["glTexImage2D"] = &Driver::gl_tex_image_2d;
+    h["glTexSubImage2D"] = &Driver::gl_tex_sub_image_2d;
+    h["glPixelStorei"] = &Driver::gl_pixel_store;
+    h["glGenerateMipmap"] = &Driver::gl_generate_mipmap;
+    h["glCopyTexImage2D"] = &Driver::gl_copy_tex_image_2d;
+    h["glCopyTexSubImage2D"] = &Driver::gl_copy_tex_image_2d;
+    h["glTexImage2DMultisample"] = &Driver::gl_tex_image_2d_multisample;
+    h["glTexStorage2DMultisample"] = &Driver::gl_tex_image_2d_multisample;
+    h["glGenSamplers"] = &Driver::gl_gen_samplers;
+    h["glDeleteSamplers"] = &Driver::gl_delete_samplers;
+    h["glBindSampler"] = &Driver::gl_bind_sampler;
+    for (const char* n : {"glSamplerParameteri", "glSamplerParameterf", "glSamplerParameteriv",
+                          "glSamplerParameterfv"})
+        h[n] = &Driver::gl_sampler_parameter;
+    h["glTexStorage2D"] = &Driver::gl_tex_storage_2d;
+}
+
+}  // namespace gpusim::driver

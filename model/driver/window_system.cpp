@@ -1,0 +1,259 @@
+// The window system: EGL and GLX configs, surfaces, contexts, make-current and swaps.
+
+#include "driver/driver.hpp"
+
+#include "common/error.hpp"
+
+namespace gpusim::driver {
+
+void Driver::egl_bind_api(GlCall& g) {
+    egl_api = g.u(0);
+}
+
+std::optional<uint8_t> Driver::asked_samples(GlCall& g, const std::vector<int64_t>& attribs,
+                                             int64_t samples_attr, bool pairs_end_at_zero) {
+    for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
+        if (pairs_end_at_zero && attribs[k] == 0) break;
+        if (attribs[k] == samples_attr) {
+            const auto n = supported_samples(attribs[k + 1]);
+            if (!n)
+                g.unsupported(fmt::format("a config of {} samples (at most {})", attribs[k + 1],
+                                          gcs::kMaxSamples));
+            return n;
+        }
+    }
+    return uint8_t(1);
+}
+
+// eglChooseConfig(dpy, attribs, configs, size, num).
+void Driver::egl_choose_config(GlCall& g) {
+    const auto n = asked_samples(g, g.ints(1), 0x3031 /* EGL_SAMPLES */, false);
+    for (int64_t h : g.ints(2)) config_samples[uint64_t(h)] = n.value_or(1);
+}
+
+// glXChooseFBConfig(dpy, screen, attribs, nitems) returns the configs;
+// glXChooseVisual(dpy, screen, attribs) a visual (attribs are a list of
+// names, booleans without a value, so only a multisample ask is read).
+void Driver::glx_choose_config(GlCall& g) {
+    const Call& c = g.call;
+    const bool visual = c.name() == "glXChooseVisual";
+    const auto attribs = g.ints(2);
+    if (visual) {
+        for (size_t k = 0; k + 1 < attribs.size(); ++k)
+            if (attribs[k] == 100000 /* GLX_SAMPLE_BUFFERS */ && attribs[k + 1] > 0)
+                return g.unsupported("multisample visuals of glXChooseVisual");
+        return;
+    }
+    const auto n = asked_samples(g, attribs, 100001 /* GLX_SAMPLES */, true);
+    if (!c.has_ret) return;
+    if (c.ret.kind() == Value::Kind::Array) {
+        for (const auto& e : c.ret.elems()) config_samples[e.to_uint()] = n.value_or(1);
+    } else if (!c.ret.is_null()) {
+        config_samples[c.ret.to_uint()] = n.value_or(1);
+    }
+}
+
+uint8_t Driver::samples_of_config(uint64_t config) const {
+    auto it = config_samples.find(config);
+    return it == config_samples.end() ? 1 : it->second;
+}
+
+void Driver::egl_create_window_surface(GlCall& g) {
+    const Call& c = g.call;
+    if (!c.has_ret || c.ret.to_int() == 0) return;
+    Surface s;
+    s.handle = c.ret.to_uint();
+    s.serial = next_surface_serial++;
+    s.samples = samples_of_config(g.v(1).to_uint());
+    // EGL_KHR_gl_colorspace: EGL_GL_COLORSPACE_KHR = EGL_GL_COLORSPACE_SRGB_KHR.
+    auto attribs = g.ints(3);
+    for (size_t k = 0; k + 1 < attribs.size(); k += 2)
+        if (attribs[k] == 0x309D) s.srgb = attribs[k + 1] == 0x3089;
+    surfaces[s.handle] = s;
+}
+
+void Driver::egl_create_pbuffer_surface(GlCall& g) {
+    const Call& c = g.call;
+    if (!c.has_ret || c.ret.to_int() == 0) return;
+    Surface s;
+    s.handle = c.ret.to_uint();
+    s.serial = next_surface_serial++;
+    s.samples = samples_of_config(g.v(1).to_uint());
+    auto attribs = g.ints(2);
+    for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
+        if (attribs[k] == EGL_WIDTH) s.w = static_cast<uint32_t>(attribs[k + 1]);
+        if (attribs[k] == EGL_HEIGHT) s.h = static_cast<uint32_t>(attribs[k + 1]);
+    }
+    surfaces[s.handle] = s;
+    if (s.w && s.h) size_surface(surfaces[s.handle], s.w, s.h);
+}
+
+void Driver::egl_destroy_surface(GlCall& g) {
+    auto it = surfaces.find(g.u(1));
+    if (it != surfaces.end()) it->second.destroyed = true;
+}
+
+void Driver::size_surface(Surface& s, uint32_t w, uint32_t h) {
+    if (s.color.valid() && s.w == w && s.h == h) return;
+    if (s.color.valid()) {
+        heap.free(s.color.address);
+        heap.free(s.depth.address);
+    }
+    s.w = w;
+    s.h = h;
+    const Format cf = s.srgb ? Format::SRGBA8 : Format::RGBA8;
+    if (s.resolved.valid()) heap.free(s.resolved.address);
+    s.color = new_surface(w, h, cf, s.samples);
+    s.depth = new_surface(w, h, Format::D24S8, s.samples);
+    s.resolved = s.samples > 1 ? new_surface(w, h, cf) : gcs::SurfaceDesc{};
+    stats.render_targets[fmt::format("window surface {} colour", s.serial)] = {w, h, cf};
+    stats.render_targets[fmt::format("window surface {} depth/stencil", s.serial)] = {
+        w, h, Format::D24S8};
+    rts.reset();
+}
+
+void Driver::egl_create_context(GlCall& g) {
+    const Call& c = g.call;
+    if (!c.has_ret || c.ret.to_int() == 0) return;
+    Context ctx;
+    ctx.handle = c.ret.to_uint();
+    uint64_t share = g.v(2).to_uint();
+    auto sh = contexts.find(share);
+    ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
+    auto attribs = g.ints(3);
+    for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
+        if (attribs[k] == EGL_CONTEXT_CLIENT_VERSION)
+            ctx.client_version = static_cast<int>(attribs[k + 1]);
+    }
+    if (egl_api == EGL_OPENGL_API) {
+        // Desktop OpenGL: shaders without #version are GLSL 1.10.
+        ctx.desktop = true;
+    } else if (egl_api != EGL_OPENGL_ES_API) {
+        g.unsupported(
+            "only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
+    }
+    contexts[ctx.handle] = std::move(ctx);
+}
+
+// GLX: glXCreateContext(dpy, vis, share, direct),
+// glXCreateNewContext(dpy, config, render_type, share, direct) and
+// glXCreateContextAttribsARB(dpy, config, share, direct, attribs). All
+// desktop OpenGL contexts.
+void Driver::glx_create_context(GlCall& g) {
+    const Call& c = g.call;
+    if (!c.has_ret || c.ret.to_int() == 0) return;
+    Context ctx;
+    ctx.handle = c.ret.to_uint();
+    ctx.desktop = true;
+    if (c.name() != "glXCreateContext") ctx.window_samples = samples_of_config(g.v(1).to_uint());
+    const size_t share_arg = c.name() == "glXCreateNewContext" ? 3 : 2;
+    auto sh = contexts.find(g.v(share_arg).to_uint());
+    ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
+    contexts[ctx.handle] = std::move(ctx);
+}
+
+// glXMakeCurrent(dpy, drawable, ctx) and glXMakeContextCurrent(dpy, draw,
+// read, ctx). A drawable is an X window: its surface is made on first use
+// and sized by apitrace's fake glViewport, as for EGL.
+void Driver::glx_make_current(GlCall& g) {
+    const Call& c = g.call;
+    if (c.has_ret && c.ret.to_int() == 0) return;
+    const bool ctx_current = c.name() == "glXMakeContextCurrent";
+    const uint64_t draw = g.v(1).to_uint(), h = g.v(ctx_current ? 3 : 2).to_uint();
+    if (draw && !surfaces.count(draw)) {
+        Surface s;
+        s.handle = draw;
+        s.serial = next_surface_serial++;
+        auto ctx = contexts.find(h);
+        if (ctx != contexts.end()) s.samples = ctx->second.window_samples;
+        surfaces[draw] = s;
+    }
+    make_current(g, draw, h);
+}
+
+// eglDestroyContext(dpy, ctx) and glXDestroyContext(dpy, ctx).
+void Driver::egl_destroy_context(GlCall& g) {
+    uint64_t h = g.v(1).to_uint();
+    for (auto& [t, c] : current)
+        if (c == h) return;  // destroyed when released
+    contexts.erase(h);
+}
+
+void Driver::egl_make_current(GlCall& g) {
+    const Call& c = g.call;
+    if (c.has_ret && c.ret.to_int() == 0) return;  // failed in the capture
+    make_current(g, g.v(1).to_uint(), g.v(3).to_uint());
+}
+
+void Driver::make_current(GlCall& g, uint64_t draw, uint64_t h) {
+    const Call& c = g.call;
+    uint64_t old = current[c.thread];
+    current[c.thread] = h;
+    if (old && old != h) {
+        auto it = contexts.find(old);
+        if (it != contexts.end() && it->second.destroyed) contexts.erase(it);
+    }
+    if (h) {
+        auto it = contexts.find(h);
+        if (it == contexts.end()) g.bad("eglMakeCurrent of a context the trace never created");
+        it->second.draw_surface = draw;
+    }
+    make_current_call = c.no;
+    rts.reset();
+}
+
+// eglSwapBuffers(dpy, surface) and glXSwapBuffers(dpy, drawable).
+void Driver::egl_swap_buffers(GlCall& g) {
+    const Call& c = g.call;
+    auto it = surfaces.find(g.v(1).to_uint());
+    if (it == surfaces.end()) g.bad("eglSwapBuffers of an unknown surface");
+    if (!it->second.color.valid()) g.bad("eglSwapBuffers of a surface whose size is unknown");
+    frame.last_call = c.no;
+    const Surface& s = it->second;
+    if (s.samples > 1) {
+        // A multisample window is resolved into what is displayed.
+        gcs::CopySurfacePkt r{s.color, s.resolved, 0, 0, 0, 0, s.w, s.h};
+        r.client = Client::Color;
+        emit(std::move(r));
+    }
+    emit(gcs::PresentPkt{c.no, frame_no, s.samples > 1 ? s.resolved : s.color});
+    end_frame(g);
+}
+
+void Driver::end_frame(GlCall& g) {
+    stats.frames.push_back(frame);
+    frame = FrameStats{};
+    frame.first_call = g.call.no + 1;
+    ++frame_no;
+    for (uint64_t a : transient) heap.free(a);
+    transient.clear();
+    for (auto& [h, c] : contexts)
+        for (auto& [n, p] : c.share->programs)
+            if (p.linked) p.linked->dirty = true;
+}
+
+void Driver::register_window_system() {
+    auto& h = handlers;
+    h["eglBindAPI"] = &Driver::egl_bind_api;
+    h["eglCreateWindowSurface"] = &Driver::egl_create_window_surface;
+    h["eglChooseConfig"] = &Driver::egl_choose_config;
+    h["glXChooseFBConfig"] = &Driver::glx_choose_config;
+    h["glXChooseVisual"] = &Driver::glx_choose_config;
+    h["eglCreatePlatformWindowSurface"] = &Driver::egl_create_window_surface;
+    h["eglCreatePlatformWindowSurfaceEXT"] = &Driver::egl_create_window_surface;
+    h["eglCreatePbufferSurface"] = &Driver::egl_create_pbuffer_surface;
+    h["eglDestroySurface"] = &Driver::egl_destroy_surface;
+    h["eglCreateContext"] = &Driver::egl_create_context;
+    h["eglDestroyContext"] = &Driver::egl_destroy_context;
+    h["eglMakeCurrent"] = &Driver::egl_make_current;
+    h["eglSwapBuffers"] = &Driver::egl_swap_buffers;
+    h["glXSwapBuffers"] = &Driver::egl_swap_buffers;
+    h["glXCreateContext"] = &Driver::glx_create_context;
+    h["glXCreateNewContext"] = &Driver::glx_create_context;
+    h["glXCreateContextAttribsARB"] = &Driver::glx_create_context;
+    h["glXMakeCurrent"] = &Driver::glx_make_current;
+    h["glXMakeContextCurrent"] = &Driver::glx_make_current;
+    h["glXDestroyContext"] = &Driver::egl_destroy_context;
+}
+
+}  // namespace gpusim::driver
