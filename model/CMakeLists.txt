@@ -130,7 +130,9 @@ target_link_libraries(gpusim_isa PUBLIC gpusim_common)
 # The interpreter views float registers through their 32-bit storage.
 target_compile_options(gpusim_isa PRIVATE -fno-strict-aliasing -O3)
 
-target_sources(gpusim_shader PRIVATE shader/spirv_module.cpp shader/lower.cpp)
+target_sources(gpusim_shader PRIVATE shader/spirv_module.cpp shader/lower.cpp shader/lower_io.cpp
+  shader/lower_memory.cpp shader/lower_control.cpp shader/lower_alu.cpp shader/lower_texture.cpp
+  shader/lower_glsl450.cpp)
 target_link_libraries(gpusim_shader PUBLIC gpusim_isa)
 
 # The configs/ presets are compiled in, so `--config tiny` works anywhere.

@@ -1,0 +1,368 @@
+// Pointers: access chains over registers, register arrays, uniform memory and patch memory, and
+// their loads and stores.
+
+#include <algorithm>
+#include <cmath>
+
+#include "shader/lowering.hpp"
+
+namespace gpusim::shader::lowering {
+
+Ptr Lowering::pointer(uint32_t id) {
+    auto it = ptrs.find(id);
+    if (it != ptrs.end()) return it->second;
+    auto v = vars.find(id);
+    if (v == vars.end()) unsupported(fmt::format("pointer %{} ({})", id, m.name(id)));
+    Ptr p;
+    p.var = id;
+    p.type = v->second.pointee;
+    p.offset = v->second.base;
+    p.matrix_stride = v->second.matrix_stride;
+    return p;
+}
+
+void Lowering::access_chain(const Inst& in) {
+    const uint32_t result = in.operand(1);
+    const uint32_t base = in.operand(2);
+    // Sampler arrays: a constant index selects a slot.
+    if (auto v = vars.find(base); v != vars.end() && v->second.kind == Var::Sampler) {
+        if (in.num_operands() != 4) unsupported("nested sampler array access");
+        auto idx = const_int(in.operand(3));
+        if (!idx) unsupported("a sampler array indexed with a non-constant index");
+        const spirv::Type& t = m.type(v->second.pointee);
+        samplers_by_ptr[result] = SamplerRef{v->second.slot + *idx, m.type(t.elem).elem};
+        return;
+    }
+    Ptr p = pointer(base);
+    const Var& var = vars.at(p.var);
+    if (var.kind == Var::PatchIn || var.kind == Var::PatchOut) {
+        patch_chain(in, p, var);
+        ptrs[result] = p;
+        return;
+    }
+    const bool bytes = var.kind == Var::Uniform;
+    for (uint32_t i = 3; i < in.num_operands(); ++i) {
+        const uint32_t idx_id = in.operand(i);
+        const spirv::Type& t = m.type(p.type);
+        auto ci = const_int(idx_id);
+        if (t.op == spv::OpTypeStruct) {
+            if (!ci) unsupported("a struct member chosen at run time");
+            if (*ci >= t.members.size()) fail("{}: struct member {} out of range", name, *ci);
+            if (bytes) {
+                const auto& md = m.member_decorations(p.type, *ci);
+                if (!md.offset) unsupported("a uniform struct member without an Offset");
+                p.offset += *md.offset;
+                if (md.matrix_stride) p.matrix_stride = *md.matrix_stride;
+                if (md.row_major) unsupported("row-major uniform matrices");
+            } else {
+                for (uint32_t j = 0; j < *ci; ++j) p.offset += ncomp(t.members[j]);
+            }
+            p.type = t.members[*ci];
+            continue;
+        }
+        uint32_t elem = t.elem, stride;
+        if (t.op == spv::OpTypeVector || t.op == spv::OpTypeMatrix || t.op == spv::OpTypeArray ||
+            t.op == spv::OpTypeRuntimeArray) {
+            if (bytes) {
+                if (t.op == spv::OpTypeVector)
+                    stride = 4;
+                else if (t.op == spv::OpTypeMatrix)
+                    stride = p.matrix_stride;
+                else if (var.loose) {
+                    stride = var.array_stride;
+                } else {
+                    auto as = m.decorations(p.type).array_stride;
+                    if (!as) unsupported("a uniform array without an ArrayStride");
+                    stride = *as;
+                }
+            } else {
+                stride = ncomp(elem);
+            }
+        } else {
+            unsupported(fmt::format("access chain into type op {}", int(t.op)));
+        }
+        if (ci)
+            p.offset += *ci * stride;
+        else
+            p.dyn.emplace_back(scalar(idx_id), stride);
+        p.type = elem;
+    }
+    ptrs[result] = p;
+}
+
+uint32_t Lowering::builtin_slot(spv::BuiltIn b) {
+    if (b == spv::BuiltInPosition) return isa::kPatchPositionSlot;
+    if (b == spv::BuiltInPointSize) return isa::kPatchPointSizeSlot;
+    return UINT32_MAX;
+}
+
+void Lowering::patch_chain(const Inst& in, Ptr& p, const Var& var) {
+    for (uint32_t i = 3; i < in.num_operands(); ++i) {
+        const uint32_t idx_id = in.operand(i);
+        const spirv::Type& t = m.type(p.type);
+        auto ci = const_int(idx_id);
+        uint32_t stride = 1;
+        if (t.op == spv::OpTypeStruct) {
+            if (!ci || *ci >= t.members.size())
+                unsupported("a gl_PerVertex member chosen at run time");
+            const auto& md = m.member_decorations(p.type, *ci);
+            const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
+            if (slot == UINT32_MAX)
+                unsupported(fmt::format("gl_PerVertex member {} in a tessellation stage",
+                                        m.member_name(p.type, *ci)));
+            p.offset += slot;
+            p.type = t.members[*ci];
+            continue;
+        }
+        if (t.op == spv::OpTypeArray && var.per_vertex && p.type == var.pointee)
+            stride = isa::kPatchVertexDwords;
+        else if (t.op == spv::OpTypeArray)
+            stride = patch_stride(t.elem, var);
+        else if (t.op == spv::OpTypeMatrix)
+            stride = 4;
+        else if (t.op == spv::OpTypeVector)
+            stride = 1;
+        else
+            unsupported(fmt::format("access chain into type op {}", int(t.op)));
+        if (ci)
+            p.offset += *ci * stride;
+        else
+            p.dyn.emplace_back(scalar(idx_id), stride);
+        p.type = t.elem;
+    }
+}
+
+// The patch-memory dword of every scalar of a value of `type` at `base`
+// (UINT32_MAX for gl_PerVertex members that have no place there).
+void Lowering::patch_offsets(uint32_t type, uint32_t base, const Var& var, bool vertex_level,
+                             std::vector<uint32_t>& out) {
+    const spirv::Type& t = m.type(type);
+    switch (t.op) {
+        case spv::OpTypeBool:
+        case spv::OpTypeInt:
+        case spv::OpTypeFloat:
+            out.push_back(base);
+            return;
+        case spv::OpTypeVector:
+            for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + i);
+            return;
+        case spv::OpTypeMatrix:
+            for (uint32_t c = 0; c < t.count; ++c)
+                patch_offsets(t.elem, base + 4 * c, var, false, out);
+            return;
+        case spv::OpTypeArray: {
+            const uint32_t stride =
+                vertex_level ? isa::kPatchVertexDwords : patch_stride(t.elem, var);
+            for (uint32_t e = 0; e < t.count; ++e)
+                patch_offsets(t.elem, base + e * stride, var, false, out);
+            return;
+        }
+        case spv::OpTypeStruct:
+            for (uint32_t i = 0; i < t.members.size(); ++i) {
+                const auto& md = m.member_decorations(type, i);
+                const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
+                if (slot == UINT32_MAX)
+                    out.insert(out.end(), ncomp(t.members[i]), UINT32_MAX);
+                else
+                    patch_offsets(t.members[i], base + slot, var, false, out);
+            }
+            return;
+        default:
+            unsupported("a tessellation input or output of this type");
+    }
+}
+
+// The dynamic part of a pointer as one register (0 when there is none).
+uint32_t Lowering::dynamic_index(const Ptr& p) {
+    uint32_t sum = kNone;
+    for (auto [reg, stride] : p.dyn) {
+        uint32_t term = stride == 1 ? reg : emit(Op::IMUL, reg, k(stride));
+        sum = sum == kNone ? term : emit(Op::IADD, sum, term);
+    }
+    return sum;
+}
+
+void Lowering::uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
+                               std::vector<uint32_t>& out) {
+    const spirv::Type& t = m.type(type);
+    switch (t.op) {
+        case spv::OpTypeBool:
+        case spv::OpTypeInt:
+        case spv::OpTypeFloat:
+            out.push_back(base);
+            return;
+        case spv::OpTypeVector:
+            for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + 4 * i);
+            return;
+        case spv::OpTypeMatrix: {
+            const uint32_t rows = m.type(t.elem).count;
+            for (uint32_t c = 0; c < t.count; ++c)
+                for (uint32_t r = 0; r < rows; ++r) out.push_back(base + c * mstride + 4 * r);
+            return;
+        }
+        case spv::OpTypeArray: {
+            auto as = m.decorations(type).array_stride;
+            if (!as && loose_stride) as = loose_stride;
+            if (!as) unsupported("a uniform array without an ArrayStride");
+            for (uint32_t e = 0; e < t.count; ++e)
+                uniform_offsets(t.elem, base + e * *as, mstride, out);
+            return;
+        }
+        case spv::OpTypeStruct:
+            for (uint32_t i = 0; i < t.members.size(); ++i) {
+                const auto& md = m.member_decorations(type, i);
+                uniform_offsets(t.members[i], base + md.offset.value_or(0),
+                                md.matrix_stride.value_or(16), out);
+            }
+            return;
+        default:
+            unsupported("a uniform of this type");
+    }
+}
+
+Val Lowering::load(const Ptr& p, uint32_t result_type) {
+    const Var& var = vars.at(p.var);
+    loose_stride = var.loose ? var.array_stride : 0;
+    const uint32_t n = ncomp(p.type);
+    Val out;
+    switch (var.kind) {
+        case Var::Regs:
+        case Var::Output: {
+            if (!p.dyn.empty()) unsupported("dynamic indexing of this variable");
+            for (uint32_t i = 0; i < n; ++i)
+                out.r.push_back(emit(Op::MOV, var.regs.at(p.offset + i)));
+            return out;
+        }
+        case Var::InputRegs: {
+            if (!p.dyn.empty()) unsupported("dynamic indexing of a vertex input");
+            for (uint32_t i = 0; i < n; ++i) out.r.push_back(var.regs.at(p.offset + i));
+            return out;
+        }
+        case Var::RegArray: {
+            uint32_t idx = dynamic_index(p);
+            if (idx == kNone) idx = k(0);
+            for (uint32_t i = 0; i < n; ++i) {
+                VInstr in;
+                in.op = Op::LDR;
+                in.dst = vreg();
+                in.src = {idx, kNone, kNone};
+                in.array = var.array;
+                in.imm = p.offset + i;
+                code.push_back(in);
+                out.r.push_back(in.dst);
+            }
+            return out;
+        }
+        case Var::Uniform: {
+            std::vector<uint32_t> offs;
+            uniform_offsets(p.type, p.offset, p.matrix_stride, offs);
+            uint32_t idx = dynamic_index(p);
+            const bool is_bool = m.is_bool_type(result_type);
+            for (uint32_t off : offs) {
+                VInstr in;
+                in.op = Op::LDU;
+                in.dst = vreg();
+                in.imm = off;
+                in.flags = static_cast<uint8_t>(var.block << 1);
+                if (idx != kNone) {
+                    in.flags |= isa::kLduIndexed;
+                    in.src[0] = idx;
+                }
+                code.push_back(in);
+                if (off < 0x7fff0000u && var.block == 0)
+                    prog.uniform_bytes = std::max(prog.uniform_bytes, off + 4);
+                out.r.push_back(is_bool ? emit(Op::INE, in.dst, k(0)) : in.dst);
+            }
+            return out;
+        }
+        case Var::InputInterp: {
+            if (!p.dyn.empty()) unsupported("dynamic indexing of a fragment input");
+            const uint32_t per_loc = per_location_components(vars.at(p.var).pointee);
+            for (uint32_t i = 0; i < n; ++i) {
+                const uint32_t flat = p.offset + i;
+                const uint32_t slot = (var.location + flat / per_loc) * 4 + flat % per_loc;
+                VInstr in;
+                in.op = Op::IPA;
+                in.dst = vreg();
+                in.imm = slot;
+                in.flags = var.interp;
+                code.push_back(in);
+                out.r.push_back(in.dst);
+            }
+            return out;
+        }
+        case Var::PatchIn:
+        case Var::PatchOut: {
+            std::vector<uint32_t> offs;
+            patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs);
+            uint32_t idx = dynamic_index(p);
+            if (idx == kNone) idx = k(0);
+            for (uint32_t off : offs) {
+                if (off == UINT32_MAX) {
+                    out.r.push_back(k(0));
+                    continue;
+                }
+                VInstr in;
+                in.op = var.kind == Var::PatchIn ? Op::LDPI : Op::LDPO;
+                in.dst = vreg();
+                in.src = {idx, kNone, kNone};
+                in.imm = off;
+                code.push_back(in);
+                out.r.push_back(in.dst);
+            }
+            return out;
+        }
+        case Var::Sampler:
+            unsupported("loading a sampler as a value");
+    }
+    return out;
+}
+
+void Lowering::store(const Ptr& p, const Val& v) {
+    Var& var = vars.at(p.var);
+    switch (var.kind) {
+        case Var::Regs:
+        case Var::Output:
+            if (!p.dyn.empty()) unsupported("dynamic indexing of this variable");
+            for (size_t i = 0; i < v.r.size(); ++i) mov(var.regs.at(p.offset + i), v.r[i]);
+            if (var.kind == Var::Output && stage == Stage::Fragment) note_fragment_output(p.var);
+            return;
+        case Var::RegArray: {
+            uint32_t idx = dynamic_index(p);
+            if (idx == kNone) idx = k(0);
+            for (size_t i = 0; i < v.r.size(); ++i) {
+                VInstr in;
+                in.op = Op::STR;
+                in.src = {idx, v.r[i], kNone};
+                in.array = var.array;
+                in.imm = p.offset + static_cast<uint32_t>(i);
+                code.push_back(in);
+            }
+            return;
+        }
+        case Var::PatchOut: {
+            std::vector<uint32_t> offs;
+            patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs);
+            uint32_t idx = dynamic_index(p);
+            if (idx == kNone) idx = k(0);
+            for (size_t i = 0; i < offs.size() && i < v.r.size(); ++i) {
+                if (offs[i] == UINT32_MAX) continue;
+                VInstr in;
+                in.op = Op::STPO;
+                in.src = {idx, v.r[i], kNone};
+                in.imm = offs[i];
+                code.push_back(in);
+            }
+            return;
+        }
+        default:
+            unsupported("storing to an input or uniform");
+    }
+}
+
+void Lowering::note_fragment_output(uint32_t var) {
+    const auto& d = m.decorations(var);
+    if (d.builtin && *d.builtin == spv::BuiltInFragDepth) prog.writes_depth = true;
+}
+
+}  // namespace gpusim::shader::lowering

@@ -1,0 +1,137 @@
+// Texture lookups and size queries: one TEX or TXS per lookup, its operands recorded for the
+// texture unit.
+
+#include <algorithm>
+#include <cmath>
+
+#include "shader/lowering.hpp"
+
+namespace gpusim::shader::lowering {
+
+SamplerRef Lowering::sampler_of(uint32_t id) {
+    auto it = samplers.find(id);
+    if (it == samplers.end()) unsupported(fmt::format("image operand %{}", id));
+    return it->second;
+}
+
+Val Lowering::texture(const Inst& in) {
+    using namespace spv;
+    const SamplerRef s = sampler_of(in.operand(2));
+    const spirv::Type& img = m.type(s.image_type);
+    VTex t;
+    t.op.slot = static_cast<uint8_t>(s.slot);
+    switch (img.dim) {
+        case Dim2D:
+            t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2;
+            break;
+        case DimCube:
+            if (img.arrayed) unsupported("cube map arrays");
+            t.op.dim = isa::TexOperands::Cube;
+            break;
+        case Dim3D:
+            t.op.dim = isa::TexOperands::D3;
+            break;
+        default:
+            unsupported(fmt::format("texture dimension {}", int(img.dim)));
+    }
+    const bool dref =
+        in.op == OpImageSampleDrefImplicitLod || in.op == OpImageSampleDrefExplicitLod ||
+        in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
+    const bool proj =
+        in.op == OpImageSampleProjImplicitLod || in.op == OpImageSampleProjExplicitLod ||
+        in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
+    const bool fetch = in.op == OpImageFetch;
+    t.op.proj = proj;
+    t.op.shadow = dref;
+    uint32_t ncoords = t.op.dim == isa::TexOperands::D2 ? 2 : 3;
+    if (proj) ++ncoords;
+    const Val& coord = value(in.operand(3));
+    if (coord.r.size() < ncoords) unsupported("texture coordinates with too few components");
+    t.coord.assign(coord.r.begin(), coord.r.begin() + ncoords);
+    if (proj && coord.r.size() > ncoords)
+        t.coord.back() = coord.r.back();  // q is the last component
+    uint32_t next = 4;
+    uint32_t dref_reg = kNone;
+    if (dref) dref_reg = scalar(in.operand(next++));
+    uint32_t mask = next < in.num_operands() ? in.operand(next++) : 0;
+    t.op.lod = fetch ? isa::TexOperands::Fetch : isa::TexOperands::Implicit;
+    uint32_t lodbias = kNone;
+    std::vector<uint32_t> ddx, ddy;
+    if (mask & ImageOperandsBiasMask) {
+        lodbias = scalar(in.operand(next++));
+        t.op.lod = isa::TexOperands::Bias;
+    }
+    if (mask & ImageOperandsLodMask) {
+        lodbias = scalar(in.operand(next++));
+        t.op.lod = fetch ? isa::TexOperands::Fetch : isa::TexOperands::Explicit;
+    }
+    if (mask & ImageOperandsGradMask) {
+        ddx = value(in.operand(next++)).r;
+        ddy = value(in.operand(next++)).r;
+        t.op.lod = isa::TexOperands::Grad;
+    }
+    if (mask & ImageOperandsConstOffsetMask) {
+        const spirv::Constant* c = m.constant(in.operand(next++));
+        if (!c) unsupported("a non-constant texel offset");
+        for (size_t i = 0; i < c->scalars.size() && i < 3; ++i)
+            t.op.offset[i] = static_cast<int8_t>(int32_t(c->scalars[i]));
+    }
+    if (mask & ImageOperandsSampleMask) {
+        // texelFetch(sampler2DMS, p, sample): the sample index takes the
+        // level's place (a multisample texture has one level).
+        if (!img.multisampled || !fetch)
+            unsupported("a sample operand outside texelFetch of a multisample texture");
+        lodbias = scalar(in.operand(next++));
+    }
+    if (mask & ~(ImageOperandsBiasMask | ImageOperandsLodMask | ImageOperandsGradMask |
+                 ImageOperandsConstOffsetMask | ImageOperandsSampleMask))
+        unsupported("texture operands other than bias, lod, grad, constant offsets and sample");
+    if (fetch && lodbias == kNone) lodbias = k(0);
+    if (lodbias != kNone) t.extra.push_back(lodbias);
+    if (dref_reg != kNone) t.extra.push_back(dref_reg);
+    t.extra.insert(t.extra.end(), ddx.begin(), ddx.end());
+    t.extra.insert(t.extra.end(), ddy.begin(), ddy.end());
+    if (t.op.lod == isa::TexOperands::Implicit || t.op.lod == isa::TexOperands::Bias)
+        prog.uses_derivatives = true;
+    Val out;
+    for (int c = 0; c < 4; ++c) {
+        t.dst[size_t(c)] = vreg();
+        out.r.push_back(t.dst[size_t(c)]);
+    }
+    VInstr vi;
+    vi.op = Op::TEX;
+    vi.tex = static_cast<int32_t>(texs.size());
+    texs.push_back(std::move(t));
+    code.push_back(vi);
+    note_sampler(s, texs.back().op);
+    if (ncomp(in.operand(0)) == 1) out.r.resize(1);
+    return out;
+}
+
+Val Lowering::texture_size(const Inst& in) {
+    const SamplerRef s = sampler_of(in.operand(2));
+    VTex t;
+    t.op.slot = static_cast<uint8_t>(s.slot);
+    t.extra.push_back(in.op == spv::OpImageQuerySizeLod ? scalar(in.operand(3)) : k(0));
+    Val out;
+    for (int c = 0; c < 2; ++c) {
+        t.dst[size_t(c)] = vreg();
+        out.r.push_back(t.dst[size_t(c)]);
+    }
+    t.dst[2] = t.dst[3] = t.dst[0];
+    VInstr vi;
+    vi.op = Op::TXS;
+    vi.tex = static_cast<int32_t>(texs.size());
+    texs.push_back(std::move(t));
+    code.push_back(vi);
+    out.r.resize(ncomp(in.operand(0)), out.r[0]);
+    return out;
+}
+
+void Lowering::note_sampler(const SamplerRef& s, const isa::TexOperands& op) {
+    for (const auto& u : prog.samplers)
+        if (u.slot == s.slot) return;
+    prog.samplers.push_back({s.slot, op.dim, op.shadow});
+}
+
+}  // namespace gpusim::shader::lowering
