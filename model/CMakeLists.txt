@@ -132,7 +132,7 @@ target_compile_options(gpusim_isa PRIVATE -fno-strict-aliasing -O3)
 
 target_sources(gpusim_shader PRIVATE shader/spirv_module.cpp shader/lower.cpp shader/lower_io.cpp
   shader/lower_memory.cpp shader/lower_control.cpp shader/lower_alu.cpp shader/lower_texture.cpp
-  shader/lower_glsl450.cpp)
+  shader/lower_glsl450.cpp shader/regalloc.cpp)
 target_link_libraries(gpusim_shader PUBLIC gpusim_isa)
 
 # The configs/ presets are compiled in, so `--config tiny` works anywhere.

@@ -20,7 +20,8 @@ target_link_libraries(gcs_tests PRIVATE gpusim_driver)
 gpusim_test(driver_tests driver/test_driver.cpp driver/test_traces.cpp)
 target_link_libraries(driver_tests PRIVATE gpusim_driver)
 
-gpusim_test(shader_frontend_tests shader/test_frontend.cpp shader/test_program_cache.cpp)
+gpusim_test(shader_frontend_tests shader/test_frontend.cpp shader/test_program_cache.cpp
+  shader/test_regalloc.cpp)
 target_link_libraries(shader_frontend_tests PRIVATE gpusim_shader)
 
 # The command line: good input works, bad input fails with a message.

@@ -1,7 +1,6 @@
 #include "shader/lower.hpp"
 
 #include <algorithm>
-#include <queue>
 
 #include "shader/lowering.hpp"
 
@@ -118,99 +117,51 @@ isa::Program Lowering::run() {
     return std::move(prog);
 }
 
-void Lowering::assemble() {
-    const size_t n = code.size();
-    // Live intervals over the linear code.
-    std::vector<uint32_t> start(nvregs, UINT32_MAX), end(nvregs, 0);
-    auto touch = [&](uint32_t r, uint32_t pos) {
-        if (r == kNone || is_const(r)) return;
-        start[r] = std::min(start[r], pos);
-        end[r] = std::max(end[r], pos);
-    };
-    for (uint32_t pos = 0; pos < n; ++pos) {
+// Register allocation: the register arrays take fixed blocks first, then
+// linear scan over the live intervals (regalloc.hpp).
+regalloc::Assignment Lowering::allocate() const {
+    regalloc::Code c;
+    c.vregs = nvregs;
+    c.mutable_vreg = mutable_vreg;
+    c.inputs = input_vregs;
+    c.outputs = output_vregs;
+    c.touches.resize(code.size());
+    std::vector<uint32_t> open;
+    for (uint32_t pos = 0; pos < code.size(); ++pos) {
         const VInstr& in = code[pos];
-        touch(in.dst, pos);
-        for (uint32_t s : in.src) touch(s, pos);
+        std::vector<uint32_t>& t = c.touches[pos];
+        auto touch = [&](uint32_t r) {
+            if (r != kNone && !is_const(r)) t.push_back(r);
+        };
+        touch(in.dst);
+        for (uint32_t s : in.src) touch(s);
         if (in.tex >= 0) {
-            const VTex& t = texs[size_t(in.tex)];
-            for (uint32_t d : t.dst) touch(d, pos);
-            for (uint32_t c : t.coord) touch(c, pos);
-            for (uint32_t e : t.extra) touch(e, pos);
+            const VTex& x = texs[size_t(in.tex)];
+            for (uint32_t d : x.dst) touch(d);
+            for (uint32_t r : x.coord) touch(r);
+            for (uint32_t e : x.extra) touch(e);
+        }
+        if (in.op == Op::LOOP) open.push_back(pos);
+        if (in.op == Op::ENDLOOP) {
+            c.loops.emplace_back(open.back(), pos);
+            open.pop_back();
         }
     }
-    const uint32_t last = static_cast<uint32_t>(n - 1);
-    for (uint32_t r : input_vregs) start[r] = 0, end[r] = std::max(end[r], 0u);
-    for (uint32_t r : output_vregs) start[r] = 0, end[r] = last;
-    // Loops: a value live into a loop stays live to its end, and a variable
-    // touched inside a loop lives across the whole loop.
-    std::vector<std::pair<uint32_t, uint32_t>> loop_ranges;
-    {
-        std::vector<uint32_t> open;
-        for (uint32_t pos = 0; pos < n; ++pos) {
-            if (code[pos].op == Op::LOOP) open.push_back(pos);
-            if (code[pos].op == Op::ENDLOOP) {
-                loop_ranges.emplace_back(open.back(), pos);
-                open.pop_back();
-            }
-        }
-    }
-    for (bool changed = true; changed;) {
-        changed = false;
-        for (auto [ls, le] : loop_ranges) {
-            for (uint32_t r = 0; r < nvregs; ++r) {
-                if (start[r] == UINT32_MAX) continue;
-                const bool overlaps = start[r] <= le && end[r] >= ls;
-                if (!overlaps) continue;
-                uint32_t ns = start[r], ne = end[r];
-                if (mutable_vreg[r]) {
-                    ns = std::min(ns, ls);
-                    ne = std::max(ne, le);
-                } else if (start[r] < ls) {
-                    ne = std::max(ne, le);
-                }
-                if (ns != start[r] || ne != end[r]) {
-                    start[r] = ns;
-                    end[r] = ne;
-                    changed = true;
-                }
-            }
-        }
-    }
-    // Register arrays take fixed blocks first.
+    uint32_t arrays = 0;
+    for (uint32_t len : array_len) arrays += len;
+    return regalloc::linear_scan(regalloc::live_intervals(c), arrays);
+}
+
+void Lowering::assemble() {
+    const regalloc::Assignment regs = allocate();
     const uint32_t K = static_cast<uint32_t>(consts.size());
-    uint32_t next_phys = 0;
     std::vector<uint32_t> array_base(array_len.size());
-    for (size_t a = 0; a < array_len.size(); ++a) {
-        array_base[a] = next_phys;
-        next_phys += array_len[a];
+    for (size_t a = 0, next = 0; a < array_len.size(); ++a) {
+        array_base[a] = uint32_t(next);
+        next += array_len[a];
     }
-    // Linear scan.
-    std::vector<uint32_t> order;
-    for (uint32_t r = 0; r < nvregs; ++r)
-        if (start[r] != UINT32_MAX) order.push_back(r);
-    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-        return start[a] < start[b] || (start[a] == start[b] && a < b);
-    });
-    std::vector<uint32_t> phys(nvregs, 0);
-    std::priority_queue<uint32_t, std::vector<uint32_t>, std::greater<>> free_regs;
-    using Active = std::pair<uint32_t, uint32_t>;  // end, phys
-    std::priority_queue<Active, std::vector<Active>, std::greater<>> active;
-    uint32_t used = next_phys;
-    for (uint32_t r : order) {
-        while (!active.empty() && active.top().first < start[r]) {
-            free_regs.push(active.top().second);
-            active.pop();
-        }
-        uint32_t p;
-        if (!free_regs.empty()) {
-            p = free_regs.top();
-            free_regs.pop();
-        } else {
-            p = used++;
-        }
-        phys[r] = p;
-        active.push({end[r], p});
-    }
+    const uint32_t used = regs.used;
+    const std::vector<uint32_t>& phys = regs.phys;
     if (K + used > 0xffff)
         fail("{}: the shader needs {} registers, more than the ISA encodes", name, K + used);
     auto map = [&](uint32_t r) -> uint16_t {
@@ -248,8 +199,25 @@ void Lowering::assemble() {
         }
         prog.code.push_back(in);
     }
-    // Control targets. match: IF -> its ELSE or ENDIF, ELSE -> ENDIF,
-    // ENDIF -> IF, LOOP <-> ENDLOOP.
+    resolve_control();
+    // Interface registers.
+    auto finish_io = [&](std::vector<IoVarV>& from, std::vector<isa::IoVar>& to) {
+        for (auto& v : from) {
+            isa::IoVar io = v;
+            io.regs.clear();
+            for (uint32_t r : v.regs_v) io.regs.push_back(map(r));
+            to.push_back(std::move(io));
+        }
+    };
+    finish_io(prog_inputs_v, prog.inputs);
+    finish_io(prog_outputs_v, prog.outputs);
+}
+
+// Branch targets: each IF, ELSE, LOOP and ENDLOOP names its match (IF -> its
+// ELSE or ENDIF, ELSE -> ENDIF, LOOP <-> ENDLOOP), and each instruction that
+// can leave a construct with no lane running (KILL, BREAK, CONT, CONTJOIN,
+// ENDIF) names where the warp then goes.
+void Lowering::resolve_control() {
     const auto ncode = static_cast<uint32_t>(prog.code.size());
     std::vector<uint32_t> match(ncode, 0);
     {
@@ -331,17 +299,6 @@ void Lowering::assemble() {
         }
         if (in.op == Op::IF || in.op == Op::LOOP) open.push_back({pos, in.op == Op::LOOP, false});
     }
-    // Interface registers.
-    auto finish_io = [&](std::vector<IoVarV>& from, std::vector<isa::IoVar>& to) {
-        for (auto& v : from) {
-            isa::IoVar io = v;
-            io.regs.clear();
-            for (uint32_t r : v.regs_v) io.regs.push_back(map(r));
-            to.push_back(std::move(io));
-        }
-    };
-    finish_io(prog_inputs_v, prog.inputs);
-    finish_io(prog_outputs_v, prog.outputs);
 }
 
 }  // namespace lowering

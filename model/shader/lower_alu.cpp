@@ -8,6 +8,77 @@
 
 namespace gpusim::shader::lowering {
 
+namespace {
+
+// The instructions that are one ISA operation per component (a scalar
+// operand applies to every component): SPIR-V opcode, ISA op, operands,
+// and whether the two operands swap (a > b is b < a).
+struct ComponentWise {
+    spv::Op spv;
+    Op isa;
+    uint8_t operands;
+    bool swapped;
+};
+constexpr ComponentWise kComponentWise[] = {
+    {spv::OpFAdd, Op::FADD, 2, false},
+    {spv::OpFSub, Op::FSUB, 2, false},
+    {spv::OpFMul, Op::FMUL, 2, false},
+    {spv::OpFNegate, Op::FNEG, 1, false},
+    {spv::OpIAdd, Op::IADD, 2, false},
+    {spv::OpISub, Op::ISUB, 2, false},
+    {spv::OpIMul, Op::IMUL, 2, false},
+    {spv::OpSDiv, Op::IDIV, 2, false},
+    {spv::OpUDiv, Op::UDIV, 2, false},
+    {spv::OpSRem, Op::IREM, 2, false},
+    {spv::OpSMod, Op::IMOD, 2, false},
+    {spv::OpUMod, Op::UMOD, 2, false},
+    {spv::OpSNegate, Op::INEG, 1, false},
+    {spv::OpNot, Op::NOT, 1, false},
+    {spv::OpBitwiseAnd, Op::AND, 2, false},
+    {spv::OpBitwiseOr, Op::OR, 2, false},
+    {spv::OpBitwiseXor, Op::XOR, 2, false},
+    {spv::OpShiftLeftLogical, Op::SHL, 2, false},
+    {spv::OpShiftRightLogical, Op::SHR, 2, false},
+    {spv::OpShiftRightArithmetic, Op::ASR, 2, false},
+    {spv::OpLogicalAnd, Op::AND, 2, false},
+    {spv::OpLogicalOr, Op::OR, 2, false},
+    {spv::OpLogicalNot, Op::NOT, 1, false},
+    {spv::OpLogicalEqual, Op::IEQ, 2, false},
+    {spv::OpLogicalNotEqual, Op::INE, 2, false},
+    {spv::OpIEqual, Op::IEQ, 2, false},
+    {spv::OpINotEqual, Op::INE, 2, false},
+    {spv::OpSLessThan, Op::ILT, 2, false},
+    {spv::OpSLessThanEqual, Op::ILE, 2, false},
+    {spv::OpSGreaterThan, Op::ILT, 2, true},
+    {spv::OpSGreaterThanEqual, Op::ILE, 2, true},
+    {spv::OpULessThan, Op::ULT, 2, false},
+    {spv::OpULessThanEqual, Op::ULE, 2, false},
+    {spv::OpUGreaterThan, Op::ULT, 2, true},
+    {spv::OpUGreaterThanEqual, Op::ULE, 2, true},
+    {spv::OpFOrdEqual, Op::FEQ, 2, false},
+    {spv::OpFOrdLessThan, Op::FLT, 2, false},
+    {spv::OpFOrdLessThanEqual, Op::FLE, 2, false},
+    {spv::OpFOrdGreaterThan, Op::FGT, 2, false},
+    {spv::OpFOrdGreaterThanEqual, Op::FGE, 2, false},
+    {spv::OpFUnordNotEqual, Op::FNE, 2, false},
+    {spv::OpIsNan, Op::FISNAN, 1, false},
+    {spv::OpIsInf, Op::FISINF, 1, false},
+    {spv::OpVectorTimesScalar, Op::FMUL, 2, false},
+    {spv::OpMatrixTimesScalar, Op::FMUL, 2, false},
+    {spv::OpConvertFToS, Op::F2I, 1, false},
+    {spv::OpConvertFToU, Op::F2U, 1, false},
+    {spv::OpConvertSToF, Op::I2F, 1, false},
+    {spv::OpConvertUToF, Op::U2F, 1, false},
+};
+
+const ComponentWise* component_wise(spv::Op op) {
+    for (const ComponentWise& c : kComponentWise)
+        if (c.spv == op) return &c;
+    return nullptr;
+}
+
+}  // namespace
+
 Val Lowering::cw1(Op op, const Val& a) {
     Val out;
     for (uint32_t r : a.r) out.r.push_back(emit(op, r));
@@ -66,6 +137,12 @@ void Lowering::instruction(const Inst& in) {
     auto rid = [&] { return in.operand(1); };
     auto arg = [&](uint32_t i) -> const Val& { return value(in.operand(2 + i)); };
     auto result = [&](Val v) { set(rid(), std::move(v)); };
+    if (const ComponentWise* c = component_wise(in.op)) {
+        const Val& a = arg(0);
+        if (c->operands == 1) return result(cw1(c->isa, a));
+        if (c->operands == 3) return result(cw3(c->isa, a, arg(1), arg(2)));
+        return result(c->swapped ? cw2_swapped(c->isa, a, arg(1)) : cw2(c->isa, a, arg(1)));
+    }
     switch (in.op) {
         case OpPhi:
             return;  // handled on the incoming edges
@@ -169,12 +246,6 @@ void Lowering::instruction(const Inst& in) {
                 v.r.push_back(sel(emit(Op::IEQ, idx, k(i)), comp, vec.r[i]));
             return result(v);
         }
-        case OpFAdd:
-            return result(cw2(Op::FADD, arg(0), arg(1)));
-        case OpFSub:
-            return result(cw2(Op::FSUB, arg(0), arg(1)));
-        case OpFMul:
-            return result(cw2(Op::FMUL, arg(0), arg(1)));
         case OpFDiv: {
             const Val& a = arg(0);
             const Val& d = arg(1);
@@ -196,50 +267,6 @@ void Lowering::instruction(const Inst& in) {
             }
             return result(v);
         }
-        case OpFNegate:
-            return result(cw1(Op::FNEG, arg(0)));
-        case OpIAdd:
-            return result(cw2(Op::IADD, arg(0), arg(1)));
-        case OpISub:
-            return result(cw2(Op::ISUB, arg(0), arg(1)));
-        case OpIMul:
-            return result(cw2(Op::IMUL, arg(0), arg(1)));
-        case OpSDiv:
-            return result(cw2(Op::IDIV, arg(0), arg(1)));
-        case OpUDiv:
-            return result(cw2(Op::UDIV, arg(0), arg(1)));
-        case OpSRem:
-            return result(cw2(Op::IREM, arg(0), arg(1)));
-        case OpSMod:
-            return result(cw2(Op::IMOD, arg(0), arg(1)));
-        case OpUMod:
-            return result(cw2(Op::UMOD, arg(0), arg(1)));
-        case OpSNegate:
-            return result(cw1(Op::INEG, arg(0)));
-        case OpNot:
-            return result(cw1(Op::NOT, arg(0)));
-        case OpBitwiseAnd:
-            return result(cw2(Op::AND, arg(0), arg(1)));
-        case OpBitwiseOr:
-            return result(cw2(Op::OR, arg(0), arg(1)));
-        case OpBitwiseXor:
-            return result(cw2(Op::XOR, arg(0), arg(1)));
-        case OpShiftLeftLogical:
-            return result(cw2(Op::SHL, arg(0), arg(1)));
-        case OpShiftRightLogical:
-            return result(cw2(Op::SHR, arg(0), arg(1)));
-        case OpShiftRightArithmetic:
-            return result(cw2(Op::ASR, arg(0), arg(1)));
-        case OpLogicalAnd:
-            return result(cw2(Op::AND, arg(0), arg(1)));
-        case OpLogicalOr:
-            return result(cw2(Op::OR, arg(0), arg(1)));
-        case OpLogicalNot:
-            return result(cw1(Op::NOT, arg(0)));
-        case OpLogicalEqual:
-            return result(cw2(Op::IEQ, arg(0), arg(1)));
-        case OpLogicalNotEqual:
-            return result(cw2(Op::INE, arg(0), arg(1)));
         case OpSelect: {
             const Val& c = arg(0);
             const Val& a = arg(1);
@@ -249,40 +276,8 @@ void Lowering::instruction(const Inst& in) {
                 v.r.push_back(sel(c.r.size() == 1 ? c.r[0] : c.r.at(i), a.r[i], bb.r.at(i)));
             return result(v);
         }
-        case OpIEqual:
-            return result(cw2(Op::IEQ, arg(0), arg(1)));
-        case OpINotEqual:
-            return result(cw2(Op::INE, arg(0), arg(1)));
-        case OpSLessThan:
-            return result(cw2(Op::ILT, arg(0), arg(1)));
-        case OpSLessThanEqual:
-            return result(cw2(Op::ILE, arg(0), arg(1)));
-        case OpSGreaterThan:
-            return result(cw2_swapped(Op::ILT, arg(0), arg(1)));
-        case OpSGreaterThanEqual:
-            return result(cw2_swapped(Op::ILE, arg(0), arg(1)));
-        case OpULessThan:
-            return result(cw2(Op::ULT, arg(0), arg(1)));
-        case OpULessThanEqual:
-            return result(cw2(Op::ULE, arg(0), arg(1)));
-        case OpUGreaterThan:
-            return result(cw2_swapped(Op::ULT, arg(0), arg(1)));
-        case OpUGreaterThanEqual:
-            return result(cw2_swapped(Op::ULE, arg(0), arg(1)));
-        case OpFOrdEqual:
-            return result(cw2(Op::FEQ, arg(0), arg(1)));
-        case OpFOrdLessThan:
-            return result(cw2(Op::FLT, arg(0), arg(1)));
-        case OpFOrdLessThanEqual:
-            return result(cw2(Op::FLE, arg(0), arg(1)));
-        case OpFOrdGreaterThan:
-            return result(cw2(Op::FGT, arg(0), arg(1)));
-        case OpFOrdGreaterThanEqual:
-            return result(cw2(Op::FGE, arg(0), arg(1)));
         case OpFOrdNotEqual:
             return result(cw2(Op::OR, cw2(Op::FLT, arg(0), arg(1)), cw2(Op::FGT, arg(0), arg(1))));
-        case OpFUnordNotEqual:
-            return result(cw2(Op::FNE, arg(0), arg(1)));
         case OpFUnordEqual:
             return result(
                 cw2(Op::OR, cw2(Op::FEQ, arg(0), arg(1)), cw2(Op::FUNORD, arg(0), arg(1))));
@@ -294,10 +289,6 @@ void Lowering::instruction(const Inst& in) {
             return result(nots(cw2(Op::FLE, arg(0), arg(1))));
         case OpFUnordGreaterThanEqual:
             return result(nots(cw2(Op::FLT, arg(0), arg(1))));
-        case OpIsNan:
-            return result(cw1(Op::FISNAN, arg(0)));
-        case OpIsInf:
-            return result(cw1(Op::FISINF, arg(0)));
         case OpAny:
         case OpAll: {
             const Val& a = arg(0);
@@ -308,9 +299,6 @@ void Lowering::instruction(const Inst& in) {
         }
         case OpDot:
             return result(Val{{dot(arg(0).r, arg(1).r)}});
-        case OpVectorTimesScalar:
-        case OpMatrixTimesScalar:
-            return result(cw2(Op::FMUL, arg(0), arg(1)));
         case OpMatrixTimesVector: {
             const Val& mat = arg(0);
             const Val& vec = arg(1);
@@ -368,14 +356,6 @@ void Lowering::instruction(const Inst& in) {
                 for (uint32_t c = 0; c < cols; ++c) v.r.push_back(a.r[c * rows + r]);
             return result(v);
         }
-        case OpConvertFToS:
-            return result(cw1(Op::F2I, arg(0)));
-        case OpConvertFToU:
-            return result(cw1(Op::F2U, arg(0)));
-        case OpConvertSToF:
-            return result(cw1(Op::I2F, arg(0)));
-        case OpConvertUToF:
-            return result(cw1(Op::U2F, arg(0)));
         case OpDPdx:
         case OpDPdxCoarse:
             prog.uses_derivatives = true;

@@ -5,6 +5,7 @@
 // which register allocation (regalloc.hpp) and assembly turn into an
 // isa::Program. Its parts, each in its file:
 //   lower.cpp          emission, values, the walk and assembly
+//   regalloc.cpp       live intervals and linear scan
 //   lower_io.cpp       variables: inputs, outputs, uniforms, patch memory
 //   lower_memory.cpp   pointers, access chains, loads and stores
 //   lower_control.cpp  structured control flow, phis
@@ -25,6 +26,7 @@
 
 #include "common/error.hpp"
 #include "shader/lower.hpp"
+#include "shader/regalloc.hpp"
 #include "shader/spirv_module.hpp"
 
 namespace gpusim::shader::lowering {
@@ -280,6 +282,8 @@ class Lowering {
 
     // ---- register allocation and assembly ----
     void assemble();
+    regalloc::Assignment allocate() const;
+    void resolve_control();
 };
 
 }  // namespace gpusim::shader::lowering
