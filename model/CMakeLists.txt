@@ -58,6 +58,9 @@ add_library(gpusim_func STATIC
   func/rop.cpp
   func/surface_ops.cpp
   func/pipeline.cpp
+  func/draw_run.cpp
+  func/draw_tessellation.cpp
+  func/draw_fragments.cpp
 )
 target_link_libraries(gpusim_func PUBLIC gpusim_gcs gpusim_shader gpusim_isa PkgConfig::LIBPNG)
 target_compile_options(gpusim_func PRIVATE -fno-strict-aliasing)

@@ -1,0 +1,652 @@
+// A draw through the functional pipeline: vertex fetch and the post-transform cache, vertex
+// shading, primitive assembly, clipping and rasterization, fragment warps handed out in order, and
+// the draw's record.
+
+#include "func/pipeline.hpp"
+
+#include <GLES2/gl2.h>
+#include <GLES2/gl2ext.h>
+#include <GLES3/gl32.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <unordered_map>
+
+#include "common/error.hpp"
+#include "func/surface_ops.hpp"
+#include "func/texel.hpp"
+
+namespace gpusim::func {
+
+using namespace gcs;
+
+// ---- vertex fetch -------------------------------------------------------
+
+namespace {
+
+float normalize_signed(int64_t v, int bits) {
+    return std::max(static_cast<float>(v) / static_cast<float>((int64_t(1) << (bits - 1)) - 1),
+                    -1.0f);
+}
+
+}  // namespace
+
+void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4],
+                              bool integer) {
+    const RegisterFile& regs = g_.regs_;
+    Counters& c = rec_.counters;
+    const uint32_t one = integer ? 1u : f32_bits(1.0f);
+    out[0] = out[1] = out[2] = 0;
+    out[3] = one;
+    if (!(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) {
+        for (int k = 0; k < 4; ++k) out[k] = regs[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))];
+        return;
+    }
+    const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
+                          uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+    const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
+    const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
+    const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
+    const uint32_t type = fmt & 0xffff, comps = (fmt >> 16) & 7;
+    const bool norm = (fmt >> 19) & 1, int_attr = (fmt >> 20) & 1;
+    const uint32_t element = divisor ? instance / divisor : index;
+    const uint64_t base = addr + uint64_t(element) * stride;
+    ++c.attribute_fetches;
+    const uint32_t size = gcs::gl_type_bytes(type);
+    if (!size) fail("vertex attribute {}: type 0x{:x} is not one an attribute can have", a, type);
+    if (!g_.mem_.contains(base, uint64_t(size) * comps)) return;  // reads outside memory see zeros
+    const uint8_t* p = g_.mem_.at(base, uint64_t(size) * comps);
+    for (uint32_t k = 0; k < comps && k < 4; ++k) {
+        const uint8_t* q = p + k * size;
+        int64_t iv = 0;
+        float fv = 0;
+        bool is_int_value = true;
+        switch (type) {
+            case GL_BYTE:
+                iv = static_cast<int8_t>(q[0]);
+                break;
+            case GL_UNSIGNED_BYTE:
+                iv = q[0];
+                break;
+            case GL_SHORT: {
+                int16_t v;
+                std::memcpy(&v, q, 2);
+                iv = v;
+                break;
+            }
+            case GL_UNSIGNED_SHORT: {
+                uint16_t v;
+                std::memcpy(&v, q, 2);
+                iv = v;
+                break;
+            }
+            case GL_INT: {
+                int32_t v;
+                std::memcpy(&v, q, 4);
+                iv = v;
+                break;
+            }
+            case GL_UNSIGNED_INT: {
+                uint32_t v;
+                std::memcpy(&v, q, 4);
+                iv = v;
+                break;
+            }
+            case GL_FIXED: {
+                int32_t v;
+                std::memcpy(&v, q, 4);
+                fv = static_cast<float>(v) / 65536.0f;
+                is_int_value = false;
+                break;
+            }
+            case GL_HALF_FLOAT:
+            case GL_HALF_FLOAT_OES: {
+                uint16_t v;
+                std::memcpy(&v, q, 2);
+                fv = half_to_float(v);
+                is_int_value = false;
+                break;
+            }
+            default: {  // GL_FLOAT
+                std::memcpy(&fv, q, 4);
+                is_int_value = false;
+                break;
+            }
+        }
+        if (integer && int_attr) {
+            out[k] = static_cast<uint32_t>(iv);
+            continue;
+        }
+        if (is_int_value) {
+            // ES 3.2 §10.3.5: normalized values map to [0, 1] or [-1, 1].
+            const bool sgn = type == GL_BYTE || type == GL_SHORT || type == GL_INT;
+            const int bits = int(size) * 8;
+            if (norm)
+                fv = sgn ? normalize_signed(iv, bits)
+                         : static_cast<float>(double(iv) / double((uint64_t(1) << bits) - 1));
+            else
+                fv = static_cast<float>(iv);
+        }
+        out[k] = f32_bits(fv);
+    }
+}
+
+void DrawRun::attribute_addresses(size_t batch,
+                                  std::vector<std::pair<uint64_t, uint32_t>>& out) const {
+    out.clear();
+    const RegisterFile& regs = g_.regs_;
+    const VertexBatch& b = batches_.at(batch);
+    for (const auto& in : vs_->inputs) {
+        if (in.builtin != isa::Builtin::None) continue;
+        for (uint32_t k = 0; k < in.locations; ++k) {
+            const uint32_t a = in.location + k;
+            if (a >= kMaxAttribs || !(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) continue;
+            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
+                                  uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+            const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
+            const uint32_t bytes = gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7);
+            const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
+            const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
+            for (const auto& [index, id] : b.lanes)
+                out.emplace_back(addr + uint64_t(divisor ? b.instance / divisor : index) * stride,
+                                 bytes);
+        }
+    }
+}
+
+// ---- the draw ---------------------------------------------------------------
+
+DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
+    const RegisterFile& regs = g_.regs_;
+    rec_.call_no = d.call_no;
+    rec_.frame = g_.frame_index_;
+    rec_.program = regs[REG_PROGRAM];
+    rec_.mode = d.mode;
+    rec_.count = d.count;
+    rec_.instances = d.instances;
+    Counters& c = rec_.counters;
+
+    auto pit = g_.programs_.find(regs[REG_PROGRAM]);
+    if (pit == g_.programs_.end())
+        fail("draw at call {}: program {} was never defined", d.call_no, regs[REG_PROGRAM]);
+    const shader::NativeProgram& np = *pit->second;
+    vs_ = np.stage(shader::Stage::Vertex);
+    fs_ = np.stage(shader::Stage::Fragment);
+    tcs_ = np.stage(shader::Stage::TessControl);
+    tes_ = np.stage(shader::Stage::TessEval);
+    if (!vs_ || !fs_)
+        fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no,
+             regs[REG_PROGRAM]);
+    if (!tcs_ != !tes_)
+        fail("draw at call {}: program {} has only one of the two tessellation shaders", d.call_no,
+             regs[REG_PROGRAM]);
+    if ((d.mode == GL_PATCHES) != (tcs_ != nullptr))
+        fail(
+            "draw at call {}: {} (GL 4.6 §10.1.15: patches are drawn by programs with tessellation "
+            "shaders, and "
+            "only patches)",
+            d.call_no,
+            d.mode == GL_PATCHES ? "GL_PATCHES without tessellation shaders"
+                                 : "a program with tessellation shaders drawing other primitives");
+    last_geometry_ = tes_ ? tes_ : vs_;
+
+    for (isa::Warp* w : {&vwarp_, &fwarp_, &cwarp_, &ewarp_}) {
+        load_uniforms(*w);
+        w->sampler = &g_.tex_;
+    }
+    vwarp_.prepare(*vs_, g_.cfg_.warp_width);
+    fwarp_.prepare(*fs_, g_.cfg_.warp_width);
+    if (tcs_) {
+        cwarp_.prepare(*tcs_, g_.cfg_.warp_width);
+        ewarp_.prepare(*tes_, g_.cfg_.warp_width);
+        patch_vertices_ = regs[REG_PATCH_VERTICES];
+        if (patch_vertices_ == 0 || patch_vertices_ > isa::kPatchMaxVertices)
+            fail("draw at call {}: {} vertices per patch (1 to {})", d.call_no, patch_vertices_,
+                 isa::kPatchMaxVertices);
+        if (tcs_->tess_output_vertices > g_.cfg_.warp_width)
+            fail("draw at call {}: an output patch of {} vertices does not fit a warp of {} lanes",
+                 d.call_no, tcs_->tess_output_vertices, g_.cfg_.warp_width);
+        patches_per_warp_ = g_.cfg_.warp_width / tcs_->tess_output_vertices;
+        tess_.domain = tes_->tess_domain == isa::TessDomain::Quads      ? TessDomain::Quads
+                       : tes_->tess_domain == isa::TessDomain::Isolines ? TessDomain::Isolines
+                                                                        : TessDomain::Triangles;
+        tess_.spacing =
+            tes_->tess_spacing == isa::TessSpacing::FractionalOdd    ? TessSpacing::FractionalOdd
+            : tes_->tess_spacing == isa::TessSpacing::FractionalEven ? TessSpacing::FractionalEven
+                                                                     : TessSpacing::Equal;
+        tess_.cw = tes_->tess_cw;
+        tess_.point_mode = tes_->tess_point_mode;
+    }
+
+    RopState rs = RopState::from(regs, g_.targets_);
+    rs.more_color = g_.more_targets_.color;
+    g_.rop_.set_state(rs);
+    g_.rop_.reset_counters();
+    g_.tex_.reset_counters();
+    g_.clipper_.reset_stats();
+    g_.raster_.reset_stats();
+    g_.prims_.clear();
+    tests_ = g_.rop_.tests_enabled();
+
+    // The rasterizer's bounds: the viewport (which clipping would have cut
+    // to), the scissor box and the render target.
+    vp_ = Viewport{float(int32_t(regs[REG_VIEWPORT_X])), float(int32_t(regs[REG_VIEWPORT_Y])),
+                   float(int32_t(regs[REG_VIEWPORT_W])), float(int32_t(regs[REG_VIEWPORT_H])),
+                   bits_f32(regs[REG_DEPTH_NEAR]),       bits_f32(regs[REG_DEPTH_FAR]),
+                   regs[REG_CLIP_DEPTH_ZERO_TO_ONE] != 0};
+    Rect bounds{int32_t(regs[REG_VIEWPORT_X]), int32_t(regs[REG_VIEWPORT_Y]),
+                int32_t(regs[REG_VIEWPORT_X]) + int32_t(regs[REG_VIEWPORT_W]),
+                int32_t(regs[REG_VIEWPORT_Y]) + int32_t(regs[REG_VIEWPORT_H])};
+    const RenderTargetsPkt& t = g_.targets_;
+    const SurfaceDesc& any = t.color.valid() ? t.color : t.depth.valid() ? t.depth : t.stencil;
+    bounds.x0 = std::max(bounds.x0, 0);
+    bounds.y0 = std::max(bounds.y0, 0);
+    bounds.x1 = std::min(bounds.x1, int32_t(any.width));
+    bounds.y1 = std::min(bounds.y1, int32_t(any.height));
+    if (rs.scissor) {
+        bounds.x0 = std::max(bounds.x0, rs.sc_x);
+        bounds.y0 = std::max(bounds.y0, rs.sc_y);
+        bounds.x1 = std::min(bounds.x1, rs.sc_x + rs.sc_w);
+        bounds.y1 = std::min(bounds.y1, rs.sc_y + rs.sc_h);
+    }
+    g_.raster_.set_bounds(bounds);
+    samples_ = any.samples;
+    grid_ = any.grid();
+    g_.raster_.set_samples(samples_);
+    early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
+    rec_.early_z = early_z_;
+    cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;
+    ccw_front_ = regs[REG_FRONT_FACE] == GL_CCW;
+    poly_offset_ = regs[REG_POLY_OFFSET_ENABLE] != 0;
+    discard_all_ = regs[REG_RASTERIZER_DISCARD] != 0;
+    line_width_ = bits_f32(regs[REG_LINE_WIDTH]);
+    po_factor_ = bits_f32(regs[REG_POLY_OFFSET_FACTOR]);
+    po_units_ = bits_f32(regs[REG_POLY_OFFSET_UNITS]);
+    depth_r_ = t.depth.valid() ? depth_resolution(t.depth.format) : 0.0f;
+
+    // Indices.
+    std::vector<uint32_t> indices(d.count);
+    if (d.index_size) {
+        const uint8_t* ib = g_.mem_.at(d.index_address, uint64_t(d.count) * d.index_size);
+        for (uint32_t i = 0; i < d.count; ++i) {
+            if (d.index_size == 1)
+                indices[i] = ib[i];
+            else if (d.index_size == 2)
+                indices[i] = uint32_t(ib[2 * i]) | uint32_t(ib[2 * i + 1]) << 8;
+            else
+                std::memcpy(&indices[i], ib + 4 * i, 4);
+        }
+    } else {
+        for (uint32_t i = 0; i < d.count; ++i) indices[i] = d.first + i;
+    }
+    const uint32_t restart = d.index_size == 1 ? 0xffu : d.index_size == 2 ? 0xffffu : 0xffffffffu;
+    const bool use_restart = d.index_size && regs[REG_PRIMITIVE_RESTART];
+
+    uint32_t slots = 0;
+    for (const auto& o : last_geometry_->outputs)
+        if (o.builtin == isa::Builtin::None)
+            slots = std::max(slots, (o.location + o.locations) * 4);
+    g_.vstore_.reset(slots);
+
+    // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
+    // to shade, batched by warp; each primitive refers to vertex ids.
+    const uint32_t W = g_.cfg_.warp_width;
+    for (uint32_t inst = 0; inst < d.instances; ++inst) {
+        std::vector<uint32_t> refs(d.count, UINT32_MAX);
+        std::deque<std::pair<uint32_t, uint32_t>> fifo;
+        std::unordered_map<uint32_t, uint32_t> in_fifo;
+        VertexBatch batch;
+        batch.instance = inst;
+        for (uint32_t i = 0; i < d.count; ++i) {
+            const uint32_t idx = indices[i];
+            if (use_restart && idx == restart) continue;
+            auto hit = in_fifo.find(idx);
+            if (hit != in_fifo.end()) {
+                refs[i] = hit->second;
+                ++c.vs_cache_hits;
+                continue;
+            }
+            // Tessellated draws keep vertex shader outputs for the control
+            // shader; the vertex store gets the evaluation shader's.
+            const uint32_t id = tcs_ ? vs_count_++ : g_.vstore_.add();
+            refs[i] = id;
+            batch.lanes.emplace_back(idx, id);
+            batch.max_id = id;
+            if (g_.cfg_.vertex_cache) {
+                fifo.emplace_back(idx, id);
+                in_fifo[idx] = id;
+                if (fifo.size() > g_.cfg_.vertex_cache) {
+                    in_fifo.erase(fifo.front().first);
+                    fifo.pop_front();
+                }
+            }
+            if (batch.lanes.size() == W) {
+                batches_.push_back(std::move(batch));
+                batch = VertexBatch{};
+                batch.instance = inst;
+            }
+        }
+        if (!batch.lanes.empty()) batches_.push_back(std::move(batch));
+        // Primitive assembly, split at restart indices.
+        const size_t before = tcs_ ? patches_.size() : prims_in_.size();
+        if (tcs_) {
+            // Patches of patch_vertices_ vertices; a partial one at the end is
+            // ignored (GL 4.6 §10.1.15).
+            for (uint32_t pnum = 0; (pnum + 1) * patch_vertices_ <= d.count; ++pnum) {
+                Patch pt;
+                pt.first = uint32_t(patch_refs_.size());
+                pt.primitive_id = pnum;
+                bool complete = true;
+                for (uint32_t k = 0; k < patch_vertices_; ++k) {
+                    const uint32_t r = refs[pnum * patch_vertices_ + k];
+                    complete = complete && r != UINT32_MAX;
+                    patch_refs_.push_back(r);
+                    pt.max_id = std::max(pt.max_id, r);
+                }
+                if (!complete) {
+                    patch_refs_.resize(pt.first);
+                    continue;
+                }
+                patches_.push_back(pt);
+            }
+            c.ia_primitives += patches_.size() - before;
+            continue;
+        }
+        uint32_t start = 0;
+        for (uint32_t i = 0; i <= d.count; ++i) {
+            if (i == d.count || refs[i] == UINT32_MAX) {
+                if (i > start) assemble(d.mode, refs.data() + start, i - start, prims_in_);
+                start = i + 1;
+            }
+        }
+        c.ia_primitives += prims_in_.size() - before;
+    }
+    c.ia_vertices = uint64_t(d.count) * d.instances;
+    if (tcs_) {
+        vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
+        control_warps_ = (patches_.size() + patches_per_warp_ - 1) / patches_per_warp_;
+        patch_out_.resize(patches_.size());
+    }
+    if (discard_all_) prims_in_.clear();
+}
+
+// A warp about to run `lanes` lanes of a geometry stage (or quads' pixels).
+void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace) {
+    w.lanes = lanes >= 64 ? ~0ull : (1ull << lanes) - 1;
+    w.helpers = 0;
+    w.quads = quads;
+    w.killed = 0;
+    w.stats = {};
+    w.trace = trace;
+    g_.tex_.set_trace(trace);
+}
+
+void DrawRun::load_uniforms(isa::Warp& w) const {
+    const RegisterFile& regs = g_.regs_;
+    const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI])
+                                                                     << 32;
+    const uint32_t ubytes = regs[REG_UNIFORM_SIZE];
+    w.uniforms = ubytes ? g_.mem_.at(uaddr, ubytes) : nullptr;
+    w.uniform_bytes = ubytes;
+    for (uint32_t b = 0; b < kMaxUniformBlocks && b < w.blocks.size(); ++b) {
+        const uint64_t a =
+            uint64_t(regs[ubo_reg(b, UBO_ADDR_LO)]) | uint64_t(regs[ubo_reg(b, UBO_ADDR_HI)]) << 32;
+        const uint32_t n = regs[ubo_reg(b, UBO_SIZE)];
+        const bool ok = n && g_.mem_.contains(a, n);
+        w.blocks[b] = ok ? g_.mem_.at(a, n) : nullptr;
+        w.block_bytes[b] = ok ? n : 0;
+    }
+}
+
+void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
+                            const std::vector<std::pair<uint32_t, uint32_t>>& lanes) {
+    VertexStore& store = g_.vstore_;
+    for (const auto& out : p.outputs) {
+        for (size_t l = 0; l < lanes.size(); ++l) {
+            const uint32_t id = lanes[l].second;
+            if (out.builtin == isa::Builtin::Position) {
+                float* clip = store.clip(id);
+                for (int k = 0; k < 4; ++k)
+                    clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
+            } else if (out.builtin == isa::Builtin::PointSize) {
+                store.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
+            } else if (out.builtin == isa::Builtin::None) {
+                float* attr = store.attr(id);
+                for (uint32_t k = 0; k < out.locations; ++k)
+                    for (uint32_t comp = 0; comp < out.components; ++comp)
+                        attr[(out.location + k) * 4 + comp] =
+                            std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
+            }
+        }
+    }
+}
+
+DrawRun::~DrawRun() {
+    g_.tex_.set_trace(nullptr);
+}
+
+uint32_t DrawRun::warp_width() const {
+    return g_.cfg_.warp_width;
+}
+const gcs::SurfaceDesc& DrawRun::color_target(uint32_t t) const {
+    return t == 0 ? g_.targets_.color : g_.more_targets_.color.at(t - 1);
+}
+const RenderTargetsPkt& DrawRun::targets() const {
+    return g_.targets_;
+}
+
+void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
+    const VertexBatch& batch = batches_.at(bi);
+    const isa::Program& vs = *vs_;
+    const uint32_t W = g_.cfg_.warp_width;
+    Counters& c = rec_.counters;
+    isa::Warp& w = vwarp_;
+    begin_warp(w, batch.lanes.size(), false, trace);
+    for (const auto& in : vs.inputs) {
+        if (in.builtin == isa::Builtin::VertexIndex || in.builtin == isa::Builtin::InstanceIndex) {
+            uint32_t* r = w.reg(in.regs.at(0));
+            for (size_t l = 0; l < batch.lanes.size(); ++l)
+                r[l] =
+                    in.builtin == isa::Builtin::VertexIndex ? batch.lanes[l].first : batch.instance;
+            continue;
+        }
+        if (in.builtin != isa::Builtin::None) continue;
+        for (uint32_t k = 0; k < in.locations; ++k) {
+            for (size_t l = 0; l < batch.lanes.size(); ++l) {
+                uint32_t v[4];
+                fetch_attribute(in.location + k, batch.lanes[l].first, batch.instance, v,
+                                in.is_integer);
+                for (uint32_t comp = 0; comp < in.components; ++comp)
+                    w.reg(in.regs[k * in.components + comp])[l] = v[comp];
+            }
+        }
+    }
+    for (const auto& out : vs.outputs)
+        for (uint16_t r : out.regs) std::fill_n(w.reg(r), W, 0u);
+    isa::run(vs, w);
+    w.trace = nullptr;
+    g_.tex_.set_trace(nullptr);
+    ++c.vs_warps;
+    c.vs_invocations += batch.lanes.size();
+    g_.account_shader(w.stats, true, c);
+    if (!tcs_) {
+        store_outputs(vs, w, batch.lanes);
+        return;
+    }
+    // For the control shader: patch-memory layout (isa.hpp).
+    for (const auto& out : vs.outputs) {
+        for (size_t l = 0; l < batch.lanes.size(); ++l) {
+            uint32_t* row =
+                vs_out_.data() + size_t(batch.lanes[l].second) * isa::kPatchVertexDwords;
+            if (out.builtin == isa::Builtin::Position) {
+                for (int k = 0; k < 4; ++k)
+                    row[isa::kPatchPositionSlot + uint32_t(k)] = w.reg(out.regs[size_t(k)])[l];
+            } else if (out.builtin == isa::Builtin::PointSize) {
+                row[isa::kPatchPointSizeSlot] = w.reg(out.regs[0])[l];
+            } else if (out.builtin == isa::Builtin::None) {
+                for (uint32_t k = 0; k < out.locations; ++k)
+                    for (uint32_t comp = 0; comp < out.components; ++comp) {
+                        const uint32_t slot = (out.location + k) * 4 + comp;
+                        if (slot < isa::kPatchUserLocations * 4)
+                            row[slot] = w.reg(out.regs[k * out.components + comp])[l];
+                    }
+            }
+        }
+    }
+}
+
+uint32_t DrawRun::primitive_needs(size_t k) const {
+    const Primitive& p = prims_in_.at(k);
+    uint32_t m = p.v[0];
+    for (uint32_t i = 1; i < p.count; ++i) m = std::max(m, p.v[i]);
+    return m;
+}
+
+size_t DrawRun::primitive(size_t k) {
+    const Primitive& p = prims_in_.at(k);
+    Counters& c = rec_.counters;
+    ++c.c_invocations;
+    std::vector<Quad> fresh;
+    const size_t prims_before = g_.prims_.size();
+    if (p.count == 3) {
+        tris_.clear();
+        bool front = true;
+        g_.clipper_.triangle(g_.vstore_, p, vp_, ccw_front_, cull_, tris_, front);
+        c.c_primitives += tris_.size();
+        for (const auto& t : tris_) g_.raster_.triangle(t, front, p.provoking, g_.prims_, fresh);
+    } else if (p.count == 2) {
+        WindowVertex w[2];
+        if (g_.clipper_.line(g_.vstore_, p, vp_, w)) {
+            ++c.c_primitives;
+            g_.raster_.line(w[0], w[1], line_width_, p.provoking, g_.prims_, fresh);
+        }
+    } else {
+        WindowVertex w;
+        if (g_.clipper_.point(g_.vstore_, p, vp_, w)) {
+            ++c.c_primitives;
+            const float size = last_geometry_->output(isa::Builtin::PointSize)
+                                   ? g_.vstore_.point_size(p.v[0])
+                                   : 1.0f;
+            g_.raster_.point(w, size, g_.prims_, fresh);
+        }
+    }
+    (void)prims_before;
+    // Polygon offset, hierarchical Z and the early tests, in order.
+    early_pixels_.clear();
+    size_t added = 0;
+    for (Quad q : fresh) {
+        const RasterPrim& rp = g_.prims_[q.prim];
+        if (poly_offset_ && !rp.is_point) {
+            const float off = po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) +
+                              po_units_ * depth_r_;
+            for (float& z : q.z) z = std::clamp(z + off, 0.0f, 1.0f);
+        }
+        if (tests_ && !fs_->writes_depth) {
+            float zmin = 1.0f, zmax = 0.0f;
+            for (uint32_t k = 0; k < 4; ++k)
+                for (uint32_t s = 0; s < samples_; ++s)
+                    if (q.smask[k] >> s & 1) {
+                        const float z = samples_ == 1 ? q.z[k] : sample_z(q, k, s);
+                        zmin = std::min(zmin, z);
+                        zmax = std::max(zmax, z);
+                    }
+            // The hierarchical Z's tiles are 8x8 sample slots.
+            if (!g_.rop_.hiz_may_pass(q.x * int32_t(grid_.x), q.y * int32_t(grid_.y), zmin, zmax))
+                continue;
+        }
+        if (early_z_ && tests_) {
+            for (uint32_t k = 0; k < 4; ++k) {
+                if (!(q.cover & (1u << k))) continue;
+                const int32_t x = q.x + int32_t(k & 1), y = q.y + int32_t(k >> 1);
+                for (uint32_t s = 0; s < samples_; ++s) {
+                    if (!(q.smask[k] >> s & 1)) continue;
+                    const auto [sx, sy] = grid_.slot(x, y, s);
+                    ++c.early_z_tests;
+                    early_pixels_.emplace_back(sx, sy);
+                    if (!g_.rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s),
+                                               rp.front)) {
+                        q.smask[k] &= uint8_t(~(1u << s));
+                        ++c.early_z_kills;
+                    }
+                }
+                if (!q.smask[k]) q.cover &= uint8_t(~(1u << k));
+            }
+            if (!q.cover) continue;
+        }
+        ready_.push_back(q);
+        ++added;
+    }
+    quads_total_ += added;
+    return added;
+}
+
+const RasterStats& DrawRun::raster_stats() const {
+    return g_.raster_.stats();
+}
+const RopCounters& DrawRun::rop_counters() const {
+    return g_.rop_.counters();
+}
+const ClipStats& DrawRun::clip_stats() const {
+    return g_.clipper_.stats();
+}
+
+bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allowed) {
+    const size_t per_warp = g_.cfg_.warp_width / 4;
+    const size_t allowed = quads_allowed > quads_taken_ ? quads_allowed - quads_taken_ : 0;
+    const size_t avail = std::min(ready_.size() - ready_at_, allowed);
+    if (avail == 0 || (!flush && avail < per_warp)) return false;
+    const size_t n = std::min(avail, per_warp);
+    w.sequence = next_sequence_++;
+    w.quads.assign(ready_.begin() + long(ready_at_), ready_.begin() + long(ready_at_ + n));
+    w.shaded = false;
+    ready_at_ += n;
+    quads_taken_ += n;
+    if (ready_at_ == ready_.size()) {
+        ready_.clear();
+        ready_at_ = 0;
+    }
+    return true;
+}
+
+void DrawRun::finish() {
+    Counters& c = rec_.counters;
+    const ClipStats& cs = g_.clipper_.stats();
+    c.c_clipped = cs.clipped;
+    c.c_rejected = cs.rejected;
+    c.c_culled = cs.culled;
+    const RasterStats& rst = g_.raster_.stats();
+    c.rs_triangles = rst.triangles;
+    c.rs_tiles = rst.tiles;
+    c.rs_quads = rst.quads;
+    c.rs_pixels = rst.pixels;
+    c.rs_samples = rst.samples;
+    const RopCounters& rc = g_.rop_.counters();
+    c.hiz_tests = rc.hiz_tests;
+    c.hiz_rejects = rc.hiz_rejects;
+    c.depth_pass = rc.depth_pass;
+    c.depth_fail = rc.depth_fail;
+    c.depth_ties = rc.depth_ties;
+    c.stencil_pass = rc.stencil_pass;
+    c.stencil_fail = rc.stencil_fail;
+    c.pixels_written = rc.pixels_written;
+    c.pixels_blended = rc.blended;
+    const TextureCounters& tc = g_.tex_.counters();
+    c.tex_requests = tc.requests;
+    c.tex_shadow_compares = tc.shadow_compares;
+    c.tex_shadow_passes = tc.shadow_passes;
+    c.tex_nearest_lookups = tc.lookups[size_t(FilterMode::Nearest)];
+    c.tex_bilinear_lookups = tc.lookups[size_t(FilterMode::Bilinear)];
+    c.tex_trilinear_lookups = tc.lookups[size_t(FilterMode::Trilinear)];
+    c.tex_anisotropic_lookups = tc.lookups[size_t(FilterMode::Anisotropic)];
+    c.tex_nearest_texels = tc.texels[size_t(FilterMode::Nearest)];
+    c.tex_bilinear_texels = tc.texels[size_t(FilterMode::Bilinear)];
+    c.tex_trilinear_texels = tc.texels[size_t(FilterMode::Trilinear)];
+    c.tex_anisotropic_texels = tc.texels[size_t(FilterMode::Anisotropic)];
+    c.tex_anisotropic_probes = tc.probes[size_t(FilterMode::Anisotropic)];
+    g_.record(std::move(rec_));
+}
+
+}  // namespace gpusim::func
