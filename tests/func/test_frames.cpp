@@ -10,8 +10,7 @@
 #include <filesystem>
 
 #include "app/frames.hpp"
-#include "driver/gl_driver.hpp"
-#include "func/pipeline.hpp"
+#include "app/simulation.hpp"
 #include "support/paths.hpp"
 
 using namespace gpusim;
@@ -30,10 +29,11 @@ class MesaFrames : public ::testing::TestWithParam<test::ManifestEntry> {};
 TEST_P(MesaFrames, EveryFrameMatches) {
     const auto& e = GetParam();
     Collect frames;
-    func::PipelineConfig cfg;
-    func::FunctionalGpu gpu(cfg, &frames);
-    driver::DriverOptions o;
-    driver::replay_trace(e.trace.string(), gpu, o);
+    app::SimulationOptions o;
+    o.trace = e.trace.string();
+    config::set(o.config, "sim.fidelity=functional");
+    o.frame_sink = &frames;
+    app::Simulation(std::move(o)).run();
     ASSERT_EQ(frames.frames.size(), size_t(e.frames));
     const auto notes = test::reference_notes();
     const auto dir = e.trace.parent_path() / e.trace.stem();

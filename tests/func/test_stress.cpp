@@ -9,8 +9,7 @@
 #include <cmath>
 
 #include "app/frames.hpp"
-#include "driver/gl_driver.hpp"
-#include "func/pipeline.hpp"
+#include "app/simulation.hpp"
 #include "support/paths.hpp"
 
 using namespace gpusim;
@@ -22,21 +21,29 @@ struct Collect final : func::FrameSink {
     void frame(uint32_t, const func::Image& img) override { frames.push_back(img); }
 };
 
+// A committed capture at the functional level, as `gpusim run` runs it.
+std::unique_ptr<app::Simulation> functional_run(const std::string& trace, func::FrameSink* frames) {
+    app::SimulationOptions o;
+    o.trace = trace;
+    config::set(o.config, "sim.fidelity=functional");
+    o.frame_sink = frames;
+    auto sim = std::make_unique<app::Simulation>(std::move(o));
+    sim->run();
+    return sim;
+}
+
 struct Replay {
     Collect frames;
-    func::PipelineConfig cfg;
-    std::unique_ptr<func::FunctionalGpu> gpu;
+    std::unique_ptr<app::Simulation> sim;
     explicit Replay(const std::string& name) {
-        gpu = std::make_unique<func::FunctionalGpu>(cfg, &frames);
         for (const auto& e : test::committed_traces())
             if (e.name == name) {
-                driver::DriverOptions o;
-                driver::replay_trace(e.trace.string(), *gpu, o);
+                sim = functional_run(e.trace.string(), &frames);
                 return;
             }
         ADD_FAILURE() << name << " is not in traces/manifest.tsv";
     }
-    const func::Counters& frame(size_t i) const { return gpu->frames().at(i).totals; }
+    const func::Counters& frame(size_t i) const { return sim->functional().frames().at(i).totals; }
 };
 
 // Pixels of a frame by value of their red channel.
@@ -113,12 +120,9 @@ TEST(RasterStress, SliversAndADenseMeshCoverEveryPixelExactlyOnce) {
 class NoNanColours : public ::testing::TestWithParam<test::ManifestEntry> {};
 
 TEST_P(NoNanColours, InAnyFrame) {
-    func::PipelineConfig cfg;
-    func::FunctionalGpu gpu(cfg, nullptr);
-    driver::DriverOptions o;
-    driver::replay_trace(GetParam().trace.string(), gpu, o);
-    EXPECT_EQ(gpu.totals().ps_nan_colors, 0u);
-    EXPECT_EQ(gpu.frames().size(), size_t(GetParam().frames));
+    const auto sim = functional_run(GetParam().trace.string(), nullptr);
+    EXPECT_EQ(sim->functional().totals().ps_nan_colors, 0u);
+    EXPECT_EQ(sim->functional().frames().size(), size_t(GetParam().frames));
 }
 
 INSTANTIATE_TEST_SUITE_P(Committed, NoNanColours, ::testing::ValuesIn(test::committed_traces()),

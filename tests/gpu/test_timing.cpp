@@ -157,6 +157,60 @@ TEST(Topology, BuildsTextureUnitsOnlyForATraceThatSamplesTextures) {
     EXPECT_TRUE(fn["blocks_built"].empty()) << "the functional level builds no SystemC blocks";
 }
 
+// Issue 19: "One function builds the GPU for a config and a trace's needs,
+// and records each edge in a Topology that prints itself (--topology)": the
+// printout names every block the report says was built, every connection
+// is between blocks it names, and the DRAM it describes is the level's.
+TEST(Topology, PrintsTheBlocksItBuiltTheirConnectionsAndTheLevelsDram) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    const std::string tess = (d / "tess_topology.trace").string();
+    write_tessellation_scene(tess, 3.0f);
+    struct Case {
+        std::string trace, args, dram;
+        bool tessellator;
+    };
+    for (const Case& c :
+         {Case{scenes().shader, "--fidelity approximate", "row-outcome latency", false},
+          Case{scenes().bandwidth, "--fidelity detailed", "bank timing", false},
+          Case{tess, "--fidelity adaptive", "chosen per draw", true}}) {
+        const fs::path out = scratch("topology_print");
+        const auto r = run(c.trace, out, c.args + " --topology");
+        ASSERT_FALSE(r.is_null()) << c.args;
+        const std::string text = slurp(out / "log.txt");
+        const size_t conn = text.find("connections:");
+        ASSERT_NE(conn, std::string::npos) << text;
+        const std::string blocks = text.substr(0, conn);
+        // Every block built, other than the parts a block holds (texture
+        // units and L1s, DRAM channels), is listed.
+        for (const auto& b : r.at("blocks_built")) {
+            const std::string name = b.get<std::string>();
+            if (name.find("_tex") != std::string::npos || name.rfind("dram.ch", 0) == 0 ||
+                name == "vertex_l1")
+                continue;
+            EXPECT_NE(blocks.find("  " + name + " "), std::string::npos) << name << "\n" << text;
+        }
+        EXPECT_NE(blocks.find(c.dram), std::string::npos) << c.args << "\n" << text;
+        EXPECT_EQ(blocks.find("  tessellator ") != std::string::npos, c.tessellator) << text;
+        if (!c.tessellator)
+            EXPECT_NE(text.find("tessellator: the trace draws no patches"), std::string::npos);
+        // Each connection joins blocks of the list (or the cores, together).
+        std::istringstream lines(text.substr(conn));
+        std::string line;
+        std::getline(lines, line);
+        while (std::getline(lines, line) && line.rfind("  ", 0) == 0) {
+            const size_t arrow = line.find(" -> ");
+            ASSERT_NE(arrow, std::string::npos) << line;
+            const std::string from = line.substr(2, arrow - 2);
+            const std::string to = line.substr(arrow + 4, line.find("  ", arrow + 4) - arrow - 4);
+            for (const std::string& end : {from, to}) {
+                if (end == "cores" || end.find(',') != std::string::npos) continue;
+                EXPECT_NE(blocks.find("  " + end + " "), std::string::npos) << line;
+            }
+        }
+    }
+}
+
 // Issue 7: the tessellator is a block of its own, built only for a trace
 // that draws patches, and "the tessellator's counters equal the numbers of
 // points and primitives the functional core generated".
