@@ -8,6 +8,7 @@
 
 #include "common/error.hpp"
 #include "config/config.hpp"
+#include "config/gpu_params.hpp"
 
 namespace gpusim::config {
 namespace {
@@ -92,6 +93,60 @@ TEST(Config, EveryParameterHasAUnitOrIsTextAndADescription) {
         }
         EXPECT_FALSE(p.default_text.empty()) << p.key;
     }
+}
+
+// A choice is an enum and its names from one place: the config parses and
+// prints it by name, and a name it does not have is an error listing them.
+TEST(Config, ChoicesParseByNameAndListTheirNamesWhenWrong) {
+    EXPECT_EQ(choice_names<Replacement>(), (std::vector<std::string>{"lru", "fifo"}));
+    EXPECT_EQ(choice_name(Fidelity::Adaptive), "adaptive");
+    GpuConfig c = defaults();
+    set(c, "gpu.scheduler=lrr");
+    EXPECT_EQ(c.scheduler, Scheduler::Lrr);
+    EXPECT_EQ(values(c).at("gpu.scheduler"), "lrr");
+    const std::string e = error_of([&] { set(c, "dram.page_policy=half"); });
+    EXPECT_NE(e.find("'dram.page_policy' must be open or closed, not 'half'"), std::string::npos)
+        << e;
+    for (const auto& p : parameters())
+        if (p.type == "choice") EXPECT_FALSE(p.default_text.empty()) << p.key;
+}
+
+// Each cache has its own replacement policy: l2.replacement used to set
+// every cache.
+TEST(Config, EachCachesReplacementKeySetsThatCacheOnly) {
+    GpuConfig c = defaults();
+    set(c, "l2.replacement=fifo");
+    GpuParams p = build(c);
+    EXPECT_EQ(p.l2.geometry.replacement, mem::Replacement::FIFO);
+    EXPECT_EQ(p.texture.l1.geometry.replacement, mem::Replacement::LRU);
+    EXPECT_EQ(p.vertex_fetch.l1.geometry.replacement, mem::Replacement::LRU);
+    EXPECT_EQ(p.color_cache.geometry.replacement, mem::Replacement::LRU);
+    set(c, "tex.l1.replacement=fifo");
+    set(c, "rop.cache_replacement=fifo");
+    p = build(c);
+    EXPECT_EQ(p.texture.l1.geometry.replacement, mem::Replacement::FIFO);
+    EXPECT_EQ(p.color_cache.geometry.replacement, mem::Replacement::FIFO);
+    EXPECT_EQ(p.depth_cache.geometry.replacement, mem::Replacement::FIFO);
+    EXPECT_EQ(p.vertex_fetch.l1.geometry.replacement, mem::Replacement::LRU);
+}
+
+// Each block's parameters come from its keys.
+TEST(Config, BuildGivesEveryBlockItsOwnParameters) {
+    GpuConfig c = defaults();
+    load(c, "mobile");
+    const GpuParams p = build(c);
+    EXPECT_EQ(p.cores, 2u);
+    EXPECT_EQ(p.core.warp_width, 16u);
+    EXPECT_EQ(p.core.alu_lanes, 16u);
+    EXPECT_EQ(p.texture.texels_per_clock, 8u);
+    EXPECT_EQ(p.texture.l1.geometry.size_bytes, 8u * 1024);
+    EXPECT_EQ(p.rop.pixels_per_clock, 4u);
+    EXPECT_EQ(p.copy.clear_pixels_per_clock, 16u) << "clears write at four times the ROP's rate";
+    EXPECT_EQ(p.raster.quads_per_clock, 2u);
+    EXPECT_EQ(p.l2.geometry.size_bytes, 256u * 1024);
+    EXPECT_EQ(p.dram.org.channels, 4u);
+    EXPECT_EQ(p.functional.warp_width, 16u);
+    EXPECT_EQ(p.fidelity, Fidelity::Approximate);
 }
 
 }  // namespace
