@@ -12,6 +12,7 @@ add_library(gpusim_trace STATIC
   trace/snappy_file.cpp
   trace/parser.cpp
   trace/writer.cpp
+  trace/callset.cpp
 )
 target_link_libraries(gpusim_trace PUBLIC gpusim_common Snappy::snappy)
 

@@ -208,7 +208,8 @@ ordered_json result_of(const Run& run, const fs::path& dir) {
     out["args"] = run.args;
     ordered_json frames = ordered_json::array();
     std::map<uint32_t, std::string> ours;
-    for (const auto& [i, p] : list_frames((dir / "frames").string())) ours[i] = p;
+    for (const auto& [i, p] : list_images((dir / "frames").string(), ImageKind::Frames).images)
+        ours[uint32_t(i)] = p;
     for (const auto& f : rep.at("frames")) {
         const uint32_t i = f.at("index");
         ordered_json jf;

@@ -81,6 +81,13 @@ struct FrameWriter final : func::FrameSink {
         func::write_png((dir / frame_name(index)).string(), img);
         ++written;
     }
+    fs::path snapshot_dir;
+    uint64_t snapshots = 0;
+    void snapshot(uint64_t call_no, const func::Image& img) override {
+        if (snapshot_dir.empty()) return;
+        func::write_png((snapshot_dir / snapshot_name(call_no)).string(), img);
+        ++snapshots;
+    }
 };
 
 }  // namespace
@@ -109,7 +116,7 @@ Runner add_run(CLI::App& app) {
     auto* cmd = app.add_subcommand(
         "run", "Replay a trace on the GPU model: frames as PNG, report.json and a summary");
     struct Opts {
-        std::string trace, out, frames, fidelity, sampling, sample_frames;
+        std::string trace, out, frames, fidelity, sampling, sample_frames, snapshot;
         bool allow_unsupported = false, quiet = false, topology = false;
         std::string timeline;
         gpu::TimelineOptions tl;
@@ -121,6 +128,11 @@ Runner add_run(CLI::App& app) {
     cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")
         ->required();
     cmd->add_option("--frames", o->frames, "frames to write, e.g. 0,2,5-7 (default: all)");
+    cmd->add_option(
+        "--snapshot", o->snapshot,
+        "after these calls write OUT/snapshots/NNNNNNNNNN.png (the call number), as "
+        "glretrace --snapshot does: the framebuffer bound for drawing, or the frame a "
+        "present shows; call numbers and ranges (361,391-421), frame, draw, readpixels");
     o->cfg.add(cmd);
     cmd->add_option(
         "--fidelity", o->fidelity,
@@ -164,6 +176,7 @@ Runner add_run(CLI::App& app) {
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
         so.frames = parse_frames(o->frames);
         so.allow_unsupported = o->allow_unsupported;
+        if (!o->snapshot.empty()) so.snapshots = trace::CallSet(o->snapshot, "--snapshot");
         if (!o->timeline.empty()) so.timeline = o->tl;
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
@@ -179,6 +192,11 @@ Runner add_run(CLI::App& app) {
             so.on_built = [](const gpu::Gpu& g) { fmt::print("{}", g.topology().print()); };
         Simulation sim(std::move(so));
         fs::create_directories(writer.dir);
+        if (!o->snapshot.empty()) {
+            writer.snapshot_dir = fs::path(o->out) / "snapshots";
+            fs::remove_all(writer.snapshot_dir);
+            fs::create_directories(writer.snapshot_dir);
+        }
         writer.gpu = &sim.functional();
         sim.run();
         if (!o->timeline.empty()) sim.write_timeline(o->timeline);
@@ -195,6 +213,7 @@ Runner add_run(CLI::App& app) {
             {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
             {"fragments_shaded", tot.ps_invocations},
             {"fragments_per_second", double(tot.ps_invocations) / secs}};
+        if (!o->snapshot.empty()) host["snapshots_written"] = writer.snapshots;
         if (const shader::DiskCache* sc = shader::disk_cache()) {
             const auto st = sc->stats();
             host["shader_cache"] = {{"dir", sc->dir().string()},
@@ -213,6 +232,8 @@ Runner add_run(CLI::App& app) {
                        gpu.frames().size(), gpu.draws().size(), secs, writer.dir.string());
             fmt::print("{}", summary_table(report));
         }
+        for (uint64_t call : sim.driver_stats().snapshots_missed)
+            fmt::print(stderr, "warning: call {}: no framebuffer to snapshot\n", call);
         for (const auto& [name, u] : sim.driver_stats().unsupported)
             fmt::print(stderr, "warning: skipped {} unsupported {} calls (first at call {})\n",
                        u.count, name, u.first_call);
@@ -222,39 +243,49 @@ Runner add_run(CLI::App& app) {
 
 Runner add_compare(CLI::App& app) {
     auto* cmd = app.add_subcommand(
-        "compare", "PSNR and largest per-channel error of each frame against references");
+        "compare",
+        "PSNR and largest per-channel error of each frame (or snapshot) against references");
     struct Opts {
         std::string ref, out, softpipe, diff;
     };
     auto o = std::make_shared<Opts>();
-    cmd->add_option("ref", o->ref, "reference frames (a folder of frame_NNNN.png)")->required();
-    cmd->add_option("out", o->out, "frames to check (a gpusim run folder, or frames)")->required();
+    cmd->add_option("ref", o->ref,
+                    "reference frames (frame_NNNN.png) or snapshots (NNNNNNNNNN.png, as "
+                    "apitrace replay --snapshot-prefix writes them)")
+        ->required();
+    cmd->add_option("out", o->out, "images to check: a gpusim run folder, its frames or snapshots")
+        ->required();
     cmd->add_option("--softpipe", o->softpipe,
                     "softpipe's frames too: apply the Mesa envelope rule (ref is llvmpipe)");
     cmd->add_option("--diff", o->diff, "folder for the difference images (default: OUT/diff)");
     return [o] {
-        const auto refs = list_frames(o->ref);
-        const auto outs = list_frames(o->out);
-        std::map<uint32_t, std::string> soft;
+        const ImageList refs = list_images(o->ref);
+        const ImageList outs = list_images(o->out, refs.kind);
+        const bool snapshots = refs.kind == ImageKind::Snapshots;
+        const auto name = [&](uint64_t i) {
+            return snapshots ? snapshot_name(i) : frame_name(uint32_t(i));
+        };
+        std::map<uint64_t, std::string> soft;
         if (!o->softpipe.empty())
-            for (auto& [i, p] : list_frames(o->softpipe)) soft[i] = p;
+            for (auto& [i, p] : list_images(o->softpipe, refs.kind).images) soft[i] = p;
         fs::path diff_dir = o->diff.empty() ? fs::path(o->out) / "diff" : fs::path(o->diff);
         fs::create_directories(diff_dir);
-        std::map<uint32_t, std::string> ours(outs.begin(), outs.end());
+        std::map<uint64_t, std::string> ours(outs.images.begin(), outs.images.end());
         int matched = 0, at40 = 0, compared = 0;
-        fmt::print("{:>5} {:>10} {:>9}{}\n", "frame", "PSNR dB", "max err",
+        const int w = snapshots ? 10 : 5;
+        fmt::print("{:>{}} {:>10} {:>9}{}\n", snapshots ? "call" : "frame", w, "PSNR dB", "max err",
                    soft.empty() ? "" : "  softpipe dB  mesa apart dB  verdict");
-        for (const auto& [i, rp] : refs) {
+        for (const auto& [i, rp] : refs.images) {
             auto it = ours.find(i);
             if (it == ours.end()) {
-                fmt::print("{:>5} missing from {}\n", i, o->out);
+                fmt::print("{:>{}} missing from {}\n", i, w, o->out);
                 continue;
             }
             func::Image a = func::read_png(it->second), b = func::read_png(rp), dimg;
             FrameDiff d = diff(a, b, &dimg);
-            func::write_png((diff_dir / frame_name(i)).string(), dimg);
+            func::write_png((diff_dir / name(i)).string(), dimg);
             ++compared;
-            fmt::print("{:>5} {:>10.2f} {:>9}", i, d.psnr, d.max_error);
+            fmt::print("{:>{}} {:>10.2f} {:>9}", i, w, d.psnr, d.max_error);
             if (auto s = soft.find(i); s != soft.end()) {
                 Verdict v = judge(a, b, func::read_png(s->second));
                 matched += v.matches;

@@ -17,23 +17,49 @@ std::string frame_name(uint32_t index) {
     return fmt::format("frame_{:04d}.png", index);
 }
 
-std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir) {
-    fs::path d = dir;
-    if (fs::is_directory(d / "frames")) d /= "frames";
-    if (!fs::is_directory(d)) fail("{}: not a folder of frames", dir);
-    std::vector<std::pair<uint32_t, std::string>> out;
+std::string snapshot_name(uint64_t call_no) {
+    return fmt::format("{:010d}.png", call_no);
+}
+
+namespace {
+
+// The images of one kind directly in `d`.
+std::vector<std::pair<uint64_t, std::string>> images_in(const fs::path& d, ImageKind kind) {
+    std::vector<std::pair<uint64_t, std::string>> out;
+    if (!fs::is_directory(d)) return out;
     for (const auto& e : fs::directory_iterator(d)) {
         const std::string n = e.path().filename().string();
-        if (n.size() == 14 && n.rfind("frame_", 0) == 0 && n.substr(10) == ".png") {
-            try {
-                out.emplace_back(static_cast<uint32_t>(std::stoul(n.substr(6, 4))),
-                                 e.path().string());
-            } catch (...) {
-            }
-        }
+        const bool frame = n.size() == 14 && n.rfind("frame_", 0) == 0 && n.substr(10) == ".png" &&
+                           n.find_first_not_of("0123456789", 6) == 10;
+        const bool snap =
+            n.size() == 14 && n.substr(10) == ".png" && n.find_first_not_of("0123456789") == 10;
+        if (kind == ImageKind::Frames && frame)
+            out.emplace_back(std::stoull(n.substr(6, 4)), e.path().string());
+        else if (kind == ImageKind::Snapshots && snap)
+            out.emplace_back(std::stoull(n.substr(0, 10)), e.path().string());
     }
     std::sort(out.begin(), out.end());
     return out;
+}
+
+}  // namespace
+
+ImageList list_images(const std::string& dir, std::optional<ImageKind> want) {
+    const fs::path d = dir;
+    if (!fs::is_directory(d)) fail("{}: not a folder of frames or snapshots", dir);
+    if (!want) {
+        if (!images_in(d, ImageKind::Snapshots).empty() ||
+            (fs::is_directory(d / "snapshots") && !fs::is_directory(d / "frames")))
+            want = ImageKind::Snapshots;
+        else
+            want = ImageKind::Frames;
+    }
+    ImageList l;
+    l.kind = *want;
+    const fs::path sub = d / (*want == ImageKind::Frames ? "frames" : "snapshots");
+    l.images = images_in(d, *want);
+    if (l.images.empty() && fs::is_directory(sub)) l.images = images_in(sub, *want);
+    return l;
 }
 
 FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* dimg) {

@@ -2,6 +2,7 @@
 
 // Frame files: DIR/frame_NNNN.png, and the comparison against references.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,10 +11,20 @@
 
 namespace gpusim::app {
 
-std::string frame_name(uint32_t index);  // "frame_0003.png"
+std::string frame_name(uint32_t index);       // "frame_0003.png"
+std::string snapshot_name(uint64_t call_no);  // "0000000499.png", as glretrace names it
 
-// The frame PNGs in `dir`, or in `dir`/frames when that exists, by index.
-std::vector<std::pair<uint32_t, std::string>> list_frames(const std::string& dir);
+// A folder of images: frames (frame_NNNN.png, by frame index) or snapshots
+// (NNNNNNNNNN.png, by call number).
+enum class ImageKind { Frames, Snapshots };
+struct ImageList {
+    ImageKind kind = ImageKind::Frames;
+    std::vector<std::pair<uint64_t, std::string>> images;  // sorted
+};
+// The images of `dir`, or of `dir`/frames or `dir`/snapshots. With no
+// `want`: snapshots when `dir` holds snapshot files or only a snapshots
+// folder, else frames.
+ImageList list_images(const std::string& dir, std::optional<ImageKind> want = std::nullopt);
 
 struct FrameDiff {
     double psnr = 0;    // dB over the RGB channels; infinity when identical

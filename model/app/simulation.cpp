@@ -75,6 +75,9 @@ Simulation::Simulation(SimulationOptions o) : o_(std::move(o)) {
             "--sampling {} needs a timing fidelity (approximate, detailed or adaptive), not "
             "functional",
             config::choice_name(params_.sampling));
+    if (!o_.snapshots.empty() && gcs::is_command_stream(o_.trace))
+        fail("{}: --snapshot takes the calls of an apitrace trace, and a command stream has none",
+             o_.trace);
     functional_ = std::make_unique<func::FunctionalGpu>(params_.functional, o_.frame_sink);
 }
 
@@ -93,6 +96,7 @@ void Simulation::run() {
             } else {
                 driver::DriverOptions dopts;
                 dopts.allow_unsupported = o_.allow_unsupported;
+                dopts.snapshots = o_.snapshots;
                 driver_stats_ = driver::replay_trace(o_.trace, limit, dopts);
             }
         } catch (const StopAfter&) {

@@ -28,7 +28,9 @@ struct SimulationOptions {
     config::GpuConfig config = config::defaults();
     std::vector<uint32_t> frames;  // the frames wanted (empty: all); the run stops after the last
     bool allow_unsupported = false;
-    func::FrameSink* frame_sink = nullptr;  // every frame as it is presented
+    // SNAPSHOT packets after these calls (an apitrace trace only), to the frame sink.
+    trace::CallSet snapshots;
+    func::FrameSink* frame_sink = nullptr;  // every frame as it is presented, and the snapshots
     std::optional<gpu::TimelineOptions> timeline;
     // Told the number of frames once the first pass has counted them (timed runs).
     std::function<void(size_t)> on_frame_count;

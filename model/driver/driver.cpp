@@ -226,6 +226,21 @@ void Driver::call(const Call& c) {
     } else if (!harmless(c.name())) {
         g.unsupported(fmt::format("{} is not implemented", c.name()));
     }
+    if (!opt.snapshots.empty() && opt.snapshots.contains(c.no, c.name())) snapshot(g);
+}
+
+void Driver::snapshot(GlCall& g) {
+    if (trace::CallSet::is_present(g.call.name())) {
+        if (presented) emit(gcs::SnapshotPkt{g.call.no, *presented});
+        return;
+    }
+    Context* c = g.ctx();
+    const auto targets = c ? current_targets(*c) : std::nullopt;
+    if (!targets || !targets->color.valid() || draw_none(*c)) {
+        stats.snapshots_missed.push_back(g.call.no);
+        return;
+    }
+    emit(gcs::SnapshotPkt{g.call.no, targets->color});
 }
 
 void Driver::emit(gcs::Packet&& p) {

@@ -97,6 +97,9 @@ class Driver {
 
     // ---- packets and GPU memory (driver.cpp) ----
     void emit(gcs::Packet&& p);
+    // A SNAPSHOT after the call (DriverOptions::snapshots).
+    void snapshot(GlCall& g);
+    std::optional<gcs::SurfaceDesc> presented;  // the surface the last present showed
     uint64_t alloc_transient(uint64_t bytes);
     uint64_t alloc(uint64_t bytes, uint64_t align = 256);
     gcs::SurfaceDesc new_surface(uint32_t w, uint32_t h, Format fmt, uint8_t samples = 1);

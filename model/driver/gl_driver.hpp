@@ -21,6 +21,7 @@
 #include "gcs/packets.hpp"
 #include "gcs/stream.hpp"
 #include "shader/frontend.hpp"
+#include "trace/callset.hpp"
 #include "trace/value.hpp"
 
 namespace gpusim::driver {
@@ -28,6 +29,9 @@ namespace gpusim::driver {
 struct DriverOptions {
     bool allow_unsupported = false;
     gcs::TileShape tile{8, 8};
+    // After each of these calls, a SNAPSHOT of the framebuffer bound for
+    // drawing (its first draw buffer), or for a present of the frame presented.
+    trace::CallSet snapshots;
 };
 
 inline constexpr size_t kClients = static_cast<size_t>(gcs::Client::Count);
@@ -76,6 +80,9 @@ struct DriverStats {
     std::map<std::string, uint64_t> gl_errors;  // invalid calls ignored, as GL ignores them
     ClientBytes upload_bytes{};
     uint64_t gpu_memory_peak = 0;
+    // Snapshots asked for at calls with nothing to capture (no current
+    // context, no draw buffer, an incomplete framebuffer), as glretrace warns.
+    std::vector<uint64_t> snapshots_missed;
 };
 
 class GlDriver {

@@ -216,7 +216,8 @@ void Driver::egl_swap_buffers(GlCall& g) {
         r.client = Client::Color;
         emit(std::move(r));
     }
-    emit(gcs::PresentPkt{c.no, frame_no, s.samples > 1 ? s.resolved : s.color});
+    presented = s.samples > 1 ? s.resolved : s.color;
+    emit(gcs::PresentPkt{c.no, frame_no, *presented});
     end_frame(g);
 }
 

@@ -122,6 +122,8 @@ void FunctionalGpu::execute(const Packet& pkt) {
                 rop_.invalidate(p.dst.address);
             } else if constexpr (std::is_same_v<T, PresentPkt>) {
                 present(p);
+            } else if constexpr (std::is_same_v<T, SnapshotPkt>) {
+                if (frame_sink_) frame_sink_->snapshot(p.call_no, read_frame(mem_, p.color));
             }
         },
         pkt);

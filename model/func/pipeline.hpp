@@ -50,6 +50,8 @@ class FrameSink {
   public:
     virtual ~FrameSink() = default;
     virtual void frame(uint32_t index, const Image& img) = 0;
+    // A SNAPSHOT packet's image (`gpusim run --snapshot`), after call `call_no`.
+    virtual void snapshot(uint64_t call_no, const Image& img) {}
 };
 
 // Compiled programs, shared by every GPU instance in the process: a program

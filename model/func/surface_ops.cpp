@@ -23,6 +23,25 @@ void write_surface(GpuMemory& mem, const gcs::WriteSurfacePkt& p) {
                         p.data.data() + (size_t(j) * p.w + i) * bpp, bpp);
 }
 
+namespace {
+
+// Pixel (x, y) of a surface whose bytes start at `base`: the average of its
+// samples (the resolve), or its one texel.
+RGBA resolved(const uint8_t* base, const gcs::SurfaceDesc& s, const gcs::SurfaceLayout& l,
+              const gcs::SampleGrid& g, int64_t x, int64_t y) {
+    if (s.samples <= 1) return decode(s.format, base + l.offset(uint32_t(x), uint32_t(y)));
+    RGBA sum{0, 0, 0, 0};
+    for (uint32_t k = 0; k < s.samples; ++k) {
+        const auto at = g.slot(int32_t(x), int32_t(y), k);
+        const RGBA c = decode(s.format, base + l.offset(uint32_t(at[0]), uint32_t(at[1])));
+        for (size_t i = 0; i < 4; ++i) sum[i] += c[i];
+    }
+    for (auto& c : sum) c /= float(s.samples);
+    return sum;
+}
+
+}  // namespace
+
 void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     if (p.dst.samples > 1)
         fail("COPY_SURFACE into a {}-sample surface: copies write single-sample ones",
@@ -41,18 +60,7 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     auto texel = [&](int64_t x, int64_t y) {
         return decode(p.src.format, src + sl.offset(uint32_t(x), uint32_t(y)));
     };
-    // Pixel (x, y) of the source: the average of its samples (the resolve).
-    auto pixel = [&](int64_t x, int64_t y) {
-        if (samples == 1) return texel(x, y);
-        RGBA sum{0, 0, 0, 0};
-        for (uint32_t s = 0; s < samples; ++s) {
-            const auto at = g.slot(int32_t(x), int32_t(y), s);
-            const RGBA c = texel(at[0], at[1]);
-            for (size_t k = 0; k < 4; ++k) sum[k] += c[k];
-        }
-        for (auto& c : sum) c /= float(samples);
-        return sum;
-    };
+    auto pixel = [&](int64_t x, int64_t y) { return resolved(src, p.src, sl, g, x, y); };
     const bool scaled = sw != p.w || sh != p.h;
     // Only the part of the destination rectangle inside the surface (GL
     // leaves pixels outside it alone).
@@ -167,18 +175,19 @@ void generate_mipmaps(GpuMemory& mem, const gcs::TextureDesc& d) {
 
 Image read_frame(const GpuMemory& mem, const gcs::SurfaceDesc& s) {
     const gcs::SurfaceLayout l = s.layout();
+    const gcs::SampleGrid g = s.grid();
     const uint8_t* p = mem.at(s.address, l.size_bytes());
     Image img;
-    img.width = l.width;
-    img.height = l.height;
-    img.rgb.resize(size_t(l.width) * l.height * 3);
-    for (uint32_t row = 0; row < l.height; ++row) {
-        const uint32_t y = l.height - 1 - row;  // GL's row 0 is the bottom of the display
-        for (uint32_t x = 0; x < l.width; ++x) {
-            const RGBA c = decode(s.format, p + l.offset(x, y));
+    img.width = s.width;
+    img.height = s.height;
+    img.rgb.resize(size_t(img.width) * img.height * 3);
+    for (uint32_t row = 0; row < img.height; ++row) {
+        const uint32_t y = img.height - 1 - row;  // GL's row 0 is the bottom of the display
+        for (uint32_t x = 0; x < img.width; ++x) {
+            const RGBA c = resolved(p, s, l, g, x, y);
             for (int k = 0; k < 3; ++k) {
                 const float v = std::clamp(c[size_t(k)], 0.0f, 1.0f);
-                img.rgb[(size_t(row) * l.width + x) * 3 + size_t(k)] =
+                img.rgb[(size_t(row) * img.width + x) * 3 + size_t(k)] =
                     static_cast<uint8_t>(std::lrint(v * 255.0f));
             }
         }

@@ -16,7 +16,8 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p);
 // linear-filtered halving of the one above, as a blit-based mipmap
 // generator computes it (exactly the 2x2 average for even sizes).
 void generate_mipmaps(GpuMemory& mem, const gcs::TextureDesc& d);
-// The colour surface as displayed: rows top to bottom.
+// The colour surface as displayed: rows top to bottom, a multisample
+// surface resolved (each pixel the average of its samples).
 Image read_frame(const GpuMemory& mem, const gcs::SurfaceDesc& s);
 
 }  // namespace gpusim::func

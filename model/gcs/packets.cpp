@@ -57,6 +57,8 @@ const char* op_name(Op op) {
             return "PRESENT";
         case Op::MoreColorTargets:
             return "MORE_COLOR_TARGETS";
+        case Op::Snapshot:
+            return "SNAPSHOT";
     }
     return "?";
 }
@@ -290,6 +292,10 @@ struct Encoder {
     void operator()(const MoreColorTargetsPkt& p) {
         for (const auto& s : p.color) put(w, s);
     }
+    void operator()(const SnapshotPkt& p) {
+        w.u64(p.call_no);
+        put(w, p.color);
+    }
 };
 
 Client get_client(ByteReader& r) {
@@ -430,6 +436,12 @@ Packet decode_payload(Op op, ByteReader& r) {
             for (auto& s : p.color) s = get_surface(r);
             return p;
         }
+        case Op::Snapshot: {
+            SnapshotPkt p;
+            p.call_no = r.u64();
+            p.color = get_surface(r);
+            return p;
+        }
     }
     fail("{}: unknown packet opcode {}", r.what(), static_cast<int>(op));
 }
@@ -461,7 +473,7 @@ Packet decode(const uint8_t* data, size_t size, size_t& consumed, const std::str
     std::memcpy(&header, data, 4);
     std::memcpy(&len, data + 4, 4);
     const uint32_t opcode = header & 0xff;
-    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::MoreColorTargets) || (header >> 8) != 0)
+    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::Snapshot) || (header >> 8) != 0)
         fail("{}: unknown packet header 0x{:08x}", what, header);
     if (len > size - 8)
         fail("{}: truncated {} packet: {} payload bytes, {} left", what,

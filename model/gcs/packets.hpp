@@ -247,9 +247,20 @@ struct PresentPkt {
     bool operator==(const PresentPkt&) const = default;
 };
 
+// A host-side request to capture a surface as it is at this point of the
+// stream (`gpusim run --snapshot`, after glretrace's snapshots): the image of
+// `color` once every earlier packet has executed. The GPU takes it for free:
+// the host keeps it beside the command buffer, never in it, so it costs no
+// fetch, decode or time, and a run's figures are the same with it or without.
+struct SnapshotPkt {
+    uint64_t call_no = 0;
+    SurfaceDesc color;
+    bool operator==(const SnapshotPkt&) const = default;
+};
+
 using Packet = std::variant<MarkerPkt, WriteMemPkt, WriteSurfacePkt, SetRegsPkt, ProgramPkt,
                             TexturePkt, RenderTargetsPkt, DrawPkt, ClearPkt, GenerateMipmapPkt,
-                            CopySurfacePkt, PresentPkt, MoreColorTargetsPkt>;
+                            CopySurfacePkt, PresentPkt, MoreColorTargetsPkt, SnapshotPkt>;
 
 // Opcodes on the wire, in the variant's order.
 enum class Op : uint8_t {
@@ -266,6 +277,7 @@ enum class Op : uint8_t {
     CopySurface,
     Present,
     MoreColorTargets,
+    Snapshot,
 };
 const char* op_name(Op op);
 inline Op op_of(const Packet& p) {

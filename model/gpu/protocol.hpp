@@ -179,6 +179,9 @@ inline std::ostream& operator<<(std::ostream& o, const FragmentDone&) {
 struct Submission {
     uint64_t address = 0, bytes = 0;
     bool end = false;  // the host has no more work
+    // SNAPSHOT packets, kept beside the buffer: each with the byte offset of
+    // the packet it comes before (`bytes`: after the last).
+    std::vector<std::pair<uint64_t, gcs::SnapshotPkt>> snapshots;
 };
 inline std::ostream& operator<<(std::ostream& o, const Submission& s) {
     return o << "submission of " << s.bytes << " bytes";

@@ -12,10 +12,13 @@
 #include <set>
 #include <sstream>
 
+#include "app/frames.hpp"
 #include "app/sweep.hpp"
 #include "common/error.hpp"
 #include "gpu/common/timeline_windows.hpp"
 #include "support/paths.hpp"
+#include "support/synthetic.hpp"
+#include "trace/parser.hpp"
 
 namespace gpusim::test {
 namespace {
@@ -482,6 +485,130 @@ TEST(TimelineWindows, MergingKeepsEveryCounterSumAndDoublesTheWidth) {
     }
     EXPECT_EQ(n, 11u);
     EXPECT_DOUBLE_EQ(mean / n, 6.0) << "gauges merge as sample-weighted means";
+}
+
+}  // namespace
+}  // namespace gpusim::test
+
+namespace gpusim::test {
+namespace {
+
+// A trace that clears an RGBA8 framebuffer object to red, draws a green
+// quad into it, reads it back, then clears the window to blue and presents.
+// Returns the call numbers of the FBO's clear, the draw, the glReadPixels,
+// the window's clear and the swap.
+std::vector<uint64_t> write_snapshot_scene(const std::string& path) {
+    SyntheticTrace t(path, 32, 32);
+    t.call("glGetError", {}, Calls::u(0));  // before anything: a snapshot here has no framebuffer
+    t.program(
+        "precision mediump float;\nvarying vec2 uv;\nuniform float g;\n"
+        "void main() { gl_FragColor = vec4(0.0, g, 0.0, 1.0); }\n");
+    t.quad();
+    t.uniform("g", 1.0f);
+    t.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(9))});
+    t.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(9)});
+    t.call("glTexImage2D",
+           {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(16), Calls::i(16),
+            Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::null()});
+    t.call("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(4))});
+    t.call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(4)});
+    t.call("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0),
+                                      Calls::u(GL_TEXTURE_2D), Calls::u(9), Calls::i(0)});
+    t.call("glViewport", {Calls::i(0), Calls::i(0), Calls::i(16), Calls::i(16)});
+    t.call("glClearColor", {Calls::f(1), Calls::f(0), Calls::f(0), Calls::f(1)});
+    t.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    t.draw();
+    t.call("glReadPixels", {Calls::i(0), Calls::i(0), Calls::i(16), Calls::i(16), Calls::u(GL_RGBA),
+                            Calls::u(GL_UNSIGNED_BYTE), Calls::ptr(0x1234)});
+    t.call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(0)});
+    t.call("glViewport", {Calls::i(0), Calls::i(0), Calls::i(32), Calls::i(32)});
+    t.call("glClearColor", {Calls::f(0), Calls::f(0), Calls::f(1), Calls::f(1)});
+    t.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    t.swap();
+    t.close();
+    std::vector<uint64_t> calls;
+    trace::Parser p(path);
+    trace::Call c;
+    uint64_t first_clear = 0;
+    while (p.next(c)) {
+        const std::string n = c.name();
+        if (n == "glClear" && !first_clear)
+            first_clear = c.no, calls.push_back(c.no);
+        else if (n == "glDrawArrays" || n == "glReadPixels" || n == "eglSwapBuffers" ||
+                 (n == "glClear" && c.no != first_clear))
+            calls.push_back(c.no);
+    }
+    return calls;
+}
+
+// The one colour of an image, or {-1} when it has several.
+std::vector<int> only_colour(const func::Image& img) {
+    for (size_t i = 3; i < img.rgb.size(); ++i)
+        if (img.rgb[i] != img.rgb[i % 3]) return {-1};
+    return {img.rgb[0], img.rgb[1], img.rgb[2]};
+}
+
+// Issue 17: "gpusim run TRACE --snapshot CALLSET -o DIR writes
+// DIR/snapshots/NNNNNNNNNN.png for each call in the set ... what glretrace's
+// snapshot at that call shows: the framebuffer bound for drawing after the
+// call (its first draw buffer), and for a present, the frame presented ... It
+// works at every fidelity and does not change report.json."
+TEST(Snapshot, WritesWhatEachCallLeftInTheDrawFramebufferAndChangesNoFigure) {
+    const fs::path d = scratch("snapshot");
+    const std::string tr = (d / "scene.trace").string();
+    const std::vector<uint64_t> c = write_snapshot_scene(tr);
+    ASSERT_EQ(c.size(), 5u);  // FBO clear, draw, read, window clear, swap
+    const std::string set = fmt::format("0,{},readpixels,frame", c[0]);
+    for (const std::string fidelity : {"functional", "approximate", "detailed"}) {
+        const fs::path plain = d / ("plain_" + fidelity), snap = d / ("snap_" + fidelity);
+        ASSERT_EQ(gpusim("run " + tr + " -q --fidelity " + fidelity + " -o " + plain.string(),
+                         d / "log.txt")
+                      .first,
+                  0);
+        const auto [rc, out] = gpusim("run " + tr + " -q --fidelity " + fidelity + " -o " +
+                                          snap.string() + " --snapshot " + set,
+                                      d / "log.txt");
+        ASSERT_EQ(rc, 0) << out;
+        EXPECT_EQ(slurp(plain / "report.json"), slurp(snap / "report.json")) << fidelity;
+        EXPECT_NE(out.find("warning: call 0: no framebuffer to snapshot"), std::string::npos)
+            << out;
+        const fs::path s = snap / "snapshots";
+        EXPECT_FALSE(fs::exists(s / "0000000000.png"));
+        const auto img = [&](uint64_t call) {
+            return func::read_png((s / app::snapshot_name(call)).string());
+        };
+        EXPECT_EQ(only_colour(img(c[0])), (std::vector<int>{255, 0, 0})) << "the FBO, cleared red";
+        EXPECT_EQ(img(c[0]).width, 16u);
+        EXPECT_EQ(only_colour(img(c[2])), (std::vector<int>{0, 255, 0})) << "the quad drawn in it";
+        EXPECT_FALSE(fs::exists(s / app::snapshot_name(c[1]))) << "not asked for";
+        EXPECT_EQ(slurp(s / app::snapshot_name(c[4])), slurp(snap / "frames/frame_0000.png"))
+            << "a present's snapshot is the frame it shows";
+        EXPECT_EQ(only_colour(img(c[4])), (std::vector<int>{0, 0, 255}));
+    }
+    // `draw`: every draw and clear, in either framebuffer.
+    const fs::path all = d / "draws";
+    ASSERT_EQ(
+        gpusim("run " + tr + " -q --fidelity functional -o " + all.string() + " --snapshot draw",
+               d / "log.txt")
+            .first,
+        0);
+    std::set<std::string> files;
+    for (const auto& e : fs::directory_iterator(all / "snapshots"))
+        files.insert(e.path().filename().string());
+    EXPECT_EQ(files, (std::set<std::string>{app::snapshot_name(c[0]), app::snapshot_name(c[1]),
+                                            app::snapshot_name(c[3])}));
+    // compare takes snapshot folders: llvmpipe's, as apitrace writes them, against ours.
+    const auto [crc, cout] =
+        gpusim("compare " + (all / "snapshots").string() + " " + all.string(), d / "log.txt");
+    EXPECT_EQ(crc, 0) << cout;
+    EXPECT_NE(
+        cout.find(fmt::format("{:>10} {:>10.2f}", c[1], std::numeric_limits<double>::infinity())),
+        std::string::npos)
+        << cout;
+    const auto [brc, bout] =
+        gpusim("run " + tr + " -o " + (d / "bad").string() + " --snapshot 12,fram", d / "log.txt");
+    EXPECT_NE(brc, 0);
+    EXPECT_NE(bout.find("--snapshot 'fram': expected call numbers"), std::string::npos) << bout;
 }
 
 }  // namespace

@@ -72,6 +72,7 @@ std::vector<Packet> samples() {
         PresentPkt{101, 3, s},
         MoreColorTargetsPkt{
             {s, SurfaceDesc{}, SurfaceDesc{0x100010000, 64, 32, Format::RGBA16F, {8, 8}}}},
+        SnapshotPkt{102, ms},
     };
 }
 

@@ -300,10 +300,18 @@ void CommandProcessor::run() {
         for (;;) {
             const Submission s = in.read();
             if (s.end) break;
-            arrived_.assign(((s.address + s.bytes - 1) >> shift_) - (s.address >> shift_) + 1, 0);
+            arrived_.assign(
+                s.bytes ? ((s.address + s.bytes - 1) >> shift_) - (s.address >> shift_) + 1 : 0, 0);
             requested_ = consumed_ = 0;
             uint64_t off = 0;
+            size_t snap = 0;
+            // Snapshots up to `at`, taken for free once what precedes them has run.
+            auto snapshots_to = [&](uint64_t at) {
+                for (; snap < s.snapshots.size() && s.snapshots[snap].first <= at; ++snap)
+                    f_.execute(s.snapshots[snap].second);
+            };
             while (off < s.bytes) {
+                snapshots_to(off);
                 size_t used = 0;
                 gcs::Packet p =
                     gcs::decode(f_.memory().at(s.address + off, s.bytes - off), s.bytes - off, used,
@@ -319,6 +327,7 @@ void CommandProcessor::run() {
                 charge(packet_cycles_);
                 execute(p);
             }
+            snapshots_to(s.bytes);
         }
         // Everything the GPU still holds goes out, then the run ends.
         clean_rop_caches();

@@ -18,6 +18,11 @@ Host::Host(sc_core::sc_module_name n, Context& ctx, func::GpuMemory& mem)
 }
 
 void Host::packet(gcs::Packet&& p) {
+    if (auto* snap = std::get_if<gcs::SnapshotPkt>(&p)) {
+        // Not in the command buffer: it costs the GPU nothing (gcs/packets.hpp).
+        snapshots_.emplace_back(buf_.size(), *snap);
+        return;
+    }
     const size_t before = buf_.size();
     gcs::encode_into(p, buf_);
     if (buf_.size() > kSlotBytes)
@@ -27,11 +32,12 @@ void Host::packet(gcs::Packet&& p) {
 }
 
 void Host::submit() {
-    if (buf_.empty()) return;
+    if (buf_.empty() && snapshots_.empty()) return;
     const uint64_t addr = func::GpuMemory::kCommandBase + (slot_++ % kRingSlots) * kSlotBytes;
     mem_.write(addr, buf_.data(), buf_.size());
-    out->write({addr, buf_.size(), false});
+    out->write({addr, buf_.size(), false, std::move(snapshots_)});
     buf_.clear();
+    snapshots_.clear();
 }
 
 void Host::run() {

@@ -29,6 +29,7 @@ class Host : public sc_core::sc_module, public gcs::PacketSink {
     Context& ctx_;
     func::GpuMemory& mem_;
     std::vector<uint8_t> buf_;
+    std::vector<std::pair<uint64_t, gcs::SnapshotPkt>> snapshots_;  // beside buf_
     uint64_t slot_ = 0;
 };
 
