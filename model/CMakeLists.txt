@@ -19,6 +19,7 @@ target_link_libraries(gpusim_trace PUBLIC gpusim_common Snappy::snappy)
 add_library(gpusim_shader STATIC
   shader/glsl_tokens.cpp
   shader/upgrade.cpp
+  shader/glsl_words.cpp
   shader/frontend.cpp
   shader/program_cache.cpp
 )

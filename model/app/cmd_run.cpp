@@ -246,9 +246,11 @@ Runner add_compare(CLI::App& app) {
         "compare",
         "PSNR and largest per-channel error of each frame (or snapshot) against references");
     struct Opts {
-        std::string ref, out, softpipe, diff;
+        std::string ref, out, softpipe, diff, json;
     };
     auto o = std::make_shared<Opts>();
+    cmd->add_option("--json", o->json,
+                    "also write each image's figures and its worst pixel to this file");
     cmd->add_option("ref", o->ref,
                     "reference frames (frame_NNNN.png) or snapshots (NNNNNNNNNN.png, as "
                     "apitrace replay --snapshot-prefix writes them)")
@@ -272,6 +274,7 @@ Runner add_compare(CLI::App& app) {
         fs::create_directories(diff_dir);
         std::map<uint64_t, std::string> ours(outs.images.begin(), outs.images.end());
         int matched = 0, at40 = 0, compared = 0;
+        nlohmann::json js = nlohmann::json::array();
         const int w = snapshots ? 10 : 5;
         fmt::print("{:>{}} {:>10} {:>9}{}\n", snapshots ? "call" : "frame", w, "PSNR dB", "max err",
                    soft.empty() ? "" : "  softpipe dB  mesa apart dB  verdict");
@@ -279,6 +282,7 @@ Runner add_compare(CLI::App& app) {
             auto it = ours.find(i);
             if (it == ours.end()) {
                 fmt::print("{:>{}} missing from {}\n", i, w, o->out);
+                js.push_back({{snapshots ? "call" : "frame", i}, {"missing", true}});
                 continue;
             }
             func::Image a = func::read_png(it->second), b = func::read_png(rp), dimg;
@@ -286,6 +290,16 @@ Runner add_compare(CLI::App& app) {
             func::write_png((diff_dir / name(i)).string(), dimg);
             ++compared;
             fmt::print("{:>{}} {:>10.2f} {:>9}", i, w, d.psnr, d.max_error);
+            nlohmann::json ji = {
+                {snapshots ? "call" : "frame", i},
+                {"psnr", d.mse == 0 ? nlohmann::json(nullptr) : nlohmann::json(d.psnr)},
+                {"max_error", d.max_error}};
+            if (d.max_error)
+                ji["worst"] = {{"x", d.worst_x},
+                               {"y", d.worst_y},
+                               {"ours", d.worst_a},
+                               {"reference", d.worst_b}};
+            js.push_back(ji);
             if (auto s = soft.find(i); s != soft.end()) {
                 Verdict v = judge(a, b, func::read_png(s->second));
                 matched += v.matches;
@@ -297,6 +311,7 @@ Runner add_compare(CLI::App& app) {
         }
         if (!soft.empty())
             fmt::print("{} of {} frames match; {} at 40 dB or better\n", matched, compared, at40);
+        if (!o->json.empty()) write_json(o->json, js);
         return 0;
     };
 }

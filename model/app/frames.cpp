@@ -74,6 +74,15 @@ FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* dimg) {
     }
     for (size_t i = 0; i < a.rgb.size(); ++i) {
         const int e = std::abs(int(a.rgb[i]) - int(b.rgb[i]));
+        if (e > d.max_error) {
+            const size_t px = i / 3;
+            d.worst_x = int64_t(px % a.width);
+            d.worst_y = int64_t(a.height - 1 - px / a.width);
+            for (size_t k = 0; k < 3; ++k) {
+                d.worst_a[k] = a.rgb[px * 3 + k];
+                d.worst_b[k] = b.rgb[px * 3 + k];
+            }
+        }
         d.max_error = std::max(d.max_error, e);
         sum += double(e) * e;
         // The difference image shows each channel's error, amplified x4.

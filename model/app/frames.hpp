@@ -2,6 +2,7 @@
 
 // Frame files: DIR/frame_NNNN.png, and the comparison against references.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -30,6 +31,10 @@ struct FrameDiff {
     double psnr = 0;    // dB over the RGB channels; infinity when identical
     int max_error = 0;  // largest per-channel difference
     double mse = 0;
+    // The first pixel with the largest difference, in GL window coordinates
+    // (row 0 at the bottom), and its colours in each image.
+    int64_t worst_x = -1, worst_y = -1;
+    std::array<uint8_t, 3> worst_a{}, worst_b{};
 };
 FrameDiff diff(const func::Image& a, const func::Image& b, func::Image* diff_image = nullptr);
 

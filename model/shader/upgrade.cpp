@@ -8,165 +8,11 @@
 
 #include "common/error.hpp"
 #include "shader/glsl_tokens.hpp"
+#include "shader/glsl_words.hpp"
 
 namespace gpusim::shader {
 
 namespace {
-
-// Words that are plain identifiers in GLSL ES 1.00 / GLSL 1.10-1.20 but are
-// keywords, reserved words or built-in functions in GLSL ES 3.10 / GLSL 3.30.
-const std::unordered_set<std::string>& newly_reserved() {
-    static const std::unordered_set<std::string> words = {
-        // keywords and reserved words
-        "layout",
-        "centroid",
-        "smooth",
-        "case",
-        "uint",
-        "uvec2",
-        "uvec3",
-        "uvec4",
-        "coherent",
-        "restrict",
-        "readonly",
-        "writeonly",
-        "resource",
-        "atomic_uint",
-        "noperspective",
-        "patch",
-        "sample",
-        "subroutine",
-        "common",
-        "partition",
-        "active",
-        "filter",
-        "buffer",
-        "shared",
-        "precise",
-        "isampler2D",
-        "isampler3D",
-        "isamplerCube",
-        "isampler2DArray",
-        "usampler2D",
-        "usampler3D",
-        "usamplerCube",
-        "usampler2DArray",
-        "sampler2DArray",
-        "sampler2DArrayShadow",
-        "samplerCubeShadow",
-        "sampler2DMS",
-        "isampler2DMS",
-        "usampler2DMS",
-        "sampler2DMSArray",
-        "samplerBuffer",
-        "isamplerBuffer",
-        "usamplerBuffer",
-        "samplerCubeArray",
-        "image2D",
-        "iimage2D",
-        "uimage2D",
-        "image3D",
-        "imageCube",
-        "image2DArray",
-        "imageBuffer",
-        "mat2x2",
-        "mat2x3",
-        "mat2x4",
-        "mat3x2",
-        "mat3x3",
-        "mat3x4",
-        "mat4x2",
-        "mat4x3",
-        "mat4x4",
-        // built-in functions that ES 1.00 does not have
-        "texture",
-        "textureProj",
-        "textureLod",
-        "textureOffset",
-        "texelFetch",
-        "texelFetchOffset",
-        "textureProjOffset",
-        "textureLodOffset",
-        "textureProjLod",
-        "textureProjLodOffset",
-        "textureGrad",
-        "textureGradOffset",
-        "textureProjGrad",
-        "textureProjGradOffset",
-        "textureSize",
-        "textureGather",
-        "textureGatherOffset",
-        "textureGatherOffsets",
-        "sinh",
-        "cosh",
-        "tanh",
-        "asinh",
-        "acosh",
-        "atanh",
-        "trunc",
-        "round",
-        "roundEven",
-        "modf",
-        "isnan",
-        "isinf",
-        "floatBitsToInt",
-        "floatBitsToUint",
-        "intBitsToFloat",
-        "uintBitsToFloat",
-        "packSnorm2x16",
-        "unpackSnorm2x16",
-        "packUnorm2x16",
-        "unpackUnorm2x16",
-        "packHalf2x16",
-        "unpackHalf2x16",
-        "packUnorm4x8",
-        "packSnorm4x8",
-        "unpackUnorm4x8",
-        "unpackSnorm4x8",
-        "outerProduct",
-        "transpose",
-        "determinant",
-        "inverse",
-        "fma",
-        "frexp",
-        "ldexp",
-        "bitfieldExtract",
-        "bitfieldInsert",
-        "bitfieldReverse",
-        "bitCount",
-        "findLSB",
-        "findMSB",
-        "uaddCarry",
-        "usubBorrow",
-        "umulExtended",
-        "imulExtended",
-        "imageLoad",
-        "imageStore",
-        "imageSize",
-        "atomicAdd",
-        "atomicMin",
-        "atomicMax",
-        "atomicAnd",
-        "atomicOr",
-        "atomicXor",
-        "atomicExchange",
-        "atomicCompSwap",
-        "atomicCounter",
-        "atomicCounterIncrement",
-        "atomicCounterDecrement",
-        "barrier",
-        "memoryBarrier",
-        "groupMemoryBarrier",
-        "memoryBarrierAtomicCounter",
-        "memoryBarrierBuffer",
-        "memoryBarrierImage",
-        "memoryBarrierShared",
-        "interpolateAtCentroid",
-        "interpolateAtSample",
-        "interpolateAtOffset",
-    };
-    return words;
-}
 
 // Legacy texture lookups and the modern function with the same meaning.
 const std::unordered_map<std::string, std::string>& legacy_functions() {
@@ -305,8 +151,6 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     // core has): sampler and block bindings are written into the source.
     out.target = original.es ? GlslVersion{std::max(310, original.number), true}
                              : GlslVersion{std::max(450, original.number), false};
-    const bool legacy = original.es ? original.number < 300 : original.number < 130;
-    const bool old_words = original.es ? original.number < 300 : original.number < 330;
 
     std::vector<Token> toks = tokenize(preprocessed);
     std::vector<std::string> kept_extensions;
@@ -335,11 +179,17 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
     }
 
-    // Renames: user identifiers the target reserves, then the legacy names.
+    // Renames: the legacy built-in functions (texture2D is a type of the
+    // target's Vulkan dialect, not a name to move), then the user identifiers
+    // the target takes, then the other legacy names.
     bool uses_frag_color = false, uses_frag_data = false;
     for (auto& t : toks) {
         if (!t.is_ident()) continue;
-        if (old_words && newly_reserved().count(t.text)) {
+        if (auto it = legacy_functions().find(t.text); it != legacy_functions().end()) {
+            t.text = it->second;
+            continue;
+        }
+        if (must_rename(t.text, original, out.target)) {
             std::string renamed = "_gs_" + t.text;
             out.renamed[renamed] = t.text;
             t.text = renamed;
@@ -349,10 +199,9 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             fail("{} line {}: identifier {} uses the prefix _gs_, which the simulator reserves",
                  label, t.line, t.text);
         }
-        if (!legacy) continue;
-        if (auto it = legacy_functions().find(t.text); it != legacy_functions().end()) {
-            t.text = it->second;
-        } else if (t.text == "gl_FragColor" && stage == Stage::Fragment) {
+        // The legacy names, wherever a source uses them (a compatibility
+        // profile keeps them at every version; the target has none of them).
+        if (t.text == "gl_FragColor" && stage == Stage::Fragment) {
             t.text = "_gs_FragColor";
             uses_frag_color = true;
         } else if (t.text == "gl_FragData" && stage == Stage::Fragment) {

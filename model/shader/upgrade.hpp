@@ -16,8 +16,10 @@
 //   - gl_FragColor / gl_FragData -> declared outputs at location 0;
 //     gl_FragDepthEXT -> gl_FragDepth;
 //   - drops #version (re-emitted) and #extension lines for what became core;
-//   - renames user identifiers that the new version reserves (e.g. a sampler
-//     called "sample") to _gs_<name>.
+//   - renames user identifiers that the target dialect takes for a keyword,
+//     a reserved word, a type or a built-in function but the source's does
+//     not (e.g. a sampler called "sample", a parameter called "sampler") to
+//     _gs_<name> (glsl_words.hpp decides which).
 // Nothing moves between lines; a #line directive after the inserted
 // declarations keeps every original line number.
 

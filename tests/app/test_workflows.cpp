@@ -605,6 +605,31 @@ TEST(Snapshot, WritesWhatEachCallLeftInTheDrawFramebufferAndChangesNoFigure) {
         cout.find(fmt::format("{:>10} {:>10.2f}", c[1], std::numeric_limits<double>::infinity())),
         std::string::npos)
         << cout;
+    // --json: each image's figures and its first worst pixel. A reference
+    // whose snapshot of the draw is the red of the clear before it: every
+    // pixel is off by 255 in red and green, the first at the bottom left.
+    const fs::path ref = d / "ref";
+    fs::create_directories(ref);
+    fs::copy_file(all / "snapshots" / app::snapshot_name(c[0]), ref / app::snapshot_name(c[1]));
+    fs::copy_file(all / "snapshots" / app::snapshot_name(c[3]), ref / app::snapshot_name(c[3]));
+    const fs::path js = d / "compare.json";
+    ASSERT_EQ(gpusim("compare " + ref.string() + " " + all.string() + " --json " + js.string(),
+                     d / "log.txt")
+                  .first,
+              0);
+    const auto j = nlohmann::json::parse(slurp(js));
+    ASSERT_EQ(j.size(), 2u) << j.dump();
+    EXPECT_EQ(j[0]["call"], c[1]);
+    EXPECT_EQ(j[0]["max_error"], 255);
+    EXPECT_EQ(j[0]["worst"]["ours"], (std::vector<int>{0, 255, 0}));
+    EXPECT_EQ(j[0]["worst"]["reference"], (std::vector<int>{255, 0, 0}));
+    EXPECT_EQ(j[0]["worst"]["x"], 0);
+    EXPECT_EQ(j[0]["worst"]["y"], 15);  // the first row of the PNG, the top in GL terms
+    EXPECT_EQ(j[1]["call"], c[3]);
+    EXPECT_TRUE(j[1]["psnr"].is_null()) << "identical: infinite PSNR, null in JSON";
+    EXPECT_EQ(j[1]["max_error"], 0);
+    EXPECT_FALSE(j[1].contains("worst"));
+
     const auto [brc, bout] =
         gpusim("run " + tr + " -o " + (d / "bad").string() + " --snapshot 12,fram", d / "log.txt");
     EXPECT_NE(brc, 0);

@@ -27,7 +27,7 @@ TEST(Tokens, JoinGivesTheSourceBack) {
 TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
     std::string pre =
         "\nprecision mediump float;\nattribute vec4 a, b;\nvarying highp vec2 uv[2];\n"
-        "uniform sampler2D sample;\nvoid main() {\n  gl_Position = a + b + texture2D(sample, "
+        "uniform sampler2D texture;\nvoid main() {\n  gl_Position = a + b + texture2D(texture, "
         "uv[0]);\n}\n";
     LocationPlan plan;
     plan.inputs = {{"a", 3}};
@@ -41,8 +41,10 @@ TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
     // b has no binding: the lowest free location.
     EXPECT_NE(s.find("layout(location = 0) in vec4 b;"), std::string::npos) << s;
     EXPECT_NE(s.find("layout(location = 5) out highp vec2 uv[2];"), std::string::npos) << s;
-    EXPECT_NE(s.find("texture(_gs_sample, uv[0])"), std::string::npos) << s;
-    EXPECT_EQ(up.renamed.at("_gs_sample"), "sample");
+    // texture() is a built-in function of ES 3.00 and later, so the sampler
+    // of that name must not hide the call texture2D() becomes.
+    EXPECT_NE(s.find("texture(_gs_texture, uv[0])"), std::string::npos) << s;
+    EXPECT_EQ(up.renamed.at("_gs_texture"), "texture");
     // Everything after "#line 1" is on its original line.
     auto body = s.substr(s.find("#line 1\n") + 8);
     EXPECT_EQ(std::count(body.begin(), body.end(), '\n'), std::count(pre.begin(), pre.end(), '\n'));
@@ -50,6 +52,40 @@ TEST(Upgrade, Es100BecomesEs310OnTheSameLines) {
         return std::count(text.begin(), text.begin() + long(text.find(what)), '\n');
     };
     EXPECT_EQ(line_of(body, "gl_Position"), line_of(pre, "gl_Position"));
+}
+
+// Only words the target takes are renamed, as glslang decides for each
+// dialect: "sample" is reserved in GLSL ES 3.10 (a keyword from 3.20 on,
+// §3.7) and "smooth" a keyword from ES 3.00 on, but neither is in ES 1.00
+// (§3.8), so both move; "float16_t" is a type only where
+// GL_EXT_shader_explicit_arithmetic_types is enabled, so it stays a name.
+TEST(Upgrade, RenamesOnlyWordsTheTargetTakes) {
+    std::string pre =
+        "precision mediump float;\nuniform sampler2D sample;\nvarying vec2 smooth;\n"
+        "void main() { float float16_t = 0.5;\n"
+        "  gl_FragColor = texture2D(sample, smooth) * float16_t; }\n";
+    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {100, true},
+                               LocationPlan{{{"smooth", 0}}, {}, {}}, "fs");
+    EXPECT_NE(up.source.find("texture(_gs_sample, _gs_smooth) * float16_t"), std::string::npos)
+        << up.source;
+    EXPECT_EQ(up.renamed.at("_gs_sample"), "sample");
+    EXPECT_EQ(up.renamed.at("_gs_smooth"), "smooth");
+    EXPECT_EQ(up.renamed.size(), 2u);
+}
+
+// A desktop 1.50 shader using the 1.30 interpolation qualifiers keeps them:
+// "smooth", "flat" and "noperspective" are keywords in the source dialect
+// too (GLSL 1.50 §3.6), so they are qualifiers, not names to move.
+TEST(Upgrade, Glsl150QualifiersStayQualifiers) {
+    std::string pre =
+        "in vec4 p;\nsmooth out float s;\nflat out int f;\nnoperspective out vec2 n;\n"
+        "void main() { s = p.x; f = 1; n = p.xy; gl_Position = p; }\n";
+    LocationPlan plan;
+    plan.inputs = {{"p", 0}};
+    Upgraded up = upgrade_glsl(pre, Stage::Vertex, {150, false}, plan, "vs");
+    EXPECT_TRUE(up.renamed.empty());
+    EXPECT_NE(up.source.find("smooth out float s;"), std::string::npos) << up.source;
+    EXPECT_NE(up.source.find("flat out int f;"), std::string::npos) << up.source;
 }
 
 TEST(Upgrade, FragColorBecomesAnOutput) {
