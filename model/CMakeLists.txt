@@ -2,6 +2,7 @@
 
 add_library(gpusim_common STATIC
   common/bytes.cpp
+  common/half.cpp
 )
 target_include_directories(gpusim_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gpusim_common PUBLIC fmt::fmt)

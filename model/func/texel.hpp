@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 
+#include "common/half.hpp"
 #include "gcs/formats.hpp"
 
 namespace gpusim::func {
@@ -36,7 +37,7 @@ void write_stencil(gcs::Format f, uint8_t s, uint8_t* p);
 float depth_resolution(gcs::Format f);
 uint32_t stencil_bits(gcs::Format f);
 
-float half_to_float(uint16_t h);
-uint16_t float_to_half(float f);
+using gpusim::float_to_half;
+using gpusim::half_to_float;
 
 }  // namespace gpusim::func

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "common/error.hpp"
+#include "common/half.hpp"
 
 namespace gpusim::isa {
 
@@ -48,6 +49,17 @@ inline uint32_t B(bool b) {
     return b ? 0xffffffffu : 0u;
 }
 
+// The low `bits` bits set (bits >= 32: all of them).
+inline uint32_t low_ones(uint32_t bits) {
+    return bits >= 32 ? ~0u : (1u << bits) - 1u;
+}
+inline uint32_t bit_reverse(uint32_t a) {
+    a = ((a >> 1) & 0x55555555u) | ((a & 0x55555555u) << 1);
+    a = ((a >> 2) & 0x33333333u) | ((a & 0x33333333u) << 2);
+    a = ((a >> 4) & 0x0f0f0f0fu) | ((a & 0x0f0f0f0fu) << 4);
+    a = ((a >> 8) & 0x00ff00ffu) | ((a & 0x00ff00ffu) << 8);
+    return (a >> 16) | (a << 16);
+}
 inline uint32_t f2i(float f) {
     if (std::isnan(f)) return 0;
     if (f >= 2147483647.0f) return 0x7fffffffu;
@@ -530,6 +542,57 @@ struct Exec {
                     break;
                 case Op::U2F:
                     u1(in, [](uint32_t a) { return U(float(a)); });
+                    break;
+                case Op::F2F16:
+                    u1(in, [](uint32_t a) { return uint32_t(float_to_half(F(a))); });
+                    break;
+                case Op::F162F:
+                    u1(in, [](uint32_t a) { return U(half_to_float(uint16_t(a))); });
+                    break;
+                case Op::BITCNT:
+                    u1(in, [](uint32_t a) { return uint32_t(std::popcount(a)); });
+                    break;
+                case Op::BREV:
+                    u1(in, bit_reverse);
+                    break;
+                case Op::BFEU:
+                    u3(in, [](uint32_t a, uint32_t off, uint32_t bits) {
+                        return bits == 0 || off >= 32 ? 0u : (a >> off) & low_ones(bits);
+                    });
+                    break;
+                case Op::BFES:
+                    u3(in, [](uint32_t a, uint32_t off, uint32_t bits) {
+                        if (bits == 0 || bits > 32 || off + bits > 32) return 0u;
+                        return uint32_t(int32_t(a << (32 - off - bits)) >> (32 - bits));
+                    });
+                    break;
+                case Op::BFM:
+                    u2(in, [](uint32_t off, uint32_t bits) {
+                        return off >= 32 ? 0u : low_ones(bits) << off;
+                    });
+                    break;
+                case Op::FLSB:
+                    u1(in, [](uint32_t a) { return a ? uint32_t(std::countr_zero(a)) : ~0u; });
+                    break;
+                case Op::FMSBU:
+                    u1(in,
+                       [](uint32_t a) { return a ? 31u - uint32_t(std::countl_zero(a)) : ~0u; });
+                    break;
+                case Op::FMSBS:
+                    u1(in, [](uint32_t a) {
+                        const uint32_t v = int32_t(a) < 0 ? ~a : a;
+                        return v ? 31u - uint32_t(std::countl_zero(v)) : ~0u;
+                    });
+                    break;
+                case Op::UMULHI:
+                    u2(in, [](uint32_t a, uint32_t b) {
+                        return uint32_t((uint64_t(a) * uint64_t(b)) >> 32);
+                    });
+                    break;
+                case Op::IMULHI:
+                    u2(in, [](uint32_t a, uint32_t b) {
+                        return uint32_t(uint64_t(int64_t(int32_t(a)) * int64_t(int32_t(b))) >> 32);
+                    });
                     break;
                 case Op::RCP:
                     u1(in, [](uint32_t a) { return U(1.0f / F(a)); });

@@ -23,93 +23,105 @@ inline constexpr size_t kNumClasses = static_cast<size_t>(OpClass::Count);
 const char* class_name(OpClass c);
 
 // X(name, class, number of register sources, description)
-#define GPUSIM_ISA_OPS(X)                                                             \
-    X(MOV, Alu, 1, "d = a")                                                           \
-    X(FADD, Alu, 2, "d = a + b (f32)")                                                \
-    X(FSUB, Alu, 2, "d = a - b")                                                      \
-    X(FMUL, Alu, 2, "d = a * b")                                                      \
-    X(FMAD, Alu, 3, "d = a * b + c, two roundings")                                   \
-    X(FFMA, Alu, 3, "d = a * b + c, one rounding (fma())")                            \
-    X(FMIN, Alu, 2, "d = min(a, b); a NaN operand gives the other")                   \
-    X(FMAX, Alu, 2, "d = max(a, b); a NaN operand gives the other")                   \
-    X(FABS, Alu, 1, "d = |a|")                                                        \
-    X(FNEG, Alu, 1, "d = -a")                                                         \
-    X(FSAT, Alu, 1, "d = clamp(a, 0, 1); NaN gives 0")                                \
-    X(FFLOOR, Alu, 1, "d = floor(a)")                                                 \
-    X(FCEIL, Alu, 1, "d = ceil(a)")                                                   \
-    X(FTRUNC, Alu, 1, "d = trunc(a)")                                                 \
-    X(FRNDE, Alu, 1, "d = round half to even(a)")                                     \
-    X(FFRACT, Alu, 1, "d = a - floor(a)")                                             \
-    X(FSIGN, Alu, 1, "d = sign(a)")                                                   \
-    X(FEQ, Alu, 2, "d = a == b (ordered) ? ~0 : 0")                                   \
-    X(FNE, Alu, 2, "d = a != b (unordered: true when either is NaN)")                 \
-    X(FLT, Alu, 2, "d = a < b (ordered)")                                             \
-    X(FLE, Alu, 2, "d = a <= b (ordered)")                                            \
-    X(FGT, Alu, 2, "d = a > b (ordered)")                                             \
-    X(FGE, Alu, 2, "d = a >= b (ordered)")                                            \
-    X(FUNORD, Alu, 2, "d = isnan(a) || isnan(b)")                                     \
-    X(FISNAN, Alu, 1, "d = isnan(a)")                                                 \
-    X(FISINF, Alu, 1, "d = isinf(a)")                                                 \
-    X(SEL, Alu, 3, "d = a ? b : c (a is a 0 / ~0 mask)")                              \
-    X(IADD, Alu, 2, "d = a + b (i32, wrapping)")                                      \
-    X(ISUB, Alu, 2, "d = a - b")                                                      \
-    X(IMUL, Alu, 2, "d = a * b (low 32 bits)")                                        \
-    X(IDIV, Alu, 2, "d = a / b signed, toward zero; b == 0 gives -1")                 \
-    X(UDIV, Alu, 2, "d = a / b unsigned; b == 0 gives ~0")                            \
-    X(IREM, Alu, 2, "d = a - b * (a / b) signed (sign of a); b == 0 gives a")         \
-    X(IMOD, Alu, 2, "d = a mod b signed (sign of b); b == 0 gives a")                 \
-    X(UMOD, Alu, 2, "d = a % b unsigned; b == 0 gives a")                             \
-    X(INEG, Alu, 1, "d = -a")                                                         \
-    X(IABS, Alu, 1, "d = |a|")                                                        \
-    X(ISIGN, Alu, 1, "d = sign(a)")                                                   \
-    X(IMIN, Alu, 2, "d = min(a, b) signed")                                           \
-    X(IMAX, Alu, 2, "d = max(a, b) signed")                                           \
-    X(UMIN, Alu, 2, "d = min(a, b) unsigned")                                         \
-    X(UMAX, Alu, 2, "d = max(a, b) unsigned")                                         \
-    X(AND, Alu, 2, "d = a & b")                                                       \
-    X(OR, Alu, 2, "d = a | b")                                                        \
-    X(XOR, Alu, 2, "d = a ^ b")                                                       \
-    X(NOT, Alu, 1, "d = ~a")                                                          \
-    X(SHL, Alu, 2, "d = a << (b & 31)")                                               \
-    X(SHR, Alu, 2, "d = a >> (b & 31) logical")                                       \
-    X(ASR, Alu, 2, "d = a >> (b & 31) arithmetic")                                    \
-    X(IEQ, Alu, 2, "d = a == b ? ~0 : 0")                                             \
-    X(INE, Alu, 2, "d = a != b")                                                      \
-    X(ILT, Alu, 2, "d = a < b signed")                                                \
-    X(ILE, Alu, 2, "d = a <= b signed")                                               \
-    X(ULT, Alu, 2, "d = a < b unsigned")                                              \
-    X(ULE, Alu, 2, "d = a <= b unsigned")                                             \
-    X(F2I, Alu, 1, "d = (i32)a, toward zero, saturating; NaN gives 0")                \
-    X(F2U, Alu, 1, "d = (u32)a, toward zero, saturating; NaN gives 0")                \
-    X(I2F, Alu, 1, "d = (f32)(i32)a")                                                 \
-    X(U2F, Alu, 1, "d = (f32)(u32)a")                                                 \
-    X(RCP, Sfu, 1, "d = 1 / a")                                                       \
-    X(RSQ, Sfu, 1, "d = 1 / sqrt(a)")                                                 \
-    X(SQRT, Sfu, 1, "d = sqrt(a)")                                                    \
-    X(EXP2, Sfu, 1, "d = 2^a")                                                        \
-    X(LOG2, Sfu, 1, "d = log2(a)")                                                    \
-    X(SIN, Sfu, 1, "d = sin(a), a in radians")                                        \
-    X(COS, Sfu, 1, "d = cos(a), a in radians")                                        \
-    X(DDX, Alu, 1, "d = horizontal difference of a across the 2x2 quad")              \
-    X(DDY, Alu, 1, "d = vertical difference of a across the 2x2 quad")                \
-    X(IPA, Interp, 0, "d = input varying imm, interpolated at the lane's pixel")      \
-    X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")            \
-    X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")              \
-    X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")              \
-    X(LDPI, Memory, 1, "d = patch input dword imm + a (tessellation stages)")         \
-    X(LDPO, Memory, 1, "d = patch output dword imm + a (tessellation control)")       \
-    X(STPO, Memory, 2, "patch output dword imm + a = b (tessellation control)")       \
-    X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]") \
-    X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")       \
-    X(KILL, Branch, 1, "discard the lanes where a is true")                           \
-    X(IF, Branch, 1, "lanes where a is false wait for ELSE/ENDIF")                    \
-    X(ELSE, Branch, 0, "swap to the lanes that skipped the IF")                       \
-    X(ENDIF, Branch, 0, "reconverge")                                                 \
-    X(LOOP, Branch, 0, "start of a loop")                                             \
-    X(BREAK, Branch, 1, "lanes where a is true leave the loop")                       \
-    X(CONT, Branch, 1, "lanes where a is true skip to the loop's continue block")     \
-    X(CONTJOIN, Branch, 0, "the continue block: lanes that took CONT rejoin")         \
-    X(ENDLOOP, Branch, 0, "repeat while any lane is still in the loop")               \
+#define GPUSIM_ISA_OPS(X)                                                              \
+    X(MOV, Alu, 1, "d = a")                                                            \
+    X(FADD, Alu, 2, "d = a + b (f32)")                                                 \
+    X(FSUB, Alu, 2, "d = a - b")                                                       \
+    X(FMUL, Alu, 2, "d = a * b")                                                       \
+    X(FMAD, Alu, 3, "d = a * b + c, two roundings")                                    \
+    X(FFMA, Alu, 3, "d = a * b + c, one rounding (fma())")                             \
+    X(FMIN, Alu, 2, "d = min(a, b); a NaN operand gives the other")                    \
+    X(FMAX, Alu, 2, "d = max(a, b); a NaN operand gives the other")                    \
+    X(FABS, Alu, 1, "d = |a|")                                                         \
+    X(FNEG, Alu, 1, "d = -a")                                                          \
+    X(FSAT, Alu, 1, "d = clamp(a, 0, 1); NaN gives 0")                                 \
+    X(FFLOOR, Alu, 1, "d = floor(a)")                                                  \
+    X(FCEIL, Alu, 1, "d = ceil(a)")                                                    \
+    X(FTRUNC, Alu, 1, "d = trunc(a)")                                                  \
+    X(FRNDE, Alu, 1, "d = round half to even(a)")                                      \
+    X(FFRACT, Alu, 1, "d = a - floor(a)")                                              \
+    X(FSIGN, Alu, 1, "d = sign(a)")                                                    \
+    X(FEQ, Alu, 2, "d = a == b (ordered) ? ~0 : 0")                                    \
+    X(FNE, Alu, 2, "d = a != b (unordered: true when either is NaN)")                  \
+    X(FLT, Alu, 2, "d = a < b (ordered)")                                              \
+    X(FLE, Alu, 2, "d = a <= b (ordered)")                                             \
+    X(FGT, Alu, 2, "d = a > b (ordered)")                                              \
+    X(FGE, Alu, 2, "d = a >= b (ordered)")                                             \
+    X(FUNORD, Alu, 2, "d = isnan(a) || isnan(b)")                                      \
+    X(FISNAN, Alu, 1, "d = isnan(a)")                                                  \
+    X(FISINF, Alu, 1, "d = isinf(a)")                                                  \
+    X(SEL, Alu, 3, "d = a ? b : c (a is a 0 / ~0 mask)")                               \
+    X(IADD, Alu, 2, "d = a + b (i32, wrapping)")                                       \
+    X(ISUB, Alu, 2, "d = a - b")                                                       \
+    X(IMUL, Alu, 2, "d = a * b (low 32 bits)")                                         \
+    X(IDIV, Alu, 2, "d = a / b signed, toward zero; b == 0 gives -1")                  \
+    X(UDIV, Alu, 2, "d = a / b unsigned; b == 0 gives ~0")                             \
+    X(IREM, Alu, 2, "d = a - b * (a / b) signed (sign of a); b == 0 gives a")          \
+    X(IMOD, Alu, 2, "d = a mod b signed (sign of b); b == 0 gives a")                  \
+    X(UMOD, Alu, 2, "d = a % b unsigned; b == 0 gives a")                              \
+    X(INEG, Alu, 1, "d = -a")                                                          \
+    X(IABS, Alu, 1, "d = |a|")                                                         \
+    X(ISIGN, Alu, 1, "d = sign(a)")                                                    \
+    X(IMIN, Alu, 2, "d = min(a, b) signed")                                            \
+    X(IMAX, Alu, 2, "d = max(a, b) signed")                                            \
+    X(UMIN, Alu, 2, "d = min(a, b) unsigned")                                          \
+    X(UMAX, Alu, 2, "d = max(a, b) unsigned")                                          \
+    X(AND, Alu, 2, "d = a & b")                                                        \
+    X(OR, Alu, 2, "d = a | b")                                                         \
+    X(XOR, Alu, 2, "d = a ^ b")                                                        \
+    X(NOT, Alu, 1, "d = ~a")                                                           \
+    X(SHL, Alu, 2, "d = a << (b & 31)")                                                \
+    X(SHR, Alu, 2, "d = a >> (b & 31) logical")                                        \
+    X(ASR, Alu, 2, "d = a >> (b & 31) arithmetic")                                     \
+    X(IEQ, Alu, 2, "d = a == b ? ~0 : 0")                                              \
+    X(INE, Alu, 2, "d = a != b")                                                       \
+    X(ILT, Alu, 2, "d = a < b signed")                                                 \
+    X(ILE, Alu, 2, "d = a <= b signed")                                                \
+    X(ULT, Alu, 2, "d = a < b unsigned")                                               \
+    X(ULE, Alu, 2, "d = a <= b unsigned")                                              \
+    X(F2I, Alu, 1, "d = (i32)a, toward zero, saturating; NaN gives 0")                 \
+    X(F2U, Alu, 1, "d = (u32)a, toward zero, saturating; NaN gives 0")                 \
+    X(I2F, Alu, 1, "d = (f32)(i32)a")                                                  \
+    X(U2F, Alu, 1, "d = (f32)(u32)a")                                                  \
+    X(F2F16, Alu, 1, "d = a as binary16 bits (low half), to nearest even")             \
+    X(F162F, Alu, 1, "d = the binary16 in a's low half, as f32")                       \
+    X(BITCNT, Alu, 1, "d = number of bits set in a")                                   \
+    X(BREV, Alu, 1, "d = a with its 32 bits reversed")                                 \
+    X(BFEU, Alu, 3, "d = b-th to (b+c-1)-th bits of a, zero-extended; c == 0 gives 0") \
+    X(BFES, Alu, 3, "d = the same field, sign-extended")                               \
+    X(BFM, Alu, 2, "d = b ones shifted left by a (b == 32: all ones)")                 \
+    X(FLSB, Alu, 1, "d = index of a's lowest set bit; a == 0 gives -1")                \
+    X(FMSBU, Alu, 1, "d = index of a's highest set bit; a == 0 gives -1")              \
+    X(FMSBS, Alu, 1, "d = highest bit differing from the sign; 0 and -1 give -1")      \
+    X(UMULHI, Alu, 2, "d = high 32 bits of a * b unsigned")                            \
+    X(IMULHI, Alu, 2, "d = high 32 bits of a * b signed")                              \
+    X(RCP, Sfu, 1, "d = 1 / a")                                                        \
+    X(RSQ, Sfu, 1, "d = 1 / sqrt(a)")                                                  \
+    X(SQRT, Sfu, 1, "d = sqrt(a)")                                                     \
+    X(EXP2, Sfu, 1, "d = 2^a")                                                         \
+    X(LOG2, Sfu, 1, "d = log2(a)")                                                     \
+    X(SIN, Sfu, 1, "d = sin(a), a in radians")                                         \
+    X(COS, Sfu, 1, "d = cos(a), a in radians")                                         \
+    X(DDX, Alu, 1, "d = horizontal difference of a across the 2x2 quad")               \
+    X(DDY, Alu, 1, "d = vertical difference of a across the 2x2 quad")                 \
+    X(IPA, Interp, 0, "d = input varying imm, interpolated at the lane's pixel")       \
+    X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")             \
+    X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")               \
+    X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")               \
+    X(LDPI, Memory, 1, "d = patch input dword imm + a (tessellation stages)")          \
+    X(LDPO, Memory, 1, "d = patch output dword imm + a (tessellation control)")        \
+    X(STPO, Memory, 2, "patch output dword imm + a = b (tessellation control)")        \
+    X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]")  \
+    X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")        \
+    X(KILL, Branch, 1, "discard the lanes where a is true")                            \
+    X(IF, Branch, 1, "lanes where a is false wait for ELSE/ENDIF")                     \
+    X(ELSE, Branch, 0, "swap to the lanes that skipped the IF")                        \
+    X(ENDIF, Branch, 0, "reconverge")                                                  \
+    X(LOOP, Branch, 0, "start of a loop")                                              \
+    X(BREAK, Branch, 1, "lanes where a is true leave the loop")                        \
+    X(CONT, Branch, 1, "lanes where a is true skip to the loop's continue block")      \
+    X(CONTJOIN, Branch, 0, "the continue block: lanes that took CONT rejoin")          \
+    X(ENDLOOP, Branch, 0, "repeat while any lane is still in the loop")                \
     X(END, Branch, 0, "end of the program")
 
 enum class Op : uint8_t {

@@ -9,10 +9,13 @@
 #include <spirv-tools/optimizer.hpp>
 
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <regex>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "common/error.hpp"
 #include "gcs/registers.hpp"
@@ -121,9 +124,119 @@ std::string format_log(const std::string& label, Stage stage, const std::string&
     return out;
 }
 
+// Extensions whose features are core in the upgrade's target (GLSL 4.50,
+// GLSL ES 3.20) and that a source may name at an earlier version.
+const std::set<std::string>& core_in_target() {
+    static const std::set<std::string> s = {
+        "GL_ARB_arrays_of_arrays",
+        "GL_ARB_conservative_depth",
+        "GL_ARB_cull_distance",
+        "GL_ARB_derivative_control",
+        "GL_ARB_enhanced_layouts",
+        "GL_ARB_explicit_attrib_location",
+        "GL_ARB_explicit_uniform_location",
+        "GL_ARB_fragment_coord_conventions",
+        "GL_ARB_fragment_layer_viewport",
+        "GL_ARB_gpu_shader5",
+        "GL_ARB_sample_shading",
+        "GL_ARB_separate_shader_objects",
+        "GL_ARB_shader_bit_encoding",
+        "GL_ARB_shader_texture_image_samples",
+        "GL_ARB_shading_language_420pack",
+        "GL_ARB_shading_language_packing",
+        "GL_ARB_tessellation_shader",
+        "GL_ARB_texture_cube_map_array",
+        "GL_ARB_texture_gather",
+        "GL_ARB_texture_multisample",
+        "GL_ARB_texture_query_levels",
+        "GL_ARB_texture_query_lod",
+        "GL_ARB_uniform_buffer_object",
+        "GL_ARB_viewport_array",
+        "GL_OES_sample_variables",
+        "GL_OES_shader_multisample_interpolation",
+        "GL_OES_geometry_shader",
+        "GL_EXT_geometry_shader",
+        "GL_OES_tessellation_shader",
+        "GL_EXT_tessellation_shader",
+        "GL_OES_texture_cube_map_array",
+        "GL_EXT_texture_cube_map_array",
+        "GL_OES_shader_io_blocks",
+        "GL_EXT_shader_io_blocks",
+        "GL_OES_gpu_shader5",
+        "GL_EXT_gpu_shader5",
+    };
+    return s;
+}
+
+// Whether glslang's preprocessor accepts `#extension name : require` at `v`.
+bool glslang_knows(const std::string& name, GlslVersion v, EShLanguage lang) {
+    static std::mutex mutex;
+    static std::map<std::tuple<std::string, int, bool, int>, bool> known;
+    const auto key = std::make_tuple(name, v.number, v.es, int(lang));
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = known.find(key); it != known.end()) return it->second;
+    const std::string text = fmt::format("#version {}{}\n#extension {} : require\n", v.number,
+                                         v.es && v.number >= 300 ? " es" : "", name);
+    glslang::TShader s(lang);
+    const char* str = text.c_str();
+    s.setStrings(&str, 1);
+    std::string out;
+    glslang::TShader::ForbidIncluder includer;
+    const EProfile profile = v.es ? EEsProfile : (v.number >= 150 ? ECoreProfile : ENoProfile);
+    const bool ok = s.preprocess(GetDefaultResources(), v.number, profile, false, false,
+                                 EShMsgDefault, &out, includer);
+    return known[key] = ok;
+}
+
+// The source as Mesa's preprocessor reads it, for glslang's: a backslash
+// before a newline joins the lines at every version (glcpp does; glslang only
+// from GLSL 4.20 and ES 3.00, whose §3.2 introduced it), and an #extension
+// line requiring an extension that is core in the target but unknown to
+// glslang at the source's version only enables it (glslang warns of an
+// unknown extension enabled, and fails one required; the upgraded text is
+// compiled where the extension's features are core). Every line keeps its
+// number: the joined lines' newlines follow the joined line.
+std::string mesa_source(const std::string& src, GlslVersion v, EShLanguage lang) {
+    std::string out;
+    out.reserve(src.size());
+    int owed = 0;
+    for (size_t i = 0; i < src.size(); ++i) {
+        if (src[i] == '\\' &&
+            (src.compare(i + 1, 1, "\n") == 0 || src.compare(i + 1, 2, "\r\n") == 0)) {
+            i += src[i + 1] == '\r' ? 2 : 1;
+            ++owed;
+            continue;
+        }
+        out += src[i];
+        if (src[i] == '\n') {
+            out.append(size_t(owed), '\n');
+            owed = 0;
+        }
+    }
+    out.append(size_t(owed), '\n');
+    // #extension lines.
+    std::string res;
+    size_t pos = 0;
+    while (pos < out.size()) {
+        size_t end = out.find('\n', pos);
+        if (end == std::string::npos) end = out.size();
+        std::string line = out.substr(pos, end - pos);
+        static const std::regex ext(R"(^\s*#\s*extension\s+(\w+)\s*:\s*(\w+)\s*$)");
+        std::smatch m;
+        if (std::regex_match(line, m, ext) && core_in_target().count(m[1].str()) &&
+            m[2] != "disable" && !glslang_knows(m[1].str(), v, lang))
+            line = "#extension " + m[1].str() + " : enable";
+        res += line;
+        if (end < out.size()) res += '\n';
+        pos = end + 1;
+    }
+    return res;
+}
+
 std::string preprocess(const ShaderSource& sh, GlslVersion v) {
     glslang::TShader s(language(sh.stage));
-    const char* text = sh.source.c_str();
+    const std::string source = mesa_source(sh.source, v, language(sh.stage));
+    const char* text = source.c_str();
     s.setStrings(&text, 1);
     std::string out;
     glslang::TShader::ForbidIncluder includer;

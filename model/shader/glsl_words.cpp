@@ -199,10 +199,13 @@ bool has_builtin(const Since& s, GlslVersion v) {
 
 }  // namespace
 
-bool takes_as_name(const std::string& word, GlslVersion v, bool vulkan) {
+bool takes_as_name(const std::string& word, GlslVersion v, bool vulkan,
+                   const std::vector<std::string>& extensions) {
     static std::mutex mutex;
-    static std::map<std::tuple<std::string, int, bool, bool>, bool> cache;
-    const auto key = std::make_tuple(word, v.number, v.es, vulkan);
+    static std::map<std::tuple<std::string, int, bool, bool, std::string>, bool> cache;
+    std::string ext_key;
+    for (const auto& e : extensions) ext_key += e + " ";
+    const auto key = std::make_tuple(word, v.number, v.es, vulkan, ext_key);
     {
         std::lock_guard<std::mutex> lock(mutex);
         if (auto it = cache.find(key); it != cache.end()) return it->second;
@@ -214,8 +217,9 @@ bool takes_as_name(const std::string& word, GlslVersion v, bool vulkan) {
         glslang::TShader s(EShLangVertex);
         // GLSL ES 1.00 names no profile (its §3.4); later ES versions say "es".
         const bool profile = v.es && v.number >= 300;
-        const std::string text = "#version " + std::to_string(v.number) +
-                                 (profile ? " es\n" : "\n") + "void main() { int " + word + "; }\n";
+        std::string text = "#version " + std::to_string(v.number) + (profile ? " es\n" : "\n");
+        for (const auto& e : extensions) text += "#extension " + e + " : enable\n";
+        text += "void main() { int " + word + "; }\n";
         const char* str = text.c_str();
         s.setStrings(&str, 1);
         EShMessages msgs = EShMsgDefault;
@@ -233,12 +237,15 @@ bool takes_as_name(const std::string& word, GlslVersion v, bool vulkan) {
     return ok;
 }
 
-bool must_rename(const std::string& word, GlslVersion source, GlslVersion target) {
-    if (source == target) return false;
+bool must_rename(const std::string& word, const SourceDialect& source, GlslVersion target,
+                 bool declared) {
+    if (source.version == target && source.extensions.empty()) return false;
     if (auto it = builtin_functions().find(word); it != builtin_functions().end())
-        return has_builtin(it->second, target) && !has_builtin(it->second, source);
+        return declared && has_builtin(it->second, target) &&
+               !has_builtin(it->second, source.version);
     if (!candidates().count(word)) return false;
-    return !takes_as_name(word, target, true) && takes_as_name(word, source, false);
+    return !takes_as_name(word, target, true, {}) &&
+           takes_as_name(word, source.version, false, source.extensions);
 }
 
 }  // namespace gpusim::shader

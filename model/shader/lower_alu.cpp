@@ -69,6 +69,10 @@ constexpr ComponentWise kComponentWise[] = {
     {spv::OpConvertFToU, Op::F2U, 1, false},
     {spv::OpConvertSToF, Op::I2F, 1, false},
     {spv::OpConvertUToF, Op::U2F, 1, false},
+    {spv::OpBitCount, Op::BITCNT, 1, false},
+    {spv::OpBitReverse, Op::BREV, 1, false},
+    {spv::OpBitFieldUExtract, Op::BFEU, 3, false},
+    {spv::OpBitFieldSExtract, Op::BFES, 3, false},
 };
 
 const ComponentWise* component_wise(spv::Op op) {
@@ -274,6 +278,44 @@ void Lowering::instruction(const Inst& in) {
             Val v;
             for (size_t i = 0; i < a.r.size(); ++i)
                 v.r.push_back(sel(c.r.size() == 1 ? c.r[0] : c.r.at(i), a.r[i], bb.r.at(i)));
+            return result(v);
+        }
+        case OpBitFieldInsert: {
+            // GLSL 4.60 §8.8: bits [offset, offset + bits - 1] of base
+            // replaced by the low bits of insert.
+            const Val& base = arg(0);
+            const Val& ins = arg(1);
+            const uint32_t off = scalar(in.operand(4)), bits = scalar(in.operand(5));
+            const uint32_t mask = emit(Op::BFM, off, bits);
+            Val v;
+            for (size_t i = 0; i < base.r.size(); ++i)
+                v.r.push_back(emit(Op::OR, emit(Op::AND, base.r[i], emit(Op::NOT, mask)),
+                                   emit(Op::AND, emit(Op::SHL, ins.r.at(i), off), mask)));
+            return result(v);
+        }
+        case OpIAddCarry:
+        case OpISubBorrow: {
+            // A struct of the wrapped result and the carry (borrow), 1 or 0.
+            const Val& a = arg(0);
+            const Val& b = arg(1);
+            Val v, carry;
+            for (size_t i = 0; i < a.r.size(); ++i) {
+                const uint32_t x = a.r[i], y = b.r.at(i);
+                const uint32_t r = emit(in.op == OpIAddCarry ? Op::IADD : Op::ISUB, x, y);
+                v.r.push_back(r);
+                carry.r.push_back(
+                    emit(Op::AND, in.op == OpIAddCarry ? emit(Op::ULT, r, x) : emit(Op::ULT, x, y),
+                         k(1)));
+            }
+            v.r.insert(v.r.end(), carry.r.begin(), carry.r.end());
+            return result(v);
+        }
+        case OpUMulExtended:
+        case OpSMulExtended: {
+            // A struct of the low and the high 32 bits of the 64-bit product.
+            Val v = cw2(Op::IMUL, arg(0), arg(1));
+            const Val hi = cw2(in.op == OpUMulExtended ? Op::UMULHI : Op::IMULHI, arg(0), arg(1));
+            v.r.insert(v.r.end(), hi.r.begin(), hi.r.end());
             return result(v);
         }
         case OpFOrdNotEqual:

@@ -273,8 +273,100 @@ Val Lowering::glsl(const Inst& in) {
         case GLSLstd450Fma:
             return cw3(Op::FFMA, a(0), a(1), a(2));
         case GLSLstd450Ldexp:
-            return each2(
-                [&](uint32_t x, uint32_t e) { return fmul(x, emit(Op::EXP2, emit(Op::I2F, e))); });
+            // x * 2^e in two steps of at most 2^127 each, so that an exponent
+            // beyond one float's range still scales a small x (as Mesa's
+            // NIR lowers ldexp): e clamped to [-254, 254].
+            return each2([&](uint32_t x, uint32_t e) {
+                uint32_t c = emit(Op::IMIN, emit(Op::IMAX, e, k(uint32_t(-254))), k(254));
+                uint32_t e1 = emit(Op::ASR, c, k(1)), e2 = emit(Op::ISUB, c, e1);
+                return fmul(fmul(x, emit(Op::EXP2, emit(Op::I2F, e1))),
+                            emit(Op::EXP2, emit(Op::I2F, e2)));
+            });
+        case GLSLstd450Frexp:
+        case GLSLstd450FrexpStruct: {
+            // x = significand * 2^exponent, significand in [0.5, 1) (GLSL
+            // 4.60 §8.3); zero gives zero and 0. The exponent field less 126,
+            // and the bits with the exponent of 0.5.
+            Val sig, ex;
+            for (uint32_t x : a(0).r) {
+                uint32_t zero = emit(Op::FEQ, x, kf(0));
+                uint32_t e = emit(Op::ISUB, emit(Op::BFEU, x, k(23), k(8)), k(126));
+                ex.r.push_back(sel(zero, k(0), e));
+                uint32_t m = emit(Op::OR, emit(Op::AND, x, k(0x807fffffu)), k(0x3f000000u));
+                sig.r.push_back(sel(zero, x, m));
+            }
+            if (op == GLSLstd450Frexp) {
+                store(pointer(in.operand(5)), ex);
+                return sig;
+            }
+            sig.r.insert(sig.r.end(), ex.r.begin(), ex.r.end());
+            return sig;
+        }
+        case GLSLstd450FindILsb:
+            return cw1(Op::FLSB, a(0));
+        case GLSLstd450FindSMsb:
+            return cw1(Op::FMSBS, a(0));
+        case GLSLstd450FindUMsb:
+            return cw1(Op::FMSBU, a(0));
+        // GLSL 4.60 §8.4: each component converted to a fixed-point field,
+        // the first in the least significant bits.
+        case GLSLstd450PackUnorm2x16:
+        case GLSLstd450PackSnorm2x16:
+        case GLSLstd450PackUnorm4x8:
+        case GLSLstd450PackSnorm4x8:
+        case GLSLstd450PackHalf2x16: {
+            const Val& v = a(0);
+            const uint32_t bits = 32 / uint32_t(v.r.size());
+            uint32_t acc = kNone;
+            for (size_t i = 0; i < v.r.size(); ++i) {
+                const uint32_t c = v.r[i];
+                uint32_t field;
+                if (op == GLSLstd450PackHalf2x16) {
+                    field = emit(Op::F2F16, c);
+                } else if (op == GLSLstd450PackUnorm2x16 || op == GLSLstd450PackUnorm4x8) {
+                    // round(clamp(c, 0, +1) * (2^bits - 1))
+                    const float scale = bits == 16 ? 65535.0f : 255.0f;
+                    field = emit(Op::F2U, emit(Op::FRNDE, fmul(emit(Op::FSAT, c), kf(scale))));
+                } else {
+                    // round(clamp(c, -1, +1) * (2^(bits-1) - 1)), two's complement
+                    const float scale = bits == 16 ? 32767.0f : 127.0f;
+                    uint32_t cl = emit(Op::FMIN, emit(Op::FMAX, c, kf(-1)), kf(1));
+                    field = emit(Op::AND, emit(Op::F2I, emit(Op::FRNDE, fmul(cl, kf(scale)))),
+                                 k((1u << bits) - 1));
+                }
+                if (i) field = emit(Op::SHL, field, k(uint32_t(i) * bits));
+                acc = acc == kNone ? field : emit(Op::OR, acc, field);
+            }
+            return Val{{acc}};
+        }
+        case GLSLstd450UnpackUnorm2x16:
+        case GLSLstd450UnpackSnorm2x16:
+        case GLSLstd450UnpackUnorm4x8:
+        case GLSLstd450UnpackSnorm4x8:
+        case GLSLstd450UnpackHalf2x16: {
+            const uint32_t p = scalar(in.operand(4));
+            const bool four = op == GLSLstd450UnpackUnorm4x8 || op == GLSLstd450UnpackSnorm4x8;
+            const uint32_t n = four ? 4 : 2, bits = 32 / n;
+            Val v;
+            for (uint32_t i = 0; i < n; ++i) {
+                const uint32_t at = k(i * bits), width = k(bits);
+                if (op == GLSLstd450UnpackHalf2x16) {
+                    v.r.push_back(emit(Op::F162F, emit(Op::BFEU, p, at, width)));
+                } else if (op == GLSLstd450UnpackUnorm2x16 || op == GLSLstd450UnpackUnorm4x8) {
+                    // f / (2^bits - 1), as f times the rounded reciprocal
+                    const float scale = bits == 16 ? 65535.0f : 255.0f;
+                    v.r.push_back(
+                        fmul(emit(Op::U2F, emit(Op::BFEU, p, at, width)), kf(1.0f / scale)));
+                } else {
+                    // clamp(f / (2^(bits-1) - 1), -1, +1)
+                    const float scale = bits == 16 ? 32767.0f : 127.0f;
+                    uint32_t f =
+                        fmul(emit(Op::I2F, emit(Op::BFES, p, at, width)), kf(1.0f / scale));
+                    v.r.push_back(emit(Op::FMIN, emit(Op::FMAX, f, kf(-1)), kf(1)));
+                }
+            }
+            return v;
+        }
         case GLSLstd450Length: {
             const Val& x = a(0);
             if (x.r.size() == 1) return Val{{emit(Op::FABS, x.r[0])}};

@@ -112,6 +112,23 @@ Directive parse_directive(const std::string& text) {
     return d;
 }
 
+// The names a source declares: each identifier right after a type or
+// another identifier ("float round;", "vec4 fma(", "S sample;"). A call
+// follows an operator, a bracket, a comma or a statement keyword.
+std::set<std::string> declared_names(const std::vector<Token>& toks) {
+    static const std::unordered_set<std::string> statements = {"return", "else", "do", "case"};
+    std::set<std::string> names;
+    const Token* prev = nullptr;
+    for (const auto& t : toks) {
+        if (t.blank() || t.kind == Token::Kind::Directive) continue;
+        if (t.is_ident() && prev && prev->is_ident() && !statements.count(prev->text) &&
+            !qualifiers().count(prev->text))
+            names.insert(t.text);
+        prev = &t;
+    }
+    return names;
+}
+
 }  // namespace
 
 std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslVersion) {
@@ -155,6 +172,7 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     std::vector<Token> toks = tokenize(preprocessed);
     std::vector<std::string> kept_extensions;
     bool draw_buffers_ext = false;
+    SourceDialect dialect{original, {}};
 
     // Directives: drop #version and the #extension lines for core features.
     for (auto& t : toks) {
@@ -165,6 +183,7 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         } else if (d.name == "extension") {
             std::string ext = d.words.empty() ? "" : d.words[0];
             std::string behavior = d.words.size() >= 3 ? d.words[2] : "";
+            if (ext != "all" && behavior != "disable") dialect.extensions.push_back(ext);
             if (ext == "GL_EXT_draw_buffers" && behavior != "disable") draw_buffers_ext = true;
             if (unsupported_extensions().count(ext) && behavior != "disable") {
                 fail("{} line {}: extension {} is not supported by the simulator", label, t.line,
@@ -183,13 +202,14 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     // target's Vulkan dialect, not a name to move), then the user identifiers
     // the target takes, then the other legacy names.
     bool uses_frag_color = false, uses_frag_data = false;
+    const std::set<std::string> declared = declared_names(toks);
     for (auto& t : toks) {
         if (!t.is_ident()) continue;
         if (auto it = legacy_functions().find(t.text); it != legacy_functions().end()) {
             t.text = it->second;
             continue;
         }
-        if (must_rename(t.text, original, out.target)) {
+        if (must_rename(t.text, dialect, out.target, declared.count(t.text) != 0)) {
             std::string renamed = "_gs_" + t.text;
             out.renamed[renamed] = t.text;
             t.text = renamed;

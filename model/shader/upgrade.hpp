@@ -3,8 +3,8 @@
 // Source-level upgrade of old GLSL dialects to ones glslang emits SPIR-V for,
 // in the way ANGLE translates between dialects:
 //
-//   GLSL ES 1.00, 3.00  ->  GLSL ES 3.10
-//   GLSL 1.10 - 3.20    ->  GLSL 3.30
+//   GLSL ES 1.00, 3.00  ->  GLSL ES 3.10 (later ES versions stay)
+//   GLSL 1.10 - 4.40    ->  GLSL 4.50 (later versions stay)
 //
 // It works on glslang's *preprocessed* text, so macros and #if have already
 // been resolved with the original version's rules (__VERSION__ is still the

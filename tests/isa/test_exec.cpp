@@ -264,6 +264,254 @@ TEST(Builtins, GlslEs3Additions) {
         in, 2e-3f, 2e-3f, 300);
 }
 
+namespace {
+
+// Runs `code`, GLSL ES 3.10 fragment statements that set `uvec2 r` from
+// the lane's integers a and b (flat uvec4 inputs), and compares r with
+// `ref` bit for bit (each 32-bit result leaves as two 16-bit halves).
+void check_bits(const std::string& code,
+                const std::function<std::array<uint32_t, 2>(glm::uvec4, glm::uvec4)>& ref,
+                const std::vector<std::pair<glm::uvec4, glm::uvec4>>& in) {
+    const std::string fs =
+        "#version 310 es\nprecision highp float;\nprecision highp int;\nflat in highp uvec4 "
+        "a;\nflat in highp uvec4 b;\nout vec4 o;\nvoid main() { uvec2 r;\n" +
+        code +
+        "\n  o = vec4(float(r.x & 0xffffu), float(r.x >> 16u), float(r.y & 0xffffu), "
+        "float(r.y >> 16u)); }\n";
+    FragmentRun run(fs, "flat out highp uvec4 a; flat out highp uvec4 b;");
+    auto bits = [](glm::uvec4 u) {
+        return std::vector<float>{std::bit_cast<float>(u.x), std::bit_cast<float>(u.y),
+                                  std::bit_cast<float>(u.z), std::bit_cast<float>(u.w)};
+    };
+    for (uint32_t l = 0; l < in.size(); ++l) {
+        run.input("a", l, bits(in[l].first));
+        run.input("b", l, bits(in[l].second));
+    }
+    run.run();
+    for (uint32_t l = 0; l < in.size(); ++l) {
+        const auto want = ref(in[l].first, in[l].second);
+        const auto got = run.color(l);
+        for (size_t i = 0; i < 2; ++i) {
+            const uint32_t g = uint32_t(got[2 * i]) | (uint32_t(got[2 * i + 1]) << 16);
+            EXPECT_EQ(g, want[i]) << code << "\nlane " << l << " component " << i << std::hex
+                                  << " a=(" << in[l].first.x << "," << in[l].first.y << ","
+                                  << in[l].first.z << "," << in[l].first.w << ") b=("
+                                  << in[l].second.x << "," << in[l].second.y << ")";
+        }
+    }
+}
+
+std::vector<std::pair<glm::uvec4, glm::uvec4>> words16(uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::vector<std::pair<glm::uvec4, glm::uvec4>> out(16);
+    for (auto& [a, b] : out) {
+        a = {rng(), rng(), rng(), rng()};
+        b = {rng(), rng(), rng(), rng()};
+    }
+    // The edges: zero, all ones, the sign bit alone, one.
+    out[0].first = {0u, ~0u, 0x80000000u, 1u};
+    out[1].first = {~0u, 0u, 1u, 0x80000000u};
+    out[2].second = {0u, 32u, 0u, 0u};  // offset 0, 32 bits
+    return out;
+}
+
+// Reference bit operations, one bit at a time, from GLSL ES 3.10 §8.8's words.
+uint32_t bit(uint32_t v, uint32_t i) {
+    return (v >> i) & 1u;
+}
+uint32_t ref_find_lsb(uint32_t v) {
+    for (uint32_t i = 0; i < 32; ++i)
+        if (bit(v, i)) return i;
+    return ~0u;
+}
+uint32_t ref_find_msb(uint32_t v, bool sign) {
+    // "For positive integers, the result will be the bit number of the most
+    // significant 1-bit. For negative integers, the result will be the bit
+    // number of the most significant 0-bit. For a value of zero or negative
+    // one, -1 will be returned."
+    const uint32_t other = sign ? bit(v, 31) : 0u;
+    for (int i = 31; i >= 0; --i)
+        if (bit(v, uint32_t(i)) != other) return uint32_t(i);
+    return ~0u;
+}
+uint32_t ref_extract(uint32_t v, uint32_t off, uint32_t bits, bool sign) {
+    uint32_t r = 0;
+    for (uint32_t i = 0; i < bits; ++i) r |= bit(v, off + i) << i;
+    if (sign && bits && bit(r, bits - 1))
+        for (uint32_t i = bits; i < 32; ++i) r |= 1u << i;
+    return r;
+}
+// In-range offsets and widths from b: "the result will be undefined if
+// offset or bits is negative, or if the sum of offset and bits is greater
+// than 32".
+uint32_t field_offset(glm::uvec4 b) {
+    return b.x % 33u;
+}
+uint32_t field_bits(glm::uvec4 b) {
+    return (b.y % 33u) * (32u - field_offset(b)) / 32u;
+}
+const char* kField =
+    "int off = int(b.x % 33u); int bits = int((b.y % 33u) * (32u - b.x % 33u) / 32u);";
+
+}  // namespace
+
+// GLSL ES 3.10 §8.8, integer functions, against the words of the spec.
+TEST(Builtins, IntegerFunctionsAsGlslEs310Defines) {
+    const auto in = words16(3);
+    check_bits(
+        "r = uvec2(bitCount(a.x), bitCount(int(a.y)));",
+        [](auto a, auto) {
+            uint32_t x = 0, y = 0;
+            for (uint32_t i = 0; i < 32; ++i) x += bit(a.x, i), y += bit(a.y, i);
+            return std::array<uint32_t, 2>{x, y};
+        },
+        in);
+    check_bits(
+        "r = uvec2(findLSB(a.x), findMSB(a.y));",
+        [](auto a, auto) {
+            return std::array<uint32_t, 2>{ref_find_lsb(a.x), ref_find_msb(a.y, false)};
+        },
+        in);
+    check_bits(
+        "r = uvec2(findMSB(int(a.z)), findMSB(int(a.w)));",
+        [](auto a, auto) {
+            return std::array<uint32_t, 2>{ref_find_msb(a.z, true), ref_find_msb(a.w, true)};
+        },
+        in);
+    check_bits(
+        "r = uvec2(bitfieldReverse(a.x), bitfieldReverse(int(a.y)));",
+        [](auto a, auto) {
+            uint32_t x = 0, y = 0;
+            for (uint32_t i = 0; i < 32; ++i)
+                x |= bit(a.x, i) << (31 - i), y |= bit(a.y, i) << (31 - i);
+            return std::array<uint32_t, 2>{x, y};
+        },
+        in);
+    check_bits(
+        std::string(kField) +
+            "r = uvec2(bitfieldExtract(a.x, off, bits), bitfieldExtract(int(a.y), off, bits));",
+        [](auto a, auto b) {
+            return std::array<uint32_t, 2>{ref_extract(a.x, field_offset(b), field_bits(b), false),
+                                           ref_extract(a.y, field_offset(b), field_bits(b), true)};
+        },
+        in);
+    check_bits(
+        std::string(kField) +
+            "r = uvec2(bitfieldInsert(a.x, a.y, off, bits), bitfieldInsert(a.z, a.w, 0, 32));",
+        [](auto a, auto b) {
+            uint32_t r = a.x;
+            for (uint32_t i = 0; i < field_bits(b); ++i) {
+                const uint32_t at = field_offset(b) + i;
+                r = (r & ~(1u << at)) | (bit(a.y, i) << at);
+            }
+            return std::array<uint32_t, 2>{r, a.w};
+        },
+        in);
+    // "carry is set to 0 if the sum was less than 2^32, or to 1 otherwise";
+    // "borrow is set to 0 if x >= y, or to 1 otherwise".
+    check_bits(
+        "uint c, d; uint s = uaddCarry(a.x, b.x, c); uint t = usubBorrow(a.y, b.y, d);"
+        "r = uvec2(s ^ t, c + 2u * d);",
+        [](auto a, auto b) {
+            const uint64_t sum = uint64_t(a.x) + b.x;
+            return std::array<uint32_t, 2>{uint32_t(sum) ^ (a.y - b.y),
+                                           uint32_t(sum >> 32) + 2u * (a.y < b.y)};
+        },
+        in);
+    // umulExtended / imulExtended: "the 32 least-significant bits ... in lsb
+    // and the 32 most-significant bits in msb" of the 64-bit product.
+    check_bits(
+        "uint hi, lo; umulExtended(a.x, b.x, hi, lo); r = uvec2(hi, lo);",
+        [](auto a, auto b) {
+            const uint64_t p = uint64_t(a.x) * b.x;
+            return std::array<uint32_t, 2>{uint32_t(p >> 32), uint32_t(p)};
+        },
+        in);
+    check_bits(
+        "int hi, lo; imulExtended(int(a.y), int(b.y), hi, lo); r = uvec2(hi, lo);",
+        [](auto a, auto b) {
+            const int64_t p = int64_t(int32_t(a.y)) * int64_t(int32_t(b.y));
+            return std::array<uint32_t, 2>{uint32_t(uint64_t(p) >> 32), uint32_t(p)};
+        },
+        in);
+}
+
+// GLSL ES 3.10 §8.4, floating-point pack and unpack: the spec's conversions,
+// on values whose fields are worked out by hand.
+TEST(Builtins, PackAndUnpackAsGlslEs310Defines) {
+    const std::vector<std::pair<glm::uvec4, glm::uvec4>> in(16);
+    // packUnorm4x8: round(clamp(c, 0, +1) * 255.0), the first component in
+    // the least significant bits; 0.5 * 255 = 127.5 rounds to 128 (even).
+    // packSnorm4x8: round(clamp(c, -1, +1) * 127.0), -1 is 0x81.
+    check_bits(
+        "r = uvec2(packUnorm4x8(vec4(0.0, 1.0, 0.5, -1.0)), "
+        "packSnorm4x8(vec4(-1.0, 1.0, 0.5, -2.0)));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{0x0080ff00u, 0x81407f81u};
+        },
+        in);
+    // packUnorm2x16(0.25, 2.0): 16383.75 -> 16384, 2.0 clamps to 65535;
+    // packSnorm2x16(-0.5, 0.25): -16383.5 -> -16384 (even), 8191.75 -> 8192.
+    check_bits(
+        "r = uvec2(packUnorm2x16(vec2(0.25, 2.0)), packSnorm2x16(vec2(-0.5, 0.25)));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{0xffff4000u, 0x2000c000u};
+        },
+        in);
+    // packHalf2x16: 1.0 is 0x3c00, -2.0 0xc000, 65520 overflows to infinity
+    // (0x7c00), 2^-24 is the smallest subnormal (0x0001).
+    check_bits(
+        "r = uvec2(packHalf2x16(vec2(1.0, -2.0)), packHalf2x16(vec2(65520.0, "
+        "exp2(-24.0))));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{0xc0003c00u, 0x00017c00u};
+        },
+        in);
+    // The unpacks: f / 255.0 and clamp(f / 127.0, -1, +1) (-128 gives -1;
+    // a quotient as the product with the rounded reciprocal, as Mesa's NIR
+    // lowers it), and the halves back.
+    check_bits(
+        "vec4 u = unpackUnorm4x8(0xff80ff00u); vec4 s = unpackSnorm4x8(0x7f80c000u);"
+        "vec2 h = unpackHalf2x16(0xc0003c00u);"
+        "bool exact = u.x == 0.0 && u.y == 1.0 && u.w == 1.0 && s.x == 0.0 && s.z == -1.0 "
+        "&& s.w == 1.0 && h == vec2(1.0, -2.0);"
+        "r = uvec2(floatBitsToUint(u.z), exact ? floatBitsToUint(s.y) : 0u);",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{std::bit_cast<uint32_t>(128.0f * (1.0f / 255.0f)),
+                                           std::bit_cast<uint32_t>(-64.0f * (1.0f / 127.0f))};
+        },
+        in);
+    check_bits(
+        "vec2 u = unpackUnorm2x16(0x8000ffffu); vec2 s = unpackSnorm2x16(0x80007fffu);"
+        "r = uvec2(floatBitsToUint(u.y), floatBitsToUint(s.y));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{std::bit_cast<uint32_t>(32768.0f * (1.0f / 65535.0f)),
+                                           std::bit_cast<uint32_t>(-1.0f)};
+        },
+        in);
+}
+
+// GLSL ES 3.10 §8.3: frexp splits x into a significand in [0.5, 1.0) and
+// an exponent, x = significand * 2^exponent, and zero into zero and 0;
+// ldexp builds x * 2^exp, also where 2^exp alone would not be a float.
+TEST(Builtins, FrexpAndLdexpAsGlslEs310Defines) {
+    const std::vector<std::pair<glm::uvec4, glm::uvec4>> in(16);
+    check_bits(
+        "int e; float m = frexp(-12.0, e); int z; float n = frexp(0.0, z);"
+        "r = uvec2(floatBitsToUint(m), uint(e + 100 * z) + (n == 0.0 ? 1000u : 0u));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{std::bit_cast<uint32_t>(-0.75f), 4u + 1000u};
+        },
+        in);
+    check_bits(
+        "r = uvec2(floatBitsToUint(ldexp(0.75, 4)), floatBitsToUint(ldexp(exp2(-100.0), 200)));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{std::bit_cast<uint32_t>(12.0f),
+                                           std::bit_cast<uint32_t>(0x1p100f)};
+        },
+        in);
+}
+
 // ---- edge cases the specifications define ------------------------------------
 
 TEST(EdgeCases, NanAndInfinityThroughMinMaxClamp) {

@@ -88,6 +88,29 @@ TEST(Upgrade, Glsl150QualifiersStayQualifiers) {
     EXPECT_NE(up.source.find("flat out int f;"), std::string::npos) << up.source;
 }
 
+// An extension can add keywords and built-in functions before the version
+// that makes them core: with GL_ARB_tessellation_shader a 1.50 control
+// shader's "patch out" is a qualifier, and with GL_ARB_shader_bit_encoding
+// floatBitsToInt() (core in 3.30) is the built-in; neither moves. A
+// function the shader itself defines under a name that is a built-in of
+// the target only (fma, GLSL 4.00) does move.
+TEST(Upgrade, ExtensionsKeepTheirKeywordsAndBuiltins) {
+    std::string tcs =
+        "#extension GL_ARB_tessellation_shader : require\nlayout(vertices = 3) out;\n"
+        "patch out float p;\nvoid main() { p = 1.0; gl_TessLevelOuter[0] = 1.0; }\n";
+    Upgraded up = upgrade_glsl(tcs, Stage::TessControl, {150, false}, LocationPlan{}, "tcs");
+    EXPECT_TRUE(up.renamed.empty());
+    EXPECT_NE(up.source.find("patch out float p;"), std::string::npos) << up.source;
+    std::string fs =
+        "#extension GL_ARB_shader_bit_encoding : require\nout vec4 c;\n"
+        "float fma(float a, float b, float d) { return a * b + d; }\n"
+        "void main() { c = vec4(float(floatBitsToInt(fma(1.0, 2.0, 3.0)))); }\n";
+    up = upgrade_glsl(fs, Stage::Fragment, {150, false}, LocationPlan{}, "fs");
+    EXPECT_NE(up.source.find("floatBitsToInt(_gs_fma(1.0, 2.0, 3.0))"), std::string::npos)
+        << up.source;
+    EXPECT_EQ(up.renamed.size(), 1u);
+}
+
 TEST(Upgrade, FragColorBecomesAnOutput) {
     std::string pre =
         "precision mediump float;\nvarying vec4 c;\nvoid main() { gl_FragColor = c; }\n";
@@ -146,6 +169,37 @@ TEST(Frontend, CompileErrorUsesTheOriginalLineNumbers) {
         std::string m = e.what();
         EXPECT_NE(m.find("shader 9 (fragment shader) line 5: 'nope'"), std::string::npos) << m;
         EXPECT_NE(m.find("5 |     gl_FragColor = vec4(nope);"), std::string::npos) << m;
+    }
+}
+
+// Mesa's preprocessor joins a line ending in a backslash to the next at
+// every version (GLSL 4.20 §3.2 introduced the rule; glslang keeps it to
+// 4.20 and later), and an extension whose features are core in the
+// upgraded text may be required even where glslang does not know it
+// (GL_ARB_arrays_of_arrays at 1.50). Lines after the join keep their
+// numbers in messages.
+TEST(Frontend, AcceptsWhatMesaAcceptsAtOldVersionsAndKeepsLineNumbers) {
+    const std::string vs =
+        "#version 150\n#extension GL_ARB_arrays_of_arrays : require\n#define SUM(a, b) \\\n"
+        "  ((a) + (b))\nin vec4 p;\nout float v[2][2];\n"
+        "void main() { v[0][0] = SUM(p.x, 1.0); v[0][1] = v[1][0] = v[1][1] = 0.0; "
+        "gl_Position = p; }\n";
+    const std::string fs =
+        "#version 150\n#extension GL_ARB_arrays_of_arrays : require\nin float v[2][2];\n"
+        "out vec4 c;\nvoid main() { c = vec4(v[0][0] + v[1][1]); }\n";
+    EXPECT_NO_THROW(link_program({{Stage::Vertex, vs, "vs"}, {Stage::Fragment, fs, "fs"}}, {},
+                                 Dialect::Desktop));
+    ShaderSource bad{Stage::Vertex,
+                     "#version 150\n#define ONE \\\n  1.0\nin vec4 p;\nvoid main() {\n"
+                     "  gl_Position = p * nope;\n}\n",
+                     "shader 4"};
+    try {
+        check_compiles(bad, Dialect::Desktop);
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("shader 4 (vertex shader) line 6: 'nope'"),
+                  std::string::npos)
+            << e.what();
     }
 }
 

@@ -63,7 +63,7 @@ class FragmentRun {
             varyings_decl + "\nattribute vec4 pos;\nvoid main() { gl_Position = pos; }\n";
         bool es3 = fs.rfind("#version 3", 0) == 0;
         if (es3)
-            vs = "#version 300 es\n" + varyings_decl +
+            vs = fs.substr(0, fs.find('\n') + 1) + varyings_decl +
                  "\nin vec4 pos;\nvoid main() { gl_Position = pos; }\n";
         linked_ = shader::link_program(
             {{shader::Stage::Vertex, vs, "vs"}, {shader::Stage::Fragment, fs, "fs"}}, {},
