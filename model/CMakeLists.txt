@@ -62,6 +62,7 @@ add_library(gpusim_func STATIC
   func/surface_ops.cpp
   func/pipeline.cpp
   func/draw_run.cpp
+  func/draw_geometry.cpp
   func/draw_tessellation.cpp
   func/draw_fragments.cpp
 )
@@ -87,6 +88,7 @@ add_library(gpusim_gpu STATIC
   gpu/shader_core/shader_core.cpp
   gpu/vertex_fetch/vertex_fetch.cpp
   gpu/clip/primitive_assembly.cpp
+  gpu/geometry/geometry.cpp
   gpu/tessellator/tessellator.cpp
   gpu/raster/rasterizer.cpp
   gpu/rop/rop.cpp

@@ -45,7 +45,7 @@ target_link_libraries(frame_tests PRIVATE gpusim_app)
 gpusim_test(stress_tests func/test_stress.cpp)
 target_link_libraries(stress_tests PRIVATE gpusim_func gpusim_driver gpusim_app)
 
-gpusim_test(func_tests func/test_raster.cpp func/test_clip.cpp func/test_texture.cpp func/test_rop.cpp
+gpusim_test(func_tests func/test_raster.cpp func/test_clip.cpp func/test_primitives.cpp func/test_texture.cpp func/test_rop.cpp
   func/test_interpolation.cpp func/test_tessellator.cpp func/test_multisample.cpp)
 target_link_libraries(func_tests PRIVATE gpusim_func gpusim_driver)
 

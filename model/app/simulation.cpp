@@ -114,6 +114,7 @@ void Simulation::run() {
     gpu::TraceUsage usage;
     usage.textures = features.samples_textures();
     usage.tessellation = features.draws_patches();
+    usage.geometry = features.uses_geometry();
     if (o_.on_frame_count) o_.on_frame_count(features.frames().size());
     if (!rec->overflowed)
         produce = [rec](gcs::PacketSink& sink) {

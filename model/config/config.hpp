@@ -67,6 +67,10 @@ namespace gpusim::config {
       "output patches of control warps in flight or waiting for the tessellator")                  \
     X(ts_output_buffer, "tessellator.output_buffer", int, 256, "primitives", 1, 65536,             \
       "generated primitives waiting for primitive assembly")                                       \
+    X(gs_primitives_per_clock, "geometry.primitives_per_clock", real, 1.0, "primitives/cycle",     \
+      0.01, 64, "input primitives the geometry front end gathers into warps per cycle")            \
+    X(gs_warps_in_flight, "geometry.warps_in_flight", int, 8, "warps", 1, 4096,                    \
+      "geometry warps sent to the cores and not yet taken by primitive assembly")                  \
     X(pa_primitives_per_clock, "clip.primitives_per_clock", real, 1.0, "primitives/cycle", 0.01,   \
       64, "primitive assembly, clipping and culling throughput")                                   \
     X(guard_band, "clip.guard_band", real, 8.0, "w", 1, 1e6,                                       \

@@ -179,6 +179,7 @@ GpuParams build(const GpuConfig& c) {
                             kNearLatency, kNearPorts, c.vtx_l1_mshrs, gcs::Client::Vertex)};
     g.tessellator = {c.ts_points_per_clock, c.ts_primitives_per_clock, uint32_t(c.ts_patch_buffer),
                      uint32_t(c.ts_output_buffer)};
+    g.geometry = {c.gs_primitives_per_clock, uint32_t(c.gs_warps_in_flight)};
     g.clip = {c.pa_primitives_per_clock, line};
     g.raster = {c.rs_triangles_per_clock, uint32_t(c.rs_quads_per_clock),
                 uint32_t(c.rs_hiz_quads_per_clock), uint32_t(c.rs_early_z_quads_per_clock),

@@ -12,6 +12,7 @@
 #include "gpu/cache/params.hpp"
 #include "gpu/clip/params.hpp"
 #include "gpu/cp/params.hpp"
+#include "gpu/geometry/params.hpp"
 #include "gpu/policy/params.hpp"
 #include "gpu/raster/params.hpp"
 #include "gpu/rop/params.hpp"
@@ -33,6 +34,7 @@ struct GpuParams {
     gpu::CopyEngineParams copy;
     gpu::VertexFetchParams vertex_fetch;
     gpu::TessellatorParams tessellator;
+    gpu::GeometryParams geometry;
     gpu::PrimitiveAssemblyParams clip;
     gpu::RasterizerParams raster;
     gpu::RopParams rop;

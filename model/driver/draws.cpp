@@ -28,6 +28,14 @@ uint64_t primitives_for(uint32_t mode, uint64_t n) {
         case GL_TRIANGLE_STRIP:
         case GL_TRIANGLE_FAN:
             return n >= 3 ? n - 2 : 0;
+        case GL_LINES_ADJACENCY:
+            return n / 4;
+        case GL_LINE_STRIP_ADJACENCY:
+            return n >= 4 ? n - 3 : 0;
+        case GL_TRIANGLES_ADJACENCY:
+            return n / 6;
+        case GL_TRIANGLE_STRIP_ADJACENCY:
+            return n >= 6 ? (n - 4) / 2 : 0;
         default:
             return 0;
     }
@@ -265,7 +273,7 @@ void Driver::gl_draw_arrays(GlCall& g) {
     uint32_t mode = g.u(0);
     int64_t first = g.i(1), count = g.i(2);
     uint32_t inst = call.name() == "glDrawArraysInstanced" ? g.u(3) : 1;
-    if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES)
+    if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
     if (first < 0 || count < 0) return g.gl_error("negative first or count");
     if (count == 0 || inst == 0) return;
@@ -292,7 +300,7 @@ void Driver::gl_draw_elements(GlCall& g) {
     int64_t count = g.i(1);
     uint32_t type = g.u(2);
     uint32_t inst = call.name() == "glDrawElementsInstanced" ? g.u(4) : 1;
-    if (mode > GL_TRIANGLE_FAN && mode != GL_PATCHES)
+    if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
     if (count < 0) return g.gl_error("negative count");
     uint8_t isize = type == GL_UNSIGNED_BYTE    ? 1

@@ -23,7 +23,8 @@ void Driver::gl_create_shader(GlCall& g) {
     Shader s;
     s.type = g.u(0);
     if (s.type != GL_VERTEX_SHADER && s.type != GL_FRAGMENT_SHADER &&
-        s.type != GL_TESS_CONTROL_SHADER && s.type != GL_TESS_EVALUATION_SHADER)
+        s.type != GL_TESS_CONTROL_SHADER && s.type != GL_TESS_EVALUATION_SHADER &&
+        s.type != GL_GEOMETRY_SHADER)
         return g.unsupported(fmt::format("shader type 0x{:x}", s.type));
     c->share->shaders[n] = s;
 }
@@ -63,6 +64,8 @@ shader::Stage Driver::stage_of(uint32_t type) {
             return shader::Stage::TessControl;
         case GL_TESS_EVALUATION_SHADER:
             return shader::Stage::TessEval;
+        case GL_GEOMETRY_SHADER:
+            return shader::Stage::Geometry;
         default:
             return shader::Stage::Fragment;
     }

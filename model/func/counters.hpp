@@ -84,7 +84,13 @@ namespace gpusim::func {
     X(tes_invocations, "invocations",                                                            \
       "tessellation evaluation shader invocations (domain points)")                              \
     X(tes_warps, "warps", "tessellation evaluation shader warps run")                            \
-    X(tes_instructions, "instructions", "tessellation evaluation shader warp instructions")
+    X(tes_instructions, "instructions", "tessellation evaluation shader warp instructions")      \
+    X(gs_invocations, "invocations",                                                             \
+      "geometry shader invocations (input primitives x invocations)")                            \
+    X(gs_warps, "warps", "geometry shader warps run")                                            \
+    X(gs_instructions, "instructions", "geometry shader warp instructions")                      \
+    X(gs_vertices, "vertices", "vertices the geometry shader emitted (stream 0)")                \
+    X(gs_primitives, "primitives", "primitives made of the geometry shader's strips")
 
 struct Counters {
 #define GPUSIM_COUNTER_FIELD(name, unit, desc) uint64_t name = 0;

@@ -177,6 +177,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     fs_ = np.stage(shader::Stage::Fragment);
     tcs_ = np.stage(shader::Stage::TessControl);
     tes_ = np.stage(shader::Stage::TessEval);
+    gs_ = np.stage(shader::Stage::Geometry);
     if (!vs_ || !fs_)
         fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no,
              regs[REG_PROGRAM]);
@@ -191,7 +192,11 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
             d.call_no,
             d.mode == GL_PATCHES ? "GL_PATCHES without tessellation shaders"
                                  : "a program with tessellation shaders drawing other primitives");
-    last_geometry_ = tes_ ? tes_ : vs_;
+    last_geometry_ = gs_ ? gs_ : tes_ ? tes_ : vs_;
+    if (gs_) {
+        check_geometry_input(*gs_, d.mode, tcs_ != nullptr, tes_, d.call_no);
+        setup_geometry();
+    }
 
     for (isa::Warp* w : {&vwarp_, &fwarp_, &cwarp_, &ewarp_}) {
         load_uniforms(*w);
@@ -311,7 +316,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
             }
             // Tessellated draws keep vertex shader outputs for the control
             // shader; the vertex store gets the evaluation shader's.
-            const uint32_t id = tcs_ ? vs_count_++ : g_.vstore_.add();
+            const uint32_t id = tcs_ || gs_ ? vs_count_++ : g_.vstore_.add();
             refs[i] = id;
             batch.lanes.emplace_back(idx, id);
             batch.max_id = id;
@@ -355,18 +360,27 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
             c.ia_primitives += patches_.size() - before;
             continue;
         }
+        // Geometry shader inputs: gl_PrimitiveIDIn counts from 0 in each
+        // instance, across restarts.
+        const size_t geom_before = geom_in_.size();
+        uint32_t primitive_id = 0;
         uint32_t start = 0;
         for (uint32_t i = 0; i <= d.count; ++i) {
             if (i == d.count || refs[i] == UINT32_MAX) {
-                if (i > start) assemble(d.mode, refs.data() + start, i - start, prims_in_);
+                if (i > start && gs_)
+                    assemble_geometry_input(d.mode, refs.data() + start, i - start, primitive_id,
+                                            inst, geom_in_);
+                else if (i > start)
+                    assemble(d.mode, refs.data() + start, i - start, prims_in_);
                 start = i + 1;
             }
         }
-        c.ia_primitives += prims_in_.size() - before;
+        c.ia_primitives += prims_in_.size() - before + geom_in_.size() - geom_before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
+    if (tcs_ || gs_) vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
+    if (gs_) geom_prims_.resize(num_geometry_warps());
     if (tcs_) {
-        vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
         control_warps_ = (patches_.size() + patches_per_warp_ - 1) / patches_per_warp_;
         patch_out_.resize(patches_.size());
     }
@@ -472,30 +486,12 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
     ++c.vs_warps;
     c.vs_invocations += batch.lanes.size();
     g_.account_shader(w.stats, true, c);
-    if (!tcs_) {
+    if (!tcs_ && !gs_) {
         store_outputs(vs, w, batch.lanes);
         return;
     }
-    // For the control shader: patch-memory layout (isa.hpp).
-    for (const auto& out : vs.outputs) {
-        for (size_t l = 0; l < batch.lanes.size(); ++l) {
-            uint32_t* row =
-                vs_out_.data() + size_t(batch.lanes[l].second) * isa::kPatchVertexDwords;
-            if (out.builtin == isa::Builtin::Position) {
-                for (int k = 0; k < 4; ++k)
-                    row[isa::kPatchPositionSlot + uint32_t(k)] = w.reg(out.regs[size_t(k)])[l];
-            } else if (out.builtin == isa::Builtin::PointSize) {
-                row[isa::kPatchPointSizeSlot] = w.reg(out.regs[0])[l];
-            } else if (out.builtin == isa::Builtin::None) {
-                for (uint32_t k = 0; k < out.locations; ++k)
-                    for (uint32_t comp = 0; comp < out.components; ++comp) {
-                        const uint32_t slot = (out.location + k) * 4 + comp;
-                        if (slot < isa::kPatchUserLocations * 4)
-                            row[slot] = w.reg(out.regs[k * out.components + comp])[l];
-                    }
-            }
-        }
-    }
+    // For the control or geometry shader: patch-memory layout (isa.hpp).
+    store_rows(vs, w, batch.lanes, vs_out_);
 }
 
 uint32_t DrawRun::primitive_needs(size_t k) const {

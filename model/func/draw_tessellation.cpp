@@ -105,7 +105,7 @@ DrawRun::TessWork DrawRun::tessellate(size_t pi) {
     const uint32_t W = g_.cfg_.warp_width;
     std::vector<uint32_t> ids(t.coords.size());
     for (size_t k = 0; k < t.coords.size(); ++k) {
-        ids[k] = g_.vstore_.add();
+        ids[k] = gs_ ? tes_count_++ : g_.vstore_.add();
         // Clipping adds vertices to the store too (the timing model clips
         // while patches are still being tessellated), so ids have gaps.
         if (domain_coord_.size() <= ids[k]) domain_coord_.resize(size_t(ids[k]) + 1);
@@ -122,12 +122,21 @@ DrawRun::TessWork DrawRun::tessellate(size_t pi) {
                          : t.prim == TessOutput::Prim::Lines ? 2
                                                              : 3;
     for (size_t k = 0; k + per <= t.indices.size(); k += per) {
+        if (gs_) {
+            // Into the geometry shader, numbered in the order made.
+            GeomPrim g{};
+            for (uint32_t j = 0; j < per; ++j) g.v[j] = ids[t.indices[k + j]];
+            g.primitive_id = uint32_t(geom_in_.size());
+            geom_in_.push_back(g);
+            continue;
+        }
         Primitive p{};
         p.count = uint8_t(per);
         for (uint32_t j = 0; j < per; ++j) p.v[j] = ids[t.indices[k + j]];
         p.provoking = p.v[per - 1];
         if (!discard_all_) prims_in_.push_back(p);
     }
+    if (gs_) geom_prims_.resize(num_geometry_warps());
     r.points = uint32_t(t.coords.size());
     r.primitives = uint32_t(t.primitives());
     c.ts_domain_points += r.points;
@@ -184,7 +193,10 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
     ++c.tes_warps;
     c.tes_invocations += batch.lanes.size();
     c.tes_instructions += w.stats.warp_instructions.total();
-    store_outputs(tes, w, batch.lanes);
+    if (gs_)
+        store_rows(tes, w, batch.lanes, tes_rows_);
+    else
+        store_outputs(tes, w, batch.lanes);
 }
 
 }  // namespace gpusim::func

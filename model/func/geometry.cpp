@@ -40,6 +40,30 @@ void assemble(uint32_t mode, const uint32_t* r, uint32_t n, std::vector<Primitiv
             for (uint32_t i = 1; i + 1 < n; ++i)
                 out.push_back({{r[0], r[i], r[i + 1]}, 3, r[i + 1]});
             break;
+        // Without a geometry shader the adjacent vertices are read and
+        // dropped (GL 4.6 §10.1.11-10.1.14, Table 10.1).
+        case GL_LINES_ADJACENCY:
+            for (uint32_t i = 0; i + 3 < n; i += 4)
+                out.push_back({{r[i + 1], r[i + 2], 0}, 2, r[i + 2]});
+            break;
+        case GL_LINE_STRIP_ADJACENCY:
+            for (uint32_t i = 0; i + 3 < n; ++i)
+                out.push_back({{r[i + 1], r[i + 2], 0}, 2, r[i + 2]});
+            break;
+        case GL_TRIANGLES_ADJACENCY:
+            for (uint32_t i = 0; i + 5 < n; i += 6)
+                out.push_back({{r[i], r[i + 2], r[i + 4]}, 3, r[i + 4]});
+            break;
+        case GL_TRIANGLE_STRIP_ADJACENCY:
+            // Triangle i: vertices 2i+1, 2i+3, 2i+5 (1-based), the first two
+            // swapped when i is odd.
+            for (uint32_t i = 0; n >= 6 && i < (n - 4) / 2; ++i) {
+                if (i % 2 == 0)
+                    out.push_back({{r[2 * i], r[2 * i + 2], r[2 * i + 4]}, 3, r[2 * i + 4]});
+                else
+                    out.push_back({{r[2 * i + 2], r[2 * i], r[2 * i + 4]}, 3, r[2 * i + 4]});
+            }
+            break;
         default:
             break;
     }

@@ -70,6 +70,12 @@ void FunctionalGpu::packet(Packet&& pkt) {
             for (size_t b = 0; b < run.domain_batches().size(); ++b)
                 run.shade_evaluation(b, nullptr);
         }
+        if (run.has_geometry()) {
+            for (size_t w = 0; w < run.num_geometry_warps(); ++w) {
+                run.shade_geometry(w, nullptr);
+                run.release_geometry(w);
+            }
+        }
         FragmentWarp w;
         auto drain = [&](bool flush) {
             while (run.next_fragment_warp(w, flush)) {

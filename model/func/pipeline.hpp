@@ -70,6 +70,22 @@ struct VertexBatch {
     uint32_t max_id = 0;
 };
 
+// A geometry shader's input primitive: its vertices (ids of the stage
+// before, in the order the shader sees them), gl_PrimitiveIDIn and the
+// instance.
+struct GeomPrim {
+    uint32_t v[6];
+    uint32_t primitive_id = 0, instance = 0;
+};
+// Splits vertex references into geometry shader input primitives of `mode`
+// (adjacency modes included), numbering them from `primitive_id` on.
+void assemble_geometry_input(uint32_t mode, const uint32_t* refs, uint32_t n,
+                             uint32_t& primitive_id, uint32_t instance, std::vector<GeomPrim>& out);
+// Fails, naming the call, when the draw's primitives are not the input the
+// geometry shader declares (GL 4.6 §11.3.1).
+void check_geometry_input(const isa::Program& gs, uint32_t mode, bool tessellated,
+                          const isa::Program* tes, uint64_t call_no);
+
 // Up to warp_width / 4 quads shaded together, and their results.
 struct FragmentWarp {
     uint64_t sequence = 0;  // order of the quads, for the ROP
@@ -146,6 +162,22 @@ class DrawRun {
     bool close_domain_batch();
     const std::vector<VertexBatch>& domain_batches() const { return domain_batches_; }
     void shade_evaluation(size_t batch, isa::WarpTrace* trace);
+    // Geometry shading. Its input primitives are the draw's (or, when
+    // tessellated, the tessellator's, growing as patches are tessellated);
+    // each geometry warp takes whole primitives, one lane per invocation.
+    // A warp's emitted primitives join the primitives above when it is
+    // released, warp by warp in order.
+    bool has_geometry() const { return gs_ != nullptr; }
+    size_t num_geometry_inputs() const { return geom_in_.size(); }
+    size_t geometry_prims_per_warp() const { return geom_prims_per_warp_; }
+    // Warps whose primitives are all known (tessellation: so far).
+    size_t num_geometry_warps() const;
+    // The largest id of the stage before that geometry warp w reads.
+    uint32_t geometry_warp_needs(size_t w) const;
+    void shade_geometry(size_t w, isa::WarpTrace* trace);
+    void release_geometry(size_t w);
+    size_t geometry_released() const { return geom_released_; }
+    const isa::Program& geometry_program() const { return *gs_; }
     const isa::Program& control_program() const { return *tcs_; }
     const isa::Program& evaluation_program() const { return *tes_; }
     // Depth/stencil (when late), blending and colour writes: in sequence order.
@@ -177,6 +209,12 @@ class DrawRun {
     // A geometry stage's outputs of `lanes` into the vertex store.
     void store_outputs(const isa::Program& p, const isa::Warp& w,
                        const std::vector<std::pair<uint32_t, uint32_t>>& lanes);
+    // A stage's outputs of `lanes` as rows of patch memory (the next
+    // stage reads them there: control or geometry shaders).
+    void store_rows(const isa::Program& p, const isa::Warp& w,
+                    const std::vector<std::pair<uint32_t, uint32_t>>& lanes,
+                    std::vector<uint32_t>& rows);
+    void setup_geometry();
     void load_uniforms(isa::Warp& w) const;
     void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
 
@@ -187,7 +225,18 @@ class DrawRun {
     const isa::Program* fs_ = nullptr;
     const isa::Program* tcs_ = nullptr;
     const isa::Program* tes_ = nullptr;
-    const isa::Program* last_geometry_ = nullptr;  // whose outputs are rasterized: tes_ or vs_
+    const isa::Program* gs_ = nullptr;
+    const isa::Program* last_geometry_ = nullptr;  // whose outputs are rasterized: gs_, tes_ or vs_
+    // Geometry state: input primitives, the evaluation shader's outputs
+    // (rows, when tessellated), each warp's emitted primitives until released.
+    std::vector<GeomPrim> geom_in_;
+    std::vector<uint32_t> tes_rows_;
+    uint32_t tes_count_ = 0;
+    size_t geom_prims_per_warp_ = 1, geom_released_ = 0;
+    std::vector<std::vector<Primitive>> geom_prims_;
+    std::vector<isa::GeometryOut> geom_out_;
+    std::vector<uint32_t> geom_in_mem_;
+    isa::Warp gwarp_;
     // Tessellation state.
     struct Patch {
         uint32_t first = 0;  // into patch_refs_

@@ -11,6 +11,7 @@
 #include "gpu/common/timeline_windows.hpp"
 #include "gpu/cp/command_processor.hpp"
 #include "gpu/cp/host.hpp"
+#include "gpu/geometry/geometry.hpp"
 #include "gpu/memory/memory_controller.hpp"
 #include "gpu/policy/adaptive.hpp"
 #include "gpu/policy/draw_sampling.hpp"
@@ -110,6 +111,12 @@ void Gpu::build() {
     } else {
         t.omitted("tessellator", "the trace draws no patches");
     }
+    if (usage_.geometry) {
+        gs_ = std::make_unique<GeometryFront>("geometry", ctx_, p_.geometry);
+        t.block("geometry", "geometry shader front end: input primitives to warps, in order");
+    } else {
+        t.omitted("geometry", "no program of the trace has a geometry shader");
+    }
     vf_ = std::make_unique<VertexFetch>("vertex_fetch", ctx_, p_.vertex_fetch);
     t.block("vertex_fetch", "index and attribute fetch, with the vertex L1");
 
@@ -133,6 +140,12 @@ void Gpu::build() {
         cp_->to_tessellator(*to_ts_);
         ts_->in(*to_ts_);
         t.edge("cp", "tessellator", "draws of patches");
+    }
+    if (gs_) {
+        to_gs_ = std::make_unique<sc_core::sc_fifo<DrawJob>>("to_geometry", 2);
+        cp_->to_geometry(*to_gs_);
+        gs_->in(*to_gs_);
+        t.edge("cp", "geometry", "draws with a geometry shader");
     }
     to_rs_ = std::make_unique<sc_core::sc_fifo<PrimWork>>("to_raster", int(p_.raster.queue_depth));
     pa_->out(*to_rs_);
@@ -165,6 +178,7 @@ void Gpu::build() {
     for (auto& c : cores_) {
         c->progress.bind(*pa_);
         if (ts_) c->progress.bind(*ts_);
+        if (gs_) c->progress.bind(*gs_);
         c->progress.bind(*cp_);
     }
     if (ts_) {
@@ -173,9 +187,21 @@ void Gpu::build() {
         t.edge("tessellator", "clip", "progress: evaluation batches and primitives made");
         t.edge("clip", "tessellator", "progress: primitives taken");
     }
+    if (gs_) {
+        gs_->progress.bind(*pa_);
+        pa_->progress.bind(*gs_);
+        t.edge("geometry", "clip", "progress: geometry warps sent");
+        t.edge("clip", "geometry", "progress: geometry warps taken");
+        if (ts_) {
+            ts_->progress.bind(*gs_);
+            t.edge("tessellator", "geometry", "progress: evaluation batches and primitives made");
+        }
+    }
     rs_->progress.bind(*cp_);
     rop_->progress.bind(*cp_);
-    t.edge("cores", ts_ ? "clip, tessellator, cp" : "clip, cp", "progress: warps shaded");
+    t.edge("cores",
+           fmt::format("clip, {}{}cp", ts_ ? "tessellator, " : "", gs_ ? "geometry, " : ""),
+           "progress: warps shaded");
     t.edge("raster", "cp", "progress: a draw's last fragment warp sent");
     t.edge("rop", "cp", "progress: fragment warps retired");
 
@@ -185,6 +211,7 @@ void Gpu::build() {
     stats_.dram = &mc_->stats();
     stats_.rop = &rop_->stats();
     stats_.tessellator = ts_ ? &ts_->stats() : nullptr;
+    stats_.geometry = gs_ ? &gs_->stats() : nullptr;
     for (auto& c : cores_) {
         stats_.cores.push_back(&c->stats());
         if (const TextureUnit* tu = c->texture_unit()) {
@@ -212,11 +239,13 @@ void Gpu::connect_cores() {
         vf_->to_cores(q);
         rs_->to_cores(q);
         if (ts_) ts_->to_cores(q);
+        if (gs_) gs_->to_cores(q);
         c.to_rop(*to_rop_);
         c.memory(*l2_);
         t.edge("vertex_fetch", name, "vertex batches");
         t.edge("raster", name, "fragment warps");
         if (ts_) t.edge("tessellator", name, "control warps and evaluation batches");
+        if (gs_) t.edge("geometry", name, "geometry warps");
         t.edge(name, "rop", "shaded fragment warps");
         if (usage_.textures) t.edge(name, "l2", "texture L1 misses");
     }

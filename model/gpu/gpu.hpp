@@ -39,6 +39,8 @@ class Rasterizer;
 class Rop;
 class ShaderCore;
 class Tessellator;
+class GeometryFront;
+struct GeometryStats;
 class TimelineWindows;
 class VertexFetch;
 template <typename T>
@@ -56,6 +58,7 @@ struct TextureUnitStats;
 struct TraceUsage {
     bool textures = true;       // some program declares a sampler
     bool tessellation = false;  // some draw draws patches
+    bool geometry = false;      // some program has a geometry shader
 };
 
 // Frame sampling's choice, made before the run: per frame, the
@@ -91,6 +94,7 @@ struct GpuStats {
     const DramStats* dram = nullptr;
     const RopStats* rop = nullptr;
     const TessellatorStats* tessellator = nullptr;  // none without a tessellator
+    const GeometryStats* geometry = nullptr;        // none without a geometry front end
 };
 
 class Gpu {
@@ -147,10 +151,11 @@ class Gpu {
     std::unique_ptr<Rasterizer> rs_;
     std::unique_ptr<PrimitiveAssembly> pa_;
     std::unique_ptr<Tessellator> ts_;
+    std::unique_ptr<GeometryFront> gs_;
     std::unique_ptr<VertexFetch> vf_;
     // The queues between blocks.
     std::unique_ptr<sc_core::sc_fifo<Submission>> submissions_;
-    std::unique_ptr<sc_core::sc_fifo<DrawJob>> to_vf_, to_pa_, to_ts_;
+    std::unique_ptr<sc_core::sc_fifo<DrawJob>> to_vf_, to_pa_, to_ts_, to_gs_;
     std::unique_ptr<sc_core::sc_fifo<PrimWork>> to_rs_;
     std::unique_ptr<SharedFifo<FragmentDone>> to_rop_;  // every core writes it
     std::vector<std::unique_ptr<SharedFifo<WarpJob>>> core_queues_;

@@ -78,6 +78,7 @@ struct DrawState {
     func::DrawRun* run = nullptr;
     uint64_t index = 0;  // the draw's number in the run (unique)
     bool tessellated = false;
+    bool geometry = false;  // the program has a geometry shader
 };
 
 // Which batches of a draw are shaded, kept by a block that waits on their
@@ -117,6 +118,9 @@ struct DrawProgress {
         VertexBatchShaded,      // a core: vertex batch `index` left it
         ControlWarpShaded,      // a core: tessellation control warp `index`
         EvaluationBatchShaded,  // a core: evaluation batch `index`
+        GeometryWarpShaded,     // a core: geometry warp `index`
+        GeometryDone,           // the geometry front end: all `index` geometry warps sent
+        GeometryWarpsTaken,     // primitive assembly: geometry warps 0 .. index-1 taken
         DomainBatchesMade,      // the tessellator: evaluation batches 0 .. index-1 exist
         TessellatorProgress,    // the tessellator: new primitives and batches are out
         TessellationDone,       // the tessellator: every patch is tessellated
@@ -132,9 +136,9 @@ using ProgressListener = tlm::tlm_analysis_if<DrawProgress>;
 
 // Work for a shader core.
 struct WarpJob {
-    enum Kind : uint8_t { Vertex, Fragment, Control, Evaluation, Stop } kind = Stop;
+    enum Kind : uint8_t { Vertex, Fragment, Control, Evaluation, Geometry, Stop } kind = Stop;
     DrawState* draw = nullptr;
-    size_t batch = 0;                         // vertex and evaluation batch, control warp
+    size_t batch = 0;  // vertex and evaluation batch, control and geometry warp
     func::FragmentWarp* fragments = nullptr;  // fragment (the ROP deletes it)
 };
 inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) {

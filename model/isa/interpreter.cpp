@@ -305,7 +305,7 @@ struct Exec {
             if (!((exec >> l) & 1)) continue;
             const uint64_t at = uint64_t(in.imm) + idx[l];
             const uint32_t* mem = output ? w.patch_out[l] : w.patch_in[l];
-            d[l] = mem && at < kPatchDwords ? mem[at] : 0;
+            d[l] = mem && at < (output ? kPatchDwords : w.patch_in_dwords) ? mem[at] : 0;
         }
     }
     void stpo(const Instr& in) {
@@ -316,6 +316,27 @@ struct Exec {
             const uint64_t at = uint64_t(in.imm) + idx[l];
             if (w.patch_out[l] && at < kPatchDwords) w.patch_out[l][at] = v[l];
         }
+    }
+
+    // Geometry output: each running lane's outputs become a vertex (stream
+    // 0 only; vertices of other streams go nowhere, as no transform
+    // feedback takes them).
+    void emit(const Instr& in) {
+        if (in.imm != 0) return;
+        for (uint32_t l = 0; l < W; ++l) {
+            GeometryOut* o = w.geom_out[l];
+            if (!((exec >> l) & 1) || !o || o->vertices >= o->max_vertices) continue;
+            for (const IoVar& out : p.outputs)
+                for (uint16_t reg : out.regs) o->values.push_back(r(reg)[l]);
+            o->starts.push_back(o->cut ? 1 : 0);
+            o->cut = false;
+            ++o->vertices;
+        }
+    }
+    void cut(const Instr& in) {
+        if (in.imm != 0) return;
+        for (uint32_t l = 0; l < W; ++l)
+            if (((exec >> l) & 1) && w.geom_out[l]) w.geom_out[l]->cut = true;
     }
 
     void run() {
@@ -641,6 +662,12 @@ struct Exec {
                     break;
                 case Op::STPO:
                     stpo(in);
+                    break;
+                case Op::EMIT:
+                    emit(in);
+                    break;
+                case Op::CUT:
+                    cut(in);
                     break;
                 case Op::TEX:
                     tex(in);

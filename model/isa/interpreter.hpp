@@ -120,6 +120,9 @@ struct Warp {
     // lanes of one patch share it), or nullptr.
     std::array<const uint32_t*, kMaxWarpWidth> patch_in{};
     std::array<uint32_t*, kMaxWarpWidth> patch_out{};
+    uint32_t patch_in_dwords = kPatchDwords;  // the size of each lane's patch input
+    // Geometry shaders: where each lane's EMITs go (nullptr: dropped).
+    std::array<GeometryOut*, kMaxWarpWidth> geom_out{};
     TextureSampler* sampler = nullptr;
     Interpolator* interp = nullptr;
     // After run(): lanes that executed KILL.

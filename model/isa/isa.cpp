@@ -119,6 +119,9 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::ENDLOOP:
         case Op::END:
             return s;
+        case Op::EMIT:
+        case Op::CUT:
+            return fmt::format("{} stream {}", s, in.imm);
         case Op::IPA:
             return fmt::format("IPA{}{} {}, in[{}].{}",
                                in.flags & kInterpFlat     ? ".flat"

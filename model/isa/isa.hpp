@@ -111,6 +111,8 @@ const char* class_name(OpClass c);
     X(LDPI, Memory, 1, "d = patch input dword imm + a (tessellation stages)")          \
     X(LDPO, Memory, 1, "d = patch output dword imm + a (tessellation control)")        \
     X(STPO, Memory, 2, "patch output dword imm + a = b (tessellation control)")        \
+    X(EMIT, Memory, 0, "geometry: the outputs become a vertex of stream imm")          \
+    X(CUT, Memory, 0, "geometry: the next vertex of stream imm starts a new strip")    \
     X(TEX, Texture, 0, "4 results = sample(slot, coordinates, extras): see tex[imm]")  \
     X(TXS, Texture, 0, "width, height of a level of the texture: see tex[imm]")        \
     X(KILL, Branch, 1, "discard the lanes where a is true")                            \
@@ -202,6 +204,55 @@ enum class Builtin : uint8_t {
     PrimitiveId,    // the patch's number in its draw instance
     PatchVertices,  // vertices in the input patch
     TessCoord,      // tessellation evaluation: (u, v, w) of the domain point
+    Layer,          // geometry output: the layer of a layered render target
+    ViewportIndex,  // geometry output: the viewport
+};
+
+// Geometry shaders (GL 4.6 §11.3): the input primitive (the vertices each
+// invocation reads from patch memory, as a control shader reads its patch)
+// and the output strips.
+enum class GeomInput : uint8_t {
+    None,
+    Points,
+    Lines,
+    LinesAdjacency,
+    Triangles,
+    TrianglesAdjacency
+};
+enum class GeomOutput : uint8_t { Points, LineStrip, TriangleStrip };
+inline uint32_t geom_input_vertices(GeomInput g) {
+    switch (g) {
+        case GeomInput::Points:
+            return 1;
+        case GeomInput::Lines:
+            return 2;
+        case GeomInput::LinesAdjacency:
+            return 4;
+        case GeomInput::Triangles:
+            return 3;
+        case GeomInput::TrianglesAdjacency:
+            return 6;
+        default:
+            return 0;
+    }
+}
+
+// What one geometry shader invocation emitted: each vertex of stream 0 as
+// the values of the program's outputs (in the order of Program::outputs,
+// every register of each), and whether it starts a new strip.
+struct GeometryOut {
+    uint32_t max_vertices = 0;  // layout(max_vertices): emits past it are dropped
+    uint32_t vertices = 0;
+    bool cut = true;  // the next vertex starts a strip
+    std::vector<uint32_t> values;
+    std::vector<uint8_t> starts;
+    void clear(uint32_t max) {
+        max_vertices = max;
+        vertices = 0;
+        cut = true;
+        values.clear();
+        starts.clear();
+    }
 };
 
 // Patch memory: what the tessellation stages read and write instead of
@@ -277,6 +328,17 @@ struct Program {
     TessDomain tess_domain = TessDomain::None;
     TessSpacing tess_spacing = TessSpacing::Equal;
     bool tess_cw = false, tess_point_mode = false;
+    // Geometry: layout(input primitive), layout(output primitive,
+    // max_vertices = N) and layout(invocations = N).
+    GeomInput geom_input = GeomInput::None;
+    GeomOutput geom_output = GeomOutput::Points;
+    uint32_t geom_max_vertices = 0, geom_invocations = 1;
+    // The dwords of one emitted vertex: every output register.
+    uint32_t geom_vertex_dwords() const {
+        uint32_t n = 0;
+        for (const auto& o : outputs) n += uint32_t(o.regs.size());
+        return n;
+    }
 
     uint32_t allocated_regs() const { return num_regs - static_cast<uint32_t>(consts.size()); }
     InstrMix static_mix() const;

@@ -111,6 +111,25 @@ isa::Program Lowering::run() {
         prog.tess_cw = m.has_mode(spv::ExecutionModeVertexOrderCw);
         prog.tess_point_mode = m.has_mode(spv::ExecutionModePointMode);
     }
+    if (stage == Stage::Geometry) {
+        using isa::GeomInput;
+        prog.geom_input =
+            m.has_mode(spv::ExecutionModeInputPoints)               ? GeomInput::Points
+            : m.has_mode(spv::ExecutionModeInputLines)              ? GeomInput::Lines
+            : m.has_mode(spv::ExecutionModeInputLinesAdjacency)     ? GeomInput::LinesAdjacency
+            : m.has_mode(spv::ExecutionModeTriangles)               ? GeomInput::Triangles
+            : m.has_mode(spv::ExecutionModeInputTrianglesAdjacency) ? GeomInput::TrianglesAdjacency
+                                                                    : GeomInput::None;
+        if (prog.geom_input == GeomInput::None)
+            unsupported("a geometry shader without an input primitive");
+        prog.geom_output =
+            m.has_mode(spv::ExecutionModeOutputLineStrip)       ? isa::GeomOutput::LineStrip
+            : m.has_mode(spv::ExecutionModeOutputTriangleStrip) ? isa::GeomOutput::TriangleStrip
+                                                                : isa::GeomOutput::Points;
+        prog.geom_max_vertices = m.mode_argument(spv::ExecutionModeOutputVertices).value_or(0);
+        prog.geom_invocations =
+            std::max<uint32_t>(1, m.mode_argument(spv::ExecutionModeInvocations).value_or(1));
+    }
     walk(m.blocks()[0].label, kNone);
     control(Op::END);
     assemble();
@@ -125,6 +144,9 @@ regalloc::Assignment Lowering::allocate() const {
     c.mutable_vreg = mutable_vreg;
     c.inputs = input_vregs;
     c.outputs = output_vregs;
+    // A geometry shader's EMITs read every output: they live throughout.
+    if (stage == Stage::Geometry)
+        c.inputs.insert(c.inputs.end(), output_vregs.begin(), output_vregs.end());
     c.touches.resize(code.size());
     std::vector<uint32_t> open;
     for (uint32_t pos = 0; pos < code.size(); ++pos) {

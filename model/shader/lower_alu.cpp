@@ -160,6 +160,22 @@ void Lowering::instruction(const Inst& in) {
             unsupported("a barrier outside a tessellation control shader");
         case OpVariable:
             return;
+        case OpEmitVertex:
+        case OpEndPrimitive:
+        case OpEmitStreamVertex:
+        case OpEndStreamPrimitive: {
+            // GLSL 4.60 §8.14: the outputs' current values become a vertex
+            // of the stream; EndPrimitive ends the strip.
+            VInstr v;
+            v.op = in.op == OpEmitVertex || in.op == OpEmitStreamVertex ? Op::EMIT : Op::CUT;
+            if (in.op == OpEmitStreamVertex || in.op == OpEndStreamPrimitive) {
+                auto stream = const_int(in.operand(0));
+                if (!stream) unsupported("a geometry stream chosen at run time");
+                v.imm = *stream;
+            }
+            code.push_back(v);
+            return;
+        }
         case OpUndef: {
             Val v;
             for (uint32_t i = 0; i < ncomp(rt()); ++i) v.r.push_back(k(0));

@@ -68,6 +68,10 @@ isa::Builtin Lowering::builtin_of(spv::BuiltIn b) {
             return isa::Builtin::PatchVertices;
         case spv::BuiltInTessCoord:
             return isa::Builtin::TessCoord;
+        case spv::BuiltInLayer:
+            return isa::Builtin::Layer;
+        case spv::BuiltInViewportIndex:
+            return isa::Builtin::ViewportIndex;
         default:
             return isa::Builtin::None;
     }
@@ -220,7 +224,7 @@ void Lowering::declare_patch_var(const spirv::Variable& v, Var& var, const spirv
 void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in,
                              uint32_t n) {
     spirv::Decorations d = d_in;
-    if (tessellation() && !(d.builtin && builtin_of(*d.builtin) != isa::Builtin::None)) {
+    if (patch_inputs() && !(d.builtin && builtin_of(*d.builtin) != isa::Builtin::None)) {
         declare_patch_var(v, var, d, false);
         return;
     }

@@ -185,6 +185,9 @@ class Lowering {
     std::optional<uint32_t> named_location(const std::map<std::string, uint32_t>* table,
                                            const std::string& n);
     bool tessellation() const { return stage == Stage::TessControl || stage == Stage::TessEval; }
+    // The stages whose inputs are read from patch memory: the tessellation
+    // stages, and geometry (its input primitive's vertices).
+    bool patch_inputs() const { return tessellation() || stage == Stage::Geometry; }
     // Where a located tessellation input or output starts in patch memory.
     uint32_t patch_base(const spirv::Variable& v, const spirv::Decorations& d);
     // Tessellation inputs and outputs live in patch memory, not registers.

@@ -7,6 +7,7 @@
 #include <GLES3/gl32.h>
 
 #include "gpu/cache/cache_module.hpp"
+#include "gpu/geometry/geometry.hpp"
 #include "gpu/raster/rasterizer.hpp"
 #include "gpu/shader_core/shader_core.hpp"
 #include "gpu/tessellator/tessellator.hpp"
@@ -146,6 +147,7 @@ struct HeldDraw {
         state.run = run.get();
         state.index = 0;
         state.tessellated = run->tessellated();
+        state.geometry = run->has_geometry();
     }
 };
 
@@ -341,6 +343,86 @@ TEST(TessellatorBlock, GeneratesDomainPointsPerClock) {
     EXPECT_EQ(st.time.busy().value(), uint64_t(patches * 64));
     ASSERT_FALSE(log.got.empty());
     EXPECT_GE(b.cycle(log.got.back().at), uint64_t(patches * 64));
+}
+
+// The geometry front end gathers input primitives at primitives_per_clock
+// into warps of whole primitives (one lane per invocation), sends them in
+// order, and keeps at most warps_in_flight ahead of primitive assembly.
+TEST(GeometryBlock, GathersPrimitivesPerClockAndWaitsForPrimitiveAssembly) {
+    const std::string vs = "#version 320 es\nin vec4 p; void main() { gl_Position = p; }";
+    const std::string gs =
+        "#version 320 es\nlayout(points, invocations = 2) in;\n"
+        "layout(points, max_vertices = 1) out;\n"
+        "void main() { gl_Position = gl_in[0].gl_Position; EmitVertex(); }\n";
+    const std::string fs =
+        "#version 320 es\nprecision mediump float; out vec4 c; void main() { c = vec4(1.0); }";
+    const int points = 40;
+    HeldDraw d({{GL_VERTEX_SHADER, vs}, {GL_GEOMETRY_SHADER, gs}, {GL_FRAGMENT_SHADER, fs}},
+               GL_POINTS, points);
+    ASSERT_TRUE(d.state.geometry);
+    func::DrawRun& run = *d.run;
+    const size_t per_warp = run.geometry_prims_per_warp();
+    ASSERT_EQ(per_warp, run.warp_width() / 2) << "two invocations a primitive";
+    const size_t warps = (points + per_warp - 1) / per_warp;
+    ASSERT_GE(warps, 3u);
+
+    Bench b;
+    gpu::GeometryParams p;
+    p.primitives_per_clock = 0.5;
+    p.warps_in_flight = 2;
+    gpu::GeometryFront gf("geometry", b.ctx, p);
+    sc_core::sc_fifo<gpu::DrawJob> in("in", 2);
+    sc_core::sc_fifo<gpu::WarpJob> cores("cores", 16);
+    ProgressLog log;
+    gf.in(in);
+    gf.to_cores(cores);
+    gf.progress.bind(log);
+    std::vector<std::pair<size_t, gpu::Tick>> sent;
+    Script vertex("vertices", b.ctx, [&] {
+        for (size_t k = 0; k < run.vertex_batches().size(); ++k) {
+            run.shade_vertices(k, nullptr);
+            gf.write({gpu::DrawProgress::VertexBatchShaded, &d.state, k});
+        }
+        in.write({&d.state});
+    });
+    // A core that shades each warp at once; primitive assembly takes the
+    // warps in order, the first only at cycle 1000.
+    sc_core::sc_fifo<size_t> shaded("shaded", 64);
+    Script core("core", b.ctx, [&] {
+        for (size_t n = 0; n < warps; ++n) {
+            const gpu::WarpJob j = cores.read();
+            ASSERT_EQ(j.kind, gpu::WarpJob::Geometry);
+            sent.emplace_back(j.batch, gpu::now_tick());
+            run.shade_geometry(j.batch, nullptr);
+            shaded.write(j.batch);
+        }
+    });
+    Script clip("clip", b.ctx, [&] {
+        gpu::wait_until(b.at(1000));
+        for (size_t n = 0; n < warps; ++n) {
+            const size_t w = shaded.read();
+            run.release_geometry(w);
+            gf.write({gpu::DrawProgress::GeometryWarpsTaken, &d.state, w + 1});
+        }
+    });
+    b.run();
+    ASSERT_EQ(sent.size(), warps);
+    for (size_t k = 0; k < warps; ++k) EXPECT_EQ(sent[k].first, k) << "in order";
+    // Two cycles a primitive; warps 0 and 1 go at once, warp 2 (the rest of
+    // the points) is gathered only once primitive assembly has taken warp 0.
+    EXPECT_EQ(b.cycle(sent[0].second), 2 * per_warp);
+    EXPECT_EQ(b.cycle(sent[1].second), 4 * per_warp);
+    EXPECT_EQ(b.cycle(sent[2].second), 1000u + 2 * std::min(per_warp, points - 2 * per_warp));
+    EXPECT_EQ(gf.stats().primitives.value(), uint64_t(points));
+    EXPECT_EQ(gf.stats().warps.value(), uint64_t(warps));
+    EXPECT_EQ(gf.stats().time.busy().value(), uint64_t(2 * points));
+    EXPECT_GT(gf.stats().time.stall(gpu::GeometryStall::Output).value(), 900u);
+    ASSERT_FALSE(log.got.empty());
+    EXPECT_EQ(log.got.back().p.kind, gpu::DrawProgress::GeometryDone);
+    EXPECT_EQ(log.got.back().p.index, warps);
+    // Every invocation emitted its point: two a primitive, in order.
+    EXPECT_EQ(run.num_primitives(), size_t(2 * points));
+    EXPECT_EQ(run.counters().gs_invocations, uint64_t(2 * points));
 }
 
 }  // namespace

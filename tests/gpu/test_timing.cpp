@@ -259,6 +259,59 @@ TEST(Tessellation, TheTessellatorCountsWhatTheFunctionalCoreGenerated) {
         EXPECT_NE(b, "tessellator") << "no patches, no tessellator";
 }
 
+// Issue 17: "geometry shaders on the shader cores, timed like the other
+// stages, with their own counters and a place in the report and the
+// topology". The geometry front end is built only for a trace with a
+// geometry shader; its figures and the cores' agree with what the
+// functional core counted, and every level draws the same frames.
+TEST(Geometry, TheFrontEndAndTheCoresCountWhatTheFunctionalCoreShaded) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    const std::string trace = (d / "geometry.trace").string();
+    write_geometry_scene(trace);
+    const fs::path fout = scratch("geometry_functional");
+    const auto f = run(trace, fout, "--fidelity functional");
+    ASSERT_FALSE(f.is_null());
+    const auto& ftot = f.at("totals");
+    // Six points a frame, two frames; two invocations each, each a strip of
+    // four vertices: two triangles.
+    EXPECT_EQ(ftot.at("gs_invocations").get<uint64_t>(), 2u * 6u * 2u);
+    EXPECT_EQ(ftot.at("gs_vertices").get<uint64_t>(), 4u * 2u * 6u * 2u);
+    EXPECT_EQ(ftot.at("gs_primitives").get<uint64_t>(), 2u * 2u * 6u * 2u);
+    EXPECT_EQ(ftot.at("c_invocations").get<uint64_t>(), ftot.at("gs_primitives").get<uint64_t>())
+        << "every emitted triangle reaches clipping";
+    EXPECT_EQ(ftot.at("ia_primitives").get<uint64_t>(), 6u * 2u);
+    for (const std::string fidelity : {"approximate", "detailed"}) {
+        const fs::path out = scratch("geometry_" + fidelity);
+        const auto r = run(trace, out, "--fidelity " + fidelity);
+        ASSERT_FALSE(r.is_null());
+        bool built = false;
+        for (const auto& b : r.at("blocks_built")) built |= b == "geometry";
+        EXPECT_TRUE(built);
+        const auto& st = r.at("timing").at("statistics");
+        const auto& tot = r.at("totals");
+        EXPECT_EQ(tot, ftot) << "the same functional counters at every level";
+        EXPECT_EQ(st.at("geometry.primitives").get<uint64_t>(), 6u * 2u);
+        EXPECT_EQ(st.at("geometry.warps").get<uint64_t>(), tot.at("gs_warps").get<uint64_t>());
+        uint64_t core_warps = 0;
+        for (auto it = st.begin(); it != st.end(); ++it) {
+            const std::string& k = it.key();
+            if (k.rfind("core", 0) == 0 && k.find('.') != std::string::npos &&
+                k.substr(k.find('.')) == ".geometry_warps")
+                core_warps += it.value().get<uint64_t>();
+        }
+        EXPECT_EQ(core_warps, tot.at("gs_warps").get<uint64_t>());
+        EXPECT_GT(r.at("timing").at("blocks").at("geometry").at("busy").get<uint64_t>(), 0u);
+        for (int k = 0; k < 2; ++k) {
+            const std::string frame = "frames/frame_000" + std::to_string(k) + ".png";
+            EXPECT_EQ(slurp(out / frame), slurp(fout / frame)) << fidelity << " " << frame;
+        }
+    }
+    const auto sh = run(scenes().shader, scratch("geometry_none"), "--set gpu.cores=2");
+    for (const auto& b : sh.at("blocks_built"))
+        EXPECT_NE(b, "geometry") << "no geometry shader, no geometry front end";
+}
+
 // Issue 7: "raising the tessellation level raises tessellator-bound cycles".
 TEST(Sensitivity, RaisingTheTessellationLevelRaisesTessellatorCycles) {
     const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";

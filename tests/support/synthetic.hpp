@@ -220,6 +220,38 @@ inline void write_tessellation_scene(const std::string& path, float level, uint3
     t.close();
 }
 
+// Geometry shading: the six corners of the full-window quad drawn as
+// points; a geometry shader of two invocations makes a small square (a
+// four-vertex triangle strip) of each, coloured by its invocation and input
+// primitive, OpenGL 4.5 core.
+inline void write_geometry_scene(const std::string& path, uint32_t frames = 2) {
+    SyntheticTrace t(path, 64, 64, true);
+    t.program({{0x8B31 /* GL_VERTEX_SHADER */,
+                "#version 450 core\nlayout(location = 0) in vec2 pos;\nout vec2 vpos;\n"
+                "void main() { vpos = pos * 0.5; gl_Position = vec4(vpos, 0.0, 1.0); }\n"},
+               {0x8DD9 /* GL_GEOMETRY_SHADER */,
+                "#version 450 core\nlayout(points, invocations = 2) in;\n"
+                "layout(triangle_strip, max_vertices = 4) out;\nin vec2 vpos[];\nout vec4 "
+                "color;\nvoid main() {\n"
+                "  vec2 c = vpos[0] + vec2(0.1 * float(gl_InvocationID));\n"
+                "  for (int i = 0; i < 4; ++i) {\n"
+                "    color = vec4(float(gl_InvocationID), float(gl_PrimitiveIDIn) / 8.0, 1.0, "
+                "1.0);\n"
+                "    gl_Position = vec4(c + 0.1 * vec2(float(i & 1), float(i >> 1)), 0.0, 1.0);\n"
+                "    EmitVertex();\n  }\n  EndPrimitive();\n}\n"},
+               {0x8B30 /* GL_FRAGMENT_SHADER */,
+                "#version 450 core\nin vec4 color;\nout vec4 o;\nvoid main() { o = color; }\n"}});
+    t.call("glGenVertexArrays", {Calls::i(1), Calls::arr(Calls::u(4))});
+    t.call("glBindVertexArray", {Calls::u(4)});
+    t.quad();
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.clear();
+        t.call("glDrawArrays", {Calls::u(GL_POINTS), Calls::i(0), Calls::i(6)});
+        t.swap();
+    }
+    t.close();
+}
+
 // --- Adversarial scenes: each built to break one fast method -----------------
 
 // A fragment shader sampling `tex` at uv * scale + hash noise * jitter:

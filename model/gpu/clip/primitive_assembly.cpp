@@ -27,6 +27,8 @@ void PrimitiveAssembly::follow(DrawState* d) {
     for (const auto& b : d->run->vertex_batches()) vertices_.add(b.max_id);
     domain_.reset();
     tess_done_ = false;
+    geometry_shaded_.clear();
+    geometry_warps_ = SIZE_MAX;
 }
 
 void PrimitiveAssembly::write(const DrawProgress& p) {
@@ -51,6 +53,15 @@ void PrimitiveAssembly::write(const DrawProgress& p) {
             follow(p.draw);
             tess_done_ = true;
             break;
+        case DrawProgress::GeometryWarpShaded:
+            follow(p.draw);
+            if (geometry_shaded_.size() <= p.index) geometry_shaded_.resize(p.index + 1, 0);
+            geometry_shaded_[p.index] = 1;
+            break;
+        case DrawProgress::GeometryDone:
+            follow(p.draw);
+            geometry_warps_ = p.index;
+            break;
         default:
             return;
     }
@@ -68,9 +79,25 @@ void PrimitiveAssembly::run() {
             const SurfaceLines depth(run.targets().depth, line_shift_);
             double owed = 0;
             for (size_t k = 0;; ++k) {
+                // A geometry shader's primitives: each warp's, in order, once
+                // it is shaded (their vertices are its output).
+                if (d.geometry) {
+                    const Tick t0 = now_tick();
+                    while (k >= run.num_primitives()) {
+                        const size_t r = run.geometry_released();
+                        if (r < geometry_shaded_.size() && geometry_shaded_[r]) {
+                            run.release_geometry(r);
+                            progress.write({DrawProgress::GeometryWarpsTaken, &d, r + 1});
+                            continue;
+                        }
+                        if (r >= geometry_warps_) break;
+                        wait(progress_);
+                    }
+                    time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
+                }
                 // A tessellated draw's primitives appear as the tessellator
                 // makes them; their vertices come from evaluation batches.
-                if (d.tessellated && k >= run.num_primitives() && !tess_done_) {
+                if (d.tessellated && !d.geometry && k >= run.num_primitives() && !tess_done_) {
                     const Tick t0 = now_tick();
                     while (k >= run.num_primitives() && !tess_done_) wait(progress_);
                     time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
@@ -79,14 +106,17 @@ void PrimitiveAssembly::run() {
                 // Every vertex it uses must be shaded: batches are in order of first use.
                 const uint32_t need = run.primitive_needs(k);
                 auto ready = [&] {
-                    return d.tessellated ? domain_.ready(need) : vertices_.ready(need);
+                    return d.geometry      ? true
+                           : d.tessellated ? domain_.ready(need)
+                                           : vertices_.ready(need);
                 };
                 if (!ready()) {
                     const Tick t0 = now_tick();
                     while (!ready()) wait(progress_);
                     time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
                 }
-                if (d.tessellated) progress.write({DrawProgress::PrimitivesTaken, &d, k + 1});
+                if (d.tessellated && !d.geometry)
+                    progress.write({DrawProgress::PrimitivesTaken, &d, k + 1});
                 const func::RasterStats rs0 = run.raster_stats();
                 const uint64_t hiz0 = run.rop_counters().hiz_tests,
                                early0 = run.counters().early_z_tests;

@@ -19,7 +19,8 @@ class PrimitiveAssembly : public sc_core::sc_module, public ProgressListener {
 
     sc_core::sc_fifo_in<DrawJob> in;
     sc_core::sc_fifo_out<PrimWork> out;
-    // Primitives taken from the tessellator's output (for its back-pressure).
+    // Primitives taken from the tessellator's output, and geometry warps
+    // taken (for their back-pressure).
     ProgressPort progress;
 
     // Shaded vertex and evaluation batches, and the tessellator's progress.
@@ -35,6 +36,9 @@ class PrimitiveAssembly : public sc_core::sc_module, public ProgressListener {
     int64_t following_ = -1;  // the draw's index
     ShadedBatches vertices_, domain_;
     bool tess_done_ = false;
+    // Geometry warps shaded, and their number once the front end has sent all.
+    std::vector<uint8_t> geometry_shaded_;
+    size_t geometry_warps_ = SIZE_MAX;
     sc_core::sc_event progress_;
     BlockTime<ClipStall> time_;  // busy: assembling, clipping and culling
 };

@@ -28,6 +28,7 @@ CommandProcessor::CommandProcessor(sc_core::sc_module_name n, Context& ctx,
       to_vertex_fetch("to_vertex_fetch"),
       to_clip("to_clip"),
       to_tessellator("to_tessellator"),
+      to_geometry("to_geometry"),
       memory("memory"),
       rop_caches("rop_caches"),
       dram("dram"),
@@ -134,6 +135,7 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
     d.run = &run;
     d.index = draws_.size();
     d.tessellated = run.tessellated();
+    d.geometry = run.has_geometry();
     draw_ = int64_t(d.index);
     batches_ = run.vertex_batches().size();
     batches_shaded_ = 0;
@@ -155,6 +157,14 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
                 "tessellator",
                 pkt.call_no);
         to_tessellator->write({&d});
+    }
+    if (d.geometry) {
+        if (to_geometry.size() == 0)
+            fail(
+                "draw at call {}: a geometry shader, but the trace's first pass found none and "
+                "built no geometry front end",
+                pkt.call_no);
+        to_geometry->write({&d});
     }
     to_vertex_fetch->write({&d});
     to_clip->write({&d});

@@ -36,7 +36,7 @@ class CommandProcessor : public sc_core::sc_module, public MemSink, public Progr
     sc_core::sc_fifo_in<Submission> in;
     sc_core::sc_fifo_out<DrawJob> to_vertex_fetch, to_clip;
     sc_core::sc_port<sc_core::sc_fifo_out_if<DrawJob>, 1, sc_core::SC_ZERO_OR_MORE_BOUND>
-        to_tessellator;
+        to_tessellator, to_geometry;
     MemPort memory;  // command fetch, constant loads and the copy engine's traffic (the L2)
     // Written-back before the memory behind them is read another way.
     sc_core::sc_port<Cleanable, 0> rop_caches;

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "gcs/registers.hpp"
+#include "shader/frontend.hpp"
 
 namespace gpusim::gpu {
 
@@ -95,7 +96,10 @@ void FrameFeatures::observe(const gcs::Packet& p) {
             } else if constexpr (std::is_same_v<T, gcs::ClearPkt>) {
                 cur_[Clears] += 1;
             } else if constexpr (std::is_same_v<T, gcs::ProgramPkt>) {
-                for (const auto& sh : x.shaders) samples_textures_ |= declares_sampler(sh.source);
+                for (const auto& sh : x.shaders) {
+                    samples_textures_ |= declares_sampler(sh.source);
+                    uses_geometry_ |= sh.stage == uint8_t(shader::Stage::Geometry);
+                }
             } else if constexpr (std::is_same_v<T, gcs::WriteMemPkt> ||
                                  std::is_same_v<T, gcs::WriteSurfacePkt>) {
                 cur_[Uploads] += double(x.data.size());

@@ -34,6 +34,9 @@ class FrameFeatures final : public gcs::PacketSink {
     bool samples_textures() const { return samples_textures_; }
     // Whether any draw draws patches: only then is a tessellator built.
     bool draws_patches() const { return draws_patches_; }
+    // Whether any program has a geometry shader: only then is the geometry
+    // front end built.
+    bool uses_geometry() const { return uses_geometry_; }
 
   private:
     std::vector<double> cur_ = std::vector<double>(kCount, 0.0);
@@ -41,6 +44,7 @@ class FrameFeatures final : public gcs::PacketSink {
     uint32_t program_ = 0, last_program_ = ~0u;
     bool samples_textures_ = false;
     bool draws_patches_ = false;
+    bool uses_geometry_ = false;
 };
 
 struct FrameClusters {

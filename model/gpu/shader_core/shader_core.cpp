@@ -207,6 +207,7 @@ bool ShaderCore::admit(uint64_t c) {
     const isa::Program& prog = j.kind == WarpJob::Vertex       ? run.vertex_program()
                                : j.kind == WarpJob::Control    ? run.control_program()
                                : j.kind == WarpJob::Evaluation ? run.evaluation_program()
+                               : j.kind == WarpJob::Geometry   ? run.geometry_program()
                                                                : run.fragment_program();
     const uint32_t need = prog.allocated_regs() * width_;
     if (need > regs_free_ && resident_ > 0) {
@@ -245,6 +246,10 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
         run.shade_evaluation(j.batch, &w.trace);
         prog = &run.evaluation_program();
         ++st_.evaluation_warps;
+    } else if (j.kind == WarpJob::Geometry) {
+        run.shade_geometry(j.batch, &w.trace);
+        prog = &run.geometry_program();
+        ++st_.geometry_warps;
     } else {
         run.shade_fragments(*j.fragments, &w.trace);
         prog = &run.fragment_program();
@@ -292,9 +297,10 @@ void ShaderCore::run() {
                 Slot& w = slots_[size_t(best)];
                 if (w.job.kind != WarpJob::Fragment) {
                     const auto kind =
-                        w.job.kind == WarpJob::Vertex    ? DrawProgress::VertexBatchShaded
-                        : w.job.kind == WarpJob::Control ? DrawProgress::ControlWarpShaded
-                                                         : DrawProgress::EvaluationBatchShaded;
+                        w.job.kind == WarpJob::Vertex     ? DrawProgress::VertexBatchShaded
+                        : w.job.kind == WarpJob::Control  ? DrawProgress::ControlWarpShaded
+                        : w.job.kind == WarpJob::Geometry ? DrawProgress::GeometryWarpShaded
+                                                          : DrawProgress::EvaluationBatchShaded;
                     progress.write({kind, w.job.draw, w.job.batch});
                 } else if (!to_rop->nb_write({w.job.draw, w.job.fragments})) {
                     const Tick t0 = now_tick();

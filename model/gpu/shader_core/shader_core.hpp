@@ -32,6 +32,7 @@ namespace gpusim::gpu {
     X(fragment_warps, "warps", "fragment warps run")                                        \
     X(control_warps, "warps", "tessellation control warps run")                             \
     X(evaluation_warps, "warps", "tessellation evaluation warps run")                       \
+    X(geometry_warps, "warps", "geometry warps run")                                        \
     X(register_limited, "admissions",                                                       \
       "times a waiting warp could not start for want of registers while a slot was free")   \
     X(lane_instructions, "instructions", "instructions issued times active lanes")

@@ -1,0 +1,99 @@
+// Primitive assembly for geometry shaders and for the adjacency modes:
+// which vertices each primitive gets, in the order GL 4.6 §10.1 and its
+// Table 10.1 give them.
+
+#include <gtest/gtest.h>
+
+#include <GLES3/gl32.h>
+
+#include <numeric>
+#include <vector>
+
+#include "func/pipeline.hpp"
+
+using namespace gpusim;
+using namespace gpusim::func;
+
+namespace {
+
+std::vector<uint32_t> refs(uint32_t n) {
+    std::vector<uint32_t> r(n);
+    std::iota(r.begin(), r.end(), 0u);
+    return r;
+}
+
+std::vector<std::vector<uint32_t>> geometry_input(uint32_t mode, uint32_t n, uint32_t nv) {
+    std::vector<GeomPrim> out;
+    uint32_t id = 0;
+    const auto r = refs(n);
+    assemble_geometry_input(mode, r.data(), n, id, 0, out);
+    std::vector<std::vector<uint32_t>> v;
+    for (const auto& p : out) v.emplace_back(p.v, p.v + nv);
+    return v;
+}
+
+std::vector<std::vector<uint32_t>> drawn(uint32_t mode, uint32_t n) {
+    std::vector<Primitive> out;
+    const auto r = refs(n);
+    assemble(mode, r.data(), n, out);
+    std::vector<std::vector<uint32_t>> v;
+    for (const auto& p : out) v.emplace_back(p.v, p.v + p.count);
+    return v;
+}
+
+using V = std::vector<std::vector<uint32_t>>;
+
+}  // namespace
+
+// GL 4.6 §10.1.13: "vertices 4i+1 through 4i+4 ... the segment is drawn
+// between vertices 4i+2 and 4i+3" (1-based); §10.1.12 for strips: segment
+// i between i+2 and i+3, with i+1 and i+4 adjacent.
+TEST(Primitives, LinesWithAdjacency) {
+    EXPECT_EQ(geometry_input(GL_LINES_ADJACENCY, 9, 4), (V{{0, 1, 2, 3}, {4, 5, 6, 7}}));
+    EXPECT_EQ(drawn(GL_LINES_ADJACENCY, 9), (V{{1, 2}, {5, 6}}));
+    EXPECT_EQ(geometry_input(GL_LINE_STRIP_ADJACENCY, 6, 4),
+              (V{{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}}));
+    EXPECT_EQ(drawn(GL_LINE_STRIP_ADJACENCY, 6), (V{{1, 2}, {2, 3}, {3, 4}}));
+}
+
+// §10.1.14: "vertices 6i+1, 6i+3, and 6i+5 ... determine a triangle;
+// vertices 6i+2, 6i+4 and 6i+6 are the adjacent ones". A geometry shader
+// sees all six in order.
+TEST(Primitives, TrianglesWithAdjacency) {
+    EXPECT_EQ(geometry_input(GL_TRIANGLES_ADJACENCY, 13, 6),
+              (V{{0, 1, 2, 3, 4, 5}, {6, 7, 8, 9, 10, 11}}));
+    EXPECT_EQ(drawn(GL_TRIANGLES_ADJACENCY, 13), (V{{0, 2, 4}, {6, 8, 10}}));
+}
+
+// Table 10.1 (1-based): with one triangle, vertices 1 3 5 and adjacent 2 6
+// 4; the first 1 3 5 with 2 7 4; middle ones 2i+1 2i+3 2i+5 (even i) or
+// 2i+3 2i+1 2i+5 (odd i) with 2i-1 then 2i+7 and 2i+4 (even) or 2i+4 and
+// 2i+7 (odd); the last takes 2i+6 for 2i+7. The shader's order is vertex,
+// adjacent, vertex, adjacent, vertex, adjacent. (piglit's
+// triangle-strip-adj, which passes on llvmpipe, passes here too.)
+TEST(Primitives, TriangleStripsWithAdjacencyFollowTable10_1) {
+    EXPECT_EQ(geometry_input(GL_TRIANGLE_STRIP_ADJACENCY, 6, 6), (V{{0, 1, 2, 5, 4, 3}}));
+    // Four triangles from 12 vertices: first, middle (odd), middle (even), last (odd).
+    EXPECT_EQ(
+        geometry_input(GL_TRIANGLE_STRIP_ADJACENCY, 12, 6),
+        (V{{0, 1, 2, 6, 4, 3}, {4, 0, 2, 5, 6, 8}, {4, 2, 6, 10, 8, 7}, {8, 4, 6, 9, 10, 11}}));
+    EXPECT_EQ(drawn(GL_TRIANGLE_STRIP_ADJACENCY, 12),
+              (V{{0, 2, 4}, {4, 2, 6}, {4, 6, 8}, {8, 6, 10}}));
+}
+
+// The other modes reach a geometry shader as they are drawn, and
+// gl_PrimitiveIDIn counts on across calls for one instance.
+TEST(Primitives, GeometryInputOfOrdinaryModesNumbersThePrimitives) {
+    EXPECT_EQ(geometry_input(GL_TRIANGLE_STRIP, 5, 3), (V{{0, 1, 2}, {2, 1, 3}, {2, 3, 4}}));
+    EXPECT_EQ(geometry_input(GL_LINE_LOOP, 3, 2), (V{{0, 1}, {1, 2}, {2, 0}}));
+    std::vector<GeomPrim> out;
+    uint32_t id = 0;
+    const auto r = refs(6);
+    assemble_geometry_input(GL_POINTS, r.data(), 3, id, 1, out);
+    assemble_geometry_input(GL_POINTS, r.data() + 3, 3, id, 1, out);
+    ASSERT_EQ(out.size(), 6u);
+    for (uint32_t k = 0; k < 6; ++k) {
+        EXPECT_EQ(out[k].primitive_id, k);
+        EXPECT_EQ(out[k].instance, 1u);
+    }
+}
