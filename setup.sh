@@ -15,6 +15,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev libgles-dev libegl-dev libgl-dev libglx-dev libopengl-dev libx11-dev
   # capturing traces and Mesa's reference frames (traces/capture.sh)
   apitrace glmark2-es2-x11 mesa-utils libgl1-mesa-dri xvfb xauth
+  # the conformance tests (tests/conformance/piglit.py): piglit's shader_runner
+  piglit
   # analysis/ (run with /usr/bin/python3)
   python3-matplotlib python3-numpy python3-yaml
   # gpusim sweep --slurm, and the test that brings up a one-node Slurm

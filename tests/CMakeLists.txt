@@ -111,3 +111,13 @@ add_test(NAME slurm.sweep_equals_local
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_sweep.sh $<TARGET_FILE:gpusim> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/slurm-sweep)
 set_tests_properties(slurm.sweep_equals_local PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# piglit as the outside judge (issue 17): the CI subset of the conformance
+# list against its expectations (tests/conformance/piglit-fails.txt and
+# piglit-skips.txt). Captures and llvmpipe's references are cached outside
+# the build; the full list is `tests/conformance/piglit.py run`.
+add_test(NAME conformance.piglit_ci_subset
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/conformance/piglit.py run --ci -j 2 -q
+          --out ${CMAKE_CURRENT_BINARY_DIR}/piglit-ci)
+set_tests_properties(conformance.piglit_ci_subset PROPERTIES TIMEOUT 900
+  ENVIRONMENT "GPUSIM=$<TARGET_FILE:gpusim>")

@@ -143,13 +143,18 @@ def select(args):
     chosen = []
     for folder, cap in SCOPE.items():
         tests = all_tests(folder)
-        if cap is not None and len(tests) > cap:
-            tests = sorted(rng.sample(tests, cap))
+        if cap is not None:
+            # A generated folder's sample is drawn from its tests in scope (most
+            # of glsl-4.00's are fp64, for one).
+            tests = [t for t in tests
+                     if static_skip(open(os.path.join(PIGLIT, t), errors="replace").read()) is None]
+            if len(tests) > cap:
+                tests = sorted(rng.sample(tests, cap))
         chosen += tests
     ci = sorted(random.Random(SEED + 1).sample(chosen, min(CI_COUNT, len(chosen))))
     header = (f"# piglit tests of issue 17's in-scope folders: every test of the hand-written\n"
-              f"# folders and a sample of the generated ones, chosen by tests/conformance/piglit.py\n"
-              f"# select with seed {SEED} from {PIGLIT} (Debian's piglit).\n")
+              f"# folders and a sample of the generated ones' tests in scope, chosen by\n"
+              f"# tests/conformance/piglit.py select with seed {SEED} from {PIGLIT} (Debian's piglit).\n")
     with open(LIST, "w") as f:
         f.write(header + "".join(t + "\n" for t in chosen))
     with open(CI_LIST, "w") as f:
@@ -258,7 +263,13 @@ class Xvfb:
         self.proc = subprocess.Popen(["Xvfb", self.display, "-screen", "0", "1024x768x24",
                                       "-nolisten", "tcp"], stdout=subprocess.DEVNULL,
                                      stderr=subprocess.DEVNULL)
-        time.sleep(1.5)
+        # Ready when its socket is there.
+        sock = "/tmp/.X11-unix/X" + self.display[1:]
+        for _ in range(100):
+            if os.path.exists(sock):
+                break
+            time.sleep(0.05)
+        time.sleep(0.2)
 
     def stop(self):
         self.proc.terminate()
@@ -283,12 +294,19 @@ def capture(test, cache, display):
     source = open(os.path.join(PIGLIT, test), errors="replace").read()
     runner, api = runner_for(source)
     trace = os.path.join(d, "test.trace")
-    rc, out = run(["apitrace", "trace", "--api", api, "-o", trace,
-                   os.path.join(PIGLIT, "bin", runner), os.path.join(PIGLIT, test), "-auto", "-fbo"],
-                  120, mesa_env(display))
-    m = re.search(r'PIGLIT: \{"result": "(\w+)"', out)
-    rec = {"runner": runner, "llvmpipe": m.group(1) if m else ("timeout" if rc is None else "crash"),
-           "readpixels": []}
+    # A verdict other than pass is taken only if it repeats (a loaded
+    # machine makes the odd capture fail).
+    for attempt in range(3):
+        rc, out = run(["apitrace", "trace", "--api", api, "-o", trace,
+                       os.path.join(PIGLIT, "bin", runner), os.path.join(PIGLIT, test), "-auto",
+                       "-fbo"], 120, mesa_env(display))
+        m = re.search(r'PIGLIT: \{"result": "(\w+)"', out)
+        verdict = m.group(1) if m else ("timeout" if rc is None else "crash")
+        if verdict == "pass":
+            break
+    rec = {"runner": runner, "llvmpipe": verdict, "readpixels": []}
+    if verdict != "pass":
+        rec["log"] = out.strip().splitlines()[-5:]
     if rec["llvmpipe"] == "pass" and os.path.exists(trace):
         rc, dump = run(["apitrace", "dump", "--color=never", trace], 120)
         rec["readpixels"] = [int(l.split(" ", 1)[0]) for l in dump.splitlines()
@@ -296,10 +314,17 @@ def capture(test, cache, display):
         if rec["readpixels"]:
             ref = os.path.join(d, "ref")
             calls = ",".join(map(str, rec["readpixels"]))
-            rc, out = run(["apitrace", "replay", "--snapshot=" + calls, "--snapshot-prefix=" + ref + "/",
-                           trace], 300, mesa_env(display))
-            if rc != 0 or not os.path.isdir(ref):
-                rec["llvmpipe"] = "replay failed"
+            # glretrace on a loaded machine fails now and then: try again
+            # before calling it a failure (which is not cached).
+            for attempt in range(3):
+                shutil.rmtree(ref, ignore_errors=True)
+                rc, out = run(["apitrace", "replay", "--snapshot=" + calls,
+                               "--snapshot-prefix=" + ref + "/", trace], 300, mesa_env(display))
+                if rc == 0 and len(os.listdir(ref) if os.path.isdir(ref) else []) == len(set(rec["readpixels"])):
+                    break
+            else:
+                rec["llvmpipe"] = "replay failed: " + (out.strip().splitlines() or [""])[-1][:100]
+                return d, rec
     json.dump(rec, open(rec_path, "w"))
     return d, rec
 
