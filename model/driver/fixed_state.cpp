@@ -56,6 +56,18 @@ void Driver::gl_enable(GlCall& g) {
         case 0x809D /* GL_MULTISAMPLE */:
             s.multisample = on;
             break;
+        case 0x3000: /* GL_CLIP_DISTANCE0 .. 7 */
+        case 0x3001:
+        case 0x3002:
+        case 0x3003:
+        case 0x3004:
+        case 0x3005:
+        case 0x3006:
+        case 0x3007: {
+            const uint32_t bit = 1u << (g.u(0) - 0x3000);
+            s.clip_distances = on ? s.clip_distances | bit : s.clip_distances & ~bit;
+            break;
+        }
         default:
             g.unsupported(fmt::format("capability 0x{:x}", g.u(0)));
     }
@@ -341,6 +353,7 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     r[REG_PRIMITIVE_RESTART] = s.primitive_restart;
     r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
     r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
+    r[REG_CLIP_DISTANCE_ENABLE] = s.clip_distances;
 }
 
 void Driver::register_fixed_state() {

@@ -185,6 +185,7 @@ struct FixedState {
     bool rasterizer_discard = false, primitive_restart = false;
     bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
     bool framebuffer_srgb = false;  // glEnable(GL_FRAMEBUFFER_SRGB)
+    uint32_t clip_distances = 0;    // bit i: glEnable(GL_CLIP_DISTANCE0 + i)
     std::array<float, 4> clear_color{0, 0, 0, 0};
     float clear_depth = 1.0f;
     int32_t clear_stencil = 0;

@@ -167,6 +167,9 @@ void DrawRun::store_rows(const isa::Program& p, const isa::Warp& w,
                     row[isa::kPatchPositionSlot + uint32_t(k)] = w.reg(out.regs[size_t(k)])[l];
             } else if (out.builtin == isa::Builtin::PointSize) {
                 row[isa::kPatchPointSizeSlot] = w.reg(out.regs[0])[l];
+            } else if (out.builtin == isa::Builtin::ClipDistance) {
+                for (size_t k = 0; k < out.regs.size() && k < isa::kMaxClipDistances; ++k)
+                    row[isa::kPatchClipDistanceSlot + k] = w.reg(out.regs[k])[l];
             } else if (out.builtin == isa::Builtin::None) {
                 for (uint32_t k = 0; k < out.locations; ++k)
                     for (uint32_t comp = 0; comp < out.components; ++comp) {
@@ -283,6 +286,10 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
                     for (int k = 0; k < 4; ++k) clip[k] = std::bit_cast<float>(val[k]);
                 } else if (out.builtin == isa::Builtin::PointSize) {
                     store.point_size(id) = std::bit_cast<float>(val[0]);
+                } else if (out.builtin == isa::Builtin::ClipDistance) {
+                    float* attr = store.attr(id) + isa::kClipDistanceVaryingSlot;
+                    for (size_t k = 0; k < out.regs.size() && k < isa::kMaxClipDistances; ++k)
+                        attr[k] = std::bit_cast<float>(val[k]);
                 } else if (out.builtin == isa::Builtin::None) {
                     float* attr = store.attr(id);
                     for (uint32_t k = 0; k < out.locations; ++k)

@@ -294,6 +294,14 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     for (const auto& o : last_geometry_->outputs)
         if (o.builtin == isa::Builtin::None)
             slots = std::max(slots, (o.location + o.locations) * 4);
+    // gl_ClipDistance rides with the varyings; the clipper clips where an
+    // enabled one is negative (GL 4.6 §13.7).
+    uint32_t user_planes = 0;
+    if (last_geometry_->output(isa::Builtin::ClipDistance)) {
+        slots = std::max(slots, isa::kClipDistanceVaryingSlot + isa::kMaxClipDistances);
+        user_planes = regs[REG_CLIP_DISTANCE_ENABLE] & ((1u << isa::kMaxClipDistances) - 1);
+    }
+    g_.clipper_.set_user_planes(user_planes, isa::kClipDistanceVaryingSlot);
     g_.vstore_.reset(slots);
 
     // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
@@ -427,6 +435,10 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
                     clip[k] = std::bit_cast<float>(w.reg(out.regs[size_t(k)])[l]);
             } else if (out.builtin == isa::Builtin::PointSize) {
                 store.point_size(id) = std::bit_cast<float>(w.reg(out.regs[0])[l]);
+            } else if (out.builtin == isa::Builtin::ClipDistance) {
+                float* attr = store.attr(id) + isa::kClipDistanceVaryingSlot;
+                for (size_t k = 0; k < out.regs.size() && k < isa::kMaxClipDistances; ++k)
+                    attr[k] = std::bit_cast<float>(w.reg(out.regs[k])[l]);
             } else if (out.builtin == isa::Builtin::None) {
                 float* attr = store.attr(id);
                 for (uint32_t k = 0; k < out.locations; ++k)

@@ -84,9 +84,18 @@ WindowVertex Clipper::to_window(const VertexStore& vs, uint32_t id, const Viewpo
 
 namespace {
 
-// Signed distances to the clip planes; a vertex is inside when all are >= 0.
-constexpr int kPlanes = 7;
-inline void distances(const float* c, float gb, bool zero_to_one, float d[kPlanes]) {
+constexpr int kVolumePlanes = 7;  // near, far, the guard band's four, w > 0
+constexpr int kPlanes = kVolumePlanes + 8;
+
+float signed_area(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c) {
+    return (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+}
+
+}  // namespace
+
+void Clipper::distances(const VertexStore& vs, uint32_t v, float gb, bool zero_to_one,
+                        float* d) const {
+    const float* c = vs.clip(v);
     d[0] = zero_to_one ? c[2] : c[3] + c[2];  // near:  z >= -w (z >= 0 for GL_ZERO_TO_ONE)
     d[1] = c[3] - c[2];                       // far:   z <=  w
     d[2] = gb * c[3] + c[0];                  // guard band left
@@ -94,21 +103,18 @@ inline void distances(const float* c, float gb, bool zero_to_one, float d[kPlane
     d[4] = gb * c[3] + c[1];                  // bottom
     d[5] = gb * c[3] - c[1];                  // top
     d[6] = c[3] - 1e-6f;                      // w > 0
+    for (int i = 0; i < kPlanes - kVolumePlanes; ++i)
+        d[kVolumePlanes + i] = (user_mask_ >> i) & 1 ? vs.attr(v)[user_slot_ + uint32_t(i)] : 1.0f;
 }
-inline uint32_t outcode(const float* c, float gb, bool zero_to_one) {
+
+uint32_t Clipper::outcode(const VertexStore& vs, uint32_t v, float gb, bool zero_to_one) const {
     float d[kPlanes];
-    distances(c, gb, zero_to_one, d);
+    distances(vs, v, gb, zero_to_one, d);
     uint32_t code = 0;
     for (int p = 0; p < kPlanes; ++p)
         if (d[p] < 0.0f) code |= 1u << p;
     return code;
 }
-
-float signed_area(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c) {
-    return (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
-}
-
-}  // namespace
 
 uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
     const uint32_t v = vs.add();  // may move the store: pointers after it
@@ -127,9 +133,9 @@ uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
 
 void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front,
                        uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
-    const uint32_t c0 = outcode(vs.clip(p.v[0]), guard_band_, vp.zero_to_one),
-                   c1 = outcode(vs.clip(p.v[1]), guard_band_, vp.zero_to_one),
-                   c2 = outcode(vs.clip(p.v[2]), guard_band_, vp.zero_to_one);
+    const uint32_t c0 = outcode(vs, p.v[0], guard_band_, vp.zero_to_one),
+                   c1 = outcode(vs, p.v[1], guard_band_, vp.zero_to_one),
+                   c2 = outcode(vs, p.v[2], guard_band_, vp.zero_to_one);
     if (c0 & c1 & c2) {
         ++stats_.rejected;
         return;
@@ -145,8 +151,8 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
             for (size_t i = 0; i < poly_.size(); ++i) {
                 const uint32_t a = poly_[i], b = poly_[(i + 1) % poly_.size()];
                 float da[kPlanes], db[kPlanes];
-                distances(vs.clip(a), guard_band_, vp.zero_to_one, da);
-                distances(vs.clip(b), guard_band_, vp.zero_to_one, db);
+                distances(vs, a, guard_band_, vp.zero_to_one, da);
+                distances(vs, b, guard_band_, vp.zero_to_one, db);
                 if (da[plane] >= 0) next_.push_back(a);
                 if ((da[plane] >= 0) != (db[plane] >= 0)) {
                     // The new vertex at the crossing; every attribute is
@@ -181,8 +187,8 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
 }
 
 bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]) {
-    const uint32_t c0 = outcode(vs.clip(p.v[0]), 1.0f, vp.zero_to_one),
-                   c1 = outcode(vs.clip(p.v[1]), 1.0f, vp.zero_to_one);
+    const uint32_t c0 = outcode(vs, p.v[0], 1.0f, vp.zero_to_one),
+                   c1 = outcode(vs, p.v[1], 1.0f, vp.zero_to_one);
     if (c0 & c1) {
         ++stats_.rejected;
         return false;
@@ -192,8 +198,8 @@ bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, Wind
         ++stats_.clipped;
         float t0 = 0.0f, t1 = 1.0f;
         float da[kPlanes], db[kPlanes];
-        distances(vs.clip(a), 1.0f, vp.zero_to_one, da);
-        distances(vs.clip(b), 1.0f, vp.zero_to_one, db);
+        distances(vs, a, 1.0f, vp.zero_to_one, da);
+        distances(vs, b, 1.0f, vp.zero_to_one, db);
         for (int pl = 0; pl < kPlanes; ++pl) {
             if (da[pl] < 0 && db[pl] < 0) {
                 ++stats_.rejected;
@@ -219,7 +225,7 @@ bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, Wind
 bool Clipper::point(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex& out) {
     // A point is kept when its vertex is inside the clip volume and
     // discarded otherwise (ES 3.2 §12.4), so a wide point vanishes whole.
-    const uint32_t c = outcode(vs.clip(p.v[0]), 1.0f, vp.zero_to_one);
+    const uint32_t c = outcode(vs, p.v[0], 1.0f, vp.zero_to_one);
     if (c) {
         ++stats_.rejected;
         return false;

@@ -90,6 +90,12 @@ class Clipper {
 
     const ClipStats& stats() const { return stats_; }
     void reset_stats() { stats_ = {}; }
+    // User clip planes (GL 4.6 §13.7): bit i of `mask` clips where the
+    // vertex's varying slot `slot` + i (its gl_ClipDistance[i]) is negative.
+    void set_user_planes(uint32_t mask, uint32_t slot) {
+        user_mask_ = mask;
+        user_slot_ = slot;
+    }
 
     static WindowVertex to_window(const VertexStore& vs, uint32_t id, const Viewport& vp);
 
@@ -97,7 +103,12 @@ class Clipper {
     // A new vertex at t along a -> b: position, point size of a, and every
     // attribute interpolated linearly in clip space.
     uint32_t between(VertexStore& vs, uint32_t a, uint32_t b, float t);
+    // Signed distances to every plane (view volume, guard band, w > 0, then
+    // the user planes); a vertex is inside where all are >= 0.
+    void distances(const VertexStore& vs, uint32_t v, float gb, bool zero_to_one, float* d) const;
+    uint32_t outcode(const VertexStore& vs, uint32_t v, float gb, bool zero_to_one) const;
     float guard_band_;
+    uint32_t user_mask_ = 0, user_slot_ = 0;
     ClipStats stats_;
     std::vector<uint32_t> poly_, next_;
 };

@@ -37,6 +37,9 @@ const std::vector<RegInfo>& table() {
         v.push_back(
             {"FRAMEBUFFER_SRGB", 0,
              "GL_FRAMEBUFFER_SRGB: sRGB colour targets encode on write, decode for blending"});
+        v.push_back({"CLIP_DISTANCE_ENABLE", 0,
+                     "bit i: GL_CLIP_DISTANCEi enabled (primitives clipped where "
+                     "gl_ClipDistance[i] < 0)"});
         return v;
     }();
     return t;

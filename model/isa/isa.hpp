@@ -204,6 +204,7 @@ enum class Builtin : uint8_t {
     PrimitiveId,    // the patch's number in its draw instance
     PatchVertices,  // vertices in the input patch
     TessCoord,      // tessellation evaluation: (u, v, w) of the domain point
+    ClipDistance,   // gl_ClipDistance[]: one register a distance
     Layer,          // geometry output: the layer of a layered render target
     ViewportIndex,  // geometry output: the viewport
 };
@@ -258,19 +259,26 @@ struct GeometryOut {
 // Patch memory: what the tessellation stages read and write instead of
 // registers. The tessellation control shader reads its input patch (the
 // vertex shader's outputs of each patch vertex) and writes its output patch;
-// the evaluation shader reads that output patch. Every patch vertex has
-// kPatchVertexDwords dwords, one per (location * 4 + component); gl_Position
-// and gl_PointSize take locations 31 and 30. Per-patch values follow the
-// kPatchMaxVertices vertices, in the same layout, with gl_TessLevelOuter[0..3]
-// at location 30 and gl_TessLevelInner[0..1] at location 31.
-inline constexpr uint32_t kPatchVertexDwords = 128;
+// the evaluation shader reads that output patch (and a geometry shader its
+// input primitive's vertices). Every patch vertex has kPatchVertexDwords
+// dwords, one per (location * 4 + component) of locations 0 .. 31; then
+// gl_ClipDistance[0..7] (locations 32 and 33), gl_PointSize (34) and
+// gl_Position (35). Per-patch values follow the kPatchMaxVertices vertices,
+// in the same layout, with gl_TessLevelOuter[0..3] at location 32 and
+// gl_TessLevelInner[0..1] at location 33.
+inline constexpr uint32_t kPatchVertexDwords = 160;
 inline constexpr uint32_t kPatchMaxVertices = 32;
-inline constexpr uint32_t kPatchUserLocations = 30;  // locations 0 .. 29 are the shaders'
-inline constexpr uint32_t kPatchPointSizeSlot = 120;
-inline constexpr uint32_t kPatchPositionSlot = 124;
+inline constexpr uint32_t kPatchUserLocations = 32;  // locations 0 .. 31 are the shaders'
+inline constexpr uint32_t kPatchClipDistanceSlot = 128;
+inline constexpr uint32_t kMaxClipDistances = 8;
+inline constexpr uint32_t kPatchPointSizeSlot = 136;
+inline constexpr uint32_t kPatchPositionSlot = 140;
 inline constexpr uint32_t kPatchConstBase = kPatchVertexDwords * kPatchMaxVertices;
-inline constexpr uint32_t kPatchTessOuterSlot = kPatchConstBase + 120;
-inline constexpr uint32_t kPatchTessInnerSlot = kPatchConstBase + 124;
+inline constexpr uint32_t kPatchTessOuterSlot = kPatchConstBase + 128;
+inline constexpr uint32_t kPatchTessInnerSlot = kPatchConstBase + 132;
+// Shaded vertices keep gl_ClipDistance among their varyings, at the same
+// slots (the clipper reads them there, a fragment shader interpolates them).
+inline constexpr uint32_t kClipDistanceVaryingSlot = kPatchClipDistanceSlot;
 inline constexpr uint32_t kPatchDwords = kPatchConstBase + kPatchVertexDwords;
 
 // The tessellation evaluation shader's input layout (GL 4.6 §11.2.2).

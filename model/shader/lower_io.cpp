@@ -68,6 +68,8 @@ isa::Builtin Lowering::builtin_of(spv::BuiltIn b) {
             return isa::Builtin::PatchVertices;
         case spv::BuiltInTessCoord:
             return isa::Builtin::TessCoord;
+        case spv::BuiltInClipDistance:
+            return isa::Builtin::ClipDistance;
         case spv::BuiltInLayer:
             return isa::Builtin::Layer;
         case spv::BuiltInViewportIndex:
@@ -236,6 +238,14 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
     if (d.builtin) {
         isa::Builtin b = builtin_of(*d.builtin);
         if (b == isa::Builtin::None) unsupported(fmt::format("built-in input {}", int(*d.builtin)));
+        if (b == isa::Builtin::ClipDistance && stage == Stage::Fragment) {
+            // GLSL 4.60 §7.1.5: the distances, interpolated (the vertices
+            // keep them among their varyings).
+            var.kind = Var::InputInterp;
+            var.location = isa::kClipDistanceVaryingSlot / 4;
+            var.packed = true;
+            return;
+        }
         var.kind = Var::InputRegs;
         var.regs = fresh(n, false);
         input_vregs.insert(input_vregs.end(), var.regs.begin(), var.regs.end());

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
+#include <tuple>
 
 #include "shader/lowering.hpp"
 
@@ -93,6 +95,7 @@ void Lowering::access_chain(const Inst& in) {
 uint32_t Lowering::builtin_slot(spv::BuiltIn b) {
     if (b == spv::BuiltInPosition) return isa::kPatchPositionSlot;
     if (b == spv::BuiltInPointSize) return isa::kPatchPointSizeSlot;
+    if (b == spv::BuiltInClipDistance) return isa::kPatchClipDistanceSlot;
     return UINT32_MAX;
 }
 
@@ -111,13 +114,14 @@ void Lowering::patch_chain(const Inst& in, Ptr& p, const Var& var) {
                 unsupported(fmt::format("gl_PerVertex member {} in a tessellation stage",
                                         m.member_name(p.type, *ci)));
             p.offset += slot;
+            p.packed = *md.builtin == spv::BuiltInClipDistance;
             p.type = t.members[*ci];
             continue;
         }
         if (t.op == spv::OpTypeArray && var.per_vertex && p.type == var.pointee)
             stride = isa::kPatchVertexDwords;
         else if (t.op == spv::OpTypeArray)
-            stride = patch_stride(t.elem, var);
+            stride = patch_stride(t.elem, var, p.packed);
         else if (t.op == spv::OpTypeMatrix)
             stride = 4;
         else if (t.op == spv::OpTypeVector)
@@ -135,7 +139,7 @@ void Lowering::patch_chain(const Inst& in, Ptr& p, const Var& var) {
 // The patch-memory dword of every scalar of a value of `type` at `base`
 // (UINT32_MAX for gl_PerVertex members that have no place there).
 void Lowering::patch_offsets(uint32_t type, uint32_t base, const Var& var, bool vertex_level,
-                             std::vector<uint32_t>& out) {
+                             std::vector<uint32_t>& out, bool packed) {
     const spirv::Type& t = m.type(type);
     switch (t.op) {
         case spv::OpTypeBool:
@@ -148,13 +152,13 @@ void Lowering::patch_offsets(uint32_t type, uint32_t base, const Var& var, bool 
             return;
         case spv::OpTypeMatrix:
             for (uint32_t c = 0; c < t.count; ++c)
-                patch_offsets(t.elem, base + 4 * c, var, false, out);
+                patch_offsets(t.elem, base + 4 * c, var, false, out, packed);
             return;
         case spv::OpTypeArray: {
             const uint32_t stride =
-                vertex_level ? isa::kPatchVertexDwords : patch_stride(t.elem, var);
+                vertex_level ? isa::kPatchVertexDwords : patch_stride(t.elem, var, packed);
             for (uint32_t e = 0; e < t.count; ++e)
-                patch_offsets(t.elem, base + e * stride, var, false, out);
+                patch_offsets(t.elem, base + e * stride, var, false, out, packed);
             return;
         }
         case spv::OpTypeStruct:
@@ -164,7 +168,8 @@ void Lowering::patch_offsets(uint32_t type, uint32_t base, const Var& var, bool 
                 if (slot == UINT32_MAX)
                     out.insert(out.end(), ncomp(t.members[i]), UINT32_MAX);
                 else
-                    patch_offsets(t.members[i], base + slot, var, false, out);
+                    patch_offsets(t.members[i], base + slot, var, false, out,
+                                  *md.builtin == spv::BuiltInClipDistance);
             }
             return;
         default:
@@ -227,15 +232,13 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
     Val out;
     switch (var.kind) {
         case Var::Regs:
-        case Var::Output: {
-            if (!p.dyn.empty()) unsupported("dynamic indexing of this variable");
-            for (uint32_t i = 0; i < n; ++i)
-                out.r.push_back(emit(Op::MOV, var.regs.at(p.offset + i)));
-            return out;
-        }
+        case Var::Output:
         case Var::InputRegs: {
-            if (!p.dyn.empty()) unsupported("dynamic indexing of a vertex input");
-            for (uint32_t i = 0; i < n; ++i) out.r.push_back(var.regs.at(p.offset + i));
+            if (!p.dyn.empty()) return load_selected(p, var, n);
+            for (uint32_t i = 0; i < n; ++i)
+                out.r.push_back(var.kind == Var::InputRegs
+                                    ? var.regs.at(p.offset + i)
+                                    : emit(Op::MOV, var.regs.at(p.offset + i)));
             return out;
         }
         case Var::RegArray: {
@@ -276,10 +279,9 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
             return out;
         }
         case Var::InputInterp: {
-            if (!p.dyn.empty()) unsupported("dynamic indexing of a fragment input");
-            const uint32_t per_loc = per_location_components(vars.at(p.var).pointee);
-            for (uint32_t i = 0; i < n; ++i) {
-                const uint32_t flat = p.offset + i;
+            const uint32_t per_loc =
+                var.packed ? 4 : per_location_components(vars.at(p.var).pointee);
+            auto ipa = [&](uint32_t flat) {
                 const uint32_t slot = (var.location + flat / per_loc) * 4 + flat % per_loc;
                 VInstr in;
                 in.op = Op::IPA;
@@ -287,14 +289,28 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
                 in.imm = slot;
                 in.flags = var.interp;
                 code.push_back(in);
-                out.r.push_back(in.dst);
+                return in.dst;
+            };
+            if (!p.dyn.empty()) {
+                // Each element the index may choose, interpolated, then the
+                // lane's own selected.
+                const auto [idx, step, count] = selection(p, var);
+                for (uint32_t i = 0; i < n; ++i) {
+                    uint32_t r = ipa(p.offset + i);
+                    for (uint32_t c = 1; c < count; ++c)
+                        r = sel(emit(Op::IEQ, idx, k(c * step)), ipa(p.offset + c * step + i), r);
+                    out.r.push_back(r);
+                }
+                return out;
             }
+            for (uint32_t i = 0; i < n; ++i) out.r.push_back(ipa(p.offset + i));
             return out;
         }
         case Var::PatchIn:
         case Var::PatchOut: {
             std::vector<uint32_t> offs;
-            patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs);
+            patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs,
+                          p.packed);
             uint32_t idx = dynamic_index(p);
             if (idx == kNone) idx = k(0);
             for (uint32_t off : offs) {
@@ -323,8 +339,19 @@ void Lowering::store(const Ptr& p, const Val& v) {
     switch (var.kind) {
         case Var::Regs:
         case Var::Output:
-            if (!p.dyn.empty()) unsupported("dynamic indexing of this variable");
-            for (size_t i = 0; i < v.r.size(); ++i) mov(var.regs.at(p.offset + i), v.r[i]);
+            if (!p.dyn.empty()) {
+                // Every element the index may choose keeps its value unless chosen.
+                const auto [idx, step, count] = selection(p, var);
+                for (uint32_t c = 0; c < count; ++c) {
+                    const uint32_t hit = emit(Op::IEQ, idx, k(c * step));
+                    for (size_t i = 0; i < v.r.size(); ++i) {
+                        const uint32_t reg = var.regs.at(p.offset + c * step + i);
+                        mov(reg, sel(hit, v.r[i], reg));
+                    }
+                }
+            } else {
+                for (size_t i = 0; i < v.r.size(); ++i) mov(var.regs.at(p.offset + i), v.r[i]);
+            }
             if (var.kind == Var::Output && stage == Stage::Fragment) note_fragment_output(p.var);
             return;
         case Var::RegArray: {
@@ -342,7 +369,8 @@ void Lowering::store(const Ptr& p, const Val& v) {
         }
         case Var::PatchOut: {
             std::vector<uint32_t> offs;
-            patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs);
+            patch_offsets(p.type, p.offset, var, var.per_vertex && p.type == var.pointee, offs,
+                          p.packed);
             uint32_t idx = dynamic_index(p);
             if (idx == kNone) idx = k(0);
             for (size_t i = 0; i < offs.size() && i < v.r.size(); ++i) {
@@ -358,6 +386,34 @@ void Lowering::store(const Ptr& p, const Val& v) {
         default:
             unsupported("storing to an input or uniform");
     }
+}
+
+// A dynamically indexed access to a variable held in registers (an output
+// array, a vertex input, or a fragment input): the index in scalars, the
+// step between the places it can choose (the smallest stride), and how many
+// there are within the variable. An index out of range chooses the first
+// (GLSL: undefined).
+std::tuple<uint32_t, uint32_t, uint32_t> Lowering::selection(const Ptr& p, const Var& var) {
+    uint32_t step = 0;
+    for (const auto& [reg, stride] : p.dyn) step = std::gcd(step, stride);
+    step = std::max(1u, step);
+    const uint32_t total =
+        var.kind == Var::InputInterp ? ncomp(var.pointee) : uint32_t(var.regs.size());
+    const uint32_t n = ncomp(p.type);
+    const uint32_t room = total >= p.offset + n ? total - p.offset - n : 0;
+    return {dynamic_index(p), step, room / step + 1};
+}
+
+Val Lowering::load_selected(const Ptr& p, const Var& var, uint32_t n) {
+    const auto [idx, step, count] = selection(p, var);
+    Val out;
+    for (uint32_t i = 0; i < n; ++i) {
+        uint32_t r = emit(Op::MOV, var.regs.at(p.offset + i));
+        for (uint32_t c = 1; c < count; ++c)
+            r = sel(emit(Op::IEQ, idx, k(c * step)), var.regs.at(p.offset + c * step + i), r);
+        out.r.push_back(r);
+    }
+    return out;
 }
 
 void Lowering::note_fragment_output(uint32_t var) {

@@ -20,6 +20,7 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
@@ -69,6 +70,7 @@ struct Ptr {
     uint32_t offset = 0;  // scalar index (registers) or byte offset (uniform)
     uint32_t matrix_stride = 16;
     std::vector<std::pair<uint32_t, uint32_t>> dyn;  // (index register, stride)
+    bool packed = false;  // patch memory: inside gl_ClipDistance, one dword an element
 };
 
 struct SamplerRef {
@@ -209,15 +211,15 @@ class Lowering {
     std::unordered_map<uint32_t, SamplerRef> samplers_by_ptr;
     // Dwords between elements of an array in patch memory: one location per
     // element's location, or one dword for the packed tessellation levels.
-    uint32_t patch_stride(uint32_t elem, const Var& var) {
-        return var.packed ? ncomp(elem) : m.location_count(elem) * 4;
+    uint32_t patch_stride(uint32_t elem, const Var& var, bool packed = false) {
+        return var.packed || packed ? ncomp(elem) : m.location_count(elem) * 4;
     }
     static uint32_t builtin_slot(spv::BuiltIn b);
     void patch_chain(const Inst& in, Ptr& p, const Var& var);
     // The patch-memory dword of every scalar of a value of `type` at `base`
     // (UINT32_MAX for gl_PerVertex members that have no place there).
     void patch_offsets(uint32_t type, uint32_t base, const Var& var, bool vertex_level,
-                       std::vector<uint32_t>& out);
+                       std::vector<uint32_t>& out, bool packed = false);
     // The dynamic part of a pointer as one register (0 when there is none).
     uint32_t dynamic_index(const Ptr& p);
     void uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
@@ -226,6 +228,8 @@ class Lowering {
     Val load(const Ptr& p, uint32_t result_type);
     void store(const Ptr& p, const Val& v);
     void note_fragment_output(uint32_t var);
+    std::tuple<uint32_t, uint32_t, uint32_t> selection(const Ptr& p, const Var& var);
+    Val load_selected(const Ptr& p, const Var& var, uint32_t n);
 
     // ---- control flow ----
     void allocate_phis();

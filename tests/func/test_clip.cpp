@@ -203,6 +203,59 @@ TEST(Clip, LinesAndPointsAtTheBorders) {
     EXPECT_FALSE(clip.point(vs, Primitive{{add(1.01, 0, 0), 0, 0}, 1, 0}, kVp, p));
 }
 
+// GL 4.6 §13.7: "the half-space corresponding to an enabled clip distance i
+// is the set of points for which gl_ClipDistance[i] >= 0"; distances are
+// interpolated like the other varyings and the primitive is clipped where
+// one becomes negative. A disabled distance clips nothing.
+TEST(Clip, UserClipDistancesClipWhereTheyAreNegative) {
+    VertexStore vs;
+    vs.reset(8);  // the distances at varying slots 4 .. 7
+    auto add = [&](double x, double y, float d0, float d1) {
+        const uint32_t id = vs.add();
+        vs.clip(id)[0] = float(x);
+        vs.clip(id)[1] = float(y);
+        vs.clip(id)[3] = 1;
+        vs.attr(id)[4] = d0;
+        vs.attr(id)[5] = d1;
+        return id;
+    };
+    Clipper clip;
+    std::vector<std::array<WindowVertex, 3>> out;
+    bool front = false;
+    // Distance 0 is x itself: the triangle from x = -0.5 to 0.5 keeps x >= 0.
+    const Primitive t{
+        {add(-0.5, -0.5, -0.5f, 1), add(0.5, -0.5, 0.5f, 1), add(0.5, 0.5, 0.5f, 1)}, 3, 0};
+    clip.set_user_planes(0, 4);
+    clip.triangle(vs, t, kVp, true, 0, out, front);
+    ASSERT_EQ(out.size(), 1u) << "disabled: not clipped";
+    out.clear();
+    clip.set_user_planes(1, 4);
+    clip.triangle(vs, t, kVp, true, 0, out, front);
+    ASSERT_FALSE(out.empty());
+    for (const auto& tri : out)
+        for (const auto& v : tri) {
+            EXPECT_GE(v.x, W / 2.0f - 1e-4f) << "nothing left of x = 0";
+            EXPECT_GE(vs.attr(v.id)[4], -1e-6f);
+        }
+    EXPECT_EQ(clip.stats().clipped, 1u);
+    // Distance 1 negative everywhere rejects it whole, once enabled.
+    const Primitive all_out{
+        {add(-0.5, -0.5, 1, -1), add(0.5, -0.5, 1, -1), add(0, 0.5, 1, -2)}, 3, 0};
+    out.clear();
+    clip.set_user_planes(3, 4);
+    clip.triangle(vs, all_out, kVp, true, 0, out, front);
+    EXPECT_TRUE(out.empty());
+    // A point is discarded where an enabled distance is negative; a line
+    // is cut where it crosses zero.
+    WindowVertex p, w[2];
+    EXPECT_FALSE(clip.point(vs, Primitive{{add(0, 0, 1, -0.1f), 0, 0}, 1, 0}, kVp, p));
+    EXPECT_TRUE(clip.point(vs, Primitive{{add(0, 0, 1, 0.1f), 0, 0}, 1, 0}, kVp, p));
+    ASSERT_TRUE(
+        clip.line(vs, Primitive{{add(-0.5, 0, -1, 1), add(0.5, 0, 1, 1), 0}, 2, 0}, kVp, w));
+    EXPECT_FLOAT_EQ(w[0].x, W / 2.0f);
+    EXPECT_FLOAT_EQ(w[1].x, W * 0.75f);
+}
+
 TEST(Clip, ViewportTransformWithDepthRange) {
     VertexStore vs;
     vs.reset(0);

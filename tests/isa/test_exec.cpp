@@ -707,6 +707,33 @@ void main() {
     for (uint32_t l = 0; l < 16; ++l) EXPECT_EQ(r.killed(l), l % 2 == 1) << l;
 }
 
+// GLSL ES 3.00 §4.3.4 allows any index into an input array; the shader
+// reads the element the lane's index chooses (each candidate interpolated,
+// the chosen one kept), out of range being undefined.
+TEST(Memory, DynamicallyIndexedFragmentInputArray) {
+    FragmentRun r(
+        "#version 300 es\nprecision highp float;\nin highp vec4 arr[3];\n"
+        "flat in highp int i;\nout vec4 o;\n"
+        "void main() { o = arr[i] + vec4(arr[2 - i].x); }\n",
+        "out highp vec4 arr[3]; flat out highp int i;");
+    for (uint32_t l = 0; l < 16; ++l) {
+        std::vector<float> a;
+        for (int e = 0; e < 3; ++e)
+            for (int c = 0; c < 4; ++c) a.push_back(float(100 * e + 10 * c + int(l)));
+        r.input("arr", l, a);
+        r.input("i", l, {std::bit_cast<float>(int32_t(l % 3))});
+    }
+    r.run();
+    for (uint32_t l = 0; l < 16; ++l) {
+        const int i = int(l % 3);
+        const auto got = r.color(l);
+        for (int c = 0; c < 4; ++c)
+            EXPECT_EQ(got[size_t(c)],
+                      float(100 * i + 10 * c + int(l)) + float(100 * (2 - i) + int(l)))
+                << "lane " << l << " component " << c;
+    }
+}
+
 TEST(Memory, DynamicallyIndexedUniformAndLocalArrays) {
     FragmentRun r(R"(precision highp float;
 varying highp vec4 v;
