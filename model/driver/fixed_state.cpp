@@ -354,6 +354,11 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
     r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
     r[REG_CLIP_DISTANCE_ENABLE] = s.clip_distances;
+    // GL leaves the tie-breaking rule to the implementation (GL 4.6 §14.6.1:
+    // "a fragment is produced for each pixel center ... exactly one of two
+    // adjacent polygons"); Mesa's rasterizers keep one rule in their own y-down
+    // space, which is a framebuffer object's bottom-left and the window's top-left.
+    r[REG_RASTER_BOTTOM_LEFT] = c.framebuffer != 0;
 }
 
 void Driver::register_fixed_state() {

@@ -261,6 +261,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     samples_ = any.samples;
     grid_ = any.grid();
     g_.raster_.set_samples(samples_);
+    g_.raster_.set_bottom_left(regs[REG_RASTER_BOTTOM_LEFT] != 0);
     early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
     rec_.early_z = early_z_;
     cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;

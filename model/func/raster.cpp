@@ -107,9 +107,10 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
         // Value at the centre of pixel (0, 0).
         e0[i] = dx * (half - Y[a]) - dy * (half - X[a]);
         // Top-left rule in y-up window coordinates: a left edge runs
-        // downward, a top edge is horizontal and runs to the left.
-        const bool top_left = dy < 0 || (dy == 0 && dx < 0);
-        bias[i] = top_left ? 0 : -1;
+        // downward, a top edge is horizontal and runs to the left (a bottom
+        // edge, for the bottom-left rule, to the right).
+        const bool owns = dy < 0 || (dy == 0 && (bottom_left_ ? dx > 0 : dx < 0));
+        bias[i] = owns ? 0 : -1;
     }
     auto edge = [&](int i, int32_t px, int32_t py) { return e0[i] + ex[i] * px + ey[i] * py; };
 

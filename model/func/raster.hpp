@@ -64,6 +64,9 @@ class Rasterizer {
     // then tested at each sample's position (gcs::sample_position) instead
     // of the pixel's centre (ES 3.2 §14.3.1 "Multisampling").
     void set_samples(uint32_t n) { samples_ = n; }
+    // Which edges own the pixel centres exactly on them: left and top
+    // (false), or left and bottom (true); y is up in window coordinates.
+    void set_bottom_left(bool b) { bottom_left_ = b; }
     uint32_t samples() const { return samples_; }
     void triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking,
                   std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
@@ -80,6 +83,7 @@ class Rasterizer {
     void raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                 std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
     uint32_t bits_;
+    bool bottom_left_ = false;
     uint32_t samples_ = 1;
     Rect bounds_;
     RasterStats stats_;

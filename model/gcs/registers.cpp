@@ -40,6 +40,10 @@ const std::vector<RegInfo>& table() {
         v.push_back({"CLIP_DISTANCE_ENABLE", 0,
                      "bit i: GL_CLIP_DISTANCEi enabled (primitives clipped where "
                      "gl_ClipDistance[i] < 0)"});
+        v.push_back({"RASTER_BOTTOM_LEFT", 0,
+                     "a pixel centre on an edge is the primitive's on its left and bottom "
+                     "edges (1: a framebuffer object) or its left and top edges (0: the "
+                     "window-system framebuffer), as Mesa's rasterizers break ties"});
         return v;
     }();
     return t;

@@ -38,6 +38,62 @@ uint32_t Lowering::per_location_components(uint32_t type) {
     }
 }
 
+uint8_t Lowering::interp_of(const spirv::Decorations& d) {
+    if (d.flat) return uint8_t(isa::kInterpFlat);
+    return uint8_t((d.noperspective ? isa::kInterpLinear : 0) |
+                   (d.centroid ? isa::kInterpCentroid : 0));
+}
+
+std::vector<uint32_t> Lowering::member_locations(uint32_t struct_type, uint32_t first_location) {
+    const spirv::Type& t = m.type(struct_type);
+    std::vector<uint32_t> out;
+    uint32_t loc = first_location;
+    for (uint32_t i = 0; i < t.members.size(); ++i) {
+        const auto& md = m.member_decorations(struct_type, i);
+        if (md.location) loc = *md.location;
+        out.push_back(loc);
+        loc += m.location_count(t.members[i]);
+    }
+    return out;
+}
+
+bool Lowering::has_builtin_member(uint32_t type) {
+    const spirv::Type& t = m.type(type);
+    if (t.op == spv::OpTypeArray) return has_builtin_member(t.elem);
+    if (t.op != spv::OpTypeStruct) return false;
+    for (uint32_t i = 0; i < t.members.size(); ++i)
+        if (m.member_decorations(type, i).builtin) return true;
+    return false;
+}
+
+void Lowering::io_leaves(uint32_t type, uint32_t location, uint32_t first, uint8_t interp,
+                         std::vector<IoLeaf>& out) {
+    const spirv::Type& t = m.type(type);
+    if (t.op == spv::OpTypeStruct) {
+        const std::vector<uint32_t> locs = member_locations(type, location);
+        uint32_t at = first;
+        for (uint32_t i = 0; i < t.members.size(); ++i) {
+            const uint8_t mi = interp | interp_of(m.member_decorations(type, i));
+            io_leaves(t.members[i], locs[i], at,
+                      mi & isa::kInterpFlat ? uint8_t(isa::kInterpFlat) : mi, out);
+            at += ncomp(t.members[i]);
+        }
+        return;
+    }
+    if (t.op == spv::OpTypeArray) {
+        const spirv::Type& e = m.type(t.elem);
+        if (e.op == spv::OpTypeStruct || e.op == spv::OpTypeArray) {
+            for (uint32_t k = 0; k < t.count; ++k)
+                io_leaves(t.elem, location + k * m.location_count(t.elem),
+                          first + k * ncomp(t.elem), interp, out);
+            return;
+        }
+    }
+    const bool integer = !m.is_float_type(type);
+    out.push_back({location, per_location_components(type), m.location_count(type), first,
+                   integer ? uint8_t(isa::kInterpFlat) : interp, integer});
+}
+
 isa::Builtin Lowering::builtin_of(spv::BuiltIn b) {
     switch (b) {
         case spv::BuiltInVertexIndex:
@@ -215,12 +271,13 @@ void Lowering::declare_patch_var(const spirv::Variable& v, Var& var, const spirv
     if (var.per_vertex && t.op != spv::OpTypeArray)
         unsupported(fmt::format("per-vertex {} {} that is not an array",
                                 output ? "output" : "input", m.name(v.id)));
-    if (var.per_vertex && m.type(t.elem).op == spv::OpTypeStruct) {
+    if (var.per_vertex && has_builtin_member(var.pointee)) {
         var.base = 0;  // gl_in / gl_out: the members say where they are
         return;
     }
-    if (t.op == spv::OpTypeStruct) unsupported(fmt::format("block {}", m.name(v.id)));
+    // A user block or struct: its members from its location on.
     var.base = patch_base(v, d);
+    var.location = *d.location;
 }
 
 void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in,
@@ -231,10 +288,8 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
         return;
     }
     if (!d.location && !d.builtin) d.location = named_location(opt.input_locations, m.name(v.id));
-    const spirv::Type& t = m.type(var.pointee);
-    if (t.op == spv::OpTypeStruct) {
-        unsupported(fmt::format("input block {}", m.name(v.id)));
-    }
+    if (has_builtin_member(var.pointee))
+        unsupported(fmt::format("input block {} of built-ins", m.name(v.id)));
     if (d.builtin) {
         isa::Builtin b = builtin_of(*d.builtin);
         if (b == isa::Builtin::None) unsupported(fmt::format("built-in input {}", int(*d.builtin)));
@@ -258,6 +313,24 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
         return;
     }
     if (!d.location) unsupported(fmt::format("input {} without a location", m.name(v.id)));
+    if (d.component) unsupported(fmt::format("input {} with a component qualifier", m.name(v.id)));
+    std::vector<IoLeaf> leaves;
+    io_leaves(var.pointee, *d.location, 0, interp_of(d), leaves);
+    if (leaves.size() > 1 || leaves[0].first != 0) {
+        // A struct or block: each scalar where its leaf puts it.
+        if (stage != Stage::Fragment)
+            unsupported(fmt::format("input {} of a struct type", m.name(v.id)));
+        var.kind = Var::InputInterp;
+        var.slots.assign(n, 0);
+        var.interps.assign(n, 0);
+        for (const IoLeaf& lf : leaves)
+            for (uint32_t k = 0; k < lf.locations; ++k)
+                for (uint32_t c = 0; c < lf.components; ++c) {
+                    var.slots.at(lf.first + k * lf.components + c) = (lf.location + k) * 4 + c;
+                    var.interps.at(lf.first + k * lf.components + c) = lf.interp;
+                }
+        return;
+    }
     IoVarV io;
     io.name = m.name(v.id);
     io.location = *d.location;
@@ -300,6 +373,29 @@ void Lowering::declare_output(const spirv::Variable& v, Var& var, const spirv::D
     var.regs = fresh(n, true);
     output_vregs.insert(output_vregs.end(), var.regs.begin(), var.regs.end());
     const spirv::Type& t = m.type(var.pointee);
+    if (!d.builtin && !has_builtin_member(var.pointee) &&
+        (t.op == spv::OpTypeStruct ||
+         (t.op == spv::OpTypeArray && m.type(t.elem).op == spv::OpTypeStruct))) {
+        // A user struct or block: one output per leaf, at its locations.
+        if (!d.location) unsupported(fmt::format("output {} without a location", m.name(v.id)));
+        if (d.component)
+            unsupported(fmt::format("output {} with a component qualifier", m.name(v.id)));
+        std::vector<IoLeaf> leaves;
+        io_leaves(var.pointee, *d.location, 0, 0, leaves);
+        for (size_t k = 0; k < leaves.size(); ++k) {
+            const IoLeaf& lf = leaves[k];
+            IoVarV io;
+            io.name = fmt::format("{}.{}", m.name(v.id), k);
+            io.location = lf.location;
+            io.components = lf.components;
+            io.locations = lf.locations;
+            io.is_integer = lf.integer;
+            io.regs_v.assign(var.regs.begin() + lf.first,
+                             var.regs.begin() + lf.first + lf.components * lf.locations);
+            prog_outputs_v.push_back(io);
+        }
+        return;
+    }
     if (t.op == spv::OpTypeStruct) {
         // The gl_PerVertex block: one output per built-in member.
         uint32_t at = 0;

@@ -109,7 +109,13 @@ void Lowering::patch_chain(const Inst& in, Ptr& p, const Var& var) {
             if (!ci || *ci >= t.members.size())
                 unsupported("a gl_PerVertex member chosen at run time");
             const auto& md = m.member_decorations(p.type, *ci);
-            const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
+            if (!md.builtin) {
+                // A user block's or struct's member: its locations after the first's.
+                p.offset += member_slot(p.type, *ci, var);
+                p.type = t.members[*ci];
+                continue;
+            }
+            const uint32_t slot = builtin_slot(*md.builtin);
             if (slot == UINT32_MAX)
                 unsupported(fmt::format("gl_PerVertex member {} in a tessellation stage",
                                         m.member_name(p.type, *ci)));
@@ -134,6 +140,17 @@ void Lowering::patch_chain(const Inst& in, Ptr& p, const Var& var) {
             p.dyn.emplace_back(scalar(idx_id), stride);
         p.type = t.elem;
     }
+}
+
+// Dwords from a user struct's or block's start to member i's in patch
+// memory: its locations after the first member's. A block member's own
+// Location is absolute, so the variable's own is taken off it.
+uint32_t Lowering::member_slot(uint32_t struct_type, uint32_t i, const Var& var) {
+    const spirv::Type& top = m.type(var.pointee);
+    const bool outer = struct_type == var.pointee ||
+                       (var.per_vertex && top.op == spv::OpTypeArray && struct_type == top.elem);
+    const uint32_t first = outer ? var.location : 0;
+    return (member_locations(struct_type, first).at(i) - first) * 4;
 }
 
 // The patch-memory dword of every scalar of a value of `type` at `base`
@@ -161,10 +178,14 @@ void Lowering::patch_offsets(uint32_t type, uint32_t base, const Var& var, bool 
                 patch_offsets(t.elem, base + e * stride, var, false, out, packed);
             return;
         }
-        case spv::OpTypeStruct:
+        case spv::OpTypeStruct: {
             for (uint32_t i = 0; i < t.members.size(); ++i) {
                 const auto& md = m.member_decorations(type, i);
-                const uint32_t slot = md.builtin ? builtin_slot(*md.builtin) : UINT32_MAX;
+                if (!md.builtin) {
+                    patch_offsets(t.members[i], base + member_slot(type, i, var), var, false, out);
+                    continue;
+                }
+                const uint32_t slot = builtin_slot(*md.builtin);
                 if (slot == UINT32_MAX)
                     out.insert(out.end(), ncomp(t.members[i]), UINT32_MAX);
                 else
@@ -172,6 +193,7 @@ void Lowering::patch_offsets(uint32_t type, uint32_t base, const Var& var, bool 
                                   *md.builtin == spv::BuiltInClipDistance);
             }
             return;
+        }
         default:
             unsupported("a tessellation input or output of this type");
     }
@@ -282,12 +304,15 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
             const uint32_t per_loc =
                 var.packed ? 4 : per_location_components(vars.at(p.var).pointee);
             auto ipa = [&](uint32_t flat) {
-                const uint32_t slot = (var.location + flat / per_loc) * 4 + flat % per_loc;
+                const bool structured = !var.slots.empty();
+                const uint32_t slot = structured
+                                          ? var.slots.at(flat)
+                                          : (var.location + flat / per_loc) * 4 + flat % per_loc;
                 VInstr in;
                 in.op = Op::IPA;
                 in.dst = vreg();
                 in.imm = slot;
-                in.flags = var.interp;
+                in.flags = structured ? var.interps.at(flat) : var.interp;
                 code.push_back(in);
                 return in.dst;
             };

@@ -104,6 +104,10 @@ struct Var {
     bool loose = false;
     uint32_t array_stride = 0, matrix_stride = 16;
     uint32_t block = 0;  // Uniform: 0 the default block, b + 1 named block b
+    // InputInterp of a struct or block: the slot and interpolation of each
+    // scalar (empty for a plain input: location, component and interp say).
+    std::vector<uint32_t> slots;
+    std::vector<uint8_t> interps;
     // PatchIn / PatchOut (tessellation stages): `base` is a dword of patch
     // memory; a per-vertex variable's outer array index is the vertex; the
     // tessellation levels are packed one dword per element.
@@ -180,6 +184,20 @@ class Lowering {
     // ---- variables ----
     void scan_dynamic_indexing();
     uint32_t per_location_components(uint32_t type);
+    // The leaves of an input or output of `type` at `location`: each run of
+    // locations of one vector, matrix or array of them, with the first of
+    // its scalars in the variable (GLSL 4.60 §4.4.1: a struct's or block's
+    // members take consecutive locations, a member's own Location aside).
+    struct IoLeaf {
+        uint32_t location, components, locations, first;
+        uint8_t interp;
+        bool integer;
+    };
+    void io_leaves(uint32_t type, uint32_t location, uint32_t first, uint8_t interp,
+                   std::vector<IoLeaf>& out);
+    std::vector<uint32_t> member_locations(uint32_t struct_type, uint32_t first_location);
+    static uint8_t interp_of(const spirv::Decorations& d);
+    bool has_builtin_member(uint32_t type);
     static isa::Builtin builtin_of(spv::BuiltIn b);
     std::vector<uint32_t> fresh(uint32_t n, bool mut);
     void declare_variables();
@@ -215,6 +233,7 @@ class Lowering {
         return var.packed || packed ? ncomp(elem) : m.location_count(elem) * 4;
     }
     static uint32_t builtin_slot(spv::BuiltIn b);
+    uint32_t member_slot(uint32_t struct_type, uint32_t member, const Var& var);
     void patch_chain(const Inst& in, Ptr& p, const Var& var);
     // The patch-memory dword of every scalar of a value of `type` at `base`
     // (UINT32_MAX for gl_PerVertex members that have no place there).

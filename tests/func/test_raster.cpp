@@ -125,6 +125,32 @@ TEST(Raster, TopLeftRuleOnEdgesThroughPixelCentres) {
         }
 }
 
+// Into a framebuffer object Mesa's rasterizers give the centres on left and
+// bottom edges to the primitive (their y-down top-left rule, unflipped;
+// piglit's shader_runner -fbo on llvmpipe shows it), the same rectangle
+// owning its row at y = 10.5 and not the one at 20.5; a mesh still covers
+// every pixel once.
+TEST(Raster, BottomLeftRuleForFramebufferObjects) {
+    Coverage c;
+    c.r.set_bottom_left(true);
+    c.tri(wv(10.5f, 10.5f), wv(20.5f, 10.5f), wv(20.5f, 20.5f));
+    c.tri(wv(10.5f, 10.5f), wv(20.5f, 20.5f), wv(10.5f, 20.5f));
+    for (int y = 8; y < 23; ++y)
+        for (int x = 8; x < 23; ++x) {
+            const bool covered = x >= 10 && x < 20 && y >= 10 && y < 20;
+            EXPECT_EQ(c.at(x, y), covered ? 1 : 0) << x << "," << y;
+        }
+    Coverage mesh;
+    mesh.r.set_bottom_left(true);
+    for (int k = 0; k < 4; ++k) {
+        const float x0 = 4.5f + 8.0f * float(k), x1 = x0 + 8.0f;
+        mesh.tri(wv(x0, 4.5f), wv(x1, 4.5f), wv(x1, 12.5f));
+        mesh.tri(wv(x0, 4.5f), wv(x1, 12.5f), wv(x0, 12.5f));
+    }
+    for (int y = 4; y < 12; ++y)
+        for (int x = 4; x < 36; ++x) EXPECT_EQ(mesh.at(x, y), 1) << x << "," << y;
+}
+
 TEST(Raster, SliversAndDegenerateTriangles) {
     Coverage c;
     c.tri(wv(5, 5), wv(40, 40), wv(22.5f, 22.5f));  // collinear: zero area
