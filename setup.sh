@@ -13,6 +13,8 @@ packages=(
   libsystemc-dev libglm-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
   glslang-dev glslang-tools spirv-tools libsnappy-dev libpng-dev libyaml-cpp-dev
   libcli11-dev nlohmann-json3-dev libgles-dev libegl-dev libgl-dev libglx-dev libopengl-dev libx11-dev
+  # the GL registry (gl.xml): the driver takes each entry point's aliases
+  khronos-api python3
   # capturing traces and Mesa's reference frames (traces/capture.sh)
   apitrace glmark2-es2-x11 mesa-utils libgl1-mesa-dri xvfb xauth
   # the conformance tests (tests/conformance/piglit.py): piglit's shader_runner

@@ -36,7 +36,22 @@ add_library(gpusim_gcs STATIC
 )
 target_link_libraries(gpusim_gcs PUBLIC gpusim_common)
 
+# The GL registry's entry-point aliases (Debian's khronos-api gl.xml), for
+# the driver: glActiveTextureARB is glActiveTexture.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(GPUSIM_GL_XML /usr/share/khronos-api/gl.xml CACHE FILEPATH "the GL registry (gl.xml)")
+if(NOT EXISTS ${GPUSIM_GL_XML})
+  message(FATAL_ERROR "${GPUSIM_GL_XML}: the GL registry is missing (./setup.sh installs khronos-api)")
+endif()
+set(GPUSIM_GL_ALIASES ${CMAKE_BINARY_DIR}/generated/gl_aliases.inc)
+add_custom_command(OUTPUT ${GPUSIM_GL_ALIASES}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/generated
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/gl_aliases.py ${GPUSIM_GL_XML} ${GPUSIM_GL_ALIASES}
+  DEPENDS ${PROJECT_SOURCE_DIR}/cmake/gl_aliases.py ${GPUSIM_GL_XML}
+  COMMENT "GL entry-point aliases from the registry")
+
 add_library(gpusim_driver STATIC
+  ${GPUSIM_GL_ALIASES}
   driver/gpu_heap.cpp
   driver/texel_convert.cpp
   driver/driver.cpp
@@ -49,6 +64,7 @@ add_library(gpusim_driver STATIC
   driver/draws.cpp
 )
 target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)
+target_include_directories(gpusim_driver PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 add_library(gpusim_func STATIC
   func/memory.cpp

@@ -303,6 +303,7 @@ void Driver::register_buffers() {
     h["glBindBuffer"] = &Driver::gl_bind_buffer;
     h["glBufferData"] = &Driver::gl_buffer_data;
     h["glBufferSubData"] = &Driver::gl_buffer_sub_data;
+    h["glMapBuffer"] = &Driver::gl_map_buffer;
     h["glMapBufferOES"] = &Driver::gl_map_buffer;
     h["glMapBufferRange"] = &Driver::gl_map_buffer;
     h["glMapBufferRangeEXT"] = &Driver::gl_map_buffer;

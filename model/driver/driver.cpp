@@ -207,6 +207,30 @@ Driver::Driver(gcs::PacketSink& s, DriverOptions o) : sink(s), opt(o) {
     register_draws();
 }
 
+namespace {
+
+// The GL registry's aliases: each name and the entry point it behaves as.
+const std::unordered_map<std::string_view, std::string_view>& gl_aliases() {
+    static const std::unordered_map<std::string_view, std::string_view> m = {
+#include "gl_aliases.inc"
+    };
+    return m;
+}
+
+}  // namespace
+
+Driver::Handler Driver::handler_for(const std::string& name) const {
+    std::string_view n = name;
+    // An alias (glActiveTextureARB) is its entry point; aliases of aliases too.
+    for (int hops = 0; hops < 4; ++hops) {
+        if (auto h = handlers.find(std::string(n)); h != handlers.end()) return h->second;
+        auto a = gl_aliases().find(n);
+        if (a == gl_aliases().end()) return nullptr;
+        n = a->second;
+    }
+    return nullptr;
+}
+
 void Driver::call(const Call& c) {
     ++stats.calls;
     if (frame.calls++ == 0) frame.first_call = c.no;
@@ -216,8 +240,7 @@ void Driver::call(const Call& c) {
     if (it != by_sig.end()) {
         hnd = it->second;
     } else {
-        auto h = handlers.find(c.name());
-        hnd = h != handlers.end() ? h->second : nullptr;
+        hnd = handler_for(c.name());
         by_sig[c.sig] = hnd;
     }
     GlCall g(*this, c);

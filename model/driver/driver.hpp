@@ -94,6 +94,8 @@ class Driver {
     using Handler = void (Driver::*)(GlCall&);
     std::unordered_map<std::string, Handler> handlers;
     std::unordered_map<const trace::FunctionSig*, Handler> by_sig;
+    // The handler of an entry point or of a GL registry alias of one.
+    Handler handler_for(const std::string& name) const;
 
     // ---- packets and GPU memory (driver.cpp) ----
     void emit(gcs::Packet&& p);

@@ -303,12 +303,22 @@ void Driver::gl_uniform_block_binding(GlCall& g) {
     if (!c) return;
     Program* p = program(g, *c, g.u(0));
     if (!p || !p->linked) return g.gl_error("program not linked");
-    auto it = p->linked->block_indices.find(g.i(1));
-    if (it == p->linked->block_indices.end())
+    uint32_t block;
+    if (auto it = p->linked->block_indices.find(g.i(1)); it != p->linked->block_indices.end()) {
+        block = it->second;
+    } else if (g.i(1) >= 0 && uint64_t(g.i(1)) < p->linked->iface.blocks.size()) {
+        // An index the trace never asked for by name (shader_runner counts
+        // GL_ACTIVE_UNIFORM_BLOCKS and binds each): the interface numbers
+        // its blocks as Mesa does, stage by stage in declaration order.
+        block = uint32_t(g.i(1));
+    } else {
         return g.unsupported(fmt::format(
-            "uniform block index {} was never returned by glGetUniformBlockIndex", g.i(1)));
+            "uniform block index {}: the program has {} active blocks here and the trace never "
+            "asked glGetUniformBlockIndex for it",
+            g.i(1), p->linked->iface.blocks.size()));
+    }
     if (g.u(2) >= kMaxUniformBufferBindings) return g.gl_error("binding out of range");
-    p->linked->block_bindings[it->second] = g.u(2);
+    p->linked->block_bindings[block] = g.u(2);
 }
 
 void Driver::gl_get_attrib_location(GlCall& g) {

@@ -408,7 +408,12 @@ std::vector<uint32_t> optimize(const std::vector<uint32_t>& spirv, const ShaderS
         });
     opt.RegisterPerformancePasses();
     std::vector<uint32_t> out;
-    if (!opt.Run(spirv.data(), spirv.size(), &out)) {
+    // Uniform blocks may be std430 (shared ones are, as Mesa lays them out).
+    spvtools::ValidatorOptions validate;
+    validate.SetUniformBufferStandardLayout(true);
+    spvtools::OptimizerOptions options;
+    options.set_validator_options(validate);
+    if (!opt.Run(spirv.data(), spirv.size(), &out, options)) {
         fail("{} ({} shader): SPIR-V optimizer failed: {}", sh.label, stage_name(sh.stage),
              messages);
     }
@@ -605,11 +610,9 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         if (b.name != kDefaultUniformBlock) {
             if (b.size <= 0) continue;
             if (b.getType() && b.getType()->getQualifier().layoutPacking != glslang::ElpStd140 &&
-                b.getType()->getQualifier().layoutPacking != glslang::ElpShared)
-                fail(
-                    "uniform block {}: only std140 (and shared, laid out as std140) blocks are "
-                    "supported",
-                    b.name);
+                b.getType()->getQualifier().layoutPacking != glslang::ElpStd430)
+                fail("uniform block {}: only std140, std430 and shared blocks are supported",
+                     b.name);
             if (b.name.find('[') != std::string::npos)
                 fail("uniform block {}: arrays of uniform blocks are not supported", b.name);
             if (iface.blocks.size() == gcs::kMaxUniformBlocks)
@@ -624,6 +627,24 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         }
         iface.default_block_size = static_cast<uint32_t>(b.size);
         if (b.getType()) packing = b.getType()->getQualifier().layoutPacking;
+    }
+    // Block indices as Mesa numbers them (its GLSL linker gathers the blocks
+    // stage by stage, each stage's in the order declared): a trace may bind
+    // blocks by index without ever asking for one by name (piglit's
+    // shader_runner does).
+    {
+        std::vector<std::string> declared;
+        for (auto& w : work)
+            for (const std::string& n : uniform_blocks(w.preprocessed))
+                if (std::find(declared.begin(), declared.end(), n) == declared.end())
+                    declared.push_back(n);
+        auto rank = [&](const UniformBlock& b) {
+            const auto it = std::find(declared.begin(), declared.end(), b.name);
+            return size_t(it - declared.begin());
+        };
+        std::stable_sort(
+            iface.blocks.begin(), iface.blocks.end(),
+            [&](const UniformBlock& a, const UniformBlock& b) { return rank(a) < rank(b); });
     }
     // With every block variable listed, an array of structs appears both
     // element by element ("l[0].p") and once more as "l.p"; keep the former.

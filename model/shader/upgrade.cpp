@@ -129,7 +129,78 @@ std::set<std::string> declared_names(const std::vector<Token>& toks) {
     return names;
 }
 
+// Uniform blocks laid out "shared" or "packed" (the default, GLSL 4.60
+// §4.4.5) get std430 offsets, as Mesa gives them wherever the driver has
+// std430 (its GLSL linker's internal packing for both), instead of
+// glslang's std140; explicit std140 and std430 blocks stay. Returns whether
+// any block changed (the upgraded text then needs GL_EXT_scalar_block_layout).
+bool shared_blocks_as_std430(std::vector<Token>& toks) {
+    std::vector<size_t> solid;
+    for (size_t i = 0; i < toks.size(); ++i)
+        if (!toks[i].blank() && toks[i].kind != Token::Kind::Directive) solid.push_back(i);
+    auto at = [&](size_t k) -> Token& { return toks[solid[k]]; };
+    bool changed = false, default_std140 = false;
+    int depth = 0;
+    for (size_t k = 0; k < solid.size(); ++k) {
+        if (at(k).is("{")) ++depth;
+        if (at(k).is("}")) --depth;
+        if (depth != 0 || !at(k).is("uniform")) continue;
+        // The layout qualifier just before, if any: layout ( ... ) uniform.
+        size_t open = SIZE_MAX;
+        if (k >= 3 && at(k - 1).is(")")) {
+            for (size_t j = k - 1; j-- > 0;)
+                if (at(j).is("(")) {
+                    if (j > 0 && at(j - 1).is("layout")) open = j;
+                    break;
+                }
+        }
+        std::string packing;
+        size_t packing_at = SIZE_MAX;
+        if (open != SIZE_MAX)
+            for (size_t j = open + 1; j + 1 < k; ++j)
+                if (at(j).is("std140") || at(j).is("std430") || at(j).is("shared") ||
+                    at(j).is("packed")) {
+                    packing = at(j).text;
+                    packing_at = j;
+                }
+        const bool block = k + 2 < solid.size() && at(k + 1).is_ident() && at(k + 2).is("{");
+        if (!block) {
+            // layout(std140) uniform; sets the default for the blocks after it.
+            if (k + 1 < solid.size() && at(k + 1).is(";") && !packing.empty())
+                default_std140 = packing == "std140";
+            continue;
+        }
+        if (packing == "std140" || packing == "std430") continue;
+        if (packing.empty() && default_std140) continue;
+        if (packing_at != SIZE_MAX)
+            at(packing_at).text = "std430";
+        else if (open != SIZE_MAX)
+            at(k - 1).text = ", std430)";
+        else
+            at(k).text = "layout(std430) uniform";
+        changed = true;
+    }
+    return changed;
+}
+
 }  // namespace
+
+std::vector<std::string> uniform_blocks(const std::string& preprocessed) {
+    std::vector<std::string> names;
+    std::vector<const Token*> solid;
+    const std::vector<Token> toks = tokenize(preprocessed);
+    for (const auto& t : toks)
+        if (!t.blank() && t.kind != Token::Kind::Directive) solid.push_back(&t);
+    int depth = 0;
+    for (size_t i = 0; i + 2 < solid.size(); ++i) {
+        if (solid[i]->is("{")) ++depth;
+        if (solid[i]->is("}")) --depth;
+        if (depth == 0 && solid[i]->is("uniform") && solid[i + 1]->is_ident() &&
+            solid[i + 2]->is("{"))
+            names.push_back(solid[i + 1]->text);
+    }
+    return names;
+}
 
 std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslVersion) {
     std::vector<std::string> names;
@@ -479,9 +550,12 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         toks[start].text = text;
     }
 
+    const bool std430_blocks = shared_blocks_as_std430(toks);
+
     std::string header = out.target.es ? fmt::format("#version {} es\n", out.target.number)
                                        : fmt::format("#version {}\n", out.target.number);
     for (const auto& e : kept_extensions) header += e + "\n";
+    if (std430_blocks) header += "#extension GL_EXT_scalar_block_layout : require\n";
     if (uses_frag_color) {
         header += "layout(location = 0) out highp vec4 _gs_FragColor;\n";
         out.declared_frag_color = true;

@@ -37,6 +37,10 @@ struct LocationPlan {
     std::map<std::string, uint32_t> samplers;  // sampler uniform name -> binding
 };
 
+// The uniform blocks a preprocessed source declares, in order (their block
+// names, as the application spells them).
+std::vector<std::string> uniform_blocks(const std::string& preprocessed);
+
 // The sampler uniforms a preprocessed source declares, in order (application names).
 std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslVersion version);
 

@@ -264,6 +264,35 @@ TEST(Driver, MappedBufferWritesLandAtTheirOffset) {
         Error);
 }
 
+// The GL registry's aliases (gl.xml's <alias>) are their entry points:
+// glGenBuffersARB is glGenBuffers, glMapBufferARB glMapBuffer, and so on.
+// A name with no alias and no handler still stops with its name.
+TEST(Driver, RegistryAliasesAreTheirEntryPoints) {
+    Fixture fx(false, true);
+    fx.run(fx.c.make("glActiveTextureARB", {Calls::u(GL_TEXTURE0 + 1)}));
+    fx.run(fx.c.make("glGenBuffersARB", {Calls::i(1), Calls::arr(Calls::u(4))}));
+    fx.run(fx.c.make("glBindBufferARB", {Calls::u(GL_ARRAY_BUFFER), Calls::u(4)}));
+    fx.run(fx.c.make("glBufferDataARB", {Calls::u(GL_ARRAY_BUFFER), Calls::i(32), Calls::null(),
+                                         Calls::u(GL_DYNAMIC_DRAW)}));
+    fx.run(fx.c.make("glMapBufferARB", {Calls::u(GL_ARRAY_BUFFER), Calls::u(0x88B9)},
+                     Calls::ptr(0x7f0000002000)));
+    const std::vector<uint8_t> bytes = {9, 8, 7, 6};
+    fx.run(fx.c.make("memcpy", {Calls::ptr(0x7f0000002004), Calls::blob(bytes), Calls::u(4)},
+                     std::nullopt, trace::Call::Fake));
+    fx.run(fx.c.make("glUnmapBufferARB", {Calls::u(GL_ARRAY_BUFFER)}, Calls::u(1)));
+    const auto contents = fx.drv->buffer_contents(4);
+    ASSERT_EQ(contents.size(), 32u);
+    EXPECT_EQ(std::vector<uint8_t>(contents.begin() + 4, contents.begin() + 8), bytes);
+    try {
+        fx.run(fx.c.make("glFrobnicateEXT", {Calls::u(1)}));
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("glFrobnicateEXT is not implemented"),
+                  std::string::npos)
+            << e.what();
+    }
+}
+
 TEST(Driver, BufferSubDataAndTextureUploads) {
     Fixture fx;
     fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));

@@ -203,6 +203,35 @@ TEST(Frontend, AcceptsWhatMesaAcceptsAtOldVersionsAndKeepsLineNumbers) {
     }
 }
 
+// GL 4.6 §7.6.2.2: "shared" (the default) and "packed" layouts are the
+// implementation's; Mesa lays both out as std430 wherever it has std430, and
+// a capture's buffer contents follow its offsets. Blocks are numbered as Mesa
+// numbers them: stage by stage, each in the order declared (a trace may bind
+// blocks by index alone).
+TEST(Frontend, UniformBlocksAreLaidOutAndNumberedAsMesaDoes) {
+    const std::vector<ShaderSource> s = {
+        {Stage::Vertex,
+         "#version 150\nin vec4 p;\nuniform Zeta { float f[4]; };\n"
+         "layout(std140) uniform Alpha { float g[4]; };\nuniform Mid { vec3 v; float w; };\n"
+         "out vec4 c;\nvoid main() { c = vec4(f[1], g[2], v.x, w); gl_Position = p; }\n",
+         "vs"},
+        {Stage::Fragment,
+         "#version 150\nlayout(packed) uniform Frag { float h[2]; };\nin vec4 c;\nout vec4 o;\n"
+         "void main() { o = c * h[1]; }\n",
+         "fs"},
+    };
+    const LinkedProgram p = link_program(s, {{"p", 0}}, Dialect::Desktop);
+    ASSERT_EQ(p.iface.blocks.size(), 4u);
+    EXPECT_EQ(p.iface.blocks[0].name, "Zeta");
+    EXPECT_EQ(p.iface.blocks[1].name, "Alpha");
+    EXPECT_EQ(p.iface.blocks[2].name, "Mid");
+    EXPECT_EQ(p.iface.blocks[3].name, "Frag");
+    EXPECT_EQ(p.iface.blocks[0].size, 16u) << "std430: a float array's stride is 4";
+    EXPECT_EQ(p.iface.blocks[1].size, 64u) << "std140: 16";
+    EXPECT_EQ(p.iface.blocks[2].size, 16u) << "w packs after the vec3";
+    EXPECT_EQ(p.iface.blocks[3].size, 8u);
+}
+
 TEST(Frontend, ALinkIsDoneOncePerProcessAndAFailedOneFailsEachTimeWithItsOwnLabels) {
     // link_program keeps what it linked: the driver and the functional GPU
     // link the same program, and must get the same one. Different bindings
