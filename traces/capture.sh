@@ -18,6 +18,9 @@
 #   --out DIR       output folder (default: traces/glmark2 for glmark2,
 #                   traces/programs for programs)
 #   --api API       apitrace --api value (default egl)
+#   --gltrim A-B    programs: cut frames A to B with gltrim (the trace then
+#                   uses a surface it never creates, as trimmed traces do)
+#                   instead of keeping frames 0 .. --frames-1 with apitrace trim
 #   --manifest FILE the manifest to append to (default traces/manifest.tsv,
 #                   which the tests read: give another for captures the
 #                   tests should not see, like analysis/speed_accuracy.py's)
@@ -39,6 +42,7 @@ seconds=2
 out=""
 api=egl
 manifest_arg=""
+gltrim_frames=""
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -48,7 +52,8 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --api) api=$2; shift 2 ;;
     --manifest) manifest_arg=$2; shift 2 ;;
-    -h|--help) sed -n '2,35p' "$0"; exit 0 ;;
+    --gltrim) gltrim_frames=$2; shift 2 ;;
+    -h|--help) sed -n '2,38p' "$0"; exit 0 ;;
     *) break ;;
   esac
 done
@@ -226,7 +231,11 @@ capture_program() {
   LIBGL_ALWAYS_SOFTWARE=1 GALLIUM_DRIVER=llvmpipe \
     timeout -s INT "$seconds" apitrace trace --api "$api" -o "$full" "$@" >/dev/null 2>&1 </dev/null || true
   [ -s "$full" ] || { echo "capture.sh: capturing '$*' wrote no trace" >&2; exit 1; }
-  apitrace trim --frames="0-$((frames - 1))" -o "$trace" "$full" >/dev/null
+  if [ -n "$gltrim_frames" ]; then
+    gltrim --frames="$gltrim_frames" -o "$trace" "$full" >/dev/null
+  else
+    apitrace trim --frames="0-$((frames - 1))" -o "$trace" "$full" >/dev/null
+  fi
   rm -f "$full"
   # The manifest names a program inside the repository relative to its root.
   local prog=$1 root

@@ -77,6 +77,9 @@ class Driver {
     std::map<uint64_t, uint64_t> current;  // thread -> context handle
     uint64_t make_current_call = UINT64_MAX;
     uint32_t egl_api = EGL_OPENGL_ES_API;
+    // The last context created: what a context made on demand is.
+    bool last_context_desktop = false;
+    int last_client_version = 2;
     // Multisample configs: EGL_SAMPLES (EGL 1.5 §3.4) or GLX_SAMPLES asked
     // of eglChooseConfig / glXChooseFBConfig, by the configs they returned.
     std::map<uint64_t, uint8_t> config_samples;
@@ -128,6 +131,8 @@ class Driver {
     void glx_make_current(GlCall& g);
     void egl_destroy_context(GlCall& g);
     void egl_make_current(GlCall& g);
+    Surface& surface_on_demand(uint64_t handle);
+    void context_on_demand(uint64_t handle, bool glx);
     void make_current(GlCall& g, uint64_t draw, uint64_t h);
     void egl_swap_buffers(GlCall& g);
     void end_frame(GlCall& g);

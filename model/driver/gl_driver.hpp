@@ -83,6 +83,9 @@ struct DriverStats {
     // Snapshots asked for at calls with nothing to capture (no current
     // context, no draw buffer, an incomplete framebuffer), as glretrace warns.
     std::vector<uint64_t> snapshots_missed;
+    // Surfaces and contexts the trace used without creating (a trimmed
+    // trace's), made on first use as glretrace makes them.
+    uint64_t surfaces_made_on_demand = 0, contexts_made_on_demand = 0;
 };
 
 class GlDriver {

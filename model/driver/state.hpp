@@ -153,6 +153,7 @@ struct Surface {
     gcs::SurfaceDesc resolved;  // multisampled: what is displayed, resolved at each swap
     bool destroyed = false;
     uint32_t serial = 0;
+    bool made_on_demand = false;  // used by the trace, never created in it
 };
 
 struct FixedState {

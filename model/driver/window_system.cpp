@@ -132,6 +132,8 @@ void Driver::egl_create_context(GlCall& g) {
         g.unsupported(
             "only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
     }
+    last_context_desktop = ctx.desktop;
+    last_client_version = ctx.client_version;
     contexts[ctx.handle] = std::move(ctx);
 }
 
@@ -168,6 +170,7 @@ void Driver::glx_make_current(GlCall& g) {
         if (ctx != contexts.end()) s.samples = ctx->second.window_samples;
         surfaces[draw] = s;
     }
+    if (h) context_on_demand(h, true);
     make_current(g, draw, h);
 }
 
@@ -179,10 +182,42 @@ void Driver::egl_destroy_context(GlCall& g) {
     contexts.erase(h);
 }
 
+// A trace cut with gltrim (or apitrace trim) can use a surface, and a
+// context, that it never creates (they were made before the frames kept).
+// As glretrace does, such a surface is made on first use and sized by the
+// glViewport apitrace recorded at make-current (glretrace_egl.cpp,
+// getDrawable); a context the trace never created is made then too, of
+// the kind of the last one created (glretrace makes GLX ones so; for EGL
+// it leaves none current, and draws nothing).
+Surface& Driver::surface_on_demand(uint64_t handle) {
+    auto it = surfaces.find(handle);
+    if (it != surfaces.end()) return it->second;
+    Surface s;
+    s.handle = handle;
+    s.serial = next_surface_serial++;
+    s.made_on_demand = true;
+    ++stats.surfaces_made_on_demand;
+    return surfaces[handle] = s;
+}
+
+void Driver::context_on_demand(uint64_t handle, bool glx) {
+    if (contexts.count(handle)) return;
+    Context ctx;
+    ctx.handle = handle;
+    ctx.desktop = glx || egl_api == EGL_OPENGL_API || last_context_desktop;
+    ctx.client_version = last_client_version;
+    ctx.share = std::make_shared<ShareGroup>();
+    ++stats.contexts_made_on_demand;
+    contexts[handle] = std::move(ctx);
+}
+
 void Driver::egl_make_current(GlCall& g) {
     const Call& c = g.call;
     if (c.has_ret && c.ret.to_int() == 0) return;  // failed in the capture
-    make_current(g, g.v(1).to_uint(), g.v(3).to_uint());
+    const uint64_t draw = g.v(1).to_uint(), h = g.v(3).to_uint();
+    if (draw) surface_on_demand(draw);
+    if (h) context_on_demand(h, false);
+    make_current(g, draw, h);
 }
 
 void Driver::make_current(GlCall& g, uint64_t draw, uint64_t h) {
@@ -206,8 +241,14 @@ void Driver::make_current(GlCall& g, uint64_t draw, uint64_t h) {
 void Driver::egl_swap_buffers(GlCall& g) {
     const Call& c = g.call;
     auto it = surfaces.find(g.v(1).to_uint());
-    if (it == surfaces.end()) g.bad("eglSwapBuffers of an unknown surface");
-    if (!it->second.color.valid()) g.bad("eglSwapBuffers of a surface whose size is unknown");
+    if (it == surfaces.end())
+        g.bad(
+            "eglSwapBuffers of a surface no call made current and the trace never created (a "
+            "trimmed trace keeps the eglMakeCurrent that precedes its frames)");
+    if (!it->second.color.valid())
+        g.bad(
+            "eglSwapBuffers of a surface whose size is unknown (no glViewport recorded when it was "
+            "made current)");
     frame.last_call = c.no;
     const Surface& s = it->second;
     if (s.samples > 1) {

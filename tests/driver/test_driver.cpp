@@ -293,6 +293,44 @@ TEST(Driver, RegistryAliasesAreTheirEntryPoints) {
     }
 }
 
+// A trimmed trace (gltrim, apitrace trim) uses the surface, and may use
+// the context, of frames it cut away. As glretrace does, the driver makes a
+// surface on first use (sized by apitrace's glViewport at make-current)
+// and a context the trace never created; a swap of a surface nothing made
+// current is still an error that says so.
+TEST(Driver, ATrimmedTraceGetsTheSurfaceAndContextItNeverCreated) {
+    Recorder rec;
+    driver::GlDriver drv(rec, {});
+    Calls c;
+    drv.call(c.make("eglMakeCurrent",
+                    {Calls::ptr(1), Calls::ptr(0x70), Calls::ptr(0x70), Calls::ptr(0x80)},
+                    Calls::u(1)));
+    drv.call(c.make("glViewport", {Calls::i(0), Calls::i(0), Calls::i(40), Calls::i(20)},
+                    std::nullopt, trace::Call::Fake));
+    drv.call(c.make("glClearColor", {Calls::f(1), Calls::f(0), Calls::f(0), Calls::f(1)}));
+    drv.call(c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    drv.call(c.make("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x70)}, Calls::u(1)));
+    EXPECT_EQ(drv.stats().surfaces_made_on_demand, 1u);
+    EXPECT_EQ(drv.stats().contexts_made_on_demand, 1u);
+    ASSERT_EQ(drv.stats().frames.size(), 1u);
+    bool presented = false;
+    for (const auto& p : rec.packets)
+        if (auto* x = std::get_if<gcs::PresentPkt>(&p)) {
+            presented = true;
+            EXPECT_EQ(x->color.width, 40u);
+            EXPECT_EQ(x->color.height, 20u);
+        }
+    EXPECT_TRUE(presented);
+    EXPECT_TRUE(drv.stats().gl_errors.empty()) << "the clear had a context";
+    try {
+        drv.call(c.make("eglSwapBuffers", {Calls::ptr(1), Calls::ptr(0x99)}, Calls::u(1)));
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("no call made current"), std::string::npos)
+            << e.what();
+    }
+}
+
 TEST(Driver, BufferSubDataAndTextureUploads) {
     Fixture fx;
     fx.run(fx.c.make("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));
