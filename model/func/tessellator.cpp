@@ -1,6 +1,7 @@
 #include "func/tessellator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 
@@ -108,20 +109,99 @@ struct Builder {
         if ((area > 0) == cw) std::swap(b, c);
         out.indices.insert(out.indices.end(), {a, b, c});
     }
-    // Fills the strip between a subdivided outer edge and the inner edge
-    // facing it, joining vertices in order of their position along the edge
-    // (`op`, `ip`: positions projected on the outer edge, both increasing).
-    void zip(const std::vector<uint32_t>& o, const std::vector<float>& op,
-             const std::vector<uint32_t>& in, const std::vector<float>& ip, bool cw) {
-        size_t i = 0, j = 0;
-        while (i + 1 < o.size() || j + 1 < in.size()) {
-            const bool outer = j + 1 == in.size() || (i + 1 < o.size() && op[i + 1] <= ip[j + 1]);
-            if (outer) {
-                tri(o[i], o[i + 1], in[j], cw);
-                ++i;
+    // The stitches of Mesa's tessellator (the Direct3D 11 reference design),
+    // which llvmpipe draws: where the specification leaves the triangulation
+    // to the implementation (section 11.2.2: "the region between the inner and
+    // outer rectangles is filled with triangles ... in an
+    // implementation-dependent manner"), the diagonals below decide which
+    // heights a displaced surface shows between the domain points.
+    //
+    // Each joins a row of the outside ring's edge (`o`) to the inside
+    // ring's edge (`in`), walked in the same direction.
+    //
+    // transition(): the outer border to the first inner ring, whose rows
+    // have unrelated counts (`o_segs` and `in_segs`: the levels' segment
+    // counts; the inner row has in_segs - 2). Each half of the edge is walked
+    // from its end to the middle in the order in which a growing level adds
+    // points (rank_position()), advancing the inner row for each of its
+    // points met and the outer row for each of its own; the middle takes a
+    // quad or one triangle by the two counts' parities.
+    void transition(const std::vector<uint32_t>& o, int o_segs, const std::vector<uint32_t>& in,
+                    int in_segs, bool cw) {
+        const int ho = o_segs / 2, hi = in_segs / 2;
+        const bool oodd = o_segs % 2, iodd = in_segs % 2;
+        size_t a = 0, c = 0;  // current point of the outer and the inner row
+        auto outer = [&] {
+            tri(o[a], o[a + 1], in[c], cw);
+            ++a;
+        };
+        auto inner = [&] {
+            tri(in[c], o[a], in[c + 1], cw);
+            ++c;
+        };
+        if (ho > 0) outer();
+        for (int rank = 1; rank <= kRanks; ++rank) {
+            const int pos = rank_position(rank, kRanks / 2);
+            if (pos < hi) inner();
+            if (pos < ho) outer();
+        }
+        if (oodd && iodd) {
+            tri(in[c], o[a], in[c + 1], cw);
+            tri(in[c + 1], o[a], o[a + 1], cw);
+            ++a, ++c;
+        } else if (oodd) {
+            outer();
+        } else if (iodd) {
+            inner();
+        }
+        for (int rank = kRanks; rank >= 1; --rank) {
+            const int pos = rank_position(rank, kRanks / 2);
+            if (pos < ho) outer();
+            if (pos < hi) inner();
+        }
+        if (ho > 0) outer();
+    }
+    // The half-edge position (0 .. 31; 32: the middle, never reached) of the
+    // point that a growing level adds `rank`-th (1 .. 32), for half edges of
+    // up to 32 points: the ruler order of the reference design's split
+    // points, where the even ranks fill the upper half of the positions and
+    // the odd ones recurse into the lower.
+    static constexpr int kRanks = 32;
+    static int rank_position(int rank, int half) {
+        if (rank % 2 == 0) return half - 1 + rank / 2;
+        if (half == 1) return kRanks;
+        return rank_position((rank - 1) / 2 + 1, half / 2);
+    }
+    // trapezoid(): ring r - 1 to ring r inside the first, the outer row two
+    // points longer: a triangle at each end, quads between whose diagonals
+    // mirror about the middle (outer-to-inner forward in the first half).
+    void trapezoid(const std::vector<uint32_t>& o, const std::vector<uint32_t>& in, bool cw) {
+        tri(o[0], o[1], in[0], cw);
+        const size_t ni = in.size();
+        for (size_t q = 0; q + 1 < ni; ++q) {
+            if (q < ni / 2) {
+                tri(o[q + 1], in[q + 1], in[q], cw);
+                tri(o[q + 1], o[q + 2], in[q + 1], cw);
             } else {
-                tri(o[i], in[j + 1], in[j], cw);
-                ++j;
+                tri(in[q], o[q + 1], o[q + 2], cw);
+                tri(in[q], o[q + 2], in[q + 1], cw);
+            }
+        }
+        tri(o[ni], o[ni + 1], in[ni - 1], cw);
+    }
+    // strip(): the quads between two rows of equal length, each split from
+    // the second row's point to the first row's next; with `except_middle`
+    // the middle quad the other way.
+    void strip(const std::vector<uint32_t>& o, const std::vector<uint32_t>& in, bool except_middle,
+               bool cw) {
+        const size_t ni = in.size();
+        for (size_t q = 0; q + 1 < ni; ++q) {
+            if (except_middle && q + 1 == ni / 2) {
+                tri(o[q], in[q + 1], in[q], cw);
+                tri(o[q], o[q + 1], in[q + 1], cw);
+            } else {
+                tri(in[q], o[q], o[q + 1], cw);
+                tri(in[q], o[q + 1], in[q + 1], cw);
             }
         }
     }
@@ -155,13 +235,11 @@ void triangles(const TessParams& p, Builder& b) {
         b.tri(a, c, d, cw);
         return;
     }
-    // A ring: per edge, its vertices from corner to corner and their positions
-    // projected on the outer edge. Edges: 0 is u = 0 (from (0,1,0) to
+    // A ring: per edge, its vertices from corner to corner. Edges: 0 is u = 0 (from (0,1,0) to
     // (0,0,1)), 1 is v = 0 (from (0,0,1) to (1,0,0)), 2 is w = 0 (from (1,0,0)
     // to (0,1,0)), the outer levels' order.
     struct Ring {
         std::vector<uint32_t> v[3];
-        std::vector<float> pos[3];
     };
     auto corner = [](int c, float s, float out[3]) {
         // The corner of an inner ring whose edges pass through the outer
@@ -186,17 +264,25 @@ void triangles(const TessParams& p, Builder& b) {
             ring0.v[e].push_back(b.add(c[0], c[1], c[2]));
         }
         ring0.v[e].push_back(corners[to[e]]);
-        ring0.pos[e] = q;
     }
     const std::vector<float>& t = in.points;
     Ring prev = std::move(ring0);
-    for (int k = 1;; ++k) {
+    int k = 1;
+    // The border to the first inner ring by a transition, each ring to the
+    // next by a trapezoid, as in the quad domain.
+    auto join = [&](int e, const std::vector<uint32_t>& o, const std::vector<uint32_t>& i) {
+        if (k == 1)
+            b.transition(o, outer[e].segments, i, n, cw);
+        else
+            b.trapezoid(o, i, cw);
+    };
+    for (;; ++k) {
         const int segs = n - 2 * k;
         Ring cur;
         if (segs <= 0) {
             // Degenerate: the centre point, joined to every vertex of the ring around it.
             const uint32_t c = b.add(1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f);
-            for (int e = 0; e < 3; ++e) b.zip(prev.v[e], prev.pos[e], {c}, {0.5f}, cw);
+            for (int e = 0; e < 3; ++e) join(e, prev.v[e], {c});
             return;
         }
         const float s = t[size_t(k)];
@@ -206,7 +292,6 @@ void triangles(const TessParams& p, Builder& b) {
         for (int c = 0; c < 3; ++c) ci[c] = b.add(cc[c][0], cc[c][1], cc[c][2]);
         for (int e = 0; e < 3; ++e) {
             cur.v[e].push_back(ci[from[e]]);
-            cur.pos[e].push_back(t[size_t(k)]);
             for (int i = k + 1; i < n - k; ++i) {
                 // The perpendicular through the outer edge's vertex t_i meets
                 // the inner edge at its affine position (t_i - s) / (1 - 2s).
@@ -215,12 +300,10 @@ void triangles(const TessParams& p, Builder& b) {
                 const float* Z = cc[to[e]];
                 cur.v[e].push_back(b.add(A[0] + (Z[0] - A[0]) * x, A[1] + (Z[1] - A[1]) * x,
                                          A[2] + (Z[2] - A[2]) * x));
-                cur.pos[e].push_back(t[size_t(i)]);
             }
             cur.v[e].push_back(ci[to[e]]);
-            cur.pos[e].push_back(t[size_t(n - k)]);
         }
-        for (int e = 0; e < 3; ++e) b.zip(prev.v[e], prev.pos[e], cur.v[e], cur.pos[e], cw);
+        for (int e = 0; e < 3; ++e) join(e, prev.v[e], cur.v[e]);
         if (segs == 1) {
             // The innermost triangle, not subdivided, is emitted as it is.
             b.tri(ci[0], ci[1], ci[2], cw);
@@ -241,10 +324,11 @@ void quads(const TessParams& p, Builder& b) {
                     iv = subdivide(p.inner[1], p.spacing, p.max_level);
     const bool cw = p.cw;
     if (iu.segments == 1 && iv.segments == 1 && !above) {
+        // Every level one: the quad as two triangles split along (1,0)-(0,1).
         const uint32_t a = b.add(0, 0, 0), c = b.add(1, 0, 0), d = b.add(1, 1, 0),
                        e = b.add(0, 1, 0);
-        b.tri(a, c, d, cw);
-        b.tri(a, d, e, cw);
+        b.tri(a, c, e, cw);
+        b.tri(c, d, e, cw);
         return;
     }
     // Either inner level at one (with anything above one) counts as 1 + epsilon.
@@ -252,51 +336,77 @@ void quads(const TessParams& p, Builder& b) {
     if (iv.segments == 1) iv = subdivide(std::nextafter(1.0f, 2.0f), p.spacing, p.max_level);
     const int m = iu.segments, n = iv.segments;
     const auto &tu = iu.points, &tv = iv.points;
-    // The inner grid's vertices, columns 1 .. m-1 by rows 1 .. n-1.
-    std::vector<uint32_t> grid(size_t(m + 1) * size_t(n + 1), 0);
-    auto at = [&](int i, int j) -> uint32_t& {
-        return grid[size_t(j) * size_t(m + 1) + size_t(i)];
+    // The inner grid's vertices (columns 1 .. m-1, rows 1 .. n-1), made on first use.
+    std::vector<uint32_t> grid(size_t(m + 1) * size_t(n + 1), ~0u);
+    auto at = [&](int i, int j) {
+        uint32_t& id = grid[size_t(j) * size_t(m + 1) + size_t(i)];
+        if (id == ~0u) id = b.add(tu[size_t(i)], tv[size_t(j)], 0);
+        return id;
     };
-    for (int j = 1; j < n; ++j)
-        for (int i = 1; i < m; ++i) at(i, j) = b.add(tu[size_t(i)], tv[size_t(j)], 0);
-    for (int j = 1; j + 1 < n; ++j)
-        for (int i = 1; i + 1 < m; ++i) {
-            b.tri(at(i, j), at(i + 1, j), at(i + 1, j + 1), cw);
-            b.tri(at(i, j), at(i + 1, j + 1), at(i, j + 1), cw);
-        }
-    // The outer edges, each with its own level: u = 0 (along v), v = 0 (along
-    // u), u = 1 (along v), v = 1 (along u).
+    // Concentric rings, each walked as four edges that share their corners:
+    // edge 0 is u = lo from v = hi down to v = lo, edge 1 is v = lo from
+    // u = lo to hi, edge 2 is u = hi from v = lo to hi, edge 3 is v = hi
+    // from u = hi down to lo (the outer levels' order: u = 0, v = 0, u = 1,
+    // v = 1). Ring 0 is the patch's border, subdivided by the outer levels;
+    // ring r > 0 is the rectangle of the inner grid between points r and
+    // m - r along u, r and n - r along v (a row or a point where it closes).
+    using Ring = std::array<std::vector<uint32_t>, 4>;
     const uint32_t c00 = b.add(0, 0, 0), c10 = b.add(1, 0, 0), c11 = b.add(1, 1, 0),
                    c01 = b.add(0, 1, 0);
-    auto outer_edge = [&](int e, uint32_t first, uint32_t last, bool along_v, float fixed) {
-        std::vector<uint32_t> v = {first};
-        const auto& q = outer[e].points;
-        for (size_t i = 1; i + 1 < q.size(); ++i)
-            v.push_back(along_v ? b.add(fixed, q[i], 0) : b.add(q[i], fixed, 0));
-        v.push_back(last);
-        return v;
+    Ring ring0;
+    {
+        auto edge = [&](int e, uint32_t first, uint32_t last, bool along_v, float fixed,
+                        bool down) {
+            std::vector<uint32_t> v = {first};
+            const auto& q = outer[e].points;
+            const size_t k = q.size();
+            for (size_t i = 1; i + 1 < k; ++i) {
+                const float x = q[down ? k - 1 - i : i];
+                v.push_back(along_v ? b.add(fixed, x, 0) : b.add(x, fixed, 0));
+            }
+            v.push_back(last);
+            return v;
+        };
+        ring0[0] = edge(0, c01, c00, true, 0, true);
+        ring0[1] = edge(1, c00, c10, false, 0, false);
+        ring0[2] = edge(2, c10, c11, true, 1, false);
+        ring0[3] = edge(3, c11, c01, false, 1, true);
+    }
+    auto ring = [&](int r) {
+        Ring g;
+        for (int j = n - r; j >= r; --j) g[0].push_back(at(r, j));
+        for (int i = r; i <= m - r; ++i) g[1].push_back(at(i, r));
+        for (int j = r; j <= n - r; ++j) g[2].push_back(at(m - r, j));
+        for (int i = m - r; i >= r; --i) g[3].push_back(at(i, n - r));
+        return g;
     };
-    const std::vector<uint32_t> left = outer_edge(0, c00, c01, true, 0),
-                                bottom = outer_edge(1, c00, c10, false, 0),
-                                right = outer_edge(2, c10, c11, true, 1),
-                                top = outer_edge(3, c01, c11, false, 1);
-    // The inner rectangle's edges (a single point or line where m or n is 2).
-    std::vector<uint32_t> il, ir, ib, it;
-    std::vector<float> pl, pb;
-    for (int j = 1; j < n; ++j) {
-        il.push_back(at(1, j));
-        ir.push_back(at(m - 1, j));
-        pl.push_back(tv[size_t(j)]);
+    // Rings to the centre: (points + 1) / 2 along the shorter axis, counting
+    // the centre row of an even level.
+    const int rings = std::min((m + 2) / 2, (n + 2) / 2);
+    Ring outside = std::move(ring0);
+    for (int r = 1; r < rings; ++r) {
+        Ring inside = ring(r);
+        for (int e = 0; e < 4; ++e) {
+            if (r == 1)
+                b.transition(outside[size_t(e)], outer[e].segments, inside[size_t(e)],
+                             e % 2 ? m : n, cw);
+            else
+                b.trapezoid(outside[size_t(e)], inside[size_t(e)], cw);
+        }
+        outside = std::move(inside);
     }
-    for (int i = 1; i < m; ++i) {
-        ib.push_back(at(i, 1));
-        it.push_back(at(i, n - 1));
-        pb.push_back(tu[size_t(i)]);
+    // An odd level on the shorter axis leaves a strip of quads one segment
+    // wide in the middle, between the innermost ring's two long edges.
+    const int c = rings - 1;
+    if (m > n && n % 2) {
+        std::vector<uint32_t> bottom, top;
+        for (int i = c; i <= m - c; ++i) bottom.push_back(at(i, c)), top.push_back(at(i, c + 1));
+        b.strip(bottom, top, false, cw);
+    } else if (n >= m && m % 2) {
+        std::vector<uint32_t> left, right;
+        for (int j = n - c; j >= c; --j) left.push_back(at(c, j)), right.push_back(at(c + 1, j));
+        b.strip(left, right, n % 2 == 1, cw);
     }
-    b.zip(left, outer[0].points, il, pl, cw);
-    b.zip(bottom, outer[1].points, ib, pb, cw);
-    b.zip(right, outer[2].points, ir, pl, cw);
-    b.zip(top, outer[3].points, it, pb, cw);
 }
 
 void isolines(const TessParams& p, Builder& b) {

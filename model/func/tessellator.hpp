@@ -18,8 +18,15 @@
 //   terrain capture with inner levels (9, 1), this reading matches its frames
 //   at 38 dB and the other at 26 dB; the outer levels are
 //   the u = 0, v = 0, u = 1 and v = 1 edges in that order;
-// - the triangulation between rings joins the two edges' vertices in order of
-//   their position along the edge.
+// - the triangulation is Mesa's too: concentric rings, the border joined to
+//   the first inner ring by the reference design's transition (each half edge
+//   walked in the order a growing level adds points), ring to ring by
+//   trapezoids whose diagonals mirror about each edge's middle, and a strip of
+//   quads (quads) or a triangle (triangles) left at the centre by an odd
+//   level. A displaced surface shows it: a terrain whose evaluation shader
+//   samples a height map with a checkerboard at level 0 matched llvmpipe's
+//   frames at 30 dB with the vertices joined in order along each edge, and
+//   at 70 dB so.
 // Domain coordinates use the lower-left origin of OpenGL: a triangle is
 // counter-clockwise when u0 v1 - u1 v0 + u1 v2 - u2 v1 + u2 v0 - u0 v2 > 0.
 

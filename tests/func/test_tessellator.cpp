@@ -308,6 +308,80 @@ TEST(Tessellator, SymmetricLevelsGiveSymmetricPatterns) {
         }
 }
 
+// The edges of a tessellation's triangles, as unordered pairs of rounded
+// domain points.
+std::set<std::pair<std::tuple<float, float>, std::tuple<float, float>>> edge_set(
+    const TessOutput& o) {
+    std::set<std::pair<std::tuple<float, float>, std::tuple<float, float>>> s;
+    auto pt = [&](uint32_t i) {
+        return std::tuple<float, float>{std::round(o.coords[i].u * 1e4f) / 1e4f,
+                                        std::round(o.coords[i].v * 1e4f) / 1e4f};
+    };
+    for (size_t t = 0; t + 2 < o.indices.size(); t += 3)
+        for (int k = 0; k < 3; ++k) {
+            auto a = pt(o.indices[t + size_t(k)]), b = pt(o.indices[t + size_t((k + 1) % 3)]);
+            s.insert(a < b ? std::pair{a, b} : std::pair{b, a});
+        }
+    return s;
+}
+
+bool has_edge(const TessOutput& o, float u0, float v0, float u1, float v1) {
+    auto r = [](float x) { return std::round(x * 1e4f) / 1e4f; };
+    std::tuple<float, float> a{r(u0), r(v0)}, b{r(u1), r(v1)};
+    return edge_set(o).count(a < b ? std::pair{a, b} : std::pair{b, a}) > 0;
+}
+
+// Section 11.2.2 leaves the triangulation to the implementation ("the
+// rectangular region between the inner rectangle and the outer edges is
+// filled in an implementation-dependent manner"); we follow Mesa's
+// tessellator, whose concentric rings llvmpipe draws, because a displaced
+// surface shows which points are joined.
+TEST(Tessellator, QuadsAreConcentricRingsJoinedAsMesaJoinsThem) {
+    // Every level one: two triangles split along (1, 0)-(0, 1).
+    TessOutput one = tessellate(params(TessDomain::Quads, TessSpacing::Equal, 1.0f));
+    ASSERT_EQ(one.primitives(), 2u);
+    EXPECT_TRUE(has_edge(one, 1, 0, 0, 1));
+    EXPECT_FALSE(has_edge(one, 0, 0, 1, 1));
+    // Levels 4: the second ring closes on the centre, a fan of 8 triangles
+    // (a grid would join only 4 of the inner 8 to it).
+    TessOutput four = tessellate(params(TessDomain::Quads, TessSpacing::Equal, 4.0f));
+    ASSERT_EQ(four.primitives(), 32u);
+    int at_centre = 0;
+    for (size_t t = 0; t < four.indices.size(); t += 3)
+        for (size_t k = 0; k < 3; ++k) {
+            const TessCoord& c = four.coords[four.indices[t + k]];
+            at_centre += c.u == 0.5f && c.v == 0.5f;
+        }
+    EXPECT_EQ(at_centre, 8);
+    // Levels 6: from ring 1 (v = 1/6) to ring 2 (v = 2/6) along v = 0, the
+    // quads' diagonals mirror about the middle: (1/3, 1/6)-(1/2, 1/3) in the
+    // first half, (1/2, 1/3)-(2/3, 1/6) in the second.
+    TessOutput six = tessellate(params(TessDomain::Quads, TessSpacing::Equal, 6.0f));
+    EXPECT_TRUE(has_edge(six, 2 / 6.0f, 1 / 6.0f, 3 / 6.0f, 2 / 6.0f));
+    EXPECT_TRUE(has_edge(six, 3 / 6.0f, 2 / 6.0f, 4 / 6.0f, 1 / 6.0f));
+    EXPECT_FALSE(has_edge(six, 3 / 6.0f, 1 / 6.0f, 4 / 6.0f, 2 / 6.0f));
+    // Levels 3 (odd): the rings leave one quad in the middle, split from
+    // (1/3, 2/3) to (2/3, 1/3).
+    TessOutput three = tessellate(params(TessDomain::Quads, TessSpacing::Equal, 3.0f));
+    EXPECT_TRUE(has_edge(three, 1 / 3.0f, 2 / 3.0f, 2 / 3.0f, 1 / 3.0f));
+    EXPECT_FALSE(has_edge(three, 1 / 3.0f, 1 / 3.0f, 2 / 3.0f, 2 / 3.0f));
+}
+
+// The border meets the first inner ring by the reference design's
+// transition: outer level 5 against inner level 3 (one inner segment per
+// edge) along v = 0 walks outer, outer, then the middle quad split from the
+// inner row's second point back to the outer row's third, then outer, outer:
+// (1/3, 1/3) takes the outer points 0, 1, 2 (fifths) and (2/3, 1/3) the
+// points 2 to 5.
+TEST(Tessellator, TheBorderJoinsTheFirstRingInTheReferenceOrder) {
+    TessParams p = params(TessDomain::Quads, TessSpacing::Equal, 3.0f);
+    p.outer[1] = 5.0f;
+    TessOutput o = tessellate(p);
+    for (int k = 0; k <= 2; ++k) EXPECT_TRUE(has_edge(o, float(k) / 5, 0, 1 / 3.0f, 1 / 3.0f)) << k;
+    for (int k = 2; k <= 5; ++k) EXPECT_TRUE(has_edge(o, float(k) / 5, 0, 2 / 3.0f, 1 / 3.0f)) << k;
+    EXPECT_FALSE(has_edge(o, 3 / 5.0f, 0, 1 / 3.0f, 1 / 3.0f));
+}
+
 // Adjacent patches with equal outer levels on their shared edge produce
 // identical vertices on it (bit for bit), whatever their other levels, and
 // an edge's vertices read the same in either direction.

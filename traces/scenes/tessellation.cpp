@@ -2,7 +2,7 @@
  * X11 window through EGL (captured by traces/capture.sh under Xvfb).
  *
  *   tessellation [--glx] MODE [FRAMES] [WIDTH HEIGHT]
- *   MODE: terrain | pn | isolines
+ *   MODE: terrain | terrain-mip | pn | isolines
  *   --glx: the context through GLX instead of EGL (apitrace trace --api gl)
  *
  * terrain   a grid of quad patches displaced by a float height map; the
@@ -10,6 +10,11 @@
  *           edge's midpoint to the eye (so shared edges agree and the mesh
  *           stays watertight); quads domain, fractional_odd_spacing; the
  *           evaluation shader fetches the height map.
+ * terrain-mip  the terrain with a mipmapped height map (high-frequency
+ *           ridges its smaller levels average away, trilinear filtering),
+ *           which the evaluation shader samples with texture(): outside the
+ *           fragment stage there is no implicit level of detail, so the
+ *           lookup is at the base level (GLSL 4.60 §8.9).
  * pn        PN triangles (Vlachos et al. 2001) smoothing an octahedron into a
  *           sphere-like shape, three instances; triangles domain,
  *           fractional_even_spacing; the level grows every frame.
@@ -160,6 +165,23 @@ static const char* kTerrainTes =
     "    vec2 g = mix(a, b, gl_TessCoord.y);\n"
     "    uv = g / 16.0 + 0.5;\n"
     "    float h = textureLod(heightmap, uv, 0.0).r;\n"
+    "    wpos = vec3(g.x, 2.5 * h, g.y);\n"
+    "    gl_Position = mvp * vec4(wpos, 1.0);\n"
+    "}\n";
+
+/* The same with an implicit level of detail (texture()). */
+static const char* kTerrainMipTes =
+    "layout(quads, fractional_odd_spacing, cw) in;\n"
+    "in vec2 tground[];\n"
+    "uniform sampler2D heightmap;\n"
+    "out vec3 wpos;\n"
+    "out vec2 uv;\n"
+    "void main() {\n"
+    "    vec2 a = mix(tground[0], tground[1], gl_TessCoord.x);\n"
+    "    vec2 b = mix(tground[3], tground[2], gl_TessCoord.x);\n"
+    "    vec2 g = mix(a, b, gl_TessCoord.y);\n"
+    "    uv = g / 16.0 + 0.5;\n"
+    "    float h = texture(heightmap, uv).r;\n"
     "    wpos = vec3(g.x, 2.5 * h, g.y);\n"
     "    gl_Position = mvp * vec4(wpos, 1.0);\n"
     "}\n";
@@ -373,9 +395,10 @@ int main(int argc, char** argv) {
     const char* mode = argv[1];
     const int frames = argc > 2 ? atoi(argv[2]) : 4;
     const int width = argc > 4 ? atoi(argv[3]) : 160, height = argc > 4 ? atoi(argv[4]) : 120;
-    const int terrain = !strcmp(mode, "terrain"), pn = !strcmp(mode, "pn"),
+    const int mip = !strcmp(mode, "terrain-mip");
+    const int terrain = mip || !strcmp(mode, "terrain"), pn = !strcmp(mode, "pn"),
               iso = !strcmp(mode, "isolines");
-    if (!terrain && !pn && !iso) die("MODE: terrain, pn or isolines");
+    if (!terrain && !pn && !iso) die("MODE: terrain, terrain-mip, pn or isolines");
 
     Display* dpy = XOpenDisplay(NULL);
     if (!dpy) die("cannot open the X display");
@@ -426,7 +449,8 @@ int main(int argc, char** argv) {
     GLuint prog;
     if (terrain)
         prog = program(with_block(head, kTerrainVs), with_block(head, kTerrainTcs),
-                       with_block(head, kTerrainTes), with_block(head, kTerrainFs));
+                       with_block(head, mip ? kTerrainMipTes : kTerrainTes),
+                       with_block(head, kTerrainFs));
     else if (pn)
         prog = program(with_block(head, kPnVs), with_block(head, kPnTcs), with_block(head, kPnTes),
                        with_block(head, kPnFs));
@@ -483,6 +507,7 @@ int main(int argc, char** argv) {
                           0.25f * sinf(17.0f * u + 9.0f * v);
                 const float dx = u - 0.3f, dy = v - 0.65f;
                 h += 0.6f * expf(-(dx * dx + dy * dy) * 30.0f);
+                if (mip) h += ((x ^ y) & 1) ? 0.3f : -0.3f; /* gone from level 1 on */
                 GLfloat* t = &heights[(y * H + x) * 4];
                 t[0] = h;
                 t[1] = t[2] = 0;
@@ -492,11 +517,13 @@ int main(int argc, char** argv) {
         glGenTextures(1, &tex);
         glActiveTexture(GL_TEXTURE0);
         glBindTexture(GL_TEXTURE_2D, tex);
-        glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA32F, H, H);
+        glTexStorage2D(GL_TEXTURE_2D, mip ? 7 : 1, GL_RGBA32F, H, H);
         glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, H, H, GL_RGBA, GL_FLOAT, heights);
+        if (mip) glGenerateMipmap(GL_TEXTURE_2D);
         GLuint sampler;
         glGenSamplers(1, &sampler);
-        glSamplerParameteri(sampler, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glSamplerParameteri(sampler, GL_TEXTURE_MIN_FILTER,
+                            mip ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
         glSamplerParameteri(sampler, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         glSamplerParameteri(sampler, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
         glSamplerParameteri(sampler, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
