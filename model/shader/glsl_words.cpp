@@ -192,6 +192,33 @@ const std::unordered_map<std::string, Since>& builtin_functions() {
     return m;
 }
 
+// GLSL ES 1.00's keywords and reserved words (its section 3.7): any other
+// candidate is a name there. glslang reserves more in ES 1.00 (filter, for
+// one, which ES reserves only from 3.00 and Mesa compiles as a name), so a
+// source that compiled in the capture is judged by this list as well as by
+// glslang.
+bool es100_reserves(const std::string& word) {
+    // clang-format off
+    static const std::unordered_set<std::string> w = {
+        // keywords
+        "attribute", "const", "uniform", "varying", "break", "continue", "do", "for", "while",
+        "if", "else", "in", "out", "inout", "float", "int", "void", "bool", "true", "false",
+        "lowp", "mediump", "highp", "precision", "invariant", "discard", "return", "mat2",
+        "mat3", "mat4", "vec2", "vec3", "vec4", "ivec2", "ivec3", "ivec4", "bvec2", "bvec3",
+        "bvec4", "sampler2D", "samplerCube", "struct",
+        // reserved for future use
+        "asm", "class", "union", "enum", "typedef", "template", "this", "packed", "goto",
+        "switch", "default", "inline", "noinline", "volatile", "public", "static", "extern",
+        "external", "interface", "flat", "long", "short", "double", "half", "fixed",
+        "unsigned", "superp", "input", "output", "hvec2", "hvec3", "hvec4", "dvec2", "dvec3",
+        "dvec4", "fvec2", "fvec3", "fvec4", "sampler1D", "sampler3D", "sampler1DShadow",
+        "sampler2DShadow", "sampler2DRect", "sampler3DRect", "sampler2DRectShadow", "sizeof",
+        "cast", "namespace", "using",
+    };
+    // clang-format on
+    return w.count(word) > 0;
+}
+
 bool has_builtin(const Since& s, GlslVersion v) {
     const int since = v.es ? s.es : s.desktop;
     return since != 0 && v.number >= since;
@@ -244,8 +271,10 @@ bool must_rename(const std::string& word, const SourceDialect& source, GlslVersi
         return declared && has_builtin(it->second, target) &&
                !has_builtin(it->second, source.version);
     if (!candidates().count(word)) return false;
-    return !takes_as_name(word, target, true, {}) &&
-           takes_as_name(word, source.version, false, source.extensions);
+    if (takes_as_name(word, target, true, {})) return false;
+    const GlslVersion& v = source.version;
+    return takes_as_name(word, v, false, source.extensions) ||
+           (v.es && v.number == 100 && !es100_reserves(word));
 }
 
 }  // namespace gpusim::shader

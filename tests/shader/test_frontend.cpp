@@ -73,6 +73,21 @@ TEST(Upgrade, RenamesOnlyWordsTheTargetTakes) {
     EXPECT_EQ(up.renamed.size(), 2u);
 }
 
+// "filter" is reserved from GLSL 1.30 and ES 3.00 on, but not in ES 1.00
+// (its §3.7 lists every reserved word), and Mesa compiles an ES 1.00 function
+// of that name; glslang reserves it in ES 1.00 too, so its own verdict on the
+// source dialect is not enough: ES 1.00 sources are judged by the list.
+TEST(Upgrade, AnEs100NameGlslangReservesIsRenamed) {
+    std::string pre =
+        "precision mediump float;\nfloat filter(float buffer) { return buffer; }\n"
+        "void main() { gl_FragColor = vec4(filter(0.5)); }\n";
+    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {100, true}, LocationPlan{}, "fs");
+    EXPECT_NE(up.source.find("float _gs_filter(float _gs_buffer)"), std::string::npos) << up.source;
+    EXPECT_EQ(up.renamed.at("_gs_filter"), "filter");
+    // A keyword of ES 1.00 stays what it is.
+    EXPECT_NE(up.source.find("precision mediump float;"), std::string::npos) << up.source;
+}
+
 // A desktop 1.50 shader using the 1.30 interpolation qualifiers keeps them:
 // "smooth", "flat" and "noperspective" are keywords in the source dialect
 // too (GLSL 1.50 §3.6), so they are qualifiers, not names to move.

@@ -158,6 +158,13 @@ size_t differential(const Compiled& c, shader::Stage stage, const std::string& o
         for (const auto& o : c.native.stage(shader::Stage::Vertex)->outputs)
             in_locs[o.name] = o.location;
     }
+    // A word the upgrade renamed (_gs_NAME) has its own name in the original.
+    for (auto* locs : {&in_locs, &out_locs}) {
+        std::map<std::string, uint32_t> original;
+        for (const auto& [name, loc] : *locs)
+            if (name.rfind("_gs_", 0) == 0) original[name.substr(4)] = loc;
+        locs->insert(original.begin(), original.end());
+    }
     shader::LowerOptions opt;
     opt.input_locations = &in_locs;
     opt.output_locations = &out_locs;
@@ -223,6 +230,14 @@ TEST_P(TraceShaders, CompileLowerDisassembleAndMatchWithoutTheUpgrade) {
                 EXPECT_NE(isa->input(isa::Builtin::TessCoord), nullptr) << s.label;
             }
             if (shader::detect_version(s.source, shader::Dialect::ES).number != 100) continue;
+            // glslang reserves words in ES 1.00 that the dialect does not
+            // (filter): such a source has no direct compile to compare with.
+            try {
+                shader::compile_without_upgrade({stage, s.source, "direct"}, shader::Dialect::ES);
+            } catch (const Error& e) {
+                std::cout << "[ NO DIRECT ] " << s.label << ": " << e.what() << "\n";
+                continue;
+            }
             for (uint32_t seed : {1u, 2u, 3u})
                 EXPECT_EQ(differential(c, stage, s.source, seed), 0u)
                     << "program " << p.id << " " << s.label

@@ -13,7 +13,7 @@ function(gpusim_scene name gl)
 endfunction()
 
 if(X11_FOUND AND SCENE_EGL_FOUND)
-  foreach(scene texture_filtering normal_mapping raster_stress)
+  foreach(scene texture_filtering normal_mapping raster_stress es100_names)
     gpusim_scene(${scene} PkgConfig::SCENE_EGL)
   endforeach()
 else()

@@ -30,6 +30,14 @@
  *   far-relative  the same scene with camera-relative positions: the
  *                 program subtracts the eye's position in double precision
  *                 before it makes floats, and the view has no translation.
+ *   attachment-swap  every pair of walls 1460 units away and 0.01 apart,
+ *                 turned about the vertical so that depth varies across them,
+ *                 near 0.05 and far 1e5, the standard mapping: frame 1 into
+ *                 a DEPTH32F texture attachment, later frames into a
+ *                 DEPTH_COMPONENT24 renderbuffer attached in its place on
+ *                 the same framebuffer object (glFramebufferRenderbuffer
+ *                 replaces the texture): the walls fight in both, each with
+ *                 its own format's rounding.
  *
  * The scene is drawn into a framebuffer object (an RGBA8 colour texture and
  * the mode's depth renderbuffer), then copied to the window with texelFetch.
@@ -75,9 +83,9 @@ int main(int argc, char** argv) {
     const int width = argc > 4 ? atoi(argv[3]) : 160, height = argc > 4 ? atoi(argv[4]) : 120;
     const int standard = !strcmp(mode, "standard"), standard32f = !strcmp(mode, "standard32f");
     const int reverse = !strcmp(mode, "reverse"), far_abs = !strcmp(mode, "far-absolute"),
-              far_rel = !strcmp(mode, "far-relative");
-    if (!standard && !standard32f && !reverse && !far_abs && !far_rel)
-        die("MODE: standard, standard32f, reverse, far-absolute or far-relative");
+              far_rel = !strcmp(mode, "far-relative"), swap = !strcmp(mode, "attachment-swap");
+    if (!standard && !standard32f && !reverse && !far_abs && !far_rel && !swap)
+        die("MODE: standard, standard32f, reverse, far-absolute, far-relative or attachment-swap");
     const int reversed = reverse || far_abs || far_rel;
     const double origin = (far_abs || far_rel) ? 3.0e6 : 0.0;
 
@@ -116,6 +124,16 @@ int main(int argc, char** argv) {
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
+    GLuint depth24 = 0, depth32f_tex = 0;
+    if (swap) {
+        /* First a DEPTH32F texture; the DEPTH24 renderbuffer replaces it at frame 2. */
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+        depth24 = depth;
+        glGenTextures(1, &depth32f_tex);
+        glBindTexture(GL_TEXTURE_2D, depth32f_tex);
+        glTexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, width, height);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth32f_tex, 0);
+    }
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         die("framebuffer incomplete");
 
@@ -128,8 +146,8 @@ int main(int argc, char** argv) {
     glEnableVertexAttribArray(0);
     if (reversed) glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
 
-    const float nn = 0.1f, fa = 5000.0f, t = 1.0f / tanf(0.5f * 0.9f),
-                aspect = (float)width / (float)height;
+    const float nn = swap ? 0.05f : 0.1f, fa = swap ? 1.0e5f : 5000.0f,
+                t = 1.0f / tanf(0.5f * 0.9f), aspect = (float)width / (float)height;
     const GLint mvp_loc = glGetUniformLocation(scene, "mvp"),
                 color_loc = glGetUniformLocation(scene, "color");
     const GLint image_loc = glGetUniformLocation(copy, "image");
@@ -147,11 +165,14 @@ int main(int argc, char** argv) {
         /* The walls' vertices: absolute floats, or relative to the eye. All
          * red walls first, then all green ones. */
         GLfloat* v = verts;
-        static const double dist[WALLS] = {50.0, 200.0, 800.0, 3200.0};
+        static const double spread[WALLS] = {50.0, 200.0, 800.0, 3200.0},
+                            same[WALLS] = {1460.0, 1460.0, 1460.0, 1460.0};
+        const double* dist = swap ? same : spread;
+        const double gap = swap ? 0.01 : 0.1;
         static const double sx[WALLS] = {-0.3, 0.3, -0.3, 0.3}, sy[WALLS] = {0.2, 0.2, -0.2, -0.2};
         for (int plane = 0; plane < 2; ++plane)
             for (int w = 0; w < WALLS; ++w) {
-                const double d = dist[w] + (plane ? 0.0 : 0.1), half = 0.13 * dist[w];
+                const double d = dist[w] + (plane ? 0.0 : gap), half = 0.13 * dist[w];
                 const double cx = ex + sx[w] * dist[w], cy = ey + sy[w] * dist[w], cz = ez - d;
                 for (int i = 0; i < GRID; ++i)
                     for (int k = 0; k < GRID; ++k) {
@@ -164,7 +185,10 @@ int main(int argc, char** argv) {
                         for (int c = 0; c < 6; ++c) {
                             *v++ = far_rel ? (GLfloat)(q[c][0] - ex) : (GLfloat)q[c][0];
                             *v++ = far_rel ? (GLfloat)(q[c][1] - ey) : (GLfloat)q[c][1];
-                            *v++ = far_rel ? (GLfloat)(cz - ez) : (GLfloat)cz;
+                            /* attachment-swap: walls turned about y, so depth varies across them.
+                             */
+                            const double z = swap ? cz + 0.4 * (q[c][0] - cx) : cz;
+                            *v++ = far_rel ? (GLfloat)(z - ez) : (GLfloat)z;
                         }
                     }
             }
@@ -198,6 +222,12 @@ int main(int argc, char** argv) {
             }
 
         glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+        if (swap && f == 2) {
+            glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                      depth24);
+            if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+                die("framebuffer incomplete after the attachment swap");
+        }
         glViewport(0, 0, width, height);
         glEnable(GL_DEPTH_TEST);
         glDepthFunc(reversed ? GL_GREATER : GL_LESS);
