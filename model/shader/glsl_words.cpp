@@ -273,8 +273,10 @@ bool must_rename(const std::string& word, const SourceDialect& source, GlslVersi
     if (!candidates().count(word)) return false;
     if (takes_as_name(word, target, true, {})) return false;
     const GlslVersion& v = source.version;
-    return takes_as_name(word, v, false, source.extensions) ||
-           (v.es && v.number == 100 && !es100_reserves(word));
+    if (takes_as_name(word, v, false, source.extensions)) return true;
+    // A word an enabled extension makes a keyword (samplerExternalOES) stays.
+    const bool extension_word = !source.extensions.empty() && takes_as_name(word, v, false, {});
+    return v.es && v.number == 100 && !es100_reserves(word) && !extension_word;
 }
 
 }  // namespace gpusim::shader
