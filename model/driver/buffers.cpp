@@ -74,7 +74,6 @@ void Driver::gl_bind_buffer(GlCall& g) {
 // index, buffer, offset, size): an indexed uniform buffer binding, and
 // the generic binding too.
 void Driver::gl_bind_buffer_range(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
     const uint32_t target = g.u(0), index = g.u(1), n = g.u(2);
@@ -85,7 +84,7 @@ void Driver::gl_bind_buffer_range(GlCall& g) {
     if (n) c->share->buffers.try_emplace(n);
     UniformBinding b;
     b.buffer = n;
-    if (call.name() == "glBindBufferRange") {
+    if (g.entry == "glBindBufferRange") {
         if (g.i(3) < 0 || g.i(4) <= 0) return g.gl_error("bad range");
         b.offset = uint64_t(g.i(3));
         b.size = uint64_t(g.i(4));
@@ -192,7 +191,7 @@ void Driver::gl_map_buffer(GlCall& g) {
     Buffer* b = bound_buffer(g, *ctxp, target);
     if (!b) return;
     b->map_pointer = c.has_ret ? c.ret.to_uint() : 0;
-    if (c.name() == "glMapBufferRange" || c.name() == "glMapBufferRangeEXT") {
+    if (g.entry == "glMapBufferRange" || g.entry == "glMapBufferRangeEXT") {
         b->map_offset = static_cast<uint64_t>(g.i(1));
         b->map_length = static_cast<uint64_t>(g.i(2));
     } else {
@@ -240,19 +239,17 @@ VertexAttrib* Driver::attrib(GlCall& g, Context& c, size_t arg) {
 }
 
 void Driver::gl_enable_attrib(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    if (VertexAttrib* a = attrib(g, *c, 0)) a->enabled = call.name() == "glEnableVertexAttribArray";
+    if (VertexAttrib* a = attrib(g, *c, 0)) a->enabled = g.entry == "glEnableVertexAttribArray";
 }
 
 void Driver::gl_vertex_attrib_pointer(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
     VertexAttrib* a = attrib(g, *c, 0);
     if (!a) return;
-    const bool integer = call.name() == "glVertexAttribIPointer";
+    const bool integer = g.entry == "glVertexAttribIPointer";
     a->size = g.u(1);
     a->type = g.u(2);
     a->integer = integer;
@@ -278,12 +275,11 @@ void Driver::gl_vertex_attrib_pointer(GlCall& g) {
 }
 
 void Driver::gl_vertex_attrib(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
     VertexAttrib* a = attrib(g, *c, 0);
     if (!a) return;
-    const std::string& n = call.name();  // glVertexAttrib<N>f[v]
+    const std::string n(g.entry);  // glVertexAttrib<N>f[v]
     uint32_t comps = uint32_t(n[std::string("glVertexAttrib").size()] - '0');
     std::vector<float> vals;
     if (n.back() == 'v') {

@@ -272,7 +272,7 @@ void Driver::gl_draw_arrays(GlCall& g) {
     if (!c) return;
     uint32_t mode = g.u(0);
     int64_t first = g.i(1), count = g.i(2);
-    uint32_t inst = call.name() == "glDrawArraysInstanced" ? g.u(3) : 1;
+    uint32_t inst = g.entry == "glDrawArraysInstanced" ? g.u(3) : 1;
     if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
     if (first < 0 || count < 0) return g.gl_error("negative first or count");
@@ -299,7 +299,7 @@ void Driver::gl_draw_elements(GlCall& g) {
     uint32_t mode = g.u(0);
     int64_t count = g.i(1);
     uint32_t type = g.u(2);
-    uint32_t inst = call.name() == "glDrawElementsInstanced" ? g.u(4) : 1;
+    uint32_t inst = g.entry == "glDrawElementsInstanced" ? g.u(4) : 1;
     if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
     if (count < 0) return g.gl_error("negative count");

@@ -14,6 +14,14 @@ namespace gpusim::driver {
 
 namespace {
 
+// The GL registry's aliases: each name and the entry point it behaves as.
+const std::unordered_map<std::string_view, std::string_view>& gl_aliases() {
+    static const std::unordered_map<std::string_view, std::string_view> m = {
+#include "gl_aliases.inc"
+    };
+    return m;
+}
+
 // Names of calls that never change what is drawn: queries, debug markers,
 // EGL bookkeeping. They are counted, not replayed.
 bool harmless(const std::string& n) {
@@ -51,6 +59,16 @@ bool harmless(const std::string& n) {
         "glClientWaitSync",
         "glWaitSync",
         "glDeleteSync",
+        // Query objects: their results reach the program, never the frame
+        // (glBeginConditionalRender, which would draw by them, is not here).
+        "glGenQueries",
+        "glCreateQueries",
+        "glDeleteQueries",
+        "glBeginQuery",
+        "glEndQuery",
+        "glBeginQueryIndexed",
+        "glEndQueryIndexed",
+        "glQueryCounter",
         "eglGetDisplay",
         "eglGetPlatformDisplay",
         "eglGetPlatformDisplayEXT",
@@ -108,6 +126,9 @@ bool harmless(const std::string& n) {
         "glReadBuffer",
     };
     if (names.count(n)) return true;
+    // An alias is harmless where its entry point is (glGenQueriesARB).
+    if (auto a = gl_aliases().find(n); a != gl_aliases().end() && a->second != n)
+        return harmless(std::string(a->second));
     // glGet*/glIs* queries (but not the location queries, which are handled).
     if ((n.rfind("glGet", 0) == 0 || n.rfind("glIs", 0) == 0) && n != "glGetUniformLocation" &&
         n != "glGetAttribLocation" && n != "glGetUniformBlockIndex")
@@ -207,45 +228,29 @@ Driver::Driver(gcs::PacketSink& s, DriverOptions o) : sink(s), opt(o) {
     register_draws();
 }
 
-namespace {
-
-// The GL registry's aliases: each name and the entry point it behaves as.
-const std::unordered_map<std::string_view, std::string_view>& gl_aliases() {
-    static const std::unordered_map<std::string_view, std::string_view> m = {
-#include "gl_aliases.inc"
-    };
-    return m;
-}
-
-}  // namespace
-
-Driver::Handler Driver::handler_for(const std::string& name) const {
+Driver::Dispatch Driver::handler_for(const std::string& name) const {
     std::string_view n = name;
     // An alias (glActiveTextureARB) is its entry point; aliases of aliases too.
     for (int hops = 0; hops < 4; ++hops) {
-        if (auto h = handlers.find(std::string(n)); h != handlers.end()) return h->second;
+        if (auto h = handlers.find(std::string(n)); h != handlers.end())
+            return {h->second, std::string(n)};
         auto a = gl_aliases().find(n);
-        if (a == gl_aliases().end()) return nullptr;
+        if (a == gl_aliases().end()) break;
         n = a->second;
     }
-    return nullptr;
+    return {nullptr, name};
 }
 
 void Driver::call(const Call& c) {
     ++stats.calls;
     if (frame.calls++ == 0) frame.first_call = c.no;
     frame.last_call = c.no;
-    Handler hnd = nullptr;
     auto it = by_sig.find(c.sig);
-    if (it != by_sig.end()) {
-        hnd = it->second;
-    } else {
-        hnd = handler_for(c.name());
-        by_sig[c.sig] = hnd;
-    }
-    GlCall g(*this, c);
-    if (hnd) {
-        (this->*hnd)(g);
+    if (it == by_sig.end()) it = by_sig.emplace(c.sig, handler_for(c.name())).first;
+    const Dispatch& d = it->second;
+    GlCall g(*this, c, d.entry);
+    if (d.handler) {
+        (this->*d.handler)(g);
     } else if (!harmless(c.name())) {
         g.unsupported(fmt::format("{} is not implemented", c.name()));
     }

@@ -32,9 +32,13 @@ class Driver;
 // One call being replayed.
 class GlCall {
   public:
-    GlCall(Driver& d, const Call& c) : drv(d), call(c) {}
+    GlCall(Driver& d, const Call& c, std::string_view e) : drv(d), call(c), entry(e) {}
     Driver& drv;
     const Call& call;
+    // The entry point the call behaves as: its own name, or for a GL registry
+    // alias (glDrawArraysInstancedARB) the name it aliases. Handlers that
+    // serve several entry points tell them apart by this, never by the name.
+    std::string_view entry;
 
     // Argument `n`, converted; an Error names the call and the argument.
     int64_t i(size_t n) const;
@@ -96,9 +100,14 @@ class Driver {
 
     using Handler = void (Driver::*)(GlCall&);
     std::unordered_map<std::string, Handler> handlers;
-    std::unordered_map<const trace::FunctionSig*, Handler> by_sig;
-    // The handler of an entry point or of a GL registry alias of one.
-    Handler handler_for(const std::string& name) const;
+    struct Dispatch {
+        Handler handler = nullptr;
+        std::string entry;
+    };
+    std::unordered_map<const trace::FunctionSig*, Dispatch> by_sig;
+    // The handler of an entry point or of a GL registry alias of one, and
+    // the entry point's name.
+    Dispatch handler_for(const std::string& name) const;
 
     // ---- packets and GPU memory (driver.cpp) ----
     void emit(gcs::Packet&& p);

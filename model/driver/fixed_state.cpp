@@ -11,10 +11,9 @@
 namespace gpusim::driver {
 
 void Driver::gl_enable(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    bool on = call.name() == "glEnable";
+    bool on = g.entry == "glEnable";
     FixedState& s = c->st;
     switch (g.u(0)) {
         case GL_BLEND:
@@ -136,11 +135,10 @@ void Driver::gl_line_width(GlCall& g) {
 // GL_NONE turns colour writes off, as a depth-only framebuffer object
 // asks; one colour buffer is all the ROP has.
 void Driver::gl_draw_buffer(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
     std::vector<int64_t> bufs;
-    if (call.name() == "glDrawBuffers") {
+    if (g.entry == "glDrawBuffers") {
         bufs = g.ints(1);
         if (bufs.size() > gcs::kMaxColorTargets)
             return g.unsupported(fmt::format("{} draw buffers (the ROP has {} colour targets)",
@@ -203,10 +201,9 @@ void Driver::gl_color_mask(GlCall& g) {
 }
 
 void Driver::gl_blend_func(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    if (call.name() == "glBlendFunc") {
+    if (g.entry == "glBlendFunc") {
         c->st.src_rgb = c->st.src_a = g.u(0);
         c->st.dst_rgb = c->st.dst_a = g.u(1);
     } else {
@@ -218,10 +215,9 @@ void Driver::gl_blend_func(GlCall& g) {
 }
 
 void Driver::gl_blend_equation(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    if (call.name() == "glBlendEquation") {
+    if (g.entry == "glBlendEquation") {
         c->st.eq_rgb = c->st.eq_a = g.u(0);
     } else {
         c->st.eq_rgb = g.u(0);
@@ -247,10 +243,9 @@ void Driver::stencil_apply(Context& c, uint32_t face,
 }
 
 void Driver::gl_stencil_func(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    const bool sep = call.name() == "glStencilFuncSeparate";
+    const bool sep = g.entry == "glStencilFuncSeparate";
     const size_t o = sep ? 1 : 0;
     uint32_t func = g.u(o), ref = g.u(o + 1), mask = g.u(o + 2);
     stencil_apply(*c, sep ? g.u(0) : GL_FRONT_AND_BACK, [&](auto& s) {
@@ -261,10 +256,9 @@ void Driver::gl_stencil_func(GlCall& g) {
 }
 
 void Driver::gl_stencil_op(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    const bool sep = call.name() == "glStencilOpSeparate";
+    const bool sep = g.entry == "glStencilOpSeparate";
     const size_t o = sep ? 1 : 0;
     uint32_t a = g.u(o), b = g.u(o + 1), d = g.u(o + 2);
     stencil_apply(*c, sep ? g.u(0) : GL_FRONT_AND_BACK, [&](auto& s) {
@@ -275,10 +269,9 @@ void Driver::gl_stencil_op(GlCall& g) {
 }
 
 void Driver::gl_stencil_mask(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    const bool sep = call.name() == "glStencilMaskSeparate";
+    const bool sep = g.entry == "glStencilMaskSeparate";
     uint32_t m = g.u(sep ? 1 : 0);
     stencil_apply(*c, sep ? g.u(0) : GL_FRONT_AND_BACK, [&](auto& s) { s.write_mask = m; });
 }

@@ -49,11 +49,10 @@ void Driver::gl_bind_renderbuffer(GlCall& g) {
 }
 
 void Driver::gl_renderbuffer_storage(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
     if (!c->renderbuffer) return g.gl_error("no renderbuffer bound");
-    const bool ms = call.name() == "glRenderbufferStorageMultisample";
+    const bool ms = g.entry == "glRenderbufferStorageMultisample";
     size_t a = ms ? 2 : 1;
     const auto samples = ms ? supported_samples(g.i(1)) : std::optional<uint8_t>(1);
     if (!samples)

@@ -222,6 +222,11 @@ void Driver::gl_link_program(GlCall& g) {
     linked->iface = lp.iface;
     linked->uniforms.assign(lp.iface.default_block_size, 0);
     linked->sampler_units.assign(lp.iface.num_sampler_slots, 0);
+    for (const auto& un : lp.iface.uniforms)
+        if (un.is_sampler())
+            for (uint32_t e = 0; e < un.array_size; ++e)
+                linked->sampler_units[size_t(un.sampler_slot) + e] =
+                    static_cast<int32_t>(un.initial_unit + e);
     linked->block_bindings.assign(lp.iface.blocks.size(), 0);
     for (size_t b = 0; b < lp.iface.blocks.size(); ++b) {
         if (lp.iface.blocks[b].initial_binding >= kMaxUniformBufferBindings)
@@ -425,8 +430,7 @@ void Driver::set_uniform(GlCall& g, UKind kind, uint32_t cols, uint32_t rows, in
 
 // glUniform{1,2,3,4}{f,i,ui}[v] and glUniformMatrix{2,3,4}[x{2,3,4}]fv.
 void Driver::gl_uniform(GlCall& g) {
-    const Call& call = g.call;
-    const std::string& n = call.name();
+    const std::string n(g.entry);
     // Parse the name: glUniform<N><type>[v] or glUniformMatrix<C>[x<R>]fv.
     size_t p = std::string("glUniform").size();
     if (n.compare(p, 6, "Matrix") == 0) {

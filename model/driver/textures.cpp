@@ -451,10 +451,9 @@ std::optional<Format> Driver::copy_format(uint32_t internalformat) {
 }
 
 void Driver::gl_copy_tex_image_2d(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    const bool sub = call.name() == "glCopyTexSubImage2D";
+    const bool sub = g.entry == "glCopyTexSubImage2D";
     uint32_t base_target;
     uint32_t face = face_target_to_face(g.u(0), base_target);
     Texture* t = bound_texture(g, *c, base_target);

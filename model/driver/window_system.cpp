@@ -36,7 +36,7 @@ void Driver::egl_choose_config(GlCall& g) {
 // names, booleans without a value, so only a multisample ask is read).
 void Driver::glx_choose_config(GlCall& g) {
     const Call& c = g.call;
-    const bool visual = c.name() == "glXChooseVisual";
+    const bool visual = g.entry == "glXChooseVisual";
     const auto attribs = g.ints(2);
     if (visual) {
         for (size_t k = 0; k + 1 < attribs.size(); ++k)
@@ -147,8 +147,8 @@ void Driver::glx_create_context(GlCall& g) {
     Context ctx;
     ctx.handle = c.ret.to_uint();
     ctx.desktop = true;
-    if (c.name() != "glXCreateContext") ctx.window_samples = samples_of_config(g.v(1).to_uint());
-    const size_t share_arg = c.name() == "glXCreateNewContext" ? 3 : 2;
+    if (g.entry != "glXCreateContext") ctx.window_samples = samples_of_config(g.v(1).to_uint());
+    const size_t share_arg = g.entry == "glXCreateNewContext" ? 3 : 2;
     auto sh = contexts.find(g.v(share_arg).to_uint());
     ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
     contexts[ctx.handle] = std::move(ctx);
@@ -160,7 +160,7 @@ void Driver::glx_create_context(GlCall& g) {
 void Driver::glx_make_current(GlCall& g) {
     const Call& c = g.call;
     if (c.has_ret && c.ret.to_int() == 0) return;
-    const bool ctx_current = c.name() == "glXMakeContextCurrent";
+    const bool ctx_current = g.entry == "glXMakeContextCurrent";
     const uint64_t draw = g.v(1).to_uint(), h = g.v(ctx_current ? 3 : 2).to_uint();
     if (draw && !surfaces.count(draw)) {
         Surface s;

@@ -600,7 +600,11 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                             EShReflectionAllBlockVariables);
 
     std::map<std::string, std::string> renamed;
-    for (auto& w : work) renamed.insert(w.upgraded.renamed.begin(), w.upgraded.renamed.end());
+    std::map<std::string, uint32_t> sampler_units;
+    for (auto& w : work) {
+        renamed.insert(w.upgraded.renamed.begin(), w.upgraded.renamed.end());
+        sampler_units.insert(w.upgraded.sampler_units.begin(), w.upgraded.sampler_units.end());
+    }
 
     LinkedProgram linked;
     ProgramInterface& iface = linked.iface;
@@ -672,6 +676,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         location += u.array_size;
         if (gl_type_is_sampler(u.gl_type)) {
             u.sampler_slot = static_cast<int32_t>(iface.num_sampler_slots);
+            if (auto su = sampler_units.find(u.name); su != sampler_units.end())
+                u.initial_unit = su->second;
             iface.sampler_binding_slot[static_cast<uint32_t>(r.getBinding())] =
                 iface.num_sampler_slots;
             iface.num_sampler_slots += u.array_size;

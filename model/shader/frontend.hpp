@@ -55,6 +55,9 @@ struct Uniform {
     uint32_t array_stride = 0;   // bytes between elements
     uint32_t matrix_stride = 0;  // bytes between matrix columns
     int32_t sampler_slot = -1;   // first element's sampler slot; -1 for non-samplers
+    // A sampler's first element's texture unit before any glUniform1i: 0, or
+    // N from layout(binding = N) (GLSL 4.60 §4.4.6; elements take N, N+1, ...).
+    uint32_t initial_unit = 0;
     bool is_sampler() const { return sampler_slot >= 0; }
     bool operator==(const Uniform&) const = default;
 };

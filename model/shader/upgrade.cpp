@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <regex>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -216,8 +217,19 @@ std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslV
         if (t.is("}")) --depth;
         const bool start = at_start && depth == 0;
         at_start = t.is(";") || t.is("}") || t.is("{");
-        if (!start || !t.is("uniform")) continue;
-        size_t k = i + 1;
+        if (!start) continue;
+        size_t u = i;
+        if (t.is("layout") && u + 1 < solid.size() && solid[u + 1]->is("(")) {
+            // layout(binding = N) uniform sampler2D s;
+            int parens = 0;
+            for (++u; u < solid.size(); ++u) {
+                if (solid[u]->is("(")) ++parens;
+                if (solid[u]->is(")") && --parens == 0) break;
+            }
+            ++u;
+        }
+        if (u >= solid.size() || !solid[u]->is("uniform")) continue;
+        size_t k = u + 1;
         while (k < solid.size() &&
                (solid[k]->is("highp") || solid[k]->is("mediump") || solid[k]->is("lowp")))
             ++k;
@@ -529,7 +541,19 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
                                                        : plan.samplers;
             auto it = table.find(app_name(d.name));
             std::string lay = layout;
-            const bool has_binding = layout.find("binding") != std::string::npos;
+            bool has_binding = layout.find("binding") != std::string::npos;
+            if (role == Role::Sampler && has_binding && it != table.end()) {
+                // GLSL 4.60 §4.4.6: a sampler's binding is its initial unit.
+                static const std::regex binding(R"(\bbinding\s*=\s*([0-9]+)\s*(,\s*)?)");
+                std::smatch m;
+                if (!std::regex_search(lay, m, binding))
+                    fail("{}: sampler {}: only an integer literal is supported as its binding",
+                         label, d.name);
+                out.sampler_units[app_name(d.name)] = uint32_t(std::stoul(m[1].str()));
+                lay = m.prefix().str() + m.suffix().str();
+                while (!lay.empty() && (lay.back() == ' ' || lay.back() == ',')) lay.pop_back();
+                has_binding = false;
+            }
             if (role == Role::Sampler && !has_binding && it != table.end()) {
                 lay = fmt::format("binding = {}", it->second) + (lay.empty() ? "" : ", " + lay);
             } else if (role != Role::Sampler && !has_location && it != table.end()) {

@@ -49,6 +49,10 @@ struct Upgraded {
     GlslVersion target;
     // New name -> the name the application used.
     std::map<std::string, std::string> renamed;
+    // Samplers the source gives layout(binding = N), by the application's
+    // name: their initial texture unit N. The binding in the upgraded source
+    // is the simulator's own, one per sampler.
+    std::map<std::string, uint32_t> sampler_units;
     bool declared_frag_color = false;
     bool declared_frag_data = false;
 };

@@ -8,6 +8,8 @@
 #include <GLES3/gl32.h>
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <cstring>
 
 #include "common/error.hpp"
@@ -290,6 +292,94 @@ TEST(Driver, RegistryAliasesAreTheirEntryPoints) {
         EXPECT_NE(std::string(e.what()).find("glFrobnicateEXT is not implemented"),
                   std::string::npos)
             << e.what();
+    }
+}
+
+// A handler that serves several entry points tells them apart by the entry
+// point an alias stands for, not by the name called: glBlendFuncSeparateEXT
+// takes four factors, glBlendEquationEXT one mode, glUniform1fARB is a float
+// uniform, glDrawArraysInstancedARB draws its instance count and
+// glEnableVertexAttribArrayARB enables. Query objects (glGenQueriesARB ...)
+// never change a frame and are counted, not replayed.
+TEST(Driver, AliasesOfSharedHandlersActAsTheirEntryPoints) {
+    Fixture fx;
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glDisableVertexAttribArray", {Calls::u(0)}));
+    fx.run(fx.c.make("glEnableVertexAttribArrayARB", {Calls::u(0)}));
+    fx.run(fx.c.make("glBlendFuncSeparateEXT", {Calls::u(GL_SRC_ALPHA), Calls::u(GL_ONE),
+                                                Calls::u(GL_ONE), Calls::u(GL_ZERO)}));
+    fx.run(fx.c.make("glBlendEquationEXT", {Calls::u(GL_FUNC_REVERSE_SUBTRACT)}));
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("arr")}, Calls::i(20)));
+    fx.run(fx.c.make("glUniform1fARB", {Calls::i(20), Calls::f(6.5f)}));
+    fx.run(fx.c.make("glGenQueriesARB", {Calls::i(1), Calls::arr(Calls::u(9))}));
+    fx.run(fx.c.make("glBeginQueryARB", {Calls::u(GL_ANY_SAMPLES_PASSED), Calls::u(9)}));
+    fx.run(fx.c.make("glDrawArraysInstancedARB",
+                     {Calls::u(GL_TRIANGLES), Calls::i(0), Calls::i(3), Calls::i(5)}));
+    fx.run(fx.c.make("glEndQueryARB", {Calls::u(GL_ANY_SAMPLES_PASSED)}));
+    auto r = fx.rec.registers();
+    EXPECT_EQ(r[gcs::REG_BLEND_SRC_RGB], uint32_t(GL_SRC_ALPHA));
+    EXPECT_EQ(r[gcs::REG_BLEND_DST_RGB], uint32_t(GL_ONE));
+    EXPECT_EQ(r[gcs::REG_BLEND_EQ_RGB], uint32_t(GL_FUNC_REVERSE_SUBTRACT));
+    EXPECT_EQ(r[gcs::REG_BLEND_EQ_ALPHA], uint32_t(GL_FUNC_REVERSE_SUBTRACT));
+    EXPECT_EQ(r[gcs::REG_ATTRIB_ENABLE_MASK], 1u);
+    auto draws = fx.rec.all<gcs::DrawPkt>();
+    ASSERT_EQ(draws.size(), 1u);
+    EXPECT_EQ(draws[0]->instances, 5u);
+    for (const auto& u : fx.drv->program_interface(3)->uniforms) {
+        if (u.name == "arr") {
+            EXPECT_EQ(read_f32(*fx.drv->uniform_storage(3), size_t(u.offset)), 6.5f);
+        }
+    }
+    EXPECT_TRUE(fx.drv->stats().gl_errors.empty());
+    EXPECT_TRUE(fx.drv->stats().unsupported.empty());
+}
+
+// GLSL 4.60 §4.4.6: "If the binding qualifier is used with a sampler ...
+// the binding is the texture unit" its uniform starts at; array elements
+// take consecutive units; glUniform1i still changes them.
+TEST(Driver, ASamplerBindingIsItsInitialUnit) {
+    Fixture fx(false, true);
+    const char* vs =
+        "#version 450 core\nlayout(location = 0) in vec4 position;\n"
+        "void main() { gl_Position = position; }\n";
+    const char* fs =
+        "#version 450 core\nlayout(binding = 3) uniform sampler2D a;\n"
+        "uniform sampler2D b;\nlayout(binding = 5) uniform sampler2D c[2];\n"
+        "out vec4 o;\nvoid main() { o = texture(a, vec2(0.5)) + texture(b, vec2(0.5)) +\n"
+        "  texture(c[0], vec2(0.5)) + texture(c[1], vec2(0.5)); }\n";
+    fx.run(fx.c.make("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(1)));
+    fx.run(fx.c.make("glShaderSource",
+                     {Calls::u(1), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()}));
+    fx.run(fx.c.make("glCompileShader", {Calls::u(1)}));
+    fx.run(fx.c.make("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(2)));
+    fx.run(fx.c.make("glShaderSource",
+                     {Calls::u(2), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()}));
+    fx.run(fx.c.make("glCompileShader", {Calls::u(2)}));
+    fx.run(fx.c.make("glCreateProgram", {}, Calls::u(3)));
+    fx.run(fx.c.make("glAttachShader", {Calls::u(3), Calls::u(1)}));
+    fx.run(fx.c.make("glAttachShader", {Calls::u(3), Calls::u(2)}));
+    fx.run(fx.c.make("glLinkProgram", {Calls::u(3)}));
+    const auto* iface = fx.drv->program_interface(3);
+    ASSERT_NE(iface, nullptr);
+    std::map<std::string, int32_t> unit;
+    const auto& units = *fx.drv->sampler_units(3);
+    for (const auto& u : iface->uniforms)
+        if (u.is_sampler())
+            for (uint32_t e = 0; e < u.array_size; ++e)
+                unit[u.name + (u.array_size > 1 ? "[" + std::to_string(e) + "]" : "")] =
+                    units[size_t(u.sampler_slot) + e];
+    EXPECT_EQ(unit["a"], 3);
+    EXPECT_EQ(unit["b"], 0);
+    EXPECT_EQ(unit["c[0]"], 5);
+    EXPECT_EQ(unit["c[1]"], 6);
+    fx.run(fx.c.make("glGetUniformLocation", {Calls::u(3), Calls::s("a")}, Calls::i(0)));
+    fx.run(fx.c.make("glUseProgram", {Calls::u(3)}));
+    fx.run(fx.c.make("glUniform1i", {Calls::i(0), Calls::i(1)}));
+    for (const auto& u : iface->uniforms) {
+        if (u.name == "a") {
+            EXPECT_EQ((*fx.drv->sampler_units(3))[size_t(u.sampler_slot)], 1);
+        }
     }
 }
 
