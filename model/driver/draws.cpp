@@ -210,6 +210,7 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                     with.max_lod = sm.max_lod;
                     with.compare_mode = sm.compare_mode;
                     with.compare_func = sm.compare_func;
+                    with.border = sm.border;
                     d = texture_desc(with, target);
                 } else {
                     d = texture_desc(*t, target);

@@ -55,6 +55,7 @@ struct Texture {
     float min_lod = -1000.0f, max_lod = 1000.0f;
     uint32_t base_level = 0, max_level = 1000;
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
+    std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
 };
 
 struct Renderbuffer {
@@ -120,6 +121,7 @@ struct Sampler {
     float max_anisotropy = 1.0f;
     float min_lod = -1000.0f, max_lod = 1000.0f;
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
+    std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
 };
 
 struct ShareGroup {

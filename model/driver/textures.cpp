@@ -73,6 +73,29 @@ void Driver::gl_bind_sampler(GlCall& g) {
     c->sampler_objects[unit] = n;
 }
 
+namespace {
+
+// GL_TEXTURE_BORDER_COLOR's four values (GL 4.6 §8.10): as floats from the
+// *fv forms and the integer *Iiv / *Iuiv forms, and from the *iv forms
+// mapped from [-2^31, 2^31 - 1] onto [-1, 1] (§2.3.5.1's signed
+// conversion, (2c + 1) / (2^32 - 1)).
+std::array<float, 4> border_color(GlCall& g) {
+    const Value& pv = g.v(2);
+    std::array<float, 4> c{0, 0, 0, 0};
+    if (pv.kind() != Value::Kind::Array || pv.elems().size() < 4)
+        g.bad("GL_TEXTURE_BORDER_COLOR takes four values");
+    const bool normalized_int =
+        g.entry.ends_with("iv") && !g.entry.ends_with("Iiv") && !g.entry.ends_with("Iuiv");
+    for (size_t k = 0; k < 4; ++k) {
+        const Value& e = pv.elems()[k];
+        c[k] = normalized_int ? float((2.0 * double(e.to_int(g.arg_name(2))) + 1.0) / 4294967295.0)
+                              : e.to_float();
+    }
+    return c;
+}
+
+}  // namespace
+
 void Driver::gl_sampler_parameter(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -113,6 +136,9 @@ void Driver::gl_sampler_parameter(GlCall& g) {
             break;
         case GL_TEXTURE_COMPARE_FUNC:
             sm.compare_func = as_u();
+            break;
+        case GL_TEXTURE_BORDER_COLOR:
+            sm.border = border_color(g);
             break;
         default:
             g.unsupported(fmt::format("sampler parameter 0x{:x}", pname));
@@ -255,6 +281,9 @@ void Driver::gl_tex_parameter(GlCall& g) {
             break;
         case GL_TEXTURE_COMPARE_FUNC:
             t->compare_func = as_u();
+            break;
+        case GL_TEXTURE_BORDER_COLOR:
+            t->border = border_color(g);
             break;
         default:
             g.unsupported(fmt::format("texture parameter 0x{:x}", pname));
@@ -500,6 +529,7 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     d.wrap_t = t.wrap_t;
     d.wrap_r = t.wrap_r;
     d.max_anisotropy = t.max_anisotropy;
+    d.border = t.border;
     d.min_lod = t.min_lod;
     d.max_lod = t.max_lod;
     d.base_level = t.base_level;
@@ -513,6 +543,10 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     const TexLevel& base = t.levels[b][0];
     if (!base.defined) return d;
     d.format = base.format;
+    // GL 4.6 §8.14.2: the border colour is clamped as a texel of a
+    // normalized format would be.
+    if (!gcs::format_info(d.format).is_float)
+        for (float& x : d.border) x = std::clamp(x, 0.0f, 1.0f);
     d.width = base.w;
     d.height = base.h;
     if (target == GL_TEXTURE_2D_MULTISAMPLE) {
@@ -560,8 +594,8 @@ void Driver::register_textures() {
     h["glDeleteTextures"] = &Driver::gl_delete_textures;
     h["glActiveTexture"] = &Driver::gl_active_texture;
     h["glBindTexture"] = &Driver::gl_bind_texture;
-    for (const char* n :
-         {"glTexParameteri", "glTexParameterf", "glTexParameteriv", "glTexParameterfv"})
+    for (const char* n : {"glTexParameteri", "glTexParameterf", "glTexParameteriv",
+                          "glTexParameterfv", "glTexParameterIiv", "glTexParameterIuiv"})
         h[n] = &Driver::gl_tex_parameter;
     h["glTexImage2D"] = &Driver::gl_tex_image_2d;
     h["glTexSubImage2D"] = &Driver::gl_tex_sub_image_2d;
@@ -574,8 +608,9 @@ void Driver::register_textures() {
     h["glGenSamplers"] = &Driver::gl_gen_samplers;
     h["glDeleteSamplers"] = &Driver::gl_delete_samplers;
     h["glBindSampler"] = &Driver::gl_bind_sampler;
-    for (const char* n : {"glSamplerParameteri", "glSamplerParameterf", "glSamplerParameteriv",
-                          "glSamplerParameterfv"})
+    for (const char* n :
+         {"glSamplerParameteri", "glSamplerParameterf", "glSamplerParameteriv",
+          "glSamplerParameterfv", "glSamplerParameterIiv", "glSamplerParameterIuiv"})
         h[n] = &Driver::gl_sampler_parameter;
     h["glTexStorage2D"] = &Driver::gl_tex_storage_2d;
 }

@@ -36,6 +36,49 @@ class FragmentInterpolator final : public isa::Interpolator {
         p2[2][isa::kMaxWarpWidth];  // perspective-correct
     float l0[2][isa::kMaxWarpWidth], l1[2][isa::kMaxWarpWidth],
         l2[2][isa::kMaxWarpWidth];  // screen-space
+    // For interpolation elsewhere in the pixel: the screen-space barycentrics
+    // b1, b2 at the centre and their slopes per pixel in x and y, the
+    // vertices' 1/w, and the target's samples.
+    float c1[isa::kMaxWarpWidth], c2[isa::kMaxWarpWidth];
+    float d1x[isa::kMaxWarpWidth], d1y[isa::kMaxWarpWidth], d2x[isa::kMaxWarpWidth],
+        d2y[isa::kMaxWarpWidth];
+    const float* inv_w[isa::kMaxWarpWidth];
+    uint32_t samples = 1;
+
+    // Lane l's value at the centre + (ox, oy), by the same arithmetic as at
+    // the centre (so an offset of zero gives the same bits).
+    float at(uint32_t slot, uint8_t mode, uint32_t l, float ox, float oy) const {
+        if (mode & isa::kInterpFlat) return prov[l][slot];
+        const float b1 = c1[l] + ox * d1x[l] + oy * d1y[l];
+        const float b2 = c2[l] + ox * d2x[l] + oy * d2y[l];
+        const float b0 = 1.0f - b1 - b2;
+        if (mode & isa::kInterpLinear)
+            return b0 * a0[l][slot] + b1 * a1[l][slot] + b2 * a2[l][slot];
+        const float w0 = b0 * inv_w[l][0], w1 = b1 * inv_w[l][1], w2 = b2 * inv_w[l][2];
+        const float s = 1.0f / (w0 + w1 + w2);
+        return w0 * s * a0[l][slot] + w1 * s * a1[l][slot] + w2 * s * a2[l][slot];
+    }
+    void interpolate_at_offset(uint32_t slot, uint8_t mode, uint64_t mask, const float* dx,
+                               const float* dy, float* out) override {
+        for (uint32_t l = 0; mask; ++l, mask >>= 1)
+            if (mask & 1) out[l] = at(slot, mode, l, dx[l], dy[l]);
+    }
+    // GLSL 4.60 §8.13.2: "If multisample buffers are not available, the input
+    // variable will be evaluated at the center of the pixel"; an index
+    // outside the pixel's samples gives undefined values (the centre here).
+    void interpolate_at_sample(uint32_t slot, uint8_t mode, uint64_t mask, const uint32_t* sample,
+                               float* out) override {
+        for (uint32_t l = 0; mask; ++l, mask >>= 1) {
+            if (!(mask & 1)) continue;
+            float ox = 0, oy = 0;
+            if (samples > 1 && sample[l] < samples) {
+                const auto pos = gcs::sample_position(samples, sample[l]);
+                ox = float(pos[0]) / 16.0f - 0.5f;
+                oy = float(pos[1]) / 16.0f - 0.5f;
+            }
+            out[l] = at(slot, mode, l, ox, oy);
+        }
+    }
 
     void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) override {
         const size_t at = mode & isa::kInterpCentroid ? 1 : 0;
@@ -74,7 +117,9 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
 
     bool centroid = false;  // an input interpolated at the centroid
     for (const auto& in : fs.inputs) centroid |= (in.interp & isa::kInterpCentroid) != 0;
+    centroid |= fs.interpolates_at_centroid;
     FragmentInterpolator interp;
+    interp.samples = samples_;
     isa::Warp& w = fwarp_;
     w.interp = &interp;
     const size_t n = fw.quads.size();
@@ -90,6 +135,13 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             interp.a1[l] = store.attr(p.id[1]);
             interp.a2[l] = store.attr(p.id[2]);
             interp.prov[l] = store.attr(p.provoking);
+            interp.inv_w[l] = p.inv_w.data();
+            interp.c1[l] = q.l1[px];
+            interp.c2[l] = q.l2[px];
+            interp.d1x[l] = q.l1[1] - q.l1[0];
+            interp.d1y[l] = q.l1[2] - q.l1[0];
+            interp.d2x[l] = q.l2[1] - q.l2[0];
+            interp.d2y[l] = q.l2[2] - q.l2[0];
             // Centroid (ES 3.2 §14.3.1.1): a location inside the pixel and the
             // primitive; the centre, unless a multisample pixel is partly
             // covered: then its first covered sample. The barycentrics are

@@ -37,6 +37,15 @@ void Warp::prepare(const Program& p, uint32_t warp_width) {
     killed = 0;
 }
 
+void Interpolator::interpolate_at_offset(uint32_t, uint8_t, uint64_t, const float*, const float*,
+                                         float*) {
+    fail("this interpolator has no primitive to interpolate at an offset from the pixel centre");
+}
+
+void Interpolator::interpolate_at_sample(uint32_t, uint8_t, uint64_t, const uint32_t*, float*) {
+    fail("this interpolator has no primitive to interpolate at a sample");
+}
+
 namespace {
 
 inline float F(uint32_t u) {
@@ -220,7 +229,28 @@ struct Exec {
         for (uint32_t e = 0; e < t.num_extra; ++e) req.extra[e] = fr(t.extra[e]);
         alignas(64) float out[4][W];
         float* outs[4] = {out[0], out[1], out[2], out[3]};
-        w.sampler->sample(req, outs);
+        if (t.slot_reg == TexOperands::kNoSlotReg) {
+            w.sampler->sample(req, outs);
+        } else {
+            // A sampler array indexed at run time: one request per slot the
+            // lanes choose (one, where the index is dynamically uniform).
+            const uint32_t* ix = r(t.slot_reg);
+            TexOperands one = t;
+            one.slot_reg = TexOperands::kNoSlotReg;
+            req.op = &one;
+            for (uint64_t left = exec; left;) {
+                const uint32_t e = std::min(ix[std::countr_zero(left)], uint32_t(t.slots) - 1);
+                uint64_t mask = 0;
+                for (uint64_t m = left; m; m &= m - 1) {
+                    const uint32_t l = uint32_t(std::countr_zero(m));
+                    if (std::min(ix[l], uint32_t(t.slots) - 1) == e) mask |= 1ull << l;
+                }
+                one.slot = uint8_t(t.slot + e);
+                req.mask = mask;
+                w.sampler->sample(req, outs);
+                left &= ~mask;
+            }
+        }
         for (uint32_t c = 0; c < 4; ++c) {
             uint32_t* d = r(t.dst[c]);
             for (uint32_t l = 0; l < W; ++l) d[l] = (U(out[c][l]) & mv[l]) | (d[l] & ~mv[l]);
@@ -233,13 +263,27 @@ struct Exec {
         const uint32_t* lod = r(t.extra[0]);
         uint32_t* dw = r(t.dst[0]);
         uint32_t* dh = r(t.dst[1]);
+        const uint32_t* ix = t.slot_reg == TexOperands::kNoSlotReg ? nullptr : r(t.slot_reg);
         for (uint32_t l = 0; l < W; ++l) {
             if (!((exec >> l) & 1)) continue;
             uint32_t s[2];
-            w.sampler->size(t.slot, static_cast<int32_t>(lod[l]), s);
+            const uint32_t slot = t.slot + (ix ? std::min(ix[l], uint32_t(t.slots) - 1) : 0u);
+            w.sampler->size(slot, static_cast<int32_t>(lod[l]), s);
             dw[l] = s[0];
             dh[l] = s[1];
         }
+    }
+
+    void ipa_at(const Instr& in) {
+        if (!w.interp) fail("{}: {} without an interpolator", p.name, op_info(in.op).name);
+        alignas(64) float tmp[W];
+        if (in.op == Op::IPAO)
+            w.interp->interpolate_at_offset(in.imm, in.flags, exec, fr(in.src[0]), fr(in.src[1]),
+                                            tmp);
+        else
+            w.interp->interpolate_at_sample(in.imm, in.flags, exec, r(in.src[0]), tmp);
+        uint32_t* d = r(in.dst);
+        for (uint32_t l = 0; l < W; ++l) d[l] = (U(tmp[l]) & mv[l]) | (d[l] & ~mv[l]);
     }
 
     void ipa(const Instr& in) {
@@ -644,6 +688,10 @@ struct Exec {
                     break;
                 case Op::IPA:
                     ipa(in);
+                    break;
+                case Op::IPAO:
+                case Op::IPAS:
+                    ipa_at(in);
                     break;
                 case Op::LDU:
                     ldu(in);

@@ -41,6 +41,13 @@ class Interpolator {
     // Writes out[lane] for the lanes in mask: input slot (location * 4 +
     // component) interpolated with mode (kInterpFlat / kInterpLinear / 0, with kInterpCentroid).
     virtual void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) = 0;
+    // The same at the pixel centre + (dx[lane], dy[lane]) pixels (IPAO), or at
+    // sample sample[lane] of the pixel (IPAS; the centre when single-sampled).
+    // Interpolators without primitive geometry cannot, and say so.
+    virtual void interpolate_at_offset(uint32_t slot, uint8_t mode, uint64_t mask, const float* dx,
+                                       const float* dy, float* out);
+    virtual void interpolate_at_sample(uint32_t slot, uint8_t mode, uint64_t mask,
+                                       const uint32_t* sample, float* out);
 };
 
 struct ExecStats {

@@ -122,6 +122,12 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::EMIT:
         case Op::CUT:
             return fmt::format("{} stream {}", s, in.imm);
+        case Op::IPAO:
+        case Op::IPAS:
+            return fmt::format("{}{} {}, in[{}].{}, {}{}", in.op == Op::IPAO ? "IPAO" : "IPAS",
+                               in.flags & kInterpLinear ? ".linear" : "", reg(p, in.dst),
+                               in.imm / 4, "xyzw"[in.imm % 4], reg(p, in.src[0]),
+                               in.op == Op::IPAO ? ", " + reg(p, in.src[1]) : "");
         case Op::IPA:
             return fmt::format("IPA{}{} {}, in[{}].{}",
                                in.flags & kInterpFlat     ? ".flat"
@@ -157,7 +163,10 @@ std::string disassemble(const Program& p, const Instr& in) {
             std::string s2 = fmt::format("TEX.{}{}{}{} {{", dim_name(t.dim), lod_name(t.lod),
                                          t.proj ? ".proj" : "", t.shadow ? ".shadow" : "");
             for (int c = 0; c < 4; ++c) s2 += (c ? ", " : "") + reg(p, t.dst[size_t(c)]);
-            s2 += fmt::format("}}, s{}, {{", t.slot);
+            s2 += fmt::format("}}, s{}{}, {{", t.slot,
+                              t.slot_reg == TexOperands::kNoSlotReg
+                                  ? ""
+                                  : fmt::format("[+{} of {}]", reg(p, t.slot_reg), t.slots));
             for (int c = 0; c < t.num_coords; ++c)
                 s2 += (c ? ", " : "") + reg(p, t.coord[size_t(c)]);
             s2 += "}";

@@ -105,6 +105,8 @@ const char* class_name(OpClass c);
     X(DDX, Alu, 1, "d = horizontal difference of a across the 2x2 quad")               \
     X(DDY, Alu, 1, "d = vertical difference of a across the 2x2 quad")                 \
     X(IPA, Interp, 0, "d = input varying imm, interpolated at the lane's pixel")       \
+    X(IPAO, Interp, 2, "d = input varying imm at the pixel centre + (a, b) pixels")    \
+    X(IPAS, Interp, 1, "d = input varying imm at sample a (single-sampled: centre)")   \
     X(LDU, Memory, 0, "d = uniform block dword at byte imm (+ a if flag)")             \
     X(LDR, Memory, 1, "d = r[imm + a] (register array, per-lane index)")               \
     X(STR, Memory, 2, "r[imm + a] = b (register array, per-lane index)")               \
@@ -169,6 +171,11 @@ struct TexOperands {
     bool shadow = false;
     int8_t offset[3] = {0, 0, 0};
     uint8_t slot = 0;  // sampler slot
+    // A sampler array indexed at run time: the register whose value, clamped
+    // below `slots`, is added to `slot` per lane (kNoSlotReg: none).
+    static constexpr uint16_t kNoSlotReg = 0xffff;
+    uint16_t slot_reg = kNoSlotReg;
+    uint8_t slots = 1;
     uint8_t num_coords = 0, num_extra = 0;
     std::array<uint16_t, 4> dst{};
     std::array<uint16_t, 4> coord{};
@@ -329,7 +336,8 @@ struct Program {
     bool discards = false;
     bool writes_depth = false;
     bool uses_derivatives = false;
-    bool early_fragment_tests = false;  // layout(early_fragment_tests)
+    bool interpolates_at_centroid = false;  // an IPA at the centroid (interpolateAtCentroid)
+    bool early_fragment_tests = false;      // layout(early_fragment_tests)
     // Tessellation control: layout(vertices = N).
     uint32_t tess_output_vertices = 0;
     // Tessellation evaluation: the primitive generator's mode.

@@ -162,6 +162,7 @@ regalloc::Assignment Lowering::allocate() const {
             for (uint32_t d : x.dst) touch(d);
             for (uint32_t r : x.coord) touch(r);
             for (uint32_t e : x.extra) touch(e);
+            touch(x.slot_index);
         }
         if (in.op == Op::LOOP) open.push_back(pos);
         if (in.op == Op::ENDLOOP) {
@@ -216,6 +217,7 @@ void Lowering::assemble() {
             if (t.extra.size() > op.extra.size()) fail("{}: too many texture operands", name);
             op.num_extra = static_cast<uint8_t>(t.extra.size());
             for (size_t e = 0; e < t.extra.size(); ++e) op.extra[e] = map(t.extra[e]);
+            if (t.slot_index != kNone) op.slot_reg = map(t.slot_index);
             in.imm = static_cast<uint32_t>(prog.tex.size());
             prog.tex.push_back(op);
         }

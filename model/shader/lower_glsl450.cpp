@@ -110,6 +110,34 @@ Val Lowering::glsl(const Inst& in) {
         return v;
     };
     switch (op) {
+        case GLSLstd450InterpolateAtCentroid:
+        case GLSLstd450InterpolateAtSample:
+        case GLSLstd450InterpolateAtOffset: {
+            // GLSL 4.60 §8.13.2: the interpolant (an input, an element or a
+            // member of one) read again at the centroid, a sample or an offset
+            // from the pixel centre.
+            if (stage != Stage::Fragment)
+                unsupported("an interpolation function outside a fragment shader");
+            IpaAt at;
+            if (op == GLSLstd450InterpolateAtCentroid) {
+                at.flags = isa::kInterpCentroid;
+            } else if (op == GLSLstd450InterpolateAtSample) {
+                at.op = Op::IPAS;
+                at.a = scalar(in.operand(5));
+            } else {
+                const Val& off = value(in.operand(5));
+                at.op = Op::IPAO;
+                at.a = off.r.at(0);
+                at.b = off.r.at(1);
+            }
+            const Ptr p = pointer(in.operand(4));
+            if (vars.at(p.var).kind != Var::InputInterp)
+                unsupported("an interpolation function whose interpolant is not a fragment input");
+            ipa_at = at;
+            Val v = load(p, in.operand(0));
+            ipa_at = IpaAt{};
+            return v;
+        }
         case GLSLstd450Round:
         case GLSLstd450RoundEven:
             return cw1(Op::FRNDE, a(0));

@@ -30,8 +30,16 @@ void Lowering::access_chain(const Inst& in) {
     if (auto v = vars.find(base); v != vars.end() && v->second.kind == Var::Sampler) {
         if (in.num_operands() != 4) unsupported("nested sampler array access");
         auto idx = const_int(in.operand(3));
-        if (!idx) unsupported("a sampler array indexed with a non-constant index");
         const spirv::Type& t = m.type(v->second.pointee);
+        if (!idx) {
+            // GLSL 4.60 §4.1.7: an array of samplers may be indexed with a
+            // dynamically uniform expression; the texture unit takes the slot
+            // from the index register.
+            if (t.count == 0) unsupported("a sampler array of unknown length");
+            samplers_by_ptr[result] =
+                SamplerRef{v->second.slot, m.type(t.elem).elem, scalar(in.operand(3)), t.count};
+            return;
+        }
         samplers_by_ptr[result] = SamplerRef{v->second.slot + *idx, m.type(t.elem).elem};
         return;
     }
@@ -309,10 +317,19 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
                                           ? var.slots.at(flat)
                                           : (var.location + flat / per_loc) * 4 + flat % per_loc;
                 VInstr in;
-                in.op = Op::IPA;
+                in.op = ipa_at.op;
                 in.dst = vreg();
                 in.imm = slot;
-                in.flags = structured ? var.interps.at(flat) : var.interp;
+                in.flags = (structured ? var.interps.at(flat) : var.interp) | ipa_at.flags;
+                if (in.flags & isa::kInterpFlat) {
+                    // A flat input has one value over the primitive.
+                    in.op = Op::IPA;
+                    in.flags = isa::kInterpFlat;
+                } else {
+                    in.src = {ipa_at.a, ipa_at.b, kNone};
+                }
+                if (in.op == Op::IPA && (in.flags & isa::kInterpCentroid))
+                    prog.interpolates_at_centroid = true;
                 code.push_back(in);
                 return in.dst;
             };

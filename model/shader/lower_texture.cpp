@@ -20,6 +20,8 @@ Val Lowering::texture(const Inst& in) {
     const spirv::Type& img = m.type(s.image_type);
     VTex t;
     t.op.slot = static_cast<uint8_t>(s.slot);
+    t.op.slots = static_cast<uint8_t>(s.count);
+    t.slot_index = s.index;
     switch (img.dim) {
         case Dim2D:
             t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2;
@@ -112,6 +114,8 @@ Val Lowering::texture_size(const Inst& in) {
     const SamplerRef s = sampler_of(in.operand(2));
     VTex t;
     t.op.slot = static_cast<uint8_t>(s.slot);
+    t.op.slots = static_cast<uint8_t>(s.count);
+    t.slot_index = s.index;
     t.extra.push_back(in.op == spv::OpImageQuerySizeLod ? scalar(in.operand(3)) : k(0));
     Val out;
     for (int c = 0; c < 2; ++c) {
@@ -129,9 +133,11 @@ Val Lowering::texture_size(const Inst& in) {
 }
 
 void Lowering::note_sampler(const SamplerRef& s, const isa::TexOperands& op) {
-    for (const auto& u : prog.samplers)
-        if (u.slot == s.slot) return;
-    prog.samplers.push_back({s.slot, op.dim, op.shadow});
+    for (uint32_t e = 0; e < s.count; ++e) {
+        bool known = false;
+        for (const auto& u : prog.samplers) known |= u.slot == s.slot + e;
+        if (!known) prog.samplers.push_back({s.slot + e, op.dim, op.shadow});
+    }
 }
 
 }  // namespace gpusim::shader::lowering

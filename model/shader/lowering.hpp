@@ -48,6 +48,7 @@ struct VTex {
     isa::TexOperands op;
     std::array<uint32_t, 4> dst{};
     std::vector<uint32_t> coord, extra;
+    uint32_t slot_index = 0xffffffffu;  // a sampler array's run-time index
 };
 
 struct VInstr {
@@ -76,6 +77,10 @@ struct Ptr {
 struct SamplerRef {
     uint32_t slot = 0;
     uint32_t image_type = 0;  // OpTypeImage
+    // An element of a sampler array chosen at run time: the index register
+    // and the array's length (slot is the first element's).
+    uint32_t index = 0xffffffffu;
+    uint32_t count = 1;
 };
 
 struct Var {
@@ -114,6 +119,15 @@ struct Var {
     bool per_vertex = false, packed = false;
 };
 
+// Where a fragment input load interpolates: IPA (its own qualifier), or for
+// interpolateAtCentroid, -Sample and -Offset the centroid, IPAS at sample a
+// or IPAO at offset (a, b).
+struct IpaAt {
+    isa::Op op = isa::Op::IPA;
+    uint8_t flags = 0;
+    uint32_t a = ~0u, b = ~0u;
+};
+
 struct LoopCtx {
     uint32_t header, merge, cont;
     bool has_cont = false;  // a CONT was emitted: the continue block starts with CONTJOIN
@@ -130,6 +144,7 @@ class Lowering {
   private:
     const Module& m;
     Stage stage;
+    IpaAt ipa_at;  // set while lowering an interpolateAt* call
     const ProgramInterface& iface;
     std::string name;
     LowerOptions opt;

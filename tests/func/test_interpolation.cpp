@@ -71,3 +71,55 @@ TEST(Interpolation, PerspectiveCorrectOnARecedingPlane) {
     EXPECT_GT(checked, 500);
     EXPECT_GT(worst_affine, 0.2f);
 }
+
+// GLSL 4.60 / ES 3.20 §8.13.2 (interpolation functions): interpolateAtOffset
+// "will return the value of the input interpolant variable evaluated at an
+// offset from the center of the pixel specified by offset"; at a zero offset,
+// at the centroid of a single-sampled pixel and at a sample "if multisample
+// buffers are not available" the value is the one the input has at the
+// centre, bit for bit. On the receding plane, perspective-correct at the
+// offset: the value the view ray half a pixel to the right meets.
+TEST(Interpolation, InterpolateAtOffsetCentroidAndSample) {
+    test::GlScene s(64, 64);
+    s.float_target();
+    const uint32_t p = s.program(
+        "#version 320 es\nin vec3 pos;\nin vec2 uv;\nuniform mat4 mvp;\nout highp vec2 t;\n"
+        "void main() { t = uv; gl_Position = mvp * vec4(pos, 1.0); }\n",
+        "#version 320 es\nprecision highp float;\nin highp vec2 t;\nuniform vec2 zero;\n"
+        "out vec4 o;\nvoid main() {\n"
+        "  vec2 right = interpolateAtOffset(t, vec2(0.5, 0.0));\n"
+        "  bool same = interpolateAtOffset(t, zero) == t && interpolateAtCentroid(t) == t &&\n"
+        "              interpolateAtSample(t, 0) == t;\n"
+        "  o = vec4(right, same ? 1.0 : 0.0, 1.0);\n}\n",
+        {{"pos", 0}, {"uv", 1}});
+    const glm::mat4 proj = glm::perspective(glm::radians(60.0f), 1.0f, 0.5f, 50.0f);
+    s.uniform_matrix(p, "mvp", glm::value_ptr(proj));
+    const std::vector<float> pos = {-2, -1, -1, 2, -1, -1,  2,  -1, -20,
+                                    -2, -1, -1, 2, -1, -20, -2, -1, -20};
+    std::vector<float> uv;
+    for (size_t i = 0; i < pos.size(); i += 3) {
+        uv.push_back((pos[i] + 2) / 4);
+        uv.push_back((-1 - pos[i + 2]) / 19);
+    }
+    s.attrib(0, 3, pos);
+    s.attrib(1, 2, uv);
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    const glm::mat4 inv = glm::inverse(proj);
+    int checked = 0;
+    for (uint32_t y = 0; y < 64; ++y)
+        for (uint32_t x = 0; x < 64; ++x) {
+            // The view ray through the pixel centre moved half a pixel right.
+            const float nx = (float(x) + 1.0f) / 32 - 1, ny = (float(y) + 0.5f) / 32 - 1;
+            glm::vec4 a = inv * glm::vec4(nx, ny, -1, 1), b = inv * glm::vec4(nx, ny, 1, 1);
+            const glm::vec3 o = glm::vec3(a) / a.w, d = glm::normalize(glm::vec3(b) / b.w - o);
+            if (d.y >= -1e-4f) continue;
+            const glm::vec3 hit = o + (-1 - o.y) / d.y * d;
+            if (hit.x < -1.9f || hit.x > 1.9f || hit.z > -1.1f || hit.z < -19.8f) continue;
+            const auto got = s.pixel(x, y);
+            EXPECT_NEAR(got[0], (hit.x + 2) / 4, 5e-4f) << x << "," << y;
+            EXPECT_NEAR(got[1], (-1 - hit.z) / 19, 5e-4f) << x << "," << y;
+            EXPECT_EQ(got[2], 1.0f) << "the centre's value differs at " << x << "," << y;
+            ++checked;
+        }
+    EXPECT_GT(checked, 500);
+}

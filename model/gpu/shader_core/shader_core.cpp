@@ -83,6 +83,7 @@ const std::vector<ShaderCore::Decoded>& ShaderCore::decode(const isa::Program& p
                 const isa::TexOperands& t = p.tex.at(in.imm);
                 for (uint32_t k = 0; k < t.num_coords; ++k) src(t.coord[k]);
                 for (uint32_t k = 0; k < t.num_extra; ++k) src(t.extra[k]);
+                if (t.slot_reg != isa::TexOperands::kNoSlotReg) src(t.slot_reg);
                 for (uint32_t k = 0; k < (in.op == isa::Op::TXS ? 2u : 4u); ++k) dst(t.dst[k]);
                 break;
             }
