@@ -107,9 +107,10 @@ enum AttribReg : uint32_t {
         kAttribRegs,
 };
 
-// Named uniform blocks (std140) a program may use; block b of the
+// Named uniform blocks a program may use (12: the minimum of
+// GL_MAX_FRAGMENT_UNIFORM_BLOCKS in ES 3.0 and GL 4.6; the ISA addresses 15); block b of the
 // program reads the buffer range in UBO<b>_*.
-inline constexpr uint32_t kMaxUniformBlocks = 8;
+inline constexpr uint32_t kMaxUniformBlocks = 12;
 
 enum UboReg : uint32_t {
 #define GPUSIM_REG_ENUM(name, def, desc) UBO_##name,

@@ -303,6 +303,22 @@ struct Exec {
             base = block <= w.blocks.size() ? w.blocks[block - 1] : nullptr;
             bytes = block <= w.blocks.size() ? w.block_bytes[block - 1] : 0;
         }
+        if (in.flags & kLduBlockIndexed) {
+            // An element of an array of blocks chosen per lane (out of range: 0).
+            const uint32_t* e = r(in.src[1]);
+            const uint32_t* a = (in.flags & kLduIndexed) ? r(in.src[0]) : nullptr;
+            for (uint32_t l = 0; l < W; ++l) {
+                if (!((exec >> l) & 1)) continue;
+                const uint64_t b = uint64_t(block) + e[l];
+                const uint8_t* lb = b >= 1 && b <= w.blocks.size() ? w.blocks[b - 1] : nullptr;
+                const uint32_t n = b >= 1 && b <= w.blocks.size() ? w.block_bytes[b - 1] : 0;
+                const uint64_t off = uint64_t(in.imm) + (a ? a[l] : 0);
+                uint32_t v = 0;
+                if (lb && off + 4 <= n) std::memcpy(&v, lb + off, 4);
+                d[l] = v;
+            }
+            return;
+        }
         auto load = [&](uint64_t off) -> uint32_t {
             if (off + 4 > bytes || !base) return 0;
             uint32_t v;

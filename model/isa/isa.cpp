@@ -137,7 +137,9 @@ std::string disassemble(const Program& p, const Instr& in) {
                                in.imm / 4, "xyzw"[in.imm % 4]);
         case Op::LDU: {
             const uint32_t block = uint32_t(in.flags >> 1) & 15u;
-            const std::string u = block ? fmt::format("ub{}", block - 1) : "u";
+            const std::string u =
+                (block ? fmt::format("ub{}", block - 1) : std::string("u")) +
+                (in.flags & kLduBlockIndexed ? fmt::format("[+{}]", reg(p, in.src[1])) : "");
             if (in.flags & kLduIndexed)
                 return fmt::format("LDU {}, {}[{} + {}]", reg(p, in.dst), u, in.imm,
                                    reg(p, in.src[0]));

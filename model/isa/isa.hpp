@@ -148,12 +148,13 @@ inline OpClass op_class(Op op) {
 
 // Flags.
 enum : uint8_t {
-    kLduIndexed = 1,      // LDU adds register a (bytes) to the offset; bits 1-4: the
-                          // uniform block (0 default, b + 1 named block b)
-    kDerivFine = 1,       // DDX/DDY per pixel row/column instead of per quad
-    kInterpFlat = 1,      // IPA: the provoking vertex's value
-    kInterpLinear = 2,    // IPA: no perspective correction
-    kInterpCentroid = 4,  // IPA: at a covered sample of a partly covered multisample pixel
+    kLduIndexed = 1,        // LDU adds register a (bytes) to the offset; bits 1-4: the
+                            // uniform block (0 default, b + 1 named block b)
+    kLduBlockIndexed = 32,  // LDU adds register b to the block (an array of blocks' element)
+    kDerivFine = 1,         // DDX/DDY per pixel row/column instead of per quad
+    kInterpFlat = 1,        // IPA: the provoking vertex's value
+    kInterpLinear = 2,      // IPA: no perspective correction
+    kInterpCentroid = 4,    // IPA: at a covered sample of a partly covered multisample pixel
 };
 
 // TEX operands. The coordinates are s, t[, r][, q] (q last when

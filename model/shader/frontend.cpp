@@ -480,6 +480,18 @@ std::string program_key(const std::vector<ShaderSource>& shaders,
     return key;
 }
 
+// The row-major element index of "B[i][j]" in an array of blocks of the
+// given dimensions (0 for a block that is no array).
+uint32_t element_of(const std::string& name, const std::vector<uint32_t>& dims) {
+    uint32_t index = 0;
+    size_t at = name.find('[');
+    for (size_t d = 0; at != std::string::npos && d < dims.size(); ++d) {
+        index = index * dims[d] + uint32_t(std::stoul(name.substr(at + 1)));
+        at = name.find('[', at + 1);
+    }
+    return index;
+}
+
 LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
                            const std::map<std::string, uint32_t>& attrib_bindings,
                            Dialect dialect) {
@@ -589,6 +601,19 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                 return;
             block_bindings[std::string(sym->getType().getTypeName().c_str())] = q.layoutBinding;
         });
+    // The dimensions of each array of blocks, for its elements' bindings.
+    std::map<std::string, std::vector<uint32_t>> block_dims;
+    for (auto& w : work)
+        for_each_declared(w.shader->getIntermediate(), [&](glslang::TIntermSymbol* sym) {
+            const glslang::TType& t = sym->getType();
+            if (t.getBasicType() != glslang::EbtBlock || !t.isArray() ||
+                sym->getQualifier().storage != glslang::EvqUniform)
+                return;
+            std::vector<uint32_t> dims;
+            for (int d = 0; d < t.getArraySizes()->getNumDims(); ++d)
+                dims.push_back(uint32_t(t.getArraySizes()->getDimSize(d)));
+            block_dims[std::string(t.getTypeName().c_str())] = dims;
+        });
     glslang::TProgram program;
     for (auto& w : work) program.addShader(w.shader.get());
     if (!program.link(kLinkMessages) || !program.mapIO()) {
@@ -617,15 +642,17 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                 b.getType()->getQualifier().layoutPacking != glslang::ElpStd430)
                 fail("uniform block {}: only std140, std430 and shared blocks are supported",
                      b.name);
-            if (b.name.find('[') != std::string::npos)
-                fail("uniform block {}: arrays of uniform blocks are not supported", b.name);
             if (iface.blocks.size() == gcs::kMaxUniformBlocks)
                 fail("uniform block {}: more than {} uniform blocks in one program", b.name,
                      gcs::kMaxUniformBlocks);
             UniformBlock ub{app_name(b.name, renamed), static_cast<uint32_t>(b.getBinding()),
                             static_cast<uint32_t>(b.size)};
-            if (auto it = block_bindings.find(b.name); it != block_bindings.end())
-                ub.initial_binding = it->second;
+            // An element of an array of blocks, B[i] (or B[i][j]), starts at
+            // the array's binding + its index in row-major order (GLSL 4.60
+            // §4.4.5: "each element of the array ... is bound to binding + i").
+            const std::string base = b.name.substr(0, b.name.find('['));
+            if (auto it = block_bindings.find(base); it != block_bindings.end())
+                ub.initial_binding = it->second + element_of(b.name, block_dims[base]);
             iface.blocks.push_back(std::move(ub));
             continue;
         }
@@ -643,7 +670,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                 if (std::find(declared.begin(), declared.end(), n) == declared.end())
                     declared.push_back(n);
         auto rank = [&](const UniformBlock& b) {
-            const auto it = std::find(declared.begin(), declared.end(), b.name);
+            const std::string base = b.name.substr(0, b.name.find('['));
+            const auto it = std::find(declared.begin(), declared.end(), base);
             return size_t(it - declared.begin());
         };
         std::stable_sort(

@@ -165,9 +165,14 @@ void Lowering::declare_variables() {
                 var.kind = Var::Uniform;
                 // The default block holds the loose uniforms; any other is a
                 // named block, found by its name.
-                const std::string block = m.name(var.pointee);
+                // An array of blocks (uniform B { ... } b[4]): its elements are
+                // the interface's blocks B[0], B[1], ..., consecutive.
+                uint32_t type = var.pointee;
+                bool array = false;
+                while (m.type(type).op == spv::OpTypeArray) type = m.type(type).elem, array = true;
+                const std::string block = m.name(type);
                 if (block == kDefaultUniformBlock) break;
-                const auto index = iface.block_index(block);
+                const auto index = iface.block_index(array ? block + "[0]" : block);
                 if (!index)
                     unsupported(fmt::format(
                         "uniform block {} (set {}, binding {}), missing from the interface", block,

@@ -51,7 +51,32 @@ void Lowering::access_chain(const Inst& in) {
         return;
     }
     const bool bytes = var.kind == Var::Uniform;
-    for (uint32_t i = 3; i < in.num_operands(); ++i) {
+    uint32_t first = 3;
+    if (bytes && var.block && p.type == var.pointee && m.type(p.type).op == spv::OpTypeArray) {
+        // The indices into an array of blocks choose the element (row-major
+        // over its dimensions); the ones after it walk the block.
+        uint32_t elems = 1, dims = 0;
+        for (uint32_t t = p.type; m.type(t).op == spv::OpTypeArray; t = m.type(t).elem) {
+            elems *= m.type(t).count;
+            ++dims;
+        }
+        uint32_t dyn = kNone;
+        for (uint32_t d = 0; d < dims && first < in.num_operands(); ++d, ++first) {
+            const spirv::Type& t = m.type(p.type);
+            elems /= t.count;
+            if (auto ci = const_int(in.operand(first))) {
+                p.block_elem += *ci * elems;
+            } else {
+                const uint32_t scaled = elems == 1 ? scalar(in.operand(first))
+                                                   : emit(Op::IMUL, scalar(in.operand(first)),
+                                                          k(elems));
+                dyn = dyn == kNone ? scaled : emit(Op::IADD, dyn, scaled);
+            }
+            p.type = t.elem;
+        }
+        p.block_reg = dyn;
+    }
+    for (uint32_t i = first; i < in.num_operands(); ++i) {
         const uint32_t idx_id = in.operand(i);
         const spirv::Type& t = m.type(p.type);
         auto ci = const_int(idx_id);
@@ -296,10 +321,14 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
                 in.op = Op::LDU;
                 in.dst = vreg();
                 in.imm = off;
-                in.flags = static_cast<uint8_t>(var.block << 1);
+                in.flags = static_cast<uint8_t>((var.block + (var.block ? p.block_elem : 0)) << 1);
                 if (idx != kNone) {
                     in.flags |= isa::kLduIndexed;
                     in.src[0] = idx;
+                }
+                if (p.block_reg != kNone) {
+                    in.flags |= isa::kLduBlockIndexed;
+                    in.src[1] = p.block_reg;
                 }
                 code.push_back(in);
                 if (off < 0x7fff0000u && var.block == 0)

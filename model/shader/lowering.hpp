@@ -72,6 +72,9 @@ struct Ptr {
     uint32_t matrix_stride = 16;
     std::vector<std::pair<uint32_t, uint32_t>> dyn;  // (index register, stride)
     bool packed = false;  // patch memory: inside gl_ClipDistance, one dword an element
+    // An array of uniform blocks: the element chosen, a constant or (block_reg)
+    // a register, added to the variable's first block.
+    uint32_t block_elem = 0, block_reg = 0xffffffffu;
 };
 
 struct SamplerRef {

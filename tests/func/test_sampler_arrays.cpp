@@ -1,9 +1,11 @@
-// Arrays of samplers indexed at run time, through the driver and the
+// Arrays of samplers and of uniform blocks indexed at run time, through the driver and the
 // functional GPU: GLSL ES 3.20 §4.1.7.1 (and GLSL 4.60 §4.1.7) let an array of
 // opaque type be indexed with a dynamically uniform expression; each element
 // reads the texture bound to its own unit.
 
 #include <gtest/gtest.h>
+
+#include <cstring>
 
 #include "support/gl_scene.hpp"
 
@@ -51,5 +53,47 @@ TEST(SamplerArrays, ARunTimeIndexReadsItsElementsUnit) {
         const auto c = s.pixel(3, 4);
         for (int ch = 0; ch < 3; ++ch) EXPECT_EQ(c[size_t(ch)], ch == which ? 1.0f : 0.0f) << which;
     }
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}
+
+// Arrays of uniform blocks (GLSL ES 3.20 §4.3.9, GLSL 4.60 §4.3.9): each
+// element is a block of its own, "arr[i]" to glGetUniformBlockIndex, bound at
+// the array's binding + i (§4.4.5); an index may be chosen at run time.
+TEST(SamplerArrays, UniformBlockArraysChooseTheirElementsBuffer) {
+    test::GlScene s(8, 8);
+    s.float_target();
+    const uint32_t p = s.program(
+        "#version 320 es\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+        "#version 320 es\nprecision highp float;\n"
+        "layout(std140, binding = 2) uniform Colors { vec4 c; } arr[3];\n"
+        "uniform int which;\nout vec4 o;\nvoid main() { o = arr[which].c + arr[1].c * 0.0; }\n",
+        {{"pos", 0}});
+    // Buffers 20, 21, 22 at binding points 2, 3, 4: red, green, blue.
+    for (uint32_t k = 0; k < 3; ++k) {
+        std::vector<uint8_t> bytes(16, 0);
+        const float c[4] = {k == 0 ? 1.0f : 0.0f, k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f, 1};
+        std::memcpy(bytes.data(), c, 16);
+        s.call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(20 + k))});
+        s.call("glBindBuffer", {Calls::u(GL_UNIFORM_BUFFER), Calls::u(20 + k)});
+        s.call("glBufferData", {Calls::u(GL_UNIFORM_BUFFER), Calls::i(16), Calls::blob(bytes),
+                                Calls::u(GL_STATIC_DRAW)});
+        s.call("glBindBufferBase",
+               {Calls::u(GL_UNIFORM_BUFFER), Calls::u(2 + k), Calls::u(20 + k)});
+    }
+    s.call("glGetUniformLocation", {Calls::u(p), Calls::s("which")}, Calls::i(5));
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    for (int which = 0; which < 3; ++which) {
+        s.call("glUniform1i", {Calls::i(5), Calls::i(which)});
+        s.draw_arrays(GL_TRIANGLES, 0, 6);
+        const auto c = s.pixel(3, 4);
+        for (int ch = 0; ch < 3; ++ch) EXPECT_EQ(c[size_t(ch)], ch == which ? 1.0f : 0.0f) << which;
+    }
+    // Rebinding element 1's block to binding point 4 makes arr[1] blue.
+    s.call("glGetUniformBlockIndex", {Calls::u(p), Calls::s("Colors[1]")}, Calls::u(1));
+    s.call("glUniformBlockBinding", {Calls::u(p), Calls::u(1), Calls::u(4)});
+    s.call("glUniform1i", {Calls::i(5), Calls::i(1)});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_EQ(s.pixel(3, 4)[2], 1.0f);
+    EXPECT_EQ(s.pixel(3, 4)[1], 0.0f);
     EXPECT_TRUE(s.stats().gl_errors.empty());
 }

@@ -92,6 +92,7 @@ const std::vector<ShaderCore::Decoded>& ShaderCore::decode(const isa::Program& p
                 break;
             case isa::Op::LDU:
                 if (in.flags & isa::kLduIndexed) src(in.src[0]);
+                if (in.flags & isa::kLduBlockIndexed) src(in.src[1]);
                 dst(in.dst);
                 break;
             case isa::Op::LDR:
