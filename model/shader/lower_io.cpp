@@ -257,9 +257,18 @@ uint32_t Lowering::patch_base(const spirv::Variable& v, const spirv::Decorations
 }
 
 // Tessellation inputs and outputs live in patch memory, not registers.
-void Lowering::declare_patch_var(const spirv::Variable& v, Var& var, const spirv::Decorations& d,
+void Lowering::declare_patch_var(const spirv::Variable& v, Var& var, const spirv::Decorations& d_in,
                                  bool output) {
     var.kind = output ? Var::PatchOut : Var::PatchIn;
+    // A patch block (patch out B { ... };) carries Patch on its members.
+    spirv::Decorations d = d_in;
+    if (const spirv::Type& pt = m.type(var.pointee);
+        !d.patch && pt.op == spv::OpTypeStruct && !pt.members.empty()) {
+        bool all = true;
+        for (uint32_t i = 0; i < pt.members.size(); ++i)
+            all &= m.member_decorations(var.pointee, i).patch;
+        d.patch = all;
+    }
     if (d.builtin) {
         if (*d.builtin == spv::BuiltInTessLevelOuter)
             var.base = isa::kPatchTessOuterSlot;

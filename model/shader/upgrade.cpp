@@ -243,6 +243,23 @@ std::vector<std::string> sampler_uniforms(const std::string& preprocessed, GlslV
     return names;
 }
 
+// A per-patch array (patch out float m[16]; in the control shader, patch in
+// float m[16]; in the evaluation shader) is declared as the only member of a
+// patch block of its own: glslang resizes tessellation inputs and outputs as
+// if every array were per-vertex and, for per-patch ones, then finds the two
+// stages' sizes incompatible ("Array sizes must be compatible"). The block
+// keeps the member's name, location and layout, so nothing else changes.
+std::string wrap_patch_arrays(const std::string& source) {
+    // patch out float m[16];  and  patch out float[16] m;
+    static const std::regex after(
+        R"((layout\s*\([^)]*\)\s*)?\bpatch\s+(in|out)\s+((?:\w+\s+)*?\w+)\s+(\w+)\s*((?:\[[^\]]*\]\s*)+);)");
+    static const std::regex before(
+        R"((layout\s*\([^)]*\)\s*)?\bpatch\s+(in|out)\s+((?:\w+\s+)*?\w+)\s*((?:\[[^\]]*\]\s*)+)(\w+)\s*;)");
+    const std::string s =
+        std::regex_replace(source, after, "$1patch $2 _gs_patch_$4 { $3 $4$5; };");
+    return std::regex_replace(s, before, "$1patch $2 _gs_patch_$5 { $3$4 $5; };");
+}
+
 Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion original,
                       const LocationPlan& plan, const std::string& label) {
     Upgraded out;
@@ -591,6 +608,8 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     }
     header += "#line 1\n";
     out.source = header + join(toks);
+    if (stage == Stage::TessControl || stage == Stage::TessEval)
+        out.source = wrap_patch_arrays(out.source);
     return out;
 }
 

@@ -364,3 +364,37 @@ TEST(Frontend, UniformLocationLookups) {
     EXPECT_EQ(u->name, "v");
     EXPECT_EQ(elem, 2u);
 }
+
+// A per-patch array shared by the control and evaluation shaders (GLSL 4.60
+// §4.3.4, §4.3.6: "patch out float m[4];" ... "patch in float m[4];") links
+// as Mesa links it. glslang alone refuses the pair ("Array sizes must be
+// compatible": it resizes the arrays as if they were per-vertex); the
+// upgrade declares each such array, in either spelling, as the only member
+// of a patch block of its own, and the lowering reads a patch block's
+// members as per-patch.
+TEST(Upgrade, PerPatchArraysLinkBetweenTheTessellationStages) {
+    const std::string vs =
+        "#version 450\nlayout(location = 0) in vec4 p;\nvoid main() { gl_Position = p; }\n";
+    const std::string tcs =
+        "#version 450\nlayout(vertices = 3) out;\npatch out float m[4];\npatch out int[2] k;\n"
+        "void main() {\n  for (int i = 0; i < 4; ++i) m[i] = float(i);\n  k[1] = 7;\n"
+        "  gl_out[gl_InvocationID].gl_Position = gl_in[gl_InvocationID].gl_Position;\n"
+        "  gl_TessLevelOuter[0] = gl_TessLevelOuter[1] = gl_TessLevelOuter[2] = 2.0;\n"
+        "  gl_TessLevelInner[0] = 2.0;\n}\n";
+    const std::string tes =
+        "#version 450\nlayout(triangles) in;\npatch in float m[4];\npatch in int[2] k;\n"
+        "out float v;\nvoid main() {\n  v = m[3] + float(k[1]);\n"
+        "  gl_Position = gl_TessCoord.x * gl_in[0].gl_Position;\n}\n";
+    const std::string fs =
+        "#version 450\nin float v;\nlayout(location = 0) out vec4 o;\n"
+        "void main() { o = vec4(v); }\n";
+    LinkedProgram p;
+    ASSERT_NO_THROW(p = link_program({{Stage::Vertex, vs, "vs"},
+                                      {Stage::TessControl, tcs, "tcs"},
+                                      {Stage::TessEval, tes, "tes"},
+                                      {Stage::Fragment, fs, "fs"}},
+                                     {{"p", 0}}, Dialect::Desktop));
+    const std::string& up = p.stage(Stage::TessEval)->upgraded_source;
+    EXPECT_NE(up.find("patch in _gs_patch_m { float m[4]; };"), std::string::npos) << up;
+    EXPECT_NE(up.find("patch in _gs_patch_k { int[2]"), std::string::npos) << up;
+}
