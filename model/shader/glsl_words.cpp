@@ -1,5 +1,7 @@
 #include "shader/glsl_words.hpp"
 
+#include <algorithm>
+
 #include <glslang/Public/ResourceLimits.h>
 #include <glslang/Public/ShaderLang.h>
 
@@ -264,6 +266,22 @@ bool takes_as_name(const std::string& word, GlslVersion v, bool vulkan,
     return ok;
 }
 
+// Keywords an extension adds to the dialect where glslang does not (it
+// takes "precise" as a keyword only from GLSL 4.00 on, while
+// GL_ARB_gpu_shader5 adds it to 1.50, as Mesa compiles it).
+bool extension_keyword(const std::string& word, const std::vector<std::string>& extensions) {
+    static const std::map<std::string, std::vector<std::string>> added = {
+        {"GL_ARB_gpu_shader5", {"precise"}},
+        {"GL_EXT_gpu_shader5", {"precise"}},
+        {"GL_OES_gpu_shader5", {"precise"}},
+    };
+    for (const auto& e : extensions)
+        if (auto it = added.find(e); it != added.end())
+            if (std::find(it->second.begin(), it->second.end(), word) != it->second.end())
+                return true;
+    return false;
+}
+
 bool must_rename(const std::string& word, const SourceDialect& source, GlslVersion target,
                  bool declared) {
     if (source.version == target && source.extensions.empty()) return false;
@@ -272,6 +290,7 @@ bool must_rename(const std::string& word, const SourceDialect& source, GlslVersi
                !has_builtin(it->second, source.version);
     if (!candidates().count(word)) return false;
     if (takes_as_name(word, target, true, {})) return false;
+    if (extension_keyword(word, source.extensions)) return false;
     const GlslVersion& v = source.version;
     if (takes_as_name(word, v, false, source.extensions)) return true;
     // A word an enabled extension makes a keyword (samplerExternalOES) stays.

@@ -398,3 +398,17 @@ TEST(Upgrade, PerPatchArraysLinkBetweenTheTessellationStages) {
     EXPECT_NE(up.find("patch in _gs_patch_m { float m[4]; };"), std::string::npos) << up;
     EXPECT_NE(up.find("patch in _gs_patch_k { int[2]"), std::string::npos) << up;
 }
+
+// GL_ARB_gpu_shader5 adds the precise qualifier to GLSL 1.50 (its "New
+// Keywords" section), which Mesa compiles; glslang takes it as a keyword
+// only from GLSL 4.00 on, so its verdict would move the qualifier as a name.
+TEST(Upgrade, AnExtensionsKeywordStaysAKeyword) {
+    std::string pre =
+        "#extension GL_ARB_gpu_shader5: require\nin vec4 p;\nout vec4 o;\n"
+        "void main() { precise float x = p.x * p.y; o = vec4(x); }\n";
+    LocationPlan plan;
+    plan.outputs = {{"o", 0}};
+    Upgraded up = upgrade_glsl(pre, Stage::Fragment, {150, false}, plan, "fs");
+    EXPECT_TRUE(up.renamed.empty());
+    EXPECT_NE(up.source.find("precise float x"), std::string::npos) << up.source;
+}
