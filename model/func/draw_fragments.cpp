@@ -52,11 +52,12 @@ class FragmentInterpolator final : public isa::Interpolator {
         const float b1 = c1[l] + ox * d1x[l] + oy * d1y[l];
         const float b2 = c2[l] + ox * d2x[l] + oy * d2y[l];
         const float b0 = 1.0f - b1 - b2;
-        if (mode & isa::kInterpLinear)
-            return b0 * a0[l][slot] + b1 * a1[l][slot] + b2 * a2[l][slot];
+        const float v0 = a0[l][slot], d1 = a1[l][slot] - v0, d2 = a2[l][slot] - v0;
+        if (mode & isa::kInterpLinear) return v0 + b1 * d1 + b2 * d2;
         const float w0 = b0 * inv_w[l][0], w1 = b1 * inv_w[l][1], w2 = b2 * inv_w[l][2];
         const float s = 1.0f / (w0 + w1 + w2);
-        return w0 * s * a0[l][slot] + w1 * s * a1[l][slot] + w2 * s * a2[l][slot];
+        const float q1 = w1 * s, q2 = w2 * s;
+        return v0 + q1 * d1 + q2 * d2;
     }
     void interpolate_at_offset(uint32_t slot, uint8_t mode, uint64_t mask, const float* dx,
                                const float* dy, float* out) override {
@@ -84,14 +85,16 @@ class FragmentInterpolator final : public isa::Interpolator {
         const size_t at = mode & isa::kInterpCentroid ? 1 : 0;
         for (uint32_t l = 0; mask; ++l, mask >>= 1) {
             if (!(mask & 1)) continue;
+            // As a plane equation from vertex 0 (a0 + b1 (a1 - a0) + b2 (a2 -
+            // a0)), as llvmpipe's setup does: a value the three vertices share
+            // comes out exactly, whatever the weights' rounding.
+            const float v0 = a0[l][slot], d1 = a1[l][slot] - v0, d2 = a2[l][slot] - v0;
             if (mode & isa::kInterpFlat)
                 out[l] = prov[l][slot];
             else if (mode & isa::kInterpLinear)
-                out[l] =
-                    l0[at][l] * a0[l][slot] + l1[at][l] * a1[l][slot] + l2[at][l] * a2[l][slot];
+                out[l] = v0 + l1[at][l] * d1 + l2[at][l] * d2;
             else
-                out[l] =
-                    p0[at][l] * a0[l][slot] + p1[at][l] * a1[l][slot] + p2[at][l] * a2[l][slot];
+                out[l] = v0 + p1[at][l] * d1 + p2[at][l] * d2;
         }
     }
 };

@@ -123,3 +123,36 @@ TEST(Interpolation, InterpolateAtOffsetCentroidAndSample) {
         }
     EXPECT_GT(checked, 500);
 }
+
+// A value all three vertices share interpolates to itself, bit for bit, as
+// llvmpipe's plane equations give it (and as shaders comparing a varying
+// with == expect): interpolation runs from vertex 0 by the others'
+// differences, so the weights' rounding cannot move it.
+TEST(Interpolation, AValueTheVerticesShareComesOutExactly) {
+    test::GlScene s(64, 64);
+    s.float_target();
+    const uint32_t p = s.program(
+        "attribute vec3 pos;\nattribute float c;\nuniform mat4 mvp;\nvarying highp float v;\n"
+        "varying highp float w;\n"
+        "void main() { v = c; w = c * 3.0; gl_Position = mvp * vec4(pos, 1.0); }\n",
+        "precision highp float;\nvarying highp float v;\nvarying highp float w;\n"
+        "void main() { gl_FragColor = vec4(v, w, 0.0, 1.0); }\n",
+        {{"pos", 0}, {"c", 1}});
+    const glm::mat4 proj = glm::perspective(glm::radians(60.0f), 1.0f, 0.5f, 50.0f);
+    s.uniform_matrix(p, "mvp", glm::value_ptr(proj));
+    const std::vector<float> pos = {-2, -1, -1, 2, -1, -1,  2,  -1, -20,
+                                    -2, -1, -1, 2, -1, -20, -2, -1, -20};
+    s.attrib(0, 3, pos);
+    s.attrib(1, 1, std::vector<float>(6, 0.1f));
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    int covered = 0;
+    for (uint32_t y = 0; y < 64; ++y)
+        for (uint32_t x = 0; x < 64; ++x) {
+            const auto got = s.pixel(x, y);
+            if (got[3] != 1.0f) continue;
+            EXPECT_EQ(got[0], 0.1f) << x << "," << y;
+            EXPECT_EQ(got[1], 0.1f * 3.0f) << x << "," << y;
+            ++covered;
+        }
+    EXPECT_GT(covered, 500);
+}
