@@ -113,6 +113,16 @@ void Driver::gl_cull_face(GlCall& g) {
     if (Context* c = g.need_ctx()) c->st.cull_face = g.u(0);
 }
 
+// GL 4.6 §13.5: the vertex whose flat-shaded outputs a primitive takes.
+void Driver::gl_provoking_vertex(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t mode = g.u(0);
+    if (mode != GL_FIRST_VERTEX_CONVENTION && mode != GL_LAST_VERTEX_CONVENTION)
+        return g.gl_error("provoking vertex mode");
+    c->st.provoking_first = mode == GL_FIRST_VERTEX_CONVENTION;
+}
+
 void Driver::gl_front_face(GlCall& g) {
     if (Context* c = g.need_ctx()) c->st.front_face = g.u(0);
 }
@@ -352,6 +362,7 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     // adjacent polygons"); Mesa's rasterizers keep one rule in their own y-down
     // space, which is a framebuffer object's bottom-left and the window's top-left.
     r[REG_RASTER_BOTTOM_LEFT] = c.framebuffer != 0;
+    r[REG_PROVOKING_FIRST] = s.provoking_first;
 }
 
 void Driver::register_fixed_state() {
@@ -362,6 +373,7 @@ void Driver::register_fixed_state() {
     h["glScissor"] = &Driver::gl_scissor;
     h["glDepthRangef"] = &Driver::gl_depth_range;
     h["glCullFace"] = &Driver::gl_cull_face;
+    h["glProvokingVertex"] = &Driver::gl_provoking_vertex;
     h["glFrontFace"] = &Driver::gl_front_face;
     h["glPolygonOffset"] = &Driver::gl_polygon_offset;
     h["glLineWidth"] = &Driver::gl_line_width;

@@ -271,7 +271,8 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
                                       ? GL_LINE_STRIP
                                       : GL_TRIANGLE_STRIP;
             const size_t before = prims.size();
-            assemble(mode, strip.data(), uint32_t(strip.size()), prims);
+            assemble(mode, strip.data(), uint32_t(strip.size()), prims,
+                     g_.regs_[gcs::REG_PROVOKING_FIRST] != 0);
             c.gs_primitives += prims.size() - before;
             strip.clear();
         };

@@ -380,7 +380,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
                     assemble_geometry_input(d.mode, refs.data() + start, i - start, primitive_id,
                                             inst, geom_in_);
                 else if (i > start)
-                    assemble(d.mode, refs.data() + start, i - start, prims_in_);
+                    assemble(d.mode, refs.data() + start, i - start, prims_in_,
+                             g_.regs_[gcs::REG_PROVOKING_FIRST] != 0);
                 start = i + 1;
             }
         }

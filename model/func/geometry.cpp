@@ -6,62 +6,68 @@
 
 namespace gpusim::func {
 
-void assemble(uint32_t mode, const uint32_t* r, uint32_t n, std::vector<Primitive>& out) {
+void assemble(uint32_t mode, const uint32_t* r, uint32_t n, std::vector<Primitive>& out,
+              bool first_vertex) {
+    // GL 4.6 Table 13.2: the provoking vertex of each primitive, by the
+    // convention: `first` and `last` are its first and last vertices in the
+    // order given (a strip's odd triangles swap two for their winding only).
+    auto add = [&](uint32_t a, uint32_t b, uint32_t c, uint8_t count, uint32_t first,
+                   uint32_t last) {
+        out.push_back({{a, b, c}, count, first_vertex ? first : last});
+    };
     switch (mode) {
         case GL_POINTS:
-            for (uint32_t i = 0; i < n; ++i) out.push_back({{r[i], 0, 0}, 1, r[i]});
+            for (uint32_t i = 0; i < n; ++i) add(r[i], 0, 0, 1, r[i], r[i]);
             break;
         case GL_LINES:
-            for (uint32_t i = 0; i + 1 < n; i += 2)
-                out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
+            for (uint32_t i = 0; i + 1 < n; i += 2) add(r[i], r[i + 1], 0, 2, r[i], r[i + 1]);
             break;
         case GL_LINE_STRIP:
-            for (uint32_t i = 0; i + 1 < n; ++i) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
+            for (uint32_t i = 0; i + 1 < n; ++i) add(r[i], r[i + 1], 0, 2, r[i], r[i + 1]);
             break;
         case GL_LINE_LOOP:
             if (n < 2) break;
-            for (uint32_t i = 0; i + 1 < n; ++i) out.push_back({{r[i], r[i + 1], 0}, 2, r[i + 1]});
-            out.push_back({{r[n - 1], r[0], 0}, 2, r[0]});
+            for (uint32_t i = 0; i + 1 < n; ++i) add(r[i], r[i + 1], 0, 2, r[i], r[i + 1]);
+            add(r[n - 1], r[0], 0, 2, r[n - 1], r[0]);
             break;
         case GL_TRIANGLES:
             for (uint32_t i = 0; i + 2 < n; i += 3)
-                out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
+                add(r[i], r[i + 1], r[i + 2], 3, r[i], r[i + 2]);
             break;
         case GL_TRIANGLE_STRIP:
             // ES 3.2 §10.1.6: odd triangles swap their first two vertices to keep the winding.
             for (uint32_t i = 0; i + 2 < n; ++i) {
                 if (i % 2 == 0)
-                    out.push_back({{r[i], r[i + 1], r[i + 2]}, 3, r[i + 2]});
+                    add(r[i], r[i + 1], r[i + 2], 3, r[i], r[i + 2]);
                 else
-                    out.push_back({{r[i + 1], r[i], r[i + 2]}, 3, r[i + 2]});
+                    add(r[i + 1], r[i], r[i + 2], 3, r[i], r[i + 2]);
             }
             break;
         case GL_TRIANGLE_FAN:
-            for (uint32_t i = 1; i + 1 < n; ++i)
-                out.push_back({{r[0], r[i], r[i + 1]}, 3, r[i + 1]});
+            // Table 13.2: the first convention takes vertex i + 1, not the hub.
+            for (uint32_t i = 1; i + 1 < n; ++i) add(r[0], r[i], r[i + 1], 3, r[i], r[i + 1]);
             break;
         // Without a geometry shader the adjacent vertices are read and
         // dropped (GL 4.6 §10.1.11-10.1.14, Table 10.1).
         case GL_LINES_ADJACENCY:
             for (uint32_t i = 0; i + 3 < n; i += 4)
-                out.push_back({{r[i + 1], r[i + 2], 0}, 2, r[i + 2]});
+                add(r[i + 1], r[i + 2], 0, 2, r[i + 1], r[i + 2]);
             break;
         case GL_LINE_STRIP_ADJACENCY:
-            for (uint32_t i = 0; i + 3 < n; ++i)
-                out.push_back({{r[i + 1], r[i + 2], 0}, 2, r[i + 2]});
+            for (uint32_t i = 0; i + 3 < n; ++i) add(r[i + 1], r[i + 2], 0, 2, r[i + 1], r[i + 2]);
             break;
         case GL_TRIANGLES_ADJACENCY:
             for (uint32_t i = 0; i + 5 < n; i += 6)
-                out.push_back({{r[i], r[i + 2], r[i + 4]}, 3, r[i + 4]});
+                add(r[i], r[i + 2], r[i + 4], 3, r[i], r[i + 4]);
             break;
         case GL_TRIANGLE_STRIP_ADJACENCY:
             // Triangle i: vertices 2i+1, 2i+3, 2i+5 (1-based), the first two
             // swapped when i is odd.
             for (uint32_t i = 0; n >= 6 && i < (n - 4) / 2; ++i) {
                 if (i % 2 == 0)
-                    out.push_back({{r[2 * i], r[2 * i + 2], r[2 * i + 4]}, 3, r[2 * i + 4]});
+                    add(r[2 * i], r[2 * i + 2], r[2 * i + 4], 3, r[2 * i], r[2 * i + 4]);
                 else
-                    out.push_back({{r[2 * i + 2], r[2 * i], r[2 * i + 4]}, 3, r[2 * i + 4]});
+                    add(r[2 * i + 2], r[2 * i], r[2 * i + 4], 3, r[2 * i], r[2 * i + 4]);
             }
             break;
         default:

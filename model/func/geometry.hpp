@@ -46,7 +46,10 @@ struct Primitive {
     uint8_t count;  // 1 point, 2 line, 3 triangle
     uint32_t provoking;
 };
-void assemble(uint32_t mode, const uint32_t* refs, uint32_t n, std::vector<Primitive>& out);
+// With `first_vertex`, each primitive's provoking vertex is its first
+// (GL_FIRST_VERTEX_CONVENTION, GL 4.6 Table 13.2) instead of its last.
+void assemble(uint32_t mode, const uint32_t* refs, uint32_t n, std::vector<Primitive>& out,
+              bool first_vertex = false);
 
 struct Viewport {
     float x = 0, y = 0, w = 0, h = 0;

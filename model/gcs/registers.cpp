@@ -44,6 +44,9 @@ const std::vector<RegInfo>& table() {
                      "a pixel centre on an edge is the primitive's on its left and bottom "
                      "edges (1: a framebuffer object) or its left and top edges (0: the "
                      "window-system framebuffer), as Mesa's rasterizers break ties"});
+        v.push_back({"PROVOKING_FIRST", 0,
+                     "glProvokingVertex: 1 GL_FIRST_VERTEX_CONVENTION, 0 the last vertex "
+                     "(GL 4.6 Table 13.2)"});
         return v;
     }();
     return t;

@@ -156,3 +156,28 @@ TEST(Interpolation, AValueTheVerticesShareComesOutExactly) {
         }
     EXPECT_GT(covered, 500);
 }
+
+// GL 4.6 §13.5, Table 13.2: a flat input takes the provoking vertex's value,
+// the last vertex of each primitive, or with glProvokingVertex(
+// GL_FIRST_VERTEX_CONVENTION) the first: for triangle strip triangle i,
+// vertex i + 2 or vertex i (not the vertex the odd triangles swap in).
+TEST(Interpolation, TheProvokingVertexFollowsTheConvention) {
+    for (bool first : {false, true}) {
+        test::GlScene s(16, 16);
+        s.float_target();
+        s.program(
+            "#version 320 es\nin vec2 pos;\nin float c;\nflat out highp float v;\n"
+            "void main() { v = c; gl_Position = vec4(pos, 0.0, 1.0); }\n",
+            "#version 320 es\nprecision highp float;\nflat in highp float v;\nout vec4 o;\n"
+            "void main() { o = vec4(v, 0.0, 0.0, 1.0); }\n",
+            {{"pos", 0}, {"c", 1}});
+        if (first) s.call("glProvokingVertex", {test::Calls::u(GL_FIRST_VERTEX_CONVENTION)});
+        // A strip of two triangles: (0, 1, 2) on the left, (1, 2, 3) on the right.
+        s.attrib(0, 2, {-1, -1, -1, 1, 1, -1, 1, 1});
+        s.attrib(1, 1, {10, 11, 12, 13});
+        s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+        EXPECT_EQ(s.pixel(2, 4)[0], first ? 10.0f : 12.0f) << first;    // triangle 0
+        EXPECT_EQ(s.pixel(13, 11)[0], first ? 11.0f : 13.0f) << first;  // triangle 1
+        EXPECT_TRUE(s.stats().unsupported.empty());
+    }
+}
