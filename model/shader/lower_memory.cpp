@@ -67,9 +67,9 @@ void Lowering::access_chain(const Inst& in) {
             if (auto ci = const_int(in.operand(first))) {
                 p.block_elem += *ci * elems;
             } else {
-                const uint32_t scaled = elems == 1 ? scalar(in.operand(first))
-                                                   : emit(Op::IMUL, scalar(in.operand(first)),
-                                                          k(elems));
+                const uint32_t scaled = elems == 1
+                                            ? scalar(in.operand(first))
+                                            : emit(Op::IMUL, scalar(in.operand(first)), k(elems));
                 dyn = dyn == kNone ? scaled : emit(Op::IADD, dyn, scaled);
             }
             p.type = t.elem;
