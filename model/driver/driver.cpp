@@ -126,9 +126,6 @@ bool harmless(const std::string& n) {
         "glReadBuffer",
     };
     if (names.count(n)) return true;
-    // An alias is harmless where its entry point is (glGenQueriesARB).
-    if (auto a = gl_aliases().find(n); a != gl_aliases().end() && a->second != n)
-        return harmless(std::string(a->second));
     // glGet*/glIs* queries (but not the location queries, which are handled).
     if ((n.rfind("glGet", 0) == 0 || n.rfind("glIs", 0) == 0) && n != "glGetUniformLocation" &&
         n != "glGetAttribLocation" && n != "glGetUniformBlockIndex")
@@ -238,7 +235,8 @@ Driver::Dispatch Driver::handler_for(const std::string& name) const {
         if (a == gl_aliases().end()) break;
         n = a->second;
     }
-    return {nullptr, name};
+    // No handler: the entry point the name stands for, which may be harmless.
+    return {nullptr, std::string(n)};
 }
 
 void Driver::call(const Call& c) {
@@ -251,7 +249,7 @@ void Driver::call(const Call& c) {
     GlCall g(*this, c, d.entry);
     if (d.handler) {
         (this->*d.handler)(g);
-    } else if (!harmless(c.name())) {
+    } else if (!harmless(d.entry)) {
         g.unsupported(fmt::format("{} is not implemented", c.name()));
     }
     if (!opt.snapshots.empty() && opt.snapshots.contains(c.no, c.name())) snapshot(g);

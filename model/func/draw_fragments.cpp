@@ -32,10 +32,10 @@ class FragmentInterpolator final : public isa::Interpolator {
     const float* prov[isa::kMaxWarpWidth];
     // [0]: at the pixel centre; [1]: at the centroid location (the same
     // unless the pixel is a partly covered multisample one).
-    float p0[2][isa::kMaxWarpWidth], p1[2][isa::kMaxWarpWidth],
-        p2[2][isa::kMaxWarpWidth];  // perspective-correct
-    float l0[2][isa::kMaxWarpWidth], l1[2][isa::kMaxWarpWidth],
-        l2[2][isa::kMaxWarpWidth];  // screen-space
+    // The weights of vertices 1 and 2 (vertex 0's is implied: inputs
+    // interpolate from it by the others' differences).
+    float p1[2][isa::kMaxWarpWidth], p2[2][isa::kMaxWarpWidth];  // perspective-correct
+    float l1[2][isa::kMaxWarpWidth], l2[2][isa::kMaxWarpWidth];  // screen-space
     // For interpolation elsewhere in the pixel: the screen-space barycentrics
     // b1, b2 at the centre and their slopes per pixel in x and y, the
     // vertices' 1/w, and the target's samples.
@@ -121,6 +121,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     bool centroid = false;  // an input interpolated at the centroid
     for (const auto& in : fs.inputs) centroid |= (in.interp & isa::kInterpCentroid) != 0;
     centroid |= fs.interpolates_at_centroid;
+    const bool off_centre = fs.interpolates_off_centre;  // IPAO / IPAS
     FragmentInterpolator interp;
     interp.samples = samples_;
     isa::Warp& w = fwarp_;
@@ -138,13 +139,15 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             interp.a1[l] = store.attr(p.id[1]);
             interp.a2[l] = store.attr(p.id[2]);
             interp.prov[l] = store.attr(p.provoking);
-            interp.inv_w[l] = p.inv_w.data();
-            interp.c1[l] = q.l1[px];
-            interp.c2[l] = q.l2[px];
-            interp.d1x[l] = q.l1[1] - q.l1[0];
-            interp.d1y[l] = q.l1[2] - q.l1[0];
-            interp.d2x[l] = q.l2[1] - q.l2[0];
-            interp.d2y[l] = q.l2[2] - q.l2[0];
+            if (off_centre) {
+                interp.inv_w[l] = p.inv_w.data();
+                interp.c1[l] = q.l1[px];
+                interp.c2[l] = q.l2[px];
+                interp.d1x[l] = q.l1[1] - q.l1[0];
+                interp.d1y[l] = q.l1[2] - q.l1[0];
+                interp.d2x[l] = q.l2[1] - q.l2[0];
+                interp.d2y[l] = q.l2[2] - q.l2[0];
+            }
             // Centroid (ES 3.2 §14.3.1.1): a location inside the pixel and the
             // primitive; the centre, unless a multisample pixel is partly
             // covered: then its first covered sample. The barycentrics are
@@ -165,14 +168,12 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
                     b2 += ox * (q.l2[1] - q.l2[0]) + oy * (q.l2[2] - q.l2[0]);
                 }
                 const float b0 = 1.0f - b1 - b2;
-                interp.l0[at][l] = b0;
                 interp.l1[at][l] = b1;
                 interp.l2[at][l] = b2;
                 const float w0 = b0 * p.inv_w[0], w1 = b1 * p.inv_w[1], w2 = b2 * p.inv_w[2];
                 const float sum = w0 + w1 + w2;
                 if (!at) inv_sum = sum;
                 const float s = 1.0f / sum;
-                interp.p0[at][l] = w0 * s;
                 interp.p1[at][l] = w1 * s;
                 interp.p2[at][l] = w2 * s;
             }

@@ -338,6 +338,7 @@ struct Program {
     bool writes_depth = false;
     bool uses_derivatives = false;
     bool interpolates_at_centroid = false;  // an IPA at the centroid (interpolateAtCentroid)
+    bool interpolates_off_centre = false;   // an IPAO or IPAS (interpolateAtOffset, -Sample)
     bool early_fragment_tests = false;      // layout(early_fragment_tests)
     // Tessellation control: layout(vertices = N).
     uint32_t tess_output_vertices = 0;

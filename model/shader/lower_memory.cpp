@@ -359,6 +359,7 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
                 }
                 if (in.op == Op::IPA && (in.flags & isa::kInterpCentroid))
                     prog.interpolates_at_centroid = true;
+                if (in.op != Op::IPA) prog.interpolates_off_centre = true;
                 code.push_back(in);
                 return in.dst;
             };
