@@ -76,7 +76,7 @@ target_include_directories(block_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 # The SystemC GPU through the command line: one simulation per process.
 gpusim_test(timing_tests gpu/test_timing.cpp)
-target_link_libraries(timing_tests PRIVATE gpusim_trace nlohmann_json::nlohmann_json)
+target_link_libraries(timing_tests PRIVATE gpusim_trace gpusim_func nlohmann_json::nlohmann_json)
 target_compile_definitions(timing_tests PRIVATE GPUSIM_BINARY="$<TARGET_FILE:gpusim>")
 add_dependencies(timing_tests gpusim)
 
@@ -112,6 +112,11 @@ add_test(NAME slurm.sweep_equals_local
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_sweep.sh $<TARGET_FILE:gpusim> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/slurm-sweep)
 set_tests_properties(slurm.sweep_equals_local PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# analysis/correlate.py: known answers, bad input, and a profile apitrace's
+# profiler wrote.
+add_test(NAME analysis.correlate
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/analysis/test_correlate.py $<TARGET_FILE:gpusim>)
 
 # piglit as the outside judge (issue 17): the CI subset of the conformance
 # list against its expectations (tests/conformance/piglit-fails.txt and

@@ -12,6 +12,8 @@
 //     - suite: traces/manifest.tsv   # every capture listed, with its Mesa frames
 //       config: default
 //       fidelity: approximate
+//       name: in-order               # a suite's runs are NAME@LEVEL, with this:
+//       NAME@LEVEL@in-order
 //     - trace: traces/glmark2/terrain.trace
 //       name: terrain-detailed
 //       reference: traces/glmark2/terrain   # llvmpipe/ and softpipe/ frames
@@ -161,7 +163,8 @@ Manifest read_manifest(const std::string& path, const std::vector<std::string>& 
                 std::getline(ls, n, '\t');
                 std::getline(ls, t, '\t');
                 const fs::path tp = tsv.parent_path() / t;
-                m.runs.push_back({n + "@" + level, tp.lexically_normal().string(),
+                m.runs.push_back({n + "@" + level + (name.empty() ? "" : "@" + name),
+                                  tp.lexically_normal().string(),
                                   (tp.parent_path() / tp.stem()).lexically_normal().string(),
                                   fs::relative(tp, base).generic_string(), args});
             }

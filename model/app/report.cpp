@@ -82,6 +82,8 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
                 const gpu::Interval& iv = timing->draws()[i];
                 if (iv.simulated()) {
                     jd["timing"] = timing_json(*timing, iv, false);
+                    if (iv.level != gpu::Level::Estimated)
+                        jd["timing"]["own_core_cycles"] = timing->context().core.cycle_of(iv.own);
                     if (iv.from >= 0) jd["timing"]["estimated_from_draw"] = iv.from;
                     if (iv.level == gpu::Level::Estimated) jd["timing"]["scale"] = iv.scale;
                 }

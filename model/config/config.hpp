@@ -133,6 +133,8 @@ namespace gpusim::config {
       "L2 tag lookups per core clock (banks)")                                                     \
     X(cp_prefetch_lines, "cp.prefetch_lines", int, 8, "lines", 1, 1024,                            \
       "command-stream lines the command processor keeps in flight")                                \
+    X(cp_draws_in_flight, "cp.draws_in_flight", int, 4, "draws", 1, 64,                            \
+      "draws the command processor keeps in the pipe at once (1: each drains before the next)")    \
     X(copy_bytes_per_clock, "copy.bytes_per_clock", int, 64, "bytes/cycle", 1, 4096,               \
       "copy engine throughput (uploads, surface copies, mipmap generation)")                       \
     X(fidelity, "sim.fidelity", choice, Fidelity::Approximate, "", 0, 0,                           \

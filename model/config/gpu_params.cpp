@@ -172,7 +172,7 @@ GpuParams build(const GpuConfig& c) {
     const uint32_t line = uint32_t(c.l2_line);
 
     g.cp = {uint32_t(c.cp_packet_cycles), uint32_t(c.cp_draw_cycles), uint32_t(c.cp_prefetch_lines),
-            line};
+            line, uint32_t(c.cp_draws_in_flight)};
     g.copy = {uint32_t(c.copy_bytes_per_clock), uint32_t(c.rop_pixels_per_clock) * 4, line};
     g.vertex_fetch = {uint32_t(c.vf_attributes_per_clock), uint32_t(c.vf_batches_in_flight),
                       cache(c.vtx_l1_kb, c.vtx_l1_ways, c.l2_line, c.vtx_l1_replacement,

@@ -128,10 +128,10 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     w.interp = &interp;
     const size_t n = fw.quads.size();
     begin_warp(w, n * 4, true, trace);
-    const VertexStore& store = g_.vstore_;
+    const VertexStore& store = vstore_;
     for (size_t k = 0; k < n; ++k) {
         const Quad& q = fw.quads[k];
-        const RasterPrim& p = g_.prims_[q.prim];
+        const RasterPrim& p = prims_[q.prim];
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             if (!(q.cover & (1u << px))) w.helpers |= 1ull << l;
@@ -199,7 +199,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
         for (uint16_t reg : o.regs) std::fill_n(w.reg(reg), W, 0u);
     isa::run(fs, w);
     w.trace = nullptr;
-    g_.tex_.set_trace(nullptr);
+    tex_.set_trace(nullptr);
     ++c.ps_warps;
     g_.account_shader(w.stats, false, c);
     fw.color.assign(n, {});
@@ -208,7 +208,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
         auto& mc = fw.more_color[t - 1];
         mc.clear();
         const isa::IoVar* o = target_out[t];
-        if (!o || !g_.rop_.has_target(t)) continue;
+        if (!o || !rop_.has_target(t)) continue;
         // An output array (out vec4 c[3]) has its elements in consecutive registers.
         const uint32_t first = (t - o->location) * o->components;
         mc.assign(n, {});
@@ -251,10 +251,10 @@ void DrawRun::rop(const FragmentWarp& fw) {
             if (o.builtin == isa::Builtin::None && o.location == 0) return true;
         return false;
     }();
-    const bool blend = g_.rop_.state().blend;
+    const bool blend = rop_.state().blend;
     for (size_t k = 0; k < fw.quads.size(); ++k) {
         const Quad& q = fw.quads[k];
-        const RasterPrim& p = g_.prims_[q.prim];
+        const RasterPrim& p = prims_[q.prim];
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             if (!(q.cover & (1u << px))) {
@@ -276,15 +276,15 @@ void DrawRun::rop(const FragmentWarp& fw) {
                     ++c.late_z_tests;
                     const float z =
                         samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
-                    if (!g_.rop_.depth_stencil(sx, sy, z, p.front)) continue;
+                    if (!rop_.depth_stencil(sx, sy, z, p.front)) continue;
                 }
                 if (has_color) {
-                    g_.rop_.write_color(sx, sy, fw.color[k][px]);
+                    rop_.write_color(sx, sy, fw.color[k][px]);
                     rop_pixels_.push_back({sx, sy, blend ? 1 : 0, 0});
                 }
                 for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
                     if (fw.more_color[t - 1].empty()) continue;
-                    g_.rop_.write_color(sx, sy, fw.more_color[t - 1][k][px], t);
+                    rop_.write_color(sx, sy, fw.more_color[t - 1][k][px], t);
                     rop_pixels_.push_back({sx, sy, blend ? 1 : 0, int32_t(t)});
                 }
             }
@@ -293,7 +293,7 @@ void DrawRun::rop(const FragmentWarp& fw) {
 }
 
 float DrawRun::sample_z(const Quad& q, uint32_t p, uint32_t s) const {
-    const RasterPrim& rp = g_.prims_[q.prim];
+    const RasterPrim& rp = prims_[q.prim];
     const auto pos = gcs::sample_position(samples_, s);
     const float ox = float(pos[0]) / 16.0f - 0.5f, oy = float(pos[1]) / 16.0f - 0.5f;
     return std::clamp(q.z[p] + rp.dzdx * ox + rp.dzdy * oy, 0.0f, 1.0f);

@@ -149,7 +149,7 @@ void DrawRun::setup_geometry() {
     geom_prims_per_warp_ = W / inv;
     gwarp_.prepare(*gs_, W);
     load_uniforms(gwarp_);
-    gwarp_.sampler = &g_.tex_;
+    gwarp_.sampler = &tex_;
     geom_out_.resize(W);
 }
 
@@ -248,7 +248,7 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
     w.trace = nullptr;
     w.patch_in_dwords = isa::kPatchDwords;
     w.geom_out.fill(nullptr);
-    g_.tex_.set_trace(nullptr);
+    tex_.set_trace(nullptr);
     ++c.gs_warps;
     c.gs_invocations += lanes;
     c.gs_instructions += w.stats.warp_instructions.total();
@@ -258,7 +258,7 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
     // (GL 4.6 §11.3.4.2).
     std::vector<Primitive>& prims = geom_prims_.at(wi);
     prims.clear();
-    VertexStore& store = g_.vstore_;
+    VertexStore& store = vstore_;
     std::vector<uint32_t> strip;
     for (size_t l = 0; l < lanes; ++l) {
         const isa::GeometryOut& o = geom_out_[l];
@@ -272,7 +272,7 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
                                       : GL_TRIANGLE_STRIP;
             const size_t before = prims.size();
             assemble(mode, strip.data(), uint32_t(strip.size()), prims,
-                     g_.regs_[gcs::REG_PROVOKING_FIRST] != 0);
+                     regs_[gcs::REG_PROVOKING_FIRST] != 0);
             c.gs_primitives += prims.size() - before;
             strip.clear();
         };

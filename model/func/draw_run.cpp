@@ -36,7 +36,7 @@ float normalize_signed(int64_t v, int bits) {
 
 void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4],
                               bool integer) {
-    const RegisterFile& regs = g_.regs_;
+    const RegisterFile& regs = regs_;
     Counters& c = rec_.counters;
     const uint32_t one = integer ? 1u : f32_bits(1.0f);
     out[0] = out[1] = out[2] = 0;
@@ -137,7 +137,7 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
 void DrawRun::attribute_addresses(size_t batch,
                                   std::vector<std::pair<uint64_t, uint32_t>>& out) const {
     out.clear();
-    const RegisterFile& regs = g_.regs_;
+    const RegisterFile& regs = regs_;
     const VertexBatch& b = batches_.at(batch);
     for (const auto& in : vs_->inputs) {
         if (in.builtin != isa::Builtin::None) continue;
@@ -159,8 +159,19 @@ void DrawRun::attribute_addresses(size_t batch,
 
 // ---- the draw ---------------------------------------------------------------
 
-DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
-    const RegisterFile& regs = g_.regs_;
+DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
+    : g_(g),
+      pkt_(d),
+      regs_(g.regs_),
+      targets_(g.targets_),
+      more_targets_(g.more_targets_),
+      tex_(g.tex_),
+      rop_(g.mem_, g.hiz_),
+      clipper_(g.cfg_.guard_band),
+      raster_(g.cfg_.subpixel_bits) {
+    tex_.reset_counters();
+    tex_.set_trace(nullptr);
+    const RegisterFile& regs = regs_;
     rec_.call_no = d.call_no;
     rec_.frame = g_.frame_index_;
     rec_.program = regs[REG_PROGRAM];
@@ -200,7 +211,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
 
     for (isa::Warp* w : {&vwarp_, &fwarp_, &cwarp_, &ewarp_}) {
         load_uniforms(*w);
-        w->sampler = &g_.tex_;
+        w->sampler = &tex_;
     }
     vwarp_.prepare(*vs_, g_.cfg_.warp_width);
     fwarp_.prepare(*fs_, g_.cfg_.warp_width);
@@ -226,15 +237,10 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         tess_.point_mode = tes_->tess_point_mode;
     }
 
-    RopState rs = RopState::from(regs, g_.targets_);
-    rs.more_color = g_.more_targets_.color;
-    g_.rop_.set_state(rs);
-    g_.rop_.reset_counters();
-    g_.tex_.reset_counters();
-    g_.clipper_.reset_stats();
-    g_.raster_.reset_stats();
-    g_.prims_.clear();
-    tests_ = g_.rop_.tests_enabled();
+    RopState rs = RopState::from(regs, targets_);
+    rs.more_color = more_targets_.color;
+    rop_.set_state(rs);
+    tests_ = rop_.tests_enabled();
 
     // The rasterizer's bounds: the viewport (which clipping would have cut
     // to), the scissor box and the render target.
@@ -245,7 +251,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
     Rect bounds{int32_t(regs[REG_VIEWPORT_X]), int32_t(regs[REG_VIEWPORT_Y]),
                 int32_t(regs[REG_VIEWPORT_X]) + int32_t(regs[REG_VIEWPORT_W]),
                 int32_t(regs[REG_VIEWPORT_Y]) + int32_t(regs[REG_VIEWPORT_H])};
-    const RenderTargetsPkt& t = g_.targets_;
+    const RenderTargetsPkt& t = targets_;
     const SurfaceDesc& any = t.color.valid() ? t.color : t.depth.valid() ? t.depth : t.stencil;
     bounds.x0 = std::max(bounds.x0, 0);
     bounds.y0 = std::max(bounds.y0, 0);
@@ -257,11 +263,11 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         bounds.x1 = std::min(bounds.x1, rs.sc_x + rs.sc_w);
         bounds.y1 = std::min(bounds.y1, rs.sc_y + rs.sc_h);
     }
-    g_.raster_.set_bounds(bounds);
+    raster_.set_bounds(bounds);
     samples_ = any.samples;
     grid_ = any.grid();
-    g_.raster_.set_samples(samples_);
-    g_.raster_.set_bottom_left(regs[REG_RASTER_BOTTOM_LEFT] != 0);
+    raster_.set_samples(samples_);
+    raster_.set_bottom_left(regs[REG_RASTER_BOTTOM_LEFT] != 0);
     early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
     rec_.early_z = early_z_;
     cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;
@@ -302,8 +308,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         slots = std::max(slots, isa::kClipDistanceVaryingSlot + isa::kMaxClipDistances);
         user_planes = regs[REG_CLIP_DISTANCE_ENABLE] & ((1u << isa::kMaxClipDistances) - 1);
     }
-    g_.clipper_.set_user_planes(user_planes, isa::kClipDistanceVaryingSlot);
-    g_.vstore_.reset(slots);
+    clipper_.set_user_planes(user_planes, isa::kClipDistanceVaryingSlot);
+    vstore_.reset(slots);
 
     // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
     // to shade, batched by warp; each primitive refers to vertex ids.
@@ -325,7 +331,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
             }
             // Tessellated draws keep vertex shader outputs for the control
             // shader; the vertex store gets the evaluation shader's.
-            const uint32_t id = tcs_ || gs_ ? vs_count_++ : g_.vstore_.add();
+            const uint32_t id = tcs_ || gs_ ? vs_count_++ : vstore_.add();
             refs[i] = id;
             batch.lanes.emplace_back(idx, id);
             batch.max_id = id;
@@ -381,7 +387,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
                                             inst, geom_in_);
                 else if (i > start)
                     assemble(d.mode, refs.data() + start, i - start, prims_in_,
-                             g_.regs_[gcs::REG_PROVOKING_FIRST] != 0);
+                             regs_[gcs::REG_PROVOKING_FIRST] != 0);
                 start = i + 1;
             }
         }
@@ -395,6 +401,50 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d) : g_(g), pkt_(d) {
         patch_out_.resize(patches_.size());
     }
     if (discard_all_) prims_in_.clear();
+    note_memory(indices, use_restart ? restart : UINT32_MAX);
+}
+
+void DrawRun::note_memory(const std::vector<uint32_t>& indices, uint32_t restart) {
+    const RegisterFile& regs = regs_;
+    if (pkt_.index_size) reads_.add(pkt_.index_address, uint64_t(pkt_.count) * pkt_.index_size);
+    // Each attribute the vertex shader reads: from the lowest element to the highest.
+    uint32_t lo = UINT32_MAX, hi = 0;
+    for (uint32_t i : indices) {
+        if (i == restart) continue;
+        lo = std::min(lo, i);
+        hi = std::max(hi, i);
+    }
+    for (const auto& in : vs_->inputs) {
+        if (in.builtin != isa::Builtin::None) continue;
+        for (uint32_t k = 0; k < in.locations; ++k) {
+            const uint32_t a = in.location + k;
+            if (a >= kMaxAttribs || !(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) continue;
+            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
+                                  uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
+            const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
+            const uint64_t bytes = gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7);
+            const uint64_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
+            const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
+            const uint64_t first = divisor ? 0 : lo,
+                           last = divisor ? (pkt_.instances - 1) / divisor : hi;
+            if (first <= last) reads_.add(addr + first * stride, (last - first) * stride + bytes);
+        }
+    }
+    const uint64_t ua = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI])
+                                                                  << 32;
+    reads_.add(ua, regs[REG_UNIFORM_SIZE]);
+    for (uint32_t b = 0; b < kMaxUniformBlocks; ++b)
+        reads_.add(uint64_t(regs[ubo_reg(b, UBO_ADDR_LO)]) | uint64_t(regs[ubo_reg(b, UBO_ADDR_HI)])
+                                                                 << 32,
+                   regs[ubo_reg(b, UBO_SIZE)]);
+    tex_.bound_memory(reads_);
+    auto target = [&](const SurfaceDesc& sd) {
+        if (sd.valid()) writes_.add(sd.address, sd.layout().size_bytes());
+    };
+    target(targets_.color);
+    for (const auto& m : more_targets_.color) target(m);
+    target(targets_.depth);
+    target(targets_.stencil);
 }
 
 // A warp about to run `lanes` lanes of a geometry stage (or quads' pixels).
@@ -405,11 +455,11 @@ void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace*
     w.killed = 0;
     w.stats = {};
     w.trace = trace;
-    g_.tex_.set_trace(trace);
+    tex_.set_trace(trace);
 }
 
 void DrawRun::load_uniforms(isa::Warp& w) const {
-    const RegisterFile& regs = g_.regs_;
+    const RegisterFile& regs = regs_;
     const uint64_t uaddr = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI])
                                                                      << 32;
     const uint32_t ubytes = regs[REG_UNIFORM_SIZE];
@@ -427,7 +477,7 @@ void DrawRun::load_uniforms(isa::Warp& w) const {
 
 void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
                             const std::vector<std::pair<uint32_t, uint32_t>>& lanes) {
-    VertexStore& store = g_.vstore_;
+    VertexStore& store = vstore_;
     for (const auto& out : p.outputs) {
         for (size_t l = 0; l < lanes.size(); ++l) {
             const uint32_t id = lanes[l].second;
@@ -452,18 +502,13 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
     }
 }
 
-DrawRun::~DrawRun() {
-    g_.tex_.set_trace(nullptr);
-}
+DrawRun::~DrawRun() = default;
 
 uint32_t DrawRun::warp_width() const {
     return g_.cfg_.warp_width;
 }
 const gcs::SurfaceDesc& DrawRun::color_target(uint32_t t) const {
-    return t == 0 ? g_.targets_.color : g_.more_targets_.color.at(t - 1);
-}
-const RenderTargetsPkt& DrawRun::targets() const {
-    return g_.targets_;
+    return t == 0 ? targets_.color : more_targets_.color.at(t - 1);
 }
 
 void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
@@ -496,7 +541,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
         for (uint16_t r : out.regs) std::fill_n(w.reg(r), W, 0u);
     isa::run(vs, w);
     w.trace = nullptr;
-    g_.tex_.set_trace(nullptr);
+    tex_.set_trace(nullptr);
     ++c.vs_warps;
     c.vs_invocations += batch.lanes.size();
     g_.account_shader(w.stats, true, c);
@@ -520,27 +565,26 @@ size_t DrawRun::primitive(size_t k) {
     Counters& c = rec_.counters;
     ++c.c_invocations;
     std::vector<Quad> fresh;
-    const size_t prims_before = g_.prims_.size();
+    const size_t prims_before = prims_.size();
     if (p.count == 3) {
         tris_.clear();
         bool front = true;
-        g_.clipper_.triangle(g_.vstore_, p, vp_, ccw_front_, cull_, tris_, front);
+        clipper_.triangle(vstore_, p, vp_, ccw_front_, cull_, tris_, front);
         c.c_primitives += tris_.size();
-        for (const auto& t : tris_) g_.raster_.triangle(t, front, p.provoking, g_.prims_, fresh);
+        for (const auto& t : tris_) raster_.triangle(t, front, p.provoking, prims_, fresh);
     } else if (p.count == 2) {
         WindowVertex w[2];
-        if (g_.clipper_.line(g_.vstore_, p, vp_, w)) {
+        if (clipper_.line(vstore_, p, vp_, w)) {
             ++c.c_primitives;
-            g_.raster_.line(w[0], w[1], line_width_, p.provoking, g_.prims_, fresh);
+            raster_.line(w[0], w[1], line_width_, p.provoking, prims_, fresh);
         }
     } else {
         WindowVertex w;
-        if (g_.clipper_.point(g_.vstore_, p, vp_, w)) {
+        if (clipper_.point(vstore_, p, vp_, w)) {
             ++c.c_primitives;
-            const float size = last_geometry_->output(isa::Builtin::PointSize)
-                                   ? g_.vstore_.point_size(p.v[0])
-                                   : 1.0f;
-            g_.raster_.point(w, size, g_.prims_, fresh);
+            const float size =
+                last_geometry_->output(isa::Builtin::PointSize) ? vstore_.point_size(p.v[0]) : 1.0f;
+            raster_.point(w, size, prims_, fresh);
         }
     }
     (void)prims_before;
@@ -548,7 +592,7 @@ size_t DrawRun::primitive(size_t k) {
     early_pixels_.clear();
     size_t added = 0;
     for (Quad q : fresh) {
-        const RasterPrim& rp = g_.prims_[q.prim];
+        const RasterPrim& rp = prims_[q.prim];
         if (poly_offset_ && !rp.is_point) {
             const float off = po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) +
                               po_units_ * depth_r_;
@@ -564,7 +608,7 @@ size_t DrawRun::primitive(size_t k) {
                         zmax = std::max(zmax, z);
                     }
             // The hierarchical Z's tiles are 8x8 sample slots.
-            if (!g_.rop_.hiz_may_pass(q.x * int32_t(grid_.x), q.y * int32_t(grid_.y), zmin, zmax))
+            if (!rop_.hiz_may_pass(q.x * int32_t(grid_.x), q.y * int32_t(grid_.y), zmin, zmax))
                 continue;
         }
         if (early_z_ && tests_) {
@@ -576,8 +620,8 @@ size_t DrawRun::primitive(size_t k) {
                     const auto [sx, sy] = grid_.slot(x, y, s);
                     ++c.early_z_tests;
                     early_pixels_.emplace_back(sx, sy);
-                    if (!g_.rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s),
-                                               rp.front)) {
+                    if (!rop_.depth_stencil(sx, sy, samples_ == 1 ? q.z[k] : sample_z(q, k, s),
+                                            rp.front)) {
                         q.smask[k] &= uint8_t(~(1u << s));
                         ++c.early_z_kills;
                     }
@@ -594,13 +638,13 @@ size_t DrawRun::primitive(size_t k) {
 }
 
 const RasterStats& DrawRun::raster_stats() const {
-    return g_.raster_.stats();
+    return raster_.stats();
 }
 const RopCounters& DrawRun::rop_counters() const {
-    return g_.rop_.counters();
+    return rop_.counters();
 }
 const ClipStats& DrawRun::clip_stats() const {
-    return g_.clipper_.stats();
+    return clipper_.stats();
 }
 
 bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allowed) {
@@ -623,17 +667,17 @@ bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allow
 
 void DrawRun::finish() {
     Counters& c = rec_.counters;
-    const ClipStats& cs = g_.clipper_.stats();
+    const ClipStats& cs = clipper_.stats();
     c.c_clipped = cs.clipped;
     c.c_rejected = cs.rejected;
     c.c_culled = cs.culled;
-    const RasterStats& rst = g_.raster_.stats();
+    const RasterStats& rst = raster_.stats();
     c.rs_triangles = rst.triangles;
     c.rs_tiles = rst.tiles;
     c.rs_quads = rst.quads;
     c.rs_pixels = rst.pixels;
     c.rs_samples = rst.samples;
-    const RopCounters& rc = g_.rop_.counters();
+    const RopCounters& rc = rop_.counters();
     c.hiz_tests = rc.hiz_tests;
     c.hiz_rejects = rc.hiz_rejects;
     c.depth_pass = rc.depth_pass;
@@ -643,7 +687,7 @@ void DrawRun::finish() {
     c.stencil_fail = rc.stencil_fail;
     c.pixels_written = rc.pixels_written;
     c.pixels_blended = rc.blended;
-    const TextureCounters& tc = g_.tex_.counters();
+    const TextureCounters& tc = tex_.counters();
     c.tex_requests = tc.requests;
     c.tex_shadow_compares = tc.shadow_compares;
     c.tex_shadow_passes = tc.shadow_passes;

@@ -79,7 +79,7 @@ void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
     }
     isa::run(tcs, w);
     w.trace = nullptr;
-    g_.tex_.set_trace(nullptr);
+    tex_.set_trace(nullptr);
     ++c.tcs_warps;
     c.tcs_invocations += lanes;
     c.tcs_instructions += w.stats.warp_instructions.total();
@@ -105,7 +105,7 @@ DrawRun::TessWork DrawRun::tessellate(size_t pi) {
     const uint32_t W = g_.cfg_.warp_width;
     std::vector<uint32_t> ids(t.coords.size());
     for (size_t k = 0; k < t.coords.size(); ++k) {
-        ids[k] = gs_ ? tes_count_++ : g_.vstore_.add();
+        ids[k] = gs_ ? tes_count_++ : vstore_.add();
         // Clipping adds vertices to the store too (the timing model clips
         // while patches are still being tessellated), so ids have gaps.
         if (domain_coord_.size() <= ids[k]) domain_coord_.resize(size_t(ids[k]) + 1);
@@ -189,7 +189,7 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
         for (uint16_t r : out.regs) std::fill_n(w.reg(r), W, 0u);
     isa::run(tes, w);
     w.trace = nullptr;
-    g_.tex_.set_trace(nullptr);
+    tex_.set_trace(nullptr);
     ++c.tes_warps;
     c.tes_invocations += batch.lanes.size();
     c.tes_instructions += w.stats.warp_instructions.total();

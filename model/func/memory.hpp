@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <utility>
+#include <vector>
 
 namespace gpusim::func {
 
@@ -39,6 +41,30 @@ class GpuMemory {
 
   private:
     uint8_t* base_ = nullptr;
+};
+
+// Address ranges [first, second) of GPU memory: what a piece of work reads
+// or writes, for the ordering of work in flight together.
+class MemoryRanges {
+  public:
+    void add(uint64_t address, uint64_t bytes) {
+        if (bytes) r_.emplace_back(address, address + bytes);
+    }
+    bool overlaps(uint64_t address, uint64_t bytes) const {
+        for (const auto& [a, b] : r_)
+            if (address < b && a < address + bytes) return true;
+        return false;
+    }
+    bool overlaps(const MemoryRanges& o) const {
+        for (const auto& [a, b] : o.r_)
+            if (overlaps(a, b - a)) return true;
+        return false;
+    }
+    bool empty() const { return r_.empty(); }
+    const std::vector<std::pair<uint64_t, uint64_t>>& ranges() const { return r_; }
+
+  private:
+    std::vector<std::pair<uint64_t, uint64_t>> r_;
 };
 
 }  // namespace gpusim::func

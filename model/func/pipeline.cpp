@@ -41,12 +41,7 @@ const shader::NativeProgram& ProgramCache::get(const ProgramPkt& p) {
 }
 
 FunctionalGpu::FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames)
-    : cfg_(cfg),
-      frame_sink_(frames),
-      tex_(mem_, cfg.aniso),
-      rop_(mem_),
-      clipper_(cfg.guard_band),
-      raster_(cfg.subpixel_bits) {
+    : cfg_(cfg), frame_sink_(frames), tex_(mem_, cfg.aniso), rop_(mem_, hiz_) {
     if (cfg_.warp_width % 4 || cfg_.warp_width == 0 || cfg_.warp_width > isa::kMaxWarpWidth)
         fail("warp width {} must be a multiple of 4 up to {}", cfg_.warp_width, isa::kMaxWarpWidth);
     if (cfg_.subpixel_bits < 1 || cfg_.subpixel_bits > 12)

@@ -199,9 +199,18 @@ class DrawRun {
     const isa::Program& vertex_program() const { return *vs_; }
     const isa::Program& fragment_program() const { return *fs_; }
     bool early_z() const { return early_z_; }
+    // Depth or stencil tests can fail fragments; and they run in the ROP,
+    // after shading (not early).
+    bool tests_enabled() const { return tests_; }
+    bool late_tests() const { return tests_ && !early_z_; }
     uint32_t warp_width() const;
     Counters& counters() { return rec_.counters; }
-    const gcs::RenderTargetsPkt& targets() const;
+    const gcs::RenderTargetsPkt& targets() const { return targets_; }
+    // The memory the draw may read (index, vertex, uniform and texture
+    // data) and write (its render targets), for the ordering of draws in
+    // flight together with each other and with the packets after them.
+    const MemoryRanges& reads() const { return reads_; }
+    const MemoryRanges& writes() const { return writes_; }
 
   private:
     void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4],
@@ -215,12 +224,25 @@ class DrawRun {
                     const std::vector<std::pair<uint32_t, uint32_t>>& lanes,
                     std::vector<uint32_t>& rows);
     void setup_geometry();
+    void note_memory(const std::vector<uint32_t>& indices, uint32_t restart);
     void load_uniforms(isa::Warp& w) const;
     void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
 
     FunctionalGpu& g_;
     gcs::DrawPkt pkt_;
     DrawRecord rec_;
+    // The draw's own state, taken when it starts: draws in flight together
+    // each keep theirs while later packets change the GPU's.
+    gcs::RegisterFile regs_;
+    gcs::RenderTargetsPkt targets_;
+    gcs::MoreColorTargetsPkt more_targets_;
+    TextureUnit tex_;
+    Rop rop_;
+    Clipper clipper_;
+    Rasterizer raster_;
+    VertexStore vstore_;
+    std::vector<RasterPrim> prims_;
+    MemoryRanges reads_, writes_;
     const isa::Program* vs_ = nullptr;
     const isa::Program* fs_ = nullptr;
     const isa::Program* tcs_ = nullptr;
@@ -318,11 +340,8 @@ class FunctionalGpu : public gcs::PacketSink {
     gcs::RenderTargetsPkt targets_;
     gcs::MoreColorTargetsPkt more_targets_;
     TextureUnit tex_;
-    Rop rop_;
-    Clipper clipper_;
-    Rasterizer raster_;
-    VertexStore vstore_;
-    std::vector<RasterPrim> prims_;
+    HiZStore hiz_;
+    Rop rop_;  // clears
 
     std::vector<DrawRecord> draws_;
     std::vector<FrameRecord> frames_;

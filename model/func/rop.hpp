@@ -54,9 +54,19 @@ struct RopCounters {
     void add(const RopCounters& o);
 };
 
+// The hierarchical Z of every depth surface, by address: GPU state shared
+// by every draw's ROP state (a draw's ROP keeps its own blend, test and
+// target state; what it learns of a depth buffer is the GPU's).
+struct HiZTiles {
+    uint32_t tiles_x = 0, tiles_y = 0;
+    std::vector<float> zmin, zmax;
+    std::vector<uint8_t> dirty;
+};
+using HiZStore = std::unordered_map<uint64_t, HiZTiles>;
+
 class Rop {
   public:
-    explicit Rop(GpuMemory& mem) : mem_(mem) {}
+    Rop(GpuMemory& mem, HiZStore& hiz) : mem_(mem), hiz_(hiz) {}
 
     void set_state(const RopState& s);
     const RopState& state() const { return st_; }
@@ -89,11 +99,7 @@ class Rop {
     void reset_counters() { counters_ = {}; }
 
   private:
-    struct HiZ {
-        uint32_t tiles_x = 0, tiles_y = 0;
-        std::vector<float> zmin, zmax;
-        std::vector<uint8_t> dirty;
-    };
+    using HiZ = HiZTiles;
     HiZ* hiz();
     void refresh_tile(HiZ& h, uint32_t tx, uint32_t ty);
     RGBA blend(const RGBA& src, const RGBA& dst, gcs::Format f) const;
@@ -105,7 +111,7 @@ class Rop {
     uint8_t* stencil_ = nullptr;
     std::array<gcs::SurfaceLayout, gcs::kMaxColorTargets> color_layout_;
     gcs::SurfaceLayout depth_layout_, stencil_layout_;
-    std::unordered_map<uint64_t, HiZ> hiz_;
+    HiZStore& hiz_;
     HiZ* cur_hiz_ = nullptr;
     RopCounters counters_;
 };

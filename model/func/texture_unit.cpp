@@ -63,6 +63,14 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
     }
 }
 
+void TextureUnit::bound_memory(MemoryRanges& out) const {
+    for (const Bound& b : slots_)
+        if (b.valid)
+            for (const Level& lv : b.levels)
+                for (uint32_t f = 0; f < b.desc.faces; ++f)
+                    if (lv.address[f]) out.add(lv.address[f], lv.layout.size_bytes());
+}
+
 namespace {
 
 inline int32_t ifloor(float x) {

@@ -49,6 +49,8 @@ class TextureUnit final : public isa::TextureSampler {
 
     const TextureCounters& counters() const { return counters_; }
     void reset_counters() { counters_ = {}; }
+    // The memory of every level of every texture bound.
+    void bound_memory(MemoryRanges& out) const;
 
     // One lookup of a bound texture at (s, t[, r]) with a given LOD and
     // derivatives; exposed for tests.

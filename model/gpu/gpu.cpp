@@ -198,6 +198,10 @@ void Gpu::build() {
         }
     }
     rs_->progress.bind(*cp_);
+    pa_->retirement(*cp_);
+    rop_->order(*cp_);
+    t.edge("cp", "clip", "retirement: early tests after an earlier draw's late ones");
+    t.edge("rop", "cp", "a draw's first pixels (snapshots of the calls before it)");
     rop_->progress.bind(*cp_);
     t.edge("cores",
            fmt::format("clip, {}{}cp", ts_ ? "tessellator, " : "", gs_ ? "geometry, " : ""),

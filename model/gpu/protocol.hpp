@@ -20,6 +20,7 @@
 #include <tlm>
 
 #include <algorithm>
+#include <map>
 #include <ostream>
 #include <vector>
 
@@ -73,12 +74,38 @@ class DramSelect : public virtual sc_core::sc_interface {
 
 // ---- draws ------------------------------------------------------------------
 
-// A draw in flight: the functional work every block calls into.
+// A draw in flight: the functional work every block calls into (with the
+// draw's own registers, textures and targets: the state version the
+// command processor launched it with).
 struct DrawState {
     func::DrawRun* run = nullptr;
-    uint64_t index = 0;  // the draw's number in the run (unique)
+    uint64_t index = 0;  // the draw's number in the run (unique, growing in launch order)
     bool tessellated = false;
     bool geometry = false;  // the program has a geometry shader
+    // Primitive assembly starts the draw's early tests once this earlier
+    // draw (-1: none) has left the pipe: its ROP tests and writes the same
+    // depth or stencil buffer late, after shading.
+    int64_t depth_after = -1;
+    DrawBusy busy;  // per block, the busy cycles done for this draw
+    // The command processor's count of the draw's progress.
+    size_t batches = 0, batches_shaded = 0;
+    uint64_t warps_made = 0, warps_retired = 0;
+    bool rasterized = false;
+    bool complete() const {
+        return rasterized && warps_retired == warps_made && batches_shaded == batches;
+    }
+};
+
+// Which draws have left the pipe (the command processor retires draws in
+// order): primitive assembly's depth interlock waits on it. And the ROP's
+// word, before it writes a draw's first pixels, so that a snapshot of the
+// calls before that draw (`gpusim run --snapshot`) shows what they drew and
+// nothing of it, without the pipe draining for it.
+class DrawRetirement : public virtual sc_core::sc_interface {
+  public:
+    virtual bool retired(int64_t draw) const = 0;
+    virtual const sc_core::sc_event& retired_event() const = 0;
+    virtual void rop_starts(int64_t draw) = 0;
 };
 
 // Which batches of a draw are shaded, kept by a block that waits on their
@@ -113,6 +140,30 @@ class ShadedBatches {
     size_t prefix_ = 0;
 };
 
+// What a block keeps about each draw it follows, by draw: progress can
+// arrive for a later draw while the block still works on an earlier one
+// (draws overlap in the pipe). A block takes draws in order, so one it has
+// finished with is never followed again.
+template <typename Track>
+class DrawTracks {
+  public:
+    // The draw's record, and whether it was just made (for the block to
+    // fill); null once the block has finished with the draw.
+    std::pair<Track*, bool> of(const DrawState* d) {
+        if (int64_t(d->index) <= finished_) return {nullptr, false};
+        auto [it, made] = m_.try_emplace(d->index);
+        return {&it->second, made};
+    }
+    void finish(const DrawState* d) {
+        m_.erase(d->index);
+        finished_ = std::max(finished_, int64_t(d->index));
+    }
+
+  private:
+    std::map<uint64_t, Track> m_;
+    int64_t finished_ = -1;
+};
+
 struct DrawProgress {
     enum Kind : uint8_t {
         VertexBatchShaded,      // a core: vertex batch `index` left it
@@ -138,7 +189,10 @@ using ProgressListener = tlm::tlm_analysis_if<DrawProgress>;
 struct WarpJob {
     enum Kind : uint8_t { Vertex, Fragment, Control, Evaluation, Geometry, Stop } kind = Stop;
     DrawState* draw = nullptr;
-    size_t batch = 0;  // vertex and evaluation batch, control and geometry warp
+    // Vertex and evaluation batch, control and geometry warp; for a fragment
+    // warp, its place in the order the ROP retires warps in (the
+    // rasterizer's count of the warps it sent, over every draw).
+    size_t batch = 0;
     func::FragmentWarp* fragments = nullptr;  // fragment (the ROP deletes it)
 };
 inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) {
@@ -174,6 +228,7 @@ inline std::ostream& operator<<(std::ostream& o, const DrawJob&) {
 struct FragmentDone {
     DrawState* draw = nullptr;
     func::FragmentWarp* warp = nullptr;
+    uint64_t order = 0;  // WarpJob::batch
 };
 inline std::ostream& operator<<(std::ostream& o, const FragmentDone&) {
     return o << "shaded warp";

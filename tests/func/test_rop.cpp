@@ -16,7 +16,8 @@ namespace {
 
 struct Target {
     GpuMemory mem;
-    Rop rop{mem};
+    HiZStore hiz;
+    Rop rop{mem, hiz};
     RopState st;
     Target(gcs::Format color = gcs::Format::RGBA8, gcs::Format depth = gcs::Format::D24S8) {
         auto surf = [&](uint64_t at, gcs::Format f) {

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "func/png.hpp"
 #include "support/paths.hpp"
 #include "support/synthetic.hpp"
 
@@ -623,6 +624,138 @@ TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {
     EXPECT_NE(s["adaptive"][1]["reason"].get<std::string>().find("under the thresholds"),
               std::string::npos);
     EXPECT_EQ(s["frames"][1]["level"], "approximate");
+}
+
+// ---- draws in flight together (cp.draws_in_flight) ------------------------
+
+std::string in_flight(int n) {
+    return "--set cp.draws_in_flight=" + std::to_string(n);
+}
+
+std::string interlock_trace() {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    const std::string trace = (d / "interlock.trace").string();
+    write_interlock_scene(trace);
+    return trace;
+}
+
+// Overlapping draws changes when work happens, never what is drawn: the
+// same frames and functional counters at 1, 2 and 7 draws in flight, on a
+// render-to-texture chain, a tessellated scene, a geometry shader, many
+// small draws and the depth-interlock scene.
+TEST(Overlap, FramesAndCountersAreTheSameAtEveryDrawsInFlight) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    const std::string geometry = (d / "overlap_geometry.trace").string();
+    write_geometry_scene(geometry);
+    const std::vector<std::string> traces = {
+        (source_dir() / "traces/scenes/postprocess.trace").string(),
+        (source_dir() / "traces/scenes/tessellation-pn.trace").string(),
+        (source_dir() / "traces/glmark2/ideas-speed_duration.trace").string(), geometry,
+        interlock_trace()};
+    for (const auto& trace : traces) {
+        const std::string stem = fs::path(trace).stem().string();
+        const fs::path one = scratch("overlap_1_" + stem);
+        const auto r1 = run(trace, one, in_flight(1));
+        ASSERT_FALSE(r1.is_null()) << trace;
+        for (int n : {2, 7}) {
+            const fs::path out = scratch("overlap_" + std::to_string(n) + "_" + stem);
+            const auto rn = run(trace, out, in_flight(n));
+            ASSERT_FALSE(rn.is_null()) << trace;
+            EXPECT_EQ(r1.at("totals"), rn.at("totals")) << trace << " at " << n;
+            ASSERT_EQ(r1.at("frames").size(), rn.at("frames").size());
+            for (size_t f = 0; f < r1.at("frames").size(); ++f) {
+                EXPECT_EQ(r1["frames"][f]["counters"], rn["frames"][f]["counters"]) << trace;
+                EXPECT_EQ(slurp(one / "frames" / app_frame(f)),
+                          slurp(out / "frames" / app_frame(f)))
+                    << trace << " frame " << f << " at " << n << " draws in flight";
+            }
+        }
+    }
+}
+
+uint64_t draw_field(const nlohmann::json& d, const char* f) {
+    return d.at("timing").at(f).get<uint64_t>();
+}
+
+// glmark2's ideas scene draws 180 small meshes a frame, each a few hundred
+// cycles: with one draw in the pipe each pays the pipeline's fill and
+// drain. Four in flight hide most of it.
+TEST(Overlap, AFrameOfManySmallIndependentDrawsGetsFaster) {
+    const std::string trace = (source_dir() / "traces/glmark2/ideas-speed_duration.trace").string();
+    const auto r1 = run(trace, scratch("small_1"), in_flight(1));
+    const auto r4 = run(trace, scratch("small_4"), in_flight(4));
+    ASSERT_FALSE(r1.is_null());
+    ASSERT_FALSE(r4.is_null());
+    const auto& f1 = r1.at("frames").at(1);
+    const auto& f4 = r4.at("frames").at(1);
+    ASSERT_GT(f1.at("draws").size(), 100u);
+    EXPECT_LT(double(frame_cycles(r4, 1)), 0.6 * double(frame_cycles(r1, 1)));
+    // At 1 a draw's span is the time it added; at 4 spans overlap, the
+    // time each added sums to no more than the frame, and each block's
+    // busy cycles, charged draw by draw, sum to the frame's.
+    uint64_t span = 0, own = 0;
+    for (const auto& dr : f1.at("draws"))
+        EXPECT_EQ(draw_field(dr, "core_cycles"), draw_field(dr, "own_core_cycles"));
+    for (const auto& dr : f4.at("draws")) {
+        span += draw_field(dr, "core_cycles");
+        own += draw_field(dr, "own_core_cycles");
+        EXPECT_LE(draw_field(dr, "own_core_cycles"), draw_field(dr, "core_cycles"));
+    }
+    EXPECT_GT(span, frame_cycles(r4, 1));
+    EXPECT_LE(own, frame_cycles(r4, 1));
+    for (const char* b : {"raster", "rop", "vertex_fetch", "clip"}) {
+        uint64_t busy = 0;
+        for (const auto& dr : f4.at("draws"))
+            busy += dr.at("timing").at("blocks").at(b).at("busy").get<uint64_t>();
+        EXPECT_EQ(busy, f4.at("timing").at("blocks").at(b).at("busy").get<uint64_t>()) << b;
+    }
+}
+
+// GL 4.6 §2.1: commands are processed in the order received, and each
+// takes effect before the next. The post-processing passes each sample the
+// target the pass before wrote, so none may start before that pass has
+// left the pipe (its span is then all its own); the interlock scene's
+// second draw tests early against depth the first writes late, so its
+// early tests wait (clip's interlock stall) and fail where the first drew,
+// as in order: red odd columns and green even ones in the bottom half.
+TEST(Overlap, DrawsThatDependOnEachOtherAreNotReordered) {
+    const auto pp = run((source_dir() / "traces/scenes/postprocess.trace").string(),
+                        scratch("dep_pp"), in_flight(4));
+    ASSERT_FALSE(pp.is_null());
+    size_t passes = 0;
+    for (const auto& dr : pp.at("frames").at(1).at("draws"))
+        if (dr.at("program").get<uint32_t>() != 1) {
+            ++passes;
+            EXPECT_EQ(draw_field(dr, "core_cycles"), draw_field(dr, "own_core_cycles"))
+                << "pass at call " << dr.at("call");
+        }
+    EXPECT_EQ(passes, 4u);
+
+    const std::string trace = interlock_trace();
+    const fs::path o1 = scratch("dep_interlock_1"), o4 = scratch("dep_interlock_4");
+    const auto r1 = run(trace, o1, in_flight(1));
+    const auto r4 = run(trace, o4, in_flight(4));
+    ASSERT_FALSE(r1.is_null());
+    ASSERT_FALSE(r4.is_null());
+    auto interlock = [](const nlohmann::json& r) {
+        return r.at("timing").at("blocks").at("clip").at("stall").at("interlock").get<uint64_t>();
+    };
+    EXPECT_EQ(interlock(r1), 0u);
+    EXPECT_GT(interlock(r4), 0u);
+    const func::Image img = func::read_png((o4 / "frames" / app_frame(1)).string());
+    ASSERT_EQ(img.width, 128u);
+    for (uint32_t y = 64; y < 128; ++y)  // rows top to bottom: the bottom half
+        for (uint32_t x = 0; x < 128; ++x) {
+            const uint8_t* p = &img.rgb[(size_t(y) * img.width + x) * 3];
+            const bool red = x % 2 == 1;
+            ASSERT_TRUE(p[0] == (red ? 255 : 0) && p[1] == (red ? 0 : 255) && p[2] == 0)
+                << "pixel " << x << "," << y;
+        }
+    const uint8_t* top = &img.rgb[(size_t(10) * img.width + 10) * 3];
+    EXPECT_EQ(top[2], 255) << "the tiles draw over the top half";
+    EXPECT_LT(frame_cycles(r4, 1), frame_cycles(r1, 1));
 }
 
 INSTANTIATE_TEST_SUITE_P(Committed, PresetFrames, ::testing::ValuesIn(committed_traces()),

@@ -1,6 +1,7 @@
 # The committed suite's regression goldens: `gpusim regress` runs every
 # capture in traces/manifest.tsv at the default config and the approximate
-# level, plus two runs at the detailed level, and compares each frame's
+# level (and again with one draw in the pipe at a time), plus two runs at
+# the detailed level, and compares each frame's
 # pixels, its Mesa verdict, its cycles and DRAM bytes, and every block's busy
 # cycles with suite.golden.json. After a deliberate model change:
 #   ./build/gpusim regress --update     (and commit the new goldens)
@@ -14,6 +15,14 @@ runs:
   - suite: traces/manifest.tsv
     config: default
     fidelity: approximate
+  # One draw in the pipe at a time (the command processor before
+  # cp.draws_in_flight): these goldens are the ones from before draws
+  # overlapped, unchanged.
+  - suite: traces/manifest.tsv
+    config: default
+    fidelity: approximate
+    set: [cp.draws_in_flight=1]
+    name: in-order
   - trace: traces/glmark2/terrain.trace
     reference: traces/glmark2/terrain
     fidelity: detailed

@@ -56,22 +56,26 @@ class SyntheticTrace {
         call("glUseProgram", {Calls::u(3)});
     }
 
-    void program(const std::string& fs) {
+    // Program `id` (default 3, with shaders 1 and 2; others use shaders
+    // 10 id + 1 and 10 id + 2) from a fragment shader and a pass-through
+    // vertex shader of attribute 0.
+    void program(const std::string& fs, uint32_t id = 3) {
         const std::string vs =
             "attribute vec2 pos;\nvarying vec2 uv;\n"
             "void main() { uv = pos * 0.5 + 0.5; gl_Position = vec4(pos, 0.0, 1.0); }\n";
-        call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(1));
-        call("glShaderSource", {Calls::u(1), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
-        call("glCompileShader", {Calls::u(1)});
-        call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(2));
-        call("glShaderSource", {Calls::u(2), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
-        call("glCompileShader", {Calls::u(2)});
-        call("glCreateProgram", {}, Calls::u(3));
-        call("glAttachShader", {Calls::u(3), Calls::u(1)});
-        call("glAttachShader", {Calls::u(3), Calls::u(2)});
-        call("glBindAttribLocation", {Calls::u(3), Calls::u(0), Calls::s("pos")});
-        call("glLinkProgram", {Calls::u(3)});
-        call("glUseProgram", {Calls::u(3)});
+        const uint32_t v = id == 3 ? 1 : 10 * id + 1, f = v + 1;
+        call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(v));
+        call("glShaderSource", {Calls::u(v), Calls::i(1), Calls::arr(Calls::s(vs)), Calls::null()});
+        call("glCompileShader", {Calls::u(v)});
+        call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(f));
+        call("glShaderSource", {Calls::u(f), Calls::i(1), Calls::arr(Calls::s(fs)), Calls::null()});
+        call("glCompileShader", {Calls::u(f)});
+        call("glCreateProgram", {}, Calls::u(id));
+        call("glAttachShader", {Calls::u(id), Calls::u(v)});
+        call("glAttachShader", {Calls::u(id), Calls::u(f)});
+        call("glBindAttribLocation", {Calls::u(id), Calls::u(0), Calls::s("pos")});
+        call("glLinkProgram", {Calls::u(id)});
+        call("glUseProgram", {Calls::u(id)});
     }
 
     // An RGBA8 texture of pseudo-random texels (so nothing compresses or repeats).
@@ -331,6 +335,52 @@ inline void write_latency_scene(const std::string& path, uint32_t frames = 3) {
     t.texture(1024, GL_NEAREST, GL_NEAREST, false);
     t.quad();
     for (uint32_t f = 0; f < frames; ++f) t.frame();
+    t.close();
+}
+
+// Two draws whose order only the depth buffer keeps: both cover the window
+// at depth 0.5 with GL_LESS. The first (red) discards every even column, so
+// its depth tests and writes run late, in the ROP; the second (green) tests
+// early. In order, green fails where red wrote (0.5 is not less than 0.5):
+// red odd columns, green even ones. Had green's early tests run before
+// red's late writes, green would pass everywhere and cover the red. Then
+// many small independent draws: 32 blue tiles of 16x16 pixels over the top
+// half, in front (depth 0.25).
+inline void write_interlock_scene(const std::string& path, uint32_t frames = 2) {
+    SyntheticTrace t(path, 128, 128);
+    t.program(
+        "precision mediump float;\n"
+        "void main() {\n  if (mod(floor(gl_FragCoord.x), 2.0) == 0.0) discard;\n"
+        "  gl_FragColor = vec4(1.0, 0.0, 0.0, 1.0);\n}\n",
+        4);
+    t.program(
+        "precision mediump float;\nvoid main() { gl_FragColor = vec4(0.0, 1.0, 0.0, 1.0); }\n", 5);
+    t.program({{GL_VERTEX_SHADER,
+                "attribute vec2 pos;\nuniform vec2 at;\n"
+                "void main() { gl_Position = vec4(at + (pos * 0.5 + 0.5) * 0.25, -0.5, 1.0); }\n"},
+               {GL_FRAGMENT_SHADER,
+                "precision mediump float;\n"
+                "void main() { gl_FragColor = vec4(0.0, 0.0, 1.0, 1.0); }\n"}});
+    t.call("glGetUniformLocation", {Calls::u(3), Calls::s("at")}, Calls::i(0));
+    t.quad();
+    t.call("glEnable", {Calls::u(GL_DEPTH_TEST)});
+    t.call("glDepthFunc", {Calls::u(GL_LESS)});
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.call("glClearColor", {Calls::f(0), Calls::f(0), Calls::f(0), Calls::f(1)});
+        t.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)});
+        t.call("glUseProgram", {Calls::u(4)});
+        t.draw();
+        t.call("glUseProgram", {Calls::u(5)});
+        t.draw();
+        t.call("glUseProgram", {Calls::u(3)});
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 8; ++x) {
+                t.call("glUniform2f", {Calls::i(0), Calls::f(-1.0f + 0.25f * float(x)),
+                                       Calls::f(0.25f * float(y))});
+                t.draw();
+            }
+        t.swap();
+    }
     t.close();
 }
 

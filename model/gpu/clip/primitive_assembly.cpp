@@ -11,6 +11,7 @@ PrimitiveAssembly::PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx,
       in("in"),
       out("out"),
       progress("progress"),
+      retirement("retirement"),
       ctx_(ctx),
       per_prim_(1.0 / p.primitives_per_clock),
       line_shift_(uint32_t(std::countr_zero(p.line_bytes))) {
@@ -19,48 +20,51 @@ PrimitiveAssembly::PrimitiveAssembly(sc_core::sc_module_name n, Context& ctx,
     SC_THREAD(run);
 }
 
-void PrimitiveAssembly::follow(DrawState* d) {
-    // Draws are told apart by index: a new draw's state may sit where the last one's did.
-    if (following_ == int64_t(d->index)) return;
-    following_ = int64_t(d->index);
-    vertices_.reset();
-    for (const auto& b : d->run->vertex_batches()) vertices_.add(b.max_id);
-    domain_.reset();
-    tess_done_ = false;
-    geometry_shaded_.clear();
-    geometry_warps_ = SIZE_MAX;
+PrimitiveAssembly::Track* PrimitiveAssembly::follow(DrawState* d) {
+    auto [t, made] = tracks_.of(d);
+    if (made)
+        for (const auto& b : d->run->vertex_batches()) t->vertices.add(b.max_id);
+    return t;
 }
 
 void PrimitiveAssembly::write(const DrawProgress& p) {
     switch (p.kind) {
         case DrawProgress::VertexBatchShaded:
-            follow(p.draw);
-            vertices_.done(p.index);
+        case DrawProgress::EvaluationBatchShaded:
+        case DrawProgress::DomainBatchesMade:
+        case DrawProgress::TessellationDone:
+        case DrawProgress::GeometryWarpShaded:
+        case DrawProgress::GeometryDone:
+            break;
+        case DrawProgress::TessellatorProgress:
+            progress_.notify(sc_core::SC_ZERO_TIME);
+            return;
+        default:
+            return;
+    }
+    Track* t = follow(p.draw);
+    if (!t) return;
+    switch (p.kind) {
+        case DrawProgress::VertexBatchShaded:
+            t->vertices.done(p.index);
             break;
         case DrawProgress::EvaluationBatchShaded:
-            follow(p.draw);
-            domain_.done(p.index);
+            t->domain.done(p.index);
             break;
         case DrawProgress::DomainBatchesMade:
             // Known before they reach the cores; nothing to wake for yet.
-            follow(p.draw);
-            for (size_t b = domain_.size(); b < p.index; ++b)
-                domain_.add(p.draw->run->domain_batches()[b].max_id);
+            for (size_t b = t->domain.size(); b < p.index; ++b)
+                t->domain.add(p.draw->run->domain_batches()[b].max_id);
             return;
-        case DrawProgress::TessellatorProgress:
-            break;
         case DrawProgress::TessellationDone:
-            follow(p.draw);
-            tess_done_ = true;
+            t->tess_done = true;
             break;
         case DrawProgress::GeometryWarpShaded:
-            follow(p.draw);
-            if (geometry_shaded_.size() <= p.index) geometry_shaded_.resize(p.index + 1, 0);
-            geometry_shaded_[p.index] = 1;
+            if (t->geometry_shaded.size() <= p.index) t->geometry_shaded.resize(p.index + 1, 0);
+            t->geometry_shaded[p.index] = 1;
             break;
         case DrawProgress::GeometryDone:
-            follow(p.draw);
-            geometry_warps_ = p.index;
+            t->geometry_warps = p.index;
             break;
         default:
             return;
@@ -74,9 +78,14 @@ void PrimitiveAssembly::run() {
         for (;;) {
             DrawJob job = in.read();
             DrawState& d = *job.draw;
-            follow(&d);
+            Track& tr = *follow(&d);
             func::DrawRun& run = *d.run;
             const SurfaceLines depth(run.targets().depth, line_shift_);
+            if (d.depth_after >= 0 && !retirement->retired(d.depth_after)) {
+                const Tick t0 = now_tick();
+                while (!retirement->retired(d.depth_after)) wait(retirement->retired_event());
+                time_.stall(ClipStall::Interlock) += clk.cycle_of(now_tick() - t0);
+            }
             double owed = 0;
             for (size_t k = 0;; ++k) {
                 // A geometry shader's primitives: each warp's, in order, once
@@ -85,21 +94,21 @@ void PrimitiveAssembly::run() {
                     const Tick t0 = now_tick();
                     while (k >= run.num_primitives()) {
                         const size_t r = run.geometry_released();
-                        if (r < geometry_shaded_.size() && geometry_shaded_[r]) {
+                        if (r < tr.geometry_shaded.size() && tr.geometry_shaded[r]) {
                             run.release_geometry(r);
                             progress.write({DrawProgress::GeometryWarpsTaken, &d, r + 1});
                             continue;
                         }
-                        if (r >= geometry_warps_) break;
+                        if (r >= tr.geometry_warps) break;
                         wait(progress_);
                     }
                     time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
                 }
                 // A tessellated draw's primitives appear as the tessellator
                 // makes them; their vertices come from evaluation batches.
-                if (d.tessellated && !d.geometry && k >= run.num_primitives() && !tess_done_) {
+                if (d.tessellated && !d.geometry && k >= run.num_primitives() && !tr.tess_done) {
                     const Tick t0 = now_tick();
-                    while (k >= run.num_primitives() && !tess_done_) wait(progress_);
+                    while (k >= run.num_primitives() && !tr.tess_done) wait(progress_);
                     time_.stall(ClipStall::Vertex) += clk.cycle_of(now_tick() - t0);
                 }
                 if (k >= run.num_primitives()) break;
@@ -107,8 +116,8 @@ void PrimitiveAssembly::run() {
                 const uint32_t need = run.primitive_needs(k);
                 auto ready = [&] {
                     return d.geometry      ? true
-                           : d.tessellated ? domain_.ready(need)
-                                           : vertices_.ready(need);
+                           : d.tessellated ? tr.domain.ready(need)
+                                           : tr.vertices.ready(need);
                 };
                 if (!ready()) {
                     const Tick t0 = now_tick();
@@ -143,7 +152,7 @@ void PrimitiveAssembly::run() {
                 const uint64_t cycles = uint64_t(owed);
                 owed -= double(cycles);
                 if (cycles) {
-                    ctx_.busy(time_, now_tick(), cycles);
+                    ctx_.busy(time_, now_tick(), cycles, &d.busy);
                     wait(to_time(cycles * clk.period));
                 }
                 if (out->num_free() == 0) {
@@ -157,6 +166,7 @@ void PrimitiveAssembly::run() {
             PrimWork end;
             end.end = true;
             end.draw = &d;
+            tracks_.finish(&d);
             out->write(std::move(end));
         }
     });

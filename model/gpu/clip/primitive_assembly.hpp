@@ -11,7 +11,8 @@
 
 namespace gpusim::gpu {
 
-GPUSIM_STALLS(ClipStall, Vertex, Output)
+// Interlock: an earlier draw's late depth or stencil tests (DrawState::depth_after).
+GPUSIM_STALLS(ClipStall, Vertex, Output, Interlock)
 
 class PrimitiveAssembly : public sc_core::sc_module, public ProgressListener {
   public:
@@ -23,22 +24,26 @@ class PrimitiveAssembly : public sc_core::sc_module, public ProgressListener {
     // taken (for their back-pressure).
     ProgressPort progress;
 
+    // Which draws have left the pipe (the command processor).
+    sc_core::sc_port<DrawRetirement> retirement;
     // Shaded vertex and evaluation batches, and the tessellator's progress.
     void write(const DrawProgress& p) override;
     const BlockTime<ClipStall>& time() const { return time_; }
 
   private:
     void run();
-    void follow(DrawState* d);  // the draw whose batches it tracks
+    struct Track {
+        ShadedBatches vertices, domain;
+        bool tess_done = false;
+        // Geometry warps shaded, and their number once the front end has sent all.
+        std::vector<uint8_t> geometry_shaded;
+        size_t geometry_warps = SIZE_MAX;
+    };
+    Track* follow(DrawState* d);  // the draw's batches and progress (null: done with it)
     Context& ctx_;
     double per_prim_;
     uint32_t line_shift_;
-    int64_t following_ = -1;  // the draw's index
-    ShadedBatches vertices_, domain_;
-    bool tess_done_ = false;
-    // Geometry warps shaded, and their number once the front end has sent all.
-    std::vector<uint8_t> geometry_shaded_;
-    size_t geometry_warps_ = SIZE_MAX;
+    DrawTracks<Track> tracks_;
     sc_core::sc_event progress_;
     BlockTime<ClipStall> time_;  // busy: assembling, clipping and culling
 };

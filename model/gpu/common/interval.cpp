@@ -31,7 +31,11 @@ Interval combine(const Interval& a, const Snapshot& extra, Tick extra_span) {
 Interval scaled(const Interval& rep, double k) {
     Interval out;
     out.start = 0;
-    out.end = Tick(double(rep.end - rep.start) * k + 0.5);
+    // A draw stands for the time it added to its frame, not its span
+    // (which overlaps its neighbours' when draws overlap).
+    const Tick span = rep.own ? rep.own : rep.end - rep.start;
+    out.end = Tick(double(span) * k + 0.5);
+    out.own = rep.own ? out.end : 0;
     out.before.assign(rep.after.size(), 0);
     out.after.resize(rep.after.size());
     for (size_t i = 0; i < rep.after.size(); ++i)

@@ -24,6 +24,11 @@ struct Interval {
     Level level = Level::Detailed;
     int64_t from = -1;   // an estimated stretch: its representative (draw or frame)
     double scale = 1.0;  // an estimated draw: its work over its representative's
+    // A simulated draw: the time it added to its frame, from the previous
+    // draw's retirement (or its own launch, if later) to its retirement.
+    // With draws overlapping in the pipe (cp.draws_in_flight > 1) spans
+    // overlap and this is less than end - start; at 1 it is equal.
+    Tick own = 0;
 
     bool simulated() const { return !after.empty(); }
     uint64_t operator[](const Counter& c) const { return c.delta(before, after); }

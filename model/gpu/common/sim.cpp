@@ -27,14 +27,22 @@ void EventQueue::fire() {
     if (!heap_.empty()) ev_.notify(to_time(heap_.top().t - n));
 }
 
-void Context::busy(Block& b, Tick start, uint64_t cycles) {
+void Context::charge(DrawBusy& draw, Block& b, uint64_t cycles) {
+    b.per_draw = true;
+    if (draw.size() <= b.id) draw.resize(b.id + 1, 0);
+    draw[b.id] += cycles;
+}
+
+void Context::busy(Block& b, Tick start, uint64_t cycles, DrawBusy* draw) {
     b.busy += cycles;
+    if (draw) charge(*draw, b, cycles);
     if (batches.on && cycles) batches.add(&b, start, start + cycles * b.clock->period, cycles);
 }
 
 Block& Context::add_block(const std::string& name, const Clock& clk, const std::string& what,
                           const std::vector<std::string>& causes) {
     Block b;
+    b.id = uint32_t(blocks.size());
     b.name = name;
     b.clock = &clk;
     b.busy = stats.add(name + ".busy", "cycles", "cycles " + what);

@@ -123,15 +123,23 @@ struct BatchSpans {
     }
 };
 
+// Busy cycles charged to one draw, per block (by Block::id): with draws
+// overlapping in the pipe, a block's busy time over a draw's span is partly
+// other draws'; what each block did for the draw is counted here.
+using DrawBusy = std::vector<uint64_t>;
+
 struct Context {
     Clock core, mem;
     BatchSpans batches;
-    // Charges `cycles` of busy time to a block for work starting at `start`.
-    void busy(Block& b, Tick start, uint64_t cycles);
+    // Charges `cycles` of busy time to a block for work starting at `start`,
+    // done for a draw when `draw` is given (the block then counts per draw).
+    void busy(Block& b, Tick start, uint64_t cycles, DrawBusy* draw = nullptr);
     template <typename Cause>
-    void busy(BlockTime<Cause>& b, Tick start, uint64_t cycles) {
-        busy(b.block(), start, cycles);
+    void busy(BlockTime<Cause>& b, Tick start, uint64_t cycles, DrawBusy* draw = nullptr) {
+        busy(b.block(), start, cycles, draw);
     }
+    // Counts `cycles` of the block's busy time as the draw's.
+    static void charge(DrawBusy& draw, Block& b, uint64_t cycles);
     EventQueue* events = nullptr;
     Stats stats;
     std::deque<Block> blocks;  // in the order they were built

@@ -107,6 +107,7 @@ struct Clock;
 // A hardware block's time in its clock's cycles: busy, stalled by cause,
 // idle (the rest of the stretch). The report's utilisation and bottleneck.
 struct Block {
+    uint32_t id = 0;  // its place in the Context's blocks
     std::string name;
     std::string group;   // the report averages like blocks (every core's is "shader")
     bool cache = false;  // a cache's port: never the bottleneck
@@ -114,6 +115,7 @@ struct Block {
     Counter busy;
     std::vector<std::string> causes;
     std::vector<Counter> stalls;  // per cause
+    bool per_draw = false;        // its busy cycles are charged to draws (Context::busy)
 };
 
 // A block's time with its causes as its own enum.

@@ -40,11 +40,14 @@ CommandProcessor::CommandProcessor(sc_core::sc_module_name n, Context& ctx,
       prefetch_(p.prefetch_lines),
       shift_(uint32_t(std::countr_zero(p.line_bytes))),
       cores_(cores),
+      max_in_flight_(std::max(1u, p.draws_in_flight)),
       st_{Counter(), ctx.block<CpStall>(basename(), ctx.core, "decoding packets")},
       copy_(ctx, copy, memory) {
     st_.packets = ctx.stats.add(std::string(basename()) + ".packets", "packets", "packets decoded");
     SC_HAS_PROCESS(CommandProcessor);
     SC_THREAD(run);
+    set_stack_size(kThreadStack);
+    SC_THREAD(retire_loop);
     set_stack_size(kThreadStack);
 }
 
@@ -53,29 +56,102 @@ void CommandProcessor::mem_response(uint64_t line, Tick) {
     fetch_ev_.notify(sc_core::SC_ZERO_TIME);
 }
 
-bool CommandProcessor::draw_complete() const {
-    return rasterized_ && warps_retired_ == warps_made_ && batches_shaded_ == batches_;
-}
-
 void CommandProcessor::write(const DrawProgress& p) {
+    DrawState& d = *p.draw;
     switch (p.kind) {
         case DrawProgress::VertexBatchShaded:
-            ++batches_shaded_;
+            ++d.batches_shaded;
             break;
         case DrawProgress::ControlWarpShaded:
         case DrawProgress::EvaluationBatchShaded:
             break;
         case DrawProgress::Rasterized:
-            rasterized_ = true;
-            warps_made_ = p.index;
+            d.rasterized = true;
+            d.warps_made = p.index;
             break;
         case DrawProgress::FragmentWarpRetired:
-            ++warps_retired_;
+            ++d.warps_retired;
             break;
         default:
             return;
     }
-    if (draw_complete()) draw_done_.notify(sc_core::SC_ZERO_TIME);
+    if (d.complete()) draw_done_.notify(sc_core::SC_ZERO_TIME);
+}
+
+void CommandProcessor::retire_complete() {
+    while (!flight_.empty() && flight_.front()->state.complete()) {
+        std::unique_ptr<Flight> fl = std::move(flight_.front());
+        flight_.pop_front();
+        fl->run->finish();
+        Interval& iv = fl->iv;
+        iv.end = now_tick();
+        iv.own = iv.end - std::max(iv.start, last_retired_at_);
+        last_retired_at_ = iv.end;
+        iv.after = ctx_.stats.snapshot();
+        if (!flight_.empty()) {
+            // The next draw's statistics run from here (see the header).
+            Flight& next = *flight_.front();
+            next.iv.before = iv.after;
+        }
+        // The blocks that work per draw: what they did for this one.
+        for (const Block& b : ctx_.blocks)
+            if (b.per_draw)
+                iv.after[b.busy.index()] =
+                    iv.before[b.busy.index()] +
+                    (b.id < fl->state.busy.size() ? fl->state.busy[b.id] : 0);
+        (fl->model == DramModel::Detailed ? frame_detailed_ : frame_approximate_) = true;
+        policy_.observe(fl->info, f_.draws().back(), iv, fl->model);
+        draws_[fl->state.index] = std::move(iv);
+        retired_upto_ = int64_t(fl->state.index);
+        retired_ev_.notify(sc_core::SC_ZERO_TIME);
+        take_snapshots(retired_upto_);
+        if (flight_.empty()) dram->select(policy_.between_draws());
+    }
+}
+
+void CommandProcessor::take_snapshots(int64_t draw) {
+    while (!snapshots_.empty() && snapshots_.front().first <= draw) {
+        f_.execute(snapshots_.front().second);
+        snapshots_.pop_front();
+    }
+}
+
+// Draws that complete while the decoding thread is busy elsewhere retire
+// when they complete.
+void CommandProcessor::retire_loop() {
+    ctx_.guard([&] {
+        for (;;) {
+            wait(draw_done_);
+            if (!main_waiting_) retire_complete();
+        }
+    });
+}
+
+void CommandProcessor::drain() {
+    if (!flight_.empty()) wait_draws([&] { return flight_.empty(); }, CpStall::Order);
+}
+
+void CommandProcessor::wait_draws(const std::function<bool()>& done, CpStall why) {
+    const Tick t0 = now_tick();
+    main_waiting_ = true;
+    for (;;) {
+        retire_complete();
+        if (done()) break;
+        wait(draw_done_);
+    }
+    main_waiting_ = false;
+    st_.time.stall(why) += ctx_.core.cycle_of(now_tick() - t0);
+}
+
+void CommandProcessor::order_write(uint64_t address, uint64_t bytes) {
+    auto clear = [&] {
+        for (const auto& fl : flight_)
+            if (fl->run->reads().overlaps(address, bytes) ||
+                fl->run->writes().overlaps(address, bytes))
+                return false;
+        return true;
+    };
+    if (!clear()) wait_draws(clear, CpStall::Order);
 }
 
 // Waits until the command buffer's bytes [0, end) have arrived, keeping
@@ -117,30 +193,59 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
     const DrawInfo info{draw_key(pkt, f.registers(), f.render_targets()), draws_.size()};
     const DrawChoice choice = policy_.choose(info);
     if (choice.estimate) {
-        // Run functionally; its figures are its representative's, scaled by the work.
+        // Run functionally (after the draws before it); its figures are its
+        // representative's, scaled by the work.
+        drain();
         f.packet(gcs::Packet(pkt));
         Interval iv = policy_.estimate(info, f.draws().back());
         add_extra(iv);
         draws_.push_back(std::move(iv));
         return;
     }
+    auto fl = std::make_unique<Flight>();
+    fl->run = std::make_unique<func::DrawRun>(f, pkt);
+    fl->info = info;
+    fl->model = choice.model;
+    func::DrawRun& run = *fl->run;
+    // Render to texture, either way round; a DRAM model other than the one
+    // the draws in flight run at.
+    auto ordered = [&] {
+        for (const auto& o : flight_)
+            if (o->model != choice.model || o->run->writes().overlaps(run.reads()) ||
+                o->run->reads().overlaps(run.writes()))
+                return false;
+        return true;
+    };
+    if (!ordered()) wait_draws(ordered, CpStall::Order);
     dram->select(choice.model);
     charge(draw_cycles_);
-    Interval iv;
+    Interval& iv = fl->iv;
     iv.start = now_tick();
-    iv.before = ctx_.stats.snapshot();
+    if (flight_.empty()) iv.before = ctx_.stats.snapshot();
     iv.level = choice.model == DramModel::Detailed ? Level::Detailed : Level::Approximate;
-    func::DrawRun run(f, pkt);
-    DrawState d;
+    DrawState& d = fl->state;
     d.run = &run;
     d.index = draws_.size();
     d.tessellated = run.tessellated();
     d.geometry = run.has_geometry();
-    draw_ = int64_t(d.index);
-    batches_ = run.vertex_batches().size();
-    batches_shaded_ = 0;
-    warps_retired_ = warps_made_ = 0;
-    rasterized_ = false;
+    d.busy.assign(ctx_.blocks.size(), 0);
+    d.batches = run.vertex_batches().size();
+    // The depth interlock: the latest draw in flight that tests this
+    // draw's depth or stencil buffer after shading.
+    if (run.tests_enabled())
+        for (auto it = flight_.rbegin(); it != flight_.rend(); ++it) {
+            const func::DrawRun& o = *(*it)->run;
+            const auto& a = o.targets();
+            const auto& b = run.targets();
+            const bool shared = (a.depth.valid() && a.depth.address == b.depth.address) ||
+                                (a.stencil.valid() && a.stencil.address == b.stencil.address);
+            if (shared && o.late_tests()) {
+                d.depth_after = int64_t((*it)->state.index);
+                break;
+            }
+        }
+    draws_.emplace_back();
+    flight_.push_back(std::move(fl));
     // Each core's constant cache loads the uniform block.
     const auto& regs = f.registers();
     const uint64_t ua =
@@ -168,16 +273,8 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
     }
     to_vertex_fetch->write({&d});
     to_clip->write({&d});
-    const Tick t0 = now_tick();
-    while (!draw_complete()) wait(draw_done_);
-    st_.time.stall(CpStall::Draw) += ctx_.core.cycle_of(now_tick() - t0);
-    run.finish();
-    iv.end = now_tick();
-    iv.after = ctx_.stats.snapshot();
-    (choice.model == DramModel::Detailed ? frame_detailed_ : frame_approximate_) = true;
-    policy_.observe(info, f.draws().back(), iv, choice.model);
-    draws_.push_back(std::move(iv));
-    dram->select(policy_.between_draws());
+    if (flight_.size() >= max_in_flight_)
+        wait_draws([&] { return flight_.size() < max_in_flight_; }, CpStall::Draw);
 }
 
 void CommandProcessor::add_extra(const Interval& iv) {
@@ -211,6 +308,7 @@ void CommandProcessor::end_frame() {
 
 // A packet of a frame that frame sampling leaves out: it runs functionally.
 void CommandProcessor::skip(gcs::Packet&& p, int64_t rep) {
+    drain();
     const bool present = std::holds_alternative<gcs::PresentPkt>(p);
     const bool is_draw = std::holds_alternative<gcs::DrawPkt>(p);
     f_.packet(std::move(p));
@@ -238,6 +336,7 @@ void CommandProcessor::execute(const gcs::Packet& p) {
             if constexpr (std::is_same_v<T, gcs::DrawPkt>) {
                 draw(x);
             } else if constexpr (std::is_same_v<T, gcs::WriteMemPkt>) {
+                order_write(x.address, x.data.size());
                 f.execute(p);
                 if (!x.data.empty())
                     for (uint64_t l = x.address >> shift_;
@@ -245,10 +344,23 @@ void CommandProcessor::execute(const gcs::Packet& p) {
                         wr.push_back(l);
                 st_.time.stall(CpStall::Copy) += copy_.copy(rd, Client::Command, wr, x.client);
             } else if constexpr (std::is_same_v<T, gcs::WriteSurfacePkt>) {
+                order_write(x.dst.address, x.dst.layout().size_bytes());
                 f.execute(p);
                 rect_lines(x.dst, int32_t(x.x), int32_t(x.y), x.w, x.h, shift_, wr);
                 st_.time.stall(CpStall::Copy) += copy_.copy(rd, Client::Command, wr, x.client);
             } else if constexpr (std::is_same_v<T, gcs::ClearPkt>) {
+                {
+                    const auto& t = f.render_targets();
+                    auto target = [&](const gcs::SurfaceDesc& sd) {
+                        if (sd.valid()) order_write(sd.address, sd.layout().size_bytes());
+                    };
+                    if (x.mask & 0x4000) {
+                        target(t.color);
+                        for (const auto& m : f.more_color_targets().color) target(m);
+                    }
+                    if (x.mask & 0x100) target(t.depth);
+                    if (x.mask & 0x400) target(t.stencil);
+                }
                 f.execute(p);
                 const auto& t = f.render_targets();
                 std::vector<std::pair<uint64_t, Client>> lines;
@@ -272,6 +384,7 @@ void CommandProcessor::execute(const gcs::Packet& p) {
                 }
                 st_.time.stall(CpStall::Copy) += copy_.clear(lines, pixels);
             } else if constexpr (std::is_same_v<T, gcs::GenerateMipmapPkt>) {
+                drain();
                 clean_rop_caches();
                 f.execute(p);
                 for (uint32_t face = 0; face < x.desc.faces; ++face)
@@ -282,6 +395,7 @@ void CommandProcessor::execute(const gcs::Packet& p) {
                 st_.time.stall(CpStall::Copy) +=
                     copy_.copy(rd, Client::Texture, wr, Client::Texture);
             } else if constexpr (std::is_same_v<T, gcs::CopySurfacePkt>) {
+                drain();
                 clean_rop_caches();
                 f.execute(p);
                 // The source rectangle's sample slots (a resolve reads every sample).
@@ -292,6 +406,7 @@ void CommandProcessor::execute(const gcs::Packet& p) {
                 st_.time.stall(CpStall::Copy) +=
                     copy_.copy(rd, x.aspects ? Client::Depth : Client::Color, wr, x.client);
             } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
+                drain();
                 clean_rop_caches();
                 f.execute(p);
                 end_frame();
@@ -315,10 +430,16 @@ void CommandProcessor::run() {
             requested_ = consumed_ = 0;
             uint64_t off = 0;
             size_t snap = 0;
-            // Snapshots up to `at`, taken for free once what precedes them has run.
+            // Snapshots up to `at`, taken for free once what precedes them
+            // has run: now, or once the draws before them have drawn (a
+            // snapshot changes no figure).
             auto snapshots_to = [&](uint64_t at) {
-                for (; snap < s.snapshots.size() && s.snapshots[snap].first <= at; ++snap)
-                    f_.execute(s.snapshots[snap].second);
+                for (; snap < s.snapshots.size() && s.snapshots[snap].first <= at; ++snap) {
+                    snapshots_.emplace_back(
+                        flight_.empty() ? retired_upto_ : int64_t(flight_.back()->state.index),
+                        s.snapshots[snap].second);
+                    if (flight_.empty()) take_snapshots(retired_upto_);
+                }
             };
             while (off < s.bytes) {
                 snapshots_to(off);
@@ -340,6 +461,7 @@ void CommandProcessor::run() {
             snapshots_to(s.bytes);
         }
         // Everything the GPU still holds goes out, then the run ends.
+        drain();
         clean_rop_caches();
         total_.end = now_tick();
         total_.after = ctx_.stats.snapshot();

@@ -4,12 +4,36 @@
 // through the L2 (prefetching ahead), decodes their packets, runs state and
 // copies through the functional GPU and the copy engine, and launches each
 // draw into the pipe: to vertex fetch, primitive assembly and (patches) the
-// tessellator. It waits for a draw to leave the ROP (the blocks' progress
-// tells it) before it decodes the next packet, so per-draw figures are exact
-// differences of the statistics. How each draw is timed is its draw policy's
-// choice (gpu/policy): the DRAM model, estimation from a representative, or
-// a frame skipped by frame sampling.
+// tessellator. It keeps up to `draws_in_flight` draws in the pipe (the
+// blocks' progress tells it when each is done) and retires them in order.
+// At 1, each draw leaves the ROP before the next packet is decoded.
+//
+// Ordering, where GL requires it (each draw carries its own state, so
+// state packets never wait):
+// - a draw whose reads (index, vertex, uniform, texture memory) overlap an
+//   earlier draw's render targets, or whose targets overlap an earlier
+//   draw's reads, waits for that draw to leave the pipe (render to texture);
+// - an upload, a surface write or a clear waits for the draws that read or
+//   write the memory it writes;
+// - mipmap generation, surface copies (glBlitFramebuffer, resolves),
+//   snapshots and presents wait for every draw;
+// - a draw timed another way than those in flight (adaptive's DRAM model,
+//   an estimated draw) waits for them too;
+// - per pixel, the ROP retires warps in rasterization order over all draws,
+//   and primitive assembly's early tests wait for an earlier draw that
+//   tests the same depth or stencil buffer late (DrawState::depth_after).
+//
+// Per-draw figures with draws overlapping: a draw's span is from its launch
+// to its retirement (spans of draws in flight together overlap); the busy
+// cycles of every block that works per draw are those done for it; every
+// other statistic (stalls, caches, DRAM) is what happened after the draw
+// before it retired, up to its own retirement, so a frame's figures are the
+// sum of its draws' and of the work between them. How each draw is timed is
+// its draw policy's choice (gpu/policy): the DRAM model, estimation from a
+// representative, or a frame skipped by frame sampling.
 
+#include <deque>
+#include <functional>
 #include <memory>
 
 #include "func/pipeline.hpp"
@@ -20,14 +44,19 @@
 
 namespace gpusim::gpu {
 
-GPUSIM_STALLS(CpStall, Fetch, Draw, Copy)
+// Draw: the pipe holds draws_in_flight draws. Order: an ordering rule
+// holds the next packet (see above).
+GPUSIM_STALLS(CpStall, Fetch, Draw, Order, Copy)
 
 struct CommandProcessorStats {
     Counter packets;          // "cp.packets"
     BlockTime<CpStall> time;  // busy: decoding packets
 };
 
-class CommandProcessor : public sc_core::sc_module, public MemSink, public ProgressListener {
+class CommandProcessor : public sc_core::sc_module,
+                         public MemSink,
+                         public ProgressListener,
+                         public DrawRetirement {
   public:
     CommandProcessor(sc_core::sc_module_name n, Context& ctx, const CommandProcessorParams& p,
                      const CopyEngineParams& copy, uint32_t cores, func::FunctionalGpu& f,
@@ -54,8 +83,31 @@ class CommandProcessor : public sc_core::sc_module, public MemSink, public Progr
     const CommandProcessorStats& stats() const { return st_; }
     const CopyEngine& copy_engine() const { return copy_; }
 
+    bool retired(int64_t draw) const override { return draw <= retired_upto_; }
+    const sc_core::sc_event& retired_event() const override { return retired_ev_; }
+    void rop_starts(int64_t draw) override { take_snapshots(draw - 1); }
+
   private:
+    // A draw in the pipe.
+    struct Flight {
+        std::unique_ptr<func::DrawRun> run;
+        DrawState state;
+        DrawInfo info;
+        DramModel model = DramModel::Detailed;
+        Interval iv;
+    };
     void run();
+    void retire_loop();
+    // Takes the snapshots waiting on draws up to `draw` (they follow it in
+    // the command stream, and every draw up to it has drawn all its pixels).
+    void take_snapshots(int64_t draw);
+    // Retires the oldest draws while they are complete.
+    void retire_complete();
+    // Waits, retiring draws as they complete, until `done()`; charges the wait to `why`.
+    void wait_draws(const std::function<bool()>& done, CpStall why);
+    void drain();  // every draw in flight
+    // Waits for every draw in flight that reads or writes [address, address + bytes).
+    void order_write(uint64_t address, uint64_t bytes);
     void fetch_to(const Submission& s, uint64_t end);
     void charge(uint64_t cycles);
     void clean_rop_caches();
@@ -64,24 +116,23 @@ class CommandProcessor : public sc_core::sc_module, public MemSink, public Progr
     void end_frame();
     void skip(gcs::Packet&& p, int64_t rep);
     void add_extra(const Interval& iv);
-    bool draw_complete() const;
 
     Context& ctx_;
     func::FunctionalGpu& f_;
     DrawPolicy& policy_;
     uint64_t packet_cycles_, draw_cycles_, prefetch_;
-    uint32_t shift_, cores_;
+    uint32_t shift_, cores_, max_in_flight_;
     CommandProcessorStats st_;
     CopyEngine copy_;
     std::vector<uint8_t> arrived_;
     uint64_t requested_ = 0, consumed_ = 0;
-    sc_core::sc_event fetch_ev_, draw_done_;
-    // The draw in the pipe: its vertex batches shaded, fragment warps retired,
-    // and (once rasterized) the warps it made.
-    int64_t draw_ = -1;
-    size_t batches_ = 0, batches_shaded_ = 0;
-    uint64_t warps_retired_ = 0, warps_made_ = 0;
-    bool rasterized_ = false;
+    sc_core::sc_event fetch_ev_, draw_done_, retired_ev_;
+    std::deque<std::unique_ptr<Flight>> flight_;  // oldest first
+    bool main_waiting_ = false;                   // the decoding thread retires draws itself
+    int64_t retired_upto_ = -1;                   // the last draw retired
+    Tick last_retired_at_ = 0;
+    // Snapshots after draw `first` still in the pipe, in command order.
+    std::deque<std::pair<int64_t, gcs::SnapshotPkt>> snapshots_;
 
     std::vector<Interval> draws_, frames_;
     Interval total_;

@@ -19,43 +19,48 @@ GeometryFront::GeometryFront(sc_core::sc_module_name n, Context& ctx, const Geom
     SC_THREAD(run);
 }
 
-void GeometryFront::follow(DrawState* d) {
-    if (following_ == int64_t(d->index)) return;
-    following_ = int64_t(d->index);
-    vertices_.reset();
-    for (const auto& b : d->run->vertex_batches()) vertices_.add(b.max_id);
-    domain_.reset();
-    tess_done_ = false;
-    taken_ = 0;
+GeometryFront::Track* GeometryFront::follow(DrawState* d) {
+    auto [t, made] = tracks_.of(d);
+    if (made)
+        for (const auto& b : d->run->vertex_batches()) t->vertices.add(b.max_id);
+    return t;
 }
 
 void GeometryFront::write(const DrawProgress& p) {
     switch (p.kind) {
         case DrawProgress::VertexBatchShaded:
-            follow(p.draw);
-            vertices_.done(p.index);
-            break;
         case DrawProgress::EvaluationBatchShaded:
-            follow(p.draw);
-            domain_.done(p.index);
-            break;
         case DrawProgress::DomainBatchesMade:
-            follow(p.draw);
-            for (size_t b = domain_.size(); b < p.index; ++b)
-                domain_.add(p.draw->run->domain_batches()[b].max_id);
-            return;
-        case DrawProgress::TessellatorProgress:
-            break;
         case DrawProgress::TessellationDone:
-            follow(p.draw);
-            tess_done_ = true;
-            break;
         case DrawProgress::GeometryWarpsTaken:
-            follow(p.draw);
-            taken_ = p.index;
             break;
+        case DrawProgress::TessellatorProgress:
+            progress_.notify(sc_core::SC_ZERO_TIME);
+            return;
         default:
             return;
+    }
+    // Only draws with a geometry shader concern it.
+    if (!p.draw->geometry) return;
+    Track* t = follow(p.draw);
+    if (!t) return;
+    switch (p.kind) {
+        case DrawProgress::VertexBatchShaded:
+            t->vertices.done(p.index);
+            break;
+        case DrawProgress::EvaluationBatchShaded:
+            t->domain.done(p.index);
+            break;
+        case DrawProgress::DomainBatchesMade:
+            for (size_t b = t->domain.size(); b < p.index; ++b)
+                t->domain.add(p.draw->run->domain_batches()[b].max_id);
+            return;
+        case DrawProgress::TessellationDone:
+            t->tess_done = true;
+            break;
+        default:
+            t->taken = p.index;
+            break;
     }
     progress_.notify(sc_core::SC_ZERO_TIME);
 }
@@ -66,7 +71,7 @@ void GeometryFront::run() {
         for (;;) {
             DrawJob job = in.read();
             DrawState& d = *job.draw;
-            follow(&d);
+            Track& tr = *follow(&d);
             func::DrawRun& run = *d.run;
             const size_t per_warp = run.geometry_prims_per_warp();
             double owed = 0;
@@ -75,7 +80,7 @@ void GeometryFront::run() {
                 // A tessellated draw's input primitives appear as patches
                 // are tessellated: a warp goes when it is full, or the last.
                 auto known = [&] {
-                    return !d.tessellated || tess_done_ ||
+                    return !d.tessellated || tr.tess_done ||
                            run.num_geometry_inputs() >= (w + 1) * per_warp;
                 };
                 if (!known()) {
@@ -87,16 +92,16 @@ void GeometryFront::run() {
                 // Its vertices shaded, and room for its output.
                 const uint32_t need = run.geometry_warp_needs(w);
                 auto ready = [&] {
-                    return d.tessellated ? domain_.ready(need) : vertices_.ready(need);
+                    return d.tessellated ? tr.domain.ready(need) : tr.vertices.ready(need);
                 };
                 if (!ready()) {
                     const Tick t0 = now_tick();
                     while (!ready()) wait(progress_);
                     st_.time.stall(GeometryStall::Vertex) += clk.cycle_of(now_tick() - t0);
                 }
-                if (w >= taken_ + in_flight_) {
+                if (w >= tr.taken + in_flight_) {
                     const Tick t0 = now_tick();
-                    while (w >= taken_ + in_flight_) wait(progress_);
+                    while (w >= tr.taken + in_flight_) wait(progress_);
                     st_.time.stall(GeometryStall::Output) += clk.cycle_of(now_tick() - t0);
                 }
                 const size_t prims =
@@ -106,12 +111,13 @@ void GeometryFront::run() {
                 const uint64_t cycles = std::max<uint64_t>(1, uint64_t(owed));
                 owed = std::max(0.0, owed - double(cycles));
                 const Tick t = clk.edge_at_or_after(now_tick());
-                ctx_.busy(st_.time, t, cycles);
+                ctx_.busy(st_.time, t, cycles, &d.busy);
                 wait_until(t + cycles * clk.period);
                 ++st_.warps;
                 st_.time.stall(GeometryStall::Output) +=
                     cores_.send({WarpJob::Geometry, &d, w, nullptr}, clk);
             }
+            tracks_.finish(&d);
             progress.write({DrawProgress::GeometryDone, &d, w});
         }
     });

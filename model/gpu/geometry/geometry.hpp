@@ -38,15 +38,17 @@ class GeometryFront : public sc_core::sc_module, public ProgressListener {
 
   private:
     void run();
-    void follow(DrawState* d);
+    struct Track {
+        ShadedBatches vertices, domain;
+        bool tess_done = false;
+        size_t taken = 0;  // warps primitive assembly has taken
+    };
+    Track* follow(DrawState* d);
     Context& ctx_;
     double per_prim_;
     size_t in_flight_;
     Distributor cores_;
-    int64_t following_ = -1;
-    ShadedBatches vertices_, domain_;
-    bool tess_done_ = false;
-    size_t taken_ = 0;  // warps primitive assembly has taken
+    DrawTracks<Track> tracks_;
     sc_core::sc_event progress_;
     GeometryStats st_;
 };

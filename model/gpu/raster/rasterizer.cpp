@@ -42,7 +42,7 @@ void Rasterizer::run() {
                 const Tick t = clk.edge_at_or_after(now_tick());
                 for (uint64_t l : p.depth_lines)
                     mem_.request(depth, {l, true, false, Client::Depth}, t);
-                ctx_.busy(time_, t, cycles);
+                ctx_.busy(time_, t, cycles, &d.busy);
                 wait_until(t + cycles * clk.period);
                 const Tick t1 = now_tick();
                 mem_.wait_all();
@@ -55,7 +55,8 @@ void Rasterizer::run() {
                     break;
                 }
                 ++warps;
-                time_.stall(RasterStall::Output) += cores_.send({WarpJob::Fragment, &d, 0, w}, clk);
+                time_.stall(RasterStall::Output) +=
+                    cores_.send({WarpJob::Fragment, &d, size_t(sent_++), w}, clk);
             }
             if (p.end) {
                 progress.write({DrawProgress::Rasterized, &d, warps});

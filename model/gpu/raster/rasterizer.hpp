@@ -29,6 +29,7 @@ class Rasterizer : public sc_core::sc_module {
     double tri_rate_;
     uint32_t quad_rate_, hiz_rate_, early_rate_;
     Distributor cores_;
+    uint64_t sent_ = 0;  // fragment warps sent, over every draw: the ROP's order
     MemWaiter mem_;
     BlockTime<RasterStall> time_;  // busy: setting up, traversing and early-testing
 };

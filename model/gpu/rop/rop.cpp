@@ -11,6 +11,7 @@ Rop::Rop(sc_core::sc_module_name n, Context& ctx, const RopParams& p, uint32_t l
       color("color"),
       depth("depth"),
       progress("progress"),
+      order("order"),
       ctx_(ctx),
       px_rate_(p.pixels_per_clock),
       blend_rate_(p.blend_pixels_per_clock),
@@ -25,12 +26,7 @@ void Rop::run() {
     ctx_.guard([&] {
         for (;;) {
             FragmentDone f = in.read();
-            if (int64_t(f.draw->index) != draw_) {
-                // A new draw's warps are numbered from 0 (the last draw's have all retired).
-                draw_ = int64_t(f.draw->index);
-                next_ = 0;
-            }
-            waiting_.emplace(f.warp->sequence, f);
+            waiting_.emplace(f.order, f);
             // Fragments retire in the order they were rasterized.
             for (auto it = waiting_.find(next_); it != waiting_.end(); it = waiting_.find(next_)) {
                 const FragmentDone g = it->second;
@@ -45,6 +41,10 @@ void Rop::run() {
 void Rop::retire(const FragmentDone& f) {
     const Clock& clk = ctx_.core;
     func::DrawRun& run = *f.draw->run;
+    if (int64_t(f.draw->index) != draw_) {
+        draw_ = int64_t(f.draw->index);
+        order->rop_starts(draw_);
+    }
     const uint64_t late0 = run.counters().late_z_tests;
     run.rop(*f.warp);
     const uint64_t late = run.counters().late_z_tests - late0;
@@ -95,7 +95,7 @@ void Rop::retire(const FragmentDone& f) {
         else
             color->request({clines[i].first, true, false, Client::Color}, t);
     }
-    ctx_.busy(st_.time, t, cycles);
+    ctx_.busy(st_.time, t, cycles, &f.draw->busy);
     wait_until(t + cycles * clk.period);
     const Tick t1 = now_tick();
     mem_.wait_all();

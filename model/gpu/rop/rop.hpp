@@ -29,7 +29,8 @@ class Rop : public sc_core::sc_module {
 
     sc_core::sc_fifo_in<FragmentDone> in;
     MemPort color, depth;
-    ProgressPort progress;  // FragmentWarpRetired
+    ProgressPort progress;                   // FragmentWarpRetired
+    sc_core::sc_port<DrawRetirement> order;  // told when a draw's first warp retires
 
     const RopStats& stats() const { return st_; }
 
@@ -38,9 +39,12 @@ class Rop : public sc_core::sc_module {
     void retire(const FragmentDone& f);
     Context& ctx_;
     uint32_t px_rate_, blend_rate_, line_shift_;
-    std::map<uint64_t, FragmentDone> waiting_;  // shaded out of order, by sequence
-    int64_t draw_ = -1;                         // the draw whose warps retire (its index)
-    uint64_t next_ = 0;                         // its next warp, by sequence
+    // Shaded out of order, by the order the rasterizer sent them in: warps
+    // retire in that order, so each pixel sees draws, and a draw's
+    // primitives, in order.
+    std::map<uint64_t, FragmentDone> waiting_;
+    uint64_t next_ = 0;  // the next warp to retire
+    int64_t draw_ = -1;  // the draw of the last warp retired
     MemWaiter mem_;
     RopStats st_;
 };

@@ -161,7 +161,8 @@ void ShaderCore::issue(int s, uint64_t c) {
         if (!tex_)
             fail("{}: a program samples a texture but the GPU was built without texture units",
                  basename());
-        tex_->issue(w.trace, op.tex, ctx_.core.tick_of(c), (uint64_t(s) << 32) | op.pc);
+        tex_->issue(w.trace, op.tex, ctx_.core.tick_of(c), (uint64_t(s) << 32) | op.pc,
+                    &w.job.draw->busy);
     } else {
         for (uint32_t k = 0; k < d.ndst; ++k) w.ready[d.dst[k]] = c + d.latency;
         w.last_write = std::max(w.last_write, c + d.latency);
@@ -304,9 +305,9 @@ void ShaderCore::run() {
                         : w.job.kind == WarpJob::Geometry ? DrawProgress::GeometryWarpShaded
                                                           : DrawProgress::EvaluationBatchShaded;
                     progress.write({kind, w.job.draw, w.job.batch});
-                } else if (!to_rop->nb_write({w.job.draw, w.job.fragments})) {
+                } else if (!to_rop->nb_write({w.job.draw, w.job.fragments, w.job.batch})) {
                     const Tick t0 = now_tick();
-                    to_rop->write({w.job.draw, w.job.fragments});
+                    to_rop->write({w.job.draw, w.job.fragments, w.job.batch});
                     const uint64_t waited = clk.cycle_at_or_after(now_tick()) - clk.cycle_of(t0);
                     st_.time.stall(CoreStall::Output) += waited;
                     st_.resident_warp_cycles += waited * resident_;
@@ -336,13 +337,16 @@ void ShaderCore::run() {
             bool sync = false, blocked = false;
             while (c < limit && !sync) {
                 uint32_t issued = 0;
+                DrawState* first = nullptr;  // the cycle is charged to its first warp's draw
                 for (; issued < issue_width; ++issued) {
                     const int s = pick(c);
                     if (s < 0) break;
+                    if (!first) first = slots_[size_t(s)].job.draw;
                     issue(s, c);
                 }
                 if (issued) {
                     ++st_.time.busy();
+                    Context::charge(first->busy, st_.time.block(), 1);
                     st_.resident_warp_cycles += resident_;
                     ++c;
                 } else {

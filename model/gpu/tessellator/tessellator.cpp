@@ -22,31 +22,33 @@ Tessellator::Tessellator(sc_core::sc_module_name n, Context& ctx, const Tessella
     SC_THREAD(run);
 }
 
-void Tessellator::follow(DrawState* d) {
-    if (following_ == int64_t(d->index)) return;
-    following_ = int64_t(d->index);
-    vertices_.reset();
-    for (const auto& b : d->run->vertex_batches()) vertices_.add(b.max_id);
-    control_done_.assign(d->run->num_control_warps(), 0);
-    prims_taken_ = 0;
+Tessellator::Track* Tessellator::follow(DrawState* d) {
+    auto [t, made] = tracks_.of(d);
+    if (made) {
+        for (const auto& b : d->run->vertex_batches()) t->vertices.add(b.max_id);
+        t->control_done.assign(d->run->num_control_warps(), 0);
+    }
+    return t;
 }
 
 void Tessellator::write(const DrawProgress& p) {
+    if (p.kind != DrawProgress::VertexBatchShaded && p.kind != DrawProgress::ControlWarpShaded &&
+        p.kind != DrawProgress::PrimitivesTaken)
+        return;
+    // Only draws with patches concern it.
+    if (!p.draw->tessellated) return;
+    Track* t = follow(p.draw);
+    if (!t) return;
     switch (p.kind) {
         case DrawProgress::VertexBatchShaded:
-            follow(p.draw);
-            vertices_.done(p.index);
+            t->vertices.done(p.index);
             break;
         case DrawProgress::ControlWarpShaded:
-            follow(p.draw);
-            control_done_[p.index] = 1;
-            break;
-        case DrawProgress::PrimitivesTaken:
-            follow(p.draw);
-            prims_taken_ = p.index;
+            t->control_done[p.index] = 1;
             break;
         default:
-            return;
+            t->prims_taken = p.index;
+            break;
     }
     progress_.notify(sc_core::SC_ZERO_TIME);
 }
@@ -57,7 +59,7 @@ void Tessellator::run() {
         for (;;) {
             DrawJob job = in.read();
             DrawState& d = *job.draw;
-            follow(&d);
+            Track& tr = *follow(&d);
             func::DrawRun& run = *d.run;
             const size_t patches = run.num_patches(), warps = run.num_control_warps();
             auto publish = [&](size_t closed) {
@@ -83,13 +85,13 @@ void Tessellator::run() {
                         const size_t buffered =
                             std::min(patches, (next_warp + 1) * run.patches_per_warp()) - p;
                         if (next_warp > run.control_warp_of(p) && buffered > patch_buffer_) break;
-                        if (!vertices_.ready(run.control_warp_needs(next_warp))) break;
+                        if (!tr.vertices.ready(run.control_warp_needs(next_warp))) break;
                         ++st_.control_warps;
                         st_.time.stall(TessellatorStall::Output) +=
                             cores_.send({WarpJob::Control, &d, next_warp, nullptr}, clk);
                         ++next_warp;
                     }
-                    if (control_done_[run.control_warp_of(p)]) break;
+                    if (tr.control_done[run.control_warp_of(p)]) break;
                     const Tick t0 = now_tick();
                     const bool vertex_bound = next_warp <= run.control_warp_of(p);
                     wait(progress_);
@@ -98,12 +100,12 @@ void Tessellator::run() {
                         clk.cycle_of(now_tick() - t0);
                 }
                 // Room behind it: primitive assembly has taken enough.
-                if (run.num_primitives() - prims_taken_ >= output_buffer_) {
+                if (run.num_primitives() - tr.prims_taken >= output_buffer_) {
                     // Primitive assembly may be waiting on the vertices of the
                     // partly filled batch: it goes to the cores as it is.
                     publish(run.close_domain_batch() ? 1 : 0);
                     const Tick t0 = now_tick();
-                    while (run.num_primitives() - prims_taken_ >= output_buffer_) wait(progress_);
+                    while (run.num_primitives() - tr.prims_taken >= output_buffer_) wait(progress_);
                     st_.time.stall(TessellatorStall::Output) += clk.cycle_of(now_tick() - t0);
                 }
                 const func::DrawRun::TessWork w = run.tessellate(p);
@@ -115,13 +117,14 @@ void Tessellator::run() {
                 const uint64_t cycles = std::max<uint64_t>(1, uint64_t(owed));
                 owed = std::max(0.0, owed - double(cycles));
                 const Tick t = clk.edge_at_or_after(now_tick());
-                ctx_.busy(st_.time, t, cycles);
+                ctx_.busy(st_.time, t, cycles, &d.busy);
                 wait_until(t + cycles * clk.period);
                 if (ctx_.batches.on)
                     ctx_.batches.add(&st_.time.block(), t, t + cycles * clk.period, cycles);
                 publish(w.batches_closed);
             }
             publish(run.close_domain_batch() ? 1 : 0);
+            tracks_.finish(&d);
             progress.write({DrawProgress::TessellationDone, &d, 0});
         }
     });

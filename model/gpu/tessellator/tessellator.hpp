@@ -42,15 +42,17 @@ class Tessellator : public sc_core::sc_module, public ProgressListener {
 
   private:
     void run();
-    void follow(DrawState* d);
+    struct Track {
+        ShadedBatches vertices;
+        std::vector<uint8_t> control_done;
+        size_t prims_taken = 0;
+    };
+    Track* follow(DrawState* d);
     Context& ctx_;
     double per_point_, per_prim_;
     size_t patch_buffer_, output_buffer_;
     Distributor cores_;
-    int64_t following_ = -1;
-    ShadedBatches vertices_;
-    std::vector<uint8_t> control_done_;
-    size_t prims_taken_ = 0;
+    DrawTracks<Track> tracks_;
     sc_core::sc_event progress_;
     TessellatorStats st_;
 };

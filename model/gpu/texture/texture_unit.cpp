@@ -19,7 +19,8 @@ TextureUnit::TextureUnit(sc_core::sc_module_name name, Context& ctx, const Textu
         st_.mode[m].declare(ctx.stats, n + "." + func::filter_mode_name(func::FilterMode(m)));
 }
 
-void TextureUnit::issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint64_t tag) {
+void TextureUnit::issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint64_t tag,
+                        DrawBusy* draw) {
     const isa::WarpTrace::Tex& t = trace.tex[tex];
     const Clock& clk = ctx_.core;
     // The filter mode of most of the op's texels names its lines and misses.
@@ -33,7 +34,7 @@ void TextureUnit::issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint
     const uint64_t cycles = std::max<uint64_t>(1, (t.texels + rate_ - 1) / rate_);
     const Tick start = std::max(clk.edge_at_or_after(at), pipe_free_);
     pipe_free_ = start + cycles * clk.period;
-    ctx_.busy(st_.time, start, cycles);
+    ctx_.busy(st_.time, start, cycles, draw);
     uint32_t slot;
     if (!free_.empty()) {
         slot = free_.back();

@@ -37,7 +37,8 @@ class TextureUnit : public sc_core::sc_module, public MemSink {
 
     // Starts texture instruction `tex` of a warp's trace at time `at`; the
     // owner's mem_response(tag) follows when its results are ready.
-    void issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint64_t tag);
+    void issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint64_t tag,
+               DrawBusy* draw = nullptr);
     void mem_response(uint64_t op, Tick at) override;
     uint32_t line_shift() const { return line_shift_; }
     CacheModule& l1() { return l1_; }

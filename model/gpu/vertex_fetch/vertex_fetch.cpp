@@ -69,7 +69,7 @@ void VertexFetch::run() {
                 for (uint64_t l : lines) w->request(l1_, {l, false, false, Client::Vertex}, t);
                 flight.emplace_back(b, w);
                 const uint64_t cycles = std::max<uint64_t>(1, (attrs.size() + rate_ - 1) / rate_);
-                ctx_.busy(time_, t, cycles);
+                ctx_.busy(time_, t, cycles, &job.draw->busy);
                 wait_until(t + cycles * clk.period);
             }
             while (!flight.empty()) dispatch_oldest();
