@@ -113,6 +113,14 @@ add_test(NAME slurm.sweep_equals_local
           ${CMAKE_CURRENT_BINARY_DIR}/slurm-sweep)
 set_tests_properties(slurm.sweep_equals_local PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 
+# The measured datasheet's checks at the tiny config: each microbenchmark
+# within 10% of the peak (or the bound) its config implies, or the reason it
+# cannot reach it written in analysis/datasheet.py; the dependent texture
+# read's latency within its derivation.
+add_test(NAME analysis.datasheet_tiny
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/analysis/datasheet.py --check tiny
+          --gpusim $<TARGET_FILE:gpusim> --out ${CMAKE_CURRENT_BINARY_DIR}/datasheet-tiny)
+
 # analysis/correlate.py: known answers, bad input, and a profile apitrace's
 # profiler wrote.
 add_test(NAME analysis.correlate

@@ -282,7 +282,8 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
     A *= scale;
     B *= scale;
     C *= scale;
-    const float tu = s * fw - 0.5f, tv = t * fh - 0.5f;
+    const float tu = s * fw + static_cast<float>(l.du) - 0.5f,
+                tv = t * fh + static_cast<float>(l.dv) - 0.5f;
     const int32_t u0 = ifloor(tu - box_u), u1 = static_cast<int32_t>(std::ceil(tu + box_u));
     const int32_t v0 = ifloor(tv - box_v), v1 = static_cast<int32_t>(std::ceil(tv + box_v));
     // A footprint larger than any sensible level (the level clamped by
@@ -329,7 +330,8 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
                h = static_cast<int32_t>(lv.layout.height);
     const uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
     const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
-    const float u = s * static_cast<float>(w), v = t * static_cast<float>(h);
+    const float u = s * static_cast<float>(w) + static_cast<float>(l.du),
+                v = t * static_cast<float>(h) + static_cast<float>(l.dv);
     auto texel = [&](int32_t x, int32_t y) {
         return this->texel(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), l, m);
     };
@@ -527,8 +529,10 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             RGBA c{0, 0, 0, 0};
             if (slot < slots_.size() && slots_[slot].valid) {
                 const Bound& b = slots_[slot];
-                auto x = std::bit_cast<int32_t>(r.coord[0][l]),
-                     y = std::bit_cast<int32_t>(r.coord[1][l]);
+                // texelFetchOffset: the offset is added to the coordinates
+                // (GL 4.6 §11.1.3.2).
+                auto x = std::bit_cast<int32_t>(r.coord[0][l]) + op.offset[0],
+                     y = std::bit_cast<int32_t>(r.coord[1][l]) + op.offset[1];
                 auto lvl = std::bit_cast<int32_t>(lodbias[l]);
                 if (b.desc.samples > 1) {
                     // texelFetch(sampler2DMS, p, s): sample s of pixel p, at its slot
@@ -573,6 +577,8 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
         Lookup lk;
         lk.s = S[l];
         lk.t = T[l];
+        lk.du = op.offset[0];
+        lk.dv = op.offset[1];
         lk.r = R[l];
         lk.dref = D[l];
         if (op.lod == isa::TexOperands::Explicit) {

@@ -61,6 +61,9 @@ class TextureUnit final : public isa::TextureSampler {
         bool explicit_lod = false;
         float dsdx = 0, dtdx = 0, dsdy = 0, dtdy = 0;  // in normalized coordinates
         bool have_derivatives = false;
+        // textureOffset and friends: texels added to the level's u and v
+        // (GL 4.6 §8.14.2, u = s w + du), so they move with the level.
+        int32_t du = 0, dv = 0;
     };
     RGBA lookup(uint32_t slot, const Lookup& l, FilterMode* mode = nullptr);
 

@@ -7,6 +7,7 @@
 #include <GLES3/gl32.h>
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 
 #include "func/texel.hpp"
@@ -366,4 +367,69 @@ TEST(Texture, IncompleteTexturesSampleBlackOpaque) {
     t.d.complete = false;
     RGBA c = t.at(0.5f, 0.5f);
     EXPECT_EQ(c, (RGBA{0, 0, 0, 1}));
+}
+
+// GL 4.6 §8.14.2: "the texel offsets (δu, δv, δw) ... are added to the u, v
+// and w texel coordinates" (u = s w_t + δu) of each level looked up, so an
+// offset moves by whole texels of that level, and wraps like any coordinate.
+TEST(Texture, TextureOffsetMovesByTexelsOfTheLevel) {
+    Tex t;
+    t.make(8, 8, 2, [](uint32_t l, uint32_t x, uint32_t y) {
+        const float v = float(l * 100 + x * 10 + y) / 255.0f;
+        return RGBA{v, v, v, 1.0f};
+    });
+    t.d.wrap_s = t.d.wrap_t = GL_REPEAT;
+    t.bind();
+    auto at = [&](float s, float tt, float lod, int du, int dv) {
+        TextureUnit::Lookup l;
+        l.s = s;
+        l.t = tt;
+        l.lod = lod;
+        l.explicit_lod = true;
+        l.du = du;
+        l.dv = dv;
+        return t.tu.lookup(0, l)[0] * 255.0f;
+    };
+    // Level 0: s = 0.3 -> u = 2.4 -> texel 2; offset (2, -1) -> texel (4, 4) from (2, 5).
+    EXPECT_NEAR(at(0.3f, 0.7f, 0, 0, 0), 25, 1e-3);
+    EXPECT_NEAR(at(0.3f, 0.7f, 0, 2, -1), 44, 1e-3);
+    // Level 1 (4x4): u = 1.2 -> texel 1; the same offset is two texels of level 1.
+    t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
+    t.bind();
+    EXPECT_NEAR(at(0.3f, 0.7f, 1, 2, -1), 100 + 30 + 1, 1e-3);
+    // Off the edge it wraps (GL_REPEAT): texel 7 + 3 = 10 -> 2.
+    EXPECT_NEAR(at(7.5f / 8, 0.5f / 8, 0, 3, 0), 20, 1e-3);
+}
+
+// texelFetchOffset: GL 4.6 §11.1.3.2, the offset is added to the integer
+// coordinates before the texel is read; out of range reads 0.
+TEST(Texture, TexelFetchOffsetAddsToTheIntegerCoordinates) {
+    Tex t;
+    t.make(8, 8, 1, grey);
+    t.bind();
+    isa::TexOperands op;
+    op.lod = isa::TexOperands::Fetch;
+    op.offset[0] = 3;
+    op.offset[1] = -2;
+    const int32_t x[2] = {1, 6}, y[2] = {4, 4}, lvl[2] = {0, 0};
+    float X[2], Y[2], L[2];
+    for (int i = 0; i < 2; ++i) {
+        X[i] = std::bit_cast<float>(x[i]);
+        Y[i] = std::bit_cast<float>(y[i]);
+        L[i] = std::bit_cast<float>(lvl[i]);
+    }
+    isa::TextureSampler::Request r;
+    r.op = &op;
+    r.width = 2;
+    r.mask = 3;
+    r.coord[0] = X;
+    r.coord[1] = Y;
+    r.extra[0] = L;
+    r.num_coords = 2;
+    r.num_extra = 1;
+    float o[4][2];
+    float* const out[4] = {o[0], o[1], o[2], o[3]};
+    t.tu.sample(r, out);
+    EXPECT_FLOAT_EQ(o[0][0], (4 * 16 + 2) / 255.0f);  // (1 + 3, 4 - 2)
+    EXPECT_FLOAT_EQ(o[0][1], 0.0f);                   // (9, 2): outside the level
 }
