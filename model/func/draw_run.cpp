@@ -168,7 +168,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
       tex_(g.tex_),
       rop_(g.mem_, g.hiz_),
       clipper_(g.cfg_.guard_band),
-      raster_(g.cfg_.subpixel_bits) {
+      raster_(g.cfg_.subpixel_bits),
+      vstore_(g.take_vertex_store()),
+      prims_(g.take_prims()) {
     tex_.reset_counters();
     tex_.set_trace(nullptr);
     const RegisterFile& regs = regs_;
@@ -502,7 +504,11 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
     }
 }
 
-DrawRun::~DrawRun() = default;
+DrawRun::~DrawRun() {
+    g_.spare_stores_.push_back(std::move(vstore_));
+    prims_.clear();
+    g_.spare_prims_.push_back(std::move(prims_));
+}
 
 uint32_t DrawRun::warp_width() const {
     return g_.cfg_.warp_width;

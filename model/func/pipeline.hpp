@@ -342,6 +342,12 @@ class FunctionalGpu : public gcs::PacketSink {
     TextureUnit tex_;
     HiZStore hiz_;
     Rop rop_;  // clears
+    // Vertex stores and primitive lists of finished draws, kept for the next
+    // ones (their capacity is what a draw's vertices grew them to).
+    std::vector<VertexStore> spare_stores_;
+    std::vector<std::vector<RasterPrim>> spare_prims_;
+    VertexStore take_vertex_store();
+    std::vector<RasterPrim> take_prims();
 
     std::vector<DrawRecord> draws_;
     std::vector<FrameRecord> frames_;
