@@ -249,6 +249,10 @@ BENCHES = [
      texture_bytes("l2"),
      lambda c: cfg_int(c, "l2.requests_per_clock") * cfg_int(c, "l2.line_bytes"),
      "l2.requests_per_clock x l2.line_bytes"),
+    ("l2-large", "L2", "texture bytes served (256 KiB working set)", "bytes/clock",
+     texture_bytes("l2"),
+     lambda c: cfg_int(c, "l2.requests_per_clock") * cfg_int(c, "l2.line_bytes"),
+     "l2.requests_per_clock x l2.line_bytes"),
     ("dram", "DRAM", "texture bytes read (8 MiB working set, streamed)", "GB/s",
      texture_bytes("dram"), None, "the DRAM preset's peak x channels"),
 ]
@@ -264,6 +268,7 @@ BOUNDS = {
     "l1": issue_bound(l1_bytes_per_pixel, per_core=True),
     "vertices": mshr_bound("vertex.l1.mshrs", l2_round_trip, bytes_per_unit=32.0, per_core=True),
     "l2": [mshr_bound("tex.l1.mshrs", l2_round_trip), issue_bound(8.0 * 64)],
+    "l2-large": [mshr_bound("tex.l1.mshrs", l2_round_trip), issue_bound(8.0 * 64)],
     "dram": [mshr_bound("tex.l1.mshrs", dram_round_trip), issue_bound(8.0 * 64)],
 }
 
@@ -293,7 +298,7 @@ def run(trace, config, out, extra=()):
 
 def working_set_level(name, c):
     """Where the l1/l2/dram benchmark's working set lives at this config."""
-    ws = {"l1": 1024, "l2": 24 * 1024, "dram": 8 << 20}[name]
+    ws = {"l1": 1024, "l2": 24 * 1024, "l2-large": 256 * 1024, "dram": 8 << 20}[name]
     if ws <= cfg_int(c, "tex.l1.size_kb") * 1024:
         return "l1"
     if ws <= cfg_int(c, "l2.size_kb") * 1024:
@@ -338,7 +343,7 @@ def measure(config, out_root):
         c = r["config"]
         m = measured(r, c)
         p = dram_peak(r, c) if peak is None else peak(c)
-        level = working_set_level(name, c) if name in ("l1", "l2", "dram") else None
+        level = working_set_level(name, c) if name in ("l1", "l2", "l2-large", "dram") else None
         bound, why = lowest_bound(name, r, c)
         expected = min(p, bound) if bound is not None else p
         results.append({"name": name, "block": block, "what": what, "unit": unit,
@@ -356,7 +361,7 @@ def check(config, results, lat):
     bad = []
     for x in results:
         reason = REASONS.get((x["name"], config))
-        expected_level = {"l1": "l1", "l2": "l2", "dram": "dram"}.get(x["name"])
+        expected_level = {"l1": "l1", "l2": "l2", "l2-large": "l2", "dram": "dram"}.get(x["name"])
         if expected_level and x["level"] != expected_level:
             reason = reason or (f"its working set lives in the {x['level']} at this config")
         ok = abs(x["of_expected"] - 1.0) <= TOLERANCE

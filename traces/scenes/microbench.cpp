@@ -31,16 +31,19 @@
  *                                                                 [SFU lanes]
  *   l1         8 texelFetch a pixel of a 1 KiB texture (16 lines): each
  *              texture instruction of a warp looks up all 16 lines
- *   l2, dram   8 texelFetch a pixel, each on a cache line of its own, the
- *              lines in order, over a texture of 24 KiB or 8 MiB: the
- *              working set lives in the L2 or DRAM
+ *   l2, l2-large, dram
+ *              8 texelFetch a pixel, each on a cache line of its own, the
+ *              lines in order, over a texture of 24 KiB, 256 KiB or 8 MiB:
+ *              the working set lives in the L2 (24 KiB for the small
+ *              configs, 256 KiB, past every texture L1, for the large ones)
+ *              or DRAM
  *                                                                 [bandwidth]
  *   latency    a chain of dependent texelFetch a pixel, 16 long in one draw
  *              and 48 in a second (run it in a window of one warp): the
  *              difference is 32 reads' latency                    [latency]
  *
- * Captured at 64x64 (the latency mode at 8x4, one warp; dram at 128x128,
- * to read its whole texture each frame), so that targets (16 KiB) and
+ * Captured at 64x64 (the latency mode at 8x4, one warp; l2-large and dram
+ * at 128x128, to read their whole texture each frame and more), so that targets (16 KiB) and
  * vertex data (24 and 12 KiB) fit the smallest config's L2; only the depth and
  * reject modes have a depth buffer.
  *
@@ -281,7 +284,7 @@ int main(int argc, char** argv) {
     GLuint mesh_vao = 0;
     GLsizei mesh_count = 0;
     const bool texel_mode = mode.rfind("tex-", 0) == 0;
-    const bool lines_mode = mode == "l1" || mode == "l2" || mode == "dram";
+    const bool lines_mode = mode == "l1" || mode == "l2" || mode == "l2-large" || mode == "dram";
     const GLuint quad = quad_vao();
     if (mode == "fill" || mode == "blend" || mode == "depth" || mode == "reject") {
         progs.push_back(program(kQuadVs, kColourFs));
@@ -300,9 +303,9 @@ int main(int argc, char** argv) {
         if (f == "aniso") glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY, 16.0f);
     } else if (lines_mode) {
         progs.push_back(program(kQuadVs, mode == "l1" ? kL1Fs : kLinesFs));
-        // 1 KiB: 16x16; 24 KiB: 64x96; 8 MiB: 1024x2048 (RGBA8).
-        const int w = mode == "l1" ? 16 : mode == "l2" ? 64 : 1024;
-        const int h = mode == "l1" ? 16 : mode == "l2" ? 96 : 2048;
+        // 1 KiB: 16x16; 24 KiB: 64x96; 256 KiB: 256x256; 8 MiB: 1024x2048 (RGBA8).
+        const int w = mode == "l1" ? 16 : mode == "l2" ? 64 : mode == "l2-large" ? 256 : 1024;
+        const int h = mode == "l1" ? 16 : mode == "l2" ? 96 : mode == "l2-large" ? 256 : 2048;
         texture(w, h, nullptr, GL_NEAREST, GL_NEAREST, false);
         glUseProgram(progs[0]);
         glUniform1i(glGetUniformLocation(progs[0], "tiles"), w * h / 64);
@@ -370,7 +373,7 @@ int main(int argc, char** argv) {
         mesh_count = GLsizei(v.size() / floats);
     } else {
         die("unknown mode (fill, blend, depth, reject, tex-nearest, tex-bilinear, tex-trilinear, "
-            "tex-aniso, triangles, vertices, alu, sfu, l1, l2, dram, latency)");
+            "tex-aniso, triangles, vertices, alu, sfu, l1, l2, l2-large, dram, latency)");
     }
 
     // The texture modes' coordinates: magnified (nearest, bilinear: a texel
