@@ -278,14 +278,15 @@ void DrawRun::rop(const FragmentWarp& fw) {
                         samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
                     if (!rop_.depth_stencil(sx, sy, z, p.front)) continue;
                 }
-                if (has_color) {
-                    rop_.write_color(sx, sy, fw.color[k][px]);
+                // The ROP's timing charges the colour writes that happen: none
+                // into a missing target or through an all-false colour mask
+                // (a depth-only pass).
+                if (has_color && rop_.write_color(sx, sy, fw.color[k][px]))
                     rop_pixels_.push_back({sx, sy, blend ? 1 : 0, 0});
-                }
                 for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
                     if (fw.more_color[t - 1].empty()) continue;
-                    rop_.write_color(sx, sy, fw.more_color[t - 1][k][px], t);
-                    rop_pixels_.push_back({sx, sy, blend ? 1 : 0, int32_t(t)});
+                    if (rop_.write_color(sx, sy, fw.more_color[t - 1][k][px], t))
+                        rop_pixels_.push_back({sx, sy, blend ? 1 : 0, int32_t(t)});
                 }
             }
         }

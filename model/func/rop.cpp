@@ -253,8 +253,9 @@ RGBA Rop::blend(const RGBA& src_in, const RGBA& dst, gcs::Format f) const {
     return out;
 }
 
-void Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
-    if (target >= gcs::kMaxColorTargets || !color_[target] || (st_.color_mask & 0xf) == 0) return;
+bool Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
+    if (target >= gcs::kMaxColorTargets || !color_[target] || (st_.color_mask & 0xf) == 0)
+        return false;
     uint8_t* p = color_[target] + color_layout_[target].offset(uint32_t(x), uint32_t(y));
     const gcs::Format f = st_.target(target).format;
     // GL 4.6 §17.3.7: with GL_FRAMEBUFFER_SRGB an sRGB target blends in linear
@@ -282,6 +283,7 @@ void Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
     }
     encode(f, out, p);
     ++counters_.pixels_written;
+    return true;
 }
 
 Rop::HiZ* Rop::hiz() {

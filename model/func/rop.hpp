@@ -81,7 +81,8 @@ class Rop {
     bool depth_stencil(int32_t x, int32_t y, float z, bool front);
     // Blends (if enabled) and writes one pixel's colour through the mask,
     // into colour target `target` (fragment output location `target`).
-    void write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target = 0);
+    // False when nothing is written: no such target, or every channel masked.
+    bool write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target = 0);
     bool has_target(uint32_t t) const { return t < gcs::kMaxColorTargets && color_[t] != nullptr; }
     // Hierarchical Z: false when every pixel of the quad at (x, y) with the
     // given nearest depth is sure to fail the depth test.

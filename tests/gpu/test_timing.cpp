@@ -758,6 +758,23 @@ TEST(Overlap, DrawsThatDependOnEachOtherAreNotReordered) {
     EXPECT_LT(frame_cycles(r4, 1), frame_cycles(r1, 1));
 }
 
+// Every figure is a count of something the model did: a depth-only pass
+// (colour writes masked off, GL 4.6 §17.4.2.2) writes no colour, so the ROP
+// charges no colour writes and the colour cache sees no traffic; each
+// fragment warp costs the ROP its one cycle.
+TEST(Rop, ADepthOnlyPassChargesNoColourWrites) {
+    const auto r = run((source_dir() / "traces/microbench/microbench-depth.trace").string(),
+                       scratch("depth_only"), "");
+    ASSERT_FALSE(r.is_null());
+    const auto& f = r.at("frames").at(1);
+    EXPECT_EQ(f.at("counters").at("pixels_written").get<uint64_t>(), 0u);
+    EXPECT_GT(f.at("counters").at("early_z_tests").get<uint64_t>(), 60000u);
+    const auto& st = f.at("timing").at("statistics");
+    EXPECT_FALSE(st.contains("rop.pixels_written"));
+    for (const auto& [k, v] : st.items()) EXPECT_NE(k.rfind("color_cache.", 0), 0u) << k;
+    EXPECT_EQ(st.at("rop.busy").get<uint64_t>(), f.at("counters").at("ps_warps").get<uint64_t>());
+}
+
 INSTANTIATE_TEST_SUITE_P(Committed, PresetFrames, ::testing::ValuesIn(committed_traces()),
                          [](const auto& info) { return test_name(info.param.name); });
 
