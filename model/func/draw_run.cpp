@@ -137,22 +137,26 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
 void DrawRun::attribute_addresses(size_t batch,
                                   std::vector<std::pair<uint64_t, uint32_t>>& out) const {
     out.clear();
-    const RegisterFile& regs = regs_;
     const VertexBatch& b = batches_.at(batch);
+    for_each_array(regs_, [&](uint64_t addr, uint32_t bytes, uint32_t stride, uint32_t divisor) {
+        for (const auto& [index, id] : b.lanes)
+            out.emplace_back(addr + uint64_t(divisor ? b.instance / divisor : index) * stride,
+                             bytes);
+    });
+}
+
+template <typename Fn>
+void DrawRun::for_each_array(const RegisterFile& regs, Fn&& fn) const {
     for (const auto& in : vs_->inputs) {
         if (in.builtin != isa::Builtin::None) continue;
         for (uint32_t k = 0; k < in.locations; ++k) {
             const uint32_t a = in.location + k;
             if (a >= kMaxAttribs || !(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) continue;
-            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
-                                  uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
             const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
-            const uint32_t bytes = gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7);
-            const uint32_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
-            const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
-            for (const auto& [index, id] : b.lanes)
-                out.emplace_back(addr + uint64_t(divisor ? b.instance / divisor : index) * stride,
-                                 bytes);
+            fn(uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
+                   uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32,
+               gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7),
+               regs[attrib_reg(a, ATTRIB_STRIDE)], regs[attrib_reg(a, ATTRIB_DIVISOR)]);
         }
     }
 }
@@ -416,22 +420,11 @@ void DrawRun::note_memory(const std::vector<uint32_t>& indices, uint32_t restart
         lo = std::min(lo, i);
         hi = std::max(hi, i);
     }
-    for (const auto& in : vs_->inputs) {
-        if (in.builtin != isa::Builtin::None) continue;
-        for (uint32_t k = 0; k < in.locations; ++k) {
-            const uint32_t a = in.location + k;
-            if (a >= kMaxAttribs || !(regs[REG_ATTRIB_ENABLE_MASK] & (1u << a))) continue;
-            const uint64_t addr = uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
-                                  uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32;
-            const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
-            const uint64_t bytes = gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7);
-            const uint64_t stride = regs[attrib_reg(a, ATTRIB_STRIDE)];
-            const uint32_t divisor = regs[attrib_reg(a, ATTRIB_DIVISOR)];
-            const uint64_t first = divisor ? 0 : lo,
-                           last = divisor ? (pkt_.instances - 1) / divisor : hi;
-            if (first <= last) reads_.add(addr + first * stride, (last - first) * stride + bytes);
-        }
-    }
+    for_each_array(regs, [&](uint64_t addr, uint64_t bytes, uint64_t stride, uint32_t divisor) {
+        const uint64_t first = divisor ? 0 : lo,
+                       last = divisor ? (pkt_.instances - 1) / divisor : hi;
+        if (first <= last) reads_.add(addr + first * stride, (last - first) * stride + bytes);
+    });
     const uint64_t ua = uint64_t(regs[REG_UNIFORM_ADDR_LO]) | uint64_t(regs[REG_UNIFORM_ADDR_HI])
                                                                   << 32;
     reads_.add(ua, regs[REG_UNIFORM_SIZE]);

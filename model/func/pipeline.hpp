@@ -225,6 +225,10 @@ class DrawRun {
                     std::vector<uint32_t>& rows);
     void setup_geometry();
     void note_memory(const std::vector<uint32_t>& indices, uint32_t restart);
+    // fn(address, bytes, stride, divisor) of each vertex array the vertex
+    // shader reads (enabled attributes at its input locations).
+    template <typename Fn>
+    void for_each_array(const gcs::RegisterFile& regs, Fn&& fn) const;
     void load_uniforms(isa::Warp& w) const;
     void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
 
