@@ -39,10 +39,6 @@ TOLERANCE = 0.10
 # Benchmarks that cannot reach their peak at a config, and why (checked: a
 # reason is only accepted for a rate that is short of the peak).
 REASONS = {
-    ("blend", "tiny"): (
-        "the ROP waits for each warp's colour lines before it starts the next warp (it does "
-        "not overlap one warp's misses with the next's work), and tiny's 2 KiB colour cache "
-        "misses every blended line to the L2: rop.stall.memory is three quarters of the time"),
     ("depth", "tiny"): (
         "the rasterizer waits for each primitive's early-Z depth lines, and tiny's 2 KiB depth "
         "cache runs out of MSHRs (depth_cache.stall.mshr_full) on a 16 KiB depth buffer"),

@@ -109,6 +109,9 @@ namespace gpusim::config {
       "colour and depth throughput")                                                               \
     X(rop_blend_pixels_per_clock, "rop.blend_pixels_per_clock", int, 4, "pixels/cycle", 1, 1024,   \
       "throughput for blended pixels")                                                             \
+    X(rop_warps_in_flight, "rop.warps_in_flight", int, 4, "warps", 1, 64,                          \
+      "shaded warps whose colour and depth lines the ROP keeps outstanding at once (1: each "      \
+      "warp's lines arrive before the next starts)")                                               \
     X(rop_color_cache_kb, "rop.color_cache_kb", int, 16, "KiB", 1, 65536, "ROP colour cache")      \
     X(rop_depth_cache_kb, "rop.depth_cache_kb", int, 16, "KiB", 1, 65536,                          \
       "ROP depth/stencil cache")                                                                   \

@@ -185,7 +185,7 @@ GpuParams build(const GpuConfig& c) {
                 uint32_t(c.rs_hiz_quads_per_clock), uint32_t(c.rs_early_z_quads_per_clock),
                 uint32_t(c.queue_depth)};
     g.rop = {uint32_t(c.rop_pixels_per_clock), uint32_t(c.rop_blend_pixels_per_clock),
-             uint32_t(c.queue_depth)};
+             uint32_t(c.queue_depth), uint32_t(c.rop_warps_in_flight)};
 
     gpu::ShaderCoreParams& k = g.core;
     k.warp_width = uint32_t(c.warp_width);

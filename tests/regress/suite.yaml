@@ -16,8 +16,9 @@ runs:
     config: default
     fidelity: approximate
   # One draw in the pipe at a time (the command processor before
-  # cp.draws_in_flight): these goldens are the ones from before draws
-  # overlapped, unchanged.
+  # cp.draws_in_flight): when this run was added its goldens were the
+  # default run's from before draws overlapped, byte for byte; later model
+  # changes (the ROP's warps in flight, depth-only passes) moved both runs.
   - suite: traces/manifest.tsv
     config: default
     fidelity: approximate

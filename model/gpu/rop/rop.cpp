@@ -15,7 +15,12 @@ Rop::Rop(sc_core::sc_module_name n, Context& ctx, const RopParams& p, uint32_t l
       ctx_(ctx),
       px_rate_(p.pixels_per_clock),
       blend_rate_(p.blend_pixels_per_clock),
-      line_shift_(uint32_t(std::countr_zero(line_bytes))) {
+      line_shift_(uint32_t(std::countr_zero(line_bytes))),
+      in_flight_(std::max<size_t>(1, p.warps_in_flight)) {
+    for (size_t i = 0; i < in_flight_; ++i) {
+        waiters_.push_back(std::make_unique<MemWaiter>());
+        free_.push_back(waiters_.back().get());
+    }
     st_.time = ctx.block<RopStall>(basename(), ctx.core, "testing, blending and writing pixels");
     st_.declare(ctx.stats, basename());
     SC_HAS_PROCESS(Rop);
@@ -25,6 +30,8 @@ Rop::Rop(sc_core::sc_module_name n, Context& ctx, const RopParams& p, uint32_t l
 void Rop::run() {
     ctx_.guard([&] {
         for (;;) {
+            // Nothing new: the outstanding warps finish.
+            while (!pending_.empty() && in.num_available() == 0) complete_oldest();
             FragmentDone f = in.read();
             waiting_.emplace(f.order, f);
             // Fragments retire in the order they were rasterized.
@@ -82,8 +89,11 @@ void Rop::retire(const FragmentDone& f) {
     const uint64_t color_cycles =
         (written - blended + px_rate_ - 1) / px_rate_ + (blended + blend_rate_ - 1) / blend_rate_;
     const uint64_t cycles = std::max<uint64_t>({1, color_cycles, (late + px_rate_ - 1) / px_rate_});
+    if (free_.empty()) complete_oldest();
+    MemWaiter& mem = *free_.back();
+    free_.pop_back();
     const Tick t = clk.edge_at_or_after(now_tick());
-    for (uint64_t l : dlines) mem_.request(depth, {l, true, false, Client::Depth}, t);
+    for (uint64_t l : dlines) mem.request(depth, {l, true, false, Client::Depth}, t);
     for (size_t i = 0; i < clines.size(); ++i) {
         if (i && clines[i].first == clines[i - 1].first) continue;
         // A blended line is read; a plain write is posted (the cache fetches on a miss).
@@ -91,15 +101,24 @@ void Rop::retire(const FragmentDone& f) {
         for (size_t k = i; k < clines.size() && clines[k].first == clines[i].first; ++k)
             any_blend |= clines[k].second;
         if (any_blend)
-            mem_.request(color, {clines[i].first, true, false, Client::Color}, t);
+            mem.request(color, {clines[i].first, true, false, Client::Color}, t);
         else
             color->request({clines[i].first, true, false, Client::Color}, t);
     }
     ctx_.busy(st_.time, t, cycles, &f.draw->busy);
     wait_until(t + cycles * clk.period);
+    pending_.emplace_back(&mem, f);
+    if (pending_.size() >= in_flight_) complete_oldest();
+}
+
+void Rop::complete_oldest() {
+    const Clock& clk = ctx_.core;
+    auto [mem, f] = pending_.front();
+    pending_.pop_front();
     const Tick t1 = now_tick();
-    mem_.wait_all();
+    mem->wait_all();
     st_.time.stall(RopStall::Memory) += clk.cycle_of(now_tick() - t1);
+    free_.push_back(mem);
     delete f.warp;
     progress.write({DrawProgress::FragmentWarpRetired, f.draw, 0});
 }

@@ -3,9 +3,14 @@
 // The ROP: shaded fragment warps retire in the order they were rasterized
 // (late Z, stencil, blending and colour writes through the functional
 // DrawRun), pixels per clock, through the colour and depth caches (its
-// `color` and `depth` ports).
+// `color` and `depth` ports). Up to `warps_in_flight` warps' lines may be
+// outstanding: the next warp starts while earlier ones' misses are served,
+// and a warp has retired once its lines are back.
 
+#include <deque>
 #include <map>
+#include <memory>
+#include <vector>
 
 #include "gpu/common/ports.hpp"
 #include "gpu/rop/params.hpp"
@@ -37,6 +42,8 @@ class Rop : public sc_core::sc_module {
   private:
     void run();
     void retire(const FragmentDone& f);
+    // Waits for the oldest outstanding warp's lines; then it has retired.
+    void complete_oldest();
     Context& ctx_;
     uint32_t px_rate_, blend_rate_, line_shift_;
     // Shaded out of order, by the order the rasterizer sent them in: warps
@@ -45,7 +52,12 @@ class Rop : public sc_core::sc_module {
     std::map<uint64_t, FragmentDone> waiting_;
     uint64_t next_ = 0;  // the next warp to retire
     int64_t draw_ = -1;  // the draw of the last warp retired
-    MemWaiter mem_;
+    // Up to warps_in_flight warps whose colour and depth lines are still on
+    // their way (each with its own waiter), oldest first; free waiters.
+    std::vector<std::unique_ptr<MemWaiter>> waiters_;
+    std::vector<MemWaiter*> free_;
+    std::deque<std::pair<MemWaiter*, FragmentDone>> pending_;
+    size_t in_flight_;
     RopStats st_;
 };
 
