@@ -109,6 +109,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     const isa::IoVar* front_facing = fs.input(isa::Builtin::FrontFacing);
     const isa::IoVar* point_coord = fs.input(isa::Builtin::PointCoord);
     const isa::IoVar* helper = fs.input(isa::Builtin::HelperInvocation);
+    const isa::IoVar* primitive_id = fs.input(isa::Builtin::PrimitiveId);
     const isa::IoVar* depth_out = fs.output(isa::Builtin::FragDepth);
     const isa::IoVar* color_out = nullptr;
     std::array<const isa::IoVar*, kMaxColorTargets> target_out{};
@@ -187,6 +188,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             }
             if (front_facing) w.reg(front_facing->regs[0])[l] = p.front ? ~0u : 0u;
             if (helper) w.reg(helper->regs[0])[l] = (q.cover & (1u << px)) ? 0u : ~0u;
+            if (primitive_id) w.reg(primitive_id->regs[0])[l] = p.primitive_id;
             if (point_coord && point_coord->regs.size() >= 2) {
                 // ES 3.2 §14.4: s = 1/2 + (x_f + 1/2 - x_w) / size, t = 1/2 - (y_f + 1/2 - y_w) /
                 // size.

@@ -260,6 +260,15 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
     prims.clear();
     VertexStore& store = vstore_;
     std::vector<uint32_t> strip;
+    // gl_PrimitiveID as each emitted vertex had it, for its primitives: the
+    // provoking vertex's (GL 4.6 §11.3.4.5: the geometry shader's output
+    // reaches the fragment shader).
+    std::vector<std::pair<uint32_t, uint32_t>> pids;  // (vertex store id, value)
+    auto pid_of = [&](uint32_t v) {
+        for (const auto& [id, val] : pids)
+            if (id == v) return val;
+        return 0u;
+    };
     for (size_t l = 0; l < lanes; ++l) {
         const isa::GeometryOut& o = geom_out_[l];
         c.gs_vertices += o.vertices;
@@ -274,7 +283,11 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
             assemble(mode, strip.data(), uint32_t(strip.size()), prims,
                      regs_[gcs::REG_PROVOKING_FIRST] != 0);
             c.gs_primitives += prims.size() - before;
+            if (!pids.empty())
+                for (size_t k = before; k < prims.size(); ++k)
+                    prims[k].id = pid_of(prims[k].provoking);
             strip.clear();
+            pids.clear();
         };
         for (uint32_t v = 0; v < o.vertices; ++v) {
             if (o.starts[v]) flush();
@@ -291,6 +304,8 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
                     float* attr = store.attr(id) + isa::kClipDistanceVaryingSlot;
                     for (size_t k = 0; k < out.regs.size() && k < isa::kMaxClipDistances; ++k)
                         attr[k] = std::bit_cast<float>(val[k]);
+                } else if (out.builtin == isa::Builtin::PrimitiveId) {
+                    pids.emplace_back(id, val[0]);
                 } else if (out.builtin == isa::Builtin::None) {
                     float* attr = store.attr(id);
                     for (uint32_t k = 0; k < out.locations; ++k)

@@ -385,6 +385,10 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         // instance, across restarts.
         const size_t geom_before = geom_in_.size();
         uint32_t primitive_id = 0;
+        // gl_PrimitiveID without a geometry shader: the primitives of the
+        // instance counted from 0, restarts included, as gl_PrimitiveIDIn
+        // would be (GL 4.6 §11.3.4.5, §15.2.2).
+        const size_t prims_before = prims_in_.size();
         uint32_t start = 0;
         for (uint32_t i = 0; i <= d.count; ++i) {
             if (i == d.count || refs[i] == UINT32_MAX) {
@@ -397,6 +401,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
                 start = i + 1;
             }
         }
+        for (size_t k = prims_before; k < prims_in_.size(); ++k)
+            prims_in_[k].id = uint32_t(k - prims_before);
         c.ia_primitives += prims_in_.size() - before + geom_in_.size() - geom_before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
@@ -586,7 +592,7 @@ size_t DrawRun::primitive(size_t k) {
             raster_.point(w, size, prims_, fresh);
         }
     }
-    (void)prims_before;
+    for (size_t j = prims_before; j < prims_.size(); ++j) prims_[j].primitive_id = p.id;
     // Polygon offset, hierarchical Z and the early tests, in order.
     early_pixels_.clear();
     size_t added = 0;

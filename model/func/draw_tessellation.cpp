@@ -134,6 +134,7 @@ DrawRun::TessWork DrawRun::tessellate(size_t pi) {
         p.count = uint8_t(per);
         for (uint32_t j = 0; j < per; ++j) p.v[j] = ids[t.indices[k + j]];
         p.provoking = p.v[per - 1];
+        p.id = patches_[pi].primitive_id;  // the patch's gl_PrimitiveID
         if (!discard_all_) prims_in_.push_back(p);
     }
     if (gs_) geom_prims_.resize(num_geometry_warps());

@@ -45,6 +45,10 @@ struct Primitive {
     uint32_t v[3];
     uint8_t count;  // 1 point, 2 line, 3 triangle
     uint32_t provoking;
+    // gl_PrimitiveID for the fragment shader (GL 4.6 §15.2.2): the draw's
+    // primitive count in its instance, the patch number of a tessellated
+    // draw, or what the geometry shader wrote.
+    uint32_t id = 0;
 };
 // With `first_vertex`, each primitive's provoking vertex is its first
 // (GL_FIRST_VERTEX_CONVENTION, GL 4.6 Table 13.2) instead of its last.

@@ -25,7 +25,8 @@ struct RasterPrim {
     std::array<float, 3> inv_w;
     uint32_t provoking;
     bool front;
-    float dzdx = 0, dzdy = 0;  // window z slope, for polygon offset
+    float dzdx = 0, dzdy = 0;   // window z slope, for polygon offset
+    uint32_t primitive_id = 0;  // its Primitive's id (gl_PrimitiveID)
     bool is_point = false;
     float px = 0, py = 0, psize = 1;  // point centre and size
 };

@@ -1,6 +1,6 @@
 // Primitive assembly for geometry shaders and for the adjacency modes:
 // which vertices each primitive gets, in the order GL 4.6 §10.1 and its
-// Table 10.1 give them.
+// Table 10.1 give them; and the primitive numbers a fragment shader sees.
 
 #include <gtest/gtest.h>
 
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "func/pipeline.hpp"
+#include "support/gl_scene.hpp"
 
 using namespace gpusim;
 using namespace gpusim::func;
@@ -96,4 +97,27 @@ TEST(Primitives, GeometryInputOfOrdinaryModesNumbersThePrimitives) {
         EXPECT_EQ(out[k].primitive_id, k);
         EXPECT_EQ(out[k].instance, 1u);
     }
+}
+
+// gl_PrimitiveID in a fragment shader with no geometry shader (GLSL 4.60
+// §7.1.5, GL 4.6 §15.2.2): "the value that would have been given to
+// gl_PrimitiveIDIn ... had a geometry shader been present": the primitive's
+// number in its instance, from 0 (restarts do not reset it).
+TEST(PrimitiveId, WithoutAGeometryShaderItCountsTheInstancesPrimitives) {
+    test::GlScene s(8, 8);
+    s.float_target();
+    s.program("#version 320 es\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+              "#version 320 es\nprecision highp float;\nout vec4 o;\n"
+              "void main() { o = vec4(float(gl_PrimitiveID) / 4.0, 0.0, 0.0, 1.0); }\n",
+              {{"pos", 0}});
+    // Four triangles, one per quarter of the window (bottom-left, bottom-right,
+    // top-left, top-right), in that order.
+    s.attrib(0, 2,
+             {-1, -1, 0, -1, -1, 0, 0, -1, 1, -1, 0, 0, -1, 0, 0, 0, -1, 1, 0, 0, 1, 0, 0, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 12);
+    EXPECT_FLOAT_EQ(s.pixel(0, 0)[0], 0.0f);
+    EXPECT_FLOAT_EQ(s.pixel(4, 0)[0], 0.25f);
+    EXPECT_FLOAT_EQ(s.pixel(0, 4)[0], 0.5f);
+    EXPECT_FLOAT_EQ(s.pixel(4, 4)[0], 0.75f);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
 }
