@@ -262,6 +262,7 @@ class Driver {
     void gl_depth_range(GlCall& g);
     void gl_cull_face(GlCall& g);
     void gl_provoking_vertex(GlCall& g);
+    void gl_polygon_mode(GlCall& g);
     void gl_front_face(GlCall& g);
     void gl_polygon_offset(GlCall& g);
     void gl_line_width(GlCall& g);

@@ -123,6 +123,19 @@ void Driver::gl_provoking_vertex(GlCall& g) {
     c->st.provoking_first = mode == GL_FIRST_VERTEX_CONVENTION;
 }
 
+// GL 4.6 §14.6.4: in the core profile face must be GL_FRONT_AND_BACK, and
+// mode GL_POINT, GL_LINE or GL_FILL (desktop enums, not in the ES headers).
+void Driver::gl_polygon_mode(GlCall& g) {
+    constexpr uint32_t kPoint = 0x1B00, kLine = 0x1B01, kFill = 0x1B02;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t face = g.u(0), mode = g.u(1);
+    if (face != GL_FRONT_AND_BACK) return g.gl_error("polygon mode face (core: GL_FRONT_AND_BACK)");
+    if (mode != kPoint && mode != kLine && mode != kFill)
+        return g.gl_error("polygon mode (GL_POINT, GL_LINE or GL_FILL)");
+    c->st.polygon_mode = mode;
+}
+
 void Driver::gl_front_face(GlCall& g) {
     if (Context* c = g.need_ctx()) c->st.front_face = g.u(0);
 }
@@ -363,6 +376,7 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     // space, which is a framebuffer object's bottom-left and the window's top-left.
     r[REG_RASTER_BOTTOM_LEFT] = c.framebuffer != 0;
     r[REG_PROVOKING_FIRST] = s.provoking_first;
+    r[REG_POLYGON_MODE] = s.polygon_mode == 0x1B02 ? 0 : s.polygon_mode;  // GL_FILL: 0
 }
 
 void Driver::register_fixed_state() {
@@ -374,6 +388,7 @@ void Driver::register_fixed_state() {
     h["glDepthRangef"] = &Driver::gl_depth_range;
     h["glCullFace"] = &Driver::gl_cull_face;
     h["glProvokingVertex"] = &Driver::gl_provoking_vertex;
+    h["glPolygonMode"] = &Driver::gl_polygon_mode;
     h["glFrontFace"] = &Driver::gl_front_face;
     h["glPolygonOffset"] = &Driver::gl_polygon_offset;
     h["glLineWidth"] = &Driver::gl_line_width;

@@ -165,7 +165,8 @@ struct FixedState {
     int32_t sc_x = 0, sc_y = 0, sc_w = 0, sc_h = 0;
     bool cull = false;
     uint32_t cull_face = GL_BACK, front_face = GL_CCW;
-    bool provoking_first = false;  // glProvokingVertex(GL_FIRST_VERTEX_CONVENTION)
+    bool provoking_first = false;    // glProvokingVertex(GL_FIRST_VERTEX_CONVENTION)
+    uint32_t polygon_mode = 0x1B02;  // glPolygonMode: GL_FILL
     bool poly_offset = false;
     float po_factor = 0, po_units = 0;
     float line_width = 1.0f;

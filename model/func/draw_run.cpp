@@ -23,6 +23,11 @@ namespace gpusim::func {
 
 using namespace gcs;
 
+namespace {
+// glPolygonMode's modes (desktop GL; not in the ES headers).
+constexpr uint32_t kPolygonPoint = 0x1B00, kPolygonLine = 0x1B01;
+}  // namespace
+
 // ---- vertex fetch -------------------------------------------------------
 
 namespace {
@@ -281,6 +286,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     poly_offset_ = regs[REG_POLY_OFFSET_ENABLE] != 0;
     discard_all_ = regs[REG_RASTERIZER_DISCARD] != 0;
     line_width_ = bits_f32(regs[REG_LINE_WIDTH]);
+    polygon_mode_ = regs[REG_POLYGON_MODE];
     po_factor_ = bits_f32(regs[REG_POLY_OFFSET_FACTOR]);
     po_units_ = bits_f32(regs[REG_POLY_OFFSET_UNITS]);
     depth_r_ = t.depth.valid() ? depth_resolution(t.depth.format) : 0.0f;
@@ -576,7 +582,24 @@ size_t DrawRun::primitive(size_t k) {
         bool front = true;
         clipper_.triangle(vstore_, p, vp_, ccw_front_, cull_, tris_, front);
         c.c_primitives += tris_.size();
-        for (const auto& t : tris_) raster_.triangle(t, front, p.provoking, prims_, fresh);
+        for (const auto& t : tris_) {
+            // GL 4.6 §14.6.4: after culling, a triangle in polygon mode
+            // GL_LINE is rasterized as its three edges, in GL_POINT as its
+            // vertices; they keep its facing.
+            const size_t before = prims_.size();
+            if (polygon_mode_ == kPolygonLine) {
+                for (int e = 0; e < 3; ++e)
+                    raster_.line(t[size_t(e)], t[size_t((e + 1) % 3)], line_width_, p.provoking,
+                                 prims_, fresh);
+            } else if (polygon_mode_ == kPolygonPoint) {
+                const bool sized = last_geometry_->output(isa::Builtin::PointSize) != nullptr;
+                for (const auto& v : t)
+                    raster_.point(v, sized ? vstore_.point_size(v.id) : 1.0f, prims_, fresh);
+            } else {
+                raster_.triangle(t, front, p.provoking, prims_, fresh);
+            }
+            for (size_t j = before; j < prims_.size(); ++j) prims_[j].front = front;
+        }
     } else if (p.count == 2) {
         WindowVertex w[2];
         if (clipper_.line(vstore_, p, vp_, w)) {

@@ -292,6 +292,7 @@ class DrawRun {
     bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false,
          tests_ = false;
     uint32_t cull_ = 0;
+    uint32_t polygon_mode_ = 0;  // 0 (fill), GL_LINE or GL_POINT
     float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;
     std::vector<VertexBatch> batches_;
     std::vector<Primitive> prims_in_;

@@ -1,5 +1,6 @@
 #include "gcs/registers.hpp"
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ const std::vector<RegInfo>& table() {
         v.push_back({"PROVOKING_FIRST", 0,
                      "glProvokingVertex: 1 GL_FIRST_VERTEX_CONVENTION, 0 the last vertex "
                      "(GL 4.6 Table 13.2)"});
+        v.push_back({"POLYGON_MODE", 0,
+                     "glPolygonMode: GL_LINE (0x1B01) or GL_POINT (0x1B00) rasterizes each "
+                     "triangle's edges or vertices after culling; 0 fills (GL 4.6 §14.6.4)"});
         return v;
     }();
     return t;
@@ -58,6 +62,10 @@ const RegisterFile& default_registers() {
     static const RegisterFile regs = [] {
         RegisterFile r{};
         const auto& t = table();
+        // A register added without its row here would read past the table.
+        if (t.size() != kNumRegs)
+            throw std::logic_error("the register table has " + std::to_string(t.size()) +
+                                   " rows for " + std::to_string(kNumRegs) + " registers");
         for (uint32_t i = 0; i < kNumRegs; ++i) r[i] = t[i].def;
         return r;
     }();

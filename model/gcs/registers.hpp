@@ -129,7 +129,9 @@ inline constexpr uint32_t REG_CLIP_DISTANCE_ENABLE = REG_FRAMEBUFFER_SRGB + 1;
 inline constexpr uint32_t REG_RASTER_BOTTOM_LEFT = REG_CLIP_DISTANCE_ENABLE + 1;
 // glProvokingVertex: nonzero for GL_FIRST_VERTEX_CONVENTION (GL 4.6 §13.5).
 inline constexpr uint32_t REG_PROVOKING_FIRST = REG_RASTER_BOTTOM_LEFT + 1;
-inline constexpr uint32_t kNumRegs = REG_PROVOKING_FIRST + 1;
+// glPolygonMode: GL_LINE or GL_POINT (0: fill) for triangles (GL 4.6 §14.6.4).
+inline constexpr uint32_t REG_POLYGON_MODE = REG_PROVOKING_FIRST + 1;
+inline constexpr uint32_t kNumRegs = REG_POLYGON_MODE + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

@@ -121,3 +121,29 @@ TEST(PrimitiveId, WithoutAGeometryShaderItCountsTheInstancesPrimitives) {
     EXPECT_FLOAT_EQ(s.pixel(4, 4)[0], 0.75f);
     EXPECT_TRUE(s.stats().gl_errors.empty());
 }
+
+// glPolygonMode (GL 4.6 §14.6.4): "GL_LINE: polygon edges are drawn as line
+// segments", after culling; GL_POINT draws the vertices. A triangle across
+// the window in GL_LINE mode colours its edges and leaves its inside alone.
+TEST(PolygonMode, LineDrawsATrianglesEdgesOnly) {
+    test::GlScene s(16, 16);
+    s.float_target();
+    s.program("#version 320 es\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+              "#version 320 es\nprecision highp float;\nout vec4 o;\n"
+              "void main() { o = vec4(1.0, 0.0, 0.0, 1.0); }\n",
+              {{"pos", 0}});
+    // Corners at pixel centres (0.5, 0.5), (14.5, 0.5) and (0.5, 14.5).
+    const float a = -1.0f + 1.0f / 16, b = -1.0f + 29.0f / 16;
+    s.attrib(0, 2, {a, a, b, a, a, b});
+    s.call("glPolygonMode",
+           {test::Calls::u(0x0408 /* GL_FRONT_AND_BACK */), test::Calls::u(0x1B01)});
+    s.draw_arrays(GL_TRIANGLES, 0, 3);
+    EXPECT_FLOAT_EQ(s.pixel(7, 0)[0], 1.0f);  // the bottom edge
+    EXPECT_FLOAT_EQ(s.pixel(0, 7)[0], 1.0f);  // the left edge
+    EXPECT_FLOAT_EQ(s.pixel(4, 4)[0], 0.0f);  // inside: not filled
+    EXPECT_FLOAT_EQ(s.pixel(7, 7)[0], 1.0f);  // the diagonal
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+    // GL_FRONT alone is an error in the core profile, and changes nothing.
+    s.call("glPolygonMode", {test::Calls::u(0x0404 /* GL_FRONT */), test::Calls::u(0x1B02)});
+    EXPECT_FALSE(s.stats().gl_errors.empty());
+}
