@@ -178,8 +178,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
       rop_(g.mem_, g.hiz_),
       clipper_(g.cfg_.guard_band),
       raster_(g.cfg_.subpixel_bits),
-      vstore_(g.take_vertex_store()),
-      prims_(g.take_prims()) {
+      vstore_(FunctionalGpu::take_spare(g.spare_stores_)),
+      prims_(FunctionalGpu::take_spare(g.spare_prims_)) {
     tex_.reset_counters();
     tex_.set_trace(nullptr);
     const RegisterFile& regs = regs_;

@@ -50,21 +50,6 @@ FunctionalGpu::FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames)
 
 FunctionalGpu::~FunctionalGpu() = default;
 
-VertexStore FunctionalGpu::take_vertex_store() {
-    if (spare_stores_.empty()) return VertexStore();
-    VertexStore v = std::move(spare_stores_.back());
-    spare_stores_.pop_back();
-    return v;
-}
-
-std::vector<RasterPrim> FunctionalGpu::take_prims() {
-    if (spare_prims_.empty()) return {};
-    std::vector<RasterPrim> p = std::move(spare_prims_.back());
-    spare_prims_.pop_back();
-    p.clear();
-    return p;
-}
-
 bool FunctionalGpu::use_early_z(const isa::Program& fs, const RegisterFile& regs) {
     return !fs.discards && !fs.writes_depth && regs[REG_ALPHA_TO_COVERAGE] == 0;
 }

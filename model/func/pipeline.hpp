@@ -351,8 +351,13 @@ class FunctionalGpu : public gcs::PacketSink {
     // ones (their capacity is what a draw's vertices grew them to).
     std::vector<VertexStore> spare_stores_;
     std::vector<std::vector<RasterPrim>> spare_prims_;
-    VertexStore take_vertex_store();
-    std::vector<RasterPrim> take_prims();
+    template <typename T>
+    static T take_spare(std::vector<T>& spare) {
+        if (spare.empty()) return T();
+        T t = std::move(spare.back());
+        spare.pop_back();
+        return t;
+    }
 
     std::vector<DrawRecord> draws_;
     std::vector<FrameRecord> frames_;

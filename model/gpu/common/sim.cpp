@@ -27,12 +27,6 @@ void EventQueue::fire() {
     if (!heap_.empty()) ev_.notify(to_time(heap_.top().t - n));
 }
 
-void Context::charge(DrawBusy& draw, Block& b, uint64_t cycles) {
-    b.per_draw = true;
-    if (draw.size() <= b.id) draw.resize(b.id + 1, 0);
-    draw[b.id] += cycles;
-}
-
 void Context::busy(Block& b, Tick start, uint64_t cycles, DrawBusy* draw) {
     b.busy += cycles;
     if (draw) charge(*draw, b, cycles);

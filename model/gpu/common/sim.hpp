@@ -138,8 +138,13 @@ struct Context {
     void busy(BlockTime<Cause>& b, Tick start, uint64_t cycles, DrawBusy* draw = nullptr) {
         busy(b.block(), start, cycles, draw);
     }
-    // Counts `cycles` of the block's busy time as the draw's.
-    static void charge(DrawBusy& draw, Block& b, uint64_t cycles);
+    // Counts `cycles` of the block's busy time as the draw's (the shader
+    // cores call it every cycle they issue: inline).
+    static void charge(DrawBusy& draw, Block& b, uint64_t cycles) {
+        b.per_draw = true;
+        if (draw.size() <= b.id) draw.resize(b.id + 1, 0);
+        draw[b.id] += cycles;
+    }
     EventQueue* events = nullptr;
     Stats stats;
     std::deque<Block> blocks;  // in the order they were built
