@@ -69,6 +69,8 @@ target_include_directories(gpusim_driver PRIVATE ${CMAKE_BINARY_DIR}/generated)
 add_library(gpusim_func STATIC
   func/memory.cpp
   func/texel.cpp
+  func/compressed.cpp
+  func/bptc.cpp
   func/tessellator.cpp
   func/png.cpp
   func/texture_unit.cpp

@@ -39,7 +39,7 @@ target_link_libraries(isa_tests PRIVATE gpusim_shader)
 gpusim_test(trace_shader_tests shader/test_trace_shaders.cpp)
 target_link_libraries(trace_shader_tests PRIVATE gpusim_driver gpusim_func)
 
-gpusim_test(frame_tests func/test_frames.cpp)
+gpusim_test(frame_tests func/test_frames.cpp func/test_compressed.cpp)
 target_link_libraries(frame_tests PRIVATE gpusim_app)
 
 gpusim_test(stress_tests func/test_stress.cpp)

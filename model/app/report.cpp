@@ -326,6 +326,20 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
             {"bytes_from_dram", iv[st.dram->texture_mode_read_bytes[m]]}};
     }
     j["texture"] = tex;
+    // The texture traffic by texel format: compressed formats move their
+    // blocks, so their bytes are the compressed bytes.
+    json formats = json::object();
+    for (size_t f = 1; f < ctx.texture_formats.size(); ++f) {
+        const auto& c = ctx.texture_formats[f];
+        if (!iv[c.texels] && !iv[c.lines]) continue;
+        formats[std::string(gcs::format_info(gcs::Format(f)).name)] = {
+            {"texels", iv[c.texels]},
+            {"lines_requested", iv[c.lines]},
+            {"l1_misses", iv[c.l1_misses]},
+            {"bytes_from_l2", iv[c.l2_bytes]},
+            {"bytes_from_dram", iv[c.dram_bytes]}};
+    }
+    j["texture_formats"] = formats;
     if (full) {
         // Every statistic that moved, by its name.
         json all = json::object();

@@ -211,6 +211,7 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                     with.compare_mode = sm.compare_mode;
                     with.compare_func = sm.compare_func;
                     with.border = sm.border;
+                    with.srgb_decode = sm.srgb_decode;
                     d = texture_desc(with, target);
                 } else {
                     d = texture_desc(*t, target);

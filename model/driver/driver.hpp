@@ -192,6 +192,10 @@ class Driver {
     gcs::SurfaceDesc level_desc(const TexLevel& lv) const;
     void gl_tex_image_2d(GlCall& g);
     void gl_tex_storage_2d(GlCall& g);
+    void gl_compressed_tex_image_2d(GlCall& g);
+    void gl_compressed_tex_sub_image_2d(GlCall& g);
+    void upload_blocks(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
+                       uint32_t h, uint64_t bytes, const Value& data);
     void upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
                        uint32_t h, uint32_t format, uint32_t type, uint32_t align,
                        const Value& pixels);

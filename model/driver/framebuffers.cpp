@@ -179,7 +179,8 @@ std::optional<gcs::SurfaceDesc> Driver::attachment_surface(Context& c, const Att
     auto it = c.share->textures.find(a.name);
     if (it == c.share->textures.end() || a.level >= gcs::kMaxLevels) return std::nullopt;
     const TexLevel& lv = it->second.levels[a.level][a.face];
-    if (!lv.defined) return std::nullopt;
+    // A compressed format is not colour-renderable: the framebuffer is incomplete.
+    if (!lv.defined || gcs::is_compressed(lv.format)) return std::nullopt;
     stats.render_targets[fmt::format("texture {} level {} {}", a.name, a.level, what)] = {
         lv.w, lv.h, lv.format};
     return level_desc(lv);

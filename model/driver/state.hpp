@@ -56,6 +56,7 @@ struct Texture {
     uint32_t base_level = 0, max_level = 1000;
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
     std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
+    uint32_t srgb_decode = 0x8A49;            // GL_TEXTURE_SRGB_DECODE_EXT: GL_DECODE_EXT
 };
 
 struct Renderbuffer {
@@ -122,6 +123,7 @@ struct Sampler {
     float min_lod = -1000.0f, max_lod = 1000.0f;
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
     std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
+    uint32_t srgb_decode = 0x8A49;            // GL_TEXTURE_SRGB_DECODE_EXT: GL_DECODE_EXT
 };
 
 struct ShareGroup {

@@ -173,6 +173,71 @@ std::vector<uint8_t> convert_image(uint32_t format, uint32_t type, Format to, ui
     return out;
 }
 
+std::optional<Format> compressed_format(uint32_t f) {
+    switch (f) {
+        case 0x83F0:  // GL_COMPRESSED_RGB_S3TC_DXT1_EXT
+            return Format::BC1;
+        case 0x83F1:  // GL_COMPRESSED_RGBA_S3TC_DXT1_EXT
+            return Format::BC1A;
+        case 0x83F2:  // GL_COMPRESSED_RGBA_S3TC_DXT3_EXT
+            return Format::BC2;
+        case 0x83F3:  // GL_COMPRESSED_RGBA_S3TC_DXT5_EXT
+            return Format::BC3;
+        case 0x8C4C:  // GL_COMPRESSED_SRGB_S3TC_DXT1_EXT
+            return Format::BC1_SRGB;
+        case 0x8C4D:  // GL_COMPRESSED_SRGB_ALPHA_S3TC_DXT1_EXT
+            return Format::BC1A_SRGB;
+        case 0x8C4E:  // GL_COMPRESSED_SRGB_ALPHA_S3TC_DXT3_EXT
+            return Format::BC2_SRGB;
+        case 0x8C4F:  // GL_COMPRESSED_SRGB_ALPHA_S3TC_DXT5_EXT
+            return Format::BC3_SRGB;
+        case 0x8DBB:  // GL_COMPRESSED_RED_RGTC1
+            return Format::BC4;
+        case 0x8DBC:  // GL_COMPRESSED_SIGNED_RED_RGTC1
+            return Format::BC4_SNORM;
+        case 0x8DBD:  // GL_COMPRESSED_RG_RGTC2
+            return Format::BC5;
+        case 0x8DBE:  // GL_COMPRESSED_SIGNED_RG_RGTC2
+            return Format::BC5_SNORM;
+        case 0x8E8C:  // GL_COMPRESSED_RGBA_BPTC_UNORM
+            return Format::BC7;
+        case 0x8E8D:  // GL_COMPRESSED_SRGB_ALPHA_BPTC_UNORM
+            return Format::BC7_SRGB;
+        case 0x8E8E:  // GL_COMPRESSED_RGB_BPTC_SIGNED_FLOAT
+            return Format::BC6H_SF;
+        case 0x8E8F:  // GL_COMPRESSED_RGB_BPTC_UNSIGNED_FLOAT
+            return Format::BC6H_UF;
+        case 0x8D64:  // GL_ETC1_RGB8_OES: ETC2 decodes ETC1 blocks as ETC1 does
+        case 0x9274:  // GL_COMPRESSED_RGB8_ETC2
+            return Format::ETC2_RGB8;
+        case 0x9275:  // GL_COMPRESSED_SRGB8_ETC2
+            return Format::ETC2_SRGB8;
+        case 0x9276:  // GL_COMPRESSED_RGB8_PUNCHTHROUGH_ALPHA1_ETC2
+            return Format::ETC2_RGB8A1;
+        case 0x9277:  // GL_COMPRESSED_SRGB8_PUNCHTHROUGH_ALPHA1_ETC2
+            return Format::ETC2_SRGB8A1;
+        case 0x9278:  // GL_COMPRESSED_RGBA8_ETC2_EAC
+            return Format::ETC2_RGBA8;
+        case 0x9279:  // GL_COMPRESSED_SRGB8_ALPHA8_ETC2_EAC
+            return Format::ETC2_SRGBA8;
+        case 0x9270:  // GL_COMPRESSED_R11_EAC
+            return Format::EAC_R11;
+        case 0x9271:  // GL_COMPRESSED_SIGNED_R11_EAC
+            return Format::EAC_R11_SNORM;
+        case 0x9272:  // GL_COMPRESSED_RG11_EAC
+            return Format::EAC_RG11;
+        case 0x9273:  // GL_COMPRESSED_SIGNED_RG11_EAC
+            return Format::EAC_RG11_SNORM;
+    }
+    return std::nullopt;
+}
+
+uint64_t compressed_image_bytes(Format f, uint64_t width, uint64_t height) {
+    const auto& info = gcs::format_info(f);
+    return ((width + info.block - 1) / info.block) * ((height + info.block - 1) / info.block) *
+           info.bytes;
+}
+
 std::optional<Format> renderbuffer_format(uint32_t f) {
     switch (f) {
         case GL_RGBA4:

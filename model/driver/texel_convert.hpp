@@ -32,4 +32,12 @@ std::vector<uint8_t> convert_image(uint32_t format, uint32_t type, gcs::Format t
 // glRenderbufferStorage's internal format to a surface format.
 std::optional<gcs::Format> renderbuffer_format(uint32_t internalformat);
 
+// A compressed internal format (S3TC, RGTC, BPTC, ETC2 / EAC, ETC1) to the
+// block format the GPU stores it in, or nullopt for any other.
+std::optional<gcs::Format> compressed_format(uint32_t internalformat);
+
+// Bytes a width x height image of a compressed format takes: its blocks,
+// whole ones at the right and top edges.
+uint64_t compressed_image_bytes(gcs::Format f, uint64_t width, uint64_t height);
+
 }  // namespace gpusim::driver

@@ -140,6 +140,13 @@ void Driver::gl_sampler_parameter(GlCall& g) {
         case GL_TEXTURE_BORDER_COLOR:
             sm.border = border_color(g);
             break;
+        case 0x8A48: {  // GL_TEXTURE_SRGB_DECODE_EXT (EXT_texture_sRGB_decode)
+            const uint32_t v = as_u();
+            if (v != 0x8A49 && v != 0x8A4A)  // GL_DECODE_EXT, GL_SKIP_DECODE_EXT
+                return g.gl_error(fmt::format("GL_TEXTURE_SRGB_DECODE_EXT 0x{:x}", v));
+            sm.srgb_decode = v;
+            break;
+        }
         default:
             g.unsupported(fmt::format("sampler parameter 0x{:x}", pname));
     }
@@ -285,6 +292,13 @@ void Driver::gl_tex_parameter(GlCall& g) {
         case GL_TEXTURE_BORDER_COLOR:
             t->border = border_color(g);
             break;
+        case 0x8A48: {  // GL_TEXTURE_SRGB_DECODE_EXT (EXT_texture_sRGB_decode)
+            const uint32_t v = as_u();
+            if (v != 0x8A49 && v != 0x8A4A)  // GL_DECODE_EXT, GL_SKIP_DECODE_EXT
+                return g.gl_error(fmt::format("GL_TEXTURE_SRGB_DECODE_EXT 0x{:x}", v));
+            t->srgb_decode = v;
+            break;
+        }
         default:
             g.unsupported(fmt::format("texture parameter 0x{:x}", pname));
     }
@@ -306,7 +320,8 @@ TexLevel* Driver::define_level(GlCall& g, Texture& t, uint32_t level, uint32_t f
     lv.w = w;
     lv.h = h;
     lv.format = fmt;
-    gcs::SurfaceLayout layout(w, h, gcs::bytes_per_texel(fmt), opt.tile);
+    gcs::SurfaceLayout layout(gcs::layout_units(fmt, w), gcs::layout_units(fmt, h),
+                              gcs::bytes_per_texel(fmt), opt.tile);
     lv.address = alloc(layout.size_bytes(), 4096);
     (void)name;
     return &lv;
@@ -339,6 +354,11 @@ void Driver::gl_tex_image_2d(GlCall& g) {
         return g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
     // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
     const uint32_t internal = g.u(2);
+    if (compressed_format(internal))
+        return g.unsupported(fmt::format(
+            "glTexImage2D into compressed internal format 0x{:x} (the driver does not compress "
+            "on upload; traces of it upload with glCompressedTexImage2D)",
+            internal));
     if ((internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ || internal == 0x8C42 /* GL_SRGB_ALPHA */) &&
         *fmt == Format::RGBA8)
         fmt = Format::SRGBA8;
@@ -362,7 +382,8 @@ void Driver::gl_tex_storage_2d(GlCall& g) {
     Texture* t = bound_texture(g, *c, target);
     if (!t) return;
     const int64_t levels = g.i(1), w = g.i(3), h = g.i(4);
-    auto fmt = renderbuffer_format(g.u(2));
+    auto fmt = compressed_format(g.u(2));
+    if (!fmt) fmt = renderbuffer_format(g.u(2));
     if (!fmt) return g.unsupported(fmt::format("texture storage format 0x{:x}", g.u(2)));
     if (levels < 1 || w < 1 || h < 1) return g.gl_error("bad size or level count");
     if (levels > int64_t(std::bit_width(uint64_t(std::max(w, h)))))
@@ -426,6 +447,85 @@ void Driver::gl_tex_sub_image_2d(GlCall& g) {
                   c->unpack_alignment, pixels);
 }
 
+// glCompressedTexImage2D(target, level, internalformat, width, height,
+// border, imageSize, data) (GL 4.6 §8.7): the blocks are stored as given,
+// rows of blocks from the bottom of the image; the texture unit decodes
+// them when it samples.
+void Driver::gl_compressed_tex_image_2d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t base_target;
+    const uint32_t face = face_target_to_face(g.u(0), base_target);
+    Texture* t = bound_texture(g, *c, base_target);
+    if (!t) return;
+    const uint32_t level = g.u(1), internal = g.u(2);
+    const int64_t w = g.i(3), h = g.i(4);
+    const auto fmt = compressed_format(internal);
+    if (!fmt) return g.unsupported(fmt::format("compressed internal format 0x{:x}", internal));
+    if (w < 0 || h < 0 || g.i(5) != 0) return g.gl_error("negative size or a border");
+    const uint64_t need = compressed_image_bytes(*fmt, uint64_t(w), uint64_t(h));
+    if (g.i(6) < 0 || uint64_t(g.i(6)) != need)
+        g.bad(fmt::format("imageSize {} for a {}x{} {} image, which takes {} bytes", g.i(6), w, h,
+                          gcs::format_info(*fmt).name, need));
+    TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
+    if (!lv) return;
+    upload_blocks(g, *lv, 0, 0, uint32_t(w), uint32_t(h), need, g.v(7));
+}
+
+// glCompressedTexSubImage2D(target, level, xoffset, yoffset, width, height,
+// format, imageSize, data): whole blocks of a level of that format (GL 4.6
+// §8.7: the region starts on a block boundary and ends on one or at the
+// level's edge).
+void Driver::gl_compressed_tex_sub_image_2d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    uint32_t base_target;
+    const uint32_t face = face_target_to_face(g.u(0), base_target);
+    Texture* t = bound_texture(g, *c, base_target);
+    if (!t) return;
+    const uint32_t level = g.u(1);
+    const int64_t x = g.i(2), y = g.i(3), w = g.i(4), h = g.i(5);
+    const auto fmt = compressed_format(g.u(6));
+    if (!fmt) return g.unsupported(fmt::format("compressed format 0x{:x}", g.u(6)));
+    if (level >= gcs::kMaxLevels || !t->levels[level][face].defined)
+        return g.gl_error("level not defined");
+    TexLevel& lv = t->levels[level][face];
+    if (lv.format != *fmt)
+        return g.gl_error(fmt::format("format {} into a level of format {}",
+                                      gcs::format_info(*fmt).name,
+                                      gcs::format_info(lv.format).name));
+    if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h)
+        return g.gl_error("region out of bounds");
+    if (x % 4 || y % 4 || (w % 4 && x + w != lv.w) || (h % 4 && y + h != lv.h))
+        return g.gl_error("region not on block boundaries");
+    const uint64_t need = compressed_image_bytes(*fmt, uint64_t(w), uint64_t(h));
+    if (g.i(7) < 0 || uint64_t(g.i(7)) != need)
+        g.bad(fmt::format("imageSize {} for a {}x{} region of {}, which takes {} bytes", g.i(7), w,
+                          h, gcs::format_info(*fmt).name, need));
+    if (w == 0 || h == 0) return;
+    upload_blocks(g, lv, uint32_t(x), uint32_t(y), uint32_t(w), uint32_t(h), need, g.v(8));
+}
+
+void Driver::upload_blocks(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
+                           uint32_t h, uint64_t bytes, const Value& data) {
+    if (data.is_null()) return;
+    if (data.kind() != Value::Kind::Blob)
+        return g.unsupported("compressed texture data from a pixel unpack buffer");
+    if (data.bytes().size() < bytes)
+        g.bad(fmt::format("compressed data of {} bytes, {} needed", data.bytes().size(), bytes));
+    gcs::WriteSurfacePkt p;
+    p.dst = level_desc(lv);
+    // In blocks: the level's layout is of blocks.
+    p.x = x / 4;
+    p.y = y / 4;
+    p.w = gcs::layout_units(lv.format, w);
+    p.h = gcs::layout_units(lv.format, h);
+    p.client = Client::Texture;
+    const auto src = data.blob_span();
+    p.data.assign(src.begin(), src.begin() + std::ptrdiff_t(bytes));
+    emit(std::move(p));
+}
+
 void Driver::gl_pixel_store(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -450,6 +550,9 @@ void Driver::gl_generate_mipmap(GlCall& g) {
     uint32_t faces = g.u(0) == GL_TEXTURE_CUBE_MAP ? 6 : 1;
     const TexLevel& base = t->levels[0][0];
     if (!base.defined) return g.gl_error("base level not defined");
+    if (gcs::is_compressed(base.format))
+        return g.unsupported(fmt::format("glGenerateMipmap of a {} texture (a compressed format)",
+                                         gcs::format_info(base.format).name));
     uint32_t n = std::bit_width(std::max(base.w, base.h));
     for (uint32_t fc = 0; fc < faces; ++fc) {
         if (!t->levels[0][fc].defined) return g.gl_error("cube face not defined");
@@ -503,6 +606,7 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
         if (level >= gcs::kMaxLevels || !t->levels[level][face].defined)
             return g.gl_error("level not defined");
         lv = &t->levels[level][face];
+        if (gcs::is_compressed(lv->format)) return g.gl_error("copy into a compressed level");
     } else {
         auto fmt = copy_format(g.u(2));
         if (!fmt) return g.unsupported(fmt::format("copy to internal format 0x{:x}", g.u(2)));
@@ -536,6 +640,7 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     d.max_level = t.max_level;
     d.compare_mode = t.compare_mode;
     d.compare_func = t.compare_func;
+    d.srgb_decode = t.srgb_decode != 0x8A4A;  // GL_SKIP_DECODE_EXT
     // Completeness (GL ES 3.2 §8.17): the base level and, for mipmap
     // filters, the whole chain down to 1x1, consistent in size and format.
     const uint32_t b = t.base_level;
@@ -613,6 +718,8 @@ void Driver::register_textures() {
           "glSamplerParameterfv", "glSamplerParameterIiv", "glSamplerParameterIuiv"})
         h[n] = &Driver::gl_sampler_parameter;
     h["glTexStorage2D"] = &Driver::gl_tex_storage_2d;
+    h["glCompressedTexImage2D"] = &Driver::gl_compressed_tex_image_2d;
+    h["glCompressedTexSubImage2D"] = &Driver::gl_compressed_tex_sub_image_2d;
 }
 
 }  // namespace gpusim::driver

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "common/error.hpp"
+#include "func/compressed.hpp"
 
 namespace gpusim::func {
 
@@ -43,18 +44,24 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
     Bound& b = slots_[slot];
     b.desc = desc;
     b.levels.clear();
+    blocks_.clear();
     b.valid = desc.complete && desc.levels > 0 && desc.format != gcs::Format::None;
     if (!b.valid) return;
     b.bpp = gcs::bytes_per_texel(desc.format);
     b.unorm8 = (desc.format == gcs::Format::RGBA8 || desc.format == gcs::Format::RGBX8) &&
                desc.compare_mode != GL_COMPARE_REF_TO_TEXTURE;
     b.opaque = desc.format == gcs::Format::RGBX8;
+    b.compressed = gcs::is_compressed(desc.format);
+    b.srgb = gcs::format_info(desc.format).srgb && desc.srgb_decode;
     for (uint32_t l = 0; l < desc.levels; ++l) {
         Level lv;
         const uint32_t w = std::max(1u, desc.width >> l), h = std::max(1u, desc.height >> l);
         const gcs::SampleGrid g =
             desc.grid();  // a multisample texture's level holds its sample slots
-        lv.layout = gcs::SurfaceLayout(w * g.x, h * g.y, b.bpp, desc.tile);
+        lv.w = w * g.x;
+        lv.h = h * g.y;
+        lv.layout = gcs::SurfaceLayout(gcs::layout_units(desc.format, w) * g.x,
+                                       gcs::layout_units(desc.format, h) * g.y, b.bpp, desc.tile);
         for (uint32_t f = 0; f < desc.faces; ++f) {
             lv.address[f] = desc.address[l][f];
             lv.face[f] = lv.address[f] ? mem_.at(lv.address[f], lv.layout.size_bytes()) : nullptr;
@@ -212,14 +219,35 @@ RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t 
     ++counters_.texels[static_cast<size_t>(m)];
     if (trace_) ++trace_->mode_texels[static_cast<size_t>(m)];
     if (x < 0 || y < 0) return b.desc.border;
-    const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
     if (!lv.face[face]) return {0, 0, 0, 1};
-    if (trace_) trace_->texel(lv.address[face] + off);
-    RGBA c = decode(b.desc.format, lv.face[face] + off);
+    RGBA c;
+    if (b.compressed) {
+        // The texel's block is what the caches fetch; it is decoded whole.
+        const auto ux = uint32_t(x), uy = uint32_t(y);
+        const uint64_t off = lv.layout.offset(ux >> 2, uy >> 2);
+        if (trace_) trace_->texel(lv.address[face] + off);
+        c = decoded_block(b.desc.format, lv.address[face] + off,
+                          lv.face[face] + off)[(uy & 3) * 4 + (ux & 3)];
+    } else {
+        const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
+        if (trace_) trace_->texel(lv.address[face] + off);
+        c = decode(b.desc.format, lv.face[face] + off);
+    }
     // sRGB texels are converted to linear before filtering (GL 4.6 §8.24).
-    if (b.desc.format == gcs::Format::SRGBA8)
+    if (b.srgb)
         for (int k = 0; k < 3; ++k) c[size_t(k)] = srgb_to_linear(c[size_t(k)]);
     return c;
+}
+
+const RGBA* TextureUnit::decoded_block(gcs::Format f, uint64_t address, const uint8_t* bytes) {
+    if (blocks_.empty()) blocks_.resize(kDecodedBlocks);
+    DecodedBlock& d = blocks_[(address >> 3) % kDecodedBlocks];
+    if (d.address != address || d.format != f) {
+        decode_block(f, bytes, d.texel);
+        d.address = address;
+        d.format = f;
+    }
+    return d.texel;
 }
 
 void TextureUnit::count_probe(FilterMode m) {
@@ -267,8 +295,7 @@ const std::array<float, kEwaLut>& ewa_weights() {
 RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
                       float t, const Lookup& l) {
     const Level& lv = b.levels[level];
-    const auto w = static_cast<int32_t>(lv.layout.width),
-               h = static_cast<int32_t>(lv.layout.height);
+    const auto w = static_cast<int32_t>(lv.w), h = static_cast<int32_t>(lv.h);
     const float fw = static_cast<float>(w), fh = static_cast<float>(h);
     const float ux = l.dsdx * fw, vx = l.dtdx * fh, uy = l.dsdy * fw, vy = l.dtdy * fh;
     float A = vx * vx + vy * vy + 1.0f;
@@ -326,8 +353,7 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
 RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face,
                                float s, float t, bool linear, const Lookup& l, FilterMode m) {
     const Level& lv = b.levels[level];
-    const auto w = static_cast<int32_t>(lv.layout.width),
-               h = static_cast<int32_t>(lv.layout.height);
+    const auto w = static_cast<int32_t>(lv.w), h = static_cast<int32_t>(lv.h);
     const uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
     const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
     const float u = s * static_cast<float>(w) + static_cast<float>(l.du),
@@ -391,8 +417,8 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
         t = 0.5f * (tc * inv + 1.0f);
     }
     const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
-    const float bw = static_cast<float>(b.levels[base].layout.width),
-                bh = static_cast<float>(b.levels[base].layout.height);
+    const float bw = static_cast<float>(b.levels[base].w),
+                bh = static_cast<float>(b.levels[base].h);
     // Scale factor and LOD (§8.14.1).
     float lambda;
     float px = 0, py = 0;
@@ -509,6 +535,8 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
     const isa::TexOperands& op = *r.op;
     const uint32_t slot = op.slot;
     const bool cube = op.dim == isa::TexOperands::Cube;
+    if (trace_ && slot < slots_.size() && slots_[slot].valid)
+        trace_->format = static_cast<uint8_t>(slots_[slot].desc.format);
     uint32_t e = 0;
     const float* lodbias = nullptr;
     const float* dref = nullptr;
@@ -547,8 +575,8 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                     lvl = 0;
                 }
                 if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&
-                    uint32_t(x) < b.levels[size_t(lvl)].layout.width &&
-                    uint32_t(y) < b.levels[size_t(lvl)].layout.height) {
+                    uint32_t(x) < b.levels[size_t(lvl)].w &&
+                    uint32_t(y) < b.levels[size_t(lvl)].h) {
                     ++counters_.lookups[size_t(FilterMode::Nearest)];
                     count_probe(FilterMode::Nearest);
                     c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
@@ -626,8 +654,8 @@ void TextureUnit::size(uint32_t slot, int32_t lod, uint32_t out[2]) {
     const uint32_t lvl = b.desc.base_level + static_cast<uint32_t>(lod);
     if (lvl >= b.levels.size()) return;
     // In texels (pixels of a multisample texture, whose layout holds their sample slots).
-    out[0] = b.levels[lvl].layout.width / b.desc.grid().x;
-    out[1] = b.levels[lvl].layout.height / b.desc.grid().y;
+    out[0] = b.levels[lvl].w / b.desc.grid().x;
+    out[1] = b.levels[lvl].h / b.desc.grid().y;
 }
 
 }  // namespace gpusim::func

@@ -48,7 +48,12 @@ class TextureUnit final : public isa::TextureSampler {
     void size(uint32_t slot, int32_t lod, uint32_t out[2]) override;
 
     const TextureCounters& counters() const { return counters_; }
-    void reset_counters() { counters_ = {}; }
+    // Also forgets the decoded compressed blocks: called as a draw starts,
+    // after which its textures' memory does not change.
+    void reset_counters() {
+        counters_ = {};
+        blocks_.clear();
+    }
     // The memory of every level of every texture bound.
     void bound_memory(MemoryRanges& out) const;
 
@@ -71,7 +76,8 @@ class TextureUnit final : public isa::TextureSampler {
     struct Level {
         const uint8_t* face[gcs::kMaxFaces] = {};
         uint64_t address[gcs::kMaxFaces] = {};
-        gcs::SurfaceLayout layout;
+        gcs::SurfaceLayout layout;  // of texels, or of a compressed format's blocks
+        uint32_t w = 0, h = 0;      // texels (a multisample level's sample slots)
     };
     struct Bound {
         gcs::TextureDesc desc;
@@ -81,7 +87,18 @@ class TextureUnit final : public isa::TextureSampler {
         // RGBA8 or RGBX8 read without depth compare: filter_level's bilinear
         // fast path decodes them itself.
         bool unorm8 = false, opaque = false;
+        bool compressed = false, srgb = false;
     };
+    // The texels of a compressed block, decoded once for the lookups that
+    // read it: a small direct-mapped store of recently decoded blocks, keyed
+    // by their address (texture memory does not change during a draw).
+    struct DecodedBlock {
+        uint64_t address = ~uint64_t(0);
+        gcs::Format format = gcs::Format::None;
+        RGBA texel[16];
+    };
+    static constexpr size_t kDecodedBlocks = 64;
+    const RGBA* decoded_block(gcs::Format f, uint64_t address, const uint8_t* bytes);
 
     RGBA fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
                FilterMode m);
@@ -101,6 +118,7 @@ class TextureUnit final : public isa::TextureSampler {
     std::vector<Bound> slots_;
     TextureCounters counters_;
     isa::WarpTrace* trace_ = nullptr;
+    std::vector<DecodedBlock> blocks_;  // allocated at the first compressed lookup
 };
 
 }  // namespace gpusim::func

@@ -28,15 +28,47 @@ enum class Format : uint8_t {
     D32F,    // float depth
     S8,      // stencil byte
     SRGBA8,  // r, g, b sRGB-encoded bytes, a linear (GL_SRGB8_ALPHA8)
+    // Block-compressed formats: 4x4 texels per block of 8 or 16 bytes, stored
+    // as the application uploaded them. The texture unit reads whole blocks
+    // through its caches and decodes them (func/compressed.hpp).
+    BC1,       // EXT_texture_compression_s3tc DXT1 RGB: 3-colour mode's fourth code is opaque black
+    BC1A,      // DXT1 RGBA: 3-colour mode's fourth code is transparent black
+    BC2,       // DXT3: explicit 4-bit alpha
+    BC3,       // DXT5: interpolated alpha
+    BC1_SRGB,  // EXT_texture_sRGB's S3TC formats: colours sRGB-encoded
+    BC1A_SRGB,
+    BC2_SRGB,
+    BC3_SRGB,
+    BC4,        // RGTC1 red, unsigned
+    BC4_SNORM,  // RGTC1 red, signed
+    BC5,        // RGTC2 red, green, unsigned
+    BC5_SNORM,  // RGTC2 red, green, signed
+    BC6H_UF,    // BPTC unsigned float RGB
+    BC6H_SF,    // BPTC signed float RGB
+    BC7,        // BPTC unorm RGBA
+    BC7_SRGB,
+    ETC2_RGB8,  // ES 3.2 Appendix C.1 (also ETC1)
+    ETC2_SRGB8,
+    ETC2_RGB8A1,  // punch-through alpha
+    ETC2_SRGB8A1,
+    ETC2_RGBA8,  // EAC alpha then ETC2 colour
+    ETC2_SRGBA8,
+    EAC_R11,
+    EAC_R11_SNORM,
+    EAC_RG11,
+    EAC_RG11_SNORM,
     Count,
 };
 
 struct FormatInfo {
     std::string_view name;
-    uint8_t bytes;  // per texel
+    uint8_t bytes;  // per texel; per block for a compressed format
     bool depth;
     bool stencil;
     bool is_float;
+    uint8_t block = 1;  // texels on a side of a block: 4 for the compressed formats
+    bool srgb = false;  // r, g, b stored sRGB-encoded (sampling converts them to linear)
+    bool compressed() const { return block > 1; }
 };
 
 const FormatInfo& format_info(Format f);
@@ -48,6 +80,15 @@ const FormatInfo& format_info(Format f);
 uint32_t gl_type_bytes(uint32_t type);
 inline uint32_t bytes_per_texel(Format f) {
     return format_info(f).bytes;
+}
+inline bool is_compressed(Format f) {
+    return format_info(f).compressed();
+}
+// A surface's width or height in the units its memory is laid out in:
+// texels, or blocks of a compressed format (rounded up).
+inline uint32_t layout_units(Format f, uint32_t texels) {
+    const uint32_t b = format_info(f).block;
+    return (texels + b - 1) / b;
 }
 
 }  // namespace gpusim::gcs

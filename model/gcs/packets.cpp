@@ -130,7 +130,7 @@ void put(ByteWriter& w, const TextureDesc& t) {
     w.u8(t.levels);
     w.u8(t.faces);
     w.u8(t.samples > 1 ? t.samples : 0);
-    w.u16(0);
+    w.u16(t.srgb_decode ? 0 : 1);  // flags: bit 0 skips sRGB decoding
     w.u32(t.width);
     w.u32(t.height);
     w.u16(t.tile.w);
@@ -170,7 +170,9 @@ TextureDesc get_texture(ByteReader& r) {
     const uint8_t samples = r.u8();
     if (samples && !valid_samples(samples)) fail("{}: a texture of {} samples", r.what(), samples);
     t.samples = samples ? samples : 1;
-    r.u16();
+    const uint16_t flags = r.u16();
+    if (flags > 1) fail("{}: unknown texture flags 0x{:x}", r.what(), flags);
+    t.srgb_decode = (flags & 1) == 0;
     t.width = r.u32();
     t.height = r.u32();
     t.tile.w = r.u16();

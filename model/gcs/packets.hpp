@@ -76,10 +76,12 @@ struct SurfaceDesc {
     uint8_t samples = 1;
     bool valid() const { return address != 0 && format != Format::None; }
     SampleGrid grid() const { return sample_grid(samples); }
-    // The layout of the sample slots: (width gx) x (height gy) texels.
+    // The layout of the sample slots: (width gx) x (height gy) texels; for a
+    // compressed format, its blocks.
     SurfaceLayout layout() const {
         const SampleGrid g = grid();
-        return SurfaceLayout(width * g.x, height * g.y, bytes_per_texel(format), tile);
+        return SurfaceLayout(layout_units(format, width) * g.x, layout_units(format, height) * g.y,
+                             bytes_per_texel(format), tile);
     }
     bool operator==(const SurfaceDesc&) const = default;
 };
@@ -107,6 +109,9 @@ struct TextureDesc {
     uint32_t compare_mode = 0;       // GL_NONE or GL_COMPARE_REF_TO_TEXTURE
     uint32_t compare_func = 0x0203;  // GL_LEQUAL
     std::array<float, 4> border{0, 0, 0, 0};
+    // EXT_texture_sRGB_decode: false reads an sRGB format's stored values as
+    // they are (GL_SKIP_DECODE_EXT).
+    bool srgb_decode = true;
 
     SampleGrid grid() const { return sample_grid(samples); }
     SurfaceDesc level_surface(uint32_t level, uint32_t face = 0) const;

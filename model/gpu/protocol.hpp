@@ -43,6 +43,7 @@ struct MemRequest {
     uint8_t sub = 0xff;       // the texture filter mode of a texture unit's request (0xff: none)
     MemSink* sink = nullptr;  // null for posted writes
     uint64_t tag = 0;
+    uint8_t format = 0;  // the texel format (gcs::Format) of a texture unit's request (0: none)
 };
 
 class MemTarget : public virtual sc_core::sc_interface {

@@ -18,7 +18,9 @@ uint32_t WarpTrace::end_tex() {
           static_cast<uint32_t>(lines.size()),
           static_cast<uint32_t>(texels - open_texels),
           {},
-          {}};
+          {},
+          format};
+    format = 0;
     for (size_t m = 0; m < 4; ++m) {
         t.mode_texels[m] = static_cast<uint32_t>(mode_texels[m] - open_mode_texels[m]);
         t.mode_probes[m] = static_cast<uint32_t>(mode_probes[m] - open_mode_probes[m]);

@@ -75,12 +75,14 @@ struct WarpTrace {
         uint32_t texels;
         std::array<uint32_t, 4> mode_texels;  // by filter mode (func::FilterMode)
         std::array<uint32_t, 4> mode_probes;
+        uint8_t format;  // the texel format (gcs::Format) of the texture sampled
     };
     std::vector<Op> ops;
     std::vector<Tex> tex;
     std::vector<uint64_t> lines;  // line numbers (address >> line_shift)
     uint32_t line_shift = 6;
     uint64_t texels = 0;  // running count, bumped by the texture unit
+    uint8_t format = 0;   // set by the texture unit for the open instruction
     std::array<uint64_t, 4> mode_texels{}, mode_probes{};  // running, by filter mode
 
     void clear() {

@@ -451,6 +451,94 @@ TEST(Driver, BufferSubDataAndTextureUploads) {
     EXPECT_EQ(ws[0]->data, want);
 }
 
+TEST(Driver, CompressedTexturesKeepTheirBlocks) {
+    // glCompressedTexImage2D (GL 4.6 §8.7): a 10x6 DXT1 image is 3x2 blocks
+    // of 8 bytes, stored as given and written in blocks.
+    Fixture fx;
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    std::vector<uint8_t> blocks(48);
+    for (size_t i = 0; i < blocks.size(); ++i) blocks[i] = uint8_t(i);
+    auto image = [&](int64_t size, uint32_t format) {
+        return fx.c.make("glCompressedTexImage2D",
+                         {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(format), Calls::i(10),
+                          Calls::i(6), Calls::i(0), Calls::i(size), Calls::blob(blocks)});
+    };
+    fx.run(image(48, 0x83F0 /* GL_COMPRESSED_RGB_S3TC_DXT1_EXT */));
+    auto ws = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(ws.size(), 1u);
+    EXPECT_EQ(ws[0]->dst.format, gcs::Format::BC1);
+    EXPECT_EQ(ws[0]->dst.width, 10u) << "the level's size in texels";
+    EXPECT_EQ(ws[0]->w, 3u) << "the write in blocks";
+    EXPECT_EQ(ws[0]->h, 2u);
+    EXPECT_EQ(ws[0]->data, blocks);
+    // A sub-image of whole blocks: the block at (4, 4) of the level.
+    std::vector<uint8_t> one(8, 0xab);
+    fx.run(fx.c.make("glCompressedTexSubImage2D",
+                     {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::i(4), Calls::i(4), Calls::i(4),
+                      Calls::i(2), Calls::u(0x83F0), Calls::i(8), Calls::blob(one)}));
+    ws = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(ws.size(), 2u);
+    EXPECT_EQ(ws[1]->x, 1u);
+    EXPECT_EQ(ws[1]->y, 1u);
+    EXPECT_EQ(ws[1]->w, 1u);
+    // A size that does not match the dimensions is an error naming the call.
+    const auto bad = image(40, 0x83F0);
+    try {
+        fx.run(bad);
+        FAIL() << "a 40-byte image of 3x2 blocks was accepted";
+    } catch (const Error& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("call " + std::to_string(bad.no)), std::string::npos) << m;
+        EXPECT_NE(m.find("glCompressedTexImage2D"), std::string::npos) << m;
+        EXPECT_NE(m.find("imageSize 40"), std::string::npos) << m;
+        EXPECT_NE(m.find("48 bytes"), std::string::npos) << m;
+    }
+    // An unknown compressed format is an error too (FXT1 is not supported).
+    try {
+        fx.run(image(48, 0x86B0 /* GL_COMPRESSED_RGB_FXT1_3DFX */));
+        FAIL() << "an unknown compressed format was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("compressed internal format 0x86b0"),
+                  std::string::npos)
+            << e.what();
+    }
+    // Compressing on upload (glTexImage2D into a compressed format) is not
+    // done: an error, not an uncompressed texture that samples differently.
+    std::vector<uint8_t> px(4 * 4 * 4, 1);
+    EXPECT_THROW(
+        fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(0x83F3),
+                                          Calls::i(4), Calls::i(4), Calls::i(0), Calls::u(GL_RGBA),
+                                          Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)})),
+        Error);
+}
+
+TEST(Driver, SrgbDecodeIsTextureAndSamplerState) {
+    // EXT_texture_sRGB_decode: GL_SKIP_DECODE_EXT reads an sRGB texture's
+    // stored values; the descriptor carries it.
+    Fixture fx;
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    std::vector<uint8_t> px(4 * 4 * 4, 200);
+    fx.run(fx.c.make(
+        "glTexImage2D",
+        {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_SRGB8_ALPHA8), Calls::i(4), Calls::i(4),
+         Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    fx.run(fx.c.make("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER),
+                                         Calls::u(GL_NEAREST)}));
+    fx.draw();
+    fx.run(fx.c.make("glTexParameteri",
+                     {Calls::u(GL_TEXTURE_2D), Calls::u(0x8A48), Calls::u(0x8A4A)}));
+    fx.draw();
+    const auto tex = fx.rec.all<gcs::TexturePkt>();
+    ASSERT_EQ(tex.size(), 2u);
+    EXPECT_EQ(tex[0]->desc.format, gcs::Format::SRGBA8);
+    EXPECT_TRUE(tex[0]->desc.srgb_decode);
+    EXPECT_FALSE(tex[1]->desc.srgb_decode);
+}
+
 TEST(Driver, TextureCompletenessFollowsTheFilter) {
     Fixture fx;
     fx.program();

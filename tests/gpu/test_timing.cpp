@@ -412,6 +412,45 @@ TEST(Sensitivity, TrilinearMovesMoreTextureBytesThanBilinearWhenMinified) {
         << "trilinear filters at half the bilinear rate";
 }
 
+TEST(Texture, CompressedTexturesMoveTheirCompressedBytes) {
+    // The same draw reads each of a 64x64 texture's texels once, stored as
+    // RGBA8 (16 KiB, 256 lines of 64 bytes), DXT1 (2 KiB, 32 lines) or DXT5
+    // (4 KiB, 64 lines). The texture L1s hold and fetch the compressed
+    // blocks, so every line of the texture is filled at least once into
+    // some core's L1 and at most once into each, and the report's
+    // texture_formats shows the bytes under the texture's format.
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    struct Case {
+        const char* name;
+        uint32_t internal, block_bytes;
+        uint64_t texture_bytes;
+    };
+    const Case cases[] = {{"RGBA8", 0, 0, 64 * 64 * 4},
+                          {"BC1", 0x83F0 /* GL_COMPRESSED_RGB_S3TC_DXT1_EXT */, 8, 16 * 16 * 8},
+                          {"BC3", 0x83F3 /* GL_COMPRESSED_RGBA_S3TC_DXT5_EXT */, 16, 16 * 16 * 16}};
+    for (const Case& c : cases) {
+        const std::string trace =
+            (d / (std::string("texel-per-pixel-") + c.name + ".trace")).string();
+        write_texel_per_pixel_scene(trace, c.internal, c.block_bytes);
+        const auto r = run(trace, scratch(std::string("tpp-") + c.name), "--fidelity detailed");
+        const uint64_t cores = std::stoull(r["config"]["gpu.cores"].get<std::string>());
+        const auto& f = r["frames"][0]["timing"]["texture_formats"];
+        ASSERT_EQ(f.size(), 1u) << c.name << ": one format sampled: " << f.dump();
+        ASSERT_TRUE(f.contains(c.name)) << f.dump();
+        const auto& s = f[c.name];
+        // A texel a pixel, and the helper lanes' along the quad's diagonal:
+        // what the functional texture unit read.
+        EXPECT_EQ(s["texels"].get<uint64_t>(),
+                  r["frames"][0]["counters"]["tex_nearest_texels"].get<uint64_t>());
+        EXPECT_GE(s["texels"].get<uint64_t>(), 64u * 64u) << c.name << ": a texel a pixel";
+        const uint64_t l2 = s["bytes_from_l2"].get<uint64_t>();
+        EXPECT_GE(l2, c.texture_bytes) << c.name << ": every line reaches an L1";
+        EXPECT_LE(l2, cores * c.texture_bytes) << c.name << ": at most once into each L1";
+        EXPECT_GE(s["lines_requested"].get<uint64_t>(), c.texture_bytes / 64) << c.name;
+    }
+}
+
 // Frames do not depend on timing: every committed trace, under every
 // built-in config and both timing fidelities, draws exactly what the
 // functional model draws (which the frame tests hold to the Mesa envelope).

@@ -98,6 +98,26 @@ class SyntheticTrace {
              {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MAG_FILTER), Calls::i(mag_filter)});
     }
 
+    // A size x size texture of pseudo-random blocks of a compressed format
+    // (`block_bytes` a 4x4 block), one level, GL_NEAREST.
+    void compressed_texture(uint32_t size, uint32_t internal, uint32_t block_bytes) {
+        const uint32_t blocks = (size + 3) / 4;
+        std::vector<uint8_t> data(size_t(blocks) * blocks * block_bytes);
+        uint32_t s = 777;
+        for (auto& b : data) {
+            s = s * 1664525u + 1013904223u;
+            b = uint8_t(s >> 24);
+        }
+        call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(7))});
+        call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(7)});
+        call("glCompressedTexImage2D",
+             {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(internal), Calls::i(size),
+              Calls::i(size), Calls::i(0), Calls::i(int64_t(data.size())), Calls::blob(data)});
+        for (uint32_t pname : {uint32_t(GL_TEXTURE_MIN_FILTER), uint32_t(GL_TEXTURE_MAG_FILTER)})
+            call("glTexParameteri",
+                 {Calls::u(GL_TEXTURE_2D), Calls::u(pname), Calls::i(GL_NEAREST)});
+    }
+
     // Two triangles covering the window, in a vertex buffer at attribute 0.
     void quad() {
         const float v[] = {-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1};
@@ -182,6 +202,24 @@ inline void write_minified_scene(const std::string& path, uint32_t min_filter) {
     t.texture(512, min_filter, GL_LINEAR, true);
     t.quad();
     t.frame();
+    t.frame();
+    t.close();
+}
+
+// A full-window quad sampling a 64x64 texture texel for pixel (GL_NEAREST)
+// on a 64x64 window: every texel is read once a frame. `internal` is a
+// compressed format (with its block bytes), or 0 for RGBA8.
+inline void write_texel_per_pixel_scene(const std::string& path, uint32_t internal,
+                                        uint32_t block_bytes) {
+    SyntheticTrace t(path, 64, 64);
+    t.program(
+        "precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+        "void main() { gl_FragColor = texture2D(tex, uv); }\n");
+    if (internal)
+        t.compressed_texture(64, internal, block_bytes);
+    else
+        t.texture(64, GL_NEAREST, GL_NEAREST, false);
+    t.quad();
     t.frame();
     t.close();
 }

@@ -27,6 +27,25 @@ void EventQueue::fire() {
     if (!heap_.empty()) ev_.notify(to_time(heap_.top().t - n));
 }
 
+void Context::declare_texture_formats() {
+    if (!texture_formats.empty()) return;
+    texture_formats.resize(size_t(gcs::Format::Count));
+    for (size_t f = 1; f < texture_formats.size(); ++f) {
+        const std::string n =
+            std::string("texture.format.") + std::string(gcs::format_info(gcs::Format(f)).name);
+        TextureFormatCounters& c = texture_formats[f];
+        c.texels =
+            stats.add(n + ".texels", "texels", "texels the texture units read in this format");
+        c.lines = stats.add(n + ".lines", "lines",
+                            "texture L1 lines requested for textures of this format");
+        c.l1_misses = stats.add(n + ".l1_misses", "lines", "of those, lines that missed in the L1");
+        c.l2_bytes = stats.add(n + ".l2_bytes", "bytes",
+                               "bytes the texture L1s filled from the L2 for this format");
+        c.dram_bytes = stats.add(n + ".dram_bytes", "bytes",
+                                 "bytes read from DRAM for texture lookups of this format");
+    }
+}
+
 void Context::busy(Block& b, Tick start, uint64_t cycles, DrawBusy* draw) {
     b.busy += cycles;
     if (draw) charge(*draw, b, cycles);

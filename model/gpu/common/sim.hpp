@@ -147,6 +147,13 @@ struct Context {
     }
     EventQueue* events = nullptr;
     Stats stats;
+    // Texture traffic by texel format, indexed by gcs::Format ("texture.format.NAME.*"),
+    // shared by the texture units, their L1s and the memory controller.
+    struct TextureFormatCounters {
+        Counter texels, lines, l1_misses, l2_bytes, dram_bytes;
+    };
+    std::vector<TextureFormatCounters> texture_formats;
+    void declare_texture_formats();
     std::deque<Block> blocks;  // in the order they were built
     std::exception_ptr error;
 

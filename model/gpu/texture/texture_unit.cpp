@@ -45,15 +45,24 @@ void TextureUnit::issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint
     }
     Op& op = ops_[slot];
     op = Op{tag, 1, pipe_free_ + Tick(latency_) * clk.period};
+    Context::TextureFormatCounters* fs = t.format && t.format < ctx_.texture_formats.size()
+                                             ? &ctx_.texture_formats[t.format]
+                                             : nullptr;
+    if (fs) {
+        fs->texels += t.texels;
+        fs->lines += t.lines_end - t.lines_begin;
+    }
     for (uint32_t i = t.lines_begin; i < t.lines_end; ++i) {
         ++ms.lines;
-        MemRequest r{trace.lines[i], false, false, Client::Texture, uint8_t(mode), this, slot};
+        MemRequest r{trace.lines[i], false, false, Client::Texture,
+                     uint8_t(mode),  this,  slot,  t.format};
         const Tick ready = l1_.request(r, start);
         if (ready != kNeverTick) {
             ++ms.l1_hits;
             op.ready = std::max(op.ready, ready);
         } else {
             ++ms.l1_misses;
+            if (fs) ++fs->l1_misses;
             ++op.outstanding;
         }
     }
