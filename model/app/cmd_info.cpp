@@ -124,6 +124,11 @@ int info(const std::string& path) {
         fmt::print("\ncalls GL rejects (ignored, as GL ignores them):\n");
         for (const auto& [what, n] : st.gl_errors) fmt::print("  {}: {}\n", what, n);
     }
+    if (!st.undefined.empty()) {
+        fmt::print(
+            "\ndraws whose results GL leaves undefined (drawn, the missing data read as zeros):\n");
+        for (const auto& [what, n] : st.undefined) fmt::print("  {}: {}\n", what, n);
+    }
     return 0;
 }
 

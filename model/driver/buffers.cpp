@@ -38,6 +38,8 @@ Buffer* Driver::bound_buffer(GlCall& g, Context& c, uint32_t target) {
         n = c.element_buffer;
     else if (target == GL_UNIFORM_BUFFER)
         n = c.uniform_buffer;
+    else if (target == GL_TEXTURE_BUFFER)
+        n = c.texture_buffer;
     else {
         g.unsupported(fmt::format("buffer target 0x{:x}", target));
         return nullptr;
@@ -52,6 +54,7 @@ Buffer* Driver::bound_buffer(GlCall& g, Context& c, uint32_t target) {
 Client Driver::client_for(uint32_t target) {
     return target == GL_ELEMENT_ARRAY_BUFFER ? Client::Index
            : target == GL_UNIFORM_BUFFER     ? Client::Uniform
+           : target == GL_TEXTURE_BUFFER     ? Client::Texture
                                              : Client::Vertex;
 }
 
@@ -66,6 +69,8 @@ void Driver::gl_bind_buffer(GlCall& g) {
         c->element_buffer = n;
     else if (target == GL_UNIFORM_BUFFER)
         c->uniform_buffer = n;
+    else if (target == GL_TEXTURE_BUFFER)
+        c->texture_buffer = n;
     else
         g.unsupported(fmt::format("buffer target 0x{:x}", target));
 }
@@ -148,6 +153,12 @@ void Driver::write_buffer(GlCall& g, Buffer& b, uint64_t offset, const uint8_t* 
     emit(gcs::WriteMemPkt{b.address + offset, client, std::vector<uint8_t>(data, data + size)});
 }
 
+// glBufferData(target, size, data, usage), and glBufferStorage(target,
+// size, data, flags) (GL 4.6 §6.2), which makes the store immutable: later
+// glBufferData or glBufferStorage on it are INVALID_OPERATION. The usage
+// and flags are hints and mapping permissions, which replay needs not check
+// (the trace was valid on the driver it was captured on); a persistent
+// mapping's writes reach the trace as memcpy calls, like any mapping's.
 void Driver::gl_buffer_data(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -156,6 +167,11 @@ void Driver::gl_buffer_data(GlCall& g) {
     if (!b) return;
     int64_t size = g.i(1);
     if (size < 0) return g.gl_error("negative size");
+    if (b->immutable) return g.gl_error("the buffer's storage is immutable");
+    if (g.entry == "glBufferStorage") {
+        if (size == 0) return g.gl_error("zero size");
+        b->immutable = true;
+    }
     if (b->address) heap.free(b->address);
     b->size = static_cast<uint64_t>(size);
     b->address = alloc(std::max<uint64_t>(b->size, 1));
@@ -259,6 +275,12 @@ void Driver::gl_vertex_attrib_pointer(GlCall& g) {
     if (a->size < 1 || a->size > 4) return g.gl_error("bad size");
     if (!gcs::gl_type_bytes(a->type) || a->type == GL_FIXED)
         return g.unsupported(fmt::format("vertex attribute type 0x{:x}", a->type));
+    // GL 4.6 §10.3.1: the packed types take four components (BGRA order is
+    // not supported here), and are not integer attributes.
+    if (gcs::gl_type_packed(a->type) && (integer || a->size != 4))
+        return g.unsupported(fmt::format("vertex attribute of packed type 0x{:x} with size {}{}",
+                                         a->type, a->size,
+                                         integer ? " (an integer attribute)" : ""));
     if (ptr.kind() == Value::Kind::Blob) {
         a->client = true;
         a->data = std::make_shared<std::string>(ptr.bytes());
@@ -298,6 +320,7 @@ void Driver::register_buffers() {
     h["glDeleteBuffers"] = &Driver::gl_delete_buffers;
     h["glBindBuffer"] = &Driver::gl_bind_buffer;
     h["glBufferData"] = &Driver::gl_buffer_data;
+    h["glBufferStorage"] = &Driver::gl_buffer_data;
     h["glBufferSubData"] = &Driver::gl_buffer_sub_data;
     h["glMapBuffer"] = &Driver::gl_map_buffer;
     h["glMapBufferOES"] = &Driver::gl_map_buffer;

@@ -115,7 +115,7 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
                 continue;
             }
             uint64_t addr = 0;
-            const uint32_t elem = gcs::gl_type_bytes(at.type) * at.size;
+            const uint32_t elem = gcs::attribute_bytes(at.type, at.size);
             const uint32_t stride = at.stride ? at.stride : elem;
             if (at.client) {
                 if (!at.data) g.bad("client array without data");
@@ -158,8 +158,8 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
                     size = std::min(ub.size ? ub.size : it->second.size - ub.offset,
                                     it->second.size - ub.offset);
                 } else {
-                    g.gl_error(fmt::format("uniform block {} has no buffer bound",
-                                           linked->iface.blocks[b].name));
+                    ++stats.undefined[fmt::format("{}: uniform block {} has no buffer bound",
+                                                  g.call.name(), linked->iface.blocks[b].name)];
                 }
             }
             want[ubo_reg(b, UBO_ADDR_LO)] = uint32_t(addr);
@@ -180,14 +180,17 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
     for (const auto& un : l.iface.uniforms) {
         if (!un.is_sampler()) continue;
         const bool cube = un.gl_type == GL_SAMPLER_CUBE,
-                   ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE;
-        if (!cube && !ms && un.gl_type != GL_SAMPLER_2D && un.gl_type != GL_SAMPLER_2D_SHADOW)
+                   ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE,
+                   buffer = un.gl_type == GL_SAMPLER_BUFFER;
+        if (!cube && !ms && !buffer && un.gl_type != GL_SAMPLER_2D &&
+            un.gl_type != GL_SAMPLER_2D_SHADOW)
             g.unsupported(fmt::format("sampler type {} of uniform {}",
                                       shader::gl_type_name(un.gl_type), un.name));
-        const int which = cube ? 1 : ms ? 2 : 0;
-        const uint32_t target = cube ? GL_TEXTURE_CUBE_MAP
-                                : ms ? GL_TEXTURE_2D_MULTISAMPLE
-                                     : GL_TEXTURE_2D;
+        const int which = cube ? 1 : ms ? 2 : buffer ? 3 : 0;
+        const uint32_t target = cube     ? GL_TEXTURE_CUBE_MAP
+                                : ms     ? GL_TEXTURE_2D_MULTISAMPLE
+                                : buffer ? GL_TEXTURE_BUFFER
+                                         : GL_TEXTURE_2D;
         for (uint32_t e = 0; e < un.array_size; ++e) {
             uint32_t slot = uint32_t(un.sampler_slot) + e;
             int32_t unit = l.sampler_units[slot];
@@ -196,7 +199,10 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                 uint32_t n = c.tex[size_t(unit)][size_t(which)];
                 const Texture* t = n ? &c.share->textures[n] : &default_texture(c, which);
                 const uint32_t so = c.sampler_objects[size_t(unit)];
-                if (so && c.share->samplers.count(so)) {
+                if (buffer) {
+                    // Buffer textures have no sampler state (GL 4.6 §8.9).
+                    d = buffer_texture_desc(c, *t);
+                } else if (so && c.share->samplers.count(so)) {
                     // The sampler object's state, with the texture's images.
                     Texture with = *t;
                     const Sampler& sm = c.share->samplers.at(so);
@@ -217,6 +223,10 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                     d = texture_desc(*t, target);
                 }
             }
+            // Seamless cube filtering: GL_TEXTURE_CUBE_MAP_SEAMLESS on desktop GL,
+            // always in OpenGL ES 3 (ES 3.2 §8.13.1), as Mesa sets it.
+            if (d.type == gcs::TextureType::Cube)
+                d.seamless = c.st.cube_seamless || (!c.desktop && c.client_version >= 3);
             if (!slot_valid[slot] || !(slot_desc[slot] == d)) {
                 slot_desc[slot] = d;
                 slot_valid[slot] = true;

@@ -193,6 +193,9 @@ class Driver {
     void gl_tex_image_2d(GlCall& g);
     void gl_tex_storage_2d(GlCall& g);
     void gl_compressed_tex_image_2d(GlCall& g);
+    void gl_point_size(GlCall& g);
+    void gl_tex_buffer(GlCall& g);
+    gcs::TextureDesc buffer_texture_desc(const Context& c, const Texture& t) const;
     void gl_compressed_tex_sub_image_2d(GlCall& g);
     void upload_blocks(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
                        uint32_t h, uint64_t bytes, const Value& data);

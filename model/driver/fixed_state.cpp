@@ -52,6 +52,9 @@ void Driver::gl_enable(GlCall& g) {
         case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */:
             s.framebuffer_srgb = on;
             break;
+        case 0x884F /* GL_TEXTURE_CUBE_MAP_SEAMLESS */:
+            s.cube_seamless = on;
+            break;
         case 0x809D /* GL_MULTISAMPLE */:
             s.multisample = on;
             break;
@@ -152,6 +155,21 @@ void Driver::gl_line_width(GlCall& g) {
         if (g.f(0) <= 0) return g.gl_error("line width <= 0");
         c->st.line_width = g.f(0);
     }
+}
+
+// glPointSize(size) (GL 4.6 §14.4): the size of points whose program does
+// not write gl_PointSize (with GL_PROGRAM_POINT_SIZE off). The model
+// rasterizes such points at 1, the initial size; another size stops with
+// an error naming the call.
+void Driver::gl_point_size(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (!(g.f(0) > 0)) return g.gl_error("point size <= 0");
+    if (g.f(0) != 1.0f)
+        g.unsupported(
+            fmt::format("glPointSize({}): points other than 1 pixel unless the program "
+                        "writes gl_PointSize",
+                        g.f(0)));
 }
 
 // glDrawBuffer(buf) / glDrawBuffers(1, {buf}) (desktop GL; ES 3.0):
@@ -392,6 +410,7 @@ void Driver::register_fixed_state() {
     h["glFrontFace"] = &Driver::gl_front_face;
     h["glPolygonOffset"] = &Driver::gl_polygon_offset;
     h["glLineWidth"] = &Driver::gl_line_width;
+    h["glPointSize"] = &Driver::gl_point_size;
     h["glDepthFunc"] = &Driver::gl_depth_func;
     h["glClipControl"] = &Driver::gl_clip_control;
     h["glDrawBuffer"] = &Driver::gl_draw_buffer;

@@ -78,6 +78,9 @@ struct DriverStats {
     std::map<std::string, RenderTargetInfo> render_targets;
     std::map<std::string, UnsupportedCall> unsupported;
     std::map<std::string, uint64_t> gl_errors;  // invalid calls ignored, as GL ignores them
+    // Draws whose results GL leaves undefined but does not reject (an active
+    // uniform block with no buffer bound, GL 4.6 §7.6.3: read as zeros here).
+    std::map<std::string, uint64_t> undefined;
     ClientBytes upload_bytes{};
     uint64_t gpu_memory_peak = 0;
     // Snapshots asked for at calls with nothing to capture (no current

@@ -26,6 +26,8 @@ namespace gpusim::driver {
 using gcs::Format;
 
 constexpr uint32_t kMaxTextureUnits = 32;
+// GL_MAX_TEXTURE_BUFFER_SIZE, texels: llvmpipe's (Mesa 22.3).
+constexpr uint64_t kMaxTextureBufferTexels = uint64_t(1) << 27;
 constexpr uint32_t kMaxUniformBufferBindings =
     36;  // GL_MAX_UNIFORM_BUFFER_BINDINGS of GL 4.5 is at least 72; ES 3.2 36
 constexpr uint32_t kNoName = 0;
@@ -36,6 +38,7 @@ struct Buffer {
     std::vector<uint8_t> mirror;  // what GPU memory holds, for tests and map-reads
     // An active mapping: the application's pointer and the mapped range.
     uint64_t map_pointer = 0, map_offset = 0, map_length = 0;
+    bool immutable = false;  // glBufferStorage: its size is fixed (GL 4.6 §6.2)
 };
 
 struct TexLevel {
@@ -57,6 +60,14 @@ struct Texture {
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
     std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
     uint32_t srgb_decode = 0x8A49;            // GL_TEXTURE_SRGB_DECODE_EXT: GL_DECODE_EXT
+    // A buffer texture (glTexBuffer, GL 4.6 §8.9): the buffer object whose
+    // store it reads (by name: its memory follows glBufferData), its texel
+    // format, and the range (size 0: the whole store).
+    uint32_t buffer = 0;
+    Format buffer_format = Format::None;
+    // GL_TEXTURE_SWIZZLE_R/G/B/A (texture state, not sampler state).
+    std::array<uint32_t, 4> swizzle{GL_RED, GL_GREEN, GL_BLUE, GL_ALPHA};
+    uint64_t buffer_offset = 0, buffer_size = 0;
 };
 
 struct Renderbuffer {
@@ -192,6 +203,7 @@ struct FixedState {
     bool rasterizer_discard = false, primitive_restart = false;
     bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
     bool framebuffer_srgb = false;  // glEnable(GL_FRAMEBUFFER_SRGB)
+    bool cube_seamless = false;     // glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS)
     uint32_t clip_distances = 0;    // bit i: glEnable(GL_CLIP_DISTANCE0 + i)
     std::array<float, 4> clear_color{0, 0, 0, 0};
     float clear_depth = 1.0f;
@@ -221,9 +233,10 @@ struct Context {
     uint32_t read_framebuffer = 0;
     uint32_t program = 0;
     uint32_t active_texture = 0;
-    std::array<std::array<uint32_t, 3>, kMaxTextureUnits>
-        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample]
-    Texture default_2d, default_cube, default_2d_ms;
+    std::array<std::array<uint32_t, 4>, kMaxTextureUnits>
+        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample, 3: buffer]
+    Texture default_2d, default_cube, default_2d_ms, default_buffer;
+    uint32_t texture_buffer = 0;  // the GL_TEXTURE_BUFFER buffer binding
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     uint32_t unpack_alignment = 4;
     uint64_t draw_surface = 0;

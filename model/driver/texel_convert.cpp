@@ -28,6 +28,10 @@ std::optional<Format> texture_format(uint32_t format, uint32_t type) {
                     return Format::L8;
                 case GL_ALPHA:
                     return Format::A8;
+                case GL_RED:
+                    return Format::R8;
+                case GL_RG:
+                    return Format::RG8;
             }
             break;
         case GL_UNSIGNED_SHORT_5_6_5:
@@ -71,10 +75,12 @@ uint32_t client_pixel_bytes(uint32_t format, uint32_t type) {
             comps = 3;
             break;
         case GL_LUMINANCE_ALPHA:
+        case GL_RG:
             comps = 2;
             break;
         case GL_LUMINANCE:
         case GL_ALPHA:
+        case GL_RED:
         case GL_DEPTH_COMPONENT:
         case GL_DEPTH_STENCIL:
             comps = 1;
@@ -268,6 +274,10 @@ std::optional<Format> renderbuffer_format(uint32_t f) {
             return Format::R11G11B10F;
         case GL_SRGB8_ALPHA8:
             return Format::SRGBA8;
+        case GL_R8:
+            return Format::R8;
+        case GL_RG8:
+            return Format::RG8;
     }
     return std::nullopt;
 }

@@ -162,13 +162,18 @@ int Driver::target_index(uint32_t target) {
             return 1;
         case GL_TEXTURE_2D_MULTISAMPLE:
             return 2;
+        case GL_TEXTURE_BUFFER:
+            return 3;
         default:
             return -1;
     }
 }
 
 Texture& Driver::default_texture(Context& c, int which) {
-    return which == 1 ? c.default_cube : which == 2 ? c.default_2d_ms : c.default_2d;
+    return which == 1   ? c.default_cube
+           : which == 2 ? c.default_2d_ms
+           : which == 3 ? c.default_buffer
+                        : c.default_2d;
 }
 
 Texture* Driver::bound_texture(GlCall& g, Context& c, uint32_t target) {
@@ -292,6 +297,31 @@ void Driver::gl_tex_parameter(GlCall& g) {
         case GL_TEXTURE_BORDER_COLOR:
             t->border = border_color(g);
             break;
+        case GL_TEXTURE_SWIZZLE_R:
+        case GL_TEXTURE_SWIZZLE_G:
+        case GL_TEXTURE_SWIZZLE_B:
+        case GL_TEXTURE_SWIZZLE_A:
+        case 0x8E46 /* GL_TEXTURE_SWIZZLE_RGBA */: {
+            // GL 4.6 §8.10: each is RED, GREEN, BLUE, ALPHA, ZERO or ONE.
+            std::vector<uint32_t> v;
+            if (pname == 0x8E46) {
+                if (pv.kind() != Value::Kind::Array || pv.elems().size() < 4)
+                    g.bad("GL_TEXTURE_SWIZZLE_RGBA takes four values");
+                for (size_t k = 0; k < 4; ++k)
+                    v.push_back(uint32_t(pv.elems()[k].to_int(g.arg_name(2))));
+            } else {
+                v.push_back(as_u());
+            }
+            for (uint32_t s : v)
+                if (s != GL_RED && s != GL_GREEN && s != GL_BLUE && s != GL_ALPHA && s != GL_ZERO &&
+                    s != GL_ONE)
+                    return g.gl_error(fmt::format("swizzle 0x{:x}", s));
+            if (pname == 0x8E46)
+                std::copy(v.begin(), v.end(), t->swizzle.begin());
+            else
+                t->swizzle[pname - GL_TEXTURE_SWIZZLE_R] = v[0];
+            break;
+        }
         case 0x8A48: {  // GL_TEXTURE_SRGB_DECODE_EXT (EXT_texture_sRGB_decode)
             const uint32_t v = as_u();
             if (v != 0x8A49 && v != 0x8A4A)  // GL_DECODE_EXT, GL_SKIP_DECODE_EXT
@@ -349,11 +379,15 @@ void Driver::gl_tex_image_2d(GlCall& g) {
     int64_t w = g.i(3), h = g.i(4);
     uint32_t format = g.u(6), type = g.u(7);
     if (w < 0 || h < 0) return g.gl_error("negative size");
+    const uint32_t internal = g.u(2);
     auto fmt = texture_format(format, type);
+    // Without data (a render target's storage), a sized internal format is
+    // the storage whatever the format and type (which only describe data).
+    if (g.v(8).is_null())
+        if (auto sized = renderbuffer_format(internal)) fmt = sized;
     if (!fmt)
         return g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
     // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
-    const uint32_t internal = g.u(2);
     if (compressed_format(internal))
         return g.unsupported(fmt::format(
             "glTexImage2D into compressed internal format 0x{:x} (the driver does not compress "
@@ -526,6 +560,73 @@ void Driver::upload_blocks(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y
     emit(std::move(p));
 }
 
+// glTexBuffer(target, internalformat, buffer) and glTexBufferRange(...,
+// offset, size) (GL 4.6 §8.9): the buffer texture bound to the active unit
+// reads the buffer object's store as a one-dimensional array of texels of
+// the internal format (Table 8.18), with texelFetch only.
+void Driver::gl_tex_buffer(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (g.u(0) != GL_TEXTURE_BUFFER) return g.gl_error("target is not GL_TEXTURE_BUFFER");
+    Texture* t = bound_texture(g, *c, GL_TEXTURE_BUFFER);
+    if (!t) return;
+    Format f;
+    switch (g.u(1)) {
+        case GL_RGBA32F:
+            f = Format::RGBA32F;
+            break;
+        case GL_RGBA16F:
+            f = Format::RGBA16F;
+            break;
+        case GL_RGBA8:
+            f = Format::RGBA8;
+            break;
+        default:
+            return g.unsupported(fmt::format("buffer texture format 0x{:x}", g.u(1)));
+    }
+    const uint32_t n = g.u(2);
+    if (n && !c->share->buffers.count(n)) return g.gl_error("unknown buffer");
+    t->buffer = n;
+    t->buffer_format = f;
+    t->buffer_offset = 0;
+    t->buffer_size = 0;
+    if (g.entry == "glTexBufferRange") {
+        if (g.i(3) < 0 || g.i(4) <= 0) return g.gl_error("bad range");
+        t->buffer_offset = uint64_t(g.i(3));
+        t->buffer_size = uint64_t(g.i(4));
+    }
+}
+
+// The descriptor of a buffer texture: one row of texels over the buffer's
+// memory, linear (tiles of one texel), as many texels as the range holds
+// (GL 4.6 §8.9: min(size / texel bytes, MAX_TEXTURE_BUFFER_SIZE)).
+gcs::TextureDesc Driver::buffer_texture_desc(const Context& c, const Texture& t) const {
+    gcs::TextureDesc d;
+    auto it = c.share->buffers.find(t.buffer);
+    if (!t.buffer || it == c.share->buffers.end() || !it->second.address ||
+        t.buffer_format == Format::None || t.buffer_offset >= it->second.size)
+        return d;  // incomplete: reads (0, 0, 0, 1)
+    const Buffer& b = it->second;
+    const uint64_t avail = b.size - t.buffer_offset;
+    const uint64_t bytes = t.buffer_size ? std::min(t.buffer_size, avail) : avail;
+    const uint64_t texels =
+        std::min<uint64_t>(bytes / gcs::bytes_per_texel(t.buffer_format), kMaxTextureBufferTexels);
+    if (texels == 0) return d;
+    d.type = gcs::TextureType::Tex2D;
+    d.format = t.buffer_format;
+    d.width = uint32_t(texels);
+    d.height = 1;
+    d.tile = gcs::TileShape{1, 1};
+    d.levels = 1;
+    d.faces = 1;
+    d.address[0][0] = b.address + t.buffer_offset;
+    d.min_filter = GL_NEAREST;
+    d.mag_filter = GL_NEAREST;
+    d.max_level = 0;
+    d.complete = true;
+    return d;
+}
+
 void Driver::gl_pixel_store(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -641,6 +742,15 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     d.compare_mode = t.compare_mode;
     d.compare_func = t.compare_func;
     d.srgb_decode = t.srgb_decode != 0x8A4A;  // GL_SKIP_DECODE_EXT
+    for (size_t i = 0; i < 4; ++i) {
+        const uint32_t s = t.swizzle[i];
+        d.swizzle[i] = s == GL_ZERO    ? 4
+                       : s == GL_ONE   ? 5
+                       : s == GL_RED   ? 0
+                       : s == GL_GREEN ? 1
+                       : s == GL_BLUE  ? 2
+                                       : 3;
+    }
     // Completeness (GL ES 3.2 §8.17): the base level and, for mipmap
     // filters, the whole chain down to 1x1, consistent in size and format.
     const uint32_t b = t.base_level;
@@ -719,6 +829,8 @@ void Driver::register_textures() {
         h[n] = &Driver::gl_sampler_parameter;
     h["glTexStorage2D"] = &Driver::gl_tex_storage_2d;
     h["glCompressedTexImage2D"] = &Driver::gl_compressed_tex_image_2d;
+    h["glTexBuffer"] = &Driver::gl_tex_buffer;
+    h["glTexBufferRange"] = &Driver::gl_tex_buffer;
     h["glCompressedTexSubImage2D"] = &Driver::gl_compressed_tex_sub_image_2d;
 }
 

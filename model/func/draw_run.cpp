@@ -62,8 +62,27 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
     ++c.attribute_fetches;
     const uint32_t size = gcs::gl_type_bytes(type);
     if (!size) fail("vertex attribute {}: type 0x{:x} is not one an attribute can have", a, type);
-    if (!g_.mem_.contains(base, uint64_t(size) * comps)) return;  // reads outside memory see zeros
-    const uint8_t* p = g_.mem_.at(base, uint64_t(size) * comps);
+    const uint32_t bytes = gcs::attribute_bytes(type, comps);
+    if (!g_.mem_.contains(base, bytes)) return;  // reads outside memory see zeros
+    const uint8_t* p = g_.mem_.at(base, bytes);
+    if (gcs::gl_type_packed(type)) {
+        // GL 4.6 §10.3.5 and Table 10.5: x in bits 0-9, y 10-19, z 20-29,
+        // w 30-31; signed components normalize as max(c / (2^(b-1) - 1), -1).
+        uint32_t word;
+        std::memcpy(&word, p, 4);
+        const bool sgn = type == GL_INT_2_10_10_10_REV;
+        const int bits[4] = {10, 10, 10, 2};
+        for (int k = 0, shift = 0; k < 4; shift += bits[k], ++k) {
+            const uint32_t raw = (word >> shift) & ((1u << bits[k]) - 1);
+            const int64_t iv =
+                sgn && (raw >> (bits[k] - 1)) ? int64_t(raw) - (int64_t(1) << bits[k]) : raw;
+            const float fv = !norm ? float(iv)
+                             : sgn ? normalize_signed(iv, bits[k])
+                                   : float(double(iv) / double((1u << bits[k]) - 1));
+            out[k] = f32_bits(fv);
+        }
+        return;
+    }
     for (uint32_t k = 0; k < comps && k < 4; ++k) {
         const uint8_t* q = p + k * size;
         int64_t iv = 0;
@@ -160,7 +179,7 @@ void DrawRun::for_each_array(const RegisterFile& regs, Fn&& fn) const {
             const uint32_t fmt = regs[attrib_reg(a, ATTRIB_FORMAT)];
             fn(uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_LO)]) |
                    uint64_t(regs[attrib_reg(a, ATTRIB_ADDR_HI)]) << 32,
-               gcs::gl_type_bytes(fmt & 0xffff) * ((fmt >> 16) & 7),
+               gcs::attribute_bytes(fmt & 0xffff, (fmt >> 16) & 7),
                regs[attrib_reg(a, ATTRIB_STRIDE)], regs[attrib_reg(a, ATTRIB_DIVISOR)]);
         }
     }

@@ -87,6 +87,10 @@ RGBA decode(Format f, const uint8_t* p) {
         }
         case Format::A8:
             return {0.0f, 0.0f, 0.0f, unorm(p[0], 255)};
+        case Format::R8:
+            return {unorm(p[0], 255), 0.0f, 0.0f, 1.0f};
+        case Format::RG8:
+            return {unorm(p[0], 255), unorm(p[1], 255), 0.0f, 1.0f};
         case Format::RGBA16F:
             return {half_to_float(ld16(p)), half_to_float(ld16(p + 2)), half_to_float(ld16(p + 4)),
                     half_to_float(ld16(p + 6))};
@@ -132,6 +136,13 @@ void encode(Format f, const RGBA& c, uint8_t* p) {
         case Format::RGBX8:
             for (int i = 0; i < 3; ++i) p[i] = static_cast<uint8_t>(to_unorm(c[size_t(i)], 255));
             p[3] = 255;
+            return;
+        case Format::R8:
+            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
+            return;
+        case Format::RG8:
+            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
+            p[1] = static_cast<uint8_t>(to_unorm(c[1], 255));
             return;
         case Format::BGRA8:
             p[0] = static_cast<uint8_t>(to_unorm(c[2], 255));

@@ -80,6 +80,17 @@ void TextureUnit::bound_memory(MemoryRanges& out) const {
 
 namespace {
 
+// GL 4.6 §8.14.4 (texture swizzle), applied to a lookup's result.
+inline RGBA swizzled(const gcs::TextureDesc& d, const RGBA& c) {
+    if (!d.swizzled()) return c;
+    RGBA out;
+    for (size_t i = 0; i < 4; ++i) {
+        const uint8_t s = d.swizzle[i];
+        out[i] = s < 4 ? c[s] : s == 4 ? 0.0f : 1.0f;
+    }
+    return out;
+}
+
 inline int32_t ifloor(float x) {
     return static_cast<int32_t>(std::floor(x));
 }
@@ -186,6 +197,39 @@ void on_face(uint32_t face, float rx, float ry, float rz, float& s, float& t) {
     const float inv = ma != 0.0f ? 1.0f / std::fabs(ma) : 0.0f;
     s = 0.5f * (sc * inv + 1.0f);
     t = 0.5f * (tc * inv + 1.0f);
+}
+
+// Seamless cube filtering (GL 4.6 §8.13.1): texel (x, y) of face `face`
+// (n x n texels) past an edge is the texel of the adjacent face that the
+// direction through its centre selects (at a corner, one of the three).
+void seamless_texel(uint32_t& face, int32_t& x, int32_t& y, int32_t n) {
+    const float sc = 2.0f * (float(x) + 0.5f) / float(n) - 1.0f,
+                tc = 2.0f * (float(y) + 0.5f) / float(n) - 1.0f;
+    float rx, ry, rz;  // the direction that Table 8.19 projects to (sc, tc) on `face`
+    switch (face) {
+        case 0:
+            rx = 1, rz = -sc, ry = -tc;
+            break;
+        case 1:
+            rx = -1, rz = sc, ry = -tc;
+            break;
+        case 2:
+            ry = 1, rx = sc, rz = tc;
+            break;
+        case 3:
+            ry = -1, rx = sc, rz = -tc;
+            break;
+        case 4:
+            rz = 1, rx = sc, ry = -tc;
+            break;
+        default:
+            rz = -1, rx = -sc, ry = -tc;
+            break;
+    }
+    float s2, t2, ma;
+    face = cube_face(rx, ry, rz, s2, t2, ma);
+    x = std::clamp(ifloor(0.5f * (s2 / ma + 1.0f) * float(n)), 0, n - 1);
+    y = std::clamp(ifloor(0.5f * (t2 / ma + 1.0f) * float(n)), 0, n - 1);
 }
 
 }  // namespace
@@ -358,7 +402,13 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
     const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
     const float u = s * static_cast<float>(w) + static_cast<float>(l.du),
                 v = t * static_cast<float>(h) + static_cast<float>(l.dv);
+    const bool seamless = b.desc.type == gcs::TextureType::Cube && b.desc.seamless;
     auto texel = [&](int32_t x, int32_t y) {
+        if (seamless && (x < 0 || y < 0 || x >= w || y >= h)) {
+            uint32_t f = face;
+            seamless_texel(f, x, y, w);
+            return this->texel(b, slot, level, f, x, y, l, m);
+        }
         return this->texel(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), l, m);
     };
     if (!linear) return texel(ifloor(u), ifloor(v));
@@ -372,7 +422,8 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
                      a * bb * t11[c];
         return out;
     };
-    if (b.unorm8 && lv.face[face]) {
+    const bool across = seamless && (i0 < 0 || j0 < 0 || i0 + 1 >= w || j0 + 1 >= h);
+    if (b.unorm8 && lv.face[face] && !across) {
         // The common case at speed: four 8-bit texels inside the level (no
         // border), decoded here. The same texels in the same order reach the
         // counters and the warp trace as through fetch, and the same values
@@ -581,6 +632,7 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                     count_probe(FilterMode::Nearest);
                     c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
                 }
+                c = swizzled(b.desc, c);
             }
             for (int k = 0; k < 4; ++k) out[k][l] = c[size_t(k)];
         }
@@ -643,6 +695,7 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             lk.lod = 0.0f;  // no derivatives outside fragment shading; bias is ignored
         }
         RGBA c = lookup(slot, lk);
+        if (slot < slots_.size() && slots_[slot].valid) c = swizzled(slots_[slot].desc, c);
         for (int k = 0; k < 4; ++k) out[k][l] = c[size_t(k)];
     }
 }

@@ -53,10 +53,16 @@ const FormatInfo& format_info(Format f) {
         {"EAC_R11_SNORM", 8, false, false, false, 4},
         {"EAC_RG11", 16, false, false, false, 4},
         {"EAC_RG11_SNORM", 16, false, false, false, 4},
+        {"R8", 1, false, false, false},
+        {"RG8", 2, false, false, false},
     };
     static_assert(sizeof(table) / sizeof(table[0]) == static_cast<size_t>(Format::Count));
     auto i = static_cast<size_t>(f);
     return i < static_cast<size_t>(Format::Count) ? table[i] : table[0];
+}
+
+bool gl_type_packed(uint32_t type) {
+    return type == GL_INT_2_10_10_10_REV || type == GL_UNSIGNED_INT_2_10_10_10_REV;
 }
 
 uint32_t gl_type_bytes(uint32_t type) {

@@ -57,6 +57,8 @@ enum class Format : uint8_t {
     EAC_R11_SNORM,
     EAC_RG11,
     EAC_RG11_SNORM,
+    R8,   // red byte: (r, 0, 0, 1) (GL_R8, GL_RED)
+    RG8,  // red, green bytes: (r, g, 0, 1) (GL_RG8, GL_RG)
     Count,
 };
 
@@ -78,6 +80,13 @@ const FormatInfo& format_info(Format f);
 // cannot have. The one table: the driver checks attributes by it and the
 // functional GPU fetches them by it.
 uint32_t gl_type_bytes(uint32_t type);
+// The bytes one vertex's attribute of `size` components of `type` takes:
+// size components, or one 32-bit word for the packed types
+// (GL_INT_2_10_10_10_REV, GL_UNSIGNED_INT_2_10_10_10_REV).
+bool gl_type_packed(uint32_t type);
+inline uint32_t attribute_bytes(uint32_t type, uint32_t size) {
+    return gl_type_packed(type) ? 4 : gl_type_bytes(type) * size;
+}
 inline uint32_t bytes_per_texel(Format f) {
     return format_info(f).bytes;
 }

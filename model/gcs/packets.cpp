@@ -130,7 +130,12 @@ void put(ByteWriter& w, const TextureDesc& t) {
     w.u8(t.levels);
     w.u8(t.faces);
     w.u8(t.samples > 1 ? t.samples : 0);
-    w.u16(t.srgb_decode ? 0 : 1);  // flags: bit 0 skips sRGB decoding
+    // Flags: bit 0 skips sRGB decoding; bits 1 + 3i .. 3 + 3i hold result i's
+    // swizzle source minus i (mod 8), so that the identity is 0.
+    uint16_t flags = t.srgb_decode ? 0 : 1;
+    for (uint32_t i = 0; i < 4; ++i) flags |= uint16_t(((t.swizzle[i] - i) & 7u) << (1 + 3 * i));
+    if (t.seamless) flags |= 1u << 13;  // bit 13: seamless cube filtering
+    w.u16(flags);
     w.u32(t.width);
     w.u32(t.height);
     w.u16(t.tile.w);
@@ -171,8 +176,13 @@ TextureDesc get_texture(ByteReader& r) {
     if (samples && !valid_samples(samples)) fail("{}: a texture of {} samples", r.what(), samples);
     t.samples = samples ? samples : 1;
     const uint16_t flags = r.u16();
-    if (flags > 1) fail("{}: unknown texture flags 0x{:x}", r.what(), flags);
+    if (flags >> 14) fail("{}: unknown texture flags 0x{:x}", r.what(), flags);
     t.srgb_decode = (flags & 1) == 0;
+    t.seamless = (flags >> 13) & 1;
+    for (uint32_t i = 0; i < 4; ++i) {
+        t.swizzle[i] = uint8_t(((flags >> (1 + 3 * i)) + i) & 7u);
+        if (t.swizzle[i] > 5) fail("{}: texture swizzle source {}", r.what(), t.swizzle[i]);
+    }
     t.width = r.u32();
     t.height = r.u32();
     t.tile.w = r.u16();

@@ -112,6 +112,12 @@ struct TextureDesc {
     // EXT_texture_sRGB_decode: false reads an sRGB format's stored values as
     // they are (GL_SKIP_DECODE_EXT).
     bool srgb_decode = true;
+    // GL_TEXTURE_SWIZZLE_R/G/B/A (GL 4.6 §8.14.4): the source of each of
+    // the four results: 0-3 the lookup's r, g, b or a, 4 zero, 5 one.
+    std::array<uint8_t, 4> swizzle{0, 1, 2, 3};
+    // A cube map filtered across its faces' edges (GL 4.6 §8.13.1).
+    bool seamless = false;
+    bool swizzled() const { return swizzle != std::array<uint8_t, 4>{0, 1, 2, 3}; }
 
     SampleGrid grid() const { return sample_grid(samples); }
     SurfaceDesc level_surface(uint32_t level, uint32_t face = 0) const;

@@ -621,8 +621,13 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         for (auto& w : work) labels += (labels.empty() ? "" : " + ") + w.src->label;
         fail("link error in program ({}): {}", labels, program.getInfoLog());
     }
+    // GL 4.6 §7.6.2.2: "All members of a named uniform block declared with
+    // a shared or std140 layout qualifier are considered active, even if
+    // they are not referenced in any shader in the program. The uniform
+    // block itself is also considered active, even if no member of the
+    // block is referenced." (A trace asks for such blocks by name.)
     program.buildReflection(EShReflectionDefault | EShReflectionSeparateBuffers |
-                            EShReflectionAllBlockVariables);
+                            EShReflectionAllBlockVariables | EShReflectionSharedStd140UBO);
 
     std::map<std::string, std::string> renamed;
     std::map<std::string, uint32_t> sampler_units;
@@ -952,6 +957,7 @@ bool gl_type_is_sampler(uint32_t t) {
         case GL_SAMPLER_2D_MULTISAMPLE:
         case GL_SAMPLER_CUBE_MAP_ARRAY:
         case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW:
+        case GL_SAMPLER_BUFFER:
             return true;
         default:
             return false;
@@ -1024,6 +1030,8 @@ const char* gl_type_name(uint32_t t) {
             return "samplerCubeShadow";
         case GL_SAMPLER_2D_MULTISAMPLE:
             return "sampler2DMS";
+        case GL_SAMPLER_BUFFER:
+            return "samplerBuffer";
         default:
             return "?";
     }

@@ -33,6 +33,13 @@ Val Lowering::texture(const Inst& in) {
         case Dim3D:
             t.op.dim = isa::TexOperands::D3;
             break;
+        case DimBuffer:
+            // A buffer texture (texelFetch(samplerBuffer, i)) is read as
+            // texel (i, 0) of level 0 of a one-row texture laid out linearly
+            // over the buffer's memory (the driver's descriptor).
+            if (in.op != OpImageFetch) unsupported("a buffer texture read other than texelFetch");
+            t.op.dim = isa::TexOperands::D2;
+            break;
         default:
             unsupported(fmt::format("texture dimension {}", int(img.dim)));
     }
@@ -48,8 +55,12 @@ Val Lowering::texture(const Inst& in) {
     uint32_t ncoords = t.op.dim == isa::TexOperands::D2 ? 2 : 3;
     if (proj) ++ncoords;
     const Val& coord = value(in.operand(3));
-    if (coord.r.size() < ncoords) unsupported("texture coordinates with too few components");
-    t.coord.assign(coord.r.begin(), coord.r.begin() + ncoords);
+    if (img.dim == DimBuffer) {
+        t.coord = {coord.r.at(0), k(0)};
+    } else {
+        if (coord.r.size() < ncoords) unsupported("texture coordinates with too few components");
+        t.coord.assign(coord.r.begin(), coord.r.begin() + ncoords);
+    }
     if (proj && coord.r.size() > ncoords)
         t.coord.back() = coord.r.back();  // q is the last component
     uint32_t next = 4;

@@ -513,6 +513,35 @@ TEST(Driver, CompressedTexturesKeepTheirBlocks) {
         Error);
 }
 
+TEST(Driver, PointSizeOneIsTheModelsAndOthersStop) {
+    // glPointSize sets the size of points whose program does not write
+    // gl_PointSize; the model draws those at 1, the initial size.
+    Fixture fx;
+    fx.run(fx.c.make("glPointSize", {Calls::f(1.0f)}));
+    EXPECT_THROW(fx.run(fx.c.make("glPointSize", {Calls::f(4.0f)})), Error);
+}
+
+TEST(Driver, StorageWithoutDataFollowsTheSizedInternalFormat) {
+    // glTexImage2D(GL_RGBA16F, ..., GL_RGBA, GL_FLOAT, NULL): no data to
+    // convert, so the level is stored as the internal format asks (half
+    // floats), not as the client type would be.
+    Fixture fx;
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA16F),
+                                      Calls::i(8), Calls::i(8), Calls::i(0), Calls::u(GL_RGBA),
+                                      Calls::u(GL_FLOAT), Calls::null()}));
+    fx.run(fx.c.make("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(9))}));
+    fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(9)}));
+    fx.run(fx.c.make("glFramebufferTexture2D",
+                     {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0),
+                      Calls::u(GL_TEXTURE_2D), Calls::u(5), Calls::i(0)}));
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    const auto rt = fx.rec.all<gcs::RenderTargetsPkt>();
+    ASSERT_FALSE(rt.empty());
+    EXPECT_EQ(rt.back()->color.format, gcs::Format::RGBA16F);
+}
+
 TEST(Driver, SrgbDecodeIsTextureAndSamplerState) {
     // EXT_texture_sRGB_decode: GL_SKIP_DECODE_EXT reads an sRGB texture's
     // stored values; the descriptor carries it.
