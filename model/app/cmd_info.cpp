@@ -6,6 +6,7 @@
 #include <map>
 
 #include "app/commands.hpp"
+#include "app/progress.hpp"
 #include "common/error.hpp"
 #include "driver/gl_driver.hpp"
 #include "gcs/stream.hpp"
@@ -54,7 +55,19 @@ int info(const std::string& path) {
     driver::NullSink sink;
     driver::DriverOptions opts;
     opts.allow_unsupported = true;
-    const driver::DriverStats st = driver::replay_trace(path, sink, opts);
+    // A progress line (on a terminal): frames read and how much of the file.
+    Progress progress(false);
+    const driver::DriverStats st =
+        driver::replay_trace(path, sink, opts, [&](uint32_t frame, uint64_t bytes) {
+            if (!progress.enabled()) return;
+            const double secs =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            progress.show(fmt::format("gpusim info: frame {}, {} of {} read ({:.0f}%), {}",
+                                      frame + 1, bytes_text(bytes), bytes_text(file_size),
+                                      file_size ? 100.0 * double(bytes) / double(file_size) : 0.0,
+                                      Progress::duration(secs)));
+        });
+    progress.done();
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

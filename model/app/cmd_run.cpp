@@ -201,8 +201,9 @@ Runner add_run(CLI::App& app) {
         sim.run();
         if (!o->timeline.empty()) sim.write_timeline(o->timeline);
         progress.done();
-        const nlohmann::json report = sim.report();
-        write_json((fs::path(o->out) / "report.json").string(), report);
+        sim.write_report((fs::path(o->out) / "report.json").string());
+        // The summary and host.json need the frames' totals, not their draws.
+        const nlohmann::json report = sim.report(false);
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const func::FunctionalGpu& gpu = sim.functional();

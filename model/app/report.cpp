@@ -45,8 +45,63 @@ static std::string mode_name(uint32_t m) {
 json statistic_definitions(const gpu::Gpu& g);
 json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
 
-json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
-                 const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
+// One frame's entry of the report (its draws' only `with_draws`).
+static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gpu,
+                       const gpu::Gpu* timing, bool with_draws) {
+    const bool timed = timing && f.index < timing->frames().size();
+    json jf;
+    jf["index"] = f.index;
+    jf["present_call"] = f.present_call;
+    jf["width"] = f.width;
+    jf["height"] = f.height;
+    jf["counters"] = counters_json(f.totals);
+    json draws = json::array();
+    for (size_t i = f.first_draw; with_draws && i < f.first_draw + f.num_draws; ++i) {
+        const auto& d = gpu.draws()[i];
+        json jd = {{"call", d.call_no},
+                   {"program", d.program},
+                   {"mode", mode_name(d.mode)},
+                   {"count", d.count},
+                   {"instances", d.instances},
+                   {"early_z", d.early_z},
+                   {"counters", counters_json(d.counters)}};
+        jd["timing"] = nullptr;
+        jd["level"] = "functional";
+        if (timing && i < timing->draws().size()) {
+            const gpu::Interval& iv = timing->draws()[i];
+            if (iv.simulated()) {
+                jd["timing"] = timing_json(*timing, iv, false);
+                if (iv.level != gpu::Level::Estimated)
+                    jd["timing"]["own_core_cycles"] = timing->context().core.cycle_of(iv.own);
+                if (iv.from >= 0) jd["timing"]["estimated_from_draw"] = iv.from;
+                if (iv.level == gpu::Level::Estimated) jd["timing"]["scale"] = iv.scale;
+            }
+            jd["level"] = gpu::level_name(iv.level);
+        }
+        draws.push_back(std::move(jd));
+    }
+    jf["timing"] = nullptr;
+    jf["level"] = "functional";
+    if (timed) {
+        const gpu::Interval& iv = timing->frames()[f.index];
+        const bool estimated = iv.level == gpu::Level::Estimated;
+        const gpu::Interval& src =
+            estimated && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
+        jf["timing"] = timing_json(*timing, src, true);
+        jf["level"] = gpu::level_name(iv.level);
+        if (estimated) jf["timing"]["estimated_from_frame"] = iv.from;
+    }
+    jf["draws"] = std::move(draws);
+    return jf;
+}
+
+static bool wanted_frame(const std::vector<uint32_t>& wanted, uint32_t index) {
+    return wanted.empty() || std::find(wanted.begin(), wanted.end(), index) != wanted.end();
+}
+
+// Everything in the report but its frames.
+static json report_head(const RunInfo& info, const func::FunctionalGpu& gpu,
+                        const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
     json r;
     r["schema"] = "gpusim-report";
     r["version"] = kReportVersion;
@@ -54,59 +109,9 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
     r["fidelity"] = config::choice_name(info.fidelity);
     r["config"] = info.config;
     r["counter_definitions"] = counter_definitions();
-    json frames = json::array();
     func::Counters total;
-    for (const auto& f : gpu.frames()) {
-        if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), f.index) == wanted.end())
-            continue;
-        const bool timed = timing && f.index < timing->frames().size();
-        json jf;
-        jf["index"] = f.index;
-        jf["present_call"] = f.present_call;
-        jf["width"] = f.width;
-        jf["height"] = f.height;
-        jf["counters"] = counters_json(f.totals);
-        json draws = json::array();
-        for (size_t i = f.first_draw; i < f.first_draw + f.num_draws; ++i) {
-            const auto& d = gpu.draws()[i];
-            json jd = {{"call", d.call_no},
-                       {"program", d.program},
-                       {"mode", mode_name(d.mode)},
-                       {"count", d.count},
-                       {"instances", d.instances},
-                       {"early_z", d.early_z},
-                       {"counters", counters_json(d.counters)}};
-            jd["timing"] = nullptr;
-            jd["level"] = "functional";
-            if (timing && i < timing->draws().size()) {
-                const gpu::Interval& iv = timing->draws()[i];
-                if (iv.simulated()) {
-                    jd["timing"] = timing_json(*timing, iv, false);
-                    if (iv.level != gpu::Level::Estimated)
-                        jd["timing"]["own_core_cycles"] = timing->context().core.cycle_of(iv.own);
-                    if (iv.from >= 0) jd["timing"]["estimated_from_draw"] = iv.from;
-                    if (iv.level == gpu::Level::Estimated) jd["timing"]["scale"] = iv.scale;
-                }
-                jd["level"] = gpu::level_name(iv.level);
-            }
-            draws.push_back(std::move(jd));
-        }
-        jf["timing"] = nullptr;
-        jf["level"] = "functional";
-        if (timed) {
-            const gpu::Interval& iv = timing->frames()[f.index];
-            const bool estimated = iv.level == gpu::Level::Estimated;
-            const gpu::Interval& src =
-                estimated && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
-            jf["timing"] = timing_json(*timing, src, true);
-            jf["level"] = gpu::level_name(iv.level);
-            if (estimated) jf["timing"]["estimated_from_frame"] = iv.from;
-        }
-        jf["draws"] = std::move(draws);
-        frames.push_back(std::move(jf));
-        total.add(f.totals);
-    }
-    r["frames"] = std::move(frames);
+    for (const auto& f : gpu.frames())
+        if (wanted_frame(wanted, f.index)) total.add(f.totals);
     r["totals"] = counters_json(total);
     r["timing"] = nullptr;
     r["statistic_definitions"] = nullptr;
@@ -159,6 +164,56 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
         r["adaptive"] = nullptr;
     }
     return r;
+}
+
+json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
+                 const std::vector<uint32_t>& wanted, const gpu::Gpu* timing, bool with_draws) {
+    json r = report_head(info, gpu, wanted, timing);
+    json frames = json::array();
+    for (const auto& f : gpu.frames())
+        if (wanted_frame(wanted, f.index)) frames.push_back(frame_json(f, gpu, timing, with_draws));
+    r["frames"] = std::move(frames);
+    return r;
+}
+
+// `text` (a value dumped with indent 1) as it reads `depth` levels down:
+// every line after the first indented by `depth` more.
+static std::string nested(const std::string& text, size_t depth) {
+    std::string out;
+    out.reserve(text.size() + text.size() / 16);
+    for (char c : text) {
+        out += c;
+        if (c == '\n') out.append(depth, ' ');
+    }
+    return out;
+}
+
+void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
+                  const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
+    std::ofstream out(path);
+    if (!out) fail("{}: cannot create the file", path);
+    json head = report_head(info, gpu, wanted, timing);
+    head["frames"] = nullptr;  // its place among the keys, which are sorted
+    out << "{";
+    bool first = true;
+    for (const auto& [key, value] : head.items()) {
+        out << (first ? "\n " : ",\n ") << json(key).dump() << ": ";
+        first = false;
+        if (key != "frames") {
+            out << nested(value.dump(1), 1);
+            continue;
+        }
+        // The frames one at a time, each built, written and freed.
+        bool any = false;
+        for (const auto& f : gpu.frames()) {
+            if (!wanted_frame(wanted, f.index)) continue;
+            out << (any ? ",\n  " : "[\n  ") << nested(frame_json(f, gpu, timing, true).dump(1), 2);
+            any = true;
+        }
+        out << (any ? "\n ]" : "[]");
+    }
+    out << (first ? "}" : "\n}") << "\n";
+    if (!out) fail("{}: error while writing", path);
 }
 
 void write_json(const std::string& path, const json& j) {

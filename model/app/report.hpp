@@ -28,8 +28,16 @@ struct RunInfo {
 nlohmann::json counters_json(const func::Counters& c);
 nlohmann::json counter_definitions();
 // `timing` is null at the functional fidelity.
+// The whole report in memory; without `with_draws`, the frames leave out
+// their draws (for the summary table).
 nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
-                           const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
+                           const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr,
+                           bool with_draws = true);
+// The same report written to `path` as write_json(path, make_report(...))
+// writes it, byte for byte, one frame at a time: the report's size does not
+// add to the memory a run needs.
+void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
+                  const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
 // The timing figures of one stretch of simulated time; `full` adds every
 // statistic by name.
 nlohmann::json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);

@@ -138,14 +138,22 @@ void Simulation::run() {
     timing_->run(produce);
 }
 
-nlohmann::json Simulation::report() const {
+RunInfo Simulation::run_info() const {
     RunInfo info;
     info.trace = o_.trace;
     info.fidelity = params_.fidelity;
     info.config = config::values(o_.config);
     info.sampling = params_.sampling;
     info.clusters = clusters_;
-    return make_report(info, *functional_, o_.frames, timing_.get());
+    return info;
+}
+
+nlohmann::json Simulation::report(bool with_draws) const {
+    return make_report(run_info(), *functional_, o_.frames, timing_.get(), with_draws);
+}
+
+void Simulation::write_report(const std::string& path) const {
+    app::write_report(path, run_info(), *functional_, o_.frames, timing_.get());
 }
 
 void Simulation::write_timeline(const std::string& path) const {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "app/report.hpp"
 #include "config/gpu_params.hpp"
 #include "driver/gl_driver.hpp"
 #include "func/pipeline.hpp"
@@ -50,7 +51,11 @@ class Simulation {
     const gpu::Gpu* timing() const { return timing_.get(); }  // null at the functional level
     const driver::DriverStats& driver_stats() const { return driver_stats_; }
     // report.json (docs/report-schema.md).
-    nlohmann::json report() const;
+    // The report in memory (without `with_draws`, the frames leave out their
+    // draws), or written to a file one frame at a time.
+    nlohmann::json report(bool with_draws = true) const;
+    void write_report(const std::string& path) const;
+    RunInfo run_info() const;
     void write_timeline(const std::string& path) const;
 
   private:

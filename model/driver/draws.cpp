@@ -255,6 +255,69 @@ void Driver::gl_clear(GlCall& g) {
     emit(std::move(p));
 }
 
+// glClearBufferfv(buffer, drawbuffer, value), glClearBufferiv and
+// glClearBufferfi(GL_DEPTH_STENCIL, 0, depth, stencil) (GL 4.6 §17.4.3.1):
+// one buffer cleared to the given value, under the same pixel ownership,
+// scissor and masks as glClear. Colour clears of draw buffer 0 when it is
+// the only one; a framebuffer with several draw buffers (clearing one of
+// them alone) and integer colour buffers stop with an error naming the call.
+void Driver::gl_clear_buffer(GlCall& g) {
+    const Call& call = g.call;
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t buffer = g.u(0);
+    const int64_t drawbuffer = g.i(1);
+    gcs::ClearPkt p;
+    p.call_no = call.no;
+    p.color = c->st.clear_color;
+    p.depth = c->st.clear_depth;
+    p.stencil = uint32_t(c->st.clear_stencil);
+    if (buffer == GL_COLOR) {
+        if (g.entry != "glClearBufferfv")
+            return g.unsupported(
+                fmt::format("{} of a colour buffer (integer colour buffers)", g.entry));
+        if (c->framebuffer) {
+            const Framebuffer& fb = c->framebuffers[c->framebuffer];
+            for (bool more : fb.draw_more)
+                if (more)
+                    return g.unsupported(
+                        "glClearBufferfv of one colour buffer of a framebuffer with several "
+                        "draw buffers");
+        }
+        if (drawbuffer != 0) return g.gl_error("draw buffer out of range");
+        const auto v = g.floats(2);
+        if (v.size() < 4) g.bad("glClearBufferfv(GL_COLOR) takes four values");
+        p.mask = GL_COLOR_BUFFER_BIT;
+        for (size_t k = 0; k < 4; ++k) p.color[k] = v[k];
+    } else if (buffer == GL_DEPTH || buffer == GL_STENCIL || buffer == GL_DEPTH_STENCIL) {
+        if (drawbuffer != 0) return g.gl_error("draw buffer must be 0 for depth and stencil");
+        if (buffer == GL_DEPTH) {
+            if (g.entry != "glClearBufferfv") return g.gl_error("depth takes glClearBufferfv");
+            const auto v = g.floats(2);
+            if (v.empty()) g.bad("glClearBufferfv(GL_DEPTH) takes a value");
+            p.mask = GL_DEPTH_BUFFER_BIT;
+            p.depth = std::clamp(v[0], 0.0f, 1.0f);
+        } else if (buffer == GL_STENCIL) {
+            if (g.entry != "glClearBufferiv") return g.gl_error("stencil takes glClearBufferiv");
+            const auto v = g.ints(2);
+            if (v.empty()) g.bad("glClearBufferiv(GL_STENCIL) takes a value");
+            p.mask = GL_STENCIL_BUFFER_BIT;
+            p.stencil = uint32_t(v[0]);
+        } else {
+            if (g.entry != "glClearBufferfi")
+                return g.gl_error("depth and stencil take glClearBufferfi");
+            p.mask = GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT;
+            p.depth = std::clamp(g.f(2), 0.0f, 1.0f);
+            p.stencil = uint32_t(g.i(3));
+        }
+    } else {
+        return g.gl_error(fmt::format("buffer 0x{:x}", buffer));
+    }
+    if (!prepare_state(g, *c, false, nullptr, 0)) return;
+    ++frame.clears;
+    emit(std::move(p));
+}
+
 Linked* Driver::draw_program(GlCall& g, Context& c) {
     if (!c.program) {
         g.gl_error("draw without a program");
@@ -369,6 +432,9 @@ void Driver::gl_draw_elements(GlCall& g) {
 void Driver::register_draws() {
     auto& h = handlers;
     h["glClear"] = &Driver::gl_clear;
+    for (const char* n :
+         {"glClearBufferfv", "glClearBufferiv", "glClearBufferuiv", "glClearBufferfi"})
+        h[n] = &Driver::gl_clear_buffer;
     h["glDrawArrays"] = &Driver::gl_draw_arrays;
     h["glDrawElements"] = &Driver::gl_draw_elements;
     h["glDrawArraysInstanced"] = &Driver::gl_draw_arrays;

@@ -358,7 +358,7 @@ std::vector<uint8_t> GlDriver::buffer_contents(uint32_t app) const {
 
 DriverStats replay_trace(const std::string& path, gcs::PacketSink& sink,
                          const DriverOptions& options,
-                         const std::function<void(uint32_t)>& on_frame) {
+                         const std::function<void(uint32_t, uint64_t)>& on_frame) {
     trace::Parser parser(path);
     GlDriver driver(sink, options);
     trace::Call call;
@@ -371,7 +371,7 @@ DriverStats replay_trace(const std::string& path, gcs::PacketSink& sink,
         }
         if (on_frame && driver.stats().frames.size() != frames) {
             frames = driver.stats().frames.size();
-            on_frame(uint32_t(frames - 1));
+            on_frame(uint32_t(frames - 1), parser.compressed_offset());
         }
     }
     driver.finish();

@@ -194,6 +194,7 @@ class Driver {
     void gl_tex_storage_2d(GlCall& g);
     void gl_compressed_tex_image_2d(GlCall& g);
     void gl_point_size(GlCall& g);
+    void gl_clear_buffer(GlCall& g);
     void gl_tex_buffer(GlCall& g);
     gcs::TextureDesc buffer_texture_desc(const Context& c, const Texture& t) const;
     void gl_compressed_tex_sub_image_2d(GlCall& g);

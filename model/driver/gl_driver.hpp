@@ -117,9 +117,12 @@ class GlDriver {
 
 // Replays a whole trace file through a driver into `sink`. `on_frame` is
 // called after each frame's PRESENT with the frame number.
+// Replays a whole trace through a driver, reading it as a stream (memory
+// follows the driver's state, not the trace's size); on_frame(frame,
+// compressed bytes read) after each frame ends.
 DriverStats replay_trace(const std::string& path, gcs::PacketSink& sink,
                          const DriverOptions& options,
-                         const std::function<void(uint32_t)>& on_frame = {});
+                         const std::function<void(uint32_t, uint64_t)>& on_frame = {});
 
 // A sink that drops packets (for `gpusim info`).
 class NullSink final : public gcs::PacketSink {

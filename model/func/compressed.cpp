@@ -156,20 +156,28 @@ void etc2_color(const uint8_t* blk, bool punchthrough, RGBA out[16]) {
         else
             o = {u8f(clamp255(r)), u8f(clamp255(g)), u8f(clamp255(b)), 1.0f};
     };
-    if (!diff) {  // individual mode: two 4:4:4 base colours
-        const int base[2][3] = {
-            {ext4(bits(w, 63, 60)), ext4(bits(w, 55, 52)), ext4(bits(w, 47, 44))},
-            {ext4(bits(w, 59, 56)), ext4(bits(w, 51, 48)), ext4(bits(w, 43, 40))}};
+    // Individual and differential modes: two subblocks (side by side, or
+    // with the flip bit one above the other), each a base colour plus its
+    // table's intensity modifier. With punch-through alpha and the opaque
+    // flag clear, index 2 is transparent and the small modifiers are 0
+    // (Table C.11).
+    auto subblocks = [&](const int base[2][3]) {
         const int table[2] = {bits(w, 39, 37), bits(w, 36, 34)};
         const bool flip = (w >> 32) & 1;
         for (int p = 0; p < 16; ++p) {
             const int x = p / 4, y = p % 4;
             const int sub = flip ? (y >= 2) : (x >= 2);
             const int i = index(p);
-            const int m = kEtcModifiers[table[sub]][i & 1] * ((i & 2) ? -1 : 1);
-            put(p, base[sub][0] + m, base[sub][1] + m, base[sub][2] + m, false);
+            int m = kEtcModifiers[table[sub]][i & 1] * ((i & 2) ? -1 : 1);
+            if (!opaque && (i & 1) == 0) m = 0;
+            put(p, base[sub][0] + m, base[sub][1] + m, base[sub][2] + m, !opaque && i == 2);
         }
-        return;
+    };
+    if (!diff) {  // individual mode: two 4:4:4 base colours
+        const int base[2][3] = {
+            {ext4(bits(w, 63, 60)), ext4(bits(w, 55, 52)), ext4(bits(w, 47, 44))},
+            {ext4(bits(w, 59, 56)), ext4(bits(w, 51, 48)), ext4(bits(w, 43, 40))}};
+        return subblocks(base);
     }
     const int r = bits(w, 63, 59), g = bits(w, 55, 51), b = bits(w, 47, 43);
     auto delta = [&](int hi) { return bits(w, hi, hi - 2) - ((w >> hi) & 1 ? 8 : 0); };
@@ -220,20 +228,9 @@ void etc2_color(const uint8_t* blk, bool punchthrough, RGBA out[16]) {
             }
         return;
     }
-    // Differential mode: a 5:5:5 base colour and a 3-bit signed delta. With
-    // punch-through alpha and the opaque flag clear, index 2 is transparent
-    // and the small modifiers are 0 (Table C.11).
+    // Differential mode: a 5:5:5 base colour and a 3-bit signed delta.
     const int base[2][3] = {{ext5(r), ext5(g), ext5(b)}, {ext5(r2), ext5(g2), ext5(b2)}};
-    const int table[2] = {bits(w, 39, 37), bits(w, 36, 34)};
-    const bool flip = (w >> 32) & 1;
-    for (int p = 0; p < 16; ++p) {
-        const int x = p / 4, y = p % 4;
-        const int sub = flip ? (y >= 2) : (x >= 2);
-        const int i = index(p);
-        int m = kEtcModifiers[table[sub]][i & 1] * ((i & 2) ? -1 : 1);
-        if (!opaque && (i & 1) == 0) m = 0;
-        put(p, base[sub][0] + m, base[sub][1] + m, base[sub][2] + m, !opaque && i == 2);
-    }
+    subblocks(base);
 }
 
 // Table C.14: the EAC modifiers.

@@ -13,6 +13,8 @@
 #include <sstream>
 
 #include "app/frames.hpp"
+#include "app/report.hpp"
+#include "app/simulation.hpp"
 #include "app/sweep.hpp"
 #include "common/error.hpp"
 #include "gpu/common/timeline_windows.hpp"
@@ -637,4 +639,36 @@ TEST(Snapshot, WritesWhatEachCallLeftInTheDrawFramebufferAndChangesNoFigure) {
 }
 
 }  // namespace
+}  // namespace gpusim::test
+
+namespace gpusim::test {
+
+TEST(Report, WrittenFrameByFrameItIsTheReportInMemoryByteForByte) {
+    // gpusim run writes report.json one frame at a time (so that a long
+    // trace's report does not have to fit in memory); it must be exactly
+    // the report built whole, at the functional level and with timing.
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::path(::testing::TempDir()) / "gpusim_report_stream";
+    fs::create_directories(dir);
+    for (const char* fidelity : {"functional", "approximate"}) {
+        app::SimulationOptions o;
+        o.trace = (test::source_dir() / "traces" / "scenes" / "gl-aliases.trace").string();
+        config::set(o.config, std::string("sim.fidelity=") + fidelity);
+        app::Simulation sim(std::move(o));
+        sim.run();
+        const std::string streamed = (dir / "streamed.json").string(),
+                          whole = (dir / "whole.json").string();
+        sim.write_report(streamed);
+        app::write_json(whole, sim.report());
+        std::ifstream a(streamed, std::ios::binary), b(whole, std::ios::binary);
+        std::stringstream sa, sb;
+        sa << a.rdbuf();
+        sb << b.rdbuf();
+        EXPECT_GT(sa.str().size(), 1000u) << fidelity;
+        EXPECT_TRUE(sa.str() == sb.str())
+            << fidelity << ": the streamed report differs (" << sa.str().size() << " against "
+            << sb.str().size() << " bytes)";
+    }
+}
+
 }  // namespace gpusim::test

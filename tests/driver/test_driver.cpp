@@ -513,6 +513,31 @@ TEST(Driver, CompressedTexturesKeepTheirBlocks) {
         Error);
 }
 
+TEST(Driver, ClearBufferClearsOneBufferToItsValue) {
+    // GL 4.6 §17.4.3.1: glClearBuffer* clears one buffer to the value given,
+    // not to the glClearColor / glClearDepth state.
+    Fixture fx;
+    fx.run(fx.c.make("glClearBufferfv",
+                     {Calls::u(GL_COLOR), Calls::i(0), Calls::floats({0.25f, 0.5f, 0.75f, 1.0f})}));
+    fx.run(fx.c.make("glClearBufferfv", {Calls::u(GL_DEPTH), Calls::i(0), Calls::floats({0.5f})}));
+    fx.run(fx.c.make("glClearBufferfi",
+                     {Calls::u(GL_DEPTH_STENCIL), Calls::i(0), Calls::f(0.25f), Calls::i(7)}));
+    const auto cl = fx.rec.all<gcs::ClearPkt>();
+    ASSERT_EQ(cl.size(), 3u);
+    EXPECT_EQ(cl[0]->mask, uint32_t(GL_COLOR_BUFFER_BIT));
+    EXPECT_FLOAT_EQ(cl[0]->color[1], 0.5f);
+    EXPECT_EQ(cl[1]->mask, uint32_t(GL_DEPTH_BUFFER_BIT));
+    EXPECT_FLOAT_EQ(cl[1]->depth, 0.5f);
+    EXPECT_EQ(cl[2]->mask, uint32_t(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT));
+    EXPECT_FLOAT_EQ(cl[2]->depth, 0.25f);
+    EXPECT_EQ(cl[2]->stencil, 7u);
+    // An integer colour buffer (there are none) stops with an error.
+    EXPECT_THROW(fx.run(fx.c.make("glClearBufferiv", {Calls::u(GL_COLOR), Calls::i(0),
+                                                      Calls::arr(Calls::i(1), Calls::i(2),
+                                                                 Calls::i(3), Calls::i(4))})),
+                 Error);
+}
+
 TEST(Driver, PointSizeOneIsTheModelsAndOthersStop) {
     // glPointSize sets the size of points whose program does not write
     // gl_PointSize; the model draws those at 1, the initial size.

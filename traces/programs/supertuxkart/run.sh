@@ -2,9 +2,13 @@
 # SuperTuxKart 1.4 (Debian `supertuxkart`, not installed by setup.sh: its
 # data package is 700 MB) racing one lap on its own, for traces/capture.sh:
 #
-#   traces/capture.sh --seconds 300 --gltrim A-B program stk-TRACK -- \
+#   traces/capture.sh --api gl --size 320x240 --seconds 300 --frames 32 \
+#       --out traces/programs program stk-TRACK -- \
 #       traces/programs/supertuxkart/run.sh TRACK [SECONDS]
 #
+# (32 frames: about 25 of loading, then the race's first frames. A cut of
+# race frames alone with --gltrim replays wrongly even on llvmpipe: the
+# game's persistent buffers and state set while loading are not in it.)
 # Install it with `apt-get install supertuxkart`. The game runs with a home
 # of its own ($STK_HOME, default /tmp/gpusim-stk-home) holding the committed
 # config.xml next to this script, whose settings are why a race frame is
@@ -20,6 +24,8 @@
 #   - enable_texture_compression="true": textures are S3TC (DXT5), as the
 #     game ships them to a GPU; christmas-mode and easter-ear-mode "2" keep
 #     the karts the same whatever the date.
+#   - max_texture_size="128": textures at most 128 texels on a side (the
+#     game's own option), so that the capture stays near 12 MB.
 #   - 320x240 windowed.
 # STK compresses a texture the first time it loads it (glTexImage2D into a
 # compressed format, which the simulator does not do) and caches the
