@@ -386,7 +386,7 @@ json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full) {
     json formats = json::object();
     for (size_t f = 1; f < ctx.texture_formats.size(); ++f) {
         const auto& c = ctx.texture_formats[f];
-        if (!iv[c.texels] && !iv[c.lines]) continue;
+        if (!c.texels.declared() || (!iv[c.texels] && !iv[c.lines])) continue;
         formats[std::string(gcs::format_info(gcs::Format(f)).name)] = {
             {"texels", iv[c.texels]},
             {"lines_requested", iv[c.lines]},

@@ -115,6 +115,7 @@ void Simulation::run() {
     usage.textures = features.samples_textures();
     usage.tessellation = features.draws_patches();
     usage.geometry = features.uses_geometry();
+    usage.texture_formats = features.texture_formats();
     if (o_.on_frame_count) o_.on_frame_count(features.frames().size());
     if (!rec->overflowed)
         produce = [rec](gcs::PacketSink& sink) {

@@ -196,6 +196,7 @@ class Driver {
     void gl_point_size(GlCall& g);
     void gl_clear_buffer(GlCall& g);
     void gl_tex_buffer(GlCall& g);
+    Texture* image_target(GlCall& g, Context& c, uint32_t& face);
     gcs::TextureDesc buffer_texture_desc(const Context& c, const Texture& t) const;
     void gl_compressed_tex_sub_image_2d(GlCall& g);
     void upload_blocks(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,

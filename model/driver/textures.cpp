@@ -198,6 +198,14 @@ uint32_t Driver::face_target_to_face(uint32_t target, uint32_t& base_target) {
     return 0;
 }
 
+// The texture an image call's target (argument 0: a texture target or a cube
+// map face) names on the active unit, and the face.
+Texture* Driver::image_target(GlCall& g, Context& c, uint32_t& face) {
+    uint32_t base_target;
+    face = face_target_to_face(g.u(0), base_target);
+    return bound_texture(g, c, base_target);
+}
+
 void Driver::gl_active_texture(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -371,9 +379,8 @@ gcs::SurfaceDesc Driver::level_desc(const TexLevel& lv) const {
 void Driver::gl_tex_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    uint32_t base_target;
-    uint32_t face = face_target_to_face(g.u(0), base_target);
-    Texture* t = bound_texture(g, *c, base_target);
+    uint32_t face;
+    Texture* t = image_target(g, *c, face);
     if (!t) return;
     uint32_t level = g.u(1);
     int64_t w = g.i(3), h = g.i(4);
@@ -453,9 +460,8 @@ void Driver::upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y
 void Driver::gl_tex_sub_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    uint32_t base_target;
-    uint32_t face = face_target_to_face(g.u(0), base_target);
-    Texture* t = bound_texture(g, *c, base_target);
+    uint32_t face;
+    Texture* t = image_target(g, *c, face);
     if (!t) return;
     uint32_t level = g.u(1);
     int64_t x = g.i(2), y = g.i(3), w = g.i(4), h = g.i(5);
@@ -488,9 +494,8 @@ void Driver::gl_tex_sub_image_2d(GlCall& g) {
 void Driver::gl_compressed_tex_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    uint32_t base_target;
-    const uint32_t face = face_target_to_face(g.u(0), base_target);
-    Texture* t = bound_texture(g, *c, base_target);
+    uint32_t face;
+    Texture* t = image_target(g, *c, face);
     if (!t) return;
     const uint32_t level = g.u(1), internal = g.u(2);
     const int64_t w = g.i(3), h = g.i(4);
@@ -513,9 +518,8 @@ void Driver::gl_compressed_tex_image_2d(GlCall& g) {
 void Driver::gl_compressed_tex_sub_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    uint32_t base_target;
-    const uint32_t face = face_target_to_face(g.u(0), base_target);
-    Texture* t = bound_texture(g, *c, base_target);
+    uint32_t face;
+    Texture* t = image_target(g, *c, face);
     if (!t) return;
     const uint32_t level = g.u(1);
     const int64_t x = g.i(2), y = g.i(3), w = g.i(4), h = g.i(5);
@@ -687,9 +691,8 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     const bool sub = g.entry == "glCopyTexSubImage2D";
-    uint32_t base_target;
-    uint32_t face = face_target_to_face(g.u(0), base_target);
-    Texture* t = bound_texture(g, *c, base_target);
+    uint32_t face;
+    Texture* t = image_target(g, *c, face);
     if (!t) return;
     uint32_t level = g.u(1);
     auto src = framebuffer_targets(*c, c->read_framebuffer);

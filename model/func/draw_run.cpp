@@ -528,6 +528,10 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
     }
 }
 
+float DrawRun::point_size(uint32_t vertex) {
+    return last_geometry_->output(isa::Builtin::PointSize) ? vstore_.point_size(vertex) : 1.0f;
+}
+
 DrawRun::~DrawRun() {
     g_.spare_stores_.push_back(std::move(vstore_));
     prims_.clear();
@@ -611,9 +615,7 @@ size_t DrawRun::primitive(size_t k) {
                     raster_.line(t[size_t(e)], t[size_t((e + 1) % 3)], line_width_, p.provoking,
                                  prims_, fresh);
             } else if (polygon_mode_ == kPolygonPoint) {
-                const bool sized = last_geometry_->output(isa::Builtin::PointSize) != nullptr;
-                for (const auto& v : t)
-                    raster_.point(v, sized ? vstore_.point_size(v.id) : 1.0f, prims_, fresh);
+                for (const auto& v : t) raster_.point(v, point_size(v.id), prims_, fresh);
             } else {
                 raster_.triangle(t, front, p.provoking, prims_, fresh);
             }
@@ -629,9 +631,7 @@ size_t DrawRun::primitive(size_t k) {
         WindowVertex w;
         if (clipper_.point(vstore_, p, vp_, w)) {
             ++c.c_primitives;
-            const float size =
-                last_geometry_->output(isa::Builtin::PointSize) ? vstore_.point_size(p.v[0]) : 1.0f;
-            raster_.point(w, size, prims_, fresh);
+            raster_.point(w, point_size(p.v[0]), prims_, fresh);
         }
     }
     for (size_t j = prims_before; j < prims_.size(); ++j) prims_[j].primitive_id = p.id;

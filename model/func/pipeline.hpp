@@ -229,6 +229,8 @@ class DrawRun {
     // shader reads (enabled attributes at its input locations).
     template <typename Fn>
     void for_each_array(const gcs::RegisterFile& regs, Fn&& fn) const;
+    // A point's size: the last geometry stage's gl_PointSize, or 1.
+    float point_size(uint32_t vertex);
     void load_uniforms(isa::Warp& w) const;
     void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
 

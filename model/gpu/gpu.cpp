@@ -49,7 +49,7 @@ void Gpu::build() {
     Topology& t = topology_;
     events_ = std::make_unique<EventQueue>("events");
     ctx_.events = events_.get();
-    ctx_.declare_texture_formats();
+    ctx_.declare_texture_formats(usage_.texture_formats);
 
     // Memory: the DRAM models the fidelity needs (adaptive switches per draw).
     const bool adaptive = p_.fidelity == Fidelity::Adaptive;

@@ -59,6 +59,9 @@ struct TraceUsage {
     bool textures = true;       // some program declares a sampler
     bool tessellation = false;  // some draw draws patches
     bool geometry = false;      // some program has a geometry shader
+    // By gcs::Format: the formats of the textures the trace binds (their
+    // traffic is counted per format).
+    std::vector<bool> texture_formats;
 };
 
 // Frame sampling's choice, made before the run: per frame, the

@@ -100,9 +100,9 @@ void CacheModule::mem_response(uint64_t line, Tick at) {
     if (!waiters.empty() && st_.texture_mode_fill_bytes[0].declared() && owner == Client::Texture &&
         waiters.front().r.sub < 4)
         st_.texture_mode_fill_bytes[waiters.front().r.sub] += p_.geometry.line_bytes;
-    if (!waiters.empty() && st_.texture_mode_fill_bytes[0].declared() && owner == Client::Texture &&
-        waiters.front().r.format && waiters.front().r.format < ctx_.texture_formats.size())
-        ctx_.texture_formats[waiters.front().r.format].l2_bytes += p_.geometry.line_bytes;
+    if (!waiters.empty() && st_.texture_mode_fill_bytes[0].declared() && owner == Client::Texture)
+        if (auto* fs = ctx_.texture_format(waiters.front().r.format))
+            fs->l2_bytes += p_.geometry.line_bytes;
     const mem::Cache::Victim v = cache_.fill(line, dirty, uint8_t(owner));
     if (v.valid && v.dirty) write_back(v.line, Client(v.owner), at);
     const Tick ready = at + clk_.period;

@@ -27,10 +27,11 @@ void EventQueue::fire() {
     if (!heap_.empty()) ev_.notify(to_time(heap_.top().t - n));
 }
 
-void Context::declare_texture_formats() {
+void Context::declare_texture_formats(const std::vector<bool>& used) {
     if (!texture_formats.empty()) return;
     texture_formats.resize(size_t(gcs::Format::Count));
     for (size_t f = 1; f < texture_formats.size(); ++f) {
+        if (f >= used.size() || !used[f]) continue;
         const std::string n =
             std::string("texture.format.") + std::string(gcs::format_info(gcs::Format(f)).name);
         TextureFormatCounters& c = texture_formats[f];

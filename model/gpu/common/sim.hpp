@@ -148,12 +148,20 @@ struct Context {
     EventQueue* events = nullptr;
     Stats stats;
     // Texture traffic by texel format, indexed by gcs::Format ("texture.format.NAME.*"),
-    // shared by the texture units, their L1s and the memory controller.
+    // shared by the texture units, their L1s and the memory controller;
+    // declared only for the formats the trace samples (every snapshot holds
+    // every declared statistic).
     struct TextureFormatCounters {
         Counter texels, lines, l1_misses, l2_bytes, dram_bytes;
     };
     std::vector<TextureFormatCounters> texture_formats;
-    void declare_texture_formats();
+    void declare_texture_formats(const std::vector<bool>& used);
+    // Format `f`'s counters, or nullptr (no format, or one not declared).
+    TextureFormatCounters* texture_format(uint8_t f) {
+        return f < texture_formats.size() && texture_formats[f].texels.declared()
+                   ? &texture_formats[f]
+                   : nullptr;
+    }
     std::deque<Block> blocks;  // in the order they were built
     std::exception_ptr error;
 

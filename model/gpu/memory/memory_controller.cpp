@@ -58,8 +58,8 @@ Tick MemoryController::request(const MemRequest& r, Tick at) {
     (r.write ? cs.write_bytes : cs.read_bytes) += line_bytes_;
     if (!r.write && r.client == Client::Texture && r.sub < 4)
         st_.texture_mode_read_bytes[r.sub] += line_bytes_;
-    if (!r.write && r.format && r.format < ctx_.texture_formats.size())
-        ctx_.texture_formats[r.format].dram_bytes += line_bytes_;
+    if (!r.write)
+        if (auto* fs = ctx_.texture_format(r.format)) fs->dram_bytes += line_bytes_;
     const uint64_t done =
         active_->access(r.line * line_bytes_, bursts_per_line_, r.write, arrival, r.sink, r.tag);
     if (r.write) return at;  // posted

@@ -93,6 +93,9 @@ void FrameFeatures::observe(const gcs::Packet& p) {
             } else if constexpr (std::is_same_v<T, gcs::SetRegsPkt>) {
                 for (size_t i = 0; i < x.values.size(); ++i)
                     if (x.first + i == gcs::REG_PROGRAM) program_ = x.values[i];
+            } else if constexpr (std::is_same_v<T, gcs::TexturePkt>) {
+                if (size_t(x.desc.format) < texture_formats_.size())
+                    texture_formats_[size_t(x.desc.format)] = true;
             } else if constexpr (std::is_same_v<T, gcs::ClearPkt>) {
                 cur_[Clears] += 1;
             } else if constexpr (std::is_same_v<T, gcs::ProgramPkt>) {

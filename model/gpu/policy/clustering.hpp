@@ -37,6 +37,8 @@ class FrameFeatures final : public gcs::PacketSink {
     // Whether any program has a geometry shader: only then is the geometry
     // front end built.
     bool uses_geometry() const { return uses_geometry_; }
+    // By gcs::Format: whether some texture bound for a draw has it.
+    const std::vector<bool>& texture_formats() const { return texture_formats_; }
 
   private:
     std::vector<double> cur_ = std::vector<double>(kCount, 0.0);
@@ -45,6 +47,7 @@ class FrameFeatures final : public gcs::PacketSink {
     bool samples_textures_ = false;
     bool draws_patches_ = false;
     bool uses_geometry_ = false;
+    std::vector<bool> texture_formats_ = std::vector<bool>(size_t(gcs::Format::Count), false);
 };
 
 struct FrameClusters {

@@ -45,9 +45,7 @@ void TextureUnit::issue(const isa::WarpTrace& trace, uint32_t tex, Tick at, uint
     }
     Op& op = ops_[slot];
     op = Op{tag, 1, pipe_free_ + Tick(latency_) * clk.period};
-    Context::TextureFormatCounters* fs = t.format && t.format < ctx_.texture_formats.size()
-                                             ? &ctx_.texture_formats[t.format]
-                                             : nullptr;
+    Context::TextureFormatCounters* fs = ctx_.texture_format(t.format);
     if (fs) {
         fs->texels += t.texels;
         fs->lines += t.lines_end - t.lines_begin;
