@@ -62,6 +62,7 @@ add_library(gpusim_driver STATIC
   driver/programs.cpp
   driver/fixed_state.cpp
   driver/draws.cpp
+  driver/queries.cpp
 )
 target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)
 target_include_directories(gpusim_driver PRIVATE ${CMAKE_BINARY_DIR}/generated)

@@ -178,6 +178,7 @@ Runner add_run(CLI::App& app) {
         so.allow_unsupported = o->allow_unsupported;
         if (!o->snapshot.empty()) so.snapshots = trace::CallSet(o->snapshot, "--snapshot");
         if (!o->timeline.empty()) so.timeline = o->tl;
+        so.report = (fs::path(o->out) / "report.json").string();
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(so.frames.begin(), so.frames.end());

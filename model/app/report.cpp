@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "common/error.hpp"
@@ -45,7 +46,7 @@ static std::string mode_name(uint32_t m) {
 json statistic_definitions(const gpu::Gpu& g);
 json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
 
-// One frame's entry of the report (its draws' only `with_draws`).
+// One frame's entry of the report (its draws and queries only `with_draws`).
 static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gpu,
                        const gpu::Gpu* timing, bool with_draws) {
     const bool timed = timing && f.index < timing->frames().size();
@@ -92,6 +93,49 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
         if (estimated) jf["timing"]["estimated_from_frame"] = iv.from;
     }
     jf["draws"] = std::move(draws);
+    // The queries that ended in the frame, and the program's readbacks.
+    json queries = json::array();
+    for (size_t i = f.first_query; with_draws && i < f.first_query + f.num_queries; ++i) {
+        const func::QueryRecord& q = gpu.queries()[i];
+        const char* name = gcs::query_target_name(q.target);
+        json jq = {{"number", q.number},
+                   {"id", q.id},
+                   {"target", name ? json(name) : json(q.target)},
+                   {"begin_call", q.begin_call},
+                   {"end_call", q.end_call}};
+        using gcs::QueryTarget;
+        switch (QueryTarget(q.target)) {
+            case QueryTarget::AnySamplesPassed:
+            case QueryTarget::AnySamplesPassedConservative:
+                jq["result"] = q.count ? 1 : 0;
+                break;
+            case QueryTarget::TimeElapsed:
+            case QueryTarget::Timestamp: {
+                // Simulated nanoseconds: the time elapsed, or the time
+                // since the run began.
+                jq["result"] = nullptr;
+                const auto t = timing ? timing->query_time(q.number) : std::nullopt;
+                if (t)
+                    jq["result"] =
+                        (QueryTarget(q.target) == QueryTarget::Timestamp ? t->second
+                                                                         : t->second - t->first) /
+                        1000000;
+                break;
+            }
+            default:
+                jq["result"] = q.count;
+        }
+        queries.push_back(std::move(jq));
+    }
+    jf["queries"] = std::move(queries);
+    json readbacks = json::array();
+    for (const func::QueryReadback& r : f.readbacks)
+        if (with_draws)
+            readbacks.push_back({{"call", r.call_no},
+                                 {"id", r.id},
+                                 {"captured", r.captured},
+                                 {"query", r.query >= 0 ? json(r.query) : json(nullptr)}});
+    jf["query_readbacks"] = std::move(readbacks);
     return jf;
 }
 
@@ -133,19 +177,10 @@ static json report_head(const RunInfo& info, const func::FunctionalGpu& gpu,
                 "relative spread, within each cluster, of the driver-level frame measures around "
                 "the representative's";
         } else if (info.sampling == config::Sampling::Draws) {
-            uint64_t simulated = 0, estimated = 0;
-            double spread = 0;
-            for (const auto& d : timing->draws()) {
-                if (d.level == gpu::Level::Estimated && d.from >= 0) {
-                    ++estimated;
-                    spread += std::fabs(d.scale - 1.0);
-                } else if (d.level != gpu::Level::Estimated) {
-                    ++simulated;
-                }
-            }
-            sampling["simulated_draws"] = simulated;
-            sampling["estimated_draws"] = estimated;
-            sampling["estimated_error"] = estimated ? spread / double(estimated) : 0.0;
+            const gpu::DrawTally& t = timing->draw_tally();
+            sampling["simulated_draws"] = t.simulated;
+            sampling["estimated_draws"] = t.estimated;
+            sampling["estimated_error"] = t.estimated ? t.spread / double(t.estimated) : 0.0;
             sampling["error_basis"] =
                 "mean |scale - 1| of the extrapolated draws: how far their functional work is from "
                 "their representative's";
@@ -188,11 +223,55 @@ static std::string nested(const std::string& text, size_t depth) {
     return out;
 }
 
-void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
-                  const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
-    std::ofstream out(path);
-    if (!out) fail("{}: cannot create the file", path);
-    json head = report_head(info, gpu, wanted, timing);
+// Whether frame `f`'s figures are final: at the functional level once it is
+// presented; timed, once the timing model has ended it and, if it is
+// estimated, ended its representative.
+static bool frame_final(const func::FunctionalGpu& gpu, const gpu::Gpu* timing, size_t f) {
+    if (f >= gpu.frames().size()) return false;
+    if (!timing) return true;
+    const auto& tf = timing->frames();
+    if (f >= tf.size()) return false;
+    const gpu::Interval& iv = tf[f];
+    return iv.level != gpu::Level::Estimated || iv.from < 0 || size_t(iv.from) < tf.size();
+}
+
+ReportStream::ReportStream(std::string path, std::vector<uint32_t> wanted)
+    : path_(std::move(path)), frames_path_(path_ + ".frames"), wanted_(std::move(wanted)) {
+    frames_.open(frames_path_, std::ios::binary | std::ios::trunc);
+    if (!frames_) fail("{}: cannot create the file", frames_path_);
+}
+
+ReportStream::~ReportStream() {
+    frames_.close();
+    std::error_code ec;
+    std::filesystem::remove(frames_path_, ec);
+}
+
+ReportStream::Written ReportStream::write_ready(const func::FunctionalGpu& gpu,
+                                                const gpu::Gpu* timing) {
+    for (; frame_final(gpu, timing, next_); ++next_) {
+        const func::FrameRecord& f = gpu.frames()[next_];
+        if (!wanted_frame(wanted_, f.index)) continue;
+        frames_ << (any_ ? ",\n  " : "[\n  ")
+                << nested(frame_json(f, gpu, timing, true).dump(1), 2);
+        any_ = true;
+    }
+    if (!frames_) fail("{}: error while writing", frames_path_);
+    if (next_ == 0) return {};
+    const func::FrameRecord& last = gpu.frames()[next_ - 1];
+    return {last.first_draw + last.num_draws, last.first_query + last.num_queries};
+}
+
+void ReportStream::finish(const RunInfo& info, const func::FunctionalGpu& gpu,
+                          const gpu::Gpu* timing) {
+    write_ready(gpu, timing);
+    if (next_ != gpu.frames().size())
+        fail("{}: frame {} has no final figures at the end of the run", path_, next_);
+    frames_.close();
+    if (!frames_) fail("{}: error while writing", frames_path_);
+    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
+    if (!out) fail("{}: cannot create the file", path_);
+    json head = report_head(info, gpu, wanted_, timing);
     head["frames"] = nullptr;  // its place among the keys, which are sorted
     out << "{";
     bool first = true;
@@ -203,17 +282,21 @@ void write_report(const std::string& path, const RunInfo& info, const func::Func
             out << nested(value.dump(1), 1);
             continue;
         }
-        // The frames one at a time, each built, written and freed.
-        bool any = false;
-        for (const auto& f : gpu.frames()) {
-            if (!wanted_frame(wanted, f.index)) continue;
-            out << (any ? ",\n  " : "[\n  ") << nested(frame_json(f, gpu, timing, true).dump(1), 2);
-            any = true;
-        }
-        out << (any ? "\n ]" : "[]");
+        std::ifstream in(frames_path_, std::ios::binary);
+        if (!in) fail("{}: cannot read the file back", frames_path_);
+        if (any_) out << in.rdbuf();
+        out << (any_ ? "\n ]" : "[]");
     }
     out << (first ? "}" : "\n}") << "\n";
-    if (!out) fail("{}: error while writing", path);
+    if (!out) fail("{}: error while writing", path_);
+    std::error_code ec;
+    std::filesystem::remove(frames_path_, ec);
+}
+
+void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
+                  const std::vector<uint32_t>& wanted, const gpu::Gpu* timing) {
+    ReportStream s(path, wanted);
+    s.finish(info, gpu, timing);
 }
 
 void write_json(const std::string& path, const json& j) {

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fstream>
 #include <string>
 
 #include "func/pipeline.hpp"
@@ -38,6 +39,33 @@ nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
 // add to the memory a run needs.
 void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
                   const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
+
+// The same report again, written while the run goes: each frame's entry as
+// soon as its figures are final (into PATH.frames, a file of its own), so
+// that the run can let go of its draws' records; finish() then writes PATH
+// from everything else and that file. Byte for byte write_report's.
+class ReportStream {
+  public:
+    ReportStream(std::string path, std::vector<uint32_t> wanted);
+    ~ReportStream();  // removes PATH.frames
+    // Writes the entries of the frames up to the first whose figures are
+    // not final yet (a frame estimated from a representative still to run);
+    // returns the first draw and the first query not yet written: nothing
+    // reads those before them again.
+    struct Written {
+        size_t draws = 0, queries = 0;
+    };
+    Written write_ready(const func::FunctionalGpu& gpu, const gpu::Gpu* timing);
+    // Writes the rest and PATH (every frame final by then).
+    void finish(const RunInfo& info, const func::FunctionalGpu& gpu, const gpu::Gpu* timing);
+
+  private:
+    std::string path_, frames_path_;
+    std::ofstream frames_;
+    std::vector<uint32_t> wanted_;
+    uint32_t next_ = 0;  // the first frame not yet written
+    bool any_ = false;   // an entry written
+};
 // The timing figures of one stretch of simulated time; `full` adds every
 // statistic by name.
 nlohmann::json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);

@@ -29,7 +29,7 @@ struct FrameLimiter final : gcs::PacketSink {
 // and keeps the packets so the timed run does not translate the trace again,
 // up to a memory bound past which it drops them and the driver runs twice.
 struct Recorder final : gcs::PacketSink {
-    static constexpr uint64_t kMaxBytes = uint64_t(1) << 30;
+    static constexpr uint64_t kMaxBytes = uint64_t(256) << 20;
     gpu::FrameFeatures features;
     std::vector<gcs::Packet> packets;
     uint64_t bytes = 0;
@@ -81,9 +81,22 @@ Simulation::Simulation(SimulationOptions o) : o_(std::move(o)) {
     functional_ = std::make_unique<func::FunctionalGpu>(params_.functional, o_.frame_sink);
 }
 
+void Simulation::stream_frames() {
+    const ReportStream::Written w = stream_->write_ready(*functional_, timing_.get());
+    functional_->release_draws_before(w.draws);
+    if (timing_) {
+        timing_->release_draws_before(w.draws);
+        const auto& q = functional_->queries();
+        for (size_t i = q.released(); i < w.queries; ++i) timing_->forget_query(q[i].number);
+    }
+    functional_->release_queries_before(w.queries);
+}
+
 Simulation::~Simulation() = default;
 
 void Simulation::run() {
+    if (!o_.report.empty() && !o_.timeline)
+        stream_ = std::make_unique<ReportStream>(o_.report, o_.frames);
     const uint32_t last =
         o_.frames.empty() ? UINT32_MAX : *std::max_element(o_.frames.begin(), o_.frames.end());
     std::function<void(gcs::PacketSink&)> produce = [&](gcs::PacketSink& sink) {
@@ -103,6 +116,7 @@ void Simulation::run() {
         }
     };
     if (params_.fidelity == config::Fidelity::Functional) {
+        if (stream_) functional_->on_frame = [this](uint32_t) { stream_frames(); };
         produce(*functional_);
         return;
     }
@@ -136,6 +150,7 @@ void Simulation::run() {
     timing_ = std::make_unique<gpu::Gpu>(params_, *functional_, usage, plan);
     if (o_.on_built) o_.on_built(*timing_);
     if (o_.timeline) timing_->enable_timeline(*o_.timeline);
+    if (stream_) timing_->on_frame([this](uint32_t) { stream_frames(); });
     timing_->run(produce);
 }
 
@@ -154,7 +169,11 @@ nlohmann::json Simulation::report(bool with_draws) const {
 }
 
 void Simulation::write_report(const std::string& path) const {
-    app::write_report(path, run_info(), *functional_, o_.frames, timing_.get());
+    if (!stream_)
+        return app::write_report(path, run_info(), *functional_, o_.frames, timing_.get());
+    if (path != o_.report)
+        fail("{}: the report is being written to {} as the run goes", path, o_.report);
+    stream_->finish(run_info(), *functional_, timing_.get());
 }
 
 void Simulation::write_timeline(const std::string& path) const {

@@ -37,6 +37,11 @@ struct SimulationOptions {
     std::function<void(size_t)> on_frame_count;
     // Shown the GPU once it is built, before it runs (for --topology).
     std::function<void(const gpu::Gpu&)> on_built;
+    // report.json's path, to write it while the run goes (ReportStream) and
+    // let go of each frame's draws once written, so that memory does not
+    // grow with the trace. Not with a timeline, which needs every draw at
+    // the end (the report is then written at the end, as without a path).
+    std::string report;
 };
 
 class Simulation {
@@ -54,6 +59,8 @@ class Simulation {
     // The report in memory (without `with_draws`, the frames leave out their
     // draws), or written to a file one frame at a time.
     nlohmann::json report(bool with_draws = true) const;
+    // To `path`, or, given SimulationOptions::report, to that path
+    // (the path argument must then be the same).
     void write_report(const std::string& path) const;
     RunInfo run_info() const;
     void write_timeline(const std::string& path) const;
@@ -65,6 +72,8 @@ class Simulation {
     std::unique_ptr<gpu::Gpu> timing_;
     gpu::FrameClusters clusters_;
     driver::DriverStats driver_stats_;
+    std::unique_ptr<ReportStream> stream_;
+    void stream_frames();  // the frames final so far, and their draws let go
 };
 
 }  // namespace gpusim::app

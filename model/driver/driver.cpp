@@ -59,16 +59,6 @@ bool harmless(const std::string& n) {
         "glClientWaitSync",
         "glWaitSync",
         "glDeleteSync",
-        // Query objects: their results reach the program, never the frame
-        // (glBeginConditionalRender, which would draw by them, is not here).
-        "glGenQueries",
-        "glCreateQueries",
-        "glDeleteQueries",
-        "glBeginQuery",
-        "glEndQuery",
-        "glBeginQueryIndexed",
-        "glEndQueryIndexed",
-        "glQueryCounter",
         "eglGetDisplay",
         "eglGetPlatformDisplay",
         "eglGetPlatformDisplayEXT",
@@ -127,8 +117,10 @@ bool harmless(const std::string& n) {
     };
     if (names.count(n)) return true;
     // glGet*/glIs* queries (but not the location queries, which are handled).
+    // glGetQueryBufferObject* writes a result into a buffer object.
     if ((n.rfind("glGet", 0) == 0 || n.rfind("glIs", 0) == 0) && n != "glGetUniformLocation" &&
-        n != "glGetAttribLocation" && n != "glGetUniformBlockIndex")
+        n != "glGetAttribLocation" && n != "glGetUniformBlockIndex" &&
+        n.rfind("glGetQueryBufferObject", 0) != 0)
         return true;
     return false;
 }
@@ -223,6 +215,7 @@ Driver::Driver(gcs::PacketSink& s, DriverOptions o) : sink(s), opt(o) {
     register_programs();
     register_fixed_state();
     register_draws();
+    register_queries();
 }
 
 Driver::Dispatch Driver::handler_for(const std::string& name) const {

@@ -305,6 +305,15 @@ class Driver {
     void count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances);
     void gl_draw_arrays(GlCall& g);
     void gl_draw_elements(GlCall& g);
+
+    // ---- Query objects (queries.cpp) ----
+    void register_queries();
+    void gl_gen_queries(GlCall& g);
+    void gl_delete_queries(GlCall& g);
+    void gl_begin_query(GlCall& g);
+    void gl_end_query(GlCall& g);
+    void gl_query_counter(GlCall& g);
+    void gl_get_query_object(GlCall& g);
 };
 
 }  // namespace gpusim::driver

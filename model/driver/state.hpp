@@ -252,6 +252,10 @@ struct Context {
     std::array<uint32_t, kMaxTextureUnits> sampler_objects{};
     uint32_t patch_vertices = 3;
     bool default_draw_none = false;  // the default framebuffer's glDrawBuffer(GL_NONE)
+    // Query objects (not shared, §5.1): each name's target (0 until first
+    // used), and the active query of each target.
+    std::map<uint32_t, uint32_t> queries;
+    std::map<uint32_t, uint32_t> active_queries;
 };
 
 }  // namespace gpusim::driver

@@ -400,9 +400,20 @@ void Driver::gl_tex_image_2d(GlCall& g) {
             "glTexImage2D into compressed internal format 0x{:x} (the driver does not compress "
             "on upload; traces of it upload with glCompressedTexImage2D)",
             internal));
-    if ((internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ || internal == 0x8C42 /* GL_SRGB_ALPHA */) &&
-        *fmt == Format::RGBA8)
+    // So does a generic compressed sRGB one: the GL stores it in its base
+    // format where it has no compressor (GL 4.6 §8.5), as the driver does.
+    const bool srgb = internal == 0x8C40 /* GL_SRGB */ || internal == 0x8C41 /* GL_SRGB8 */ ||
+                      internal == 0x8C42 /* GL_SRGB_ALPHA */ ||
+                      internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ ||
+                      internal == 0x8C48 /* GL_COMPRESSED_SRGB */ ||
+                      internal == 0x8C49 /* GL_COMPRESSED_SRGB_ALPHA */;
+    if (srgb && *fmt == Format::RGBA8)
         fmt = Format::SRGBA8;
+    else if (srgb)
+        return g.unsupported(fmt::format(
+            "sRGB internal format 0x{:x} from data of format 0x{:x}, type 0x{:x} (only RGBA or "
+            "BGRA bytes are kept sRGB-encoded)",
+            internal, format, type));
     TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
     if (!lv) return;
     const Value& pixels = g.v(8);

@@ -280,6 +280,7 @@ void DrawRun::rop(const FragmentWarp& fw) {
                         samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
                     if (!rop_.depth_stencil(sx, sy, z, p.front)) continue;
                 }
+                ++c.samples_passed;  // what an occlusion query counts (GL 4.6 §17.3.5)
                 // The ROP's timing charges the colour writes that happen: none
                 // into a missing target or through an all-false colour mask
                 // (a depth-only pass).

@@ -125,6 +125,8 @@ void FunctionalGpu::execute(const Packet& pkt) {
                 present(p);
             } else if constexpr (std::is_same_v<T, SnapshotPkt>) {
                 if (frame_sink_) frame_sink_->snapshot(p.call_no, read_frame(mem_, p.color));
+            } else if constexpr (std::is_same_v<T, QueryPkt>) {
+                query(p);
             }
         },
         pkt);
@@ -146,7 +148,73 @@ void FunctionalGpu::clear(const ClearPkt& p) {
 void FunctionalGpu::record(DrawRecord&& r) {
     frame_counters_.add(r.counters);
     totals_.add(r.counters);
+    // The open queries count the draw: samples past the per-fragment tests
+    // (GL 4.6 §17.3.5, Occlusion Queries); primitives out of the last vertex
+    // processing stage (Primitive Queries: the geometry shader's, the
+    // tessellator's or the assembled ones).
+    for (auto& [target, q] : open_queries_) {
+        const Counters& c = r.counters;
+        switch (QueryTarget(target)) {
+            case QueryTarget::SamplesPassed:
+            case QueryTarget::AnySamplesPassed:
+            case QueryTarget::AnySamplesPassedConservative:
+                q.count += c.samples_passed;
+                break;
+            case QueryTarget::PrimitivesGenerated:
+                q.count += c.gs_invocations ? c.gs_primitives
+                           : c.ts_patches   ? c.ts_primitives
+                                            : c.ia_primitives;
+                break;
+            default:
+                break;
+        }
+    }
     draws_.push_back(std::move(r));
+}
+
+void FunctionalGpu::query(const QueryPkt& p) {
+    switch (p.kind) {
+        case QueryPkt::Begin: {
+            if (open_queries_.count(p.target))
+                fail("QUERY BEGIN (call {}): a query of target 0x{:x} is already active", p.call_no,
+                     p.target);
+            QueryRecord q;
+            q.number = next_query_++;
+            q.id = p.id;
+            q.target = p.target;
+            q.begin_call = p.call_no;
+            open_queries_[p.target] = q;
+            break;
+        }
+        case QueryPkt::End: {
+            auto it = open_queries_.find(p.target);
+            if (it == open_queries_.end())
+                fail("QUERY END (call {}): no query of target 0x{:x} is active", p.call_no,
+                     p.target);
+            QueryRecord q = it->second;
+            open_queries_.erase(it);
+            q.end_call = p.call_no;
+            last_query_of_id_[q.id] = q.number;
+            queries_.push_back(std::move(q));
+            break;
+        }
+        case QueryPkt::Counter: {
+            QueryRecord q;
+            q.number = next_query_++;
+            q.id = p.id;
+            q.target = p.target;
+            q.begin_call = q.end_call = p.call_no;
+            last_query_of_id_[q.id] = q.number;
+            queries_.push_back(std::move(q));
+            break;
+        }
+        case QueryPkt::Readback: {
+            auto it = last_query_of_id_.find(p.id);
+            frame_readbacks_.push_back({p.call_no, p.id, p.captured,
+                                        it == last_query_of_id_.end() ? -1 : int64_t(it->second)});
+            break;
+        }
+    }
 }
 
 void FunctionalGpu::present(const PresentPkt& p) {
@@ -162,11 +230,17 @@ void FunctionalGpu::present(const PresentPkt& p) {
     f.height = p.color.height;
     f.first_draw = frame_first_draw_;
     f.num_draws = draws_.size() - frame_first_draw_;
+    f.first_query = frame_first_query_;
+    f.num_queries = queries_.size() - frame_first_query_;
+    f.readbacks = std::move(frame_readbacks_);
+    frame_readbacks_.clear();
     f.totals = frame_counters_;
     frames_.push_back(f);
     frame_first_draw_ = draws_.size();
+    frame_first_query_ = queries_.size();
     frame_counters_ = Counters{};
     if (frame_sink_) frame_sink_->frame(f.index, read_frame(mem_, p.color));
+    if (on_frame) on_frame(f.index);
 }
 
 void FunctionalGpu::account_shader(const isa::ExecStats& s, bool vertex, Counters& c) {

@@ -13,6 +13,7 @@
 #include <memory>
 #include <vector>
 
+#include "common/record_log.hpp"
 #include "func/counters.hpp"
 #include "func/geometry.hpp"
 #include "func/memory.hpp"
@@ -37,11 +38,32 @@ struct DrawRecord {
     Counters counters;
 };
 
+// A query object's result, once it has ended (GL 4.6 §4.2): what the
+// draws between its BEGIN and END counted, numbered in the order queries
+// ended. A timer query's times are the timing model's (gpu::Gpu).
+struct QueryRecord {
+    uint64_t number = 0;  // the n-th query begun (or counter) in the run
+    uint32_t id = 0, target = 0;
+    uint64_t begin_call = 0, end_call = 0;  // a TIMESTAMP counter: its call, twice
+    uint64_t count = 0;  // samples passed or primitives generated; unused by timer queries
+};
+
+// The program reading a query's result (glGetQueryObject*), and what the
+// capture's own GL answered.
+struct QueryReadback {
+    uint64_t call_no = 0;
+    uint32_t id = 0;
+    uint64_t captured = 0;
+    int64_t query = -1;  // the QueryRecord number it reads (-1: none ended with that id)
+};
+
 struct FrameRecord {
     uint32_t index = 0;
     uint64_t present_call = 0;
     uint32_t width = 0, height = 0;
     size_t first_draw = 0, num_draws = 0;
+    size_t first_query = 0, num_queries = 0;  // the queries that ended in it
+    std::vector<QueryReadback> readbacks;
     Counters totals;  // draws and clears of the frame
 };
 
@@ -317,7 +339,17 @@ class FunctionalGpu : public gcs::PacketSink {
     // Packets other than draws (the SystemC GPU runs draws through DrawRun).
     void execute(const gcs::Packet& p);
 
-    const std::vector<DrawRecord>& draws() const { return draws_; }
+    // Every draw so far, by number; a streamed report releases those of the
+    // frames it has written (release_draws_before).
+    const RecordLog<DrawRecord>& draws() const { return draws_; }
+    void release_draws_before(size_t n) { draws_.release_before(n); }
+    // The queries ended so far, in order; let go with their frame's draws.
+    const RecordLog<QueryRecord>& queries() const { return queries_; }
+    void release_queries_before(size_t n) { queries_.release_before(n); }
+    // The number QueryPkt BEGIN or COUNTER gave the last query it started.
+    uint64_t last_query_number() const { return next_query_ - 1; }
+    // Told each frame's number after its present (and the frame sink).
+    std::function<void(uint32_t)> on_frame;
     const std::vector<FrameRecord>& frames() const { return frames_; }
     const Counters& totals() const { return totals_; }
     GpuMemory& memory() { return mem_; }
@@ -338,6 +370,7 @@ class FunctionalGpu : public gcs::PacketSink {
     void present(const gcs::PresentPkt& p);
     void account_shader(const isa::ExecStats& s, bool vertex, Counters& c);
     void record(DrawRecord&& r);
+    void query(const gcs::QueryPkt& q);
 
     PipelineConfig cfg_;
     FrameSink* frame_sink_;
@@ -361,8 +394,17 @@ class FunctionalGpu : public gcs::PacketSink {
         return t;
     }
 
-    std::vector<DrawRecord> draws_;
+    RecordLog<DrawRecord> draws_;
     std::vector<FrameRecord> frames_;
+    // Queries: those begun and not ended, by target; those ended; the next
+    // number; the number of the last ended query of each id; this frame's
+    // first ended query and readbacks.
+    std::map<uint32_t, QueryRecord> open_queries_;
+    RecordLog<QueryRecord> queries_;
+    uint64_t next_query_ = 0;
+    std::map<uint32_t, uint64_t> last_query_of_id_;
+    size_t frame_first_query_ = 0;
+    std::vector<QueryReadback> frame_readbacks_;
     Counters frame_counters_, totals_;
     size_t frame_first_draw_ = 0;
     uint32_t frame_index_ = 0;

@@ -59,8 +59,28 @@ const char* op_name(Op op) {
             return "MORE_COLOR_TARGETS";
         case Op::Snapshot:
             return "SNAPSHOT";
+        case Op::Query:
+            return "QUERY";
     }
     return "?";
+}
+
+const char* query_target_name(uint32_t target) {
+    switch (QueryTarget(target)) {
+        case QueryTarget::SamplesPassed:
+            return "GL_SAMPLES_PASSED";
+        case QueryTarget::AnySamplesPassed:
+            return "GL_ANY_SAMPLES_PASSED";
+        case QueryTarget::AnySamplesPassedConservative:
+            return "GL_ANY_SAMPLES_PASSED_CONSERVATIVE";
+        case QueryTarget::PrimitivesGenerated:
+            return "GL_PRIMITIVES_GENERATED";
+        case QueryTarget::TimeElapsed:
+            return "GL_TIME_ELAPSED";
+        case QueryTarget::Timestamp:
+            return "GL_TIMESTAMP";
+    }
+    return nullptr;
 }
 
 SurfaceDesc TextureDesc::level_surface(uint32_t level, uint32_t face) const {
@@ -308,6 +328,16 @@ struct Encoder {
         w.u64(p.call_no);
         put(w, p.color);
     }
+    void operator()(const QueryPkt& p) {
+        w.u64(p.call_no);
+        w.u32(p.id);
+        w.u32(p.target);
+        w.u8(p.kind);
+        w.u8(0);
+        w.u8(0);
+        w.u8(0);
+        w.u64(p.captured);
+    }
 };
 
 Client get_client(ByteReader& r) {
@@ -454,6 +484,20 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.color = get_surface(r);
             return p;
         }
+        case Op::Query: {
+            QueryPkt p;
+            p.call_no = r.u64();
+            p.id = r.u32();
+            p.target = r.u32();
+            const uint8_t k = r.u8();
+            if (k > QueryPkt::Readback) fail("{}: unknown query command {}", r.what(), k);
+            p.kind = QueryPkt::Kind(k);
+            r.u8();
+            r.u8();
+            r.u8();
+            p.captured = r.u64();
+            return p;
+        }
     }
     fail("{}: unknown packet opcode {}", r.what(), static_cast<int>(op));
 }
@@ -485,7 +529,7 @@ Packet decode(const uint8_t* data, size_t size, size_t& consumed, const std::str
     std::memcpy(&header, data, 4);
     std::memcpy(&len, data + 4, 4);
     const uint32_t opcode = header & 0xff;
-    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::Snapshot) || (header >> 8) != 0)
+    if (opcode < 1 || opcode > static_cast<uint32_t>(Op::Query) || (header >> 8) != 0)
         fail("{}: unknown packet header 0x{:08x}", what, header);
     if (len > size - 8)
         fail("{}: truncated {} packet: {} payload bytes, {} left", what,

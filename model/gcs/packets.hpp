@@ -269,9 +269,37 @@ struct SnapshotPkt {
     bool operator==(const SnapshotPkt&) const = default;
 };
 
+// A query object's command (GL 4.6 §4.2): BEGIN and END bracket the draws
+// whose samples passed (SAMPLES_PASSED, ANY_SAMPLES_PASSED[_CONSERVATIVE]),
+// primitives generated (PRIMITIVES_GENERATED) or time (TIME_ELAPSED) it
+// counts; COUNTER records the time once every earlier command is done
+// (glQueryCounter, TIMESTAMP); READBACK is the program reading a result
+// (glGetQueryObject*), with the value the capture's own GL returned.
+// Its targets (the GL enums).
+enum class QueryTarget : uint32_t {
+    SamplesPassed = 0x8914,
+    AnySamplesPassed = 0x8C2F,
+    AnySamplesPassedConservative = 0x8D6A,
+    PrimitivesGenerated = 0x8C87,
+    TimeElapsed = 0x88BF,
+    Timestamp = 0x8E28,
+};
+// "GL_SAMPLES_PASSED" ...; null for another value.
+const char* query_target_name(uint32_t target);
+
+struct QueryPkt {
+    enum Kind : uint8_t { Begin, End, Counter, Readback };
+    uint64_t call_no = 0;
+    uint32_t id = 0;      // the query object
+    uint32_t target = 0;  // the GL enum
+    Kind kind = Begin;
+    uint64_t captured = 0;  // READBACK: the capture's value
+    bool operator==(const QueryPkt&) const = default;
+};
+
 using Packet = std::variant<MarkerPkt, WriteMemPkt, WriteSurfacePkt, SetRegsPkt, ProgramPkt,
                             TexturePkt, RenderTargetsPkt, DrawPkt, ClearPkt, GenerateMipmapPkt,
-                            CopySurfacePkt, PresentPkt, MoreColorTargetsPkt, SnapshotPkt>;
+                            CopySurfacePkt, PresentPkt, MoreColorTargetsPkt, SnapshotPkt, QueryPkt>;
 
 // Opcodes on the wire, in the variant's order.
 enum class Op : uint8_t {
@@ -289,6 +317,7 @@ enum class Op : uint8_t {
     Present,
     MoreColorTargets,
     Snapshot,
+    Query,
 };
 const char* op_name(Op op);
 inline Op op_of(const Packet& p) {

@@ -256,8 +256,24 @@ void Gpu::connect_cores() {
     }
 }
 
-const std::vector<Interval>& Gpu::draws() const {
+const RecordLog<Interval>& Gpu::draws() const {
     return cp_->draws();
+}
+const DrawTally& Gpu::draw_tally() const {
+    return cp_->draw_tally();
+}
+void Gpu::on_frame(std::function<void(uint32_t)> fn) {
+    cp_->on_frame = std::move(fn);
+}
+std::optional<std::pair<Tick, Tick>> Gpu::query_time(uint64_t number) const {
+    return cp_->query_time(number);
+}
+void Gpu::forget_query(uint64_t number) {
+    cp_->forget_query(number);
+}
+void Gpu::release_draws_before(size_t n) {
+    if (tl_opts_) return;
+    cp_->release_draws_before(n);
 }
 const std::vector<Interval>& Gpu::frames() const {
     return cp_->frames();
@@ -291,8 +307,7 @@ void Gpu::run(std::function<void(gcs::PacketSink&)> produce) {
     }
     // With sampling, the whole run is the sum of its frames, extrapolated ones included.
     const std::vector<Interval>& frames = cp_->frames();
-    bool estimated = false;
-    for (const auto& d : cp_->draws()) estimated |= d.level == Level::Estimated;
+    bool estimated = cp_->draw_tally().any_estimated;
     for (const auto& f : frames)
         estimated |= f.level == Level::Estimated;  // a warm-up frame's draws ran detailed
     if (estimated) {

@@ -20,6 +20,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 
 #include "config/gpu_params.hpp"
 #include "func/pipeline.hpp"
@@ -113,7 +114,16 @@ class Gpu {
     const Context& context() const { return ctx_; }
     const config::GpuParams& params() const { return p_; }
     const GpuStats& stats() const { return stats_; }
-    const std::vector<Interval>& draws() const;   // one per functional DrawRecord
+    const RecordLog<Interval>& draws() const;  // one per functional DrawRecord
+    const DrawTally& draw_tally() const;
+    // Told each frame's number once its figures (and its draws') are final.
+    void on_frame(std::function<void(uint32_t)> fn);
+    // Lets go of the figures of draws before number `n` (a streamed report
+    // has written them). Not with a timeline, which reads them at the end.
+    void release_draws_before(size_t n);
+    // A timer query's start and end on the timing model (CommandProcessor::query_time).
+    std::optional<std::pair<Tick, Tick>> query_time(uint64_t number) const;
+    void forget_query(uint64_t number);
     const std::vector<Interval>& frames() const;  // one per presented frame
     const Interval& total() const { return total_; }
     const dram::Params& dram() const { return p_.dram; }

@@ -150,11 +150,11 @@ void Gpu::write_timeline(const std::string& path) const {
     };
     std::vector<Stretch> stretches;
     const bool per_frame = draws().size() > tl_opts_->max_draws;
-    const std::vector<Interval>& units = per_frame ? frames() : draws();
+    const size_t units = per_frame ? frames().size() : draws().size();
     const std::vector<uint64_t>* prev = &total_.before;
     Tick prev_end = total_.start;
-    for (size_t i = 0; i < units.size(); ++i) {
-        const Interval& d = units[i];
+    for (size_t i = 0; i < units; ++i) {
+        const Interval& d = per_frame ? frames()[i] : draws()[i];
         if (d.after.empty()) continue;
         stretches.push_back({"between draws", prev_end, d.start, prev, &d.before});
         const std::string name = per_frame

@@ -8,9 +8,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "app/frames.hpp"
 #include "app/report.hpp"
@@ -644,30 +648,103 @@ TEST(Snapshot, WritesWhatEachCallLeftInTheDrawFramebufferAndChangesNoFigure) {
 namespace gpusim::test {
 
 TEST(Report, WrittenFrameByFrameItIsTheReportInMemoryByteForByte) {
-    // gpusim run writes report.json one frame at a time (so that a long
-    // trace's report does not have to fit in memory); it must be exactly
-    // the report built whole, at the functional level and with timing.
+    // gpusim run writes report.json while the run goes, each frame's entry
+    // once its figures are final, and lets go of the frame's draws (so that
+    // a long trace's run does not grow with it). It must be exactly the
+    // report built whole by a run that keeps everything: at the functional
+    // level, with timing, and with either sampling method, where a frame
+    // estimated from a later representative waits for it.
     namespace fs = std::filesystem;
     const fs::path dir = fs::path(::testing::TempDir()) / "gpusim_report_stream";
     fs::create_directories(dir);
-    for (const char* fidelity : {"functional", "approximate"}) {
-        app::SimulationOptions o;
-        o.trace = (test::source_dir() / "traces" / "scenes" / "gl-aliases.trace").string();
-        config::set(o.config, std::string("sim.fidelity=") + fidelity);
-        app::Simulation sim(std::move(o));
-        sim.run();
-        const std::string streamed = (dir / "streamed.json").string(),
-                          whole = (dir / "whole.json").string();
-        sim.write_report(streamed);
-        app::write_json(whole, sim.report());
-        std::ifstream a(streamed, std::ios::binary), b(whole, std::ios::binary);
-        std::stringstream sa, sb;
-        sa << a.rdbuf();
-        sb << b.rdbuf();
-        EXPECT_GT(sa.str().size(), 1000u) << fidelity;
-        EXPECT_TRUE(sa.str() == sb.str())
-            << fidelity << ": the streamed report differs (" << sa.str().size() << " against "
-            << sb.str().size() << " bytes)";
+    const std::string phong =
+        (test::source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
+    const std::string aliases = (test::source_dir() / "traces/scenes/gl-aliases.trace").string();
+    const std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
+        {aliases, {"sim.fidelity=functional"}},
+        {aliases, {"sim.fidelity=approximate"}},
+        {phong, {"sim.fidelity=functional"}},
+        {phong, {"sim.fidelity=approximate"}},
+        {phong, {"sim.fidelity=detailed", "sim.sampling=frames", "sim.sample_frames=2"}},
+        {phong, {"sim.fidelity=detailed", "sim.sampling=draws"}},
+    };
+    // SystemC runs one simulation per process: each run in a child of its own.
+    auto in_child = [](const std::function<void()>& fn) {
+        std::fflush(nullptr);
+        const pid_t pid = fork();
+        if (pid == 0) {
+            try {
+                fn();
+                std::fflush(nullptr);
+                _exit(0);
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "%s\n", e.what());
+                _exit(1);
+            }
+        }
+        int status = 0;
+        waitpid(pid, &status, 0);
+        return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    };
+    auto slurp_file = [](const fs::path& p) {
+        std::ifstream in(p, std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        return ss.str();
+    };
+    for (const auto& [trace, sets] : runs) {
+        std::string what = fs::path(trace).filename().string();
+        for (const auto& a : sets) what += " " + a;
+        auto options = [&] {
+            app::SimulationOptions o;
+            o.trace = trace;
+            for (const auto& a : sets) config::set(o.config, a);
+            return o;
+        };
+        // The run that keeps everything, and its report built whole.
+        ASSERT_TRUE(in_child([&] {
+            app::Simulation whole(options());
+            whole.run();
+            app::write_json((dir / "whole.json").string(), whole.report());
+            std::ofstream(dir / "whole.txt") << whole.functional().draws().size() << " "
+                                             << whole.functional().draws().released();
+        })) << what;
+        // The run that streams, and what it let go: the draws held, the
+        // timing's draws held, and whether reading a released one fails.
+        ASSERT_TRUE(in_child([&] {
+            app::SimulationOptions so = options();
+            so.report = (dir / "streamed.json").string();
+            app::Simulation streamed(std::move(so));
+            streamed.run();
+            streamed.write_report((dir / "streamed.json").string());
+            const auto& d = streamed.functional().draws();
+            bool refused = false;
+            try {
+                (void)d[0].call_no;
+            } catch (const Error&) {
+                refused = true;
+            }
+            std::ofstream(dir / "streamed.txt")
+                << d.size() << " " << d.released() << " "
+                << (streamed.timing() ? streamed.timing()->draws().released() : d.released()) << " "
+                << refused;
+        })) << what;
+        size_t draws = 0, whole_released = 1, released = 0, timing_released = 0, streamed_draws = 0;
+        bool refused = false;
+        std::ifstream(dir / "whole.txt") >> draws >> whole_released;
+        std::ifstream(dir / "streamed.txt") >> streamed_draws >> released >> timing_released >>
+            refused;
+        EXPECT_GT(draws, 0u) << what;
+        EXPECT_EQ(whole_released, 0u) << what;
+        EXPECT_EQ(streamed_draws, draws) << what;
+        EXPECT_EQ(released, draws) << what << ": every draw of a presented frame let go";
+        EXPECT_EQ(timing_released, draws) << what;
+        EXPECT_TRUE(refused) << what << ": a released draw read by mistake is an error";
+        EXPECT_FALSE(fs::exists(dir / "streamed.json.frames")) << what;
+        const std::string a = slurp_file(dir / "streamed.json"), b = slurp_file(dir / "whole.json");
+        EXPECT_GT(a.size(), 1000u) << what;
+        EXPECT_TRUE(a == b) << what << ": the streamed report differs (" << a.size() << " against "
+                            << b.size() << " bytes)";
     }
 }
 

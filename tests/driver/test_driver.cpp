@@ -538,6 +538,39 @@ TEST(Driver, ClearBufferClearsOneBufferToItsValue) {
                  Error);
 }
 
+TEST(Driver, QueriesBecomePacketsAndTheirMisuseIsAGlError) {
+    // GL 4.6 §4.2: BeginQuery and EndQuery bracket what a query counts, and
+    // the errors leave no query behind: a second query of an active target,
+    // a name never generated, EndQuery of a target with none active. A
+    // readback carries what the capture's GL returned.
+    Fixture fx;
+    fx.run(fx.c.make("glGenQueries", {Calls::i(2), Calls::arr(Calls::u(5), Calls::u(6))}));
+    fx.run(fx.c.make("glBeginQuery", {Calls::u(GL_ANY_SAMPLES_PASSED), Calls::u(5)}));
+    fx.run(fx.c.make("glBeginQuery", {Calls::u(GL_ANY_SAMPLES_PASSED), Calls::u(6)}));
+    fx.run(fx.c.make("glBeginQuery", {Calls::u(GL_PRIMITIVES_GENERATED), Calls::u(9)}));
+    fx.run(fx.c.make("glEndQuery", {Calls::u(GL_ANY_SAMPLES_PASSED)}));
+    fx.run(fx.c.make("glEndQuery", {Calls::u(GL_ANY_SAMPLES_PASSED)}));
+    fx.run(fx.c.make("glGetQueryObjectuiv",
+                     {Calls::u(5), Calls::u(GL_QUERY_RESULT), Calls::arr(Calls::u(1))}));
+    fx.run(fx.c.make("glGetQueryObjectuiv",
+                     {Calls::u(5), Calls::u(GL_QUERY_RESULT_AVAILABLE), Calls::arr(Calls::u(1))}));
+    const auto q = fx.rec.all<gcs::QueryPkt>();
+    ASSERT_EQ(q.size(), 3u);
+    EXPECT_EQ(q[0]->kind, gcs::QueryPkt::Begin);
+    EXPECT_EQ(q[0]->id, 5u);
+    EXPECT_EQ(q[0]->target, uint32_t(GL_ANY_SAMPLES_PASSED));
+    EXPECT_EQ(q[1]->kind, gcs::QueryPkt::End);
+    EXPECT_EQ(q[2]->kind, gcs::QueryPkt::Readback);
+    EXPECT_EQ(q[2]->captured, 1u);
+    size_t errors = 0;
+    for (const auto& [what, n] : fx.drv->stats().gl_errors) errors += n;
+    EXPECT_EQ(errors, 3u) << "second begin, unknown name, end of none";
+    // A query of vertex stream 1 is beyond the model: it stops, naming the call.
+    EXPECT_THROW(fx.run(fx.c.make("glBeginQueryIndexed",
+                                  {Calls::u(GL_PRIMITIVES_GENERATED), Calls::u(1), Calls::u(6)})),
+                 Error);
+}
+
 TEST(Driver, PointSizeOneIsTheModelsAndOthersStop) {
     // glPointSize sets the size of points whose program does not write
     // gl_PointSize; the model draws those at 1, the initial size.
@@ -591,6 +624,30 @@ TEST(Driver, SrgbDecodeIsTextureAndSamplerState) {
     EXPECT_EQ(tex[0]->desc.format, gcs::Format::SRGBA8);
     EXPECT_TRUE(tex[0]->desc.srgb_decode);
     EXPECT_FALSE(tex[1]->desc.srgb_decode);
+}
+
+TEST(Driver, GenericCompressedFormatsKeepTheirBaseFormat) {
+    // GL 4.6 §8.5: a generic compressed internal format becomes a specific
+    // compressed format of the GL's choosing, or its base format where none is
+    // available; the driver has no compressor, so GL_COMPRESSED_RGBA is RGBA8
+    // and GL_COMPRESSED_SRGB_ALPHA is sRGB-encoded RGBA8. sRGB from RGB bytes
+    // (which the model would store linear) stops, naming the call.
+    Fixture fx;
+    fx.run(fx.c.make("glGenTextures", {Calls::i(2), Calls::arr(Calls::u(5), Calls::u(6))}));
+    std::vector<uint8_t> px(4 * 4 * 4, 200);
+    auto image = [&](uint32_t tex, uint32_t internal, uint32_t format) {
+        fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(tex)}));
+        fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(internal),
+                                          Calls::i(4), Calls::i(4), Calls::i(0), Calls::u(format),
+                                          Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    };
+    image(5, 0x84EE /* GL_COMPRESSED_RGBA */, GL_RGBA);
+    image(6, 0x8C49 /* GL_COMPRESSED_SRGB_ALPHA */, GL_RGBA);
+    const auto w = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(w.size(), 2u);
+    EXPECT_EQ(w[0]->dst.format, gcs::Format::RGBA8);
+    EXPECT_EQ(w[1]->dst.format, gcs::Format::SRGBA8);
+    EXPECT_THROW(image(6, 0x8C48 /* GL_COMPRESSED_SRGB */, GL_RGB), Error);
 }
 
 TEST(Driver, TextureCompletenessFollowsTheFilter) {

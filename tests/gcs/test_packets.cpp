@@ -73,6 +73,7 @@ std::vector<Packet> samples() {
         MoreColorTargetsPkt{
             {s, SurfaceDesc{}, SurfaceDesc{0x100010000, 64, 32, Format::RGBA16F, {8, 8}}}},
         SnapshotPkt{102, ms},
+        QueryPkt{103, 7, uint32_t(QueryTarget::TimeElapsed), QueryPkt::Readback, 1ull << 40},
     };
 }
 

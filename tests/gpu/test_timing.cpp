@@ -554,8 +554,10 @@ TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
         for (const auto& [key, v] : r.items()) k.insert(key);
         if (top.empty()) top = k;
         EXPECT_EQ(k, top) << level << ": the same top-level keys at every level";
-        EXPECT_EQ(r["frames"][0].size(), 7u + 1u)
-            << level << ": index, present_call, width, height, counters, draws, timing, level";
+        EXPECT_EQ(r["frames"][0].size(), 10u)
+            << level
+            << ": index, present_call, width, height, counters, draws, timing, level, queries, "
+               "query_readbacks";
         if (level == "functional") {
             EXPECT_TRUE(r["timing"].is_null());
             EXPECT_TRUE(r["frames"][0]["timing"].is_null());
@@ -638,6 +640,95 @@ TEST(Sampling, DrawSamplingSimulatesOneDrawPerCluster) {
     EXPECT_EQ(s["sampling"]["estimated_draws"], 2);
     EXPECT_EQ(s["frames"][1]["draws"][0]["level"], "estimated");
     EXPECT_EQ(s["frames"][1]["draws"][0]["timing"]["estimated_from_draw"], 0);
+}
+
+// --- Query objects -------------------------------------------------------------
+
+// The scene traces/scenes/queries.cpp: per frame after the first, a heavy
+// full-window quad timed by GL_TIME_ELAPSED, an occluder, a quad wholly
+// behind it (GL_ANY_SAMPLES_PASSED), one half behind it, a small quad timed
+// too, and a fan of 24 triangles (GL_PRIMITIVES_GENERATED), between two
+// GL_TIMESTAMP counters; every result read back, with llvmpipe's value.
+TEST(Queries, OcclusionAndPrimitiveCountsAreLlvmpipesAndTimersAreSimulatedTime) {
+    const std::string trace = (source_dir() / "traces/scenes/queries.trace").string();
+    for (const char* level : {"approximate", "functional"}) {
+        const auto r = run(trace, scratch(std::string("queries_") + level),
+                           std::string("--fidelity ") + level);
+        const bool timed = std::string(level) != "functional";
+        ASSERT_EQ(r["frames"].size(), 4u);
+        uint64_t last_timestamp = 0;
+        for (size_t f = 1; f < 4; ++f) {
+            const auto& fr = r["frames"][f];
+            std::map<uint64_t, nlohmann::json> by_number;
+            std::vector<nlohmann::json> elapsed, stamps;
+            for (const auto& q : fr["queries"]) {
+                by_number[q["number"].get<uint64_t>()] = q;
+                if (q["target"] == "GL_TIME_ELAPSED") elapsed.push_back(q);
+                if (q["target"] == "GL_TIMESTAMP") stamps.push_back(q);
+            }
+            ASSERT_EQ(by_number.size(), 8u) << level << " frame " << f;
+            ASSERT_EQ(fr["query_readbacks"].size(), 8u);
+            // GL 4.6 §17.3.5 and the primitive queries: counts of what the
+            // model drew, equal to what llvmpipe answered the program.
+            size_t counted = 0;
+            for (const auto& b : fr["query_readbacks"]) {
+                ASSERT_FALSE(b["query"].is_null());
+                const auto& q = by_number.at(b["query"].get<uint64_t>());
+                if (q["target"] == "GL_TIME_ELAPSED" || q["target"] == "GL_TIMESTAMP") continue;
+                EXPECT_EQ(q["result"], b["captured"]) << level << " frame " << f << " " << q;
+                ++counted;
+            }
+            EXPECT_EQ(counted, 4u);
+            ASSERT_EQ(elapsed.size(), 2u);
+            ASSERT_EQ(stamps.size(), 2u);
+            if (!timed) {
+                for (const auto& q : elapsed) EXPECT_TRUE(q["result"].is_null()) << q;
+                for (const auto& q : stamps) EXPECT_TRUE(q["result"].is_null()) << q;
+                continue;
+            }
+            // Timers are simulated nanoseconds (GL 4.6 §4.3): each starts
+            // once the commands before it are done and stops once the draw
+            // it brackets has retired, so it holds at least that draw's own
+            // time; the counters bracket both, inside the frame.
+            const double ns_per_cycle =
+                fr["timing"]["time_ns"].get<double>() / fr["timing"]["core_cycles"].get<double>();
+            const auto& draws = fr["draws"];
+            const uint64_t heavy = elapsed[0]["result"], light = elapsed[1]["result"];
+            const double heavy_own = draws[0]["timing"]["own_core_cycles"].get<double>(),
+                         light_own = draws[4]["timing"]["own_core_cycles"].get<double>();
+            EXPECT_GE(double(heavy), heavy_own * ns_per_cycle - 1.0) << "frame " << f;
+            EXPECT_GE(double(light), light_own * ns_per_cycle - 1.0) << "frame " << f;
+            EXPECT_GT(heavy, 100 * light) << "48 loop iterations on every pixel against a few";
+            const uint64_t t0 = stamps[0]["result"], t1 = stamps[1]["result"];
+            EXPECT_GE(t0, last_timestamp) << "time runs on across frames";
+            EXPECT_GE(t1 - t0, heavy + light);
+            EXPECT_LE(double(t1 - t0), fr["timing"]["time_ns"].get<double>());
+            last_timestamp = t1;
+        }
+    }
+}
+
+TEST(Queries, AFrameThatSamplingLeavesOutHasCountsButNoTimes) {
+    const std::string trace = (source_dir() / "traces/scenes/queries.trace").string();
+    const auto r = run(trace, scratch("queries_sampled"),
+                       "--fidelity detailed --sampling frames --sample-frames 2");
+    size_t estimated = 0;
+    for (size_t f = 1; f < r["frames"].size(); ++f) {
+        const auto& fr = r["frames"][f];
+        // Warm-up frames run on the timing model (to warm its caches) and
+        // report their representative's figures; the others run functionally.
+        const auto& warm = r["sampling"]["warmup_frames"];
+        const bool skipped = fr["level"] == "estimated" &&
+                             std::find(warm.begin(), warm.end(), nlohmann::json(f)) == warm.end();
+        estimated += skipped;
+        for (const auto& q : fr["queries"]) {
+            if (q["target"] == "GL_TIME_ELAPSED" || q["target"] == "GL_TIMESTAMP")
+                EXPECT_EQ(q["result"].is_null(), skipped) << "frame " << f << " " << q;
+            else
+                EXPECT_FALSE(q["result"].is_null());
+        }
+    }
+    EXPECT_GE(estimated, 1u);
 }
 
 TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {

@@ -34,6 +34,14 @@ struct Interval {
     uint64_t operator[](const Counter& c) const { return c.delta(before, after); }
 };
 
+// How a run's draws were timed, counted as they were.
+struct DrawTally {
+    uint64_t simulated = 0;      // at the detailed or approximate level
+    uint64_t estimated = 0;      // extrapolated from a representative draw
+    double spread = 0;           // the sum of those estimates' |scale - 1|
+    bool any_estimated = false;  // extrapolated, or run functionally in a skipped frame
+};
+
 // `a` followed by extra statistics and time (the extrapolated draws of a
 // frame that was simulated): from zero, so that its differences are the sum.
 Interval combine(const Interval& a, const Snapshot& extra, Tick extra_span);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <bit>
+#include <cmath>
 
 #include "common/error.hpp"
 
@@ -101,8 +102,13 @@ void CommandProcessor::retire_complete() {
                     (b.id < fl->state.busy.size() ? fl->state.busy[b.id] : 0);
         (fl->model == DramModel::Detailed ? frame_detailed_ : frame_approximate_) = true;
         policy_.observe(fl->info, f_.draws().back(), iv, fl->model);
+        ++tally_.simulated;
         draws_[fl->state.index] = std::move(iv);
         retired_upto_ = int64_t(fl->state.index);
+        while (!queries_.empty() && queries_.front().first <= retired_upto_) {
+            run_query(queries_.front().second);
+            queries_.pop_front();
+        }
         retired_ev_.notify(sc_core::SC_ZERO_TIME);
         take_snapshots(retired_upto_);
         if (flight_.empty()) dram->select(policy_.between_draws());
@@ -198,6 +204,13 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
         drain();
         f.packet(gcs::Packet(pkt));
         Interval iv = policy_.estimate(info, f.draws().back());
+        tally_.any_estimated |= iv.level == Level::Estimated;
+        if (iv.level == Level::Estimated && iv.from >= 0) {
+            ++tally_.estimated;
+            tally_.spread += std::fabs(iv.scale - 1.0);
+        } else if (iv.level != Level::Estimated) {
+            ++tally_.simulated;
+        }
         add_extra(iv);
         draws_.push_back(std::move(iv));
         return;
@@ -277,6 +290,29 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
         wait_draws([&] { return flight_.size() < max_in_flight_; }, CpStall::Draw);
 }
 
+void CommandProcessor::run_query(const gcs::QueryPkt& q) {
+    using gcs::QueryPkt;
+    using gcs::QueryTarget;
+    f_.execute(gcs::Packet(q));
+    const auto target = QueryTarget(q.target);
+    if (q.kind == QueryPkt::Readback ||
+        (target != QueryTarget::TimeElapsed && target != QueryTarget::Timestamp))
+        return;
+    // GL 4.6 §4.3: the timer starts and stops, and a counter reads the time,
+    // "when the effects from all previous commands ... have been fully
+    // realized": now, the draws before it retired.
+    QueryTime& t = query_times_[q.kind == QueryPkt::Begin ? f_.last_query_number()
+                                                          : f_.queries().back().number];
+    if (q.kind != QueryPkt::End) t.begin = now_tick();
+    if (q.kind != QueryPkt::Begin) t.end = now_tick();
+}
+
+std::optional<std::pair<Tick, Tick>> CommandProcessor::query_time(uint64_t number) const {
+    auto it = query_times_.find(number);
+    if (it == query_times_.end() || !it->second.begin || !it->second.end) return std::nullopt;
+    return std::pair{*it->second.begin, *it->second.end};
+}
+
 void CommandProcessor::add_extra(const Interval& iv) {
     if (extra_.empty()) extra_.assign(iv.after.size(), 0);
     for (size_t i = 0; i < iv.after.size(); ++i) extra_[i] += iv.after[i] - iv.before[i];
@@ -300,6 +336,7 @@ void CommandProcessor::end_frame() {
         f.from = policy_.representative(frame_no_);
     }
     frames_.push_back(std::move(f));
+    if (on_frame) on_frame(frame_no_);
     extra_.clear();
     extra_span_ = 0;
     frame_detailed_ = frame_approximate_ = false;
@@ -315,6 +352,7 @@ void CommandProcessor::skip(gcs::Packet&& p, int64_t rep) {
     if (is_draw) {
         Interval iv;
         iv.level = Level::Estimated;
+        tally_.any_estimated = true;
         draws_.push_back(std::move(iv));
     }
     if (present) {
@@ -322,6 +360,7 @@ void CommandProcessor::skip(gcs::Packet&& p, int64_t rep) {
         iv.level = Level::Estimated;
         iv.from = rep;
         frames_.push_back(std::move(iv));
+        if (on_frame) on_frame(frame_no_);
         ++frame_no_;
         frame_ = Interval{now_tick(), 0, ctx_.stats.snapshot(), {}};
     }
@@ -405,6 +444,13 @@ void CommandProcessor::execute(const gcs::Packet& p) {
                 rect_lines(x.dst, x.dst_x, x.dst_y, x.w, x.h, shift_, wr);
                 st_.time.stall(CpStall::Copy) +=
                     copy_.copy(rd, x.aspects ? Client::Depth : Client::Color, wr, x.client);
+            } else if constexpr (std::is_same_v<T, gcs::QueryPkt>) {
+                // It brackets the draws before it: it runs when they have
+                // retired (their records made), and a timer reads the time then.
+                if (flight_.empty())
+                    run_query(x);
+                else
+                    queries_.emplace_back(int64_t(flight_.back()->state.index), x);
             } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
                 drain();
                 clean_rop_caches();

@@ -34,7 +34,9 @@
 
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
+#include <optional>
 
 #include "func/pipeline.hpp"
 #include "gpu/common/interval.hpp"
@@ -76,7 +78,16 @@ class CommandProcessor : public sc_core::sc_module,
     void write(const DrawProgress& p) override;
 
     // One per functional DrawRecord, one per presented frame, and the run.
-    const std::vector<Interval>& draws() const { return draws_; }
+    const RecordLog<Interval>& draws() const { return draws_; }
+    void release_draws_before(size_t n) { draws_.release_before(n); }
+    // Told each frame's number once its figures are final (at its present).
+    std::function<void(uint32_t)> on_frame;
+    const DrawTally& draw_tally() const { return tally_; }
+    // A timer query's start and end (a TIMESTAMP counter: its time, twice),
+    // each when every command before it was done; null if it did not run
+    // on the timing model (a frame sampling left out) or has not ended.
+    std::optional<std::pair<Tick, Tick>> query_time(uint64_t number) const;
+    void forget_query(uint64_t number) { query_times_.erase(number); }
     const std::vector<Interval>& frames() const { return frames_; }
     const Interval& total() const { return total_; }
     bool finished() const { return finished_; }
@@ -116,6 +127,14 @@ class CommandProcessor : public sc_core::sc_module,
     void end_frame();
     void skip(gcs::Packet&& p, int64_t rep);
     void add_extra(const Interval& iv);
+    // A query packet, on the functional GPU and, for a timer, stamped with
+    // the time; queries_ holds those waiting for the draws before them.
+    void run_query(const gcs::QueryPkt& q);
+    std::deque<std::pair<int64_t, gcs::QueryPkt>> queries_;
+    struct QueryTime {
+        std::optional<Tick> begin, end;
+    };
+    std::map<uint64_t, QueryTime> query_times_;
 
     Context& ctx_;
     func::FunctionalGpu& f_;
@@ -134,7 +153,9 @@ class CommandProcessor : public sc_core::sc_module,
     // Snapshots after draw `first` still in the pipe, in command order.
     std::deque<std::pair<int64_t, gcs::SnapshotPkt>> snapshots_;
 
-    std::vector<Interval> draws_, frames_;
+    RecordLog<Interval> draws_;
+    std::vector<Interval> frames_;
+    DrawTally tally_;
     Interval total_;
     bool finished_ = false;
     Interval frame_;

@@ -6,7 +6,10 @@
 #       --out traces/programs program stk-TRACK -- \
 #       traces/programs/supertuxkart/run.sh TRACK [SECONDS]
 #
-# (32 frames: about 25 of loading, then the race's first frames. A cut of
+# (committed: lighthouse and mines. 32 frames: about 25 of loading, then the
+# race's first frames. Tracks whose sky is a cube map, uploaded with the
+# generic GL_COMPRESSED_RGBA that Mesa compresses to DXT5 with its own
+# encoder, land below 40 dB from llvmpipe: see README.md. A cut of
 # race frames alone with --gltrim replays wrongly even on llvmpipe: the
 # game's persistent buffers and state set while loading are not in it.)
 # Install it with `apt-get install supertuxkart`. The game runs with a home
