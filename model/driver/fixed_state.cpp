@@ -52,6 +52,9 @@ void Driver::gl_enable(GlCall& g) {
         case 0x8DB9 /* GL_FRAMEBUFFER_SRGB */:
             s.framebuffer_srgb = on;
             break;
+        case 0x8642 /* GL_PROGRAM_POINT_SIZE */:
+            s.program_point_size = on;
+            break;
         case 0x884F /* GL_TEXTURE_CUBE_MAP_SEAMLESS */:
             s.cube_seamless = on;
             break;
@@ -385,6 +388,10 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     r[REG_SAMPLE_COVERAGE_INVERT] = s.sample_coverage_invert;
     r[REG_RASTERIZER_DISCARD] = s.rasterizer_discard;
     r[REG_PRIMITIVE_RESTART] = s.primitive_restart;
+    // GL 4.6 §14.4: with GL_PROGRAM_POINT_SIZE off, a point's size is the
+    // glPointSize state (1 in the model), whatever gl_PointSize the program
+    // writes; ES takes gl_PointSize always.
+    r[REG_PROGRAM_POINT_SIZE] = c.desktop ? s.program_point_size : 1;
     r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
     r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
     r[REG_CLIP_DISTANCE_ENABLE] = s.clip_distances;

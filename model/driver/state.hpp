@@ -201,10 +201,11 @@ struct FixedState {
     bool multisample = true;  // GL_MULTISAMPLE (desktop GL; on by default)
     float sample_coverage_value = 1.0f;
     bool rasterizer_discard = false, primitive_restart = false;
-    bool clip_zero_to_one = false;  // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
-    bool framebuffer_srgb = false;  // glEnable(GL_FRAMEBUFFER_SRGB)
-    bool cube_seamless = false;     // glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS)
-    uint32_t clip_distances = 0;    // bit i: glEnable(GL_CLIP_DISTANCE0 + i)
+    bool clip_zero_to_one = false;    // glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)
+    bool framebuffer_srgb = false;    // glEnable(GL_FRAMEBUFFER_SRGB)
+    bool program_point_size = false;  // glEnable(GL_PROGRAM_POINT_SIZE), desktop GL
+    bool cube_seamless = false;       // glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+    uint32_t clip_distances = 0;      // bit i: glEnable(GL_CLIP_DISTANCE0 + i)
     std::array<float, 4> clear_color{0, 0, 0, 0};
     float clear_depth = 1.0f;
     int32_t clear_stencil = 0;

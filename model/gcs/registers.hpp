@@ -73,7 +73,9 @@ namespace gpusim::gcs {
     X(SAMPLE_COVERAGE_INVERT, 0, "sample coverage inverted")                    \
     X(RASTERIZER_DISCARD, 0, "primitives discarded before rasterization")       \
     X(PRIMITIVE_RESTART, 0, "fixed-index primitive restart enabled")            \
-    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")
+    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")        \
+    X(PROGRAM_POINT_SIZE, 1,                                                    \
+      "points take the shader's gl_PointSize (GL_PROGRAM_POINT_SIZE, always in ES); 0: size 1")
 
 #define GPUSIM_UBO_REGISTERS(X)                          \
     X(ADDR_LO, 0, "uniform block address, low 32 bits")  \

@@ -325,6 +325,34 @@ void for_each_declared(glslang::TIntermediate* in, Fn&& fn) {
     }
 }
 
+// The samplers of a uniform whose type holds structs (struct S { sampler2D
+// t[4]; } s[2]), flattened in declaration order, as reflection names them
+// ("s[0].t", "s[1].t"), each with its element count. Every one takes its
+// slots, used or not, so that an index into the aggregate is a slot offset.
+void sampler_leaves(const glslang::TType& type, const std::string& name,
+                    std::vector<std::pair<std::string, uint32_t>>& out) {
+    if (type.isArray() && (type.isStruct() || type.getArraySizes()->getNumDims() > 1 ||
+                           type.getBasicType() != glslang::EbtSampler)) {
+        const glslang::TType elem(type, 0);
+        for (int i = 0; i < type.getOuterArraySize(); ++i)
+            sampler_leaves(elem, name + "[" + std::to_string(i) + "]", out);
+        return;
+    }
+    if (type.isStruct()) {
+        for (const glslang::TTypeLoc& m : *type.getStruct())
+            sampler_leaves(*m.type, name + "." + m.type->getFieldName().c_str(), out);
+        return;
+    }
+    if (type.getBasicType() == glslang::EbtSampler)
+        out.emplace_back(name, type.isArray() ? uint32_t(type.getOuterArraySize()) : 1u);
+}
+
+// Structs (not blocks) or arrays of arrays: reflected piece by piece.
+bool holds_struct(const glslang::TType& type) {
+    return (type.isStruct() && type.getBasicType() != glslang::EbtBlock) ||
+           (type.isArray() && type.getArraySizes()->getNumDims() > 1);
+}
+
 // Locations of a single stage's outputs, as glslang's IO mapper assigned
 // them: the next stage's inputs get the same ones by name. Reflection does
 // not list the outputs of a stage other than the last, so this reads the
@@ -695,6 +723,28 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         }
         return false;
     };
+    // Uniforms of struct type that hold samplers, by name: their flattened
+    // samplers, and the first slot each takes once the first is reflected.
+    // The binding the IO mapper gave the variable is its SPIR-V Binding:
+    // the lowering finds the first slot by it.
+    struct Aggregate {
+        std::vector<std::pair<std::string, uint32_t>> leaves;
+        int binding = -1;
+    };
+    std::map<std::string, Aggregate> aggregates;
+    for (auto& w : work)
+        for_each_declared(
+            program.getIntermediate(language(w.src->stage)), [&](glslang::TIntermSymbol* sym) {
+                const glslang::TType& t = sym->getType();
+                if (t.getQualifier().storage != glslang::EvqUniform || !holds_struct(t)) return;
+                Aggregate a;
+                sampler_leaves(t, app_name(sym->getName().c_str(), renamed), a.leaves);
+                a.binding =
+                    t.getQualifier().hasBinding() ? int(t.getQualifier().layoutBinding) : -1;
+                if (!a.leaves.empty())
+                    aggregates.try_emplace(app_name(sym->getName().c_str(), renamed), std::move(a));
+            });
+    std::map<std::string, uint32_t> aggregate_slot;  // leaf name -> its first slot
     uint32_t location = 0;
     for (int i = 0; i < program.getNumUniformVariables(); ++i) {
         const auto& r = program.getUniform(i);
@@ -708,11 +758,43 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         u.location = location;
         location += u.array_size;
         if (gl_type_is_sampler(u.gl_type)) {
+            // The name as reflected, before its "[0]" was taken off: an
+            // aggregate's pieces are named that way ("s[0]", "s[1].t").
+            const std::string full = app_name(r.name, renamed);
+            const std::string var = full.substr(0, full.find_first_of("[."));
+            if (auto ag = aggregates.find(var); ag != aggregates.end() && full != var) {
+                u.name = full;
+                // The whole aggregate's slots at its first reflected member.
+                if (!aggregate_slot.count(ag->second.leaves.front().first)) {
+                    if (ag->second.binding >= 0)
+                        iface.sampler_binding_slot[uint32_t(ag->second.binding)] =
+                            iface.num_sampler_slots;
+                    for (const auto& [leaf, n] : ag->second.leaves) {
+                        aggregate_slot[leaf] = iface.num_sampler_slots;
+                        iface.num_sampler_slots += n;
+                    }
+                }
+                auto at = aggregate_slot.find(u.name);
+                // An inner array reflected as "s.t[0]", its "[0]" taken off above.
+                if (at == aggregate_slot.end()) {
+                    at = aggregate_slot.find(u.name + "[0]");
+                    if (at != aggregate_slot.end()) u.name += "[0]";
+                }
+                if (at == aggregate_slot.end())
+                    fail("uniform {}: not among the samplers of {}", u.name, var);
+                u.sampler_slot = static_cast<int32_t>(at->second);
+                if (auto su = sampler_units.find(u.name); su != sampler_units.end())
+                    u.initial_unit = su->second;
+                iface.uniforms.push_back(std::move(u));
+                continue;
+            }
             u.sampler_slot = static_cast<int32_t>(iface.num_sampler_slots);
             if (auto su = sampler_units.find(u.name); su != sampler_units.end())
                 u.initial_unit = su->second;
-            iface.sampler_binding_slot[static_cast<uint32_t>(r.getBinding())] =
-                iface.num_sampler_slots;
+            // An array of arrays is reflected one inner array at a time
+            // under the variable's binding: the variable starts at the first.
+            iface.sampler_binding_slot.try_emplace(static_cast<uint32_t>(r.getBinding()),
+                                                   iface.num_sampler_slots);
             iface.num_sampler_slots += u.array_size;
         } else {
             // Only the default block's members are loose uniforms.
@@ -777,7 +859,7 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
             fail("{} ({} shader): SPIR-V generation failed: {}", w.src->label, stage_name(cs.stage),
                  logger.getAllMessages());
         }
-        cs.spirv = optimize(spirv, *w.src);
+        cs.spirv = optimize(spirv, *w.src, SPV_ENV_OPENGL_4_5);
         linked.stages.push_back(std::move(cs));
     }
     return linked;

@@ -187,7 +187,8 @@ void Lowering::declare_variables() {
                     declare_loose_uniform(v, var, base.op == spv::OpTypeSampledImage);
                     break;
                 }
-                if (base.op != spv::OpTypeSampledImage)
+                // A sampler, or arrays and structs of nothing but samplers.
+                if (sampler_slots(var.pointee) == 0)
                     unsupported(fmt::format(
                         "uniform {} of this type (images and separate samplers)", m.name(v.id)));
                 var.kind = Var::Sampler;
@@ -212,6 +213,27 @@ void Lowering::declare_variables() {
     };
     for (const auto& v : m.globals()) declare(v);
     for (const auto& v : m.locals()) declare(v);
+}
+
+uint32_t Lowering::sampler_slots(uint32_t type) const {
+    const spirv::Type& t = m.type(type);
+    switch (t.op) {
+        case spv::OpTypeSampledImage:
+            return 1;
+        case spv::OpTypeArray:
+            return t.count * sampler_slots(t.elem);
+        case spv::OpTypeStruct: {
+            uint32_t n = 0;
+            for (uint32_t member : t.members) {
+                const uint32_t s = sampler_slots(member);
+                if (s == 0) return 0;
+                n += s;
+            }
+            return n;
+        }
+        default:
+            return 0;
+    }
 }
 
 void Lowering::declare_loose_uniform(const spirv::Variable& v, Var& var, bool sampler) {

@@ -26,21 +26,42 @@ Ptr Lowering::pointer(uint32_t id) {
 void Lowering::access_chain(const Inst& in) {
     const uint32_t result = in.operand(1);
     const uint32_t base = in.operand(2);
-    // Sampler arrays: a constant index selects a slot.
+    // Samplers: in arrays (of arrays) and structs, flattened in order into
+    // consecutive slots; constant indices select a slot, and a dynamically
+    // uniform one (GLSL 4.60 §4.1.7) is scaled into the index register the
+    // texture unit adds to the first slot it may reach.
     if (auto v = vars.find(base); v != vars.end() && v->second.kind == Var::Sampler) {
-        if (in.num_operands() != 4) unsupported("nested sampler array access");
-        auto idx = const_int(in.operand(3));
-        const spirv::Type& t = m.type(v->second.pointee);
-        if (!idx) {
-            // GLSL 4.60 §4.1.7: an array of samplers may be indexed with a
-            // dynamically uniform expression; the texture unit takes the slot
-            // from the index register.
-            if (t.count == 0) unsupported("a sampler array of unknown length");
-            samplers_by_ptr[result] =
-                SamplerRef{v->second.slot, m.type(t.elem).elem, scalar(in.operand(3)), t.count};
-            return;
+        uint32_t type = v->second.pointee, konst = 0, dyn = kNone;
+        for (uint32_t i = 3; i < in.num_operands(); ++i) {
+            const spirv::Type& t = m.type(type);
+            if (t.op == spv::OpTypeArray) {
+                if (t.count == 0) unsupported("a sampler array of unknown length");
+                const uint32_t stride = sampler_slots(t.elem);
+                if (auto ci = const_int(in.operand(i))) {
+                    konst += uint32_t(*ci) * stride;
+                } else {
+                    const uint32_t idx = scalar(in.operand(i));
+                    const uint32_t scaled = stride == 1 ? idx : emit(Op::IMUL, idx, k(stride));
+                    dyn = dyn == kNone ? scaled : emit(Op::IADD, dyn, scaled);
+                }
+                type = t.elem;
+            } else if (t.op == spv::OpTypeStruct) {
+                const auto member = const_int(in.operand(i));
+                if (!member || *member < 0 || size_t(*member) >= t.members.size())
+                    unsupported("a struct member chosen at run time");
+                for (int64_t j = 0; j < *member; ++j) konst += sampler_slots(t.members[size_t(j)]);
+                type = t.members[size_t(*member)];
+            } else {
+                unsupported("an index into a sampler");
+            }
         }
-        samplers_by_ptr[result] = SamplerRef{v->second.slot + *idx, m.type(t.elem).elem};
+        if (m.type(type).op != spv::OpTypeSampledImage)
+            unsupported("a pointer to part of a sampler aggregate other than one sampler");
+        const uint32_t first = v->second.slot + konst;
+        samplers_by_ptr[result] = dyn == kNone
+                                      ? SamplerRef{first, m.type(type).elem}
+                                      : SamplerRef{first, m.type(type).elem, dyn,
+                                                   sampler_slots(v->second.pointee) - konst};
         return;
     }
     Ptr p = pointer(base);

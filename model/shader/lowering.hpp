@@ -194,6 +194,9 @@ class Lowering {
     uint32_t ncomp(uint32_t type) { return m.scalar_count(type); }
     const Val& value(uint32_t id);
     uint32_t scalar(uint32_t id);
+    // The sampler slots a type takes: 1 for a sampler, its elements' or
+    // members' for an array or struct of samplers only; 0 for anything else.
+    uint32_t sampler_slots(uint32_t type) const;
     void set(uint32_t id, Val v) { vals[id] = std::move(v); }
     uint32_t lit(const Inst& in, uint32_t i) { return in.operand(i); }
     // Constant integer value of an id (for indices), or nullopt.

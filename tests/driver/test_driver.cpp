@@ -571,6 +571,23 @@ TEST(Driver, QueriesBecomePacketsAndTheirMisuseIsAGlError) {
                  Error);
 }
 
+TEST(Driver, ProgramPointSizeIsDesktopStateAndAlwaysOnInES) {
+    // GL 4.6 §14.4: the point size comes from gl_PointSize when
+    // GL_PROGRAM_POINT_SIZE is enabled, else from the glPointSize state; ES
+    // has no such switch and always takes gl_PointSize.
+    auto reg = [](Fixture& fx) {
+        fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));  // sends the state
+        return fx.rec.registers()[gcs::REG_PROGRAM_POINT_SIZE];
+    };
+    Fixture es;
+    EXPECT_EQ(reg(es), 1u);
+    Fixture off(false, true);
+    EXPECT_EQ(reg(off), 0u) << "desktop GL: off until enabled";
+    Fixture on(false, true);
+    on.run(on.c.make("glEnable", {Calls::u(0x8642 /* GL_PROGRAM_POINT_SIZE */)}));
+    EXPECT_EQ(reg(on), 1u);
+}
+
 TEST(Driver, PointSizeOneIsTheModelsAndOthersStop) {
     // glPointSize sets the size of points whose program does not write
     // gl_PointSize; the model draws those at 1, the initial size.

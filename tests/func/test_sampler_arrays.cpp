@@ -97,3 +97,61 @@ TEST(SamplerArrays, UniformBlockArraysChooseTheirElementsBuffer) {
     EXPECT_EQ(s.pixel(3, 4)[1], 0.0f);
     EXPECT_TRUE(s.stats().gl_errors.empty());
 }
+
+// Samplers in structs and in arrays of arrays (GLSL 4.60 §4.1.7: a struct
+// may hold opaque members, and each is a uniform of its own, "s[1].t[0]"):
+// the aggregate's samplers take consecutive slots in declaration order,
+// those the shader never reads included, so that a run-time index into any
+// level of it selects the right one.
+TEST(SamplerArrays, SamplersInStructsAndArraysOfArraysKeepTheirUnits) {
+    test::GlScene s(8, 8);
+    s.float_target();
+    const uint32_t p = s.program(
+        "#version 320 es\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+        "#version 320 es\nprecision highp float;\n"
+        "struct S { highp sampler2D unused; highp sampler2D t[2]; };\n"
+        "uniform S s[2];\n"
+        "uniform highp sampler2D g[2][2];\n"
+        "uniform int i, j, which;\nout vec4 o;\n"
+        "void main() { o = which == 0 ? texture(s[i].t[j], vec2(0.5)) : texture(g[i][j], "
+        "vec2(0.5)); }\n",
+        {{"pos", 0}});
+    // Four colours on units 0-3; s[i].t[j] and g[i][j] on unit 2 i + j, the
+    // unused members on unit 7 (nothing bound there).
+    const std::vector<std::vector<uint8_t>> colours = {
+        {255, 0, 0, 255}, {0, 255, 0, 255}, {0, 0, 255, 255}, {255, 255, 255, 255}};
+    for (uint32_t u = 0; u < 4; ++u) solid_texture(s, 10 + u, u, colours[u]);
+    int loc = 10;
+    for (int a = 0; a < 2; ++a) {
+        const std::string base = "s[" + std::to_string(a) + "]";
+        s.call("glGetUniformLocation", {Calls::u(p), Calls::s(base + ".unused")}, Calls::i(loc));
+        s.call("glUniform1i", {Calls::i(loc++), Calls::i(7)});
+        for (int b = 0; b < 2; ++b) {
+            const std::string idx = "[" + std::to_string(b) + "]";
+            s.call("glGetUniformLocation", {Calls::u(p), Calls::s(base + ".t" + idx)},
+                   Calls::i(loc));
+            s.call("glUniform1i", {Calls::i(loc++), Calls::i(2 * a + b)});
+            s.call("glGetUniformLocation",
+                   {Calls::u(p), Calls::s("g[" + std::to_string(a) + "]" + idx)}, Calls::i(loc));
+            s.call("glUniform1i", {Calls::i(loc++), Calls::i(2 * a + b)});
+        }
+    }
+    for (const char* n : {"i", "j", "which"})
+        s.call("glGetUniformLocation", {Calls::u(p), Calls::s(n)}, Calls::i(loc++));
+    const int li = loc - 3, lj = loc - 2, lwhich = loc - 1;
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    for (int which = 0; which < 2; ++which)
+        for (int a = 0; a < 2; ++a)
+            for (int b = 0; b < 2; ++b) {
+                s.call("glUniform1i", {Calls::i(li), Calls::i(a)});
+                s.call("glUniform1i", {Calls::i(lj), Calls::i(b)});
+                s.call("glUniform1i", {Calls::i(lwhich), Calls::i(which)});
+                s.draw_arrays(GL_TRIANGLES, 0, 6);
+                const auto c = s.pixel(3, 4);
+                const auto& want = colours[size_t(2 * a + b)];
+                for (int ch = 0; ch < 3; ++ch)
+                    EXPECT_EQ(c[size_t(ch)], want[size_t(ch)] / 255.0f)
+                        << (which ? "g[" : "s[") << a << "][" << b << "] channel " << ch;
+            }
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}
