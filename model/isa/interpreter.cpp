@@ -6,6 +6,10 @@
 #include <cstring>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
+
 #include "common/error.hpp"
 #include "common/half.hpp"
 
@@ -820,9 +824,28 @@ struct Exec {
 
 }  // namespace
 
+namespace {
+// Shaders run with denormal floats flushed to zero, inputs and results
+// (FTZ and DAZ), as llvmpipe runs them (it sets both in its threads) and
+// as most GPUs run fp32; GLSL 4.60 §4.7.1 allows it. The host's mode is
+// restored after the warp, whatever happens in it.
+struct FlushDenormals {
+#if defined(__SSE2__)
+    unsigned saved = _mm_getcsr();
+    FlushDenormals() {
+        _mm_setcsr(saved | 0x8040u);
+    }  // FTZ (bit 15), DAZ (bit 6)
+    ~FlushDenormals() {
+        _mm_setcsr(saved);
+    }
+#endif
+};
+}  // namespace
+
 void run(const Program& p, Warp& w) {
     if (w.regs.size() < size_t(p.num_regs) * w.width)
         fail("{}: warp not prepared for this program", p.name);
+    const FlushDenormals ftz;
     switch (w.width) {
         case 4:
             Exec<4>(p, w).run();

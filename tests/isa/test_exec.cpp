@@ -514,6 +514,35 @@ TEST(Builtins, FrexpAndLdexpAsGlslEs310Defines) {
 
 // ---- edge cases the specifications define ------------------------------------
 
+TEST(EdgeCases, DenormalsAreFlushedToZeroAsLlvmpipeRunsShaders) {
+    // GLSL 4.60 §4.7.1 lets denormalized values be flushed to zero; llvmpipe
+    // runs shaders so (FTZ and DAZ), and the interpreter does the same: a
+    // product below the smallest normal is a zero of its sign, and a
+    // denormal operand reads as zero. The inputs come from varyings, so that
+    // the compiler cannot fold them.
+    std::vector<std::pair<glm::uvec4, glm::uvec4>> in(
+        16, {glm::uvec4(std::bit_cast<uint32_t>(-0x1p-70f), std::bit_cast<uint32_t>(0x1p-70f),
+                        1u /* the smallest denormal */, std::bit_cast<uint32_t>(1.0f)),
+             glm::uvec4(0)});
+    check_bits(
+        "r = uvec2(floatBitsToUint(uintBitsToFloat(a.x) * uintBitsToFloat(a.y)),"
+        "          floatBitsToUint(uintBitsToFloat(a.z) * uintBitsToFloat(a.w)));",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{0x80000000u, 0u};
+        },
+        in);
+    // A normal result is untouched: 2^-60 * 2^-60 = 2^-120.
+    in.assign(16, {glm::uvec4(std::bit_cast<uint32_t>(0x1p-60f), std::bit_cast<uint32_t>(0x1p-60f),
+                              0u, 0u),
+                   glm::uvec4(0)});
+    check_bits(
+        "r = uvec2(floatBitsToUint(uintBitsToFloat(a.x) * uintBitsToFloat(a.y)), 0u);",
+        [](auto, auto) {
+            return std::array<uint32_t, 2>{std::bit_cast<uint32_t>(0x1p-120f), 0u};
+        },
+        in);
+}
+
 TEST(EdgeCases, NanAndInfinityThroughMinMaxClamp) {
     const float nan = std::numeric_limits<float>::quiet_NaN(),
                 inf = std::numeric_limits<float>::infinity();

@@ -43,7 +43,8 @@ stk=${STK:-/usr/games/supertuxkart}
 home=${STK_HOME:-/tmp/gpusim-stk-home}
 mkdir -p "$home/.config/supertuxkart/config-0.10"
 cp "$here/config.xml" "$home/.config/supertuxkart/config-0.10/config.xml"
-args=(-R "--track=$track" --numkarts=1 --laps=1 "--profile-time=$seconds" -s 320x240 -w
+# KARTS (default 1): more karts, more draws a frame (8: about 200).
+args=(-R "--track=$track" "--numkarts=${KARTS:-1}" --laps=1 "--profile-time=$seconds" -s 320x240 -w
       --disable-dynamic-lights --disable-ibl --shadows=0 --disable-particles
       --enable-texture-compression --anisotropic=0 --disable-light-shaft --disable-glow
       --disable-bloom --disable-ssao --disable-mlaa --disable-motion-blur)
