@@ -723,10 +723,10 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         }
         return false;
     };
-    // Uniforms of struct type that hold samplers, by name: their flattened
-    // samplers, and the first slot each takes once the first is reflected.
-    // The binding the IO mapper gave the variable is its SPIR-V Binding:
-    // the lowering finds the first slot by it.
+    // Uniforms of struct type or arrays of arrays that hold samplers, by
+    // name: their flattened samplers, which all take their slots when the
+    // first of them is reflected. The binding the IO mapper gave the
+    // variable is its SPIR-V Binding: the lowering finds the first slot by it.
     struct Aggregate {
         std::vector<std::pair<std::string, uint32_t>> leaves;
         int binding = -1;
@@ -791,10 +791,10 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
             u.sampler_slot = static_cast<int32_t>(iface.num_sampler_slots);
             if (auto su = sampler_units.find(u.name); su != sampler_units.end())
                 u.initial_unit = su->second;
-            // An array of arrays is reflected one inner array at a time
-            // under the variable's binding: the variable starts at the first.
-            iface.sampler_binding_slot.try_emplace(static_cast<uint32_t>(r.getBinding()),
-                                                   iface.num_sampler_slots);
+            // A sampler or an array of them: one reflected entry, whose
+            // binding is its variable's.
+            iface.sampler_binding_slot[static_cast<uint32_t>(r.getBinding())] =
+                iface.num_sampler_slots;
             iface.num_sampler_slots += u.array_size;
         } else {
             // Only the default block's members are loose uniforms.

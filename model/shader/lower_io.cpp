@@ -167,12 +167,14 @@ void Lowering::declare_variables() {
                 // named block, found by its name.
                 // An array of blocks (uniform B { ... } b[4]): its elements are
                 // the interface's blocks B[0], B[1], ..., consecutive.
+                // An array of arrays of blocks: B[0][0], B[0][1], ...
                 uint32_t type = var.pointee;
-                bool array = false;
-                while (m.type(type).op == spv::OpTypeArray) type = m.type(type).elem, array = true;
+                std::string first;
+                while (m.type(type).op == spv::OpTypeArray)
+                    type = m.type(type).elem, first += "[0]";
                 const std::string block = m.name(type);
                 if (block == kDefaultUniformBlock) break;
-                const auto index = iface.block_index(array ? block + "[0]" : block);
+                const auto index = iface.block_index(block + first);
                 if (!index)
                     unsupported(fmt::format(
                         "uniform block {} (set {}, binding {}), missing from the interface", block,

@@ -155,3 +155,40 @@ TEST(SamplerArrays, SamplersInStructsAndArraysOfArraysKeepTheirUnits) {
             }
     EXPECT_TRUE(s.stats().gl_errors.empty());
 }
+
+// An array of arrays of uniform blocks (GLSL 4.60 §4.3.9 with
+// ARB_arrays_of_arrays): its elements are blocks "B[i][j]" in row-major
+// order, at consecutive bindings from the array's (§4.4.5).
+TEST(SamplerArrays, ArraysOfArraysOfBlocksAreRowMajorBlocks) {
+    test::GlScene s(8, 8, 0, true);  // desktop GL: ES has no arrays of arrays of blocks
+    s.float_target();
+    const uint32_t p = s.program(
+        "#version 450 core\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+        "#version 450 core\n"
+        "layout(std140, binding = 2) uniform Colors { vec4 c; } arr[2][2];\n"
+        "uniform int i, j;\nout vec4 o;\nvoid main() { o = arr[i][j].c; }\n",
+        {{"pos", 0}});
+    // Buffers 20..23 at binding points 2..5, holding 1, 2, 3, 4 in red.
+    for (uint32_t k = 0; k < 4; ++k) {
+        std::vector<uint8_t> bytes(16, 0);
+        const float c[4] = {float(k + 1), 0, 0, 1};
+        std::memcpy(bytes.data(), c, 16);
+        s.call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(20 + k))});
+        s.call("glBindBuffer", {Calls::u(GL_UNIFORM_BUFFER), Calls::u(20 + k)});
+        s.call("glBufferData", {Calls::u(GL_UNIFORM_BUFFER), Calls::i(16), Calls::blob(bytes),
+                                Calls::u(GL_STATIC_DRAW)});
+        s.call("glBindBufferBase",
+               {Calls::u(GL_UNIFORM_BUFFER), Calls::u(2 + k), Calls::u(20 + k)});
+    }
+    s.call("glGetUniformLocation", {Calls::u(p), Calls::s("i")}, Calls::i(5));
+    s.call("glGetUniformLocation", {Calls::u(p), Calls::s("j")}, Calls::i(6));
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+            s.call("glUniform1i", {Calls::i(5), Calls::i(a)});
+            s.call("glUniform1i", {Calls::i(6), Calls::i(b)});
+            s.draw_arrays(GL_TRIANGLES, 0, 6);
+            EXPECT_EQ(s.pixel(3, 4)[0], float(2 * a + b + 1)) << "arr[" << a << "][" << b << "]";
+        }
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}

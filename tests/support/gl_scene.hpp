@@ -19,10 +19,11 @@ namespace gpusim::test {
 
 class GlScene {
   public:
-    // A w x h window; with window_samples, of a config chosen for EGL_SAMPLES.
-    explicit GlScene(uint32_t w = 64, uint32_t h = 64, int window_samples = 0)
+    // A w x h window; with window_samples, of a config chosen for EGL_SAMPLES;
+    // an OpenGL ES context, or with `desktop` an OpenGL one.
+    explicit GlScene(uint32_t w = 64, uint32_t h = 64, int window_samples = 0, bool desktop = false)
         : w_(w), h_(h), gpu_(func::PipelineConfig{}, &frames_), tee_{gpu_, targets_}, drv_(tee_) {
-        call("eglBindAPI", {Calls::u(EGL_OPENGL_ES_API)}, Calls::u(1));
+        call("eglBindAPI", {Calls::u(desktop ? EGL_OPENGL_API : EGL_OPENGL_ES_API)}, Calls::u(1));
         if (window_samples)
             call("eglChooseConfig",
                  {Calls::ptr(1),
