@@ -95,6 +95,7 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
     jf["draws"] = std::move(draws);
     // The queries that ended in the frame, and the program's readbacks.
     json queries = json::array();
+    json readbacks = json::array();
     for (size_t i = f.first_query; with_draws && i < f.first_query + f.num_queries; ++i) {
         const func::QueryRecord& q = gpu.queries()[i];
         const char* name = gcs::query_target_name(q.target);
@@ -127,14 +128,14 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
         }
         queries.push_back(std::move(jq));
     }
+    for (size_t i = 0; with_draws && i < f.readbacks.size(); ++i) {
+        const func::QueryReadback& r = f.readbacks[i];
+        readbacks.push_back({{"call", r.call_no},
+                             {"id", r.id},
+                             {"captured", r.captured},
+                             {"query", r.query >= 0 ? json(r.query) : json(nullptr)}});
+    }
     jf["queries"] = std::move(queries);
-    json readbacks = json::array();
-    for (const func::QueryReadback& r : f.readbacks)
-        if (with_draws)
-            readbacks.push_back({{"call", r.call_no},
-                                 {"id", r.id},
-                                 {"captured", r.captured},
-                                 {"query", r.query >= 0 ? json(r.query) : json(nullptr)}});
     jf["query_readbacks"] = std::move(readbacks);
     return jf;
 }

@@ -14,18 +14,9 @@ namespace {
 using gcs::QueryPkt;
 using gcs::QueryTarget;
 
+// A target glBeginQuery takes: any but GL_TIMESTAMP, which only glQueryCounter does.
 bool begin_target(uint32_t t) {
-    switch (QueryTarget(t)) {
-        case QueryTarget::SamplesPassed:
-        case QueryTarget::AnySamplesPassed:
-        case QueryTarget::AnySamplesPassedConservative:
-        case QueryTarget::PrimitivesGenerated:
-        case QueryTarget::TimeElapsed:
-            return true;
-        case QueryTarget::Timestamp:
-            return false;
-    }
-    return false;
+    return gcs::query_target_name(t) && QueryTarget(t) != QueryTarget::Timestamp;
 }
 
 constexpr uint32_t kTransformFeedbackPrimitivesWritten = 0x8C88;

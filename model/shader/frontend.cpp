@@ -348,7 +348,7 @@ void sampler_leaves(const glslang::TType& type, const std::string& name,
 }
 
 // Structs (not blocks) or arrays of arrays: reflected piece by piece.
-bool holds_struct(const glslang::TType& type) {
+bool reflected_in_pieces(const glslang::TType& type) {
     return (type.isStruct() && type.getBasicType() != glslang::EbtBlock) ||
            (type.isArray() && type.getArraySizes()->getNumDims() > 1);
 }
@@ -736,7 +736,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         for_each_declared(
             program.getIntermediate(language(w.src->stage)), [&](glslang::TIntermSymbol* sym) {
                 const glslang::TType& t = sym->getType();
-                if (t.getQualifier().storage != glslang::EvqUniform || !holds_struct(t)) return;
+                if (t.getQualifier().storage != glslang::EvqUniform || !reflected_in_pieces(t))
+                    return;
                 Aggregate a;
                 sampler_leaves(t, app_name(sym->getName().c_str(), renamed), a.leaves);
                 a.binding =

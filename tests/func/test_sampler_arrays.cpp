@@ -26,6 +26,17 @@ void solid_texture(test::GlScene& s, uint32_t name, uint32_t unit, std::vector<u
            {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::u(GL_NEAREST)});
 }
 
+// Buffer `name` holding one vec4, bound to uniform buffer binding point `binding`.
+void vec4_block(test::GlScene& s, uint32_t name, uint32_t binding, const float (&c)[4]) {
+    std::vector<uint8_t> bytes(16, 0);
+    std::memcpy(bytes.data(), c, 16);
+    s.call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(name))});
+    s.call("glBindBuffer", {Calls::u(GL_UNIFORM_BUFFER), Calls::u(name)});
+    s.call("glBufferData", {Calls::u(GL_UNIFORM_BUFFER), Calls::i(16), Calls::blob(bytes),
+                            Calls::u(GL_STATIC_DRAW)});
+    s.call("glBindBufferBase", {Calls::u(GL_UNIFORM_BUFFER), Calls::u(binding), Calls::u(name)});
+}
+
 }  // namespace
 
 TEST(SamplerArrays, ARunTimeIndexReadsItsElementsUnit) {
@@ -70,15 +81,8 @@ TEST(SamplerArrays, UniformBlockArraysChooseTheirElementsBuffer) {
         {{"pos", 0}});
     // Buffers 20, 21, 22 at binding points 2, 3, 4: red, green, blue.
     for (uint32_t k = 0; k < 3; ++k) {
-        std::vector<uint8_t> bytes(16, 0);
         const float c[4] = {k == 0 ? 1.0f : 0.0f, k == 1 ? 1.0f : 0.0f, k == 2 ? 1.0f : 0.0f, 1};
-        std::memcpy(bytes.data(), c, 16);
-        s.call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(20 + k))});
-        s.call("glBindBuffer", {Calls::u(GL_UNIFORM_BUFFER), Calls::u(20 + k)});
-        s.call("glBufferData", {Calls::u(GL_UNIFORM_BUFFER), Calls::i(16), Calls::blob(bytes),
-                                Calls::u(GL_STATIC_DRAW)});
-        s.call("glBindBufferBase",
-               {Calls::u(GL_UNIFORM_BUFFER), Calls::u(2 + k), Calls::u(20 + k)});
+        vec4_block(s, 20 + k, 2 + k, c);
     }
     s.call("glGetUniformLocation", {Calls::u(p), Calls::s("which")}, Calls::i(5));
     s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
@@ -170,15 +174,8 @@ TEST(SamplerArrays, ArraysOfArraysOfBlocksAreRowMajorBlocks) {
         {{"pos", 0}});
     // Buffers 20..23 at binding points 2..5, holding 1, 2, 3, 4 in red.
     for (uint32_t k = 0; k < 4; ++k) {
-        std::vector<uint8_t> bytes(16, 0);
         const float c[4] = {float(k + 1), 0, 0, 1};
-        std::memcpy(bytes.data(), c, 16);
-        s.call("glGenBuffers", {Calls::i(1), Calls::arr(Calls::u(20 + k))});
-        s.call("glBindBuffer", {Calls::u(GL_UNIFORM_BUFFER), Calls::u(20 + k)});
-        s.call("glBufferData", {Calls::u(GL_UNIFORM_BUFFER), Calls::i(16), Calls::blob(bytes),
-                                Calls::u(GL_STATIC_DRAW)});
-        s.call("glBindBufferBase",
-               {Calls::u(GL_UNIFORM_BUFFER), Calls::u(2 + k), Calls::u(20 + k)});
+        vec4_block(s, 20 + k, 2 + k, c);
     }
     s.call("glGetUniformLocation", {Calls::u(p), Calls::s("i")}, Calls::i(5));
     s.call("glGetUniformLocation", {Calls::u(p), Calls::s("j")}, Calls::i(6));

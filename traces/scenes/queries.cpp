@@ -55,24 +55,13 @@ static const char* kHeavy =
     "    color = vec4(tint.rgb * (0.5 + 0.01 * a), 1.0);\n"
     "}\n";
 
-static GLuint program(const char* fs) {
-    GLuint p = glCreateProgram();
-    glAttachShader(p, scene::shader(GL_VERTEX_SHADER, kVs));
-    glAttachShader(p, scene::shader(GL_FRAGMENT_SHADER, fs));
-    glLinkProgram(p);
-    GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) die("program did not link");
-    return p;
-}
-
 int main(int argc, char** argv) {
     scene::program_name = "queries";
     const int frames = argc > 1 ? atoi(argv[1]) : 4;
     const int width = argc > 3 ? atoi(argv[2]) : 160, height = argc > 3 ? atoi(argv[3]) : 120;
     const scene::Window window = scene::egl_window(width, height, true, 4, 5, 24);
 
-    const GLuint flat = program(kFlat), heavy = program(kHeavy);
+    const GLuint flat = scene::program(kVs, kFlat), heavy = scene::program(kVs, kHeavy);
 
     /* A unit quad (4 vertices, a strip) then a fan of 24 triangles round the origin. */
     GLfloat v[8 + 2 * 26];
