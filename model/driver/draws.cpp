@@ -4,6 +4,7 @@
 #include "driver/driver.hpp"
 
 #include <algorithm>
+#include <span>
 
 #include "common/error.hpp"
 #include "gcs/registers.hpp"
@@ -12,6 +13,9 @@
 namespace gpusim::driver {
 
 namespace {
+
+// Desktop GL 4.0's (glcorearb.h); ES 3.2 has no default levels.
+constexpr uint32_t kPatchDefaultInnerLevel = 0x8E73, kPatchDefaultOuterLevel = 0x8E74;
 
 uint64_t primitives_for(uint32_t mode, uint64_t n) {
     switch (mode) {
@@ -47,10 +51,29 @@ void Driver::gl_patch_parameter(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     if (g.u(0) != GL_PATCH_VERTICES)
-        return g.unsupported(fmt::format("patch parameter 0x{:x}", g.u(0)));
+        return g.gl_error(fmt::format("glPatchParameteri of 0x{:x}", g.u(0)));
     if (g.i(1) <= 0 || g.i(1) > int64_t(isa::kPatchMaxVertices))
         return g.gl_error("GL_PATCH_VERTICES out of range");
     c->patch_vertices = g.u(1);
+}
+
+void Driver::gl_patch_parameter_fv(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    // GL 4.6 §10.1.15: the levels a patch takes when no tessellation control
+    // shader is active, four outer and two inner.
+    const uint32_t pname = g.u(0);
+    std::span<float> to;
+    if (pname == kPatchDefaultOuterLevel)
+        to = c->patch_default_outer;
+    else if (pname == kPatchDefaultInnerLevel)
+        to = c->patch_default_inner;
+    else
+        return g.gl_error(fmt::format("glPatchParameterfv of 0x{:x}", pname));
+    const trace::Value& values = g.v(1);
+    const size_t have = values.kind() == trace::Value::Kind::Array ? values.elems().size() : 0;
+    if (have < to.size()) g.bad(fmt::format("{} levels where {} are needed", have, to.size()));
+    for (size_t k = 0; k < to.size(); ++k) to[k] = float(values.elems()[k].to_double());
 }
 
 void Driver::flush_registers(const gcs::RegisterFile& want) {
@@ -147,6 +170,10 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
         }
         want[REG_ATTRIB_ENABLE_MASK] = mask;
         want[REG_PATCH_VERTICES] = c.patch_vertices;
+        for (uint32_t k = 0; k < 4; ++k)
+            want[REG_PATCH_DEFAULT_OUTER + k] = f32_bits(c.patch_default_outer[k]);
+        for (uint32_t k = 0; k < 2; ++k)
+            want[REG_PATCH_DEFAULT_INNER + k] = f32_bits(c.patch_default_inner[k]);
         for (uint32_t b = 0; b < kMaxUniformBlocks; ++b) {
             uint64_t addr = 0, size = 0;
             if (b < linked->block_bindings.size()) {
@@ -440,6 +467,7 @@ void Driver::register_draws() {
     h["glDrawArraysInstanced"] = &Driver::gl_draw_arrays;
     h["glDrawElementsInstanced"] = &Driver::gl_draw_elements;
     h["glPatchParameteri"] = &Driver::gl_patch_parameter;
+    h["glPatchParameterfv"] = &Driver::gl_patch_parameter_fv;
 }
 
 }  // namespace gpusim::driver

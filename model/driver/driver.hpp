@@ -297,6 +297,7 @@ class Driver {
     // ---- Draws and clears (draws.cpp) ----
     void register_draws();
     void gl_patch_parameter(GlCall& g);
+    void gl_patch_parameter_fv(GlCall& g);
     void flush_registers(const gcs::RegisterFile& want);
     bool prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uint32_t max_vertex);
     void bind_textures(GlCall& g, Context& c, const Linked& l);

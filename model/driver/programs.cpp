@@ -238,11 +238,21 @@ void Driver::gl_link_program(GlCall& g) {
     }
     const bool tcs = lp.stage(shader::Stage::TessControl) != nullptr;
     const bool tes = lp.stage(shader::Stage::TessEval) != nullptr;
-    if (tcs != tes)
+    // Desktop GL lets a program tessellate without a control shader: the
+    // input patch goes to the primitive generator as it is, at the default
+    // levels (GL 4.6 §11.2.2). ES 3.2 §7.3 makes that a link error. A
+    // control shader without an evaluation shader is not modelled.
+    if (tcs && !tes)
         g.bad(
-            "a program with only one of the tessellation control and evaluation shaders is not "
-            "supported");
-    linked->tessellated = tcs && tes;
+            "a program with a tessellation control shader and no tessellation evaluation "
+            "shader is not supported");
+    if (tes && !tcs && dialect(g) == shader::Dialect::ES) {
+        p->linked.reset();  // GL 4.6 §7.3: a failed link leaves no executable
+        return g.gl_error(
+            "a tessellation evaluation shader without a tessellation control shader does not "
+            "link in OpenGL ES (ES 3.2 §7.3)");
+    }
+    linked->tessellated = tes;
     p->linked = linked;
     pkt.id = linked->gpu_id;
     pkt.dialect = static_cast<uint8_t>(dialect(g));

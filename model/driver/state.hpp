@@ -252,6 +252,8 @@ struct Context {
     std::array<UniformBinding, kMaxUniformBufferBindings> uniform_bindings{};
     std::array<uint32_t, kMaxTextureUnits> sampler_objects{};
     uint32_t patch_vertices = 3;
+    std::array<float, 4> patch_default_outer{1, 1, 1, 1};
+    std::array<float, 2> patch_default_inner{1, 1};
     bool default_draw_none = false;  // the default framebuffer's glDrawBuffer(GL_NONE)
     // Query objects (not shared, §5.1): each name's target (0 until first
     // used), and the active query of each target.

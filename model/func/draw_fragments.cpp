@@ -111,13 +111,29 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     const isa::IoVar* helper = fs.input(isa::Builtin::HelperInvocation);
     const isa::IoVar* primitive_id = fs.input(isa::Builtin::PrimitiveId);
     const isa::IoVar* depth_out = fs.output(isa::Builtin::FragDepth);
-    const isa::IoVar* color_out = nullptr;
-    std::array<const isa::IoVar*, kMaxColorTargets> target_out{};
+    // Each colour target's channels: the register that holds it, or none
+    // (0, alpha 1). Outputs with component qualifiers share a location
+    // (GLSL 4.60 §4.4.2); an output array (out vec4 c[3]) has its elements
+    // in consecutive registers.
+    constexpr uint32_t kNoReg = UINT32_MAX;
+    std::array<std::array<uint32_t, 4>, kMaxColorTargets> target_reg;
+    for (auto& t : target_reg) t.fill(kNoReg);
+    std::array<bool, kMaxColorTargets> target_written{};
     for (const auto& o : fs.outputs)
         if (o.builtin == isa::Builtin::None)
-            for (uint32_t k = 0; k < o.locations; ++k)
-                if (o.location + k < kMaxColorTargets) target_out[o.location + k] = &o;
-    color_out = target_out[0];
+            for (uint32_t k = 0; k < o.locations; ++k) {
+                if (o.location + k >= kMaxColorTargets) continue;
+                target_written[o.location + k] = true;
+                for (uint32_t ch = 0; ch < o.components && o.component + ch < 4; ++ch)
+                    target_reg[o.location + k][o.component + ch] = o.regs[k * o.components + ch];
+            }
+    auto target_colour = [&](uint32_t t, uint32_t lane) {
+        RGBA col{0, 0, 0, 1};
+        for (uint32_t ch = 0; ch < 4; ++ch)
+            if (target_reg[t][ch] != kNoReg)
+                col[ch] = std::bit_cast<float>(fwarp_.reg(target_reg[t][ch])[lane]);
+        return col;
+    };
 
     bool centroid = false;  // an input interpolated at the centroid
     for (const auto& in : fs.inputs) centroid |= (in.interp & isa::kInterpCentroid) != 0;
@@ -209,28 +225,16 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
         auto& mc = fw.more_color[t - 1];
         mc.clear();
-        const isa::IoVar* o = target_out[t];
-        if (!o || !rop_.has_target(t)) continue;
-        // An output array (out vec4 c[3]) has its elements in consecutive registers.
-        const uint32_t first = (t - o->location) * o->components;
+        if (!target_written[t] || !rop_.has_target(t)) continue;
         mc.assign(n, {});
         for (size_t k = 0; k < n; ++k)
-            for (uint32_t px = 0; px < 4; ++px) {
-                RGBA col{0, 0, 0, 1};
-                for (uint32_t ch = 0; ch < o->components && ch < 4; ++ch)
-                    col[ch] =
-                        std::bit_cast<float>(w.reg(o->regs[first + ch])[uint32_t(k) * 4 + px]);
-                mc[k][px] = col;
-            }
+            for (uint32_t px = 0; px < 4; ++px) mc[k][px] = target_colour(t, uint32_t(k) * 4 + px);
     }
     fw.killed = w.killed;
     for (size_t k = 0; k < n; ++k) {
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
-            RGBA col{0, 0, 0, 1};
-            if (color_out)
-                for (size_t ch = 0; ch < color_out->regs.size() && ch < 4; ++ch)
-                    col[ch] = std::bit_cast<float>(w.reg(color_out->regs[ch])[l]);
+            const RGBA col = target_written[0] ? target_colour(0, l) : RGBA{0, 0, 0, 1};
             // Covered pixels only (helpers' results are unused).
             if ((fw.quads[k].cover >> px & 1) && (std::isnan(col[0]) || std::isnan(col[1]) ||
                                                   std::isnan(col[2]) || std::isnan(col[3])))

@@ -173,7 +173,7 @@ void DrawRun::store_rows(const isa::Program& p, const isa::Warp& w,
             } else if (out.builtin == isa::Builtin::None) {
                 for (uint32_t k = 0; k < out.locations; ++k)
                     for (uint32_t comp = 0; comp < out.components; ++comp) {
-                        const uint32_t slot = (out.location + k) * 4 + comp;
+                        const uint32_t slot = (out.location + k) * 4 + out.component + comp;
                         if (slot < isa::kPatchUserLocations * 4)
                             row[slot] = w.reg(out.regs[k * out.components + comp])[l];
                     }
@@ -202,7 +202,7 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
     const size_t first = wi * geom_prims_per_warp_,
                  last = std::min(geom_in_.size(), first + geom_prims_per_warp_);
     const size_t n = last - first, lanes = n * inv;
-    const std::vector<uint32_t>& rows = tcs_ ? tes_rows_ : vs_out_;
+    const std::vector<uint32_t>& rows = tes_ ? tes_rows_ : vs_out_;
     Counters& c = rec_.counters;
     isa::Warp& w = gwarp_;
     begin_warp(w, lanes, false, trace);
@@ -310,7 +310,7 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
                     float* attr = store.attr(id);
                     for (uint32_t k = 0; k < out.locations; ++k)
                         for (uint32_t comp = 0; comp < out.components; ++comp)
-                            attr[(out.location + k) * 4 + comp] =
+                            attr[(out.location + k) * 4 + out.component + comp] =
                                 std::bit_cast<float>(val[k * out.components + comp]);
                 }
             }

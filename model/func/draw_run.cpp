@@ -222,10 +222,12 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     if (!vs_ || !fs_)
         fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no,
              regs[REG_PROGRAM]);
-    if (!tcs_ != !tes_)
-        fail("draw at call {}: program {} has only one of the two tessellation shaders", d.call_no,
-             regs[REG_PROGRAM]);
-    if ((d.mode == GL_PATCHES) != (tcs_ != nullptr))
+    if (tcs_ && !tes_)
+        fail(
+            "draw at call {}: program {} has a tessellation control shader and no evaluation "
+            "shader",
+            d.call_no, regs[REG_PROGRAM]);
+    if ((d.mode == GL_PATCHES) != (tes_ != nullptr))
         fail(
             "draw at call {}: {} (GL 4.6 §10.1.15: patches are drawn by programs with tessellation "
             "shaders, and "
@@ -235,7 +237,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
                                  : "a program with tessellation shaders drawing other primitives");
     last_geometry_ = gs_ ? gs_ : tes_ ? tes_ : vs_;
     if (gs_) {
-        check_geometry_input(*gs_, d.mode, tcs_ != nullptr, tes_, d.call_no);
+        check_geometry_input(*gs_, d.mode, tes_ != nullptr, tes_, d.call_no);
         setup_geometry();
     }
 
@@ -245,17 +247,29 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     }
     vwarp_.prepare(*vs_, g_.cfg_.warp_width);
     fwarp_.prepare(*fs_, g_.cfg_.warp_width);
-    if (tcs_) {
-        cwarp_.prepare(*tcs_, g_.cfg_.warp_width);
+    if (tes_) {
         ewarp_.prepare(*tes_, g_.cfg_.warp_width);
         patch_vertices_ = regs[REG_PATCH_VERTICES];
         if (patch_vertices_ == 0 || patch_vertices_ > isa::kPatchMaxVertices)
             fail("draw at call {}: {} vertices per patch (1 to {})", d.call_no, patch_vertices_,
                  isa::kPatchMaxVertices);
-        if (tcs_->tess_output_vertices > g_.cfg_.warp_width)
-            fail("draw at call {}: an output patch of {} vertices does not fit a warp of {} lanes",
-                 d.call_no, tcs_->tess_output_vertices, g_.cfg_.warp_width);
-        patches_per_warp_ = g_.cfg_.warp_width / tcs_->tess_output_vertices;
+        if (tcs_) {
+            cwarp_.prepare(*tcs_, g_.cfg_.warp_width);
+            if (tcs_->tess_output_vertices > g_.cfg_.warp_width)
+                fail(
+                    "draw at call {}: an output patch of {} vertices does not fit a warp of {} "
+                    "lanes",
+                    d.call_no, tcs_->tess_output_vertices, g_.cfg_.warp_width);
+            patches_per_warp_ = g_.cfg_.warp_width / tcs_->tess_output_vertices;
+        } else {
+            // No control shader: the tessellator takes the input patches as
+            // they are, as many at a time as a control warp would hold.
+            patches_per_warp_ = std::max<uint32_t>(1, g_.cfg_.warp_width / patch_vertices_);
+            for (uint32_t k = 0; k < 4; ++k)
+                default_outer_[k] = bits_f32(regs[REG_PATCH_DEFAULT_OUTER + k]);
+            for (uint32_t k = 0; k < 2; ++k)
+                default_inner_[k] = bits_f32(regs[REG_PATCH_DEFAULT_INNER + k]);
+        }
         tess_.domain = tes_->tess_domain == isa::TessDomain::Quads      ? TessDomain::Quads
                        : tes_->tess_domain == isa::TessDomain::Isolines ? TessDomain::Isolines
                                                                         : TessDomain::Triangles;
@@ -362,7 +376,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
             }
             // Tessellated draws keep vertex shader outputs for the control
             // shader; the vertex store gets the evaluation shader's.
-            const uint32_t id = tcs_ || gs_ ? vs_count_++ : vstore_.add();
+            const uint32_t id = tes_ || gs_ ? vs_count_++ : vstore_.add();
             refs[i] = id;
             batch.lanes.emplace_back(idx, id);
             batch.max_id = id;
@@ -382,8 +396,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         }
         if (!batch.lanes.empty()) batches_.push_back(std::move(batch));
         // Primitive assembly, split at restart indices.
-        const size_t before = tcs_ ? patches_.size() : prims_in_.size();
-        if (tcs_) {
+        const size_t before = tes_ ? patches_.size() : prims_in_.size();
+        if (tes_) {
             // Patches of patch_vertices_ vertices; a partial one at the end is
             // ignored (GL 4.6 §10.1.15).
             for (uint32_t pnum = 0; (pnum + 1) * patch_vertices_ <= d.count; ++pnum) {
@@ -431,9 +445,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         c.ia_primitives += prims_in_.size() - before + geom_in_.size() - geom_before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
-    if (tcs_ || gs_) vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
+    if (tes_ || gs_) vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
     if (gs_) geom_prims_.resize(num_geometry_warps());
-    if (tcs_) {
+    if (tes_) {
         control_warps_ = (patches_.size() + patches_per_warp_ - 1) / patches_per_warp_;
         patch_out_.resize(patches_.size());
     }
@@ -521,7 +535,7 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
                 float* attr = store.attr(id);
                 for (uint32_t k = 0; k < out.locations; ++k)
                     for (uint32_t comp = 0; comp < out.components; ++comp)
-                        attr[(out.location + k) * 4 + comp] =
+                        attr[(out.location + k) * 4 + out.component + comp] =
                             std::bit_cast<float>(w.reg(out.regs[k * out.components + comp])[l]);
             }
         }
@@ -569,7 +583,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
                 fetch_attribute(in.location + k, batch.lanes[l].first, batch.instance, v,
                                 in.is_integer);
                 for (uint32_t comp = 0; comp < in.components; ++comp)
-                    w.reg(in.regs[k * in.components + comp])[l] = v[comp];
+                    w.reg(in.regs[k * in.components + comp])[l] = v[in.component + comp];
             }
         }
     }
@@ -581,7 +595,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
     ++c.vs_warps;
     c.vs_invocations += batch.lanes.size();
     g_.account_shader(w.stats, true, c);
-    if (!tcs_ && !gs_) {
+    if (!tes_ && !gs_) {
         store_outputs(vs, w, batch.lanes);
         return;
     }
@@ -617,7 +631,10 @@ size_t DrawRun::primitive(size_t k) {
                     raster_.line(t[size_t(e)], t[size_t((e + 1) % 3)], line_width_, p.provoking,
                                  prims_, fresh);
             } else if (polygon_mode_ == kPolygonPoint) {
-                for (const auto& v : t) raster_.point(v, point_size(v.id), prims_, fresh);
+                // Flat inputs are the triangle's provoking vertex's (GL 4.6
+                // §14.6.4: the mode changes rasterization only).
+                for (const auto& v : t)
+                    raster_.point(v, point_size(v.id), prims_, fresh, p.provoking);
             } else {
                 raster_.triangle(t, front, p.provoking, prims_, fresh);
             }

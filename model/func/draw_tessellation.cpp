@@ -31,6 +31,7 @@ uint32_t DrawRun::control_warp_needs(size_t w) const {
 }
 
 void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
+    if (!tcs_) return pass_patches(wi);
     const isa::Program& tcs = *tcs_;
     const uint32_t ov = tcs.tess_output_vertices;
     const size_t first = wi * patches_per_warp_,
@@ -85,10 +86,32 @@ void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
     c.tcs_instructions += w.stats.warp_instructions.total();
 }
 
+void DrawRun::pass_patches(size_t wi) {
+    // With no tessellation control shader (desktop GL), the input patch
+    // goes to the primitive generator as it is, at the default levels of
+    // glPatchParameterfv (GL 4.6 §10.1.15, §11.2.2); the evaluation shader
+    // reads its vertices, and gl_TessLevelOuter/Inner read those levels.
+    const size_t first = wi * patches_per_warp_,
+                 last = std::min(patches_.size(), first + patches_per_warp_);
+    for (size_t p = first; p < last; ++p) {
+        const Patch& pt = patches_[p];
+        std::vector<uint32_t>& out = patch_out_[p];
+        out.assign(isa::kPatchDwords, 0);
+        for (uint32_t k = 0; k < patch_vertices_; ++k)
+            std::copy_n(
+                vs_out_.data() + size_t(patch_refs_[pt.first + k]) * isa::kPatchVertexDwords,
+                isa::kPatchVertexDwords, out.data() + size_t(k) * isa::kPatchVertexDwords);
+        for (uint32_t k = 0; k < 4; ++k)
+            out[isa::kPatchTessOuterSlot + k] = std::bit_cast<uint32_t>(default_outer_[k]);
+        for (uint32_t k = 0; k < 2; ++k)
+            out[isa::kPatchTessInnerSlot + k] = std::bit_cast<uint32_t>(default_inner_[k]);
+    }
+}
+
 DrawRun::TessWork DrawRun::tessellate(size_t pi) {
     Counters& c = rec_.counters;
     const std::vector<uint32_t>& out = patch_out_.at(pi);
-    if (out.empty()) fail("internal error: patch {} tessellated before its control shader ran", pi);
+    if (out.empty()) fail("internal error: patch {} tessellated before its control stage ran", pi);
     TessParams tp = tess_;
     for (int k = 0; k < 4; ++k)
         tp.outer[k] = std::bit_cast<float>(out[isa::kPatchTessOuterSlot + uint32_t(k)]);
@@ -178,7 +201,8 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
                     w.reg(in.regs.at(0))[l] = patches_[patch].primitive_id;
                     break;
                 case isa::Builtin::PatchVertices:
-                    w.reg(in.regs.at(0))[l] = tcs_->tess_output_vertices;
+                    // The control shader's output patch, or the input patch.
+                    w.reg(in.regs.at(0))[l] = tcs_ ? tcs_->tess_output_vertices : patch_vertices_;
                     break;
                 default:
                     fail("{}: input {} is not available to a tessellation evaluation shader",

@@ -163,7 +163,10 @@ class DrawRun {
     // vertex); the tessellator, patch by patch in order; and evaluation
     // batches of domain points. The primitives above are the tessellator's,
     // growing as patches are tessellated.
-    bool tessellated() const { return tcs_ != nullptr; }
+    bool tessellated() const { return tes_ != nullptr; }
+    // Without one (desktop GL), "control warps" are groups of input patches
+    // the tessellator takes as they are (shade_control copies them).
+    bool has_control_shader() const { return tcs_ != nullptr; }
     size_t num_patches() const { return patches_.size(); }
     size_t num_control_warps() const { return control_warps_; }
     size_t control_warp_of(size_t patch) const { return patch / patches_per_warp_; }
@@ -247,6 +250,8 @@ class DrawRun {
                     std::vector<uint32_t>& rows);
     void setup_geometry();
     void note_memory(const std::vector<uint32_t>& indices, uint32_t restart);
+    // Control "warp" w's patches when there is no control shader.
+    void pass_patches(size_t w);
     // fn(address, bytes, stride, divisor) of each vertex array the vertex
     // shader reads (enabled attributes at its input locations).
     template <typename Fn>
@@ -305,6 +310,9 @@ class DrawRun {
     VertexBatch open_domain_;
     std::vector<TessCoord> domain_coord_;  // by vertex store id (domain points only)
     TessParams tess_;
+    // The default levels, for patches no control shader writes.
+    std::array<float, 4> default_outer_{};
+    std::array<float, 2> default_inner_{};
     isa::Warp cwarp_, ewarp_;
     Viewport vp_;
     // Samples per pixel of the render targets, and their slots' grid.

@@ -42,7 +42,7 @@ void Rasterizer::line(const WindowVertex& a, const WindowVertex& b, float width,
 }
 
 void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims,
-                       std::vector<Quad>& quads) {
+                       std::vector<Quad>& quads, uint32_t provoking) {
     const float h = std::max(size, 1.0f) * 0.5f;
     auto at = [&](float x, float y) {
         WindowVertex w = v;
@@ -52,7 +52,7 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
     };
     RasterPrim base;
     base.front = true;
-    base.provoking = v.id;
+    base.provoking = provoking == UINT32_MAX ? v.id : provoking;
     base.is_point = true;
     base.px = v.x;
     base.py = v.y;

@@ -73,8 +73,10 @@ class Rasterizer {
                   std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
     void line(const WindowVertex& a, const WindowVertex& b, float width, uint32_t provoking,
               std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
+    // Flat inputs come from `provoking` (a triangle's, in polygon mode
+    // GL_POINT), or else the point's own vertex.
     void point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims,
-               std::vector<Quad>& quads);
+               std::vector<Quad>& quads, uint32_t provoking = UINT32_MAX);
 
     const RasterStats& stats() const { return stats_; }
     void reset_stats() { stats_ = {}; }

@@ -51,6 +51,14 @@ const std::vector<RegInfo>& table() {
         v.push_back({"POLYGON_MODE", 0,
                      "glPolygonMode: GL_LINE (0x1B01) or GL_POINT (0x1B00) rasterizes each "
                      "triangle's edges or vertices after culling; 0 fills (GL 4.6 §14.6.4)"});
+        for (int k = 0; k < 4; ++k)
+            v.push_back({"PATCH_DEFAULT_OUTER" + std::to_string(k), 0x3f800000u,
+                         "glPatchParameterfv(GL_PATCH_DEFAULT_OUTER_LEVEL) (f32): an outer "
+                         "tessellation level when no control shader runs"});
+        for (int k = 0; k < 2; ++k)
+            v.push_back({"PATCH_DEFAULT_INNER" + std::to_string(k), 0x3f800000u,
+                         "glPatchParameterfv(GL_PATCH_DEFAULT_INNER_LEVEL) (f32): an inner "
+                         "tessellation level when no control shader runs"});
         return v;
     }();
     return t;

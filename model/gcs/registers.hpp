@@ -133,7 +133,11 @@ inline constexpr uint32_t REG_RASTER_BOTTOM_LEFT = REG_CLIP_DISTANCE_ENABLE + 1;
 inline constexpr uint32_t REG_PROVOKING_FIRST = REG_RASTER_BOTTOM_LEFT + 1;
 // glPolygonMode: GL_LINE or GL_POINT (0: fill) for triangles (GL 4.6 §14.6.4).
 inline constexpr uint32_t REG_POLYGON_MODE = REG_PROVOKING_FIRST + 1;
-inline constexpr uint32_t kNumRegs = REG_POLYGON_MODE + 1;
+// glPatchParameterfv's default tessellation levels (f32), four outer then
+// two inner: a patch's levels when no control shader runs (GL 4.6 §11.2.2).
+inline constexpr uint32_t REG_PATCH_DEFAULT_OUTER = REG_POLYGON_MODE + 1;
+inline constexpr uint32_t REG_PATCH_DEFAULT_INNER = REG_PATCH_DEFAULT_OUTER + 4;
+inline constexpr uint32_t kNumRegs = REG_PATCH_DEFAULT_INNER + 2;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

@@ -271,9 +271,10 @@ struct GeometryOut {
 // input primitive's vertices). Every patch vertex has kPatchVertexDwords
 // dwords, one per (location * 4 + component) of locations 0 .. 31; then
 // gl_ClipDistance[0..7] (locations 32 and 33), gl_PointSize (34) and
-// gl_Position (35). Per-patch values follow the kPatchMaxVertices vertices,
-// in the same layout, with gl_TessLevelOuter[0..3] at location 32 and
-// gl_TessLevelInner[0..1] at location 33.
+// gl_Position (35). Per-patch values follow the kPatchMaxVertices vertices:
+// locations 0 .. 63 (a program's per-patch outputs take locations after its
+// per-vertex ones, and GL_MAX_TESS_PATCH_COMPONENTS is at least 120), then
+// gl_TessLevelOuter[0..3] and gl_TessLevelInner[0..1].
 inline constexpr uint32_t kPatchVertexDwords = 160;
 inline constexpr uint32_t kPatchMaxVertices = 32;
 inline constexpr uint32_t kPatchUserLocations = 32;  // locations 0 .. 31 are the shaders'
@@ -282,12 +283,13 @@ inline constexpr uint32_t kMaxClipDistances = 8;
 inline constexpr uint32_t kPatchPointSizeSlot = 136;
 inline constexpr uint32_t kPatchPositionSlot = 140;
 inline constexpr uint32_t kPatchConstBase = kPatchVertexDwords * kPatchMaxVertices;
-inline constexpr uint32_t kPatchTessOuterSlot = kPatchConstBase + 128;
-inline constexpr uint32_t kPatchTessInnerSlot = kPatchConstBase + 132;
+inline constexpr uint32_t kPatchConstLocations = 64;
+inline constexpr uint32_t kPatchTessOuterSlot = kPatchConstBase + kPatchConstLocations * 4;
+inline constexpr uint32_t kPatchTessInnerSlot = kPatchTessOuterSlot + 4;
 // Shaded vertices keep gl_ClipDistance among their varyings, at the same
 // slots (the clipper reads them there, a fragment shader interpolates them).
 inline constexpr uint32_t kClipDistanceVaryingSlot = kPatchClipDistanceSlot;
-inline constexpr uint32_t kPatchDwords = kPatchConstBase + kPatchVertexDwords;
+inline constexpr uint32_t kPatchDwords = kPatchTessInnerSlot + 2;
 
 // The tessellation evaluation shader's input layout (GL 4.6 §11.2.2).
 enum class TessDomain : uint8_t { None, Triangles, Quads, Isolines };
@@ -301,6 +303,9 @@ struct IoVar {
     uint32_t location = 0;
     uint32_t components = 4;  // per location
     uint32_t locations = 1;   // arrays and matrices take several
+    // layout(component = N): its components are N .. N + components - 1 of
+    // each location (GLSL 4.60 §4.4.1), sharing the location with others.
+    uint32_t component = 0;
     Builtin builtin = Builtin::None;
     uint8_t interp = 0;  // kInterpFlat / kInterpLinear for fragment inputs
     bool is_integer = false;

@@ -361,12 +361,16 @@ struct StageOutputs {
     std::map<std::string, uint32_t> locations;
     uint32_t end = 0;  // the first location past them all
 };
-StageOutputs output_locations(StageWork& w) {
+StageOutputs output_locations(std::vector<StageWork>& units) {
     glslang::TProgram p;
-    p.addShader(w.shader.get());
+    for (StageWork& w : units) p.addShader(w.shader.get());
+    const StageWork& w = units.front();
     if (!p.link(kLinkMessages) || !p.mapIO()) {
         fail("{}", format_log(w.src->label, w.src->stage, p.getInfoLog(), w.src->source));
     }
+    std::map<std::string, std::string> renamed;
+    for (const StageWork& u : units)
+        renamed.insert(u.upgraded.renamed.begin(), u.upgraded.renamed.end());
     StageOutputs res;
     const EShLanguage lang = language(w.src->stage);
     for_each_declared(p.getIntermediate(lang), [&](glslang::TIntermSymbol* sym) {
@@ -374,7 +378,7 @@ StageOutputs output_locations(StageWork& w) {
         if (q.storage != glslang::EvqVaryingOut || q.builtIn != glslang::EbvNone ||
             !q.hasLocation())
             return;
-        res.locations[io_name(sym, w.upgraded.renamed)] = q.layoutLocation;
+        res.locations[io_name(sym, renamed)] = q.layoutLocation;
         res.end = std::max<uint32_t>(
             res.end, q.layoutLocation + uint32_t(glslang::TIntermediate::computeTypeLocationSize(
                                             sym->getType(), lang)));
@@ -557,10 +561,18 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     for (const auto& s : shaders) order.push_back(&s);
     std::stable_sort(order.begin(), order.end(),
                      [](auto* a, auto* b) { return a->stage < b->stage; });
-    for (size_t i = 1; i < order.size(); ++i) {
-        if (order[i]->stage == order[i - 1]->stage) {
-            fail("{} and {}: more than one {} shader attached to a program", order[i - 1]->label,
-                 order[i]->label, stage_name(order[i]->stage));
+    // Desktop GL links several shaders of one stage as compilation units of
+    // one (GL 4.6 §7.3, GLSL 4.60 §2.1); ES does not (ES 3.2 §7.3 makes it
+    // a link error).
+    std::vector<std::vector<const ShaderSource*>> stages;
+    for (const ShaderSource* sh : order) {
+        if (!stages.empty() && stages.back().front()->stage == sh->stage) {
+            if (detect_version(sh->source, dialect).es)
+                fail("{} and {}: more than one {} shader attached to an OpenGL ES program",
+                     stages.back().front()->label, sh->label, stage_name(sh->stage));
+            stages.back().push_back(sh);
+        } else {
+            stages.push_back({sh});
         }
     }
 
@@ -574,41 +586,50 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                 sampler_bindings[n] = static_cast<uint32_t>(sampler_bindings.size() + 1);
     }
     // Pass 1, stage by stage: inputs take the previous stage's output
-    // locations; glslang assigns this stage's outputs.
-    std::vector<LocationPlan> plans(order.size());
+    // locations; glslang assigns this stage's outputs. Every unit of a stage
+    // follows the same plan.
+    std::vector<LocationPlan> plans(stages.size());
     for (auto& pl : plans) pl.samplers = sampler_bindings;
     std::map<std::string, uint32_t> previous_outputs;
     uint32_t previous_end = 0;
-    for (size_t i = 0; i < order.size(); ++i) {
-        plans[i].inputs = order[i]->stage == Stage::Vertex ? attrib_bindings : previous_outputs;
-        StageWork w = prepare(*order[i], dialect, plans[i]);
+    auto prepare_stage = [&](size_t i) {
+        std::vector<StageWork> units;
+        for (const ShaderSource* sh : stages[i]) units.push_back(prepare(*sh, dialect, plans[i]));
+        return units;
+    };
+    for (size_t i = 0; i < stages.size(); ++i) {
+        const Stage stage = stages[i].front()->stage;
+        plans[i].inputs = stage == Stage::Vertex ? attrib_bindings : previous_outputs;
+        std::vector<StageWork> units = prepare_stage(i);
         // GLSL ES 3.00 §4.3.4: "Only those fragment inputs statically used
         // (i.e. read) in the fragment shader must be declared as outputs in
         // the vertex shader; declaring superfluous vertex shader outputs is
         // permissible." (GLSL ES 1.00 §4.3.5 and GLSL 4.60 §4.3.4 say the
         // same of varyings and of every stage's inputs.)
         if (i > 0) {
-            for (const std::string& name : used_inputs(w))
-                if (!previous_outputs.count(name))
-                    fail(
-                        "link error in program ({} + {}): the {} shader reads input '{}', which "
-                        "the {} shader does not "
-                        "declare as an output",
-                        order[i - 1]->label, order[i]->label, stage_name(order[i]->stage), name,
-                        stage_name(order[i - 1]->stage));
+            const ShaderSource& before = *stages[i - 1].back();
+            for (StageWork& w : units)
+                for (const std::string& name : used_inputs(w))
+                    if (!previous_outputs.count(name))
+                        fail(
+                            "link error in program ({} + {}): the {} shader reads input '{}', "
+                            "which the {} shader does not declare as an output",
+                            before.label, w.src->label, stage_name(stage), name,
+                            stage_name(before.stage));
             // Inputs declared and never read have no output to take a
             // location from: they get their own, past the previous stage's
             // outputs, so that none shares a location with another.
             bool added = false;
-            for (const auto& [name, size] : declared_inputs(w))
-                if (!plans[i].inputs.count(name)) {
-                    plans[i].inputs[name] = previous_end;
-                    previous_end += size;
-                    added = true;
-                }
-            if (added) w = prepare(*order[i], dialect, plans[i]);
+            for (StageWork& w : units)
+                for (const auto& [name, size] : declared_inputs(w))
+                    if (!plans[i].inputs.count(name)) {
+                        plans[i].inputs[name] = previous_end;
+                        previous_end += size;
+                        added = true;
+                    }
+            if (added) units = prepare_stage(i);
         }
-        const StageOutputs outs = output_locations(w);
+        const StageOutputs outs = output_locations(units);
         plans[i].outputs = outs.locations;
         previous_outputs = outs.locations;
         previous_end = outs.end;
@@ -616,7 +637,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
 
     // Pass 2: every location explicit, then link the whole program.
     std::vector<StageWork> work;
-    for (size_t i = 0; i < order.size(); ++i) work.push_back(prepare(*order[i], dialect, plans[i]));
+    for (size_t i = 0; i < stages.size(); ++i)
+        for (StageWork& w : prepare_stage(i)) work.push_back(std::move(w));
     // Uniform blocks with layout(binding = N) in the source start at binding
     // point N (GL 4.6 §7.6.2); read before the IO mapper gives the others
     // bindings of its own.
@@ -806,6 +828,17 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
             }
             u.offset = r.offset;
             u.array_stride = static_cast<uint32_t>(std::max(0, r.arrayStride));
+            // An array's stride under the block's packing rules, as the
+            // SPIR-V's ArrayStride has it: reflection gives a tightly packed
+            // stride (4 for float x[4]) where std140 rounds each element up
+            // to 16 bytes (GL 4.6 §7.6.2.2, rule 4).
+            if (const glslang::TType* t = r.getType(); t && t->isArray() && !t->isStruct()) {
+                int size = 0, stride = 0;
+                glslang::TIntermediate::getBaseAlignment(
+                    *t, size, stride, packing,
+                    t->getQualifier().layoutMatrix == glslang::ElmRowMajor);
+                u.array_stride = static_cast<uint32_t>(stride);
+            }
             if (u.array_size > 1 && u.array_stride == 0) {
                 fail("uniform {}: glslang reported no array stride", u.name);
             }
@@ -845,7 +878,13 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
             iface.outputs.push_back(std::move(o));
         }
 
-    for (auto& w : work) {
+    for (size_t i = 0; i < work.size(); ++i) {
+        const StageWork& w = work[i];
+        if (i > 0 && work[i - 1].src->stage == w.src->stage) {
+            // A further unit of the stage just made: its source follows.
+            linked.stages.back().upgraded_source += "\n" + w.upgraded.source;
+            continue;
+        }
         CompiledStage cs;
         cs.stage = w.src->stage;
         cs.original_version = w.version;

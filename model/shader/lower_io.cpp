@@ -271,13 +271,14 @@ std::optional<uint32_t> Lowering::named_location(const std::map<std::string, uin
 // Where a located tessellation input or output starts in patch memory.
 uint32_t Lowering::patch_base(const spirv::Variable& v, const spirv::Decorations& d) {
     if (!d.location) unsupported(fmt::format("{} without a location", m.name(v.id)));
-    if (d.component) unsupported(fmt::format("{} with a component qualifier", m.name(v.id)));
+    const uint32_t limit = d.patch ? isa::kPatchConstLocations : isa::kPatchUserLocations;
     if (*d.location +
             m.location_count(d.patch ? m.type(v.type).elem : m.type(m.type(v.type).elem).elem) >
-        isa::kPatchUserLocations)
-        unsupported(fmt::format("{} at location {}: tessellation stages take locations below {}",
-                                m.name(v.id), *d.location, isa::kPatchUserLocations));
-    return (d.patch ? isa::kPatchConstBase : 0) + *d.location * 4;
+        limit)
+        unsupported(fmt::format(
+            "{} at location {}: {} take locations below {}", m.name(v.id), *d.location,
+            d.patch ? "per-patch variables" : "per-vertex variables in patch memory", limit));
+    return (d.patch ? isa::kPatchConstBase : 0) + *d.location * 4 + d.component.value_or(0);
 }
 
 // Tessellation inputs and outputs live in patch memory, not registers.
@@ -351,10 +352,17 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
         return;
     }
     if (!d.location) unsupported(fmt::format("input {} without a location", m.name(v.id)));
-    if (d.component) unsupported(fmt::format("input {} with a component qualifier", m.name(v.id)));
     std::vector<IoLeaf> leaves;
     io_leaves(var.pointee, *d.location, 0, interp_of(d), leaves);
-    if (leaves.size() > 1 || leaves[0].first != 0) {
+    // A struct or block of one member is one leaf too, but its type says
+    // nothing of its member's components or interpolation: it goes by leaf.
+    const spirv::Type& pt = m.type(var.pointee);
+    const bool aggregate = pt.op == spv::OpTypeStruct ||
+                           (pt.op == spv::OpTypeArray && m.type(pt.elem).op == spv::OpTypeStruct);
+    if (aggregate || leaves.size() > 1 || leaves[0].first != 0) {
+        if (d.component)
+            unsupported(
+                fmt::format("input {} of a struct type with a component qualifier", m.name(v.id)));
         // A struct or block: each scalar where its leaf puts it.
         if (stage != Stage::Fragment)
             unsupported(fmt::format("input {} of a struct type", m.name(v.id)));
@@ -379,10 +387,14 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
                 : d.noperspective       ? isa::kInterpLinear
                                         : 0;
     if (d.centroid && io.interp != isa::kInterpFlat) io.interp |= isa::kInterpCentroid;
-    if (d.component) unsupported(fmt::format("input {} with a component qualifier", io.name));
+    io.component = d.component.value_or(0);
+    if (io.component + io.components > 4)
+        unsupported(fmt::format("input {}: components {} to {} of a location", io.name,
+                                io.component, io.component + io.components - 1));
     if (stage == Stage::Fragment) {
         var.kind = Var::InputInterp;
         var.location = io.location;
+        var.component = io.component;
         var.interp = io.interp;
     } else {
         var.kind = Var::InputRegs;
@@ -464,6 +476,10 @@ void Lowering::declare_output(const spirv::Variable& v, Var& var, const spirv::D
     }
     io.components = per_location_components(var.pointee);
     io.locations = m.location_count(var.pointee);
+    io.component = d.component.value_or(0);
+    if (io.component + io.components > 4)
+        unsupported(fmt::format("output {}: components {} to {} of a location", io.name,
+                                io.component, io.component + io.components - 1));
     io.is_integer = !m.is_float_type(var.pointee);
     io.regs_v = var.regs;
     prog_outputs_v.push_back(io);

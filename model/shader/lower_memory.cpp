@@ -363,9 +363,9 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
                 var.packed ? 4 : per_location_components(vars.at(p.var).pointee);
             auto ipa = [&](uint32_t flat) {
                 const bool structured = !var.slots.empty();
-                const uint32_t slot = structured
-                                          ? var.slots.at(flat)
-                                          : (var.location + flat / per_loc) * 4 + flat % per_loc;
+                const uint32_t slot = structured ? var.slots.at(flat)
+                                                 : (var.location + flat / per_loc) * 4 +
+                                                       var.component + flat % per_loc;
                 VInstr in;
                 in.op = ipa_at.op;
                 in.dst = vreg();

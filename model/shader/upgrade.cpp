@@ -357,6 +357,16 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         std::vector<Declarator> decls;
     };
     std::vector<Found> found;
+    // Input and output blocks: where a location goes (the first token, or
+    // inside the block's own layout(...)), and the block name.
+    struct FoundBlock {
+        size_t start;
+        size_t layout_paren;  // the '(' of its layout qualifier, or SIZE_MAX
+        Role role;
+        std::string name;
+        bool has_location;
+    };
+    std::vector<FoundBlock> blocks;
     size_t i = 0;
     while (i < toks.size()) {
         size_t start = next_solid(i);
@@ -467,7 +477,17 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             return s;
         };
         type += bracket_suffix(k);
-        if (k < solid.size() && toks[solid[k]].is("{")) continue;  // an interface block
+        if (k < solid.size() && toks[solid[k]].is("{")) {
+            // An interface block: it takes its planned location as a whole.
+            size_t paren = SIZE_MAX;
+            for (size_t m = 0; m + 1 < solid.size() && solid[m] < solid[k]; ++m)
+                if (toks[solid[m]].is("layout") && toks[solid[m + 1]].is("(")) {
+                    paren = solid[m + 1];
+                    break;
+                }
+            blocks.push_back({start, paren, role, toks[solid[k - 1]].text, has_location});
+            continue;
+        }
         std::vector<Declarator> decls;
         bool ok = true;
         while (k < solid.size()) {
@@ -589,6 +609,20 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             toks[m].text.clear();
         }
         toks[start].text = text;
+    }
+
+    // Blocks get explicit locations too: glslang's IO mapper would give one
+    // without any the location an explicit variable already has.
+    for (const FoundBlock& fb : blocks) {
+        if (fb.has_location || fb.role == Role::Sampler) continue;
+        const auto& table = fb.role == Role::Input ? inputs : plan.outputs;
+        const auto it = table.find(app_name(fb.name));
+        if (it == table.end()) continue;
+        if (fb.layout_paren != SIZE_MAX)
+            toks[fb.layout_paren].text += fmt::format("location = {}, ", it->second);
+        else
+            toks[fb.start].text =
+                fmt::format("layout(location = {}) ", it->second) + toks[fb.start].text;
     }
 
     const bool std430_blocks = shared_blocks_as_std430(toks);

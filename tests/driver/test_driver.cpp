@@ -877,6 +877,58 @@ TEST(DriverGl4, VertexArrayObjectsKeepTheirOwnAttributesAndElementBuffer) {
     EXPECT_EQ(fx.rec.all<gcs::DrawPkt>()[1]->mode, kPatches);
 }
 
+// GL 4.6 §10.1.15: glPatchParameterfv sets the default levels, four outer
+// and two inner, that a patch takes when no tessellation control shader is
+// active; desktop GL links a program without one (§11.2.2), ES 3.2 (§7.3)
+// does not.
+TEST(DriverGl4, DefaultPatchLevelsAreRegistersAndAProgramMayLackAControlShader) {
+    constexpr uint32_t kDefaultInner = 0x8E73, kDefaultOuter = 0x8E74;
+    auto link = [](Fixture& fx, const std::string& version) {
+        fx.run(fx.c.make("glCreateProgram", {}, Calls::u(3)));
+        auto shader = [&](uint32_t n, uint32_t type, const std::string& src) {
+            fx.run(fx.c.make("glCreateShader", {Calls::u(type)}, Calls::u(n)));
+            fx.run(fx.c.make(
+                "glShaderSource",
+                {Calls::u(n), Calls::i(1), Calls::arr(Calls::s(version + src)), Calls::null()}));
+            fx.run(fx.c.make("glCompileShader", {Calls::u(n)}));
+            fx.run(fx.c.make("glAttachShader", {Calls::u(3), Calls::u(n)}));
+        };
+        shader(1, GL_VERTEX_SHADER, "in vec4 p;\nvoid main() { gl_Position = p; }\n");
+        shader(4, kTessEval,
+               "layout(triangles) in;\nvoid main() { gl_Position = gl_in[0].gl_Position * "
+               "gl_TessCoord.x + gl_in[1].gl_Position * gl_TessCoord.y + gl_in[2].gl_Position * "
+               "gl_TessCoord.z; }\n");
+        shader(5, GL_FRAGMENT_SHADER,
+               "precision mediump float;\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
+        fx.run(fx.c.make("glLinkProgram", {Calls::u(3)}));
+    };
+    Gl4 fx;
+    link(fx, "#version 450 core\n");
+    EXPECT_TRUE(fx.drv->stats().gl_errors.empty());
+    fx.run(fx.c.make("glUseProgram", {Calls::u(3)}));
+    fx.run(fx.c.make(
+        "glPatchParameterfv",
+        {Calls::u(kDefaultOuter), Calls::arr(Calls::f(2), Calls::f(3), Calls::f(4), Calls::f(5))}));
+    fx.run(fx.c.make("glPatchParameterfv",
+                     {Calls::u(kDefaultInner), Calls::arr(Calls::f(6), Calls::f(7))}));
+    fx.run(fx.c.make("glPatchParameterfv", {Calls::u(kPatchVertices), Calls::arr(Calls::f(1))}));
+    EXPECT_EQ(fx.drv->stats().gl_errors.size(), 1u) << "GL_PATCH_VERTICES takes glPatchParameteri";
+    fx.run(fx.c.make("glDrawArrays", {Calls::u(kPatches), Calls::i(0), Calls::i(3)}));
+    ASSERT_EQ(fx.rec.all<gcs::DrawPkt>().size(), 1u);
+    const auto r = fx.rec.registers();
+    using namespace gcs;
+    for (uint32_t k = 0; k < 4; ++k)
+        EXPECT_EQ(bits_f32(r[REG_PATCH_DEFAULT_OUTER + k]), float(2 + k));
+    EXPECT_EQ(bits_f32(r[REG_PATCH_DEFAULT_INNER]), 6.0f);
+    EXPECT_EQ(bits_f32(r[REG_PATCH_DEFAULT_INNER + 1]), 7.0f);
+    EXPECT_EQ(default_registers()[REG_PATCH_DEFAULT_OUTER], f32_bits(1.0f)) << "§10.1.15: 1.0";
+
+    Fixture es;
+    link(es, "#version 320 es\n");
+    ASSERT_EQ(es.drv->stats().gl_errors.size(), 1u);
+    EXPECT_NE(es.drv->stats().gl_errors.begin()->first.find("ES 3.2 §7.3"), std::string::npos);
+}
+
 TEST(DriverGl4, UniformBlocksReadTheBufferRangeBoundToTheirBinding) {
     Gl4 fx;
     fx.tess_program();
@@ -999,21 +1051,25 @@ TEST(DriverGl4, PatchesAndTessellationShadersGoTogether) {
     for (const auto& [what, n] : fx.drv->stats().gl_errors)
         errors += what.find("GL_PATCHES") != std::string::npos ? n : 0;
     EXPECT_EQ(errors, 1u);
-    // A program whose evaluation shader has no control shader is not linked
-    // half-way: the driver says so.
+    // A program with a control shader and no evaluation shader is not
+    // modelled (one without a control shader is: see
+    // DefaultPatchLevelsAreRegistersAndAProgramMayLackAControlShader); the
+    // driver says so.
     Gl4 half;
     half.run(half.c.make("glCreateProgram", {}, Calls::u(3)));
     half.shader(1, GL_VERTEX_SHADER, "#version 450 core\nvoid main() {}\n");
-    half.shader(4, kTessEval,
-                "#version 450 core\nlayout(triangles) in;\nvoid main() { gl_Position = "
-                "vec4(gl_TessCoord, 1.0); }\n");
+    half.shader(2, kTessControl,
+                "#version 450 core\nlayout(vertices = 3) out;\nvoid main() { "
+                "gl_TessLevelOuter[0] = 1.0; }\n");
     half.shader(5, GL_FRAGMENT_SHADER,
                 "#version 450 core\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
     try {
         half.run(half.c.make("glLinkProgram", {Calls::u(3)}));
         FAIL() << "expected an error";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("tessellation"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("no tessellation evaluation shader"),
+                  std::string::npos)
+            << e.what();
     }
 }
 

@@ -181,3 +181,32 @@ TEST(Interpolation, TheProvokingVertexFollowsTheConvention) {
         EXPECT_TRUE(s.stats().unsupported.empty());
     }
 }
+
+// Piglit's varying-struct-interpolation and interface-blocks-simple-varying:
+// a struct or block of a single member is interpolated as that member is, all
+// of its components, smooth unless qualified (GLSL ES 3.00 §4.3.4 lets
+// fragment inputs be structures of floating-point vectors). The block takes
+// its own location, not the struct's.
+TEST(Interpolation, AStructOrBlockOfOneVectorIsInterpolatedLikeTheVector) {
+    test::GlScene s(8, 8);
+    s.float_target();
+    s.program(
+        "#version 320 es\nin vec2 pos;\nstruct S { vec4 a; };\nout S st;\n"
+        "out B { vec4 a; } blk;\n"
+        "void main() {\n  st.a = vec4(pos * 0.5 + 0.5, 0.25, 1.0);\n"
+        "  blk.a = vec4(0.25, pos * 0.5 + 0.5, 1.0);\n"
+        "  gl_Position = vec4(pos, 0.0, 1.0);\n}\n",
+        "#version 320 es\nprecision highp float;\nstruct S { vec4 a; };\nin S st;\n"
+        "in B { vec4 a; } blk;\nout vec4 o;\n"
+        "void main() { o = vec4(st.a.xy, blk.a.yz); }\n",
+        {{"pos", 0}});
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    // Pixel (3, 4)'s centre is at (3.5, 4.5) / 8 of the window.
+    const func::RGBA c = s.pixel(3, 4);
+    EXPECT_NEAR(c[0], 3.5f / 8, 1e-6f);
+    EXPECT_NEAR(c[1], 4.5f / 8, 1e-6f);
+    EXPECT_NEAR(c[2], 3.5f / 8, 1e-6f);
+    EXPECT_NEAR(c[3], 4.5f / 8, 1e-6f);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}

@@ -147,3 +147,28 @@ TEST(PolygonMode, LineDrawsATrianglesEdgesOnly) {
     s.call("glPolygonMode", {test::Calls::u(0x0404 /* GL_FRONT */), test::Calls::u(0x1B02)});
     EXPECT_FALSE(s.stats().gl_errors.empty());
 }
+
+// Piglit's primitive-id-no-gs-point: in polygon mode GL_POINT each of a
+// triangle's vertices is a point, but a polygon is processed (lit, clipped,
+// culled) before the mode applies (GL 4.6 §14.6.4), so its flat inputs are
+// the triangle's provoking vertex's (the last, §13.6) at every point, as
+// they are in GL_FILL.
+TEST(PolygonMode, PointsOfATriangleTakeItsProvokingVertexsFlatInputs) {
+    test::GlScene s(16, 16);
+    s.float_target();
+    s.program(
+        "#version 320 es\nin vec2 pos;\nflat out int vid;\n"
+        "void main() { vid = gl_VertexID; gl_Position = vec4(pos, 0.0, 1.0); }\n",
+        "#version 320 es\nprecision highp float;\nflat in int vid;\nout vec4 o;\n"
+        "void main() { o = vec4(float(vid + 1) / 4.0, 0.0, 0.0, 1.0); }\n",
+        {{"pos", 0}});
+    const float a = -1.0f + 1.0f / 16, b = -1.0f + 29.0f / 16;
+    s.attrib(0, 2, {a, a, b, a, a, b});
+    s.call("glPolygonMode",
+           {test::Calls::u(0x0408 /* GL_FRONT_AND_BACK */), test::Calls::u(0x1B00 /* GL_POINT */)});
+    s.draw_arrays(GL_TRIANGLES, 0, 3);
+    for (const auto& [x, y] : {std::pair{0u, 0u}, {14u, 0u}, {0u, 14u}})
+        EXPECT_FLOAT_EQ(s.pixel(x, y)[0], 0.75f) << x << "," << y;
+    EXPECT_FLOAT_EQ(s.pixel(7, 7)[0], 0.0f) << "not filled";
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}

@@ -193,8 +193,9 @@ TEST(Topology, PrintsTheBlocksItBuiltTheirConnectionsAndTheLevelsDram) {
         }
         EXPECT_NE(blocks.find(c.dram), std::string::npos) << c.args << "\n" << text;
         EXPECT_EQ(blocks.find("  tessellator ") != std::string::npos, c.tessellator) << text;
-        if (!c.tessellator)
+        if (!c.tessellator) {
             EXPECT_NE(text.find("tessellator: the trace draws no patches"), std::string::npos);
+        }
         // Each connection joins blocks of the list (or the cores, together).
         std::istringstream lines(text.substr(conn));
         std::string line;
@@ -258,6 +259,44 @@ TEST(Tessellation, TheTessellatorCountsWhatTheFunctionalCoreGenerated) {
     const auto sh = run(scenes().shader, scratch("tess_none"), "--set gpu.cores=2");
     for (const auto& b : sh.at("blocks_built"))
         EXPECT_NE(b, "tessellator") << "no patches, no tessellator";
+}
+
+// Issue 17 (piglit's vs-tes-*, *-no-tcs): desktop GL tessellates without a
+// control shader. The input patch goes to the primitive generator as it is,
+// at the default levels glPatchParameterfv set (GL 4.6 §10.1.15, §11.2.2):
+// level 5 everywhere makes the same 27 points and 37 triangles a patch as
+// the control shader that writes 5, and the same pixels, at every level.
+// No control warp runs.
+TEST(Tessellation, WithoutAControlShaderThePatchIsTessellatedAtTheDefaultLevels) {
+    const fs::path d = fs::path(::testing::TempDir()) / "gpusim_timing";
+    fs::create_directories(d);
+    const std::string with = (d / "tess_tcs5.trace").string(),
+                      without = (d / "tess_no_tcs5.trace").string();
+    write_tessellation_scene(with, 5.0f);
+    write_tessellation_scene(without, 5.0f, 2, false);
+    const fs::path ref = scratch("tess_tcs_functional");
+    ASSERT_FALSE(run(with, ref, "--fidelity functional").is_null());
+    for (const std::string fidelity : {"functional", "approximate", "detailed"}) {
+        const fs::path out = scratch("tess_no_tcs_" + fidelity);
+        const auto r = run(without, out, "--fidelity " + fidelity);
+        ASSERT_FALSE(r.is_null()) << fidelity;
+        const auto& tot = r.at("totals");
+        EXPECT_EQ(tot.at("ts_patches").get<uint64_t>(), 4u) << fidelity;
+        EXPECT_EQ(tot.at("ts_domain_points").get<uint64_t>(), 4u * 27u) << fidelity;
+        EXPECT_EQ(tot.at("ts_primitives").get<uint64_t>(), 4u * 37u) << fidelity;
+        EXPECT_EQ(tot.value("tcs_warps", uint64_t(0)), 0u) << fidelity;
+        EXPECT_EQ(tot.value("tcs_invocations", uint64_t(0)), 0u) << fidelity;
+        EXPECT_EQ(tot.at("tes_invocations").get<uint64_t>(), 4u * 27u) << fidelity;
+        if (fidelity != "functional") {
+            const auto& st = r.at("timing").at("statistics");
+            EXPECT_EQ(st.value("tessellator.control_warps", uint64_t(0)), 0u);
+            EXPECT_EQ(st.at("tessellator.domain_points").get<uint64_t>(), 4u * 27u);
+        }
+        for (int k = 0; k < 2; ++k) {
+            const std::string frame = "frames/frame_000" + std::to_string(k) + ".png";
+            EXPECT_EQ(slurp(out / frame), slurp(ref / frame)) << fidelity << " " << frame;
+        }
+    }
 }
 
 // Issue 17: "geometry shaders on the shader cores, timed like the other

@@ -227,35 +227,51 @@ inline void write_texel_per_pixel_scene(const std::string& path, uint32_t intern
 // Tessellation bound: a full-window quad as two triangle patches, every
 // level `level` (equal spacing), OpenGL 4.5 core. The evaluation shader
 // interpolates the corners; the fragment shader writes the barycentrics.
-inline void write_tessellation_scene(const std::string& path, float level, uint32_t frames = 2) {
+// Without a control shader (desktop GL, GL 4.6 §11.2.2) the evaluation
+// shader reads the vertex shader's patch, and `level` is every default level
+// (glPatchParameterfv): the same tessellation and the same pixels.
+inline void write_tessellation_scene(const std::string& path, float level, uint32_t frames = 2,
+                                     bool control_shader = true) {
     SyntheticTrace t(path, 64, 64, true);
-    t.program({{0x8B31 /* GL_VERTEX_SHADER */,
-                "#version 450 core\nlayout(location = 0) in vec2 pos;\nout vec2 vpos;\n"
-                "void main() { vpos = pos; }\n"},
-               {0x8E88 /* GL_TESS_CONTROL_SHADER */,
-                "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vpos[];\nout vec2 "
-                "tpos[];\nuniform float level;\n"
-                "void main() {\n  tpos[gl_InvocationID] = vpos[gl_InvocationID];\n"
-                "  gl_TessLevelOuter[0] = level; gl_TessLevelOuter[1] = level; "
-                "gl_TessLevelOuter[2] = level;\n"
-                "  gl_TessLevelInner[0] = level;\n}\n"},
-               {0x8E87 /* GL_TESS_EVALUATION_SHADER */,
-                "#version 450 core\nlayout(triangles, equal_spacing, ccw) in;\nin vec2 "
-                "tpos[];\nout vec3 bary;\n"
-                "void main() {\n  bary = gl_TessCoord;\n"
-                "  vec2 p = tpos[0] * gl_TessCoord.x + tpos[1] * gl_TessCoord.y + tpos[2] * "
-                "gl_TessCoord.z;\n"
-                "  gl_Position = vec4(p, 0.0, 1.0);\n}\n"},
-               {0x8B30 /* GL_FRAGMENT_SHADER */,
-                "#version 450 core\nin vec3 bary;\nout vec4 color;\nvoid main() { color = "
-                "vec4(bary, 1.0); }\n"}});
+    std::vector<std::pair<uint32_t, std::string>> shaders = {
+        {0x8B31 /* GL_VERTEX_SHADER */,
+         "#version 450 core\nlayout(location = 0) in vec2 pos;\nout vec2 vpos;\n"
+         "void main() { vpos = pos; }\n"}};
+    if (control_shader)
+        shaders.push_back(
+            {0x8E88 /* GL_TESS_CONTROL_SHADER */,
+             "#version 450 core\nlayout(vertices = 3) out;\nin vec2 vpos[];\nout vec2 "
+             "tpos[];\nuniform float level;\n"
+             "void main() {\n  tpos[gl_InvocationID] = vpos[gl_InvocationID];\n"
+             "  gl_TessLevelOuter[0] = level; gl_TessLevelOuter[1] = level; "
+             "gl_TessLevelOuter[2] = level;\n"
+             "  gl_TessLevelInner[0] = level;\n}\n"});
+    const std::string in = control_shader ? "tpos" : "vpos";
+    shaders.push_back({0x8E87 /* GL_TESS_EVALUATION_SHADER */,
+                       "#version 450 core\nlayout(triangles, equal_spacing, ccw) in;\nin vec2 " +
+                           in +
+                           "[];\nout vec3 bary;\nvoid main() {\n  bary = gl_TessCoord;\n"
+                           "  vec2 p = " +
+                           in + "[0] * gl_TessCoord.x + " + in + "[1] * gl_TessCoord.y + " + in +
+                           "[2] * gl_TessCoord.z;\n  gl_Position = vec4(p, 0.0, 1.0);\n}\n"});
+    shaders.push_back({0x8B30 /* GL_FRAGMENT_SHADER */,
+                       "#version 450 core\nin vec3 bary;\nout vec4 color;\nvoid main() { color = "
+                       "vec4(bary, 1.0); }\n"});
+    t.program(shaders);
     t.call("glGenVertexArrays", {Calls::i(1), Calls::arr(Calls::u(4))});
     t.call("glBindVertexArray", {Calls::u(4)});
     t.quad();
     t.call("glPatchParameteri", {Calls::u(0x8E72 /* GL_PATCH_VERTICES */), Calls::i(3)});
+    if (!control_shader) {
+        t.call("glPatchParameterfv",
+               {Calls::u(0x8E74 /* GL_PATCH_DEFAULT_OUTER_LEVEL */),
+                Calls::arr(Calls::f(level), Calls::f(level), Calls::f(level), Calls::f(level))});
+        t.call("glPatchParameterfv", {Calls::u(0x8E73 /* GL_PATCH_DEFAULT_INNER_LEVEL */),
+                                      Calls::arr(Calls::f(level), Calls::f(level))});
+    }
     for (uint32_t f = 0; f < frames; ++f) {
         t.clear();
-        t.uniform("level", level);
+        if (control_shader) t.uniform("level", level);
         t.call("glDrawArrays", {Calls::u(0x000E /* GL_PATCHES */), Calls::i(0), Calls::i(6)});
         t.swap();
     }

@@ -44,7 +44,7 @@ void Host::run() {
     ctx_.guard([&] {
         produce(*this);
         submit();
-        out->write({0, 0, true});
+        out->write({0, 0, true, {}});
     });
 }
 

@@ -86,6 +86,13 @@ void Tessellator::run() {
                             std::min(patches, (next_warp + 1) * run.patches_per_warp()) - p;
                         if (next_warp > run.control_warp_of(p) && buffered > patch_buffer_) break;
                         if (!tr.vertices.ready(run.control_warp_needs(next_warp))) break;
+                        if (!run.has_control_shader()) {
+                            // No control shader: the input patches are the
+                            // output patches, read where the vertices are.
+                            run.shade_control(next_warp, nullptr);
+                            tr.control_done[next_warp++] = 1;
+                            continue;
+                        }
                         ++st_.control_warps;
                         st_.time.stall(TessellatorStall::Output) +=
                             cores_.send({WarpJob::Control, &d, next_warp, nullptr}, clk);

@@ -1,0 +1,156 @@
+// How shaders make a program, through the driver and the functional GPU:
+// several compilation units of one stage linked into one (GL 4.6 §7.3,
+// GLSL 4.60 §2.1), which OpenGL ES does not allow (ES 3.2 §7.3).
+
+#include <gtest/gtest.h>
+
+#include "common/error.hpp"
+#include "support/gl_scene.hpp"
+
+using namespace gpusim;
+using test::Calls;
+
+// Piglit's unsized-in-*-interface-block-multiple and interface-blocks-complex-vs-fs do
+// this: a stage's main() calls a function another unit defines, and both units write
+// (or read) elements of the same output array, whose size the link takes from the
+// largest index either unit uses.
+TEST(Linking, CompilationUnitsOfOneStageShareFunctionsAndVaryings) {
+    test::GlScene s(8, 8, 0, true);
+    s.float_target();
+    s.program({{GL_VERTEX_SHADER,
+                "#version 150\nin vec2 pos;\nout float v[];\nvoid more();\n"
+                "void main() { more(); v[0] = 0.25; gl_Position = vec4(pos, 0.0, 1.0); }\n"},
+               {GL_VERTEX_SHADER, "#version 150\nout float v[];\nvoid more() { v[1] = 0.5; }\n"},
+               {GL_FRAGMENT_SHADER,
+                "#version 150\nin float v[2];\nout vec4 o;\nvec4 colour();\n"
+                "void main() { o = colour(); }\n"},
+               {GL_FRAGMENT_SHADER,
+                "#version 150\nin float v[2];\nvec4 colour() { return vec4(v[0], v[1], 1.0, "
+                "1.0); }\n"}},
+              {{"pos", 0}});
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+    const func::RGBA c = s.pixel(3, 4);
+    EXPECT_EQ(c[0], 0.25f);
+    EXPECT_EQ(c[1], 0.5f);
+    EXPECT_EQ(c[2], 1.0f);
+}
+
+TEST(Linking, OpenGlEsTakesOneShaderOfEachStage) {
+    test::GlScene s(8, 8);
+    try {
+        s.program({{GL_VERTEX_SHADER,
+                    "#version 300 es\nin vec2 pos;\nvoid f();\n"
+                    "void main() { f(); gl_Position = vec4(pos, 0.0, 1.0); }\n"},
+                   {GL_VERTEX_SHADER, "#version 300 es\nvoid f() {}\n"},
+                   {GL_FRAGMENT_SHADER,
+                    "#version 300 es\nprecision mediump float;\nout vec4 o;\nvoid main() { o = "
+                    "vec4(1.0); }\n"}},
+                  {{"pos", 0}});
+        FAIL() << "an ES program of two vertex shaders linked";
+    } catch (const Error& e) {
+        EXPECT_NE(
+            std::string(e.what()).find("more than one vertex shader attached to an OpenGL ES"),
+            std::string::npos)
+            << e.what();
+    }
+}
+
+// Piglit's tes-both-input-array-*-index-rd: a program's per-patch outputs take
+// locations after its per-vertex ones, so that 31 per-vertex locations and 30
+// per-patch ones end at location 61. GL_MAX_TESS_PATCH_COMPONENTS is at least 120
+// (30 locations) and so is GL_MAX_TESS_CONTROL_OUTPUT_COMPONENTS: both fit.
+TEST(Linking, PerPatchOutputsAfterThePerVertexOnesFitThePatch) {
+    test::GlScene s(8, 8, 0, true);
+    s.float_target();
+    s.program(
+        {{GL_VERTEX_SHADER,
+          "#version 400\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n"},
+         {0x8E88 /* GL_TESS_CONTROL_SHADER */,
+          "#version 400\nlayout(vertices = 3) out;\nout block { float m[31]; } blk[];\n"
+          "patch out float p[30];\nvoid main() {\n"
+          "  for (int i = 0; i < 31; ++i) blk[gl_InvocationID].m[i] = float(i);\n"
+          "  for (int i = 0; i < 30; ++i) p[i] = float(100 + i);\n"
+          "  gl_out[gl_InvocationID].gl_Position = gl_in[gl_InvocationID].gl_Position;\n"
+          "  gl_TessLevelOuter = float[4](1.0, 1.0, 1.0, 1.0);\n"
+          "  gl_TessLevelInner = float[2](1.0, 1.0);\n}\n"},
+         {0x8E87 /* GL_TESS_EVALUATION_SHADER */,
+          "#version 400\nlayout(triangles) in;\nin block { float m[31]; } blk[];\n"
+          "patch in float p[30];\nout vec4 c;\nvoid main() {\n"
+          "  c = vec4(blk[1].m[30] / 64.0, p[29] / 256.0, p[0] / 256.0, 1.0);\n"
+          "  gl_Position = gl_in[0].gl_Position * gl_TessCoord.x + gl_in[1].gl_Position * "
+          "gl_TessCoord.y + gl_in[2].gl_Position * gl_TessCoord.z;\n}\n"},
+         {GL_FRAGMENT_SHADER, "#version 400\nin vec4 c;\nout vec4 o;\nvoid main() { o = c; }\n"}},
+        {{"pos", 0}});
+    s.call("glPatchParameteri", {Calls::u(0x8E72 /* GL_PATCH_VERTICES */), Calls::i(3)});
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(0x000E /* GL_PATCHES */, 0, 6);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+    const func::RGBA c = s.pixel(3, 4);
+    EXPECT_EQ(c[0], 30.0f / 64.0f);
+    EXPECT_EQ(c[1], 129.0f / 256.0f);
+    EXPECT_EQ(c[2], 100.0f / 256.0f);
+}
+
+// Piglit's unroll-do-while-false-loop-only-once: the default block lays out
+// uniform float x[4] as std140 does, each element rounded up to 16 bytes
+// (GL 4.6 §7.6.2.2, rule 4), which is where the shader reads x[i]; the
+// driver's glUniform1fv of x[k] writes there too.
+TEST(Linking, DefaultBlockArraysOfScalarsTakeTheShadersStride) {
+    test::GlScene s(8, 8);
+    s.float_target();
+    const uint32_t p =
+        s.program("attribute vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+                  "precision mediump float;\nuniform float x[4];\nvoid main() {\n  float d[4];\n"
+                  "  for (int i = 0; i < 4; i++) d[i] = x[i];\n"
+                  "  gl_FragColor = vec4(d[0], d[1], d[2], d[3]) / 4.0;\n}\n",
+                  {{"pos", 0}});
+    for (int k = 0; k < 4; ++k) {
+        s.call("glGetUniformLocation", {Calls::u(p), Calls::s("x[" + std::to_string(k) + "]")},
+               Calls::i(k));
+        s.call("glUniform1fv", {Calls::i(k), Calls::i(1), Calls::floats({float(4 - k)})});
+    }
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    const func::RGBA c = s.pixel(3, 4);
+    EXPECT_EQ(c[0], 1.0f);
+    EXPECT_EQ(c[1], 0.75f);
+    EXPECT_EQ(c[2], 0.5f);
+    EXPECT_EQ(c[3], 0.25f);
+}
+
+// Component qualifiers (GLSL 4.60 §4.4.1, §4.4.2, ARB_enhanced_layouts): variables share
+// a location, each in its components. A vec2 attribute read as components 2-3 of its
+// location, a float and a vec3 varying packed in one location, and a float and a vec3
+// colour output making one colour (piglit's component-layout/fs-output, vs-attribs-*).
+TEST(Linking, ComponentQualifiersShareALocation) {
+    test::GlScene s(8, 8, 0, true);
+    s.float_target();
+    s.program({{GL_VERTEX_SHADER,
+                "#version 440\nlayout(location = 0) in vec2 pos;\n"
+                "layout(location = 1, component = 2) in vec2 zw;\n"
+                "layout(location = 3, component = 0) out float a;\n"
+                "layout(location = 3, component = 1) out vec3 bcd;\n"
+                "void main() { a = zw.x; bcd = vec3(zw.y, 0.5, 0.25);\n"
+                "  gl_Position = vec4(pos, 0.0, 1.0); }\n"},
+               {GL_FRAGMENT_SHADER,
+                "#version 440\nlayout(location = 3, component = 0) in float a;\n"
+                "layout(location = 3, component = 1) in vec3 bcd;\n"
+                "layout(location = 0, component = 1) out vec3 gba;\n"
+                "layout(location = 0) out float r;\n"
+                "void main() { r = a; gba = bcd; }\n"}},
+              {});
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    // Attribute 1: (x, y, 0.125, 0.75): the shader reads z and w.
+    std::vector<float> v;
+    for (int k = 0; k < 6; ++k) v.insert(v.end(), {9.0f, 9.0f, 0.125f, 0.75f});
+    s.attrib(1, 4, v);
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+    const func::RGBA c = s.pixel(3, 4);
+    EXPECT_EQ(c[0], 0.125f);
+    EXPECT_EQ(c[1], 0.75f);
+    EXPECT_EQ(c[2], 0.5f);
+    EXPECT_EQ(c[3], 0.25f);
+}
