@@ -346,6 +346,8 @@ void Driver::gl_clear_buffer(GlCall& g) {
 }
 
 Linked* Driver::draw_program(GlCall& g, Context& c) {
+    // GL 4.6 §7.4: with no program in use, the bound pipeline's stages draw.
+    if (!c.program && c.pipeline) return pipeline_program(g, c);
     if (!c.program) {
         g.gl_error("draw without a program");
         return nullptr;

@@ -32,6 +32,7 @@ bool harmless(const std::string& n) {
         "glHint",
         "glReadPixels",
         "glValidateProgram",
+        "glValidateProgramPipeline",
         "glReleaseShaderCompiler",
         "glCheckFramebufferStatus",
         "glInsertEventMarkerEXT",

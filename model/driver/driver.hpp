@@ -88,6 +88,14 @@ class Driver {
     // of eglChooseConfig / glXChooseFBConfig, by the configs they returned.
     std::map<uint64_t, uint8_t> config_samples;
     uint32_t next_gpu_program = 0;
+    // Pipelines as the GPU runs them: their stages linked as one program, by
+    // the GPU programs of the stages (0: none), with the application program
+    // that owns each of its uniforms and blocks.
+    struct PipelineProgram {
+        std::shared_ptr<Linked> linked;
+        std::vector<uint32_t> uniform_owner, block_owner;  // application programs
+    };
+    std::map<std::vector<uint32_t>, PipelineProgram> pipeline_programs;
     uint32_t next_surface_serial = 0;
 
     // What the GPU was last sent.
@@ -252,6 +260,19 @@ class Driver {
     void gl_bind_attrib_location(GlCall& g);
     void gl_bind_frag_data_location(GlCall& g);
     void gl_link_program(GlCall& g);
+    // Links `srcs`: the program packet, the driver's state of it and its row
+    // in the statistics; nullptr where GL says the link fails (a GL error).
+    std::shared_ptr<Linked> link_sources(GlCall& g, const std::vector<shader::ShaderSource>& srcs,
+                                         const std::map<std::string, uint32_t>& attrib_bindings,
+                                         const std::map<std::string, uint32_t>& frag_data_bindings,
+                                         uint32_t app_id);
+    void gl_program_parameter(GlCall& g);
+    void gl_gen_program_pipelines(GlCall& g);
+    void gl_delete_program_pipelines(GlCall& g);
+    void gl_bind_program_pipeline(GlCall& g);
+    void gl_use_program_stages(GlCall& g);
+    void gl_active_shader_program(GlCall& g);
+    Linked* pipeline_program(GlCall& g, Context& c);
     void gl_use_program(GlCall& g);
     void gl_get_uniform_location(GlCall& g);
     void gl_get_uniform_block_index(GlCall& g);
@@ -259,8 +280,10 @@ class Driver {
     void gl_get_attrib_location(GlCall& g);
     int64_t our_location(GlCall& g, Linked& l, int64_t trace_loc);
     enum class UKind { Float, Int, UInt, Matrix };
-    void set_uniform(GlCall& g, UKind kind, uint32_t cols, uint32_t rows, int64_t loc,
-                     uint64_t count, const std::vector<double>& values, bool transpose);
+    // Of program `target` (0: the one in use, or the bound pipeline's active one).
+    void set_uniform(GlCall& g, uint32_t target, UKind kind, uint32_t cols, uint32_t rows,
+                     int64_t loc, uint64_t count, const std::vector<double>& values,
+                     bool transpose);
     void gl_uniform(GlCall& g);
 
     // ---- Fixed state (fixed_state.cpp) ----

@@ -182,27 +182,34 @@ void Driver::gl_bind_frag_data_location(GlCall& g) {
 }
 
 void Driver::gl_link_program(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
     uint32_t n = g.u(0);
     Program* p = program(g, *c, n);
     if (!p) return;
     std::vector<shader::ShaderSource> srcs;
-    gcs::ProgramPkt pkt;
-    ProgramInfo info;
     for (uint32_t s : p->attached) {
         const Shader& sh = c->share->shaders[s];
         if (!sh.was_compiled) g.bad(fmt::format("shader {} was never compiled", s));
-        std::string label = fmt::format("shader {}", s);
-        srcs.push_back({stage_of(sh.type), sh.compiled, label});
-        pkt.shaders.push_back({static_cast<uint8_t>(stage_of(sh.type)), label, sh.compiled});
-        info.shaders.push_back(
-            fmt::format("{} ({})", label, shader::stage_name(stage_of(sh.type))));
+        srcs.push_back({stage_of(sh.type), sh.compiled, fmt::format("shader {}", s)});
+    }
+    p->linked = link_sources(g, srcs, p->attrib_bindings, p->frag_data_bindings, n);
+    if (p->linked) p->sources = std::move(srcs);
+}
+
+std::shared_ptr<Linked> Driver::link_sources(
+    GlCall& g, const std::vector<shader::ShaderSource>& srcs,
+    const std::map<std::string, uint32_t>& attrib_bindings,
+    const std::map<std::string, uint32_t>& frag_data_bindings, uint32_t app_id) {
+    gcs::ProgramPkt pkt;
+    ProgramInfo info;
+    for (const shader::ShaderSource& sh : srcs) {
+        pkt.shaders.push_back({static_cast<uint8_t>(sh.stage), sh.label, sh.source});
+        info.shaders.push_back(fmt::format("{} ({})", sh.label, shader::stage_name(sh.stage)));
     }
     shader::LinkedProgram lp;
     try {
-        lp = shader::link_program(srcs, p->attrib_bindings, dialect(g));
+        lp = shader::link_program(srcs, attrib_bindings, dialect(g));
     } catch (const Error& e) {
         g.bad(fmt::format("the program does not link:\n{}", e.what()));
     }
@@ -210,13 +217,15 @@ void Driver::gl_link_program(GlCall& g) {
     // mapping, in declaration order) gave them: a binding that agrees is
     // followed, one that moves an output is not modelled. A binding of a
     // name the program does not output is ignored, as in GL.
-    for (const auto& [name, loc] : p->frag_data_bindings)
+    for (const auto& [name, loc] : frag_data_bindings)
         for (const auto& o : lp.iface.outputs)
-            if (o.name == name && o.location != loc)
-                return g.unsupported(fmt::format(
+            if (o.name == name && o.location != loc) {
+                g.unsupported(fmt::format(
                     "glBindFragDataLocation of output {} to colour {} (the shader writes "
                     "it at location {})",
                     name, loc, o.location));
+                return nullptr;
+            }
     auto linked = std::make_shared<Linked>();
     linked->gpu_id = ++next_gpu_program;
     linked->iface = lp.iface;
@@ -247,26 +256,215 @@ void Driver::gl_link_program(GlCall& g) {
             "a program with a tessellation control shader and no tessellation evaluation "
             "shader is not supported");
     if (tes && !tcs && dialect(g) == shader::Dialect::ES) {
-        p->linked.reset();  // GL 4.6 §7.3: a failed link leaves no executable
-        return g.gl_error(
+        // GL 4.6 §7.3: a failed link leaves no executable.
+        g.gl_error(
             "a tessellation evaluation shader without a tessellation control shader does not "
             "link in OpenGL ES (ES 3.2 §7.3)");
+        return nullptr;
     }
     linked->tessellated = tes;
-    p->linked = linked;
     pkt.id = linked->gpu_id;
     pkt.dialect = static_cast<uint8_t>(dialect(g));
-    for (const auto& [name, loc] : p->attrib_bindings) pkt.attrib_bindings.push_back({name, loc});
+    for (const auto& [name, loc] : attrib_bindings) pkt.attrib_bindings.push_back({name, loc});
     emit(std::move(pkt));
     info.gpu_id = linked->gpu_id;
-    info.app_id = n;
-    info.link_call = call.no;
+    info.app_id = app_id;
+    info.link_call = g.call.no;
     info.uniforms = lp.iface.uniforms.size();
     for (const auto& un : lp.iface.uniforms) info.samplers += un.is_sampler() ? 1 : 0;
     info.uniforms -= info.samplers;
     info.attributes = lp.iface.attributes.size();
     info.uniform_block_bytes = lp.iface.default_block_size;
     stats.programs.push_back(info);
+    return linked;
+}
+
+// ---- Separate shader objects and program pipelines (GL 4.6 §7.4) -----------
+
+void Driver::gl_program_parameter(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    Program* p = program(g, *c, g.u(0));
+    if (!p) return;
+    constexpr uint32_t kSeparable = 0x8258, kBinaryRetrievableHint = 0x8257;
+    if (g.u(1) == kSeparable)
+        p->separable = g.i(2) != 0;
+    else if (g.u(1) != kBinaryRetrievableHint)
+        g.gl_error(fmt::format("glProgramParameteri of 0x{:x}", g.u(1)));
+}
+
+void Driver::gl_gen_program_pipelines(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const Value& names = g.v(1);
+    if (names.kind() != Value::Kind::Array) return;
+    for (const Value& n : names.elems()) c->pipelines[uint32_t(n.to_int())];
+}
+
+void Driver::gl_delete_program_pipelines(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const Value& names = g.v(1);
+    if (names.kind() != Value::Kind::Array) return;
+    for (const Value& v : names.elems()) {
+        const uint32_t n = uint32_t(v.to_int());
+        c->pipelines.erase(n);
+        if (c->pipeline == n) c->pipeline = 0;
+    }
+}
+
+void Driver::gl_bind_program_pipeline(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t n = g.u(0);
+    if (n && !c->pipelines.count(n)) return g.gl_error("unknown program pipeline");
+    c->pipeline = n;
+}
+
+void Driver::gl_use_program_stages(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    auto it = c->pipelines.find(g.u(0));
+    if (it == c->pipelines.end()) return g.gl_error("unknown program pipeline");
+    const uint32_t bits = g.u(1), n = g.u(2);
+    if (n) {
+        Program* p = program(g, *c, n);
+        if (!p) return;
+        // GL 4.6 §7.4: a program that is not separable, or not linked, is an error.
+        if (!p->separable || !p->linked)
+            return g.gl_error(fmt::format("program {} is not a linked separable program", n));
+    }
+    using shader::Stage;
+    const std::pair<uint32_t, Stage> stage_bits[] = {
+        {GL_VERTEX_SHADER_BIT, Stage::Vertex},
+        {GL_TESS_CONTROL_SHADER_BIT, Stage::TessControl},
+        {GL_TESS_EVALUATION_SHADER_BIT, Stage::TessEval},
+        {GL_GEOMETRY_SHADER_BIT, Stage::Geometry},
+        {GL_FRAGMENT_SHADER_BIT, Stage::Fragment}};
+    for (const auto& [bit, stage] : stage_bits)
+        if (bits & bit) it->second.stages[size_t(stage)] = n;
+}
+
+void Driver::gl_active_shader_program(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    auto it = c->pipelines.find(g.u(0));
+    if (it == c->pipelines.end()) return g.gl_error("unknown program pipeline");
+    if (g.u(1) && !program(g, *c, g.u(1))) return;
+    it->second.active = g.u(1);
+}
+
+// A pipeline draws as one program of its stages' shaders, linked again; each
+// draw takes its uniforms, sampler units and block bindings from the
+// programs that own them (GL 4.6 §7.4: every program keeps its own).
+Linked* Driver::pipeline_program(GlCall& g, Context& c) {
+    const Context::Pipeline& pl = c.pipelines[c.pipeline];
+    std::vector<uint32_t> key;
+    std::vector<const Program*> programs;  // distinct, in stage order
+    std::vector<uint32_t> program_ids;
+    for (size_t s = 0; s < pl.stages.size(); ++s) {
+        if (!pl.stages[s]) {
+            key.push_back(0);
+            continue;
+        }
+        const Program* p = program(g, c, pl.stages[s]);
+        if (!p || !p->linked) {
+            g.gl_error(
+                fmt::format("pipeline {}: program {} is not linked", c.pipeline, pl.stages[s]));
+            return nullptr;
+        }
+        key.push_back(p->linked->gpu_id);
+        if (std::find(program_ids.begin(), program_ids.end(), pl.stages[s]) == program_ids.end()) {
+            programs.push_back(p);
+            program_ids.push_back(pl.stages[s]);
+        }
+    }
+    const size_t vs = size_t(shader::Stage::Vertex), fs = size_t(shader::Stage::Fragment);
+    if (!pl.stages[vs] || !pl.stages[fs]) {
+        g.unsupported(
+            fmt::format("a draw with pipeline {}, which lacks a vertex or fragment "
+                        "program",
+                        c.pipeline));
+        return nullptr;
+    }
+    auto found = pipeline_programs.find(key);
+    if (found == pipeline_programs.end()) {
+        // Each stage from its own program; a name two programs give their
+        // own uniforms would be one uniform here.
+        std::map<std::string, uint32_t> owner;
+        for (size_t k = 0; k < programs.size(); ++k)
+            for (const shader::Uniform& u : programs[k]->linked->iface.uniforms)
+                if (auto [it, fresh] = owner.emplace(u.name, program_ids[k]); !fresh) {
+                    g.unsupported(
+                        fmt::format("uniform {} of both program {} and program {} in pipeline {}",
+                                    u.name, it->second, program_ids[k], c.pipeline));
+                    return nullptr;
+                }
+        std::vector<shader::ShaderSource> srcs;
+        for (size_t s = 0; s < pl.stages.size(); ++s) {
+            if (!pl.stages[s]) continue;
+            const Program* p = program(g, c, pl.stages[s]);
+            for (const shader::ShaderSource& src : p->sources)
+                if (size_t(src.stage) == s)
+                    srcs.push_back({src.stage, src.source,
+                                    fmt::format("{} of program {}", src.label, pl.stages[s])});
+        }
+        PipelineProgram pp;
+        pp.linked = link_sources(g, srcs, program(g, c, pl.stages[vs])->attrib_bindings,
+                                 program(g, c, pl.stages[fs])->frag_data_bindings, 0);
+        if (!pp.linked) return nullptr;
+        for (const shader::Uniform& u : pp.linked->iface.uniforms)
+            pp.uniform_owner.push_back(owner.count(u.name) ? owner.at(u.name) : 0);
+        for (const shader::UniformBlock& b : pp.linked->iface.blocks) {
+            uint32_t o = 0;
+            for (size_t k = 0; k < programs.size() && !o; ++k)
+                if (programs[k]->linked->iface.block_index(b.name)) o = program_ids[k];
+            pp.block_owner.push_back(o);
+        }
+        found = pipeline_programs.emplace(key, std::move(pp)).first;
+    }
+    PipelineProgram& pp = found->second;
+    Linked& l = *pp.linked;
+    // The owners' values, element by element (the layouts are the same
+    // rules over different blocks).
+    std::vector<uint8_t> bytes = l.uniforms;
+    for (size_t i = 0; i < l.iface.uniforms.size(); ++i) {
+        const shader::Uniform& u = l.iface.uniforms[i];
+        const Program* owner = pp.uniform_owner[i] ? program(g, c, pp.uniform_owner[i]) : nullptr;
+        const shader::Uniform* ou = nullptr;
+        if (owner)
+            for (const shader::Uniform& x : owner->linked->iface.uniforms)
+                if (x.name == u.name) ou = &x;
+        if (!ou) continue;
+        const Linked& ol = *owner->linked;
+        for (uint32_t e = 0; e < u.array_size && e < ou->array_size; ++e) {
+            if (u.is_sampler()) {
+                l.sampler_units[size_t(u.sampler_slot) + e] =
+                    ol.sampler_units[size_t(ou->sampler_slot) + e];
+                continue;
+            }
+            const uint32_t cols = shader::gl_type_columns(u.gl_type),
+                           rows = shader::gl_type_components(u.gl_type);
+            for (uint32_t col = 0; col < cols; ++col) {
+                const size_t to = size_t(u.offset) + e * u.array_stride + col * u.matrix_stride,
+                             from = size_t(ou->offset) + e * ou->array_stride +
+                                    col * ou->matrix_stride;
+                if (to + rows * 4 <= bytes.size() && from + rows * 4 <= ol.uniforms.size())
+                    std::memcpy(bytes.data() + to, ol.uniforms.data() + from, rows * 4);
+            }
+        }
+    }
+    if (bytes != l.uniforms) {
+        l.uniforms = std::move(bytes);
+        l.dirty = true;
+    }
+    for (size_t b = 0; b < l.iface.blocks.size(); ++b) {
+        const Program* owner = pp.block_owner[b] ? program(g, c, pp.block_owner[b]) : nullptr;
+        if (!owner) continue;
+        if (auto ob = owner->linked->iface.block_index(l.iface.blocks[b].name))
+            l.block_bindings[b] = owner->linked->block_bindings[*ob];
+    }
+    return &l;
 }
 
 void Driver::gl_use_program(GlCall& g) {
@@ -357,6 +555,12 @@ int64_t Driver::our_location(GlCall& g, Linked& l, int64_t trace_loc) {
     if (trace_loc < 0) return -1;
     auto it = l.locations.find(trace_loc);
     if (it != l.locations.end()) return it->second;
+    // A location the shader gave with layout(location = N) (GL 4.6 §7.6:
+    // explicit locations are the application's to use as they are).
+    for (const shader::Uniform& u : l.iface.uniforms)
+        if (u.explicit_location >= 0 && trace_loc >= u.explicit_location &&
+            trace_loc < int64_t(u.explicit_location) + u.array_size)
+            return l.locations[trace_loc] = u.location + (trace_loc - u.explicit_location);
     // An array element the application reached by adding to the location
     // it got for element 0.
     int64_t best = -1;
@@ -368,17 +572,24 @@ int64_t Driver::our_location(GlCall& g, Linked& l, int64_t trace_loc) {
         const shader::Uniform* un = l.iface.uniform_at(uint32_t(base), &elem);
         if (un && elem + (trace_loc - best) < un->array_size) return base + (trace_loc - best);
     }
-    g.unsupported(
-        fmt::format("uniform location {} was never returned by glGetUniformLocation", trace_loc));
+    g.unsupported(fmt::format(
+        "uniform location {} was never returned by glGetUniformLocation, and no uniform "
+        "has it as its layout(location)",
+        trace_loc));
     return -1;
 }
 
-void Driver::set_uniform(GlCall& g, UKind kind, uint32_t cols, uint32_t rows, int64_t loc,
-                         uint64_t count, const std::vector<double>& values, bool transpose) {
+void Driver::set_uniform(GlCall& g, uint32_t target, UKind kind, uint32_t cols, uint32_t rows,
+                         int64_t loc, uint64_t count, const std::vector<double>& values,
+                         bool transpose) {
     Context* c = g.need_ctx();
     if (!c) return;
-    if (!c->program) return g.gl_error("no program in use");
-    Program* p = program(g, *c, c->program);
+    // glUniform* sets the program in use, or else the bound pipeline's active
+    // program (GL 4.6 §7.6.1); glProgramUniform* names its program.
+    if (!target) target = c->program;
+    if (!target && c->pipeline) target = c->pipelines[c->pipeline].active;
+    if (!target) return g.gl_error("no program in use");
+    Program* p = program(g, *c, target);
     if (!p || !p->linked) return g.gl_error("program not linked");
     Linked& l = *p->linked;
     int64_t ours = our_location(g, l, loc);
@@ -438,20 +649,25 @@ void Driver::set_uniform(GlCall& g, UKind kind, uint32_t cols, uint32_t rows, in
     l.dirty = true;
 }
 
-// glUniform{1,2,3,4}{f,i,ui}[v] and glUniformMatrix{2,3,4}[x{2,3,4}]fv.
+// glUniform{1,2,3,4}{f,i,ui}[v] and glUniformMatrix{2,3,4}[x{2,3,4}]fv, and their
+// glProgramUniform* forms, whose first argument is the program.
 void Driver::gl_uniform(GlCall& g) {
     const std::string n(g.entry);
     // Parse the name: glUniform<N><type>[v] or glUniformMatrix<C>[x<R>]fv.
-    size_t p = std::string("glUniform").size();
+    const bool named = n.rfind("glProgramUniform", 0) == 0;
+    const size_t a = named ? 1 : 0;  // the first argument after the program
+    const uint32_t target = named ? g.u(0) : 0;
+    if (named && !target) return g.gl_error("glProgramUniform of program 0");
+    size_t p = std::string(named ? "glProgramUniform" : "glUniform").size();
     if (n.compare(p, 6, "Matrix") == 0) {
         p += 6;
         uint32_t cols = uint32_t(n[p] - '0'), rows = cols;
         if (n[p + 1] == 'x') rows = uint32_t(n[p + 2] - '0');
         std::vector<double> vals;
-        for (float x : g.floats(3)) vals.push_back(x);
-        bool transpose = g.i(2) != 0;
-        set_uniform(g, UKind::Matrix, cols, rows, g.i(0), uint64_t(std::max<int64_t>(0, g.i(1))),
-                    vals, transpose);
+        for (float x : g.floats(a + 3)) vals.push_back(x);
+        bool transpose = g.i(a + 2) != 0;
+        set_uniform(g, target, UKind::Matrix, cols, rows, g.i(a),
+                    uint64_t(std::max<int64_t>(0, g.i(a + 1))), vals, transpose);
         return;
     }
     uint32_t comps = uint32_t(n[p] - '0');
@@ -462,17 +678,17 @@ void Driver::gl_uniform(GlCall& g) {
     std::vector<double> vals;
     uint64_t count = 1;
     if (vec) {
-        count = uint64_t(std::max<int64_t>(0, g.i(1)));
-        const Value& a = g.v(2);
-        if (a.kind() == Value::Kind::Array) {
-            for (const auto& e : a.elems()) vals.push_back(e.to_double());
+        count = uint64_t(std::max<int64_t>(0, g.i(a + 1)));
+        const Value& arr = g.v(a + 2);
+        if (arr.kind() == Value::Kind::Array) {
+            for (const auto& e : arr.elems()) vals.push_back(e.to_double());
         } else {
-            vals.push_back(a.to_double());
+            vals.push_back(arr.to_double());
         }
     } else {
-        for (uint32_t k = 0; k < comps; ++k) vals.push_back(g.v(1 + k).to_double());
+        for (uint32_t k = 0; k < comps; ++k) vals.push_back(g.v(a + 1 + k).to_double());
     }
-    set_uniform(g, kind, 1, comps, g.i(0), count, vals, false);
+    set_uniform(g, target, kind, 1, comps, g.i(a), count, vals, false);
 }
 
 void Driver::register_programs() {
@@ -502,8 +718,16 @@ void Driver::register_programs() {
                           "glUniform2uiv",        "glUniform3uiv",        "glUniform4uiv",
                           "glUniformMatrix2fv",   "glUniformMatrix3fv",   "glUniformMatrix4fv",
                           "glUniformMatrix2x3fv", "glUniformMatrix3x2fv", "glUniformMatrix2x4fv",
-                          "glUniformMatrix4x2fv", "glUniformMatrix3x4fv", "glUniformMatrix4x3fv"})
+                          "glUniformMatrix4x2fv", "glUniformMatrix3x4fv", "glUniformMatrix4x3fv"}) {
         h[n] = &Driver::gl_uniform;
+        h[std::string("glProgram") + (n + 2)] = &Driver::gl_uniform;  // glProgramUniform*
+    }
+    h["glProgramParameteri"] = &Driver::gl_program_parameter;
+    h["glGenProgramPipelines"] = &Driver::gl_gen_program_pipelines;
+    h["glDeleteProgramPipelines"] = &Driver::gl_delete_program_pipelines;
+    h["glBindProgramPipeline"] = &Driver::gl_bind_program_pipeline;
+    h["glUseProgramStages"] = &Driver::gl_use_program_stages;
+    h["glActiveShaderProgram"] = &Driver::gl_active_shader_program;
     h["glGetUniformBlockIndex"] = &Driver::gl_get_uniform_block_index;
     h["glUniformBlockBinding"] = &Driver::gl_uniform_block_binding;
 }

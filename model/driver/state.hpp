@@ -104,6 +104,10 @@ struct Linked {
 
 struct Program {
     std::vector<uint32_t> attached;
+    bool separable = false;  // GL_PROGRAM_SEPARABLE: its stages may join a pipeline
+    // The shaders of its last successful link (a pipeline links its stages
+    // again, after the shaders themselves may be gone).
+    std::vector<shader::ShaderSource> sources;
     std::map<std::string, uint32_t> attrib_bindings;
     std::map<std::string, uint32_t> frag_data_bindings;  // glBindFragDataLocation
     std::shared_ptr<Linked> linked;
@@ -259,6 +263,14 @@ struct Context {
     // used), and the active query of each target.
     std::map<uint32_t, uint32_t> queries;
     std::map<uint32_t, uint32_t> active_queries;
+    // Program pipeline objects (not shared, GL 4.6 §7.4): each stage's
+    // program, by shader::Stage, and the one glUniform* addresses.
+    struct Pipeline {
+        std::array<uint32_t, shader::kNumStages> stages{};
+        uint32_t active = 0;
+    };
+    std::map<uint32_t, Pipeline> pipelines;
+    uint32_t pipeline = 0;  // glBindProgramPipeline; used when no program is
 };
 
 }  // namespace gpusim::driver

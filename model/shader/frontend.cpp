@@ -639,6 +639,12 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     std::vector<StageWork> work;
     for (size_t i = 0; i < stages.size(); ++i)
         for (StageWork& w : prepare_stage(i)) work.push_back(std::move(w));
+    for (const StageWork& w : work)
+        if (!w.upgraded.initialized_uniforms.empty())
+            fail(
+                "{} ({} shader): uniform {} has an initializer (GLSL 4.60 §4.3.5), which is not "
+                "supported",
+                w.src->label, stage_name(w.src->stage), w.upgraded.initialized_uniforms.front());
     // Uniform blocks with layout(binding = N) in the source start at binding
     // point N (GL 4.6 §7.6.2); read before the IO mapper gives the others
     // bindings of its own.
@@ -680,10 +686,12 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                             EShReflectionAllBlockVariables | EShReflectionSharedStd140UBO);
 
     std::map<std::string, std::string> renamed;
-    std::map<std::string, uint32_t> sampler_units;
+    std::map<std::string, uint32_t> sampler_units, uniform_locations;
     for (auto& w : work) {
         renamed.insert(w.upgraded.renamed.begin(), w.upgraded.renamed.end());
         sampler_units.insert(w.upgraded.sampler_units.begin(), w.upgraded.sampler_units.end());
+        uniform_locations.insert(w.upgraded.uniform_locations.begin(),
+                                 w.upgraded.uniform_locations.end());
     }
 
     LinkedProgram linked;
@@ -855,6 +863,9 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
         }
         iface.uniforms.push_back(std::move(u));
     }
+    for (Uniform& u : iface.uniforms)
+        if (auto it = uniform_locations.find(u.name); it != uniform_locations.end())
+            u.explicit_location = int32_t(it->second);
     for (int i = 0; i < program.getNumPipeInputs(); ++i) {
         const auto& r = program.getPipeInput(i);
         const glslang::TType* t = r.getType();

@@ -58,6 +58,9 @@ struct Uniform {
     // A sampler's first element's texture unit before any glUniform1i: 0, or
     // N from layout(binding = N) (GLSL 4.60 §4.4.6; elements take N, N+1, ...).
     uint32_t initial_unit = 0;
+    // layout(location = N) (GLSL 4.60 §4.4.3): the location the application
+    // may use without asking glGetUniformLocation; -1 without one.
+    int32_t explicit_location = -1;
     bool is_sampler() const { return sampler_slot >= 0; }
     bool operator==(const Uniform&) const = default;
 };

@@ -80,6 +80,7 @@ std::string encode_program(const LinkedProgram& p) {
         o.u32(u.matrix_stride);
         o.i32(u.sampler_slot);
         o.u32(u.initial_unit);
+        o.i32(u.explicit_location);
     }
     o.u32(static_cast<uint32_t>(f.blocks.size()));
     for (const UniformBlock& b : f.blocks) {
@@ -135,6 +136,7 @@ std::optional<LinkedProgram> decode_program(std::string_view bytes) try {
         u.matrix_stride = in.u32();
         u.sampler_slot = in.i32();
         u.initial_unit = in.u32();
+        u.explicit_location = in.i32();
     }
     f.blocks.resize(count(in, 16));
     for (UniformBlock& b : f.blocks) {

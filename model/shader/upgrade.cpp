@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
+#include <cstdlib>
+
 #include <regex>
 #include <set>
 #include <unordered_map>
@@ -78,6 +81,13 @@ const std::unordered_set<std::string>& qualifiers() {
         "shared",    "coherent",  "volatile",      "restrict", "readonly", "writeonly",
     };
     return s;
+}
+
+// A scalar, vector or matrix type: the constructors a constant may use.
+bool is_type_name(const std::string& t) {
+    static const std::regex type(
+        R"((float|double|int|uint|bool)|([biud]?vec[234])|(d?mat[234](x[234])?))");
+    return std::regex_match(t, type);
 }
 
 bool is_sampler_type(const std::string& t) {
@@ -455,6 +465,52 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
         if (uniform && k < solid.size() && is_sampler_type(toks[solid[k]].text))
             role = Role::Sampler;
+        if (uniform && role == Role::None && has_location) {
+            static const std::regex location(R"(\blocation\s*=\s*([0-9]+))");
+            std::smatch lm;
+            // The declarator: the identifier before ';', '=' or '['.
+            size_t d = k + 1;
+            if (std::regex_search(layout, lm, location) && d < solid.size() &&
+                toks[solid[d]].is_ident())
+                out.uniform_locations[app_name(toks[solid[d]].text)] =
+                    uint32_t(std::stoul(lm[1].str()));
+        }
+        if (uniform && role == Role::None) {
+            // A uniform's initializer (GLSL 4.60 §4.3.5) is its value at link
+            // time; glslang drops it from the default block it builds, which
+            // starts as zeros.
+            // One of zeros only (literal zeros, false, and the constructors
+            // of types) is the value the block starts with anyway.
+            auto zero = [&](size_t from) {
+                for (size_t m = from; m < solid.size(); ++m) {
+                    const Token& t = toks[solid[m]];
+                    if (t.kind == Token::Kind::Number) {
+                        std::string digits = t.text;
+                        while (!digits.empty() && std::isalpha(uint8_t(digits.back())))
+                            digits.pop_back();  // u, f, lf, e-less suffixes
+                        if (digits.rfind("0x", 0) == 0 || digits.rfind("0X", 0) == 0
+                                ? std::stoull(digits, nullptr, 16) != 0
+                                : std::strtod(digits.c_str(), nullptr) != 0.0)
+                            return false;
+                    } else if (t.is_ident() && !t.is("false") && !is_type_name(t.text)) {
+                        return false;
+                    }
+                }
+                return true;
+            };
+            int depth = 0;
+            for (size_t m = k; m < solid.size(); ++m) {
+                const Token& t = toks[solid[m]];
+                if (t.is("(") || t.is("[") || t.is("{")) ++depth;
+                if (t.is(")") || t.is("]") || t.is("}")) --depth;
+                if (depth != 0 || !t.is("=")) continue;
+                if (zero(m + 1)) break;
+                size_t n = m;
+                while (n > k && !toks[solid[n - 1]].is_ident()) --n;
+                out.initialized_uniforms.push_back(n > k ? toks[solid[n - 1]].text : "?");
+                break;
+            }
+        }
         if (role == Role::None || k >= solid.size()) continue;
         // Type, with an optional array suffix on the type itself.
         if (!toks[solid[k]].is_ident()) continue;

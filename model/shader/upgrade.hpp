@@ -53,6 +53,10 @@ struct Upgraded {
     // name: their initial texture unit N. The binding in the upgraded source
     // is the simulator's own, one per sampler.
     std::map<std::string, uint32_t> sampler_units;
+    // Uniforms declared with an initializer (not modelled: the link stops).
+    std::vector<std::string> initialized_uniforms;
+    // Uniforms with layout(location = N), by the application's name.
+    std::map<std::string, uint32_t> uniform_locations;
     bool declared_frag_color = false;
     bool declared_frag_data = false;
 };

@@ -154,3 +154,98 @@ TEST(Linking, ComponentQualifiersShareALocation) {
     EXPECT_EQ(c[2], 0.5f);
     EXPECT_EQ(c[3], 0.25f);
 }
+
+// Separate shader objects (GL 4.6 §7.4): separable programs of one stage each, bound
+// to a pipeline's stages, draw together when no program is in use. Each keeps its own
+// uniforms: glProgramUniform* names the program, glUniform* sets the pipeline's active
+// program (glActiveShaderProgram). A program that is not separable is refused.
+TEST(Linking, ProgramPipelinesDrawTheirStagesWithEachProgramsUniforms) {
+    test::GlScene s(8, 8, 0, true);
+    s.float_target();
+    auto plain_program = [&](uint32_t type, const std::string& src) {
+        const uint32_t p = s.program({{type, src}}, {{"pos", 0}});
+        s.call("glUseProgram", {Calls::u(0)});
+        return p;
+    };
+    // The driver links at glLinkProgram; GL_PROGRAM_SEPARABLE must come before.
+    s.call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(50));
+    s.call("glShaderSource",
+           {Calls::u(50), Calls::i(1),
+            Calls::arr(Calls::s("#version 450\nin vec2 pos;\nuniform vec2 shift;\n"
+                                "void main() { gl_Position = vec4(pos + shift, 0.0, 1.0); }\n")),
+            Calls::null()});
+    s.call("glCompileShader", {Calls::u(50)});
+    s.call("glCreateProgram", {}, Calls::u(51));
+    s.call("glProgramParameteri",
+           {Calls::u(51), Calls::u(0x8258 /* GL_PROGRAM_SEPARABLE */), Calls::i(1)});
+    s.call("glAttachShader", {Calls::u(51), Calls::u(50)});
+    s.call("glBindAttribLocation", {Calls::u(51), Calls::u(0), Calls::s("pos")});
+    s.call("glLinkProgram", {Calls::u(51)});
+    s.call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(52));
+    s.call("glShaderSource",
+           {Calls::u(52), Calls::i(1),
+            Calls::arr(Calls::s("#version 450\nuniform vec4 colour;\nout vec4 o;\n"
+                                "void main() { o = colour; }\n")),
+            Calls::null()});
+    s.call("glCompileShader", {Calls::u(52)});
+    s.call("glCreateProgram", {}, Calls::u(53));
+    s.call("glProgramParameteri", {Calls::u(53), Calls::u(0x8258), Calls::i(1)});
+    s.call("glAttachShader", {Calls::u(53), Calls::u(52)});
+    s.call("glLinkProgram", {Calls::u(53)});
+    // Not separable: glUseProgramStages refuses it.
+    const uint32_t plain = plain_program(
+        GL_FRAGMENT_SHADER, "#version 450\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
+    s.call("glGenProgramPipelines", {Calls::i(1), Calls::arr(Calls::u(7))});
+    s.call("glUseProgramStages", {Calls::u(7), Calls::u(GL_FRAGMENT_SHADER_BIT), Calls::u(plain)});
+    EXPECT_EQ(s.stats().gl_errors.size(), 1u) << "a program that is not separable";
+    s.call("glUseProgramStages", {Calls::u(7), Calls::u(GL_VERTEX_SHADER_BIT), Calls::u(51)});
+    s.call("glUseProgramStages", {Calls::u(7), Calls::u(GL_FRAGMENT_SHADER_BIT), Calls::u(53)});
+    s.call("glBindProgramPipeline", {Calls::u(7)});
+    s.call("glGetUniformLocation", {Calls::u(51), Calls::s("shift")}, Calls::i(3));
+    s.call("glProgramUniform2f", {Calls::u(51), Calls::i(3), Calls::f(1.0f), Calls::f(0.0f)});
+    s.call("glGetUniformLocation", {Calls::u(53), Calls::s("colour")}, Calls::i(5));
+    s.call("glActiveShaderProgram", {Calls::u(7), Calls::u(53)});
+    s.call("glUniform4f",
+           {Calls::i(5), Calls::f(0.25f), Calls::f(0.5f), Calls::f(0.75f), Calls::f(1.0f)});
+    // A full-window quad shifted right by half the window: only the right half.
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_EQ(s.stats().gl_errors.size(), 1u);
+    const func::RGBA right = s.pixel(6, 4), left = s.pixel(1, 4);
+    EXPECT_EQ(right[0], 0.25f);
+    EXPECT_EQ(right[1], 0.5f);
+    EXPECT_EQ(right[2], 0.75f);
+    EXPECT_EQ(left[1], 0.0f) << "moved by the vertex program's own uniform";
+    // A new value of the fragment program's uniform reaches the next draw.
+    s.call("glProgramUniform4f", {Calls::u(53), Calls::i(5), Calls::f(1.0f), Calls::f(0.0f),
+                                  Calls::f(0.0f), Calls::f(1.0f)});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_EQ(s.pixel(6, 4)[0], 1.0f);
+    EXPECT_EQ(s.pixel(6, 4)[1], 0.0f);
+}
+
+// Explicit uniform locations (GLSL 4.60 §4.4.3, GL 4.3's ARB_explicit_uniform_location):
+// the application sets layout(location = N) uniforms at N, and an array's elements at
+// N + i, without asking glGetUniformLocation (piglit's sso-block-member-layout-location).
+TEST(Linking, ExplicitUniformLocationsAreTheApplications) {
+    test::GlScene s(8, 8, 0, true);
+    s.float_target();
+    s.program("#version 430\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+              "#version 430\nlayout(location = 5) uniform vec2 c;\n"
+              "layout(location = 7) uniform float f[2];\nout vec4 o;\n"
+              "void main() { o = vec4(c, f[0], f[1]); }\n",
+              {{"pos", 0}});
+    s.call("glUniform2f", {Calls::i(5), Calls::f(0.25f), Calls::f(0.5f)});
+    s.call("glUniform1f", {Calls::i(7), Calls::f(0.75f)});
+    s.call("glUniform1f", {Calls::i(8), Calls::f(1.0f)});
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+    const func::RGBA c = s.pixel(3, 4);
+    EXPECT_EQ(c[0], 0.25f);
+    EXPECT_EQ(c[1], 0.5f);
+    EXPECT_EQ(c[2], 0.75f);
+    EXPECT_EQ(c[3], 1.0f);
+    // A location no uniform has stops the replay, naming it.
+    EXPECT_THROW(s.call("glUniform1f", {Calls::i(6), Calls::f(0.0f)}), Error);
+}

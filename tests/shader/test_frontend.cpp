@@ -103,6 +103,36 @@ TEST(Upgrade, Glsl150QualifiersStayQualifiers) {
     EXPECT_NE(up.source.find("flat out int f;"), std::string::npos) << up.source;
 }
 
+// GLSL 4.60 §4.3.5: a uniform's initializer is its value at link time.
+// glslang drops it from the default block it builds, so that a program
+// would read zeros (piglit's vs-fma-as-condition, gs-instance-id): the link
+// stops instead, naming the shader and the uniform, unless the initializer is
+// all zeros. A const initializer or a uniform compared with "==" is not one.
+TEST(Frontend, AUniformInitializerStopsTheLinkNamingTheUniform) {
+    const std::string fs = "out vec4 o;\nvoid main() { o = c == vec4(0.0) ? vec4(k) : c; }\n";
+    auto link = [&](const std::string& decls) {
+        return link_program({{Stage::Vertex,
+                              "#version 400\nin vec4 p;\nvoid main() { "
+                              "gl_Position = p; }\n",
+                              "vs"},
+                             {Stage::Fragment, decls + fs, "fs"}},
+                            {{"p", 0}}, Dialect::Desktop);
+    };
+    EXPECT_NO_THROW(link("#version 400\nconst float k = 0.5;\nuniform vec4 c;\n"));
+    // Zeros are the value the block starts with: piglit's fs-underflow-fma-compare-zero.
+    EXPECT_NO_THROW(
+        link("#version 400\nconst float k = 0.5;\nuniform vec4 c = vec4(0.0, 0, 0u, "
+             "0x0);\nuniform bool b = false;\n"));
+    try {
+        link("#version 400\nconst float k = 0.5;\nuniform vec4 c = vec4(1.0, 0.0, 0.0, 1.0);\n");
+        FAIL() << "an initialized uniform linked";
+    } catch (const Error& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("fs (fragment shader): uniform c has an initializer"), std::string::npos)
+            << m;
+    }
+}
+
 // An extension can add keywords and built-in functions before the version
 // that makes them core: with GL_ARB_tessellation_shader a 1.50 control
 // shader's "patch out" is a qualifier, and with GL_ARB_shader_bit_encoding
