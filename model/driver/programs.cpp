@@ -229,7 +229,9 @@ std::shared_ptr<Linked> Driver::link_sources(
     auto linked = std::make_shared<Linked>();
     linked->gpu_id = ++next_gpu_program;
     linked->iface = lp.iface;
-    linked->uniforms.assign(lp.iface.default_block_size, 0);
+    // Uniform initializers' values, zeros elsewhere (GLSL 4.60 §4.3.5).
+    linked->uniforms = lp.iface.default_block_initial;
+    linked->uniforms.resize(lp.iface.default_block_size, 0);
     linked->sampler_units.assign(lp.iface.num_sampler_slots, 0);
     for (const auto& un : lp.iface.uniforms)
         if (un.is_sampler())

@@ -9,6 +9,8 @@
 #include <spirv-tools/optimizer.hpp>
 
 #include <algorithm>
+#include <bit>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -552,6 +554,100 @@ LinkedProgram link_program(const std::vector<ShaderSource>& shaders,
 }
 
 namespace {
+
+// A uniform's initializer, evaluated as glslang folds a constant of the same
+// declaration, into the default block's initial bytes at the uniform's
+// place (its elements, columns and components as laid out).
+void initialize_uniform(ProgramInterface& iface, const Upgraded::UniformInit& init,
+                        const ShaderSource& sh) {
+    const Uniform* u = nullptr;
+    for (const Uniform& x : iface.uniforms)
+        if (x.name == init.name && !x.is_sampler()) u = &x;
+    if (!u) return;  // not active: nothing reads it
+    const std::string text =
+        "#version 450\n" + init.declaration + "\nvoid main() { " + init.source_name + "; }\n";
+    // A TShader makes its own pool the thread's and frees it when it goes:
+    // the program being linked keeps allocating from the one it had.
+    glslang::TPoolAllocator& pool = glslang::GetThreadPoolAllocator();
+    struct Restore {
+        glslang::TPoolAllocator& pool;
+        ~Restore() { glslang::SetThreadPoolAllocator(&pool); }
+    } restore{pool};
+    glslang::TShader s(EShLangVertex);
+    const char* str = text.c_str();
+    s.setStrings(&str, 1);
+    if (!s.parse(GetDefaultResources(), 450, ECoreProfile, false, false, EShMsgDefault))
+        fail("{} ({} shader): the initializer of uniform {} is not a constant expression: {}",
+             sh.label, stage_name(sh.stage), init.name, s.getInfoLog());
+    struct Finder : glslang::TIntermTraverser {
+        const glslang::TConstUnionArray* values = nullptr;
+        void visitConstantUnion(glslang::TIntermConstantUnion* c) override {
+            if (!values) values = &c->getConstArray();
+        }
+    } finder;
+    s.getIntermediate()->getTreeRoot()->traverse(&finder);
+    const uint32_t cols = gl_type_columns(u->gl_type), rows = gl_type_components(u->gl_type);
+    const size_t n = size_t(u->array_size) * cols * rows;
+    if (!finder.values || size_t(finder.values->size()) != n)
+        fail("{} ({} shader): the initializer of uniform {} gives {} values for {}", sh.label,
+             stage_name(sh.stage), init.name, finder.values ? finder.values->size() : 0, n);
+    std::vector<uint8_t>& bytes = iface.default_block_initial;
+    bytes.resize(iface.default_block_size, 0);
+    const bool is_float = [&] {
+        switch (u->gl_type) {
+            case GL_INT:
+            case GL_INT_VEC2:
+            case GL_INT_VEC3:
+            case GL_INT_VEC4:
+            case GL_UNSIGNED_INT:
+            case GL_UNSIGNED_INT_VEC2:
+            case GL_UNSIGNED_INT_VEC3:
+            case GL_UNSIGNED_INT_VEC4:
+            case GL_BOOL:
+            case GL_BOOL_VEC2:
+            case GL_BOOL_VEC3:
+            case GL_BOOL_VEC4:
+                return false;
+            default:
+                return true;
+        }
+    }();
+    size_t k = 0;
+    for (uint32_t e = 0; e < u->array_size; ++e)
+        for (uint32_t c = 0; c < cols; ++c)
+            for (uint32_t r = 0; r < rows; ++r, ++k) {
+                const glslang::TConstUnion& v = (*finder.values)[int(k)];
+                uint32_t bits = 0;
+                switch (v.getType()) {
+                    case glslang::EbtFloat:
+                    case glslang::EbtDouble:
+                        bits = is_float ? std::bit_cast<uint32_t>(float(v.getDConst()))
+                                        : uint32_t(int32_t(v.getDConst()));
+                        break;
+                    case glslang::EbtInt:
+                        bits = is_float ? std::bit_cast<uint32_t>(float(v.getIConst()))
+                                        : uint32_t(v.getIConst());
+                        break;
+                    case glslang::EbtUint:
+                        bits = is_float ? std::bit_cast<uint32_t>(float(v.getUConst()))
+                                        : v.getUConst();
+                        break;
+                    case glslang::EbtBool:
+                        bits = v.getBConst() ? (is_float ? std::bit_cast<uint32_t>(1.0f) : 1u) : 0u;
+                        break;
+                    default:
+                        fail("{}: uniform {}: an initializer of this type is not supported",
+                             sh.label, init.name);
+                }
+                const size_t at =
+                    size_t(u->offset) + e * u->array_stride + c * u->matrix_stride + r * 4;
+                if (at + 4 > bytes.size())
+                    fail("{}: uniform {}: its initializer falls outside the default block",
+                         sh.label, init.name);
+                std::memcpy(bytes.data() + at, &bits, 4);
+            }
+}
+
 LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                             const std::map<std::string, uint32_t>& attrib_bindings,
                             Dialect dialect) {
@@ -642,8 +738,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     for (const StageWork& w : work)
         if (!w.upgraded.initialized_uniforms.empty())
             fail(
-                "{} ({} shader): uniform {} has an initializer (GLSL 4.60 §4.3.5), which is not "
-                "supported",
+                "{} ({} shader): uniform {} of a struct type has an initializer (GLSL 4.60 "
+                "§4.3.5), which is not supported",
                 w.src->label, stage_name(w.src->stage), w.upgraded.initialized_uniforms.front());
     // Uniform blocks with layout(binding = N) in the source start at binding
     // point N (GL 4.6 §7.6.2); read before the IO mapper gives the others
@@ -866,6 +962,9 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     for (Uniform& u : iface.uniforms)
         if (auto it = uniform_locations.find(u.name); it != uniform_locations.end())
             u.explicit_location = int32_t(it->second);
+    for (const StageWork& w : work)
+        for (const Upgraded::UniformInit& init : w.upgraded.uniform_inits)
+            initialize_uniform(iface, init, *w.src);
     for (int i = 0; i < program.getNumPipeInputs(); ++i) {
         const auto& r = program.getPipeInput(i);
         const glslang::TType* t = r.getType();

@@ -98,6 +98,9 @@ struct ProgramInterface {
     std::vector<Attribute> attributes;
     std::vector<FragmentOutput> outputs;  // the fragment stage's user outputs
     uint32_t default_block_size = 0;
+    // The default block's contents at link time: uniform initializers
+    // (GLSL 4.60 §4.3.5), zeros elsewhere; empty when there are none.
+    std::vector<uint8_t> default_block_initial;
     uint32_t num_sampler_slots = 0;
     // SPIR-V Binding decoration of each sampler variable -> its first slot.
     std::map<uint32_t, uint32_t> sampler_binding_slot;

@@ -102,6 +102,7 @@ std::string encode_program(const LinkedProgram& p) {
         o.u32(out.location);
     }
     o.u32(f.default_block_size);
+    o.str(std::string(f.default_block_initial.begin(), f.default_block_initial.end()));
     o.u32(f.num_sampler_slots);
     o.u32(static_cast<uint32_t>(f.sampler_binding_slot.size()));
     for (const auto& [binding, slot] : f.sampler_binding_slot) {
@@ -158,6 +159,10 @@ std::optional<LinkedProgram> decode_program(std::string_view bytes) try {
         out.location = in.u32();
     }
     f.default_block_size = in.u32();
+    {
+        const std::string initial = in.str();
+        f.default_block_initial.assign(initial.begin(), initial.end());
+    }
     f.num_sampler_slots = in.u32();
     for (uint32_t i = 0, n = count(in, 8); i < n; ++i) {
         const uint32_t binding = in.u32();

@@ -2,9 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <cctype>
-#include <cstdlib>
-
 #include <regex>
 #include <set>
 #include <unordered_map>
@@ -477,37 +474,24 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
         if (uniform && role == Role::None) {
             // A uniform's initializer (GLSL 4.60 §4.3.5) is its value at link
-            // time; glslang drops it from the default block it builds, which
-            // starts as zeros.
-            // One of zeros only (literal zeros, false, and the constructors
-            // of types) is the value the block starts with anyway.
-            auto zero = [&](size_t from) {
-                for (size_t m = from; m < solid.size(); ++m) {
-                    const Token& t = toks[solid[m]];
-                    if (t.kind == Token::Kind::Number) {
-                        std::string digits = t.text;
-                        while (!digits.empty() && std::isalpha(uint8_t(digits.back())))
-                            digits.pop_back();  // u, f, lf, e-less suffixes
-                        if (digits.rfind("0x", 0) == 0 || digits.rfind("0X", 0) == 0
-                                ? std::stoull(digits, nullptr, 16) != 0
-                                : std::strtod(digits.c_str(), nullptr) != 0.0)
-                            return false;
-                    } else if (t.is_ident() && !t.is("false") && !is_type_name(t.text)) {
-                        return false;
-                    }
-                }
-                return true;
-            };
+            // time. glslang drops it from the default block it builds: the
+            // link evaluates "const T name = initializer;" instead.
             int depth = 0;
             for (size_t m = k; m < solid.size(); ++m) {
                 const Token& t = toks[solid[m]];
                 if (t.is("(") || t.is("[") || t.is("{")) ++depth;
                 if (t.is(")") || t.is("]") || t.is("}")) --depth;
                 if (depth != 0 || !t.is("=")) continue;
-                if (zero(m + 1)) break;
                 size_t n = m;
                 while (n > k && !toks[solid[n - 1]].is_ident()) --n;
-                out.initialized_uniforms.push_back(n > k ? toks[solid[n - 1]].text : "?");
+                const std::string name = n > k ? toks[solid[n - 1]].text : "?";
+                if (!is_type_name(toks[solid[k]].text)) {
+                    out.initialized_uniforms.push_back(name);
+                    break;
+                }
+                std::string decl = "const";
+                for (size_t q = k; q < solid.size(); ++q) decl += " " + toks[solid[q]].text;
+                out.uniform_inits.push_back({app_name(name), name, decl});
                 break;
             }
         }
@@ -679,6 +663,44 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         else
             toks[fb.start].text =
                 fmt::format("layout(location = {}) ", it->second) + toks[fb.start].text;
+    }
+
+    // An array declared without a size takes its initializer's (GLSL 4.60
+    // §4.1.9): "T a[] = T[](x, y, z)" is written "T a[3] = T[](x, y, z)",
+    // since glslang leaves a uniform so declared unsized (and then refuses
+    // to index it with a variable).
+    {
+        std::vector<size_t> solid;
+        for (size_t n = 0; n < toks.size(); ++n)
+            if (!toks[n].blank() && toks[n].kind != Token::Kind::Directive && !toks[n].text.empty())
+                solid.push_back(n);
+        auto at = [&](size_t q, std::string_view t) {
+            return q < solid.size() && toks[solid[q]].is(t);
+        };
+        for (size_t q = 0; q + 7 < solid.size(); ++q) {
+            if (!toks[solid[q]].is_ident() || !at(q + 1, "[") || !at(q + 2, "]") ||
+                !at(q + 3, "=") || !toks[solid[q + 4]].is_ident() || !at(q + 5, "[") ||
+                !at(q + 6, "]") || !at(q + 7, "("))
+                continue;
+            // The constructor's arguments: commas at its own depth.
+            uint32_t args = 0, depth = 0;
+            bool any = false;
+            size_t r = q + 7;
+            for (; r < solid.size(); ++r) {
+                const Token& t = toks[solid[r]];
+                if (t.is("(") || t.is("[") || t.is("{")) {
+                    if (depth++ == 0) continue;
+                } else if (t.is(")") || t.is("]") || t.is("}")) {
+                    if (--depth == 0) break;
+                } else if (depth == 1 && t.is(",")) {
+                    ++args;
+                    continue;
+                }
+                any = true;
+            }
+            if (r == solid.size() || !any) continue;
+            toks[solid[q + 1]].text = fmt::format("[{}", args + 1);
+        }
     }
 
     const bool std430_blocks = shared_blocks_as_std430(toks);

@@ -53,8 +53,15 @@ struct Upgraded {
     // name: their initial texture unit N. The binding in the upgraded source
     // is the simulator's own, one per sampler.
     std::map<std::string, uint32_t> sampler_units;
-    // Uniforms declared with an initializer (not modelled: the link stops).
+    // Uniforms of struct type declared with an initializer (not modelled:
+    // the link stops).
     std::vector<std::string> initialized_uniforms;
+    // Other initialized uniforms: the application's name, the name in the
+    // source, and the declaration as a constant ("const vec4 c = ...;").
+    struct UniformInit {
+        std::string name, source_name, declaration;
+    };
+    std::vector<UniformInit> uniform_inits;
     // Uniforms with layout(location = N), by the application's name.
     std::map<std::string, uint32_t> uniform_locations;
     bool declared_frag_color = false;

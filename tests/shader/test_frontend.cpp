@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "common/error.hpp"
 #include "shader/frontend.hpp"
 #include "shader/glsl_tokens.hpp"
@@ -104,32 +106,62 @@ TEST(Upgrade, Glsl150QualifiersStayQualifiers) {
 }
 
 // GLSL 4.60 §4.3.5: a uniform's initializer is its value at link time.
-// glslang drops it from the default block it builds, so that a program
-// would read zeros (piglit's vs-fma-as-condition, gs-instance-id): the link
-// stops instead, naming the shader and the uniform, unless the initializer is
-// all zeros. A const initializer or a uniform compared with "==" is not one.
-TEST(Frontend, AUniformInitializerStopsTheLinkNamingTheUniform) {
-    const std::string fs = "out vec4 o;\nvoid main() { o = c == vec4(0.0) ? vec4(k) : c; }\n";
-    auto link = [&](const std::string& decls) {
-        return link_program({{Stage::Vertex,
-                              "#version 400\nin vec4 p;\nvoid main() { "
-                              "gl_Position = p; }\n",
-                              "vs"},
-                             {Stage::Fragment, decls + fs, "fs"}},
-                            {{"p", 0}}, Dialect::Desktop);
+// glslang drops it from the default block it builds ("Ignoring initializer
+// for uniform"); the link evaluates it as a constant and the block starts
+// with its values, where the layout puts them: piglit's vs-fma-as-condition,
+// gs-instance-id (an unsized array sized by its initializer, indexed with
+// gl_InstanceID), fs-underflow-fma-compare-zero.
+TEST(Frontend, UniformInitializersAreTheBlocksValuesAtLinkTime) {
+    const std::string vs =
+        "#version 400\nuniform vec4 c[] = vec4[](vec4(0.0, 1.0, 0.0, 1.0),\n"
+        "  vec4(0.5), vec4(1.0, 0.0, 0.0, 1.0));\nuniform mat2 m = mat2(1.0, 2.0, 3.0, 4.0);\n"
+        "uniform int k = 3 * 2;\nuniform bool b = true;\nin vec4 p;\nout vec4 col;\n"
+        "void main() { col = c[gl_InstanceID] + vec4(m[1], float(k), b ? 1.0 : 0.0);\n"
+        "  gl_Position = p; }\n";
+    const LinkedProgram lp = link_program(
+        {{Stage::Vertex, vs, "vs"},
+         {Stage::Fragment, "#version 400\nin vec4 col;\nout vec4 o;\nvoid main() { o = col; }\n",
+          "fs"}},
+        {{"p", 0}}, Dialect::Desktop);
+    const auto& bytes = lp.iface.default_block_initial;
+    ASSERT_EQ(bytes.size(), lp.iface.default_block_size);
+    auto at = [&](const std::string& name) -> const Uniform& {
+        for (const Uniform& u : lp.iface.uniforms)
+            if (u.name == name) return u;
+        ADD_FAILURE() << name;
+        return lp.iface.uniforms.front();
     };
-    EXPECT_NO_THROW(link("#version 400\nconst float k = 0.5;\nuniform vec4 c;\n"));
-    // Zeros are the value the block starts with: piglit's fs-underflow-fma-compare-zero.
-    EXPECT_NO_THROW(
-        link("#version 400\nconst float k = 0.5;\nuniform vec4 c = vec4(0.0, 0, 0u, "
-             "0x0);\nuniform bool b = false;\n"));
+    auto f32 = [&](size_t off) {
+        float f;
+        std::memcpy(&f, bytes.data() + off, 4);
+        return f;
+    };
+    const Uniform& c = at("c");
+    EXPECT_EQ(c.array_size, 3u) << "sized by its initializer";
+    EXPECT_EQ(f32(size_t(c.offset) + 4), 1.0f);
+    EXPECT_EQ(f32(size_t(c.offset) + c.array_stride + 8), 0.5f);
+    EXPECT_EQ(f32(size_t(c.offset) + 2 * c.array_stride), 1.0f);
+    const Uniform& m = at("m");
+    EXPECT_EQ(f32(size_t(m.offset) + m.matrix_stride + 4), 4.0f) << "column 1, row 1";
+    int32_t k = 0, b = 0;
+    std::memcpy(&k, bytes.data() + at("k").offset, 4);
+    std::memcpy(&b, bytes.data() + at("b").offset, 4);
+    EXPECT_EQ(k, 6);
+    EXPECT_EQ(b, 1);
+    // One of a struct type stops the link, naming the shader and the uniform.
     try {
-        link("#version 400\nconst float k = 0.5;\nuniform vec4 c = vec4(1.0, 0.0, 0.0, 1.0);\n");
-        FAIL() << "an initialized uniform linked";
+        link_program({{Stage::Vertex,
+                       "#version 400\nstruct S { float x; };\nuniform S s = S(1.0);\nin vec4 "
+                       "p;\nvoid main() { gl_Position = p * s.x; }\n",
+                       "vs"},
+                      {Stage::Fragment,
+                       "#version 400\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n", "fs"}},
+                     {{"p", 0}}, Dialect::Desktop);
+        FAIL() << "a struct initializer linked";
     } catch (const Error& e) {
-        const std::string m = e.what();
-        EXPECT_NE(m.find("fs (fragment shader): uniform c has an initializer"), std::string::npos)
-            << m;
+        EXPECT_NE(std::string(e.what()).find("vs (vertex shader): uniform s of a struct type"),
+                  std::string::npos)
+            << e.what();
     }
 }
 
