@@ -10,6 +10,37 @@
 using namespace gpusim;
 using test::Calls;
 
+namespace {
+
+// Two triangles over the whole window, from attribute 0.
+void draw_full_window(test::GlScene& s) {
+    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+}
+
+void expect_rgba(const func::RGBA& c, float r, float g, float b, float a) {
+    EXPECT_EQ(c[0], r);
+    EXPECT_EQ(c[1], g);
+    EXPECT_EQ(c[2], b);
+    EXPECT_EQ(c[3], a);
+}
+
+// Shader `sh` of `type` in program `prog`, made separable before its link.
+void separable_program(test::GlScene& s, uint32_t sh, uint32_t prog, uint32_t type,
+                       const std::string& src) {
+    s.call("glCreateShader", {Calls::u(type)}, Calls::u(sh));
+    s.call("glShaderSource", {Calls::u(sh), Calls::i(1), Calls::arr(Calls::s(src)), Calls::null()});
+    s.call("glCompileShader", {Calls::u(sh)});
+    s.call("glCreateProgram", {}, Calls::u(prog));
+    s.call("glProgramParameteri",
+           {Calls::u(prog), Calls::u(0x8258 /* GL_PROGRAM_SEPARABLE */), Calls::i(1)});
+    s.call("glAttachShader", {Calls::u(prog), Calls::u(sh)});
+    s.call("glBindAttribLocation", {Calls::u(prog), Calls::u(0), Calls::s("pos")});
+    s.call("glLinkProgram", {Calls::u(prog)});
+}
+
+}  // namespace
+
 // Piglit's unsized-in-*-interface-block-multiple and interface-blocks-complex-vs-fs do
 // this: a stage's main() calls a function another unit defines, and both units write
 // (or read) elements of the same output array, whose size the link takes from the
@@ -28,8 +59,7 @@ TEST(Linking, CompilationUnitsOfOneStageShareFunctionsAndVaryings) {
                 "#version 150\nin float v[2];\nvec4 colour() { return vec4(v[0], v[1], 1.0, "
                 "1.0); }\n"}},
               {{"pos", 0}});
-    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
-    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    draw_full_window(s);
     EXPECT_TRUE(s.stats().gl_errors.empty());
     const func::RGBA c = s.pixel(3, 4);
     EXPECT_EQ(c[0], 0.25f);
@@ -111,13 +141,8 @@ TEST(Linking, DefaultBlockArraysOfScalarsTakeTheShadersStride) {
                Calls::i(k));
         s.call("glUniform1fv", {Calls::i(k), Calls::i(1), Calls::floats({float(4 - k)})});
     }
-    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
-    s.draw_arrays(GL_TRIANGLES, 0, 6);
-    const func::RGBA c = s.pixel(3, 4);
-    EXPECT_EQ(c[0], 1.0f);
-    EXPECT_EQ(c[1], 0.75f);
-    EXPECT_EQ(c[2], 0.5f);
-    EXPECT_EQ(c[3], 0.25f);
+    draw_full_window(s);
+    expect_rgba(s.pixel(3, 4), 1.0f, 0.75f, 0.5f, 0.25f);
 }
 
 // Component qualifiers (GLSL 4.60 §4.4.1, §4.4.2, ARB_enhanced_layouts): variables share
@@ -148,11 +173,7 @@ TEST(Linking, ComponentQualifiersShareALocation) {
     s.attrib(1, 4, v);
     s.draw_arrays(GL_TRIANGLES, 0, 6);
     EXPECT_TRUE(s.stats().gl_errors.empty());
-    const func::RGBA c = s.pixel(3, 4);
-    EXPECT_EQ(c[0], 0.125f);
-    EXPECT_EQ(c[1], 0.75f);
-    EXPECT_EQ(c[2], 0.5f);
-    EXPECT_EQ(c[3], 0.25f);
+    expect_rgba(s.pixel(3, 4), 0.125f, 0.75f, 0.5f, 0.25f);
 }
 
 // Separate shader objects (GL 4.6 §7.4): separable programs of one stage each, bound
@@ -167,31 +188,12 @@ TEST(Linking, ProgramPipelinesDrawTheirStagesWithEachProgramsUniforms) {
         s.call("glUseProgram", {Calls::u(0)});
         return p;
     };
-    // The driver links at glLinkProgram; GL_PROGRAM_SEPARABLE must come before.
-    s.call("glCreateShader", {Calls::u(GL_VERTEX_SHADER)}, Calls::u(50));
-    s.call("glShaderSource",
-           {Calls::u(50), Calls::i(1),
-            Calls::arr(Calls::s("#version 450\nin vec2 pos;\nuniform vec2 shift;\n"
-                                "void main() { gl_Position = vec4(pos + shift, 0.0, 1.0); }\n")),
-            Calls::null()});
-    s.call("glCompileShader", {Calls::u(50)});
-    s.call("glCreateProgram", {}, Calls::u(51));
-    s.call("glProgramParameteri",
-           {Calls::u(51), Calls::u(0x8258 /* GL_PROGRAM_SEPARABLE */), Calls::i(1)});
-    s.call("glAttachShader", {Calls::u(51), Calls::u(50)});
-    s.call("glBindAttribLocation", {Calls::u(51), Calls::u(0), Calls::s("pos")});
-    s.call("glLinkProgram", {Calls::u(51)});
-    s.call("glCreateShader", {Calls::u(GL_FRAGMENT_SHADER)}, Calls::u(52));
-    s.call("glShaderSource",
-           {Calls::u(52), Calls::i(1),
-            Calls::arr(Calls::s("#version 450\nuniform vec4 colour;\nout vec4 o;\n"
-                                "void main() { o = colour; }\n")),
-            Calls::null()});
-    s.call("glCompileShader", {Calls::u(52)});
-    s.call("glCreateProgram", {}, Calls::u(53));
-    s.call("glProgramParameteri", {Calls::u(53), Calls::u(0x8258), Calls::i(1)});
-    s.call("glAttachShader", {Calls::u(53), Calls::u(52)});
-    s.call("glLinkProgram", {Calls::u(53)});
+    separable_program(s, 50, 51, GL_VERTEX_SHADER,
+                      "#version 450\nin vec2 pos;\nuniform vec2 shift;\n"
+                      "void main() { gl_Position = vec4(pos + shift, 0.0, 1.0); }\n");
+    separable_program(s, 52, 53, GL_FRAGMENT_SHADER,
+                      "#version 450\nuniform vec4 colour;\nout vec4 o;\n"
+                      "void main() { o = colour; }\n");
     // Not separable: glUseProgramStages refuses it.
     const uint32_t plain = plain_program(
         GL_FRAGMENT_SHADER, "#version 450\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n");
@@ -208,8 +210,7 @@ TEST(Linking, ProgramPipelinesDrawTheirStagesWithEachProgramsUniforms) {
     s.call("glUniform4f",
            {Calls::i(5), Calls::f(0.25f), Calls::f(0.5f), Calls::f(0.75f), Calls::f(1.0f)});
     // A full-window quad shifted right by half the window: only the right half.
-    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
-    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    draw_full_window(s);
     EXPECT_EQ(s.stats().gl_errors.size(), 1u);
     const func::RGBA right = s.pixel(6, 4), left = s.pixel(1, 4);
     EXPECT_EQ(right[0], 0.25f);
@@ -238,14 +239,9 @@ TEST(Linking, ExplicitUniformLocationsAreTheApplications) {
     s.call("glUniform2f", {Calls::i(5), Calls::f(0.25f), Calls::f(0.5f)});
     s.call("glUniform1f", {Calls::i(7), Calls::f(0.75f)});
     s.call("glUniform1f", {Calls::i(8), Calls::f(1.0f)});
-    s.attrib(0, 2, {-1, -1, 1, -1, -1, 1, -1, 1, 1, -1, 1, 1});
-    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    draw_full_window(s);
     EXPECT_TRUE(s.stats().gl_errors.empty());
-    const func::RGBA c = s.pixel(3, 4);
-    EXPECT_EQ(c[0], 0.25f);
-    EXPECT_EQ(c[1], 0.5f);
-    EXPECT_EQ(c[2], 0.75f);
-    EXPECT_EQ(c[3], 1.0f);
+    expect_rgba(s.pixel(3, 4), 0.25f, 0.5f, 0.75f, 1.0f);
     // A location no uniform has stops the replay, naming it.
     EXPECT_THROW(s.call("glUniform1f", {Calls::i(6), Calls::f(0.0f)}), Error);
 }
