@@ -272,6 +272,8 @@ void Driver::end_frame(GlCall& g) {
     for (auto& [h, c] : contexts)
         for (auto& [n, p] : c.share->programs)
             if (p.linked) p.linked->dirty = true;
+    // A pipeline's program uploads its uniforms the same way.
+    for (auto& [key, pp] : pipeline_programs) pp.linked->dirty = true;
 }
 
 void Driver::register_window_system() {

@@ -223,6 +223,23 @@ TEST(Linking, ProgramPipelinesDrawTheirStagesWithEachProgramsUniforms) {
     s.draw_arrays(GL_TRIANGLES, 0, 6);
     EXPECT_EQ(s.pixel(6, 4)[0], 1.0f);
     EXPECT_EQ(s.pixel(6, 4)[1], 0.0f);
+    // In the next frame another program's uniforms are uploaded first (where
+    // the last frame's were); the pipeline's still reach its draw.
+    s.swap();
+    const uint32_t other = s.program(
+        "#version 450\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+        "#version 450\nuniform vec4 other;\nout vec4 o;\nvoid main() { o = other; }\n",
+        {{"pos", 0}});
+    s.call("glGetUniformLocation", {Calls::u(other), Calls::s("other")}, Calls::i(9));
+    s.call("glUniform4f",
+           {Calls::i(9), Calls::f(0.0f), Calls::f(0.0f), Calls::f(1.0f), Calls::f(1.0f)});
+    draw_full_window(s);
+    s.call("glUseProgram", {Calls::u(0)});
+    draw_full_window(s);
+    EXPECT_EQ(s.pixel(6, 4)[0], 1.0f) << "the pipeline's colour, not the other program's";
+    EXPECT_EQ(s.pixel(6, 4)[2], 0.0f);
+    EXPECT_EQ(s.pixel(1, 4)[2], 1.0f) << "the other program's draw, where the pipeline's "
+                                         "shifted quad does not reach";
 }
 
 // Explicit uniform locations (GLSL 4.60 §4.4.3, GL 4.3's ARB_explicit_uniform_location):
