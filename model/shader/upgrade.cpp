@@ -465,7 +465,7 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         if (uniform && role == Role::None && has_location) {
             static const std::regex location(R"(\blocation\s*=\s*([0-9]+))");
             std::smatch lm;
-            // The declarator: the identifier before ';', '=' or '['.
+            // The declarator follows the type (a name, no array on the type).
             size_t d = k + 1;
             if (std::regex_search(layout, lm, location) && d < solid.size() &&
                 toks[solid[d]].is_ident())
