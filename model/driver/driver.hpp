@@ -93,7 +93,13 @@ class Driver {
     // that owns each of its uniforms and blocks.
     struct PipelineProgram {
         std::shared_ptr<Linked> linked;
-        std::vector<uint32_t> uniform_owner, block_owner;  // application programs
+        // Per uniform and per block of `linked`: the owning application
+        // program (0: none) and the index of the same uniform or block there.
+        struct Owner {
+            uint32_t program = 0;
+            size_t index = 0;
+        };
+        std::vector<Owner> uniform_owner, block_owner;
     };
     std::map<std::vector<uint32_t>, PipelineProgram> pipeline_programs;
     uint32_t next_surface_serial = 0;

@@ -393,15 +393,19 @@ Linked* Driver::pipeline_program(GlCall& g, Context& c) {
     if (found == pipeline_programs.end()) {
         // Each stage from its own program; a name two programs give their
         // own uniforms would be one uniform here.
-        std::map<std::string, uint32_t> owner;
-        for (size_t k = 0; k < programs.size(); ++k)
-            for (const shader::Uniform& u : programs[k]->linked->iface.uniforms)
-                if (auto [it, fresh] = owner.emplace(u.name, program_ids[k]); !fresh) {
-                    g.unsupported(
-                        fmt::format("uniform {} of both program {} and program {} in pipeline {}",
-                                    u.name, it->second, program_ids[k], c.pipeline));
+        std::map<std::string, PipelineProgram::Owner> owner;
+        for (size_t k = 0; k < programs.size(); ++k) {
+            const auto& theirs = programs[k]->linked->iface.uniforms;
+            for (size_t j = 0; j < theirs.size(); ++j)
+                if (auto [it, fresh] = owner.try_emplace(theirs[j].name,
+                                                         PipelineProgram::Owner{program_ids[k], j});
+                    !fresh) {
+                    g.unsupported(fmt::format(
+                        "uniform {} of both program {} and program {} in pipeline {}",
+                        theirs[j].name, it->second.program, program_ids[k], c.pipeline));
                     return nullptr;
                 }
+        }
         std::vector<shader::ShaderSource> srcs;
         for (size_t s = 0; s < pl.stages.size(); ++s) {
             if (!pl.stages[s]) continue;
@@ -415,12 +419,17 @@ Linked* Driver::pipeline_program(GlCall& g, Context& c) {
         pp.linked = link_sources(g, srcs, program(g, c, pl.stages[vs])->attrib_bindings,
                                  program(g, c, pl.stages[fs])->frag_data_bindings, 0);
         if (!pp.linked) return nullptr;
-        for (const shader::Uniform& u : pp.linked->iface.uniforms)
-            pp.uniform_owner.push_back(owner.count(u.name) ? owner.at(u.name) : 0);
+        // Which program's uniform (or block) each one is, found once: the
+        // key changes when any of them links again.
+        for (const shader::Uniform& u : pp.linked->iface.uniforms) {
+            const auto it = owner.find(u.name);
+            pp.uniform_owner.push_back(it == owner.end() ? PipelineProgram::Owner{} : it->second);
+        }
         for (const shader::UniformBlock& b : pp.linked->iface.blocks) {
-            uint32_t o = 0;
-            for (size_t k = 0; k < programs.size() && !o; ++k)
-                if (programs[k]->linked->iface.block_index(b.name)) o = program_ids[k];
+            PipelineProgram::Owner o;
+            for (size_t k = 0; k < programs.size() && !o.program; ++k)
+                if (auto at = programs[k]->linked->iface.block_index(b.name))
+                    o = {program_ids[k], *at};
             pp.block_owner.push_back(o);
         }
         found = pipeline_programs.emplace(key, std::move(pp)).first;
@@ -432,13 +441,10 @@ Linked* Driver::pipeline_program(GlCall& g, Context& c) {
     std::vector<uint8_t> bytes = l.uniforms;
     for (size_t i = 0; i < l.iface.uniforms.size(); ++i) {
         const shader::Uniform& u = l.iface.uniforms[i];
-        const Program* owner = pp.uniform_owner[i] ? program(g, c, pp.uniform_owner[i]) : nullptr;
-        const shader::Uniform* ou = nullptr;
-        if (owner)
-            for (const shader::Uniform& x : owner->linked->iface.uniforms)
-                if (x.name == u.name) ou = &x;
-        if (!ou) continue;
-        const Linked& ol = *owner->linked;
+        const PipelineProgram::Owner& o = pp.uniform_owner[i];
+        if (!o.program) continue;
+        const Linked& ol = *program(g, c, o.program)->linked;
+        const shader::Uniform* ou = &ol.iface.uniforms[o.index];
         for (uint32_t e = 0; e < u.array_size && e < ou->array_size; ++e) {
             if (u.is_sampler()) {
                 l.sampler_units[size_t(u.sampler_slot) + e] =
@@ -460,12 +466,9 @@ Linked* Driver::pipeline_program(GlCall& g, Context& c) {
         l.uniforms = std::move(bytes);
         l.dirty = true;
     }
-    for (size_t b = 0; b < l.iface.blocks.size(); ++b) {
-        const Program* owner = pp.block_owner[b] ? program(g, c, pp.block_owner[b]) : nullptr;
-        if (!owner) continue;
-        if (auto ob = owner->linked->iface.block_index(l.iface.blocks[b].name))
-            l.block_bindings[b] = owner->linked->block_bindings[*ob];
-    }
+    for (size_t b = 0; b < l.iface.blocks.size(); ++b)
+        if (const PipelineProgram::Owner& o = pp.block_owner[b]; o.program)
+            l.block_bindings[b] = program(g, c, o.program)->linked->block_bindings[o.index];
     return &l;
 }
 
