@@ -20,6 +20,7 @@ target_link_libraries(gpusim_trace PUBLIC gpusim_common Snappy::snappy)
 add_library(gpusim_shader STATIC
   shader/glsl_tokens.cpp
   shader/upgrade.cpp
+  shader/compat_builtins.cpp
   shader/glsl_words.cpp
   shader/frontend.cpp
   shader/program_cache.cpp
@@ -62,6 +63,9 @@ add_library(gpusim_driver STATIC
   driver/programs.cpp
   driver/fixed_state.cpp
   driver/draws.cpp
+  driver/compat.cpp
+  driver/immediate.cpp
+  driver/fixed_function.cpp
   driver/queries.cpp
 )
 target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)

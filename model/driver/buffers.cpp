@@ -112,9 +112,11 @@ void Driver::gl_bind_vertex_array(GlCall& g) {
     if (n == c->vertex_array) return;
     VertexArrayState& old = c->vertex_arrays[c->vertex_array];
     old.attribs = c->attribs;
+    old.legacy = c->legacy;
     old.element_buffer = c->element_buffer;
     const VertexArrayState& now = c->vertex_arrays[n];
     c->attribs = now.attribs;
+    c->legacy = now.legacy;
     c->element_buffer = now.element_buffer;
     c->vertex_array = n;
 }
@@ -130,6 +132,7 @@ void Driver::gl_delete_vertex_arrays(GlCall& g) {
             c->vertex_arrays[n].attribs = c->attribs;
             const VertexArrayState& def = c->vertex_arrays[0];
             c->attribs = def.attribs;
+            c->legacy = def.legacy;
             c->element_buffer = def.element_buffer;
             c->vertex_array = 0;
         }
@@ -266,32 +269,39 @@ void Driver::gl_vertex_attrib_pointer(GlCall& g) {
     VertexAttrib* a = attrib(g, *c, 0);
     if (!a) return;
     const bool integer = g.entry == "glVertexAttribIPointer";
-    a->size = g.u(1);
-    a->type = g.u(2);
-    a->integer = integer;
-    a->normalized = integer ? false : g.i(3) != 0;
-    a->stride = g.u(integer ? 3 : 4);
-    const Value& ptr = g.v(integer ? 4 : 5);
-    if (a->size < 1 || a->size > 4) return g.gl_error("bad size");
-    if (!gcs::gl_type_bytes(a->type) || a->type == GL_FIXED)
-        return g.unsupported(fmt::format("vertex attribute type 0x{:x}", a->type));
+    set_vertex_array(g, *c, *a, g.u(1), g.u(2), integer ? false : g.i(3) != 0, integer,
+                     g.u(integer ? 3 : 4), integer ? 4 : 5);
+}
+
+void Driver::set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t size,
+                              uint32_t type, bool normalized, bool integer, uint32_t stride,
+                              size_t pointer_arg) {
+    a.size = size;
+    a.type = type;
+    a.integer = integer;
+    a.normalized = normalized;
+    a.stride = stride;
+    const Value& ptr = g.v(pointer_arg);
+    if (a.size < 1 || a.size > 4) return g.gl_error("bad size");
+    if (!gcs::gl_type_bytes(a.type) || a.type == GL_FIXED)
+        return g.unsupported(fmt::format("vertex attribute type 0x{:x}", a.type));
     // GL 4.6 §10.3.1: the packed types take four components (BGRA order is
     // not supported here), and are not integer attributes.
-    if (gcs::gl_type_packed(a->type) && (integer || a->size != 4))
+    if (gcs::gl_type_packed(a.type) && (integer || a.size != 4))
         return g.unsupported(fmt::format("vertex attribute of packed type 0x{:x} with size {}{}",
-                                         a->type, a->size,
+                                         a.type, a.size,
                                          integer ? " (an integer attribute)" : ""));
     if (ptr.kind() == Value::Kind::Blob) {
-        a->client = true;
-        a->data = std::make_shared<std::string>(ptr.bytes());
-        a->buffer = 0;
-        a->offset = 0;
+        a.client = true;
+        a.data = std::make_shared<std::string>(ptr.bytes());
+        a.buffer = 0;
+        a.offset = 0;
     } else {
-        a->client = false;
-        a->data.reset();
-        a->buffer = c->array_buffer;
-        a->offset = ptr.to_uint();
-        if (!a->buffer && a->offset)
+        a.client = false;
+        a.data.reset();
+        a.buffer = c.array_buffer;
+        a.offset = ptr.to_uint();
+        if (!a.buffer && a.offset)
             g.unsupported("a vertex array in user memory that the trace did not capture");
     }
 }
@@ -311,6 +321,9 @@ void Driver::gl_vertex_attrib(GlCall& g) {
     }
     std::array<float, 4> x{0, 0, 0, 1};
     for (uint32_t k = 0; k < comps && k < vals.size(); ++k) x[k] = vals[k];
+    // GL 2.1 §2.7: in a compatibility context generic attribute 0 between
+    // glBegin and glEnd is the vertex.
+    if (g.u(0) == 0 && c->compat.immediate.active) return immediate_vertex(*c, x);
     for (int k = 0; k < 4; ++k) a->current[size_t(k)] = gcs::f32_bits(x[size_t(k)]);
 }
 

@@ -4,6 +4,7 @@
 #include "driver/driver.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <span>
 
 #include "common/error.hpp"
@@ -119,6 +120,7 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
     if (draw) {
         using namespace gcs;
         want[REG_PROGRAM] = linked->gpu_id;
+        write_compat_uniforms(c, *linked);
         if (linked->dirty || !linked->uniform_address) {
             if (!linked->uniforms.empty()) {
                 linked->uniform_address = alloc_transient(linked->uniforms.size());
@@ -131,7 +133,8 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
         want[REG_UNIFORM_SIZE] = uint32_t(linked->uniforms.size());
         uint32_t mask = 0;
         for (uint32_t a = 0; a < kMaxAttribs; ++a) {
-            VertexAttrib& at = c.attribs[a];
+            VertexAttrib scratch;
+            const VertexAttrib& at = slot_attrib(c, *linked, a, scratch);
             if (!at.enabled) {
                 for (uint32_t k = 0; k < 4; ++k)
                     want[attrib_reg(a, AttribReg(ATTRIB_CONST_X + k))] = at.current[k];
@@ -348,6 +351,9 @@ void Driver::gl_clear_buffer(GlCall& g) {
 Linked* Driver::draw_program(GlCall& g, Context& c) {
     // GL 4.6 §7.4: with no program in use, the bound pipeline's stages draw.
     if (!c.program && c.pipeline) return pipeline_program(g, c);
+    // A compatibility context draws with fixed-function processing where
+    // no program is in use, or in the stages its program lacks.
+    if (c.compat_profile && !c.program) return fixed_function_program(g, c, nullptr);
     if (!c.program) {
         g.gl_error("draw without a program");
         return nullptr;
@@ -356,6 +362,14 @@ Linked* Driver::draw_program(GlCall& g, Context& c) {
     if (!p || !p->linked) {
         g.gl_error("draw with an unlinked program");
         return nullptr;
+    }
+    if (c.compat_profile) {
+        bool vs = false, fs = false;
+        for (const shader::ShaderSource& sh : p->sources) {
+            vs = vs || sh.stage == shader::Stage::Vertex;
+            fs = fs || sh.stage == shader::Stage::Fragment;
+        }
+        if (!vs || !fs) return fixed_function_program(g, c, p);
     }
     return p->linked.get();
 }
@@ -371,21 +385,49 @@ void Driver::count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances
 }
 
 void Driver::gl_draw_arrays(GlCall& g) {
-    const Call& call = g.call;
     Context* c = g.need_ctx();
     if (!c) return;
-    uint32_t mode = g.u(0);
-    int64_t first = g.i(1), count = g.i(2);
-    uint32_t inst = g.entry == "glDrawArraysInstanced" ? g.u(3) : 1;
+    draw_arrays(g, *c, g.u(0), g.i(1), g.i(2),
+                g.entry == "glDrawArraysInstanced" ? g.u(3) : 1);
+}
+
+// GL 2.1 §2.6.1's quadrilaterals and polygons, as the triangles a GPU draws
+// (GL 4.6 compatibility §10.1.13 - 10.1.15 allow any decomposition): each
+// triangle ends with the primitive's provoking vertex under the last-vertex
+// convention (Table 2.12: a quad's last vertex, a polygon's first), so flat
+// shading takes the vertex GL names. Positions into the vertices drawn.
+std::vector<uint32_t> Driver::decompose(uint32_t mode, uint32_t n) {
+    std::vector<uint32_t> out;
+    if (mode == kQuads) {
+        for (uint32_t q = 0; q + 3 < n; q += 4)
+            for (uint32_t v : {q, q + 1, q + 3, q + 1, q + 2, q + 3}) out.push_back(v);
+    } else if (mode == kQuadStrip) {
+        for (uint32_t q = 0; q + 3 < n; q += 2)
+            for (uint32_t v : {q, q + 1, q + 3, q + 2, q, q + 3}) out.push_back(v);
+    } else if (mode == kPolygon) {
+        for (uint32_t v = 1; v + 1 < n; ++v)
+            for (uint32_t x : {v, v + 1, 0u}) out.push_back(x);
+    }
+    return out;
+}
+
+void Driver::draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, int64_t count,
+                         uint32_t inst) {
+    const Call& call = g.call;
+    if (first < 0 || count < 0) return g.gl_error("negative first or count");
+    if (c.compat_profile && (mode == kQuads || mode == kQuadStrip || mode == kPolygon)) {
+        std::vector<uint32_t> idx = decompose(mode, uint32_t(count));
+        for (uint32_t& i : idx) i += uint32_t(first);
+        return draw_indexed(g, c, GL_TRIANGLES, idx, inst, uint32_t(count), mode);
+    }
     if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
-    if (first < 0 || count < 0) return g.gl_error("negative first or count");
     if (count == 0 || inst == 0) return;
-    Linked* l = draw_program(g, *c);
+    Linked* l = draw_program(g, c);
     if (!l) return;
     if ((mode == GL_PATCHES) != l->tessellated)
         return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
-    if (!prepare_state(g, *c, true, l, uint32_t(first + count - 1))) return;
+    if (!prepare_state(g, c, true, l, uint32_t(first + count - 1))) return;
     count_draw(g, mode, uint64_t(count), inst);
     gcs::DrawPkt p;
     p.call_no = call.no;
@@ -393,6 +435,36 @@ void Driver::gl_draw_arrays(GlCall& g) {
     p.first = uint32_t(first);
     p.count = uint32_t(count);
     p.instances = inst;
+    emit(std::move(p));
+}
+
+// A draw of triangles the driver indexed itself (a decomposed quad or
+// polygon draw): `vertices` and `app_mode` are what the application drew,
+// for the statistics.
+void Driver::draw_indexed(GlCall& g, Context& c, uint32_t mode, const std::vector<uint32_t>& idx,
+                          uint32_t inst, uint32_t vertices, uint32_t app_mode) {
+    if (idx.empty() || inst == 0) return;
+    Linked* l = draw_program(g, c);
+    if (!l) return;
+    if (l->tessellated) return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
+    const uint32_t max_index = *std::max_element(idx.begin(), idx.end());
+    const uint64_t addr = alloc_transient(idx.size() * 4);
+    std::vector<uint8_t> bytes(idx.size() * 4);
+    std::memcpy(bytes.data(), idx.data(), bytes.size());
+    emit(gcs::WriteMemPkt{addr, Client::Index, std::move(bytes)});
+    if (!prepare_state(g, c, true, l, max_index)) return;
+    ++frame.draws;
+    frame.vertices += uint64_t(vertices) * inst;
+    frame.primitives += uint64_t(app_mode == kPolygon ? 1 : app_mode == kQuads ? vertices / 4
+                                                                        : (vertices >= 4 ? (vertices - 2) / 2 : 0)) *
+                        inst;
+    gcs::DrawPkt p;
+    p.call_no = g.call.no;
+    p.mode = mode;
+    p.count = uint32_t(idx.size());
+    p.instances = inst;
+    p.index_size = 4;
+    p.index_address = addr;
     emit(std::move(p));
 }
 
@@ -404,7 +476,9 @@ void Driver::gl_draw_elements(GlCall& g) {
     int64_t count = g.i(1);
     uint32_t type = g.u(2);
     uint32_t inst = g.entry == "glDrawElementsInstanced" ? g.u(4) : 1;
-    if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
+    const bool legacy_mode =
+        c->compat_profile && (mode == kQuads || mode == kQuadStrip || mode == kPolygon);
+    if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES && !legacy_mode)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
     if (count < 0) return g.gl_error("negative count");
     uint8_t isize = type == GL_UNSIGNED_BYTE    ? 1
@@ -440,11 +514,18 @@ void Driver::gl_draw_elements(GlCall& g) {
             std::vector<uint8_t>(idx.blob_span().begin(), idx.blob_span().begin() + long(nbytes))});
         index_bytes = idx.blob_span().data();
     }
+    std::vector<uint32_t> indices;
     for (int64_t k = 0; k < count; ++k) {
         uint32_t x = isize == 1   ? index_bytes[k]
                      : isize == 2 ? uint32_t(reinterpret_cast<const uint16_t*>(index_bytes)[k])
                                   : reinterpret_cast<const uint32_t*>(index_bytes)[k];
         max_index = std::max(max_index, x);
+        if (legacy_mode) indices.push_back(x);
+    }
+    if (legacy_mode) {
+        std::vector<uint32_t> idx = decompose(mode, uint32_t(count));
+        for (uint32_t& i : idx) i = indices[i];
+        return draw_indexed(g, *c, GL_TRIANGLES, idx, inst, uint32_t(count), mode);
     }
     if (!prepare_state(g, *c, true, l, max_index)) return;
     count_draw(g, mode, uint64_t(count), inst);

@@ -217,6 +217,8 @@ Driver::Driver(gcs::PacketSink& s, DriverOptions o) : sink(s), opt(o) {
     register_fixed_state();
     register_draws();
     register_queries();
+    register_compat();
+    register_immediate();
 }
 
 Driver::Dispatch Driver::handler_for(const std::string& name) const {
@@ -241,12 +243,28 @@ void Driver::call(const Call& c) {
     if (it == by_sig.end()) it = by_sig.emplace(c.sig, handler_for(c.name())).first;
     const Dispatch& d = it->second;
     GlCall g(*this, c, d.entry);
+    // A command compiled into a display list (and not also executed) does
+    // nothing now.
+    if (!compile_into_list(c, d.entry)) {
+        if (d.handler) {
+            (this->*d.handler)(g);
+        } else if (!harmless(d.entry)) {
+            g.unsupported(fmt::format("{} is not implemented", c.name()));
+        }
+    }
+    if (!opt.snapshots.empty() && opt.snapshots.contains(c.no, c.name())) snapshot(g);
+}
+
+void Driver::dispatch(const Call& c) {
+    auto it = by_sig.find(c.sig);
+    if (it == by_sig.end()) it = by_sig.emplace(c.sig, handler_for(c.name())).first;
+    const Dispatch& d = it->second;
+    GlCall g(*this, c, d.entry);
     if (d.handler) {
         (this->*d.handler)(g);
     } else if (!harmless(d.entry)) {
         g.unsupported(fmt::format("{} is not implemented", c.name()));
     }
-    if (!opt.snapshots.empty() && opt.snapshots.contains(c.no, c.name())) snapshot(g);
 }
 
 void Driver::snapshot(GlCall& g) {

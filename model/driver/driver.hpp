@@ -29,6 +29,9 @@ using trace::Value;
 
 class Driver;
 
+// The compatibility profile's quadrilateral and polygon modes (GL 2.1 §2.6.1).
+inline constexpr uint32_t kQuads = 0x0007, kQuadStrip = 0x0008, kPolygon = 0x0009;
+
 // One call being replayed.
 class GlCall {
   public:
@@ -68,6 +71,9 @@ class Driver {
   public:
     Driver(gcs::PacketSink& s, DriverOptions o);
     void call(const Call& c);
+    // One call's handler, without the statistics, snapshots and display-list
+    // compilation of call() (a display list's commands replay through it).
+    void dispatch(const Call& c);
 
     gcs::PacketSink& sink;
     DriverOptions opt;
@@ -82,7 +88,7 @@ class Driver {
     uint64_t make_current_call = UINT64_MAX;
     uint32_t egl_api = EGL_OPENGL_ES_API;
     // The last context created: what a context made on demand is.
-    bool last_context_desktop = false;
+    bool last_context_desktop = false, last_context_compat = false;
     int last_client_version = 2;
     // Multisample configs: EGL_SAMPLES (EGL 1.5 §3.4) or GLX_SAMPLES asked
     // of eglChooseConfig / glXChooseFBConfig, by the configs they returned.
@@ -102,6 +108,14 @@ class Driver {
         std::vector<Owner> uniform_owner, block_owner;
     };
     std::map<std::vector<uint32_t>, PipelineProgram> pipeline_programs;
+    // Programs with generated fixed-function stages, by the application
+    // program's GPU program (0: none) and the state key; per uniform, the
+    // application program's uniform of the same name (-1: none).
+    struct FfProgram {
+        std::shared_ptr<Linked> linked;
+        std::vector<int32_t> owner;
+    };
+    std::map<std::string, FfProgram> ff_programs;
     uint32_t next_surface_serial = 0;
 
     // What the GPU was last sent.
@@ -156,6 +170,8 @@ class Driver {
     void egl_make_current(GlCall& g);
     Surface& surface_on_demand(uint64_t handle);
     void context_on_demand(uint64_t handle, bool glx);
+    static bool compatibility_profile(const std::vector<int64_t>& attribs, int64_t major_key,
+                                      int64_t minor_key, int64_t mask_key);
     void make_current(GlCall& g, uint64_t draw, uint64_t h);
     void egl_swap_buffers(GlCall& g);
     void end_frame(GlCall& g);
@@ -182,6 +198,8 @@ class Driver {
     VertexAttrib* attrib(GlCall& g, Context& c, size_t arg);
     void gl_enable_attrib(GlCall& g);
     void gl_vertex_attrib_pointer(GlCall& g);
+    void set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t size, uint32_t type,
+                          bool normalized, bool integer, uint32_t stride, size_t pointer_arg);
     void gl_vertex_attrib(GlCall& g);
 
     // ---- Textures and samplers (textures.cpp) ----
@@ -334,7 +352,62 @@ class Driver {
     Linked* draw_program(GlCall& g, Context& c);
     void count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances);
     void gl_draw_arrays(GlCall& g);
+    void draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, int64_t count,
+                     uint32_t inst);
+    void draw_indexed(GlCall& g, Context& c, uint32_t mode, const std::vector<uint32_t>& idx,
+                      uint32_t inst, uint32_t vertices, uint32_t app_mode);
+    static std::vector<uint32_t> decompose(uint32_t mode, uint32_t n);
     void gl_draw_elements(GlCall& g);
+
+    // ---- The compatibility profile (compat.cpp) ----
+    void register_compat();
+    bool compat_enable(Context& c, uint32_t cap, bool on);
+    void gl_client_state(GlCall& g);
+    void gl_legacy_pointer(GlCall& g);
+    void gl_client_active_texture(GlCall& g);
+    void gl_legacy_attrib(GlCall& g);
+    void gl_matrix_mode(GlCall& g);
+    void gl_matrix_op(GlCall& g);
+    void gl_clip_plane(GlCall& g);
+    void gl_shade_model(GlCall& g);
+    void gl_light(GlCall& g);
+    void gl_light_model(GlCall& g);
+    void gl_material(GlCall& g);
+    void gl_color_material(GlCall& g);
+    void gl_fog(GlCall& g);
+    void gl_tex_env(GlCall& g);
+    void gl_tex_gen(GlCall& g);
+    void gl_alpha_func(GlCall& g);
+    void gl_point_parameter(GlCall& g);
+    // The program a draw runs in a compatibility context whose program is
+    // 0 or lacks a vertex or fragment shader: the missing stages generated
+    // from the fixed-function state (fixed_function.hpp), cached by key.
+    Linked* fixed_function_program(GlCall& g, Context& c, Program* p);
+    // At link: which slots read compatibility attributes, which uniforms are state.
+    static void link_compat(Linked& l);
+    // Before a draw: the state uniforms' values (marks the uniforms dirty
+    // when they change), and the array or current value a slot reads.
+    void write_compat_uniforms(const Context& c, Linked& l);
+    const VertexAttrib& slot_attrib(const Context& c, const Linked& l, uint32_t slot,
+                                    VertexAttrib& scratch) const;
+
+    // ---- Immediate mode and display lists (immediate.cpp) ----
+    void register_immediate();
+    // Whether a call is compiled into the display list being defined and
+    // not executed now.
+    bool compile_into_list(const Call& call, std::string_view entry);
+    void gl_new_list(GlCall& g);
+    void gl_end_list(GlCall& g);
+    void gl_gen_lists(GlCall& g);
+    void gl_delete_lists(GlCall& g);
+    void gl_list_base(GlCall& g);
+    void call_list(GlCall& g, Context& c, uint32_t n);
+    void gl_call_list(GlCall& g);
+    void gl_begin(GlCall& g);
+    void immediate_vertex(Context& c, const std::array<float, 4>& position);
+    void gl_vertex(GlCall& g);
+    void gl_end(GlCall& g);
+    void gl_rect(GlCall& g);
 
     // ---- Query objects (queries.cpp) ----
     void register_queries();

@@ -74,7 +74,8 @@ void Driver::gl_enable(GlCall& g) {
             break;
         }
         default:
-            g.unsupported(fmt::format("capability 0x{:x}", g.u(0)));
+            if (!compat_enable(*c, g.u(0), on))
+                g.unsupported(fmt::format("capability 0x{:x}", g.u(0)));
     }
 }
 

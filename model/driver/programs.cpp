@@ -265,6 +265,7 @@ std::shared_ptr<Linked> Driver::link_sources(
         return nullptr;
     }
     linked->tessellated = tes;
+    link_compat(*linked);
     pkt.id = linked->gpu_id;
     pkt.dialect = static_cast<uint8_t>(dialect(g));
     for (const auto& [name, loc] : attrib_bindings) pkt.attrib_bindings.push_back({name, loc});

@@ -17,9 +17,14 @@
 #include <unordered_map>
 #include <vector>
 
+#include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
+
 #include "gcs/packets.hpp"
 #include "gcs/registers.hpp"
+#include "shader/compat_builtins.hpp"
 #include "shader/frontend.hpp"
+#include "trace/value.hpp"
 
 namespace gpusim::driver {
 
@@ -100,6 +105,13 @@ struct Linked {
     // Trace block index (glGetUniformBlockIndex's answer) -> ours.
     std::unordered_map<int64_t, uint32_t> block_indices;
     bool tessellated = false;  // has tessellation control and evaluation shaders
+    // Per hardware attribute slot: the compatibility attribute it reads
+    // (shader::CompatAttrib), or -1 for the generic attribute of its number.
+    std::array<int8_t, gcs::kMaxAttribs> compat_slots;
+    // The compatibility state uniforms (compat_builtins.hpp): indices into
+    // iface.uniforms, which the driver writes before each draw.
+    std::vector<uint32_t> compat_uniforms;
+    Linked() { compat_slots.fill(-1); }
 };
 
 struct Program {
@@ -141,15 +153,6 @@ struct Sampler {
     uint32_t srgb_decode = 0x8A49;            // GL_TEXTURE_SRGB_DECODE_EXT: GL_DECODE_EXT
 };
 
-struct ShareGroup {
-    std::map<uint32_t, Sampler> samplers;
-    std::map<uint32_t, Buffer> buffers;
-    std::map<uint32_t, Texture> textures;
-    std::map<uint32_t, Renderbuffer> renderbuffers;
-    std::map<uint32_t, Shader> shaders;
-    std::map<uint32_t, Program> programs;
-};
-
 struct VertexAttrib {
     bool enabled = false;
     uint32_t size = 4, type = GL_FLOAT;
@@ -161,6 +164,26 @@ struct VertexAttrib {
     std::shared_ptr<std::string> data;
     std::array<uint32_t, 4> current{0, 0, 0, gcs::f32_bits(1.0f)};
     uint32_t divisor = 0;
+};
+
+// One command of a display list: the call, and for a draw the vertex
+// arrays as they were when it was compiled (GL 2.1 §5.4: a display list
+// holds the array elements a draw dereferenced then).
+struct ListCommand {
+    trace::Call call;
+    std::shared_ptr<const std::pair<std::array<VertexAttrib, gcs::kMaxAttribs>,
+                                    std::array<VertexAttrib, uint32_t(shader::CompatAttrib::Count)>>>
+        arrays;
+};
+
+struct ShareGroup {
+    std::map<uint32_t, std::vector<ListCommand>> lists;  // display lists (GL 2.1 §5.4)
+    std::map<uint32_t, Sampler> samplers;
+    std::map<uint32_t, Buffer> buffers;
+    std::map<uint32_t, Texture> textures;
+    std::map<uint32_t, Renderbuffer> renderbuffers;
+    std::map<uint32_t, Shader> shaders;
+    std::map<uint32_t, Program> programs;
 };
 
 struct Surface {
@@ -215,11 +238,106 @@ struct FixedState {
     int32_t clear_stencil = 0;
 };
 
+constexpr uint32_t kCompatAttribs = uint32_t(shader::CompatAttrib::Count);
+
 // A vertex array object's state (GL 4.6 §10.3.1): the attribute arrays and
-// the element buffer binding.
+// the element buffer binding; in a compatibility context also the legacy
+// arrays (glVertexPointer, ..., by shader::CompatAttrib).
 struct VertexArrayState {
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
+    std::array<VertexAttrib, kCompatAttribs> legacy;
     uint32_t element_buffer = 0;
+};
+
+// The compatibility profile's state (GL 2.1 chapters 2 and 3, what the
+// compatibility built-ins of compat_builtins.hpp read), lowered into
+// uniforms and attributes at each draw.
+struct CompatState {
+    // Current values of the legacy attributes (GL 2.1 §2.7), by CompatAttrib.
+    std::array<std::array<float, 4>, kCompatAttribs> current;
+    uint32_t client_active_texture = 0;  // glClientActiveTexture, as an index
+    uint32_t matrix_mode = 0x1700;       // GL_MODELVIEW
+    // Matrix stacks (GL 2.1 §2.11.2), each never empty: the top is current.
+    std::vector<glm::mat4> modelview{glm::mat4(1.0f)}, projection{glm::mat4(1.0f)},
+        color{glm::mat4(1.0f)};
+    std::array<std::vector<glm::mat4>, shader::kCompatTextureCoords> texture;
+    // User clip planes in eye coordinates (GL 2.1 §2.12: transformed by the
+    // inverse of the modelview matrix when specified).
+    std::array<glm::vec4, shader::kCompatClipPlanes> clip_planes{};
+    bool two_side = false;  // GL_VERTEX_PROGRAM_TWO_SIDE
+    uint32_t shade_model = 0x1D01;  // GL_SMOOTH
+    // Lighting (GL 2.1 §2.14, Table 2.11's initial values). Positions and
+    // directions are kept in eye coordinates, as glLight transforms them.
+    struct Light {
+        glm::vec4 ambient{0, 0, 0, 1}, diffuse{0, 0, 0, 1}, specular{0, 0, 0, 1};
+        glm::vec4 position{0, 0, 1, 0};
+        glm::vec3 spot_direction{0, 0, -1};
+        float spot_exponent = 0, spot_cutoff = 180;
+        float attenuation[3] = {1, 0, 0};
+    };
+    struct Material {
+        glm::vec4 ambient{0.2f, 0.2f, 0.2f, 1}, diffuse{0.8f, 0.8f, 0.8f, 1}, specular{0, 0, 0, 1},
+            emission{0, 0, 0, 1};
+        float shininess = 0;
+    };
+    bool lighting = false;
+    uint8_t lights_on = 0;
+    std::array<Light, shader::kCompatLights> lights;
+    Material front, back;
+    glm::vec4 light_model_ambient{0.2f, 0.2f, 0.2f, 1};
+    bool local_viewer = false, light_two_side = false, separate_specular = false;
+    bool color_material = false;
+    uint32_t color_material_face = 0x0408, color_material_mode = 0x1602;  // FRONT_AND_BACK, AMBIENT_AND_DIFFUSE
+    bool normalize = false, rescale_normal = false;
+    // Fog (GL 2.1 §3.10).
+    bool fog = false;
+    uint32_t fog_mode = 0x0800;  // GL_EXP
+    float fog_density = 1, fog_start = 0, fog_end = 1;
+    glm::vec4 fog_color{0, 0, 0, 0};
+    bool fog_coord_attrib = false;  // GL_FOG_COORD_SRC is GL_FOG_COORD
+    // Per texture unit: the enabled targets (bit 0 1D, 1 2D, 2 3D, 3 cube
+    // map, 4 rectangle), the environment, texgen (GL 2.1 §2.11.4).
+    struct Unit {
+        uint8_t enabled = 0;
+        uint32_t env_mode = 0x2100;  // GL_MODULATE
+        std::array<uint32_t, 2> combine{0x2100, 0x2100};
+        std::array<uint32_t, 3> src_rgb{0x1702, 0x8578, 0x8576}, src_alpha{0x1702, 0x8578, 0x8576};
+        std::array<uint32_t, 3> op_rgb{0x0300, 0x0300, 0x0302}, op_alpha{0x0302, 0x0302, 0x0302};
+        float rgb_scale = 1, alpha_scale = 1;
+        glm::vec4 env_color{0, 0, 0, 0};
+        uint8_t texgen_on = 0;  // bits s, t, r, q
+        std::array<uint32_t, 4> texgen_mode{0x2400, 0x2400, 0x2400, 0x2400};  // GL_EYE_LINEAR
+        std::array<glm::vec4, 4> object_plane{glm::vec4(1, 0, 0, 0), glm::vec4(0, 1, 0, 0),
+                                              glm::vec4(0), glm::vec4(0)};
+        std::array<glm::vec4, 4> eye_plane = object_plane;
+    };
+    std::array<Unit, shader::kCompatTextureUnits> units;
+    bool alpha_test = false, color_sum = false;
+    uint32_t alpha_func = 0x0207;  // GL_ALWAYS
+    float alpha_ref = 0;
+    float point_size = 1, point_min = 0, point_max = 1000, point_fade = 1;
+    glm::vec3 point_attenuation{1, 0, 0};
+    // glBegin/glEnd (GL 2.1 §2.6): the vertices so far, each with every
+    // legacy attribute's current value, by CompatAttrib.
+    struct Immediate {
+        bool active = false;
+        uint32_t mode = 0;
+        uint32_t count = 0;
+        std::array<std::vector<float>, uint32_t(shader::CompatAttrib::Count)> data;
+    } immediate;
+    // Display list compilation (GL 2.1 §5.4): the list being compiled (0:
+    // none), whether its commands also execute, glListBase.
+    uint32_t compiling = 0;
+    bool compile_and_execute = false;
+    uint32_t list_base = 0;
+    uint32_t list_depth = 0;  // glCallList nesting now
+    CompatState() {
+        lights[0].diffuse = lights[0].specular = glm::vec4(1);
+        for (auto& c : current) c = {0, 0, 0, 1};
+        current[uint32_t(shader::CompatAttrib::Normal)] = {0, 0, 1, 1};
+        current[uint32_t(shader::CompatAttrib::Color)] = {1, 1, 1, 1};
+        for (auto& t : texture) t = {glm::mat4(1.0f)};
+    }
 };
 
 struct UniformBinding {
@@ -243,11 +361,14 @@ struct Context {
     Texture default_2d, default_cube, default_2d_ms, default_buffer;
     uint32_t texture_buffer = 0;  // the GL_TEXTURE_BUFFER buffer binding
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
+    std::array<VertexAttrib, kCompatAttribs> legacy;  // the bound vertex array's
+    CompatState compat;
     uint32_t unpack_alignment = 4;
     uint64_t draw_surface = 0;
     bool destroyed = false;
     int client_version = 2;
     bool desktop = false;  // an OpenGL (not ES) context
+    bool compat_profile = false;  // of the compatibility profile (fixed function, legacy arrays)
     // Vertex array objects: `attribs` and `element_buffer` above are the
     // bound one's state; the others rest here (0 is the default object).
     std::map<uint32_t, VertexArrayState> vertex_arrays;

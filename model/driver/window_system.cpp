@@ -128,13 +128,31 @@ void Driver::egl_create_context(GlCall& g) {
     if (egl_api == EGL_OPENGL_API) {
         // Desktop OpenGL: shaders without #version are GLSL 1.10.
         ctx.desktop = true;
+        ctx.compat_profile = compatibility_profile(attribs, EGL_CONTEXT_MAJOR_VERSION,
+                                           EGL_CONTEXT_MINOR_VERSION, EGL_CONTEXT_OPENGL_PROFILE_MASK);
     } else if (egl_api != EGL_OPENGL_ES_API) {
         g.unsupported(
             "only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
     }
     last_context_desktop = ctx.desktop;
+    last_context_compat = ctx.compat_profile;
     last_client_version = ctx.client_version;
     contexts[ctx.handle] = std::move(ctx);
+}
+
+// Whether a desktop context's attributes ask for the compatibility profile:
+// the profile mask (core by default) matters from version 3.2 on, and
+// versions before it are compatibility contexts (GLX_ARB_create_context,
+// EGL 1.5 §3.7.1.1).
+bool Driver::compatibility_profile(const std::vector<int64_t>& attribs, int64_t major_key,
+                                   int64_t minor_key, int64_t mask_key) {
+    int64_t major = 1, minor = 0, mask = 1;
+    for (size_t k = 0; k + 1 < attribs.size(); k += 2) {
+        if (attribs[k] == major_key) major = attribs[k + 1];
+        if (attribs[k] == minor_key) minor = attribs[k + 1];
+        if (attribs[k] == mask_key) mask = attribs[k + 1];
+    }
+    return major * 10 + minor < 32 || (mask & 2) != 0;
 }
 
 // GLX: glXCreateContext(dpy, vis, share, direct),
@@ -147,10 +165,16 @@ void Driver::glx_create_context(GlCall& g) {
     Context ctx;
     ctx.handle = c.ret.to_uint();
     ctx.desktop = true;
+    // GLX_ARB_create_context: GLX_CONTEXT_MAJOR/MINOR_VERSION_ARB and
+    // GLX_CONTEXT_PROFILE_MASK_ARB.
+    ctx.compat_profile = g.entry != "glXCreateContextAttribsARB" ||
+                 compatibility_profile(g.ints(4), 0x2091, 0x2092, 0x9126);
     if (g.entry != "glXCreateContext") ctx.window_samples = samples_of_config(g.v(1).to_uint());
     const size_t share_arg = g.entry == "glXCreateNewContext" ? 3 : 2;
     auto sh = contexts.find(g.v(share_arg).to_uint());
     ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
+    last_context_desktop = true;
+    last_context_compat = ctx.compat_profile;
     contexts[ctx.handle] = std::move(ctx);
 }
 
@@ -205,6 +229,7 @@ void Driver::context_on_demand(uint64_t handle, bool glx) {
     Context ctx;
     ctx.handle = handle;
     ctx.desktop = glx || egl_api == EGL_OPENGL_API || last_context_desktop;
+    ctx.compat_profile = ctx.desktop && last_context_compat;
     ctx.client_version = last_client_version;
     ctx.share = std::make_shared<ShareGroup>();
     ++stats.contexts_made_on_demand;

@@ -706,7 +706,9 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
             const ShaderSource& before = *stages[i - 1].back();
             for (StageWork& w : units)
                 for (const std::string& name : used_inputs(w))
-                    if (!previous_outputs.count(name))
+                    // A compatibility varying the stage before does not
+                    // write is undefined, not an error (GLSL 1.20 §7.6).
+                    if (!previous_outputs.count(name) && name.rfind("_gs_", 0) != 0)
                         fail(
                             "link error in program ({} + {}): the {} shader reads input '{}', "
                             "which the {} shader does not declare as an output",

@@ -285,9 +285,10 @@ bool extension_keyword(const std::string& word, const std::vector<std::string>& 
 bool must_rename(const std::string& word, const SourceDialect& source, GlslVersion target,
                  bool declared) {
     if (source.version == target && source.extensions.empty()) return false;
-    if (auto it = builtin_functions().find(word); it != builtin_functions().end())
+    if (auto it = builtin_functions().find(word); it != builtin_functions().end()) {
         return declared && has_builtin(it->second, target) &&
                !has_builtin(it->second, source.version);
+    }
     if (!candidates().count(word)) return false;
     if (takes_as_name(word, target, true, {})) return false;
     if (extension_keyword(word, source.extensions)) return false;

@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "common/error.hpp"
+#include "shader/compat_builtins.hpp"
 #include "shader/glsl_tokens.hpp"
 #include "shader/glsl_words.hpp"
 
@@ -40,6 +41,26 @@ const std::unordered_map<std::string, std::string>& legacy_functions() {
         {"texture1DProjLod", "textureProjLod"},
     };
     return m;
+}
+
+// GLSL 1.20's built-in functions (§8). "A shader can redefine built-in
+// functions" (§6.1) before GLSL 1.30; the target does not allow it, so a
+// redefined one takes a name of its own (the definition hides the built-in
+// for the whole shader).
+bool redefinable_builtin(const std::string& name) {
+    static const std::unordered_set<std::string> s = {
+        "radians", "degrees", "sin", "cos", "tan", "asin", "acos", "atan", "pow", "exp", "log",
+        "exp2", "log2", "sqrt", "inversesqrt", "abs", "sign", "floor", "ceil", "fract", "mod",
+        "min", "max", "clamp", "mix", "step", "smoothstep", "length", "distance", "dot", "cross",
+        "normalize", "ftransform", "faceforward", "reflect", "refract", "matrixCompMult",
+        "outerProduct", "transpose", "lessThan", "lessThanEqual", "greaterThan",
+        "greaterThanEqual", "equal", "notEqual", "any", "all", "not", "texture1D",
+        "texture1DProj", "texture1DLod", "texture1DProjLod", "texture2D", "texture2DProj",
+        "texture2DLod", "texture2DProjLod", "texture3D", "texture3DProj", "texture3DLod",
+        "texture3DProjLod", "textureCube", "textureCubeLod", "shadow1D", "shadow2D",
+        "shadow1DProj", "shadow2DProj", "shadow1DLod", "shadow2DLod", "shadow1DProjLod",
+        "shadow2DProjLod", "dFdx", "dFdy", "fwidth", "noise1", "noise2", "noise3", "noise4"};
+    return s.count(name) != 0;
 }
 
 // Extensions whose features are core in the target version.
@@ -305,13 +326,54 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
     }
 
+    // A fragment shader may redeclare gl_Color and gl_SecondaryColor with an
+    // interpolation qualifier (GLSL 1.30 §4.3.7); the declaration goes, and
+    // its qualifier goes to the inputs they are read from.
+    CompatRewriter compat(stage);
+    if (!original.es && stage == Stage::Fragment) {
+        size_t begin = 0;
+        int depth = 0;
+        for (size_t n = 0; n < toks.size(); ++n) {
+            const Token& t = toks[n];
+            if (t.blank() || t.kind == Token::Kind::Directive) continue;
+            if (t.is("{")) ++depth;
+            if (t.is("}")) --depth;
+            if (depth != 0 || (!t.is(";") && !t.is("}"))) continue;
+            // The solid tokens of the statement [begin, n).
+            std::vector<size_t> solid;
+            for (size_t m = begin; m < n; ++m)
+                if (!toks[m].blank() && toks[m].kind != Token::Kind::Directive) solid.push_back(m);
+            const size_t statement = begin;
+            begin = n + 1;
+            if (!t.is(";") || solid.size() < 2) continue;
+            const std::string& name = toks[solid.back()].text;
+            if (name != "gl_Color" && name != "gl_SecondaryColor") continue;
+            std::string interp;
+            for (size_t m : solid)
+                if (toks[m].is("flat") || toks[m].is("smooth") || toks[m].is("noperspective"))
+                    interp = toks[m].text;
+            compat.redeclare(name, interp);
+            for (size_t m = statement; m <= n; ++m)
+                if (toks[m].kind != Token::Kind::Newline && toks[m].kind != Token::Kind::Directive)
+                    toks[m].text.clear();
+        }
+    }
+
     // Renames: the legacy built-in functions (texture2D is a type of the
     // target's Vulkan dialect, not a name to move), then the user identifiers
     // the target takes, then the other legacy names.
-    bool uses_frag_color = false, uses_frag_data = false;
+    bool uses_frag_color = false, uses_frag_data = false, writes_clip_distance = false;
     const std::set<std::string> declared = declared_names(toks);
     for (auto& t : toks) {
         if (!t.is_ident()) continue;
+        if (t.text == "gl_ClipDistance") writes_clip_distance = true;
+        if (!original.es && original.number <= 120 && declared.count(t.text) &&
+            redefinable_builtin(t.text)) {
+            std::string renamed = "_gs_" + t.text;
+            out.renamed[renamed] = t.text;
+            t.text = renamed;
+            continue;
+        }
         if (auto it = legacy_functions().find(t.text); it != legacy_functions().end()) {
             t.text = it->second;
             continue;
@@ -326,6 +388,12 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             fail("{} line {}: identifier {} uses the prefix _gs_, which the simulator reserves",
                  label, t.line, t.text);
         }
+        // The compatibility profile's built-ins (compat_builtins.hpp).
+        if (!original.es)
+            if (auto r = compat.rewrite(t.text)) {
+                t.text = *r;
+                continue;
+            }
         // The legacy names, wherever a source uses them (a compatibility
         // profile keeps them at every version; the target has none of them).
         if (t.text == "gl_FragColor" && stage == Stage::Fragment) {
@@ -552,6 +620,26 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
                               has_location, std::move(type), std::move(decls)});
     }
 
+    // The compatibility built-in inputs and outputs the source uses, declared
+    // as if it had (their text goes before the source's; start SIZE_MAX).
+    std::vector<std::string> declared_io;
+    for (const Found& f : found)
+        for (const Declarator& d : f.decls) declared_io.push_back(d.name);
+    const CompatUse compat_use = compat.finish(declared_io, writes_clip_distance);
+    for (const auto& [list, role] : {std::pair{&compat_use.inputs, Role::Input},
+                                     std::pair{&compat_use.outputs, Role::Output}})
+        for (const CompatUse::Io& io : *list)
+            found.push_back(Found{SIZE_MAX, SIZE_MAX, role,
+                                  io.interpolation.empty()
+                                      ? std::vector<std::string>{role == Role::Input ? "in" : "out"}
+                                      : std::vector<std::string>{io.interpolation,
+                                                                 role == Role::Input ? "in" : "out"},
+                                  "",
+                                  false,
+                                  io.type,
+                                  {Declarator{io.name, io.suffix}}});
+    std::string compat_io;
+
     // Vertex inputs without a binding get the lowest free locations, after
     // the bound ones, the way a GL linker assigns them.
     std::map<std::string, uint32_t> inputs = plan.inputs;
@@ -641,6 +729,10 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             for (const auto& q : new_quals) text += q + ' ';
             text += type + ' ' + d.name + d.suffix + ';';
         }
+        if (start == SIZE_MAX) {
+            compat_io += text + "\n";
+            continue;
+        }
         // The rewritten declaration takes the first token's place; the rest of
         // the statement is emptied, newlines kept.
         for (size_t m = start; m <= f.end; ++m) {
@@ -704,6 +796,9 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     }
 
     const bool std430_blocks = shared_blocks_as_std430(toks);
+    if (compat_use.rename_main)
+        for (Token& t : toks)
+            if (t.is_ident() && t.text == "main") t.text = "_gs_main";
 
     std::string header = out.target.es ? fmt::format("#version {} es\n", out.target.number)
                                        : fmt::format("#version {}\n", out.target.number);
@@ -718,8 +813,9 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         header += fmt::format("layout(location = 0) out highp vec4 _gs_FragData[{}];\n", n);
         out.declared_frag_data = true;
     }
+    header += compat_io + compat_use.header;
     header += "#line 1\n";
-    out.source = header + join(toks);
+    out.source = header + join(toks) + compat_use.epilogue;
     if (stage == Stage::TessControl || stage == Stage::TessEval)
         out.source = wrap_patch_arrays(out.source);
     return out;

@@ -94,6 +94,16 @@ SCOPE = {
     "tests/spec/arb_shader_texture_lod": None,
     "tests/spec/arb_provoking_vertex": None,
     "tests/spec/ext_texture_array": None,
+    # Issue 20: the compatibility profile's GLSL 1.10 - 1.40 (and the
+    # compatibility cases of glsl-1.50, already listed above).
+    "tests/spec/glsl-1.10": None,
+    "generated_tests/spec/glsl-1.10": 150,
+    "tests/spec/glsl-1.20": None,
+    "generated_tests/spec/glsl-1.20": 100,
+    "tests/spec/glsl-1.30": None,
+    "generated_tests/spec/glsl-1.30": 150,
+    "tests/spec/glsl-1.40": None,
+    "generated_tests/spec/glsl-1.40": None,
 }
 
 # What a test uses that is out of scope for now (issue 17), from its source.
@@ -152,7 +162,7 @@ def select(args):
                 tests = sorted(rng.sample(tests, cap))
         chosen += tests
     ci = sorted(random.Random(SEED + 1).sample(chosen, min(CI_COUNT, len(chosen))))
-    header = (f"# piglit tests of issue 17's in-scope folders: every test of the hand-written\n"
+    header = (f"# piglit tests of issues 17's and 20's in-scope folders: every test of the hand-written\n"
               f"# folders and a sample of the generated ones' tests in scope, chosen by\n"
               f"# tests/conformance/piglit.py select with seed {SEED} from {PIGLIT} (Debian's piglit).\n")
     with open(LIST, "w") as f:
@@ -233,11 +243,6 @@ def runner_for(source):
 def static_skip(source):
     """Why the test is out of scope, or None."""
     req = source.split("[require]", 1)[1].split("\n[", 1)[0] if "[require]" in source else ""
-    m = re.search(r"^\s*GLSL\s*>=\s*(\d+)\.(\d+)", req, re.M)
-    if m and (int(m.group(1)), int(m.group(2))) < (1, 50) and "GLSL ES" not in req:
-        return "GLSL 1.10-1.40 (the compatibility profile) is a separate issue"
-    if re.search(r"\bCOMPAT\b|GL_ARB_compatibility", req):
-        return "the compatibility profile is a separate issue"
     for pattern, why in OUT_OF_SCOPE:
         if re.search(pattern, source, re.M):
             return why

@@ -1,0 +1,321 @@
+// The compatibility profile, lowered in the driver (issue 20): legacy vertex
+// arrays and current attributes, the compatibility built-ins, matrix stacks,
+// immediate mode, display lists, quads and polygons, and fixed-function
+// vertex and fragment processing generated as programs. Each expected value
+// is computed here from the GL 2.1 specification's formulas.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "support/gl_scene.hpp"
+
+using namespace gpusim;
+using test::Calls;
+
+namespace {
+
+constexpr uint32_t kVertexArray = 0x8074, kColorArray = 0x8076;
+constexpr uint32_t kModelview = 0x1700, kProjection = 0x1701;
+constexpr uint32_t kQuads = 0x0007, kPolygon = 0x0009;
+constexpr uint32_t kLighting = 0x0B50, kLight0 = 0x4000;
+constexpr uint32_t kFlat = 0x1D00;
+
+std::vector<uint8_t> bytes_of(const std::vector<float>& v) {
+    std::vector<uint8_t> b(v.size() * 4);
+    std::memcpy(b.data(), v.data(), b.size());
+    return b;
+}
+
+// A desktop compatibility context (EGL_OPENGL_API, no version asked: 1.0)
+// drawing into an 8x8 RGBA32F target.
+struct Compat {
+    test::GlScene s{8, 8, 0, true};
+    Compat() { s.float_target(); }
+    void pointer(const char* fn, uint32_t array, int size, const std::vector<float>& data) {
+        s.call("glEnableClientState", {Calls::u(array)});
+        s.call(fn, {Calls::i(size), Calls::u(GL_FLOAT), Calls::i(0), Calls::blob(bytes_of(data))});
+    }
+    void call(const std::string& n, std::vector<trace::Value> a) { s.call(n, std::move(a)); }
+    void f(const std::string& n, std::initializer_list<float> v) {
+        std::vector<trace::Value> a;
+        for (float x : v) a.push_back(Calls::f(x));
+        s.call(n, std::move(a));
+    }
+    void fv(const std::string& n, uint32_t a0, uint32_t a1, const std::vector<float>& v) {
+        s.call(n, {Calls::u(a0), Calls::u(a1), Calls::floats(v)});
+    }
+    // A quad over the window in immediate mode, one colour per vertex.
+    void quad(const std::array<std::array<float, 3>, 4>& colours, float z = 0) {
+        call("glBegin", {Calls::u(kQuads)});
+        const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (int v = 0; v < 4; ++v) {
+            f("glColor3f", {colours[v][0], colours[v][1], colours[v][2]});
+            f("glVertex3f", {xy[v][0], xy[v][1], z});
+        }
+        call("glEnd", {});
+    }
+};
+
+void expect_near(const func::RGBA& c, float r, float g, float b, float a, float tol = 1e-5f) {
+    EXPECT_NEAR(c[0], r, tol);
+    EXPECT_NEAR(c[1], g, tol);
+    EXPECT_NEAR(c[2], b, tol);
+    EXPECT_NEAR(c[3], a, tol);
+}
+
+const std::string kColourFs = "#version 110\nvoid main() { gl_FragColor = gl_Color; }\n";
+
+}  // namespace
+
+// GL 2.1 §2.8 (vertex arrays) and GLSL 1.20 §7.3 and §7.5: gl_Vertex and
+// gl_Color read glVertexPointer's and glColorPointer's arrays, and
+// gl_ModelViewProjectionMatrix is P * MV of the matrix stacks (§2.11.2:
+// glOrtho and glTranslate multiply the current matrix on the right).
+TEST(Compat, LegacyArraysAndTheMatrixStacksFeedTheBuiltIns) {
+    Compat c;
+    c.s.program("#version 110\nvoid main() { gl_Position = gl_ModelViewProjectionMatrix * "
+                "gl_Vertex; gl_FrontColor = gl_Color; }\n",
+                kColourFs, {});
+    c.call("glMatrixMode", {Calls::u(kProjection)});
+    c.call("glLoadIdentity", {});
+    // Window coordinates 0..8 in x and y: each pixel is one unit.
+    c.s.call("glOrtho", {Calls::f(0), Calls::f(8), Calls::f(0), Calls::f(8), Calls::f(-1),
+                         Calls::f(1)});
+    c.call("glMatrixMode", {Calls::u(kModelview)});
+    c.f("glTranslatef", {4, 0, 0});
+    // A rectangle over x 0..4, y 0..8 before the translation: x 4..8 after.
+    c.pointer("glVertexPointer", kVertexArray, 2, {0, 0, 4, 0, 0, 8, 4, 8});
+    c.pointer("glColorPointer", kColorArray, 4,
+              {0.25f, 0.5f, 0.75f, 1, 0.25f, 0.5f, 0.75f, 1, 0.25f, 0.5f, 0.75f, 1, 0.25f, 0.5f,
+               0.75f, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    expect_near(c.s.pixel(6, 3), 0.25f, 0.5f, 0.75f, 1);
+    expect_near(c.s.pixel(1, 3), 0, 0, 0, 0);  // left of the translated rectangle
+    // glPushMatrix/glPopMatrix restore the translation: the same draw again
+    // without it covers x 0..4.
+    c.call("glPushMatrix", {});
+    c.call("glLoadIdentity", {});
+    c.call("glPopMatrix", {});
+    c.call("glLoadIdentity", {});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    expect_near(c.s.pixel(1, 3), 0.25f, 0.5f, 0.75f, 1);
+}
+
+// GL 2.1 §2.7: with the colour array disabled, gl_Color is the current
+// colour; glColor4ub's components are normalized (Table 2.9: c / 255).
+// §2.14.6: vertex colours are clamped to [0, 1] (GL_CLAMP_VERTEX_COLOR).
+TEST(Compat, CurrentValuesAreNormalizedAndColoursClamped) {
+    Compat c;
+    c.s.program("#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = gl_Color * "
+                "vec4(1.0, 1.0, 4.0, 1.0); }\n",
+                kColourFs, {});
+    c.s.call("glColor4ub", {Calls::u(51), Calls::u(102), Calls::u(153), Calls::u(255)});
+    c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    expect_near(c.s.pixel(4, 4), 51 / 255.0f, 102 / 255.0f, 1.0f /* 4 * 0.6, clamped */, 1);
+}
+
+// GL 2.1 §2.6 (glBegin/glEnd) and Table 2.12: a quadrilateral's provoking
+// vertex is its last, so with flat shading (§2.14.7) the whole quad takes
+// vertex 4's colour. Fixed-function processing draws it (no program).
+TEST(Compat, ImmediateModeQuadsTakeTheLastVertexColourWhenFlat) {
+    Compat c;
+    c.call("glShadeModel", {Calls::u(kFlat)});
+    c.quad({{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0.5f, 0.25f, 0.125f}}});
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    for (auto [x, y] : {std::pair{1u, 1u}, {6u, 1u}, {6u, 6u}, {1u, 6u}})
+        expect_near(c.s.pixel(x, y), 0.5f, 0.25f, 0.125f, 1);
+}
+
+// GL 2.1 Table 2.12: a polygon's provoking vertex is its first.
+TEST(Compat, PolygonsTakeTheFirstVertexColourWhenFlat) {
+    Compat c;
+    c.call("glShadeModel", {Calls::u(kFlat)});
+    c.call("glBegin", {Calls::u(kPolygon)});
+    const float xy[5][2] = {{-1, -1}, {1, -1}, {1, 0.5f}, {0, 1}, {-1, 0.5f}};
+    for (int v = 0; v < 5; ++v) {
+        c.f("glColor3f", {v == 0 ? 0.75f : 0.0f, 0.25f * float(v), 0});
+        c.f("glVertex2f", {xy[v][0], xy[v][1]});
+    }
+    c.call("glEnd", {});
+    expect_near(c.s.pixel(1, 1), 0.75f, 0, 0, 1);
+    expect_near(c.s.pixel(6, 5), 0.75f, 0, 0, 1);
+}
+
+// GL 2.1 §5.4: a display list replays the commands compiled into it, and a
+// list may call another; GL_COMPILE does not execute them while compiling.
+TEST(Compat, DisplayListsReplayTheirCommandsNested) {
+    Compat c;
+    c.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    c.s.call("glGenLists", {Calls::i(2)}, Calls::u(1));
+    c.call("glNewList", {Calls::u(2), Calls::u(0x1300 /* GL_COMPILE */)});
+    c.quad({{{0.25f, 0.5f, 1}, {0.25f, 0.5f, 1}, {0.25f, 0.5f, 1}, {0.25f, 0.5f, 1}}});
+    c.call("glEndList", {});
+    c.call("glNewList", {Calls::u(1), Calls::u(0x1300)});
+    c.f("glScalef", {0.5f, 1, 1});  // compiled too: the left and right halves are not drawn
+    c.call("glCallList", {Calls::u(2)});
+    c.call("glEndList", {});
+    expect_near(c.s.pixel(4, 4), 0, 0, 0, 0);  // nothing drawn while compiling
+    c.call("glCallList", {Calls::u(1)});
+    expect_near(c.s.pixel(4, 4), 0.25f, 0.5f, 1, 1);
+    expect_near(c.s.pixel(0, 4), 0, 0, 0, 0);
+}
+
+// GL 2.1 §2.14.1, fixed-function lighting with one infinite light, no
+// specular material: c = e_cm + a_cm * a_cs + a_cm * a_cl + (n . L) d_cm d_cl,
+// alpha d_cm's. The light's position is transformed by the modelview
+// matrix when given (§2.14.2): here a 90-degree rotation about y turns
+// (1, 0, 0) into (0, 0, -1), so a normal (0, 0, -1) faces it fully.
+TEST(Compat, FixedFunctionLightingFollowsTheLightingEquation) {
+    Compat c;
+    c.call("glEnable", {Calls::u(kLighting)});
+    c.call("glEnable", {Calls::u(kLight0)});
+    c.call("glMatrixMode", {Calls::u(kModelview)});
+    c.f("glRotatef", {90, 0, 1, 0});
+    c.fv("glLightfv", kLight0, 0x1203 /* GL_POSITION */, {1, 0, 0, 0});
+    c.call("glLoadIdentity", {});
+    c.fv("glLightfv", kLight0, 0x1200 /* GL_AMBIENT */, {0.1f, 0.2f, 0.3f, 1});
+    c.fv("glLightfv", kLight0, 0x1201 /* GL_DIFFUSE */, {0.5f, 0.5f, 0.5f, 1});
+    c.fv("glMaterialfv", 0x0408 /* GL_FRONT_AND_BACK */, 0x1201, {0.8f, 0.4f, 0.2f, 0.5f});
+    c.fv("glMaterialfv", 0x0408, 0x1200, {0.5f, 0.5f, 0.5f, 1});
+    c.s.call("glLightModelfv",
+             {Calls::u(0x0B53 /* GL_LIGHT_MODEL_AMBIENT */), Calls::floats({0.2f, 0.2f, 0.2f, 1})});
+    // A normal 45 degrees off the light: n . L = cos 45.
+    const float k = std::sqrt(0.5f);
+    c.f("glNormal3f", {k, 0, -k});
+    c.quad({{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}});
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    const float d[3] = {0.8f, 0.4f, 0.2f}, la[3] = {0.1f, 0.2f, 0.3f};
+    float want[3];
+    for (int i = 0; i < 3; ++i) want[i] = 0.5f * 0.2f + 0.5f * la[i] + k * d[i] * 0.5f;
+    expect_near(c.s.pixel(4, 4), want[0], want[1], want[2], 0.5f);
+}
+
+// The generated vertex program is invariant with a user shader that
+// computes the same with the built-ins (issue 20: each generated program is
+// checked against the built-in it replaces): a program with only a
+// fragment shader takes fixed-function vertex processing, and draws what
+// "gl_Position = ftransform(); gl_FrontColor = gl_Color" draws.
+TEST(Compat, FixedFunctionVertexProcessingMatchesFtransform) {
+    auto draw = [](bool user_vs) {
+        Compat c;
+        if (user_vs)
+            c.s.program("#version 110\nvoid main() { gl_Position = ftransform(); gl_FrontColor = "
+                        "gl_Color; }\n",
+                        kColourFs, {});
+        else
+            c.s.program({{GL_FRAGMENT_SHADER, kColourFs}}, {});
+        c.call("glMatrixMode", {Calls::u(kProjection)});
+        c.s.call("glFrustum", {Calls::f(-1), Calls::f(1), Calls::f(-1), Calls::f(1), Calls::f(1),
+                               Calls::f(10)});
+        c.call("glMatrixMode", {Calls::u(kModelview)});
+        c.f("glTranslatef", {0, 0, -3});
+        c.f("glRotatef", {30, 1, 1, 0});
+        c.call("glBegin", {Calls::u(GL_TRIANGLES)});
+        const float v[3][3] = {{-2, -2, 0}, {2, -1, 0.5f}, {0, 2, -0.5f}};
+        for (int i = 0; i < 3; ++i) {
+            c.f("glColor3f", {float(i == 0), float(i == 1), float(i == 2)});
+            c.f("glVertex3f", {v[i][0], v[i][1], v[i][2]});
+        }
+        c.call("glEnd", {});
+        std::vector<func::RGBA> px;
+        for (uint32_t y = 0; y < 8; ++y)
+            for (uint32_t x = 0; x < 8; ++x) px.push_back(c.s.pixel(x, y));
+        return px;
+    };
+    const auto a = draw(true), b = draw(false);
+    size_t covered = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(a[i], b[i]) << "pixel " << i;
+        covered += a[i][3] != 0;
+    }
+    EXPECT_GT(covered, 10u);
+}
+
+// GL 2.1 §3.8.13, Table 3.22: GL_MODULATE multiplies the fragment's colour
+// by the texel (an RGBA texture: C = Cf Ct, A = Af At), GL_REPLACE takes
+// the texel; §3.10: linear fog f = (end - c) / (end - start) with c = |z_e|,
+// C = f Cr + (1 - f) Cf.
+TEST(Compat, TextureEnvironmentsAndFogFollowTheirTables) {
+    auto draw = [](uint32_t mode, bool fog) {
+        Compat c;
+        c.s.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))});
+        c.s.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)});
+        c.s.call("glTexParameteri",
+                 {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(GL_NEAREST)});
+        const std::vector<uint8_t> texel{255, 128, 0, 128};
+        c.s.call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA),
+                                  Calls::i(1), Calls::i(1), Calls::i(0), Calls::u(GL_RGBA),
+                                  Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texel)});
+        c.call("glEnable", {Calls::u(GL_TEXTURE_2D)});
+        c.s.call("glTexEnvi", {Calls::u(0x2300 /* GL_TEXTURE_ENV */),
+                               Calls::u(0x2200 /* GL_TEXTURE_ENV_MODE */), Calls::i(mode)});
+        if (fog) {
+            c.call("glEnable", {Calls::u(0x0B60 /* GL_FOG */)});
+            c.s.call("glFogi", {Calls::u(0x0B65 /* GL_FOG_MODE */), Calls::i(0x2601 /* GL_LINEAR */)});
+            c.s.call("glFogf", {Calls::u(0x0B63 /* GL_FOG_START */), Calls::f(0)});
+            c.s.call("glFogf", {Calls::u(0x0B64 /* GL_FOG_END */), Calls::f(2)});
+            c.s.call("glFogfv", {Calls::u(0x0B66 /* GL_FOG_COLOR */), Calls::floats({0, 0, 1, 1})});
+            c.f("glTranslatef", {0, 0, -0.5f});  // z_e = -0.5: f = 0.75
+        }
+        c.call("glBegin", {Calls::u(kQuads)});
+        const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (int v = 0; v < 4; ++v) {
+            c.f("glColor4f", {0.5f, 0.5f, 1, 0.5f});
+            c.f("glTexCoord2f", {0.5f, 0.5f});
+            c.f("glVertex2f", {xy[v][0], xy[v][1]});
+        }
+        c.call("glEnd", {});
+        EXPECT_TRUE(c.s.stats().gl_errors.empty());
+        return c.s.pixel(4, 4);
+    };
+    const float t[4] = {1, 128 / 255.0f, 0, 128 / 255.0f}, cf[4] = {0.5f, 0.5f, 1, 0.5f};
+    expect_near(draw(0x2100 /* GL_MODULATE */, false), cf[0] * t[0], cf[1] * t[1], cf[2] * t[2],
+                cf[3] * t[3]);
+    expect_near(draw(0x1E01 /* GL_REPLACE */, false), t[0], t[1], t[2], t[3]);
+    const float f = 0.75f;
+    expect_near(draw(0x1E01, true), f * t[0], f * t[1], f * t[2] + (1 - f), t[3]);
+}
+
+// GL 2.1 §2.12: a user clip plane is given in object coordinates and
+// transformed by the inverse modelview matrix; a vertex shader's
+// gl_ClipVertex is clipped against it in eye coordinates.
+TEST(Compat, ClipVertexIsClippedByTheEyeSpacePlane) {
+    Compat c;
+    c.s.program("#version 110\nvoid main() { gl_Position = gl_Vertex; gl_ClipVertex = "
+                "gl_ModelViewMatrix * gl_Vertex; gl_FrontColor = vec4(1.0); }\n",
+                kColourFs, {});
+    c.f("glTranslatef", {0.5f, 0, 0});
+    // x >= 0 in object space is x >= 0.5 in eye space (the translated plane).
+    c.s.call("glClipPlane", {Calls::u(0x3000), Calls::floats({1, 0, 0, 0})});
+    c.call("glLoadIdentity", {});
+    c.call("glEnable", {Calls::u(0x3000 /* GL_CLIP_PLANE0 */)});
+    c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    // gl_ClipVertex = MV * v = v here; the plane in eye space is x - 0.5 >= 0:
+    // window x 6 (NDC 0.625) is kept, x 5 (NDC 0.375) is clipped.
+    expect_near(c.s.pixel(6, 4), 1, 1, 1, 1);
+    expect_near(c.s.pixel(5, 4), 0, 0, 0, 0);
+}
+
+// GL 2.1 §3.8.13's alpha test, lowered into the generated fragment program:
+// GL_GREATER 0.5 discards a fragment of alpha 0.25 and keeps one of 0.75.
+TEST(Compat, AlphaTestDiscardsFragments) {
+    for (float alpha : {0.25f, 0.75f}) {
+        Compat c;
+        c.call("glEnable", {Calls::u(0x0BC0 /* GL_ALPHA_TEST */)});
+        c.s.call("glAlphaFunc", {Calls::u(GL_GREATER), Calls::f(0.5f)});
+        c.call("glBegin", {Calls::u(kQuads)});
+        const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (int v = 0; v < 4; ++v) {
+            c.f("glColor4f", {1, 1, 1, alpha});
+            c.f("glVertex2f", {xy[v][0], xy[v][1]});
+        }
+        c.call("glEnd", {});
+        expect_near(c.s.pixel(4, 4), alpha > 0.5f ? 1 : 0, alpha > 0.5f ? 1 : 0,
+                    alpha > 0.5f ? 1 : 0, alpha > 0.5f ? alpha : 0);
+    }
+}
