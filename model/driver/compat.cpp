@@ -782,6 +782,33 @@ std::vector<float> compat_value(const Context& c, std::string_view name, uint32_
 
 }  // namespace
 
+// GL_DEPTH_TEXTURE_MODE as a swizzle before the texture's own (GL_RED
+// .. GL_ALPHA select the depth-mode result's components).
+void Driver::apply_depth_mode(gcs::TextureDesc& d, uint32_t mode) {
+    // Component selectors: 0 r .. 3 a, 4 zero, 5 one.
+    std::array<uint8_t, 4> base{0, 0, 0, 5};  // GL_LUMINANCE
+    if (mode == 0x8049) base = {0, 0, 0, 0};  // GL_INTENSITY
+    if (mode == GL_ALPHA) base = {4, 4, 4, 0};
+    if (mode == GL_RED) base = {0, 4, 4, 5};
+    for (uint8_t& s : d.swizzle)
+        if (s < 4) s = base[s];
+}
+
+// The depth mode a shadow function's helper takes for a sampler uniform:
+// that of the 2D texture on the sampler's unit.
+uint32_t Driver::depth_mode_of(const Context& c, const Linked& l, const std::string& sampler) {
+    for (const shader::Uniform& un : l.iface.uniforms) {
+        if (!un.is_sampler() || un.name != sampler) continue;
+        const int32_t unit = l.sampler_units[size_t(un.sampler_slot)];
+        if (unit < 0 || uint32_t(unit) >= kMaxTextureUnits) break;
+        const uint32_t n = c.tex[size_t(unit)][0];
+        auto it = c.share->textures.find(n);
+        if (n && it != c.share->textures.end() && it->second.depth_mode) return it->second.depth_mode;
+        break;
+    }
+    return c.compat_profile ? 0x1909 : GL_RED;
+}
+
 void Driver::write_compat_uniforms(const Context& c, Linked& l) {
     for (uint32_t index : l.compat_uniforms) {
         const shader::Uniform& u = l.iface.uniforms[index];
@@ -792,6 +819,8 @@ void Driver::write_compat_uniforms(const Context& c, Linked& l) {
             std::vector<uint32_t> bits;
             if (u.name == "_gs_TwoSide") {
                 bits.push_back(c.compat.two_side ? 1u : 0u);
+            } else if (auto s = shader::depth_mode_sampler(u.name)) {
+                bits.push_back(depth_mode_of(c, l, *s));
             } else {
                 // "_gs_ClipPlane" with elements; a struct member is named
                 // "_gs_LightSource[2].diffuse".

@@ -252,6 +252,13 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                 } else {
                     d = texture_desc(*t, target);
                 }
+                // GL 3.0 compatibility §3.8.15: a depth texture sampled
+                // without comparison returns (D, D, D, 1) in the initial
+                // GL_LUMINANCE mode, (D, D, D, D) for GL_INTENSITY, (0, 0, 0,
+                // D) for GL_ALPHA; the texture's swizzle applies after.
+                if (c.compat_profile && !buffer && gcs::is_depth_format(d.format) &&
+                    d.compare_mode == GL_NONE)
+                    apply_depth_mode(d, t->depth_mode ? t->depth_mode : 0x1909);
             }
             // Seamless cube filtering: GL_TEXTURE_CUBE_MAP_SEAMLESS on desktop GL,
             // always in OpenGL ES 3 (ES 3.2 §8.13.1), as Mesa sets it.

@@ -388,6 +388,8 @@ class Driver {
     // Before a draw: the state uniforms' values (marks the uniforms dirty
     // when they change), and the array or current value a slot reads.
     void write_compat_uniforms(const Context& c, Linked& l);
+    static void apply_depth_mode(gcs::TextureDesc& d, uint32_t mode);
+    static uint32_t depth_mode_of(const Context& c, const Linked& l, const std::string& sampler);
     const VertexAttrib& slot_attrib(const Context& c, const Linked& l, uint32_t slot,
                                     VertexAttrib& scratch) const;
 

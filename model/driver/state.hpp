@@ -72,6 +72,9 @@ struct Texture {
     Format buffer_format = Format::None;
     // GL_TEXTURE_SWIZZLE_R/G/B/A (texture state, not sampler state).
     std::array<uint32_t, 4> swizzle{GL_RED, GL_GREEN, GL_BLUE, GL_ALPHA};
+    // GL_DEPTH_TEXTURE_MODE (compatibility profile; 0: never set, which is
+    // GL_LUMINANCE there and GL_RED in a core context).
+    uint32_t depth_mode = 0;
     uint64_t buffer_offset = 0, buffer_size = 0;
 };
 

@@ -330,6 +330,13 @@ void Driver::gl_tex_parameter(GlCall& g) {
                 t->swizzle[pname - GL_TEXTURE_SWIZZLE_R] = v[0];
             break;
         }
+        case 0x884B: {  // GL_DEPTH_TEXTURE_MODE (GL 3.0 compatibility, Table 6.20)
+            const uint32_t v = as_u();
+            if (v != 0x1909 && v != 0x8049 && v != GL_ALPHA && v != GL_RED)
+                return g.gl_error(fmt::format("GL_DEPTH_TEXTURE_MODE 0x{:x}", v));
+            t->depth_mode = v;
+            break;
+        }
         case 0x8A48: {  // GL_TEXTURE_SRGB_DECODE_EXT (EXT_texture_sRGB_decode)
             const uint32_t v = as_u();
             if (v != 0x8A49 && v != 0x8A4A)  // GL_DECODE_EXT, GL_SKIP_DECODE_EXT

@@ -90,6 +90,9 @@ inline uint32_t attribute_bytes(uint32_t type, uint32_t size) {
 inline uint32_t bytes_per_texel(Format f) {
     return format_info(f).bytes;
 }
+inline bool is_depth_format(Format f) {
+    return f == Format::D16 || f == Format::D24X8 || f == Format::D24S8 || f == Format::D32F;
+}
 inline bool is_compressed(Format f) {
     return format_info(f).compressed();
 }

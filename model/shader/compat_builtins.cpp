@@ -181,6 +181,24 @@ std::optional<std::string> CompatRewriter::rewrite(const std::string& name) {
     return std::nullopt;
 }
 
+std::string depth_mode_uniform(const std::string& sampler) { return "_gs_DepthMode_" + sampler; }
+
+std::optional<std::string> depth_mode_sampler(std::string_view uniform) {
+    constexpr std::string_view prefix = "_gs_DepthMode_";
+    if (uniform.substr(0, prefix.size()) != prefix) return std::nullopt;
+    return std::string(uniform.substr(prefix.size()));
+}
+
+std::string CompatRewriter::shadow_call(const std::string& fn, const std::string& mode_uniform) {
+    if (std::find(shadow_fns_.begin(), shadow_fns_.end(), fn) == shadow_fns_.end())
+        shadow_fns_.push_back(fn);
+    if (!mode_uniform.empty() &&
+        std::find(mode_uniforms_.begin(), mode_uniforms_.end(), mode_uniform) == mode_uniforms_.end())
+        mode_uniforms_.push_back(mode_uniform);
+    used_.push_back("_gs_" + fn);
+    return "_gs_" + fn;
+}
+
 void CompatRewriter::redeclare(const std::string& name, const std::string& interpolation) {
     const std::string which = name == "gl_Color" ? "Color" : "SecondaryColor";
     interpolation_["_gs_Front" + which] = interpolation;
@@ -215,6 +233,40 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
         const StateUniform& u = state_uniforms().at("gl_" + n.substr(4));
         out.header += u.array ? fmt::format("uniform {} {}[{}];\n", u.type, n, u.array)
                               : fmt::format("uniform {} {};\n", u.type, n);
+    }
+    // The shadow functions: the comparison, arranged as GL_DEPTH_TEXTURE_MODE
+    // says (GL 2.1 §3.8.14, Table 3.24's LUMINANCE, INTENSITY, ALPHA; GL 3.0
+    // adds RED).
+    for (const std::string& m : mode_uniforms_) out.header += "uniform int " + m + ";\n";
+    if (!shadow_fns_.empty())
+        out.header +=
+            "vec4 _gs_depth_mode(float r, int m) { return m == 0x8049 ? vec4(r) : m == 0x1906 ? "
+            "vec4(0.0, 0.0, 0.0, r) : m == 0x1903 ? vec4(r, 0.0, 0.0, 1.0) : vec4(r, r, r, "
+            "1.0); }\n";
+    for (const std::string& fn : shadow_fns_) {
+        const bool rect = fn.find("Rect") != std::string::npos;
+        const std::string sampler = rect ? "sampler2DRectShadow"
+                                    : fn.rfind("shadow1D", 0) == 0 ? "sampler1DShadow"
+                                                                   : "sampler2DShadow";
+        const bool proj = fn.find("Proj") != std::string::npos;
+        const bool lod = fn.find("Lod") != std::string::npos;
+        const std::string coord = proj ? "vec4" : "vec3";
+        const std::string call = std::string(proj ? "textureProj" : "texture") + (lod ? "Lod" : "");
+        if (lod) {
+            out.header += fmt::format(
+                "vec4 _gs_{}({} s, {} c, float lod, int m) {{ return _gs_depth_mode({}(s, c, lod), "
+                "m); }}\n",
+                fn, sampler, coord, call);
+            continue;
+        }
+        out.header += fmt::format(
+            "vec4 _gs_{}({} s, {} c, int m) {{ return _gs_depth_mode({}(s, c), m); }}\n", fn,
+            sampler, coord, call);
+        if (stage_ == Stage::Fragment && !rect)
+            out.header += fmt::format(
+                "vec4 _gs_{}({} s, {} c, float bias, int m) {{ return _gs_depth_mode({}(s, c, "
+                "bias), m); }}\n",
+                fn, sampler, coord, call);
     }
     if (stage_ == Stage::Vertex) {
         for (const std::string& n : used_) {

@@ -50,6 +50,11 @@ enum class CompatAttrib : uint32_t {
     Count = TexCoord0 + kCompatTextureCoords,
 };
 
+// The uniform that carries GL_DEPTH_TEXTURE_MODE for the sampler uniform
+// the application calls `sampler`, and back.
+std::string depth_mode_uniform(const std::string& sampler);
+std::optional<std::string> depth_mode_sampler(std::string_view uniform);
+
 // The compatibility attribute an input of that name (in the upgraded
 // source) is, if it is one.
 std::optional<CompatAttrib> compat_attribute(std::string_view input_name);
@@ -90,11 +95,17 @@ public:
     // with an interpolation qualifier (GLSL 1.30 §4.3.7): the qualifier of
     // the inputs it reads.
     void redeclare(const std::string& name, const std::string& interpolation);
+    // A call of shadow1D, shadow2D, ... (GLSL 1.20 §8.7), which return the
+    // comparison as a vec4 that GL_DEPTH_TEXTURE_MODE arranges: the helper
+    // it is rewritten to (returned), taking the mode from the uniform
+    // `mode_uniform` (empty: GL_LUMINANCE, the initial mode).
+    std::string shadow_call(const std::string& fn, const std::string& mode_uniform);
 
 private:
     Stage stage_;
     std::vector<std::string> used_;  // the _gs_ names, in first-use order
     std::map<std::string, std::string> interpolation_;  // _gs_ input -> qualifier
+    std::vector<std::string> shadow_fns_, mode_uniforms_;
     void use(const std::string& n);
     bool uses(const std::string& n) const;
 };

@@ -310,6 +310,13 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
         case Var::Regs:
         case Var::Output:
         case Var::InputRegs: {
+            // A constant index out of the array's bounds (GLSL 4.60 §5.11:
+            // undefined behaviour) reads zero, as robust access does; it
+            // must not stop the program.
+            if (p.offset + n > var.regs.size()) {
+                for (uint32_t i = 0; i < n; ++i) out.r.push_back(emit(Op::MOV, k(0)));
+                return out;
+            }
             if (!p.dyn.empty()) return load_selected(p, var, n);
             for (uint32_t i = 0; i < n; ++i)
                 out.r.push_back(var.kind == Var::InputRegs
@@ -432,6 +439,8 @@ void Lowering::store(const Ptr& p, const Val& v) {
     switch (var.kind) {
         case Var::Regs:
         case Var::Output:
+            // Out of bounds at a constant index: nothing is written.
+            if (p.offset + v.r.size() > var.regs.size()) return;
             if (!p.dyn.empty()) {
                 // Every element the index may choose keeps its value unless chosen.
                 const auto [idx, step, count] = selection(p, var);

@@ -413,6 +413,45 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         return it == out.renamed.end() ? n : it->second;
     };
 
+    // The legacy shadow functions (compat_builtins.hpp): shadow2D(s, c) is
+    // _gs_shadow2D(s, c, <s's GL_DEPTH_TEXTURE_MODE>).
+    if (!original.es) {
+        static const std::unordered_set<std::string> shadow = {
+            "shadow1D",     "shadow2D",        "shadow1DProj",    "shadow2DProj",
+            "shadow1DLod",  "shadow2DLod",     "shadow1DProjLod", "shadow2DProjLod",
+            "shadow2DRect", "shadow2DRectProj"};
+        std::vector<size_t> solid;
+        for (size_t n = 0; n < toks.size(); ++n)
+            if (!toks[n].blank() && toks[n].kind != Token::Kind::Directive) solid.push_back(n);
+        for (size_t q = 0; q + 1 < solid.size(); ++q) {
+            Token& fn = toks[solid[q]];
+            if (!fn.is_ident() || !shadow.count(fn.text) || !toks[solid[q + 1]].is("(")) continue;
+            // The closing parenthesis, and whether the first argument is a
+            // plain (global sampler) name.
+            int depth = 0;
+            size_t close = SIZE_MAX, arg_end = SIZE_MAX;
+            for (size_t r = q + 1; r < solid.size(); ++r) {
+                const Token& t = toks[solid[r]];
+                if (t.is("(") || t.is("[")) ++depth;
+                if (t.is(")") || t.is("]")) --depth;
+                if (depth == 1 && t.is(",") && arg_end == SIZE_MAX) arg_end = r;
+                if (depth == 0) {
+                    close = r;
+                    break;
+                }
+            }
+            if (close == SIZE_MAX) continue;
+            std::string mode = "0x1909";  // GL_LUMINANCE
+            std::string uniform;
+            if (arg_end == q + 3 && toks[solid[q + 2]].is_ident()) {
+                uniform = depth_mode_uniform(app_name(toks[solid[q + 2]].text));
+                mode = uniform;
+            }
+            fn.text = compat.shadow_call(fn.text, uniform);
+            toks[solid[close]].text = ", " + mode + toks[solid[close]].text;
+        }
+    }
+
     // Global in/out declarations: one variable each, with planned locations.
     auto next_solid = [&](size_t i) {
         while (i < toks.size() && (toks[i].blank() || toks[i].kind == Token::Kind::Directive)) ++i;
