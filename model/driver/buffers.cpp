@@ -273,9 +273,8 @@ void Driver::gl_vertex_attrib_pointer(GlCall& g) {
                      g.u(integer ? 3 : 4), integer ? 4 : 5);
 }
 
-void Driver::set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t size,
-                              uint32_t type, bool normalized, bool integer, uint32_t stride,
-                              size_t pointer_arg) {
+void Driver::set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t size, uint32_t type,
+                              bool normalized, bool integer, uint32_t stride, size_t pointer_arg) {
     a.size = size;
     a.type = type;
     a.integer = integer;
@@ -289,8 +288,7 @@ void Driver::set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t s
     // not supported here), and are not integer attributes.
     if (gcs::gl_type_packed(a.type) && (integer || a.size != 4))
         return g.unsupported(fmt::format("vertex attribute of packed type 0x{:x} with size {}{}",
-                                         a.type, a.size,
-                                         integer ? " (an integer attribute)" : ""));
+                                         a.type, a.size, integer ? " (an integer attribute)" : ""));
     if (ptr.kind() == Value::Kind::Blob) {
         a.client = true;
         a.data = std::make_shared<std::string>(ptr.bytes());
@@ -300,9 +298,10 @@ void Driver::set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t s
         a.client = false;
         a.data.reset();
         a.buffer = c.array_buffer;
+        // With no buffer bound this is a pointer into user memory, which
+        // apitrace captures (as a fake call with the bytes) only before a
+        // draw that reads it: a draw without the bytes is the error.
         a.offset = ptr.to_uint();
-        if (!a.buffer && a.offset)
-            g.unsupported("a vertex array in user memory that the trace did not capture");
     }
 }
 

@@ -30,7 +30,9 @@ constexpr uint32_t kVertexProgramTwoSide = 0x8643;
 constexpr uint32_t kFlat = 0x1D00, kSmooth = 0x1D01;
 constexpr uint32_t kDouble = 0x140A;
 
-uint32_t texcoord(uint32_t unit) { return uint32_t(CompatAttrib::TexCoord0) + unit; }
+uint32_t texcoord(uint32_t unit) {
+    return uint32_t(CompatAttrib::TexCoord0) + unit;
+}
 
 std::optional<uint32_t> array_of(const Context& c, uint32_t cap) {
     switch (cap) {
@@ -57,7 +59,8 @@ std::vector<glm::mat4>& current_stack(Context& c) {
         case kProjection:
             return s.projection;
         case kTexture:
-            return s.texture[std::min<uint32_t>(c.active_texture, shader::kCompatTextureCoords - 1)];
+            return s
+                .texture[std::min<uint32_t>(c.active_texture, shader::kCompatTextureCoords - 1)];
         case kColor:
             return s.color;
         default:
@@ -67,7 +70,9 @@ std::vector<glm::mat4>& current_stack(Context& c) {
 
 // GL 2.1 §2.11.2: the stacks' depths (Mesa's MAX_MODELVIEW_STACK_DEPTH and
 // the others).
-size_t max_depth(uint32_t mode) { return mode == kModelview ? 32 : mode == kProjection ? 32 : 10; }
+size_t max_depth(uint32_t mode) {
+    return mode == kModelview ? 32 : mode == kProjection ? 32 : 10;
+}
 
 }  // namespace
 
@@ -123,12 +128,16 @@ bool Driver::compat_enable(Context& c, uint32_t cap, bool on) {
         case 0x0C63:
             set_bit(s.units[unit].texgen_on, 1u << (cap - 0x0C60));
             return true;
-        case 0x8861:  // GL_POINT_SPRITE: rasterizer state, not modelled yet
-        case 0x0B10:  // GL_POINT_SMOOTH
-        case 0x0B20:  // GL_LINE_SMOOTH
-        case 0x0B41:  // GL_POLYGON_SMOOTH
-        case 0x0B24:  // GL_LINE_STIPPLE
-        case 0x0B42:  // GL_POLYGON_STIPPLE
+        case 0x8861:  // GL_POINT_SPRITE (GL 2.1 §3.4.1): points are squares
+                      // with gl_PointCoord either way here; it enables
+                      // GL_COORD_REPLACE
+            s.point_sprite = on;
+            return true;
+        case 0x0B10:     // GL_POINT_SMOOTH
+        case 0x0B20:     // GL_LINE_SMOOTH
+        case 0x0B41:     // GL_POLYGON_SMOOTH
+        case 0x0B24:     // GL_LINE_STIPPLE
+        case 0x0B42:     // GL_POLYGON_STIPPLE
             return !on;  // enabling one is unsupported; disabling is what is drawn
         default:
             break;
@@ -255,9 +264,9 @@ void Driver::gl_legacy_attrib(GlCall& g) {
     }
     if (vals.size() < n) g.bad(fmt::format("{} values where {} are needed", vals.size(), n));
     // Table 2.9: c / (2^8 - 1) for ubyte, (2c + 1) / (2^8 - 1) for byte, ...
-    const bool normalize =
-        k == uint32_t(CompatAttrib::Color) || k == uint32_t(CompatAttrib::SecondaryColor) ||
-        k == uint32_t(CompatAttrib::Normal);
+    const bool normalize = k == uint32_t(CompatAttrib::Color) ||
+                           k == uint32_t(CompatAttrib::SecondaryColor) ||
+                           k == uint32_t(CompatAttrib::Normal);
     auto convert = [&](double x) -> float {
         if (!normalize) return float(x);
         if (e == "ub") return float(x / 255.0);
@@ -521,14 +530,20 @@ void Driver::gl_tex_env(GlCall& g) {
     if (!c) return;
     const uint32_t target = g.u(0), pname = g.u(1);
     const std::vector<float> p = params(g, 2);
-    if (target == 0x8861) return;  // GL_POINT_SPRITE's GL_COORD_REPLACE: not modelled
-    if (target == 0x8500) {        // GL_TEXTURE_FILTER_CONTROL: GL_TEXTURE_LOD_BIAS
+    CompatState::Unit& unit =
+        c->compat.units[std::min<uint32_t>(c->active_texture, shader::kCompatTextureUnits - 1)];
+    if (target == 0x8861) {  // GL_POINT_SPRITE
+        if (pname != 0x8862) return g.gl_error(fmt::format("point sprite parameter 0x{:x}", pname));
+        unit.coord_replace = p[0] != 0;  // GL_COORD_REPLACE
+        return;
+    }
+    if (target == 0x8500) {  // GL_TEXTURE_FILTER_CONTROL: GL_TEXTURE_LOD_BIAS
         if (p[0] != 0) g.unsupported("a texture unit's GL_TEXTURE_LOD_BIAS");
         return;
     }
-    if (target != 0x2300) return g.gl_error(fmt::format("texture environment target 0x{:x}", target));
-    CompatState::Unit& u =
-        c->compat.units[std::min<uint32_t>(c->active_texture, shader::kCompatTextureUnits - 1)];
+    if (target != 0x2300)
+        return g.gl_error(fmt::format("texture environment target 0x{:x}", target));
+    CompatState::Unit& u = unit;
     const uint32_t v = uint32_t(p[0]);
     switch (pname) {
         case 0x2200:  // GL_TEXTURE_ENV_MODE
@@ -614,7 +629,8 @@ void Driver::gl_point_parameter(GlCall& g) {
             s.point_attenuation = {p[0], p[1], p[2]};
             break;
         case 0x8CA0:  // GL_POINT_SPRITE_COORD_ORIGIN
-            if (uint32_t(p[0]) != 0x8CA1) g.unsupported("GL_POINT_SPRITE_COORD_ORIGIN GL_LOWER_LEFT");
+            if (uint32_t(p[0]) != 0x8CA1)
+                g.unsupported("GL_POINT_SPRITE_COORD_ORIGIN GL_LOWER_LEFT");
             break;
         default:
             g.gl_error(fmt::format("point parameter 0x{:x}", g.u(0)));
@@ -642,7 +658,8 @@ const VertexAttrib& Driver::slot_attrib(const Context& c, const Linked& l, uint3
     // the vertex array is off.
     if (k == int(CompatAttrib::Vertex) && c.attribs[0].enabled) return c.attribs[0];
     scratch = legacy;
-    for (uint32_t i = 0; i < 4; ++i) scratch.current[i] = gcs::f32_bits(c.compat.current[size_t(k)][i]);
+    for (uint32_t i = 0; i < 4; ++i)
+        scratch.current[i] = gcs::f32_bits(c.compat.current[size_t(k)][i]);
     return scratch;
 }
 
@@ -657,7 +674,8 @@ std::vector<float> compat_value(const Context& c, std::string_view name, uint32_
         const float* p = glm::value_ptr(m);
         return std::vector<float>(p, p + 16);
     };
-    auto forms = [&](std::string_view base, const glm::mat4& m) -> std::optional<std::vector<float>> {
+    auto forms = [&](std::string_view base,
+                     const glm::mat4& m) -> std::optional<std::vector<float>> {
         if (name.substr(0, base.size()) != base) return std::nullopt;
         const std::string_view form = name.substr(base.size());
         if (form.empty()) return mat(m);
@@ -727,8 +745,8 @@ std::vector<float> compat_value(const Context& c, std::string_view name, uint32_
         if (member == "position") return v4(l.position);
         if (member == "halfVector") {
             // Derived state (GLSL 1.20 §7.5): for an infinite light and viewer.
-            const glm::vec3 h = glm::normalize(glm::normalize(glm::vec3(l.position)) +
-                                               glm::vec3(0, 0, 1));
+            const glm::vec3 h =
+                glm::normalize(glm::normalize(glm::vec3(l.position)) + glm::vec3(0, 0, 1));
             return {h.x, h.y, h.z, 1.0f};
         }
         if (member == "spotDirection")
@@ -803,7 +821,8 @@ uint32_t Driver::depth_mode_of(const Context& c, const Linked& l, const std::str
         if (unit < 0 || uint32_t(unit) >= kMaxTextureUnits) break;
         const uint32_t n = c.tex[size_t(unit)][0];
         auto it = c.share->textures.find(n);
-        if (n && it != c.share->textures.end() && it->second.depth_mode) return it->second.depth_mode;
+        if (n && it != c.share->textures.end() && it->second.depth_mode)
+            return it->second.depth_mode;
         break;
     }
     return c.compat_profile ? 0x1909 : GL_RED;
@@ -901,8 +920,12 @@ FfKey ff_key(const Context& c, bool vertex, bool fragment) {
     for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u) {
         const uint8_t e = s.units[u].enabled;
         // GL 2.1 §3.8.15: cube map over 3D over rectangle over 2D over 1D.
-        const uint32_t target = e & 8 ? GL_TEXTURE_CUBE_MAP : e & 4 ? 0x806F : e & 16 ? 0x84F5
-                                : e & 2 ? GL_TEXTURE_2D : e & 1 ? 0x0DE0 : 0;
+        const uint32_t target = e & 8    ? GL_TEXTURE_CUBE_MAP
+                                : e & 4  ? 0x806F
+                                : e & 16 ? 0x84F5
+                                : e & 2  ? GL_TEXTURE_2D
+                                : e & 1  ? 0x0DE0
+                                         : 0;
         if (!target || !fragment) continue;
         k.tex_target[u] = target;
         const uint32_t n = c.tex[u][target == GL_TEXTURE_CUBE_MAP ? 1 : 0];
@@ -914,6 +937,9 @@ FfKey ff_key(const Context& c, bool vertex, bool fragment) {
         k.tex_base[u] = t ? base_format(t->levels[0][0].format) : 0x1908;
         FfTexEnv& env = k.env[u];
         const CompatState::Unit& su = s.units[u];
+        // GL 2.1 §3.4.1: a point sprite's texture coordinates replaced by
+        // its point coordinates.
+        if (s.point_sprite && su.coord_replace && s.drawing_points) k.coord_replace |= 1u << u;
         env.mode = su.env_mode;
         if (env.mode == 0x8570) {  // GL_COMBINE
             env.combine_rgb = su.combine[0];
@@ -953,11 +979,11 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p) {
             return nullptr;
         }
     Linked* user = p ? p->linked.get() : nullptr;
-    const std::string cache_key =
-        fmt::format("{}:{}", user ? user->gpu_id : 0, key.text());
+    const std::string cache_key = fmt::format("{}:{}", user ? user->gpu_id : 0, key.text());
     auto it = ff_programs.find(cache_key);
     if (it == ff_programs.end()) {
-        std::vector<shader::ShaderSource> srcs = p ? p->sources : std::vector<shader::ShaderSource>{};
+        std::vector<shader::ShaderSource> srcs =
+            p ? p->sources : std::vector<shader::ShaderSource>{};
         if (key.vertex)
             srcs.push_back({shader::Stage::Vertex, ff_vertex_shader(key, has_fs),
                             "fixed-function vertex program"});
@@ -965,9 +991,9 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p) {
             srcs.push_back({shader::Stage::Fragment, ff_fragment_shader(key, has_vs),
                             "fixed-function fragment program"});
         FfProgram ff;
-        ff.linked = link_sources(g, srcs, p ? p->attrib_bindings : std::map<std::string, uint32_t>{},
-                                 p ? p->frag_data_bindings : std::map<std::string, uint32_t>{},
-                                 0);
+        ff.linked =
+            link_sources(g, srcs, p ? p->attrib_bindings : std::map<std::string, uint32_t>{},
+                         p ? p->frag_data_bindings : std::map<std::string, uint32_t>{}, 0);
         if (!ff.linked) return nullptr;
         // Each generated sampler reads its own unit; the application's
         // uniforms come from its program, found once by name.
@@ -1001,7 +1027,8 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p) {
             const uint32_t rows = shader::gl_type_components(to.gl_type);
             for (uint32_t e = 0; e < std::min(to.array_size, from.array_size); ++e)
                 for (uint32_t col = 0; col < cols; ++col) {
-                    const size_t a = size_t(to.offset) + e * to.array_stride + col * to.matrix_stride;
+                    const size_t a =
+                        size_t(to.offset) + e * to.array_stride + col * to.matrix_stride;
                     const size_t b =
                         size_t(from.offset) + e * from.array_stride + col * from.matrix_stride;
                     if (a + rows * 4 > l.uniforms.size() || b + rows * 4 > user->uniforms.size())
@@ -1041,10 +1068,12 @@ void Driver::register_compat() {
                 continue;
             if (base == "SecondaryColor" && n[0] == '4') continue;
             for (const char* t : {"b", "s", "i", "f", "d", "ub", "us", "ui"})
-                for (const char* v : {"", "v"}) h["gl" + base + n + t + v] = &Driver::gl_legacy_attrib;
+                for (const char* v : {"", "v"})
+                    h["gl" + base + n + t + v] = &Driver::gl_legacy_attrib;
         }
     for (const char* t : {"b", "s", "i", "f", "d"})
-        for (const char* v : {"", "v"}) h[std::string("glNormal3") + t + v] = &Driver::gl_legacy_attrib;
+        for (const char* v : {"", "v"})
+            h[std::string("glNormal3") + t + v] = &Driver::gl_legacy_attrib;
     for (const char* n : {"glFogCoordf", "glFogCoordfv", "glFogCoordd", "glFogCoorddv"})
         h[n] = &Driver::gl_legacy_attrib;
     h["glMatrixMode"] = &Driver::gl_matrix_mode;
@@ -1055,7 +1084,8 @@ void Driver::register_compat() {
           "glScalef", "glScaled", "glRotatef", "glRotated", "glOrtho", "glFrustum"})
         h[n] = &Driver::gl_matrix_op;
     h["glClipPlane"] = &Driver::gl_clip_plane;
-    for (const char* n : {"glLightf", "glLighti", "glLightfv", "glLightiv"}) h[n] = &Driver::gl_light;
+    for (const char* n : {"glLightf", "glLighti", "glLightfv", "glLightiv"})
+        h[n] = &Driver::gl_light;
     for (const char* n : {"glLightModelf", "glLightModeli", "glLightModelfv", "glLightModeliv"})
         h[n] = &Driver::gl_light_model;
     for (const char* n : {"glMaterialf", "glMateriali", "glMaterialfv", "glMaterialiv"})
@@ -1064,8 +1094,8 @@ void Driver::register_compat() {
     for (const char* n : {"glFogf", "glFogi", "glFogfv", "glFogiv"}) h[n] = &Driver::gl_fog;
     for (const char* n : {"glTexEnvf", "glTexEnvi", "glTexEnvfv", "glTexEnviv"})
         h[n] = &Driver::gl_tex_env;
-    for (const char* n : {"glTexGenf", "glTexGeni", "glTexGend", "glTexGenfv", "glTexGeniv",
-                          "glTexGendv"})
+    for (const char* n :
+         {"glTexGenf", "glTexGeni", "glTexGend", "glTexGenfv", "glTexGeniv", "glTexGendv"})
         h[n] = &Driver::gl_tex_gen;
     h["glAlphaFunc"] = &Driver::gl_alpha_func;
     for (const char* n :

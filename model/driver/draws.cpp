@@ -156,6 +156,13 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
                         uint64_t(max_vertex) * stride + elem, at.data->size()));
             } else {
                 auto it = c.share->buffers.find(at.buffer);
+                if (at.buffer == 0 && at.offset != 0) {
+                    g.unsupported(fmt::format(
+                        "attribute {} reads a vertex array in user memory that the trace did "
+                        "not capture",
+                        a));
+                    return false;
+                }
                 if (at.buffer == 0 || it == c.share->buffers.end() || !it->second.address) {
                     g.gl_error(fmt::format("attribute {} enabled without a buffer", a));
                     return false;
@@ -355,11 +362,12 @@ void Driver::gl_clear_buffer(GlCall& g) {
     emit(std::move(p));
 }
 
-Linked* Driver::draw_program(GlCall& g, Context& c) {
+Linked* Driver::draw_program(GlCall& g, Context& c, uint32_t mode) {
     // GL 4.6 §7.4: with no program in use, the bound pipeline's stages draw.
     if (!c.program && c.pipeline) return pipeline_program(g, c);
     // A compatibility context draws with fixed-function processing where
     // no program is in use, or in the stages its program lacks.
+    c.compat.drawing_points = mode == GL_POINTS;  // for point sprites
     if (c.compat_profile && !c.program) return fixed_function_program(g, c, nullptr);
     if (!c.program) {
         g.gl_error("draw without a program");
@@ -394,8 +402,7 @@ void Driver::count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances
 void Driver::gl_draw_arrays(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    draw_arrays(g, *c, g.u(0), g.i(1), g.i(2),
-                g.entry == "glDrawArraysInstanced" ? g.u(3) : 1);
+    draw_arrays(g, *c, g.u(0), g.i(1), g.i(2), g.entry == "glDrawArraysInstanced" ? g.u(3) : 1);
 }
 
 // GL 2.1 §2.6.1's quadrilaterals and polygons, as the triangles a GPU draws
@@ -430,7 +437,7 @@ void Driver::draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, in
     if (mode > GL_TRIANGLE_STRIP_ADJACENCY && mode != GL_PATCHES)
         return g.unsupported(fmt::format("primitive mode 0x{:x}", mode));
     if (count == 0 || inst == 0) return;
-    Linked* l = draw_program(g, c);
+    Linked* l = draw_program(g, c, mode);
     if (!l) return;
     if ((mode == GL_PATCHES) != l->tessellated)
         return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
@@ -451,9 +458,13 @@ void Driver::draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, in
 void Driver::draw_indexed(GlCall& g, Context& c, uint32_t mode, const std::vector<uint32_t>& idx,
                           uint32_t inst, uint32_t vertices, uint32_t app_mode) {
     if (idx.empty() || inst == 0) return;
-    Linked* l = draw_program(g, c);
+    Linked* l = draw_program(g, c,
+                             app_mode == kPolygon || app_mode == kQuads || app_mode == kQuadStrip
+                                 ? GL_TRIANGLES
+                                 : app_mode);
     if (!l) return;
-    if (l->tessellated) return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
+    if (l->tessellated)
+        return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
     const uint32_t max_index = *std::max_element(idx.begin(), idx.end());
     const uint64_t addr = alloc_transient(idx.size() * 4);
     std::vector<uint8_t> bytes(idx.size() * 4);
@@ -462,8 +473,9 @@ void Driver::draw_indexed(GlCall& g, Context& c, uint32_t mode, const std::vecto
     if (!prepare_state(g, c, true, l, max_index)) return;
     ++frame.draws;
     frame.vertices += uint64_t(vertices) * inst;
-    frame.primitives += uint64_t(app_mode == kPolygon ? 1 : app_mode == kQuads ? vertices / 4
-                                                                        : (vertices >= 4 ? (vertices - 2) / 2 : 0)) *
+    frame.primitives += uint64_t(app_mode == kPolygon ? 1
+                                 : app_mode == kQuads ? vertices / 4
+                                                      : (vertices >= 4 ? (vertices - 2) / 2 : 0)) *
                         inst;
     gcs::DrawPkt p;
     p.call_no = g.call.no;
@@ -494,7 +506,7 @@ void Driver::gl_draw_elements(GlCall& g) {
                                                 : 0;
     if (!isize) return g.gl_error("bad index type");
     if (count == 0 || inst == 0) return;
-    Linked* l = draw_program(g, *c);
+    Linked* l = draw_program(g, *c, mode);
     if (!l) return;
     if ((mode == GL_PATCHES) != l->tessellated)
         return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");

@@ -239,6 +239,7 @@ class Driver {
     void gl_tex_sub_image_2d(GlCall& g);
     void gl_pixel_store(GlCall& g);
     void gl_generate_mipmap(GlCall& g);
+    void generate_mipmaps(GlCall& g, Texture& t, uint32_t target, bool automatic);
     std::optional<Format> copy_format(uint32_t internalformat);
     void gl_copy_tex_image_2d(GlCall& g);
     gcs::TextureDesc texture_desc(const Texture& t, uint32_t target) const;
@@ -349,7 +350,7 @@ class Driver {
     bool prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uint32_t max_vertex);
     void bind_textures(GlCall& g, Context& c, const Linked& l);
     void gl_clear(GlCall& g);
-    Linked* draw_program(GlCall& g, Context& c);
+    Linked* draw_program(GlCall& g, Context& c, uint32_t mode);
     void count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances);
     void gl_draw_arrays(GlCall& g);
     void draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, int64_t count,

@@ -19,8 +19,8 @@ constexpr uint32_t kReplace = 0x1E01, kModulate = 0x2100, kDecal = 0x2101, kBlen
                    kSubtract = 0x84E7, kDot3Rgb = 0x86AE, kDot3Rgba = 0x86AF;
 constexpr uint32_t kConstant = 0x8576, kPrimaryColor = 0x8577, kPrevious = 0x8578,
                    kTextureSrc = 0x1702;
-constexpr uint32_t kRgba = 0x1908, kRgb = 0x1907, kAlpha = 0x1906, kLuminance = 0x1909, kLuminanceAlpha = 0x190A,
-                   kIntensity = 0x8049;
+constexpr uint32_t kRgba = 0x1908, kRgb = 0x1907, kAlpha = 0x1906, kLuminance = 0x1909,
+                   kLuminanceAlpha = 0x190A, kIntensity = 0x8049;
 
 bool any_texgen(const FfKey& k, uint32_t unit, uint32_t mode) {
     for (uint32_t m : k.texgen[unit])
@@ -43,9 +43,8 @@ std::string material(const FfKey& k, bool back, const char* what, uint32_t prop)
     const uint32_t face = k.color_material_face;
     const bool face_tracks = face == kFrontAndBack || face == (back ? kBack : kFront);
     const bool tracks = k.color_material && face_tracks &&
-                        (k.color_material == prop ||
-                         (k.color_material == kAmbientAndDiffuse &&
-                          (prop == kAmbient || prop == kDiffuse)));
+                        (k.color_material == prop || (k.color_material == kAmbientAndDiffuse &&
+                                                      (prop == kAmbient || prop == kDiffuse)));
     if (tracks) return "gl_Color";
     return fmt::format("gl_{}Material.{}", back ? "Back" : "Front", what);
 }
@@ -187,8 +186,7 @@ std::string combine_func(uint32_t f, const std::string& a0, const std::string& a
             return fmt::format("({} - {})", a0, a1);
         case kDot3Rgb:
         case kDot3Rgba: {
-            const std::string d =
-                fmt::format("4.0 * dot({} - vec3(0.5), {} - vec3(0.5))", a0, a1);
+            const std::string d = fmt::format("4.0 * dot({} - vec3(0.5), {} - vec3(0.5))", a0, a1);
             return rgb ? fmt::format("vec3({})", d) : d;
         }
         default:  // GL_MODULATE
@@ -211,7 +209,8 @@ std::string tex_env(const FfKey& k, uint32_t u) {
             if (has_a) a = t + ".a";
             break;
         case kDecal:
-            if (base == kRgb) rgb = t + ".rgb";
+            if (base == kRgb)
+                rgb = t + ".rgb";
             else if (base == kRgba)
                 rgb = fmt::format("mix(c.rgb, {0}.rgb, {0}.a)", t);
             break;
@@ -259,10 +258,10 @@ std::string tex_env(const FfKey& k, uint32_t u) {
 }  // namespace
 
 std::string FfKey::text() const {
-    std::string s = fmt::format("v{}f{}l{}{}{}{}{}{}:{}:{}:{}:{:x}:{:x}", vertex, fragment,
-                                lighting, two_side, local_viewer, separate_specular, normalize,
-                                rescale_normal, lights, local_lights, spot_lights, color_material,
-                                color_material_face);
+    std::string s =
+        fmt::format("v{}f{}l{}{}{}{}{}{}:{}:{}:{}:{:x}:{:x}", vertex, fragment, lighting, two_side,
+                    local_viewer, separate_specular, normalize, rescale_normal, lights,
+                    local_lights, spot_lights, color_material, color_material_face);
     for (const auto& u : texgen) s += fmt::format("g{:x},{:x},{:x},{:x}", u[0], u[1], u[2], u[3]);
     s += fmt::format("p{}f{:x}{}", point_size, fog, fog_coord_attrib);
     for (uint32_t u = 0; u < tex_target.size(); ++u) {
@@ -276,19 +275,22 @@ std::string FfKey::text() const {
                              e.op_rgb[0], e.op_rgb[1], e.op_rgb[2], e.op_alpha[0], e.op_alpha[1],
                              e.op_alpha[2], e.rgb_scale, e.alpha_scale);
     }
-    s += fmt::format("c{}s{}a{:x}", color_sum, flat, alpha_func);
+    s += fmt::format("c{}s{}a{:x}r{:x}", color_sum, flat, alpha_func, coord_replace);
     return s;
 }
 
-std::string ff_sampler_name(uint32_t unit) { return fmt::format("gs_ff_tex{}", unit); }
+std::string ff_sampler_name(uint32_t unit) {
+    return fmt::format("gs_ff_tex{}", unit);
+}
 
 std::string ff_vertex_shader(const FfKey& k, bool user_fs) {
     std::string s = "#version 130\n";
     const char* interp = k.flat ? "flat " : "";
     if (!user_fs) {
-        s += fmt::format("{0}out vec4 gs_ff_fc;\n{0}out vec4 gs_ff_bc;\n{0}out vec4 gs_ff_fs;\n"
-                         "{0}out vec4 gs_ff_bs;\nout float gs_ff_fog;\n",
-                         interp);
+        s += fmt::format(
+            "{0}out vec4 gs_ff_fc;\n{0}out vec4 gs_ff_bc;\n{0}out vec4 gs_ff_fs;\n"
+            "{0}out vec4 gs_ff_bs;\nout float gs_ff_fog;\n",
+            interp);
         s += fmt::format("out vec4 gs_ff_tc[{}];\n", shader::kCompatTextureCoords);
     }
     s += "void main() {\n";
@@ -306,7 +308,8 @@ std::string ff_vertex_shader(const FfKey& k, bool user_fs) {
     std::string front = "gl_Color", back = "gl_Color", front2 = "gl_SecondaryColor",
                 back2 = "gl_SecondaryColor";
     if (k.lighting) {
-        s += k.local_viewer ? "  vec3 view = -normalize(ecPos);\n" : "  vec3 view = vec3(0.0, 0.0, 1.0);\n";
+        s += k.local_viewer ? "  vec3 view = -normalize(ecPos);\n"
+                            : "  vec3 view = vec3(0.0, 0.0, 1.0);\n";
         s += lighting(k, false);
         front = "f_prim";
         front2 = "f_sec";
@@ -350,8 +353,10 @@ std::string ff_vertex_shader(const FfKey& k, bool user_fs) {
                      k.fog_coord_attrib ? "gl_FogCoord" : "abs(ecPos.z)");
     if (k.point_size)
         s += "  float pd = length(ecPos);\n"
-             "  gl_PointSize = clamp(gl_Point.size * inversesqrt(gl_Point.distanceConstantAttenuation + "
-             "gl_Point.distanceLinearAttenuation * pd + gl_Point.distanceQuadraticAttenuation * pd * "
+             "  gl_PointSize = clamp(gl_Point.size * "
+             "inversesqrt(gl_Point.distanceConstantAttenuation + "
+             "gl_Point.distanceLinearAttenuation * pd + gl_Point.distanceQuadraticAttenuation * pd "
+             "* "
              "pd), gl_Point.sizeMin, gl_Point.sizeMax);\n";
     s += "}\n";
     return s;
@@ -361,9 +366,10 @@ std::string ff_fragment_shader(const FfKey& k, bool user_vs) {
     std::string s = "#version 130\n";
     const char* interp = k.flat ? "flat " : "";
     if (!user_vs) {
-        s += fmt::format("{0}in vec4 gs_ff_fc;\n{0}in vec4 gs_ff_bc;\n{0}in vec4 gs_ff_fs;\n"
-                         "{0}in vec4 gs_ff_bs;\nin float gs_ff_fog;\n",
-                         interp);
+        s += fmt::format(
+            "{0}in vec4 gs_ff_fc;\n{0}in vec4 gs_ff_bc;\n{0}in vec4 gs_ff_fs;\n"
+            "{0}in vec4 gs_ff_bs;\nin float gs_ff_fog;\n",
+            interp);
         s += fmt::format("in vec4 gs_ff_tc[{}];\n", shader::kCompatTextureCoords);
     }
     for (uint32_t u = 0; u < k.tex_target.size(); ++u)
@@ -382,7 +388,9 @@ std::string ff_fragment_shader(const FfKey& k, bool user_vs) {
     const char* tc = user_vs ? "gl_TexCoord" : "gs_ff_tc";
     for (uint32_t u = 0; u < k.tex_target.size(); ++u) {
         if (!k.tex_target[u]) continue;
-        if (k.tex_target[u] == kTexCube)
+        if (k.coord_replace & (1u << u))
+            s += fmt::format("  vec4 t{0} = texture({1}, gl_PointCoord);\n", u, ff_sampler_name(u));
+        else if (k.tex_target[u] == kTexCube)
             s += fmt::format("  vec4 t{0} = texture({1}, {2}[{0}].xyz);\n", u, ff_sampler_name(u),
                              tc);
         else if (k.tex_target[u] == kTex3D)

@@ -35,25 +35,26 @@ struct FfKey {
     // Vertex processing.
     bool lighting = false, two_side = false, local_viewer = false, separate_specular = false;
     bool normalize = false, rescale_normal = false;
-    uint8_t lights = 0;                 // GL_LIGHTi enabled
-    uint8_t local_lights = 0;           // position w != 0
-    uint8_t spot_lights = 0;            // spot cutoff != 180
-    uint32_t color_material = 0;        // 0, or GL_AMBIENT_AND_DIFFUSE, GL_DIFFUSE, ...
-    uint32_t color_material_face = 0;   // GL_FRONT, GL_BACK, GL_FRONT_AND_BACK
+    uint8_t lights = 0;                // GL_LIGHTi enabled
+    uint8_t local_lights = 0;          // position w != 0
+    uint8_t spot_lights = 0;           // spot cutoff != 180
+    uint32_t color_material = 0;       // 0, or GL_AMBIENT_AND_DIFFUSE, GL_DIFFUSE, ...
+    uint32_t color_material_face = 0;  // GL_FRONT, GL_BACK, GL_FRONT_AND_BACK
     // Texture coordinate generation, per unit and coordinate (s, t, r, q):
     // 0 off, else GL_OBJECT_LINEAR, GL_EYE_LINEAR, GL_SPHERE_MAP, ...
     std::array<std::array<uint32_t, 4>, shader::kCompatTextureCoords> texgen{};
     bool point_size = false;  // GL_POINT_DISTANCE_ATTENUATION differs from (1, 0, 0)
     // Fog (GL 2.1 §3.10).
-    uint32_t fog = 0;                   // 0, or GL_LINEAR, GL_EXP, GL_EXP2
-    bool fog_coord_attrib = false;      // GL_FOG_COORD_SRC is GL_FOG_COORD
+    uint32_t fog = 0;               // 0, or GL_LINEAR, GL_EXP, GL_EXP2
+    bool fog_coord_attrib = false;  // GL_FOG_COORD_SRC is GL_FOG_COORD
     // Fragment processing: per texture unit, the enabled target's sampler
     // type (0: none), the texture's base format class and its environment.
     std::array<uint32_t, shader::kCompatTextureUnits> tex_target{};  // GL_TEXTURE_2D, ...
-    std::array<uint32_t, shader::kCompatTextureUnits> tex_base{};    // GL_RGBA, GL_RGB, GL_ALPHA, ...
+    std::array<uint32_t, shader::kCompatTextureUnits> tex_base{};  // GL_RGBA, GL_RGB, GL_ALPHA, ...
     std::array<FfTexEnv, shader::kCompatTextureUnits> env{};
-    bool color_sum = false;  // GL_COLOR_SUM, or separate specular with lighting
-    bool flat = false;       // glShadeModel(GL_FLAT)
+    uint8_t coord_replace = 0;     // units whose coordinates are gl_PointCoord (point sprites)
+    bool color_sum = false;        // GL_COLOR_SUM, or separate specular with lighting
+    bool flat = false;             // glShadeModel(GL_FLAT)
     uint32_t alpha_func = 0x0207;  // GL_ALWAYS: no test
 
     std::string text() const;  // the key, as the cache keys it

@@ -162,18 +162,14 @@ void Driver::gl_line_width(GlCall& g) {
 }
 
 // glPointSize(size) (GL 4.6 §14.4): the size of points whose program does
-// not write gl_PointSize (with GL_PROGRAM_POINT_SIZE off). The model
-// rasterizes such points at 1, the initial size; another size stops with
-// an error naming the call.
+// not write gl_PointSize (with GL_PROGRAM_POINT_SIZE off), the POINT_SIZE
+// register; also gl_Point.size of the compatibility built-ins.
 void Driver::gl_point_size(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     if (!(g.f(0) > 0)) return g.gl_error("point size <= 0");
-    if (g.f(0) != 1.0f)
-        g.unsupported(
-            fmt::format("glPointSize({}): points other than 1 pixel unless the program "
-                        "writes gl_PointSize",
-                        g.f(0)));
+    c->st.point_size = g.f(0);
+    c->compat.point_size = g.f(0);
 }
 
 // glDrawBuffer(buf) / glDrawBuffers(1, {buf}) (desktop GL; ES 3.0):
@@ -393,6 +389,7 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     // glPointSize state (1 in the model), whatever gl_PointSize the program
     // writes; ES takes gl_PointSize always.
     r[REG_PROGRAM_POINT_SIZE] = c.desktop ? s.program_point_size : 1;
+    r[REG_POINT_SIZE] = f32_bits(s.point_size);
     r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
     r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
     r[REG_CLIP_DISTANCE_ENABLE] = s.clip_distances;

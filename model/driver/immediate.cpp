@@ -40,21 +40,54 @@ std::vector<float> values(GlCall& g, size_t first, uint32_t n, bool vec) {
 // (GL 2.1 §5.4's list, the client and object-creation state after it, and
 // window-system calls).
 bool compiled(std::string_view e) {
-    static const char* prefixes[] = {"glGen", "glDelete", "glIs", "glGet", "glX", "egl", "glMap",
-                                     "glUnmap", "glBuffer", "glCreate", "glCheck", "glReadPixels",
-                                     "glReadnPixels", "glPixelStore", "glFramebuffer",
-                                     "glRenderbuffer", "glBindFramebuffer",
-                                     "glBindRenderbuffer", "glBindVertexArray", "glBindBuffer"};
+    static const char* prefixes[] = {"glGen",
+                                     "glDelete",
+                                     "glIs",
+                                     "glGet",
+                                     "glX",
+                                     "egl",
+                                     "glMap",
+                                     "glUnmap",
+                                     "glBuffer",
+                                     "glCreate",
+                                     "glCheck",
+                                     "glReadPixels",
+                                     "glReadnPixels",
+                                     "glPixelStore",
+                                     "glFramebuffer",
+                                     "glRenderbuffer",
+                                     "glBindFramebuffer",
+                                     "glBindRenderbuffer",
+                                     "glBindVertexArray",
+                                     "glBindBuffer"};
     for (const char* p : prefixes)
         if (e.substr(0, std::strlen(p)) == p) return false;
-    static const char* exact[] = {
-        "memcpy", "glNewList", "glEndList", "glFeedbackBuffer", "glSelectBuffer",
-        "glRenderMode", "glEnableClientState", "glDisableClientState",
-        "glEnableVertexAttribArray", "glDisableVertexAttribArray", "glClientActiveTexture",
-        "glInterleavedArrays", "glFlush", "glFinish", "glShaderSource", "glCompileShader",
-        "glLinkProgram", "glAttachShader", "glDetachShader", "glValidateProgram",
-        "glBindAttribLocation", "glBindFragDataLocation", "glBlitFramebuffer",
-        "glDrawBuffers", "glPushClientAttrib", "glPopClientAttrib"};
+    static const char* exact[] = {"memcpy",
+                                  "glNewList",
+                                  "glEndList",
+                                  "glFeedbackBuffer",
+                                  "glSelectBuffer",
+                                  "glRenderMode",
+                                  "glEnableClientState",
+                                  "glDisableClientState",
+                                  "glEnableVertexAttribArray",
+                                  "glDisableVertexAttribArray",
+                                  "glClientActiveTexture",
+                                  "glInterleavedArrays",
+                                  "glFlush",
+                                  "glFinish",
+                                  "glShaderSource",
+                                  "glCompileShader",
+                                  "glLinkProgram",
+                                  "glAttachShader",
+                                  "glDetachShader",
+                                  "glValidateProgram",
+                                  "glBindAttribLocation",
+                                  "glBindFragDataLocation",
+                                  "glBlitFramebuffer",
+                                  "glDrawBuffers",
+                                  "glPushClientAttrib",
+                                  "glPopClientAttrib"};
     for (const char* x : exact)
         if (e == x) return false;
     if (e.size() > 7 && e.substr(e.size() - 7) == "Pointer") return false;
@@ -156,8 +189,8 @@ void Driver::gl_call_list(GlCall& g) {
     std::vector<uint32_t> names;
     if (v.kind() == Value::Kind::Blob) {
         const auto bytes = v.blob_span();
-        const size_t size = type == GL_UNSIGNED_BYTE || type == GL_BYTE     ? 1
-                            : type == GL_UNSIGNED_SHORT || type == GL_SHORT ? 2
+        const size_t size = type == GL_UNSIGNED_BYTE || type == GL_BYTE                     ? 1
+                            : type == GL_UNSIGNED_SHORT || type == GL_SHORT                 ? 2
                             : type == GL_UNSIGNED_INT || type == GL_INT || type == GL_FLOAT ? 4
                                                                                             : 0;
         if (!size) return g.unsupported(fmt::format("glCallLists of type 0x{:x}", type));
@@ -283,7 +316,8 @@ void Driver::register_immediate() {
     h["glEnd"] = &Driver::gl_end;
     for (const char* n : {"2", "3", "4"})
         for (const char* t : {"s", "i", "f", "d"})
-            for (const char* v : {"", "v"}) h[std::string("glVertex") + n + t + v] = &Driver::gl_vertex;
+            for (const char* v : {"", "v"})
+                h[std::string("glVertex") + n + t + v] = &Driver::gl_vertex;
     for (const char* t : {"s", "i", "f", "d"})
         for (const char* v : {"", "v"}) h[std::string("glRect") + t + v] = &Driver::gl_rect;
     h["glNewList"] = &Driver::gl_new_list;

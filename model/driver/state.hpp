@@ -75,6 +75,8 @@ struct Texture {
     // GL_DEPTH_TEXTURE_MODE (compatibility profile; 0: never set, which is
     // GL_LUMINANCE there and GL_RED in a core context).
     uint32_t depth_mode = 0;
+    // GL_GENERATE_MIPMAP: a change to the base level recomputes the others.
+    bool generate_mipmap = false;
     uint64_t buffer_offset = 0, buffer_size = 0;
 };
 
@@ -174,8 +176,9 @@ struct VertexAttrib {
 // holds the array elements a draw dereferenced then).
 struct ListCommand {
     trace::Call call;
-    std::shared_ptr<const std::pair<std::array<VertexAttrib, gcs::kMaxAttribs>,
-                                    std::array<VertexAttrib, uint32_t(shader::CompatAttrib::Count)>>>
+    std::shared_ptr<
+        const std::pair<std::array<VertexAttrib, gcs::kMaxAttribs>,
+                        std::array<VertexAttrib, uint32_t(shader::CompatAttrib::Count)>>>
         arrays;
 };
 
@@ -213,6 +216,7 @@ struct FixedState {
     bool poly_offset = false;
     float po_factor = 0, po_units = 0;
     float line_width = 1.0f;
+    float point_size = 1.0f;  // glPointSize
     bool depth_test = false;
     uint32_t depth_func = GL_LESS;
     bool depth_mask = true;
@@ -267,7 +271,7 @@ struct CompatState {
     // User clip planes in eye coordinates (GL 2.1 §2.12: transformed by the
     // inverse of the modelview matrix when specified).
     std::array<glm::vec4, shader::kCompatClipPlanes> clip_planes{};
-    bool two_side = false;  // GL_VERTEX_PROGRAM_TWO_SIDE
+    bool two_side = false;          // GL_VERTEX_PROGRAM_TWO_SIDE
     uint32_t shade_model = 0x1D01;  // GL_SMOOTH
     // Lighting (GL 2.1 §2.14, Table 2.11's initial values). Positions and
     // directions are kept in eye coordinates, as glLight transforms them.
@@ -290,7 +294,8 @@ struct CompatState {
     glm::vec4 light_model_ambient{0.2f, 0.2f, 0.2f, 1};
     bool local_viewer = false, light_two_side = false, separate_specular = false;
     bool color_material = false;
-    uint32_t color_material_face = 0x0408, color_material_mode = 0x1602;  // FRONT_AND_BACK, AMBIENT_AND_DIFFUSE
+    uint32_t color_material_face = 0x0408,
+             color_material_mode = 0x1602;  // FRONT_AND_BACK, AMBIENT_AND_DIFFUSE
     bool normalize = false, rescale_normal = false;
     // Fog (GL 2.1 §3.10).
     bool fog = false;
@@ -308,7 +313,8 @@ struct CompatState {
         std::array<uint32_t, 3> op_rgb{0x0300, 0x0300, 0x0302}, op_alpha{0x0302, 0x0302, 0x0302};
         float rgb_scale = 1, alpha_scale = 1;
         glm::vec4 env_color{0, 0, 0, 0};
-        uint8_t texgen_on = 0;  // bits s, t, r, q
+        uint8_t texgen_on = 0;                                                // bits s, t, r, q
+        bool coord_replace = false;                                           // GL_COORD_REPLACE
         std::array<uint32_t, 4> texgen_mode{0x2400, 0x2400, 0x2400, 0x2400};  // GL_EYE_LINEAR
         std::array<glm::vec4, 4> object_plane{glm::vec4(1, 0, 0, 0), glm::vec4(0, 1, 0, 0),
                                               glm::vec4(0), glm::vec4(0)};
@@ -316,6 +322,8 @@ struct CompatState {
     };
     std::array<Unit, shader::kCompatTextureUnits> units;
     bool alpha_test = false, color_sum = false;
+    bool point_sprite = false;
+    bool drawing_points = false;   // the draw being prepared draws GL_POINTS
     uint32_t alpha_func = 0x0207;  // GL_ALWAYS
     float alpha_ref = 0;
     float point_size = 1, point_min = 0, point_max = 1000, point_fade = 1;
@@ -370,7 +378,7 @@ struct Context {
     uint64_t draw_surface = 0;
     bool destroyed = false;
     int client_version = 2;
-    bool desktop = false;  // an OpenGL (not ES) context
+    bool desktop = false;         // an OpenGL (not ES) context
     bool compat_profile = false;  // of the compatibility profile (fixed function, legacy arrays)
     // Vertex array objects: `attribs` and `element_buffer` above are the
     // bound one's state; the others rest here (0 is the default object).

@@ -330,6 +330,9 @@ void Driver::gl_tex_parameter(GlCall& g) {
                 t->swizzle[pname - GL_TEXTURE_SWIZZLE_R] = v[0];
             break;
         }
+        case 0x8191:  // GL_GENERATE_MIPMAP (GL 2.1 §3.8.8; compatibility profile)
+            t->generate_mipmap = as_u() != 0;
+            break;
         case 0x884B: {  // GL_DEPTH_TEXTURE_MODE (GL 3.0 compatibility, Table 6.20)
             const uint32_t v = as_u();
             if (v != 0x1909 && v != 0x8049 && v != GL_ALPHA && v != GL_RED)
@@ -430,6 +433,7 @@ void Driver::gl_tex_image_2d(GlCall& g) {
     } else if (!pixels.is_null()) {
         g.unsupported("texture data from a pixel unpack buffer");
     }
+    if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
 }
 
 // glTexStorage2D(target, levels, internalformat, width, height):
@@ -503,6 +507,7 @@ void Driver::gl_tex_sub_image_2d(GlCall& g) {
         return g.unsupported("texture data from a pixel unpack buffer");
     upload_texels(g, lv, uint32_t(x), uint32_t(y), uint32_t(w), uint32_t(h), format, type,
                   c->unpack_alignment, pixels);
+    if (t->generate_mipmap && g.u(1) == t->base_level) generate_mipmaps(g, *t, t->target, true);
 }
 
 // glCompressedTexImage2D(target, level, internalformat, width, height,
@@ -670,20 +675,29 @@ void Driver::gl_generate_mipmap(GlCall& g) {
     if (!c) return;
     Texture* t = bound_texture(g, *c, g.u(0));
     if (!t) return;
-    uint32_t faces = g.u(0) == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+    generate_mipmaps(g, *t, g.u(0), false);
+}
+
+// The levels below the base one, computed from it (glGenerateMipmap, and
+// GL_GENERATE_MIPMAP's automatic generation, GL 2.1 §3.8.8, where
+// `automatic`: an incomplete cube map waits for its other faces).
+void Driver::generate_mipmaps(GlCall& g, Texture& tex, uint32_t target, bool automatic) {
+    Texture* t = &tex;
+    uint32_t faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
     const TexLevel& base = t->levels[0][0];
-    if (!base.defined) return g.gl_error("base level not defined");
+    if (!base.defined) return automatic ? void() : g.gl_error("base level not defined");
     if (gcs::is_compressed(base.format))
         return g.unsupported(fmt::format("glGenerateMipmap of a {} texture (a compressed format)",
                                          gcs::format_info(base.format).name));
     uint32_t n = std::bit_width(std::max(base.w, base.h));
-    for (uint32_t fc = 0; fc < faces; ++fc) {
-        if (!t->levels[0][fc].defined) return g.gl_error("cube face not defined");
+    for (uint32_t fc = 0; fc < faces; ++fc)
+        if (!t->levels[0][fc].defined)
+            return automatic ? void() : g.gl_error("cube face not defined");
+    for (uint32_t fc = 0; fc < faces; ++fc)
         for (uint32_t l = 1; l < n && l < gcs::kMaxLevels; ++l)
             define_level(g, *t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l),
                          base.format, "");
-    }
-    gcs::TextureDesc d = texture_desc(*t, g.u(0));
+    gcs::TextureDesc d = texture_desc(*t, target);
     d.levels = static_cast<uint8_t>(std::min<uint32_t>(n, gcs::kMaxLevels));
     emit(gcs::GenerateMipmapPkt{d});
 }

@@ -128,8 +128,9 @@ void Driver::egl_create_context(GlCall& g) {
     if (egl_api == EGL_OPENGL_API) {
         // Desktop OpenGL: shaders without #version are GLSL 1.10.
         ctx.desktop = true;
-        ctx.compat_profile = compatibility_profile(attribs, EGL_CONTEXT_MAJOR_VERSION,
-                                           EGL_CONTEXT_MINOR_VERSION, EGL_CONTEXT_OPENGL_PROFILE_MASK);
+        ctx.compat_profile =
+            compatibility_profile(attribs, EGL_CONTEXT_MAJOR_VERSION, EGL_CONTEXT_MINOR_VERSION,
+                                  EGL_CONTEXT_OPENGL_PROFILE_MASK);
     } else if (egl_api != EGL_OPENGL_ES_API) {
         g.unsupported(
             "only OpenGL and OpenGL ES contexts are supported (eglBindAPI chose another API)");
@@ -168,7 +169,7 @@ void Driver::glx_create_context(GlCall& g) {
     // GLX_ARB_create_context: GLX_CONTEXT_MAJOR/MINOR_VERSION_ARB and
     // GLX_CONTEXT_PROFILE_MASK_ARB.
     ctx.compat_profile = g.entry != "glXCreateContextAttribsARB" ||
-                 compatibility_profile(g.ints(4), 0x2091, 0x2092, 0x9126);
+                         compatibility_profile(g.ints(4), 0x2091, 0x2092, 0x9126);
     if (g.entry != "glXCreateContext") ctx.window_samples = samples_of_config(g.v(1).to_uint());
     const size_t share_arg = g.entry == "glXCreateNewContext" ? 3 : 2;
     auto sh = contexts.find(g.v(share_arg).to_uint());

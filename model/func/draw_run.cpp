@@ -545,7 +545,7 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
 float DrawRun::point_size(uint32_t vertex) {
     return g_.regs_[REG_PROGRAM_POINT_SIZE] && last_geometry_->output(isa::Builtin::PointSize)
                ? vstore_.point_size(vertex)
-               : 1.0f;
+               : bits_f32(g_.regs_[REG_POINT_SIZE]);
 }
 
 DrawRun::~DrawRun() {

@@ -59,6 +59,9 @@ const std::vector<RegInfo>& table() {
             v.push_back({"PATCH_DEFAULT_INNER" + std::to_string(k), 0x3f800000u,
                          "glPatchParameterfv(GL_PATCH_DEFAULT_INNER_LEVEL) (f32): an inner "
                          "tessellation level when no control shader runs"});
+        v.push_back({"POINT_SIZE", 0x3f800000u,
+                     "glPointSize (f32): the size of points that do not take the shader's "
+                     "gl_PointSize (GL 4.6 §14.4)"});
         return v;
     }();
     return t;

@@ -137,7 +137,10 @@ inline constexpr uint32_t REG_POLYGON_MODE = REG_PROVOKING_FIRST + 1;
 // two inner: a patch's levels when no control shader runs (GL 4.6 §11.2.2).
 inline constexpr uint32_t REG_PATCH_DEFAULT_OUTER = REG_POLYGON_MODE + 1;
 inline constexpr uint32_t REG_PATCH_DEFAULT_INNER = REG_PATCH_DEFAULT_OUTER + 4;
-inline constexpr uint32_t kNumRegs = REG_PATCH_DEFAULT_INNER + 2;
+// glPointSize (f32): the size of points whose program does not write
+// gl_PointSize or runs with PROGRAM_POINT_SIZE 0 (GL 4.6 §14.4).
+inline constexpr uint32_t REG_POINT_SIZE = REG_PATCH_DEFAULT_INNER + 2;
+inline constexpr uint32_t kNumRegs = REG_POINT_SIZE + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

@@ -19,7 +19,8 @@ struct StateUniform {
 const std::map<std::string, StateUniform, std::less<>>& state_uniforms() {
     static const std::map<std::string, StateUniform, std::less<>> m = [] {
         std::map<std::string, StateUniform, std::less<>> u;
-        for (const char* base : {"ModelViewMatrix", "ProjectionMatrix", "ModelViewProjectionMatrix"})
+        for (const char* base :
+             {"ModelViewMatrix", "ProjectionMatrix", "ModelViewProjectionMatrix"})
             for (const char* form : {"", "Inverse", "Transpose", "InverseTranspose"})
                 u[fmt::format("gl_{}{}", base, form)] = {"mat4", 0};
         for (const char* form : {"", "Inverse", "Transpose", "InverseTranspose"})
@@ -88,14 +89,19 @@ constexpr Attr kAttribs[] = {
 // The vertex stage's colour, texture coordinate and fog outputs.
 const std::map<std::string, const char*, std::less<>>& varyings() {
     static const std::map<std::string, const char*, std::less<>> m = {
-        {"_gs_FrontColor", "vec4"},        {"_gs_BackColor", "vec4"},
-        {"_gs_FrontSecondaryColor", "vec4"}, {"_gs_BackSecondaryColor", "vec4"},
-        {"_gs_TexCoord", "vec4"},          {"_gs_FogFragCoord", "float"},
+        {"_gs_FrontColor", "vec4"},
+        {"_gs_BackColor", "vec4"},
+        {"_gs_FrontSecondaryColor", "vec4"},
+        {"_gs_BackSecondaryColor", "vec4"},
+        {"_gs_TexCoord", "vec4"},
+        {"_gs_FogFragCoord", "float"},
     };
     return m;
 }
 
-bool is_color(std::string_view n) { return n.find("Color") != std::string_view::npos; }
+bool is_color(std::string_view n) {
+    return n.find("Color") != std::string_view::npos;
+}
 
 }  // namespace
 
@@ -181,7 +187,9 @@ std::optional<std::string> CompatRewriter::rewrite(const std::string& name) {
     return std::nullopt;
 }
 
-std::string depth_mode_uniform(const std::string& sampler) { return "_gs_DepthMode_" + sampler; }
+std::string depth_mode_uniform(const std::string& sampler) {
+    return "_gs_DepthMode_" + sampler;
+}
 
 std::optional<std::string> depth_mode_sampler(std::string_view uniform) {
     constexpr std::string_view prefix = "_gs_DepthMode_";
@@ -192,8 +200,8 @@ std::optional<std::string> depth_mode_sampler(std::string_view uniform) {
 std::string CompatRewriter::shadow_call(const std::string& fn, const std::string& mode_uniform) {
     if (std::find(shadow_fns_.begin(), shadow_fns_.end(), fn) == shadow_fns_.end())
         shadow_fns_.push_back(fn);
-    if (!mode_uniform.empty() &&
-        std::find(mode_uniforms_.begin(), mode_uniforms_.end(), mode_uniform) == mode_uniforms_.end())
+    if (!mode_uniform.empty() && std::find(mode_uniforms_.begin(), mode_uniforms_.end(),
+                                           mode_uniform) == mode_uniforms_.end())
         mode_uniforms_.push_back(mode_uniform);
     used_.push_back("_gs_" + fn);
     return "_gs_" + fn;
@@ -245,7 +253,7 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
             "1.0); }\n";
     for (const std::string& fn : shadow_fns_) {
         const bool rect = fn.find("Rect") != std::string::npos;
-        const std::string sampler = rect ? "sampler2DRectShadow"
+        const std::string sampler = rect                           ? "sampler2DRectShadow"
                                     : fn.rfind("shadow1D", 0) == 0 ? "sampler1DShadow"
                                                                    : "sampler2DShadow";
         const bool proj = fn.find("Proj") != std::string::npos;
@@ -291,7 +299,8 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
                 tail += fmt::format("  {0} = clamp({0}, 0.0, 1.0);\n", n);
         if (clip_vertex && !writes_clip_distance)
             for (uint32_t i = 0; i < kCompatClipPlanes; ++i)
-                tail += fmt::format("  gl_ClipDistance[{0}] = dot(_gs_ClipVertex, _gs_ClipPlane[{0}]);\n", i);
+                tail += fmt::format(
+                    "  gl_ClipDistance[{0}] = dot(_gs_ClipVertex, _gs_ClipPlane[{0}]);\n", i);
         if (!tail.empty()) {
             out.rename_main = true;
             out.epilogue = "\nvoid main() {\n  _gs_main();\n" + tail + "}\n";

@@ -83,7 +83,7 @@ struct CompatUse {
 // replacement text (which may be an expression), or nullopt when the name
 // is no compatibility built-in. `use` gathers what the rewrite needs.
 class CompatRewriter {
-public:
+  public:
     explicit CompatRewriter(Stage stage) : stage_(stage) {}
     std::optional<std::string> rewrite(const std::string& name);
     // Called once the whole source is scanned. `declared`: names the source
@@ -101,9 +101,9 @@ public:
     // `mode_uniform` (empty: GL_LUMINANCE, the initial mode).
     std::string shadow_call(const std::string& fn, const std::string& mode_uniform);
 
-private:
+  private:
     Stage stage_;
-    std::vector<std::string> used_;  // the _gs_ names, in first-use order
+    std::vector<std::string> used_;                     // the _gs_ names, in first-use order
     std::map<std::string, std::string> interpolation_;  // _gs_ input -> qualifier
     std::vector<std::string> shadow_fns_, mode_uniforms_;
     void use(const std::string& n);

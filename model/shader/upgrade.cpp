@@ -48,18 +48,83 @@ const std::unordered_map<std::string, std::string>& legacy_functions() {
 // redefined one takes a name of its own (the definition hides the built-in
 // for the whole shader).
 bool redefinable_builtin(const std::string& name) {
-    static const std::unordered_set<std::string> s = {
-        "radians", "degrees", "sin", "cos", "tan", "asin", "acos", "atan", "pow", "exp", "log",
-        "exp2", "log2", "sqrt", "inversesqrt", "abs", "sign", "floor", "ceil", "fract", "mod",
-        "min", "max", "clamp", "mix", "step", "smoothstep", "length", "distance", "dot", "cross",
-        "normalize", "ftransform", "faceforward", "reflect", "refract", "matrixCompMult",
-        "outerProduct", "transpose", "lessThan", "lessThanEqual", "greaterThan",
-        "greaterThanEqual", "equal", "notEqual", "any", "all", "not", "texture1D",
-        "texture1DProj", "texture1DLod", "texture1DProjLod", "texture2D", "texture2DProj",
-        "texture2DLod", "texture2DProjLod", "texture3D", "texture3DProj", "texture3DLod",
-        "texture3DProjLod", "textureCube", "textureCubeLod", "shadow1D", "shadow2D",
-        "shadow1DProj", "shadow2DProj", "shadow1DLod", "shadow2DLod", "shadow1DProjLod",
-        "shadow2DProjLod", "dFdx", "dFdy", "fwidth", "noise1", "noise2", "noise3", "noise4"};
+    static const std::unordered_set<std::string> s = {"radians",
+                                                      "degrees",
+                                                      "sin",
+                                                      "cos",
+                                                      "tan",
+                                                      "asin",
+                                                      "acos",
+                                                      "atan",
+                                                      "pow",
+                                                      "exp",
+                                                      "log",
+                                                      "exp2",
+                                                      "log2",
+                                                      "sqrt",
+                                                      "inversesqrt",
+                                                      "abs",
+                                                      "sign",
+                                                      "floor",
+                                                      "ceil",
+                                                      "fract",
+                                                      "mod",
+                                                      "min",
+                                                      "max",
+                                                      "clamp",
+                                                      "mix",
+                                                      "step",
+                                                      "smoothstep",
+                                                      "length",
+                                                      "distance",
+                                                      "dot",
+                                                      "cross",
+                                                      "normalize",
+                                                      "ftransform",
+                                                      "faceforward",
+                                                      "reflect",
+                                                      "refract",
+                                                      "matrixCompMult",
+                                                      "outerProduct",
+                                                      "transpose",
+                                                      "lessThan",
+                                                      "lessThanEqual",
+                                                      "greaterThan",
+                                                      "greaterThanEqual",
+                                                      "equal",
+                                                      "notEqual",
+                                                      "any",
+                                                      "all",
+                                                      "not",
+                                                      "texture1D",
+                                                      "texture1DProj",
+                                                      "texture1DLod",
+                                                      "texture1DProjLod",
+                                                      "texture2D",
+                                                      "texture2DProj",
+                                                      "texture2DLod",
+                                                      "texture2DProjLod",
+                                                      "texture3D",
+                                                      "texture3DProj",
+                                                      "texture3DLod",
+                                                      "texture3DProjLod",
+                                                      "textureCube",
+                                                      "textureCubeLod",
+                                                      "shadow1D",
+                                                      "shadow2D",
+                                                      "shadow1DProj",
+                                                      "shadow2DProj",
+                                                      "shadow1DLod",
+                                                      "shadow2DLod",
+                                                      "shadow1DProjLod",
+                                                      "shadow2DProjLod",
+                                                      "dFdx",
+                                                      "dFdy",
+                                                      "fwidth",
+                                                      "noise1",
+                                                      "noise2",
+                                                      "noise3",
+                                                      "noise4"};
     return s.count(name) != 0;
 }
 
@@ -665,18 +730,21 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     for (const Found& f : found)
         for (const Declarator& d : f.decls) declared_io.push_back(d.name);
     const CompatUse compat_use = compat.finish(declared_io, writes_clip_distance);
-    for (const auto& [list, role] : {std::pair{&compat_use.inputs, Role::Input},
-                                     std::pair{&compat_use.outputs, Role::Output}})
+    for (const auto& [list, role] :
+         {std::pair{&compat_use.inputs, Role::Input}, std::pair{&compat_use.outputs, Role::Output}})
         for (const CompatUse::Io& io : *list)
-            found.push_back(Found{SIZE_MAX, SIZE_MAX, role,
-                                  io.interpolation.empty()
-                                      ? std::vector<std::string>{role == Role::Input ? "in" : "out"}
-                                      : std::vector<std::string>{io.interpolation,
-                                                                 role == Role::Input ? "in" : "out"},
-                                  "",
-                                  false,
-                                  io.type,
-                                  {Declarator{io.name, io.suffix}}});
+            found.push_back(
+                Found{SIZE_MAX,
+                      SIZE_MAX,
+                      role,
+                      io.interpolation.empty()
+                          ? std::vector<std::string>{role == Role::Input ? "in" : "out"}
+                          : std::vector<std::string>{io.interpolation,
+                                                     role == Role::Input ? "in" : "out"},
+                      "",
+                      false,
+                      io.type,
+                      {Declarator{io.name, io.suffix}}});
     std::string compat_io;
 
     // Vertex inputs without a binding get the lowest free locations, after

@@ -588,12 +588,20 @@ TEST(Driver, ProgramPointSizeIsDesktopStateAndAlwaysOnInES) {
     EXPECT_EQ(reg(on), 1u);
 }
 
-TEST(Driver, PointSizeOneIsTheModelsAndOthersStop) {
+TEST(Driver, PointSizeIsARegisterAndNotPositiveIsAnError) {
     // glPointSize sets the size of points whose program does not write
-    // gl_PointSize; the model draws those at 1, the initial size.
+    // gl_PointSize (GL 4.6 §14.4: the POINT_SIZE register); "If size is less
+    // than or equal to zero, an INVALID_VALUE error is generated."
     Fixture fx;
-    fx.run(fx.c.make("glPointSize", {Calls::f(1.0f)}));
-    EXPECT_THROW(fx.run(fx.c.make("glPointSize", {Calls::f(4.0f)})), Error);
+    fx.run(fx.c.make("glPointSize", {Calls::f(4.0f)}));
+    fx.run(fx.c.make("glPointSize", {Calls::f(0.0f)}));
+    EXPECT_EQ(fx.drv->stats().gl_errors.size(), 1u);
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    bool set = false;
+    for (const gcs::SetRegsPkt* p : fx.rec.all<gcs::SetRegsPkt>())
+        for (size_t k = 0; k < p->values.size(); ++k)
+            if (p->first + k == gcs::REG_POINT_SIZE) set = p->values[k] == gcs::f32_bits(4.0f);
+    EXPECT_TRUE(set);
 }
 
 TEST(Driver, StorageWithoutDataFollowsTheSizedInternalFormat) {

@@ -75,14 +75,15 @@ const std::string kColourFs = "#version 110\nvoid main() { gl_FragColor = gl_Col
 // glOrtho and glTranslate multiply the current matrix on the right).
 TEST(Compat, LegacyArraysAndTheMatrixStacksFeedTheBuiltIns) {
     Compat c;
-    c.s.program("#version 110\nvoid main() { gl_Position = gl_ModelViewProjectionMatrix * "
-                "gl_Vertex; gl_FrontColor = gl_Color; }\n",
-                kColourFs, {});
+    c.s.program(
+        "#version 110\nvoid main() { gl_Position = gl_ModelViewProjectionMatrix * "
+        "gl_Vertex; gl_FrontColor = gl_Color; }\n",
+        kColourFs, {});
     c.call("glMatrixMode", {Calls::u(kProjection)});
     c.call("glLoadIdentity", {});
     // Window coordinates 0..8 in x and y: each pixel is one unit.
-    c.s.call("glOrtho", {Calls::f(0), Calls::f(8), Calls::f(0), Calls::f(8), Calls::f(-1),
-                         Calls::f(1)});
+    c.s.call("glOrtho",
+             {Calls::f(0), Calls::f(8), Calls::f(0), Calls::f(8), Calls::f(-1), Calls::f(1)});
     c.call("glMatrixMode", {Calls::u(kModelview)});
     c.f("glTranslatef", {4, 0, 0});
     // A rectangle over x 0..4, y 0..8 before the translation: x 4..8 after.
@@ -109,9 +110,10 @@ TEST(Compat, LegacyArraysAndTheMatrixStacksFeedTheBuiltIns) {
 // §2.14.6: vertex colours are clamped to [0, 1] (GL_CLAMP_VERTEX_COLOR).
 TEST(Compat, CurrentValuesAreNormalizedAndColoursClamped) {
     Compat c;
-    c.s.program("#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = gl_Color * "
-                "vec4(1.0, 1.0, 4.0, 1.0); }\n",
-                kColourFs, {});
+    c.s.program(
+        "#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = gl_Color * "
+        "vec4(1.0, 1.0, 4.0, 1.0); }\n",
+        kColourFs, {});
     c.s.call("glColor4ub", {Calls::u(51), Calls::u(102), Calls::u(153), Calls::u(255)});
     c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
     c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
@@ -203,14 +205,15 @@ TEST(Compat, FixedFunctionVertexProcessingMatchesFtransform) {
     auto draw = [](bool user_vs) {
         Compat c;
         if (user_vs)
-            c.s.program("#version 110\nvoid main() { gl_Position = ftransform(); gl_FrontColor = "
-                        "gl_Color; }\n",
-                        kColourFs, {});
+            c.s.program(
+                "#version 110\nvoid main() { gl_Position = ftransform(); gl_FrontColor = "
+                "gl_Color; }\n",
+                kColourFs, {});
         else
             c.s.program({{GL_FRAGMENT_SHADER, kColourFs}}, {});
         c.call("glMatrixMode", {Calls::u(kProjection)});
-        c.s.call("glFrustum", {Calls::f(-1), Calls::f(1), Calls::f(-1), Calls::f(1), Calls::f(1),
-                               Calls::f(10)});
+        c.s.call("glFrustum",
+                 {Calls::f(-1), Calls::f(1), Calls::f(-1), Calls::f(1), Calls::f(1), Calls::f(10)});
         c.call("glMatrixMode", {Calls::u(kModelview)});
         c.f("glTranslatef", {0, 0, -3});
         c.f("glRotatef", {30, 1, 1, 0});
@@ -247,15 +250,16 @@ TEST(Compat, TextureEnvironmentsAndFogFollowTheirTables) {
         c.s.call("glTexParameteri",
                  {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(GL_NEAREST)});
         const std::vector<uint8_t> texel{255, 128, 0, 128};
-        c.s.call("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA),
-                                  Calls::i(1), Calls::i(1), Calls::i(0), Calls::u(GL_RGBA),
-                                  Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texel)});
+        c.s.call("glTexImage2D",
+                 {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(1), Calls::i(1),
+                  Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texel)});
         c.call("glEnable", {Calls::u(GL_TEXTURE_2D)});
         c.s.call("glTexEnvi", {Calls::u(0x2300 /* GL_TEXTURE_ENV */),
                                Calls::u(0x2200 /* GL_TEXTURE_ENV_MODE */), Calls::i(mode)});
         if (fog) {
             c.call("glEnable", {Calls::u(0x0B60 /* GL_FOG */)});
-            c.s.call("glFogi", {Calls::u(0x0B65 /* GL_FOG_MODE */), Calls::i(0x2601 /* GL_LINEAR */)});
+            c.s.call("glFogi",
+                     {Calls::u(0x0B65 /* GL_FOG_MODE */), Calls::i(0x2601 /* GL_LINEAR */)});
             c.s.call("glFogf", {Calls::u(0x0B63 /* GL_FOG_START */), Calls::f(0)});
             c.s.call("glFogf", {Calls::u(0x0B64 /* GL_FOG_END */), Calls::f(2)});
             c.s.call("glFogfv", {Calls::u(0x0B66 /* GL_FOG_COLOR */), Calls::floats({0, 0, 1, 1})});
@@ -285,9 +289,10 @@ TEST(Compat, TextureEnvironmentsAndFogFollowTheirTables) {
 // gl_ClipVertex is clipped against it in eye coordinates.
 TEST(Compat, ClipVertexIsClippedByTheEyeSpacePlane) {
     Compat c;
-    c.s.program("#version 110\nvoid main() { gl_Position = gl_Vertex; gl_ClipVertex = "
-                "gl_ModelViewMatrix * gl_Vertex; gl_FrontColor = vec4(1.0); }\n",
-                kColourFs, {});
+    c.s.program(
+        "#version 110\nvoid main() { gl_Position = gl_Vertex; gl_ClipVertex = "
+        "gl_ModelViewMatrix * gl_Vertex; gl_FrontColor = vec4(1.0); }\n",
+        kColourFs, {});
     c.f("glTranslatef", {0.5f, 0, 0});
     // x >= 0 in object space is x >= 0.5 in eye space (the translated plane).
     c.s.call("glClipPlane", {Calls::u(0x3000), Calls::floats({1, 0, 0, 0})});
@@ -318,4 +323,26 @@ TEST(Compat, AlphaTestDiscardsFragments) {
         expect_near(c.s.pixel(4, 4), alpha > 0.5f ? 1 : 0, alpha > 0.5f ? 1 : 0,
                     alpha > 0.5f ? 1 : 0, alpha > 0.5f ? alpha : 0);
     }
+}
+
+// GL 4.6 §14.4: with GL_PROGRAM_POINT_SIZE off, a point is glPointSize's
+// size; a non-antialiased point of size 3 at a pixel centre covers the 3x3
+// pixels around it (§14.4.1: the square of side 3 centred on the point).
+TEST(Compat, PointsTakeThePointSizeState) {
+    Compat c;
+    c.s.program(
+        "#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = vec4(1.0); }\n",
+        kColourFs, {});
+    c.s.call("glPointSize", {Calls::f(3)});
+    // The centre of pixel (4, 4) of 8: NDC (4.5 / 4 - 1).
+    c.pointer("glVertexPointer", kVertexArray, 2, {0.125f, 0.125f});
+    c.s.draw_arrays(GL_POINTS, 0, 1);
+    uint32_t covered = 0;
+    for (uint32_t y = 0; y < 8; ++y)
+        for (uint32_t x = 0; x < 8; ++x) {
+            const bool in = x >= 3 && x <= 5 && y >= 3 && y <= 5;
+            EXPECT_EQ(c.s.pixel(x, y)[0], in ? 1.0f : 0.0f) << x << "," << y;
+            covered += c.s.pixel(x, y)[0] != 0;
+        }
+    EXPECT_EQ(covered, 9u);
 }
