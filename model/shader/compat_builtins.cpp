@@ -159,6 +159,11 @@ std::optional<std::string> CompatRewriter::rewrite(const std::string& name) {
             use(ours);
             return ours;
         }
+    }
+    // The last stage before rasterization writes the colour, texture
+    // coordinate and fog varyings and gl_ClipVertex (GLSL 1.50 §7.1's
+    // compatibility outputs of the geometry and evaluation stages too).
+    if (stage_ == Stage::Vertex || stage_ == Stage::Geometry || stage_ == Stage::TessEval) {
         if (varyings().count(ours)) {
             use(ours);
             return ours;
@@ -229,7 +234,9 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
             std::find(structs.begin(), structs.end(), it->second.type) == structs.end())
             structs.push_back(it->second.type);
     }
-    const bool clip_vertex = stage_ == Stage::Vertex && uses("_gs_ClipVertex");
+    const bool last_geometry =
+        stage_ == Stage::Vertex || stage_ == Stage::Geometry || stage_ == Stage::TessEval;
+    const bool clip_vertex = last_geometry && uses("_gs_ClipVertex");
     for (const std::string& s : structs) out.header += std::string(struct_types().at(s)) + "\n";
     std::vector<std::string> uniforms;
     for (const std::string& n : used_)
@@ -276,9 +283,9 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
                 "bias), m); }}\n",
                 fn, sampler, coord, call);
     }
-    if (stage_ == Stage::Vertex) {
+    if (last_geometry) {
         for (const std::string& n : used_) {
-            if (auto a = compat_attribute(n)) {
+            if (auto a = compat_attribute(n); a && stage_ == Stage::Vertex) {
                 const uint32_t k = uint32_t(*a);
                 out.inputs.push_back(
                     {k < uint32_t(CompatAttrib::TexCoord0) ? kAttribs[k].type : "vec4", n, ""});
@@ -301,7 +308,11 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
             for (uint32_t i = 0; i < kCompatClipPlanes; ++i)
                 tail += fmt::format(
                     "  gl_ClipDistance[{0}] = dot(_gs_ClipVertex, _gs_ClipPlane[{0}]);\n", i);
-        if (!tail.empty()) {
+        if (!tail.empty() && stage_ == Stage::Geometry) {
+            // Each vertex the geometry shader emits (GLSL 1.50 §8.12).
+            out.emit_hook = true;
+            out.header += "void _gs_EmitVertex() {\n" + tail + "  EmitVertex();\n}\n";
+        } else if (!tail.empty()) {
             out.rename_main = true;
             out.epilogue = "\nvoid main() {\n  _gs_main();\n" + tail + "}\n";
         }

@@ -77,6 +77,9 @@ struct CompatUse {
     // colours, compute clip distances). Empty when nothing is needed.
     std::string epilogue;
     bool rename_main = false;
+    // Geometry stage: the same, before each EmitVertex() (which the source
+    // calls as _gs_EmitVertex()).
+    bool emit_hook = false;
 };
 
 // Rewrites token text in place: `name` is the identifier; returns the

@@ -906,6 +906,9 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     if (compat_use.rename_main)
         for (Token& t : toks)
             if (t.is_ident() && t.text == "main") t.text = "_gs_main";
+    if (compat_use.emit_hook)
+        for (Token& t : toks)
+            if (t.is_ident() && t.text == "EmitVertex") t.text = "_gs_EmitVertex";
 
     std::string header = out.target.es ? fmt::format("#version {} es\n", out.target.number)
                                        : fmt::format("#version {}\n", out.target.number);

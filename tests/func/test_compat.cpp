@@ -346,3 +346,32 @@ TEST(Compat, PointsTakeThePointSizeState) {
         }
     EXPECT_EQ(covered, 9u);
 }
+
+// GLSL 1.50 §7.1 (compatibility profile): a geometry shader writes the
+// colour varyings and gl_ClipVertex of each vertex it emits, and they are
+// clamped and clipped as a vertex shader's are (GL 3.2 compatibility
+// §2.14.6, §2.12): here gl_FrontColor (2, 0.5, -1, 1) is drawn (1, 0.5, 0,
+// 1), and gl_ClipVertex's x against the plane x >= 0.25 keeps the right side.
+TEST(Compat, GeometryShadersWriteTheColourVaryingsAndTheClipVertex) {
+    Compat c;
+    c.s.program({{GL_VERTEX_SHADER,
+                  "#version 150 compatibility\nvoid main() { gl_Position = gl_Vertex; }\n"},
+                 {0x8DD9 /* GL_GEOMETRY_SHADER */,
+                  "#version 150 compatibility\nlayout(triangles) in;\n"
+                  "layout(triangle_strip, max_vertices = 3) out;\nvoid main() {\n"
+                  "  for (int i = 0; i < 3; i++) {\n"
+                  "    gl_Position = gl_in[i].gl_Position;\n"
+                  "    gl_ClipVertex = gl_in[i].gl_Position;\n"
+                  "    gl_FrontColor = vec4(2.0, 0.5, -1.0, 1.0);\n"
+                  "    EmitVertex();\n  }\n}\n"},
+                 {GL_FRAGMENT_SHADER, kColourFs}},
+                {});
+    c.s.call("glClipPlane", {Calls::u(0x3000), Calls::floats({1, 0, 0, -0.25f})});
+    c.call("glEnable", {Calls::u(0x3000 /* GL_CLIP_PLANE0 */)});
+    c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    // NDC x 0.25 is window x 5: pixel 6 (NDC 0.625) is kept, pixel 4 (0.125) clipped.
+    expect_near(c.s.pixel(6, 4), 1, 0.5f, 0, 1);
+    expect_near(c.s.pixel(4, 4), 0, 0, 0, 0);
+}
