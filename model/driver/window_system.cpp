@@ -300,6 +300,8 @@ void Driver::end_frame(GlCall& g) {
             if (p.linked) p.linked->dirty = true;
     // A pipeline's program uploads its uniforms the same way.
     for (auto& [key, pp] : pipeline_programs) pp.linked->dirty = true;
+    // And so do the programs with generated fixed-function stages.
+    for (auto& [key, ff] : ff_programs) ff.linked->dirty = true;
 }
 
 void Driver::register_window_system() {
