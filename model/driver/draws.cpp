@@ -218,15 +218,17 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
         if (!un.is_sampler()) continue;
         const bool cube = un.gl_type == GL_SAMPLER_CUBE,
                    ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE,
-                   buffer = un.gl_type == GL_SAMPLER_BUFFER;
-        if (!cube && !ms && !buffer && un.gl_type != GL_SAMPLER_2D &&
+                   buffer = un.gl_type == GL_SAMPLER_BUFFER,
+                   one_d = un.gl_type == 0x8B5D || un.gl_type == 0x8B61;  // sampler1D[Shadow]
+        if (!cube && !ms && !buffer && !one_d && un.gl_type != GL_SAMPLER_2D &&
             un.gl_type != GL_SAMPLER_2D_SHADOW)
             g.unsupported(fmt::format("sampler type {} of uniform {}",
                                       shader::gl_type_name(un.gl_type), un.name));
-        const int which = cube ? 1 : ms ? 2 : buffer ? 3 : 0;
+        const int which = cube ? 1 : ms ? 2 : buffer ? 3 : one_d ? 4 : 0;
         const uint32_t target = cube     ? GL_TEXTURE_CUBE_MAP
                                 : ms     ? GL_TEXTURE_2D_MULTISAMPLE
                                 : buffer ? GL_TEXTURE_BUFFER
+                                : one_d  ? 0x0DE0u
                                          : GL_TEXTURE_2D;
         for (uint32_t e = 0; e < un.array_size; ++e) {
             uint32_t slot = uint32_t(un.sampler_slot) + e;

@@ -223,6 +223,7 @@ class Driver {
                            uint32_t h, Format fmt, const std::string& name);
     gcs::SurfaceDesc level_desc(const TexLevel& lv) const;
     void gl_tex_image_2d(GlCall& g);
+    void gl_tex_image_1d(GlCall& g);
     void gl_tex_storage_2d(GlCall& g);
     void gl_compressed_tex_image_2d(GlCall& g);
     void gl_point_size(GlCall& g);

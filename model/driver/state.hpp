@@ -367,9 +367,9 @@ struct Context {
     uint32_t read_framebuffer = 0;
     uint32_t program = 0;
     uint32_t active_texture = 0;
-    std::array<std::array<uint32_t, 4>, kMaxTextureUnits>
-        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample, 3: buffer]
-    Texture default_2d, default_cube, default_2d_ms, default_buffer;
+    std::array<std::array<uint32_t, 5>, kMaxTextureUnits>
+        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample, 3: buffer, 4: 1D]
+    Texture default_2d, default_cube, default_2d_ms, default_buffer, default_1d;
     uint32_t texture_buffer = 0;  // the GL_TEXTURE_BUFFER buffer binding
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     std::array<VertexAttrib, kCompatAttribs> legacy;  // the bound vertex array's

@@ -153,7 +153,8 @@ void Driver::gl_sampler_parameter(GlCall& g) {
 }
 
 // The binding point of a texture target: 0 GL_TEXTURE_2D, 1
-// GL_TEXTURE_CUBE_MAP, 2 GL_TEXTURE_2D_MULTISAMPLE; -1 for another.
+// GL_TEXTURE_CUBE_MAP, 2 GL_TEXTURE_2D_MULTISAMPLE, 3 GL_TEXTURE_BUFFER, 4
+// GL_TEXTURE_1D; -1 for another.
 int Driver::target_index(uint32_t target) {
     switch (target) {
         case GL_TEXTURE_2D:
@@ -164,6 +165,8 @@ int Driver::target_index(uint32_t target) {
             return 2;
         case GL_TEXTURE_BUFFER:
             return 3;
+        case 0x0DE0:  // GL_TEXTURE_1D (desktop GL)
+            return 4;
         default:
             return -1;
     }
@@ -173,6 +176,7 @@ Texture& Driver::default_texture(Context& c, int which) {
     return which == 1   ? c.default_cube
            : which == 2 ? c.default_2d_ms
            : which == 3 ? c.default_buffer
+           : which == 4 ? c.default_1d
                         : c.default_2d;
 }
 
@@ -384,6 +388,26 @@ gcs::SurfaceDesc Driver::level_desc(const TexLevel& lv) const {
     s.tile = opt.tile;
     s.samples = lv.samples;
     return s;
+}
+
+// glTexImage1D(target, level, internalformat, width, border, format, type,
+// pixels) and glTexSubImage1D(target, level, xoffset, width, format, type,
+// pixels) (GL 4.6 §8.5, §8.6): a 1D texture is stored as a 2D one of height
+// 1, which its sampler reads at t = 0.5 (shader/lower_texture.cpp).
+void Driver::gl_tex_image_1d(GlCall& g) {
+    Call c = g.call;
+    const bool sub = g.entry == "glTexSubImage1D";
+    // The 2D call's arguments: a height of 1 after the width (and a y
+    // offset of 0 after the x offset).
+    if (c.args.size() < (sub ? 7u : 8u)) g.bad("too few arguments");
+    if (sub) {
+        c.args.insert(c.args.begin() + 3, Value::uint(0));
+        c.args.insert(c.args.begin() + 5, Value::uint(1));
+    } else {
+        c.args.insert(c.args.begin() + 4, Value::uint(1));
+    }
+    GlCall g2(*this, c, sub ? "glTexSubImage2D" : "glTexImage2D");
+    sub ? gl_tex_sub_image_2d(g2) : gl_tex_image_2d(g2);
 }
 
 void Driver::gl_tex_image_2d(GlCall& g) {
@@ -848,6 +872,8 @@ void Driver::register_textures() {
                           "glTexParameterfv", "glTexParameterIiv", "glTexParameterIuiv"})
         h[n] = &Driver::gl_tex_parameter;
     h["glTexImage2D"] = &Driver::gl_tex_image_2d;
+    h["glTexImage1D"] = &Driver::gl_tex_image_1d;
+    h["glTexSubImage1D"] = &Driver::gl_tex_image_1d;
     h["glTexSubImage2D"] = &Driver::gl_tex_sub_image_2d;
     h["glPixelStorei"] = &Driver::gl_pixel_store;
     h["glGenerateMipmap"] = &Driver::gl_generate_mipmap;

@@ -1173,6 +1173,8 @@ uint32_t gl_type_components(uint32_t t) {
 
 bool gl_type_is_sampler(uint32_t t) {
     switch (t) {
+        case 0x8B5D:  // GL_SAMPLER_1D (desktop GL)
+        case 0x8B61:  // GL_SAMPLER_1D_SHADOW
         case GL_SAMPLER_2D:
         case GL_SAMPLER_3D:
         case GL_SAMPLER_CUBE:
@@ -1250,6 +1252,10 @@ const char* gl_type_name(uint32_t t) {
             return "mat4x2";
         case GL_FLOAT_MAT4x3:
             return "mat4x3";
+        case 0x8B5D:
+            return "sampler1D";
+        case 0x8B61:
+            return "sampler1DShadow";
         case GL_SAMPLER_2D:
             return "sampler2D";
         case GL_SAMPLER_3D:

@@ -23,6 +23,12 @@ Val Lowering::texture(const Inst& in) {
     t.op.slots = static_cast<uint8_t>(s.count);
     t.slot_index = s.index;
     switch (img.dim) {
+        case Dim1D:
+            // A 1D texture is a 2D one of height 1 (the driver stores it so):
+            // its row is read at t = 0.5.
+            if (img.arrayed) unsupported("1D texture arrays");
+            t.op.dim = isa::TexOperands::D2;
+            break;
         case Dim2D:
             t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2;
             break;
@@ -57,11 +63,20 @@ Val Lowering::texture(const Inst& in) {
     const Val& coord = value(in.operand(3));
     if (img.dim == DimBuffer) {
         t.coord = {coord.r.at(0), k(0)};
+    } else if (img.dim == Dim1D) {
+        // (s) or, projected, (s, q): t = 0.5, or 0.5 q before the division.
+        const uint32_t s0 = coord.r.at(0);
+        if (proj) {
+            const uint32_t q = coord.r.back();
+            t.coord = {s0, emit(Op::FMUL, q, kf(0.5f)), q};
+        } else {
+            t.coord = {s0, kf(0.5f)};
+        }
     } else {
         if (coord.r.size() < ncoords) unsupported("texture coordinates with too few components");
         t.coord.assign(coord.r.begin(), coord.r.begin() + ncoords);
     }
-    if (proj && coord.r.size() > ncoords)
+    if (proj && coord.r.size() > ncoords && img.dim != Dim1D)
         t.coord.back() = coord.r.back();  // q is the last component
     uint32_t next = 4;
     uint32_t dref_reg = kNone;
@@ -82,6 +97,10 @@ Val Lowering::texture(const Inst& in) {
         ddx = value(in.operand(next++)).r;
         ddy = value(in.operand(next++)).r;
         t.op.lod = isa::TexOperands::Grad;
+        if (img.dim == Dim1D) {  // t does not change
+            ddx.push_back(k(0));
+            ddy.push_back(k(0));
+        }
     }
     if (mask & ImageOperandsConstOffsetMask) {
         const spirv::Constant* c = m.constant(in.operand(next++));

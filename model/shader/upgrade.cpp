@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <map>
 #include <regex>
 #include <set>
 #include <unordered_map>
@@ -126,6 +127,55 @@ bool redefinable_builtin(const std::string& name) {
                                                       "noise3",
                                                       "noise4"};
     return s.count(name) != 0;
+}
+
+// The built-in overloads a redefinition hides in the source dialect but not
+// once renamed: forwarders to the built-in for each genType signature of
+// `name` (GLSL 1.20 §8) that the source does not define itself, so that
+// calls of the others still reach the built-in. Each shape lists the
+// parameters: 'g' genType, 'f' float; the result is genType, or float
+// for the functions that return one.
+std::string builtin_forwarders(const std::string& name,
+                               const std::set<std::vector<std::string>>& defined, bool bodies) {
+    static const std::map<std::string, std::vector<std::string>> shapes = {
+        {"radians", {"g"}},      {"degrees", {"g"}},     {"sin", {"g"}},
+        {"cos", {"g"}},          {"tan", {"g"}},         {"asin", {"g"}},
+        {"acos", {"g"}},         {"atan", {"g", "gg"}},  {"pow", {"gg"}},
+        {"exp", {"g"}},          {"log", {"g"}},         {"exp2", {"g"}},
+        {"log2", {"g"}},         {"sqrt", {"g"}},        {"inversesqrt", {"g"}},
+        {"abs", {"g"}},          {"sign", {"g"}},        {"floor", {"g"}},
+        {"ceil", {"g"}},         {"fract", {"g"}},       {"mod", {"gg", "gf"}},
+        {"min", {"gg", "gf"}},   {"max", {"gg", "gf"}},  {"clamp", {"ggg", "gff"}},
+        {"mix", {"ggg", "ggf"}}, {"step", {"gg", "fg"}}, {"smoothstep", {"ggg", "ffg"}},
+        {"length", {"g"}},       {"distance", {"gg"}},   {"dot", {"gg"}},
+        {"normalize", {"g"}},    {"reflect", {"gg"}},    {"faceforward", {"ggg"}},
+        {"refract", {"ggf"}}};
+    static const std::set<std::string> scalar_result = {"length", "distance", "dot"};
+    auto it = shapes.find(name);
+    if (it == shapes.end()) return "";
+    std::string out;
+    for (const std::string& shape : it->second)
+        for (const char* g : {"float", "vec2", "vec3", "vec4"}) {
+            std::vector<std::string> params;
+            for (char c : shape) params.push_back(c == 'g' ? g : "float");
+            if (defined.count(params)) continue;
+            // A shape whose genType is float equals its float-only form.
+            std::string decl, call;
+            for (size_t i = 0; i < params.size(); ++i) {
+                decl += fmt::format("{}{} a{}", i ? ", " : "", params[i], i);
+                call += fmt::format("{}a{}", i ? ", " : "", i);
+            }
+            // One compilation unit of the stage (the one with main) defines
+            // them; the others declare them (GLSL 4.60 §6.1.1).
+            const std::string line =
+                bodies
+                    ? fmt::format("{} _gs_{}({}) {{ return {}({}); }}\n",
+                                  scalar_result.count(name) ? "float" : g, name, decl, name, call)
+                    : fmt::format("{} _gs_{}({});\n", scalar_result.count(name) ? "float" : g, name,
+                                  decl);
+            if (out.find(line) == std::string::npos) out += line;
+        }
+    return out;
 }
 
 // Extensions whose features are core in the target version.
@@ -429,11 +479,34 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     // the target takes, then the other legacy names.
     bool uses_frag_color = false, uses_frag_data = false, writes_clip_distance = false;
     const std::set<std::string> declared = declared_names(toks);
+    std::set<std::string> redefined;  // built-in functions the source redefines
+    // Where each redefinable built-in is first declared (a prototype or a
+    // definition at global scope): a call before it is the built-in's
+    // (GLSL 1.20 §6.1: the redefinition takes effect once it is visible).
+    std::map<std::string, size_t> first_declared;
+    if (!original.es && original.number <= 120) {
+        int depth = 0;
+        const Token* prev = nullptr;
+        for (size_t n = 0; n < toks.size(); ++n) {
+            const Token& t = toks[n];
+            if (t.blank() || t.kind == Token::Kind::Directive) continue;
+            if (t.is("{")) ++depth;
+            if (t.is("}")) --depth;
+            if (depth == 0 && t.is_ident() && prev && prev->is_ident() &&
+                redefinable_builtin(t.text) && !first_declared.count(t.text)) {
+                size_t m = n + 1;
+                while (m < toks.size() && toks[m].blank()) ++m;
+                if (m < toks.size() && toks[m].is("(")) first_declared[t.text] = n;
+            }
+            prev = &t;
+        }
+    }
     for (auto& t : toks) {
         if (!t.is_ident()) continue;
         if (t.text == "gl_ClipDistance") writes_clip_distance = true;
-        if (!original.es && original.number <= 120 && declared.count(t.text) &&
-            redefinable_builtin(t.text)) {
+        if (auto fd = first_declared.find(t.text);
+            fd != first_declared.end() && size_t(&t - toks.data()) >= fd->second) {
+            redefined.insert(t.text);
             std::string renamed = "_gs_" + t.text;
             out.renamed[renamed] = t.text;
             t.text = renamed;
@@ -924,6 +997,52 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         out.declared_frag_data = true;
     }
     header += compat_io + compat_use.header;
+    bool defines_main = false;
+    {
+        const Token* p2 = nullptr;
+        const Token* p1 = nullptr;
+        for (const Token& t : toks) {
+            if (t.blank() || t.kind == Token::Kind::Directive || t.text.empty()) continue;
+            if (p2 && p1 && p2->is_ident() && (p1->is("main") || p1->is("_gs_main")) && t.is("("))
+                defines_main = true;
+            p2 = p1;
+            p1 = &t;
+        }
+    }
+    // Forwarders for the overloads of a redefined built-in that the source
+    // does not define (its definitions' parameter types, read from the
+    // tokens: "float _gs_abs(float x)").
+    for (const std::string& name : redefined) {
+        std::set<std::vector<std::string>> defined;
+        std::vector<size_t> solid;
+        for (size_t n = 0; n < toks.size(); ++n)
+            if (!toks[n].blank() && toks[n].kind != Token::Kind::Directive && !toks[n].text.empty())
+                solid.push_back(n);
+        int depth = 0;
+        for (size_t q = 0; q + 1 < solid.size(); ++q) {
+            const Token& t = toks[solid[q]];
+            if (t.is("{")) ++depth;
+            if (t.is("}")) --depth;
+            if (depth != 0 || t.text != "_gs_" + name || !toks[solid[q + 1]].is("(") || q == 0 ||
+                !toks[solid[q - 1]].is_ident())
+                continue;
+            std::vector<std::string> params;
+            bool type_next = true;
+            for (size_t r = q + 2; r < solid.size() && !toks[solid[r]].is(")"); ++r) {
+                const Token& u = toks[solid[r]];
+                if (u.is(",")) {
+                    type_next = true;
+                    continue;
+                }
+                if (type_next && u.is_ident() && !qualifiers().count(u.text) && u.text != "inout") {
+                    params.push_back(u.text);
+                    type_next = false;
+                }
+            }
+            defined.insert(params);
+        }
+        header += builtin_forwarders(name, defined, defines_main);
+    }
     header += "#line 1\n";
     out.source = header + join(toks) + compat_use.epilogue;
     if (stage == Stage::TessControl || stage == Stage::TessEval)

@@ -375,3 +375,53 @@ TEST(Compat, GeometryShadersWriteTheColourVaryingsAndTheClipVertex) {
     expect_near(c.s.pixel(6, 4), 1, 0.5f, 0, 1);
     expect_near(c.s.pixel(4, 4), 0, 0, 0, 0);
 }
+
+// GL 4.6 §8.5: glTexImage1D defines a one-row image, which a sampler1D
+// reads by s alone (nearest filtering: texel floor(s * width)).
+TEST(Compat, OneDimensionalTexturesAreSampledByS) {
+    Compat c;
+    c.s.program({{GL_FRAGMENT_SHADER,
+                  "#version 110\nuniform sampler1D t;\nvoid main() { gl_FragColor = "
+                  "texture1D(t, gl_TexCoord[0].x); }\n"}},
+                {});
+    c.s.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))});
+    c.s.call("glBindTexture", {Calls::u(0x0DE0 /* GL_TEXTURE_1D */), Calls::u(5)});
+    for (uint32_t p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER})
+        c.s.call("glTexParameteri", {Calls::u(0x0DE0), Calls::u(p), Calls::i(GL_NEAREST)});
+    c.s.call("glTexImage1D",
+             {Calls::u(0x0DE0), Calls::i(0), Calls::u(GL_RGBA), Calls::i(4), Calls::i(0),
+              Calls::u(GL_RGBA), Calls::u(GL_FLOAT),
+              Calls::blob(bytes_of({1, 0, 0, 1, 0, 1, 0, 1, 0, 0, 1, 1, 1, 1, 1, 1}))});
+    c.call("glBegin", {Calls::u(kQuads)});
+    const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+    for (int v = 0; v < 4; ++v) {
+        c.f("glTexCoord2f", {(xy[v][0] + 1) / 2, 0});
+        c.f("glVertex2f", {xy[v][0], xy[v][1]});
+    }
+    c.call("glEnd", {});
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    // Pixel x's centre is s = (x + 0.5) / 8: texels 0, 0, 1, 1, 2, 2, 3, 3.
+    const float want[4][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}};
+    for (uint32_t x = 0; x < 8; ++x)
+        expect_near(c.s.pixel(x, 4), want[x / 2][0], want[x / 2][1], want[x / 2][2], 1);
+}
+
+// GLSL 1.20 §6.1: "A shader can redefine built-in functions. If a built-in
+// function is redeclared in a shader (i.e. a prototype is visible) before a
+// call to it, then the linker will only attempt to resolve that call within
+// the set of shaders that are linked with it." A call before the
+// redefinition is the built-in's; after it, the redefined overload is the
+// shader's and the other overloads are still the built-in's.
+TEST(Compat, RedefinedBuiltInsTakeEffectWhereTheyAreVisible) {
+    Compat c;
+    c.s.program({{GL_FRAGMENT_SHADER,
+                  "#version 110\n"
+                  "float early() { return abs(-0.125); }\n"
+                  "float abs(float x) { return 0.5; }\n"
+                  "void main() { vec2 v = abs(vec2(-1.0, -0.25)); gl_FragColor = vec4(early(), "
+                  "abs(-3.0), v); }\n"}},
+                {});
+    c.quad({{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}});
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    expect_near(c.s.pixel(4, 4), 0.125f, 0.5f, 1.0f, 0.25f);
+}
