@@ -371,12 +371,8 @@ namespace {
 // The parameters of a glLight/glMaterial/glFog/... call: the scalar forms'
 // one value or the vector forms' array.
 std::vector<float> params(GlCall& g, size_t n) {
-    const Value& v = g.v(n);
-    std::vector<float> out;
-    if (v.kind() == Value::Kind::Array)
-        for (const Value& x : v.elems()) out.push_back(float(x.to_double()));
-    else
-        out.push_back(float(v.to_double()));
+    std::vector<float> out = g.floats(n);
+    if (out.empty()) g.bad("no parameter value");
     return out;
 }
 
@@ -777,7 +773,7 @@ std::vector<float> compat_value(const Context& c, std::string_view name, uint32_
         return {};
     }
     if (base == "Point") {
-        if (member == "size") return {s.point_size};
+        if (member == "size") return {c.st.point_size};
         if (member == "sizeMin") return {s.point_min};
         if (member == "sizeMax") return {s.point_max};
         if (member == "fadeThresholdSize") return {s.point_fade};
@@ -884,7 +880,7 @@ uint32_t base_format(gcs::Format f) {
     }
 }
 
-FfKey ff_key(const Context& c, bool vertex, bool fragment) {
+FfKey ff_key(const Context& c, bool vertex, bool fragment, uint32_t mode) {
     const CompatState& s = c.compat;
     FfKey k;
     k.vertex = vertex;
@@ -939,7 +935,7 @@ FfKey ff_key(const Context& c, bool vertex, bool fragment) {
         const CompatState::Unit& su = s.units[u];
         // GL 2.1 §3.4.1: a point sprite's texture coordinates replaced by
         // its point coordinates.
-        if (s.point_sprite && su.coord_replace && s.drawing_points) k.coord_replace |= 1u << u;
+        if (s.point_sprite && su.coord_replace && mode == GL_POINTS) k.coord_replace |= 1u << u;
         env.mode = su.env_mode;
         if (env.mode == 0x8570) {  // GL_COMBINE
             env.combine_rgb = su.combine[0];
@@ -963,14 +959,19 @@ FfKey ff_key(const Context& c, bool vertex, bool fragment) {
 
 }  // namespace
 
-Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p) {
-    bool has_vs = false, has_fs = false;
+std::pair<bool, bool> Driver::program_stages(const Program* p) {
+    bool vs = false, fs = false;
     if (p)
         for (const shader::ShaderSource& sh : p->sources) {
-            has_vs = has_vs || sh.stage == shader::Stage::Vertex;
-            has_fs = has_fs || sh.stage == shader::Stage::Fragment;
+            vs = vs || sh.stage == shader::Stage::Vertex;
+            fs = fs || sh.stage == shader::Stage::Fragment;
         }
-    const FfKey key = ff_key(c, !has_vs, !has_fs);
+    return {vs, fs};
+}
+
+Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32_t mode) {
+    const auto [has_vs, has_fs] = program_stages(p);
+    const FfKey key = ff_key(c, !has_vs, !has_fs, mode);
     for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
         if (key.tex_target[u] && key.tex_target[u] != GL_TEXTURE_2D &&
             key.tex_target[u] != GL_TEXTURE_CUBE_MAP) {
@@ -1001,6 +1002,8 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p) {
             for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
                 if (un.is_sampler() && un.name == ff_sampler_name(u))
                     ff.linked->sampler_units[size_t(un.sampler_slot)] = int32_t(u);
+        for (const shader::Uniform& un : ff.linked->iface.uniforms)
+            if (un.name == kFfAlphaRef && un.offset >= 0) ff.alpha_ref_offset = un.offset;
         ff.owner.assign(ff.linked->iface.uniforms.size(), -1);
         if (user)
             for (size_t i = 0; i < ff.linked->iface.uniforms.size(); ++i)
@@ -1042,15 +1045,13 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p) {
         l.block_bindings = user->block_bindings;
     }
     // The alpha test's reference value.
-    for (const shader::Uniform& un : l.iface.uniforms)
-        if (un.name == kFfAlphaRef && un.offset >= 0 &&
-            size_t(un.offset) + 4 <= l.uniforms.size()) {
-            const uint32_t b = gcs::f32_bits(c.compat.alpha_ref);
-            if (std::memcmp(l.uniforms.data() + un.offset, &b, 4)) {
-                std::memcpy(l.uniforms.data() + un.offset, &b, 4);
-                l.dirty = true;
-            }
+    if (ff.alpha_ref_offset >= 0 && size_t(ff.alpha_ref_offset) + 4 <= l.uniforms.size()) {
+        const uint32_t b = gcs::f32_bits(c.compat.alpha_ref);
+        if (std::memcmp(l.uniforms.data() + ff.alpha_ref_offset, &b, 4)) {
+            std::memcpy(l.uniforms.data() + ff.alpha_ref_offset, &b, 4);
+            l.dirty = true;
         }
+    }
     return &l;
 }
 

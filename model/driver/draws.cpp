@@ -369,8 +369,7 @@ Linked* Driver::draw_program(GlCall& g, Context& c, uint32_t mode) {
     if (!c.program && c.pipeline) return pipeline_program(g, c);
     // A compatibility context draws with fixed-function processing where
     // no program is in use, or in the stages its program lacks.
-    c.compat.drawing_points = mode == GL_POINTS;  // for point sprites
-    if (c.compat_profile && !c.program) return fixed_function_program(g, c, nullptr);
+    if (c.compat_profile && !c.program) return fixed_function_program(g, c, nullptr, mode);
     if (!c.program) {
         g.gl_error("draw without a program");
         return nullptr;
@@ -381,12 +380,8 @@ Linked* Driver::draw_program(GlCall& g, Context& c, uint32_t mode) {
         return nullptr;
     }
     if (c.compat_profile) {
-        bool vs = false, fs = false;
-        for (const shader::ShaderSource& sh : p->sources) {
-            vs = vs || sh.stage == shader::Stage::Vertex;
-            fs = fs || sh.stage == shader::Stage::Fragment;
-        }
-        if (!vs || !fs) return fixed_function_program(g, c, p);
+        const auto [vs, fs] = program_stages(p);
+        if (!vs || !fs) return fixed_function_program(g, c, p, mode);
     }
     return p->linked.get();
 }

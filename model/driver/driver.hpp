@@ -114,6 +114,7 @@ class Driver {
     struct FfProgram {
         std::shared_ptr<Linked> linked;
         std::vector<int32_t> owner;
+        int32_t alpha_ref_offset = -1;  // the alpha test's reference in the default block
     };
     std::map<std::string, FfProgram> ff_programs;
     uint32_t next_surface_serial = 0;
@@ -384,7 +385,9 @@ class Driver {
     // The program a draw runs in a compatibility context whose program is
     // 0 or lacks a vertex or fragment shader: the missing stages generated
     // from the fixed-function state (fixed_function.hpp), cached by key.
-    Linked* fixed_function_program(GlCall& g, Context& c, Program* p);
+    Linked* fixed_function_program(GlCall& g, Context& c, Program* p, uint32_t mode);
+    // Whether a program's last link had a vertex and a fragment shader.
+    static std::pair<bool, bool> program_stages(const Program* p);
     // At link: which slots read compatibility attributes, which uniforms are state.
     static void link_compat(Linked& l);
     // Before a draw: the state uniforms' values (marks the uniforms dirty

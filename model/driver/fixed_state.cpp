@@ -169,7 +169,6 @@ void Driver::gl_point_size(GlCall& g) {
     if (!c) return;
     if (!(g.f(0) > 0)) return g.gl_error("point size <= 0");
     c->st.point_size = g.f(0);
-    c->compat.point_size = g.f(0);
 }
 
 // glDrawBuffer(buf) / glDrawBuffers(1, {buf}) (desktop GL; ES 3.0):

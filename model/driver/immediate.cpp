@@ -23,15 +23,10 @@ constexpr uint32_t kMaxListNesting = 64;  // GL_MAX_LIST_NESTING (Mesa's)
 // scalar forms' arguments or the vector forms' array.
 std::vector<float> values(GlCall& g, size_t first, uint32_t n, bool vec) {
     std::vector<float> out;
-    if (vec) {
-        const Value& v = g.v(first);
-        if (v.kind() == Value::Kind::Array)
-            for (const Value& x : v.elems()) out.push_back(float(x.to_double()));
-        else
-            out.push_back(float(v.to_double()));
-    } else {
-        for (uint32_t i = 0; i < n; ++i) out.push_back(float(g.v(first + i).to_double()));
-    }
+    if (vec)
+        out = g.floats(first);
+    else
+        for (uint32_t i = 0; i < n; ++i) out.push_back(g.f(first + i));
     if (out.size() < n) g.bad(fmt::format("{} values where {} are needed", out.size(), n));
     return out;
 }

@@ -323,10 +323,9 @@ struct CompatState {
     std::array<Unit, shader::kCompatTextureUnits> units;
     bool alpha_test = false, color_sum = false;
     bool point_sprite = false;
-    bool drawing_points = false;   // the draw being prepared draws GL_POINTS
     uint32_t alpha_func = 0x0207;  // GL_ALWAYS
     float alpha_ref = 0;
-    float point_size = 1, point_min = 0, point_max = 1000, point_fade = 1;
+    float point_min = 0, point_max = 1000, point_fade = 1;  // glPointSize is st.point_size
     glm::vec3 point_attenuation{1, 0, 0};
     // glBegin/glEnd (GL 2.1 §2.6): the vertices so far, each with every
     // legacy attribute's current value, by CompatAttrib.

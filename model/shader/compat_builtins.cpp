@@ -208,7 +208,6 @@ std::string CompatRewriter::shadow_call(const std::string& fn, const std::string
     if (!mode_uniform.empty() && std::find(mode_uniforms_.begin(), mode_uniforms_.end(),
                                            mode_uniform) == mode_uniforms_.end())
         mode_uniforms_.push_back(mode_uniform);
-    used_.push_back("_gs_" + fn);
     return "_gs_" + fn;
 }
 
@@ -288,12 +287,12 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
             if (auto a = compat_attribute(n); a && stage_ == Stage::Vertex) {
                 const uint32_t k = uint32_t(*a);
                 out.inputs.push_back(
-                    {k < uint32_t(CompatAttrib::TexCoord0) ? kAttribs[k].type : "vec4", n, ""});
+                    {k < uint32_t(CompatAttrib::TexCoord0) ? kAttribs[k].type : "vec4", n, "", ""});
             }
             if (auto it = varyings().find(n); it != varyings().end() && !declared_here(n))
                 out.outputs.push_back(
                     {it->second, n,
-                     n == "_gs_TexCoord" ? fmt::format("[{}]", kCompatTextureCoords) : ""});
+                     n == "_gs_TexCoord" ? fmt::format("[{}]", kCompatTextureCoords) : "", ""});
         }
         if (clip_vertex) out.header += "vec4 _gs_ClipVertex;\n";
         if (uses("_gs_ftransform"))

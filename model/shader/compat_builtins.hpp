@@ -93,7 +93,6 @@ class CompatRewriter {
     // declares itself (a redeclared gl_TexCoord[] keeps its own size);
     // `writes_clip_distance`: the source writes gl_ClipDistance.
     CompatUse finish(const std::vector<std::string>& declared, bool writes_clip_distance) const;
-    bool any() const { return !used_.empty(); }
     // A fragment shader's redeclaration of gl_Color or gl_SecondaryColor
     // with an interpolation qualifier (GLSL 1.30 §4.3.7): the qualifier of
     // the inputs it reads.

@@ -1012,12 +1012,13 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     // Forwarders for the overloads of a redefined built-in that the source
     // does not define (its definitions' parameter types, read from the
     // tokens: "float _gs_abs(float x)").
-    for (const std::string& name : redefined) {
-        std::set<std::vector<std::string>> defined;
-        std::vector<size_t> solid;
+    std::vector<size_t> solid;
+    if (!redefined.empty())
         for (size_t n = 0; n < toks.size(); ++n)
             if (!toks[n].blank() && toks[n].kind != Token::Kind::Directive && !toks[n].text.empty())
                 solid.push_back(n);
+    for (const std::string& name : redefined) {
+        std::set<std::vector<std::string>> defined;
         int depth = 0;
         for (size_t q = 0; q + 1 < solid.size(); ++q) {
             const Token& t = toks[solid[q]];
