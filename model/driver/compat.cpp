@@ -82,6 +82,13 @@ bool Driver::compat_enable(Context& c, uint32_t cap, bool on) {
         bits = static_cast<std::remove_reference_t<decltype(bits)>>(on ? bits | bit : bits & ~bit);
     };
     const uint32_t unit = std::min<uint32_t>(c.active_texture, shader::kCompatTextureUnits - 1);
+    // glEnable of a client array (GL_VERTEX_ARRAY, ...) is glEnableClientState
+    // in Mesa's compatibility contexts (main/enable.c), which GL 2.1 leaves an
+    // error; programs written against Mesa rely on it.
+    if (auto k = array_of(c, cap)) {
+        c.legacy[*k].enabled = on;
+        return true;
+    }
     switch (cap) {
         case kVertexProgramTwoSide:
             s.two_side = on;
@@ -533,8 +540,10 @@ void Driver::gl_tex_env(GlCall& g) {
         unit.coord_replace = p[0] != 0;  // GL_COORD_REPLACE
         return;
     }
-    if (target == 0x8500) {  // GL_TEXTURE_FILTER_CONTROL: GL_TEXTURE_LOD_BIAS
-        if (p[0] != 0) g.unsupported("a texture unit's GL_TEXTURE_LOD_BIAS");
+    if (target == 0x8500) {  // GL_TEXTURE_FILTER_CONTROL
+        if (pname != 0x8501)
+            return g.gl_error(fmt::format("texture filter control parameter 0x{:x}", pname));
+        unit.lod_bias = p[0];  // GL_TEXTURE_LOD_BIAS (GL 2.1 §3.8.8)
         return;
     }
     if (target != 0x2300)
@@ -594,6 +603,239 @@ void Driver::gl_tex_gen(GlCall& g) {
             break;
         default:
             g.gl_error(fmt::format("texgen parameter 0x{:x}", pname));
+    }
+}
+
+namespace {
+
+constexpr size_t kAttribStackDepth = 16;  // GL_MAX_ATTRIB_STACK_DEPTH's minimum
+
+// glPopAttrib: the groups of `saved.mask` back (GL 2.1 Tables 6.5-6.35,
+// their "Attribute" column, for the state the driver keeps).
+void restore_attribs(Context& c, AttribSave& saved) {
+    const uint32_t m = saved.mask;
+    FixedState& st = c.st;
+    const FixedState& o = saved.st;
+    CompatState& cs = c.compat;
+    const CompatState& oc = saved.compat;
+    if (m & 0x00000001) cs.current = oc.current;  // GL_CURRENT_BIT
+    if (m & 0x00000002) {                         // GL_POINT_BIT
+        st.point_size = o.point_size;
+        cs.point_sprite = oc.point_sprite;
+        cs.point_min = oc.point_min;
+        cs.point_max = oc.point_max;
+        cs.point_fade = oc.point_fade;
+        cs.point_attenuation = oc.point_attenuation;
+        for (size_t u = 0; u < cs.units.size(); ++u)
+            cs.units[u].coord_replace = oc.units[u].coord_replace;
+    }
+    if (m & 0x00000004) st.line_width = o.line_width;  // GL_LINE_BIT
+    if (m & 0x00000008) {                              // GL_POLYGON_BIT
+        st.cull = o.cull;
+        st.cull_face = o.cull_face;
+        st.front_face = o.front_face;
+        st.polygon_mode = o.polygon_mode;
+        st.poly_offset = o.poly_offset;
+        st.po_factor = o.po_factor;
+        st.po_units = o.po_units;
+    }
+    if (m & 0x00000040) {  // GL_LIGHTING_BIT
+        cs.shade_model = oc.shade_model;
+        cs.lighting = oc.lighting;
+        cs.lights_on = oc.lights_on;
+        cs.lights = oc.lights;
+        cs.front = oc.front;
+        cs.back = oc.back;
+        cs.light_model_ambient = oc.light_model_ambient;
+        cs.local_viewer = oc.local_viewer;
+        cs.light_two_side = oc.light_two_side;
+        cs.separate_specular = oc.separate_specular;
+        cs.color_material = oc.color_material;
+        cs.color_material_face = oc.color_material_face;
+        cs.color_material_mode = oc.color_material_mode;
+    }
+    if (m & 0x00000080) {  // GL_FOG_BIT
+        cs.fog = oc.fog;
+        cs.fog_mode = oc.fog_mode;
+        cs.fog_density = oc.fog_density;
+        cs.fog_start = oc.fog_start;
+        cs.fog_end = oc.fog_end;
+        cs.fog_color = oc.fog_color;
+        cs.fog_coord_attrib = oc.fog_coord_attrib;
+    }
+    if (m & 0x00000100) {  // GL_DEPTH_BUFFER_BIT
+        st.depth_test = o.depth_test;
+        st.depth_func = o.depth_func;
+        st.depth_mask = o.depth_mask;
+        st.clear_depth = o.clear_depth;
+    }
+    if (m & 0x00000400) {  // GL_STENCIL_BUFFER_BIT
+        st.stencil_test = o.stencil_test;
+        st.front = o.front;
+        st.back = o.back;
+        st.clear_stencil = o.clear_stencil;
+    }
+    if (m & 0x00000800) {  // GL_VIEWPORT_BIT
+        st.vp_x = o.vp_x;
+        st.vp_y = o.vp_y;
+        st.vp_w = o.vp_w;
+        st.vp_h = o.vp_h;
+        st.depth_near = o.depth_near;
+        st.depth_far = o.depth_far;
+    }
+    if (m & 0x00001000) {  // GL_TRANSFORM_BIT
+        cs.matrix_mode = oc.matrix_mode;
+        cs.clip_planes = oc.clip_planes;
+        st.clip_distances = o.clip_distances;
+        cs.normalize = oc.normalize;
+        cs.rescale_normal = oc.rescale_normal;
+    }
+    if (m & 0x00002000) {  // GL_ENABLE_BIT: every enable
+        cs.alpha_test = oc.alpha_test;
+        st.blend = o.blend;
+        st.clip_distances = o.clip_distances;
+        cs.color_material = oc.color_material;
+        st.cull = o.cull;
+        st.depth_test = o.depth_test;
+        st.dither = o.dither;
+        cs.fog = oc.fog;
+        cs.lights_on = oc.lights_on;
+        cs.lighting = oc.lighting;
+        st.multisample = o.multisample;
+        cs.normalize = oc.normalize;
+        st.poly_offset = o.poly_offset;
+        cs.rescale_normal = oc.rescale_normal;
+        st.alpha_to_coverage = o.alpha_to_coverage;
+        st.sample_coverage = o.sample_coverage;
+        st.scissor = o.scissor;
+        st.stencil_test = o.stencil_test;
+        cs.color_sum = oc.color_sum;
+        cs.point_sprite = oc.point_sprite;
+        cs.two_side = oc.two_side;
+        st.program_point_size = o.program_point_size;
+        for (size_t u = 0; u < cs.units.size(); ++u) {
+            cs.units[u].enabled = oc.units[u].enabled;
+            cs.units[u].texgen_on = oc.units[u].texgen_on;
+        }
+    }
+    if (m & 0x00004000) {  // GL_COLOR_BUFFER_BIT
+        cs.alpha_test = oc.alpha_test;
+        cs.alpha_func = oc.alpha_func;
+        cs.alpha_ref = oc.alpha_ref;
+        st.blend = o.blend;
+        st.src_rgb = o.src_rgb;
+        st.dst_rgb = o.dst_rgb;
+        st.src_a = o.src_a;
+        st.dst_a = o.dst_a;
+        st.eq_rgb = o.eq_rgb;
+        st.eq_a = o.eq_a;
+        st.blend_color = o.blend_color;
+        st.dither = o.dither;
+        st.color_mask = o.color_mask;
+        st.clear_color = o.clear_color;
+        st.framebuffer_srgb = o.framebuffer_srgb;
+    }
+    if (m & 0x00020000) cs.list_base = oc.list_base;  // GL_LIST_BIT
+    if (m & 0x00040000) {                             // GL_TEXTURE_BIT
+        c.active_texture = saved.active_texture;
+        c.tex = saved.tex;
+        for (size_t u = 0; u < cs.units.size(); ++u) {
+            CompatState::Unit& to = cs.units[u];
+            const CompatState::Unit& from = oc.units[u];
+            const bool coord_replace = to.coord_replace;  // GL_POINT_BIT's
+            to = from;
+            to.coord_replace = coord_replace;
+        }
+        // The bound textures' parameters; their images stay as they are now.
+        for (auto& [name, params] : saved.textures) {
+            auto it = c.share->textures.find(name);
+            if (it == c.share->textures.end()) continue;  // deleted meanwhile
+            params.levels = it->second.levels;
+            it->second = std::move(params);
+        }
+    }
+    if (m & 0x00080000) {  // GL_SCISSOR_BIT
+        st.scissor = o.scissor;
+        st.sc_x = o.sc_x;
+        st.sc_y = o.sc_y;
+        st.sc_w = o.sc_w;
+        st.sc_h = o.sc_h;
+    }
+    if (m & 0x20000000) {  // GL_MULTISAMPLE_BIT
+        st.multisample = o.multisample;
+        st.alpha_to_coverage = o.alpha_to_coverage;
+        st.sample_coverage = o.sample_coverage;
+        st.sample_coverage_value = o.sample_coverage_value;
+        st.sample_coverage_invert = o.sample_coverage_invert;
+    }
+}
+
+}  // namespace
+
+// GL 2.1 §6.1.14: glPushAttrib saves the groups its mask names (every
+// group, GL_ALL_ATTRIB_BITS included; those the driver keeps no state for
+// save nothing), glPopAttrib restores them; a full stack is
+// GL_STACK_OVERFLOW, an empty one GL_STACK_UNDERFLOW.
+void Driver::gl_push_attrib(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (c->attrib_stack.size() >= kAttribStackDepth) return g.gl_error("GL_STACK_OVERFLOW");
+    AttribSave s;
+    s.mask = g.u(0);
+    s.st = c->st;
+    s.compat = c->compat;
+    s.compat.immediate = {};
+    s.active_texture = c->active_texture;
+    s.tex = c->tex;
+    if (s.mask & 0x00040000)
+        for (const auto& unit : c->tex)
+            for (uint32_t name : unit)
+                if (name && c->share->textures.count(name))
+                    s.textures.emplace(name, c->share->textures.at(name));
+    c->attrib_stack.push_back(std::move(s));
+}
+
+void Driver::gl_pop_attrib(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (c->attrib_stack.empty()) return g.gl_error("GL_STACK_UNDERFLOW");
+    AttribSave s = std::move(c->attrib_stack.back());
+    c->attrib_stack.pop_back();
+    restore_attribs(*c, s);
+}
+
+// glPushClientAttrib (GL 2.1 §6.1.14): GL_CLIENT_PIXEL_STORE_BIT (the pixel
+// store the driver keeps: GL_UNPACK_ALIGNMENT) and GL_CLIENT_VERTEX_ARRAY_BIT
+// (the bound vertex array's arrays, the array buffer binding, the client
+// active texture).
+void Driver::gl_push_client_attrib(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (c->client_attrib_stack.size() >= kAttribStackDepth) return g.gl_error("GL_STACK_OVERFLOW");
+    ClientAttribSave s;
+    s.mask = g.u(0);
+    s.unpack_alignment = c->unpack_alignment;
+    s.attribs = c->attribs;
+    s.legacy = c->legacy;
+    s.array_buffer = c->array_buffer;
+    s.element_buffer = c->element_buffer;
+    s.client_active_texture = c->compat.client_active_texture;
+    c->client_attrib_stack.push_back(std::move(s));
+}
+
+void Driver::gl_pop_client_attrib(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (c->client_attrib_stack.empty()) return g.gl_error("GL_STACK_UNDERFLOW");
+    const ClientAttribSave s = std::move(c->client_attrib_stack.back());
+    c->client_attrib_stack.pop_back();
+    if (s.mask & 0x1) c->unpack_alignment = s.unpack_alignment;  // GL_CLIENT_PIXEL_STORE_BIT
+    if (s.mask & 0x2) {                                          // GL_CLIENT_VERTEX_ARRAY_BIT
+        c->attribs = s.attribs;
+        c->legacy = s.legacy;
+        c->array_buffer = s.array_buffer;
+        c->element_buffer = s.element_buffer;
+        c->compat.client_active_texture = s.client_active_texture;
     }
 }
 
@@ -761,6 +1003,12 @@ std::vector<float> compat_value(const Context& c, std::string_view name, uint32_
         if (member == "ambient") return v4(m.ambient * l.ambient);
         if (member == "diffuse") return v4(m.diffuse * l.diffuse);
         if (member == "specular") return v4(m.specular * l.specular);
+        return {};
+    }
+    if (base == "DepthRange") {  // GLSL 4.60 §7.4: the window depth range, diff = far - near
+        if (member == "near") return {c.st.depth_near};
+        if (member == "far") return {c.st.depth_far};
+        if (member == "diff") return {c.st.depth_far - c.st.depth_near};
         return {};
     }
     if (base == "Fog") {
@@ -974,7 +1222,7 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32
     const FfKey key = ff_key(c, !has_vs, !has_fs, mode);
     for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
         if (key.tex_target[u] && key.tex_target[u] != GL_TEXTURE_2D &&
-            key.tex_target[u] != GL_TEXTURE_CUBE_MAP) {
+            key.tex_target[u] != GL_TEXTURE_CUBE_MAP && key.tex_target[u] != 0x0DE0 /* 1D */) {
             g.unsupported(fmt::format("fixed-function texturing of target 0x{:x} on unit {}",
                                       key.tex_target[u], u));
             return nullptr;
@@ -1099,6 +1347,10 @@ void Driver::register_compat() {
          {"glTexGenf", "glTexGeni", "glTexGend", "glTexGenfv", "glTexGeniv", "glTexGendv"})
         h[n] = &Driver::gl_tex_gen;
     h["glAlphaFunc"] = &Driver::gl_alpha_func;
+    h["glPushAttrib"] = &Driver::gl_push_attrib;
+    h["glPopAttrib"] = &Driver::gl_pop_attrib;
+    h["glPushClientAttrib"] = &Driver::gl_push_client_attrib;
+    h["glPopClientAttrib"] = &Driver::gl_pop_client_attrib;
     for (const char* n :
          {"glPointParameterf", "glPointParameteri", "glPointParameterfv", "glPointParameteriv"})
         h[n] = &Driver::gl_point_parameter;

@@ -253,6 +253,7 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                     with.max_anisotropy = sm.max_anisotropy;
                     with.min_lod = sm.min_lod;
                     with.max_lod = sm.max_lod;
+                    with.lod_bias = sm.lod_bias;
                     with.compare_mode = sm.compare_mode;
                     with.compare_func = sm.compare_func;
                     with.border = sm.border;
@@ -268,6 +269,12 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
                 if (c.compat_profile && !buffer && gcs::is_depth_format(d.format) &&
                     d.compare_mode == GL_NONE)
                     apply_depth_mode(d, t->depth_mode ? t->depth_mode : 0x1909);
+                // GL 2.1 §3.8.8: the bias is the texture object's plus the
+                // texture unit's (GL_TEXTURE_FILTER_CONTROL), clamped to
+                // GL_MAX_TEXTURE_LOD_BIAS (Mesa's llvmpipe: 16).
+                if (c.compat_profile && uint32_t(unit) < shader::kCompatTextureUnits)
+                    d.lod_bias += c.compat.units[size_t(unit)].lod_bias;
+                d.lod_bias = std::clamp(d.lod_bias, -16.0f, 16.0f);
             }
             // Seamless cube filtering: GL_TEXTURE_CUBE_MAP_SEAMLESS on desktop GL,
             // always in OpenGL ES 3 (ES 3.2 §8.13.1), as Mesa sets it.

@@ -381,6 +381,10 @@ class Driver {
     void gl_tex_env(GlCall& g);
     void gl_tex_gen(GlCall& g);
     void gl_alpha_func(GlCall& g);
+    void gl_push_attrib(GlCall& g);
+    void gl_pop_attrib(GlCall& g);
+    void gl_push_client_attrib(GlCall& g);
+    void gl_pop_client_attrib(GlCall& g);
     void gl_point_parameter(GlCall& g);
     // The program a draw runs in a compatibility context whose program is
     // 0 or lacks a vertex or fragment shader: the missing stages generated

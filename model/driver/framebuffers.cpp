@@ -57,7 +57,7 @@ void Driver::gl_renderbuffer_storage(GlCall& g) {
     const auto samples = ms ? supported_samples(g.i(1)) : std::optional<uint8_t>(1);
     if (!samples)
         return g.gl_error(fmt::format("{} samples (at most {})", g.i(1), gcs::kMaxSamples));
-    auto fmt = renderbuffer_format(g.u(a));
+    auto fmt = renderbuffer_format(g.u(a), c->desktop);
     if (!fmt) return g.unsupported(fmt::format("renderbuffer format 0x{:x}", g.u(a)));
     int64_t w = g.i(a + 1), h = g.i(a + 2);
     if (w <= 0 || h <= 0) return g.gl_error("bad size");

@@ -61,6 +61,7 @@ struct Texture {
     uint32_t wrap_s = GL_REPEAT, wrap_t = GL_REPEAT, wrap_r = GL_REPEAT;
     float max_anisotropy = 1.0f;
     float min_lod = -1000.0f, max_lod = 1000.0f;
+    float lod_bias = 0.0f;  // GL_TEXTURE_LOD_BIAS
     uint32_t base_level = 0, max_level = 1000;
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
     std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
@@ -153,6 +154,7 @@ struct Sampler {
     uint32_t wrap_s = GL_REPEAT, wrap_t = GL_REPEAT, wrap_r = GL_REPEAT;
     float max_anisotropy = 1.0f;
     float min_lod = -1000.0f, max_lod = 1000.0f;
+    float lod_bias = 0.0f;  // GL_TEXTURE_LOD_BIAS
     uint32_t compare_mode = GL_NONE, compare_func = GL_LEQUAL;
     std::array<float, 4> border{0, 0, 0, 0};  // GL_TEXTURE_BORDER_COLOR
     uint32_t srgb_decode = 0x8A49;            // GL_TEXTURE_SRGB_DECODE_EXT: GL_DECODE_EXT
@@ -313,8 +315,9 @@ struct CompatState {
         std::array<uint32_t, 3> op_rgb{0x0300, 0x0300, 0x0302}, op_alpha{0x0302, 0x0302, 0x0302};
         float rgb_scale = 1, alpha_scale = 1;
         glm::vec4 env_color{0, 0, 0, 0};
-        uint8_t texgen_on = 0;                                                // bits s, t, r, q
-        bool coord_replace = false;                                           // GL_COORD_REPLACE
+        uint8_t texgen_on = 0;       // bits s, t, r, q
+        float lod_bias = 0.0f;       // GL_TEXTURE_FILTER_CONTROL's GL_TEXTURE_LOD_BIAS
+        bool coord_replace = false;  // GL_COORD_REPLACE
         std::array<uint32_t, 4> texgen_mode{0x2400, 0x2400, 0x2400, 0x2400};  // GL_EYE_LINEAR
         std::array<glm::vec4, 4> object_plane{glm::vec4(1, 0, 0, 0), glm::vec4(0, 1, 0, 0),
                                               glm::vec4(0), glm::vec4(0)};
@@ -348,6 +351,27 @@ struct CompatState {
         current[uint32_t(shader::CompatAttrib::Color)] = {1, 1, 1, 1};
         for (auto& t : texture) t = {glm::mat4(1.0f)};
     }
+};
+
+// One glPushAttrib (GL 2.1 §6.1.14): the groups it saved (mask) and the
+// state they cover, restored group by group by glPopAttrib; the bound
+// textures' parameters for GL_TEXTURE_BIT (image arrays excepted).
+struct AttribSave {
+    uint32_t mask = 0;
+    FixedState st;
+    CompatState compat;
+    uint32_t active_texture = 0;
+    std::array<std::array<uint32_t, 5>, kMaxTextureUnits> tex{};
+    std::map<uint32_t, Texture> textures;
+};
+
+// One glPushClientAttrib: the pixel store and the vertex arrays.
+struct ClientAttribSave {
+    uint32_t mask = 0;
+    uint32_t unpack_alignment = 4;
+    std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
+    std::array<VertexAttrib, kCompatAttribs> legacy;
+    uint32_t array_buffer = 0, element_buffer = 0, client_active_texture = 0;
 };
 
 struct UniformBinding {
@@ -402,6 +426,9 @@ struct Context {
     };
     std::map<uint32_t, Pipeline> pipelines;
     uint32_t pipeline = 0;  // glBindProgramPipeline; used when no program is
+    // The attribute stacks (GL 2.1 §6.1.14: at most 16 deep each).
+    std::vector<AttribSave> attrib_stack;
+    std::vector<ClientAttribSave> client_attrib_stack;
 };
 
 }  // namespace gpusim::driver

@@ -244,7 +244,7 @@ uint64_t compressed_image_bytes(Format f, uint64_t width, uint64_t height) {
            info.bytes;
 }
 
-std::optional<Format> renderbuffer_format(uint32_t f) {
+std::optional<Format> renderbuffer_format(uint32_t f, bool desktop) {
     switch (f) {
         case GL_RGBA4:
             return Format::RGBA4;
@@ -278,6 +278,25 @@ std::optional<Format> renderbuffer_format(uint32_t f) {
             return Format::R8;
         case GL_RG8:
             return Format::RG8;
+    }
+    // Desktop GL takes the base internal formats too (GL 4.6 §9.2.4 with
+    // Table 8.11), as the sized formats Mesa chooses for them.
+    if (!desktop) return std::nullopt;
+    switch (f) {
+        case GL_RGBA:
+            return Format::RGBA8;
+        case GL_RGB:
+            return Format::RGBX8;
+        case GL_RED:
+            return Format::R8;
+        case GL_RG:
+            return Format::RG8;
+        case GL_DEPTH_COMPONENT:
+            return Format::D24X8;
+        case GL_DEPTH_STENCIL:
+            return Format::D24S8;
+        case 0x1901:  // GL_STENCIL_INDEX
+            return Format::S8;
     }
     return std::nullopt;
 }

@@ -30,7 +30,8 @@ std::vector<uint8_t> convert_image(uint32_t format, uint32_t type, gcs::Format t
                                    std::span<const uint8_t> src);
 
 // glRenderbufferStorage's internal format to a surface format.
-std::optional<gcs::Format> renderbuffer_format(uint32_t internalformat);
+// `desktop`: also the base internal formats (GL_RGBA, GL_DEPTH_COMPONENT, ...).
+std::optional<gcs::Format> renderbuffer_format(uint32_t internalformat, bool desktop = false);
 
 // A compressed internal format (S3TC, RGTC, BPTC, ETC2 / EAC, ETC1) to the
 // block format the GPU stores it in, or nullopt for any other.

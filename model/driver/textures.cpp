@@ -128,6 +128,10 @@ void Driver::gl_sampler_parameter(GlCall& g) {
         case GL_TEXTURE_MIN_LOD:
             sm.min_lod = val.to_float();
             break;
+        case 0x8501:  // GL_TEXTURE_LOD_BIAS (GL 4.6 §8.14.1; not in OpenGL ES)
+            if (!c->desktop) return g.gl_error("GL_TEXTURE_LOD_BIAS is not an OpenGL ES parameter");
+            sm.lod_bias = val.to_float();
+            break;
         case GL_TEXTURE_MAX_LOD:
             sm.max_lod = val.to_float();
             break;
@@ -290,6 +294,10 @@ void Driver::gl_tex_parameter(GlCall& g) {
             break;
         case GL_TEXTURE_MIN_LOD:
             t->min_lod = val.to_float();
+            break;
+        case 0x8501:  // GL_TEXTURE_LOD_BIAS
+            if (!c->desktop) return g.gl_error("GL_TEXTURE_LOD_BIAS is not an OpenGL ES parameter");
+            t->lod_bias = val.to_float();
             break;
         case GL_TEXTURE_MAX_LOD:
             t->max_lod = val.to_float();
@@ -796,6 +804,7 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     d.border = t.border;
     d.min_lod = t.min_lod;
     d.max_lod = t.max_lod;
+    d.lod_bias = t.lod_bias;
     d.base_level = t.base_level;
     d.max_level = t.max_level;
     d.compare_mode = t.compare_mode;

@@ -26,38 +26,29 @@ namespace {
 
 class FragmentInterpolator final : public isa::Interpolator {
   public:
-    const float* a0[isa::kMaxWarpWidth];
-    const float* a1[isa::kMaxWarpWidth];
-    const float* a2[isa::kMaxWarpWidth];
+    // Per lane: its primitive's planes (`oow`, the plane of 1/w, then two per
+    // slot that the shader interpolates: linear, and perspective from the
+    // values times 1/w), its pixel in the setup space, and 1/oow there.
+    const Plane* planes[isa::kMaxWarpWidth];
     const float* prov[isa::kMaxWarpWidth];
-    // [0]: at the pixel centre; [1]: at the centroid location (the same
-    // unless the pixel is a partly covered multisample one).
-    // The weights of vertices 1 and 2 (vertex 0's is implied: inputs
-    // interpolate from it by the others' differences).
-    float p1[2][isa::kMaxWarpWidth], p2[2][isa::kMaxWarpWidth];  // perspective-correct
-    float l1[2][isa::kMaxWarpWidth], l2[2][isa::kMaxWarpWidth];  // screen-space
-    // For interpolation elsewhere in the pixel: the screen-space barycentrics
-    // b1, b2 at the centre and their slopes per pixel in x and y, the
-    // vertices' 1/w, and the target's samples.
-    float c1[isa::kMaxWarpWidth], c2[isa::kMaxWarpWidth];
-    float d1x[isa::kMaxWarpWidth], d1y[isa::kMaxWarpWidth], d2x[isa::kMaxWarpWidth],
-        d2y[isa::kMaxWarpWidth];
-    const float* inv_w[isa::kMaxWarpWidth];
+    float x[isa::kMaxWarpWidth], y[isa::kMaxWarpWidth];
+    float w[isa::kMaxWarpWidth];
+    // The centroid's offset from the centre in window coordinates, per lane.
+    float cx[isa::kMaxWarpWidth], cy[isa::kMaxWarpWidth];
+    const int32_t* slot_index = nullptr;  // slot -> its plane pair's index
+    float y_sign = 1;                     // -1 when the setup space is y-down
     uint32_t samples = 1;
 
-    // Lane l's value at the centre + (ox, oy), by the same arithmetic as at
-    // the centre (so an offset of zero gives the same bits).
+    // Lane l's value at the centre + (ox, oy) pixels; an offset of zero
+    // gives the centre's bits.
     float at(uint32_t slot, uint8_t mode, uint32_t l, float ox, float oy) const {
         if (mode & isa::kInterpFlat) return prov[l][slot];
-        const float b1 = c1[l] + ox * d1x[l] + oy * d1y[l];
-        const float b2 = c2[l] + ox * d2x[l] + oy * d2y[l];
-        const float b0 = 1.0f - b1 - b2;
-        const float v0 = a0[l][slot], d1 = a1[l][slot] - v0, d2 = a2[l][slot] - v0;
-        if (mode & isa::kInterpLinear) return v0 + b1 * d1 + b2 * d2;
-        const float w0 = b0 * inv_w[l][0], w1 = b1 * inv_w[l][1], w2 = b2 * inv_w[l][2];
-        const float s = 1.0f / (w0 + w1 + w2);
-        const float q1 = w1 * s, q2 = w2 * s;
-        return v0 + q1 * d1 + q2 * d2;
+        const Plane* pl = planes[l];
+        const float px = x[l] + ox, py = y[l] + y_sign * oy;
+        const Plane* p = pl + 1 + 2 * slot_index[slot];
+        if (mode & isa::kInterpLinear) return p[0].at(px, py);
+        const float rw = (ox == 0 && oy == 0) ? w[l] : 1.0f / pl[0].at(px, py);
+        return p[1].at(px, py) * rw;
     }
     void interpolate_at_offset(uint32_t slot, uint8_t mode, uint64_t mask, const float* dx,
                                const float* dy, float* out) override {
@@ -82,20 +73,10 @@ class FragmentInterpolator final : public isa::Interpolator {
     }
 
     void interpolate(uint32_t slot, uint8_t mode, uint64_t mask, float* out) override {
-        const size_t at = mode & isa::kInterpCentroid ? 1 : 0;
-        for (uint32_t l = 0; mask; ++l, mask >>= 1) {
-            if (!(mask & 1)) continue;
-            // As a plane equation from vertex 0 (a0 + b1 (a1 - a0) + b2 (a2 -
-            // a0)), as llvmpipe's setup does: a value the three vertices share
-            // comes out exactly, whatever the weights' rounding.
-            const float v0 = a0[l][slot], d1 = a1[l][slot] - v0, d2 = a2[l][slot] - v0;
-            if (mode & isa::kInterpFlat)
-                out[l] = prov[l][slot];
-            else if (mode & isa::kInterpLinear)
-                out[l] = v0 + l1[at][l] * d1 + l2[at][l] * d2;
-            else
-                out[l] = v0 + p1[at][l] * d1 + p2[at][l] * d2;
-        }
+        const bool centroid = (mode & isa::kInterpCentroid) != 0;
+        for (uint32_t l = 0; mask; ++l, mask >>= 1)
+            if (mask & 1)
+                out[l] = centroid ? at(slot, mode, l, cx[l], cy[l]) : at(slot, mode, l, 0, 0);
     }
 };
 
@@ -135,72 +116,72 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
         return col;
     };
 
-    bool centroid = false;  // an input interpolated at the centroid
-    for (const auto& in : fs.inputs) centroid |= (in.interp & isa::kInterpCentroid) != 0;
-    centroid |= fs.interpolates_at_centroid;
-    const bool off_centre = fs.interpolates_off_centre;  // IPAO / IPAS
     FragmentInterpolator interp;
     interp.samples = samples_;
+    interp.slot_index = slot_index_.data();
+    const int32_t flip = raster_.flip_height();
+    interp.y_sign = flip ? -1.0f : 1.0f;
     isa::Warp& w = fwarp_;
     w.interp = &interp;
     const size_t n = fw.quads.size();
     begin_warp(w, n * 4, true, trace);
     const VertexStore& store = vstore_;
+    // Each primitive's planes, made once per warp (a warp's quads mostly
+    // share one).
+    const size_t per_prim = 1 + 2 * ipa_slots_.size();
+    warp_planes_.resize(n * per_prim);
+    size_t made = 0;
+    uint32_t last_prim = UINT32_MAX;
+    const Plane* last_planes = nullptr;
+    auto planes_of = [&](uint32_t prim) -> const Plane* {
+        if (prim == last_prim) return last_planes;
+        const PlaneSetup& s = prims_[prim].setup;
+        Plane* pl = warp_planes_.data() + made * per_prim;
+        ++made;
+        pl[0] = make_plane(s, s.inv_w[0], s.inv_w[1], s.inv_w[2]);
+        const float* a[3] = {store.attr(s.id[0]), store.attr(s.id[1]), store.attr(s.id[2])};
+        for (size_t k = 0; k < ipa_slots_.size(); ++k) {
+            const uint32_t slot = ipa_slots_[k];
+            const float v0 = a[0][slot], v1 = a[1][slot], v2 = a[2][slot];
+            pl[1 + 2 * k] = make_plane(s, v0, v1, v2);
+            // lp_state_setup.c's apply_perspective_corr: the values times 1/w.
+            pl[2 + 2 * k] = make_plane(s, v0 * s.inv_w[0], v1 * s.inv_w[1], v2 * s.inv_w[2]);
+        }
+        last_prim = prim;
+        last_planes = pl;
+        return pl;
+    };
     for (size_t k = 0; k < n; ++k) {
         const Quad& q = fw.quads[k];
         const RasterPrim& p = prims_[q.prim];
+        const Plane* pl = planes_of(q.prim);
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             if (!(q.cover & (1u << px))) w.helpers |= 1ull << l;
-            interp.a0[l] = store.attr(p.id[0]);
-            interp.a1[l] = store.attr(p.id[1]);
-            interp.a2[l] = store.attr(p.id[2]);
+            interp.planes[l] = pl;
             interp.prov[l] = store.attr(p.provoking);
-            if (off_centre) {
-                interp.inv_w[l] = p.inv_w.data();
-                interp.c1[l] = q.l1[px];
-                interp.c2[l] = q.l2[px];
-                interp.d1x[l] = q.l1[1] - q.l1[0];
-                interp.d1y[l] = q.l1[2] - q.l1[0];
-                interp.d2x[l] = q.l2[1] - q.l2[0];
-                interp.d2y[l] = q.l2[2] - q.l2[0];
-            }
+            const int32_t ix = q.x + int32_t(px & 1), iy = q.y + int32_t(px >> 1);
+            interp.x[l] = float(ix);
+            interp.y[l] = float(flip ? flip - 1 - iy : iy);
+            const float oow = pl[0].at(interp.x[l], interp.y[l]);
+            interp.w[l] = 1.0f / oow;
             // Centroid (ES 3.2 §14.3.1.1): a location inside the pixel and the
             // primitive; the centre, unless a multisample pixel is partly
-            // covered: then its first covered sample. The barycentrics are
-            // linear in screen space, so the quad's own pixels give their slopes.
+            // covered: then its first covered sample.
             const uint32_t full = (1u << samples_) - 1;
-            float ox = 0, oy = 0;
+            interp.cx[l] = interp.cy[l] = 0;
             if (samples_ > 1 && q.smask[px] && q.smask[px] != full) {
                 const auto pos =
                     gcs::sample_position(samples_, uint32_t(std::countr_zero(q.smask[px])));
-                ox = float(pos[0]) / 16.0f - 0.5f;
-                oy = float(pos[1]) / 16.0f - 0.5f;
+                interp.cx[l] = float(pos[0]) / 16.0f - 0.5f;
+                interp.cy[l] = float(pos[1]) / 16.0f - 0.5f;
             }
-            float inv_sum = 0;
-            for (size_t at = 0; at < (centroid ? 2u : 1u); ++at) {
-                float b1 = q.l1[px], b2 = q.l2[px];
-                if (at && (ox != 0 || oy != 0)) {
-                    b1 += ox * (q.l1[1] - q.l1[0]) + oy * (q.l1[2] - q.l1[0]);
-                    b2 += ox * (q.l2[1] - q.l2[0]) + oy * (q.l2[2] - q.l2[0]);
-                }
-                const float b0 = 1.0f - b1 - b2;
-                interp.l1[at][l] = b1;
-                interp.l2[at][l] = b2;
-                const float w0 = b0 * p.inv_w[0], w1 = b1 * p.inv_w[1], w2 = b2 * p.inv_w[2];
-                const float sum = w0 + w1 + w2;
-                if (!at) inv_sum = sum;
-                const float s = 1.0f / sum;
-                interp.p1[at][l] = w1 * s;
-                interp.p2[at][l] = w2 * s;
-            }
-            const float fx = float(q.x + int32_t(px & 1)) + 0.5f,
-                        fy = float(q.y + int32_t(px >> 1)) + 0.5f;
+            const float fx = float(ix) + 0.5f, fy = float(iy) + 0.5f;
             if (frag_coord) {
                 w.freg(frag_coord->regs[0])[l] = fx;
                 w.freg(frag_coord->regs[1])[l] = fy;
                 w.freg(frag_coord->regs[2])[l] = q.z[px];
-                w.freg(frag_coord->regs[3])[l] = inv_sum;
+                w.freg(frag_coord->regs[3])[l] = oow;
             }
             if (front_facing) w.reg(front_facing->regs[0])[l] = p.front ? ~0u : 0u;
             if (helper) w.reg(helper->regs[0])[l] = (q.cover & (1u << px)) ? 0u : ~0u;

@@ -222,6 +222,13 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     if (!vs_ || !fs_)
         fail("draw at call {}: program {} lacks a vertex or fragment shader", d.call_no,
              regs[REG_PROGRAM]);
+    for (const isa::Instr& in : fs_->code) {
+        if (in.op != isa::Op::IPA && in.op != isa::Op::IPAO && in.op != isa::Op::IPAS) continue;
+        if (in.imm >= slot_index_.size()) slot_index_.resize(in.imm + 1, -1);
+        if (slot_index_[in.imm] >= 0) continue;
+        slot_index_[in.imm] = int32_t(ipa_slots_.size());
+        ipa_slots_.push_back(in.imm);
+    }
     if (tcs_ && !tes_)
         fail(
             "draw at call {}: program {} has a tessellation control shader and no evaluation "
@@ -312,6 +319,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     grid_ = any.grid();
     raster_.set_samples(samples_);
     raster_.set_bottom_left(regs[REG_RASTER_BOTTOM_LEFT] != 0);
+    // Mesa's state tracker flips the window-system framebuffer's y (st_atom_viewport.c).
+    raster_.set_setup_space(regs[REG_RASTER_BOTTOM_LEFT] ? 0 : int32_t(any.height),
+                            regs[REG_PROVOKING_FIRST] != 0);
     early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
     rec_.early_z = early_z_;
     cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;

@@ -275,6 +275,11 @@ class DrawRun {
     Rasterizer raster_;
     VertexStore vstore_;
     std::vector<RasterPrim> prims_;
+    // The input slots the fragment shader interpolates (its IPA, IPAO and
+    // IPAS), each slot's index among them, and a warp's primitives' planes.
+    std::vector<uint32_t> ipa_slots_;
+    std::vector<int32_t> slot_index_;
+    std::vector<Plane> warp_planes_;
     MemoryRanges reads_, writes_;
     const isa::Program* vs_ = nullptr;
     const isa::Program* fs_ = nullptr;

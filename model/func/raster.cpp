@@ -61,6 +61,38 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
     raster({at(-h, -h), at(h, h), at(-h, h)}, base, prims, quads);
 }
 
+PlaneSetup Rasterizer::plane_setup(const std::array<WindowVertex, 3>& v, bool clockwise) const {
+    // llvmpipe's triangle_both: a triangle clockwise in its (y-down) space is
+    // set up as (v1, v0, v2), or (v0, v2, v1) when the first vertex provokes.
+    std::array<size_t, 3> o{0, 1, 2};
+    if (clockwise)
+        o = provoking_first_ ? std::array<size_t, 3>{0, 2, 1} : std::array<size_t, 3>{1, 0, 2};
+    PlaneSetup s;
+    float x[3], y[3];
+    for (size_t i = 0; i < 3; ++i) {
+        const WindowVertex& w = v[o[i]];
+        s.id[i] = w.id;
+        s.inv_w[i] = w.inv_w;
+        x[i] = w.x;
+        y[i] = flip_height_ ? float(flip_height_) - w.y : w.y;
+    }
+    // lp_state_setup.c's init_args, operation for operation in single precision.
+    s.x0c = x[0] - 0.5f;
+    s.y0c = y[0] - 0.5f;
+    const float dx01 = x[0] - x[1], dy01 = y[0] - y[1];
+    const float dx20 = x[2] - x[0], dy20 = y[2] - y[0];
+    const float e = dx01 * dy20, f = dy01 * dx20;
+    // A sliver whose area the snapped edge functions see but single precision
+    // does not: its inputs take vertex 0's values rather than infinities.
+    float ooa = 1.0f / (e - f);
+    if (!std::isfinite(ooa)) ooa = 0.0f;
+    s.dx01 = dx01 * ooa;
+    s.dy01 = dy01 * ooa;
+    s.dx20 = dx20 * ooa;
+    s.dy20 = dy20 * ooa;
+    return s;
+}
+
 void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                         std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
     const int64_t one = int64_t(1) << bits_;
@@ -77,6 +109,7 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
     }
     int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
     if (area == 0) return;
+    const PlaneSetup setup = plane_setup(v, flip_height_ ? area < 0 : area > 0);
     if (area < 0) {
         std::swap(v[1], v[2]);
         std::swap(X[1], X[2]);
@@ -123,10 +156,8 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
     if (bx0 >= bx1 || by0 >= by1) return;
 
     RasterPrim prim = base;
-    for (int i = 0; i < 3; ++i) {
-        prim.id[size_t(i)] = v[size_t(i)].id;
-        prim.inv_w[size_t(i)] = v[size_t(i)].inv_w;
-    }
+    for (int i = 0; i < 3; ++i) prim.id[size_t(i)] = v[size_t(i)].id;
+    prim.setup = setup;
     const double inv_area = 1.0 / static_cast<double>(area);
     // z plane slopes: dz/dx = sum z_i * dlambda_i/dx.
     double dzdx = 0, dzdy = 0;
@@ -183,8 +214,6 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                         if (q.smask[p]) q.cover |= uint8_t(1u << p);
                         const float l1 = static_cast<float>(double(w1) * inv_area);
                         const float l2 = static_cast<float>(double(w2) * inv_area);
-                        q.l1[p] = l1;
-                        q.l2[p] = l2;
                         // §14.6.1's a z_a + b z_b + c z_c, written as a plane
                         // through z0 (as hardware and llvmpipe evaluate it) so
                         // that a triangle of one depth has exactly that depth

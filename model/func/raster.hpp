@@ -19,10 +19,49 @@
 
 namespace gpusim::func {
 
+// Attribute setup: each input becomes a plane a(x, y) = a0 + x dadx + y dady
+// over pixel indices, as hardware interpolators and the reference (llvmpipe's
+// lp_state_setup.c and lp_bld_interp.c) evaluate them. The planes are made
+// from the vertices in `id` order, in the setup space: window coordinates,
+// with y down from the top of a window-system framebuffer (Mesa's state
+// tracker flips those, not framebuffer objects). x0c, y0c are vertex 0's
+// position less the half pixel to the centre; the edge vectors
+// (dx01 = x0 - x1, dx20 = x2 - x0, ...) are divided by the doubled area.
+struct PlaneSetup {
+    std::array<uint32_t, 3> id;  // VertexStore ids, in setup order
+    std::array<float, 3> inv_w;
+    float x0c, y0c, dx01, dy01, dx20, dy20;
+};
+
+// a * b + c rounded once, as the reference's interpolators (LLVM's fmuladd,
+// an FMA on hosts with one) compute it. A float product is exact in double;
+// the double sum rounds again only on a tie at float precision.
+inline float fmuladd(float a, float b, float c) {
+    return static_cast<float>(double(a) * double(b) + double(c));
+}
+
+// One input's plane coefficients. lp_bld_interp.c evaluates
+// a0 + x dadx + y dady as fmuladd(dady, y, fmuladd(dadx, x, a0)).
+struct Plane {
+    float a0, dx, dy;
+    float at(float x, float y) const { return fmuladd(dy, y, fmuladd(dx, x, a0)); }
+};
+
+// The plane through three values given in setup order (lp_state_setup.c's
+// calc_coef4, operation for operation in single precision).
+inline Plane make_plane(const PlaneSetup& s, float a0, float a1, float a2) {
+    const float da01 = a0 - a1, da20 = a2 - a0;
+    Plane p;
+    p.dx = da01 * s.dy20 - da20 * s.dy01;
+    p.dy = da20 * s.dx01 - da01 * s.dx20;
+    p.a0 = a0 - (p.dx * s.x0c + p.dy * s.y0c);
+    return p;
+}
+
 // What the fragment stage needs of a primitive.
 struct RasterPrim {
     std::array<uint32_t, 3> id;  // VertexStore ids, in the triangle's (counter-clockwise) order
-    std::array<float, 3> inv_w;
+    PlaneSetup setup;
     uint32_t provoking;
     bool front;
     float dzdx = 0, dzdy = 0;   // window z slope, for polygon offset
@@ -39,9 +78,8 @@ struct Quad {
     int32_t x, y;  // the lower-left pixel, both even
     uint8_t cover;
     uint8_t smask[4];
-    uint32_t prim;       // index into the primitive list
-    float l1[4], l2[4];  // screen-space barycentrics of vertices 1 and 2 per pixel
-    float z[4];          // window depth per pixel
+    uint32_t prim;  // index into the primitive list
+    float z[4];     // window depth per pixel
 };
 
 struct RasterStats {
@@ -68,6 +106,16 @@ class Rasterizer {
     // Which edges own the pixel centres exactly on them: left and top
     // (false), or left and bottom (true); y is up in window coordinates.
     void set_bottom_left(bool b) { bottom_left_ = b; }
+    // The attribute setup space (PlaneSetup): y runs down from `flip_height`
+    // when it is not 0 (a window-system framebuffer of that height). A
+    // triangle clockwise there is set up from vertices (1, 0, 2), or (0, 2,
+    // 1) with the first-vertex convention, as llvmpipe's triangle setup
+    // reorders them, so its planes round as the reference's do.
+    void set_setup_space(int32_t flip_height, bool provoking_first) {
+        flip_height_ = flip_height;
+        provoking_first_ = provoking_first;
+    }
+    int32_t flip_height() const { return flip_height_; }
     uint32_t samples() const { return samples_; }
     void triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking,
                   std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
@@ -83,10 +131,13 @@ class Rasterizer {
     uint32_t subpixel_bits() const { return bits_; }
 
   private:
+    PlaneSetup plane_setup(const std::array<WindowVertex, 3>& v, bool clockwise) const;
     void raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                 std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
     uint32_t bits_;
     bool bottom_left_ = false;
+    int32_t flip_height_ = 0;
+    bool provoking_first_ = false;
     uint32_t samples_ = 1;
     Rect bounds_;
     RasterStats stats_;

@@ -43,6 +43,9 @@ const std::map<std::string, StateUniform, std::less<>>& state_uniforms() {
             u[fmt::format("gl_ObjectPlane{}", c)] = {"vec4", kCompatTextureCoords};
         }
         u["gl_Fog"] = {"_gs_FogParameters", 0};
+        // Not a compatibility built-in: every GLSL version has it (GLSL 4.60
+        // §7.4), but the SPIR-V target does not.
+        u["gl_DepthRange"] = {"_gs_DepthRangeParameters", 0};
         return u;
     }();
     return m;
@@ -66,6 +69,8 @@ const std::map<std::string, const char*, std::less<>>& struct_types() {
         {"_gs_LightModelProducts", "struct _gs_LightModelProducts { vec4 sceneColor; };"},
         {"_gs_LightProducts",
          "struct _gs_LightProducts { vec4 ambient; vec4 diffuse; vec4 specular; };"},
+        {"_gs_DepthRangeParameters",
+         "struct _gs_DepthRangeParameters { float near; float far; float diff; };"},
         {"_gs_FogParameters",
          "struct _gs_FogParameters { vec4 color; float density; float start; float end; float "
          "scale; };"},
@@ -211,6 +216,13 @@ std::string CompatRewriter::shadow_call(const std::string& fn, const std::string
     return "_gs_" + fn;
 }
 
+std::string CompatRewriter::per_vertex(bool output, const std::string& member) {
+    const std::pair<bool, std::string> k{output, member};
+    if (std::find(per_vertex_.begin(), per_vertex_.end(), k) == per_vertex_.end())
+        per_vertex_.push_back(k);
+    return (output ? "_gs_out_" : "_gs_in_") + member;
+}
+
 void CompatRewriter::redeclare(const std::string& name, const std::string& interpolation) {
     const std::string which = name == "gl_Color" ? "Color" : "SecondaryColor";
     interpolation_["_gs_Front" + which] = interpolation;
@@ -294,7 +306,12 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
                     {it->second, n,
                      n == "_gs_TexCoord" ? fmt::format("[{}]", kCompatTextureCoords) : "", ""});
         }
-        if (clip_vertex) out.header += "vec4 _gs_ClipVertex;\n";
+        // A vertex or evaluation shader's clip vertex is an output too, for a
+        // geometry or tessellation stage after it to read.
+        if (clip_vertex && stage_ == Stage::Geometry)
+            out.header += "vec4 _gs_ClipVertex;\n";
+        else if (clip_vertex && !declared_here("_gs_ClipVertex"))
+            out.outputs.push_back({"vec4", "_gs_ClipVertex", "", ""});
         if (uses("_gs_ftransform"))
             out.header +=
                 "vec4 _gs_ftransform() { return _gs_ModelViewProjectionMatrix * _gs_Vertex; }\n";
@@ -329,6 +346,15 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
                      q == interpolation_.end() ? "" : q->second});
             }
         }
+    }
+    for (const auto& [output, member] : per_vertex_) {
+        const std::string ours = "_gs_" + member;
+        auto it = varyings().find(ours);
+        const std::string type = it != varyings().end() ? it->second : "vec4";  // ClipVertex
+        const std::string suffix =
+            member == "TexCoord" ? fmt::format("[][{}]", kCompatTextureCoords) : "[]";
+        (output ? out.outputs : out.inputs)
+            .push_back({type, (output ? "_gs_out_" : "_gs_in_") + member, suffix, ""});
     }
     return out;
 }

@@ -102,12 +102,18 @@ class CompatRewriter {
     // it is rewritten to (returned), taking the mode from the uniform
     // `mode_uniform` (empty: GL_LUMINANCE, the initial mode).
     std::string shadow_call(const std::string& fn, const std::string& mode_uniform);
+    // A geometry or tessellation stage's gl_in[i].gl_<member> (`output`: a
+    // control stage's gl_out[i].gl_<member>), member "FrontColor",
+    // "TexCoord", "ClipVertex", ...: the per-vertex array that stands for it
+    // ("_gs_in_FrontColor", "_gs_out_ClipVertex"), declared by finish().
+    std::string per_vertex(bool output, const std::string& member);
 
   private:
     Stage stage_;
     std::vector<std::string> used_;                     // the _gs_ names, in first-use order
     std::map<std::string, std::string> interpolation_;  // _gs_ input -> qualifier
     std::vector<std::string> shadow_fns_, mode_uniforms_;
+    std::vector<std::pair<bool, std::string>> per_vertex_;  // (output, member)
     void use(const std::string& n);
     bool uses(const std::string& n) const;
 };

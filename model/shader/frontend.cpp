@@ -432,8 +432,39 @@ std::set<std::string> used_inputs(StageWork& w) {
     return finder.used;
 }
 
-std::vector<uint32_t> optimize(const std::vector<uint32_t>& spirv, const ShaderSource& sh,
+// Every OpFMul decorated NoContraction, so that the optimizer's folding rules
+// (MergeMulAddArithmetic and MergeMulSubArithmetic) keep a product and a sum
+// apart, as the reference compiles them: GLSL 4.60 §4.7.1 allows the fusion,
+// but it changes the rounding (fma(FLT_MAX, FLT_MAX, -inf) is -inf where the
+// unfused inf - inf is NaN). An fma() in the source stays one.
+std::vector<uint32_t> without_contraction(const std::vector<uint32_t>& spirv) {
+    constexpr uint32_t kOpFMul = 133, kOpDecorate = 71, kNoContraction = 42;
+    if (spirv.size() < 5) return spirv;
+    std::vector<uint32_t> products;
+    size_t annotations = 0;  // where the decorations go
+    for (size_t i = 5; i < spirv.size();) {
+        const uint32_t op = spirv[i] & 0xffff, words = spirv[i] >> 16;
+        if (words == 0 || i + words > spirv.size()) return spirv;  // the validator reports it
+        // The annotation section follows the preamble and debug instructions:
+        // capabilities, extensions, imports, the memory model, entry points,
+        // execution modes, OpSource* and names (SPIR-V 1.0 §2.4).
+        const bool preamble = (op >= 3 && op <= 8) || op == 10 || op == 11 ||
+                              (op >= 14 && op <= 17) || op == 330 || op == 331;
+        if (!preamble && !annotations) annotations = i;
+        if (op == kOpFMul && words >= 3) products.push_back(spirv[i + 2]);
+        i += words;
+    }
+    if (products.empty() || !annotations) return spirv;
+    std::vector<uint32_t> out(spirv.begin(), spirv.begin() + std::ptrdiff_t(annotations));
+    for (uint32_t id : products)
+        out.insert(out.end(), {(3u << 16) | kOpDecorate, id, kNoContraction});
+    out.insert(out.end(), spirv.begin() + std::ptrdiff_t(annotations), spirv.end());
+    return out;
+}
+
+std::vector<uint32_t> optimize(const std::vector<uint32_t>& input, const ShaderSource& sh,
                                spv_target_env env = SPV_ENV_VULKAN_1_0) {
+    const std::vector<uint32_t> spirv = without_contraction(input);
     spvtools::Optimizer opt(env);
     std::string messages;
     opt.SetMessageConsumer(
@@ -696,6 +727,14 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
     for (size_t i = 0; i < stages.size(); ++i) {
         const Stage stage = stages[i].front()->stage;
         plans[i].inputs = stage == Stage::Vertex ? attrib_bindings : previous_outputs;
+        // A compatibility varying read per vertex (_gs_in_X, compat_builtins.hpp)
+        // takes the location of the stage before's _gs_X or _gs_out_X.
+        if (stage != Stage::Vertex)
+            for (const auto& [name, loc] : previous_outputs) {
+                if (name.rfind("_gs_", 0) != 0 || name.rfind("_gs_in_", 0) == 0) continue;
+                const bool per_vertex = name.rfind("_gs_out_", 0) == 0;
+                plans[i].inputs.emplace("_gs_in_" + name.substr(per_vertex ? 8 : 4), loc);
+            }
         std::vector<StageWork> units = prepare_stage(i);
         // GLSL ES 3.00 §4.3.4: "Only those fragment inputs statically used
         // (i.e. read) in the fragment shader must be declared as outputs in

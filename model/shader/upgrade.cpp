@@ -327,6 +327,13 @@ bool shared_blocks_as_std430(std::vector<Token>& toks) {
     return changed;
 }
 
+// `varying` (GLSL 1.10 §4.3.6, kept by the 1.50 compatibility profile) is
+// an output of the stages that feed the rasterizer's interpolation, as Mesa
+// reads it in a geometry shader, and an input of the fragment stage.
+bool varying_is_output(Stage stage) {
+    return stage == Stage::Vertex || stage == Stage::Geometry || stage == Stage::TessEval;
+}
+
 }  // namespace
 
 std::vector<std::string> uniform_blocks(const std::string& preprocessed) {
@@ -590,6 +597,79 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         }
     }
 
+    // The compatibility varyings as gl_PerVertex members (GLSL 1.50 §7.1, the
+    // compatibility profile): a redeclared block loses them (the target's
+    // block has none; each is a variable of its own), and a geometry or
+    // tessellation stage's gl_in[i].gl_X, or a control stage's
+    // gl_out[i].gl_X, becomes the per-vertex array _gs_in_X[i] (_gs_out_X[i]),
+    // whose locations are those of the stage before's _gs_X.
+    if (!original.es) {
+        auto member = [](const std::string& n) -> std::string {
+            for (const char* m : {"FrontColor", "BackColor", "FrontSecondaryColor",
+                                  "BackSecondaryColor", "TexCoord", "FogFragCoord", "ClipVertex"})
+                if (n == std::string("gl_") + m || n == std::string("_gs_") + m) return m;
+            return "";
+        };
+        std::vector<size_t> solid;
+        for (size_t n = 0; n < toks.size(); ++n)
+            if (!toks[n].blank() && toks[n].kind != Token::Kind::Directive) solid.push_back(n);
+        auto erase = [&](size_t from, size_t to) {  // solid positions [from, to]
+            for (size_t r = from; r <= to; ++r) {
+                toks[solid[r]].kind = Token::Kind::Space;
+                toks[solid[r]].text = " ";
+            }
+        };
+        for (size_t q = 0; q + 1 < solid.size(); ++q) {
+            const Token& t = toks[solid[q]];
+            if (t.is("gl_PerVertex") && toks[solid[q + 1]].is("{")) {
+                // gl_ClipVertex becomes the clip distances computed from it,
+                // which the redeclared block must then have.
+                bool clip_distance = false;
+                for (size_t r = q + 2; r < solid.size() && !toks[solid[r]].is("}"); ++r)
+                    clip_distance |= toks[solid[r]].is("gl_ClipDistance");
+                size_t decl = q + 2;
+                for (size_t r = q + 2; r < solid.size() && !toks[solid[r]].is("}"); ++r) {
+                    if (!toks[solid[r]].is(";")) continue;
+                    bool compat_member = false, clip_vertex = false;
+                    for (size_t m = decl; m < r; ++m) {
+                        const std::string k = member(toks[solid[m]].text);
+                        compat_member |= !k.empty();
+                        clip_vertex |= k == "ClipVertex";
+                    }
+                    if (compat_member) erase(decl, r);
+                    if (clip_vertex && !clip_distance) {
+                        toks[solid[decl]].text =
+                            fmt::format("float gl_ClipDistance[{}];", kCompatClipPlanes);
+                        clip_distance = true;
+                    }
+                    decl = r + 1;
+                }
+                continue;
+            }
+            if ((stage != Stage::Geometry && stage != Stage::TessControl &&
+                 stage != Stage::TessEval) ||
+                !(t.is("gl_in") || (t.is("gl_out") && stage == Stage::TessControl)) ||
+                !toks[solid[q + 1]].is("["))
+                continue;
+            int depth = 0;
+            size_t close = SIZE_MAX;
+            for (size_t r = q + 1; r < solid.size(); ++r) {
+                if (toks[solid[r]].is("[") || toks[solid[r]].is("(")) ++depth;
+                if (toks[solid[r]].is("]") || toks[solid[r]].is(")")) --depth;
+                if (depth == 0) {
+                    close = r;
+                    break;
+                }
+            }
+            if (close == SIZE_MAX || close + 2 >= solid.size() || !toks[solid[close + 1]].is("."))
+                continue;
+            const std::string m = member(toks[solid[close + 2]].text);
+            if (m.empty()) continue;
+            toks[solid[q]].text = compat.per_vertex(t.is("gl_out"), m);
+            erase(close + 1, close + 2);
+        }
+    }
+
     // Global in/out declarations: one variable each, with planned locations.
     auto next_solid = [&](size_t i) {
         while (i < toks.size() && (toks[i].blank() || toks[i].kind == Token::Kind::Directive)) ++i;
@@ -696,7 +776,7 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
         bool uniform = false;
         for (const auto& q : quals) {
             if (q == "attribute") role = Role::Input;
-            if (q == "varying") role = stage == Stage::Vertex ? Role::Output : Role::Input;
+            if (q == "varying") role = varying_is_output(stage) ? Role::Output : Role::Input;
             if (q == "in") role = Role::Input;
             if (q == "out") role = Role::Output;
             if (q == "uniform" || q == "const" || q == "buffer" || q == "shared") {
@@ -870,7 +950,7 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             if (q == "attribute") {
                 new_quals.push_back("in");
             } else if (q == "varying") {
-                new_quals.push_back(stage == Stage::Vertex ? "out" : "in");
+                new_quals.push_back(varying_is_output(stage) ? "out" : "in");
             } else if (q == "invariant" && role == Role::Input && stage == Stage::Fragment) {
                 // ES 3 allows invariant only on outputs; on an input it never
                 // changed the values the fragment shader sees.

@@ -26,8 +26,10 @@ and the failures' classes.
 """
 
 import argparse
+import ast
 import concurrent.futures
 import csv
+import gzip
 import json
 import os
 import random
@@ -37,6 +39,7 @@ import signal
 import subprocess
 import sys
 import time
+import xml.etree.ElementTree as ET
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -47,6 +50,9 @@ FAILS = os.path.join(HERE, "piglit-fails.txt")
 SKIPS = os.path.join(HERE, "piglit-skips.txt")
 SEED = 17
 CI_COUNT = 300
+# A test that reads back more often than this (a glReadPixels per pixel, say)
+# is skipped: a snapshot per call would take longer than the test is worth.
+MAX_SNAPSHOTS = 500
 
 # The in-scope folders (issue 17: GL 4.5 core and GL ES 3.2 that draws
 # pixels), and how many tests each generated folder gives the list: every
@@ -106,6 +112,33 @@ SCOPE = {
     "generated_tests/spec/glsl-1.40": None,
 }
 
+# Issue 20: piglit's C tests of OpenGL 1.x (the compatibility profile's fixed
+# function), by their names in the opengl profile; every one is listed (those
+# that read nothing back are skipped). In the list a test is its profile name
+# with / for @: "spec/!opengl 1.0/gl-1.0-texgen".
+PROFILE = os.path.join(PIGLIT, "tests", "opengl.xml.gz")
+PROGRAM_SCOPE = re.compile(r"^spec@!opengl 1\.\d@")
+
+
+def program_tests():
+    """Profile name (with /) -> the command line, for the C tests in scope."""
+    if not os.path.exists(PROFILE):
+        fail(f"{PROFILE}: no opengl profile in this piglit")
+    out = {}
+    for t in ET.parse(gzip.open(PROFILE)).getroot().iter("Test"):
+        name = t.get("name", "")
+        if not PROGRAM_SCOPE.match(name):
+            continue
+        for o in t.iter("option"):
+            if o.get("name") == "command":
+                out[name.replace("@", "/")] = [str(a) for a in ast.literal_eval(o.get("value"))]
+    return out
+
+
+def is_program(test):
+    return not test.endswith(".shader_test")
+
+
 # What a test uses that is out of scope for now (issue 17), from its source.
 OUT_OF_SCOPE = [
     (r"^\[compute shader|\bGL_ARB_compute_shader\b|\bcompute \d", "compute shaders are out of scope"),
@@ -142,6 +175,8 @@ def all_tests(folder):
 
 
 def folder_of(test):
+    if is_program(test):
+        return os.path.dirname(test)  # spec/!opengl 1.0
     for f in sorted(SCOPE, key=len, reverse=True):
         if test.startswith(f + "/"):
             return f
@@ -161,10 +196,13 @@ def select(args):
             if len(tests) > cap:
                 tests = sorted(rng.sample(tests, cap))
         chosen += tests
+    # CI's subset is drawn from the shader tests (the C tests' captures take longer).
     ci = sorted(random.Random(SEED + 1).sample(chosen, min(CI_COUNT, len(chosen))))
+    chosen += sorted(program_tests())
     header = (f"# piglit tests of issues 17's and 20's in-scope folders: every test of the hand-written\n"
               f"# folders and a sample of the generated ones' tests in scope, chosen by\n"
-              f"# tests/conformance/piglit.py select with seed {SEED} from {PIGLIT} (Debian's piglit).\n")
+              f"# tests/conformance/piglit.py select with seed {SEED} from {PIGLIT} (Debian's piglit),\n"
+              f"# then every OpenGL 1.x C test of its opengl profile (spec/!opengl 1.x/...).\n")
     with open(LIST, "w") as f:
         f.write(header + "".join(t + "\n" for t in chosen))
     with open(CI_LIST, "w") as f:
@@ -288,26 +326,32 @@ def mesa_env(display):
     return env
 
 
-def capture(test, cache, display):
-    """The capture's record: llvmpipe's verdict, the glReadPixels calls, the trace."""
+def capture(test, cache, display, command=None):
+    """The capture's record: llvmpipe's verdict, the glReadPixels calls, the trace.
+    `command`: a C test's command line (else the test is a shader_test file)."""
     d = os.path.join(cache, re.sub(r"[^A-Za-z0-9_.-]", "@", test))
     rec_path = os.path.join(d, "capture.json")
     if os.path.exists(rec_path):
         return d, json.load(open(rec_path))
     shutil.rmtree(d, ignore_errors=True)
     os.makedirs(d)
-    source = open(os.path.join(PIGLIT, test), errors="replace").read()
-    runner, api = runner_for(source)
+    if command:
+        runner = command[0]
+        api = "egl" if re.search(r"_gles\d$", runner) else "gl"
+        argv = [os.path.join(PIGLIT, "bin", runner)] + command[1:]
+    else:
+        source = open(os.path.join(PIGLIT, test), errors="replace").read()
+        runner, api = runner_for(source)
+        argv = [os.path.join(PIGLIT, "bin", runner), os.path.join(PIGLIT, test)]
     trace = os.path.join(d, "test.trace")
     # A verdict other than pass is taken only if it repeats (a loaded
-    # machine makes the odd capture fail).
+    # machine makes the odd capture fail); a timeout is not tried again.
     for attempt in range(3):
-        rc, out = run(["apitrace", "trace", "--api", api, "-o", trace,
-                       os.path.join(PIGLIT, "bin", runner), os.path.join(PIGLIT, test), "-auto",
-                       "-fbo"], 120, mesa_env(display))
+        rc, out = run(["apitrace", "trace", "--api", api, "-o", trace] + argv + ["-auto", "-fbo"],
+                      120, mesa_env(display))
         m = re.search(r'PIGLIT: \{"result": "(\w+)"', out)
         verdict = m.group(1) if m else ("timeout" if rc is None else "crash")
-        if verdict == "pass":
+        if verdict in ("pass", "timeout"):
             break
     rec = {"runner": runner, "llvmpipe": verdict, "readpixels": []}
     if verdict != "pass":
@@ -316,6 +360,9 @@ def capture(test, cache, display):
         rc, dump = run(["apitrace", "dump", "--color=never", trace], 120)
         rec["readpixels"] = [int(l.split(" ", 1)[0]) for l in dump.splitlines()
                              if re.match(r"\d+ glReadn?Pixels\w*\(", l)]
+        if len(set(rec["readpixels"])) > MAX_SNAPSHOTS:
+            rec["readpixels_skipped"] = len(set(rec["readpixels"]))
+            rec["readpixels"] = []
         if rec["readpixels"]:
             ref = os.path.join(d, "ref")
             calls = ",".join(map(str, rec["readpixels"]))
@@ -341,20 +388,31 @@ def gpusim_binary():
     return b
 
 
-def one(test, cache, out_root, display, gpusim, fidelity):
+def one(test, cache, out_root, display, gpusim, fidelity, programs):
     r = {"test": test, "folder": folder_of(test), "result": "", "reason": ""}
-    try:
-        source = open(os.path.join(PIGLIT, test), errors="replace").read()
-    except OSError as e:
-        r.update(result="skip", reason=f"not in this piglit: {e.strerror}")
-        return r
-    why = static_skip(source)
-    if why:
-        r.update(result="skip", reason=why)
-        return r
-    d, rec = capture(test, cache, display)
+    command = None
+    if is_program(test):
+        command = programs.get(test)
+        if not command:
+            r.update(result="skip", reason="not in this piglit's opengl profile")
+            return r
+    else:
+        try:
+            source = open(os.path.join(PIGLIT, test), errors="replace").read()
+        except OSError as e:
+            r.update(result="skip", reason=f"not in this piglit: {e.strerror}")
+            return r
+        why = static_skip(source)
+        if why:
+            r.update(result="skip", reason=why)
+            return r
+    d, rec = capture(test, cache, display, command)
     if rec["llvmpipe"] != "pass":
         r.update(result="skip", reason=f"llvmpipe: {rec['llvmpipe']}")
+        return r
+    if rec.get("readpixels_skipped"):
+        r.update(result="skip", reason=f"{rec['readpixels_skipped']} glReadPixels calls: more than "
+                                       f"the {MAX_SNAPSHOTS} snapshots the runner compares")
         return r
     if not rec["readpixels"]:
         r.update(result="skip", reason="no glReadPixels to compare")
@@ -475,13 +533,14 @@ def run_cmd(args):
     cache = os.path.join(cache, f"piglit-{pkg_version('piglit')}-mesa-{pkg_version('libgl1-mesa-dri')}")
     os.makedirs(cache, exist_ok=True)
     expected = read_expectations()
+    programs = program_tests() if any(is_program(t) for t in tests) else {}
     x = Xvfb()
     results = []
     t0 = time.time()
     try:
         with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-            futures = [pool.submit(one, t, cache, args.out, x.display, gpusim, args.fidelity)
-                       for t in tests]
+            futures = [pool.submit(one, t, cache, args.out, x.display, gpusim, args.fidelity,
+                                   programs) for t in tests]
             for n, fut in enumerate(futures, 1):
                 results.append(fut.result())
                 if sys.stderr.isatty() and not args.quiet:

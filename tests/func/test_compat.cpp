@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -424,4 +425,274 @@ TEST(Compat, RedefinedBuiltInsTakeEffectWhereTheyAreVisible) {
     c.quad({{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}});
     EXPECT_TRUE(c.s.stats().gl_errors.empty());
     expect_near(c.s.pixel(4, 4), 0.125f, 0.5f, 1.0f, 0.25f);
+}
+
+// GL 2.1 §2.11.4: texture coordinate generation. GL_OBJECT_LINEAR gives
+// g = p1 x_o + p2 y_o + p3 z_o + p4 w_o; GL_EYE_LINEAR the same with the eye
+// coordinates and the plane (p1' p2' p3' p4') = (p1 p2 p3 p4) M^-1, M the
+// modelview matrix when glTexGen was called. The generated vertex stage
+// feeds a user fragment shader that shows gl_TexCoord[0].
+TEST(Compat, TexgenFollowsTheObjectAndEyePlanes) {
+    auto draw = [](uint32_t mode) {
+        Compat c;
+        c.s.program({{GL_FRAGMENT_SHADER,
+                      "#version 110\nvoid main() { gl_FragColor = gl_TexCoord[0]; }\n"}},
+                    {});
+        c.call("glMatrixMode", {Calls::u(kModelview)});
+        c.f("glTranslatef", {-1, 0, 0});  // M^-1 is a translation by +1
+        c.s.call("glTexGeni",
+                 {Calls::u(0x2000 /* GL_S */), Calls::u(0x2500 /* GL_TEXTURE_GEN_MODE */),
+                  Calls::i(int32_t(mode))});
+        c.fv("glTexGenfv", 0x2000, 0x2501 /* GL_OBJECT_PLANE */, {0.5f, 0, 0, 0.5f});
+        c.fv("glTexGenfv", 0x2000, 0x2502 /* GL_EYE_PLANE */, {0.5f, 0, 0, 0.5f});
+        c.call("glLoadIdentity", {});
+        c.call("glEnable", {Calls::u(0x0C60 /* GL_TEXTURE_GEN_S */)});
+        c.quad({{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}});
+        EXPECT_TRUE(c.s.stats().gl_errors.empty());
+        return std::array<float, 2>{c.s.pixel(1, 4)[0], c.s.pixel(6, 4)[0]};
+    };
+    // Pixel centres 1 and 6 of 8 are at x = -0.625 and 0.625.
+    const auto object = draw(0x2401 /* GL_OBJECT_LINEAR */);
+    EXPECT_NEAR(object[0], 0.5f * -0.625f + 0.5f, 1e-6);
+    EXPECT_NEAR(object[1], 0.5f * 0.625f + 0.5f, 1e-6);
+    // (0.5, 0, 0, 0.5) M^-1 = (0.5, 0, 0, 0.5 * 1 + 0.5).
+    const auto eye = draw(0x2400 /* GL_EYE_LINEAR */);
+    EXPECT_NEAR(eye[0], 0.5f * -0.625f + 1.0f, 1e-6);
+    EXPECT_NEAR(eye[1], 0.5f * 0.625f + 1.0f, 1e-6);
+}
+
+// GL 2.1 §3.8.13, Tables 3.23 and 3.24: GL_COMBINE. GL_INTERPOLATE is
+// Arg0 Arg2 + Arg1 (1 - Arg2), scaled by GL_RGB_SCALE and clamped;
+// GL_DOT3_RGB is 4 ((Arg0r - 0.5)(Arg1r - 0.5) + (Arg0g - 0.5)(Arg1g - 0.5)
+// + (Arg0b - 0.5)(Arg1b - 0.5)) in each of r, g and b; GL_REPLACE takes Arg0.
+TEST(Compat, CombineTextureEnvironmentsFollowTheirFunctions) {
+    auto draw = [](uint32_t rgb_function, float rgb_scale) {
+        Compat c;
+        c.s.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))});
+        c.s.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)});
+        c.s.call("glTexParameteri",
+                 {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER), Calls::i(GL_NEAREST)});
+        const std::vector<uint8_t> texel{255, 128, 0, 128};
+        c.s.call("glTexImage2D",
+                 {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(1), Calls::i(1),
+                  Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(texel)});
+        c.call("glEnable", {Calls::u(GL_TEXTURE_2D)});
+        auto env = [&](uint32_t pname, int32_t v) {
+            c.s.call("glTexEnvi", {Calls::u(0x2300), Calls::u(pname), Calls::i(v)});
+        };
+        env(0x2200 /* GL_TEXTURE_ENV_MODE */, 0x8570 /* GL_COMBINE */);
+        env(0x8571 /* GL_COMBINE_RGB */, int32_t(rgb_function));
+        env(0x8580 /* GL_SOURCE0_RGB */, 0x1702 /* GL_TEXTURE */);
+        env(0x8581 /* GL_SOURCE1_RGB */, 0x8577 /* GL_PRIMARY_COLOR */);
+        env(0x8582 /* GL_SOURCE2_RGB */, 0x8576 /* GL_CONSTANT */);
+        env(0x8592 /* GL_OPERAND2_RGB */, 0x0302 /* GL_SRC_ALPHA */);
+        env(0x8572 /* GL_COMBINE_ALPHA */, 0x1E01 /* GL_REPLACE */);
+        env(0x8588 /* GL_SOURCE0_ALPHA */, 0x8577 /* GL_PRIMARY_COLOR */);
+        c.s.call("glTexEnvf",
+                 {Calls::u(0x2300), Calls::u(0x8573 /* GL_RGB_SCALE */), Calls::f(rgb_scale)});
+        c.fv("glTexEnvfv", 0x2300, 0x2201 /* GL_TEXTURE_ENV_COLOR */, {0, 0, 0, 0.25f});
+        c.call("glBegin", {Calls::u(kQuads)});
+        const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (int v = 0; v < 4; ++v) {
+            c.f("glColor4f", {0.2f, 0.6f, 1, 0.75f});
+            c.f("glTexCoord2f", {0.5f, 0.5f});
+            c.f("glVertex2f", {xy[v][0], xy[v][1]});
+        }
+        c.call("glEnd", {});
+        EXPECT_TRUE(c.s.stats().gl_errors.empty());
+        return c.s.pixel(4, 4);
+    };
+    const float t[3] = {1, 128 / 255.0f, 0}, cf[3] = {0.2f, 0.6f, 1};
+    float want[3];
+    for (int i = 0; i < 3; ++i) want[i] = t[i] * 0.25f + cf[i] * 0.75f;
+    expect_near(draw(0x8575 /* GL_INTERPOLATE */, 1), want[0], want[1], want[2], 0.75f);
+    expect_near(draw(0x8575, 2), std::min(2 * want[0], 1.0f), std::min(2 * want[1], 1.0f),
+                std::min(2 * want[2], 1.0f), 0.75f);
+    float dot = 0;
+    for (int i = 0; i < 3; ++i) dot += (t[i] - 0.5f) * (cf[i] - 0.5f);
+    dot = std::clamp(4 * dot, 0.0f, 1.0f);
+    expect_near(draw(0x86AE /* GL_DOT3_RGB */, 1), dot, dot, dot, 0.75f);
+}
+
+// GL 2.1 §2.14.1: with GL_LIGHT_MODEL_TWO_SIDE a back-facing polygon takes
+// the back colour, lit with the back material and the normal negated;
+// without it, the front colour (here n . L < 0: no diffuse term, black).
+TEST(Compat, TwoSidedLightingLightsBackFacesWithTheBackMaterial) {
+    auto draw = [](bool two_side, bool back_facing) {
+        Compat c;
+        c.call("glEnable", {Calls::u(kLighting)});
+        c.call("glEnable", {Calls::u(kLight0)});
+        c.fv("glLightfv", kLight0, 0x1203 /* GL_POSITION */, {0, 0, 1, 0});
+        c.s.call("glLightModelfv",
+                 {Calls::u(0x0B53 /* GL_LIGHT_MODEL_AMBIENT */), Calls::floats({0, 0, 0, 1})});
+        c.s.call("glLightModeli",
+                 {Calls::u(0x0B52 /* GL_LIGHT_MODEL_TWO_SIDE */), Calls::i(two_side ? 1 : 0)});
+        c.fv("glMaterialfv", 0x0408 /* GL_FRONT_AND_BACK */, 0x1200 /* GL_AMBIENT */, {0, 0, 0, 1});
+        c.fv("glMaterialfv", 0x0404 /* GL_FRONT */, 0x1201 /* GL_DIFFUSE */, {1, 0, 0, 1});
+        c.fv("glMaterialfv", 0x0405 /* GL_BACK */, 0x1201, {0, 0, 1, 0.5f});
+        // The normal faces the light on the polygon's front side.
+        c.f("glNormal3f", {0, 0, back_facing ? -1.0f : 1.0f});
+        c.call("glBegin", {Calls::u(kQuads)});
+        const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (int v = 0; v < 4; ++v) {
+            const int k = back_facing ? 3 - v : v;  // clockwise: back-facing
+            c.f("glVertex2f", {xy[k][0], xy[k][1]});
+        }
+        c.call("glEnd", {});
+        EXPECT_TRUE(c.s.stats().gl_errors.empty());
+        return c.s.pixel(4, 4);
+    };
+    expect_near(draw(true, false), 1, 0, 0, 1);
+    expect_near(draw(true, true), 0, 0, 1, 0.5f);
+    expect_near(draw(false, true), 0, 0, 0, 1);
+}
+
+// GL 2.1 §3.8.8 (GL 4.6 §8.14.1): lambda' = log2(rho) + clamp(bias_texobj +
+// bias_texunit + bias_shader). Two texels over eight pixels magnify
+// (lambda = -2); a total bias of 3 makes it 1, a minification that
+// GL_NEAREST_MIPMAP_NEAREST reads from level 1. The texture object's and
+// the sampler object's GL_TEXTURE_LOD_BIAS and the texture unit's
+// (GL_TEXTURE_FILTER_CONTROL) add.
+TEST(Compat, LodBiasesOfTheTextureTheSamplerAndTheUnitAdd) {
+    auto draw = [](float texture_bias, float unit_bias, float sampler_bias) {
+        Compat c;
+        c.s.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))});
+        c.s.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)});
+        c.s.call("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER),
+                                     Calls::i(GL_NEAREST_MIPMAP_NEAREST)});
+        c.s.call("glTexParameteri",
+                 {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MAG_FILTER), Calls::i(GL_NEAREST)});
+        c.s.call("glTexParameterf",
+                 {Calls::u(GL_TEXTURE_2D), Calls::u(0x8501 /* GL_TEXTURE_LOD_BIAS */),
+                  Calls::f(texture_bias)});
+        const std::vector<uint8_t> red(2 * 2 * 4, 0), green{0, 255, 0, 255};
+        std::vector<uint8_t> level0 = red;
+        for (size_t i = 0; i < level0.size(); i += 4) level0[i] = level0[i + 3] = 255;
+        for (int level = 0; level < 2; ++level)
+            c.s.call("glTexImage2D",
+                     {Calls::u(GL_TEXTURE_2D), Calls::i(level), Calls::u(GL_RGBA),
+                      Calls::i(2 >> level), Calls::i(2 >> level), Calls::i(0), Calls::u(GL_RGBA),
+                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob(level ? green : level0)});
+        if (sampler_bias != 0) {
+            c.s.call("glGenSamplers", {Calls::i(1), Calls::arr(Calls::u(7))});
+            c.s.call("glSamplerParameteri", {Calls::u(7), Calls::u(GL_TEXTURE_MIN_FILTER),
+                                             Calls::i(GL_NEAREST_MIPMAP_NEAREST)});
+            c.s.call("glSamplerParameterf",
+                     {Calls::u(7), Calls::u(0x8501), Calls::f(sampler_bias)});
+            c.s.call("glBindSampler", {Calls::u(0), Calls::u(7)});
+        }
+        c.s.call("glTexEnvf", {Calls::u(0x8500 /* GL_TEXTURE_FILTER_CONTROL */), Calls::u(0x8501),
+                               Calls::f(unit_bias)});
+        c.call("glEnable", {Calls::u(GL_TEXTURE_2D)});
+        c.s.call("glTexEnvi",
+                 {Calls::u(0x2300), Calls::u(0x2200), Calls::i(0x1E01 /* GL_REPLACE */)});
+        c.call("glBegin", {Calls::u(kQuads)});
+        const float xy[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (int v = 0; v < 4; ++v) {
+            c.f("glTexCoord2f", {(xy[v][0] + 1) / 2, (xy[v][1] + 1) / 2});
+            c.f("glVertex2f", {xy[v][0], xy[v][1]});
+        }
+        c.call("glEnd", {});
+        EXPECT_TRUE(c.s.stats().gl_errors.empty());
+        return c.s.pixel(3, 3);
+    };
+    expect_near(draw(0, 0, 0), 1, 0, 0, 1);
+    expect_near(draw(3, 0, 0), 0, 1, 0, 1);
+    expect_near(draw(1.5f, 0, 0), 1, 0, 0, 1);  // lambda -0.5: still magnified
+    expect_near(draw(1.5f, 1.5f, 0), 0, 1, 0, 1);
+    expect_near(draw(0, 0, 3), 0, 1, 0, 1);  // the sampler object's state replaces the texture's
+}
+
+// GLSL 1.10 §7.5 (GLSL 4.60 §7.4): gl_DepthRange is the window depth range
+// glDepthRange sets, with diff = far - near.
+TEST(Compat, DepthRangeIsTheBuiltInUniform) {
+    Compat c;
+    c.s.program("#version 110\nvoid main() { gl_Position = gl_Vertex; }\n",
+                "#version 110\nvoid main() { gl_FragColor = vec4(gl_DepthRange.near, "
+                "gl_DepthRange.far, gl_DepthRange.diff, 1.0); }\n",
+                {});
+    c.s.call("glDepthRange", {Calls::f(0.25f), Calls::f(0.75f)});
+    c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    expect_near(c.s.pixel(4, 4), 0.25f, 0.75f, 0.5f, 1);
+}
+
+// GLSL 1.50 §7.1 (compatibility profile): the colour, texture-coordinate
+// and clip-vertex varyings are gl_PerVertex members that a geometry shader
+// reads per vertex from gl_in[], and a redeclared block may list them. A
+// `varying` of a geometry shader is one of its outputs. Here the vertex
+// shader writes gl_FrontColor, gl_TexCoord[1] and gl_ClipVertex; the
+// geometry shader emits gl_in[i].gl_FrontColor * gl_in[i].gl_TexCoord[1].x
+// and clips by gl_in[i].gl_ClipVertex against x >= 0.25.
+TEST(Compat, GeometryShadersReadTheCompatibilityVaryingsPerVertex) {
+    Compat c;
+    c.s.program(
+        {{GL_VERTEX_SHADER,
+          "#version 150 compatibility\nout gl_PerVertex { vec4 gl_Position; vec4 gl_ClipVertex; "
+          "vec4 gl_TexCoord[2]; vec4 gl_FrontColor; };\n"
+          "void main() { gl_Position = gl_Vertex; gl_ClipVertex = gl_Vertex;\n"
+          "  gl_TexCoord[1] = vec4(0.5); gl_FrontColor = vec4(1.0, 0.5, 0.25, 1.0); }\n"},
+         {0x8DD9 /* GL_GEOMETRY_SHADER */,
+          "#version 150 compatibility\nlayout(triangles) in;\n"
+          "layout(triangle_strip, max_vertices = 3) out;\n"
+          "in gl_PerVertex { vec4 gl_Position; vec4 gl_ClipVertex; vec4 gl_TexCoord[2]; vec4 "
+          "gl_FrontColor; } gl_in[];\nvarying float unused;\nvoid main() {\n"
+          "  for (int i = 0; i < 3; i++) {\n"
+          "    gl_Position = gl_in[i].gl_Position;\n"
+          "    gl_ClipVertex = gl_in[i].gl_ClipVertex;\n"
+          "    gl_FrontColor = gl_in[i].gl_FrontColor * gl_in[i].gl_TexCoord[1].x;\n"
+          "    unused = 0.0;\n"
+          "    EmitVertex();\n  }\n}\n"},
+         {GL_FRAGMENT_SHADER, kColourFs}},
+        {});
+    c.s.call("glClipPlane", {Calls::u(0x3000), Calls::floats({1, 0, 0, -0.25f})});
+    c.call("glEnable", {Calls::u(0x3000 /* GL_CLIP_PLANE0 */)});
+    c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    expect_near(c.s.pixel(6, 4), 0.5f, 0.25f, 0.125f, 0.5f);
+    expect_near(c.s.pixel(4, 4), 0, 0, 0, 0);
+}
+
+// GL 2.1 §6.1.14: glPushAttrib saves the groups its mask names and
+// glPopAttrib restores them, leaving the others as they are; popping an
+// empty stack is GL_STACK_UNDERFLOW. glPushClientAttrib's
+// GL_CLIENT_VERTEX_ARRAY_BIT saves the vertex arrays.
+TEST(Compat, PushAttribSavesTheGroupsItNamesAndPopAttribRestoresThem) {
+    Compat c;
+    c.s.program(
+        "#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = gl_Color; }\n",
+        kColourFs, {});
+    c.pointer("glVertexPointer", kVertexArray, 2, {-1, -1, 1, -1, -1, 1, 1, 1});
+    c.f("glColor4f", {1, 0, 0, 1});
+    c.s.call("glPushAttrib",
+             {Calls::u(0x00000001 /* GL_CURRENT_BIT */ | 0x00004000 /* GL_COLOR_BUFFER_BIT */)});
+    c.f("glColor4f", {0, 1, 0, 1});
+    c.s.call("glColorMask", {Calls::u(0), Calls::u(1), Calls::u(1), Calls::u(1)});
+    c.s.call("glPushAttrib", {Calls::u(0x00002000 /* GL_ENABLE_BIT */)});
+    c.call("glEnable", {Calls::u(0x0BC0 /* GL_ALPHA_TEST */)});
+    c.s.call("glAlphaFunc", {Calls::u(0x0200 /* GL_NEVER */), Calls::f(0)});
+    c.s.call("glPopAttrib", {});  // the alpha test off again; its function stays GL_NEVER
+    c.s.call("glPushClientAttrib", {Calls::u(0x2 /* GL_CLIENT_VERTEX_ARRAY_BIT */)});
+    c.s.call("glDisableClientState", {Calls::u(kVertexArray)});
+    c.s.call("glPopClientAttrib", {});
+    // Inside the first push: green, written through the mask without red.
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    expect_near(c.s.pixel(4, 4), 0, 1, 0, 1);
+    c.s.call("glPopAttrib", {});
+    // Red again, and every channel written.
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    expect_near(c.s.pixel(4, 4), 1, 0, 0, 1);
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    // GL_COLOR_BUFFER_BIT restores the alpha test's function too.
+    c.s.call("glPushAttrib", {Calls::u(0x00004000)});
+    c.s.call("glAlphaFunc", {Calls::u(0x0200), Calls::f(0)});
+    c.s.call("glPopAttrib", {});
+    c.call("glEnable", {Calls::u(0x0BC0)});
+    c.f("glColor4f", {0, 0, 1, 1});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    expect_near(c.s.pixel(4, 4), 0, 0, 1, 1);  // GL_ALWAYS, not GL_NEVER
+    c.s.call("glPopAttrib", {});
+    EXPECT_EQ(c.s.stats().gl_errors.size(), 1u);
 }

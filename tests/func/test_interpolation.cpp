@@ -124,37 +124,53 @@ TEST(Interpolation, InterpolateAtOffsetCentroidAndSample) {
     EXPECT_GT(checked, 500);
 }
 
-// A value all three vertices share interpolates to itself, bit for bit, as
-// llvmpipe's plane equations give it (and as shaders comparing a varying
-// with == expect): interpolation runs from vertex 0 by the others'
-// differences, so the weights' rounding cannot move it.
-TEST(Interpolation, AValueTheVerticesShareComesOutExactly) {
-    test::GlScene s(64, 64);
-    s.float_target();
-    const uint32_t p = s.program(
-        "attribute vec3 pos;\nattribute float c;\nuniform mat4 mvp;\nvarying highp float v;\n"
-        "varying highp float w;\n"
-        "void main() { v = c; w = c * 3.0; gl_Position = mvp * vec4(pos, 1.0); }\n",
-        "precision highp float;\nvarying highp float v;\nvarying highp float w;\n"
-        "void main() { gl_FragColor = vec4(v, w, 0.0, 1.0); }\n",
-        {{"pos", 0}, {"c", 1}});
-    const glm::mat4 proj = glm::perspective(glm::radians(60.0f), 1.0f, 0.5f, 50.0f);
-    s.uniform_matrix(p, "mvp", glm::value_ptr(proj));
-    const std::vector<float> pos = {-2, -1, -1, 2, -1, -1,  2,  -1, -20,
-                                    -2, -1, -1, 2, -1, -20, -2, -1, -20};
-    s.attrib(0, 3, pos);
-    s.attrib(1, 1, std::vector<float>(6, 0.1f));
-    s.draw_arrays(GL_TRIANGLES, 0, 6);
-    int covered = 0;
-    for (uint32_t y = 0; y < 64; ++y)
-        for (uint32_t x = 0; x < 64; ++x) {
-            const auto got = s.pixel(x, y);
-            if (got[3] != 1.0f) continue;
-            EXPECT_EQ(got[0], 0.1f) << x << "," << y;
-            EXPECT_EQ(got[1], 0.1f * 3.0f) << x << "," << y;
-            ++covered;
-        }
-    EXPECT_GT(covered, 500);
+// A value all three vertices share, interpolated as llvmpipe's plane
+// equations do: when the vertices' w are equal (flat geometry, piglit's
+// rectangles, any 2D draw) it comes out bit for bit, as shaders comparing a
+// varying with == expect, since the plane of the value divided by the plane
+// of 1/w is then the value over 1; with differing w the plane of c/w over
+// the plane of 1/w rounds, here by less than a millionth of the value.
+TEST(Interpolation, AValueTheVerticesShareComesOutExactlyWhenTheirWAreEqual) {
+    for (bool perspective : {false, true}) {
+        test::GlScene s(64, 64);
+        s.float_target();
+        const uint32_t p = s.program(
+            "attribute vec3 pos;\nattribute float c;\nuniform mat4 mvp;\nvarying highp float v;\n"
+            "varying highp float w;\n"
+            "void main() { v = c; w = c * 3.0; gl_Position = mvp * vec4(pos, 1.0); }\n",
+            "precision highp float;\nvarying highp float v;\nvarying highp float w;\n"
+            "void main() { gl_FragColor = vec4(v, w, 0.0, 1.0); }\n",
+            {{"pos", 0}, {"c", 1}});
+        const glm::mat4 proj = perspective
+                                   ? glm::perspective(glm::radians(60.0f), 1.0f, 0.5f, 50.0f)
+                                   : glm::scale(glm::mat4(1.0f), glm::vec3(0.4f, 0.4f, 0.04f));
+        s.uniform_matrix(p, "mvp", glm::value_ptr(proj));
+        // A floor receding from the viewer: y = -1, z from -1 to -20 (seen
+        // from above without the perspective, as a rectangle).
+        const std::vector<float> pos = perspective
+                                           ? std::vector<float>{-2, -1, -1, 2, -1, -1,  2,  -1, -20,
+                                                                -2, -1, -1, 2, -1, -20, -2, -1, -20}
+                                           : std::vector<float>{-2, -2, -1, 2, -2, -1, 2,  2, -1,
+                                                                -2, -2, -1, 2, 2,  -1, -2, 2, -1};
+        s.attrib(0, 3, pos);
+        s.attrib(1, 1, std::vector<float>(6, 0.1f));
+        s.draw_arrays(GL_TRIANGLES, 0, 6);
+        int covered = 0;
+        for (uint32_t y = 0; y < 64; ++y)
+            for (uint32_t x = 0; x < 64; ++x) {
+                const auto got = s.pixel(x, y);
+                if (got[3] != 1.0f) continue;
+                if (perspective) {
+                    EXPECT_NEAR(got[0], 0.1f, 1e-7f) << x << "," << y;
+                    EXPECT_NEAR(got[1], 0.1f * 3.0f, 3e-7f) << x << "," << y;
+                } else {
+                    EXPECT_EQ(got[0], 0.1f) << x << "," << y;
+                    EXPECT_EQ(got[1], 0.1f * 3.0f) << x << "," << y;
+                }
+                ++covered;
+            }
+        EXPECT_GT(covered, 500) << perspective;
+    }
 }
 
 // GL 4.6 §13.5, Table 13.2: a flat input takes the provoking vertex's value,

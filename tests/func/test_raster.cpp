@@ -174,7 +174,7 @@ TEST(Raster, SliversAndDegenerateTriangles) {
     EXPECT_GT(expected, 0);
 }
 
-TEST(Raster, QuadsCarryBarycentricsAndDepth) {
+TEST(Raster, QuadsCarryDepthAndPrimitivesTheirAttributePlanes) {
     std::vector<RasterPrim> prims;
     std::vector<Quad> quads;
     Rasterizer r(8);
@@ -182,12 +182,27 @@ TEST(Raster, QuadsCarryBarycentricsAndDepth) {
     WindowVertex a{0, 0, 0.0f, 1, 0}, b{64, 0, 1.0f, 1, 1}, d{0, 64, 0.5f, 1, 2};
     r.triangle({a, b, d}, true, 2, prims, quads);
     ASSERT_FALSE(quads.empty());
+    ASSERT_EQ(prims.size(), 1u);
+    // Counter-clockwise with y up is clockwise in llvmpipe's y-down setup
+    // space: set up from (v1, v0, v2).
+    const PlaneSetup& s = prims[0].setup;
+    EXPECT_EQ(s.id, (std::array<uint32_t, 3>{1, 0, 2}));
+    // An input that is 1 at b and 0 elsewhere is x / 64 at each pixel centre,
+    // one that is 1 at d is y / 64 (the planes are over pixel indices, the
+    // half pixel folded into a0).
+    auto value = [&](uint32_t at_b, uint32_t at_d) {
+        float v[3];
+        for (size_t i = 0; i < 3; ++i)
+            v[i] = s.id[i] == 1 ? float(at_b) : s.id[i] == 2 ? float(at_d) : 0.0f;
+        return make_plane(s, v[0], v[1], v[2]);
+    };
+    const Plane px = value(1, 0), py = value(0, 1);
     for (const Quad& q : quads) {
         for (int p = 0; p < 4; ++p) {
-            const float x = float(q.x + (p & 1)) + 0.5f, y = float(q.y + (p >> 1)) + 0.5f;
-            // Vertex 1 is at (64, 0) and vertex 2 at (0, 64): lambda1 = x / 64, lambda2 = y / 64.
-            EXPECT_NEAR(q.l1[p], x / 64, 1e-6) << x << "," << y;
-            EXPECT_NEAR(q.l2[p], y / 64, 1e-6);
+            const int ix = q.x + (p & 1), iy = q.y + (p >> 1);
+            const float x = float(ix) + 0.5f, y = float(iy) + 0.5f;
+            EXPECT_NEAR(px.at(float(ix), float(iy)), x / 64, 1e-6) << x << "," << y;
+            EXPECT_NEAR(py.at(float(ix), float(iy)), y / 64, 1e-6);
             EXPECT_NEAR(q.z[p], x / 64 + 0.5f * y / 64, 1e-6);
         }
         EXPECT_EQ(q.x % 2, 0);
@@ -195,6 +210,24 @@ TEST(Raster, QuadsCarryBarycentricsAndDepth) {
     }
     EXPECT_NEAR(prims[0].dzdx, 1.0f / 64, 1e-7);
     EXPECT_NEAR(prims[0].dzdy, 0.5f / 64, 1e-7);
+
+    // A window-system framebuffer's setup space runs y down: the same
+    // triangle is counter-clockwise there and keeps its order, and row iy is
+    // setup row H - 1 - iy.
+    prims.clear();
+    quads.clear();
+    r.set_setup_space(H, false);
+    r.triangle({a, b, d}, true, 2, prims, quads);
+    ASSERT_EQ(prims.size(), 1u);
+    EXPECT_EQ(prims[0].setup.id, (std::array<uint32_t, 3>{0, 1, 2}));
+    const Plane fy = make_plane(prims[0].setup, 0, 0, 1);
+    EXPECT_NEAR(fy.at(3, float(H - 1 - 5)), 5.5f / 64, 1e-6);
+    // With the first-vertex convention, a clockwise triangle is set up from (v0, v2, v1).
+    prims.clear();
+    quads.clear();
+    r.set_setup_space(0, true);
+    r.triangle({a, b, d}, true, 0, prims, quads);
+    EXPECT_EQ(prims[0].setup.id, (std::array<uint32_t, 3>{0, 2, 1}));
 }
 
 TEST(Raster, BoundsClipTheTriangle) {

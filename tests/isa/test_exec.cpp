@@ -48,7 +48,8 @@ void check_expr(const std::string& expr, const std::function<glm::vec4(glm::vec4
              "gl_FragColor = vec4(" +
              expr + "); }\n";
     } else {
-        fs = "#version 300 es\nprecision highp float;\nin highp vec4 v;\nin highp vec4 w;\nout "
+        fs = "#version " + std::to_string(version) +
+             " es\nprecision highp float;\nin highp vec4 v;\nin highp vec4 w;\nout "
              "vec4 o;\nvoid main() { o = vec4(" +
              expr + "); }\n";
     }
@@ -541,6 +542,24 @@ TEST(EdgeCases, DenormalsAreFlushedToZeroAsLlvmpipeRunsShaders) {
             return std::array<uint32_t, 2>{std::bit_cast<uint32_t>(0x1p-120f), 0u};
         },
         in);
+}
+
+// GLSL 4.60 §4.7.1 lets a compiler fuse a product and a sum, but the
+// reference (Mesa's llvmpipe) keeps them apart, and the rounding differs:
+// FLT_MAX * FLT_MAX - inf is inf - inf, NaN, where fma(FLT_MAX, FLT_MAX,
+// -inf) is -inf. The optimizer must not fuse what the source did not; an
+// fma() stays fused (GLSL ES 3.20 §8.3).
+TEST(EdgeCases, AProductAndASumAreNotFusedButFmaIs) {
+    const float big = std::numeric_limits<float>::max(),
+                inf = std::numeric_limits<float>::infinity();
+    std::vector<LaneIn> in(16);
+    for (auto& l : in) l = {{big, big, inf, 0}, {0, 0, 0, 0}};
+    check_expr(
+        "v.x * v.y - v.z, fma(v.x, v.y, -v.z), v.x * v.y + v.w, 1.0",
+        [&](auto, auto) {
+            return glm::vec4(std::numeric_limits<float>::quiet_NaN(), -inf, inf, 1.0f);
+        },
+        in, 0, 0, 320);
 }
 
 TEST(EdgeCases, NanAndInfinityThroughMinMaxClamp) {
