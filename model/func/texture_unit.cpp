@@ -116,6 +116,39 @@ int32_t wrap(uint32_t mode, int32_t i, int32_t size) {
     }
 }
 
+constexpr uint32_t kClamp = 0x2900;                // GL_CLAMP (GL 2.1 compatibility)
+constexpr uint32_t kMirrorClamp = 0x8742;          // GL_MIRROR_CLAMP_EXT
+constexpr uint32_t kMirrorClampToEdge = 0x8743;    // GL_MIRROR_CLAMP_TO_EDGE (GL 4.4)
+constexpr uint32_t kMirrorClampToBorder = 0x8912;  // GL_MIRROR_CLAMP_TO_BORDER_EXT
+
+// The modes that clamp the coordinate itself before the texels are chosen
+// (GL 4.6 §8.14.2, Table 8.20 for GL_MIRROR_CLAMP_TO_EDGE; GL 2.1 §3.8.7
+// for GL_CLAMP; EXT_texture_mirror_clamp): u (texel units) as they leave it,
+// and the wrap that then applies to the texel indices. GL_CLAMP keeps u in
+// [0, size], so a linear filter at an edge blends in the border colour
+// (nearest stays inside); the mirrored ones take |u| first. The others
+// leave u and wrap as they are.
+float clamp_coordinate(uint32_t mode, float u, int32_t size, bool linear, uint32_t& index_wrap) {
+    const float n = static_cast<float>(size);
+    switch (mode) {
+        case kClamp:
+            index_wrap = linear ? GL_CLAMP_TO_BORDER : GL_CLAMP_TO_EDGE;
+            return std::clamp(u, 0.0f, n);
+        case kMirrorClamp:
+            index_wrap = linear ? GL_CLAMP_TO_BORDER : GL_CLAMP_TO_EDGE;
+            return std::min(std::fabs(u), n);
+        case kMirrorClampToEdge:
+            index_wrap = GL_CLAMP_TO_EDGE;
+            return std::min(std::fabs(u), n);
+        case kMirrorClampToBorder:
+            index_wrap = GL_CLAMP_TO_BORDER;
+            return std::min(std::fabs(u), n + 1.0f);
+        default:
+            index_wrap = mode;
+            return u;
+    }
+}
+
 // An 8-bit unorm channel's value, v / 255 as decode() computes it.
 const std::array<float, 256> kUnorm8 = [] {
     std::array<float, 256> t{};
@@ -398,10 +431,12 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
                                float s, float t, bool linear, const Lookup& l, FilterMode m) {
     const Level& lv = b.levels[level];
     const auto w = static_cast<int32_t>(lv.w), h = static_cast<int32_t>(lv.h);
-    const uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
-    const uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
-    const float u = s * static_cast<float>(w) + static_cast<float>(l.du),
-                v = t * static_cast<float>(h) + static_cast<float>(l.dv);
+    uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
+    uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
+    const float u = clamp_coordinate(ws, s * static_cast<float>(w) + static_cast<float>(l.du), w,
+                                     linear, ws),
+                v = clamp_coordinate(wt, t * static_cast<float>(h) + static_cast<float>(l.dv), h,
+                                     linear, wt);
     const bool seamless = b.desc.type == gcs::TextureType::Cube && b.desc.seamless;
     auto texel = [&](int32_t x, int32_t y) {
         if (seamless && (x < 0 || y < 0 || x >= w || y >= h)) {

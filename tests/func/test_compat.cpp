@@ -696,3 +696,47 @@ TEST(Compat, PushAttribSavesTheGroupsItNamesAndPopAttribRestoresThem) {
     c.s.call("glPopAttrib", {});
     EXPECT_EQ(c.s.stats().gl_errors.size(), 1u);
 }
+
+// GL 2.1 §3.8.10: "If ... the texture is not complete, ... texture
+// application is disabled for that unit": the fixed-function fragment
+// colour passes through (a shader's lookup would read (0, 0, 0, 1)). One
+// level and the initial GL_NEAREST_MIPMAP_LINEAR make a 2x2 texture
+// incomplete.
+TEST(Compat, AnIncompleteTextureDisablesFixedFunctionTexturing) {
+    auto draw = [](bool complete) {
+        Compat c;
+        c.s.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))});
+        c.s.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)});
+        if (complete)
+            c.s.call("glTexParameteri", {Calls::u(GL_TEXTURE_2D), Calls::u(GL_TEXTURE_MIN_FILTER),
+                                         Calls::i(GL_NEAREST)});
+        const std::vector<uint8_t> red(2 * 2 * 4, 255);
+        c.s.call("glTexImage2D",
+                 {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(2), Calls::i(2),
+                  Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::blob(red)});
+        c.call("glEnable", {Calls::u(GL_TEXTURE_2D)});
+        c.s.call("glTexEnvi",
+                 {Calls::u(0x2300), Calls::u(0x2200), Calls::i(0x1E01 /* GL_REPLACE */)});
+        c.quad({{{0, 1, 0}, {0, 1, 0}, {0, 1, 0}, {0, 1, 0}}});
+        EXPECT_TRUE(c.s.stats().gl_errors.empty());
+        return c.s.pixel(4, 4);
+    };
+    expect_near(draw(true), 1, 1, 1, 1);
+    expect_near(draw(false), 0, 1, 0, 1);
+}
+
+// Mesa's compatibility contexts take glEnable(GL_VERTEX_ARRAY) (and the
+// other client arrays) as glEnableClientState (main/enable.c), which piglit
+// and older programs rely on; glDisable turns the array off again.
+TEST(Compat, EnablingAClientArrayIsEnablingItsClientState) {
+    Compat c;
+    c.s.program(
+        "#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = vec4(1.0); }\n",
+        kColourFs, {});
+    c.s.call("glVertexPointer", {Calls::i(2), Calls::u(GL_FLOAT), Calls::i(0),
+                                 Calls::blob(bytes_of({-1, -1, 1, -1, -1, 1, 1, 1}))});
+    c.call("glEnable", {Calls::u(kVertexArray)});
+    c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
+    EXPECT_TRUE(c.s.stats().gl_errors.empty());
+    expect_near(c.s.pixel(4, 4), 1, 1, 1, 1);
+}

@@ -165,6 +165,34 @@ TEST(Texture, WrapModes) {
     EXPECT_FLOAT_EQ(t.at(1.3f, -0.3f)[0], g(3, 0));
 }
 
+// The modes that clamp the coordinate before the texels are chosen.
+// GL_MIRROR_CLAMP_TO_EDGE (GL 4.6 Table 8.20): |u| clamped to the edge
+// texels. GL_CLAMP (GL 2.1 §3.8.7): s clamped to [0, 1], so a linear filter
+// at the edge blends the edge texel with the border colour half and half,
+// and nearest picks the edge texel. GL_MIRROR_CLAMP_TO_BORDER_EXT: |u|, the
+// border beyond the edge.
+TEST(Texture, ClampingWrapModesClampTheCoordinateFirst) {
+    Tex t;
+    t.make(4, 4, 1, grey);
+    auto g = [](int x, int y) { return float(x * 16 + y) / 255.0f; };
+    t.d.border = {1, 0, 0, 1};
+    t.d.wrap_s = 0x8743;  // GL_MIRROR_CLAMP_TO_EDGE
+    t.d.wrap_t = GL_CLAMP_TO_EDGE;
+    EXPECT_FLOAT_EQ(t.at(-0.3f, 0.1f)[0], g(1, 0));  // |-1.2| = 1.2 -> texel 1
+    EXPECT_FLOAT_EQ(t.at(-1.7f, 0.1f)[0], g(3, 0));  // |-6.8| clamped to the edge
+    t.d.wrap_s = 0x8912;                             // GL_MIRROR_CLAMP_TO_BORDER_EXT
+    EXPECT_FLOAT_EQ(t.at(-0.3f, 0.1f)[0], g(1, 0));
+    EXPECT_EQ(t.at(-1.7f, 0.1f), (RGBA{1, 0, 0, 1}));  // beyond the edge: the border
+    t.d.wrap_s = 0x2900;                               // GL_CLAMP
+    EXPECT_FLOAT_EQ(t.at(1.5f, 0.1f)[0], g(3, 0));     // nearest: the edge texel
+    t.d.min_filter = t.d.mag_filter = GL_LINEAR;
+    t.d.wrap_t = 0x2900;
+    // s = 1: u = 4, between texel 3 and the border; t = 0.5: between rows 1 and 2.
+    const RGBA c = t.at(1.0f, 0.5f);
+    EXPECT_NEAR(c[0], 0.5f * (g(3, 1) + g(3, 2)) / 2 + 0.5f, 1e-5f);
+    EXPECT_NEAR(c[1], 0.5f * (g(3, 1) + g(3, 2)) / 2, 1e-5f);
+}
+
 TEST(Texture, CubeFacesFollowTheMajorAxis) {
     Tex t;
     t.make(
