@@ -345,13 +345,14 @@ def capture(test, cache, display, command=None):
         argv = [os.path.join(PIGLIT, "bin", runner), os.path.join(PIGLIT, test)]
     trace = os.path.join(d, "test.trace")
     # A verdict other than pass is taken only if it repeats (a loaded
-    # machine makes the odd capture fail); a timeout is not tried again.
+    # machine makes the odd capture fail); a C test's timeout is not tried
+    # again (some run for minutes on llvmpipe).
     for attempt in range(3):
         rc, out = run(["apitrace", "trace", "--api", api, "-o", trace] + argv + ["-auto", "-fbo"],
                       120, mesa_env(display))
         m = re.search(r'PIGLIT: \{"result": "(\w+)"', out)
         verdict = m.group(1) if m else ("timeout" if rc is None else "crash")
-        if verdict in ("pass", "timeout"):
+        if verdict == "pass" or (verdict == "timeout" and command):
             break
     rec = {"runner": runner, "llvmpipe": verdict, "readpixels": []}
     if verdict != "pass":
