@@ -389,6 +389,10 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     // writes; ES takes gl_PointSize always.
     r[REG_PROGRAM_POINT_SIZE] = c.desktop ? s.program_point_size : 1;
     r[REG_POINT_SIZE] = f32_bits(s.point_size);
+    // Mesa rasterizes points as sprites (squares centred on the vertex) in
+    // core and ES contexts, and as GL 2.1's legacy points in a compatibility
+    // context without GL_POINT_SPRITE (st_atom_rasterizer.c).
+    r[REG_POINT_LEGACY] = c.compat_profile && !c.compat.point_sprite;
     r[REG_CLIP_DEPTH_ZERO_TO_ONE] = s.clip_zero_to_one;
     r[REG_FRAMEBUFFER_SRGB] = s.framebuffer_srgb;
     r[REG_CLIP_DISTANCE_ENABLE] = s.clip_distances;

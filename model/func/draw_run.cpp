@@ -322,6 +322,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     // Mesa's state tracker flips the window-system framebuffer's y (st_atom_viewport.c).
     raster_.set_setup_space(regs[REG_RASTER_BOTTOM_LEFT] ? 0 : int32_t(any.height),
                             regs[REG_PROVOKING_FIRST] != 0);
+    raster_.set_legacy_points(regs[REG_POINT_LEGACY] != 0);
     early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
     rec_.early_z = early_z_;
     cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;

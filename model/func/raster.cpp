@@ -57,6 +57,32 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
     base.px = v.x;
     base.py = v.y;
     base.psize = std::max(size, 1.0f);
+    if (legacy_points_ && samples_ == 1 && std::isfinite(v.x) && std::isfinite(v.y)) {
+        // GL 2.1 §3.4.1: the width rounded to an integer w; the fragments are
+        // the w x w pixels around (floor(x) + 1/2) for odd w, around
+        // floor(x + 1/2) for even w, as llvmpipe's lp_setup_point counts
+        // them (in its y-down rows for a window-system framebuffer).
+        const int64_t w = std::max<int64_t>(1, std::llround(size));
+        auto first = [&](float c) {
+            const auto f = int64_t(std::floor(double(c) + (w % 2 ? 0.0 : 0.5)));
+            return f - (w % 2 ? (w - 1) / 2 : w / 2);
+        };
+        const int64_t x0 = first(v.x);
+        const double y_setup = flip_height_ ? double(flip_height_) - double(v.y) : double(v.y);
+        int64_t y0 = first(float(y_setup));
+        if (flip_height_) y0 = flip_height_ - (y0 + w);  // back to y-up rows
+        // The square's sides on pixel edges: every centre is strictly inside or outside.
+        const float l = float(x0), r = float(x0 + w), b = float(y0), t = float(y0 + w);
+        auto corner = [&](float x, float y) {
+            WindowVertex c = v;
+            c.x = x;
+            c.y = y;
+            return c;
+        };
+        raster({corner(l, b), corner(r, b), corner(r, t)}, base, prims, quads);
+        raster({corner(l, b), corner(r, t), corner(l, t)}, base, prims, quads);
+        return;
+    }
     raster({at(-h, -h), at(h, -h), at(h, h)}, base, prims, quads);
     raster({at(-h, -h), at(h, h), at(-h, h)}, base, prims, quads);
 }

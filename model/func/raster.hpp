@@ -116,6 +116,8 @@ class Rasterizer {
         provoking_first_ = provoking_first;
     }
     int32_t flip_height() const { return flip_height_; }
+    // GL 2.1 §3.4.1's non-antialiased, non-sprite points (REG_POINT_LEGACY).
+    void set_legacy_points(bool on) { legacy_points_ = on; }
     uint32_t samples() const { return samples_; }
     void triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking,
                   std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
@@ -138,6 +140,7 @@ class Rasterizer {
     bool bottom_left_ = false;
     int32_t flip_height_ = 0;
     bool provoking_first_ = false;
+    bool legacy_points_ = false;
     uint32_t samples_ = 1;
     Rect bounds_;
     RasterStats stats_;

@@ -62,6 +62,10 @@ const std::vector<RegInfo>& table() {
         v.push_back({"POINT_SIZE", 0x3f800000u,
                      "glPointSize (f32): the size of points that do not take the shader's "
                      "gl_PointSize (GL 4.6 §14.4)"});
+        v.push_back({"POINT_LEGACY", 0,
+                     "1: points are GL 2.1 §3.4.1's non-sprite points, the size rounded to an "
+                     "integer and the square on whole pixels (a compatibility context with "
+                     "GL_POINT_SPRITE off)"});
         return v;
     }();
     return t;

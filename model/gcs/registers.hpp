@@ -140,7 +140,11 @@ inline constexpr uint32_t REG_PATCH_DEFAULT_INNER = REG_PATCH_DEFAULT_OUTER + 4;
 // glPointSize (f32): the size of points whose program does not write
 // gl_PointSize or runs with PROGRAM_POINT_SIZE 0 (GL 4.6 §14.4).
 inline constexpr uint32_t REG_POINT_SIZE = REG_PATCH_DEFAULT_INNER + 2;
-inline constexpr uint32_t kNumRegs = REG_POINT_SIZE + 1;
+// Nonzero: points are GL 2.1 §3.4.1's non-antialiased, non-sprite points
+// (a compatibility context with GL_POINT_SPRITE off): the size rounded to an
+// integer, the square on whole pixels.
+inline constexpr uint32_t REG_POINT_LEGACY = REG_POINT_SIZE + 1;
+inline constexpr uint32_t kNumRegs = REG_POINT_LEGACY + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

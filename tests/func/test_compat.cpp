@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 #include "support/gl_scene.hpp"
 
@@ -739,4 +740,26 @@ TEST(Compat, EnablingAClientArrayIsEnablingItsClientState) {
     c.s.draw_arrays(GL_TRIANGLE_STRIP, 0, 4);
     EXPECT_TRUE(c.s.stats().gl_errors.empty());
     expect_near(c.s.pixel(4, 4), 1, 1, 1, 1);
+}
+
+// GL 2.1 §3.4.1: without point sprites a point's width is rounded to an
+// integer w; for even w the w x w fragments are centred on (floor(x_w +
+// 1/2), floor(y_w + 1/2)), for odd w on (floor(x_w) + 1/2, floor(y_w) +
+// 1/2). A point at the centre of pixel (4, 4) of size 4 covers pixels 3 to
+// 6; of size 2.6 (w = 3), pixels 3 to 5.
+TEST(Compat, LegacyPointsRoundTheirSizeAndSitOnWholePixels) {
+    for (const auto& [size, lo, hi] : {std::tuple{4.0f, 3u, 6u}, std::tuple{2.6f, 3u, 5u}}) {
+        Compat c;
+        c.s.program(
+            "#version 110\nvoid main() { gl_Position = gl_Vertex; gl_FrontColor = vec4(1.0); }\n",
+            kColourFs, {});
+        c.s.call("glPointSize", {Calls::f(size)});
+        c.pointer("glVertexPointer", kVertexArray, 2, {0.125f, 0.125f});
+        c.s.draw_arrays(GL_POINTS, 0, 1);
+        for (uint32_t y = 0; y < 8; ++y)
+            for (uint32_t x = 0; x < 8; ++x) {
+                const bool in = x >= lo && x <= hi && y >= lo && y <= hi;
+                EXPECT_EQ(c.s.pixel(x, y)[0], in ? 1.0f : 0.0f) << size << ": " << x << "," << y;
+            }
+    }
 }
