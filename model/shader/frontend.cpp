@@ -447,8 +447,8 @@ std::vector<uint32_t> without_contraction(const std::vector<uint32_t>& spirv) {
         if (words == 0 || i + words > spirv.size()) return spirv;  // the validator reports it
         // The annotation section follows the preamble and debug instructions:
         // capabilities, extensions, imports, the memory model, entry points,
-        // execution modes, OpSource* and names (SPIR-V 1.0 §2.4).
-        const bool preamble = (op >= 3 && op <= 8) || op == 10 || op == 11 ||
+        // execution modes, OpSource* (OpSourceContinued is 2) and names (SPIR-V 1.0 §2.4).
+        const bool preamble = (op >= 2 && op <= 8) || op == 10 || op == 11 ||
                               (op >= 14 && op <= 17) || op == 330 || op == 331;
         if (!preamble && !annotations) annotations = i;
         if (op == kOpFMul && words >= 3) products.push_back(spirv[i + 2]);
