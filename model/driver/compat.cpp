@@ -1172,7 +1172,8 @@ FfKey ff_key(const Context& c, bool vertex, bool fragment, uint32_t mode) {
                                          : 0;
         if (!target || !fragment) continue;
         k.tex_target[u] = target;
-        const uint32_t n = c.tex[u][target == GL_TEXTURE_CUBE_MAP ? 1 : target == 0x0DE0 ? 4 : 0];
+        const int which = Driver::target_index(target);
+        const uint32_t n = which < 0 ? 0 : c.tex[u][size_t(which)];
         const Texture* t = nullptr;
         if (n) {
             auto it = c.share->textures.find(n);
@@ -1225,15 +1226,8 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32
     // shader's lookup would read (0, 0, 0, 1).
     for (uint32_t u = 0; u < shader::kCompatTextureUnits && !has_fs; ++u) {
         const uint32_t target = key.tex_target[u];
-        if (target != GL_TEXTURE_2D && target != GL_TEXTURE_CUBE_MAP && target != 0x0DE0) continue;
-        const int which = target == GL_TEXTURE_CUBE_MAP ? 1 : target == 0x0DE0 ? 4 : 0;
-        const uint32_t n = c.tex[u][size_t(which)];
-        auto it = n ? c.share->textures.find(n) : c.share->textures.end();
-        Texture with = it != c.share->textures.end() ? it->second : default_texture(c, which);
-        if (const uint32_t so = c.sampler_objects[u]; so && c.share->samplers.count(so))
-            with.min_filter = c.share->samplers.at(so).min_filter;
-        if (!texture_desc(with, target == 0x0DE0 ? GL_TEXTURE_2D : target).complete)
-            key.tex_target[u] = 0;
+        if (target_index(target) < 0) continue;  // 3D, rectangle: refused below
+        if (!unit_texture_desc(c, u, target).complete) key.tex_target[u] = 0;
     }
     for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
         if (key.tex_target[u] && key.tex_target[u] != GL_TEXTURE_2D &&

@@ -237,31 +237,9 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
             if (unit >= 0 && uint32_t(unit) < kMaxTextureUnits) {
                 uint32_t n = c.tex[size_t(unit)][size_t(which)];
                 const Texture* t = n ? &c.share->textures[n] : &default_texture(c, which);
-                const uint32_t so = c.sampler_objects[size_t(unit)];
-                if (buffer) {
-                    // Buffer textures have no sampler state (GL 4.6 §8.9).
-                    d = buffer_texture_desc(c, *t);
-                } else if (so && c.share->samplers.count(so)) {
-                    // The sampler object's state, with the texture's images.
-                    Texture with = *t;
-                    const Sampler& sm = c.share->samplers.at(so);
-                    with.min_filter = sm.min_filter;
-                    with.mag_filter = sm.mag_filter;
-                    with.wrap_s = sm.wrap_s;
-                    with.wrap_t = sm.wrap_t;
-                    with.wrap_r = sm.wrap_r;
-                    with.max_anisotropy = sm.max_anisotropy;
-                    with.min_lod = sm.min_lod;
-                    with.max_lod = sm.max_lod;
-                    with.lod_bias = sm.lod_bias;
-                    with.compare_mode = sm.compare_mode;
-                    with.compare_func = sm.compare_func;
-                    with.border = sm.border;
-                    with.srgb_decode = sm.srgb_decode;
-                    d = texture_desc(with, target);
-                } else {
-                    d = texture_desc(*t, target);
-                }
+                // Buffer textures have no sampler state (GL 4.6 §8.9).
+                d = buffer ? buffer_texture_desc(c, *t)
+                           : unit_texture_desc(c, uint32_t(unit), target);
                 // GL 3.0 compatibility §3.8.15: a depth texture sampled
                 // without comparison returns (D, D, D, 1) in the initial
                 // GL_LUMINANCE mode, (D, D, D, D) for GL_INTENSITY, (0, 0, 0,

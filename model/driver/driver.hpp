@@ -245,6 +245,10 @@ class Driver {
     std::optional<Format> copy_format(uint32_t internalformat);
     void gl_copy_tex_image_2d(GlCall& g);
     gcs::TextureDesc texture_desc(const Texture& t, uint32_t target) const;
+    // What texture unit `unit` samples for `target` (not GL_TEXTURE_BUFFER):
+    // the texture bound there (the default one where none is), with a bound
+    // sampler object's sampling state in place of the texture's (GL 4.6 §8.2).
+    gcs::TextureDesc unit_texture_desc(Context& c, uint32_t unit, uint32_t target) const;
 
     // ---- Framebuffers (framebuffers.cpp) ----
     void register_framebuffers();

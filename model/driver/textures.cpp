@@ -790,6 +790,33 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
     emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w), uint32_t(h)});
 }
 
+gcs::TextureDesc Driver::unit_texture_desc(Context& c, uint32_t unit, uint32_t target) const {
+    const int which = target_index(target);
+    if (which < 0) return {};  // no such binding: incomplete, reads (0, 0, 0, 1)
+    const uint32_t n = c.tex[unit][size_t(which)];
+    const Texture& t = n ? c.share->textures[n] : default_texture(c, which);
+    const uint32_t so = c.sampler_objects[unit];
+    auto it = so ? c.share->samplers.find(so) : c.share->samplers.end();
+    if (it == c.share->samplers.end()) return texture_desc(t, target);
+    // The sampler object's state, with the texture's images.
+    Texture with = t;
+    const Sampler& sm = it->second;
+    with.min_filter = sm.min_filter;
+    with.mag_filter = sm.mag_filter;
+    with.wrap_s = sm.wrap_s;
+    with.wrap_t = sm.wrap_t;
+    with.wrap_r = sm.wrap_r;
+    with.max_anisotropy = sm.max_anisotropy;
+    with.min_lod = sm.min_lod;
+    with.max_lod = sm.max_lod;
+    with.lod_bias = sm.lod_bias;
+    with.compare_mode = sm.compare_mode;
+    with.compare_func = sm.compare_func;
+    with.border = sm.border;
+    with.srgb_decode = sm.srgb_decode;
+    return texture_desc(with, target);
+}
+
 gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     gcs::TextureDesc d;
     d.type = target == GL_TEXTURE_CUBE_MAP ? gcs::TextureType::Cube : gcs::TextureType::Tex2D;

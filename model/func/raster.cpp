@@ -182,7 +182,6 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
     if (bx0 >= bx1 || by0 >= by1) return;
 
     RasterPrim prim = base;
-    for (int i = 0; i < 3; ++i) prim.id[size_t(i)] = v[size_t(i)].id;
     prim.setup = setup;
     const double inv_area = 1.0 / static_cast<double>(area);
     // z plane slopes: dz/dx = sum z_i * dlambda_i/dx.

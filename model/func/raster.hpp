@@ -60,8 +60,7 @@ inline Plane make_plane(const PlaneSetup& s, float a0, float a1, float a2) {
 
 // What the fragment stage needs of a primitive.
 struct RasterPrim {
-    std::array<uint32_t, 3> id;  // VertexStore ids, in the triangle's (counter-clockwise) order
-    PlaneSetup setup;
+    PlaneSetup setup;  // the vertices (VertexStore ids) and their planes' geometry
     uint32_t provoking;
     bool front;
     float dzdx = 0, dzdy = 0;   // window z slope, for polygon offset
