@@ -1057,13 +1057,14 @@ void Driver::apply_depth_mode(gcs::TextureDesc& d, uint32_t mode) {
 }
 
 // The depth mode a shadow function's helper takes for a sampler uniform:
-// that of the 2D texture on the sampler's unit.
+// that of the texture its unit binds to the sampler type's target.
 uint32_t Driver::depth_mode_of(const Context& c, const Linked& l, const std::string& sampler) {
     for (const shader::Uniform& un : l.iface.uniforms) {
         if (!un.is_sampler() || un.name != sampler) continue;
         const int32_t unit = l.sampler_units[size_t(un.sampler_slot)];
-        if (unit < 0 || uint32_t(unit) >= kMaxTextureUnits) break;
-        const uint32_t n = c.tex[size_t(unit)][0];
+        const int which = target_index(shader::sampler_target(un.gl_type));
+        if (unit < 0 || uint32_t(unit) >= kMaxTextureUnits || which < 0) break;
+        const uint32_t n = c.tex[size_t(unit)][size_t(which)];
         auto it = c.share->textures.find(n);
         if (n && it != c.share->textures.end() && it->second.depth_mode)
             return it->second.depth_mode;
@@ -1226,16 +1227,9 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32
     // shader's lookup would read (0, 0, 0, 1).
     for (uint32_t u = 0; u < shader::kCompatTextureUnits && !has_fs; ++u) {
         const uint32_t target = key.tex_target[u];
-        if (target_index(target) < 0) continue;  // 3D, rectangle: refused below
+        if (target_index(target) < 0) continue;
         if (!unit_texture_desc(c, u, target).complete) key.tex_target[u] = 0;
     }
-    for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
-        if (key.tex_target[u] && key.tex_target[u] != GL_TEXTURE_2D &&
-            key.tex_target[u] != GL_TEXTURE_CUBE_MAP && key.tex_target[u] != 0x0DE0 /* 1D */) {
-            g.unsupported(fmt::format("fixed-function texturing of target 0x{:x} on unit {}",
-                                      key.tex_target[u], u));
-            return nullptr;
-        }
     Linked* user = p ? p->linked.get() : nullptr;
     const std::string cache_key = fmt::format("{}:{}", user ? user->gpu_id : 0, key.text());
     auto it = ff_programs.find(cache_key);

@@ -216,20 +216,16 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
     }
     for (const auto& un : l.iface.uniforms) {
         if (!un.is_sampler()) continue;
-        const bool cube = un.gl_type == GL_SAMPLER_CUBE,
-                   ms = un.gl_type == GL_SAMPLER_2D_MULTISAMPLE,
-                   buffer = un.gl_type == GL_SAMPLER_BUFFER,
-                   one_d = un.gl_type == 0x8B5D || un.gl_type == 0x8B61;  // sampler1D[Shadow]
-        if (!cube && !ms && !buffer && !one_d && un.gl_type != GL_SAMPLER_2D &&
-            un.gl_type != GL_SAMPLER_2D_SHADOW)
-            g.unsupported(fmt::format("sampler type {} of uniform {}",
-                                      shader::gl_type_name(un.gl_type), un.name));
-        const int which = cube ? 1 : ms ? 2 : buffer ? 3 : one_d ? 4 : 0;
-        const uint32_t target = cube     ? GL_TEXTURE_CUBE_MAP
-                                : ms     ? GL_TEXTURE_2D_MULTISAMPLE
-                                : buffer ? GL_TEXTURE_BUFFER
-                                : one_d  ? 0x0DE0u
-                                         : GL_TEXTURE_2D;
+        const uint32_t target = shader::sampler_target(un.gl_type);
+        const int which = target_index(target);
+        // The texture unit has no integer formats: isampler* and usampler*
+        // would read what it does not store.
+        const char* type_name = shader::gl_type_name(un.gl_type);
+        if (which < 0 || type_name[0] == 'i' || type_name[0] == 'u') {
+            g.unsupported(fmt::format("sampler type {} of uniform {}", type_name, un.name));
+            continue;
+        }
+        const bool buffer = target == GL_TEXTURE_BUFFER;
         for (uint32_t e = 0; e < un.array_size; ++e) {
             uint32_t slot = uint32_t(un.sampler_slot) + e;
             int32_t unit = l.sampler_units[slot];
@@ -256,7 +252,7 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
             }
             // Seamless cube filtering: GL_TEXTURE_CUBE_MAP_SEAMLESS on desktop GL,
             // always in OpenGL ES 3 (ES 3.2 §8.13.1), as Mesa sets it.
-            if (d.type == gcs::TextureType::Cube)
+            if (d.type == gcs::TextureType::Cube || d.type == gcs::TextureType::CubeArray)
                 d.seamless = c.st.cube_seamless || (!c.desktop && c.client_version >= 3);
             if (!slot_valid[slot] || !(slot_desc[slot] == d)) {
                 slot_desc[slot] = d;

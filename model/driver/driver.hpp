@@ -212,6 +212,8 @@ class Driver {
     void gl_delete_samplers(GlCall& g);
     void gl_bind_sampler(GlCall& g);
     void gl_sampler_parameter(GlCall& g);
+    static constexpr uint32_t kTexture1D = 0x0DE0, kTexture1DArray = 0x8C18,
+                              kTextureRectangle = 0x84F5;
     static int target_index(uint32_t target);
     static Texture& default_texture(Context& c, int which);
     Texture* bound_texture(GlCall& g, Context& c, uint32_t target);
@@ -221,7 +223,22 @@ class Driver {
     void gl_tex_image_2d_multisample(GlCall& g);
     void gl_tex_parameter(GlCall& g);
     TexLevel* define_level(GlCall& g, Texture& t, uint32_t level, uint32_t face, uint32_t w,
-                           uint32_t h, Format fmt, const std::string& name);
+                           uint32_t h, Format fmt, const std::string& name, uint32_t d = 1);
+    // Layer `layer` of a layered level as a 2D surface.
+    gcs::SurfaceDesc layer_desc(const TexLevel& lv, uint32_t layer) const;
+    static uint32_t level_layers(uint32_t target, uint32_t d, uint32_t level);
+    std::optional<Format> upload_format(GlCall& g, uint32_t internal, uint32_t format,
+                                        uint32_t type, bool data);
+    bool sub_image_format(GlCall& g, const TexLevel& lv, uint32_t format, uint32_t type);
+    void gl_tex_image_3d(GlCall& g);
+    void gl_framebuffer_texture_layer(GlCall& g);
+    void gl_tex_sub_image_3d(GlCall& g);
+    void gl_tex_storage_3d(GlCall& g);
+    void gl_copy_tex_sub_image_3d(GlCall& g);
+    // Uploads client images: `layers` of w x h from layer z of a layered level.
+    void upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t z,
+                       uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
+                       uint32_t align, const Value& pixels);
     gcs::SurfaceDesc level_desc(const TexLevel& lv) const;
     void gl_tex_image_2d(GlCall& g);
     void gl_tex_image_1d(GlCall& g);

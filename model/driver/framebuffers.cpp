@@ -144,6 +144,43 @@ void Driver::gl_framebuffer_texture_2d(GlCall& g) {
     rts.reset();
 }
 
+// glFramebufferTextureLayer(target, attachment, texture, level, layer) and
+// glFramebufferTexture3D(target, attachment, textarget, texture, level,
+// zoffset) (GL 4.6 §9.2.8): one layer of a 3D or array texture (a cube map
+// array's layer-face); glFramebufferTexture(target, attachment, texture,
+// level) of a texture that is not layered, its level.
+void Driver::gl_framebuffer_texture_layer(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    Framebuffer* fb = target_framebuffer(g, *c, g.u(0));
+    if (!fb) return;
+    Attachment* second;
+    Attachment* a = attachment_point(g, *fb, g.u(1), &second);
+    if (!a) return;
+    const bool three_d = g.entry == "glFramebufferTexture3D";
+    const bool whole = g.entry == "glFramebufferTexture";
+    Attachment att;
+    att.name = g.u(three_d ? 3 : 2);
+    att.level = g.u(three_d ? 4 : 3);
+    att.layer = whole ? 0 : g.u(three_d ? 5 : 4);
+    att.kind = att.name ? Attachment::Tex : Attachment::None;
+    if (att.name) {
+        auto it = c->share->textures.find(att.name);
+        if (it == c->share->textures.end()) return g.gl_error("no such texture");
+        const uint32_t target = it->second.target;
+        const bool layered = target == GL_TEXTURE_3D || target == GL_TEXTURE_2D_ARRAY ||
+                             target == kTexture1DArray || target == GL_TEXTURE_CUBE_MAP_ARRAY;
+        if (whole && (layered || target == GL_TEXTURE_CUBE_MAP))
+            return g.unsupported(
+                "a layered framebuffer attachment (glFramebufferTexture of a cube map, 3D or "
+                "array texture, drawn with gl_Layer)");
+        if (!whole && !layered) return g.gl_error("a layer of a texture that has none");
+    }
+    *a = att;
+    if (second) *second = att;
+    rts.reset();
+}
+
 void Driver::gl_framebuffer_renderbuffer(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -181,9 +218,11 @@ std::optional<gcs::SurfaceDesc> Driver::attachment_surface(Context& c, const Att
     const TexLevel& lv = it->second.levels[a.level][a.face];
     // A compressed format is not colour-renderable: the framebuffer is incomplete.
     if (!lv.defined || gcs::is_compressed(lv.format)) return std::nullopt;
+    // A layer beyond the level's is incomplete (GL 4.6 §9.4.1).
+    if (a.layer >= lv.d) return std::nullopt;
     stats.render_targets[fmt::format("texture {} level {} {}", a.name, a.level, what)] = {
         lv.w, lv.h, lv.format};
-    return level_desc(lv);
+    return layer_desc(lv, a.layer);
 }
 
 // The current draw framebuffer's surfaces, or nullopt when incomplete;
@@ -350,6 +389,9 @@ void Driver::register_framebuffers() {
     h["glBlitFramebuffer"] = &Driver::gl_blit_framebuffer;
     h["glFramebufferTexture2D"] = &Driver::gl_framebuffer_texture_2d;
     h["glFramebufferRenderbuffer"] = &Driver::gl_framebuffer_renderbuffer;
+    h["glFramebufferTextureLayer"] = &Driver::gl_framebuffer_texture_layer;
+    h["glFramebufferTexture3D"] = &Driver::gl_framebuffer_texture_layer;
+    h["glFramebufferTexture"] = &Driver::gl_framebuffer_texture_layer;
 }
 
 }  // namespace gpusim::driver

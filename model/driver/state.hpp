@@ -31,6 +31,9 @@ namespace gpusim::driver {
 using gcs::Format;
 
 constexpr uint32_t kMaxTextureUnits = 32;
+// Binding points per texture unit (Driver::target_index): 2D, cube map, 2D
+// multisample, buffer, 1D, 3D, 2D array, 1D array, rectangle, cube map array.
+constexpr size_t kTextureTargets = 10;
 // GL_MAX_TEXTURE_BUFFER_SIZE, texels: llvmpipe's (Mesa 22.3).
 constexpr uint64_t kMaxTextureBufferTexels = uint64_t(1) << 27;
 constexpr uint32_t kMaxUniformBufferBindings =
@@ -49,6 +52,9 @@ struct Buffer {
 struct TexLevel {
     bool defined = false;
     uint32_t w = 0, h = 0;
+    // A 3D level's depth, or an array level's layers (a cube map array's
+    // layer-faces): 2D images one after the other from `address`.
+    uint32_t d = 1;
     Format format = Format::None;
     uint64_t address = 0;
     uint8_t samples = 1;  // a GL_TEXTURE_2D_MULTISAMPLE texture's one level
@@ -79,6 +85,12 @@ struct Texture {
     // GL_GENERATE_MIPMAP: a change to the base level recomputes the others.
     bool generate_mipmap = false;
     uint64_t buffer_offset = 0, buffer_size = 0;
+    // ARB_texture_rectangle: a rectangle texture's initial sampler state
+    // (GL 4.6 §8.10: GL_CLAMP_TO_EDGE and GL_LINEAR).
+    void set_rectangle_defaults() {
+        wrap_s = wrap_t = wrap_r = 0x812F;  // GL_CLAMP_TO_EDGE
+        min_filter = 0x2601;                // GL_LINEAR
+    }
 };
 
 struct Renderbuffer {
@@ -135,6 +147,7 @@ struct Program {
 struct Attachment {
     enum Kind { None, Tex, Rb } kind = None;
     uint32_t name = 0, level = 0, face = 0;
+    uint32_t layer = 0;  // of a 3D or array texture (glFramebufferTextureLayer)
 };
 
 struct Framebuffer {
@@ -361,7 +374,7 @@ struct AttribSave {
     FixedState st;
     CompatState compat;
     uint32_t active_texture = 0;
-    std::array<std::array<uint32_t, 5>, kMaxTextureUnits> tex{};
+    std::array<std::array<uint32_t, kTextureTargets>, kMaxTextureUnits> tex{};
     std::map<uint32_t, Texture> textures;
 };
 
@@ -390,9 +403,14 @@ struct Context {
     uint32_t read_framebuffer = 0;
     uint32_t program = 0;
     uint32_t active_texture = 0;
-    std::array<std::array<uint32_t, 5>, kMaxTextureUnits>
-        tex{};  // [unit][0: 2D, 1: cube, 2: 2D multisample, 3: buffer, 4: 1D]
-    Texture default_2d, default_cube, default_2d_ms, default_buffer, default_1d;
+    std::array<std::array<uint32_t, kTextureTargets>, kMaxTextureUnits>
+        tex{};  // [unit][Driver::target_index]
+    // Texture object 0 of each target.
+    std::array<Texture, kTextureTargets> default_textures = [] {
+        std::array<Texture, kTextureTargets> d;
+        d[8].set_rectangle_defaults();
+        return d;
+    }();
     uint32_t texture_buffer = 0;  // the GL_TEXTURE_BUFFER buffer binding
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     std::array<VertexAttrib, kCompatAttribs> legacy;  // the bound vertex array's

@@ -158,7 +158,9 @@ void Driver::gl_sampler_parameter(GlCall& g) {
 
 // The binding point of a texture target: 0 GL_TEXTURE_2D, 1
 // GL_TEXTURE_CUBE_MAP, 2 GL_TEXTURE_2D_MULTISAMPLE, 3 GL_TEXTURE_BUFFER, 4
-// GL_TEXTURE_1D; -1 for another.
+// GL_TEXTURE_1D, 5 GL_TEXTURE_3D, 6 GL_TEXTURE_2D_ARRAY, 7
+// GL_TEXTURE_1D_ARRAY, 8 GL_TEXTURE_RECTANGLE, 9 GL_TEXTURE_CUBE_MAP_ARRAY;
+// -1 for another.
 int Driver::target_index(uint32_t target) {
     switch (target) {
         case GL_TEXTURE_2D:
@@ -169,19 +171,32 @@ int Driver::target_index(uint32_t target) {
             return 2;
         case GL_TEXTURE_BUFFER:
             return 3;
-        case 0x0DE0:  // GL_TEXTURE_1D (desktop GL)
+        case kTexture1D:
             return 4;
+        case GL_TEXTURE_3D:
+            return 5;
+        case GL_TEXTURE_2D_ARRAY:
+            return 6;
+        case kTexture1DArray:
+            return 7;
+        case kTextureRectangle:
+            return 8;
+        case GL_TEXTURE_CUBE_MAP_ARRAY:
+            return 9;
         default:
             return -1;
     }
 }
 
+// The layers (a 3D texture's slices) of level `level` of a texture whose
+// base image has `d`: 3D textures halve it per level, arrays keep it.
+uint32_t Driver::level_layers(uint32_t target, uint32_t d, uint32_t level) {
+    if (target == GL_TEXTURE_3D) return std::max(1u, d >> std::min(level, 31u));
+    return d;
+}
+
 Texture& Driver::default_texture(Context& c, int which) {
-    return which == 1   ? c.default_cube
-           : which == 2 ? c.default_2d_ms
-           : which == 3 ? c.default_buffer
-           : which == 4 ? c.default_1d
-                        : c.default_2d;
+    return c.default_textures[size_t(std::clamp(which, 0, int(kTextureTargets) - 1))];
 }
 
 Texture* Driver::bound_texture(GlCall& g, Context& c, uint32_t target) {
@@ -231,6 +246,7 @@ void Driver::gl_bind_texture(GlCall& g) {
     if (n) {
         auto& t = c->share->textures[n];
         if (t.target && t.target != target) return g.gl_error("texture bound to another target");
+        if (!t.target && target == kTextureRectangle) t.set_rectangle_defaults();
         t.target = target;
     }
     c->tex[c->active_texture][size_t(which)] = n;
@@ -366,25 +382,33 @@ void Driver::gl_tex_parameter(GlCall& g) {
 
 // Defines (or keeps) a level's storage; returns it, or nullptr.
 TexLevel* Driver::define_level(GlCall& g, Texture& t, uint32_t level, uint32_t face, uint32_t w,
-                               uint32_t h, Format fmt, const std::string& name) {
+                               uint32_t h, Format fmt, const std::string& name, uint32_t d) {
     if (level >= gcs::kMaxLevels) {
         g.gl_error("level out of range");
         return nullptr;
     }
     TexLevel& lv = t.levels[level][face];
-    if (lv.defined && lv.w == w && lv.h == h && lv.format == fmt) return &lv;
+    if (lv.defined && lv.w == w && lv.h == h && lv.d == d && lv.format == fmt) return &lv;
     if (lv.address) heap.free(lv.address);
     lv = TexLevel{};
-    if (w == 0 || h == 0) return nullptr;
+    if (w == 0 || h == 0 || d == 0) return nullptr;
     lv.defined = true;
     lv.w = w;
     lv.h = h;
+    lv.d = d;
     lv.format = fmt;
     gcs::SurfaceLayout layout(gcs::layout_units(fmt, w), gcs::layout_units(fmt, h),
                               gcs::bytes_per_texel(fmt), opt.tile);
-    lv.address = alloc(layout.size_bytes(), 4096);
+    lv.address = alloc(layout.size_bytes() * d, 4096);
     (void)name;
     return &lv;
+}
+
+gcs::SurfaceDesc Driver::layer_desc(const TexLevel& lv, uint32_t layer) const {
+    gcs::SurfaceDesc s = level_desc(lv);
+    if (layer >= lv.d) return gcs::SurfaceDesc{};
+    s.address += uint64_t(layer) * s.layout().size_bytes();
+    return s;
 }
 
 gcs::SurfaceDesc Driver::level_desc(const TexLevel& lv) const {
@@ -418,6 +442,45 @@ void Driver::gl_tex_image_1d(GlCall& g) {
     sub ? gl_tex_sub_image_2d(g2) : gl_tex_image_2d(g2);
 }
 
+// The storage of a glTexImage upload of (format, type) data (or none) into
+// `internal`; nullopt (the call reported) when the driver has none.
+std::optional<Format> Driver::upload_format(GlCall& g, uint32_t internal, uint32_t format,
+                                            uint32_t type, bool data) {
+    auto fmt = texture_format(format, type);
+    // Without data (a render target's storage), a sized internal format is
+    // the storage whatever the format and type (which only describe data).
+    if (!data)
+        if (auto sized = renderbuffer_format(internal)) fmt = sized;
+    if (!fmt) {
+        g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+        return std::nullopt;
+    }
+    // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
+    if (compressed_format(internal)) {
+        g.unsupported(fmt::format(
+            "{} into compressed internal format 0x{:x} (the driver does not compress on upload; "
+            "traces of it upload with glCompressedTexImage2D)",
+            g.entry, internal));
+        return std::nullopt;
+    }
+    // So does a generic compressed sRGB one: the GL stores it in its base
+    // format where it has no compressor (GL 4.6 §8.5), as the driver does.
+    const bool srgb = internal == 0x8C40 /* GL_SRGB */ || internal == 0x8C41 /* GL_SRGB8 */ ||
+                      internal == 0x8C42 /* GL_SRGB_ALPHA */ ||
+                      internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ ||
+                      internal == 0x8C48 /* GL_COMPRESSED_SRGB */ ||
+                      internal == 0x8C49 /* GL_COMPRESSED_SRGB_ALPHA */;
+    if (srgb && *fmt == Format::RGBA8) return Format::SRGBA8;
+    if (srgb) {
+        g.unsupported(fmt::format(
+            "sRGB internal format 0x{:x} from data of format 0x{:x}, type 0x{:x} (only RGBA or "
+            "BGRA bytes are kept sRGB-encoded)",
+            internal, format, type));
+        return std::nullopt;
+    }
+    return fmt;
+}
+
 void Driver::gl_tex_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -428,44 +491,130 @@ void Driver::gl_tex_image_2d(GlCall& g) {
     int64_t w = g.i(3), h = g.i(4);
     uint32_t format = g.u(6), type = g.u(7);
     if (w < 0 || h < 0) return g.gl_error("negative size");
-    const uint32_t internal = g.u(2);
-    auto fmt = texture_format(format, type);
-    // Without data (a render target's storage), a sized internal format is
-    // the storage whatever the format and type (which only describe data).
-    if (g.v(8).is_null())
-        if (auto sized = renderbuffer_format(internal)) fmt = sized;
-    if (!fmt)
-        return g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
-    // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
-    if (compressed_format(internal))
-        return g.unsupported(fmt::format(
-            "glTexImage2D into compressed internal format 0x{:x} (the driver does not compress "
-            "on upload; traces of it upload with glCompressedTexImage2D)",
-            internal));
-    // So does a generic compressed sRGB one: the GL stores it in its base
-    // format where it has no compressor (GL 4.6 §8.5), as the driver does.
-    const bool srgb = internal == 0x8C40 /* GL_SRGB */ || internal == 0x8C41 /* GL_SRGB8 */ ||
-                      internal == 0x8C42 /* GL_SRGB_ALPHA */ ||
-                      internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ ||
-                      internal == 0x8C48 /* GL_COMPRESSED_SRGB */ ||
-                      internal == 0x8C49 /* GL_COMPRESSED_SRGB_ALPHA */;
-    if (srgb && *fmt == Format::RGBA8)
-        fmt = Format::SRGBA8;
-    else if (srgb)
-        return g.unsupported(fmt::format(
-            "sRGB internal format 0x{:x} from data of format 0x{:x}, type 0x{:x} (only RGBA or "
-            "BGRA bytes are kept sRGB-encoded)",
-            internal, format, type));
-    TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
+    const auto fmt = upload_format(g, g.u(2), format, type, !g.v(8).is_null());
+    if (!fmt) return;
+    // A 1D array's image is its layers, one row each (GL 4.6 §8.5).
+    const bool array = g.u(0) == kTexture1DArray;
+    TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), array ? 1 : uint32_t(h), *fmt, "",
+                                array ? uint32_t(h) : 1);
     if (!lv) return;
     const Value& pixels = g.v(8);
     if (pixels.kind() == Value::Kind::Blob) {
-        upload_texels(g, *lv, 0, 0, uint32_t(w), uint32_t(h), format, type, c->unpack_alignment,
-                      pixels);
+        if (array)
+            upload_layers(g, *lv, 0, 0, 0, uint32_t(w), 1, uint32_t(h), format, type,
+                          c->unpack_alignment, pixels);
+        else
+            upload_texels(g, *lv, 0, 0, uint32_t(w), uint32_t(h), format, type, c->unpack_alignment,
+                          pixels);
     } else if (!pixels.is_null()) {
         g.unsupported("texture data from a pixel unpack buffer");
     }
     if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
+}
+
+// glTexImage3D(target, level, internalformat, width, height, depth,
+// border, format, type, pixels) (GL 4.6 §8.5): 3D textures, 2D arrays and
+// cube map arrays (depth: layer-faces), each image a 2D surface.
+void Driver::gl_tex_image_3d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t target = g.u(0);
+    if (target != GL_TEXTURE_3D && target != GL_TEXTURE_2D_ARRAY &&
+        target != GL_TEXTURE_CUBE_MAP_ARRAY)
+        return g.gl_error(fmt::format("glTexImage3D of target 0x{:x}", target));
+    Texture* t = bound_texture(g, *c, target);
+    if (!t) return;
+    const uint32_t level = g.u(1), format = g.u(7), type = g.u(8);
+    const int64_t w = g.i(3), h = g.i(4), d = g.i(5);
+    if (w < 0 || h < 0 || d < 0) return g.gl_error("negative size");
+    if (target == GL_TEXTURE_CUBE_MAP_ARRAY && (d % 6 != 0 || w != h))
+        return g.gl_error(
+            "a cube map array's depth is not a multiple of 6, or its faces not square");
+    const Value& pixels = g.v(9);
+    const auto fmt = upload_format(g, g.u(2), format, type, !pixels.is_null());
+    if (!fmt) return;
+    TexLevel* lv = define_level(g, *t, level, 0, uint32_t(w), uint32_t(h), *fmt, "", uint32_t(d));
+    if (!lv) return;
+    if (pixels.kind() == Value::Kind::Blob) {
+        upload_layers(g, *lv, 0, 0, 0, uint32_t(w), uint32_t(h), uint32_t(d), format, type,
+                      c->unpack_alignment, pixels);
+    } else if (!pixels.is_null()) {
+        g.unsupported("texture data from a pixel unpack buffer");
+    }
+    if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
+}
+
+// glTexSubImage3D(target, level, xoffset, yoffset, zoffset, width, height,
+// depth, format, type, pixels).
+void Driver::gl_tex_sub_image_3d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    Texture* t = bound_texture(g, *c, g.u(0));
+    if (!t) return;
+    const uint32_t level = g.u(1), format = g.u(8), type = g.u(9);
+    const int64_t x = g.i(2), y = g.i(3), z = g.i(4), w = g.i(5), h = g.i(6), d = g.i(7);
+    if (level >= gcs::kMaxLevels || !t->levels[level][0].defined)
+        return g.gl_error("level not defined");
+    TexLevel& lv = t->levels[level][0];
+    if (x < 0 || y < 0 || z < 0 || w < 0 || h < 0 || d < 0 || x + w > lv.w || y + h > lv.h ||
+        z + d > lv.d)
+        return g.gl_error("region out of bounds");
+    if (!sub_image_format(g, lv, format, type)) return;
+    if (w == 0 || h == 0 || d == 0) return;
+    const Value& pixels = g.v(10);
+    if (pixels.kind() != Value::Kind::Blob)
+        return g.unsupported("texture data from a pixel unpack buffer");
+    upload_layers(g, lv, uint32_t(x), uint32_t(y), uint32_t(z), uint32_t(w), uint32_t(h),
+                  uint32_t(d), format, type, c->unpack_alignment, pixels);
+    if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
+}
+
+// glTexStorage3D(target, levels, internalformat, width, height, depth).
+void Driver::gl_tex_storage_3d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t target = g.u(0);
+    if (target != GL_TEXTURE_3D && target != GL_TEXTURE_2D_ARRAY &&
+        target != GL_TEXTURE_CUBE_MAP_ARRAY)
+        return g.gl_error(fmt::format("glTexStorage3D of target 0x{:x}", target));
+    Texture* t = bound_texture(g, *c, target);
+    if (!t) return;
+    const int64_t levels = g.i(1), w = g.i(3), h = g.i(4), d = g.i(5);
+    auto fmt = compressed_format(g.u(2));
+    if (!fmt) fmt = renderbuffer_format(g.u(2));
+    if (!fmt) return g.unsupported(fmt::format("texture storage format 0x{:x}", g.u(2)));
+    if (levels < 1 || w < 1 || h < 1 || d < 1) return g.gl_error("bad size or level count");
+    const int64_t largest = target == GL_TEXTURE_3D ? std::max({w, h, d}) : std::max(w, h);
+    if (levels > int64_t(std::bit_width(uint64_t(largest)))) return g.gl_error("too many levels");
+    if (levels > int64_t(gcs::kMaxLevels))
+        return g.unsupported(fmt::format("{} texture levels", levels));
+    for (uint32_t l = 0; l < uint32_t(levels); ++l)
+        define_level(g, *t, l, 0, std::max(1u, uint32_t(w) >> l), std::max(1u, uint32_t(h) >> l),
+                     *fmt, "", level_layers(target, uint32_t(d), l));
+    t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
+}
+
+void Driver::upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t z,
+                           uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
+                           uint32_t align, const Value& pixels) {
+    // GL 4.6 §8.4.4.1: image k of the client data follows k whole images
+    // (GL_UNPACK_IMAGE_HEIGHT 0: each of `h` rows).
+    const uint64_t image = client_image_bytes(format, type, w, h, align);
+    if (pixels.bytes().size() < image * layers)
+        g.bad(fmt::format("pixel data of {} bytes, {} needed", pixels.bytes().size(),
+                          image * layers));
+    for (uint32_t k = 0; k < layers; ++k) {
+        gcs::WriteSurfacePkt p;
+        p.dst = layer_desc(lv, z + k);
+        p.x = x;
+        p.y = y;
+        p.w = w;
+        p.h = h;
+        p.client = Client::Texture;
+        p.data = convert_image(format, type, lv.format, w, h, align,
+                               pixels.blob_span().subspan(k * image, image));
+        emit(std::move(p));
+    }
 }
 
 // glTexStorage2D(target, levels, internalformat, width, height):
@@ -481,15 +630,18 @@ void Driver::gl_tex_storage_2d(GlCall& g) {
     if (!fmt) fmt = renderbuffer_format(g.u(2));
     if (!fmt) return g.unsupported(fmt::format("texture storage format 0x{:x}", g.u(2)));
     if (levels < 1 || w < 1 || h < 1) return g.gl_error("bad size or level count");
-    if (levels > int64_t(std::bit_width(uint64_t(std::max(w, h)))))
+    if (levels > int64_t(std::bit_width(uint64_t(target == kTexture1DArray ? w : std::max(w, h)))))
         return g.gl_error("too many levels");
     if (levels > int64_t(gcs::kMaxLevels))
         return g.unsupported(fmt::format("{} texture levels", levels));
     const uint32_t faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+    // A 1D array's height is its layers.
+    const bool array = target == kTexture1DArray;
     for (uint32_t fc = 0; fc < faces; ++fc)
         for (uint32_t l = 0; l < uint32_t(levels); ++l)
             define_level(g, *t, l, fc, std::max(1u, uint32_t(w) >> l),
-                         std::max(1u, uint32_t(h) >> l), *fmt, "");
+                         array ? 1u : std::max(1u, uint32_t(h) >> l), *fmt, "",
+                         array ? uint32_t(h) : 1u);
     // Immutable textures sample only the levels they have.
     t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
 }
@@ -511,9 +663,34 @@ void Driver::upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y
     emit(std::move(p));
 }
 
+// Whether (format, type) data can update a level (reported when not).
+bool Driver::sub_image_format(GlCall& g, const TexLevel& lv, uint32_t format, uint32_t type) {
+    auto fmt = texture_format(format, type);
+    if (!fmt) {
+        g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+        return false;
+    }
+    if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8) &&
+        !(lv.format == Format::SRGBA8 && *fmt == Format::RGBA8)) {
+        g.unsupported(fmt::format("{} of format 0x{:x}/0x{:x} into a level of format {}", g.entry,
+                                  format, type, gcs::format_info(lv.format).name));
+        return false;
+    }
+    return true;
+}
+
 void Driver::gl_tex_sub_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
+    if (g.u(0) == kTexture1DArray) {
+        // Rows y .. y + h - 1 are layers: the 3D call of depth h.
+        Call c3 = g.call;
+        if (c3.args.size() < 9) g.bad("too few arguments");
+        c3.args.insert(c3.args.begin() + 3, Value::uint(0));  // yoffset 0, zoffset y
+        c3.args.insert(c3.args.begin() + 6, Value::uint(1));  // height 1, depth h
+        GlCall g3(*this, c3, "glTexSubImage3D");
+        return gl_tex_sub_image_3d(g3);
+    }
     uint32_t face;
     Texture* t = image_target(g, *c, face);
     if (!t) return;
@@ -525,14 +702,7 @@ void Driver::gl_tex_sub_image_2d(GlCall& g) {
     TexLevel& lv = t->levels[level][face];
     if (x < 0 || y < 0 || w < 0 || h < 0 || x + w > lv.w || y + h > lv.h)
         return g.gl_error("region out of bounds");
-    auto fmt = texture_format(format, type);
-    if (!fmt)
-        return g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
-    if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8) &&
-        !(lv.format == Format::SRGBA8 && *fmt == Format::RGBA8))
-        return g.unsupported(
-            fmt::format("glTexSubImage2D of format 0x{:x}/0x{:x} into a level of format {}", format,
-                        type, gcs::format_info(lv.format).name));
+    if (!sub_image_format(g, lv, format, type)) return;
     if (w == 0 || h == 0) return;
     const Value& pixels = g.v(8);
     if (pixels.kind() != Value::Kind::Blob)
@@ -721,14 +891,18 @@ void Driver::generate_mipmaps(GlCall& g, Texture& tex, uint32_t target, bool aut
     if (gcs::is_compressed(base.format))
         return g.unsupported(fmt::format("glGenerateMipmap of a {} texture (a compressed format)",
                                          gcs::format_info(base.format).name));
-    uint32_t n = std::bit_width(std::max(base.w, base.h));
+    if (target == kTextureRectangle || target == GL_TEXTURE_2D_MULTISAMPLE)
+        return g.gl_error("glGenerateMipmap of a texture without mipmaps");
+    const bool volume = target == GL_TEXTURE_3D;
+    uint32_t n =
+        std::bit_width(volume ? std::max({base.w, base.h, base.d}) : std::max(base.w, base.h));
     for (uint32_t fc = 0; fc < faces; ++fc)
         if (!t->levels[0][fc].defined)
             return automatic ? void() : g.gl_error("cube face not defined");
     for (uint32_t fc = 0; fc < faces; ++fc)
         for (uint32_t l = 1; l < n && l < gcs::kMaxLevels; ++l)
             define_level(g, *t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l),
-                         base.format, "");
+                         base.format, "", level_layers(target, base.d, l));
     gcs::TextureDesc d = texture_desc(*t, target);
     d.levels = static_cast<uint8_t>(std::min<uint32_t>(n, gcs::kMaxLevels));
     emit(gcs::GenerateMipmapPkt{d});
@@ -790,6 +964,29 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
     emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w), uint32_t(h)});
 }
 
+// glCopyTexSubImage3D(target, level, xoffset, yoffset, zoffset, x, y, width,
+// height): the read buffer's rectangle into one layer (GL 4.6 §8.6).
+void Driver::gl_copy_tex_sub_image_3d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    Texture* t = bound_texture(g, *c, g.u(0));
+    if (!t) return;
+    const uint32_t level = g.u(1);
+    auto src = framebuffer_targets(*c, c->read_framebuffer);
+    if (!src || !src->color.valid()) return g.gl_error("no readable colour buffer");
+    if (src->color.samples > 1) return g.gl_error("copy from a multisample read buffer");
+    if (level >= gcs::kMaxLevels || !t->levels[level][0].defined)
+        return g.gl_error("level not defined");
+    const TexLevel& lv = t->levels[level][0];
+    if (gcs::is_compressed(lv.format)) return g.gl_error("copy into a compressed level");
+    const int64_t z = g.i(4), w = g.i(7), h = g.i(8);
+    if (z < 0 || z >= lv.d || w < 0 || h < 0) return g.gl_error("layer or size out of range");
+    emit_render_targets(g, *c);
+    emit(gcs::CopySurfacePkt{src->color, layer_desc(lv, uint32_t(z)), int32_t(g.i(5)),
+                             int32_t(g.i(6)), int32_t(g.i(2)), int32_t(g.i(3)), uint32_t(w),
+                             uint32_t(h)});
+}
+
 gcs::TextureDesc Driver::unit_texture_desc(Context& c, uint32_t unit, uint32_t target) const {
     const int which = target_index(target);
     if (which < 0) return {};  // no such binding: incomplete, reads (0, 0, 0, 1)
@@ -819,8 +1016,14 @@ gcs::TextureDesc Driver::unit_texture_desc(Context& c, uint32_t unit, uint32_t t
 
 gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     gcs::TextureDesc d;
-    d.type = target == GL_TEXTURE_CUBE_MAP ? gcs::TextureType::Cube : gcs::TextureType::Tex2D;
+    d.type = target == GL_TEXTURE_CUBE_MAP         ? gcs::TextureType::Cube
+             : target == GL_TEXTURE_3D             ? gcs::TextureType::Tex3D
+             : target == GL_TEXTURE_2D_ARRAY       ? gcs::TextureType::Tex2DArray
+             : target == kTexture1DArray           ? gcs::TextureType::Tex2DArray
+             : target == GL_TEXTURE_CUBE_MAP_ARRAY ? gcs::TextureType::CubeArray
+                                                   : gcs::TextureType::Tex2D;
     d.faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+    d.unnormalized = target == kTextureRectangle;
     d.tile = opt.tile;
     d.min_filter = t.min_filter;
     d.mag_filter = t.mag_filter;
@@ -859,6 +1062,11 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
         for (float& x : d.border) x = std::clamp(x, 0.0f, 1.0f);
     d.width = base.w;
     d.height = base.h;
+    // A layered texture's depth or layers (a 1D array's layers are its
+    // height to GL, stored as the depth of rows of height 1); a cube map
+    // array is incomplete unless its layer-faces make whole square cubes.
+    if (d.layered()) d.depth = base.d;
+    if (target == GL_TEXTURE_CUBE_MAP_ARRAY && (base.d % 6 != 0 || base.w != base.h)) return d;
     if (target == GL_TEXTURE_2D_MULTISAMPLE) {
         // One level, no sampler state (texelFetch only): always complete.
         d.samples = base.samples;
@@ -873,8 +1081,12 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
         if (d.faces == 6 && lv.w != lv.h) return d;
     }
     uint32_t n = 1;
-    if (is_mipmap_filter(t.min_filter)) {
-        const uint32_t chain = std::bit_width(std::max(base.w, base.h));
+    // A rectangle texture has one level (ARB_texture_rectangle: a mipmap
+    // filter is an error, which leaves the filter as it was).
+    if (is_mipmap_filter(t.min_filter) && target != kTextureRectangle) {
+        const bool volume = target == GL_TEXTURE_3D;
+        const uint32_t chain =
+            std::bit_width(volume ? std::max({base.w, base.h, base.d}) : std::max(base.w, base.h));
         const uint32_t last = std::min<uint32_t>({b + chain - 1, t.max_level, gcs::kMaxLevels - 1});
         if (last < b) return d;
         n = last - b + 1;
@@ -882,7 +1094,9 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
             for (uint32_t fc = 0; fc < d.faces; ++fc) {
                 const TexLevel& lv = t.levels[b + l][fc];
                 if (!lv.defined || lv.w != std::max(1u, base.w >> l) ||
-                    lv.h != std::max(1u, base.h >> l) || lv.format != base.format)
+                    lv.h != std::max(1u, base.h >> l) ||
+                    lv.d != (volume ? std::max(1u, base.d >> l) : base.d) ||
+                    lv.format != base.format)
                     return d;
             }
         }
@@ -894,6 +1108,7 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     // The descriptor's size is level 0's, from which every level's follows.
     d.width = b == 0 ? base.w : base.w << b;
     d.height = b == 0 ? base.h : base.h << b;
+    if (d.type == gcs::TextureType::Tex3D && b != 0) d.depth = base.d << b;
     d.complete = true;
     return d;
 }
@@ -911,6 +1126,10 @@ void Driver::register_textures() {
     h["glTexImage1D"] = &Driver::gl_tex_image_1d;
     h["glTexSubImage1D"] = &Driver::gl_tex_image_1d;
     h["glTexSubImage2D"] = &Driver::gl_tex_sub_image_2d;
+    h["glTexImage3D"] = &Driver::gl_tex_image_3d;
+    h["glTexSubImage3D"] = &Driver::gl_tex_sub_image_3d;
+    h["glTexStorage3D"] = &Driver::gl_tex_storage_3d;
+    h["glCopyTexSubImage3D"] = &Driver::gl_copy_tex_sub_image_3d;
     h["glPixelStorei"] = &Driver::gl_pixel_store;
     h["glGenerateMipmap"] = &Driver::gl_generate_mipmap;
     h["glCopyTexImage2D"] = &Driver::gl_copy_tex_image_2d;

@@ -135,33 +135,61 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
 }
 
 void generate_mipmaps(GpuMemory& mem, const gcs::TextureDesc& d) {
-    for (uint32_t f = 0; f < d.faces; ++f) {
-        for (uint32_t l = 1; l < d.levels; ++l) {
-            const gcs::SurfaceDesc up = d.level_surface(l - 1, f), dn = d.level_surface(l, f);
-            if (!up.valid() || !dn.valid())
-                fail("GENERATE_MIPMAP: level {} of face {} has no storage", l, f);
-            const gcs::SurfaceLayout ul = up.layout(), dl = dn.layout();
-            const uint8_t* src = mem.at(up.address, ul.size_bytes());
+    // Each level's image is filtered from the level above at its texel
+    // centres: bilinearly within an image (a face, or an array's layer), and
+    // for a 3D texture between the two slices about the centre's depth too.
+    const bool volume = d.type == gcs::TextureType::Tex3D;
+    for (uint32_t l = 1; l < d.levels; ++l) {
+        const uint32_t up_images = d.level_images(l - 1);
+        for (uint32_t f = 0; f < d.level_images(l); ++f) {
+            const gcs::SurfaceDesc dn = d.level_surface(l, f);
+            // The source images: the same face or layer, or for a volume the
+            // two slices either side of the destination slice's centre.
+            float w = 0.0f;
+            uint32_t z0 = f, z1 = f;
+            if (volume) {
+                const float z =
+                    (float(f) + 0.5f) * float(up_images) / float(d.level_images(l)) - 0.5f;
+                const float fz = std::floor(z);
+                w = z - fz;
+                z0 = uint32_t(std::clamp<int64_t>(int64_t(fz), 0, up_images - 1));
+                z1 = uint32_t(std::clamp<int64_t>(int64_t(fz) + 1, 0, up_images - 1));
+            }
+            const gcs::SurfaceDesc up0 = d.level_surface(l - 1, z0),
+                                   up1 = d.level_surface(l - 1, z1);
+            if (!up0.valid() || !up1.valid() || !dn.valid())
+                fail("GENERATE_MIPMAP: level {} of image {} has no storage", l, f);
+            const gcs::SurfaceLayout ul = up0.layout(), dl = dn.layout();
+            const uint8_t* src0 = mem.at(up0.address, ul.size_bytes());
+            const uint8_t* src1 = mem.at(up1.address, ul.size_bytes());
             uint8_t* dst = mem.at(dn.address, dl.size_bytes());
             const auto uw = int32_t(ul.width), uh = int32_t(ul.height);
+            auto bilinear = [&](const uint8_t* src, float u, float v) {
+                const auto i0 = int32_t(std::floor(u)), j0 = int32_t(std::floor(v));
+                const float a = u - float(i0), b = v - float(j0);
+                auto tex = [&](int32_t i, int32_t j) {
+                    i = std::clamp(i, 0, uw - 1);
+                    j = std::clamp(j, 0, uh - 1);
+                    return decode(d.format, src + ul.offset(uint32_t(i), uint32_t(j)));
+                };
+                const RGBA t00 = tex(i0, j0), t10 = tex(i0 + 1, j0), t01 = tex(i0, j0 + 1),
+                           t11 = tex(i0 + 1, j0 + 1);
+                RGBA c;
+                for (size_t k = 0; k < 4; ++k)
+                    c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] +
+                           (1 - a) * b * t01[k] + a * b * t11[k];
+                return c;
+            };
             for (uint32_t y = 0; y < dl.height; ++y) {
                 for (uint32_t x = 0; x < dl.width; ++x) {
                     // The centre of the destination texel in source texels.
                     const float u = (float(x) + 0.5f) * float(ul.width) / float(dl.width) - 0.5f;
                     const float v = (float(y) + 0.5f) * float(ul.height) / float(dl.height) - 0.5f;
-                    const auto i0 = int32_t(std::floor(u)), j0 = int32_t(std::floor(v));
-                    const float a = u - float(i0), b = v - float(j0);
-                    auto tex = [&](int32_t i, int32_t j) {
-                        i = std::clamp(i, 0, uw - 1);
-                        j = std::clamp(j, 0, uh - 1);
-                        return decode(d.format, src + ul.offset(uint32_t(i), uint32_t(j)));
-                    };
-                    const RGBA t00 = tex(i0, j0), t10 = tex(i0 + 1, j0), t01 = tex(i0, j0 + 1),
-                               t11 = tex(i0 + 1, j0 + 1);
-                    RGBA c;
-                    for (size_t k = 0; k < 4; ++k)
-                        c[k] = (1 - a) * (1 - b) * t00[k] + a * (1 - b) * t10[k] +
-                               (1 - a) * b * t01[k] + a * b * t11[k];
+                    RGBA c = bilinear(src0, u, v);
+                    if (volume && z1 != z0) {
+                        const RGBA c1 = bilinear(src1, u, v);
+                        for (size_t k = 0; k < 4; ++k) c[k] = (1 - w) * c[k] + w * c1[k];
+                    }
                     if (gcs::format_info(d.format).depth) {
                         write_depth(d.format, c[0], dst + dl.offset(x, y));
                     } else {

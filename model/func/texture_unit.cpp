@@ -62,9 +62,20 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
         lv.h = h * g.y;
         lv.layout = gcs::SurfaceLayout(gcs::layout_units(desc.format, w) * g.x,
                                        gcs::layout_units(desc.format, h) * g.y, b.bpp, desc.tile);
-        for (uint32_t f = 0; f < desc.faces; ++f) {
-            lv.address[f] = desc.address[l][f];
-            lv.face[f] = lv.address[f] ? mem_.at(lv.address[f], lv.layout.size_bytes()) : nullptr;
+        if (desc.layered()) {
+            // The layers one after the other from the level's address.
+            lv.images = desc.level_images(l);
+            lv.layer_bytes = lv.layout.size_bytes();
+            lv.address[0] = desc.address[l][0];
+            lv.face[0] =
+                lv.address[0] ? mem_.at(lv.address[0], lv.layer_bytes * lv.images) : nullptr;
+        } else {
+            lv.images = desc.faces;
+            for (uint32_t f = 0; f < desc.faces; ++f) {
+                lv.address[f] = desc.address[l][f];
+                lv.face[f] =
+                    lv.address[f] ? mem_.at(lv.address[f], lv.layout.size_bytes()) : nullptr;
+            }
         }
         b.levels.push_back(lv);
     }
@@ -73,9 +84,14 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
 void TextureUnit::bound_memory(MemoryRanges& out) const {
     for (const Bound& b : slots_)
         if (b.valid)
-            for (const Level& lv : b.levels)
+            for (const Level& lv : b.levels) {
+                if (lv.layer_bytes) {
+                    if (lv.address[0]) out.add(lv.address[0], lv.layer_bytes * lv.images);
+                    continue;
+                }
                 for (uint32_t f = 0; f < b.desc.faces; ++f)
                     if (lv.address[f]) out.add(lv.address[f], lv.layout.size_bytes());
+            }
 }
 
 namespace {
@@ -296,19 +312,20 @@ RGBA TextureUnit::fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t 
     ++counters_.texels[static_cast<size_t>(m)];
     if (trace_) ++trace_->mode_texels[static_cast<size_t>(m)];
     if (x < 0 || y < 0) return b.desc.border;
-    if (!lv.face[face]) return {0, 0, 0, 1};
+    uint64_t base = 0;
+    const uint8_t* image = lv.image(face, base);
+    if (!image) return {0, 0, 0, 1};
     RGBA c;
     if (b.compressed) {
         // The texel's block is what the caches fetch; it is decoded whole.
         const auto ux = uint32_t(x), uy = uint32_t(y);
         const uint64_t off = lv.layout.offset(ux >> 2, uy >> 2);
-        if (trace_) trace_->texel(lv.address[face] + off);
-        c = decoded_block(b.desc.format, lv.address[face] + off,
-                          lv.face[face] + off)[(uy & 3) * 4 + (ux & 3)];
+        if (trace_) trace_->texel(base + off);
+        c = decoded_block(b.desc.format, base + off, image + off)[(uy & 3) * 4 + (ux & 3)];
     } else {
         const uint64_t off = lv.layout.offset(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
-        if (trace_) trace_->texel(lv.address[face] + off);
-        c = decode(b.desc.format, lv.face[face] + off);
+        if (trace_) trace_->texel(base + off);
+        c = decode(b.desc.format, image + off);
     }
     // sRGB texels are converted to linear before filtering (GL 4.6 §8.24).
     if (b.srgb)
@@ -429,20 +446,54 @@ RGBA TextureUnit::ewa(const Bound& b, uint32_t slot, uint32_t level, uint32_t fa
 
 RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face,
                                float s, float t, bool linear, const Lookup& l, FilterMode m) {
+    if (b.desc.type != gcs::TextureType::Tex3D)
+        return filter_image(b, slot, level, face, s, t, linear, l, m);
+    // A 3D level (GL 4.6 §8.14.2): the slice k = floor(w), or for a linear
+    // filter the two slices about w - 1/2, blended by its fraction. A slice
+    // outside the level (GL_CLAMP_TO_BORDER) is the border colour.
+    const Level& lv = b.levels[level];
+    const auto d = static_cast<int32_t>(lv.images);
+    uint32_t wr = b.desc.wrap_r;
+    const float w =
+        clamp_coordinate(wr, l.r * static_cast<float>(d) + static_cast<float>(l.dw), d, linear, wr);
+    auto slice = [&](int32_t k) {
+        const int32_t z = wrap(wr, k, d);
+        if (z >= 0) return filter_image(b, slot, level, uint32_t(z), s, t, linear, l, m);
+        const uint32_t n = linear ? 4 : 1;
+        counters_.texels[size_t(m)] += n;
+        if (trace_) trace_->mode_texels[size_t(m)] += n;
+        return b.desc.border;
+    };
+    if (!linear) return slice(ifloor(w));
+    const float ww = w - 0.5f;
+    const int32_t k0 = ifloor(ww);
+    const float c = ww - static_cast<float>(k0);
+    RGBA a = slice(k0);
+    const RGBA a1 = slice(k0 + 1);
+    for (size_t k = 0; k < 4; ++k) a[k] = (1 - c) * a[k] + c * a1[k];
+    return a;
+}
+
+RGBA TextureUnit::filter_image(const Bound& b, uint32_t slot, uint32_t level, uint32_t face,
+                               float s, float t, bool linear, const Lookup& l, FilterMode m) {
     const Level& lv = b.levels[level];
     const auto w = static_cast<int32_t>(lv.w), h = static_cast<int32_t>(lv.h);
-    uint32_t ws = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
-    uint32_t wt = b.desc.type == gcs::TextureType::Cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
-    const float u = clamp_coordinate(ws, s * static_cast<float>(w) + static_cast<float>(l.du), w,
-                                     linear, ws),
-                v = clamp_coordinate(wt, t * static_cast<float>(h) + static_cast<float>(l.dv), h,
-                                     linear, wt);
-    const bool seamless = b.desc.type == gcs::TextureType::Cube && b.desc.seamless;
+    const bool cube =
+        b.desc.type == gcs::TextureType::Cube || b.desc.type == gcs::TextureType::CubeArray;
+    uint32_t ws = cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_s;
+    uint32_t wt = cube ? GL_CLAMP_TO_EDGE : b.desc.wrap_t;
+    // A rectangle texture's coordinates are in texels already.
+    const float sw = b.desc.unnormalized ? 1.0f : static_cast<float>(w),
+                th = b.desc.unnormalized ? 1.0f : static_cast<float>(h);
+    const float u = clamp_coordinate(ws, s * sw + static_cast<float>(l.du), w, linear, ws),
+                v = clamp_coordinate(wt, t * th + static_cast<float>(l.dv), h, linear, wt);
+    const bool seamless = cube && b.desc.seamless;
     auto texel = [&](int32_t x, int32_t y) {
         if (seamless && (x < 0 || y < 0 || x >= w || y >= h)) {
-            uint32_t f = face;
+            // The same cube's adjacent face (a cube map array's cube is face / 6).
+            uint32_t f = face % 6;
             seamless_texel(f, x, y, w);
-            return this->texel(b, slot, level, f, x, y, l, m);
+            return this->texel(b, slot, level, face - face % 6 + f, x, y, l, m);
         }
         return this->texel(b, slot, level, face, wrap(ws, x, w), wrap(wt, y, h), l, m);
     };
@@ -458,7 +509,9 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
         return out;
     };
     const bool across = seamless && (i0 < 0 || j0 < 0 || i0 + 1 >= w || j0 + 1 >= h);
-    if (b.unorm8 && lv.face[face] && !across) {
+    uint64_t base = 0;
+    const uint8_t* image = lv.image(face, base);
+    if (b.unorm8 && image && !across) {
         // The common case at speed: four 8-bit texels inside the level (no
         // border), decoded here. The same texels in the same order reach the
         // counters and the warp trace as through fetch, and the same values
@@ -473,12 +526,12 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
             counters_.texels[size_t(m)] += 4;
             if (trace_) {
                 trace_->mode_texels[size_t(m)] += 4;
-                for (uint64_t off : o) trace_->texel(lv.address[face] + off);
+                for (uint64_t off : o) trace_->texel(base + off);
             }
             const auto& lut = kUnorm8;
             RGBA t[4];
             for (size_t k = 0; k < 4; ++k) {
-                const uint8_t* p = lv.face[face] + o[k];
+                const uint8_t* p = image + o[k];
                 t[k] = {lut[p[0]], lut[p[1]], lut[p[2]], b.opaque ? 1.0f : lut[p[3]]};
             }
             return blend(t[0], t[1], t[2], t[3]);
@@ -494,17 +547,30 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     const Bound& b = slots_[slot];
     const gcs::TextureDesc& d = b.desc;
     float s = l.s, t = l.t;
-    uint32_t face = 0;
-    if (d.type == gcs::TextureType::Cube) {
+    uint32_t face = 0;  // the image: a cube map's face, an array's layer (-face)
+    const bool cube = d.type == gcs::TextureType::Cube || d.type == gcs::TextureType::CubeArray;
+    if (cube) {
         float sc, tc, ma;
         face = cube_face(l.s, l.t, l.r, sc, tc, ma);
         const float inv = ma != 0.0f ? 1.0f / ma : 0.0f;
         s = 0.5f * (sc * inv + 1.0f);
         t = 0.5f * (tc * inv + 1.0f);
     }
+    // GL 4.6 §8.14.2: an array's layer is max(0, min(d - 1, floor(r + 1/2))).
+    if (d.type == gcs::TextureType::Tex2DArray || d.type == gcs::TextureType::CubeArray) {
+        const int32_t layers =
+            int32_t(d.type == gcs::TextureType::CubeArray ? d.depth / 6 : d.depth);
+        const float r = std::floor(l.layer + 0.5f);
+        const int32_t layer = r >= float(layers - 1) ? layers - 1
+                              : r > 0.0f             ? static_cast<int32_t>(r)
+                                                     : 0;
+        face = d.type == gcs::TextureType::CubeArray ? uint32_t(6 * layer) + face : uint32_t(layer);
+    }
     const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
-    const float bw = static_cast<float>(b.levels[base].w),
-                bh = static_cast<float>(b.levels[base].h);
+    const float bw = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].w),
+                bh = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].h),
+                bd = d.type == gcs::TextureType::Tex3D ? static_cast<float>(b.levels[base].images)
+                                                       : 0.0f;
     // Scale factor and LOD (§8.14.1).
     float lambda;
     float px = 0, py = 0;
@@ -512,8 +578,9 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
         lambda = l.lod;
     } else if (l.have_derivatives) {
         const float dudx = l.dsdx * bw, dvdx = l.dtdx * bh, dudy = l.dsdy * bw, dvdy = l.dtdy * bh;
-        px = std::sqrt(dudx * dudx + dvdx * dvdx);
-        py = std::sqrt(dudy * dudy + dvdy * dvdy);
+        const float dwdx = l.drdx * bd, dwdy = l.drdy * bd;  // 0 unless 3D
+        px = std::sqrt(dudx * dudx + dvdx * dvdx + dwdx * dwdx);
+        py = std::sqrt(dudy * dudy + dvdy * dvdy + dwdy * dwdy);
         const float rho = std::max(px, py);
         lambda = std::log2(rho) + l.lod;
     } else {
@@ -521,7 +588,7 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     }
     const bool anisotropic = d.max_anisotropy > 1.0f && l.have_derivatives && !l.explicit_lod &&
                              mip_filter(d.min_filter);
-    if (anisotropic && aniso_ == AnisoFilter::Ewa && d.type != gcs::TextureType::Cube) {
+    if (anisotropic && aniso_ == AnisoFilter::Ewa && !cube && d.type != gcs::TextureType::Tex3D) {
         // EXT_texture_filter_anisotropic: the level follows the footprint's
         // minor axis, lengthened where the ratio of the axes exceeds the
         // maximum anisotropy; the ellipse is then filtered within that one
@@ -620,7 +687,7 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
     ++counters_.requests;
     const isa::TexOperands& op = *r.op;
     const uint32_t slot = op.slot;
-    const bool cube = op.dim == isa::TexOperands::Cube;
+    const bool cube = op.dim == isa::TexOperands::Cube || op.dim == isa::TexOperands::CubeArray;
     if (trace_ && slot < slots_.size() && slots_[slot].valid)
         trace_->format = static_cast<uint8_t>(slots_[slot].desc.format);
     uint32_t e = 0;
@@ -647,6 +714,11 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                 // (GL 4.6 §11.1.3.2).
                 auto x = std::bit_cast<int32_t>(r.coord[0][l]) + op.offset[0],
                      y = std::bit_cast<int32_t>(r.coord[1][l]) + op.offset[1];
+                // A 3D texture's slice (offset too) or an array's layer.
+                int32_t z = 0;
+                if (op.dim == isa::TexOperands::D3 || op.dim == isa::TexOperands::D2Array)
+                    z = std::bit_cast<int32_t>(r.coord[2][l]) +
+                        (op.dim == isa::TexOperands::D3 ? op.offset[2] : 0);
                 auto lvl = std::bit_cast<int32_t>(lodbias[l]);
                 if (b.desc.samples > 1) {
                     // texelFetch(sampler2DMS, p, s): sample s of pixel p, at its slot
@@ -660,12 +732,16 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
                     y = ok ? at[1] : -1;
                     lvl = 0;
                 }
-                if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 &&
+                const bool z_ok =
+                    !b.desc.layered() || (lvl >= 0 && uint32_t(lvl) < b.levels.size() && z >= 0 &&
+                                          uint32_t(z) < b.levels[size_t(lvl)].images);
+                if (lvl >= 0 && uint32_t(lvl) < b.levels.size() && x >= 0 && y >= 0 && z_ok &&
                     uint32_t(x) < b.levels[size_t(lvl)].w &&
                     uint32_t(y) < b.levels[size_t(lvl)].h) {
                     ++counters_.lookups[size_t(FilterMode::Nearest)];
                     count_probe(FilterMode::Nearest);
-                    c = fetch(b, slot, uint32_t(lvl), 0, x, y, FilterMode::Nearest);
+                    c = fetch(b, slot, uint32_t(lvl), b.desc.layered() ? uint32_t(z) : 0, x, y,
+                              FilterMode::Nearest);
                 }
                 c = swizzled(b.desc, c);
             }
@@ -676,15 +752,20 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
 
     // Per-lane coordinates after the projective divide.
     alignas(64) float S[isa::kMaxWarpWidth], T[isa::kMaxWarpWidth], R[isa::kMaxWarpWidth],
-        D[isa::kMaxWarpWidth];
+        D[isa::kMaxWarpWidth], A[isa::kMaxWarpWidth];
+    // (s, t), a cube's or a 3D texture's r, and an array's layer: the
+    // third coordinate of a 2D array, the fourth of a cube map array.
+    const bool array = op.dim == isa::TexOperands::D2Array;
+    const bool has_r = cube || op.dim == isa::TexOperands::D3;
     for (uint32_t l = 0; l < r.width; ++l) {
         float q = op.proj ? r.coord[r.num_coords - 1][l] : 1.0f;
         float inv = op.proj ? 1.0f / q : 1.0f;
         S[l] = r.coord[0][l] * inv;
         T[l] = r.coord[1][l] * inv;
-        R[l] = (cube || op.dim != isa::TexOperands::D2) && r.num_coords > 2
-                   ? r.coord[2][l] * (cube ? 1.0f : inv)
-                   : 0.0f;
+        R[l] = has_r && r.num_coords > 2 ? r.coord[2][l] * (cube ? 1.0f : inv) : 0.0f;
+        A[l] = array && r.num_coords > 2                                   ? r.coord[2][l]
+               : op.dim == isa::TexOperands::CubeArray && r.num_coords > 3 ? r.coord[3][l]
+                                                                           : 0.0f;
         D[l] = dref ? dref[l] * inv : 0.0f;
     }
     for (uint32_t l = 0; l < r.width; ++l) {
@@ -694,7 +775,9 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
         lk.t = T[l];
         lk.du = op.offset[0];
         lk.dv = op.offset[1];
+        lk.dw = op.offset[2];
         lk.r = R[l];
+        lk.layer = A[l];
         lk.dref = D[l];
         if (op.lod == isa::TexOperands::Explicit) {
             lk.lod = lodbias[l];
@@ -706,6 +789,10 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             const uint32_t dims = cube || op.dim == isa::TexOperands::D3 ? 3 : 2;
             lk.dsdy = grad[dims][l];
             lk.dtdy = grad[dims + 1][l];
+            if (op.dim == isa::TexOperands::D3) {
+                lk.drdx = grad[2][l];
+                lk.drdy = grad[5][l];
+            }
             lk.have_derivatives = true;
         } else if (r.quads) {
             // One LOD per quad, from the differences across its top row and
@@ -724,10 +811,21 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             lk.dtdx = t1 - t0;
             lk.dsdy = s2 - s0;
             lk.dtdy = t2 - t0;
+            if (op.dim == isa::TexOperands::D3) {
+                lk.drdx = R[q0 + 1] - R[q0];
+                lk.drdy = R[q0 + 2] - R[q0];
+            }
             lk.have_derivatives = true;
             if (op.lod == isa::TexOperands::Bias) lk.lod = lodbias[l];
         } else if (op.lod == isa::TexOperands::Bias) {
             lk.lod = 0.0f;  // no derivatives outside fragment shading; bias is ignored
+        }
+        if (op.query == isa::TexOperands::LodQuery) {
+            const std::array<float, 2> q = query_lod(slot, lk);
+            out[0][l] = q[0];
+            out[1][l] = q[1];
+            out[2][l] = out[3][l] = 0.0f;
+            continue;
         }
         RGBA c = lookup(slot, lk);
         if (slot < slots_.size() && slots_[slot].valid) c = swizzled(slots_[slot].desc, c);
@@ -735,8 +833,58 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
     }
 }
 
-void TextureUnit::size(uint32_t slot, int32_t lod, uint32_t out[2]) {
-    out[0] = out[1] = 0;
+// ARB_texture_query_lod: y is the computed level of detail relative to the
+// base level (lambda of GL 4.6 §8.14.1, biased, before its clamp); x the
+// level a lookup would access: 0 without mipmaps, the nearest level
+// ("ceil(lambda + 0.5) - 1") for *_MIPMAP_NEAREST, and lambda clamped to
+// [0, q - base] for *_MIPMAP_LINEAR, where the fraction is the blend.
+std::array<float, 2> TextureUnit::query_lod(uint32_t slot, const Lookup& l) const {
+    if (slot >= slots_.size() || !slots_[slot].valid) return {0.0f, 0.0f};
+    const Bound& b = slots_[slot];
+    const gcs::TextureDesc& d = b.desc;
+    const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
+    float lambda = 0.0f;
+    if (l.have_derivatives) {
+        const float bw = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].w),
+                    bh = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].h),
+                    bd = d.type == gcs::TextureType::Tex3D
+                             ? static_cast<float>(b.levels[base].images)
+                             : 0.0f;
+        const float dudx = l.dsdx * bw, dvdx = l.dtdx * bh, dwdx = l.drdx * bd;
+        const float dudy = l.dsdy * bw, dvdy = l.dtdy * bh, dwdy = l.drdy * bd;
+        const float px = std::sqrt(dudx * dudx + dvdx * dvdx + dwdx * dwdx),
+                    py = std::sqrt(dudy * dudy + dvdy * dvdy + dwdy * dwdy);
+        lambda = std::log2(std::max(px, py));
+    }
+    lambda += l.lod + d.lod_bias;
+    const float clamped = std::clamp(lambda, d.min_lod, d.max_lod);
+    const uint32_t q =
+        std::min<uint32_t>(static_cast<uint32_t>(b.levels.size() - 1), std::max(base, d.max_level));
+    const float last = static_cast<float>(q - base);
+    float level = 0.0f;
+    if (mip_filter(d.min_filter)) {
+        if (linear_between_levels(d.min_filter))
+            level = std::clamp(clamped, 0.0f, last);
+        else
+            level =
+                std::clamp(clamped > 0.5f ? std::ceil(clamped + 0.5f) - 1.0f : 0.0f, 0.0f, last);
+    }
+    return {level, lambda};
+}
+
+// The levels from the base to q = min(the last present, max(base, MAX_LEVEL))
+// (GL 4.6 §8.14.3), as Mesa's sampler views count them.
+uint32_t TextureUnit::levels(uint32_t slot) {
+    if (slot >= slots_.size() || !slots_[slot].valid) return 0;
+    const Bound& b = slots_[slot];
+    const auto present = static_cast<uint32_t>(b.levels.size());
+    const uint32_t base = std::min(b.desc.base_level, present - 1);
+    const uint32_t q = std::min(present - 1, std::max(base, b.desc.max_level));
+    return q - base + 1;
+}
+
+void TextureUnit::size(uint32_t slot, int32_t lod, uint32_t out[3]) {
+    out[0] = out[1] = out[2] = 0;
     if (slot >= slots_.size() || !slots_[slot].valid || lod < 0) return;
     const Bound& b = slots_[slot];
     const uint32_t lvl = b.desc.base_level + static_cast<uint32_t>(lod);
@@ -744,6 +892,10 @@ void TextureUnit::size(uint32_t slot, int32_t lod, uint32_t out[2]) {
     // In texels (pixels of a multisample texture, whose layout holds their sample slots).
     out[0] = b.levels[lvl].w / b.desc.grid().x;
     out[1] = b.levels[lvl].h / b.desc.grid().y;
+    // A 3D level's depth, an array's layers (a cube map array's cubes).
+    out[2] = !b.desc.layered()                            ? 1
+             : b.desc.type == gcs::TextureType::CubeArray ? b.levels[lvl].images / 6
+                                                          : b.levels[lvl].images;
 }
 
 }  // namespace gpusim::func

@@ -45,7 +45,8 @@ class TextureUnit final : public isa::TextureSampler {
     void set_trace(isa::WarpTrace* t) { trace_ = t; }
 
     void sample(const Request& r, float* const out[4]) override;
-    void size(uint32_t slot, int32_t lod, uint32_t out[2]) override;
+    void size(uint32_t slot, int32_t lod, uint32_t out[3]) override;
+    uint32_t levels(uint32_t slot) override;
 
     const TextureCounters& counters() const { return counters_; }
     // Also forgets the decoded compressed blocks: called as a draw starts,
@@ -61,23 +62,39 @@ class TextureUnit final : public isa::TextureSampler {
     // derivatives; exposed for tests.
     struct Lookup {
         float s = 0, t = 0, r = 0;
+        float layer = 0;  // an array's (a cube map array's cube)
         float dref = 0;
         float lod = 0;  // lambda before clamping, already including bias
         bool explicit_lod = false;
         float dsdx = 0, dtdx = 0, dsdy = 0, dtdy = 0;  // in normalized coordinates
+        float drdx = 0, drdy = 0;                      // a 3D texture's r
         bool have_derivatives = false;
-        // textureOffset and friends: texels added to the level's u and v
+        // textureOffset and friends: texels added to the level's u, v and w
         // (GL 4.6 §8.14.2, u = s w + du), so they move with the level.
-        int32_t du = 0, dv = 0;
+        int32_t du = 0, dv = 0, dw = 0;
     };
     RGBA lookup(uint32_t slot, const Lookup& l, FilterMode* mode = nullptr);
+    // textureQueryLod: (the level accessed, lambda), relative to the base level.
+    std::array<float, 2> query_lod(uint32_t slot, const Lookup& l) const;
 
   private:
+    // A level's images: a cube map's faces, or a layered level's layers
+    // (one after the other, layer_bytes apart, from face[0]).
     struct Level {
         const uint8_t* face[gcs::kMaxFaces] = {};
         uint64_t address[gcs::kMaxFaces] = {};
         gcs::SurfaceLayout layout;  // of texels, or of a compressed format's blocks
         uint32_t w = 0, h = 0;      // texels (a multisample level's sample slots)
+        uint32_t images = 1;        // layers (a 3D level's slices); a cube map's 6
+        uint64_t layer_bytes = 0;
+        const uint8_t* image(uint32_t i, uint64_t& addr) const {
+            if (layer_bytes == 0) {
+                addr = address[i];
+                return face[i];
+            }
+            addr = address[0] + i * layer_bytes;
+            return face[0] ? face[0] + i * layer_bytes : nullptr;
+        }
     };
     struct Bound {
         gcs::TextureDesc desc;
@@ -102,7 +119,11 @@ class TextureUnit final : public isa::TextureSampler {
 
     RGBA fetch(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, int32_t x, int32_t y,
                FilterMode m);
+    // One level at (s, t) (and a 3D texture's l.r) of image `face`.
     RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
+                      float t, bool linear, const Lookup& l, FilterMode m);
+    // Within one 2D image of a level.
+    RGBA filter_image(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
                       float t, bool linear, const Lookup& l, FilterMode m);
     float compare(const Bound& b, float dref, float texel) const;
     // One bilinear or point probe of a lookup filtered `m`, for the counters and the warp trace.

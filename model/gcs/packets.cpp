@@ -83,15 +83,17 @@ const char* query_target_name(uint32_t target) {
     return nullptr;
 }
 
-SurfaceDesc TextureDesc::level_surface(uint32_t level, uint32_t face) const {
+SurfaceDesc TextureDesc::level_surface(uint32_t level, uint32_t image) const {
     SurfaceDesc s;
-    if (level >= kMaxLevels || face >= kMaxFaces) return s;
-    s.address = address[level][face];
+    if (level >= kMaxLevels) return s;
+    if (layered() ? image >= level_images(level) : image >= kMaxFaces) return s;
+    s.address = address[level][layered() ? 0 : image];
     s.width = std::max(1u, width >> level);
     s.height = std::max(1u, height >> level);
     s.format = format;
     s.tile = tile;
     s.samples = samples;
+    if (layered() && s.address) s.address += uint64_t(image) * s.layout().size_bytes();
     return s;
 }
 
@@ -154,10 +156,13 @@ void put(ByteWriter& w, const TextureDesc& t) {
     // swizzle source minus i (mod 8), so that the identity is 0.
     uint16_t flags = t.srgb_decode ? 0 : 1;
     for (uint32_t i = 0; i < 4; ++i) flags |= uint16_t(((t.swizzle[i] - i) & 7u) << (1 + 3 * i));
-    if (t.seamless) flags |= 1u << 13;  // bit 13: seamless cube filtering
+    if (t.seamless) flags |= 1u << 13;      // bit 13: seamless cube filtering
+    if (t.layered()) flags |= 1u << 14;     // bit 14: a u32 depth follows the height
+    if (t.unnormalized) flags |= 1u << 15;  // bit 15: a rectangle texture
     w.u16(flags);
     w.u32(t.width);
     w.u32(t.height);
+    if (t.layered()) w.u32(t.depth);
     w.u16(t.tile.w);
     w.u16(t.tile.h);
     for (uint32_t l = 0; l < t.levels; ++l)
@@ -181,7 +186,7 @@ void put(ByteWriter& w, const TextureDesc& t) {
 TextureDesc get_texture(ByteReader& r) {
     TextureDesc t;
     uint8_t type = r.u8();
-    if (type > 3) fail("{}: unknown texture type {}", r.what(), type);
+    if (type > 4) fail("{}: unknown texture type {}", r.what(), type);
     t.type = static_cast<TextureType>(type);
     uint8_t f = r.u8();
     if (f >= static_cast<uint8_t>(Format::Count))
@@ -196,15 +201,22 @@ TextureDesc get_texture(ByteReader& r) {
     if (samples && !valid_samples(samples)) fail("{}: a texture of {} samples", r.what(), samples);
     t.samples = samples ? samples : 1;
     const uint16_t flags = r.u16();
-    if (flags >> 14) fail("{}: unknown texture flags 0x{:x}", r.what(), flags);
     t.srgb_decode = (flags & 1) == 0;
     t.seamless = (flags >> 13) & 1;
+    t.unnormalized = (flags >> 15) & 1;
+    if (bool((flags >> 14) & 1) != t.layered())
+        fail("{}: texture type {} {} a depth", r.what(), type,
+             t.layered() ? "needs" : "does not take");
     for (uint32_t i = 0; i < 4; ++i) {
         t.swizzle[i] = uint8_t(((flags >> (1 + 3 * i)) + i) & 7u);
         if (t.swizzle[i] > 5) fail("{}: texture swizzle source {}", r.what(), t.swizzle[i]);
     }
     t.width = r.u32();
     t.height = r.u32();
+    if (t.layered()) {
+        t.depth = r.u32();
+        if (t.depth == 0) fail("{}: a layered texture of depth 0", r.what());
+    }
     t.tile.w = r.u16();
     t.tile.h = r.u16();
     for (uint32_t l = 0; l < t.levels; ++l)

@@ -3,6 +3,7 @@
 // The GPU command stream: the packets the driver emits and the command
 // processor consumes. docs/command-stream.md documents the binary encoding.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -86,7 +87,9 @@ struct SurfaceDesc {
     bool operator==(const SurfaceDesc&) const = default;
 };
 
-enum class TextureType : uint8_t { Tex2D = 0, Cube = 1, Tex3D = 2, Tex2DArray = 3 };
+// A 1D texture is a 2D one of height 1, a 1D array a 2D array of such
+// rows, and a rectangle texture a 2D one read with unnormalized coordinates.
+enum class TextureType : uint8_t { Tex2D = 0, Cube = 1, Tex3D = 2, Tex2DArray = 3, CubeArray = 4 };
 
 // A texture as the texture unit sees it: image levels plus sampler state.
 // Filter, wrap and compare values are GL enums.
@@ -97,8 +100,14 @@ struct TextureDesc {
     uint8_t levels = 0;     // levels present from level 0
     uint8_t faces = 1;
     uint32_t width = 0, height = 0;
+    // A 3D texture's depth at level 0, or an array's layers (a cube map
+    // array's: six per cube, layer-face 6 i + f). A layered level's images
+    // lie one after the other from its address, each a 2D surface.
+    uint32_t depth = 1;
     TileShape tile;
     uint8_t samples = 1;  // a multisample texture (sampler2DMS): one level, read with texelFetch
+    // A rectangle texture (ARB_texture_rectangle): s and t in texels.
+    bool unnormalized = false;
     std::array<std::array<uint64_t, kMaxFaces>, kMaxLevels> address{};  // [level][face]
     uint32_t min_filter = 0x2702;                                       // GL_NEAREST_MIPMAP_LINEAR
     uint32_t mag_filter = 0x2601;                                       // GL_LINEAR
@@ -120,7 +129,17 @@ struct TextureDesc {
     bool swizzled() const { return swizzle != std::array<uint8_t, 4>{0, 1, 2, 3}; }
 
     SampleGrid grid() const { return sample_grid(samples); }
-    SurfaceDesc level_surface(uint32_t level, uint32_t face = 0) const;
+    bool layered() const {
+        return type == TextureType::Tex3D || type == TextureType::Tex2DArray ||
+               type == TextureType::CubeArray;
+    }
+    // The images of a level: a cube map's faces, a layered level's layers.
+    uint32_t level_images(uint32_t level) const {
+        if (!layered()) return faces;
+        return type == TextureType::Tex3D ? std::max(1u, depth >> level) : depth;
+    }
+    // Image `image` (a face, or a layer) of a level, as a 2D surface.
+    SurfaceDesc level_surface(uint32_t level, uint32_t image = 0) const;
     bool operator==(const TextureDesc&) const = default;
 };
 

@@ -269,14 +269,21 @@ struct Exec {
         const uint32_t* lod = r(t.extra[0]);
         uint32_t* dw = r(t.dst[0]);
         uint32_t* dh = r(t.dst[1]);
+        // The depth only where the lowering asked for three components.
+        uint32_t* dd = t.dst[2] != t.dst[0] ? r(t.dst[2]) : nullptr;
         const uint32_t* ix = t.slot_reg == TexOperands::kNoSlotReg ? nullptr : r(t.slot_reg);
         for (uint32_t l = 0; l < W; ++l) {
             if (!((exec >> l) & 1)) continue;
-            uint32_t s[2];
+            uint32_t s[3];
             const uint32_t slot = t.slot + (ix ? std::min(ix[l], uint32_t(t.slots) - 1) : 0u);
+            if (t.query == TexOperands::Levels) {
+                dw[l] = w.sampler->levels(slot);
+                continue;
+            }
             w.sampler->size(slot, static_cast<int32_t>(lod[l]), s);
             dw[l] = s[0];
             dh[l] = s[1];
+            if (dd) dd[l] = s[2];
         }
     }
 

@@ -30,8 +30,12 @@ class TextureSampler {
     };
     // Writes out[c][lane] for the lanes in r.mask.
     virtual void sample(const Request& r, float* const out[4]) = 0;
-    // Width and height of level `lod` of the texture at `slot`.
-    virtual void size(uint32_t slot, int32_t lod, uint32_t out[2]) = 0;
+    // Width, height and depth (an array's layers) of level `lod` of the
+    // texture at `slot`.
+    virtual void size(uint32_t slot, int32_t lod, uint32_t out[3]) = 0;
+    // The levels a lookup of the texture at `slot` can reach, from its base
+    // level (GLSL 4.60 §8.9.1 textureQueryLevels; 0 when incomplete).
+    virtual uint32_t levels(uint32_t slot) = 0;
 };
 
 // Supplies interpolated fragment inputs (IPA).

@@ -81,6 +81,8 @@ const char* dim_name(TexOperands::Dim d) {
             return "3d";
         case TexOperands::D2Array:
             return "2darray";
+        case TexOperands::CubeArray:
+            return "cubearray";
     }
     return "?";
 }
@@ -162,7 +164,8 @@ std::string disassemble(const Program& p, const Instr& in) {
                                reg(p, in.src[1]));
         case Op::TEX: {
             const TexOperands& t = p.tex.at(in.imm);
-            std::string s2 = fmt::format("TEX.{}{}{}{} {{", dim_name(t.dim), lod_name(t.lod),
+            std::string s2 = fmt::format("TEX.{}{}{}{}{} {{", dim_name(t.dim), lod_name(t.lod),
+                                         t.query == TexOperands::LodQuery ? ".lodq" : "",
                                          t.proj ? ".proj" : "", t.shadow ? ".shadow" : "");
             for (int c = 0; c < 4; ++c) s2 += (c ? ", " : "") + reg(p, t.dst[size_t(c)]);
             s2 += fmt::format("}}, s{}{}, {{", t.slot,
@@ -184,6 +187,11 @@ std::string disassemble(const Program& p, const Instr& in) {
         }
         case Op::TXS: {
             const TexOperands& t = p.tex.at(in.imm);
+            if (t.query == TexOperands::Levels)
+                return fmt::format("TXS.levels {}, s{}", reg(p, t.dst[0]), t.slot);
+            if (t.dst[2] != t.dst[0])
+                return fmt::format("TXS {{{}, {}, {}}}, s{}, lod {}", reg(p, t.dst[0]),
+                                   reg(p, t.dst[1]), reg(p, t.dst[2]), t.slot, reg(p, t.extra[0]));
             return fmt::format("TXS {{{}, {}}}, s{}, lod {}", reg(p, t.dst[0]), reg(p, t.dst[1]),
                                t.slot, reg(p, t.extra[0]));
         }

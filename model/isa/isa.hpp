@@ -164,12 +164,17 @@ enum : uint8_t {
 // gradients. The registers are listed here rather than required to be
 // consecutive.
 struct TexOperands {
-    enum Dim : uint8_t { D2 = 0, Cube = 1, D3 = 2, D2Array = 3 };
+    enum Dim : uint8_t { D2 = 0, Cube = 1, D3 = 2, D2Array = 3, CubeArray = 4 };
     enum Lod : uint8_t { Implicit = 0, Bias = 1, Explicit = 2, Grad = 3, Fetch = 4 };
     Dim dim = D2;
     Lod lod = Implicit;
     bool proj = false;
     bool shadow = false;
+    // TXS: the size of a level (width, height, depth), or the number of
+    // levels the sampler can reach (textureQueryLevels); TEX: a lookup, or
+    // the LOD it would take (textureQueryLod: the level, and lambda).
+    enum Query : uint8_t { Size = 0, Levels = 1, LodQuery = 2 };
+    Query query = Size;
     int8_t offset[3] = {0, 0, 0};
     uint8_t slot = 0;  // sampler slot
     // A sampler array indexed at run time: the register whose value, clamped

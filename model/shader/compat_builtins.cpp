@@ -271,24 +271,36 @@ CompatUse CompatRewriter::finish(const std::vector<std::string>& declared,
             "1.0); }\n";
     for (const std::string& fn : shadow_fns_) {
         const bool rect = fn.find("Rect") != std::string::npos;
-        const std::string sampler = rect                           ? "sampler2DRectShadow"
-                                    : fn.rfind("shadow1D", 0) == 0 ? "sampler1DShadow"
-                                                                   : "sampler2DShadow";
+        const bool array = fn.find("Array") != std::string::npos;
+        const bool one_d = fn.rfind("shadow1D", 0) == 0;
+        const std::string sampler = std::string(rect    ? "sampler2DRect"
+                                                : one_d ? "sampler1D"
+                                                        : "sampler2D") +
+                                    (array ? "ArrayShadow" : "Shadow");
         const bool proj = fn.find("Proj") != std::string::npos;
         const bool lod = fn.find("Lod") != std::string::npos;
-        const std::string coord = proj ? "vec4" : "vec3";
-        const std::string call = std::string(proj ? "textureProj" : "texture") + (lod ? "Lod" : "");
-        if (lod) {
+        const bool grad = fn.find("Grad") != std::string::npos;
+        // EXT_texture_array's shadow2DArray takes (s, t, layer, r).
+        const std::string coord = proj || (array && !one_d) ? "vec4" : "vec3";
+        const std::string call = std::string(proj ? "textureProj" : "texture") + (lod    ? "Lod"
+                                                                                  : grad ? "Grad"
+                                                                                         : "");
+        if (lod || grad) {
+            const std::string d = one_d ? "float" : "vec2";
+            const std::string params = lod ? "float lod" : fmt::format("{0} dx, {0} dy", d);
+            const std::string args = lod ? "lod" : "dx, dy";
             out.header += fmt::format(
-                "vec4 _gs_{}({} s, {} c, float lod, int m) {{ return _gs_depth_mode({}(s, c, lod), "
+                "vec4 _gs_{}({} s, {} c, {}, int m) {{ return _gs_depth_mode({}(s, c, {}), "
                 "m); }}\n",
-                fn, sampler, coord, call);
+                fn, sampler, coord, params, call, args);
             continue;
         }
         out.header += fmt::format(
             "vec4 _gs_{}({} s, {} c, int m) {{ return _gs_depth_mode({}(s, c), m); }}\n", fn,
             sampler, coord, call);
-        if (stage_ == Stage::Fragment && !rect)
+        // GLSL 4.50 §8.9.2 has a bias form of each but the rectangle's and
+        // the 2D array's.
+        if (stage_ == Stage::Fragment && !rect && !(array && !one_d))
             out.header += fmt::format(
                 "vec4 _gs_{}({} s, {} c, float bias, int m) {{ return _gs_depth_mode({}(s, c, "
                 "bias), m); }}\n",

@@ -992,8 +992,8 @@ LinkedProgram link_uncached(const std::vector<ShaderSource>& shaders,
                 glslang::TType elem(*r.getType(), 0);
                 const glslang::TType& m = r.getType()->isArray() ? elem : *r.getType();
                 int size = 0, stride = 0;
+                // A row-major matrix's: the stride between its rows.
                 const bool row_major = m.getQualifier().layoutMatrix == glslang::ElmRowMajor;
-                if (row_major) fail("uniform {}: row-major matrices are not supported", u.name);
                 glslang::TIntermediate::getBaseAlignment(m, size, stride, packing, row_major);
                 u.matrix_stride = static_cast<uint32_t>(stride);
             }
@@ -1210,33 +1210,73 @@ uint32_t gl_type_components(uint32_t t) {
     }
 }
 
+namespace {
+
+// Every sampler type of GL 4.6 Table 7.3 (less the multisample arrays'):
+// its GLSL name and the texture target its unit's binding of which it reads.
+struct SamplerType {
+    uint32_t gl_type;
+    const char* name;
+    uint32_t target;
+};
+constexpr uint32_t k1D = 0x0DE0, k2D = 0x0DE1, k3D = 0x806F, kCube = 0x8513, kRect = 0x84F5,
+                   k1DArray = 0x8C18, k2DArray = 0x8C1A, kBuffer = 0x8C2A, kCubeArray = 0x9009,
+                   k2DMS = 0x9100;
+constexpr SamplerType kSamplerTypes[] = {
+    {0x8B5D, "sampler1D", k1D},
+    {0x8B5E, "sampler2D", k2D},
+    {0x8B5F, "sampler3D", k3D},
+    {0x8B60, "samplerCube", kCube},
+    {0x8B61, "sampler1DShadow", k1D},
+    {0x8B62, "sampler2DShadow", k2D},
+    {0x8B63, "sampler2DRect", kRect},
+    {0x8B64, "sampler2DRectShadow", kRect},
+    {0x8DC0, "sampler1DArray", k1DArray},
+    {0x8DC1, "sampler2DArray", k2DArray},
+    {0x8DC2, "samplerBuffer", kBuffer},
+    {0x8DC3, "sampler1DArrayShadow", k1DArray},
+    {0x8DC4, "sampler2DArrayShadow", k2DArray},
+    {0x8DC5, "samplerCubeShadow", kCube},
+    {0x8DC9, "isampler1D", k1D},
+    {0x8DCA, "isampler2D", k2D},
+    {0x8DCB, "isampler3D", k3D},
+    {0x8DCC, "isamplerCube", kCube},
+    {0x8DCD, "isampler2DRect", kRect},
+    {0x8DCE, "isampler1DArray", k1DArray},
+    {0x8DCF, "isampler2DArray", k2DArray},
+    {0x8DD0, "isamplerBuffer", kBuffer},
+    {0x8DD1, "usampler1D", k1D},
+    {0x8DD2, "usampler2D", k2D},
+    {0x8DD3, "usampler3D", k3D},
+    {0x8DD4, "usamplerCube", kCube},
+    {0x8DD5, "usampler2DRect", kRect},
+    {0x8DD6, "usampler1DArray", k1DArray},
+    {0x8DD7, "usampler2DArray", k2DArray},
+    {0x8DD8, "usamplerBuffer", kBuffer},
+    {0x900C, "samplerCubeArray", kCubeArray},
+    {0x900D, "samplerCubeArrayShadow", kCubeArray},
+    {0x900E, "isamplerCubeArray", kCubeArray},
+    {0x900F, "usamplerCubeArray", kCubeArray},
+    {0x9108, "sampler2DMS", k2DMS},
+    {0x9109, "isampler2DMS", k2DMS},
+    {0x910A, "usampler2DMS", k2DMS},
+};
+
+const SamplerType* sampler_type(uint32_t t) {
+    for (const SamplerType& s : kSamplerTypes)
+        if (s.gl_type == t) return &s;
+    return nullptr;
+}
+
+}  // namespace
+
 bool gl_type_is_sampler(uint32_t t) {
-    switch (t) {
-        case 0x8B5D:  // GL_SAMPLER_1D (desktop GL)
-        case 0x8B61:  // GL_SAMPLER_1D_SHADOW
-        case GL_SAMPLER_2D:
-        case GL_SAMPLER_3D:
-        case GL_SAMPLER_CUBE:
-        case GL_SAMPLER_2D_SHADOW:
-        case GL_SAMPLER_2D_ARRAY:
-        case GL_SAMPLER_2D_ARRAY_SHADOW:
-        case GL_SAMPLER_CUBE_SHADOW:
-        case GL_INT_SAMPLER_2D:
-        case GL_INT_SAMPLER_3D:
-        case GL_INT_SAMPLER_CUBE:
-        case GL_INT_SAMPLER_2D_ARRAY:
-        case GL_UNSIGNED_INT_SAMPLER_2D:
-        case GL_UNSIGNED_INT_SAMPLER_3D:
-        case GL_UNSIGNED_INT_SAMPLER_CUBE:
-        case GL_UNSIGNED_INT_SAMPLER_2D_ARRAY:
-        case GL_SAMPLER_2D_MULTISAMPLE:
-        case GL_SAMPLER_CUBE_MAP_ARRAY:
-        case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW:
-        case GL_SAMPLER_BUFFER:
-            return true;
-        default:
-            return false;
-    }
+    return sampler_type(t) != nullptr;
+}
+
+uint32_t sampler_target(uint32_t gl_type) {
+    const SamplerType* s = sampler_type(gl_type);
+    return s ? s->target : 0;
 }
 
 const char* gl_type_name(uint32_t t) {
@@ -1291,28 +1331,10 @@ const char* gl_type_name(uint32_t t) {
             return "mat4x2";
         case GL_FLOAT_MAT4x3:
             return "mat4x3";
-        case 0x8B5D:
-            return "sampler1D";
-        case 0x8B61:
-            return "sampler1DShadow";
-        case GL_SAMPLER_2D:
-            return "sampler2D";
-        case GL_SAMPLER_3D:
-            return "sampler3D";
-        case GL_SAMPLER_CUBE:
-            return "samplerCube";
-        case GL_SAMPLER_2D_SHADOW:
-            return "sampler2DShadow";
-        case GL_SAMPLER_2D_ARRAY:
-            return "sampler2DArray";
-        case GL_SAMPLER_CUBE_SHADOW:
-            return "samplerCubeShadow";
-        case GL_SAMPLER_2D_MULTISAMPLE:
-            return "sampler2DMS";
-        case GL_SAMPLER_BUFFER:
-            return "samplerBuffer";
-        default:
-            return "?";
+        default: {
+            const SamplerType* st = sampler_type(t);
+            return st ? st->name : "?";
+        }
     }
 }
 

@@ -159,6 +159,8 @@ GlslVersion detect_version(std::string_view source, Dialect dialect);
 uint32_t gl_type_columns(uint32_t gl_type);
 uint32_t gl_type_components(uint32_t gl_type);  // per column
 bool gl_type_is_sampler(uint32_t gl_type);
+// The texture target a sampler of this type reads (0: not a sampler).
+uint32_t sampler_target(uint32_t gl_type);
 const char* gl_type_name(uint32_t gl_type);
 
 }  // namespace gpusim::shader

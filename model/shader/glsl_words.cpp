@@ -274,6 +274,17 @@ bool extension_keyword(const std::string& word, const std::vector<std::string>& 
         {"GL_ARB_gpu_shader5", {"precise"}},
         {"GL_EXT_gpu_shader5", {"precise"}},
         {"GL_OES_gpu_shader5", {"precise"}},
+        // The extensions that bring layout qualifiers to a version before them.
+        {"GL_ARB_uniform_buffer_object", {"layout"}},
+        {"GL_ARB_explicit_attrib_location", {"layout"}},
+        {"GL_ARB_explicit_uniform_location", {"layout"}},
+        {"GL_ARB_separate_shader_objects", {"layout"}},
+        {"GL_ARB_shading_language_420pack", {"layout"}},
+        {"GL_ARB_enhanced_layouts", {"layout"}},
+        {"GL_ARB_fragment_coord_conventions", {"layout"}},
+        {"GL_ARB_conservative_depth", {"layout"}},
+        {"GL_EXT_texture_array",
+         {"sampler1DArray", "sampler2DArray", "sampler1DArrayShadow", "sampler2DArrayShadow"}},
     };
     for (const auto& e : extensions)
         if (auto it = added.find(e); it != added.end())

@@ -466,9 +466,11 @@ void Lowering::instruction(const Inst& in) {
         case OpImageSampleProjDrefImplicitLod:
         case OpImageSampleProjDrefExplicitLod:
         case OpImageFetch:
+        case OpImageQueryLod:
             return result(texture(in));
         case OpImageQuerySizeLod:
         case OpImageQuerySize:
+        case OpImageQueryLevels:
             return result(texture_size(in));
         case OpExtInst: {
             if (in.operand(2) != m.glsl_std_450())

@@ -109,7 +109,8 @@ void Lowering::access_chain(const Inst& in) {
                 if (!md.offset) unsupported("a uniform struct member without an Offset");
                 p.offset += *md.offset;
                 if (md.matrix_stride) p.matrix_stride = *md.matrix_stride;
-                if (md.row_major) unsupported("row-major uniform matrices");
+                p.row_major = md.row_major;
+                p.vector_stride = 4;
             } else {
                 for (uint32_t j = 0; j < *ci; ++j) p.offset += ncomp(t.members[j]);
             }
@@ -120,11 +121,14 @@ void Lowering::access_chain(const Inst& in) {
         if (t.op == spv::OpTypeVector || t.op == spv::OpTypeMatrix || t.op == spv::OpTypeArray ||
             t.op == spv::OpTypeRuntimeArray) {
             if (bytes) {
-                if (t.op == spv::OpTypeVector)
-                    stride = 4;
-                else if (t.op == spv::OpTypeMatrix)
-                    stride = p.matrix_stride;
-                else if (var.loose) {
+                if (t.op == spv::OpTypeVector) {
+                    stride = p.vector_stride;
+                } else if (t.op == spv::OpTypeMatrix) {
+                    // A row-major matrix's column c starts c components in,
+                    // its components a row (matrix_stride) apart.
+                    stride = p.row_major ? 4 : p.matrix_stride;
+                    if (p.row_major) p.vector_stride = p.matrix_stride;
+                } else if (var.loose) {
                     stride = var.array_stride;
                 } else {
                     auto as = m.decorations(p.type).array_stride;
@@ -263,8 +267,8 @@ uint32_t Lowering::dynamic_index(const Ptr& p) {
     return sum;
 }
 
-void Lowering::uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
-                               std::vector<uint32_t>& out) {
+void Lowering::uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride, bool row_major,
+                               uint32_t vstride, std::vector<uint32_t>& out) {
     const spirv::Type& t = m.type(type);
     switch (t.op) {
         case spv::OpTypeBool:
@@ -273,12 +277,14 @@ void Lowering::uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
             out.push_back(base);
             return;
         case spv::OpTypeVector:
-            for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + 4 * i);
+            for (uint32_t i = 0; i < t.count; ++i) out.push_back(base + vstride * i);
             return;
         case spv::OpTypeMatrix: {
             const uint32_t rows = m.type(t.elem).count;
             for (uint32_t c = 0; c < t.count; ++c)
-                for (uint32_t r = 0; r < rows; ++r) out.push_back(base + c * mstride + 4 * r);
+                for (uint32_t r = 0; r < rows; ++r)
+                    out.push_back(row_major ? base + r * mstride + 4 * c
+                                            : base + c * mstride + 4 * r);
             return;
         }
         case spv::OpTypeArray: {
@@ -286,14 +292,14 @@ void Lowering::uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
             if (!as && loose_stride) as = loose_stride;
             if (!as) unsupported("a uniform array without an ArrayStride");
             for (uint32_t e = 0; e < t.count; ++e)
-                uniform_offsets(t.elem, base + e * *as, mstride, out);
+                uniform_offsets(t.elem, base + e * *as, mstride, row_major, vstride, out);
             return;
         }
         case spv::OpTypeStruct:
             for (uint32_t i = 0; i < t.members.size(); ++i) {
                 const auto& md = m.member_decorations(type, i);
                 uniform_offsets(t.members[i], base + md.offset.value_or(0),
-                                md.matrix_stride.value_or(16), out);
+                                md.matrix_stride.value_or(16), md.row_major, 4, out);
             }
             return;
         default:
@@ -341,7 +347,7 @@ Val Lowering::load(const Ptr& p, uint32_t result_type) {
         }
         case Var::Uniform: {
             std::vector<uint32_t> offs;
-            uniform_offsets(p.type, p.offset, p.matrix_stride, offs);
+            uniform_offsets(p.type, p.offset, p.matrix_stride, p.row_major, p.vector_stride, offs);
             uint32_t idx = dynamic_index(p);
             const bool is_bool = m.is_bool_type(result_type);
             for (uint32_t off : offs) {

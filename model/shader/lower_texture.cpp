@@ -25,16 +25,15 @@ Val Lowering::texture(const Inst& in) {
     switch (img.dim) {
         case Dim1D:
             // A 1D texture is a 2D one of height 1 (the driver stores it so):
-            // its row is read at t = 0.5.
-            if (img.arrayed) unsupported("1D texture arrays");
-            t.op.dim = isa::TexOperands::D2;
+            // its row is read at t = 0.5. A 1D array is a 2D array of such rows.
+            t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2;
             break;
         case Dim2D:
+        case DimRect:  // the texture descriptor marks its coordinates unnormalized
             t.op.dim = img.arrayed ? isa::TexOperands::D2Array : isa::TexOperands::D2;
             break;
         case DimCube:
-            if (img.arrayed) unsupported("cube map arrays");
-            t.op.dim = isa::TexOperands::Cube;
+            t.op.dim = img.arrayed ? isa::TexOperands::CubeArray : isa::TexOperands::Cube;
             break;
         case Dim3D:
             t.op.dim = isa::TexOperands::D3;
@@ -56,13 +55,22 @@ Val Lowering::texture(const Inst& in) {
         in.op == OpImageSampleProjImplicitLod || in.op == OpImageSampleProjExplicitLod ||
         in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
     const bool fetch = in.op == OpImageFetch;
+    // textureQueryLod: the LOD an implicit lookup at these coordinates
+    // would take, answered by the texture unit in place of a colour.
+    if (in.op == OpImageQueryLod) t.op.query = isa::TexOperands::LodQuery;
     t.op.proj = proj;
     t.op.shadow = dref;
-    uint32_t ncoords = t.op.dim == isa::TexOperands::D2 ? 2 : 3;
+    uint32_t ncoords = t.op.dim == isa::TexOperands::D2          ? 2
+                       : t.op.dim == isa::TexOperands::CubeArray ? 4
+                                                                 : 3;
     if (proj) ++ncoords;
     const Val& coord = value(in.operand(3));
     if (img.dim == DimBuffer) {
         t.coord = {coord.r.at(0), k(0)};
+    } else if (img.dim == Dim1D && img.arrayed) {
+        // (s, layer): the row at t = 0.5 (texel row 0 for a fetch).
+        if (coord.r.size() < 2) unsupported("texture coordinates with too few components");
+        t.coord = {coord.r[0], fetch ? k(0) : kf(0.5f), coord.r[1]};
     } else if (img.dim == Dim1D) {
         // (s) or, projected, (s, q): t = 0.5, or 0.5 q before the division.
         const uint32_t s0 = coord.r.at(0);
@@ -136,23 +144,31 @@ Val Lowering::texture(const Inst& in) {
     texs.push_back(std::move(t));
     code.push_back(vi);
     note_sampler(s, texs.back().op);
-    if (ncomp(in.operand(0)) == 1) out.r.resize(1);
+    out.r.resize(std::min<size_t>(ncomp(in.operand(0)), 4));
     return out;
 }
 
 Val Lowering::texture_size(const Inst& in) {
     const SamplerRef s = sampler_of(in.operand(2));
+    const spirv::Type& img = m.type(s.image_type);
     VTex t;
     t.op.slot = static_cast<uint8_t>(s.slot);
     t.op.slots = static_cast<uint8_t>(s.count);
     t.slot_index = s.index;
     t.extra.push_back(in.op == spv::OpImageQuerySizeLod ? scalar(in.operand(3)) : k(0));
+    if (in.op == spv::OpImageQueryLevels) t.op.query = isa::TexOperands::Levels;
+    // The texture unit answers (width, height, depth or layers); a 1D
+    // array's layers are the second component GLSL returns (its height is 1).
+    const bool layers =
+        (img.arrayed || img.dim == spv::Dim3D) && t.op.query == isa::TexOperands::Size;
     Val out;
-    for (int c = 0; c < 2; ++c) {
-        t.dst[size_t(c)] = vreg();
-        out.r.push_back(t.dst[size_t(c)]);
-    }
-    t.dst[2] = t.dst[3] = t.dst[0];
+    for (int c = 0; c < (layers ? 3 : 2); ++c) t.dst[size_t(c)] = vreg();
+    if (!layers) t.dst[2] = t.dst[0];
+    t.dst[3] = t.dst[0];
+    if (img.dim == spv::Dim1D && img.arrayed)
+        out.r = {t.dst[0], t.dst[2]};
+    else
+        out.r = {t.dst[0], t.dst[1], t.dst[2]};
     VInstr vi;
     vi.op = Op::TXS;
     vi.tex = static_cast<int32_t>(texs.size());

@@ -70,6 +70,11 @@ struct Ptr {
     uint32_t type = 0;    // pointee
     uint32_t offset = 0;  // scalar index (registers) or byte offset (uniform)
     uint32_t matrix_stride = 16;
+    // A uniform block's row-major matrix (GL 4.6 §7.6.2.2: its rows
+    // matrix_stride apart), and the bytes between the components of the
+    // vector pointed at (a row-major matrix's column: matrix_stride).
+    bool row_major = false;
+    uint32_t vector_stride = 4;
     std::vector<std::pair<uint32_t, uint32_t>> dyn;  // (index register, stride)
     bool packed = false;  // patch memory: inside gl_ClipDistance, one dword an element
     // An array of uniform blocks: the element chosen, a constant or (block_reg)
@@ -262,8 +267,11 @@ class Lowering {
                        std::vector<uint32_t>& out, bool packed = false);
     // The dynamic part of a pointer as one register (0 when there is none).
     uint32_t dynamic_index(const Ptr& p);
-    void uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride,
-                         std::vector<uint32_t>& out);
+    // The byte offsets of a uniform's scalars: a matrix's columns mstride
+    // apart, or a row-major one's rows; `vstride` between a vector's
+    // components (a row-major matrix's column vector: mstride).
+    void uniform_offsets(uint32_t type, uint32_t base, uint32_t mstride, bool row_major,
+                         uint32_t vstride, std::vector<uint32_t>& out);
     uint32_t loose_stride = 0;  // the array stride of the loose uniform being loaded
     Val load(const Ptr& p, uint32_t result_type);
     void store(const Ptr& p, const Val& v);

@@ -40,6 +40,24 @@ const std::unordered_map<std::string, std::string>& legacy_functions() {
         {"texture1DProj", "textureProj"},
         {"texture1DLod", "textureLod"},
         {"texture1DProjLod", "textureProjLod"},
+        // ARB_texture_rectangle.
+        {"texture2DRect", "texture"},
+        {"texture2DRectProj", "textureProj"},
+        // EXT_texture_array.
+        {"texture1DArray", "texture"},
+        {"texture2DArray", "texture"},
+        {"texture1DArrayLod", "textureLod"},
+        {"texture2DArrayLod", "textureLod"},
+        // ARB_shader_texture_lod's gradient functions.
+        {"texture1DGradARB", "textureGrad"},
+        {"texture1DProjGradARB", "textureProjGrad"},
+        {"texture2DGradARB", "textureGrad"},
+        {"texture2DProjGradARB", "textureProjGrad"},
+        {"texture3DGradARB", "textureGrad"},
+        {"texture3DProjGradARB", "textureProjGrad"},
+        {"textureCubeGradARB", "textureGrad"},
+        {"texture2DRectGradARB", "textureGrad"},
+        {"texture2DRectProjGradARB", "textureProjGrad"},
     };
     return m;
 }
@@ -193,6 +211,7 @@ const std::unordered_set<std::string>& promoted_extensions() {
         "GL_EXT_gpu_shader4",
         "GL_ARB_explicit_attrib_location",
         "GL_ARB_fragment_coord_conventions",
+        "GL_EXT_texture_array",
     };
     return s;
 }
@@ -549,6 +568,8 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             uses_frag_data = true;
         } else if (t.text == "gl_FragDepthEXT") {
             t.text = "gl_FragDepth";
+        } else if (t.text == "gl_InstanceIDARB" && stage == Stage::Vertex) {
+            t.text = "gl_InstanceID";  // ARB_draw_instanced
         } else if (t.text == "samplerExternalOES") {
             fail("{} line {}: samplerExternalOES is not supported by the simulator", label, t.line);
         }
@@ -562,9 +583,13 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
     // _gs_shadow2D(s, c, <s's GL_DEPTH_TEXTURE_MODE>).
     if (!original.es) {
         static const std::unordered_set<std::string> shadow = {
-            "shadow1D",     "shadow2D",        "shadow1DProj",    "shadow2DProj",
-            "shadow1DLod",  "shadow2DLod",     "shadow1DProjLod", "shadow2DProjLod",
-            "shadow2DRect", "shadow2DRectProj"};
+            "shadow1D", "shadow2D", "shadow1DProj", "shadow2DProj", "shadow1DLod", "shadow2DLod",
+            "shadow1DProjLod", "shadow2DProjLod", "shadow2DRect", "shadow2DRectProj",
+            // EXT_texture_array.
+            "shadow1DArray", "shadow2DArray", "shadow1DArrayLod",
+            // ARB_shader_texture_lod.
+            "shadow1DGradARB", "shadow1DProjGradARB", "shadow2DGradARB", "shadow2DProjGradARB",
+            "shadow2DRectGradARB", "shadow2DRectProjGradARB"};
         std::vector<size_t> solid;
         for (size_t n = 0; n < toks.size(); ++n)
             if (!toks[n].blank() && toks[n].kind != Token::Kind::Directive) solid.push_back(n);

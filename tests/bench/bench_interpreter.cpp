@@ -50,7 +50,11 @@ struct Flat final : isa::TextureSampler {
         for (uint32_t c = 0; c < 4; ++c)
             for (uint32_t l = 0; l < r.width; ++l) out[c][l] = r.coord[0][l] * 0.5f + 0.25f;
     }
-    void size(uint32_t, int32_t, uint32_t out[2]) override { out[0] = out[1] = 256; }
+    void size(uint32_t, int32_t, uint32_t out[3]) override {
+        out[0] = out[1] = 256;
+        out[2] = 1;
+    }
+    uint32_t levels(uint32_t) override { return 9; }
 };
 
 const isa::Program* fragment_shader(const std::string& trace, size_t program_index,

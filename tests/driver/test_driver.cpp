@@ -1293,3 +1293,86 @@ TEST(DriverGl4, FragDataLocationsThatAgreeAreFollowed) {
         }
     }
 }
+
+// GL 4.6 §8.5: glTexImage3D's data is `depth` images of width x height, each
+// a layer of an array texture (§8.4.4.1: image k follows k whole images);
+// every layer is a 2D image of its own, here one after the other, which
+// glTexSubImage3D, glGenerateMipmap (per layer) and glFramebufferTextureLayer
+// (one layer as the colour buffer, §9.2.8) address.
+TEST(Driver, ArrayTextureLayersAreImagesOfTheirOwn) {
+    Fixture fx;
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D_ARRAY), Calls::u(5)}));
+    std::vector<uint8_t> px(2 * 2 * 4 * 3);
+    for (size_t i = 0; i < px.size(); ++i) px[i] = uint8_t(i / 16 + 1);  // layer k: bytes k + 1
+    fx.run(fx.c.make("glTexImage3D",
+                     {Calls::u(GL_TEXTURE_2D_ARRAY), Calls::i(0), Calls::u(GL_RGBA8), Calls::i(2),
+                      Calls::i(2), Calls::i(3), Calls::i(0), Calls::u(GL_RGBA),
+                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    auto ws = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(ws.size(), 3u);
+    const uint64_t layer_bytes = ws[0]->dst.layout().size_bytes(), base = ws[0]->dst.address;
+    for (uint32_t k = 0; k < 3; ++k) {
+        EXPECT_EQ(ws[k]->dst.address, ws[0]->dst.address + k * layer_bytes);
+        EXPECT_EQ(ws[k]->data, std::vector<uint8_t>(16, uint8_t(k + 1)));
+    }
+    // One texel of layer 2.
+    fx.run(fx.c.make("glTexSubImage3D",
+                     {Calls::u(GL_TEXTURE_2D_ARRAY), Calls::i(0), Calls::i(1), Calls::i(0),
+                      Calls::i(2), Calls::i(1), Calls::i(1), Calls::i(1), Calls::u(GL_RGBA),
+                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob({9, 9, 9, 9})}));
+    ws = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(ws.size(), 4u);
+    EXPECT_EQ(ws[3]->dst.address, ws[0]->dst.address + 2 * layer_bytes);
+    EXPECT_EQ(ws[3]->x, 1u);
+    // A layer beyond the image is out of bounds: a GL error, nothing written.
+    fx.run(fx.c.make("glTexSubImage3D",
+                     {Calls::u(GL_TEXTURE_2D_ARRAY), Calls::i(0), Calls::i(0), Calls::i(0),
+                      Calls::i(3), Calls::i(1), Calls::i(1), Calls::i(1), Calls::u(GL_RGBA),
+                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob({9, 9, 9, 9})}));
+    EXPECT_EQ(fx.rec.all<gcs::WriteSurfacePkt>().size(), 4u);
+    // Mipmaps of an array keep its layers.
+    fx.run(fx.c.make("glGenerateMipmap", {Calls::u(GL_TEXTURE_2D_ARRAY)}));
+    auto gm = fx.rec.all<gcs::GenerateMipmapPkt>();
+    ASSERT_EQ(gm.size(), 1u);
+    EXPECT_EQ(gm[0]->desc.type, gcs::TextureType::Tex2DArray);
+    EXPECT_EQ(gm[0]->desc.levels, 2u);
+    EXPECT_EQ(gm[0]->desc.level_images(1), 3u);
+    // Layer 1 as the colour buffer of a framebuffer object.
+    fx.run(fx.c.make("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(4))}));
+    fx.run(fx.c.make("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(4)}));
+    fx.run(fx.c.make("glFramebufferTextureLayer",
+                     {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0), Calls::u(5),
+                      Calls::i(0), Calls::i(1)}));
+    fx.run(fx.c.make("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)}));
+    auto rt = fx.rec.all<gcs::RenderTargetsPkt>();
+    ASSERT_FALSE(rt.empty());
+    EXPECT_EQ(rt.back()->color.address, base + layer_bytes);
+    EXPECT_EQ(rt.back()->color.width, 2u);
+}
+
+// A 3D texture's levels halve in depth too (GL 4.6 §8.14.3), and a 1D
+// array's image rows are its layers (glTexImage2D of GL_TEXTURE_1D_ARRAY).
+TEST(Driver, VolumeLevelsHalveTheirDepthAndOneDArrayRowsAreLayers) {
+    Fixture fx(false, true);
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_3D), Calls::u(5)}));
+    fx.run(fx.c.make("glTexStorage3D", {Calls::u(GL_TEXTURE_3D), Calls::i(3), Calls::u(GL_RGBA8),
+                                        Calls::i(4), Calls::i(2), Calls::i(8)}));
+    fx.run(fx.c.make("glGenerateMipmap", {Calls::u(GL_TEXTURE_3D)}));
+    auto gm = fx.rec.all<gcs::GenerateMipmapPkt>();
+    ASSERT_EQ(gm.size(), 1u);
+    EXPECT_EQ(gm[0]->desc.type, gcs::TextureType::Tex3D);
+    EXPECT_EQ(gm[0]->desc.depth, 8u);
+    EXPECT_EQ(gm[0]->desc.level_images(2), 2u);
+    fx.run(fx.c.make("glBindTexture", {Calls::u(0x8C18 /* GL_TEXTURE_1D_ARRAY */), Calls::u(6)}));
+    std::vector<uint8_t> px = {1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2};  // 2 x 2 layers
+    fx.run(fx.c.make("glTexImage2D", {Calls::u(0x8C18), Calls::i(0), Calls::u(GL_RGBA), Calls::i(2),
+                                      Calls::i(2), Calls::i(0), Calls::u(GL_RGBA),
+                                      Calls::u(GL_UNSIGNED_BYTE), Calls::blob(px)}));
+    auto ws = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_EQ(ws.size(), 2u);
+    EXPECT_EQ(ws[0]->h, 1u);
+    EXPECT_EQ(ws[1]->data, std::vector<uint8_t>(8, 2));
+    EXPECT_EQ(ws[1]->dst.address, ws[0]->dst.address + ws[0]->dst.layout().size_bytes());
+}

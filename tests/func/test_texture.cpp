@@ -59,6 +59,32 @@ struct Tex {
         d.mag_filter = GL_NEAREST;
         d.wrap_s = d.wrap_t = GL_CLAMP_TO_EDGE;
     }
+    // A layered RGBA8 texture (3D, 2D array or cube map array) of one level
+    // of `images` w x h images; image k texel (x, y) gets fn(k, x, y).
+    template <typename Fn>
+    void make_layered(gcs::TextureType type, uint32_t w, uint32_t h, uint32_t images, Fn fn) {
+        d = gcs::TextureDesc{};
+        d.type = type;
+        d.format = gcs::Format::RGBA8;
+        d.complete = true;
+        d.levels = 1;
+        d.width = w;
+        d.height = h;
+        d.depth = images;
+        d.tile = {4, 4};
+        d.address[0][0] = next;
+        for (uint32_t k = 0; k < images; ++k) {
+            const gcs::SurfaceDesc img = d.level_surface(0, k);
+            const gcs::SurfaceLayout lay = img.layout();
+            for (uint32_t y = 0; y < h; ++y)
+                for (uint32_t x = 0; x < w; ++x)
+                    encode(d.format, fn(k, x, y), mem.at(img.address + lay.offset(x, y), 4));
+        }
+        next += (d.level_surface(0).layout().size_bytes() * images + 4095) & ~uint64_t(4095);
+        d.min_filter = GL_NEAREST;
+        d.mag_filter = GL_NEAREST;
+        d.wrap_s = d.wrap_t = d.wrap_r = GL_CLAMP_TO_EDGE;
+    }
     void bind() { tu.bind(0, d); }
     RGBA at(float s, float t, float lod = 0, bool explicit_lod = true) {
         bind();
@@ -460,4 +486,187 @@ TEST(Texture, TexelFetchOffsetAddsToTheIntegerCoordinates) {
     t.tu.sample(r, out);
     EXPECT_FLOAT_EQ(o[0][0], (4 * 16 + 2) / 255.0f);  // (1 + 3, 4 - 2)
     EXPECT_FLOAT_EQ(o[0][1], 0.0f);                   // (9, 2): outside the level
+}
+
+namespace {
+
+// Image k of a layered texture: every texel (k + 1) * 20 / 255 in red.
+RGBA per_image(uint32_t k, uint32_t, uint32_t) {
+    return {float((k + 1) * 20) / 255.0f, 0.0f, 0.0f, 1.0f};
+}
+
+}  // namespace
+
+// GL 4.6 §8.14.2: for an array texture "layer = max(0, min(d - 1,
+// floor(r + 0.5)))"; the layer coordinate is neither wrapped nor filtered.
+TEST(Texture, AnArrayLayerIsTheThirdCoordinateRoundedAndClamped) {
+    Tex t;
+    t.make_layered(gcs::TextureType::Tex2DArray, 4, 4, 3, per_image);
+    t.d.min_filter = t.d.mag_filter = GL_LINEAR;
+    t.bind();
+    auto layer_at = [&](float r) {
+        TextureUnit::Lookup l;
+        l.s = 0.5f;
+        l.t = 0.5f;
+        l.layer = r;
+        l.explicit_lod = true;
+        return t.tu.lookup(0, l)[0] * 255.0f / 20.0f - 1.0f;
+    };
+    EXPECT_FLOAT_EQ(layer_at(0.0f), 0.0f);
+    EXPECT_FLOAT_EQ(layer_at(0.49f), 0.0f);
+    EXPECT_FLOAT_EQ(layer_at(0.5f), 1.0f);
+    EXPECT_FLOAT_EQ(layer_at(1.7f), 2.0f);
+    EXPECT_FLOAT_EQ(layer_at(9.0f), 2.0f);   // clamped to d - 1
+    EXPECT_FLOAT_EQ(layer_at(-3.0f), 0.0f);  // and to 0
+}
+
+// GL 4.6 §8.14.2: a 3D texture's w = r * depth; GL_NEAREST takes slice
+// floor(w) under the R wrap mode, GL_LINEAR blends slices k0 = floor(w - 1/2)
+// and k0 + 1 by the fraction of w - 1/2.
+TEST(Texture, A3DTextureFiltersBetweenTheTwoSlicesAboutR) {
+    Tex t;
+    t.make_layered(gcs::TextureType::Tex3D, 2, 2, 4, per_image);
+    t.bind();
+    auto red = [&](float r) {
+        TextureUnit::Lookup l;
+        l.s = 0.25f;
+        l.t = 0.25f;
+        l.r = r;
+        l.explicit_lod = true;
+        return t.tu.lookup(0, l)[0] * 255.0f;
+    };
+    EXPECT_NEAR(red(0.3f), 40.0f, 1e-3f);  // w = 1.2: slice 1
+    t.d.wrap_r = GL_REPEAT;
+    t.bind();
+    EXPECT_NEAR(red(1.1f), 20.0f, 1e-3f);  // w = 4.4: slice 4, repeated to 0
+    t.d.wrap_r = GL_CLAMP_TO_EDGE;
+    t.d.min_filter = t.d.mag_filter = GL_LINEAR;
+    t.bind();
+    // w = 2.0: w - 1/2 = 1.5, slices 1 and 2 half each: (40 + 60) / 2.
+    EXPECT_NEAR(red(0.5f), 50.0f, 1e-3f);
+    // w = 1.75: slices 1 and 2 at 1/4: 40 + 20 / 4.
+    EXPECT_NEAR(red(0.4375f), 45.0f, 1e-3f);
+    // GL_CLAMP_TO_BORDER past the last slice blends in the border colour.
+    t.d.wrap_r = GL_CLAMP_TO_BORDER;
+    t.d.border = {1.0f, 0.0f, 0.0f, 1.0f};
+    t.bind();
+    EXPECT_NEAR(red(1.0f), (80.0f + 255.0f) / 2.0f, 1e-3f);  // w = 4: slices 3 and 4 (border)
+}
+
+// ARB_texture_rectangle: the coordinates are texel coordinates, "(s, t)
+// ... not normalized" (u = s, v = t in GL 4.6 §8.14.2's terms).
+TEST(Texture, ARectangleTextureTakesCoordinatesInTexels) {
+    Tex t;
+    t.make(8, 4, 1, grey);
+    t.d.unnormalized = true;
+    t.bind();
+    auto at = [&](float s, float tt) {
+        TextureUnit::Lookup l;
+        l.s = s;
+        l.t = tt;
+        l.explicit_lod = true;
+        return t.tu.lookup(0, l)[0];
+    };
+    EXPECT_FLOAT_EQ(at(2.5f, 1.5f), grey(0, 2, 1)[0]);
+    EXPECT_FLOAT_EQ(at(7.9f, 3.9f), grey(0, 7, 3)[0]);
+    t.d.min_filter = t.d.mag_filter = GL_LINEAR;
+    t.bind();
+    // (2.0, 1.5): texels x = 1 and 2 of row 1, half each.
+    EXPECT_NEAR(at(2.0f, 1.5f), (grey(0, 1, 1)[0] + grey(0, 2, 1)[0]) / 2.0f, 1e-6f);
+}
+
+// A cube map array's layer picks the cube, the direction its face (Table
+// 8.19): layer-face 6 layer + face.
+TEST(Texture, ACubeMapArrayPicksTheCubeThenTheFace) {
+    Tex t;
+    t.make_layered(gcs::TextureType::CubeArray, 2, 2, 12, per_image);
+    t.bind();
+    auto image = [&](float x, float y, float z, float layer) {
+        TextureUnit::Lookup l;
+        l.s = x;
+        l.t = y;
+        l.r = z;
+        l.layer = layer;
+        l.explicit_lod = true;
+        return std::lround(t.tu.lookup(0, l)[0] * 255.0f / 20.0f) - 1;
+    };
+    EXPECT_EQ(image(1, 0.1f, 0.1f, 0), 0);    // +X of cube 0
+    EXPECT_EQ(image(0.1f, -1, 0.1f, 1), 9);   // -Y of cube 1: 6 + 3
+    EXPECT_EQ(image(0.1f, 0.1f, -1, 1), 11);  // -Z of cube 1
+}
+
+// textureSize of a layered texture: a 3D level's depth halves, an array's
+// layers stay (GLSL 4.60 §8.9.1), a cube map array counts cubes.
+TEST(Texture, SizeQueriesAnswerTheDepthOrTheLayers) {
+    Tex t;
+    t.make_layered(gcs::TextureType::Tex2DArray, 4, 2, 5, per_image);
+    t.bind();
+    uint32_t s[3];
+    t.tu.size(0, 0, s);
+    EXPECT_EQ(s[0], 4u);
+    EXPECT_EQ(s[1], 2u);
+    EXPECT_EQ(s[2], 5u);
+    t.make_layered(gcs::TextureType::CubeArray, 2, 2, 12, per_image);
+    t.bind();
+    t.tu.size(0, 0, s);
+    EXPECT_EQ(s[2], 2u);
+    t.make(4, 4, 1, grey);
+    t.bind();
+    t.tu.size(0, 0, s);
+    EXPECT_EQ(s[2], 1u);
+}
+
+// GLSL 4.60 §8.9.1 textureQueryLevels: "the number of mipmap levels
+// accessible in the texture": from the base level to q = min(the last
+// level, max(base, MAX_LEVEL)) (GL 4.6 §8.14.3); 0 for an incomplete one.
+TEST(Texture, QueryLevelsCountsTheLevelsFromBaseToQ) {
+    Tex t;
+    t.make(16, 16, 5, grey);
+    t.bind();
+    EXPECT_EQ(t.tu.levels(0), 5u);
+    t.d.base_level = 1;
+    t.bind();
+    EXPECT_EQ(t.tu.levels(0), 4u);
+    t.d.base_level = 0;
+    t.d.max_level = 2;
+    t.bind();
+    EXPECT_EQ(t.tu.levels(0), 3u);
+    t.d.complete = false;
+    t.bind();
+    EXPECT_EQ(t.tu.levels(0), 0u);
+}
+
+// ARB_texture_query_lod: y is lambda (log2 of the scale factor, biased);
+// x the level accessed: 0 without mipmaps, "ceil(lambda + 0.5) - 1" for
+// *_MIPMAP_NEAREST, lambda itself (the blend between two) for
+// *_MIPMAP_LINEAR, each clamped to the levels there are.
+TEST(Texture, QueryLodAnswersTheLevelAndLambda) {
+    Tex t;
+    t.make(16, 16, 5, grey);
+    auto query = [&](float texels_per_pixel) {
+        t.bind();
+        TextureUnit::Lookup l;
+        l.s = l.t = 0.5f;
+        l.dsdx = texels_per_pixel / 16.0f;
+        l.dtdy = texels_per_pixel / 16.0f;
+        l.have_derivatives = true;
+        return t.tu.query_lod(0, l);
+    };
+    auto q = query(4.0f);  // lambda 2
+    EXPECT_FLOAT_EQ(q[1], 2.0f);
+    EXPECT_FLOAT_EQ(q[0], 0.0f);  // GL_NEAREST: no mipmaps
+    t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
+    q = query(std::exp2(1.5f));  // lambda 1.5: level ceil(2) - 1 = 1
+    EXPECT_FLOAT_EQ(q[1], 1.5f);
+    EXPECT_FLOAT_EQ(q[0], 1.0f);
+    t.d.min_filter = GL_LINEAR_MIPMAP_LINEAR;
+    q = query(std::exp2(1.25f));
+    EXPECT_FLOAT_EQ(q[0], 1.25f);
+    t.d.lod_bias = 1.0f;  // the texture's bias moves both
+    q = query(std::exp2(1.25f));
+    EXPECT_FLOAT_EQ(q[1], 2.25f);
+    EXPECT_FLOAT_EQ(q[0], 2.25f);
+    q = query(1024.0f);  // lambda 11: level 4, the last there is
+    EXPECT_FLOAT_EQ(q[1], 11.0f);
+    EXPECT_FLOAT_EQ(q[0], 4.0f);
 }

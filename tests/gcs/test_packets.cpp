@@ -93,6 +93,45 @@ TEST(Packets, EveryTypeRoundTrips) {
     }
 }
 
+// A layered texture's depth travels with it (flag bit 14), as does a
+// rectangle texture's unnormalized coordinates (bit 15); the depth is the
+// layers of every level of an array, and halves per level of a 3D texture.
+TEST(Packets, LayeredAndRectangleTexturesRoundTrip) {
+    TextureDesc arr;
+    arr.type = TextureType::Tex2DArray;
+    arr.format = Format::RGBA8;
+    arr.complete = true;
+    arr.levels = 2;
+    arr.width = 8;
+    arr.height = 4;
+    arr.depth = 5;
+    arr.tile = {4, 4};
+    arr.address[0][0] = 0x200200000;
+    arr.address[1][0] = 0x200300000;
+    TextureDesc rect = arr;
+    rect.type = TextureType::Tex2D;
+    rect.depth = 1;
+    rect.levels = 1;
+    rect.address[1][0] = 0;  // a level it does not have
+    rect.unnormalized = true;
+    for (const TextureDesc& t : {arr, rect}) {
+        const Packet p = TexturePkt{3, t};
+        auto bytes = encode(p);
+        size_t used = 0;
+        EXPECT_TRUE(p == decode(bytes.data(), bytes.size(), used, "test"));
+    }
+    EXPECT_EQ(arr.level_images(1), 5u);
+    // Layer 3 of level 1: three 4 x 2 images of 4-byte texels on from the level's address.
+    EXPECT_EQ(arr.level_surface(1, 3).address,
+              0x200300000 + 3 * arr.level_surface(1, 0).layout().size_bytes());
+    TextureDesc vol = arr;
+    vol.type = TextureType::Tex3D;
+    vol.depth = 8;
+    EXPECT_EQ(vol.level_images(0), 8u);
+    EXPECT_EQ(vol.level_images(1), 4u);
+    EXPECT_FALSE(vol.level_surface(1, 4).valid());  // past the level's slices
+}
+
 TEST(Packets, DamagedPacketsAreErrors) {
     for (const auto& p : samples()) {
         auto bytes = encode(p);

@@ -805,6 +805,40 @@ void main() {
     EXPECT_GT(r.stats().warp_instructions.by_class[size_t(isa::OpClass::Memory)], 0u);
 }
 
+// GL 4.6 §7.6.2.2, std140 rule 7: "If the member is a row-major matrix with C
+// columns and R rows, the matrix is stored identically to an array of R row
+// vectors with C components each"; element (c, r) is at r * 16 + c * 4.
+TEST(Memory, RowMajorBlockMatricesAreReadByRows) {
+    FragmentRun r(R"(#version 310 es
+precision highp float;
+in highp vec4 v;
+layout(std140, row_major) uniform B { mat2x3 m; vec4 after; };
+layout(location = 0) out vec4 o;
+layout(location = 1) out vec4 o1;
+void main() {
+    int i = int(v.x), j = int(v.y);
+    o = vec4(m[1].xy, m[0][2], m[i][j]);
+    o1 = vec4(m * vec2(1.0, 0.0), after.x);
+})",
+                  "out highp vec4 v;");
+    std::vector<uint8_t> block(64, 0);
+    for (uint32_t c = 0; c < 2; ++c)
+        for (uint32_t row = 0; row < 3; ++row) {
+            const float x = float(10 * c + row);
+            std::memcpy(block.data() + row * 16 + c * 4, &x, 4);
+        }
+    const float after = 99.0f;
+    std::memcpy(block.data() + 48, &after, 4);
+    ASSERT_EQ(r.iface().blocks.size(), 1u);
+    r.block(0, block);
+    for (uint32_t l = 0; l < 16; ++l) r.input("v", l, {float(l % 2), float(l % 3), 0, 0});
+    r.run();
+    for (uint32_t l = 0; l < 16; ++l) {
+        EXPECT_EQ(r.color(l), (test::Vec4{10, 11, 2, float(10 * (l % 2) + l % 3)})) << l;
+        EXPECT_EQ(r.color(l, 1), (test::Vec4{0, 1, 2, 99})) << l;  // column 0, then after
+    }
+}
+
 // ---- derivatives, helper lanes and implicit LOD -------------------------------
 
 TEST(Derivatives, QuadDifferencesIncludingAHelperLane) {

@@ -474,3 +474,59 @@ TEST(Upgrade, AnExtensionsKeywordStaysAKeyword) {
     EXPECT_TRUE(up.renamed.empty());
     EXPECT_NE(up.source.find("precise float x"), std::string::npos) << up.source;
 }
+
+// EXT_texture_array adds the array sampler types as keywords to GLSL 1.10
+// ("sampler1DArray, sampler2DArray, sampler1DArrayShadow and
+// sampler2DArrayShadow" are reserved once it is enabled), which glslang does
+// not know there: they stay types through the upgrade, and its lookups
+// (texture2DArray, shadow2DArray) become the core functions.
+TEST(Upgrade, TextureArrayTypesAndFunctionsSurviveTheUpgrade) {
+    std::string fs =
+        "#extension GL_EXT_texture_array : enable\nuniform sampler2DArray a;\n"
+        "uniform sampler2DArrayShadow s;\nvarying vec4 tc;\n"
+        "void main() { gl_FragColor = texture2DArray(a, tc.xyz) * shadow2DArray(s, tc); }\n";
+    Upgraded up = upgrade_glsl(fs, Stage::Fragment, {110, false}, LocationPlan{}, "fs");
+    EXPECT_TRUE(up.renamed.empty()) << up.source;
+    EXPECT_NE(up.source.find("uniform sampler2DArrayShadow s;"), std::string::npos) << up.source;
+    EXPECT_NE(up.source.find("texture(a, tc.xyz)"), std::string::npos) << up.source;
+    // The shadow lookup goes through the depth-texture-mode helper, declared
+    // for a 2D array shadow sampler and its (s, t, layer, r) coordinate.
+    EXPECT_NE(up.source.find("_gs_shadow2DArray(s, tc, _gs_DepthMode_s)"), std::string::npos)
+        << up.source;
+    EXPECT_NE(up.source.find("vec4 _gs_shadow2DArray(sampler2DArrayShadow s, vec4 c, int m)"),
+              std::string::npos)
+        << up.source;
+    EXPECT_EQ(up.source.find("GL_EXT_texture_array"), std::string::npos) << up.source;
+}
+
+// ARB_shader_texture_lod's gradient lookups, shadow ones included, are
+// GLSL 1.30's textureGrad and textureProjGrad.
+TEST(Upgrade, ShaderTextureLodGradientsAreTextureGrad) {
+    std::string fs =
+        "#extension GL_ARB_shader_texture_lod : require\nuniform sampler2DShadow s;\n"
+        "uniform sampler2D t;\nvarying vec4 tc;\n"
+        "void main() { gl_FragColor = texture2DGradARB(t, tc.xy, dFdx(tc.xy), dFdy(tc.xy)) *\n"
+        "    shadow2DGradARB(s, tc.xyz, vec2(0.0), vec2(0.0)); }\n";
+    Upgraded up = upgrade_glsl(fs, Stage::Fragment, {110, false}, LocationPlan{}, "fs");
+    EXPECT_NE(up.source.find("textureGrad(t, tc.xy"), std::string::npos) << up.source;
+    EXPECT_NE(up.source.find("vec4 _gs_shadow2DGradARB(sampler2DShadow s, vec3 c, vec2 dx, vec2 "
+                             "dy, int m) { return _gs_depth_mode(textureGrad(s, c, dx, dy), m); }"),
+              std::string::npos)
+        << up.source;
+}
+
+// GL_ARB_uniform_buffer_object (and the other extensions that bring layout
+// qualifiers) make "layout" a keyword of GLSL 1.10 too; glslang knows none of
+// them there, so the word must not be renamed as a 1.10 identifier.
+// ARB_draw_instanced's gl_InstanceIDARB is GLSL 1.40's gl_InstanceID.
+TEST(Upgrade, LayoutStaysAKeywordWhereAnExtensionBringsIt) {
+    std::string vs =
+        "#extension GL_ARB_uniform_buffer_object : require\n"
+        "#extension GL_ARB_draw_instanced : require\n"
+        "layout(std140) uniform ubo { vec4 c; };\nvarying vec4 col;\n"
+        "void main() { col = c * float(gl_InstanceIDARB); gl_Position = gl_Vertex; }\n";
+    Upgraded up = upgrade_glsl(vs, Stage::Vertex, {110, false}, LocationPlan{}, "vs");
+    EXPECT_NE(up.source.find("layout(std140) uniform ubo"), std::string::npos) << up.source;
+    EXPECT_NE(up.source.find("float(gl_InstanceID)"), std::string::npos) << up.source;
+    EXPECT_EQ(up.renamed.count("_gs_layout"), 0u);
+}

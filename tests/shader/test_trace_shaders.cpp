@@ -62,7 +62,11 @@ struct Smooth final : isa::TextureSampler {
             out[3][l] = 1.0f;
         }
     }
-    void size(uint32_t, int32_t lod, uint32_t out[2]) override { out[0] = out[1] = 64u >> lod; }
+    void size(uint32_t, int32_t lod, uint32_t out[3]) override {
+        out[0] = out[1] = 64u >> lod;
+        out[2] = 1;
+    }
+    uint32_t levels(uint32_t) override { return 7; }  // 64 x 64 down to 1 x 1
 };
 
 // Uniform values: small integers (loop counts stay small), floats in [-1, 1].

@@ -47,10 +47,12 @@ struct EchoSampler final : isa::TextureSampler {
             for (uint32_t c = 0; c < 4; ++c) out[c][l] = c < r.num_coords ? r.coord[c][l] : 1.0f;
         }
     }
-    void size(uint32_t, int32_t lod, uint32_t out[2]) override {
+    void size(uint32_t, int32_t lod, uint32_t out[3]) override {
         out[0] = 64u >> lod;
         out[1] = 32u >> lod;
+        out[2] = 16u >> lod;
     }
+    uint32_t levels(uint32_t) override { return 7; }  // a 64 x 32 chain
 };
 
 class FragmentRun {
@@ -115,6 +117,12 @@ class FragmentRun {
         throw Error("no uniform " + name);
     }
 
+    // The contents of uniform block `index` (its order in iface().blocks).
+    void block(size_t index, std::vector<uint8_t> bytes) {
+        if (index >= blocks_.size()) throw Error("block index out of range");
+        blocks_[index] = std::move(bytes);
+    }
+
     // Runs the warp; `lanes` selects the lanes with work, `helpers` those
     // that only help derivatives.
     void run(uint64_t lanes = ~0ull, uint64_t helpers = 0) {
@@ -124,6 +132,10 @@ class FragmentRun {
         warp_.quads = true;
         warp_.uniforms = uniforms_.data();
         warp_.uniform_bytes = static_cast<uint32_t>(uniforms_.size());
+        for (size_t b = 0; b < blocks_.size(); ++b) {
+            warp_.blocks[b] = blocks_[b].empty() ? nullptr : blocks_[b].data();
+            warp_.block_bytes[b] = static_cast<uint32_t>(blocks_[b].size());
+        }
         warp_.sampler = &sampler_;
         warp_.interp = &inputs_;
         isa::run(*fsp_, warp_);
@@ -152,6 +164,7 @@ class FragmentRun {
     shader::NativeProgram native_;
     const isa::Program* fsp_ = nullptr;
     std::vector<uint8_t> uniforms_;
+    std::array<std::vector<uint8_t>, 8> blocks_;
     LaneInputs inputs_;
     EchoSampler sampler_;
     isa::Warp warp_;

@@ -426,10 +426,13 @@ void CommandProcessor::execute(const gcs::Packet& p) {
                 drain();
                 clean_rop_caches();
                 f.execute(p);
-                for (uint32_t face = 0; face < x.desc.faces; ++face)
+                // Image by image (a face, a layer), each down its levels.
+                for (uint32_t i = 0; i < x.desc.level_images(0); ++i)
                     for (uint32_t l = 0; l + 1 < x.desc.levels; ++l) {
-                        surface_lines(x.desc.level_surface(l, face), shift_, rd);
-                        surface_lines(x.desc.level_surface(l + 1, face), shift_, wr);
+                        if (i < x.desc.level_images(l))
+                            surface_lines(x.desc.level_surface(l, i), shift_, rd);
+                        if (i < x.desc.level_images(l + 1))
+                            surface_lines(x.desc.level_surface(l + 1, i), shift_, wr);
                     }
                 st_.time.stall(CpStall::Copy) +=
                     copy_.copy(rd, Client::Texture, wr, Client::Texture);

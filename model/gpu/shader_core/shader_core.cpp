@@ -84,7 +84,11 @@ const std::vector<ShaderCore::Decoded>& ShaderCore::decode(const isa::Program& p
                 for (uint32_t k = 0; k < t.num_coords; ++k) src(t.coord[k]);
                 for (uint32_t k = 0; k < t.num_extra; ++k) src(t.extra[k]);
                 if (t.slot_reg != isa::TexOperands::kNoSlotReg) src(t.slot_reg);
-                for (uint32_t k = 0; k < (in.op == isa::Op::TXS ? 2u : 4u); ++k) dst(t.dst[k]);
+                // TXS writes (width, height) and, where it was given a register
+                // of its own, the depth.
+                const uint32_t writes =
+                    in.op == isa::Op::TXS ? (t.dst[2] != t.dst[0] ? 3u : 2u) : 4u;
+                for (uint32_t k = 0; k < writes; ++k) dst(t.dst[k]);
                 break;
             }
             case isa::Op::IPA:
