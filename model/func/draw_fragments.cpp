@@ -91,6 +91,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     const isa::IoVar* point_coord = fs.input(isa::Builtin::PointCoord);
     const isa::IoVar* helper = fs.input(isa::Builtin::HelperInvocation);
     const isa::IoVar* primitive_id = fs.input(isa::Builtin::PrimitiveId);
+    const isa::IoVar* sample_mask_in = fs.input(isa::Builtin::SampleMaskIn);
     const isa::IoVar* depth_out = fs.output(isa::Builtin::FragDepth);
     // Each colour target's channels: the register that holds it, or none
     // (0, alpha 1). Outputs with component qualifiers share a location
@@ -186,6 +187,10 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
             if (front_facing) w.reg(front_facing->regs[0])[l] = p.front ? ~0u : 0u;
             if (helper) w.reg(helper->regs[0])[l] = (q.cover & (1u << px)) ? 0u : ~0u;
             if (primitive_id) w.reg(primitive_id->regs[0])[l] = p.primitive_id;
+            // GLSL 4.60 §7.1.5: "the set of samples covered by the primitive
+            // generating the fragment" (bit 0 for a covered single-sampled
+            // pixel; none for a helper).
+            if (sample_mask_in) w.reg(sample_mask_in->regs[0])[l] = q.smask[px];
             if (point_coord && point_coord->regs.size() >= 2) {
                 // ES 3.2 §14.4: s = 1/2 + (x_f + 1/2 - x_w) / size, t = 1/2 - (y_f + 1/2 - y_w) /
                 // size.

@@ -306,6 +306,11 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
                         attr[k] = std::bit_cast<float>(val[k]);
                 } else if (out.builtin == isa::Builtin::PrimitiveId) {
                     pids.emplace_back(id, val[0]);
+                } else if (out.builtin == isa::Builtin::Layer ||
+                           out.builtin == isa::Builtin::ViewportIndex) {
+                    store.attr(
+                        id)[isa::kLayerVaryingSlot + (out.builtin == isa::Builtin::ViewportIndex)] =
+                        std::bit_cast<float>(val[0]);
                 } else if (out.builtin == isa::Builtin::None) {
                     float* attr = store.attr(id);
                     for (uint32_t k = 0; k < out.locations; ++k)

@@ -365,6 +365,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         user_planes = regs[REG_CLIP_DISTANCE_ENABLE] & ((1u << isa::kMaxClipDistances) - 1);
     }
     clipper_.set_user_planes(user_planes, isa::kClipDistanceVaryingSlot);
+    // Every slot the fragment shader reads is stored (zero where no stage
+    // writes it: gl_Layer and gl_ViewportIndex).
+    for (uint32_t s : ipa_slots_) slots = std::max(slots, s + 1);
     vstore_.reset(slots);
 
     // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
@@ -542,6 +545,11 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
                 float* attr = store.attr(id) + isa::kClipDistanceVaryingSlot;
                 for (size_t k = 0; k < out.regs.size() && k < isa::kMaxClipDistances; ++k)
                     attr[k] = std::bit_cast<float>(w.reg(out.regs[k])[l]);
+            } else if (out.builtin == isa::Builtin::Layer ||
+                       out.builtin == isa::Builtin::ViewportIndex) {
+                store.attr(
+                    id)[isa::kLayerVaryingSlot + (out.builtin == isa::Builtin::ViewportIndex)] =
+                    std::bit_cast<float>(w.reg(out.regs[0])[l]);
             } else if (out.builtin == isa::Builtin::None) {
                 float* attr = store.attr(id);
                 for (uint32_t k = 0; k < out.locations; ++k)

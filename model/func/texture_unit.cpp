@@ -475,7 +475,8 @@ RGBA TextureUnit::filter_level(const Bound& b, uint32_t slot, uint32_t level, ui
 }
 
 RGBA TextureUnit::filter_image(const Bound& b, uint32_t slot, uint32_t level, uint32_t face,
-                               float s, float t, bool linear, const Lookup& l, FilterMode m) {
+                               float s, float t, bool linear, const Lookup& l, FilterMode m,
+                               RGBA* corners) {
     const Level& lv = b.levels[level];
     const auto w = static_cast<int32_t>(lv.w), h = static_cast<int32_t>(lv.h);
     const bool cube =
@@ -511,7 +512,7 @@ RGBA TextureUnit::filter_image(const Bound& b, uint32_t slot, uint32_t level, ui
     const bool across = seamless && (i0 < 0 || j0 < 0 || i0 + 1 >= w || j0 + 1 >= h);
     uint64_t base = 0;
     const uint8_t* image = lv.image(face, base);
-    if (b.unorm8 && image && !across) {
+    if (b.unorm8 && image && !across && !corners) {
         // The common case at speed: four 8-bit texels inside the level (no
         // border), decoded here. The same texels in the same order reach the
         // counters and the warp trace as through fetch, and the same values
@@ -539,17 +540,20 @@ RGBA TextureUnit::filter_image(const Bound& b, uint32_t slot, uint32_t level, ui
     }
     const RGBA t00 = texel(i0, j0), t10 = texel(i0 + 1, j0), t01 = texel(i0, j0 + 1),
                t11 = texel(i0 + 1, j0 + 1);
+    if (corners) {
+        corners[0] = t00;
+        corners[1] = t10;
+        corners[2] = t01;
+        corners[3] = t11;
+    }
     return blend(t00, t10, t01, t11);
 }
 
-RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
-    if (slot >= slots_.size() || !slots_[slot].valid) return {0, 0, 0, 1};
-    const Bound& b = slots_[slot];
-    const gcs::TextureDesc& d = b.desc;
-    float s = l.s, t = l.t;
-    uint32_t face = 0;  // the image: a cube map's face, an array's layer (-face)
-    const bool cube = d.type == gcs::TextureType::Cube || d.type == gcs::TextureType::CubeArray;
-    if (cube) {
+// The image a lookup reads (a cube map's face, an array's layer, a cube map
+// array's layer-face) and its 2D coordinates on it.
+uint32_t TextureUnit::image_of(const gcs::TextureDesc& d, const Lookup& l, float& s, float& t) {
+    uint32_t face = 0;
+    if (d.type == gcs::TextureType::Cube || d.type == gcs::TextureType::CubeArray) {
         float sc, tc, ma;
         face = cube_face(l.s, l.t, l.r, sc, tc, ma);
         const float inv = ma != 0.0f ? 1.0f / ma : 0.0f;
@@ -566,6 +570,47 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
                                                      : 0;
         face = d.type == gcs::TextureType::CubeArray ? uint32_t(6 * layer) + face : uint32_t(layer);
     }
+    return face;
+}
+
+// Texel gathering (GL 4.6 §8.14.2, "the four texels i0j1, i1j1, i1j0 and
+// i0j0" of a linear filter's footprint at the base level): one component of
+// each, after the swizzle; a depth texture's comparisons where it compares.
+// textureGatherOffsets moves each texel's footprint by its own offset.
+RGBA TextureUnit::gather(uint32_t slot, const Lookup& l, const isa::TexOperands& op) {
+    if (slot >= slots_.size() || !slots_[slot].valid) return {0, 0, 0, 0};
+    const Bound& b = slots_[slot];
+    float s = l.s, t = l.t;
+    const uint32_t face = image_of(b.desc, l, s, t);
+    const uint32_t base = std::min<uint32_t>(b.desc.base_level, b.levels.size() - 1);
+    ++counters_.lookups[size_t(FilterMode::Bilinear)];
+    RGBA out;
+    RGBA corners[4];  // i0j0, i1j0, i0j1, i1j1
+    static constexpr size_t kOrder[4] = {2, 3, 1, 0};
+    for (size_t k = 0; k < 4; ++k) {
+        if (k > 0 && !op.gather_offsets) break;
+        Lookup at = l;
+        if (op.gather_offsets) {
+            at.du += op.offsets4[k][0];
+            at.dv += op.offsets4[k][1];
+        }
+        count_probe(FilterMode::Bilinear);
+        filter_image(b, slot, base, face, s, t, true, at, FilterMode::Bilinear, corners);
+        for (size_t c = 0; c < 4; ++c) {
+            if (op.gather_offsets && c != k) continue;
+            out[c] = swizzled(b.desc, corners[kOrder[c]])[op.component];
+        }
+    }
+    return out;
+}
+
+RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
+    if (slot >= slots_.size() || !slots_[slot].valid) return {0, 0, 0, 1};
+    const Bound& b = slots_[slot];
+    const gcs::TextureDesc& d = b.desc;
+    float s = l.s, t = l.t;
+    const uint32_t face = image_of(d, l, s, t);
+    const bool cube = d.type == gcs::TextureType::Cube || d.type == gcs::TextureType::CubeArray;
     const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
     const float bw = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].w),
                 bh = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].h),
@@ -702,6 +747,13 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
         const uint32_t dims = cube || op.dim == isa::TexOperands::D3 ? 3 : 2;
         for (uint32_t k = 0; k < 2 * dims; ++k) grad[k] = r.extra[e++];
     }
+    // A run-time offset's components (integers), after everything else.
+    const float* dyn_offset[3] = {};
+    if (op.dyn_offset)
+        for (uint32_t k = 0; k < 3 && e < r.num_extra; ++k) dyn_offset[k] = r.extra[e++];
+    auto offset = [&](uint32_t k, uint32_t lane) {
+        return op.offset[k] + (dyn_offset[k] ? std::bit_cast<int32_t>(dyn_offset[k][lane]) : 0);
+    };
 
     if (op.lod == isa::TexOperands::Fetch) {
         // texelFetch: integer coordinates and level, no filtering.
@@ -773,9 +825,9 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
         Lookup lk;
         lk.s = S[l];
         lk.t = T[l];
-        lk.du = op.offset[0];
-        lk.dv = op.offset[1];
-        lk.dw = op.offset[2];
+        lk.du = offset(0, l);
+        lk.dv = offset(1, l);
+        lk.dw = offset(2, l);
         lk.r = R[l];
         lk.layer = A[l];
         lk.dref = D[l];
@@ -819,6 +871,11 @@ void TextureUnit::sample(const Request& r, float* const out[4]) {
             if (op.lod == isa::TexOperands::Bias) lk.lod = lodbias[l];
         } else if (op.lod == isa::TexOperands::Bias) {
             lk.lod = 0.0f;  // no derivatives outside fragment shading; bias is ignored
+        }
+        if (op.query == isa::TexOperands::Gather) {
+            const RGBA c = gather(slot, lk, op);
+            for (int k = 0; k < 4; ++k) out[k][l] = c[size_t(k)];
+            continue;
         }
         if (op.query == isa::TexOperands::LodQuery) {
             const std::array<float, 2> q = query_lod(slot, lk);

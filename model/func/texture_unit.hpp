@@ -74,6 +74,8 @@ class TextureUnit final : public isa::TextureSampler {
         int32_t du = 0, dv = 0, dw = 0;
     };
     RGBA lookup(uint32_t slot, const Lookup& l, FilterMode* mode = nullptr);
+    // textureGather: component op.component of the four texels (GL order).
+    RGBA gather(uint32_t slot, const Lookup& l, const isa::TexOperands& op);
     // textureQueryLod: (the level accessed, lambda), relative to the base level.
     std::array<float, 2> query_lod(uint32_t slot, const Lookup& l) const;
 
@@ -122,9 +124,11 @@ class TextureUnit final : public isa::TextureSampler {
     // One level at (s, t) (and a 3D texture's l.r) of image `face`.
     RGBA filter_level(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
                       float t, bool linear, const Lookup& l, FilterMode m);
-    // Within one 2D image of a level.
+    // Within one 2D image of a level; a linear filter's four texels
+    // (i0j0, i1j0, i0j1, i1j1) to `corners` when given.
     RGBA filter_image(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
-                      float t, bool linear, const Lookup& l, FilterMode m);
+                      float t, bool linear, const Lookup& l, FilterMode m, RGBA* corners = nullptr);
+    static uint32_t image_of(const gcs::TextureDesc& d, const Lookup& l, float& s, float& t);
     float compare(const Bound& b, float dref, float texel) const;
     // One bilinear or point probe of a lookup filtered `m`, for the counters and the warp trace.
     void count_probe(FilterMode m);

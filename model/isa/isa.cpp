@@ -165,7 +165,9 @@ std::string disassemble(const Program& p, const Instr& in) {
         case Op::TEX: {
             const TexOperands& t = p.tex.at(in.imm);
             std::string s2 = fmt::format("TEX.{}{}{}{}{} {{", dim_name(t.dim), lod_name(t.lod),
-                                         t.query == TexOperands::LodQuery ? ".lodq" : "",
+                                         t.query == TexOperands::LodQuery ? ".lodq"
+                                         : t.query == TexOperands::Gather ? ".gather"
+                                                                          : "",
                                          t.proj ? ".proj" : "", t.shadow ? ".shadow" : "");
             for (int c = 0; c < 4; ++c) s2 += (c ? ", " : "") + reg(p, t.dst[size_t(c)]);
             s2 += fmt::format("}}, s{}{}, {{", t.slot,

@@ -173,8 +173,15 @@ struct TexOperands {
     // TXS: the size of a level (width, height, depth), or the number of
     // levels the sampler can reach (textureQueryLevels); TEX: a lookup, or
     // the LOD it would take (textureQueryLod: the level, and lambda).
-    enum Query : uint8_t { Size = 0, Levels = 1, LodQuery = 2 };
+    enum Query : uint8_t { Size = 0, Levels = 1, LodQuery = 2, Gather = 3 };
     Query query = Size;
+    uint8_t component = 0;  // Gather: the component of the four texels
+    // ARB_gpu_shader5: the offset's components (registers) follow the
+    // gradients in `extra`, added to `offset`.
+    bool dyn_offset = false;
+    // textureGatherOffsets: texel i of the four at its own offset.
+    bool gather_offsets = false;
+    std::array<std::array<int8_t, 2>, 4> offsets4{};
     int8_t offset[3] = {0, 0, 0};
     uint8_t slot = 0;  // sampler slot
     // A sampler array indexed at run time: the register whose value, clamped
@@ -220,6 +227,7 @@ enum class Builtin : uint8_t {
     ClipDistance,   // gl_ClipDistance[]: one register a distance
     Layer,          // geometry output: the layer of a layered render target
     ViewportIndex,  // geometry output: the viewport
+    SampleMaskIn,   // fragment: the samples of the pixel the primitive covers
 };
 
 // Geometry shaders (GL 4.6 §11.3): the input primitive (the vertices each
@@ -294,6 +302,10 @@ inline constexpr uint32_t kPatchTessInnerSlot = kPatchTessOuterSlot + 4;
 // Shaded vertices keep gl_ClipDistance among their varyings, at the same
 // slots (the clipper reads them there, a fragment shader interpolates them).
 inline constexpr uint32_t kClipDistanceVaryingSlot = kPatchClipDistanceSlot;
+// And gl_Layer, then gl_ViewportIndex, after them: a fragment shader reads
+// the last vertex-processing stage's values (ARB_fragment_layer_viewport),
+// flat, from the provoking vertex; 0 where no stage writes them.
+inline constexpr uint32_t kLayerVaryingSlot = kClipDistanceVaryingSlot + kMaxClipDistances;
 inline constexpr uint32_t kPatchDwords = kPatchTessInnerSlot + 2;
 
 // The tessellation evaluation shader's input layout (GL 4.6 §11.2.2).

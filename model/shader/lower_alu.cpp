@@ -467,6 +467,8 @@ void Lowering::instruction(const Inst& in) {
         case OpImageSampleProjDrefExplicitLod:
         case OpImageFetch:
         case OpImageQueryLod:
+        case OpImageGather:
+        case OpImageDrefGather:
             return result(texture(in));
         case OpImageQuerySizeLod:
         case OpImageQuerySize:

@@ -331,6 +331,10 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
         unsupported(fmt::format("input block {} of built-ins", m.name(v.id)));
     if (d.builtin) {
         isa::Builtin b = builtin_of(*d.builtin);
+        // gl_SampleMaskIn (GLSL 4.60 §7.1.5); the output gl_SampleMask stays
+        // unsupported.
+        if (*d.builtin == spv::BuiltInSampleMask && stage == Stage::Fragment)
+            b = isa::Builtin::SampleMaskIn;
         if (b == isa::Builtin::None) unsupported(fmt::format("built-in input {}", int(*d.builtin)));
         if (b == isa::Builtin::ClipDistance && stage == Stage::Fragment) {
             // GLSL 4.60 §7.1.5: the distances, interpolated (the vertices
@@ -338,6 +342,14 @@ void Lowering::declare_input(const spirv::Variable& v, Var& var, const spirv::De
             var.kind = Var::InputInterp;
             var.location = isa::kClipDistanceVaryingSlot / 4;
             var.packed = true;
+            return;
+        }
+        if ((b == isa::Builtin::Layer || b == isa::Builtin::ViewportIndex) &&
+            stage == Stage::Fragment) {
+            var.kind = Var::InputInterp;
+            var.location = isa::kLayerVaryingSlot / 4;
+            var.component = (isa::kLayerVaryingSlot % 4) + (b == isa::Builtin::ViewportIndex);
+            var.interp = isa::kInterpFlat;
             return;
         }
         var.kind = Var::InputRegs;

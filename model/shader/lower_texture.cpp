@@ -48,9 +48,11 @@ Val Lowering::texture(const Inst& in) {
         default:
             unsupported(fmt::format("texture dimension {}", int(img.dim)));
     }
-    const bool dref =
-        in.op == OpImageSampleDrefImplicitLod || in.op == OpImageSampleDrefExplicitLod ||
-        in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
+    const bool gather = in.op == OpImageGather || in.op == OpImageDrefGather;
+    const bool dref = in.op == OpImageSampleDrefImplicitLod ||
+                      in.op == OpImageSampleDrefExplicitLod ||
+                      in.op == OpImageSampleProjDrefImplicitLod ||
+                      in.op == OpImageSampleProjDrefExplicitLod || in.op == OpImageDrefGather;
     const bool proj =
         in.op == OpImageSampleProjImplicitLod || in.op == OpImageSampleProjExplicitLod ||
         in.op == OpImageSampleProjDrefImplicitLod || in.op == OpImageSampleProjDrefExplicitLod;
@@ -89,6 +91,12 @@ Val Lowering::texture(const Inst& in) {
     uint32_t next = 4;
     uint32_t dref_reg = kNone;
     if (dref) dref_reg = scalar(in.operand(next++));
+    if (in.op == OpImageGather) {
+        // textureGather's component (GLSL 4.60 §8.9.4: a constant 0 to 3).
+        auto comp = const_int(in.operand(next++));
+        if (!comp || *comp > 3) unsupported("a textureGather component that is not a constant");
+        t.op.component = static_cast<uint8_t>(*comp);
+    }
     uint32_t mask = next < in.num_operands() ? in.operand(next++) : 0;
     t.op.lod = fetch ? isa::TexOperands::Fetch : isa::TexOperands::Implicit;
     uint32_t lodbias = kNone;
@@ -116,6 +124,21 @@ Val Lowering::texture(const Inst& in) {
         for (size_t i = 0; i < c->scalars.size() && i < 3; ++i)
             t.op.offset[i] = static_cast<int8_t>(int32_t(c->scalars[i]));
     }
+    std::vector<uint32_t> offset_regs;
+    if (mask & ImageOperandsOffsetMask) {
+        // ARB_gpu_shader5: an offset computed at run time, per lane.
+        offset_regs = value(in.operand(next++)).r;
+        t.op.dyn_offset = true;
+    }
+    if (mask & ImageOperandsConstOffsetsMask) {
+        // textureGatherOffsets: one offset for each of the four texels.
+        const spirv::Constant* c = m.constant(in.operand(next++));
+        if (!c || c->scalars.size() < 8) unsupported("textureGatherOffsets' offsets");
+        for (size_t i = 0; i < 4; ++i)
+            for (size_t j = 0; j < 2; ++j)
+                t.op.offsets4[i][j] = static_cast<int8_t>(int32_t(c->scalars[2 * i + j]));
+        t.op.gather_offsets = true;
+    }
     if (mask & ImageOperandsSampleMask) {
         // texelFetch(sampler2DMS, p, sample): the sample index takes the
         // level's place (a multisample texture has one level).
@@ -124,13 +147,21 @@ Val Lowering::texture(const Inst& in) {
         lodbias = scalar(in.operand(next++));
     }
     if (mask & ~(ImageOperandsBiasMask | ImageOperandsLodMask | ImageOperandsGradMask |
-                 ImageOperandsConstOffsetMask | ImageOperandsSampleMask))
-        unsupported("texture operands other than bias, lod, grad, constant offsets and sample");
+                 ImageOperandsConstOffsetMask | ImageOperandsOffsetMask |
+                 ImageOperandsConstOffsetsMask | ImageOperandsSampleMask))
+        unsupported("texture operands other than bias, lod, grad, offsets and sample");
     if (fetch && lodbias == kNone) lodbias = k(0);
+    if (gather) {
+        // Texel gathering reads the base level (GL 4.6 §8.14.2): no LOD.
+        t.op.query = isa::TexOperands::Gather;
+        t.op.lod = isa::TexOperands::Explicit;
+        lodbias = kf(0.0f);
+    }
     if (lodbias != kNone) t.extra.push_back(lodbias);
     if (dref_reg != kNone) t.extra.push_back(dref_reg);
     t.extra.insert(t.extra.end(), ddx.begin(), ddx.end());
     t.extra.insert(t.extra.end(), ddy.begin(), ddy.end());
+    t.extra.insert(t.extra.end(), offset_regs.begin(), offset_regs.end());
     if (t.op.lod == isa::TexOperands::Implicit || t.op.lod == isa::TexOperands::Bias)
         prog.uses_derivatives = true;
     Val out;

@@ -460,6 +460,15 @@ Upgraded upgrade_glsl(const std::string& preprocessed, Stage stage, GlslVersion 
             }
             if (ext == "all" || promoted_extensions().count(ext)) {
                 t.text.clear();
+            } else if (ext == "GL_AMD_vertex_shader_layer" ||
+                       ext == "GL_AMD_vertex_shader_viewport_index") {
+                // gl_Layer and gl_ViewportIndex written before the geometry
+                // stage: ARB_shader_viewport_layer_array's, which glslang knows.
+                const std::string arb = "#extension GL_ARB_shader_viewport_layer_array : enable";
+                if (std::find(kept_extensions.begin(), kept_extensions.end(), arb) ==
+                    kept_extensions.end())
+                    kept_extensions.push_back(arb);
+                t.text.clear();
             } else {
                 kept_extensions.push_back(t.text);
                 t.text.clear();

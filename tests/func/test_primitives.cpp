@@ -172,3 +172,65 @@ TEST(PolygonMode, PointsOfATriangleTakeItsProvokingVertexsFlatInputs) {
     EXPECT_FLOAT_EQ(s.pixel(7, 7)[0], 0.0f) << "not filled";
     EXPECT_TRUE(s.stats().gl_errors.empty());
 }
+
+// ES 3.2 §11.3.4.6 / GLSL ES 3.20 §7.1.3: a geometry shader's gl_Layer is
+// the fragment shader's, "the same value written by the geometry shader"
+// (flat over the primitive, the provoking vertex's), and 0 where no stage
+// writes it (ARB_fragment_layer_viewport); a framebuffer that is not layered
+// is drawn whatever the value.
+TEST(Layer, AGeometryShadersLayerReachesTheFragmentShader) {
+    test::GlScene s(8, 8);
+    s.float_target();
+    const std::string vs =
+        "#version 320 es\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n";
+    const std::string fs =
+        "#version 320 es\nprecision highp float;\nout vec4 o;\n"
+        "void main() { o = vec4(float(gl_Layer), 0.0, 0.0, 1.0); }\n";
+    s.program({{GL_VERTEX_SHADER, vs},
+               {GL_GEOMETRY_SHADER,
+                "#version 320 es\nlayout(triangles) in;\n"
+                "layout(triangle_strip, max_vertices = 3) out;\n"
+                "void main() { for (int i = 0; i < 3; ++i) {\n"
+                "  gl_Position = gl_in[i].gl_Position; gl_Layer = 7 + gl_PrimitiveIDIn;\n"
+                "  EmitVertex(); } }\n"},
+               {GL_FRAGMENT_SHADER, fs}},
+              {{"pos", 0}});
+    // Two triangles: the left half (primitive 0) and the right (primitive 1).
+    s.attrib(0, 2, {-1, -1, 0, -1, -1, 1, 0, -1, 1, -1, 0, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_FLOAT_EQ(s.pixel(0, 0)[0], 7.0f);
+    EXPECT_FLOAT_EQ(s.pixel(5, 0)[0], 8.0f);
+    // Without a geometry shader nothing writes it: 0.
+    s.program(vs, fs, {{"pos", 0}});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_FLOAT_EQ(s.pixel(0, 0)[0], 0.0f);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}
+
+// GLSL ES 3.20 §7.1.3 (OES_sample_variables): gl_SampleMaskIn has "a bit
+// set for each sample covered by the primitive". A 4x pixel that a
+// rectangle's edge at x = 2.5 pixels crosses has its samples 0 and 2 covered
+// (at x offsets 6/16 and 2/16 of the standard pattern), 1 and 3 not.
+TEST(SampleMaskIn, HasABitForEachCoveredSample) {
+    test::GlScene s(8, 8, 4);
+    s.program("#version 320 es\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+              "#version 320 es\nprecision highp float;\nout vec4 o;\n"
+              "void main() { o = vec4(float(bitCount(gl_SampleMaskIn[0])) / 4.0,\n"
+              "                       float(gl_SampleMaskIn[0]) / 15.0, 0.0, 1.0); }\n",
+              {{"pos", 0}});
+    const float e = 2.5f / 8.0f * 2.0f - 1.0f;
+    s.attrib(0, 2, {-1, -1, e, -1, -1, 1, e, -1, e, 1, -1, 1});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    // Pixel 0: every sample covered, each with the whole mask.
+    for (uint32_t k = 0; k < 4; ++k) {
+        EXPECT_NEAR(s.pixel(k % 2, k / 2)[0], 1.0f, 1e-6f) << k;
+        EXPECT_NEAR(s.pixel(k % 2, k / 2)[1], 1.0f, 1e-6f) << k;
+    }
+    // Pixel (2, 0): samples 0 and 2 (slots (4, 0) and (4, 1)) hold mask 5.
+    EXPECT_NEAR(s.pixel(4, 0)[0], 0.5f, 1.0f / 255);
+    EXPECT_NEAR(s.pixel(4, 0)[1], 5.0f / 15.0f, 1.0f / 255);
+    EXPECT_NEAR(s.pixel(4, 1)[1], 5.0f / 15.0f, 1.0f / 255);
+    EXPECT_EQ(s.pixel(5, 0)[1], 0.0f);  // sample 1: not covered, not drawn
+    EXPECT_EQ(s.pixel(5, 1)[1], 0.0f);  // sample 3
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}

@@ -670,3 +670,48 @@ TEST(Texture, QueryLodAnswersTheLevelAndLambda) {
     EXPECT_FLOAT_EQ(q[1], 11.0f);
     EXPECT_FLOAT_EQ(q[0], 4.0f);
 }
+
+// GL 4.6 §8.14.2, texel gathering: "the four texels ... i0j1, i1j1, i1j0 and
+// i0j0" of a linear filter's footprint at the base level, the selected
+// component of each (after the swizzle), whatever the filters and LOD;
+// textureGatherOffsets takes each texel from its own offset's footprint.
+TEST(Texture, GatherReturnsTheFootprintsFourTexelsInGlOrder) {
+    Tex t;
+    // Level 0: red x * 16 + y, green 255 - that; level 1 differs (base only).
+    t.make(8, 8, 2, [](uint32_t l, uint32_t x, uint32_t y) {
+        const float v = float(x * 16 + y + l * 100) / 255.0f;
+        return RGBA{v, 1.0f - v, 0.0f, 1.0f};
+    });
+    t.d.min_filter = GL_NEAREST_MIPMAP_NEAREST;
+    t.d.mag_filter = GL_NEAREST;
+    t.bind();
+    isa::TexOperands op;
+    op.query = isa::TexOperands::Gather;
+    TextureUnit::Lookup l;
+    l.s = 2.5f / 8.0f;  // u - 1/2 = 2: i0 = 2; v - 1/2 = 4.5: j0 = 4
+    l.t = 5.0f / 8.0f;
+    auto red = [](uint32_t x, uint32_t y) { return float(x * 16 + y) / 255.0f; };
+    RGBA g = t.tu.gather(0, l, op);
+    EXPECT_FLOAT_EQ(g[0], red(2, 5));  // i0j1
+    EXPECT_FLOAT_EQ(g[1], red(3, 5));  // i1j1
+    EXPECT_FLOAT_EQ(g[2], red(3, 4));  // i1j0
+    EXPECT_FLOAT_EQ(g[3], red(2, 4));  // i0j0
+    op.component = 1;                  // green
+    g = t.tu.gather(0, l, op);
+    EXPECT_FLOAT_EQ(g[3], 1.0f - red(2, 4));
+    // The swizzle applies first: red read as alpha (1).
+    t.d.swizzle = {3, 1, 2, 3};
+    t.bind();
+    op.component = 0;
+    EXPECT_FLOAT_EQ(t.tu.gather(0, l, op)[0], 1.0f);
+    t.d.swizzle = {0, 1, 2, 3};
+    t.bind();
+    // Per-texel offsets: texel k's footprint moved by offsets4[k].
+    op.gather_offsets = true;
+    op.offsets4 = {{{1, 0}, {0, 0}, {0, -1}, {-2, 2}}};
+    g = t.tu.gather(0, l, op);
+    EXPECT_FLOAT_EQ(g[0], red(3, 5));  // i0j1 of (i0 + 1, j0)
+    EXPECT_FLOAT_EQ(g[1], red(3, 5));
+    EXPECT_FLOAT_EQ(g[2], red(3, 3));  // i1j0 of (i0, j0 - 1)
+    EXPECT_FLOAT_EQ(g[3], red(0, 6));  // i0j0 of (i0 - 2, j0 + 2)
+}

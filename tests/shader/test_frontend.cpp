@@ -530,3 +530,19 @@ TEST(Upgrade, LayoutStaysAKeywordWhereAnExtensionBringsIt) {
     EXPECT_NE(up.source.find("float(gl_InstanceID)"), std::string::npos) << up.source;
     EXPECT_EQ(up.renamed.count("_gs_layout"), 0u);
 }
+
+// AMD_vertex_shader_layer and AMD_vertex_shader_viewport_index let a vertex
+// shader write gl_Layer and gl_ViewportIndex; glslang knows the same as
+// ARB_shader_viewport_layer_array, which the upgrade enables in their place.
+TEST(Upgrade, AmdVertexLayerBecomesTheArbViewportLayerArray) {
+    std::string vs =
+        "#extension GL_AMD_vertex_shader_layer : enable\n"
+        "#extension GL_AMD_vertex_shader_viewport_index : enable\nin vec4 p;\nuniform int l;\n"
+        "void main() { gl_Position = p; gl_Layer = l; gl_ViewportIndex = l; }\n";
+    Upgraded up = upgrade_glsl(vs, Stage::Vertex, {140, false}, LocationPlan{}, "vs");
+    EXPECT_EQ(up.source.find("GL_AMD_"), std::string::npos) << up.source;
+    const size_t at = up.source.find("#extension GL_ARB_shader_viewport_layer_array : enable");
+    EXPECT_NE(at, std::string::npos) << up.source;
+    EXPECT_EQ(up.source.find("GL_ARB_shader_viewport_layer_array", at + 40), std::string::npos)
+        << "enabled once";
+}
