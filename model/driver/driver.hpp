@@ -230,12 +230,16 @@ class Driver {
     std::optional<Format> upload_format(GlCall& g, uint32_t internal, uint32_t format,
                                         uint32_t type, bool data);
     bool sub_image_format(GlCall& g, const TexLevel& lv, uint32_t format, uint32_t type);
+    void upload_level(GlCall& g, Context& c, Texture& t, uint32_t level, const TexLevel& lv,
+                      uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
+                      const Value& pixels);
     void gl_tex_image_3d(GlCall& g);
     void gl_framebuffer_texture_layer(GlCall& g);
     void gl_tex_sub_image_3d(GlCall& g);
     void gl_tex_storage_3d(GlCall& g);
     void gl_copy_tex_sub_image_3d(GlCall& g);
-    // Uploads client images: `layers` of w x h from layer z of a layered level.
+    // Uploads client images: `layers` of w x h at (x, y) from layer z of a level (a 2D
+    // level has layer 0 only).
     void upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t z,
                        uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
                        uint32_t align, const Value& pixels);
@@ -252,9 +256,6 @@ class Driver {
     void gl_compressed_tex_sub_image_2d(GlCall& g);
     void upload_blocks(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
                        uint32_t h, uint64_t bytes, const Value& data);
-    void upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
-                       uint32_t h, uint32_t format, uint32_t type, uint32_t align,
-                       const Value& pixels);
     void gl_tex_sub_image_2d(GlCall& g);
     void gl_pixel_store(GlCall& g);
     void gl_generate_mipmap(GlCall& g);
@@ -279,6 +280,7 @@ class Driver {
     void gl_bind_framebuffer(GlCall& g);
     Framebuffer* target_framebuffer(GlCall& g, Context& c, uint32_t target);
     Attachment* attachment_point(GlCall& g, Framebuffer& fb, uint32_t att, Attachment** second);
+    void set_attachment(GlCall& g, Context& c, const Attachment& att);
     void gl_framebuffer_texture_2d(GlCall& g);
     void gl_framebuffer_renderbuffer(GlCall& g);
     std::optional<gcs::SurfaceDesc> attachment_surface(Context& c, const Attachment& a,

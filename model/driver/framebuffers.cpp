@@ -125,23 +125,30 @@ Attachment* Driver::attachment_point(GlCall& g, Framebuffer& fb, uint32_t att,
     return nullptr;
 }
 
-void Driver::gl_framebuffer_texture_2d(GlCall& g) {
-    Context* c = g.need_ctx();
-    if (!c) return;
-    Framebuffer* fb = target_framebuffer(g, *c, g.u(0));
+// Stores `att` at the attachment point (argument 1) of the framebuffer
+// bound to the target (argument 0), and its second point for
+// GL_DEPTH_STENCIL_ATTACHMENT.
+void Driver::set_attachment(GlCall& g, Context& c, const Attachment& att) {
+    Framebuffer* fb = target_framebuffer(g, c, g.u(0));
     if (!fb) return;
     Attachment* second;
     Attachment* a = attachment_point(g, *fb, g.u(1), &second);
     if (!a) return;
+    *a = att;
+    if (second) *second = att;
+    rts.reset();
+}
+
+void Driver::gl_framebuffer_texture_2d(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
     uint32_t base_target;
     Attachment att;
     att.face = face_target_to_face(g.u(2), base_target);
     att.name = g.u(3);
     att.level = g.u(4);
     att.kind = att.name ? Attachment::Tex : Attachment::None;
-    *a = att;
-    if (second) *second = att;
-    rts.reset();
+    set_attachment(g, *c, att);
 }
 
 // glFramebufferTextureLayer(target, attachment, texture, level, layer) and
@@ -152,11 +159,6 @@ void Driver::gl_framebuffer_texture_2d(GlCall& g) {
 void Driver::gl_framebuffer_texture_layer(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    Framebuffer* fb = target_framebuffer(g, *c, g.u(0));
-    if (!fb) return;
-    Attachment* second;
-    Attachment* a = attachment_point(g, *fb, g.u(1), &second);
-    if (!a) return;
     const bool three_d = g.entry == "glFramebufferTexture3D";
     const bool whole = g.entry == "glFramebufferTexture";
     Attachment att;
@@ -176,25 +178,16 @@ void Driver::gl_framebuffer_texture_layer(GlCall& g) {
                 "array texture, drawn with gl_Layer)");
         if (!whole && !layered) return g.gl_error("a layer of a texture that has none");
     }
-    *a = att;
-    if (second) *second = att;
-    rts.reset();
+    set_attachment(g, *c, att);
 }
 
 void Driver::gl_framebuffer_renderbuffer(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    Framebuffer* fb = target_framebuffer(g, *c, g.u(0));
-    if (!fb) return;
-    Attachment* second;
-    Attachment* a = attachment_point(g, *fb, g.u(1), &second);
-    if (!a) return;
     Attachment att;
     att.name = g.u(3);
     att.kind = att.name ? Attachment::Rb : Attachment::None;
-    *a = att;
-    if (second) *second = att;
-    rts.reset();
+    set_attachment(g, *c, att);
 }
 
 std::optional<gcs::SurfaceDesc> Driver::attachment_surface(Context& c, const Attachment& a,

@@ -498,18 +498,24 @@ void Driver::gl_tex_image_2d(GlCall& g) {
     TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), array ? 1 : uint32_t(h), *fmt, "",
                                 array ? uint32_t(h) : 1);
     if (!lv) return;
-    const Value& pixels = g.v(8);
+    // A 1D array's rows are layers: images of one row each.
+    if (array)
+        upload_level(g, *c, *t, level, *lv, uint32_t(w), 1, uint32_t(h), format, type, g.v(8));
+    else
+        upload_level(g, *c, *t, level, *lv, uint32_t(w), uint32_t(h), 1, format, type, g.v(8));
+}
+
+// A glTexImage call's data (or none) into a whole level, then the
+// GL_GENERATE_MIPMAP levels when it was the base.
+void Driver::upload_level(GlCall& g, Context& c, Texture& t, uint32_t level, const TexLevel& lv,
+                          uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
+                          const Value& pixels) {
     if (pixels.kind() == Value::Kind::Blob) {
-        if (array)
-            upload_layers(g, *lv, 0, 0, 0, uint32_t(w), 1, uint32_t(h), format, type,
-                          c->unpack_alignment, pixels);
-        else
-            upload_texels(g, *lv, 0, 0, uint32_t(w), uint32_t(h), format, type, c->unpack_alignment,
-                          pixels);
+        upload_layers(g, lv, 0, 0, 0, w, h, layers, format, type, c.unpack_alignment, pixels);
     } else if (!pixels.is_null()) {
         g.unsupported("texture data from a pixel unpack buffer");
     }
-    if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
+    if (t.generate_mipmap && level == t.base_level) generate_mipmaps(g, t, t.target, true);
 }
 
 // glTexImage3D(target, level, internalformat, width, height, depth,
@@ -535,13 +541,8 @@ void Driver::gl_tex_image_3d(GlCall& g) {
     if (!fmt) return;
     TexLevel* lv = define_level(g, *t, level, 0, uint32_t(w), uint32_t(h), *fmt, "", uint32_t(d));
     if (!lv) return;
-    if (pixels.kind() == Value::Kind::Blob) {
-        upload_layers(g, *lv, 0, 0, 0, uint32_t(w), uint32_t(h), uint32_t(d), format, type,
-                      c->unpack_alignment, pixels);
-    } else if (!pixels.is_null()) {
-        g.unsupported("texture data from a pixel unpack buffer");
-    }
-    if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
+    upload_level(g, *c, *t, level, *lv, uint32_t(w), uint32_t(h), uint32_t(d), format, type,
+                 pixels);
 }
 
 // glTexSubImage3D(target, level, xoffset, yoffset, zoffset, width, height,
@@ -646,23 +647,6 @@ void Driver::gl_tex_storage_2d(GlCall& g) {
     t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
 }
 
-void Driver::upload_texels(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t w,
-                           uint32_t h, uint32_t format, uint32_t type, uint32_t align,
-                           const Value& pixels) {
-    uint64_t need = client_image_bytes(format, type, w, h, align);
-    if (pixels.bytes().size() < need)
-        g.bad(fmt::format("pixel data of {} bytes, {} needed", pixels.bytes().size(), need));
-    gcs::WriteSurfacePkt p;
-    p.dst = level_desc(lv);
-    p.x = x;
-    p.y = y;
-    p.w = w;
-    p.h = h;
-    p.client = Client::Texture;
-    p.data = convert_image(format, type, lv.format, w, h, align, pixels.blob_span());
-    emit(std::move(p));
-}
-
 // Whether (format, type) data can update a level (reported when not).
 bool Driver::sub_image_format(GlCall& g, const TexLevel& lv, uint32_t format, uint32_t type) {
     auto fmt = texture_format(format, type);
@@ -707,7 +691,7 @@ void Driver::gl_tex_sub_image_2d(GlCall& g) {
     const Value& pixels = g.v(8);
     if (pixels.kind() != Value::Kind::Blob)
         return g.unsupported("texture data from a pixel unpack buffer");
-    upload_texels(g, lv, uint32_t(x), uint32_t(y), uint32_t(w), uint32_t(h), format, type,
+    upload_layers(g, lv, uint32_t(x), uint32_t(y), 0, uint32_t(w), uint32_t(h), 1, format, type,
                   c->unpack_alignment, pixels);
     if (t->generate_mipmap && g.u(1) == t->base_level) generate_mipmaps(g, *t, t->target, true);
 }
