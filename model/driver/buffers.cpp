@@ -284,6 +284,9 @@ void Driver::set_vertex_array(GlCall& g, Context& c, VertexAttrib& a, uint32_t s
     if (a.size < 1 || a.size > 4) return g.gl_error("bad size");
     if (!gcs::gl_type_bytes(a.type) || a.type == GL_FIXED)
         return g.unsupported(fmt::format("vertex attribute type 0x{:x}", a.type));
+    // GL_DOUBLE is desktop GL's, and not an integer attribute's type.
+    if (a.type == 0x140A && (!c.desktop || integer))
+        return g.gl_error("a vertex attribute of type GL_DOUBLE");
     // GL 4.6 §10.3.1: the packed types take four components (BGRA order is
     // not supported here), and are not integer attributes.
     if (gcs::gl_type_packed(a.type) && (integer || a.size != 4))

@@ -210,8 +210,7 @@ void Driver::gl_legacy_pointer(GlCall& g) {
         stride = g.u(2);
         normalized = e == "glColorPointer" || e == "glSecondaryColorPointer";
     }
-    if (type == kDouble) return g.unsupported("a vertex array of GL_DOUBLE");
-    if (type == GL_FLOAT || type == GL_HALF_FLOAT) normalized = false;
+    if (type == GL_FLOAT || type == GL_HALF_FLOAT || type == kDouble) normalized = false;
     set_vertex_array(g, *c, c->legacy[k], size, type, normalized, false, stride, ptr);
 }
 

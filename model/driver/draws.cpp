@@ -377,6 +377,32 @@ void Driver::count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances
         instances;
 }
 
+// glMultiDrawArrays(mode, first, count, drawcount) and
+// glMultiDrawElements(mode, count, type, indices, drawcount) (GL 4.6
+// §10.4): drawcount draws, as the single draws of each element would be.
+void Driver::gl_multi_draw(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const bool elements = g.entry == "glMultiDrawElements";
+    const int64_t n = g.i(4 - (elements ? 0 : 1));
+    if (n < 0) return g.gl_error("negative drawcount");
+    auto element = [&](size_t arg, int64_t i) -> const Value& {
+        const Value& v = g.v(arg);
+        if (v.kind() != Value::Kind::Array || v.elems().size() <= size_t(i))
+            g.bad(fmt::format("argument {} has fewer than {} elements", g.arg_name(arg), n));
+        return v.elems()[size_t(i)];
+    };
+    for (int64_t i = 0; i < n; ++i) {
+        Call one = g.call;
+        if (elements)
+            one.args = {g.call.args.at(0), element(1, i), g.call.args.at(2), element(3, i)};
+        else
+            one.args = {g.call.args.at(0), element(1, i), element(2, i)};
+        GlCall gi(*this, one, elements ? "glDrawElements" : "glDrawArrays");
+        elements ? gl_draw_elements(gi) : gl_draw_arrays(gi);
+    }
+}
+
 void Driver::gl_draw_arrays(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
@@ -544,6 +570,8 @@ void Driver::register_draws() {
         h[n] = &Driver::gl_clear_buffer;
     h["glDrawArrays"] = &Driver::gl_draw_arrays;
     h["glDrawElements"] = &Driver::gl_draw_elements;
+    h["glMultiDrawArrays"] = &Driver::gl_multi_draw;
+    h["glMultiDrawElements"] = &Driver::gl_multi_draw;
     h["glDrawArraysInstanced"] = &Driver::gl_draw_arrays;
     h["glDrawElementsInstanced"] = &Driver::gl_draw_elements;
     h["glPatchParameteri"] = &Driver::gl_patch_parameter;

@@ -377,6 +377,7 @@ class Driver {
     void gl_clear(GlCall& g);
     Linked* draw_program(GlCall& g, Context& c, uint32_t mode);
     void count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances);
+    void gl_multi_draw(GlCall& g);
     void gl_draw_arrays(GlCall& g);
     void draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, int64_t count,
                      uint32_t inst);

@@ -134,6 +134,13 @@ void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uin
                 is_int_value = false;
                 break;
             }
+            case 0x140A: {  // GL_DOUBLE: converted to float (GL 4.6 §10.2.1)
+                double v;
+                std::memcpy(&v, q, 8);
+                fv = static_cast<float>(v);
+                is_int_value = false;
+                break;
+            }
             default: {  // GL_FLOAT
                 std::memcpy(&fv, q, 4);
                 is_int_value = false;

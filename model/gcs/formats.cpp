@@ -82,6 +82,8 @@ uint32_t gl_type_bytes(uint32_t type) {
         case GL_INT_2_10_10_10_REV:
         case GL_UNSIGNED_INT_2_10_10_10_REV:
             return 4;
+        case 0x140A:  // GL_DOUBLE (desktop GL): read as float (GL 4.6 §10.2.1)
+            return 8;
         default:
             return 0;
     }

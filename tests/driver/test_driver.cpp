@@ -1376,3 +1376,36 @@ TEST(Driver, VolumeLevelsHalveTheirDepthAndOneDArrayRowsAreLayers) {
     EXPECT_EQ(ws[1]->data, std::vector<uint8_t>(8, 2));
     EXPECT_EQ(ws[1]->dst.address, ws[0]->dst.address + ws[0]->dst.layout().size_bytes());
 }
+
+// GL 4.6 §10.4: glMultiDrawArrays "behaves identically to DrawArrays"
+// called drawcount times with first[i] and count[i], and glMultiDrawElements
+// to DrawElements with count[i] and indices[i].
+TEST(Driver, MultiDrawsAreTheirSingleDrawsInOrder) {
+    Fixture fx;  // EXT_multi_draw_arrays in OpenGL ES
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glMultiDrawArrays",
+                     {Calls::u(GL_TRIANGLES), Calls::arr(Calls::i(0), Calls::i(1)),
+                      Calls::arr(Calls::i(3), Calls::i(2)), Calls::i(2)}));
+    auto draws = fx.rec.all<gcs::DrawPkt>();
+    ASSERT_EQ(draws.size(), 2u);
+    EXPECT_EQ(draws[0]->first, 0u);
+    EXPECT_EQ(draws[0]->count, 3u);
+    EXPECT_EQ(draws[1]->first, 1u);
+    EXPECT_EQ(draws[1]->count, 2u);
+    // Client-memory indices, one array a draw.
+    fx.run(fx.c.make(
+        "glMultiDrawElements",
+        {Calls::u(GL_TRIANGLES), Calls::arr(Calls::i(3), Calls::i(3)), Calls::u(GL_UNSIGNED_BYTE),
+         Calls::arr(Calls::blob({0, 1, 2}), Calls::blob({2, 1, 0})), Calls::i(2)}));
+    draws = fx.rec.all<gcs::DrawPkt>();
+    ASSERT_EQ(draws.size(), 4u);
+    EXPECT_EQ(draws[2]->count, 3u);
+    EXPECT_NE(draws[2]->index_size, 0u);
+    EXPECT_NE(draws[3]->index_address, 0u);
+    // A count array shorter than drawcount is bad input, named.
+    EXPECT_THROW(
+        fx.run(fx.c.make("glMultiDrawArrays", {Calls::u(GL_TRIANGLES), Calls::arr(Calls::i(0)),
+                                               Calls::arr(Calls::i(3)), Calls::i(2)})),
+        Error);
+}

@@ -234,3 +234,27 @@ TEST(SampleMaskIn, HasABitForEachCoveredSample) {
     EXPECT_EQ(s.pixel(5, 1)[1], 0.0f);  // sample 3
     EXPECT_TRUE(s.stats().gl_errors.empty());
 }
+
+// GL 4.6 §10.2.1: a desktop vertex array of GL_DOUBLE is read as float
+// (glVertexAttribPointer, and the compatibility glVertexPointer). A
+// triangle over the left half, its corners as doubles, covers exactly that
+// half.
+TEST(VertexFetch, DoubleArraysAreReadAsFloats) {
+    test::GlScene s(8, 8, 0, true);
+    s.float_target();
+    s.program("#version 130\nin vec2 pos;\nvoid main() { gl_Position = vec4(pos, 0.0, 1.0); }\n",
+              "#version 130\nout vec4 o;\nvoid main() { o = vec4(1.0, 0.0, 0.0, 1.0); }\n",
+              {{"pos", 0}});
+    const std::vector<double> v = {-1, -1, 0, -1, -1, 1, 0, -1, 0, 1, -1, 1};
+    std::vector<uint8_t> bytes(v.size() * 8);
+    std::memcpy(bytes.data(), v.data(), bytes.size());
+    s.call("glEnableVertexAttribArray", {test::Calls::u(0)});
+    s.call("glVertexAttribPointer",
+           {test::Calls::u(0), test::Calls::i(2), test::Calls::u(0x140A /* GL_DOUBLE */),
+            test::Calls::u(0), test::Calls::i(0), test::Calls::blob(bytes)});
+    s.draw_arrays(GL_TRIANGLES, 0, 6);
+    EXPECT_FLOAT_EQ(s.pixel(0, 0)[0], 1.0f);
+    EXPECT_FLOAT_EQ(s.pixel(3, 7)[0], 1.0f);
+    EXPECT_FLOAT_EQ(s.pixel(4, 0)[0], 0.0f);
+    EXPECT_TRUE(s.stats().gl_errors.empty());
+}
