@@ -380,12 +380,22 @@ void Driver::count_draw(GlCall& g, uint32_t mode, uint64_t n, uint32_t instances
 // glMultiDrawArrays(mode, first, count, drawcount) and
 // glMultiDrawElements(mode, count, type, indices, drawcount) (GL 4.6
 // §10.4): drawcount draws, as the single draws of each element would be.
+// IBM_multimode_draw_arrays' glMultiModeDrawArraysIBM and
+// glMultiModeDrawElementsIBM take a mode per draw too (an array of them,
+// modestride bytes apart: the trace holds them one after the other).
 void Driver::gl_multi_draw(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    const bool elements = g.entry == "glMultiDrawElements";
+    const bool elements =
+        g.entry == "glMultiDrawElements" || g.entry == "glMultiModeDrawElementsIBM";
+    const bool multimode = g.entry.find("IBM") != std::string_view::npos;
     const int64_t n = g.i(4 - (elements ? 0 : 1));
     if (n < 0) return g.gl_error("negative drawcount");
+    if (multimode && g.i(elements ? 5 : 4) != 4)
+        return g.unsupported(
+            fmt::format("a mode stride of {} bytes (the trace keeps the modes "
+                        "one GLenum apart)",
+                        g.i(elements ? 5 : 4)));
     auto element = [&](size_t arg, int64_t i) -> const Value& {
         const Value& v = g.v(arg);
         if (v.kind() != Value::Kind::Array || v.elems().size() <= size_t(i))
@@ -394,10 +404,11 @@ void Driver::gl_multi_draw(GlCall& g) {
     };
     for (int64_t i = 0; i < n; ++i) {
         Call one = g.call;
+        const Value mode = multimode ? element(0, i) : g.call.args.at(0);
         if (elements)
-            one.args = {g.call.args.at(0), element(1, i), g.call.args.at(2), element(3, i)};
+            one.args = {mode, element(1, i), g.call.args.at(2), element(3, i)};
         else
-            one.args = {g.call.args.at(0), element(1, i), element(2, i)};
+            one.args = {mode, element(1, i), element(2, i)};
         GlCall gi(*this, one, elements ? "glDrawElements" : "glDrawArrays");
         elements ? gl_draw_elements(gi) : gl_draw_arrays(gi);
     }
@@ -572,6 +583,8 @@ void Driver::register_draws() {
     h["glDrawElements"] = &Driver::gl_draw_elements;
     h["glMultiDrawArrays"] = &Driver::gl_multi_draw;
     h["glMultiDrawElements"] = &Driver::gl_multi_draw;
+    h["glMultiModeDrawArraysIBM"] = &Driver::gl_multi_draw;
+    h["glMultiModeDrawElementsIBM"] = &Driver::gl_multi_draw;
     h["glDrawArraysInstanced"] = &Driver::gl_draw_arrays;
     h["glDrawElementsInstanced"] = &Driver::gl_draw_elements;
     h["glPatchParameteri"] = &Driver::gl_patch_parameter;

@@ -90,7 +90,8 @@ bool compiled(std::string_view e) {
 }
 
 bool is_draw(std::string_view e) {
-    return e.substr(0, 6) == "glDraw" || e == "glArrayElement" || e.substr(0, 11) == "glMultiDraw";
+    return e.substr(0, 6) == "glDraw" || e == "glArrayElement" ||
+           e.substr(0, 11) == "glMultiDraw" || e.substr(0, 15) == "glMultiModeDraw";
 }
 
 }  // namespace

@@ -1403,6 +1403,15 @@ TEST(Driver, MultiDrawsAreTheirSingleDrawsInOrder) {
     EXPECT_EQ(draws[2]->count, 3u);
     EXPECT_NE(draws[2]->index_size, 0u);
     EXPECT_NE(draws[3]->index_address, 0u);
+    // IBM_multimode_draw_arrays: a mode per draw.
+    fx.run(fx.c.make("glMultiModeDrawArraysIBM",
+                     {Calls::arr(Calls::u(GL_TRIANGLES), Calls::u(GL_POINTS)),
+                      Calls::arr(Calls::i(0), Calls::i(0)), Calls::arr(Calls::i(3), Calls::i(1)),
+                      Calls::i(2), Calls::i(4)}));
+    draws = fx.rec.all<gcs::DrawPkt>();
+    ASSERT_EQ(draws.size(), 6u);
+    EXPECT_EQ(draws[4]->mode, uint32_t(GL_TRIANGLES));
+    EXPECT_EQ(draws[5]->mode, uint32_t(GL_POINTS));
     // A count array shorter than drawcount is bad input, named.
     EXPECT_THROW(
         fx.run(fx.c.make("glMultiDrawArrays", {Calls::u(GL_TRIANGLES), Calls::arr(Calls::i(0)),
