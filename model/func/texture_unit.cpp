@@ -549,6 +549,21 @@ RGBA TextureUnit::filter_image(const Bound& b, uint32_t slot, uint32_t level, ui
     return blend(t00, t10, t01, t11);
 }
 
+// The scale factors along x and y (GL 4.6 §8.14.1's rho_x, rho_y): the
+// derivatives in texels of the base level (a rectangle's are texels
+// already; w counts only for a 3D texture).
+void TextureUnit::footprint(const Bound& b, uint32_t base, const Lookup& l, float& px, float& py) {
+    const gcs::TextureDesc& d = b.desc;
+    const float bw = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].w),
+                bh = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].h),
+                bd = d.type == gcs::TextureType::Tex3D ? static_cast<float>(b.levels[base].images)
+                                                       : 0.0f;
+    const float dudx = l.dsdx * bw, dvdx = l.dtdx * bh, dudy = l.dsdy * bw, dvdy = l.dtdy * bh;
+    const float dwdx = l.drdx * bd, dwdy = l.drdy * bd;
+    px = std::sqrt(dudx * dudx + dvdx * dvdx + dwdx * dwdx);
+    py = std::sqrt(dudy * dudy + dvdy * dvdy + dwdy * dwdy);
+}
+
 // The image a lookup reads (a cube map's face, an array's layer, a cube map
 // array's layer-face) and its 2D coordinates on it.
 uint32_t TextureUnit::image_of(const gcs::TextureDesc& d, const Lookup& l, float& s, float& t) {
@@ -612,20 +627,13 @@ RGBA TextureUnit::lookup(uint32_t slot, const Lookup& l, FilterMode* mode_out) {
     const uint32_t face = image_of(d, l, s, t);
     const bool cube = d.type == gcs::TextureType::Cube || d.type == gcs::TextureType::CubeArray;
     const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
-    const float bw = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].w),
-                bh = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].h),
-                bd = d.type == gcs::TextureType::Tex3D ? static_cast<float>(b.levels[base].images)
-                                                       : 0.0f;
     // Scale factor and LOD (§8.14.1).
     float lambda;
     float px = 0, py = 0;
     if (l.explicit_lod) {
         lambda = l.lod;
     } else if (l.have_derivatives) {
-        const float dudx = l.dsdx * bw, dvdx = l.dtdx * bh, dudy = l.dsdy * bw, dvdy = l.dtdy * bh;
-        const float dwdx = l.drdx * bd, dwdy = l.drdy * bd;  // 0 unless 3D
-        px = std::sqrt(dudx * dudx + dvdx * dvdx + dwdx * dwdx);
-        py = std::sqrt(dudy * dudy + dvdy * dvdy + dwdy * dwdy);
+        footprint(b, base, l, px, py);
         const float rho = std::max(px, py);
         lambda = std::log2(rho) + l.lod;
     } else {
@@ -902,15 +910,8 @@ std::array<float, 2> TextureUnit::query_lod(uint32_t slot, const Lookup& l) cons
     const uint32_t base = std::min<uint32_t>(d.base_level, b.levels.size() - 1);
     float lambda = 0.0f;
     if (l.have_derivatives) {
-        const float bw = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].w),
-                    bh = d.unnormalized ? 1.0f : static_cast<float>(b.levels[base].h),
-                    bd = d.type == gcs::TextureType::Tex3D
-                             ? static_cast<float>(b.levels[base].images)
-                             : 0.0f;
-        const float dudx = l.dsdx * bw, dvdx = l.dtdx * bh, dwdx = l.drdx * bd;
-        const float dudy = l.dsdy * bw, dvdy = l.dtdy * bh, dwdy = l.drdy * bd;
-        const float px = std::sqrt(dudx * dudx + dvdx * dvdx + dwdx * dwdx),
-                    py = std::sqrt(dudy * dudy + dvdy * dvdy + dwdy * dwdy);
+        float px, py;
+        footprint(b, base, l, px, py);
         lambda = std::log2(std::max(px, py));
     }
     lambda += l.lod + d.lod_bias;

@@ -129,6 +129,7 @@ class TextureUnit final : public isa::TextureSampler {
     RGBA filter_image(const Bound& b, uint32_t slot, uint32_t level, uint32_t face, float s,
                       float t, bool linear, const Lookup& l, FilterMode m, RGBA* corners = nullptr);
     static uint32_t image_of(const gcs::TextureDesc& d, const Lookup& l, float& s, float& t);
+    static void footprint(const Bound& b, uint32_t base, const Lookup& l, float& px, float& py);
     float compare(const Bound& b, float dref, float texel) const;
     // One bilinear or point probe of a lookup filtered `m`, for the counters and the warp trace.
     void count_probe(FilterMode m);
