@@ -11,6 +11,7 @@ endif()
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
 
 option(GPUSIM_ASAN "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GPUSIM_TSAN "Build with ThreadSanitizer (for thread_tests: --threads)" OFF)
 option(GPUSIM_TESTS "Build the tests" ON)
 option(GPUSIM_BENCHMARKS "Build the Google Benchmark programs" ON)
 if(GPUSIM_ASAN)
@@ -18,6 +19,10 @@ if(GPUSIM_ASAN)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
+endif()
+if(GPUSIM_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Bit-identical results on every x86-64 machine: never fuse a*b+c behind the

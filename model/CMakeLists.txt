@@ -84,6 +84,7 @@ add_library(gpusim_func STATIC
   func/rop.cpp
   func/surface_ops.cpp
   func/pipeline.cpp
+  func/workers.cpp
   func/draw_run.cpp
   func/draw_geometry.cpp
   func/draw_tessellation.cpp

@@ -42,6 +42,10 @@ target_link_libraries(trace_shader_tests PRIVATE gpusim_driver gpusim_func)
 gpusim_test(frame_tests func/test_frames.cpp func/test_compressed.cpp)
 target_link_libraries(frame_tests PRIVATE gpusim_app)
 
+gpusim_test(thread_tests func/test_threads.cpp)
+target_link_libraries(thread_tests PRIVATE gpusim_app)
+target_compile_definitions(thread_tests PRIVATE GPUSIM_BINARY="$<TARGET_FILE:gpusim>")
+
 gpusim_test(stress_tests func/test_stress.cpp)
 target_link_libraries(stress_tests PRIVATE gpusim_func gpusim_driver gpusim_app)
 

@@ -117,7 +117,11 @@ start_xvfb() {
     fi
   done
   [ -n "$display" ] || { echo "capture.sh: no free X display" >&2; exit 1; }
-  Xvfb "$display" -screen 0 1280x1024x24 -nolisten tcp >/dev/null 2>&1 &
+  # A screen that holds the window (1280x1024, or larger for --size).
+  local sw=${size%x*} sh=${size#*x}
+  [ "$sw" -ge 1280 ] 2>/dev/null || sw=1280
+  [ "$sh" -ge 1024 ] 2>/dev/null || sh=1024
+  Xvfb "$display" -screen 0 "${sw}x${sh}x24" -nolisten tcp >/dev/null 2>&1 &
   xvfb_pid=$!
   for _ in $(seq 50); do
     [ -e "/tmp/.X11-unix/X${display#:}" ] && break

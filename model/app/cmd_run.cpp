@@ -121,6 +121,7 @@ Runner add_run(CLI::App& app) {
         std::string timeline;
         gpu::TimelineOptions tl;
         uint32_t warp = 0;
+        uint32_t threads = 0;
         ConfigOptions cfg;
     };
     auto o = std::make_shared<Opts>();
@@ -164,6 +165,10 @@ Runner add_run(CLI::App& app) {
     cmd->add_flag("--allow-unsupported", o->allow_unsupported,
                   "skip calls the driver does not implement, counting them");
     cmd->add_flag("-q,--quiet", o->quiet, "no progress output and no summary table");
+    cmd->add_option("--threads", o->threads,
+                    "host threads for the functional work: a draw's vertex batches and fragment "
+                    "warps (default: the host's cores; results are the same at any count)")
+        ->check(CLI::Range(1u, 1024u));
     return [o] {
         const auto t0 = std::chrono::steady_clock::now();
         SimulationOptions so;
@@ -176,6 +181,7 @@ Runner add_run(CLI::App& app) {
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
         so.frames = parse_frames(o->frames);
         so.allow_unsupported = o->allow_unsupported;
+        so.threads = o->threads;
         if (!o->snapshot.empty()) so.snapshots = trace::CallSet(o->snapshot, "--snapshot");
         if (!o->timeline.empty()) so.timeline = o->tl;
         so.report = (fs::path(o->out) / "report.json").string();
@@ -214,7 +220,8 @@ Runner add_run(CLI::App& app) {
             {"frames", gpu.frames().size()},
             {"seconds_per_frame", gpu.frames().empty() ? 0.0 : secs / double(gpu.frames().size())},
             {"fragments_shaded", tot.ps_invocations},
-            {"fragments_per_second", double(tot.ps_invocations) / secs}};
+            {"fragments_per_second", double(tot.ps_invocations) / secs},
+            {"threads", sim.params().functional.threads}};
         if (!o->snapshot.empty()) host["snapshots_written"] = writer.snapshots;
         if (const shader::DiskCache* sc = shader::disk_cache()) {
             const auto st = sc->stats();

@@ -78,6 +78,7 @@ Simulation::Simulation(SimulationOptions o) : o_(std::move(o)) {
     if (!o_.snapshots.empty() && gcs::is_command_stream(o_.trace))
         fail("{}: --snapshot takes the calls of an apitrace trace, and a command stream has none",
              o_.trace);
+    params_.functional.threads = o_.threads ? o_.threads : func::host_threads();
     functional_ = std::make_unique<func::FunctionalGpu>(params_.functional, o_.frame_sink);
 }
 

@@ -29,6 +29,9 @@ struct SimulationOptions {
     config::GpuConfig config = config::defaults();
     std::vector<uint32_t> frames;  // the frames wanted (empty: all); the run stops after the last
     bool allow_unsupported = false;
+    // Host threads for the functional work (0: the host's cores). Results
+    // are the same at any count.
+    uint32_t threads = 1;
     // SNAPSHOT packets after these calls (an apitrace trace only), to the frame sink.
     trace::CallSet snapshots;
     func::FrameSink* frame_sink = nullptr;  // every frame as it is presented, and the snapshots

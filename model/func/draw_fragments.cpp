@@ -82,10 +82,12 @@ class FragmentInterpolator final : public isa::Interpolator {
 
 }  // namespace
 
-void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
+void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t worker) {
     const isa::Program& fs = *fs_;
     const uint32_t W = g_.cfg_.warp_width;
-    Counters& c = rec_.counters;
+    ShadeContext& ctx = *contexts_.at(worker);
+    Counters& c = *ctx.counters;
+    isa::Warp& w = ctx.fwarp;
     const isa::IoVar* frag_coord = fs.input(isa::Builtin::FragCoord);
     const isa::IoVar* front_facing = fs.input(isa::Builtin::FrontFacing);
     const isa::IoVar* point_coord = fs.input(isa::Builtin::PointCoord);
@@ -113,7 +115,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
         RGBA col{0, 0, 0, 1};
         for (uint32_t ch = 0; ch < 4; ++ch)
             if (target_reg[t][ch] != kNoReg)
-                col[ch] = std::bit_cast<float>(fwarp_.reg(target_reg[t][ch])[lane]);
+                col[ch] = std::bit_cast<float>(w.reg(target_reg[t][ch])[lane]);
         return col;
     };
 
@@ -122,22 +124,22 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
     interp.slot_index = slot_index_.data();
     const int32_t flip = raster_.flip_height();
     interp.y_sign = flip ? -1.0f : 1.0f;
-    isa::Warp& w = fwarp_;
     w.interp = &interp;
     const size_t n = fw.quads.size();
-    begin_warp(w, n * 4, true, trace);
+    begin_warp(w, n * 4, true, trace, *ctx.tex);
     const VertexStore& store = vstore_;
     // Each primitive's planes, made once per warp (a warp's quads mostly
     // share one).
     const size_t per_prim = 1 + 2 * ipa_slots_.size();
-    warp_planes_.resize(n * per_prim);
+    std::vector<Plane>& warp_planes = ctx.planes;
+    warp_planes.resize(n * per_prim);
     size_t made = 0;
     uint32_t last_prim = UINT32_MAX;
     const Plane* last_planes = nullptr;
     auto planes_of = [&](uint32_t prim) -> const Plane* {
         if (prim == last_prim) return last_planes;
         const PlaneSetup& s = prims_[prim].setup;
-        Plane* pl = warp_planes_.data() + made * per_prim;
+        Plane* pl = warp_planes.data() + made * per_prim;
         ++made;
         pl[0] = make_plane(s, s.inv_w[0], s.inv_w[1], s.inv_w[2]);
         const float* a[3] = {store.attr(s.id[0]), store.attr(s.id[1]), store.attr(s.id[2])};
@@ -203,7 +205,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
         for (uint16_t reg : o.regs) std::fill_n(w.reg(reg), W, 0u);
     isa::run(fs, w);
     w.trace = nullptr;
-    tex_.set_trace(nullptr);
+    ctx.tex->set_trace(nullptr);
     ++c.ps_warps;
     g_.account_shader(w.stats, false, c);
     fw.color.assign(n, {});
@@ -236,19 +238,34 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace) {
 }
 
 void DrawRun::rop(const FragmentWarp& fw) {
-    Counters& c = rec_.counters;
     rop_pixels_.clear();
+    rop_on(fw, rop_, rec_.counters, 0, 1, true);
+}
+
+void DrawRun::rop_tiles(const FragmentWarp& fw, uint32_t part, uint32_t parts) {
+    ShadeContext& ctx = *contexts_.at(part);
+    rop_on(fw, part ? *ctx.own_rop : rop_, *ctx.counters, part, parts, false);
+}
+
+void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t part, uint32_t parts,
+                     bool record) {
     const bool has_color = [&] {
         for (const auto& o : fs_->outputs)
             if (o.builtin == isa::Builtin::None && o.location == 0) return true;
         return false;
     }();
-    const bool blend = rop_.state().blend;
+    const bool blend = rop.state().blend;
     for (size_t k = 0; k < fw.quads.size(); ++k) {
         const Quad& q = fw.quads[k];
         const RasterPrim& p = prims_[q.prim];
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
+            const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
+            if (parts > 1) {
+                // The pixel's samples share one 8x8 tile of slots.
+                const auto [tx, ty] = grid_.slot(x, y, 0);
+                if (uint32_t((tx >> 3) + (ty >> 3)) % parts != part) continue;
+            }
             if (!(q.cover & (1u << px))) {
                 ++c.ps_helpers;
                 continue;
@@ -258,7 +275,6 @@ void DrawRun::rop(const FragmentWarp& fw) {
                 ++c.ps_discards;
                 continue;
             }
-            const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
             // Each covered sample (the pixel itself when single-sampled):
             // its own depth and stencil test, then the shaded colour.
             for (uint32_t s = 0; s < samples_; ++s) {
@@ -268,17 +284,17 @@ void DrawRun::rop(const FragmentWarp& fw) {
                     ++c.late_z_tests;
                     const float z =
                         samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
-                    if (!rop_.depth_stencil(sx, sy, z, p.front)) continue;
+                    if (!rop.depth_stencil(sx, sy, z, p.front)) continue;
                 }
                 ++c.samples_passed;  // what an occlusion query counts (GL 4.6 §17.3.5)
                 // The ROP's timing charges the colour writes that happen: none
                 // into a missing target or through an all-false colour mask
                 // (a depth-only pass).
-                if (has_color && rop_.write_color(sx, sy, fw.color[k][px]))
+                if (has_color && rop.write_color(sx, sy, fw.color[k][px]) && record)
                     rop_pixels_.push_back({sx, sy, blend ? 1 : 0, 0});
                 for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
                     if (fw.more_color[t - 1].empty()) continue;
-                    if (rop_.write_color(sx, sy, fw.more_color[t - 1][k][px], t))
+                    if (rop.write_color(sx, sy, fw.more_color[t - 1][k][px], t) && record)
                         rop_pixels_.push_back({sx, sy, blend ? 1 : 0, int32_t(t)});
                 }
             }

@@ -205,7 +205,7 @@ void DrawRun::shade_geometry(size_t wi, isa::WarpTrace* trace) {
     const std::vector<uint32_t>& rows = tes_ ? tes_rows_ : vs_out_;
     Counters& c = rec_.counters;
     isa::Warp& w = gwarp_;
-    begin_warp(w, lanes, false, trace);
+    begin_warp(w, lanes, false, trace, tex_);
     // Each input primitive's vertices, in patch memory's layout.
     const uint32_t per_prim = nv * isa::kPatchVertexDwords;
     geom_in_mem_.assign(n * per_prim, 0);

@@ -40,9 +40,8 @@ float normalize_signed(int64_t v, int bits) {
 }  // namespace
 
 void DrawRun::fetch_attribute(uint32_t a, uint32_t index, uint32_t instance, uint32_t out[4],
-                              bool integer) {
+                              bool integer, Counters& c) {
     const RegisterFile& regs = regs_;
-    Counters& c = rec_.counters;
     const uint32_t one = integer ? 1u : f32_bits(1.0f);
     out[0] = out[1] = out[2] = 0;
     out[3] = one;
@@ -255,12 +254,11 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         setup_geometry();
     }
 
-    for (isa::Warp* w : {&vwarp_, &fwarp_, &cwarp_, &ewarp_}) {
+    for (isa::Warp* w : {&cwarp_, &ewarp_}) {
         load_uniforms(*w);
         w->sampler = &tex_;
     }
-    vwarp_.prepare(*vs_, g_.cfg_.warp_width);
-    fwarp_.prepare(*fs_, g_.cfg_.warp_width);
+    prepare_workers(1);
     if (tes_) {
         ewarp_.prepare(*tes_, g_.cfg_.warp_width);
         patch_vertices_ = regs[REG_PATCH_VERTICES];
@@ -380,6 +378,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     // Vertex fetch with a FIFO post-transform cache: each miss is a vertex
     // to shade, batched by warp; each primitive refers to vertex ids.
     const uint32_t W = g_.cfg_.warp_width;
+    uint32_t shaded = 0;
     for (uint32_t inst = 0; inst < d.instances; ++inst) {
         std::vector<uint32_t> refs(d.count, UINT32_MAX);
         std::deque<std::pair<uint32_t, uint32_t>> fifo;
@@ -397,7 +396,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
             }
             // Tessellated draws keep vertex shader outputs for the control
             // shader; the vertex store gets the evaluation shader's.
-            const uint32_t id = tes_ || gs_ ? vs_count_++ : vstore_.add();
+            // (The store grows once, after the loop, by the vertices shaded.)
+            const uint32_t id = tes_ || gs_ ? vs_count_++ : shaded++;
             refs[i] = id;
             batch.lanes.emplace_back(idx, id);
             batch.max_id = id;
@@ -466,6 +466,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         c.ia_primitives += prims_in_.size() - before + geom_in_.size() - geom_before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
+    if (shaded) vstore_.add(shaded);
     if (tes_ || gs_) vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
     if (gs_) geom_prims_.resize(num_geometry_warps());
     if (tes_) {
@@ -509,14 +510,40 @@ void DrawRun::note_memory(const std::vector<uint32_t>& indices, uint32_t restart
 }
 
 // A warp about to run `lanes` lanes of a geometry stage (or quads' pixels).
-void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace) {
+void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace,
+                         TextureUnit& tex) {
     w.lanes = lanes >= 64 ? ~0ull : (1ull << lanes) - 1;
     w.helpers = 0;
     w.quads = quads;
     w.killed = 0;
     w.stats = {};
     w.trace = trace;
-    tex_.set_trace(trace);
+    tex.set_trace(trace);
+}
+
+void DrawRun::prepare_workers(uint32_t n) {
+    while (contexts_.size() < n) {
+        auto ctx = std::make_unique<ShadeContext>();
+        if (contexts_.empty()) {
+            ctx->tex = &tex_;
+            ctx->counters = &rec_.counters;
+        } else {
+            // The draw's texture bindings, with counters of its own.
+            ctx->own_tex = std::make_unique<TextureUnit>(tex_);
+            ctx->own_tex->reset_counters();
+            ctx->tex = ctx->own_tex.get();
+            ctx->own_rop = std::make_unique<Rop>(rop_);
+            ctx->own_rop->reset_counters();
+            ctx->counters = &ctx->own_counters;
+        }
+        for (isa::Warp* w : {&ctx->vwarp, &ctx->fwarp}) {
+            load_uniforms(*w);
+            w->sampler = ctx->tex;
+        }
+        ctx->vwarp.prepare(*vs_, g_.cfg_.warp_width);
+        ctx->fwarp.prepare(*fs_, g_.cfg_.warp_width);
+        contexts_.push_back(std::move(ctx));
+    }
 }
 
 void DrawRun::load_uniforms(isa::Warp& w) const {
@@ -587,13 +614,14 @@ const gcs::SurfaceDesc& DrawRun::color_target(uint32_t t) const {
     return t == 0 ? targets_.color : more_targets_.color.at(t - 1);
 }
 
-void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
+void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace, uint32_t worker) {
     const VertexBatch& batch = batches_.at(bi);
     const isa::Program& vs = *vs_;
     const uint32_t W = g_.cfg_.warp_width;
-    Counters& c = rec_.counters;
-    isa::Warp& w = vwarp_;
-    begin_warp(w, batch.lanes.size(), false, trace);
+    ShadeContext& ctx = *contexts_.at(worker);
+    Counters& c = *ctx.counters;
+    isa::Warp& w = ctx.vwarp;
+    begin_warp(w, batch.lanes.size(), false, trace, *ctx.tex);
     for (const auto& in : vs.inputs) {
         if (in.builtin == isa::Builtin::VertexIndex || in.builtin == isa::Builtin::InstanceIndex) {
             uint32_t* r = w.reg(in.regs.at(0));
@@ -607,7 +635,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
             for (size_t l = 0; l < batch.lanes.size(); ++l) {
                 uint32_t v[4];
                 fetch_attribute(in.location + k, batch.lanes[l].first, batch.instance, v,
-                                in.is_integer);
+                                in.is_integer, c);
                 for (uint32_t comp = 0; comp < in.components; ++comp)
                     w.reg(in.regs[k * in.components + comp])[l] = v[in.component + comp];
             }
@@ -617,7 +645,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace) {
         for (uint16_t r : out.regs) std::fill_n(w.reg(r), W, 0u);
     isa::run(vs, w);
     w.trace = nullptr;
-    tex_.set_trace(nullptr);
+    ctx.tex->set_trace(nullptr);
     ++c.vs_warps;
     c.vs_invocations += batch.lanes.size();
     g_.account_shader(w.stats, true, c);
@@ -759,6 +787,11 @@ bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allow
 
 void DrawRun::finish() {
     Counters& c = rec_.counters;
+    for (size_t k = 1; k < contexts_.size(); ++k) {
+        c.add(contexts_[k]->own_counters);
+        tex_.add_counters(contexts_[k]->own_tex->counters());
+        rop_.add_counters(contexts_[k]->own_rop->counters());
+    }
     const ClipStats& cs = clipper_.stats();
     c.c_clipped = cs.clipped;
     c.c_rejected = cs.rejected;

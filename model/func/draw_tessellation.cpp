@@ -40,7 +40,7 @@ void DrawRun::shade_control(size_t wi, isa::WarpTrace* trace) {
     Counters& c = rec_.counters;
     isa::Warp& w = cwarp_;
     const size_t lanes = n * ov;
-    begin_warp(w, lanes, false, trace);
+    begin_warp(w, lanes, false, trace, tex_);
     // Each patch's input: its vertices' vertex shader outputs.
     control_in_.assign(n * isa::kPatchDwords, 0);
     w.patch_in.fill(nullptr);
@@ -181,7 +181,7 @@ void DrawRun::shade_evaluation(size_t bi, isa::WarpTrace* trace) {
     const uint32_t W = g_.cfg_.warp_width;
     Counters& c = rec_.counters;
     isa::Warp& w = ewarp_;
-    begin_warp(w, batch.lanes.size(), false, trace);
+    begin_warp(w, batch.lanes.size(), false, trace, tex_);
     w.patch_in.fill(nullptr);
     w.patch_out.fill(nullptr);
     for (size_t l = 0; l < batch.lanes.size(); ++l)

@@ -21,9 +21,11 @@ class VertexStore {
         stride_ = 5 + slots;
         data_.clear();
     }
-    uint32_t add() {
-        data_.resize(data_.size() + stride_, 0.0f);
-        return static_cast<uint32_t>(data_.size() / stride_ - 1);
+    // Adds n vertices of zeros; returns the first one's id.
+    uint32_t add(uint32_t n = 1) {
+        const uint32_t first = size();
+        data_.resize(data_.size() + size_t(n) * stride_, 0.0f);
+        return first;
     }
     float* clip(uint32_t v) { return data_.data() + size_t(v) * stride_; }
     const float* clip(uint32_t v) const { return data_.data() + size_t(v) * stride_; }

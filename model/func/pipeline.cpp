@@ -46,6 +46,7 @@ FunctionalGpu::FunctionalGpu(const PipelineConfig& cfg, FrameSink* frames)
         fail("warp width {} must be a multiple of 4 up to {}", cfg_.warp_width, isa::kMaxWarpWidth);
     if (cfg_.subpixel_bits < 1 || cfg_.subpixel_bits > 12)
         fail("subpixel bits {} must be from 1 to 12", cfg_.subpixel_bits);
+    if (cfg_.threads > 1) workers_ = std::make_unique<WorkerPool>(cfg_.threads);
 }
 
 FunctionalGpu::~FunctionalGpu() = default;
@@ -55,38 +56,82 @@ bool FunctionalGpu::use_early_z(const isa::Program& fs, const RegisterFile& regs
 }
 
 void FunctionalGpu::packet(Packet&& pkt) {
-    if (auto* d = std::get_if<DrawPkt>(&pkt)) {
-        DrawRun run(*this, *d);
-        for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
-        if (run.tessellated()) {
-            for (size_t w = 0; w < run.num_control_warps(); ++w) run.shade_control(w, nullptr);
-            for (size_t p = 0; p < run.num_patches(); ++p) run.tessellate(p);
-            run.close_domain_batch();
-            for (size_t b = 0; b < run.domain_batches().size(); ++b)
-                run.shade_evaluation(b, nullptr);
-        }
-        if (run.has_geometry()) {
-            for (size_t w = 0; w < run.num_geometry_warps(); ++w) {
-                run.shade_geometry(w, nullptr);
-                run.release_geometry(w);
-            }
-        }
-        FragmentWarp w;
-        auto drain = [&](bool flush) {
-            while (run.next_fragment_warp(w, flush)) {
-                run.shade_fragments(w, nullptr);
-                run.rop(w);
-            }
-        };
-        for (size_t k = 0; k < run.num_primitives(); ++k) {
-            run.primitive(k);
-            drain(false);
-        }
-        drain(true);
-        run.finish();
-        return;
-    }
+    if (auto* d = std::get_if<DrawPkt>(&pkt)) return draw(*d);
     execute(pkt);
+}
+
+// Fragment warps shaded together before the ROP takes them in order: up to
+// this many quads (a fixed number, so that the order of the work, and with
+// it every result, is the same at any thread count).
+static constexpr size_t kShadeBatchQuads = 2048;
+
+void FunctionalGpu::draw(const DrawPkt& d) {
+    DrawRun run(*this, d);
+    const uint32_t threads = workers_ ? workers_->size() : 1;
+    // fn(piece, worker) for each of n independent pieces of the draw.
+    auto each = [&](size_t n, const std::function<void(size_t, uint32_t)>& fn) {
+        if (threads > 1 && n > 1) {
+            run.prepare_workers(threads);
+            workers_->run(n, fn);
+        } else {
+            for (size_t i = 0; i < n; ++i) fn(i, 0);
+        }
+    };
+    each(run.vertex_batches().size(),
+         [&](size_t b, uint32_t worker) { run.shade_vertices(b, nullptr, worker); });
+    if (run.tessellated()) {
+        for (size_t w = 0; w < run.num_control_warps(); ++w) run.shade_control(w, nullptr);
+        for (size_t p = 0; p < run.num_patches(); ++p) run.tessellate(p);
+        run.close_domain_batch();
+        for (size_t b = 0; b < run.domain_batches().size(); ++b) run.shade_evaluation(b, nullptr);
+    }
+    if (run.has_geometry()) {
+        for (size_t w = 0; w < run.num_geometry_warps(); ++w) {
+            run.shade_geometry(w, nullptr);
+            run.release_geometry(w);
+        }
+    }
+    // Shading reads nothing the ROP writes, and, with the depth and stencil
+    // tests early or off, the rasterizer's tests read nothing the ROP
+    // writes: warps of many primitives shade together. Late tests feed the
+    // hierarchical Z that the next primitive's quads are tested against, so
+    // each primitive's warps finish first; and a draw that samples its own
+    // render target (a feedback loop, undefined in GL 4.6 §9.3.1) shades
+    // and writes one warp at a time, as the warps come.
+    const bool feedback = run.reads().overlaps(run.writes());
+    const size_t batch_warps =
+        feedback ? 1 : std::max<size_t>(1, kShadeBatchQuads / (run.warp_width() / 4));
+    size_t ready = 0;
+    auto shade = [&] {
+        each(ready,
+             [&](size_t i, uint32_t worker) { run.shade_fragments(warps_[i], nullptr, worker); });
+        // The ROP by screen tiles, each part taking the warps in order.
+        if (threads > 1 && ready) {
+            run.prepare_workers(threads);
+            workers_->run(threads, [&](size_t part, uint32_t) {
+                for (size_t i = 0; i < ready; ++i)
+                    run.rop_tiles(warps_[i], uint32_t(part), threads);
+            });
+        } else {
+            for (size_t i = 0; i < ready; ++i) run.rop(warps_[i]);
+        }
+        ready = 0;
+    };
+    auto take = [&](bool flush) {
+        for (;;) {
+            if (ready == warps_.size()) warps_.emplace_back();
+            if (!run.next_fragment_warp(warps_[ready], flush)) return;
+            if (++ready == batch_warps) shade();
+        }
+    };
+    for (size_t k = 0; k < run.num_primitives(); ++k) {
+        run.primitive(k);
+        take(false);
+        if (run.late_tests()) shade();
+    }
+    take(true);
+    shade();
+    run.finish();
 }
 
 void FunctionalGpu::execute(const Packet& pkt) {

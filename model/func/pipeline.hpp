@@ -22,6 +22,7 @@
 #include "func/rop.hpp"
 #include "func/tessellator.hpp"
 #include "func/texture_unit.hpp"
+#include "func/workers.hpp"
 #include "gcs/registers.hpp"
 #include "gcs/stream.hpp"
 #include "isa/interpreter.hpp"
@@ -120,6 +121,20 @@ struct FragmentWarp {
     bool shaded = false;
 };
 
+// What one host thread shades a draw's vertex batches and fragment warps
+// with: its warps, texture unit and plane scratch, and where the counters of
+// what it shades go. Worker 0's are the draw's own; another worker's texture
+// unit and counters are its own, added to the draw's when the draw ends.
+struct ShadeContext {
+    TextureUnit* tex = nullptr;
+    Counters* counters = nullptr;
+    isa::Warp vwarp, fwarp;
+    std::vector<Plane> planes;
+    std::unique_ptr<TextureUnit> own_tex;
+    std::unique_ptr<Rop> own_rop;  // the draw's ROP state, counters its own
+    Counters own_counters;
+};
+
 // One draw, executed stage by stage. The functional GPU runs the stages one
 // after the other; the SystemC GPU runs each in the module of its block.
 // Vertex batches may be shaded in any order, and so may fragment warps;
@@ -131,7 +146,11 @@ class DrawRun {
 
     // Vertex fetch and the post-transform cache have made these batches.
     const std::vector<VertexBatch>& vertex_batches() const { return batches_; }
-    void shade_vertices(size_t batch, isa::WarpTrace* trace);
+    // `worker` names the ShadeContext: batches (and fragment warps) may be
+    // shaded on different workers at once, once prepare_workers(n) has made
+    // contexts for workers 0 .. n-1.
+    void shade_vertices(size_t batch, isa::WarpTrace* trace, uint32_t worker = 0);
+    void prepare_workers(uint32_t n);
     // Attributes fetched from memory for a batch (for the vertex fetch's
     // traffic), and the index bytes the draw reads.
     void attribute_addresses(size_t batch, std::vector<std::pair<uint64_t, uint32_t>>& out) const;
@@ -156,7 +175,7 @@ class DrawRun {
     const RasterStats& raster_stats() const;
     const RopCounters& rop_counters() const;
     const ClipStats& clip_stats() const;
-    void shade_fragments(FragmentWarp& w, isa::WarpTrace* trace);
+    void shade_fragments(FragmentWarp& w, isa::WarpTrace* trace, uint32_t worker = 0);
 
     // Tessellation (a GL_PATCHES draw). The vertex shader's batches come
     // first; then control warps, each of whole patches (one lane per output
@@ -207,6 +226,12 @@ class DrawRun {
     const isa::Program& evaluation_program() const { return *tes_; }
     // Depth/stencil (when late), blending and colour writes: in sequence order.
     void rop(const FragmentWarp& w);
+    // The same for the pixels of part `part` of `parts` of the screen (8x8
+    // tiles of sample slots, the hierarchical Z's, dealt out in turn), with
+    // ShadeContext `part`'s ROP and counters: the parts of a warp may run at
+    // once, each taking the warps in order, so every pixel sees the order of
+    // rop(). Records no last_rop_pixels().
+    void rop_tiles(const FragmentWarp& w, uint32_t part, uint32_t parts);
     // Per-pixel work the ROP did for a warp: depth tests and colour writes,
     // for its caches: (x, y, blended, colour target) of every write, x and y
     // the sample's slot in the surface (the pixel when single-sampled).
@@ -239,7 +264,7 @@ class DrawRun {
 
   private:
     void fetch_attribute(uint32_t attrib, uint32_t index, uint32_t instance, uint32_t out[4],
-                         bool integer);
+                         bool integer, Counters& c);
     // A geometry stage's outputs of `lanes` into the vertex store.
     void store_outputs(const isa::Program& p, const isa::Warp& w,
                        const std::vector<std::pair<uint32_t, uint32_t>>& lanes);
@@ -259,7 +284,10 @@ class DrawRun {
     // A point's size: the last geometry stage's gl_PointSize, or 1.
     float point_size(uint32_t vertex);
     void load_uniforms(isa::Warp& w) const;
-    void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace);
+    void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace,
+                    TextureUnit& tex);
+    void rop_on(const FragmentWarp& w, Rop& rop, Counters& c, uint32_t part, uint32_t parts,
+                bool record);
 
     FunctionalGpu& g_;
     gcs::DrawPkt pkt_;
@@ -279,7 +307,6 @@ class DrawRun {
     // IPAS), each slot's index among them, and a warp's primitives' planes.
     std::vector<uint32_t> ipa_slots_;
     std::vector<int32_t> slot_index_;
-    std::vector<Plane> warp_planes_;
     MemoryRanges reads_, writes_;
     const isa::Program* vs_ = nullptr;
     const isa::Program* fs_ = nullptr;
@@ -338,7 +365,7 @@ class DrawRun {
     size_t ready_at_ = 0;
     size_t quads_total_ = 0, quads_taken_ = 0;
     uint64_t next_sequence_ = 0;
-    isa::Warp vwarp_, fwarp_;
+    std::vector<std::unique_ptr<ShadeContext>> contexts_;  // by worker
     std::vector<std::array<int32_t, 4>> rop_pixels_;
     std::vector<std::pair<int32_t, int32_t>> early_pixels_;
 };
@@ -379,6 +406,7 @@ class FunctionalGpu : public gcs::PacketSink {
 
   private:
     friend class DrawRun;
+    void draw(const gcs::DrawPkt& d);
     void clear(const gcs::ClearPkt& c);
     void present(const gcs::PresentPkt& p);
     void account_shader(const isa::ExecStats& s, bool vertex, Counters& c);
@@ -394,7 +422,9 @@ class FunctionalGpu : public gcs::PacketSink {
     gcs::MoreColorTargetsPkt more_targets_;
     TextureUnit tex_;
     HiZStore hiz_;
-    Rop rop_;  // clears
+    Rop rop_;                              // clears
+    std::unique_ptr<WorkerPool> workers_;  // with more than one thread
+    std::vector<FragmentWarp> warps_;      // a draw's warps shaded together
     // Vertex stores and primitive lists of finished draws, kept for the next
     // ones (their capacity is what a draw's vertices grew them to).
     std::vector<VertexStore> spare_stores_;

@@ -1,7 +1,8 @@
 #pragma once
 
 // The functional model's parameters: what decides the frames it draws (the
-// timing model's parameters never do).
+// timing model's parameters never do), and the host threads it runs on
+// (which decide nothing but its speed).
 
 #include <cstdint>
 
@@ -16,9 +17,12 @@ enum class AnisoFilter : uint8_t { Ewa, Probes };
 struct PipelineConfig {
     uint32_t warp_width = 32;
     uint32_t subpixel_bits = 8;
-    float guard_band = 8.0f;          // x/y clipping beyond this many w
-    uint32_t vertex_cache = 32;       // post-transform cache entries (FIFO)
-    uint32_t fragment_batch = 16384;  // quads rasterized before they are shaded
+    float guard_band = 8.0f;     // x/y clipping beyond this many w
+    uint32_t vertex_cache = 32;  // post-transform cache entries (FIFO)
+    // Host threads for a draw's vertex batches and fragment warps (the
+    // functional level; `gpusim run --threads`). The frames and every counter
+    // are the same at any count.
+    uint32_t threads = 1;
     AnisoFilter aniso = AnisoFilter::Ewa;
 };
 

@@ -98,6 +98,7 @@ class Rop {
 
     const RopCounters& counters() const { return counters_; }
     void reset_counters() { counters_ = {}; }
+    void add_counters(const RopCounters& c) { counters_.add(c); }
 
   private:
     using HiZ = HiZTiles;

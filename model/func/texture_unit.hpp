@@ -51,6 +51,7 @@ class TextureUnit final : public isa::TextureSampler {
     const TextureCounters& counters() const { return counters_; }
     // Also forgets the decoded compressed blocks: called as a draw starts,
     // after which its textures' memory does not change.
+    void add_counters(const TextureCounters& c) { counters_.add(c); }
     void reset_counters() {
         counters_ = {};
         blocks_.clear();

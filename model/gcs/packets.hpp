@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <string>
 #include <variant>
@@ -126,7 +127,11 @@ struct TextureDesc {
     std::array<uint8_t, 4> swizzle{0, 1, 2, 3};
     // A cube map filtered across its faces' edges (GL 4.6 §8.13.1).
     bool seamless = false;
-    bool swizzled() const { return swizzle != std::array<uint8_t, 4>{0, 1, 2, 3}; }
+    bool swizzled() const {
+        // One 32-bit compare (std::array's == is a memcmp call per lookup).
+        return std::bit_cast<uint32_t>(swizzle) !=
+               std::bit_cast<uint32_t>(std::array<uint8_t, 4>{0, 1, 2, 3});
+    }
 
     SampleGrid grid() const { return sample_grid(samples); }
     bool layered() const {

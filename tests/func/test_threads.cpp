@@ -1,0 +1,170 @@
+// The functional core on more than one host thread (`gpusim run
+// --threads`): the pool itself, and whole captures whose frames and
+// report.json must be the same, byte for byte, at 1, 2 and 7 threads.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/simulation.hpp"
+#include "func/workers.hpp"
+#include "support/paths.hpp"
+
+using namespace gpusim;
+
+TEST(WorkerPool, RunsEveryPieceOnceOnAWorkerItHas) {
+    for (uint32_t threads : {1u, 2u, 7u}) {
+        func::WorkerPool pool(threads);
+        EXPECT_EQ(pool.size(), threads);
+        std::vector<std::atomic<int>> runs(1000);
+        std::atomic<bool> worker_in_range{true};
+        for (int round = 0; round < 3; ++round)
+            pool.run(runs.size(), [&](size_t i, uint32_t worker) {
+                ++runs[i];
+                if (worker >= threads) worker_in_range = false;
+            });
+        for (size_t i = 0; i < runs.size(); ++i) ASSERT_EQ(runs[i].load(), 3) << "piece " << i;
+        EXPECT_TRUE(worker_in_range.load());
+    }
+}
+
+TEST(WorkerPool, RethrowsTheErrorOfTheLowestPieceThatFailed) {
+    // A serial run stops at the first failing piece; so that errors read the
+    // same at any thread count, the pool reports that one.
+    func::WorkerPool pool(4);
+    try {
+        pool.run(600, [](size_t i, uint32_t) {
+            if (i == 17 || i == 400 || i == 599)
+                throw std::runtime_error("piece " + std::to_string(i));
+        });
+        FAIL() << "no error";
+    } catch (const std::runtime_error& e) {
+        EXPECT_STREQ(e.what(), "piece 17");
+    }
+    // And the pool still works afterwards.
+    std::atomic<size_t> sum{0};
+    pool.run(100, [&](size_t i, uint32_t) { sum += i; });
+    EXPECT_EQ(sum.load(), 4950u);
+}
+
+TEST(WorkerPool, RefusesZeroThreads) {
+    EXPECT_THROW(func::WorkerPool(0), std::exception);
+}
+
+namespace {
+
+struct Collect final : func::FrameSink {
+    std::vector<func::Image> frames;
+    void frame(uint32_t, const func::Image& img) override { frames.push_back(img); }
+};
+
+struct Outcome {
+    std::string report;
+    std::vector<std::string> frames;  // rows of RGB bytes, or the PNG files
+};
+
+std::string slurp(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// Through `gpusim run`, in a process of its own (SystemC runs once per
+// process): report.json and frames/ as written.
+Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, uint32_t threads) {
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("gpusim-threads-" + std::to_string(threads) + "-" +
+                      std::filesystem::path(trace).stem().string());
+    std::filesystem::remove_all(dir);
+    std::string cmd = std::string(GPUSIM_BINARY) + " run " + trace + " -q -o " + dir.string() +
+                      " --threads " + std::to_string(threads);
+    for (const auto& s : sets) cmd += " --set " + s;
+    EXPECT_EQ(std::system((cmd + " > /dev/null").c_str()), 0) << cmd;
+    Outcome out{slurp(dir / "report.json"), {}};
+    for (uint32_t f = 0;; ++f) {
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%04u.png", f);
+        if (!std::filesystem::exists(dir / "frames" / name)) break;
+        out.frames.push_back(slurp(dir / "frames" / name));
+    }
+    EXPECT_NE(slurp(dir / "host.json").find("\"threads\": " + std::to_string(threads)),
+              std::string::npos);
+    std::filesystem::remove_all(dir);
+    return out;
+}
+
+Outcome run(const std::string& trace, const std::vector<std::string>& sets, uint32_t threads) {
+    Collect frames;
+    app::SimulationOptions o;
+    o.trace = trace;
+    for (const auto& s : sets) config::set(o.config, s);
+    o.frame_sink = &frames;
+    o.threads = threads;
+    app::Simulation sim(std::move(o));
+    sim.run();
+    EXPECT_EQ(sim.params().functional.threads, threads);
+    Outcome out{sim.report().dump(), {}};
+    for (const auto& f : frames.frames) out.frames.emplace_back(f.rgb.begin(), f.rgb.end());
+    return out;
+}
+
+struct Case {
+    const char* name;
+    const char* trace;  // under traces/
+    std::vector<std::string> sets;
+    bool timed = false;  // through gpusim run
+};
+
+class SameAtAnyThreadCount : public ::testing::TestWithParam<Case> {};
+
+}  // namespace
+
+TEST_P(SameAtAnyThreadCount, FramesAndReport) {
+    const Case& c = GetParam();
+    const std::string trace = (test::source_dir() / "traces" / c.trace).string();
+    auto go = [&](uint32_t threads) {
+        return c.timed ? run_cli(trace, c.sets, threads) : run(trace, c.sets, threads);
+    };
+    const Outcome one = go(1);
+    ASSERT_FALSE(one.frames.empty());
+    ASSERT_FALSE(one.report.empty());
+    for (uint32_t threads : {2u, 7u}) {
+        const Outcome many = go(threads);
+        EXPECT_TRUE(one.report == many.report)
+            << c.name << ": report.json differs at " << threads << " threads";
+        ASSERT_EQ(one.frames.size(), many.frames.size());
+        for (size_t f = 0; f < one.frames.size(); ++f)
+            EXPECT_TRUE(one.frames[f] == many.frames[f])
+                << c.name << ": frame " << f << " differs at " << threads << " threads";
+    }
+}
+
+// Textured and blended draws, render to texture and shadow maps, MSAA,
+// tessellation (vertex batches before the control shader), fixed function
+// and a game's alpha-tested draws (late depth tests: each primitive's
+// warps reach the ROP before the next primitive's tests); and a timed run
+// with frame sampling, whose skipped frames run on the functional core.
+INSTANTIATE_TEST_SUITE_P(
+    Captures, SameAtAnyThreadCount,
+    ::testing::Values(
+        Case{"terrain", "glmark2/terrain.trace", {"sim.fidelity=functional"}},
+        Case{"shadow_pcss", "scenes/shadow-pcss.trace", {"sim.fidelity=functional"}},
+        Case{"antialiasing_msaa4", "scenes/antialiasing-msaa4.trace", {"sim.fidelity=functional"}},
+        Case{"tessellation_terrain_mip",
+             "scenes/tessellation-terrain-mip.trace",
+             {"sim.fidelity=functional"}},
+        Case{"glxgears", "programs/glxgears.trace", {"sim.fidelity=functional"}},
+        Case{"stk_mines", "programs/stk-mines.trace", {"sim.fidelity=functional"}},
+        Case{"jellyfish_sampled",
+             "glmark2/jellyfish.trace",
+             {"sim.fidelity=approximate", "sim.sampling=frames"},
+             true}),
+    [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });
