@@ -105,16 +105,13 @@ void FunctionalGpu::draw(const DrawPkt& d) {
     auto shade = [&] {
         each(ready,
              [&](size_t i, uint32_t worker) { run.shade_fragments(warps_[i], nullptr, worker); });
-        // The ROP by screen tiles, each part taking the warps in order.
-        if (threads > 1 && ready) {
-            run.prepare_workers(threads);
-            workers_->run(threads, [&](size_t part, uint32_t) {
+        // The ROP by screen tiles, one part per thread, each part taking the
+        // warps in order.
+        if (ready)
+            each(threads, [&](size_t part, uint32_t) {
                 for (size_t i = 0; i < ready; ++i)
                     run.rop_tiles(warps_[i], uint32_t(part), threads);
             });
-        } else {
-            for (size_t i = 0; i < ready; ++i) run.rop(warps_[i]);
-        }
         ready = 0;
     };
     auto take = [&](bool flush) {

@@ -19,8 +19,8 @@ void write_png(const std::string& path, const Image& img) {
         fail("{}: writing the PNG failed", path);
     }
     png_init_io(png, f.get());
-    // zlib's fastest level: at 1920x1080, the default level's deflate was an
-    // eighth of a functional run; the files grow by about a fifth.
+    // zlib's fastest level: at 1920x1080, the default level's deflate was
+    // about 9% of a functional run (perf); the files grow by about a fifth.
     png_set_compression_level(png, 1);
     png_set_IHDR(png, info, img.width, img.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
