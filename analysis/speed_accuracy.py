@@ -7,10 +7,13 @@ writes a CSV and a chart.
     /usr/bin/python3 analysis/speed_accuracy.py --reuse        # re-read earlier runs' reports
     /usr/bin/python3 analysis/speed_accuracy.py --only glmark2/terrain
 
-Methods: detailed (the reference), approximate, adaptive, frame sampling and
-draw sampling (both on top of detailed), and functional (speed only: it has
-no timing). Errors, per trace, against detailed:
+Methods: detailed (the reference), approximate, adaptive, frame sampling,
+timing-only sampling (frame sampling with --frames none, so the frames taken
+from a representative skip their pixel work) and draw sampling (all three on
+top of detailed), and functional (speed only: it has no timing). Errors, per
+trace, against detailed:
   frame_cycles   mean over frames of |cycles - detailed| / detailed
+  total_cycles   |the run's cycles - detailed| / detailed
   draw_cycles    mean over draws with timing in both runs
   dram_bytes     total DRAM bytes of the run
   block_busy     mean over the main blocks of their total busy cycles
@@ -19,9 +22,11 @@ start, trace decode, shader compile, simulation and output), the fastest of
 --repeat runs (3 by default).
 
 Traces: traces/manifest.tsv (the committed suite), the synthetic and
-adversarial scenes written by build/tests/make_synthetic, and 100-frame
-captures in long-traces/ (made with traces/capture.sh if missing and
-glmark2-es2, apitrace and Xvfb are installed; --no-capture skips them).
+adversarial scenes written by build/tests/make_synthetic, 100-frame
+captures in long-traces/WxH/ (--long-size, default 320x240; made with
+traces/capture.sh if missing and glmark2-es2, apitrace and Xvfb are
+installed; --no-capture skips them), and with --hd the 1920x1080 captures of
+traces/hd.
 
 Writes OUT/speed_accuracy.csv, OUT/speed_accuracy.png (host seconds per
 frame, log scale, against frame-cycle error, one point per method per trace
@@ -43,11 +48,13 @@ METHODS = [
     ("approximate", ["--fidelity", "approximate"]),
     ("adaptive", ["--fidelity", "adaptive"]),
     ("frame sampling", ["--fidelity", "detailed", "--sampling", "frames"]),
+    # No frame written: the frames sampling takes from a representative skip their pixel work.
+    ("timing-only sampling", ["--fidelity", "detailed", "--sampling", "frames", "--frames", "none"]),
     ("draw sampling", ["--fidelity", "detailed", "--sampling", "draws"]),
     ("functional", ["--fidelity", "functional"]),
 ]
 BLOCKS = ["shader", "texture", "rop", "raster", "clip", "vertex_fetch", "l2", "dram", "cp"]
-LONG = ["shading:shading=phong", "jellyfish", "ideas:speed=duration"]
+LONG = ["shading:shading=phong", "jellyfish", "ideas:speed=duration", "texture:texture-filter=mipmap"]
 
 
 def run(gpusim, trace, out, args, reuse, repeat):
@@ -100,6 +107,7 @@ def errors(r, d):
         if b:
             bb.append(rel(r["timing"]["blocks"].get(blk, {}).get("busy", 0), b))
     return {"frame_cycles": mean(fc), "draw_cycles": mean(dc),
+            "total_cycles": rel(r["timing"]["core_cycles"], d["timing"]["core_cycles"]),
             "dram_bytes": rel(dram_bytes(r["timing"]), dram_bytes(d["timing"])), "block_busy": mean(bb)}
 
 
@@ -116,15 +124,19 @@ def traces(args):
             out.append(("synthetic", n, os.path.join(syn, n + ".trace")))
     else:
         print(f"speed_accuracy: {maker} not built; no synthetic traces", file=sys.stderr)
-    longdir = os.path.join(ROOT, "long-traces")
+    longdir = os.path.join(ROOT, "long-traces", args.long_size)
     manifest = os.path.join(longdir, "manifest.tsv")
     if not os.path.exists(manifest) and not args.no_capture:
-        subprocess.run([os.path.join(ROOT, "traces", "capture.sh"), "--size", "64x64", "--frames", "100", "--out", longdir,
-                        "--manifest", manifest, "glmark2"] + LONG, check=False, cwd=ROOT)
+        subprocess.run([os.path.join(ROOT, "traces", "capture.sh"), "--size", args.long_size, "--frames", "100", "--out",
+                        longdir, "--manifest", manifest, "glmark2"] + LONG, check=False, cwd=ROOT)
     if os.path.exists(manifest):
         with open(manifest) as f:
             for row in csv.DictReader(f, delimiter="\t"):
                 out.append(("long", row["name"], os.path.join(ROOT, row["trace"])))
+    if args.hd:
+        with open(os.path.join(ROOT, "traces", "hd", "manifest.tsv")) as f:
+            for row in csv.DictReader(f, delimiter="\t"):
+                out.append(("hd", row["name"], os.path.join(ROOT, row["trace"])))
     if args.only:
         out = [t for t in out if any(o in t[2] or o == t[1] for o in args.only)]
     return out
@@ -137,7 +149,7 @@ def chart(rows, path):
 
     fig, ax = plt.subplots(figsize=(8, 5.5))
     colours = {"detailed": "black", "approximate": "tab:blue", "adaptive": "tab:green", "frame sampling": "tab:orange",
-               "draw sampling": "tab:red"}
+               "timing-only sampling": "tab:purple", "draw sampling": "tab:red"}
     geo = {}
     for m, c in colours.items():
         pts = [(r["s_per_frame"], 100 * r["frame_cycles"]) for r in rows if r["method"] == m]
@@ -170,6 +182,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "speed-out"))
     ap.add_argument("--reuse", action="store_true", help="read the reports of an earlier run where they exist")
     ap.add_argument("--no-capture", action="store_true", help="do not capture the long traces if they are missing")
+    ap.add_argument("--long-size", default="320x240", help="window size of the 100-frame captures (default 320x240)")
+    ap.add_argument("--hd", action="store_true", help="also the 1920x1080 captures of traces/hd")
     ap.add_argument("--only", nargs="*", help="traces whose name or path contains one of these")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each trace and method; the fastest is kept (default 3)")
     args = ap.parse_args()
@@ -184,18 +198,19 @@ def main():
             r, h = reports[m]
             row = {"set": kind, "trace": name, "method": m, "frames": h["frames"], "s_per_frame": h["seconds_per_frame"]}
             if m == "functional":
-                row.update({"frame_cycles": "", "draw_cycles": "", "dram_bytes": "", "block_busy": ""})
+                row.update({"frame_cycles": "", "draw_cycles": "", "total_cycles": "", "dram_bytes": "", "block_busy": ""})
             else:
                 row.update(errors(r, d))
-                if m == "frame sampling":
+                if m in ("frame sampling", "timing-only sampling"):
                     row["detailed_frames"] = len(r["sampling"].get("detailed_frames", []))
+                    row["rendered_frames"] = len(r["frames"]) - len(r["sampling"].get("unrendered_frames", []))
             rows.append(row)
         print(f"{kind:<9} {name[:50]:<50} " + " ".join(
             f"{r['method'][:5]}={r['s_per_frame']:.3f}s/{100 * r['frame_cycles']:.1f}%" if r["frame_cycles"] != "" else
             f"{r['method'][:5]}={r['s_per_frame']:.3f}s" for r in rows[-len(METHODS):]), flush=True)
     os.makedirs(args.out, exist_ok=True)
-    keys = ["set", "trace", "method", "frames", "s_per_frame", "frame_cycles", "draw_cycles", "dram_bytes", "block_busy",
-            "detailed_frames"]
+    keys = ["set", "trace", "method", "frames", "s_per_frame", "frame_cycles", "draw_cycles", "total_cycles", "dram_bytes",
+            "block_busy", "detailed_frames", "rendered_frames"]
     with open(os.path.join(args.out, "speed_accuracy.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
@@ -204,9 +219,9 @@ def main():
     timed = [r for r in rows if r["method"] != "functional"]
     chart(timed, os.path.join(args.out, "speed_accuracy.png"))
     print()
-    print(f"{'method':<15} {'set':<10} {'traces':>6} {'s/frame':>8} {'speedup':>8} {'frame cyc':>10} {'draw cyc':>9} "
-          f"{'DRAM B':>7} {'busy':>6} {'max frame':>10}")
-    for kind in ["suite", "synthetic", "long", "all"]:
+    print(f"{'method':<20} {'set':<10} {'traces':>6} {'s/frame':>8} {'speedup':>8} {'frame cyc':>10} {'draw cyc':>9} "
+          f"{'total cyc':>9} {'DRAM B':>7} {'busy':>6} {'max frame':>10}")
+    for kind in ["suite", "synthetic", "long", "hd", "all"]:
         for m, _ in METHODS:
             sel = [r for r in rows if r["method"] == m and (kind == "all" or r["set"] == kind)]
             if not sel:
@@ -216,10 +231,11 @@ def main():
             sp = math.exp(mean([math.log(det[(r["set"], r["trace"])] / r["s_per_frame"]) for r in sel]))
             spf = math.exp(mean([math.log(r["s_per_frame"]) for r in sel]))
             if m == "functional":
-                print(f"{m:<15} {kind:<10} {len(sel):>6} {spf:>8.3f} {sp:>7.2f}x")
+                print(f"{m:<20} {kind:<10} {len(sel):>6} {spf:>8.3f} {sp:>7.2f}x")
             else:
-                print(f"{m:<15} {kind:<10} {len(sel):>6} {spf:>8.3f} {sp:>7.2f}x {100 * g('frame_cycles'):>9.2f}% "
-                      f"{100 * g('draw_cycles'):>8.2f}% {100 * g('dram_bytes'):>6.2f}% {100 * g('block_busy'):>5.2f}% "
+                print(f"{m:<20} {kind:<10} {len(sel):>6} {spf:>8.3f} {sp:>7.2f}x {100 * g('frame_cycles'):>9.2f}% "
+                      f"{100 * g('draw_cycles'):>8.2f}% {100 * g('total_cycles'):>8.2f}% {100 * g('dram_bytes'):>6.2f}% "
+                      f"{100 * g('block_busy'):>5.2f}% "
                       f"{100 * max(r['frame_cycles'] for r in sel):>9.1f}%")
     print(f"\nwrote {os.path.join(args.out, 'speed_accuracy.csv')} and {os.path.join(args.out, 'speed_accuracy.png')}")
 

@@ -124,6 +124,7 @@ add_library(gpusim_gpu STATIC
   gpu/policy/adaptive.cpp
   gpu/policy/draw_sampling.cpp
   gpu/policy/frame_sampling.cpp
+  gpu/policy/frame_dependencies.cpp
   gpu/gpu.cpp
   gpu/timeline.cpp
 )

@@ -79,6 +79,11 @@ gpusim_test(block_tests gpu/test_blocks.cpp)
 target_link_libraries(block_tests PRIVATE gpusim_gpu gpusim_driver)
 target_include_directories(block_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
+# Timing-only frame sampling's dependency check, on command streams built by hand.
+gpusim_test(sampling_tests gpu/test_frame_dependencies.cpp)
+target_link_libraries(sampling_tests PRIVATE gpusim_gpu)
+target_include_directories(sampling_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
 # The SystemC GPU through the command line: one simulation per process.
 gpusim_test(timing_tests gpu/test_timing.cpp)
 target_link_libraries(timing_tests PRIVATE gpusim_trace gpusim_func nlohmann_json::nlohmann_json)

@@ -56,6 +56,7 @@ std::vector<uint32_t> parse_frames(const std::string& list) {
 struct FrameWriter final : func::FrameSink {
     fs::path dir;
     std::set<uint32_t> wanted;
+    bool none = false;  // --frames none
     uint32_t written = 0;
     // Progress: frames done of the total (known after the driver's pass),
     // draws so far, ETA.
@@ -64,7 +65,7 @@ struct FrameWriter final : func::FrameSink {
     size_t total_frames = 0;
     std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
     uint32_t seen = 0;
-    void frame(uint32_t index, const func::Image& img) override {
+    void progress_frame() {
         ++seen;
         if (progress && progress->enabled()) {
             const double el =
@@ -77,10 +78,14 @@ struct FrameWriter final : func::FrameSink {
                                     Progress::duration(el / seen * double(total_frames - seen)));
             progress->show(line, seen == total_frames);
         }
-        if (!wanted.empty() && !wanted.count(index)) return;
+    }
+    void frame(uint32_t index, const func::Image& img) override {
+        progress_frame();
+        if (none || (!wanted.empty() && !wanted.count(index))) return;
         func::write_png((dir / frame_name(index)).string(), img);
         ++written;
     }
+    void unrendered(uint32_t index) override { progress_frame(); }
     fs::path snapshot_dir;
     uint64_t snapshots = 0;
     void snapshot(uint64_t call_no, const func::Image& img) override {
@@ -128,7 +133,9 @@ Runner add_run(CLI::App& app) {
     cmd->add_option("trace", o->trace, "apitrace .trace file or .gcs command stream")->required();
     cmd->add_option("-o,--out", o->out, "output folder (frames/, report.json, host.json)")
         ->required();
-    cmd->add_option("--frames", o->frames, "frames to write, e.g. 0,2,5-7 (default: all)");
+    cmd->add_option("--frames", o->frames,
+                    "frames to write, e.g. 0,2,5-7, or none (default: all); with --sampling "
+                    "frames, frames neither written nor read by a simulated one are not rendered");
     cmd->add_option(
         "--snapshot", o->snapshot,
         "after these calls write OUT/snapshots/NNNNNNNNNN.png (the call number), as "
@@ -179,7 +186,8 @@ Runner add_run(CLI::App& app) {
         if (o->warp) config::set(gc, "gpu.warp_width=" + std::to_string(o->warp));
         if (!o->sampling.empty()) config::set(gc, "sim.sampling=" + o->sampling);
         if (!o->sample_frames.empty()) config::set(gc, "sim.sample_frames=" + o->sample_frames);
-        so.frames = parse_frames(o->frames);
+        so.no_frames = o->frames == "none";
+        if (!so.no_frames) so.frames = parse_frames(o->frames);
         so.allow_unsupported = o->allow_unsupported;
         so.threads = o->threads;
         if (!o->snapshot.empty()) so.snapshots = trace::CallSet(o->snapshot, "--snapshot");
@@ -188,6 +196,7 @@ Runner add_run(CLI::App& app) {
         FrameWriter writer;
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(so.frames.begin(), so.frames.end());
+        writer.none = so.no_frames;
         Progress progress(o->quiet);
         writer.progress = &progress;
         so.frame_sink = &writer;

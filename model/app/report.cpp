@@ -55,7 +55,9 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
     jf["present_call"] = f.present_call;
     jf["width"] = f.width;
     jf["height"] = f.height;
-    jf["counters"] = counters_json(f.totals);
+    // A frame timing-only sampling did not render has no functional counters.
+    jf["rendered"] = f.rendered;
+    jf["counters"] = f.rendered ? counters_json(f.totals) : json(nullptr);
     json draws = json::array();
     for (size_t i = f.first_draw; with_draws && i < f.first_draw + f.num_draws; ++i) {
         const auto& d = gpu.draws()[i];
@@ -65,7 +67,7 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
                    {"count", d.count},
                    {"instances", d.instances},
                    {"early_z", d.early_z},
-                   {"counters", counters_json(d.counters)}};
+                   {"counters", d.rendered ? counters_json(d.counters) : json(nullptr)}};
         jd["timing"] = nullptr;
         jd["level"] = "functional";
         if (timing && i < timing->draws().size()) {
@@ -177,6 +179,9 @@ static json report_head(const RunInfo& info, const func::FunctionalGpu& gpu,
             sampling["error_basis"] =
                 "relative spread, within each cluster, of the driver-level frame measures around "
                 "the representative's";
+            // Timing-only sampling: frames whose GPU work was skipped (no
+            // image wanted, and nothing a rendered frame reads drawn).
+            sampling["unrendered_frames"] = info.unrendered;
         } else if (info.sampling == config::Sampling::Draws) {
             const gpu::DrawTally& t = timing->draw_tally();
             sampling["simulated_draws"] = t.simulated;

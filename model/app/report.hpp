@@ -23,7 +23,8 @@ struct RunInfo {
     config::Fidelity fidelity = config::Fidelity::Functional;
     nlohmann::json config;
     config::Sampling sampling = config::Sampling::None;
-    gpu::FrameClusters clusters;  // frame sampling's choice
+    gpu::FrameClusters clusters;       // frame sampling's choice
+    std::vector<uint32_t> unrendered;  // frames timing-only sampling did not render
 };
 
 nlohmann::json counters_json(const func::Counters& c);

@@ -1,10 +1,12 @@
 #include "app/simulation.hpp"
 
 #include <algorithm>
+#include <deque>
 
 #include "app/report.hpp"
 #include "common/error.hpp"
 #include "gcs/stream.hpp"
+#include "gpu/policy/frame_dependencies.hpp"
 
 namespace gpusim::app {
 
@@ -31,11 +33,15 @@ struct FrameLimiter final : gcs::PacketSink {
 struct Recorder final : gcs::PacketSink {
     static constexpr uint64_t kMaxBytes = uint64_t(256) << 20;
     gpu::FrameFeatures features;
-    std::vector<gcs::Packet> packets;
+    std::unique_ptr<gpu::FrameDependencies> deps;  // for frame sampling
+    // A deque: packets are large (a TextureDesc's addresses), and a vector's
+    // growth moved them all again (a fifth of a sampled run's time).
+    std::deque<gcs::Packet> packets;
     uint64_t bytes = 0;
     bool overflowed = false;
     void packet(gcs::Packet&& p) override {
         features.observe(p);
+        if (deps) deps->observe(p);
         if (overflowed) return;
         std::visit(
             [&](const auto& x) {
@@ -98,8 +104,9 @@ Simulation::~Simulation() = default;
 void Simulation::run() {
     if (!o_.report.empty() && !o_.timeline)
         stream_ = std::make_unique<ReportStream>(o_.report, o_.frames);
-    const uint32_t last =
-        o_.frames.empty() ? UINT32_MAX : *std::max_element(o_.frames.begin(), o_.frames.end());
+    const uint32_t last = o_.frames.empty() || o_.no_frames
+                              ? UINT32_MAX
+                              : *std::max_element(o_.frames.begin(), o_.frames.end());
     std::function<void(gcs::PacketSink&)> produce = [&](gcs::PacketSink& sink) {
         FrameLimiter limit(sink, last);
         try {
@@ -124,6 +131,8 @@ void Simulation::run() {
     // A pass through the driver alone measures every frame (for frame
     // sampling) and finds the blocks the trace needs.
     auto rec = std::make_shared<Recorder>();
+    if (params_.sampling == config::Sampling::Frames)
+        rec->deps = std::make_unique<gpu::FrameDependencies>();
     produce(*rec);
     const gpu::FrameFeatures& features = rec->features;
     gpu::TraceUsage usage;
@@ -134,8 +143,11 @@ void Simulation::run() {
     if (o_.on_frame_count) o_.on_frame_count(features.frames().size());
     if (!rec->overflowed)
         produce = [rec](gcs::PacketSink& sink) {
-            for (auto& p : rec->packets) sink.packet(std::move(p));
-            rec->packets.clear();
+            // Each packet let go once sent.
+            while (!rec->packets.empty()) {
+                sink.packet(std::move(rec->packets.front()));
+                rec->packets.pop_front();
+            }
         };
     gpu::SamplingPlan plan;
     if (params_.sampling == config::Sampling::Frames) {
@@ -147,12 +159,36 @@ void Simulation::run() {
                              : std::max<size_t>(std::min<size_t>(n, 2), (n + 19) / 20);
         clusters_ = gpu::cluster_frames(features.frames(), k);
         plan.frame_representative = clusters_.representative;
+        plan_rendering(*rec->deps);
     }
     timing_ = std::make_unique<gpu::Gpu>(params_, *functional_, usage, plan);
     if (o_.on_built) o_.on_built(*timing_);
     if (o_.timeline) timing_->enable_timeline(*o_.timeline);
     if (stream_) timing_->on_frame([this](uint32_t) { stream_frames(); });
     timing_->run(produce);
+}
+
+// Timing-only sampling: the frames frame sampling only takes figures for
+// need no pixel work unless an image of theirs is wanted or a frame that
+// renders reads what they draw (FrameDependencies).
+void Simulation::plan_rendering(const gpu::FrameDependencies& deps) {
+    const auto& rep = clusters_.representative;
+    std::vector<bool> must(rep.size(), false);
+    for (size_t f = 0; f < rep.size(); ++f) {
+        const bool representative = rep[f] == int64_t(f);
+        // The frame before a representative is timed to warm it up (FrameSampling).
+        const bool warmup = f + 1 < rep.size() && rep[f + 1] == int64_t(f) + 1;
+        must[f] = representative || warmup;
+    }
+    const std::vector<bool> render = deps.render_plan(must, [&](uint32_t f) {
+        if (o_.no_frames) return false;
+        return o_.frames.empty() ||
+               std::find(o_.frames.begin(), o_.frames.end(), f) != o_.frames.end();
+    });
+    unrendered_.clear();
+    for (size_t f = 0; f < render.size(); ++f)
+        if (!render[f]) unrendered_.push_back(uint32_t(f));
+    if (!unrendered_.empty()) functional_->set_render_plan(render);
 }
 
 RunInfo Simulation::run_info() const {
@@ -162,6 +198,7 @@ RunInfo Simulation::run_info() const {
     info.config = config::values(o_.config);
     info.sampling = params_.sampling;
     info.clusters = clusters_;
+    info.unrendered = unrendered_;
     return info;
 }
 

@@ -21,6 +21,7 @@
 #include "func/pipeline.hpp"
 #include "gpu/gpu.hpp"
 #include "gpu/policy/clustering.hpp"
+#include "gpu/policy/frame_dependencies.hpp"
 
 namespace gpusim::app {
 
@@ -28,6 +29,9 @@ struct SimulationOptions {
     std::string trace;  // an apitrace .trace or a .gcs command stream
     config::GpuConfig config = config::defaults();
     std::vector<uint32_t> frames;  // the frames wanted (empty: all); the run stops after the last
+    // No frame is wanted (`--frames none`): the run goes to the end, and
+    // frame sampling leaves every frame no representative needs unrendered.
+    bool no_frames = false;
     bool allow_unsupported = false;
     // Host threads for the functional work (0: the host's cores). Results
     // are the same at any count.
@@ -74,9 +78,11 @@ class Simulation {
     std::unique_ptr<func::FunctionalGpu> functional_;
     std::unique_ptr<gpu::Gpu> timing_;
     gpu::FrameClusters clusters_;
+    std::vector<uint32_t> unrendered_;  // frames timing-only sampling did not render
     driver::DriverStats driver_stats_;
     std::unique_ptr<ReportStream> stream_;
     void stream_frames();  // the frames final so far, and their draws let go
+    void plan_rendering(const gpu::FrameDependencies& deps);
 };
 
 }  // namespace gpusim::app

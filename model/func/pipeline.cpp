@@ -56,7 +56,22 @@ bool FunctionalGpu::use_early_z(const isa::Program& fs, const RegisterFile& regs
 }
 
 void FunctionalGpu::packet(Packet&& pkt) {
-    if (auto* d = std::get_if<DrawPkt>(&pkt)) return draw(*d);
+    if (auto* d = std::get_if<DrawPkt>(&pkt)) {
+        if (rendering()) return draw(*d);
+        DrawRecord r;
+        r.call_no = d->call_no;
+        r.frame = frame_index_;
+        r.program = regs_[REG_PROGRAM];
+        r.mode = d->mode;
+        r.count = d->count;
+        r.instances = d->instances;
+        r.rendered = false;
+        return record(std::move(r));
+    }
+    if (!rendering() &&
+        (std::holds_alternative<ClearPkt>(pkt) || std::holds_alternative<CopySurfacePkt>(pkt) ||
+         std::holds_alternative<GenerateMipmapPkt>(pkt)))
+        return;
     execute(pkt);
 }
 
@@ -266,6 +281,7 @@ void FunctionalGpu::present(const PresentPkt& p) {
             "COPY_SURFACE)",
             p.color.samples);
     FrameRecord f;
+    f.rendered = rendering();
     f.index = frame_index_++;
     f.present_call = p.call_no;
     f.width = p.color.width;
@@ -281,7 +297,12 @@ void FunctionalGpu::present(const PresentPkt& p) {
     frame_first_draw_ = draws_.size();
     frame_first_query_ = queries_.size();
     frame_counters_ = Counters{};
-    if (frame_sink_) frame_sink_->frame(f.index, read_frame(mem_, p.color));
+    if (frame_sink_) {
+        if (f.rendered)
+            frame_sink_->frame(f.index, read_frame(mem_, p.color));
+        else
+            frame_sink_->unrendered(f.index);
+    }
     if (on_frame) on_frame(f.index);
 }
 

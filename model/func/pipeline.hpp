@@ -36,6 +36,9 @@ struct DrawRecord {
     uint32_t program = 0;
     uint32_t mode = 0, count = 0, instances = 1;
     bool early_z = false;
+    // False in a frame timing-only sampling left unrendered: the draw was
+    // not run and its counters are zero.
+    bool rendered = true;
     Counters counters;
 };
 
@@ -65,7 +68,8 @@ struct FrameRecord {
     size_t first_draw = 0, num_draws = 0;
     size_t first_query = 0, num_queries = 0;  // the queries that ended in it
     std::vector<QueryReadback> readbacks;
-    Counters totals;  // draws and clears of the frame
+    Counters totals;       // draws and clears of the frame
+    bool rendered = true;  // false: its GPU work was skipped (set_render_plan)
 };
 
 // Receives each presented frame.
@@ -75,6 +79,8 @@ class FrameSink {
     virtual void frame(uint32_t index, const Image& img) = 0;
     // A SNAPSHOT packet's image (`gpusim run --snapshot`), after call `call_no`.
     virtual void snapshot(uint64_t call_no, const Image& img) {}
+    // A frame presented without its GPU work (FunctionalGpu::set_render_plan): no image.
+    virtual void unrendered(uint32_t index) {}
 };
 
 // Compiled programs, shared by every GPU instance in the process: a program
@@ -404,6 +410,14 @@ class FunctionalGpu : public gcs::PacketSink {
     // (it neither discards nor writes depth) and alpha-to-coverage is off.
     static bool use_early_z(const isa::Program& fs, const gcs::RegisterFile& regs);
 
+    // Timing-only frame sampling: per frame, whether its GPU work runs.
+    // In a frame marked false, draws are recorded but not run, and clears,
+    // copies and mipmap builds are skipped; uploads, state and programs
+    // still apply, and the present records the frame without an image.
+    // Frames past the plan's end render.
+    void set_render_plan(std::vector<bool> render) { render_ = std::move(render); }
+    bool rendering() const { return frame_index_ >= render_.size() || render_[frame_index_]; }
+
   private:
     friend class DrawRun;
     void draw(const gcs::DrawPkt& d);
@@ -451,6 +465,7 @@ class FunctionalGpu : public gcs::PacketSink {
     Counters frame_counters_, totals_;
     size_t frame_first_draw_ = 0;
     uint32_t frame_index_ = 0;
+    std::vector<bool> render_;  // set_render_plan
 };
 
 }  // namespace gpusim::func

@@ -582,9 +582,9 @@ TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
     // Present only where they apply: the sampling method's own details, an
     // extrapolated figure's source, and the adaptive mode's choices.
     const std::set<std::string> optional = {
-        "estimated_from_draw", "estimated_from_frame", "scale",
-        "detailed_frames",     "estimated_error",      "error_basis",
-        "simulated_draws",     "estimated_draws",      "warmup_frames"};
+        "estimated_from_draw", "estimated_from_frame", "scale",           "detailed_frames",
+        "estimated_error",     "error_basis",          "simulated_draws", "estimated_draws",
+        "warmup_frames",       "unrendered_frames"};
     std::map<std::string, std::set<std::string>> schema;
     std::set<std::string> top;
     for (const auto& [level, args] : kLevels) {
@@ -593,10 +593,10 @@ TEST(Fidelity, TheReportSchemaIsTheSameAtEveryLevel) {
         for (const auto& [key, v] : r.items()) k.insert(key);
         if (top.empty()) top = k;
         EXPECT_EQ(k, top) << level << ": the same top-level keys at every level";
-        EXPECT_EQ(r["frames"][0].size(), 10u)
+        EXPECT_EQ(r["frames"][0].size(), 11u)
             << level
-            << ": index, present_call, width, height, counters, draws, timing, level, queries, "
-               "query_readbacks";
+            << ": index, present_call, width, height, rendered, counters, draws, timing, level, "
+               "queries, query_readbacks";
         if (level == "functional") {
             EXPECT_TRUE(r["timing"].is_null());
             EXPECT_TRUE(r["frames"][0]["timing"].is_null());
@@ -669,6 +669,75 @@ TEST(Sampling, RepresentativesRunWarm) {
     // Warm, it reads a few lines at most; cold, it would read the 4 MiB texture again.
     EXPECT_NEAR(got, want, 1024.0) << "the representative's DRAM bytes as in the detailed run";
     EXPECT_NEAR(double(frame_cycles(s, r)) / double(frame_cycles(d, r)), 1.0, 0.02);
+}
+
+// Timing-only sampling: with no frame wanted, the frames frame sampling
+// takes from a representative skip their pixel work, and every timing
+// figure stays what the run that renders them reports.
+TEST(Sampling, WithNoFrameWantedTheEstimatedFramesAreNotRendered) {
+    const fs::path dir = scratch("timing_only");
+    const std::string trace = (dir / "bandwidth.trace").string();
+    write_bandwidth_scene(trace, 12);
+    const std::string args = "--fidelity detailed --sampling frames --sample-frames 2";
+    const auto full = run(trace, scratch("timing_only_full"), args);
+    const fs::path out = scratch("timing_only_none");
+    const auto none = run(trace, out, args + " --frames none");
+    EXPECT_EQ(none["timing"], full["timing"]) << "the same figures without the pixel work";
+    EXPECT_TRUE(fs::is_empty(out / "frames")) << "no frame written";
+    std::set<size_t> timed;
+    for (const auto& f : full["sampling"]["detailed_frames"]) timed.insert(f.get<size_t>());
+    for (const auto& f : full["sampling"]["warmup_frames"]) timed.insert(f.get<size_t>());
+    const auto& unrendered = none["sampling"]["unrendered_frames"];
+    EXPECT_EQ(unrendered.size(), 12 - timed.size())
+        << "every frame not timed: each clears what it draws";
+    EXPECT_TRUE(full["sampling"]["unrendered_frames"].empty()) << "every frame wanted";
+    ASSERT_EQ(none["frames"].size(), 12u);
+    for (size_t i = 0; i < 12; ++i) {
+        const auto& f = none["frames"][i];
+        EXPECT_EQ(f["timing"], full["frames"][i]["timing"]) << "frame " << i;
+        EXPECT_EQ(f["rendered"], timed.count(i) == 1) << "frame " << i;
+        if (timed.count(i)) {
+            EXPECT_EQ(f["counters"], full["frames"][i]["counters"]) << "frame " << i;
+        } else {
+            EXPECT_TRUE(f["counters"].is_null()) << "frame " << i << ": nothing counted";
+            EXPECT_TRUE(f["draws"][0]["counters"].is_null()) << "frame " << i;
+        }
+    }
+}
+
+// The dependency check: a frame that draws a texture a later frame samples
+// renders, though sampling takes its figures from a representative. Asked
+// for one late frame only, the run renders the frames that frame needs.
+TEST(Sampling, AFrameThatDrawsWhatALaterOneReadsIsRendered) {
+    const fs::path dir = scratch("rtt");
+    const std::string trace = (dir / "rtt.trace").string();
+    write_render_to_texture_scene(trace, 12);
+    const auto full = run(trace, scratch("rtt_full"), "--fidelity functional");
+    const std::string args = "--fidelity detailed --sampling frames --sample-frames 2";
+    const fs::path out = scratch("rtt_frame9");
+    const auto r = run(trace, out, args + " --frames 9");
+    std::set<size_t> timed;
+    for (const auto& f : r["sampling"]["detailed_frames"]) timed.insert(f.get<size_t>());
+    for (const auto& f : r["sampling"]["warmup_frames"]) timed.insert(f.get<size_t>());
+    ASSERT_EQ(timed.count(1), 0u) << "frame 1 is not simulated, so only the check renders it";
+    ASSERT_EQ(timed.count(9), 0u);
+    std::set<size_t> unrendered;
+    for (const auto& f : r["sampling"]["unrendered_frames"]) unrendered.insert(f.get<size_t>());
+    EXPECT_EQ(unrendered.count(1), 0u) << "frame 1 draws the texture frame 9 shows";
+    EXPECT_EQ(unrendered.count(9), 0u) << "frame 9 is wanted";
+    for (size_t f = 2; f < 9; ++f)
+        EXPECT_EQ(unrendered.count(f), timed.count(f) ? 0u : 1u) << "frame " << f;
+    // The report holds the frames asked for.
+    ASSERT_EQ(r["frames"].size(), 1u);
+    EXPECT_EQ(r["frames"][0]["index"], 9);
+    EXPECT_EQ(r["frames"][0]["rendered"], true);
+    EXPECT_EQ(r["frames"][0]["counters"], full["frames"][9]["counters"]);
+    EXPECT_EQ(slurp(out / "frames" / app_frame(9)),
+              slurp(scratch_path("rtt_full") / "frames" / app_frame(9)))
+        << "frame 9 shows what frame 1 drew";
+    const func::Image img = func::read_png((out / "frames" / app_frame(9)).string());
+    EXPECT_GT(int(img.rgb[3 * (32 * img.width + 48) + 1]), 100)
+        << "the pattern (not the black of an undrawn texture)";
 }
 
 TEST(Sampling, DrawSamplingSimulatesOneDrawPerCluster) {

@@ -392,6 +392,55 @@ inline void write_latency_scene(const std::string& path, uint32_t frames = 3) {
     t.close();
 }
 
+// A texture drawn in one frame and sampled by every later one. Each frame
+// draws a pattern into a 64x64 texture through a framebuffer object, then
+// the window's quad sampling texture A; only frame 1 draws into A, the others
+// into B, which nothing reads. Every frame after the first thus issues the
+// same work (the driver's frame measures match), and what frames 2 on show
+// is what frame 1 drew: a frame sampling run that leaves frame 1 unrendered
+// shows black there.
+inline void write_render_to_texture_scene(const std::string& path, uint32_t frames = 12) {
+    SyntheticTrace t(path, 64, 64);
+    t.program(
+        "precision mediump float;\nvarying vec2 uv;\n"
+        "void main() { gl_FragColor = vec4(uv, 0.5, 1.0); }\n",
+        4);
+    t.program(
+        "precision mediump float;\nvarying vec2 uv;\nuniform sampler2D tex;\n"
+        "void main() { gl_FragColor = texture2D(tex, uv.yx); }\n",
+        5);
+    t.quad();
+    // Textures 8 (A) and 9 (B), and framebuffers 1 and 2 drawing into them.
+    for (uint32_t i = 0; i < 2; ++i) {
+        const uint32_t tex = 8 + i, fbo = 1 + i;
+        t.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(tex))});
+        t.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(tex)});
+        t.call("glTexImage2D",
+               {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(64), Calls::i(64),
+                Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE), Calls::null()});
+        for (uint32_t pname : {uint32_t(GL_TEXTURE_MIN_FILTER), uint32_t(GL_TEXTURE_MAG_FILTER)})
+            t.call("glTexParameteri",
+                   {Calls::u(GL_TEXTURE_2D), Calls::u(pname), Calls::i(GL_NEAREST)});
+        t.call("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(fbo))});
+        t.call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(fbo)});
+        t.call("glFramebufferTexture2D", {Calls::u(GL_FRAMEBUFFER), Calls::u(GL_COLOR_ATTACHMENT0),
+                                          Calls::u(GL_TEXTURE_2D), Calls::u(tex), Calls::i(0)});
+    }
+    for (uint32_t f = 0; f < frames; ++f) {
+        t.call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(f == 1 ? 1 : 2)});
+        t.call("glUseProgram", {Calls::u(4)});
+        t.clear();
+        t.draw();
+        t.call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(0)});
+        t.call("glUseProgram", {Calls::u(5)});
+        t.call("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(8)});
+        t.clear();
+        t.draw();
+        t.swap();
+    }
+    t.close();
+}
+
 // Two draws whose order only the depth buffer keeps: both cover the window
 // at depth 0.5 with GL_LESS. The first (red) discards every even column, so
 // its depth tests and writes run late, in the ROP; the second (green) tests
