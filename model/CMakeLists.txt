@@ -68,7 +68,7 @@ add_library(gpusim_driver STATIC
   driver/fixed_function.cpp
   driver/queries.cpp
 )
-target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader)
+target_link_libraries(gpusim_driver PUBLIC gpusim_gcs gpusim_trace gpusim_shader gpusim_func)
 target_include_directories(gpusim_driver PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 add_library(gpusim_func STATIC

@@ -17,7 +17,7 @@ target_link_libraries(robustness_tests PRIVATE gpusim_driver)
 gpusim_test(gcs_tests gcs/test_packets.cpp)
 target_link_libraries(gcs_tests PRIVATE gpusim_driver)
 
-gpusim_test(driver_tests driver/test_driver.cpp driver/test_traces.cpp)
+gpusim_test(driver_tests driver/test_driver.cpp driver/test_traces.cpp driver/test_texel_unpack.cpp)
 target_link_libraries(driver_tests PRIVATE gpusim_driver)
 
 gpusim_test(shader_frontend_tests shader/test_frontend.cpp shader/test_program_cache.cpp

@@ -107,6 +107,14 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
                    {"begin_call", q.begin_call},
                    {"end_call", q.end_call}};
         using gcs::QueryTarget;
+        const bool timer = QueryTarget(q.target) == QueryTarget::TimeElapsed ||
+                           QueryTarget(q.target) == QueryTarget::Timestamp;
+        if (!timer && !q.counted) {
+            // It bracketed draws that were not run (timing-only sampling).
+            jq["result"] = nullptr;
+            queries.push_back(std::move(jq));
+            continue;
+        }
         switch (QueryTarget(q.target)) {
             case QueryTarget::AnySamplesPassed:
             case QueryTarget::AnySamplesPassedConservative:

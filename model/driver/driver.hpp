@@ -227,9 +227,13 @@ class Driver {
     // Layer `layer` of a layered level as a 2D surface.
     gcs::SurfaceDesc layer_desc(const TexLevel& lv, uint32_t layer) const;
     static uint32_t level_layers(uint32_t target, uint32_t d, uint32_t level);
+    // `plan`: set to `internal` when the level stores it through the general
+    // unpack (TexLevel::internal), else 0.
     std::optional<Format> upload_format(GlCall& g, uint32_t internal, uint32_t format,
-                                        uint32_t type, bool data);
+                                        uint32_t type, bool data, uint32_t& plan);
     bool sub_image_format(GlCall& g, const TexLevel& lv, uint32_t format, uint32_t type);
+    static bool copies_as_is(const TexLevel& lv, uint32_t format, uint32_t type);
+    std::optional<Format> storage_format(GlCall& g, uint32_t internal, uint32_t& plan);
     void upload_level(GlCall& g, Context& c, Texture& t, uint32_t level, const TexLevel& lv,
                       uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
                       const Value& pixels);

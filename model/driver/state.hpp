@@ -58,6 +58,10 @@ struct TexLevel {
     Format format = Format::None;
     uint64_t address = 0;
     uint8_t samples = 1;  // a GL_TEXTURE_2D_MULTISAMPLE texture's one level
+    // The internal format whose storage (driver::internal_storage: base
+    // components and precision) the level's uploads convert to; 0 when
+    // `format` alone says it (the upload's format and type chose it).
+    uint32_t internal = 0;
 };
 
 struct Texture {

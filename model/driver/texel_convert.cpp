@@ -4,9 +4,13 @@
 #include <GLES2/gl2ext.h>
 #include <GLES3/gl32.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "common/error.hpp"
+#include "common/half.hpp"
+#include "func/texel.hpp"
 
 namespace gpusim::driver {
 
@@ -64,49 +68,119 @@ std::optional<Format> texture_format(uint32_t format, uint32_t type) {
     return std::nullopt;
 }
 
-uint32_t client_pixel_bytes(uint32_t format, uint32_t type) {
-    uint32_t comps = 0;
+namespace {
+
+// Desktop enums the ES headers lack.
+constexpr uint32_t kGreen = 0x1904, kBlue = 0x1905, kBgr = 0x80E0, kAbgr = 0x8000;
+constexpr uint32_t kUByte332 = 0x8032, kUByte233Rev = 0x8362, kUShort565Rev = 0x8364,
+                   kUShort4444Rev = 0x8365, kUShort1555Rev = 0x8366, kUInt8888 = 0x8035,
+                   kUInt8888Rev = 0x8367, kUInt1010102 = 0x8036, kUInt2101010Rev = 0x8368,
+                   kUInt10f11f11fRev = 0x8C3B, kUInt5999Rev = 0x8C3E;
+
+// The elements of a client pixel of `format` (GL 4.6 Table 8.3), as RGBA
+// indices (0-3; 4 for luminance, which becomes R, G and B), or 0 of them.
+uint32_t client_elements(uint32_t format, std::array<uint8_t, 4>& out) {
+    auto set = [&](std::initializer_list<uint8_t> e) {
+        std::copy(e.begin(), e.end(), out.begin());
+        return uint32_t(e.size());
+    };
     switch (format) {
-        case GL_RGBA:
-        case GL_BGRA_EXT:
-            comps = 4;
-            break;
-        case GL_RGB:
-            comps = 3;
-            break;
-        case GL_LUMINANCE_ALPHA:
-        case GL_RG:
-            comps = 2;
-            break;
-        case GL_LUMINANCE:
-        case GL_ALPHA:
         case GL_RED:
-        case GL_DEPTH_COMPONENT:
-        case GL_DEPTH_STENCIL:
-            comps = 1;
-            break;
-        default:
-            return 0;
-    }
-    switch (type) {
-        case GL_UNSIGNED_BYTE:
-            return comps;
-        case GL_UNSIGNED_SHORT_5_6_5:
-        case GL_UNSIGNED_SHORT_4_4_4_4:
-        case GL_UNSIGNED_SHORT_5_5_5_1:
-            return 2;
-        case GL_UNSIGNED_SHORT:
-            return 2 * comps;
-        case GL_UNSIGNED_INT:
-        case GL_UNSIGNED_INT_24_8:
-            return 4 * comps;
-        case GL_FLOAT:
-            return 4 * comps;
-        case GL_HALF_FLOAT:
-        case GL_HALF_FLOAT_OES:
-            return 2 * comps;
+            return set({0});
+        case kGreen:
+            return set({1});
+        case kBlue:
+            return set({2});
+        case GL_ALPHA:
+            return set({3});
+        case GL_RG:
+            return set({0, 1});
+        case GL_RGB:
+            return set({0, 1, 2});
+        case kBgr:
+            return set({2, 1, 0});
+        case GL_RGBA:
+            return set({0, 1, 2, 3});
+        case GL_BGRA_EXT:
+            return set({2, 1, 0, 3});
+        case kAbgr:
+            return set({3, 2, 1, 0});
+        case GL_LUMINANCE:
+            return set({4});
+        case GL_LUMINANCE_ALPHA:
+            return set({4, 3});
     }
     return 0;
+}
+
+// A packed type's bitfields, from the first element's (GL 4.6 Table 8.6):
+// widths and whether the first is in the low bits (the _REV types).
+struct Packed {
+    uint32_t bytes = 0;
+    std::array<uint8_t, 4> width{};
+    uint32_t fields = 0;
+    bool reversed = false;
+};
+std::optional<Packed> packed_type(uint32_t type) {
+    switch (type) {
+        case kUByte332:
+            return Packed{1, {3, 3, 2}, 3, false};
+        case kUByte233Rev:
+            return Packed{1, {3, 3, 2}, 3, true};
+        case GL_UNSIGNED_SHORT_5_6_5:
+            return Packed{2, {5, 6, 5}, 3, false};
+        case kUShort565Rev:
+            return Packed{2, {5, 6, 5}, 3, true};
+        case GL_UNSIGNED_SHORT_4_4_4_4:
+            return Packed{2, {4, 4, 4, 4}, 4, false};
+        case kUShort4444Rev:
+            return Packed{2, {4, 4, 4, 4}, 4, true};
+        case GL_UNSIGNED_SHORT_5_5_5_1:
+            return Packed{2, {5, 5, 5, 1}, 4, false};
+        case kUShort1555Rev:
+            return Packed{2, {5, 5, 5, 1}, 4, true};
+        case kUInt8888:
+            return Packed{4, {8, 8, 8, 8}, 4, false};
+        case kUInt8888Rev:
+            return Packed{4, {8, 8, 8, 8}, 4, true};
+        case kUInt1010102:
+            return Packed{4, {10, 10, 10, 2}, 4, false};
+        case kUInt2101010Rev:
+            return Packed{4, {10, 10, 10, 2}, 4, true};
+    }
+    return std::nullopt;
+}
+
+// Bytes of one element of a non-packed type, 0 if none.
+uint32_t element_bytes(uint32_t type) {
+    switch (type) {
+        case GL_UNSIGNED_BYTE:
+        case GL_BYTE:
+            return 1;
+        case GL_UNSIGNED_SHORT:
+        case GL_SHORT:
+        case GL_HALF_FLOAT:
+        case GL_HALF_FLOAT_OES:
+            return 2;
+        case GL_UNSIGNED_INT:
+        case GL_INT:
+        case GL_FLOAT:
+            return 4;
+    }
+    return 0;
+}
+
+}  // namespace
+
+uint32_t client_pixel_bytes(uint32_t format, uint32_t type) {
+    if (type == GL_UNSIGNED_INT_24_8 && format == GL_DEPTH_STENCIL) return 4;
+    if (format == GL_DEPTH_COMPONENT || format == GL_DEPTH_STENCIL) return element_bytes(type);
+    std::array<uint8_t, 4> e{};
+    const uint32_t comps = client_elements(format, e);
+    if (!comps) return 0;
+    if (type == kUInt10f11f11fRev || type == kUInt5999Rev) return comps == 3 ? 4 : 0;
+    if (auto p = packed_type(type)) return p->fields == comps ? p->bytes : 0;
+    return element_bytes(type) * comps;
 }
 
 uint64_t client_image_bytes(uint32_t format, uint32_t type, uint32_t width, uint32_t height,
@@ -299,6 +373,499 @@ std::optional<Format> renderbuffer_format(uint32_t f, bool desktop) {
             return Format::S8;
     }
     return std::nullopt;
+}
+
+// --- Internal formats and the general unpack ----------------------------------
+
+std::optional<TexelStorage> internal_storage(uint32_t f) {
+    using B = BaseFormat;
+    using K = TexelStorage::Kind;
+    auto st = [](Format fmt, B base, K kind, std::array<uint8_t, 4> bits, bool sized = true) {
+        return TexelStorage{fmt, base, kind, bits, sized, false};
+    };
+    auto packed = [](TexelStorage t) {
+        t.packed = true;
+        return t;
+    };
+    constexpr std::array<uint8_t, 4> k8{8, 8, 8, 8}, k16{16, 16, 16, 16}, kNone{};
+    switch (f) {
+        // Unsized: the format and type choose where they can (GL ES 3.2 Table 8.2).
+        case GL_ALPHA:
+            return st(Format::A8, B::Alpha, K::Unorm, k8, false);
+        case 1:
+        case GL_LUMINANCE:
+            return st(Format::L8, B::Luminance, K::Unorm, k8, false);
+        case 2:
+        case GL_LUMINANCE_ALPHA:
+            return st(Format::LA8, B::LuminanceAlpha, K::Unorm, k8, false);
+        case GL_RED:
+            return st(Format::R8, B::Red, K::Unorm, k8, false);
+        case GL_RG:
+            return st(Format::RG8, B::Rg, K::Unorm, k8, false);
+        case 3:
+        case GL_RGB:
+            return st(Format::RGBX8, B::Rgb, K::Unorm, k8, false);
+        case 4:
+        case GL_RGBA:
+            return st(Format::RGBA8, B::Rgba, K::Unorm, k8, false);
+        // Alpha, luminance and intensity (compatibility profile).
+        case 0x803B:  // GL_ALPHA4 (Mesa: A8)
+        case 0x803C:  // GL_ALPHA8
+        case 0x803D:  // GL_ALPHA12
+        case 0x803E:  // GL_ALPHA16
+            return st(Format::A8, B::Alpha, K::Unorm, k8);
+        case 0x803F:  // GL_LUMINANCE4 (Mesa: L8)
+        case 0x8040:  // GL_LUMINANCE8
+        case 0x8041:  // GL_LUMINANCE12
+        case 0x8042:  // GL_LUMINANCE16
+            return st(Format::L8, B::Luminance, K::Unorm, k8);
+        case 0x8043:  // GL_LUMINANCE4_ALPHA4 (Mesa: L4A4)
+            return packed(st(Format::LA8, B::LuminanceAlpha, K::Unorm, {4, 4, 4, 4}));
+        case 0x8044:  // GL_LUMINANCE6_ALPHA2 (Mesa: L8A8)
+        case 0x8045:  // GL_LUMINANCE8_ALPHA8
+        case 0x8046:  // GL_LUMINANCE12_ALPHA4
+        case 0x8047:  // GL_LUMINANCE12_ALPHA12
+        case 0x8048:  // GL_LUMINANCE16_ALPHA16
+            return st(Format::LA8, B::LuminanceAlpha, K::Unorm, k8);
+        case 0x8049:  // GL_INTENSITY
+        case 0x804A:  // GL_INTENSITY4
+        case 0x804B:  // GL_INTENSITY8
+        case 0x804C:  // GL_INTENSITY12
+        case 0x804D:  // GL_INTENSITY16
+            return st(Format::RGBA8, B::Intensity, K::Unorm, k8);
+        // Red and red-green.
+        case GL_R8:
+            return st(Format::R8, B::Red, K::Unorm, k8);
+        case 0x822A:  // GL_R16
+            return st(Format::RGBA16F, B::Red, K::Unorm, k16);
+        case GL_R8_SNORM:
+            return st(Format::RGBA16F, B::Red, K::Snorm, k8);
+        case 0x8F98:  // GL_R16_SNORM
+            return st(Format::RGBA16F, B::Red, K::Snorm, k16);
+        case GL_R16F:
+            return st(Format::RGBA16F, B::Red, K::Float, kNone);
+        case GL_R32F:
+            return st(Format::RGBA32F, B::Red, K::Float, kNone);
+        case GL_RG8:
+            return st(Format::RG8, B::Rg, K::Unorm, k8);
+        case 0x822C:  // GL_RG16
+            return st(Format::RGBA16F, B::Rg, K::Unorm, k16);
+        case GL_RG8_SNORM:
+            return st(Format::RGBA16F, B::Rg, K::Snorm, k8);
+        case 0x8F99:  // GL_RG16_SNORM
+            return st(Format::RGBA16F, B::Rg, K::Snorm, k16);
+        case GL_RG16F:
+            return st(Format::RGBA16F, B::Rg, K::Float, kNone);
+        case GL_RG32F:
+            return st(Format::RGBA32F, B::Rg, K::Float, kNone);
+        // RGB.
+        case GL_RGB8:
+            return st(Format::RGBX8, B::Rgb, K::Unorm, k8);
+        case 0x8052:  // GL_RGB10 (Mesa: R10G10B10X2; stored in 8 bits here)
+            return packed(st(Format::RGBX8, B::Rgb, K::Unorm, {10, 10, 10, 2}));
+        case 0x2A10:  // GL_R3_G3_B2 (Mesa: B2G3R3)
+            return packed(st(Format::RGBX8, B::Rgb, K::Unorm, {3, 3, 2, 8}));
+        case 0x804F:  // GL_RGB4 (Mesa: B4G4R4X4)
+            return packed(st(Format::RGBA4, B::Rgb, K::Unorm, {4, 4, 4, 4}));
+        case 0x8050:  // GL_RGB5 (Mesa: B5G5R5X1)
+            return packed(st(Format::RGB5A1, B::Rgb, K::Unorm, {5, 5, 5, 1}));
+        case GL_RGB565:
+            return packed(st(Format::RGB565, B::Rgb, K::Unorm, {5, 6, 5, 8}));
+        case 0x8053:  // GL_RGB12 (Mesa: R16G16B16X16)
+        case 0x8054:  // GL_RGB16
+            return st(Format::RGBA16F, B::Rgb, K::Unorm, k16);
+        case GL_RGB8_SNORM:
+            return st(Format::RGBA16F, B::Rgb, K::Snorm, k8);
+        case 0x8F9A:  // GL_RGB16_SNORM
+            return st(Format::RGBA16F, B::Rgb, K::Snorm, k16);
+        case GL_RGB16F:
+            return st(Format::RGBA16F, B::Rgb, K::Float, kNone);
+        case GL_RGB32F:
+            return st(Format::RGBA32F, B::Rgb, K::Float, kNone);
+        case GL_R11F_G11F_B10F:
+            return st(Format::R11G11B10F, B::Rgb, K::Float, kNone);
+        case GL_RGB9_E5:
+            return st(Format::RGBA16F, B::Rgb, K::Rgb9e5, kNone);
+        case 0x8C40:  // GL_SRGB
+        case GL_SRGB8:
+            return st(Format::SRGBA8, B::Rgb, K::Unorm, k8);
+        // RGBA.
+        case GL_RGBA8:
+            return st(Format::RGBA8, B::Rgba, K::Unorm, k8);
+        case 0x8055:  // GL_RGBA2 (Mesa: B4G4R4A4)
+        case GL_RGBA4:
+            return packed(st(Format::RGBA4, B::Rgba, K::Unorm, {4, 4, 4, 4}));
+        case GL_RGB5_A1:
+            return packed(st(Format::RGB5A1, B::Rgba, K::Unorm, {5, 5, 5, 1}));
+        case GL_RGB10_A2:  // stored in 8 bits here, its 2-bit alpha kept
+            return packed(st(Format::RGBA8, B::Rgba, K::Unorm, {10, 10, 10, 2}));
+        case 0x805A:  // GL_RGBA12 (Mesa: R16G16B16A16)
+        case 0x805B:  // GL_RGBA16
+            return st(Format::RGBA16F, B::Rgba, K::Unorm, k16);
+        case GL_RGBA8_SNORM:
+            return st(Format::RGBA16F, B::Rgba, K::Snorm, k8);
+        case 0x8F9B:  // GL_RGBA16_SNORM
+            return st(Format::RGBA16F, B::Rgba, K::Snorm, k16);
+        case GL_RGBA16F:
+            return st(Format::RGBA16F, B::Rgba, K::Float, kNone);
+        case GL_RGBA32F:
+            return st(Format::RGBA32F, B::Rgba, K::Float, kNone);
+        case 0x8C42:  // GL_SRGB_ALPHA
+        case GL_SRGB8_ALPHA8:
+            return st(Format::SRGBA8, B::Rgba, K::Unorm, k8);
+        case 0x8C44:  // GL_SLUMINANCE_ALPHA
+        case 0x8C45:  // GL_SLUMINANCE8_ALPHA8
+            return st(Format::SRGBA8, B::LuminanceAlpha, K::Unorm, k8);
+        case 0x8C46:  // GL_SLUMINANCE
+        case 0x8C47:  // GL_SLUMINANCE8
+            return st(Format::SRGBA8, B::Luminance, K::Unorm, k8);
+    }
+    return std::nullopt;
+}
+
+TexelStorage format_storage(Format f) {
+    using B = BaseFormat;
+    const gcs::FormatInfo& info = gcs::format_info(f);
+    TexelStorage s{
+        f, B::Rgba, info.is_float ? TexelStorage::Float : TexelStorage::Unorm, {}, false};
+    switch (f) {
+        case Format::A8:
+            s.base = B::Alpha;
+            break;
+        case Format::L8:
+            s.base = B::Luminance;
+            break;
+        case Format::LA8:
+            s.base = B::LuminanceAlpha;
+            break;
+        case Format::R8:
+            s.base = B::Red;
+            break;
+        case Format::RG8:
+            s.base = B::Rg;
+            break;
+        case Format::RGBX8:
+        case Format::RGB565:
+        case Format::R11G11B10F:
+            s.base = B::Rgb;
+            break;
+        default:
+            break;
+    }
+    return s;
+}
+
+bool client_format_known(uint32_t format, uint32_t type) {
+    std::array<uint8_t, 4> e{};
+    return client_elements(format, e) && client_pixel_bytes(format, type) != 0;
+}
+
+namespace {
+
+// EXT_texture_shared_exponent: N = 9 mantissa bits, bias 15, and the
+// values the encoding rounds a colour to.
+func::RGBA round_rgb9e5(const func::RGBA& c) {
+    constexpr int kN = 9, kB = 15, kEmax = 31;
+    const float max_value = float((1 << kN) - 1) / float(1 << kN) * std::ldexp(1.0f, kEmax - kB);
+    float v[3];
+    for (int i = 0; i < 3; ++i) v[i] = std::clamp(std::isnan(c[i]) ? 0.0f : c[i], 0.0f, max_value);
+    const float maxc = std::max({v[0], v[1], v[2]});
+    int exp = std::max(-kB - 1, maxc > 0 ? int(std::floor(std::log2(maxc))) : -kB - 1) + 1 + kB;
+    if (std::floor(maxc / std::ldexp(1.0f, exp - kB - kN) + 0.5f) == float(1 << kN)) ++exp;
+    const float scale = std::ldexp(1.0f, exp - kB - kN);
+    func::RGBA out = c;
+    for (int i = 0; i < 3; ++i) out[i] = std::floor(v[i] / scale + 0.5f) * scale;
+    return out;
+}
+
+// EXT_packed_float's unsigned 11- and 10-bit floats (5 exponent bits, bias
+// 15, `mbits` mantissa bits), the mantissa truncated from the float's, and
+// values too small for a normal number flushed to 0, as Mesa stores them;
+// negative values and -inf are 0, larger ones the largest finite value.
+uint32_t truncated_uf(float f, uint32_t mbits) {
+    if (std::isnan(f)) return (31u << mbits) | 1u;
+    if (!(f > 0.0f)) return 0;
+    const float largest = std::ldexp(2.0f - std::ldexp(1.0f, -int(mbits)), 15);
+    if (f > largest) return (30u << mbits) | ((1u << mbits) - 1);
+    uint32_t bits;
+    std::memcpy(&bits, &f, 4);
+    const int exponent = int((bits >> 23) & 0xff) - 127;
+    if (exponent <= -15) return 0;
+    return uint32_t(exponent + 15) << mbits | ((bits & 0x7fffff) >> (23 - mbits));
+}
+
+func::RGBA decode_rgb9e5(uint32_t v) {
+    const float scale = std::ldexp(1.0f, int(v >> 27) - 15 - 9);
+    return {float(v & 0x1ff) * scale, float((v >> 9) & 0x1ff) * scale,
+            float((v >> 18) & 0x1ff) * scale, 1.0f};
+}
+
+// One element of client data as it came: a w-bit unsigned or signed
+// normalized integer, or a float.
+struct Element {
+    enum Kind : uint8_t { Unorm, Snorm, Float } kind = Unorm;
+    uint8_t bits = 1;
+    int64_t i = 0;
+    float f = 0;
+};
+constexpr Element kZero{Element::Unorm, 1, 0, 0}, kOne{Element::Unorm, 1, 1, 0};
+
+uint64_t max_unsigned(uint32_t bits) {
+    return bits >= 64 ? ~uint64_t(0) : (uint64_t(1) << bits) - 1;
+}
+
+// Normalized integers between precisions, as llvmpipe's Mesa converts
+// them (its format_utils.h) when it stores a texture: fewer bits by
+// rounding (x * max_dst + half of the source's range) / max_src, more by
+// repeating the bits, a signed one to fewer bits by an arithmetic shift.
+uint64_t unorm_to_unorm(uint64_t x, uint32_t src, uint32_t dst) {
+    if (src < dst)
+        return x * (max_unsigned(dst) / max_unsigned(src)) +
+               (dst % src ? x >> (src - dst % src) : 0);
+    if (src > dst)
+        return (x * max_unsigned(dst) + ((uint64_t(1) << (src - 1)) - 1)) / max_unsigned(src);
+    return x;
+}
+int64_t snorm_to_snorm(int64_t x, uint32_t src, uint32_t dst) {
+    const int64_t max_src = int64_t(max_unsigned(src - 1)),
+                  max_dst = int64_t(max_unsigned(dst - 1));
+    if (x < -max_src) return -max_dst;
+    if (src < dst) {
+        const int64_t m = int64_t(max_unsigned(dst - 1) / max_unsigned(src - 1));
+        const uint32_t r = (dst - 1) % (src - 1);
+        return x * m + (r ? x >> ((src - 1) - r) : 0);
+    }
+    return x >> (src - dst);
+}
+// GL 4.6 §2.3.5.1 and .2 (eq. 2.3, 2.4): a float to b bits, to nearest (even).
+uint64_t float_to_unorm(float f, uint32_t b) {
+    if (!(f > 0.0f)) return 0;
+    if (f > 1.0f) return max_unsigned(b);
+    return uint64_t(std::nearbyint(double(f) * double(max_unsigned(b))));
+}
+int64_t float_to_snorm(float f, uint32_t b) {
+    const double m = double(max_unsigned(b - 1));
+    if (std::isnan(f)) return 0;
+    return int64_t(std::nearbyint(std::clamp(double(f), -1.0, 1.0) * m));
+}
+
+// GL 4.6 §8.4.4.2 (eq. 2.1 and 2.2): an element as a float.
+float to_float(const Element& e) {
+    switch (e.kind) {
+        case Element::Unorm:
+            return float(double(e.i) / double(max_unsigned(e.bits)));
+        case Element::Snorm: {
+            const double m = double(max_unsigned(e.bits - 1));
+            return float(std::max(double(e.i) / m, -1.0));
+        }
+        case Element::Float:
+            return e.f;
+    }
+    return 0.0f;
+}
+uint64_t to_unorm(const Element& e, uint32_t b) {
+    switch (e.kind) {
+        case Element::Unorm:
+            return unorm_to_unorm(uint64_t(e.i), e.bits, b);
+        case Element::Snorm:
+            return e.i < 0 ? 0 : unorm_to_unorm(uint64_t(e.i), e.bits - 1u, b);
+        case Element::Float:
+            return float_to_unorm(e.f, b);
+    }
+    return 0;
+}
+int64_t to_snorm(const Element& e, uint32_t b) {
+    switch (e.kind) {
+        case Element::Unorm:
+            return int64_t(unorm_to_unorm(uint64_t(e.i), e.bits, b - 1));
+        case Element::Snorm:
+            return snorm_to_snorm(e.i, e.bits, b);
+        case Element::Float:
+            return float_to_snorm(e.f, b);
+    }
+    return 0;
+}
+
+// One element of a non-packed type.
+Element element(uint32_t type, const uint8_t* p) {
+    auto load = [&](auto v) {
+        std::memcpy(&v, p, sizeof v);
+        return v;
+    };
+    switch (type) {
+        case GL_UNSIGNED_BYTE:
+            return {Element::Unorm, 8, p[0], 0};
+        case GL_BYTE:
+            return {Element::Snorm, 8, int8_t(p[0]), 0};
+        case GL_UNSIGNED_SHORT:
+            return {Element::Unorm, 16, load(uint16_t()), 0};
+        case GL_SHORT:
+            return {Element::Snorm, 16, load(int16_t()), 0};
+        case GL_UNSIGNED_INT:
+            return {Element::Unorm, 32, load(uint32_t()), 0};
+        case GL_INT:
+            return {Element::Snorm, 32, load(int32_t()), 0};
+        case GL_FLOAT:
+            return {Element::Float, 32, 0, load(float())};
+        case GL_HALF_FLOAT:
+        case GL_HALF_FLOAT_OES:
+            return {Element::Float, 16, 0, half_to_float(load(uint16_t()))};
+    }
+    return kZero;
+}
+
+// A client pixel as RGBA: its elements where the format puts them, the
+// others 0 (colour) or 1 (alpha) (GL 4.6 §8.4.4.4, conversion to RGBA;
+// luminance to R, G and B, compatibility profile §8.4.4.3).
+std::array<Element, 4> client_pixel(uint32_t format, uint32_t type, const uint8_t* p) {
+    std::array<uint8_t, 4> el{};
+    const uint32_t n = client_elements(format, el);
+    std::array<Element, 4> raw{};
+    auto floats = [&](const func::RGBA& c) {
+        for (size_t i = 0; i < 3; ++i) raw[i] = {Element::Float, 32, 0, c[i]};
+    };
+    if (type == kUInt10f11f11fRev) {
+        floats(func::decode(Format::R11G11B10F, p));
+    } else if (type == kUInt5999Rev) {
+        uint32_t v;
+        std::memcpy(&v, p, 4);
+        floats(decode_rgb9e5(v));
+    } else if (auto pk = packed_type(type)) {
+        uint32_t v = 0;
+        std::memcpy(&v, p, pk->bytes);
+        // Non-reversed: the first element in the highest bits.
+        uint32_t shift = pk->reversed ? 0 : pk->bytes * 8;
+        for (uint32_t i = 0; i < pk->fields; ++i) {
+            const uint32_t w = pk->width[i];
+            if (!pk->reversed) shift -= w;
+            raw[i] = {Element::Unorm, uint8_t(w), int64_t((v >> shift) & ((1u << w) - 1)), 0};
+            if (pk->reversed) shift += w;
+        }
+    } else {
+        const uint32_t eb = element_bytes(type);
+        for (uint32_t i = 0; i < n; ++i) raw[i] = element(type, p + i * eb);
+    }
+    std::array<Element, 4> c{kZero, kZero, kZero, kOne};
+    for (uint32_t i = 0; i < n; ++i) {
+        if (el[i] == 4)
+            c[0] = c[1] = c[2] = raw[i];
+        else
+            c[el[i]] = raw[i];
+    }
+    return c;
+}
+
+}  // namespace
+
+std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelStorage& to,
+                                  uint32_t width, uint32_t height, uint32_t alignment,
+                                  std::span<const uint8_t> src) {
+    using B = BaseFormat;
+    const uint32_t in_bpp = client_pixel_bytes(format, type);
+    if (!in_bpp || !client_format_known(format, type))
+        fail("internal error: no unpack of GL format 0x{:x} with type 0x{:x}", format, type);
+    const uint32_t out_bpp = gcs::bytes_per_texel(to.format);
+    const uint64_t row = uint64_t(in_bpp) * width;
+    const uint64_t stride = (row + alignment - 1) / alignment * alignment;
+    if (src.size() < client_image_bytes(format, type, width, height, alignment))
+        fail("image data of {} bytes is too small for {}x{} texels", src.size(), width, height);
+    const uint32_t widest = *std::max_element(to.bits.begin(), to.bits.end());
+    const bool rgba_floats = format == GL_RGBA && type == GL_FLOAT;
+    std::vector<uint8_t> out(uint64_t(width) * height * out_bpp);
+    for (uint32_t y = 0; y < height; ++y)
+        for (uint32_t x = 0; x < width; ++x) {
+            const std::array<Element, 4> c =
+                client_pixel(format, type, src.data() + stride * y + in_bpp * x);
+            // Table 8.11: the components the base format takes, where the
+            // storage's decode (and base_swizzle) expect them.
+            std::array<Element, 4> t{kZero, kZero, kZero, kOne};
+            switch (to.base) {
+                case B::Alpha:
+                    t[3] = c[3];
+                    break;
+                case B::Luminance:
+                    t = {c[0], c[0], c[0], kOne};
+                    break;
+                case B::LuminanceAlpha:
+                    t = {c[0], c[0], c[0], c[3]};
+                    break;
+                case B::Intensity:
+                    t = {c[0], c[0], c[0], c[0]};
+                    break;
+                case B::Red:
+                    t[0] = c[0];
+                    break;
+                case B::Rg:
+                    t[0] = c[0];
+                    t[1] = c[1];
+                    break;
+                case B::Rgb:
+                    t = {c[0], c[1], c[2], kOne};
+                    break;
+                case B::Rgba:
+                case B::None:
+                    t = c;
+                    break;
+            }
+            // §8.5: a fixed-point format's components are clamped to its
+            // range and rounded to its precision. A packed format of at
+            // most 8 bits a field takes the data through 8-bit values first
+            // (but RGBA floats, which Mesa packs as they are), and a wider
+            // one through floats, as llvmpipe's Mesa stores them.
+            func::RGBA v{};
+            for (size_t i = 0; i < 4; ++i) {
+                const uint32_t b = to.bits[i];
+                if (to.kind == TexelStorage::Unorm && b) {
+                    uint64_t q;
+                    if (!to.packed)
+                        q = to_unorm(t[i], b);
+                    else if (widest <= 8 && !rgba_floats)
+                        q = unorm_to_unorm(to_unorm(t[i], 8), 8, b);
+                    else
+                        q = float_to_unorm(to_float(t[i]), b);
+                    v[i] = float(double(q) / double(max_unsigned(b)));
+                } else if (to.kind == TexelStorage::Snorm && b) {
+                    v[i] = float(double(to_snorm(t[i], b)) / double(max_unsigned(b - 1)));
+                } else {
+                    v[i] = to_float(t[i]);
+                    if (to.kind == TexelStorage::Unorm) v[i] = std::clamp(v[i], 0.0f, 1.0f);
+                }
+            }
+            if (to.kind == TexelStorage::Rgb9e5) v = round_rgb9e5(v);
+            uint8_t* texel = out.data() + (uint64_t(width) * y + x) * out_bpp;
+            if (to.format == Format::R11G11B10F) {
+                const uint32_t packed = truncated_uf(v[0], 6) | truncated_uf(v[1], 6) << 11 |
+                                        truncated_uf(v[2], 5) << 22;
+                std::memcpy(texel, &packed, 4);
+            } else {
+                func::encode(to.format, v, texel);
+            }
+        }
+    return out;
+}
+
+std::array<uint8_t, 4> base_swizzle(const TexelStorage& s) {
+    // What the GPU format shows by itself.
+    const BaseFormat own = format_storage(s.format).base;
+    if (own == s.base) return {0, 1, 2, 3};
+    switch (s.base) {
+        case BaseFormat::Alpha:
+            return {4, 4, 4, 3};
+        case BaseFormat::Luminance:
+            return {0, 0, 0, 5};
+        case BaseFormat::LuminanceAlpha:
+            return {0, 0, 0, 3};
+        case BaseFormat::Intensity:
+            return {0, 0, 0, 0};
+        case BaseFormat::Red:
+            return {0, 4, 4, 5};
+        case BaseFormat::Rg:
+            return {0, 1, 4, 5};
+        case BaseFormat::Rgb:
+            return {0, 1, 2, 5};
+        default:
+            return {0, 1, 2, 3};
+    }
 }
 
 }  // namespace gpusim::driver

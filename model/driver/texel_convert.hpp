@@ -3,6 +3,7 @@
 // GL client pixel data (format, type, GL_UNPACK_ALIGNMENT) to the GPU's
 // texel formats, and GL render-buffer formats to surface formats.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -28,6 +29,59 @@ uint64_t client_image_bytes(uint32_t format, uint32_t type, uint32_t width, uint
 std::vector<uint8_t> convert_image(uint32_t format, uint32_t type, gcs::Format to, uint32_t width,
                                    uint32_t height, uint32_t unpack_alignment,
                                    std::span<const uint8_t> src);
+
+// --- Internal formats and the general unpack (GL 4.6 §8.4.4, §8.5) ---------
+
+// The base internal formats of GL 4.6 Table 8.11 (with the compatibility
+// profile's luminance and intensity).
+enum class BaseFormat : uint8_t {
+    None,
+    Alpha,
+    Luminance,
+    LuminanceAlpha,
+    Intensity,
+    Red,
+    Rg,
+    Rgb,
+    Rgba
+};
+
+// How a level of an internal format is stored: the GPU format, the base
+// format whose components it holds, and the precision the values are
+// rounded to first where the GPU would store fewer bits than the format
+// the model has (Mesa's choice for llvmpipe: GL_RGB4 in 4 bits, GL_RGB10_A2's
+// alpha in 2). 16-bit normalized and 8- and 16-bit signed normalized
+// formats are kept in half floats, which hold their values to within a
+// 2048th.
+struct TexelStorage {
+    gcs::Format format = gcs::Format::None;
+    BaseFormat base = BaseFormat::None;
+    enum Kind : uint8_t { Unorm, Snorm, Float, Rgb9e5 } kind = Unorm;
+    std::array<uint8_t, 4> bits{};  // r, g, b, a after the base's selection; 0: kept as it is
+    bool sized = false;             // a sized internal format (else the format and type choose)
+    // Mesa keeps it in a packed format (B2G3R3, B4G4R4A4, R10G10B10A2 ...),
+    // which it fills through 8-bit values (or floats, past 8 bits a field)
+    // rather than converting each component straight to its precision.
+    bool packed = false;
+};
+
+// A colour internal format's storage, or nullopt for one the driver does not know.
+std::optional<TexelStorage> internal_storage(uint32_t internalformat);
+// The storage a level of `f` implies when its internal format chose nothing.
+TexelStorage format_storage(gcs::Format f);
+// Whether client data of (format, type) can be unpacked (GL 4.6 Tables 8.3, 8.5).
+bool client_format_known(uint32_t format, uint32_t type);
+// Unpacks client pixels to floating-point RGBA (GL 4.6 §8.4.4.2: normalized
+// fixed-point to [0, 1] or [-1, 1]), selects the storage's base components
+// (Table 8.11), clamps and rounds them, and encodes them in its format;
+// rows in GL order, like convert_image.
+std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelStorage& to,
+                                  uint32_t width, uint32_t height, uint32_t unpack_alignment,
+                                  std::span<const uint8_t> src);
+// The texture swizzle (0-3 r..a, 4 zero, 5 one) that shows a storage's base
+// format: the components of a wider GPU format it does not have read as 0
+// (colour) or 1 (alpha), whatever a render into the level wrote there.
+std::array<uint8_t, 4> base_swizzle(const TexelStorage& s);
 
 // glRenderbufferStorage's internal format to a surface format.
 // `desktop`: also the base internal formats (GL_RGBA, GL_DEPTH_COMPONENT, ...).

@@ -442,20 +442,51 @@ void Driver::gl_tex_image_1d(GlCall& g) {
     sub ? gl_tex_sub_image_2d(g2) : gl_tex_image_2d(g2);
 }
 
+namespace {
+
+// The base format of client data of `format` (GL 4.6 Table 8.3).
+BaseFormat client_base(uint32_t format) {
+    switch (format) {
+        case GL_ALPHA:
+            return BaseFormat::Alpha;
+        case GL_LUMINANCE:
+            return BaseFormat::Luminance;
+        case GL_LUMINANCE_ALPHA:
+            return BaseFormat::LuminanceAlpha;
+        case GL_RED:
+            return BaseFormat::Red;
+        case GL_RG:
+            return BaseFormat::Rg;
+        case GL_RGB:
+            return BaseFormat::Rgb;
+        default:
+            return BaseFormat::Rgba;
+    }
+}
+
+// Whether values rounded to the storage's precision are what its GPU
+// format holds anyway (so that copying the data as it is rounds them alike).
+bool stores_natively(const TexelStorage& st) {
+    if (st.kind == TexelStorage::Float) return gcs::format_info(st.format).is_float;
+    if (st.kind != TexelStorage::Unorm) return false;
+    // A packed format rounds through 8 bits (llvmpipe's), unlike a copy.
+    if (st.packed || gcs::format_info(st.format).is_float) return false;
+    return st.bits == std::array<uint8_t, 4>{8, 8, 8, 8};
+}
+
+}  // namespace
+
 // The storage of a glTexImage upload of (format, type) data (or none) into
 // `internal`; nullopt (the call reported) when the driver has none.
+// Where the format and type have a GPU format whose components and
+// precision are the internal format's (or the internal format is unsized,
+// GL ES 3.2 Table 8.2, and its base format is theirs), the data is copied
+// as it is; otherwise it goes through the general unpack into the internal
+// format's storage (GL 4.6 §8.4.4 and §8.5: converted to floating point,
+// its base format's components taken, clamped and rounded).
 std::optional<Format> Driver::upload_format(GlCall& g, uint32_t internal, uint32_t format,
-                                            uint32_t type, bool data) {
-    auto fmt = texture_format(format, type);
-    // Without data (a render target's storage), a sized internal format is
-    // the storage whatever the format and type (which only describe data).
-    if (!data)
-        if (auto sized = renderbuffer_format(internal)) fmt = sized;
-    if (!fmt) {
-        g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
-        return std::nullopt;
-    }
-    // An sRGB internal format keeps the bytes and marks them sRGB-encoded.
+                                            uint32_t type, bool data, uint32_t& plan) {
+    plan = 0;
     if (compressed_format(internal)) {
         g.unsupported(fmt::format(
             "{} into compressed internal format 0x{:x} (the driver does not compress on upload; "
@@ -463,15 +494,35 @@ std::optional<Format> Driver::upload_format(GlCall& g, uint32_t internal, uint32
             g.entry, internal));
         return std::nullopt;
     }
-    // So does a generic compressed sRGB one: the GL stores it in its base
-    // format where it has no compressor (GL 4.6 §8.5), as the driver does.
-    const bool srgb = internal == 0x8C40 /* GL_SRGB */ || internal == 0x8C41 /* GL_SRGB8 */ ||
-                      internal == 0x8C42 /* GL_SRGB_ALPHA */ ||
-                      internal == 0x8C43 /* GL_SRGB8_ALPHA8 */ ||
-                      internal == 0x8C48 /* GL_COMPRESSED_SRGB */ ||
-                      internal == 0x8C49 /* GL_COMPRESSED_SRGB_ALPHA */;
-    if (srgb && *fmt == Format::RGBA8) return Format::SRGBA8;
-    if (srgb) {
+    auto fmt = texture_format(format, type);
+    // Without data (a render target's storage), a sized internal format is
+    // the storage whatever the format and type (which only describe data).
+    if (!data)
+        if (auto sized = renderbuffer_format(internal)) return sized;
+    const std::optional<TexelStorage> st = internal_storage(internal);
+    if (fmt && st) {
+        const TexelStorage own = format_storage(*fmt);
+        // sRGB bytes are kept as they are and marked sRGB-encoded.
+        if (st->format == Format::SRGBA8 && *fmt == Format::RGBA8 && st->base == BaseFormat::Rgba)
+            return Format::SRGBA8;
+        const bool same = st->sized
+                              ? st->format == *fmt && st->base == own.base && stores_natively(*st)
+                              : st->base == client_base(format);
+        if (same || (!data && !st->sized)) return fmt;
+    }
+    if (st && (!data || client_format_known(format, type))) {
+        plan = internal;
+        return st->format;
+    }
+    if (!fmt) {
+        g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
+        return std::nullopt;
+    }
+    if (!st && (internal == 0x8C48 /* GL_COMPRESSED_SRGB */ ||
+                internal == 0x8C49 /* GL_COMPRESSED_SRGB_ALPHA */)) {
+        // A generic compressed sRGB format: the GL stores it in its base
+        // format where it has no compressor (GL 4.6 §8.5), as the driver does.
+        if (*fmt == Format::RGBA8) return Format::SRGBA8;
         g.unsupported(fmt::format(
             "sRGB internal format 0x{:x} from data of format 0x{:x}, type 0x{:x} (only RGBA or "
             "BGRA bytes are kept sRGB-encoded)",
@@ -491,13 +542,15 @@ void Driver::gl_tex_image_2d(GlCall& g) {
     int64_t w = g.i(3), h = g.i(4);
     uint32_t format = g.u(6), type = g.u(7);
     if (w < 0 || h < 0) return g.gl_error("negative size");
-    const auto fmt = upload_format(g, g.u(2), format, type, !g.v(8).is_null());
+    uint32_t plan = 0;
+    const auto fmt = upload_format(g, g.u(2), format, type, !g.v(8).is_null(), plan);
     if (!fmt) return;
     // A 1D array's image is its layers, one row each (GL 4.6 §8.5).
     const bool array = g.u(0) == kTexture1DArray;
     TexLevel* lv = define_level(g, *t, level, face, uint32_t(w), array ? 1 : uint32_t(h), *fmt, "",
                                 array ? uint32_t(h) : 1);
     if (!lv) return;
+    lv->internal = plan;
     // A 1D array's rows are layers: images of one row each.
     if (array)
         upload_level(g, *c, *t, level, *lv, uint32_t(w), 1, uint32_t(h), format, type, g.v(8));
@@ -537,10 +590,12 @@ void Driver::gl_tex_image_3d(GlCall& g) {
         return g.gl_error(
             "a cube map array's depth is not a multiple of 6, or its faces not square");
     const Value& pixels = g.v(9);
-    const auto fmt = upload_format(g, g.u(2), format, type, !pixels.is_null());
+    uint32_t plan = 0;
+    const auto fmt = upload_format(g, g.u(2), format, type, !pixels.is_null(), plan);
     if (!fmt) return;
     TexLevel* lv = define_level(g, *t, level, 0, uint32_t(w), uint32_t(h), *fmt, "", uint32_t(d));
     if (!lv) return;
+    lv->internal = plan;
     upload_level(g, *c, *t, level, *lv, uint32_t(w), uint32_t(h), uint32_t(d), format, type,
                  pixels);
 }
@@ -570,6 +625,21 @@ void Driver::gl_tex_sub_image_3d(GlCall& g) {
     if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
 }
 
+// glTexStorage's internal format: compressed, renderable, or another sized
+// colour format, whose storage uploads then convert to (`plan`, as
+// upload_format's); nullopt (reported) for one the driver does not have.
+std::optional<Format> Driver::storage_format(GlCall& g, uint32_t internal, uint32_t& plan) {
+    plan = 0;
+    if (auto f = compressed_format(internal)) return f;
+    if (auto f = renderbuffer_format(internal)) return f;
+    if (auto st = internal_storage(internal); st && st->sized) {
+        plan = internal;
+        return st->format;
+    }
+    g.unsupported(fmt::format("texture storage format 0x{:x}", internal));
+    return std::nullopt;
+}
+
 // glTexStorage3D(target, levels, internalformat, width, height, depth).
 void Driver::gl_tex_storage_3d(GlCall& g) {
     Context* c = g.need_ctx();
@@ -581,17 +651,19 @@ void Driver::gl_tex_storage_3d(GlCall& g) {
     Texture* t = bound_texture(g, *c, target);
     if (!t) return;
     const int64_t levels = g.i(1), w = g.i(3), h = g.i(4), d = g.i(5);
-    auto fmt = compressed_format(g.u(2));
-    if (!fmt) fmt = renderbuffer_format(g.u(2));
-    if (!fmt) return g.unsupported(fmt::format("texture storage format 0x{:x}", g.u(2)));
+    uint32_t plan = 0;
+    const auto fmt = storage_format(g, g.u(2), plan);
+    if (!fmt) return;
     if (levels < 1 || w < 1 || h < 1 || d < 1) return g.gl_error("bad size or level count");
     const int64_t largest = target == GL_TEXTURE_3D ? std::max({w, h, d}) : std::max(w, h);
     if (levels > int64_t(std::bit_width(uint64_t(largest)))) return g.gl_error("too many levels");
     if (levels > int64_t(gcs::kMaxLevels))
         return g.unsupported(fmt::format("{} texture levels", levels));
     for (uint32_t l = 0; l < uint32_t(levels); ++l)
-        define_level(g, *t, l, 0, std::max(1u, uint32_t(w) >> l), std::max(1u, uint32_t(h) >> l),
-                     *fmt, "", level_layers(target, uint32_t(d), l));
+        if (TexLevel* lv = define_level(g, *t, l, 0, std::max(1u, uint32_t(w) >> l),
+                                        std::max(1u, uint32_t(h) >> l), *fmt, "",
+                                        level_layers(target, uint32_t(d), l)))
+            lv->internal = plan;
     t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
 }
 
@@ -612,8 +684,13 @@ void Driver::upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y
         p.w = w;
         p.h = h;
         p.client = Client::Texture;
-        p.data = convert_image(format, type, lv.format, w, h, align,
-                               pixels.blob_span().subspan(k * image, image));
+        const std::span<const uint8_t> src = pixels.blob_span().subspan(k * image, image);
+        p.data = copies_as_is(lv, format, type)
+                     ? convert_image(format, type, lv.format, w, h, align, src)
+                     : unpack_image(
+                           format, type,
+                           lv.internal ? *internal_storage(lv.internal) : format_storage(lv.format),
+                           w, h, align, src);
         emit(std::move(p));
     }
 }
@@ -627,9 +704,9 @@ void Driver::gl_tex_storage_2d(GlCall& g) {
     Texture* t = bound_texture(g, *c, target);
     if (!t) return;
     const int64_t levels = g.i(1), w = g.i(3), h = g.i(4);
-    auto fmt = compressed_format(g.u(2));
-    if (!fmt) fmt = renderbuffer_format(g.u(2));
-    if (!fmt) return g.unsupported(fmt::format("texture storage format 0x{:x}", g.u(2)));
+    uint32_t plan = 0;
+    const auto fmt = storage_format(g, g.u(2), plan);
+    if (!fmt) return;
     if (levels < 1 || w < 1 || h < 1) return g.gl_error("bad size or level count");
     if (levels > int64_t(std::bit_width(uint64_t(target == kTexture1DArray ? w : std::max(w, h)))))
         return g.gl_error("too many levels");
@@ -640,27 +717,38 @@ void Driver::gl_tex_storage_2d(GlCall& g) {
     const bool array = target == kTexture1DArray;
     for (uint32_t fc = 0; fc < faces; ++fc)
         for (uint32_t l = 0; l < uint32_t(levels); ++l)
-            define_level(g, *t, l, fc, std::max(1u, uint32_t(w) >> l),
-                         array ? 1u : std::max(1u, uint32_t(h) >> l), *fmt, "",
-                         array ? uint32_t(h) : 1u);
+            if (TexLevel* lv = define_level(g, *t, l, fc, std::max(1u, uint32_t(w) >> l),
+                                            array ? 1u : std::max(1u, uint32_t(h) >> l), *fmt, "",
+                                            array ? uint32_t(h) : 1u))
+                lv->internal = plan;
     // Immutable textures sample only the levels they have.
     t->max_level = std::min<uint32_t>(t->max_level, uint32_t(levels - 1));
 }
 
-// Whether (format, type) data can update a level (reported when not).
+// Whether (format, type) data is copied into the level as it is (or only
+// re-ordered, by convert_image), not through the general unpack.
+bool Driver::copies_as_is(const TexLevel& lv, uint32_t format, uint32_t type) {
+    if (lv.internal) return false;
+    const auto fmt = texture_format(format, type);
+    return fmt && (*fmt == lv.format || (lv.format == Format::RGBA8 && *fmt == Format::RGBX8) ||
+                   (lv.format == Format::SRGBA8 && *fmt == Format::RGBA8));
+}
+
+// Whether (format, type) data can update a level (reported when not): data
+// it copies as it is, or colour data the general unpack converts into a
+// colour level.
 bool Driver::sub_image_format(GlCall& g, const TexLevel& lv, uint32_t format, uint32_t type) {
-    auto fmt = texture_format(format, type);
-    if (!fmt) {
+    if (copies_as_is(lv, format, type)) return true;
+    const gcs::FormatInfo& info = gcs::format_info(lv.format);
+    const bool colour = !info.depth && !info.stencil && !info.compressed();
+    if (colour && client_format_known(format, type)) return true;
+    if (!texture_format(format, type) && !client_format_known(format, type)) {
         g.unsupported(fmt::format("texture format 0x{:x} with type 0x{:x}", format, type));
         return false;
     }
-    if (*fmt != lv.format && !(lv.format == Format::RGBA8 && *fmt == Format::RGBX8) &&
-        !(lv.format == Format::SRGBA8 && *fmt == Format::RGBA8)) {
-        g.unsupported(fmt::format("{} of format 0x{:x}/0x{:x} into a level of format {}", g.entry,
-                                  format, type, gcs::format_info(lv.format).name));
-        return false;
-    }
-    return true;
+    g.unsupported(fmt::format("{} of format 0x{:x}/0x{:x} into a level of format {}", g.entry,
+                              format, type, info.name));
+    return false;
 }
 
 void Driver::gl_tex_sub_image_2d(GlCall& g) {
@@ -885,8 +973,10 @@ void Driver::generate_mipmaps(GlCall& g, Texture& tex, uint32_t target, bool aut
             return automatic ? void() : g.gl_error("cube face not defined");
     for (uint32_t fc = 0; fc < faces; ++fc)
         for (uint32_t l = 1; l < n && l < gcs::kMaxLevels; ++l)
-            define_level(g, *t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l),
-                         base.format, "", level_layers(target, base.d, l));
+            if (TexLevel* lv =
+                    define_level(g, *t, l, fc, std::max(1u, base.w >> l), std::max(1u, base.h >> l),
+                                 base.format, "", level_layers(target, base.d, l)))
+                lv->internal = base.internal;  // the base level's storage
     gcs::TextureDesc d = texture_desc(*t, target);
     d.levels = static_cast<uint8_t>(std::min<uint32_t>(n, gcs::kMaxLevels));
     emit(gcs::GenerateMipmapPkt{d});
@@ -1040,6 +1130,14 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     const TexLevel& base = t.levels[b][0];
     if (!base.defined) return d;
     d.format = base.format;
+    // A base format its GPU format holds with more components: those read
+    // as 0 or 1 (before the texture's own swizzle).
+    if (base.internal)
+        if (auto st = internal_storage(base.internal)) {
+            const std::array<uint8_t, 4> bs = base_swizzle(*st);
+            for (uint8_t& sel : d.swizzle)
+                if (sel < 4) sel = bs[sel];
+        }
     // GL 4.6 §8.14.2: the border colour is clamped as a texel of a
     // normalized format would be.
     if (!gcs::format_info(d.format).is_float)

@@ -210,6 +210,7 @@ void FunctionalGpu::record(DrawRecord&& r) {
     // processing stage (Primitive Queries: the geometry shader's, the
     // tessellator's or the assembled ones).
     for (auto& [target, q] : open_queries_) {
+        if (!r.rendered) q.counted = false;
         const Counters& c = r.counters;
         switch (QueryTarget(target)) {
             case QueryTarget::SamplesPassed:

@@ -50,6 +50,9 @@ struct QueryRecord {
     uint32_t id = 0, target = 0;
     uint64_t begin_call = 0, end_call = 0;  // a TIMESTAMP counter: its call, twice
     uint64_t count = 0;  // samples passed or primitives generated; unused by timer queries
+    // False when a draw it brackets was not run (a frame timing-only
+    // sampling left unrendered): `count` is then not the draws' count.
+    bool counted = true;
 };
 
 // The program reading a query's result (glGetQueryObject*), and what the

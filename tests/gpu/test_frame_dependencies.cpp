@@ -193,7 +193,7 @@ TEST(FrameDependencies, ACopyCarriesTheDependencyFromItsSourceToItsDestination) 
     EXPECT_EQ(s.plan(frames(3, {2})), with_tail(frames(3, {0, 2})));
 }
 
-TEST(FrameDependencies, SnapshotsAndCountingQueriesRenderTheirFrame) {
+TEST(FrameDependencies, ASnapshotRendersItsFrameAndAQueryDoesNot) {
     Stream s;
     s.plain_frame();
     s.send(SnapshotPkt{7, kBack});
@@ -202,8 +202,8 @@ TEST(FrameDependencies, SnapshotsAndCountingQueriesRenderTheirFrame) {
     s.plain_frame();
     s.send(QueryPkt{9, 2, uint32_t(QueryTarget::SamplesPassed), QueryPkt::Begin});
     s.plain_frame();
-    EXPECT_EQ(s.plan(frames(4, {})), with_tail(frames(4, {1, 3})))
-        << "a timer query needs only the timing; an occlusion query counts samples";
+    EXPECT_EQ(s.plan(frames(4, {})), with_tail(frames(4, {1})))
+        << "the snapshot is an image asked for; no command reads a query's result on the GPU";
 }
 
 }  // namespace

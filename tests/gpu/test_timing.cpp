@@ -839,6 +839,31 @@ TEST(Queries, AFrameThatSamplingLeavesOutHasCountsButNoTimes) {
     EXPECT_GE(estimated, 1u);
 }
 
+TEST(Queries, AFrameTimingOnlySamplingLeavesUnrenderedHasNoCounts) {
+    const std::string trace = (source_dir() / "traces/scenes/queries.trace").string();
+    const std::string args = "--fidelity detailed --sampling frames --sample-frames 2";
+    const auto full = run(trace, scratch("queries_full"), args);
+    const auto r = run(trace, scratch("queries_timing_only"), args + " --frames none");
+    EXPECT_EQ(r["timing"], full["timing"]);
+    const auto& unrendered = r["sampling"]["unrendered_frames"];
+    ASSERT_FALSE(unrendered.empty()) << "a frame with queries need not render";
+    for (size_t f = 0; f < r["frames"].size(); ++f) {
+        const bool drawn = r["frames"][f]["rendered"].get<bool>();
+        EXPECT_EQ(drawn, std::find(unrendered.begin(), unrendered.end(), nlohmann::json(f)) ==
+                             unrendered.end());
+        const auto& qs = r["frames"][f]["queries"];
+        ASSERT_EQ(qs.size(), full["frames"][f]["queries"].size());
+        for (size_t i = 0; i < qs.size(); ++i) {
+            if (qs[i]["target"] == "GL_TIME_ELAPSED" || qs[i]["target"] == "GL_TIMESTAMP")
+                EXPECT_EQ(qs[i]["result"], full["frames"][f]["queries"][i]["result"]);
+            else if (drawn)
+                EXPECT_EQ(qs[i]["result"], full["frames"][f]["queries"][i]["result"]);
+            else
+                EXPECT_TRUE(qs[i]["result"].is_null()) << "frame " << f << ": nothing counted";
+        }
+    }
+}
+
 TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {
     const fs::path d = scratch("adaptive_scenes");
     const std::string contention = (d / "contention.trace").string(),

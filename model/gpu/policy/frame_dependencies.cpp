@@ -111,13 +111,6 @@ void FrameDependencies::observe(const gcs::Packet& p) {
                 surface(Kind::Write, x.dst, aspects);
             } else if constexpr (std::is_same_v<T, gcs::SnapshotPkt>) {
                 open_.must = true;
-            } else if constexpr (std::is_same_v<T, gcs::QueryPkt>) {
-                // Occlusion and primitive queries count what draws did;
-                // timer queries only need the timing.
-                using Q = gcs::QueryTarget;
-                const auto t = Q(x.target);
-                if (x.kind == gcs::QueryPkt::Begin && t != Q::TimeElapsed && t != Q::Timestamp)
-                    open_.must = true;
             } else if constexpr (std::is_same_v<T, gcs::PresentPkt>) {
                 surface(Kind::Present, x.color);
                 frames_.push_back(std::move(open_));

@@ -12,11 +12,13 @@
 //   write   a copy's destination, a clear that leaves part of a target
 //   kill    a clear of a whole target with every bit written
 // render_plan() then walks the frames backwards from the ones that must
-// render (representatives, warm-ups, wanted frames, frames with snapshots
-// or counting queries) holding the set of surfaces whose contents are still
+// render (representatives, warm-ups, wanted frames, frames with snapshots)
+// holding the set of surfaces whose contents are still
 // read: a frame renders if it must, or if it writes a surface in that set.
 // Buffers are written only by the host (uploads always replay), so the
-// surfaces are all the GPU can write.
+// surfaces are all the GPU can write. No command reads a query's result on
+// the GPU (no conditional rendering), so a frame with occlusion queries need
+// not render: the report gives those queries no count.
 
 #include <cstdint>
 #include <map>
@@ -38,8 +40,6 @@ class FrameDependencies {
     template <typename Wanted>
     std::vector<bool> render_plan(const std::vector<bool>& must, Wanted&& wanted) const;
 
-    size_t frames() const { return frames_.size(); }
-
   private:
     enum class Kind : uint8_t { Read, Draw, Write, Kill, Present };
     struct Access {
@@ -49,7 +49,7 @@ class FrameDependencies {
     };
     struct Frame {
         std::vector<Access> accesses;
-        bool must = false;  // a snapshot, or a query that counts samples or primitives
+        bool must = false;  // a snapshot
     };
     // What of a surface an access touches: depth (or all of a surface
     // without stencil) and stencil.
@@ -59,7 +59,6 @@ class FrameDependencies {
     void surface(Kind k, const gcs::SurfaceDesc& s, uint8_t aspects = kDepth | kStencil);
     void texture(Kind k, const gcs::TextureDesc& t);
     void clear(const gcs::ClearPkt& c);
-    Frame& cur() { return open_; }
     // Whether [lo, hi) overlaps a live surface.
     static bool overlaps(const std::map<uint64_t, uint64_t>& live, uint64_t lo, uint64_t hi);
     static void make_live(std::map<uint64_t, uint64_t>& live, uint64_t lo, uint64_t hi);
