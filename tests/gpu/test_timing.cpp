@@ -864,6 +864,20 @@ TEST(Queries, AFrameTimingOnlySamplingLeavesUnrenderedHasNoCounts) {
     }
 }
 
+// A draw that runs at the other DRAM model than the draws in flight does not
+// wait for them: the GPU would not drain its pipe for it. glxgears' first
+// frame switches between the models from draw to draw; when a switch waited,
+// that frame took 30% more cycles at adaptive than at detailed.
+TEST(Adaptive, SwitchingTheDramModelDoesNotDrainThePipe) {
+    const std::string trace = (source_dir() / "traces/programs/glxgears.trace").string();
+    const auto d = run(trace, scratch("switch_detailed"), "--fidelity detailed");
+    const auto a = run(trace, scratch("switch_adaptive"), "--fidelity adaptive");
+    ASSERT_EQ(a["frames"][0]["level"], "mixed") << "the frame this test is about switches";
+    for (size_t f = 0; f < d["frames"].size(); ++f)
+        EXPECT_NEAR(double(frame_cycles(a, f)) / double(frame_cycles(d, f)), 1.0, 0.03)
+            << "frame " << f;
+}
+
 TEST(Adaptive, SwitchesToDetailedWhereTheIndicatorsSaySo) {
     const fs::path d = scratch("adaptive_scenes");
     const std::string contention = (d / "contention.trace").string(),

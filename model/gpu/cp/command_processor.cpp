@@ -220,12 +220,16 @@ void CommandProcessor::draw(const gcs::DrawPkt& pkt) {
     fl->info = info;
     fl->model = choice.model;
     func::DrawRun& run = *fl->run;
-    // Render to texture, either way round; a DRAM model other than the one
-    // the draws in flight run at.
+    // Render to texture, either way round. A DRAM model other than the one
+    // the draws in flight started at does not wait for them: a GPU does not
+    // drain its pipe because the simulator prices memory another way (that
+    // wait was adaptive's error on many-draw frames: 27% on a 100-frame
+    // capture of 180 draws a frame). Their requests from here on are priced
+    // by the newly selected model, and the other backend finishes those it
+    // holds.
     auto ordered = [&] {
         for (const auto& o : flight_)
-            if (o->model != choice.model || o->run->writes().overlaps(run.reads()) ||
-                o->run->reads().overlaps(run.writes()))
+            if (o->run->writes().overlaps(run.reads()) || o->run->reads().overlaps(run.writes()))
                 return false;
         return true;
     };
