@@ -1139,9 +1139,39 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
                 if (sel < 4) sel = bs[sel];
         }
     // GL 4.6 §8.14.2: the border colour is clamped as a texel of a
-    // normalized format would be.
+    // normalized format would be, and "interpreted as an RGBA color to
+    // match the texture's internal format in a manner consistent with
+    // table 8.11": the components its base format lacks are 0 (alpha 1).
+    // A level stored through its internal format gets that from the base
+    // swizzle above, which applies to the border too; one whose GPU format
+    // is its base (A8, L8, R8, RGBX8 ...) decodes its texels so, not the border.
     if (!gcs::format_info(d.format).is_float)
         for (float& x : d.border) x = std::clamp(x, 0.0f, 1.0f);
+    if (!base.internal) {
+        std::array<float, 4>& bc = d.border;
+        switch (format_storage(d.format).base) {
+            case BaseFormat::Alpha:
+                bc = {0, 0, 0, bc[3]};
+                break;
+            case BaseFormat::Luminance:
+                bc = {bc[0], bc[0], bc[0], 1};
+                break;
+            case BaseFormat::LuminanceAlpha:
+                bc = {bc[0], bc[0], bc[0], bc[3]};
+                break;
+            case BaseFormat::Red:
+                bc = {bc[0], 0, 0, 1};
+                break;
+            case BaseFormat::Rg:
+                bc = {bc[0], bc[1], 0, 1};
+                break;
+            case BaseFormat::Rgb:
+                bc[3] = 1;
+                break;
+            default:
+                break;
+        }
+    }
     d.width = base.w;
     d.height = base.h;
     // A layered texture's depth or layers (a 1D array's layers are its

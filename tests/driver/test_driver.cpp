@@ -13,6 +13,7 @@
 #include <cstring>
 
 #include "common/error.hpp"
+#include "common/half.hpp"
 #include "driver/gl_driver.hpp"
 #include "gcs/registers.hpp"
 #include "support/calls.hpp"
@@ -673,6 +674,46 @@ TEST(Driver, GenericCompressedFormatsKeepTheirBaseFormat) {
     EXPECT_EQ(w[0]->dst.format, gcs::Format::RGBA8);
     EXPECT_EQ(w[1]->dst.format, gcs::Format::SRGBA8);
     EXPECT_THROW(image(6, 0x8C48 /* GL_COMPRESSED_SRGB */, GL_RGB), Error);
+}
+
+TEST(Driver, UploadsConvertIntoTheInternalFormatsStorageAndItsBaseFormat) {
+    // GL 4.6 §8.5: the internal format, not the data's format and type,
+    // says what is stored. GL_RED bytes into GL_R16F are half floats, and
+    // the texture reads (R, 0, 0, 1) through a swizzle; GL 4.6 §8.14.2: the
+    // border colour is "interpreted as an RGBA color to match the texture's
+    // internal format in a manner consistent with table 8.11", so a GL_ALPHA
+    // texture's is (0, 0, 0, A).
+    Fixture fx;
+    fx.program();
+    fx.vertex_buffer();
+    fx.run(fx.c.make("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(5))}));
+    fx.run(fx.c.make("glBindTexture", {Calls::u(GL_TEXTURE_2D), Calls::u(5)}));
+    for (uint32_t pname : {uint32_t(GL_TEXTURE_MIN_FILTER), uint32_t(GL_TEXTURE_MAG_FILTER)})
+        fx.run(fx.c.make("glTexParameteri",
+                         {Calls::u(GL_TEXTURE_2D), Calls::u(pname), Calls::u(GL_NEAREST)}));
+    fx.run(fx.c.make("glTexParameterfv",
+                     {Calls::u(GL_TEXTURE_2D), Calls::u(0x1004 /* GL_TEXTURE_BORDER_COLOR */),
+                      Calls::arr(Calls::f(0.1f), Calls::f(0.9f), Calls::f(0.5f), Calls::f(0.7f))}));
+    std::vector<uint8_t> px(4 * 4, 100);
+    auto image = [&](uint32_t internal, uint32_t format, uint32_t type) {
+        fx.run(fx.c.make("glTexImage2D", {Calls::u(GL_TEXTURE_2D), Calls::i(0), Calls::u(internal),
+                                          Calls::i(4), Calls::i(4), Calls::i(0), Calls::u(format),
+                                          Calls::u(type), Calls::blob(px)}));
+        fx.draw();
+        return *fx.rec.all<gcs::TexturePkt>().back();
+    };
+    const gcs::TexturePkt r16f = image(GL_R16F, GL_RED, GL_BYTE);
+    EXPECT_EQ(r16f.desc.format, gcs::Format::RGBA16F);
+    EXPECT_EQ(r16f.desc.swizzle, (std::array<uint8_t, 4>{0, 4, 4, 5}));
+    const auto w = fx.rec.all<gcs::WriteSurfacePkt>();
+    ASSERT_FALSE(w.empty());
+    uint16_t h[4];
+    std::memcpy(h, w.back()->data.data(), sizeof h);
+    EXPECT_EQ(half_to_float(h[0]), half_to_float(float_to_half(100.0f / 127)));
+    EXPECT_EQ(half_to_float(h[3]), 1.0f);
+    const gcs::TexturePkt a8 = image(GL_ALPHA, GL_ALPHA, GL_UNSIGNED_BYTE);
+    EXPECT_EQ(a8.desc.format, gcs::Format::A8);
+    EXPECT_EQ(a8.desc.border, (std::array<float, 4>{0, 0, 0, 0.7f}));
 }
 
 TEST(Driver, TextureCompletenessFollowsTheFilter) {
