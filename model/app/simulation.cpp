@@ -7,6 +7,7 @@
 #include "common/error.hpp"
 #include "gcs/stream.hpp"
 #include "gpu/policy/frame_dependencies.hpp"
+#include "gpu/policy/frame_sampling.hpp"
 
 namespace gpusim::app {
 
@@ -173,13 +174,10 @@ void Simulation::run() {
 // renders reads what they draw (FrameDependencies).
 void Simulation::plan_rendering(const gpu::FrameDependencies& deps) {
     const auto& rep = clusters_.representative;
+    // Representatives, and the frames before them, timed to warm them up.
     std::vector<bool> must(rep.size(), false);
-    for (size_t f = 0; f < rep.size(); ++f) {
-        const bool representative = rep[f] == int64_t(f);
-        // The frame before a representative is timed to warm it up (FrameSampling).
-        const bool warmup = f + 1 < rep.size() && rep[f + 1] == int64_t(f) + 1;
-        must[f] = representative || warmup;
-    }
+    for (size_t f = 0; f < rep.size(); ++f)
+        must[f] = gpu::FrameSampling::role(rep, uint32_t(f)) != gpu::DrawPolicy::FrameRole::Skipped;
     const std::vector<bool> render = deps.render_plan(must, [&](uint32_t f) {
         if (o_.no_frames) return false;
         return o_.frames.empty() ||

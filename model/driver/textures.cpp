@@ -1142,14 +1142,15 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     // normalized format would be, and "interpreted as an RGBA color to
     // match the texture's internal format in a manner consistent with
     // table 8.11": the components its base format lacks are 0 (alpha 1).
-    // A level stored through its internal format gets that from the base
-    // swizzle above, which applies to the border too; one whose GPU format
-    // is its base (A8, L8, R8, RGBX8 ...) decodes its texels so, not the border.
+    // A GPU format that is its base (A8, L8, R8, RGBX8 ...) decodes its
+    // texels so, not the border; the base swizzle above, which applies to
+    // the border too, gives the same again.
     if (!gcs::format_info(d.format).is_float)
         for (float& x : d.border) x = std::clamp(x, 0.0f, 1.0f);
-    if (!base.internal) {
+    {
         std::array<float, 4>& bc = d.border;
-        switch (format_storage(d.format).base) {
+        const auto st = base.internal ? internal_storage(base.internal) : std::nullopt;
+        switch (st ? st->base : format_storage(d.format).base) {
             case BaseFormat::Alpha:
                 bc = {0, 0, 0, bc[3]};
                 break;
@@ -1158,6 +1159,9 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
                 break;
             case BaseFormat::LuminanceAlpha:
                 bc = {bc[0], bc[0], bc[0], bc[3]};
+                break;
+            case BaseFormat::Intensity:
+                bc = {bc[0], bc[0], bc[0], bc[0]};
                 break;
             case BaseFormat::Red:
                 bc = {bc[0], 0, 0, 1};

@@ -714,6 +714,12 @@ TEST(Driver, UploadsConvertIntoTheInternalFormatsStorageAndItsBaseFormat) {
     const gcs::TexturePkt a8 = image(GL_ALPHA, GL_ALPHA, GL_UNSIGNED_BYTE);
     EXPECT_EQ(a8.desc.format, gcs::Format::A8);
     EXPECT_EQ(a8.desc.border, (std::array<float, 4>{0, 0, 0, 0.7f}));
+    // The same through the general unpack (a sized format, other data),
+    // where the GPU format is the base format and no swizzle is needed.
+    const gcs::TexturePkt a4 = image(0x803B /* GL_ALPHA4 */, GL_LUMINANCE, GL_BYTE);
+    EXPECT_EQ(a4.desc.format, gcs::Format::A8);
+    EXPECT_EQ(a4.desc.swizzle, (std::array<uint8_t, 4>{0, 1, 2, 3}));
+    EXPECT_EQ(a4.desc.border, (std::array<float, 4>{0, 0, 0, 0.7f}));
 }
 
 TEST(Driver, TextureCompletenessFollowsTheFilter) {

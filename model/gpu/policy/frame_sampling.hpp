@@ -20,7 +20,10 @@ class FrameSampling final : public DrawPolicy {
     // `representative`: per frame, the frame simulated for it (itself when simulated).
     FrameSampling(std::vector<int64_t> representative, std::unique_ptr<DrawPolicy> level)
         : rep_(std::move(representative)), level_(std::move(level)) {}
-    FrameRole frame(uint32_t f) const override;
+    FrameRole frame(uint32_t f) const override { return role(rep_, f); }
+    // Frame f's role under the choice `representative` (per frame, the frame
+    // simulated for it): simulated, the warm-up before a representative, or skipped.
+    static FrameRole role(const std::vector<int64_t>& representative, uint32_t f);
     int64_t representative(uint32_t f) const override {
         return f < rep_.size() ? rep_[f] : int64_t(f);
     }
