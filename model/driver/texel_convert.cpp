@@ -714,23 +714,36 @@ Element element(uint32_t type, const uint8_t* p) {
     return kZero;
 }
 
+// What a client pixel of (format, type) holds, looked up once per image:
+// its elements' RGBA indices and, for a packed type, its bitfields.
+struct ClientLayout {
+    std::array<uint8_t, 4> elements{};
+    uint32_t count = 0;
+    uint32_t type = 0;
+    std::optional<Packed> packed;
+    uint32_t element_bytes = 0;
+    ClientLayout(uint32_t format, uint32_t t)
+        : count(client_elements(format, elements)),
+          type(t),
+          packed(packed_type(t)),
+          element_bytes(driver::element_bytes(t)) {}
+};
+
 // A client pixel as RGBA: its elements where the format puts them, the
 // others 0 (colour) or 1 (alpha) (GL 4.6 §8.4.4.4, conversion to RGBA;
 // luminance to R, G and B, compatibility profile §8.4.4.3).
-std::array<Element, 4> client_pixel(uint32_t format, uint32_t type, const uint8_t* p) {
-    std::array<uint8_t, 4> el{};
-    const uint32_t n = client_elements(format, el);
+std::array<Element, 4> client_pixel(const ClientLayout& l, const uint8_t* p) {
     std::array<Element, 4> raw{};
     auto floats = [&](const func::RGBA& c) {
         for (size_t i = 0; i < 3; ++i) raw[i] = {Element::Float, 32, 0, c[i]};
     };
-    if (type == kUInt10f11f11fRev) {
+    if (l.type == kUInt10f11f11fRev) {
         floats(func::decode(Format::R11G11B10F, p));
-    } else if (type == kUInt5999Rev) {
+    } else if (l.type == kUInt5999Rev) {
         uint32_t v;
         std::memcpy(&v, p, 4);
         floats(decode_rgb9e5(v));
-    } else if (auto pk = packed_type(type)) {
+    } else if (const auto& pk = l.packed) {
         uint32_t v = 0;
         std::memcpy(&v, p, pk->bytes);
         // Non-reversed: the first element in the highest bits.
@@ -742,15 +755,14 @@ std::array<Element, 4> client_pixel(uint32_t format, uint32_t type, const uint8_
             if (pk->reversed) shift += w;
         }
     } else {
-        const uint32_t eb = element_bytes(type);
-        for (uint32_t i = 0; i < n; ++i) raw[i] = element(type, p + i * eb);
+        for (uint32_t i = 0; i < l.count; ++i) raw[i] = element(l.type, p + i * l.element_bytes);
     }
     std::array<Element, 4> c{kZero, kZero, kZero, kOne};
-    for (uint32_t i = 0; i < n; ++i) {
-        if (el[i] == 4)
+    for (uint32_t i = 0; i < l.count; ++i) {
+        if (l.elements[i] == 4)
             c[0] = c[1] = c[2] = raw[i];
         else
-            c[el[i]] = raw[i];
+            c[l.elements[i]] = raw[i];
     }
     return c;
 }
@@ -760,7 +772,6 @@ std::array<Element, 4> client_pixel(uint32_t format, uint32_t type, const uint8_
 std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelStorage& to,
                                   uint32_t width, uint32_t height, uint32_t alignment,
                                   std::span<const uint8_t> src) {
-    using B = BaseFormat;
     const uint32_t in_bpp = client_pixel_bytes(format, type);
     if (!in_bpp || !client_format_known(format, type))
         fail("internal error: no unpack of GL format 0x{:x} with type 0x{:x}", format, type);
@@ -769,44 +780,16 @@ std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelSto
     const uint64_t stride = (row + alignment - 1) / alignment * alignment;
     if (src.size() < client_image_bytes(format, type, width, height, alignment))
         fail("image data of {} bytes is too small for {}x{} texels", src.size(), width, height);
+    const ClientLayout layout(format, type);
     const uint32_t widest = *std::max_element(to.bits.begin(), to.bits.end());
     const bool rgba_floats = format == GL_RGBA && type == GL_FLOAT;
     std::vector<uint8_t> out(uint64_t(width) * height * out_bpp);
     for (uint32_t y = 0; y < height; ++y)
         for (uint32_t x = 0; x < width; ++x) {
-            const std::array<Element, 4> c =
-                client_pixel(format, type, src.data() + stride * y + in_bpp * x);
             // Table 8.11: the components the base format takes, where the
             // storage's decode (and base_swizzle) expect them.
-            std::array<Element, 4> t{kZero, kZero, kZero, kOne};
-            switch (to.base) {
-                case B::Alpha:
-                    t[3] = c[3];
-                    break;
-                case B::Luminance:
-                    t = {c[0], c[0], c[0], kOne};
-                    break;
-                case B::LuminanceAlpha:
-                    t = {c[0], c[0], c[0], c[3]};
-                    break;
-                case B::Intensity:
-                    t = {c[0], c[0], c[0], c[0]};
-                    break;
-                case B::Red:
-                    t[0] = c[0];
-                    break;
-                case B::Rg:
-                    t[0] = c[0];
-                    t[1] = c[1];
-                    break;
-                case B::Rgb:
-                    t = {c[0], c[1], c[2], kOne};
-                    break;
-                case B::Rgba:
-                case B::None:
-                    t = c;
-                    break;
-            }
+            const std::array<Element, 4> t = base_components(
+                to.base, client_pixel(layout, src.data() + stride * y + in_bpp * x), kZero, kOne);
             // §8.5: a fixed-point format's components are clamped to its
             // range and rounded to its precision. A packed format of at
             // most 8 bits a field takes the data through 8-bit values first

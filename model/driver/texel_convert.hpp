@@ -65,6 +65,36 @@ struct TexelStorage {
     bool packed = false;
 };
 
+// GL 4.6 Table 8.11: the components of an RGBA colour that base format `b`
+// takes, where a texture of it reads them (luminance and intensity in R, G
+// and B, the others `zero`, a missing alpha `one`). Uploads select them from
+// client pixels, and the border colour is "interpreted as an RGBA color to
+// match the texture's internal format in a manner consistent with table
+// 8.11" (§8.14.2).
+template <typename T>
+std::array<T, 4> base_components(BaseFormat b, const std::array<T, 4>& c, T zero, T one) {
+    switch (b) {
+        case BaseFormat::Alpha:
+            return {zero, zero, zero, c[3]};
+        case BaseFormat::Luminance:
+            return {c[0], c[0], c[0], one};
+        case BaseFormat::LuminanceAlpha:
+            return {c[0], c[0], c[0], c[3]};
+        case BaseFormat::Intensity:
+            return {c[0], c[0], c[0], c[0]};
+        case BaseFormat::Red:
+            return {c[0], zero, zero, one};
+        case BaseFormat::Rg:
+            return {c[0], c[1], zero, one};
+        case BaseFormat::Rgb:
+            return {c[0], c[1], c[2], one};
+        case BaseFormat::Rgba:
+        case BaseFormat::None:
+            break;
+    }
+    return c;
+}
+
 // A colour internal format's storage, or nullopt for one the driver does not know.
 std::optional<TexelStorage> internal_storage(uint32_t internalformat);
 // The storage a level of `f` implies when its internal format chose nothing.

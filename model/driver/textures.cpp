@@ -464,6 +464,14 @@ BaseFormat client_base(uint32_t format) {
     }
 }
 
+// What a level stores: its internal format's storage where it has one
+// (TexLevel::internal), else what its GPU format implies.
+TexelStorage level_storage(const TexLevel& lv) {
+    if (lv.internal)
+        if (auto st = internal_storage(lv.internal)) return *st;
+    return format_storage(lv.format);
+}
+
 // Whether values rounded to the storage's precision are what its GPU
 // format holds anyway (so that copying the data as it is rounds them alike).
 bool stores_natively(const TexelStorage& st) {
@@ -687,10 +695,7 @@ void Driver::upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y
         const std::span<const uint8_t> src = pixels.blob_span().subspan(k * image, image);
         p.data = copies_as_is(lv, format, type)
                      ? convert_image(format, type, lv.format, w, h, align, src)
-                     : unpack_image(
-                           format, type,
-                           lv.internal ? *internal_storage(lv.internal) : format_storage(lv.format),
-                           w, h, align, src);
+                     : unpack_image(format, type, level_storage(lv), w, h, align, src);
         emit(std::move(p));
     }
 }
@@ -1132,12 +1137,10 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     d.format = base.format;
     // A base format its GPU format holds with more components: those read
     // as 0 or 1 (before the texture's own swizzle).
-    if (base.internal)
-        if (auto st = internal_storage(base.internal)) {
-            const std::array<uint8_t, 4> bs = base_swizzle(*st);
-            for (uint8_t& sel : d.swizzle)
-                if (sel < 4) sel = bs[sel];
-        }
+    const TexelStorage stored = level_storage(base);
+    const std::array<uint8_t, 4> bs = base_swizzle(stored);
+    for (uint8_t& sel : d.swizzle)
+        if (sel < 4) sel = bs[sel];
     // GL 4.6 §8.14.2: the border colour is clamped as a texel of a
     // normalized format would be, and "interpreted as an RGBA color to
     // match the texture's internal format in a manner consistent with
@@ -1147,35 +1150,7 @@ gcs::TextureDesc Driver::texture_desc(const Texture& t, uint32_t target) const {
     // the border too, gives the same again.
     if (!gcs::format_info(d.format).is_float)
         for (float& x : d.border) x = std::clamp(x, 0.0f, 1.0f);
-    {
-        std::array<float, 4>& bc = d.border;
-        const auto st = base.internal ? internal_storage(base.internal) : std::nullopt;
-        switch (st ? st->base : format_storage(d.format).base) {
-            case BaseFormat::Alpha:
-                bc = {0, 0, 0, bc[3]};
-                break;
-            case BaseFormat::Luminance:
-                bc = {bc[0], bc[0], bc[0], 1};
-                break;
-            case BaseFormat::LuminanceAlpha:
-                bc = {bc[0], bc[0], bc[0], bc[3]};
-                break;
-            case BaseFormat::Intensity:
-                bc = {bc[0], bc[0], bc[0], bc[0]};
-                break;
-            case BaseFormat::Red:
-                bc = {bc[0], 0, 0, 1};
-                break;
-            case BaseFormat::Rg:
-                bc = {bc[0], bc[1], 0, 1};
-                break;
-            case BaseFormat::Rgb:
-                bc[3] = 1;
-                break;
-            default:
-                break;
-        }
-    }
+    d.border = base_components(stored.base, d.border, 0.0f, 1.0f);
     d.width = base.w;
     d.height = base.h;
     // A layered texture's depth or layers (a 1D array's layers are its
