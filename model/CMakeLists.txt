@@ -65,6 +65,7 @@ add_library(gpusim_driver STATIC
   driver/draws.cpp
   driver/compat.cpp
   driver/immediate.cpp
+  driver/pixels.cpp
   driver/fixed_function.cpp
   driver/queries.cpp
 )

@@ -113,10 +113,12 @@ void Driver::gl_bind_vertex_array(GlCall& g) {
     VertexArrayState& old = c->vertex_arrays[c->vertex_array];
     old.attribs = c->attribs;
     old.legacy = c->legacy;
+    old.edge_flags = c->edge_flags;
     old.element_buffer = c->element_buffer;
     const VertexArrayState& now = c->vertex_arrays[n];
     c->attribs = now.attribs;
     c->legacy = now.legacy;
+    c->edge_flags = now.edge_flags;
     c->element_buffer = now.element_buffer;
     c->vertex_array = n;
 }
@@ -133,6 +135,7 @@ void Driver::gl_delete_vertex_arrays(GlCall& g) {
             const VertexArrayState& def = c->vertex_arrays[0];
             c->attribs = def.attribs;
             c->legacy = def.legacy;
+            c->edge_flags = def.edge_flags;
             c->element_buffer = def.element_buffer;
             c->vertex_array = 0;
         }

@@ -89,6 +89,10 @@ bool Driver::compat_enable(Context& c, uint32_t cap, bool on) {
         c.legacy[*k].enabled = on;
         return true;
     }
+    if (cap == kEdgeFlagArray) {
+        c.edge_flags.enabled = on;
+        return true;
+    }
     switch (cap) {
         case kVertexProgramTwoSide:
             s.two_side = on;
@@ -140,11 +144,13 @@ bool Driver::compat_enable(Context& c, uint32_t cap, bool on) {
                       // GL_COORD_REPLACE
             s.point_sprite = on;
             return true;
+        case 0x0B42:  // GL_POLYGON_STIPPLE
+            c.st.polygon_stipple = on;
+            return true;
         case 0x0B10:     // GL_POINT_SMOOTH
         case 0x0B20:     // GL_LINE_SMOOTH
         case 0x0B41:     // GL_POLYGON_SMOOTH
         case 0x0B24:     // GL_LINE_STIPPLE
-        case 0x0B42:     // GL_POLYGON_STIPPLE
             return !on;  // enabling one is unsupported; disabling is what is drawn
         default:
             break;
@@ -166,9 +172,12 @@ void Driver::gl_client_state(GlCall& g) {
         c->legacy[*k].enabled = on;
         return;
     }
-    if (cap == kIndexArray || cap == kEdgeFlagArray) {
-        // Colour-index arrays need a colour-index framebuffer; edge flags
-        // change only polygon-mode outlines.
+    if (cap == kEdgeFlagArray) {
+        c->edge_flags.enabled = on;
+        return;
+    }
+    if (cap == kIndexArray) {
+        // Colour-index arrays need a colour-index framebuffer.
         if (on) g.unsupported(fmt::format("glEnableClientState(0x{:x})", cap));
         return;
     }
@@ -181,6 +190,89 @@ void Driver::gl_client_active_texture(GlCall& g) {
     const uint32_t unit = g.u(0) - GL_TEXTURE0;
     if (unit >= shader::kCompatTextureCoords) return g.gl_error("texture unit out of range");
     c->compat.client_active_texture = unit;
+}
+
+// glEdgeFlagPointer(stride, pointer) (GL 2.1 §2.8): a GLboolean per vertex.
+void Driver::gl_edge_flag_pointer(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    set_vertex_array(g, *c, c->edge_flags, 1, GL_UNSIGNED_BYTE, false, false, g.u(0), 1);
+}
+
+// glEdgeFlag(flag), glEdgeFlagv(&flag) (GL 2.1 §2.6.2): the current edge flag.
+void Driver::gl_edge_flag(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    if (g.entry == "glEdgeFlagv") {
+        const std::vector<int64_t> v = g.ints(0);
+        if (v.empty()) g.bad("glEdgeFlagv without its flag");
+        c->compat.edge_flag = v[0] != 0;
+    } else {
+        c->compat.edge_flag = g.u(0) != 0;
+    }
+}
+
+// Whether vertex `v` of the draw starts a boundary edge: the edge flag
+// array's element, or the current edge flag.
+bool Driver::edge_flag_of(GlCall& g, const Context& c, uint32_t v) const {
+    const VertexAttrib& a = c.edge_flags;
+    if (!a.enabled) return c.compat.edge_flag;
+    const uint64_t at = uint64_t(v) * (a.stride ? a.stride : 1);
+    if (a.client) {
+        // The bytes apitrace captured from the pointer.
+        if (!a.data || at >= a.data->size())
+            g.bad(fmt::format("the edge flag of vertex {} is past the data the trace holds", v));
+        return (*a.data)[at] != 0;
+    }
+    auto it = c.share->buffers.find(a.buffer);
+    if (it == c.share->buffers.end() || a.offset + at >= it->second.mirror.size())
+        g.bad(fmt::format("the edge flag of vertex {} is past its buffer", v));
+    return it->second.mirror[a.offset + at] != 0;
+}
+
+// The boundary edges of the triangles a draw makes (`tri`: their vertices,
+// three by three) from the mode the application drew (GL 2.1 §2.6.2:
+// independent triangles, quadrilaterals and polygons take their vertices'
+// edge flags, strips and fans none), with the inner edges of a decomposed
+// quadrilateral or polygon never boundaries; for the next draw's
+// EDGE_FLAGS registers, where the polygon mode draws edges or vertices.
+void Driver::edge_flags_for(GlCall& g, Context& c, const Linked& l, uint32_t app_mode,
+                            const std::vector<uint32_t>& tri) {
+    edge_flags_at = 0;
+    edge_flags_count = 0;
+    if (!c.compat_profile || c.st.polygon_mode == 0x1B02 /* GL_FILL */ || l.geometry ||
+        l.tessellated)
+        return;
+    const size_t n = tri.size() / 3;
+    std::vector<uint8_t> bits(n, 7);
+    bool all = true;
+    auto f = [&](uint32_t v) { return uint8_t(edge_flag_of(g, c, v) ? 1 : 0); };
+    for (size_t t = 0; t < n; ++t) {
+        const uint32_t* v = &tri[3 * t];
+        switch (app_mode) {
+            case GL_TRIANGLES:
+                bits[t] = uint8_t(f(v[0]) | f(v[1]) << 1 | f(v[2]) << 2);
+                break;
+            case kQuads:  // (a, b, d) then (b, c, d): b -> d is inside
+                bits[t] =
+                    t % 2 == 0 ? uint8_t(f(v[0]) | f(v[2]) << 2) : uint8_t(f(v[0]) | f(v[1]) << 1);
+                break;
+            case kQuadStrip:  // (a, b, d) then (c, a, d): d -> a and a -> d are inside
+                bits[t] = t % 2 == 0 ? 0b011 : 0b101;
+                break;
+            case kPolygon:  // the fan (v, v + 1, 0): v + 1 -> 0 and 0 -> v inside but at the ends
+                bits[t] = uint8_t(f(v[0]) | (t + 1 == n ? f(v[1]) << 1 : 0) |
+                                  (t == 0 ? f(v[2]) << 2 : 0));
+                break;
+            default:
+                return;
+        }
+        all = all && bits[t] == 7;
+    }
+    if (all) return;
+    edge_flags_at = alloc_transient(n);
+    edge_flags_count = uint32_t(n);
+    emit(gcs::WriteMemPkt{edge_flags_at, Client::Vertex, std::move(bits)});
 }
 
 // glVertexPointer(size, type, stride, pointer) and the others of GL 2.1
@@ -617,8 +709,16 @@ void restore_attribs(Context& c, AttribSave& saved) {
     const FixedState& o = saved.st;
     CompatState& cs = c.compat;
     const CompatState& oc = saved.compat;
-    if (m & 0x00000001) cs.current = oc.current;  // GL_CURRENT_BIT
-    if (m & 0x00000002) {                         // GL_POINT_BIT
+    if (m & 0x00000001) {  // GL_CURRENT_BIT: the current values and raster position
+        cs.current = oc.current;
+        cs.raster = oc.raster;
+    }
+    if (m & 0x00000020) {  // GL_PIXEL_MODE_BIT
+        cs.zoom_x = oc.zoom_x;
+        cs.zoom_y = oc.zoom_y;
+        cs.transfer = oc.transfer;
+    }
+    if (m & 0x00000002) {  // GL_POINT_BIT
         st.point_size = o.point_size;
         cs.point_sprite = oc.point_sprite;
         cs.point_min = oc.point_min;
@@ -637,8 +737,10 @@ void restore_attribs(Context& c, AttribSave& saved) {
         st.poly_offset = o.poly_offset;
         st.po_factor = o.po_factor;
         st.po_units = o.po_units;
+        st.polygon_stipple = o.polygon_stipple;
     }
-    if (m & 0x00000040) {  // GL_LIGHTING_BIT
+    if (m & 0x00000010) st.stipple_rows = o.stipple_rows;  // GL_POLYGON_STIPPLE_BIT
+    if (m & 0x00000040) {                                  // GL_LIGHTING_BIT
         cs.shade_model = oc.shade_model;
         cs.lighting = oc.lighting;
         cs.lights_on = oc.lights_on;
@@ -692,6 +794,8 @@ void restore_attribs(Context& c, AttribSave& saved) {
     if (m & 0x00002000) {  // GL_ENABLE_BIT: every enable
         cs.alpha_test = oc.alpha_test;
         st.blend = o.blend;
+        st.logic_op = o.logic_op;
+        st.polygon_stipple = o.polygon_stipple;
         st.clip_distances = o.clip_distances;
         cs.color_material = oc.color_material;
         st.cull = o.cull;
@@ -729,6 +833,8 @@ void restore_attribs(Context& c, AttribSave& saved) {
         st.eq_rgb = o.eq_rgb;
         st.eq_a = o.eq_a;
         st.blend_color = o.blend_color;
+        st.logic_op = o.logic_op;
+        st.logic_opcode = o.logic_opcode;
         st.dither = o.dither;
         st.color_mask = o.color_mask;
         st.clear_color = o.clear_color;
@@ -813,7 +919,7 @@ void Driver::gl_push_client_attrib(GlCall& g) {
     if (c->client_attrib_stack.size() >= kAttribStackDepth) return g.gl_error("GL_STACK_OVERFLOW");
     ClientAttribSave s;
     s.mask = g.u(0);
-    s.unpack_alignment = c->unpack_alignment;
+    s.unpack = c->unpack;
     s.attribs = c->attribs;
     s.legacy = c->legacy;
     s.array_buffer = c->array_buffer;
@@ -828,8 +934,8 @@ void Driver::gl_pop_client_attrib(GlCall& g) {
     if (c->client_attrib_stack.empty()) return g.gl_error("GL_STACK_UNDERFLOW");
     const ClientAttribSave s = std::move(c->client_attrib_stack.back());
     c->client_attrib_stack.pop_back();
-    if (s.mask & 0x1) c->unpack_alignment = s.unpack_alignment;  // GL_CLIENT_PIXEL_STORE_BIT
-    if (s.mask & 0x2) {                                          // GL_CLIENT_VERTEX_ARRAY_BIT
+    if (s.mask & 0x1) c->unpack = s.unpack;  // GL_CLIENT_PIXEL_STORE_BIT
+    if (s.mask & 0x2) {                      // GL_CLIENT_VERTEX_ARRAY_BIT
         c->attribs = s.attribs;
         c->legacy = s.legacy;
         c->array_buffer = s.array_buffer;
@@ -1218,17 +1324,63 @@ std::pair<bool, bool> Driver::program_stages(const Program* p) {
     return {vs, fs};
 }
 
-Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32_t mode) {
-    const auto [has_vs, has_fs] = program_stages(p);
-    FfKey key = ff_key(c, !has_vs, !has_fs, mode);
+FfKey Driver::ff_state_key(Context& c, bool vertex, bool fragment, uint32_t mode) {
+    FfKey key = ff_key(c, vertex, fragment, mode);
     // GL 2.1 §3.8.10: a unit whose texture is incomplete has texture
     // application disabled (its fragment colour passes through), where a
     // shader's lookup would read (0, 0, 0, 1).
-    for (uint32_t u = 0; u < shader::kCompatTextureUnits && !has_fs; ++u) {
+    for (uint32_t u = 0; u < shader::kCompatTextureUnits && fragment; ++u) {
         const uint32_t target = key.tex_target[u];
         if (target_index(target) < 0) continue;
         if (!unit_texture_desc(c, u, target).complete) key.tex_target[u] = 0;
     }
+    return key;
+}
+
+Driver::FfProgram Driver::link_ff(GlCall& g, const std::vector<shader::ShaderSource>& srcs,
+                                  const Program* p) {
+    FfProgram ff;
+    ff.linked = link_sources(g, srcs, p ? p->attrib_bindings : std::map<std::string, uint32_t>{},
+                             p ? p->frag_data_bindings : std::map<std::string, uint32_t>{}, 0);
+    if (!ff.linked) return ff;
+    // Each generated sampler reads its own unit; the application's
+    // uniforms come from its program, found once by name.
+    for (const shader::Uniform& un : ff.linked->iface.uniforms) {
+        if (!un.is_sampler()) continue;
+        if (un.name == kFfPixels)
+            ff.linked->sampler_units[size_t(un.sampler_slot)] = kPixelImageUnit;
+        for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
+            if (un.name == ff_sampler_name(u))
+                ff.linked->sampler_units[size_t(un.sampler_slot)] = int32_t(u);
+    }
+    for (const shader::Uniform& un : ff.linked->iface.uniforms)
+        if (un.name == kFfAlphaRef && un.offset >= 0) ff.alpha_ref_offset = un.offset;
+    const Linked* user = p ? p->linked.get() : nullptr;
+    ff.owner.assign(ff.linked->iface.uniforms.size(), -1);
+    if (user)
+        for (size_t i = 0; i < ff.linked->iface.uniforms.size(); ++i)
+            for (size_t j = 0; j < user->iface.uniforms.size(); ++j)
+                if (ff.linked->iface.uniforms[i].name == user->iface.uniforms[j].name)
+                    ff.owner[i] = int32_t(j);
+    return ff;
+}
+
+void Driver::set_uniform_floats(Linked& l, std::string_view name, std::initializer_list<float> v) {
+    for (const shader::Uniform& un : l.iface.uniforms) {
+        if (un.name != name || un.offset < 0) continue;
+        const size_t bytes = std::min<size_t>(v.size(), shader::gl_type_components(un.gl_type)) * 4;
+        if (size_t(un.offset) + bytes > l.uniforms.size()) return;
+        if (std::memcmp(l.uniforms.data() + un.offset, v.begin(), bytes)) {
+            std::memcpy(l.uniforms.data() + un.offset, v.begin(), bytes);
+            l.dirty = true;
+        }
+        return;
+    }
+}
+
+Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32_t mode) {
+    const auto [has_vs, has_fs] = program_stages(p);
+    const FfKey key = ff_state_key(c, !has_vs, !has_fs, mode);
     Linked* user = p ? p->linked.get() : nullptr;
     const std::string cache_key = fmt::format("{}:{}", user ? user->gpu_id : 0, key.text());
     auto it = ff_programs.find(cache_key);
@@ -1241,25 +1393,8 @@ Linked* Driver::fixed_function_program(GlCall& g, Context& c, Program* p, uint32
         if (key.fragment)
             srcs.push_back({shader::Stage::Fragment, ff_fragment_shader(key, has_vs),
                             "fixed-function fragment program"});
-        FfProgram ff;
-        ff.linked =
-            link_sources(g, srcs, p ? p->attrib_bindings : std::map<std::string, uint32_t>{},
-                         p ? p->frag_data_bindings : std::map<std::string, uint32_t>{}, 0);
+        FfProgram ff = link_ff(g, srcs, p);
         if (!ff.linked) return nullptr;
-        // Each generated sampler reads its own unit; the application's
-        // uniforms come from its program, found once by name.
-        for (const shader::Uniform& un : ff.linked->iface.uniforms)
-            for (uint32_t u = 0; u < shader::kCompatTextureUnits; ++u)
-                if (un.is_sampler() && un.name == ff_sampler_name(u))
-                    ff.linked->sampler_units[size_t(un.sampler_slot)] = int32_t(u);
-        for (const shader::Uniform& un : ff.linked->iface.uniforms)
-            if (un.name == kFfAlphaRef && un.offset >= 0) ff.alpha_ref_offset = un.offset;
-        ff.owner.assign(ff.linked->iface.uniforms.size(), -1);
-        if (user)
-            for (size_t i = 0; i < ff.linked->iface.uniforms.size(); ++i)
-                for (size_t j = 0; j < user->iface.uniforms.size(); ++j)
-                    if (ff.linked->iface.uniforms[i].name == user->iface.uniforms[j].name)
-                        ff.owner[i] = int32_t(j);
         it = ff_programs.emplace(cache_key, std::move(ff)).first;
     }
     FfProgram& ff = it->second;
@@ -1310,6 +1445,9 @@ void Driver::register_compat() {
     h["glEnableClientState"] = &Driver::gl_client_state;
     h["glDisableClientState"] = &Driver::gl_client_state;
     h["glClientActiveTexture"] = &Driver::gl_client_active_texture;
+    h["glEdgeFlagPointer"] = &Driver::gl_edge_flag_pointer;
+    h["glEdgeFlag"] = &Driver::gl_edge_flag;
+    h["glEdgeFlagv"] = &Driver::gl_edge_flag;
     for (const char* n : {"glVertexPointer", "glColorPointer", "glNormalPointer",
                           "glTexCoordPointer", "glSecondaryColorPointer", "glFogCoordPointer"})
         h[n] = &Driver::gl_legacy_pointer;

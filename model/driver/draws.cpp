@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <span>
+#include <utility>
 
 #include "common/error.hpp"
 #include "gcs/registers.hpp"
@@ -101,6 +102,13 @@ void Driver::flush_registers(const gcs::RegisterFile& want) {
 
 // Everything a draw or clear needs that is not in its own packet.
 bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uint32_t max_vertex) {
+    // This draw's edge flags (edge_flags_for), whatever becomes of it.
+    const uint64_t edges_at = std::exchange(edge_flags_at, 0);
+    const uint32_t edges_count = std::exchange(edge_flags_count, 0);
+    // Selection and feedback modes draw and clear nothing (GL 2.1 §5.2:
+    // "In selection mode, no fragments are rendered into the framebuffer";
+    // Mesa skips glClear there too).
+    if (c.compat.render_mode != kRender) return false;
     if (!emit_render_targets(g, c)) return false;
     if (draw && rts && std::max(rts->color.samples, rts->depth.samples) > 1) {
         // Multisample rasterization modes the model does not implement:
@@ -179,6 +187,9 @@ bool Driver::prepare_state(GlCall& g, Context& c, bool draw, Linked* linked, uin
             want[attrib_reg(a, ATTRIB_DIVISOR)] = at.divisor;
         }
         want[REG_ATTRIB_ENABLE_MASK] = mask;
+        want[REG_EDGE_FLAGS_ADDR_LO] = uint32_t(edges_at);
+        want[REG_EDGE_FLAGS_ADDR_HI] = uint32_t(edges_at >> 32);
+        want[REG_EDGE_FLAGS_COUNT] = edges_count;
         want[REG_PATCH_VERTICES] = c.patch_vertices;
         for (uint32_t k = 0; k < 4; ++k)
             want[REG_PATCH_DEFAULT_OUTER + k] = f32_bits(c.patch_default_outer[k]);
@@ -230,7 +241,9 @@ void Driver::bind_textures(GlCall& g, Context& c, const Linked& l) {
             uint32_t slot = uint32_t(un.sampler_slot) + e;
             int32_t unit = l.sampler_units[slot];
             gcs::TextureDesc d;
-            if (unit >= 0 && uint32_t(unit) < kMaxTextureUnits) {
+            if (unit == kPixelImageUnit && pixel_image) {
+                d = *pixel_image;
+            } else if (unit >= 0 && uint32_t(unit) < kMaxTextureUnits) {
                 uint32_t n = c.tex[size_t(unit)][size_t(which)];
                 const Texture* t = n ? &c.share->textures[n] : &default_texture(c, which);
                 // Buffer textures have no sampler state (GL 4.6 §8.9).
@@ -456,6 +469,11 @@ void Driver::draw_arrays(GlCall& g, Context& c, uint32_t mode, int64_t first, in
     if (!l) return;
     if ((mode == GL_PATCHES) != l->tessellated)
         return g.gl_error("GL_PATCHES needs tessellation shaders, and they need GL_PATCHES");
+    if (mode == GL_TRIANGLES && c.compat_profile && c.st.polygon_mode != 0x1B02) {
+        std::vector<uint32_t> tri(size_t(count / 3 * 3));
+        for (size_t i = 0; i < tri.size(); ++i) tri[i] = uint32_t(first) + uint32_t(i);
+        edge_flags_for(g, c, *l, mode, tri);
+    }
     if (!prepare_state(g, c, true, l, uint32_t(first + count - 1))) return;
     count_draw(g, mode, uint64_t(count), inst);
     gcs::DrawPkt p;
@@ -485,6 +503,7 @@ void Driver::draw_indexed(GlCall& g, Context& c, uint32_t mode, const std::vecto
     std::vector<uint8_t> bytes(idx.size() * 4);
     std::memcpy(bytes.data(), idx.data(), bytes.size());
     emit(gcs::WriteMemPkt{addr, Client::Index, std::move(bytes)});
+    edge_flags_for(g, c, *l, app_mode, idx);
     if (!prepare_state(g, c, true, l, max_index)) return;
     ++frame.draws;
     frame.vertices += uint64_t(vertices) * inst;
@@ -549,17 +568,23 @@ void Driver::gl_draw_elements(GlCall& g) {
         index_bytes = idx.blob_span().data();
     }
     std::vector<uint32_t> indices;
+    // Independent triangles' edge flags, for polygon modes that draw edges.
+    const bool edges = mode == GL_TRIANGLES && c->compat_profile && c->st.polygon_mode != 0x1B02;
     for (int64_t k = 0; k < count; ++k) {
         uint32_t x = isize == 1   ? index_bytes[k]
                      : isize == 2 ? uint32_t(reinterpret_cast<const uint16_t*>(index_bytes)[k])
                                   : reinterpret_cast<const uint32_t*>(index_bytes)[k];
         max_index = std::max(max_index, x);
-        if (legacy_mode) indices.push_back(x);
+        if (legacy_mode || edges) indices.push_back(x);
     }
     if (legacy_mode) {
         std::vector<uint32_t> idx = decompose(mode, uint32_t(count));
         for (uint32_t& i : idx) i = indices[i];
         return draw_indexed(g, *c, GL_TRIANGLES, idx, inst, uint32_t(count), mode);
+    }
+    if (edges) {
+        indices.resize(indices.size() / 3 * 3);
+        edge_flags_for(g, *c, *l, mode, indices);
     }
     if (!prepare_state(g, *c, true, l, max_index)) return;
     count_draw(g, mode, uint64_t(count), inst);
@@ -573,6 +598,20 @@ void Driver::gl_draw_elements(GlCall& g) {
     emit(std::move(p));
 }
 
+// glDrawRangeElements(mode, start, end, count, type, indices) (GL 4.6
+// §10.4): glDrawElements with a promise that the indices lie in [start,
+// end], which is a hint ("the results are undefined" if they do not, and
+// the driver reads the indices themselves).
+void Driver::gl_draw_range_elements(GlCall& g) {
+    Call one = g.call;
+    const auto& a = g.call.args;
+    if (a.size() < 6) g.bad("too few arguments");
+    if (g.i(2) < g.i(1)) return g.gl_error("end below start");
+    one.args = {a[0], a[3], a[4], a[5]};
+    GlCall g2(*this, one, "glDrawElements");
+    gl_draw_elements(g2);
+}
+
 void Driver::register_draws() {
     auto& h = handlers;
     h["glClear"] = &Driver::gl_clear;
@@ -581,6 +620,7 @@ void Driver::register_draws() {
         h[n] = &Driver::gl_clear_buffer;
     h["glDrawArrays"] = &Driver::gl_draw_arrays;
     h["glDrawElements"] = &Driver::gl_draw_elements;
+    h["glDrawRangeElements"] = &Driver::gl_draw_range_elements;
     h["glMultiDrawArrays"] = &Driver::gl_multi_draw;
     h["glMultiDrawElements"] = &Driver::gl_multi_draw;
     h["glMultiModeDrawArraysIBM"] = &Driver::gl_multi_draw;

@@ -27,6 +27,16 @@ const std::unordered_map<std::string_view, std::string_view>& gl_aliases() {
 bool harmless(const std::string& n) {
     static const std::unordered_set<std::string> names = {
         "glGetError",
+        // Selection and feedback (GL 2.1 §5.2, §5.3): what they record is
+        // returned to the application (the trace holds glRenderMode's
+        // answers); what is drawn depends only on the render mode.
+        "glSelectBuffer",
+        "glFeedbackBuffer",
+        "glInitNames",
+        "glLoadName",
+        "glPushName",
+        "glPopName",
+        "glPassThrough",
         "glFinish",
         "glFlush",
         "glHint",
@@ -219,6 +229,7 @@ Driver::Driver(gcs::PacketSink& s, DriverOptions o) : sink(s), opt(o) {
     register_queries();
     register_compat();
     register_immediate();
+    register_pixels();
 }
 
 Driver::Dispatch Driver::handler_for(const std::string& name) const {

@@ -15,6 +15,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "driver/fixed_function.hpp"
 #include "driver/gl_driver.hpp"
 #include "driver/gpu_heap.hpp"
 #include "driver/state.hpp"
@@ -31,6 +32,8 @@ class Driver;
 
 // The compatibility profile's quadrilateral and polygon modes (GL 2.1 §2.6.1).
 inline constexpr uint32_t kQuads = 0x0007, kQuadStrip = 0x0008, kPolygon = 0x0009;
+// glRenderMode's modes (GL 2.1 §5.2, §5.3).
+inline constexpr uint32_t kRender = 0x1C00, kFeedback = 0x1C01, kSelect = 0x1C02;
 
 // One call being replayed.
 class GlCall {
@@ -246,7 +249,7 @@ class Driver {
     // level has layer 0 only).
     void upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t z,
                        uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
-                       uint32_t align, const Value& pixels);
+                       const PixelUnpack& store, const Value& pixels);
     gcs::SurfaceDesc level_desc(const TexLevel& lv) const;
     void gl_tex_image_2d(GlCall& g);
     void gl_tex_image_1d(GlCall& g);
@@ -266,6 +269,7 @@ class Driver {
     void generate_mipmaps(GlCall& g, Texture& t, uint32_t target, bool automatic);
     std::optional<Format> copy_format(uint32_t internalformat);
     void gl_copy_tex_image_2d(GlCall& g);
+    void gl_copy_tex_image_1d(GlCall& g);
     gcs::TextureDesc texture_desc(const Texture& t, uint32_t target) const;
     // What texture unit `unit` samples for `target` (not GL_TEXTURE_BUFFER):
     // the texture bound there (the default one where none is), with a bound
@@ -360,6 +364,7 @@ class Driver {
     void gl_blend_func(GlCall& g);
     void gl_blend_equation(GlCall& g);
     void gl_blend_color(GlCall& g);
+    void gl_logic_op(GlCall& g);
     void gl_sample_coverage(GlCall& g);
     void stencil_apply(Context& c, uint32_t face,
                        const std::function<void(FixedState::StencilFace&)>& fn);
@@ -389,12 +394,21 @@ class Driver {
                       uint32_t inst, uint32_t vertices, uint32_t app_mode);
     static std::vector<uint32_t> decompose(uint32_t mode, uint32_t n);
     void gl_draw_elements(GlCall& g);
+    void gl_draw_range_elements(GlCall& g);
 
     // ---- The compatibility profile (compat.cpp) ----
     void register_compat();
     bool compat_enable(Context& c, uint32_t cap, bool on);
     void gl_client_state(GlCall& g);
     void gl_legacy_pointer(GlCall& g);
+    void gl_edge_flag_pointer(GlCall& g);
+    void gl_edge_flag(GlCall& g);
+    bool edge_flag_of(GlCall& g, const Context& c, uint32_t v) const;
+    void edge_flags_for(GlCall& g, Context& c, const Linked& l, uint32_t app_mode,
+                        const std::vector<uint32_t>& tri);
+    // The edge flags the next draw's prepare_state sends (0: every edge).
+    uint64_t edge_flags_at = 0;
+    uint32_t edge_flags_count = 0;
     void gl_client_active_texture(GlCall& g);
     void gl_legacy_attrib(GlCall& g);
     void gl_matrix_mode(GlCall& g);
@@ -418,6 +432,17 @@ class Driver {
     // 0 or lacks a vertex or fragment shader: the missing stages generated
     // from the fixed-function state (fixed_function.hpp), cached by key.
     Linked* fixed_function_program(GlCall& g, Context& c, Program* p, uint32_t mode);
+    // The key of the stages to generate (an enabled unit whose texture is
+    // incomplete has texturing disabled, GL 2.1 §3.8.10).
+    FfKey ff_state_key(Context& c, bool vertex, bool fragment, uint32_t mode);
+    // Links a program with generated stages (and the application's `p`, if
+    // any): each generated sampler reads its texture unit, a pixel
+    // rectangle's image the pixel image.
+    FfProgram link_ff(GlCall& g, const std::vector<shader::ShaderSource>& srcs, const Program* p);
+    // Writes a float uniform (vector) of the default block by name, if the
+    // program has it.
+    static void set_uniform_floats(Linked& l, std::string_view name,
+                                   std::initializer_list<float> v);
     // Whether a program's last link had a vertex and a fragment shader.
     static std::pair<bool, bool> program_stages(const Program* p);
     // At link: which slots read compatibility attributes, which uniforms are state.
@@ -447,6 +472,30 @@ class Driver {
     void gl_vertex(GlCall& g);
     void gl_end(GlCall& g);
     void gl_rect(GlCall& g);
+
+    // ---- Pixel rectangles (pixels.cpp) ----
+    void register_pixels();
+    void gl_raster_pos(GlCall& g);
+    void gl_window_pos(GlCall& g);
+    void gl_pixel_zoom(GlCall& g);
+    void gl_bitmap(GlCall& g);
+    void gl_draw_pixels(GlCall& g);
+    void gl_copy_pixels(GlCall& g);
+    void gl_polygon_stipple(GlCall& g);
+    void gl_render_mode(GlCall& g);
+    void gl_pixel_transfer(GlCall& g);
+    // A surface in memory freed at the end of the frame, and one holding `texels`.
+    gcs::SurfaceDesc transient_surface(uint32_t w, uint32_t h, Format f);
+    gcs::SurfaceDesc upload_pixels(uint32_t w, uint32_t h, Format f, std::vector<uint8_t> texels);
+    FfProgram* pixel_program(GlCall& g, Context& c, FfKey::Pixels kind);
+    void pixel_draw(GlCall& g, Context& c, FfKey::Pixels kind, const gcs::SurfaceDesc& image,
+                    const glm::vec4& rect, float x0, float y0, float x1, float y1);
+    void pixel_write(GlCall& g, Context& c, const gcs::SurfaceDesc* depth,
+                     const gcs::SurfaceDesc* stencil, uint32_t w, uint32_t h);
+    // The sampler unit of a pixel rectangle's image (Linked::sampler_units),
+    // and the image while its rectangle is drawn.
+    static constexpr int32_t kPixelImageUnit = -2;
+    std::optional<gcs::TextureDesc> pixel_image;
 
     // ---- Query objects (queries.cpp) ----
     void register_queries();

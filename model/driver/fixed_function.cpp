@@ -263,7 +263,7 @@ std::string FfKey::text() const {
                     local_viewer, separate_specular, normalize, rescale_normal, lights,
                     local_lights, spot_lights, color_material, color_material_face);
     for (const auto& u : texgen) s += fmt::format("g{:x},{:x},{:x},{:x}", u[0], u[1], u[2], u[3]);
-    s += fmt::format("p{}f{:x}{}", point_size, fog, fog_coord_attrib);
+    s += fmt::format("p{}f{:x}{}x{}", point_size, fog, fog_coord_attrib, int(pixels));
     for (uint32_t u = 0; u < tex_target.size(); ++u) {
         if (!tex_target[u]) continue;
         const FfTexEnv& e = env[u];
@@ -376,8 +376,30 @@ std::string ff_fragment_shader(const FfKey& k, bool user_vs) {
         if (k.tex_target[u])
             s += fmt::format("uniform {} {};\n", sampler_type(k.tex_target[u]), ff_sampler_name(u));
     if (k.alpha_func != 0x0207) s += fmt::format("uniform float {};\n", kFfAlphaRef);
+    if (k.pixels != FfKey::Pixels::None)
+        s += fmt::format("uniform sampler2D {};\nuniform vec4 {};\nuniform vec2 {};\n", kFfPixels,
+                         kFfPixelRect, kFfPixelSize);
     s += "void main() {\n";
-    if (user_vs) {
+    if (k.pixels != FfKey::Pixels::None) {
+        // GL 2.1 §3.6.4: group (n, m) makes the fragments whose centres lie
+        // in the rectangle from (xr + zx n, yr + zy m) to (xr + zx (n + 1),
+        // yr + zy (m + 1)), or on its bottom or left edge.
+        s += fmt::format(
+            "  vec2 gs_t = (gl_FragCoord.xy - {0}.xy) / {0}.zw;\n"
+            "  vec2 gs_n = mix(ceil(gs_t) - 1.0, floor(gs_t), step(0.0, {0}.zw));\n"
+            "  if (any(lessThan(gs_n, vec2(0.0))) || any(greaterThanEqual(gs_n, {1}))) "
+            "discard;\n"
+            "  vec4 gs_group = texelFetch({2}, ivec2(gs_n), 0);\n",
+            kFfPixelRect, kFfPixelSize, kFfPixels);
+        if (k.pixels == FfKey::Pixels::Bitmap) s += "  if (gs_group.r == 0.0) discard;\n";
+        // §3.6.4's final conversion: depth values clamped to [0, 1].
+        if (k.pixels == FfKey::Pixels::Depth)
+            s += "  gl_FragDepth = clamp(gs_group.r, 0.0, 1.0);\n";
+    }
+    if (k.pixels == FfKey::Pixels::Color) {
+        // The group's colour, clamped to [0, 1] (§3.6.4's final conversion).
+        s += "  vec4 primary = clamp(gs_group, 0.0, 1.0);\n  vec4 secondary = gl_SecondaryColor;\n";
+    } else if (user_vs) {
         s += "  vec4 primary = gl_Color;\n  vec4 secondary = gl_SecondaryColor;\n";
     } else if (k.two_side) {
         s += "  vec4 primary = gl_FrontFacing ? gs_ff_fc : gs_ff_bc;\n"

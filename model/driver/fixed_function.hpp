@@ -56,6 +56,12 @@ struct FfKey {
     bool color_sum = false;        // GL_COLOR_SUM, or separate specular with lighting
     bool flat = false;             // glShadeModel(GL_FLAT)
     uint32_t alpha_func = 0x0207;  // GL_ALWAYS: no test
+    // The fragments of a pixel rectangle (GL 2.1 §3.6.4, §3.7), made by
+    // drawing a rectangle: each takes its group of the image bound to
+    // kFfPixels, selected by its window position, as its colour
+    // (FfPixels::Color), its depth (Depth), or as a bit that keeps it or
+    // discards it (Bitmap).
+    enum class Pixels : uint8_t { None, Color, Depth, Bitmap } pixels = Pixels::None;
 
     std::string text() const;  // the key, as the cache keys it
 };
@@ -70,6 +76,11 @@ std::string ff_fragment_shader(const FfKey& k, bool user_vs);
 // shader, and the alpha test's reference uniform.
 std::string ff_sampler_name(uint32_t unit);
 inline constexpr const char* kFfAlphaRef = "gs_ff_alpha_ref";
+// A pixel rectangle's image, and its placement: the window position of
+// group (0, 0)'s corner and the zoom (xy, zw), and the image's size.
+inline constexpr const char* kFfPixels = "gs_ff_pixels";
+inline constexpr const char* kFfPixelRect = "gs_ff_pixel_rect";
+inline constexpr const char* kFfPixelSize = "gs_ff_pixel_size";
 inline constexpr const char* kFfEnvScale = "gs_ff_scale";
 
 }  // namespace gpusim::driver

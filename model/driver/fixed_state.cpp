@@ -28,6 +28,13 @@ void Driver::gl_enable(GlCall& g) {
         case GL_DITHER:
             s.dither = on;
             break;
+        case 0x0BF2 /* GL_COLOR_LOGIC_OP */:
+            s.logic_op = on;
+            break;
+        case 0x0BF1 /* GL_INDEX_LOGIC_OP (GL 1.0's GL_LOGIC_OP) */:
+            // Colour-index mode's logic op: no context here is in that mode
+            // (GL 2.1 §4.1.10: it applies to colour indices only).
+            break;
         case GL_POLYGON_OFFSET_FILL:
             s.poly_offset = on;
             break;
@@ -265,6 +272,15 @@ void Driver::gl_blend_equation(GlCall& g) {
     }
 }
 
+// glLogicOp(opcode) (GL 4.6 §17.3.9, Table 17.3).
+void Driver::gl_logic_op(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    const uint32_t op = g.u(0);
+    if (op < 0x1500 || op > 0x150F) return g.gl_error(fmt::format("logic op 0x{:x}", op));
+    c->st.logic_opcode = op;
+}
+
 void Driver::gl_blend_color(GlCall& g) {
     if (Context* c = g.need_ctx()) c->st.blend_color = {g.f(0), g.f(1), g.f(2), g.f(3)};
 }
@@ -365,6 +381,9 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     face(s.front, REG_STENCIL_FRONT_FUNC);
     face(s.back, REG_STENCIL_BACK_FUNC);
     r[REG_BLEND_ENABLE] = s.blend;
+    r[REG_LOGIC_OP] = s.logic_op ? s.logic_opcode : 0;
+    r[REG_POLYGON_STIPPLE] = s.polygon_stipple;
+    for (uint32_t k = 0; k < 32; ++k) r[REG_POLYGON_STIPPLE_ROW + k] = s.stipple_rows[k];
     r[REG_BLEND_SRC_RGB] = s.src_rgb;
     r[REG_BLEND_DST_RGB] = s.dst_rgb;
     r[REG_BLEND_SRC_ALPHA] = s.src_a;
@@ -431,6 +450,7 @@ void Driver::register_fixed_state() {
     h["glBlendEquation"] = &Driver::gl_blend_equation;
     h["glBlendEquationSeparate"] = &Driver::gl_blend_equation;
     h["glBlendColor"] = &Driver::gl_blend_color;
+    h["glLogicOp"] = &Driver::gl_logic_op;
     h["glSampleCoverage"] = &Driver::gl_sample_coverage;
     h["glStencilFunc"] = &Driver::gl_stencil_func;
     h["glStencilFuncSeparate"] = &Driver::gl_stencil_func;

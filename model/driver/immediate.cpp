@@ -103,7 +103,10 @@ bool Driver::compile_into_list(const Call& call, std::string_view entry) {
         if (it != contexts.end()) c = &it->second;
     }
     if (!c || !c->compat.compiling || !compiled(entry)) return false;
-    ListCommand cmd{call, nullptr};
+    ListCommand cmd{call, nullptr, nullptr};
+    if (entry == "glBitmap" || entry == "glDrawPixels" || entry == "glPolygonStipple" ||
+        entry.substr(0, 10) == "glTexImage" || entry.substr(0, 13) == "glTexSubImage")
+        cmd.unpack = std::make_shared<const PixelUnpack>(c->unpack);
     if (is_draw(entry))
         cmd.arrays = std::make_shared<const std::pair<std::array<VertexAttrib, gcs::kMaxAttribs>,
                                                       std::array<VertexAttrib, kCompatAttribs>>>(
@@ -161,6 +164,12 @@ void Driver::call_list(GlCall& g, Context& c, uint32_t n) {
         Call call = cmd.call;
         call.no = g.call.no;
         call.thread = g.call.thread;
+        // The unpack state of its compilation, for the command only.
+        std::optional<PixelUnpack> unpack;
+        if (cmd.unpack) {
+            unpack = c.unpack;
+            c.unpack = *cmd.unpack;
+        }
         if (cmd.arrays) {
             auto saved = std::make_pair(c.attribs, c.legacy);
             c.attribs = cmd.arrays->first;
@@ -171,6 +180,7 @@ void Driver::call_list(GlCall& g, Context& c, uint32_t n) {
         } else {
             dispatch(call);
         }
+        if (unpack) c.unpack = *unpack;
     }
     --c.compat.list_depth;
 }
@@ -228,6 +238,7 @@ void Driver::gl_begin(GlCall& g) {
     im.mode = g.u(0);
     im.count = 0;
     for (auto& d : im.data) d.clear();
+    im.edge_flags.clear();
 }
 
 void Driver::immediate_vertex(Context& c, const std::array<float, 4>& position) {
@@ -237,6 +248,7 @@ void Driver::immediate_vertex(Context& c, const std::array<float, 4>& position) 
             k == uint32_t(CompatAttrib::Vertex) ? position : c.compat.current[k];
         im.data[k].insert(im.data[k].end(), v.begin(), v.end());
     }
+    im.edge_flags.push_back(c.compat.edge_flag ? 1 : 0);
     ++im.count;
 }
 
@@ -264,6 +276,12 @@ void Driver::gl_end(GlCall& g) {
     // The vertices as arrays in user memory, replacing the application's
     // arrays for this draw only (they are not used between glBegin/glEnd).
     auto saved = std::make_pair(c->attribs, c->legacy);
+    const VertexAttrib saved_edges = c->edge_flags;
+    // Each vertex's edge flag, as an edge flag array.
+    c->edge_flags = VertexAttrib{};
+    c->edge_flags.enabled = true;
+    c->edge_flags.client = true;
+    c->edge_flags.data = std::make_shared<std::string>(im.edge_flags.begin(), im.edge_flags.end());
     for (VertexAttrib& a : c->attribs) a.enabled = false;
     for (uint32_t k = 0; k < kCompatAttribs; ++k) {
         VertexAttrib& a = c->legacy[k];
@@ -278,6 +296,7 @@ void Driver::gl_end(GlCall& g) {
     draw_arrays(g, *c, im.mode, 0, im.count, 1);
     c->attribs = saved.first;
     c->legacy = saved.second;
+    c->edge_flags = saved_edges;
 }
 
 // glRect{sifd}[v] (GL 2.1 §2.10): a polygon of four vertices at z = 0.
@@ -299,6 +318,7 @@ void Driver::gl_rect(GlCall& g) {
     im.mode = kPolygon;
     im.count = 0;
     for (auto& d : im.data) d.clear();
+    im.edge_flags.clear();
     immediate_vertex(*c, {a[0], a[1], 0, 1});
     immediate_vertex(*c, {b[0], a[1], 0, 1});
     immediate_vertex(*c, {b[0], b[1], 0, 1});

@@ -265,6 +265,7 @@ std::shared_ptr<Linked> Driver::link_sources(
         return nullptr;
     }
     linked->tessellated = tes;
+    linked->geometry = lp.stage(shader::Stage::Geometry) != nullptr;
     link_compat(*linked);
     pkt.id = linked->gpu_id;
     pkt.dialect = static_cast<uint8_t>(dialect(g));

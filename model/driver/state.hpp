@@ -20,6 +20,7 @@
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
+#include "driver/texel_convert.hpp"
 #include "gcs/packets.hpp"
 #include "gcs/registers.hpp"
 #include "shader/compat_builtins.hpp"
@@ -127,6 +128,7 @@ struct Linked {
     // Trace block index (glGetUniformBlockIndex's answer) -> ours.
     std::unordered_map<int64_t, uint32_t> block_indices;
     bool tessellated = false;  // has tessellation control and evaluation shaders
+    bool geometry = false;     // has a geometry shader
     // Per hardware attribute slot: the compatibility attribute it reads
     // (shader::CompatAttrib), or -1 for the generic attribute of its number.
     std::array<int8_t, gcs::kMaxAttribs> compat_slots;
@@ -195,6 +197,10 @@ struct VertexAttrib {
 // holds the array elements a draw dereferenced then).
 struct ListCommand {
     trace::Call call;
+    // For a command that reads client pixels (glBitmap, glDrawPixels,
+    // glTexImage*): the unpack state when it was compiled (GL 2.1 §5.4:
+    // "pixel data is unpacked ... when the command is compiled").
+    std::shared_ptr<const PixelUnpack> unpack;
     std::shared_ptr<
         const std::pair<std::array<VertexAttrib, gcs::kMaxAttribs>,
                         std::array<VertexAttrib, uint32_t(shader::CompatAttrib::Count)>>>
@@ -249,6 +255,16 @@ struct FixedState {
     uint32_t eq_rgb = GL_FUNC_ADD, eq_a = GL_FUNC_ADD;
     std::array<float, 4> blend_color{0, 0, 0, 0};
     uint32_t color_mask = 0xf;
+    // Polygon stipple (GL 2.1 §3.5.2): rasterizer state; row k's bit i
+    // keeps the fragments at x mod 32 = i, y mod 32 = k.
+    bool polygon_stipple = false;
+    std::array<uint32_t, 32> stipple_rows = [] {
+        std::array<uint32_t, 32> r;
+        r.fill(~0u);
+        return r;
+    }();
+    bool logic_op = false;           // glEnable(GL_COLOR_LOGIC_OP)
+    uint32_t logic_opcode = 0x1503;  // glLogicOp: GL_COPY
     bool dither = true;
     bool alpha_to_coverage = false, sample_coverage = false, sample_coverage_invert = false;
     bool multisample = true;  // GL_MULTISAMPLE (desktop GL; on by default)
@@ -272,6 +288,7 @@ constexpr uint32_t kCompatAttribs = uint32_t(shader::CompatAttrib::Count);
 struct VertexArrayState {
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     std::array<VertexAttrib, kCompatAttribs> legacy;
+    VertexAttrib edge_flags;  // glEdgeFlagPointer (GL 2.1 §2.8): a GLboolean per vertex
     uint32_t element_buffer = 0;
 };
 
@@ -347,6 +364,23 @@ struct CompatState {
     float alpha_ref = 0;
     float point_min = 0, point_max = 1000, point_fade = 1;  // glPointSize is st.point_size
     glm::vec3 point_attenuation{1, 0, 0};
+    // The current raster position (GL 2.1 §2.13, Table 6.5's initial
+    // values): window coordinates and clip w, validity, and the colour,
+    // texture coordinates and eye distance its fragments take.
+    struct Raster {
+        bool valid = true;
+        glm::vec4 window{0, 0, 0, 1};
+        glm::vec4 color{1, 1, 1, 1}, secondary{0, 0, 0, 1};
+        std::array<glm::vec4, shader::kCompatTextureCoords> texcoord;
+        float distance = 0;
+        Raster() { texcoord.fill(glm::vec4(0, 0, 0, 1)); }
+    } raster;
+    float zoom_x = 1, zoom_y = 1;  // glPixelZoom (GL 2.1 §3.6.4)
+    PixelTransfer transfer;        // glPixelTransfer's scales and biases (§3.6.5)
+    // glRenderMode (GL 2.1 §5.2, §5.3): GL_RENDER, or GL_SELECT / GL_FEEDBACK,
+    // in which "no fragments are produced" (nor cleared, as in Mesa).
+    uint32_t render_mode = 0x1C00;
+    bool edge_flag = true;  // glEdgeFlag's current value (GL 2.1 §2.6.2)
     // glBegin/glEnd (GL 2.1 §2.6): the vertices so far, each with every
     // legacy attribute's current value, by CompatAttrib.
     struct Immediate {
@@ -354,6 +388,7 @@ struct CompatState {
         uint32_t mode = 0;
         uint32_t count = 0;
         std::array<std::vector<float>, uint32_t(shader::CompatAttrib::Count)> data;
+        std::vector<uint8_t> edge_flags;  // each vertex's
     } immediate;
     // Display list compilation (GL 2.1 §5.4): the list being compiled (0:
     // none), whether its commands also execute, glListBase.
@@ -385,7 +420,7 @@ struct AttribSave {
 // One glPushClientAttrib: the pixel store and the vertex arrays.
 struct ClientAttribSave {
     uint32_t mask = 0;
-    uint32_t unpack_alignment = 4;
+    PixelUnpack unpack;
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     std::array<VertexAttrib, kCompatAttribs> legacy;
     uint32_t array_buffer = 0, element_buffer = 0, client_active_texture = 0;
@@ -418,8 +453,9 @@ struct Context {
     uint32_t texture_buffer = 0;  // the GL_TEXTURE_BUFFER buffer binding
     std::array<VertexAttrib, gcs::kMaxAttribs> attribs;
     std::array<VertexAttrib, kCompatAttribs> legacy;  // the bound vertex array's
+    VertexAttrib edge_flags;                          // the bound vertex array's edge flag array
     CompatState compat;
-    uint32_t unpack_alignment = 4;
+    PixelUnpack unpack;  // the unpack pixel store (glPixelStore)
     uint64_t draw_surface = 0;
     bool destroyed = false;
     int client_version = 2;

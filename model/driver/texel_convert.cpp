@@ -173,14 +173,82 @@ uint32_t element_bytes(uint32_t type) {
 }  // namespace
 
 uint32_t client_pixel_bytes(uint32_t format, uint32_t type) {
-    if (type == GL_UNSIGNED_INT_24_8 && format == GL_DEPTH_STENCIL) return 4;
-    if (format == GL_DEPTH_COMPONENT || format == GL_DEPTH_STENCIL) return element_bytes(type);
+    // Depth and stencil groups (GL 4.6 Table 8.5: DEPTH_STENCIL is one of
+    // its two packed types).
+    if (format == GL_DEPTH_STENCIL)
+        return type == GL_UNSIGNED_INT_24_8 ? 4 : type == GL_FLOAT_32_UNSIGNED_INT_24_8_REV ? 8 : 0;
+    if (type == GL_UNSIGNED_INT_24_8 || type == GL_FLOAT_32_UNSIGNED_INT_24_8_REV) return 0;
+    if (format == GL_DEPTH_COMPONENT || format == GL_STENCIL_INDEX) return element_bytes(type);
     std::array<uint8_t, 4> e{};
     const uint32_t comps = client_elements(format, e);
     if (!comps) return 0;
     if (type == kUInt10f11f11fRev || type == kUInt5999Rev) return comps == 3 ? 4 : 0;
     if (auto p = packed_type(type)) return p->fields == comps ? p->bytes : 0;
     return element_bytes(type) * comps;
+}
+
+uint32_t client_swap_bytes(uint32_t format, uint32_t type) {
+    // GL 4.6 §8.4.4.1: "If UNPACK_SWAP_BYTES is enabled, byte swapping of
+    // each element is done"; a packed type's pixel is one element.
+    if (type == kUInt10f11f11fRev || type == kUInt5999Rev || type == GL_UNSIGNED_INT_24_8) return 4;
+    if (type == GL_FLOAT_32_UNSIGNED_INT_24_8_REV) return 4;  // two 32-bit elements
+    if (auto p = packed_type(type)) return p->bytes;
+    if (format == GL_DEPTH_COMPONENT || format == GL_DEPTH_STENCIL || format == GL_STENCIL_INDEX)
+        return element_bytes(type);
+    return client_pixel_bytes(format, type) ? element_bytes(type) : 0;
+}
+
+std::optional<std::vector<uint8_t>> select_client_image(uint32_t pixel, uint32_t swap,
+                                                        uint32_t width, uint32_t height,
+                                                        uint32_t depth, const PixelUnpack& u,
+                                                        std::span<const uint8_t> src,
+                                                        uint64_t& need) {
+    // §8.4.4.1: a row holds row_length pixels (width when 0), padded to a
+    // multiple of the alignment; an image holds image_height rows (height
+    // when 0); the first pixel is skip_pixels into the row skip_rows into
+    // the image skip_images in.
+    const uint64_t l = u.row_length ? u.row_length : width;
+    const uint64_t row = l * pixel;
+    const uint64_t a = std::max<uint32_t>(u.alignment, 1);
+    const uint64_t stride = (row + a - 1) / a * a;
+    const uint64_t image = stride * (u.image_height ? u.image_height : height);
+    const uint64_t first =
+        u.skip_images * image + u.skip_rows * stride + uint64_t(u.skip_pixels) * pixel;
+    need = width && height && depth
+               ? first + (depth - 1) * image + (height - 1) * stride + uint64_t(width) * pixel
+               : 0;
+    if (src.size() < need) return std::nullopt;
+    const uint64_t out_row = uint64_t(width) * pixel;
+    std::vector<uint8_t> out(out_row * height * depth);
+    for (uint32_t z = 0; z < depth; ++z)
+        for (uint32_t y = 0; y < height; ++y)
+            std::memcpy(out.data() + (uint64_t(z) * height + y) * out_row,
+                        src.data() + first + z * image + y * stride, out_row);
+    if (u.swap_bytes && swap > 1)
+        for (size_t i = 0; i + swap <= out.size(); i += swap)
+            std::reverse(out.begin() + int64_t(i), out.begin() + int64_t(i + swap));
+    return out;
+}
+
+std::optional<std::vector<uint8_t>> unpack_bitmap(uint32_t width, uint32_t height,
+                                                  const PixelUnpack& u,
+                                                  std::span<const uint8_t> src, uint64_t& need) {
+    const uint64_t l = u.row_length ? u.row_length : width;
+    const uint64_t a = std::max<uint32_t>(u.alignment, 1);
+    const uint64_t stride = (l + 8 * a - 1) / (8 * a) * a;
+    need = width && height ? (u.skip_rows + uint64_t(height) - 1) * stride +
+                                 (u.skip_pixels + uint64_t(width) - 1) / 8 + 1
+                           : 0;
+    if (src.size() < need) return std::nullopt;
+    std::vector<uint8_t> out(uint64_t(width) * height);
+    for (uint32_t j = 0; j < height; ++j)
+        for (uint32_t i = 0; i < width; ++i) {
+            const uint64_t bit = uint64_t(u.skip_pixels) + i;
+            const uint8_t byte = src[(u.skip_rows + uint64_t(j)) * stride + bit / 8];
+            const uint32_t shift = u.lsb_first ? bit % 8 : 7 - bit % 8;
+            out[uint64_t(j) * width + i] = (byte >> shift) & 1;
+        }
+    return out;
 }
 
 uint64_t client_image_bytes(uint32_t format, uint32_t type, uint32_t width, uint32_t height,
@@ -557,7 +625,14 @@ TexelStorage format_storage(Format f) {
 
 bool client_format_known(uint32_t format, uint32_t type) {
     std::array<uint8_t, 4> e{};
-    return client_elements(format, e) && client_pixel_bytes(format, type) != 0;
+    if (!client_elements(format, e) || client_pixel_bytes(format, type) == 0) return false;
+    // GL 4.6 Table 8.8: a packed type of three fields is RGB data only, one
+    // of four RGBA or BGRA (and EXT_abgr's ABGR, as Mesa accepts it).
+    const bool three = type == kUInt10f11f11fRev || type == kUInt5999Rev ||
+                       (packed_type(type) && packed_type(type)->fields == 3);
+    if (three) return format == GL_RGB;
+    if (packed_type(type)) return format == GL_RGBA || format == GL_BGRA_EXT || format == kAbgr;
+    return true;
 }
 
 namespace {
@@ -771,7 +846,8 @@ std::array<Element, 4> client_pixel(const ClientLayout& l, const uint8_t* p) {
 
 std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelStorage& to,
                                   uint32_t width, uint32_t height, uint32_t alignment,
-                                  std::span<const uint8_t> src) {
+                                  std::span<const uint8_t> src, const PixelTransfer* transfer) {
+    if (transfer && transfer->color_identity()) transfer = nullptr;
     const uint32_t in_bpp = client_pixel_bytes(format, type);
     if (!in_bpp || !client_format_known(format, type))
         fail("internal error: no unpack of GL format 0x{:x} with type 0x{:x}", format, type);
@@ -788,8 +864,12 @@ std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelSto
         for (uint32_t x = 0; x < width; ++x) {
             // Table 8.11: the components the base format takes, where the
             // storage's decode (and base_swizzle) expect them.
-            const std::array<Element, 4> t = base_components(
-                to.base, client_pixel(layout, src.data() + stride * y + in_bpp * x), kZero, kOne);
+            std::array<Element, 4> c = client_pixel(layout, src.data() + stride * y + in_bpp * x);
+            if (transfer)
+                for (size_t i = 0; i < 4; ++i)
+                    c[i] = {Element::Float, 32, 0,
+                            to_float(c[i]) * transfer->scale[i] + transfer->bias[i]};
+            const std::array<Element, 4> t = base_components(to.base, c, kZero, kOne);
             // §8.5: a fixed-point format's components are clamped to its
             // range and rounded to its precision. A packed format of at
             // most 8 bits a field takes the data through 8-bit values first

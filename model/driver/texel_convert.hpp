@@ -20,6 +20,58 @@ std::optional<gcs::Format> texture_format(uint32_t format, uint32_t type);
 // Bytes one pixel takes in client memory, 0 for an unknown combination.
 uint32_t client_pixel_bytes(uint32_t format, uint32_t type);
 
+// The unpack pixel store (GL 4.6 §8.4.4.1, Table 8.1): how client images
+// lie in memory. GL_UNPACK_LSB_FIRST concerns bitmaps only.
+struct PixelUnpack {
+    uint32_t alignment = 4, row_length = 0, skip_rows = 0, skip_pixels = 0;
+    uint32_t image_height = 0, skip_images = 0;
+    bool swap_bytes = false, lsb_first = false;
+    // Whether rows follow each other as the alignment alone says.
+    bool simple() const {
+        return !row_length && !skip_rows && !skip_pixels && !image_height && !skip_images &&
+               !swap_bytes;
+    }
+};
+
+// The pixel transfer arithmetic (GL 2.1 §3.6.5, glPixelTransfer's scales
+// and biases): a colour component c of an image being unpacked becomes
+// c * scale + bias once converted to floating point (after luminance became
+// RGB), a depth d becomes d * depth_scale + depth_bias.
+struct PixelTransfer {
+    std::array<float, 4> scale{1, 1, 1, 1}, bias{0, 0, 0, 0};
+    float depth_scale = 1, depth_bias = 0;
+    bool color_identity() const {
+        return scale == std::array<float, 4>{1, 1, 1, 1} && bias == std::array<float, 4>{};
+    }
+    bool depth_identity() const { return depth_scale == 1 && depth_bias == 0; }
+};
+
+// The bytes GL_UNPACK_SWAP_BYTES reverses in a client pixel of (format,
+// type): an element (a component, or a packed pixel's whole word); 1 for
+// bytes; 0 for an unknown combination.
+uint32_t client_swap_bytes(uint32_t format, uint32_t type);
+
+// The width x height x depth image that the store `u` selects from `src`,
+// packed tightly (alignment 1): GL 4.6 §8.4.4.1's row length, skipped
+// pixels, rows and images, row alignment and byte swapping, for pixels of
+// `pixel` bytes whose elements are `swap` bytes. nullopt when `src` is too
+// short; `need` is then the bytes it needed.
+std::optional<std::vector<uint8_t>> select_client_image(uint32_t pixel, uint32_t swap,
+                                                        uint32_t width, uint32_t height,
+                                                        uint32_t depth, const PixelUnpack& u,
+                                                        std::span<const uint8_t> src,
+                                                        uint64_t& need);
+
+// A width x height bitmap (GL_BITMAP data: glBitmap, glPolygonStipple) as
+// 0 or 1 per pixel, rows in GL order: GL 2.1 §3.6.4's unpacking of bits,
+// rows of ceil(l / 8a) a bytes (l the row length or the width, a the
+// alignment), skipped pixels counted in bits, each byte's bits from the
+// most significant unless GL_UNPACK_LSB_FIRST. nullopt when `src` is too
+// short; `need` is then the bytes it needed.
+std::optional<std::vector<uint8_t>> unpack_bitmap(uint32_t width, uint32_t height,
+                                                  const PixelUnpack& u,
+                                                  std::span<const uint8_t> src, uint64_t& need);
+
 // Bytes a width x height image takes in client memory with this alignment.
 uint64_t client_image_bytes(uint32_t format, uint32_t type, uint32_t width, uint32_t height,
                             uint32_t unpack_alignment);
@@ -105,9 +157,12 @@ bool client_format_known(uint32_t format, uint32_t type);
 // fixed-point to [0, 1] or [-1, 1]), selects the storage's base components
 // (Table 8.11), clamps and rounds them, and encodes them in its format;
 // rows in GL order, like convert_image.
+// With `transfer`, its scales and biases apply before the base components
+// are taken.
 std::vector<uint8_t> unpack_image(uint32_t format, uint32_t type, const TexelStorage& to,
                                   uint32_t width, uint32_t height, uint32_t unpack_alignment,
-                                  std::span<const uint8_t> src);
+                                  std::span<const uint8_t> src,
+                                  const PixelTransfer* transfer = nullptr);
 // The texture swizzle (0-3 r..a, 4 zero, 5 one) that shows a storage's base
 // format: the components of a wider GPU format it does not have read as 0
 // (colour) or 1 (alpha), whatever a render into the level wrote there.

@@ -572,7 +572,7 @@ void Driver::upload_level(GlCall& g, Context& c, Texture& t, uint32_t level, con
                           uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
                           const Value& pixels) {
     if (pixels.kind() == Value::Kind::Blob) {
-        upload_layers(g, lv, 0, 0, 0, w, h, layers, format, type, c.unpack_alignment, pixels);
+        upload_layers(g, lv, 0, 0, 0, w, h, layers, format, type, c.unpack, pixels);
     } else if (!pixels.is_null()) {
         g.unsupported("texture data from a pixel unpack buffer");
     }
@@ -629,7 +629,7 @@ void Driver::gl_tex_sub_image_3d(GlCall& g) {
     if (pixels.kind() != Value::Kind::Blob)
         return g.unsupported("texture data from a pixel unpack buffer");
     upload_layers(g, lv, uint32_t(x), uint32_t(y), uint32_t(z), uint32_t(w), uint32_t(h),
-                  uint32_t(d), format, type, c->unpack_alignment, pixels);
+                  uint32_t(d), format, type, c->unpack, pixels);
     if (t->generate_mipmap && level == t->base_level) generate_mipmaps(g, *t, t->target, true);
 }
 
@@ -677,13 +677,34 @@ void Driver::gl_tex_storage_3d(GlCall& g) {
 
 void Driver::upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y, uint32_t z,
                            uint32_t w, uint32_t h, uint32_t layers, uint32_t format, uint32_t type,
-                           uint32_t align, const Value& pixels) {
+                           const PixelUnpack& store, const Value& pixels) {
+    std::span<const uint8_t> data = pixels.blob_span();
+    uint32_t align = store.alignment;
+    // GL 2.1 §3.8.1: texture images go through the pixel transfer operations.
+    const Context* c = g.ctx();
+    const PixelTransfer* transfer = c && c->compat_profile && !c->compat.transfer.color_identity()
+                                        ? &c->compat.transfer
+                                        : nullptr;
+    const bool depth = format == GL_DEPTH_COMPONENT || format == GL_DEPTH_STENCIL;
+    if (depth && c && !c->compat.transfer.depth_identity())
+        return g.unsupported("a depth texture upload with GL_DEPTH_SCALE or GL_DEPTH_BIAS set");
+    if (depth) transfer = nullptr;
+    // Row lengths, skips and byte swapping: the rows selected first.
+    std::optional<std::vector<uint8_t>> selected;
+    if (!store.simple()) {
+        uint64_t need = 0;
+        selected =
+            select_client_image(client_pixel_bytes(format, type), client_swap_bytes(format, type),
+                                w, h, layers, store, data, need);
+        if (!selected) g.bad(fmt::format("pixel data of {} bytes, {} needed", data.size(), need));
+        data = *selected;
+        align = 1;
+    }
     // GL 4.6 §8.4.4.1: image k of the client data follows k whole images
     // (GL_UNPACK_IMAGE_HEIGHT 0: each of `h` rows).
     const uint64_t image = client_image_bytes(format, type, w, h, align);
-    if (pixels.bytes().size() < image * layers)
-        g.bad(fmt::format("pixel data of {} bytes, {} needed", pixels.bytes().size(),
-                          image * layers));
+    if (data.size() < image * layers)
+        g.bad(fmt::format("pixel data of {} bytes, {} needed", data.size(), image * layers));
     for (uint32_t k = 0; k < layers; ++k) {
         gcs::WriteSurfacePkt p;
         p.dst = layer_desc(lv, z + k);
@@ -692,10 +713,10 @@ void Driver::upload_layers(GlCall& g, const TexLevel& lv, uint32_t x, uint32_t y
         p.w = w;
         p.h = h;
         p.client = Client::Texture;
-        const std::span<const uint8_t> src = pixels.blob_span().subspan(k * image, image);
-        p.data = copies_as_is(lv, format, type)
+        const std::span<const uint8_t> src = data.subspan(k * image, image);
+        p.data = copies_as_is(lv, format, type) && !transfer
                      ? convert_image(format, type, lv.format, w, h, align, src)
-                     : unpack_image(format, type, level_storage(lv), w, h, align, src);
+                     : unpack_image(format, type, level_storage(lv), w, h, align, src, transfer);
         emit(std::move(p));
     }
 }
@@ -785,7 +806,7 @@ void Driver::gl_tex_sub_image_2d(GlCall& g) {
     if (pixels.kind() != Value::Kind::Blob)
         return g.unsupported("texture data from a pixel unpack buffer");
     upload_layers(g, lv, uint32_t(x), uint32_t(y), 0, uint32_t(w), uint32_t(h), 1, format, type,
-                  c->unpack_alignment, pixels);
+                  c->unpack, pixels);
     if (t->generate_mipmap && g.u(1) == t->base_level) generate_mipmaps(g, *t, t->target, true);
 }
 
@@ -933,20 +954,50 @@ gcs::TextureDesc Driver::buffer_texture_desc(const Context& c, const Texture& t)
     return d;
 }
 
+// glPixelStore (GL 4.6 §8.4.1, Table 8.1). The pack parameters concern
+// what the GPU gives back (glReadPixels), which the driver never reads.
 void Driver::gl_pixel_store(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
-    uint32_t pname = g.u(0);
-    int64_t val = g.i(1);
-    if (pname == GL_UNPACK_ALIGNMENT) {
-        if (val != 1 && val != 2 && val != 4 && val != 8) return g.gl_error("bad alignment");
-        c->unpack_alignment = uint32_t(val);
-    } else if (pname == GL_PACK_ALIGNMENT || pname == GL_PACK_ROW_LENGTH ||
-               pname == GL_PACK_SKIP_ROWS || pname == GL_PACK_SKIP_PIXELS) {
-        // Only affects glReadPixels.
-    } else if (val != 0) {
-        g.unsupported(fmt::format("pixel store parameter 0x{:x} = {}", pname, val));
+    const uint32_t pname = g.u(0);
+    const int64_t val = g.i(1);
+    PixelUnpack& u = c->unpack;
+    if ((pname >= 0x0CF2 && pname <= 0x0CF5) || pname == 0x806D || pname == 0x806E) {
+        if (val < 0)
+            return g.gl_error(fmt::format("pixel store parameter 0x{:x} = {}", pname, val));
     }
+    switch (pname) {
+        case GL_UNPACK_ALIGNMENT:
+            if (val != 1 && val != 2 && val != 4 && val != 8) return g.gl_error("bad alignment");
+            u.alignment = uint32_t(val);
+            return;
+        case 0x0CF0:  // GL_UNPACK_SWAP_BYTES
+            u.swap_bytes = val != 0;
+            return;
+        case 0x0CF1:  // GL_UNPACK_LSB_FIRST
+            u.lsb_first = val != 0;
+            return;
+        case GL_UNPACK_ROW_LENGTH:
+            u.row_length = uint32_t(val);
+            return;
+        case GL_UNPACK_SKIP_ROWS:
+            u.skip_rows = uint32_t(val);
+            return;
+        case GL_UNPACK_SKIP_PIXELS:
+            u.skip_pixels = uint32_t(val);
+            return;
+        case GL_UNPACK_IMAGE_HEIGHT:
+            u.image_height = uint32_t(val);
+            return;
+        case GL_UNPACK_SKIP_IMAGES:
+            u.skip_images = uint32_t(val);
+            return;
+        default:
+            break;
+    }
+    const bool pack = (pname >= 0x0D00 && pname <= 0x0D05) || pname == 0x806B || pname == 0x806C;
+    if (!pack && val != 0)
+        g.unsupported(fmt::format("pixel store parameter 0x{:x} = {}", pname, val));
 }
 
 void Driver::gl_generate_mipmap(GlCall& g) {
@@ -1000,7 +1051,11 @@ std::optional<Format> Driver::copy_format(uint32_t internalformat) {
         case GL_ALPHA:
             return Format::A8;
         default:
-            return renderbuffer_format(internalformat);
+            if (auto f = renderbuffer_format(internalformat)) return f;
+            // Any other colour internal format: the storage uploads use (the
+            // copy engine converts into it; the level's base swizzle reads it).
+            if (auto st = internal_storage(internalformat)) return st->format;
+            return std::nullopt;
     }
 }
 
@@ -1008,6 +1063,8 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     const bool sub = g.entry == "glCopyTexSubImage2D";
+    if (!c->compat.transfer.color_identity())
+        return g.unsupported("a texture copy with pixel transfer scales or biases set");
     uint32_t face;
     Texture* t = image_target(g, *c, face);
     if (!t) return;
@@ -1038,9 +1095,27 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
         if (w < 0 || h < 0) return g.gl_error("negative size");
         lv = define_level(g, *t, level, face, uint32_t(w), uint32_t(h), *fmt, "");
         if (!lv) return;
+        if (!renderbuffer_format(g.u(2)) && internal_storage(g.u(2))) lv->internal = g.u(2);
     }
     emit_render_targets(g, *c);
     emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w), uint32_t(h)});
+}
+
+// glCopyTexImage1D(target, level, internalformat, x, y, width, border) and
+// glCopyTexSubImage1D(target, level, xoffset, x, y, width) (GL 2.1
+// §3.8.2): the 2D copies of a row, into a 1D texture (a 2D one of height 1).
+void Driver::gl_copy_tex_image_1d(GlCall& g) {
+    Call one = g.call;
+    const bool sub = g.entry == "glCopyTexSubImage1D";
+    const trace::Value zero = trace::Value::uint(0), height = trace::Value::uint(1);
+    const auto& a = g.call.args;
+    if (a.size() < (sub ? 6u : 7u)) g.bad("too few arguments");
+    if (sub)
+        one.args = {a[0], a[1], a[2], zero, a[3], a[4], a[5], height};
+    else
+        one.args = {a[0], a[1], a[2], a[3], a[4], a[5], height, a[6]};
+    GlCall g2(*this, one, sub ? "glCopyTexSubImage2D" : "glCopyTexImage2D");
+    gl_copy_tex_image_2d(g2);
 }
 
 // glCopyTexSubImage3D(target, level, xoffset, yoffset, zoffset, x, y, width,
@@ -1224,6 +1299,8 @@ void Driver::register_textures() {
     h["glPixelStorei"] = &Driver::gl_pixel_store;
     h["glGenerateMipmap"] = &Driver::gl_generate_mipmap;
     h["glCopyTexImage2D"] = &Driver::gl_copy_tex_image_2d;
+    h["glCopyTexImage1D"] = &Driver::gl_copy_tex_image_1d;
+    h["glCopyTexSubImage1D"] = &Driver::gl_copy_tex_image_1d;
     h["glCopyTexSubImage2D"] = &Driver::gl_copy_tex_image_2d;
     h["glTexImage2DMultisample"] = &Driver::gl_tex_image_2d_multisample;
     h["glTexStorage2DMultisample"] = &Driver::gl_tex_image_2d_multisample;

@@ -254,7 +254,8 @@ void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t par
             if (o.builtin == isa::Builtin::None && o.location == 0) return true;
         return false;
     }();
-    const bool blend = rop.state().blend;
+    // Writes that read the colour first: blending, or a logical operation.
+    const bool blend = rop.state().blend || rop.state().logic_op;
     for (size_t k = 0; k < fw.quads.size(); ++k) {
         const Quad& q = fw.quads[k];
         const RasterPrim& p = prims_[q.prim];

@@ -336,6 +336,12 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     discard_all_ = regs[REG_RASTERIZER_DISCARD] != 0;
     line_width_ = bits_f32(regs[REG_LINE_WIDTH]);
     polygon_mode_ = regs[REG_POLYGON_MODE];
+    stipple_ = regs[REG_POLYGON_STIPPLE] != 0;
+    const uint64_t edges_at =
+        uint64_t(regs[REG_EDGE_FLAGS_ADDR_LO]) | uint64_t(regs[REG_EDGE_FLAGS_ADDR_HI]) << 32;
+    edge_flag_count_ = edges_at ? regs[REG_EDGE_FLAGS_COUNT] : 0;
+    edge_flags_ = edge_flag_count_ ? g_.mem_.at(edges_at, edge_flag_count_) : nullptr;
+    for (uint32_t k = 0; k < 32; ++k) stipple_rows_[k] = regs[REG_POLYGON_STIPPLE_ROW + k];
     po_factor_ = bits_f32(regs[REG_POLY_OFFSET_FACTOR]);
     po_units_ = bits_f32(regs[REG_POLY_OFFSET_UNITS]);
     depth_r_ = t.depth.valid() ? depth_resolution(t.depth.format) : 0.0f;
@@ -664,6 +670,25 @@ uint32_t DrawRun::primitive_needs(size_t k) const {
     return m;
 }
 
+// GL 2.1 §3.5.2: "If the stipple bit is zero, the fragment is discarded";
+// the bit is that of x mod 32 in row y mod 32 (window coordinates, y up).
+// Quads from `first` lose the pixels the pattern drops, and quads left with
+// none are dropped.
+void DrawRun::stipple(std::vector<Quad>& quads, size_t first) const {
+    size_t out = first;
+    for (size_t k = first; k < quads.size(); ++k) {
+        Quad q = quads[k];
+        for (uint32_t px = 0; px < 4; ++px) {
+            const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
+            if ((stipple_rows_[uint32_t(y) & 31] >> (uint32_t(x) & 31)) & 1) continue;
+            q.cover = uint8_t(q.cover & ~(1u << px));
+            q.smask[px] = 0;
+        }
+        if (q.cover) quads[out++] = q;
+    }
+    quads.resize(out);
+}
+
 size_t DrawRun::primitive(size_t k) {
     const Primitive& p = prims_in_.at(k);
     Counters& c = rec_.counters;
@@ -672,25 +697,36 @@ size_t DrawRun::primitive(size_t k) {
     const size_t prims_before = prims_.size();
     if (p.count == 3) {
         tris_.clear();
+        tri_edges_.clear();
         bool front = true;
-        clipper_.triangle(vstore_, p, vp_, ccw_front_, cull_, tris_, front);
+        const uint8_t edges = p.id < edge_flag_count_ ? edge_flags_[p.id] & 7 : 7;
+        clipper_.triangle(vstore_, p, vp_, ccw_front_, cull_, tris_, front, edges, &tri_edges_);
         c.c_primitives += tris_.size();
-        for (const auto& t : tris_) {
+        for (size_t ti = 0; ti < tris_.size(); ++ti) {
+            const auto& t = tris_[ti];
+            const uint8_t boundary = tri_edges_[ti];
             // GL 4.6 §14.6.4: after culling, a triangle in polygon mode
             // GL_LINE is rasterized as its three edges, in GL_POINT as its
             // vertices; they keep its facing.
             const size_t before = prims_.size();
+            // Only the boundary edges (GL 2.1 §3.5.4: "edges flagged as
+            // boundary edges are drawn"; in point mode, "vertices ... marked
+            // as the start of a boundary edge").
             if (polygon_mode_ == kPolygonLine) {
                 for (int e = 0; e < 3; ++e)
-                    raster_.line(t[size_t(e)], t[size_t((e + 1) % 3)], line_width_, p.provoking,
-                                 prims_, fresh);
+                    if ((boundary >> e) & 1)
+                        raster_.line(t[size_t(e)], t[size_t((e + 1) % 3)], line_width_, p.provoking,
+                                     prims_, fresh);
             } else if (polygon_mode_ == kPolygonPoint) {
                 // Flat inputs are the triangle's provoking vertex's (GL 4.6
                 // §14.6.4: the mode changes rasterization only).
-                for (const auto& v : t)
-                    raster_.point(v, point_size(v.id), prims_, fresh, p.provoking);
+                for (size_t k = 0; k < 3; ++k)
+                    if ((boundary >> k) & 1)
+                        raster_.point(t[k], point_size(t[k].id), prims_, fresh, p.provoking);
             } else {
+                const size_t first = fresh.size();
                 raster_.triangle(t, front, p.provoking, prims_, fresh);
+                if (stipple_) stipple(fresh, first);
             }
             for (size_t j = before; j < prims_.size(); ++j) prims_[j].front = front;
         }

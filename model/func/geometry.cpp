@@ -138,7 +138,8 @@ uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
 }
 
 void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front,
-                       uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front) {
+                       uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front,
+                       uint8_t edges, std::vector<uint8_t>* out_edges) {
     const uint32_t c0 = outcode(vs, p.v[0], guard_band_, vp.zero_to_one),
                    c1 = outcode(vs, p.v[1], guard_band_, vp.zero_to_one),
                    c2 = outcode(vs, p.v[2], guard_band_, vp.zero_to_one);
@@ -147,6 +148,7 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
         return;
     }
     poly_.assign({p.v[0], p.v[1], p.v[2]});
+    flags_.assign({uint8_t(edges & 1), uint8_t((edges >> 1) & 1), uint8_t((edges >> 2) & 1)});
     if (c0 | c1 | c2) {
         ++stats_.clipped;
         // Sutherland-Hodgman against each plane a vertex is outside of.
@@ -154,20 +156,28 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
         for (int plane = 0; plane < kPlanes && poly_.size() >= 3; ++plane) {
             if (!(all & (1u << plane))) continue;
             next_.clear();
+            next_flags_.clear();
             for (size_t i = 0; i < poly_.size(); ++i) {
                 const uint32_t a = poly_[i], b = poly_[(i + 1) % poly_.size()];
                 float da[kPlanes], db[kPlanes];
                 distances(vs, a, guard_band_, vp.zero_to_one, da);
                 distances(vs, b, guard_band_, vp.zero_to_one, db);
-                if (da[plane] >= 0) next_.push_back(a);
+                if (da[plane] >= 0) {
+                    next_.push_back(a);
+                    next_flags_.push_back(flags_[i]);
+                }
                 if ((da[plane] >= 0) != (db[plane] >= 0)) {
                     // The new vertex at the crossing; every attribute is
-                    // interpolated linearly in clip space.
+                    // interpolated linearly in clip space. Leaving, its edge
+                    // runs along the plane; entering, along a -> b.
                     const float t = da[plane] / (da[plane] - db[plane]);
                     next_.push_back(between(vs, a, b, t));
+                    next_flags_.push_back(da[plane] >= 0 ? uint8_t(plane >= kVolumePlanes)
+                                                         : flags_[i]);
                 }
             }
             poly_.swap(next_);
+            flags_.swap(next_flags_);
         }
         if (poly_.size() < 3) {
             ++stats_.rejected;
@@ -189,7 +199,14 @@ void Clipper::triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, 
         ++stats_.culled;
         return;
     }
-    for (size_t i = 1; i + 1 < w.size(); ++i) out.push_back({w[0], w[i], w[i + 1]});
+    for (size_t i = 1; i + 1 < w.size(); ++i) {
+        out.push_back({w[0], w[i], w[i + 1]});
+        // Fan triangle i's edges: w0 -> wi is the polygon's only for the
+        // first, wi -> wi+1 always, wi+1 -> w0 only for the last.
+        if (out_edges)
+            out_edges->push_back(uint8_t((i == 1 ? flags_[0] : 0) | flags_[i] << 1 |
+                                         (i + 2 == w.size() ? flags_[i + 1] << 2 : 0)));
+    }
 }
 
 bool Clipper::line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]) {

@@ -90,8 +90,16 @@ class Clipper {
     // clipping made a polygon) to `out`. `front` gets the facing of the
     // triangle; the ones culled by `cull` (0 none, or GL_FRONT, GL_BACK,
     // GL_FRONT_AND_BACK) are dropped.
+    //
+    // Edge flags (GL 2.1 §2.6.2, for polygon modes GL_LINE and GL_POINT):
+    // bit k of `edges` says whether the edge from vertex k to vertex k + 1
+    // (mod 3) is a boundary edge. With `out_edges`, each triangle appended
+    // gets its own three bits: an edge of a fan that clipping made is one
+    // where it lies on a boundary edge (or on a user clip plane, where Mesa,
+    // after NVIDIA, shows the new edge; on the view volume it does not).
     void triangle(VertexStore& vs, const Primitive& p, const Viewport& vp, bool ccw_front,
-                  uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front);
+                  uint32_t cull, std::vector<std::array<WindowVertex, 3>>& out, bool& front,
+                  uint8_t edges = 7, std::vector<uint8_t>* out_edges = nullptr);
     // Lines and points: clipped against the view volume (near and far for
     // points, all planes for lines).
     bool line(VertexStore& vs, const Primitive& p, const Viewport& vp, WindowVertex out[2]);
@@ -120,6 +128,7 @@ class Clipper {
     uint32_t user_mask_ = 0, user_slot_ = 0;
     ClipStats stats_;
     std::vector<uint32_t> poly_, next_;
+    std::vector<uint8_t> flags_, next_flags_;  // the edge from each vertex of poly_ is a boundary
 };
 
 }  // namespace gpusim::func

@@ -172,6 +172,7 @@ class DrawRun {
     // Clips, culls and rasterizes primitive k, then runs hierarchical Z and
     // the early tests on its quads. Returns the quads it added.
     size_t primitive(size_t k);
+    void stipple(std::vector<Quad>& quads, size_t first) const;
     // The next warp of ready quads: full warps only unless `flush`. At most
     // `quads_allowed` quads in total are handed out (the timing model lets
     // primitive assembly run ahead of the rasterizer's clock).
@@ -366,10 +367,15 @@ class DrawRun {
          tests_ = false;
     uint32_t cull_ = 0;
     uint32_t polygon_mode_ = 0;  // 0 (fill), GL_LINE or GL_POINT
+    bool stipple_ = false;       // REG_POLYGON_STIPPLE, and its rows
+    std::array<uint32_t, 32> stipple_rows_{};
     float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;
     std::vector<VertexBatch> batches_;
     std::vector<Primitive> prims_in_;
     std::vector<std::array<WindowVertex, 3>> tris_;
+    std::vector<uint8_t> tri_edges_;       // each of tris_' boundary edges (Clipper::triangle)
+    const uint8_t* edge_flags_ = nullptr;  // EDGE_FLAGS_ADDR: a byte per triangle
+    uint32_t edge_flag_count_ = 0;
     std::vector<Quad> ready_;  // quads past the early tests, not yet in a warp
     size_t ready_at_ = 0;
     size_t quads_total_ = 0, quads_taken_ = 0;

@@ -44,6 +44,7 @@ RopState RopState::from(const gcs::RegisterFile& r, const gcs::RenderTargetsPkt&
     s.eq_a = r[REG_BLEND_EQ_ALPHA];
     s.blend_color = {bits_f32(r[REG_BLEND_COLOR_R]), bits_f32(r[REG_BLEND_COLOR_G]),
                      bits_f32(r[REG_BLEND_COLOR_B]), bits_f32(r[REG_BLEND_COLOR_A])};
+    s.logic_op = r[REG_LOGIC_OP];
     s.color_mask = r[REG_COLOR_MASK];
     s.framebuffer_srgb = r[REG_FRAMEBUFFER_SRGB] != 0;
     s.scissor = r[REG_SCISSOR_ENABLE] != 0;
@@ -253,6 +254,48 @@ RGBA Rop::blend(const RGBA& src_in, const RGBA& dst, gcs::Format f) const {
     return out;
 }
 
+namespace {
+
+// GL 4.6 Table 17.3: the logical operations on source and destination bits.
+uint8_t logic(uint32_t op, uint8_t s, uint8_t d) {
+    switch (op) {
+        case 0x1500:  // GL_CLEAR
+            return 0;
+        case 0x1501:  // GL_AND
+            return s & d;
+        case 0x1502:  // GL_AND_REVERSE
+            return uint8_t(s & ~d);
+        case 0x1504:  // GL_AND_INVERTED
+            return uint8_t(~s & d);
+        case 0x1505:  // GL_NOOP
+            return d;
+        case 0x1506:  // GL_XOR
+            return s ^ d;
+        case 0x1507:  // GL_OR
+            return s | d;
+        case 0x1508:  // GL_NOR
+            return uint8_t(~(s | d));
+        case 0x1509:  // GL_EQUIV
+            return uint8_t(~(s ^ d));
+        case 0x150A:  // GL_INVERT
+            return uint8_t(~d);
+        case 0x150B:  // GL_OR_REVERSE
+            return uint8_t(s | ~d);
+        case 0x150C:  // GL_COPY_INVERTED
+            return uint8_t(~s);
+        case 0x150D:  // GL_OR_INVERTED
+            return uint8_t(~s | d);
+        case 0x150E:  // GL_NAND
+            return uint8_t(~(s & d));
+        case 0x150F:  // GL_SET
+            return 0xff;
+        default:  // GL_COPY
+            return s;
+    }
+}
+
+}  // namespace
+
 bool Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
     if (target >= gcs::kMaxColorTargets || !color_[target] || (st_.color_mask & 0xf) == 0)
         return false;
@@ -261,16 +304,40 @@ bool Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
     // GL 4.6 §17.3.7: with GL_FRAMEBUFFER_SRGB an sRGB target blends in linear
     // and stores the result sRGB-encoded.
     const bool srgb = st_.framebuffer_srgb && f == gcs::Format::SRGBA8;
+    // GL 4.6 §17.3.9: the logical operation works on the bits a fixed-point
+    // target stores ("Logical operation has no effect on a floating-point
+    // destination color buffer, or [an sRGB one under FRAMEBUFFER_SRGB].
+    // However, if logic operation is enabled, blending is still disabled").
+    // Being bitwise, it is the same on each byte of the encoded texels.
+    if (st_.logic_op && !gcs::format_info(f).is_float && !srgb) {
+        const uint32_t bpp = gcs::bytes_per_texel(f);
+        uint8_t src[16], res[16];
+        RGBA s = c;
+        for (auto& ch : s) ch = std::clamp(ch, 0.0f, 1.0f);
+        encode(f, s, src);
+        for (uint32_t i = 0; i < bpp; ++i) res[i] = logic(st_.logic_op, src[i], p[i]);
+        if (st_.color_mask != 0xf) {
+            const RGBA raw = decode(f, p);
+            RGBA merged = decode(f, res);
+            for (size_t ch = 0; ch < 4; ++ch)
+                if (!(st_.color_mask & (1u << ch))) merged[ch] = raw[ch];
+            encode(f, merged, res);
+        }
+        std::memcpy(p, res, bpp);
+        ++counters_.pixels_written;
+        return true;
+    }
+    const bool blending = st_.blend && !st_.logic_op;
     RGBA out = c;
     if (srgb) {
         for (size_t ch = 0; ch < 3; ++ch) out[ch] = std::clamp(out[ch], 0.0f, 1.0f);
     }
-    if (st_.blend || st_.color_mask != 0xf) {
+    if (blending || st_.color_mask != 0xf) {
         const RGBA raw = decode(f, p);
         RGBA dst = raw;
         if (srgb)
             for (size_t ch = 0; ch < 3; ++ch) dst[ch] = srgb_to_linear(dst[ch]);
-        if (st_.blend) {
+        if (blending) {
             out = blend(out, dst, f);
             ++counters_.blended;
         }

@@ -31,6 +31,7 @@ struct RopState {
     bool blend = false;
     uint32_t src_rgb = 1, dst_rgb = 0, src_a = 1, dst_a = 0, eq_rgb = 0x8006, eq_a = 0x8006;
     RGBA blend_color{0, 0, 0, 0};
+    uint32_t logic_op = 0;  // REG_LOGIC_OP: 0, or the GL operation
     uint32_t color_mask = 0xf;
     bool framebuffer_srgb = false;  // GL_FRAMEBUFFER_SRGB
     bool scissor = false;

@@ -93,8 +93,13 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
                     dst + dl.offset(uint32_t(int64_t(p.dst_x) + i), uint32_t(int64_t(p.dst_y) + j));
                 if (p.aspects & gcs::kCopyDepth)
                     write_depth(p.dst.format, read_depth(p.src.format, from), to);
-                if (p.aspects & gcs::kCopyStencil)
-                    write_stencil(p.dst.format, read_stencil(p.src.format, from), to);
+                if (p.aspects & gcs::kCopyStencil) {
+                    uint8_t s = read_stencil(p.src.format, from);
+                    if (p.stencil_mask != 0xff)
+                        s = uint8_t((read_stencil(p.dst.format, to) & ~p.stencil_mask) |
+                                    (s & p.stencil_mask));
+                    write_stencil(p.dst.format, s, to);
+                }
             }
         return;
     }

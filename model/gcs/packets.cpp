@@ -326,7 +326,7 @@ struct Encoder {
         w.u8(p.linear ? 1 : 0);
         w.u8(static_cast<uint8_t>(p.client));
         w.u8(p.aspects);
-        w.u8(0);
+        w.u8(uint8_t(~p.stencil_mask));  // 0 in streams from before the mask: all bits
     }
     void operator()(const PresentPkt& p) {
         w.u64(p.call_no);
@@ -475,7 +475,7 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.aspects = r.u8();
             if (p.aspects > (kCopyDepth | kCopyStencil))
                 fail("{}: COPY_SURFACE of aspects {}", r.what(), p.aspects);
-            r.u8();
+            p.stencil_mask = uint8_t(~r.u8());
             return p;
         }
         case Op::Present: {

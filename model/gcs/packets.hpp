@@ -269,6 +269,9 @@ struct CopySurfacePkt {
     // the rest of each destination texel kept; a multisample source gives
     // its sample 0.
     uint8_t aspects = 0;
+    // The stencil bits a kCopyStencil copy writes (glStencilMask); the
+    // others of each destination texel are kept.
+    uint8_t stencil_mask = 0xff;
     uint32_t source_w() const { return src_w ? src_w : w; }
     uint32_t source_h() const { return src_h ? src_h : h; }
     bool operator==(const CopySurfacePkt&) const = default;

@@ -66,6 +66,24 @@ const std::vector<RegInfo>& table() {
                      "1: points are GL 2.1 §3.4.1's non-sprite points, the size rounded to an "
                      "integer and the square on whole pixels (a compatibility context with "
                      "GL_POINT_SPRITE off)"});
+        v.push_back({"LOGIC_OP", 0,
+                     "glLogicOp's operation (GL_CLEAR 0x1500 .. GL_SET 0x150F) applied to "
+                     "the bits of unsigned normalized colour targets in place of blending "
+                     "when GL_COLOR_LOGIC_OP is enabled; 0: off (GL 4.6 §17.3.9)"});
+        v.push_back({"POLYGON_STIPPLE", 0,
+                     "1: filled triangles are stippled by POLYGON_STIPPLE_ROW0..31 (GL 2.1 "
+                     "§3.5.2)"});
+        for (int k = 0; k < 32; ++k)
+            v.push_back({"POLYGON_STIPPLE_ROW" + std::to_string(k), 0xffffffffu,
+                         "bit i: the fragment at window x mod 32 = i of a row y mod 32 = " +
+                             std::to_string(k) + " is kept"});
+        v.push_back({"EDGE_FLAGS_ADDR_LO", 0,
+                     "edge flags: a byte per triangle of the draw, bit k set where its edge "
+                     "from vertex k is a boundary edge drawn in polygon mode GL_LINE (vertex "
+                     "k in GL_POINT); address low 32 bits, 0: every edge"});
+        v.push_back({"EDGE_FLAGS_ADDR_HI", 0, "edge flags' address, high 32 bits"});
+        v.push_back(
+            {"EDGE_FLAGS_COUNT", 0, "triangles the edge flags cover (later ones draw every edge)"});
         return v;
     }();
     return t;

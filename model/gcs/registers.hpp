@@ -144,7 +144,22 @@ inline constexpr uint32_t REG_POINT_SIZE = REG_PATCH_DEFAULT_INNER + 2;
 // (a compatibility context with GL_POINT_SPRITE off): the size rounded to an
 // integer, the square on whole pixels.
 inline constexpr uint32_t REG_POINT_LEGACY = REG_POINT_SIZE + 1;
-inline constexpr uint32_t kNumRegs = REG_POINT_LEGACY + 1;
+// glLogicOp's operation (GL_CLEAR 0x1500 .. GL_SET 0x150F) where
+// GL_COLOR_LOGIC_OP is enabled; 0 off (GL 4.6 §17.3.9).
+inline constexpr uint32_t REG_LOGIC_OP = REG_POINT_LEGACY + 1;
+// Nonzero: polygons are stippled (GL 2.1 §3.5.2): a fragment of a filled
+// triangle at window (x, y) is kept only where bit x mod 32 of
+// POLYGON_STIPPLE_ROW<y mod 32> is 1.
+inline constexpr uint32_t REG_POLYGON_STIPPLE = REG_LOGIC_OP + 1;
+inline constexpr uint32_t REG_POLYGON_STIPPLE_ROW = REG_POLYGON_STIPPLE + 1;  // 32 rows
+// Edge flags (GL 2.1 §2.6.2) for polygon modes GL_LINE and GL_POINT: a
+// byte per triangle of the draw (its primitive number in the instance),
+// bit k set where the edge from its vertex k to vertex k + 1 is a boundary
+// edge (drawn; in point mode, vertex k is drawn). Address 0: every edge.
+inline constexpr uint32_t REG_EDGE_FLAGS_ADDR_LO = REG_POLYGON_STIPPLE_ROW + 32;
+inline constexpr uint32_t REG_EDGE_FLAGS_ADDR_HI = REG_EDGE_FLAGS_ADDR_LO + 1;
+inline constexpr uint32_t REG_EDGE_FLAGS_COUNT = REG_EDGE_FLAGS_ADDR_HI + 1;
+inline constexpr uint32_t kNumRegs = REG_EDGE_FLAGS_COUNT + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

@@ -170,6 +170,39 @@ TEST(TexelUnpack, ClientFormatsAndTypesThatDoNotMatchAreNotKnown) {
     EXPECT_FALSE(client_format_known(kRg, kUShort4444)) << "a 4-field type for 2 elements";
     EXPECT_FALSE(client_format_known(kRgba, kUByte332));
     EXPECT_FALSE(client_format_known(0x8D94 /* GL_RED_INTEGER */, kUByte));
+    // GL 4.6 Table 8.8: a three-field packed type is RGB data, a four-field one RGBA or BGRA.
+    EXPECT_TRUE(client_format_known(kRgb, kUByte332));
+    EXPECT_FALSE(client_format_known(0x80E0 /* GL_BGR */, kUByte332));
+    EXPECT_FALSE(client_format_known(0x80E0 /* GL_BGR */, 0x8C3B /* 10F_11F_11F_REV */));
+}
+
+// GL 4.6 §8.4.4.1: "the number of components or indices in a row is l (the
+// row length or the width) ... k = a/s ceil(snl/a)" elements from one row
+// to the next; the first SKIP_PIXELS groups and SKIP_ROWS rows are skipped,
+// and with UNPACK_SWAP_BYTES each element's bytes are reversed.
+TEST(TexelUnpack, TheUnpackStateSelectsRowsPixelsAndSwapsElements) {
+    PixelUnpack u;
+    u.alignment = 4;
+    u.row_length = 3;
+    u.skip_rows = 1;
+    u.skip_pixels = 1;
+    // 3 pixels of 2 bytes: rows of 6 bytes padded to 8.
+    std::vector<uint8_t> src(8 * 3);
+    for (size_t i = 0; i < src.size(); ++i) src[i] = uint8_t(i);
+    uint64_t need = 0;
+    auto out = select_client_image(2, 2, 2, 2, 1, u, src, need);
+    ASSERT_TRUE(out);
+    EXPECT_EQ(need, 8u * 2 + 2 + 4);  // row 2's pixels 1 and 2 end at byte 22
+    EXPECT_EQ(*out, (std::vector<uint8_t>{10, 11, 12, 13, 18, 19, 20, 21}));
+    u.swap_bytes = true;
+    out = select_client_image(2, 2, 2, 2, 1, u, src, need);
+    EXPECT_EQ(*out, (std::vector<uint8_t>{11, 10, 13, 12, 19, 18, 21, 20}));
+    // Too short a source is refused, saying what it needs.
+    EXPECT_FALSE(select_client_image(2, 2, 2, 2, 1, u, std::span(src).first(21), need));
+    EXPECT_EQ(need, 22u);
+    EXPECT_EQ(client_swap_bytes(kRgba, kUByte), 1u);
+    EXPECT_EQ(client_swap_bytes(kRgba, kShort), 2u);
+    EXPECT_EQ(client_swap_bytes(kBgra, kUInt8888Rev), 4u);
 }
 
 }  // namespace

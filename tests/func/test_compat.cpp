@@ -763,3 +763,47 @@ TEST(Compat, LegacyPointsRoundTheirSizeAndSitOnWholePixels) {
             }
     }
 }
+
+// GL 2.1 §2.6.2: "Each vertex ... has an associated flag, called the edge
+// flag ... [it] indicates whether or not the vertex is the starting point
+// of a boundary edge"; §3.5.4: in polygon mode LINE "edges flagged as
+// boundary edges are drawn", in POINT mode the vertices that start one. A
+// quad's decomposition adds an inner edge that is never a boundary: its
+// diagonal is not drawn, and its shared vertices are drawn once.
+TEST(Compat, PolygonModesDrawOnlyTheBoundaryEdgesTheEdgeFlagsMark) {
+    Compat c;
+    constexpr uint32_t kLineMode = 0x1B01, kPointMode = 0x1B00;
+    // Window (1.5, 1.5) to (6.5, 6.5): the pixel centres of 1 .. 6.
+    const float lo = -0.625f, hi = 0.625f;
+    const float corners[4][2] = {{lo, lo}, {hi, lo}, {hi, hi}, {lo, hi}};
+    auto quad = [&](bool first_edge) {
+        c.call("glBegin", {Calls::u(kQuads)});
+        for (int v = 0; v < 4; ++v) {
+            c.call("glEdgeFlag", {Calls::u(v == 0 ? first_edge : 1)});
+            c.f("glVertex2f", {corners[v][0], corners[v][1]});
+        }
+        c.call("glEnd", {});
+        c.call("glEdgeFlag", {Calls::u(1)});
+    };
+    c.call("glPolygonMode", {Calls::u(GL_FRONT_AND_BACK), Calls::u(kLineMode)});
+    c.f("glColor4f", {1, 1, 1, 1});
+    quad(true);
+    expect_near(c.s.pixel(3, 1), 1, 1, 1, 1);  // bottom edge
+    expect_near(c.s.pixel(1, 3), 1, 1, 1, 1);  // left edge
+    expect_near(c.s.pixel(6, 3), 1, 1, 1, 1);  // right edge
+    expect_near(c.s.pixel(4, 3), 0, 0, 0, 0);  // on the diagonal (6.5, 1.5) - (1.5, 6.5)
+    c.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    quad(false);  // the edge from vertex 0 is not a boundary
+    expect_near(c.s.pixel(3, 1), 0, 0, 0, 0);
+    expect_near(c.s.pixel(1, 3), 1, 1, 1, 1);
+    // Points: each vertex that starts a boundary edge, once (added up here).
+    c.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    c.call("glPolygonMode", {Calls::u(GL_FRONT_AND_BACK), Calls::u(kPointMode)});
+    c.call("glEnable", {Calls::u(GL_BLEND)});
+    c.call("glBlendFunc", {Calls::u(GL_ONE), Calls::u(GL_ONE)});
+    c.f("glColor4f", {0.25f, 0.25f, 0.25f, 0.25f});
+    quad(false);
+    expect_near(c.s.pixel(1, 1), 0, 0, 0, 0);  // vertex 0 starts no boundary edge
+    for (auto [x, y] : {std::pair{6u, 1u}, {6u, 6u}, {1u, 6u}})
+        expect_near(c.s.pixel(x, y), 0.25f, 0.25f, 0.25f, 0.25f);
+}

@@ -259,6 +259,53 @@ TEST(Rop, ColorMaskAndScissoredClear) {
     EXPECT_EQ(t.rop.counters().cleared_pixels, 16u * 16 + 6);
 }
 
+// GL 4.6 §17.3.9, Table 17.3: with a logical operation the stored bits
+// become op(s, d) of the fragment's colour (in the target's format) and the
+// stored value, in place of blending; a floating-point target takes the
+// colour unblended ("Logical operation has no effect on a floating-point
+// destination color buffer ... However, if logic operation is enabled,
+// blending is still disabled").
+TEST(Rop, LogicalOperationsCombineTheStoredBits) {
+    const uint8_t s = 0b1100'1010, d = 0b1010'0110;
+    const std::pair<uint32_t, uint8_t> ops[] = {{0x1500, 0},
+                                                {0x1501, s & d},
+                                                {0x1502, uint8_t(s & ~d)},
+                                                {0x1503, s},
+                                                {0x1504, uint8_t(~s & d)},
+                                                {0x1505, d},
+                                                {0x1506, s ^ d},
+                                                {0x1507, s | d},
+                                                {0x1508, uint8_t(~(s | d))},
+                                                {0x1509, uint8_t(~(s ^ d))},
+                                                {0x150A, uint8_t(~d)},
+                                                {0x150B, uint8_t(s | ~d)},
+                                                {0x150C, uint8_t(~s)},
+                                                {0x150D, uint8_t(~s | d)},
+                                                {0x150E, uint8_t(~(s & d))},
+                                                {0x150F, 0xff}};
+    for (const auto& [op, want] : ops) {
+        Target t;
+        t.rop.clear(GL_COLOR_BUFFER_BIT, {d / 255.0f, 0, 1, 1}, 1, 0);
+        t.st.logic_op = op;
+        t.st.blend = true;  // replaced by the logical operation
+        t.st.src_rgb = t.st.dst_rgb = GL_ONE;
+        t.st.color_mask = 0xd;  // green kept
+        t.apply();
+        t.rop.write_color(2, 3, {s / 255.0f, 1, 0, 1});
+        const RGBA p = t.pixel(2, 3);
+        EXPECT_EQ(std::lround(p[0] * 255), want) << std::hex << op;
+        EXPECT_EQ(p[1], 0.0f) << "masked";
+    }
+    Target f(gcs::Format::RGBA32F);
+    f.rop.clear(GL_COLOR_BUFFER_BIT, {0.5f, 0.5f, 0.5f, 0.5f}, 1, 0);
+    f.st.logic_op = 0x1506;
+    f.st.blend = true;
+    f.st.src_rgb = f.st.dst_rgb = f.st.src_a = f.st.dst_a = GL_ONE;
+    f.apply();
+    f.rop.write_color(0, 0, {0.25f, 0.25f, 0.25f, 0.25f});
+    EXPECT_EQ(f.pixel(0, 0)[0], 0.25f);
+}
+
 TEST(Rop, HierarchicalZRejectsOnlyQuadsThatWouldFail) {
     Target t;
     t.rop.clear(GL_DEPTH_BUFFER_BIT, {}, 0.5f, 0);

@@ -110,6 +110,12 @@ class GlScene {
         const gcs::SurfaceDesc& s = targets_.color;
         return func::decode(s.format, gpu_.memory().at(s.address + s.layout().offset(x, y), 16));
     }
+    // The depth/stencil target's depth and stencil index at (x, y).
+    std::pair<float, uint8_t> depth_stencil(uint32_t x, uint32_t y) {
+        const gcs::SurfaceDesc& s = targets_.depth;
+        const uint8_t* p = gpu_.memory().at(s.address + s.layout().offset(x, y), 4);
+        return {func::read_depth(s.format, p), func::read_stencil(s.format, p)};
+    }
     func::FunctionalGpu& gpu() { return gpu_; }
     // From now on draws reach the GPU's state but are not run: held() has
     // them, for a test that runs one through the timing model's blocks.
