@@ -147,10 +147,12 @@ bool Driver::compat_enable(Context& c, uint32_t cap, bool on) {
         case 0x0B42:  // GL_POLYGON_STIPPLE
             c.st.polygon_stipple = on;
             return true;
+        case 0x0B24:  // GL_LINE_STIPPLE
+            c.st.line_stipple = on;
+            return true;
         case 0x0B10:     // GL_POINT_SMOOTH
         case 0x0B20:     // GL_LINE_SMOOTH
         case 0x0B41:     // GL_POLYGON_SMOOTH
-        case 0x0B24:     // GL_LINE_STIPPLE
             return !on;  // enabling one is unsupported; disabling is what is drawn
         default:
             break;
@@ -728,8 +730,13 @@ void restore_attribs(Context& c, AttribSave& saved) {
         for (size_t u = 0; u < cs.units.size(); ++u)
             cs.units[u].coord_replace = oc.units[u].coord_replace;
     }
-    if (m & 0x00000004) st.line_width = o.line_width;  // GL_LINE_BIT
-    if (m & 0x00000008) {                              // GL_POLYGON_BIT
+    if (m & 0x00000004) {  // GL_LINE_BIT
+        st.line_width = o.line_width;
+        st.line_stipple = o.line_stipple;
+        st.stipple_factor = o.stipple_factor;
+        st.stipple_pattern = o.stipple_pattern;
+    }
+    if (m & 0x00000008) {  // GL_POLYGON_BIT
         st.cull = o.cull;
         st.cull_face = o.cull_face;
         st.front_face = o.front_face;
@@ -796,6 +803,7 @@ void restore_attribs(Context& c, AttribSave& saved) {
         st.blend = o.blend;
         st.logic_op = o.logic_op;
         st.polygon_stipple = o.polygon_stipple;
+        st.line_stipple = o.line_stipple;
         st.clip_distances = o.clip_distances;
         cs.color_material = oc.color_material;
         st.cull = o.cull;

@@ -483,6 +483,7 @@ class Driver {
     void gl_copy_pixels(GlCall& g);
     void gl_polygon_stipple(GlCall& g);
     void gl_render_mode(GlCall& g);
+    void gl_line_stipple(GlCall& g);
     void gl_pixel_transfer(GlCall& g);
     // A surface in memory freed at the end of the frame, and one holding `texels`.
     gcs::SurfaceDesc transient_surface(uint32_t w, uint32_t h, Format f);

@@ -383,6 +383,7 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     r[REG_BLEND_ENABLE] = s.blend;
     r[REG_LOGIC_OP] = s.logic_op ? s.logic_opcode : 0;
     r[REG_POLYGON_STIPPLE] = s.polygon_stipple;
+    r[REG_LINE_STIPPLE] = s.line_stipple ? s.stipple_factor << 16 | s.stipple_pattern : 0;
     for (uint32_t k = 0; k < 32; ++k) r[REG_POLYGON_STIPPLE_ROW + k] = s.stipple_rows[k];
     r[REG_BLEND_SRC_RGB] = s.src_rgb;
     r[REG_BLEND_DST_RGB] = s.dst_rgb;

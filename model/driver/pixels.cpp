@@ -749,6 +749,15 @@ void Driver::gl_pixel_transfer(GlCall& g) {
     }
 }
 
+// glLineStipple(factor, pattern) (GL 2.1 §3.4.2): "factor is clamped to
+// lie between 1 and 256", the pattern's 16 bits.
+void Driver::gl_line_stipple(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    c->st.stipple_factor = uint32_t(std::clamp<int64_t>(g.i(0), 1, 256));
+    c->st.stipple_pattern = g.u(1) & 0xffff;
+}
+
 // glRenderMode(mode) (GL 2.1 §5.2, §5.3); its answer, the number of hits or
 // values recorded, is the application's.
 void Driver::gl_render_mode(GlCall& g) {
@@ -804,6 +813,7 @@ void Driver::register_pixels() {
     h["glCopyPixels"] = &Driver::gl_copy_pixels;
     h["glPolygonStipple"] = &Driver::gl_polygon_stipple;
     h["glRenderMode"] = &Driver::gl_render_mode;
+    h["glLineStipple"] = &Driver::gl_line_stipple;
     h["glPixelTransferi"] = &Driver::gl_pixel_transfer;
     h["glPixelTransferf"] = &Driver::gl_pixel_transfer;
 }

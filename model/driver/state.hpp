@@ -263,6 +263,9 @@ struct FixedState {
         r.fill(~0u);
         return r;
     }();
+    // Line stipple (GL 2.1 §3.4.2): rasterizer state.
+    bool line_stipple = false;
+    uint32_t stipple_factor = 1, stipple_pattern = 0xffff;
     bool logic_op = false;           // glEnable(GL_COLOR_LOGIC_OP)
     uint32_t logic_opcode = 0x1503;  // glLogicOp: GL_COPY
     bool dither = true;

@@ -337,6 +337,9 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     line_width_ = bits_f32(regs[REG_LINE_WIDTH]);
     polygon_mode_ = regs[REG_POLYGON_MODE];
     stipple_ = regs[REG_POLYGON_STIPPLE] != 0;
+    line_stipple_ = regs[REG_LINE_STIPPLE];
+    stipple_counter_ = 0;
+    draw_mode_ = d.mode;
     const uint64_t edges_at =
         uint64_t(regs[REG_EDGE_FLAGS_ADDR_LO]) | uint64_t(regs[REG_EDGE_FLAGS_ADDR_HI]) << 32;
     edge_flag_count_ = edges_at ? regs[REG_EDGE_FLAGS_COUNT] : 0;
@@ -689,6 +692,35 @@ void DrawRun::stipple(std::vector<Quad>& quads, size_t first) const {
     quads.resize(out);
 }
 
+// GL 2.1 §3.4.2: "a fragment is produced only if the bit b [= floor(s / r)
+// mod 16] of the pattern is 1", s counting the fragments from the line's
+// start along its major axis (the same for every fragment across a wide
+// line); the counter then moves on by the segment's ceil(max(|dx|, |dy|)),
+// as Mesa's draw module counts a strip's segments.
+void DrawRun::line_stipple(std::vector<Quad>& quads, size_t first, const WindowVertex& a,
+                           const WindowVertex& b) {
+    const float dx = b.x - a.x, dy = b.y - a.y;
+    const bool x_major = std::fabs(dx) >= std::fabs(dy);
+    const uint32_t factor = std::max<uint32_t>(1, (line_stipple_ >> 16) & 0x1ff);
+    const uint32_t pattern = line_stipple_ & 0xffff;
+    size_t out = first;
+    for (size_t k = first; k < quads.size(); ++k) {
+        Quad q = quads[k];
+        for (uint32_t px = 0; px < 4; ++px) {
+            if (!(q.cover & (1u << px))) continue;
+            const float c = x_major ? float(q.x + int32_t(px & 1)) + 0.5f - a.x
+                                    : float(q.y + int32_t(px >> 1)) + 0.5f - a.y;
+            const auto s = stipple_counter_ + uint32_t(std::floor(std::fabs(c)));
+            if ((pattern >> ((s / factor) % 16)) & 1) continue;
+            q.cover = uint8_t(q.cover & ~(1u << px));
+            q.smask[px] = 0;
+        }
+        if (q.cover) quads[out++] = q;
+    }
+    quads.resize(out);
+    stipple_counter_ += uint32_t(std::ceil(std::max(std::fabs(dx), std::fabs(dy))));
+}
+
 size_t DrawRun::primitive(size_t k) {
     const Primitive& p = prims_in_.at(k);
     Counters& c = rec_.counters;
@@ -713,10 +745,14 @@ size_t DrawRun::primitive(size_t k) {
             // boundary edges are drawn"; in point mode, "vertices ... marked
             // as the start of a boundary edge").
             if (polygon_mode_ == kPolygonLine) {
-                for (int e = 0; e < 3; ++e)
-                    if ((boundary >> e) & 1)
-                        raster_.line(t[size_t(e)], t[size_t((e + 1) % 3)], line_width_, p.provoking,
-                                     prims_, fresh);
+                stipple_counter_ = 0;  // each polygon's outline starts the pattern
+                for (int e = 0; e < 3; ++e) {
+                    if (!((boundary >> e) & 1)) continue;
+                    const size_t first = fresh.size();
+                    const WindowVertex &a = t[size_t(e)], &b = t[size_t((e + 1) % 3)];
+                    raster_.line(a, b, line_width_, p.provoking, prims_, fresh);
+                    if (line_stipple_) line_stipple(fresh, first, a, b);
+                }
             } else if (polygon_mode_ == kPolygonPoint) {
                 // Flat inputs are the triangle's provoking vertex's (GL 4.6
                 // §14.6.4: the mode changes rasterization only).
@@ -732,9 +768,15 @@ size_t DrawRun::primitive(size_t k) {
         }
     } else if (p.count == 2) {
         WindowVertex w[2];
+        // The stipple counter starts again with each independent line and
+        // each strip or loop (its first segment).
+        if (line_stipple_ && (p.id == 0 || draw_mode_ == GL_LINES || draw_mode_ == 0x000A))
+            stipple_counter_ = 0;
         if (clipper_.line(vstore_, p, vp_, w)) {
             ++c.c_primitives;
+            const size_t first = fresh.size();
             raster_.line(w[0], w[1], line_width_, p.provoking, prims_, fresh);
+            if (line_stipple_) line_stipple(fresh, first, w[0], w[1]);
         }
     } else {
         WindowVertex w;

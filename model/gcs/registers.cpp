@@ -84,6 +84,9 @@ const std::vector<RegInfo>& table() {
         v.push_back({"EDGE_FLAGS_ADDR_HI", 0, "edge flags' address, high 32 bits"});
         v.push_back(
             {"EDGE_FLAGS_COUNT", 0, "triangles the edge flags cover (later ones draw every edge)"});
+        v.push_back({"LINE_STIPPLE", 0,
+                     "glLineStipple where GL_LINE_STIPPLE is on: factor (1 .. 256) in bits "
+                     "16-24, the 16-bit pattern below; 0: off (GL 2.1 §3.4.2)"});
         return v;
     }();
     return t;

@@ -159,7 +159,10 @@ inline constexpr uint32_t REG_POLYGON_STIPPLE_ROW = REG_POLYGON_STIPPLE + 1;  //
 inline constexpr uint32_t REG_EDGE_FLAGS_ADDR_LO = REG_POLYGON_STIPPLE_ROW + 32;
 inline constexpr uint32_t REG_EDGE_FLAGS_ADDR_HI = REG_EDGE_FLAGS_ADDR_LO + 1;
 inline constexpr uint32_t REG_EDGE_FLAGS_COUNT = REG_EDGE_FLAGS_ADDR_HI + 1;
-inline constexpr uint32_t kNumRegs = REG_EDGE_FLAGS_COUNT + 1;
+// glLineStipple (GL 2.1 §3.4.2) where GL_LINE_STIPPLE is enabled: the
+// repeat factor (1 .. 256) in bits 16-24, the 16-bit pattern below; 0 off.
+inline constexpr uint32_t REG_LINE_STIPPLE = REG_EDGE_FLAGS_COUNT + 1;
+inline constexpr uint32_t kNumRegs = REG_LINE_STIPPLE + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

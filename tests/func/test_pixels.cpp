@@ -332,3 +332,37 @@ TEST(Pixels, PixelTransferScalesAndBiasesImages) {
     p.draw_pixels(1, 1, kDepthComponent, GL_FLOAT, bytes_of<float>({0.5f}));
     EXPECT_NEAR(p.s.depth_stencil(4, 0).first, 0.75f, 1e-6f);
 }
+
+// GL 2.1 §3.4.2: with line stipple "a fragment is produced only if the bit
+// b [= floor(s / r) mod 16] of the pattern is 1", s counting the fragments
+// along the line; "s is reset to 0 whenever a Begin occurs, and before
+// every line segment in a group of independent segments", so a strip
+// carries it from one segment to the next.
+TEST(Pixels, LineStippleCountsAlongStripsAndRestartsForEachIndependentLine) {
+    Pixels p;
+    p.call("glEnable", {Calls::u(0x0B24 /* GL_LINE_STIPPLE */)});
+    p.call("glLineStipple", {Calls::i(1), Calls::u(0x000F)});  // four on, twelve off
+    auto line = [&](uint32_t mode, float y) {
+        p.call("glBegin", {Calls::u(mode)});
+        p.f("glVertex2f", {0, y});
+        p.f("glVertex2f", {4, y});
+        if (mode == GL_LINES) p.f("glVertex2f", {4, y});
+        p.f("glVertex2f", {8, y});
+        p.call("glEnd", {});
+    };
+    line(GL_LINE_STRIP, 2.5f);
+    line(GL_LINES, 5.5f);
+    for (uint32_t x = 0; x < 8; ++x) {
+        const float strip = x < 4 ? 1.0f : 0.0f;  // s = x along the strip
+        p.expect(x, 2, strip, strip, strip, strip);
+        p.expect(x, 5, 1, 1, 1, 1);  // s = x mod 4: each segment starts again
+    }
+    // The repeat factor: each bit covers r fragments.
+    p.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    p.call("glLineStipple", {Calls::i(2), Calls::u(0x0005)});
+    line(GL_LINE_STRIP, 2.5f);
+    for (uint32_t x = 0; x < 8; ++x) {
+        const float on = (x / 2) % 2 == 0 && x < 6 ? 1.0f : 0.0f;  // bits 0 and 2
+        p.expect(x, 2, on, on, on, on);
+    }
+}
