@@ -695,8 +695,9 @@ void DrawRun::stipple(std::vector<Quad>& quads, size_t first) const {
 // GL 2.1 §3.4.2: "a fragment is produced only if the bit b [= floor(s / r)
 // mod 16] of the pattern is 1", s counting the fragments from the line's
 // start along its major axis (the same for every fragment across a wide
-// line); the counter then moves on by the segment's ceil(max(|dx|, |dy|)),
-// as Mesa's draw module counts a strip's segments.
+// line); the counter then moves on by the segment's max(|dx|, |dy|), and
+// a fragment's s is its integer part plus the fragment's own count, as
+// Mesa's draw module (draw_pipe_stipple.c) counts a strip's segments.
 void DrawRun::line_stipple(std::vector<Quad>& quads, size_t first, const WindowVertex& a,
                            const WindowVertex& b) {
     const float dx = b.x - a.x, dy = b.y - a.y;
@@ -710,7 +711,7 @@ void DrawRun::line_stipple(std::vector<Quad>& quads, size_t first, const WindowV
             if (!(q.cover & (1u << px))) continue;
             const float c = x_major ? float(q.x + int32_t(px & 1)) + 0.5f - a.x
                                     : float(q.y + int32_t(px >> 1)) + 0.5f - a.y;
-            const auto s = stipple_counter_ + uint32_t(std::floor(std::fabs(c)));
+            const auto s = uint32_t(stipple_counter_) + uint32_t(std::floor(std::fabs(c)));
             if ((pattern >> ((s / factor) % 16)) & 1) continue;
             q.cover = uint8_t(q.cover & ~(1u << px));
             q.smask[px] = 0;
@@ -718,7 +719,7 @@ void DrawRun::line_stipple(std::vector<Quad>& quads, size_t first, const WindowV
         if (q.cover) quads[out++] = q;
     }
     quads.resize(out);
-    stipple_counter_ += uint32_t(std::ceil(std::max(std::fabs(dx), std::fabs(dy))));
+    stipple_counter_ += std::max(std::fabs(dx), std::fabs(dy));
 }
 
 size_t DrawRun::primitive(size_t k) {

@@ -368,11 +368,11 @@ class DrawRun {
     bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false,
          tests_ = false;
     uint32_t cull_ = 0;
-    uint32_t polygon_mode_ = 0;     // 0 (fill), GL_LINE or GL_POINT
-    uint32_t draw_mode_ = 0;        // the draw's primitive mode
-    uint32_t line_stipple_ = 0;     // REG_LINE_STIPPLE
-    uint32_t stipple_counter_ = 0;  // GL 2.1 §3.4.2's s at the next line's start
-    bool stipple_ = false;          // REG_POLYGON_STIPPLE, and its rows
+    uint32_t polygon_mode_ = 0;  // 0 (fill), GL_LINE or GL_POINT
+    uint32_t draw_mode_ = 0;     // the draw's primitive mode
+    uint32_t line_stipple_ = 0;  // REG_LINE_STIPPLE
+    float stipple_counter_ = 0;  // GL 2.1 §3.4.2's s at the next line's start
+    bool stipple_ = false;       // REG_POLYGON_STIPPLE, and its rows
     std::array<uint32_t, 32> stipple_rows_{};
     float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;
     std::vector<VertexBatch> batches_;
