@@ -270,6 +270,7 @@ class Driver {
     std::optional<Format> copy_format(uint32_t internalformat);
     void gl_copy_tex_image_2d(GlCall& g);
     void gl_copy_tex_image_1d(GlCall& g);
+    void gl_copy_image_sub_data(GlCall& g);
     gcs::TextureDesc texture_desc(const Texture& t, uint32_t target) const;
     // What texture unit `unit` samples for `target` (not GL_TEXTURE_BUFFER):
     // the texture bound there (the default one where none is), with a bound

@@ -1101,6 +1101,92 @@ void Driver::gl_copy_tex_image_2d(GlCall& g) {
     emit(gcs::CopySurfacePkt{src->color, level_desc(*lv), x, y, dx, dy, uint32_t(w), uint32_t(h)});
 }
 
+// glCopyImageSubData(srcName, srcTarget, srcLevel, srcX, srcY, srcZ, dstName,
+// dstTarget, dstLevel, dstX, dstY, dstZ, width, height, depth) (GL 4.6
+// §18.3.3): texels copied "as if ... without any conversion", between
+// levels of textures (z a layer, or a cube map's face) or renderbuffers.
+// The copy engine copies each image of the region; it converts through its
+// formats' values, so it takes levels of one format only (exact there), and
+// not compressed ones.
+void Driver::gl_copy_image_sub_data(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    struct End {
+        std::vector<gcs::SurfaceDesc> layers;  // its images: layers, or a cube map's faces
+    };
+    auto end = [&](size_t first) -> std::optional<End> {
+        const uint32_t name = g.u(first), target = g.u(first + 1), level = g.u(first + 2);
+        End e;
+        if (target == GL_RENDERBUFFER) {
+            auto it = c->share->renderbuffers.find(name);
+            if (it == c->share->renderbuffers.end() || !it->second.address || level != 0) {
+                g.gl_error(fmt::format("renderbuffer {} (level {}) has no storage", name, level));
+                return std::nullopt;
+            }
+            gcs::SurfaceDesc s;
+            s.address = it->second.address;
+            s.width = it->second.w;
+            s.height = it->second.h;
+            s.format = it->second.format;
+            s.tile = opt.tile;
+            s.samples = it->second.samples;
+            e.layers.push_back(s);
+            return e;
+        }
+        auto it = c->share->textures.find(name);
+        if (it == c->share->textures.end() || it->second.target != target ||
+            level >= gcs::kMaxLevels) {
+            g.gl_error(fmt::format("texture {} of target 0x{:x} (level {})", name, target, level));
+            return std::nullopt;
+        }
+        const Texture& t = it->second;
+        const uint32_t faces = target == GL_TEXTURE_CUBE_MAP ? 6 : 1;
+        for (uint32_t f = 0; f < faces; ++f) {
+            const TexLevel& lv = t.levels[level][f];
+            if (!lv.defined) {
+                g.gl_error(fmt::format("level {} of texture {} is not defined", level, name));
+                return std::nullopt;
+            }
+            for (uint32_t z = 0; z < lv.d; ++z) e.layers.push_back(layer_desc(lv, z));
+        }
+        return e;
+    };
+    const auto src = end(0), dst = end(6);
+    if (!src || !dst) return;
+    const int64_t sx = g.i(3), sy = g.i(4), sz = g.i(5), dx = g.i(9), dy = g.i(10), dz = g.i(11);
+    const int64_t w = g.i(12), h = g.i(13), d = g.i(14);
+    if (w < 0 || h < 0 || d < 0) return g.gl_error("negative size");
+    if (sz < 0 || dz < 0 || sz + d > int64_t(src->layers.size()) ||
+        dz + d > int64_t(dst->layers.size()))
+        return g.gl_error("the region's depth is out of range");
+    const gcs::SurfaceDesc& s0 = src->layers[size_t(sz)];
+    const gcs::SurfaceDesc& d0 = dst->layers[size_t(dz)];
+    if (sx < 0 || sy < 0 || dx < 0 || dy < 0 || sx + w > s0.width || sy + h > s0.height ||
+        dx + w > d0.width || dy + h > d0.height)
+        return g.gl_error("the region is outside a level");
+    if (s0.format != d0.format || gcs::is_compressed(s0.format) || s0.samples > 1 || d0.samples > 1)
+        return g.unsupported(
+            fmt::format("glCopyImageSubData between formats {} and {} (the copy engine copies one "
+                        "uncompressed, single-sample format exactly)",
+                        gcs::format_info(s0.format).name, gcs::format_info(d0.format).name));
+    const uint8_t aspects = (gcs::format_info(s0.format).depth ? gcs::kCopyDepth : 0) |
+                            (gcs::format_info(s0.format).stencil ? gcs::kCopyStencil : 0);
+    for (int64_t k = 0; k < d; ++k) {
+        gcs::CopySurfacePkt p;
+        p.src = src->layers[size_t(sz + k)];
+        p.dst = dst->layers[size_t(dz + k)];
+        p.src_x = int32_t(sx);
+        p.src_y = int32_t(sy);
+        p.dst_x = int32_t(dx);
+        p.dst_y = int32_t(dy);
+        p.w = uint32_t(w);
+        p.h = uint32_t(h);
+        p.client = Client::Texture;
+        p.aspects = aspects;
+        emit(std::move(p));
+    }
+}
+
 // glCopyTexImage1D(target, level, internalformat, x, y, width, border) and
 // glCopyTexSubImage1D(target, level, xoffset, x, y, width) (GL 2.1
 // §3.8.2): the 2D copies of a row, into a 1D texture (a 2D one of height 1).
@@ -1300,6 +1386,7 @@ void Driver::register_textures() {
     h["glGenerateMipmap"] = &Driver::gl_generate_mipmap;
     h["glCopyTexImage2D"] = &Driver::gl_copy_tex_image_2d;
     h["glCopyTexImage1D"] = &Driver::gl_copy_tex_image_1d;
+    h["glCopyImageSubData"] = &Driver::gl_copy_image_sub_data;
     h["glCopyTexSubImage1D"] = &Driver::gl_copy_tex_image_1d;
     h["glCopyTexSubImage2D"] = &Driver::gl_copy_tex_image_2d;
     h["glTexImage2DMultisample"] = &Driver::gl_tex_image_2d_multisample;

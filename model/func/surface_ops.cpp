@@ -103,9 +103,20 @@ void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
             }
         return;
     }
+    // One format, one sample, one size: the texels' bytes as they are (what
+    // decoding and encoding them again would give, in a fraction of the time).
+    const bool raw = !scaled && samples <= 1 && p.src.format == p.dst.format;
+    const uint32_t bpp = sl.bpp;
     for (int64_t j = j0; j < j1; ++j) {
         for (int64_t i = i0; i < i1; ++i) {
             const int64_t dx = int64_t(p.dst_x) + i, dy = int64_t(p.dst_y) + j;
+            if (raw) {
+                const int64_t sx = int64_t(p.src_x) + i, sy = int64_t(p.src_y) + j;
+                if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
+                std::memmove(dst + dl.offset(uint32_t(dx), uint32_t(dy)),
+                             src + sl.offset(uint32_t(sx), uint32_t(sy)), bpp);
+                continue;
+            }
             RGBA c;
             if (!scaled) {
                 const int64_t sx = int64_t(p.src_x) + i, sy = int64_t(p.src_y) + j;

@@ -366,3 +366,35 @@ TEST(Pixels, LineStippleCountsAlongStripsAndRestartsForEachIndependentLine) {
         p.expect(x, 2, on, on, on, on);
     }
 }
+
+// GL 4.6 §18.3.3: glCopyImageSubData copies a region of texels between
+// images "without any conversion": here 2x1 texels of a texture into the
+// render target's texture (both RGBA32F), and a copy between two formats,
+// which the copy engine would convert, stops with an error naming it.
+TEST(Pixels, CopyImageSubDataCopiesTexelsBetweenImagesOfOneFormat) {
+    Pixels p;
+    p.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(7))});
+    p.call("glBindTexture", {Calls::u(kTexture2D), Calls::u(7)});
+    p.call("glTexImage2D", {Calls::u(kTexture2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(2),
+                            Calls::i(2), Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_FLOAT),
+                            Calls::blob(bytes_of<float>(
+                                {0.25f, 0, 0, 1, 0, 0.5f, 0, 1, 0, 0, 0.75f, 1, 1, 1, 1, 0.5f}))});
+    // Row 1 (texels (0, 1) and (1, 1)) to (3, 4) of texture 90, the target.
+    p.call("glCopyImageSubData",
+           {Calls::u(7), Calls::u(kTexture2D), Calls::i(0), Calls::i(0), Calls::i(1), Calls::i(0),
+            Calls::u(90), Calls::u(kTexture2D), Calls::i(0), Calls::i(3), Calls::i(4), Calls::i(0),
+            Calls::i(2), Calls::i(1), Calls::i(1)});
+    p.expect(3, 4, 0, 0, 0.75f, 1);
+    p.expect(4, 4, 1, 1, 1, 0.5f);
+    p.expect(3, 3, 0, 0, 0, 0);
+    p.call("glGenTextures", {Calls::i(1), Calls::arr(Calls::u(8))});
+    p.call("glBindTexture", {Calls::u(kTexture2D), Calls::u(8)});
+    p.call("glTexImage2D", {Calls::u(kTexture2D), Calls::i(0), Calls::u(GL_RGBA), Calls::i(2),
+                            Calls::i(2), Calls::i(0), Calls::u(GL_RGBA), Calls::u(GL_UNSIGNED_BYTE),
+                            Calls::blob(std::vector<uint8_t>(16))});
+    EXPECT_THROW(p.call("glCopyImageSubData",
+                        {Calls::u(8), Calls::u(kTexture2D), Calls::i(0), Calls::i(0), Calls::i(0),
+                         Calls::i(0), Calls::u(90), Calls::u(kTexture2D), Calls::i(0), Calls::i(0),
+                         Calls::i(0), Calls::i(0), Calls::i(1), Calls::i(1), Calls::i(1)}),
+                 Error);
+}
