@@ -70,6 +70,10 @@ class GlCall {
     Context* need_ctx() const;
 };
 
+// The values of a call's arguments from `first` (glVertex*, glRect*,
+// glRasterPos*, ...): the scalar forms' n arguments or the vector forms' array.
+std::vector<float> values(GlCall& g, size_t first, uint32_t n, bool vec);
+
 class Driver {
   public:
     Driver(gcs::PacketSink& s, DriverOptions o);

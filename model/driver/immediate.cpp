@@ -19,18 +19,6 @@ namespace {
 constexpr uint32_t kCompile = 0x1300, kCompileAndExecute = 0x1301;
 constexpr uint32_t kMaxListNesting = 64;  // GL_MAX_LIST_NESTING (Mesa's)
 
-// The values of a glVertex* / glRect* call's arguments from `first`: the
-// scalar forms' arguments or the vector forms' array.
-std::vector<float> values(GlCall& g, size_t first, uint32_t n, bool vec) {
-    std::vector<float> out;
-    if (vec)
-        out = g.floats(first);
-    else
-        for (uint32_t i = 0; i < n; ++i) out.push_back(g.f(first + i));
-    if (out.size() < n) g.bad(fmt::format("{} values where {} are needed", out.size(), n));
-    return out;
-}
-
 // Commands that are executed at once, never compiled into a display list
 // (GL 2.1 §5.4's list, the client and object-creation state after it, and
 // window-system calls).
@@ -95,6 +83,16 @@ bool is_draw(std::string_view e) {
 }
 
 }  // namespace
+
+std::vector<float> values(GlCall& g, size_t first, uint32_t n, bool vec) {
+    std::vector<float> out;
+    if (vec)
+        out = g.floats(first);
+    else
+        for (uint32_t i = 0; i < n; ++i) out.push_back(g.f(first + i));
+    if (out.size() < n) g.bad(fmt::format("{} values where {} are needed", out.size(), n));
+    return out;
+}
 
 bool Driver::compile_into_list(const Call& call, std::string_view entry) {
     Context* c = nullptr;

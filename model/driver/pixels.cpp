@@ -36,18 +36,6 @@ glm::vec4 clamp01(const std::array<float, 4>& v) {
     return glm::clamp(glm::vec4(v[0], v[1], v[2], v[3]), 0.0f, 1.0f);
 }
 
-// The values of a glRasterPos* / glWindowPos* call: the scalar forms'
-// arguments or the vector forms' array.
-std::vector<float> position_args(GlCall& g, uint32_t n) {
-    std::vector<float> v;
-    if (g.entry.back() == 'v')
-        v = g.floats(0);
-    else
-        for (uint32_t i = 0; i < n; ++i) v.push_back(g.f(i));
-    if (v.size() < n) g.bad(fmt::format("{} values where {} are needed", v.size(), n));
-    return v;
-}
-
 // Group i of a depth or stencil image: GL 2.1 §3.6.4's conversion of an
 // element to a depth value (Table 2.9's unsigned c / (2^b - 1), signed
 // max(c / (2^(b-1) - 1), -1) as GL 4.6 §2.3.5 gives it, then clamped to
@@ -211,7 +199,7 @@ void Driver::gl_raster_pos(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     const uint32_t n = uint32_t(g.entry[11] - '0');  // glRasterPos3f
-    const std::vector<float> v = position_args(g, n);
+    const std::vector<float> v = values(g, 0, n, g.entry.back() == 'v');
     glm::vec4 obj(0, 0, 0, 1);
     for (uint32_t i = 0; i < n && i < 4; ++i) obj[int(i)] = v[i];
     CompatState& s = c->compat;
@@ -271,7 +259,7 @@ void Driver::gl_window_pos(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     const uint32_t n = uint32_t(g.entry[11] - '0');  // glWindowPos2i
-    const std::vector<float> v = position_args(g, n);
+    const std::vector<float> v = values(g, 0, n, g.entry.back() == 'v');
     CompatState& s = c->compat;
     CompatState::Raster& r = s.raster;
     const float z = n > 2 ? std::clamp(v[2], 0.0f, 1.0f) : 0.0f;
@@ -633,7 +621,7 @@ void Driver::gl_draw_pixels(GlCall& g) {
         if (!stencils.empty()) stencils[i] = stencil_of(type, p);
     }
     if (format == kDepthComponent) {
-        if (!current_targets(*c) || !current_targets(*c)->depth.valid())
+        if (const auto t = current_targets(*c); !t || !t->depth.valid())
             return g.gl_error("depth values without a depth buffer");
         const gcs::SurfaceDesc img = upload_pixels(uw, uh, Format::D32F, std::move(depths));
         return pixel_draw(g, *c, FfKey::Pixels::Depth, img, rect, rect.x, rect.y, x1, y1);
