@@ -742,6 +742,8 @@ void restore_attribs(Context& c, AttribSave& saved) {
         st.front_face = o.front_face;
         st.polygon_mode = o.polygon_mode;
         st.poly_offset = o.poly_offset;
+        st.poly_offset_line = o.poly_offset_line;
+        st.poly_offset_point = o.poly_offset_point;
         st.po_factor = o.po_factor;
         st.po_units = o.po_units;
         st.polygon_stipple = o.polygon_stipple;
@@ -815,6 +817,8 @@ void restore_attribs(Context& c, AttribSave& saved) {
         st.multisample = o.multisample;
         cs.normalize = oc.normalize;
         st.poly_offset = o.poly_offset;
+        st.poly_offset_line = o.poly_offset_line;
+        st.poly_offset_point = o.poly_offset_point;
         cs.rescale_normal = oc.rescale_normal;
         st.alpha_to_coverage = o.alpha_to_coverage;
         st.sample_coverage = o.sample_coverage;

@@ -38,6 +38,12 @@ void Driver::gl_enable(GlCall& g) {
         case GL_POLYGON_OFFSET_FILL:
             s.poly_offset = on;
             break;
+        case 0x2A02 /* GL_POLYGON_OFFSET_LINE */:
+            s.poly_offset_line = on;
+            break;
+        case 0x2A01 /* GL_POLYGON_OFFSET_POINT */:
+            s.poly_offset_point = on;
+            break;
         case GL_SAMPLE_ALPHA_TO_COVERAGE:
             s.alpha_to_coverage = on;
             break;
@@ -361,7 +367,10 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     r[REG_CULL_ENABLE] = s.cull;
     r[REG_CULL_FACE] = s.cull_face;
     r[REG_FRONT_FACE] = s.front_face;
-    r[REG_POLY_OFFSET_ENABLE] = s.poly_offset;
+    // GL 4.6 §14.6.5: each polygon mode has its enable; lines and points
+    // drawn as such are never offset.
+    r[REG_POLY_OFFSET_ENABLE] = uint32_t(s.poly_offset) | uint32_t(s.poly_offset_line) << 1 |
+                                uint32_t(s.poly_offset_point) << 2;
     r[REG_POLY_OFFSET_FACTOR] = f32_bits(s.po_factor);
     r[REG_POLY_OFFSET_UNITS] = f32_bits(s.po_units);
     r[REG_LINE_WIDTH] = f32_bits(s.line_width);
@@ -418,9 +427,12 @@ void Driver::fixed_registers(const Context& c, gcs::RegisterFile& r) const {
     r[REG_CLIP_DISTANCE_ENABLE] = s.clip_distances;
     // GL leaves the tie-breaking rule to the implementation (GL 4.6 §14.6.1:
     // "a fragment is produced for each pixel center ... exactly one of two
-    // adjacent polygons"); Mesa's rasterizers keep one rule in their own y-down
-    // space, which is a framebuffer object's bottom-left and the window's top-left.
-    r[REG_RASTER_BOTTOM_LEFT] = c.framebuffer != 0;
+    // adjacent polygons"). Mesa's state tracker flips the window-system
+    // framebuffer's y and then asks for the bottom edge rule
+    // (st_atom_rasterizer.c: bottom_edge_rule for Y_0_TOP), so in GL's window
+    // coordinates both kinds of framebuffer own their left and bottom edges.
+    r[REG_RASTER_BOTTOM_LEFT] = 1;
+    r[REG_SETUP_Y_DOWN] = c.framebuffer == 0;
     r[REG_PROVOKING_FIRST] = s.provoking_first;
     r[REG_POLYGON_MODE] = s.polygon_mode == 0x1B02 ? 0 : s.polygon_mode;  // GL_FILL: 0
 }

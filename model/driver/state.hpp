@@ -238,7 +238,8 @@ struct FixedState {
     uint32_t cull_face = GL_BACK, front_face = GL_CCW;
     bool provoking_first = false;    // glProvokingVertex(GL_FIRST_VERTEX_CONVENTION)
     uint32_t polygon_mode = 0x1B02;  // glPolygonMode: GL_FILL
-    bool poly_offset = false;
+    bool poly_offset = false;        // GL_POLYGON_OFFSET_FILL
+    bool poly_offset_line = false, poly_offset_point = false;  // ..._LINE, ..._POINT
     float po_factor = 0, po_units = 0;
     float line_width = 1.0f;
     float point_size = 1.0f;  // glPointSize

@@ -325,14 +325,15 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
     raster_.set_samples(samples_);
     raster_.set_bottom_left(regs[REG_RASTER_BOTTOM_LEFT] != 0);
     // Mesa's state tracker flips the window-system framebuffer's y (st_atom_viewport.c).
-    raster_.set_setup_space(regs[REG_RASTER_BOTTOM_LEFT] ? 0 : int32_t(any.height),
+    vp_.flip_height = regs[REG_SETUP_Y_DOWN] ? float(any.height) : 0.0f;
+    raster_.set_setup_space(regs[REG_SETUP_Y_DOWN] ? int32_t(any.height) : 0,
                             regs[REG_PROVOKING_FIRST] != 0);
     raster_.set_legacy_points(regs[REG_POINT_LEGACY] != 0);
     early_z_ = FunctionalGpu::use_early_z(*fs_, regs);
     rec_.early_z = early_z_;
     cull_ = regs[REG_CULL_ENABLE] ? regs[REG_CULL_FACE] : 0;
     ccw_front_ = regs[REG_FRONT_FACE] == GL_CCW;
-    poly_offset_ = regs[REG_POLY_OFFSET_ENABLE] != 0;
+    poly_offset_ = regs[REG_POLY_OFFSET_ENABLE] & 7;
     discard_all_ = regs[REG_RASTERIZER_DISCARD] != 0;
     line_width_ = bits_f32(regs[REG_LINE_WIDTH]);
     polygon_mode_ = regs[REG_POLYGON_MODE];
@@ -605,9 +606,9 @@ void DrawRun::store_outputs(const isa::Program& p, const isa::Warp& w,
 }
 
 float DrawRun::point_size(uint32_t vertex) {
-    return g_.regs_[REG_PROGRAM_POINT_SIZE] && last_geometry_->output(isa::Builtin::PointSize)
+    return regs_[REG_PROGRAM_POINT_SIZE] && last_geometry_->output(isa::Builtin::PointSize)
                ? vstore_.point_size(vertex)
-               : bits_f32(g_.regs_[REG_POINT_SIZE]);
+               : bits_f32(regs_[REG_POINT_SIZE]);
 }
 
 DrawRun::~DrawRun() {
@@ -765,7 +766,34 @@ size_t DrawRun::primitive(size_t k) {
                 raster_.triangle(t, front, p.provoking, prims_, fresh);
                 if (stipple_) stipple(fresh, first);
             }
-            for (size_t j = before; j < prims_.size(); ++j) prims_[j].front = front;
+            // GL 4.6 §14.6.5: polygon offset, enabled for the mode the
+            // triangle is drawn in, from the triangle's own depth slope
+            // (lines and points drawn as such are never offset). In line and
+            // point mode Mesa's draw module offsets the triangle's vertices
+            // before it draws the edges (draw_pipe_offset.c).
+            const uint32_t mode_bit = polygon_mode_ == kPolygonLine    ? 2u
+                                      : polygon_mode_ == kPolygonPoint ? 4u
+                                                                       : 1u;
+            const bool offset = (poly_offset_ & mode_bit) != 0;
+            float outline_offset = 0;
+            if (offset && mode_bit != 1) {
+                const float ex = t[0].x - t[2].x, ey = t[0].y - t[2].y, ez = t[0].z - t[2].z;
+                const float fx = t[1].x - t[2].x, fy = t[1].y - t[2].y, fz = t[1].z - t[2].z;
+                const float inv_det = 1.0f / (ex * fy - ey * fx);
+                const float dzdx = std::fabs((ey * fz - ez * fy) * inv_det),
+                            dzdy = std::fabs((ez * fx - ex * fz) * inv_det);
+                outline_offset = po_factor_ * std::max(dzdx, dzdy) + po_units_ * depth_r_;
+                if (!std::isfinite(outline_offset)) outline_offset = po_units_ * depth_r_;
+            }
+            for (size_t j = before; j < prims_.size(); ++j) {
+                RasterPrim& rp = prims_[j];
+                rp.front = front;
+                rp.offset = offset;
+                rp.z_offset = mode_bit == 1
+                                  ? po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) +
+                                        po_units_ * depth_r_
+                                  : outline_offset;
+            }
         }
     } else if (p.count == 2) {
         WindowVertex w[2];
@@ -792,11 +820,8 @@ size_t DrawRun::primitive(size_t k) {
     size_t added = 0;
     for (Quad q : fresh) {
         const RasterPrim& rp = prims_[q.prim];
-        if (poly_offset_ && !rp.is_point) {
-            const float off = po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) +
-                              po_units_ * depth_r_;
-            for (float& z : q.z) z = std::clamp(z + off, 0.0f, 1.0f);
-        }
+        if (rp.offset)
+            for (float& z : q.z) z = std::clamp(z + rp.z_offset, 0.0f, 1.0f);
         if (tests_ && !fs_->writes_depth) {
             float zmin = 1.0f, zmax = 0.0f;
             for (uint32_t k = 0; k < 4; ++k)

@@ -79,10 +79,24 @@ WindowVertex Clipper::to_window(const VertexStore& vs, uint32_t id, const Viewpo
     const float* c = vs.clip(id);
     const float inv_w = 1.0f / c[3];
     WindowVertex w;
-    w.x = (c[0] * inv_w) * (vp.w * 0.5f) + (vp.x + vp.w * 0.5f);
-    w.y = (c[1] * inv_w) * (vp.h * 0.5f) + (vp.y + vp.h * 0.5f);
-    w.z = vp.zero_to_one ? (c[2] * inv_w) * (vp.far - vp.near) + vp.near
-                         : (c[2] * inv_w) * ((vp.far - vp.near) * 0.5f) + (vp.near + vp.far) * 0.5f;
+    // The scales and translations of Mesa's _mesa_get_viewport_xform, applied
+    // as llvmpipe's draw module applies them (draw_llvm.c generate_viewport:
+    // one fused multiply-add, lp_build_fmuladd, after the product with 1/w).
+    // The rounding matters to lines: their end pixels are chosen from the
+    // unsnapped coordinates.
+    const float half_w = 0.5f * vp.w, half_h = 0.5f * vp.h;
+    w.x = std::fma(c[0] * inv_w, half_w, half_w + vp.x);
+    if (vp.flip_height != 0) {
+        // st_atom_viewport.c inverts y for a window-system framebuffer.
+        w.sy = std::fma(c[1] * inv_w, -half_h, vp.flip_height - (half_h + vp.y));
+        w.y = vp.flip_height - w.sy;
+    } else {
+        w.y = std::fma(c[1] * inv_w, half_h, half_h + vp.y);
+        w.sy = w.y;
+    }
+    w.z = vp.zero_to_one
+              ? std::fma(c[2] * inv_w, vp.far - vp.near, vp.near)
+              : std::fma(c[2] * inv_w, (vp.far - vp.near) * 0.5f, (vp.near + vp.far) * 0.5f);
     w.inv_w = inv_w;
     w.id = id;
     return w;

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace gpusim::func {
@@ -64,12 +65,19 @@ struct Viewport {
     // (GL_ZERO_TO_ONE) instead of from -w to w, mapped to the depth range
     // without the halving.
     bool zero_to_one = false;
+    // Not 0: the setup space runs y down from this height (a window-system
+    // framebuffer, whose y Mesa's state tracker flips; WindowVertex::sy).
+    float flip_height = 0;
 };
 
 // A vertex in window coordinates.
 struct WindowVertex {
     float x, y, z, inv_w;
     uint32_t id;  // in the VertexStore
+    // y in the rasterizer's setup space, as the viewport transform rounded it
+    // there (it is y, unless Viewport::flip_height flips the space); NaN
+    // where only y is known, and the setup space is then found from y.
+    float sy = std::numeric_limits<float>::quiet_NaN();
 };
 
 struct ClipStats {

@@ -365,8 +365,7 @@ class DrawRun {
     // Window depth at sample s of pixel p of a quad (the primitive's depth
     // plane at the sample's position).
     float sample_z(const Quad& q, uint32_t p, uint32_t s) const;
-    bool early_z_ = false, ccw_front_ = true, poly_offset_ = false, discard_all_ = false,
-         tests_ = false;
+    bool early_z_ = false, ccw_front_ = true, discard_all_ = false, tests_ = false;
     uint32_t cull_ = 0;
     uint32_t polygon_mode_ = 0;  // 0 (fill), GL_LINE or GL_POINT
     uint32_t draw_mode_ = 0;     // the draw's primitive mode
@@ -374,6 +373,7 @@ class DrawRun {
     float stipple_counter_ = 0;  // GL 2.1 §3.4.2's s at the next line's start
     bool stipple_ = false;       // REG_POLYGON_STIPPLE, and its rows
     std::array<uint32_t, 32> stipple_rows_{};
+    uint32_t poly_offset_ = 0;  // REG_POLY_OFFSET_ENABLE: bit 0 fill, 1 line, 2 point mode
     float line_width_ = 1, po_factor_ = 0, po_units_ = 0, depth_r_ = 0;
     std::vector<VertexBatch> batches_;
     std::vector<Primitive> prims_in_;

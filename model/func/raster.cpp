@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gcs/packets.hpp"
 
@@ -9,7 +10,12 @@ namespace gpusim::func {
 
 namespace {
 constexpr int32_t kTile = 8;
+
+// llvmpipe's sign(): true for +0 and -0 as for any x >= 0.
+bool nonnegative(float x) {
+    return x >= 0.0f;
 }
+}  // namespace
 
 void Rasterizer::triangle(const std::array<WindowVertex, 3>& v, bool front, uint32_t provoking,
                           std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
@@ -19,26 +25,152 @@ void Rasterizer::triangle(const std::array<WindowVertex, 3>& v, bool front, uint
     raster(v, base, prims, quads);
 }
 
+// GL 4.6 §14.5.1 (GL 2.1 §3.4.1): a non-antialiased line produces the
+// fragments whose diamonds it exits, "the region R_f = {(x, y) | |x - x_f| +
+// |y - y_f| < 1/2}", so a segment drawn from pixel centre to pixel centre
+// covers its start and not its end, whichever way it runs. llvmpipe
+// (lp_setup_line.c, as Mesa 22.3 has it) decides that for the two endpoints
+// and moves the ends of an axis-aligned parallelogram, round(width) wide
+// across the minor axis, by up to half a pixel so that its fill rule gives
+// those answers; the sides follow the edge rule of triangles. Its guess of
+// what the unmoved end covers looks only at the side of the pixel centre the
+// endpoint lies on, so an end exactly on a centre can still be left out: a
+// y-major segment leaving a centre downwards in its setup space. That is
+// what Mesa draws, so it is what this draws. A multisampled line is the
+// rectangle of §14.5.4 instead, width wide and centred on the segment.
+// The inputs are planes along the line alone (GL 2.1 §3.4.1's t, "the
+// preferred wide-lines formula"), from the unmoved endpoints.
 void Rasterizer::line(const WindowVertex& a, const WindowVertex& b, float width, uint32_t provoking,
                       std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
-    const float dx = b.x - a.x, dy = b.y - a.y;
-    if (dx == 0 && dy == 0) return;
-    const float h = std::max(width, 1.0f) * 0.5f;
-    // x-major lines widen vertically, y-major ones horizontally (§14.5.2).
-    const float ox = std::fabs(dx) >= std::fabs(dy) ? 0.0f : h,
-                oy = std::fabs(dx) >= std::fabs(dy) ? h : 0.0f;
-    auto moved = [](WindowVertex v, float x, float y) {
-        v.x += x;
-        v.y += y;
-        return v;
+    if (!std::isfinite(a.x) || !std::isfinite(a.y) || !std::isfinite(b.x) || !std::isfinite(b.y))
+        return;
+    // llvmpipe's setup space: y down from the top of a window-system framebuffer.
+    const float height = float(flip_height_);
+    auto setup_y = [&](float y) { return flip_height_ ? height - y : y; };
+    const float ax = a.x, ay = setup_space_y(a), bx = b.x, by = setup_space_y(b);
+    const float dx = ax - bx, dy = ay - by;
+    const float length2 = dx * dx + dy * dy;
+    if (length2 == 0) return;
+
+    const float one = float(int64_t(1) << bits_);
+    auto snap = [&](float v) { return int64_t(std::nearbyint(one * v)); };
+    std::array<int64_t, 4> X{}, Y{};
+    float along_x = dx, along_y = dy;  // the direction the inputs' planes vary in
+    float offset = 0.5f;               // llvmpipe's pixel_offset (none when multisampled)
+    if (samples_ > 1) {
+        offset = 0.0f;
+        const float scale = (width * 0.5f) / std::sqrt(length2);
+        const int64_t tx = snap(-dy * scale), ty = snap(dx * scale);
+        X = {snap(ax) - tx, snap(bx) - tx, snap(bx) + tx, snap(ax) + tx};
+        Y = {snap(ay) - ty, snap(by) - ty, snap(by) + ty, snap(ay) + ty};
+    } else {
+        const int64_t half_width =
+            int64_t(std::nearbyint(std::max(width, 1.0f))) * int64_t(one) / 2;
+        // Each endpoint's offset from its pixel's centre.
+        const float a_dx = ax - std::floor(ax) - 0.5f, a_dy = ay - std::floor(ay) - 0.5f;
+        float b_dx = bx - std::floor(bx) - 0.5f, b_dy = by - std::floor(by) - 0.5f;
+        auto frac = [](float f) { return f - std::floor(f); };
+        // (p, q): the unmoved start and end in the order the parallelogram is
+        // built; (po, qo) how far each moves along the major axis.
+        float p_major, p_minor, q_major, q_minor, po = 0, qo = 0;
+        const bool x_major = std::fabs(dx) >= std::fabs(dy);
+        // In major/minor terms: d the major delta, e the minor one.
+        const float d = x_major ? dx : dy, e = x_major ? dy : dx;
+        const float s_major = x_major ? a_dx : a_dy, s_minor = x_major ? a_dy : a_dx;
+        float e_major = x_major ? b_dx : b_dy, e_minor = x_major ? b_dy : b_dx;
+        if (e_minor == -0.5f && e < 0.0f) e_minor = 0.5f;
+        if (x_major)
+            b_dy = e_minor;
+        else
+            b_dx = e_minor;
+        const float slope = e / d;
+        const float a_minor_pos = x_major ? ay : ax, b_minor_pos = x_major ? by : bx;
+        bool draw_start, draw_end;
+        if (std::fabs(a_dx) + std::fabs(a_dy) < 0.5f) {
+            draw_start = true;  // inside the start's diamond: the segment leaves it
+        } else if (x_major ? nonnegative(s_major) == nonnegative(-d)
+                           : nonnegative(-s_major) == nonnegative(d)) {
+            draw_start = false;  // it starts past the centre, heading away
+        } else if (x_major ? nonnegative(-s_minor) != nonnegative(e)
+                           : nonnegative(s_minor) != nonnegative(-e)) {
+            draw_start = true;
+        } else {
+            const float cross = frac(a_minor_pos) + s_major * slope;
+            draw_start = cross < 1.0f && cross > 0.0f;
+        }
+        if (std::fabs(b_dx) + std::fabs(b_dy) < 0.5f) {
+            draw_end = false;  // it ends inside the last diamond
+        } else if (x_major ? nonnegative(e_major) != nonnegative(-d)
+                           : nonnegative(-e_major) != nonnegative(d)) {
+            draw_end = false;
+        } else if (x_major ? nonnegative(-e_minor) == nonnegative(e)
+                           : nonnegative(e_minor) == nonnegative(-e)) {
+            draw_end = true;
+        } else {
+            const float cross = frac(b_minor_pos) + e_major * slope;
+            draw_end = cross < 1.0f && (x_major ? cross > 0.0f : cross >= 0.0f);
+        }
+        // What the unmoved parallelogram would cover, by llvmpipe's guess.
+        const bool will_start = x_major ? nonnegative(-s_major) != nonnegative(d)
+                                        : nonnegative(s_major) == nonnegative(d);
+        const bool will_end = (x_major ? nonnegative(e_major) == nonnegative(-d)
+                                       : nonnegative(-e_major) == nonnegative(d)) ||
+                              e_major == 0;
+        // The parallelogram runs from the end with the greater major
+        // coordinate (x-major) or the lesser one (y-major, in setup space).
+        const bool swap = x_major ? d < 0 : d > 0;
+        const float toward = x_major ? (swap ? -0.5f : 0.5f) : (swap ? 0.5f : -0.5f);
+        if (will_start != draw_start) (swap ? qo : po) = -s_major + toward;
+        if (will_end != draw_end) (swap ? po : qo) = -e_major + toward;
+        const float a_major_pos = x_major ? ax : ay, b_major_pos = x_major ? bx : by;
+        p_major = swap ? b_major_pos : a_major_pos;
+        p_minor = swap ? b_minor_pos : a_minor_pos;
+        q_major = swap ? a_major_pos : b_major_pos;
+        q_minor = swap ? a_minor_pos : b_minor_pos;
+        const int64_t p0 = snap(p_major + po - offset), q0 = snap(q_major + qo - offset);
+        const int64_t p1 = snap(p_minor + po * slope - offset),
+                      q1 = snap(q_minor + qo * slope - offset);
+        std::array<int64_t, 4>& major = x_major ? X : Y;
+        std::array<int64_t, 4>& minor = x_major ? Y : X;
+        major = {p0, q0, q0, p0};
+        minor = {p1 - half_width, q1 - half_width, q1 + half_width, p1 + half_width};
+        // GL 2.1 §3.4.1: t measured along the major axis only.
+        if (x_major) {
+            along_x = dx * (1.0f + slope * slope);
+            along_y = 0.0f;
+        } else {
+            along_x = 0.0f;
+            along_y = dy * (1.0f + slope * slope);
+        }
+    }
+
+    // The inputs' planes: through the first endpoint, varying along the line.
+    LinePlanes planes;
+    PlaneSetup& s = planes.setup;
+    s.id = {a.id, b.id, b.id};
+    s.inv_w = {a.inv_w, b.inv_w, b.inv_w};
+    s.x0c = ax - 0.5f;
+    s.y0c = ay - 0.5f;
+    s.line = true;
+    s.dx01 = along_x;
+    s.dy01 = along_y;
+    s.dx20 = 1.0f / length2;
+    s.dy20 = 0.0f;
+    planes.z = make_plane(s, a.z, b.z, b.z);
+
+    // Back to window coordinates for the two triangles of the parallelogram.
+    auto corner = [&](size_t i) {
+        WindowVertex c = a;
+        c.sy = std::numeric_limits<float>::quiet_NaN();
+        c.x = float(X[i]) / one + offset;
+        c.y = setup_y(float(Y[i]) / one + offset);
+        return c;
     };
-    const WindowVertex a0 = moved(a, -ox, -oy), a1 = moved(a, ox, oy), b0 = moved(b, -ox, -oy),
-                       b1 = moved(b, ox, oy);
     RasterPrim base;
     base.front = true;
     base.provoking = provoking;
-    raster({a0, b0, b1}, base, prims, quads);
-    raster({a0, b1, a1}, base, prims, quads);
+    raster({corner(0), corner(1), corner(2)}, base, prims, quads, &planes);
+    raster({corner(0), corner(2), corner(3)}, base, prims, quads, &planes);
 }
 
 void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim>& prims,
@@ -48,6 +180,7 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
         WindowVertex w = v;
         w.x += x;
         w.y += y;
+        w.sy = std::numeric_limits<float>::quiet_NaN();
         return w;
     };
     RasterPrim base;
@@ -61,15 +194,18 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
         // GL 2.1 §3.4.1: the width rounded to an integer w; the fragments are
         // the w x w pixels around (floor(x) + 1/2) for odd w, around
         // floor(x + 1/2) for even w, as llvmpipe's lp_setup_point counts
-        // them (in its y-down rows for a window-system framebuffer).
+        // them: from the position snapped to the subpixel grid, in its y-down
+        // rows for a window-system framebuffer, where its bottom edge rule
+        // takes one subpixel off y first.
         const int64_t w = std::max<int64_t>(1, std::llround(size));
-        auto first = [&](float c) {
-            const auto f = int64_t(std::floor(double(c) + (w % 2 ? 0.0 : 0.5)));
-            return f - (w % 2 ? (w - 1) / 2 : w / 2);
+        const int64_t one = int64_t(1) << bits_;
+        auto first = [&](float c, int64_t adjust) {
+            const int64_t f = int64_t(std::nearbyint(float(one) * c)) - adjust;
+            // An arithmetic shift: the floor of a negative position too.
+            return (w % 2 ? f >> bits_ : (f + one / 2) >> bits_) - (w % 2 ? (w - 1) / 2 : w / 2);
         };
-        const int64_t x0 = first(v.x);
-        const double y_setup = flip_height_ ? double(flip_height_) - double(v.y) : double(v.y);
-        int64_t y0 = first(float(y_setup));
+        const int64_t x0 = first(v.x, 0);
+        int64_t y0 = first(setup_space_y(v), flip_height_ ? 1 : 0);
         if (flip_height_) y0 = flip_height_ - (y0 + w);  // back to y-up rows
         // The square's sides on pixel edges: every centre is strictly inside or outside.
         const float l = float(x0), r = float(x0 + w), b = float(y0), t = float(y0 + w);
@@ -77,6 +213,7 @@ void Rasterizer::point(const WindowVertex& v, float size, std::vector<RasterPrim
             WindowVertex c = v;
             c.x = x;
             c.y = y;
+            c.sy = std::numeric_limits<float>::quiet_NaN();
             return c;
         };
         raster({corner(l, b), corner(r, b), corner(r, t)}, base, prims, quads);
@@ -100,7 +237,7 @@ PlaneSetup Rasterizer::plane_setup(const std::array<WindowVertex, 3>& v, bool cl
         s.id[i] = w.id;
         s.inv_w[i] = w.inv_w;
         x[i] = w.x;
-        y[i] = flip_height_ ? float(flip_height_) - w.y : w.y;
+        y[i] = setup_space_y(w);
     }
     // lp_state_setup.c's init_args, operation for operation in single precision.
     s.x0c = x[0] - 0.5f;
@@ -120,7 +257,8 @@ PlaneSetup Rasterizer::plane_setup(const std::array<WindowVertex, 3>& v, bool cl
 }
 
 void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
-                        std::vector<RasterPrim>& prims, std::vector<Quad>& quads) {
+                        std::vector<RasterPrim>& prims, std::vector<Quad>& quads,
+                        const LinePlanes* line) {
     const int64_t one = int64_t(1) << bits_;
     const double scale = static_cast<double>(one);
     int64_t X[3], Y[3];
@@ -135,7 +273,8 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
     }
     int64_t area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
     if (area == 0) return;
-    const PlaneSetup setup = plane_setup(v, flip_height_ ? area < 0 : area > 0);
+    const PlaneSetup setup =
+        line ? line->setup : plane_setup(v, flip_height_ ? area < 0 : area > 0);
     if (area < 0) {
         std::swap(v[1], v[2]);
         std::swap(X[1], X[2]);
@@ -190,8 +329,8 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
         dzdx += double(v[size_t(i)].z) * double(ex[i]) * inv_area;
         dzdy += double(v[size_t(i)].z) * double(ey[i]) * inv_area;
     }
-    prim.dzdx = static_cast<float>(dzdx);
-    prim.dzdy = static_cast<float>(dzdy);
+    prim.dzdx = line ? line->z.dx : static_cast<float>(dzdx);
+    prim.dzdy = line ? line->z.dy : static_cast<float>(dzdy);
     const auto prim_index = static_cast<uint32_t>(prims.size());
     prims.push_back(prim);
     const float z0 = v[0].z, z1 = v[1].z, z2 = v[2].z;
@@ -245,6 +384,9 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                         // everywhere: rounding noise would otherwise turn
                         // depth ties between coplanar surfaces into speckle.
                         q.z[p] = z0 + l1 * (z1 - z0) + l2 * (z2 - z0);
+                        if (line)
+                            q.z[p] = line->z.at(float(px),
+                                                float(flip_height_ ? flip_height_ - 1 - py : py));
                     }
                     if (!q.cover) continue;
                     ++stats_.quads;

@@ -12,6 +12,7 @@
 // specification describes (§14.4, §14.5), as pairs of triangles.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -27,10 +28,16 @@ namespace gpusim::func {
 // tracker flips those, not framebuffer objects). x0c, y0c are vertex 0's
 // position less the half pixel to the centre; the edge vectors
 // (dx01 = x0 - x1, dx20 = x2 - x0, ...) are divided by the doubled area.
+//
+// A line's inputs are set up from its two endpoints instead (lp_setup_line.c's
+// setup_line_coefficients), with `line` set: id = {a, b, b}, x0c and y0c
+// from a, dx01 and dy01 the direction the planes vary in (lp_line_info's dx,
+// dy) and dx20 one over the squared length.
 struct PlaneSetup {
     std::array<uint32_t, 3> id;  // VertexStore ids, in setup order
     std::array<float, 3> inv_w;
     float x0c, y0c, dx01, dy01, dx20, dy20;
+    bool line = false;
 };
 
 // a * b + c rounded once, as the reference's interpolators (LLVM's fmuladd,
@@ -52,18 +59,33 @@ struct Plane {
 inline Plane make_plane(const PlaneSetup& s, float a0, float a1, float a2) {
     const float da01 = a0 - a1, da20 = a2 - a0;
     Plane p;
-    p.dx = da01 * s.dy20 - da20 * s.dy01;
-    p.dy = da20 * s.dx01 - da01 * s.dx20;
+    if (s.line) {
+        // linear_coef: da * dx * (1 / length^2), rounded in that order.
+        p.dx = da01 * s.dx01 * s.dx20;
+        p.dy = da01 * s.dy01 * s.dx20;
+    } else {
+        p.dx = da01 * s.dy20 - da20 * s.dy01;
+        p.dy = da20 * s.dx01 - da01 * s.dx20;
+    }
     p.a0 = a0 - (p.dx * s.x0c + p.dy * s.y0c);
     return p;
 }
+
+// A line's input planes, in place of those of the triangles that cover it:
+// its setup and its depth plane (GL 2.1 §3.4.1's t along the segment).
+struct LinePlanes {
+    PlaneSetup setup;
+    Plane z;
+};
 
 // What the fragment stage needs of a primitive.
 struct RasterPrim {
     PlaneSetup setup;  // the vertices (VertexStore ids) and their planes' geometry
     uint32_t provoking;
     bool front;
-    float dzdx = 0, dzdy = 0;   // window z slope, for polygon offset
+    float dzdx = 0, dzdy = 0;  // window z slope, for polygon offset
+    bool offset = false;       // polygon offset applies: z_offset is added to its depths
+    float z_offset = 0;
     uint32_t primitive_id = 0;  // its Primitive's id (gl_PrimitiveID)
     bool is_point = false;
     float px = 0, py = 0, psize = 1;  // point centre and size
@@ -132,9 +154,15 @@ class Rasterizer {
     uint32_t subpixel_bits() const { return bits_; }
 
   private:
+    // A vertex's y in the setup space (WindowVertex::sy where it is known).
+    float setup_space_y(const WindowVertex& w) const {
+        if (!flip_height_) return w.y;
+        return std::isnan(w.sy) ? float(flip_height_) - w.y : w.sy;
+    }
     PlaneSetup plane_setup(const std::array<WindowVertex, 3>& v, bool clockwise) const;
     void raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
-                std::vector<RasterPrim>& prims, std::vector<Quad>& quads);
+                std::vector<RasterPrim>& prims, std::vector<Quad>& quads,
+                const LinePlanes* line = nullptr);
     uint32_t bits_;
     bool bottom_left_ = false;
     int32_t flip_height_ = 0;

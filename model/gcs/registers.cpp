@@ -43,8 +43,8 @@ const std::vector<RegInfo>& table() {
                      "gl_ClipDistance[i] < 0)"});
         v.push_back({"RASTER_BOTTOM_LEFT", 0,
                      "a pixel centre on an edge is the primitive's on its left and bottom "
-                     "edges (1: a framebuffer object) or its left and top edges (0: the "
-                     "window-system framebuffer), as Mesa's rasterizers break ties"});
+                     "edges (1, as Mesa breaks ties on every framebuffer) or its left and "
+                     "top edges (0)"});
         v.push_back({"PROVOKING_FIRST", 0,
                      "glProvokingVertex: 1 GL_FIRST_VERTEX_CONVENTION, 0 the last vertex "
                      "(GL 4.6 Table 13.2)"});
@@ -87,6 +87,9 @@ const std::vector<RegInfo>& table() {
         v.push_back({"LINE_STIPPLE", 0,
                      "glLineStipple where GL_LINE_STIPPLE is on: factor (1 .. 256) in bits "
                      "16-24, the 16-bit pattern below; 0: off (GL 2.1 §3.4.2)"});
+        v.push_back({"SETUP_Y_DOWN", 0,
+                     "1: the setup space runs y down from the top of the target (the "
+                     "window-system framebuffer, which Mesa's state tracker flips)"});
         return v;
     }();
     return t;

@@ -13,68 +13,68 @@
 namespace gpusim::gcs {
 
 // X(name, default value, description)
-#define GPUSIM_GLOBAL_REGISTERS(X)                                              \
-    X(PROGRAM, 0, "bound program id (0: none)")                                 \
-    X(UNIFORM_ADDR_LO, 0, "default uniform block address, low 32 bits")         \
-    X(UNIFORM_ADDR_HI, 0, "default uniform block address, high 32 bits")        \
-    X(UNIFORM_SIZE, 0, "default uniform block size in bytes")                   \
-    X(VIEWPORT_X, 0, "viewport x (pixels)")                                     \
-    X(VIEWPORT_Y, 0, "viewport y (pixels)")                                     \
-    X(VIEWPORT_W, 0, "viewport width (pixels)")                                 \
-    X(VIEWPORT_H, 0, "viewport height (pixels)")                                \
-    X(DEPTH_NEAR, 0x00000000u, "depth range near (f32)")                        \
-    X(DEPTH_FAR, 0x3f800000u, "depth range far (f32)")                          \
-    X(SCISSOR_ENABLE, 0, "scissor test enabled")                                \
-    X(SCISSOR_X, 0, "scissor box x")                                            \
-    X(SCISSOR_Y, 0, "scissor box y")                                            \
-    X(SCISSOR_W, 0, "scissor box width")                                        \
-    X(SCISSOR_H, 0, "scissor box height")                                       \
-    X(CULL_ENABLE, 0, "face culling enabled")                                   \
-    X(CULL_FACE, 0x0405, "culled face: GL_FRONT, GL_BACK or GL_FRONT_AND_BACK") \
-    X(FRONT_FACE, 0x0901, "front face winding: GL_CW or GL_CCW")                \
-    X(POLY_OFFSET_ENABLE, 0, "polygon offset fill enabled")                     \
-    X(POLY_OFFSET_FACTOR, 0, "polygon offset factor (f32)")                     \
-    X(POLY_OFFSET_UNITS, 0, "polygon offset units (f32)")                       \
-    X(LINE_WIDTH, 0x3f800000u, "line width (f32)")                              \
-    X(DEPTH_TEST_ENABLE, 0, "depth test enabled")                               \
-    X(DEPTH_FUNC, 0x0201, "depth function (GL_LESS ...)")                       \
-    X(DEPTH_WRITE, 1, "depth writes enabled")                                   \
-    X(STENCIL_TEST_ENABLE, 0, "stencil test enabled")                           \
-    X(STENCIL_FRONT_FUNC, 0x0207, "front stencil function")                     \
-    X(STENCIL_FRONT_REF, 0, "front stencil reference")                          \
-    X(STENCIL_FRONT_VALUE_MASK, 0xffffffffu, "front stencil value mask")        \
-    X(STENCIL_FRONT_WRITE_MASK, 0xffffffffu, "front stencil write mask")        \
-    X(STENCIL_FRONT_FAIL, 0x1e00, "front stencil-fail operation")               \
-    X(STENCIL_FRONT_ZFAIL, 0x1e00, "front depth-fail operation")                \
-    X(STENCIL_FRONT_ZPASS, 0x1e00, "front depth-pass operation")                \
-    X(STENCIL_BACK_FUNC, 0x0207, "back stencil function")                       \
-    X(STENCIL_BACK_REF, 0, "back stencil reference")                            \
-    X(STENCIL_BACK_VALUE_MASK, 0xffffffffu, "back stencil value mask")          \
-    X(STENCIL_BACK_WRITE_MASK, 0xffffffffu, "back stencil write mask")          \
-    X(STENCIL_BACK_FAIL, 0x1e00, "back stencil-fail operation")                 \
-    X(STENCIL_BACK_ZFAIL, 0x1e00, "back depth-fail operation")                  \
-    X(STENCIL_BACK_ZPASS, 0x1e00, "back depth-pass operation")                  \
-    X(BLEND_ENABLE, 0, "blending enabled")                                      \
-    X(BLEND_SRC_RGB, 1, "source RGB factor (GL_ONE ...)")                       \
-    X(BLEND_DST_RGB, 0, "destination RGB factor")                               \
-    X(BLEND_SRC_ALPHA, 1, "source alpha factor")                                \
-    X(BLEND_DST_ALPHA, 0, "destination alpha factor")                           \
-    X(BLEND_EQ_RGB, 0x8006, "RGB blend equation (GL_FUNC_ADD ...)")             \
-    X(BLEND_EQ_ALPHA, 0x8006, "alpha blend equation")                           \
-    X(BLEND_COLOR_R, 0, "constant blend colour red (f32)")                      \
-    X(BLEND_COLOR_G, 0, "constant blend colour green (f32)")                    \
-    X(BLEND_COLOR_B, 0, "constant blend colour blue (f32)")                     \
-    X(BLEND_COLOR_A, 0, "constant blend colour alpha (f32)")                    \
-    X(COLOR_MASK, 0xf, "colour write mask: bit 0 red .. bit 3 alpha")           \
-    X(DITHER_ENABLE, 1, "dithering enabled (no effect on 8-bit targets)")       \
-    X(ALPHA_TO_COVERAGE, 0, "sample alpha to coverage enabled")                 \
-    X(SAMPLE_COVERAGE_ENABLE, 0, "sample coverage enabled")                     \
-    X(SAMPLE_COVERAGE_VALUE, 0x3f800000u, "sample coverage value (f32)")        \
-    X(SAMPLE_COVERAGE_INVERT, 0, "sample coverage inverted")                    \
-    X(RASTERIZER_DISCARD, 0, "primitives discarded before rasterization")       \
-    X(PRIMITIVE_RESTART, 0, "fixed-index primitive restart enabled")            \
-    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")        \
-    X(PROGRAM_POINT_SIZE, 1,                                                    \
+#define GPUSIM_GLOBAL_REGISTERS(X)                                               \
+    X(PROGRAM, 0, "bound program id (0: none)")                                  \
+    X(UNIFORM_ADDR_LO, 0, "default uniform block address, low 32 bits")          \
+    X(UNIFORM_ADDR_HI, 0, "default uniform block address, high 32 bits")         \
+    X(UNIFORM_SIZE, 0, "default uniform block size in bytes")                    \
+    X(VIEWPORT_X, 0, "viewport x (pixels)")                                      \
+    X(VIEWPORT_Y, 0, "viewport y (pixels)")                                      \
+    X(VIEWPORT_W, 0, "viewport width (pixels)")                                  \
+    X(VIEWPORT_H, 0, "viewport height (pixels)")                                 \
+    X(DEPTH_NEAR, 0x00000000u, "depth range near (f32)")                         \
+    X(DEPTH_FAR, 0x3f800000u, "depth range far (f32)")                           \
+    X(SCISSOR_ENABLE, 0, "scissor test enabled")                                 \
+    X(SCISSOR_X, 0, "scissor box x")                                             \
+    X(SCISSOR_Y, 0, "scissor box y")                                             \
+    X(SCISSOR_W, 0, "scissor box width")                                         \
+    X(SCISSOR_H, 0, "scissor box height")                                        \
+    X(CULL_ENABLE, 0, "face culling enabled")                                    \
+    X(CULL_FACE, 0x0405, "culled face: GL_FRONT, GL_BACK or GL_FRONT_AND_BACK")  \
+    X(FRONT_FACE, 0x0901, "front face winding: GL_CW or GL_CCW")                 \
+    X(POLY_OFFSET_ENABLE, 0, "polygon offset: bit 0 fill, 1 line, 2 point mode") \
+    X(POLY_OFFSET_FACTOR, 0, "polygon offset factor (f32)")                      \
+    X(POLY_OFFSET_UNITS, 0, "polygon offset units (f32)")                        \
+    X(LINE_WIDTH, 0x3f800000u, "line width (f32)")                               \
+    X(DEPTH_TEST_ENABLE, 0, "depth test enabled")                                \
+    X(DEPTH_FUNC, 0x0201, "depth function (GL_LESS ...)")                        \
+    X(DEPTH_WRITE, 1, "depth writes enabled")                                    \
+    X(STENCIL_TEST_ENABLE, 0, "stencil test enabled")                            \
+    X(STENCIL_FRONT_FUNC, 0x0207, "front stencil function")                      \
+    X(STENCIL_FRONT_REF, 0, "front stencil reference")                           \
+    X(STENCIL_FRONT_VALUE_MASK, 0xffffffffu, "front stencil value mask")         \
+    X(STENCIL_FRONT_WRITE_MASK, 0xffffffffu, "front stencil write mask")         \
+    X(STENCIL_FRONT_FAIL, 0x1e00, "front stencil-fail operation")                \
+    X(STENCIL_FRONT_ZFAIL, 0x1e00, "front depth-fail operation")                 \
+    X(STENCIL_FRONT_ZPASS, 0x1e00, "front depth-pass operation")                 \
+    X(STENCIL_BACK_FUNC, 0x0207, "back stencil function")                        \
+    X(STENCIL_BACK_REF, 0, "back stencil reference")                             \
+    X(STENCIL_BACK_VALUE_MASK, 0xffffffffu, "back stencil value mask")           \
+    X(STENCIL_BACK_WRITE_MASK, 0xffffffffu, "back stencil write mask")           \
+    X(STENCIL_BACK_FAIL, 0x1e00, "back stencil-fail operation")                  \
+    X(STENCIL_BACK_ZFAIL, 0x1e00, "back depth-fail operation")                   \
+    X(STENCIL_BACK_ZPASS, 0x1e00, "back depth-pass operation")                   \
+    X(BLEND_ENABLE, 0, "blending enabled")                                       \
+    X(BLEND_SRC_RGB, 1, "source RGB factor (GL_ONE ...)")                        \
+    X(BLEND_DST_RGB, 0, "destination RGB factor")                                \
+    X(BLEND_SRC_ALPHA, 1, "source alpha factor")                                 \
+    X(BLEND_DST_ALPHA, 0, "destination alpha factor")                            \
+    X(BLEND_EQ_RGB, 0x8006, "RGB blend equation (GL_FUNC_ADD ...)")              \
+    X(BLEND_EQ_ALPHA, 0x8006, "alpha blend equation")                            \
+    X(BLEND_COLOR_R, 0, "constant blend colour red (f32)")                       \
+    X(BLEND_COLOR_G, 0, "constant blend colour green (f32)")                     \
+    X(BLEND_COLOR_B, 0, "constant blend colour blue (f32)")                      \
+    X(BLEND_COLOR_A, 0, "constant blend colour alpha (f32)")                     \
+    X(COLOR_MASK, 0xf, "colour write mask: bit 0 red .. bit 3 alpha")            \
+    X(DITHER_ENABLE, 1, "dithering enabled (no effect on 8-bit targets)")        \
+    X(ALPHA_TO_COVERAGE, 0, "sample alpha to coverage enabled")                  \
+    X(SAMPLE_COVERAGE_ENABLE, 0, "sample coverage enabled")                      \
+    X(SAMPLE_COVERAGE_VALUE, 0x3f800000u, "sample coverage value (f32)")         \
+    X(SAMPLE_COVERAGE_INVERT, 0, "sample coverage inverted")                     \
+    X(RASTERIZER_DISCARD, 0, "primitives discarded before rasterization")        \
+    X(PRIMITIVE_RESTART, 0, "fixed-index primitive restart enabled")             \
+    X(ATTRIB_ENABLE_MASK, 0, "bit n: attribute n is read from an array")         \
+    X(PROGRAM_POINT_SIZE, 1,                                                     \
       "points take the shader's gl_PointSize (GL_PROGRAM_POINT_SIZE, always in ES); 0: size 1")
 
 #define GPUSIM_UBO_REGISTERS(X)                          \
@@ -162,7 +162,10 @@ inline constexpr uint32_t REG_EDGE_FLAGS_COUNT = REG_EDGE_FLAGS_ADDR_HI + 1;
 // glLineStipple (GL 2.1 §3.4.2) where GL_LINE_STIPPLE is enabled: the
 // repeat factor (1 .. 256) in bits 16-24, the 16-bit pattern below; 0 off.
 inline constexpr uint32_t REG_LINE_STIPPLE = REG_EDGE_FLAGS_COUNT + 1;
-inline constexpr uint32_t kNumRegs = REG_LINE_STIPPLE + 1;
+// Nonzero where the rasterizer's setup space runs y down from the top of the
+// target: the window-system framebuffer, whose y Mesa's state tracker flips.
+inline constexpr uint32_t REG_SETUP_Y_DOWN = REG_LINE_STIPPLE + 1;
+inline constexpr uint32_t kNumRegs = REG_SETUP_Y_DOWN + 1;
 
 inline constexpr uint32_t attrib_reg(uint32_t attrib, AttribReg r) {
     return REG_ATTRIB_BASE + attrib * kAttribRegs + r;

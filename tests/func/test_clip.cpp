@@ -269,3 +269,29 @@ TEST(Clip, ViewportTransformWithDepthRange) {
     EXPECT_FLOAT_EQ(w.z, 0.2f + 0.4f * 0.625f);  // (n + f) / 2 + (f - n) / 2 * z_ndc
     EXPECT_FLOAT_EQ(w.inv_w, 0.25f);
 }
+
+TEST(Clip, TheViewportTransformRoundsOnceAsMesasDrawModuleDoes) {
+    // GL 4.6 §13.8.1: x_w = (p_x / 2) x_d + o_x. llvmpipe applies it as one
+    // fused multiply-add after the product with 1/w (draw_llvm.c), and the
+    // rounding decides which pixels a line ends on: glOrtho(0, 160, ...)
+    // maps x = 5.5 to the clip coordinate 0.0125f * 5.5f - 1 = -0.93124998,
+    // which lands 4 ulp above the centre 5.5, not on it.
+    VertexStore vs;
+    vs.reset(0);
+    const uint32_t id = vs.add();
+    float* c = vs.clip(id);
+    const float clip = 0.0125f * 5.5f - 1.0f;
+    c[0] = clip, c[1] = clip, c[2] = 0.0f, c[3] = 1.0f;
+    Viewport vp{0, 0, 160, 160, 0, 1};
+    WindowVertex w = Clipper::to_window(vs, id, vp);
+    EXPECT_EQ(w.x, std::fma(clip, 80.0f, 80.0f));
+    EXPECT_GT(w.x, 5.5f);
+    EXPECT_EQ(w.y, w.x);
+    EXPECT_EQ(w.sy, w.y);  // the setup space is the window's, unflipped
+    // A window-system framebuffer: Mesa's state tracker flips the viewport
+    // (scale -80, translation 160 - 80), and y rounds in that space.
+    vp.flip_height = 160;
+    w = Clipper::to_window(vs, id, vp);
+    EXPECT_EQ(w.sy, std::fma(clip, -80.0f, 80.0f));
+    EXPECT_EQ(w.y, 160.0f - w.sy);
+}

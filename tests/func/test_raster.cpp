@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <set>
 
 #include "func/raster.hpp"
 
@@ -266,4 +267,122 @@ TEST(Raster, LinesAndPoints) {
             }
     EXPECT_EQ(per_column.size(), 20u);
     for (auto [x, k] : per_column) EXPECT_EQ(k, 1) << x;
+}
+
+namespace {
+
+// The pixels a line covers, as (x, y) pairs, with the rasterizer set as the
+// driver sets it for a framebuffer object (left and bottom edges own their
+// centres; the setup space is window coordinates).
+std::set<std::pair<int, int>> line_pixels(WindowVertex a, WindowVertex b, float width = 1.0f,
+                                          int flip_height = 0) {
+    Rasterizer r{8};
+    r.set_bounds({0, 0, W, H});
+    r.set_bottom_left(true);
+    r.set_setup_space(flip_height, false);
+    std::vector<RasterPrim> prims;
+    std::vector<Quad> quads;
+    r.line(a, b, width, 0, prims, quads);
+    std::set<std::pair<int, int>> px;
+    for (const Quad& q : quads)
+        for (int p = 0; p < 4; ++p)
+            if (q.cover & (1 << p)) {
+                EXPECT_TRUE(px.insert({q.x + (p & 1), q.y + (p >> 1)}).second) << "a pixel twice";
+            }
+    return px;
+}
+
+std::set<std::pair<int, int>> run(int x0, int x1, int y0, int y1) {
+    std::set<std::pair<int, int>> s;
+    for (int x = x0; x <= x1; ++x)
+        for (int y = y0; y <= y1; ++y) s.insert({x, y});
+    return s;
+}
+
+}  // namespace
+
+TEST(Raster, ALineLeavesTheDiamondItStartsInAndNotTheOneItEndsIn) {
+    // GL 2.1 §3.4.1 (GL 4.6 §14.5.1): "a fragment is produced for each pixel
+    // whose diamond R_f = {(x, y) | |x - x_f| + |y - y_f| < 1/2} the segment
+    // exits", so a segment from centre to centre covers its start and not its
+    // end, whichever way it runs (the "diamond-exit" rule).
+    EXPECT_EQ(line_pixels(wv(10.5f, 20.5f), wv(20.5f, 20.5f)), run(10, 19, 20, 20));
+    EXPECT_EQ(line_pixels(wv(20.5f, 20.5f), wv(10.5f, 20.5f)), run(11, 20, 20, 20));
+    EXPECT_EQ(line_pixels(wv(10.5f, 10.5f), wv(10.5f, 20.5f)), run(10, 10, 10, 19));
+    // Mesa 22.3's llvmpipe, the reference, guesses what its unmoved
+    // parallelogram covers from the side of the centre an endpoint lies on;
+    // a y-major segment that leaves a centre downwards then loses its start
+    // as well as its end. That is what the references show (piglit's
+    // gl-1.1-drawarrays-vertex-count line strips), so it is what we draw.
+    EXPECT_EQ(line_pixels(wv(10.5f, 20.5f), wv(10.5f, 10.5f)), run(10, 10, 11, 19));
+    // Endpoints inside a diamond but off its centre: the start's pixel is
+    // produced, the end's is not.
+    EXPECT_EQ(line_pixels(wv(10.2f, 20.6f), wv(15.8f, 20.6f)), run(10, 14, 20, 20));
+    EXPECT_EQ(line_pixels(wv(15.8f, 20.6f), wv(10.2f, 20.6f)), run(11, 15, 20, 20));
+    // An endpoint outside every diamond (on the corner between four
+    // centres): the segment exits the diamond it crosses first.
+    EXPECT_EQ(line_pixels(wv(10.0f, 20.3f), wv(16.0f, 20.3f)), run(10, 15, 20, 20));
+    // A strip's segments meet without a gap or a pixel twice.
+    auto a = line_pixels(wv(10.5f, 10.5f), wv(20.5f, 10.5f));
+    auto b = line_pixels(wv(20.5f, 10.5f), wv(20.5f, 20.5f));
+    for (const auto& p : b) EXPECT_FALSE(a.count(p)) << p.first << "," << p.second;
+    EXPECT_TRUE(a.count({10, 10}) && b.count({20, 10}) && !b.count({20, 20}));
+}
+
+TEST(Raster, AWideLineIsAParallelogramRoundWidthAcrossItsMinorAxis) {
+    // GL 2.1 §3.4.2: a non-antialiased line of width w > 1 is the set of
+    // fragments of round(w) one-pixel segments offset along the minor axis:
+    // a column of round(w) fragments for each x of an x-major line.
+    const auto px = line_pixels(wv(10.5f, 30.5f), wv(30.5f, 35.5f), 3.0f);
+    std::map<int, std::set<int>> columns;
+    for (const auto& [x, y] : px) columns[x].insert(y);
+    ASSERT_EQ(columns.size(), 20u);
+    for (const auto& [x, ys] : columns) {
+        EXPECT_EQ(ys.size(), 3u) << x;
+        EXPECT_EQ(*ys.rbegin() - *ys.begin(), 2) << x;  // contiguous
+    }
+    EXPECT_EQ(line_pixels(wv(10.5f, 30.5f), wv(30.5f, 30.5f), 2.4f).size(), 40u);  // round(2.4) = 2
+}
+
+TEST(Raster, ALinesInputsVaryAlongItsMajorAxisOnly) {
+    // GL 2.1 §3.4.1: t = ((x_f - x_a)(x_b - x_a) + (y_f - y_a)(y_b - y_a)) / |b - a|^2
+    // for the fragment's centre; Mesa (and the GL 4.6 §14.5.1 wide-line
+    // formula) measure it along the major axis, so every fragment of a
+    // column shares it.
+    Rasterizer r{8};
+    r.set_bounds({0, 0, W, H});
+    r.set_bottom_left(true);
+    std::vector<RasterPrim> prims;
+    std::vector<Quad> quads;
+    WindowVertex a = wv(10.5f, 20.5f, 0), b = wv(30.5f, 25.5f, 1);
+    a.z = 0.25f, b.z = 0.75f;
+    r.line(a, b, 3.0f, 0, prims, quads);
+    ASSERT_FALSE(quads.empty());
+    for (const Quad& q : quads)
+        for (int p = 0; p < 4; ++p) {
+            if (!(q.cover & (1 << p))) continue;
+            const int x = q.x + (p & 1), y = q.y + (p >> 1);
+            const PlaneSetup& s = prims[q.prim].setup;
+            EXPECT_EQ(s.id[0], 0u);
+            EXPECT_EQ(s.id[1], 1u);
+            // The interpolated value of an input that is 0 at a and 1 at b.
+            const float t = make_plane(s, 0.0f, 1.0f, 1.0f).at(float(x), float(y));
+            EXPECT_NEAR(t, (float(x) + 0.5f - 10.5f) / 20.0f, 1e-5f) << x << "," << y;
+            EXPECT_NEAR(q.z[p], 0.25f + 0.5f * t, 1e-6f) << x << "," << y;
+        }
+}
+
+TEST(Raster, AWindowLineChoosesItsEndsInTheFlippedSetupSpace) {
+    // On a window-system framebuffer Mesa's state tracker flips y, so the
+    // setup space runs down from the top; the viewport transform rounds y
+    // there (WindowVertex::sy). A segment up the window from centre to
+    // centre runs down in that space: llvmpipe's guess leaves its start on
+    // the parallelogram's edge, as above, but there Mesa asks for the
+    // bottom edge rule, which owns it. Both directions cover the start and
+    // not the end, as the specification says.
+    const int h = 40;
+    WindowVertex a = wv(10.5f, 10.5f), b = wv(10.5f, 20.5f);
+    a.sy = float(h) - a.y, b.sy = float(h) - b.y;
+    EXPECT_EQ(line_pixels(a, b, 1.0f, h), run(10, 10, 10, 19));
+    EXPECT_EQ(line_pixels(b, a, 1.0f, h), run(10, 10, 11, 20));
 }

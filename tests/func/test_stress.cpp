@@ -277,3 +277,31 @@ TEST(TextureFiltering, EachFilterReadsItsFootprint) {
         for (size_t f = 1; f < 4; ++f) EXPECT_EQ(r.frame(f).ps_nan_colors, 0u);
     }
 }
+
+TEST(Wireframe, EveryLineOutlineAndPointIsLlvmpipesPixelForPixel) {
+    // The wireframe scene (traces/scenes/wireframe.cpp): outlines in polygon
+    // mode GL_LINE with and without edge flags, lines in sixteen directions
+    // from pixel centres and from between them, smooth-shaded loops and
+    // strips, wide lines and legacy points, all through a glOrtho whose
+    // scale float cannot hold, into the window (frames 1 and 3) and into a
+    // framebuffer object (frame 2). Which pixels a line ends on depends on
+    // the last bit of its window coordinates and on the setup space Mesa
+    // chooses them in, so the frames must be llvmpipe's exactly, not only
+    // within the 40 dB of test_frames.cpp.
+    Replay r("wireframe");
+    ASSERT_EQ(r.frames.frames.size(), 4u);
+    const auto dir = test::source_dir() / "traces" / "scenes" / "wireframe" / "llvmpipe";
+    for (size_t i = 1; i < 4; ++i) {
+        const func::Image& ours = r.frames.frames[i];
+        const func::Image ref = func::read_png((dir / app::frame_name(uint32_t(i))).string());
+        ASSERT_EQ(ours.width, ref.width);
+        ASSERT_EQ(ours.height, ref.height);
+        size_t differ = 0;
+        for (size_t k = 0; k < ours.rgb.size(); k += 3)
+            differ += ours.rgb[k] != ref.rgb[k] || ours.rgb[k + 1] != ref.rgb[k + 1] ||
+                      ours.rgb[k + 2] != ref.rgb[k + 2];
+        EXPECT_EQ(differ, 0u) << "frame " << i;
+        // Lines, outlines and points were drawn: the counters say so.
+        EXPECT_GT(r.frame(i).rs_pixels, 1000u) << "frame " << i;
+    }
+}

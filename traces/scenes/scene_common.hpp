@@ -165,11 +165,11 @@ struct Window {
 };
 
 // An X11 window with a current EGL context: OpenGL ES 2.0, or with
-// `desktop` an OpenGL major.minor core context; an RGB888 config with
-// `depth_bits` of depth (0: none asked); `surface_attribs` for
-// eglCreateWindowSurface (nullptr: none).
+// `desktop` an OpenGL major.minor core context (a compatibility-profile one
+// with `compatibility`); an RGB888 config with `depth_bits` of depth (0:
+// none asked); `surface_attribs` for eglCreateWindowSurface (nullptr: none).
 inline Window egl_window(int width, int height, bool desktop, int major, int minor, int depth_bits,
-                         const EGLint* surface_attribs = nullptr) {
+                         const EGLint* surface_attribs = nullptr, bool compatibility = false) {
     Window w{};
     w.dpy = XOpenDisplay(nullptr);
     if (!w.dpy) die("cannot open the X display");
@@ -197,7 +197,8 @@ inline Window egl_window(int width, int height, bool desktop, int major, int min
                          EGL_CONTEXT_MINOR_VERSION,
                          minor,
                          EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                         compatibility ? EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT
+                                       : EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
                          EGL_NONE};
     w.context = eglCreateContext(w.display, cfg, EGL_NO_CONTEXT, desktop ? gl : es);
     w.surface = eglCreateWindowSurface(w.display, cfg, static_cast<EGLNativeWindowType>(w.win),
