@@ -779,7 +779,8 @@ void restore_attribs(Context& c, AttribSave& saved) {
         st.depth_mask = o.depth_mask;
         st.clear_depth = o.clear_depth;
     }
-    if (m & 0x00000400) {  // GL_STENCIL_BUFFER_BIT
+    if (m & 0x00000200) cs.accum_clear = oc.accum_clear;  // GL_ACCUM_BUFFER_BIT
+    if (m & 0x00000400) {                                 // GL_STENCIL_BUFFER_BIT
         st.stencil_test = o.stencil_test;
         st.front = o.front;
         st.back = o.back;

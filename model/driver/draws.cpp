@@ -282,8 +282,13 @@ void Driver::gl_clear(GlCall& g) {
     Context* c = g.need_ctx();
     if (!c) return;
     uint32_t mask = g.u(0);
+    constexpr uint32_t kAccumBit = 0x00000200;  // GL_ACCUM_BUFFER_BIT (compatibility)
+    const bool accum = (mask & kAccumBit) && c->desktop && c->compat_profile;
+    if (accum) mask &= ~kAccumBit;
     if (mask & ~(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT))
         return g.gl_error("bad clear mask");
+    if (accum) accum_op(g, *c, gcs::AccumOp::Clear, 0.0f);
+    if (!mask && accum) return;
     if (!prepare_state(g, *c, false, nullptr, 0)) return;
     ++frame.clears;
     gcs::ClearPkt p;

@@ -11,6 +11,7 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -100,6 +101,7 @@ class Driver {
     // Multisample configs: EGL_SAMPLES (EGL 1.5 §3.4) or GLX_SAMPLES asked
     // of eglChooseConfig / glXChooseFBConfig, by the configs they returned.
     std::map<uint64_t, uint8_t> config_samples;
+    std::set<uint64_t> accum_configs;  // GLX configs asked with GLX_ACCUM_*_SIZE
     uint32_t next_gpu_program = 0;
     // Pipelines as the GPU runs them: their stages linked as one program, by
     // the GPU programs of the stages (0: none), with the application program
@@ -490,6 +492,11 @@ class Driver {
     void gl_render_mode(GlCall& g);
     void gl_line_stipple(GlCall& g);
     void gl_pixel_transfer(GlCall& g);
+    void gl_clear_accum(GlCall& g);
+    void gl_accum(GlCall& g);
+    // One of the accumulation buffer's operations on the window's buffers
+    // (glAccum, and glClear's GL_ACCUM_BUFFER_BIT), or a GL error.
+    void accum_op(GlCall& g, Context& c, gcs::AccumOp op, float value);
     // A surface in memory freed at the end of the frame, and one holding `texels`.
     gcs::SurfaceDesc transient_surface(uint32_t w, uint32_t h, Format f);
     gcs::SurfaceDesc upload_pixels(uint32_t w, uint32_t h, Format f, std::vector<uint8_t> texels);

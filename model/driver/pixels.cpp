@@ -787,6 +787,99 @@ void Driver::gl_polygon_stipple(GlCall& g) {
     }
 }
 
+// ---- The accumulation buffer (GL 2.1 §4.2.3, §4.2.4) -------------------------
+
+// glClearAccum(r, g, b, a): "clamped to the range [-1, 1]".
+void Driver::gl_clear_accum(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    for (size_t i = 0; i < 4; ++i) c->compat.accum_clear[i] = std::clamp(g.f(i), -1.0f, 1.0f);
+}
+
+// glAccum(op, value). The copy engine carries each operation out over the
+// window's pixels inside the scissor box, in the integer arithmetic of
+// Mesa's accum.c, which does it on the CPU over the mapped buffers.
+void Driver::gl_accum(GlCall& g) {
+    Context* c = g.need_ctx();
+    if (!c) return;
+    using gcs::AccumOp;
+    AccumOp op;
+    switch (g.u(0)) {
+        case 0x0100:
+            op = AccumOp::Accum;
+            break;  // GL_ACCUM
+        case 0x0101:
+            op = AccumOp::Load;
+            break;  // GL_LOAD
+        case 0x0102:
+            op = AccumOp::Return;
+            break;  // GL_RETURN
+        case 0x0103:
+            op = AccumOp::Mult;
+            break;  // GL_MULT
+        case 0x0104:
+            op = AccumOp::Add;
+            break;  // GL_ADD
+        default:
+            return g.gl_error("glAccum of an unknown operation");
+    }
+    accum_op(g, *c, op, g.f(1));
+}
+
+void Driver::accum_op(GlCall& g, Context& c, gcs::AccumOp op, float value) {
+    using gcs::AccumOp;
+    const bool clear = op == AccumOp::Clear;
+    if (!c.desktop || !c.compat_profile)
+        return g.gl_error("the accumulation buffer outside a compatibility context");
+    // "If there is no accumulation buffer ... the error INVALID_OPERATION"
+    // (a framebuffer object has none); glClear then just leaves it out.
+    auto it = c.framebuffer == 0 ? surfaces.find(c.draw_surface) : surfaces.end();
+    Surface* s = it != surfaces.end() ? &it->second : nullptr;
+    if (!s || !s->accum || !s->accum_buffer.valid() || !s->color.valid()) {
+        if (clear) return;
+        return g.gl_error("glAccum without an accumulation buffer");
+    }
+    // Mesa: "glAccum(different read/draw buffers)".
+    if (!clear && c.read_framebuffer != c.framebuffer)
+        return g.gl_error("glAccum with different read and draw framebuffers");
+    if (c.compat.render_mode != kRender || c.st.rasterizer_discard) return;
+    // Mesa skips the operations that change nothing.
+    if ((op == AccumOp::Add || op == AccumOp::Accum) && value == 0.0f) return;
+    if (op == AccumOp::Mult && value == 1.0f) return;
+    if (s->samples > 1) return g.unsupported("the accumulation buffer of a multisample window");
+    int64_t x0 = 0, y0 = 0, x1 = s->w, y1 = s->h;
+    const FixedState& st = c.st;
+    if (st.scissor) {
+        x0 = std::max<int64_t>(x0, st.sc_x);
+        y0 = std::max<int64_t>(y0, st.sc_y);
+        x1 = std::min<int64_t>(x1, int64_t(st.sc_x) + st.sc_w);
+        y1 = std::min<int64_t>(y1, int64_t(st.sc_y) + st.sc_h);
+    }
+    if (x1 <= x0 || y1 <= y0) return;
+    // GL_RETURN writes the draw buffers: none under glDrawBuffer(GL_NONE).
+    if (op == AccumOp::Return && (c.default_draw_none || (st.color_mask & 0xf) == 0)) return;
+    // Mesa's GLX windows on llvmpipe have sRGB-capable colour buffers
+    // (B8G8R8A8_SRGB), which draws write as they are while
+    // GL_FRAMEBUFFER_SRGB is off; accum.c reads and writes them through that
+    // format, so LOAD and ACCUM decode sRGB and RETURN encodes it. The bytes
+    // are laid out as RGBA8's, so the copy engine is given that view of them.
+    gcs::SurfaceDesc color = s->color;
+    if (color.format == Format::RGBA8) color.format = Format::SRGBA8;
+    gcs::CopySurfacePkt p;
+    p.src = op == AccumOp::Return ? s->accum_buffer : color;
+    p.dst = op == AccumOp::Return ? color : s->accum_buffer;
+    p.src_x = p.dst_x = int32_t(x0);
+    p.src_y = p.dst_y = int32_t(y0);
+    p.w = uint32_t(x1 - x0);
+    p.h = uint32_t(y1 - y0);
+    p.client = op == AccumOp::Return ? Client::Color : Client::Other;
+    p.accum = op;
+    p.accum_value = value;
+    p.accum_clear = c.compat.accum_clear;
+    p.color_mask = uint8_t(st.color_mask & 0xf);
+    emit(std::move(p));
+}
+
 void Driver::register_pixels() {
     auto& h = handlers;
     for (const char* n : {"2", "3", "4"})
@@ -804,6 +897,8 @@ void Driver::register_pixels() {
     h["glLineStipple"] = &Driver::gl_line_stipple;
     h["glPixelTransferi"] = &Driver::gl_pixel_transfer;
     h["glPixelTransferf"] = &Driver::gl_pixel_transfer;
+    h["glClearAccum"] = &Driver::gl_clear_accum;
+    h["glAccum"] = &Driver::gl_accum;
 }
 
 }  // namespace gpusim::driver

@@ -222,8 +222,10 @@ struct Surface {
     uint32_t w = 0, h = 0;
     bool srgb = false;    // EGL_GL_COLORSPACE_SRGB: the colour buffer stores sRGB
     uint8_t samples = 1;  // a multisample config's (EGL_SAMPLES, GLX_SAMPLES)
+    bool accum = false;   // its GLX config has an accumulation buffer
     gcs::SurfaceDesc color, depth;
-    gcs::SurfaceDesc resolved;  // multisampled: what is displayed, resolved at each swap
+    gcs::SurfaceDesc accum_buffer;  // RGBA16_SNORM, where `accum`
+    gcs::SurfaceDesc resolved;      // multisampled: what is displayed, resolved at each swap
     bool destroyed = false;
     uint32_t serial = 0;
     bool made_on_demand = false;  // used by the trace, never created in it
@@ -300,6 +302,7 @@ struct VertexArrayState {
 // compatibility built-ins of compat_builtins.hpp read), lowered into
 // uniforms and attributes at each draw.
 struct CompatState {
+    std::array<float, 4> accum_clear{};  // glClearAccum, clamped to [-1, 1] (GL 2.1 §4.2.3)
     // Current values of the legacy attributes (GL 2.1 §2.7), by CompatAttrib.
     std::array<std::array<float, 4>, kCompatAttribs> current;
     uint32_t client_active_texture = 0;  // glClientActiveTexture, as an index
@@ -438,6 +441,7 @@ struct UniformBinding {
 struct Context {
     uint64_t handle = 0;
     uint8_t window_samples = 1;  // GLX: the samples of its config's windows
+    bool window_accum = false;   // GLX: whether its config's windows have an accumulation buffer
     std::shared_ptr<ShareGroup> share;
     std::map<uint32_t, Framebuffer> framebuffers;
     FixedState st;

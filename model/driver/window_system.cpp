@@ -38,18 +38,39 @@ void Driver::glx_choose_config(GlCall& g) {
     const Call& c = g.call;
     const bool visual = g.entry == "glXChooseVisual";
     const auto attribs = g.ints(2);
+    // GLX_ACCUM_RED_SIZE .. GLX_ACCUM_ALPHA_SIZE (14 .. 17).
+    auto accum_size = [](int64_t a) { return a >= 14 && a <= 17; };
     if (visual) {
-        for (size_t k = 0; k + 1 < attribs.size(); ++k)
-            if (attribs[k] == 100000 /* GLX_SAMPLE_BUFFERS */ && attribs[k + 1] > 0)
+        // GLX 1.4 §3.3.2: GLX_USE_GL, GLX_RGBA, GLX_DOUBLEBUFFER and
+        // GLX_STEREO stand alone; every other name is followed by its value.
+        for (size_t k = 0; k < attribs.size() && attribs[k] != 0;) {
+            const int64_t a = attribs[k];
+            if (a == 1 || a == 4 || a == 5 || a == 6) {
+                ++k;
+                continue;
+            }
+            const int64_t v = k + 1 < attribs.size() ? attribs[k + 1] : 0;
+            if (a == 100000 /* GLX_SAMPLE_BUFFERS */ && v > 0)
                 return g.unsupported("multisample visuals of glXChooseVisual");
+            if (accum_size(a) && v > 0)
+                return g.unsupported("accumulation buffer visuals of glXChooseVisual");
+            k += 2;
+        }
         return;
     }
     const auto n = asked_samples(g, attribs, 100001 /* GLX_SAMPLES */, true);
+    bool accum = false;
+    for (size_t k = 0; k + 1 < attribs.size() && attribs[k] != 0; k += 2)
+        accum = accum || (accum_size(attribs[k]) && attribs[k + 1] > 0);
     if (!c.has_ret) return;
+    auto config = [&](uint64_t h) {
+        config_samples[h] = n.value_or(1);
+        if (accum) accum_configs.insert(h);
+    };
     if (c.ret.kind() == Value::Kind::Array) {
-        for (const auto& e : c.ret.elems()) config_samples[e.to_uint()] = n.value_or(1);
+        for (const auto& e : c.ret.elems()) config(e.to_uint());
     } else if (!c.ret.is_null()) {
-        config_samples[c.ret.to_uint()] = n.value_or(1);
+        config(c.ret.to_uint());
     }
 }
 
@@ -99,6 +120,7 @@ void Driver::size_surface(Surface& s, uint32_t w, uint32_t h) {
         heap.free(s.color.address);
         heap.free(s.depth.address);
     }
+    if (s.accum_buffer.valid()) heap.free(s.accum_buffer.address);
     s.w = w;
     s.h = h;
     const Format cf = s.srgb ? Format::SRGBA8 : Format::RGBA8;
@@ -106,6 +128,11 @@ void Driver::size_surface(Surface& s, uint32_t w, uint32_t h) {
     s.color = new_surface(w, h, cf, s.samples);
     s.depth = new_surface(w, h, Format::D24S8, s.samples);
     s.resolved = s.samples > 1 ? new_surface(w, h, cf) : gcs::SurfaceDesc{};
+    // The accumulation buffer, as Mesa's state tracker allocates it.
+    s.accum_buffer = s.accum ? new_surface(w, h, Format::RGBA16_SNORM) : gcs::SurfaceDesc{};
+    if (s.accum)
+        stats.render_targets[fmt::format("window surface {} accumulation", s.serial)] = {
+            w, h, Format::RGBA16_SNORM};
     stats.render_targets[fmt::format("window surface {} colour", s.serial)] = {w, h, cf};
     stats.render_targets[fmt::format("window surface {} depth/stencil", s.serial)] = {
         w, h, Format::D24S8};
@@ -170,7 +197,10 @@ void Driver::glx_create_context(GlCall& g) {
     // GLX_CONTEXT_PROFILE_MASK_ARB.
     ctx.compat_profile = g.entry != "glXCreateContextAttribsARB" ||
                          compatibility_profile(g.ints(4), 0x2091, 0x2092, 0x9126);
-    if (g.entry != "glXCreateContext") ctx.window_samples = samples_of_config(g.v(1).to_uint());
+    if (g.entry != "glXCreateContext") {
+        ctx.window_samples = samples_of_config(g.v(1).to_uint());
+        ctx.window_accum = accum_configs.count(g.v(1).to_uint()) != 0;
+    }
     const size_t share_arg = g.entry == "glXCreateNewContext" ? 3 : 2;
     auto sh = contexts.find(g.v(share_arg).to_uint());
     ctx.share = sh != contexts.end() ? sh->second.share : std::make_shared<ShareGroup>();
@@ -192,7 +222,10 @@ void Driver::glx_make_current(GlCall& g) {
         s.handle = draw;
         s.serial = next_surface_serial++;
         auto ctx = contexts.find(h);
-        if (ctx != contexts.end()) s.samples = ctx->second.window_samples;
+        if (ctx != contexts.end()) {
+            s.samples = ctx->second.window_samples;
+            s.accum = ctx->second.window_accum;
+        }
         surfaces[draw] = s;
     }
     if (h) context_on_demand(h, true);

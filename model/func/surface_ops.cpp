@@ -40,9 +40,99 @@ RGBA resolved(const uint8_t* base, const gcs::SurfaceDesc& s, const gcs::Surface
     return sum;
 }
 
+// A float to GLshort as C converts it in Mesa's accum.c: toward zero, then
+// (for a value past the 16 bits) the low 16 bits of the 32-bit integer.
+int16_t to_short(float f) {
+    if (!(std::fabs(f) < 2147483520.0f)) return 0;  // cvttss2si's 0x80000000, low bits 0
+    return int16_t(uint16_t(uint32_t(int32_t(f)) & 0xffff));
+}
+
+// GL 2.1 §4.2.4, as Mesa's accum.c computes it on its RGBA_SNORM16
+// accumulation buffer: each component an int16 standing for c / 32767,
+// changed by integer sums and products that wrap.
+void accumulate(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
+    using gcs::AccumOp;
+    const bool into_accum = p.accum != AccumOp::Return;
+    const gcs::SurfaceDesc& acc = into_accum ? p.dst : p.src;
+    const gcs::SurfaceDesc& color = into_accum ? p.src : p.dst;
+    if (acc.format != gcs::Format::RGBA16_SNORM)
+        fail("COPY_SURFACE accumulation on a {} surface: the accumulation buffer is RGBA16_SNORM",
+             gcs::format_info(acc.format).name);
+    const bool reads_color = p.accum == AccumOp::Accum || p.accum == AccumOp::Load;
+    if ((reads_color || p.accum == AccumOp::Return) &&
+        (color.samples > 1 || gcs::format_info(color.format).depth ||
+         gcs::format_info(color.format).compressed()))
+        fail("COPY_SURFACE accumulation with a {} colour surface of {} samples",
+             gcs::format_info(color.format).name, color.samples);
+    const gcs::SurfaceLayout al = acc.layout();
+    uint8_t* abase = mem.at(acc.address, al.size_bytes());
+    gcs::SurfaceLayout cl{};
+    uint8_t* cbase = nullptr;
+    if (reads_color || p.accum == AccumOp::Return) {
+        cl = color.layout();
+        cbase = mem.at(color.address, cl.size_bytes());
+    }
+    const int64_t x0 = std::max<int64_t>(0, p.dst_x), y0 = std::max<int64_t>(0, p.dst_y);
+    const int64_t x1 = std::min<int64_t>(int64_t(p.dst_x) + p.w, acc.width),
+                  y1 = std::min<int64_t>(int64_t(p.dst_y) + p.h, acc.height);
+    const float v = p.accum_value;
+    // An sRGB colour surface is read and written as sRGB (Mesa's accum.c
+    // goes through the renderbuffer's format), alpha as it is.
+    const bool srgb = cbase && gcs::format_info(color.format).srgb;
+    int16_t clear[4];
+    for (size_t i = 0; i < 4; ++i)  // FLOAT_TO_SHORT of the clamped clear value
+        clear[i] = int16_t((int32_t(65535.0f * std::clamp(p.accum_clear[i], -1.0f, 1.0f)) - 1) / 2);
+    for (int64_t y = y0; y < y1; ++y)
+        for (int64_t x = x0; x < x1; ++x) {
+            uint8_t* a = abase + al.offset(uint32_t(x), uint32_t(y));
+            int16_t s[4];
+            std::memcpy(s, a, sizeof s);
+            switch (p.accum) {
+                case AccumOp::Clear:
+                    std::memcpy(s, clear, sizeof s);
+                    break;
+                case AccumOp::Add: {
+                    const int16_t incr = to_short(v * 32767.0f);
+                    for (auto& c : s) c = int16_t(uint16_t(c + incr));
+                    break;
+                }
+                case AccumOp::Mult:
+                    for (auto& c : s) c = to_short(float(c) * v);
+                    break;
+                case AccumOp::Accum:
+                case AccumOp::Load: {
+                    RGBA rgba = decode(color.format, cbase + cl.offset(uint32_t(x), uint32_t(y)));
+                    if (srgb)
+                        for (size_t i = 0; i < 3; ++i) rgba[i] = srgb_to_linear(rgba[i]);
+                    const float scale = v * 32767.0f;
+                    for (size_t i = 0; i < 4; ++i) {
+                        const int16_t add = to_short(rgba[i] * scale);
+                        s[i] = p.accum == AccumOp::Load ? add : int16_t(uint16_t(s[i] + add));
+                    }
+                    break;
+                }
+                case AccumOp::Return: {
+                    uint8_t* c = cbase + cl.offset(uint32_t(x), uint32_t(y));
+                    RGBA out = decode(color.format, c);
+                    const float scale = v / 32767.0f;
+                    for (size_t i = 0; i < 4; ++i)
+                        if (p.color_mask & (1u << i))
+                            out[i] = srgb && i < 3 ? linear_to_srgb(float(s[i]) * scale)
+                                                   : float(s[i]) * scale;
+                    encode(color.format, out, c);
+                    continue;
+                }
+                case AccumOp::None:
+                    break;
+            }
+            std::memcpy(a, s, sizeof s);
+        }
+}
+
 }  // namespace
 
 void copy_surface(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
+    if (p.accum != gcs::AccumOp::None) return accumulate(mem, p);
     if (p.dst.samples > 1)
         fail("COPY_SURFACE into a {}-sample surface: copies write single-sample ones",
              p.dst.samples);

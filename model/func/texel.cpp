@@ -91,6 +91,13 @@ RGBA decode(Format f, const uint8_t* p) {
             return {unorm(p[0], 255), 0.0f, 0.0f, 1.0f};
         case Format::RG8:
             return {unorm(p[0], 255), unorm(p[1], 255), 0.0f, 1.0f};
+        case Format::RGBA16_SNORM: {
+            // GL 4.6 §2.3.5.1 (equation 2.2): max(c / 32767, -1).
+            RGBA c;
+            for (size_t i = 0; i < 4; ++i)
+                c[i] = std::max(float(int16_t(ld16(p + 2 * i))) / 32767.0f, -1.0f);
+            return c;
+        }
         case Format::RGBA16F:
             return {half_to_float(ld16(p)), half_to_float(ld16(p + 2)), half_to_float(ld16(p + 4)),
                     half_to_float(ld16(p + 6))};
@@ -143,6 +150,12 @@ void encode(Format f, const RGBA& c, uint8_t* p) {
         case Format::RG8:
             p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
             p[1] = static_cast<uint8_t>(to_unorm(c[1], 255));
+            return;
+        case Format::RGBA16_SNORM:
+            // §2.3.5.2 (equation 2.4): round(clamp(f, -1, 1) * 32767).
+            for (size_t i = 0; i < 4; ++i)
+                st16(p + 2 * i,
+                     uint16_t(int16_t(std::lrint(std::clamp(c[i], -1.0f, 1.0f) * 32767.0f))));
             return;
         case Format::BGRA8:
             p[0] = static_cast<uint8_t>(to_unorm(c[2], 255));

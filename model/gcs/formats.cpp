@@ -55,6 +55,7 @@ const FormatInfo& format_info(Format f) {
         {"EAC_RG11_SNORM", 16, false, false, false, 4},
         {"R8", 1, false, false, false},
         {"RG8", 2, false, false, false},
+        {"RGBA16_SNORM", 8, false, false, false},
     };
     static_assert(sizeof(table) / sizeof(table[0]) == static_cast<size_t>(Format::Count));
     auto i = static_cast<size_t>(f);

@@ -59,6 +59,9 @@ enum class Format : uint8_t {
     EAC_RG11_SNORM,
     R8,   // red byte: (r, 0, 0, 1) (GL_R8, GL_RED)
     RG8,  // red, green bytes: (r, g, 0, 1) (GL_RG8, GL_RG)
+    // 4 x signed normalized 16-bit: the accumulation buffer, as Mesa keeps it
+    // (MESA_FORMAT_RGBA_SNORM16; values -1 .. 1).
+    RGBA16_SNORM,
     Count,
 };
 

@@ -325,8 +325,16 @@ struct Encoder {
         w.u32(p.src_h);
         w.u8(p.linear ? 1 : 0);
         w.u8(static_cast<uint8_t>(p.client));
-        w.u8(p.aspects);
+        // Bit 7 of the aspects byte: the accumulation fields follow (streams
+        // from before them never set it).
+        w.u8(uint8_t(p.aspects | (p.accum != AccumOp::None ? 0x80 : 0)));
         w.u8(uint8_t(~p.stencil_mask));  // 0 in streams from before the mask: all bits
+        if (p.accum != AccumOp::None) {
+            w.u8(static_cast<uint8_t>(p.accum));
+            w.f32(p.accum_value);
+            for (float c : p.accum_clear) w.f32(c);
+            w.u8(p.color_mask);
+        }
     }
     void operator()(const PresentPkt& p) {
         w.u64(p.call_no);
@@ -473,9 +481,20 @@ Packet decode_payload(Op op, ByteReader& r) {
             p.linear = r.u8() != 0;
             p.client = get_client(r);
             p.aspects = r.u8();
+            const bool accum = (p.aspects & 0x80) != 0;
+            p.aspects &= 0x7f;
             if (p.aspects > (kCopyDepth | kCopyStencil))
                 fail("{}: COPY_SURFACE of aspects {}", r.what(), p.aspects);
             p.stencil_mask = uint8_t(~r.u8());
+            if (accum) {
+                const uint8_t op = r.u8();
+                if (op == 0 || op > static_cast<uint8_t>(AccumOp::Clear))
+                    fail("{}: COPY_SURFACE of accumulation operation {}", r.what(), op);
+                p.accum = static_cast<AccumOp>(op);
+                p.accum_value = r.f32();
+                for (float& c : p.accum_clear) c = r.f32();
+                p.color_mask = r.u8();
+            }
             return p;
         }
         case Op::Present: {

@@ -249,6 +249,13 @@ struct GenerateMipmapPkt {
 };
 
 inline constexpr uint8_t kCopyDepth = 1, kCopyStencil = 2;
+// The accumulation buffer's operations (GL 2.1 §4.2.4), which the copy engine
+// carries out on an RGBA16_SNORM accumulation surface in the integer
+// arithmetic of Mesa's accum.c: ACCUM and LOAD read the colour surface
+// (src), RETURN writes it (dst, under the colour mask), MULT and ADD change
+// the accumulation surface alone, CLEAR fills it with `accum_clear`. The
+// rectangle is (dst_x, dst_y, w, h) of both surfaces.
+enum class AccumOp : uint8_t { None = 0, Accum, Load, Return, Mult, Add, Clear };
 
 // Copies a rectangle between surfaces, converting formats
 // (glCopyTexImage2D, glBlitFramebuffer). The source rectangle is src_w x
@@ -272,6 +279,10 @@ struct CopySurfacePkt {
     // The stencil bits a kCopyStencil copy writes (glStencilMask); the
     // others of each destination texel are kept.
     uint8_t stencil_mask = 0xff;
+    AccumOp accum = AccumOp::None;
+    float accum_value = 0;
+    std::array<float, 4> accum_clear{};
+    uint8_t color_mask = 0xf;  // RETURN: bit i, channel i written
     uint32_t source_w() const { return src_w ? src_w : w; }
     uint32_t source_h() const { return src_h ? src_h : h; }
     bool operator==(const CopySurfacePkt&) const = default;

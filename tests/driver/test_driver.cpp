@@ -1308,6 +1308,34 @@ TEST(DriverGl4, MultisampleGlxConfigsGiveMultisampleWindows) {
     }
 }
 
+// glXChooseVisual's list (GLX 1.4 §3.3.2): GLX_RGBA and GLX_DOUBLEBUFFER
+// stand alone, every other name is followed by its value; a depth size of
+// 16 is not GLX_ACCUM_BLUE_SIZE (16). An accumulation buffer asked there
+// stops the replay by name, since the visual cannot be followed to the
+// window (glXChooseFBConfig's can).
+TEST(DriverGl4, GlxVisualListsAreReadNameByName) {
+    Recorder rec;
+    driver::GlDriver drv(rec, {});
+    Calls c;
+    EXPECT_NO_THROW(drv.call(
+        c.make("glXChooseVisual",
+               {Calls::ptr(1), Calls::i(0),
+                Calls::arr(Calls::i(4), Calls::i(8), Calls::i(5), Calls::i(5), Calls::i(12),
+                           Calls::i(16), Calls::i(13), Calls::i(1), Calls::i(0))},
+               Calls::ptr(0x90))));
+    try {
+        drv.call(
+            c.make("glXChooseVisual",
+                   {Calls::ptr(1), Calls::i(0),
+                    Calls::arr(Calls::i(4), Calls::i(5), Calls::i(14), Calls::i(16), Calls::i(0))},
+                   Calls::ptr(0x91)));
+        ADD_FAILURE() << "an accumulation buffer visual was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("accumulation buffer visuals"), std::string::npos)
+            << e.what();
+    }
+}
+
 // glBindFragDataLocation (GL 4.6 §15.2.3): a binding that agrees with where
 // the shader writes the output is followed; one that would move it stops the
 // replay naming the call; one for a name the program does not output is

@@ -398,3 +398,113 @@ TEST(Pixels, CopyImageSubDataCopiesTexelsBetweenImagesOfOneFormat) {
                          Calls::i(0), Calls::i(0), Calls::i(1), Calls::i(1), Calls::i(1)}),
                  Error);
 }
+
+namespace {
+
+// A GLX window with an accumulation buffer, a compatibility context and a
+// projection mapping object (x, y) to window (x, y).
+struct Accum {
+    test::GlScene s{test::GlScene::GlxAccum{}, 8, 8};
+    Accum() {
+        s.call("glMatrixMode", {Calls::u(kProjection)});
+        std::vector<trace::Value> a;
+        for (float x : {0.0f, 8.0f, 0.0f, 8.0f, -1.0f, 1.0f}) a.push_back(Calls::f(x));
+        s.call("glOrtho", std::move(a));
+        s.call("glClear", {Calls::u(GL_COLOR_BUFFER_BIT)});
+    }
+    void fill(float r, float g, float b, float a) {
+        s.call("glColor4f", {Calls::f(r), Calls::f(g), Calls::f(b), Calls::f(a)});
+        s.call("glRectf", {Calls::f(0), Calls::f(0), Calls::f(8), Calls::f(8)});
+    }
+    void accum(uint32_t op, float value) { s.call("glAccum", {Calls::u(op), Calls::f(value)}); }
+    // The window's pixel as the bytes it stores.
+    std::array<int, 4> at(uint32_t x, uint32_t y) {
+        const func::RGBA c = s.pixel(x, y);
+        return {int(std::lround(c[0] * 255)), int(std::lround(c[1] * 255)),
+                int(std::lround(c[2] * 255)), int(std::lround(c[3] * 255))};
+    }
+};
+
+constexpr uint32_t kAccum = 0x0100, kLoad = 0x0101, kReturn = 0x0102, kMult = 0x0103, kAdd = 0x0104,
+                   kAccumBufferBit = 0x0200;
+
+// Mesa's accumulation buffer stores c as the int16 FLOAT_TO_SHORT(c) when
+// cleared and (GLshort)(c * 32767) when loaded; GL_RETURN writes
+// s * value / 32767 to the colour buffer. A GLX window's colour buffer on
+// Mesa is sRGB-capable, and accum.c reads and writes it through that
+// format: the bytes are sRGB-encoded values.
+int returned(int s, float value = 1.0f) {
+    const float linear = std::clamp(float(s) * (value / 32767.0f), 0.0f, 1.0f);
+    return int(std::lround(func::linear_to_srgb(linear) * 255.0f));
+}
+int cleared(float c) {
+    return (int(65535.0f * c) - 1) / 2;
+}
+int loaded(int byte, float value) {
+    return int(func::srgb_to_linear(float(byte) / 255.0f) * (value * 32767.0f));
+}
+
+}  // namespace
+
+TEST(Pixels, TheAccumulationBufferClearsLoadsAccumulatesAndReturns) {
+    // GL 2.1 §4.2.3: glClearAccum's values are "clamped to the range [-1, 1]".
+    // §4.2.4: "LOAD ... the value ... replaces the corresponding accumulation
+    // buffer value"; "ACCUM obtains R, G, B, and A components from the buffer
+    // currently selected for reading ... multiplied by value and then added";
+    // "RETURN ... each component is multiplied by value ... and the result
+    // ... written to the color buffers currently enabled for color writing";
+    // "MULT multiplies each R, G, B, and A in the accumulation buffer by value";
+    // "ADD is the same as MULT except that value is added".
+    Accum a;
+    a.s.call("glClearAccum", {Calls::f(0.25f), Calls::f(0.5f), Calls::f(-2.0f), Calls::f(1.0f)});
+    a.s.call("glClear", {Calls::u(kAccumBufferBit)});
+    a.accum(kReturn, 1.0f);
+    EXPECT_EQ(cleared(0.5f), 16383) << "FLOAT_TO_SHORT(0.5): one short of 32767 / 2";
+    EXPECT_EQ(a.at(3, 3), (std::array<int, 4>{returned(cleared(0.25f)), returned(cleared(0.5f)), 0,
+                                              returned(cleared(1.0f))}));
+    // Two images averaged, as an antialiasing or motion-blur loop does.
+    a.fill(0.2f, 0.4f, 0.6f, 1.0f);  // bytes 51, 102, 153: drawn as they are
+    a.accum(kLoad, 0.5f);
+    a.fill(0.8f, 0.0f, 1.0f, 1.0f);  // bytes 204, 0, 255
+    a.accum(kAccum, 0.5f);
+    a.accum(kReturn, 1.0f);
+    const int r = loaded(51, 0.5f) + loaded(204, 0.5f), g = loaded(102, 0.5f) + loaded(0, 0.5f);
+    const int b = loaded(153, 0.5f) + loaded(255, 0.5f);
+    EXPECT_EQ(r, 542 + 9892) << "(GLshort) of 0.0331 and 0.6038 times 16383.5";
+    EXPECT_EQ(a.at(5, 2), (std::array<int, 4>{returned(r), returned(g), returned(b), 255}));
+    // MULT and ADD change the buffer alone; RETURN's value scales.
+    a.accum(kMult, 0.5f);
+    a.accum(kAdd, 0.25f);
+    const int add = int(0.25f * 32767.0f);
+    EXPECT_EQ(a.at(5, 2), (std::array<int, 4>{returned(r), returned(g), returned(b), 255}))
+        << "the colour buffer is unchanged until RETURN";
+    a.accum(kReturn, 2.0f);
+    EXPECT_EQ(a.at(5, 2)[0], returned(int(float(r) * 0.5f) + add, 2.0f));
+    EXPECT_EQ(a.at(5, 2)[1], returned(int(float(g) * 0.5f) + add, 2.0f));
+}
+
+TEST(Pixels, AccumulationOperationsKeepToTheScissorBoxAndReturnUnderTheColourMask) {
+    // GL 2.1 §4.2.4: "Accumulation buffer operations apply identically to
+    // every affected pixel"; Mesa's (accum.c) are the draw buffer's bounds
+    // with the scissor box; RETURN writes "the color buffers currently
+    // enabled for color writing", channel by channel as glColorMask allows.
+    Accum a;
+    a.fill(1.0f, 1.0f, 1.0f, 1.0f);
+    a.accum(kLoad, 1.0f);
+    a.fill(0.0f, 0.0f, 0.0f, 0.0f);
+    a.s.call("glEnable", {Calls::u(GL_SCISSOR_TEST)});
+    a.s.call("glScissor", {Calls::i(2), Calls::i(2), Calls::i(3), Calls::i(3)});
+    a.s.call("glColorMask", {Calls::u(1), Calls::u(0), Calls::u(1), Calls::u(1)});
+    a.accum(kReturn, 1.0f);
+    EXPECT_EQ(a.at(3, 3), (std::array<int, 4>{255, 0, 255, 255}));
+    EXPECT_EQ(a.at(1, 1), (std::array<int, 4>{0, 0, 0, 0})) << "outside the scissor box";
+    EXPECT_EQ(a.at(5, 5), (std::array<int, 4>{0, 0, 0, 0})) << "outside the scissor box";
+    // "If there is no accumulation buffer ... INVALID_OPERATION": a
+    // framebuffer object has none, and glAccum then changes nothing.
+    a.s.call("glGenFramebuffers", {Calls::i(1), Calls::arr(Calls::u(7))});
+    a.s.call("glBindFramebuffer", {Calls::u(GL_FRAMEBUFFER), Calls::u(7)});
+    a.accum(kReturn, 1.0f);
+    const auto& errors = a.s.stats().gl_errors;
+    ASSERT_TRUE(errors.count("glAccum: glAccum without an accumulation buffer"));
+    EXPECT_EQ(errors.at("glAccum: glAccum without an accumulation buffer"), 1u);
+}

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "app/frames.hpp"
 #include "app/simulation.hpp"
@@ -278,6 +279,30 @@ TEST(TextureFiltering, EachFilterReadsItsFootprint) {
     }
 }
 
+namespace {
+
+// How a replayed frame differs from a reference image: the channels that
+// differ and the largest difference.
+struct FrameDifference {
+    size_t channels = 0;
+    int worst = 0;
+};
+FrameDifference difference(const func::Image& ours, const std::filesystem::path& png) {
+    const func::Image ref = func::read_png(png.string());
+    EXPECT_EQ(ours.width, ref.width) << png;
+    EXPECT_EQ(ours.height, ref.height) << png;
+    FrameDifference d;
+    if (ours.rgb.size() != ref.rgb.size()) return {ours.rgb.size(), 255};
+    for (size_t k = 0; k < ours.rgb.size(); ++k) {
+        const int e = std::abs(int(ours.rgb[k]) - int(ref.rgb[k]));
+        d.worst = std::max(d.worst, e);
+        d.channels += e != 0;
+    }
+    return d;
+}
+
+}  // namespace
+
 TEST(Wireframe, EveryLineOutlineAndPointIsLlvmpipesPixelForPixel) {
     // The wireframe scene (traces/scenes/wireframe.cpp): outlines in polygon
     // mode GL_LINE with and without edge flags, lines in sixteen directions
@@ -292,16 +317,29 @@ TEST(Wireframe, EveryLineOutlineAndPointIsLlvmpipesPixelForPixel) {
     ASSERT_EQ(r.frames.frames.size(), 4u);
     const auto dir = test::source_dir() / "traces" / "scenes" / "wireframe" / "llvmpipe";
     for (size_t i = 1; i < 4; ++i) {
-        const func::Image& ours = r.frames.frames[i];
-        const func::Image ref = func::read_png((dir / app::frame_name(uint32_t(i))).string());
-        ASSERT_EQ(ours.width, ref.width);
-        ASSERT_EQ(ours.height, ref.height);
-        size_t differ = 0;
-        for (size_t k = 0; k < ours.rgb.size(); k += 3)
-            differ += ours.rgb[k] != ref.rgb[k] || ours.rgb[k + 1] != ref.rgb[k + 1] ||
-                      ours.rgb[k + 2] != ref.rgb[k + 2];
-        EXPECT_EQ(differ, 0u) << "frame " << i;
+        EXPECT_EQ(difference(r.frames.frames[i], dir / app::frame_name(uint32_t(i))).channels, 0u)
+            << "frame " << i;
         // Lines, outlines and points were drawn: the counters say so.
         EXPECT_GT(r.frame(i).rs_pixels, 1000u) << "frame " << i;
+    }
+}
+
+TEST(Accumulation, EveryFrameIsMesasOwnRenderingWithinOneStep) {
+    // The accumulation scene (traces/scenes/accumulation.cpp): glClearAccum
+    // and scissored accumulation clears, GL_LOAD, GL_ACCUM, GL_MULT, GL_ADD,
+    // and GL_RETURN whole, under a colour mask and inside a scissor box.
+    // glretrace's windows have no accumulation buffer, so the reference is
+    // the program's own frames on llvmpipe (live/). Mesa's accum.c keeps the
+    // buffer as int16 and reads and writes the window's sRGB-capable colour
+    // buffer through its sRGB format; its sRGB encoding is a table
+    // approximation, so a channel may be one step off (as piglit's probes
+    // allow), no more.
+    Replay r("accumulation");
+    ASSERT_EQ(r.frames.frames.size(), 4u);
+    const auto dir = test::source_dir() / "traces" / "scenes" / "accumulation" / "live";
+    for (size_t i = 0; i < 4; ++i) {
+        const FrameDifference d = difference(r.frames.frames[i], dir / app::frame_name(uint32_t(i)));
+        EXPECT_LE(d.worst, 1) << "frame " << i;
+        EXPECT_LT(d.channels, r.frames.frames[i].rgb.size() / 50) << "frame " << i;
     }
 }

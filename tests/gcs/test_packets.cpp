@@ -226,3 +226,30 @@ TEST(CommandStream, WriteReadCompareOnACommittedTrace) {
         EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
     }
 }
+
+// An accumulation operation's fields follow a COPY_SURFACE whose aspects
+// byte has bit 7 (GL 2.1 §4.2.4); a copy without one is the bytes it was
+// before they existed.
+TEST(Packets, AccumulationOperationsRoundTrip) {
+    const SurfaceDesc color{0x100000000, 16, 8, Format::RGBA8, {8, 8}};
+    const SurfaceDesc acc{0x100010000, 16, 8, Format::RGBA16_SNORM, {8, 8}};
+    CopySurfacePkt plain{color, acc, 1, 2, 1, 2, 8, 4};
+    CopySurfacePkt p = plain;
+    p.accum = AccumOp::Return;
+    p.accum_value = 0.75f;
+    p.accum_clear = {0.25f, -0.5f, 1, 0};
+    p.color_mask = 0x5;
+    const auto bytes = encode(Packet{p});
+    EXPECT_GT(bytes.size(), encode(Packet{plain}).size());
+    size_t used = 0;
+    const Packet q = decode(bytes.data(), bytes.size(), used, "test");
+    EXPECT_EQ(used, bytes.size());
+    EXPECT_TRUE(Packet{p} == q);
+    // An operation number past CLEAR is an error naming it.
+    auto bad = bytes;
+    const size_t op = encode(Packet{plain}).size();  // the first byte after the plain copy's
+    ASSERT_LT(op, bad.size());
+    bad[op] = 9;
+    used = 0;
+    EXPECT_THROW(decode(bad.data(), bad.size(), used, "test"), std::exception);
+}

@@ -41,6 +41,27 @@ class GlScene {
                           std::nullopt, trace::Call::Fake));
     }
 
+    // A w x h GLX window of a config with an accumulation buffer
+    // (GLX_ACCUM_*_SIZE 16) and an OpenGL compatibility context.
+    struct GlxAccum {};
+    GlScene(GlxAccum, uint32_t w, uint32_t h)
+        : w_(w), h_(h), gpu_(func::PipelineConfig{}, &frames_), tee_{gpu_, targets_}, drv_(tee_) {
+        call("glXChooseFBConfig",
+             {Calls::ptr(1), Calls::i(0),
+              Calls::arr(Calls::i(8), Calls::i(8), Calls::i(14), Calls::i(16), Calls::i(15),
+                         Calls::i(16), Calls::i(16), Calls::i(16), Calls::i(17), Calls::i(16),
+                         Calls::i(0)),
+              Calls::arr(Calls::i(1))},
+             Calls::arr(Calls::ptr(0x70)));
+        call("glXCreateNewContext",
+             {Calls::ptr(1), Calls::ptr(0x70), Calls::i(0x8014), Calls::null(), Calls::u(1)},
+             Calls::ptr(0x60));
+        call("glXMakeCurrent", {Calls::ptr(1), Calls::u(0x80), Calls::ptr(0x60)}, Calls::u(1));
+        drv_.call(c_.make("glViewport",
+                          {Calls::i(0), Calls::i(0), Calls::i(int(w)), Calls::i(int(h))},
+                          std::nullopt, trace::Call::Fake));
+    }
+
     void call(const std::string& name, std::vector<trace::Value> args,
               std::optional<trace::Value> ret = std::nullopt) {
         drv_.call(c_.make(name, std::move(args), std::move(ret)));

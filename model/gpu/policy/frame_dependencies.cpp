@@ -108,6 +108,13 @@ void FrameDependencies::observe(const gcs::Packet& p) {
                                         (x.aspects & gcs::kCopyStencil ? kStencil : 0))
                               : uint8_t(kDepth | kStencil);
                 surface(Kind::Read, x.src, aspects);
+                // An accumulation operation other than LOAD and CLEAR also
+                // reads what it changes (RETURN, where the colour mask keeps
+                // channels).
+                using gcs::AccumOp;
+                if (x.accum != AccumOp::None && x.accum != AccumOp::Load &&
+                    x.accum != AccumOp::Clear)
+                    surface(Kind::Read, x.dst, aspects);
                 surface(Kind::Write, x.dst, aspects);
             } else if constexpr (std::is_same_v<T, gcs::SnapshotPkt>) {
                 open_.must = true;
