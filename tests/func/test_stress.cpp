@@ -338,7 +338,8 @@ TEST(Accumulation, EveryFrameIsMesasOwnRenderingWithinOneStep) {
     ASSERT_EQ(r.frames.frames.size(), 4u);
     const auto dir = test::source_dir() / "traces" / "scenes" / "accumulation" / "live";
     for (size_t i = 0; i < 4; ++i) {
-        const FrameDifference d = difference(r.frames.frames[i], dir / app::frame_name(uint32_t(i)));
+        const FrameDifference d =
+            difference(r.frames.frames[i], dir / app::frame_name(uint32_t(i)));
         EXPECT_LE(d.worst, 1) << "frame " << i;
         EXPECT_LT(d.channels, r.frames.frames[i].rgb.size() / 50) << "frame " << i;
     }
