@@ -775,24 +775,27 @@ size_t DrawRun::primitive(size_t k) {
                                       : polygon_mode_ == kPolygonPoint ? 4u
                                                                        : 1u;
             const bool offset = (poly_offset_ & mode_bit) != 0;
+            // m * factor + r * units, m the larger depth slope.
+            auto polygon_offset = [&](float dzdx, float dzdy) {
+                return po_factor_ * std::max(std::fabs(dzdx), std::fabs(dzdy)) +
+                       po_units_ * depth_r_;
+            };
             float outline_offset = 0;
             if (offset && mode_bit != 1) {
+                // The triangle's own slope: its edges are not the plane.
                 const float ex = t[0].x - t[2].x, ey = t[0].y - t[2].y, ez = t[0].z - t[2].z;
                 const float fx = t[1].x - t[2].x, fy = t[1].y - t[2].y, fz = t[1].z - t[2].z;
                 const float inv_det = 1.0f / (ex * fy - ey * fx);
-                const float dzdx = std::fabs((ey * fz - ez * fy) * inv_det),
-                            dzdy = std::fabs((ez * fx - ex * fz) * inv_det);
-                outline_offset = po_factor_ * std::max(dzdx, dzdy) + po_units_ * depth_r_;
+                outline_offset =
+                    polygon_offset((ey * fz - ez * fy) * inv_det, (ez * fx - ex * fz) * inv_det);
                 if (!std::isfinite(outline_offset)) outline_offset = po_units_ * depth_r_;
             }
             for (size_t j = before; j < prims_.size(); ++j) {
                 RasterPrim& rp = prims_[j];
                 rp.front = front;
                 rp.offset = offset;
-                rp.z_offset = mode_bit == 1
-                                  ? po_factor_ * std::max(std::fabs(rp.dzdx), std::fabs(rp.dzdy)) +
-                                        po_units_ * depth_r_
-                                  : outline_offset;
+                if (offset)
+                    rp.z_offset = mode_bit == 1 ? polygon_offset(rp.dzdx, rp.dzdy) : outline_offset;
             }
         }
     } else if (p.count == 2) {

@@ -376,6 +376,12 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                                     q.smask[p] |= uint8_t(1u << s);
                         }
                         if (q.smask[p]) q.cover |= uint8_t(1u << p);
+                        if (line) {
+                            // A line's depth is its plane along the segment.
+                            q.z[p] = line->z.at(float(px),
+                                                float(flip_height_ ? flip_height_ - 1 - py : py));
+                            continue;
+                        }
                         const float l1 = static_cast<float>(double(w1) * inv_area);
                         const float l2 = static_cast<float>(double(w2) * inv_area);
                         // §14.6.1's a z_a + b z_b + c z_c, written as a plane
@@ -384,9 +390,6 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                         // everywhere: rounding noise would otherwise turn
                         // depth ties between coplanar surfaces into speckle.
                         q.z[p] = z0 + l1 * (z1 - z0) + l2 * (z2 - z0);
-                        if (line)
-                            q.z[p] = line->z.at(float(px),
-                                                float(flip_height_ ? flip_height_ - 1 - py : py));
                     }
                     if (!q.cover) continue;
                     ++stats_.quads;

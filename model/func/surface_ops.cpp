@@ -82,6 +82,7 @@ void accumulate(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
     int16_t clear[4];
     for (size_t i = 0; i < 4; ++i)  // FLOAT_TO_SHORT of the clamped clear value
         clear[i] = int16_t((int32_t(65535.0f * std::clamp(p.accum_clear[i], -1.0f, 1.0f)) - 1) / 2);
+    const int16_t incr = to_short(v * 32767.0f);  // ADD's, once for every pixel
     for (int64_t y = y0; y < y1; ++y)
         for (int64_t x = x0; x < x1; ++x) {
             uint8_t* a = abase + al.offset(uint32_t(x), uint32_t(y));
@@ -91,11 +92,9 @@ void accumulate(GpuMemory& mem, const gcs::CopySurfacePkt& p) {
                 case AccumOp::Clear:
                     std::memcpy(s, clear, sizeof s);
                     break;
-                case AccumOp::Add: {
-                    const int16_t incr = to_short(v * 32767.0f);
+                case AccumOp::Add:
                     for (auto& c : s) c = int16_t(uint16_t(c + incr));
                     break;
-                }
                 case AccumOp::Mult:
                     for (auto& c : s) c = to_short(float(c) * v);
                     break;

@@ -249,6 +249,7 @@ TEST(Packets, AccumulationOperationsRoundTrip) {
     auto bad = bytes;
     const size_t op = encode(Packet{plain}).size();  // the first byte after the plain copy's
     ASSERT_LT(op, bad.size());
+    ASSERT_EQ(bad[op], static_cast<uint8_t>(AccumOp::Return)) << "not the operation's byte";
     bad[op] = 9;
     used = 0;
     EXPECT_THROW(decode(bad.data(), bad.size(), used, "test"), std::exception);

@@ -73,22 +73,10 @@ GlxWindow glx_window(int width, int height) {
                          GLX_DOUBLEBUFFER,
                          True,
                          None};
-    int n = 0;
-    GLXFBConfig* fbc = glXChooseFBConfig(w.dpy, DefaultScreen(w.dpy), attrs, &n);
-    if (!fbc || n < 1) die("no GLX config with an accumulation buffer");
-    XVisualInfo* vi = glXGetVisualFromFBConfig(w.dpy, fbc[0]);
-    if (!vi) die("no visual for the GLX config");
-    XSetWindowAttributes swa;
-    memset(&swa, 0, sizeof swa);
-    swa.colormap = XCreateColormap(w.dpy, RootWindow(w.dpy, vi->screen), vi->visual, AllocNone);
-    w.win =
-        XCreateWindow(w.dpy, RootWindow(w.dpy, vi->screen), 0, 0, unsigned(width), unsigned(height),
-                      0, vi->depth, InputOutput, vi->visual, CWColormap, &swa);
-    XMapWindow(w.dpy, w.win);
-    XFlush(w.dpy);
+    GLXFBConfig* fbc = scene::glx_config_window(w.dpy, attrs, width, height,
+                                                "no GLX config with an accumulation buffer", w.win);
     w.ctx = glXCreateNewContext(w.dpy, fbc[0], GLX_RGBA_TYPE, nullptr, True);
     if (!w.ctx || !glXMakeCurrent(w.dpy, w.win, w.ctx)) die("no GLX context");
-    XFree(vi);
     XFree(fbc);
     return w;
 }

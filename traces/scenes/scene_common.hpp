@@ -218,4 +218,27 @@ inline void close_window(const Window& w) {
     XCloseDisplay(w.dpy);
 }
 
+#ifdef GLX_H
+// The first GLX config that `attrs` choose (`what` names it in the error),
+// and a mapped width x height X window of its visual. The caller frees the
+// configs with XFree.
+inline GLXFBConfig* glx_config_window(Display* dpy, const int* attrs, int width, int height,
+                                      const char* what, ::Window& win) {
+    int n = 0;
+    GLXFBConfig* fbc = glXChooseFBConfig(dpy, DefaultScreen(dpy), attrs, &n);
+    if (!fbc || n < 1) die(what);
+    XVisualInfo* vi = glXGetVisualFromFBConfig(dpy, fbc[0]);
+    if (!vi) die("no visual for the GLX config");
+    XSetWindowAttributes swa;
+    std::memset(&swa, 0, sizeof swa);
+    swa.colormap = XCreateColormap(dpy, RootWindow(dpy, vi->screen), vi->visual, AllocNone);
+    win = XCreateWindow(dpy, RootWindow(dpy, vi->screen), 0, 0, unsigned(width), unsigned(height),
+                        0, vi->depth, InputOutput, vi->visual, CWColormap, &swa);
+    XMapWindow(dpy, win);
+    XFlush(dpy);
+    XFree(vi);
+    return fbc;
+}
+#endif
+
 }  // namespace scene

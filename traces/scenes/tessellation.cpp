@@ -353,19 +353,9 @@ static Window glx_window(Display* dpy, int width, int height) {
                             GLX_DOUBLEBUFFER,
                             True,
                             None};
-    int n = 0;
-    GLXFBConfig* fbc = glXChooseFBConfig(dpy, DefaultScreen(dpy), fb_attrs, &n);
-    if (!fbc || n < 1) die("no GLX framebuffer config");
-    XVisualInfo* vi = glXGetVisualFromFBConfig(dpy, fbc[0]);
-    if (!vi) die("no visual for the GLX config");
-    XSetWindowAttributes swa;
-    memset(&swa, 0, sizeof swa);
-    swa.colormap = XCreateColormap(dpy, RootWindow(dpy, vi->screen), vi->visual, AllocNone);
-    Window win =
-        XCreateWindow(dpy, RootWindow(dpy, vi->screen), 0, 0, (unsigned)width, (unsigned)height, 0,
-                      vi->depth, InputOutput, vi->visual, CWColormap, &swa);
-    XMapWindow(dpy, win);
-    XFlush(dpy);
+    Window win;
+    GLXFBConfig* fbc =
+        scene::glx_config_window(dpy, fb_attrs, width, height, "no GLX framebuffer config", win);
     CreateContextAttribs create =
         (CreateContextAttribs)glXGetProcAddressARB((const GLubyte*)"glXCreateContextAttribsARB");
     if (!create) die("no glXCreateContextAttribsARB");
@@ -378,7 +368,6 @@ static Window glx_window(Display* dpy, int width, int height) {
                              None};
     GLXContext ctx = create(dpy, fbc[0], NULL, True, ctx_attrs);
     if (!ctx || !glXMakeCurrent(dpy, win, ctx)) die("no OpenGL 4.5 core context through GLX");
-    XFree(vi);
     XFree(fbc);
     return win;
 }
