@@ -103,6 +103,7 @@ add_library(gpusim_gpu STATIC
   gpu/common/stats.cpp
   gpu/common/interval.cpp
   gpu/common/ports.cpp
+  gpu/common/shade_ahead.cpp
   gpu/common/topology.cpp
   gpu/common/timeline_windows.cpp
   gpu/cache/cache_module.cpp

@@ -174,7 +174,8 @@ Runner add_run(CLI::App& app) {
     cmd->add_flag("-q,--quiet", o->quiet, "no progress output and no summary table");
     cmd->add_option("--threads", o->threads,
                     "host threads for the functional work: a draw's vertex batches and fragment "
-                    "warps (default: the host's cores; results are the same at any count)")
+                    "warps, and at the timing levels fragment warps shaded ahead of the timing "
+                    "model (default: the host's cores; results are the same at any count)")
         ->check(CLI::Range(1u, 1024u));
     return [o] {
         const auto t0 = std::chrono::steady_clock::now();
@@ -240,6 +241,12 @@ Runner add_run(CLI::App& app) {
                                     {"writes", st.writes}};
         }
         if (sim.timing()) {
+            if (const gpu::ShadeAhead* sa = sim.timing()->shade_ahead()) {
+                const gpu::ShadeAhead::Counts c = sa->counts();
+                host["fragment_warps_shaded_ahead"] = c.ahead;
+                host["fragment_warps_shaded_when_needed"] = c.late;
+                host["fragment_warps_waited_for"] = c.waited;
+            }
             const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
             host["simulated_core_cycles"] = cycles;
             host["simulated_cycles_per_second"] = double(cycles) / secs;

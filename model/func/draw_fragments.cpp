@@ -127,42 +127,20 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t 
     w.interp = &interp;
     const size_t n = fw.quads.size();
     begin_warp(w, n * 4, true, trace, *ctx.tex);
-    const VertexStore& store = vstore_;
-    // Each primitive's planes, made once per warp (a warp's quads mostly
-    // share one).
+    if (!fw.prims.captured) capture_primitives(fw);
+    const FragmentWarp::Primitives& prims = fw.prims;
     const size_t per_prim = 1 + 2 * ipa_slots_.size();
-    std::vector<Plane>& warp_planes = ctx.planes;
-    warp_planes.resize(n * per_prim);
-    size_t made = 0;
-    uint32_t last_prim = UINT32_MAX;
-    const Plane* last_planes = nullptr;
-    auto planes_of = [&](uint32_t prim) -> const Plane* {
-        if (prim == last_prim) return last_planes;
-        const PlaneSetup& s = prims_[prim].setup;
-        Plane* pl = warp_planes.data() + made * per_prim;
-        ++made;
-        pl[0] = make_plane(s, s.inv_w[0], s.inv_w[1], s.inv_w[2]);
-        const float* a[3] = {store.attr(s.id[0]), store.attr(s.id[1]), store.attr(s.id[2])};
-        for (size_t k = 0; k < ipa_slots_.size(); ++k) {
-            const uint32_t slot = ipa_slots_[k];
-            const float v0 = a[0][slot], v1 = a[1][slot], v2 = a[2][slot];
-            pl[1 + 2 * k] = make_plane(s, v0, v1, v2);
-            // lp_state_setup.c's apply_perspective_corr: the values times 1/w.
-            pl[2 + 2 * k] = make_plane(s, v0 * s.inv_w[0], v1 * s.inv_w[1], v2 * s.inv_w[2]);
-        }
-        last_prim = prim;
-        last_planes = pl;
-        return pl;
-    };
+    const size_t slots = vstore_.slots();
     for (size_t k = 0; k < n; ++k) {
         const Quad& q = fw.quads[k];
-        const RasterPrim& p = prims_[q.prim];
-        const Plane* pl = planes_of(q.prim);
+        const uint32_t pi = prims.of_quad[k];
+        const FragmentWarp::Primitives::Info& p = prims.info[pi];
+        const Plane* pl = prims.planes.data() + pi * per_prim;
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             if (!(q.cover & (1u << px))) w.helpers |= 1ull << l;
             interp.planes[l] = pl;
-            interp.prov[l] = store.attr(p.provoking);
+            interp.prov[l] = prims.provoking.data() + pi * slots;
             const int32_t ix = q.x + int32_t(px & 1), iy = q.y + int32_t(px >> 1);
             interp.x[l] = float(ix);
             interp.y[l] = float(flip ? flip - 1 - iy : iy);
@@ -235,6 +213,40 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t 
         }
     }
     fw.shaded = true;
+}
+
+void DrawRun::capture_primitives(FragmentWarp& fw) const {
+    FragmentWarp::Primitives& out = fw.prims;
+    const VertexStore& store = vstore_;
+    const size_t slots = store.slots();
+    out.info.clear();
+    out.planes.clear();
+    out.provoking.clear();
+    out.of_quad.clear();
+    // Each primitive's planes, made once per warp (a warp's quads mostly
+    // share one).
+    uint32_t last_prim = UINT32_MAX;
+    for (const Quad& q : fw.quads) {
+        if (q.prim != last_prim) {
+            last_prim = q.prim;
+            const RasterPrim& p = prims_[q.prim];
+            out.info.push_back({p.front, p.is_point, p.primitive_id, p.px, p.py, p.psize});
+            const PlaneSetup& s = p.setup;
+            out.planes.push_back(make_plane(s, s.inv_w[0], s.inv_w[1], s.inv_w[2]));
+            const float* a[3] = {store.attr(s.id[0]), store.attr(s.id[1]), store.attr(s.id[2])};
+            for (const uint32_t slot : ipa_slots_) {
+                const float v0 = a[0][slot], v1 = a[1][slot], v2 = a[2][slot];
+                out.planes.push_back(make_plane(s, v0, v1, v2));
+                // lp_state_setup.c's apply_perspective_corr: the values times 1/w.
+                out.planes.push_back(
+                    make_plane(s, v0 * s.inv_w[0], v1 * s.inv_w[1], v2 * s.inv_w[2]));
+            }
+            const float* prov = store.attr(p.provoking);
+            out.provoking.insert(out.provoking.end(), prov, prov + slots);
+        }
+        out.of_quad.push_back(uint32_t(out.info.size() - 1));
+    }
+    out.captured = true;
 }
 
 void DrawRun::rop(const FragmentWarp& fw) {

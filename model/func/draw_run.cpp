@@ -207,6 +207,8 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
       prims_(FunctionalGpu::take_spare(g.spare_prims_)) {
     tex_.reset_counters();
     tex_.set_trace(nullptr);
+    ready_ = FunctionalGpu::take_spare(g.spare_quads_);
+    early_pixels_ = FunctionalGpu::take_spare(g.spare_pixels_);
     const RegisterFile& regs = regs_;
     rec_.call_no = d.call_no;
     rec_.frame = g_.frame_index_;
@@ -517,6 +519,13 @@ void DrawRun::note_memory(const std::vector<uint32_t>& indices, uint32_t restart
     for (const auto& m : more_targets_.color) target(m);
     target(targets_.depth);
     target(targets_.stencil);
+    // GL 4.6 §9.3.1: a feedback loop needs a texture the draw's programs
+    // sample, not one merely bound to a unit.
+    MemoryRanges sampled;
+    for (const isa::Program* p : {vs_, tcs_, tes_, gs_, fs_})
+        if (p)
+            for (const isa::TexOperands& t : p->tex) tex_.bound_memory(t.slot, t.slots, sampled);
+    feedback_ = sampled.overlaps(writes_);
 }
 
 // A warp about to run `lanes` lanes of a geometry stage (or quads' pixels).
@@ -615,6 +624,10 @@ DrawRun::~DrawRun() {
     g_.spare_stores_.push_back(std::move(vstore_));
     prims_.clear();
     g_.spare_prims_.push_back(std::move(prims_));
+    ready_.clear();
+    g_.spare_quads_.push_back(std::move(ready_));
+    early_pixels_.clear();
+    g_.spare_pixels_.push_back(std::move(early_pixels_));
 }
 
 uint32_t DrawRun::warp_width() const {
@@ -727,7 +740,10 @@ size_t DrawRun::primitive(size_t k) {
     const Primitive& p = prims_in_.at(k);
     Counters& c = rec_.counters;
     ++c.c_invocations;
-    std::vector<Quad> fresh;
+    // The rasterizer appends the primitive's quads to the ready list; the
+    // tests below keep those that pass, in place.
+    std::vector<Quad>& fresh = ready_;
+    const size_t start = ready_.size();
     const size_t prims_before = prims_.size();
     if (p.count == 3) {
         tris_.clear();
@@ -820,8 +836,9 @@ size_t DrawRun::primitive(size_t k) {
     for (size_t j = prims_before; j < prims_.size(); ++j) prims_[j].primitive_id = p.id;
     // Polygon offset, hierarchical Z and the early tests, in order.
     early_pixels_.clear();
-    size_t added = 0;
-    for (Quad q : fresh) {
+    size_t kept = start;
+    for (size_t i = start; i < ready_.size(); ++i) {
+        Quad q = ready_[i];
         const RasterPrim& rp = prims_[q.prim];
         if (rp.offset)
             for (float& z : q.z) z = std::clamp(z + rp.z_offset, 0.0f, 1.0f);
@@ -857,9 +874,10 @@ size_t DrawRun::primitive(size_t k) {
             }
             if (!q.cover) continue;
         }
-        ready_.push_back(q);
-        ++added;
+        ready_[kept++] = q;
     }
+    ready_.resize(kept);
+    const size_t added = kept - start;
     quads_total_ += added;
     return added;
 }
@@ -883,6 +901,7 @@ bool DrawRun::next_fragment_warp(FragmentWarp& w, bool flush, size_t quads_allow
     w.sequence = next_sequence_++;
     w.quads.assign(ready_.begin() + long(ready_at_), ready_.begin() + long(ready_at_ + n));
     w.shaded = false;
+    w.prims.captured = false;
     ready_at_ += n;
     quads_taken_ += n;
     if (ready_at_ == ready_.size()) {

@@ -113,7 +113,7 @@ void FunctionalGpu::draw(const DrawPkt& d) {
     // each primitive's warps finish first; and a draw that samples its own
     // render target (a feedback loop, undefined in GL 4.6 §9.3.1) shades
     // and writes one warp at a time, as the warps come.
-    const bool feedback = run.reads().overlaps(run.writes());
+    const bool feedback = run.feedback();
     const size_t batch_warps =
         feedback ? 1 : std::max<size_t>(1, kShadeBatchQuads / (run.warp_width() / 4));
     size_t ready = 0;

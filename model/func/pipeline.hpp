@@ -122,6 +122,22 @@ void check_geometry_input(const isa::Program& gs, uint32_t mode, bool tessellate
 struct FragmentWarp {
     uint64_t sequence = 0;  // order of the quads, for the ROP
     std::vector<Quad> quads;
+    // What shading reads of its quads' primitives, taken from the draw by
+    // DrawRun::capture_primitives: once taken, shading the warp reads
+    // nothing that rasterizing later primitives changes (their list and the
+    // vertex store grow), so it may run on another host thread meanwhile.
+    struct Primitives {
+        bool captured = false;
+        struct Info {
+            bool front = false, is_point = false;
+            uint32_t primitive_id = 0;
+            float px = 0, py = 0, psize = 1;
+        };
+        std::vector<Info> info;         // each primitive (consecutive quads' shared)
+        std::vector<Plane> planes;      // per primitive: 1/w, then two per interpolated slot
+        std::vector<float> provoking;   // per primitive: its provoking vertex's slots
+        std::vector<uint32_t> of_quad;  // per quad: its primitive's index in `info`
+    } prims;
     std::vector<std::array<RGBA, 4>> color;  // fragment output 0
     // Fragment outputs 1 .. 3, for the colour targets bound to them (MRT).
     std::array<std::vector<std::array<RGBA, 4>>, gcs::kMaxColorTargets - 1> more_color;
@@ -131,14 +147,13 @@ struct FragmentWarp {
 };
 
 // What one host thread shades a draw's vertex batches and fragment warps
-// with: its warps, texture unit and plane scratch, and where the counters of
+// with: its warps and texture unit, and where the counters of
 // what it shades go. Worker 0's are the draw's own; another worker's texture
 // unit and counters are its own, added to the draw's when the draw ends.
 struct ShadeContext {
     TextureUnit* tex = nullptr;
     Counters* counters = nullptr;
     isa::Warp vwarp, fwarp;
-    std::vector<Plane> planes;
     std::unique_ptr<TextureUnit> own_tex;
     std::unique_ptr<Rop> own_rop;  // the draw's ROP state, counters its own
     Counters own_counters;
@@ -188,6 +203,12 @@ class DrawRun {
     const RopCounters& rop_counters() const;
     const ClipStats& clip_stats() const;
     void shade_fragments(FragmentWarp& w, isa::WarpTrace* trace, uint32_t worker = 0);
+    // Takes what shading `w` needs of its primitives (shade_fragments does
+    // it if not yet done). Not thread-safe with primitive().
+    void capture_primitives(FragmentWarp& w) const;
+    // Shading reads what the draw writes (a feedback loop): its warps must
+    // shade when the ROP has written the warps before them, not ahead.
+    bool feedback() const { return feedback_; }
 
     // Tessellation (a GL_PATCHES draw). The vertex shader's batches come
     // first; then control warps, each of whole patches (one lane per output
@@ -316,10 +337,11 @@ class DrawRun {
     VertexStore vstore_;
     std::vector<RasterPrim> prims_;
     // The input slots the fragment shader interpolates (its IPA, IPAO and
-    // IPAS), each slot's index among them, and a warp's primitives' planes.
+    // IPAS), and each slot's index among them.
     std::vector<uint32_t> ipa_slots_;
     std::vector<int32_t> slot_index_;
     MemoryRanges reads_, writes_;
+    bool feedback_ = false;
     const isa::Program* vs_ = nullptr;
     const isa::Program* fs_ = nullptr;
     const isa::Program* tcs_ = nullptr;
@@ -457,6 +479,10 @@ class FunctionalGpu : public gcs::PacketSink {
     // ones (their capacity is what a draw's vertices grew them to).
     std::vector<VertexStore> spare_stores_;
     std::vector<std::vector<RasterPrim>> spare_prims_;
+    // Quad lists and early-test positions likewise (a large triangle's
+    // quads would otherwise grow and page in a fresh list each draw).
+    std::vector<std::vector<Quad>> spare_quads_;
+    std::vector<std::vector<std::pair<int32_t, int32_t>>> spare_pixels_;
     template <typename T>
     static T take_spare(std::vector<T>& spare) {
         if (spare.empty()) return T();

@@ -82,8 +82,12 @@ void TextureUnit::bind(uint32_t slot, const gcs::TextureDesc& desc) {
 }
 
 void TextureUnit::bound_memory(MemoryRanges& out) const {
-    for (const Bound& b : slots_)
-        if (b.valid)
+    bound_memory(0, uint32_t(slots_.size()), out);
+}
+
+void TextureUnit::bound_memory(uint32_t first, uint32_t count, MemoryRanges& out) const {
+    for (uint32_t s = first; s < first + count && s < slots_.size(); ++s)
+        if (const Bound& b = slots_[s]; b.valid)
             for (const Level& lv : b.levels) {
                 if (lv.layer_bytes) {
                     if (lv.address[0]) out.add(lv.address[0], lv.layer_bytes * lv.images);

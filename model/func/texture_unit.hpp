@@ -58,6 +58,8 @@ class TextureUnit final : public isa::TextureSampler {
     }
     // The memory of every level of every texture bound.
     void bound_memory(MemoryRanges& out) const;
+    // The same for the slots [first, first + count) alone.
+    void bound_memory(uint32_t first, uint32_t count, MemoryRanges& out) const;
 
     // One lookup of a bound texture at (s, t[, r]) with a given LOD and
     // derivatives; exposed for tests.

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <bit>
 #include <cstdlib>
 
 #include "common/error.hpp"
@@ -49,6 +50,11 @@ void Gpu::build() {
     Topology& t = topology_;
     events_ = std::make_unique<EventQueue>("events");
     ctx_.events = events_.get();
+    if (p_.functional.threads > 1) {
+        shade_ = std::make_unique<ShadeAhead>(
+            p_.functional.threads, uint32_t(std::countr_zero(p_.texture.l1.geometry.line_bytes)));
+        ctx_.shade = shade_.get();
+    }
     ctx_.declare_texture_formats(usage_.texture_formats);
 
     // Memory: the DRAM models the fidelity needs (adaptive switches per draw).

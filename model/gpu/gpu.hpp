@@ -129,6 +129,8 @@ class Gpu {
     const dram::Params& dram() const { return p_.dram; }
     uint32_t channels() const { return p_.dram.org.channels; }
     const Topology& topology() const { return topology_; }
+    // The host threads shading fragment warps ahead, or null (one thread).
+    const ShadeAhead* shade_ahead() const { return shade_.get(); }
     // Every block instantiated, in the order it was built.
     std::vector<std::string> blocks_built() const;
     // Adaptive's per-draw choices; null at another fidelity.
@@ -183,6 +185,9 @@ class Gpu {
         std::function<double()> read;
     };
     std::vector<Gauge> tl_gauges_;
+    // Last: the helper threads stop before the draws and warps they shade
+    // for are let go.
+    std::unique_ptr<ShadeAhead> shade_;
 };
 
 }  // namespace gpusim::gpu

@@ -21,10 +21,12 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 #include <ostream>
 #include <vector>
 
 #include "func/pipeline.hpp"
+#include "gpu/common/shade_ahead.hpp"
 #include "gpu/common/sim.hpp"
 
 namespace gpusim::gpu {
@@ -194,7 +196,10 @@ struct WarpJob {
     // warp, its place in the order the ROP retires warps in (the
     // rasterizer's count of the warps it sent, over every draw).
     size_t batch = 0;
-    func::FragmentWarp* fragments = nullptr;  // fragment (the ROP deletes it)
+    func::FragmentWarp* fragments = nullptr;  // fragment (the ROP gives it back to the pool)
+    // A fragment warp handed to host threads to shade ahead (Context::shade),
+    // or null: the core shades it when it admits it.
+    ShadeAhead::Task* shading = nullptr;
 };
 inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) {
     return o << "warp job " << int(j.kind);

@@ -3,6 +3,7 @@
 // report.json must be the same, byte for byte, at 1, 2 and 7 threads.
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <cstdlib>
@@ -95,8 +96,20 @@ Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, 
         if (!std::filesystem::exists(dir / "frames" / name)) break;
         out.frames.push_back(slurp(dir / "frames" / name));
     }
-    EXPECT_NE(slurp(dir / "host.json").find("\"threads\": " + std::to_string(threads)),
-              std::string::npos);
+    const auto host = nlohmann::json::parse(slurp(dir / "host.json"));
+    EXPECT_EQ(host.at("threads").get<uint32_t>(), threads);
+    // At a timing level with helpers, every fragment warp the cores ran was
+    // shaded through the hand-over (ahead, or on the simulation thread when
+    // its core needed it first) unless its draw samples its own target or
+    // its frame ran on the functional core alone (frame sampling).
+    const auto report = nlohmann::json::parse(out.report);
+    if (threads > 1 && report.contains("timing") && report.at("sampling").at("method") == "none") {
+        EXPECT_TRUE(host.contains("fragment_warps_shaded_ahead")) << cmd;
+        const uint64_t handed = host.value("fragment_warps_shaded_ahead", uint64_t(0)) +
+                                host.value("fragment_warps_shaded_when_needed", uint64_t(0));
+        EXPECT_EQ(handed, report.at("totals").at("ps_warps").get<uint64_t>()) << cmd;
+        EXPECT_GT(host.value("fragment_warps_shaded_ahead", uint64_t(0)), 0u) << cmd;
+    }
     std::filesystem::remove_all(dir);
     return out;
 }
@@ -166,5 +179,24 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"jellyfish_sampled",
              "glmark2/jellyfish.trace",
              {"sim.fidelity=approximate", "sim.sampling=frames"},
+             true},
+        // At the timing levels fragment warps are shaded ahead of the timing
+        // model by the other threads (gpu/common/shade_ahead.hpp).
+        Case{"shadow_pcss_approximate",
+             "scenes/shadow-pcss.trace",
+             {"sim.fidelity=approximate"},
+             true},
+        Case{"antialiasing_msaa4_detailed",
+             "scenes/antialiasing-msaa4.trace",
+             {"sim.fidelity=detailed"},
+             true},
+        Case{"tessellation_terrain_mip_approximate",
+             "scenes/tessellation-terrain-mip.trace",
+             {"sim.fidelity=approximate"},
+             true},
+        Case{"glxgears_adaptive", "programs/glxgears.trace", {"sim.fidelity=adaptive"}, true},
+        Case{"stk_mines_approximate",
+             "programs/stk-mines.trace",
+             {"sim.fidelity=approximate"},
              true}),
     [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });

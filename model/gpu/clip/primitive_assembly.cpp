@@ -140,9 +140,15 @@ void PrimitiveAssembly::run() {
                 w.hiz_tests = uint32_t(run.rop_counters().hiz_tests - hiz0);
                 w.early_tests = uint32_t(run.counters().early_z_tests - early0);
                 w.quads_ready = run.quads_ready_total();
+                // Neighbouring tests mostly share a line: drop repeats as
+                // they come (a large triangle's millions of tests otherwise
+                // grow, page in and sort a vector of one line per sample).
                 if (depth.valid)
-                    for (const auto& [x, y] : run.last_early_tests())
-                        w.depth_lines.push_back(depth.line(x, y));
+                    for (const auto& [x, y] : run.last_early_tests()) {
+                        const uint64_t l = depth.line(x, y);
+                        if (w.depth_lines.empty() || w.depth_lines.back() != l)
+                            w.depth_lines.push_back(l);
+                    }
                 std::sort(w.depth_lines.begin(), w.depth_lines.end());
                 w.depth_lines.erase(std::unique(w.depth_lines.begin(), w.depth_lines.end()),
                                     w.depth_lines.end());

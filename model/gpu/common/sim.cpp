@@ -1,6 +1,22 @@
 #include "gpu/common/sim.hpp"
 
+#include "func/pipeline.hpp"
+
 namespace gpusim::gpu {
+
+FragmentWarpPool::~FragmentWarpPool() {
+    for (func::FragmentWarp* w : all_) delete w;
+}
+
+func::FragmentWarp* FragmentWarpPool::take() {
+    if (free_.empty()) {
+        all_.push_back(new func::FragmentWarp);
+        return all_.back();
+    }
+    func::FragmentWarp* w = free_.back();
+    free_.pop_back();
+    return w;
+}
 
 EventQueue::EventQueue(sc_core::sc_module_name n) : sc_module(n) {
     SC_HAS_PROCESS(EventQueue);

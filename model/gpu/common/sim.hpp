@@ -18,7 +18,28 @@
 #include "gcs/packets.hpp"
 #include "gpu/common/stats.hpp"
 
+namespace gpusim::func {
+struct FragmentWarp;
+}
+
 namespace gpusim::gpu {
+
+class ShadeAhead;
+
+// Fragment warps for reuse, their vectors keeping their storage: the
+// rasterizer takes one, the ROP gives it back (the simulation thread's alone).
+class FragmentWarpPool {
+  public:
+    FragmentWarpPool() = default;
+    ~FragmentWarpPool();
+    FragmentWarpPool(const FragmentWarpPool&) = delete;
+    FragmentWarpPool& operator=(const FragmentWarpPool&) = delete;
+    func::FragmentWarp* take();
+    void give_back(func::FragmentWarp* w) { free_.push_back(w); }
+
+  private:
+    std::vector<func::FragmentWarp*> all_, free_;
+};
 
 using Tick = uint64_t;  // femtoseconds
 inline constexpr Tick kNeverTick = ~Tick(0);
@@ -146,6 +167,9 @@ struct Context {
         draw[b.id] += cycles;
     }
     EventQueue* events = nullptr;
+    // Host threads shading fragment warps ahead (`--threads` above 1), or null.
+    ShadeAhead* shade = nullptr;
+    FragmentWarpPool warps;
     Stats stats;
     // Texture traffic by texel format, indexed by gcs::Format ("texture.format.NAME.*"),
     // shared by the texture units, their L1s and the memory controller;

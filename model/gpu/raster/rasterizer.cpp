@@ -49,14 +49,18 @@ void Rasterizer::run() {
                 time_.stall(RasterStall::Memory) += clk.cycle_of(now_tick() - t1);
             }
             for (;;) {
-                auto* w = new func::FragmentWarp;
+                func::FragmentWarp* w = ctx_.warps.take();
                 if (!run.next_fragment_warp(*w, flush, flush ? SIZE_MAX : p.quads_ready)) {
-                    delete w;
+                    ctx_.warps.give_back(w);
                     break;
                 }
                 ++warps;
+                // Host threads shade it while the timing goes on, unless
+                // the draw reads what its own warps write.
+                ShadeAhead::Task* shading =
+                    ctx_.shade && !run.feedback() ? ctx_.shade->submit(run, *w) : nullptr;
                 time_.stall(RasterStall::Output) +=
-                    cores_.send({WarpJob::Fragment, &d, size_t(sent_++), w}, clk);
+                    cores_.send({WarpJob::Fragment, &d, size_t(sent_++), w, shading}, clk);
             }
             if (p.end) {
                 progress.write({DrawProgress::Rasterized, &d, warps});

@@ -119,7 +119,7 @@ void Rop::complete_oldest() {
     mem->wait_all();
     st_.time.stall(RopStall::Memory) += clk.cycle_of(now_tick() - t1);
     free_.push_back(mem);
-    delete f.warp;
+    ctx_.warps.give_back(f.warp);
     progress.write({DrawProgress::FragmentWarpRetired, f.draw, 0});
 }
 

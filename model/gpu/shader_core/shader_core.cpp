@@ -257,6 +257,13 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
         run.shade_geometry(j.batch, &w.trace);
         prog = &run.geometry_program();
         ++st_.geometry_warps;
+    } else if (j.shading) {
+        // Shaded ahead by a host thread (or now, if none has begun it).
+        ShadeAhead::Task& t = ctx_.shade->take(j.shading);
+        std::swap(w.trace, t.trace);
+        ctx_.shade->recycle(&t);
+        prog = &run.fragment_program();
+        ++st_.fragment_warps;
     } else {
         run.shade_fragments(*j.fragments, &w.trace);
         prog = &run.fragment_program();
