@@ -243,9 +243,10 @@ Runner add_run(CLI::App& app) {
         if (sim.timing()) {
             if (const gpu::ShadeAhead* sa = sim.timing()->shade_ahead()) {
                 const gpu::ShadeAhead::Counts c = sa->counts();
-                host["fragment_warps_shaded_ahead"] = c.ahead;
-                host["fragment_warps_shaded_when_needed"] = c.late;
-                host["fragment_warps_waited_for"] = c.waited;
+                // Vertex batches and fragment warps alike.
+                host["warps_shaded_ahead"] = c.ahead;
+                host["warps_shaded_when_needed"] = c.late;
+                host["warps_waited_for"] = c.waited;
             }
             const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
             host["simulated_core_cycles"] = cycles;

@@ -478,7 +478,7 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         c.ia_primitives += prims_in_.size() - before + geom_in_.size() - geom_before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
-    if (shaded) vstore_.add(shaded);
+    vstore_.size_base(shaded);
     if (tes_ || gs_) vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
     if (gs_) geom_prims_.resize(num_geometry_warps());
     if (tes_) {

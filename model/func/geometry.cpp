@@ -137,7 +137,7 @@ uint32_t Clipper::outcode(const VertexStore& vs, uint32_t v, float gb, bool zero
 }
 
 uint32_t Clipper::between(VertexStore& vs, uint32_t a, uint32_t b, float t) {
-    const uint32_t v = vs.add();  // may move the store: pointers after it
+    const uint32_t v = vs.add();  // may move the added vertices: pointers after it
     ++stats_.new_vertices;
     const float* ca = vs.clip(a);
     const float* cb = vs.clip(b);

@@ -14,31 +14,50 @@
 namespace gpusim::func {
 
 // Shaded vertices: clip position, point size, then `slots` varying scalars
-// (slot = location * 4 + component). The clipper appends the vertices it makes.
+// (slot = location * 4 + component). The vertex shader's outputs come first
+// (size_base): their storage never moves while the vertices added after
+// them (the clipper's, the tessellator's) grow theirs, so host threads may
+// shade vertex batches while earlier primitives are clipped.
 class VertexStore {
   public:
     void reset(uint32_t slots) {
         slots_ = slots;
         stride_ = 5 + slots;
-        data_.clear();
+        base_.clear();
+        extra_.clear();
+        base_n_ = 0;
     }
-    // Adds n vertices of zeros; returns the first one's id.
+    // Vertices 0 .. n-1, zeros; before any add().
+    void size_base(uint32_t n) {
+        base_.assign(size_t(n) * stride_, 0.0f);
+        base_n_ = n;
+    }
+    // Adds n vertices of zeros after every other; returns the first one's
+    // id. It may move the added vertices (not the base ones): pointers to
+    // them are not kept across it.
     uint32_t add(uint32_t n = 1) {
         const uint32_t first = size();
-        data_.resize(data_.size() + size_t(n) * stride_, 0.0f);
+        extra_.resize(extra_.size() + size_t(n) * stride_, 0.0f);
         return first;
     }
-    float* clip(uint32_t v) { return data_.data() + size_t(v) * stride_; }
-    const float* clip(uint32_t v) const { return data_.data() + size_t(v) * stride_; }
-    float& point_size(uint32_t v) { return data_[size_t(v) * stride_ + 4]; }
-    float* attr(uint32_t v) { return data_.data() + size_t(v) * stride_ + 5; }
-    const float* attr(uint32_t v) const { return data_.data() + size_t(v) * stride_ + 5; }
+    float* clip(uint32_t v) { return row(v); }
+    const float* clip(uint32_t v) const { return row(v); }
+    float& point_size(uint32_t v) { return row(v)[4]; }
+    float* attr(uint32_t v) { return row(v) + 5; }
+    const float* attr(uint32_t v) const { return row(v) + 5; }
     uint32_t slots() const { return slots_; }
-    uint32_t size() const { return stride_ ? static_cast<uint32_t>(data_.size() / stride_) : 0; }
+    uint32_t size() const {
+        return base_n_ + (stride_ ? static_cast<uint32_t>(extra_.size() / stride_) : 0);
+    }
 
   private:
-    uint32_t slots_ = 0, stride_ = 5;
-    std::vector<float> data_;
+    float* row(uint32_t v) {
+        return v < base_n_ ? base_.data() + size_t(v) * stride_
+                           : extra_.data() + size_t(v - base_n_) * stride_;
+    }
+    const float* row(uint32_t v) const { return const_cast<VertexStore*>(this)->row(v); }
+    uint32_t slots_ = 0, stride_ = 5, base_n_ = 0;
+    std::vector<float> base_, extra_;
 };
 
 // Splits a sequence of vertex references into primitives of `mode`

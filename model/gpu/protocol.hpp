@@ -197,8 +197,8 @@ struct WarpJob {
     // rasterizer's count of the warps it sent, over every draw).
     size_t batch = 0;
     func::FragmentWarp* fragments = nullptr;  // fragment (the ROP gives it back to the pool)
-    // A fragment warp handed to host threads to shade ahead (Context::shade),
-    // or null: the core shades it when it admits it.
+    // A vertex batch or fragment warp handed to host threads to shade ahead
+    // (Context::shade), or null: the core shades it when it admits it.
     ShadeAhead::Task* shading = nullptr;
 };
 inline std::ostream& operator<<(std::ostream& o, const WarpJob& j) {

@@ -80,7 +80,8 @@ std::string slurp(const std::filesystem::path& p) {
 
 // Through `gpusim run`, in a process of its own (SystemC runs once per
 // process): report.json and frames/ as written.
-Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, uint32_t threads) {
+Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, uint32_t threads,
+                bool every_warp_handed) {
     const auto dir = std::filesystem::temp_directory_path() /
                      ("gpusim-threads-" + std::to_string(threads) + "-" +
                       std::filesystem::path(trace).stem().string());
@@ -98,17 +99,24 @@ Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, 
     }
     const auto host = nlohmann::json::parse(slurp(dir / "host.json"));
     EXPECT_EQ(host.at("threads").get<uint32_t>(), threads);
-    // At a timing level with helpers, every fragment warp the cores ran was
-    // shaded through the hand-over (ahead, or on the simulation thread when
-    // its core needed it first) unless its draw samples its own target or
-    // its frame ran on the functional core alone (frame sampling).
+    // At a timing level with helpers, the vertex batches and fragment warps
+    // the cores ran go through the hand-over (shaded ahead, or on the
+    // simulation thread when their core needed them first), except those of
+    // tessellated draws, geometry shaders and draws sampling their own
+    // target, and frames frame sampling runs on the functional core alone.
     const auto report = nlohmann::json::parse(out.report);
     if (threads > 1 && report.contains("timing") && report.at("sampling").at("method") == "none") {
-        EXPECT_TRUE(host.contains("fragment_warps_shaded_ahead")) << cmd;
-        const uint64_t handed = host.value("fragment_warps_shaded_ahead", uint64_t(0)) +
-                                host.value("fragment_warps_shaded_when_needed", uint64_t(0));
-        EXPECT_EQ(handed, report.at("totals").at("ps_warps").get<uint64_t>()) << cmd;
-        EXPECT_GT(host.value("fragment_warps_shaded_ahead", uint64_t(0)), 0u) << cmd;
+        EXPECT_TRUE(host.contains("warps_shaded_ahead")) << cmd;
+        const uint64_t handed = host.value("warps_shaded_ahead", uint64_t(0)) +
+                                host.value("warps_shaded_when_needed", uint64_t(0));
+        const auto& tot = report.at("totals");
+        const uint64_t warps =
+            tot.at("vs_warps").get<uint64_t>() + tot.at("ps_warps").get<uint64_t>();
+        if (every_warp_handed)
+            EXPECT_EQ(handed, warps) << cmd;
+        else
+            EXPECT_LE(handed, warps) << cmd;
+        EXPECT_GT(host.value("warps_shaded_ahead", uint64_t(0)), 0u) << cmd;
     }
     std::filesystem::remove_all(dir);
     return out;
@@ -134,6 +142,9 @@ struct Case {
     const char* trace;  // under traces/
     std::vector<std::string> sets;
     bool timed = false;  // through gpusim run
+    // No tessellation, geometry shader or draw sampling its own target: at a
+    // timing level every warp is shaded through the hand-over.
+    bool every_warp_handed = false;
 };
 
 class SameAtAnyThreadCount : public ::testing::TestWithParam<Case> {};
@@ -144,7 +155,8 @@ TEST_P(SameAtAnyThreadCount, FramesAndReport) {
     const Case& c = GetParam();
     const std::string trace = (test::source_dir() / "traces" / c.trace).string();
     auto go = [&](uint32_t threads) {
-        return c.timed ? run_cli(trace, c.sets, threads) : run(trace, c.sets, threads);
+        return c.timed ? run_cli(trace, c.sets, threads, c.every_warp_handed)
+                       : run(trace, c.sets, threads);
     };
     const Outcome one = go(1);
     ASSERT_FALSE(one.frames.empty());
@@ -185,18 +197,21 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"shadow_pcss_approximate",
              "scenes/shadow-pcss.trace",
              {"sim.fidelity=approximate"},
+             true,
              true},
         Case{"antialiasing_msaa4_detailed",
              "scenes/antialiasing-msaa4.trace",
              {"sim.fidelity=detailed"},
+             true,
              true},
         Case{"tessellation_terrain_mip_approximate",
              "scenes/tessellation-terrain-mip.trace",
              {"sim.fidelity=approximate"},
              true},
-        Case{"glxgears_adaptive", "programs/glxgears.trace", {"sim.fidelity=adaptive"}, true},
+        Case{"glxgears_adaptive", "programs/glxgears.trace", {"sim.fidelity=adaptive"}, true, true},
         Case{"stk_mines_approximate",
              "programs/stk-mines.trace",
              {"sim.fidelity=approximate"},
+             true,
              true}),
     [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });

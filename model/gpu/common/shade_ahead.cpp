@@ -31,9 +31,18 @@ ShadeAhead::~ShadeAhead() {
 }
 
 ShadeAhead::Task* ShadeAhead::submit(func::DrawRun& run, func::FragmentWarp& warp) {
+    run.capture_primitives(warp);
+    return hand_over(run, &warp, 0);
+}
+
+ShadeAhead::Task* ShadeAhead::submit_vertices(func::DrawRun& run, size_t batch) {
+    return hand_over(run, nullptr, batch);
+}
+
+ShadeAhead::Task* ShadeAhead::hand_over(func::DrawRun& run, func::FragmentWarp* warp,
+                                        size_t batch) {
     // Worker k shades with the draw's ShadeContext k (0: this thread's).
     run.prepare_workers(threads_);
-    run.capture_primitives(warp);
     Task* t;
     if (free_.empty()) {
         all_.push_back(std::make_unique<Task>());
@@ -43,7 +52,8 @@ ShadeAhead::Task* ShadeAhead::submit(func::DrawRun& run, func::FragmentWarp& war
         free_.pop_back();
     }
     t->run = &run;
-    t->warp = &warp;
+    t->warp = warp;
+    t->batch = batch;
     t->trace.clear();
     t->trace.line_shift = line_shift_;
     t->error = nullptr;
@@ -75,7 +85,10 @@ bool ShadeAhead::claim(Task& t) {
 
 void ShadeAhead::shade(Task& t, uint32_t worker) {
     try {
-        t.run->shade_fragments(*t.warp, &t.trace, worker);
+        if (t.warp)
+            t.run->shade_fragments(*t.warp, &t.trace, worker);
+        else
+            t.run->shade_vertices(t.batch, &t.trace, worker);
     } catch (...) {
         t.error = std::current_exception();
     }

@@ -231,6 +231,13 @@ bool ShaderCore::admit(uint64_t c) {
     return true;
 }
 
+// Work shaded ahead by a host thread (or now, if none has begun it): its trace.
+void ShaderCore::take_shaded(const WarpJob& j, Slot& w) {
+    ShadeAhead::Task& t = ctx_.shade->take(j.shading);
+    std::swap(w.trace, t.trace);
+    ctx_.shade->recycle(&t);
+}
+
 void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
     Slot& w = slots_[s];
     w.used = true;
@@ -242,7 +249,10 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
     func::DrawRun& run = *j.draw->run;
     const isa::Program* prog;
     if (j.kind == WarpJob::Vertex) {
-        run.shade_vertices(j.batch, &w.trace);
+        if (j.shading)
+            take_shaded(j, w);
+        else
+            run.shade_vertices(j.batch, &w.trace);
         prog = &run.vertex_program();
         ++st_.vertex_warps;
     } else if (j.kind == WarpJob::Control) {
@@ -258,10 +268,7 @@ void ShaderCore::start(size_t s, const WarpJob& j, uint32_t need, uint64_t c) {
         prog = &run.geometry_program();
         ++st_.geometry_warps;
     } else if (j.shading) {
-        // Shaded ahead by a host thread (or now, if none has begun it).
-        ShadeAhead::Task& t = ctx_.shade->take(j.shading);
-        std::swap(w.trace, t.trace);
-        ctx_.shade->recycle(&t);
+        take_shaded(j, w);
         prog = &run.fragment_program();
         ++st_.fragment_warps;
     } else {

@@ -91,6 +91,7 @@ class ShaderCore : public sc_core::sc_module, public MemSink {
     void run();
     bool admit(uint64_t cycle);
     void start(size_t slot, const WarpJob& j, uint32_t regs, uint64_t cycle);
+    void take_shaded(const WarpJob& j, Slot& w);
     void update_earliest(Slot& w);
     void finish(Slot& w);
     uint64_t issue_ready(Slot& w) const;

@@ -43,16 +43,27 @@ void VertexFetch::run() {
             }
             // Attribute fetches of up to batches_in_flight batches overlap;
             // batches go to the cores in order as their data arrives.
-            std::deque<std::pair<size_t, MemWaiter*>> flight;
+            struct Flight {
+                size_t batch;
+                MemWaiter* mem;
+                ShadeAhead::Task* shading;
+            };
+            std::deque<Flight> flight;
             auto dispatch_oldest = [&] {
-                const auto [b, w] = flight.front();
+                const Flight f = flight.front();
                 flight.pop_front();
                 const Tick t1 = now_tick();
-                w->wait_all();
+                f.mem->wait_all();
                 time_.stall(VertexFetchStall::Memory) += clk.cycle_of(now_tick() - t1);
                 time_.stall(VertexFetchStall::Output) +=
-                    cores_.send({WarpJob::Vertex, job.draw, b, nullptr}, clk);
+                    cores_.send({WarpJob::Vertex, job.draw, f.batch, nullptr, f.shading}, clk);
             };
+            // Host threads shade the batches while their data is fetched,
+            // unless a later stage of the draw reads the vertex shader's
+            // outputs as it grows them (tessellation, geometry shaders) or
+            // the draw samples its own target.
+            const bool ahead =
+                ctx_.shade && !run.tessellated() && !run.has_geometry() && !run.feedback();
             const size_t n = run.vertex_batches().size();
             for (size_t b = 0; b < n; ++b) {
                 if (flight.size() == batch_mem_.size()) dispatch_oldest();
@@ -67,7 +78,7 @@ void VertexFetch::run() {
                 MemWaiter* w = batch_mem_[b % batch_mem_.size()].get();
                 const Tick t = clk.edge_at_or_after(now_tick());
                 for (uint64_t l : lines) w->request(l1_, {l, false, false, Client::Vertex}, t);
-                flight.emplace_back(b, w);
+                flight.push_back({b, w, ahead ? ctx_.shade->submit_vertices(run, b) : nullptr});
                 const uint64_t cycles = std::max<uint64_t>(1, (attrs.size() + rate_ - 1) / rate_);
                 ctx_.busy(time_, t, cycles, &job.draw->busy);
                 wait_until(t + cycles * clk.period);
