@@ -54,6 +54,9 @@ std::vector<uint32_t> parse_frames(const std::string& list) {
 
 // Writes the frames the user asked for and stops the run after the last one.
 struct FrameWriter final : func::FrameSink {
+    // PNGs are encoded on a thread of their own when the run has more than one.
+    explicit FrameWriter(bool background) : files(background) {}
+    ImageWriter files;
     fs::path dir;
     std::set<uint32_t> wanted;
     bool none = false;  // --frames none
@@ -82,7 +85,7 @@ struct FrameWriter final : func::FrameSink {
     void frame(uint32_t index, const func::Image& img) override {
         progress_frame();
         if (none || (!wanted.empty() && !wanted.count(index))) return;
-        func::write_png((dir / frame_name(index)).string(), img);
+        files.write((dir / frame_name(index)).string(), img);
         ++written;
     }
     void unrendered(uint32_t index) override { progress_frame(); }
@@ -90,7 +93,7 @@ struct FrameWriter final : func::FrameSink {
     uint64_t snapshots = 0;
     void snapshot(uint64_t call_no, const func::Image& img) override {
         if (snapshot_dir.empty()) return;
-        func::write_png((snapshot_dir / snapshot_name(call_no)).string(), img);
+        files.write((snapshot_dir / snapshot_name(call_no)).string(), img);
         ++snapshots;
     }
 };
@@ -194,7 +197,7 @@ Runner add_run(CLI::App& app) {
         if (!o->snapshot.empty()) so.snapshots = trace::CallSet(o->snapshot, "--snapshot");
         if (!o->timeline.empty()) so.timeline = o->tl;
         so.report = (fs::path(o->out) / "report.json").string();
-        FrameWriter writer;
+        FrameWriter writer((o->threads ? o->threads : func::host_threads()) > 1);
         writer.dir = fs::path(o->out) / "frames";
         writer.wanted.insert(so.frames.begin(), so.frames.end());
         writer.none = so.no_frames;
@@ -216,6 +219,7 @@ Runner add_run(CLI::App& app) {
         }
         writer.gpu = &sim.functional();
         sim.run();
+        writer.files.finish();
         if (!o->timeline.empty()) sim.write_timeline(o->timeline);
         progress.done();
         sim.write_report((fs::path(o->out) / "report.json").string());

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -26,6 +27,26 @@ struct ImageList {
 // `want`: snapshots when `dir` holds snapshot files or only a snapshots
 // folder, else frames.
 ImageList list_images(const std::string& dir, std::optional<ImageKind> want = std::nullopt);
+
+// Writes PNG files on a host thread of its own, so that encoding a frame
+// does not hold up the simulation; with `background` false, at once. At
+// most kQueue images wait (write() then waits for the oldest to be done).
+// The files are the same either way. finish() (or the destructor) waits for
+// every file; finish() rethrows the first error writing one met.
+class ImageWriter {
+  public:
+    explicit ImageWriter(bool background);
+    ~ImageWriter();
+    ImageWriter(const ImageWriter&) = delete;
+    ImageWriter& operator=(const ImageWriter&) = delete;
+    void write(std::string path, const func::Image& img);
+    void finish();
+
+  private:
+    static constexpr size_t kQueue = 4;
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 struct FrameDiff {
     double psnr = 0;    // dB over the RGB channels; infinity when identical

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "app/frames.hpp"
 #include "app/simulation.hpp"
@@ -66,3 +68,56 @@ TEST_P(MesaFrames, EveryFrameMatches) {
 
 INSTANTIATE_TEST_SUITE_P(Committed, MesaFrames, ::testing::ValuesIn(test::committed_traces()),
                          [](const auto& info) { return test::test_name(info.param.name); });
+
+namespace {
+
+std::string slurp_file(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+}  // namespace
+
+// `gpusim run` with more than one thread encodes its PNGs on a thread of its
+// own: the files must be those written at once, every one written when
+// finish() returns, and a file that cannot be written an error naming it.
+TEST(ImageWriter, WritesInTheBackgroundTheFilesItWouldWriteAtOnce) {
+    const auto dir = std::filesystem::temp_directory_path() / "gpusim-image-writer";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir / "now");
+    std::filesystem::create_directories(dir / "later");
+    std::vector<func::Image> images;
+    for (uint32_t k = 0; k < 9; ++k) {
+        func::Image img;
+        img.width = 37 + k;
+        img.height = 11;
+        img.rgb.resize(size_t(img.width) * img.height * 3);
+        for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = uint8_t(i * 7 + k * 31);
+        images.push_back(img);
+    }
+    {
+        app::ImageWriter now(false), later(true);
+        for (uint32_t k = 0; k < images.size(); ++k) {
+            now.write((dir / "now" / app::frame_name(k)).string(), images[k]);
+            later.write((dir / "later" / app::frame_name(k)).string(), images[k]);
+        }
+        later.finish();
+        for (uint32_t k = 0; k < images.size(); ++k) {
+            const std::string name = app::frame_name(k);
+            ASSERT_TRUE(std::filesystem::exists(dir / "later" / name)) << name;
+            EXPECT_EQ(slurp_file(dir / "now" / name), slurp_file(dir / "later" / name)) << name;
+            const func::Image back = func::read_png((dir / "later" / name).string());
+            EXPECT_EQ(back.rgb, images[k].rgb) << name;
+        }
+    }
+    app::ImageWriter later(true);
+    const std::string bad = (dir / "missing" / "frame_0000.png").string();
+    later.write(bad, images[0]);
+    try {
+        later.finish();
+        FAIL() << "no error for " << bad;
+    } catch (const std::exception& e) {
+        EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+    std::filesystem::remove_all(dir);
+}
