@@ -540,7 +540,7 @@ void DrawRun::begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace*
     tex.set_trace(trace);
 }
 
-void DrawRun::prepare_workers(uint32_t n) {
+void DrawRun::prepare_workers(uint32_t n, bool rop) {
     while (contexts_.size() < n) {
         auto ctx = std::make_unique<ShadeContext>();
         if (contexts_.empty()) {
@@ -551,8 +551,6 @@ void DrawRun::prepare_workers(uint32_t n) {
             ctx->own_tex = std::make_unique<TextureUnit>(tex_);
             ctx->own_tex->reset_counters();
             ctx->tex = ctx->own_tex.get();
-            ctx->own_rop = std::make_unique<Rop>(rop_);
-            ctx->own_rop->reset_counters();
             ctx->counters = &ctx->own_counters;
         }
         for (isa::Warp* w : {&ctx->vwarp, &ctx->fwarp}) {
@@ -563,6 +561,11 @@ void DrawRun::prepare_workers(uint32_t n) {
         ctx->fwarp.prepare(*fs_, g_.cfg_.warp_width);
         contexts_.push_back(std::move(ctx));
     }
+    for (size_t k = 1; rop && k < n; ++k)
+        if (!contexts_[k]->own_rop) {
+            contexts_[k]->own_rop = std::make_unique<Rop>(rop_);
+            contexts_[k]->own_rop->reset_counters();
+        }
 }
 
 void DrawRun::load_uniforms(isa::Warp& w) const {
@@ -916,7 +919,7 @@ void DrawRun::finish() {
     for (size_t k = 1; k < contexts_.size(); ++k) {
         c.add(contexts_[k]->own_counters);
         tex_.add_counters(contexts_[k]->own_tex->counters());
-        rop_.add_counters(contexts_[k]->own_rop->counters());
+        if (contexts_[k]->own_rop) rop_.add_counters(contexts_[k]->own_rop->counters());
     }
     const ClipStats& cs = clipper_.stats();
     c.c_clipped = cs.clipped;

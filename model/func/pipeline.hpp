@@ -174,7 +174,9 @@ class DrawRun {
     // shaded on different workers at once, once prepare_workers(n) has made
     // contexts for workers 0 .. n-1.
     void shade_vertices(size_t batch, isa::WarpTrace* trace, uint32_t worker = 0);
-    void prepare_workers(uint32_t n);
+    // `rop`: with ROP state of their own, for rop_tiles (the functional
+    // level; the timing model's ROP runs on the simulation thread).
+    void prepare_workers(uint32_t n, bool rop = true);
     // Attributes fetched from memory for a batch (for the vertex fetch's
     // traffic), and the index bytes the draw reads.
     void attribute_addresses(size_t batch, std::vector<std::pair<uint64_t, uint32_t>>& out) const;

@@ -101,17 +101,20 @@ Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, 
     EXPECT_EQ(host.at("threads").get<uint32_t>(), threads);
     // At a timing level with helpers, the vertex batches and fragment warps
     // the cores ran go through the hand-over (shaded ahead, or on the
-    // simulation thread when their core needed them first), except those of
-    // tessellated draws, geometry shaders and draws sampling their own
-    // target, and frames frame sampling runs on the functional core alone.
+    // simulation thread when their core needed them first), except each
+    // draw's first vertex batch, those of tessellated draws, geometry shaders
+    // and draws sampling their own target, and frames frame sampling runs on
+    // the functional core alone.
     const auto report = nlohmann::json::parse(out.report);
     if (threads > 1 && report.contains("timing") && report.at("sampling").at("method") == "none") {
         EXPECT_TRUE(host.contains("warps_shaded_ahead")) << cmd;
         const uint64_t handed = host.value("warps_shaded_ahead", uint64_t(0)) +
                                 host.value("warps_shaded_when_needed", uint64_t(0));
         const auto& tot = report.at("totals");
-        const uint64_t warps =
-            tot.at("vs_warps").get<uint64_t>() + tot.at("ps_warps").get<uint64_t>();
+        uint64_t warps = tot.at("vs_warps").get<uint64_t>() + tot.at("ps_warps").get<uint64_t>();
+        for (const auto& f : report.at("frames"))
+            for (const auto& d : f.at("draws"))
+                if (d.at("counters").at("vs_warps").get<uint64_t>() > 0) --warps;
         if (every_warp_handed)
             EXPECT_EQ(handed, warps) << cmd;
         else

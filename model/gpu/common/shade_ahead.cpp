@@ -42,7 +42,7 @@ ShadeAhead::Task* ShadeAhead::submit_vertices(func::DrawRun& run, size_t batch) 
 ShadeAhead::Task* ShadeAhead::hand_over(func::DrawRun& run, func::FragmentWarp* warp,
                                         size_t batch) {
     // Worker k shades with the draw's ShadeContext k (0: this thread's).
-    run.prepare_workers(threads_);
+    run.prepare_workers(threads_, false);
     Task* t;
     if (free_.empty()) {
         all_.push_back(std::make_unique<Task>());

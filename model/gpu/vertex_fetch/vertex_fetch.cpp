@@ -78,7 +78,10 @@ void VertexFetch::run() {
                 MemWaiter* w = batch_mem_[b % batch_mem_.size()].get();
                 const Tick t = clk.edge_at_or_after(now_tick());
                 for (uint64_t l : lines) w->request(l1_, {l, false, false, Client::Vertex}, t);
-                flight.push_back({b, w, ahead ? ctx_.shade->submit_vertices(run, b) : nullptr});
+                // (Not the first: its core takes it at once, and handing
+                // it over would only move it to another thread's cache.)
+                flight.push_back(
+                    {b, w, ahead && b > 0 ? ctx_.shade->submit_vertices(run, b) : nullptr});
                 const uint64_t cycles = std::max<uint64_t>(1, (attrs.size() + rate_ - 1) / rate_);
                 ctx_.busy(time_, t, cycles, &job.draw->busy);
                 wait_until(t + cycles * clk.period);
