@@ -427,3 +427,101 @@ TEST(GeometryBlock, GathersPrimitivesPerClockAndWaitsForPrimitiveAssembly) {
 
 }  // namespace
 }  // namespace gpusim::test
+
+// ---- shading ahead (gpu/common/shade_ahead.hpp) ----------------------------
+
+namespace gpusim::test {
+namespace {
+
+// Every fragment warp of a held draw, made as the rasterizer makes them.
+std::vector<func::FragmentWarp> all_warps(func::DrawRun& run) {
+    std::vector<func::FragmentWarp> out;
+    for (size_t k = 0; k < run.num_primitives(); ++k) run.primitive(k);
+    for (;;) {
+        func::FragmentWarp w;
+        if (!run.next_fragment_warp(w, true)) break;
+        out.push_back(std::move(w));
+    }
+    return out;
+}
+
+const std::string kTriangles =
+    "attribute vec4 p; varying vec4 v; void main() { gl_Position = p; v = p * 3.0; }";
+
+}  // namespace
+
+// A warp handed over to the helper threads and taken back is the warp shaded
+// on the simulation thread: its colours, depths, discards and trace.
+TEST(ShadeAhead, AWarpTakenBackIsTheWarpShadedHere) {
+    const std::string fs =
+        "precision highp float; varying vec4 v;\n"
+        "void main() {\n"
+        "  vec4 c = fract(v * gl_FragCoord.xyxy * 0.01);\n"
+        "  if (c.x > 0.9) discard;\n"
+        "  gl_FragColor = sqrt(c) + vec4(dFdx(v.x), dFdy(v.y), 0.0, 0.0);\n"
+        "}\n";
+    HeldDraw d({{GL_VERTEX_SHADER, kTriangles}, {GL_FRAGMENT_SHADER, fs}}, GL_TRIANGLES, 30);
+    func::DrawRun& run = *d.run;
+    for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
+    std::vector<func::FragmentWarp> here = all_warps(run);
+    ASSERT_GT(here.size(), 4u);
+    std::vector<func::FragmentWarp> ahead = here;
+    for (uint32_t threads : {1u, 3u}) {
+        gpu::ShadeAhead sa(threads, 6);
+        std::vector<gpu::ShadeAhead::Task*> tasks;
+        for (auto& w : ahead) tasks.push_back(sa.submit(run, w));
+        for (size_t i = 0; i < here.size(); ++i) {
+            isa::WarpTrace trace;
+            if (threads == 1) run.shade_fragments(here[i], &trace);
+            gpu::ShadeAhead::Task& t = sa.take(tasks[i]);
+            EXPECT_TRUE(ahead[i].shaded);
+            EXPECT_EQ(ahead[i].color, here[i].color) << "warp " << i;
+            EXPECT_EQ(ahead[i].depth, here[i].depth) << "warp " << i;
+            EXPECT_EQ(ahead[i].killed, here[i].killed) << "warp " << i;
+            if (threads == 1) {
+                ASSERT_EQ(t.trace.ops.size(), trace.ops.size()) << "warp " << i;
+                for (size_t k = 0; k < trace.ops.size(); ++k) {
+                    EXPECT_EQ(t.trace.ops[k].pc, trace.ops[k].pc);
+                    EXPECT_EQ(t.trace.ops[k].lanes, trace.ops[k].lanes);
+                }
+            }
+            sa.recycle(&t);
+        }
+        const gpu::ShadeAhead::Counts c = sa.counts();
+        EXPECT_EQ(c.ahead + c.late, here.size());
+        // With no helper, each warp is shaded when it is taken.
+        if (threads == 1) {
+            EXPECT_EQ(c.late, here.size());
+        }
+        for (auto& w : ahead) w.shaded = false;
+    }
+}
+
+// Shading that fails on a helper (here a loop that never ends, past the
+// interpreter's bound) fails when the warp's core takes it, with the
+// interpreter's message, as it would have on the simulation thread.
+TEST(ShadeAhead, AnErrorOnAHelperIsRaisedWhenTheWarpIsTaken) {
+    const std::string fs =
+        "precision highp float; uniform float u; varying vec4 v;\n"
+        "void main() {\n"
+        "  float s = 0.0;\n"
+        "  for (int i = 0; i >= 0; i += int(u)) s += v.x;\n"
+        "  gl_FragColor = vec4(s);\n"
+        "}\n";
+    HeldDraw d({{GL_VERTEX_SHADER, kTriangles}, {GL_FRAGMENT_SHADER, fs}}, GL_TRIANGLES, 3);
+    func::DrawRun& run = *d.run;
+    for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
+    std::vector<func::FragmentWarp> warps = all_warps(run);
+    ASSERT_FALSE(warps.empty());
+    gpu::ShadeAhead sa(2, 6);
+    gpu::ShadeAhead::Task* t = sa.submit(run, warps[0]);
+    try {
+        sa.take(t);
+        FAIL() << "no error";
+    } catch (const std::exception& e) {
+        EXPECT_NE(std::string(e.what()).find("a loop ran more than"), std::string::npos)
+            << e.what();
+    }
+}
+
+}  // namespace gpusim::test
