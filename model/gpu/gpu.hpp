@@ -129,7 +129,8 @@ class Gpu {
     const dram::Params& dram() const { return p_.dram; }
     uint32_t channels() const { return p_.dram.org.channels; }
     const Topology& topology() const { return topology_; }
-    // The host threads shading fragment warps ahead, or null (one thread).
+    // The host threads shading vertex batches and fragment warps ahead, or
+    // null (one thread).
     const ShadeAhead* shade_ahead() const { return shade_.get(); }
     // Every block instantiated, in the order it was built.
     std::vector<std::string> blocks_built() const;

@@ -119,7 +119,6 @@ Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, 
             EXPECT_EQ(handed, warps) << cmd;
         else
             EXPECT_LE(handed, warps) << cmd;
-        EXPECT_GT(host.value("warps_shaded_ahead", uint64_t(0)), 0u) << cmd;
     }
     std::filesystem::remove_all(dir);
     return out;

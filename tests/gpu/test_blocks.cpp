@@ -6,6 +6,9 @@
 
 #include <GLES3/gl32.h>
 
+#include <chrono>
+#include <thread>
+
 #include "gpu/cache/cache_module.hpp"
 #include "gpu/geometry/geometry.hpp"
 #include "gpu/raster/rasterizer.hpp"
@@ -470,6 +473,14 @@ TEST(ShadeAhead, AWarpTakenBackIsTheWarpShadedHere) {
         gpu::ShadeAhead sa(threads, 6);
         std::vector<gpu::ShadeAhead::Task*> tasks;
         for (auto& w : ahead) tasks.push_back(sa.submit(run, w));
+        if (threads > 1) {
+            // Nothing else takes them: the helpers shade every one (given
+            // time; the bound only keeps a broken helper from hanging the test).
+            const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+            while (sa.counts().ahead < here.size() && std::chrono::steady_clock::now() < until)
+                std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            EXPECT_EQ(sa.counts().ahead, here.size());
+        }
         for (size_t i = 0; i < here.size(); ++i) {
             isa::WarpTrace trace;
             if (threads == 1) run.shade_fragments(here[i], &trace);

@@ -167,7 +167,8 @@ struct Context {
         draw[b.id] += cycles;
     }
     EventQueue* events = nullptr;
-    // Host threads shading fragment warps ahead (`--threads` above 1), or null.
+    // Host threads shading vertex batches and fragment warps ahead
+    // (`--threads` above 1), or null.
     ShadeAhead* shade = nullptr;
     FragmentWarpPool warps;
     Stats stats;
