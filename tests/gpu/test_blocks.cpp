@@ -436,9 +436,11 @@ TEST(GeometryBlock, GathersPrimitivesPerClockAndWaitsForPrimitiveAssembly) {
 namespace gpusim::test {
 namespace {
 
-// Every fragment warp of a held draw, made as the rasterizer makes them.
+// Every fragment warp of a held draw, made as the rasterizer makes them
+// (its vertices shaded first).
 std::vector<func::FragmentWarp> all_warps(func::DrawRun& run) {
     std::vector<func::FragmentWarp> out;
+    for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
     for (size_t k = 0; k < run.num_primitives(); ++k) run.primitive(k);
     for (;;) {
         func::FragmentWarp w;
@@ -465,7 +467,6 @@ TEST(ShadeAhead, AWarpTakenBackIsTheWarpShadedHere) {
         "}\n";
     HeldDraw d({{GL_VERTEX_SHADER, kTriangles}, {GL_FRAGMENT_SHADER, fs}}, GL_TRIANGLES, 30);
     func::DrawRun& run = *d.run;
-    for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
     std::vector<func::FragmentWarp> here = all_warps(run);
     ASSERT_GT(here.size(), 4u);
     std::vector<func::FragmentWarp> ahead = here;
@@ -521,7 +522,6 @@ TEST(ShadeAhead, AnErrorOnAHelperIsRaisedWhenTheWarpIsTaken) {
         "}\n";
     HeldDraw d({{GL_VERTEX_SHADER, kTriangles}, {GL_FRAGMENT_SHADER, fs}}, GL_TRIANGLES, 3);
     func::DrawRun& run = *d.run;
-    for (size_t b = 0; b < run.vertex_batches().size(); ++b) run.shade_vertices(b, nullptr);
     std::vector<func::FragmentWarp> warps = all_warps(run);
     ASSERT_FALSE(warps.empty());
     gpu::ShadeAhead sa(2, 6);
