@@ -194,8 +194,9 @@ INSTANTIATE_TEST_SUITE_P(
              "glmark2/jellyfish.trace",
              {"sim.fidelity=approximate", "sim.sampling=frames"},
              true},
-        // At the timing levels fragment warps are shaded ahead of the timing
-        // model by the other threads (gpu/common/shade_ahead.hpp).
+        // At the timing levels vertex batches and fragment warps are shaded
+        // ahead of the timing model by the other threads
+        // (gpu/common/shade_ahead.hpp).
         Case{"shadow_pcss_approximate",
              "scenes/shadow-pcss.trace",
              {"sim.fidelity=approximate"},
