@@ -123,12 +123,7 @@ int main(int argc, char** argv) {
     const int frames = argc > 1 ? atoi(argv[1]) : 4;
     const int width = argc > 3 ? atoi(argv[2]) : 160, height = argc > 3 ? atoi(argv[3]) : 120;
     GlxWindow w = glx_window(width, height);
-    glViewport(0, 0, width, height);
-    glMatrixMode(GL_PROJECTION);
-    glLoadIdentity();
-    glOrtho(0, width, 0, height, -1, 1);
-    glMatrixMode(GL_MODELVIEW);
-    glLoadIdentity();
+    scene::pixel_projection(width, height);
     for (int f = 0; f < frames; ++f) {
         glClearColor(0.25f, 0.25f, 0.25f, 1.0f);
         glClear(GL_COLOR_BUFFER_BIT);

@@ -136,6 +136,19 @@ inline GLuint pos_nrm_vao(const GLfloat* verts, int n) {
 }
 #endif
 
+#ifdef GL_MODELVIEW
+// Compatibility profile: the viewport and an orthographic projection in
+// window pixels (x from 0 to width, y from 0 to height), modelview identity.
+inline void pixel_projection(int width, int height) {
+    glViewport(0, 0, width, height);
+    glMatrixMode(GL_PROJECTION);
+    glLoadIdentity();
+    glOrtho(0, width, 0, height, -1, 1);
+    glMatrixMode(GL_MODELVIEW);
+    glLoadIdentity();
+}
+#endif
+
 // A deterministic hash of x in [0, 1).
 inline float hash(unsigned x) {
     x ^= x >> 16;

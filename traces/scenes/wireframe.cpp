@@ -174,12 +174,7 @@ int main(int argc, char** argv) {
         scene::die("the framebuffer object is incomplete");
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 
-    glViewport(0, 0, width, height);
-    glMatrixMode(GL_PROJECTION);
-    glLoadIdentity();
-    glOrtho(0, width, 0, height, -1, 1);
-    glMatrixMode(GL_MODELVIEW);
-    glLoadIdentity();
+    scene::pixel_projection(width, height);
     for (int f = 0; f < frames; ++f) {
         glClearColor(0.25f, 0.25f, 0.25f, 1.0f);
         if (f == 0) {
