@@ -82,18 +82,20 @@ struct FrameWriter final : func::FrameSink {
             progress->show(line, seen == total_frames);
         }
     }
-    void frame(uint32_t index, const func::Image& img) override {
+    bool wants(uint32_t index) const override {
+        return !none && (wanted.empty() || wanted.count(index));
+    }
+    void frame(uint32_t index, func::Image img) override {
         progress_frame();
-        if (none || (!wanted.empty() && !wanted.count(index))) return;
-        files.write((dir / frame_name(index)).string(), img);
+        files.write((dir / frame_name(index)).string(), std::move(img));
         ++written;
     }
-    void unrendered(uint32_t index) override { progress_frame(); }
+    void not_read(uint32_t index) override { progress_frame(); }
     fs::path snapshot_dir;
     uint64_t snapshots = 0;
-    void snapshot(uint64_t call_no, const func::Image& img) override {
+    void snapshot(uint64_t call_no, func::Image img) override {
         if (snapshot_dir.empty()) return;
-        files.write((snapshot_dir / snapshot_name(call_no)).string(), img);
+        files.write((snapshot_dir / snapshot_name(call_no)).string(), std::move(img));
         ++snapshots;
     }
 };

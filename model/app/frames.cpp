@@ -74,11 +74,11 @@ ImageWriter::~ImageWriter() {
     impl_->thread.join();
 }
 
-void ImageWriter::write(std::string path, const func::Image& img) {
+void ImageWriter::write(std::string path, func::Image img) {
     if (!impl_) return func::write_png(path, img);
     std::unique_lock<std::mutex> lock(impl_->m);
     impl_->room.wait(lock, [&] { return impl_->queue.size() < kQueue; });
-    impl_->queue.emplace_back(std::move(path), img);
+    impl_->queue.emplace_back(std::move(path), std::move(img));
     lock.unlock();
     impl_->more.notify_one();
 }

@@ -39,7 +39,7 @@ class ImageWriter {
     ~ImageWriter();
     ImageWriter(const ImageWriter&) = delete;
     ImageWriter& operator=(const ImageWriter&) = delete;
-    void write(std::string path, const func::Image& img);
+    void write(std::string path, func::Image img);
     void finish();
 
   private:

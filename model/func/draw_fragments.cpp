@@ -119,12 +119,14 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t 
                 for (uint32_t ch = 0; ch < o.components && o.component + ch < 4; ++ch)
                     target_reg[o.location + k][o.component + ch] = o.regs[k * o.components + ch];
             }
-    auto target_colour = [&](uint32_t t, uint32_t lane) {
-        RGBA col{0, 0, 0, 1};
+    // Written channel by channel into its place: a colour built in a local
+    // and copied whole stalled on store forwarding (4-byte stores, a 16-byte
+    // load), a third of this function's time at 1080p.
+    auto target_colour = [&](uint32_t t, uint32_t lane, RGBA& col) {
         for (uint32_t ch = 0; ch < 4; ++ch)
-            if (target_reg[t][ch] != kNoReg)
-                col[ch] = std::bit_cast<float>(w.reg(target_reg[t][ch])[lane]);
-        return col;
+            col[ch] = target_reg[t][ch] != kNoReg
+                          ? std::bit_cast<float>(w.reg(target_reg[t][ch])[lane])
+                          : (ch == 3 ? 1.0f : 0.0f);
     };
 
     FragmentInterpolator interp;
@@ -228,7 +230,7 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t 
         if (!target_written[t] || !rop_.has_target(t)) continue;
         mc.assign(n, {});
         for (size_t k = 0; k < n; ++k)
-            for (uint32_t px = 0; px < 4; ++px) mc[k][px] = target_colour(t, uint32_t(k) * 4 + px);
+            for (uint32_t px = 0; px < 4; ++px) target_colour(t, uint32_t(k) * 4 + px, mc[k][px]);
     }
     fw.killed = w.killed;
     // gl_SampleMask (GLSL 4.60 §7.1.5): the samples each invocation may
@@ -240,12 +242,15 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t 
     for (size_t k = 0; k < n; ++k) {
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
-            const RGBA col = target_written[0] ? target_colour(0, l) : RGBA{0, 0, 0, 1};
+            RGBA& col = fw.color[k][px];
+            if (target_written[0])
+                target_colour(0, l, col);
+            else
+                col = RGBA{0, 0, 0, 1};
             // Covered pixels only (helpers' results are unused).
             if ((fw.quads[k].cover >> px & 1) && (std::isnan(col[0]) || std::isnan(col[1]) ||
                                                   std::isnan(col[2]) || std::isnan(col[3])))
                 ++c.ps_nan_colors;
-            fw.color[k][px] = col;
             fw.depth[k][px] =
                 depth_out
                     ? std::clamp(std::bit_cast<float>(w.reg(depth_out->regs[0])[l]), 0.0f, 1.0f)

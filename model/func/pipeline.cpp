@@ -301,10 +301,10 @@ void FunctionalGpu::present(const PresentPkt& p) {
     frame_first_query_ = queries_.size();
     frame_counters_ = Counters{};
     if (frame_sink_) {
-        if (f.rendered)
+        if (f.rendered && frame_sink_->wants(f.index))
             frame_sink_->frame(f.index, read_frame(mem_, p.color));
         else
-            frame_sink_->unrendered(f.index);
+            frame_sink_->not_read(f.index);
     }
     if (on_frame) on_frame(f.index);
 }

@@ -79,11 +79,16 @@ struct FrameRecord {
 class FrameSink {
   public:
     virtual ~FrameSink() = default;
-    virtual void frame(uint32_t index, const Image& img) = 0;
+    // Whether frame `index` is read back when presented; if not, the frame
+    // goes to not_read() (reading a 1080p frame back costs as much as a
+    // clear, and `--frames none` wants none).
+    virtual bool wants(uint32_t index) const { return true; }
+    virtual void frame(uint32_t index, Image img) = 0;
     // A SNAPSHOT packet's image (`gpusim run --snapshot`), after call `call_no`.
-    virtual void snapshot(uint64_t call_no, const Image& img) {}
-    // A frame presented without its GPU work (FunctionalGpu::set_render_plan): no image.
-    virtual void unrendered(uint32_t index) {}
+    virtual void snapshot(uint64_t call_no, Image img) {}
+    // A frame presented and not read back: not wanted, or presented without
+    // its GPU work (FunctionalGpu::set_render_plan).
+    virtual void not_read(uint32_t index) {}
 };
 
 // Compiled programs, shared by every GPU instance in the process: a program

@@ -3,6 +3,7 @@
 #include <GLES3/gl32.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -470,6 +471,8 @@ void Rop::clear_layer(uint32_t mask, const RGBA& color, float depth, uint32_t st
             x1 = std::min(x1, (st_.sc_x + st_.sc_w) * gx);
             y1 = std::min(y1, (st_.sc_y + st_.sc_h) * gy);
         }
+        x1 = std::max(x1, x0);  // a scissor box outside the surface: nothing
+        y1 = std::max(y1, y0);
     };
     int32_t x0, y0, x1, y1;
     // Every bound colour target (GL clears every draw buffer).
@@ -486,38 +489,67 @@ void Rop::clear_layer(uint32_t mask, const RGBA& color, float depth, uint32_t st
                 for (size_t ch = 0; ch < 3; ++ch)
                     cc[ch] = linear_to_srgb(std::clamp(cc[ch], 0.0f, 1.0f));
             encode(f, cc, packed);
-            for (int32_t y = y0; y < y1; ++y)
-                for (int32_t x = x0; x < x1; ++x) {
-                    uint8_t* p = color_[t] + cl.offset(uint32_t(x), uint32_t(y));
-                    if (st_.color_mask == 0xf) {
-                        std::memcpy(p, packed, bpp);
-                    } else {
-                        RGBA old = decode(f, p), c = cc;
-                        for (size_t ch = 0; ch < 4; ++ch)
-                            if (!(st_.color_mask & (1u << ch))) c[ch] = old[ch];
-                        encode(f, c, p);
-                    }
-                    ++counters_.cleared_pixels;
-                }
+            // One tile row of the packed colour, copied over each run.
+            std::array<uint8_t, 256 * 16> row;
+            for (uint32_t i = 0; i < cl.tile.w; ++i) std::memcpy(row.data() + i * bpp, packed, bpp);
+            cl.runs(uint32_t(x0), uint32_t(y0), uint32_t(x1), uint32_t(y1),
+                    [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
+                        uint8_t* p = color_[t] + off;
+                        if (st_.color_mask == 0xf) {
+                            std::memcpy(p, row.data(), size_t(n) * bpp);
+                        } else {
+                            for (uint32_t i = 0; i < n; ++i, p += bpp) {
+                                RGBA old = decode(f, p), c = cc;
+                                for (size_t ch = 0; ch < 4; ++ch)
+                                    if (!(st_.color_mask & (1u << ch))) c[ch] = old[ch];
+                                encode(f, c, p);
+                            }
+                        }
+                        counters_.cleared_pixels += n;
+                    });
         }
     }
+    const auto wm = static_cast<uint8_t>(st_.front.write_mask);
+    bool stencil_done = false;
     if ((mask & GL_DEPTH_BUFFER_BIT) && depth_ && st_.depth_write) {
         region(depth_layout_, st_.depth, x0, y0, x1, y1);
-        for (int32_t y = y0; y < y1; ++y)
-            for (int32_t x = x0; x < x1; ++x)
-                write_depth(st_.depth.format, depth,
-                            depth_ + depth_layout_.offset(uint32_t(x), uint32_t(y)));
+        const gcs::Format f = st_.depth.format;
+        const uint32_t bpp = depth_layout_.bpp;
+        // One tile row of the cleared texel, copied over each run. D24S8's
+        // depth is its first three bytes and its stencil the fourth: the
+        // stencil byte is kept, unless the same clear writes all of it.
+        const bool packed = f == gcs::Format::D24S8;
+        const bool with_stencil =
+            packed && (mask & GL_STENCIL_BUFFER_BIT) && stencil_ == depth_ && wm == 0xff;
+        std::array<uint8_t, 256 * 16> row{};
+        for (uint32_t i = 0; i < depth_layout_.tile.w; ++i) {
+            write_depth(f, depth, row.data() + i * bpp);
+            if (with_stencil) write_stencil(f, uint8_t(stencil), row.data() + i * bpp);
+        }
+        depth_layout_.runs(uint32_t(x0), uint32_t(y0), uint32_t(x1), uint32_t(y1),
+                           [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
+                               uint8_t* p = depth_ + off;
+                               if (!packed || with_stencil) {
+                                   std::memcpy(p, row.data(), size_t(n) * bpp);
+                               } else {
+                                   for (uint32_t i = 0; i < n; ++i, p += bpp)
+                                       std::memcpy(p, row.data(), 3);
+                               }
+                           });
         invalidate(depth_address_);
+        stencil_done = with_stencil;
     }
-    if ((mask & GL_STENCIL_BUFFER_BIT) && stencil_) {
+    if ((mask & GL_STENCIL_BUFFER_BIT) && stencil_ && !stencil_done) {
         region(stencil_layout_, st_.stencil, x0, y0, x1, y1);
-        const auto wm = static_cast<uint8_t>(st_.front.write_mask);
-        for (int32_t y = y0; y < y1; ++y)
-            for (int32_t x = x0; x < x1; ++x) {
-                uint8_t* p = stencil_ + stencil_layout_.offset(uint32_t(x), uint32_t(y));
-                const uint8_t old = read_stencil(st_.stencil.format, p);
-                write_stencil(st_.stencil.format, uint8_t((stencil & wm) | (old & ~wm)), p);
-            }
+        const gcs::Format f = st_.stencil.format;
+        const uint32_t bpp = stencil_layout_.bpp;
+        stencil_layout_.runs(
+            uint32_t(x0), uint32_t(y0), uint32_t(x1), uint32_t(y1),
+            [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
+                uint8_t* p = stencil_ + off;
+                for (uint32_t i = 0; i < n; ++i, p += bpp)
+                    write_stencil(f, uint8_t((stencil & wm) | (read_stencil(f, p) & ~wm)), p);
+            });
     }
 }
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "common/error.hpp"
 #include "func/texel.hpp"
@@ -314,6 +315,35 @@ Image read_frame(const GpuMemory& mem, const gcs::SurfaceDesc& s) {
     img.width = s.width;
     img.height = s.height;
     img.rgb.resize(size_t(img.width) * img.height * 3);
+    // Formats of a byte per channel, single-sampled: what is read back is the
+    // stored byte (b / 255 clamped and rounded to 8 bits is b again, for every
+    // b), so the bytes are copied in the channels' order.
+    const auto order = [&]() -> std::optional<std::array<uint8_t, 3>> {
+        if (s.samples > 1) return std::nullopt;
+        switch (s.format) {
+            case gcs::Format::RGBA8:
+            case gcs::Format::SRGBA8:  // decode gives the stored values too
+            case gcs::Format::RGBX8:
+                return std::array<uint8_t, 3>{0, 1, 2};
+            case gcs::Format::BGRA8:
+                return std::array<uint8_t, 3>{2, 1, 0};
+            default:
+                return std::nullopt;
+        }
+    }();
+    if (order) {
+        const auto [r, gr, b] = *order;
+        l.runs(0, 0, img.width, img.height, [&](uint64_t off, uint32_t x, uint32_t y, uint32_t n) {
+            const uint8_t* q = p + off;
+            uint8_t* o = &img.rgb[(size_t(img.height - 1 - y) * img.width + x) * 3];
+            for (uint32_t i = 0; i < n; ++i, q += l.bpp, o += 3) {
+                o[0] = q[r];
+                o[1] = q[gr];
+                o[2] = q[b];
+            }
+        });
+        return img;
+    }
     for (uint32_t row = 0; row < img.height; ++row) {
         const uint32_t y = img.height - 1 - row;  // GL's row 0 is the bottom of the display
         for (uint32_t x = 0; x < img.width; ++x) {

@@ -5,6 +5,7 @@
 // config parameter); tiles are stored row by row, and the texels inside a
 // tile row by row too, so one tile is one contiguous run of bytes.
 
+#include <algorithm>
 #include <cstdint>
 
 namespace gpusim::gcs {
@@ -31,6 +32,18 @@ struct SurfaceLayout {
         const uint32_t tx = x >> shift_x, ty = y >> shift_y;
         const uint32_t ix = x & (tile.w - 1), iy = y & (tile.h - 1);
         return (uint64_t(ty) * tiles_x + tx) * tile_bytes + (uint64_t(iy) * tile.w + ix) * bpp;
+    }
+    // Calls fn(offset, x, y, n) for each run of n texels of row y, from x on,
+    // that lie one after another in memory (one tile's row, or the part of it
+    // inside the rectangle), covering [x0, x1) x [y0, y1) row by row.
+    template <typename Fn>
+    void runs(uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, Fn&& fn) const {
+        for (uint32_t y = y0; y < y1; ++y)
+            for (uint32_t x = x0; x < x1;) {
+                const uint32_t n = std::min(x1, (x | (tile.w - 1u)) + 1u) - x;
+                fn(offset(x, y), x, y, n);
+                x += n;
+            }
     }
 };
 

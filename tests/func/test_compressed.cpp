@@ -455,7 +455,7 @@ TEST(Compressed, EveryFormatDecodesAsLlvmpipeBitForBit) {
     const auto trace = test::source_dir() / "traces" / "scenes" / "compressed-formats.trace";
     struct Collect final : func::FrameSink {
         std::vector<func::Image> frames;
-        void frame(uint32_t, const func::Image& img) override { frames.push_back(img); }
+        void frame(uint32_t, func::Image img) override { frames.push_back(std::move(img)); }
     } frames;
     app::SimulationOptions o;
     o.trace = trace.string();

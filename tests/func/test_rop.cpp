@@ -5,9 +5,12 @@
 #include <GLES3/gl32.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "func/rop.hpp"
+#include "func/surface_ops.hpp"
+#include "func/texel.hpp"
 
 using namespace gpusim;
 using namespace gpusim::func;
@@ -353,4 +356,110 @@ TEST(Rop, SrgbTargetsEncodeOnWriteAndBlendInLinear) {
     Target u(gcs::Format::SRGBA8);
     u.rop.write_color(1, 1, {0.5f, 0.5f, 0.5f, 1.0f});
     EXPECT_NEAR(u.pixel(1, 1)[0], 128.0f / 255, 1e-6f);
+}
+
+// GL 4.6 §17.4.3: "When Clear is called, the only per-fragment operations
+// that are applied (if enabled) are the pixel ownership test, the scissor
+// test, sRGB conversion, and dithering. The masking operations described in
+// section 17.4.2 are also applied." A scissor box across tile boundaries
+// clears exactly its pixels in every buffer; the colour mask keeps the
+// masked channels, the stencil write mask the masked bits, and a depth clear
+// of a D24S8 buffer keeps each texel's stencil (and a depth and stencil clear
+// writes both). A box wholly outside clears nothing.
+namespace {
+// A depth as the format stores it and reads it back.
+float stored_depth(gcs::Format f, float z) {
+    uint8_t b[4] = {};
+    write_depth(f, z, b);
+    return read_depth(f, b);
+}
+}  // namespace
+
+TEST(Rop, AScissoredClearAcrossTilesClearsExactlyItsBox) {
+    for (const gcs::Format depth_format :
+         {gcs::Format::D24S8, gcs::Format::D16, gcs::Format::D32F}) {
+        Target t(gcs::Format::RGBA8, depth_format);
+        const bool stencil = depth_format == gcs::Format::D24S8;
+        t.rop.clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT,
+                    {0.2f, 0.4f, 0.6f, 0.8f}, 0.25f, 0x5a);
+        t.st.scissor = true;
+        t.st.sc_x = 3;  // 3..12 x 6..9: four tiles of 8x8
+        t.st.sc_y = 6;
+        t.st.sc_w = 10;
+        t.st.sc_h = 4;
+        t.st.color_mask = 0xd;  // red, blue and alpha: green left alone
+        t.st.front.write_mask = t.st.back.write_mask = 0x0f;
+        t.apply();
+        t.rop.clear(GL_COLOR_BUFFER_BIT | GL_STENCIL_BUFFER_BIT, {1, 1, 1, 1}, 0, 0xff);
+        t.rop.clear(GL_DEPTH_BUFFER_BIT, {}, 0.75f, 0);
+        for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 16; ++x) {
+                const bool in = x >= 3 && x < 13 && y >= 6 && y < 10;
+                const RGBA p = t.pixel(x, y);
+                EXPECT_EQ(p[0], in ? 1.0f : 51.0f / 255.0f) << x << "," << y;
+                EXPECT_EQ(p[1], 102.0f / 255.0f) << x << "," << y;
+                EXPECT_EQ(p[2], in ? 1.0f : 153.0f / 255.0f) << x << "," << y;
+                EXPECT_EQ(t.depth(x, y), stored_depth(depth_format, in ? 0.75f : 0.25f))
+                    << x << "," << y;
+                if (stencil) EXPECT_EQ(t.stencil(x, y), in ? 0x5f : 0x5a) << x << "," << y;
+            }
+        // Depth and stencil together, the whole stencil written: both bytes.
+        t.st.front.write_mask = t.st.back.write_mask = 0xff;
+        t.apply();
+        t.rop.clear(GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT, {}, 1.0f, 0x33);
+        EXPECT_EQ(t.depth(3, 6), 1.0f);
+        EXPECT_EQ(t.depth(2, 6), t.depth(0, 0));
+        if (stencil) {
+            EXPECT_EQ(t.stencil(12, 9), 0x33);
+            EXPECT_EQ(t.stencil(13, 9), 0x5a);
+        }
+        // A box outside the surface.
+        t.st.sc_x = -20;
+        t.st.sc_w = 5;
+        t.apply();
+        const uint64_t before = t.rop.counters().cleared_pixels;
+        t.rop.clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, {0, 0, 0, 0}, 0.5f, 0);
+        EXPECT_EQ(t.rop.counters().cleared_pixels, before);
+        EXPECT_EQ(t.depth(3, 6), 1.0f);
+        EXPECT_EQ(t.rop.counters().cleared_pixels, 16u * 16 + 40);
+    }
+}
+
+// A frame read back (the PNGs, the snapshots): each pixel's colour clamped
+// and rounded to 8 bits, the rows bottom to top in GL (row 0 is the bottom
+// of the display). For the formats of a byte per channel the stored bytes
+// are copied; this holds them to the conversion, for every byte value, in
+// every channel and at every position in a tile.
+TEST(Rop, AFrameReadBackIsEachPixelsColourInBytes) {
+    for (const gcs::Format f : {gcs::Format::RGBA8, gcs::Format::SRGBA8, gcs::Format::RGBX8,
+                                gcs::Format::BGRA8, gcs::Format::RGB565, gcs::Format::RGBA16F}) {
+        GpuMemory mem;
+        gcs::SurfaceDesc s;
+        s.address = GpuMemory::kBase + 0x10000;
+        s.width = 32;
+        s.height = 24;
+        s.format = f;
+        s.tile = {8, 4};
+        const gcs::SurfaceLayout l = s.layout();
+        uint8_t* base = mem.at(s.address, l.size_bytes());
+        for (uint32_t y = 0; y < s.height; ++y)
+            for (uint32_t x = 0; x < s.width; ++x) {
+                const uint32_t i = y * s.width + x;  // 768 texels: every byte in each channel
+                const RGBA c{float(i % 256) / 255.0f, float((i * 7 + 3) % 256) / 255.0f,
+                             float((i * 13 + 5) % 256) / 255.0f, 1.0f};
+                encode(f, c, base + l.offset(x, y));
+            }
+        const Image img = read_frame(mem, s);
+        ASSERT_EQ(img.width, s.width);
+        ASSERT_EQ(img.height, s.height);
+        for (uint32_t y = 0; y < s.height; ++y)
+            for (uint32_t x = 0; x < s.width; ++x) {
+                const RGBA c = decode(f, base + l.offset(x, y));
+                for (size_t k = 0; k < 3; ++k) {
+                    const auto want = uint8_t(std::lrint(std::clamp(c[k], 0.0f, 1.0f) * 255.0f));
+                    ASSERT_EQ(img.rgb[((s.height - 1 - y) * s.width + x) * 3 + k], want)
+                        << gcs::format_info(f).name << " " << x << "," << y << " channel " << k;
+                }
+            }
+    }
 }

@@ -19,7 +19,7 @@ namespace {
 
 struct Collect final : func::FrameSink {
     std::vector<func::Image> frames;
-    void frame(uint32_t, const func::Image& img) override { frames.push_back(img); }
+    void frame(uint32_t, func::Image img) override { frames.push_back(std::move(img)); }
 };
 
 // A committed capture at the functional level, as `gpusim run` runs it.

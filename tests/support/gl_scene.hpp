@@ -173,7 +173,7 @@ class GlScene {
 
     struct Frames final : func::FrameSink {
         std::vector<func::Image> images;
-        void frame(uint32_t, const func::Image& img) override { images.push_back(img); }
+        void frame(uint32_t, func::Image img) override { images.push_back(std::move(img)); }
     };
 
     uint32_t w_, h_;
