@@ -225,8 +225,9 @@ Runner add_run(CLI::App& app) {
         if (!o->timeline.empty()) sim.write_timeline(o->timeline);
         progress.done();
         sim.write_report((fs::path(o->out) / "report.json").string());
-        // The summary and host.json need the frames' totals, not their draws.
-        const nlohmann::json report = sim.report(false);
+        // The summary needs the frames' totals, not their draws (and a quiet
+        // run no summary: building it again costs a tenth of a short run).
+        const nlohmann::json report = o->quiet ? nlohmann::json() : sim.report(false);
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const func::FunctionalGpu& gpu = sim.functional();
@@ -254,7 +255,9 @@ Runner add_run(CLI::App& app) {
                 host["warps_shaded_when_needed"] = c.late;
                 host["warps_waited_for"] = c.waited;
             }
-            const uint64_t cycles = report["timing"]["core_cycles"].get<uint64_t>();
+            // The report's timing.core_cycles.
+            const gpu::Interval& run = sim.timing()->total();
+            const uint64_t cycles = sim.timing()->context().core.cycle_of(run.end - run.start);
             host["simulated_core_cycles"] = cycles;
             host["simulated_cycles_per_second"] = double(cycles) / secs;
         }

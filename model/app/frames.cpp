@@ -4,13 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
-#include <exception>
 #include <filesystem>
 #include <limits>
-#include <mutex>
-#include <thread>
+#include <memory>
 #include <utility>
 
 #include "common/error.hpp"
@@ -27,67 +23,16 @@ std::string snapshot_name(uint64_t call_no) {
     return fmt::format("{:010d}.png", call_no);
 }
 
-struct ImageWriter::Impl {
-    std::mutex m;
-    std::condition_variable more, room;
-    std::deque<std::pair<std::string, func::Image>> queue;
-    bool stop = false, busy = false;
-    std::exception_ptr error;
-    std::thread thread;
-
-    void run() {
-        std::unique_lock<std::mutex> lock(m);
-        for (;;) {
-            more.wait(lock, [&] { return stop || !queue.empty(); });
-            if (queue.empty()) return;
-            auto [path, img] = std::move(queue.front());
-            queue.pop_front();
-            busy = true;
-            lock.unlock();
-            std::exception_ptr e;
-            try {
-                func::write_png(path, img);
-            } catch (...) {
-                e = std::current_exception();
-            }
-            lock.lock();
-            busy = false;
-            if (e && !error) error = e;
-            room.notify_all();
-        }
-    }
-};
-
-ImageWriter::ImageWriter(bool background) {
-    if (!background) return;
-    impl_ = std::make_unique<Impl>();
-    impl_->thread = std::thread([this] { impl_->run(); });
-}
-
-ImageWriter::~ImageWriter() {
-    if (!impl_) return;
-    {
-        std::lock_guard<std::mutex> lock(impl_->m);
-        impl_->stop = true;
-    }
-    impl_->more.notify_all();
-    impl_->thread.join();
-}
+ImageWriter::ImageWriter(bool background) : jobs_(background, kQueue) {}
 
 void ImageWriter::write(std::string path, func::Image img) {
-    if (!impl_) return func::write_png(path, img);
-    std::unique_lock<std::mutex> lock(impl_->m);
-    impl_->room.wait(lock, [&] { return impl_->queue.size() < kQueue; });
-    impl_->queue.emplace_back(std::move(path), std::move(img));
-    lock.unlock();
-    impl_->more.notify_one();
+    // A std::function must be copyable: the image goes in a shared pointer.
+    auto held = std::make_shared<func::Image>(std::move(img));
+    jobs_.run([path = std::move(path), held] { func::write_png(path, *held); });
 }
 
 void ImageWriter::finish() {
-    if (!impl_) return;
-    std::unique_lock<std::mutex> lock(impl_->m);
-    impl_->room.wait(lock, [&] { return impl_->queue.empty() && !impl_->busy; });
-    if (impl_->error) std::rethrow_exception(std::exchange(impl_->error, nullptr));
+    jobs_.finish();
 }
 
 namespace {

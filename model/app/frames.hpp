@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/background.hpp"
 #include "func/png.hpp"
 
 namespace gpusim::app {
@@ -36,16 +37,12 @@ ImageList list_images(const std::string& dir, std::optional<ImageKind> want = st
 class ImageWriter {
   public:
     explicit ImageWriter(bool background);
-    ~ImageWriter();
-    ImageWriter(const ImageWriter&) = delete;
-    ImageWriter& operator=(const ImageWriter&) = delete;
     void write(std::string path, func::Image img);
     void finish();
 
   private:
     static constexpr size_t kQueue = 4;
-    struct Impl;
-    std::unique_ptr<Impl> impl_;
+    Background jobs_;
 };
 
 struct FrameDiff {

@@ -47,8 +47,10 @@ json statistic_definitions(const gpu::Gpu& g);
 json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
 
 // One frame's entry of the report (its draws and queries only `with_draws`).
+// `reps` keeps the timing entry of each representative frame, which every
+// frame estimated from it repeats (97 times on a 100-frame capture).
 static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gpu,
-                       const gpu::Gpu* timing, bool with_draws) {
+                       const gpu::Gpu* timing, bool with_draws, FrameTimings& reps) {
     const bool timed = timing && f.index < timing->frames().size();
     json jf;
     jf["index"] = f.index;
@@ -90,7 +92,13 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
         const bool estimated = iv.level == gpu::Level::Estimated;
         const gpu::Interval& src =
             estimated && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
-        jf["timing"] = timing_json(*timing, src, true);
+        if (estimated && iv.from >= 0) {
+            auto it = reps.find(iv.from);
+            if (it == reps.end()) it = reps.emplace(iv.from, timing_json(*timing, src, true)).first;
+            jf["timing"] = it->second;
+        } else {
+            jf["timing"] = timing_json(*timing, src, true);
+        }
         jf["level"] = gpu::level_name(iv.level);
         if (estimated) jf["timing"]["estimated_from_frame"] = iv.from;
     }
@@ -219,8 +227,10 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
                  const std::vector<uint32_t>& wanted, const gpu::Gpu* timing, bool with_draws) {
     json r = report_head(info, gpu, wanted, timing);
     json frames = json::array();
+    FrameTimings reps;
     for (const auto& f : gpu.frames())
-        if (wanted_frame(wanted, f.index)) frames.push_back(frame_json(f, gpu, timing, with_draws));
+        if (wanted_frame(wanted, f.index))
+            frames.push_back(frame_json(f, gpu, timing, with_draws, reps));
     r["frames"] = std::move(frames);
     return r;
 }
@@ -249,13 +259,17 @@ static bool frame_final(const func::FunctionalGpu& gpu, const gpu::Gpu* timing, 
     return iv.level != gpu::Level::Estimated || iv.from < 0 || size_t(iv.from) < tf.size();
 }
 
-ReportStream::ReportStream(std::string path, std::vector<uint32_t> wanted)
-    : path_(std::move(path)), frames_path_(path_ + ".frames"), wanted_(std::move(wanted)) {
+ReportStream::ReportStream(std::string path, std::vector<uint32_t> wanted, bool background)
+    : path_(std::move(path)),
+      frames_path_(path_ + ".frames"),
+      wanted_(std::move(wanted)),
+      jobs_(std::make_unique<Background>(background, 8)) {
     frames_.open(frames_path_, std::ios::binary | std::ios::trunc);
     if (!frames_) fail("{}: cannot create the file", frames_path_);
 }
 
 ReportStream::~ReportStream() {
+    jobs_.reset();  // the entries queued are written first
     frames_.close();
     std::error_code ec;
     std::filesystem::remove(frames_path_, ec);
@@ -266,11 +280,14 @@ ReportStream::Written ReportStream::write_ready(const func::FunctionalGpu& gpu,
     for (; frame_final(gpu, timing, next_); ++next_) {
         const func::FrameRecord& f = gpu.frames()[next_];
         if (!wanted_frame(wanted_, f.index)) continue;
-        frames_ << (any_ ? ",\n  " : "[\n  ")
-                << nested(frame_json(f, gpu, timing, true).dump(1), 2);
+        // Built here (it reads the records released once this returns),
+        // serialized and written by the jobs.
+        jobs_->run([this, first = !any_, j = frame_json(f, gpu, timing, true, rep_timing_)] {
+            frames_ << (first ? "[\n  " : ",\n  ") << nested(j.dump(1), 2);
+            if (!frames_) fail("{}: error while writing", frames_path_);
+        });
         any_ = true;
     }
-    if (!frames_) fail("{}: error while writing", frames_path_);
     if (next_ == 0) return {};
     const func::FrameRecord& last = gpu.frames()[next_ - 1];
     return {last.first_draw + last.num_draws, last.first_query + last.num_queries};
@@ -281,6 +298,7 @@ void ReportStream::finish(const RunInfo& info, const func::FunctionalGpu& gpu,
     write_ready(gpu, timing);
     if (next_ != gpu.frames().size())
         fail("{}: frame {} has no final figures at the end of the run", path_, next_);
+    jobs_->finish();
     frames_.close();
     if (!frames_) fail("{}: error while writing", frames_path_);
     std::ofstream out(path_, std::ios::binary | std::ios::trunc);

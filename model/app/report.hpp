@@ -8,8 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <map>
+#include <memory>
 #include <string>
 
+#include "common/background.hpp"
 #include "func/pipeline.hpp"
 #include "gpu/gpu.hpp"
 #include "gpu/policy/clustering.hpp"
@@ -45,9 +48,14 @@ void write_report(const std::string& path, const RunInfo& info, const func::Func
 // soon as its figures are final (into PATH.frames, a file of its own), so
 // that the run can let go of its draws' records; finish() then writes PATH
 // from everything else and that file. Byte for byte write_report's.
+// The timing entries of representative frames, by frame.
+using FrameTimings = std::map<int64_t, nlohmann::json>;
+
 class ReportStream {
   public:
-    ReportStream(std::string path, std::vector<uint32_t> wanted);
+    // `background`: frames' entries are serialized and written on a host
+    // thread of their own (the file is the same).
+    ReportStream(std::string path, std::vector<uint32_t> wanted, bool background = false);
     ~ReportStream();  // removes PATH.frames
     // Writes the entries of the frames up to the first whose figures are
     // not final yet (a frame estimated from a representative still to run);
@@ -66,6 +74,8 @@ class ReportStream {
     std::vector<uint32_t> wanted_;
     uint32_t next_ = 0;  // the first frame not yet written
     bool any_ = false;   // an entry written
+    FrameTimings rep_timing_;
+    std::unique_ptr<Background> jobs_;  // writes frames_
 };
 // The timing figures of one stretch of simulated time; `full` adds every
 // statistic by name.

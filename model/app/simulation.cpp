@@ -104,7 +104,8 @@ Simulation::~Simulation() = default;
 
 void Simulation::run() {
     if (!o_.report.empty() && !o_.timeline)
-        stream_ = std::make_unique<ReportStream>(o_.report, o_.frames);
+        stream_ =
+            std::make_unique<ReportStream>(o_.report, o_.frames, params_.functional.threads > 1);
     const uint32_t last = o_.frames.empty() || o_.no_frames
                               ? UINT32_MAX
                               : *std::max_element(o_.frames.begin(), o_.frames.end());

@@ -421,6 +421,29 @@ TEST(ShaderCache, ASecondRunReadsEveryShaderBackAndChangesNothing) {
     }
 }
 
+// host.json's simulated_core_cycles is the report's timing.core_cycles (the
+// run's simulated cycles), quiet or not: a quiet run does not build the
+// summary's report again and reads them from the timing model. With frame
+// sampling, the frames not simulated do not count (they are estimated).
+TEST(Run, HostJsonCountsTheReportsSimulatedCycles) {
+    const fs::path d = scratch("host_cycles");
+    const std::string t = trace("texture-texture-filter_linear");
+    for (const std::string args : {"--fidelity approximate", "--fidelity detailed -q",
+                                   "--sampling frames --frames none -q"}) {
+        auto [rc, log] = gpusim("run " + t + " -o " + (d / "o").string() + " " + args, d / "o.log");
+        ASSERT_EQ(rc, 0) << log;
+        const auto host = nlohmann::json::parse(slurp(d / "o" / "host.json"));
+        const auto report = nlohmann::json::parse(slurp(d / "o" / "report.json"));
+        const uint64_t cycles = report.at("timing").at("core_cycles").get<uint64_t>();
+        EXPECT_GT(cycles, 0u) << args;
+        EXPECT_EQ(host.at("simulated_core_cycles").get<uint64_t>(), cycles) << args;
+        // The summary's total line, when not quiet.
+        EXPECT_EQ(log.find("total") != std::string::npos, args.find("-q") == std::string::npos)
+            << args << "\n"
+            << log;
+    }
+}
+
 TEST(Timeline, StaysBoundedAndStillAddsUp) {
     const fs::path d = scratch("timeline_bounded");
     const std::string t = trace("terrain");
@@ -710,41 +733,49 @@ TEST(Report, WrittenFrameByFrameItIsTheReportInMemoryByteForByte) {
                                              << whole.functional().draws().released();
         })) << what;
         // The run that streams, and what it let go: the draws held, the
-        // timing's draws held, and whether reading a released one fails.
-        ASSERT_TRUE(in_child([&] {
-            app::SimulationOptions so = options();
-            so.report = (dir / "streamed.json").string();
-            app::Simulation streamed(std::move(so));
-            streamed.run();
-            streamed.write_report((dir / "streamed.json").string());
-            const auto& d = streamed.functional().draws();
+        // timing's draws held, and whether reading a released one fails;
+        // at one thread it writes the entries itself, at more a host thread
+        // of its own serializes and writes them.
+        for (const uint32_t threads : {1u, 3u}) {
+            const std::string with = what + " threads " + std::to_string(threads);
+            ASSERT_TRUE(in_child([&] {
+                app::SimulationOptions so = options();
+                so.threads = threads;
+                so.report = (dir / "streamed.json").string();
+                app::Simulation streamed(std::move(so));
+                streamed.run();
+                streamed.write_report((dir / "streamed.json").string());
+                const auto& d = streamed.functional().draws();
+                bool refused = false;
+                try {
+                    (void)d[0].call_no;
+                } catch (const Error&) {
+                    refused = true;
+                }
+                std::ofstream(dir / "streamed.txt")
+                    << d.size() << " " << d.released() << " "
+                    << (streamed.timing() ? streamed.timing()->draws().released() : d.released())
+                    << " " << refused;
+            })) << with;
+            size_t draws = 0, whole_released = 1, released = 0, timing_released = 0,
+                   streamed_draws = 0;
             bool refused = false;
-            try {
-                (void)d[0].call_no;
-            } catch (const Error&) {
-                refused = true;
-            }
-            std::ofstream(dir / "streamed.txt")
-                << d.size() << " " << d.released() << " "
-                << (streamed.timing() ? streamed.timing()->draws().released() : d.released()) << " "
-                << refused;
-        })) << what;
-        size_t draws = 0, whole_released = 1, released = 0, timing_released = 0, streamed_draws = 0;
-        bool refused = false;
-        std::ifstream(dir / "whole.txt") >> draws >> whole_released;
-        std::ifstream(dir / "streamed.txt") >> streamed_draws >> released >> timing_released >>
-            refused;
-        EXPECT_GT(draws, 0u) << what;
-        EXPECT_EQ(whole_released, 0u) << what;
-        EXPECT_EQ(streamed_draws, draws) << what;
-        EXPECT_EQ(released, draws) << what << ": every draw of a presented frame let go";
-        EXPECT_EQ(timing_released, draws) << what;
-        EXPECT_TRUE(refused) << what << ": a released draw read by mistake is an error";
-        EXPECT_FALSE(fs::exists(dir / "streamed.json.frames")) << what;
-        const std::string a = slurp_file(dir / "streamed.json"), b = slurp_file(dir / "whole.json");
-        EXPECT_GT(a.size(), 1000u) << what;
-        EXPECT_TRUE(a == b) << what << ": the streamed report differs (" << a.size() << " against "
-                            << b.size() << " bytes)";
+            std::ifstream(dir / "whole.txt") >> draws >> whole_released;
+            std::ifstream(dir / "streamed.txt") >> streamed_draws >> released >> timing_released >>
+                refused;
+            EXPECT_GT(draws, 0u) << with;
+            EXPECT_EQ(whole_released, 0u) << with;
+            EXPECT_EQ(streamed_draws, draws) << with;
+            EXPECT_EQ(released, draws) << with << ": every draw of a presented frame let go";
+            EXPECT_EQ(timing_released, draws) << with;
+            EXPECT_TRUE(refused) << with << ": a released draw read by mistake is an error";
+            EXPECT_FALSE(fs::exists(dir / "streamed.json.frames")) << with;
+            const std::string a = slurp_file(dir / "streamed.json"),
+                              b = slurp_file(dir / "whole.json");
+            EXPECT_GT(a.size(), 1000u) << with;
+            EXPECT_TRUE(a == b) << with << ": the streamed report differs (" << a.size()
+                                << " against " << b.size() << " bytes)";
+        }
     }
 }
 
