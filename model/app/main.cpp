@@ -1,6 +1,7 @@
 // gpusim: a cycle-approximate GPU simulator that replays apitrace captures.
 
 #include <fmt/core.h>
+#include <malloc.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -12,6 +13,14 @@
 #include "shader/program_cache.hpp"
 
 int main(int argc, char** argv) {
+    // Memory freed stays with the process for the next allocation: a draw's
+    // quad list, a frame's image and the like are large enough that glibc
+    // would map them afresh each time (and unmap them when freed), and the
+    // page faults of touching them again were 5% of a 1080p run (jellyfish
+    // functional 1.14 -> 1.07 s, approximate 2.43 -> 2.37 s; peak RSS
+    // +1-3 MB). Allocations above 256 MiB are still mapped on their own.
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     CLI::App app{"gpusim: replays apitrace captures of OpenGL ES programs on a model of a GPU"};
     app.require_subcommand(1);
     std::map<CLI::App*, gpusim::app::Runner> runners;

@@ -353,17 +353,28 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                  qy < ty + kTile && qy < by1; qy += 2) {
                 for (int32_t qx = std::max<int32_t>(tx, static_cast<int32_t>(bx0) & ~1);
                      qx < tx + kTile && qx < bx1; qx += 2) {
-                    Quad q;
+                    // Built in its place in the list (a quad built on the
+                    // stack and copied stalled on store forwarding: its
+                    // fields stored apart, then loaded 16 bytes at a time).
+                    Quad& q = quads.emplace_back();
                     q.x = qx;
                     q.y = qy;
                     q.cover = 0;
                     q.prim = prim_index;
+                    // The edges at the quad's lower-left pixel; the other
+                    // three are a step in x, in y or both away (exact).
+                    const int64_t base[3] = {edge(0, qx, qy), edge(1, qx, qy), edge(2, qx, qy)};
+                    const bool quad_in_bounds = qx >= bounds_.x0 && qx + 1 < bounds_.x1 &&
+                                                qy >= bounds_.y0 && qy + 1 < bounds_.y1;
                     for (int p = 0; p < 4; ++p) {
                         const int32_t px = qx + (p & 1), py = qy + (p >> 1);
-                        const int64_t w0 = edge(0, px, py), w1 = edge(1, px, py),
-                                      w2 = edge(2, px, py);
-                        const bool in_bounds = px >= bounds_.x0 && px < bounds_.x1 &&
-                                               py >= bounds_.y0 && py < bounds_.y1;
+                        auto at = [&](int i) {
+                            return base[i] + ((p & 1) ? ex[i] : 0) + ((p >> 1) ? ey[i] : 0);
+                        };
+                        const int64_t w0 = at(0), w1 = at(1), w2 = at(2);
+                        const bool in_bounds =
+                            quad_in_bounds || (px >= bounds_.x0 && px < bounds_.x1 &&
+                                               py >= bounds_.y0 && py < bounds_.y1);
                         q.smask[p] = 0;
                         if (in_bounds && samples == 1) {
                             if (w0 + bias[0] >= 0 && w1 + bias[1] >= 0 && w2 + bias[2] >= 0)
@@ -391,12 +402,14 @@ void Rasterizer::raster(std::array<WindowVertex, 3> v, const RasterPrim& base,
                         // depth ties between coplanar surfaces into speckle.
                         q.z[p] = z0 + l1 * (z1 - z0) + l2 * (z2 - z0);
                     }
-                    if (!q.cover) continue;
+                    if (!q.cover) {
+                        quads.pop_back();
+                        continue;
+                    }
                     ++stats_.quads;
                     stats_.pixels += static_cast<uint64_t>(__builtin_popcount(q.cover));
                     for (int p = 0; p < 4; ++p)
                         stats_.samples += static_cast<uint64_t>(__builtin_popcount(q.smask[p]));
-                    quads.push_back(q);
                 }
             }
         }
