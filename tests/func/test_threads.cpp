@@ -12,9 +12,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/simulation.hpp"
+#include "common/background.hpp"
 #include "func/workers.hpp"
 #include "support/paths.hpp"
 
@@ -53,6 +55,43 @@ TEST(WorkerPool, RethrowsTheErrorOfTheLowestPieceThatFailed) {
     std::atomic<size_t> sum{0};
     pool.run(100, [&](size_t i, uint32_t) { sum += i; });
     EXPECT_EQ(sum.load(), 4950u);
+}
+
+// The ordered job queue that writes PNGs and report entries: jobs run one
+// after another in the order given, on its thread (or at once without one);
+// finish() waits for all of them and rethrows the first error, and no job
+// after a failed one runs.
+TEST(Background, RunsJobsInOrderAndRethrowsTheFirstError) {
+    for (const bool background : {false, true}) {
+        std::vector<int> done;
+        std::thread::id ran_on;
+        {
+            Background jobs(background, 2);
+            for (int i = 0; i < 100; ++i)
+                jobs.run([&, i] {
+                    done.push_back(i);
+                    ran_on = std::this_thread::get_id();
+                });
+            jobs.finish();
+            ASSERT_EQ(done.size(), 100u) << background;
+            for (int i = 0; i < 100; ++i) EXPECT_EQ(done[size_t(i)], i) << background;
+            EXPECT_EQ(ran_on != std::this_thread::get_id(), background);
+            if (!background) continue;
+            done.clear();
+            jobs.run([&] { done.push_back(1); });
+            jobs.run([] { throw std::runtime_error("the first"); });
+            jobs.run([] { throw std::runtime_error("the second"); });
+            jobs.run([&] { done.push_back(4); });
+            try {
+                jobs.finish();
+                ADD_FAILURE() << "no error rethrown";
+            } catch (const std::runtime_error& e) {
+                EXPECT_STREQ(e.what(), "the first");
+            }
+            EXPECT_EQ(done, std::vector<int>{1});
+            jobs.finish();  // the error was taken: nothing more to report
+        }
+    }
 }
 
 TEST(WorkerPool, RefusesZeroThreads) {
