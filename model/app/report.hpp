@@ -44,13 +44,13 @@ nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
 void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
                   const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
 
+// The timing entries of representative frames, by frame.
+using FrameTimings = std::map<int64_t, nlohmann::json>;
+
 // The same report again, written while the run goes: each frame's entry as
 // soon as its figures are final (into PATH.frames, a file of its own), so
 // that the run can let go of its draws' records; finish() then writes PATH
 // from everything else and that file. Byte for byte write_report's.
-// The timing entries of representative frames, by frame.
-using FrameTimings = std::map<int64_t, nlohmann::json>;
-
 class ReportStream {
   public:
     // `background`: frames' entries are serialized and written on a host
