@@ -18,7 +18,10 @@ int main(int argc, char** argv) {
     // would map them afresh each time (and unmap them when freed), and the
     // page faults of touching them again were 5% of a 1080p run (jellyfish
     // functional 1.14 -> 1.07 s, approximate 2.43 -> 2.37 s; peak RSS
-    // +1-3 MB). Allocations above 256 MiB are still mapped on their own.
+    // +1-3 MB), and most of a run of many texture uploads (piglit's
+    // streaming-texture-leak at functional: 149 -> 23 s; at approximate
+    // 152 -> 145 s, peak RSS 286 -> 310 MB). Allocations above 256 MiB are
+    // still mapped on their own.
     mallopt(M_MMAP_THRESHOLD, 256 << 20);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
     CLI::App app{"gpusim: replays apitrace captures of OpenGL ES programs on a model of a GPU"};
