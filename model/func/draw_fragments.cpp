@@ -180,10 +180,9 @@ void DrawRun::shade_fragments(FragmentWarp& fw, isa::WarpTrace* trace, uint32_t 
                 if (at_sample) {
                     fx += interp.cx[l];
                     fy += interp.cy[l];
-                    // sample_z's plane, from the captured primitive (the
-                    // draw's list may grow meanwhile on another thread).
-                    z = std::clamp(q.z[px] + p.dzdx * interp.cx[l] + p.dzdy * interp.cy[l], 0.0f,
-                                   1.0f);
+                    // The slopes of the captured primitive (the draw's
+                    // list may grow meanwhile on another thread).
+                    z = depth_at(q, px, p.dzdx, p.dzdy, interp.cx[l], interp.cy[l]);
                     fw_ = pl[0].at(interp.x[l] + interp.cx[l],
                                    interp.y[l] + interp.y_sign * interp.cy[l]);
                 }
@@ -369,7 +368,7 @@ float DrawRun::sample_z(const Quad& q, uint32_t p, uint32_t s) const {
     const RasterPrim& rp = prims_[q.prim];
     const auto pos = gcs::sample_position(samples_, s);
     const float ox = float(pos[0]) / 16.0f - 0.5f, oy = float(pos[1]) / 16.0f - 0.5f;
-    return std::clamp(q.z[p] + rp.dzdx * ox + rp.dzdy * oy, 0.0f, 1.0f);
+    return depth_at(q, p, rp.dzdx, rp.dzdy, ox, oy);
 }
 
 }  // namespace gpusim::func

@@ -11,6 +11,7 @@
 // Lines and points are rasterized as the parallelogram and square the
 // specification describes (§14.4, §14.5), as pairs of triangles.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -107,6 +108,12 @@ struct Quad {
     uint32_t prim;  // index into the primitive list
     float z[4];     // window depth per pixel
 };
+
+// A quad pixel's window depth at an offset (ox, oy) from its centre (a
+// sample's position), along its primitive's depth slopes, within [0, 1].
+inline float depth_at(const Quad& q, uint32_t p, float dzdx, float dzdy, float ox, float oy) {
+    return std::clamp(q.z[p] + dzdx * ox + dzdy * oy, 0.0f, 1.0f);
+}
 
 struct RasterStats {
     uint64_t triangles = 0;  // set up
