@@ -516,7 +516,10 @@ DrawRun::DrawRun(FunctionalGpu& g, const DrawPkt& d)
         c.ia_primitives += prims_in_.size() - before + geom_in_.size() - geom_before;
     }
     c.ia_vertices = uint64_t(d.count) * d.instances;
-    vstore_.size_base(shaded);
+    // Without later geometry stages each vertex's row is cleared by the
+    // batch that shades it (shade_vertices), in parallel; with them the
+    // vertex shader writes patch memory instead and the rows start as zeros.
+    vstore_.size_base(shaded, tes_ || gs_);
     if (tes_ || gs_) vs_out_.assign(size_t(vs_count_) * isa::kPatchVertexDwords, 0);
     if (gs_) geom_prims_.resize(num_geometry_warps());
     if (tes_) {
@@ -714,6 +717,7 @@ void DrawRun::shade_vertices(size_t bi, isa::WarpTrace* trace, uint32_t worker) 
     c.vs_invocations += batch.lanes.size();
     g_.account_shader(w.stats, true, c);
     if (!tes_ && !gs_) {
+        for (const auto& lane : batch.lanes) vstore_.zero_row(lane.second);
         store_outputs(vs, w, batch.lanes);
         return;
     }

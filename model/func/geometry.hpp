@@ -5,10 +5,12 @@
 // coordinates (OpenGL ES 3.2 §12.4), face culling, and the perspective divide
 // and viewport transform (§12.5).
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace gpusim::func {
@@ -23,15 +25,22 @@ class VertexStore {
     void reset(uint32_t slots) {
         slots_ = slots;
         stride_ = 5 + slots;
-        base_.clear();
         extra_.clear();
         base_n_ = 0;
     }
-    // Vertices 0 .. n-1, zeros; before any add().
-    void size_base(uint32_t n) {
-        base_.assign(size_t(n) * stride_, 0.0f);
+    // Vertices 0 .. n-1, before any add(): zeros if `zeroed`, else left for
+    // zero_row() to clear each one before its shader's outputs are stored
+    // (on the thread that shades its batch, which is about to write it).
+    void size_base(uint32_t n, bool zeroed) {
+        const size_t need = size_t(n) * stride_;
+        if (need > base_capacity_) {
+            base_.reset(new float[need]);  // uninitialised: see zero_row()
+            base_capacity_ = need;
+        }
         base_n_ = n;
+        if (zeroed) std::fill_n(base_.get(), need, 0.0f);
     }
+    void zero_row(uint32_t v) { std::fill_n(row(v), stride_, 0.0f); }
     // Adds n vertices of zeros after every other; returns the first one's
     // id. It may move the added vertices (not the base ones): pointers to
     // them are not kept across it.
@@ -52,12 +61,14 @@ class VertexStore {
 
   private:
     float* row(uint32_t v) {
-        return v < base_n_ ? base_.data() + size_t(v) * stride_
+        return v < base_n_ ? base_.get() + size_t(v) * stride_
                            : extra_.data() + size_t(v - base_n_) * stride_;
     }
     const float* row(uint32_t v) const { return const_cast<VertexStore*>(this)->row(v); }
     uint32_t slots_ = 0, stride_ = 5, base_n_ = 0;
-    std::vector<float> base_, extra_;
+    std::unique_ptr<float[]> base_;
+    size_t base_capacity_ = 0;
+    std::vector<float> extra_;
 };
 
 // Splits a sequence of vertex references into primitives of `mode`

@@ -440,8 +440,10 @@ struct Exec {
                         txs(in);
                     tex_index = trace->end_tex();
                 }
-                trace->ops.push_back(
-                    {static_cast<uint32_t>(pc), tex_index, static_cast<uint8_t>(lanes)});
+                // Built in its place: a temporary written field by field and
+                // copied 8 bytes at a time stalls on store forwarding.
+                trace->ops.emplace_back(static_cast<uint32_t>(pc), tex_index,
+                                        static_cast<uint8_t>(lanes));
                 if (in.op == Op::TEX || in.op == Op::TXS) {
                     ++pc;
                     continue;
