@@ -254,6 +254,8 @@ Runner add_run(CLI::App& app) {
                 host["warps_shaded_ahead"] = c.ahead;
                 host["warps_shaded_when_needed"] = c.late;
                 host["warps_waited_for"] = c.waited;
+                // Fragment warps whose ROP work a helper thread ran.
+                host["warps_rop_ahead"] = c.rop_ahead;
             }
             // The report's timing.core_cycles.
             const gpu::Interval& run = sim.timing()->total();

@@ -274,8 +274,8 @@ void DrawRun::capture_primitives(FragmentWarp& fw) const {
         if (q.prim != last_prim) {
             last_prim = q.prim;
             const RasterPrim& p = prims_[q.prim];
-            out.info.push_back(
-                {p.front, p.is_point, p.primitive_id, p.px, p.py, p.psize, p.dzdx, p.dzdy});
+            out.info.push_back({p.front, p.is_point, p.primitive_id, p.px, p.py, p.psize, p.dzdx,
+                                p.dzdy, p.layer});
             const PlaneSetup& s = p.setup;
             out.planes.push_back(make_plane(s, s.inv_w[0], s.inv_w[1], s.inv_w[2]));
             const float* a[3] = {store.attr(s.id[0]), store.attr(s.id[1]), store.attr(s.id[2])};
@@ -296,16 +296,30 @@ void DrawRun::capture_primitives(FragmentWarp& fw) const {
 
 void DrawRun::rop(const FragmentWarp& fw) {
     rop_pixels_.clear();
-    rop_on(fw, rop_, rec_.counters, 0, 1, true);
+    rop_on(fw, rop_, rec_.counters, 0, 1, &rop_pixels_, false);
+}
+
+void DrawRun::prepare_rop_ahead() {
+    if (ahead_rop_) return;
+    ahead_rop_ = std::make_unique<Rop>(rop_);
+    ahead_rop_->reset_counters();
+    // Its colour writes leave the hierarchical Z alone, and so must it (the
+    // rasterizer's early tests use that map meanwhile).
+    ahead_rop_->detach_hiz();
+}
+
+void DrawRun::rop_ahead(const FragmentWarp& fw, std::vector<std::array<int32_t, 4>>& pixels) {
+    pixels.clear();
+    rop_on(fw, *ahead_rop_, ahead_counters_, 0, 1, &pixels, true);
 }
 
 void DrawRun::rop_tiles(const FragmentWarp& fw, uint32_t part, uint32_t parts) {
     ShadeContext& ctx = *contexts_.at(part);
-    rop_on(fw, part ? *ctx.own_rop : rop_, *ctx.counters, part, parts, false);
+    rop_on(fw, part ? *ctx.own_rop : rop_, *ctx.counters, part, parts, nullptr, false);
 }
 
 void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t part, uint32_t parts,
-                     bool record) {
+                     std::vector<std::array<int32_t, 4>>* record, bool captured) {
     const bool has_color = [&] {
         for (const auto& o : fs_->outputs)
             if (o.builtin == isa::Builtin::None && o.location == 0) return true;
@@ -315,10 +329,11 @@ void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t par
     const bool blend = rop.state().blend || rop.state().logic_op;
     for (size_t k = 0; k < fw.quads.size(); ++k) {
         const Quad& q = fw.quads[k];
-        const RasterPrim& p = prims_[q.prim];
-        rop.select_layer(p.layer);
+        const uint32_t layer =
+            captured ? fw.prims.info[fw.prims.of_quad[k]].layer : prims_[q.prim].layer;
+        rop.select_layer(layer);
         // The timing model's record: the blend flag in bit 0, the layer above.
-        const int32_t blend_layer = int32_t(p.layer << 1 | (blend ? 1u : 0u));
+        const int32_t blend_layer = int32_t(layer << 1 | (blend ? 1u : 0u));
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
@@ -346,18 +361,18 @@ void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t par
                     ++c.late_z_tests;
                     const float z =
                         samples_ == 1 || fs_->writes_depth ? fw.depth[k][px] : sample_z(q, px, s);
-                    if (!rop.depth_stencil(sx, sy, z, p.front)) continue;
+                    if (!rop.depth_stencil(sx, sy, z, prims_[q.prim].front)) continue;
                 }
                 ++c.samples_passed;  // what an occlusion query counts (GL 4.6 §17.3.5)
                 // The ROP's timing charges the colour writes that happen: none
                 // into a missing target or through an all-false colour mask
                 // (a depth-only pass).
                 if (has_color && rop.write_color(sx, sy, fw.color[k][px]) && record)
-                    rop_pixels_.push_back({sx, sy, blend_layer, 0});
+                    record->push_back({sx, sy, blend_layer, 0});
                 for (uint32_t t = 1; t < kMaxColorTargets; ++t) {
                     if (fw.more_color[t - 1].empty()) continue;
                     if (rop.write_color(sx, sy, fw.more_color[t - 1][k][px], t) && record)
-                        rop_pixels_.push_back({sx, sy, blend_layer, int32_t(t)});
+                        record->push_back({sx, sy, blend_layer, int32_t(t)});
                 }
             }
         }

@@ -1005,6 +1005,10 @@ void DrawRun::finish() {
         tex_.add_counters(contexts_[k]->own_tex->counters());
         if (contexts_[k]->own_rop) rop_.add_counters(contexts_[k]->own_rop->counters());
     }
+    if (ahead_rop_) {
+        c.add(ahead_counters_);
+        rop_.add_counters(ahead_rop_->counters());
+    }
     const ClipStats& cs = clipper_.stats();
     c.c_clipped = cs.clipped;
     c.c_rejected = cs.rejected;

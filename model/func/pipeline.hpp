@@ -138,6 +138,7 @@ struct FragmentWarp {
             uint32_t primitive_id = 0;
             float px = 0, py = 0, psize = 1;
             float dzdx = 0, dzdy = 0;  // window z slope: depth at a sample
+            uint32_t layer = 0;        // of a layered framebuffer (the ROP's)
         };
         std::vector<Info> info;         // each primitive (consecutive quads' shared)
         std::vector<Plane> planes;      // per primitive: 1/w, then two per interpolated slot
@@ -274,6 +275,18 @@ class DrawRun {
     // once, each taking the warps in order, so every pixel sees the order of
     // rop(). Records no last_rop_pixels().
     void rop_tiles(const FragmentWarp& w, uint32_t part, uint32_t parts);
+    // The ROP work of a draw that may run on a host thread ahead of the
+    // timing model's ROP: its depth and stencil tests, if any, ran early and
+    // its shading does not read its target, so its ROP only blends and
+    // writes colour, which nothing reads but later warps' ROP (in order) and
+    // packets ordered after the draw. rop_ahead() is rop() for such a draw's
+    // warps (primitives captured), with ROP state and counters of its own
+    // (added to the draw's at finish()): called on them in sequence order by
+    // one thread at a time, once prepare_rop_ahead() has run on this one. It
+    // records the pixels written, as last_rop_pixels(), into `pixels`.
+    bool rop_ahead_allowed() const { return !late_tests() && !feedback_; }
+    void prepare_rop_ahead();
+    void rop_ahead(const FragmentWarp& w, std::vector<std::array<int32_t, 4>>& pixels);
     // Per-pixel work the ROP did for a warp: depth tests and colour writes,
     // for its caches: (x, y, blended | layer << 1, colour target) of every
     // write, x and y the sample's slot in the surface (the pixel when
@@ -332,8 +345,11 @@ class DrawRun {
     void load_uniforms(isa::Warp& w) const;
     void begin_warp(isa::Warp& w, size_t lanes, bool quads, isa::WarpTrace* trace,
                     TextureUnit& tex);
+    // `record`: where the pixels written go (or nowhere); `captured`: the
+    // quads' layers from the warp's captured primitives, not the draw's list
+    // (which the rasterizer grows meanwhile).
     void rop_on(const FragmentWarp& w, Rop& rop, Counters& c, uint32_t part, uint32_t parts,
-                bool record);
+                std::vector<std::array<int32_t, 4>>* record, bool captured);
 
     FunctionalGpu& g_;
     gcs::DrawPkt pkt_;
@@ -439,6 +455,8 @@ class DrawRun {
     size_t quads_total_ = 0, quads_taken_ = 0;
     uint64_t next_sequence_ = 0;
     std::vector<std::unique_ptr<ShadeContext>> contexts_;  // by worker
+    std::unique_ptr<Rop> ahead_rop_;                        // rop_ahead()'s
+    Counters ahead_counters_;
     std::vector<std::array<int32_t, 4>> rop_pixels_;
     std::vector<std::pair<int32_t, int32_t>> early_pixels_;
 };

@@ -88,7 +88,7 @@ void Rop::select_layer(uint32_t layer) {
     depth_ = pick(depth0_, st_.depth, depth_layout_);
     stencil_ = pick(stencil0_, st_.stencil, stencil_layout_);
     depth_address_ = depth_ ? st_.depth.layer_address(layer) : 0;
-    cur_hiz_ = depth_ ? hiz() : nullptr;
+    cur_hiz_ = depth_ && !hiz_detached_ ? hiz() : nullptr;
 }
 
 namespace {

@@ -98,6 +98,12 @@ class Rop {
     void clear(uint32_t mask, const RGBA& color, float depth, uint32_t stencil);
     // Tells the hierarchical Z that a surface was written some other way.
     void invalidate(uint64_t address);
+    // A copy that only writes colour never looks the hierarchical Z up (the
+    // map is shared: another thread's ROP may be adding to it).
+    void detach_hiz() {
+        hiz_detached_ = true;
+        cur_hiz_ = nullptr;
+    }
     bool in_scissor(int32_t x, int32_t y) const {
         return !st_.scissor || (x >= st_.sc_x && x < st_.sc_x + st_.sc_w && y >= st_.sc_y &&
                                 y < st_.sc_y + st_.sc_h);
@@ -130,6 +136,7 @@ class Rop {
     gcs::SurfaceLayout depth_layout_, stencil_layout_;
     HiZStore& hiz_;
     HiZ* cur_hiz_ = nullptr;
+    bool hiz_detached_ = false;
     RopCounters counters_;
 };
 

@@ -158,6 +158,11 @@ Outcome run_cli(const std::string& trace, const std::vector<std::string>& sets, 
             EXPECT_EQ(handed, warps) << cmd;
         else
             EXPECT_LE(handed, warps) << cmd;
+        // Fragment warps whose ROP a helper ran (how many depends on the
+        // host's timing; the results do not).
+        EXPECT_TRUE(host.contains("warps_rop_ahead")) << cmd;
+        EXPECT_LE(host.value("warps_rop_ahead", uint64_t(0)), tot.at("ps_warps").get<uint64_t>())
+            << cmd;
     }
     std::filesystem::remove_all(dir);
     return out;

@@ -7,6 +7,7 @@
 #include <GLES3/gl32.h>
 
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include "gpu/cache/cache_module.hpp"
@@ -129,9 +130,11 @@ struct HeldDraw {
     GlScene scene{64, 64};
     std::unique_ptr<func::DrawRun> run;
     gpu::DrawState state;
+    // `setup`: more state for the draw (blending, tests), set after the program.
     HeldDraw(const std::vector<std::pair<uint32_t, std::string>>& stages, uint32_t mode, int count,
-             int patch_vertices = 0) {
+             int patch_vertices = 0, const std::function<void(GlScene&)>& setup = {}) {
         scene.program(stages, {{"p", 0}});
+        if (setup) setup(scene);
         std::vector<float> pos;
         for (int i = 0; i < count; ++i)
             pos.insert(pos.end(), {float(i % 7) / 7.0f - 0.5f, float(i % 5) / 5.0f - 0.5f, 0, 1});
@@ -506,6 +509,112 @@ TEST(ShadeAhead, AWarpTakenBackIsTheWarpShadedHere) {
             EXPECT_EQ(c.late, here.size());
         }
         for (auto& w : ahead) w.shaded = false;
+    }
+}
+
+// The ROP chain: every warp's ROP runs once, in the rasterizer's order,
+// whether a helper ran it ahead or the simulation thread when the timing
+// model's ROP reached it; the pixels each warp wrote, the target's bytes and
+// the draw's counters are those of run.rop() warp by warp on one thread.
+// Blending "over" with a varying alpha makes the order show in the bytes.
+// A draw whose depth test runs after shading (it may discard) keeps its ROP
+// on the simulation thread: the rasterizer's early tests and hierarchical Z
+// read what that ROP writes.
+TEST(ShadeAhead, TheRopChainRunsEachWarpsRopOnceInTheRasterizersOrder) {
+    const std::string fs =
+        "precision highp float; varying vec4 v;\n"
+        "void main() {\n"
+        "  if (fract(v.x * 5.0) > 0.95) discard;\n"
+        "  gl_FragColor = vec4(fract(v.xyz), 0.5 + 0.4 * sin(v.y * 7.0));\n"
+        "}\n";
+    auto blended = [](GlScene& s) {
+        s.call("glEnable", {Calls::u(GL_BLEND)});
+        s.call("glBlendFunc", {Calls::u(GL_SRC_ALPHA), Calls::u(GL_ONE_MINUS_SRC_ALPHA)});
+    };
+    auto late_depth = [&](GlScene& s) {
+        blended(s);
+        s.call("glEnable", {Calls::u(GL_DEPTH_TEST)});
+        s.call("glDepthFunc", {Calls::u(GL_LEQUAL)});
+        s.call("glClear", {Calls::u(GL_DEPTH_BUFFER_BIT)});  // to 1.0
+    };
+    struct Setting {
+        const char* name;
+        std::function<void(GlScene&)> setup;
+        bool ahead;
+    };
+    for (const Setting& st :
+         {Setting{"blended", blended, true}, Setting{"late depth", late_depth, false}}) {
+        SCOPED_TRACE(st.name);
+        using Pixels = std::vector<std::array<int32_t, 4>>;
+        auto target_bytes = [](HeldDraw& d) {
+            const gcs::SurfaceDesc& c = d.run->targets().color;
+            const uint8_t* p = d.scene.gpu().memory().at(c.address, c.bytes());
+            return std::vector<uint8_t>(p, p + c.bytes());
+        };
+        // On one thread, warp by warp.
+        HeldDraw ref({{GL_VERTEX_SHADER, kTriangles}, {GL_FRAGMENT_SHADER, fs}}, GL_TRIANGLES, 60,
+                     0, st.setup);
+        ASSERT_EQ(ref.run->rop_ahead_allowed(), st.ahead);
+        const std::vector<uint8_t> before = target_bytes(ref);
+        std::vector<func::FragmentWarp> ref_warps = all_warps(*ref.run);
+        ASSERT_GT(ref_warps.size(), 8u);
+        std::vector<Pixels> ref_pixels;
+        std::vector<uint64_t> ref_late;  // each warp's late depth tests
+        for (auto& w : ref_warps) {
+            ref.run->shade_fragments(w, nullptr);
+            const uint64_t late0 = ref.run->counters().late_z_tests;
+            ref.run->rop(w);
+            ref_pixels.push_back(ref.run->last_rop_pixels());
+            ref_late.push_back(ref.run->counters().late_z_tests - late0);
+        }
+        const std::vector<uint8_t> ref_bytes = target_bytes(ref);
+        ASSERT_NE(ref_bytes, before);
+        ref.run->finish();
+        const func::Counters ref_counters = ref.scene.gpu().totals();
+        for (uint32_t threads : {1u, 3u}) {
+            SCOPED_TRACE(threads);
+            HeldDraw d({{GL_VERTEX_SHADER, kTriangles}, {GL_FRAGMENT_SHADER, fs}}, GL_TRIANGLES, 60,
+                       0, st.setup);
+            ASSERT_EQ(target_bytes(d), before);
+            std::vector<func::FragmentWarp> warps = all_warps(*d.run);
+            ASSERT_EQ(warps.size(), ref_warps.size());
+            gpu::ShadeAhead sa(threads, 6);
+            std::vector<gpu::ShadeAhead::Task*> tasks;
+            for (auto& w : warps) tasks.push_back(sa.submit(*d.run, w));
+            if (threads > 1 && st.ahead) {
+                // Nothing else runs them: the helpers shade every warp and
+                // then run every ROP, in order (the bound only keeps a
+                // broken helper from hanging the test).
+                const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+                while (sa.counts().rop_ahead < warps.size() &&
+                       std::chrono::steady_clock::now() < until)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                EXPECT_EQ(sa.counts().rop_ahead, warps.size());
+            }
+            for (size_t i = 0; i < warps.size(); ++i) {
+                sa.recycle(&sa.take(tasks[i]));
+                const gpu::ShadeAhead::RopResult r = sa.rop_next(warps[i]);
+                ASSERT_NE(r.pixels, nullptr);
+                EXPECT_EQ(*r.pixels, ref_pixels[i]) << "warp " << i;
+                EXPECT_EQ(r.late_z_tests, ref_late[i]) << "warp " << i;
+            }
+            EXPECT_TRUE(target_bytes(d) == ref_bytes);
+            // A helper runs none of them when the draw's tests are late,
+            // and none without helpers.
+            if (!st.ahead || threads == 1) {
+                EXPECT_EQ(sa.counts().rop_ahead, 0u);
+            }
+            d.run->finish();
+            const func::Counters c = d.scene.gpu().totals();
+            EXPECT_EQ(c.pixels_written, ref_counters.pixels_written);
+            EXPECT_EQ(c.pixels_blended, ref_counters.pixels_blended);
+            EXPECT_EQ(c.ps_invocations, ref_counters.ps_invocations);
+            EXPECT_EQ(c.ps_discards, ref_counters.ps_discards);
+            EXPECT_EQ(c.samples_passed, ref_counters.samples_passed);
+            EXPECT_EQ(c.late_z_tests, ref_counters.late_z_tests);
+            EXPECT_GT(c.ps_discards, 0u);
+            EXPECT_EQ(c.late_z_tests > 0, !st.ahead);
+        }
     }
 }
 

@@ -1,5 +1,7 @@
 #include "gpu/common/shade_ahead.hpp"
 
+#include <stdexcept>
+
 #include "func/pipeline.hpp"
 
 namespace gpusim::gpu {
@@ -14,6 +16,10 @@ inline void cpu_relax() {
 
 ShadeAhead::ShadeAhead(uint32_t threads, uint32_t line_shift)
     : threads_(threads < 1 ? 1 : threads), line_shift_(line_shift) {
+    // The chain starts after a link standing for no warp, its ROP "done".
+    links_.push_back(std::make_unique<RopLink>());
+    rop_cursor_ = retired_ = tail_ = links_.back().get();
+    rop_cursor_->done.store(true, std::memory_order_relaxed);
     for (uint32_t k = 1; k < threads_; ++k) helpers_.push_back(std::make_unique<Helper>());
     for (uint32_t k = 1; k < threads_; ++k) {
         Helper& h = *helpers_[k - 1];
@@ -32,15 +38,45 @@ ShadeAhead::~ShadeAhead() {
 
 ShadeAhead::Task* ShadeAhead::submit(func::DrawRun& run, func::FragmentWarp& warp) {
     run.capture_primitives(warp);
-    return hand_over(run, &warp, 0);
+    const bool ahead = run.rop_ahead_allowed();
+    if (ahead) run.prepare_rop_ahead();
+    return hand_over(run, &warp, 0, append(run, warp, ahead));
+}
+
+void ShadeAhead::chain(func::DrawRun& run, func::FragmentWarp& warp) {
+    append(run, warp, false);
+}
+
+ShadeAhead::RopLink* ShadeAhead::append(func::DrawRun& run, func::FragmentWarp& warp, bool ahead) {
+    RopLink* l;
+    if (free_links_.empty()) {
+        links_.push_back(std::make_unique<RopLink>());
+        l = links_.back().get();
+    } else {
+        l = free_links_.back();
+        free_links_.pop_back();
+    }
+    l->run = &run;
+    l->warp = &warp;
+    l->ahead = ahead;
+    l->shaded.store(false, std::memory_order_relaxed);
+    l->done.store(false, std::memory_order_relaxed);
+    l->next.store(nullptr, std::memory_order_relaxed);
+    l->pixels.clear();
+    l->error = nullptr;
+    // Published: a helper at the chain's end may follow it from here on.
+    tail_->next.store(l, std::memory_order_release);
+    tail_ = l;
+    chain_.push_back(l);
+    return l;
 }
 
 ShadeAhead::Task* ShadeAhead::submit_vertices(func::DrawRun& run, size_t batch) {
-    return hand_over(run, nullptr, batch);
+    return hand_over(run, nullptr, batch, nullptr);
 }
 
-ShadeAhead::Task* ShadeAhead::hand_over(func::DrawRun& run, func::FragmentWarp* warp,
-                                        size_t batch) {
+ShadeAhead::Task* ShadeAhead::hand_over(func::DrawRun& run, func::FragmentWarp* warp, size_t batch,
+                                        RopLink* link) {
     // Worker k shades with the draw's ShadeContext k (0: this thread's).
     run.prepare_workers(threads_, false);
     Task* t;
@@ -57,6 +93,7 @@ ShadeAhead::Task* ShadeAhead::hand_over(func::DrawRun& run, func::FragmentWarp* 
     t->trace.clear();
     t->trace.line_shift = line_shift_;
     t->error = nullptr;
+    t->link = link;
     t->state.store(Task::Pending, std::memory_order_release);
     // Dealt out in turn; a full ring passes it to the next, and with every
     // ring full it waits for its core.
@@ -92,7 +129,84 @@ void ShadeAhead::shade(Task& t, uint32_t worker) {
     } catch (...) {
         t.error = std::current_exception();
     }
+    // Its ROP may run once it is shaded (not if shading failed: the
+    // simulation thread rethrows that when its core takes it).
+    if (t.link && !t.error) t.link->shaded.store(true, std::memory_order_release);
     t.state.store(Task::Done, std::memory_order_release);
+}
+
+void ShadeAhead::run_rop(RopLink& l) {
+    try {
+        l.run->rop_ahead(*l.warp, l.pixels);
+    } catch (...) {
+        l.error = std::current_exception();
+    }
+    l.done.store(true, std::memory_order_release);
+}
+
+void ShadeAhead::lock_rop() {
+    for (int spin = 0; rop_lock_.exchange(true, std::memory_order_acquire); ++spin) {
+        if (spin < 256)
+            cpu_relax();
+        else
+            std::this_thread::yield();
+    }
+}
+
+void ShadeAhead::advance_rop() {
+    if (rop_lock_.load(std::memory_order_relaxed) ||
+        rop_lock_.exchange(true, std::memory_order_acquire))
+        return;
+    // From the last warp whose ROP ran, while the next is shaded and its
+    // draw lets a helper run it. Once a link's ROP is done the simulation
+    // thread may retire it and reuse the link before it: that one is not
+    // read again.
+    RopLink* c = rop_cursor_;
+    for (RopLink* n; (n = c->next.load(std::memory_order_acquire)) && n->ahead &&
+                     n->shaded.load(std::memory_order_acquire);
+         c = n) {
+        run_rop(*n);
+        rop_cursor_ = n;
+        rop_ahead_.fetch_add(1, std::memory_order_relaxed);
+    }
+    unlock_rop();
+}
+
+ShadeAhead::RopResult ShadeAhead::rop_next(const func::FragmentWarp& warp) {
+    if (chain_.empty() || chain_.front()->warp != &warp)
+        throw std::logic_error("the ROP retired a fragment warp out of the rasterizer's order");
+    RopLink* l = chain_.front();
+    chain_.pop_front();
+    RopResult r;
+    if (!l->ahead) {
+        // The chain waited here: every earlier warp's ROP has run. This one
+        // runs here, as without threads.
+        func::DrawRun& run = *l->run;
+        const uint64_t late0 = run.counters().late_z_tests;
+        run.rop(warp);
+        r = {&run.last_rop_pixels(), run.counters().late_z_tests - late0};
+        lock_rop();
+        l->done.store(true, std::memory_order_relaxed);
+        rop_cursor_ = l;
+        unlock_rop();
+    } else {
+        if (!l->done.load(std::memory_order_acquire)) {
+            // No helper has run it (its shading finished on this thread, or
+            // they were busy): run it here, after every earlier one.
+            lock_rop();
+            if (!l->done.load(std::memory_order_relaxed)) {
+                run_rop(*l);
+                rop_cursor_ = l;
+            }
+            unlock_rop();
+        }
+        if (l->error) std::rethrow_exception(l->error);
+        r = {&l->pixels, 0};
+    }
+    // No thread reads the link before this one any more.
+    free_links_.push_back(retired_);
+    retired_ = l;
+    return r;
 }
 
 void ShadeAhead::work(Helper& h, uint32_t worker) {
@@ -107,10 +221,13 @@ void ShadeAhead::work(Helper& h, uint32_t worker) {
             if (claim(*t)) {
                 shade(*t, worker);
                 h.shaded.fetch_add(1, std::memory_order_relaxed);
+                advance_rop();
             }
             idle = 0;
             continue;
         }
+        // Nothing to shade: ROP work the chain may have become ready for.
+        if (idle == 0) advance_rop();
         // Look again for a while before sleeping: the rasterizer hands
         // warps over much faster than a sleeping thread wakes.
         if (++idle < 256) {
@@ -164,6 +281,7 @@ ShadeAhead::Counts ShadeAhead::counts() const {
     for (const auto& h : helpers_) c.ahead += h->shaded.load(std::memory_order_relaxed);
     c.late = late_;
     c.waited = waited_;
+    c.rop_ahead = rop_ahead_.load(std::memory_order_relaxed);
     return c;
 }
 

@@ -56,9 +56,13 @@ void Rasterizer::run() {
                 }
                 ++warps;
                 // Host threads shade it while the timing goes on, unless
-                // the draw reads what its own warps write.
-                ShadeAhead::Task* shading =
-                    ctx_.shade && !run.feedback() ? ctx_.shade->submit(run, *w) : nullptr;
+                // the draw reads what its own warps write; either way it
+                // joins their ROP chain.
+                ShadeAhead::Task* shading = nullptr;
+                if (ctx_.shade && !run.feedback())
+                    shading = ctx_.shade->submit(run, *w);
+                else if (ctx_.shade)
+                    ctx_.shade->chain(run, *w);
                 time_.stall(RasterStall::Output) +=
                     cores_.send({WarpJob::Fragment, &d, size_t(sent_++), w, shading}, clk);
             }

@@ -52,16 +52,26 @@ void Rop::retire(const FragmentDone& f) {
         draw_ = int64_t(f.draw->index);
         order->rop_starts(draw_);
     }
-    const uint64_t late0 = run.counters().late_z_tests;
-    run.rop(*f.warp);
-    const uint64_t late = run.counters().late_z_tests - late0;
+    // The warp's functional ROP: here, or already on a host thread (the
+    // same work in the same order: ShadeAhead's ROP chain).
+    const std::vector<std::array<int32_t, 4>>* pixels = &run.last_rop_pixels();
+    uint64_t late;
+    if (ctx_.shade) {
+        const ShadeAhead::RopResult r = ctx_.shade->rop_next(*f.warp);
+        pixels = r.pixels;
+        late = r.late_z_tests;
+    } else {
+        const uint64_t late0 = run.counters().late_z_tests;
+        run.rop(*f.warp);
+        late = run.counters().late_z_tests - late0;
+    }
     const SurfaceLines depth_lines(run.targets().depth, line_shift_);
     std::array<SurfaceLines, gcs::kMaxColorTargets> color_lines;
     for (uint32_t t = 0; t < gcs::kMaxColorTargets; ++t)
         color_lines[t] = SurfaceLines(run.color_target(t), line_shift_);
     std::vector<std::pair<uint64_t, bool>> clines;  // line, blended
     uint64_t written = 0, blended = 0;
-    for (const auto& px : run.last_rop_pixels()) {
+    for (const auto& px : *pixels) {
         ++written;
         const bool blend = (px[2] & 1) != 0;
         blended += blend;
