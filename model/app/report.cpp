@@ -2,9 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 
 #include "common/error.hpp"
 #include "gpu/cache/cache_module.hpp"
@@ -46,63 +49,214 @@ static std::string mode_name(uint32_t m) {
 json statistic_definitions(const gpu::Gpu& g);
 json timing_json(const gpu::Gpu& g, const gpu::Interval& iv, bool full);
 
-// One frame's entry of the report (its draws and queries only `with_draws`).
+// `text` (a value dumped with indent 1) as it reads `depth` levels down:
+// every line after the first indented by `depth` more.
+static void append_nested(std::string& out, const std::string& text, size_t depth) {
+    for (char c : text) {
+        out += c;
+        if (c == '\n') out.append(depth, ' ');
+    }
+}
+
+std::string EntryText::str() const {
+    std::string out;
+    size_t from = 0;
+    for (const Later& l : later) {
+        out.append(text, from, l.at - from);
+        append_nested(out, l.value.dump(1), l.indent);
+        from = l.at;
+    }
+    out.append(text, from);
+    return out;
+}
+
+namespace {
+
+// JSON text laid out as nlohmann's dump(1) lays it out, so that an entry
+// written this way reads the same as one dumped from a json value: one
+// space per level, members in the order written (the caller writes them
+// sorted by name, as nlohmann's objects keep them), every line `base`
+// spaces further in. Building the report's largest parts (a frame's draws:
+// 18,000 of them on a 100-frame capture) as text skips making a json
+// value of each and taking it apart again.
+class JsonText {
+  public:
+    // `deferred`: values given as json are dumped later, by EntryText::write
+    // (on the report's own thread), not here.
+    JsonText(EntryText& out, size_t base, bool deferred)
+        : out_(out.text), entry_(out), base_(base), deferred_(deferred) {}
+    JsonText& key(std::string_view k) {
+        element();
+        string(k);
+        out_ += ": ";
+        return *this;
+    }
+    void string(std::string_view v) {
+        // Escaped as nlohmann escapes it; names and levels need none.
+        for (char c : v)
+            if (c == '"' || c == '\\' || static_cast<unsigned char>(c) < 0x20) {
+                out_ += nlohmann::json(v).dump();
+                return;
+            }
+        out_ += '"';
+        out_ += v;
+        out_ += '"';
+    }
+    // Before each array element.
+    JsonText& item() {
+        element();
+        return *this;
+    }
+    void begin(char c) {
+        out_ += c;
+        open_.push_back(false);
+    }
+    void end(char c) {
+        if (open_.back()) newline(open_.size() - 1);
+        out_ += c;
+        open_.pop_back();
+    }
+    void number(uint64_t v) { out_ += std::to_string(v); }
+    void number(int64_t v) { out_ += std::to_string(v); }
+    void boolean(bool b) { out_ += b ? "true" : "false"; }
+    void null() { out_ += "null"; }
+    // Any value: dumped, its lines indented to this depth.
+    void value(nlohmann::json j) {
+        if (deferred_)
+            entry_.later.push_back({out_.size(), base_ + open_.size(), std::move(j)});
+        else
+            text(j.dump(1));
+    }
+    // Text already dumped with indent 1 at depth 0.
+    void text(const std::string& t) { append_nested(out_, t, base_ + open_.size()); }
+
+  private:
+    void element() {
+        if (open_.back()) out_ += ',';
+        open_.back() = true;
+        newline(open_.size());
+    }
+    void newline(size_t depth) {
+        out_ += '\n';
+        out_.append(base_ + depth, ' ');
+    }
+    std::string& out_;
+    EntryText& entry_;
+    size_t base_;
+    bool deferred_;
+    std::vector<bool> open_;  // per open object or array: whether it has an element yet
+};
+
+
+// Counters' members in nlohmann's order (by name), for counters_text: each
+// one's name and place in Counters::each's order.
+const std::vector<std::pair<std::string, size_t>>& counter_order() {
+    static const std::vector<std::pair<std::string, size_t>> order = [] {
+        std::vector<std::pair<std::string, size_t>> o;
+        func::Counters{}.each(
+            [&](std::string_view name, std::string_view, std::string_view, uint64_t) {
+                o.emplace_back(std::string(name), o.size());
+            });
+        std::sort(o.begin(), o.end());
+        return o;
+    }();
+    return order;
+}
+
+// counters_json(c), as text.
+void counters_text(JsonText& w, const func::Counters& c) {
+    std::array<uint64_t, 256> values;
+    size_t n = 0;
+    c.each([&](std::string_view, std::string_view, std::string_view, uint64_t v) {
+        if (n == values.size()) throw std::logic_error("counters_text: more counters than room");
+        values[n++] = v;
+    });
+    w.begin('{');
+    for (const auto& [name, i] : counter_order()) w.key(name).number(values[i]);
+    w.end('}');
+}
+
+}  // namespace
+
+// One frame's entry of the report (its draws and queries only `with_draws`),
+// as text laid out as its json value's dump(1) would be, `base` spaces in.
 // `reps` keeps the timing entry of each representative frame, which every
 // frame estimated from it repeats (97 times on a 100-frame capture).
-static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gpu,
-                       const gpu::Gpu* timing, bool with_draws, FrameTimings& reps) {
+static void frame_text(EntryText& out, size_t base, bool deferred, const func::FrameRecord& f,
+                       const func::FunctionalGpu& gpu, const gpu::Gpu* timing, bool with_draws,
+                       FrameTimings& reps) {
     const bool timed = timing && f.index < timing->frames().size();
-    json jf;
-    jf["index"] = f.index;
-    jf["present_call"] = f.present_call;
-    jf["width"] = f.width;
-    jf["height"] = f.height;
+    JsonText w(out, base, deferred);
+    w.begin('{');
+    // The members by name, as a json object orders them.
+    w.key("counters");
     // A frame timing-only sampling did not render has no functional counters.
-    jf["rendered"] = f.rendered;
-    jf["counters"] = f.rendered ? counters_json(f.totals) : json(nullptr);
-    json draws = json::array();
+    if (f.rendered)
+        counters_text(w, f.totals);
+    else
+        w.null();
+    w.key("draws").begin('[');
     for (size_t i = f.first_draw; with_draws && i < f.first_draw + f.num_draws; ++i) {
         const auto& d = gpu.draws()[i];
-        json jd = {{"call", d.call_no},
-                   {"program", d.program},
-                   {"mode", mode_name(d.mode)},
-                   {"count", d.count},
-                   {"instances", d.instances},
-                   {"early_z", d.early_z},
-                   {"counters", d.rendered ? counters_json(d.counters) : json(nullptr)}};
-        jd["timing"] = nullptr;
-        jd["level"] = "functional";
+        w.item().begin('{');
+        w.key("call").number(uint64_t(d.call_no));
+        w.key("count").number(uint64_t(d.count));
+        w.key("counters");
+        if (d.rendered)
+            counters_text(w, d.counters);
+        else
+            w.null();
+        w.key("early_z").boolean(d.early_z);
+        w.key("instances").number(uint64_t(d.instances));
+        const char* level = "functional";
+        json jt;  // null
         if (timing && i < timing->draws().size()) {
             const gpu::Interval& iv = timing->draws()[i];
             if (iv.simulated()) {
-                jd["timing"] = timing_json(*timing, iv, false);
+                jt = timing_json(*timing, iv, false);
                 if (iv.level != gpu::Level::Estimated)
-                    jd["timing"]["own_core_cycles"] = timing->context().core.cycle_of(iv.own);
-                if (iv.from >= 0) jd["timing"]["estimated_from_draw"] = iv.from;
-                if (iv.level == gpu::Level::Estimated) jd["timing"]["scale"] = iv.scale;
+                    jt["own_core_cycles"] = timing->context().core.cycle_of(iv.own);
+                if (iv.from >= 0) jt["estimated_from_draw"] = iv.from;
+                if (iv.level == gpu::Level::Estimated) jt["scale"] = iv.scale;
             }
-            jd["level"] = gpu::level_name(iv.level);
+            level = gpu::level_name(iv.level);
         }
-        draws.push_back(std::move(jd));
+        w.key("level").string(level);
+        w.key("mode").string(mode_name(d.mode));
+        w.key("program").number(uint64_t(d.program));
+        w.key("timing");
+        if (jt.is_null())
+            w.null();
+        else
+            w.value(std::move(jt));
+        w.end('}');
     }
-    jf["timing"] = nullptr;
-    jf["level"] = "functional";
+    w.end(']');
+    w.key("height").number(uint64_t(f.height));
+    w.key("index").number(uint64_t(f.index));
+    const char* level = "functional";
+    std::string timing_text = "null";
     if (timed) {
         const gpu::Interval& iv = timing->frames()[f.index];
         const bool estimated = iv.level == gpu::Level::Estimated;
-        const gpu::Interval& src =
-            estimated && iv.from >= 0 ? timing->frames()[size_t(iv.from)] : iv;
         if (estimated && iv.from >= 0) {
+            // Every frame estimated from one representative has the same entry.
             auto it = reps.find(iv.from);
-            if (it == reps.end()) it = reps.emplace(iv.from, timing_json(*timing, src, true)).first;
-            jf["timing"] = it->second;
+            if (it == reps.end()) {
+                json jt = timing_json(*timing, timing->frames()[size_t(iv.from)], true);
+                jt["estimated_from_frame"] = iv.from;
+                it = reps.emplace(iv.from, jt.dump(1)).first;
+            }
+            timing_text = it->second;
         } else {
-            jf["timing"] = timing_json(*timing, src, true);
+            json jt = timing_json(*timing, iv, true);
+            if (estimated) jt["estimated_from_frame"] = iv.from;
+            timing_text = jt.dump(1);
         }
-        jf["level"] = gpu::level_name(iv.level);
-        if (estimated) jf["timing"]["estimated_from_frame"] = iv.from;
+        level = gpu::level_name(iv.level);
     }
-    jf["draws"] = std::move(draws);
+    w.key("level").string(level);
+    w.key("present_call").number(uint64_t(f.present_call));
     // The queries that ended in the frame, and the program's readbacks.
     json queries = json::array();
     json readbacks = json::array();
@@ -153,9 +307,12 @@ static json frame_json(const func::FrameRecord& f, const func::FunctionalGpu& gp
                              {"captured", r.captured},
                              {"query", r.query >= 0 ? json(r.query) : json(nullptr)}});
     }
-    jf["queries"] = std::move(queries);
-    jf["query_readbacks"] = std::move(readbacks);
-    return jf;
+    w.key("queries").value(std::move(queries));
+    w.key("query_readbacks").value(std::move(readbacks));
+    w.key("rendered").boolean(f.rendered);
+    w.key("timing").text(timing_text);
+    w.key("width").number(uint64_t(f.width));
+    w.end('}');
 }
 
 static bool wanted_frame(const std::vector<uint32_t>& wanted, uint32_t index) {
@@ -229,21 +386,19 @@ json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
     json frames = json::array();
     FrameTimings reps;
     for (const auto& f : gpu.frames())
-        if (wanted_frame(wanted, f.index))
-            frames.push_back(frame_json(f, gpu, timing, with_draws, reps));
+        if (wanted_frame(wanted, f.index)) {
+            EntryText e;
+            frame_text(e, 0, false, f, gpu, timing, with_draws, reps);
+            frames.push_back(json::parse(e.text));
+        }
     r["frames"] = std::move(frames);
     return r;
 }
 
-// `text` (a value dumped with indent 1) as it reads `depth` levels down:
-// every line after the first indented by `depth` more.
 static std::string nested(const std::string& text, size_t depth) {
     std::string out;
     out.reserve(text.size() + text.size() / 16);
-    for (char c : text) {
-        out += c;
-        if (c == '\n') out.append(depth, ' ');
-    }
+    append_nested(out, text, depth);
     return out;
 }
 
@@ -280,10 +435,13 @@ ReportStream::Written ReportStream::write_ready(const func::FunctionalGpu& gpu,
     for (; frame_final(gpu, timing, next_); ++next_) {
         const func::FrameRecord& f = gpu.frames()[next_];
         if (!wanted_frame(wanted_, f.index)) continue;
-        // Built here (it reads the records released once this returns),
-        // serialized and written by the jobs.
-        jobs_->run([this, first = !any_, j = frame_json(f, gpu, timing, true, rep_timing_)] {
-            frames_ << (first ? "[\n  " : ",\n  ") << nested(j.dump(1), 2);
+        // Made here (it reads the records released once this returns);
+        // its draws' timing serialized and the entry written by the jobs.
+        EntryText e;
+        e.text = any_ ? ",\n  " : "[\n  ";
+        frame_text(e, 2, true, f, gpu, timing, true, rep_timing_);
+        jobs_->run([this, e = std::move(e)] {
+            frames_ << e.str();
             if (!frames_) fail("{}: error while writing", frames_path_);
         });
         any_ = true;

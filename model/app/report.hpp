@@ -44,8 +44,21 @@ nlohmann::json make_report(const RunInfo& info, const func::FunctionalGpu& gpu,
 void write_report(const std::string& path, const RunInfo& info, const func::FunctionalGpu& gpu,
                   const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
 
-// The timing entries of representative frames, by frame.
-using FrameTimings = std::map<int64_t, nlohmann::json>;
+// A report entry as JSON text (nlohmann's dump(1) layout), with values still
+// to be dumped into it: each `value` at offset `at`, its lines `indent` in.
+struct EntryText {
+    std::string text;
+    struct Later {
+        size_t at, indent;
+        nlohmann::json value;
+    };
+    std::vector<Later> later;
+    std::string str() const;  // the whole text
+};
+
+// The timing entries of the frames estimated from each representative frame
+// (by representative), as text (nlohmann's dump(1)).
+using FrameTimings = std::map<int64_t, std::string>;
 
 // The same report again, written while the run goes: each frame's entry as
 // soon as its figures are final (into PATH.frames, a file of its own), so

@@ -676,13 +676,17 @@ TEST(Report, WrittenFrameByFrameItIsTheReportInMemoryByteForByte) {
     // a long trace's run does not grow with it). It must be exactly the
     // report built whole by a run that keeps everything: at the functional
     // level, with timing, and with either sampling method, where a frame
-    // estimated from a later representative waits for it.
+    // estimated from a later representative waits for it. Frame entries are
+    // written as JSON text laid out as nlohmann's dump(1) would lay out their
+    // value; the whole report is nlohmann's dump of them parsed back, so
+    // this also holds that text to nlohmann's layout.
     namespace fs = std::filesystem;
     const fs::path dir = fs::path(::testing::TempDir()) / "gpusim_report_stream";
     fs::create_directories(dir);
     const std::string phong =
         (test::source_dir() / "traces/glmark2/shading-shading_phong.trace").string();
     const std::string aliases = (test::source_dir() / "traces/scenes/gl-aliases.trace").string();
+    const std::string queries = (test::source_dir() / "traces/scenes/queries.trace").string();
     const std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
         {aliases, {"sim.fidelity=functional"}},
         {aliases, {"sim.fidelity=approximate"}},
@@ -690,6 +694,9 @@ TEST(Report, WrittenFrameByFrameItIsTheReportInMemoryByteForByte) {
         {phong, {"sim.fidelity=approximate"}},
         {phong, {"sim.fidelity=detailed", "sim.sampling=frames", "sim.sample_frames=2"}},
         {phong, {"sim.fidelity=detailed", "sim.sampling=draws"}},
+        // Timing-only sampling: a frame left unrendered (null counters, its
+        // queries' results null) among frames of queries.
+        {queries, {"sim.fidelity=detailed", "sim.sampling=frames", "sim.sample_frames=2", "none"}},
     };
     // SystemC runs one simulation per process: each run in a child of its own.
     auto in_child = [](const std::function<void()>& fn) {
@@ -721,7 +728,11 @@ TEST(Report, WrittenFrameByFrameItIsTheReportInMemoryByteForByte) {
         auto options = [&] {
             app::SimulationOptions o;
             o.trace = trace;
-            for (const auto& a : sets) config::set(o.config, a);
+            for (const auto& a : sets)
+                if (a == "none")
+                    o.no_frames = true;  // --frames none
+                else
+                    config::set(o.config, a);
             return o;
         };
         // The run that keeps everything, and its report built whole.
