@@ -63,7 +63,7 @@ std::string EntryText::str() const {
     size_t from = 0;
     for (const Later& l : later) {
         out.append(text, from, l.at - from);
-        append_nested(out, l.value.dump(1), l.indent);
+        append_nested(out, (l.make ? l.make() : l.value).dump(1), l.indent);
         from = l.at;
     }
     out.append(text, from);
@@ -81,8 +81,9 @@ namespace {
 // value of each and taking it apart again.
 class JsonText {
   public:
-    // `deferred`: values given as json are dumped later, by EntryText::write
-    // (on the report's own thread), not here.
+    // `deferred`: values given as json are dumped (and those given by a
+    // function made) later, by EntryText::str (on the report's own thread),
+    // not here.
     JsonText(EntryText& out, size_t base, bool deferred)
         : out_(out.text), entry_(out), base_(base), deferred_(deferred) {}
     JsonText& key(std::string_view k) {
@@ -123,9 +124,16 @@ class JsonText {
     // Any value: dumped, its lines indented to this depth.
     void value(nlohmann::json j) {
         if (deferred_)
-            entry_.later.push_back({out_.size(), base_ + open_.size(), std::move(j)});
+            entry_.later.push_back({out_.size(), base_ + open_.size(), std::move(j), {}});
         else
             text(j.dump(1));
+    }
+    // A value made by `make`, later if deferred.
+    void later(std::function<nlohmann::json()> make) {
+        if (deferred_)
+            entry_.later.push_back({out_.size(), base_ + open_.size(), nullptr, std::move(make)});
+        else
+            text(make().dump(1));
     }
     // Text already dumped with indent 1 at depth 0.
     void text(const std::string& t) { append_nested(out_, t, base_ + open_.size()); }
@@ -209,26 +217,32 @@ static void frame_text(EntryText& out, size_t base, bool deferred, const func::F
         w.key("early_z").boolean(d.early_z);
         w.key("instances").number(uint64_t(d.instances));
         const char* level = "functional";
-        json jt;  // null
+        const gpu::Interval* iv = nullptr;  // a simulated draw's, for its timing entry
         if (timing && i < timing->draws().size()) {
-            const gpu::Interval& iv = timing->draws()[i];
-            if (iv.simulated()) {
-                jt = timing_json(*timing, iv, false);
-                if (iv.level != gpu::Level::Estimated)
-                    jt["own_core_cycles"] = timing->context().core.cycle_of(iv.own);
-                if (iv.from >= 0) jt["estimated_from_draw"] = iv.from;
-                if (iv.level == gpu::Level::Estimated) jt["scale"] = iv.scale;
-            }
-            level = gpu::level_name(iv.level);
+            const gpu::Interval& v = timing->draws()[i];
+            if (v.simulated()) iv = &v;
+            level = gpu::level_name(v.level);
         }
         w.key("level").string(level);
         w.key("mode").string(mode_name(d.mode));
         w.key("program").number(uint64_t(d.program));
         w.key("timing");
-        if (jt.is_null())
+        if (!iv) {
             w.null();
-        else
-            w.value(std::move(jt));
+        } else {
+            // Built from a copy of the draw's figures (the run lets go of
+            // them once this frame is written) by the report's thread: it
+            // reads only the timing model's definitions, which do not change
+            // while it runs.
+            w.later([g = timing, iv = *iv] {
+                json jt = timing_json(*g, iv, false);
+                if (iv.level != gpu::Level::Estimated)
+                    jt["own_core_cycles"] = g->context().core.cycle_of(iv.own);
+                if (iv.from >= 0) jt["estimated_from_draw"] = iv.from;
+                if (iv.level == gpu::Level::Estimated) jt["scale"] = iv.scale;
+                return jt;
+            });
+        }
         w.end('}');
     }
     w.end(']');

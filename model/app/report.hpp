@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -45,12 +46,14 @@ void write_report(const std::string& path, const RunInfo& info, const func::Func
                   const std::vector<uint32_t>& frames, const gpu::Gpu* timing = nullptr);
 
 // A report entry as JSON text (nlohmann's dump(1) layout), with values still
-// to be dumped into it: each `value` at offset `at`, its lines `indent` in.
+// to be dumped into it: each `value` (or what `make` makes) at offset `at`,
+// its lines `indent` in.
 struct EntryText {
     std::string text;
     struct Later {
         size_t at, indent;
         nlohmann::json value;
+        std::function<nlohmann::json()> make;
     };
     std::vector<Later> later;
     std::string str() const;  // the whole text
