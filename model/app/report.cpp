@@ -155,16 +155,13 @@ class JsonText {
     std::vector<bool> open_;  // per open object or array: whether it has an element yet
 };
 
-
 // Counters' members in nlohmann's order (by name), for counters_text: each
 // one's name and place in Counters::each's order.
 const std::vector<std::pair<std::string, size_t>>& counter_order() {
     static const std::vector<std::pair<std::string, size_t>> order = [] {
         std::vector<std::pair<std::string, size_t>> o;
-        func::Counters{}.each(
-            [&](std::string_view name, std::string_view, std::string_view, uint64_t) {
-                o.emplace_back(std::string(name), o.size());
-            });
+        func::Counters{}.each([&](std::string_view name, std::string_view, std::string_view,
+                                  uint64_t) { o.emplace_back(std::string(name), o.size()); });
         std::sort(o.begin(), o.end());
         return o;
     }();

@@ -33,8 +33,8 @@ class VertexStore {
     // (on the thread that shades its batch, which is about to write it).
     void size_base(uint32_t n, bool zeroed) {
         const size_t need = size_t(n) * stride_;
-        if (need > base_capacity_) {
-            base_.reset(new float[need]);  // uninitialised: see zero_row()
+        if (!base_ || need > base_capacity_) {  // (a moved-from store has none)
+            base_.reset(new float[need]);       // uninitialised: see zero_row()
             base_capacity_ = need;
         }
         base_n_ = n;

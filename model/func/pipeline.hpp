@@ -455,7 +455,7 @@ class DrawRun {
     size_t quads_total_ = 0, quads_taken_ = 0;
     uint64_t next_sequence_ = 0;
     std::vector<std::unique_ptr<ShadeContext>> contexts_;  // by worker
-    std::unique_ptr<Rop> ahead_rop_;                        // rop_ahead()'s
+    std::unique_ptr<Rop> ahead_rop_;                       // rop_ahead()'s
     Counters ahead_counters_;
     std::vector<std::array<int32_t, 4>> rop_pixels_;
     std::vector<std::pair<int32_t, int32_t>> early_pixels_;

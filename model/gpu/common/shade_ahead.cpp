@@ -12,6 +12,19 @@ inline void cpu_relax() {
     __builtin_ia32_pause();
 #endif
 }
+
+// A free object of a pool (`all` owns them; `free` lists those not in use),
+// or a new one.
+template <typename T>
+T* from_pool(std::vector<std::unique_ptr<T>>& all, std::vector<T*>& free) {
+    if (free.empty()) {
+        all.push_back(std::make_unique<T>());
+        return all.back().get();
+    }
+    T* t = free.back();
+    free.pop_back();
+    return t;
+}
 }  // namespace
 
 ShadeAhead::ShadeAhead(uint32_t threads, uint32_t line_shift)
@@ -48,14 +61,7 @@ void ShadeAhead::chain(func::DrawRun& run, func::FragmentWarp& warp) {
 }
 
 ShadeAhead::RopLink* ShadeAhead::append(func::DrawRun& run, func::FragmentWarp& warp, bool ahead) {
-    RopLink* l;
-    if (free_links_.empty()) {
-        links_.push_back(std::make_unique<RopLink>());
-        l = links_.back().get();
-    } else {
-        l = free_links_.back();
-        free_links_.pop_back();
-    }
+    RopLink* l = from_pool(links_, free_links_);
     l->run = &run;
     l->warp = &warp;
     l->ahead = ahead;
@@ -79,14 +85,7 @@ ShadeAhead::Task* ShadeAhead::hand_over(func::DrawRun& run, func::FragmentWarp* 
                                         RopLink* link) {
     // Worker k shades with the draw's ShadeContext k (0: this thread's).
     run.prepare_workers(threads_, false);
-    Task* t;
-    if (free_.empty()) {
-        all_.push_back(std::make_unique<Task>());
-        t = all_.back().get();
-    } else {
-        t = free_.back();
-        free_.pop_back();
-    }
+    Task* t = from_pool(all_, free_);
     t->run = &run;
     t->warp = warp;
     t->batch = batch;

@@ -62,9 +62,9 @@ class ShadeAhead {
     struct RopLink {
         func::DrawRun* run = nullptr;
         func::FragmentWarp* warp = nullptr;
-        bool ahead = false;                 // a helper may run its ROP
-        std::atomic<bool> shaded{false};    // (ahead) its shading is done
-        std::atomic<bool> done{false};      // its ROP has run
+        bool ahead = false;               // a helper may run its ROP
+        std::atomic<bool> shaded{false};  // (ahead) its shading is done
+        std::atomic<bool> done{false};    // its ROP has run
         std::atomic<RopLink*> next{nullptr};
         std::vector<std::array<int32_t, 4>> pixels;  // (ahead) DrawRun::rop_ahead's
         std::exception_ptr error;
@@ -117,9 +117,9 @@ class ShadeAhead {
     // How the batches and warps were shaded (host-side figures: they vary from run to
     // run, and no simulated figure depends on them).
     struct Counts {
-        uint64_t ahead = 0;   // by a helper before its core needed them
-        uint64_t late = 0;    // by the simulation thread, when their core needed them
-        uint64_t waited = 0;  // needed while a helper was still shading them
+        uint64_t ahead = 0;      // by a helper before its core needed them
+        uint64_t late = 0;       // by the simulation thread, when their core needed them
+        uint64_t waited = 0;     // needed while a helper was still shading them
         uint64_t rop_ahead = 0;  // fragment warps whose ROP a helper ran
     };
     Counts counts() const;
