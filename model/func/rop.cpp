@@ -272,6 +272,27 @@ RGBA Rop::blend(const RGBA& src_in, const RGBA& dst, gcs::Format f) const {
 
 namespace {
 
+// Whether the rectangle [x0, x1) x [y0, y1) is every texel of a surface
+// whose tiles hold no texel outside it: then its bytes are the surface's,
+// one block, tile after tile, each tile's rows after one another.
+bool covers_whole(const gcs::SurfaceLayout& l, int32_t x0, int32_t y0, int32_t x1, int32_t y1) {
+    return x0 == 0 && y0 == 0 && uint32_t(x1) == l.width && uint32_t(y1) == l.height &&
+           l.width % l.tile.w == 0 && l.height % l.tile.h == 0;
+}
+
+// Fills `bytes` bytes from `p` with the `n` bytes of `pattern` over and over
+// (`bytes` a multiple of `n`), copying what is filled so far: a clear of a
+// whole 1080p target at memset's speed, not one tile row at a time.
+void fill_repeating(uint8_t* p, uint64_t bytes, const uint8_t* pattern, size_t n) {
+    uint64_t done = std::min<uint64_t>(n, bytes);
+    std::memcpy(p, pattern, size_t(done));
+    while (done < bytes) {
+        const uint64_t k = std::min(done, bytes - done);
+        std::memcpy(p + done, p, size_t(k));
+        done += k;
+    }
+}
+
 // GL 4.6 Table 17.3: the logical operations on source and destination bits.
 uint8_t logic(uint32_t op, uint8_t s, uint8_t d) {
     switch (op) {
@@ -492,6 +513,11 @@ void Rop::clear_layer(uint32_t mask, const RGBA& color, float depth, uint32_t st
             // One tile row of the packed colour, copied over each run.
             std::array<uint8_t, 256 * 16> row;
             for (uint32_t i = 0; i < cl.tile.w; ++i) std::memcpy(row.data() + i * bpp, packed, bpp);
+            if (st_.color_mask == 0xf && covers_whole(cl, x0, y0, x1, y1)) {
+                fill_repeating(color_[t], cl.size_bytes(), row.data(), size_t(cl.tile.w) * bpp);
+                counters_.cleared_pixels += uint64_t(cl.width) * cl.height;
+                continue;
+            }
             cl.runs(uint32_t(x0), uint32_t(y0), uint32_t(x1), uint32_t(y1),
                     [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
                         uint8_t* p = color_[t] + off;
@@ -526,16 +552,20 @@ void Rop::clear_layer(uint32_t mask, const RGBA& color, float depth, uint32_t st
             write_depth(f, depth, row.data() + i * bpp);
             if (with_stencil) write_stencil(f, uint8_t(stencil), row.data() + i * bpp);
         }
-        depth_layout_.runs(uint32_t(x0), uint32_t(y0), uint32_t(x1), uint32_t(y1),
-                           [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
-                               uint8_t* p = depth_ + off;
-                               if (!packed || with_stencil) {
-                                   std::memcpy(p, row.data(), size_t(n) * bpp);
-                               } else {
-                                   for (uint32_t i = 0; i < n; ++i, p += bpp)
-                                       std::memcpy(p, row.data(), 3);
-                               }
-                           });
+        if ((!packed || with_stencil) && covers_whole(depth_layout_, x0, y0, x1, y1))
+            fill_repeating(depth_, depth_layout_.size_bytes(), row.data(),
+                           size_t(depth_layout_.tile.w) * bpp);
+        else
+            depth_layout_.runs(uint32_t(x0), uint32_t(y0), uint32_t(x1), uint32_t(y1),
+                               [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
+                                   uint8_t* p = depth_ + off;
+                                   if (!packed || with_stencil) {
+                                       std::memcpy(p, row.data(), size_t(n) * bpp);
+                                   } else {
+                                       for (uint32_t i = 0; i < n; ++i, p += bpp)
+                                           std::memcpy(p, row.data(), 3);
+                                   }
+                               });
         invalidate(depth_address_);
         stencil_done = with_stencil;
     }

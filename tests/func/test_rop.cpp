@@ -401,7 +401,9 @@ TEST(Rop, AScissoredClearAcrossTilesClearsExactlyItsBox) {
                 EXPECT_EQ(p[2], in ? 1.0f : 153.0f / 255.0f) << x << "," << y;
                 EXPECT_EQ(t.depth(x, y), stored_depth(depth_format, in ? 0.75f : 0.25f))
                     << x << "," << y;
-                if (stencil) EXPECT_EQ(t.stencil(x, y), in ? 0x5f : 0x5a) << x << "," << y;
+                if (stencil) {
+                    EXPECT_EQ(t.stencil(x, y), in ? 0x5f : 0x5a) << x << "," << y;
+                }
             }
         // Depth and stencil together, the whole stencil written: both bytes.
         t.st.front.write_mask = t.st.back.write_mask = 0xff;
@@ -422,6 +424,52 @@ TEST(Rop, AScissoredClearAcrossTilesClearsExactlyItsBox) {
         EXPECT_EQ(t.rop.counters().cleared_pixels, before);
         EXPECT_EQ(t.depth(3, 6), 1.0f);
         EXPECT_EQ(t.rop.counters().cleared_pixels, 16u * 16 + 40);
+    }
+}
+
+// A clear of a whole surface whose tiles hold no texel outside it fills the
+// surface's bytes as one block; any other shape goes tile row by tile row.
+// Either way every texel has the cleared value (GL 4.6 §17.4.3), D24S8's
+// stencil byte is kept when only depth is cleared, and no byte past the
+// surface is touched.
+TEST(Rop, AWholeSurfaceClearWritesEveryTexelAndNothingPastIt) {
+    struct Shape {
+        uint32_t w, h;
+        gcs::TileShape tile;
+    };
+    for (const Shape sh : {Shape{16, 16, {8, 8}}, Shape{32, 8, {4, 2}}, Shape{20, 12, {8, 8}},
+                           Shape{16, 12, {16, 4}}}) {
+        SCOPED_TRACE(std::to_string(sh.w) + "x" + std::to_string(sh.h));
+        Target t(gcs::Format::RGBA8, gcs::Format::D24S8);
+        for (gcs::SurfaceDesc* d : {&t.st.color, &t.st.depth}) {
+            d->width = sh.w;
+            d->height = sh.h;
+            d->tile = sh.tile;
+        }
+        t.st.stencil = t.st.depth;
+        // A byte just past each surface, which no clear may write.
+        const uint64_t color_end = t.st.color.address + t.st.color.layout().size_bytes();
+        const uint64_t depth_end = t.st.depth.address + t.st.depth.layout().size_bytes();
+        *t.mem.at(color_end, 1) = 0xa5;
+        *t.mem.at(depth_end, 1) = 0xa5;
+        t.apply();
+        t.rop.clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT,
+                    {0.2f, 0.4f, 0.6f, 0.8f}, 0.25f, 0x5a);
+        // Depth alone: D24S8's stencil stays.
+        t.rop.clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, {1, 0, 1, 0}, 0.75f, 0);
+        for (uint32_t y = 0; y < sh.h; ++y)
+            for (uint32_t x = 0; x < sh.w; ++x) {
+                const RGBA p = t.pixel(int(x), int(y));
+                EXPECT_EQ(p[0], 1.0f) << x << "," << y;
+                EXPECT_EQ(p[1], 0.0f) << x << "," << y;
+                EXPECT_EQ(p[3], 0.0f) << x << "," << y;
+                EXPECT_EQ(t.depth(int(x), int(y)), stored_depth(gcs::Format::D24S8, 0.75f))
+                    << x << "," << y;
+                EXPECT_EQ(t.stencil(int(x), int(y)), 0x5a) << x << "," << y;
+            }
+        EXPECT_EQ(*t.mem.at(color_end, 1), 0xa5);
+        EXPECT_EQ(*t.mem.at(depth_end, 1), 0xa5);
+        EXPECT_EQ(t.rop.counters().cleared_pixels, 2u * sh.w * sh.h);
     }
 }
 
