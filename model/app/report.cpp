@@ -118,7 +118,6 @@ class JsonText {
         open_.pop_back();
     }
     void number(uint64_t v) { out_ += std::to_string(v); }
-    void number(int64_t v) { out_ += std::to_string(v); }
     void boolean(bool b) { out_ += b ? "true" : "false"; }
     void null() { out_ += "null"; }
     // Any value: dumped, its lines indented to this depth.
