@@ -313,6 +313,20 @@ void DrawRun::rop_ahead(const FragmentWarp& fw, std::vector<std::array<int32_t, 
     rop_on(fw, *ahead_rop_, ahead_counters_, 0, 1, &pixels, true);
 }
 
+void DrawRun::prepare_rop_parts(uint32_t parts) {
+    part_counters_.resize(std::max<size_t>(part_counters_.size(), parts));
+    while (part_rops_.size() < parts) {
+        auto r = std::make_unique<Rop>(rop_);
+        r->reset_counters();
+        r->detach_hiz();  // colour writes only; the rasterizer's early tests use the map
+        part_rops_.push_back(std::move(r));
+    }
+}
+
+void DrawRun::rop_part(const FragmentWarp& fw, uint32_t part, uint32_t parts) {
+    rop_on(fw, *part_rops_.at(part), part_counters_.at(part), part, parts, nullptr, true);
+}
+
 void DrawRun::rop_tiles(const FragmentWarp& fw, uint32_t part, uint32_t parts) {
     ShadeContext& ctx = *contexts_.at(part);
     rop_on(fw, part ? *ctx.own_rop : rop_, *ctx.counters, part, parts, nullptr, false);
@@ -329,6 +343,15 @@ void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t par
     const bool blend = rop.state().blend || rop.state().logic_op;
     for (size_t k = 0; k < fw.quads.size(); ++k) {
         const Quad& q = fw.quads[k];
+        // A quad at even coordinates has its pixels' samples in one 8x8
+        // tile of slots (a pixel's grid is at most 4 x 2 slots, so the
+        // quad's is at most 8 x 4, at a multiple of its size): one part's.
+        bool each_pixel = parts > 1;
+        if (each_pixel && !((q.x | q.y) & 1)) {
+            const auto [tx, ty] = grid_.slot(q.x, q.y, 0);
+            if (uint32_t((tx >> 3) + (ty >> 3)) % parts != part) continue;
+            each_pixel = false;
+        }
         const uint32_t layer =
             captured ? fw.prims.info[fw.prims.of_quad[k]].layer : prims_[q.prim].layer;
         rop.select_layer(layer);
@@ -337,7 +360,7 @@ void DrawRun::rop_on(const FragmentWarp& fw, Rop& rop, Counters& c, uint32_t par
         for (uint32_t px = 0; px < 4; ++px) {
             const uint32_t l = uint32_t(k) * 4 + px;
             const int32_t x = q.x + int32_t(px & 1), y = q.y + int32_t(px >> 1);
-            if (parts > 1) {
+            if (each_pixel) {
                 // The pixel's samples share one 8x8 tile of slots.
                 const auto [tx, ty] = grid_.slot(x, y, 0);
                 if (uint32_t((tx >> 3) + (ty >> 3)) % parts != part) continue;

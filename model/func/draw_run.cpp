@@ -1009,6 +1009,10 @@ void DrawRun::finish() {
         c.add(ahead_counters_);
         rop_.add_counters(ahead_rop_->counters());
     }
+    for (size_t p = 0; p < part_rops_.size(); ++p) {
+        c.add(part_counters_[p]);
+        rop_.add_counters(part_rops_[p]->counters());
+    }
     const ClipStats& cs = clipper_.stats();
     c.c_clipped = cs.clipped;
     c.c_rejected = cs.rejected;

@@ -7,10 +7,12 @@
 #include <GLES3/gl32.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <thread>
 #include <unordered_map>
 
 #include "common/error.hpp"
@@ -118,33 +120,99 @@ void FunctionalGpu::draw(const DrawPkt& d) {
     const bool feedback = run.feedback();
     const size_t batch_warps =
         feedback ? 1 : std::max<size_t>(1, kShadeBatchQuads / (run.warp_width() / 4));
+    // With the tests early or off and no feedback, the ROP only writes
+    // colour, which neither the rasterizer nor shading reads: a round of
+    // warps shades and goes through the ROP on the host threads while this
+    // one rasterizes the next round (the pool's pieces: each warp's
+    // shading, then the ROP parts, each taking the round's warps in order
+    // as they are shaded).
+    const bool pipelined = threads > 1 && run.rop_ahead_allowed();
+    if (pipelined) {
+        run.prepare_workers(threads, false);
+        run.prepare_rop_parts(threads);
+    }
+    std::vector<FragmentWarp>* filling = &warps_;
+    std::vector<FragmentWarp>* shading = &warps_next_;
+    std::unique_ptr<std::atomic<bool>[]> shaded;
+    std::atomic<bool> failed{false};
+    if (pipelined) shaded.reset(new std::atomic<bool>[batch_warps]);
+    bool in_pool = false;
+    auto wait_round = [&] {
+        if (!in_pool) return;
+        in_pool = false;
+        workers_->wait();
+    };
     size_t ready = 0;
+    auto start_round = [&] {
+        wait_round();
+        if (!ready) return;
+        for (size_t i = 0; i < ready; ++i) {
+            run.capture_primitives((*filling)[i]);
+            shaded[i].store(false, std::memory_order_relaxed);
+        }
+        std::swap(filling, shading);
+        const size_t n = ready;
+        ready = 0;
+        std::vector<FragmentWarp>& ws = *shading;
+        std::atomic<bool>* done = shaded.get();
+        workers_->start(n + threads, [&run, &ws, &failed, n, threads, done](size_t i,
+                                                                            uint32_t worker) {
+            if (i < n) {
+                try {
+                    run.shade_fragments(ws[i], nullptr, worker);
+                } catch (...) {
+                    failed.store(true);
+                    done[i].store(true, std::memory_order_release);
+                    throw;
+                }
+                done[i].store(true, std::memory_order_release);
+                return;
+            }
+            const uint32_t part = uint32_t(i - n);
+            for (size_t j = 0; j < n; ++j) {
+                while (!done[j].load(std::memory_order_acquire)) std::this_thread::yield();
+                if (failed.load()) return;
+                run.rop_part(ws[j], part, threads);
+            }
+        });
+        in_pool = true;
+    };
     auto shade = [&] {
-        each(ready,
-             [&](size_t i, uint32_t worker) { run.shade_fragments(warps_[i], nullptr, worker); });
+        if (pipelined) return start_round();
+        each(ready, [&](size_t i, uint32_t worker) {
+            run.shade_fragments((*filling)[i], nullptr, worker);
+        });
         // The ROP by screen tiles, one part per thread, each part taking the
         // warps in order.
         if (ready)
             each(threads, [&](size_t part, uint32_t) {
                 for (size_t i = 0; i < ready; ++i)
-                    run.rop_tiles(warps_[i], uint32_t(part), threads);
+                    run.rop_tiles((*filling)[i], uint32_t(part), threads);
             });
         ready = 0;
     };
     auto take = [&](bool flush) {
         for (;;) {
-            if (ready == warps_.size()) warps_.emplace_back();
-            if (!run.next_fragment_warp(warps_[ready], flush)) return;
+            if (ready == filling->size()) filling->emplace_back();
+            if (!run.next_fragment_warp((*filling)[ready], flush)) return;
             if (++ready == batch_warps) shade();
         }
     };
-    for (size_t k = 0; k < run.num_primitives(); ++k) {
-        run.primitive(k);
-        take(false);
-        if (run.late_tests()) shade();
+    try {
+        for (size_t k = 0; k < run.num_primitives(); ++k) {
+            run.primitive(k);
+            take(false);
+            if (run.late_tests()) shade();
+        }
+        take(true);
+        shade();
+        wait_round();
+    } catch (...) {
+        // The round in the pool came first: its error is the one a serial
+        // run meets (and the pool must be done with the draw before it goes).
+        wait_round();
+        throw;
     }
-    take(true);
-    shade();
     run.finish();
 }
 

@@ -285,6 +285,14 @@ class DrawRun {
     // one thread at a time, once prepare_rop_ahead() has run on this one. It
     // records the pixels written, as last_rop_pixels(), into `pixels`.
     bool rop_ahead_allowed() const { return !late_tests() && !feedback_; }
+    // rop_tiles() for such a draw while primitive() runs on another thread:
+    // part p's ROP state and counters are its own (part 0's too, not the
+    // draw's, which the rasterizer's early tests use), added to the draw's
+    // at finish(). The warp's primitives must be captured. Once
+    // prepare_rop_parts(parts) has run, the parts may run at once, each
+    // taking the warps in order.
+    void prepare_rop_parts(uint32_t parts);
+    void rop_part(const FragmentWarp& w, uint32_t part, uint32_t parts);
     void prepare_rop_ahead();
     void rop_ahead(const FragmentWarp& w, std::vector<std::array<int32_t, 4>>& pixels);
     // Per-pixel work the ROP did for a warp: depth tests and colour writes,
@@ -456,6 +464,8 @@ class DrawRun {
     uint64_t next_sequence_ = 0;
     std::vector<std::unique_ptr<ShadeContext>> contexts_;  // by worker
     std::unique_ptr<Rop> ahead_rop_;                       // rop_ahead()'s
+    std::vector<std::unique_ptr<Rop>> part_rops_;           // rop_part()'s
+    std::vector<Counters> part_counters_;
     Counters ahead_counters_;
     std::vector<std::array<int32_t, 4>> rop_pixels_;
     std::vector<std::pair<int32_t, int32_t>> early_pixels_;
@@ -524,6 +534,7 @@ class FunctionalGpu : public gcs::PacketSink {
     Rop rop_;                              // clears
     std::unique_ptr<WorkerPool> workers_;  // with more than one thread
     std::vector<FragmentWarp> warps_;      // a draw's warps shaded together
+    std::vector<FragmentWarp> warps_next_;  // the next round's, while warps_ shade
     // Vertex stores and primitive lists of finished draws, kept for the next
     // ones (their capacity is what a draw's vertices grew them to).
     std::vector<VertexStore> spare_stores_;

@@ -254,20 +254,18 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
     return pass;
 }
 
-RGBA Rop::blend(const RGBA& src_in, const RGBA& dst, gcs::Format f) const {
-    const bool fixed = !gcs::format_info(f).is_float;
-    RGBA s = src_in, k = st_.blend_color;
+void Rop::blend(const float* src_in, const float* dst, bool fixed, float* out) const {
+    RGBA s{src_in[0], src_in[1], src_in[2], src_in[3]}, k = st_.blend_color;
+    const RGBA d{dst[0], dst[1], dst[2], dst[3]};
     if (fixed) {
         for (auto& c : s) c = std::clamp(c, 0.0f, 1.0f);
         for (auto& c : k) c = std::clamp(c, 0.0f, 1.0f);
     }
-    RGBA out;
     for (size_t c = 0; c < 3; ++c)
-        out[c] = equation(st_.eq_rgb, s[c], factor(st_.src_rgb, c, s, dst, k), dst[c],
-                          factor(st_.dst_rgb, c, s, dst, k));
-    out[3] = equation(st_.eq_a, s[3], factor(st_.src_a, 3, s, dst, k), dst[3],
-                      factor(st_.dst_a, 3, s, dst, k));
-    return out;
+        out[c] = equation(st_.eq_rgb, s[c], factor(st_.src_rgb, c, s, d, k), d[c],
+                          factor(st_.dst_rgb, c, s, d, k));
+    out[3] = equation(st_.eq_a, s[3], factor(st_.src_a, 3, s, d, k), d[3],
+                      factor(st_.dst_a, 3, s, d, k));
 }
 
 namespace {
@@ -365,6 +363,28 @@ bool Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
         return true;
     }
     const bool blending = st_.blend && !st_.logic_op;
+    if (f == gcs::Format::RGBA8 || f == gcs::Format::BGRA8) {
+        // The common targets, as decode() and encode() convert them, with
+        // no RGBA passed through memory on the way (the 16-byte reload of
+        // two 8-byte halves stalled on store forwarding: half of this
+        // function's time on a blended 1080p capture).
+        const uint32_t r = f == gcs::Format::BGRA8 ? 2 : 0, b = 2 - r;
+        const uint32_t at[4] = {r, 1, b, 3};  // each channel's byte
+        float out[4] = {c[0], c[1], c[2], c[3]};
+        if (blending || st_.color_mask != 0xf) {
+            const float raw[4] = {unorm8(p[at[0]]), unorm8(p[at[1]]), unorm8(p[at[2]]),
+                                  unorm8(p[at[3]])};
+            if (blending) {
+                blend(out, raw, true, out);
+                ++counters_.blended;
+            }
+            for (size_t ch = 0; ch < 4; ++ch)
+                if (!(st_.color_mask & (1u << ch))) out[ch] = raw[ch];
+        }
+        for (size_t ch = 0; ch < 4; ++ch) p[at[ch]] = to_unorm8(out[ch]);
+        ++counters_.pixels_written;
+        return true;
+    }
     RGBA out = c;
     if (srgb) {
         for (size_t ch = 0; ch < 3; ++ch) out[ch] = std::clamp(out[ch], 0.0f, 1.0f);
@@ -375,7 +395,7 @@ bool Rop::write_color(int32_t x, int32_t y, const RGBA& c, uint32_t target) {
         if (srgb)
             for (size_t ch = 0; ch < 3; ++ch) dst[ch] = srgb_to_linear(dst[ch]);
         if (blending) {
-            out = blend(out, dst, f);
+            blend(out.data(), dst.data(), !gcs::format_info(f).is_float, out.data());
             ++counters_.blended;
         }
         if (srgb)
@@ -405,14 +425,54 @@ Rop::HiZ* Rop::hiz() {
     return &h;
 }
 
-void Rop::refresh_tile(HiZ& h, uint32_t tx, uint32_t ty) {
-    float lo = 1.0f, hi = 0.0f;
-    for (uint32_t y = ty * 8; y < std::min(ty * 8 + 8, depth_layout_.height); ++y)
-        for (uint32_t x = tx * 8; x < std::min(tx * 8 + 8, depth_layout_.width); ++x) {
-            const float d = read_depth(st_.depth.format, depth_ + depth_layout_.offset(x, y));
+namespace {
+
+// The nearest and farthest depth of [x0, x1) x [y0, y1), read run by run
+// of texels that lie one after another (read_depth's values, in its order).
+template <typename Read>
+void depth_range(const gcs::SurfaceLayout& l, const uint8_t* base, uint32_t x0, uint32_t y0,
+                 uint32_t x1, uint32_t y1, Read read, float& lo, float& hi) {
+    const uint32_t bpp = l.bpp;
+    l.runs(x0, y0, x1, y1, [&](uint64_t off, uint32_t, uint32_t, uint32_t n) {
+        const uint8_t* p = base + off;
+        for (uint32_t i = 0; i < n; ++i, p += bpp) {
+            const float d = read(p);
             lo = std::min(lo, d);
             hi = std::max(hi, d);
         }
+    });
+}
+
+}  // namespace
+
+void Rop::refresh_tile(HiZ& h, uint32_t tx, uint32_t ty) {
+    // A tile's 64 texels after every depth write to it: on a 1080p capture
+    // of one opaque draw a frame this was 17% of the run when each texel
+    // went through read_depth's format switch and the layout's offset.
+    float lo = 1.0f, hi = 0.0f;
+    const uint32_t x0 = tx * 8, y0 = ty * 8;
+    const uint32_t x1 = std::min(x0 + 8, depth_layout_.width);
+    const uint32_t y1 = std::min(y0 + 8, depth_layout_.height);
+    const gcs::Format f = st_.depth.format;
+    const gcs::SurfaceLayout& l = depth_layout_;
+    if (f == gcs::Format::D24S8 || f == gcs::Format::D24X8) {
+        depth_range(l, depth_, x0, y0, x1, y1,
+                    [](const uint8_t* p) {
+                        const uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16;
+                        return static_cast<float>(v) / static_cast<float>(0xffffff);
+                    },
+                    lo, hi);
+    } else if (f == gcs::Format::D16) {
+        depth_range(l, depth_, x0, y0, x1, y1,
+                    [](const uint8_t* p) {
+                        const uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8;
+                        return static_cast<float>(v) / static_cast<float>(0xffff);
+                    },
+                    lo, hi);
+    } else {
+        depth_range(l, depth_, x0, y0, x1, y1, [f](const uint8_t* p) { return read_depth(f, p); },
+                    lo, hi);
+    }
     const size_t i = size_t(ty) * h.tiles_x + tx;
     h.zmin[i] = lo;
     h.zmax[i] = hi;

@@ -117,7 +117,9 @@ class Rop {
     using HiZ = HiZTiles;
     HiZ* hiz();
     void refresh_tile(HiZ& h, uint32_t tx, uint32_t ty);
-    RGBA blend(const RGBA& src, const RGBA& dst, gcs::Format f) const;
+    // Blends `src` onto `dst` into `out` (which may be `src`); `fixed`: the
+    // target is fixed-point, so the source and constant colours clamp.
+    void blend(const float* src, const float* dst, bool fixed, float* out) const;
     void clear_layer(uint32_t mask, const RGBA& color, float depth, uint32_t stencil);
 
     GpuMemory& mem_;

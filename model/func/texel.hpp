@@ -5,6 +5,7 @@
 // c / (2^b - 1) when read, round(clamp(f, 0, 1) * (2^b - 1)) when written.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "common/half.hpp"
@@ -24,6 +25,16 @@ void encode(gcs::Format f, const RGBA& c, uint8_t* p);
 // both when GL_FRAMEBUFFER_SRGB is on.
 float srgb_to_linear(float c);
 float linear_to_srgb(float l);
+
+// One 8-bit unsigned-normalized channel, as decode() and encode() convert
+// it (inline, for the ROP's RGBA8 and BGRA8 targets: the format switch and
+// an RGBA returned through memory cost more than the blend).
+inline float unorm8(uint8_t v) { return static_cast<float>(v) / 255.0f; }
+inline uint8_t to_unorm8(float f) {
+    if (!(f > 0.0f)) return 0;  // also NaN
+    if (f >= 1.0f) return 255;
+    return static_cast<uint8_t>(std::lrintf(f * 255.0f));
+}
 
 // Depth and stencil as stored. Depth is returned as a float in [0, 1].
 float read_depth(gcs::Format f, const uint8_t* p);

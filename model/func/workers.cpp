@@ -27,12 +27,11 @@ WorkerPool::~WorkerPool() {
 // Takes pieces until none are left. Called with m_ unlocked.
 void WorkerPool::drain(uint32_t worker) {
     for (;;) {
-        size_t i;
-        {
-            std::lock_guard<std::mutex> l(m_);
-            if (next_ >= n_) return;
-            i = next_++;
-        }
+        // Handed out without the lock: the pieces are often small (a
+        // fragment warp), and two threads taking turns at a mutex per
+        // piece showed as 3% of a 1080p run.
+        const size_t i = next_.fetch_add(1, std::memory_order_relaxed);
+        if (i >= n_) return;
         try {
             (*fn_)(i, worker);
         } catch (...) {
@@ -67,17 +66,30 @@ void WorkerPool::run(size_t n, const std::function<void(size_t, uint32_t)>& fn) 
         for (size_t i = 0; i < n; ++i) fn(i, 0);
         return;
     }
+    begin(n, fn);
+    wait();
+}
+
+void WorkerPool::start(size_t n, std::function<void(size_t, uint32_t)> fn) {
+    started_ = std::move(fn);
+    begin(n, started_);
+}
+
+void WorkerPool::begin(size_t n, const std::function<void(size_t, uint32_t)>& fn) {
     {
         std::lock_guard<std::mutex> l(m_);
         fn_ = &fn;
         n_ = n;
-        next_ = 0;
+        next_.store(0, std::memory_order_relaxed);
         busy_ = uint32_t(threads_.size());
         error_at_ = SIZE_MAX;
         error_ = nullptr;
         ++generation_;
     }
-    start_.notify_all();
+    if (!threads_.empty()) start_.notify_all();
+}
+
+void WorkerPool::wait() {
     drain(0);
     std::exception_ptr e;
     {
@@ -87,6 +99,7 @@ void WorkerPool::run(size_t n, const std::function<void(size_t, uint32_t)>& fn) 
         e = error_;
         error_ = nullptr;
     }
+    started_ = nullptr;
     if (e) std::rethrow_exception(e);
 }
 

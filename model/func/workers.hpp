@@ -6,6 +6,7 @@
 // then consumes the results in their order, so that what it computes does
 // not depend on how many threads ran it or which ran what.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -31,10 +32,18 @@ class WorkerPool {
     // handed out in order of i as threads come free. If pieces throw, the
     // exception of the lowest i is rethrown (the one a serial run meets).
     void run(size_t n, const std::function<void(size_t, uint32_t)>& fn);
+    // The same in two halves: start() hands the pieces to the host threads
+    // and returns at once, so the caller can do other work meanwhile;
+    // wait() has the caller take the pieces left (as worker 0), returns
+    // when all have run and rethrows as run() does. One run at a time: no
+    // run() or start() until wait() has returned.
+    void start(size_t n, std::function<void(size_t, uint32_t)> fn);
+    void wait();
 
   private:
     void work(uint32_t worker);
     void drain(uint32_t worker);
+    void begin(size_t n, const std::function<void(size_t, uint32_t)>& fn);
 
     std::vector<std::thread> threads_;
     std::mutex m_;
@@ -44,7 +53,9 @@ class WorkerPool {
     // The current run: its function, size, the next piece, and how many
     // host threads are still in it.
     const std::function<void(size_t, uint32_t)>* fn_ = nullptr;
-    size_t n_ = 0, next_ = 0;
+    std::function<void(size_t, uint32_t)> started_;  // start()'s function
+    size_t n_ = 0;
+    std::atomic<size_t> next_{0};
     uint32_t busy_ = 0;
     size_t error_at_ = SIZE_MAX;
     std::exception_ptr error_;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "func/rop.hpp"
 #include "func/surface_ops.hpp"
@@ -509,5 +510,160 @@ TEST(Rop, AFrameReadBackIsEachPixelsColourInBytes) {
                         << gcs::format_info(f).name << " " << x << "," << y << " channel " << k;
                 }
             }
+    }
+}
+
+// The 8-bit targets (RGBA8, BGRA8) blend on their own path: GL ES 3.2
+// §15.1.5's equations on the source clamped to [0, 1] and the destination
+// read as c / 255 (§2.3.5.1), stored as round(clamp(c, 0, 1) * 255)
+// (§2.3.5.2), in each format's byte order, through the colour mask.
+TEST(Rop, EightBitTargetsBlendEveryFactorInTheirByteOrder) {
+    const RGBA src{0.8f, 1.5f, 0.2f, 0.6f}, dst{0.1f, 0.5f, 0.9f, 0.3f},
+        k{0.25f, 0.5f, 0.75f, 0.2f};
+    const uint32_t factors[] = {GL_ZERO,
+                                GL_ONE,
+                                GL_SRC_COLOR,
+                                GL_ONE_MINUS_SRC_COLOR,
+                                GL_DST_COLOR,
+                                GL_ONE_MINUS_DST_COLOR,
+                                GL_SRC_ALPHA,
+                                GL_ONE_MINUS_SRC_ALPHA,
+                                GL_DST_ALPHA,
+                                GL_ONE_MINUS_DST_ALPHA,
+                                GL_CONSTANT_COLOR,
+                                GL_ONE_MINUS_CONSTANT_COLOR,
+                                GL_CONSTANT_ALPHA,
+                                GL_ONE_MINUS_CONSTANT_ALPHA,
+                                GL_SRC_ALPHA_SATURATE};
+    const uint32_t eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN,
+                            GL_MAX};
+    auto byte = [](float c) { return int(std::lrint(std::clamp(c, 0.0f, 1.0f) * 255.0f)); };
+    for (const gcs::Format f : {gcs::Format::RGBA8, gcs::Format::BGRA8}) {
+        // Byte i of a texel holds channel order[i].
+        const int order[4] = {f == gcs::Format::BGRA8 ? 2 : 0, 1, f == gcs::Format::BGRA8 ? 0 : 2,
+                              3};
+        for (uint32_t sf : factors)
+            for (uint32_t eq : eqs) {
+                const uint32_t df = factors[(sf * 7 + eq) % 15];
+                for (const uint32_t mask : {0xfu, 0x5u}) {
+                    Target t(f);
+                    t.rop.clear(GL_COLOR_BUFFER_BIT, dst, 1, 0);
+                    RGBA d;  // what the target holds
+                    const uint8_t* p =
+                        t.mem.at(t.st.color.address + t.st.color.layout().offset(4, 4), 4);
+                    for (int i = 0; i < 4; ++i) d[size_t(order[i])] = float(p[i]) / 255.0f;
+                    t.st.blend = true;
+                    t.st.src_rgb = t.st.src_a = sf;
+                    t.st.dst_rgb = t.st.dst_a = df;
+                    t.st.eq_rgb = t.st.eq_a = eq;
+                    t.st.blend_color = k;
+                    t.st.color_mask = mask;
+                    t.apply();
+                    ASSERT_TRUE(t.rop.write_color(4, 4, src));
+                    RGBA s = src;
+                    for (auto& c : s) c = std::clamp(c, 0.0f, 1.0f);
+                    auto fac = [&](uint32_t which, int c) -> float {
+                        switch (which) {
+                            case GL_ZERO:
+                                return 0;
+                            case GL_ONE:
+                                return 1;
+                            case GL_SRC_COLOR:
+                                return s[size_t(c)];
+                            case GL_ONE_MINUS_SRC_COLOR:
+                                return 1 - s[size_t(c)];
+                            case GL_DST_COLOR:
+                                return d[size_t(c)];
+                            case GL_ONE_MINUS_DST_COLOR:
+                                return 1 - d[size_t(c)];
+                            case GL_SRC_ALPHA:
+                                return s[3];
+                            case GL_ONE_MINUS_SRC_ALPHA:
+                                return 1 - s[3];
+                            case GL_DST_ALPHA:
+                                return d[3];
+                            case GL_ONE_MINUS_DST_ALPHA:
+                                return 1 - d[3];
+                            case GL_CONSTANT_COLOR:
+                                return k[size_t(c)];
+                            case GL_ONE_MINUS_CONSTANT_COLOR:
+                                return 1 - k[size_t(c)];
+                            case GL_CONSTANT_ALPHA:
+                                return k[3];
+                            case GL_ONE_MINUS_CONSTANT_ALPHA:
+                                return 1 - k[3];
+                            default:  // GL_SRC_ALPHA_SATURATE
+                                return c == 3 ? 1 : std::min(s[3], 1 - d[3]);
+                        }
+                    };
+                    for (int i = 0; i < 4; ++i) {
+                        const int c = order[i];
+                        const float a = s[size_t(c)] * fac(sf, c), b = d[size_t(c)] * fac(df, c);
+                        float want = eq == GL_FUNC_ADD                ? a + b
+                                     : eq == GL_FUNC_SUBTRACT         ? a - b
+                                     : eq == GL_FUNC_REVERSE_SUBTRACT ? b - a
+                                     : eq == GL_MIN ? std::min(s[size_t(c)], d[size_t(c)])
+                                                    : std::max(s[size_t(c)], d[size_t(c)]);
+                        if (!(mask >> c & 1)) want = d[size_t(c)];
+                        EXPECT_NEAR(int(p[i]), byte(want), 1)
+                            << gcs::format_info(f).name << " sfactor 0x" << std::hex << sf
+                            << " dfactor 0x" << df << " eq 0x" << eq << std::dec << " mask " << mask
+                            << " byte " << i;
+                    }
+                }
+            }
+    }
+}
+
+// Hierarchical Z's tile range (the nearest and farthest depth of each 8x8
+// tile, refreshed after depth writes) for each depth format, on a surface
+// whose 4x2 tiles split a HiZ tile into runs of 4 texels and whose right
+// and bottom HiZ tiles are partial.
+TEST(Rop, HierarchicalZTakesEachTilesDepthRangeInEveryFormat) {
+    for (const gcs::Format df : {gcs::Format::D24S8, gcs::Format::D16, gcs::Format::D32F}) {
+        GpuMemory mem;
+        HiZStore hiz;
+        Rop rop{mem, hiz};
+        RopState st;
+        st.depth.address = GpuMemory::kBase + 0x20000;
+        st.depth.width = 12;
+        st.depth.height = 10;
+        st.depth.format = df;
+        st.depth.tile = {4, 2};
+        st.stencil = st.depth;
+        st.front = st.back = StencilFace{GL_ALWAYS, 0, 0xff, 0xff, GL_KEEP, GL_KEEP, GL_KEEP};
+        st.depth_test = true;
+        st.depth_write = true;
+        st.depth_func = GL_ALWAYS;
+        rop.set_state(st);
+        rop.clear(GL_DEPTH_BUFFER_BIT, {}, 0.5f, 0);
+        // Tile (1, 1) is 4 x 2 texels (x 8..11, y 8..9); tile (0, 0) whole.
+        const struct {
+            int x, y;
+            float z;
+        } writes[] = {
+            {0, 0, 0.25f}, {7, 7, 0.75f}, {3, 5, 0.125f}, {11, 9, 0.875f}, {8, 8, 0.0625f}};
+        for (const auto& w : writes) ASSERT_TRUE(rop.depth_stencil(w.x, w.y, w.z, true));
+        const float lo0 = stored_depth(df, 0.125f), hi0 = stored_depth(df, 0.75f);
+        const float lo1 = stored_depth(df, 0.0625f), hi1 = stored_depth(df, 0.875f);
+        auto may = [&](uint32_t func, int x, int y, float zmin, float zmax) {
+            st.depth_func = func;
+            rop.set_state(st);
+            return rop.hiz_may_pass(x, y, zmin, zmax);
+        };
+        const std::string_view name = gcs::format_info(df).name;
+        // LESS passes only quads nearer than the farthest stored depth,
+        // GREATER only those farther than the nearest.
+        EXPECT_FALSE(may(GL_LESS, 2, 2, hi0, 1.0f)) << name;
+        EXPECT_TRUE(may(GL_LESS, 2, 2, stored_depth(df, 0.7f), 1.0f)) << name;
+        EXPECT_FALSE(may(GL_GREATER, 2, 2, 0.0f, lo0)) << name;
+        EXPECT_TRUE(may(GL_GREATER, 2, 2, 0.0f, stored_depth(df, 0.2f))) << name;
+        EXPECT_FALSE(may(GL_LESS, 10, 8, hi1, 1.0f)) << name;
+        EXPECT_TRUE(may(GL_LESS, 10, 8, stored_depth(df, 0.8f), 1.0f)) << name;
+        EXPECT_FALSE(may(GL_GREATER, 10, 8, 0.0f, lo1)) << name;
+        EXPECT_TRUE(may(GL_GREATER, 10, 8, 0.0f, stored_depth(df, 0.1f))) << name;
+        // Tile (1, 0) was only cleared: 0.5 both ways.
+        EXPECT_FALSE(may(GL_LESS, 9, 1, stored_depth(df, 0.5f), 1.0f)) << name;
+        EXPECT_TRUE(may(GL_LESS, 9, 1, stored_depth(df, 0.45f), 1.0f)) << name;
     }
 }

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -55,6 +56,45 @@ TEST(WorkerPool, RethrowsTheErrorOfTheLowestPieceThatFailed) {
     std::atomic<size_t> sum{0};
     pool.run(100, [&](size_t i, uint32_t) { sum += i; });
     EXPECT_EQ(sum.load(), 4950u);
+}
+
+// start() hands the pieces out and returns: the caller works meanwhile (a
+// draw rasterizes its next round while the last one shades), and wait()
+// has it take what is left, then rethrows the lowest failed piece's error.
+TEST(WorkerPool, StartReturnsAtOnceAndWaitFinishesEveryPiece) {
+    for (uint32_t threads : {1u, 2u, 7u}) {
+        func::WorkerPool pool(threads);
+        std::atomic<bool> caller_went_on{false};
+        std::atomic<int> saw_caller{0};
+        std::vector<std::atomic<int>> runs(500);
+        pool.start(runs.size(), [&](size_t i, uint32_t) {
+            // The first piece a helper takes waits (up to 20 s) for the
+            // caller to get past start().
+            if (i == 0)
+                for (int k = 0; k < 20000 && !caller_went_on; ++k)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            saw_caller += caller_went_on ? 1 : 0;
+            ++runs[i];
+        });
+        caller_went_on = true;
+        pool.wait();
+        for (size_t i = 0; i < runs.size(); ++i) ASSERT_EQ(runs[i].load(), 1) << "piece " << i;
+        // With no helper thread every piece runs in wait(), after the
+        // caller went on; with helpers, piece 0 waited for it.
+        EXPECT_GE(saw_caller.load(), 1) << threads;
+        pool.start(300, [](size_t i, uint32_t) {
+            if (i == 40 || i == 250) throw std::runtime_error("piece " + std::to_string(i));
+        });
+        try {
+            pool.wait();
+            ADD_FAILURE() << "no error at " << threads << " threads";
+        } catch (const std::runtime_error& e) {
+            EXPECT_STREQ(e.what(), "piece 40");
+        }
+        std::atomic<size_t> sum{0};
+        pool.run(100, [&](size_t i, uint32_t) { sum += i; });
+        EXPECT_EQ(sum.load(), 4950u);
+    }
 }
 
 // The ordered job queue that writes PNGs and report entries: jobs run one
