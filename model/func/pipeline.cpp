@@ -155,26 +155,27 @@ void FunctionalGpu::draw(const DrawPkt& d) {
         ready = 0;
         std::vector<FragmentWarp>& ws = *shading;
         std::atomic<bool>* done = shaded.get();
-        workers_->start(n + threads, [&run, &ws, &failed, n, threads, done](size_t i,
-                                                                            uint32_t worker) {
-            if (i < n) {
-                try {
-                    run.shade_fragments(ws[i], nullptr, worker);
-                } catch (...) {
-                    failed.store(true);
-                    done[i].store(true, std::memory_order_release);
-                    throw;
-                }
-                done[i].store(true, std::memory_order_release);
-                return;
-            }
-            const uint32_t part = uint32_t(i - n);
-            for (size_t j = 0; j < n; ++j) {
-                while (!done[j].load(std::memory_order_acquire)) std::this_thread::yield();
-                if (failed.load()) return;
-                run.rop_part(ws[j], part, threads);
-            }
-        });
+        workers_->start(n + threads,
+                        [&run, &ws, &failed, n, threads, done](size_t i, uint32_t worker) {
+                            if (i < n) {
+                                try {
+                                    run.shade_fragments(ws[i], nullptr, worker);
+                                } catch (...) {
+                                    failed.store(true);
+                                    done[i].store(true, std::memory_order_release);
+                                    throw;
+                                }
+                                done[i].store(true, std::memory_order_release);
+                                return;
+                            }
+                            const uint32_t part = uint32_t(i - n);
+                            for (size_t j = 0; j < n; ++j) {
+                                while (!done[j].load(std::memory_order_acquire))
+                                    std::this_thread::yield();
+                                if (failed.load()) return;
+                                run.rop_part(ws[j], part, threads);
+                            }
+                        });
         in_pool = true;
     };
     auto shade = [&] {

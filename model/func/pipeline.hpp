@@ -464,7 +464,7 @@ class DrawRun {
     uint64_t next_sequence_ = 0;
     std::vector<std::unique_ptr<ShadeContext>> contexts_;  // by worker
     std::unique_ptr<Rop> ahead_rop_;                       // rop_ahead()'s
-    std::vector<std::unique_ptr<Rop>> part_rops_;           // rop_part()'s
+    std::vector<std::unique_ptr<Rop>> part_rops_;          // rop_part()'s
     std::vector<Counters> part_counters_;
     Counters ahead_counters_;
     std::vector<std::array<int32_t, 4>> rop_pixels_;
@@ -531,9 +531,9 @@ class FunctionalGpu : public gcs::PacketSink {
     gcs::MoreColorTargetsPkt more_targets_;
     TextureUnit tex_;
     HiZStore hiz_;
-    Rop rop_;                              // clears
-    std::unique_ptr<WorkerPool> workers_;  // with more than one thread
-    std::vector<FragmentWarp> warps_;      // a draw's warps shaded together
+    Rop rop_;                               // clears
+    std::unique_ptr<WorkerPool> workers_;   // with more than one thread
+    std::vector<FragmentWarp> warps_;       // a draw's warps shaded together
     std::vector<FragmentWarp> warps_next_;  // the next round's, while warps_ shade
     // Vertex stores and primitive lists of finished draws, kept for the next
     // ones (their capacity is what a draw's vertices grew them to).

@@ -29,7 +29,9 @@ float linear_to_srgb(float l);
 // One 8-bit unsigned-normalized channel, as decode() and encode() convert
 // it (inline, for the ROP's RGBA8 and BGRA8 targets: the format switch and
 // an RGBA returned through memory cost more than the blend).
-inline float unorm8(uint8_t v) { return static_cast<float>(v) / 255.0f; }
+inline float unorm8(uint8_t v) {
+    return static_cast<float>(v) / 255.0f;
+}
 inline uint8_t to_unorm8(float f) {
     if (!(f > 0.0f)) return 0;  // also NaN
     if (f >= 1.0f) return 255;
