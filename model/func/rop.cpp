@@ -145,55 +145,66 @@ uint32_t depth_bits(gcs::Format f, float z) {
     return static_cast<uint32_t>(std::lrint(double(z) * 16777215.0));
 }
 
-float factor(uint32_t f, size_t c, const RGBA& s, const RGBA& d, const RGBA& k) {
+// The blend factors of channels [c0, c1) (the colour, 0 .. 3, or alpha,
+// 3 .. 4): one switch a group, not one a channel.
+inline void factors(uint32_t f, size_t c0, size_t c1, const float* s, const float* d,
+                    const float* k, float* out) {
+    auto fill = [&](auto value) {
+        for (size_t c = c0; c < c1; ++c) out[c] = value(c);
+    };
     switch (f) {
         case GL_ZERO:
-            return 0.0f;
+            return fill([](size_t) { return 0.0f; });
         case GL_ONE:
-            return 1.0f;
+            return fill([](size_t) { return 1.0f; });
         case GL_SRC_COLOR:
-            return s[c];
+            return fill([&](size_t c) { return s[c]; });
         case GL_ONE_MINUS_SRC_COLOR:
-            return 1.0f - s[c];
+            return fill([&](size_t c) { return 1.0f - s[c]; });
         case GL_DST_COLOR:
-            return d[c];
+            return fill([&](size_t c) { return d[c]; });
         case GL_ONE_MINUS_DST_COLOR:
-            return 1.0f - d[c];
+            return fill([&](size_t c) { return 1.0f - d[c]; });
         case GL_SRC_ALPHA:
-            return s[3];
+            return fill([&](size_t) { return s[3]; });
         case GL_ONE_MINUS_SRC_ALPHA:
-            return 1.0f - s[3];
+            return fill([&](size_t) { return 1.0f - s[3]; });
         case GL_DST_ALPHA:
-            return d[3];
+            return fill([&](size_t) { return d[3]; });
         case GL_ONE_MINUS_DST_ALPHA:
-            return 1.0f - d[3];
+            return fill([&](size_t) { return 1.0f - d[3]; });
         case GL_CONSTANT_COLOR:
-            return k[c];
+            return fill([&](size_t c) { return k[c]; });
         case GL_ONE_MINUS_CONSTANT_COLOR:
-            return 1.0f - k[c];
+            return fill([&](size_t c) { return 1.0f - k[c]; });
         case GL_CONSTANT_ALPHA:
-            return k[3];
+            return fill([&](size_t) { return k[3]; });
         case GL_ONE_MINUS_CONSTANT_ALPHA:
-            return 1.0f - k[3];
+            return fill([&](size_t) { return 1.0f - k[3]; });
         case GL_SRC_ALPHA_SATURATE:
-            return c == 3 ? 1.0f : std::min(s[3], 1.0f - d[3]);
+            return fill([&](size_t c) { return c == 3 ? 1.0f : std::min(s[3], 1.0f - d[3]); });
         default:
-            return 0.0f;
+            return fill([](size_t) { return 0.0f; });
     }
 }
 
-float equation(uint32_t eq, float s, float fs, float d, float fd) {
+// The blend equation on channels [c0, c1).
+inline void equation(uint32_t eq, size_t c0, size_t c1, const float* s, const float* fs,
+                     const float* d, const float* fd, float* out) {
+    auto fill = [&](auto value) {
+        for (size_t c = c0; c < c1; ++c) out[c] = value(c);
+    };
     switch (eq) {
         case GL_FUNC_SUBTRACT:
-            return s * fs - d * fd;
+            return fill([&](size_t c) { return s[c] * fs[c] - d[c] * fd[c]; });
         case GL_FUNC_REVERSE_SUBTRACT:
-            return d * fd - s * fs;
+            return fill([&](size_t c) { return d[c] * fd[c] - s[c] * fs[c]; });
         case GL_MIN:
-            return std::min(s, d);
+            return fill([&](size_t c) { return std::min(s[c], d[c]); });
         case GL_MAX:
-            return std::max(s, d);
-        default:
-            return s * fs + d * fd;  // GL_FUNC_ADD
+            return fill([&](size_t c) { return std::max(s[c], d[c]); });
+        default:  // GL_FUNC_ADD
+            return fill([&](size_t c) { return s[c] * fs[c] + d[c] * fd[c]; });
     }
 }
 
@@ -255,17 +266,18 @@ bool Rop::depth_stencil(int32_t x, int32_t y, float z, bool front) {
 }
 
 void Rop::blend(const float* src_in, const float* dst, bool fixed, float* out) const {
-    RGBA s{src_in[0], src_in[1], src_in[2], src_in[3]}, k = st_.blend_color;
-    const RGBA d{dst[0], dst[1], dst[2], dst[3]};
-    if (fixed) {
-        for (auto& c : s) c = std::clamp(c, 0.0f, 1.0f);
-        for (auto& c : k) c = std::clamp(c, 0.0f, 1.0f);
+    float s[4], k[4], d[4], fs[4], fd[4];
+    for (size_t c = 0; c < 4; ++c) {
+        s[c] = fixed ? std::clamp(src_in[c], 0.0f, 1.0f) : src_in[c];
+        k[c] = fixed ? std::clamp(st_.blend_color[c], 0.0f, 1.0f) : st_.blend_color[c];
+        d[c] = dst[c];
     }
-    for (size_t c = 0; c < 3; ++c)
-        out[c] = equation(st_.eq_rgb, s[c], factor(st_.src_rgb, c, s, d, k), d[c],
-                          factor(st_.dst_rgb, c, s, d, k));
-    out[3] = equation(st_.eq_a, s[3], factor(st_.src_a, 3, s, d, k), d[3],
-                      factor(st_.dst_a, 3, s, d, k));
+    factors(st_.src_rgb, 0, 3, s, d, k, fs);
+    factors(st_.dst_rgb, 0, 3, s, d, k, fd);
+    factors(st_.src_a, 3, 4, s, d, k, fs);
+    factors(st_.dst_a, 3, 4, s, d, k, fd);
+    equation(st_.eq_rgb, 0, 3, s, fs, d, fd, out);
+    equation(st_.eq_a, 3, 4, s, fs, d, fd, out);
 }
 
 namespace {
