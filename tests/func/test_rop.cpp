@@ -126,64 +126,88 @@ TEST(Rop, StencilTestAndOperations) {
     EXPECT_EQ(t.stencil(3, 0), 0);
 }
 
+namespace {
+
+// GL ES 3.2 Table 15.2: every blend factor, and factor `fac`'s value for
+// channel c given the source, destination and constant colours.
+const uint32_t kBlendFactors[] = {GL_ZERO,
+                                  GL_ONE,
+                                  GL_SRC_COLOR,
+                                  GL_ONE_MINUS_SRC_COLOR,
+                                  GL_DST_COLOR,
+                                  GL_ONE_MINUS_DST_COLOR,
+                                  GL_SRC_ALPHA,
+                                  GL_ONE_MINUS_SRC_ALPHA,
+                                  GL_DST_ALPHA,
+                                  GL_ONE_MINUS_DST_ALPHA,
+                                  GL_CONSTANT_COLOR,
+                                  GL_ONE_MINUS_CONSTANT_COLOR,
+                                  GL_CONSTANT_ALPHA,
+                                  GL_ONE_MINUS_CONSTANT_ALPHA,
+                                  GL_SRC_ALPHA_SATURATE};
+const uint32_t kBlendEquations[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN,
+                                    GL_MAX};
+
+float blend_factor(uint32_t fac, int c, const RGBA& src, const RGBA& dst, const RGBA& k) {
+    switch (fac) {
+        case GL_ZERO:
+            return 0;
+        case GL_ONE:
+            return 1;
+        case GL_SRC_COLOR:
+            return src[size_t(c)];
+        case GL_ONE_MINUS_SRC_COLOR:
+            return 1 - src[size_t(c)];
+        case GL_DST_COLOR:
+            return dst[size_t(c)];
+        case GL_ONE_MINUS_DST_COLOR:
+            return 1 - dst[size_t(c)];
+        case GL_SRC_ALPHA:
+            return src[3];
+        case GL_ONE_MINUS_SRC_ALPHA:
+            return 1 - src[3];
+        case GL_DST_ALPHA:
+            return dst[3];
+        case GL_ONE_MINUS_DST_ALPHA:
+            return 1 - dst[3];
+        case GL_CONSTANT_COLOR:
+            return k[size_t(c)];
+        case GL_ONE_MINUS_CONSTANT_COLOR:
+            return 1 - k[size_t(c)];
+        case GL_CONSTANT_ALPHA:
+            return k[3];
+        case GL_ONE_MINUS_CONSTANT_ALPHA:
+            return 1 - k[3];
+        case GL_SRC_ALPHA_SATURATE:
+            return c == 3 ? 1 : std::min(src[3], 1 - dst[3]);
+    }
+    return -1;
+}
+
+// The equation's value for channel c (the factors apply to the add and
+// subtract equations only).
+float blend_equation(uint32_t eq, float s, float fs, float d, float fd) {
+    switch (eq) {
+        case GL_FUNC_SUBTRACT:
+            return s * fs - d * fd;
+        case GL_FUNC_REVERSE_SUBTRACT:
+            return d * fd - s * fs;
+        case GL_MIN:
+            return std::min(s, d);
+        case GL_MAX:
+            return std::max(s, d);
+    }
+    return s * fs + d * fd;
+}
+
+}  // namespace
+
 TEST(Rop, EveryBlendFactorAndEquation) {
     const RGBA src{0.8f, 0.4f, 0.2f, 0.6f}, dst{0.1f, 0.5f, 0.9f, 0.3f},
         k{0.25f, 0.5f, 0.75f, 0.2f};
-    auto f = [&](uint32_t fac, int c) -> float {
-        switch (fac) {
-            case GL_ZERO:
-                return 0;
-            case GL_ONE:
-                return 1;
-            case GL_SRC_COLOR:
-                return src[size_t(c)];
-            case GL_ONE_MINUS_SRC_COLOR:
-                return 1 - src[size_t(c)];
-            case GL_DST_COLOR:
-                return dst[size_t(c)];
-            case GL_ONE_MINUS_DST_COLOR:
-                return 1 - dst[size_t(c)];
-            case GL_SRC_ALPHA:
-                return src[3];
-            case GL_ONE_MINUS_SRC_ALPHA:
-                return 1 - src[3];
-            case GL_DST_ALPHA:
-                return dst[3];
-            case GL_ONE_MINUS_DST_ALPHA:
-                return 1 - dst[3];
-            case GL_CONSTANT_COLOR:
-                return k[size_t(c)];
-            case GL_ONE_MINUS_CONSTANT_COLOR:
-                return 1 - k[size_t(c)];
-            case GL_CONSTANT_ALPHA:
-                return k[3];
-            case GL_ONE_MINUS_CONSTANT_ALPHA:
-                return 1 - k[3];
-            case GL_SRC_ALPHA_SATURATE:
-                return c == 3 ? 1 : std::min(src[3], 1 - dst[3]);
-        }
-        return -1;
-    };
-    const uint32_t factors[] = {GL_ZERO,
-                                GL_ONE,
-                                GL_SRC_COLOR,
-                                GL_ONE_MINUS_SRC_COLOR,
-                                GL_DST_COLOR,
-                                GL_ONE_MINUS_DST_COLOR,
-                                GL_SRC_ALPHA,
-                                GL_ONE_MINUS_SRC_ALPHA,
-                                GL_DST_ALPHA,
-                                GL_ONE_MINUS_DST_ALPHA,
-                                GL_CONSTANT_COLOR,
-                                GL_ONE_MINUS_CONSTANT_COLOR,
-                                GL_CONSTANT_ALPHA,
-                                GL_ONE_MINUS_CONSTANT_ALPHA,
-                                GL_SRC_ALPHA_SATURATE};
-    const uint32_t eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN,
-                            GL_MAX};
-    for (uint32_t sf : factors)
-        for (uint32_t eq : eqs) {
-            const uint32_t df = factors[(sf * 7 + eq) % 15];
+    for (uint32_t sf : kBlendFactors)
+        for (uint32_t eq : kBlendEquations) {
+            const uint32_t df = kBlendFactors[(sf * 7 + eq) % 15];
             Target t(gcs::Format::RGBA32F);  // a float target: no quantization, no clamping of the
                                              // result
             t.rop.clear(GL_COLOR_BUFFER_BIT, dst, 1, 0);
@@ -196,25 +220,9 @@ TEST(Rop, EveryBlendFactorAndEquation) {
             t.rop.write_color(4, 4, src);
             const RGBA got = t.pixel(4, 4);
             for (int c = 0; c < 4; ++c) {
-                const float s = src[size_t(c)] * f(sf, c), d = dst[size_t(c)] * f(df, c);
-                float want = 0;
-                switch (eq) {
-                    case GL_FUNC_ADD:
-                        want = s + d;
-                        break;
-                    case GL_FUNC_SUBTRACT:
-                        want = s - d;
-                        break;
-                    case GL_FUNC_REVERSE_SUBTRACT:
-                        want = d - s;
-                        break;
-                    case GL_MIN:
-                        want = std::min(src[size_t(c)], dst[size_t(c)]);
-                        break;  // factors ignored
-                    case GL_MAX:
-                        want = std::max(src[size_t(c)], dst[size_t(c)]);
-                        break;
-                }
+                const float want =
+                    blend_equation(eq, src[size_t(c)], blend_factor(sf, c, src, dst, k),
+                                   dst[size_t(c)], blend_factor(df, c, src, dst, k));
                 EXPECT_NEAR(got[size_t(c)], want, 1e-6)
                     << "sfactor 0x" << std::hex << sf << " dfactor 0x" << df << " eq 0x" << eq
                     << std::dec << " channel " << c;
@@ -520,31 +528,14 @@ TEST(Rop, AFrameReadBackIsEachPixelsColourInBytes) {
 TEST(Rop, EightBitTargetsBlendEveryFactorInTheirByteOrder) {
     const RGBA src{0.8f, 1.5f, 0.2f, 0.6f}, dst{0.1f, 0.5f, 0.9f, 0.3f},
         k{0.25f, 0.5f, 0.75f, 0.2f};
-    const uint32_t factors[] = {GL_ZERO,
-                                GL_ONE,
-                                GL_SRC_COLOR,
-                                GL_ONE_MINUS_SRC_COLOR,
-                                GL_DST_COLOR,
-                                GL_ONE_MINUS_DST_COLOR,
-                                GL_SRC_ALPHA,
-                                GL_ONE_MINUS_SRC_ALPHA,
-                                GL_DST_ALPHA,
-                                GL_ONE_MINUS_DST_ALPHA,
-                                GL_CONSTANT_COLOR,
-                                GL_ONE_MINUS_CONSTANT_COLOR,
-                                GL_CONSTANT_ALPHA,
-                                GL_ONE_MINUS_CONSTANT_ALPHA,
-                                GL_SRC_ALPHA_SATURATE};
-    const uint32_t eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN,
-                            GL_MAX};
     auto byte = [](float c) { return int(std::lrint(std::clamp(c, 0.0f, 1.0f) * 255.0f)); };
     for (const gcs::Format f : {gcs::Format::RGBA8, gcs::Format::BGRA8}) {
         // Byte i of a texel holds channel order[i].
         const int order[4] = {f == gcs::Format::BGRA8 ? 2 : 0, 1, f == gcs::Format::BGRA8 ? 0 : 2,
                               3};
-        for (uint32_t sf : factors)
-            for (uint32_t eq : eqs) {
-                const uint32_t df = factors[(sf * 7 + eq) % 15];
+        for (uint32_t sf : kBlendFactors)
+            for (uint32_t eq : kBlendEquations) {
+                const uint32_t df = kBlendFactors[(sf * 7 + eq) % 15];
                 for (const uint32_t mask : {0xfu, 0x5u}) {
                     Target t(f);
                     t.rop.clear(GL_COLOR_BUFFER_BIT, dst, 1, 0);
@@ -562,49 +553,13 @@ TEST(Rop, EightBitTargetsBlendEveryFactorInTheirByteOrder) {
                     ASSERT_TRUE(t.rop.write_color(4, 4, src));
                     RGBA s = src;
                     for (auto& c : s) c = std::clamp(c, 0.0f, 1.0f);
-                    auto fac = [&](uint32_t which, int c) -> float {
-                        switch (which) {
-                            case GL_ZERO:
-                                return 0;
-                            case GL_ONE:
-                                return 1;
-                            case GL_SRC_COLOR:
-                                return s[size_t(c)];
-                            case GL_ONE_MINUS_SRC_COLOR:
-                                return 1 - s[size_t(c)];
-                            case GL_DST_COLOR:
-                                return d[size_t(c)];
-                            case GL_ONE_MINUS_DST_COLOR:
-                                return 1 - d[size_t(c)];
-                            case GL_SRC_ALPHA:
-                                return s[3];
-                            case GL_ONE_MINUS_SRC_ALPHA:
-                                return 1 - s[3];
-                            case GL_DST_ALPHA:
-                                return d[3];
-                            case GL_ONE_MINUS_DST_ALPHA:
-                                return 1 - d[3];
-                            case GL_CONSTANT_COLOR:
-                                return k[size_t(c)];
-                            case GL_ONE_MINUS_CONSTANT_COLOR:
-                                return 1 - k[size_t(c)];
-                            case GL_CONSTANT_ALPHA:
-                                return k[3];
-                            case GL_ONE_MINUS_CONSTANT_ALPHA:
-                                return 1 - k[3];
-                            default:  // GL_SRC_ALPHA_SATURATE
-                                return c == 3 ? 1 : std::min(s[3], 1 - d[3]);
-                        }
-                    };
                     for (int i = 0; i < 4; ++i) {
                         const int c = order[i];
-                        const float a = s[size_t(c)] * fac(sf, c), b = d[size_t(c)] * fac(df, c);
-                        float want = eq == GL_FUNC_ADD                ? a + b
-                                     : eq == GL_FUNC_SUBTRACT         ? a - b
-                                     : eq == GL_FUNC_REVERSE_SUBTRACT ? b - a
-                                     : eq == GL_MIN ? std::min(s[size_t(c)], d[size_t(c)])
-                                                    : std::max(s[size_t(c)], d[size_t(c)]);
-                        if (!(mask >> c & 1)) want = d[size_t(c)];
+                        const float want =
+                            mask >> c & 1
+                                ? blend_equation(eq, s[size_t(c)], blend_factor(sf, c, s, d, k),
+                                                 d[size_t(c)], blend_factor(df, c, s, d, k))
+                                : d[size_t(c)];
                         EXPECT_NEAR(int(p[i]), byte(want), 1)
                             << gcs::format_info(f).name << " sfactor 0x" << std::hex << sf
                             << " dfactor 0x" << df << " eq 0x" << eq << std::dec << " mask " << mask
