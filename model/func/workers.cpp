@@ -29,7 +29,7 @@ void WorkerPool::drain(uint32_t worker) {
     for (;;) {
         // Handed out without the lock: the pieces are often small (a
         // fragment warp), and two threads taking turns at a mutex per
-        // piece showed as 3% of a 1080p run.
+        // piece showed as 2% of a 1080p run.
         const size_t i = next_.fetch_add(1, std::memory_order_relaxed);
         if (i >= n_) return;
         try {
