@@ -299,13 +299,17 @@ void DrawRun::rop(const FragmentWarp& fw) {
     rop_on(fw, rop_, rec_.counters, 0, 1, &rop_pixels_, false);
 }
 
-void DrawRun::prepare_rop_ahead() {
-    if (ahead_rop_) return;
-    ahead_rop_ = std::make_unique<Rop>(rop_);
-    ahead_rop_->reset_counters();
+std::unique_ptr<Rop> DrawRun::colour_rop() const {
+    auto r = std::make_unique<Rop>(rop_);
+    r->reset_counters();
     // Its colour writes leave the hierarchical Z alone, and so must it (the
     // rasterizer's early tests use that map meanwhile).
-    ahead_rop_->detach_hiz();
+    r->detach_hiz();
+    return r;
+}
+
+void DrawRun::prepare_rop_ahead() {
+    if (!ahead_rop_) ahead_rop_ = colour_rop();
 }
 
 void DrawRun::rop_ahead(const FragmentWarp& fw, std::vector<std::array<int32_t, 4>>& pixels) {
@@ -315,12 +319,7 @@ void DrawRun::rop_ahead(const FragmentWarp& fw, std::vector<std::array<int32_t, 
 
 void DrawRun::prepare_rop_parts(uint32_t parts) {
     part_counters_.resize(std::max<size_t>(part_counters_.size(), parts));
-    while (part_rops_.size() < parts) {
-        auto r = std::make_unique<Rop>(rop_);
-        r->reset_counters();
-        r->detach_hiz();  // colour writes only; the rasterizer's early tests use the map
-        part_rops_.push_back(std::move(r));
-    }
+    while (part_rops_.size() < parts) part_rops_.push_back(colour_rop());
 }
 
 void DrawRun::rop_part(const FragmentWarp& fw, uint32_t part, uint32_t parts) {

@@ -463,8 +463,11 @@ class DrawRun {
     size_t quads_total_ = 0, quads_taken_ = 0;
     uint64_t next_sequence_ = 0;
     std::vector<std::unique_ptr<ShadeContext>> contexts_;  // by worker
-    std::unique_ptr<Rop> ahead_rop_;                       // rop_ahead()'s
-    std::vector<std::unique_ptr<Rop>> part_rops_;          // rop_part()'s
+    // A copy of the draw's ROP state for colour writes only, with counters
+    // of its own and the hierarchical Z detached (rop_ahead, rop_part).
+    std::unique_ptr<Rop> colour_rop() const;
+    std::unique_ptr<Rop> ahead_rop_;               // rop_ahead()'s
+    std::vector<std::unique_ptr<Rop>> part_rops_;  // rop_part()'s
     std::vector<Counters> part_counters_;
     Counters ahead_counters_;
     std::vector<std::array<int32_t, 4>> rop_pixels_;

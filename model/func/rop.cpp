@@ -467,26 +467,15 @@ void Rop::refresh_tile(HiZ& h, uint32_t tx, uint32_t ty) {
     const uint32_t y1 = std::min(y0 + 8, depth_layout_.height);
     const gcs::Format f = st_.depth.format;
     const gcs::SurfaceLayout& l = depth_layout_;
-    if (f == gcs::Format::D24S8 || f == gcs::Format::D24X8) {
+    if (f == gcs::Format::D24S8 || f == gcs::Format::D24X8)
         depth_range(
-            l, depth_, x0, y0, x1, y1,
-            [](const uint8_t* p) {
-                const uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16;
-                return static_cast<float>(v) / static_cast<float>(0xffffff);
-            },
-            lo, hi);
-    } else if (f == gcs::Format::D16) {
+            l, depth_, x0, y0, x1, y1, [](const uint8_t* p) { return depth24(p); }, lo, hi);
+    else if (f == gcs::Format::D16)
         depth_range(
-            l, depth_, x0, y0, x1, y1,
-            [](const uint8_t* p) {
-                const uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8;
-                return static_cast<float>(v) / static_cast<float>(0xffff);
-            },
-            lo, hi);
-    } else {
+            l, depth_, x0, y0, x1, y1, [](const uint8_t* p) { return depth16(p); }, lo, hi);
+    else
         depth_range(
             l, depth_, x0, y0, x1, y1, [f](const uint8_t* p) { return read_depth(f, p); }, lo, hi);
-    }
     const size_t i = size_t(ty) * h.tiles_x + tx;
     h.zmin[i] = lo;
     h.zmax[i] = hi;

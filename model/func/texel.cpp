@@ -11,14 +11,6 @@ using gcs::Format;
 
 namespace {
 
-inline float unorm(uint32_t v, uint32_t max) {
-    return static_cast<float>(v) / static_cast<float>(max);
-}
-inline uint32_t to_unorm(float f, uint32_t max) {
-    if (!(f > 0.0f)) return 0;  // also NaN
-    if (f >= 1.0f) return max;
-    return static_cast<uint32_t>(std::lrintf(f * static_cast<float>(max)));
-}
 inline uint16_t ld16(const uint8_t* p) {
     uint16_t v;
     std::memcpy(&v, p, 2);
@@ -58,39 +50,41 @@ RGBA decode(Format f, const uint8_t* p) {
     switch (f) {
         case Format::RGBA8:
         case Format::SRGBA8:  // the stored values; see srgb_to_linear
-            return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), unorm(p[3], 255)};
+            return {unorm_of(p[0], 255), unorm_of(p[1], 255), unorm_of(p[2], 255),
+                    unorm_of(p[3], 255)};
         case Format::RGBX8:
-            return {unorm(p[0], 255), unorm(p[1], 255), unorm(p[2], 255), 1.0f};
+            return {unorm_of(p[0], 255), unorm_of(p[1], 255), unorm_of(p[2], 255), 1.0f};
         case Format::BGRA8:
-            return {unorm(p[2], 255), unorm(p[1], 255), unorm(p[0], 255), unorm(p[3], 255)};
+            return {unorm_of(p[2], 255), unorm_of(p[1], 255), unorm_of(p[0], 255),
+                    unorm_of(p[3], 255)};
         case Format::RGB565: {
             uint16_t v = ld16(p);
-            return {unorm(v >> 11, 31), unorm((v >> 5) & 63, 63), unorm(v & 31, 31), 1.0f};
+            return {unorm_of(v >> 11, 31), unorm_of((v >> 5) & 63, 63), unorm_of(v & 31, 31), 1.0f};
         }
         case Format::RGBA4: {
             uint16_t v = ld16(p);
-            return {unorm(v >> 12, 15), unorm((v >> 8) & 15, 15), unorm((v >> 4) & 15, 15),
-                    unorm(v & 15, 15)};
+            return {unorm_of(v >> 12, 15), unorm_of((v >> 8) & 15, 15), unorm_of((v >> 4) & 15, 15),
+                    unorm_of(v & 15, 15)};
         }
         case Format::RGB5A1: {
             uint16_t v = ld16(p);
-            return {unorm(v >> 11, 31), unorm((v >> 6) & 31, 31), unorm((v >> 1) & 31, 31),
+            return {unorm_of(v >> 11, 31), unorm_of((v >> 6) & 31, 31), unorm_of((v >> 1) & 31, 31),
                     static_cast<float>(v & 1)};
         }
         case Format::LA8: {
-            float l = unorm(p[0], 255);
-            return {l, l, l, unorm(p[1], 255)};
+            float l = unorm_of(p[0], 255);
+            return {l, l, l, unorm_of(p[1], 255)};
         }
         case Format::L8: {
-            float l = unorm(p[0], 255);
+            float l = unorm_of(p[0], 255);
             return {l, l, l, 1.0f};
         }
         case Format::A8:
-            return {0.0f, 0.0f, 0.0f, unorm(p[0], 255)};
+            return {0.0f, 0.0f, 0.0f, unorm_of(p[0], 255)};
         case Format::R8:
-            return {unorm(p[0], 255), 0.0f, 0.0f, 1.0f};
+            return {unorm_of(p[0], 255), 0.0f, 0.0f, 1.0f};
         case Format::RG8:
-            return {unorm(p[0], 255), unorm(p[1], 255), 0.0f, 1.0f};
+            return {unorm_of(p[0], 255), unorm_of(p[1], 255), 0.0f, 1.0f};
         case Format::RGBA16_SNORM: {
             // GL 4.6 §2.3.5.1 (equation 2.2): max(c / 32767, -1).
             RGBA c;
@@ -138,18 +132,18 @@ void encode(Format f, const RGBA& c, uint8_t* p) {
     switch (f) {
         case Format::SRGBA8:
         case Format::RGBA8:
-            for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(to_unorm(c[size_t(i)], 255));
+            for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(to_unorm_of(c[size_t(i)], 255));
             return;
         case Format::RGBX8:
-            for (int i = 0; i < 3; ++i) p[i] = static_cast<uint8_t>(to_unorm(c[size_t(i)], 255));
+            for (int i = 0; i < 3; ++i) p[i] = static_cast<uint8_t>(to_unorm_of(c[size_t(i)], 255));
             p[3] = 255;
             return;
         case Format::R8:
-            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
+            p[0] = static_cast<uint8_t>(to_unorm_of(c[0], 255));
             return;
         case Format::RG8:
-            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
-            p[1] = static_cast<uint8_t>(to_unorm(c[1], 255));
+            p[0] = static_cast<uint8_t>(to_unorm_of(c[0], 255));
+            p[1] = static_cast<uint8_t>(to_unorm_of(c[1], 255));
             return;
         case Format::RGBA16_SNORM:
             // §2.3.5.2 (equation 2.4): round(clamp(f, -1, 1) * 32767).
@@ -158,32 +152,32 @@ void encode(Format f, const RGBA& c, uint8_t* p) {
                      uint16_t(int16_t(std::lrint(std::clamp(c[i], -1.0f, 1.0f) * 32767.0f))));
             return;
         case Format::BGRA8:
-            p[0] = static_cast<uint8_t>(to_unorm(c[2], 255));
-            p[1] = static_cast<uint8_t>(to_unorm(c[1], 255));
-            p[2] = static_cast<uint8_t>(to_unorm(c[0], 255));
-            p[3] = static_cast<uint8_t>(to_unorm(c[3], 255));
+            p[0] = static_cast<uint8_t>(to_unorm_of(c[2], 255));
+            p[1] = static_cast<uint8_t>(to_unorm_of(c[1], 255));
+            p[2] = static_cast<uint8_t>(to_unorm_of(c[0], 255));
+            p[3] = static_cast<uint8_t>(to_unorm_of(c[3], 255));
             return;
         case Format::RGB565:
-            st16(p, static_cast<uint16_t>(to_unorm(c[0], 31) << 11 | to_unorm(c[1], 63) << 5 |
-                                          to_unorm(c[2], 31)));
+            st16(p, static_cast<uint16_t>(to_unorm_of(c[0], 31) << 11 | to_unorm_of(c[1], 63) << 5 |
+                                          to_unorm_of(c[2], 31)));
             return;
         case Format::RGBA4:
-            st16(p, static_cast<uint16_t>(to_unorm(c[0], 15) << 12 | to_unorm(c[1], 15) << 8 |
-                                          to_unorm(c[2], 15) << 4 | to_unorm(c[3], 15)));
+            st16(p, static_cast<uint16_t>(to_unorm_of(c[0], 15) << 12 | to_unorm_of(c[1], 15) << 8 |
+                                          to_unorm_of(c[2], 15) << 4 | to_unorm_of(c[3], 15)));
             return;
         case Format::RGB5A1:
-            st16(p, static_cast<uint16_t>(to_unorm(c[0], 31) << 11 | to_unorm(c[1], 31) << 6 |
-                                          to_unorm(c[2], 31) << 1 | to_unorm(c[3], 1)));
+            st16(p, static_cast<uint16_t>(to_unorm_of(c[0], 31) << 11 | to_unorm_of(c[1], 31) << 6 |
+                                          to_unorm_of(c[2], 31) << 1 | to_unorm_of(c[3], 1)));
             return;
         case Format::LA8:
-            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
-            p[1] = static_cast<uint8_t>(to_unorm(c[3], 255));
+            p[0] = static_cast<uint8_t>(to_unorm_of(c[0], 255));
+            p[1] = static_cast<uint8_t>(to_unorm_of(c[3], 255));
             return;
         case Format::L8:
-            p[0] = static_cast<uint8_t>(to_unorm(c[0], 255));
+            p[0] = static_cast<uint8_t>(to_unorm_of(c[0], 255));
             return;
         case Format::A8:
-            p[0] = static_cast<uint8_t>(to_unorm(c[3], 255));
+            p[0] = static_cast<uint8_t>(to_unorm_of(c[3], 255));
             return;
         case Format::RGBA16F:
             for (int i = 0; i < 4; ++i) st16(p + 2 * i, float_to_half(c[size_t(i)]));
@@ -202,10 +196,10 @@ void encode(Format f, const RGBA& c, uint8_t* p) {
 float read_depth(Format f, const uint8_t* p) {
     switch (f) {
         case Format::D16:
-            return unorm(ld16(p), 0xffff);
+            return depth16(p);
         case Format::D24X8:
         case Format::D24S8:
-            return unorm(ld32(p) & 0xffffff, 0xffffff);
+            return depth24(p);
         case Format::D32F: {
             float d;
             std::memcpy(&d, p, 4);
@@ -219,10 +213,10 @@ float read_depth(Format f, const uint8_t* p) {
 float quantize_depth(Format f, float z) {
     switch (f) {
         case Format::D16:
-            return unorm(to_unorm(z, 0xffff), 0xffff);
+            return unorm_of(to_unorm_of(z, 0xffff), 0xffff);
         case Format::D24X8:
         case Format::D24S8:
-            return unorm(to_unorm(z, 0xffffff), 0xffffff);
+            return unorm_of(to_unorm_of(z, 0xffffff), 0xffffff);
         case Format::D32F:
             return std::clamp(z, 0.0f, 1.0f);
         default:
@@ -233,13 +227,13 @@ float quantize_depth(Format f, float z) {
 void write_depth(Format f, float z, uint8_t* p) {
     switch (f) {
         case Format::D16:
-            st16(p, static_cast<uint16_t>(to_unorm(z, 0xffff)));
+            st16(p, static_cast<uint16_t>(to_unorm_of(z, 0xffff)));
             return;
         case Format::D24X8:
-            st32(p, to_unorm(z, 0xffffff));
+            st32(p, to_unorm_of(z, 0xffffff));
             return;
         case Format::D24S8:
-            st32(p, (ld32(p) & 0xff000000u) | to_unorm(z, 0xffffff));
+            st32(p, (ld32(p) & 0xff000000u) | to_unorm_of(z, 0xffffff));
             return;
         case Format::D32F: {
             float d = std::clamp(z, 0.0f, 1.0f);

@@ -26,16 +26,30 @@ void encode(gcs::Format f, const RGBA& c, uint8_t* p);
 float srgb_to_linear(float c);
 float linear_to_srgb(float l);
 
-// One 8-bit unsigned-normalized channel, as decode() and encode() convert
-// it (inline, for the ROP's RGBA8 and BGRA8 targets: the format switch and
-// an RGBA returned through memory cost more than the blend).
+// An unsigned-normalized channel of `max` = 2^b - 1: v / max read
+// (§2.3.5.1), round(clamp(f, 0, 1) * max) written (§2.3.5.2). Inline, with
+// the 8-bit channel and the D24 and D16 depths as decode() and read_depth()
+// read them, for the ROP's per-pixel paths (the format switch and an RGBA
+// returned through memory cost more than a blend).
+inline float unorm_of(uint32_t v, uint32_t max) {
+    return static_cast<float>(v) / static_cast<float>(max);
+}
+inline uint32_t to_unorm_of(float f, uint32_t max) {
+    if (!(f > 0.0f)) return 0;  // also NaN
+    if (f >= 1.0f) return max;
+    return static_cast<uint32_t>(std::lrintf(f * static_cast<float>(max)));
+}
 inline float unorm8(uint8_t v) {
-    return static_cast<float>(v) / 255.0f;
+    return unorm_of(v, 255);
 }
 inline uint8_t to_unorm8(float f) {
-    if (!(f > 0.0f)) return 0;  // also NaN
-    if (f >= 1.0f) return 255;
-    return static_cast<uint8_t>(std::lrintf(f * 255.0f));
+    return static_cast<uint8_t>(to_unorm_of(f, 255));
+}
+inline float depth24(const uint8_t* p) {
+    return unorm_of(uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16, 0xffffff);
+}
+inline float depth16(const uint8_t* p) {
+    return unorm_of(uint32_t(p[0]) | uint32_t(p[1]) << 8, 0xffff);
 }
 
 // Depth and stencil as stored. Depth is returned as a float in [0, 1].

@@ -172,7 +172,7 @@ float clamp_coordinate(uint32_t mode, float u, int32_t size, bool linear, uint32
 // An 8-bit unorm channel's value, v / 255 as decode() computes it.
 const std::array<float, 256> kUnorm8 = [] {
     std::array<float, 256> t{};
-    for (uint32_t i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
+    for (uint32_t i = 0; i < 256; ++i) t[i] = unorm8(uint8_t(i));
     return t;
 }();
 
